@@ -1,0 +1,379 @@
+"""The adaptive fuzzy sliding mode controller (AFSMC) of Lin & Chen, §§3–5.
+
+One sample of the controller, with x the measured state and r = (y_d, ẏ_d, ÿ_d):
+
+1. e = y_d − y, ė = ẏ_d − ẏ (eq. 2); s = ė + α1 e [+ α2 ∫e] (eq. 5); ρ = α1 ė [+ α2 e].
+2. ξ(x) (eq. 19); f̂_i = θ_iᵀ ξ (eq. 22), ĝ_ij = w_ijᵀ ξ (eq. 23).
+3. û_eq = Ĝ⁻¹ (ÿ_d − f̂ + ρ + K η_Δ sgn s) (§5, sign as DESIGN.md §2).
+4. u_h from eq. 26, û_h = Ĝ⁻¹ u_h; blend (eqs. 31–33) u_i = û_eq,i + μ_NZ(s_i) û_h,i.
+5. Adaptive laws (eqs. 24–25), integrated by forward Euler over the sample:
+   θ_i ← θ_i − Ts γ_i s_i ξ,   w_ij ← w_ij − Ts β_ij s_i ξ û_eq,j.
+
+Two safeguards the paper names but does not enforce:
+
+* **Projection onto Ω** (eqs. 20–21): every consequent is clipped to |θ_il| ≤ M_θ and
+  |w_ijl| ≤ M_w. Clipping is the Euclidean projection onto that box, a convex set that holds
+  θ*, so it never increases the parameter part of V (eq. 27); and since ξ is a partition of
+  unity, |f̂_i| ≤ M_θ and |ĝ_ij| ≤ M_w everywhere.
+* **Ĝ guard**: an update of w is rejected (w kept) when it would bring |det Ĝ(x)| below
+  ``det_min``, so Ĝ stays invertible along the trajectory. If Ĝ is singular anyway the kernel
+  reports :data:`~afsmc.controller.STATUS_SINGULAR_GAIN` and the simulator ends the run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from afsmc.controller import (
+    STATUS_OK,
+    STATUS_SINGULAR_GAIN,
+    Controller,
+    register_controller,
+)
+from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
+from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.sliding import (
+    BLEND_INPUT,
+    BLEND_SURFACE,
+    blend_nonzero,
+    hitting_control,
+    inverse2,
+    sliding_law,
+    sliding_variable,
+)
+
+__all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel"]
+
+# Layout of the packed parameter vector p (the header; the grid and θ0, w0 follow).
+_ALPHA1, _ALPHA2, _K, _ETA, _FMAX = 0, 2, 4, 6, 8
+_GMAX, _GAMMA, _BETA = 10, 14, 16
+_PHI, _MTHETA, _MW, _DETMIN, _HITTING, _BLEND, _NSETS = 20, 21, 22, 23, 24, 25, 26
+_HEADER = 27
+_N_IN = 4
+
+
+def _pair(name: str, value: Any) -> tuple[float, float]:
+    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
+    return float(array[0]), float(array[1])
+
+
+def _quad(name: str, value: Any) -> tuple[tuple[float, float], tuple[float, float]]:
+    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (2, 2))
+    return (float(array[0, 0]), float(array[0, 1])), (float(array[1, 0]), float(array[1, 1]))
+
+
+@dataclass(frozen=True)
+class AFSMCParameters:
+    """Every design value of the AFSMC, defaults from the paper's §6 unless stated.
+
+    Scalars given for a per-output (2,) or per-entry (2, 2) parameter are broadcast.
+
+    Parameters
+    ----------
+    alpha1 : (2,)
+        Surface slope α_i1 (paper: 2).
+    alpha2 : (2,)
+        Integral coefficient α_i2 (paper: 1); used only when ``integral_surface`` is true.
+    integral_surface : bool
+        False (default): s = ė + α1 e, eq. 5 as printed for r_i = 2. True: s = ė + α1 e + α2 ∫e,
+        whose error polynomial on s = 0 is eq. 3's h(p) = p² + α1 p + α2.
+    K : (2,)
+        Switching gain K_i (paper: 1).
+    eta : (2,)
+        η_Δi scaling K sgn s inside û_eq (paper: 0.02).
+    f_max : (2,)
+        |f_i|max in the hitting control, eq. 26 (paper: 16).
+    g_max : (2, 2)
+        |g_ij|max in eq. 26 (paper: 1.9).
+    gamma : (2,)
+        Adaptation gain γ_i of eq. 24 (paper: 0.1).
+    beta : (2, 2)
+        Adaptation gain β_ij of eq. 25 (paper: 0.01).
+    adaptation_scale : float
+        Multiplies every γ and β; 0 switches adaptation off (the study's ablation). Not in the
+        paper; default 1.
+    blend_width : float
+        Width φ of μ_ZO(s) = exp(−(s/φ)²) (eqs. 31–33). Not given by the paper; default 0.05.
+    blend : {"input", "surface"}
+        "input" (default, eqs. 31–33 as printed): u_i = û_eq,i + μ_NZ(s_i) û_h,i.
+        "surface": u = û_eq + Ĝ⁻¹ (μ_NZ(s) ⊙ u_h).
+    hitting : bool
+        Include the hitting control (default True); False leaves û_eq alone (for analysis).
+    theta_bound, w_bound : float
+        Radii M_θ, M_w of the constraint sets Ω (∞-norm, see the module docstring). The paper
+        leaves them to the designer; defaults equal its own |f|max = 16 and |g|max = 1.9.
+    det_min : float
+        The Ĝ guard's floor on |det Ĝ(x)|; default 0.1 (the nominal |det G(0)| is 16/9).
+    """
+
+    alpha1: tuple[float, float] = (2.0, 2.0)
+    alpha2: tuple[float, float] = (1.0, 1.0)
+    integral_surface: bool = False
+    K: tuple[float, float] = (1.0, 1.0)
+    eta: tuple[float, float] = (0.02, 0.02)
+    f_max: tuple[float, float] = (16.0, 16.0)
+    g_max: tuple[tuple[float, float], tuple[float, float]] = ((1.9, 1.9), (1.9, 1.9))
+    gamma: tuple[float, float] = (0.1, 0.1)
+    beta: tuple[tuple[float, float], tuple[float, float]] = ((0.01, 0.01), (0.01, 0.01))
+    adaptation_scale: float = 1.0
+    blend_width: float = 0.05
+    blend: str = "input"
+    hitting: bool = True
+    theta_bound: float = 16.0
+    w_bound: float = 1.9
+    det_min: float = 0.1
+
+    def __post_init__(self) -> None:
+        for name in ("alpha1", "alpha2", "K", "eta", "f_max", "gamma"):
+            object.__setattr__(self, name, _checked(name, getattr(self, name), (2,)))
+        for name in ("g_max", "beta"):
+            object.__setattr__(self, name, _checked(name, getattr(self, name), (2, 2)))
+        if min(self.alpha1) <= 0:
+            raise ValueError(f"AFSMC.alpha1: got {self.alpha1}, expected values > 0")
+        for name in ("K", "eta", "f_max", "gamma", "alpha2"):
+            if min(getattr(self, name)) < 0:
+                raise ValueError(f"AFSMC.{name}: got {getattr(self, name)}, expected values ≥ 0")
+        for name in ("g_max", "beta"):
+            if min(min(row) for row in getattr(self, name)) < 0:
+                raise ValueError(f"AFSMC.{name}: got {getattr(self, name)}, expected values ≥ 0")
+        for name in ("adaptation_scale", "blend_width", "det_min"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not (
+                math.isfinite(value) and value >= 0
+            ):
+                raise ValueError(f"AFSMC.{name}: got {value!r}, expected a finite number ≥ 0")
+        for name in ("theta_bound", "w_bound"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+                raise ValueError(f"AFSMC.{name}: got {value!r}, expected a number > 0")
+        if self.blend not in ("input", "surface"):
+            raise ValueError(f"AFSMC.blend: got {self.blend!r}, expected 'input' or 'surface'")
+        for name in ("integral_surface", "hitting"):
+            if not isinstance(getattr(self, name), bool):
+                raise TypeError(f"AFSMC.{name}: got {getattr(self, name)!r}, expected a bool")
+
+
+def _checked(name: str, value: Any, shape: tuple[int, ...]) -> Any:
+    try:
+        array = np.asarray(value, dtype=np.float64)
+        array = np.broadcast_to(array, shape)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"AFSMC.{name}: got {value!r}, expected a number or an array of shape {shape}"
+        ) from exc
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"AFSMC.{name}: got {value!r}, expected finite values")
+    if shape == (2,):
+        return _pair(name, array)
+    return _quad(name, array)
+
+
+@numba.njit(cache=True)
+def afsmc_kernel(
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
+    """One AFSMC sample (module docstring, steps 1–5); the kernel contract of afsmc.controller.
+
+    State z = (∫e (2), θ (2 × N), w (4 × N)); p = header, grid centres and widths, θ0, w0.
+    """
+    n_sets = int(p[_NSETS])
+    n_rules = n_sets**_N_IN
+    grid_at = _HEADER
+    centres = p[grid_at : grid_at + _N_IN * n_sets].reshape((_N_IN, n_sets))
+    widths = p[grid_at + _N_IN * n_sets : grid_at + 2 * _N_IN * n_sets].reshape((_N_IN, n_sets))
+    init_at = grid_at + 2 * _N_IN * n_sets
+    theta0 = p[init_at : init_at + 2 * n_rules]
+    w0 = p[init_at + 2 * n_rules : init_at + 6 * n_rules]
+
+    e = r[0:2] - x[0:2]
+    edot = r[2:4] - x[2:4]
+    yd_ddot = r[4:6]
+    eint = z[0:2]
+    s, rho = sliding_variable(e, edot, eint, p[_ALPHA1 : _ALPHA1 + 2], p[_ALPHA2 : _ALPHA2 + 2])
+
+    xi = np.empty(n_rules)
+    fuzzy_basis(x, centres, widths, xi)
+    theta = z[2 : 2 + 2 * n_rules]
+    w = z[2 + 2 * n_rules : 2 + 6 * n_rules]
+    f_hat = np.empty(2)
+    G_hat = np.empty((2, 2))
+    for i in range(2):
+        f_hat[i] = theta[i * n_rules : (i + 1) * n_rules] @ xi
+        for j in range(2):
+            k = 2 * i + j
+            G_hat[i, j] = w[k * n_rules : (k + 1) * n_rules] @ xi
+    G_inv, det = inverse2(G_hat)
+
+    diag[0] = s[0]
+    diag[1] = s[1]
+    diag[2] = math.sqrt(np.sum((theta - theta0) ** 2))
+    diag[3] = math.sqrt(np.sum((w - w0) ** 2))
+    if not abs(det) > 1e-12:
+        u[:] = 0.0
+        return STATUS_SINGULAR_GAIN
+
+    v = p[_K : _K + 2] * p[_ETA : _ETA + 2] * np.sign(s)
+    u_eq = sliding_law(f_hat, G_inv, yd_ddot, rho, v)
+    mu_nz = blend_nonzero(s, p[_PHI])
+    if p[_HITTING] > 0.0:
+        g_max = p[_GMAX : _GMAX + 4].reshape((2, 2))
+        u_h = hitting_control(s, p[_FMAX : _FMAX + 2], g_max, u_eq, yd_ddot, rho)
+        if int(p[_BLEND]) == BLEND_SURFACE:
+            u[:] = u_eq + G_inv @ (mu_nz * u_h)
+        else:
+            u[:] = u_eq + mu_nz * (G_inv @ u_h)
+    else:
+        u[:] = u_eq
+
+    # adaptive laws (eqs. 24–25), forward Euler over one sample, then projection onto Ω
+    z[0:2] = eint + dt * e
+    m_theta = p[_MTHETA]
+    for i in range(2):
+        step = -dt * p[_GAMMA + i] * s[i]
+        if step != 0.0:
+            block = theta[i * n_rules : (i + 1) * n_rules]
+            block += step * xi
+            np.clip(block, -m_theta, m_theta, block)
+    m_w = p[_MW]
+    w_new = w.copy()
+    G_new = np.empty((2, 2))
+    for i in range(2):
+        for j in range(2):
+            k = 2 * i + j
+            block = w_new[k * n_rules : (k + 1) * n_rules]
+            step = -dt * p[_BETA + k] * s[i] * u_eq[j]
+            if step != 0.0:
+                block += step * xi
+                np.clip(block, -m_w, m_w, block)
+            G_new[i, j] = block @ xi
+    det_new = G_new[0, 0] * G_new[1, 1] - G_new[0, 1] * G_new[1, 0]
+    if abs(det_new) >= p[_DETMIN]:
+        w[:] = w_new
+    return STATUS_OK
+
+
+class AdaptiveFuzzySlidingMode(Controller):
+    """Lin & Chen's AFSMC (paper §§3–5) with the fixes of DESIGN.md §2.
+
+    Parameters
+    ----------
+    params : AFSMCParameters
+        Design values (paper §6 by default).
+    grid : GaussianGrid
+        Fuzzy sets (paper §6 by default: 625 rules).
+    nominal : PendulumParameters
+        Nominal plant used only for the default initial estimate of Ĝ.
+    theta0 : ndarray, shape (2, n_rules), optional
+        Initial f̂ consequents; default 0 (the paper gives none).
+    w0 : ndarray, shape (2, 2, n_rules), optional
+        Initial Ĝ consequents; default w_ij ≡ g_ij(nominal, x = 0), a known control direction.
+    name : str
+        Registry name carried into results.
+    """
+
+    def __init__(
+        self,
+        params: AFSMCParameters | None = None,
+        grid: GaussianGrid = PAPER_GRID,
+        nominal: PendulumParameters = NOMINAL,
+        theta0: np.ndarray | None = None,
+        w0: np.ndarray | None = None,
+        name: str = "afsmc",
+    ) -> None:
+        self.params = params if params is not None else AFSMCParameters()
+        self.grid = grid
+        self.nominal = nominal
+        self.name = name
+        n = grid.n_rules
+        if theta0 is None:
+            theta0 = np.zeros((2, n))
+        if w0 is None:
+            _, G0 = drift_and_gain(np.zeros(4), nominal.as_array())
+            w0 = np.broadcast_to(G0[:, :, None], (2, 2, n))
+        theta0 = np.asarray(theta0, dtype=np.float64)
+        w0 = np.asarray(w0, dtype=np.float64)
+        if theta0.shape != (2, n):
+            raise ValueError(f"AFSMC.theta0: got shape {theta0.shape}, expected (2, {n})")
+        if w0.shape != (2, 2, n):
+            raise ValueError(f"AFSMC.w0: got shape {w0.shape}, expected (2, 2, {n})")
+        self._theta0 = np.clip(theta0, -self.params.theta_bound, self.params.theta_bound)
+        self._w0 = np.clip(w0, -self.params.w_bound, self.params.w_bound)
+        self._packed = self._pack()
+
+    @property
+    def kernel(self) -> Any:
+        return afsmc_kernel
+
+    def _pack(self) -> np.ndarray:
+        q = self.params
+        scale = q.adaptation_scale
+        header = np.zeros(_HEADER)
+        header[_ALPHA1 : _ALPHA1 + 2] = q.alpha1
+        header[_ALPHA2 : _ALPHA2 + 2] = q.alpha2 if q.integral_surface else (0.0, 0.0)
+        header[_K : _K + 2] = q.K
+        header[_ETA : _ETA + 2] = q.eta
+        header[_FMAX : _FMAX + 2] = q.f_max
+        header[_GMAX : _GMAX + 4] = np.ravel(q.g_max)
+        header[_GAMMA : _GAMMA + 2] = np.multiply(q.gamma, scale)
+        header[_BETA : _BETA + 4] = np.ravel(q.beta) * scale
+        header[_PHI] = q.blend_width
+        header[_MTHETA] = q.theta_bound
+        header[_MW] = q.w_bound
+        header[_DETMIN] = q.det_min
+        header[_HITTING] = 1.0 if q.hitting else 0.0
+        header[_BLEND] = BLEND_SURFACE if q.blend == "surface" else BLEND_INPUT
+        header[_NSETS] = len(self.grid.centres)
+        if self.grid.n_inputs != _N_IN:
+            raise ValueError(f"AFSMC.grid.n_inputs: got {self.grid.n_inputs}, expected {_N_IN}")
+        return np.concatenate(
+            [
+                header,
+                self.grid.centre_array.ravel(),
+                self.grid.width_array.ravel(),
+                self._theta0.ravel(),
+                self._w0.ravel(),
+            ]
+        )
+
+    def parameters(self) -> np.ndarray:
+        return self._packed
+
+    def initial_state(self, x0: np.ndarray) -> np.ndarray:
+        return np.concatenate([np.zeros(2), self._theta0.ravel(), self._w0.ravel()])
+
+    def split_state(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (∫e, θ of shape (2, N), w of shape (2, 2, N)) views of a state vector."""
+        n = self.grid.n_rules
+        return z[:2], z[2 : 2 + 2 * n].reshape(2, n), z[2 + 2 * n :].reshape(2, 2, n)
+
+    def describe(self) -> dict[str, Any]:
+        info = {"name": self.name, **asdict(self.params)}
+        info["grid"] = {"centres": list(self.grid.centres), "width": self.grid.width}
+        return info
+
+
+@register_controller("afsmc")
+def make_afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
+    """Registry factory: AFSMC with :class:`AFSMCParameters` fields overridden by name."""
+    nominal = overrides.pop("nominal", NOMINAL)
+    name = overrides.pop("name", "afsmc")
+    known = set(AFSMCParameters.__dataclass_fields__)
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(
+            f"afsmc: unknown parameter(s) {', '.join(unknown)}; expected some of "
+            f"{', '.join(sorted(known))}"
+        )
+    return AdaptiveFuzzySlidingMode(AFSMCParameters(**overrides), nominal=nominal, name=name)

@@ -1,0 +1,186 @@
+"""The one small interface that every controller implements, and the registry of controllers.
+
+A controller is a compiled step function (a numba dispatcher) plus two arrays:
+
+* ``parameters()`` — a constant, packed float64 vector the kernel reads;
+* ``initial_state(x0)`` — the controller's own state z(0) (integrators, adaptive parameters).
+
+The kernel contract is ``kernel(t, dt, x, r, z, p, u, diag) -> status`` with
+
+=========  ============  =====================================================================
+argument   shape         meaning
+=========  ============  =====================================================================
+t          scalar        sample time, s
+dt         scalar        sample period Ts, s (the kernel advances its own state z by dt)
+x          (4,)          measured state (q1, q2, q̇1, q̇2)
+r          (6,)          reference (y_d, ẏ_d, ÿ_d), each of length 2
+z          (n_z,)        controller state, advanced **in place** to the next sample
+p          (n_p,)        packed parameters, read only
+u          (2,)          receives the control (carriage forces u1, u2, N)
+diag       (4,)          receives (s1, s2, ‖θ − θ0‖, ‖w − w0‖); controllers without a surface
+                         or adaptation write NaN / 0 where a value has no meaning
+=========  ============  =====================================================================
+
+and status 0 for a good step, :data:`STATUS_SINGULAR_GAIN` when the controller's estimate of
+G cannot be inverted. The simulator owns the loop and only ever sees this contract.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "N_DIAGNOSTICS",
+    "REFERENCE_SIZE",
+    "STATUS_OK",
+    "STATUS_SINGULAR_GAIN",
+    "Controller",
+    "ControllerStep",
+    "available_controllers",
+    "make_controller",
+    "register_controller",
+]
+
+STATUS_OK = 0
+STATUS_SINGULAR_GAIN = 1
+N_DIAGNOSTICS = 4
+REFERENCE_SIZE = 6
+
+
+@dataclass(frozen=True)
+class ControllerStep:
+    """What one call of :meth:`Controller.step` returns (copies, nothing shared)."""
+
+    u: np.ndarray
+    state: np.ndarray
+    diagnostics: np.ndarray
+    status: int
+
+
+class Controller(ABC):
+    """Base class of every controller: a compiled kernel, its parameters and initial state.
+
+    Subclasses set :attr:`name` and implement :attr:`kernel`, :meth:`parameters` and
+    :meth:`initial_state`. :meth:`step` is a convenience for tests and for python-control
+    adapters; the simulator calls the kernel directly.
+    """
+
+    name: str = "controller"
+
+    @property
+    @abstractmethod
+    def kernel(self) -> Callable[..., int]:
+        """The compiled step function (see the module docstring for its contract)."""
+
+    @abstractmethod
+    def parameters(self) -> np.ndarray:
+        """Packed, read-only parameter vector ``p`` for the kernel."""
+
+    @abstractmethod
+    def initial_state(self, x0: np.ndarray) -> np.ndarray:
+        """Controller state z(0) for a run that starts at plant state ``x0``."""
+
+    def describe(self) -> dict[str, Any]:
+        """Parameters as plain values, for manifests and reports."""
+        return {"name": self.name}
+
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
+        """Run one sample of the controller without touching the caller's arrays.
+
+        Parameters
+        ----------
+        t, dt : float
+            Sample time and sample period, s.
+        x : array_like, shape (4,)
+            Measured state.
+        r : array_like, shape (6,)
+            Reference (y_d, ẏ_d, ÿ_d).
+        z : array_like
+            Controller state before the step.
+
+        Returns
+        -------
+        ControllerStep
+            Control, state after the step, diagnostics and status.
+
+        Raises
+        ------
+        ValueError
+            If ``x`` or ``r`` has the wrong shape or ``dt`` ≤ 0.
+        """
+        x = _vector("x", x, 4)
+        r = _vector("r", r, REFERENCE_SIZE)
+        if not dt > 0:
+            raise ValueError(f"{self.name}.step: dt={dt!r}, expected a sample period > 0")
+        z_next = np.array(z, dtype=np.float64, copy=True)
+        u = np.zeros(2)
+        diag = np.zeros(N_DIAGNOSTICS)
+        status = int(self.kernel(float(t), float(dt), x, r, z_next, self.parameters(), u, diag))
+        return ControllerStep(u=u, state=z_next, diagnostics=diag, status=status)
+
+
+def _vector(name: str, value: Any, size: int) -> np.ndarray:
+    array = np.ascontiguousarray(value, dtype=np.float64)
+    if array.shape != (size,):
+        raise ValueError(f"{name}: got shape {array.shape}, expected ({size},)")
+    return array
+
+
+_REGISTRY: dict[str, Callable[..., Controller]] = {}
+
+
+def register_controller(
+    name: str,
+) -> Callable[[Callable[..., Controller]], Callable[..., Controller]]:
+    """Register a controller factory under ``name`` (a decorator).
+
+    The factory takes keyword parameter overrides and returns a :class:`Controller`; it must
+    raise ``TypeError`` or ``ValueError`` naming the parameter on bad input.
+    """
+
+    def decorate(factory: Callable[..., Controller]) -> Callable[..., Controller]:
+        if name in _REGISTRY and _REGISTRY[name] is not factory:
+            raise ValueError(f"register_controller: the name {name!r} is already registered")
+        _REGISTRY[name] = factory
+        return factory
+
+    return decorate
+
+
+def _load_builtin_controllers() -> None:
+    # Importing the packages registers their controllers; baselines is optional at this layer.
+    import afsmc.adaptive  # noqa: F401
+
+    try:
+        import baselines  # noqa: F401
+    except ImportError:  # pragma: no cover - baselines ship with the package
+        pass
+
+
+def available_controllers() -> list[str]:
+    """Names of every registered controller, sorted."""
+    _load_builtin_controllers()
+    return sorted(_REGISTRY)
+
+
+def make_controller(name: str, **overrides: Any) -> Controller:
+    """Build the registered controller ``name`` with parameter ``overrides``.
+
+    Raises
+    ------
+    KeyError
+        If no controller of that name is registered (the message lists the known ones).
+    """
+    _load_builtin_controllers()
+    if name not in _REGISTRY:
+        raise KeyError(
+            f"controller: unknown name {name!r}, expected one of {', '.join(sorted(_REGISTRY))}"
+        )
+    return _REGISTRY[name](**overrides)

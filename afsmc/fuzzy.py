@@ -1,0 +1,160 @@
+"""Fuzzy basis functions (paper eqs. 17–19) and fuzzy-system approximators (eqs. 22–23).
+
+A grid of Gaussian fuzzy sets on each input, product inference and centre-average
+defuzzification give the normalised basis (eq. 19)
+
+    ξ_l(x) = Π_k μ_{A_k^l}(x_k) / Σ_l Π_k μ_{A_k^l}(x_k),
+
+and a fuzzy system is a linear combination z(x) = θᵀ ξ(x) (eqs. 18, 22, 23). On a full grid
+the denominator factorises, Σ_l Π_k μ = Π_k Σ_j μ_kj, so ξ is the outer product of the
+per-input normalised memberships; the kernel uses that and costs O(N) for N rules.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+__all__ = ["PAPER_GRID", "GaussianGrid", "fit_least_squares", "fuzzy_basis"]
+
+
+@numba.njit(cache=True)
+def fuzzy_basis(x: np.ndarray, centres: np.ndarray, widths: np.ndarray, out: np.ndarray) -> None:
+    """Write the normalised fuzzy basis ξ(x) of eq. 19 into ``out``.
+
+    Parameters
+    ----------
+    x : ndarray, shape (n_inputs,)
+        Input vector.
+    centres, widths : ndarray, shape (n_inputs, n_sets)
+        Gaussian centres c_kj and widths σ_kj; μ_kj(x_k) = exp(−½ ((x_k − c_kj)/σ_kj)²).
+    out : ndarray, shape (n_sets ** n_inputs,)
+        Receives ξ, rules ordered with the first input varying slowest.
+    """
+    n_inputs, n_sets = centres.shape
+    out[0] = 1.0
+    size = 1
+    mu = np.empty(n_sets)
+    for k in range(n_inputs):
+        total = 0.0
+        for j in range(n_sets):
+            z = (x[k] - centres[k, j]) / widths[k, j]
+            mu[j] = math.exp(-0.5 * z * z)
+            total += mu[j]
+        if total <= 0.0:  # far outside the grid every Gaussian underflows: nearest set wins
+            best = 0
+            for j in range(n_sets):
+                if abs(x[k] - centres[k, j]) < abs(x[k] - centres[k, best]):
+                    best = j
+            for j in range(n_sets):
+                mu[j] = 1.0 if j == best else 0.0
+            total = 1.0
+        # expand in place from the back so that earlier inputs vary slowest
+        for i in range(size - 1, -1, -1):
+            base = out[i]
+            for j in range(n_sets):
+                out[i * n_sets + j] = base * mu[j] / total
+        size *= n_sets
+
+
+@dataclass(frozen=True)
+class GaussianGrid:
+    """A full grid of Gaussian fuzzy sets, the same sets on every input.
+
+    Parameters
+    ----------
+    centres : tuple of float
+        Centres of the sets on each input (paper §6: −0.4, −0.2, 0, 0.2, 0.4).
+    width : float
+        Standard deviation σ of every Gaussian (paper §6: exp(−0.5 (x − c)²), so σ = 1).
+    n_inputs : int
+        Number of inputs (4 for x = (q1, q2, q̇1, q̇2)).
+    """
+
+    centres: tuple[float, ...] = (-0.4, -0.2, 0.0, 0.2, 0.4)
+    width: float = 1.0
+    n_inputs: int = 4
+    _centres: np.ndarray = field(init=False, repr=False, compare=False)
+    _widths: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if len(self.centres) < 1:
+            raise ValueError("GaussianGrid.centres: got an empty sequence, expected ≥ 1 centre")
+        if not (math.isfinite(self.width) and self.width > 0):
+            raise ValueError(f"GaussianGrid.width: got {self.width!r}, expected a number > 0")
+        if int(self.n_inputs) != self.n_inputs or self.n_inputs < 1:
+            raise ValueError(f"GaussianGrid.n_inputs: got {self.n_inputs!r}, expected an int ≥ 1")
+        c = np.tile(np.asarray(self.centres, dtype=np.float64), (self.n_inputs, 1))
+        object.__setattr__(self, "_centres", c)
+        object.__setattr__(self, "_widths", np.full_like(c, float(self.width)))
+
+    @property
+    def n_rules(self) -> int:
+        """Number of rules N = n_sets ** n_inputs (625 for the paper's grid)."""
+        return len(self.centres) ** self.n_inputs
+
+    @property
+    def centre_array(self) -> np.ndarray:
+        """Centres as an (n_inputs, n_sets) array for :func:`fuzzy_basis`."""
+        return self._centres
+
+    @property
+    def width_array(self) -> np.ndarray:
+        """Widths as an (n_inputs, n_sets) array for :func:`fuzzy_basis`."""
+        return self._widths
+
+    def basis(self, x: np.ndarray) -> np.ndarray:
+        """Return ξ(x) (eq. 19) for one input of shape (n_inputs,) or a batch (n, n_inputs)."""
+        x = np.asarray(x, dtype=np.float64)
+        if x.shape[-1] != self.n_inputs or x.ndim > 2:
+            raise ValueError(
+                f"GaussianGrid.basis: x has shape {x.shape}, expected ({self.n_inputs},) "
+                f"or (n, {self.n_inputs})"
+            )
+        batch = np.atleast_2d(x)
+        out = np.empty((batch.shape[0], self.n_rules))
+        for i, row in enumerate(batch):
+            fuzzy_basis(np.ascontiguousarray(row), self._centres, self._widths, out[i])
+        return out if x.ndim == 2 else out[0]
+
+
+PAPER_GRID = GaussianGrid()
+"""The §6 grid: five Gaussians exp(−0.5 (x − c)²), c ∈ {−0.4, −0.2, 0, 0.2, 0.4}, on 4 inputs."""
+
+
+def fit_least_squares(
+    grid: GaussianGrid, X: np.ndarray, Y: np.ndarray, ridge: float = 1e-8
+) -> np.ndarray:
+    """Fit consequent parameters θ so that θᵀ ξ(x) ≈ y in the least-squares sense.
+
+    Parameters
+    ----------
+    grid : GaussianGrid
+        The basis.
+    X : ndarray, shape (n_samples, n_inputs)
+        Sample inputs.
+    Y : ndarray, shape (n_samples,) or (n_samples, n_outputs)
+        Targets.
+    ridge : float
+        Tikhonov regularisation λ in min ‖Ξθ − Y‖² + λ‖θ‖²; the paper's wide Gaussians make
+        Ξ badly conditioned, so a small λ keeps θ bounded.
+
+    Returns
+    -------
+    ndarray, shape (n_rules,) or (n_rules, n_outputs)
+    """
+    if ridge < 0:
+        raise ValueError(f"fit_least_squares: ridge={ridge!r}, expected ≥ 0")
+    X = np.asarray(X, dtype=np.float64)
+    Y = np.asarray(Y, dtype=np.float64)
+    if X.ndim != 2 or X.shape[0] != Y.shape[0]:
+        raise ValueError(
+            f"fit_least_squares: X has shape {X.shape} and Y {Y.shape}, expected "
+            "(n, n_inputs) and (n,) or (n, n_outputs)"
+        )
+    Xi = grid.basis(X)
+    A = Xi.T @ Xi + ridge * np.eye(grid.n_rules)
+    return np.linalg.solve(A, Xi.T @ Y)

@@ -1,0 +1,3 @@
+"""Baseline controllers: model-based SMC, LQR, non-adaptive fuzzy SMC."""
+
+__all__: list[str] = []

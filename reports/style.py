@@ -1,0 +1,27 @@
+"""One colour, line style and display label per controller, used by every figure."""
+
+from __future__ import annotations
+
+__all__ = ["REFERENCE_STYLE", "controller_style"]
+
+_PALETTE = {
+    "afsmc": ("#1b6ac9", "-"),
+    "afsmc-noadapt": ("#7fb0ec", "--"),
+    "smc": ("#d62728", "-"),
+    "smc-boundary": ("#ff9896", "--"),
+    "lqr": ("#2ca02c", "-"),
+    "fsmc": ("#9467bd", "-"),
+}
+_FALLBACK = ["#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#ff7f0e"]
+
+REFERENCE_STYLE = {"color": "black", "linestyle": ":", "linewidth": 1.2, "label": "reference"}
+
+
+def controller_style(label: str) -> dict[str, object]:
+    """Matplotlib keyword arguments for the controller ``label`` (stable across figures)."""
+    if label in _PALETTE:
+        color, linestyle = _PALETTE[label]
+    else:
+        color = _FALLBACK[sum(map(ord, label)) % len(_FALLBACK)]
+        linestyle = "-."
+    return {"color": color, "linestyle": linestyle, "linewidth": 1.3, "label": label}

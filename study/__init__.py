@@ -1,0 +1,15 @@
+"""The comparison study: configs, scenarios, simulator, metrics, runner and command line."""
+
+from study.disturbances import Disturbance
+from study.reference import PAPER_REFERENCE, SinusoidalReference
+from study.result import SimulationResult
+from study.simulator import SimulationSettings, simulate
+
+__all__ = [
+    "PAPER_REFERENCE",
+    "Disturbance",
+    "SimulationResult",
+    "SimulationSettings",
+    "SinusoidalReference",
+    "simulate",
+]

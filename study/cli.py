@@ -1,0 +1,64 @@
+"""The ``afsmc-study`` command line: one sub-command per module, imported when used.
+
+=========  ======================================  ==========================================
+command    module                                  what it does
+=========  ======================================  ==========================================
+paper      :mod:`study.paper`                      the paper's §6 run: Fig. 4–7, metrics.csv
+run        :mod:`study.run_command`                a study from a TOML config, then its report
+bench      :mod:`study.bench`                      speed figures, side by side with python-control
+report     :mod:`reports.report_command`           HTML and PDF report of a results folder
+check      :mod:`reports.check`                    metric thresholds on a results folder
+=========  ======================================  ==========================================
+
+Each module provides ``configure(parser)`` and ``execute(args) -> int``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main"]
+
+_COMMANDS = {
+    "paper": ("study.paper", "run the paper's §6 case and write Fig. 4–7 and metrics.csv"),
+    "run": ("study.run_command", "run a study config (default: default.toml) and build its report"),
+    "bench": ("study.bench", "print speed figures, side by side with python-control"),
+    "report": ("reports.report_command", "build report.html and report.pdf from a results folder"),
+    "check": ("reports.check", "check a results folder against metric thresholds"),
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``afsmc-study``; returns the process exit code."""
+    parser = argparse.ArgumentParser(
+        prog="afsmc-study",
+        description="Reproduce and compare Lin & Chen's adaptive fuzzy sliding mode controller.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    modules = {}
+    for name, (module_name, help_text) in _COMMANDS.items():
+        sub_parser = sub.add_parser(name, help=help_text, description=help_text)
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:  # a command whose module is not there yet
+            if exc.name != module_name:
+                raise
+            continue
+        module.configure(sub_parser)
+        modules[name] = module
+    args = parser.parse_args(argv)
+    if args.command not in modules:
+        parser.error(f"the command {args.command!r} is not available in this installation")
+    try:
+        return int(modules[args.command].execute(args))
+    except (ValueError, KeyError, TypeError, FileNotFoundError) as exc:
+        # bad input: one clear line, not a traceback
+        print(f"afsmc-study {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

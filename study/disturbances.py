@@ -1,0 +1,156 @@
+"""Torque disturbances d(t) on the pendulum angles, evaluated inside the simulation loop.
+
+Each disturbance is a pure function of time (and, for noise, of a seed), so every RK4 stage
+sees the exact value and a run is the same in every process.
+
+=========  ==================================================================  ==============
+kind       d_i(t)                                                              parameters
+=========  ==================================================================  ==============
+none       0
+constant   a_i                                                                 amplitude
+step       a_i for t ≥ t_on, else 0                                            amplitude, t_on
+sinusoid   a_i sin(2π f t + φ)                                                 amplitude,
+                                                                               frequency, phase
+impulse    a_i for t_on ≤ t < t_on + width (a rectangular pulse of area a w)   amplitude, t_on,
+                                                                               width
+noise      Σ_k (a_i √(2/M)) sin(2π f_k t + φ_ik), f_k ~ U(0, cutoff], φ ~ U    amplitude (RMS),
+           (band-limited, RMS a_i; f and φ drawn from the seed)                cutoff, seed,
+                                                                               components
+=========  ==================================================================  ==============
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numba
+import numpy as np
+
+__all__ = ["DISTURBANCE_KINDS", "Disturbance", "evaluate_disturbance"]
+
+DISTURBANCE_KINDS = ("none", "constant", "step", "sinusoid", "impulse", "noise")
+_CODE = {name: code for code, name in enumerate(DISTURBANCE_KINDS)}
+_HEADER = 8  # a1, a2, t_on, width, frequency, phase, n_components, (spare)
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """A torque disturbance on (q1, q2), N·m; see the module table for the kinds.
+
+    Raises
+    ------
+    ValueError
+        On an unknown kind or a parameter out of range (the message names it).
+    """
+
+    kind: str = "none"
+    amplitude: tuple[float, float] = (0.0, 0.0)
+    t_on: float = 0.0
+    width: float = 0.0
+    frequency: float = 0.0
+    phase: float = 0.0
+    cutoff: float = 0.0
+    seed: int = 0
+    components: int = 64
+
+    FIELDS: ClassVar[tuple[str, ...]] = (
+        "kind", "amplitude", "t_on", "width", "frequency", "phase", "cutoff", "seed", "components"
+    )
+
+    def __post_init__(self) -> None:
+        if self.kind not in _CODE:
+            raise ValueError(
+                f"disturbance.kind: got {self.kind!r}, expected one of {', '.join(DISTURBANCE_KINDS)}"
+            )
+        amp = np.broadcast_to(np.asarray(self.amplitude, dtype=np.float64), (2,))
+        if not np.all(np.isfinite(amp)):
+            raise ValueError(f"disturbance.amplitude: got {self.amplitude!r}, expected finite")
+        object.__setattr__(self, "amplitude", (float(amp[0]), float(amp[1])))
+        for name in ("t_on", "width", "frequency", "cutoff"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"disturbance.{name}: got {value!r}, expected a number ≥ 0")
+        if self.kind == "impulse" and not self.width > 0:
+            raise ValueError(f"disturbance.width: got {self.width!r}, expected > 0 for an impulse")
+        if self.kind == "sinusoid" and not self.frequency > 0:
+            raise ValueError(
+                f"disturbance.frequency: got {self.frequency!r}, expected > 0 for a sinusoid"
+            )
+        if self.kind == "noise":
+            if not self.cutoff > 0:
+                raise ValueError(
+                    f"disturbance.cutoff: got {self.cutoff!r}, expected > 0 Hz for noise"
+                )
+            if not (isinstance(self.components, int) and self.components >= 1):
+                raise ValueError(
+                    f"disturbance.components: got {self.components!r}, expected an int ≥ 1"
+                )
+            if not (isinstance(self.seed, int) and self.seed >= 0):
+                raise ValueError(f"disturbance.seed: got {self.seed!r}, expected an int ≥ 0")
+
+    @classmethod
+    def from_mapping(cls, spec: dict[str, Any]) -> Disturbance:
+        """Build from a config table, naming any unknown key."""
+        unknown = sorted(set(spec) - set(cls.FIELDS))
+        if unknown:
+            raise ValueError(
+                f"disturbance: unknown key(s) {', '.join(unknown)}; expected some of "
+                f"{', '.join(cls.FIELDS)}"
+            )
+        return cls(**spec)
+
+    @property
+    def code(self) -> int:
+        """Integer kind code used by :func:`evaluate_disturbance`."""
+        return _CODE[self.kind]
+
+    def as_array(self) -> np.ndarray:
+        """Pack the parameters (and, for noise, the drawn frequencies and phases)."""
+        header = np.array(
+            [*self.amplitude, self.t_on, self.width, self.frequency, self.phase, 0.0, 0.0]
+        )
+        if self.kind != "noise":
+            return header
+        m = self.components
+        rng = np.random.Generator(np.random.PCG64(self.seed))
+        freqs = rng.uniform(0.0, self.cutoff, m)
+        phases = rng.uniform(0.0, 2.0 * math.pi, (2, m))
+        header[6] = m
+        return np.concatenate([header, freqs, phases.ravel()])
+
+    def __call__(self, t: float) -> np.ndarray:
+        """d(t) as a (2,) vector."""
+        out = np.empty(2)
+        evaluate_disturbance(float(t), self.code, self.as_array(), out)
+        return out
+
+
+@numba.njit(cache=True)
+def evaluate_disturbance(t: float, kind: int, p: np.ndarray, out: np.ndarray) -> None:
+    """Write d(t) into ``out`` for the packed disturbance (kind code, p)."""
+    a1, a2 = p[0], p[1]
+    scale = 0.0
+    if kind == 1:
+        scale = 1.0
+    elif kind == 2:
+        scale = 1.0 if t >= p[2] else 0.0
+    elif kind == 3:
+        scale = math.sin(2.0 * math.pi * p[4] * t + p[5])
+    elif kind == 4:
+        scale = 1.0 if (t >= p[2] and t < p[2] + p[3]) else 0.0
+    elif kind == 5:
+        m = int(p[6])
+        gain = math.sqrt(2.0 / m)
+        s1 = 0.0
+        s2 = 0.0
+        for k in range(m):
+            arg = 2.0 * math.pi * p[_HEADER + k] * t
+            s1 += math.sin(arg + p[_HEADER + m + k])
+            s2 += math.sin(arg + p[_HEADER + 2 * m + k])
+        out[0] = a1 * gain * s1
+        out[1] = a2 * gain * s2
+        return
+    out[0] = a1 * scale
+    out[1] = a2 * scale

@@ -1,0 +1,105 @@
+"""The result of one closed-loop run, in the spirit of python-control's TimeResponseData."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["FAILURE_CAUSES", "SimulationResult"]
+
+FAILURE_CAUSES = {
+    0: "",
+    1: "non-finite plant state",
+    2: "pendulum angle beyond pi/2 (fell)",
+    3: "controller gain estimate singular",
+    4: "non-finite control",
+}
+
+
+@dataclass
+class SimulationResult:
+    """Time series and outcome of one run.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,)
+        Sample times t_k = k Ts, s.
+    states : ndarray, shape (n, 4)
+        Plant state (q1, q2, q̇1, q̇2) at t_k (rad, rad/s).
+    inputs : ndarray, shape (n, 2)
+        Control u_k held over [t_k, t_k+1) (N); at the last sample, the value it would hold.
+    reference : ndarray, shape (n, 6)
+        (y_d, ẏ_d, ÿ_d) at t_k.
+    disturbance : ndarray, shape (n, 2)
+        Torque disturbance d(t_k) (N·m).
+    sliding : ndarray, shape (n, 2)
+        Sliding variables s_i reported by the controller (NaN where it has none).
+    adaptation : ndarray, shape (n, 2)
+        ‖θ − θ0‖ and ‖w − w0‖ after each sample (0 for non-adaptive controllers).
+    success : bool
+        False when the run diverged or the controller failed before the end.
+    message : str
+        Empty on success, else the cause and time of the failure.
+    t_fail : float
+        Time of the failure, s (NaN on success).
+    cause : str
+        Short failure cause (empty on success).
+    wall_time : float
+        Wall-clock seconds of the simulation kernel.
+    meta : dict
+        Controller, plant and scenario description.
+    """
+
+    time: np.ndarray
+    states: np.ndarray
+    inputs: np.ndarray
+    reference: np.ndarray
+    disturbance: np.ndarray
+    sliding: np.ndarray
+    adaptation: np.ndarray
+    success: bool
+    message: str = ""
+    t_fail: float = float("nan")
+    cause: str = ""
+    wall_time: float = 0.0
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def errors(self) -> np.ndarray:
+        """Tracking errors e = y_d − y (eq. 2), shape (n, 2)."""
+        return self.reference[:, 0:2] - self.states[:, 0:2]
+
+    @property
+    def error_rates(self) -> np.ndarray:
+        """ė = ẏ_d − ẏ, shape (n, 2)."""
+        return self.reference[:, 2:4] - self.states[:, 2:4]
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per sample: time, states, reference, errors, inputs, d, s, norms."""
+        e = self.errors
+        return pd.DataFrame(
+            {
+                "time": self.time,
+                "q1": self.states[:, 0],
+                "q2": self.states[:, 1],
+                "q1_dot": self.states[:, 2],
+                "q2_dot": self.states[:, 3],
+                "qd1": self.reference[:, 0],
+                "qd2": self.reference[:, 1],
+                "qd1_dot": self.reference[:, 2],
+                "qd2_dot": self.reference[:, 3],
+                "e1": e[:, 0],
+                "e2": e[:, 1],
+                "u1": self.inputs[:, 0],
+                "u2": self.inputs[:, 1],
+                "d1": self.disturbance[:, 0],
+                "d2": self.disturbance[:, 1],
+                "s1": self.sliding[:, 0],
+                "s2": self.sliding[:, 1],
+                "theta_drift": self.adaptation[:, 0],
+                "w_drift": self.adaptation[:, 1],
+            }
+        )

@@ -1,0 +1,270 @@
+"""The compiled sampled-data loop: any controller at Ts with zero-order hold, RK4 plant.
+
+At each sample t_k = k Ts the loop records the plant state, evaluates the reference and the
+measurement (with optional noise), calls the controller's kernel, saturates u, and then
+integrates the true plant over [t_k, t_k+1) with ``substeps`` classical RK4 steps, u held and
+d(t) evaluated at every stage. Controllers never integrate the plant, and the loop never
+knows which controller it runs: it only calls ``kernel(t, dt, x, r, z, p, u, diag)``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from afsmc.controller import N_DIAGNOSTICS, STATUS_OK, Controller
+from afsmc.plant import NOMINAL, PendulumParameters, acceleration
+from study.disturbances import Disturbance, evaluate_disturbance
+from study.random_signals import counter_normal
+from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
+from study.result import FAILURE_CAUSES, SimulationResult
+
+__all__ = ["SimulationSettings", "simulate"]
+
+_FELL = math.pi / 2
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How to run the sampled-data loop.
+
+    Parameters
+    ----------
+    T : float
+        Duration, s (paper: 20).
+    Ts : float
+        Controller sample period, s (default 1 ms).
+    substeps : int
+        RK4 steps per sample (default 1: one RK4 step of Ts).
+    u_max : float
+        Actuator saturation |u_i| ≤ u_max, N (default ∞: none).
+    noise_q, noise_qdot : float
+        Standard deviations of additive Gaussian measurement noise on angles (rad) and rates
+        (rad/s); default 0.
+    noise_seed : int
+        Seed of the measurement noise (a pure function of seed and sample index).
+    """
+
+    T: float = 20.0
+    Ts: float = 1e-3
+    substeps: int = 1
+    u_max: float = math.inf
+    noise_q: float = 0.0
+    noise_qdot: float = 0.0
+    noise_seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("T", "Ts"):
+            value = getattr(self, name)
+            if not (_is_number(value) and math.isfinite(value) and value > 0):
+                raise ValueError(f"simulation.{name}: got {value!r}, expected a number > 0")
+        if self.Ts > self.T:
+            raise ValueError(f"simulation.Ts: got {self.Ts!r}, expected ≤ T = {self.T!r}")
+        if not (isinstance(self.substeps, int) and not isinstance(self.substeps, bool)) or (
+            self.substeps < 1
+        ):
+            raise ValueError(f"simulation.substeps: got {self.substeps!r}, expected an int ≥ 1")
+        if not (_is_number(self.u_max) and self.u_max > 0):
+            raise ValueError(f"simulation.u_max: got {self.u_max!r}, expected a number > 0")
+        for name in ("noise_q", "noise_qdot"):
+            value = getattr(self, name)
+            if not (_is_number(value) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"simulation.{name}: got {value!r}, expected a number ≥ 0")
+        if not (isinstance(self.noise_seed, int) and self.noise_seed >= 0):
+            raise ValueError(f"simulation.noise_seed: got {self.noise_seed!r}, expected int ≥ 0")
+
+    @property
+    def n_steps(self) -> int:
+        """Number of sample intervals, round(T / Ts)."""
+        return round(self.T / self.Ts)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@numba.njit(cache=True)
+def _derivative(
+    x: np.ndarray, u: np.ndarray, t: float, plant: np.ndarray, d_kind: int, d_p: np.ndarray
+) -> np.ndarray:
+    d = np.empty(2)
+    evaluate_disturbance(t, d_kind, d_p, d)
+    dx = np.empty(4)
+    dx[0:2] = x[2:4]
+    dx[2:4] = acceleration(x, u, d, plant)
+    return dx
+
+
+@numba.njit(cache=True)
+def _rk4(
+    x: np.ndarray, u: np.ndarray, t: float, h: float, plant: np.ndarray, d_kind: int,
+    d_p: np.ndarray,
+) -> np.ndarray:
+    k1 = _derivative(x, u, t, plant, d_kind, d_p)
+    k2 = _derivative(x + 0.5 * h * k1, u, t + 0.5 * h, plant, d_kind, d_p)
+    k3 = _derivative(x + 0.5 * h * k2, u, t + 0.5 * h, plant, d_kind, d_p)
+    k4 = _derivative(x + h * k3, u, t + h, plant, d_kind, d_p)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+@numba.njit(cache=True)
+def _run(
+    kernel: Any,
+    p: np.ndarray,
+    z: np.ndarray,
+    plant: np.ndarray,
+    x0: np.ndarray,
+    d_kind: int,
+    d_p: np.ndarray,
+    ref_p: np.ndarray,
+    Ts: float,
+    n_steps: int,
+    substeps: int,
+    u_max: float,
+    noise: np.ndarray,
+    noise_seed: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
+    n = n_steps + 1
+    X = np.empty((n, 4))
+    U = np.zeros((n, 2))
+    R = np.empty((n, 6))
+    D = np.empty((n, 2))
+    DG = np.full((n, 4), np.nan)
+    x = x0.copy()
+    u = np.zeros(2)
+    r = np.empty(6)
+    d = np.empty(2)
+    xm = np.empty(4)
+    diag = np.zeros(4)
+    h = Ts / substeps
+    status = 0
+    last = n_steps
+    for k in range(n):
+        t = k * Ts
+        X[k] = x
+        evaluate_reference(t, ref_p, r)
+        R[k] = r
+        evaluate_disturbance(t, d_kind, d_p, d)
+        D[k] = d
+        if not (np.all(np.isfinite(x))):
+            status, last = 1, k
+            break
+        if abs(x[0]) > 1.5707963267948966 or abs(x[1]) > 1.5707963267948966:
+            status, last = 2, k
+            break
+        for i in range(4):
+            xm[i] = x[i]
+            if noise[i] > 0.0:
+                xm[i] += noise[i] * counter_normal(noise_seed, k, i)
+        code = kernel(t, Ts, xm, r, z, p, u, diag)
+        for i in range(2):
+            if u[i] > u_max:
+                u[i] = u_max
+            elif u[i] < -u_max:
+                u[i] = -u_max
+        U[k] = u
+        DG[k] = diag
+        if code != 0:
+            status, last = 3, k
+            break
+        if not np.all(np.isfinite(u)):
+            status, last = 4, k
+            break
+        if k == n_steps:
+            break
+        for j in range(substeps):
+            x = _rk4(x, u, t + j * h, h, plant, d_kind, d_p)
+    m = last + 1
+    return X[:m], U[:m], R[:m], D[:m], DG[:m], status, last
+
+
+def simulate(
+    controller: Controller,
+    plant: PendulumParameters = NOMINAL,
+    x0: Any = (0.2, 0.2, 0.0, 0.0),
+    *,
+    settings: SimulationSettings | None = None,
+    disturbance: Disturbance | None = None,
+    reference: SinusoidalReference = PAPER_REFERENCE,
+    meta: dict[str, Any] | None = None,
+) -> SimulationResult:
+    """Simulate the sampled-data closed loop of ``controller`` on the true ``plant``.
+
+    Parameters
+    ----------
+    controller : Controller
+        Any registered controller (it carries its own nominal model, if it uses one).
+    plant : PendulumParameters
+        The true plant (a mass mismatch is a plant different from the controller's nominal).
+    x0 : array_like, shape (4,)
+        Initial state (q1, q2, q̇1, q̇2); paper: (0.2, 0.2, 0, 0).
+    settings : SimulationSettings, optional
+        Duration, sample time, RK4 sub-steps, saturation, measurement noise.
+    disturbance : Disturbance, optional
+        Torque disturbance d(t) (default none).
+    reference : SinusoidalReference
+        Reference (default: the paper's printed one).
+    meta : dict, optional
+        Extra description copied into the result.
+
+    Returns
+    -------
+    SimulationResult
+        Never raises on divergence: ``success`` is False with ``t_fail`` and ``cause``.
+
+    Raises
+    ------
+    ValueError
+        If ``x0`` has the wrong shape or is not finite.
+    """
+    settings = settings if settings is not None else SimulationSettings()
+    disturbance = disturbance if disturbance is not None else Disturbance()
+    x0_arr = np.ascontiguousarray(x0, dtype=np.float64)
+    if x0_arr.shape != (4,) or not np.all(np.isfinite(x0_arr)):
+        raise ValueError(f"x0: got {x0!r}, expected 4 finite numbers (q1, q2, q1_dot, q2_dot)")
+    z = np.ascontiguousarray(controller.initial_state(x0_arr), dtype=np.float64)
+    noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2)
+    start = time.perf_counter()
+    X, U, R, D, DG, status, last = _run(
+        controller.kernel,
+        controller.parameters(),
+        z,
+        plant.as_array(),
+        x0_arr,
+        disturbance.code,
+        disturbance.as_array(),
+        reference.as_array(),
+        float(settings.Ts),
+        settings.n_steps,
+        settings.substeps,
+        float(settings.u_max),
+        noise,
+        settings.noise_seed,
+    )
+    wall = time.perf_counter() - start
+    t = np.arange(X.shape[0]) * settings.Ts
+    success = status == STATUS_OK
+    cause = FAILURE_CAUSES[int(status)]
+    t_fail = float("nan") if success else float(last * settings.Ts)
+    message = "" if success else f"{cause} at t = {t_fail:.3f} s"
+    assert DG.shape[1] == N_DIAGNOSTICS
+    return SimulationResult(
+        time=t,
+        states=X,
+        inputs=U,
+        reference=R,
+        disturbance=D,
+        sliding=DG[:, 0:2],
+        adaptation=DG[:, 2:4],
+        success=success,
+        message=message,
+        t_fail=t_fail,
+        cause=cause,
+        wall_time=wall,
+        meta={"controller": controller.name, **(meta or {})},
+    )
