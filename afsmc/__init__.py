@@ -5,6 +5,7 @@ sliding-mode terms (:mod:`afsmc.sliding`), the controller interface and registry
 (:mod:`afsmc.controller`) and the AFSMC itself (:mod:`afsmc.adaptive`).
 """
 
+import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kernel
 from afsmc.controller import (
     Controller,

@@ -174,6 +174,85 @@ def _checked(name: str, value: Any, shape: tuple[int, ...]) -> Any:
 
 
 @numba.njit(cache=True)
+def _estimates(theta: np.ndarray, w: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """f̂_i = θ_iᵀ ξ (eq. 22) and ĝ_ij = w_ijᵀ ξ (eq. 23) in one pass over the rules."""
+    n = xi.shape[0]
+    f0 = f1 = g00 = g01 = g10 = g11 = 0.0
+    for l in range(n):
+        a = xi[l]
+        f0 += theta[l] * a
+        f1 += theta[n + l] * a
+        g00 += w[l] * a
+        g01 += w[n + l] * a
+        g10 += w[2 * n + l] * a
+        g11 += w[3 * n + l] * a
+    f_hat = np.empty(2)
+    f_hat[0], f_hat[1] = f0, f1
+    G_hat = np.empty((2, 2))
+    G_hat[0, 0], G_hat[0, 1], G_hat[1, 0], G_hat[1, 1] = g00, g01, g10, g11
+    return f_hat, G_hat
+
+
+@numba.njit(cache=True)
+def _adapt_theta(
+    theta: np.ndarray, theta0: np.ndarray, xi: np.ndarray, steps: np.ndarray, bound: float,
+    gains: np.ndarray,
+) -> float:
+    """Eq. 24 over one sample, θ_i ← Π_Ω(θ_i + steps_i ξ) in place; returns ‖θ − θ0‖."""
+    n = xi.shape[0]
+    if gains[0] == 0.0 and gains[1] == 0.0:
+        return 0.0  # adaptation off: θ stays at θ0
+    total = 0.0
+    for i in range(2):
+        step = steps[i]
+        for l in range(n):
+            at = i * n + l
+            if step != 0.0:
+                theta[at] = min(bound, max(-bound, theta[at] + step * xi[l]))
+            d = theta[at] - theta0[at]
+            total += d * d
+    return math.sqrt(total)
+
+
+@numba.njit(cache=True)
+def _adapt_w(
+    w: np.ndarray, w0: np.ndarray, xi: np.ndarray, steps: np.ndarray, bound: float,
+    det_min: float, gains: np.ndarray,
+) -> float:
+    """Eq. 25 with projection and the Ĝ guard, in place; returns ‖w − w0‖.
+
+    The projected update is committed only if |det Ĝ(x)| stays ≥ det_min with it.
+    """
+    n = xi.shape[0]
+    if np.all(gains == 0.0):
+        return 0.0  # adaptation off: w stays at w0
+    G_new = np.empty(4)
+    old = 0.0
+    new = 0.0
+    for k in range(4):
+        step = steps[k]
+        acc = 0.0
+        for l in range(n):
+            at = k * n + l
+            value = min(bound, max(-bound, w[at] + step * xi[l]))
+            acc += value * xi[l]
+            d_old = w[at] - w0[at]
+            d_new = value - w0[at]
+            old += d_old * d_old
+            new += d_new * d_new
+        G_new[k] = acc
+    if abs(G_new[0] * G_new[3] - G_new[1] * G_new[2]) < det_min:
+        return math.sqrt(old)
+    for k in range(4):
+        step = steps[k]
+        if step != 0.0:
+            for l in range(n):
+                at = k * n + l
+                w[at] = min(bound, max(-bound, w[at] + step * xi[l]))
+    return math.sqrt(new)
+
+
+@numba.njit(cache=True)
 def afsmc_kernel(
     t: float,
     dt: float,
@@ -207,19 +286,10 @@ def afsmc_kernel(
     fuzzy_basis(x, centres, widths, xi)
     theta = z[2 : 2 + 2 * n_rules]
     w = z[2 + 2 * n_rules : 2 + 6 * n_rules]
-    f_hat = np.empty(2)
-    G_hat = np.empty((2, 2))
-    for i in range(2):
-        f_hat[i] = theta[i * n_rules : (i + 1) * n_rules] @ xi
-        for j in range(2):
-            k = 2 * i + j
-            G_hat[i, j] = w[k * n_rules : (k + 1) * n_rules] @ xi
+    f_hat, G_hat = _estimates(theta, w, xi)
     G_inv, det = inverse2(G_hat)
-
     diag[0] = s[0]
     diag[1] = s[1]
-    diag[2] = math.sqrt(np.sum((theta - theta0) ** 2))
-    diag[3] = math.sqrt(np.sum((w - w0) ** 2))
     if not abs(det) > 1e-12:
         u[:] = 0.0
         return STATUS_SINGULAR_GAIN
@@ -237,30 +307,14 @@ def afsmc_kernel(
     else:
         u[:] = u_eq
 
-    # adaptive laws (eqs. 24–25), forward Euler over one sample, then projection onto Ω
     z[0:2] = eint + dt * e
-    m_theta = p[_MTHETA]
-    for i in range(2):
-        step = -dt * p[_GAMMA + i] * s[i]
-        if step != 0.0:
-            block = theta[i * n_rules : (i + 1) * n_rules]
-            block += step * xi
-            np.clip(block, -m_theta, m_theta, block)
-    m_w = p[_MW]
-    w_new = w.copy()
-    G_new = np.empty((2, 2))
+    theta_steps = -dt * p[_GAMMA : _GAMMA + 2] * s
+    w_steps = np.empty(4)
     for i in range(2):
         for j in range(2):
-            k = 2 * i + j
-            block = w_new[k * n_rules : (k + 1) * n_rules]
-            step = -dt * p[_BETA + k] * s[i] * u_eq[j]
-            if step != 0.0:
-                block += step * xi
-                np.clip(block, -m_w, m_w, block)
-            G_new[i, j] = block @ xi
-    det_new = G_new[0, 0] * G_new[1, 1] - G_new[0, 1] * G_new[1, 0]
-    if abs(det_new) >= p[_DETMIN]:
-        w[:] = w_new
+            w_steps[2 * i + j] = -dt * p[_BETA + 2 * i + j] * s[i] * u_eq[j]
+    diag[2] = _adapt_theta(theta, theta0, xi, theta_steps, p[_MTHETA], p[_GAMMA : _GAMMA + 2])
+    diag[3] = _adapt_w(w, w0, xi, w_steps, p[_MW], p[_DETMIN], p[_BETA : _BETA + 4])
     return STATUS_OK
 
 

@@ -33,8 +33,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import types
 
 __all__ = [
+    "KERNEL_SIGNATURE",
     "N_DIAGNOSTICS",
     "REFERENCE_SIZE",
     "STATUS_OK",
@@ -45,6 +47,14 @@ __all__ = [
     "make_controller",
     "register_controller",
 ]
+
+_vec = types.float64[::1]
+KERNEL_SIGNATURE = types.int64(types.float64, types.float64, _vec, _vec, _vec, _vec, _vec, _vec)
+"""numba signature every kernel is compiled for: (t, dt, x, r, z, p, u, diag) -> status.
+
+The simulator takes the kernel as a first-class function of this type, so its own compiled
+loop is cached on disk once for every controller (a dispatcher-typed argument would embed the
+kernel's address in the cache key and recompile in every process)."""
 
 STATUS_OK = 0
 STATUS_SINGULAR_GAIN = 1

@@ -31,6 +31,7 @@ __all__ = [
     "NOMINAL",
     "PendulumParameters",
     "acceleration",
+    "acceleration_scalar",
     "coriolis",
     "drift_and_gain",
     "energy",
@@ -88,73 +89,99 @@ class PendulumParameters:
 NOMINAL = PendulumParameters()
 """The paper's §6 parameters: m0 = 1 kg, m1 = 0.5 kg, l = 0.5 m, g = 9.81 m/s²."""
 
-_jit = numba.njit(cache=True, fastmath=False)
+_jit = numba.njit(cache=True)
+
+
+# Scalar cores (no allocation: the simulator's RK4 calls them four times per step); the
+# array-valued functions below wrap them, so there is one formula for each term.
+
+
+@_jit
+def _mass_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
+    m0, m1, l = p[0], p[1], p[2]
+    ml2 = m1 * l * l
+    k = m1 * m1 * l * l / (m0 + m1)
+    h11 = ml2 * (1.0 / 3.0 + c2 * c2 + s1 * s1 * s2 * s2) - k * (
+        c1 * c1 * c2 * c2 + s1 * s1 * s2 * s2
+    )
+    h12 = (2.0 * k - ml2) * c1 * s1 * c2 * s2
+    h22 = ml2 * (1.0 / 3.0 + s2 * s2 + c1 * c1 * c2 * c2) - k * (
+        s1 * s1 * s2 * s2 + c1 * c1 * c2 * c2
+    )
+    return h11, h12, h22
+
+
+@_jit
+def _coriolis_entries(
+    c1: float, s1: float, c2: float, s2: float, qd1: float, qd2: float, p: np.ndarray
+) -> tuple:
+    m0, m1, l = p[0], p[1], p[2]
+    ml2 = m1 * l * l
+    k = m1 * m1 * l * l / (m0 + m1)
+    sq = qd1 * qd1 + qd2 * qd2
+    cross = qd1 * qd2
+    C1 = (
+        ml2 * s1 * c1 * s2 * s2 * sq
+        - 2.0 * ml2 * c1 * c1 * s2 * c2 * cross
+        + k * (s1 * c1 * (c2 * c2 - s2 * s2) * sq + 2.0 * s2 * c2 * (c1 * c1 - s1 * s1) * cross)
+    )
+    C2 = (
+        ml2 * s2 * c2 * s1 * s1 * sq
+        - 2.0 * ml2 * c2 * c2 * s1 * c1 * cross
+        + k * (s2 * c2 * (c1 * c1 - s1 * s1) * sq + 2.0 * s1 * c1 * (c2 * c2 - s2 * s2) * cross)
+    )
+    return C1, C2
+
+
+@_jit
+def _gravity_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
+    mgl = p[1] * p[3] * p[2]
+    return -mgl * s1 * c2, -mgl * c1 * s2
+
+
+@_jit
+def _input_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
+    a = -p[1] * p[2] / (p[0] + p[1])
+    return a * c1 * c2, -a * s1 * s2  # N11 = N22, N12 = N21
+
+
+@_jit
+def _trig(q: np.ndarray) -> tuple:
+    return math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
 
 
 @_jit
 def mass_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Inertia matrix H(q) of paper §6 (equal to the printed H11, H12, H22)."""
-    m0, m1, l = p[0], p[1], p[2]
-    c1, s1, c2, s2 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
-    ml2 = m1 * l * l
-    k = m1 * m1 * l * l / (m0 + m1)
+    h11, h12, h22 = _mass_entries(*_trig(q), p)
     H = np.empty((2, 2))
-    H[0, 0] = ml2 * (1.0 / 3.0 + c2 * c2 + s1 * s1 * s2 * s2) - k * (
-        c1 * c1 * c2 * c2 + s1 * s1 * s2 * s2
-    )
-    H[0, 1] = (2.0 * k - ml2) * c1 * s1 * c2 * s2
-    H[1, 0] = H[0, 1]
-    H[1, 1] = ml2 * (1.0 / 3.0 + s2 * s2 + c1 * c1 * c2 * c2) - k * (
-        s1 * s1 * s2 * s2 + c1 * c1 * c2 * c2
-    )
+    H[0, 0], H[0, 1], H[1, 0], H[1, 1] = h11, h12, h12, h22
     return H
 
 
 @_jit
 def coriolis(q: np.ndarray, qd: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Centripetal and Coriolis terms C(q, q̇), derived from the Lagrangian (DESIGN.md §1)."""
-    m0, m1, l = p[0], p[1], p[2]
-    c1, s1, c2, s2 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
-    ml2 = m1 * l * l
-    k = m1 * m1 * l * l / (m0 + m1)
-    sq = qd[0] * qd[0] + qd[1] * qd[1]
-    cross = qd[0] * qd[1]
+    c1, s1, c2, s2 = _trig(q)
     C = np.empty(2)
-    C[0] = (
-        ml2 * s1 * c1 * s2 * s2 * sq
-        - 2.0 * ml2 * c1 * c1 * s2 * c2 * cross
-        + k * (s1 * c1 * (c2 * c2 - s2 * s2) * sq + 2.0 * s2 * c2 * (c1 * c1 - s1 * s1) * cross)
-    )
-    C[1] = (
-        ml2 * s2 * c2 * s1 * s1 * sq
-        - 2.0 * ml2 * c2 * c2 * s1 * c1 * cross
-        + k * (s2 * c2 * (c1 * c1 - s1 * s1) * sq + 2.0 * s1 * c1 * (c2 * c2 - s2 * s2) * cross)
-    )
+    C[0], C[1] = _coriolis_entries(c1, s1, c2, s2, qd[0], qd[1], p)
     return C
 
 
 @_jit
 def gravity(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Gravity term Z(q) = −m1 g l (s1 c2, c1 s2) of paper §6."""
-    m1, l, g = p[1], p[2], p[3]
-    c1, s1, c2, s2 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
     Z = np.empty(2)
-    Z[0] = -m1 * g * l * s1 * c2
-    Z[1] = -m1 * g * l * c1 * s2
+    Z[0], Z[1] = _gravity_entries(*_trig(q), p)
     return Z
 
 
 @_jit
 def input_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Force-to-torque matrix N(q) = −(m1 l / (m0 + m1)) [[c1 c2, −s1 s2], [−s1 s2, c1 c2]]."""
-    m0, m1, l = p[0], p[1], p[2]
-    c1, s1, c2, s2 = math.cos(q[0]), math.sin(q[0]), math.cos(q[1]), math.sin(q[1])
-    a = -m1 * l / (m0 + m1)
+    n_diag, n_off = _input_entries(*_trig(q), p)
     N = np.empty((2, 2))
-    N[0, 0] = a * c1 * c2
-    N[0, 1] = -a * s1 * s2
-    N[1, 0] = -a * s1 * s2
-    N[1, 1] = a * c1 * c2
+    N[0, 0], N[0, 1], N[1, 0], N[1, 1] = n_diag, n_off, n_off, n_diag
     return N
 
 
@@ -195,13 +222,28 @@ def drift_and_gain(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 @_jit
+def acceleration_scalar(
+    q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float, d2: float,
+    p: np.ndarray,
+) -> tuple:
+    """q̈ = H⁻¹ (N u + d − C − Z) from scalars, allocation-free (the simulator's hot path)."""
+    c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
+    h11, h12, h22 = _mass_entries(c1, s1, c2, s2, p)
+    C1, C2 = _coriolis_entries(c1, s1, c2, s2, qd1, qd2, p)
+    Z1, Z2 = _gravity_entries(c1, s1, c2, s2, p)
+    n_diag, n_off = _input_entries(c1, s1, c2, s2, p)
+    b1 = n_diag * u1 + n_off * u2 + d1 - C1 - Z1
+    b2 = n_off * u1 + n_diag * u2 + d2 - C2 - Z2
+    det = h11 * h22 - h12 * h12
+    return (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
+
+
+@_jit
 def acceleration(x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Angular acceleration q̈ = H⁻¹ (N u + d − C − Z) of the true plant."""
-    q = x[:2]
-    qd = x[2:4]
-    H = mass_matrix(q, p)
-    rhs = input_matrix(q, p) @ u + d - coriolis(q, qd, p) - gravity(q, p)
-    return _solve2(H, rhs)
+    out = np.empty(2)
+    out[0], out[1] = acceleration_scalar(x[0], x[1], x[2], x[3], u[0], u[1], d[0], d[1], p)
+    return out
 
 
 @_jit

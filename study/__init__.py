@@ -1,5 +1,6 @@
 """The comparison study: configs, scenarios, simulator, metrics, runner and command line."""
 
+import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE, SinusoidalReference
 from study.result import SimulationResult

@@ -64,9 +64,15 @@ class Disturbance:
             raise ValueError(
                 f"disturbance.kind: got {self.kind!r}, expected one of {', '.join(DISTURBANCE_KINDS)}"
             )
-        amp = np.broadcast_to(np.asarray(self.amplitude, dtype=np.float64), (2,))
-        if not np.all(np.isfinite(amp)):
-            raise ValueError(f"disturbance.amplitude: got {self.amplitude!r}, expected finite")
+        try:
+            amp = np.broadcast_to(np.asarray(self.amplitude, dtype=np.float64), (2,))
+        except (TypeError, ValueError):
+            amp = np.array([np.nan])
+        if amp.shape != (2,) or not np.all(np.isfinite(amp)):
+            raise ValueError(
+                f"disturbance.amplitude: got {self.amplitude!r}, expected a finite number or "
+                "a pair of them (N·m)"
+            )
         object.__setattr__(self, "amplitude", (float(amp[0]), float(amp[1])))
         for name in ("t_on", "width", "frequency", "cutoff"):
             value = getattr(self, name)

@@ -17,8 +17,8 @@ from typing import Any
 import numba
 import numpy as np
 
-from afsmc.controller import N_DIAGNOSTICS, STATUS_OK, Controller
-from afsmc.plant import NOMINAL, PendulumParameters, acceleration
+from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, STATUS_OK, Controller
+from afsmc.plant import NOMINAL, PendulumParameters, acceleration_scalar
 from study.disturbances import Disturbance, evaluate_disturbance
 from study.random_signals import counter_normal
 from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
@@ -90,29 +90,51 @@ def _is_number(value: Any) -> bool:
 
 @numba.njit(cache=True)
 def _derivative(
-    x: np.ndarray, u: np.ndarray, t: float, plant: np.ndarray, d_kind: int, d_p: np.ndarray
-) -> np.ndarray:
-    d = np.empty(2)
+    x0: float, x1: float, x2: float, x3: float, u: np.ndarray, t: float, plant: np.ndarray,
+    d_kind: int, d_p: np.ndarray, d: np.ndarray,
+) -> tuple:
     evaluate_disturbance(t, d_kind, d_p, d)
-    dx = np.empty(4)
-    dx[0:2] = x[2:4]
-    dx[2:4] = acceleration(x, u, d, plant)
-    return dx
+    a1, a2 = acceleration_scalar(x0, x1, x2, x3, u[0], u[1], d[0], d[1], plant)
+    return x2, x3, a1, a2
 
 
 @numba.njit(cache=True)
 def _rk4(
     x: np.ndarray, u: np.ndarray, t: float, h: float, plant: np.ndarray, d_kind: int,
-    d_p: np.ndarray,
-) -> np.ndarray:
-    k1 = _derivative(x, u, t, plant, d_kind, d_p)
-    k2 = _derivative(x + 0.5 * h * k1, u, t + 0.5 * h, plant, d_kind, d_p)
-    k3 = _derivative(x + 0.5 * h * k2, u, t + 0.5 * h, plant, d_kind, d_p)
-    k4 = _derivative(x + h * k3, u, t + h, plant, d_kind, d_p)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    d_p: np.ndarray, d: np.ndarray,
+) -> None:
+    """One classical RK4 step of the true plant, in place, u held, d(t) at every stage."""
+    a0, a1, a2, a3 = _derivative(x[0], x[1], x[2], x[3], u, t, plant, d_kind, d_p, d)
+    hh = 0.5 * h
+    b0, b1, b2, b3 = _derivative(
+        x[0] + hh * a0, x[1] + hh * a1, x[2] + hh * a2, x[3] + hh * a3, u, t + hh, plant,
+        d_kind, d_p, d,
+    )
+    c0, c1, c2, c3 = _derivative(
+        x[0] + hh * b0, x[1] + hh * b1, x[2] + hh * b2, x[3] + hh * b3, u, t + hh, plant,
+        d_kind, d_p, d,
+    )
+    e0, e1, e2, e3 = _derivative(
+        x[0] + h * c0, x[1] + h * c1, x[2] + h * c2, x[3] + h * c3, u, t + h, plant,
+        d_kind, d_p, d,
+    )
+    w = h / 6.0
+    x[0] += w * (a0 + 2.0 * b0 + 2.0 * c0 + e0)
+    x[1] += w * (a1 + 2.0 * b1 + 2.0 * c1 + e1)
+    x[2] += w * (a2 + 2.0 * b2 + 2.0 * c2 + e2)
+    x[3] += w * (a3 + 2.0 * b3 + 2.0 * c3 + e3)
 
 
-@numba.njit(cache=True)
+_vec = numba.types.float64[::1]
+_mat = numba.types.float64[:, ::1]
+_RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, numba.types.int64, numba.types.int64))(
+    numba.types.FunctionType(KERNEL_SIGNATURE), _vec, _vec, _vec, _vec, numba.types.int64, _vec,
+    _vec, numba.types.float64, numba.types.int64, numba.types.int64, numba.types.float64, _vec,
+    numba.types.int64,
+)
+
+
+@numba.njit(_RUN_SIGNATURE, cache=True)
 def _run(
     kernel: Any,
     p: np.ndarray,
@@ -140,6 +162,7 @@ def _run(
     r = np.empty(6)
     d = np.empty(2)
     xm = np.empty(4)
+    dstage = np.empty(2)
     diag = np.zeros(4)
     h = Ts / substeps
     status = 0
@@ -178,7 +201,7 @@ def _run(
         if k == n_steps:
             break
         for j in range(substeps):
-            x = _rk4(x, u, t + j * h, h, plant, d_kind, d_p)
+            _rk4(x, u, t + j * h, h, plant, d_kind, d_p, dstage)
     m = last + 1
     return X[:m], U[:m], R[:m], D[:m], DG[:m], status, last
 

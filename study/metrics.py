@@ -1,0 +1,167 @@
+"""Metrics of one run: each defined once here, with its formula.
+
+Notation: samples t_k = k Ts, k = 0 … n−1; e_i,k = y_d,i(t_k) − y_i(t_k) (eq. 2); u_k the
+control held over [t_k, t_k+1); the *tail* is t_k ≥ t_tail (default: the second half of the
+run). Sums over i run over both outputs / inputs.
+
+Tracking and effort metrics are computed on successful runs only and are NaN on a failed
+run: a run that fell at 0.4 s would otherwise look "cheap". ``success``, ``t_fail``,
+``cause`` and ``message`` say what happened instead.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from study.result import SimulationResult
+
+__all__ = [
+    "METRIC_COLUMNS",
+    "chatter_share",
+    "compute_metrics",
+    "integral_abs_error",
+    "integral_square_error",
+    "integral_time_abs_error",
+    "settling_time",
+    "tail_rms",
+    "total_variation",
+]
+
+METRIC_COLUMNS = (
+    "success",
+    "t_fail",
+    "cause",
+    "message",
+    "iae",
+    "ise",
+    "itae",
+    "rms_tail_q1",
+    "rms_tail_q2",
+    "max_abs_err_tail",
+    "settling_time",
+    "u_energy",
+    "u_peak",
+    "u_tv",
+    "chatter_hf_share",
+    "theta_drift_final",
+    "w_drift_final",
+    "wall_time",
+)
+
+
+def integral_abs_error(t: np.ndarray, e: np.ndarray) -> float:
+    """IAE = Σ_k Σ_i |e_i,k| Ts (rad·s)."""
+    return float(np.sum(np.abs(e)) * _step(t))
+
+
+def integral_square_error(t: np.ndarray, e: np.ndarray) -> float:
+    """ISE = Σ_k Σ_i e_i,k² Ts (rad²·s)."""
+    return float(np.sum(e**2) * _step(t))
+
+
+def integral_time_abs_error(t: np.ndarray, e: np.ndarray) -> float:
+    """ITAE = Σ_k t_k Σ_i |e_i,k| Ts (rad·s²)."""
+    return float(np.sum(t[:, None] * np.abs(e)) * _step(t))
+
+
+def tail_rms(e: np.ndarray) -> np.ndarray:
+    """RMS per output over the given (tail) samples: √(mean_k e_i,k²) (rad)."""
+    return np.sqrt(np.mean(e**2, axis=0))
+
+
+def settling_time(t: np.ndarray, e: np.ndarray, band: float) -> float:
+    """First t_k after which max_i |e_i| ≤ band holds to the end (s); NaN if it never does."""
+    outside = np.flatnonzero(np.max(np.abs(e), axis=1) > band)
+    if outside.size == 0:
+        return float(t[0])
+    if outside[-1] == len(t) - 1:
+        return math.nan
+    return float(t[outside[-1] + 1])
+
+
+def total_variation(u: np.ndarray) -> float:
+    """TV(u) = Σ_k Σ_i |u_i,k+1 − u_i,k| (N): the chattering measure of DESIGN.md §3."""
+    return float(np.sum(np.abs(np.diff(u, axis=0))))
+
+
+def chatter_share(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> float:
+    """Share of u's power above ``cutoff_hz``: Σ_{f > f_c} P(f) / Σ_{f > 0} P(f).
+
+    P is the periodogram |FFT(u_i − mean u_i)|² of each input over the given samples, summed
+    over inputs. 0 for a smooth control, close to 1 for switching at the sample rate.
+    """
+    if len(t) < 4:
+        return math.nan
+    freqs = np.fft.rfftfreq(len(t), d=_step(t))
+    power = np.sum(np.abs(np.fft.rfft(u - u.mean(axis=0), axis=0)) ** 2, axis=1)
+    total = float(np.sum(power[1:]))
+    if total == 0.0:
+        return 0.0
+    return float(np.sum(power[freqs > cutoff_hz]) / total)
+
+
+def _step(t: np.ndarray) -> float:
+    return float(t[1] - t[0]) if len(t) > 1 else 0.0
+
+
+def compute_metrics(
+    result: SimulationResult,
+    *,
+    tail_start: float | None = None,
+    settle_band: float = 0.02,
+    chatter_cutoff_hz: float = 25.0,
+) -> dict[str, Any]:
+    """All metrics of one run, keyed as :data:`METRIC_COLUMNS`.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    tail_start : float, optional
+        Start of the tail window, s; default half the run's length.
+    settle_band : float
+        Band of :func:`settling_time`, rad (default 0.02 rad ≈ 1.1°).
+    chatter_cutoff_hz : float
+        Cut-off of :func:`chatter_share`, Hz (default 25 Hz, two decades above the 0.16 Hz
+        reference).
+
+    Returns
+    -------
+    dict
+        Metric name → value (NaN where undefined, see the module docstring).
+    """
+    t = result.time
+    row: dict[str, Any] = {name: math.nan for name in METRIC_COLUMNS}
+    row.update(
+        success=bool(result.success),
+        t_fail=float(result.t_fail),
+        cause=result.cause,
+        message=result.message,
+        wall_time=float(result.wall_time),
+    )
+    if not result.success or len(t) < 2:
+        return row
+    e = result.errors
+    applied = result.inputs[:-1]  # the last sample's u is never applied
+    t_tail = t[-1] / 2 if tail_start is None else tail_start
+    tail = t >= t_tail
+    rms = tail_rms(e[tail])
+    row.update(
+        iae=integral_abs_error(t, e),
+        ise=integral_square_error(t, e),
+        itae=integral_time_abs_error(t, e),
+        rms_tail_q1=float(rms[0]),
+        rms_tail_q2=float(rms[1]),
+        max_abs_err_tail=float(np.max(np.abs(e[tail]))),
+        settling_time=settling_time(t, e, settle_band),
+        u_energy=float(np.sum(applied**2) * _step(t)),
+        u_peak=float(np.max(np.abs(applied))),
+        u_tv=total_variation(applied),
+        chatter_hf_share=chatter_share(t[tail][:-1], result.inputs[tail][:-1], chatter_cutoff_hz),
+        theta_drift_final=float(result.adaptation[-1, 0]),
+        w_drift_final=float(result.adaptation[-1, 1]),
+    )
+    return row

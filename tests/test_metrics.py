@@ -1,0 +1,97 @@
+"""Every metric against a signal with a known answer."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from study.metrics import (
+    chatter_share,
+    compute_metrics,
+    integral_abs_error,
+    integral_square_error,
+    integral_time_abs_error,
+    settling_time,
+    tail_rms,
+    total_variation,
+)
+from study.result import SimulationResult
+
+Ts = 1e-3
+
+
+def _result(e: np.ndarray, u: np.ndarray, success: bool = True) -> SimulationResult:
+    n = len(e)
+    reference = np.zeros((n, 6))
+    states = np.zeros((n, 4))
+    states[:, :2] = -e  # e = y_d − y with y_d = 0
+    return SimulationResult(
+        time=np.arange(n) * Ts, states=states, inputs=u, reference=reference,
+        disturbance=np.zeros((n, 2)), sliding=np.zeros((n, 2)),
+        adaptation=np.tile([0.5, 0.25], (n, 1)), success=success,
+    )
+
+
+def test_integral_errors_of_a_constant_error():
+    t = np.arange(1000) * Ts  # 1 s
+    e = np.full((1000, 2), 0.1)
+    assert integral_abs_error(t, e) == pytest.approx(0.2)
+    assert integral_square_error(t, e) == pytest.approx(0.02)
+    assert integral_time_abs_error(t, e) == pytest.approx(0.2 * 0.4995, rel=1e-6)
+
+
+def test_tail_rms_of_a_sinusoid():
+    t = np.arange(0, 10, Ts)
+    e = np.column_stack([0.3 * np.sin(2 * np.pi * t), np.full_like(t, -0.2)])
+    np.testing.assert_allclose(tail_rms(e), [0.3 / math.sqrt(2), 0.2], rtol=1e-6)
+
+
+def test_settling_time_is_the_last_exit_from_the_band():
+    t = np.arange(0, 5, Ts)
+    e = np.zeros((len(t), 2))
+    e[:, 1] = np.where(t < 2.0, 0.5, 0.001)
+    assert settling_time(t, e, 0.02) == pytest.approx(2.0)
+    e[-1, 0] = 1.0
+    assert math.isnan(settling_time(t, e, 0.02))
+
+
+def test_total_variation_of_a_square_wave():
+    u = np.array([[1.0, 0.0], [-1.0, 0.0], [1.0, 0.0], [1.0, 3.0]])
+    assert total_variation(u) == pytest.approx(2 + 2 + 0 + 3)
+
+
+def test_chatter_share_separates_slow_and_fast_controls():
+    t = np.arange(0, 4, Ts)
+    slow = np.column_stack([np.sin(2 * np.pi * 1 * t)] * 2)
+    fast = np.column_stack([np.sin(2 * np.pi * 200 * t)] * 2)
+    assert chatter_share(t, slow, 25.0) < 1e-6
+    assert chatter_share(t, fast, 25.0) > 1 - 1e-6
+    mixed = slow + fast
+    assert chatter_share(t, mixed, 25.0) == pytest.approx(0.5, abs=1e-6)
+
+
+def test_compute_metrics_of_a_known_run():
+    n = 2001
+    e = np.full((n, 2), 0.01)
+    u = np.tile([2.0, -1.0], (n, 1))
+    u[-1] = 100.0  # the last sample's u is never applied: it must not count
+    metrics = compute_metrics(_result(e, u))
+    assert metrics["success"] is True
+    assert metrics["rms_tail_q1"] == pytest.approx(0.01)
+    assert metrics["max_abs_err_tail"] == pytest.approx(0.01)
+    assert metrics["u_peak"] == pytest.approx(2.0)
+    assert metrics["u_tv"] == 0.0
+    assert metrics["u_energy"] == pytest.approx(5.0 * (n - 1) * Ts)
+    assert metrics["settling_time"] == 0.0
+    assert metrics["theta_drift_final"] == 0.5 and metrics["w_drift_final"] == 0.25
+
+
+def test_failed_runs_have_no_tracking_metrics():
+    e = np.zeros((100, 2))
+    result = _result(e, np.zeros((100, 2)), success=False)
+    result.t_fail, result.cause = 0.099, "pendulum angle beyond pi/2 (fell)"
+    metrics = compute_metrics(result)
+    assert metrics["success"] is False and metrics["t_fail"] == 0.099
+    assert all(math.isnan(metrics[k]) for k in ("iae", "rms_tail_q1", "u_tv", "u_energy"))

@@ -1,0 +1,121 @@
+"""The sampled-data simulator: accuracy, determinism, failures as results, bad input."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from afsmc import make_controller
+from afsmc.controller import Controller
+from study import Disturbance, SimulationSettings, simulate
+from study.metrics import compute_metrics
+
+
+@numba.njit
+def _constant_kernel(t, dt, x, r, z, p, u, diag):
+    u[0] = p[0]
+    u[1] = p[0]
+    diag[:] = 0.0
+    return int(p[1])
+
+
+class _Constant(Controller):
+    """A test controller: constant force p[0] and status p[1] (never mind the state)."""
+
+    name = "constant"
+
+    def __init__(self, force: float, status: int = 0) -> None:
+        self._p = np.array([force, float(status)])
+
+    @property
+    def kernel(self):
+        return _constant_kernel
+
+    def parameters(self) -> np.ndarray:
+        return self._p
+
+    def initial_state(self, x0: np.ndarray) -> np.ndarray:
+        return np.zeros(1)
+
+
+def _tail_rms(**settings) -> np.ndarray:
+    result = simulate(make_controller("afsmc"), settings=SimulationSettings(**settings))
+    metrics = compute_metrics(result, tail_start=10.0)
+    return np.array([metrics["rms_tail_q1"], metrics["rms_tail_q2"]])
+
+
+def test_halving_the_sample_time_and_the_rk4_step_changes_the_tail_rms_by_under_5_percent():
+    coarse = _tail_rms(Ts=1e-3)
+    fine = _tail_rms(Ts=5e-4)
+    assert np.all(np.abs(fine - coarse) / coarse < 0.05), (coarse, fine)
+
+
+def test_halving_only_the_rk4_step_changes_almost_nothing():
+    coarse = _tail_rms(Ts=1e-3, substeps=1)
+    fine = _tail_rms(Ts=1e-3, substeps=2)
+    np.testing.assert_allclose(fine, coarse, rtol=1e-4)
+
+
+def test_the_same_inputs_give_bit_identical_output():
+    kwargs = dict(
+        x0=(0.1, -0.2, 0.0, 0.1),
+        settings=SimulationSettings(T=3.0, noise_q=1e-3, noise_seed=5),
+        disturbance=Disturbance(kind="noise", amplitude=0.1, cutoff=5.0, seed=3),
+    )
+    a = simulate(make_controller("afsmc"), **kwargs)
+    b = simulate(make_controller("afsmc"), **kwargs)
+    for name in ("states", "inputs", "sliding", "adaptation", "disturbance"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_a_falling_pendulum_is_a_result_not_an_exception():
+    result = simulate(_Constant(0.0), x0=(0.3, 0.0, 0.0, 0.0), settings=SimulationSettings(T=5))
+    assert not result.success
+    assert result.cause.startswith("pendulum angle beyond")
+    assert 0.2 < result.t_fail < 5.0
+    assert abs(result.states[-1, 0]) > math.pi / 2
+    assert "t = " in result.message
+    assert len(result.time) == len(result.inputs) == round(result.t_fail / 1e-3) + 1
+    metrics = compute_metrics(result)
+    assert metrics["success"] is False and math.isnan(metrics["rms_tail_q1"])
+
+
+@pytest.mark.parametrize(
+    ("controller", "cause"),
+    [(_Constant(float("nan")), "non-finite control"),
+     (_Constant(0.0, status=1), "controller gain estimate singular")],
+)
+def test_controller_failures_end_the_run_with_their_cause(controller, cause):
+    result = simulate(controller, settings=SimulationSettings(T=1.0))
+    assert not result.success and result.cause == cause and result.t_fail == 0.0
+
+
+def test_actuator_saturation_is_applied():
+    result = simulate(make_controller("afsmc"), settings=SimulationSettings(T=1.0, u_max=2.0))
+    assert np.abs(result.inputs).max() == pytest.approx(2.0)
+
+
+def test_result_to_pandas_has_one_row_per_sample():
+    result = simulate(make_controller("afsmc"), settings=SimulationSettings(T=0.5))
+    frame = result.to_pandas()
+    assert len(frame) == 501
+    assert {"time", "q1", "qd1", "e1", "u1", "s1", "theta_drift"} <= set(frame.columns)
+    np.testing.assert_allclose(frame["e1"], frame["qd1"] - frame["q1"])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"Ts": 0.0}, "Ts"), ({"T": -1.0}, "T"), ({"substeps": 0}, "substeps"),
+     ({"u_max": -5.0}, "u_max"), ({"Ts": 30.0}, "Ts"), ({"noise_q": -1.0}, "noise_q")],
+)
+def test_bad_settings_are_named(kwargs, field):
+    with pytest.raises(ValueError, match=rf"simulation\.{field}: got"):
+        SimulationSettings(**kwargs)
+
+
+def test_bad_initial_state_is_named():
+    with pytest.raises(ValueError, match="x0"):
+        simulate(make_controller("afsmc"), x0=(0.2, 0.2))
