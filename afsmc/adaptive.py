@@ -129,6 +129,19 @@ class AFSMCParameters:
     det_min: float = 0.1
 
     def __post_init__(self) -> None:
+        given = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        try:
+            self._validate()
+        except (TypeError, ValueError) as exc:  # name the value as the user wrote it
+            name = str(exc).split(":", 1)[0].removeprefix("AFSMC.")
+            if name in given:
+                rule = str(exc).split("expected", 1)[-1].strip()
+                raise type(exc)(
+                    f"AFSMC.{name}: got {given[name]!r}, expected {rule}"
+                ) from exc
+            raise
+
+    def _validate(self) -> None:
         for name in ("alpha1", "alpha2", "K", "eta", "f_max", "gamma"):
             object.__setattr__(self, name, _checked(name, getattr(self, name), (2,)))
         for name in ("g_max", "beta"):
@@ -362,8 +375,18 @@ class AdaptiveFuzzySlidingMode(Controller):
             raise ValueError(f"AFSMC.theta0: got shape {theta0.shape}, expected (2, {n})")
         if w0.shape != (2, 2, n):
             raise ValueError(f"AFSMC.w0: got shape {w0.shape}, expected (2, 2, {n})")
-        self._theta0 = np.clip(theta0, -self.params.theta_bound, self.params.theta_bound)
-        self._w0 = np.clip(w0, -self.params.w_bound, self.params.w_bound)
+        for label, value, bound in (
+            ("theta0", theta0, self.params.theta_bound),
+            ("w0", w0, self.params.w_bound),
+        ):
+            worst = float(np.max(np.abs(value))) if value.size else 0.0
+            if not np.isfinite(worst) or worst > bound:
+                raise ValueError(
+                    f"AFSMC.{label}: largest |entry| is {worst:.4g}, expected ≤ the constraint "
+                    f"bound {bound:.4g} (raise {'theta_bound' if label == 'theta0' else 'w_bound'})"
+                )
+        self._theta0 = theta0.copy()
+        self._w0 = w0.copy()
         self._packed = self._pack()
 
     @property

@@ -167,11 +167,7 @@ def register_controller(
 def _load_builtin_controllers() -> None:
     # Importing the packages registers their controllers; baselines is optional at this layer.
     import afsmc.adaptive  # noqa: F401
-
-    try:
-        import baselines  # noqa: F401
-    except ImportError:  # pragma: no cover - baselines ship with the package
-        pass
+    import baselines  # noqa: F401  (a broken baseline must fail loudly, not vanish)
 
 
 def available_controllers() -> list[str]:

@@ -1,3 +1,22 @@
-"""Baseline controllers: model-based SMC, LQR, non-adaptive fuzzy SMC."""
+"""Baseline controllers: model-based SMC, LQR, non-adaptive fuzzy SMC.
 
-__all__: list[str] = []
+Importing this package registers ``"smc"``, ``"smc-boundary"``, ``"lqr"`` and ``"fsmc"`` with
+:func:`afsmc.controller.register_controller`.
+"""
+
+import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)
+from baselines.fuzzy_smc import FuzzyModelFit, FuzzySlidingMode, fit_nominal_model
+from baselines.lqr import LinearQuadraticRegulator, LQRParameters, linearise
+from baselines.model_smc import BOUNDARY_LAYER, ModelSlidingMode, SMCParameters
+
+__all__ = [
+    "BOUNDARY_LAYER",
+    "FuzzyModelFit",
+    "FuzzySlidingMode",
+    "LQRParameters",
+    "LinearQuadraticRegulator",
+    "ModelSlidingMode",
+    "SMCParameters",
+    "fit_nominal_model",
+    "linearise",
+]

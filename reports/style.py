@@ -1,8 +1,15 @@
-"""One colour, line style and display label per controller, used by every figure."""
+"""One colour, line style and display label per controller, used by every figure.
+
+Every figure of the report takes its colours from :func:`controller_style`, and every table
+and figure lists controllers in :func:`controller_order`, so that a controller looks the same
+and sits in the same place everywhere.
+"""
 
 from __future__ import annotations
 
-__all__ = ["REFERENCE_STYLE", "controller_style"]
+from collections.abc import Iterable
+
+__all__ = ["REFERENCE_STYLE", "controller_order", "controller_style"]
 
 _PALETTE = {
     "afsmc": ("#1b6ac9", "-"),
@@ -25,3 +32,21 @@ def controller_style(label: str) -> dict[str, object]:
         color = _FALLBACK[sum(map(ord, label)) % len(_FALLBACK)]
         linestyle = "-."
     return {"color": color, "linestyle": linestyle, "linewidth": 1.3, "label": label}
+
+
+def controller_order(labels: Iterable[str]) -> list[str]:
+    """Distinct ``labels`` in the report's order: the known controllers first, then sorted.
+
+    Parameters
+    ----------
+    labels : iterable of str
+        Controller labels, possibly repeated.
+
+    Returns
+    -------
+    list of str
+        Each label once: those of the palette in palette order, the others alphabetically.
+    """
+    distinct = {str(label) for label in labels}
+    known = [label for label in _PALETTE if label in distinct]
+    return known + sorted(distinct - set(known))

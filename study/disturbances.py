@@ -76,7 +76,9 @@ class Disturbance:
         object.__setattr__(self, "amplitude", (float(amp[0]), float(amp[1])))
         for name in ("t_on", "width", "frequency", "cutoff"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            if isinstance(value, bool) or not (
+                isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
+            ):
                 raise ValueError(f"disturbance.{name}: got {value!r}, expected a number ≥ 0")
         if self.kind == "impulse" and not self.width > 0:
             raise ValueError(f"disturbance.width: got {self.width!r}, expected > 0 for an impulse")
@@ -89,11 +91,13 @@ class Disturbance:
                 raise ValueError(
                     f"disturbance.cutoff: got {self.cutoff!r}, expected > 0 Hz for noise"
                 )
-            if not (isinstance(self.components, int) and self.components >= 1):
+            if isinstance(self.components, bool) or not (
+                isinstance(self.components, int) and self.components >= 1
+            ):
                 raise ValueError(
                     f"disturbance.components: got {self.components!r}, expected an int ≥ 1"
                 )
-            if not (isinstance(self.seed, int) and self.seed >= 0):
+            if isinstance(self.seed, bool) or not (isinstance(self.seed, int) and self.seed >= 0):
                 raise ValueError(f"disturbance.seed: got {self.seed!r}, expected an int ≥ 0")
 
     @classmethod

@@ -75,7 +75,9 @@ class SimulationSettings:
             value = getattr(self, name)
             if not (_is_number(value) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"simulation.{name}: got {value!r}, expected a number ≥ 0")
-        if not (isinstance(self.noise_seed, int) and self.noise_seed >= 0):
+        if isinstance(self.noise_seed, bool) or not (
+            isinstance(self.noise_seed, int) and self.noise_seed >= 0
+        ):
             raise ValueError(f"simulation.noise_seed: got {self.noise_seed!r}, expected int ≥ 0")
 
     @property

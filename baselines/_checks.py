@@ -1,0 +1,95 @@
+"""Parameter validation for the baselines: messages name the field, its value and the rule."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["checked_array", "checked_bool", "checked_number"]
+
+
+def checked_array(
+    owner: str,
+    name: str,
+    value: Any,
+    shape: tuple[int, ...],
+    minimum: float | None = None,
+    strict: bool = False,
+) -> np.ndarray:
+    """Broadcast ``value`` to a finite float array of ``shape``, optionally bounded below.
+
+    Parameters
+    ----------
+    owner, name : str
+        Controller and field names, used in the error message (``"smc.K: got ..."``).
+    value : array_like
+        A number or an array broadcastable to ``shape``.
+    shape : tuple of int
+        Required shape.
+    minimum : float, optional
+        Lower bound on every entry.
+    strict : bool
+        Whether the bound is strict (> minimum) rather than ≥ minimum.
+
+    Returns
+    -------
+    ndarray
+        A new read-only array of ``shape``.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not numeric, does not broadcast, is not finite or breaks the bound.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{owner}.{name}: got {value!r}, expected a number or an array {shape}")
+    try:
+        array = np.array(np.broadcast_to(np.asarray(value, dtype=np.float64), shape))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"{owner}.{name}: got {value!r}, expected a number or an array of shape {shape}"
+        ) from exc
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"{owner}.{name}: got {value!r}, expected finite values")
+    if minimum is not None:
+        bad = np.any(array <= minimum) if strict else np.any(array < minimum)
+        if bad:
+            rule = ">" if strict else "≥"
+            raise ValueError(f"{owner}.{name}: got {value!r}, expected values {rule} {minimum:g}")
+    array.flags.writeable = False
+    return array
+
+
+def checked_number(
+    owner: str, name: str, value: Any, minimum: float = 0.0, strict: bool = False
+) -> float:
+    """Return ``value`` as a float after checking it is a finite real number ≥ ``minimum``.
+
+    ``strict`` asks for > ``minimum`` instead.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not a finite number within the bound (bools are refused).
+    """
+    rule = f"{'>' if strict else '≥'} {minimum:g}"
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{owner}.{name}: got {value!r}, expected a number {rule}")
+    if not (math.isfinite(value) and (value > minimum if strict else value >= minimum)):
+        raise ValueError(f"{owner}.{name}: got {value!r}, expected a finite number {rule}")
+    return float(value)
+
+
+def checked_bool(owner: str, name: str, value: Any) -> bool:
+    """Return ``value`` if it is a bool.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a bool.
+    """
+    if not isinstance(value, bool):
+        raise TypeError(f"{owner}.{name}: got {value!r}, expected a bool")
+    return value

@@ -1,0 +1,198 @@
+"""LQR tracking on the plant linearised about the upright equilibrium (DESIGN.md §1).
+
+The nominal plant is built as a python-control nlsys (:func:`study.interop.plant_nlsys`) and
+linearised about x = 0, u = 0 by :func:`control.linearize`:
+
+    ẋ = A x + B u,   A = [[0, I], [A_q, A_v]],   B = [[0], [B_q]],
+
+where B_q = G(0) = −(4/3) I is invertible and A_v = 0 (C is quadratic in q̇). The gain
+K = :func:`control.lqr` (A, B, Q, R) is computed once, in Python, at construction. Tracking
+adds a feedforward from the linear model to state feedback on the tracking error:
+
+    u = u_ff + K (x_d − x),   B_q u_ff = ÿ_d − A_q y_d − A_v ẏ_d,   x_d = (y_d, ẏ_d),
+
+so that x_d is an exact trajectory of the linear model and the error obeys
+ė_x = (A − B K) e_x there. The compiled kernel only applies the packed K, B_q⁻¹ and
+(A_q, A_v). No sliding surface and no adaptation: diag = (NaN, NaN, 0, 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import control
+import numba
+import numpy as np
+
+from afsmc.controller import STATUS_OK, Controller, register_controller
+from afsmc.plant import NOMINAL, PendulumParameters
+from baselines._checks import checked_array
+
+__all__ = ["LQRParameters", "LinearQuadraticRegulator", "linearise", "lqr_kernel"]
+
+# Layout of the packed parameter vector p: K (2x4), B_q⁻¹ (2x2), (A_q, A_v) (2x4).
+_K, _BINV, _AQ = 0, 8, 12
+_SIZE = 20
+
+
+@dataclass(frozen=True)
+class LQRParameters:
+    """Weights of the LQR cost J = ∫ (e_xᵀ Q e_x + δuᵀ R δu) dt.
+
+    Parameters
+    ----------
+    Q : float, (4,) or (4, 4)
+        State weight (a scalar or vector is the diagonal), symmetric positive semi-definite. Default
+        diag(100, 100, 1, 1): a 0.1 rad angle error costs as much as a 1 rad/s rate error.
+    R : float, (2,) or (2, 2)
+        Input weight (a scalar or vector is the diagonal), symmetric positive definite. Default
+        diag(0.01, 0.01) (forces in N). Measured on the paper's case (x0 = (0.2, 0.2, 0, 0),
+        20 s, Ts = 1 ms): tail RMS errors over t ∈ [10, 20] s of (9.3e-4, 1.3e-3) rad and a
+        peak force of 19.7 N at t = 0; closed-loop poles −11.0 ± 3.6j (twice). Ten times
+        smaller R gives 3e-4 rad for a 58 N peak; ten times smaller Q gives 3e-3 rad.
+    """
+
+    Q: tuple[Any, ...] = (100.0, 100.0, 1.0, 1.0)
+    R: tuple[Any, ...] = (0.01, 0.01)
+
+    def __post_init__(self) -> None:
+        for name, n, definite in (("Q", 4, False), ("R", 2, True)):
+            value = getattr(self, name)
+            if np.ndim(value) <= 1:
+                matrix = np.diag(checked_array("lqr", name, value, (n,)))
+            else:
+                matrix = checked_array("lqr", name, value, (n, n))
+            if not np.allclose(matrix, matrix.T, rtol=0.0, atol=1e-12 * np.abs(matrix).max()):
+                raise ValueError(f"lqr.{name}: got {value!r}, expected a symmetric matrix")
+            lowest = np.linalg.eigvalsh(matrix).min()
+            if (definite and not lowest > 0) or lowest < -1e-12 * np.abs(matrix).max():
+                rule = "positive definite" if definite else "positive semi-definite"
+                raise ValueError(f"lqr.{name}: got {value!r}, expected a {rule} matrix")
+            object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in matrix))
+
+    @property
+    def Q_matrix(self) -> np.ndarray:
+        """Q as a (4, 4) array."""
+        return np.array(self.Q)
+
+    @property
+    def R_matrix(self) -> np.ndarray:
+        """R as a (2, 2) array."""
+        return np.array(self.R)
+
+
+def linearise(nominal: PendulumParameters = NOMINAL) -> tuple[np.ndarray, np.ndarray]:
+    """A and B of the plant linearised about x = 0, u = 0 by :func:`control.linearize`.
+
+    Parameters
+    ----------
+    nominal : PendulumParameters
+        The plant model.
+
+    Returns
+    -------
+    A : ndarray, shape (4, 4)
+    B : ndarray, shape (4, 2)
+    """
+    # Imported here: study imports the controller registry, which imports this package.
+    from study.interop import plant_nlsys
+
+    linear = control.linearize(plant_nlsys(nominal), np.zeros(4), np.zeros(2))
+    return np.asarray(linear.A), np.asarray(linear.B)
+
+
+@numba.njit(cache=True)
+def lqr_kernel(
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
+    """u = B_q⁻¹ (ÿ_d − A_q y_d − A_v ẏ_d) + K (x_d − x); stateless (z is empty)."""
+    K = p[_K : _K + 8].reshape((2, 4))
+    B_inv = p[_BINV : _BINV + 4].reshape((2, 2))
+    A_acc = p[_AQ : _AQ + 8].reshape((2, 4))
+    x_d = r[0:4]
+    u[:] = B_inv @ (r[4:6] - A_acc @ x_d) + K @ (x_d - x)
+    diag[0] = np.nan
+    diag[1] = np.nan
+    diag[2] = 0.0
+    diag[3] = 0.0
+    return STATUS_OK
+
+
+class LinearQuadraticRegulator(Controller):
+    """LQR tracking controller on the nominal plant linearised at the upright equilibrium.
+
+    Parameters
+    ----------
+    params : LQRParameters, optional
+        Weights Q and R (documented defaults).
+    nominal : PendulumParameters
+        Plant model that is linearised.
+    name : str
+        Registry name carried into results.
+
+    Attributes
+    ----------
+    A, B : ndarray
+        Linearised model, shapes (4, 4) and (4, 2).
+    K : ndarray, shape (2, 4)
+        LQR gain, u = −K x minimises the cost on the linear model.
+    poles : ndarray, shape (4,)
+        Closed-loop eigenvalues of A − B K.
+    """
+
+    def __init__(
+        self,
+        params: LQRParameters | None = None,
+        nominal: PendulumParameters = NOMINAL,
+        name: str = "lqr",
+    ) -> None:
+        if not isinstance(nominal, PendulumParameters):
+            raise TypeError(f"lqr.nominal: got {nominal!r}, expected PendulumParameters")
+        self.params = params if params is not None else LQRParameters()
+        self.nominal = nominal
+        self.name = name
+        self.A, self.B = linearise(nominal)
+        K, _, poles = control.lqr(self.A, self.B, self.params.Q_matrix, self.params.R_matrix)
+        self.K = np.asarray(K)
+        self.poles = np.asarray(poles)
+        p = np.empty(_SIZE)
+        p[_K : _K + 8] = self.K.ravel()
+        p[_BINV : _BINV + 4] = np.linalg.inv(self.B[2:4, :]).ravel()
+        p[_AQ : _AQ + 8] = self.A[2:4, :].ravel()
+        self._packed = p
+
+    @property
+    def kernel(self) -> Any:
+        return lqr_kernel
+
+    def parameters(self) -> np.ndarray:
+        return self._packed
+
+    def initial_state(self, x0: np.ndarray) -> np.ndarray:
+        return np.zeros(0)
+
+    def describe(self) -> dict[str, Any]:
+        return {"name": self.name, "Q": self.params.Q, "R": self.params.R}
+
+
+@register_controller("lqr")
+def make_lqr(**overrides: Any) -> LinearQuadraticRegulator:
+    """Registry factory: LQR with ``Q`` and ``R`` overridden by name, plus ``nominal``, ``name``."""
+    nominal = overrides.pop("nominal", NOMINAL)
+    name = overrides.pop("name", "lqr")
+    known = set(LQRParameters.__dataclass_fields__)
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(
+            f"lqr: unknown parameter(s) {', '.join(unknown)}; expected some of "
+            f"{', '.join(sorted(known))}"
+        )
+    return LinearQuadraticRegulator(LQRParameters(**overrides), nominal=nominal, name=name)

@@ -1,0 +1,194 @@
+"""Model-based sliding mode control: the paper's eq. 15 with the signs of DESIGN.md §2.
+
+With the nominal model's f and G (paper eq. 1) and s = ė + α1 e [+ α2 ∫e] (eq. 5),
+
+    u = G⁻¹ (ÿ_d − f + ρ + K sw(s)),   ρ = α1 ė [+ α2 e]                       (eq. 15)
+
+gives ṡ = ÿ_d − f − G u + ρ = −K sw(s) on the exact plant (eq. 6). The paper prints
+"− K sgn(s)" in eq. 15, a slip (it would push s away from zero). ``sw`` is sgn (eq. 11) for
+the registered ``"smc"`` and the saturation sat(s/φ) for ``"smc-boundary"``.
+
+The controller knows only its *nominal* plant: f and G are evaluated with the nominal
+parameters packed into p, so under a mass mismatch it uses the wrong model, as it should.
+Every term is computed by :mod:`afsmc.sliding` and :func:`afsmc.plant.drift_and_gain`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN, Controller, register_controller
+from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.sliding import inverse2, sliding_law, sliding_variable, switching
+from baselines._checks import checked_array, checked_bool
+
+__all__ = ["BOUNDARY_LAYER", "ModelSlidingMode", "SMCParameters", "smc_kernel"]
+
+BOUNDARY_LAYER = 0.05
+"""Boundary-layer width φ of ``"smc-boundary"``, in units of s (rad/s).
+
+Inside |s| < φ the switching becomes linear, ṡ = −(K/φ) s: a time constant φ/K = 50 ms at
+K = 1, fifty samples at Ts = 1 ms, so the sampled loop stays smooth, and a steady tracking
+error of order φ/α1 = 2.5e-2 rad at worst (far less when the model is exact, since then
+nothing drives s away from zero). The same width as the AFSMC's default blend width φ.
+"""
+
+# Layout of the packed parameter vector p.
+_ALPHA1, _ALPHA2, _K, _PHI, _PLANT = 0, 2, 4, 6, 8
+_SIZE = 12
+
+
+@dataclass(frozen=True)
+class SMCParameters:
+    """Design values of the model-based SMC; scalars are broadcast to both outputs.
+
+    Parameters
+    ----------
+    alpha1 : (2,)
+        Surface slope α_i1 of eq. 5 (paper: 2).
+    alpha2 : (2,)
+        Integral coefficient α_i2 (paper: 1); used only when ``integral_surface`` is true.
+    integral_surface : bool
+        False (default): s = ė + α1 e (eq. 5 for r_i = 2). True: s = ė + α1 e + α2 ∫e.
+    K : (2,)
+        Switching gain K_i (paper: 1), ≥ 0. On the exact model ṡ_i = −K_i sw(s_i).
+    boundary : (2,)
+        Boundary-layer width φ_i ≥ 0; 0 (default) is the sign function of eq. 11.
+    """
+
+    alpha1: tuple[float, float] = (2.0, 2.0)
+    alpha2: tuple[float, float] = (1.0, 1.0)
+    integral_surface: bool = False
+    K: tuple[float, float] = (1.0, 1.0)
+    boundary: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        rules = {
+            "alpha1": (0.0, True),
+            "alpha2": (0.0, False),
+            "K": (0.0, False),
+            "boundary": (0.0, False),
+        }
+        for name, (minimum, strict) in rules.items():
+            array = checked_array("smc", name, getattr(self, name), (2,), minimum, strict)
+            object.__setattr__(self, name, (float(array[0]), float(array[1])))
+        checked_bool("smc", "integral_surface", self.integral_surface)
+
+
+@numba.njit(cache=True)
+def smc_kernel(
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
+    """One sample of eq. 15 (module docstring); the kernel contract of :mod:`afsmc.controller`.
+
+    State z = ∫e (2,), advanced by forward Euler; p = (α1, α2, K, φ, nominal m0, m1, l, g).
+    diag = (s1, s2, 0, 0): no adaptation.
+    """
+    e = r[0:2] - x[0:2]
+    edot = r[2:4] - x[2:4]
+    s, rho = sliding_variable(e, edot, z[0:2], p[_ALPHA1 : _ALPHA1 + 2], p[_ALPHA2 : _ALPHA2 + 2])
+    f, G = drift_and_gain(x, p[_PLANT : _PLANT + 4])
+    G_inv, det = inverse2(G)
+    diag[0] = s[0]
+    diag[1] = s[1]
+    diag[2] = 0.0
+    diag[3] = 0.0
+    if not abs(det) > 1e-12:
+        u[:] = 0.0
+        return STATUS_SINGULAR_GAIN
+    v = p[_K : _K + 2] * switching(s, p[_PHI : _PHI + 2])
+    u[:] = sliding_law(f, G_inv, r[4:6], rho, v)
+    z[0:2] += dt * e
+    return STATUS_OK
+
+
+class ModelSlidingMode(Controller):
+    """Model-based SMC (paper eq. 15, sign fixed) on a nominal plant model.
+
+    Parameters
+    ----------
+    params : SMCParameters, optional
+        Design values (default: α1 = 2, K = 1, sign switching, like the paper).
+    nominal : PendulumParameters
+        The model the controller believes in (default: the paper's plant).
+    name : str
+        Registry name carried into results.
+    """
+
+    def __init__(
+        self,
+        params: SMCParameters | None = None,
+        nominal: PendulumParameters = NOMINAL,
+        name: str = "smc",
+    ) -> None:
+        if not isinstance(nominal, PendulumParameters):
+            raise TypeError(f"smc.nominal: got {nominal!r}, expected PendulumParameters")
+        self.params = params if params is not None else SMCParameters()
+        self.nominal = nominal
+        self.name = name
+        q = self.params
+        p = np.zeros(_SIZE)
+        p[_ALPHA1 : _ALPHA1 + 2] = q.alpha1
+        p[_ALPHA2 : _ALPHA2 + 2] = q.alpha2 if q.integral_surface else (0.0, 0.0)
+        p[_K : _K + 2] = q.K
+        p[_PHI : _PHI + 2] = q.boundary
+        p[_PLANT : _PLANT + 4] = nominal.as_array()
+        self._packed = p
+
+    @property
+    def kernel(self) -> Any:
+        return smc_kernel
+
+    def parameters(self) -> np.ndarray:
+        return self._packed
+
+    def initial_state(self, x0: np.ndarray) -> np.ndarray:
+        return np.zeros(2)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "alpha1": self.params.alpha1,
+            "alpha2": self.params.alpha2,
+            "integral_surface": self.params.integral_surface,
+            "K": self.params.K,
+            "boundary": self.params.boundary,
+        }
+
+
+def _factory(name: str, defaults: dict[str, Any]) -> Any:
+    def make(**overrides: Any) -> ModelSlidingMode:
+        nominal = overrides.pop("nominal", NOMINAL)
+        label = overrides.pop("name", name)
+        known = set(SMCParameters.__dataclass_fields__)
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            raise TypeError(
+                f"{name}: unknown parameter(s) {', '.join(unknown)}; expected some of "
+                f"{', '.join(sorted(known))}"
+            )
+        return ModelSlidingMode(SMCParameters(**{**defaults, **overrides}), nominal, label)
+
+    make.__name__ = f"make_{name.replace('-', '_')}"
+    make.__doc__ = (
+        f"Registry factory {name!r}: :class:`SMCParameters` fields overridden by name "
+        f"(defaults {defaults or 'as the paper'}), plus ``nominal`` and ``name``."
+    )
+    return make
+
+
+make_smc = register_controller("smc")(_factory("smc", {}))
+make_smc_boundary = register_controller("smc-boundary")(
+    _factory("smc-boundary", {"boundary": (BOUNDARY_LAYER, BOUNDARY_LAYER)})
+)

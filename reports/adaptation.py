@@ -1,0 +1,193 @@
+"""What adaptation adds: the ablation and gain sweep, stated from the numbers.
+
+Two sources:
+
+* the main study, where ``afsmc`` and ``afsmc-noadapt`` (adaptation off) run the same
+  scenarios: paired relative differences of the tail RMS;
+* the ablation study, whose controllers sweep parameters (``param_<key>`` columns, e.g.
+  ``adaptation_scale`` × ``blend_width``): tables of the median tail RMS, success and
+  parameter drift per parameter value, a figure, and sentences computed from those tables.
+
+Every sentence is a template filled with numbers; none is written by hand.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from reports.figures import EmbeddedFigure
+from reports.sweep import percent_change, percent_text, sweep_figure, sweep_sentences, sweep_tables
+from reports.tables import Table
+
+__all__ = [
+    "AdaptationFindings",
+    "ablation_findings",
+    "families",
+    "paired_findings",
+    "swept_parameters",
+]
+
+_PAIR_KEYS = (
+    "scenario",
+    "disturbance",
+    "m0_factor",
+    "m1_factor",
+    "l_factor",
+    "q1_0",
+    "q2_0",
+    "noise_q",
+    "noise_qdot",
+    "noise_seed",
+    "u_max",
+    "Ts",
+    "T",
+)
+_PREFERRED = ("adaptation_scale", "blend_width")
+
+
+@dataclass
+class AdaptationFindings:
+    """Tables, figures and generated sentences of the adaptation section."""
+
+    sentences: list[str] = field(default_factory=list)
+    tables: list[Table] = field(default_factory=list)
+    figures: list[EmbeddedFigure] = field(default_factory=list)
+
+
+def paired_findings(
+    df: pd.DataFrame, adaptive: str = "afsmc", ablated: str = "afsmc-noadapt"
+) -> AdaptationFindings:
+    """Compare ``adaptive`` and ``ablated`` run by run over the scenarios both ran.
+
+    Returns
+    -------
+    AdaptationFindings
+        One sentence and no table when either label is missing.
+    """
+    found = AdaptationFindings()
+    labels = set(df["controller"])
+    if not {adaptive, ablated} <= labels:
+        found.sentences.append(
+            f"The main study does not run both {adaptive!r} and {ablated!r}; no paired comparison."
+        )
+        return found
+    keys = [k for k in _PAIR_KEYS if k in df.columns]
+    columns = [*keys, "success", "rms_tail"]
+    a = df[df["controller"] == adaptive][columns]
+    b = df[df["controller"] == ablated][columns]
+    pairs = a.merge(b, on=keys, suffixes=("_on", "_off"))
+    both = pairs[pairs["success_on"] & pairs["success_off"]]
+    changes = [
+        percent_change(x, y) for x, y in zip(both["rms_tail_on"], both["rms_tail_off"], strict=True)
+    ]
+    change = np.asarray([c for c in changes if math.isfinite(c)])
+    found.sentences.append(
+        f"{len(pairs)} scenarios were run by both {adaptive} and {ablated}; {adaptive} succeeded "
+        f"in {int(pairs['success_on'].sum())}, {ablated} in {int(pairs['success_off'].sum())}."
+    )
+    if change.size:
+        median, low, high = (percent_text(float(f(change))) for f in (np.median, np.min, np.max))
+        largest = percent_text(float(change[np.argmax(np.abs(change))]))
+        found.sentences.append(
+            f"Over the {change.size} scenarios where both succeeded, switching adaptation off "
+            f"changes the tail RMS by a median of {median} (from {low} to {high}); the largest "
+            f"absolute change is {largest}."
+        )
+    return found
+
+
+def swept_parameters(df: pd.DataFrame) -> list[str]:
+    """Parameter keys with a ``param_<key>`` column taking more than one value in ``df``.
+
+    ``adaptation_scale`` and ``blend_width`` come first, the others in column order.
+    """
+    keys = [
+        c.removeprefix("param_")
+        for c in df.columns
+        if c.startswith("param_")
+        and pd.api.types.is_numeric_dtype(df[c])
+        and df[c].nunique(dropna=True) > 1
+    ]
+    return [k for k in _PREFERRED if k in keys] + [k for k in keys if k not in _PREFERRED]
+
+
+def _fill_defaults(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
+    """Fill NaN parameter cells with the controller's default value (when it is a number)."""
+    from afsmc.controller import make_controller
+
+    out = df.copy()
+    name_column = "controller_name" if "controller_name" in out.columns else "controller"
+    for name in out[name_column].dropna().unique():
+        try:
+            defaults = make_controller(str(name)).describe()
+        except (KeyError, TypeError, ValueError):
+            continue
+        rows = out[name_column] == name
+        for key in keys:
+            value = defaults.get(key)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                out.loc[rows, f"param_{key}"] = out.loc[rows, f"param_{key}"].fillna(float(value))
+    return out
+
+
+def families(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
+    """Split runs into families: same controller name, same parameters apart from the swept.
+
+    The family's name is the controller name and its fixed overrides (from the ``params``
+    column), e.g. ``afsmc`` and ``afsmc (hitting = false)``.
+    """
+    keys = set(swept_parameters(df))
+    names = df["controller_name"] if "controller_name" in df.columns else df["controller"]
+    if "params" in df.columns:
+        fixed = [_fixed(text, keys) for text in df["params"]]
+    else:
+        fixed = [""] * len(df)
+    label = [f"{n} ({f})" if f else str(n) for n, f in zip(names, fixed, strict=True)]
+    grouped = df.assign(_family=label).groupby("_family", sort=False)
+    return {str(name): group.drop(columns="_family") for name, group in grouped}
+
+
+def _fixed(text: object, swept: set[str]) -> str:
+    try:
+        params = json.loads(str(text)) if text else {}
+    except json.JSONDecodeError:
+        return str(text)
+    items = sorted((k, v) for k, v in params.items() if k not in swept)
+    return ", ".join(f"{k} = {json.dumps(v)}" for k, v in items)
+
+
+def ablation_findings(df: pd.DataFrame) -> AdaptationFindings:
+    """Tables, figures and sentences of the ablation / gain-sweep results, per family.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Augmented metrics table of the ablation study (``param_<key>`` columns).
+
+    Returns
+    -------
+    AdaptationFindings
+        With one explanatory sentence only when no parameter is swept.
+    """
+    found = AdaptationFindings()
+    for n, (family, runs) in enumerate(families(df).items()):
+        keys = swept_parameters(runs)
+        data = _fill_defaults(runs, keys).dropna(subset=[f"param_{k}" for k in keys])
+        keys = swept_parameters(data)
+        if not keys:
+            found.sentences.append(f"{family}: no controller parameter is swept.")
+            continue
+        primary, secondary = keys[0], (keys[1] if len(keys) > 1 else None)
+        suffix = "" if n == 0 else f"-{n + 1}"
+        found.sentences += sweep_sentences(data, primary, secondary, family)
+        found.tables += sweep_tables(data, keys, family, suffix)
+        if data["success"].any():
+            found.figures.append(sweep_figure(data, primary, secondary, family, suffix))
+    if not found.sentences:
+        found.sentences.append("The ablation results hold no runs.")
+    return found

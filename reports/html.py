@@ -1,0 +1,115 @@
+"""The report's HTML: sections of blocks rendered by one Jinja2 template.
+
+The same HTML string is written as ``report.html`` and given to WeasyPrint for
+``report.pdf`` (:mod:`reports.pdf`), so both carry the same content. The template and its
+style sheet live in ``reports/templates`` and are inlined: the HTML is one self-contained
+file (figures are ``data:`` URIs) that opens offline.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import ClassVar
+
+import jinja2
+
+from reports.figures import EmbeddedFigure
+from reports.tables import Table
+
+__all__ = ["TEMPLATE_DIR", "Block", "Paragraph", "Preformatted", "Section", "render_html"]
+
+TEMPLATE_DIR = Path(__file__).with_name("templates")
+
+
+@dataclass(frozen=True)
+class Paragraph:
+    """A paragraph of generated text; ``note`` paragraphs say what is missing and why."""
+
+    text: str
+    note: bool = False
+    kind: ClassVar[str] = "paragraph"
+
+
+@dataclass(frozen=True)
+class Preformatted:
+    """Verbatim text (a config file, a manifest) with a caption."""
+
+    title: str
+    text: str
+    key: str = ""
+    kind: ClassVar[str] = "pre"
+
+
+Block = Paragraph | Preformatted | Table | EmbeddedFigure
+"""Anything a section holds."""
+
+
+@dataclass
+class Section:
+    """A numbered section of the report.
+
+    Attributes
+    ----------
+    key : str
+        Anchor id (``provenance``, ``model``, …), used by the table of contents and the tests.
+    title : str
+        Heading.
+    blocks : list of Block
+        Content in order.
+    """
+
+    key: str
+    title: str
+    blocks: list[Block] = field(default_factory=list)
+
+    def add(self, *blocks: Block | None) -> Section:
+        """Append the blocks that are not None; return self."""
+        self.blocks.extend(b for b in blocks if b is not None)
+        return self
+
+    def note(self, text: str) -> Section:
+        """Append a plain note (e.g. that a results folder is absent); return self."""
+        self.blocks.append(Paragraph(text, note=True))
+        return self
+
+
+def _kind(block: Block) -> str:
+    if isinstance(block, Table):
+        return "table"
+    if isinstance(block, EmbeddedFigure):
+        return "figure"
+    return block.kind
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATE_DIR),
+        autoescape=jinja2.select_autoescape(["html", "j2"]),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+    env.filters["kind"] = _kind
+    return env
+
+
+def render_html(title: str, subtitle: str, sections: list[Section]) -> str:
+    """Render the report.
+
+    Parameters
+    ----------
+    title, subtitle : str
+        Heading of the first page.
+    sections : list of Section
+        Numbered in order.
+
+    Returns
+    -------
+    str
+        A complete HTML document with the style sheet inlined.
+    """
+    env = _environment()
+    css = (TEMPLATE_DIR / "report.css").read_text(encoding="utf-8")
+    template = env.get_template("report.html.j2")
+    return template.render(title=title, subtitle=subtitle, sections=sections, css=css)

@@ -1,0 +1,264 @@
+"""Provenance, model and deviations: where the numbers come from and what was simulated.
+
+Everything here is read from the manifests (config text, code and package versions, seeds,
+date, machine), from the config itself (simulation settings, controllers and their
+overrides, with every resolved parameter from the controller's ``describe()``), from
+:data:`afsmc.plant.NOMINAL`, and from :data:`afsmc.deviations.DEVIATIONS` when it exists.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import Any
+
+from reports.data import ResultSet
+from reports.tables import Table, format_number
+
+__all__ = [
+    "controller_table",
+    "deviation_table",
+    "folders_table",
+    "manifest_json",
+    "manifest_table",
+    "package_differences",
+    "plant_table",
+    "simulation_table",
+]
+
+_LONG = ("config_text", "packages", "platform", "controllers")
+_SCALARS = (
+    "study",
+    "description",
+    "config_file",
+    "config_sha256",
+    "code_version",
+    "python",
+    "date",
+    "n_runs",
+    "n_failed",
+    "n_errors",
+    "complete",
+    "n_computed",
+    "n_skipped",
+    "wall_time",
+    "jobs",
+    "scheduler",
+)
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, (dict, list, tuple)):
+        return json.dumps(value, default=str)
+    return format_number(value) if isinstance(value, (int, float)) else str(value)
+
+
+def folders_table(sets: Mapping[str, ResultSet]) -> Table:
+    """One row per results folder: study, config sha256, code version, date, runs, failures."""
+    rows = []
+    for role, result in sets.items():
+        m = result.manifest
+        n = len(result.metrics)
+        failed = int((~result.metrics["success"]).sum()) if "success" in result.metrics else 0
+        rows.append(
+            [
+                role,
+                str(result.path),
+                str(m.get("study", "–")),
+                str(m.get("config_sha256", "–"))[:16],
+                str(m.get("code_version", "–")),
+                str(m.get("date", "–")),
+                f"{n} / {failed}",
+            ]
+        )
+    return Table(
+        "table-folders",
+        "Results folders",
+        [
+            "role",
+            "folder",
+            "study",
+            "config sha256 (first 16)",
+            "code version",
+            "date",
+            "runs / failed",
+        ],
+        rows,
+    )
+
+
+def manifest_table(manifest: Mapping[str, Any], role: str) -> Table:
+    """The manifest's entries as one table (packages and platform on one row each)."""
+    rows = [[key, _text(manifest[key])] for key in _SCALARS if key in manifest]
+    rows += [
+        [key, _text(value)]
+        for key, value in manifest.items()
+        if key not in _SCALARS and key not in _LONG
+    ]
+    for key in ("packages", "platform"):
+        value = manifest.get(key)
+        if isinstance(value, Mapping):
+            rows.append([key, ", ".join(f"{k} {v}" for k, v in value.items())])
+    return Table(
+        f"table-manifest-{role}",
+        f"Manifest of the {role} results",
+        ["entry", "value"],
+        rows,
+        note="The full manifests and configs are printed in the appendix.",
+    )
+
+
+def package_differences(sets: Mapping[str, ResultSet]) -> list[str]:
+    """Sentences saying whether each folder's package and code versions match the main one's."""
+    main = sets["main"].manifest
+    sentences = []
+    for role, result in sets.items():
+        if role == "main":
+            continue
+        other = result.manifest
+        differ = [
+            f"{k} {main.get('packages', {}).get(k)} → {v}"
+            for k, v in (other.get("packages") or {}).items()
+            if (main.get("packages") or {}).get(k) != v
+        ]
+        if other.get("code_version") != main.get("code_version"):
+            differ.insert(0, f"code {main.get('code_version')} → {other.get('code_version')}")
+        sentences.append(
+            f"The {role} results were produced with the same code and package "
+            "versions as the main results."
+            if not differ
+            else f"The {role} results differ from the main ones in: {'; '.join(differ)}."
+        )
+    return sentences
+
+
+def manifest_json(manifest: Mapping[str, Any]) -> str:
+    """The manifest as JSON, one top-level entry per line (nested values kept compact).
+
+    The config text is replaced by a pointer to where it is printed.
+    """
+    shown = dict(manifest)
+    if "config_text" in shown:
+        shown["config_text"] = "(printed as the config)"
+    lines = [
+        f"  {json.dumps(key)}: {json.dumps(value, default=str)}" for key, value in shown.items()
+    ]
+    return "{\n" + ",\n".join(lines) + "\n}"
+
+
+def plant_table() -> Table:
+    """The nominal plant parameters of :data:`afsmc.plant.NOMINAL`."""
+    from afsmc.plant import NOMINAL
+
+    rows = [
+        ["m0", "carriage mass", format_number(NOMINAL.m0), "kg"],
+        ["m1", "pendulum mass", format_number(NOMINAL.m1), "kg"],
+        ["l", "pivot to pendulum centre of mass", format_number(NOMINAL.l), "m"],
+        ["g", "gravitational acceleration", format_number(NOMINAL.g), "m/s²"],
+    ]
+    return Table(
+        "table-plant",
+        "Nominal plant (paper §6)",
+        ["symbol", "meaning", "value", "unit"],
+        rows,
+        note="Mass-factor scenarios multiply m0, m1, l of this plant; the controllers "
+        "keep their nominal model.",
+    )
+
+
+def _parsed_config(manifest: Mapping[str, Any]) -> Any:
+    text = manifest.get("config_text")
+    if not isinstance(text, str):
+        return None
+    try:
+        from study.config import parse_config
+    except ImportError:
+        return None
+    try:
+        return parse_config(
+            text, file=str(manifest.get("config_file", "<config>")), check_controllers=False
+        )
+    except (ValueError, TypeError, KeyError):
+        return None
+
+
+def simulation_table(manifest: Mapping[str, Any]) -> Table:
+    """Simulation settings and reference of the study's config (defaults when unparsable)."""
+    config = _parsed_config(manifest)
+    if config is None:
+        from study.reference import PAPER_REFERENCE
+
+        sim = None
+        reference = PAPER_REFERENCE
+    else:
+        sim = config.simulation
+        reference = sim.reference
+    rows = []
+    if sim is not None:
+        rows += [
+            ["duration T", f"{format_number(sim.T)} s"],
+            ["controller sample period Ts", f"{format_number(sim.Ts)} s (zero-order hold)"],
+            ["plant integration", f"classical RK4, {sim.substeps} step(s) per sample"],
+            [
+                "metric tail",
+                "t ≥ T/2" if sim.tail_start is None else f"t ≥ {format_number(sim.tail_start)} s",
+            ],
+        ]
+    for i in (0, 1):
+        rows.append(
+            [
+                f"reference q_d{i + 1}(t)",
+                f"{format_number(reference.amplitude[i])} sin({format_number(reference.omega[i])}"
+                f" t + {format_number(reference.phase[i])}) + "
+                f"{format_number(reference.offset[i])} rad",
+            ]
+        )
+    note = (
+        "" if sim is not None else "The config could not be read; the paper's reference is shown."
+    )
+    return Table(
+        "table-simulation", "Simulation and reference", ["setting", "value"], rows, note=note
+    )
+
+
+def controller_table(manifest: Mapping[str, Any]) -> Table:
+    """Each controller of the study: label, registered name, overrides, resolved parameters."""
+    from afsmc.controller import make_controller
+
+    rows = []
+    for entry in manifest.get("controllers") or []:
+        label, name = str(entry.get("label")), str(entry.get("name"))
+        params = dict(entry.get("params") or {})
+        try:
+            described = make_controller(name, **params).describe()
+        except (KeyError, TypeError, ValueError) as exc:
+            described = {"error": str(exc)}
+        resolved = "; ".join(f"{k} = {_text(v)}" for k, v in described.items() if k != "name")
+        rows.append([label, name, _text(params) if params else "defaults", resolved])
+    return Table(
+        "table-controllers",
+        "Controllers and their parameters",
+        ["label", "registered name", "overrides", "all parameters (resolved)"],
+        rows,
+        note="" if rows else "The manifest lists no controllers.",
+    )
+
+
+def deviation_table() -> Table | None:
+    """The deviations from the paper, from :data:`afsmc.deviations.DEVIATIONS` (None if absent)."""
+    try:
+        from afsmc.deviations import DEVIATIONS
+    except ImportError:
+        return None
+    rows = [
+        [
+            str(d.get("item", "")),
+            str(d.get("paper", "")),
+            str(d.get("here", "")),
+            str(d.get("reason", "")),
+        ]
+        for d in DEVIATIONS
+    ]
+    return Table(
+        "table-deviations", "Deviations from the paper", ["item", "paper", "here", "reason"], rows
+    )

@@ -1,0 +1,288 @@
+"""``afsmc-study report DIR [--roa DIR] [--ablation DIR]``: report.html and report.pdf.
+
+:func:`build_report` reads the main results folder and, when present, the region-of-attraction
+and ablation folders (by default the siblings ``DIR/../roa`` and ``DIR/../ablation``, as the
+default study writes them), builds every section from the data, renders one HTML document
+and lays the same document out as a PDF. A missing sibling folder leaves its section with a
+plain note.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+from pathlib import Path
+
+from reports import adaptation, chattering, failures, provenance
+from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
+from reports.heatmaps import mass_angle_heatmaps
+from reports.html import Paragraph, Preformatted, Section, render_html
+from reports.pdf import write_pdf
+from reports.roa import roa_figure, roa_table
+from reports.tables import comparison_tables
+from reports.tracking import paper_figures
+from study.result import FAILURE_CAUSES
+
+__all__ = ["SECTION_KEYS", "build_report", "configure", "execute"]
+
+SECTION_KEYS = (
+    "provenance",
+    "model",
+    "deviations",
+    "paper-figures",
+    "comparison",
+    "heatmaps",
+    "roa",
+    "chattering",
+    "adaptation",
+    "failures",
+    "appendix",
+)
+"""Anchor ids of the report's sections, in order."""
+
+
+def _optional(path: str | Path | None, default: Path) -> tuple[ResultSet | None, Path]:
+    folder = Path(path) if path is not None else default
+    if not (folder / "metrics.parquet").is_file():
+        if path is not None:
+            raise FileNotFoundError(f"{folder}: no metrics.parquet (is this a results folder?)")
+        return None, folder
+    return load_result_set(folder), folder
+
+
+def _provenance(sets: dict[str, ResultSet]) -> Section:
+    section = Section("provenance", "Provenance").add(provenance.folders_table(sets))
+    section.add(*(Paragraph(text) for text in provenance.package_differences(sets)))
+    main = sets["main"]
+    section.add(provenance.manifest_table(main.manifest, "main"))
+    text = main.manifest.get("config_text")
+    if isinstance(text, str):
+        sha = main.manifest.get("config_sha256", "")
+        section.add(
+            Preformatted(f"Config of the main results (sha256 {sha})", text, key="config-main")
+        )
+    else:
+        section.note("The main manifest holds no config text.")
+    return section
+
+
+def _appendix(sets: dict[str, ResultSet]) -> Section:
+    section = Section("appendix", "Appendix: configs and manifests")
+    for role, result in sets.items():
+        text = result.manifest.get("config_text")
+        if role != "main" and isinstance(text, str):
+            sha = result.manifest.get("config_sha256", "")
+            section.add(
+                Preformatted(
+                    f"Config of the {role} results (sha256 {sha})", text, key=f"config-{role}"
+                )
+            )
+        section.add(
+            Preformatted(
+                f"Manifest of the {role} results ({result.path / 'manifest.json'})",
+                provenance.manifest_json(result.manifest),
+                key=f"manifest-{role}",
+            )
+        )
+    return section
+
+
+def _model(main: ResultSet) -> Section:
+    section = Section("model", "Model and parameters")
+    causes = "; ".join(cause for cause in FAILURE_CAUSES.values() if cause)
+    section.add(
+        Paragraph(
+            "Plant (paper §6): H(q) q̈ + C(q, q̇) + Z(q) = N(q) u + d, the 2-D inverted pendulum "
+            "on an XY carriage, angles q = (q1, q2), carriage forces u = (u1, u2) in N, torque "
+            "disturbance d in N·m. Controllers run at Ts with a zero-order hold on the plant "
+            f"integrated by RK4. A run ends as a failure on the first of: {causes} "
+            "(study.result.FAILURE_CAUSES, also exceptions raised by a run)."
+        )
+    )
+    return section.add(
+        provenance.plant_table(),
+        provenance.simulation_table(main.manifest),
+        provenance.controller_table(main.manifest),
+    )
+
+
+def _deviations() -> Section:
+    section = Section("deviations", "Deviations from the paper")
+    table = provenance.deviation_table()
+    if table is None:
+        return section.note(
+            "afsmc.deviations is not available in this installation; no table "
+            "of deviations can be shown."
+        )
+    return section.add(table)
+
+
+def _nominal(main: ResultSet) -> dict:
+    series = {}
+    for label, run_id in nominal_run_ids(main.metrics).items():
+        frame = main.timeseries(run_id)
+        if frame is not None and len(frame) > 1:
+            series[label] = frame
+    return series
+
+
+def _paper_figures(series: dict) -> Section:
+    section = Section("paper-figures", "The paper's Fig. 4–7, nominal scenario")
+    if not series:
+        return section.note("No nominal time series is stored; Fig. 4–7 cannot be drawn.")
+    return section.add(*paper_figures(series))
+
+
+def _heatmaps(main: ResultSet, axes: list) -> Section:
+    section = Section("heatmaps", "Mass factor × initial angle")
+    figures = mass_angle_heatmaps(main.metrics, axes)
+    if not figures:
+        return section.note("Neither the mass factor nor the initial angle varies in this study.")
+    return section.add(*figures)
+
+
+def _roa(roa: ResultSet | None, folder: Path) -> Section:
+    section = Section("roa", "Region of attraction")
+    if roa is None:
+        return section.note(f"No region-of-attraction results at {folder}; section skipped.")
+    figure = roa_figure(roa.metrics)
+    if figure is None:
+        return section.note(f"{folder}: the table has no q1_0 / q2_0 / success columns.")
+    return section.add(
+        figure,
+        roa_table(roa.metrics),
+        failures.failure_summary(
+            roa.metrics, "table-roa-failures", "Failures on the initial-angle grid"
+        ),
+    )
+
+
+def _chattering(main: ResultSet, series: dict) -> Section:
+    section = Section("chattering", "Chattering")
+    if not series:
+        return section.note("No nominal time series is stored; no chattering figures.")
+    nominal = main.metrics[main.metrics["run_id"].isin(nominal_run_ids(main.metrics).values())]
+    return section.add(
+        chattering.zoom_figure(series),
+        chattering.spectrum_figure(series),
+        chattering.chatter_table(nominal, series),
+    )
+
+
+def _adaptation(main: ResultSet, ablation: ResultSet | None, folder: Path) -> Section:
+    section = Section("adaptation", "Adaptation: ablation and gain sweep")
+    paired = adaptation.paired_findings(main.metrics)
+    section.add(*(Paragraph(text) for text in paired.sentences))
+    if ablation is None:
+        return section.note(f"No ablation results at {folder}; the sweep is skipped.")
+    found = adaptation.ablation_findings(ablation.metrics)
+    section.add(*(Paragraph(text) for text in found.sentences))
+    return section.add(*found.figures, *found.tables)
+
+
+def _failures(sets: dict[str, ResultSet]) -> Section:
+    main = sets["main"]
+    section = Section("failures", "Failures")
+    section.add(
+        failures.failure_summary(main.metrics),
+        failures.failure_list(main.metrics, scenario_axes(main.metrics)),
+    )
+    if "ablation" in sets:
+        section.add(
+            failures.failure_summary(
+                sets["ablation"].metrics,
+                "table-ablation-failures",
+                "Failed runs of the ablation study",
+                only_failing=True,
+            )
+        )
+    return section
+
+
+def build_report(
+    results_dir: str | Path,
+    roa_dir: str | Path | None = None,
+    ablation_dir: str | Path | None = None,
+) -> Path:
+    """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
+
+    Parameters
+    ----------
+    results_dir : str or Path
+        The main results folder (``metrics.parquet``, ``timeseries/``, ``manifest.json``).
+    roa_dir, ablation_dir : str or Path, optional
+        Region-of-attraction and ablation folders; default the siblings
+        ``results_dir/../roa`` and ``results_dir/../ablation`` (skipped with a note when
+        absent).
+
+    Returns
+    -------
+    Path
+        The path of ``report.html`` (``report.pdf`` is written beside it).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``results_dir`` (or a folder given explicitly) is not a results folder.
+    """
+    main = load_result_set(results_dir)
+    parent = main.path.resolve().parent
+    roa, roa_folder = _optional(roa_dir, parent / "roa")
+    ablation, ablation_folder = _optional(ablation_dir, parent / "ablation")
+    sets = {
+        "main": main,
+        **({"roa": roa} if roa else {}),
+        **({"ablation": ablation} if ablation else {}),
+    }
+    axes = scenario_axes(main.metrics)
+    series = _nominal(main)
+    sections = [
+        _provenance(sets),
+        _model(main),
+        _deviations(),
+        _paper_figures(series),
+        Section("comparison", "Comparison per controller").add(
+            *comparison_tables(main.metrics, axes)
+        ),
+        _heatmaps(main, axes),
+        _roa(roa, roa_folder),
+        _chattering(main, series),
+        _adaptation(main, ablation, ablation_folder),
+        _failures(sets),
+        _appendix(sets),
+    ]
+    study = str(main.manifest.get("study", main.path.name))
+    now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    subtitle = (
+        f"Study '{study}': {len(main.metrics)} runs of {len(main.controllers)} "
+        f"controllers from {main.path}. Report generated {now}."
+    )
+    html = render_html("Adaptive fuzzy sliding mode control: study report", subtitle, sections)
+    out = main.path / "report.html"
+    out.write_text(html, encoding="utf-8")
+    write_pdf(html, main.path / "report.pdf", base_url=main.path)
+    return out
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``afsmc-study report``."""
+    parser.add_argument("results", metavar="DIR", help="results folder of a study")
+    parser.add_argument(
+        "--roa",
+        metavar="DIR",
+        default=None,
+        help="region-of-attraction results (default: DIR/../roa if present)",
+    )
+    parser.add_argument(
+        "--ablation",
+        metavar="DIR",
+        default=None,
+        help="ablation results (default: DIR/../ablation if present)",
+    )
+
+
+def execute(args: argparse.Namespace) -> int:
+    """Run ``afsmc-study report``; returns the exit code."""
+    html = build_report(args.results, roa_dir=args.roa, ablation_dir=args.ablation)
+    print(f"wrote {html} and {html.with_suffix('.pdf')}")
+    return 0

@@ -1,0 +1,190 @@
+"""Tables of the report: a small table type, number formatting, the comparison tables.
+
+The comparison tables give, per controller, the success rate and the median and
+inter-quartile range (IQR, 25th–75th percentile) of each metric over the successful runs
+(the tracking and effort metrics of a failed run are NaN by definition, see
+:mod:`study.metrics`): overall, and split by each scenario axis that varies.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from reports.data import ScenarioAxis
+from reports.style import controller_order
+
+__all__ = [
+    "METRIC_INFO",
+    "Cell",
+    "Table",
+    "axis_table",
+    "comparison_tables",
+    "format_number",
+    "overall_table",
+    "summary_cell",
+]
+
+Cell = str | tuple[str, str]
+"""A table cell: plain text, or (main line, small second line)."""
+
+METRIC_INFO: dict[str, tuple[str, str]] = {
+    "rms_tail": ("tail RMS", "rad"),
+    "rms_tail_q1": ("tail RMS q1", "rad"),
+    "rms_tail_q2": ("tail RMS q2", "rad"),
+    "max_abs_err_tail": ("tail max |e|", "rad"),
+    "iae": ("IAE", "rad·s"),
+    "ise": ("ISE", "rad²·s"),
+    "itae": ("ITAE", "rad·s²"),
+    "settling_time": ("settling time", "s"),
+    "u_tv": ("TV(u)", "N"),
+    "u_energy": ("∫u² dt", "N²·s"),
+    "u_peak": ("max |u|", "N"),
+    "chatter_hf_share": ("HF power share", "–"),
+    "theta_drift_final": ("‖θ − θ0‖ final", "–"),
+    "w_drift_final": ("‖w − w0‖ final", "–"),
+    "t_fail": ("t_fail", "s"),
+    "wall_time": ("wall time", "s"),
+}
+OVERALL_METRICS = ("rms_tail", "rms_tail_q1", "rms_tail_q2", "u_tv", "u_energy", "u_peak")
+AXIS_METRICS = ("rms_tail", "u_tv", "u_energy", "u_peak")
+
+
+@dataclass
+class Table:
+    """A rendered table.
+
+    Attributes
+    ----------
+    key : str
+        Anchor id (unique in the report).
+    title : str
+        Caption.
+    columns : list of str
+        Header cells.
+    rows : list of list of Cell
+        Body rows, already formatted.
+    note : str
+        A line under the table (definitions, what was left out).
+    group_rows : list of int
+        Indices of rows that start a new group (drawn with a rule above).
+    """
+
+    key: str
+    title: str
+    columns: list[str]
+    rows: Sequence[Sequence[Cell]]
+    note: str = ""
+    group_rows: list[int] = field(default_factory=list)
+
+
+def format_number(value: Any, digits: int = 3) -> str:
+    """Format a number with ``digits`` significant digits; NaN and None as an en dash."""
+    if value is None or isinstance(value, str):
+        return "–" if value in (None, "") else str(value)
+    if isinstance(value, (bool, np.bool_)):
+        return "yes" if value else "no"
+    x = float(value)
+    if math.isnan(x):
+        return "–"
+    if math.isinf(x):
+        return "∞" if x > 0 else "−∞"
+    if x == 0:
+        return "0"
+    if 1e-3 <= abs(x) < 1e6:
+        text = f"{x:.{digits}g}"
+        if "e" in text:  # ≥ 10**digits: the integer part has more digits than asked
+            text = f"{x:.0f}"
+        return text.replace("-", "−")
+    mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
+    return f"{mantissa}e{int(exponent)}".replace("-", "−")
+
+
+def metric_header(metric: str) -> str:
+    """Column header 'name (unit)' of a metric."""
+    name, unit = METRIC_INFO.get(metric, (metric, ""))
+    return f"{name} ({unit})" if unit and unit != "–" else name
+
+
+def summary_cell(values: pd.Series) -> Cell:
+    """Median, and the IQR on a second line, of the finite ``values`` ("–" when none)."""
+    x = pd.to_numeric(values, errors="coerce").to_numpy(dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return "–"
+    q25, q50, q75 = np.percentile(x, [25, 50, 75])
+    return format_number(q50), f"IQR {format_number(q25)}–{format_number(q75)}"
+
+
+def success_cell(success: pd.Series) -> Cell:
+    """'k/n' and the percentage."""
+    n, k = len(success), int(success.sum())
+    return f"{k}/{n}", f"{100.0 * k / n:.0f} %" if n else "–"
+
+
+def _row(group: pd.DataFrame, metrics: Sequence[str]) -> list[Cell]:
+    ok = group[group["success"]] if "success" in group.columns else group
+    cells: list[Cell] = [success_cell(group["success"])] if "success" in group.columns else []
+    for metric in metrics:
+        cells.append(summary_cell(ok[metric]) if metric in ok.columns else "–")
+    return cells
+
+
+def overall_table(df: pd.DataFrame, key: str = "table-overall") -> Table:
+    """Per controller over every run: success rate, median and IQR of the main metrics."""
+    metrics = [m for m in OVERALL_METRICS if m in df.columns]
+    rows = [
+        [label, *_row(df[df["controller"] == label], metrics)]
+        for label in controller_order(df["controller"])
+    ]
+    return Table(
+        key,
+        "All runs, per controller",
+        ["controller", "success", *map(metric_header, metrics)],
+        rows,
+        note=_NOTE,
+    )
+
+
+def axis_table(df: pd.DataFrame, axis: ScenarioAxis) -> Table:
+    """Per value of ``axis`` and per controller: success rate, median and IQR of the metrics."""
+    metrics = [m for m in AXIS_METRICS if m in df.columns]
+    rows: list[list[Cell]] = []
+    groups: list[int] = []
+    labels = controller_order(df["controller"])
+    for value in axis.values:
+        part = df[df[axis.column] == value]
+        start = len(rows)
+        for label in labels:
+            runs = part[part["controller"] == label]
+            if not runs.empty:
+                shown = format_number(value) if len(rows) == start else ""
+                rows.append([shown, label, *_row(runs, metrics)])
+        if len(rows) > start:
+            groups.append(start)
+    return Table(
+        f"table-axis-{axis.key}",
+        f"By {axis.title}",
+        [axis.title, "controller", "success", *map(metric_header, metrics)],
+        rows,
+        note=_NOTE + " Each group pools every other scenario axis.",
+        group_rows=groups,
+    )
+
+
+def comparison_tables(df: pd.DataFrame, axes: Sequence[ScenarioAxis]) -> list[Table]:
+    """The overall table and one table per varying scenario axis."""
+    return [overall_table(df), *(axis_table(df, axis) for axis in axes)]
+
+
+_NOTE = (
+    "success: runs that ended without a failure / all runs. Other columns: median over the "
+    "successful runs, IQR = 25th–75th percentile; tail = the metric tail of the study "
+    "(see Simulation and reference); tail RMS = "
+    "√((RMS e1² + RMS e2²)/2); TV(u) = Σ|Δu|."
+)

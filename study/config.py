@@ -1,0 +1,243 @@
+"""Study configs: TOML files, validated completely before any run.
+
+A config has the sections ``[study]``, ``[[controllers]]``, ``[simulation]``, ``[metrics]``,
+``[axes]`` (a full factorial), ``[[scenarios]]`` (explicit extra scenarios) and ``[output]``;
+see ``study/configs/default.toml`` for an annotated example and :mod:`study.config_axes` for
+the axes. Any problem — malformed TOML, an unknown key, a wrong type, a value out of range,
+an unknown controller or a controller parameter its factory rejects — raises one
+:class:`ConfigError` naming the file, the dotted field, the value and what was expected.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from study.config_axes import (
+    Axes,
+    ExplicitScenario,
+    parse_axes,
+    parse_scenarios,
+)
+from study.config_controllers import ControllerEntry, parse_controllers
+from study.reference import PAPER_REFERENCE, SinusoidalReference
+from study.validation import (
+    ConfigError,
+    Where,
+    check_bool,
+    check_int,
+    check_number,
+    check_pair,
+    check_string,
+    check_table,
+)
+
+__all__ = [
+    "CONFIG_DIR",
+    "ConfigError",
+    "ControllerEntry",
+    "MetricsConfig",
+    "OutputConfig",
+    "SimulationConfig",
+    "StudyConfig",
+    "bundled_configs",
+    "load_config",
+    "parse_config",
+    "resolve_config",
+]
+
+CONFIG_DIR = Path(__file__).with_name("configs")
+_SECTIONS = ("study", "controllers", "simulation", "metrics", "axes", "scenarios", "output")
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """``[simulation]``: duration, base sample time, RK4 sub-steps, reference, metric tail."""
+
+    T: float = 20.0
+    Ts: float = 1e-3
+    substeps: int = 1
+    reference: SinusoidalReference = PAPER_REFERENCE
+    tail_start: float | None = None
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    """``[metrics]``: options passed to ``compute_metrics`` (None: its own default)."""
+
+    settle_band: float | None = None
+    chatter_cutoff_hz: float | None = None
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """``[output]``: time-series decimation and what to store."""
+
+    store_every: int = 10
+    timeseries: bool = True
+    full_nominal: bool = True
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A validated study config (see the module docstring)."""
+
+    file: str
+    text: str
+    name: str
+    description: str
+    seed: int
+    controllers: tuple[ControllerEntry, ...]
+    simulation: SimulationConfig
+    metrics: MetricsConfig
+    axes: Axes | None
+    scenarios: tuple[ExplicitScenario, ...]
+    output: OutputConfig
+
+    @property
+    def sha256(self) -> str:
+        """SHA-256 of the config text."""
+        return hashlib.sha256(self.text.encode()).hexdigest()
+
+
+def bundled_configs() -> list[str]:
+    """Names of the configs shipped in ``study/configs`` (without ``.toml``)."""
+    return sorted(path.stem for path in CONFIG_DIR.glob("*.toml"))
+
+
+def resolve_config(source: str | Path) -> Path:
+    """A config path from a path or the name of a bundled config (``smoke`` → smoke.toml).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``source`` is neither an existing file nor a bundled config name.
+    """
+    path = Path(source)
+    if path.is_file():
+        return path
+    bundled = CONFIG_DIR / f"{path.name.removesuffix('.toml')}.toml"
+    if path.parent == Path(".") and bundled.is_file():
+        return bundled
+    raise FileNotFoundError(
+        f"config: {str(source)!r} is neither a file nor a bundled config "
+        f"(expected a path or one of {', '.join(bundled_configs())})"
+    )
+
+
+def load_config(source: str | Path, *, check_controllers: bool = True) -> StudyConfig:
+    """Read and validate a study config file (or bundled config name).
+
+    Parameters
+    ----------
+    source : str or Path
+        A path, or the name of a bundled config such as ``"smoke"``.
+    check_controllers : bool
+        Also check controller names against the registry and build each controller once
+        (default True).
+
+    Returns
+    -------
+    StudyConfig
+
+    Raises
+    ------
+    ConfigError
+        On the first problem found (file, field, value and expectation in the message).
+    FileNotFoundError
+        If the config does not exist.
+    """
+    path = resolve_config(source)
+    return parse_config(path.read_text(encoding="utf-8"), file=str(path),
+                        check_controllers=check_controllers)
+
+
+def parse_config(
+    text: str, *, file: str = "<config>", check_controllers: bool = True
+) -> StudyConfig:
+    """Validate config ``text``; ``file`` is the name used in error messages."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(file, "TOML syntax", _offending_line(text, str(exc)),
+                          "valid TOML", problem=f"{exc}, line {_offending_line(text, str(exc))!r}"
+                          ) from None
+    top = Where(file, "")
+    check_table(top, data, _SECTIONS, required=("controllers",))
+    study = check_table(top.key("study"), data.get("study", {}), ("name", "description", "seed"))
+    name = check_string(top.key("study.name"), study.get("name", Path(file).stem or "study"))
+    description = check_string(top.key("study.description"), study.get("description", ""),
+                               non_empty=False)
+    seed = check_int(top.key("study.seed"), study.get("seed", 0), minimum=0)
+    simulation = _simulation(top.key("simulation"), data.get("simulation", {}))
+    controllers = parse_controllers(top.key("controllers"), data["controllers"],
+                                    check_controllers)
+    labels = tuple(entry.label for entry in controllers)
+    axes = None
+    if "axes" in data:
+        axes = parse_axes(top.key("axes"), data["axes"], simulation.T, simulation.Ts, seed)
+    scenarios = parse_scenarios(top.key("scenarios"), data.get("scenarios", []), labels,
+                                axes, simulation.T, simulation.Ts, seed)
+    if axes is None and not scenarios:
+        raise top.key("axes").error(None, "an [axes] table or at least one [[scenarios]] entry",
+                                    problem="no scenarios")
+    return StudyConfig(
+        file=file, text=text, name=name, description=description, seed=seed,
+        controllers=controllers, simulation=simulation,
+        metrics=_metrics(top.key("metrics"), data.get("metrics", {})),
+        axes=axes, scenarios=scenarios, output=_output(top.key("output"), data.get("output", {})),
+    )
+
+
+def _offending_line(text: str, message: str) -> str:
+    marker = "at line "
+    if marker not in message:
+        return text.splitlines()[-1] if text.strip() else ""
+    number = int(message.split(marker)[1].split(",")[0].rstrip(")"))
+    lines = text.splitlines()
+    return lines[number - 1] if 0 < number <= len(lines) else ""
+
+
+def _simulation(where: Where, value: Any) -> SimulationConfig:
+    table = check_table(where, value, ("T", "Ts", "substeps", "reference", "tail_start"))
+    T = check_number(where.key("T"), table.get("T", 20.0), minimum=0.0, exclusive=True)
+    Ts = check_number(where.key("Ts"), table.get("Ts", 1e-3), minimum=0.0, exclusive=True,
+                      maximum=T)
+    substeps = check_int(where.key("substeps"), table.get("substeps", 1), minimum=1)
+    tail = table.get("tail_start")
+    tail_start = None if tail is None else check_number(
+        where.key("tail_start"), tail, minimum=0.0, maximum=T)
+    return SimulationConfig(T, Ts, substeps, _reference(where.key("reference"),
+                                                        table.get("reference", "paper")),
+                            tail_start)
+
+
+def _reference(where: Where, value: Any) -> SinusoidalReference:
+    if value == "paper":
+        return PAPER_REFERENCE
+    if not isinstance(value, dict):
+        raise where.error(value, '"paper" or a table {amplitude, omega, phase, offset}')
+    keys = ("amplitude", "omega", "phase", "offset")
+    table = check_table(where, value, keys)
+    pairs = {key: check_pair(where.key(key), table[key]) if key in table
+             else getattr(PAPER_REFERENCE, key) for key in keys}
+    return SinusoidalReference(**pairs)
+
+
+def _metrics(where: Where, value: Any) -> MetricsConfig:
+    table = check_table(where, value, ("settle_band", "chatter_cutoff_hz"))
+    options = {key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True)
+               for key in table}
+    return MetricsConfig(**options)
+
+
+def _output(where: Where, value: Any) -> OutputConfig:
+    table = check_table(where, value, ("store_every", "timeseries", "full_nominal"))
+    return OutputConfig(
+        store_every=check_int(where.key("store_every"), table.get("store_every", 10), minimum=1),
+        timeseries=check_bool(where.key("timeseries"), table.get("timeseries", True)),
+        full_nominal=check_bool(where.key("full_nominal"), table.get("full_nominal", True)),
+    )

@@ -1,0 +1,295 @@
+"""The scenario part of a study config: ``[axes]`` (full factorial) and ``[[scenarios]]``.
+
+=================  ===========================================================================
+axis               forms accepted
+=================  ===========================================================================
+disturbance        list of tables: ``label`` plus the keys of ``Disturbance.from_mapping``
+mass               ``{m1 = [...], m0 = [...], l = [...]}`` (product of factor lists), or a list
+                   of m1 factors, or a list of tables ``{m0, m1, l}``; factors of NOMINAL
+initial_angles     list of ``[q1, q2]`` (rad), or ``{q1 = [...], q2 = [...]}`` (product)
+measurement_noise  list of tables ``{q, qdot, seed}`` (standard deviations, rad and rad/s)
+u_max              list of saturation levels, N (``inf``: none)
+Ts                 list of controller sample periods, s
+=================  ===========================================================================
+
+Any list of numbers may also be written ``{start, stop, num}``. A missing axis has one value,
+the nominal one (no disturbance, factors 1, q(0) = (0.2, 0.2), no noise, no saturation, the
+``[simulation]`` Ts). Seeds left out of noise tables are derived from ``[study] seed`` and the
+entry's content, so they do not depend on the order of entries.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import math
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from study.disturbances import Disturbance
+from study.validation import (
+    Where,
+    check_int,
+    check_list,
+    check_number,
+    check_number_list,
+    check_string,
+    check_table,
+)
+
+__all__ = [
+    "PAPER_ANGLES",
+    "Axes",
+    "DisturbanceEntry",
+    "ExplicitScenario",
+    "MassEntry",
+    "NoiseEntry",
+    "derive_seed",
+    "parse_axes",
+    "parse_scenarios",
+]
+
+PAPER_ANGLES = (0.2, 0.2)
+_ANGLE_LIMIT = math.pi / 2
+_AXES = ("disturbance", "mass", "initial_angles", "measurement_noise", "u_max", "Ts")
+
+
+@dataclass(frozen=True)
+class DisturbanceEntry:
+    """A labelled disturbance: the mapping for :meth:`Disturbance.from_mapping`, seed resolved."""
+
+    label: str
+    spec: tuple[tuple[str, Any], ...] = (("kind", "none"),)
+
+    @property
+    def disturbance(self) -> Disturbance:
+        """The :class:`~study.disturbances.Disturbance` it describes."""
+        return Disturbance.from_mapping(dict(self.spec))
+
+
+@dataclass(frozen=True)
+class MassEntry:
+    """Factors applied to NOMINAL's m0, m1 and l for the true plant."""
+
+    m0: float = 1.0
+    m1: float = 1.0
+    l: float = 1.0
+
+
+@dataclass(frozen=True)
+class NoiseEntry:
+    """Measurement noise: standard deviations on angles and rates, and its seed."""
+
+    q: float = 0.0
+    qdot: float = 0.0
+    seed: int = 0
+
+
+NO_DISTURBANCE = DisturbanceEntry("none")
+
+
+@dataclass(frozen=True)
+class Axes:
+    """The factorial axes, each a non-empty tuple."""
+
+    disturbance: tuple[DisturbanceEntry, ...] = (NO_DISTURBANCE,)
+    mass: tuple[MassEntry, ...] = (MassEntry(),)
+    initial_angles: tuple[tuple[float, float], ...] = (PAPER_ANGLES,)
+    measurement_noise: tuple[NoiseEntry, ...] = (NoiseEntry(),)
+    u_max: tuple[float, ...] = (math.inf,)
+    Ts: tuple[float, ...] = (1e-3,)
+
+
+@dataclass(frozen=True)
+class ExplicitScenario:
+    """One ``[[scenarios]]`` entry; ``controllers`` None means every controller."""
+
+    label: str
+    disturbance: DisturbanceEntry
+    mass: MassEntry
+    initial_angles: tuple[float, float]
+    measurement_noise: NoiseEntry
+    u_max: float
+    Ts: float
+    controllers: tuple[str, ...] | None = None
+
+
+def derive_seed(study_seed: int, tag: str) -> int:
+    """A seed in [0, 2³¹) from the study seed and a content tag (order independent)."""
+    digest = hashlib.sha256(f"{study_seed}:{tag}".encode()).hexdigest()
+    return int(digest[:8], 16) & 0x7FFFFFFF
+
+
+def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes:
+    """Validate ``[axes]``; ``T`` and ``Ts`` are the [simulation] values, ``seed`` the study's."""
+    table = check_table(where, value, _AXES)
+    axes: dict[str, tuple[Any, ...]] = {"Ts": (Ts,)}
+    if "disturbance" in table:
+        items = check_list(where.key("disturbance"), table["disturbance"])
+        axes["disturbance"] = tuple(_disturbance(where.key("disturbance").index(i), item, seed)
+                                    for i, item in enumerate(items))
+        _unique(where.key("disturbance"), [entry.label for entry in axes["disturbance"]])
+    if "mass" in table:
+        axes["mass"] = _mass_axis(where.key("mass"), table["mass"])
+    if "initial_angles" in table:
+        axes["initial_angles"] = _angles_axis(where.key("initial_angles"),
+                                              table["initial_angles"])
+    if "measurement_noise" in table:
+        items = check_list(where.key("measurement_noise"), table["measurement_noise"])
+        axes["measurement_noise"] = tuple(
+            _noise(where.key("measurement_noise").index(i), item, seed)
+            for i, item in enumerate(items))
+    if "u_max" in table:
+        axes["u_max"] = check_number_list(where.key("u_max"), table["u_max"], minimum=0.0,
+                                          exclusive=True, allow_inf=True)
+    if "Ts" in table:
+        axes["Ts"] = check_number_list(where.key("Ts"), table["Ts"], minimum=0.0,
+                                       exclusive=True, maximum=T)
+    return Axes(**axes)
+
+
+def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axes | None,
+                    T: float, Ts: float, seed: int) -> tuple[ExplicitScenario, ...]:
+    """Validate ``[[scenarios]]``; ``labels`` are the controller labels of the study."""
+    keys = ("label", "controllers", "disturbance", "mass", "initial_angles",
+            "measurement_noise", "u_max", "Ts")
+    known = {entry.label: entry for entry in (axes.disturbance if axes else ())}
+    scenarios = []
+    for i, item in enumerate(check_list(where, value, non_empty=False)):
+        at = where.index(i)
+        table = check_table(at, item, keys)
+        label = check_string(at.key("label"), table.get("label", f"scenario-{i}"))
+        dist = table.get("disturbance", "none")
+        if isinstance(dist, str) and dist in known:
+            disturbance = known[dist]
+        elif dist == "none":
+            disturbance = NO_DISTURBANCE
+        elif isinstance(dist, dict):
+            disturbance = _disturbance(at.key("disturbance"), dist, seed)
+        else:
+            raise at.key("disturbance").error(
+                dist, "a disturbance table or the label of an axes.disturbance entry "
+                f"({', '.join(dict.fromkeys(['none', *known]))})")
+        controllers = None
+        if "controllers" in table:
+            items = check_list(at.key("controllers"), table["controllers"])
+            for j, name in enumerate(items):
+                if name not in labels:
+                    raise at.key("controllers").index(j).error(
+                        name, f"a controller label: one of {', '.join(labels)}")
+            controllers = tuple(items)
+        scenarios.append(ExplicitScenario(
+            label=label,
+            disturbance=disturbance,
+            mass=_mass_table(at.key("mass"), table["mass"]) if isinstance(
+                table.get("mass"), dict) else MassEntry(m1=check_number(
+                    at.key("mass"), table.get("mass", 1.0), minimum=0.0, exclusive=True)),
+            initial_angles=_angles(at.key("initial_angles"),
+                                   table.get("initial_angles", list(PAPER_ANGLES))),
+            measurement_noise=_noise(at.key("measurement_noise"),
+                                     table.get("measurement_noise", {}), seed),
+            u_max=check_number(at.key("u_max"), table.get("u_max", math.inf), minimum=0.0,
+                               exclusive=True, allow_inf=True),
+            Ts=check_number(at.key("Ts"), table.get("Ts", Ts), minimum=0.0, exclusive=True,
+                            maximum=T),
+            controllers=controllers,
+        ))
+    _unique(where, [scenario.label for scenario in scenarios], key="label")
+    return tuple(scenarios)
+
+
+def _unique(where: Where, labels: list[str], key: str = "label") -> None:
+    seen: set[str] = set()
+    for i, label in enumerate(labels):
+        if label in seen:
+            raise where.index(i).key(key).error(label, "a label not used by an earlier entry")
+        seen.add(label)
+
+
+def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
+    table = check_table(where, value, ("label", *Disturbance.FIELDS))
+    spec = {key: item for key, item in table.items() if key != "label"}
+    kind = spec.get("kind", "none")
+    label = check_string(where.key("label"), table.get("label", kind if isinstance(kind, str)
+                                                        else "disturbance"))
+    if "amplitude" in spec:
+        amplitude = spec["amplitude"]
+        values = amplitude if isinstance(amplitude, list) else [amplitude]
+        if not 1 <= len(values) <= 2:
+            raise where.key("amplitude").error(amplitude, "a number or a list of two numbers")
+        for j, item in enumerate(values):
+            check_number(where.key("amplitude").index(j) if isinstance(amplitude, list)
+                         else where.key("amplitude"), item)
+    for key in ("t_on", "width", "frequency", "cutoff"):
+        if key in spec:
+            check_number(where.key(key), spec[key], minimum=0.0)
+    if "phase" in spec:
+        check_number(where.key("phase"), spec["phase"])
+    for key, minimum in (("seed", 0), ("components", 1)):
+        if key in spec:
+            check_int(where.key(key), spec[key], minimum=minimum)
+    if kind == "noise" and "seed" not in spec:
+        spec["seed"] = derive_seed(seed, f"disturbance:{label}")
+    try:
+        Disturbance.from_mapping(spec)
+    except (TypeError, ValueError) as exc:
+        match = re.match(r"disturbance\.(\w+):", str(exc))
+        name = match.group(1) if match and match.group(1) in spec else None
+        at = where.key(name) if name else where
+        raise at.error(spec.get(name) if name else value,
+                       f"a valid disturbance ({exc})") from None
+    return DisturbanceEntry(label, tuple(spec.items()))
+
+
+def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
+    if isinstance(value, dict):
+        check_table(where, value, ("m0", "m1", "l"))
+        if not value:
+            raise where.error(value, "a table with at least one of m0, m1, l")
+        lists = {key: check_number_list(where.key(key), value[key], minimum=0.0, exclusive=True)
+                 if isinstance(value[key], (list, dict)) else
+                 (check_number(where.key(key), value[key], minimum=0.0, exclusive=True),)
+                 for key in ("m0", "m1", "l") if key in value}
+        return tuple(MassEntry(**dict(zip(lists, combo, strict=True)))
+                     for combo in itertools.product(*lists.values()))
+    items = check_list(where, value)
+    return tuple(_mass_table(where.index(i), item) if isinstance(item, dict)
+                 else MassEntry(m1=check_number(where.index(i), item, minimum=0.0, exclusive=True))
+                 for i, item in enumerate(items))
+
+
+def _mass_table(where: Where, value: Any) -> MassEntry:
+    table = check_table(where, value, ("m0", "m1", "l"))
+    return MassEntry(**{key: check_number(where.key(key), item, minimum=0.0, exclusive=True)
+                        for key, item in table.items()})
+
+
+def _angles_axis(where: Where, value: Any) -> tuple[tuple[float, float], ...]:
+    if isinstance(value, dict):
+        table = check_table(where, value, ("q1", "q2"), required=("q1", "q2"))
+        bounds = {"minimum": -_ANGLE_LIMIT, "exclusive": True, "maximum": _ANGLE_LIMIT}
+        q1 = check_number_list(where.key("q1"), table["q1"], **bounds)
+        q2 = check_number_list(where.key("q2"), table["q2"], **bounds)
+        return tuple(itertools.product(q1, q2))
+    items = check_list(where, value)
+    return tuple(_angles(where.index(i), item) for i, item in enumerate(items))
+
+
+def _angles(where: Where, value: Any) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise where.error(value, "a pair [q1, q2] of initial angles in rad")
+    q1, q2 = (check_number(where.index(j), item, minimum=-_ANGLE_LIMIT, exclusive=True,
+                           maximum=_ANGLE_LIMIT) for j, item in enumerate(value))
+    return q1, q2
+
+
+def _noise(where: Where, value: Any, seed: int) -> NoiseEntry:
+    table = check_table(where, value, ("q", "qdot", "seed"))
+    q = check_number(where.key("q"), table.get("q", 0.0), minimum=0.0)
+    qdot = check_number(where.key("qdot"), table.get("qdot", 0.0), minimum=0.0)
+    if "seed" in table:
+        noise_seed = check_int(where.key("seed"), table["seed"], minimum=0)
+    else:
+        noise_seed = derive_seed(seed, f"measurement_noise:{q!r}:{qdot!r}") if q or qdot else 0
+    return NoiseEntry(q, qdot, noise_seed)

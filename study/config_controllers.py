@@ -1,0 +1,102 @@
+"""The ``[[controllers]]`` of a study config, each checked by building the controller once.
+
+Each entry has ``name`` (a registered controller), optional ``label`` (default: the name),
+``params`` (keyword overrides for the controller's factory) and ``sweep``: a table of
+parameter lists whose product expands the entry into several controllers. A swept entry's
+label may be a template such as ``"afsmc a={adaptation_scale:g}"``; otherwise the swept
+values are appended, ``"afsmc[adaptation_scale=10]"``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from afsmc.controller import available_controllers, make_controller
+from study.validation import Where, check_list, check_string, check_table
+
+__all__ = ["ControllerEntry", "parse_controllers"]
+
+
+@dataclass(frozen=True)
+class ControllerEntry:
+    """One controller of the study: a label, a registered name and parameter overrides."""
+
+    label: str
+    name: str
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+def parse_controllers(where: Where, value: Any, check: bool) -> tuple[ControllerEntry, ...]:
+    """Validate ``[[controllers]]``; with ``check``, against the registry and each factory."""
+    items = check_list(where, value)
+    known = available_controllers() if check else None
+    entries: list[ControllerEntry] = []
+    seen: dict[str, str] = {}
+    for i, item in enumerate(items):
+        at = where.index(i)
+        table = check_table(at, item, ("label", "name", "params", "sweep"), required=("name",))
+        name = check_string(at.key("name"), table["name"])
+        if known is not None and name not in known:
+            raise at.key("name").error(name, f"a registered controller: one of {', '.join(known)}")
+        params = check_table(at.key("params"), table.get("params", {}), allowed=None)
+        for entry in _expand_sweep(at, table, name, params):
+            if entry.label in seen:
+                raise at.key("label").error(entry.label, "a label not used by another controller "
+                                            f"(already used by {seen[entry.label]})")
+            seen[entry.label] = at.field
+            if check:
+                _build_once(at, entry)
+            entries.append(entry)
+    return tuple(entries)
+
+
+def _expand_sweep(at: Where, table: dict[str, Any], name: str,
+                  params: dict[str, Any]) -> list[ControllerEntry]:
+    label = check_string(at.key("label"), table.get("label", name))
+    if "sweep" not in table:
+        return [ControllerEntry(label, name, dict(params))]
+    sweep = check_table(at.key("sweep"), table["sweep"], allowed=None)
+    if not sweep:
+        raise at.key("sweep").error(sweep, "a table of parameter lists, e.g. {K = [1, 2]}")
+    axes = [check_list(at.key(f"sweep.{key}"), values) for key, values in sweep.items()]
+    entries = []
+    for combo in itertools.product(*axes):
+        values = dict(zip(sweep, combo, strict=True))
+        if "{" in label:
+            try:
+                text = label.format(**values)
+            except (KeyError, IndexError, ValueError) as exc:
+                raise at.key("label").error(label, "a template naming only swept parameters "
+                                            f"({', '.join(sweep)})") from exc
+        else:
+            text = label + "[" + ",".join(f"{k}={_fmt(v)}" for k, v in values.items()) + "]"
+        entries.append(ControllerEntry(text, name, {**params, **values}))
+    return entries
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float) and math.isfinite(value):
+        return f"{value:g}"
+    return str(value)
+
+
+def _build_once(at: Where, entry: ControllerEntry) -> None:
+    try:
+        make_controller(entry.name, **entry.params)
+    except (TypeError, ValueError) as exc:
+        message = str(exc)
+        key = next((k for k in sorted(entry.params, key=len, reverse=True)
+                    if _names(message, k)), None)
+        field_at = at.key(f"params.{key}") if key is not None else at.key("params")
+        value = entry.params[key] if key is not None else entry.params
+        raise field_at.error(value, f"a value the {entry.name!r} controller accepts ({message})"
+                             ) from None
+
+
+def _names(message: str, key: str) -> bool:
+    """True when ``key`` appears in ``message`` as a whole word."""
+    return re.search(rf"(?<![\w]){re.escape(key)}(?![\w])", message) is not None

@@ -1,0 +1,199 @@
+"""Expand a validated config into the ordered list of runs (controller × scenario).
+
+Order: controllers in config order (sweeps expanded in place); for each, the factorial
+scenarios in the order disturbance × mass × initial angles × measurement noise × u_max × Ts
+(the last varying fastest), then the explicit ``[[scenarios]]``. Each run has a
+``run_id``: the first 16 hex digits of the SHA-256 of its canonical JSON spec, so the results
+store can resume a study whatever the order of the config's entries.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass
+from typing import Any, TypeGuard
+
+from afsmc.plant import NOMINAL, PendulumParameters
+from study.config import ControllerEntry, MetricsConfig, StudyConfig
+from study.config_axes import (
+    PAPER_ANGLES,
+    DisturbanceEntry,
+    MassEntry,
+    NoiseEntry,
+)
+from study.disturbances import Disturbance
+from study.reference import SinusoidalReference
+from study.simulator import SimulationSettings
+from study.validation import ConfigError
+
+__all__ = ["SCENARIO_COLUMNS", "RunSpec", "Scenario", "expand_runs"]
+
+SCENARIO_COLUMNS = (
+    "index", "run_id", "controller", "controller_name", "params", "scenario", "disturbance",
+    "disturbance_kind", "m0_factor", "m1_factor", "l_factor", "q1_0", "q2_0", "noise_q",
+    "noise_qdot", "noise_seed", "u_max", "Ts", "substeps", "T", "nominal",
+)
+"""Columns describing a run, in table order; ``param_<key>`` columns follow them."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything about a run except the controller."""
+
+    source: str
+    disturbance: DisturbanceEntry
+    mass: MassEntry
+    q0: tuple[float, float]
+    noise: NoiseEntry
+    u_max: float
+    Ts: float
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a study: plain, picklable data (no compiled objects).
+
+    ``store_every`` is the time-series decimation (1: every sample, 0: no time series).
+    ``param_keys`` are the numeric controller parameters that get a column in the table.
+    """
+
+    index: int
+    run_id: str
+    controller: ControllerEntry
+    scenario: Scenario
+    T: float
+    substeps: int
+    reference: SinusoidalReference
+    tail_start: float | None
+    metrics: MetricsConfig
+    store_every: int
+    nominal: bool
+    param_keys: tuple[str, ...] = ()
+
+    def settings(self) -> SimulationSettings:
+        """Simulation settings of the run."""
+        noise = self.scenario.noise
+        return SimulationSettings(T=self.T, Ts=self.scenario.Ts, substeps=self.substeps,
+                                  u_max=self.scenario.u_max, noise_q=noise.q,
+                                  noise_qdot=noise.qdot, noise_seed=noise.seed)
+
+    def plant(self) -> PendulumParameters:
+        """The true plant: NOMINAL scaled by the scenario's factors."""
+        mass = self.scenario.mass
+        return NOMINAL.scaled(m0=mass.m0, m1=mass.m1, l=mass.l)
+
+    def disturbance(self) -> Disturbance:
+        """The torque disturbance of the run."""
+        return self.scenario.disturbance.disturbance
+
+    def x0(self) -> tuple[float, float, float, float]:
+        """Initial plant state (q1, q2, 0, 0)."""
+        return (self.scenario.q0[0], self.scenario.q0[1], 0.0, 0.0)
+
+    def flat(self) -> dict[str, Any]:
+        """The scenario columns of the run's table row (see :data:`SCENARIO_COLUMNS`)."""
+        s = self.scenario
+        row: dict[str, Any] = {
+            "index": self.index, "run_id": self.run_id, "controller": self.controller.label,
+            "controller_name": self.controller.name,
+            "params": json.dumps(self.controller.params, sort_keys=True),
+            "scenario": s.source, "disturbance": s.disturbance.label,
+            "disturbance_kind": dict(s.disturbance.spec).get("kind", "none"),
+            "m0_factor": s.mass.m0, "m1_factor": s.mass.m1, "l_factor": s.mass.l,
+            "q1_0": s.q0[0], "q2_0": s.q0[1], "noise_q": s.noise.q, "noise_qdot": s.noise.qdot,
+            "noise_seed": s.noise.seed, "u_max": s.u_max, "Ts": s.Ts, "substeps": self.substeps,
+            "T": self.T, "nominal": self.nominal,
+        }
+        for key in self.param_keys:
+            value = self.controller.params.get(key)
+            row[f"param_{key}"] = float(value) if _is_number(value) else math.nan
+        return row
+
+
+def _is_number(value: Any) -> TypeGuard[int | float]:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _canonical(controller: ControllerEntry, scenario: Scenario, config: StudyConfig,
+               substeps: int, store_every: int) -> str:
+    spec = {
+        "controller": {"label": controller.label, "name": controller.name,
+                       "params": controller.params},
+        "scenario": {
+            "disturbance": dict(scenario.disturbance.spec),
+            "disturbance_label": scenario.disturbance.label,
+            "mass": [scenario.mass.m0, scenario.mass.m1, scenario.mass.l],
+            "q0": list(scenario.q0),
+            "noise": [scenario.noise.q, scenario.noise.qdot, scenario.noise.seed],
+            "u_max": scenario.u_max, "Ts": scenario.Ts,
+        },
+        "simulation": {"T": config.simulation.T, "substeps": substeps,
+                       "reference": config.simulation.reference.as_array().tolist(),
+                       "tail_start": config.simulation.tail_start},
+        "metrics": [config.metrics.settle_band, config.metrics.chatter_cutoff_hz],
+        "store_every": store_every,
+    }
+    return json.dumps(spec, sort_keys=True, separators=(",", ":"))
+
+
+def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
+    spec = dict(scenario.disturbance.spec)
+    amplitude = spec.get("amplitude", 0.0)
+    quiet = spec.get("kind", "none") == "none" or (
+        spec.get("kind") != "noise" and all(a == 0 for a in (
+            amplitude if isinstance(amplitude, list) else [amplitude])))
+    return (quiet and scenario.mass == MassEntry() and scenario.q0 == PAPER_ANGLES
+            and scenario.noise.q == 0 and scenario.noise.qdot == 0
+            and math.isinf(scenario.u_max) and scenario.Ts == base_Ts)
+
+
+def _factorial(config: StudyConfig) -> list[Scenario]:
+    axes = config.axes
+    if axes is None:
+        return []
+    return [Scenario("axes", *combo) for combo in itertools.product(
+        axes.disturbance, axes.mass, axes.initial_angles, axes.measurement_noise, axes.u_max,
+        axes.Ts)]
+
+
+def expand_runs(config: StudyConfig) -> list[RunSpec]:
+    """The study's runs in spec order (see the module docstring).
+
+    Raises
+    ------
+    ConfigError
+        If two runs would be identical (an explicit scenario repeating a factorial one).
+    """
+    factorial = _factorial(config)
+    explicit = [(Scenario(e.label, e.disturbance, e.mass, e.initial_angles,
+                          e.measurement_noise, e.u_max, e.Ts), e.controllers)
+                for e in config.scenarios]
+    param_keys = tuple(sorted({key for c in config.controllers
+                               for key, value in c.params.items() if _is_number(value)}))
+    base = config.simulation
+    runs: list[RunSpec] = []
+    seen: dict[str, str] = {}
+    for controller in config.controllers:
+        chosen = [(s, "axes") for s in factorial] + [
+            (s, f"scenarios[{j}]") for j, (s, only) in enumerate(explicit)
+            if only is None or controller.label in only]
+        for scenario, origin in chosen:
+            substeps = max(1, round(base.substeps * scenario.Ts / base.Ts))
+            nominal = _is_nominal(scenario, base.Ts)
+            store_every = (0 if not config.output.timeseries else
+                           1 if nominal and config.output.full_nominal else
+                           config.output.store_every)
+            text = _canonical(controller, scenario, config, substeps, store_every)
+            run_id = hashlib.sha256(text.encode()).hexdigest()[:16]
+            if run_id in seen:
+                raise ConfigError(config.file, origin, scenario.source,
+                                  f"a scenario not already run for {controller.label!r} "
+                                  f"(it repeats one from {seen[run_id]})")
+            seen[run_id] = origin
+            runs.append(RunSpec(len(runs), run_id, controller, scenario, base.T, substeps,
+                                base.reference, base.tail_start, config.metrics, store_every,
+                                nominal, param_keys))
+    return runs

@@ -1,0 +1,224 @@
+"""Thresholds and ``afsmc-study check``: selection, aggregates, bounds, file validation."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from reports.check import aggregate, evaluate, select_runs
+from reports.thresholds import (
+    DEFAULT_THRESHOLDS,
+    ThresholdError,
+    load_thresholds,
+    parse_thresholds,
+)
+from study.cli import main
+from study.metrics import METRIC_COLUMNS
+from study.scenarios import SCENARIO_COLUMNS
+
+NAN = math.nan
+
+
+@pytest.fixture
+def table() -> pd.DataFrame:
+    """Six runs with known values: two controllers, two disturbances, three mass factors."""
+    return pd.DataFrame(
+        {
+            "run_id": [f"r{i}" for i in range(6)],
+            "controller": ["a", "a", "a", "b", "b", "b"],
+            "disturbance": ["none", "none", "step", "none", "none", "step"],
+            "m1_factor": [1.0, 2.0, 1.0, 1.0, 2.0, 1.0],
+            "nominal": [True, False, False, True, False, False],
+            "success": [True, True, False, True, True, True],
+            "u_tv": [10.0, 20.0, NAN, 1000.0, 3000.0, 2000.0],
+            "rms_tail_q1": [0.01, 0.03, NAN, 0.001, 0.002, 0.004],
+            "rms_tail_q2": [0.01, 0.03, NAN, 0.001, 0.002, 0.004],
+        }
+    )
+
+
+@pytest.fixture
+def results_dir(tmp_path: Path, table: pd.DataFrame) -> Path:
+    folder = tmp_path / "results"
+    folder.mkdir()
+    table.to_parquet(folder / "metrics.parquet")
+    return folder
+
+
+def _one(text: str):
+    return parse_thresholds(text, "t.toml").checks[0]
+
+
+def test_select_equality_list_and_range(table: pd.DataFrame) -> None:
+    assert list(select_runs(table, ["a"], {})["run_id"]) == ["r0", "r1", "r2"]
+    assert list(select_runs(table, [], {"disturbance": "step"})["run_id"]) == ["r2", "r5"]
+    assert list(select_runs(table, ["a", "b"], {"m1_factor": [2]})["run_id"]) == ["r1", "r4"]
+    in_range = select_runs(table, ["b"], {"m1_factor": {"min": 1.5}, "disturbance": "none"})
+    assert list(in_range["run_id"]) == ["r4"]
+    assert list(select_runs(table, [], {"m1_factor": {"max": 1.0}, "nominal": True})["run_id"]) == [
+        "r0",
+        "r3",
+    ]
+    with pytest.raises(KeyError):
+        select_runs(table, [], {"no_such_column": 1})
+
+
+def test_aggregates_compute_what_they_claim(table: pd.DataFrame) -> None:
+    u = table[table["controller"] == "b"]["u_tv"]
+    assert aggregate(u, "median") == 2000.0
+    assert aggregate(u, "mean") == 2000.0
+    assert aggregate(u, "min") == 1000.0
+    assert aggregate(u, "max") == 3000.0
+    a = table[table["controller"] == "a"]
+    assert aggregate(a["u_tv"], "median") == 15.0  # the failed run's NaN is left out
+    assert aggregate(a["success"], "rate") == pytest.approx(2 / 3)  # but counts in a rate
+    assert math.isnan(aggregate(pd.Series([NAN, NAN]), "median"))
+
+
+def test_ratio_divides_the_two_controllers_aggregates(table: pd.DataFrame) -> None:
+    check = _one(
+        '[[check]]\nname = "r"\ncontroller = "b"\nversus = "a"\nwhere = { disturbance = "none" }'
+        '\nmetric = "u_tv"\naggregate = "ratio"\nof = "median"\nmin = 100\n'
+    )
+    result = evaluate(check, table)
+    assert result.measured == pytest.approx(np.median([1000, 3000]) / np.median([10, 20]))
+    assert result.passed
+    assert result.n_runs == 2
+
+
+def test_bound_met_passes_and_violated_fails(table: pd.DataFrame) -> None:
+    text = '[[check]]\nname = "x"\ncontroller = "a"\nmetric = "u_tv"\naggregate = "max"\n'
+    assert evaluate(_one(text + "max = 20.0\n"), table).passed  # bounds are inclusive
+    violated = evaluate(_one(text + "max = 19.9\n"), table)
+    assert not violated.passed
+    assert violated.measured == 20.0
+    assert not evaluate(_one(text + "min = 25\n"), table).passed
+    assert evaluate(_one(text + "min = 5\nmax = 25\n"), table).passed
+
+
+def test_success_rate_and_min_runs(table: pd.DataFrame) -> None:
+    rate = '[[check]]\nname = "s"\ncontroller = "a"\naggregate = "rate"\nmin = 1.0\n'
+    result = evaluate(_one(rate), table)
+    assert result.measured == pytest.approx(2 / 3)
+    assert not result.passed
+    empty = evaluate(_one(rate.replace('"a"', '"nobody"')), table)
+    assert not empty.passed
+    assert "0 runs selected" in empty.reason
+    few = '[[check]]\nname = "f"\ncontroller = "b"\naggregate = "rate"\nmin = 0\nmin_runs = 4\n'
+    assert not evaluate(_one(few), table).passed
+
+
+def test_derived_tail_rms_and_nan_measurement(results_dir: Path) -> None:
+    from reports.data import load_result_set
+
+    df = load_result_set(results_dir).metrics
+    check = _one(
+        '[[check]]\nname = "t"\ncontroller = "a"\nmetric = "rms_tail"\n'
+        'aggregate = "median"\nmax = 1\n'
+    )
+    assert evaluate(check, df).measured == pytest.approx(0.02)
+    failed_only = _one(
+        '[[check]]\nname = "n"\ncontroller = "a"\nwhere = { disturbance = "step" }'
+        '\nmetric = "u_tv"\naggregate = "median"\nmax = 1e9\n'
+    )
+    result = evaluate(failed_only, df)
+    assert not result.passed
+    assert "no finite value" in result.reason
+
+
+@pytest.mark.parametrize(
+    ("body", "field", "value"),
+    [
+        ('name = "x"\nmetric = "u_tv"\naggregate = "average"\nmax = 1', "aggregate", "average"),
+        ('name = "x"\nmetric = "u_tv"\naggregate = "max"', "min/max", "None"),
+        ('name = "x"\nmetric = "u_tv"\naggregate = "max"\nmax = "big"', "max", "big"),
+        ('name = "x"\nmetric = "u_tv"\naggregate = "max"\nmin = 2\nmax = 1', "min", "2.0"),
+        ('name = "x"\nmetric = "u_tv"\naggregate = "max"\nmax = 1\nbound = 3', "bound", "3"),
+        ('name = "x"\nmetric = "u_tv"\naggregate = "ratio"\nmax = 1', "versus", "None"),
+        ('name = "x"\nmetric = "u_tv"\naggregate = "max"\nmax = 1\nversus = "a"', "versus", "a"),
+        (
+            'name = "x"\nmetric = "u_tv"\naggregate = "max"\nmax = 1\nwhere = { m1 = { lo = 1 } }',
+            "where.m1",
+            "lo",
+        ),
+        (
+            'name = "x"\nmetric = "u_tv"\naggregate = "max"\nmax = 1\ncontroller = 3',
+            "controller",
+            "3",
+        ),
+        ('name = "x"\nmetric = "u_tv"\naggregate = "max"\nmax = 1\nmin_runs = 0', "min_runs", "0"),
+    ],
+)
+def test_bad_entry_names_file_entry_field_and_value(body: str, field: str, value: str) -> None:
+    with pytest.raises(ThresholdError) as info:
+        parse_thresholds("[[check]]\n" + body + "\n", "bad.toml")
+    message = str(info.value)
+    assert message.startswith("bad.toml: check[0] (x)")
+    assert f"field {field!r}" in message
+    assert value in message
+    assert info.value.field == field
+
+
+def test_bad_file_level_errors() -> None:
+    with pytest.raises(ThresholdError, match=r"bad.toml: field 'TOML syntax'"):
+        parse_thresholds("[[check]\nname = 1", "bad.toml")
+    with pytest.raises(ThresholdError, match=r"field 'checks'.*no such top-level key"):
+        parse_thresholds("[[checks]]\nname = 'x'\n", "bad.toml")
+    with pytest.raises(ThresholdError, match=r"field 'check'.*at least one"):
+        parse_thresholds("study = 'smoke'\n", "bad.toml")
+    twice = '[[check]]\nname = "x"\naggregate = "rate"\nmin = 1\n'
+    with pytest.raises(ThresholdError, match=r"check\[1\] \(x\), field 'name'.*used once"):
+        parse_thresholds(twice + twice, "bad.toml")
+
+
+def test_unknown_metric_or_column_is_a_file_error(table: pd.DataFrame) -> None:
+    check = _one('[[check]]\nname = "m"\nmetric = "u_tvv"\naggregate = "max"\nmax = 1\n')
+    with pytest.raises(ThresholdError, match=r"t.toml: check\[0\] \(m\), field 'metric'.*u_tvv"):
+        evaluate(check, table, "t.toml")
+    check = _one('[[check]]\nname = "w"\nwhere = { mass = 1 }\naggregate = "rate"\nmin = 1\n')
+    with pytest.raises(ThresholdError, match=r"field 'where.mass': got 1"):
+        evaluate(check, table, "t.toml")
+
+
+def test_command_exit_codes(results_dir: Path, tmp_path: Path, capsys) -> None:
+    met = tmp_path / "met.toml"
+    met.write_text(
+        '[[check]]\nname = "b tv"\ncontroller = "b"\nmetric = "u_tv"\n'
+        'aggregate = "median"\nmax = 2000\nmeasured = 2000\n'
+    )
+    assert main(["check", str(results_dir), "--thresholds", str(met)]) == 0
+    out = capsys.readouterr().out
+    assert "b tv" in out
+    assert "2000" in out
+    assert "pass" in out
+    assert "1 checks: 1 passed" in out
+    violated = tmp_path / "violated.toml"
+    violated.write_text(met.read_text().replace("max = 2000", "max = 1999"))
+    assert main(["check", str(results_dir), "--thresholds", str(violated)]) == 1
+    assert "FAIL" in capsys.readouterr().out
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[check]]\nname = "b"\naggregate = "mode"\nmax = 1\n')
+    assert main(["check", str(results_dir), "--thresholds", str(bad)]) == 2
+    error = capsys.readouterr().err
+    assert str(bad) in error
+    assert "check[0] (b)" in error
+    assert "'aggregate'" in error
+
+
+def test_packaged_thresholds_are_valid_and_name_real_columns() -> None:
+    thresholds = load_thresholds()
+    assert thresholds.file == str(DEFAULT_THRESHOLDS)
+    assert thresholds.study == "smoke"
+    metrics = {*METRIC_COLUMNS, "rms_tail"}
+    for check in thresholds.checks:
+        assert check.metric in metrics, check.name
+        assert set(check.where) <= set(SCENARIO_COLUMNS), check.name
+        assert check.measured is not None, check.name
+        assert check.margin, check.name
+        # the value measured when the bound was set satisfies the bound
+        assert check.min is None or check.measured >= check.min, check.name
+        assert check.max is None or check.measured <= check.max, check.name

@@ -1,0 +1,190 @@
+"""study.config: good configs load; each of a corpus of bad ones fails with one clear error."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from study.config import ConfigError, bundled_configs, load_config, parse_config, resolve_config
+
+SECTIONS = {
+    "study": '[study]\nname = "tiny"\nseed = 1\n',
+    "controllers": '[[controllers]]\nname = "afsmc"\n',
+    "simulation": "[simulation]\nT = 1.0\nTs = 0.001\n",
+    "axes": (
+        "[axes]\n"
+        'disturbance = [{ label = "none", kind = "none" },'
+        ' { label = "kick", kind = "impulse", amplitude = 1.0, t_on = 0.5, width = 0.01 }]\n'
+        "mass = { m1 = [1.0, 2.0] }\n"
+        "initial_angles = [[0.2, 0.2], [0.0, 0.1]]\n"
+    ),
+    "extra": "",
+}
+
+
+def make_text(**overrides: str) -> str:
+    """A config text from SECTIONS with some sections replaced."""
+    return "\n".join({**SECTIONS, **overrides}.values())
+
+
+def test_good_config_loads(tmp_path: Path) -> None:
+    file = tmp_path / "good.toml"
+    file.write_text(make_text())
+    config = load_config(file)
+    assert config.name == "tiny"
+    assert config.seed == 1
+    assert config.file == str(file)
+    assert [c.label for c in config.controllers] == ["afsmc"]
+    assert config.simulation.T == 1.0
+    assert config.axes is not None
+    assert [d.label for d in config.axes.disturbance] == ["none", "kick"]
+    assert [m.m1 for m in config.axes.mass] == [1.0, 2.0]
+    assert config.axes.u_max == (math.inf,)
+    assert config.axes.Ts == (0.001,)
+    assert config.output.store_every == 10
+
+
+def test_linspace_lists_and_mass_forms() -> None:
+    text = make_text(axes=(
+        "[axes]\ninitial_angles = { q1 = { start = -0.2, stop = 0.2, num = 3 }, q2 = [0.1] }\n"
+        "mass = [0.5, { m0 = 2.0, l = 1.5 }]\n"))
+    config = parse_config(text, file="inline.toml")
+    assert config.axes is not None
+    assert config.axes.initial_angles == ((-0.2, 0.1), (0.0, 0.1), (0.2, 0.1))
+    assert [(m.m0, m.m1, m.l) for m in config.axes.mass] == [(1.0, 0.5, 1.0), (2.0, 1.0, 1.5)]
+
+
+def test_sweep_expands_controllers() -> None:
+    text = make_text(controllers=(
+        '[[controllers]]\nlabel = "a{adaptation_scale:g}"\nname = "afsmc"\n'
+        "params = { blend_width = 0.1 }\nsweep = { adaptation_scale = [0, 10] }\n"
+        '[[controllers]]\nname = "afsmc"\nlabel = "b"\nsweep = { K = [1, 2] }\n'))
+    config = parse_config(text, file="sweep.toml")
+    assert [(c.label, c.params) for c in config.controllers] == [
+        ("a0", {"blend_width": 0.1, "adaptation_scale": 0}),
+        ("a10", {"blend_width": 0.1, "adaptation_scale": 10}),
+        ("b[K=1]", {"K": 1}),
+        ("b[K=2]", {"K": 2}),
+    ]
+
+
+def test_bundled_configs_resolve() -> None:
+    assert {"default", "smoke", "ablation", "roa"} <= set(bundled_configs())
+    assert resolve_config("smoke").name == "smoke.toml"
+    with pytest.raises(FileNotFoundError, match="neither a file nor a bundled config"):
+        resolve_config("no-such-config")
+
+
+# (case id, section overrides, field named in the error, value text named in the error)
+BAD = [
+    ("toml-syntax", {"study": '[study\nname = "x"\n'}, "TOML syntax", "[study"),
+    ("toml-duplicate-key", {"study": "[study]\nseed = 1\nseed = 2\n"}, "TOML syntax", "seed"),
+    ("unknown-section", {"extra": "[simulations]\nT = 1.0\n"}, "simulations", "{'T': 1.0}"),
+    ("unknown-study-key", {"study": '[study]\nnmae = "x"\n'}, "study.nmae", "'x'"),
+    ("seed-negative", {"study": "[study]\nseed = -1\n"}, "study.seed", "-1"),
+    ("seed-string", {"study": '[study]\nseed = "one"\n'}, "study.seed", "'one'"),
+    ("T-zero", {"simulation": "[simulation]\nT = 0\n"}, "simulation.T", "0"),
+    ("T-negative", {"simulation": "[simulation]\nT = -5.0\n"}, "simulation.T", "-5.0"),
+    ("Ts-zero", {"simulation": "[simulation]\nT = 1.0\nTs = 0.0\n"}, "simulation.Ts", "0.0"),
+    ("Ts-negative", {"simulation": "[simulation]\nTs = -0.001\n"}, "simulation.Ts", "-0.001"),
+    ("Ts-above-T", {"simulation": "[simulation]\nT = 1.0\nTs = 2.0\n"}, "simulation.Ts", "2.0"),
+    ("substeps-float", {"simulation": "[simulation]\nsubsteps = 1.5\n"}, "simulation.substeps",
+     "1.5"),
+    ("reference-name", {"simulation": '[simulation]\nreference = "papr"\n'},
+     "simulation.reference", "'papr'"),
+    ("reference-pair", {"simulation": "[simulation]\nreference = { amplitude = [1, 2, 3] }\n"},
+     "simulation.reference.amplitude", "[1, 2, 3]"),
+    ("tail-after-T", {"simulation": "[simulation]\nT = 1.0\ntail_start = 3.0\n"},
+     "simulation.tail_start", "3.0"),
+    ("no-controllers", {"controllers": ""}, "controllers", "missing"),
+    ("controller-unknown", {"controllers": '[[controllers]]\nname = "afsmcc"\n'},
+     "controllers[0].name", "'afsmcc'"),
+    ("controller-no-name", {"controllers": '[[controllers]]\nlabel = "x"\n'},
+     "controllers[0].name", "missing"),
+    ("controller-key", {"controllers": '[[controllers]]\nname = "afsmc"\nparam = {}\n'},
+     "controllers[0].param", "{}"),
+    ("param-value", {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { alpha1 = -1 }\n'},
+     "controllers[0].params.alpha1", "-1"),
+    ("param-unknown", {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { alpah1 = 2 }\n'},
+     "controllers[0].params.alpah1", "2"),
+    ("param-type", {"controllers": '[[controllers]]\nname = "afsmc"\n'
+                                   'params = { adaptation_scale = "big" }\n'},
+     "controllers[0].params.adaptation_scale", "'big'"),
+    ("duplicate-label", {"controllers": '[[controllers]]\nname = "afsmc"\n'
+                                        '[[controllers]]\nname = "afsmc"\n'},
+     "controllers[1].label", "'afsmc'"),
+    ("sweep-template", {"controllers": '[[controllers]]\nname = "afsmc"\nlabel = "x{K}"\n'
+                                       "sweep = { gamma = [0.1, 1.0] }\n"},
+     "controllers[0].label", "'x{K}'"),
+    ("params-not-table", {"controllers": '[[controllers]]\nname = "afsmc"\nparams = 5\n'},
+     "controllers[0].params", "5"),
+    ("sweep-empty-list", {"controllers": '[[controllers]]\nname = "afsmc"\n'
+                                         "sweep = { K = [] }\n"},
+     "controllers[0].sweep.K", "[]"),
+    ("t-on-bool", {"axes": '[axes]\ndisturbance = [{ kind = "step", t_on = true }]\n'},
+     "axes.disturbance[0].t_on", "True"),
+    ("unknown-axis", {"axes": "[axes]\nmasses = [1.0]\n"}, "axes.masses", "[1.0]"),
+    ("mass-negative", {"axes": "[axes]\nmass = { m1 = [0.5, 1.0, -2.0] }\n"},
+     "axes.mass.m1[2]", "-2.0"),
+    ("mass-zero-list", {"axes": "[axes]\nmass = [1.0, 0]\n"}, "axes.mass[1]", "0"),
+    ("mass-string", {"axes": '[axes]\nmass = { m0 = "heavy" }\n'}, "axes.mass.m0", "'heavy'"),
+    ("empty-axis", {"axes": "[axes]\ninitial_angles = []\n"}, "axes.initial_angles", "[]"),
+    ("angle-shape", {"axes": "[axes]\ninitial_angles = [[0.2]]\n"}, "axes.initial_angles[0]",
+     "[0.2]"),
+    ("angle-range", {"axes": "[axes]\ninitial_angles = [[0.2, 2.0]]\n"},
+     "axes.initial_angles[0][1]", "2.0"),
+    ("disturbance-kind", {"axes": '[axes]\ndisturbance = [{ label = "g", kind = "gust" }]\n'},
+     "axes.disturbance[0].kind", "'gust'"),
+    ("disturbance-key", {"axes": '[axes]\ndisturbance = [{ kind = "constant", amplitud = 1 }]\n'},
+     "axes.disturbance[0].amplitud", "1"),
+    ("impulse-width", {"axes": '[axes]\ndisturbance = [{ kind = "none" }, '
+                               '{ kind = "impulse", amplitude = 1.0, width = 0.0 }]\n'},
+     "axes.disturbance[1].width", "0.0"),
+    ("amplitude-length", {"axes": '[axes]\ndisturbance = [{ kind = "constant", '
+                                  "amplitude = [1, 2, 3] }]\n"},
+     "axes.disturbance[0].amplitude", "[1, 2, 3]"),
+    ("disturbance-label-twice", {"axes": '[axes]\ndisturbance = [{ label = "a" }, '
+                                         '{ label = "a", kind = "constant" }]\n'},
+     "axes.disturbance[1].label", "'a'"),
+    ("u-max-zero", {"axes": "[axes]\nu_max = [10.0, 0]\n"}, "axes.u_max[1]", "0"),
+    ("Ts-axis-negative", {"axes": "[axes]\nTs = [0.001, -0.002]\n"}, "axes.Ts[1]", "-0.002"),
+    ("noise-negative", {"axes": "[axes]\nmeasurement_noise = [{ q = -0.1 }]\n"},
+     "axes.measurement_noise[0].q", "-0.1"),
+    ("store-every-zero", {"extra": "[output]\nstore_every = 0\n"}, "output.store_every", "0"),
+    ("output-bool", {"extra": '[output]\ntimeseries = "yes"\n'}, "output.timeseries", "'yes'"),
+    ("metrics-band", {"extra": "[metrics]\nsettle_band = 0\n"}, "metrics.settle_band", "0"),
+    ("scenario-controller", {"extra": '[[scenarios]]\ncontrollers = ["nope"]\n'},
+     "scenarios[0].controllers[0]", "'nope'"),
+    ("scenario-disturbance", {"extra": '[[scenarios]]\ndisturbance = "gale"\n'},
+     "scenarios[0].disturbance", "'gale'"),
+    ("scenario-mass", {"extra": "[[scenarios]]\nmass = -1.0\n"}, "scenarios[0].mass", "-1.0"),
+]
+
+
+@pytest.mark.parametrize(("case", "overrides", "field", "value"), BAD, ids=[b[0] for b in BAD])
+def test_bad_config_names_file_field_and_value(
+    tmp_path: Path, case: str, overrides: dict[str, str], field: str, value: str
+) -> None:
+    file = tmp_path / f"bad-{case}.toml"
+    file.write_text(make_text(**overrides))
+    with pytest.raises(ConfigError) as info:
+        load_config(file)
+    message = str(info.value)
+    assert str(file) in message, message
+    assert f": {field}:" in message, message
+    assert value in message, message
+    assert "expected" in message, message
+    assert info.value.field == field
+    assert "\n" not in message
+
+
+def test_corpus_is_large_enough() -> None:
+    assert len(BAD) >= 20
+    assert len({b[2] for b in BAD}) >= 20  # distinct fields
+
+
+def test_config_error_is_a_value_error() -> None:
+    with pytest.raises(ValueError, match=r"x\.toml: simulation\.T: got -1"):
+        parse_config(make_text(simulation="[simulation]\nT = -1\n"), file="x.toml")

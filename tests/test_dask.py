@@ -1,0 +1,57 @@
+"""study.runner on a dask.distributed cluster: the same table as a local run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from study.config import parse_config
+from study.runner import run_study
+from study.store import NONDETERMINISTIC_COLUMNS, load_timeseries
+
+distributed = pytest.importorskip("distributed")
+
+TEXT = """
+[study]
+name = "dask"
+seed = 9
+
+[[controllers]]
+name = "afsmc"
+
+[[controllers]]
+label = "afsmc-noadapt"
+name = "afsmc"
+params = { adaptation_scale = 0 }
+
+[simulation]
+T = 1.0
+
+[axes]
+disturbance = [
+    { label = "none" },
+    { label = "hum", kind = "noise", amplitude = 0.05, cutoff = 10.0 },
+]
+mass = { m1 = [1.0, 2.0] }
+initial_angles = [[0.2, 0.2], [0.4, -0.4]]
+"""
+
+
+def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
+    config = parse_config(TEXT, file="dask.toml")
+    local = run_study(config, tmp_path / "local", jobs=1, progress=False)
+    # in-process workers reached over TCP on loopback: the runner only sees an address
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        remote = run_study(config, tmp_path / "dask", scheduler=cluster.scheduler_address,
+                           progress=False)
+    assert remote.n_computed == remote.n_runs == 16
+    drop = list(NONDETERMINISTIC_COLUMNS)
+    pd.testing.assert_frame_equal(remote.table.drop(columns=drop),
+                                  local.table.drop(columns=drop))
+    for run_id in local.table["run_id"]:
+        pd.testing.assert_frame_equal(load_timeseries(tmp_path / "dask", run_id),
+                                      load_timeseries(tmp_path / "local", run_id))

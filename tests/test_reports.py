@@ -1,0 +1,218 @@
+"""The report: built from a small real study (the study engine, short runs), HTML and PDF.
+
+One module-scoped study (main, region of attraction and ablation folders side by side, as
+``afsmc-study run`` writes them) feeds every test; building it and the report takes a few
+seconds once the kernels are compiled.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from reports.data import load_result_set, nominal_run_ids, scenario_axes
+from reports.pdf import write_pdf
+from reports.report_command import SECTION_KEYS, build_report
+from reports.style import controller_order
+from reports.tables import format_number, summary_cell
+from study.cli import main
+from study.config import parse_config
+from study.runner import run_study
+
+_CONTROLLERS = """
+[[controllers]]
+name = "afsmc"
+
+[[controllers]]
+name = "afsmc"
+label = "afsmc-noadapt"
+params = { adaptation_scale = 0.0 }
+
+[[controllers]]
+name = "smc"
+"""
+
+_CONFIGS = {
+    "main": _CONTROLLERS
+    + """
+[simulation]
+T = 3.0
+
+[axes]
+disturbance = [{ label = "none", kind = "none" },
+               { label = "step 0.2", kind = "step", amplitude = 0.2, t_on = 1.0 }]
+mass = { m1 = [1.0, 2.0] }
+initial_angles = [[0.2, 0.2], [0.4, -0.4]]
+""",
+    "roa": _CONTROLLERS
+    + """
+[simulation]
+T = 1.0
+
+[axes]
+initial_angles = { q1 = [-0.7, 0.0, 0.7], q2 = [-0.7, 0.0, 0.7] }
+
+[output]
+timeseries = false
+""",
+    "ablation": """
+[[controllers]]
+name = "afsmc"
+sweep = { adaptation_scale = [0.0, 1.0], blend_width = [0.05, 0.1] }
+
+[simulation]
+T = 2.0
+
+[axes]
+mass = { m1 = [1.0, 2.0] }
+
+[output]
+timeseries = false
+""",
+}
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Results folders ``results/{main,roa,ablation}``; returns the main one."""
+    base = tmp_path_factory.mktemp("results")
+    for name, text in _CONFIGS.items():
+        config = parse_config(f'[study]\nname = "test-{name}"\n' + text, file=f"{name}.toml")
+        run_study(config, base / name, jobs=1, progress=False)
+    return base / "main"
+
+
+@pytest.fixture(scope="module")
+def report(study: Path) -> tuple[Path, str]:
+    html = build_report(study)
+    return html, html.read_text(encoding="utf-8")
+
+
+def test_report_writes_html_and_pdf_beside_the_results(
+    report: tuple[Path, str], tmp_path: Path
+) -> None:
+    html, text = report
+    assert html.name == "report.html"
+    pdf = html.with_suffix(".pdf").read_bytes()
+    assert pdf.startswith(b"%PDF")
+    assert pdf.rstrip().endswith(b"%%EOF")
+    # the PDF is the same HTML laid out: lay it out again and count its pages
+    pages = write_pdf(text, tmp_path / "again.pdf")
+    assert pages >= 8
+    assert (tmp_path / "again.pdf").stat().st_size == pytest.approx(len(pdf), rel=0.05)
+
+
+def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> None:
+    _, text = report
+    for key in SECTION_KEYS:
+        assert f'<section id="{key}"' in text, key
+    tables = [
+        "table-folders",
+        "table-manifest-main",
+        "table-plant",
+        "table-simulation",
+        "table-controllers",
+        "table-deviations",
+        "table-overall",
+        "table-axis-disturbance",
+        "table-axis-mass",
+        "table-axis-q0",
+        "table-roa",
+        "table-chatter",
+        "table-ablation-grid",
+        "table-ablation-adaptation_scale",
+        "table-ablation-blend_width",
+        "table-failure-summary",
+        "table-failures",
+    ]
+    figures = [
+        "fig4",
+        "fig5",
+        "fig6",
+        "fig7",
+        "heatmap-success",
+        "heatmap-rms",
+        "roa-map",
+        "chatter-zoom",
+        "chatter-spectrum",
+        "ablation-sweep",
+    ]
+    for key in tables:
+        assert f'class="table-block" id="{key}"' in text, key
+    for key in figures:
+        assert re.search(rf'<figure id="{key}">\s*<img src="data:image/png;base64,', text), key
+    for key in ("config-main", "config-roa", "config-ablation", "manifest-main"):
+        assert f'id="{key}"' in text, key
+    assert "No region-of-attraction results" not in text
+
+
+def test_html_is_self_contained(report: tuple[Path, str]) -> None:
+    _, text = report
+    assert "<link" not in text
+    assert not re.search(r'(src|href)="(?!data:|#)', text)
+
+
+def test_generated_sentences_come_from_the_numbers(study: Path, report: tuple[Path, str]) -> None:
+    _, text = report
+    ablation = load_result_set(study.parent / "ablation").metrics
+    nominal = ablation[ablation["param_blend_width"] == 0.05]
+    off = nominal[nominal["param_adaptation_scale"] == 0.0]["rms_tail"].median()
+    on = nominal[nominal["param_adaptation_scale"] == 1.0]["rms_tail"].median()
+    change = 100 * (on - off) / off
+    expected = f"{'−' if change < 0 else '+'}{format_number(abs(change))} %"
+    assert (
+        f"afsmc, blend_width = 0.05: the median tail RMS changes by {expected} between "
+        "adaptation_scale = 0 and 1"
+    ) in text
+    main_runs = load_result_set(study).metrics
+    pairs = len(main_runs[main_runs["controller"] == "afsmc"])
+    assert f"{pairs} scenarios were run by both afsmc and afsmc-noadapt" in text
+
+
+def test_tables_and_failures_match_the_data(study: Path, report: tuple[Path, str]) -> None:
+    _, text = report
+    df = load_result_set(study).metrics
+    ok = df[(df["controller"] == "afsmc") & df["success"]]
+    median, iqr = summary_cell(ok["rms_tail"])
+    assert median == format_number(ok["rms_tail"].median())
+    assert iqr.startswith("IQR ")
+    n_failed = int((~df["success"]).sum())
+    assert n_failed > 0  # smc loses the pendulum with m1 × 2
+    assert f"{n_failed} failed runs (scenario: disturbance = disturbance;" in text
+    for run_id in df[~df["success"]]["run_id"]:
+        assert run_id in text
+
+
+def test_axes_nominal_runs_and_order(study: Path) -> None:
+    df = load_result_set(study).metrics
+    assert [axis.key for axis in scenario_axes(df)] == ["disturbance", "mass", "q0"]
+    nominal = nominal_run_ids(df)
+    assert list(nominal) == ["afsmc", "afsmc-noadapt", "smc"]
+    rows = df.set_index("run_id").loc[list(nominal.values())]
+    assert (rows["disturbance"] == "none").all()
+    assert (rows["m1_factor"] == 1.0).all()
+    assert controller_order(["zeta", "smc", "afsmc", "smc"]) == ["afsmc", "smc", "zeta"]
+
+
+def test_missing_siblings_give_notes_and_cli(study: Path, tmp_path: Path, capsys) -> None:
+    alone = tmp_path / "alone" / "main"
+    shutil.copytree(study, alone, ignore=shutil.ignore_patterns("report.*", "runs"))
+    assert main(["report", str(alone)]) == 0
+    assert "report.html" in capsys.readouterr().out
+    text = (alone / "report.html").read_text(encoding="utf-8")
+    assert f"No region-of-attraction results at {alone.resolve().parent / 'roa'}" in text
+    assert "No ablation results at" in text
+    assert (alone / "report.pdf").read_bytes().startswith(b"%PDF")
+    with pytest.raises(FileNotFoundError, match=r"no metrics\.parquet"):
+        build_report(alone, roa_dir=tmp_path / "nowhere")
+
+
+def test_summary_cell_median_and_iqr() -> None:
+    main_line, iqr = summary_cell(pd.Series([1.0, 2.0, 3.0, 4.0, float("nan")]))
+    assert main_line == "2.5"
+    assert iqr == "IQR 1.75–3.25"
+    assert summary_cell(pd.Series([float("nan")])) == "–"

@@ -1,0 +1,74 @@
+"""study.run_command: which studies ``afsmc-study run`` runs, where, and what it prints last."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pytest
+
+from study import run_command
+from study.cli import main
+from study.config import StudyConfig
+from study.runner import StudySummary
+
+
+@pytest.fixture
+def recorded(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> list[tuple[str, Any]]:
+    """Replace the study runner and the report builder by recorders; run in tmp_path."""
+    calls: list[tuple[str, Any]] = []
+
+    def fake_run_study(config: StudyConfig, out: Path, **options: Any) -> StudySummary:
+        calls.append(("run", (config.name, Path(out), options["jobs"])))
+        table = pd.DataFrame({"success": [True], "cause": [""]})
+        return StudySummary(Path(out), 1, 1, 0, 0, 0, 0.1, table)
+
+    def fake_build_report(results_dir: Path, **dirs: Any) -> Path:
+        calls.append(("report", (Path(results_dir), dirs)))
+        return Path(results_dir) / "report.html"
+
+    monkeypatch.setattr(run_command, "run_study", fake_run_study)
+    monkeypatch.setattr(run_command, "_report_builder", lambda: fake_build_report)
+    monkeypatch.chdir(tmp_path)
+    return calls
+
+
+def test_no_config_runs_default_and_companions(
+    recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", "--jobs", "2"]) == 0
+    results = Path("results")
+    assert recorded == [
+        ("run", ("default", results / "default", 2)),
+        ("run", ("roa", results / "roa", 2)),
+        ("run", ("ablation", results / "ablation", 2)),
+        ("report", (results / "default", {"roa_dir": results / "roa",
+                                          "ablation_dir": results / "ablation"})),
+    ]
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-1] == str(results / "default" / "report.html")
+    assert lines[0].startswith("default: 1 runs (1 computed, 0 already stored)")
+
+
+def test_one_config_by_name(recorded: list[tuple[str, Any]]) -> None:
+    assert main(["run", "smoke", "--out", "elsewhere", "--no-report"]) == 0
+    assert recorded == [("run", ("smoke", Path("elsewhere"), None))]
+
+
+def test_missing_report_module_is_a_note(
+    recorded: list[tuple[str, Any]], monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.setattr(run_command, "_report_builder", lambda: None)
+    assert main(["run", "smoke"]) == 0
+    assert "report: reports.report_command is not installed; skipped" in capsys.readouterr().out
+
+
+def test_bad_arguments(recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]
+                       ) -> None:
+    assert main(["run", "no-such-config"]) == 2
+    assert "neither a file nor a bundled config" in capsys.readouterr().err
+    assert main(["run", "--out", "x"]) == 2
+    assert main(["run", "smoke", "--jobs", "0"]) == 2
+    assert recorded == []

@@ -1,0 +1,201 @@
+"""study.runner and study.store: same table whatever the jobs, failures recorded, resume."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from afsmc import controller as registry
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
+from afsmc.controller import available_controllers
+from study.cli import main
+from study.config import parse_config
+from study.metrics import METRIC_COLUMNS
+from study.runner import EXCEPTION_CAUSE, execute_run, run_study
+from study.scenarios import SCENARIO_COLUMNS, expand_runs
+from study.store import NONDETERMINISTIC_COLUMNS, load_results, load_timeseries
+
+
+def tiny_text(controllers: list[str] | None = None, T: float = 1.0, angles: str = "") -> str:
+    """A small study: every registered controller (or the given names) on four scenarios."""
+    names = controllers if controllers is not None else available_controllers()
+    blocks = "".join(f'[[controllers]]\nname = "{name}"\n' for name in names)
+    return (
+        f'[study]\nname = "tiny"\nseed = 3\n{blocks}'
+        '[[controllers]]\nlabel = "afsmc-noadapt"\nname = "afsmc"\n'
+        "params = { adaptation_scale = 0 }\n"
+        f"[simulation]\nT = {T}\nTs = 0.001\n"
+        '[axes]\ndisturbance = [{ label = "none" }, '
+        '{ label = "hum", kind = "noise", amplitude = 0.05, cutoff = 10.0 }]\n'
+        "mass = { m1 = [1.0, 2.0] }\n"
+        f"initial_angles = {angles or '[[0.2, 0.2]]'}\n"
+        "[output]\nstore_every = 5\n"
+    )
+
+
+def deterministic(table: pd.DataFrame) -> pd.DataFrame:
+    return table.drop(columns=list(NONDETERMINISTIC_COLUMNS))
+
+
+def test_execute_run_row_and_decimated_series() -> None:
+    specs = expand_runs(parse_config(tiny_text(["afsmc"]), file="tiny.toml"))
+    nominal, other = specs[0], specs[1]
+    row, series = execute_run(nominal)
+    assert list(row) == list(METRIC_COLUMNS)
+    assert row["success"] is True
+    assert series is not None
+    assert len(series) == 1001  # every sample for the nominal run
+    row, series = execute_run(other)
+    assert series is not None
+    assert len(series) == 201
+    assert series["time"].iloc[-1] == pytest.approx(1.0)
+    assert series["q1"].dtype == np.float32
+    assert series["time"].dtype == np.float64
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any]:
+    out = tmp_path_factory.mktemp("serial")
+    config = parse_config(tiny_text(), file="tiny.toml")
+    return out, run_study(config, out, jobs=1, progress=False)
+
+
+def test_results_folder(serial: tuple[Path, Any]) -> None:
+    out, summary = serial
+    table, manifest = load_results(out)
+    n = len(available_controllers()) + 1
+    assert summary.n_runs == summary.n_computed == len(table) == 4 * n
+    assert list(table.columns) == [*SCENARIO_COLUMNS, "param_adaptation_scale", *METRIC_COLUMNS]
+    assert list(table["index"]) == list(range(len(table)))
+    assert sorted(p.name for p in out.iterdir()) == [
+        "config.toml", "manifest.json", "metrics.parquet", "runs", "timeseries"]
+    assert len(list((out / "runs").glob("*.parquet"))) == len(table)
+    assert manifest["n_runs"] == len(table)
+    assert manifest["n_failed"] == int((~table["success"]).sum())
+    assert len(manifest["config_sha256"]) == 64
+    assert manifest["config_text"].startswith("[study]")
+    assert {"numpy", "scipy", "numba", "control", "pandas", "pyarrow", "matplotlib"} <= set(
+        manifest["packages"])
+    assert manifest["code_version"].startswith("0.")
+    assert manifest["seeds"]["study"] == 3
+    series = load_timeseries(out, table["run_id"].iloc[0])
+    assert {"time", "q1", "q2", "u1", "u2", "s1", "theta_drift"} <= set(series.columns)
+    with pytest.raises(FileNotFoundError):
+        load_timeseries(out, "0000000000000000")
+
+
+def test_same_table_with_two_jobs(serial: tuple[Path, Any], tmp_path: Path) -> None:
+    out, summary = serial
+    config = parse_config(tiny_text(), file="tiny.toml")
+    parallel = run_study(config, tmp_path, jobs=2, progress=False)
+    pd.testing.assert_frame_equal(deterministic(parallel.table), deterministic(summary.table))
+    pd.testing.assert_frame_equal(load_results(tmp_path)[0], parallel.table)
+    for run_id in summary.table["run_id"]:
+        pd.testing.assert_frame_equal(load_timeseries(tmp_path, run_id),
+                                      load_timeseries(out, run_id))
+
+
+def test_rerun_skips_stored_runs(serial: tuple[Path, Any]) -> None:
+    out, summary = serial
+    config = parse_config(tiny_text(), file="tiny.toml")
+    again = run_study(config, out, jobs=1, progress=False)
+    assert (again.n_computed, again.n_skipped) == (0, summary.n_runs)
+    pd.testing.assert_frame_equal(again.table, summary.table)
+
+
+class _Raising(AdaptiveFuzzySlidingMode):
+    def initial_state(self, x0: np.ndarray) -> np.ndarray:
+        if x0[0] > 0.25:
+            raise RuntimeError(f"boom at q1(0) = {x0[0]}")
+        return super().initial_state(x0)
+
+
+def _make_raising(**overrides: Any) -> AdaptiveFuzzySlidingMode:
+    controller = make_afsmc(**overrides)
+    controller.__class__ = _Raising
+    return controller
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_run_that_raises_is_a_failed_row(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, jobs: int
+) -> None:
+    monkeypatch.setitem(registry._REGISTRY, "raising", _make_raising)
+    text = tiny_text(["raising"], angles="[[0.2, 0.2], [0.3, 0.1]]")
+    summary = run_study(parse_config(text, file="raising.toml"), tmp_path, jobs=jobs,
+                        progress=False)
+    table = summary.table
+    raised = table[(table["controller"] == "raising") & (table["q1_0"] == 0.3)]
+    assert len(raised) == 4
+    assert summary.n_errors == 4
+    assert set(raised["cause"]) == {EXCEPTION_CAUSE}
+    assert not raised["success"].any()
+    assert raised["message"].str.contains("RuntimeError: boom at q1").all()
+    assert raised["iae"].isna().all()
+    assert table.drop(raised.index)["success"].all()  # the rest went on
+    assert not (tmp_path / "timeseries" / f"{raised['run_id'].iloc[0]}.parquet").exists()
+
+
+def _stored(out: Path) -> dict[str, tuple[int, int]]:
+    files = (out / "runs").glob("*.parquet")
+    return {p.stem: (p.stat().st_ino, p.stat().st_mtime_ns) for p in files}
+
+
+def test_resume_after_sigkill(tmp_path: Path) -> None:
+    angles = "{ q1 = [0.0, 0.1, 0.2, 0.3], q2 = [0.2, -0.2, 0.0] }"
+    config_file = tmp_path / "resume.toml"
+    config_file.write_text(tiny_text(["afsmc"], T=2.0, angles=angles))
+    out = tmp_path / "killed"
+    command = [sys.executable, "-m", "study.cli", "run", str(config_file), "--out", str(out),
+               "--jobs", "1", "--no-report", "--no-progress"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and process.poll() is None:
+        if len(list((out / "runs").glob("*.parquet"))) >= 8:
+            break
+        time.sleep(0.005)
+    os.kill(process.pid, signal.SIGKILL)
+    process.communicate()
+    assert process.returncode == -signal.SIGKILL
+    before = _stored(out)
+    total = 2 * 2 * 2 * 12  # controllers × disturbances × masses × angles
+    assert 8 <= len(before) < total, "the study was not interrupted mid-way"
+
+    rerun = subprocess.run(command, capture_output=True, text=True, timeout=300, check=True)
+    summary = rerun.stdout.strip().splitlines()[-1]
+    computed, skipped = map(int, re.search(r"\((\d+) computed, (\d+) already", summary).groups())
+    assert (computed, skipped) == (total - len(before), len(before))
+    after = _stored(out)
+    assert {k: after[k] for k in before} == before  # no finished run was recomputed
+    assert not list(out.rglob("*.tmp"))
+
+    fresh = run_study(parse_config(config_file.read_text(), file=str(config_file)),
+                      tmp_path / "fresh", jobs=1, progress=False)
+    resumed, _ = load_results(out)
+    pd.testing.assert_frame_equal(deterministic(resumed), deterministic(fresh.table))
+
+
+def test_cli_run_and_bad_config(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    good = tmp_path / "cli.toml"
+    good.write_text(tiny_text(["afsmc"]))
+    code = main(["run", str(good), "--out", str(tmp_path / "out"), "--jobs", "1", "--no-report",
+                 "--no-progress"])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "tiny: 8 runs (8 computed, 0 already stored)" in out  # afsmc, afsmc-noadapt × 4
+    bad = tmp_path / "bad.toml"
+    bad.write_text(tiny_text(["afsmc"]).replace("T = 1.0", "T = -1.0"))
+    assert main(["run", str(bad), "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}: simulation.T: got -1.0, expected a number > 0" in err
+    assert not (tmp_path / "bad").exists()  # validated before anything ran
