@@ -13,6 +13,7 @@ import io
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import matplotlib
@@ -29,6 +30,7 @@ __all__ = [
     "mark_controller",
     "new_figure",
     "report_style",
+    "save_figure",
 ]
 
 PAGE_WIDTH_IN = 7.0
@@ -112,6 +114,17 @@ def embed(fig: Figure, key: str, title: str, caption: str = "") -> EmbeddedFigur
     data = base64.b64encode(buffer.getvalue()).decode("ascii")
     width = float(fig.get_size_inches()[0])
     return EmbeddedFigure(key, title, caption, f"data:image/png;base64,{data}", width)
+
+
+def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
+    """Write ``fig`` as ``stem.png``, ``stem.svg`` (…) in the report's style; return the paths."""
+    paths = []
+    with report_style():
+        for fmt in formats:
+            path = stem.with_suffix(f".{fmt}")
+            fig.savefig(path, format=fmt, dpi=_DPI, facecolor="white")
+            paths.append(path)
+    return paths
 
 
 def mark_controller(ax: Axes, label: str, extra: str = "") -> None:

@@ -11,17 +11,18 @@ from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.style import REFERENCE_STYLE, controller_order, controller_style
 
-__all__ = ["paper_figures", "phase_figure", "tracking_figure"]
+__all__ = ["draw_phase", "draw_tracking", "paper_figures", "phase_figure", "tracking_figure"]
 
 _FLOOR = 1e-7  # |e| floor on the log axis, rad
 
 
-def tracking_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> EmbeddedFigure:
+def draw_tracking(series: Mapping[str, pd.DataFrame], axis: int) -> Figure:
     """Fig. 4 (``axis`` = 1) or Fig. 5 (``axis`` = 2): q_i and q_d,i, and |e_i| below.
 
     Parameters
@@ -30,12 +31,10 @@ def tracking_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) 
         Controller label → nominal time series (``SimulationResult.to_pandas()`` columns).
     axis : {1, 2}
         Which angle.
-    number : int
-        The paper's figure number, for the title.
 
     Returns
     -------
-    EmbeddedFigure
+    matplotlib.figure.Figure
     """
     with report_style():
         fig = new_figure(4.1)
@@ -56,8 +55,13 @@ def tracking_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) 
             loc="outside upper center",
             ncols=min(4, len(series) + 1),
         )
+    return fig
+
+
+def tracking_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> EmbeddedFigure:
+    """:func:`draw_tracking` embedded for the report as the paper's Fig. ``number``."""
     return embed(
-        fig,
+        draw_tracking(series, axis),
         f"fig{number}",
         f"Fig. {number} — q{axis} tracking q_d{axis} (nominal scenario)",
         f"Top: angle q{axis} of each controller and the reference q_d{axis}. Bottom: absolute "
@@ -65,7 +69,7 @@ def tracking_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) 
     )
 
 
-def phase_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> EmbeddedFigure:
+def draw_phase(series: Mapping[str, pd.DataFrame], axis: int) -> Figure:
     """Fig. 6 (``axis`` = 1) or Fig. 7 (``axis`` = 2): ė_i against e_i, whole run and tail.
 
     Parameters
@@ -74,12 +78,10 @@ def phase_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> 
         Controller label → nominal time series.
     axis : {1, 2}
         Which error.
-    number : int
-        The paper's figure number.
 
     Returns
     -------
-    EmbeddedFigure
+    matplotlib.figure.Figure
     """
     with report_style():
         fig = new_figure(3.1)
@@ -103,8 +105,13 @@ def phase_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> 
             ax.xaxis.set_major_locator(MaxNLocator(5))
         handles, names = whole.get_legend_handles_labels()
         fig.legend(handles, names, loc="outside upper center", ncols=min(4, len(series)))
+    return fig
+
+
+def phase_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> EmbeddedFigure:
+    """:func:`draw_phase` embedded for the report as the paper's Fig. ``number``."""
     return embed(
-        fig,
+        draw_phase(series, axis),
         f"fig{number}",
         f"Fig. {number} — phase plot e{axis}–ė{axis} (nominal scenario)",
         f"ė{axis} = q̇_d{axis} − q̇{axis} against e{axis}; the right panel keeps the second "

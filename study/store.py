@@ -18,13 +18,8 @@ a rerun skips every run whose ``runs/<run_id>.parquet`` exists.
 
 from __future__ import annotations
 
-import datetime
-import importlib.metadata
 import json
 import os
-import platform
-import subprocess
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -35,6 +30,7 @@ import pyarrow.parquet as pq
 
 from study.config import StudyConfig
 from study.metrics import METRIC_COLUMNS
+from study.provenance import provenance
 from study.scenarios import SCENARIO_COLUMNS, RunSpec
 
 __all__ = [
@@ -52,9 +48,6 @@ _STRINGS = {"run_id", "controller", "controller_name", "params", "scenario", "di
             "disturbance_kind", "cause", "message"}
 _INTEGERS = {"index", "noise_seed", "substeps"}
 _BOOLEANS = {"nominal", "success"}
-_PACKAGES = ("numpy", "scipy", "numba", "control", "pandas", "pyarrow", "matplotlib", "dask",
-             "distributed", "tqdm")
-
 
 def table_schema(param_keys: Sequence[str] = ()) -> pa.Schema:
     """Schema of ``metrics.parquet``: scenario columns, ``param_<key>`` columns, metrics."""
@@ -149,13 +142,8 @@ class ResultStore:
             "config_file": config.file,
             "config_sha256": config.sha256,
             "config_text": config.text,
-            "code_version": _code_version(),
-            "packages": {name: _version(name) for name in _PACKAGES},
-            "python": sys.version.split()[0],
+            **provenance(),
             "seeds": _seeds(config),
-            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            "platform": {"system": platform.platform(), "machine": platform.machine(),
-                         "processor": platform.processor(), "cpus": os.cpu_count()},
             "controllers": [{"label": c.label, "name": c.name, "params": c.params}
                             for c in config.controllers],
             "n_runs": len(specs),
@@ -170,24 +158,6 @@ class ResultStore:
         os.replace(tmp, self.path / "manifest.json")
         (self.path / "config.toml").write_text(config.text, encoding="utf-8")
         return manifest
-
-
-def _version(name: str) -> str | None:
-    try:
-        return importlib.metadata.version(name)
-    except importlib.metadata.PackageNotFoundError:
-        return None
-
-
-def _code_version() -> str:
-    version = _version("afsmc-study") or "unknown"
-    try:
-        described = subprocess.run(
-            ["git", "describe", "--always", "--dirty"], cwd=Path(__file__).resolve().parent,
-            capture_output=True, text=True, timeout=10, check=True).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return version
-    return f"{version}+git.{described}" if described else version
 
 
 def _seeds(config: StudyConfig) -> dict[str, Any]:
