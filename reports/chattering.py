@@ -8,6 +8,8 @@ all controllers overlaid.
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Mapping
 
 import numpy as np
@@ -116,8 +118,9 @@ def spectrum_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
     -------
     EmbeddedFigure
     """
+    n = len(series)
     with report_style():
-        fig = new_figure(3.0)
+        fig = new_figure(2.6 + 0.18 * math.ceil(n / 4))  # room for a 4-column legend below
         axes = fig.subplots(1, 2, sharey=True)
         for label in controller_order(series):
             df = series[label]
@@ -132,7 +135,8 @@ def spectrum_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
             ax.set_xlabel("frequency (Hz)")
             ax.set_title(f"PSD of {name}")
         axes[0].set_ylabel("PSD (N²/Hz)")
-        axes[0].legend(loc="lower left")
+        handles, names = axes[0].get_legend_handles_labels()
+        fig.legend(handles, names, loc="outside lower center", ncols=min(4, n))
     return embed(
         fig,
         "chatter-spectrum",
