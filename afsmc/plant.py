@@ -153,7 +153,8 @@ def _trig(q: np.ndarray) -> tuple:
 @_jit
 def mass_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Inertia matrix H(q) of paper §6 (equal to the printed H11, H12, H22)."""
-    h11, h12, h22 = _mass_entries(*_trig(q), p)
+    c1, s1, c2, s2 = _trig(q)
+    h11, h12, h22 = _mass_entries(c1, s1, c2, s2, p)
     H = np.empty((2, 2))
     H[0, 0], H[0, 1], H[1, 0], H[1, 1] = h11, h12, h12, h22
     return H
@@ -172,14 +173,16 @@ def coriolis(q: np.ndarray, qd: np.ndarray, p: np.ndarray) -> np.ndarray:
 def gravity(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Gravity term Z(q) = −m1 g l (s1 c2, c1 s2) of paper §6."""
     Z = np.empty(2)
-    Z[0], Z[1] = _gravity_entries(*_trig(q), p)
+    c1, s1, c2, s2 = _trig(q)
+    Z[0], Z[1] = _gravity_entries(c1, s1, c2, s2, p)
     return Z
 
 
 @_jit
 def input_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Force-to-torque matrix N(q) = −(m1 l / (m0 + m1)) [[c1 c2, −s1 s2], [−s1 s2, c1 c2]]."""
-    n_diag, n_off = _input_entries(*_trig(q), p)
+    c1, s1, c2, s2 = _trig(q)
+    n_diag, n_off = _input_entries(c1, s1, c2, s2, p)
     N = np.empty((2, 2))
     N[0, 0], N[0, 1], N[1, 0], N[1, 1] = n_diag, n_off, n_off, n_diag
     return N
@@ -248,7 +251,7 @@ def acceleration(x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray) -> 
 
 @_jit
 def energy(x: np.ndarray, p: np.ndarray) -> float:
-    """Mechanical energy E = ½ q̇ᵀ H q̇ + m1 g l c1 c2 of the reduced system (conserved at u = d = 0)."""
+    """Energy E = ½ q̇ᵀ H q̇ + m1 g l c1 c2 of the reduced system (conserved at u = d = 0)."""
     q = x[:2]
     qd = x[2:4]
     H = mass_matrix(q, p)

@@ -9,7 +9,6 @@ all controllers overlaid.
 from __future__ import annotations
 
 import math
-
 from collections.abc import Mapping
 
 import numpy as np

@@ -228,8 +228,8 @@ def nominal_run_ids(df: pd.DataFrame) -> dict[str, str]:
     else:
         mask = pd.Series(True, index=df.index)
         if "disturbance" in df.columns:
-            label = df["disturbance"].astype(str).str.lower()
-            mask &= label.isin(["none", "", "nan", "0", "no disturbance"])
+            names = df["disturbance"].astype(str).str.lower()
+            mask &= names.isin(["none", "", "nan", "0", "no disturbance"])
         for column in ("m0_factor", "m1_factor", "l_factor", "mass_factor"):
             if column in df.columns:
                 mask &= np.isclose(df[column].astype(float), 1.0)
@@ -238,7 +238,8 @@ def nominal_run_ids(df: pd.DataFrame) -> dict[str, str]:
                 mask &= np.isclose(df[column].astype(float), 0.2)
     chosen: dict[str, str] = {}
     for label, group in df[mask].groupby("controller", sort=False):
-        chosen[str(label)] = str(group.loc[_preference(group).idxmin(), "run_id"])
+        best = _preference(group).idxmin()
+        chosen[str(label)] = str(group.at[best, "run_id"])
     return {label: chosen[label] for label in controller_order(chosen)}
 
 

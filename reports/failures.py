@@ -58,7 +58,7 @@ def failure_summary(
                 rows.append([label, f"0/{n}", "none", "–", "–"])
             continue
         for cause, group in mine.groupby(mine.get("cause", pd.Series("", index=mine.index))):
-            t = pd.to_numeric(group.get("t_fail"), errors="coerce")
+            t = pd.to_numeric(group["t_fail"], errors="coerce")
             rows.append(
                 [
                     label,

@@ -62,7 +62,8 @@ class Disturbance:
     def __post_init__(self) -> None:
         if self.kind not in _CODE:
             raise ValueError(
-                f"disturbance.kind: got {self.kind!r}, expected one of {', '.join(DISTURBANCE_KINDS)}"
+                f"disturbance.kind: got {self.kind!r}, expected one of "
+                f"{', '.join(DISTURBANCE_KINDS)}"
             )
         try:
             amp = np.broadcast_to(np.asarray(self.amplitude, dtype=np.float64), (2,))

@@ -84,9 +84,9 @@ def execute(args: argparse.Namespace) -> int:
     frames = [df.assign(controller=name) for name, df in series.items()]
     pd.concat(frames, ignore_index=True).to_parquet(out / "timeseries.parquet")
     written = []
-    for number, draw, axis, stem in (
-        (4, draw_tracking, 1, "fig4_q1_tracking"), (5, draw_tracking, 2, "fig5_q2_tracking"),
-        (6, draw_phase, 1, "fig6_e1_phase"), (7, draw_phase, 2, "fig7_e2_phase"),
+    for draw, axis, stem in (  # the paper's Fig. 4, 5, 6, 7
+        (draw_tracking, 1, "fig4_q1_tracking"), (draw_tracking, 2, "fig5_q2_tracking"),
+        (draw_phase, 1, "fig6_e1_phase"), (draw_phase, 2, "fig7_e2_phase"),
     ):
         written += save_figure(draw(series, axis), out / stem)
     manifest: dict[str, Any] = {

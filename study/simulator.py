@@ -129,7 +129,8 @@ def _rk4(
 
 _vec = numba.types.float64[::1]
 _mat = numba.types.float64[:, ::1]
-_RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, numba.types.int64, numba.types.int64))(
+_int = numba.types.int64
+_RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
     numba.types.FunctionType(KERNEL_SIGNATURE), _vec, _vec, _vec, _vec, numba.types.int64, _vec,
     _vec, numba.types.float64, numba.types.int64, numba.types.int64, numba.types.float64, _vec,
     numba.types.int64,

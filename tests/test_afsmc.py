@@ -66,7 +66,8 @@ def test_adaptation_off_leaves_the_parameters_unchanged():
     z = ctrl.initial_state(np.zeros(4))
     step = ctrl.step(0.0, 1e-3, np.array([0.2, 0.2, 0, 0]), PAPER_REFERENCE(0.0), z)
     np.testing.assert_array_equal(step.state[2:], z[2:])
-    assert step.diagnostics[2] == 0 and step.diagnostics[3] == 0
+    assert step.diagnostics[2] == 0
+    assert step.diagnostics[3] == 0
 
 
 def test_projection_keeps_every_consequent_inside_omega():

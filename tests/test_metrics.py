@@ -85,7 +85,8 @@ def test_compute_metrics_of_a_known_run():
     assert metrics["u_tv"] == 0.0
     assert metrics["u_energy"] == pytest.approx(5.0 * (n - 1) * Ts)
     assert metrics["settling_time"] == 0.0
-    assert metrics["theta_drift_final"] == 0.5 and metrics["w_drift_final"] == 0.25
+    assert metrics["theta_drift_final"] == 0.5
+    assert metrics["w_drift_final"] == 0.25
 
 
 def test_failed_runs_have_no_tracking_metrics():
@@ -93,5 +94,6 @@ def test_failed_runs_have_no_tracking_metrics():
     result = _result(e, np.zeros((100, 2)), success=False)
     result.t_fail, result.cause = 0.099, "pendulum angle beyond pi/2 (fell)"
     metrics = compute_metrics(result)
-    assert metrics["success"] is False and metrics["t_fail"] == 0.099
+    assert metrics["success"] is False
+    assert metrics["t_fail"] == 0.099
     assert all(math.isnan(metrics[k]) for k in ("iae", "rms_tail_q1", "u_tv", "u_energy"))

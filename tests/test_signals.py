@@ -60,7 +60,8 @@ def test_band_limited_noise_has_its_rms_and_band_and_depends_only_on_seed():
 
 def test_counter_noise_is_standard_normal_and_a_pure_function():
     z = np.array([counter_normal(3, k, 0) for k in range(20000)])
-    assert abs(z.mean()) < 0.03 and abs(z.std() - 1) < 0.03
+    assert abs(z.mean()) < 0.03
+    assert abs(z.std() - 1) < 0.03
     assert counter_normal(3, 17, 0) == z[17]
     assert counter_normal(4, 17, 0) != z[17]
 

@@ -80,7 +80,8 @@ def test_a_falling_pendulum_is_a_result_not_an_exception():
     assert "t = " in result.message
     assert len(result.time) == len(result.inputs) == round(result.t_fail / 1e-3) + 1
     metrics = compute_metrics(result)
-    assert metrics["success"] is False and math.isnan(metrics["rms_tail_q1"])
+    assert metrics["success"] is False
+    assert math.isnan(metrics["rms_tail_q1"])
 
 
 @pytest.mark.parametrize(
@@ -90,7 +91,9 @@ def test_a_falling_pendulum_is_a_result_not_an_exception():
 )
 def test_controller_failures_end_the_run_with_their_cause(controller, cause):
     result = simulate(controller, settings=SimulationSettings(T=1.0))
-    assert not result.success and result.cause == cause and result.t_fail == 0.0
+    assert not result.success
+    assert result.cause == cause
+    assert result.t_fail == 0.0
 
 
 def test_actuator_saturation_is_applied():

@@ -46,7 +46,9 @@ def test_blend_memberships_sum_to_one_and_have_the_right_limits():
     mu_nz = blend_nonzero(s, 0.05)
     mu_zo = np.exp(-((s / 0.05) ** 2))
     np.testing.assert_allclose(mu_nz + mu_zo, 1.0)
-    assert mu_nz[0] == 0.0 and mu_nz[2] > 0.999 and mu_nz[3] > 0.999
+    assert mu_nz[0] == 0.0
+    assert mu_nz[2] > 0.999
+    assert mu_nz[3] > 0.999
     np.testing.assert_array_equal(blend_nonzero(s, 0.0), [0, 1, 1, 1])
 
 
