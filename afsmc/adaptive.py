@@ -34,6 +34,7 @@ from afsmc.controller import (
     STATUS_SINGULAR_GAIN,
     Controller,
     register_controller,
+    split_overrides,
 )
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
@@ -46,6 +47,7 @@ from afsmc.sliding import (
     sliding_law,
     sliding_variable,
 )
+from afsmc.validation import checked_array, checked_bool, checked_number
 
 __all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel"]
 
@@ -55,16 +57,6 @@ _GMAX, _GAMMA, _BETA = 10, 14, 16
 _PHI, _MTHETA, _MW, _DETMIN, _HITTING, _BLEND, _NSETS = 20, 21, 22, 23, 24, 25, 26
 _HEADER = 27
 _N_IN = 4
-
-
-def _pair(name: str, value: Any) -> tuple[float, float]:
-    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (2,))
-    return float(array[0]), float(array[1])
-
-
-def _quad(name: str, value: Any) -> tuple[tuple[float, float], tuple[float, float]]:
-    array = np.broadcast_to(np.asarray(value, dtype=np.float64), (2, 2))
-    return (float(array[0, 0]), float(array[0, 1])), (float(array[1, 0]), float(array[1, 1]))
 
 
 @dataclass(frozen=True)
@@ -129,61 +121,23 @@ class AFSMCParameters:
     det_min: float = 0.1
 
     def __post_init__(self) -> None:
-        given = {name: getattr(self, name) for name in self.__dataclass_fields__}
-        try:
-            self._validate()
-        except (TypeError, ValueError) as exc:  # name the value as the user wrote it
-            name = str(exc).split(":", 1)[0].removeprefix("AFSMC.")
-            if name in given:
-                rule = str(exc).split("expected", 1)[-1].strip()
-                raise type(exc)(
-                    f"AFSMC.{name}: got {given[name]!r}, expected {rule}"
-                ) from exc
-            raise
-
-    def _validate(self) -> None:
-        for name in ("alpha1", "alpha2", "K", "eta", "f_max", "gamma"):
-            object.__setattr__(self, name, _checked(name, getattr(self, name), (2,)))
+        pairs = {"alpha1": (0.0, True), "alpha2": (0.0, False), "K": (0.0, False),
+                 "eta": (0.0, False), "f_max": (0.0, False), "gamma": (0.0, False)}
+        for name, (minimum, strict) in pairs.items():
+            array = checked_array("AFSMC", name, getattr(self, name), (2,), minimum, strict)
+            object.__setattr__(self, name, (float(array[0]), float(array[1])))
         for name in ("g_max", "beta"):
-            object.__setattr__(self, name, _checked(name, getattr(self, name), (2, 2)))
-        if min(self.alpha1) <= 0:
-            raise ValueError(f"AFSMC.alpha1: got {self.alpha1}, expected values > 0")
-        for name in ("K", "eta", "f_max", "gamma", "alpha2"):
-            if min(getattr(self, name)) < 0:
-                raise ValueError(f"AFSMC.{name}: got {getattr(self, name)}, expected values ≥ 0")
-        for name in ("g_max", "beta"):
-            if min(min(row) for row in getattr(self, name)) < 0:
-                raise ValueError(f"AFSMC.{name}: got {getattr(self, name)}, expected values ≥ 0")
+            array = checked_array("AFSMC", name, getattr(self, name), (2, 2), 0.0)
+            object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in array))
         for name in ("adaptation_scale", "blend_width", "det_min"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not (
-                math.isfinite(value) and value >= 0
-            ):
-                raise ValueError(f"AFSMC.{name}: got {value!r}, expected a finite number ≥ 0")
+            object.__setattr__(self, name, checked_number("AFSMC", name, getattr(self, name)))
         for name in ("theta_bound", "w_bound"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
-                raise ValueError(f"AFSMC.{name}: got {value!r}, expected a number > 0")
+            value = checked_number("AFSMC", name, getattr(self, name), strict=True)
+            object.__setattr__(self, name, value)
         if self.blend not in ("input", "surface"):
             raise ValueError(f"AFSMC.blend: got {self.blend!r}, expected 'input' or 'surface'")
         for name in ("integral_surface", "hitting"):
-            if not isinstance(getattr(self, name), bool):
-                raise TypeError(f"AFSMC.{name}: got {getattr(self, name)!r}, expected a bool")
-
-
-def _checked(name: str, value: Any, shape: tuple[int, ...]) -> Any:
-    try:
-        array = np.asarray(value, dtype=np.float64)
-        array = np.broadcast_to(array, shape)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"AFSMC.{name}: got {value!r}, expected a number or an array of shape {shape}"
-        ) from exc
-    if not np.all(np.isfinite(array)):
-        raise ValueError(f"AFSMC.{name}: got {value!r}, expected finite values")
-    if shape == (2,):
-        return _pair(name, array)
-    return _quad(name, array)
+            checked_bool("AFSMC", name, getattr(self, name))
 
 
 @numba.njit(cache=True)
@@ -444,13 +398,6 @@ class AdaptiveFuzzySlidingMode(Controller):
 @register_controller("afsmc")
 def make_afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
     """Registry factory: AFSMC with :class:`AFSMCParameters` fields overridden by name."""
-    nominal = overrides.pop("nominal", NOMINAL)
-    name = overrides.pop("name", "afsmc")
-    known = set(AFSMCParameters.__dataclass_fields__)
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise TypeError(
-            f"afsmc: unknown parameter(s) {', '.join(unknown)}; expected some of "
-            f"{', '.join(sorted(known))}"
-        )
-    return AdaptiveFuzzySlidingMode(AFSMCParameters(**overrides), nominal=nominal, name=name)
+    fields = AFSMCParameters.__dataclass_fields__
+    nominal, name, params = split_overrides("afsmc", overrides, fields)
+    return AdaptiveFuzzySlidingMode(AFSMCParameters(**params), nominal=nominal, name=name)

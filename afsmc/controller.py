@@ -28,7 +28,7 @@ G cannot be inverted. The simulator owns the loop and only ever sees this contra
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -46,6 +46,7 @@ __all__ = [
     "available_controllers",
     "make_controller",
     "register_controller",
+    "split_overrides",
 ]
 
 _vec = types.float64[::1]
@@ -162,6 +163,40 @@ def register_controller(
         return factory
 
     return decorate
+
+
+def split_overrides(
+    owner: str, overrides: dict[str, Any], fields: Iterable[str]
+) -> tuple[Any, str, dict[str, Any]]:
+    """Take ``nominal`` and ``name`` out of a factory's overrides; check the rest are ``fields``.
+
+    Returns
+    -------
+    nominal : PendulumParameters
+        The controller's nominal model (default :data:`afsmc.plant.NOMINAL`).
+    name : str
+        The registry name carried into results (default ``owner``).
+    params : dict
+        The remaining overrides, all of them known fields.
+
+    Raises
+    ------
+    TypeError
+        Naming every unknown parameter and the known ones.
+    """
+    from afsmc.plant import NOMINAL
+
+    rest = dict(overrides)
+    nominal = rest.pop("nominal", NOMINAL)
+    name = rest.pop("name", owner)
+    known = set(fields)
+    unknown = sorted(set(rest) - known)
+    if unknown:
+        raise TypeError(
+            f"{owner}: unknown parameter(s) {', '.join(unknown)}; expected some of "
+            f"{', '.join(sorted(known))}"
+        )
+    return nominal, name, rest
 
 
 def _load_builtin_controllers() -> None:

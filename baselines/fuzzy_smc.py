@@ -28,10 +28,10 @@ from typing import Any
 import numpy as np
 
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters
-from afsmc.controller import Controller, register_controller
+from afsmc.controller import Controller, register_controller, split_overrides
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fit_least_squares
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
-from baselines._checks import checked_number
+from afsmc.validation import checked_number
 
 __all__ = [
     "DEFAULT_RIDGE",
@@ -232,21 +232,14 @@ def _round_up(values: np.ndarray) -> float:
 def make_fsmc(**overrides: Any) -> FuzzySlidingMode:
     """Registry factory: :class:`AFSMCParameters` fields (not the adaptation gains) and
     ``ridge`` overridden by name, plus ``nominal`` and ``name``."""
-    nominal = overrides.pop("nominal", NOMINAL)
-    name = overrides.pop("name", "fsmc")
-    ridge = overrides.pop("ridge", DEFAULT_RIDGE)
     refused = sorted(set(overrides) & set(_NOT_APPLICABLE))
     if refused:
         raise TypeError(f"fsmc: parameter(s) {', '.join(refused)} do not apply (it does not adapt)")
-    known = set(AFSMCParameters.__dataclass_fields__) - set(_NOT_APPLICABLE)
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise TypeError(
-            f"fsmc: unknown parameter(s) {', '.join(unknown)}; expected some of "
-            f"ridge, {', '.join(sorted(known))}"
-        )
+    known = {"ridge", *AFSMCParameters.__dataclass_fields__} - set(_NOT_APPLICABLE)
+    nominal, name, params_given = split_overrides("fsmc", overrides, known)
+    ridge = params_given.pop("ridge", DEFAULT_RIDGE)
     try:
-        params = AFSMCParameters(**overrides)
+        params = AFSMCParameters(**params_given)
     except (TypeError, ValueError) as exc:  # same fields as the AFSMC: say whose they are
         raise type(exc)(f"fsmc: {exc}") from exc
     return FuzzySlidingMode(params, nominal=nominal, ridge=ridge, name=name)

@@ -25,9 +25,9 @@ import control
 import numba
 import numpy as np
 
-from afsmc.controller import STATUS_OK, Controller, register_controller
+from afsmc.controller import STATUS_OK, Controller, register_controller, split_overrides
 from afsmc.plant import NOMINAL, PendulumParameters
-from baselines._checks import checked_array
+from afsmc.validation import checked_array
 
 __all__ = ["LQRParameters", "LinearQuadraticRegulator", "linearise", "lqr_kernel"]
 
@@ -186,13 +186,5 @@ class LinearQuadraticRegulator(Controller):
 @register_controller("lqr")
 def make_lqr(**overrides: Any) -> LinearQuadraticRegulator:
     """Registry factory: LQR with ``Q`` and ``R`` overridden by name, plus ``nominal``, ``name``."""
-    nominal = overrides.pop("nominal", NOMINAL)
-    name = overrides.pop("name", "lqr")
-    known = set(LQRParameters.__dataclass_fields__)
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise TypeError(
-            f"lqr: unknown parameter(s) {', '.join(unknown)}; expected some of "
-            f"{', '.join(sorted(known))}"
-        )
-    return LinearQuadraticRegulator(LQRParameters(**overrides), nominal=nominal, name=name)
+    nominal, name, params = split_overrides("lqr", overrides, LQRParameters.__dataclass_fields__)
+    return LinearQuadraticRegulator(LQRParameters(**params), nominal=nominal, name=name)

@@ -21,10 +21,16 @@ from typing import Any
 import numba
 import numpy as np
 
-from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN, Controller, register_controller
+from afsmc.controller import (
+    STATUS_OK,
+    STATUS_SINGULAR_GAIN,
+    Controller,
+    register_controller,
+    split_overrides,
+)
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
 from afsmc.sliding import inverse2, sliding_law, sliding_variable, switching
-from baselines._checks import checked_array, checked_bool
+from afsmc.validation import checked_array, checked_bool
 
 __all__ = ["BOUNDARY_LAYER", "ModelSlidingMode", "SMCParameters", "smc_kernel"]
 
@@ -169,16 +175,9 @@ class ModelSlidingMode(Controller):
 
 def _factory(name: str, defaults: dict[str, Any]) -> Any:
     def make(**overrides: Any) -> ModelSlidingMode:
-        nominal = overrides.pop("nominal", NOMINAL)
-        label = overrides.pop("name", name)
-        known = set(SMCParameters.__dataclass_fields__)
-        unknown = sorted(set(overrides) - known)
-        if unknown:
-            raise TypeError(
-                f"{name}: unknown parameter(s) {', '.join(unknown)}; expected some of "
-                f"{', '.join(sorted(known))}"
-            )
-        return ModelSlidingMode(SMCParameters(**{**defaults, **overrides}), nominal, label)
+        fields = SMCParameters.__dataclass_fields__
+        nominal, label, params = split_overrides(name, overrides, fields)
+        return ModelSlidingMode(SMCParameters(**{**defaults, **params}), nominal, label)
 
     make.__name__ = f"make_{name.replace('-', '_')}"
     make.__doc__ = (

@@ -1,4 +1,4 @@
-"""Parameter validation for the baselines: messages name the field, its value and the rule."""
+"""Parameter validation shared by every controller: messages name the field, value and rule."""
 
 from __future__ import annotations
 
