@@ -127,9 +127,14 @@ def success_cell(success: pd.Series) -> Cell:
     return f"{k}/{n}", f"{100.0 * k / n:.0f} %" if n else "–"
 
 
+def _rate_columns(df: pd.DataFrame) -> list[str]:
+    """The rate columns present: ``success`` (stayed up) and ``tracked`` (and stayed close)."""
+    return [column for column in ("success", "tracked") if column in df.columns]
+
+
 def _row(group: pd.DataFrame, metrics: Sequence[str]) -> list[Cell]:
     ok = group[group["success"]] if "success" in group.columns else group
-    cells: list[Cell] = [success_cell(group["success"])] if "success" in group.columns else []
+    cells: list[Cell] = [success_cell(group[column]) for column in _rate_columns(group)]
     for metric in metrics:
         cells.append(summary_cell(ok[metric]) if metric in ok.columns else "–")
     return cells
@@ -145,7 +150,7 @@ def overall_table(df: pd.DataFrame, key: str = "table-overall") -> Table:
     return Table(
         key,
         "All runs, per controller",
-        ["controller", "success", *map(metric_header, metrics)],
+        ["controller", *_rate_columns(df), *map(metric_header, metrics)],
         rows,
         note=_NOTE,
     )
@@ -170,7 +175,7 @@ def axis_table(df: pd.DataFrame, axis: ScenarioAxis) -> Table:
     return Table(
         f"table-axis-{axis.key}",
         f"By {axis.title}",
-        [axis.title, "controller", "success", *map(metric_header, metrics)],
+        [axis.title, "controller", *_rate_columns(df), *map(metric_header, metrics)],
         rows,
         note=_NOTE + " Each group pools every other scenario axis.",
         group_rows=groups,
@@ -183,7 +188,9 @@ def comparison_tables(df: pd.DataFrame, axes: Sequence[ScenarioAxis]) -> list[Ta
 
 
 _NOTE = (
-    "success: runs that ended without a failure / all runs. Other columns: median over the "
+    "success: runs that ended without a failure / all runs; tracked: successful runs whose "
+    "tail error stayed within the metrics' track band (max|e| ≤ 0.05 rad unless the config "
+    "sets [metrics] track_band) / all runs. Other columns: median over the "
     "successful runs, IQR = 25th–75th percentile; tail = the metric tail of the study "
     "(see Simulation and reference); tail RMS = "
     "√((RMS e1² + RMS e2²)/2); TV(u) = Σ|Δu|."

@@ -70,6 +70,7 @@ class MetricsConfig:
 
     settle_band: float | None = None
     chatter_cutoff_hz: float | None = None
+    track_band: float | None = None
 
 
 @dataclass(frozen=True)
@@ -228,7 +229,7 @@ def _reference(where: Where, value: Any) -> SinusoidalReference:
 
 
 def _metrics(where: Where, value: Any) -> MetricsConfig:
-    table = check_table(where, value, ("settle_band", "chatter_cutoff_hz"))
+    table = check_table(where, value, ("settle_band", "chatter_cutoff_hz", "track_band"))
     options = {key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True)
                for key in table}
     return MetricsConfig(**options)

@@ -32,6 +32,7 @@ __all__ = [
 
 METRIC_COLUMNS = (
     "success",
+    "tracked",
     "t_fail",
     "cause",
     "message",
@@ -113,6 +114,7 @@ def compute_metrics(
     tail_start: float | None = None,
     settle_band: float = 0.02,
     chatter_cutoff_hz: float = 25.0,
+    track_band: float = 0.05,
 ) -> dict[str, Any]:
     """All metrics of one run, keyed as :data:`METRIC_COLUMNS`.
 
@@ -127,6 +129,10 @@ def compute_metrics(
     chatter_cutoff_hz : float
         Cut-off of :func:`chatter_share`, Hz (default 25 Hz, two decades above the 0.16 Hz
         reference).
+    track_band : float
+        ``tracked`` = the run succeeded *and* max_i |e_i| ≤ track_band over the whole tail, rad
+        (default 0.05 rad ≈ 2.9°, a quarter of the reference's smaller amplitude). ``success``
+        only says the pendulum stayed up; a run can stay up 0.7 rad off its reference.
 
     Returns
     -------
@@ -137,6 +143,7 @@ def compute_metrics(
     row: dict[str, Any] = {name: math.nan for name in METRIC_COLUMNS}
     row.update(
         success=bool(result.success),
+        tracked=False,
         t_fail=float(result.t_fail),
         cause=result.cause,
         message=result.message,
@@ -156,6 +163,7 @@ def compute_metrics(
         rms_tail_q1=float(rms[0]),
         rms_tail_q2=float(rms[1]),
         max_abs_err_tail=float(np.max(np.abs(e[tail]))),
+        tracked=bool(np.max(np.abs(e[tail])) <= track_band),
         settling_time=settling_time(t, e, settle_band),
         u_energy=float(np.sum(applied**2) * _step(t)),
         u_peak=float(np.max(np.abs(applied))),

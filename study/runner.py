@@ -64,13 +64,15 @@ def default_jobs() -> int:
 def failed_metrics(exc: BaseException) -> dict[str, Any]:
     """The metric columns of a run that raised ``exc``: NaN, success False, the message."""
     row: dict[str, Any] = {name: math.nan for name in METRIC_COLUMNS}
-    row.update(success=False, cause=EXCEPTION_CAUSE, message=f"{type(exc).__name__}: {exc}")
+    row.update(success=False, tracked=False, cause=EXCEPTION_CAUSE,
+               message=f"{type(exc).__name__}: {exc}")
     return row
 
 
 def _metric_options(spec: RunSpec) -> dict[str, float]:
     options = {"tail_start": spec.tail_start, "settle_band": spec.metrics.settle_band,
-               "chatter_cutoff_hz": spec.metrics.chatter_cutoff_hz}
+               "chatter_cutoff_hz": spec.metrics.chatter_cutoff_hz,
+               "track_band": spec.metrics.track_band}
     return {key: value for key, value in options.items() if value is not None}
 
 

@@ -133,7 +133,8 @@ def _canonical(controller: ControllerEntry, scenario: Scenario, config: StudyCon
         "simulation": {"T": config.simulation.T, "substeps": substeps,
                        "reference": config.simulation.reference.as_array().tolist(),
                        "tail_start": config.simulation.tail_start},
-        "metrics": [config.metrics.settle_band, config.metrics.chatter_cutoff_hz],
+        "metrics": [config.metrics.settle_band, config.metrics.chatter_cutoff_hz,
+                    config.metrics.track_band],
         "store_every": store_every,
     }
     return json.dumps(spec, sort_keys=True, separators=(",", ":"))

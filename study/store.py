@@ -47,7 +47,7 @@ NONDETERMINISTIC_COLUMNS = ("wall_time",)
 _STRINGS = {"run_id", "controller", "controller_name", "params", "scenario", "disturbance",
             "disturbance_kind", "cause", "message"}
 _INTEGERS = {"index", "noise_seed", "substeps"}
-_BOOLEANS = {"nominal", "success"}
+_BOOLEANS = {"nominal", "success", "tracked"}
 
 def table_schema(param_keys: Sequence[str] = ()) -> pa.Schema:
     """Schema of ``metrics.parquet``: scenario columns, ``param_<key>`` columns, metrics."""

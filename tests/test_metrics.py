@@ -97,3 +97,13 @@ def test_failed_runs_have_no_tracking_metrics():
     assert metrics["success"] is False
     assert metrics["t_fail"] == 0.099
     assert all(math.isnan(metrics[k]) for k in ("iae", "rms_tail_q1", "u_tv", "u_energy"))
+
+
+def test_tracked_needs_success_and_a_small_tail_error():
+    n = 2001
+    u = np.zeros((n, 2))
+    close = compute_metrics(_result(np.full((n, 2), 0.01), u))
+    far = compute_metrics(_result(np.full((n, 2), 0.3), u))
+    assert close["tracked"] is True and close["success"] is True
+    assert far["tracked"] is False and far["success"] is True
+    assert compute_metrics(_result(np.full((n, 2), 0.3), u), track_band=0.5)["tracked"] is True
