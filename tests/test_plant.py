@@ -159,3 +159,20 @@ def test_controller_form_of_eq_1():
 def test_bad_parameters_are_named(field, value):
     with pytest.raises((ValueError, TypeError), match=f"PendulumParameters.{field}"):
         PendulumParameters(**{field: value})
+
+
+def test_bounds_of_f_and_G_over_the_operating_box():
+    """DESIGN.md §1 quotes max |g_ij| ≈ 1.40 and max |f_i| ≈ 10.5 over |q| ≤ 0.6, |q̇| ≤ 1.
+
+    The grid says 1.397 and 10.82 (at the corner q = (−0.6, −0.6), q̇ = (−1, −1)): DESIGN's
+    10.5 is a little low; both stay inside the paper's |g|max = 1.9 and |f|max = 16.
+    """
+    p = NOMINAL.as_array()
+    q = np.linspace(-0.6, 0.6, 13)
+    qd = np.linspace(-1.0, 1.0, 5)
+    f_max = g_max = 0.0
+    for x in np.array(np.meshgrid(q, q, qd, qd)).reshape(4, -1).T:
+        f, G = drift_and_gain(np.ascontiguousarray(x), p)
+        f_max, g_max = max(f_max, np.abs(f).max()), max(g_max, np.abs(G).max())
+    assert f_max == pytest.approx(10.82, abs=0.01)
+    assert g_max == pytest.approx(1.397, abs=0.002)
