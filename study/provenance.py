@@ -26,19 +26,19 @@ def package_version(name: str) -> str | None:
 
 
 def code_version() -> str:
-    """This package's version (setuptools-scm: it carries the git commit it was built from).
+    """The commit the running code comes from.
 
-    When the code runs from a git work tree (an editable install), ``git describe --always
-    --dirty`` of that tree is appended, so uncommitted edits show as ``-dirty``.
+    From a git work tree (an editable install or a checkout) this is ``git describe --always
+    --dirty`` of that tree, so uncommitted edits show as ``-dirty``; from an installed wheel it
+    is the package version, which setuptools-scm built from the commit (``0.1.devN+g<hash>``).
     """
-    version = package_version("afsmc-study") or "unknown"
     try:
         described = subprocess.run(
             ["git", "describe", "--always", "--dirty"], cwd=Path(__file__).resolve().parent,
             capture_output=True, text=True, timeout=10, check=True).stdout.strip()
     except (OSError, subprocess.SubprocessError):
-        return version
-    return f"{version}+git.{described}" if described else version
+        described = ""
+    return f"git {described}" if described else package_version("afsmc-study") or "unknown"
 
 
 def provenance() -> dict[str, Any]:

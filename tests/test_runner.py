@@ -86,7 +86,7 @@ def test_results_folder(serial: tuple[Path, Any]) -> None:
     assert manifest["config_text"].startswith("[study]")
     assert {"numpy", "scipy", "numba", "control", "pandas", "pyarrow", "matplotlib"} <= set(
         manifest["packages"])
-    assert manifest["code_version"].startswith("0.")
+    assert manifest["code_version"].startswith(("git ", "0."))  # a commit or a built version
     assert manifest["seeds"]["study"] == 3
     series = load_timeseries(out, table["run_id"].iloc[0])
     assert {"time", "q1", "q2", "u1", "u2", "s1", "theta_drift"} <= set(series.columns)
