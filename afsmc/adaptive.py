@@ -304,6 +304,8 @@ class AdaptiveFuzzySlidingMode(Controller):
         Registry name carried into results.
     """
 
+    kernel = staticmethod(afsmc_kernel)
+
     def __init__(
         self,
         params: AFSMCParameters | None = None,
@@ -343,10 +345,6 @@ class AdaptiveFuzzySlidingMode(Controller):
         self._w0 = w0.copy()
         self._packed = self._pack()
 
-    @property
-    def kernel(self) -> Any:
-        return afsmc_kernel
-
     def _pack(self) -> np.ndarray:
         q = self.params
         scale = q.adaptation_scale
@@ -377,9 +375,6 @@ class AdaptiveFuzzySlidingMode(Controller):
                 self._w0.ravel(),
             ]
         )
-
-    def parameters(self) -> np.ndarray:
-        return self._packed
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.concatenate([np.zeros(2), self._theta0.ravel(), self._w0.ravel()])

@@ -76,21 +76,20 @@ class ControllerStep:
 class Controller(ABC):
     """Base class of every controller: a compiled kernel, its parameters and initial state.
 
-    Subclasses set :attr:`name` and implement :attr:`kernel`, :meth:`parameters` and
-    :meth:`initial_state`. :meth:`step` is a convenience for tests and for python-control
-    adapters; the simulator calls the kernel directly.
+    Subclasses set :attr:`name`, the class attribute :attr:`kernel` (``kernel =
+    staticmethod(compiled_function)``) and ``self._packed`` (the parameter vector), and
+    implement :meth:`initial_state`. :meth:`step` is a convenience for tests and for
+    python-control adapters; the simulator calls the kernel directly.
     """
 
     name: str = "controller"
+    kernel: Callable[..., int]
+    """The compiled step function (see the module docstring for its contract)."""
+    _packed: np.ndarray
 
-    @property
-    @abstractmethod
-    def kernel(self) -> Callable[..., int]:
-        """The compiled step function (see the module docstring for its contract)."""
-
-    @abstractmethod
     def parameters(self) -> np.ndarray:
         """Packed, read-only parameter vector ``p`` for the kernel."""
+        return self._packed
 
     @abstractmethod
     def initial_state(self, x0: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kernel
 from afsmc.controller import Controller, register_controller, split_overrides
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fit_least_squares
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
@@ -178,6 +178,8 @@ class FuzzySlidingMode(Controller):
         The composed controller whose kernel, parameters and state this one uses.
     """
 
+    kernel = staticmethod(afsmc_kernel)  # the AFSMC's own, with frozen consequents
+
     def __init__(
         self,
         params: AFSMCParameters | None = None,
@@ -204,10 +206,6 @@ class FuzzySlidingMode(Controller):
         self.afsmc = AdaptiveFuzzySlidingMode(
             self.params, PAPER_GRID, nominal, theta0=self.fit.theta, w0=self.fit.w, name=name
         )
-
-    @property
-    def kernel(self) -> Any:
-        return self.afsmc.kernel
 
     def parameters(self) -> np.ndarray:
         return self.afsmc.parameters()

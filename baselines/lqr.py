@@ -148,6 +148,8 @@ class LinearQuadraticRegulator(Controller):
         Closed-loop eigenvalues of A − B K.
     """
 
+    kernel = staticmethod(lqr_kernel)
+
     def __init__(
         self,
         params: LQRParameters | None = None,
@@ -168,13 +170,6 @@ class LinearQuadraticRegulator(Controller):
         p[_BINV : _BINV + 4] = np.linalg.inv(self.B[2:4, :]).ravel()
         p[_AQ : _AQ + 8] = self.A[2:4, :].ravel()
         self._packed = p
-
-    @property
-    def kernel(self) -> Any:
-        return lqr_kernel
-
-    def parameters(self) -> np.ndarray:
-        return self._packed
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(0)

@@ -132,6 +132,8 @@ class ModelSlidingMode(Controller):
         Registry name carried into results.
     """
 
+    kernel = staticmethod(smc_kernel)
+
     def __init__(
         self,
         params: SMCParameters | None = None,
@@ -151,13 +153,6 @@ class ModelSlidingMode(Controller):
         p[_PHI : _PHI + 2] = q.boundary
         p[_PLANT : _PLANT + 4] = nominal.as_array()
         self._packed = p
-
-    @property
-    def kernel(self) -> Any:
-        return smc_kernel
-
-    def parameters(self) -> np.ndarray:
-        return self._packed
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(2)
