@@ -21,11 +21,13 @@ from reports.pdf import write_pdf
 from reports.roa import roa_figure, roa_table
 from reports.tables import comparison_tables
 from reports.tracking import paper_figures
+from reports.verdict import verdict_section
 from study.result import FAILURE_CAUSES
 
 __all__ = ["SECTION_KEYS", "build_report", "configure", "execute"]
 
 SECTION_KEYS = (
+    "verdict",
     "provenance",
     "model",
     "deviations",
@@ -237,6 +239,7 @@ def build_report(
     axes = scenario_axes(main.metrics)
     series = _nominal(main)
     sections = [
+        verdict_section(main.metrics),
         _provenance(sets),
         _model(main),
         _deviations(),

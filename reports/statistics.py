@@ -169,21 +169,31 @@ class PairedComparison:
         """``"0.91 (95 % CI 0.85–0.97)"``, or ``"0.91 (no interval: …)"``."""
         if not math.isfinite(self.median_ratio):
             return "undefined (no scenario where both succeeded)"
-        main = ratio_text(self.median_ratio, digits)
+        values = [self.median_ratio, *(self.ci or ())]
+        change = all(abs(v - 1.0) < 0.05 for v in values)
+        main = ratio_text(self.median_ratio, digits, change)
         if self.ci is None:
             return f"{main} (no interval: {self.n_both_ok} ratio(s), too few or all equal)"
-        low, high = (ratio_text(v, digits) for v in self.ci)
+        low, high = (ratio_text(v, digits, change) for v in self.ci)
         return f"{main} (95 % CI {low} to {high})"
 
+    @property
+    def significant(self) -> bool:
+        """Holm-adjusted p < 0.05."""
+        return math.isfinite(self.p_holm) and self.p_holm < 0.05
 
-def ratio_text(ratio: float, digits: int = 3) -> str:
-    """A ratio for reading: ``"3.25×"``, or as a change when close to 1 (``"−0.00004 %"``).
+
+def ratio_text(ratio: float, digits: int = 3, as_change: bool | None = None) -> str:
+    """A ratio for reading: ``"3.25×"``, or as a change when close to 1 (``"−4·10⁻⁵ %"``).
 
     Parameters
     ----------
     ratio : float
     digits : int
         Significant digits.
+    as_change : bool, optional
+        Force the change form (True) or the ratio form (False); by default the change form
+        is used within 5 % of 1.
 
     Returns
     -------
@@ -191,7 +201,7 @@ def ratio_text(ratio: float, digits: int = 3) -> str:
     """
     if not math.isfinite(ratio):
         return "undefined"
-    if abs(ratio - 1.0) >= 0.05:
+    if not (abs(ratio - 1.0) < 0.05 if as_change is None else as_change):
         return f"{ratio:.{digits}g}×"
     change = 100.0 * (ratio - 1.0)
     text = f"{change:+.2g} %" if change else "±0 %"

@@ -1,0 +1,389 @@
+"""The verdict: which controller is best where, at what cost, and how sure that is.
+
+For each condition group of a study (:func:`condition_groups`; a group appears when the table
+has runs in it) three questions are answered from the numbers:
+
+- **tracking**: the lowest median tail RMS, a failed run counting as +∞ (so a controller that
+  fails in more than half of the group cannot win); with the paired ratio to the runner-up;
+- **control effort**: the same for TV(u), the total variation of u;
+- **robustness**: the highest success rate, with its Wilson 95 % interval.
+
+Then one-line findings: what adaptation changes (every ``X`` that has an ``X-noadapt``
+companion), how the paper's method compares with the best tracker of each group, and where
+each controller fails (counts by cause). Every comparison is paired by scenario
+(:mod:`reports.statistics`) and the Wilcoxon p-values are Holm-corrected over all the
+comparisons of the verdict together. Controllers and condition columns that a study adds
+appear without any change here.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pandas as pd
+
+from reports.html import Paragraph, Section
+from reports.statistics import (
+    PairedComparison,
+    Proportion,
+    holm,
+    paired_comparison,
+    ratio_text,
+    success_rate,
+)
+from reports.style import controller_order
+from reports.tables import Table, format_number
+
+__all__ = [
+    "LARGE_ANGLE",
+    "Aspect",
+    "Verdict",
+    "condition_groups",
+    "group_sentences",
+    "verdict",
+    "verdict_section",
+    "verdict_table",
+]
+
+LARGE_ANGLE = 0.5
+"""rad: an initial angle is "large" when max(|q1(0)|, |q2(0)|) ≥ this."""
+
+ASPECTS = {"tracking": ("rms_tail", "median tail RMS", "rad"), "effort": ("u_tv", "TV(u)", "N")}
+ADAPTIVE = "afsmc"
+"""The paper's method, compared with the best tracker of each group."""
+
+
+def _col(df: pd.DataFrame, name: str, default: object) -> pd.Series:
+    return df[name] if name in df.columns else pd.Series(default, index=df.index)
+
+
+def _num(df: pd.DataFrame, name: str, default: float) -> pd.Series:
+    return pd.to_numeric(_col(df, name, default), errors="coerce").fillna(default).astype(float)
+
+
+def _undisturbed(df: pd.DataFrame) -> pd.Series:
+    kind = _col(df, "disturbance_kind", _col(df, "disturbance", "none")).astype(str).str.lower()
+    return kind.isin(["none", "", "nan"])
+
+
+def _unit_masses(df: pd.DataFrame) -> pd.Series:
+    ok = pd.Series(True, index=df.index)
+    for column in ("m0_factor", "m1_factor", "l_factor"):
+        ok &= np.isclose(_num(df, column, 1.0), 1.0)
+    return ok
+
+
+def _large(df: pd.DataFrame) -> pd.Series:
+    return np.maximum(_num(df, "q1_0", 0.0).abs(), _num(df, "q2_0", 0.0).abs()) >= LARGE_ANGLE
+
+
+def _noisy(df: pd.DataFrame) -> pd.Series:
+    return _num(df, "noise_q", 0.0) > 0
+
+
+def _rigid(df: pd.DataFrame) -> pd.Series:
+    return _col(df, "plant", "paper").astype(str) == "rigid"
+
+
+def _saturated(df: pd.DataFrame) -> pd.Series:
+    return np.isfinite(_num(df, "u_max", np.inf))
+
+
+GROUPS: tuple[tuple[str, str, Callable[[pd.DataFrame], pd.Series]], ...] = (
+    (
+        "nominal",
+        f"nominal plant, no disturbance, initial angle below {LARGE_ANGLE} rad, no noise, "
+        "no saturation",
+        lambda d: _undisturbed(d) & _unit_masses(d) & ~_large(d) & ~_noisy(d) & ~_rigid(d)
+        & ~_saturated(d),
+    ),
+    ("mass mismatch", "a mass or length factor ≠ 1 (any disturbance, angle)",
+     lambda d: ~_unit_masses(d)),
+    ("disturbance", "a torque disturbance (any mass, angle)", lambda d: ~_undisturbed(d)),
+    ("large initial angle", f"max |q(0)| ≥ {LARGE_ANGLE} rad (any mass, disturbance)", _large),
+    ("sensor noise", "angle noise σ_q > 0", _noisy),
+    ("rigid plant", "the rigid-body plant (plant = rigid)", _rigid),
+    ("saturation", "a finite actuator limit u_max", _saturated),
+)
+"""(name, definition, row mask) of every condition group, in verdict order."""
+
+
+def condition_groups(df: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
+    """The condition groups that have runs in ``df``: (name, definition, rows)."""
+    found = []
+    for name, definition, mask in GROUPS:
+        rows = df[mask(df).to_numpy(bool)]
+        if len(rows):
+            found.append((name, definition, rows))
+    return found
+
+
+@dataclass
+class Aspect:
+    """The best controller of one group for one aspect, and how sure that is."""
+
+    group: str
+    aspect: str
+    best: list[str]
+    value: str
+    comparison: PairedComparison | None = None
+    rates: dict[str, Proportion] = field(default_factory=dict)
+
+
+@dataclass
+class Verdict:
+    """Everything the verdict section and the README findings show."""
+
+    n_runs: int
+    groups: list[tuple[str, str, int]]
+    aspects: list[Aspect]
+    findings: list[str]
+    comparisons: list[PairedComparison]
+
+
+def _median_with_failures(rows: pd.DataFrame, metric: str) -> pd.Series:
+    values = pd.to_numeric(rows[metric], errors="coerce").astype(float)
+    values = values.where(rows["success"].astype(bool) & np.isfinite(values), np.inf)
+    medians = values.groupby(rows["controller"]).median()
+    return medians.reindex(controller_order(rows["controller"]))
+
+
+def _ranked(rows: pd.DataFrame, metric: str) -> list[str]:
+    medians = _median_with_failures(rows, metric)
+    finite = medians[np.isfinite(medians)]
+    return list(finite.sort_values(kind="stable").index)
+
+
+def _comparison_text(c: PairedComparison) -> str:
+    won = f"lower in {c.wins_a} of {c.n_pairs} paired scenarios (a failure loses)"
+    sure = "significant" if c.significant else "not significant"
+    return (
+        f"ratio to {c.b} {c.interval_text()}; {won}; Holm-adjusted Wilcoxon p {_p(c.p_holm)} "
+        f"({sure} at 5 %)"
+    )
+
+
+def verdict(df: pd.DataFrame, *, seed: int = 0) -> Verdict:
+    """The verdict of a metrics table (an augmented table with ``rms_tail``).
+
+    Parameters
+    ----------
+    df : DataFrame
+        One row per run: ``controller``, ``success``, ``rms_tail``, ``u_tv``, ``cause`` and
+        the scenario columns.
+    seed : int
+        Seeds the bootstrap intervals and permutation tests.
+
+    Returns
+    -------
+    Verdict
+    """
+    groups = condition_groups(df)
+    aspects: list[Aspect] = []
+    wanted: list[tuple[str, str, str]] = []
+    where: list[tuple[int, pd.DataFrame]] = []
+    for name, _, rows in groups:
+        for aspect, (metric, title, unit) in ASPECTS.items():
+            ranked = _ranked(rows, metric) if metric in rows.columns else []
+            if not ranked:
+                aspects.append(Aspect(name, aspect, [], "no controller succeeds in half the runs"))
+                continue
+            median = _median_with_failures(rows, metric)[ranked[0]]
+            value = f"{title} {format_number(median)} {unit}"
+            aspects.append(Aspect(name, aspect, ranked[:1], value))
+            if len(ranked) > 1:
+                wanted.append((ranked[0], ranked[1], metric))
+                where.append((len(aspects) - 1, rows))
+        rates = {label: success_rate(g["success"]) for label, g in rows.groupby("controller")}
+        top = max(r.rate for r in rates.values())
+        best = [label for label in controller_order(rates) if rates[label].rate == top]
+        aspects.append(Aspect(name, "robustness", best, rates[best[0]].text(), rates=rates))
+    extra = _extra_comparisons(df, groups, aspects)
+    found = _run_comparisons(df, where, wanted, extra, seed)
+    for (index, _), comparison in zip(where, found, strict=False):
+        aspects[index].comparison = comparison
+    findings = _adaptation_findings(found[len(where) :], extra)
+    findings += _failure_findings(df)
+    return Verdict(
+        n_runs=len(df),
+        groups=[(name, definition, _n_scenarios(rows)) for name, definition, rows in groups],
+        aspects=aspects,
+        findings=findings,
+        comparisons=found,
+    )
+
+
+def _n_scenarios(rows: pd.DataFrame) -> int:
+    return int(rows.groupby("controller").size().max())
+
+
+def _extra_comparisons(
+    df: pd.DataFrame, groups: list, aspects: list[Aspect]
+) -> list[tuple[str, str, str, pd.DataFrame, str]]:
+    labels = set(df["controller"])
+    extra = []
+    for label in controller_order(labels):
+        if f"{label}-noadapt" in labels:
+            for metric in ("rms_tail", "u_tv"):
+                extra.append((label, f"{label}-noadapt", metric, df, "all scenarios"))
+    if ADAPTIVE in labels:
+        for (name, _, rows), aspect in zip(groups, aspects[::3], strict=True):
+            if aspect.best and aspect.best[0] != ADAPTIVE:
+                extra.append((ADAPTIVE, aspect.best[0], "rms_tail", rows, name))
+    return extra
+
+
+def _run_comparisons(df, where, wanted, extra, seed) -> list[PairedComparison]:
+    # one Holm family: the group comparisons and the findings, each on its own rows
+    found = [
+        paired_comparison(rows, a, b, m, seed=seed + i)
+        for i, ((_, rows), (a, b, m)) in enumerate(zip(where, wanted, strict=True))
+    ]
+    found += [
+        paired_comparison(rows, a, b, m, seed=seed + len(found) + i)
+        for i, (a, b, m, rows, _) in enumerate(extra)
+    ]
+    adjusted = holm([c.p_value for c in found])
+    return [replace(c, p_holm=float(q)) for c, q in zip(found, adjusted, strict=True)]
+
+
+def _adaptation_findings(found: list[PairedComparison], extra: list) -> list[str]:
+    lines = []
+    for c, (_, _, metric, _, scope) in zip(found, extra, strict=True):
+        low, high = (ratio_text(v) for v in c.ratio_range)
+        what = "tail RMS" if metric == "rms_tail" else "TV(u)"
+        if c.b.endswith("-noadapt"):
+            lines.append(
+                f"Adaptation ({c.a} against {c.b}, {scope}): {what} ratio {c.interval_text()}, "
+                f"per scenario {low} to {high} over the {c.n_both_ok} scenarios where both "
+                f"succeeded; {c.a} failed in {c.n_a_failed + c.n_both_failed}, {c.b} in "
+                f"{c.n_b_failed + c.n_both_failed} of {c.n_pairs}; Holm-adjusted p "
+                f"{_p(c.p_holm)}."
+            )
+        elif c.n_both_ok == 0:
+            lines.append(
+                f"{c.a} against the best tracker {c.b} ({scope}): no scenario where both "
+                f"succeeded ({c.a} failed in {c.n_a_failed + c.n_both_failed} of {c.n_pairs}, "
+                f"{c.b} in {c.n_b_failed + c.n_both_failed})."
+            )
+        else:
+            lines.append(
+                f"{c.a} against the best tracker {c.b} ({scope}): tail RMS ratio "
+                f"{c.interval_text()}, per scenario {low} to {high} over {c.n_both_ok} "
+                f"scenarios where both succeeded; {c.a} is better in {c.wins_a} of "
+                f"{c.n_pairs} scenarios."
+            )
+    return lines
+
+
+def _p(p: float) -> str:
+    return "untestable" if not np.isfinite(p) else f"{p:.2g}"
+
+
+def _failure_findings(df: pd.DataFrame) -> list[str]:
+    failed = df[~df["success"].astype(bool)]
+    clean = []
+    lines = []
+    for label in controller_order(df["controller"]):
+        n = int((df["controller"] == label).sum())
+        mine = failed[failed["controller"] == label]
+        if mine.empty:
+            clean.append(label)
+            continue
+        causes = _col(mine, "cause", "unknown").astype(str).replace("", "unknown").value_counts()
+        parts = ", ".join(f"{count} {cause}" for cause, count in causes.items())
+        where = _where_failed(mine)
+        lines.append(f"{label} fails in {len(mine)} of {n} runs ({parts}){where}.")
+    if clean:
+        names = ", ".join(clean)
+        lines.append(f"No failure: {names}.")
+    return lines
+
+
+def _where_failed(mine: pd.DataFrame) -> str:
+    parts = []
+    for name, _, mask in GROUPS:
+        k = int(mask(mine).sum())
+        if k:
+            parts.append(f"{k} {name}")
+    return f"; by condition (groups overlap): {', '.join(parts)}" if parts else ""
+
+
+def _tied(best: list[str], n: int) -> str:
+    if len(best) == n > 1:
+        return f"all {n} controllers"
+    return " = ".join(best)
+
+
+def verdict_table(result: Verdict) -> Table:
+    """The verdict as a table: one row per condition group, one column per aspect."""
+    rows = []
+    by = {(a.group, a.aspect): a for a in result.aspects}
+    for name, _, n in result.groups:
+        cells: list = [(name, f"{n} scenarios")]
+        for aspect in ("tracking", "effort", "robustness"):
+            a = by[(name, aspect)]
+            if not a.best:
+                cells.append(("none", a.value))
+                continue
+            if aspect == "robustness":
+                cells.append((_tied(a.best, len(a.rates)), a.value))
+                continue
+            c = a.comparison
+            detail = a.value if c is None else f"{a.value}; {_comparison_text(c)}"
+            cells.append((a.best[0], detail))
+        rows.append(cells)
+    return Table(
+        "table-verdict",
+        "Best controller per condition group (paired by scenario, 95 % intervals)",
+        ["condition", "tracking (tail RMS)", "control effort (TV(u))", "robustness (success)"],
+        rows,
+        note="; ".join(f"{name}: {definition}" for name, definition, _ in result.groups)
+        + ". Medians count a failed run as +∞. Ratios: median of the per-scenario ratio over "
+        "the scenarios both succeeded, BCa bootstrap 95 % interval; success: Wilson 95 % interval.",
+    )
+
+
+def group_sentences(result: Verdict) -> list[str]:
+    """One sentence per condition group: the best for tracking, effort and robustness."""
+    by = {(a.group, a.aspect): a for a in result.aspects}
+    lines = []
+    for name, _, n in result.groups:
+        parts = []
+        for aspect, verb in (("tracking", "tracks best"), ("effort", "uses the least effort")):
+            a = by[(name, aspect)]
+            if not a.best:
+                parts.append(f"no controller {verb.split()[0]} in half the runs")
+                continue
+            c = a.comparison
+            detail = a.value
+            if c is not None:
+                sure = "" if c.significant else ", not significant"
+                detail += f"; ratio to {c.b} {c.interval_text()}{sure}"
+            parts.append(f"{a.best[0]} {verb} ({detail})")
+        r = by[(name, "robustness")]
+        parts.append(f"most robust: {_tied(r.best, len(r.rates))}, {r.value}")
+        lines.append(f"{name.capitalize()} ({n} scenarios): " + "; ".join(parts) + ".")
+    return lines
+
+
+def verdict_section(df: pd.DataFrame, *, seed: int = 0) -> Section:
+    """The report's verdict section (anchor ``verdict``) for the metrics table ``df``."""
+    section = Section("verdict", "Verdict")
+    if "success" not in df.columns or "rms_tail" not in df.columns:
+        return section.note("The table has no success / rms_tail columns; no verdict.")
+    result = verdict(df, seed=seed)
+    section.add(*(Paragraph(text) for text in group_sentences(result)))
+    section.add(verdict_table(result))
+    section.add(Paragraph("Findings:"), *(Paragraph(text) for text in result.findings))
+    return section.add(
+        Paragraph(
+            f"All {len(result.comparisons)} paired comparisons above form one family for "
+            "Holm's correction; Wilcoxon signed-rank tests on log ratios by a seeded "
+            "permutation test (9999 resamples; its smallest p is 1e-4, so adjusted values near "
+            "1e-4 × the number of tests are at that floor).",
+            note=True,
+        )
+    )
