@@ -1,0 +1,32 @@
+"""The README's findings block against the default study (reports.findings)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from reports.findings import END, START, findings_markdown, readme_block
+from study.cli import main
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_block_is_found_between_the_markers():
+    text = f"intro\n{START}\n- a finding\n{END}\nrest\n"
+    assert readme_block(text) == f"{START}\n- a finding\n{END}\n"
+    assert readme_block("no block here") is None
+
+
+@pytest.mark.slow
+def test_readme_quotes_the_default_study(tmp_path):
+    out = tmp_path / "default"
+    assert main(["run", "default", "--out", str(out), "--jobs", "2", "--no-report",
+                 "--no-progress"]) == 0
+    quoted = readme_block(README.read_text(encoding="utf-8"))
+    generated = findings_markdown(out)
+    assert quoted is not None, f"README.md has no {START} … {END} block"
+    assert quoted == generated, (
+        "README.md's findings differ from the default study's; regenerate the block with "
+        "`afsmc-study findings results/default`"
+    )
