@@ -1,4 +1,7 @@
-"""``afsmc-study check DIR [--thresholds FILE]``: metric thresholds on a results folder.
+"""``afsmc-study check DIR [--thresholds FILE] [--draft FILE]``: thresholds on a results folder.
+
+The bounds are the study's own, ``reports/thresholds/<study>.toml`` with the study named by
+the folder's manifest (:mod:`reports.threshold_files`), unless ``--thresholds`` names a file.
 
 Every check of the thresholds file (:mod:`reports.thresholds`) selects runs, aggregates one
 metric and compares it with its bound; the command prints one line per check (name,
@@ -18,8 +21,8 @@ import numpy as np
 import pandas as pd
 
 from reports.data import load_result_set
+from reports.threshold_files import draft_thresholds, thresholds_for
 from reports.thresholds import (
-    DEFAULT_THRESHOLDS,
     Threshold,
     ThresholdError,
     ThresholdFile,
@@ -206,21 +209,34 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--thresholds",
         metavar="FILE",
-        default=str(DEFAULT_THRESHOLDS),
-        help="thresholds file (default: the packaged reports/thresholds.toml)",
+        default=None,
+        help="thresholds file (default: reports/thresholds/<study>.toml, the study named in "
+        "DIR's manifest)",
+    )
+    parser.add_argument(
+        "--draft",
+        metavar="FILE",
+        default=None,
+        help="instead of checking, write a draft thresholds file for DIR's study to FILE "
+        "(margin policy of reports/threshold_files.py; read it before committing it)",
     )
 
 
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study check``: 0 if every check passes, 1 if one fails."""
-    thresholds = load_thresholds(args.thresholds)
+    if getattr(args, "draft", None):
+        Path(args.draft).write_text(draft_thresholds(args.results), encoding="utf-8")
+        print(f"wrote {args.draft}")
+        return 0
     loaded = load_result_set(args.results)
-    results = [evaluate(t, loaded.metrics, thresholds.file) for t in thresholds.checks]
-    note = ""
     study = loaded.manifest.get("study")
+    path = args.thresholds if args.thresholds is not None else thresholds_for(study)
+    thresholds = load_thresholds(path)
+    results = [evaluate(t, loaded.metrics, thresholds.file) for t in thresholds.checks]
+    note = f"thresholds: {thresholds.file}"
     if thresholds.study is not None and study is not None and study != thresholds.study:
-        note = (
-            f"note: the bounds were set for study {thresholds.study!r}; {args.results} holds "
+        note += (
+            f"\nnote: the bounds were set for study {thresholds.study!r}; {args.results} holds "
             f"study {study!r}"
         )
     print(format_results(results, note))

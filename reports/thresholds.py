@@ -33,6 +33,7 @@ from typing import Any
 __all__ = [
     "AGGREGATES",
     "DEFAULT_THRESHOLDS",
+    "THRESHOLDS_DIR",
     "Threshold",
     "ThresholdError",
     "ThresholdFile",
@@ -40,7 +41,9 @@ __all__ = [
     "parse_thresholds",
 ]
 
-DEFAULT_THRESHOLDS = Path(__file__).with_name("thresholds.toml")
+THRESHOLDS_DIR = Path(__file__).with_name("thresholds")
+"""One thresholds file per study: ``thresholds/<study name>.toml``."""
+DEFAULT_THRESHOLDS = THRESHOLDS_DIR / "smoke.toml"
 AGGREGATES = ("median", "mean", "min", "max", "rate", "ratio")
 _INNER = ("median", "mean", "min", "max", "rate")
 _KEYS = (

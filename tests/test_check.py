@@ -222,3 +222,48 @@ def test_packaged_thresholds_are_valid_and_name_real_columns() -> None:
         # the value measured when the bound was set satisfies the bound
         assert check.min is None or check.measured >= check.min, check.name
         assert check.max is None or check.measured <= check.max, check.name
+
+
+def _study_folder(tmp_path: Path, table: pd.DataFrame, study: str, name: str) -> Path:
+    folder = tmp_path / name
+    folder.mkdir()
+    table.to_parquet(folder / "metrics.parquet")
+    (folder / "manifest.json").write_text(f'{{"study": "{study}"}}')
+    return folder
+
+
+def test_every_bundled_study_has_its_own_thresholds() -> None:
+    from reports.threshold_files import available_studies, thresholds_for
+    from study.config import bundled_configs
+
+    assert {"smoke", "default", "roa", "ablation"} <= set(available_studies())
+    for study in set(bundled_configs()) & set(available_studies()):
+        assert load_thresholds(thresholds_for(study)).study == study
+    with pytest.raises(FileNotFoundError, match="no-such-study"):
+        thresholds_for("no-such-study")
+
+
+def test_check_picks_the_study_file_and_fails_a_doctored_table(
+    table: pd.DataFrame, tmp_path: Path, monkeypatch, capsys
+) -> None:
+    import reports.threshold_files as files
+
+    good = _study_folder(tmp_path, table, "mystudy", "good")
+    monkeypatch.setattr(files, "THRESHOLDS_DIR", tmp_path / "thresholds")
+    (tmp_path / "thresholds").mkdir()
+    draft = tmp_path / "thresholds" / "mystudy.toml"
+    assert main(["check", str(good), "--draft", str(draft)]) == 0
+    assert load_thresholds(draft).study == "mystudy"
+    assert main(["check", str(good)]) == 0
+    assert "mystudy.toml" in capsys.readouterr().out
+    # one more failure of a, or b's error 2× larger: both are regressions
+    fallen = table.copy()
+    fallen.loc[0, "success"] = False
+    assert main(["check", str(_study_folder(tmp_path, fallen, "mystudy", "fallen"))]) == 1
+    worse = table.copy()
+    worse[["rms_tail_q1", "rms_tail_q2"]] *= 2
+    assert main(["check", str(_study_folder(tmp_path, worse, "mystudy", "worse"))]) == 1
+    assert "FAIL" in capsys.readouterr().out
+    unknown = _study_folder(tmp_path, table, "other", "other")
+    assert main(["check", str(unknown)]) == 2
+    assert "'other'" in capsys.readouterr().err
