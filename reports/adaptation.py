@@ -186,7 +186,8 @@ def ablation_findings(df: pd.DataFrame) -> AdaptationFindings:
         suffix = "" if n == 0 else f"-{n + 1}"
         found.sentences += sweep_sentences(data, primary, secondary, family)
         found.tables += sweep_tables(data, keys, family, suffix)
-        if data["success"].any():
+        settings = data[data["success"]][f"param_{primary}"].nunique()
+        if settings >= 2:  # one point per panel is not a figure; the tables show it
             found.figures.append(sweep_figure(data, primary, secondary, family, suffix))
     if not found.sentences:
         found.sentences.append("The ablation results hold no runs.")

@@ -1,8 +1,8 @@
 """Failures: which runs fell, when, and why.
 
 A summary (failed runs per controller and cause, with the earliest and median failure time)
-and the list of failed runs with their scenario; the list is capped so that a study where
-one controller fails everywhere still gives a readable report (the cap is stated).
+and the list of every failed run with its scenario, grouped by controller and cause (the
+report puts the full list in an appendix, after the summary).
 """
 
 from __future__ import annotations
@@ -13,10 +13,7 @@ from reports.data import ScenarioAxis
 from reports.style import controller_order
 from reports.tables import Table, format_number
 
-__all__ = ["MAX_LISTED", "failure_list", "failure_summary"]
-
-MAX_LISTED = 40
-"""Failed runs listed one by one at most (the summary counts all of them)."""
+__all__ = ["failure_list", "failure_summary"]
 
 
 def _failed(df: pd.DataFrame) -> pd.DataFrame:
@@ -84,8 +81,10 @@ def _what(run: pd.Series) -> str:
     return f"{cause}: {message}" if cause else message
 
 
-def failure_list(df: pd.DataFrame, axes: list[ScenarioAxis]) -> Table:
-    """Every failed run (up to :data:`MAX_LISTED`): controller, scenario, time and message.
+def failure_list(
+    df: pd.DataFrame, axes: list[ScenarioAxis], key: str = "table-failures"
+) -> Table:
+    """Every failed run, grouped by controller and cause: scenario, time and message.
 
     Parameters
     ----------
@@ -93,22 +92,34 @@ def failure_list(df: pd.DataFrame, axes: list[ScenarioAxis]) -> Table:
         Augmented metrics table.
     axes : list of ScenarioAxis
         The varying scenario axes (their values identify the run).
+    key : str
+        Anchor of the table.
 
     Returns
     -------
     Table
-        Sorted by controller (report order), then by t_fail.
+        Sorted by controller (report order), cause, then t_fail; a rule starts each
+        (controller, cause) group, whose first row carries the group's count.
     """
     failed = _failed(df).copy()
     order = {label: i for i, label in enumerate(controller_order(df["controller"]))}
     failed["_order"] = failed["controller"].map(order)
-    failed = failed.sort_values(["_order", "t_fail"] if "t_fail" in failed else ["_order"])
-    shown = failed.head(MAX_LISTED)
-    rows = []
-    for _, run in shown.iterrows():
+    failed["_cause"] = failed.get("cause", pd.Series("", index=failed.index)).fillna("")
+    failed = failed.sort_values(["_order", "_cause", "t_fail"] if "t_fail" in failed
+                                else ["_order", "_cause"], kind="stable")
+    rows, starts = [], []
+    counts = failed.groupby(["controller", "_cause"]).size()
+    previous = None
+    for _, run in failed.iterrows():
+        group = (run["controller"], run["_cause"])
+        first = group != previous
+        if first:
+            starts.append(len(rows))
+        previous = group
         rows.append(
             [
-                str(run["controller"]),
+                (str(run["controller"]), f"{counts[group]} {run['_cause'] or 'unknown'}")
+                if first else "",
                 "; ".join(f"{axis.key} {format_number(run[axis.column])}" for axis in axes),
                 format_number(run.get("t_fail")),
                 _what(run),
@@ -116,13 +127,12 @@ def failure_list(df: pd.DataFrame, axes: list[ScenarioAxis]) -> Table:
             ]
         )
     legend = "; ".join(f"{axis.key} = {axis.title}" for axis in axes)
-    note = f"{len(failed)} failed runs" + (f" (scenario: {legend})" if legend else "")
-    if len(failed) > MAX_LISTED:
-        note += f"; the first {MAX_LISTED} are listed (the summary above counts every one)"
+    note = f"All {len(failed)} failed runs" + (f" (scenario: {legend})" if legend else "")
     return Table(
-        "table-failures",
-        "Failed runs",
-        ["controller", "scenario", "t_fail (s)", "cause (message)", "run_id"],
+        key,
+        "Every failed run, by controller and cause",
+        ["controller (runs, cause)", "scenario", "t_fail (s)", "cause (message)", "run_id"],
         rows,
         note=note + ".",
+        group_rows=starts[1:],
     )

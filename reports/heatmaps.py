@@ -13,6 +13,7 @@ import matplotlib
 import numpy as np
 import pandas as pd
 from matplotlib.colors import Colormap, LogNorm, Normalize
+from matplotlib.ticker import FuncFormatter, PercentFormatter
 
 from reports.data import MASS_AXIS, Q0_AXIS, ScenarioAxis
 from reports.figures import EmbeddedFigure, embed, mark_controller, new_figure, report_style
@@ -148,7 +149,12 @@ def _heatmap(
             ax.set_visible(False)
         if image is not None:
             bar = fig.colorbar(image, ax=list(axes[: len(labels)]), shrink=0.9)
-            bar.set_label("success rate (cells: %)" if how == "rate" else "median tail RMS (rad)")
+            if how == "rate":
+                bar.ax.yaxis.set_major_formatter(PercentFormatter(xmax=1.0))
+                bar.set_label("success rate (%)")
+            else:
+                bar.set_label("median tail RMS (mrad)")
+                bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{1e3 * v:g}"))
     if how == "rate":
         caption = "Share of runs that did not fail in each cell, written in % in the cell"
     else:

@@ -49,7 +49,7 @@ _SCALARS = (
 
 def _text(value: Any) -> str:
     if isinstance(value, (dict, list, tuple)):
-        return json.dumps(value, default=str)
+        return json.dumps(value, default=str, ensure_ascii=False)
     return format_number(value) if isinstance(value, (int, float)) else str(value)
 
 
@@ -141,7 +141,9 @@ def manifest_json(manifest: Mapping[str, Any]) -> str:
     if "config_text" in shown:
         shown["config_text"] = "(printed as the config)"
     lines = [
-        f"  {json.dumps(key)}: {json.dumps(value, default=str)}" for key, value in shown.items()
+        f"  {json.dumps(key, ensure_ascii=False)}: "
+        f"{json.dumps(value, default=str, ensure_ascii=False)}"
+        for key, value in shown.items()
     ]
     return "{\n" + ",\n".join(lines) + "\n}"
 

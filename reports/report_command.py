@@ -69,7 +69,10 @@ def _provenance(sets: dict[str, ResultSet]) -> Section:
 
 
 def _appendix(sets: dict[str, ResultSet]) -> Section:
-    section = Section("appendix", "Appendix: configs and manifests")
+    section = Section("appendix", "Appendix: every failed run, configs and manifests")
+    main = sets["main"].metrics
+    if "success" in main and (~main["success"]).any():
+        section.add(failures.failure_list(main, scenario_axes(main)))
     for role, result in sets.items():
         text = result.manifest.get("config_text")
         if role != "main" and isinstance(text, str):
@@ -185,10 +188,11 @@ def _adaptation(main: ResultSet, ablation: ResultSet | None, folder: Path) -> Se
 def _failures(sets: dict[str, ResultSet]) -> Section:
     main = sets["main"]
     section = Section("failures", "Failures")
-    section.add(
-        failures.failure_summary(main.metrics),
-        failures.failure_list(main.metrics, scenario_axes(main.metrics)),
-    )
+    n_failed = int((~main.metrics["success"]).sum()) if "success" in main.metrics else 0
+    section.add(failures.failure_summary(main.metrics))
+    if n_failed:
+        section.add(Paragraph(f"Every one of the {n_failed} failed runs is listed, by controller "
+                              "and cause, in the appendix (table 'Every failed run')."))
     if "ablation" in sets:
         section.add(
             failures.failure_summary(

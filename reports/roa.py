@@ -101,15 +101,14 @@ def roa_table(df: pd.DataFrame) -> Table:
         inner = radius[radius < failed.min()] if len(failed) else radius
         r_ok = float(inner.max()) if len(inner) else math.nan
         ok = int(runs["success"].sum())
-        rows.append(
-            [
-                label,
-                f"{ok}/{len(runs)}",
-                f"{100 * ok / len(runs):.0f} %",
-                format_number(r_ok),
-                format_number(float(failed.min()) if len(failed) else math.nan),
-            ]
-        )
+        if len(failed):
+            inside, fails_at = format_number(r_ok), format_number(float(failed.min()))
+        else:
+            edge = format_number(float(radius.max()))
+            inside, fails_at = f"beyond the grid (≥ {edge})", "none on the grid"
+        if len(failed) and not len(inner):
+            inside = "none (fails at the smallest radius)"
+        rows.append([label, f"{ok}/{len(runs)}", f"{100 * ok / len(runs):.0f} %", inside, fails_at])
     return Table(
         "table-roa",
         "Region of attraction, per controller",
@@ -121,6 +120,7 @@ def roa_table(df: pd.DataFrame) -> Table:
             "smallest failing radius (rad)",
         ],
         rows,
-        note="radius = max(|q1(0)|, |q2(0)|) on the grid (∞-norm); '–' = none failed / none "
-        "succeeded inside the smallest failing radius.",
+        note="radius = max(|q1(0)|, |q2(0)|) on the grid (∞-norm). \"beyond the grid (≥ r)\": "
+        "every grid point succeeded, so the true radius is at least the grid's edge r and "
+        "unknown beyond it.",
     )

@@ -157,12 +157,20 @@ def sweep_sentences(
             )
         sentences.append(text + ".")
     a, c = _stats_at(data, {primary: low}), _stats_at(data, {primary: high})
-    sentences.append(
+    text = (
         f"{family}: success rate {100 * a['success']:.0f} % at {primary} = {_value(low)}, "
-        f"{100 * c['success']:.0f} % at {_value(high)}. Median final ‖θ − θ0‖: "
-        f"{format_number(a['theta'])} at {_value(low)}, {format_number(c['theta'])} at "
-        f"{_value(high)}; ‖w − w0‖: {format_number(a['w'])} and {format_number(c['w'])}."
+        f"{100 * c['success']:.0f} % at {_value(high)}."
     )
+    drift = [(v, st) for v, st in ((low, a), (high, c)) if not math.isnan(st["theta"])]
+    if drift:
+        text += " Median final ‖θ − θ0‖, ‖w − w0‖ over the successful runs: " + "; ".join(
+            f"{format_number(st['theta'])}, {format_number(st['w'])} at {_value(v)}"
+            for v, st in drift
+        )
+        text += "." if len(drift) == 2 else (
+            f" (no successful run at {_value(low if drift[0][0] == high else high)})."
+        )
+    sentences.append(text)
     if secondary:
         s_values = sorted(data[f"param_{secondary}"].unique())
         at = {primary: middle}
@@ -170,6 +178,12 @@ def sweep_sentences(
         c = _stats_at(data, {**at, secondary: s_values[-1]})
         rms = percent_text(percent_change(a["rms_tail"], c["rms_tail"]))
         tv = percent_text(percent_change(a["u_tv"], c["u_tv"]))
+        if math.isnan(a["rms_tail"]) or math.isnan(c["rms_tail"]):
+            sentences.append(
+                f"{family}, {primary} = {_value(middle)}: the effect of {secondary} cannot be "
+                "stated: no successful run at one end of its range."
+            )
+            return sentences
         sentences.append(
             f"{family}, {primary} = {_value(middle)}: going from {secondary} = "
             f"{_value(s_values[0])} to {_value(s_values[-1])} changes the median tail RMS by "
