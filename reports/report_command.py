@@ -13,7 +13,7 @@ import argparse
 import datetime
 from pathlib import Path
 
-from reports import adaptation, chattering, failures, provenance
+from reports import adaptation, chattering, failures, montecarlo, provenance
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
@@ -35,6 +35,7 @@ SECTION_KEYS = (
     "comparison",
     "heatmaps",
     "roa",
+    "montecarlo",
     "chattering",
     "adaptation",
     "failures",
@@ -162,6 +163,16 @@ def _roa(roa: ResultSet | None, folder: Path) -> Section:
     )
 
 
+def _montecarlo(main: ResultSet, sibling: ResultSet | None, folder: Path) -> Section:
+    source = main if montecarlo.is_sampled(main.metrics) else sibling
+    section = Section("montecarlo", "Monte Carlo")
+    if source is None or not montecarlo.is_sampled(source.metrics):
+        return section.note(f"No Monte Carlo results at {folder}; section skipped.")
+    section.add(Paragraph(f"Sampled study: {source.path}."))
+    return section.add(montecarlo.cdf_figure(source.metrics),
+                       montecarlo.success_table(source.metrics))
+
+
 def _chattering(main: ResultSet, series: dict) -> Section:
     section = Section("chattering", "Chattering")
     if not series:
@@ -235,6 +246,9 @@ def build_report(
     parent = main.path.resolve().parent
     roa, roa_folder = _optional(roa_dir, parent / "roa")
     ablation, ablation_folder = _optional(ablation_dir, parent / "ablation")
+    sampled, sampled_folder = _optional(None, parent / "montecarlo")
+    if sampled is not None and sampled.path.resolve() == main.path.resolve():
+        sampled = None
     sets = {
         "main": main,
         **({"roa": roa} if roa else {}),
@@ -253,6 +267,7 @@ def build_report(
         ),
         _heatmaps(main, axes),
         _roa(roa, roa_folder),
+        _montecarlo(main, sampled, sampled_folder),
         _chattering(main, series),
         _adaptation(main, ablation, ablation_folder),
         _failures(sets),

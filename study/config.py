@@ -1,7 +1,8 @@
 """Study configs: TOML files, validated completely before any run.
 
 A config has the sections ``[study]``, ``[[controllers]]``, ``[simulation]``, ``[metrics]``,
-``[axes]`` (a full factorial), ``[[scenarios]]`` (explicit extra scenarios) and ``[output]``;
+``[axes]`` (a full factorial), ``[[scenarios]]`` (explicit extra scenarios), ``[sampling]``
+(Monte Carlo draws, :mod:`study.sampling`, appended as explicit scenarios) and ``[output]``;
 see ``study/configs/default.toml`` for an annotated example and :mod:`study.config_axes` for
 the axes. Any problem — malformed TOML, an unknown key, a wrong type, a value out of range,
 an unknown controller or a controller parameter its factory rejects — raises one
@@ -24,6 +25,7 @@ from study.config_axes import (
 )
 from study.config_controllers import ControllerEntry, parse_controllers
 from study.reference import PAPER_REFERENCE, SinusoidalReference
+from study.sampling import parse_sampling, sampled_scenarios
 from study.validation import (
     ConfigError,
     Where,
@@ -50,7 +52,8 @@ __all__ = [
 ]
 
 CONFIG_DIR = Path(__file__).with_name("configs")
-_SECTIONS = ("study", "controllers", "simulation", "metrics", "axes", "scenarios", "output")
+_SECTIONS = ("study", "controllers", "simulation", "metrics", "axes", "scenarios", "sampling",
+             "output")
 
 
 @dataclass(frozen=True)
@@ -182,6 +185,13 @@ def parse_config(
         axes = parse_axes(top.key("axes"), data["axes"], simulation.T, simulation.Ts, seed)
     scenarios = parse_scenarios(top.key("scenarios"), data.get("scenarios", []), labels,
                                 axes, simulation.T, simulation.Ts, seed)
+    if "sampling" in data:  # Monte Carlo draws, appended as explicit scenarios
+        sampled = sampled_scenarios(parse_sampling(top.key("sampling"), data["sampling"]),
+                                    simulation.Ts)
+        clash = {s.label for s in scenarios} & {s.label for s in sampled}
+        if clash:
+            raise top.key("scenarios").error(sorted(clash)[0], "a label not used by [sampling]")
+        scenarios = scenarios + sampled
     if axes is None and not scenarios:
         raise top.key("axes").error(None, "an [axes] table or at least one [[scenarios]] entry",
                                     problem="no scenarios")

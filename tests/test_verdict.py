@@ -1,0 +1,54 @@
+"""The verdict on a small synthetic table (reports.verdict)."""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from reports.verdict import condition_groups, group_sentences, verdict, verdict_table
+
+
+def _table() -> pd.DataFrame:
+    rows = []
+    scenarios = [(m1, q) for m1 in (1.0, 1.5, 2.0) for q in (0.0, 0.2, 0.3, 0.6)]
+    for label, scale, fails_heavy in (("good", 1.0, False), ("bad", 3.0, True),
+                                      ("good-noadapt", 1.0, False), ("new-ctrl", 2.0, False)):
+        for m1, q in scenarios:
+            failed = fails_heavy and m1 == 2.0
+            rows.append({
+                "run_id": f"{label}-{m1}-{q}", "controller": label, "params": "{}",
+                "disturbance": "none", "disturbance_kind": "none", "m0_factor": 1.0,
+                "m1_factor": m1, "l_factor": 1.0, "q1_0": q, "q2_0": -q, "noise_q": 0.0,
+                "u_max": float("inf"), "success": not failed,
+                "cause": "fell" if failed else "",
+                "rms_tail": float("nan") if failed else scale * 0.01 * (1 + m1 + q),
+                "u_tv": float("nan") if failed else 100.0 / scale,
+            })
+    return pd.DataFrame(rows)
+
+
+def test_groups_follow_the_columns_present():
+    names = [name for name, _, _ in condition_groups(_table())]
+    assert names == ["nominal", "mass mismatch", "large initial angle"]
+    with_noise = _table().assign(noise_q=0.01, plant="rigid")
+    assert "sensor noise" in [n for n, _, _ in condition_groups(with_noise)]
+    assert "rigid plant" in [n for n, _, _ in condition_groups(with_noise)]
+
+
+def test_verdict_names_the_best_and_its_uncertainty():
+    result = verdict(_table())
+    by = {(a.group, a.aspect): a for a in result.aspects}
+    assert by[("mass mismatch", "tracking")].best == ["good"]
+    # bad has the least TV(u) where it survives, but fails in half of the mismatched runs:
+    # the failures count as +∞, so its median is +∞ and new-ctrl uses the least effort
+    assert by[("mass mismatch", "effort")].best == ["new-ctrl"]
+    assert by[("nominal", "effort")].best == ["bad"]
+    robust = by[("mass mismatch", "robustness")]
+    assert robust.best == ["good", "good-noadapt", "new-ctrl"]
+    assert robust.rates["bad"].k == 4
+    comparison = by[("mass mismatch", "tracking")].comparison
+    assert comparison is not None
+    assert comparison.b in ("good-noadapt", "new-ctrl")
+    text = " ".join(group_sentences(result) + result.findings)
+    assert "bad fails in 4 of 12 runs (4 fell)" in text
+    assert "Adaptation (good against good-noadapt" in text
+    assert "new-ctrl" in " ".join(str(c) for row in verdict_table(result).rows for c in row)
