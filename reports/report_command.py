@@ -13,7 +13,7 @@ import argparse
 import datetime
 from pathlib import Path
 
-from reports import adaptation, chattering, failures, montecarlo, provenance
+from reports import adaptation, chattering, failures, gain_alignment, montecarlo, provenance
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
@@ -154,8 +154,12 @@ def _roa(roa: ResultSet | None, folder: Path) -> Section:
     figure = roa_figure(roa.metrics)
     if figure is None:
         return section.note(f"{folder}: the table has no q1_0 / q2_0 / success columns.")
+    section.add(figure)
+    if "afsmc" in set(roa.metrics["controller"]):
+        grid = gain_alignment.alignment_grid(roa.metrics, "afsmc")
+        section.add(gain_alignment.alignment_figure(grid, "afsmc"),
+                    Paragraph(gain_alignment.alignment_sentence(grid, "afsmc")))
     return section.add(
-        figure,
         roa_table(roa.metrics),
         failures.failure_summary(
             roa.metrics, "table-roa-failures", "Failures on the initial-angle grid"

@@ -216,3 +216,14 @@ def test_summary_cell_median_and_iqr() -> None:
     assert main_line == "2.5"
     assert iqr == "IQR 1.75–3.25"
     assert summary_cell(pd.Series([float("nan")])) == "–"
+
+
+def test_gain_alignment_is_one_at_the_origin_and_the_issue_value():
+    from reports.gain_alignment import alignment_sentence, lambda_min
+
+    assert lambda_min(0.0, 0.0) == pytest.approx(1.0)
+    assert lambda_min(0.6, -0.6) == pytest.approx(0.42, abs=0.01)  # the issue's value
+    grid = pd.DataFrame({"q1_0": [0.0, 0.6, 0.1], "q2_0": [0.0, -0.6, 0.1],
+                         "success": [True, False, True]})
+    grid["lambda_min"] = [lambda_min(a, b) for a, b in zip(grid.q1_0, grid.q2_0, strict=True)]
+    assert "AUC 1.000" in alignment_sentence(grid)
