@@ -392,7 +392,14 @@ class AdaptiveFuzzySlidingMode(Controller):
 
 @register_controller("afsmc")
 def make_afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
-    """Registry factory: AFSMC with :class:`AFSMCParameters` fields overridden by name."""
+    """Registry factory: AFSMC with :class:`AFSMCParameters` fields overridden by name.
+
+    ``membership_width`` (not a field: it belongs to the fuzzy grid) sets the width σ of
+    every Gaussian fuzzy set (paper §6: 1).
+    """
+    width = overrides.pop("membership_width", None)
     fields = AFSMCParameters.__dataclass_fields__
     nominal, name, params = split_overrides("afsmc", overrides, fields)
-    return AdaptiveFuzzySlidingMode(AFSMCParameters(**params), nominal=nominal, name=name)
+    grid = PAPER_GRID if width is None else GaussianGrid(PAPER_GRID.centres, float(width))
+    return AdaptiveFuzzySlidingMode(AFSMCParameters(**params), grid=grid, nominal=nominal,
+                                    name=name)
