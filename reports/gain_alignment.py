@@ -76,7 +76,8 @@ def alignment_sentence(grid: pd.DataFrame, controller: str = "afsmc") -> str:
         f"symmetric part of G(x) G(0)⁻¹ is {format_number(lam[~ok].median())} (median) where "
         f"it fails and {format_number(lam[ok].median())} where it succeeds; as a predictor of "
         f"success, λ_min has AUC {auc:.3f} (1 = separates perfectly, 0.5 = no better than "
-        f"chance; the ∞-norm radius of q(0) alone has {auc_radius:.3f}). Every failure has λ_min ≤ {format_number(best_fail)}; below that value "
+        f"chance; the ∞-norm radius of q(0) alone has {auc_radius:.3f}). Every failure has "
+        f"λ_min ≤ {format_number(best_fail)}; below that value "
         f"{int((below & ok).sum())} of {int(below.sum())} points still succeed, and the "
         f"smallest λ_min of a success is {format_number(worst_ok)}."
     )

@@ -80,7 +80,7 @@ def replay(
     """
     settings = SimulationSettings(T=T, Ts=1e-3)
     run = simulate(controller, plant, PAPER_X0, settings=settings)
-    n = run.inputs.shape[0] if run.success else int(round(run.t_fail / 1e-3))
+    n = run.inputs.shape[0] if run.success else round(run.t_fail / 1e-3)
     p, kernel = controller.parameters(), controller.kernel
     z = controller.initial_state(np.asarray(PAPER_X0, float))
     u, diag = np.zeros(2), np.zeros(N_DIAGNOSTICS)

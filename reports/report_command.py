@@ -17,6 +17,7 @@ from reports import adaptation, chattering, failures, gain_alignment, montecarlo
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
+from reports.learning_section import learning_section
 from reports.pdf import write_pdf
 from reports.roa import roa_figure, roa_table
 from reports.tables import comparison_tables
@@ -38,6 +39,7 @@ SECTION_KEYS = (
     "montecarlo",
     "chattering",
     "adaptation",
+    "learning",
     "failures",
     "appendix",
 )
@@ -274,6 +276,7 @@ def build_report(
         _montecarlo(main, sampled, sampled_folder),
         _chattering(main, series),
         _adaptation(main, ablation, ablation_folder),
+        learning_section(),
         _failures(sets),
         _appendix(sets),
     ]

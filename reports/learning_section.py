@@ -1,0 +1,85 @@
+"""Report section "What the fuzzy systems learn": f̂ vs f, Ĝ vs G, and the width sweep.
+
+Computed at report time from fresh simulations of the paper's §6 case (:mod:`reports.learning`;
+about a minute), independent of the results folder.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from afsmc.adaptive import make_afsmc
+from reports.figures import EmbeddedFigure, embed, new_figure, report_style
+from reports.html import Paragraph, Section
+from reports.learning import Replay, replay, width_sweep
+from reports.tables import Table, format_number
+
+__all__ = ["learning_section"]
+
+SCALES = (1.0, 1e4)
+
+
+def _figure(runs: dict[float, Replay]) -> EmbeddedFigure:
+    with report_style():
+        fig = new_figure(4.2)
+        axes = fig.subplots(2, 2, sharex=True)
+        for col, (scale, r) in enumerate(runs.items()):
+            ax = axes[0, col]
+            ax.plot(r.t, r.f[:, 0], color="black", linewidth=0.8, label="f1 (true)")
+            ax.plot(r.t, r.f_hat[:, 0], color="#1b6ac9", label="f̂1")
+            ax.set_title(f"{scale:g} × paper gains", fontsize=8)
+            ax.set_ylabel("f1 (rad/s²)")
+            ax.legend(fontsize=6)
+            ax = axes[1, col]
+            ax.plot(r.t, r.G[:, 0, 0], color="black", linewidth=0.8, label="G11 (true)")
+            ax.plot(r.t, r.G_hat[:, 0, 0], color="#1b6ac9", label="Ĝ11")
+            ax.set_xlabel("t (s)")
+            ax.set_ylabel("G11 (rad/(s²·N))")
+            ax.legend(fontsize=6)
+    return embed(fig, "learning-estimates", "What the fuzzy systems learn along the paper's case",
+                 "Nominal plant, q(0) = (0.2, 0.2) rad; f̂ = θᵀξ(x) (eq. 22), Ĝ = [w_ijᵀξ(x)] "
+                 "(eq. 23) replayed from the recorded run, against the plant's f and G.")
+
+
+def learning_section() -> Section:
+    """The section (anchor ``learning``)."""
+    section = Section("learning", "What the fuzzy systems learn")
+    runs = {s: replay(make_afsmc(adaptation_scale=s)) for s in SCALES}
+    section.add(_figure(runs))
+    for scale, r in runs.items():
+        rel = r.relative_error()
+        section.add(Paragraph(
+            f"{scale:g} × the paper's gains: max |f̂| = {format_number(np.abs(r.f_hat).max())} "
+            f"against max |f| = {format_number(np.abs(r.f).max())} rad/s²; RMS(f − f̂)/RMS(f) = "
+            f"{rel[0]:.4f} (f1), {rel[1]:.4f} (f2); RMS‖G − Ĝ‖/RMS‖G‖ = "
+            f"{r.relative_gain_error():.3f} (Ĝ stays near its initial G(0)). The replay "
+            f"reproduces the run to {format_number(r.max_replay_error)} in u and ‖θ − θ0‖."
+        ))
+    rows = width_sweep()
+    table_rows = [[format_number(r["sigma"]), format_number(r["m1_factor"]),
+                   format_number(r["scale"]), format_number(r["max_f_hat"]),
+                   f"{r['f_error']:.3f}", format_number(r["rms_on"]), format_number(r["rms_off"])]
+                  for r in rows]
+    section.add(Table(
+        "table-width-sweep", "Membership width σ: does adaptation start to matter?",
+        ["σ", "m1 factor", "adaptation_scale", "max |f̂|", "RMS(f − f̂)/RMS(f)",
+         "tail RMS, adapting (rad)", "tail RMS, adaptation off (rad)"],
+        table_rows,
+        note="Paper's case (20 s); the gains are scaled so that γ‖ξ(0)‖² equals that of σ = 1 "
+        "at 10⁴ × the paper's gains. '–': the run failed.",
+    ))
+    section.add(Paragraph(_sweep_sentence(rows)))
+    return section
+
+
+def _sweep_sentence(rows: list[dict[str, float]]) -> str:
+    parts = []
+    for r in rows:
+        change = 100 * (r["rms_on"] / r["rms_off"] - 1) if np.isfinite(
+            r["rms_on"] * r["rms_off"]) else float("nan")
+        what = (f"adaptation changes the tail RMS by {change:+.1f} %" if np.isfinite(change)
+                else f"tail RMS {format_number(r['rms_on'])} adapting, "
+                f"{format_number(r['rms_off'])} without (a failed run has none)")
+        parts.append(f"σ = {r['sigma']:g}, m1 × {r['m1_factor']:g}: {what}, f̂ explains "
+                     f"{100 * (1 - r['f_error'] ** 2):.1f} % of f's mean square")
+    return "Width sweep: " + "; ".join(parts) + "."
