@@ -77,7 +77,8 @@ def _sweep_sentence(rows: list[dict[str, float]]) -> str:
     for r in rows:
         change = 100 * (r["rms_on"] / r["rms_off"] - 1) if np.isfinite(
             r["rms_on"] * r["rms_off"]) else float("nan")
-        what = (f"adaptation changes the tail RMS by {change:+.1f} %" if np.isfinite(change)
+        what = (f"adaptation changes the tail RMS by {change:+.1f} %".replace("-", "−")
+                if np.isfinite(change)
                 else f"tail RMS {format_number(r['rms_on'])} adapting, "
                 f"{format_number(r['rms_off'])} without (a failed run has none)")
         parts.append(f"σ = {r['sigma']:g}, m1 × {r['m1_factor']:g}: {what}, f̂ explains "
