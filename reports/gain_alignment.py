@@ -94,7 +94,7 @@ def alignment_figure(grid: pd.DataFrame, controller: str = "afsmc") -> EmbeddedF
     fine = np.linspace(xs.min(), xs.max(), 91), np.linspace(ys.min(), ys.max(), 91)
     lam = np.array([[lambda_min(a, b) for a in fine[0]] for b in fine[1]])
     with report_style():
-        fig = new_figure(3.6, 4.6)
+        fig = new_figure(3.9, 4.6)
         ax = fig.subplots()
         mesh = ax.pcolormesh(*fine, lam, cmap="viridis", shading="auto")
         contour = ax.contour(*fine, lam, levels=[0.25, 0.5, 0.75], colors="white",
@@ -105,7 +105,7 @@ def alignment_figure(grid: pd.DataFrame, controller: str = "afsmc") -> EmbeddedF
                 label=f"{controller} fails")
         ax.set_xlabel("q1(0) (rad)")
         ax.set_ylabel("q2(0) (rad)")
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
         fig.colorbar(mesh, ax=ax).set_label("λ_min(sym(G(x) G(0)⁻¹))")
     return embed(
         fig,

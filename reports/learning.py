@@ -5,8 +5,9 @@
 z(t) exactly (checked against the stored diagnostic ‖θ − θ0‖ and u) — and evaluates, before
 each update, f̂ = θᵀξ(x) (eq. 22) and Ĝ = [w_ijᵀξ(x)] (eq. 23) against the true plant's f and
 G (:func:`afsmc.plant.drift_and_gain`). :func:`width_sweep` repeats it for membership widths
-σ with the adaptation gains scaled so that γ‖ξ‖² (the effective gain on f̂) matches that of
-σ = 1 at ``reference_scale`` × the paper's gains, on the nominal and a mismatched plant.
+σ with the adaptation gains scaled so that γ‖ξ‖² (the effective gain on f̂; ‖ξ‖² averaged
+over the paper run's states) matches that of σ = 1 at ``reference_scale`` × the paper's
+gains, on the nominal and a mismatched plant.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from afsmc.controller import N_DIAGNOSTICS
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
 from study.simulator import SimulationSettings, simulate
 
-__all__ = ["Replay", "replay", "width_sweep", "xi_norm2"]
+__all__ = ["Replay", "paper_trajectory", "replay", "width_sweep", "xi_norm2"]
 
 PAPER_X0 = (0.2, 0.2, 0.0, 0.0)
 
@@ -49,9 +50,26 @@ class Replay:
 
 
 def xi_norm2(controller: AdaptiveFuzzySlidingMode, x: np.ndarray | None = None) -> float:
-    """‖ξ(x)‖² of the controller's fuzzy basis (default at x = 0)."""
-    xi = controller.grid.basis(np.zeros(4) if x is None else x)
-    return float(xi @ xi)
+    """Mean ‖ξ(x)‖² of the controller's fuzzy basis over the rows of ``x`` (default x = 0).
+
+    Parameters
+    ----------
+    controller : AdaptiveFuzzySlidingMode
+    x : ndarray, shape (4,) or (n, 4), optional
+        State(s); default the origin.
+
+    Returns
+    -------
+    float
+    """
+    xi = np.atleast_2d(controller.grid.basis(np.zeros(4) if x is None else x))
+    return float(np.mean(np.sum(xi**2, axis=1)))
+
+
+def paper_trajectory(T: float = 20.0, every: int = 100) -> np.ndarray:
+    """States of the AFSMC's paper run (nominal plant), every ``every``-th sample."""
+    run = simulate(make_afsmc(), NOMINAL, PAPER_X0, settings=SimulationSettings(T=T, Ts=1e-3))
+    return np.ascontiguousarray(run.states[::every])
 
 
 def replay(
@@ -123,10 +141,11 @@ def width_sweep(
         ``rms_off`` (tail RMS, rad, NaN if failed), ``f_error`` (RMS(f − f̂)/RMS(f), mean of
         the two outputs), ``max_f_hat``.
     """
-    base = xi_norm2(make_afsmc())
+    states = paper_trajectory(T)
+    base = xi_norm2(make_afsmc(), states)
     rows = []
     for sigma in widths:
-        scale = reference_scale * base / xi_norm2(make_afsmc(membership_width=sigma))
+        scale = reference_scale * base / xi_norm2(make_afsmc(membership_width=sigma), states)
         for m1 in m1_factors:
             plant = NOMINAL.scaled(m1=m1)
             on = replay(make_afsmc(membership_width=sigma, adaptation_scale=scale), plant, T)

@@ -65,22 +65,33 @@ def learning_section() -> Section:
         ["σ", "m1 factor", "adaptation_scale", "max |f̂|", "RMS(f − f̂)/RMS(f)",
          "tail RMS, adapting (rad)", "tail RMS, adaptation off (rad)"],
         table_rows,
-        note="Paper's case (20 s); the gains are scaled so that γ‖ξ(0)‖² equals that of σ = 1 "
-        "at 10⁴ × the paper's gains. '–': the run failed.",
+        note="Paper's case (20 s); the gains are scaled so that γ‖ξ‖² (‖ξ‖² averaged over the "
+        "paper run's states) equals that of σ = 1 at 10⁴ × the paper's gains. '–': the run "
+        "failed.",
     ))
     section.add(Paragraph(_sweep_sentence(rows)))
     return section
 
 
 def _sweep_sentence(rows: list[dict[str, float]]) -> str:
-    parts = []
+    changes = []
     for r in rows:
-        change = 100 * (r["rms_on"] / r["rms_off"] - 1) if np.isfinite(
-            r["rms_on"] * r["rms_off"]) else float("nan")
-        what = (f"adaptation changes the tail RMS by {change:+.1f} %".replace("-", "−")
-                if np.isfinite(change)
-                else f"tail RMS {format_number(r['rms_on'])} adapting, "
-                f"{format_number(r['rms_off'])} without (a failed run has none)")
-        parts.append(f"σ = {r['sigma']:g}, m1 × {r['m1_factor']:g}: {what}, f̂ explains "
-                     f"{100 * (1 - r['f_error'] ** 2):.1f} % of f's mean square")
-    return "Width sweep: " + "; ".join(parts) + "."
+        ok = np.isfinite(r["rms_on"]) and np.isfinite(r["rms_off"])
+        changes.append(100 * (r["rms_on"] / r["rms_off"] - 1) if ok else float("nan"))
+    explained = [100 * (1 - r["f_error"] ** 2) for r in rows]
+    i = int(np.nanargmax(np.abs(changes))) if np.isfinite(changes).any() else 0
+    j = int(np.argmax(explained))
+    failed = sum(not np.isfinite(r["rms_on"]) for r in rows)
+    text = (
+        f"Width sweep ({len(rows)} runs with adaptation, each against the same width with "
+        f"adaptation off): the largest change of the tail RMS that adaptation brings is "
+        f"{changes[i]:+.1f} % (σ = {rows[i]['sigma']:g}, m1 × {rows[i]['m1_factor']:g}); f̂ "
+        f"explains at most {explained[j]:.1f} % of the mean square of f (σ = "
+        f"{rows[j]['sigma']:g}, m1 × {rows[j]['m1_factor']:g})."
+    )
+    if failed:
+        text += f" {failed} adapting run(s) failed."
+    if max(explained) < 50:
+        text += (" Narrower fuzzy sets with matched gains do not make the fuzzy system learn f "
+                 "within the 20 s run.")
+    return text.replace("-", "−")

@@ -14,6 +14,7 @@ import datetime
 from pathlib import Path
 
 from reports import adaptation, chattering, failures, gain_alignment, montecarlo, provenance
+from reports.ablation_pairs import gain_effects
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
@@ -199,6 +200,7 @@ def _adaptation(main: ResultSet, ablation: ResultSet | None, folder: Path) -> Se
         return section.note(f"No ablation results at {folder}; the sweep is skipped.")
     found = adaptation.ablation_findings(ablation.metrics)
     section.add(*(Paragraph(text) for text in found.sentences))
+    section.add(*(Paragraph(text) for text in gain_effects(ablation.metrics)))
     return section.add(*found.figures, *found.tables)
 
 
@@ -259,6 +261,7 @@ def build_report(
         "main": main,
         **({"roa": roa} if roa else {}),
         **({"ablation": ablation} if ablation else {}),
+        **({"montecarlo": sampled} if sampled else {}),
     }
     axes = scenario_axes(main.metrics)
     series = _nominal(main)

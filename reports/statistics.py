@@ -165,12 +165,15 @@ class PairedComparison:
     p_value: float
     p_holm: float
 
-    def interval_text(self, digits: int = 3) -> str:
-        """``"0.91 (95 % CI 0.85–0.97)"``, or ``"0.91 (no interval: …)"``."""
+    def interval_text(self, digits: int = 3, as_change: bool | None = None) -> str:
+        """``"0.91× (95 % CI 0.85× to 0.97×)"``, or ``"0.91× (no interval: …)"``.
+
+        Within 5 % of 1 (or with ``as_change``) the values read as changes, ``"−2 %"``.
+        """
         if not math.isfinite(self.median_ratio):
             return "undefined (no scenario where both succeeded)"
         values = [self.median_ratio, *(self.ci or ())]
-        change = all(abs(v - 1.0) < 0.05 for v in values)
+        change = all(abs(v - 1.0) < 0.05 for v in values) if as_change is None else as_change
         main = ratio_text(self.median_ratio, digits, change)
         if self.ci is None:
             return f"{main} (no interval: {self.n_both_ok} ratio(s), too few or all equal)"
@@ -214,8 +217,11 @@ def ratio_text(ratio: float, digits: int = 3, as_change: bool | None = None) -> 
 def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | None:
     if ratios.size < 3 or np.ptp(ratios) == 0.0:
         return None
-    with warnings.catch_warnings():
+    # a degenerate sample (e.g. a median whose jackknife values all tie) gives a NaN BCa
+    # interval with a DegenerateDataWarning or a RuntimeWarning: reported as "no interval"
+    with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):
         warnings.simplefilter("ignore", stats.DegenerateDataWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
         result = stats.bootstrap(
             (ratios,),
             np.median,

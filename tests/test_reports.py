@@ -7,6 +7,7 @@ seconds once the kernels are compiled.
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 from pathlib import Path
@@ -227,3 +228,21 @@ def test_gain_alignment_is_one_at_the_origin_and_the_issue_value():
                          "success": [True, False, True]})
     grid["lambda_min"] = [lambda_min(a, b) for a, b in zip(grid.q1_0, grid.q2_0, strict=True)]
     assert "AUC 1.000" in alignment_sentence(grid)
+
+
+def test_gain_effects_pair_the_ablation_by_scenario():
+    from reports.ablation_pairs import gain_effects
+
+    rows = []
+    for scale, factor, last in ((0.0, 1.0, 1.0), (100.0, 0.9, 1.2)):
+        for i, m1 in enumerate((1.0, 1.5, 2.0, 0.5)):
+            rows.append({"run_id": f"{scale}-{i}", "controller": f"afsmc a={scale:g}",
+                         "controller_name": "afsmc", "params": json.dumps({
+                             "adaptation_scale": scale}), "param_adaptation_scale": scale,
+                         "m1_factor": m1, "success": True,
+                         "rms_tail": 0.01 * (1 + i) * (factor if i < 3 else last)})
+    lines = gain_effects(pd.DataFrame(rows))
+    assert len(lines) == 1
+    # per scenario: −10 %, −10 %, −10 %, +20 % (the last scenario gets worse)
+    assert "from −10 % to +20 % scenario by scenario" in lines[0]
+    assert "lower in 3 of 4" in lines[0]
