@@ -74,7 +74,7 @@ def gain_effects(df: pd.DataFrame) -> list[str]:
         lines.append(
             f"{scope}: {GAIN} = {high:g} against 0 changes the tail RMS by "
             f"{c.interval_text(as_change=True)} (median of {c.n_both_ok} paired scenarios), "
-            f"from {low} to {top} scenario by scenario; lower in {c.wins_a} of {c.n_pairs}; Holm-adjusted "
-            f"p {p}."
+            f"from {low} to {top} scenario by scenario; lower in {c.wins_a} of {c.n_pairs}; "
+            f"Holm-adjusted p {p}."
         )
     return lines

@@ -67,7 +67,7 @@ def alignment_sentence(grid: pd.DataFrame, controller: str = "afsmc") -> str:
         return (f"{controller} {state} everywhere on the grid; λ_min ranges from "
                 f"{format_number(lam.min())} to {format_number(lam.max())}, nothing to separate.")
     auc = _auc(lam, ok)
-    radius = -np.maximum(grid["q1_0"].abs(), grid["q2_0"].abs())
+    radius = -pd.concat([grid["q1_0"].abs(), grid["q2_0"].abs()], axis=1).max(axis=1)
     auc_radius = _auc(radius, ok)
     worst_ok, best_fail = float(lam[ok].min()), float(lam[~ok].max())
     below = lam < best_fail

@@ -13,6 +13,7 @@ gains, on the nominal and a mismatched plant.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +22,7 @@ from afsmc.controller import N_DIAGNOSTICS
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
 from study.simulator import SimulationSettings, simulate
 
-__all__ = ["Replay", "paper_trajectory", "replay", "width_sweep", "xi_norm2"]
+__all__ = ["Replay", "afsmc", "paper_trajectory", "replay", "width_sweep", "xi_norm2"]
 
 PAPER_X0 = (0.2, 0.2, 0.0, 0.0)
 
@@ -49,6 +50,13 @@ class Replay:
         return float(np.sqrt(np.mean(d) / np.mean(np.sum(self.G**2, axis=(1, 2)))))
 
 
+def afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
+    """:func:`afsmc.adaptive.make_afsmc` typed as the AFSMC (the registry types it Controller)."""
+    controller = make_afsmc(**overrides)
+    assert isinstance(controller, AdaptiveFuzzySlidingMode)
+    return controller
+
+
 def xi_norm2(controller: AdaptiveFuzzySlidingMode, x: np.ndarray | None = None) -> float:
     """Mean ‖ξ(x)‖² of the controller's fuzzy basis over the rows of ``x`` (default x = 0).
 
@@ -68,7 +76,7 @@ def xi_norm2(controller: AdaptiveFuzzySlidingMode, x: np.ndarray | None = None) 
 
 def paper_trajectory(T: float = 20.0, every: int = 100) -> np.ndarray:
     """States of the AFSMC's paper run (nominal plant), every ``every``-th sample."""
-    run = simulate(make_afsmc(), NOMINAL, PAPER_X0, settings=SimulationSettings(T=T, Ts=1e-3))
+    run = simulate(afsmc(), NOMINAL, PAPER_X0, settings=SimulationSettings(T=T, Ts=1e-3))
     return np.ascontiguousarray(run.states[::every])
 
 
@@ -104,7 +112,7 @@ def replay(
     u, diag = np.zeros(2), np.zeros(N_DIAGNOSTICS)
     truth = plant.as_array()
     keep = range(0, n, every)
-    out = {k: [] for k in ("f", "f_hat", "G", "G_hat")}
+    out: dict[str, list[np.ndarray]] = {k: [] for k in ("f", "f_hat", "G", "G_hat")}
     error = 0.0
     for k in range(n):
         x, r = np.ascontiguousarray(run.states[k]), np.ascontiguousarray(run.reference[k])
@@ -122,8 +130,9 @@ def replay(
     tail = run.time[:n] >= T / 2
     e = run.reference[:n, :2] - run.states[:n, :2]
     rms = float(np.sqrt(np.mean(e[tail] ** 2))) if run.success else float("nan")
-    return Replay(run.time[list(keep)], *(np.array(out[k]) for k in ("f", "f_hat", "G", "G_hat")),
-                  tail_rms=rms, success=bool(run.success), max_replay_error=error)
+    return Replay(t=run.time[list(keep)], f=np.array(out["f"]), f_hat=np.array(out["f_hat"]),
+                  G=np.array(out["G"]), G_hat=np.array(out["G_hat"]), tail_rms=rms,
+                  success=bool(run.success), max_replay_error=error)
 
 
 def width_sweep(
@@ -142,14 +151,14 @@ def width_sweep(
         the two outputs), ``max_f_hat``.
     """
     states = paper_trajectory(T)
-    base = xi_norm2(make_afsmc(), states)
+    base = xi_norm2(afsmc(), states)
     rows = []
     for sigma in widths:
-        scale = reference_scale * base / xi_norm2(make_afsmc(membership_width=sigma), states)
+        scale = reference_scale * base / xi_norm2(afsmc(membership_width=sigma), states)
         for m1 in m1_factors:
             plant = NOMINAL.scaled(m1=m1)
-            on = replay(make_afsmc(membership_width=sigma, adaptation_scale=scale), plant, T)
-            off = replay(make_afsmc(membership_width=sigma, adaptation_scale=0.0), plant, T,
+            on = replay(afsmc(membership_width=sigma, adaptation_scale=scale), plant, T)
+            off = replay(afsmc(membership_width=sigma, adaptation_scale=0.0), plant, T,
                          every=10**9)
             rows.append({"sigma": sigma, "m1_factor": m1, "scale": scale, "rms_on": on.tail_rms,
                          "rms_off": off.tail_rms, "f_error": float(on.relative_error().mean()),

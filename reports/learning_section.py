@@ -8,10 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from afsmc.adaptive import make_afsmc
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.html import Paragraph, Section
-from reports.learning import Replay, replay, width_sweep
+from reports.learning import Replay, afsmc, replay, width_sweep
 from reports.tables import Table, format_number
 
 __all__ = ["learning_section"]
@@ -44,7 +43,7 @@ def _figure(runs: dict[float, Replay]) -> EmbeddedFigure:
 def learning_section() -> Section:
     """The section (anchor ``learning``)."""
     section = Section("learning", "What the fuzzy systems learn")
-    runs = {s: replay(make_afsmc(adaptation_scale=s)) for s in SCALES}
+    runs = {s: replay(afsmc(adaptation_scale=s)) for s in SCALES}
     section.add(_figure(runs))
     for scale, r in runs.items():
         rel = r.relative_error()

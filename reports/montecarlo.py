@@ -21,7 +21,7 @@ __all__ = ["cdf_figure", "is_sampled", "success_table"]
 
 def is_sampled(df: pd.DataFrame) -> bool:
     """True when ``df`` holds Monte Carlo runs (a ``scenario`` label starting ``mc-``)."""
-    return "scenario" in df.columns and df["scenario"].astype(str).str.startswith("mc-").any()
+    return "scenario" in df.columns and bool(df["scenario"].astype(str).str.startswith("mc-").any())
 
 
 def _sampled(df: pd.DataFrame) -> pd.DataFrame:
@@ -51,7 +51,8 @@ def cdf_figure(df: pd.DataFrame) -> EmbeddedFigure:
             if not x.size:
                 continue
             y = np.arange(1, x.size + 1) / len(mine)
-            ax.step(np.r_[x[0], x], np.r_[0.0, y], where="post", **controller_style(label))
+            style: dict = controller_style(label)
+            ax.step(np.r_[x[0], x], np.r_[0.0, y], where="post", **style)
         ax.set_xscale("log")
         ax.set_ylim(0, 1.02)
         ax.set_xlabel("tail RMS (rad)")

@@ -18,12 +18,12 @@ appear without any change here.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
 
+from reports.conditions import GROUPS, column, condition_groups
 from reports.html import Paragraph, Section
 from reports.statistics import (
     PairedComparison,
@@ -37,87 +37,17 @@ from reports.style import controller_order
 from reports.tables import Table, format_number
 
 __all__ = [
-    "LARGE_ANGLE",
     "Aspect",
     "Verdict",
-    "condition_groups",
     "group_sentences",
     "verdict",
     "verdict_section",
     "verdict_table",
 ]
 
-LARGE_ANGLE = 0.5
-"""rad: an initial angle is "large" when max(|q1(0)|, |q2(0)|) ≥ this."""
-
 ASPECTS = {"tracking": ("rms_tail", "median tail RMS", "rad"), "effort": ("u_tv", "TV(u)", "N")}
 ADAPTIVE = "afsmc"
 """The paper's method, compared with the best tracker of each group."""
-
-
-def _col(df: pd.DataFrame, name: str, default: object) -> pd.Series:
-    return df[name] if name in df.columns else pd.Series(default, index=df.index)
-
-
-def _num(df: pd.DataFrame, name: str, default: float) -> pd.Series:
-    return pd.to_numeric(_col(df, name, default), errors="coerce").fillna(default).astype(float)
-
-
-def _undisturbed(df: pd.DataFrame) -> pd.Series:
-    kind = _col(df, "disturbance_kind", _col(df, "disturbance", "none")).astype(str).str.lower()
-    return kind.isin(["none", "", "nan"])
-
-
-def _unit_masses(df: pd.DataFrame) -> pd.Series:
-    ok = pd.Series(True, index=df.index)
-    for column in ("m0_factor", "m1_factor", "l_factor"):
-        ok &= np.isclose(_num(df, column, 1.0), 1.0)
-    return ok
-
-
-def _large(df: pd.DataFrame) -> pd.Series:
-    return np.maximum(_num(df, "q1_0", 0.0).abs(), _num(df, "q2_0", 0.0).abs()) >= LARGE_ANGLE
-
-
-def _noisy(df: pd.DataFrame) -> pd.Series:
-    return _num(df, "noise_q", 0.0) > 0
-
-
-def _rigid(df: pd.DataFrame) -> pd.Series:
-    return _col(df, "plant", "paper").astype(str) == "rigid"
-
-
-def _saturated(df: pd.DataFrame) -> pd.Series:
-    return np.isfinite(_num(df, "u_max", np.inf))
-
-
-GROUPS: tuple[tuple[str, str, Callable[[pd.DataFrame], pd.Series]], ...] = (
-    (
-        "nominal",
-        f"nominal plant, no disturbance, initial angle below {LARGE_ANGLE} rad, no noise, "
-        "no saturation",
-        lambda d: _undisturbed(d) & _unit_masses(d) & ~_large(d) & ~_noisy(d) & ~_rigid(d)
-        & ~_saturated(d),
-    ),
-    ("mass mismatch", "a mass or length factor ≠ 1 (any disturbance, angle)",
-     lambda d: ~_unit_masses(d)),
-    ("disturbance", "a torque disturbance (any mass, angle)", lambda d: ~_undisturbed(d)),
-    ("large initial angle", f"max |q(0)| ≥ {LARGE_ANGLE} rad (any mass, disturbance)", _large),
-    ("sensor noise", "angle noise σ_q > 0", _noisy),
-    ("rigid plant", "the rigid-body plant (plant = rigid)", _rigid),
-    ("saturation", "a finite actuator limit u_max", _saturated),
-)
-"""(name, definition, row mask) of every condition group, in verdict order."""
-
-
-def condition_groups(df: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
-    """The condition groups that have runs in ``df``: (name, definition, rows)."""
-    found = []
-    for name, definition, mask in GROUPS:
-        rows = df[mask(df).to_numpy(bool)]
-        if len(rows):
-            found.append((name, definition, rows))
-    return found
 
 
 @dataclass
@@ -196,7 +126,8 @@ def verdict(df: pd.DataFrame, *, seed: int = 0) -> Verdict:
             if len(ranked) > 1:
                 wanted.append((ranked[0], ranked[1], metric))
                 where.append((len(aspects) - 1, rows))
-        rates = {label: success_rate(g["success"]) for label, g in rows.groupby("controller")}
+        rates = {str(label): success_rate(g["success"])
+                 for label, g in rows.groupby("controller")}
         top = max(r.rate for r in rates.values())
         best = [label for label in controller_order(rates) if rates[label].rate == top]
         aspects.append(Aspect(name, "robustness", best, rates[best[0]].text(), rates=rates))
@@ -292,7 +223,7 @@ def _failure_findings(df: pd.DataFrame) -> list[str]:
         if mine.empty:
             clean.append(label)
             continue
-        causes = _col(mine, "cause", "unknown").astype(str).replace("", "unknown").value_counts()
+        causes = column(mine, "cause", "unknown").astype(str).replace("", "unknown").value_counts()
         parts = ", ".join(f"{count} {cause}" for cause, count in causes.items())
         where = _where_failed(mine)
         lines.append(f"{label} fails in {len(mine)} of {n} runs ({parts}){where}.")

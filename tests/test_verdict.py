@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from reports.verdict import condition_groups, group_sentences, verdict, verdict_table
+from reports.conditions import condition_groups
+from reports.verdict import group_sentences, verdict, verdict_table
 
 
 def _table() -> pd.DataFrame:

@@ -1,0 +1,86 @@
+"""Condition groups of a study: nominal, mass mismatch, disturbance, large initial angle, ….
+
+Each group is a row mask over a metrics table, built only from columns the table has (a
+missing column means "the default": no noise, the paper's plant, no saturation), so a study
+with new condition columns (``noise_q``, ``plant``, ``u_max``) gets the matching groups and
+one without them simply has none. Groups overlap: a run with a mass factor 2 and a step
+disturbance belongs to both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["GROUPS", "LARGE_ANGLE", "column", "condition_groups"]
+
+LARGE_ANGLE = 0.5
+"""rad: an initial angle is "large" when max(|q1(0)|, |q2(0)|) ≥ this."""
+
+def column(df: pd.DataFrame, name: str, default: object) -> pd.Series:
+    """Column ``name`` of ``df``, or a column of ``default`` when it is missing."""
+    return df[name] if name in df.columns else pd.Series(default, index=df.index)
+
+
+def _num(df: pd.DataFrame, name: str, default: float) -> pd.Series:
+    return pd.to_numeric(column(df, name, default), errors="coerce").fillna(default).astype(float)
+
+
+def _undisturbed(df: pd.DataFrame) -> pd.Series:
+    kind = column(df, "disturbance_kind", column(df, "disturbance", "none")).astype(str).str.lower()
+    return kind.isin(["none", "", "nan"])
+
+
+def _unit_masses(df: pd.DataFrame) -> pd.Series:
+    ok = pd.Series(True, index=df.index)
+    for column in ("m0_factor", "m1_factor", "l_factor"):
+        ok &= np.isclose(_num(df, column, 1.0), 1.0)
+    return ok
+
+
+def _large(df: pd.DataFrame) -> pd.Series:
+    angles = pd.concat([_num(df, "q1_0", 0.0).abs(), _num(df, "q2_0", 0.0).abs()], axis=1)
+    return angles.max(axis=1) >= LARGE_ANGLE
+
+
+def _noisy(df: pd.DataFrame) -> pd.Series:
+    return _num(df, "noise_q", 0.0) > 0
+
+
+def _rigid(df: pd.DataFrame) -> pd.Series:
+    return column(df, "plant", "paper").astype(str) == "rigid"
+
+
+def _saturated(df: pd.DataFrame) -> pd.Series:
+    return np.isfinite(_num(df, "u_max", np.inf))
+
+
+GROUPS: tuple[tuple[str, str, Callable[[pd.DataFrame], pd.Series]], ...] = (
+    (
+        "nominal",
+        f"nominal plant, no disturbance, initial angle below {LARGE_ANGLE} rad, no noise, "
+        "no saturation",
+        lambda d: _undisturbed(d) & _unit_masses(d) & ~_large(d) & ~_noisy(d) & ~_rigid(d)
+        & ~_saturated(d),
+    ),
+    ("mass mismatch", "a mass or length factor ≠ 1 (any disturbance, angle)",
+     lambda d: ~_unit_masses(d)),
+    ("disturbance", "a torque disturbance (any mass, angle)", lambda d: ~_undisturbed(d)),
+    ("large initial angle", f"max |q(0)| ≥ {LARGE_ANGLE} rad (any mass, disturbance)", _large),
+    ("sensor noise", "angle noise σ_q > 0", _noisy),
+    ("rigid plant", "the rigid-body plant (plant = rigid)", _rigid),
+    ("saturation", "a finite actuator limit u_max", _saturated),
+)
+"""(name, definition, row mask) of every condition group, in verdict order."""
+
+
+def condition_groups(df: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
+    """The condition groups that have runs in ``df``: (name, definition, rows)."""
+    found = []
+    for name, definition, mask in GROUPS:
+        rows = df[mask(df).to_numpy(bool)]
+        if len(rows):
+            found.append((name, definition, rows))
+    return found
