@@ -19,6 +19,7 @@ __all__ = ["GROUPS", "LARGE_ANGLE", "column", "condition_groups"]
 LARGE_ANGLE = 0.5
 """rad: an initial angle is "large" when max(|q1(0)|, |q2(0)|) ≥ this."""
 
+
 def column(df: pd.DataFrame, name: str, default: object) -> pd.Series:
     """Column ``name`` of ``df``, or a column of ``default`` when it is missing."""
     return df[name] if name in df.columns else pd.Series(default, index=df.index)

@@ -6,6 +6,8 @@ about a minute), independent of the results folder.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
@@ -40,10 +42,16 @@ def _figure(runs: dict[float, Replay]) -> EmbeddedFigure:
                  "(eq. 23) replayed from the recorded run, against the plant's f and G.")
 
 
+@functools.cache
+def _computed() -> tuple[dict[float, Replay], list[dict[str, float]]]:
+    # independent of any results folder and deterministic: computed once per process
+    return {s: replay(afsmc(adaptation_scale=s)) for s in SCALES}, width_sweep()
+
+
 def learning_section() -> Section:
     """The section (anchor ``learning``)."""
     section = Section("learning", "What the fuzzy systems learn")
-    runs = {s: replay(afsmc(adaptation_scale=s)) for s in SCALES}
+    runs, rows = _computed()
     section.add(_figure(runs))
     for scale, r in runs.items():
         rel = r.relative_error()
@@ -54,7 +62,6 @@ def learning_section() -> Section:
             f"{r.relative_gain_error():.3f} (Ĝ stays near its initial G(0)). The replay "
             f"reproduces the run to {format_number(r.max_replay_error)} in u and ‖θ − θ0‖."
         ))
-    rows = width_sweep()
     table_rows = [[format_number(r["sigma"]), format_number(r["m1_factor"]),
                    format_number(r["scale"]), format_number(r["max_f_hat"]),
                    f"{r['f_error']:.3f}", format_number(r["rms_on"]), format_number(r["rms_off"])]

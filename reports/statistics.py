@@ -176,7 +176,9 @@ class PairedComparison:
         change = all(abs(v - 1.0) < 0.05 for v in values) if as_change is None else as_change
         main = ratio_text(self.median_ratio, digits, change)
         if self.ci is None:
-            return f"{main} (no interval: {self.n_both_ok} ratio(s), too few or all equal)"
+            why = (f"only {self.n_both_ok} scenario(s)" if self.n_both_ok < 3
+                   else "degenerate sample")
+            return f"{main} (no interval: {why})"
         low, high = (ratio_text(v, digits, change) for v in self.ci)
         return f"{main} (95 % CI {low} to {high})"
 
@@ -238,7 +240,7 @@ def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | No
 
 def _wilcoxon(log_a: np.ndarray, log_b: np.ndarray, seed: int) -> float:
     d = np.round(log_a - log_b, _ROUND)
-    if np.count_nonzero(d) < 1:
+    if np.count_nonzero(d) < 2:  # one non-zero difference cannot be tested
         return math.nan
     method = stats.PermutationMethod(n_resamples=N_RESAMPLES, rng=np.random.default_rng(seed))
     result = stats.wilcoxon(d, zero_method="wilcox", method=method)

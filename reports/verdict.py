@@ -88,6 +88,8 @@ def _ranked(rows: pd.DataFrame, metric: str) -> list[str]:
 
 def _comparison_text(c: PairedComparison) -> str:
     won = f"lower in {c.wins_a} of {c.n_pairs} paired scenarios (a failure loses)"
+    if not np.isfinite(c.p_holm):
+        return f"ratio to {c.b} {c.interval_text()}; {won}; too few scenarios to test"
     sure = "significant" if c.significant else "not significant"
     return (
         f"ratio to {c.b} {c.interval_text()}; {won}; Holm-adjusted Wilcoxon p {_p(c.p_holm)} "
@@ -291,7 +293,8 @@ def group_sentences(result: Verdict) -> list[str]:
             c = a.comparison
             detail = a.value
             if c is not None:
-                sure = "" if c.significant else ", not significant"
+                sure = ("" if c.significant else ", untestable" if not np.isfinite(c.p_holm)
+                        else ", not significant after Holm")
                 detail += f"; ratio to {c.b} {c.interval_text()}{sure}"
             parts.append(f"{a.best[0]} {verb} ({detail})")
         r = by[(name, "robustness")]

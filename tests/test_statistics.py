@@ -43,7 +43,7 @@ def test_constant_ratio_gives_median_exact_p_and_no_interval():
     c = st.paired_comparison(_table(2 * b, b), "a", "b", seed=1)
     assert c.median_ratio == pytest.approx(2.0)
     assert c.ci is None
-    assert "no interval" in c.interval_text()
+    assert "no interval: degenerate sample" in c.interval_text()
     assert (c.wins_a, c.wins_b, c.ties) == (0, 8, 0)
     # every log-difference positive: the exhaustive permutation p is 2 / 2^8
     assert c.p_value == pytest.approx(2 / 2**8)
@@ -114,3 +114,10 @@ def test_wilson_interval_known_value():
 )
 def test_ratio_text(ratio, text):
     assert st.ratio_text(ratio) == text
+
+
+def test_a_single_pair_is_untestable_and_has_no_interval():
+    c = st.paired_comparison(_table([1.0], [2.0]), "a", "b")
+    assert math.isnan(c.p_value)
+    assert c.ci is None
+    assert c.median_ratio == pytest.approx(0.5)
