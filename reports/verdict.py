@@ -185,12 +185,14 @@ def _run_comparisons(df, where, wanted, extra, seed) -> list[PairedComparison]:
 def _adaptation_findings(found: list[PairedComparison], extra: list) -> list[str]:
     lines = []
     for c, (_, _, metric, _, scope) in zip(found, extra, strict=True):
-        low, high = (ratio_text(v) for v in c.ratio_range)
+        change = c.b.endswith("-noadapt")
+        low, high = (ratio_text(v, 3, True if change else None) for v in c.ratio_range)
         what = "tail RMS" if metric == "rms_tail" else "TV(u)"
         if c.b.endswith("-noadapt"):
             lines.append(
-                f"Adaptation ({c.a} against {c.b}, {scope}): {what} ratio {c.interval_text()}, "
-                f"per scenario {low} to {high} over the {c.n_both_ok} scenarios where both "
+                f"Adaptation ({c.a} against {c.b}, {scope}): adapting changes the {what} by "
+                f"{c.interval_text(as_change=True)} (median), from {low} to {high} scenario by "
+                f"scenario over the {c.n_both_ok} scenarios where both "
                 f"succeeded; {c.a} failed in {c.n_a_failed + c.n_both_failed}, {c.b} in "
                 f"{c.n_b_failed + c.n_both_failed} of {c.n_pairs}; Holm-adjusted p "
                 f"{_p(c.p_holm)}."
@@ -279,6 +281,12 @@ def verdict_table(result: Verdict) -> Table:
     )
 
 
+def _tied_with(c: PairedComparison) -> bool:
+    """Not significant and the interval holds 1 (or there is none): no winner to name."""
+    inside = c.ci is None or c.ci[0] <= 1.0 <= c.ci[1]
+    return not c.significant and inside
+
+
 def group_sentences(result: Verdict) -> list[str]:
     """One sentence per condition group: the best for tracking, effort and robustness."""
     by = {(a.group, a.aspect): a for a in result.aspects}
@@ -296,7 +304,8 @@ def group_sentences(result: Verdict) -> list[str]:
                 sure = ("" if c.significant else ", untestable" if not np.isfinite(c.p_holm)
                         else ", not significant after Holm")
                 detail += f"; ratio to {c.b} {c.interval_text()}{sure}"
-            parts.append(f"{a.best[0]} {verb} ({detail})")
+            tie = f", not distinguishable from {c.b}" if c is not None and _tied_with(c) else ""
+            parts.append(f"{a.best[0]} {verb}{tie} ({detail})")
         r = by[(name, "robustness")]
         parts.append(f"most robust: {_tied(r.best, len(r.rates))}, {r.value}")
         lines.append(f"{name.capitalize()} ({n} scenarios): " + "; ".join(parts) + ".")
