@@ -267,3 +267,16 @@ def test_check_picks_the_study_file_and_fails_a_doctored_table(
     unknown = _study_folder(tmp_path, table, "other", "other")
     assert main(["check", str(unknown)]) == 2
     assert "'other'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("study", ["smoke", "default", "roa", "ablation", "montecarlo"])
+def test_each_study_file_names_real_columns_and_holds_its_measured_value(study: str) -> None:
+    from reports.threshold_files import thresholds_for
+
+    thresholds = load_thresholds(thresholds_for(study))
+    metrics = {*METRIC_COLUMNS, "rms_tail"}
+    for check in thresholds.checks:
+        assert check.metric in metrics, check.name
+        assert check.measured is not None, check.name
+        assert check.min is None or check.measured >= check.min, check.name
+        assert check.max is None or check.measured <= check.max, check.name
