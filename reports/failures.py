@@ -11,7 +11,7 @@ import pandas as pd
 
 from reports.data import ScenarioAxis
 from reports.style import controller_order
-from reports.tables import Table, format_number
+from reports.tables import Cell, Table, format_number
 
 __all__ = ["failure_list", "failure_summary"]
 
@@ -107,7 +107,8 @@ def failure_list(
     failed["_cause"] = failed.get("cause", pd.Series("", index=failed.index)).fillna("")
     failed = failed.sort_values(["_order", "_cause", "t_fail"] if "t_fail" in failed
                                 else ["_order", "_cause"], kind="stable")
-    rows, starts = [], []
+    rows: list[list[Cell]] = []
+    starts: list[int] = []
     counts = failed.groupby(["controller", "_cause"]).size()
     previous = None
     for _, run in failed.iterrows():

@@ -246,3 +246,21 @@ def test_gain_effects_pair_the_ablation_by_scenario():
     # per scenario: −10 %, −10 %, −10 %, +20 % (the last scenario gets worse)
     assert "from −10 % to +20 % scenario by scenario" in lines[0]
     assert "lower in 3 of 4" in lines[0]
+
+
+def test_failure_list_shows_every_failed_run_grouped_by_controller_and_cause():
+    from reports.failures import failure_list
+
+    n = 50
+    df = pd.DataFrame({
+        "run_id": [f"r{i}" for i in range(n)],
+        "controller": ["smc"] * 45 + ["lqr"] * 5,
+        "success": [False] * n,
+        "cause": ["fell"] * 30 + ["diverged"] * 15 + ["fell"] * 5,
+        "t_fail": [float(i) for i in range(n)],
+    })
+    table = failure_list(df, [])
+    assert len(table.rows) == n  # no cap
+    assert table.rows[0][0] == ("smc", "15 diverged")
+    assert table.group_rows == [15, 45]  # smc/fell starts at 15, lqr/fell at 45
+    assert "All 50 failed runs" in table.note
