@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from reports.figures import EmbeddedFigure
+from reports.statistics import pair_runs
 from reports.sweep import percent_change, percent_text, sweep_figure, sweep_sentences, sweep_tables
 from reports.tables import Table
 
@@ -32,21 +33,6 @@ __all__ = [
     "swept_parameters",
 ]
 
-_PAIR_KEYS = (
-    "scenario",
-    "disturbance",
-    "m0_factor",
-    "m1_factor",
-    "l_factor",
-    "q1_0",
-    "q2_0",
-    "noise_q",
-    "noise_qdot",
-    "noise_seed",
-    "u_max",
-    "Ts",
-    "T",
-)
 _PREFERRED = ("adaptation_scale", "blend_width")
 
 
@@ -76,11 +62,9 @@ def paired_findings(
             f"The main study does not run both {adaptive!r} and {ablated!r}; no paired comparison."
         )
         return found
-    keys = [k for k in _PAIR_KEYS if k in df.columns]
-    columns = [*keys, "success", "rms_tail"]
-    a = df[df["controller"] == adaptive][columns]
-    b = df[df["controller"] == ablated][columns]
-    pairs = a.merge(b, on=keys, suffixes=("_on", "_off"))
+    pairs = pair_runs(df, adaptive, ablated, "rms_tail").rename(
+        columns={"a": "rms_tail_on", "b": "rms_tail_off", "ok_a": "success_on",
+                 "ok_b": "success_off"})
     both = pairs[pairs["success_on"] & pairs["success_off"]]
     changes = [
         percent_change(x, y) for x, y in zip(both["rms_tail_on"], both["rms_tail_off"], strict=True)
