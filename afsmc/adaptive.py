@@ -33,11 +33,10 @@ from afsmc.controller import (
     STATUS_OK,
     STATUS_SINGULAR_GAIN,
     Controller,
-    register_controller,
-    split_overrides,
 )
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.registry import split_overrides
 from afsmc.sliding import (
     BLEND_INPUT,
     BLEND_SURFACE,
@@ -390,7 +389,6 @@ class AdaptiveFuzzySlidingMode(Controller):
         return info
 
 
-@register_controller("afsmc")
 def make_afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
     """Registry factory: AFSMC with :class:`AFSMCParameters` fields overridden by name."""
     fields = AFSMCParameters.__dataclass_fields__

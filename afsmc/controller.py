@@ -1,4 +1,4 @@
-"""The one small interface that every controller implements, and the registry of controllers.
+"""The one small interface that every controller implements: the controller contract.
 
 A controller is a compiled step function (a numba dispatcher) plus two arrays:
 
@@ -23,13 +23,17 @@ diag       (4,)          receives (s1, s2, ‖θ − θ0‖, ‖w − w0‖); co
 
 and status 0 for a good step, :data:`STATUS_SINGULAR_GAIN` when the controller's estimate of
 G cannot be inverted. The simulator owns the loop and only ever sees this contract.
+
+Controllers written in plain Python (a ``step`` method, no numba) derive from
+:class:`afsmc.python_controller.PythonController`; the registry of controller factories is
+:mod:`afsmc.registry`, and :mod:`afsmc.checks` checks any controller against this contract.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -39,14 +43,11 @@ __all__ = [
     "KERNEL_SIGNATURE",
     "N_DIAGNOSTICS",
     "REFERENCE_SIZE",
+    "STATUS_CODES",
     "STATUS_OK",
     "STATUS_SINGULAR_GAIN",
     "Controller",
     "ControllerStep",
-    "available_controllers",
-    "make_controller",
-    "register_controller",
-    "split_overrides",
 ]
 
 _vec = types.float64[::1]
@@ -58,19 +59,39 @@ loop is cached on disk once for every controller (a dispatcher-typed argument wo
 kernel's address in the cache key and recompile in every process)."""
 
 STATUS_OK = 0
+"""Status of a good step."""
 STATUS_SINGULAR_GAIN = 1
+"""Status of a step whose estimate of G could not be inverted (the run fails)."""
+STATUS_CODES = (STATUS_OK, STATUS_SINGULAR_GAIN)
+"""Every status a kernel may return."""
 N_DIAGNOSTICS = 4
 REFERENCE_SIZE = 6
 
 
+def _no_diagnostics() -> np.ndarray:
+    return np.array([np.nan, np.nan, 0.0, 0.0])
+
+
 @dataclass(frozen=True)
 class ControllerStep:
-    """What one call of :meth:`Controller.step` returns (copies, nothing shared)."""
+    """What one call of :meth:`Controller.step` returns (copies, nothing shared).
+
+    Attributes
+    ----------
+    u : ndarray, shape (2,)
+        Control (carriage forces u1, u2), N.
+    state : ndarray, shape (n_z,)
+        Controller state after the step.
+    diagnostics : ndarray, shape (4,)
+        (s1, s2, ‖θ − θ0‖, ‖w − w0‖); default (NaN, NaN, 0, 0): no surface, no adaptation.
+    status : int
+        :data:`STATUS_OK` (default) or :data:`STATUS_SINGULAR_GAIN`.
+    """
 
     u: np.ndarray
     state: np.ndarray
-    diagnostics: np.ndarray
-    status: int
+    diagnostics: np.ndarray = field(default_factory=_no_diagnostics)
+    status: int = STATUS_OK
 
 
 class Controller(ABC):
@@ -141,86 +162,3 @@ def _vector(name: str, value: Any, size: int) -> np.ndarray:
     if array.shape != (size,):
         raise ValueError(f"{name}: got shape {array.shape}, expected ({size},)")
     return array
-
-
-_REGISTRY: dict[str, Callable[..., Controller]] = {}
-
-
-def register_controller(
-    name: str,
-) -> Callable[[Callable[..., Controller]], Callable[..., Controller]]:
-    """Register a controller factory under ``name`` (a decorator).
-
-    The factory takes keyword parameter overrides and returns a :class:`Controller`; it must
-    raise ``TypeError`` or ``ValueError`` naming the parameter on bad input.
-    """
-
-    def decorate(factory: Callable[..., Controller]) -> Callable[..., Controller]:
-        if name in _REGISTRY and _REGISTRY[name] is not factory:
-            raise ValueError(f"register_controller: the name {name!r} is already registered")
-        _REGISTRY[name] = factory
-        return factory
-
-    return decorate
-
-
-def split_overrides(
-    owner: str, overrides: dict[str, Any], fields: Iterable[str]
-) -> tuple[Any, str, dict[str, Any]]:
-    """Take ``nominal`` and ``name`` out of a factory's overrides; check the rest are ``fields``.
-
-    Returns
-    -------
-    nominal : PendulumParameters
-        The controller's nominal model (default :data:`afsmc.plant.NOMINAL`).
-    name : str
-        The registry name carried into results (default ``owner``).
-    params : dict
-        The remaining overrides, all of them known fields.
-
-    Raises
-    ------
-    TypeError
-        Naming every unknown parameter and the known ones.
-    """
-    from afsmc.plant import NOMINAL
-
-    rest = dict(overrides)
-    nominal = rest.pop("nominal", NOMINAL)
-    name = rest.pop("name", owner)
-    known = set(fields)
-    unknown = sorted(set(rest) - known)
-    if unknown:
-        raise TypeError(
-            f"{owner}: unknown parameter(s) {', '.join(unknown)}; expected some of "
-            f"{', '.join(sorted(known))}"
-        )
-    return nominal, name, rest
-
-
-def _load_builtin_controllers() -> None:
-    # Importing the packages registers their controllers; baselines is optional at this layer.
-    import afsmc.adaptive  # noqa: F401
-    import baselines  # noqa: F401  (a broken baseline must fail loudly, not vanish)
-
-
-def available_controllers() -> list[str]:
-    """Names of every registered controller, sorted."""
-    _load_builtin_controllers()
-    return sorted(_REGISTRY)
-
-
-def make_controller(name: str, **overrides: Any) -> Controller:
-    """Build the registered controller ``name`` with parameter ``overrides``.
-
-    Raises
-    ------
-    KeyError
-        If no controller of that name is registered (the message lists the known ones).
-    """
-    _load_builtin_controllers()
-    if name not in _REGISTRY:
-        raise KeyError(
-            f"controller: unknown name {name!r}, expected one of {', '.join(sorted(_REGISTRY))}"
-        )
-    return _REGISTRY[name](**overrides)

@@ -1,7 +1,7 @@
 """Baseline controllers: model-based SMC, LQR, non-adaptive fuzzy SMC.
 
-Importing this package registers ``"smc"``, ``"smc-boundary"``, ``"lqr"`` and ``"fsmc"`` with
-:func:`afsmc.controller.register_controller`.
+Their factories are registered as ``"smc"``, ``"smc-boundary"``, ``"lqr"`` and ``"fsmc"`` through
+the entry-point group ``afsmc_study.controllers`` (see :mod:`afsmc.registry`).
 """
 
 import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)

@@ -28,9 +28,10 @@ from typing import Any
 import numpy as np
 
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kernel
-from afsmc.controller import Controller, register_controller, split_overrides
+from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fit_least_squares
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.registry import split_overrides
 from afsmc.validation import checked_number
 
 __all__ = [
@@ -226,7 +227,6 @@ def _round_up(values: np.ndarray) -> float:
     return math.ceil(top / scale) * scale
 
 
-@register_controller("fsmc")
 def make_fsmc(**overrides: Any) -> FuzzySlidingMode:
     """Registry factory: :class:`AFSMCParameters` fields (not the adaptation gains) and
     ``ridge`` overridden by name, plus ``nominal`` and ``name``."""

@@ -25,8 +25,9 @@ import control
 import numba
 import numpy as np
 
-from afsmc.controller import STATUS_OK, Controller, register_controller, split_overrides
+from afsmc.controller import STATUS_OK, Controller
 from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
 
 __all__ = ["LQRParameters", "LinearQuadraticRegulator", "linearise", "lqr_kernel"]
@@ -95,7 +96,7 @@ def linearise(nominal: PendulumParameters = NOMINAL) -> tuple[np.ndarray, np.nda
     A : ndarray, shape (4, 4)
     B : ndarray, shape (4, 2)
     """
-    # Imported here: study imports the controller registry, which imports this package.
+    # Imported when used: the plant's python-control model lives in study/ (for now).
     from study.interop import plant_nlsys
 
     linear = control.linearize(plant_nlsys(nominal), np.zeros(4), np.zeros(2))
@@ -178,7 +179,6 @@ class LinearQuadraticRegulator(Controller):
         return {"name": self.name, "Q": self.params.Q, "R": self.params.R}
 
 
-@register_controller("lqr")
 def make_lqr(**overrides: Any) -> LinearQuadraticRegulator:
     """Registry factory: LQR with ``Q`` and ``R`` overridden by name, plus ``nominal``, ``name``."""
     nominal, name, params = split_overrides("lqr", overrides, LQRParameters.__dataclass_fields__)

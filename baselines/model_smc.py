@@ -25,10 +25,9 @@ from afsmc.controller import (
     STATUS_OK,
     STATUS_SINGULAR_GAIN,
     Controller,
-    register_controller,
-    split_overrides,
 )
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.registry import split_overrides
 from afsmc.sliding import inverse2, sliding_law, sliding_variable, switching
 from afsmc.validation import checked_array, checked_bool
 
@@ -182,7 +181,5 @@ def _factory(name: str, defaults: dict[str, Any]) -> Any:
     return make
 
 
-make_smc = register_controller("smc")(_factory("smc", {}))
-make_smc_boundary = register_controller("smc-boundary")(
-    _factory("smc-boundary", {"boundary": (BOUNDARY_LAYER, BOUNDARY_LAYER)})
-)
+make_smc = _factory("smc", {})
+make_smc_boundary = _factory("smc-boundary", {"boundary": (BOUNDARY_LAYER, BOUNDARY_LAYER)})

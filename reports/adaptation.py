@@ -118,7 +118,7 @@ def swept_parameters(df: pd.DataFrame) -> list[str]:
 
 def _fill_defaults(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     """Fill NaN parameter cells with the controller's default value (when it is a number)."""
-    from afsmc.controller import make_controller
+    from afsmc.registry import make_controller
 
     out = df.copy()
     name_column = "controller_name" if "controller_name" in out.columns else "controller"

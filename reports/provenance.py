@@ -223,7 +223,7 @@ def simulation_table(manifest: Mapping[str, Any]) -> Table:
 
 def controller_table(manifest: Mapping[str, Any]) -> Table:
     """Each controller of the study: label, registered name, overrides, resolved parameters."""
-    from afsmc.controller import make_controller
+    from afsmc.registry import make_controller
 
     rows = []
     for entry in manifest.get("controllers") or []:

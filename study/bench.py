@@ -21,7 +21,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from afsmc.controller import available_controllers, make_controller
+from afsmc.registry import available_controllers, make_controller
 from afsmc.plant import NOMINAL
 from study.config import load_config
 from study.runner import default_jobs, run_specs

@@ -15,7 +15,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from afsmc.controller import available_controllers, make_controller
+from afsmc.registry import available_controllers, make_controller
 from study.validation import Where, check_list, check_string, check_table
 
 __all__ = ["ControllerEntry", "parse_controllers"]

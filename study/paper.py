@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from afsmc.controller import available_controllers, make_controller
+from afsmc.registry import available_controllers, make_controller
 from afsmc.plant import NOMINAL
 from study.metrics import METRIC_COLUMNS, compute_metrics
 from study.provenance import provenance

@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from afsmc.controller import make_controller
+from afsmc.registry import make_controller
 from study.config import StudyConfig
 from study.metrics import METRIC_COLUMNS, compute_metrics
 from study.scenarios import RunSpec, expand_runs

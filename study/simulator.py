@@ -19,6 +19,7 @@ import numpy as np
 
 from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, STATUS_OK, Controller
 from afsmc.plant import NOMINAL, PendulumParameters, acceleration_scalar
+from afsmc.python_controller import running
 from study.disturbances import Disturbance, evaluate_disturbance
 from study.random_signals import counter_normal
 from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
@@ -256,22 +257,13 @@ def simulate(
     z = np.ascontiguousarray(controller.initial_state(x0_arr), dtype=np.float64)
     noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2)
     start = time.perf_counter()
-    X, U, R, D, DG, status, last = _run(
-        controller.kernel,
-        controller.parameters(),
-        z,
-        plant.as_array(),
-        x0_arr,
-        disturbance.code,
-        disturbance.as_array(),
-        reference.as_array(),
-        float(settings.Ts),
-        settings.n_steps,
-        settings.substeps,
-        float(settings.u_max),
-        noise,
-        settings.noise_seed,
-    )
+    with running(controller):  # a PythonController's kernel calls back its step
+        X, U, R, D, DG, status, last = _run(
+            controller.kernel, controller.parameters(), z, plant.as_array(), x0_arr,
+            disturbance.code, disturbance.as_array(), reference.as_array(), float(settings.Ts),
+            settings.n_steps, settings.substeps, float(settings.u_max), noise,
+            settings.noise_seed,
+        )
     wall = time.perf_counter() - start
     t = np.arange(X.shape[0]) * settings.Ts
     success = status == STATUS_OK

@@ -6,7 +6,7 @@ import control
 import numpy as np
 import pytest
 
-from afsmc.controller import make_controller
+from afsmc.registry import make_controller
 from afsmc.fuzzy import PAPER_GRID
 from afsmc.plant import NOMINAL, PendulumParameters, acceleration, drift_and_gain
 from baselines.fuzzy_smc import FIT_SEED, fit_nominal_model, model_targets, sample_region

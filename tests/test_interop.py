@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from control import TimeResponseData
 
-from afsmc.controller import Controller, make_controller
+from afsmc.controller import Controller
+from afsmc.registry import make_controller
 from afsmc.plant import NOMINAL, acceleration
 from study.disturbances import Disturbance
 from study.interop import (

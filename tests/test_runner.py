@@ -15,9 +15,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from afsmc import controller as registry
+from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
-from afsmc.controller import available_controllers
+from afsmc.registry import available_controllers
 from study.cli import main
 from study.config import parse_config
 from study.metrics import METRIC_COLUMNS
@@ -128,9 +128,10 @@ def _make_raising(**overrides: Any) -> AdaptiveFuzzySlidingMode:
 
 @pytest.mark.parametrize("jobs", [1, 2])
 def test_a_run_that_raises_is_a_failed_row(
-    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, jobs: int
+    request: pytest.FixtureRequest, tmp_path: Path, jobs: int
 ) -> None:
-    monkeypatch.setitem(registry._REGISTRY, "raising", _make_raising)
+    registry.register_controller("raising", _make_raising)
+    request.addfinalizer(lambda: registry.unregister_controller("raising"))
     text = tiny_text(["raising"], angles="[[0.2, 0.2], [0.3, 0.1]]")
     summary = run_study(parse_config(text, file="raising.toml"), tmp_path, jobs=jobs,
                         progress=False)

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from afsmc.controller import available_controllers
+from afsmc.registry import available_controllers
 from study.config import ConfigError, load_config, parse_config
 from study.scenarios import SCENARIO_COLUMNS, expand_runs
 

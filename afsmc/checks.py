@@ -1,0 +1,306 @@
+"""Contract checks for any controller, in the spirit of scikit-learn's ``check_estimator``.
+
+Each rule is a public ``check_<property>(controller)`` that works on a fresh copy of the
+controller and asserts one fact of the contract of :mod:`afsmc.controller`. One generator,
+:func:`yield_checks`, lists them; two front doors run them:
+
+* :func:`check_controller` needs no pytest and returns one :class:`CheckResult` per check;
+* :func:`parametrize_with_checks` makes a ``pytest.mark.parametrize`` over controllers and
+  checks, for a plugin's test suite::
+
+      @parametrize_with_checks([make_pd()])
+      def test_contract(controller, check):
+          check(controller)
+
+The nominal inputs are a state off the paper's reference (so every term of a law is
+exercised): x = (0.12, −0.05, 0.3, −0.2) at t = 0.37 s, Ts = 1 ms.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from afsmc.controller import N_DIAGNOSTICS, STATUS_CODES, STATUS_OK, Controller
+from afsmc.plant import NOMINAL, acceleration
+from afsmc.python_controller import running
+
+__all__ = [
+    "CheckResult",
+    "check_closed_loop_stays_upright",
+    "check_controller",
+    "check_describe",
+    "check_determinism",
+    "check_finite_outputs",
+    "check_initial_state",
+    "check_kernel_matches_step",
+    "check_no_input_mutation",
+    "check_parameters",
+    "check_status_codes",
+    "check_step_shapes",
+    "parametrize_with_checks",
+    "yield_checks",
+]
+
+T0, TS = 0.37, 1e-3
+X0 = np.array([0.2, 0.2, 0.0, 0.0])
+Check = Callable[[Controller], None]
+
+
+def nominal_inputs(t: float = T0) -> tuple[np.ndarray, np.ndarray]:
+    """A state off the reference and the paper's printed reference r(t) = (y_d, ẏ_d, ÿ_d)."""
+    a1, a2 = math.pi / 15, math.pi / 10
+    r = np.array([a1 * math.sin(t), a2 * math.cos(t), a1 * math.cos(t), -a2 * math.sin(t),
+                  -a1 * math.sin(t), -a2 * math.cos(t)])
+    return np.array([0.12, -0.05, 0.3, -0.2]), r
+
+
+def _kernel_call(controller: Controller, x: np.ndarray, r: np.ndarray, z: np.ndarray,
+                 p: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+    u, diag = np.zeros(2), np.zeros(N_DIAGNOSTICS)
+    with running(controller):
+        status = int(controller.kernel(T0, TS, x, r, z, p, u, diag))
+    return status, u, diag
+
+
+def _vector_ok(name: str, array: Any) -> None:
+    assert isinstance(array, np.ndarray), f"{name} is a {type(array).__name__}, not an ndarray"
+    assert array.dtype == np.float64, f"{name} has dtype {array.dtype}, expected float64"
+    assert array.ndim == 1, f"{name} has shape {array.shape}, expected a vector"
+    assert array.flags.c_contiguous, f"{name} is not C-contiguous"
+    assert np.all(np.isfinite(array)), f"{name} is not finite: {array}"
+
+
+def check_initial_state(controller: Controller) -> None:
+    """``initial_state(x0)`` is a finite, contiguous float64 vector."""
+    _vector_ok("initial_state(x0)", copy.deepcopy(controller).initial_state(X0.copy()))
+
+
+def check_parameters(controller: Controller) -> None:
+    """``parameters()`` is a finite, contiguous float64 vector."""
+    _vector_ok("parameters()", copy.deepcopy(controller).parameters())
+
+
+def check_describe(controller: Controller) -> None:
+    """``describe()`` is a dict whose ``name`` is the controller's name."""
+    info = copy.deepcopy(controller).describe()
+    assert isinstance(info, dict), f"describe() returned a {type(info).__name__}, not a dict"
+    assert info.get("name") == controller.name, f"describe()['name'] = {info.get('name')!r}"
+
+
+def check_step_shapes(controller: Controller) -> None:
+    """``step`` returns u of shape (2,), a state of z's shape and 4 diagnostics."""
+    c = copy.deepcopy(controller)
+    x, r = nominal_inputs()
+    z = c.initial_state(X0.copy())
+    out = c.step(T0, TS, x, r, z)
+    assert np.shape(out.u) == (2,), f"u has shape {np.shape(out.u)}, expected (2,)"
+    assert np.shape(out.state) == z.shape, (
+        f"state has shape {np.shape(out.state)}, expected {z.shape}")
+    assert np.shape(out.diagnostics) == (N_DIAGNOSTICS,), (
+        f"diagnostics have shape {np.shape(out.diagnostics)}, expected ({N_DIAGNOSTICS},)")
+
+
+def check_no_input_mutation(controller: Controller) -> None:
+    """The kernel leaves x, r and p alone (z is its to advance); ``step`` leaves z alone too."""
+    c = copy.deepcopy(controller)
+    x, r = nominal_inputs()
+    p = c.parameters()
+    before = {"x": x.copy(), "r": r.copy(), "p": p.copy()}
+    _kernel_call(c, x, r, c.initial_state(X0.copy()).copy(), p)
+    for name, value in (("x", x), ("r", r), ("p", p)):
+        assert value.tobytes() == before[name].tobytes(), f"the kernel modified {name}"
+    z = c.initial_state(X0.copy())
+    z_before = z.copy()
+    c.step(T0, TS, x, r, z)
+    assert z.tobytes() == z_before.tobytes(), "step modified the caller's state z"
+    assert x.tobytes() == before["x"].tobytes(), "step modified x"
+    assert r.tobytes() == before["r"].tobytes(), "step modified r"
+
+
+def check_status_codes(controller: Controller) -> None:
+    """The status is one of the contract's codes, and OK on the nominal state."""
+    c = copy.deepcopy(controller)
+    x, r = nominal_inputs()
+    status, _, _ = _kernel_call(c, x, r, c.initial_state(X0.copy()).copy(), c.parameters())
+    assert status in STATUS_CODES, f"status {status} is not one of {STATUS_CODES}"
+    assert status == STATUS_OK, f"status {status} on the nominal state, expected {STATUS_OK}"
+
+
+def check_determinism(controller: Controller) -> None:
+    """Two fresh copies given the same inputs give the same outputs, bit for bit."""
+    x, r = nominal_inputs()
+    outs = []
+    for _ in range(2):
+        c = copy.deepcopy(controller)
+        outs.append(c.step(T0, TS, x, r, c.initial_state(X0.copy())))
+    first, second = outs
+    for name in ("u", "state"):
+        a, b = (np.asarray(getattr(o, name), dtype=np.float64) for o in (first, second))
+        assert a.tobytes() == b.tobytes(), f"{name} differs between two identical calls"
+    assert np.array_equal(first.diagnostics, second.diagnostics, equal_nan=True), (
+        "diagnostics differ between two identical calls")
+
+
+def check_kernel_matches_step(controller: Controller) -> None:
+    """The kernel the simulator calls and ``step`` agree, bit for bit."""
+    c = copy.deepcopy(controller)
+    x, r = nominal_inputs()
+    z = c.initial_state(X0.copy()).copy()
+    status, u, diag = _kernel_call(c, x, r, z, c.parameters())
+    out = copy.deepcopy(controller).step(T0, TS, x, r, c.initial_state(X0.copy()))
+    assert status == out.status, f"kernel status {status}, step status {out.status}"
+    assert u.tobytes() == np.asarray(out.u, dtype=np.float64).tobytes(), (
+        f"kernel u {u}, step u {out.u}")
+    assert z.tobytes() == np.asarray(out.state, dtype=np.float64).tobytes(), (
+        "kernel and step advance the state differently")
+    assert np.array_equal(diag, np.asarray(out.diagnostics, dtype=np.float64), equal_nan=True)
+
+
+def check_finite_outputs(controller: Controller) -> None:
+    """On the nominal state, u, the next state and the adaptation diagnostics are finite."""
+    c = copy.deepcopy(controller)
+    x, r = nominal_inputs()
+    out = c.step(T0, TS, x, r, c.initial_state(X0.copy()))
+    assert np.all(np.isfinite(out.u)), f"u is not finite: {out.u}"
+    assert np.all(np.isfinite(out.state)), "the next state is not finite"
+    assert np.all(np.isfinite(np.asarray(out.diagnostics)[2:])), "‖θ−θ0‖, ‖w−w0‖ not finite"
+
+
+def check_closed_loop_stays_upright(controller: Controller) -> None:
+    """0.2 s of closed loop from q(0) = (0.2, 0.2) on the nominal plant: finite, |q| < π/2."""
+    c = copy.deepcopy(controller)
+    x = X0.copy()
+    z = c.initial_state(X0.copy())
+    p, d = NOMINAL.as_array(), np.zeros(2)
+    for k in range(200):
+        _, r = nominal_inputs(k * TS)
+        out = c.step(k * TS, TS, x.copy(), r, z)
+        assert out.status == STATUS_OK, f"status {out.status} at t = {k * TS:.3f} s"
+        u = np.asarray(out.u, dtype=np.float64)
+        z = np.asarray(out.state, dtype=np.float64)
+        x[2:] += TS * acceleration(x, u, d, p)  # semi-implicit Euler: enough for 0.2 s
+        x[:2] += TS * x[2:]
+        upright = bool(np.all(np.isfinite(x)) and np.all(np.abs(x[:2]) < math.pi / 2))
+        assert upright, f"the pendulum fell or diverged at t = {k * TS:.3f} s: x = {x}"
+
+
+def yield_checks(controller: Controller) -> Iterator[Check]:
+    """Every check that applies to ``controller``, in a fixed order."""
+    yield check_initial_state
+    yield check_parameters
+    yield check_describe
+    yield check_step_shapes
+    yield check_no_input_mutation
+    yield check_status_codes
+    yield check_determinism
+    yield check_kernel_matches_step
+    yield check_finite_outputs
+    yield check_closed_loop_stays_upright
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The outcome of one check on one controller.
+
+    Attributes
+    ----------
+    controller : str
+        The controller's name.
+    check_name : str
+        The check's function name.
+    status : str
+        ``"passed"``, ``"failed"`` or ``"xfail"`` (failed, and listed as expected).
+    exception : BaseException or None
+        What the check raised.
+    """
+
+    controller: str
+    check_name: str
+    status: str
+    exception: BaseException | None = None
+
+
+def check_controller(
+    controller: Controller,
+    *,
+    expected_failed_checks: Mapping[str, str] | None = None,
+    on_fail: str | None = "raise",
+) -> list[CheckResult]:
+    """Run every contract check on ``controller``.
+
+    Parameters
+    ----------
+    controller : Controller
+        A kernel controller or a :class:`~afsmc.python_controller.PythonController`.
+    expected_failed_checks : mapping, optional
+        ``{check_name: reason}`` of checks expected to fail (reported as ``"xfail"``).
+    on_fail : {"raise", None}
+        ``"raise"`` (default): raise the first unexpected failure; None: only report it.
+
+    Returns
+    -------
+    list of CheckResult
+
+    Raises
+    ------
+    AssertionError
+        With ``on_fail="raise"``, naming the controller and the failed check.
+    ValueError
+        If ``on_fail`` is neither ``"raise"`` nor None.
+    """
+    if on_fail not in ("raise", None):
+        raise ValueError(f"check_controller: on_fail={on_fail!r}, expected 'raise' or None")
+    expected = dict(expected_failed_checks or {})
+    results = []
+    for check in yield_checks(controller):
+        name = check.__name__
+        try:
+            check(controller)
+        except Exception as exc:
+            if name in expected:
+                results.append(CheckResult(controller.name, name, "xfail", exc))
+                continue
+            if on_fail == "raise":
+                raise AssertionError(f"{controller.name}: {name} failed: {exc}") from exc
+            results.append(CheckResult(controller.name, name, "failed", exc))
+        else:
+            results.append(CheckResult(controller.name, name, "passed"))
+    return results
+
+
+def parametrize_with_checks(
+    controllers: Iterable[Controller],
+    *,
+    expected_failed_checks: Callable[[Controller], Mapping[str, str]] | None = None,
+) -> Any:
+    """A ``pytest.mark.parametrize("controller, check", ...)`` over controllers and checks.
+
+    Parameters
+    ----------
+    controllers : iterable of Controller
+        The controllers to check.
+    expected_failed_checks : callable, optional
+        ``controller -> {check_name: reason}``; those checks are marked ``xfail(strict=True)``.
+
+    Returns
+    -------
+    pytest.MarkDecorator
+        Ids are ``<controller name>-<check name>``.
+    """
+    import pytest
+
+    params = []
+    for controller in controllers:
+        expected = dict(expected_failed_checks(controller)) if expected_failed_checks else {}
+        for check in yield_checks(controller):
+            marks = ([pytest.mark.xfail(reason=expected[check.__name__], strict=True)]
+                     if check.__name__ in expected else [])
+            params.append(pytest.param(controller, check, marks=marks,
+                                       id=f"{controller.name}-{check.__name__}"))
+    return pytest.mark.parametrize(("controller", "check"), params)
