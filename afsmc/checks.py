@@ -43,6 +43,7 @@ __all__ = [
     "check_parameters",
     "check_status_codes",
     "check_step_shapes",
+    "nominal_inputs",
     "parametrize_with_checks",
     "yield_checks",
 ]

@@ -163,7 +163,7 @@ def resolve_controller(name: str) -> Factory:
     return factory
 
 
-def make_controller(name: str, **overrides: Any) -> Controller:
+def make_controller(name: str, /, **overrides: Any) -> Controller:
     """Build the registered controller ``name`` with parameter ``overrides``.
 
     Parameters
@@ -171,7 +171,8 @@ def make_controller(name: str, **overrides: Any) -> Controller:
     name : str
         A registered name (see :func:`available_controllers`).
     **overrides
-        Keyword parameters of the controller's factory.
+        Keyword parameters of the controller's factory (``name`` among them: the label
+        carried into results).
 
     Returns
     -------

@@ -21,8 +21,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from afsmc.registry import available_controllers, make_controller
 from afsmc.plant import NOMINAL
+from afsmc.registry import available_controllers, make_controller
 from study.config import load_config
 from study.runner import default_jobs, run_specs
 from study.scenarios import expand_runs

@@ -10,7 +10,8 @@ report     :mod:`reports.report_command`           HTML and PDF report of a resu
 check      :mod:`reports.check`                    metric thresholds on a results folder
 =========  ======================================  ==========================================
 
-Each module provides ``configure(parser)`` and ``execute(args) -> int``.
+Each module provides ``configure(parser)`` and ``execute(args) -> int``. ``afsmc-study
+--version`` prints the installed package version and the code version (the git commit).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-__all__ = ["main"]
+__all__ = ["main", "version_text"]
 
 _COMMANDS = {
     "paper": ("study.paper", "run the paper's §6 case and write Fig. 4–7 and metrics.csv"),
@@ -31,12 +32,31 @@ _COMMANDS = {
 }
 
 
+def version_text() -> str:
+    """``afsmc-study <package version> (code <git commit or package version>)``."""
+    from study.provenance import code_version, package_version
+
+    return f"afsmc-study {package_version('afsmc-study') or 'unknown'} (code {code_version()})"
+
+
+class _Version(argparse.Action):
+    """``--version``, computed only when asked for (it runs git)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **kwargs: object) -> None:
+        super().__init__(option_strings, dest, nargs=0, help=str(kwargs.get("help", "")))
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
+        print(version_text())
+        parser.exit()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``afsmc-study``; returns the process exit code."""
     parser = argparse.ArgumentParser(
         prog="afsmc-study",
         description="Reproduce and compare Lin & Chen's adaptive fuzzy sliding mode controller.",
     )
+    parser.add_argument("--version", action=_Version, help="print the package and code version")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     modules = {}
     for name, (module_name, help_text) in _COMMANDS.items():

@@ -15,10 +15,13 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from afsmc.registry import available_controllers, make_controller
+from afsmc.registry import available_controllers, load_failures, make_controller
 from study.validation import Where, check_list, check_string, check_table
 
-__all__ = ["ControllerEntry", "parse_controllers"]
+__all__ = ["CONTROLLER_KEYS", "ControllerEntry", "parse_controllers"]
+
+CONTROLLER_KEYS = ("label", "name", "params", "sweep")
+"""Keys of one ``[[controllers]]`` entry."""
 
 
 @dataclass(frozen=True)
@@ -38,10 +41,12 @@ def parse_controllers(where: Where, value: Any, check: bool) -> tuple[Controller
     seen: dict[str, str] = {}
     for i, item in enumerate(items):
         at = where.index(i)
-        table = check_table(at, item, ("label", "name", "params", "sweep"), required=("name",))
+        table = check_table(at, item, CONTROLLER_KEYS, required=("name",))
         name = check_string(at.key("name"), table["name"])
         if known is not None and name not in known:
-            raise at.key("name").error(name, f"a registered controller: one of {', '.join(known)}")
+            failed = load_failures().get(name)
+            raise at.key("name").error(name, f"a controller that loads ({failed})" if failed
+                                       else f"a registered controller: one of {', '.join(known)}")
         params = check_table(at.key("params"), table.get("params", {}), allowed=None)
         for entry in _expand_sweep(at, table, name, params):
             if entry.label in seen:

@@ -14,8 +14,8 @@ from typing import Any
 
 import pandas as pd
 
-from afsmc.registry import available_controllers, make_controller
 from afsmc.plant import NOMINAL
+from afsmc.registry import available_controllers, make_controller
 from study.metrics import METRIC_COLUMNS, compute_metrics
 from study.provenance import provenance
 from study.reference import PAPER_REFERENCE

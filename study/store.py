@@ -28,6 +28,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from afsmc.registry import controller_origin
 from study.config import StudyConfig
 from study.metrics import METRIC_COLUMNS
 from study.provenance import provenance
@@ -144,8 +145,8 @@ class ResultStore:
             "config_text": config.text,
             **provenance(),
             "seeds": _seeds(config),
-            "controllers": [{"label": c.label, "name": c.name, "params": c.params}
-                            for c in config.controllers],
+            "controllers": [{"label": c.label, "name": c.name, "params": c.params,
+                             **_origin(c.name)} for c in config.controllers],
             "n_runs": len(specs),
             "n_failed": failed,
             "n_errors": errors,
@@ -158,6 +159,15 @@ class ResultStore:
         os.replace(tmp, self.path / "manifest.json")
         (self.path / "config.toml").write_text(config.text, encoding="utf-8")
         return manifest
+
+
+def _origin(name: str) -> dict[str, str]:
+    """The distribution and version that provide controller ``name`` (empty if unknown)."""
+    try:
+        distribution, version = controller_origin(name)
+    except KeyError:
+        return {}
+    return {"distribution": distribution, "version": version}
 
 
 def _seeds(config: StudyConfig) -> dict[str, Any]:

@@ -6,9 +6,9 @@ import control
 import numpy as np
 import pytest
 
-from afsmc.registry import make_controller
 from afsmc.fuzzy import PAPER_GRID
 from afsmc.plant import NOMINAL, PendulumParameters, acceleration, drift_and_gain
+from afsmc.registry import make_controller
 from baselines.fuzzy_smc import FIT_SEED, fit_nominal_model, model_targets, sample_region
 from baselines.lqr import LinearQuadraticRegulator, LQRParameters
 from study.result import SimulationResult

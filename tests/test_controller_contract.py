@@ -1,21 +1,21 @@
-"""The controller contract of afsmc.controller, checked for every registered controller."""
+"""The controller contract of afsmc.controller, checked for every registered controller.
+
+The contract itself is :mod:`afsmc.checks` (the checks a plugin author runs too); this file
+adds what concerns the factories: names, parameter validation, a run in the simulator.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import pytest
 
-from afsmc.controller import (
-    N_DIAGNOSTICS,
-    STATUS_OK,
-    Controller,
-    available_controllers,
-    make_controller,
-)
-from study.reference import PAPER_REFERENCE
+from afsmc.checks import nominal_inputs, parametrize_with_checks
+from afsmc.controller import Controller
+from afsmc.registry import available_controllers, make_controller
 from study.simulator import SimulationSettings, simulate
 
 NAMES = available_controllers()
@@ -26,11 +26,6 @@ TS = 1e-3
 @pytest.fixture(scope="module", params=NAMES)
 def controller(request: pytest.FixtureRequest) -> Controller:
     return make_controller(request.param)
-
-
-def _inputs(t: float = 0.37) -> tuple[np.ndarray, np.ndarray]:
-    """A state off the reference (so s ≠ 0 and every term is exercised) and r(t)."""
-    return np.array([0.12, -0.05, 0.3, -0.2]), PAPER_REFERENCE(t)
 
 
 def _numeric_fields(info: dict[str, Any]) -> list[str]:
@@ -52,53 +47,17 @@ def test_the_paper_and_every_baseline_are_registered() -> None:
     assert {"afsmc", "smc", "smc-boundary", "lqr", "fsmc"} <= set(NAMES)
 
 
-def test_initial_state_and_parameters(controller: Controller) -> None:
-    z0 = controller.initial_state(X0)
-    p = controller.parameters()
-    for array in (z0, p):
-        assert isinstance(array, np.ndarray)
-        assert array.dtype == np.float64
-        assert array.ndim == 1
-        assert array.flags.c_contiguous
-        assert np.all(np.isfinite(array))
-    assert controller.describe()["name"] == controller.name
+@parametrize_with_checks([make_controller(name) for name in NAMES])
+def test_contract(controller: Controller, check: Callable[[Controller], None]) -> None:
+    check(controller)
 
 
-def test_one_step(controller: Controller) -> None:
-    x, r = _inputs()
-    z0 = controller.initial_state(X0)
-    before = z0.copy()
-    step = controller.step(0.37, TS, x, r, z0)
-    assert step.status == STATUS_OK
-    assert step.u.shape == (2,)
-    assert np.all(np.isfinite(step.u))
-    assert step.state.shape == z0.shape
-    assert np.all(np.isfinite(step.state))
-    assert step.diagnostics.shape == (N_DIAGNOSTICS,)
-    assert np.array_equal(z0, before), "step must not touch the caller's state"
-
-
-def test_step_is_the_kernel(controller: Controller) -> None:
-    x, r = _inputs()
-    z = controller.initial_state(X0).copy()
-    u, diag = np.zeros(2), np.zeros(N_DIAGNOSTICS)
-    status = controller.kernel(0.37, TS, x, r, z, controller.parameters(), u, diag)
-    step = controller.step(0.37, TS, x, r, controller.initial_state(X0))
-    assert status == step.status
-    assert u.tobytes() == step.u.tobytes()
-    assert z.tobytes() == step.state.tobytes()
-
-
-def test_determinism(controller: Controller) -> None:
-    x, r = _inputs()
+def test_a_rebuilt_controller_gives_the_same_step(controller: Controller) -> None:
+    x, r = nominal_inputs()
     first = controller.step(0.37, TS, x, r, controller.initial_state(X0))
-    second = controller.step(0.37, TS, x, r, controller.initial_state(X0))
-    assert first.u.tobytes() == second.u.tobytes()
-    assert first.state.tobytes() == second.state.tobytes()
-    assert np.array_equal(first.diagnostics, second.diagnostics, equal_nan=True)
     rebuilt = make_controller(controller.name)
-    third = rebuilt.step(0.37, TS, x, r, rebuilt.initial_state(X0))
-    assert first.u.tobytes() == third.u.tobytes()
+    again = rebuilt.step(0.37, TS, x, r, rebuilt.initial_state(X0))
+    assert first.u.tobytes() == again.u.tobytes()
 
 
 def test_runs_in_the_simulator(controller: Controller) -> None:

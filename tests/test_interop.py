@@ -7,8 +7,8 @@ import pytest
 from control import TimeResponseData
 
 from afsmc.controller import Controller
-from afsmc.registry import make_controller
 from afsmc.plant import NOMINAL, acceleration
+from afsmc.registry import make_controller
 from study.disturbances import Disturbance
 from study.interop import (
     CONTROL_NAMES,

@@ -1,0 +1,122 @@
+"""afsmc.registry: entry points, runtime registration, broken plugins, origins."""
+
+from __future__ import annotations
+
+import ast
+import importlib.metadata
+import re
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from afsmc import registry
+from afsmc.adaptive import make_afsmc
+from study.config import parse_config
+from study.validation import ConfigError
+
+BUILTINS = {"afsmc", "fsmc", "lqr", "smc", "smc-boundary"}
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_builtin_is_an_entry_point_of_this_distribution() -> None:
+    eps = {ep.name: ep for ep in importlib.metadata.entry_points(group=registry.GROUP)}
+    assert set(eps) >= BUILTINS
+    assert {eps[name].dist.name for name in BUILTINS} == {"afsmc-study"}  # type: ignore[union-attr]
+    assert set(registry.available_controllers()) >= BUILTINS
+
+
+def test_origin_names_distribution_and_version() -> None:
+    dist, version = registry.controller_origin("lqr")
+    assert dist == "afsmc-study"
+    assert version == importlib.metadata.version("afsmc-study")
+    with pytest.raises(KeyError, match="nope"):
+        registry.controller_origin("nope")
+
+
+def test_the_paper_package_never_imports_baselines_or_study() -> None:
+    for path in (ROOT / "afsmc").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = ([alias.name for alias in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            for name in names:
+                assert name.split(".")[0] not in {"baselines", "study", "reports"}, (
+                    f"{path.name} imports {name}")
+
+
+def test_unknown_name_lists_the_known_ones() -> None:
+    with pytest.raises(KeyError, match=r"'pd'.*afsmc, fsmc, lqr"):
+        registry.make_controller("pd")
+
+
+def test_runtime_registration(request: pytest.FixtureRequest) -> None:
+    request.addfinalizer(lambda: registry.unregister_controller("afsmc-copy"))
+    registry.register_controller("afsmc-copy", make_afsmc)
+    assert "afsmc-copy" in registry.available_controllers()
+    assert registry.make_controller("afsmc-copy", name="afsmc-copy").name == "afsmc-copy"
+    assert registry.controller_origin("afsmc-copy")[0] == "afsmc-study"
+    with pytest.raises(ValueError, match="already registered"):
+        registry.register_controller("lqr", make_afsmc)
+    with pytest.raises(TypeError, match="not callable"):
+        registry.register_controller("bad", 3)  # type: ignore[arg-type]
+
+
+def test_decorator_form(request: pytest.FixtureRequest) -> None:
+    request.addfinalizer(lambda: registry.unregister_controller("decorated"))
+
+    @registry.register_controller("decorated")
+    def make(**overrides: object) -> object:
+        return make_afsmc(name="decorated")
+
+    assert registry.make_controller("decorated").name == "decorated"
+
+
+@pytest.fixture
+def broken_plugins(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """A distribution on sys.path with a plugin that raises on import and one not callable."""
+    info = tmp_path / "broken_plugin-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-plugin\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(
+        "[afsmc_study.controllers]\n"
+        "broken = broken_plugin_module:make\n"
+        "notcallable = broken_plugin_module_ok:VALUE\n")
+    (tmp_path / "broken_plugin_module.py").write_text("raise ImportError('needs libfoo')\n")
+    (tmp_path / "broken_plugin_module_ok.py").write_text("VALUE = 3\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    registry.refresh()
+    yield
+    monkeypatch.undo()
+    registry.refresh()
+
+
+@pytest.mark.usefixtures("broken_plugins")
+def test_listing_warns_and_skips_a_broken_plugin() -> None:
+    with pytest.warns(RuntimeWarning) as record:
+        names = registry.available_controllers()
+    messages = sorted(str(w.message) for w in record)
+    assert len(messages) == 2
+    assert re.search(r"'broken'.*broken-plugin 0\.1.*needs libfoo", messages[0])
+    assert "'notcallable'" in messages[1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        registry.available_controllers()  # warned once per process, not at every listing
+    assert "broken" not in names
+    assert "notcallable" not in names
+    assert set(names) >= BUILTINS
+    assert "int, not a factory" in registry.load_failures()["notcallable"]
+
+
+@pytest.mark.usefixtures("broken_plugins")
+def test_asking_for_a_broken_plugin_raises_naming_it() -> None:
+    with pytest.raises(registry.ControllerLoadError, match=r"'broken'.*needs libfoo"):
+        registry.make_controller("broken")
+
+
+@pytest.mark.usefixtures("broken_plugins")
+def test_a_config_naming_a_broken_plugin_raises_naming_it() -> None:
+    text = '[[controllers]]\nname = "broken"\n[axes]\ninitial_angles = [[0.2, 0.2]]\n'
+    with (pytest.warns(RuntimeWarning),
+          pytest.raises(ConfigError, match=r"controllers\[0\]\.name.*needs libfoo")):
+        parse_config(text, file="broken.toml")
