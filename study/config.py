@@ -37,6 +37,12 @@ from study.validation import (
 
 __all__ = [
     "CONFIG_DIR",
+    "METRICS_KEYS",
+    "OUTPUT_KEYS",
+    "REFERENCE_KEYS",
+    "SECTIONS",
+    "SIMULATION_KEYS",
+    "STUDY_KEYS",
     "ConfigError",
     "ControllerEntry",
     "MetricsConfig",
@@ -50,7 +56,12 @@ __all__ = [
 ]
 
 CONFIG_DIR = Path(__file__).with_name("configs")
-_SECTIONS = ("study", "controllers", "simulation", "metrics", "axes", "scenarios", "output")
+SECTIONS = ("study", "controllers", "simulation", "metrics", "axes", "scenarios", "output")
+STUDY_KEYS = ("name", "description", "seed")
+SIMULATION_KEYS = ("T", "Ts", "substeps", "reference", "tail_start")
+REFERENCE_KEYS = ("amplitude", "omega", "phase", "offset")
+METRICS_KEYS = ("settle_band", "chatter_cutoff_hz", "track_band")
+OUTPUT_KEYS = ("store_every", "timeseries", "full_nominal")
 
 
 @dataclass(frozen=True)
@@ -167,8 +178,8 @@ def parse_config(
                           "valid TOML", problem=f"{exc}, line {_offending_line(text, str(exc))!r}"
                           ) from None
     top = Where(file, "")
-    check_table(top, data, _SECTIONS, required=("controllers",))
-    study = check_table(top.key("study"), data.get("study", {}), ("name", "description", "seed"))
+    check_table(top, data, SECTIONS, required=("controllers",))
+    study = check_table(top.key("study"), data.get("study", {}), STUDY_KEYS)
     name = check_string(top.key("study.name"), study.get("name", Path(file).stem or "study"))
     description = check_string(top.key("study.description"), study.get("description", ""),
                                non_empty=False)
@@ -203,7 +214,7 @@ def _offending_line(text: str, message: str) -> str:
 
 
 def _simulation(where: Where, value: Any) -> SimulationConfig:
-    table = check_table(where, value, ("T", "Ts", "substeps", "reference", "tail_start"))
+    table = check_table(where, value, SIMULATION_KEYS)
     T = check_number(where.key("T"), table.get("T", 20.0), minimum=0.0, exclusive=True)
     Ts = check_number(where.key("Ts"), table.get("Ts", 1e-3), minimum=0.0, exclusive=True,
                       maximum=T)
@@ -221,7 +232,7 @@ def _reference(where: Where, value: Any) -> SinusoidalReference:
         return PAPER_REFERENCE
     if not isinstance(value, dict):
         raise where.error(value, '"paper" or a table {amplitude, omega, phase, offset}')
-    keys = ("amplitude", "omega", "phase", "offset")
+    keys = REFERENCE_KEYS
     table = check_table(where, value, keys)
     pairs = {key: check_pair(where.key(key), table[key]) if key in table
              else getattr(PAPER_REFERENCE, key) for key in keys}
@@ -229,14 +240,14 @@ def _reference(where: Where, value: Any) -> SinusoidalReference:
 
 
 def _metrics(where: Where, value: Any) -> MetricsConfig:
-    table = check_table(where, value, ("settle_band", "chatter_cutoff_hz", "track_band"))
+    table = check_table(where, value, METRICS_KEYS)
     options = {key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True)
                for key in table}
     return MetricsConfig(**options)
 
 
 def _output(where: Where, value: Any) -> OutputConfig:
-    table = check_table(where, value, ("store_every", "timeseries", "full_nominal"))
+    table = check_table(where, value, OUTPUT_KEYS)
     return OutputConfig(
         store_every=check_int(where.key("store_every"), table.get("store_every", 10), minimum=1),
         timeseries=check_bool(where.key("timeseries"), table.get("timeseries", True)),

@@ -39,7 +39,13 @@ from study.validation import (
 )
 
 __all__ = [
+    "ANGLE_KEYS",
+    "AXES_KEYS",
+    "DISTURBANCE_KEYS",
+    "MASS_KEYS",
+    "NOISE_KEYS",
     "PAPER_ANGLES",
+    "SCENARIO_KEYS",
     "Axes",
     "DisturbanceEntry",
     "ExplicitScenario",
@@ -52,7 +58,13 @@ __all__ = [
 
 PAPER_ANGLES = (0.2, 0.2)
 _ANGLE_LIMIT = math.pi / 2
-_AXES = ("disturbance", "mass", "initial_angles", "measurement_noise", "u_max", "Ts")
+AXES_KEYS = ("disturbance", "mass", "initial_angles", "measurement_noise", "u_max", "Ts")
+SCENARIO_KEYS = ("label", "controllers", "disturbance", "mass", "initial_angles",
+                 "measurement_noise", "u_max", "Ts")
+DISTURBANCE_KEYS = ("label", *Disturbance.FIELDS)
+MASS_KEYS = ("m0", "m1", "l")
+ANGLE_KEYS = ("q1", "q2")
+NOISE_KEYS = ("q", "qdot", "seed")
 
 
 @dataclass(frozen=True)
@@ -123,7 +135,7 @@ def derive_seed(study_seed: int, tag: str) -> int:
 
 def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes:
     """Validate ``[axes]``; ``T`` and ``Ts`` are the [simulation] values, ``seed`` the study's."""
-    table = check_table(where, value, _AXES)
+    table = check_table(where, value, AXES_KEYS)
     axes: dict[str, tuple[Any, ...]] = {"Ts": (Ts,)}
     if "disturbance" in table:
         items = check_list(where.key("disturbance"), table["disturbance"])
@@ -152,8 +164,7 @@ def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes
 def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axes | None,
                     T: float, Ts: float, seed: int) -> tuple[ExplicitScenario, ...]:
     """Validate ``[[scenarios]]``; ``labels`` are the controller labels of the study."""
-    keys = ("label", "controllers", "disturbance", "mass", "initial_angles",
-            "measurement_noise", "u_max", "Ts")
+    keys = SCENARIO_KEYS
     known = {entry.label: entry for entry in (axes.disturbance if axes else ())}
     scenarios = []
     for i, item in enumerate(check_list(where, value, non_empty=False)):
@@ -208,7 +219,7 @@ def _unique(where: Where, labels: list[str], key: str = "label") -> None:
 
 
 def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
-    table = check_table(where, value, ("label", *Disturbance.FIELDS))
+    table = check_table(where, value, DISTURBANCE_KEYS)
     spec = {key: item for key, item in table.items() if key != "label"}
     kind = spec.get("kind", "none")
     label = check_string(where.key("label"), table.get("label", kind if isinstance(kind, str)
@@ -244,7 +255,7 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
 
 def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
     if isinstance(value, dict):
-        check_table(where, value, ("m0", "m1", "l"))
+        check_table(where, value, MASS_KEYS)
         if not value:
             raise where.error(value, "a table with at least one of m0, m1, l")
         lists = {key: check_number_list(where.key(key), value[key], minimum=0.0, exclusive=True)
@@ -260,14 +271,14 @@ def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
 
 
 def _mass_table(where: Where, value: Any) -> MassEntry:
-    table = check_table(where, value, ("m0", "m1", "l"))
+    table = check_table(where, value, MASS_KEYS)
     return MassEntry(**{key: check_number(where.key(key), item, minimum=0.0, exclusive=True)
                         for key, item in table.items()})
 
 
 def _angles_axis(where: Where, value: Any) -> tuple[tuple[float, float], ...]:
     if isinstance(value, dict):
-        table = check_table(where, value, ("q1", "q2"), required=("q1", "q2"))
+        table = check_table(where, value, ANGLE_KEYS, required=ANGLE_KEYS)
         bounds = {"minimum": -_ANGLE_LIMIT, "exclusive": True, "maximum": _ANGLE_LIMIT}
         q1 = check_number_list(where.key("q1"), table["q1"], **bounds)
         q2 = check_number_list(where.key("q2"), table["q2"], **bounds)
@@ -285,7 +296,7 @@ def _angles(where: Where, value: Any) -> tuple[float, float]:
 
 
 def _noise(where: Where, value: Any, seed: int) -> NoiseEntry:
-    table = check_table(where, value, ("q", "qdot", "seed"))
+    table = check_table(where, value, NOISE_KEYS)
     q = check_number(where.key("q"), table.get("q", 0.0), minimum=0.0)
     qdot = check_number(where.key("qdot"), table.get("qdot", 0.0), minimum=0.0)
     if "seed" in table:
