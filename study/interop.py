@@ -23,6 +23,7 @@ import numpy as np
 
 from afsmc.controller import N_DIAGNOSTICS, REFERENCE_SIZE, STATUS_OK, Controller
 from afsmc.plant import NOMINAL, PendulumParameters, acceleration
+from afsmc.python_controller import running
 from study.disturbances import Disturbance, evaluate_disturbance
 from study.reference import PAPER_REFERENCE, SinusoidalReference
 
@@ -123,7 +124,8 @@ class _KernelRates:
             u = np.zeros(2)
             diag = np.zeros(N_DIAGNOSTICS)
             x, r = inputs[0:4].copy(), inputs[4 : 4 + REFERENCE_SIZE].copy()
-            status = self.kernel(float(t), self.dt, x, r, z_next, self.p, u, diag)
+            with running(self.controller):  # a PythonController calls back its step
+                status = self.kernel(float(t), self.dt, x, r, z_next, self.p, u, diag)
             if status != STATUS_OK:
                 raise RuntimeError(
                     f"{self.controller.name}: kernel returned status {status} at t = {t:.6g} s "
