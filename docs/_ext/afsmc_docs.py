@@ -36,6 +36,11 @@ class _RstDirective(SphinxDirective):
         return container.children
 
 
+def _escape(text: str) -> str:
+    """Plain text for an rST cell: bars are absolute values, not substitutions."""
+    return text.replace("\\", "\\\\").replace("|", "\\|").replace("*", "\\*")
+
+
 def _list_table(header: list[str], rows: list[list[str]], widths: str) -> str:
     lines = [".. list-table::", "   :header-rows: 1", f"   :widths: {widths}", ""]
     for row in [header, *rows]:
@@ -55,7 +60,8 @@ class DeviationsTable(_RstDirective):
     def text(self) -> str:
         from afsmc.deviations import DEVIATIONS
 
-        rows = [[d["item"], d["paper"], d["here"], d["reason"]] for d in DEVIATIONS]
+        rows = [[_escape(d[key]) for key in ("item", "paper", "here", "reason")]
+                for d in DEVIATIONS]
         return _list_table(["item", "the paper", "here", "why, and the test"], rows,
                            "16 24 26 34")
 
