@@ -15,7 +15,7 @@ sys.path.insert(0, str(HERE / "_ext"))
 
 project = "afsmc-study"
 author = "the afsmc-study authors"
-copyright = "2026, the afsmc-study authors"  # noqa: A001  (Sphinx's name)
+copyright = "2026, the afsmc-study authors"
 try:
     release = _installed_version("afsmc-study")
 except PackageNotFoundError:  # building from a checkout that is not installed

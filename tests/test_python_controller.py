@@ -188,3 +188,12 @@ def test_threads_each_run_their_own_controller() -> None:
         threaded = list(pool.map(run, controllers))
     for a, b in zip(serial, threaded, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+def test_a_python_controller_in_the_python_control_adapter() -> None:
+    from afsmc.registry import make_controller
+    from study.interop import closed_loop_response
+
+    python = closed_loop_response(PythonLQR(), T=0.5)
+    compiled = closed_loop_response(make_controller("lqr"), T=0.5)
+    np.testing.assert_allclose(python.states, compiled.states, rtol=0, atol=1e-9)

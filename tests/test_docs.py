@@ -1,0 +1,63 @@
+"""The documentation: every public function of the API pages has a page; the pages cover
+every report section and the model pages reach no file outside the repository.
+
+The site itself is built, with warnings as errors, by ``.ci/run``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+from pathlib import Path
+
+import pytest
+
+from reports.report_command import SECTION_KEYS
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+API_MODULES = ("afsmc", "afsmc.registry", "afsmc.checks", "afsmc.python_controller",
+               "study.simulator", "study.interop")
+
+
+def _listed() -> set[str]:
+    """Every ``module.name`` an autosummary block of docs/api.rst lists."""
+    listed, module = set(), ""
+    for line in (DOCS / "api.rst").read_text(encoding="utf-8").splitlines():
+        if match := re.match(r"\.\. currentmodule:: (\S+)", line):
+            module = match.group(1)
+        elif re.match(r"   [A-Za-z_]\w*$", line):
+            listed.add(f"{module}.{line.strip()}")
+    return listed
+
+
+@pytest.mark.parametrize("module_name", API_MODULES)
+def test_every_public_function_and_class_of_the_api_modules_has_a_page(module_name: str) -> None:
+    module = importlib.import_module(module_name)
+    listed = _listed()
+    missing = [name for name in module.__all__
+               if (inspect.isfunction(obj := getattr(module, name)) or inspect.isclass(obj)
+                   or hasattr(obj, "py_func"))
+               and f"{module_name}.{name}" not in listed
+               and not any(entry.endswith(f".{name}") for entry in listed)]
+    assert not missing, f"{module_name}: no API page for {', '.join(missing)}"
+
+
+def test_every_report_section_is_described() -> None:
+    text = (DOCS / "report.md").read_text(encoding="utf-8")
+    missing = [key for key in SECTION_KEYS if f"`{key}`" not in text]
+    assert not missing, f"docs/report.md does not describe {', '.join(missing)}"
+
+
+def test_no_page_cites_a_file_outside_the_repository() -> None:
+    for page in DOCS.rglob("*.md"):
+        text = page.read_text(encoding="utf-8")
+        assert "DESIGN.md" not in text, page
+        assert "../shared" not in text, page
+
+
+def test_the_example_plugin_shown_in_the_tutorial_exists() -> None:
+    text = (DOCS / "own-controller.md").read_text(encoding="utf-8")
+    for include in re.findall(r"\{literalinclude\} (\S+)", text):
+        assert (DOCS / include).resolve().is_file(), include
