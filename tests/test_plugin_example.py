@@ -76,6 +76,9 @@ def _run(out: Path, *options: str) -> pd.DataFrame:
 
 
 @pytest.mark.usefixtures("plugin")
+# distributed's scheduler, started with worker processes, sometimes leaves an unbound socket
+# of its HTTP server to the garbage collector (laddr 0.0.0.0:0): its leak, not ours
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_the_plugin_runs_in_a_study_locally_and_on_a_dask_cluster(tmp_path: Path) -> None:
     local = _run(tmp_path / "local", "--jobs", "1")
     assert len(local) == 16
