@@ -15,9 +15,9 @@ results and metrics: the class's kernel is :func:`python_kernel`, a compiled fun
 :data:`~afsmc.controller.KERNEL_SIGNATURE` whose body calls back into Python with
 ``numba.objmode``. It finds the controller to call in a thread-local slot that
 :func:`running` sets around the loop (``simulate`` does this). Each sample then costs one
-Python call (a few microseconds of overhead plus the law's own numpy work) instead of a
-compiled call, and allocates: this is the slow path, meant for trying an idea; write a
-kernel when the idea is kept.
+Python call (about 20 µs of overhead, measured, plus the law's own numpy work: a 20 s run
+takes about 0.5 s instead of 0.05 s) instead of a compiled call, and allocates: this is the
+slow path, meant for trying an idea; write a kernel when the idea is kept.
 
 Contract of ``step``: it must not modify ``x``, ``r`` or ``z`` (they are passed read-only),
 and returns a :class:`~afsmc.controller.ControllerStep` whose ``state`` has the shape of
