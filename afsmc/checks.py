@@ -56,13 +56,22 @@ Check = Callable[[Controller], None]
 def nominal_inputs(t: float = T0) -> tuple[np.ndarray, np.ndarray]:
     """A state off the reference and the paper's printed reference r(t) = (y_d, ẏ_d, ÿ_d)."""
     a1, a2 = math.pi / 15, math.pi / 10
-    r = np.array([a1 * math.sin(t), a2 * math.cos(t), a1 * math.cos(t), -a2 * math.sin(t),
-                  -a1 * math.sin(t), -a2 * math.cos(t)])
+    r = np.array(
+        [
+            a1 * math.sin(t),
+            a2 * math.cos(t),
+            a1 * math.cos(t),
+            -a2 * math.sin(t),
+            -a1 * math.sin(t),
+            -a2 * math.cos(t),
+        ]
+    )
     return np.array([0.12, -0.05, 0.3, -0.2]), r
 
 
-def _kernel_call(controller: Controller, x: np.ndarray, r: np.ndarray, z: np.ndarray,
-                 p: np.ndarray) -> tuple[int, np.ndarray, np.ndarray]:
+def _kernel_call(
+    controller: Controller, x: np.ndarray, r: np.ndarray, z: np.ndarray, p: np.ndarray
+) -> tuple[int, np.ndarray, np.ndarray]:
     u, diag = np.zeros(2), np.zeros(N_DIAGNOSTICS)
     with running(controller):
         status = int(controller.kernel(T0, TS, x, r, z, p, u, diag))
@@ -102,9 +111,11 @@ def check_step_shapes(controller: Controller) -> None:
     out = c.step(T0, TS, x, r, z)
     assert np.shape(out.u) == (2,), f"u has shape {np.shape(out.u)}, expected (2,)"
     assert np.shape(out.state) == z.shape, (
-        f"state has shape {np.shape(out.state)}, expected {z.shape}")
+        f"state has shape {np.shape(out.state)}, expected {z.shape}"
+    )
     assert np.shape(out.diagnostics) == (N_DIAGNOSTICS,), (
-        f"diagnostics have shape {np.shape(out.diagnostics)}, expected ({N_DIAGNOSTICS},)")
+        f"diagnostics have shape {np.shape(out.diagnostics)}, expected ({N_DIAGNOSTICS},)"
+    )
 
 
 def check_no_input_mutation(controller: Controller) -> None:
@@ -145,7 +156,8 @@ def check_determinism(controller: Controller) -> None:
         a, b = (np.asarray(getattr(o, name), dtype=np.float64) for o in (first, second))
         assert a.tobytes() == b.tobytes(), f"{name} differs between two identical calls"
     assert np.array_equal(first.diagnostics, second.diagnostics, equal_nan=True), (
-        "diagnostics differ between two identical calls")
+        "diagnostics differ between two identical calls"
+    )
 
 
 def check_kernel_matches_step(controller: Controller) -> None:
@@ -157,9 +169,11 @@ def check_kernel_matches_step(controller: Controller) -> None:
     out = copy.deepcopy(controller).step(T0, TS, x, r, c.initial_state(X0.copy()))
     assert status == out.status, f"kernel status {status}, step status {out.status}"
     assert u.tobytes() == np.asarray(out.u, dtype=np.float64).tobytes(), (
-        f"kernel u {u}, step u {out.u}")
+        f"kernel u {u}, step u {out.u}"
+    )
     assert z.tobytes() == np.asarray(out.state, dtype=np.float64).tobytes(), (
-        "kernel and step advance the state differently")
+        "kernel and step advance the state differently"
+    )
     assert np.array_equal(diag, np.asarray(out.diagnostics, dtype=np.float64), equal_nan=True)
 
 
@@ -300,8 +314,14 @@ def parametrize_with_checks(
     for controller in controllers:
         expected = dict(expected_failed_checks(controller)) if expected_failed_checks else {}
         for check in yield_checks(controller):
-            marks = ([pytest.mark.xfail(reason=expected[check.__name__], strict=True)]
-                     if check.__name__ in expected else [])
-            params.append(pytest.param(controller, check, marks=marks,
-                                       id=f"{controller.name}-{check.__name__}"))
+            marks = (
+                [pytest.mark.xfail(reason=expected[check.__name__], strict=True)]
+                if check.__name__ in expected
+                else []
+            )
+            params.append(
+                pytest.param(
+                    controller, check, marks=marks, id=f"{controller.name}-{check.__name__}"
+                )
+            )
     return pytest.mark.parametrize(("controller", "check"), params)

@@ -49,23 +49,35 @@ def _read_only(array: np.ndarray) -> np.ndarray:
 
 
 def _dispatch(
-    t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray, u: np.ndarray,
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    u: np.ndarray,
     diag: np.ndarray,
 ) -> int:
     """Call the active Python controller's ``step`` and copy its outputs into z, u, diag."""
     controller = getattr(_active, "controller", None)
     if controller is None:
-        raise RuntimeError("python_kernel: no Python controller is active; call the kernel "
-                           "inside `with running(controller):` (simulate does this)")
+        raise RuntimeError(
+            "python_kernel: no Python controller is active; call the kernel "
+            "inside `with running(controller):` (simulate does this)"
+        )
     out = controller.step(t, dt, _read_only(x), _read_only(r), _read_only(z))
     if not isinstance(out, ControllerStep):
-        raise TypeError(f"{controller.name}.step: returned {type(out).__name__}, expected a "
-                        "ControllerStep")
-    for label, value, shape in (("u", out.u, (2,)), ("state", out.state, z.shape),
-                                ("diagnostics", out.diagnostics, (N_DIAGNOSTICS,))):
+        raise TypeError(
+            f"{controller.name}.step: returned {type(out).__name__}, expected a ControllerStep"
+        )
+    for label, value, shape in (
+        ("u", out.u, (2,)),
+        ("state", out.state, z.shape),
+        ("diagnostics", out.diagnostics, (N_DIAGNOSTICS,)),
+    ):
         if np.shape(value) != shape:
-            raise ValueError(f"{controller.name}.step: {label} has shape {np.shape(value)}, "
-                             f"expected {shape}")
+            raise ValueError(
+                f"{controller.name}.step: {label} has shape {np.shape(value)}, expected {shape}"
+            )
     u[:] = out.u
     z[:] = out.state
     diag[:] = out.diagnostics
@@ -74,8 +86,14 @@ def _dispatch(
 
 @numba.njit(KERNEL_SIGNATURE, cache=True)
 def python_kernel(
-    t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray, p: np.ndarray,
-    u: np.ndarray, diag: np.ndarray,
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
 ) -> int:
     """The kernel of every :class:`PythonController`: one ``step`` of the active controller."""
     with numba.objmode(status="int64"):

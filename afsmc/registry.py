@@ -75,8 +75,10 @@ class _Source:
         return self.factory
 
     def failure(self) -> str:
-        return (f"controller {self.name!r} ({self.target}, from {self.distribution} "
-                f"{self.version}) failed to load: {self.error}")
+        return (
+            f"controller {self.name!r} ({self.target}, from {self.distribution} "
+            f"{self.version}) failed to load: {self.error}"
+        )
 
 
 _runtime: dict[str, _Source] = {}
@@ -105,9 +107,13 @@ def _discovered() -> dict[str, _Source]:
             if ep.name in found:
                 first = found[ep.name]
                 if (first.target, first.distribution) != (ep.value, dist):
-                    warnings.warn(f"controller {ep.name!r} is declared by {first.distribution} "
-                                  f"({first.target}) and by {dist} ({ep.value}); using the "
-                                  "first", RuntimeWarning, stacklevel=3)
+                    warnings.warn(
+                        f"controller {ep.name!r} is declared by {first.distribution} "
+                        f"({first.target}) and by {dist} ({ep.value}); using the "
+                        "first",
+                        RuntimeWarning,
+                        stacklevel=3,
+                    )
                 continue
             found[ep.name] = _Source(ep.name, ep.value, dist, version, entry_point=ep)
         _plugins = found
@@ -136,8 +142,7 @@ def available_controllers() -> list[str]:
 
 def load_failures() -> dict[str, str]:
     """Each controller whose factory fails to load, with the reason."""
-    return {name: source.failure() for name, source in _sources().items()
-            if source.load() is None}
+    return {name: source.failure() for name, source in _sources().items() if source.load() is None}
 
 
 def resolve_controller(name: str) -> Factory:
@@ -154,8 +159,11 @@ def resolve_controller(name: str) -> Factory:
     source = _sources().get(name)
     if source is None:
         known = sorted(_sources())
-        hint = (", ".join(known) if known else
-                f"none: no entry point in the group {GROUP!r} (is afsmc-study installed?)")
+        hint = (
+            ", ".join(known)
+            if known
+            else f"none: no entry point in the group {GROUP!r} (is afsmc-study installed?)"
+        )
         raise KeyError(f"controller: unknown name {name!r}, expected one of {hint}")
     factory = source.load()
     if factory is None:
@@ -188,9 +196,7 @@ def make_controller(name: str, /, **overrides: Any) -> Controller:
     return resolve_controller(name)(**overrides)
 
 
-def register_controller(
-    name: str, factory: Factory | None = None, *, replace: bool = False
-) -> Any:
+def register_controller(name: str, factory: Factory | None = None, *, replace: bool = False) -> Any:
     """Register ``factory`` under ``name`` in this process (tests, notebooks).
 
     Use it as ``register_controller("pd", make_pd)`` or as a decorator
@@ -225,8 +231,10 @@ def register_controller(
             raise TypeError(f"register_controller: factory for {name!r} is not callable")
         existing = _sources().get(name)
         if existing is not None and existing.factory is not factory and not replace:
-            raise ValueError(f"register_controller: the name {name!r} is already registered "
-                             f"({existing.target}); pass replace=True to replace it")
+            raise ValueError(
+                f"register_controller: the name {name!r} is already registered "
+                f"({existing.target}); pass replace=True to replace it"
+            )
         module = getattr(factory, "__module__", None) or "__main__"
         dist, version = _distribution_of(module)
         target = f"{module}:{getattr(factory, '__qualname__', repr(factory))}"

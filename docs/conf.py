@@ -1,6 +1,6 @@
 """Sphinx configuration of the afsmc-study documentation (built with warnings as errors).
 
-    sphinx-build -W --keep-going -b html docs <output folder>
+sphinx-build -W --keep-going -b html docs <output folder>
 """
 
 from __future__ import annotations

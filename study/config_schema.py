@@ -42,117 +42,247 @@ K = ConfigKey
 _NUMBERS = "list of numbers, or {start, stop, num}"
 
 SCHEMA: tuple[ConfigTable, ...] = (
-    ConfigTable("(top level)", "file", "The sections of a study config; ``[[controllers]]`` and "
-                "one of ``[axes]`` or ``[[scenarios]]`` are required.", (
-        K("study", "table", "{}", "Name, description and seed of the study."),
-        K("controllers", "array of tables", "required", "The controllers compared."),
-        K("simulation", "table", "{}", "Duration, sample time, integration, reference."),
-        K("metrics", "table", "{}", "Options of the metrics computed for every run."),
-        K("axes", "table", "none", "Full-factorial scenario axes."),
-        K("scenarios", "array of tables", "[]", "Explicit extra scenarios."),
-        K("output", "table", "{}", "What is stored of each run."),
-    )),
-    ConfigTable("study", "table", "The study as a whole.", (
-        K("name", "string", "the file's stem", "Name of the study, shown in reports."),
-        K("description", "string", '""', "One line describing the study."),
-        K("seed", "int ≥ 0", "0", "Seed from which every random seed not given is derived "
-          "(noise disturbances, measurement noise), by content, not by position."),
-    )),
-    ConfigTable("controllers", "array of tables", "One entry per controller (or, with "
-                "``sweep``, per point of a parameter grid).", (
-        K("name", "string", "required", "A registered controller (built-in or plugin; see "
-          "``afsmc.available_controllers()``)."),
-        K("label", "string", "the name", "Label in tables and figures, unique in the study; "
-          "with ``sweep``, a template such as ``\"afsmc a={adaptation_scale:g}\"``."),
-        K("params", "table", "{}", "Keyword overrides of the controller's factory; each "
-          "controller is built once at validation, so a bad value is reported here."),
-        K("sweep", "table of lists", "none", "Parameter lists whose product expands the entry "
-          "into one controller per combination."),
-    )),
-    ConfigTable("simulation", "table", "The sampled-data loop of every run.", (
-        K("T", "number > 0", "20.0", "Duration of a run, s (the paper: 20)."),
-        K("Ts", "number in (0, T]", "0.001", "Controller sample period, s (zero-order hold)."),
-        K("substeps", "int ≥ 1", "1", "RK4 steps of the plant per sample."),
-        K("reference", '"paper" or table', '"paper"', "The reference: the paper's printed "
-          "q_d = ((π/15) sin t, (π/10) cos t), or a sinusoid table (below)."),
-        K("tail_start", "number in [0, T]", "T/2", "Start of the tail window of the tail "
-          "metrics, s."),
-    )),
-    ConfigTable("simulation.reference", "table", "A sinusoidal reference q_d,i = offset_i + "
-                "amplitude_i sin(omega_i t + phase_i); a key left out keeps the paper's value.", (
-        K("amplitude", "pair of numbers", "[π/15, π/10]", "Amplitudes, rad."),
-        K("omega", "pair of numbers", "[1, 1]", "Angular frequencies, rad/s."),
-        K("phase", "pair of numbers", "[0, π/2]", "Phases, rad."),
-        K("offset", "pair of numbers", "[0, 0]", "Offsets, rad."),
-    )),
-    ConfigTable("metrics", "table", "Options of the per-run metrics.", (
-        K("settle_band", "number > 0", "0.02", "Band of the settling time, rad."),
-        K("chatter_cutoff_hz", "number > 0", "25.0", "Cut-off above which the spectrum of u "
-          "counts as chattering, Hz."),
-        K("track_band", "number > 0", "0.05", "A run *tracks* when it succeeds and "
-          "max |e_i| ≤ track_band over the whole tail, rad."),
-    )),
-    ConfigTable("axes", "table", "The full factorial: every controller runs on every "
-                "combination. A missing axis has one, nominal, value.", (
-        K("disturbance", "array of tables", "no disturbance", "Torque disturbances on "
-          "(q1, q2), see ``axes.disturbance`` below."),
-        K("mass", "table, list of numbers or list of tables", "factors 1",
-          "Factors of the nominal m0, m1, l for the true plant: ``{m1 = [...], ...}`` "
-          "(product), a list of m1 factors, or a list of ``{m0, m1, l}``."),
-        K("initial_angles", "list of [q1, q2] or {q1, q2}", "[[0.2, 0.2]]",
-          "Initial angles, rad, each in (−π/2, π/2); a table is the product of its lists."),
-        K("measurement_noise", "array of tables", "none", "Gaussian noise on the measured "
-          "state, see ``axes.measurement_noise`` below."),
-        K("u_max", _NUMBERS, "[inf]", "Actuator saturation levels, N (``inf``: none)."),
-        K("Ts", _NUMBERS, "[simulation.Ts]", "Controller sample periods, s."),
-    )),
-    ConfigTable("axes.disturbance", "array of tables", "One torque disturbance d(t) on "
-                "(q1, q2), N·m; also the form of a scenario's ``disturbance``.", (
-        K("label", "string", "the kind", "Label in tables, unique on the axis."),
-        K("kind", "string", '"none"', "none, constant, step, sinusoid, impulse or noise."),
-        K("amplitude", "number or pair", "0", "a_i, N·m (RMS for noise)."),
-        K("t_on", "number ≥ 0", "0", "Start of a step or impulse, s."),
-        K("width", "number ≥ 0", "0", "Width of an impulse, s (> 0 for an impulse)."),
-        K("frequency", "number ≥ 0", "0", "Frequency of a sinusoid, Hz (> 0 for a sinusoid)."),
-        K("phase", "number", "0", "Phase of a sinusoid, rad."),
-        K("cutoff", "number ≥ 0", "0", "Band limit of noise, Hz (> 0 for noise)."),
-        K("seed", "int ≥ 0", "derived", "Seed of noise (default: from the study seed and the "
-          "label)."),
-        K("components", "int ≥ 1", "64", "Number of sinusoids summed into noise."),
-    )),
-    ConfigTable("axes.mass", "table", "The product form of the mass axis (each key a factor "
-                "or a list of factors of NOMINAL; also a scenario's ``mass`` table).", (
-        K("m0", _NUMBERS, "1", "Factor of the carriage mass m0 = 1 kg."),
-        K("m1", _NUMBERS, "1", "Factor of the pendulum mass m1 = 0.5 kg."),
-        K("l", _NUMBERS, "1", "Factor of the pendulum length l = 0.5 m."),
-    )),
-    ConfigTable("axes.initial_angles", "table", "The product form of the initial angles.", (
-        K("q1", _NUMBERS, "required", "Initial q1 values, rad."),
-        K("q2", _NUMBERS, "required", "Initial q2 values, rad."),
-    )),
-    ConfigTable("axes.measurement_noise", "array of tables", "Additive Gaussian noise on the "
-                "measured state; also the form of a scenario's ``measurement_noise``.", (
-        K("q", "number ≥ 0", "0", "Standard deviation on the angles, rad."),
-        K("qdot", "number ≥ 0", "0", "Standard deviation on the rates, rad/s."),
-        K("seed", "int ≥ 0", "derived", "Seed (default: from the study seed and q, qdot)."),
-    )),
-    ConfigTable("scenarios", "array of tables", "Explicit scenarios run besides the axes; a "
-                "key left out takes the nominal value.", (
-        K("label", "string", '"scenario-<i>"', "Label, unique among the scenarios."),
-        K("controllers", "list of labels", "all", "Controller labels this scenario runs."),
-        K("disturbance", "table or label", '"none"', "A disturbance table, or the label of an "
-          "``axes.disturbance`` entry."),
-        K("mass", "number or table", "1", "An m1 factor, or a ``{m0, m1, l}`` table."),
-        K("initial_angles", "[q1, q2]", "[0.2, 0.2]", "Initial angles, rad."),
-        K("measurement_noise", "table", "{}", "A ``{q, qdot, seed}`` table."),
-        K("u_max", "number > 0", "inf", "Actuator saturation, N."),
-        K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
-    )),
-    ConfigTable("output", "table", "What is stored of each run.", (
-        K("store_every", "int ≥ 1", "10", "Store every n-th sample of the time series."),
-        K("timeseries", "bool", "true", "Store the time series at all."),
-        K("full_nominal", "bool", "true", "Also store the nominal runs at full rate."),
-    )),
+    ConfigTable(
+        "(top level)",
+        "file",
+        "The sections of a study config; ``[[controllers]]`` and "
+        "one of ``[axes]`` or ``[[scenarios]]`` are required.",
+        (
+            K("study", "table", "{}", "Name, description and seed of the study."),
+            K("controllers", "array of tables", "required", "The controllers compared."),
+            K("simulation", "table", "{}", "Duration, sample time, integration, reference."),
+            K("metrics", "table", "{}", "Options of the metrics computed for every run."),
+            K("axes", "table", "none", "Full-factorial scenario axes."),
+            K("scenarios", "array of tables", "[]", "Explicit extra scenarios."),
+            K("output", "table", "{}", "What is stored of each run."),
+        ),
+    ),
+    ConfigTable(
+        "study",
+        "table",
+        "The study as a whole.",
+        (
+            K("name", "string", "the file's stem", "Name of the study, shown in reports."),
+            K("description", "string", '""', "One line describing the study."),
+            K(
+                "seed",
+                "int ≥ 0",
+                "0",
+                "Seed from which every random seed not given is derived "
+                "(noise disturbances, measurement noise), by content, not by position.",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "controllers",
+        "array of tables",
+        "One entry per controller (or, with ``sweep``, per point of a parameter grid).",
+        (
+            K(
+                "name",
+                "string",
+                "required",
+                "A registered controller (built-in or plugin; see "
+                "``afsmc.available_controllers()``).",
+            ),
+            K(
+                "label",
+                "string",
+                "the name",
+                "Label in tables and figures, unique in the study; "
+                'with ``sweep``, a template such as ``"afsmc a={adaptation_scale:g}"``.',
+            ),
+            K(
+                "params",
+                "table",
+                "{}",
+                "Keyword overrides of the controller's factory; each "
+                "controller is built once at validation, so a bad value is reported here.",
+            ),
+            K(
+                "sweep",
+                "table of lists",
+                "none",
+                "Parameter lists whose product expands the entry "
+                "into one controller per combination.",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "simulation",
+        "table",
+        "The sampled-data loop of every run.",
+        (
+            K("T", "number > 0", "20.0", "Duration of a run, s (the paper: 20)."),
+            K("Ts", "number in (0, T]", "0.001", "Controller sample period, s (zero-order hold)."),
+            K("substeps", "int ≥ 1", "1", "RK4 steps of the plant per sample."),
+            K(
+                "reference",
+                '"paper" or table',
+                '"paper"',
+                "The reference: the paper's printed "
+                "q_d = ((π/15) sin t, (π/10) cos t), or a sinusoid table (below).",
+            ),
+            K(
+                "tail_start",
+                "number in [0, T]",
+                "T/2",
+                "Start of the tail window of the tail metrics, s.",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "simulation.reference",
+        "table",
+        "A sinusoidal reference q_d,i = offset_i + "
+        "amplitude_i sin(omega_i t + phase_i); a key left out keeps the paper's value.",
+        (
+            K("amplitude", "pair of numbers", "[π/15, π/10]", "Amplitudes, rad."),
+            K("omega", "pair of numbers", "[1, 1]", "Angular frequencies, rad/s."),
+            K("phase", "pair of numbers", "[0, π/2]", "Phases, rad."),
+            K("offset", "pair of numbers", "[0, 0]", "Offsets, rad."),
+        ),
+    ),
+    ConfigTable(
+        "metrics",
+        "table",
+        "Options of the per-run metrics.",
+        (
+            K("settle_band", "number > 0", "0.02", "Band of the settling time, rad."),
+            K(
+                "chatter_cutoff_hz",
+                "number > 0",
+                "25.0",
+                "Cut-off above which the spectrum of u counts as chattering, Hz.",
+            ),
+            K(
+                "track_band",
+                "number > 0",
+                "0.05",
+                "A run *tracks* when it succeeds and "
+                "max |e_i| ≤ track_band over the whole tail, rad.",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes",
+        "table",
+        "The full factorial: every controller runs on every "
+        "combination. A missing axis has one, nominal, value.",
+        (
+            K(
+                "disturbance",
+                "array of tables",
+                "no disturbance",
+                "Torque disturbances on (q1, q2), see ``axes.disturbance`` below.",
+            ),
+            K(
+                "mass",
+                "table, list of numbers or list of tables",
+                "factors 1",
+                "Factors of the nominal m0, m1, l for the true plant: ``{m1 = [...], ...}`` "
+                "(product), a list of m1 factors, or a list of ``{m0, m1, l}``.",
+            ),
+            K(
+                "initial_angles",
+                "list of [q1, q2] or {q1, q2}",
+                "[[0.2, 0.2]]",
+                "Initial angles, rad, each in (−π/2, π/2); a table is the product of its lists.",
+            ),
+            K(
+                "measurement_noise",
+                "array of tables",
+                "none",
+                "Gaussian noise on the measured state, see ``axes.measurement_noise`` below.",
+            ),
+            K("u_max", _NUMBERS, "[inf]", "Actuator saturation levels, N (``inf``: none)."),
+            K("Ts", _NUMBERS, "[simulation.Ts]", "Controller sample periods, s."),
+        ),
+    ),
+    ConfigTable(
+        "axes.disturbance",
+        "array of tables",
+        "One torque disturbance d(t) on "
+        "(q1, q2), N·m; also the form of a scenario's ``disturbance``.",
+        (
+            K("label", "string", "the kind", "Label in tables, unique on the axis."),
+            K("kind", "string", '"none"', "none, constant, step, sinusoid, impulse or noise."),
+            K("amplitude", "number or pair", "0", "a_i, N·m (RMS for noise)."),
+            K("t_on", "number ≥ 0", "0", "Start of a step or impulse, s."),
+            K("width", "number ≥ 0", "0", "Width of an impulse, s (> 0 for an impulse)."),
+            K("frequency", "number ≥ 0", "0", "Frequency of a sinusoid, Hz (> 0 for a sinusoid)."),
+            K("phase", "number", "0", "Phase of a sinusoid, rad."),
+            K("cutoff", "number ≥ 0", "0", "Band limit of noise, Hz (> 0 for noise)."),
+            K(
+                "seed",
+                "int ≥ 0",
+                "derived",
+                "Seed of noise (default: from the study seed and the label).",
+            ),
+            K("components", "int ≥ 1", "64", "Number of sinusoids summed into noise."),
+        ),
+    ),
+    ConfigTable(
+        "axes.mass",
+        "table",
+        "The product form of the mass axis (each key a factor "
+        "or a list of factors of NOMINAL; also a scenario's ``mass`` table).",
+        (
+            K("m0", _NUMBERS, "1", "Factor of the carriage mass m0 = 1 kg."),
+            K("m1", _NUMBERS, "1", "Factor of the pendulum mass m1 = 0.5 kg."),
+            K("l", _NUMBERS, "1", "Factor of the pendulum length l = 0.5 m."),
+        ),
+    ),
+    ConfigTable(
+        "axes.initial_angles",
+        "table",
+        "The product form of the initial angles.",
+        (
+            K("q1", _NUMBERS, "required", "Initial q1 values, rad."),
+            K("q2", _NUMBERS, "required", "Initial q2 values, rad."),
+        ),
+    ),
+    ConfigTable(
+        "axes.measurement_noise",
+        "array of tables",
+        "Additive Gaussian noise on the "
+        "measured state; also the form of a scenario's ``measurement_noise``.",
+        (
+            K("q", "number ≥ 0", "0", "Standard deviation on the angles, rad."),
+            K("qdot", "number ≥ 0", "0", "Standard deviation on the rates, rad/s."),
+            K("seed", "int ≥ 0", "derived", "Seed (default: from the study seed and q, qdot)."),
+        ),
+    ),
+    ConfigTable(
+        "scenarios",
+        "array of tables",
+        "Explicit scenarios run besides the axes; a key left out takes the nominal value.",
+        (
+            K("label", "string", '"scenario-<i>"', "Label, unique among the scenarios."),
+            K("controllers", "list of labels", "all", "Controller labels this scenario runs."),
+            K(
+                "disturbance",
+                "table or label",
+                '"none"',
+                "A disturbance table, or the label of an ``axes.disturbance`` entry.",
+            ),
+            K("mass", "number or table", "1", "An m1 factor, or a ``{m0, m1, l}`` table."),
+            K("initial_angles", "[q1, q2]", "[0.2, 0.2]", "Initial angles, rad."),
+            K("measurement_noise", "table", "{}", "A ``{q, qdot, seed}`` table."),
+            K("u_max", "number > 0", "inf", "Actuator saturation, N."),
+            K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
+        ),
+    ),
+    ConfigTable(
+        "output",
+        "table",
+        "What is stored of each run.",
+        (
+            K("store_every", "int ≥ 1", "10", "Store every n-th sample of the time series."),
+            K("timeseries", "bool", "true", "Store the time series at all."),
+            K("full_nominal", "bool", "true", "Also store the nominal runs at full rate."),
+        ),
+    ),
 )
 """The tables of a study config, in the order of the reference."""
 
@@ -168,8 +298,9 @@ def schema_table(path: str) -> ConfigTable:
     for table in SCHEMA:
         if table.path == path:
             return table
-    raise KeyError(f"config schema: no table {path!r}, expected one of "
-                   f"{', '.join(t.path for t in SCHEMA)}")
+    raise KeyError(
+        f"config schema: no table {path!r}, expected one of {', '.join(t.path for t in SCHEMA)}"
+    )
 
 
 def _cell(text: str) -> str:
@@ -183,12 +314,28 @@ def render_rst() -> str:
         title = table.path if table.path.startswith("(") else f"[{table.path}]"
         if table.form == "array of tables":
             title = f"[[{table.path}]]"
-        lines += [f".. rubric:: {title}", "", table.meaning, "",
-                  ".. list-table::", "   :header-rows: 1", "   :widths: 18 22 18 42", "",
-                  "   * - key", "     - type", "     - default", "     - meaning"]
+        lines += [
+            f".. rubric:: {title}",
+            "",
+            table.meaning,
+            "",
+            ".. list-table::",
+            "   :header-rows: 1",
+            "   :widths: 18 22 18 42",
+            "",
+            "   * - key",
+            "     - type",
+            "     - default",
+            "     - meaning",
+        ]
         for key in table.keys:
-            lines += [f"   * - ``{key.name}``", f"     - {_cell(key.type)}",
-                      f"     - ``{key.default}``" if key.default not in ("required", "derived")
-                      else f"     - *{key.default}*", f"     - {_cell(key.meaning)}"]
+            lines += [
+                f"   * - ``{key.name}``",
+                f"     - {_cell(key.type)}",
+                f"     - ``{key.default}``"
+                if key.default not in ("required", "derived")
+                else f"     - *{key.default}*",
+                f"     - {_cell(key.meaning)}",
+            ]
         lines.append("")
     return "\n".join(lines)

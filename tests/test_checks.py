@@ -24,8 +24,9 @@ class PD(PythonController):
     def __init__(self, gain: float = 1.0) -> None:
         self.gain = gain
 
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         u = -self.gain * (60.0 * (r[0:2] - x[0:2]) + 10.0 * (r[2:4] - x[2:4]))
         return ControllerStep(u=u, state=z.copy())
 
@@ -36,20 +37,23 @@ class WrongSign(PD):
 
 
 class WrongShape(PD):
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         return ControllerStep(u=np.zeros(2), state=np.zeros(3))
 
 
 class BadStatus(PD):
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         return ControllerStep(u=np.zeros(2), state=z.copy(), status=7)
 
 
 class NotFinite(PD):
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         return ControllerStep(u=np.array([np.nan, 0.0]), state=z.copy())
 
 
@@ -57,8 +61,9 @@ _calls = itertools.count()
 
 
 class NonDeterministic(PD):
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         out = super().step(t, dt, x, r, z)
         return ControllerStep(u=out.u + next(_calls), state=out.state)
 
@@ -69,8 +74,16 @@ class BadDescribe(PD):
 
 
 @numba.njit(cache=True)
-def _mutating_kernel(t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray,
-                     p: np.ndarray, u: np.ndarray, diag: np.ndarray) -> int:
+def _mutating_kernel(
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
     x[0] += 1.0  # the fault under test: the kernel writes into the measured state
     u[0] = 0.0
     u[1] = 0.0
@@ -91,8 +104,9 @@ class StepDisagrees(Mutating):
 
     name = "step-disagrees"
 
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         return ControllerStep(u=np.ones(2), state=np.array(z, copy=True))
 
 
@@ -126,7 +140,8 @@ def test_every_check_has_a_fault_that_fails_it() -> None:
 
 @pytest.mark.parametrize(("check", "faulty"), FAULTS, ids=[c.__name__ for c, _ in FAULTS])
 def test_each_check_passes_a_good_controller_and_fails_its_fault(
-        check: Callable[[Controller], None], faulty: Controller) -> None:
+    check: Callable[[Controller], None], faulty: Controller
+) -> None:
     check(PD())
     with pytest.raises(Exception):  # noqa: B017, PT011  (an AssertionError or the law's own)
         check(faulty)
@@ -146,7 +161,8 @@ def test_check_controller_raises_naming_the_check() -> None:
 
 def test_expected_failures_are_xfail() -> None:
     results = checks.check_controller(
-        WrongSign(), expected_failed_checks={"check_closed_loop_stays_upright": "wrong sign"})
+        WrongSign(), expected_failed_checks={"check_closed_loop_stays_upright": "wrong sign"}
+    )
     assert {r.status for r in results} == {"passed", "xfail"}
     with pytest.raises(ValueError, match="on_fail"):
         checks.check_controller(PD(), on_fail="warn")
@@ -159,15 +175,18 @@ def test_checks_leave_the_controller_alone() -> None:
 
 
 def test_nominal_reference_is_the_papers() -> None:
-    np.testing.assert_allclose(checks.nominal_inputs(0.37)[1], PAPER_REFERENCE(0.37),
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        checks.nominal_inputs(0.37)[1], PAPER_REFERENCE(0.37), rtol=0, atol=1e-15
+    )
 
 
 def test_parametrize_with_checks_marks_expected_failures() -> None:
     mark = checks.parametrize_with_checks(
         [PD(), WrongSign()],
-        expected_failed_checks=lambda c: {"check_closed_loop_stays_upright": "sign"}
-        if isinstance(c, WrongSign) else {})
+        expected_failed_checks=lambda c: (
+            {"check_closed_loop_stays_upright": "sign"} if isinstance(c, WrongSign) else {}
+        ),
+    )
     params = mark.args[1]
     assert mark.args[0] == ("controller", "check")
     assert len(params) == 2 * len(list(checks.yield_checks(PD())))
@@ -176,6 +195,7 @@ def test_parametrize_with_checks_marks_expected_failures() -> None:
 
 
 @checks.parametrize_with_checks([PD()])
-def test_a_plugin_authors_three_lines(controller: Controller,
-                                      check: Callable[[Controller], None]) -> None:
+def test_a_plugin_authors_three_lines(
+    controller: Controller, check: Callable[[Controller], None]
+) -> None:
     check(controller)

@@ -40,12 +40,19 @@ def test_declared_keys_equal_the_parsers(path: str) -> None:
     assert len(set(declared)) == len(declared)
 
 
-@pytest.mark.parametrize(("section", "keys"), [
-    ("simulation", config.SIMULATION_KEYS), ("metrics", config.METRICS_KEYS),
-    ("output", config.OUTPUT_KEYS), ("study", config.STUDY_KEYS), ("axes", config_axes.AXES_KEYS),
-])
-def test_the_parser_rejects_an_unknown_key_listing_these_keys(section: str,
-                                                              keys: tuple[str, ...]) -> None:
+@pytest.mark.parametrize(
+    ("section", "keys"),
+    [
+        ("simulation", config.SIMULATION_KEYS),
+        ("metrics", config.METRICS_KEYS),
+        ("output", config.OUTPUT_KEYS),
+        ("study", config.STUDY_KEYS),
+        ("axes", config_axes.AXES_KEYS),
+    ],
+)
+def test_the_parser_rejects_an_unknown_key_listing_these_keys(
+    section: str, keys: tuple[str, ...]
+) -> None:
     text = f'[[controllers]]\nname = "lqr"\n[{section}]\nbogus = 1\n'
     if section != "axes":
         text += "[axes]\n"
@@ -57,9 +64,13 @@ def _default(path: str, key: str) -> str:
     return next(k.default for k in schema_table(path).keys if k.name == key)
 
 
-@pytest.mark.parametrize(("path", "instance"), [
-    ("simulation", config.SimulationConfig()), ("output", config.OutputConfig()),
-])
+@pytest.mark.parametrize(
+    ("path", "instance"),
+    [
+        ("simulation", config.SimulationConfig()),
+        ("output", config.OutputConfig()),
+    ],
+)
 def test_declared_defaults_match_the_config_dataclasses(path: str, instance: object) -> None:
     for field in dataclasses.fields(instance):  # type: ignore[arg-type]
         value = getattr(instance, field.name)

@@ -17,8 +17,14 @@ from reports.report_command import SECTION_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-API_MODULES = ("afsmc", "afsmc.registry", "afsmc.checks", "afsmc.python_controller",
-               "study.simulator", "study.interop")
+API_MODULES = (
+    "afsmc",
+    "afsmc.registry",
+    "afsmc.checks",
+    "afsmc.python_controller",
+    "study.simulator",
+    "study.interop",
+)
 
 
 def _listed() -> set[str]:
@@ -36,11 +42,17 @@ def _listed() -> set[str]:
 def test_every_public_function_and_class_of_the_api_modules_has_a_page(module_name: str) -> None:
     module = importlib.import_module(module_name)
     listed = _listed()
-    missing = [name for name in module.__all__
-               if (inspect.isfunction(obj := getattr(module, name)) or inspect.isclass(obj)
-                   or hasattr(obj, "py_func"))
-               and f"{module_name}.{name}" not in listed
-               and not any(entry.endswith(f".{name}") for entry in listed)]
+    missing = [
+        name
+        for name in module.__all__
+        if (
+            inspect.isfunction(obj := getattr(module, name))
+            or inspect.isclass(obj)
+            or hasattr(obj, "py_func")
+        )
+        and f"{module_name}.{name}" not in listed
+        and not any(entry.endswith(f".{name}") for entry in listed)
+    ]
     assert not missing, f"{module_name}: no API page for {', '.join(missing)}"
 
 

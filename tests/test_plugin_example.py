@@ -35,13 +35,29 @@ distributed = pytest.importorskip("distributed")
 @pytest.fixture(scope="module")
 def plugin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     target = tmp_path_factory.mktemp("site")
-    subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--no-deps",
-                    "--no-build-isolation", "--target", str(target), str(EXAMPLE)],
-                   check=True, capture_output=True, text=True)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(EXAMPLE),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     with pytest.MonkeyPatch.context() as patch:
         patch.syspath_prepend(str(target))
-        patch.setenv("PYTHONPATH", os.pathsep.join(
-            [str(target), *filter(None, [os.environ.get("PYTHONPATH")])]))
+        patch.setenv(
+            "PYTHONPATH",
+            os.pathsep.join([str(target), *filter(None, [os.environ.get("PYTHONPATH")])]),
+        )
         registry.refresh()
         yield target
     registry.refresh()
@@ -64,12 +80,12 @@ def test_the_plugin_passes_the_contract_checks(name: str) -> None:
 
 
 def _run(out: Path, *options: str) -> pd.DataFrame:
-    code = main(["run", str(CONFIG), "--out", str(out), "--no-report", "--no-progress",
-                 *options])
+    code = main(["run", str(CONFIG), "--out", str(out), "--no-report", "--no-progress", *options])
     assert code == 0
     table, manifest = load_results(out)
-    origins = {c["name"]: (c.get("distribution"), c.get("version"))
-               for c in manifest["controllers"]}
+    origins = {
+        c["name"]: (c.get("distribution"), c.get("version")) for c in manifest["controllers"]
+    }
     assert origins["computed-torque"] == ("afsmc-computed-torque", "0.1.0")
     assert origins["lqr"][0] == "afsmc-study"
     return table.drop(columns=list(NONDETERMINISTIC_COLUMNS))
@@ -92,9 +108,14 @@ def test_the_plugin_runs_in_a_study_locally_and_on_a_dask_cluster(tmp_path: Path
     mismatched = by.loc[("computed-torque", 1.5, 0.2), "rms_tail_q1"]
     assert nominal < mismatched  # exact cancellation only on the model
     # a separate worker process: it finds the plugin through its own entry-point scan
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=True,
-                                  protocol="tcp", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=True,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
         remote = _run(tmp_path / "dask", "--scheduler", cluster.scheduler_address)
     pd.testing.assert_frame_equal(remote, local)
     manifest = json.loads((tmp_path / "dask" / "manifest.json").read_text())

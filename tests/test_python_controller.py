@@ -38,24 +38,27 @@ class PythonLQR(PythonController):
         self.B_inv = np.ascontiguousarray(np.linalg.inv(compiled.B[2:4, :]))
         self.A_acc = np.ascontiguousarray(compiled.A[2:4, :])
 
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         x_d = r[0:4]
         u = self.B_inv @ (r[4:6] - self.A_acc @ x_d) + self.K @ (x_d - x)
         return ControllerStep(u=u, state=z.copy())
 
 
 class Raising(PythonLQR):
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         if t >= 0.1:
             raise RuntimeError(f"boom at t={t:.3f}")
         return super().step(t, dt, x, r, z)
 
 
 class WrongShape(PythonLQR):
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         return ControllerStep(u=np.zeros(3), state=z.copy())
 
 
@@ -67,8 +70,9 @@ class Integrating(PythonController):
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(2)
 
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         e = r[0:2] - x[0:2]
         z_next = z + dt * e
         u = -(60.0 * e + 10.0 * (r[2:4] - x[2:4]) + 5.0 * z_next)
@@ -115,19 +119,24 @@ store_every = 10
 
 @pytest.mark.usefixtures("python_lqr")
 def test_a_python_controller_gives_the_rows_of_the_same_law_as_a_kernel(tmp_path: Path) -> None:
-    summary = run_study(parse_config(STUDY, file="python.toml"), tmp_path, jobs=1,
-                        progress=False)
+    summary = run_study(parse_config(STUDY, file="python.toml"), tmp_path, jobs=1, progress=False)
     table = summary.table.set_index(["disturbance", "m1_factor"])
-    numeric = [c for c in METRIC_COLUMNS if c != "wall_time" and pd.api.types.is_float_dtype(
-        table[c])]
+    numeric = [
+        c for c in METRIC_COLUMNS if c != "wall_time" and pd.api.types.is_float_dtype(table[c])
+    ]
     for kernel_label, python_label in (("lqr", "lqr-python"), ("lqr-heavy", "lqr-python-heavy")):
         kernel = table[table["controller"] == kernel_label]
         python = table[table["controller"] == python_label]
         assert len(kernel) == len(python) == 4
         assert kernel["success"].all()
         assert python["success"].tolist() == kernel["success"].tolist()
-        np.testing.assert_allclose(python[numeric].to_numpy(), kernel[numeric].to_numpy(),
-                                   rtol=RTOL, atol=0.0, equal_nan=True)
+        np.testing.assert_allclose(
+            python[numeric].to_numpy(),
+            kernel[numeric].to_numpy(),
+            rtol=RTOL,
+            atol=0.0,
+            equal_nan=True,
+        )
     heavy = table[table["controller"] == "lqr-python-heavy"]["u_peak"]
     light = table[table["controller"] == "lqr-python"]["u_peak"]
     assert (heavy < light).all()  # the parameters reached the Python law
@@ -153,8 +162,10 @@ def test_state_is_carried_between_samples() -> None:
 
 @pytest.mark.usefixtures("python_lqr")
 def test_a_step_that_raises_is_a_failed_row(tmp_path: Path) -> None:
-    text = ('[[controllers]]\nname = "raising-python"\n[simulation]\nT = 0.5\n'
-            "[axes]\ninitial_angles = [[0.2, 0.2]]\n")
+    text = (
+        '[[controllers]]\nname = "raising-python"\n[simulation]\nT = 0.5\n'
+        "[axes]\ninitial_angles = [[0.2, 0.2]]\n"
+    )
     table = run_study(parse_config(text, file="r.toml"), tmp_path, jobs=1, progress=False).table
     assert table["cause"].tolist() == [EXCEPTION_CAUSE]
     assert table["message"].str.contains("RuntimeError: boom at t=0.100").all()

@@ -38,11 +38,17 @@ def test_origin_names_distribution_and_version() -> None:
 def test_the_paper_package_never_imports_baselines_or_study() -> None:
     for path in (ROOT / "afsmc").glob("*.py"):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            names = ([alias.name for alias in node.names] if isinstance(node, ast.Import)
-                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            names = (
+                [alias.name for alias in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module or ""]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             for name in names:
                 assert name.split(".")[0] not in {"baselines", "study", "reports"}, (
-                    f"{path.name} imports {name}")
+                    f"{path.name} imports {name}"
+                )
 
 
 def test_unknown_name_lists_the_known_ones() -> None:
@@ -81,7 +87,8 @@ def broken_plugins(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[
     (info / "entry_points.txt").write_text(
         "[afsmc_study.controllers]\n"
         "broken = broken_plugin_module:make\n"
-        "notcallable = broken_plugin_module_ok:VALUE\n")
+        "notcallable = broken_plugin_module_ok:VALUE\n"
+    )
     (tmp_path / "broken_plugin_module.py").write_text("raise ImportError('needs libfoo')\n")
     (tmp_path / "broken_plugin_module_ok.py").write_text("VALUE = 3\n")
     monkeypatch.syspath_prepend(str(tmp_path))
@@ -117,6 +124,8 @@ def test_asking_for_a_broken_plugin_raises_naming_it() -> None:
 @pytest.mark.usefixtures("broken_plugins")
 def test_a_config_naming_a_broken_plugin_raises_naming_it() -> None:
     text = '[[controllers]]\nname = "broken"\n[axes]\ninitial_angles = [[0.2, 0.2]]\n'
-    with (pytest.warns(RuntimeWarning),
-          pytest.raises(ConfigError, match=r"controllers\[0\]\.name.*needs libfoo")):
+    with (
+        pytest.warns(RuntimeWarning),
+        pytest.raises(ConfigError, match=r"controllers\[0\]\.name.*needs libfoo"),
+    ):
         parse_config(text, file="broken.toml")

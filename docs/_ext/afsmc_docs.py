@@ -60,10 +60,10 @@ class DeviationsTable(_RstDirective):
     def text(self) -> str:
         from afsmc.deviations import DEVIATIONS
 
-        rows = [[_escape(d[key]) for key in ("item", "paper", "here", "reason")]
-                for d in DEVIATIONS]
-        return _list_table(["item", "the paper", "here", "why, and the test"], rows,
-                           "16 24 26 34")
+        rows = [
+            [_escape(d[key]) for key in ("item", "paper", "here", "reason")] for d in DEVIATIONS
+        ]
+        return _list_table(["item", "the paper", "here", "why, and the test"], rows, "16 24 26 34")
 
 
 class ControllerTable(_RstDirective):
@@ -79,8 +79,9 @@ class ControllerTable(_RstDirective):
         return _list_table(["name", "class", "distribution"], rows, "20 40 40")
 
 
-def escape_bars(app: Sphinx, what: str, name: str, obj: Any, options: Any,
-                lines: list[str]) -> None:
+def escape_bars(
+    app: Sphinx, what: str, name: str, obj: Any, options: Any, lines: list[str]
+) -> None:
     """``|x|`` in a docstring is an absolute value, not an rST substitution: escape it."""
     for i, line in enumerate(lines):
         bare = line.strip()

@@ -29,8 +29,12 @@ from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
 from afsmc.python_controller import PythonController
 from afsmc.registry import split_overrides
 
-__all__ = ["ComputedTorque", "ComputedTorqueJit", "make_computed_torque",
-           "make_computed_torque_jit"]
+__all__ = [
+    "ComputedTorque",
+    "ComputedTorqueJit",
+    "make_computed_torque",
+    "make_computed_torque_jit",
+]
 
 DEFAULT_KP = 100.0
 """Proportional gain Kp, 1/s² (with Kd = 20: a double pole at −10 rad/s)."""
@@ -40,8 +44,11 @@ DEFAULT_KD = 20.0
 
 def _gains(owner: str, Kp: Any, Kd: Any) -> tuple[float, float]:
     for label, value in (("Kp", Kp), ("Kd", Kd)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                math.isfinite(value) and value > 0):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or not (math.isfinite(value) and value > 0)
+        ):
             raise ValueError(f"{owner}.{label}: got {value!r}, expected a finite number > 0")
     return float(Kp), float(Kd)
 
@@ -59,15 +66,21 @@ class ComputedTorque(PythonController):
         Registry name carried into results.
     """
 
-    def __init__(self, Kp: float = DEFAULT_KP, Kd: float = DEFAULT_KD,
-                 nominal: PendulumParameters = NOMINAL, name: str = "computed-torque") -> None:
+    def __init__(
+        self,
+        Kp: float = DEFAULT_KP,
+        Kd: float = DEFAULT_KD,
+        nominal: PendulumParameters = NOMINAL,
+        name: str = "computed-torque",
+    ) -> None:
         self.Kp, self.Kd = _gains(name, Kp, Kd)
         self.nominal = nominal
         self.name = name
         self._model = nominal.as_array()
 
-    def step(self, t: float, dt: float, x: np.ndarray, r: np.ndarray,
-             z: np.ndarray) -> ControllerStep:
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
         f, G = drift_and_gain(np.ascontiguousarray(x), self._model)
         e, e_dot = r[0:2] - x[0:2], r[2:4] - x[2:4]
         v = r[4:6] - f + self.Kd * e_dot + self.Kp * e
@@ -82,8 +95,16 @@ class ComputedTorque(PythonController):
 
 
 @numba.njit(cache=True)
-def computed_torque_kernel(t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray,
-                           p: np.ndarray, u: np.ndarray, diag: np.ndarray) -> int:
+def computed_torque_kernel(
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
     """The same law as :class:`ComputedTorque`; p = (Kp, Kd, m0, m1, l, g), z empty."""
     f, G = drift_and_gain(x, p[2:6])
     v0 = r[4] - f[0] + p[1] * (r[2] - x[2]) + p[0] * (r[0] - x[0])
@@ -107,9 +128,13 @@ class ComputedTorqueJit(Controller):
 
     kernel = staticmethod(computed_torque_kernel)
 
-    def __init__(self, Kp: float = DEFAULT_KP, Kd: float = DEFAULT_KD,
-                 nominal: PendulumParameters = NOMINAL,
-                 name: str = "computed-torque-jit") -> None:
+    def __init__(
+        self,
+        Kp: float = DEFAULT_KP,
+        Kd: float = DEFAULT_KD,
+        nominal: PendulumParameters = NOMINAL,
+        name: str = "computed-torque-jit",
+    ) -> None:
         self.Kp, self.Kd = _gains(name, Kp, Kd)
         self.nominal = nominal
         self.name = name
