@@ -9,10 +9,12 @@ from __future__ import annotations
 import importlib
 import inspect
 import re
+import sys
 from pathlib import Path
 
 import pytest
 
+from afsmc.checks import check_controller
 from reports.report_command import SECTION_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -73,3 +75,18 @@ def test_the_example_plugin_shown_in_the_tutorial_exists() -> None:
     text = (DOCS / "own-controller.md").read_text(encoding="utf-8")
     for include in re.findall(r"\{literalinclude\} (\S+)", text):
         assert (DOCS / include).resolve().is_file(), include
+
+
+def test_the_tutorials_two_controllers_pass_the_checks(tmp_path: Path) -> None:
+    text = (DOCS / "own-controller.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
+    code = "\n\n".join(block for block in blocks if "my_package" not in block)
+    (tmp_path / "tutorial_controllers.py").write_text(code, encoding="utf-8")
+    sys.path.insert(0, str(tmp_path))
+    try:
+        tutorial = importlib.import_module("tutorial_controllers")
+    finally:
+        sys.path.remove(str(tmp_path))
+    for controller in (tutorial.PD(), tutorial.CompiledPD()):
+        results = check_controller(controller)
+        assert {r.status for r in results} == {"passed"}, controller.name
