@@ -39,7 +39,7 @@ from study.config_axes import (
 )
 from study.validation import Where, check_int, check_number, check_table
 
-__all__ = ["DIMENSIONS", "FIXED", "SamplingConfig", "parse_sampling", "sampled_scenarios"]
+__all__ = ["DIMENSIONS", "FIXED", "SAMPLING_KEYS", "SamplingConfig", "parse_sampling", "sampled_scenarios"]
 
 DIMENSIONS: dict[str, tuple[str, float, float]] = {
     "m0": ("carriage-mass factor", 0.0, math.inf),
@@ -56,6 +56,9 @@ DIMENSIONS: dict[str, tuple[str, float, float]] = {
 FIXED = {"m0": 1.0, "m1": 1.0, "l": 1.0, "amplitude": 0.0, "frequency": 0.5, "phase": 0.0,
          "q1_0": 0.2, "q2_0": 0.2}
 """Value of a dimension that the ``[sampling]`` table does not name."""
+
+SAMPLING_KEYS = ("n", "seed", *DIMENSIONS)
+"""The keys a ``[sampling]`` table accepts."""
 
 LABEL = "mc-{:04d}"
 
@@ -103,7 +106,7 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
         On an unknown key, a missing ``n``, a range that is not ``[low, high]`` with
         low ≤ high inside the dimension's allowed interval.
     """
-    table = check_table(where, value, ("n", "seed", *DIMENSIONS), required=("n",))
+    table = check_table(where, value, SAMPLING_KEYS, required=("n",))
     n = check_int(where.key("n"), table["n"], minimum=1)
     seed = check_int(where.key("seed"), table.get("seed", 0), minimum=0)
     ranges = []

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from control import TimeResponseData
 
-from afsmc.controller import Controller, make_controller
+from afsmc.controller import Controller
 from afsmc.plant import NOMINAL, acceleration
+from afsmc.registry import make_controller
 from study.disturbances import Disturbance
 from study.interop import (
     CONTROL_NAMES,
