@@ -12,7 +12,9 @@ argument   shape         meaning
 =========  ============  =====================================================================
 t          scalar        sample time, s
 dt         scalar        sample period Ts, s (the kernel advances its own state z by dt)
-x          (4,)          measured state (q1, q2, q̇1, q̇2)
+x          (8,)          measured state (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc): pendulum angles
+                         and rates, then carriage position (m) and speed (m/s); controllers
+                         of the angles alone read x[0:4]
 r          (6,)          reference (y_d, ẏ_d, ÿ_d), each of length 2
 z          (n_z,)        controller state, advanced **in place** to the next sample
 p          (n_p,)        packed parameters, read only
@@ -38,6 +40,7 @@ from numba import types
 __all__ = [
     "KERNEL_SIGNATURE",
     "N_DIAGNOSTICS",
+    "N_STATES",
     "REFERENCE_SIZE",
     "STATUS_OK",
     "STATUS_SINGULAR_GAIN",
@@ -60,6 +63,8 @@ kernel's address in the cache key and recompile in every process)."""
 STATUS_OK = 0
 STATUS_SINGULAR_GAIN = 1
 N_DIAGNOSTICS = 4
+N_STATES = 8
+"""Length of the measured state x: (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc)."""
 REFERENCE_SIZE = 6
 
 
@@ -108,8 +113,8 @@ class Controller(ABC):
         ----------
         t, dt : float
             Sample time and sample period, s.
-        x : array_like, shape (4,)
-            Measured state.
+        x : array_like, shape (8,)
+            Measured state (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc).
         r : array_like, shape (6,)
             Reference (y_d, ẏ_d, ÿ_d).
         z : array_like
@@ -125,7 +130,7 @@ class Controller(ABC):
         ValueError
             If ``x`` or ``r`` has the wrong shape or ``dt`` ≤ 0.
         """
-        x = _vector("x", x, 4)
+        x = _vector("x", x, N_STATES)
         r = _vector("r", r, REFERENCE_SIZE)
         if not dt > 0:
             raise ValueError(f"{self.name}.step: dt={dt!r}, expected a sample period > 0")

@@ -32,12 +32,15 @@ __all__ = [
     "PendulumParameters",
     "acceleration",
     "acceleration_scalar",
+    "carriage_acceleration_scalar",
+    "centre_of_mass_scalar",
     "coriolis",
     "drift_and_gain",
     "energy",
     "gravity",
     "input_matrix",
     "mass_matrix",
+    "state_acceleration_scalar",
 ]
 
 
@@ -239,6 +242,65 @@ def acceleration_scalar(
     b2 = n_off * u1 + n_diag * u2 + d2 - C2 - Z2
     det = h11 * h22 - h12 * h12
     return (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
+
+
+@_jit
+def _carriage_from_trig(
+    c1: float, s1: float, c2: float, s2: float, qd1: float, qd2: float, qdd1: float,
+    qdd2: float, u1: float, u2: float, p: np.ndarray,
+) -> tuple:
+    sq = qd1 * qd1 + qd2 * qd2
+    cross = 2.0 * qd1 * qd2
+    Xdd = c1 * c2 * qdd1 - s1 * s2 * qdd2 - s1 * c2 * sq - c1 * s2 * cross
+    Ydd = -s1 * s2 * qdd1 + c1 * c2 * qdd2 - c1 * s2 * sq - s1 * c2 * cross
+    ml = p[1] * p[2]
+    total = p[0] + p[1]
+    return (u1 - ml * Xdd) / total, (u2 - ml * Ydd) / total
+
+
+@_jit
+def state_acceleration_scalar(
+    q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float, d2: float,
+    p: np.ndarray,
+) -> tuple:
+    """(q̈1, q̈2, ẍc, ÿc) in one pass (one set of sines and cosines; the simulator's RK4).
+
+    q̈ is computed exactly as :func:`acceleration_scalar` computes it (same operations, same
+    order), the carriage as :func:`carriage_acceleration_scalar`.
+    """
+    c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
+    h11, h12, h22 = _mass_entries(c1, s1, c2, s2, p)
+    C1, C2 = _coriolis_entries(c1, s1, c2, s2, qd1, qd2, p)
+    Z1, Z2 = _gravity_entries(c1, s1, c2, s2, p)
+    n_diag, n_off = _input_entries(c1, s1, c2, s2, p)
+    b1 = n_diag * u1 + n_off * u2 + d1 - C1 - Z1
+    b2 = n_off * u1 + n_diag * u2 + d2 - C2 - Z2
+    det = h11 * h22 - h12 * h12
+    a1, a2 = (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
+    ax, ay = _carriage_from_trig(c1, s1, c2, s2, qd1, qd2, a1, a2, u1, u2, p)
+    return a1, a2, ax, ay
+
+
+@_jit
+def carriage_acceleration_scalar(
+    q1: float, q2: float, qd1: float, qd2: float, qdd1: float, qdd2: float, u1: float,
+    u2: float, p: np.ndarray,
+) -> tuple:
+    """(ẍc, ÿc) from (m0 + m1) ẍc = u1 − m1 Ẍ, (m0 + m1) ÿc = u2 − m1 Ÿ (the dropped carriage).
+
+    X = l s1 c2, Y = l c1 s2 (DESIGN's kinematics), so Ẍ = l (c1 c2 q̈1 − s1 s2 q̈2
+    − s1 c2 (q̇1² + q̇2²) − 2 c1 s2 q̇1 q̇2) and Ÿ = l (−s1 s2 q̈1 + c1 c2 q̈2
+    − c1 s2 (q̇1² + q̇2²) − 2 s1 c2 q̇1 q̇2).
+    """
+    c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
+    return _carriage_from_trig(c1, s1, c2, s2, qd1, qd2, qdd1, qdd2, u1, u2, p)
+
+
+@_jit
+def centre_of_mass_scalar(q1: float, q2: float, p: np.ndarray) -> tuple:
+    """Centre of mass relative to the pivot, (X, Y, Z) = l (s1 c2, c1 s2, c1 c2)."""
+    c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
+    return p[2] * s1 * c2, p[2] * c1 * s2, p[2] * c1 * c2
 
 
 @_jit

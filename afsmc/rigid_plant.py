@@ -52,6 +52,7 @@ __all__ = [
     "gravity",
     "input_matrix",
     "mass_matrix",
+    "state_acceleration_scalar",
 ]
 
 _jit = numba.njit(cache=True)
@@ -117,6 +118,27 @@ def acceleration_scalar(
     b2 = n21 * u1 + n22 * u2 + d2 - C2 - Z2
     det = h11 * h22 - h12 * h12
     return (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
+
+
+@_jit
+def state_acceleration_scalar(
+    q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float, d2: float,
+    p: np.ndarray,
+) -> tuple:
+    """(q̈1, q̈2, ẍc, ÿc) of the rigid rod in one pass (the simulator's RK4)."""
+    e = _model_entries(q1, q2, qd1, qd2, p)
+    h11, h12, h22, C1, C2, Z1, Z2 = e[0], e[1], e[2], e[3], e[4], e[5], e[6]
+    n11, n12, n21, n22 = e[7], e[8], e[9], e[10]
+    b1 = n11 * u1 + n12 * u2 + d1 - C1 - Z1
+    b2 = n21 * u1 + n22 * u2 + d2 - C2 - Z2
+    det = h11 * h22 - h12 * h12
+    a1, a2 = (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
+    ml = p[1] * p[2]
+    total = p[0] + p[1]
+    # P = [[e11, e12], [e13, e14]], w_xy = (e15, e16)
+    ax = (u1 - ml * (e[11] * a1 + e[12] * a2 + e[15])) / total
+    ay = (u2 - ml * (e[13] * a1 + e[14] * a2 + e[16])) / total
+    return a1, a2, ax, ay
 
 
 @_jit

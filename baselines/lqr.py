@@ -118,7 +118,7 @@ def lqr_kernel(
     B_inv = p[_BINV : _BINV + 4].reshape((2, 2))
     A_acc = p[_AQ : _AQ + 8].reshape((2, 4))
     x_d = r[0:4]
-    u[:] = B_inv @ (r[4:6] - A_acc @ x_d) + K @ (x_d - x)
+    u[:] = B_inv @ (r[4:6] - A_acc @ x_d) + K @ (x_d - x[0:4])
     diag[0] = np.nan
     diag[1] = np.nan
     diag[2] = 0.0

@@ -1,10 +1,12 @@
 """python-control interoperability: the plant, any controller and their closed loop as nlsys.
 
-* :func:`plant_nlsys` — the pendulum (DESIGN.md §1) as a continuous-time
-  :class:`control.NonlinearIOSystem` with states and outputs (q1, q2, q̇1, q̇2).
+* :func:`plant_nlsys` — the pendulum (DESIGN.md §1, or the rigid rod of
+  :mod:`afsmc.rigid_plant`) as a continuous-time :class:`control.NonlinearIOSystem` with
+  states and outputs (q1, q2, q̇1, q̇2), and with ``carriage=True`` the full 8-state plant
+  (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state.
 * :func:`controller_nlsys` — any registered controller as a continuous-time nlsys whose states
   are the controller's own state z (for the AFSMC: ∫e and the 3,750 adaptive consequents,
-  like python-control's MRAC example), inputs the measured state and the reference, output u.
+  like python-control's MRAC example), inputs the measured 8-state and the reference, output u.
 * :func:`closed_loop_nlsys` and :func:`closed_loop_response` — reference, controller and
   plant joined by :func:`control.interconnect` and simulated by
   :func:`control.input_output_response`.
@@ -22,13 +24,16 @@ import control
 import numpy as np
 
 from afsmc.controller import N_DIAGNOSTICS, REFERENCE_SIZE, STATUS_OK, Controller
-from afsmc.plant import NOMINAL, PendulumParameters, acceleration
+from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plant_models import model_code, state_acceleration_of
 from study.disturbances import Disturbance, evaluate_disturbance
 from study.reference import PAPER_REFERENCE, SinusoidalReference
 
 __all__ = [
+    "CARRIAGE_NAMES",
     "CONTROL_NAMES",
     "DISTURBANCE_NAMES",
+    "FULL_STATE_NAMES",
     "REFERENCE_NAMES",
     "SOLVER_TOLERANCES",
     "STATE_NAMES",
@@ -40,6 +45,9 @@ __all__ = [
 ]
 
 STATE_NAMES = ("q1", "q2", "q1_dot", "q2_dot")
+CARRIAGE_NAMES = ("xc", "yc", "xc_dot", "yc_dot")
+FULL_STATE_NAMES = STATE_NAMES + CARRIAGE_NAMES
+"""The simulator's (and every controller's measured) state, in order."""
 CONTROL_NAMES = ("u1", "u2")
 DISTURBANCE_NAMES = ("d1", "d2")
 REFERENCE_NAMES = ("qd1", "qd2", "qd1_dot", "qd2_dot", "qd1_ddot", "qd2_ddot")
@@ -52,9 +60,11 @@ def plant_nlsys(
     disturbance: Disturbance | None = None,
     *,
     disturbance_inputs: bool = False,
+    model: str = "paper",
+    carriage: bool = False,
     name: str = "plant",
 ) -> control.NonlinearIOSystem:
-    """The pendulum on its carriage, ẋ = (q̇, H⁻¹ (N u + d − C − Z)), as an nlsys.
+    """The pendulum on its carriage, ẋ = (q̇, H⁻¹ (N u + d − C − Z)[, carriage]), as an nlsys.
 
     Parameters
     ----------
@@ -64,35 +74,51 @@ def plant_nlsys(
         A torque disturbance d(t) evaluated inside the system (default none).
     disturbance_inputs : bool
         Add inputs ``d1, d2`` (N·m), summed with ``disturbance``; default False.
+    model : {"paper", "rigid"}
+        Plant model (:mod:`afsmc.plant_models`).
+    carriage : bool
+        Include the carriage states ``xc, yc, xc_dot, yc_dot`` (m, m/s), with
+        (m0 + m1) ẍc = u1 − m1 Ẍ and (m0 + m1) ÿc = u2 − m1 Ÿ; default False.
     name : str
         System name used by :func:`control.interconnect`.
 
     Returns
     -------
     control.NonlinearIOSystem
-        States and outputs ``q1, q2, q1_dot, q2_dot``; inputs ``u1, u2`` [, ``d1, d2``].
+        States and outputs ``q1, q2, q1_dot, q2_dot`` [, ``xc, yc, xc_dot, yc_dot``]; inputs
+        ``u1, u2`` [, ``d1, d2``].
+
+    Raises
+    ------
+    ValueError
+        If ``model`` is unknown.
     """
     p = params.as_array()
+    kind = model_code("plant_nlsys.model", model)
     disturbance = disturbance if disturbance is not None else Disturbance()
     d_code, d_p = disturbance.code, disturbance.as_array()
+    names = FULL_STATE_NAMES if carriage else STATE_NAMES
 
     def updfcn(t: float, x: np.ndarray, u: np.ndarray, _params: Any) -> np.ndarray:
-        x = np.ascontiguousarray(x, dtype=np.float64)
         u = np.asarray(u, dtype=np.float64)
         d = np.empty(2)
         evaluate_disturbance(float(t), d_code, d_p, d)
         if disturbance_inputs:
             d += u[2:4]
-        qdd = acceleration(x, np.ascontiguousarray(u[0:2]), d, p)
-        return np.concatenate([x[2:4], qdd])
+        a1, a2, ax, ay = state_acceleration_of(kind, float(x[0]), float(x[1]), float(x[2]),
+                                               float(x[3]), float(u[0]), float(u[1]),
+                                               float(d[0]), float(d[1]), p)
+        if carriage:
+            return np.array([x[2], x[3], a1, a2, x[6], x[7], ax, ay])
+        return np.array([x[2], x[3], a1, a2])
 
     inputs = CONTROL_NAMES + (DISTURBANCE_NAMES if disturbance_inputs else ())
     return control.nlsys(
         updfcn,
         None,
-        states=list(STATE_NAMES),
+        states=list(names),
         inputs=list(inputs),
-        outputs=list(STATE_NAMES),
+        outputs=list(names),
         name=name,
     )
 
@@ -122,7 +148,8 @@ class _KernelRates:
             z_next = z.copy()
             u = np.zeros(2)
             diag = np.zeros(N_DIAGNOSTICS)
-            x, r = inputs[0:4].copy(), inputs[4 : 4 + REFERENCE_SIZE].copy()
+            n = len(FULL_STATE_NAMES)
+            x, r = inputs[0:n].copy(), inputs[n : n + REFERENCE_SIZE].copy()
             status = self.kernel(float(t), self.dt, x, r, z_next, self.p, u, diag)
             if status != STATUS_OK:
                 raise RuntimeError(
@@ -152,7 +179,8 @@ def controller_nlsys(
     Returns
     -------
     control.NonlinearIOSystem
-        States ``z[0] … z[n_z−1]``; inputs ``q1, q2, q1_dot, q2_dot`` and the reference
+        States ``z[0] … z[n_z−1]``; inputs the measured state :data:`FULL_STATE_NAMES`
+        (``q1, q2, q1_dot, q2_dot, xc, yc, xc_dot, yc_dot``) and the reference
         ``qd1, qd2, qd1_dot, qd2_dot, qd1_ddot, qd2_ddot``; outputs ``u1, u2``.
 
     Raises
@@ -174,7 +202,7 @@ def controller_nlsys(
     if not (isinstance(dt_adapt, (int, float)) and dt_adapt > 0):
         raise ValueError(f"controller_nlsys: dt_adapt={dt_adapt!r}, expected a step > 0 s")
     rates = _KernelRates(controller, float(dt_adapt))
-    n_z = np.asarray(controller.initial_state(np.zeros(4))).size
+    n_z = np.asarray(controller.initial_state(np.zeros(len(FULL_STATE_NAMES)))).size
 
     def updfcn(t: float, z: np.ndarray, v: np.ndarray, _params: Any) -> np.ndarray:
         return rates(t, z, v)[1]
@@ -186,7 +214,7 @@ def controller_nlsys(
         updfcn,
         outfcn,
         states=[f"z[{i}]" for i in range(n_z)],
-        inputs=list(STATE_NAMES + REFERENCE_NAMES),
+        inputs=list(FULL_STATE_NAMES + REFERENCE_NAMES),
         outputs=list(CONTROL_NAMES),
         name=name,
     )
@@ -210,6 +238,7 @@ def closed_loop_nlsys(
     *,
     disturbance: Disturbance | None = None,
     dt_adapt: float = 1e-3,
+    model: str = "paper",
 ) -> control.InterconnectedSystem:
     """Reference, controller and plant joined by signal name with :func:`control.interconnect`.
 
@@ -225,17 +254,20 @@ def closed_loop_nlsys(
         Torque disturbance d(t) on the plant.
     dt_adapt : float
         See :func:`controller_nlsys`.
+    model : {"paper", "rigid"}
+        Model of the true plant.
 
     Returns
     -------
     control.InterconnectedSystem
-        No inputs; states (z, x) in that order; outputs ``q1, q2, q1_dot, q2_dot, u1, u2``.
+        No inputs; states (z, x) in that order, x the 8 states of :data:`FULL_STATE_NAMES`;
+        outputs ``q1, q2, q1_dot, q2_dot, u1, u2``.
     """
     return control.interconnect(
         [
             reference_nlsys(reference),
             controller_nlsys(controller, dt_adapt),
-            plant_nlsys(plant, disturbance),
+            plant_nlsys(plant, disturbance, model=model, carriage=True),
         ],
         inplist=[],
         outlist=list(STATE_NAMES + CONTROL_NAMES),
@@ -255,16 +287,18 @@ def closed_loop_response(
     *,
     disturbance: Disturbance | None = None,
     dt_adapt: float = 1e-3,
+    model: str = "paper",
     solve_ivp_kwargs: dict[str, Any] | None = None,
 ) -> control.TimeResponseData:
     """Simulate the continuous closed loop with :func:`control.input_output_response`.
 
     Parameters
     ----------
-    controller, plant, reference, disturbance, dt_adapt
+    controller, plant, reference, disturbance, dt_adapt, model
         As for :func:`closed_loop_nlsys`.
-    x0 : array_like, shape (4,)
-        Initial plant state; the controller starts at ``controller.initial_state(x0)``.
+    x0 : array_like, shape (4,) or (8,)
+        Initial plant state (the carriage at rest at the origin when 4 values are given); the
+        controller starts at ``controller.initial_state(x0)``.
     T : float
         Duration, s.
     n_points : int, optional
@@ -284,17 +318,20 @@ def closed_loop_response(
     Raises
     ------
     ValueError
-        If ``x0`` is not 4 finite numbers or ``T`` is not > 0.
+        If ``x0`` is not 4 or 8 finite numbers or ``T`` is not > 0.
     """
     x0_arr = np.asarray(x0, dtype=np.float64)
-    if x0_arr.shape != (4,) or not np.all(np.isfinite(x0_arr)):
-        raise ValueError(f"x0: got {x0!r}, expected 4 finite numbers (q1, q2, q1_dot, q2_dot)")
+    if x0_arr.shape == (4,):
+        x0_arr = np.concatenate([x0_arr, np.zeros(4)])
+    if x0_arr.shape != (8,) or not np.all(np.isfinite(x0_arr)):
+        raise ValueError(f"x0: got {x0!r}, expected 4 or 8 finite numbers (q1, q2, q1_dot, "
+                         "q2_dot[, xc, yc, xc_dot, yc_dot])")
     if not (isinstance(T, (int, float)) and T > 0):
         raise ValueError(f"T: got {T!r}, expected a duration > 0 s")
     n_points = n_points if n_points is not None else round(100 * T) + 1
     timepts = np.linspace(0.0, float(T), int(n_points))
     system = closed_loop_nlsys(
-        controller, plant, reference, disturbance=disturbance, dt_adapt=dt_adapt
+        controller, plant, reference, disturbance=disturbance, dt_adapt=dt_adapt, model=model
     )
     z0 = np.asarray(controller.initial_state(x0_arr), dtype=np.float64)
     return control.input_output_response(

@@ -16,6 +16,7 @@ FAILURE_CAUSES = {
     2: "pendulum angle beyond pi/2 (fell)",
     3: "controller gain estimate singular",
     4: "non-finite control",
+    5: "carriage beyond the track limit",
 }
 
 
@@ -51,6 +52,8 @@ class SimulationResult:
         Wall-clock seconds of the simulation kernel.
     meta : dict
         Controller, plant and scenario description.
+    carriage : ndarray, shape (n, 4)
+        Carriage state (xc, yc, ẋc, ẏc) at t_k (m, m/s); NaN when the run did not record it.
     """
 
     time: np.ndarray
@@ -66,6 +69,11 @@ class SimulationResult:
     cause: str = ""
     wall_time: float = 0.0
     meta: dict[str, Any] = field(default_factory=dict)
+    carriage: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.carriage is None:
+            self.carriage = np.full((len(self.time), 4), np.nan)
 
     @property
     def errors(self) -> np.ndarray:
@@ -78,8 +86,9 @@ class SimulationResult:
         return self.reference[:, 2:4] - self.states[:, 2:4]
 
     def to_pandas(self) -> pd.DataFrame:
-        """One row per sample: time, states, reference, errors, inputs, d, s, norms."""
+        """One row per sample: time, states, reference, errors, inputs, d, s, norms, carriage."""
         e = self.errors
+        carriage = self.carriage if self.carriage is not None else np.full((len(e), 4), np.nan)
         return pd.DataFrame(
             {
                 "time": self.time,
@@ -101,5 +110,9 @@ class SimulationResult:
                 "s2": self.sliding[:, 1],
                 "theta_drift": self.adaptation[:, 0],
                 "w_drift": self.adaptation[:, 1],
+                "xc": carriage[:, 0],
+                "yc": carriage[:, 1],
+                "xc_dot": carriage[:, 2],
+                "yc_dot": carriage[:, 3],
             }
         )

@@ -1,10 +1,21 @@
 """The compiled sampled-data loop: any controller at Ts with zero-order hold, RK4 plant.
 
+The plant state has 8 entries, x = (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc): the pendulum angles
+and rates, then the carriage position and speed, integrated for either plant model
+(:mod:`afsmc.plant_models`: the paper's or the rigid rod) with
+(m0 + m1) ẍc = u1 − m1 Ẍ, (m0 + m1) ÿc = u2 − m1 Ÿ (X, Y the pendulum's centre of mass
+relative to the pivot in that model). The carriage does not act back on the angles.
+
 At each sample t_k = k Ts the loop records the plant state, evaluates the reference and the
-measurement (with optional noise), calls the controller's kernel, saturates u, and then
+measurement, calls the controller's kernel with the measured 8-vector, saturates u, and then
 integrates the true plant over [t_k, t_k+1) with ``substeps`` classical RK4 steps, u held and
-d(t) evaluated at every stage. Controllers never integrate the plant, and the loop never
-knows which controller it runs: it only calls ``kernel(t, dt, x, r, z, p, u, diag)``.
+d(t) evaluated at every stage. Measurement noise (``noise_q``, ``noise_qdot``) is added to the
+angles and rates only; the carriage position and speed are measured exactly (an XY table's
+encoders are far finer than a pendulum's angle sensing). A run fails when the state is not
+finite, an angle passes π/2, the carriage leaves the track (|xc − xc(0)| or |yc − yc(0)| above
+``track_limit``), the controller's gain estimate is singular, or u is not finite.
+Controllers never integrate the plant, and the loop never knows which controller it runs: it
+only calls ``kernel(t, dt, x, r, z, p, u, diag)``. The loop allocates nothing per sample.
 """
 
 from __future__ import annotations
@@ -17,8 +28,9 @@ from typing import Any
 import numba
 import numpy as np
 
-from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, STATUS_OK, Controller
-from afsmc.plant import NOMINAL, PendulumParameters, acceleration_scalar
+from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, N_STATES, STATUS_OK, Controller
+from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plant_models import model_code, state_acceleration_of
 from study.disturbances import Disturbance, evaluate_disturbance
 from study.random_signals import counter_normal
 from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
@@ -48,6 +60,9 @@ class SimulationSettings:
         (rad/s); default 0.
     noise_seed : int
         Seed of the measurement noise (a pure function of seed and sample index).
+    track_limit : float
+        Half-length of the carriage's track along each axis, m (default ∞: no track); leaving
+        it is a failure with its own cause.
     """
 
     T: float = 20.0
@@ -57,6 +72,7 @@ class SimulationSettings:
     noise_q: float = 0.0
     noise_qdot: float = 0.0
     noise_seed: int = 0
+    track_limit: float = math.inf
 
     def __post_init__(self) -> None:
         for name in ("T", "Ts"):
@@ -79,6 +95,9 @@ class SimulationSettings:
             isinstance(self.noise_seed, int) and self.noise_seed >= 0
         ):
             raise ValueError(f"simulation.noise_seed: got {self.noise_seed!r}, expected int ≥ 0")
+        if not (_is_number(self.track_limit) and self.track_limit > 0):
+            raise ValueError(
+                f"simulation.track_limit: got {self.track_limit!r}, expected a number > 0 (m)")
 
     @property
     def n_steps(self) -> int:
@@ -92,48 +111,58 @@ def _is_number(value: Any) -> bool:
 
 @numba.njit(cache=True)
 def _derivative(
-    x0: float, x1: float, x2: float, x3: float, u: np.ndarray, t: float, plant: np.ndarray,
-    d_kind: int, d_p: np.ndarray, d: np.ndarray,
+    x0: float, x1: float, x2: float, x3: float, x6: float, x7: float, u: np.ndarray, t: float,
+    plant: np.ndarray, kind: int, d_kind: int, d_p: np.ndarray, d: np.ndarray,
 ) -> tuple:
+    """ẋ of the 8 states; the carriage position does not enter (translation invariance)."""
     evaluate_disturbance(t, d_kind, d_p, d)
-    a1, a2 = acceleration_scalar(x0, x1, x2, x3, u[0], u[1], d[0], d[1], plant)
-    return x2, x3, a1, a2
+    a1, a2, ax, ay = state_acceleration_of(kind, x0, x1, x2, x3, u[0], u[1], d[0], d[1], plant)
+    return x2, x3, a1, a2, x6, x7, ax, ay
 
 
 @numba.njit(cache=True)
 def _rk4(
-    x: np.ndarray, u: np.ndarray, t: float, h: float, plant: np.ndarray, d_kind: int,
-    d_p: np.ndarray, d: np.ndarray,
+    x: np.ndarray, u: np.ndarray, t: float, h: float, plant: np.ndarray, kind: int,
+    d_kind: int, d_p: np.ndarray, d: np.ndarray,
 ) -> None:
-    """One classical RK4 step of the true plant, in place, u held, d(t) at every stage."""
-    a0, a1, a2, a3 = _derivative(x[0], x[1], x[2], x[3], u, t, plant, d_kind, d_p, d)
+    """One classical RK4 step of the 8 plant states, in place, u held, d(t) at every stage.
+
+    The angle states' arithmetic is that of the 4-state loop before the carriage was added
+    (the carriage does not feed back into the angles), so their results are bit-identical.
+    """
+    a0, a1, a2, a3, a6, a7, a8, a9 = _derivative(
+        x[0], x[1], x[2], x[3], x[6], x[7], u, t, plant, kind, d_kind, d_p, d)
     hh = 0.5 * h
-    b0, b1, b2, b3 = _derivative(
-        x[0] + hh * a0, x[1] + hh * a1, x[2] + hh * a2, x[3] + hh * a3, u, t + hh, plant,
-        d_kind, d_p, d,
+    b0, b1, b2, b3, b6, b7, b8, b9 = _derivative(
+        x[0] + hh * a0, x[1] + hh * a1, x[2] + hh * a2, x[3] + hh * a3, x[6] + hh * a8,
+        x[7] + hh * a9, u, t + hh, plant, kind, d_kind, d_p, d,
     )
-    c0, c1, c2, c3 = _derivative(
-        x[0] + hh * b0, x[1] + hh * b1, x[2] + hh * b2, x[3] + hh * b3, u, t + hh, plant,
-        d_kind, d_p, d,
+    c0, c1, c2, c3, c6, c7, c8, c9 = _derivative(
+        x[0] + hh * b0, x[1] + hh * b1, x[2] + hh * b2, x[3] + hh * b3, x[6] + hh * b8,
+        x[7] + hh * b9, u, t + hh, plant, kind, d_kind, d_p, d,
     )
-    e0, e1, e2, e3 = _derivative(
-        x[0] + h * c0, x[1] + h * c1, x[2] + h * c2, x[3] + h * c3, u, t + h, plant,
-        d_kind, d_p, d,
+    e0, e1, e2, e3, e6, e7, e8, e9 = _derivative(
+        x[0] + h * c0, x[1] + h * c1, x[2] + h * c2, x[3] + h * c3, x[6] + h * c8,
+        x[7] + h * c9, u, t + h, plant, kind, d_kind, d_p, d,
     )
     w = h / 6.0
     x[0] += w * (a0 + 2.0 * b0 + 2.0 * c0 + e0)
     x[1] += w * (a1 + 2.0 * b1 + 2.0 * c1 + e1)
     x[2] += w * (a2 + 2.0 * b2 + 2.0 * c2 + e2)
     x[3] += w * (a3 + 2.0 * b3 + 2.0 * c3 + e3)
+    x[4] += w * (a6 + 2.0 * b6 + 2.0 * c6 + e6)
+    x[5] += w * (a7 + 2.0 * b7 + 2.0 * c7 + e7)
+    x[6] += w * (a8 + 2.0 * b8 + 2.0 * c8 + e8)
+    x[7] += w * (a9 + 2.0 * b9 + 2.0 * c9 + e9)
 
 
 _vec = numba.types.float64[::1]
 _mat = numba.types.float64[:, ::1]
 _int = numba.types.int64
+_float = numba.types.float64
 _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
-    numba.types.FunctionType(KERNEL_SIGNATURE), _vec, _vec, _vec, _vec, numba.types.int64, _vec,
-    _vec, numba.types.float64, numba.types.int64, numba.types.int64, numba.types.float64, _vec,
-    numba.types.int64,
+    numba.types.FunctionType(KERNEL_SIGNATURE), _vec, _vec, _vec, _int, _vec, _int, _vec, _vec,
+    _float, _int, _int, _float, _vec, _int, _float,
 )
 
 
@@ -143,6 +172,7 @@ def _run(
     p: np.ndarray,
     z: np.ndarray,
     plant: np.ndarray,
+    kind: int,
     x0: np.ndarray,
     d_kind: int,
     d_p: np.ndarray,
@@ -153,9 +183,12 @@ def _run(
     u_max: float,
     noise: np.ndarray,
     noise_seed: int,
+    track_limit: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
+    # Everything is allocated here, before the loop; the loop itself writes element by
+    # element and allocates nothing (no slices, no array temporaries).
     n = n_steps + 1
-    X = np.empty((n, 4))
+    X = np.empty((n, N_STATES))
     U = np.zeros((n, 2))
     R = np.empty((n, 6))
     D = np.empty((n, 2))
@@ -164,7 +197,7 @@ def _run(
     u = np.zeros(2)
     r = np.empty(6)
     d = np.empty(2)
-    xm = np.empty(4)
+    xm = np.empty(N_STATES)
     dstage = np.empty(2)
     diag = np.zeros(4)
     h = Ts / substeps
@@ -172,39 +205,50 @@ def _run(
     last = n_steps
     for k in range(n):
         t = k * Ts
-        X[k] = x
+        finite = True
+        for i in range(N_STATES):
+            X[k, i] = x[i]
+            finite = finite and math.isfinite(x[i])
         evaluate_reference(t, ref_p, r)
-        R[k] = r
+        for i in range(6):
+            R[k, i] = r[i]
         evaluate_disturbance(t, d_kind, d_p, d)
-        D[k] = d
-        if not (np.all(np.isfinite(x))):
+        D[k, 0] = d[0]
+        D[k, 1] = d[1]
+        if not finite:
             status, last = 1, k
             break
         if abs(x[0]) > 1.5707963267948966 or abs(x[1]) > 1.5707963267948966:
             status, last = 2, k
             break
+        if abs(x[4] - x0[4]) > track_limit or abs(x[5] - x0[5]) > track_limit:
+            status, last = 5, k
+            break
         for i in range(4):
             xm[i] = x[i]
             if noise[i] > 0.0:
                 xm[i] += noise[i] * counter_normal(noise_seed, k, i)
+        for i in range(4, N_STATES):
+            xm[i] = x[i]  # carriage position and speed: measured exactly (module docstring)
         code = kernel(t, Ts, xm, r, z, p, u, diag)
         for i in range(2):
             if u[i] > u_max:
                 u[i] = u_max
             elif u[i] < -u_max:
                 u[i] = -u_max
-        U[k] = u
-        DG[k] = diag
+            U[k, i] = u[i]
+        for i in range(4):
+            DG[k, i] = diag[i]
         if code != 0:
             status, last = 3, k
             break
-        if not np.all(np.isfinite(u)):
+        if not (math.isfinite(u[0]) and math.isfinite(u[1])):
             status, last = 4, k
             break
         if k == n_steps:
             break
         for j in range(substeps):
-            _rk4(x, u, t + j * h, h, plant, d_kind, d_p, dstage)
+            _rk4(x, u, t + j * h, h, plant, kind, d_kind, d_p, dstage)
     m = last + 1
     return X[:m], U[:m], R[:m], D[:m], DG[:m], status, last
 
@@ -217,6 +261,7 @@ def simulate(
     settings: SimulationSettings | None = None,
     disturbance: Disturbance | None = None,
     reference: SinusoidalReference = PAPER_REFERENCE,
+    plant_model: str = "paper",
     meta: dict[str, Any] | None = None,
 ) -> SimulationResult:
     """Simulate the sampled-data closed loop of ``controller`` on the true ``plant``.
@@ -227,14 +272,18 @@ def simulate(
         Any registered controller (it carries its own nominal model, if it uses one).
     plant : PendulumParameters
         The true plant (a mass mismatch is a plant different from the controller's nominal).
-    x0 : array_like, shape (4,)
-        Initial state (q1, q2, q̇1, q̇2); paper: (0.2, 0.2, 0, 0).
+    x0 : array_like, shape (4,) or (8,)
+        Initial state (q1, q2, q̇1, q̇2[, xc, yc, ẋc, ẏc]); the carriage starts at rest at the
+        origin when only 4 values are given. Paper: (0.2, 0.2, 0, 0).
     settings : SimulationSettings, optional
-        Duration, sample time, RK4 sub-steps, saturation, measurement noise.
+        Duration, sample time, RK4 sub-steps, saturation, measurement noise, track limit.
     disturbance : Disturbance, optional
         Torque disturbance d(t) (default none).
     reference : SinusoidalReference
         Reference (default: the paper's printed one).
+    plant_model : {"paper", "rigid"}
+        Model of the true plant: the paper's §6 equations or the rigid rod
+        (:mod:`afsmc.rigid_plant`).
     meta : dict, optional
         Extra description copied into the result.
 
@@ -246,21 +295,26 @@ def simulate(
     Raises
     ------
     ValueError
-        If ``x0`` has the wrong shape or is not finite.
+        If ``x0`` has the wrong shape or is not finite, or ``plant_model`` is unknown.
     """
     settings = settings if settings is not None else SimulationSettings()
     disturbance = disturbance if disturbance is not None else Disturbance()
+    kind = model_code("simulate.plant_model", plant_model)
     x0_arr = np.ascontiguousarray(x0, dtype=np.float64)
-    if x0_arr.shape != (4,) or not np.all(np.isfinite(x0_arr)):
-        raise ValueError(f"x0: got {x0!r}, expected 4 finite numbers (q1, q2, q1_dot, q2_dot)")
+    if x0_arr.shape == (4,):
+        x0_arr = np.concatenate([x0_arr, np.zeros(4)])
+    if x0_arr.shape != (N_STATES,) or not np.all(np.isfinite(x0_arr)):
+        raise ValueError(f"x0: got {x0!r}, expected 4 or 8 finite numbers (q1, q2, q1_dot, "
+                         "q2_dot[, xc, yc, xc_dot, yc_dot])")
     z = np.ascontiguousarray(controller.initial_state(x0_arr), dtype=np.float64)
-    noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2)
+    noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2, dtype=np.float64)
     start = time.perf_counter()
     X, U, R, D, DG, status, last = _run(
         controller.kernel,
         controller.parameters(),
         z,
         plant.as_array(),
+        kind,
         x0_arr,
         disturbance.code,
         disturbance.as_array(),
@@ -271,6 +325,7 @@ def simulate(
         float(settings.u_max),
         noise,
         settings.noise_seed,
+        float(settings.track_limit),
     )
     wall = time.perf_counter() - start
     t = np.arange(X.shape[0]) * settings.Ts
@@ -281,7 +336,7 @@ def simulate(
     assert DG.shape[1] == N_DIAGNOSTICS
     return SimulationResult(
         time=t,
-        states=X,
+        states=X[:, 0:4],
         inputs=U,
         reference=R,
         disturbance=D,
@@ -292,5 +347,6 @@ def simulate(
         t_fail=t_fail,
         cause=cause,
         wall_time=wall,
-        meta={"controller": controller.name, **(meta or {})},
+        meta={"controller": controller.name, "plant_model": plant_model, **(meta or {})},
+        carriage=X[:, 4:8],
     )

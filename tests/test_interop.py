@@ -23,6 +23,7 @@ from study.simulator import SimulationSettings, simulate
 
 X0 = (0.2, 0.2, 0.0, 0.0)
 X = np.array([0.15, -0.1, 0.4, -0.3])
+X8 = np.r_[X, 0.3, -0.2, 0.5, 0.1]  # the measured state: angles, rates, carriage
 
 
 def test_plant_nlsys_is_the_plant() -> None:
@@ -50,21 +51,22 @@ def test_controller_nlsys_reads_the_kernel(name: str, overrides: dict) -> None:
     ctrl = make_controller(name, **overrides)
     sys = controller_nlsys(ctrl, dt_adapt=1e-3)
     t, r = 0.4, PAPER_REFERENCE(0.4)
-    z = ctrl.initial_state(X)
-    step = ctrl.step(t, 1e-3, X, r, z)
-    np.testing.assert_array_equal(sys._out(t, z, np.r_[X, r]), step.u)
-    np.testing.assert_allclose(sys._rhs(t, z, np.r_[X, r]), (step.state - z) / 1e-3, atol=1e-12)
+    z = ctrl.initial_state(X8)
+    step = ctrl.step(t, 1e-3, X8, r, z)
+    np.testing.assert_array_equal(sys._out(t, z, np.r_[X8, r]), step.u)
+    np.testing.assert_allclose(sys._rhs(t, z, np.r_[X8, r]), (step.state - z) / 1e-3,
+                               atol=1e-12)
     if name == "smc":  # z = ∫e, so ż = e exactly
-        np.testing.assert_allclose(sys._rhs(t, z, np.r_[X, r]), r[0:2] - X[0:2], rtol=1e-12)
+        np.testing.assert_allclose(sys._rhs(t, z, np.r_[X8, r]), r[0:2] - X[0:2], rtol=1e-12)
     if name == "afsmc":  # θ̇_i = −γ_i s_i ξ (eq. 24): nonzero
-        assert np.abs(sys._rhs(t, z, np.r_[X, r])[2:]).max() > 0
+        assert np.abs(sys._rhs(t, z, np.r_[X8, r])[2:]).max() > 0
 
 
 def test_closed_loop_signals() -> None:
     sys = closed_loop_nlsys(make_controller("lqr"))
     assert sys.ninputs == 0
     assert sys.output_labels == list(STATE_NAMES + CONTROL_NAMES)
-    assert sys.nstates == 4
+    assert sys.nstates == 8  # the plant with its carriage (LQR has no state of its own)
     with pytest.raises(ValueError, match="x0"):
         closed_loop_response(make_controller("lqr"), NOMINAL, (0.2, 0.2), 1.0)
 
@@ -76,8 +78,12 @@ def _gap(
     response = closed_loop_response(ctrl, NOMINAL, X0, T, n_points=n_points)
     sampled = simulate(ctrl, NOMINAL, X0, settings=SimulationSettings(T=T, Ts=Ts))
     stride = round((T / (n_points - 1)) / Ts)
-    x_cont = response.states[-4:].T
-    gap = np.abs(x_cont - sampled.states[::stride]).max(axis=0)
+    x_cont = response.states[-8:].T
+    sampled_x = np.column_stack([sampled.states, sampled.carriage])[::stride]
+    gap = np.abs(x_cont[:, 0:4] - sampled_x[:, 0:4]).max(axis=0)
+    # the carriage integrates the same accelerations twice: it agrees too (to O(Ts) m)
+    assert np.abs(x_cont[:, 4:] - sampled_x[:, 4:]).max() < 0.05 * max(
+        1.0, np.abs(sampled_x[:, 4:]).max())
     return gap, response, sampled
 
 
@@ -98,7 +104,8 @@ def _replayed_state(ctrl: Controller, sampled: SimulationResult) -> np.ndarray:
     z = ctrl.initial_state(sampled.states[0]).copy()
     u, diag = np.zeros(2), np.zeros(4)
     for k in range(len(sampled.time) - 1):
-        x, r = sampled.states[k].copy(), sampled.reference[k].copy()
+        x = np.r_[sampled.states[k], sampled.carriage[k]]
+        r = sampled.reference[k].copy()
         ctrl.kernel(sampled.time[k], 1e-3, x, r, z, ctrl.parameters(), u, diag)
         assert u.tobytes() == sampled.inputs[k].tobytes()  # it is the simulator's run
     return z
@@ -111,12 +118,12 @@ def test_afsmc_closed_loop_matches_the_simulator() -> None:
     # blend are evaluated continuously on one side and held for 1 ms on the other).
     ctrl = make_controller("afsmc")
     gap, response, sampled = _gap("afsmc", 2.0, 1e-3, 201)
-    assert response.states.shape == (3756, 201)
+    assert response.states.shape == (3760, 201)
     assert np.all(gap[0:2] < 5e-4)
     assert np.all(gap[2:4] < 2e-2)
     z0 = ctrl.initial_state(np.asarray(X0))
     z_sampled = _replayed_state(ctrl, sampled)
-    z_cont = response.states[:-4, -1]
+    z_cont = response.states[:-8, -1]
     moved = np.linalg.norm(z_sampled[2:] - z0[2:])
     assert moved > 0
     assert np.linalg.norm(z_cont[2:] - z_sampled[2:]) < 1e-2 * moved

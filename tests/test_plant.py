@@ -112,7 +112,7 @@ def test_printed_N_with_l_squared_and_plus_sign_disagrees_with_the_lagrangian(la
 
 def test_energy_is_conserved_without_input():
     p = NOMINAL.as_array()
-    x = np.array([0.3, -0.2, 0.5, 0.3])
+    x = np.array([0.3, -0.2, 0.5, 0.3, 0.0, 0.0, 0.0, 0.0])  # with the carriage, at rest
     e0 = energy(x, p)
     u = np.zeros(2)
     d_p = np.zeros(8)
@@ -120,7 +120,7 @@ def test_energy_is_conserved_without_input():
     worst = 0.0
     h = 1e-4
     for k in range(30_000):  # 3 s
-        _rk4(x, u, k * h, h, p, 0, d_p, stage)
+        _rk4(x, u, k * h, h, p, 0, 0, d_p, stage)
         worst = max(worst, abs(energy(x, p) - e0))
     assert worst < 1e-10 * abs(e0), worst
 

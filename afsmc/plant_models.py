@@ -1,0 +1,117 @@
+"""Which plant model: the paper's (:mod:`afsmc.plant`) or the rigid rod (:mod:`afsmc.rigid_plant`).
+
+A model is an integer code so that compiled code can branch on it: :data:`PAPER` = 0 and
+:data:`RIGID` = 1. The simulator integrates the true plant through these functions, and a
+model-based controller evaluates its nominal f, G through :func:`drift_and_gain_of`, so either
+model can be the true plant and either can be a controller's nominal model.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from afsmc import plant as _paper
+from afsmc import rigid_plant as _rigid
+
+__all__ = [
+    "PAPER",
+    "PLANT_MODELS",
+    "RIGID",
+    "acceleration_of",
+    "carriage_acceleration_of",
+    "centre_of_mass_of",
+    "drift_and_gain_of",
+    "energy_of",
+    "model_code",
+    "state_acceleration_of",
+]
+
+PAPER = 0
+RIGID = 1
+PLANT_MODELS = {"paper": PAPER, "rigid": RIGID}
+"""Name → code of every plant model."""
+
+
+def model_code(owner: str, name: object) -> int:
+    """The code of the plant model ``name``.
+
+    Parameters
+    ----------
+    owner : str
+        Field named in the error, e.g. ``"smc.nominal_model"``.
+    name : str
+        ``"paper"`` or ``"rigid"``.
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not a known model.
+    """
+    if not isinstance(name, str) or name not in PLANT_MODELS:
+        raise ValueError(f"{owner}: got {name!r}, expected one of {', '.join(PLANT_MODELS)}")
+    return PLANT_MODELS[name]
+
+
+_jit = numba.njit(cache=True)
+
+
+@_jit
+def acceleration_of(
+    kind: int, q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float,
+    d2: float, p: np.ndarray,
+) -> tuple:
+    """q̈ of model ``kind`` from scalars (allocation-free)."""
+    if kind == RIGID:
+        return _rigid.acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+    return _paper.acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+
+
+@_jit
+def state_acceleration_of(
+    kind: int, q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float,
+    d2: float, p: np.ndarray,
+) -> tuple:
+    """(q̈1, q̈2, ẍc, ÿc) of model ``kind`` in one pass (allocation-free)."""
+    if kind == RIGID:
+        return _rigid.state_acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+    return _paper.state_acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+
+
+@_jit
+def carriage_acceleration_of(
+    kind: int, q1: float, q2: float, qd1: float, qd2: float, qdd1: float, qdd2: float,
+    u1: float, u2: float, p: np.ndarray,
+) -> tuple:
+    """(ẍc, ÿc) = (u − m1 (Ẍ, Ÿ)) / (m0 + m1) of model ``kind``, given q̈."""
+    if kind == RIGID:
+        return _rigid.carriage_acceleration_scalar(q1, q2, qd1, qd2, qdd1, qdd2, u1, u2, p)
+    return _paper.carriage_acceleration_scalar(q1, q2, qd1, qd2, qdd1, qdd2, u1, u2, p)
+
+
+@_jit
+def centre_of_mass_of(kind: int, q1: float, q2: float, p: np.ndarray) -> tuple:
+    """The pendulum's centre of mass (X, Y, Z) relative to the pivot in model ``kind``."""
+    if kind == RIGID:
+        return _rigid.centre_of_mass_scalar(q1, q2, p)
+    return _paper.centre_of_mass_scalar(q1, q2, p)
+
+
+@_jit
+def drift_and_gain_of(kind: int, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """f and G (paper eq. 1) of model ``kind`` at x (reads x[0:4])."""
+    if kind == RIGID:
+        return _rigid.drift_and_gain(x, p)
+    return _paper.drift_and_gain(x, p)
+
+
+@_jit
+def energy_of(kind: int, x: np.ndarray, p: np.ndarray) -> float:
+    """Energy of the reduced system of model ``kind`` (conserved at u = d = 0)."""
+    if kind == RIGID:
+        return _rigid.energy(x, p)
+    return _paper.energy(x, p)
