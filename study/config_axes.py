@@ -9,12 +9,15 @@ mass               ``{m1 = [...], m0 = [...], l = [...]}`` (product of factor li
 initial_angles     list of ``[q1, q2]`` (rad), or ``{q1 = [...], q2 = [...]}`` (product)
 measurement_noise  list of tables ``{q, qdot, seed}`` (standard deviations, rad and rad/s)
 u_max              list of saturation levels, N (``inf``: none)
+track_limit        list of carriage track half-lengths, m (``inf``: an endless track)
 Ts                 list of controller sample periods, s
+plant              list of true-plant models: ``"paper"`` (the paper's §6 equations) and/or
+                   ``"rigid"`` (a uniform thin rigid rod, :mod:`afsmc.rigid_plant`)
 =================  ===========================================================================
 
 Any list of numbers may also be written ``{start, stop, num}``. A missing axis has one value,
-the nominal one (no disturbance, factors 1, q(0) = (0.2, 0.2), no noise, no saturation, the
-``[simulation]`` Ts). Seeds left out of noise tables are derived from ``[study] seed`` and the
+the nominal one (no disturbance, factors 1, q(0) = (0.2, 0.2), no noise, no saturation, an
+endless track, the ``[simulation]`` Ts, the paper's plant). Seeds left out of noise tables are derived from ``[study] seed`` and the
 entry's content, so they do not depend on the order of entries.
 """
 
@@ -27,6 +30,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from afsmc.plant_models import PLANT_MODELS
 from study.disturbances import Disturbance
 from study.validation import (
     Where,
@@ -39,6 +43,7 @@ from study.validation import (
 )
 
 __all__ = [
+    "DEFAULT_PLANT",
     "PAPER_ANGLES",
     "Axes",
     "DisturbanceEntry",
@@ -52,7 +57,9 @@ __all__ = [
 
 PAPER_ANGLES = (0.2, 0.2)
 _ANGLE_LIMIT = math.pi / 2
-_AXES = ("disturbance", "mass", "initial_angles", "measurement_noise", "u_max", "Ts")
+_AXES = ("plant", "disturbance", "mass", "initial_angles", "measurement_noise", "u_max",
+         "track_limit", "Ts")
+DEFAULT_PLANT = "paper"
 
 
 @dataclass(frozen=True)
@@ -99,6 +106,8 @@ class Axes:
     measurement_noise: tuple[NoiseEntry, ...] = (NoiseEntry(),)
     u_max: tuple[float, ...] = (math.inf,)
     Ts: tuple[float, ...] = (1e-3,)
+    plant: tuple[str, ...] = (DEFAULT_PLANT,)
+    track_limit: tuple[float, ...] = (math.inf,)
 
 
 @dataclass(frozen=True)
@@ -113,6 +122,8 @@ class ExplicitScenario:
     u_max: float
     Ts: float
     controllers: tuple[str, ...] | None = None
+    plant: str = DEFAULT_PLANT
+    track_limit: float = math.inf
 
 
 def derive_seed(study_seed: int, tag: str) -> int:
@@ -146,14 +157,34 @@ def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes
     if "Ts" in table:
         axes["Ts"] = check_number_list(where.key("Ts"), table["Ts"], minimum=0.0,
                                        exclusive=True, maximum=T)
+    if "plant" in table:
+        items = check_list(where.key("plant"), table["plant"])
+        axes["plant"] = tuple(_plant(where.key("plant").index(i), item)
+                              for i, item in enumerate(items))
+        _unique_values(where.key("plant"), list(axes["plant"]))
+    if "track_limit" in table:
+        axes["track_limit"] = check_number_list(where.key("track_limit"), table["track_limit"],
+                                                minimum=0.0, exclusive=True, allow_inf=True)
     return Axes(**axes)
+
+
+def _plant(where: Where, value: Any) -> str:
+    if not isinstance(value, str) or value not in PLANT_MODELS:
+        raise where.error(value, f"a plant model: one of {', '.join(PLANT_MODELS)}")
+    return value
+
+
+def _unique_values(where: Where, values: list[Any]) -> None:
+    for i, value in enumerate(values):
+        if value in values[:i]:
+            raise where.index(i).error(value, "a value not listed earlier on the axis")
 
 
 def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axes | None,
                     T: float, Ts: float, seed: int) -> tuple[ExplicitScenario, ...]:
     """Validate ``[[scenarios]]``; ``labels`` are the controller labels of the study."""
-    keys = ("label", "controllers", "disturbance", "mass", "initial_angles",
-            "measurement_noise", "u_max", "Ts")
+    keys = ("label", "controllers", "plant", "disturbance", "mass", "initial_angles",
+            "measurement_noise", "u_max", "track_limit", "Ts")
     known = {entry.label: entry for entry in (axes.disturbance if axes else ())}
     scenarios = []
     for i, item in enumerate(check_list(where, value, non_empty=False)):
@@ -194,6 +225,9 @@ def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axe
             Ts=check_number(at.key("Ts"), table.get("Ts", Ts), minimum=0.0, exclusive=True,
                             maximum=T),
             controllers=controllers,
+            plant=_plant(at.key("plant"), table.get("plant", DEFAULT_PLANT)),
+            track_limit=check_number(at.key("track_limit"), table.get("track_limit", math.inf),
+                                     minimum=0.0, exclusive=True, allow_inf=True),
         ))
     _unique(where, [scenario.label for scenario in scenarios], key="label")
     return tuple(scenarios)

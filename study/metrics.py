@@ -6,7 +6,9 @@ run). Sums over i run over both outputs / inputs.
 
 Tracking and effort metrics are computed on successful runs only and are NaN on a failed
 run: a run that fell at 0.4 s would otherwise look "cheap". ``success``, ``t_fail``,
-``cause`` and ``message`` say what happened instead.
+``cause`` and ``message`` say what happened instead. The carriage metrics are the exception:
+they are computed on every run that recorded its carriage, up to the failure, since how far
+the carriage went before a run failed (e.g. off its track) is the point.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from study.result import SimulationResult
 
 __all__ = [
     "METRIC_COLUMNS",
+    "carriage_speed_peak",
+    "carriage_travel",
     "chatter_share",
     "compute_metrics",
     "integral_abs_error",
@@ -49,6 +53,8 @@ METRIC_COLUMNS = (
     "chatter_hf_share",
     "theta_drift_final",
     "w_drift_final",
+    "carriage_travel",
+    "carriage_speed_peak",
     "wall_time",
 )
 
@@ -104,6 +110,21 @@ def chatter_share(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> float:
     return float(np.sum(power[freqs > cutoff_hz]) / total)
 
 
+def carriage_travel(carriage: np.ndarray) -> float:
+    """Largest distance of the carriage from its start, max_k |(xc, yc)_k − (xc, yc)_0| (m)."""
+    if len(carriage) == 0:
+        return math.nan
+    return float(np.max(np.hypot(carriage[:, 0] - carriage[0, 0],
+                                 carriage[:, 1] - carriage[0, 1])))
+
+
+def carriage_speed_peak(carriage: np.ndarray) -> float:
+    """Peak carriage speed, max_k |(ẋc, ẏc)_k| (m/s)."""
+    if len(carriage) == 0:
+        return math.nan
+    return float(np.max(np.hypot(carriage[:, 2], carriage[:, 3])))
+
+
 def _step(t: np.ndarray) -> float:
     return float(t[1] - t[0]) if len(t) > 1 else 0.0
 
@@ -149,6 +170,9 @@ def compute_metrics(
         message=result.message,
         wall_time=float(result.wall_time),
     )
+    if result.carriage is not None:
+        row.update(carriage_travel=carriage_travel(result.carriage),
+                   carriage_speed_peak=carriage_speed_peak(result.carriage))
     if not result.success or len(t) < 2:
         return row
     e = result.errors

@@ -99,7 +99,7 @@ def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
         controller = make_controller(spec.controller.name, **spec.controller.params)
         result = simulate(controller, spec.plant(), spec.x0(), settings=spec.settings(),
                           disturbance=spec.disturbance(), reference=spec.reference,
-                          meta={"run_id": spec.run_id})
+                          plant_model=spec.scenario.plant, meta={"run_id": spec.run_id})
         row = compute_metrics(result, **_metric_options(spec))
         frame = _decimate(result.to_pandas(), spec.store_every) if spec.store_every else None
     except Exception as exc:

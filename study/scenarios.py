@@ -1,10 +1,13 @@
 """Expand a validated config into the ordered list of runs (controller × scenario).
 
 Order: controllers in config order (sweeps expanded in place); for each, the factorial
-scenarios in the order disturbance × mass × initial angles × measurement noise × u_max × Ts
-(the last varying fastest), then the explicit ``[[scenarios]]``. Each run has a
-``run_id``: the first 16 hex digits of the SHA-256 of its canonical JSON spec, so the results
-store can resume a study whatever the order of the config's entries.
+scenarios in the order plant × disturbance × mass × initial angles × measurement noise ×
+u_max × track limit × Ts (the last varying fastest), then the explicit ``[[scenarios]]``.
+Each run has a ``run_id``: the first 16 hex digits of the SHA-256 of its canonical JSON spec,
+so the results store can resume a study whatever the order of the config's entries. The plant
+model and the track limit enter the spec only when they differ from their defaults (the
+paper's plant, an endless track), so the run ids of studies from before these axes existed
+are unchanged.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from typing import Any, TypeGuard
 from afsmc.plant import NOMINAL, PendulumParameters
 from study.config import ControllerEntry, MetricsConfig, StudyConfig
 from study.config_axes import (
+    DEFAULT_PLANT,
     PAPER_ANGLES,
     DisturbanceEntry,
     MassEntry,
@@ -34,7 +38,8 @@ __all__ = ["SCENARIO_COLUMNS", "RunSpec", "Scenario", "expand_runs"]
 SCENARIO_COLUMNS = (
     "index", "run_id", "controller", "controller_name", "params", "scenario", "disturbance",
     "disturbance_kind", "m0_factor", "m1_factor", "l_factor", "q1_0", "q2_0", "noise_q",
-    "noise_qdot", "noise_seed", "u_max", "Ts", "substeps", "T", "nominal",
+    "noise_qdot", "noise_seed", "u_max", "Ts", "substeps", "T", "nominal", "plant",
+    "track_limit",
 )
 """Columns describing a run, in table order; ``param_<key>`` columns follow them."""
 
@@ -50,6 +55,8 @@ class Scenario:
     noise: NoiseEntry
     u_max: float
     Ts: float
+    plant: str = DEFAULT_PLANT
+    track_limit: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -78,7 +85,8 @@ class RunSpec:
         noise = self.scenario.noise
         return SimulationSettings(T=self.T, Ts=self.scenario.Ts, substeps=self.substeps,
                                   u_max=self.scenario.u_max, noise_q=noise.q,
-                                  noise_qdot=noise.qdot, noise_seed=noise.seed)
+                                  noise_qdot=noise.qdot, noise_seed=noise.seed,
+                                  track_limit=self.scenario.track_limit)
 
     def plant(self) -> PendulumParameters:
         """The true plant: NOMINAL scaled by the scenario's factors."""
@@ -105,7 +113,8 @@ class RunSpec:
             "m0_factor": s.mass.m0, "m1_factor": s.mass.m1, "l_factor": s.mass.l,
             "q1_0": s.q0[0], "q2_0": s.q0[1], "noise_q": s.noise.q, "noise_qdot": s.noise.qdot,
             "noise_seed": s.noise.seed, "u_max": s.u_max, "Ts": s.Ts, "substeps": self.substeps,
-            "T": self.T, "nominal": self.nominal,
+            "T": self.T, "nominal": self.nominal, "plant": s.plant,
+            "track_limit": s.track_limit,
         }
         for key in self.param_keys:
             value = self.controller.params.get(key)
@@ -137,6 +146,10 @@ def _canonical(controller: ControllerEntry, scenario: Scenario, config: StudyCon
                     config.metrics.track_band],
         "store_every": store_every,
     }
+    if scenario.plant != DEFAULT_PLANT:  # only when set: older run ids stay the same
+        spec["scenario"]["plant"] = scenario.plant
+    if not math.isinf(scenario.track_limit):
+        spec["scenario"]["track_limit"] = scenario.track_limit
     return json.dumps(spec, sort_keys=True, separators=(",", ":"))
 
 
@@ -148,16 +161,18 @@ def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
             amplitude if isinstance(amplitude, list) else [amplitude])))
     return (quiet and scenario.mass == MassEntry() and scenario.q0 == PAPER_ANGLES
             and scenario.noise.q == 0 and scenario.noise.qdot == 0
-            and math.isinf(scenario.u_max) and scenario.Ts == base_Ts)
+            and math.isinf(scenario.u_max) and scenario.Ts == base_Ts
+            and scenario.plant == DEFAULT_PLANT and math.isinf(scenario.track_limit))
 
 
 def _factorial(config: StudyConfig) -> list[Scenario]:
     axes = config.axes
     if axes is None:
         return []
-    return [Scenario("axes", *combo) for combo in itertools.product(
-        axes.disturbance, axes.mass, axes.initial_angles, axes.measurement_noise, axes.u_max,
-        axes.Ts)]
+    return [Scenario("axes", d, m, q0, noise, u_max, Ts, plant, track)
+            for plant, d, m, q0, noise, u_max, track, Ts in itertools.product(
+                axes.plant, axes.disturbance, axes.mass, axes.initial_angles,
+                axes.measurement_noise, axes.u_max, axes.track_limit, axes.Ts)]
 
 
 def expand_runs(config: StudyConfig) -> list[RunSpec]:
@@ -170,7 +185,8 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
     """
     factorial = _factorial(config)
     explicit = [(Scenario(e.label, e.disturbance, e.mass, e.initial_angles,
-                          e.measurement_noise, e.u_max, e.Ts), e.controllers)
+                          e.measurement_noise, e.u_max, e.Ts, e.plant, e.track_limit),
+                 e.controllers)
                 for e in config.scenarios]
     param_keys = tuple(sorted({key for c in config.controllers
                                for key, value in c.params.items() if _is_number(value)}))

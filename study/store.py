@@ -45,7 +45,7 @@ NONDETERMINISTIC_COLUMNS = ("wall_time",)
 """Columns that differ between two executions of the same config (wall-clock time)."""
 
 _STRINGS = {"run_id", "controller", "controller_name", "params", "scenario", "disturbance",
-            "disturbance_kind", "cause", "message"}
+            "disturbance_kind", "cause", "message", "plant"}
 _INTEGERS = {"index", "noise_seed", "substeps"}
 _BOOLEANS = {"nominal", "success", "tracked"}
 

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from study.metrics import (
+    carriage_speed_peak,
+    carriage_travel,
     chatter_share,
     compute_metrics,
     integral_abs_error,
@@ -107,3 +109,31 @@ def test_tracked_needs_success_and_a_small_tail_error():
     assert close["tracked"] is True and close["success"] is True
     assert far["tracked"] is False and far["success"] is True
     assert compute_metrics(_result(np.full((n, 2), 0.3), u), track_band=0.5)["tracked"] is True
+
+
+def test_carriage_travel_and_speed_of_a_circle_from_an_offset_start():
+    """A carriage on a circle of radius 0.5 m around (1, −2) at ω = 2 rad/s, from (1.5, −2):
+    the farthest point from the start is the opposite side, 1 m away; the speed is 1 m/s."""
+    t = np.arange(0, 2 * np.pi, Ts)
+    xc, yc = 1.0 + 0.5 * np.cos(2 * t), -2.0 + 0.5 * np.sin(2 * t)
+    carriage = np.column_stack([xc, yc, -np.sin(2 * t), np.cos(2 * t)])
+    assert carriage_travel(carriage) == pytest.approx(1.0, rel=1e-6)
+    assert carriage_speed_peak(carriage) == pytest.approx(1.0, rel=1e-12)
+    # a carriage that goes out 3 m along x and comes back: travel is the excursion, not the end
+    out_and_back = np.column_stack([3 * np.sin(t / 2), np.zeros_like(t), np.zeros((len(t), 2))])
+    assert carriage_travel(out_and_back) == pytest.approx(3.0, rel=1e-6)
+    assert math.isnan(carriage_travel(np.zeros((0, 4))))
+
+
+def test_carriage_metrics_are_kept_on_a_failed_run():
+    n = 100
+    result = _result(np.zeros((n, 2)), np.zeros((n, 2)), success=False)
+    result.carriage = np.column_stack([np.linspace(0, 2, n), np.zeros(n), np.full(n, 0.5),
+                                       np.full(n, -1.2)])
+    row = compute_metrics(result)
+    assert row["carriage_travel"] == pytest.approx(2.0)
+    assert row["carriage_speed_peak"] == pytest.approx(1.3)
+    assert math.isnan(row["rms_tail_q1"])
+    # a result built without a carriage (e.g. older code) reports NaN, not 0
+    assert math.isnan(compute_metrics(_result(np.zeros((n, 2)), np.zeros((n, 2))))[
+        "carriage_travel"])
