@@ -113,8 +113,9 @@ class Controller(ABC):
         ----------
         t, dt : float
             Sample time and sample period, s.
-        x : array_like, shape (8,)
-            Measured state (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc).
+        x : array_like, shape (8,) or (4,)
+            Measured state (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc); 4 values are the angles and
+            rates with the carriage at rest at the origin (the kernel always gets 8).
         r : array_like, shape (6,)
             Reference (y_d, ẏ_d, ÿ_d).
         z : array_like
@@ -128,8 +129,10 @@ class Controller(ABC):
         Raises
         ------
         ValueError
-            If ``x`` or ``r`` has the wrong shape or ``dt`` ≤ 0.
+            If ``x`` (neither 8 nor 4 values) or ``r`` has the wrong shape or ``dt`` ≤ 0.
         """
+        if np.shape(x) == (4,):
+            x = np.concatenate([np.asarray(x, dtype=np.float64), np.zeros(N_STATES - 4)])
         x = _vector("x", x, N_STATES)
         r = _vector("r", r, REFERENCE_SIZE)
         if not dt > 0:

@@ -1,16 +1,19 @@
 """Baseline controllers: model-based SMC, LQR, non-adaptive fuzzy SMC.
 
-Importing this package registers ``"smc"``, ``"smc-boundary"``, ``"lqr"`` and ``"fsmc"`` with
-:func:`afsmc.controller.register_controller`.
+Importing this package registers ``"smc"``, ``"smc-boundary"``, ``"lqr"``, ``"lqr-carriage"`` and
+``"fsmc"`` with :func:`afsmc.controller.register_controller`.
 """
 
 import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)
 from baselines.fuzzy_smc import FuzzyModelFit, FuzzySlidingMode, fit_nominal_model
 from baselines.lqr import LinearQuadraticRegulator, LQRParameters, linearise
+from baselines.lqr_carriage import CarriageLQR, CarriageLQRParameters
 from baselines.model_smc import BOUNDARY_LAYER, ModelSlidingMode, SMCParameters
 
 __all__ = [
     "BOUNDARY_LAYER",
+    "CarriageLQR",
+    "CarriageLQRParameters",
     "FuzzyModelFit",
     "FuzzySlidingMode",
     "LQRParameters",

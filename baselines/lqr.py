@@ -27,9 +27,17 @@ import numpy as np
 
 from afsmc.controller import STATUS_OK, Controller, register_controller, split_overrides
 from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plant_models import model_code
 from afsmc.validation import checked_array
 
-__all__ = ["LQRParameters", "LinearQuadraticRegulator", "linearise", "lqr_kernel"]
+__all__ = [
+    "LQRParameters",
+    "LinearQuadraticRegulator",
+    "feedforward_terms",
+    "linearise",
+    "lqr_kernel",
+    "weight_matrix",
+]
 
 # Layout of the packed parameter vector p: K (2x4), B_q⁻¹ (2x2), (A_q, A_v) (2x4).
 _K, _BINV, _AQ = 0, 8, 12
@@ -51,24 +59,19 @@ class LQRParameters:
         20 s, Ts = 1 ms): tail RMS errors over t ∈ [10, 20] s of (9.3e-4, 1.3e-3) rad and a
         peak force of 19.7 N at t = 0; closed-loop poles −11.0 ± 3.6j (twice). Ten times
         smaller R gives 3e-4 rad for a 58 N peak; ten times smaller Q gives 3e-3 rad.
+    nominal_model : {"paper", "rigid"}
+        Which model is linearised (default the paper's; both have the same H(0), so the same
+        linearisation up to round-off).
     """
 
     Q: tuple[Any, ...] = (100.0, 100.0, 1.0, 1.0)
     R: tuple[Any, ...] = (0.01, 0.01)
+    nominal_model: str = "paper"
 
     def __post_init__(self) -> None:
+        model_code("lqr.nominal_model", self.nominal_model)
         for name, n, definite in (("Q", 4, False), ("R", 2, True)):
-            value = getattr(self, name)
-            if np.ndim(value) <= 1:
-                matrix = np.diag(checked_array("lqr", name, value, (n,)))
-            else:
-                matrix = checked_array("lqr", name, value, (n, n))
-            if not np.allclose(matrix, matrix.T, rtol=0.0, atol=1e-12 * np.abs(matrix).max()):
-                raise ValueError(f"lqr.{name}: got {value!r}, expected a symmetric matrix")
-            lowest = np.linalg.eigvalsh(matrix).min()
-            if (definite and not lowest > 0) or lowest < -1e-12 * np.abs(matrix).max():
-                rule = "positive definite" if definite else "positive semi-definite"
-                raise ValueError(f"lqr.{name}: got {value!r}, expected a {rule} matrix")
+            matrix = weight_matrix("lqr", name, getattr(self, name), n, definite)
             object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in matrix))
 
     @property
@@ -82,23 +85,86 @@ class LQRParameters:
         return np.array(self.R)
 
 
-def linearise(nominal: PendulumParameters = NOMINAL) -> tuple[np.ndarray, np.ndarray]:
+def weight_matrix(owner: str, name: str, value: Any, n: int, definite: bool) -> np.ndarray:
+    """An LQR weight as an (n, n) matrix, checked (a scalar or vector is the diagonal).
+
+    Parameters
+    ----------
+    owner, name : str
+        Controller and field named in errors, e.g. ``"lqr"``, ``"Q"``.
+    value : float, (n,) or (n, n)
+        The weight as given.
+    n : int
+        Its size.
+    definite : bool
+        Require positive definite (R) rather than positive semi-definite (Q).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+
+    Raises
+    ------
+    ValueError
+        If the shape is wrong, or the matrix is not symmetric or not (semi-)definite.
+    """
+    if np.ndim(value) <= 1:
+        matrix = np.diag(checked_array(owner, name, value, (n,)))
+    else:
+        matrix = checked_array(owner, name, value, (n, n))
+    if not np.allclose(matrix, matrix.T, rtol=0.0, atol=1e-12 * np.abs(matrix).max()):
+        raise ValueError(f"{owner}.{name}: got {value!r}, expected a symmetric matrix")
+    lowest = np.linalg.eigvalsh(matrix).min()
+    if (definite and not lowest > 0) or lowest < -1e-12 * np.abs(matrix).max():
+        rule = "positive definite" if definite else "positive semi-definite"
+        raise ValueError(f"{owner}.{name}: got {value!r}, expected a {rule} matrix")
+    return matrix
+
+
+def feedforward_terms(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """B_q⁻¹ and (A_q, A_v) of the angle rows: u_ff = B_q⁻¹ (ÿ_d − A_q y_d − A_v ẏ_d).
+
+    Parameters
+    ----------
+    A, B : ndarray
+        A linearisation whose rows 2:4 are the angular accelerations and columns 0:4 the
+        angles and rates (the 4-state or the 8-state plant).
+
+    Returns
+    -------
+    B_inv : ndarray, shape (2, 2)
+    A_acc : ndarray, shape (2, 4)
+    """
+    return np.linalg.inv(B[2:4, :]), A[2:4, 0:4].copy()
+
+
+def linearise(
+    nominal: PendulumParameters = NOMINAL, model: str = "paper", carriage: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """A and B of the plant linearised about x = 0, u = 0 by :func:`control.linearize`.
 
     Parameters
     ----------
     nominal : PendulumParameters
+        The plant's parameters.
+    model : {"paper", "rigid"}
         The plant model.
+    carriage : bool
+        Linearise the full 8-state plant (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc) instead of the
+        4-state reduced one.
 
     Returns
     -------
-    A : ndarray, shape (4, 4)
-    B : ndarray, shape (4, 2)
+    A : ndarray, shape (n, n)
+    B : ndarray, shape (n, 2)
+        n = 4, or 8 with the carriage.
     """
     # Imported here: study imports the controller registry, which imports this package.
     from study.interop import plant_nlsys
 
-    linear = control.linearize(plant_nlsys(nominal), np.zeros(4), np.zeros(2))
+    n = 8 if carriage else 4
+    linear = control.linearize(plant_nlsys(nominal, model=model, carriage=carriage),
+                               np.zeros(n), np.zeros(2))
     return np.asarray(linear.A), np.asarray(linear.B)
 
 
@@ -161,21 +227,23 @@ class LinearQuadraticRegulator(Controller):
         self.params = params if params is not None else LQRParameters()
         self.nominal = nominal
         self.name = name
-        self.A, self.B = linearise(nominal)
+        self.A, self.B = linearise(nominal, self.params.nominal_model)
         K, _, poles = control.lqr(self.A, self.B, self.params.Q_matrix, self.params.R_matrix)
         self.K = np.asarray(K)
         self.poles = np.asarray(poles)
         p = np.empty(_SIZE)
         p[_K : _K + 8] = self.K.ravel()
-        p[_BINV : _BINV + 4] = np.linalg.inv(self.B[2:4, :]).ravel()
-        p[_AQ : _AQ + 8] = self.A[2:4, :].ravel()
+        B_inv, A_acc = feedforward_terms(self.A, self.B)
+        p[_BINV : _BINV + 4] = B_inv.ravel()
+        p[_AQ : _AQ + 8] = A_acc.ravel()
         self._packed = p
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(0)
 
     def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "Q": self.params.Q, "R": self.params.R}
+        return {"name": self.name, "Q": self.params.Q, "R": self.params.R,
+                "nominal_model": self.params.nominal_model}
 
 
 @register_controller("lqr")

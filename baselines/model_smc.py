@@ -10,7 +10,9 @@ the registered ``"smc"`` and the saturation sat(s/φ) for ``"smc-boundary"``.
 
 The controller knows only its *nominal* plant: f and G are evaluated with the nominal
 parameters packed into p, so under a mass mismatch it uses the wrong model, as it should.
-Every term is computed by :mod:`afsmc.sliding` and :func:`afsmc.plant.drift_and_gain`.
+The nominal model is the paper's by default; ``nominal_model = "rigid"`` gives it the rigid
+rod's f and G (:mod:`afsmc.rigid_plant`). Every term is computed by :mod:`afsmc.sliding` and
+:func:`afsmc.plant_models.drift_and_gain_of`.
 """
 
 from __future__ import annotations
@@ -28,7 +30,8 @@ from afsmc.controller import (
     register_controller,
     split_overrides,
 )
-from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plant_models import drift_and_gain_of, model_code
 from afsmc.sliding import inverse2, sliding_law, sliding_variable, switching
 from afsmc.validation import checked_array, checked_bool
 
@@ -44,8 +47,8 @@ nothing drives s away from zero). The same width as the AFSMC's default blend wi
 """
 
 # Layout of the packed parameter vector p.
-_ALPHA1, _ALPHA2, _K, _PHI, _PLANT = 0, 2, 4, 6, 8
-_SIZE = 12
+_ALPHA1, _ALPHA2, _K, _PHI, _PLANT, _MODEL = 0, 2, 4, 6, 8, 12
+_SIZE = 13
 
 
 @dataclass(frozen=True)
@@ -64,6 +67,8 @@ class SMCParameters:
         Switching gain K_i (paper: 1), ≥ 0. On the exact model ṡ_i = −K_i sw(s_i).
     boundary : (2,)
         Boundary-layer width φ_i ≥ 0; 0 (default) is the sign function of eq. 11.
+    nominal_model : {"paper", "rigid"}
+        Which model's f and G the controller uses (default the paper's).
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
@@ -71,6 +76,7 @@ class SMCParameters:
     integral_surface: bool = False
     K: tuple[float, float] = (1.0, 1.0)
     boundary: tuple[float, float] = (0.0, 0.0)
+    nominal_model: str = "paper"
 
     def __post_init__(self) -> None:
         rules = {
@@ -83,6 +89,7 @@ class SMCParameters:
             array = checked_array("smc", name, getattr(self, name), (2,), minimum, strict)
             object.__setattr__(self, name, (float(array[0]), float(array[1])))
         checked_bool("smc", "integral_surface", self.integral_surface)
+        model_code("smc.nominal_model", self.nominal_model)
 
 
 @numba.njit(cache=True)
@@ -98,13 +105,14 @@ def smc_kernel(
 ) -> int:
     """One sample of eq. 15 (module docstring); the kernel contract of :mod:`afsmc.controller`.
 
-    State z = ∫e (2,), advanced by forward Euler; p = (α1, α2, K, φ, nominal m0, m1, l, g).
+    State z = ∫e (2,), advanced by forward Euler; p = (α1, α2, K, φ, nominal m0, m1, l, g,
+    model code).
     diag = (s1, s2, 0, 0): no adaptation.
     """
     e = r[0:2] - x[0:2]
     edot = r[2:4] - x[2:4]
     s, rho = sliding_variable(e, edot, z[0:2], p[_ALPHA1 : _ALPHA1 + 2], p[_ALPHA2 : _ALPHA2 + 2])
-    f, G = drift_and_gain(x, p[_PLANT : _PLANT + 4])
+    f, G = drift_and_gain_of(int(p[_MODEL]), x, p[_PLANT : _PLANT + 4])
     G_inv, det = inverse2(G)
     diag[0] = s[0]
     diag[1] = s[1]
@@ -152,6 +160,7 @@ class ModelSlidingMode(Controller):
         p[_K : _K + 2] = q.K
         p[_PHI : _PHI + 2] = q.boundary
         p[_PLANT : _PLANT + 4] = nominal.as_array()
+        p[_MODEL] = model_code("smc.nominal_model", q.nominal_model)
         self._packed = p
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
@@ -165,6 +174,7 @@ class ModelSlidingMode(Controller):
             "integral_surface": self.params.integral_surface,
             "K": self.params.K,
             "boundary": self.params.boundary,
+            "nominal_model": self.params.nominal_model,
         }
 
 

@@ -198,3 +198,68 @@ def test_fsmc_is_the_afsmc_frozen_at_the_fit() -> None:
     xi = PAPER_GRID.basis(x)
     np.testing.assert_allclose(theta @ xi, f, atol=0.3)
     np.testing.assert_allclose(w @ xi, G, atol=0.05)
+
+
+# --- nominal model choice and lqr-carriage (the carriage in the state) ----------------------
+
+
+def test_smc_with_the_rigid_nominal_model_uses_the_rigid_f_and_G() -> None:
+    from afsmc import rigid_plant
+
+    x, r = np.array([0.5, -0.4, 0.3, 0.6]), np.array([0.1, 0.2, 0.0, 0.0, 0.0, 0.0])
+    ctrl = make_controller("smc", nominal_model="rigid")
+    u = ctrl.step(0.0, TS, x, r, np.zeros(2)).u
+    assert not np.allclose(u, make_controller("smc").step(0.0, TS, x, r, np.zeros(2)).u)
+    # on the exact rigid model, ṡ = −K sgn s: the rigid f + G u gives it, the paper's does not
+    f, G = rigid_plant.drift_and_gain(x, NOMINAL.as_array())
+    qdd = f + G @ u
+    e, edot = r[0:2] - x[0:2], r[2:4] - x[2:4]
+    s = edot + 2.0 * e
+    np.testing.assert_allclose(r[4:6] - qdd + 2.0 * edot, -np.sign(s), rtol=1e-10)
+    with pytest.raises(ValueError, match="nominal_model"):
+        make_controller("smc-boundary", nominal_model="stiff")
+
+
+def test_smc_boundary_with_the_rigid_model_recovers_on_the_rigid_plant() -> None:
+    """The 26–56× loss of smc-boundary on the rigid rod is model error: its own model fixes it."""
+    settings = SimulationSettings(T=20.0)
+    wrong = simulate(make_controller("smc-boundary"), settings=settings, plant_model="rigid")
+    right = simulate(make_controller("smc-boundary", nominal_model="rigid"), settings=settings,
+                     plant_model="rigid")
+    assert _tail_rms(right) < 0.1 * _tail_rms(wrong)
+
+
+def test_lqr_with_either_nominal_model_has_the_same_gain() -> None:
+    K_paper = LinearQuadraticRegulator().K
+    K_rigid = LinearQuadraticRegulator(LQRParameters(nominal_model="rigid")).K
+    np.testing.assert_allclose(K_rigid, K_paper, rtol=1e-6)
+
+
+def test_lqr_carriage_gain_is_control_lqr_on_the_full_linearisation() -> None:
+    from baselines.lqr_carriage import CarriageLQR
+
+    ctrl = CarriageLQR()
+    assert ctrl.A.shape == (8, 8) and ctrl.B.shape == (8, 2)
+    # (m0 + m1) ẍc = u1 − m1 l q̈1 linearised: ẍc = (u1 − m1 l (A_q q1 + B_q u1)) / (m0 + m1)
+    m0, m1, l = NOMINAL.m0, NOMINAL.m1, NOMINAL.l
+    np.testing.assert_allclose(ctrl.B[6, 0], (1 - m1 * l * ctrl.B[2, 0]) / (m0 + m1), rtol=1e-6)
+    np.testing.assert_allclose(ctrl.A[6, 0], -m1 * l * ctrl.A[2, 0] / (m0 + m1), rtol=1e-6)
+    K, _, _ = control.lqr(ctrl.A, ctrl.B, np.array(ctrl.params.Q), np.array(ctrl.params.R))
+    np.testing.assert_allclose(ctrl.K, K, rtol=1e-12)
+    assert np.all(ctrl.poles.real < 0)
+
+
+@pytest.mark.parametrize("plant_model", ["paper", "rigid"])
+def test_lqr_carriage_keeps_the_carriage_on_a_track_that_lqr_leaves(plant_model: str) -> None:
+    """Paper §6 case with a 5 m half-length track: lqr-carriage stays on it (it needs ±3.3 m
+    to tilt the pendulum along the reference), lqr leaves it; both track the angles."""
+    settings = SimulationSettings(T=20.0, track_limit=5.0)
+    held = simulate(make_controller("lqr-carriage"), settings=settings, plant_model=plant_model)
+    assert held.success, held.message
+    assert np.abs(held.carriage[:, 0:2]).max() < 5.0
+    assert _tail_rms(held) < 2e-2
+    # the carriage oscillates about its start instead of drifting: no net travel at the end
+    assert np.hypot(*held.carriage[-1, 0:2]) < 3.5
+    left = simulate(make_controller("lqr"), settings=settings, plant_model=plant_model)
+    assert not left.success
+    assert left.cause == "carriage beyond the track limit"

@@ -19,7 +19,7 @@ from study.reference import PAPER_REFERENCE
 from study.simulator import SimulationSettings, simulate
 
 NAMES = available_controllers()
-X0 = np.array([0.2, 0.2, 0.0, 0.0])
+X0 = np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # angles, rates, carriage
 TS = 1e-3
 
 
@@ -30,7 +30,7 @@ def controller(request: pytest.FixtureRequest) -> Controller:
 
 def _inputs(t: float = 0.37) -> tuple[np.ndarray, np.ndarray]:
     """A state off the reference (so s ≠ 0 and every term is exercised) and r(t)."""
-    return np.array([0.12, -0.05, 0.3, -0.2]), PAPER_REFERENCE(t)
+    return np.array([0.12, -0.05, 0.3, -0.2, 0.4, -0.3, 0.2, 0.1]), PAPER_REFERENCE(t)
 
 
 def _numeric_fields(info: dict[str, Any]) -> list[str]:
@@ -105,6 +105,18 @@ def test_runs_in_the_simulator(controller: Controller) -> None:
     result = simulate(controller, x0=X0, settings=SimulationSettings(T=0.5))
     assert result.success, result.message
     assert np.all(np.isfinite(result.inputs))
+
+
+def test_step_takes_eight_states_or_four_with_the_carriage_at_rest(
+    controller: Controller,
+) -> None:
+    x, r = _inputs()
+    at_rest = np.r_[x[:4], np.zeros(4)]
+    full = controller.step(0.37, TS, at_rest, r, controller.initial_state(X0))
+    short = controller.step(0.37, TS, x[:4], r, controller.initial_state(X0))
+    assert full.u.tobytes() == short.u.tobytes()
+    with pytest.raises(ValueError, match=r"x: got shape \(6,\), expected \(8,\)"):
+        controller.step(0.37, TS, x[:6], r, controller.initial_state(X0))
 
 
 def test_rejects_an_unknown_parameter(controller: Controller) -> None:
