@@ -10,6 +10,8 @@ import pytest
 
 from afsmc import make_controller
 from afsmc.controller import Controller
+from afsmc.plant import NOMINAL
+from afsmc.plant_models import PLANT_MODELS, centre_of_mass_of, model_code
 from study import Disturbance, SimulationSettings, simulate
 from study.metrics import compute_metrics
 
@@ -105,14 +107,17 @@ def test_result_to_pandas_has_one_row_per_sample():
     result = simulate(make_controller("afsmc"), settings=SimulationSettings(T=0.5))
     frame = result.to_pandas()
     assert len(frame) == 501
-    assert {"time", "q1", "qd1", "e1", "u1", "s1", "theta_drift"} <= set(frame.columns)
+    assert {"time", "q1", "qd1", "e1", "u1", "s1", "theta_drift", "xc", "yc", "xc_dot",
+            "yc_dot"} <= set(frame.columns)
+    np.testing.assert_array_equal(frame["xc_dot"], result.carriage[:, 2])
     np.testing.assert_allclose(frame["e1"], frame["qd1"] - frame["q1"])
 
 
 @pytest.mark.parametrize(
     ("kwargs", "field"),
     [({"Ts": 0.0}, "Ts"), ({"T": -1.0}, "T"), ({"substeps": 0}, "substeps"),
-     ({"u_max": -5.0}, "u_max"), ({"Ts": 30.0}, "Ts"), ({"noise_q": -1.0}, "noise_q")],
+     ({"u_max": -5.0}, "u_max"), ({"Ts": 30.0}, "Ts"), ({"noise_q": -1.0}, "noise_q"),
+     ({"track_limit": 0.0}, "track_limit")],
 )
 def test_bad_settings_are_named(kwargs, field):
     with pytest.raises(ValueError, match=rf"simulation\.{field}: got"):
@@ -122,3 +127,73 @@ def test_bad_settings_are_named(kwargs, field):
 def test_bad_initial_state_is_named():
     with pytest.raises(ValueError, match="x0"):
         simulate(make_controller("afsmc"), x0=(0.2, 0.2))
+
+
+def test_integer_noise_settings_run():
+    """``noise_q = 0`` in a TOML config arrives as an int; the compiled loop needs floats."""
+    settings = SimulationSettings(T=0.2, noise_q=0, noise_qdot=0)
+    as_float = SimulationSettings(T=0.2, noise_q=0.0, noise_qdot=0.0)
+    a = simulate(make_controller("lqr"), settings=settings)
+    b = simulate(make_controller("lqr"), settings=as_float)
+    assert a.success
+    np.testing.assert_array_equal(a.states, b.states)
+    noisy = simulate(make_controller("lqr"), settings=SimulationSettings(T=0.2, noise_q=1,
+                                                                          noise_seed=2))
+    assert not np.array_equal(noisy.inputs, a.inputs)
+
+
+@pytest.mark.parametrize("plant_model", sorted(PLANT_MODELS))
+def test_the_carriage_obeys_momentum_conservation(plant_model):
+    """Free system from rest (u = 0): the horizontal centre of mass of carriage + pendulum
+    stays put, (m0 + m1) xc + m1 X = const, while the pendulum swings and the carriage moves."""
+    kind = model_code("test", plant_model)
+    p = NOMINAL.as_array()
+    result = simulate(_Constant(0.0), x0=(0.3, -0.2, 0.0, 0.0), plant_model=plant_model,
+                      settings=SimulationSettings(T=0.4, Ts=1e-4))
+    assert result.success
+    com = np.array([centre_of_mass_of(kind, q1, q2, p)[:2] for q1, q2 in result.states[:, :2]])
+    total = NOMINAL.m0 + NOMINAL.m1
+    centre = total * result.carriage[:, 0:2] + NOMINAL.m1 * com
+    moved = np.abs(result.carriage[:, 0:2] - result.carriage[0, 0:2]).max()
+    assert moved > 0.02
+    assert np.abs(centre - centre[0]).max() < 1e-9 * moved
+
+
+@pytest.mark.parametrize("plant_model", sorted(PLANT_MODELS))
+def test_a_constant_force_accelerates_the_whole_system(plant_model):
+    """u = F on both axes from the upright: the system's centre of mass accelerates at
+    F / (m0 + m1), so (m0 + m1) xc + m1 (X − X0) = F t² / 2 whatever the pendulum does."""
+    kind = model_code("test", plant_model)
+    p = NOMINAL.as_array()
+    result = simulate(_Constant(0.5), x0=(0.05, 0.0, 0.0, 0.0), plant_model=plant_model,
+                      settings=SimulationSettings(T=0.5, Ts=1e-4))
+    assert result.success
+    com = np.array([centre_of_mass_of(kind, q1, q2, p)[:2] for q1, q2 in result.states[:, :2]])
+    total = NOMINAL.m0 + NOMINAL.m1
+    centre = total * result.carriage[:, 0:2] + NOMINAL.m1 * (com - com[0])
+    expected = 0.5 * result.time**2 / 2
+    np.testing.assert_allclose(centre[:, 0], expected, atol=1e-10)
+    np.testing.assert_allclose(centre[:, 1], expected, atol=1e-10)
+
+
+def test_leaving_the_track_is_a_failure_with_its_own_cause():
+    result = simulate(_Constant(3.0), x0=(0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0),
+                      settings=SimulationSettings(T=10.0, track_limit=0.25))
+    assert not result.success
+    assert result.cause == "carriage beyond the track limit"
+    # the carriage starts at xc = 0.5: the limit is measured from the start
+    assert abs(result.carriage[-1, 0] - 0.5) > 0.25
+    assert abs(result.carriage[-2, 0] - 0.5) <= 0.25
+    metrics = compute_metrics(result)
+    assert metrics["carriage_travel"] > 0.25
+
+
+def test_the_rigid_plant_is_a_different_plant_with_the_same_upright():
+    settings = SimulationSettings(T=5.0)
+    paper = simulate(make_controller("lqr"), settings=settings)
+    rigid = simulate(make_controller("lqr"), settings=settings, plant_model="rigid")
+    assert rigid.success and rigid.meta["plant_model"] == "rigid"
+    gap = np.abs(rigid.states - paper.states).max()
+    assert 1e-5 < gap < 0.05
+    with pytest.raises(ValueError, match="plant_model"):
+        simulate(make_controller("lqr"), plant_model="flexible")
