@@ -2,7 +2,8 @@
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
 Without CONFIG the command runs ``default`` into ``results/default`` and its companions
-``roa`` → ``results/roa`` and ``ablation`` → ``results/ablation``, then builds the report
+``roa`` → ``results/roa``, ``ablation`` → ``results/ablation`` and ``realism`` →
+``results/realism``, then builds the report
 (:func:`reports.report_command.build_report`, when installed) and prints its path last.
 Every config is validated before anything runs; runs already stored in the results folder
 are skipped, so an interrupted study resumes where it stopped.
@@ -22,7 +23,7 @@ from study.scenarios import expand_runs
 
 __all__ = ["COMPANIONS", "configure", "execute"]
 
-COMPANIONS = ("roa", "ablation")
+COMPANIONS = ("roa", "ablation", "realism")
 """Configs run after ``default`` when ``run`` is given no config."""
 
 
@@ -94,7 +95,7 @@ def execute(args: argparse.Namespace) -> int:
         if build_report is None:
             print("report: reports.report_command is not installed; skipped")
         else:
-            extra = ({"roa_dir": outs[1], "ablation_dir": outs[2]} if args.config is None
-                     else {})
+            extra = ({"roa_dir": outs[1], "ablation_dir": outs[2], "realism_dir": outs[3]}
+                     if args.config is None else {})
             print(_report_path(build_report(outs[0], **extra)))
     return 1 if errors else 0
