@@ -1,10 +1,10 @@
-"""``afsmc-study report DIR [--roa DIR] [--ablation DIR]``: report.html and report.pdf.
+"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--realism DIR]``: HTML and PDF.
 
-:func:`build_report` reads the main results folder and, when present, the region-of-attraction
-and ablation folders (by default the siblings ``DIR/../roa`` and ``DIR/../ablation``, as the
-default study writes them), builds every section from the data, renders one HTML document
-and lays the same document out as a PDF. A missing sibling folder leaves its section with a
-plain note.
+:func:`build_report` reads the main results folder and, when present, the region-of-attraction,
+ablation and realism folders (by default the siblings ``DIR/../roa``, ``DIR/../ablation``
+and ``DIR/../realism``, as the default study writes them), builds every section from the
+data, renders one HTML document and lays the same document out as a PDF. A missing sibling
+folder leaves its section with a plain note.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import argparse
 import datetime
 from pathlib import Path
 
-from reports import adaptation, chattering, failures, provenance
+from reports import adaptation, chattering, failures, provenance, realism
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
@@ -35,6 +35,7 @@ SECTION_KEYS = (
     "roa",
     "chattering",
     "adaptation",
+    "realism",
     "failures",
     "appendix",
 )
@@ -180,6 +181,15 @@ def _adaptation(main: ResultSet, ablation: ResultSet | None, folder: Path) -> Se
     return section.add(*found.figures, *found.tables)
 
 
+def _realism(result: ResultSet | None, folder: Path) -> Section:
+    section = Section("realism", "Under real conditions")
+    if result is None:
+        return section.note(f"No realism results at {folder}; section skipped.")
+    if "plant" not in result.metrics.columns:
+        return section.note(f"{folder}: the table has no plant column (not a realism study).")
+    return section.add(*realism.realism_blocks(result.metrics))
+
+
 def _failures(sets: dict[str, ResultSet]) -> Section:
     main = sets["main"]
     section = Section("failures", "Failures")
@@ -203,6 +213,7 @@ def build_report(
     results_dir: str | Path,
     roa_dir: str | Path | None = None,
     ablation_dir: str | Path | None = None,
+    realism_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -210,10 +221,10 @@ def build_report(
     ----------
     results_dir : str or Path
         The main results folder (``metrics.parquet``, ``timeseries/``, ``manifest.json``).
-    roa_dir, ablation_dir : str or Path, optional
-        Region-of-attraction and ablation folders; default the siblings
-        ``results_dir/../roa`` and ``results_dir/../ablation`` (skipped with a note when
-        absent).
+    roa_dir, ablation_dir, realism_dir : str or Path, optional
+        Region-of-attraction, ablation and realism folders; default the siblings
+        ``results_dir/../roa``, ``results_dir/../ablation`` and ``results_dir/../realism``
+        (skipped with a note when absent).
 
     Returns
     -------
@@ -229,10 +240,12 @@ def build_report(
     parent = main.path.resolve().parent
     roa, roa_folder = _optional(roa_dir, parent / "roa")
     ablation, ablation_folder = _optional(ablation_dir, parent / "ablation")
+    real, realism_folder = _optional(realism_dir, parent / "realism")
     sets = {
         "main": main,
         **({"roa": roa} if roa else {}),
         **({"ablation": ablation} if ablation else {}),
+        **({"realism": real} if real else {}),
     }
     axes = scenario_axes(main.metrics)
     series = _nominal(main)
@@ -248,6 +261,7 @@ def build_report(
         _roa(roa, roa_folder),
         _chattering(main, series),
         _adaptation(main, ablation, ablation_folder),
+        _realism(real, realism_folder),
         _failures(sets),
         _appendix(sets),
     ]
@@ -279,10 +293,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="ablation results (default: DIR/../ablation if present)",
     )
+    parser.add_argument(
+        "--realism",
+        metavar="DIR",
+        default=None,
+        help="realism results (default: DIR/../realism if present)",
+    )
 
 
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study report``; returns the exit code."""
-    html = build_report(args.results, roa_dir=args.roa, ablation_dir=args.ablation)
+    html = build_report(args.results, roa_dir=args.roa, ablation_dir=args.ablation,
+                        realism_dir=args.realism)
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

@@ -128,3 +128,18 @@ def test_afsmc_closed_loop_matches_the_simulator() -> None:
     assert moved > 0
     assert np.linalg.norm(z_cont[2:] - z_sampled[2:]) < 1e-2 * moved
     np.testing.assert_allclose(z_cont[0:2], z_sampled[0:2], rtol=1e-2)  # ∫e
+
+
+@pytest.mark.parametrize("model", ["paper", "rigid"])
+def test_plant_nlsys_with_the_carriage_is_the_simulators_plant(model: str) -> None:
+    from afsmc.plant_models import model_code, state_acceleration_of
+
+    u = np.array([1.5, -0.7])
+    sys = plant_nlsys(NOMINAL, model=model, carriage=True)
+    assert sys.state_labels == ["q1", "q2", "q1_dot", "q2_dot", "xc", "yc", "xc_dot", "yc_dot"]
+    a = state_acceleration_of(model_code("test", model), *X, *u, 0.0, 0.0, NOMINAL.as_array())
+    np.testing.assert_allclose(sys._rhs(0.0, X8, u), np.r_[X8[2:4], a[0:2], X8[6:8], a[2:4]],
+                               rtol=1e-14)
+    if model == "rigid":  # a different plant away from the upright
+        paper = plant_nlsys(NOMINAL)._rhs(0.0, X, u)
+        assert np.abs(sys._rhs(0.0, X8, u)[2:4] - paper[2:4]).max() > 1e-3

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -172,3 +173,68 @@ def test_bundled_configs_validate(name: str) -> None:
     if needed <= set(available_controllers()):
         config = load_config(name)  # also builds every controller once
     assert expand_runs(config)
+
+
+PLANT_TEXT = TEXT.replace('Ts = [0.001, 0.004]\n', 'Ts = [0.001, 0.004]\nplant = ["paper", "rigid"]\n'
+                          'track_limit = [inf, 5.0]\n')
+
+
+def test_plant_and_track_limit_axes_expand_and_enter_the_columns() -> None:
+    specs = runs(PLANT_TEXT)
+    assert len(specs) == len(runs()) * 4
+    # plant varies slowest within a controller, the track limit just before Ts
+    n = len(specs) // 2  # per controller
+    assert {s.scenario.plant for s in specs[: n // 2]} == {"paper"}
+    assert [s.scenario.track_limit for s in specs[:4]] == [math.inf, math.inf, 5.0, 5.0]
+    row = specs[-1].flat()
+    assert row["plant"] == "rigid" and row["track_limit"] == 5.0
+    assert list(row)[: len(SCENARIO_COLUMNS)] == list(SCENARIO_COLUMNS)
+    assert specs[-1].settings().track_limit == 5.0
+    assert not any(s.nominal for s in specs if s.scenario.plant == "rigid")
+
+
+def test_default_plant_and_track_keep_the_old_run_ids() -> None:
+    """The plant and the track limit enter the canonical spec only when not the defaults."""
+    old = [s.run_id for s in runs()]
+    explicit = runs(TEXT.replace('Ts = [0.001, 0.004]\n',
+                                 'Ts = [0.001, 0.004]\nplant = ["paper"]\ntrack_limit = [inf]\n'))
+    assert [s.run_id for s in explicit] == old
+    new = {s.run_id for s in runs(PLANT_TEXT)}
+    assert set(old) <= new and len(new) == 4 * len(old)
+
+
+def test_scenarios_entries_take_a_plant_and_a_track_limit() -> None:
+    text = TEXT + """
+[[scenarios]]
+label = "rigid on a 2 m track"
+plant = "rigid"
+track_limit = 2.0
+"""
+    extra = [s for s in runs(text) if s.scenario.source == "rigid on a 2 m track"]
+    assert len(extra) == 2
+    assert {(s.scenario.plant, s.scenario.track_limit) for s in extra} == {("rigid", 2.0)}
+
+
+@pytest.mark.parametrize(
+    ("line", "field"),
+    [('plant = ["paper", "flexible"]', "axes.plant[1]"),
+     ('plant = ["paper", "paper"]', "axes.plant[1]"),
+     ("track_limit = [0.0]", "axes.track_limit[0]")],
+)
+def test_bad_plant_or_track_axis_is_named(line: str, field: str) -> None:
+    with pytest.raises(ConfigError, match=re.escape(field)):
+        runs(TEXT.replace('Ts = [0.001, 0.004]\n', f'Ts = [0.001, 0.004]\n{line}\n'))
+
+
+def test_the_realism_study_holds_the_paper_case_on_both_plants() -> None:
+    specs = expand_runs(load_config("realism"))
+    labels = {s.controller.label for s in specs}
+    assert set(available_controllers()) - {"afsmc"} <= labels | {"afsmc-noadapt"}
+    for plant in ("paper", "rigid"):
+        case = [s for s in specs if s.scenario.plant == plant and s.scenario.source == "axes"
+                and s.scenario.q0 == (0.2, 0.2) and s.scenario.mass.m1 == 1.0
+                and s.scenario.noise.q == 0 and math.isinf(s.scenario.u_max)
+                and s.scenario.disturbance.label == "none"]
+        assert len(case) == len(labels)
+    per_controller = len(specs) // len(labels)
+    assert per_controller <= 100

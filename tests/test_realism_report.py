@@ -1,0 +1,79 @@
+"""reports/realism.py: the "Under real conditions" section from a table with known numbers."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import pandas as pd
+
+from reports.data import augment
+from reports.figures import EmbeddedFigure
+from reports.realism import condition_frame, condition_table, findings, paper_case_table
+from reports.realism import realism_blocks
+
+
+def _row(controller, plant, noise, u_max, rms, travel, track=math.inf, success=True):
+    return {
+        "run_id": f"{controller}-{plant}-{noise}-{u_max}-{track}", "controller": controller,
+        "scenario": "axes" if math.isinf(track) else "track", "plant": plant,
+        "disturbance_kind": "none", "m0_factor": 1.0, "m1_factor": 1.0, "l_factor": 1.0,
+        "q1_0": 0.2, "q2_0": 0.2, "noise_q": noise, "noise_qdot": 10 * noise,
+        "u_max": u_max, "track_limit": track, "T": 20.0, "success": success,
+        "t_fail": math.nan if success else 2.5,
+        "rms_tail_q1": rms, "rms_tail_q2": rms, "u_tv": 100.0 + 1e6 * noise,
+        "chatter_hf_share": 0.01, "carriage_travel": travel, "carriage_speed_peak": 1.0,
+    }
+
+
+def _table() -> pd.DataFrame:
+    rows = []
+    for plant, noise, u_max in itertools.product(("paper", "rigid"), (0.0, 1e-3),
+                                                 (math.inf, 25.0)):
+        factor = 4.0 if plant == "rigid" else 1.0
+        rows.append(_row("lqr", plant, noise, u_max, 1e-3 * factor, 50.0))
+        rows.append(_row("lqr-carriage", plant, noise, u_max, 2e-3, 3.5))
+    rows.append(_row("lqr", "paper", 0.0, math.inf, math.nan, 5.1, track=5.0, success=False))
+    rows.append(_row("lqr-carriage", "paper", 0.0, math.inf, 2e-3, 3.5, track=5.0))
+    return augment(pd.DataFrame(rows))
+
+
+def test_conditions_exclude_the_finite_track_runs():
+    runs = condition_frame(_table())
+    assert len(runs) == 16
+    assert set(runs["condition"]) >= {"paper · noise none · sat none",
+                                      "rigid · noise σq 0.001, σq̇ 0.01 · sat 25 N"}
+
+
+def test_condition_table_gives_ratios_to_the_idealised_case():
+    table = condition_table(condition_frame(_table()))
+    lqr_rows = [row for row in table.rows[:8]]
+    assert lqr_rows[0][0] == "lqr" and lqr_rows[0][1] == "paper"
+    assert lqr_rows[0][5] == ("0.001", "×1")
+    rigid = [row for row in lqr_rows if row[1] == "rigid"]
+    assert all(row[5] == ("0.004", "×4") for row in rigid)
+    assert table.group_rows == [8]
+
+
+def test_paper_case_table_shows_the_finite_track():
+    table = paper_case_table(_table())
+    cells = {(row[0], row[1]): row for row in table.rows}
+    assert cells[("lqr", "paper")][8] == ("left ±5 m", "at t = 2.5 s")
+    assert cells[("lqr-carriage", "paper")][8] == "held (±5 m)"
+    assert cells[("lqr", "rigid")][8] == "–"
+
+
+def test_findings_state_who_regulates_the_carriage_with_numbers():
+    df = _table()
+    text = findings(df, condition_frame(df))
+    assert text[0].startswith("No controller but lqr-carriage regulates the carriage")
+    assert "50 m" in text[0] and "lqr-carriage 3.5 m" in text[0]
+    lqr = next(line for line in text if line.startswith("lqr:"))
+    assert "×4 the paper plant's" in lqr
+
+
+def test_realism_blocks_hold_a_figure_and_two_tables():
+    blocks = realism_blocks(_table())
+    assert sum(isinstance(b, EmbeddedFigure) for b in blocks) == 1
+    assert [getattr(b, "key", "") for b in blocks if hasattr(b, "columns")] == [
+        "table-realism-paper-case", "table-realism-conditions"]
