@@ -90,7 +90,7 @@ def _kinematics(q1: float, q2: float, qd1: float, qd2: float) -> tuple:
 def _model_entries(q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray) -> tuple:
     """(h11, h12, h22, C1, C2, Z1, Z2, N11, N12, N21, N22, P11, P12, P21, P22, w_x, w_y)."""
     m0, m1, l, g = p[0], p[1], p[2], p[3]
-    nx, ny, nz, jx1, jy1, jz1, jx2, jy2, jz2, wx, wy, wz = _kinematics(q1, q2, qd1, qd2)
+    _, _, _, jx1, jy1, jz1, jx2, jy2, jz2, wx, wy, wz = _kinematics(q1, q2, qd1, qd2)
     mu = 4.0 / 3.0 * m1 * l * l
     k = m1 * m1 * l * l / (m0 + m1)
     h11 = mu * (jx1 * jx1 + jy1 * jy1 + jz1 * jz1) - k * (jx1 * jx1 + jy1 * jy1)
@@ -148,7 +148,8 @@ def carriage_acceleration_scalar(
 ) -> tuple:
     """(ẍc, ÿc) = (u − m1 l (P q̈ + w_xy)) / (m0 + m1): (m0 + m1) ẍc = u1 − m1 Ẍ, X = l n_x."""
     m0, m1, l = p[0], p[1], p[2]
-    nx, ny, nz, jx1, jy1, jz1, jx2, jy2, jz2, wx, wy, wz = _kinematics(q1, q2, qd1, qd2)
+    k = _kinematics(q1, q2, qd1, qd2)
+    jx1, jy1, jx2, jy2, wx, wy = k[3], k[4], k[6], k[7], k[9], k[10]
     ml = m1 * l
     total = m0 + m1
     return ((u1 - ml * (jx1 * qdd1 + jx2 * qdd2 + wx)) / total,

@@ -216,7 +216,7 @@ class CarriageLQR(Controller):
 
 @register_controller("lqr-carriage")
 def make_lqr_carriage(**overrides: Any) -> CarriageLQR:
-    """Registry factory: :class:`CarriageLQRParameters` fields by name, plus ``nominal``, ``name``."""
+    """Registry factory: :class:`CarriageLQRParameters` fields by name, ``nominal``, ``name``."""
     nominal, name, params = split_overrides("lqr-carriage", overrides,
                                             CarriageLQRParameters.__dataclass_fields__)
     return CarriageLQR(CarriageLQRParameters(**params), nominal=nominal, name=name)

@@ -22,7 +22,7 @@ import pandas as pd
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.html import Paragraph
 from reports.style import controller_order, controller_style
-from reports.tables import Table, format_number, success_cell
+from reports.tables import Cell, Table, format_number, success_cell
 
 __all__ = [
     "REALISM_METRICS",
@@ -160,6 +160,7 @@ def paper_case_table(df: pd.DataFrame) -> Table:
             if run.empty:
                 continue
             r = run.iloc[0]
+            on_track: Cell
             if track.empty:
                 on_track = "–"
             else:

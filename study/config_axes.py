@@ -17,8 +17,9 @@ plant              list of true-plant models: ``"paper"`` (the paper's §6 equat
 
 Any list of numbers may also be written ``{start, stop, num}``. A missing axis has one value,
 the nominal one (no disturbance, factors 1, q(0) = (0.2, 0.2), no noise, no saturation, an
-endless track, the ``[simulation]`` Ts, the paper's plant). Seeds left out of noise tables are derived from ``[study] seed`` and the
-entry's content, so they do not depend on the order of entries.
+endless track, the ``[simulation]`` Ts, the paper's plant). Seeds left out of noise tables
+are derived from ``[study] seed`` and the entry's content, so they do not depend on the order
+of entries.
 """
 
 from __future__ import annotations

@@ -128,7 +128,7 @@ def _is_number(value: Any) -> TypeGuard[int | float]:
 
 def _canonical(controller: ControllerEntry, scenario: Scenario, config: StudyConfig,
                substeps: int, store_every: int) -> str:
-    spec = {
+    spec: dict[str, Any] = {
         "controller": {"label": controller.label, "name": controller.name,
                        "params": controller.params},
         "scenario": {

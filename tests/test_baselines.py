@@ -239,7 +239,8 @@ def test_lqr_carriage_gain_is_control_lqr_on_the_full_linearisation() -> None:
     from baselines.lqr_carriage import CarriageLQR
 
     ctrl = CarriageLQR()
-    assert ctrl.A.shape == (8, 8) and ctrl.B.shape == (8, 2)
+    assert ctrl.A.shape == (8, 8)
+    assert ctrl.B.shape == (8, 2)
     # (m0 + m1) ẍc = u1 − m1 l q̈1 linearised: ẍc = (u1 − m1 l (A_q q1 + B_q u1)) / (m0 + m1)
     m0, m1, l = NOMINAL.m0, NOMINAL.m1, NOMINAL.l
     np.testing.assert_allclose(ctrl.B[6, 0], (1 - m1 * l * ctrl.B[2, 0]) / (m0 + m1), rtol=1e-6)

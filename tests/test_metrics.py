@@ -106,8 +106,10 @@ def test_tracked_needs_success_and_a_small_tail_error():
     u = np.zeros((n, 2))
     close = compute_metrics(_result(np.full((n, 2), 0.01), u))
     far = compute_metrics(_result(np.full((n, 2), 0.3), u))
-    assert close["tracked"] is True and close["success"] is True
-    assert far["tracked"] is False and far["success"] is True
+    assert close["tracked"] is True
+    assert close["success"] is True
+    assert far["tracked"] is False
+    assert far["success"] is True
     assert compute_metrics(_result(np.full((n, 2), 0.3), u), track_band=0.5)["tracked"] is True
 
 

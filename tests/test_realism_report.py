@@ -9,8 +9,13 @@ import pandas as pd
 
 from reports.data import augment
 from reports.figures import EmbeddedFigure
-from reports.realism import condition_frame, condition_table, findings, paper_case_table
-from reports.realism import realism_blocks
+from reports.realism import (
+    condition_frame,
+    condition_table,
+    findings,
+    paper_case_table,
+    realism_blocks,
+)
 
 
 def _row(controller, plant, noise, u_max, rms, travel, track=math.inf, success=True):
@@ -48,7 +53,8 @@ def test_conditions_exclude_the_finite_track_runs():
 def test_condition_table_gives_ratios_to_the_idealised_case():
     table = condition_table(condition_frame(_table()))
     lqr_rows = [row for row in table.rows[:8]]
-    assert lqr_rows[0][0] == "lqr" and lqr_rows[0][1] == "paper"
+    assert lqr_rows[0][0] == "lqr"
+    assert lqr_rows[0][1] == "paper"
     assert lqr_rows[0][5] == ("0.001", "×1")
     rigid = [row for row in lqr_rows if row[1] == "rigid"]
     assert all(row[5] == ("0.004", "×4") for row in rigid)
@@ -67,7 +73,8 @@ def test_findings_state_who_regulates_the_carriage_with_numbers():
     df = _table()
     text = findings(df, condition_frame(df))
     assert text[0].startswith("No controller but lqr-carriage regulates the carriage")
-    assert "50 m" in text[0] and "lqr-carriage 3.5 m" in text[0]
+    assert "50 m" in text[0]
+    assert "lqr-carriage 3.5 m" in text[0]
     lqr = next(line for line in text if line.startswith("lqr:"))
     assert "×4 the paper plant's" in lqr
 

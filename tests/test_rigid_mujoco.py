@@ -195,7 +195,7 @@ def test_a_free_trajectory_matches_mujoco(charts):
     with RK4 at 0.1 ms, MuJoCo in (α, β), the project in (q1, q2); the states agree."""
     model, data = _model(NOMINAL)
     q0 = np.array([0.02, -0.015])
-    theta, theta_dot = charts.to_hinges(q0, np.zeros(2))
+    theta, _theta_dot = charts.to_hinges(q0, np.zeros(2))
     data.qpos[:] = [0.0, 0.0, *theta]
     data.qvel[:] = 0.0
     steps = 10_000

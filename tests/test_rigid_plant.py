@@ -107,12 +107,12 @@ def test_centre_of_mass_is_at_distance_l():
     for q1, q2, *_ in _random_states(20):
         X, Y, Z = rigid.centre_of_mass_scalar(q1, q2, p)
         assert np.hypot(np.hypot(X, Y), Z) == pytest.approx(NOMINAL.l, rel=1e-14)
-        assert X / Z == pytest.approx(np.tan(q1), rel=1e-12)
-        assert Y / Z == pytest.approx(np.tan(q2), rel=1e-12)
+        assert pytest.approx(np.tan(q1), rel=1e-12) == X / Z
+        assert pytest.approx(np.tan(q2), rel=1e-12) == Y / Z
 
 
 def test_energy_is_conserved_without_input():
-    """RK4 at dt = 1e-4 over 0.6 s holds the reduced energy of the free rod as it falls to |q1| ≈ 1."""
+    """RK4 at dt = 1e-4 over 0.6 s holds the free rod's reduced energy as it falls to |q1| ≈ 1."""
     p = NOMINAL.as_array()
     x = np.array([0.1, -0.05, 0.2, 0.1])
     e0 = rigid.energy(x, p)

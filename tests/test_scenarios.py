@@ -175,7 +175,8 @@ def test_bundled_configs_validate(name: str) -> None:
     assert expand_runs(config)
 
 
-PLANT_TEXT = TEXT.replace('Ts = [0.001, 0.004]\n', 'Ts = [0.001, 0.004]\nplant = ["paper", "rigid"]\n'
+PLANT_TEXT = TEXT.replace('Ts = [0.001, 0.004]\n',
+                          'Ts = [0.001, 0.004]\nplant = ["paper", "rigid"]\n'
                           'track_limit = [inf, 5.0]\n')
 
 
@@ -187,7 +188,8 @@ def test_plant_and_track_limit_axes_expand_and_enter_the_columns() -> None:
     assert {s.scenario.plant for s in specs[: n // 2]} == {"paper"}
     assert [s.scenario.track_limit for s in specs[:4]] == [math.inf, math.inf, 5.0, 5.0]
     row = specs[-1].flat()
-    assert row["plant"] == "rigid" and row["track_limit"] == 5.0
+    assert row["plant"] == "rigid"
+    assert row["track_limit"] == 5.0
     assert list(row)[: len(SCENARIO_COLUMNS)] == list(SCENARIO_COLUMNS)
     assert specs[-1].settings().track_limit == 5.0
     assert not any(s.nominal for s in specs if s.scenario.plant == "rigid")
@@ -200,7 +202,8 @@ def test_default_plant_and_track_keep_the_old_run_ids() -> None:
                                  'Ts = [0.001, 0.004]\nplant = ["paper"]\ntrack_limit = [inf]\n'))
     assert [s.run_id for s in explicit] == old
     new = {s.run_id for s in runs(PLANT_TEXT)}
-    assert set(old) <= new and len(new) == 4 * len(old)
+    assert set(old) <= new
+    assert len(new) == 4 * len(old)
 
 
 def test_scenarios_entries_take_a_plant_and_a_track_limit() -> None:

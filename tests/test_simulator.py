@@ -192,7 +192,8 @@ def test_the_rigid_plant_is_a_different_plant_with_the_same_upright():
     settings = SimulationSettings(T=5.0)
     paper = simulate(make_controller("lqr"), settings=settings)
     rigid = simulate(make_controller("lqr"), settings=settings, plant_model="rigid")
-    assert rigid.success and rigid.meta["plant_model"] == "rigid"
+    assert rigid.success
+    assert rigid.meta["plant_model"] == "rigid"
     gap = np.abs(rigid.states - paper.states).max()
     assert 1e-5 < gap < 0.05
     with pytest.raises(ValueError, match="plant_model"):
