@@ -152,6 +152,8 @@ def paper_case_table(df: pd.DataFrame) -> Table:
     case = _paper_case(df)
     endless = case[np.isinf(case["track_limit"].astype(float))]
     finite = case[np.isfinite(case["track_limit"].astype(float))]
+    limits = sorted({format_number(float(v)) for v in finite["track_limit"]})
+    track_header = f"on a ±{' / '.join(limits)} m track" if limits else "finite track"
     rows: list[list[Any]] = []
     for label in controller_order(case["controller"]):
         for plant in sorted(set(case["plant"])):
@@ -165,9 +167,8 @@ def paper_case_table(df: pd.DataFrame) -> Table:
                 on_track = "–"
             else:
                 t = track.iloc[0]
-                limit = format_number(float(t["track_limit"]))
-                on_track = (f"held (±{limit} m)" if t["success"] else
-                            (f"left ±{limit} m", f"at t = {format_number(t['t_fail'])} s"))
+                on_track = ("held" if t["success"] else
+                            ("left", f"at t = {format_number(t['t_fail'])} s"))
             rows.append([label, plant, "yes" if r["success"] else "no",
                          format_number(r["rms_tail"]), format_number(r["u_tv"]),
                          format_number(r["chatter_hf_share"], 2),
@@ -177,11 +178,12 @@ def paper_case_table(df: pd.DataFrame) -> Table:
         "table-realism-paper-case",
         "The paper's §6 case on both plants, with the carriage",
         ["controller", "plant", "success", "tail RMS (rad)", "TV(u) (N)", "HF power share",
-         "carriage travel (m)", "peak carriage speed (m/s)", "finite track"],
+         "carriage travel (m)", "peak carriage speed (m/s)", track_header],
         rows,
         note="Nominal masses, q(0) = (0.2, 0.2) rad, no disturbance, no noise, no saturation, "
              "20 s. Carriage travel = largest distance of the carriage from its start. "
-             "Finite track: the same run with the carriage limited to ±track_limit per axis.",
+             "Last column: the same run with the carriage limited to ±track_limit per axis "
+             "from its start (leaving the track ends the run as a failure).",
     )
 
 

@@ -64,8 +64,9 @@ def test_condition_table_gives_ratios_to_the_idealised_case():
 def test_paper_case_table_shows_the_finite_track():
     table = paper_case_table(_table())
     cells = {(row[0], row[1]): row for row in table.rows}
-    assert cells[("lqr", "paper")][8] == ("left ±5 m", "at t = 2.5 s")
-    assert cells[("lqr-carriage", "paper")][8] == "held (±5 m)"
+    assert cells[("lqr", "paper")][8] == ("left", "at t = 2.5 s")
+    assert cells[("lqr-carriage", "paper")][8] == "held"
+    assert table.columns[-1] == "on a ±5 m track"
     assert cells[("lqr", "rigid")][8] == "–"
 
 
