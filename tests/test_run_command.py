@@ -43,8 +43,10 @@ def test_no_config_runs_default_and_companions(
         ("run", ("default", results / "default", 2)),
         ("run", ("roa", results / "roa", 2)),
         ("run", ("ablation", results / "ablation", 2)),
+        ("run", ("realism", results / "realism", 2)),
         ("report", (results / "default", {"roa_dir": results / "roa",
-                                          "ablation_dir": results / "ablation"})),
+                                          "ablation_dir": results / "ablation",
+                                          "realism_dir": results / "realism"})),
     ]
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-1] == str(results / "default" / "report.html")
