@@ -28,7 +28,7 @@ from typing import Any, ClassVar
 import numba
 import numpy as np
 
-__all__ = ["DISTURBANCE_KINDS", "Disturbance", "evaluate_disturbance"]
+__all__ = ["DISTURBANCE_KINDS", "Disturbance", "disturbance_scalar", "evaluate_disturbance"]
 
 DISTURBANCE_KINDS = ("none", "constant", "step", "sinusoid", "impulse", "noise")
 _CODE = {name: code for code, name in enumerate(DISTURBANCE_KINDS)}
@@ -141,6 +141,12 @@ class Disturbance:
 @numba.njit(cache=True)
 def evaluate_disturbance(t: float, kind: int, p: np.ndarray, out: np.ndarray) -> None:
     """Write d(t) into ``out`` for the packed disturbance (kind code, p)."""
+    out[0], out[1] = disturbance_scalar(t, kind, p)
+
+
+@numba.njit(cache=True)
+def disturbance_scalar(t: float, kind: int, p: np.ndarray) -> tuple[float, float]:
+    """d(t) = (d1, d2) for the packed disturbance (kind code, p), without an output array."""
     a1, a2 = p[0], p[1]
     scale = 0.0
     if kind == 1:
@@ -160,8 +166,5 @@ def evaluate_disturbance(t: float, kind: int, p: np.ndarray, out: np.ndarray) ->
             arg = 2.0 * math.pi * p[_HEADER + k] * t
             s1 += math.sin(arg + p[_HEADER + m + k])
             s2 += math.sin(arg + p[_HEADER + 2 * m + k])
-        out[0] = a1 * gain * s1
-        out[1] = a2 * gain * s2
-        return
-    out[0] = a1 * scale
-    out[1] = a2 * scale
+        return a1 * gain * s1, a2 * gain * s2
+    return a1 * scale, a2 * scale

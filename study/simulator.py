@@ -31,7 +31,7 @@ import numpy as np
 from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, N_STATES, STATUS_OK, Controller
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import model_code, state_acceleration_of
-from study.disturbances import Disturbance, evaluate_disturbance
+from study.disturbances import Disturbance, disturbance_scalar
 from study.random_signals import counter_normal
 from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
 from study.result import FAILURE_CAUSES, SimulationResult
@@ -111,39 +111,43 @@ def _is_number(value: Any) -> bool:
 
 @numba.njit(cache=True)
 def _derivative(
-    x0: float, x1: float, x2: float, x3: float, x6: float, x7: float, u: np.ndarray, t: float,
-    plant: np.ndarray, kind: int, d_kind: int, d_p: np.ndarray, d: np.ndarray,
+    x0: float, x1: float, x2: float, x3: float, x6: float, x7: float, u0: float, u1: float,
+    d0: float, d1: float, plant: np.ndarray, kind: int,
 ) -> tuple:
     """ẋ of the 8 states; the carriage position does not enter (translation invariance)."""
-    evaluate_disturbance(t, d_kind, d_p, d)
-    a1, a2, ax, ay = state_acceleration_of(kind, x0, x1, x2, x3, u[0], u[1], d[0], d[1], plant)
+    a1, a2, ax, ay = state_acceleration_of(kind, x0, x1, x2, x3, u0, u1, d0, d1, plant)
     return x2, x3, a1, a2, x6, x7, ax, ay
 
 
 @numba.njit(cache=True)
 def _rk4(
     x: np.ndarray, u: np.ndarray, t: float, h: float, plant: np.ndarray, kind: int,
-    d_kind: int, d_p: np.ndarray, d: np.ndarray,
+    d_kind: int, d_p: np.ndarray,
 ) -> None:
     """One classical RK4 step of the 8 plant states, in place, u held, d(t) at every stage.
 
-    The angle states' arithmetic is that of the 4-state loop before the carriage was added
-    (the carriage does not feed back into the angles), so their results are bit-identical.
+    d is evaluated once per distinct stage time (t, t + h/2, t + h). The angle states'
+    arithmetic is that of the 4-state loop before the carriage was added (the carriage does
+    not feed back into the angles), so their results are bit-identical.
     """
-    a0, a1, a2, a3, a6, a7, a8, a9 = _derivative(
-        x[0], x[1], x[2], x[3], x[6], x[7], u, t, plant, kind, d_kind, d_p, d)
+    u0, u1 = u[0], u[1]
     hh = 0.5 * h
+    da0, da1 = disturbance_scalar(t, d_kind, d_p)
+    dm0, dm1 = disturbance_scalar(t + hh, d_kind, d_p)
+    de0, de1 = disturbance_scalar(t + h, d_kind, d_p)
+    a0, a1, a2, a3, a6, a7, a8, a9 = _derivative(
+        x[0], x[1], x[2], x[3], x[6], x[7], u0, u1, da0, da1, plant, kind)
     b0, b1, b2, b3, b6, b7, b8, b9 = _derivative(
         x[0] + hh * a0, x[1] + hh * a1, x[2] + hh * a2, x[3] + hh * a3, x[6] + hh * a8,
-        x[7] + hh * a9, u, t + hh, plant, kind, d_kind, d_p, d,
+        x[7] + hh * a9, u0, u1, dm0, dm1, plant, kind,
     )
     c0, c1, c2, c3, c6, c7, c8, c9 = _derivative(
         x[0] + hh * b0, x[1] + hh * b1, x[2] + hh * b2, x[3] + hh * b3, x[6] + hh * b8,
-        x[7] + hh * b9, u, t + hh, plant, kind, d_kind, d_p, d,
+        x[7] + hh * b9, u0, u1, dm0, dm1, plant, kind,
     )
     e0, e1, e2, e3, e6, e7, e8, e9 = _derivative(
         x[0] + h * c0, x[1] + h * c1, x[2] + h * c2, x[3] + h * c3, x[6] + h * c8,
-        x[7] + h * c9, u, t + h, plant, kind, d_kind, d_p, d,
+        x[7] + h * c9, u0, u1, de0, de1, plant, kind,
     )
     w = h / 6.0
     x[0] += w * (a0 + 2.0 * b0 + 2.0 * c0 + e0)
@@ -196,9 +200,7 @@ def _run(
     x = x0.copy()
     u = np.zeros(2)
     r = np.empty(6)
-    d = np.empty(2)
     xm = np.empty(N_STATES)
-    dstage = np.empty(2)
     diag = np.zeros(4)
     h = Ts / substeps
     status = 0
@@ -212,9 +214,7 @@ def _run(
         evaluate_reference(t, ref_p, r)
         for i in range(6):
             R[k, i] = r[i]
-        evaluate_disturbance(t, d_kind, d_p, d)
-        D[k, 0] = d[0]
-        D[k, 1] = d[1]
+        D[k, 0], D[k, 1] = disturbance_scalar(t, d_kind, d_p)
         if not finite:
             status, last = 1, k
             break
@@ -248,7 +248,7 @@ def _run(
         if k == n_steps:
             break
         for j in range(substeps):
-            _rk4(x, u, t + j * h, h, plant, kind, d_kind, d_p, dstage)
+            _rk4(x, u, t + j * h, h, plant, kind, d_kind, d_p)
     m = last + 1
     return X[:m], U[:m], R[:m], D[:m], DG[:m], status, last
 

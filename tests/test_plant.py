@@ -116,11 +116,10 @@ def test_energy_is_conserved_without_input():
     e0 = energy(x, p)
     u = np.zeros(2)
     d_p = np.zeros(8)
-    stage = np.empty(2)
     worst = 0.0
     h = 1e-4
     for k in range(30_000):  # 3 s
-        _rk4(x, u, k * h, h, p, 0, 0, d_p, stage)
+        _rk4(x, u, k * h, h, p, 0, 0, d_p)
         worst = max(worst, abs(energy(x, p) - e0))
     assert worst < 1e-10 * abs(e0), worst
 

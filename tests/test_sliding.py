@@ -74,7 +74,7 @@ def test_eq_15_with_the_exact_model_gives_sdot_equal_minus_K_sgn_s():
     p = NOMINAL.as_array()
     K, alpha, Ts = 1.0, np.array([2.0, 2.0]), 1e-3
     x = np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # angles, rates, carriage
-    d_p, stage = np.zeros(8), np.empty(2)
+    d_p = np.zeros(8)
     s_hist = []
     for k in range(2500):
         r = PAPER_REFERENCE(k * Ts)
@@ -83,7 +83,7 @@ def test_eq_15_with_the_exact_model_gives_sdot_equal_minus_K_sgn_s():
         G_inv, _ = inverse2(G)
         u = sliding_law(f, G_inv, r[4:6], rho, K * np.sign(s))
         s_hist.append(s)
-        _rk4(x, u, k * Ts, Ts, p, 0, 0, d_p, stage)
+        _rk4(x, u, k * Ts, Ts, p, 0, 0, d_p)
     s_hist = np.array(s_hist)
     s0 = np.abs(s_hist[0])
     band = 2 * K * Ts  # one sample of ṡ = −K sgn s, with margin for the switching overshoot
