@@ -7,8 +7,10 @@ x = (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), is built as a python-control nlsys
 (:func:`study.interop.plant_nlsys` with ``carriage=True``) and linearised about x = 0, u = 0 by
 :func:`control.linearize`:
 
-    q̈ = A_q q + B_q u,   ẍc = A_c q + B_c u   (A_q = (m1 g l / H0) I, A_c = −k g/(m1 l)·…),
+    q̈ = A_q q + B_q u,   ẍc = A_c q + B_c u,
+    A_c = −(m1 l / (m0 + m1)) A_q,   B_c = (I − m1 l B_q) / (m0 + m1)
 
+(the carriage row is (m0 + m1) ẍc = u − m1 l q̈ at the upright), and
 K = :func:`control.lqr` (A, B, Q, R) on all 8 states. Tracking the angle reference y_d needs a
 carriage that moves: on the linear model, the feedforward u_ff = B_q⁻¹ (ÿ_d − A_q y_d) of
 :mod:`baselines.lqr` makes y_d exact and accelerates the carriage by
@@ -28,6 +30,14 @@ not tracked (the carriage target stays at the oscillation about the start).
 
 The carriage start (xc, yc at t = 0) is the controller state z (constant). No sliding surface
 and no adaptation: diag = (NaN, NaN, 0, 0).
+
+Measured in the paper's §6 case (20 s, Ts = 1 ms): the carriage stays within 3.79 m of its
+start on both plants (lqr: 47.8 m, AFSMC: 66.4 m), so it holds a ±5 m track that every other
+controller leaves after about 2.2 s. The price is tracking: tail RMS (6.1e-3, 1.0e-2) rad on
+the paper plant, (1.6e-3, 7.2e-3) rad on the rigid one, against lqr's (9.3e-4, 1.3e-3): the
+carriage is held on the *linear* model's trajectory, which the nonlinear pendulum does not
+follow exactly. The peak force, 68.6 N at t = 0, comes from the carriage target starting
+3.3 m from the carriage (the reference's q2(0) = π/10); with 25 N saturation it still holds.
 """
 
 from __future__ import annotations
