@@ -164,7 +164,7 @@ def test_rigid_plant_equals_mujoco_at_random_states(charts, params):
 
 def test_a_one_percent_wrong_inertia_fails_the_same_comparison(charts):
     """Negative control: the comparison can tell a 1 % inertia error (it is ~1e-3, not 1e-8)."""
-    worst = _worst_relative_error(charts, NOMINAL, inertia_factor=1.01, n=200)
+    worst = _worst_relative_error(charts, NOMINAL, inertia_factor=1.01)
     assert worst > 1e3 * TOLERANCE
 
 
