@@ -12,7 +12,9 @@ argument   shape         meaning
 =========  ============  =====================================================================
 t          scalar        sample time, s
 dt         scalar        sample period Ts, s (the kernel advances its own state z by dt)
-x          (4,)          measured state (q1, q2, q̇1, q̇2)
+x          (8,)          measured state (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc): pendulum angles
+                         and rates, then carriage position (m) and speed (m/s); controllers
+                         of the angles alone read x[0:4]
 r          (6,)          reference (y_d, ẏ_d, ÿ_d), each of length 2
 z          (n_z,)        controller state, advanced **in place** to the next sample
 p          (n_p,)        packed parameters, read only
@@ -42,6 +44,7 @@ from numba import types
 __all__ = [
     "KERNEL_SIGNATURE",
     "N_DIAGNOSTICS",
+    "N_STATES",
     "REFERENCE_SIZE",
     "STATUS_CODES",
     "STATUS_OK",
@@ -65,6 +68,8 @@ STATUS_SINGULAR_GAIN = 1
 STATUS_CODES = (STATUS_OK, STATUS_SINGULAR_GAIN)
 """Every status a kernel may return."""
 N_DIAGNOSTICS = 4
+N_STATES = 8
+"""Length of the measured state x: (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc)."""
 REFERENCE_SIZE = 6
 
 
@@ -129,8 +134,9 @@ class Controller(ABC):
         ----------
         t, dt : float
             Sample time and sample period, s.
-        x : array_like, shape (4,)
-            Measured state.
+        x : array_like, shape (8,) or (4,)
+            Measured state (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc); 4 values are the angles and
+            rates with the carriage at rest at the origin (the kernel always gets 8).
         r : array_like, shape (6,)
             Reference (y_d, ẏ_d, ÿ_d).
         z : array_like
@@ -144,9 +150,11 @@ class Controller(ABC):
         Raises
         ------
         ValueError
-            If ``x`` or ``r`` has the wrong shape or ``dt`` ≤ 0.
+            If ``x`` (neither 8 nor 4 values) or ``r`` has the wrong shape or ``dt`` ≤ 0.
         """
-        x = _vector("x", x, 4)
+        if np.shape(x) == (4,):
+            x = np.concatenate([np.asarray(x, dtype=np.float64), np.zeros(N_STATES - 4)])
+        x = _vector("x", x, N_STATES)
         r = _vector("r", r, REFERENCE_SIZE)
         if not dt > 0:
             raise ValueError(f"{self.name}.step: dt={dt!r}, expected a sample period > 0")
