@@ -66,7 +66,7 @@ def nominal_inputs(t: float = T0) -> tuple[np.ndarray, np.ndarray]:
             -a2 * math.cos(t),
         ]
     )
-    return np.array([0.12, -0.05, 0.3, -0.2]), r
+    return np.array([0.12, -0.05, 0.3, -0.2, 0.4, -0.3, 0.2, 0.1]), r  # angles, rates, carriage
 
 
 def _kernel_call(

@@ -16,6 +16,7 @@ import pytest
 from afsmc.checks import nominal_inputs, parametrize_with_checks
 from afsmc.controller import Controller
 from afsmc.registry import available_controllers, make_controller
+from study.reference import PAPER_REFERENCE
 from study.simulator import SimulationSettings, simulate
 
 NAMES = available_controllers()

@@ -42,7 +42,7 @@ class PythonLQR(PythonController):
         self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
     ) -> ControllerStep:
         x_d = r[0:4]
-        u = self.B_inv @ (r[4:6] - self.A_acc @ x_d) + self.K @ (x_d - x)
+        u = self.B_inv @ (r[4:6] - self.A_acc @ x_d) + self.K @ (x_d - x[0:4])
         return ControllerStep(u=u, state=z.copy())
 
 
