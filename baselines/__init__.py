@@ -7,6 +7,7 @@ Importing this package registers ``"smc"``, ``"smc-boundary"``, ``"lqr"`` and ``
 import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)
 from baselines.fuzzy_smc import FuzzyModelFit, FuzzySlidingMode, fit_nominal_model
 from baselines.lqr import LinearQuadraticRegulator, LQRParameters, linearise
+from baselines.matched_gain import MatchedGain, UncertaintyBounds, derive_matched_gain
 from baselines.model_smc import BOUNDARY_LAYER, ModelSlidingMode, SMCParameters
 
 __all__ = [
@@ -15,8 +16,11 @@ __all__ = [
     "FuzzySlidingMode",
     "LQRParameters",
     "LinearQuadraticRegulator",
+    "MatchedGain",
     "ModelSlidingMode",
     "SMCParameters",
+    "UncertaintyBounds",
+    "derive_matched_gain",
     "fit_nominal_model",
     "linearise",
 ]
