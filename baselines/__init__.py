@@ -1,6 +1,7 @@
 """Baseline controllers: model-based SMC, LQR, non-adaptive fuzzy SMC.
 
-Importing this package registers ``"smc"``, ``"smc-boundary"``, ``"lqr"`` and ``"fsmc"`` with
+Importing this package registers ``"smc"``, ``"smc-boundary"``, ``"smc-matched"``,
+``"smc-matched-boundary"``, ``"sta-smc"``, ``"lqr"`` and ``"fsmc"`` with
 :func:`afsmc.controller.register_controller`.
 """
 
@@ -9,6 +10,7 @@ from baselines.fuzzy_smc import FuzzyModelFit, FuzzySlidingMode, fit_nominal_mod
 from baselines.lqr import LinearQuadraticRegulator, LQRParameters, linearise
 from baselines.matched_gain import MatchedGain, UncertaintyBounds, derive_matched_gain
 from baselines.model_smc import BOUNDARY_LAYER, ModelSlidingMode, SMCParameters
+from baselines.super_twisting import STAParameters, SuperTwisting
 
 __all__ = [
     "BOUNDARY_LAYER",
@@ -19,6 +21,8 @@ __all__ = [
     "MatchedGain",
     "ModelSlidingMode",
     "SMCParameters",
+    "STAParameters",
+    "SuperTwisting",
     "UncertaintyBounds",
     "derive_matched_gain",
     "fit_nominal_model",
