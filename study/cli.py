@@ -8,6 +8,7 @@ run        :mod:`study.run_command`                a study from a TOML config, t
 bench      :mod:`study.bench`                      speed figures, side by side with python-control
 report     :mod:`reports.report_command`           HTML and PDF report of a results folder
 check      :mod:`reports.check`                    metric thresholds on a results folder
+tune       :mod:`study.tune`                       equal-budget tuning: Pareto fronts, tuned.toml
 =========  ======================================  ==========================================
 
 Each module provides ``configure(parser)`` and ``execute(args) -> int``.
@@ -28,6 +29,7 @@ _COMMANDS = {
     "bench": ("study.bench", "print speed figures, side by side with python-control"),
     "report": ("reports.report_command", "build report.html and report.pdf from a results folder"),
     "check": ("reports.check", "check a results folder against metric thresholds"),
+    "tune": ("study.tune", "tune every controller with the same budget; write tuned.toml"),
 }
 
 

@@ -1,11 +1,13 @@
-"""``afsmc-study run [CONFIG] [--out DIR] [--jobs N] [--scheduler ADDRESS]``.
+"""``afsmc-study run [CONFIG] [--out DIR] [--jobs N] [--scheduler ADDRESS] [--params FILE]``.
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
 Without CONFIG the command runs ``default`` into ``results/default`` and its companions
 ``roa`` → ``results/roa`` and ``ablation`` → ``results/ablation``, then builds the report
 (:func:`reports.report_command.build_report`, when installed) and prints its path last.
 Every config is validated before anything runs; runs already stored in the results folder
-are skipped, so an interrupted study resumes where it stopped.
+are skipped, so an interrupted study resumes where it stopped. ``--params tuned.toml`` (written
+by ``afsmc-study tune``) merges tuned parameters into the controllers of those labels
+(:func:`study.tuned_params.apply_tuned`).
 """
 
 from __future__ import annotations
@@ -37,6 +39,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="local worker processes (default: every CPU)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run on the dask.distributed scheduler at ADDRESS instead")
+    parser.add_argument("--params", type=Path, default=None, metavar="FILE",
+                        help="tuned.toml of `afsmc-study tune`: parameters merged into the "
+                             "controllers of those labels (only with a CONFIG)")
     parser.add_argument("--no-report", action="store_true", help="do not build the report")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -79,6 +84,12 @@ def execute(args: argparse.Namespace) -> int:
     if args.out is not None and len(names) > 1:
         raise ValueError("--out: only with a CONFIG (without one, results go to results/<name>)")
     configs = [load_config(name) for name in names]  # validate everything before any run
+    if getattr(args, "params", None) is not None:
+        if args.config is None:
+            raise ValueError("--params: only with a CONFIG")
+        from study.tuned_params import apply_tuned
+
+        configs = [apply_tuned(configs[0], args.params)]
     for config in configs:
         expand_runs(config)
     outs = [args.out if args.out is not None else Path("results") / Path(name).stem
