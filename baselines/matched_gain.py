@@ -177,7 +177,7 @@ def measure_family(
     mass_range : (float, float)
         Pendulum-mass factors (m1) of the family.
     points : int
-        Grid points per angle (velocities and masses use 5 and 7).
+        Grid points per angle (velocities use −q̇_max, 0, q̇_max; masses 7 points).
 
     Returns
     -------
@@ -185,15 +185,16 @@ def measure_family(
         With the 5 % margin applied to δ (smaller) and β, the |H⁻¹| row sum (larger).
     """
     angles = np.linspace(-q_max, q_max, points)
-    rates = np.linspace(-qdot_max, qdot_max, 5)
+    rates = np.linspace(-qdot_max, qdot_max, 3)
     masses = np.linspace(mass_range[0], mass_range[1], 7)
     nominal = NOMINAL.as_array()
     delta, beta, hinv, f_abs, g_abs = math.inf, 0.0, 0.0, 0.0, 0.0
     for m1 in masses:
         plant = NOMINAL.scaled(m1=float(m1)).as_array()
-        for q1, q2, w1, w2 in itertools.product(angles, angles, rates, rates):
-            x = np.array([q1, q2, w1, w2])
-            f, G = drift_and_gain(x, plant)
+        for q1, q2 in itertools.product(angles, angles):
+            # G, Ĝ and H depend on q only; f on q̇ too (checked at q̇ = 0 and the vertices)
+            x = np.array([q1, q2, 0.0, 0.0])
+            _, G = drift_and_gain(x, plant)
             _, G_hat = drift_and_gain(x, nominal)
             M = G @ np.linalg.inv(G_hat)
             off = np.abs(M[[0, 1], [1, 0]])
@@ -201,8 +202,10 @@ def measure_family(
             beta = max(beta, float(np.max(np.abs(1.0 - np.diag(M)) + off)))
             H_inv = np.linalg.inv(mass_matrix(x[:2], plant))
             hinv = max(hinv, float(np.max(np.abs(H_inv).sum(axis=1))))
-            f_abs = max(f_abs, float(np.max(np.abs(f))))
             g_abs = max(g_abs, float(np.max(np.abs(G))))
+            for w1, w2 in itertools.product(rates, rates):
+                f, _ = drift_and_gain(np.array([q1, q2, w1, w2]), plant)
+                f_abs = max(f_abs, float(np.max(np.abs(f))))
     return FamilyBounds(delta=delta * (1 - _MARGIN), beta=beta * (1 + _MARGIN),
                         hinv_row=hinv * (1 + _MARGIN), f_abs=f_abs, g_abs=g_abs)
 
