@@ -8,12 +8,15 @@ run and with test TV(u) ≤ budget, the one with the lowest test tail RMS is cho
 is chosen and marked ``within_budget = false``.
 
 ``afsmc-study run CONFIG --params tuned.toml`` (:func:`apply_tuned`) merges each
-``[controllers."<label>"].params`` table over the params of the config's controller entry
-with exactly that **label** (so ``afsmc`` does not touch ``afsmc-noadapt``); the entry's
-registered ``name`` must equal the file's ``name``. Labels stay as they are (thresholds and
-colours still apply); the params, hence the run ids, change, and the tuned file's text is
-appended to the config text kept in the results' manifest. A label missing from the config,
-a name mismatch or a parameter the controller rejects is a :class:`ConfigError` naming the
+``[controllers."<label>"].params`` table over the params of one controller entry of the
+config: the entry with exactly that **label** (so ``afsmc`` does not touch
+``afsmc-noadapt``); if no entry has that label, the only entry whose registered ``name`` is
+the file's ``name`` (e.g. ``sta-smc`` → ``"sta-smc (Levant gains)"``). The entry's ``name``
+must equal the file's ``name``. Every entry that receives tuned parameters is relabelled
+``"<label> [tuned]"``, so no table or figure passes tuned gains off as the paper's; the
+params, hence the run ids, change, and the tuned file's text is appended to the config text
+kept in the results' manifest. A tuned controller matching no entry (or several by name), a
+name mismatch or a parameter the controller rejects is a :class:`ConfigError` naming the
 tuned file, the field and the value.
 """
 
@@ -35,10 +38,14 @@ from study.validation import ConfigError, Where, check_number, check_string, che
 if TYPE_CHECKING:
     from study.tune_config import TuneConfig
 
-__all__ = ["RULE", "apply_tuned", "choose_points", "read_tuned", "write_tuned"]
+__all__ = ["RULE", "TUNED_SUFFIX", "apply_tuned", "choose_points", "read_tuned", "write_tuned"]
 
 RULE = ("lowest test tail RMS among the Pareto points with no failed test run and test TV(u) "
         "<= the budget controller's paper-gain test TV(u); else the lowest test TV(u)")
+
+
+TUNED_SUFFIX = " [tuned]"
+"""Appended to the label of every controller entry that receives tuned parameters."""
 
 
 def choose_points(table: pd.DataFrame, budget_controller: str) -> pd.DataFrame:
@@ -136,14 +143,10 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
     """
     tuned = read_tuned(path)
     file = str(path)
-    labels = [entry.label for entry in config.controllers]
     entries = list(config.controllers)
     for label, (name, params) in tuned.items():
         at = Where(file, f"controllers.{label}")
-        if label not in labels:
-            raise at.error(label, f"a controller label of {config.file} (one of "
-                           f"{', '.join(labels)})", problem=f"unknown controller {label!r}")
-        index = labels.index(label)
+        index = _match(at, config, label, name)
         entry = entries[index]
         if entry.name != name:
             raise at.key("name").error(name, f"{entry.name!r}, the name of {label!r} in "
@@ -156,7 +159,21 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
             where = at.key(f"params.{key}") if key else at.key("params")
             raise where.error(params.get(key, params) if key else params,
                               f"a parameter the {name!r} controller accepts ({exc})") from None
-        entries[index] = dataclasses.replace(entry, params=merged)
+        entries[index] = dataclasses.replace(entry, label=entry.label + TUNED_SUFFIX,
+                                             params=merged)
     text = config.text + f"\n# --params {file}:\n" + "".join(
         f"# {line}\n" for line in Path(path).read_text(encoding="utf-8").splitlines())
     return dataclasses.replace(config, controllers=tuple(entries), text=text)
+
+
+def _match(at: Where, config: StudyConfig, label: str, name: str) -> int:
+    labels = [entry.label for entry in config.controllers]
+    if label in labels:
+        return labels.index(label)
+    by_name = [i for i, entry in enumerate(config.controllers) if entry.name == name]
+    if len(by_name) == 1:
+        return by_name[0]
+    raise at.error(label, f"a controller label of {config.file} (one of {', '.join(labels)}) "
+                   f"or a name used by exactly one of its controllers",
+                   problem=f"unknown controller {label!r} ({len(by_name)} entries named "
+                   f"{name!r})")

@@ -117,25 +117,34 @@ def test_a_changed_config_is_refused(tiny: Path, tuned: Path, tmp_path: Path) ->
         tune(load_tune_config(changed), tuned, progress=False)
 
 
+def test_a_tuned_label_falls_back_to_the_only_entry_of_that_name(tuned: Path) -> None:
+    config = parse_config(STUDY.replace('name = "lqr"', 'name = "lqr"\nlabel = "lqr (Q, R)"'),
+                          file="study.toml")
+    labels = [e.label for e in apply_tuned(config, tuned / "tuned.toml").controllers]
+    assert labels == ["lqr (Q, R) [tuned]", "smc-boundary [tuned]"]
+
+
 def test_tuned_toml_round_trips_into_run_params(tuned: Path, tmp_path: Path) -> None:
     study = tmp_path / "study.toml"
     study.write_text(STUDY, encoding="utf-8")
     config = apply_tuned(parse_config(STUDY, file=str(study)), tuned / "tuned.toml")
     chosen = read_tuned(tuned / "tuned.toml")
     for entry in config.controllers:
-        assert entry.params == chosen[entry.label][1]
+        assert entry.label.endswith(" [tuned]")
+        assert entry.params == chosen[entry.label.removesuffix(" [tuned]")][1]
     code = main(["run", str(study), "--out", str(tmp_path / "res"), "--params",
                  str(tuned / "tuned.toml"), "--no-report", "--no-progress", "--jobs", "1"])
     assert code == 0
     table = pd.read_parquet(tmp_path / "res" / "metrics.parquet")
-    assert table.set_index("controller")["param_K"]["smc-boundary"] == chosen["smc-boundary"][1]["K"]
+    stored = table.set_index("controller")["param_K"]["smc-boundary [tuned]"]
+    assert stored == chosen["smc-boundary"][1]["K"]
 
 
 def test_unknown_label_or_parameter_is_a_clear_error(tuned: Path, tmp_path: Path) -> None:
     text = (tuned / "tuned.toml").read_text(encoding="utf-8")
     config = parse_config(STUDY.replace('name = "lqr"\n[[', '[[', 1).replace(
         "[[controllers]]\n[[controllers]]", "[[controllers]]"), file="study.toml")
-    with pytest.raises(ConfigError, match=r"controllers\.lqr: unknown controller 'lqr'"):
+    with pytest.raises(ConfigError, match=r"controllers\.lqr: unknown controller 'lqr' \(0"):
         apply_tuned(config, tuned / "tuned.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text(text.replace('"R" =', '"Rx" ='), encoding="utf-8")
