@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from reports.figures import EmbeddedFigure, embed, new_figure
+from reports.html import Paragraph, Section
 from reports.style import controller_order, controller_style
 from reports.tables import Table, format_number
 
@@ -28,6 +29,7 @@ __all__ = [
     "PairedCount",
     "beats_reference",
     "equal_effort_table",
+    "fairness_section",
     "load_tune_table",
     "paired_paragraph",
     "pareto_figure",
@@ -52,6 +54,14 @@ def _tested(table: pd.DataFrame) -> pd.DataFrame:
     return table[ok & (table["pareto"].astype(bool) | (table["kind"] == "paper"))]
 
 
+def _front(points: pd.DataFrame) -> pd.DataFrame:
+    """The points not dominated on the test set (lower TV(u) and lower tail RMS)."""
+    ordered = points.sort_values(["test_tv", "test_rms"])
+    best = np.minimum.accumulate(ordered["test_rms"].to_numpy())
+    keep = np.r_[True, ordered["test_rms"].to_numpy()[1:] < best[:-1]] if len(ordered) else []
+    return ordered[keep]
+
+
 def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
     """Test-set Pareto fronts, tail RMS against TV(u), one colour per controller."""
     fig = new_figure(4.2)
@@ -60,9 +70,13 @@ def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
     for label in controller_order(table["controller"]):
         style = controller_style(label)
         rows = tested[tested["controller"] == label]
-        front = rows[rows["kind"] == "trial"].sort_values("test_tv")
-        ax.plot(front["test_tv"], front["test_rms"], marker="o", markersize=3.5,
-                color=style["color"], linestyle=style["linestyle"], linewidth=1.0, label=label)
+        points = rows[rows["kind"] == "trial"]
+        front = _front(points)
+        ax.plot(points["test_tv"], points["test_rms"], marker="o", markersize=3,
+                color=style["color"], linestyle="none", alpha=0.45)
+        ax.plot(front["test_tv"], front["test_rms"], marker="o", markersize=4,
+                color=style["color"], linestyle=style["linestyle"], linewidth=1.1,
+                drawstyle="steps-post", label=label)
         paper = rows[rows["kind"] == "paper"]
         ax.plot(paper["test_tv"], paper["test_rms"], marker="*", markersize=12,
                 color=style["color"], linestyle="none", markeredgecolor="black")
@@ -80,7 +94,8 @@ def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
     n_trials = int((table["kind"] == "trial").groupby(table["controller"]).sum().max())
     return embed(fig, "fig-pareto", "Pareto fronts on the held-out test scenarios",
                  f"Each controller's Pareto points (on the training scenarios, {n_trials} trials "
-                 "of the same NSGA-II budget), evaluated on the test scenarios; stars: the "
+                 "of the same NSGA-II budget), evaluated on the test scenarios (faint dots); "
+                 "the line joins those not dominated on the test set; stars: the "
                  "paper's / default gains; circles: the point chosen for tuned.toml; dotted "
                  f"line: the effort budget, the paper-gain AFSMC's test TV(u) = "
                  f"{format_number(budget)} N. Points with a failed test run are left out.")
@@ -163,3 +178,25 @@ def paired_paragraph(metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr
     total = n.pairs if n is not None else 0
     return (f"Paired by scenario (same disturbance, masses, initial angles, noise, u_max and "
             f"Ts; {total} pairs): " + "; ".join(parts) + ".")
+
+
+def fairness_section(metrics: pd.DataFrame, tune: pd.DataFrame | None, folder: Path) -> Section:
+    """The report section "Gains or structure": paired counts, then the tuning's results.
+
+    Parameters
+    ----------
+    metrics : DataFrame
+        The main study's runs (for the paired counts).
+    tune : DataFrame or None
+        ``pareto.parquet`` of ``afsmc-study tune`` (None: the tuning part is a note).
+    folder : Path
+        Where the tuning results were looked for (named in the note).
+    """
+    section = Section("fairness", "Gains or structure: paired counts and equal-budget tuning")
+    text = paired_paragraph(metrics)
+    if text is not None:
+        section.add(Paragraph(text))
+    if tune is None or tune.empty:
+        return section.note(f"No tuning results at {folder} (afsmc-study tune); no Pareto "
+                            "fronts.")
+    return section.add(pareto_figure(tune), equal_effort_table(tune))

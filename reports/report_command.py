@@ -1,10 +1,11 @@
-"""``afsmc-study report DIR [--roa DIR] [--ablation DIR]``: report.html and report.pdf.
+"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--tune DIR]``: report.html and .pdf.
 
 :func:`build_report` reads the main results folder and, when present, the region-of-attraction
 and ablation folders (by default the siblings ``DIR/../roa`` and ``DIR/../ablation``, as the
 default study writes them), builds every section from the data, renders one HTML document
 and lays the same document out as a PDF. A missing sibling folder leaves its section with a
-plain note.
+plain note. The tuning results (``afsmc-study tune``; default the sibling ``DIR/../tune``)
+feed the "fairness" section (:mod:`reports.pareto`).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import argparse
 import datetime
 from pathlib import Path
 
-from reports import adaptation, chattering, failures, provenance
+from reports import adaptation, chattering, failures, pareto, provenance
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
@@ -31,6 +32,7 @@ SECTION_KEYS = (
     "deviations",
     "paper-figures",
     "comparison",
+    "fairness",
     "heatmaps",
     "roa",
     "chattering",
@@ -203,6 +205,7 @@ def build_report(
     results_dir: str | Path,
     roa_dir: str | Path | None = None,
     ablation_dir: str | Path | None = None,
+    tune_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -214,6 +217,9 @@ def build_report(
         Region-of-attraction and ablation folders; default the siblings
         ``results_dir/../roa`` and ``results_dir/../ablation`` (skipped with a note when
         absent).
+    tune_dir : str or Path, optional
+        ``afsmc-study tune`` results (``pareto.parquet``); default the sibling
+        ``results_dir/../tune`` (the section keeps only its paired counts when absent).
 
     Returns
     -------
@@ -229,6 +235,10 @@ def build_report(
     parent = main.path.resolve().parent
     roa, roa_folder = _optional(roa_dir, parent / "roa")
     ablation, ablation_folder = _optional(ablation_dir, parent / "ablation")
+    tune_folder = Path(tune_dir) if tune_dir is not None else parent / "tune"
+    tune = pareto.load_tune_table(tune_folder)
+    if tune is None and tune_dir is not None:
+        raise FileNotFoundError(f"{tune_folder}: no pareto.parquet (is this a tune folder?)")
     sets = {
         "main": main,
         **({"roa": roa} if roa else {}),
@@ -244,6 +254,7 @@ def build_report(
         Section("comparison", "Comparison per controller").add(
             *comparison_tables(main.metrics, axes)
         ),
+        pareto.fairness_section(main.metrics, tune, tune_folder),
         _heatmaps(main, axes),
         _roa(roa, roa_folder),
         _chattering(main, series),
@@ -279,10 +290,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="ablation results (default: DIR/../ablation if present)",
     )
+    parser.add_argument(
+        "--tune",
+        metavar="DIR",
+        default=None,
+        help="afsmc-study tune results (default: DIR/../tune if present)",
+    )
 
 
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study report``; returns the exit code."""
-    html = build_report(args.results, roa_dir=args.roa, ablation_dir=args.ablation)
+    html = build_report(args.results, roa_dir=args.roa, ablation_dir=args.ablation,
+                        tune_dir=args.tune)
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0
