@@ -244,8 +244,8 @@ class SuperTwisting(Controller):
         self.name = name
         p = np.zeros(_SIZE)
         p[_ALPHA1 : _ALPHA1 + 2] = self.params.alpha1
-        p[_K1 : _K1 + 2] = self.params.k1  # type: ignore[assignment]
-        p[_K2 : _K2 + 2] = self.params.k2  # type: ignore[assignment]
+        p[_K1 : _K1 + 2] = self.params.k1
+        p[_K2 : _K2 + 2] = self.params.k2
         p[_PLANT : _PLANT + 4] = nominal.as_array()
         self._packed = p
 

@@ -22,7 +22,7 @@ import pandas as pd
 from reports.figures import EmbeddedFigure, embed, new_figure
 from reports.html import Paragraph, Section
 from reports.style import controller_order, controller_style
-from reports.tables import Table, format_number
+from reports.tables import Cell, Table, format_number
 
 __all__ = [
     "PAIR_KEYS",
@@ -106,7 +106,7 @@ def equal_effort_table(table: pd.DataFrame) -> Table:
     tested = _tested(table)
     reference = float(table["budget_tv"].iloc[0])
     labels = controller_order(table["controller"])
-    rows = []
+    rows: list[list[Cell]] = []
     for factor in BUDGET_FACTORS:
         budget = factor * reference
         best = {}
@@ -115,9 +115,10 @@ def equal_effort_table(table: pd.DataFrame) -> Table:
             best[label] = candidates["test_rms"].min() if len(candidates) else np.nan
         ranked = sorted(labels, key=lambda k: (np.isnan(best[k]), best[k]))
         rank = {label: i + 1 for i, label in enumerate(ranked) if not np.isnan(best[label])}
-        rows.append([f"≤ {format_number(budget)} ({factor:g} ×)",
-                     *[(format_number(best[k]), f"rank {rank[k]}" if k in rank else "none")
-                       for k in labels]])
+        cells: list[Cell] = [f"≤ {format_number(budget)} ({factor:g} ×)"]
+        cells += [(format_number(best[k]), f"rank {rank[k]}" if k in rank else "none")
+                  for k in labels]
+        rows.append(cells)
     return Table("table-equal-effort", "At equal control effort, who tracks best",
                  ["test TV(u) budget (N)", *labels], rows,
                  note="Best test tail RMS (rad) among each controller's Pareto and paper-gain "
