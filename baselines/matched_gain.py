@@ -49,6 +49,11 @@ of 2.6 at Ts = 1 ms: the layer itself chatters (measured: TV(u) ≈ 6.5e6 N on t
 as much as sign switching). ``"smc-matched-boundary"`` therefore takes
 φ = max(0.05, Ts_design (1 + β) K / 0.5) with Ts_design = 1 ms, a worst loop gain of 0.5
 (1 at Ts = 2 ms); ``boundary`` can still be overridden.
+
+With the default bounds: δ = 0.731, β = 0.242 (5 % margins on grid values 0.770 and 0.230),
+A = 18.9, d_max = 39.6 rad/s², η = 1, so K = (0.242 · 18.9 + 32 + 39.6 + 1) / 0.731 ≈ 106 and
+the matched layer is φ ≈ 0.26. The family itself has max |f_i| = 11.2 ≤ 16 and
+max |g_ij| = 1.50 ≤ 1.9.
 """
 
 from __future__ import annotations

@@ -38,11 +38,17 @@ gains are then k2 = 2 L / Γm and k1 = 1.05 times the smallest λ of the conditi
 What the condition does not cover. (1) The STA needs a Lipschitz perturbation: a step or an
 impulse of d makes δ̇ unbounded (a Dirac), so s is knocked off the surface and the algorithm
 re-converges in finite time afterwards from the new (s, w) — no guarantee holds across the
-jump, and a jump larger than the STA can absorb within the pendulum's margin loses it. The
+jump, and a jump larger than the STA can absorb within the pendulum's margin loses it. In the
+default study it re-converges after the 0.2 N·m step and the 2 N·m, 50 ms impulse in all 25
+scenarios of each (median tail RMS 2.5e-5 and 3.5e-5 rad), but nothing in the condition
+promised that. The
 band-limited noise is also outside L (its derivative, ~7 N·m/s at 4σ, would need L ≈ 140).
 (2) The cross-coupling M_ij v_j (j ≠ i) under a mass mismatch is not part of the scalar
 theorem; it is small (|M_ij| ≤ β) but uncovered. (3) Discretisation: explicit Euler at Ts
-keeps s in a band of order Ts² k2 and ṡ of order Ts k2 rather than at zero (Levant 1993).
+keeps s in a band of order Ts² k2 and ṡ of order Ts k2 rather than at zero (Levant 1993);
+measured on the nominal plant, the band is about 3 k2 Ts² (1.8e-4 at Ts = 1 ms) and shrinks
+fourfold when Ts halves. The continuous v still moves by about k2 Ts per sample, so TV(u) is
+of order 1e4 N in the default study: smooth in amplitude, not in total variation.
 """
 
 from __future__ import annotations
