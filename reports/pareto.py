@@ -84,7 +84,8 @@ def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
         ax.plot(chosen["test_tv"], chosen["test_rms"], marker="o", markersize=10,
                 markerfacecolor="none", color=style["color"], linestyle="none")
     budget = float(table["budget_tv"].iloc[0])
-    ax.axvline(budget, color="grey", linestyle=":", linewidth=1.0)
+    if np.isfinite(budget):
+        ax.axvline(budget, color="grey", linestyle=":", linewidth=1.0)
     ax.set(xscale="log", yscale="log", xlabel="test TV(u) (N)", ylabel="test tail RMS (rad)")
     ax.plot([], [], marker="*", color="grey", linestyle="none", markersize=10,
             label="paper / default gains")
@@ -96,9 +97,11 @@ def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
                  f"Each controller's Pareto points (on the training scenarios, {n_trials} trials "
                  "of the same NSGA-II budget), evaluated on the test scenarios (faint dots); "
                  "the line joins those not dominated on the test set; stars: the "
-                 "paper's / default gains; circles: the point chosen for tuned.toml; dotted "
-                 f"line: the effort budget, the paper-gain AFSMC's test TV(u) = "
-                 f"{format_number(budget)} N. Points with a failed test run are left out.")
+                 "paper's / default gains; circles: the point chosen for tuned.toml; "
+                 + (f"dotted line: the effort budget, the paper-gain AFSMC's test TV(u) = "
+                    f"{format_number(budget)} N. " if np.isfinite(budget) else
+                    "no effort budget (the paper-gain AFSMC fails a test run). ")
+                 + "Points with a failed test run are left out.")
 
 
 def equal_effort_table(table: pd.DataFrame) -> Table:
@@ -107,6 +110,10 @@ def equal_effort_table(table: pd.DataFrame) -> Table:
     reference = float(table["budget_tv"].iloc[0])
     labels = controller_order(table["controller"])
     rows: list[list[Cell]] = []
+    if not np.isfinite(reference):
+        return Table("table-equal-effort", "At equal control effort, who tracks best",
+                     ["test TV(u) budget (N)", *labels], rows,
+                     note="No effort budget: the paper-gain AFSMC fails a test run.")
     for factor in BUDGET_FACTORS:
         budget = factor * reference
         best = {}

@@ -2,10 +2,13 @@
 
 Rule for the chosen point (:func:`choose_points`): the effort budget is the test-set TV(u)
 of the ``budget_controller``'s paper-gain point (by default the AFSMC with the paper's §6
-values). Among a controller's Pareto points (Pareto on the training set) without a failed test
-run and with test TV(u) ≤ budget, the one with the lowest test tail RMS is chosen
+values). Among a controller's Pareto points (Pareto on the training set) without a failed
+test run and with test TV(u) ≤ budget, the one with the lowest test tail RMS is chosen
 (``within_budget = true``); when none qualifies, the Pareto point with the lowest test TV(u)
-is chosen and marked ``within_budget = false``.
+is chosen and marked ``within_budget = false``. If the paper-gain point itself fails a test
+run, its mean TV(u) holds a penalty and means nothing: there is no budget
+(``budget_tv = nan``) and each choice is the lowest test tail RMS among the Pareto points
+without a failed test run (``within_budget = false``).
 
 ``afsmc-study run CONFIG --params tuned.toml`` (:func:`apply_tuned`) merges each
 ``[controllers."<label>"].params`` table over the params of one controller entry of the
@@ -41,7 +44,9 @@ if TYPE_CHECKING:
 __all__ = ["RULE", "TUNED_SUFFIX", "apply_tuned", "choose_points", "read_tuned", "write_tuned"]
 
 RULE = ("lowest test tail RMS among the Pareto points with no failed test run and test TV(u) "
-        "<= the budget controller's paper-gain test TV(u); else the lowest test TV(u)")
+        "<= the budget controller's paper-gain test TV(u); else the lowest test TV(u); with no "
+        "budget (the paper-gain point fails a test run) the lowest test tail RMS of those that "
+        "hold")
 
 
 TUNED_SUFFIX = " [tuned]"
@@ -54,13 +59,17 @@ def choose_points(table: pd.DataFrame, budget_controller: str) -> pd.DataFrame:
     out["chosen"] = False
     out["within_budget"] = False
     paper = out[(out["controller"] == budget_controller) & (out["kind"] == "paper")]
-    budget = float(paper["test_tv"].iloc[0]) if len(paper) else math.inf
+    held = len(paper) == 1 and paper["test_failures"].iloc[0] == 0
+    budget = float(paper["test_tv"].iloc[0]) if held else math.nan
     out["budget_tv"] = budget
     for _, group in out[out["pareto"].astype(bool)].groupby("controller", sort=False):
-        ok = group[(group["test_failures"] == 0) & (group["test_tv"] <= budget)]
+        holds = group[group["test_failures"] == 0]
+        ok = holds[holds["test_tv"] <= budget]
         if len(ok):
             index = ok["test_rms"].idxmin()
             out.loc[index, "within_budget"] = True
+        elif math.isnan(budget) and len(holds):
+            index = holds["test_rms"].idxmin()
         else:
             index = group["test_tv"].idxmin()
         out.loc[index, "chosen"] = True

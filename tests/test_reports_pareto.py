@@ -72,6 +72,12 @@ def test_equal_effort_table_ranks_within_each_budget() -> None:
     assert double[1:] == [("0.01", "rank 2"), ("0.002", "rank 1")]
 
 
+def test_no_budget_when_the_reference_fails() -> None:
+    table = _tune().assign(budget_tv=np.nan)
+    assert equal_effort_table(table).rows == []
+    assert "no effort budget" in pareto_figure(table).caption
+
+
 def test_figure_and_section() -> None:
     figure = pareto_figure(_tune())
     assert figure.uri.startswith("data:image/png;base64,")

@@ -88,6 +88,18 @@ def test_writes_every_trial_the_paper_point_and_one_choice_each(tuned: Path) -> 
     assert set(chosen["smc-boundary"][1]) == {"K", "boundary"}
 
 
+def test_choice_follows_the_budget_rule(tuned: Path) -> None:
+    table = pd.read_parquet(tuned / "pareto.parquet")
+    budget = table[(table["controller"] == "lqr") & (table["kind"] == "paper")]["test_tv"].iloc[0]
+    assert (table["budget_tv"] == budget).all()
+    for _, group in table[table["pareto"]].groupby("controller"):
+        chosen = group[group["chosen"]].iloc[0]
+        ok = group[(group["test_failures"] == 0) & (group["test_tv"] <= budget)]
+        assert bool(chosen["within_budget"]) == (len(ok) > 0)
+        if len(ok):
+            assert chosen["test_rms"] == ok["test_rms"].min()
+
+
 def test_same_seed_gives_the_same_trials(tiny: Path, tuned: Path, tmp_path: Path) -> None:
     tune(load_tune_config(tiny), tmp_path, progress=False)
     pd.testing.assert_frame_equal(_trials(tmp_path), _trials(tuned))
