@@ -18,6 +18,10 @@ _PALETTE = {
     "smc-boundary": ("#ff9896", "--"),
     "lqr": ("#2ca02c", "-"),
     "fsmc": ("#9467bd", "-"),
+    "smc-matched (matched K)": ("#8c564b", "-"),
+    "smc-matched-boundary (matched K)": ("#c49c94", "--"),
+    "sta-smc (Levant gains)": ("#ff7f0e", "-"),
+    "sta-smc": ("#ff7f0e", "-"),
 }
 _FALLBACK = ["#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#ff7f0e"]
 
