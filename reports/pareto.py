@@ -184,8 +184,14 @@ def paired_paragraph(metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr
         return None
     n = beats_reference(metrics, challengers[0], reference)
     total = n.pairs if n is not None else 0
-    return (f"Paired by scenario (same disturbance, masses, initial angles, noise, u_max and "
+    text = (f"Paired by scenario (same disturbance, masses, initial angles, noise, u_max and "
             f"Ts; {total} pairs): " + "; ".join(parts) + ".")
+    falls = metrics[(metrics["controller"] == reference) & ~metrics["success"].astype(bool)]
+    if len(falls) and {"q1_0", "q2_0"} <= set(falls.columns):
+        starts = falls.groupby(["q1_0", "q2_0"]).size().sort_values(ascending=False)
+        listed = ", ".join(f"({q1:g}, {q2:g}) ×{k}" for (q1, q2), k in starts.items())
+        text += f" {reference} falls in {len(falls)} scenarios, by initial angles: {listed}."
+    return text
 
 
 def fairness_section(metrics: pd.DataFrame, tune: pd.DataFrame | None, folder: Path) -> Section:

@@ -42,6 +42,8 @@ def test_paired_counts() -> None:
     assert text is not None
     assert "lqr has the lower tail RMS than afsmc in 1 of the 2 scenarios" in text
     assert "holds in 1 scenarios where afsmc falls" in text
+    assert text.endswith("afsmc falls in 2 scenarios, by initial angles: (0.2, 0) ×1, "
+                         "(0.3, 0) ×1.")
 
 
 def _tune() -> pd.DataFrame:
