@@ -189,7 +189,8 @@ def paired_paragraph(metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr
     falls = metrics[(metrics["controller"] == reference) & ~metrics["success"].astype(bool)]
     if len(falls) and {"q1_0", "q2_0"} <= set(falls.columns):
         starts = falls.groupby(["q1_0", "q2_0"]).size().sort_values(ascending=False)
-        listed = ", ".join(f"({q1:g}, {q2:g}) ×{k}" for (q1, q2), k in starts.items())
+        listed = ", ".join(f"({float(q1):g}, {float(q2):g}) ×{int(k)}" for (q1, q2), k
+                           in zip(starts.index.to_list(), starts.to_list(), strict=True))
         text += f" {reference} falls in {len(falls)} scenarios, by initial angles: {listed}."
     return text
 
