@@ -1,10 +1,12 @@
-"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--realism DIR]``: HTML and PDF.
+"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--realism DIR] [--tune DIR]``.
 
 :func:`build_report` reads the main results folder and, when present, the region-of-attraction,
-ablation and realism folders (by default the siblings ``DIR/../roa``, ``DIR/../ablation``
-and ``DIR/../realism``, as the default study writes them), builds every section from the
-data, renders one HTML document and lays the same document out as a PDF. A missing sibling
-folder leaves its section with a plain note.
+ablation, Monte Carlo and realism folders (by default the siblings ``DIR/../roa``,
+``DIR/../ablation``, ``DIR/../montecarlo`` and ``DIR/../realism``, as the main job writes
+them), builds every section from the data, renders one HTML document (report.html) and lays
+the same document out as a PDF (report.pdf). A missing sibling folder leaves its section with
+a plain note. The tuning results (``afsmc-study tune``; default the sibling ``DIR/../tune``)
+feed the "fairness" section (:mod:`reports.pareto`).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from reports import (
     failures,
     gain_alignment,
     montecarlo,
+    pareto,
     provenance,
     realism,
 )
@@ -43,6 +46,7 @@ SECTION_KEYS = (
     "deviations",
     "paper-figures",
     "comparison",
+    "fairness",
     "heatmaps",
     "roa",
     "montecarlo",
@@ -247,6 +251,7 @@ def build_report(
     roa_dir: str | Path | None = None,
     ablation_dir: str | Path | None = None,
     realism_dir: str | Path | None = None,
+    tune_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -258,6 +263,9 @@ def build_report(
         Region-of-attraction, ablation and realism folders; default the siblings
         ``results_dir/../roa``, ``results_dir/../ablation`` and ``results_dir/../realism``
         (skipped with a note when absent).
+    tune_dir : str or Path, optional
+        ``afsmc-study tune`` results (``pareto.parquet``); default the sibling
+        ``results_dir/../tune`` (the section keeps only its paired counts when absent).
 
     Returns
     -------
@@ -277,6 +285,10 @@ def build_report(
     if sampled is not None and sampled.path.resolve() == main.path.resolve():
         sampled = None
     real, realism_folder = _optional(realism_dir, parent / "realism")
+    tune_folder = Path(tune_dir) if tune_dir is not None else parent / "tune"
+    tune = pareto.load_tune_table(tune_folder)
+    if tune is None and tune_dir is not None:
+        raise FileNotFoundError(f"{tune_folder}: no pareto.parquet (is this a tune folder?)")
     sets = {
         "main": main,
         **({"roa": roa} if roa else {}),
@@ -295,6 +307,7 @@ def build_report(
         Section("comparison", "Comparison per controller").add(
             *comparison_tables(main.metrics, axes)
         ),
+        pareto.fairness_section(main.metrics, tune, tune_folder),
         _heatmaps(main, axes),
         _roa(roa, roa_folder),
         _montecarlo(main, sampled, sampled_folder),
@@ -339,11 +352,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="realism results (default: DIR/../realism if present)",
     )
+    parser.add_argument(
+        "--tune",
+        metavar="DIR",
+        default=None,
+        help="afsmc-study tune results (default: DIR/../tune if present)",
+    )
 
 
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study report``; returns the exit code."""
     html = build_report(args.results, roa_dir=args.roa, ablation_dir=args.ablation,
-                        realism_dir=args.realism)
+                        realism_dir=args.realism, tune_dir=args.tune)
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

@@ -9,6 +9,7 @@ bench      :mod:`study.bench`                      speed figures, side by side w
 report     :mod:`reports.report_command`           HTML and PDF report of a results folder
 check      :mod:`reports.check`                    metric thresholds on a results folder
 findings   :mod:`reports.findings`                 the README's findings block from a results folder
+tune       :mod:`study.tune`                       equal-budget tuning: Pareto fronts, tuned.toml
 =========  ======================================  ==========================================
 
 Each module provides ``configure(parser)`` and ``execute(args) -> int``. ``afsmc-study
@@ -31,6 +32,7 @@ _COMMANDS = {
     "report": ("reports.report_command", "build report.html and report.pdf from a results folder"),
     "check": ("reports.check", "check a results folder against metric thresholds"),
     "findings": ("reports.findings", "print the README's findings block from a results folder"),
+    "tune": ("study.tune", "tune every controller with the same budget; write tuned.toml"),
 }
 
 
