@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from afsmc.controller import make_controller
+from afsmc.registry import make_controller
 from study.config import CONFIG_DIR, StudyConfig, load_config, resolve_config
 from study.config_axes import Axes, parse_axes
 from study.config_controllers import ControllerEntry, parse_controllers

@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
-from afsmc.controller import make_controller
+from afsmc.registry import make_controller
 from study.config import StudyConfig
 from study.validation import ConfigError, Where, check_number, check_string, check_table
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from afsmc.controller import make_controller
+from afsmc.registry import make_controller
 from afsmc.plant import NOMINAL, drift_and_gain, mass_matrix
 from baselines.matched_gain import (
     DEFAULT_DISTURBANCE,

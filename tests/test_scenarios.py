@@ -231,8 +231,10 @@ def test_bad_plant_or_track_axis_is_named(line: str, field: str) -> None:
 
 def test_the_realism_study_holds_the_paper_case_on_both_plants() -> None:
     specs = expand_runs(load_config("realism"))
+    names = {s.controller.name for s in specs}
+    assert set(available_controllers()) == names
     labels = {s.controller.label for s in specs}
-    assert set(available_controllers()) - {"afsmc"} <= labels | {"afsmc-noadapt"}
+    assert "afsmc-noadapt" in labels
     for plant in ("paper", "rigid"):
         case = [s for s in specs if s.scenario.plant == plant and s.scenario.source == "axes"
                 and s.scenario.q0 == (0.2, 0.2) and s.scenario.mass.m1 == 1.0

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_lyapunov
 
-from afsmc.controller import make_controller
+from afsmc.registry import make_controller
 from baselines.matched_gain import measure_family
 from baselines.super_twisting import design_gains, levant_condition, perturbation_rate_bound
 from study.simulator import SimulationSettings, simulate
