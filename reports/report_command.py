@@ -299,7 +299,7 @@ def build_report(
     axes = scenario_axes(main.metrics)
     series = _nominal(main)
     sections = [
-        verdict_section(main.metrics),
+        verdict_section(main.metrics, real=real.metrics if real is not None else None),
         _provenance(sets),
         _model(main),
         _deviations(),

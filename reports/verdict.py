@@ -37,6 +37,7 @@ from reports.style import controller_order
 from reports.tables import Table, format_number
 
 __all__ = [
+    "REAL_CONDITIONS",
     "Aspect",
     "Verdict",
     "group_sentences",
@@ -97,7 +98,11 @@ def _comparison_text(c: PairedComparison) -> str:
     )
 
 
-def verdict(df: pd.DataFrame, *, seed: int = 0) -> Verdict:
+REAL_CONDITIONS = ("sensor noise", "rigid plant", "saturation")
+"""Groups a second table (the realism study) contributes to the verdict."""
+
+
+def verdict(df: pd.DataFrame, *, seed: int = 0, real: pd.DataFrame | None = None) -> Verdict:
     """The verdict of a metrics table (an augmented table with ``rms_tail``).
 
     Parameters
@@ -107,12 +112,20 @@ def verdict(df: pd.DataFrame, *, seed: int = 0) -> Verdict:
         the scenario columns.
     seed : int
         Seeds the bootstrap intervals and permutation tests.
+    real : DataFrame, optional
+        A second table (the realism study's) from which the groups of
+        :data:`REAL_CONDITIONS` are taken when ``df`` has none of its own.
 
     Returns
     -------
     Verdict
     """
     groups = condition_groups(df)
+    if real is not None:
+        present = {name for name, _, _ in groups}
+        groups += [(name, f"{definition} (realism study)", rows)
+                   for name, definition, rows in condition_groups(real)
+                   if name in REAL_CONDITIONS and name not in present]
     aspects: list[Aspect] = []
     wanted: list[tuple[str, str, str]] = []
     where: list[tuple[int, pd.DataFrame]] = []
@@ -312,12 +325,17 @@ def group_sentences(result: Verdict) -> list[str]:
     return lines
 
 
-def verdict_section(df: pd.DataFrame, *, seed: int = 0) -> Section:
-    """The report's verdict section (anchor ``verdict``) for the metrics table ``df``."""
+def verdict_section(df: pd.DataFrame, *, seed: int = 0,
+                    real: pd.DataFrame | None = None) -> Section:
+    """The report's verdict section (anchor ``verdict``) for the metrics table ``df``.
+
+    ``real`` (the realism study's table, if any) adds its sensor-noise, rigid-plant and
+    saturation groups.
+    """
     section = Section("verdict", "Verdict")
     if "success" not in df.columns or "rms_tail" not in df.columns:
         return section.note("The table has no success / rms_tail columns; no verdict.")
-    result = verdict(df, seed=seed)
+    result = verdict(df, seed=seed, real=real)
     section.add(*(Paragraph(text) for text in group_sentences(result)))
     section.add(verdict_table(result))
     section.add(Paragraph("Findings:"), *(Paragraph(text) for text in result.findings))
