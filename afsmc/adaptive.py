@@ -18,45 +18,47 @@ Two safeguards the paper names but does not enforce:
 * **Ĝ guard**: an update of w is rejected (w kept) when it would bring |det Ĝ(x)| below
   ``det_min``, so Ĝ stays invertible along the trajectory. If Ĝ is singular anyway the kernel
   reports :data:`~afsmc.controller.STATUS_SINGULAR_GAIN` and the simulator ends the run.
+
+The compiled sample is :func:`afsmc.adaptive_kernel.afsmc_kernel` (allocation-free, one pass
+over the rules for ξ and the estimates; see that module for how it stays bit-identical).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-import numba
 import numpy as np
 
-from afsmc.controller import (
-    STATUS_OK,
-    STATUS_SINGULAR_GAIN,
-    Controller,
-    register_controller,
-    split_overrides,
+# the packed layout of p is defined once, where the kernel reads it
+from afsmc.adaptive_kernel import (
+    _ALPHA1,
+    _ALPHA2,
+    _BETA,
+    _BLEND,
+    _DETMIN,
+    _ETA,
+    _FMAX,
+    _GAMMA,
+    _GMAX,
+    _HITTING,
+    _K,
+    _MTHETA,
+    _MW,
+    _NSETS,
+    _PHI,
+    afsmc_kernel,
 )
-from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
+from afsmc.adaptive_kernel import HEADER as _HEADER
+from afsmc.adaptive_kernel import N_INPUTS as _N_IN
+from afsmc.controller import Controller, register_controller, split_overrides
+from afsmc.fuzzy import PAPER_GRID, GaussianGrid
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
-from afsmc.sliding import (
-    BLEND_INPUT,
-    BLEND_SURFACE,
-    blend_nonzero,
-    hitting_control,
-    inverse2,
-    sliding_law,
-    sliding_variable,
-)
+from afsmc.sliding import BLEND_INPUT, BLEND_SURFACE
 from afsmc.validation import checked_array, checked_bool, checked_number
 
 __all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel"]
 
-# Layout of the packed parameter vector p (the header; the grid and θ0, w0 follow).
-_ALPHA1, _ALPHA2, _K, _ETA, _FMAX = 0, 2, 4, 6, 8
-_GMAX, _GAMMA, _BETA = 10, 14, 16
-_PHI, _MTHETA, _MW, _DETMIN, _HITTING, _BLEND, _NSETS = 20, 21, 22, 23, 24, 25, 26
-_HEADER = 27
-_N_IN = 4
 
 
 @dataclass(frozen=True)
@@ -138,151 +140,6 @@ class AFSMCParameters:
             raise ValueError(f"AFSMC.blend: got {self.blend!r}, expected 'input' or 'surface'")
         for name in ("integral_surface", "hitting"):
             checked_bool("AFSMC", name, getattr(self, name))
-
-
-@numba.njit(cache=True)
-def _estimates(theta: np.ndarray, w: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """f̂_i = θ_iᵀ ξ (eq. 22) and ĝ_ij = w_ijᵀ ξ (eq. 23) in one pass over the rules."""
-    n = xi.shape[0]
-    f0 = f1 = g00 = g01 = g10 = g11 = 0.0
-    for l in range(n):
-        a = xi[l]
-        f0 += theta[l] * a
-        f1 += theta[n + l] * a
-        g00 += w[l] * a
-        g01 += w[n + l] * a
-        g10 += w[2 * n + l] * a
-        g11 += w[3 * n + l] * a
-    f_hat = np.empty(2)
-    f_hat[0], f_hat[1] = f0, f1
-    G_hat = np.empty((2, 2))
-    G_hat[0, 0], G_hat[0, 1], G_hat[1, 0], G_hat[1, 1] = g00, g01, g10, g11
-    return f_hat, G_hat
-
-
-@numba.njit(cache=True)
-def _adapt_theta(
-    theta: np.ndarray, theta0: np.ndarray, xi: np.ndarray, steps: np.ndarray, bound: float,
-    gains: np.ndarray,
-) -> float:
-    """Eq. 24 over one sample, θ_i ← Π_Ω(θ_i + steps_i ξ) in place; returns ‖θ − θ0‖."""
-    n = xi.shape[0]
-    if gains[0] == 0.0 and gains[1] == 0.0:
-        return 0.0  # adaptation off: θ stays at θ0
-    total = 0.0
-    for i in range(2):
-        step = steps[i]
-        for l in range(n):
-            at = i * n + l
-            if step != 0.0:
-                theta[at] = min(bound, max(-bound, theta[at] + step * xi[l]))
-            d = theta[at] - theta0[at]
-            total += d * d
-    return math.sqrt(total)
-
-
-@numba.njit(cache=True)
-def _adapt_w(
-    w: np.ndarray, w0: np.ndarray, xi: np.ndarray, steps: np.ndarray, bound: float,
-    det_min: float, gains: np.ndarray,
-) -> float:
-    """Eq. 25 with projection and the Ĝ guard, in place; returns ‖w − w0‖.
-
-    The projected update is committed only if |det Ĝ(x)| stays ≥ det_min with it.
-    """
-    n = xi.shape[0]
-    if np.all(gains == 0.0):
-        return 0.0  # adaptation off: w stays at w0
-    G_new = np.empty(4)
-    old = 0.0
-    new = 0.0
-    for k in range(4):
-        step = steps[k]
-        acc = 0.0
-        for l in range(n):
-            at = k * n + l
-            value = min(bound, max(-bound, w[at] + step * xi[l]))
-            acc += value * xi[l]
-            d_old = w[at] - w0[at]
-            d_new = value - w0[at]
-            old += d_old * d_old
-            new += d_new * d_new
-        G_new[k] = acc
-    if abs(G_new[0] * G_new[3] - G_new[1] * G_new[2]) < det_min:
-        return math.sqrt(old)
-    for k in range(4):
-        step = steps[k]
-        if step != 0.0:
-            for l in range(n):
-                at = k * n + l
-                w[at] = min(bound, max(-bound, w[at] + step * xi[l]))
-    return math.sqrt(new)
-
-
-@numba.njit(cache=True)
-def afsmc_kernel(
-    t: float,
-    dt: float,
-    x: np.ndarray,
-    r: np.ndarray,
-    z: np.ndarray,
-    p: np.ndarray,
-    u: np.ndarray,
-    diag: np.ndarray,
-) -> int:
-    """One AFSMC sample (module docstring, steps 1–5); the kernel contract of afsmc.controller.
-
-    State z = (∫e (2), θ (2 × N), w (4 × N)); p = header, grid centres and widths, θ0, w0.
-    """
-    n_sets = int(p[_NSETS])
-    n_rules = n_sets**_N_IN
-    grid_at = _HEADER
-    centres = p[grid_at : grid_at + _N_IN * n_sets].reshape((_N_IN, n_sets))
-    widths = p[grid_at + _N_IN * n_sets : grid_at + 2 * _N_IN * n_sets].reshape((_N_IN, n_sets))
-    init_at = grid_at + 2 * _N_IN * n_sets
-    theta0 = p[init_at : init_at + 2 * n_rules]
-    w0 = p[init_at + 2 * n_rules : init_at + 6 * n_rules]
-
-    e = r[0:2] - x[0:2]
-    edot = r[2:4] - x[2:4]
-    yd_ddot = r[4:6]
-    eint = z[0:2]
-    s, rho = sliding_variable(e, edot, eint, p[_ALPHA1 : _ALPHA1 + 2], p[_ALPHA2 : _ALPHA2 + 2])
-
-    xi = np.empty(n_rules)
-    fuzzy_basis(x, centres, widths, xi)
-    theta = z[2 : 2 + 2 * n_rules]
-    w = z[2 + 2 * n_rules : 2 + 6 * n_rules]
-    f_hat, G_hat = _estimates(theta, w, xi)
-    G_inv, det = inverse2(G_hat)
-    diag[0] = s[0]
-    diag[1] = s[1]
-    if not abs(det) > 1e-12:
-        u[:] = 0.0
-        return STATUS_SINGULAR_GAIN
-
-    v = p[_K : _K + 2] * p[_ETA : _ETA + 2] * np.sign(s)
-    u_eq = sliding_law(f_hat, G_inv, yd_ddot, rho, v)
-    mu_nz = blend_nonzero(s, p[_PHI])
-    if p[_HITTING] > 0.0:
-        g_max = p[_GMAX : _GMAX + 4].reshape((2, 2))
-        u_h = hitting_control(s, p[_FMAX : _FMAX + 2], g_max, u_eq, yd_ddot, rho)
-        if int(p[_BLEND]) == BLEND_SURFACE:
-            u[:] = u_eq + G_inv @ (mu_nz * u_h)
-        else:
-            u[:] = u_eq + mu_nz * (G_inv @ u_h)
-    else:
-        u[:] = u_eq
-
-    z[0:2] = eint + dt * e
-    theta_steps = -dt * p[_GAMMA : _GAMMA + 2] * s
-    w_steps = np.empty(4)
-    for i in range(2):
-        for j in range(2):
-            w_steps[2 * i + j] = -dt * p[_BETA + 2 * i + j] * s[i] * u_eq[j]
-    diag[2] = _adapt_theta(theta, theta0, xi, theta_steps, p[_MTHETA], p[_GAMMA : _GAMMA + 2])
-    diag[3] = _adapt_w(w, w0, xi, w_steps, p[_MW], p[_DETMIN], p[_BETA : _BETA + 4])
-    return STATUS_OK
 
 
 class AdaptiveFuzzySlidingMode(Controller):

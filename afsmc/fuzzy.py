@@ -18,7 +18,49 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-__all__ = ["PAPER_GRID", "GaussianGrid", "fit_least_squares", "fuzzy_basis"]
+__all__ = ["PAPER_GRID", "GaussianGrid", "fit_least_squares", "fuzzy_basis", "memberships"]
+
+
+@numba.njit(cache=True)
+def memberships(
+    xk: float, centres: np.ndarray, centre_at: int, widths: np.ndarray, width_at: int,
+    n_sets: int, mu: np.ndarray, mu_at: int,
+) -> float:
+    """Gaussian memberships μ_kj(x_k) of one input (eq. 17) into ``mu``; returns their sum.
+
+    Parameters
+    ----------
+    xk : float
+        The input's value.
+    centres, widths : ndarray
+        Flat arrays holding this input's centres c_kj at ``centre_at`` and widths σ_kj at
+        ``width_at`` (j < n_sets); μ_kj = exp(−½ ((x_k − c_kj)/σ_kj)²).
+    n_sets : int
+        Number of sets on the input.
+    mu : ndarray
+        Receives μ_kj at ``mu_at + j``.
+
+    Returns
+    -------
+    float
+        Σ_j μ_kj, the input's factor of eq. 19's denominator. Far outside the grid, where every
+        Gaussian underflows, the nearest set gets membership 1 and the sum is 1.
+    """
+    total = 0.0
+    for j in range(n_sets):
+        z = (xk - centres[centre_at + j]) / widths[width_at + j]
+        value = math.exp(-0.5 * z * z)
+        mu[mu_at + j] = value
+        total += value
+    if total <= 0.0:  # far outside the grid every Gaussian underflows: nearest set wins
+        best = 0
+        for j in range(n_sets):
+            if abs(xk - centres[centre_at + j]) < abs(xk - centres[centre_at + best]):
+                best = j
+        for j in range(n_sets):
+            mu[mu_at + j] = 1.0 if j == best else 0.0
+        total = 1.0
+    return total
 
 
 @numba.njit(cache=True)
@@ -32,26 +74,17 @@ def fuzzy_basis(x: np.ndarray, centres: np.ndarray, widths: np.ndarray, out: np.
     centres, widths : ndarray, shape (n_inputs, n_sets)
         Gaussian centres c_kj and widths σ_kj; μ_kj(x_k) = exp(−½ ((x_k − c_kj)/σ_kj)²).
     out : ndarray, shape (n_sets ** n_inputs,)
-        Receives ξ, rules ordered with the first input varying slowest.
+        Receives ξ, rules ordered with the first input varying slowest: rule
+        l = ((j_1 n + j_2) n + …) n + j_last has ξ_l = (…((μ_1j1 / Σ_1) μ_2j2 / Σ_2)…) μ_kjk / Σ_k,
+        each product then quotient rounded in that order (the AFSMC kernel's fused pass
+        computes the same numbers).
     """
     n_inputs, n_sets = centres.shape
     out[0] = 1.0
     size = 1
     mu = np.empty(n_sets)
     for k in range(n_inputs):
-        total = 0.0
-        for j in range(n_sets):
-            z = (x[k] - centres[k, j]) / widths[k, j]
-            mu[j] = math.exp(-0.5 * z * z)
-            total += mu[j]
-        if total <= 0.0:  # far outside the grid every Gaussian underflows: nearest set wins
-            best = 0
-            for j in range(n_sets):
-                if abs(x[k] - centres[k, j]) < abs(x[k] - centres[k, best]):
-                    best = j
-            for j in range(n_sets):
-                mu[j] = 1.0 if j == best else 0.0
-            total = 1.0
+        total = memberships(x[k], centres[k], 0, widths[k], 0, n_sets, mu, 0)
         # expand in place from the back so that earlier inputs vary slowest
         for i in range(size - 1, -1, -1):
             base = out[i]

@@ -8,6 +8,12 @@ Signs follow DESIGN.md §2 (the paper prints "− K sgn(s)" in eqs. 9 and 15, a 
 * its rate (eq. 6): ṡ = ÿ_d − f − G u + ρ with ρ = α1 ė + α2 e;
 * the model-based law (eq. 15): u = G⁻¹ (ÿ_d − f + ρ + K sgn s) gives ṡ = −K sgn s;
 * the hitting term (eq. 26) and the ZO/NZ blend (eqs. 31–33).
+
+Each term exists twice: a scalar form for the compiled kernels (no arrays, so no allocation
+per sample) and an array form for tests and interactive use that calls the scalar one, so the
+two cannot drift apart. 2×2 products round as ``fma(a_i0, b_0, a_i1 b_1)``
+(:func:`matvec_2x2`), the rounding numba's ``A @ b`` had through OpenBLAS on the machines the
+stored results come from.
 """
 
 from __future__ import annotations
@@ -17,14 +23,23 @@ import math
 import numba
 import numpy as np
 
+from afsmc.lowlevel import fma
+
 __all__ = [
     "BLEND_INPUT",
     "BLEND_SURFACE",
     "blend_nonzero",
     "hitting_control",
+    "hitting_term",
     "inverse2",
+    "inverse_2x2",
+    "matvec_2x2",
+    "nonzero_membership",
+    "saturation",
+    "sign",
     "sliding_law",
     "sliding_variable",
+    "surface",
     "switching",
 ]
 
@@ -34,6 +49,74 @@ BLEND_SURFACE = 1
 """Blend in surface coordinates: u = û_eq + Ĝ⁻¹ (μ_NZ(s) ⊙ u_h), so ṡ_i sees μ_NZ(s_i) u_h,i."""
 
 _jit = numba.njit(cache=True)
+
+
+@_jit
+def sign(v: float) -> float:
+    """sgn v of eq. 11 exactly as numpy's: ±1, and v itself for ±0 and NaN."""
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    return v
+
+
+@_jit
+def surface(
+    e: float, edot: float, eint: float, alpha1: float, alpha2: float
+) -> tuple[float, float]:
+    """One output's s = ė + α1 e + α2 ∫e (eq. 5) and ρ = α1 ė + α2 e (eq. 6)."""
+    return edot + alpha1 * e + alpha2 * eint, alpha1 * edot + alpha2 * e
+
+
+@_jit
+def saturation(s: float, boundary: float) -> float:
+    """sgn s (eq. 11) if boundary ≤ 0, else sat(s / boundary)."""
+    if boundary > 0.0:
+        return min(1.0, max(-1.0, s / boundary))
+    return sign(s)
+
+
+@_jit
+def inverse_2x2(
+    a00: float, a01: float, a10: float, a11: float
+) -> tuple[float, float, float, float, float]:
+    """Entries of A⁻¹ (row-major) and det A; all zero but det if det A = 0."""
+    det = a00 * a11 - a01 * a10
+    if det == 0.0:
+        return 0.0, 0.0, 0.0, 0.0, det
+    return a11 / det, -a01 / det, -a10 / det, a00 / det, det
+
+
+@_jit
+def matvec_2x2(
+    a00: float, a01: float, a10: float, a11: float, b0: float, b1: float
+) -> tuple[float, float]:
+    """A b for a 2×2 A (row-major entries), each entry rounded as fma(a_i0, b_0, a_i1 b_1)."""
+    return fma(a00, b0, a01 * b1), fma(a10, b0, a11 * b1)  # type: ignore[call-arg]
+
+
+@_jit
+def hitting_term(
+    s: float, f_max: float, g0: float, g1: float, u0: float, u1: float, ydd: float, rho: float
+) -> float:
+    """One output's hitting control (eq. 26).
+
+    u_h = sgn(s) (|f|max + Σ_j |g_j|max |û_eq,j| + |ÿ_d| + |ρ|).
+    """
+    bound = f_max + abs(ydd) + abs(rho)
+    bound += g0 * abs(u0)
+    bound += g1 * abs(u1)
+    return sign(s) * bound
+
+
+@_jit
+def nonzero_membership(s: float, width: float) -> float:
+    """μ_NZ(s) = 1 − exp(−(s/φ)²) (eqs. 31–33); crisp (0 at s = 0, else 1) if φ ≤ 0."""
+    if width > 0.0:
+        z = s / width
+        return 1.0 - math.exp(-z * z)
+    return 0.0 if s == 0.0 else 1.0
 
 
 @_jit
@@ -64,25 +147,17 @@ def switching(s: np.ndarray, boundary: np.ndarray) -> np.ndarray:
     """sgn(s) of eq. 11 (sgn 0 = 0) where boundary ≤ 0, else the saturation sat(s / boundary)."""
     out = np.empty_like(s)
     for i in range(s.shape[0]):
-        if boundary[i] > 0.0:
-            out[i] = min(1.0, max(-1.0, s[i] / boundary[i]))
-        else:
-            out[i] = np.sign(s[i])
+        out[i] = saturation(s[i], boundary[i])
     return out
 
 
 @_jit
 def inverse2(A: np.ndarray) -> tuple[np.ndarray, float]:
     """Inverse and determinant of a 2x2 matrix (the inverse is NaN-free only if det ≠ 0)."""
-    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
     inv = np.empty((2, 2))
-    if det == 0.0:
-        inv[:] = 0.0
-        return inv, det
-    inv[0, 0] = A[1, 1] / det
-    inv[0, 1] = -A[0, 1] / det
-    inv[1, 0] = -A[1, 0] / det
-    inv[1, 1] = A[0, 0] / det
+    inv[0, 0], inv[0, 1], inv[1, 0], inv[1, 1], det = inverse_2x2(
+        A[0, 0], A[0, 1], A[1, 0], A[1, 1]
+    )
     return inv, det
 
 
@@ -95,7 +170,10 @@ def sliding_law(
     With the exact f, G and v = K sgn s this is eq. 15 (sign fixed) and gives ṡ = −K sgn s;
     with the fuzzy estimates and v = K η_Δ sgn s it is the paper's û_eq (§5).
     """
-    return G_inv @ (yd_ddot - f + rho + v)
+    b = yd_ddot - f + rho + v
+    out = np.empty(2)
+    out[0], out[1] = matvec_2x2(G_inv[0, 0], G_inv[0, 1], G_inv[1, 0], G_inv[1, 1], b[0], b[1])
+    return out
 
 
 @_jit
@@ -111,13 +189,11 @@ def hitting_control(
 
     u_h,i = sgn(s_i) [ |f_i|max + Σ_j |g_ij|max |û_eq,j| + |ÿ_d,i| + |ρ_i| ].
     """
-    m = s.shape[0]
-    u_h = np.empty(m)
-    for i in range(m):
-        bound = f_max[i] + abs(yd_ddot[i]) + abs(rho[i])
-        for j in range(m):
-            bound += g_max[i, j] * abs(u_eq[j])
-        u_h[i] = np.sign(s[i]) * bound
+    u_h = np.empty(2)
+    for i in range(2):
+        u_h[i] = hitting_term(
+            s[i], f_max[i], g_max[i, 0], g_max[i, 1], u_eq[0], u_eq[1], yd_ddot[i], rho[i]
+        )
     return u_h
 
 
@@ -130,9 +206,5 @@ def blend_nonzero(s: np.ndarray, width: float) -> np.ndarray:
     """
     out = np.empty_like(s)
     for i in range(s.shape[0]):
-        if width > 0.0:
-            z = s[i] / width
-            out[i] = 1.0 - math.exp(-z * z)
-        else:
-            out[i] = 0.0 if s[i] == 0.0 else 1.0
+        out[i] = nonzero_membership(s[i], width)
     return out

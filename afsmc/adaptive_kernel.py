@@ -1,0 +1,321 @@
+"""The AFSMC's compiled sample (steps 1–5 of :mod:`afsmc.adaptive`), allocation-free.
+
+One call does, with N rules and no array allocated:
+
+1. the memberships of the four inputs (4 × n_sets exponentials, eq. 17);
+2. ξ_l by the product factorisation (eq. 19) into a buffer on the kernel's stack, then one
+   pass over the rules for f̂ = θᵀξ and Ĝ = wᵀξ (eqs. 22–23), six independent sums;
+3. the control law in scalars (û_eq, eq. 26, eqs. 31–33);
+4. the updates of θ (eq. 24) and w (eq. 25) with projection, as straight vectorisable loops.
+
+Every quantity that feeds back into the loop (ξ, f̂, Ĝ, u, θ, w, the guard's decision) goes
+through the same floating-point operations in the same order as the straightforward
+implementation, so runs are bit-identical to it. Two things are organised differently:
+
+* **The Ĝ guard without a second pass.** The guard rejects an update of w when
+  |det Ĝ⁺(x)| < det_min, with Ĝ⁺ the estimate after the update. Since |w| ≤ M_w (projection),
+  clipping is 1-Lipschitz and ξ ≥ 0 with Σξ ≤ 1 + O(ε),
+  |Ĝ⁺_k − Ĝ_k| ≤ δ_k = |Δ_k| + (ε + 2γ_N) M_w, where Δ_k is row k's step and γ_N = Nε/(1−Nε)
+  bounds the rounding of both sums (each value computed as in floating point). If
+  |det Ĝ| minus the resulting bound on the change of the determinant (with its own rounding)
+  is still ≥ det_min, the update passes the guard for certain and Ĝ⁺ is never formed;
+  otherwise Ĝ⁺ is formed exactly as before and decides. The decision is therefore always
+  the same one.
+* **The drift diagnostics** ‖θ − θ0‖ and ‖w − w0‖ (diag[2:4], reported, never fed back) are
+  summed in eight interleaved partial sums (:data:`EXACT_DRIFT_SUMS` = False), a fixed order
+  that is the same on every machine but not the one-by-one order of the original code: they
+  differ from it at the level of rounding (relative ≈ 1e-16). The one-by-one sum is a chain
+  of 3,750 dependent additions, about 40 % of the kernel's time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
+from afsmc.fuzzy import memberships
+from afsmc.lowlevel import stack_buffer
+from afsmc.sliding import (
+    BLEND_SURFACE,
+    hitting_term,
+    inverse_2x2,
+    matvec_2x2,
+    nonzero_membership,
+    sign,
+    surface,
+)
+
+__all__ = [
+    "EXACT_DRIFT_SUMS",
+    "HEADER",
+    "MAX_STACK_RULES",
+    "N_INPUTS",
+    "afsmc_kernel",
+    "basis_and_estimates",
+]
+
+# Layout of the packed parameter vector p (the header; the grid and θ0, w0 follow).
+_ALPHA1, _ALPHA2, _K, _ETA, _FMAX = 0, 2, 4, 6, 8
+_GMAX, _GAMMA, _BETA = 10, 14, 16
+_PHI, _MTHETA, _MW, _DETMIN, _HITTING, _BLEND, _NSETS = 20, 21, 22, 23, 24, 25, 26
+HEADER = 27
+"""Length of p's header; the grid centres and widths, θ0 and w0 follow."""
+N_INPUTS = 4
+"""Inputs of the fuzzy systems, x = (q1, q2, q̇1, q̇2)."""
+MAX_STACK_RULES = 4096
+"""Rule bases up to this size (8 sets per input) keep ξ on the stack; larger ones allocate."""
+_MAX_STACK_SETS = 8
+_STACK = MAX_STACK_RULES + N_INPUTS * _MAX_STACK_SETS
+EXACT_DRIFT_SUMS = False
+"""True sums the drift diagnostics one term after the other (the original order, 40 % slower)."""
+_EPS = 2.0**-53  # unit roundoff of float64
+
+
+@numba.njit(cache=True)
+def basis_and_estimates(
+    x: np.ndarray, p: np.ndarray, z: np.ndarray, xi: np.ndarray, mu: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """ξ(x) (eq. 19) into ``xi`` and (f̂1, f̂2, ĝ11, ĝ12, ĝ21, ĝ22) (eqs. 22–23), one pass.
+
+    Parameters
+    ----------
+    x : ndarray, shape (4,)
+        Measured state, the fuzzy systems' input.
+    p : ndarray
+        The AFSMC's packed parameters (grid at :data:`HEADER`).
+    z : ndarray
+        The AFSMC's state (∫e, θ, w).
+    xi : ndarray, shape (≥ N,)
+        Receives ξ; equal, bit for bit, to :func:`afsmc.fuzzy.fuzzy_basis`.
+    mu : ndarray, shape (≥ 4 n_sets,)
+        Scratch for the memberships.
+
+    Returns
+    -------
+    tuple of float
+        f̂_i = θ_iᵀ ξ and ĝ_ij = w_ijᵀ ξ, each summed over the rules in order.
+    """
+    n_sets = int(p[_NSETS])
+    n = n_sets**N_INPUTS
+    widths_at = HEADER + N_INPUTS * n_sets
+    t0 = memberships(x[0], p, HEADER, p, widths_at, n_sets, mu, 0)
+    t1 = memberships(x[1], p, HEADER + n_sets, p, widths_at + n_sets, n_sets, mu, n_sets)
+    t2 = memberships(
+        x[2], p, HEADER + 2 * n_sets, p, widths_at + 2 * n_sets, n_sets, mu, 2 * n_sets
+    )
+    t3 = memberships(
+        x[3], p, HEADER + 3 * n_sets, p, widths_at + 3 * n_sets, n_sets, mu, 3 * n_sets
+    )
+    m0, m1 = mu[0:n_sets], mu[n_sets : 2 * n_sets]
+    m2, m3 = mu[2 * n_sets : 3 * n_sets], mu[3 * n_sets : 4 * n_sets]
+    # ξ first (the divides pipeline better without the sums' dependency chains in the loop)
+    l = 0
+    for a in range(n_sets):
+        va = 1.0 * m0[a] / t0
+        for b in range(n_sets):
+            vb = va * m1[b] / t1
+            for c in range(n_sets):
+                vc = vb * m2[c] / t2
+                for d in range(n_sets):
+                    xi[l] = vc * m3[d] / t3
+                    l += 1
+    theta_1, theta_2 = z[2 : 2 + n], z[2 + n : 2 + 2 * n]
+    w_11, w_12 = z[2 + 2 * n : 2 + 3 * n], z[2 + 3 * n : 2 + 4 * n]
+    w_21, w_22 = z[2 + 4 * n : 2 + 5 * n], z[2 + 5 * n : 2 + 6 * n]
+    f0 = f1 = g00 = g01 = g10 = g11 = 0.0
+    for l in range(n):
+        v = xi[l]
+        f0 += theta_1[l] * v
+        f1 += theta_2[l] * v
+        g00 += w_11[l] * v
+        g01 += w_12[l] * v
+        g10 += w_21[l] * v
+        g11 += w_22[l] * v
+    return f0, f1, g00, g01, g10, g11
+
+
+@numba.njit(cache=True)
+def _distance_sq(a: np.ndarray, a_at: int, b: np.ndarray, b_at: int, m: int) -> float:
+    """Σ_i (a[a_at + i] − b[b_at + i])² over i < m (see :data:`EXACT_DRIFT_SUMS`)."""
+    if EXACT_DRIFT_SUMS:
+        total = 0.0
+        for i in range(m):
+            d = a[a_at + i] - b[b_at + i]
+            total += d * d
+        return total
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
+    blocks = m // 8
+    for q in range(blocks):
+        i = a_at + 8 * q
+        j = b_at + 8 * q
+        d0 = a[i] - b[j]
+        d1 = a[i + 1] - b[j + 1]
+        d2 = a[i + 2] - b[j + 2]
+        d3 = a[i + 3] - b[j + 3]
+        d4 = a[i + 4] - b[j + 4]
+        d5 = a[i + 5] - b[j + 5]
+        d6 = a[i + 6] - b[j + 6]
+        d7 = a[i + 7] - b[j + 7]
+        s0 += d0 * d0
+        s1 += d1 * d1
+        s2 += d2 * d2
+        s3 += d3 * d3
+        s4 += d4 * d4
+        s5 += d5 * d5
+        s6 += d6 * d6
+        s7 += d7 * d7
+    tail = 0.0
+    for i in range(8 * blocks, m):
+        d = a[a_at + i] - b[b_at + i]
+        tail += d * d
+    return ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7)) + tail
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(v: float, bound: float) -> float:
+    """min(bound, max(−bound, v)) as numba's builtins evaluate it (NaN → −bound), branch-free."""
+    v = v if v > -bound else -bound
+    return v if v < bound else bound
+
+
+@numba.njit(cache=True)
+def _project_step(
+    z: np.ndarray, at: int, n: int, xi: np.ndarray, step: float, bound: float
+) -> None:
+    """z[at + l] ← clip(z[at + l] + step ξ_l, ±bound) (a projected Euler step, eqs. 20–25)."""
+    if step != 0.0:
+        row = z[at : at + n]
+        for l in range(n):
+            row[l] = _clip(row[l] + step * xi[l], bound)
+
+
+@numba.njit(cache=True)
+def _guard_passes_surely(
+    g00: float, g01: float, g10: float, g11: float, det_hat: float,
+    d00: float, d01: float, d10: float, d11: float, bound: float, det_min: float, n: int,
+) -> bool:
+    """True only if the update with row steps d passes the Ĝ guard (module docstring)."""
+    gamma = n * _EPS / (1.0 - n * _EPS)
+    slack = (_EPS + 2.0 * gamma) * bound
+    e0 = 1.001 * (abs(d00) + slack)
+    e1 = 1.001 * (abs(d01) + slack)
+    e2 = 1.001 * (abs(d10) + slack)
+    e3 = 1.001 * (abs(d11) + slack)
+    a0, a1, a2, a3 = abs(g00), abs(g01), abs(g10), abs(g11)
+    change = a0 * e3 + e0 * a3 + e0 * e3 + a1 * e2 + e1 * a2 + e1 * e2
+    size = (a0 + e0) * (a3 + e3) + (a1 + e1) * (a2 + e2)
+    lowest = abs(det_hat) - (1.01 * change + 16.0 * _EPS * (size + abs(det_hat)))
+    return lowest >= det_min  # False for NaN: then the exact test decides
+
+
+@numba.njit(cache=True)
+def _guard_exact(
+    z: np.ndarray, w_at: int, n: int, xi: np.ndarray,
+    d00: float, d01: float, d10: float, d11: float, bound: float,
+) -> float:
+    """|det Ĝ⁺(x)| with Ĝ⁺ formed from the projected update (the guard's own test)."""
+    g0 = g1 = g2 = g3 = 0.0
+    for l in range(n):
+        a = xi[l]
+        g0 += _clip(z[w_at + l] + d00 * a, bound) * a
+        g1 += _clip(z[w_at + n + l] + d01 * a, bound) * a
+        g2 += _clip(z[w_at + 2 * n + l] + d10 * a, bound) * a
+        g3 += _clip(z[w_at + 3 * n + l] + d11 * a, bound) * a
+    return abs(g0 * g3 - g1 * g2)
+
+
+@numba.njit(cache=True)
+def afsmc_kernel(
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
+    """One AFSMC sample (module docstring); the kernel contract of :mod:`afsmc.controller`.
+
+    State z = (∫e (2), θ (2 × N), w (4 × N)); p = header, grid centres and widths, θ0, w0.
+    """
+    n_sets = int(p[_NSETS])
+    n = n_sets**N_INPUTS
+    if n <= MAX_STACK_RULES and n_sets <= _MAX_STACK_SETS:
+        scratch = stack_buffer(_STACK)
+    else:
+        scratch = np.empty(n + N_INPUTS * n_sets)
+    xi = scratch[:n]
+    mu = scratch[n:]
+
+    # 1. errors (eq. 2), surface (eq. 5) and the feedback of its rate (eq. 6)
+    e0 = r[0] - x[0]
+    e1 = r[1] - x[1]
+    s0, rho0 = surface(e0, r[2] - x[2], z[0], p[_ALPHA1], p[_ALPHA2])
+    s1, rho1 = surface(e1, r[3] - x[3], z[1], p[_ALPHA1 + 1], p[_ALPHA2 + 1])
+    ydd0, ydd1 = r[4], r[5]
+
+    # 2. ξ(x) (eq. 19), f̂ (eq. 22), Ĝ (eq. 23)
+    f0, f1, g00, g01, g10, g11 = basis_and_estimates(x, p, z, xi, mu)
+    i00, i01, i10, i11, det = inverse_2x2(g00, g01, g10, g11)
+    diag[0] = s0
+    diag[1] = s1
+    if not abs(det) > 1e-12:
+        u[0] = 0.0
+        u[1] = 0.0
+        return STATUS_SINGULAR_GAIN
+
+    # 3. û_eq = Ĝ⁻¹ (ÿ_d − f̂ + ρ + K η sgn s), hitting control (eq. 26), blend (eqs. 31–33)
+    v0 = p[_K] * p[_ETA] * sign(s0)
+    v1 = p[_K + 1] * p[_ETA + 1] * sign(s1)
+    q0, q1 = ydd0 - f0 + rho0 + v0, ydd1 - f1 + rho1 + v1
+    ueq0, ueq1 = matvec_2x2(i00, i01, i10, i11, q0, q1)
+    if p[_HITTING] > 0.0:
+        h0 = hitting_term(s0, p[_FMAX], p[_GMAX], p[_GMAX + 1], ueq0, ueq1, ydd0, rho0)
+        h1 = hitting_term(s1, p[_FMAX + 1], p[_GMAX + 2], p[_GMAX + 3], ueq0, ueq1, ydd1, rho1)
+        m0 = nonzero_membership(s0, p[_PHI])
+        m1 = nonzero_membership(s1, p[_PHI])
+        if int(p[_BLEND]) == BLEND_SURFACE:
+            c0, c1 = matvec_2x2(i00, i01, i10, i11, m0 * h0, m1 * h1)
+            u[0] = ueq0 + c0
+            u[1] = ueq1 + c1
+        else:
+            c0, c1 = matvec_2x2(i00, i01, i10, i11, h0, h1)
+            u[0] = ueq0 + m0 * c0
+            u[1] = ueq1 + m1 * c1
+    else:
+        u[0] = ueq0
+        u[1] = ueq1
+
+    # 4. ∫e, and the adaptive laws (eqs. 24–25) by forward Euler with projection (eqs. 20–21)
+    z[0] = z[0] + dt * e0
+    z[1] = z[1] + dt * e1
+    theta0_at = HEADER + 2 * N_INPUTS * n_sets
+    w0_at = theta0_at + 2 * n
+    if p[_GAMMA] == 0.0 and p[_GAMMA + 1] == 0.0:
+        diag[2] = 0.0  # adaptation off: θ stays at θ0
+    else:
+        _project_step(z, 2, n, xi, -dt * p[_GAMMA] * s0, p[_MTHETA])
+        _project_step(z, 2 + n, n, xi, -dt * p[_GAMMA + 1] * s1, p[_MTHETA])
+        diag[2] = math.sqrt(_distance_sq(z, 2, p, theta0_at, 2 * n))
+    if p[_BETA] == 0.0 and p[_BETA + 1] == 0.0 and p[_BETA + 2] == 0.0 and p[_BETA + 3] == 0.0:
+        diag[3] = 0.0  # adaptation off: w stays at w0
+        return STATUS_OK
+    d00 = -dt * p[_BETA] * s0 * ueq0
+    d01 = -dt * p[_BETA + 1] * s0 * ueq1
+    d10 = -dt * p[_BETA + 2] * s1 * ueq0
+    d11 = -dt * p[_BETA + 3] * s1 * ueq1
+    w_at = 2 + 2 * n
+    bound = p[_MW]
+    if _guard_passes_surely(
+        g00, g01, g10, g11, det, d00, d01, d10, d11, bound, p[_DETMIN], n
+    ) or not (_guard_exact(z, w_at, n, xi, d00, d01, d10, d11, bound) < p[_DETMIN]):
+        _project_step(z, w_at, n, xi, d00, bound)
+        _project_step(z, w_at + n, n, xi, d01, bound)
+        _project_step(z, w_at + 2 * n, n, xi, d10, bound)
+        _project_step(z, w_at + 3 * n, n, xi, d11, bound)
+    diag[3] = math.sqrt(_distance_sq(z, w_at, p, w0_at, 4 * n))
+    return STATUS_OK
