@@ -37,16 +37,9 @@ import numpy as np
 
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.fuzzy import memberships
+from afsmc.linalg2 import inverse_2x2, matvec_2x2
 from afsmc.lowlevel import stack_buffer
-from afsmc.sliding import (
-    BLEND_SURFACE,
-    hitting_term,
-    inverse_2x2,
-    matvec_2x2,
-    nonzero_membership,
-    sign,
-    surface,
-)
+from afsmc.sliding import BLEND_SURFACE, hitting_term, nonzero_membership, sign, surface
 
 __all__ = [
     "EXACT_DRIFT_SUMS",

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from afsmc.linalg2 import matmul_2x2, matvec_2x2
+
 __all__ = [
     "NOMINAL",
     "PendulumParameters",
@@ -34,6 +36,7 @@ __all__ = [
     "acceleration_scalar",
     "coriolis",
     "drift_and_gain",
+    "drift_and_gain_scalar",
     "energy",
     "gravity",
     "input_matrix",
@@ -189,15 +192,24 @@ def input_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 @_jit
-def _solve2(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve the 2x2 system A y = b by Cramer's rule (b may be a vector or a 2xk matrix)."""
-    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-    inv = np.empty((2, 2))
-    inv[0, 0] = A[1, 1] / det
-    inv[0, 1] = -A[0, 1] / det
-    inv[1, 0] = -A[1, 0] / det
-    inv[1, 1] = A[0, 0] / det
-    return inv @ b
+def drift_and_gain_scalar(
+    q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """(f1, f2, G11, G12, G21, G22) of :func:`drift_and_gain` from scalars, allocation-free.
+
+    f = −H⁻¹ (C + Z) and G = H⁻¹ N with H⁻¹ by Cramer's rule; the products round as
+    :mod:`afsmc.linalg2` documents (the same numbers as the former BLAS-backed version).
+    """
+    c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
+    h11, h12, h22 = _mass_entries(c1, s1, c2, s2, p)
+    C1, C2 = _coriolis_entries(c1, s1, c2, s2, qd1, qd2, p)
+    Z1, Z2 = _gravity_entries(c1, s1, c2, s2, p)
+    n_diag, n_off = _input_entries(c1, s1, c2, s2, p)
+    det = h11 * h22 - h12 * h12  # H is positive definite: det > 0
+    i00, i01, i10, i11 = h22 / det, -h12 / det, -h12 / det, h11 / det
+    y0, y1 = matvec_2x2(i00, i01, i10, i11, C1 + Z1, C2 + Z2)
+    g00, g01, g10, g11 = matmul_2x2(i00, i01, i10, i11, n_diag, n_off, n_off, n_diag)
+    return -y0, -y1, g00, g01, g10, g11
 
 
 @_jit
@@ -216,11 +228,11 @@ def drift_and_gain(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray
     f : ndarray, shape (2,)
     G : ndarray, shape (2, 2)
     """
-    q = x[:2]
-    qd = x[2:4]
-    H = mass_matrix(q, p)
-    f = -_solve2(H, coriolis(q, qd, p) + gravity(q, p))
-    G = _solve2(H, input_matrix(q, p))
+    f = np.empty(2)
+    G = np.empty((2, 2))
+    f[0], f[1], G[0, 0], G[0, 1], G[1, 0], G[1, 1] = drift_and_gain_scalar(
+        x[0], x[1], x[2], x[3], p
+    )
     return f, G
 
 

@@ -11,9 +11,7 @@ Signs follow DESIGN.md §2 (the paper prints "− K sgn(s)" in eqs. 9 and 15, a 
 
 Each term exists twice: a scalar form for the compiled kernels (no arrays, so no allocation
 per sample) and an array form for tests and interactive use that calls the scalar one, so the
-two cannot drift apart. 2×2 products round as ``fma(a_i0, b_0, a_i1 b_1)``
-(:func:`matvec_2x2`), the rounding numba's ``A @ b`` had through OpenBLAS on the machines the
-stored results come from.
+two cannot drift apart. 2×2 products go through :mod:`afsmc.linalg2`.
 """
 
 from __future__ import annotations
@@ -23,7 +21,7 @@ import math
 import numba
 import numpy as np
 
-from afsmc.lowlevel import fma
+from afsmc.linalg2 import inverse_2x2, matvec_2x2
 
 __all__ = [
     "BLEND_INPUT",
@@ -32,8 +30,6 @@ __all__ = [
     "hitting_control",
     "hitting_term",
     "inverse2",
-    "inverse_2x2",
-    "matvec_2x2",
     "nonzero_membership",
     "saturation",
     "sign",
@@ -75,25 +71,6 @@ def saturation(s: float, boundary: float) -> float:
     if boundary > 0.0:
         return min(1.0, max(-1.0, s / boundary))
     return sign(s)
-
-
-@_jit
-def inverse_2x2(
-    a00: float, a01: float, a10: float, a11: float
-) -> tuple[float, float, float, float, float]:
-    """Entries of A⁻¹ (row-major) and det A; all zero but det if det A = 0."""
-    det = a00 * a11 - a01 * a10
-    if det == 0.0:
-        return 0.0, 0.0, 0.0, 0.0, det
-    return a11 / det, -a01 / det, -a10 / det, a00 / det, det
-
-
-@_jit
-def matvec_2x2(
-    a00: float, a01: float, a10: float, a11: float, b0: float, b1: float
-) -> tuple[float, float]:
-    """A b for a 2×2 A (row-major entries), each entry rounded as fma(a_i0, b_0, a_i1 b_1)."""
-    return fma(a00, b0, a01 * b1), fma(a10, b0, a11 * b1)  # type: ignore[call-arg]
 
 
 @_jit

@@ -26,6 +26,7 @@ import numba
 import numpy as np
 
 from afsmc.controller import STATUS_OK, Controller, register_controller, split_overrides
+from afsmc.linalg2 import dot4, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.validation import checked_array
 
@@ -113,12 +114,16 @@ def lqr_kernel(
     u: np.ndarray,
     diag: np.ndarray,
 ) -> int:
-    """u = B_q⁻¹ (ÿ_d − A_q y_d − A_v ẏ_d) + K (x_d − x); stateless (z is empty)."""
-    K = p[_K : _K + 8].reshape((2, 4))
-    B_inv = p[_BINV : _BINV + 4].reshape((2, 2))
-    A_acc = p[_AQ : _AQ + 8].reshape((2, 4))
-    x_d = r[0:4]
-    u[:] = B_inv @ (r[4:6] - A_acc @ x_d) + K @ (x_d - x)
+    """u = B_q⁻¹ (ÿ_d − A_q y_d − A_v ẏ_d) + K (x_d − x); stateless (z is empty).
+
+    Scalars only (:mod:`afsmc.linalg2` rounds the products as the former ``@`` did).
+    """
+    b0 = r[4] - dot4(p, _AQ, r[0], r[1], r[2], r[3])
+    b1 = r[5] - dot4(p, _AQ + 4, r[0], r[1], r[2], r[3])
+    ff0, ff1 = matvec_2x2(p[_BINV], p[_BINV + 1], p[_BINV + 2], p[_BINV + 3], b0, b1)
+    e0, e1, e2, e3 = r[0] - x[0], r[1] - x[1], r[2] - x[2], r[3] - x[3]
+    u[0] = ff0 + dot4(p, _K, e0, e1, e2, e3)
+    u[1] = ff1 + dot4(p, _K + 4, e0, e1, e2, e3)
     diag[0] = np.nan
     diag[1] = np.nan
     diag[2] = 0.0

@@ -10,7 +10,8 @@ the registered ``"smc"`` and the saturation sat(s/φ) for ``"smc-boundary"``.
 
 The controller knows only its *nominal* plant: f and G are evaluated with the nominal
 parameters packed into p, so under a mass mismatch it uses the wrong model, as it should.
-Every term is computed by :mod:`afsmc.sliding` and :func:`afsmc.plant.drift_and_gain`.
+Every term is computed by :mod:`afsmc.sliding` and :func:`afsmc.plant.drift_and_gain_scalar`
+(the kernel works in scalars and allocates nothing).
 """
 
 from __future__ import annotations
@@ -28,8 +29,9 @@ from afsmc.controller import (
     register_controller,
     split_overrides,
 )
-from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
-from afsmc.sliding import inverse2, sliding_law, sliding_variable, switching
+from afsmc.linalg2 import inverse_2x2, matvec_2x2
+from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain_scalar
+from afsmc.sliding import saturation, surface
 from afsmc.validation import checked_array, checked_bool
 
 __all__ = ["BOUNDARY_LAYER", "ModelSlidingMode", "SMCParameters", "smc_kernel"]
@@ -101,21 +103,26 @@ def smc_kernel(
     State z = ∫e (2,), advanced by forward Euler; p = (α1, α2, K, φ, nominal m0, m1, l, g).
     diag = (s1, s2, 0, 0): no adaptation.
     """
-    e = r[0:2] - x[0:2]
-    edot = r[2:4] - x[2:4]
-    s, rho = sliding_variable(e, edot, z[0:2], p[_ALPHA1 : _ALPHA1 + 2], p[_ALPHA2 : _ALPHA2 + 2])
-    f, G = drift_and_gain(x, p[_PLANT : _PLANT + 4])
-    G_inv, det = inverse2(G)
-    diag[0] = s[0]
-    diag[1] = s[1]
+    e0, e1 = r[0] - x[0], r[1] - x[1]
+    s0, rho0 = surface(e0, r[2] - x[2], z[0], p[_ALPHA1], p[_ALPHA2])
+    s1, rho1 = surface(e1, r[3] - x[3], z[1], p[_ALPHA1 + 1], p[_ALPHA2 + 1])
+    f0, f1, g00, g01, g10, g11 = drift_and_gain_scalar(x[0], x[1], x[2], x[3], p[_PLANT:])
+    i00, i01, i10, i11, det = inverse_2x2(g00, g01, g10, g11)
+    diag[0] = s0
+    diag[1] = s1
     diag[2] = 0.0
     diag[3] = 0.0
     if not abs(det) > 1e-12:
-        u[:] = 0.0
+        u[0] = 0.0
+        u[1] = 0.0
         return STATUS_SINGULAR_GAIN
-    v = p[_K : _K + 2] * switching(s, p[_PHI : _PHI + 2])
-    u[:] = sliding_law(f, G_inv, r[4:6], rho, v)
-    z[0:2] += dt * e
+    v0 = p[_K] * saturation(s0, p[_PHI])
+    v1 = p[_K + 1] * saturation(s1, p[_PHI + 1])
+    u[0], u[1] = matvec_2x2(
+        i00, i01, i10, i11, r[4] - f0 + rho0 + v0, r[5] - f1 + rho1 + v1
+    )
+    z[0] = z[0] + dt * e0
+    z[1] = z[1] + dt * e1
     return STATUS_OK
 
 

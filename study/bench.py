@@ -1,10 +1,13 @@
 """``afsmc-study bench``: speed figures of the study engine, side by side with python-control.
 
 (a) wall time of one 20 s run at Ts = 1 ms per controller (median of several, after the
-    first call has compiled or loaded the numba code);
-(b) throughput of the scenario matrix (runs/s, metrics included) on a representative batch
+    first call has compiled or loaded the numba code), through :func:`study.simulator.simulate`
+    and through the prototype loop :func:`study.bench_loops.lean_run` (same numbers, checked);
+(b) the plain hand-written loop :func:`study.bench_loops.plain_afsmc` (the AFSMC's maths in one
+    numba function) and the engine's ratio to it;
+(c) throughput of the scenario matrix (runs/s, metrics included) on a representative batch
     drawn from ``default.toml``, with every core;
-(c) :func:`control.input_output_response` on the same AFSMC and LQR closed loops (through
+(d) :func:`control.input_output_response` on the same AFSMC and LQR closed loops (through
     :func:`study.interop.closed_loop_response`) over a shorter horizon, both scaled per
     simulated second, and their ratio.
 
@@ -21,9 +24,14 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from afsmc.controller import available_controllers, make_controller
+import numpy as np
+
+from afsmc.controller import Controller, available_controllers, make_controller
 from afsmc.plant import NOMINAL
+from study.bench_loops import lean_run, plain_afsmc
 from study.config import load_config
+from study.disturbances import Disturbance
+from study.reference import PAPER_REFERENCE
 from study.runner import default_jobs, run_specs
 from study.scenarios import expand_runs
 from study.simulator import SimulationSettings, simulate
@@ -51,21 +59,60 @@ def _timed(function: Callable[[], Any]) -> float:
     return time.perf_counter() - start
 
 
+def _lean(controller: Controller, settings: SimulationSettings) -> tuple[Any, ...]:
+    """The same run as :func:`simulate` through the prototype loop (states, inputs, diag)."""
+    x0 = np.array(_X0)
+    z = np.ascontiguousarray(controller.initial_state(x0), dtype=np.float64)
+    disturbance = Disturbance()
+    X, U, _, _, DG, _, _ = lean_run(
+        controller.kernel, controller.parameters(), z, NOMINAL.as_array(), x0,
+        disturbance.code, disturbance.as_array(), PAPER_REFERENCE.as_array(), settings.Ts,
+        settings.n_steps, settings.substeps, float(settings.u_max), np.zeros(4), 0,
+    )
+    return X, U, DG
+
+
 def _per_run(repeats: int) -> dict[str, float]:
     settings = SimulationSettings(T=20.0, Ts=1e-3)
     print(f"(a) one 20 s run at Ts = 1 ms (nominal plant, q(0) = (0.2, 0.2), no disturbance), "
-          f"median of {repeats} after the first call")
-    print(f"    {'controller':<14}{'first call (s)':>16}{'run (s)':>10}{'per sim. s (ms)':>17}")
+          f"median of {repeats} after the first call; 'lean loop' = the simulator loop without "
+          "per-sample temporaries (study.bench_loops.lean_run)")
+    print(f"    {'controller':<14}{'first call (s)':>16}{'simulate (s)':>14}"
+          f"{'per sim. s (ms)':>17}{'lean loop (s)':>15}{'same numbers':>14}")
     medians = {}
     for name in available_controllers():
         controller = make_controller(name)
         run = functools.partial(simulate, controller, NOMINAL, _X0, settings=settings)
         first = _timed(run)
-        runs = [_timed(run) for _ in range(repeats)]
-        medians[name] = statistics.median(runs)
-        print(f"    {name:<14}{first:>16.3f}{medians[name]:>10.3f}"
-              f"{1e3 * medians[name] / settings.T:>17.2f}")
+        medians[name] = statistics.median(_timed(run) for _ in range(repeats))
+        lean = functools.partial(_lean, controller, settings)
+        ours, theirs = run(), lean()
+        reference = (ours.states, ours.inputs, np.hstack([ours.sliding, ours.adaptation]))
+        same = all(
+            np.array_equal(a, b, equal_nan=True) for a, b in zip(reference, theirs, strict=True)
+        )
+        medians[f"{name} (lean)"] = statistics.median(_timed(lean) for _ in range(repeats))
+        print(f"    {name:<14}{first:>16.3f}{medians[name]:>14.4f}"
+              f"{1e3 * medians[name] / settings.T:>17.2f}{medians[f'{name} (lean)']:>15.4f}"
+              f"{'yes' if same else 'NO':>14}")
     return medians
+
+
+def _plain(repeats: int, ours: dict[str, float]) -> float:
+    controller = make_controller("afsmc")
+    settings = SimulationSettings(T=20.0, Ts=1e-3)
+    run = functools.partial(
+        plain_afsmc, controller.parameters(), NOMINAL.as_array(), np.array(_X0),
+        PAPER_REFERENCE.as_array(), settings.Ts, settings.n_steps,
+    )
+    _timed(run)
+    plain = statistics.median(_timed(run) for _ in range(repeats))
+    print(f"(b) plain loop (study.bench_loops.plain_afsmc: the AFSMC's maths, 625 rules, RK4, "
+          f"ZOH, adaptation with projection, in one numba function): {plain:.4f} s per 20 s run")
+    if "afsmc" in ours:
+        print(f"    afsmc through simulate / plain loop = {ours['afsmc'] / plain:.2f}×; "
+              f"through the lean loop = {ours['afsmc (lean)'] / plain:.2f}×")
+    return plain
 
 
 def _throughput(batch: int, jobs: int) -> None:
@@ -76,14 +123,14 @@ def _throughput(batch: int, jobs: int) -> None:
     run_specs(sample, lambda *_: None, jobs=jobs, progress=False)
     wall = time.perf_counter() - start
     rate = len(sample) / wall
-    print(f"(b) matrix throughput: {len(sample)} runs of default.toml (every {step}th of "
+    print(f"(c) matrix throughput: {len(sample)} runs of default.toml (every {step}th of "
           f"{len(specs)}: every controller, mixed scenarios, {specs[0].T:g} s each, metrics "
           f"included, nothing stored), {jobs} process(es): {rate:.2f} runs/s ({wall:.1f} s) "
           f"→ the full default study ≈ {len(specs) / rate:.0f} s")
 
 
-def _python_control(T: float, ours: dict[str, float]) -> None:
-    print(f"(c) python-control input_output_response on the same closed loops, T = {T:g} s "
+def _python_control(T: float, ours: dict[str, float], plain: float) -> None:
+    print(f"(d) python-control input_output_response on the same closed loops, T = {T:g} s "
           "(continuous controller, solve_ivp RK45), against this engine's 20 s run; "
           "both per simulated second")
     try:
@@ -93,19 +140,23 @@ def _python_control(T: float, ours: dict[str, float]) -> None:
         print("    n/a (study.interop.closed_loop_response is not installed)")
         return
     print(f"    {'controller':<14}{'python-control (s/s)':>22}{'this engine (s/s)':>20}"
-          f"{'ratio':>10}")
+          f"{'ratio':>10}{'lean loop ratio':>17}")
     for name in ("afsmc", "lqr"):
         if name not in ours:
             print(f"    {name:<14}{'n/a (not registered)':>22}")
             continue
         controller = make_controller(name)
         wall = _timed(functools.partial(response, controller, NOMINAL, _X0, T))
-        theirs, mine = wall / T, ours[name] / 20.0
-        print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×")
+        theirs, mine, lean = wall / T, ours[name] / 20.0, ours[f"{name} (lean)"] / 20.0
+        print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×"
+              f"{theirs / lean:>16.0f}×")
+        if name == "afsmc":
+            print(f"    {'(plain loop)':<14}{'':>22}{plain / 20.0:>20.5f}"
+                  f"{theirs / (plain / 20.0):>9.0f}×")
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Print the three speed figures; return 0."""
+    """Print the four speed figures; return 0."""
     for name in ("repeats", "batch"):
         if getattr(args, name) < 1:
             raise ValueError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
@@ -114,6 +165,7 @@ def execute(args: argparse.Namespace) -> int:
     jobs = args.jobs if args.jobs is not None else default_jobs()
     print(f"afsmc-study bench: {default_jobs()} CPU(s) available")
     ours = _per_run(args.repeats)
+    plain = _plain(args.repeats, ours)
     _throughput(args.batch, jobs)
-    _python_control(args.pc_T, ours)
+    _python_control(args.pc_T, ours, plain)
     return 0
