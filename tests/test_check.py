@@ -184,6 +184,7 @@ def test_unknown_metric_or_column_is_a_file_error(table: pd.DataFrame) -> None:
         evaluate(check, table, "t.toml")
 
 
+@pytest.mark.slow
 def test_command_exit_codes(results_dir: Path, tmp_path: Path, capsys) -> None:
     met = tmp_path / "met.toml"
     met.write_text(

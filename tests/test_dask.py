@@ -39,6 +39,7 @@ initial_angles = [[0.2, 0.2], [0.4, -0.4]]
 """
 
 
+@pytest.mark.slow
 def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
     config = parse_config(TEXT, file="dask.toml")
     local = run_study(config, tmp_path / "local", jobs=1, progress=False)

@@ -92,6 +92,7 @@ def report(study: Path) -> tuple[Path, str]:
     return html, html.read_text(encoding="utf-8")
 
 
+@pytest.mark.slow
 def test_report_writes_html_and_pdf_beside_the_results(
     report: tuple[Path, str], tmp_path: Path
 ) -> None:
@@ -106,6 +107,7 @@ def test_report_writes_html_and_pdf_beside_the_results(
     assert (tmp_path / "again.pdf").stat().st_size == pytest.approx(len(pdf), rel=0.05)
 
 
+@pytest.mark.slow
 def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> None:
     _, text = report
     for key in SECTION_KEYS:
@@ -150,12 +152,14 @@ def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> No
     assert "No region-of-attraction results" not in text
 
 
+@pytest.mark.slow
 def test_html_is_self_contained(report: tuple[Path, str]) -> None:
     _, text = report
     assert "<link" not in text
     assert not re.search(r'(src|href)="(?!data:|#)', text)
 
 
+@pytest.mark.slow
 def test_generated_sentences_come_from_the_numbers(study: Path, report: tuple[Path, str]) -> None:
     _, text = report
     ablation = load_result_set(study.parent / "ablation").metrics
@@ -173,6 +177,7 @@ def test_generated_sentences_come_from_the_numbers(study: Path, report: tuple[Pa
     assert f"{pairs} scenarios were run by both afsmc and afsmc-noadapt" in text
 
 
+@pytest.mark.slow
 def test_tables_and_failures_match_the_data(study: Path, report: tuple[Path, str]) -> None:
     _, text = report
     df = load_result_set(study).metrics
@@ -187,6 +192,7 @@ def test_tables_and_failures_match_the_data(study: Path, report: tuple[Path, str
         assert run_id in text
 
 
+@pytest.mark.slow
 def test_axes_nominal_runs_and_order(study: Path) -> None:
     df = load_result_set(study).metrics
     assert [axis.key for axis in scenario_axes(df)] == ["disturbance", "mass", "q0"]
@@ -198,6 +204,7 @@ def test_axes_nominal_runs_and_order(study: Path) -> None:
     assert controller_order(["zeta", "smc", "afsmc", "smc"]) == ["afsmc", "smc", "zeta"]
 
 
+@pytest.mark.slow
 def test_missing_siblings_give_notes_and_cli(study: Path, tmp_path: Path, capsys) -> None:
     alone = tmp_path / "alone" / "main"
     shutil.copytree(study, alone, ignore=shutil.ignore_patterns("report.*", "runs"))

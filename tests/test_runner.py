@@ -151,6 +151,7 @@ def _stored(out: Path) -> dict[str, tuple[int, int]]:
     return {p.stem: (p.stat().st_ino, p.stat().st_mtime_ns) for p in files}
 
 
+@pytest.mark.slow
 def test_resume_after_sigkill(tmp_path: Path) -> None:
     angles = "{ q1 = [0.0, 0.1, 0.2, 0.3], q2 = [0.2, -0.2, 0.0] }"
     config_file = tmp_path / "resume.toml"
