@@ -1,0 +1,111 @@
+"""The compiled kernels' building blocks: fma, the stack buffer, 2×2 algebra, fused basis, guard."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numba
+import numpy as np
+import pytest
+
+import afsmc.adaptive_kernel as kernel
+from afsmc.adaptive import AdaptiveFuzzySlidingMode
+from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
+from afsmc.linalg2 import dot4, inverse_2x2, matmul_2x2, matvec_2x2
+from afsmc.lowlevel import fma, stack_buffer
+
+
+def _rounded(value: Fraction) -> float:
+    return float(value)  # Fraction → float rounds to nearest
+
+
+@numba.njit
+def _fma(a: float, b: float, c: float) -> float:
+    return fma(a, b, c)
+
+
+@numba.njit
+def _stack_sum(n: int) -> float:
+    buffer = stack_buffer(64)
+    for i in range(n):
+        buffer[i] = i
+    total = 0.0
+    for i in range(n):
+        total += buffer[i]
+    return total
+
+
+def test_fma_rounds_once():
+    # 0.1 · 10 − 1 is 5.55e-17 exactly rounded; two roundings give 0
+    assert _fma(0.1, 10.0, -1.0) == _rounded(Fraction(0.1) * 10 - 1) != 0.0
+    rng = np.random.default_rng(0)
+    for a, b, c in rng.normal(size=(200, 3)):
+        assert _fma(a, b, c) == _rounded(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def test_stack_buffer_holds_what_is_written():
+    assert _stack_sum(64) == sum(range(64))
+
+
+def test_2x2_algebra_against_numpy():
+    rng = np.random.default_rng(1)
+    for _ in range(100):
+        A, B = rng.normal(size=(2, 2)), rng.normal(size=(2, 2))
+        b = rng.normal(size=2)
+        np.testing.assert_allclose(matvec_2x2(*A.ravel(), *b), A @ b, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(np.reshape(matmul_2x2(*A.ravel(), *B.ravel()), (2, 2)),
+                                   A @ B, rtol=1e-14, atol=1e-15)
+        *inverse, det = inverse_2x2(*A.ravel())
+        np.testing.assert_allclose(np.reshape(inverse, (2, 2)) @ A, np.eye(2), atol=1e-12)
+        assert det == pytest.approx(np.linalg.det(A), rel=1e-12)
+        M, x = rng.normal(size=(2, 4)), rng.normal(size=4)
+        assert dot4(M.ravel(), 4, *x) == pytest.approx(M[1] @ x, rel=1e-13, abs=1e-15)
+    assert inverse_2x2(1.0, 2.0, 2.0, 4.0) == (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("grid", [PAPER_GRID, GaussianGrid(centres=(-1.0, 0.0, 0.5), width=0.3)])
+def test_fused_basis_is_fuzzy_basis_bit_for_bit_and_estimates_are_dot_products(grid):
+    ctrl = AdaptiveFuzzySlidingMode(grid=grid)
+    p = ctrl.parameters()
+    rng = np.random.default_rng(2)
+    z = ctrl.initial_state(np.zeros(4)) + rng.normal(scale=0.1, size=2 + 6 * grid.n_rules)
+    _, theta, w = ctrl.split_state(z)
+    xi, mu = np.empty(grid.n_rules), np.empty(16)
+    far = np.array([40.0, -40.0, 0.0, 1.0])  # every Gaussian of q1, q2 underflows
+    for x in [*rng.normal(scale=0.5, size=(20, 4)), far]:
+        estimates = kernel.basis_and_estimates(x, p, z, xi, mu)
+        expected = np.empty(grid.n_rules)
+        fuzzy_basis(x, grid.centre_array, grid.width_array, expected)
+        np.testing.assert_array_equal(xi, expected)
+        np.testing.assert_allclose(estimates, [*(theta @ xi), *(w @ xi).ravel()], rtol=1e-12)
+
+
+def test_guard_shortcut_never_passes_an_update_the_exact_test_rejects():
+    """Random Ĝ, steps and det_min near the boundary: 'surely passes' implies the exact pass."""
+    n = PAPER_GRID.n_rules
+    rng = np.random.default_rng(3)
+    bound = 1.9
+    sure = exact_pass = 0
+    for _ in range(300):
+        w = rng.uniform(-bound, bound, 4 * n)
+        z = np.concatenate([np.zeros(2 + 2 * n), w])
+        xi = PAPER_GRID.basis(rng.normal(scale=0.3, size=4))
+        g = [float(w[k * n:(k + 1) * n] @ xi) for k in range(4)]
+        det = g[0] * g[3] - g[1] * g[2]
+        steps = rng.normal(scale=10.0 ** rng.uniform(-6, 0), size=4)
+        det_min = abs(det) * rng.uniform(0.9, 1.1)
+        surely = kernel._guard_passes_surely(*g, det, *steps, bound, det_min, n)
+        passes = not kernel._guard_exact(z, 2 + 2 * n, n, xi, *steps, bound) < det_min
+        sure += surely
+        exact_pass += passes
+        assert passes or not surely
+    assert 0 < sure < exact_pass  # the shortcut decides often, and defers when unsure
+
+
+def test_drift_sums_in_partial_sums_equal_the_sequential_sum_to_rounding():
+    rng = np.random.default_rng(4)
+    a, b = rng.normal(size=3751), rng.normal(size=3760)
+    lanes = kernel._distance_sq(a, 1, b, 7, 3750)
+    exact = float(np.sum((a[1:3751] - b[7:3757]) ** 2))
+    assert lanes == pytest.approx(exact, rel=1e-13)
+    assert kernel._distance_sq(a, 0, a, 0, 3751) == 0.0
