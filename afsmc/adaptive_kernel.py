@@ -22,10 +22,12 @@ implementation, so runs are bit-identical to it. Two things are organised differ
   otherwise Ĝ⁺ is formed exactly as before and decides. The decision is therefore always
   the same one.
 * **The drift diagnostics** ‖θ − θ0‖ and ‖w − w0‖ (diag[2:4], reported, never fed back) are
-  summed in eight interleaved partial sums (:data:`EXACT_DRIFT_SUMS` = False), a fixed order
-  that is the same on every machine but not the one-by-one order of the original code: they
-  differ from it at the level of rounding (relative ≈ 1e-16). The one-by-one sum is a chain
-  of 3,750 dependent additions, about 40 % of the kernel's time.
+  summed in eight interleaved partial sums, lane j holding the terms 8q + j (one 8-wide vector
+  operation per block, :func:`afsmc.lowlevel.lane_sums_of_squared_differences`; with
+  :data:`EXACT_DRIFT_SUMS` = False, the default). That order is fixed, the same on every
+  machine, but not the one-by-one order of the original code: the two diagnostics differ from
+  it at the level of rounding (relative ≤ 4e-15 over the bundled studies). The one-by-one sum
+  is a chain of 3,750 dependent additions, 4× slower.
 """
 
 from __future__ import annotations
@@ -38,7 +40,7 @@ import numpy as np
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.fuzzy import memberships
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
-from afsmc.lowlevel import stack_buffer
+from afsmc.lowlevel import lane_sums_of_squared_differences, stack_buffer
 from afsmc.sliding import BLEND_SURFACE, hitting_term, nonzero_membership, sign, surface
 
 __all__ = [
@@ -139,32 +141,13 @@ def _distance_sq(a: np.ndarray, a_at: int, b: np.ndarray, b_at: int, m: int) -> 
             d = a[a_at + i] - b[b_at + i]
             total += d * d
         return total
-    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
     blocks = m // 8
-    for q in range(blocks):
-        i = a_at + 8 * q
-        j = b_at + 8 * q
-        d0 = a[i] - b[j]
-        d1 = a[i + 1] - b[j + 1]
-        d2 = a[i + 2] - b[j + 2]
-        d3 = a[i + 3] - b[j + 3]
-        d4 = a[i + 4] - b[j + 4]
-        d5 = a[i + 5] - b[j + 5]
-        d6 = a[i + 6] - b[j + 6]
-        d7 = a[i + 7] - b[j + 7]
-        s0 += d0 * d0
-        s1 += d1 * d1
-        s2 += d2 * d2
-        s3 += d3 * d3
-        s4 += d4 * d4
-        s5 += d5 * d5
-        s6 += d6 * d6
-        s7 += d7 * d7
+    s = lane_sums_of_squared_differences(a, a_at, b, b_at, blocks)
     tail = 0.0
     for i in range(8 * blocks, m):
         d = a[a_at + i] - b[b_at + i]
         tail += d * d
-    return ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7)) + tail
+    return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) + tail
 
 
 @numba.njit(cache=True, inline="always")
