@@ -11,7 +11,9 @@
     :func:`study.interop.closed_loop_response`) over a shorter horizon, both scaled per
     simulated second, and their ratio.
 
-Figures, not a test: they depend on the machine and on what else runs on it.
+Figures, not a test: they depend on the machine and on what else runs on it. (a), (b) and (d)
+are CPU seconds of this process, which other processes on a shared machine inflate far less
+than wall time (the AFSMC's wall time is printed too); (c) is wall time over every process.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import functools
 import importlib
+import os
 import statistics
 import time
 from collections.abc import Callable
@@ -54,6 +57,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _timed(function: Callable[[], Any]) -> float:
+    """CPU time of one call (this process): on a shared machine, unlike wall time, it does not
+    count the time other processes hold the core. Every figure below is CPU time; the wall
+    time of the AFSMC run is printed beside it."""
+    start = time.process_time()
+    function()
+    return time.process_time() - start
+
+
+def _wall(function: Callable[[], Any]) -> float:
     start = time.perf_counter()
     function()
     return time.perf_counter() - start
@@ -77,7 +89,7 @@ def _per_run(repeats: int) -> dict[str, float]:
     print(f"(a) one 20 s run at Ts = 1 ms (nominal plant, q(0) = (0.2, 0.2), no disturbance), "
           f"median of {repeats} after the first call; 'lean loop' = the simulator loop without "
           "per-sample temporaries (study.bench_loops.lean_run)")
-    print(f"    {'controller':<14}{'first call (s)':>16}{'simulate (s)':>14}"
+    print(f"    {'controller':<14}{'first call (s)':>16}{'simulate (s)':>14}{'(wall)':>9}"
           f"{'per sim. s (ms)':>17}{'lean loop (s)':>15}{'same numbers':>14}")
     medians = {}
     for name in available_controllers():
@@ -85,6 +97,7 @@ def _per_run(repeats: int) -> dict[str, float]:
         run = functools.partial(simulate, controller, NOMINAL, _X0, settings=settings)
         first = _timed(run)
         medians[name] = statistics.median(_timed(run) for _ in range(repeats))
+        walls = statistics.median(_wall(run) for _ in range(repeats))
         lean = functools.partial(_lean, controller, settings)
         ours, theirs = run(), lean()
         reference = (ours.states, ours.inputs, np.hstack([ours.sliding, ours.adaptation]))
@@ -92,7 +105,7 @@ def _per_run(repeats: int) -> dict[str, float]:
             np.array_equal(a, b, equal_nan=True) for a, b in zip(reference, theirs, strict=True)
         )
         medians[f"{name} (lean)"] = statistics.median(_timed(lean) for _ in range(repeats))
-        print(f"    {name:<14}{first:>16.3f}{medians[name]:>14.4f}"
+        print(f"    {name:<14}{first:>16.3f}{medians[name]:>14.4f}{walls:>9.4f}"
               f"{1e3 * medians[name] / settings.T:>17.2f}{medians[f'{name} (lean)']:>15.4f}"
               f"{'yes' if same else 'NO':>14}")
     return medians
@@ -125,7 +138,7 @@ def _throughput(batch: int, jobs: int) -> None:
     rate = len(sample) / wall
     print(f"(c) matrix throughput: {len(sample)} runs of default.toml (every {step}th of "
           f"{len(specs)}: every controller, mixed scenarios, {specs[0].T:g} s each, metrics "
-          f"included, nothing stored), {jobs} process(es): {rate:.2f} runs/s ({wall:.1f} s) "
+          f"included, nothing stored), {jobs} process(es): {rate:.2f} runs/s ({wall:.1f} s wall) "
           f"→ the full default study ≈ {len(specs) / rate:.0f} s")
 
 
@@ -163,7 +176,8 @@ def execute(args: argparse.Namespace) -> int:
     if not args.pc_T > 0:
         raise ValueError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
     jobs = args.jobs if args.jobs is not None else default_jobs()
-    print(f"afsmc-study bench: {default_jobs()} CPU(s) available")
+    print(f"afsmc-study bench: {default_jobs()} CPU(s) available, load average "
+          f"{os.getloadavg()[0]:.1f}; times are CPU seconds of this process (median)")
     ours = _per_run(args.repeats)
     plain = _plain(args.repeats, ours)
     _throughput(args.batch, jobs)
