@@ -70,7 +70,7 @@ def test_fused_basis_is_fuzzy_basis_bit_for_bit_and_estimates_are_dot_products(g
     rng = np.random.default_rng(2)
     z = ctrl.initial_state(np.zeros(4)) + rng.normal(scale=0.1, size=2 + 6 * grid.n_rules)
     _, theta, w = ctrl.split_state(z)
-    xi, mu = np.empty(grid.n_rules), np.empty(16)
+    xi, mu = np.empty(grid.n_rules), np.empty(4 * len(grid.centres))
     far = np.array([40.0, -40.0, 0.0, 1.0])  # every Gaussian of q1, q2 underflows
     for x in [*rng.normal(scale=0.5, size=(20, 4)), far]:
         estimates = kernel.basis_and_estimates(x, p, z, xi, mu)
