@@ -9,7 +9,8 @@
     drawn from ``default.toml``, with every core;
 (d) :func:`control.input_output_response` on the same AFSMC and LQR closed loops (through
     :func:`study.interop.closed_loop_response`) over a shorter horizon, both scaled per
-    simulated second, and their ratio.
+    simulated second, and their ratio;
+(parts, with ``--parts``) the per-part breakdown of one AFSMC sample (:mod:`study.bench_parts`).
 
 Figures, not a test: they depend on the machine and on what else runs on it. (a), (b) and (d)
 are CPU seconds of this process, which other processes on a shared machine inflate far less
@@ -32,6 +33,7 @@ import numpy as np
 from afsmc.controller import Controller, available_controllers, make_controller
 from afsmc.plant import NOMINAL
 from study.bench_loops import lean_run, plain_afsmc
+from study.bench_parts import print_parts
 from study.config import load_config
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE
@@ -53,7 +55,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=int, default=None, metavar="N",
                         help="processes for (b) (default: every CPU)")
     parser.add_argument("--pc-T", type=float, default=2.0, metavar="SECONDS",
-                        help="simulated time of the python-control runs (c) (default 2 s)")
+                        help="simulated time of the python-control runs (d) (default 2 s)")
+    parser.add_argument("--parts", action="store_true",
+                        help="also print where one AFSMC sample spends its time")
 
 
 def _timed(function: Callable[[], Any]) -> float:
@@ -182,4 +186,6 @@ def execute(args: argparse.Namespace) -> int:
     plain = _plain(args.repeats, ours)
     _throughput(args.batch, jobs)
     _python_control(args.pc_T, ours, plain)
+    if args.parts:
+        print_parts()
     return 0

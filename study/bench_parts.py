@@ -1,0 +1,139 @@
+"""``afsmc-study bench --parts``: where one AFSMC sample spends its time.
+
+Each piece of the compiled sample (memberships, ξ and the estimates, the projected updates,
+the drift norms, the guard's shortcut, the plant's RK4 step) is called 20,000 times inside a
+compiled loop, in isolation, and timed in CPU seconds (minimum of several repetitions, so the
+figure is the piece's own cost, not a neighbour's interference); then the whole kernel, the
+simulator's loop and the prototype lean loop (:mod:`study.bench_loops`) with the AFSMC.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numba
+import numpy as np
+
+import afsmc.adaptive_kernel as kernel
+from afsmc.adaptive import AdaptiveFuzzySlidingMode
+from afsmc.fuzzy import memberships
+from afsmc.plant import NOMINAL
+from study.bench_loops import lean_run
+from study.disturbances import Disturbance
+from study.reference import PAPER_REFERENCE
+from study.simulator import _rk4, _run
+
+__all__ = ["print_parts"]
+
+_SAMPLES = 20_000
+
+
+@numba.njit
+def _memberships(xs: np.ndarray, p: np.ndarray, mu: np.ndarray, n_sets: int) -> float:
+    acc = 0.0
+    for k in range(xs.shape[0]):
+        for i in range(4):
+            acc += memberships(xs[k, i], p, kernel.HEADER + n_sets * i, p,
+                               kernel.HEADER + n_sets * (4 + i), n_sets, mu, n_sets * i)
+    return acc
+
+
+@numba.njit
+def _basis_and_estimates(xs: np.ndarray, p: np.ndarray, z: np.ndarray, xi: np.ndarray,
+                         mu: np.ndarray) -> float:
+    acc = 0.0
+    for k in range(xs.shape[0]):
+        acc += kernel.basis_and_estimates(xs[k], p, z, xi, mu)[0]
+    return acc
+
+
+@numba.njit
+def _updates(samples: int, z: np.ndarray, xi: np.ndarray, at: int, rows: int, n: int) -> float:
+    for _ in range(samples):
+        for j in range(rows):
+            kernel._project_step(z, at + n * j, n, xi, 1e-9, 1.9)
+    return z[at]
+
+
+@numba.njit
+def _norms(samples: int, z: np.ndarray, p: np.ndarray, at: int, p_at: int, m: int) -> float:
+    acc = 0.0
+    for _ in range(samples):
+        acc += kernel._distance_sq(z, at, p, p_at, m)
+    return acc
+
+
+@numba.njit
+def _guard(samples: int, n: int) -> int:
+    passed = 0
+    for k in range(samples):
+        passed += kernel._guard_passes_surely(
+            1.0 + k * 1e-12, 0.1, 0.1, 1.0, 0.99, 1e-6, 1e-6, 1e-6, 1e-6, 1.9, 0.1, n
+        )
+    return passed
+
+
+@numba.njit
+def _kernel(step: Any, xs: np.ndarray, p: np.ndarray, z: np.ndarray, r: np.ndarray) -> float:
+    u = np.zeros(2)
+    diag = np.zeros(4)
+    acc = 0.0
+    for k in range(xs.shape[0]):
+        step(k * 1e-3, 1e-3, xs[k], r, z, p, u, diag)
+        acc += u[0]
+    return acc
+
+
+@numba.njit
+def _plant(samples: int, plant: np.ndarray) -> float:
+    x = np.array([0.2, 0.2, 0.0, 0.0])
+    u = np.array([0.1, -0.1])
+    d = np.empty(2)
+    d_p = np.zeros(8)
+    for k in range(samples):
+        _rk4(x, u, k * 1e-3, 1e-3, plant, 0, d_p, d)
+    return x[0]
+
+
+def _per_sample(function: Callable[[], Any], repeats: int = 7) -> float:
+    function()
+    best = np.inf
+    for _ in range(repeats):
+        start = time.process_time()
+        function()
+        best = min(best, time.process_time() - start)
+    return best / _SAMPLES * 1e9
+
+
+def print_parts() -> None:
+    """Print the per-part breakdown of one AFSMC sample (ns per sample, ms per 20 s run)."""
+    ctrl = AdaptiveFuzzySlidingMode()
+    p, z0 = ctrl.parameters(), ctrl.initial_state(np.zeros(4))
+    n, n_sets = ctrl.grid.n_rules, len(ctrl.grid.centres)
+    theta0_at = kernel.HEADER + 2 * kernel.N_INPUTS * n_sets
+    xs = np.random.default_rng(1).normal(scale=0.1, size=(_SAMPLES, 4))
+    xi, mu = ctrl.grid.basis(xs[0]), np.empty(4 * n_sets)
+    reference = PAPER_REFERENCE(0.0)
+    none = Disturbance()
+    loop_args = (NOMINAL.as_array(), np.array([0.2, 0.2, 0.0, 0.0]), none.code, none.as_array(),
+                 PAPER_REFERENCE.as_array(), 1e-3, _SAMPLES, 1, np.inf, np.zeros(4), 0)
+    rows = {
+        "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),
+        "ξ (product factorisation) + f̂, Ĝ": lambda: _basis_and_estimates(xs, p, z0, xi, mu),
+        "θ update (2 × N, projected)": lambda: _updates(_SAMPLES, z0.copy(), xi, 2, 2, n),
+        "θ drift norm (2 N)": lambda: _norms(_SAMPLES, z0, p, 2, theta0_at, 2 * n),
+        "Ĝ guard, shortcut test": lambda: _guard(_SAMPLES, n),
+        "w update (4 × N, projected)": lambda: _updates(_SAMPLES, z0.copy(), xi, 2 + 2 * n, 4, n),
+        "w drift norm (4 N)": lambda: _norms(_SAMPLES, z0, p, 2 + 2 * n, theta0_at + 2 * n, 4 * n),
+        "kernel, whole sample": lambda: _kernel(ctrl.kernel, xs, p, z0.copy(), reference),
+        "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
+        "simulator loop (_run) with the AFSMC":
+            lambda: _run(ctrl.kernel, p, z0.copy(), *loop_args),
+        "lean loop with the AFSMC": lambda: lean_run(ctrl.kernel, p, z0.copy(), *loop_args),
+    }
+    print(f"(parts) one AFSMC sample, {n} rules, CPU time, best of 7 × {_SAMPLES:,} calls")
+    for label, function in rows.items():
+        ns = _per_sample(function)
+        print(f"    {label:<40}{ns:>8.0f} ns/sample{ns * 20_000 / 1e6:>8.1f} ms per 20 s run")
