@@ -22,6 +22,7 @@ __all__ = [
     "carriage_acceleration_of",
     "centre_of_mass_of",
     "drift_and_gain_of",
+    "drift_and_gain_scalar_of",
     "energy_of",
     "model_code",
     "state_acceleration_of",
@@ -107,6 +108,16 @@ def drift_and_gain_of(kind: int, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarr
     if kind == RIGID:
         return _rigid.drift_and_gain(x, p)
     return _paper.drift_and_gain(x, p)
+
+
+@_jit
+def drift_and_gain_scalar_of(
+    kind: int, q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """(f1, f2, G11, G12, G21, G22) of model ``kind`` from scalars, allocation-free."""
+    if kind == RIGID:
+        return _rigid.drift_and_gain_scalar(q1, q2, qd1, qd2, p)
+    return _paper.drift_and_gain_scalar(q1, q2, qd1, qd2, p)
 
 
 @_jit

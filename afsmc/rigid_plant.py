@@ -48,6 +48,7 @@ __all__ = [
     "centre_of_mass_scalar",
     "coriolis",
     "drift_and_gain",
+    "drift_and_gain_scalar",
     "energy",
     "gravity",
     "input_matrix",
@@ -199,6 +200,21 @@ def input_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     N = np.empty((2, 2))
     N[0, 0], N[0, 1], N[1, 0], N[1, 1] = entries[7], entries[8], entries[9], entries[10]
     return N
+
+
+@_jit
+def drift_and_gain_scalar(
+    q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """(f1, f2, G11, G12, G21, G22) of :func:`drift_and_gain` from scalars, allocation-free."""
+    e = _model_entries(q1, q2, qd1, qd2, p)
+    h11, h12, h22, C1, C2, Z1, Z2 = e[0], e[1], e[2], e[3], e[4], e[5], e[6]
+    n11, n12, n21, n22 = e[7], e[8], e[9], e[10]
+    det = h11 * h22 - h12 * h12
+    i11, i12, i22 = h22 / det, -h12 / det, h11 / det
+    return (-(i11 * (C1 + Z1) + i12 * (C2 + Z2)), -(i12 * (C1 + Z1) + i22 * (C2 + Z2)),
+            i11 * n11 + i12 * n21, i11 * n12 + i12 * n22,
+            i12 * n11 + i22 * n21, i12 * n12 + i22 * n22)
 
 
 @_jit
