@@ -1,8 +1,7 @@
 """``afsmc-study bench``: speed figures of the study engine, side by side with python-control.
 
 (a) wall time of one 20 s run at Ts = 1 ms per controller (median of several, after the
-    first call has compiled or loaded the numba code), through :func:`study.simulator.simulate`
-    and through the prototype loop :func:`study.bench_loops.lean_run` (same numbers, checked);
+    first call has compiled or loaded the numba code), through :func:`study.simulator.simulate`;
 (b) the plain hand-written loop :func:`study.bench_loops.plain_afsmc` (the AFSMC's maths in one
     numba function) and the engine's ratio to it;
 (c) throughput of the scenario matrix (runs/s, metrics included) on a representative batch
@@ -30,13 +29,11 @@ from typing import Any
 
 import numpy as np
 
-from afsmc.controller import Controller
 from afsmc.plant import NOMINAL
 from afsmc.registry import available_controllers, make_controller
-from study.bench_loops import lean_run, plain_afsmc
+from study.bench_loops import plain_afsmc
 from study.bench_parts import print_parts
 from study.config import load_config
-from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE
 from study.runner import default_jobs, run_specs
 from study.scenarios import expand_runs
@@ -76,26 +73,12 @@ def _wall(function: Callable[[], Any]) -> float:
     return time.perf_counter() - start
 
 
-def _lean(controller: Controller, settings: SimulationSettings) -> tuple[Any, ...]:
-    """The same run as :func:`simulate` through the prototype loop (states, inputs, diag)."""
-    x0 = np.array(_X0)
-    z = np.ascontiguousarray(controller.initial_state(x0), dtype=np.float64)
-    disturbance = Disturbance()
-    X, U, _, _, DG, _, _ = lean_run(
-        controller.kernel, controller.parameters(), z, NOMINAL.as_array(), x0,
-        disturbance.code, disturbance.as_array(), PAPER_REFERENCE.as_array(), settings.Ts,
-        settings.n_steps, settings.substeps, float(settings.u_max), np.zeros(4), 0,
-    )
-    return X, U, DG
-
-
 def _per_run(repeats: int) -> dict[str, float]:
     settings = SimulationSettings(T=20.0, Ts=1e-3)
     print(f"(a) one 20 s run at Ts = 1 ms (nominal plant, q(0) = (0.2, 0.2), no disturbance), "
-          f"median of {repeats} after the first call; 'lean loop' = the simulator loop without "
-          "per-sample temporaries (study.bench_loops.lean_run)")
-    print(f"    {'controller':<14}{'first call (s)':>16}{'simulate (s)':>14}{'(wall)':>9}"
-          f"{'per sim. s (ms)':>17}{'lean loop (s)':>15}{'same numbers':>14}")
+          f"median of {repeats} after the first call")
+    print(f"    {'controller':<22}{'first call (s)':>16}{'simulate (s)':>14}{'(wall)':>9}"
+          f"{'per sim. s (ms)':>17}")
     medians = {}
     for name in available_controllers():
         controller = make_controller(name)
@@ -103,16 +86,8 @@ def _per_run(repeats: int) -> dict[str, float]:
         first = _timed(run)
         medians[name] = statistics.median(_timed(run) for _ in range(repeats))
         walls = statistics.median(_wall(run) for _ in range(repeats))
-        lean = functools.partial(_lean, controller, settings)
-        ours, theirs = run(), lean()
-        reference = (ours.states, ours.inputs, np.hstack([ours.sliding, ours.adaptation]))
-        same = all(
-            np.array_equal(a, b, equal_nan=True) for a, b in zip(reference, theirs, strict=True)
-        )
-        medians[f"{name} (lean)"] = statistics.median(_timed(lean) for _ in range(repeats))
-        print(f"    {name:<14}{first:>16.3f}{medians[name]:>14.4f}{walls:>9.4f}"
-              f"{1e3 * medians[name] / settings.T:>17.2f}{medians[f'{name} (lean)']:>15.4f}"
-              f"{'yes' if same else 'NO':>14}")
+        print(f"    {name:<22}{first:>16.3f}{medians[name]:>14.4f}{walls:>9.4f}"
+              f"{1e3 * medians[name] / settings.T:>17.2f}")
     return medians
 
 
@@ -128,8 +103,7 @@ def _plain(repeats: int, ours: dict[str, float]) -> float:
     print(f"(b) plain loop (study.bench_loops.plain_afsmc: the AFSMC's maths, 625 rules, RK4, "
           f"ZOH, adaptation with projection, in one numba function): {plain:.4f} s per 20 s run")
     if "afsmc" in ours:
-        print(f"    afsmc through simulate / plain loop = {ours['afsmc'] / plain:.2f}×; "
-              f"through the lean loop = {ours['afsmc (lean)'] / plain:.2f}×")
+        print(f"    afsmc through simulate / plain loop = {ours['afsmc'] / plain:.2f}×")
     return plain
 
 
@@ -158,16 +132,15 @@ def _python_control(T: float, ours: dict[str, float], plain: float) -> None:
         print("    n/a (study.interop.closed_loop_response is not installed)")
         return
     print(f"    {'controller':<14}{'python-control (s/s)':>22}{'this engine (s/s)':>20}"
-          f"{'ratio':>10}{'lean loop ratio':>17}")
+          f"{'ratio':>10}")
     for name in ("afsmc", "lqr"):
         if name not in ours:
             print(f"    {name:<14}{'n/a (not registered)':>22}")
             continue
         controller = make_controller(name)
         wall = _timed(functools.partial(response, controller, NOMINAL, _X0, T))
-        theirs, mine, lean = wall / T, ours[name] / 20.0, ours[f"{name} (lean)"] / 20.0
-        print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×"
-              f"{theirs / lean:>16.0f}×")
+        theirs, mine = wall / T, ours[name] / 20.0
+        print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×")
         if name == "afsmc":
             print(f"    {'(plain loop)':<14}{'':>22}{plain / 20.0:>20.5f}"
                   f"{theirs / (plain / 20.0):>9.0f}×")

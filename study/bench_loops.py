@@ -1,21 +1,15 @@
-"""The two compiled loops ``afsmc-study bench`` measures the engine against.
+"""The compiled loop ``afsmc-study bench`` measures the engine against.
 
-* :func:`plain_afsmc` — the obvious hand-written program: the paper's AFSMC (same maths and
+:func:`plain_afsmc` is the obvious hand-written program: the paper's AFSMC (same maths and
   design values as the registered ``afsmc``: 625 rules, ξ by the product factorisation,
   û_eq, hitting control, blend, adaptive laws with projection) in one numba function with the
   plant's RK4 step and a zero-order hold. No controller interface, no Ĝ guard, no drift
   diagnostics, no disturbance, noise or failure checks: a floor, not a competitor.
-* :func:`lean_run` — a prototype of the simulator loop (:func:`study.simulator._run`,
-  same signature, same arithmetic, so the same numbers) without per-sample temporaries:
-  the finiteness checks read scalars instead of building boolean arrays, rows are stored
-  element by element. The bench times every controller through it as well, to show what the
-  loop itself costs.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numba
 import numpy as np
@@ -23,12 +17,9 @@ import numpy as np
 from afsmc.adaptive_kernel import HEADER, N_INPUTS
 from afsmc.fuzzy import memberships
 from afsmc.plant import acceleration_scalar
-from study.disturbances import evaluate_disturbance
-from study.random_signals import counter_normal
 from study.reference import evaluate_reference
-from study.simulator import _RUN_SIGNATURE, _rk4
 
-__all__ = ["lean_run", "plain_afsmc"]
+__all__ = ["plain_afsmc"]
 
 
 @numba.njit(cache=True)
@@ -130,80 +121,3 @@ def plain_afsmc(
         x[2] += h / 6.0 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
         x[3] += h / 6.0 * (a3 + 2.0 * b3 + 2.0 * c3 + d3)
     return X, U
-
-
-@numba.njit(_RUN_SIGNATURE, cache=True)
-def lean_run(
-    kernel: Any,
-    p: np.ndarray,
-    z: np.ndarray,
-    plant: np.ndarray,
-    x0: np.ndarray,
-    d_kind: int,
-    d_p: np.ndarray,
-    ref_p: np.ndarray,
-    Ts: float,
-    n_steps: int,
-    substeps: int,
-    u_max: float,
-    noise: np.ndarray,
-    noise_seed: int,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
-    """:func:`study.simulator._run` without per-sample temporaries (same results)."""
-    n = n_steps + 1
-    X = np.empty((n, 4))
-    U = np.zeros((n, 2))
-    R = np.empty((n, 6))
-    D = np.empty((n, 2))
-    DG = np.full((n, 4), np.nan)
-    x = x0.copy()
-    u = np.zeros(2)
-    r = np.empty(6)
-    d = np.empty(2)
-    xm = np.empty(4)
-    dstage = np.empty(2)
-    diag = np.zeros(4)
-    h = Ts / substeps
-    status = 0
-    last = n_steps
-    for k in range(n):
-        t = k * Ts
-        for i in range(4):
-            X[k, i] = x[i]
-        evaluate_reference(t, ref_p, r)
-        for i in range(6):
-            R[k, i] = r[i]
-        evaluate_disturbance(t, d_kind, d_p, d)
-        D[k, 0], D[k, 1] = d[0], d[1]
-        if not (math.isfinite(x[0]) and math.isfinite(x[1]) and math.isfinite(x[2])
-                and math.isfinite(x[3])):
-            status, last = 1, k
-            break
-        if abs(x[0]) > 1.5707963267948966 or abs(x[1]) > 1.5707963267948966:
-            status, last = 2, k
-            break
-        for i in range(4):
-            xm[i] = x[i]
-            if noise[i] > 0.0:
-                xm[i] += noise[i] * counter_normal(noise_seed, k, i)
-        code = kernel(t, Ts, xm, r, z, p, u, diag)
-        for i in range(2):
-            if u[i] > u_max:
-                u[i] = u_max
-            elif u[i] < -u_max:
-                u[i] = -u_max
-        U[k, 0], U[k, 1] = u[0], u[1]
-        for i in range(4):
-            DG[k, i] = diag[i]
-        if code != 0:
-            status, last = 3, k
-            break
-        if not (math.isfinite(u[0]) and math.isfinite(u[1])):
-            status, last = 4, k
-            break
-        if k == n_steps:
-            break
-        for j in range(substeps):
-            _rk4(x, u, t + j * h, h, plant, d_kind, d_p, dstage)
-    m = last + 1
-    return X[:m], U[:m], R[:m], D[:m], DG[:m], status, last

@@ -20,7 +20,6 @@ import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode
 from afsmc.fuzzy import memberships
 from afsmc.plant import NOMINAL
-from study.bench_loops import lean_run
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE
 from study.simulator import _rk4, _run
@@ -88,12 +87,11 @@ def _kernel(step: Any, xs: np.ndarray, p: np.ndarray, z: np.ndarray, r: np.ndarr
 
 @numba.njit
 def _plant(samples: int, plant: np.ndarray) -> float:
-    x = np.array([0.2, 0.2, 0.0, 0.0])
+    x = np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     u = np.array([0.1, -0.1])
-    d = np.empty(2)
     d_p = np.zeros(8)
     for k in range(samples):
-        _rk4(x, u, k * 1e-3, 1e-3, plant, 0, d_p, d)
+        _rk4(x, u, k * 1e-3, 1e-3, plant, 0, 0, d_p)
     return x[0]
 
 
@@ -117,8 +115,9 @@ def print_parts() -> None:
     xi, mu = ctrl.grid.basis(xs[0]), np.empty(4 * n_sets)
     reference = PAPER_REFERENCE(0.0)
     none = Disturbance()
-    loop_args = (NOMINAL.as_array(), np.array([0.2, 0.2, 0.0, 0.0]), none.code, none.as_array(),
-                 PAPER_REFERENCE.as_array(), 1e-3, _SAMPLES, 1, np.inf, np.zeros(4), 0)
+    loop_args = (NOMINAL.as_array(), 0, np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                 none.code, none.as_array(), PAPER_REFERENCE.as_array(), 1e-3, _SAMPLES, 1,
+                 np.inf, np.zeros(4), 0, np.inf)
     rows = {
         "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),
         "ξ (product factorisation) + f̂, Ĝ": lambda: _basis_and_estimates(xs, p, z0, xi, mu),
@@ -131,7 +130,6 @@ def print_parts() -> None:
         "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
         "simulator loop (_run) with the AFSMC":
             lambda: _run(ctrl.kernel, p, z0.copy(), *loop_args),
-        "lean loop with the AFSMC": lambda: lean_run(ctrl.kernel, p, z0.copy(), *loop_args),
     }
     print(f"(parts) one AFSMC sample, {n} rules, CPU time, best of 7 × {_SAMPLES:,} calls")
     for label, function in rows.items():
