@@ -25,7 +25,7 @@ from study.scenarios import expand_runs
 
 __all__ = ["COMPANIONS", "configure", "execute"]
 
-COMPANIONS = ("roa", "ablation", "realism")
+COMPANIONS = ("roa", "ablation", "realism", "montecarlo")
 """Configs run after ``default`` when ``run`` is given no config."""
 
 
