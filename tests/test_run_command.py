@@ -44,6 +44,7 @@ def test_no_config_runs_default_and_companions(
         ("run", ("roa", results / "roa", 2)),
         ("run", ("ablation", results / "ablation", 2)),
         ("run", ("realism", results / "realism", 2)),
+        ("run", ("montecarlo", results / "montecarlo", 2)),
         ("report", (results / "default", {"roa_dir": results / "roa",
                                           "ablation_dir": results / "ablation",
                                           "realism_dir": results / "realism"})),
