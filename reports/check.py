@@ -25,6 +25,7 @@ from reports.thresholds import (
     ThresholdFile,
     load_thresholds,
 )
+from study.store import require_complete
 
 __all__ = [
     "CheckResult",
@@ -214,6 +215,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study check``: 0 if every check passes, 1 if one fails."""
     thresholds = load_thresholds(args.thresholds)
+    require_complete(args.results)
     loaded = load_result_set(args.results)
     results = [evaluate(t, loaded.metrics, thresholds.file) for t in thresholds.checks]
     note = ""

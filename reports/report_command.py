@@ -22,6 +22,7 @@ from reports.roa import roa_figure, roa_table
 from reports.tables import comparison_tables
 from reports.tracking import paper_figures
 from study.result import FAILURE_CAUSES
+from study.store import require_complete
 
 __all__ = ["SECTION_KEYS", "build_report", "configure", "execute"]
 
@@ -224,7 +225,10 @@ def build_report(
     ------
     FileNotFoundError
         If ``results_dir`` (or a folder given explicitly) is not a results folder.
+    IncompleteFolderError
+        If ``results_dir`` is not a finished study (:func:`study.store.require_complete`).
     """
+    require_complete(results_dir)
     main = load_result_set(results_dir)
     parent = main.path.resolve().parent
     roa, roa_folder = _optional(roa_dir, parent / "roa")

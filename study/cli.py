@@ -10,15 +10,24 @@ report     :mod:`reports.report_command`           HTML and PDF report of a resu
 check      :mod:`reports.check`                    metric thresholds on a results folder
 =========  ======================================  ==========================================
 
-Each module provides ``configure(parser)`` and ``execute(args) -> int``.
+Each module provides ``configure(parser)`` and ``execute(args) -> int``. How a command ends
+(:mod:`study.errors`): bad input → one line, exit 2; a clean stop (scheduler lost) → one line,
+exit 1; Ctrl-C → one line, exit 130; anything else is a bug → one line naming a log file that
+holds the traceback, exit 3.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import tempfile
+import traceback
 from collections.abc import Sequence
+from pathlib import Path
+
+from study.errors import InternalError, StudyInterruptedError, StudyStoppedError, UsageError
 
 __all__ = ["main"]
 
@@ -52,12 +61,39 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command not in modules:
         parser.error(f"the command {args.command!r} is not available in this installation")
+    prefix = f"afsmc-study {args.command}"
     try:
         return int(modules[args.command].execute(args))
-    except (ValueError, KeyError, TypeError, FileNotFoundError) as exc:
-        # bad input: one clear line, not a traceback
-        print(f"afsmc-study {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except (UsageError, FileNotFoundError) as exc:  # bad input: one clear line
+        print(f"{prefix}: error: {exc}", file=sys.stderr)
+        return UsageError.exit_code
+    except (StudyStoppedError, InternalError) as exc:
+        print(f"{prefix}: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print(f"{prefix}: interrupted", file=sys.stderr)
+        return StudyInterruptedError.exit_code
+    except Exception as exc:  # a bug: say so, keep the traceback in a file
+        log = _write_log(args)
+        print(f"{prefix}: {InternalError(f'{type(exc).__name__}: {exc}', log)}",
+              file=sys.stderr)
+        return InternalError.exit_code
+
+
+def _write_log(args: argparse.Namespace) -> Path:
+    """Write the current traceback to ``error.log`` in the command's folder, else a temp file."""
+    folder = next((Path(value) for key in ("out", "results")
+                   if isinstance(value := getattr(args, key, None), (str, Path))
+                   and Path(value).is_dir()), None)
+    if folder is not None and os.access(folder, os.W_OK):
+        log = folder / "error.log"
+    else:
+        handle, name = tempfile.mkstemp(prefix="afsmc-study-error-", suffix=".log")
+        os.close(handle)
+        log = Path(name)
+    with log.open("a", encoding="utf-8") as stream:
+        stream.write(traceback.format_exc())
+    return log
 
 
 if __name__ == "__main__":  # pragma: no cover

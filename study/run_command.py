@@ -1,11 +1,14 @@
-"""``afsmc-study run [CONFIG] [--out DIR] [--jobs N] [--scheduler ADDRESS]``.
+"""``afsmc-study run [CONFIG] [--out DIR] [--jobs N] [--scheduler ADDRESS] [--replace]``.
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
 Without CONFIG the command runs ``default`` into ``results/default`` and its companions
 ``roa`` → ``results/roa`` and ``ablation`` → ``results/ablation``, then builds the report
 (:func:`reports.report_command.build_report`, when installed) and prints its path last.
-Every config is validated before anything runs; runs already stored in the results folder
-are skipped, so an interrupted study resumes where it stopped.
+Every config is validated before anything runs (its matrix at most ``--max-runs`` runs);
+runs already stored in the results folder whose fingerprint and files verify are skipped, so
+an interrupted study resumes where it stopped, and the others are recomputed with the reason
+printed. A folder holds one study: another study's folder is refused unless ``--replace``
+moves it aside.
 """
 
 from __future__ import annotations
@@ -17,8 +20,9 @@ from pathlib import Path
 from typing import Any
 
 from study.config import StudyConfig, load_config
+from study.errors import UsageError
 from study.runner import StudySummary, run_study
-from study.scenarios import expand_runs
+from study.scenarios import MAX_RUNS, count_runs, expand_runs
 
 __all__ = ["COMPANIONS", "configure", "execute"]
 
@@ -37,6 +41,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="local worker processes (default: every CPU)")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run on the dask.distributed scheduler at ADDRESS instead")
+    parser.add_argument("--replace", action="store_true",
+                        help="if DIR holds another study, move it aside to DIR.old-<time>")
+    parser.add_argument("--max-runs", type=int, default=MAX_RUNS, metavar="N",
+                        help=f"refuse a config of more than N runs (default {MAX_RUNS:,})")
     parser.add_argument("--no-report", action="store_true", help="do not build the report")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -46,6 +54,10 @@ def _print_summary(summary: StudySummary, config: StudyConfig) -> None:
     print(f"{config.name}: {summary.n_runs} runs ({summary.n_computed} computed, "
           f"{summary.n_skipped} already stored), {diverged} diverged, "
           f"{summary.n_errors} raised, wall time {summary.wall_time:.1f} s → {summary.path}")
+    if summary.moved_aside is not None:
+        print(f"  the folder held another study: moved aside to {summary.moved_aside}")
+    for reason, count in sorted(summary.recomputed.items()):
+        print(f"  recomputed {count}: {reason}")
     if summary.n_errors:
         table = summary.table
         first = table[table["cause"] == "exception"].iloc[0]
@@ -74,19 +86,28 @@ def _report_path(built: Any) -> str:
 def execute(args: argparse.Namespace) -> int:
     """Run the study (or the default three) and build the report; return the exit code."""
     if args.jobs is not None and args.jobs < 1:
-        raise ValueError(f"--jobs: got {args.jobs}, expected an integer ≥ 1")
+        raise UsageError(f"--jobs: got {args.jobs}, expected an integer ≥ 1")
+    max_runs = getattr(args, "max_runs", MAX_RUNS)
+    if max_runs < 1:
+        raise UsageError(f"--max-runs: got {max_runs}, expected an integer ≥ 1")
     names = [args.config] if args.config is not None else ["default", *COMPANIONS]
     if args.out is not None and len(names) > 1:
-        raise ValueError("--out: only with a CONFIG (without one, results go to results/<name>)")
+        raise UsageError("--out: got a folder without CONFIG, expected it only with a CONFIG "
+                         "(without one, results go to results/<name>)")
     configs = [load_config(name) for name in names]  # validate everything before any run
     for config in configs:
+        n_runs = count_runs(config)
+        if n_runs > max_runs:
+            raise UsageError(f"{config.file}: the matrix has {n_runs:,} runs, expected at "
+                             f"most --max-runs = {max_runs:,} (raise --max-runs to allow it)")
         expand_runs(config)
     outs = [args.out if args.out is not None else Path("results") / Path(name).stem
             for name, config in zip(names, configs, strict=True)]
     errors = 0
     for config, out in zip(configs, outs, strict=True):
         summary = run_study(config, out, jobs=args.jobs, scheduler=args.scheduler,
-                            progress=not args.no_progress)
+                            progress=not args.no_progress,
+                            replace=getattr(args, "replace", False))
         _print_summary(summary, config)
         errors += summary.n_errors
     if not args.no_report:

@@ -13,7 +13,7 @@ import hashlib
 import itertools
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, TypeGuard
 
 from afsmc.plant import NOMINAL, PendulumParameters
@@ -29,7 +29,7 @@ from study.reference import SinusoidalReference
 from study.simulator import SimulationSettings
 from study.validation import ConfigError
 
-__all__ = ["SCENARIO_COLUMNS", "RunSpec", "Scenario", "expand_runs"]
+__all__ = ["MAX_RUNS", "SCENARIO_COLUMNS", "RunSpec", "Scenario", "count_runs", "expand_runs"]
 
 SCENARIO_COLUMNS = (
     "index", "run_id", "controller", "controller_name", "params", "scenario", "disturbance",
@@ -198,3 +198,18 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
                                 base.reference, base.tail_start, config.metrics, store_every,
                                 nominal, param_keys))
     return runs
+
+
+MAX_RUNS = 50_000
+"""Largest matrix ``afsmc-study run`` accepts without ``--max-runs`` (default.toml: a few
+hundred runs; 50,000 runs of 20 s take about a day on 8 cores)."""
+
+
+def count_runs(config: StudyConfig) -> int:
+    """Number of runs of ``config``, counted without expanding the matrix."""
+    factorial = 0
+    if config.axes is not None:
+        factorial = math.prod(len(getattr(config.axes, f.name)) for f in fields(config.axes))
+    per_all = factorial + sum(1 for e in config.scenarios if e.controllers is None)
+    chosen = sum(len(e.controllers) for e in config.scenarios if e.controllers is not None)
+    return len(config.controllers) * per_all + chosen

@@ -3,24 +3,38 @@
 ::
 
     <out>/
-      runs/<run_id>.parquet         one row: scenario columns + metric columns
+      .lock                         held (flock) by the one process writing the folder
+      runs/<run_id>.parquet         one row: scenario columns + metric columns; metadata: the
+                                    run id, its fingerprint and parts (study.fingerprint) and
+                                    the SHA-256 of its time-series file
       timeseries/<run_id>.parquet   the run's samples (every output.store_every; every sample
                                     for the nominal scenario), float32 but ``time``
       metrics.parquet               every run of the config, in spec order
-      manifest.json                 config text and sha256, code and package versions, seeds,
-                                    date, platform, number of runs and failures
       config.toml                   a copy of the config
+      manifest.json                 config text and sha256, code and package versions, seeds,
+                                    fingerprints, number of runs and failures, ``complete``
 
-Every file is written to a temporary name and moved into place with :func:`os.replace`, and
-a run's time series is written before its row, so a killed study leaves only complete runs:
-a rerun skips every run whose ``runs/<run_id>.parquet`` exists.
+Every file is written to a temporary name and moved into place with :func:`os.replace`; a
+run's time series is written before its row. Parquet files carry page checksums (CRC-32 of
+every data page), so a flipped byte of a stored value fails the read. On resume
+:meth:`ResultStore.verify` checks every run's row and time series: a missing, corrupt or
+foreign file (another run's), a stale fingerprint or a row that raised is recomputed.
+
+``manifest.json`` is written last, with ``complete: true`` only when ``metrics.parquet``
+holds every run of the config; before the first change to a finished folder it is rewritten
+with ``complete: false`` (:func:`require_complete` refuses such a folder).
 """
 
 from __future__ import annotations
 
+import datetime
+import hashlib
 import json
 import os
-from collections.abc import Sequence
+import shutil
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -29,115 +43,292 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from study.config import StudyConfig
+from study.errors import UsageError
+from study.fingerprint import describe_change
+from study.lock import FolderLock, remove_stale_temporaries
 from study.metrics import METRIC_COLUMNS
 from study.provenance import provenance
 from study.scenarios import SCENARIO_COLUMNS, RunSpec
 
 __all__ = [
+    "BOOLEAN_COLUMNS",
     "NONDETERMINISTIC_COLUMNS",
+    "IncompleteFolderError",
     "ResultStore",
+    "StudyMismatchError",
+    "Verification",
     "load_results",
     "load_timeseries",
+    "require_complete",
     "table_schema",
 ]
 
 NONDETERMINISTIC_COLUMNS = ("wall_time",)
 """Columns that differ between two executions of the same config (wall-clock time)."""
+BOOLEAN_COLUMNS = ("nominal", "success", "tracked")
+"""Boolean columns of the table (the metrics a success rate can be taken of, and nominal)."""
 
 _STRINGS = {"run_id", "controller", "controller_name", "params", "scenario", "disturbance",
             "disturbance_kind", "cause", "message"}
 _INTEGERS = {"index", "noise_seed", "substeps"}
-_BOOLEANS = {"nominal", "success", "tracked"}
+_KEY = "afsmc."  # prefix of our Parquet key-value metadata
+_EXCEPTION = "exception"
+
+
+class IncompleteFolderError(UsageError):
+    """A results folder that is not (yet) a whole study."""
+
+
+class StudyMismatchError(UsageError):
+    """A results folder that holds another study."""
+
 
 def table_schema(param_keys: Sequence[str] = ()) -> pa.Schema:
     """Schema of ``metrics.parquet``: scenario columns, ``param_<key>`` columns, metrics."""
     names = [*SCENARIO_COLUMNS, *(f"param_{key}" for key in param_keys), *METRIC_COLUMNS]
     return pa.schema([
         (name, pa.string() if name in _STRINGS else pa.int64() if name in _INTEGERS
-         else pa.bool_() if name in _BOOLEANS else pa.float64()) for name in names])
+         else pa.bool_() if name in BOOLEAN_COLUMNS else pa.float64()) for name in names])
 
 
 # float samples compress about twice as well byte-stream-split, with zstd and no dictionary
 _SERIES_OPTIONS = {"compression": "zstd", "use_dictionary": False, "use_byte_stream_split": True}
+_CHECKSUMS = {"write_page_checksum": True}
 
 
-def _write_atomic(table: pa.Table, path: Path, **options: Any) -> None:
+def _write_atomic(table: pa.Table, path: Path, **options: Any) -> str:
+    """Write ``table`` to ``path`` through a temporary file; return the file's SHA-256."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp, **options)
+    pq.write_table(table, tmp, **_CHECKSUMS, **options)
+    digest = hashlib.sha256(tmp.read_bytes()).hexdigest()
+    os.replace(tmp, path)
+    return digest
+
+
+def _write_text_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
     os.replace(tmp, path)
 
 
+def _read(path: Path, columns: Sequence[str] | None = None) -> pa.Table:
+    return pq.read_table(path, columns=columns, page_checksum_verification=True)
+
+
+@dataclass
+class Verification:
+    """What :meth:`ResultStore.verify` found.
+
+    Attributes
+    ----------
+    todo : list of RunSpec
+        Runs to compute (new, or stored but not reusable), in spec order.
+    reasons : Counter
+        Why stored runs are recomputed: reason → number of runs.
+    notes : list of str
+        One line per missing, corrupt or foreign file.
+    n_new : int
+        Runs with no stored row.
+    """
+
+    todo: list[RunSpec] = field(default_factory=list)
+    reasons: Counter[str] = field(default_factory=Counter)
+    notes: list[str] = field(default_factory=list)
+    n_new: int = 0
+
+
 class ResultStore:
-    """A results folder being written (see the module docstring).
+    """A results folder being written, locked by this process (see the module docstring).
 
     Parameters
     ----------
     path : str or Path
-        The folder; created if missing. Left-over temporary files are removed.
+        The folder; created if missing.
+    study : str
+        Name of the study about to be written (a folder holds one study).
+    replace : bool
+        If the folder holds another study, move it aside to ``<path>.old-<UTC time>``
+        instead of refusing.
+
+    Raises
+    ------
+    FolderInUseError
+        If another process writes to the folder.
+    StudyMismatchError
+        If the folder holds another study and ``replace`` is False.
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, study: str, *, replace: bool = False) -> None:
         self.path = Path(path)
+        self.created = not self.path.exists()
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._lock: FolderLock | None = FolderLock(self.path)
+        self.moved_aside: Path | None = None
+        owner = self._owner()
+        if owner is not None and owner != study:
+            if not replace:
+                self.close()
+                raise StudyMismatchError(
+                    f"{self.path}: holds study {owner!r}, not {study!r}; use another --out, "
+                    "or --replace to move the old folder aside")
+            self.moved_aside = self._move_aside()
         self.runs = self.path / "runs"
         self.timeseries = self.path / "timeseries"
-        for folder in (self.runs, self.timeseries):
+        for folder in (self.path, self.runs, self.timeseries):
             folder.mkdir(parents=True, exist_ok=True)
-            for stale in folder.glob(".*.tmp"):
-                stale.unlink(missing_ok=True)
+            remove_stale_temporaries(folder)
+        self._expected: dict[str, tuple[dict[str, Any], str]] = {}
+        self._metrics: dict[str, dict[str, Any]] = {}
+        self.n_written = 0
+        self.marked_incomplete = False
 
-    def done(self) -> set[str]:
-        """Run ids already stored (with every current metric column; others are redone)."""
-        ids = set()
-        for path in self.runs.glob("*.parquet"):
+    def _owner(self) -> str | None:
+        file = self.path / "manifest.json"
+        if file.is_file():
             try:
-                names = set(pq.read_schema(path).names)
-            except (OSError, pa.ArrowException):
+                return str(json.loads(file.read_text(encoding="utf-8")).get("study"))
+            except (OSError, ValueError):
+                return "(unreadable manifest.json)"
+        has_runs = any((self.path / "runs").glob("*.parquet"))
+        return "(unknown: runs without manifest.json)" if has_runs else None
+
+    def _move_aside(self) -> Path:
+        stamp = datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%SZ")
+        target = self.path.with_name(f"{self.path.name}.old-{stamp}")
+        assert self._lock is not None
+        self._lock.release()
+        os.replace(self.path, target)
+        self.path.mkdir(parents=True)
+        self.created = True
+        self._lock = FolderLock(self.path)
+        return target
+
+    def close(self) -> None:
+        """Release the folder's lock."""
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
+
+    def remove(self) -> None:
+        """Delete the folder (only one this store created and wrote no run to)."""
+        assert self.created
+        assert self.n_written == 0
+        shutil.rmtree(self.path, ignore_errors=True)
+        self.close()
+
+    def expect(self, fingerprints: Mapping[str, tuple[dict[str, Any], str]]) -> None:
+        """Set each run's current fingerprint: run id → (parts, fingerprint)."""
+        self._expected = dict(fingerprints)
+
+    def verify(self, specs: Sequence[RunSpec]) -> Verification:
+        """Check every stored run of ``specs``; list those to (re)compute and why."""
+        found = Verification()
+        for spec in specs:
+            reason = self._check(spec, found.notes)
+            if reason is None:
                 continue
-            if names >= set(METRIC_COLUMNS):
-                ids.add(path.stem)
-        return ids
+            found.todo.append(spec)
+            if reason == "new":
+                found.n_new += 1
+            else:
+                found.reasons[reason] += 1
+        return found
+
+    def _check(self, spec: RunSpec, notes: list[str]) -> str | None:
+        """None if the stored run is current and whole, else why it is (re)computed."""
+        file = self.runs / f"{spec.run_id}.parquet"
+        if not file.is_file():
+            return "new"
+        try:
+            table = _read(file)
+            meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+            row = table.select(list(METRIC_COLUMNS)).to_pylist()[0]
+        except (OSError, pa.ArrowException, KeyError, IndexError, UnicodeDecodeError) as exc:
+            notes.append(f"{file}: corrupt ({type(exc).__name__}: {exc}); recomputed")
+            return "corrupt or unreadable file"
+        if meta.get(_KEY + "run_id", spec.run_id) != spec.run_id:
+            notes.append(f"{file}: holds run {meta[_KEY + 'run_id']}, not {spec.run_id}; "
+                         "recomputed")
+            return "foreign file"
+        parts, fingerprint = self._expected.get(spec.run_id, (None, None))
+        if fingerprint is not None and meta.get(_KEY + "fingerprint") != fingerprint:
+            old = json.loads(meta.get(_KEY + "parts", "null") or "null")
+            return describe_change(spec.controller.label, old, parts or {})
+        if row["cause"] == _EXCEPTION:
+            return "raised last time (retried)"
+        series_sha = meta.get(_KEY + "timeseries_sha256") or None
+        if series_sha is not None:
+            series = self.timeseries / f"{spec.run_id}.parquet"
+            if not series.is_file():
+                notes.append(f"{series}: missing; recomputed")
+                return "missing time series"
+            if hashlib.sha256(series.read_bytes()).hexdigest() != series_sha:
+                notes.append(f"{series}: checksum mismatch (corrupt or another run's); "
+                             "recomputed")
+                return "corrupt time series"
+        self._metrics[spec.run_id] = row
+        return None
 
     def write_run(self, spec: RunSpec, metrics: dict[str, Any],
                   timeseries: pd.DataFrame | None) -> None:
         """Store one finished run atomically: its time series (if any), then its row."""
+        parts, fingerprint = self._expected.get(spec.run_id, ({}, ""))
+        meta = {_KEY + "run_id": spec.run_id, _KEY + "fingerprint": fingerprint}
+        series_sha = ""
         if timeseries is not None:
             table = pa.Table.from_pandas(timeseries, preserve_index=False)
-            _write_atomic(table, self.timeseries / f"{spec.run_id}.parquet", **_SERIES_OPTIONS)
+            table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
+            series_sha = _write_atomic(table, self.timeseries / f"{spec.run_id}.parquet",
+                                       **_SERIES_OPTIONS)
         row = {**spec.flat(), **{name: metrics[name] for name in METRIC_COLUMNS}}
         table = pa.Table.from_pylist([row], schema=table_schema(spec.param_keys))
-        _write_atomic(table, self.runs / f"{spec.run_id}.parquet")
+        table = table.replace_schema_metadata({
+            **meta, _KEY + "parts": json.dumps(parts, sort_keys=True, default=str),
+            _KEY + "timeseries_sha256": series_sha})
+        _write_atomic(table, self.runs / f"{spec.run_id}.parquet", use_dictionary=False)
+        self._metrics[spec.run_id] = {name: metrics[name] for name in METRIC_COLUMNS}
+        self.n_written += 1
 
     def consolidate(self, specs: Sequence[RunSpec]) -> pd.DataFrame:
         """Write ``metrics.parquet`` with every run of ``specs``, in spec order, and return it.
 
         Scenario columns come from ``specs`` (so a renamed label shows its new name), metric
-        columns from the stored runs.
+        columns from the runs verified or written by this store.
 
         Raises
         ------
         FileNotFoundError
-            If a run of ``specs`` has not been stored.
+            If a run of ``specs`` has not been verified or stored.
         """
         rows = []
         for spec in specs:
-            file = self.runs / f"{spec.run_id}.parquet"
-            if not file.is_file():
-                raise FileNotFoundError(f"{file}: run {spec.index} ({spec.controller.label}) "
-                                        "has not been stored")
-            stored = pq.read_table(file, columns=list(METRIC_COLUMNS)).to_pylist()[0]
-            rows.append({**spec.flat(), **stored})
+            if spec.run_id not in self._metrics:
+                raise FileNotFoundError(f"{self.runs / spec.run_id}.parquet: run {spec.index} "
+                                        f"({spec.controller.label}) has not been stored")
+            rows.append({**spec.flat(), **self._metrics[spec.run_id]})
         schema = table_schema(specs[0].param_keys if specs else ())
         table = pa.Table.from_pylist(rows, schema=schema)
         _write_atomic(table, self.path / "metrics.parquet")
         return table.to_pandas()
 
+    def mark_incomplete(self, config: StudyConfig, specs: Sequence[RunSpec]) -> None:
+        """Say the folder is being changed: ``manifest.json`` with ``complete: false``."""
+        if not self.marked_incomplete:
+            self.write_manifest(config, specs, None)
+            self.marked_incomplete = True
+
     def write_manifest(self, config: StudyConfig, specs: Sequence[RunSpec],
                        table: pd.DataFrame | None, **extra: Any) -> dict[str, Any]:
-        """Write ``manifest.json`` and ``config.toml``; return the manifest."""
+        """Write ``config.toml``, then ``manifest.json`` (both atomic); return the manifest.
+
+        ``complete`` is True only with a ``table`` holding every run of ``specs``.
+        """
+        complete = table is not None and len(table) == len(specs)
         failed = None if table is None else int((~table["success"].astype(bool)).sum())
-        errors = None if table is None else int((table["cause"] == "exception").sum())
+        errors = None if table is None else int((table["cause"] == _EXCEPTION).sum())
         manifest = {
             "study": config.name,
+            "complete": complete,
             "description": config.description,
             "config_file": config.file,
             "config_sha256": config.sha256,
@@ -146,18 +337,34 @@ class ResultStore:
             "seeds": _seeds(config),
             "controllers": [{"label": c.label, "name": c.name, "params": c.params}
                             for c in config.controllers],
+            "fingerprints": _fingerprint_summary(specs, self._expected),
             "n_runs": len(specs),
             "n_failed": failed,
             "n_errors": errors,
-            "complete": table is not None,
             **extra,
         }
+        if complete:
+            _write_text_atomic(self.path / "config.toml", config.text)
         text = json.dumps(manifest, indent=2, default=str, allow_nan=True)
-        tmp = self.path / f".manifest.json.{os.getpid()}.tmp"
-        tmp.write_text(text + "\n", encoding="utf-8")
-        os.replace(tmp, self.path / "manifest.json")
-        (self.path / "config.toml").write_text(config.text, encoding="utf-8")
+        _write_text_atomic(self.path / "manifest.json", text + "\n")
         return manifest
+
+
+def _fingerprint_summary(specs: Sequence[RunSpec],
+                         expected: Mapping[str, tuple[dict[str, Any], str]]) -> dict[str, Any]:
+    """Per controller label: its code hashes and parameter hash; the packages; a study hash."""
+    controllers: dict[str, Any] = {}
+    packages: dict[str, Any] = {}
+    for spec in specs:
+        parts, _ = expected.get(spec.run_id, ({}, ""))
+        if parts and spec.controller.label not in controllers:
+            controllers[spec.controller.label] = {
+                "parameters_sha256": parts["controller"]["parameters_sha256"],
+                "code": parts["code"]}
+            packages = parts["packages"]
+    runs = "".join(expected[s.run_id][1] for s in specs if s.run_id in expected)
+    return {"runs_sha256": hashlib.sha256(runs.encode()).hexdigest(),
+            "packages": packages, "controllers": controllers}
 
 
 def _seeds(config: StudyConfig) -> dict[str, Any]:
@@ -172,6 +379,32 @@ def _seeds(config: StudyConfig) -> dict[str, Any]:
         s.measurement_noise for s in config.scenarios]
     seeds["measurement_noise"] = sorted({n.seed for n in noises if n.q or n.qdot})
     return seeds
+
+
+def require_complete(path: str | Path) -> dict[str, Any]:
+    """The manifest of a finished results folder; refuse an incomplete one.
+
+    Raises
+    ------
+    IncompleteFolderError
+        If ``path`` has no manifest or its manifest says ``complete: false`` (a study is
+        being written there, or was interrupted).
+    """
+    file = Path(path) / "manifest.json"
+    if not file.is_file():
+        raise IncompleteFolderError(f"{path}: no manifest.json, expected a finished results "
+                                    "folder (run the study into it first)")
+    try:
+        manifest: dict[str, Any] = json.loads(file.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise IncompleteFolderError(f"{file}: unreadable ({exc}), expected a manifest written "
+                                    "by afsmc-study run") from None
+    if manifest.get("complete") is not True:
+        raise IncompleteFolderError(
+            f"{path}: incomplete results of study {manifest.get('study')!r} (a run is in "
+            "progress or was interrupted), expected a finished folder: rerun the same "
+            "command to complete it")
+    return manifest
 
 
 def load_results(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
@@ -201,3 +434,4 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
     if not file.is_file():
         raise FileNotFoundError(f"{file}: no time series stored for run {run_id!r}")
     return pd.read_parquet(file)
+

@@ -1,0 +1,76 @@
+"""Reaching a dask.distributed scheduler: the address checked, a clear error within seconds.
+
+:func:`check_address` validates the form of ``--scheduler`` before anything else;
+:func:`probe_scheduler` then asks the address for its identity under a hard deadline, so an
+unreachable host, a port that is not Dask (an HTTP server answers garbage, a silent one never
+answers) or a worker's address fails in :data:`CONNECT_TIMEOUT` seconds with one line, before
+the results folder is touched.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import re
+from typing import Any
+
+from study.errors import StudyStoppedError, UsageError
+
+__all__ = ["CONNECT_TIMEOUT", "SchedulerError", "check_address", "probe_scheduler"]
+
+CONNECT_TIMEOUT = 5.0
+"""Seconds allowed to connect to the scheduler and hear its identity."""
+_ADDRESS = re.compile(r"^(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+class SchedulerError(StudyStoppedError):
+    """The scheduler cannot be reached, is not a Dask scheduler, or was lost mid-run."""
+
+
+def check_address(address: str) -> str:
+    """``address`` as ``tcp://host:port`` (a bare ``host:port`` gets ``tcp://``).
+
+    Raises
+    ------
+    UsageError
+        If ``address`` is not of the form ``[tcp://|tls://]host:port``.
+    """
+    match = _ADDRESS.match(address.strip())
+    if match is None or not 0 < int(match.group(3)) < 65536:
+        raise UsageError(f"--scheduler: got {address!r}, expected a scheduler address "
+                         "tcp://HOST:PORT (or tls://HOST:PORT)")
+    return address.strip() if match.group(1) else f"tcp://{address.strip()}"
+
+
+async def _identity(address: str, timeout: float) -> Any:
+    from distributed.comm import connect
+
+    comm = await connect(address, timeout=timeout)
+    try:
+        await comm.write({"op": "identity"})
+        return await comm.read()
+    finally:
+        comm.abort()
+
+
+def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Check that a Dask scheduler answers at ``address`` within about ``timeout`` seconds.
+
+    Raises
+    ------
+    SchedulerError
+        If nothing answers, or what answers is not a Dask scheduler.
+    """
+    try:
+        reply = asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout * 1.5))
+    except TimeoutError:
+        raise SchedulerError(f"--scheduler {address}: no Dask scheduler answered within "
+                             f"{timeout:g} s (is it running, and is this its address?)") from None
+    except OSError as exc:
+        raise SchedulerError(f"--scheduler {address}: cannot connect ({exc})") from None
+    except Exception as exc:  # garbage from a server that is not Dask (even a MemoryError)
+        raise SchedulerError(f"--scheduler {address}: what answers is not a Dask scheduler "
+                             f"({type(exc).__name__})") from None
+    kind = reply.get("type") if isinstance(reply, dict) else None
+    if kind != "Scheduler":
+        raise SchedulerError(f"--scheduler {address}: answers as {kind or 'something'!s}, "
+                             "expected a Dask scheduler (a worker's address?)")
