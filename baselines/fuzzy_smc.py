@@ -16,6 +16,11 @@ bounded. Clipping to the paper's bounds would wreck the fit: even λ = 0.1 leave
 while the held-out RMS error of f̂ has grown to 4 rad/s² (f's standard deviation is 6.4). So
 this baseline raises ``theta_bound`` and ``w_bound`` to the fitted maxima (rounded up); with
 adaptation off the bounds do nothing else.
+
+The fit is badly conditioned, so its last digits depend on how BLAS splits the sums of ΞᵀΞ:
+OpenBLAS with 2 threads and with 1 (as under Dask's nanny) gave fsmc rows differing by 1e-11
+to 3e-9 relative. It therefore runs with BLAS and LAPACK limited to one thread
+(:func:`threadpoolctl.threadpool_limits`), the same on every backend, and is cached per process.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kernel
 from afsmc.controller import Controller, register_controller, split_overrides
@@ -133,8 +139,15 @@ def fit_nominal_model(
     Returns
     -------
     FuzzyModelFit
-        Read-only arrays (the object is shared by every caller).
+        Read-only arrays (the object is shared by every caller), bit-identical whatever the
+        number of BLAS threads (the fit runs on one).
     """
+    with threadpool_limits(limits=1):
+        return _fit(nominal, grid, ridge, n_fit, n_holdout, seed)
+
+
+def _fit(nominal: PendulumParameters, grid: GaussianGrid, ridge: float, n_fit: int,
+         n_holdout: int, seed: int) -> FuzzyModelFit:
     rng = np.random.Generator(np.random.PCG64(seed))
     X, X_out = sample_region(n_fit, rng), sample_region(n_holdout, rng)
     Y, Y_out = model_targets(X, nominal), model_targets(X_out, nominal)

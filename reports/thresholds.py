@@ -30,6 +30,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from study.errors import UsageError
+from study.store import BOOLEAN_COLUMNS
+from study.validation import ConfigError, read_text_file
+
 __all__ = [
     "AGGREGATES",
     "DEFAULT_THRESHOLDS",
@@ -61,7 +65,7 @@ _KEYS = (
 _TOP = ("study", "description", "check")
 
 
-class ThresholdError(ValueError):
+class ThresholdError(UsageError):
     """A bad thresholds file; the message names the file, the entry, the field and the value."""
 
     def __init__(self, file: str, entry: str, field: str, value: Any, expected: str) -> None:
@@ -160,6 +164,9 @@ def _check(file: str, index: int, table: Any) -> Threshold:
     of = table.get("of", "median")
     if of not in _INNER:
         raise ThresholdError(file, entry, "of", of, f"one of {', '.join(_INNER)}")
+    if "rate" in (aggregate, table.get("of")) and metric not in BOOLEAN_COLUMNS:
+        raise ThresholdError(file, entry, "metric", metric, "a boolean metric for a rate "
+                             f"(one of {', '.join(BOOLEAN_COLUMNS)})")
     if aggregate == "ratio" and "versus" not in table:
         raise ThresholdError(
             file, entry, "versus", None, "the denominator controller(s) of a ratio"
@@ -246,9 +253,13 @@ def load_thresholds(path: str | Path = DEFAULT_THRESHOLDS) -> ThresholdFile:
     FileNotFoundError
         If the file does not exist.
     ThresholdError
-        If it is not a valid thresholds file.
+        If it is not a valid thresholds file (too large, not UTF-8: the byte offset named).
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such thresholds file")
-    return parse_thresholds(path.read_text(encoding="utf-8"), file=str(path))
+    try:
+        text = read_text_file(path)
+    except ConfigError as exc:
+        raise ThresholdError(str(path), "", exc.field, exc.value, exc.expected) from None
+    return parse_thresholds(text, file=str(path))

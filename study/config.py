@@ -25,14 +25,18 @@ from study.config_axes import (
 from study.config_controllers import ControllerEntry, parse_controllers
 from study.reference import PAPER_REFERENCE, SinusoidalReference
 from study.validation import (
+    MAX_SUBSTEPS,
+    MAX_TEXT,
     ConfigError,
     Where,
     check_bool,
     check_int,
     check_number,
     check_pair,
+    check_run_length,
     check_string,
     check_table,
+    read_text_file,
 )
 
 __all__ = [
@@ -147,12 +151,13 @@ def load_config(source: str | Path, *, check_controllers: bool = True) -> StudyC
     Raises
     ------
     ConfigError
-        On the first problem found (file, field, value and expectation in the message).
+        On the first problem found (file, field, value and expectation in the message),
+        including a file that is too large or not UTF-8 (the byte offset named).
     FileNotFoundError
         If the config does not exist.
     """
     path = resolve_config(source)
-    return parse_config(path.read_text(encoding="utf-8"), file=str(path),
+    return parse_config(read_text_file(path), file=str(path),
                         check_controllers=check_controllers)
 
 
@@ -171,7 +176,7 @@ def parse_config(
     study = check_table(top.key("study"), data.get("study", {}), ("name", "description", "seed"))
     name = check_string(top.key("study.name"), study.get("name", Path(file).stem or "study"))
     description = check_string(top.key("study.description"), study.get("description", ""),
-                               non_empty=False)
+                               non_empty=False, max_length=MAX_TEXT)
     seed = check_int(top.key("study.seed"), study.get("seed", 0), minimum=0)
     simulation = _simulation(top.key("simulation"), data.get("simulation", {}))
     controllers = parse_controllers(top.key("controllers"), data["controllers"],
@@ -207,7 +212,10 @@ def _simulation(where: Where, value: Any) -> SimulationConfig:
     T = check_number(where.key("T"), table.get("T", 20.0), minimum=0.0, exclusive=True)
     Ts = check_number(where.key("Ts"), table.get("Ts", 1e-3), minimum=0.0, exclusive=True,
                       maximum=T)
-    substeps = check_int(where.key("substeps"), table.get("substeps", 1), minimum=1)
+    substeps = check_int(where.key("substeps"), table.get("substeps", 1), minimum=1,
+                         maximum=MAX_SUBSTEPS)
+    check_run_length(where.key("Ts"), T, Ts)
+    check_run_length(where.key("substeps"), T, Ts, substeps)
     tail = table.get("tail_start")
     tail_start = None if tail is None else check_number(
         where.key("tail_start"), tail, minimum=0.0, maximum=T)

@@ -29,13 +29,16 @@ from typing import Any
 
 from study.disturbances import Disturbance
 from study.validation import (
+    MAX_AXIS_VALUES,
     Where,
     check_int,
+    check_label,
     check_list,
     check_number,
     check_number_list,
-    check_string,
+    check_run_length,
     check_table,
+    check_unique,
 )
 
 __all__ = [
@@ -146,6 +149,11 @@ def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes
     if "Ts" in table:
         axes["Ts"] = check_number_list(where.key("Ts"), table["Ts"], minimum=0.0,
                                        exclusive=True, maximum=T)
+        for i, value in enumerate(axes["Ts"]):
+            check_run_length(where.key("Ts").index(i), T, value)
+    for name, values in axes.items():  # a repeated value would repeat runs
+        if name != "disturbance":
+            check_unique(where.key(name), values)
     return Axes(**axes)
 
 
@@ -159,7 +167,7 @@ def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axe
     for i, item in enumerate(check_list(where, value, non_empty=False)):
         at = where.index(i)
         table = check_table(at, item, keys)
-        label = check_string(at.key("label"), table.get("label", f"scenario-{i}"))
+        label = check_label(at.key("label"), table.get("label", f"scenario-{i}"))
         dist = table.get("disturbance", "none")
         if isinstance(dist, str) and dist in known:
             disturbance = known[dist]
@@ -195,6 +203,7 @@ def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axe
                             maximum=T),
             controllers=controllers,
         ))
+        check_run_length(at.key("Ts"), T, scenarios[-1].Ts)
     _unique(where, [scenario.label for scenario in scenarios], key="label")
     return tuple(scenarios)
 
@@ -211,8 +220,8 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     table = check_table(where, value, ("label", *Disturbance.FIELDS))
     spec = {key: item for key, item in table.items() if key != "label"}
     kind = spec.get("kind", "none")
-    label = check_string(where.key("label"), table.get("label", kind if isinstance(kind, str)
-                                                        else "disturbance"))
+    label = check_label(where.key("label"), table.get("label", kind if isinstance(kind, str)
+                                                       else "disturbance"))
     if "amplitude" in spec:
         amplitude = spec["amplitude"]
         values = amplitude if isinstance(amplitude, list) else [amplitude]
@@ -242,6 +251,13 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     return DisturbanceEntry(label, tuple(spec.items()))
 
 
+def _check_product(where: Where, lists: Any) -> None:
+    size = math.prod(len(values) for values in lists)
+    if size > MAX_AXIS_VALUES:
+        raise where.error(size, f"an axis of ≤ {MAX_AXIS_VALUES:,} values",
+                          problem=f"got a product of {size:,} values")
+
+
 def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
     if isinstance(value, dict):
         check_table(where, value, ("m0", "m1", "l"))
@@ -251,6 +267,7 @@ def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
                  if isinstance(value[key], (list, dict)) else
                  (check_number(where.key(key), value[key], minimum=0.0, exclusive=True),)
                  for key in ("m0", "m1", "l") if key in value}
+        _check_product(where, lists.values())
         return tuple(MassEntry(**dict(zip(lists, combo, strict=True)))
                      for combo in itertools.product(*lists.values()))
     items = check_list(where, value)
@@ -271,6 +288,7 @@ def _angles_axis(where: Where, value: Any) -> tuple[tuple[float, float], ...]:
         bounds = {"minimum": -_ANGLE_LIMIT, "exclusive": True, "maximum": _ANGLE_LIMIT}
         q1 = check_number_list(where.key("q1"), table["q1"], **bounds)
         q2 = check_number_list(where.key("q2"), table["q2"], **bounds)
+        _check_product(where, (q1, q2))
         return tuple(itertools.product(q1, q2))
     items = check_list(where, value)
     return tuple(_angles(where.index(i), item) for i, item in enumerate(items))

@@ -16,9 +16,16 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from afsmc.controller import available_controllers, make_controller
-from study.validation import Where, check_list, check_string, check_table
+from study.validation import Where, check_label, check_list, check_string, check_table
 
-__all__ = ["ControllerEntry", "parse_controllers"]
+__all__ = ["RESERVED_PARAMS", "ControllerEntry", "parse_controllers"]
+
+RESERVED_PARAMS = {
+    "nominal": "the controller's nominal model is an object, not a config value (the study "
+               "varies the true plant through axes.mass)",
+    "name": "the name results carry is the entry's label (set label = \"...\")",
+}
+"""Factory keywords a config cannot set, and why (the message of the error)."""
 
 
 @dataclass(frozen=True)
@@ -43,6 +50,10 @@ def parse_controllers(where: Where, value: Any, check: bool) -> tuple[Controller
         if known is not None and name not in known:
             raise at.key("name").error(name, f"a registered controller: one of {', '.join(known)}")
         params = check_table(at.key("params"), table.get("params", {}), allowed=None)
+        for key, why in RESERVED_PARAMS.items():
+            if key in params:
+                raise at.key(f"params.{key}").error(
+                    params[key], f"a parameter of the controller, not {key!r}: {why}")
         for entry in _expand_sweep(at, table, name, params):
             if entry.label in seen:
                 raise at.key("label").error(entry.label, "a label not used by another controller "
@@ -56,7 +67,7 @@ def parse_controllers(where: Where, value: Any, check: bool) -> tuple[Controller
 
 def _expand_sweep(at: Where, table: dict[str, Any], name: str,
                   params: dict[str, Any]) -> list[ControllerEntry]:
-    label = check_string(at.key("label"), table.get("label", name))
+    label = check_label(at.key("label"), table.get("label", name))
     if "sweep" not in table:
         return [ControllerEntry(label, name, dict(params))]
     sweep = check_table(at.key("sweep"), table["sweep"], allowed=None)
@@ -74,6 +85,7 @@ def _expand_sweep(at: Where, table: dict[str, Any], name: str,
                                             f"({', '.join(sweep)})") from exc
         else:
             text = label + "[" + ",".join(f"{k}={_fmt(v)}" for k, v in values.items()) + "]"
+        check_label(at.key("label"), text)
         entries.append(ControllerEntry(text, name, {**params, **values}))
     return entries
 
@@ -87,7 +99,7 @@ def _fmt(value: Any) -> str:
 def _build_once(at: Where, entry: ControllerEntry) -> None:
     try:
         make_controller(entry.name, **entry.params)
-    except (TypeError, ValueError) as exc:
+    except Exception as exc:  # a factory that breaks on a value is that value's fault
         message = str(exc)
         key = next((k for k in sorted(entry.params, key=len, reverse=True)
                     if _names(message, k)), None)

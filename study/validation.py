@@ -5,6 +5,20 @@ Every check takes a :class:`Where` (the file name and the dotted path of the fie
 fails before any run with a single line such as::
 
     study.toml: axes.mass.m1[2]: got -1.0, expected a number > 0
+
+The limits (what a run, a config or a label may be) are stated here:
+
+=======================  =================================================================
+:data:`MAX_FILE_BYTES`   a config or thresholds file (UTF-8; a bad byte is named by offset)
+:data:`MAX_SAMPLES`      samples per run, T / Ts (each is stored for the nominal run)
+:data:`MAX_SUBSTEPS`     RK4 steps per sample
+:data:`MAX_RK4_STEPS`    RK4 steps per run, T / Ts × substeps
+:data:`MAX_AXIS_VALUES`  values of one axis (a ``{start, stop, num}`` list, a product)
+:data:`MAX_LABEL`        characters of a name or label; :data:`MAX_TEXT` of a description
+=======================  =================================================================
+
+Labels end up in figures: one with an even number of unescaped ``$`` is matplotlib mathtext
+and must parse (:func:`check_label`); write ``\\$`` for a literal dollar sign.
 """
 
 from __future__ import annotations
@@ -12,20 +26,42 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
+from study.errors import UsageError
+
 __all__ = [
+    "MAX_AXIS_VALUES",
+    "MAX_FILE_BYTES",
+    "MAX_LABEL",
+    "MAX_RK4_STEPS",
+    "MAX_SAMPLES",
+    "MAX_SUBSTEPS",
+    "MAX_TEXT",
     "ConfigError",
     "Where",
     "check_bool",
     "check_int",
+    "check_label",
     "check_list",
     "check_number",
     "check_number_list",
     "check_pair",
+    "check_run_length",
     "check_string",
     "check_table",
+    "check_unique",
+    "read_text_file",
 ]
+
+MAX_FILE_BYTES = 1_000_000
+MAX_SAMPLES = 2_000_000
+MAX_SUBSTEPS = 10_000
+MAX_RK4_STEPS = 100_000_000
+MAX_AXIS_VALUES = 10_000
+MAX_LABEL = 200
+MAX_TEXT = 10_000
 
 
 def show(value: Any, limit: int = 120) -> str:
@@ -34,7 +70,7 @@ def show(value: Any, limit: int = 120) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-class ConfigError(ValueError):
+class ConfigError(UsageError):
     """A study config is invalid; the message names the file, field, value and expectation.
 
     Attributes
@@ -129,12 +165,15 @@ def check_number(
     return number
 
 
-def check_int(where: Where, value: Any, *, minimum: int | None = None) -> int:
-    """An integer (not bool) ≥ ``minimum``."""
+def check_int(where: Where, value: Any, *, minimum: int | None = None,
+              maximum: int | None = None) -> int:
+    """An integer (not bool) ≥ ``minimum`` and ≤ ``maximum``."""
     rule = "an integer" + (f" ≥ {minimum}" if minimum is not None else "")
+    if maximum is not None:
+        rule += f" and ≤ {maximum:,}" if minimum is not None else f" ≤ {maximum:,}"
     if isinstance(value, bool) or not isinstance(value, int):
         raise where.error(value, rule)
-    if minimum is not None and value < minimum:
+    if (minimum is not None and value < minimum) or (maximum is not None and value > maximum):
         raise where.error(value, rule)
     return value
 
@@ -146,11 +185,76 @@ def check_bool(where: Where, value: Any) -> bool:
     return value
 
 
-def check_string(where: Where, value: Any, *, non_empty: bool = True) -> str:
-    """A string, non-empty by default."""
+def check_string(where: Where, value: Any, *, non_empty: bool = True,
+                 max_length: int = MAX_LABEL) -> str:
+    """A string of at most ``max_length`` characters, non-empty by default."""
+    rule = ("a non-empty string" if non_empty else "a string") + f" of ≤ {max_length:,} characters"
     if not isinstance(value, str) or (non_empty and not value.strip()):
-        raise where.error(value, "a non-empty string" if non_empty else "a string")
+        raise where.error(value, rule)
+    if len(value) > max_length:
+        raise where.error(value, rule, problem=f"got {len(value):,} characters ({show(value, 40)})")
     return value
+
+
+def check_label(where: Where, value: Any) -> str:
+    """A label for tables and figures: a short string that matplotlib can render.
+
+    A label with an even, non-zero number of unescaped ``$`` is mathtext (as matplotlib
+    reads it) and must parse; otherwise it is drawn literally.
+    """
+    label = check_string(where, value)
+    if (label.count("$") - label.count(r"\$")) % 2 == 0 and "$" in label.replace(r"\$", ""):
+        from matplotlib.mathtext import MathTextParser
+
+        try:
+            MathTextParser("path").parse(label)
+        except ValueError as exc:
+            first = str(exc).strip().splitlines()[-1] if str(exc).strip() else "parse error"
+            raise where.error(label, "a label matplotlib can render (escape a literal $ as "
+                              f"\\$); mathtext says: {first}") from None
+    return label
+
+
+def check_unique(where: Where, values: Iterable[Any]) -> None:
+    """Every item of ``values`` differs from the earlier ones (the ``i``-th is ``where[i]``)."""
+    seen: dict[Any, int] = {}
+    for i, item in enumerate(values):
+        if item in seen:
+            raise where.index(i).error(item, f"a value not already in {where.field} (it repeats "
+                                       f"item {seen[item]})")
+        seen[item] = i
+
+
+def check_run_length(where: Where, T: float, Ts: float, substeps: int = 1) -> None:
+    """A run of duration ``T`` at sample period ``Ts`` is within the stated limits."""
+    samples = T / Ts
+    if samples > MAX_SAMPLES:
+        raise where.error(Ts, f"a sample period giving ≤ {MAX_SAMPLES:,} samples per run "
+                          f"(T / Ts = {samples:.3g} with T = {T:g})")
+    if substeps * samples > MAX_RK4_STEPS:
+        raise where.error(substeps, f"≤ {MAX_RK4_STEPS:,} RK4 steps per run (T / Ts × "
+                          f"substeps = {substeps * samples:.3g})")
+
+
+def read_text_file(path: Path) -> str:
+    """The text of a UTF-8 file of at most :data:`MAX_FILE_BYTES`.
+
+    Raises
+    ------
+    ConfigError
+        If the file is larger, or not UTF-8 (the message names the byte offset).
+    """
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ConfigError(str(path), "(file size)", size, f"a file of ≤ {MAX_FILE_BYTES:,} bytes",
+                          problem=f"got {size:,} bytes")
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(path), "(encoding)", f"byte {exc.start}", "a UTF-8 text file",
+                          problem=f"byte {exc.start} (0x{data[exc.start]:02x}) is not "
+                          "UTF-8") from None
 
 
 def check_list(where: Where, value: Any, *, non_empty: bool = True) -> list[Any]:
@@ -181,6 +285,8 @@ def check_number_list(where: Where, value: Any, **bounds: Any) -> tuple[float, .
         start = check_number(where.key("start"), table["start"], **bounds)
         stop = check_number(where.key("stop"), table["stop"], **bounds)
         num = check_int(where.key("num"), table["num"], minimum=1)
+        if num > MAX_AXIS_VALUES:
+            raise where.key("num").error(num, f"an integer ≥ 1 and ≤ {MAX_AXIS_VALUES:,}")
         if num == 1:
             return (start,)
         step = (stop - start) / (num - 1)

@@ -46,6 +46,7 @@ def results_dir(tmp_path: Path, table: pd.DataFrame) -> Path:
     folder = tmp_path / "results"
     folder.mkdir()
     table.to_parquet(folder / "metrics.parquet")
+    (folder / "manifest.json").write_text('{"study": "t", "complete": true}')
     return folder
 
 
@@ -222,3 +223,55 @@ def test_packaged_thresholds_are_valid_and_name_real_columns() -> None:
         # the value measured when the bound was set satisfies the bound
         assert check.min is None or check.measured >= check.min, check.name
         assert check.max is None or check.measured <= check.max, check.name
+
+
+# thresholds files that passed validation and then misled (issue 10)
+BAD_THRESHOLDS = [
+    ("rate-of-float", 'aggregate = "rate"\nmetric = "rms_tail"\nmin = 0.5\n', "metric",
+     "'rms_tail'", "a boolean metric for a rate"),
+    ("ratio-of-rate-float", 'aggregate = "ratio"\nof = "rate"\nversus = "b"\n'
+     'metric = "u_tv"\nmax = 2\n', "metric", "'u_tv'", "a boolean metric for a rate"),
+]
+
+
+@pytest.mark.parametrize(("case", "body", "field", "value", "expected"), BAD_THRESHOLDS,
+                         ids=[b[0] for b in BAD_THRESHOLDS])
+def test_bad_thresholds_name_file_field_and_value(
+    tmp_path: Path, case: str, body: str, field: str, value: str, expected: str
+) -> None:
+    file = tmp_path / f"{case}.toml"
+    file.write_text(f'[[check]]\nname = "x"\ncontroller = "a"\n{body}')
+    with pytest.raises(ThresholdError) as info:
+        load_thresholds(file)
+    message = str(info.value)
+    assert str(file) in message
+    assert f"field {field!r}" in message
+    assert value in message
+    assert f"expected {expected}" in message
+
+
+def test_rate_of_a_boolean_metric_is_accepted() -> None:
+    check = _one('[[check]]\nname = "t"\naggregate = "rate"\nmetric = "tracked"\nmin = 0.5\n')
+    assert check.metric == "tracked"
+
+
+@pytest.mark.parametrize(("encoding", "offset"), [("latin-1", 18), ("utf-16", 0)])
+def test_undecodable_thresholds_file(tmp_path: Path, encoding: str, offset: int) -> None:
+    file = tmp_path / "t.toml"
+    file.write_bytes('[[check]]\nname = "é"\naggregate = "rate"\nmin = 1\n'.encode(encoding))
+    with pytest.raises(ThresholdError) as info:
+        load_thresholds(file)
+    message = str(info.value)
+    assert message.startswith(f"{file}: field '(encoding)': got 'byte {offset}'")
+    assert "expected a UTF-8 text file" in message
+    assert main(["check", str(tmp_path), "--thresholds", str(file)]) == 2
+
+
+def test_check_refuses_an_incomplete_folder(results_dir: Path, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    (results_dir / "manifest.json").write_text('{"study": "t", "complete": false}')
+    met = tmp_path / "met.toml"
+    met.write_text('[[check]]\nname = "b"\ncontroller = "b"\nmetric = "u_tv"\n'
+                   'aggregate = "median"\nmax = 2000\n')
+    assert main(["check", str(results_dir), "--thresholds", str(met)]) == 2
+    assert "incomplete results of study 't'" in capsys.readouterr().err

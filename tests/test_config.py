@@ -160,6 +160,55 @@ BAD = [
     ("scenario-disturbance", {"extra": '[[scenarios]]\ndisturbance = "gale"\n'},
      "scenarios[0].disturbance", "'gale'"),
     ("scenario-mass", {"extra": "[[scenarios]]\nmass = -1.0\n"}, "scenarios[0].mass", "-1.0"),
+    # bounds: what passed validation and then could not run (limits in study.validation)
+    ("Ts-absurd", {"simulation": "[simulation]\nT = 1.0\nTs = 1e-300\n"}, "simulation.Ts",
+     "1e-300"),
+    ("T-absurd", {"simulation": "[simulation]\nT = 1e9\n"}, "simulation.Ts", "1e+09"),
+    ("substeps-absurd", {"simulation": "[simulation]\nT = 1.0\nsubsteps = 1000000000\n"},
+     "simulation.substeps", "1000000000"),
+    ("rk4-steps", {"simulation": "[simulation]\nT = 20.0\nsubsteps = 10000\n"},
+     "simulation.substeps", "2e+08"),
+    ("Ts-axis-absurd", {"axes": "[axes]\nTs = [0.001, 1e-9]\n"}, "axes.Ts[1]", "1e-09"),
+    ("scenario-Ts-absurd", {"extra": "[[scenarios]]\nTs = 1e-12\n"}, "scenarios[0].Ts",
+     "1e-12"),
+    ("num-absurd", {"axes": "[axes]\nmass = { m1 = { start = 1, stop = 2, num = 100000000000 }"
+                            " }\n"}, "axes.mass.m1.num", "100000000000"),
+    ("num-float", {"axes": "[axes]\nmass = { m1 = { start = 1, stop = 2, num = 1e11 } }\n"},
+     "axes.mass.m1.num", "100000000000.0"),
+    ("angle-product", {"axes": "[axes]\ninitial_angles = { q1 = { start = -0.5, stop = 0.5, "
+                               "num = 5000 }, q2 = { start = -0.5, stop = 0.5, num = 5000 } }\n"},
+     "axes.initial_angles", "25,000,000"),
+    ("description-long", {"study": '[study]\ndescription = "' + "x" * 20_000 + '"\n'},
+     "study.description", "20,000 characters"),
+    ("label-long", {"controllers": '[[controllers]]\nname = "afsmc"\nlabel = "' + "y" * 300
+                    + '"\n'}, "controllers[0].label", "300 characters"),
+    ("label-mathtext", {"controllers": '[[controllers]]\nname = "afsmc"\n'
+                                       'label = "$\\\\undefinedmacro{$"\n'},
+     "controllers[0].label", "undefinedmacro"),
+    ("disturbance-label-mathtext", {"axes": '[axes]\ndisturbance = [{ label = "$x^$" }]\n'},
+     "axes.disturbance[0].label", "$x^$"),
+    ("scenario-label-mathtext", {"extra": '[[scenarios]]\nlabel = "$\\\\frac{$"\n'},
+     "scenarios[0].label", "frac"),
+    ("duplicate-u-max", {"axes": "[axes]\nu_max = [10.0, 20.0, 10.0]\n"}, "axes.u_max[2]",
+     "10.0"),
+    ("duplicate-Ts", {"axes": "[axes]\nTs = { start = 0.001, stop = 0.001000000000001, "
+                              "num = 3 }\n"}, "axes.Ts[1]", "0.001"),
+    ("duplicate-angles", {"axes": "[axes]\ninitial_angles = [[0.2, 0.2], [0.2, 0.2]]\n"},
+     "axes.initial_angles[1]", "(0.2, 0.2)"),
+    ("duplicate-mass", {"axes": "[axes]\nmass = { m1 = [1.0, 2.0, 1.0] }\n"}, "axes.mass[2]",
+     "m1=1.0"),
+    ("duplicate-noise", {"axes": "[axes]\nmeasurement_noise = [{ q = 0.1, seed = 1 }, "
+                                 "{ q = 0.1, seed = 1 }]\n"}, "axes.measurement_noise[1]",
+     "q=0.1"),
+    ("params-nominal", {"controllers": '[[controllers]]\nname = "afsmc"\n'
+                                       'params = { nominal = "x" }\n'},
+     "controllers[0].params.nominal", "'x'"),
+    ("params-nominal-fsmc", {"controllers": '[[controllers]]\nname = "fsmc"\n'
+                                            'params = { nominal = { m1 = 2.0 } }\n'},
+     "controllers[0].params.nominal", "{'m1': 2.0}"),
+    ("params-name", {"controllers": '[[controllers]]\nname = "afsmc"\n'
+                                    'params = { name = "mine" }\n'},
+     "controllers[0].params.name", "'mine'"),
 ]
 
 
@@ -178,6 +227,39 @@ def test_bad_config_names_file_field_and_value(
     assert "expected" in message, message
     assert info.value.field == field
     assert "\n" not in message
+
+
+@pytest.mark.parametrize(("case", "data", "offset"), [
+    ("latin-1", make_text().replace("tiny", "tïny").encode("latin-1"),
+     make_text().index("tiny")),
+    ("utf-16", make_text().encode("utf-16"), 0),
+])
+def test_undecodable_config_names_file_and_byte(
+    tmp_path: Path, case: str, data: bytes, offset: int
+) -> None:
+    file = tmp_path / f"{case}.toml"
+    file.write_bytes(data)
+    with pytest.raises(ConfigError) as info:
+        load_config(file)
+    message = str(info.value)
+    assert message.startswith(f"{file}: (encoding): byte {offset + (case == 'latin-1')} ")
+    assert "expected a UTF-8 text file" in message
+    assert info.value.field == "(encoding)"
+
+
+def test_oversized_config_file(tmp_path: Path) -> None:
+    file = tmp_path / "huge.toml"
+    file.write_text(make_text() + "#" * 1_000_001 + "\n")
+    with pytest.raises(ConfigError, match=r"huge\.toml: \(file size\): got 1,000,\d\d\d bytes, "
+                       r"expected a file of ≤ 1,000,000 bytes"):
+        load_config(file)
+
+
+def test_literal_dollars_are_accepted() -> None:
+    text = make_text(controllers='[[controllers]]\nname = "afsmc"\nlabel = "costs $5"\n')
+    assert parse_config(text).controllers[0].label == "costs $5"
+    text = make_text(controllers='[[controllers]]\nname = "afsmc"\nlabel = "$\\\\alpha$ = 1"\n')
+    assert parse_config(text).controllers[0].label == "$\\alpha$ = 1"
 
 
 def test_corpus_is_large_enough() -> None:
