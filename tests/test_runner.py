@@ -78,7 +78,9 @@ def test_results_folder(serial: tuple[Path, Any]) -> None:
     assert list(table.columns) == [*SCENARIO_COLUMNS, "param_adaptation_scale", *METRIC_COLUMNS]
     assert list(table["index"]) == list(range(len(table)))
     assert sorted(p.name for p in out.iterdir()) == [
-        "config.toml", "manifest.json", "metrics.parquet", "runs", "timeseries"]
+        ".lock", "config.toml", "manifest.json", "metrics.parquet", "runs", "timeseries"]
+    assert manifest["complete"] is True
+    assert set(manifest["fingerprints"]["controllers"]) == set(table["controller"])
     assert len(list((out / "runs").glob("*.parquet"))) == len(table)
     assert manifest["n_runs"] == len(table)
     assert manifest["n_failed"] == int((~table["success"]).sum())

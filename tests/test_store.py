@@ -1,0 +1,264 @@
+"""study.store: a results folder whose numbers match what it says made them (issue 10)."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import shutil
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from afsmc import controller as registry
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
+from study import fingerprint
+from study.cli import main
+from study.config import parse_config
+from study.errors import StudyInterruptedError
+from study.lock import FolderInUseError, FolderLock
+from study.runner import run_study
+from study.store import (
+    NONDETERMINISTIC_COLUMNS,
+    IncompleteFolderError,
+    ResultStore,
+    StudyMismatchError,
+    load_results,
+    load_timeseries,
+    require_complete,
+)
+
+
+def text(controllers: tuple[str, ...] = ("afsmc", "fsmc"), T: float = 0.5,
+         name: str = "store") -> str:
+    blocks = "".join(f'[[controllers]]\nname = "{c}"\n' for c in controllers)
+    return (f'[study]\nname = "{name}"\nseed = 5\n{blocks}'
+            f"[simulation]\nT = {T}\nTs = 0.001\n"
+            '[axes]\ndisturbance = [{ label = "none" }, '
+            '{ label = "hum", kind = "noise", amplitude = 0.05, cutoff = 10.0 }]\n'
+            "mass = { m1 = [1.0, 2.0] }\n[output]\nstore_every = 5\n")
+
+
+def run(out: Path, source: str | None = None, **options: Any) -> Any:
+    config = parse_config(source or text(), file="store.toml")
+    return run_study(config, out, jobs=1, progress=False, note=lambda line: None, **options)
+
+
+def same_table(a: pd.DataFrame, b: pd.DataFrame) -> None:
+    drop = list(NONDETERMINISTIC_COLUMNS)
+    pd.testing.assert_frame_equal(a.drop(columns=drop), b.drop(columns=drop))
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any]:
+    out = tmp_path_factory.mktemp("reference") / "out"
+    return out, run(out)
+
+
+def _flip_value_byte(file: Path, column: str) -> None:
+    """Flip one bit inside the data page holding ``column``'s value."""
+    meta = pq.ParquetFile(file).metadata
+    chunk = meta.row_group(0).column(meta.schema.names.index(column))
+    data = bytearray(file.read_bytes())
+    data[chunk.data_page_offset + chunk.total_compressed_size - 2] ^= 0x04
+    file.write_bytes(bytes(data))
+
+
+def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_path: Path
+                                              ) -> None:
+    ref_out, ref = reference
+    out = tmp_path / "damaged"
+    shutil.copytree(ref_out, out)
+    ids = list(ref.table["run_id"])
+    flipped, deleted, truncated, foreign = ids[1], ids[2], ids[5], ids[6]
+    row = out / "runs" / f"{flipped}.parquet"
+    _flip_value_byte(row, "rms_tail_q1")
+    # the flip reached a stored value: unchecked, the reader returns another number
+    unchecked = pq.read_table(row, columns=["rms_tail_q1"]).column(0)[0].as_py()
+    assert unchecked != ref.table.loc[1, "rms_tail_q1"]
+    (out / "timeseries" / f"{deleted}.parquet").unlink()
+    series = out / "timeseries" / f"{truncated}.parquet"
+    series.write_bytes(series.read_bytes()[: series.stat().st_size // 2])
+    shutil.copy(out / "runs" / f"{ids[0]}.parquet", out / "runs" / f"{foreign}.parquet")
+    notes: list[str] = []
+    config = parse_config(text(), file="store.toml")
+    again = run_study(config, out, jobs=1, progress=False, note=notes.append)
+    assert (again.n_computed, again.n_skipped) == (4, len(ids) - 4)
+    assert sorted(again.recomputed.items()) == [
+        ("corrupt or unreadable file", 1), ("corrupt time series", 1), ("foreign file", 1),
+        ("missing time series", 1)]
+    assert len(notes) == 4
+    for run_id, words in ((flipped, "CRC"), (deleted, "missing"), (truncated, "checksum"),
+                          (foreign, f"holds run {ids[0]}")):
+        assert sum(run_id in line and words in line for line in notes) == 1, notes
+    same_table(again.table, ref.table)
+    for run_id in ids:
+        pd.testing.assert_frame_equal(load_timeseries(out, run_id),
+                                      load_timeseries(ref_out, run_id))
+    assert json.loads((out / "manifest.json").read_text())["complete"] is True
+
+
+def test_runs_carry_their_fingerprint(reference: tuple[Path, Any]) -> None:
+    out, ref = reference
+    first = ref.table.iloc[0]
+    meta = pq.read_schema(out / "runs" / f"{first['run_id']}.parquet").metadata
+    parts = json.loads(meta[b"afsmc.parts"])
+    assert meta[b"afsmc.run_id"].decode() == first["run_id"]
+    assert meta[b"afsmc.fingerprint"].decode() == fingerprint.fingerprint(parts)
+    assert parts["spec"] == first["run_id"]
+    assert set(parts["packages"]) == {"numpy", "scipy", "numba", "control"}
+    fsmc = ref.table[ref.table["controller"] == "fsmc"].iloc[0]["run_id"]
+    fsmc_parts = json.loads(pq.read_schema(out / "runs" / f"{fsmc}.parquet")
+                            .metadata[b"afsmc.parts"])
+    assert "baselines.fuzzy_smc" in fsmc_parts["code"]
+    assert "baselines.fuzzy_smc" not in parts["code"]  # afsmc runs do not depend on it
+    for module in ("afsmc.adaptive", "afsmc.plant", "study.simulator", "study.metrics"):
+        assert module in parts["code"]
+    summary = json.loads((out / "manifest.json").read_text())["fingerprints"]
+    assert set(summary["controllers"]) == {"afsmc", "fsmc"}
+
+
+PLUGIN = '''
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
+
+
+class PluginController(AdaptiveFuzzySlidingMode):
+    """A plugin: the AFSMC under another class, in a module of its own."""
+
+
+def make(**overrides):
+    controller = make_afsmc(**overrides)
+    controller.__class__ = PluginController
+    return controller
+'''
+
+
+def test_changed_controller_source_recomputes_only_its_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    module_file = tmp_path / "plugin_ctl.py"
+    module_file.write_text(PLUGIN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    plugin = importlib.import_module("plugin_ctl")
+    monkeypatch.setitem(registry._REGISTRY, "plugin", plugin.make)
+    monkeypatch.delitem(sys.modules, "plugin_ctl")
+    source = text(("afsmc", "plugin"))
+    first = run(tmp_path / "out", source)
+    assert first.n_computed == 8
+    module_file.write_text(PLUGIN + "\nGAIN = 2.0  # an edit of the plugin's source\n")
+    fingerprint._source_sha256.cache_clear()
+    again = run(tmp_path / "out", source)
+    fingerprint._source_sha256.cache_clear()
+    assert (again.n_computed, again.n_skipped) == (4, 4)
+    assert again.recomputed == {"code of plugin changed (plugin_ctl)": 4}
+    same_table(again.table, first.table)  # the edit changed no number
+
+
+FAULT = {"on": True}
+
+
+class _Raising(AdaptiveFuzzySlidingMode):
+    def initial_state(self, x0: np.ndarray) -> np.ndarray:
+        if FAULT["on"]:
+            raise MemoryError("transient")
+        return super().initial_state(x0)
+
+
+def test_rows_that_raised_are_retried(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def flaky(**overrides: Any) -> AdaptiveFuzzySlidingMode:
+        controller = make_afsmc(**overrides)
+        controller.__class__ = _Raising
+        return controller
+
+    monkeypatch.setitem(registry._REGISTRY, "flaky", flaky)
+    source = text(("afsmc", "flaky"))
+    first = run(tmp_path / "out", source)
+    assert first.n_errors == 4
+    monkeypatch.setitem(FAULT, "on", False)  # the fault went away; the code is the same
+    again = run(tmp_path / "out", source)
+    assert again.n_errors == 0
+    assert (again.n_computed, again.n_skipped) == (4, 4)
+    assert again.recomputed == {"raised last time (retried)": 4}
+
+
+def test_interrupted_rerun_of_a_changed_config_is_refused(
+    reference: tuple[Path, Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    out = tmp_path / "changed"
+    shutil.copytree(reference[0], out)
+    require_complete(out)
+    original = ResultStore.write_run
+    calls = {"n": 0}
+
+    def interrupt_after_two(self: ResultStore, *args: Any) -> None:
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        calls["n"] += 1
+        original(self, *args)
+
+    monkeypatch.setattr(ResultStore, "write_run", interrupt_after_two)
+    changed = text(T=0.4)
+    with pytest.raises(StudyInterruptedError, match="interrupted after 2 of 8 runs"):
+        run(out, changed)
+    with pytest.raises(IncompleteFolderError, match="incomplete results of study 'store'"):
+        require_complete(out)
+    assert main(["check", str(out)]) == 2
+    assert main(["report", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("incomplete results of study 'store'") == 2
+    monkeypatch.setattr(ResultStore, "write_run", original)
+    finished = run(out, changed)
+    assert (finished.n_computed, finished.n_skipped) == (6, 2)
+    assert require_complete(out)["config_text"] == changed
+    assert (out / "config.toml").read_text() == changed
+
+
+def test_one_writer_and_live_temporaries_kept(reference: tuple[Path, Any], tmp_path: Path
+                                              ) -> None:
+    out = tmp_path / "locked"
+    shutil.copytree(reference[0], out)
+    live = out / "runs" / f".x.parquet.{__import__('os').getpid()}.tmp"
+    dead = out / "runs" / ".y.parquet.999999999.tmp"
+    lock = FolderLock(out)
+    live.write_text("being written")
+    dead.write_text("left by a dead writer")
+    try:
+        with pytest.raises(FolderInUseError, match=r"another afsmc-study run \(pid \d+\)"):
+            run(out)
+        assert live.exists()  # the other writer's files are untouched
+        assert dead.exists()
+    finally:
+        lock.release()
+    live.unlink()
+    run(out)
+    assert not dead.exists()  # a dead writer's temporary file is cleaned up under the lock
+
+
+def test_another_study_is_refused_or_moved_aside(reference: tuple[Path, Any], tmp_path: Path
+                                                 ) -> None:
+    out = tmp_path / "used"
+    shutil.copytree(reference[0], out)
+    other = text(name="other")
+    with pytest.raises(StudyMismatchError, match="holds study 'store', not 'other'"):
+        run(out, other)
+    assert require_complete(out)["study"] == "store"  # nothing was touched
+    moved = run(out, other, replace=True)
+    assert moved.moved_aside is not None
+    assert moved.moved_aside.name.startswith("used.old-")
+    assert require_complete(moved.moved_aside)["study"] == "store"
+    same_table(load_results(moved.moved_aside)[0], reference[1].table)
+    assert require_complete(out)["study"] == "other"
+    assert moved.n_computed == moved.n_runs  # nothing of the old study was reused
+
+
+def test_require_complete_messages(tmp_path: Path) -> None:
+    with pytest.raises(IncompleteFolderError, match=r"no manifest\.json, expected a finished"):
+        require_complete(tmp_path)
+    (tmp_path / "manifest.json").write_text("{not json")
+    with pytest.raises(IncompleteFolderError, match="unreadable"):
+        require_complete(tmp_path)
