@@ -21,8 +21,10 @@ scheduler raises :class:`~study.scheduler.SchedulerError`, and any other excepti
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import json
+import logging
 import math
 import multiprocessing
 import os
@@ -30,7 +32,7 @@ import signal
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -307,7 +309,7 @@ def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) ->
     probe_scheduler(address)
     done = 0
     try:
-        with Client(address, set_as_default=False, timeout=10) as client:
+        with _quiet_dask_logs(), Client(address, set_as_default=False, timeout=10) as client:
             client.run(warm_up, _distinct_controllers(specs))
             futures = [client.submit(execute_run, spec, key=f"afsmc-run-{spec.run_id}",
                                      pure=False) for spec in specs]
@@ -330,6 +332,18 @@ def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) ->
             raise SchedulerError(f"--scheduler {address}: {_LOST} after {done} runs "
                                  f"({type(exc).__name__}); rerun to resume") from None
         raise
+
+
+@contextlib.contextmanager
+def _quiet_dask_logs() -> Iterator[None]:
+    """Keep distributed's own tracebacks off stderr: a lost scheduler is reported once.
+
+    On a lost scheduler, logging stays disabled: the Client's background reconnection keeps
+    logging errors after it is closed, and the process is about to exit.
+    """
+    logging.disable(logging.CRITICAL)
+    yield
+    logging.disable(logging.NOTSET)
 
 
 @dataclass(frozen=True)

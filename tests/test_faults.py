@@ -1,0 +1,277 @@
+"""Faults end cleanly: Ctrl-C, SIGKILL of the parent, bad or lost schedulers, two writers, bugs.
+
+Each case runs ``afsmc-study run`` in a subprocess of its own session, as a user would, and
+checks the exit code, the one line printed, that no traceback is printed and that no process
+of the session outlives the study.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pytest
+
+from study import runner
+from study.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+CONFIG = """
+[study]
+name = "faults"
+seed = 2
+
+[[controllers]]
+name = "afsmc"
+
+[[controllers]]
+name = "lqr"
+
+[simulation]
+T = 2.0
+
+[axes]
+initial_angles = { q1 = [0.0, 0.1, 0.2, 0.3], q2 = [0.1, -0.1, 0.2] }
+"""
+TOTAL = 24
+
+
+@pytest.fixture
+def config(tmp_path: Path) -> Path:
+    file = tmp_path / "faults.toml"
+    file.write_text(CONFIG)
+    return file
+
+
+def command(config: Path, out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "study.cli", "run", str(config), "--out", str(out),
+            "--no-report", "--no-progress", *extra]
+
+
+def _default_sigint() -> None:
+    # a shell without job control starts background commands with SIGINT ignored, and Python
+    # keeps it so: restore the default, as in an interactive terminal
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def start(args: list[str]) -> subprocess.Popen[str]:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=env, cwd=ROOT, start_new_session=True,
+                            preexec_fn=_default_sigint)
+
+
+def stored(out: Path) -> int:
+    return len(list((out / "runs").glob("*.parquet")))
+
+
+def wait_for(condition: Any, timeout: float = 120.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "timed out waiting"
+        time.sleep(0.02)
+
+
+def session_processes(sid: int) -> list[int]:
+    """Live (non-zombie) processes of session ``sid``."""
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+        except OSError:
+            continue
+        fields = stat.rsplit(")", 1)[1].split()
+        if int(fields[3]) == sid and fields[0] != "Z":
+            pids.append(int(entry.name))
+    return pids
+
+
+def children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(p) for p in path.read_text().split()] if path.exists() else []
+
+
+def test_ctrl_c_is_one_line_and_leaves_no_process(config: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    process = start(command(config, out, "--jobs", "2"))
+    wait_for(lambda: stored(out) >= 2)
+    os.killpg(process.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+    _, err = process.communicate(timeout=30)
+    assert process.returncode == 130
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    done = stored(out)
+    assert lines[0] == (f"afsmc-study run: interrupted after {done} of {TOTAL} runs; "
+                        "run the same command to resume")
+    wait_for(lambda: not session_processes(process.pid), timeout=5)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is False
+    rerun = subprocess.run(command(config, out, "--jobs", "2"), capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300, check=True)
+    assert f"({TOTAL - done} computed, {done} already stored)" in rerun.stdout
+
+
+def test_sigkill_of_the_parent_kills_the_workers(config: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    process = start(command(config, out, "--jobs", "2"))
+    wait_for(lambda: stored(out) >= 1)
+    workers = children(process.pid)
+    assert len(workers) >= 2, workers
+    os.kill(process.pid, signal.SIGKILL)
+    process.communicate(timeout=30)
+    started = time.monotonic()
+    wait_for(lambda: not session_processes(process.pid), timeout=5)
+    assert time.monotonic() - started < 5
+    # and the folder is resumable: the lock died with the process
+    again = subprocess.run(command(config, out, "--jobs", "1"), capture_output=True, text=True,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300)
+    assert again.returncode == 0, again.stderr
+
+
+def test_second_writer_exits_at_once_and_first_finishes(config: Path, tmp_path: Path) -> None:
+    config.write_text(CONFIG.replace("T = 2.0", "T = 40.0"))  # long enough to overlap
+    out = tmp_path / "out"
+    first = start(command(config, out, "--jobs", "1"))
+    wait_for(lambda: stored(out) >= 1)
+    began = time.monotonic()
+    second = subprocess.run(command(config, out, "--jobs", "1"), capture_output=True, text=True,
+                            env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
+    took = time.monotonic() - began
+    assert second.returncode == 2
+    assert f"another afsmc-study run (pid {first.pid}) is writing to this folder" in second.stderr
+    assert "Traceback" not in second.stderr
+    assert first.poll() is None, "the first run should still be running"
+    assert took < 15  # imports only: it did not wait for the lock or run anything
+    out_text, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err
+    assert f"{TOTAL} runs ({TOTAL} computed, 0 already stored)" in out_text
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["complete"] is True
+    assert len(pd.read_parquet(out / "metrics.parquet")) == TOTAL
+
+
+@pytest.fixture
+def fake_servers() -> Iterator[dict[str, str]]:
+    """A port answering like an HTTP server and a port that accepts and never answers."""
+    servers, held = [], []
+
+    def serve(reply: bytes | None) -> str:
+        server = socket.create_server(("127.0.0.1", 0))
+        servers.append(server)
+
+        def accept() -> None:
+            while True:
+                try:
+                    conn, _ = server.accept()
+                except OSError:
+                    return
+                held.append(conn)
+                if reply:
+                    conn.sendall(reply)
+
+        threading.Thread(target=accept, daemon=True).start()
+        return f"tcp://127.0.0.1:{server.getsockname()[1]}"
+
+    free = socket.create_server(("127.0.0.1", 0))
+    closed = f"tcp://127.0.0.1:{free.getsockname()[1]}"
+    free.close()
+    yield {"http": serve(b"HTTP/1.0 200 OK\r\n\r\nhello"), "silent": serve(None),
+           "closed": closed}
+    for item in [*servers, *held]:
+        item.close()
+
+
+@pytest.mark.parametrize(("kind", "words", "code"), [
+    ("not-an-address", "expected a scheduler address tcp://HOST:PORT", 2),
+    ("closed", "cannot connect", 1),
+    ("http", "what answers is not a Dask scheduler", 1),
+    ("silent", "no Dask scheduler answered within 5 s", 1),
+])
+def test_bad_scheduler_is_a_clear_error_within_10_s(
+    config: Path, tmp_path: Path, fake_servers: dict[str, str], kind: str, words: str,
+    code: int, capsys: pytest.CaptureFixture[str],
+) -> None:
+    address = fake_servers.get(kind, kind)
+    out = tmp_path / "out"
+    began = time.monotonic()
+    assert main(["run", str(config), "--out", str(out), "--scheduler", address,
+                 "--no-report", "--no-progress"]) == code
+    assert time.monotonic() - began < 10
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert words in err[0]
+    assert not out.exists()  # no folder left behind before the first result
+
+
+def test_lost_scheduler_mid_run(config: Path, tmp_path: Path) -> None:
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    with socket.create_server(("127.0.0.1", 0)) as probe:
+        port = probe.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    scheduler = subprocess.Popen([*dask, "--host", "127.0.0.1", "--port", str(port),
+                                  "--no-dashboard"], stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.DEVNULL, env=env, start_new_session=True)
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                               "--nthreads", "1", "--no-dashboard", "--no-nanny"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                              start_new_session=True)
+    try:
+        out = tmp_path / "out"
+        wait_for(lambda: _answers(address), timeout=60)
+        study = start(command(config, out, "--scheduler", address))
+        wait_for(lambda: stored(out) >= 2)
+        scheduler.kill()
+        _, err = study.communicate(timeout=60)
+        assert study.returncode == 1
+        lines = err.strip().splitlines()
+        assert len(lines) == 1, err
+        done = stored(out)
+        assert f"lost the scheduler after {done} runs" in lines[0]
+        assert lines[0].endswith("rerun to resume")
+        wait_for(lambda: not session_processes(study.pid), timeout=5)
+    finally:
+        for process in (scheduler, worker):
+            process.kill()
+            process.wait(timeout=30)
+
+
+def _answers(address: str) -> bool:
+    from study.scheduler import SchedulerError, probe_scheduler
+
+    try:
+        probe_scheduler(address, timeout=1.0)
+    except SchedulerError:
+        return False
+    return True
+
+
+def test_a_bug_is_internal_with_a_log(config: Path, tmp_path: Path,
+                                      monkeypatch: pytest.MonkeyPatch,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    def broken(*args: Any, **kwargs: Any) -> Any:
+        raise KeyError("a bug in the code")
+
+    monkeypatch.setattr(runner, "run_fingerprints", broken)
+    out = tmp_path / "out"
+    assert main(["run", str(config), "--out", str(out), "--no-report", "--no-progress"]) == 3
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("afsmc-study run: internal error (a bug, not bad input): KeyError")
+    assert err.endswith(f"traceback in {out / 'error.log'}")
+    assert "bad input" not in err.replace("not bad input", "")
+    log = (out / "error.log").read_text()
+    assert "Traceback" in log
+    assert "a bug in the code" in log
