@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -55,3 +58,39 @@ def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
     for run_id in local.table["run_id"]:
         pd.testing.assert_frame_equal(load_timeseries(tmp_path / "dask", run_id),
                                       load_timeseries(tmp_path / "local", run_id))
+
+
+BACKENDS_TEXT = TEXT.replace('[[controllers]]\nname = "afsmc"\n',
+                             '[[controllers]]\nname = "afsmc"\n\n[[controllers]]\nname = "fsmc"\n',
+                             1).replace('name = "dask"', 'name = "backends"')
+
+
+def _subprocess_run(config: Path, out: Path, threads: str, *extra: str) -> pd.DataFrame:
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root), "OPENBLAS_NUM_THREADS": threads}
+    subprocess.run([sys.executable, "-m", "study.cli", "run", str(config), "--out", str(out),
+                    "--no-report", "--no-progress", *extra], env=env, check=True,
+                   capture_output=True, timeout=600)
+    return pd.read_parquet(out / "metrics.parquet")
+
+
+def test_bit_identical_on_every_backend(tmp_path: Path) -> None:
+    """fsmc's offline fit used to depend on the BLAS thread count (Dask's nanny sets it to 1)."""
+    config = tmp_path / "backends.toml"
+    config.write_text(BACKENDS_TEXT)
+    drop = list(NONDETERMINISTIC_COLUMNS)
+    tables = {
+        "jobs 1, 1 BLAS thread": _subprocess_run(config, tmp_path / "a", "1", "--jobs", "1"),
+        "default jobs, 2 BLAS threads": _subprocess_run(config, tmp_path / "b", "2"),
+    }
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        remote = run_study(parse_config(BACKENDS_TEXT, file=str(config)), tmp_path / "dask",
+                           scheduler=cluster.scheduler_address, progress=False)
+    tables["Dask nanny worker"] = remote.table
+    reference = tables.pop("jobs 1, 1 BLAS thread").drop(columns=drop)
+    assert (reference["controller"] == "fsmc").sum() == 8
+    for name, table in tables.items():
+        pd.testing.assert_frame_equal(table.drop(columns=drop), reference, check_exact=True,
+                                      obj=name)
