@@ -270,3 +270,11 @@ def test_corpus_is_large_enough() -> None:
 def test_config_error_is_a_value_error() -> None:
     with pytest.raises(ValueError, match=r"x\.toml: simulation\.T: got -1"):
         parse_config(make_text(simulation="[simulation]\nT = -1\n"), file="x.toml")
+
+
+@pytest.mark.parametrize("name", ["smoke", "ablation", "default"])
+def test_count_runs_matches_the_expansion(name: str) -> None:
+    from study.scenarios import count_runs, expand_runs
+
+    config = load_config(name)
+    assert count_runs(config) == len(expand_runs(config))

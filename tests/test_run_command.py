@@ -21,8 +21,11 @@ def recorded(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> list[tuple[str,
 
     def fake_run_study(config: StudyConfig, out: Path, **options: Any) -> StudySummary:
         calls.append(("run", (config.name, Path(out), options["jobs"])))
+        if options["replace"]:
+            calls.append(("replace", Path(out)))
         table = pd.DataFrame({"success": [True], "cause": [""]})
-        return StudySummary(Path(out), 1, 1, 0, 0, 0, 0.1, table)
+        return StudySummary(Path(out), 1, 1, 0, 0, 0, 0.1, table,
+                            recomputed={"code of fsmc changed (baselines.fuzzy_smc)": 1})
 
     def fake_build_report(results_dir: Path, **dirs: Any) -> Path:
         calls.append(("report", (Path(results_dir), dirs)))
@@ -72,3 +75,26 @@ def test_bad_arguments(recorded: list[tuple[str, Any]], capsys: pytest.CaptureFi
     assert main(["run", "--out", "x"]) == 2
     assert main(["run", "smoke", "--jobs", "0"]) == 2
     assert recorded == []
+
+
+def test_summary_says_what_was_recomputed_and_why(
+    recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["run", "smoke", "--no-report"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == "  recomputed 1: code of fsmc changed (baselines.fuzzy_smc)"
+
+
+def test_replace_is_passed_on(recorded: list[tuple[str, Any]]) -> None:
+    assert main(["run", "smoke", "--out", "x", "--replace", "--no-report"]) == 0
+    assert recorded == [("run", ("smoke", Path("x"), None)), ("replace", Path("x"))]
+
+
+def test_matrix_size_limit(recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]
+                           ) -> None:
+    assert main(["run", "smoke", "--max-runs", "50", "--no-report"]) == 2
+    err = capsys.readouterr().err
+    assert "smoke.toml: the matrix has 54 runs, expected at most --max-runs = 50" in err
+    assert recorded == []  # refused before anything ran
+    assert main(["run", "smoke", "--max-runs", "54", "--no-report"]) == 0
+    assert main(["run", "smoke", "--max-runs", "0"]) == 2
