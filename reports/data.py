@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from reports.style import controller_order
+from study.errors import UsageError
 from study.store import load_results, load_timeseries
 
 __all__ = [
@@ -112,7 +113,7 @@ def load_result_set(path: str | Path) -> ResultSet:
     ------
     FileNotFoundError
         If the folder or its ``metrics.parquet`` does not exist.
-    ValueError
+    UsageError
         If the table has no ``controller`` column.
     """
     path = Path(path)
@@ -120,7 +121,8 @@ def load_result_set(path: str | Path) -> ResultSet:
         raise FileNotFoundError(f"{path}: no metrics.parquet (is this a results folder?)")
     metrics, manifest = load_results(path)
     if "controller" not in metrics.columns:
-        raise ValueError(f"{path / 'metrics.parquet'}: no 'controller' column")
+        raise UsageError(f"{path / 'metrics.parquet'}: no 'controller' column, expected a "
+                         "study's metrics table")
     return ResultSet(path=path, metrics=augment(metrics), manifest=dict(manifest or {}))
 
 

@@ -24,6 +24,7 @@ from typing import Any
 from afsmc.controller import available_controllers, make_controller
 from afsmc.plant import NOMINAL
 from study.config import load_config
+from study.errors import UsageError
 from study.runner import default_jobs, run_specs
 from study.scenarios import expand_runs
 from study.simulator import SimulationSettings, simulate
@@ -108,9 +109,9 @@ def execute(args: argparse.Namespace) -> int:
     """Print the three speed figures; return 0."""
     for name in ("repeats", "batch"):
         if getattr(args, name) < 1:
-            raise ValueError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
+            raise UsageError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
     if not args.pc_T > 0:
-        raise ValueError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
+        raise UsageError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
     jobs = args.jobs if args.jobs is not None else default_jobs()
     print(f"afsmc-study bench: {default_jobs()} CPU(s) available")
     ours = _per_run(args.repeats)
