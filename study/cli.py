@@ -47,9 +47,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Reproduce and compare Lin & Chen's adaptive fuzzy sliding mode controller.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    chosen = next((a for a in argv if not a.startswith("-")), None)
     modules = {}
     for name, (module_name, help_text) in _COMMANDS.items():
         sub_parser = sub.add_parser(name, help=help_text, description=help_text)
+        if chosen in _COMMANDS and name != chosen:
+            continue  # import only the command that runs (a quick start, a quick refusal)
         try:
             module = importlib.import_module(module_name)
         except ModuleNotFoundError as exc:  # a command whose module is not there yet

@@ -54,6 +54,22 @@ class FolderLock:
         handle.flush()
         self._handle: IO[str] | None = handle
 
+    @staticmethod
+    def check_free(folder: Path) -> None:
+        """Fail at once if another process holds the lock of ``folder`` (which may not exist).
+
+        Creates nothing: for a quick refusal before a config is validated; the lock itself is
+        taken later by the writer.
+
+        Raises
+        ------
+        FolderInUseError
+            If another process holds the lock.
+        """
+        file = folder / ".lock"
+        if file.is_file():
+            FolderLock(folder).release()
+
     def release(self) -> None:
         """Release the lock (idempotent)."""
         if self._handle is not None:

@@ -21,6 +21,7 @@ from typing import Any
 
 from study.config import StudyConfig, load_config
 from study.errors import UsageError
+from study.lock import FolderLock
 from study.runner import StudySummary, run_study
 from study.scenarios import MAX_RUNS, count_runs, expand_runs
 
@@ -94,6 +95,8 @@ def execute(args: argparse.Namespace) -> int:
     if args.out is not None and len(names) > 1:
         raise UsageError("--out: got a folder without CONFIG, expected it only with a CONFIG "
                          "(without one, results go to results/<name>)")
+    if args.out is not None:
+        FolderLock.check_free(args.out)  # a second writer stops before validating anything
     configs = [load_config(name) for name in names]  # validate everything before any run
     for config in configs:
         n_runs = count_runs(config)
