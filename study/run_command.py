@@ -24,6 +24,7 @@ from study.errors import UsageError
 from study.lock import FolderLock
 from study.runner import StudySummary, run_study
 from study.scenarios import MAX_RUNS, count_runs, expand_runs
+from study.scheduler import check_address, probe_scheduler
 
 __all__ = ["COMPANIONS", "configure", "execute"]
 
@@ -95,6 +96,8 @@ def execute(args: argparse.Namespace) -> int:
     if args.out is not None and len(names) > 1:
         raise UsageError("--out: got a folder without CONFIG, expected it only with a CONFIG "
                          "(without one, results go to results/<name>)")
+    if args.scheduler is not None:  # a bad address fails in seconds, before anything else
+        probe_scheduler(check_address(args.scheduler))
     if args.out is not None:
         FolderLock.check_free(args.out)  # a second writer stops before validating anything
     configs = [load_config(name) for name in names]  # validate everything before any run

@@ -17,7 +17,7 @@ from study.errors import StudyStoppedError, UsageError
 
 __all__ = ["CONNECT_TIMEOUT", "SchedulerError", "check_address", "probe_scheduler"]
 
-CONNECT_TIMEOUT = 5.0
+CONNECT_TIMEOUT = 3.0
 """Seconds allowed to connect to the scheduler and hear its identity."""
 _ADDRESS = re.compile(r"^(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
 
@@ -61,7 +61,7 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
         If nothing answers, or what answers is not a Dask scheduler.
     """
     try:
-        reply = asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout * 1.5))
+        reply = asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout * 1.3))
     except TimeoutError:
         raise SchedulerError(f"--scheduler {address}: no Dask scheduler answered within "
                              f"{timeout:g} s (is it running, and is this its address?)") from None

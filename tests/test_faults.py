@@ -198,7 +198,7 @@ def fake_servers() -> Iterator[dict[str, str]]:
     ("not-an-address", "expected a scheduler address tcp://HOST:PORT", 2),
     ("closed", "cannot connect", 1),
     ("http", "what answers is not a Dask scheduler", 1),
-    ("silent", "no Dask scheduler answered within 5 s", 1),
+    ("silent", "no Dask scheduler answered within 3 s", 1),
 ])
 def test_bad_scheduler_is_a_clear_error_within_10_s(
     config: Path, tmp_path: Path, fake_servers: dict[str, str], kind: str, words: str,
