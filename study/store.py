@@ -429,9 +429,16 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
     ------
     FileNotFoundError
         If the run has no stored time series.
+    IncompleteFolderError
+        If the file is damaged (a rerun of the study recomputes it).
     """
     file = Path(path) / "timeseries" / f"{run_id}.parquet"
     if not file.is_file():
         raise FileNotFoundError(f"{file}: no time series stored for run {run_id!r}")
-    return pd.read_parquet(file)
+    try:
+        return _read(file).to_pandas()
+    except (OSError, pa.ArrowException) as exc:
+        raise IncompleteFolderError(f"{file}: damaged ({type(exc).__name__}: {exc}), expected "
+                                    "a readable time series: rerun the study command to "
+                                    "recompute it") from None
 

@@ -262,3 +262,14 @@ def test_require_complete_messages(tmp_path: Path) -> None:
     (tmp_path / "manifest.json").write_text("{not json")
     with pytest.raises(IncompleteFolderError, match="unreadable"):
         require_complete(tmp_path)
+
+
+def test_a_damaged_series_is_a_clear_error_for_readers(reference: tuple[Path, Any],
+                                                       tmp_path: Path) -> None:
+    out = tmp_path / "damaged"
+    shutil.copytree(reference[0], out)
+    run_id = reference[1].table["run_id"].iloc[0]
+    series = out / "timeseries" / f"{run_id}.parquet"
+    series.write_bytes(series.read_bytes()[:200])
+    with pytest.raises(IncompleteFolderError, match=r"damaged .*rerun the study command"):
+        load_timeseries(out, run_id)
