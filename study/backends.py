@@ -1,0 +1,202 @@
+"""Where runs execute: this process, local worker processes, or a dask.distributed cluster.
+
+Results return to the calling process, which stores each one as it arrives, so workers need
+no shared file system; the table does not depend on the number of jobs or the order of
+completion. Faults end cleanly: local workers ignore SIGINT (Ctrl-C is the parent's) and die
+with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the parent
+they are terminated without waiting for the runs in flight; a scheduler that cannot be
+reached or is lost mid-run raises :class:`~study.scheduler.SchedulerError`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import logging
+import multiprocessing
+import os
+import signal
+import sys
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any
+
+import pandas as pd
+from tqdm import tqdm
+
+from study.errors import StudyStoppedError, UsageError
+from study.execution import (
+    ResultCallback,
+    default_jobs,
+    distinct_controllers,
+    execute_run,
+    warm_up,
+)
+from study.scenarios import RunSpec
+from study.scheduler import SchedulerError, check_address, probe_scheduler
+
+__all__ = ["run_specs"]
+
+
+class _Bar(tqdm):
+    """tqdm without its monitor thread (no thread alive when the worker processes fork)."""
+
+    monitor_interval = 0
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent: int) -> None:
+    """In each local worker: die with the parent (even on SIGKILL), leave Ctrl-C to it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def run_specs(
+    specs: Sequence[RunSpec],
+    on_result: ResultCallback,
+    *,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    desc: str = "runs",
+) -> int:
+    """Execute ``specs`` and call ``on_result(spec, row, timeseries)`` in the calling process.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs to execute.
+    on_result : callable
+        Called once per run, as it finishes (in completion order).
+    jobs : int, optional
+        Local worker processes (default: every CPU); 1 runs everything in this process.
+    scheduler : str, optional
+        Address of a dask.distributed scheduler (e.g. ``tcp://127.0.0.1:8786``); when given,
+        the runs go to that cluster and ``jobs`` is ignored.
+    progress : bool
+        Show a tqdm progress bar (runs done, failures, ETA) on stderr.
+    desc : str
+        Label of the progress bar.
+
+    Returns
+    -------
+    int
+        Number of failed runs (diverged or raised).
+
+    Raises
+    ------
+    UsageError
+        If ``jobs`` < 1 or ``scheduler`` is not an address.
+    SchedulerError
+        If the scheduler cannot be reached or is lost mid-run.
+    KeyboardInterrupt
+        On Ctrl-C, after the local workers are terminated.
+    """
+    failures = 0
+    bar = _Bar(total=len(specs), unit="run", desc=desc, disable=not progress or not specs,
+               file=sys.stderr, dynamic_ncols=True)
+
+    def finish(spec: RunSpec, row: dict[str, Any], frame: pd.DataFrame | None) -> None:
+        nonlocal failures
+        on_result(spec, row, frame)
+        failures += not row["success"]
+        bar.set_postfix(failed=failures, refresh=False)
+        bar.update(1)
+
+    try:
+        if not specs:
+            return 0
+        if scheduler is not None:
+            _run_dask(specs, finish, check_address(scheduler))
+        else:
+            jobs = default_jobs() if jobs is None else jobs
+            if jobs < 1:
+                raise UsageError(f"jobs: got {jobs!r}, expected an integer ≥ 1")
+            warm_up(distinct_controllers(specs))
+            _run_local(specs, finish, min(jobs, len(specs)))
+    finally:
+        bar.close()
+    return failures
+
+
+def _run_local(specs: Sequence[RunSpec], finish: ResultCallback, jobs: int) -> None:
+    if jobs == 1:
+        for spec in specs:
+            finish(spec, *execute_run(spec))
+        return
+    # fork: the workers inherit the loop compiled by warm_up (and the controller registry)
+    context: multiprocessing.context.BaseContext
+    try:
+        context = multiprocessing.get_context("fork")
+    except ValueError:  # pragma: no cover - no fork on this platform: workers compile
+        context = multiprocessing.get_context()
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                               initializer=_worker_init, initargs=(os.getpid(),))
+    try:
+        futures = {pool.submit(execute_run, spec): spec for spec in specs}
+        for future in as_completed(futures):
+            finish(futures[future], *future.result())
+    except BaseException:
+        workers = list(getattr(pool, "_processes", {}).values())
+        pool.shutdown(wait=False, cancel_futures=True)
+        for worker in workers:  # do not wait for the runs in flight
+            worker.terminate()
+        for worker in workers:
+            worker.join(timeout=5)
+        raise
+    pool.shutdown(wait=True)
+
+
+_LOST = "lost the scheduler"
+
+
+def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) -> None:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    probe_scheduler(address)
+    done = 0
+    try:
+        with _quiet_dask_logs(), Client(address, set_as_default=False, timeout=10) as client:
+            client.run(warm_up, distinct_controllers(specs))
+            futures = [client.submit(execute_run, spec, key=f"afsmc-run-{spec.run_id}",
+                                     pure=False) for spec in specs]
+            by_key = {future.key: spec for future, spec in zip(futures, specs, strict=True)}
+            for future, result in dask_completed(futures, with_results=True,
+                                                 raise_errors=False, loop=client.loop):
+                if isinstance(result, BaseException) or future.status != "finished":
+                    raise SchedulerError(f"--scheduler {address}: {_LOST} after {done} runs "
+                                         f"({type(result).__name__}); rerun to resume")
+                finish(by_key[future.key], *result)
+                done += 1
+                future.release()
+    except (StudyStoppedError, KeyboardInterrupt):
+        raise
+    except (OSError, TimeoutError) as exc:  # the comm to the scheduler broke
+        raise SchedulerError(f"--scheduler {address}: {_LOST} after {done} runs "
+                             f"({type(exc).__name__}); rerun to resume") from None
+    except Exception as exc:
+        if type(exc).__module__.startswith("distributed"):
+            raise SchedulerError(f"--scheduler {address}: {_LOST} after {done} runs "
+                                 f"({type(exc).__name__}); rerun to resume") from None
+        raise
+
+
+@contextlib.contextmanager
+def _quiet_dask_logs() -> Iterator[None]:
+    """Keep distributed's own tracebacks off stderr: a lost scheduler is reported once.
+
+    On a lost scheduler, logging stays disabled: the Client's background reconnection keeps
+    logging errors after it is closed, and the process is about to exit.
+    """
+    logging.disable(logging.CRITICAL)
+    yield
+    logging.disable(logging.NOTSET)
