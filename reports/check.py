@@ -28,6 +28,7 @@ from reports.thresholds import (
     ThresholdFile,
     load_thresholds,
 )
+from study.store import require_complete
 
 __all__ = [
     "CheckResult",
@@ -224,6 +225,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study check``: 0 if every check passes, 1 if one fails."""
+    require_complete(args.results)
     if getattr(args, "draft", None):
         Path(args.draft).write_text(draft_thresholds(args.results), encoding="utf-8")
         print(f"wrote {args.draft}")
