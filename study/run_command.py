@@ -110,7 +110,7 @@ def execute(args: argparse.Namespace) -> int:
     configs = [load_config(name) for name in names]  # validate everything before any run
     if getattr(args, "params", None) is not None:
         if args.config is None:
-            raise ValueError("--params: only with a CONFIG")
+            raise UsageError("--params: got a file without CONFIG, expected it only with a CONFIG")
         from study.tuned_params import apply_tuned
 
         configs = [apply_tuned(configs[0], args.params)]

@@ -43,6 +43,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from study.config_axes import Axes, derive_seed
+from study.errors import UsageError
 from study.runner import execute_run
 from study.scenarios import expand_runs
 from study.tune_config import TuneConfig, TunedController, load_tune_config
@@ -96,7 +97,7 @@ def _study(config: TuneConfig, controller: TunedController, storage: str) -> opt
     if stored is None:
         study.set_user_attr("fingerprint", config.fingerprint)
     elif stored != config.fingerprint:  # pragma: no cover - the name carries it too
-        raise ValueError(f"{storage}: study {name!r} has fingerprint {stored}, expected "
+        raise UsageError(f"{storage}: study {name!r} has fingerprint {stored}, expected "
                          f"{config.fingerprint}")
     return study
 
@@ -106,7 +107,7 @@ def _check_folder(config: TuneConfig, out: Path) -> None:
     if meta.is_file():
         stored = json.loads(meta.read_text(encoding="utf-8"))
         if stored.get("fingerprint") != config.fingerprint:
-            raise ValueError(
+            raise UsageError(
                 f"--out {out}: tuned with another config (fingerprint "
                 f"{stored.get('fingerprint', '?')[:12]}, this one {config.fingerprint[:12]}); "
                 "expected the same config or a new folder")
@@ -200,7 +201,7 @@ def tune(config: TuneConfig, out: str | Path, *, trials: int | None = None,
     """
     budget = config.trials if trials is None else trials
     if budget < 1:
-        raise ValueError(f"--trials: got {budget}, expected an integer ≥ 1")
+        raise UsageError(f"--trials: got {budget}, expected an integer ≥ 1")
     folder = Path(out)
     _check_folder(config, folder)
     optuna.logging.set_verbosity(optuna.logging.WARNING)

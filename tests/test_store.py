@@ -14,7 +14,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from afsmc import controller as registry
+from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
 from study import fingerprint
 from study.cli import main
@@ -138,13 +138,14 @@ def make(**overrides):
 
 
 def test_changed_controller_source_recomputes_only_its_runs(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, request: pytest.FixtureRequest
 ) -> None:
     module_file = tmp_path / "plugin_ctl.py"
     module_file.write_text(PLUGIN)
     monkeypatch.syspath_prepend(str(tmp_path))
     plugin = importlib.import_module("plugin_ctl")
-    monkeypatch.setitem(registry._REGISTRY, "plugin", plugin.make)
+    registry.register_controller("plugin", plugin.make)
+    request.addfinalizer(lambda: registry.unregister_controller("plugin"))
     monkeypatch.delitem(sys.modules, "plugin_ctl")
     source = text(("afsmc", "plugin"))
     first = run(tmp_path / "out", source)
@@ -168,13 +169,16 @@ class _Raising(AdaptiveFuzzySlidingMode):
         return super().initial_state(x0)
 
 
-def test_rows_that_raised_are_retried(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_rows_that_raised_are_retried(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, request: pytest.FixtureRequest
+) -> None:
     def flaky(**overrides: Any) -> AdaptiveFuzzySlidingMode:
         controller = make_afsmc(**overrides)
         controller.__class__ = _Raising
         return controller
 
-    monkeypatch.setitem(registry._REGISTRY, "flaky", flaky)
+    registry.register_controller("flaky", flaky)
+    request.addfinalizer(lambda: registry.unregister_controller("flaky"))
     source = text(("afsmc", "flaky"))
     first = run(tmp_path / "out", source)
     assert first.n_errors == 4
