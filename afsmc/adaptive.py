@@ -4,7 +4,7 @@ One sample of the controller, with x the measured state and r = (y_d, ẏ_d, ÿ_
 
 1. e = y_d − y, ė = ẏ_d − ẏ (eq. 2); s = ė + α1 e [+ α2 ∫e] (eq. 5); ρ = α1 ė [+ α2 e].
 2. ξ(x) (eq. 19); f̂_i = θ_iᵀ ξ (eq. 22), ĝ_ij = w_ijᵀ ξ (eq. 23).
-3. û_eq = Ĝ⁻¹ (ÿ_d − f̂ + ρ + K η_Δ sgn s) (§5, sign as DESIGN.md §2).
+3. û_eq = Ĝ⁻¹ (ÿ_d − f̂ + ρ + K η_Δ sgn s) (§5, sign slip fixed: docs/model/controller.md).
 4. u_h from eq. 26, û_h = Ĝ⁻¹ u_h; blend (eqs. 31–33) u_i = û_eq,i + μ_NZ(s_i) û_h,i.
 5. Adaptive laws (eqs. 24–25), integrated by forward Euler over the sample:
    θ_i ← θ_i − Ts γ_i s_i ξ,   w_ij ← w_ij − Ts β_ij s_i ξ û_eq,j.
@@ -143,7 +143,7 @@ class AFSMCParameters:
 
 
 class AdaptiveFuzzySlidingMode(Controller):
-    """Lin & Chen's AFSMC (paper §§3–5) with the fixes of DESIGN.md §2.
+    """Lin & Chen's AFSMC (paper §§3–5) with the paper's slips fixed (docs/model/deviations.md).
 
     Parameters
     ----------

@@ -11,7 +11,7 @@ DEVIATIONS: list[dict[str, str]] = [
     {
         "item": "C(q, q̇) (§6)",
         "paper": "C1, C2 as printed (OCR-garbled: unbalanced brackets, repeated terms)",
-        "here": "C derived from the Lagrangian of DESIGN.md §1",
+        "here": "C derived from the Lagrangian (docs/model/plant.md)",
         "reason": "the printed terms are not recoverable; a symbolic derivation inside "
         "tests/test_plant.py equals the code to 1e-12, and energy is conserved to 1e-10",
     },

@@ -1,4 +1,4 @@
-"""The 2-D inverted pendulum on an XY carriage (paper §6, DESIGN.md §1).
+"""The 2-D inverted pendulum on an XY carriage (paper §6; derivation in docs/model/plant.md).
 
 The reduced equations of motion are
 
@@ -168,7 +168,7 @@ def mass_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 @_jit
 def coriolis(q: np.ndarray, qd: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Centripetal and Coriolis terms C(q, q̇), derived from the Lagrangian (DESIGN.md §1)."""
+    """Centripetal and Coriolis terms C(q, q̇), derived from the Lagrangian (docs/model/plant.md)."""
     c1, s1, c2, s2 = _trig(q)
     C = np.empty(2)
     C[0], C[1] = _coriolis_entries(c1, s1, c2, s2, qd[0], qd[1], p)
@@ -300,8 +300,8 @@ def carriage_acceleration_scalar(
 ) -> tuple:
     """(ẍc, ÿc) from (m0 + m1) ẍc = u1 − m1 Ẍ, (m0 + m1) ÿc = u2 − m1 Ÿ (the dropped carriage).
 
-    X = l s1 c2, Y = l c1 s2 (DESIGN's kinematics), so Ẍ = l (c1 c2 q̈1 − s1 s2 q̈2
-    − s1 c2 (q̇1² + q̇2²) − 2 c1 s2 q̇1 q̇2) and Ÿ = l (−s1 s2 q̈1 + c1 c2 q̈2
+    X = l s1 c2, Y = l c1 s2 (the kinematics that reproduce the printed H, Z, N), so
+    Ẍ = l (c1 c2 q̈1 − s1 s2 q̈2 − s1 c2 (q̇1² + q̇2²) − 2 c1 s2 q̇1 q̇2) and Ÿ = l (−s1 s2 q̈1 + c1 c2 q̈2
     − c1 s2 (q̇1² + q̇2²) − 2 s1 c2 q̇1 q̇2).
     """
     c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)

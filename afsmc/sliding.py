@@ -1,6 +1,7 @@
 """Sliding surface and the sliding-mode control terms shared by every SMC-type controller.
 
-Signs follow DESIGN.md §2 (the paper prints "− K sgn(s)" in eqs. 9 and 15, a slip):
+Signs as docs/model/controller.md derives them (the paper prints "− K sgn(s)" in eqs. 9 and
+15, a slip):
 
 * tracking errors (eq. 2): e = y_d − y, ė = ẏ_d − ẏ;
 * sliding variable (eq. 5, r_i = 2): s = ė + α1 e, optionally + α2 ∫e, so that on s = 0 the

@@ -1,4 +1,4 @@
-"""LQR tracking on the plant linearised about the upright equilibrium (DESIGN.md §1).
+"""LQR tracking on the plant linearised about the upright equilibrium (docs/model/plant.md).
 
 The nominal plant is built as a python-control nlsys (:func:`study.interop.plant_nlsys`) and
 linearised about x = 0, u = 0 by :func:`control.linearize`:

@@ -66,8 +66,8 @@ from typing import Any
 
 import numpy as np
 
-from afsmc.registry import split_overrides
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
+from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
 from baselines.model_smc import BOUNDARY_LAYER, ModelSlidingMode, SMCParameters
 

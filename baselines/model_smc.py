@@ -1,4 +1,5 @@
-"""Model-based sliding mode control: the paper's eq. 15 with the signs of DESIGN.md §2.
+"""Model-based sliding mode control: the paper's eq. 15 with its sign slip fixed
+(docs/model/controller.md).
 
 With the nominal model's f and G (paper eq. 1) and s = ė + α1 e [+ α2 ∫e] (eq. 5),
 

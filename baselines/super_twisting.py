@@ -64,8 +64,8 @@ import numpy as np
 
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN, Controller
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
-from afsmc.sliding import inverse2
 from afsmc.registry import split_overrides
+from afsmc.sliding import inverse2
 from afsmc.validation import checked_array
 from baselines.matched_gain import MASS_RANGE, measure_family
 

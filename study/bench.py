@@ -34,8 +34,8 @@ from afsmc.registry import available_controllers, make_controller
 from study.bench_loops import plain_afsmc
 from study.bench_parts import print_parts
 from study.config import load_config
-from study.reference import PAPER_REFERENCE
 from study.errors import UsageError
+from study.reference import PAPER_REFERENCE
 from study.runner import default_jobs, run_specs
 from study.scenarios import expand_runs
 from study.simulator import SimulationSettings, simulate

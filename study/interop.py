@@ -1,6 +1,6 @@
 """python-control interoperability: the plant, any controller and their closed loop as nlsys.
 
-* :func:`plant_nlsys` — the pendulum (DESIGN.md §1, or the rigid rod of
+* :func:`plant_nlsys` — the pendulum (docs/model/plant.md, or the rigid rod of
   :mod:`afsmc.rigid_plant`) as a continuous-time :class:`control.NonlinearIOSystem` with
   states and outputs (q1, q2, q̇1, q̇2), and with ``carriage=True`` the full 8-state plant
   (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state.

@@ -90,7 +90,7 @@ def settling_time(t: np.ndarray, e: np.ndarray, band: float) -> float:
 
 
 def total_variation(u: np.ndarray) -> float:
-    """TV(u) = Σ_k Σ_i |u_i,k+1 − u_i,k| (N): the chattering measure of DESIGN.md §3."""
+    """TV(u) = Σ_k Σ_i |u_i,k+1 − u_i,k| (N): the study's chattering measure."""
     return float(np.sum(np.abs(np.diff(u, axis=0))))
 
 

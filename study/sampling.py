@@ -39,7 +39,14 @@ from study.config_axes import (
 )
 from study.validation import Where, check_int, check_number, check_table
 
-__all__ = ["DIMENSIONS", "FIXED", "SAMPLING_KEYS", "SamplingConfig", "parse_sampling", "sampled_scenarios"]
+__all__ = [
+    "DIMENSIONS",
+    "FIXED",
+    "SAMPLING_KEYS",
+    "SamplingConfig",
+    "parse_sampling",
+    "sampled_scenarios",
+]
 
 DIMENSIONS: dict[str, tuple[str, float, float]] = {
     "m0": ("carriage-mass factor", 0.0, math.inf),

@@ -14,7 +14,10 @@ N = PAPER_GRID.n_rules
 
 
 def _manual_control(ctrl: AdaptiveFuzzySlidingMode, x, r, z):
-    """The AFSMC law written out with numpy from the paper's equations (signs of DESIGN.md §2)."""
+    """The AFSMC law written out with numpy from the paper's equations.
+
+    Signs as docs/model/controller.md fixes them.
+    """
     q = ctrl.params
     eint, theta, w = ctrl.split_state(z)
     e, ed, ydd = r[:2] - x[:2], r[2:4] - x[2:4], r[4:6]

@@ -25,7 +25,7 @@ def _tail_rms(result: SimulationResult, t0: float = 10.0) -> float:
     return float(np.sqrt(np.mean(result.errors[result.time >= t0] ** 2)))
 
 
-# --- model-based SMC (paper eq. 15, signs of DESIGN.md §2) -----------------------------------
+# --- model-based SMC (paper eq. 15, sign slip fixed: docs/model/controller.md) ---------------
 
 
 @pytest.fixture(scope="module", params=[1.0, 2.0], ids=["K=1", "K=2"])
@@ -107,7 +107,8 @@ def test_model_based_smc_degrades_under_mismatch(name: str, K: float) -> None:
 
 @pytest.mark.parametrize("plant", [NOMINAL, MISMATCH], ids=["nominal", "m1x2"])
 def test_lqr_linearisation_is_the_analytic_one(plant: PendulumParameters) -> None:
-    # About x = 0: H = m1 l² (4/3) − k I, Z ≈ −m1 g l q, N = −(m1 l/(m0 + m1)) I (DESIGN §1)
+    # About x = 0 (docs/model/plant.md):
+    # H = m1 l² (4/3) − k I, Z ≈ −m1 g l q, N = −(m1 l/(m0 + m1)) I
     ctrl = LinearQuadraticRegulator(nominal=plant)
     k = plant.m1**2 * plant.l**2 / (plant.m0 + plant.m1)
     h = plant.m1 * plant.l**2 * 4 / 3 - k

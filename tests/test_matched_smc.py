@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from afsmc.registry import make_controller
 from afsmc.plant import NOMINAL, drift_and_gain, mass_matrix
+from afsmc.registry import make_controller
 from baselines.matched_gain import (
     DEFAULT_DISTURBANCE,
     MASS_RANGE,

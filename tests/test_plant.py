@@ -1,4 +1,4 @@
-"""The plant of paper §6 / DESIGN.md §1 against a symbolic Lagrangian derivation."""
+"""The plant of paper §6 (docs/model/plant.md) against a symbolic Lagrangian derivation."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def _lagrangian_model():
     m0, m1, l, g = sp.symbols("m0 m1 l g", positive=True)
     Q = sp.Matrix([xc, yc, q1, q2])
     V_ = sp.Matrix([vxc, vyc, v1, v2])
-    # centre of mass of the pendulum relative to the pivot (DESIGN.md §1)
+    # centre of mass of the pendulum relative to the pivot (docs/model/plant.md)
     com = sp.Matrix([xc + l * sp.sin(q1) * sp.cos(q2), yc + l * sp.cos(q1) * sp.sin(q2),
                      l * sp.cos(q1) * sp.cos(q2)])
     vel = com.jacobian(Q) * V_
@@ -99,7 +99,10 @@ def test_H_and_Z_equal_the_papers_printed_formulas():
 
 
 def test_printed_N_with_l_squared_and_plus_sign_disagrees_with_the_lagrangian(lagrangian):
-    """DESIGN.md §1: the paper's N (m1 l²/(m0+m1), +) is a typo; the derivation says m1 l, −."""
+    """The paper's N (m1 l²/(m0+m1), +) is a typo; the derivation says m1 l, −.
+
+    See docs/model/deviations.md.
+    """
     p = NOMINAL.as_array()
     x = np.array([0.1, -0.2, 0.0, 0.0])
     _, N_ref, _ = _reduced(lagrangian, x, p)
@@ -134,7 +137,7 @@ def test_H_is_symmetric_positive_definite_over_the_operating_region():
 
 
 def test_controller_form_of_eq_1():
-    """q̈ = f + G u + H⁻¹ d (eq. 1), G(0) = −(4/3) I, and the bounds quoted in DESIGN.md §1."""
+    """q̈ = f + G u + H⁻¹ d (eq. 1), G(0) = −(4/3) I, and the bounds over the operating box."""
     p = NOMINAL.as_array()
     f0, G0 = drift_and_gain(np.zeros(4), p)
     np.testing.assert_allclose(G0, -4 / 3 * np.eye(2), rtol=1e-12)
@@ -148,8 +151,8 @@ def test_controller_form_of_eq_1():
         expected = f + G @ u + np.linalg.solve(H, d)
         np.testing.assert_allclose(acceleration(x, u, d, p), expected, rtol=1e-10, atol=1e-12)
         g_max, f_max = max(g_max, np.abs(G).max()), max(f_max, np.abs(f).max())
-    assert 1.3 < g_max < 1.9  # DESIGN.md: ≈ 1.40; the paper's |g|max = 1.9 bounds it
-    assert 8.0 < f_max < 16.0  # DESIGN.md: ≈ 10.5; the paper's |f|max = 16 bounds it
+    assert 1.3 < g_max < 1.9  # measured 1.397; the paper's |g|max = 1.9 bounds it
+    assert 8.0 < f_max < 16.0  # measured 10.82; the paper's |f|max = 16 bounds it
 
 
 @pytest.mark.parametrize(
@@ -161,9 +164,9 @@ def test_bad_parameters_are_named(field, value):
 
 
 def test_bounds_of_f_and_G_over_the_operating_box():
-    """DESIGN.md §1 quotes max |g_ij| ≈ 1.40 and max |f_i| ≈ 10.5 over |q| ≤ 0.6, |q̇| ≤ 1.
+    """An earlier note quoted max |g_ij| ≈ 1.40 and max |f_i| ≈ 10.5 over |q| ≤ 0.6, |q̇| ≤ 1.
 
-    The grid says 1.397 and 10.82 (at the corner q = (−0.6, −0.6), q̇ = (−1, −1)): DESIGN's
+    The grid says 1.397 and 10.82 (at the corner q = (−0.6, −0.6), q̇ = (−1, −1)): the note's
     10.5 is a little low; both stay inside the paper's |g|max = 1.9 and |f|max = 16.
     """
     p = NOMINAL.as_array()
