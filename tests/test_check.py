@@ -271,7 +271,7 @@ def test_check_picks_the_study_file_and_fails_a_doctored_table(
     assert "'other'" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("study", ["smoke", "default", "roa", "ablation", "montecarlo"])
+@pytest.mark.parametrize("study", ["smoke", "default", "roa", "ablation", "montecarlo", "realism"])
 def test_each_study_file_names_real_columns_and_holds_its_measured_value(study: str) -> None:
     from reports.threshold_files import thresholds_for
 
