@@ -32,7 +32,7 @@ from pathlib import Path
 
 from study.errors import InternalError, StudyInterruptedError, StudyStoppedError, UsageError
 
-__all__ = ["main", "version_text"]
+__all__ = ["console", "main", "version_text"]
 
 _COMMANDS = {
     "paper": ("study.paper", "run the paper's §6 case and write Fig. 4–7 and metrics.csv"),
@@ -124,5 +124,21 @@ def _write_log(args: argparse.Namespace) -> Path:
     return log
 
 
+def console() -> None:
+    """The ``afsmc-study`` executable: :func:`main`, then exit with its code.
+
+    After Ctrl-C the process ends with ``os._exit``: every result is already stored atomically
+    and the folder lock is released by the OS, while a normal interpreter shutdown would join
+    the process pool's manager thread, which can wait for ever on a worker terminated in the
+    middle of a write to its queue (seen once in CI: the message printed, the process alive).
+    """
+    code = main()
+    if code == StudyInterruptedError.exit_code:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()

@@ -7,6 +7,7 @@ of the session outlives the study.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -109,7 +110,13 @@ def test_ctrl_c_is_one_line_and_leaves_no_process(config: Path, tmp_path: Path) 
     process = start(command(config, out, "--jobs", "2"))
     wait_for(lambda: stored(out) >= 2)
     os.killpg(process.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
-    _, err = process.communicate(timeout=30)
+    try:
+        _, err = process.communicate(timeout=30)
+    except subprocess.TimeoutExpired:  # fail without leaving the process and its pipes behind
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
+        raise
     assert process.returncode == 130
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
