@@ -123,8 +123,14 @@ class AFSMCParameters:
     det_min: float = 0.1
 
     def __post_init__(self) -> None:
-        pairs = {"alpha1": (0.0, True), "alpha2": (0.0, False), "K": (0.0, False),
-                 "eta": (0.0, False), "f_max": (0.0, False), "gamma": (0.0, False)}
+        pairs = {
+            "alpha1": (0.0, True),
+            "alpha2": (0.0, False),
+            "K": (0.0, False),
+            "eta": (0.0, False),
+            "f_max": (0.0, False),
+            "gamma": (0.0, False),
+        }
         for name, (minimum, strict) in pairs.items():
             array = checked_array("AFSMC", name, getattr(self, name), (2,), minimum, strict)
             object.__setattr__(self, name, (float(array[0]), float(array[1])))
@@ -257,5 +263,6 @@ def make_afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
     fields = AFSMCParameters.__dataclass_fields__
     nominal, name, params = split_overrides("afsmc", overrides, fields)
     grid = PAPER_GRID if width is None else GaussianGrid(PAPER_GRID.centres, float(width))
-    return AdaptiveFuzzySlidingMode(AFSMCParameters(**params), grid=grid, nominal=nominal,
-                                    name=name)
+    return AdaptiveFuzzySlidingMode(
+        AFSMCParameters(**params), grid=grid, nominal=nominal, name=name
+    )

@@ -170,8 +170,18 @@ def _project_step(
 
 @numba.njit(cache=True)
 def _guard_passes_surely(
-    g00: float, g01: float, g10: float, g11: float, det_hat: float,
-    d00: float, d01: float, d10: float, d11: float, bound: float, det_min: float, n: int,
+    g00: float,
+    g01: float,
+    g10: float,
+    g11: float,
+    det_hat: float,
+    d00: float,
+    d01: float,
+    d10: float,
+    d11: float,
+    bound: float,
+    det_min: float,
+    n: int,
 ) -> bool:
     """True only if the update with row steps d passes the Ĝ guard (module docstring)."""
     gamma = n * _EPS / (1.0 - n * _EPS)
@@ -189,8 +199,15 @@ def _guard_passes_surely(
 
 @numba.njit(cache=True)
 def _guard_exact(
-    z: np.ndarray, w_at: int, n: int, xi: np.ndarray,
-    d00: float, d01: float, d10: float, d11: float, bound: float,
+    z: np.ndarray,
+    w_at: int,
+    n: int,
+    xi: np.ndarray,
+    d00: float,
+    d01: float,
+    d10: float,
+    d11: float,
+    bound: float,
 ) -> float:
     """|det Ĝ⁺(x)| with Ĝ⁺ formed from the projected update (the guard's own test)."""
     g0 = g1 = g2 = g3 = 0.0

@@ -23,8 +23,14 @@ __all__ = ["PAPER_GRID", "GaussianGrid", "fit_least_squares", "fuzzy_basis", "me
 
 @numba.njit(cache=True)
 def memberships(
-    xk: float, centres: np.ndarray, centre_at: int, widths: np.ndarray, width_at: int,
-    n_sets: int, mu: np.ndarray, mu_at: int,
+    xk: float,
+    centres: np.ndarray,
+    centre_at: int,
+    widths: np.ndarray,
+    width_at: int,
+    n_sets: int,
+    mu: np.ndarray,
+    mu_at: int,
 ) -> float:
     """Gaussian memberships μ_kj(x_k) of one input (eq. 17) into ``mu``; returns their sum.
 

@@ -45,8 +45,14 @@ def matvec_2x2(
 
 @_jit
 def matmul_2x2(
-    a00: float, a01: float, a10: float, a11: float,
-    b00: float, b01: float, b10: float, b11: float,
+    a00: float,
+    a01: float,
+    a10: float,
+    a11: float,
+    b00: float,
+    b01: float,
+    b10: float,
+    b11: float,
 ) -> tuple[float, float, float, float]:
     """Entries of A B for 2×2 A and B."""
     return (

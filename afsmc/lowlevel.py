@@ -90,8 +90,9 @@ def _lane_sums(typingctx: Any, a: Any, a_at: Any, b: Any, b_at: Any, blocks: Any
             d = builder.fsub(builder.load(pa, align=8), builder.load(pb, align=8))
             builder.store(builder.fadd(builder.load(total), builder.fmul(d, d)), total)
         sums = builder.load(total)
-        lanes = [builder.extract_element(sums, ir.Constant(ir.IntType(32), j))
-                 for j in range(_LANES)]
+        lanes = [
+            builder.extract_element(sums, ir.Constant(ir.IntType(32), j)) for j in range(_LANES)
+        ]
         return context.make_tuple(builder, result, lanes)
 
     return result(a, a_at, b, b_at, blocks), codegen

@@ -241,7 +241,14 @@ def drift_and_gain(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 @_jit
 def acceleration_scalar(
-    q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float, d2: float,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    u1: float,
+    u2: float,
+    d1: float,
+    d2: float,
     p: np.ndarray,
 ) -> tuple:
     """q̈ = H⁻¹ (N u + d − C − Z) from scalars, allocation-free (the simulator's hot path)."""
@@ -258,8 +265,17 @@ def acceleration_scalar(
 
 @_jit
 def _carriage_from_trig(
-    c1: float, s1: float, c2: float, s2: float, qd1: float, qd2: float, qdd1: float,
-    qdd2: float, u1: float, u2: float, p: np.ndarray,
+    c1: float,
+    s1: float,
+    c2: float,
+    s2: float,
+    qd1: float,
+    qd2: float,
+    qdd1: float,
+    qdd2: float,
+    u1: float,
+    u2: float,
+    p: np.ndarray,
 ) -> tuple:
     sq = qd1 * qd1 + qd2 * qd2
     cross = 2.0 * qd1 * qd2
@@ -272,7 +288,14 @@ def _carriage_from_trig(
 
 @_jit
 def state_acceleration_scalar(
-    q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float, d2: float,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    u1: float,
+    u2: float,
+    d1: float,
+    d2: float,
     p: np.ndarray,
 ) -> tuple:
     """(q̈1, q̈2, ẍc, ÿc) in one pass (one set of sines and cosines; the simulator's RK4).
@@ -295,8 +318,15 @@ def state_acceleration_scalar(
 
 @_jit
 def carriage_acceleration_scalar(
-    q1: float, q2: float, qd1: float, qd2: float, qdd1: float, qdd2: float, u1: float,
-    u2: float, p: np.ndarray,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    qdd1: float,
+    qdd2: float,
+    u1: float,
+    u2: float,
+    p: np.ndarray,
 ) -> tuple:
     """(ẍc, ÿc) from (m0 + m1) ẍc = u1 − m1 Ẍ, (m0 + m1) ÿc = u2 − m1 Ÿ (the dropped carriage).
 

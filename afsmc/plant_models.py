@@ -63,8 +63,16 @@ _jit = numba.njit(cache=True)
 
 @_jit
 def acceleration_of(
-    kind: int, q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float,
-    d2: float, p: np.ndarray,
+    kind: int,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    u1: float,
+    u2: float,
+    d1: float,
+    d2: float,
+    p: np.ndarray,
 ) -> tuple:
     """q̈ of model ``kind`` from scalars (allocation-free)."""
     if kind == RIGID:
@@ -74,8 +82,16 @@ def acceleration_of(
 
 @_jit
 def state_acceleration_of(
-    kind: int, q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float,
-    d2: float, p: np.ndarray,
+    kind: int,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    u1: float,
+    u2: float,
+    d1: float,
+    d2: float,
+    p: np.ndarray,
 ) -> tuple:
     """(q̈1, q̈2, ẍc, ÿc) of model ``kind`` in one pass (allocation-free)."""
     if kind == RIGID:
@@ -85,8 +101,16 @@ def state_acceleration_of(
 
 @_jit
 def carriage_acceleration_of(
-    kind: int, q1: float, q2: float, qd1: float, qd2: float, qdd1: float, qdd2: float,
-    u1: float, u2: float, p: np.ndarray,
+    kind: int,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    qdd1: float,
+    qdd2: float,
+    u1: float,
+    u2: float,
+    p: np.ndarray,
 ) -> tuple:
     """(ẍc, ÿc) = (u − m1 (Ẍ, Ÿ)) / (m0 + m1) of model ``kind``, given q̈."""
     if kind == RIGID:

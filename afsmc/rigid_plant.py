@@ -102,13 +102,37 @@ def _model_entries(q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray) 
     mgl = m1 * g * l
     a = -m1 * l / (m0 + m1)
     # P = [[jx1, jx2], [jy1, jy2]]; N = a Pᵀ
-    return (h11, h12, h22, C1, C2, mgl * jz1, mgl * jz2, a * jx1, a * jy1, a * jx2, a * jy2,
-            jx1, jx2, jy1, jy2, wx, wy)
+    return (
+        h11,
+        h12,
+        h22,
+        C1,
+        C2,
+        mgl * jz1,
+        mgl * jz2,
+        a * jx1,
+        a * jy1,
+        a * jx2,
+        a * jy2,
+        jx1,
+        jx2,
+        jy1,
+        jy2,
+        wx,
+        wy,
+    )
 
 
 @_jit
 def acceleration_scalar(
-    q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float, d2: float,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    u1: float,
+    u2: float,
+    d1: float,
+    d2: float,
     p: np.ndarray,
 ) -> tuple:
     """q̈ = H⁻¹ (N u + d − C − Z) of the rigid rod, from scalars, allocation-free."""
@@ -123,7 +147,14 @@ def acceleration_scalar(
 
 @_jit
 def state_acceleration_scalar(
-    q1: float, q2: float, qd1: float, qd2: float, u1: float, u2: float, d1: float, d2: float,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    u1: float,
+    u2: float,
+    d1: float,
+    d2: float,
     p: np.ndarray,
 ) -> tuple:
     """(q̈1, q̈2, ẍc, ÿc) of the rigid rod in one pass (the simulator's RK4)."""
@@ -144,8 +175,15 @@ def state_acceleration_scalar(
 
 @_jit
 def carriage_acceleration_scalar(
-    q1: float, q2: float, qd1: float, qd2: float, qdd1: float, qdd2: float, u1: float,
-    u2: float, p: np.ndarray,
+    q1: float,
+    q2: float,
+    qd1: float,
+    qd2: float,
+    qdd1: float,
+    qdd2: float,
+    u1: float,
+    u2: float,
+    p: np.ndarray,
 ) -> tuple:
     """(ẍc, ÿc) = (u − m1 l (P q̈ + w_xy)) / (m0 + m1): (m0 + m1) ẍc = u1 − m1 Ẍ, X = l n_x."""
     m0, m1, l = p[0], p[1], p[2]
@@ -153,8 +191,10 @@ def carriage_acceleration_scalar(
     jx1, jy1, jx2, jy2, wx, wy = k[3], k[4], k[6], k[7], k[9], k[10]
     ml = m1 * l
     total = m0 + m1
-    return ((u1 - ml * (jx1 * qdd1 + jx2 * qdd2 + wx)) / total,
-            (u2 - ml * (jy1 * qdd1 + jy2 * qdd2 + wy)) / total)
+    return (
+        (u1 - ml * (jx1 * qdd1 + jx2 * qdd2 + wx)) / total,
+        (u2 - ml * (jy1 * qdd1 + jy2 * qdd2 + wy)) / total,
+    )
 
 
 @_jit
@@ -212,9 +252,14 @@ def drift_and_gain_scalar(
     n11, n12, n21, n22 = e[7], e[8], e[9], e[10]
     det = h11 * h22 - h12 * h12
     i11, i12, i22 = h22 / det, -h12 / det, h11 / det
-    return (-(i11 * (C1 + Z1) + i12 * (C2 + Z2)), -(i12 * (C1 + Z1) + i22 * (C2 + Z2)),
-            i11 * n11 + i12 * n21, i11 * n12 + i12 * n22,
-            i12 * n11 + i22 * n21, i12 * n12 + i22 * n22)
+    return (
+        -(i11 * (C1 + Z1) + i12 * (C2 + Z2)),
+        -(i12 * (C1 + Z1) + i22 * (C2 + Z2)),
+        i11 * n11 + i12 * n21,
+        i11 * n12 + i12 * n22,
+        i12 * n11 + i22 * n21,
+        i12 * n12 + i22 * n22,
+    )
 
 
 @_jit

@@ -147,8 +147,14 @@ def fit_nominal_model(
         return _fit(nominal, grid, ridge, n_fit, n_holdout, seed)
 
 
-def _fit(nominal: PendulumParameters, grid: GaussianGrid, ridge: float, n_fit: int,
-         n_holdout: int, seed: int) -> FuzzyModelFit:
+def _fit(
+    nominal: PendulumParameters,
+    grid: GaussianGrid,
+    ridge: float,
+    n_fit: int,
+    n_holdout: int,
+    seed: int,
+) -> FuzzyModelFit:
     rng = np.random.Generator(np.random.PCG64(seed))
     X, X_out = sample_region(n_fit, rng), sample_region(n_holdout, rng)
     Y, Y_out = model_targets(X, nominal), model_targets(X_out, nominal)

@@ -165,8 +165,9 @@ def linearise(
     from study.interop import plant_nlsys
 
     n = 8 if carriage else 4
-    linear = control.linearize(plant_nlsys(nominal, model=model, carriage=carriage),
-                               np.zeros(n), np.zeros(2))
+    linear = control.linearize(
+        plant_nlsys(nominal, model=model, carriage=carriage), np.zeros(n), np.zeros(2)
+    )
     return np.asarray(linear.A), np.asarray(linear.B)
 
 
@@ -248,8 +249,12 @@ class LinearQuadraticRegulator(Controller):
         return np.zeros(0)
 
     def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "Q": self.params.Q, "R": self.params.R,
-                "nominal_model": self.params.nominal_model}
+        return {
+            "name": self.name,
+            "Q": self.params.Q,
+            "R": self.params.R,
+            "nominal_model": self.params.nominal_model,
+        }
 
 
 def make_lqr(**overrides: Any) -> LinearQuadraticRegulator:

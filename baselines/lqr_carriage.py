@@ -97,8 +97,9 @@ class CarriageLQRParameters:
         for name, n, definite in (("Q", N_STATES, False), ("R", 2, True)):
             matrix = weight_matrix("lqr-carriage", name, getattr(self, name), n, definite)
             object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in matrix))
-        omega = checked_array("lqr-carriage", "reference_omega", self.reference_omega, (2,),
-                              0.0, True)
+        omega = checked_array(
+            "lqr-carriage", "reference_omega", self.reference_omega, (2,), 0.0, True
+        )
         offset = checked_array("lqr-carriage", "reference_offset", self.reference_offset, (2,))
         object.__setattr__(self, "reference_omega", (float(omega[0]), float(omega[1])))
         object.__setattr__(self, "reference_offset", (float(offset[0]), float(offset[1])))
@@ -186,8 +187,7 @@ class CarriageLQR(Controller):
         self.nominal = nominal
         self.name = name
         self.A, self.B = linearise(nominal, self.params.nominal_model, carriage=True)
-        K, _, poles = control.lqr(self.A, self.B, np.array(self.params.Q),
-                                  np.array(self.params.R))
+        K, _, poles = control.lqr(self.A, self.B, np.array(self.params.Q), np.array(self.params.R))
         self.K = np.asarray(K)
         self.poles = np.asarray(poles)
         B_inv, A_acc = feedforward_terms(self.A, self.B)
@@ -195,8 +195,10 @@ class CarriageLQR(Controller):
         A_c, B_c = self.A[6:8, 0:4], self.B[6:8, :]
         M = A_c - B_c @ B_inv @ A_acc
         if np.abs(M[:, 2:4]).max() > 1e-9 * max(1.0, np.abs(M).max()):
-            raise ValueError("lqr-carriage: the linearisation has rate terms in the carriage "
-                             "acceleration, which the periodic carriage reference assumes away")
+            raise ValueError(
+                "lqr-carriage: the linearisation has rate terms in the carriage "
+                "acceleration, which the periodic carriage reference assumes away"
+            )
         M3 = B_c @ B_inv
         omega2 = np.square(self.params.reference_omega)
         self.carriage_map = M3 - M[:, 0:2] / omega2[None, :]
@@ -213,14 +215,19 @@ class CarriageLQR(Controller):
         return x0[4:6].copy() if x0.size >= 6 else np.zeros(2)
 
     def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "Q": self.params.Q, "R": self.params.R,
-                "reference_omega": self.params.reference_omega,
-                "reference_offset": self.params.reference_offset,
-                "nominal_model": self.params.nominal_model}
+        return {
+            "name": self.name,
+            "Q": self.params.Q,
+            "R": self.params.R,
+            "reference_omega": self.params.reference_omega,
+            "reference_offset": self.params.reference_offset,
+            "nominal_model": self.params.nominal_model,
+        }
 
 
 def make_lqr_carriage(**overrides: Any) -> CarriageLQR:
     """Registry factory: :class:`CarriageLQRParameters` fields by name, ``nominal``, ``name``."""
-    nominal, name, params = split_overrides("lqr-carriage", overrides,
-                                            CarriageLQRParameters.__dataclass_fields__)
+    nominal, name, params = split_overrides(
+        "lqr-carriage", overrides, CarriageLQRParameters.__dataclass_fields__
+    )
     return CarriageLQR(CarriageLQRParameters(**params), nominal=nominal, name=name)

@@ -170,7 +170,9 @@ class MatchedGain:
 
 @functools.lru_cache(maxsize=8)
 def measure_family(
-    q_max: float = 0.6, qdot_max: float = 1.0, mass_range: tuple[float, float] = MASS_RANGE,
+    q_max: float = 0.6,
+    qdot_max: float = 1.0,
+    mass_range: tuple[float, float] = MASS_RANGE,
     points: int = 9,
 ) -> FamilyBounds:
     """Measure δ, β, |H⁻¹| row sums, |f| and |g| over the scenario family on a grid.
@@ -211,8 +213,13 @@ def measure_family(
             for w1, w2 in itertools.product(rates, rates):
                 f, _ = drift_and_gain(np.array([q1, q2, w1, w2]), plant)
                 f_abs = max(f_abs, float(np.max(np.abs(f))))
-    return FamilyBounds(delta=delta * (1 - _MARGIN), beta=beta * (1 + _MARGIN),
-                        hinv_row=hinv * (1 + _MARGIN), f_abs=f_abs, g_abs=g_abs)
+    return FamilyBounds(
+        delta=delta * (1 - _MARGIN),
+        beta=beta * (1 + _MARGIN),
+        hinv_row=hinv * (1 + _MARGIN),
+        f_abs=f_abs,
+        g_abs=g_abs,
+    )
 
 
 def disturbance_bound(d_torque: float, family: FamilyBounds) -> float:
@@ -241,12 +248,16 @@ def derive_matched_gain(bounds: UncertaintyBounds | None = None) -> MatchedGain:
     b = bounds if bounds is not None else UncertaintyBounds()
     family = measure_family(b.q_max, b.qdot_max)
     if not family.delta > 0:
-        raise ValueError(f"smc-matched: M = G Ĝ⁻¹ is not diagonally dominant over the family "
-                         f"(δ = {family.delta:.3g}); expected δ > 0")
+        raise ValueError(
+            f"smc-matched: M = G Ĝ⁻¹ is not diagonally dominant over the family "
+            f"(δ = {family.delta:.3g}); expected δ > 0"
+        )
     if family.f_abs > b.f_max or family.g_abs > b.g_max:
-        raise ValueError(f"smc-matched: the family has |f| ≤ {family.f_abs:.3g}, |g| ≤ "
-                         f"{family.g_abs:.3g}; expected within f_max = {b.f_max:g}, "
-                         f"g_max = {b.g_max:g}")
+        raise ValueError(
+            f"smc-matched: the family has |f| ≤ {family.f_abs:.3g}, |g| ≤ "
+            f"{family.g_abs:.3g}; expected within f_max = {b.f_max:g}, "
+            f"g_max = {b.g_max:g}"
+        )
     A = b.yd_ddot_max + b.alpha1 * (b.yd_dot_max + b.qdot_max) + b.f_max
     d_max = disturbance_bound(b.d_torque, family)
     K = (family.beta * A + 2.0 * b.f_max + d_max + b.eta) / family.delta

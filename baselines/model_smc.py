@@ -128,9 +128,7 @@ def smc_kernel(
         return STATUS_SINGULAR_GAIN
     v0 = p[_K] * saturation(s0, p[_PHI])
     v1 = p[_K + 1] * saturation(s1, p[_PHI + 1])
-    u[0], u[1] = matvec_2x2(
-        i00, i01, i10, i11, r[4] - f0 + rho0 + v0, r[5] - f1 + rho1 + v1
-    )
+    u[0], u[1] = matvec_2x2(i00, i01, i10, i11, r[4] - f0 + rho0 + v0, r[5] - f1 + rho1 + v1)
     z[0] = z[0] + dt * e0
     z[1] = z[1] + dt * e1
     return STATUS_OK

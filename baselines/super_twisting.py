@@ -82,8 +82,9 @@ _ALPHA1, _K1, _K2, _PLANT = 0, 2, 4, 6
 _SIZE = 10
 
 
-def levant_condition(k1: float, k2: float, L: float, gamma_min: float = 1.0,
-                     gamma_max: float = 1.0) -> bool:
+def levant_condition(
+    k1: float, k2: float, L: float, gamma_min: float = 1.0, gamma_max: float = 1.0
+) -> bool:
     """Levant's (1993) sufficient condition for the STA (module docstring).
 
     Returns
@@ -97,8 +98,9 @@ def levant_condition(k1: float, k2: float, L: float, gamma_min: float = 1.0,
 
 
 @functools.lru_cache(maxsize=4)
-def perturbation_rate_bound(qddot_max: float = 5.0, d_rate: float = 0.2 * math.pi,
-                            d_smooth: float = 0.2, points: int = 7) -> float:
+def perturbation_rate_bound(
+    qddot_max: float = 5.0, d_rate: float = 0.2 * math.pi, d_smooth: float = 0.2, points: int = 7
+) -> float:
     """L, the bound on |δ̇_i| over the scenario family (module docstring).
 
     Parameters
@@ -171,8 +173,11 @@ class STAParameters:
 
     def __post_init__(self) -> None:
         k1, k2 = _default_gains() if self.k1 is None or self.k2 is None else (0.0, 0.0)
-        defaults = {"alpha1": self.alpha1, "k1": self.k1 if self.k1 is not None else k1,
-                    "k2": self.k2 if self.k2 is not None else k2}
+        defaults = {
+            "alpha1": self.alpha1,
+            "k1": self.k1 if self.k1 is not None else k1,
+            "k2": self.k2 if self.k2 is not None else k2,
+        }
         for name, value in defaults.items():
             array = checked_array("sta-smc", name, value, (2,), 0.0, True)
             object.__setattr__(self, name, (float(array[0]), float(array[1])))
@@ -236,8 +241,12 @@ class SuperTwisting(Controller):
 
     kernel = staticmethod(sta_kernel)
 
-    def __init__(self, params: STAParameters | None = None,
-                 nominal: PendulumParameters = NOMINAL, name: str = "sta-smc") -> None:
+    def __init__(
+        self,
+        params: STAParameters | None = None,
+        nominal: PendulumParameters = NOMINAL,
+        name: str = "sta-smc",
+    ) -> None:
         if not isinstance(nominal, PendulumParameters):
             raise TypeError(f"sta-smc.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = params if params is not None else STAParameters()
@@ -254,12 +263,17 @@ class SuperTwisting(Controller):
         return np.zeros(2)
 
     def describe(self) -> dict[str, Any]:
-        return {"name": self.name, "alpha1": self.params.alpha1, "k1": self.params.k1,
-                "k2": self.params.k2}
+        return {
+            "name": self.name,
+            "alpha1": self.params.alpha1,
+            "k1": self.params.k1,
+            "k2": self.params.k2,
+        }
 
 
 def make_sta_smc(**overrides: Any) -> SuperTwisting:
     """Registry factory ``"sta-smc"``: :class:`STAParameters` fields, ``nominal`` and ``name``."""
-    nominal, label, params = split_overrides("sta-smc", overrides,
-                                             STAParameters.__dataclass_fields__)
+    nominal, label, params = split_overrides(
+        "sta-smc", overrides, STAParameters.__dataclass_fields__
+    )
     return SuperTwisting(STAParameters(**params), nominal, label)

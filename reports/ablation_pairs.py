@@ -65,9 +65,11 @@ def gain_effects(df: pd.DataFrame) -> list[str]:
     lines = []
     for c, (scope, high) in zip(found, where, strict=True):
         if c.n_both_ok == 0:
-            lines.append(f"{scope}: {GAIN} = {high:g} against 0: no scenario where both "
-                         f"succeeded ({c.n_a_failed + c.n_both_failed} and "
-                         f"{c.n_b_failed + c.n_both_failed} of {c.n_pairs} failed).")
+            lines.append(
+                f"{scope}: {GAIN} = {high:g} against 0: no scenario where both "
+                f"succeeded ({c.n_a_failed + c.n_both_failed} and "
+                f"{c.n_b_failed + c.n_both_failed} of {c.n_pairs} failed)."
+            )
             continue
         low, top = (ratio_text(v, 3, True) for v in c.ratio_range)
         p = "untestable" if not np.isfinite(c.p_holm) else f"{c.p_holm:.2g}"

@@ -63,8 +63,13 @@ def paired_findings(
         )
         return found
     pairs = pair_runs(df, adaptive, ablated, "rms_tail").rename(
-        columns={"a": "rms_tail_on", "b": "rms_tail_off", "ok_a": "success_on",
-                 "ok_b": "success_off"})
+        columns={
+            "a": "rms_tail_on",
+            "b": "rms_tail_off",
+            "ok_a": "success_on",
+            "ok_b": "success_off",
+        }
+    )
     both = pairs[pairs["success_on"] & pairs["success_off"]]
     changes = [
         percent_change(x, y) for x, y in zip(both["rms_tail_on"], both["rms_tail_off"], strict=True)

@@ -63,11 +63,20 @@ GROUPS: tuple[tuple[str, str, Callable[[pd.DataFrame], pd.Series]], ...] = (
         "nominal",
         f"nominal plant, no disturbance, initial angle below {LARGE_ANGLE} rad, no noise, "
         "no saturation",
-        lambda d: _undisturbed(d) & _unit_masses(d) & ~_large(d) & ~_noisy(d) & ~_rigid(d)
-        & ~_saturated(d),
+        lambda d: (
+            _undisturbed(d)
+            & _unit_masses(d)
+            & ~_large(d)
+            & ~_noisy(d)
+            & ~_rigid(d)
+            & ~_saturated(d)
+        ),
     ),
-    ("mass mismatch", "a mass or length factor ≠ 1 (any disturbance, angle)",
-     lambda d: ~_unit_masses(d)),
+    (
+        "mass mismatch",
+        "a mass or length factor ≠ 1 (any disturbance, angle)",
+        lambda d: ~_unit_masses(d),
+    ),
     ("disturbance", "a torque disturbance (any mass, angle)", lambda d: ~_undisturbed(d)),
     ("large initial angle", f"max |q(0)| ≥ {LARGE_ANGLE} rad (any mass, disturbance)", _large),
     ("sensor noise", "angle noise σ_q > 0", _noisy),

@@ -121,8 +121,9 @@ def load_result_set(path: str | Path) -> ResultSet:
         raise FileNotFoundError(f"{path}: no metrics.parquet (is this a results folder?)")
     metrics, manifest = load_results(path)
     if "controller" not in metrics.columns:
-        raise UsageError(f"{path / 'metrics.parquet'}: no 'controller' column, expected a "
-                         "study's metrics table")
+        raise UsageError(
+            f"{path / 'metrics.parquet'}: no 'controller' column, expected a study's metrics table"
+        )
     return ResultSet(path=path, metrics=augment(metrics), manifest=dict(manifest or {}))
 
 

@@ -81,9 +81,7 @@ def _what(run: pd.Series) -> str:
     return f"{cause}: {message}" if cause else message
 
 
-def failure_list(
-    df: pd.DataFrame, axes: list[ScenarioAxis], key: str = "table-failures"
-) -> Table:
+def failure_list(df: pd.DataFrame, axes: list[ScenarioAxis], key: str = "table-failures") -> Table:
     """Every failed run, grouped by controller and cause: scenario, time and message.
 
     Parameters
@@ -105,8 +103,10 @@ def failure_list(
     order = {label: i for i, label in enumerate(controller_order(df["controller"]))}
     failed["_order"] = failed["controller"].map(order)
     failed["_cause"] = failed.get("cause", pd.Series("", index=failed.index)).fillna("")
-    failed = failed.sort_values(["_order", "_cause", "t_fail"] if "t_fail" in failed
-                                else ["_order", "_cause"], kind="stable")
+    failed = failed.sort_values(
+        ["_order", "_cause", "t_fail"] if "t_fail" in failed else ["_order", "_cause"],
+        kind="stable",
+    )
     rows: list[list[Cell]] = []
     starts: list[int] = []
     counts = failed.groupby(["controller", "_cause"]).size()
@@ -120,7 +120,8 @@ def failure_list(
         rows.append(
             [
                 (str(run["controller"]), f"{counts[group]} {run['_cause'] or 'unknown'}")
-                if first else "",
+                if first
+                else "",
                 "; ".join(f"{axis.key} {format_number(run[axis.column])}" for axis in axes),
                 format_number(run.get("t_fail")),
                 _what(run),

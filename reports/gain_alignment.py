@@ -53,8 +53,7 @@ def alignment_grid(df: pd.DataFrame, controller: str = "afsmc") -> pd.DataFrame:
         Columns ``q1_0``, ``q2_0``, ``lambda_min``, ``success`` (one row per grid point).
     """
     runs = df[df["controller"] == controller][["q1_0", "q2_0", "success"]].copy()
-    runs["lambda_min"] = [lambda_min(a, b) for a, b in zip(runs["q1_0"], runs["q2_0"],
-                                                            strict=True)]
+    runs["lambda_min"] = [lambda_min(a, b) for a, b in zip(runs["q1_0"], runs["q2_0"], strict=True)]
     return runs.reset_index(drop=True)
 
 
@@ -64,8 +63,10 @@ def alignment_sentence(grid: pd.DataFrame, controller: str = "afsmc") -> str:
     lam = grid["lambda_min"]
     if ok.all() or not ok.any():
         state = "succeeds" if ok.all() else "fails"
-        return (f"{controller} {state} everywhere on the grid; λ_min ranges from "
-                f"{format_number(lam.min())} to {format_number(lam.max())}, nothing to separate.")
+        return (
+            f"{controller} {state} everywhere on the grid; λ_min ranges from "
+            f"{format_number(lam.min())} to {format_number(lam.max())}, nothing to separate."
+        )
     auc = _auc(lam, ok)
     radius = -pd.concat([grid["q1_0"].abs(), grid["q2_0"].abs()], axis=1).max(axis=1)
     auc_radius = _auc(radius, ok)
@@ -97,12 +98,17 @@ def alignment_figure(grid: pd.DataFrame, controller: str = "afsmc") -> EmbeddedF
         fig = new_figure(3.9, 4.6)
         ax = fig.subplots()
         mesh = ax.pcolormesh(*fine, lam, cmap="viridis", shading="auto")
-        contour = ax.contour(*fine, lam, levels=[0.25, 0.5, 0.75], colors="white",
-                             linewidths=0.7)
+        contour = ax.contour(*fine, lam, levels=[0.25, 0.5, 0.75], colors="white", linewidths=0.7)
         ax.clabel(contour, fontsize=6)
         failed = grid[~grid["success"].astype(bool)]
-        ax.plot(failed["q1_0"], failed["q2_0"], "x", color="red", markersize=4,
-                label=f"{controller} fails")
+        ax.plot(
+            failed["q1_0"],
+            failed["q2_0"],
+            "x",
+            color="red",
+            markersize=4,
+            label=f"{controller} fails",
+        )
         ax.set_xlabel("q1(0) (rad)")
         ax.set_ylabel("q2(0) (rad)")
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)

@@ -125,14 +125,22 @@ def replay(
             out["f_hat"].append(theta @ xi)
             out["G_hat"].append(w @ xi)
         kernel(k * 1e-3, 1e-3, x, r, z, p, u, diag)
-        error = max(error, float(np.max(np.abs(u - run.inputs[k]))),
-                    abs(diag[2] - run.adaptation[k, 0]))
+        error = max(
+            error, float(np.max(np.abs(u - run.inputs[k]))), abs(diag[2] - run.adaptation[k, 0])
+        )
     tail = run.time[:n] >= T / 2
     e = run.reference[:n, :2] - run.states[:n, :2]
     rms = float(np.sqrt(np.mean(e[tail] ** 2))) if run.success else float("nan")
-    return Replay(t=run.time[list(keep)], f=np.array(out["f"]), f_hat=np.array(out["f_hat"]),
-                  G=np.array(out["G"]), G_hat=np.array(out["G_hat"]), tail_rms=rms,
-                  success=bool(run.success), max_replay_error=error)
+    return Replay(
+        t=run.time[list(keep)],
+        f=np.array(out["f"]),
+        f_hat=np.array(out["f_hat"]),
+        G=np.array(out["G"]),
+        G_hat=np.array(out["G_hat"]),
+        tail_rms=rms,
+        success=bool(run.success),
+        max_replay_error=error,
+    )
 
 
 def width_sweep(
@@ -158,9 +166,16 @@ def width_sweep(
         for m1 in m1_factors:
             plant = NOMINAL.scaled(m1=m1)
             on = replay(afsmc(membership_width=sigma, adaptation_scale=scale), plant, T)
-            off = replay(afsmc(membership_width=sigma, adaptation_scale=0.0), plant, T,
-                         every=10**9)
-            rows.append({"sigma": sigma, "m1_factor": m1, "scale": scale, "rms_on": on.tail_rms,
-                         "rms_off": off.tail_rms, "f_error": float(on.relative_error().mean()),
-                         "max_f_hat": float(np.max(np.abs(on.f_hat)))})
+            off = replay(afsmc(membership_width=sigma, adaptation_scale=0.0), plant, T, every=10**9)
+            rows.append(
+                {
+                    "sigma": sigma,
+                    "m1_factor": m1,
+                    "scale": scale,
+                    "rms_on": on.tail_rms,
+                    "rms_off": off.tail_rms,
+                    "f_error": float(on.relative_error().mean()),
+                    "max_f_hat": float(np.max(np.abs(on.f_hat))),
+                }
+            )
     return rows

@@ -37,9 +37,13 @@ def _figure(runs: dict[float, Replay]) -> EmbeddedFigure:
             ax.set_xlabel("t (s)")
             ax.set_ylabel("G11 (rad/(s²·N))")
             ax.legend(fontsize=6)
-    return embed(fig, "learning-estimates", "What the fuzzy systems learn along the paper's case",
-                 "Nominal plant, q(0) = (0.2, 0.2) rad; f̂ = θᵀξ(x) (eq. 22), Ĝ = [w_ijᵀξ(x)] "
-                 "(eq. 23) replayed from the recorded run, against the plant's f and G.")
+    return embed(
+        fig,
+        "learning-estimates",
+        "What the fuzzy systems learn along the paper's case",
+        "Nominal plant, q(0) = (0.2, 0.2) rad; f̂ = θᵀξ(x) (eq. 22), Ĝ = [w_ijᵀξ(x)] "
+        "(eq. 23) replayed from the recorded run, against the plant's f and G.",
+    )
 
 
 @functools.cache
@@ -55,26 +59,46 @@ def learning_section() -> Section:
     section.add(_figure(runs))
     for scale, r in runs.items():
         rel = r.relative_error()
-        section.add(Paragraph(
-            f"{scale:g} × the paper's gains: max |f̂| = {format_number(np.abs(r.f_hat).max())} "
-            f"against max |f| = {format_number(np.abs(r.f).max())} rad/s²; RMS(f − f̂)/RMS(f) = "
-            f"{rel[0]:.4f} (f1), {rel[1]:.4f} (f2); RMS‖G − Ĝ‖/RMS‖G‖ = "
-            f"{r.relative_gain_error():.3f} (Ĝ stays near its initial G(0)). The replay "
-            f"reproduces the run to {format_number(r.max_replay_error)} in u and ‖θ − θ0‖."
-        ))
-    table_rows = [[format_number(r["sigma"]), format_number(r["m1_factor"]),
-                   format_number(r["scale"]), format_number(r["max_f_hat"]),
-                   f"{r['f_error']:.3f}", format_number(r["rms_on"]), format_number(r["rms_off"])]
-                  for r in rows]
-    section.add(Table(
-        "table-width-sweep", "Membership width σ: does adaptation start to matter?",
-        ["σ", "m1 factor", "adaptation_scale", "max |f̂|", "RMS(f − f̂)/RMS(f)",
-         "tail RMS, adapting (rad)", "tail RMS, adaptation off (rad)"],
-        table_rows,
-        note="Paper's case (20 s); the gains are scaled so that γ‖ξ‖² (‖ξ‖² averaged over the "
-        "paper run's states) equals that of σ = 1 at 10⁴ × the paper's gains. '–': the run "
-        "failed.",
-    ))
+        section.add(
+            Paragraph(
+                f"{scale:g} × the paper's gains: max |f̂| = {format_number(np.abs(r.f_hat).max())} "
+                f"against max |f| = {format_number(np.abs(r.f).max())} rad/s²; RMS(f − f̂)/RMS(f) = "
+                f"{rel[0]:.4f} (f1), {rel[1]:.4f} (f2); RMS‖G − Ĝ‖/RMS‖G‖ = "
+                f"{r.relative_gain_error():.3f} (Ĝ stays near its initial G(0)). The replay "
+                f"reproduces the run to {format_number(r.max_replay_error)} in u and ‖θ − θ0‖."
+            )
+        )
+    table_rows = [
+        [
+            format_number(r["sigma"]),
+            format_number(r["m1_factor"]),
+            format_number(r["scale"]),
+            format_number(r["max_f_hat"]),
+            f"{r['f_error']:.3f}",
+            format_number(r["rms_on"]),
+            format_number(r["rms_off"]),
+        ]
+        for r in rows
+    ]
+    section.add(
+        Table(
+            "table-width-sweep",
+            "Membership width σ: does adaptation start to matter?",
+            [
+                "σ",
+                "m1 factor",
+                "adaptation_scale",
+                "max |f̂|",
+                "RMS(f − f̂)/RMS(f)",
+                "tail RMS, adapting (rad)",
+                "tail RMS, adaptation off (rad)",
+            ],
+            table_rows,
+            note="Paper's case (20 s); the gains are scaled so that γ‖ξ‖² (‖ξ‖² averaged over the "
+            "paper run's states) equals that of σ = 1 at 10⁴ × the paper's gains. '–': the run "
+            "failed.",
+        )
+    )
     section.add(Paragraph(_sweep_sentence(rows)))
     return section
 
@@ -98,6 +122,8 @@ def _sweep_sentence(rows: list[dict[str, float]]) -> str:
     if failed:
         text += f" {failed} adapting run(s) failed."
     if max(explained) < 50:
-        text += (" Narrower fuzzy sets with matched gains do not make the fuzzy system learn f "
-                 "within the 20 s run.")
+        text += (
+            " Narrower fuzzy sets with matched gains do not make the fuzzy system learn f "
+            "within the 20 s run."
+        )
     return text.replace("-", "−")

@@ -77,14 +77,27 @@ def success_table(df: pd.DataFrame) -> Table:
         rate = success_rate(mine["success"])
         ok = mine.loc[mine["success"].astype(bool), "rms_tail"].to_numpy(float)
         q = np.percentile(ok, [50, 90]) if ok.size else [np.nan, np.nan]
-        rows.append([label, f"{100 * rate.rate:.0f} %",
-                     f"{100 * rate.low:.0f}–{100 * rate.high:.0f} %",
-                     f"{rate.k}/{rate.n}", format_number(q[0]), format_number(q[1])])
+        rows.append(
+            [
+                label,
+                f"{100 * rate.rate:.0f} %",
+                f"{100 * rate.low:.0f}–{100 * rate.high:.0f} %",
+                f"{rate.k}/{rate.n}",
+                format_number(q[0]),
+                format_number(q[1]),
+            ]
+        )
     return Table(
         "table-montecarlo",
         "Monte Carlo: success probability and tail RMS per controller",
-        ["controller", "success", "95 % CI (Wilson)", "runs", "median tail RMS (rad)",
-         "90th pct. tail RMS (rad)"],
+        [
+            "controller",
+            "success",
+            "95 % CI (Wilson)",
+            "runs",
+            "median tail RMS (rad)",
+            "90th pct. tail RMS (rad)",
+        ],
         rows,
         note="Quantiles over the successful runs; the draws and their ranges are in the "
         "config's [sampling] table (appendix).",

@@ -35,8 +35,20 @@ __all__ = [
     "pareto_figure",
 ]
 
-PAIR_KEYS = ("scenario", "disturbance", "m0_factor", "m1_factor", "l_factor", "q1_0", "q2_0",
-             "noise_q", "noise_qdot", "noise_seed", "u_max", "Ts")
+PAIR_KEYS = (
+    "scenario",
+    "disturbance",
+    "m0_factor",
+    "m1_factor",
+    "l_factor",
+    "q1_0",
+    "q2_0",
+    "noise_q",
+    "noise_qdot",
+    "noise_seed",
+    "u_max",
+    "Ts",
+)
 """Columns that identify a scenario: two runs with equal values are a pair."""
 
 BUDGET_FACTORS = (0.5, 1.0, 2.0)
@@ -72,48 +84,103 @@ def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
         rows = tested[tested["controller"] == label]
         points = rows[rows["kind"] == "trial"]
         front = _front(points)
-        ax.plot(points["test_tv"], points["test_rms"], marker="o", markersize=3,
-                color=style["color"], linestyle="none", alpha=0.45)
-        ax.plot(front["test_tv"], front["test_rms"], marker="o", markersize=4,
-                color=style["color"], linestyle=style["linestyle"], linewidth=1.1,
-                drawstyle="steps-post", label=label)
+        ax.plot(
+            points["test_tv"],
+            points["test_rms"],
+            marker="o",
+            markersize=3,
+            color=style["color"],
+            linestyle="none",
+            alpha=0.45,
+        )
+        ax.plot(
+            front["test_tv"],
+            front["test_rms"],
+            marker="o",
+            markersize=4,
+            color=style["color"],
+            linestyle=style["linestyle"],
+            linewidth=1.1,
+            drawstyle="steps-post",
+            label=label,
+        )
         paper = rows[rows["kind"] == "paper"]
-        ax.plot(paper["test_tv"], paper["test_rms"], marker="*", markersize=12,
-                color=style["color"], linestyle="none", markeredgecolor="black")
+        ax.plot(
+            paper["test_tv"],
+            paper["test_rms"],
+            marker="*",
+            markersize=12,
+            color=style["color"],
+            linestyle="none",
+            markeredgecolor="black",
+        )
         chosen = rows[rows["chosen"].astype(bool)]
-        ax.plot(chosen["test_tv"], chosen["test_rms"], marker="o", markersize=10,
-                markerfacecolor="none", color=style["color"], linestyle="none")
+        ax.plot(
+            chosen["test_tv"],
+            chosen["test_rms"],
+            marker="o",
+            markersize=10,
+            markerfacecolor="none",
+            color=style["color"],
+            linestyle="none",
+        )
     budget = float(table["budget_tv"].iloc[0])
     if np.isfinite(budget):
         ax.axvline(budget, color="grey", linestyle=":", linewidth=1.0)
     ax.set(xscale="log", yscale="log", xlabel="test TV(u) (N)", ylabel="test tail RMS (rad)")
-    ax.plot([], [], marker="*", color="grey", linestyle="none", markersize=10,
-            label="paper / default gains")
-    ax.plot([], [], marker="o", markerfacecolor="none", color="grey", linestyle="none",
-            markersize=9, label="chosen for tuned.toml")
+    ax.plot(
+        [],
+        [],
+        marker="*",
+        color="grey",
+        linestyle="none",
+        markersize=10,
+        label="paper / default gains",
+    )
+    ax.plot(
+        [],
+        [],
+        marker="o",
+        markerfacecolor="none",
+        color="grey",
+        linestyle="none",
+        markersize=9,
+        label="chosen for tuned.toml",
+    )
     ax.legend(fontsize=7, ncol=2, loc="best")
     n_trials = int((table["kind"] == "trial").groupby(table["controller"]).sum().max())
-    return embed(fig, "fig-pareto", "Pareto fronts on the held-out test scenarios",
-                 f"Each controller's Pareto points (on the training scenarios, {n_trials} trials "
-                 "of the same NSGA-II budget), evaluated on the test scenarios (faint dots); "
-                 "the line joins those not dominated on the test set; stars: the "
-                 "paper's / default gains; circles: the point chosen for tuned.toml; "
-                 + (f"dotted line: the effort budget, the paper-gain AFSMC's test TV(u) = "
-                    f"{format_number(budget)} N. " if np.isfinite(budget) else
-                    "no effort budget (the paper-gain AFSMC fails a test run). ")
-                 + "Points with a failed test run are left out.")
+    return embed(
+        fig,
+        "fig-pareto",
+        "Pareto fronts on the held-out test scenarios",
+        f"Each controller's Pareto points (on the training scenarios, {n_trials} trials "
+        "of the same NSGA-II budget), evaluated on the test scenarios (faint dots); "
+        "the line joins those not dominated on the test set; stars: the "
+        "paper's / default gains; circles: the point chosen for tuned.toml; "
+        + (
+            f"dotted line: the effort budget, the paper-gain AFSMC's test TV(u) = "
+            f"{format_number(budget)} N. "
+            if np.isfinite(budget)
+            else "no effort budget (the paper-gain AFSMC fails a test run). "
+        )
+        + "Points with a failed test run are left out.",
+    )
 
 
 def equal_effort_table(table: pd.DataFrame) -> Table:
-    """"At equal control effort, who tracks best": best test tail RMS under each budget."""
+    """ "At equal control effort, who tracks best": best test tail RMS under each budget."""
     tested = _tested(table)
     reference = float(table["budget_tv"].iloc[0])
     labels = controller_order(table["controller"])
     rows: list[list[Cell]] = []
     if not np.isfinite(reference):
-        return Table("table-equal-effort", "At equal control effort, who tracks best",
-                     ["test TV(u) budget (N)", *labels], rows,
-                     note="No effort budget: the paper-gain AFSMC fails a test run.")
+        return Table(
+            "table-equal-effort",
+            "At equal control effort, who tracks best",
+            ["test TV(u) budget (N)", *labels],
+            rows,
+            note="No effort budget: the paper-gain AFSMC fails a test run.",
+        )
     for factor in BUDGET_FACTORS:
         budget = factor * reference
         best = {}
@@ -123,14 +190,19 @@ def equal_effort_table(table: pd.DataFrame) -> Table:
         ranked = sorted(labels, key=lambda k: (np.isnan(best[k]), best[k]))
         rank = {label: i + 1 for i, label in enumerate(ranked) if not np.isnan(best[label])}
         cells: list[Cell] = [f"≤ {format_number(budget)} ({factor:g} ×)"]
-        cells += [(format_number(best[k]), f"rank {rank[k]}" if k in rank else "none")
-                  for k in labels]
+        cells += [
+            (format_number(best[k]), f"rank {rank[k]}" if k in rank else "none") for k in labels
+        ]
         rows.append(cells)
-    return Table("table-equal-effort", "At equal control effort, who tracks best",
-                 ["test TV(u) budget (N)", *labels], rows,
-                 note="Best test tail RMS (rad) among each controller's Pareto and paper-gain "
-                      "points whose test TV(u) is within the budget and whose test runs all "
-                      "held; budgets are multiples of the paper-gain AFSMC's test TV(u).")
+    return Table(
+        "table-equal-effort",
+        "At equal control effort, who tracks best",
+        ["test TV(u) budget (N)", *labels],
+        rows,
+        note="Best test tail RMS (rad) among each controller's Pareto and paper-gain "
+        "points whose test TV(u) is within the budget and whose test runs all "
+        "held; budgets are multiples of the paper-gain AFSMC's test TV(u).",
+    )
 
 
 @dataclass(frozen=True)
@@ -146,8 +218,9 @@ class PairedCount:
     falls_where_reference_holds: int
 
 
-def beats_reference(metrics: pd.DataFrame, challenger: str,
-                    reference: str = "afsmc") -> PairedCount | None:
+def beats_reference(
+    metrics: pd.DataFrame, challenger: str, reference: str = "afsmc"
+) -> PairedCount | None:
     """Count the paired scenarios where ``challenger`` beats ``reference`` (module docstring).
 
     Returns None when either label is missing.
@@ -162,13 +235,20 @@ def beats_reference(metrics: pd.DataFrame, challenger: str,
     hold_c = pairs["success_c"].astype(bool)
     hold_r = pairs["success_r"].astype(bool)
     both = pairs[hold_c & hold_r]
-    return PairedCount(challenger, reference, len(pairs), len(both),
-                       int((both["rms_tail_c"] < both["rms_tail_r"]).sum()),
-                       int((hold_c & ~hold_r).sum()), int((~hold_c & hold_r).sum()))
+    return PairedCount(
+        challenger,
+        reference,
+        len(pairs),
+        len(both),
+        int((both["rms_tail_c"] < both["rms_tail_r"]).sum()),
+        int((hold_c & ~hold_r).sum()),
+        int((~hold_c & hold_r).sum()),
+    )
 
 
-def paired_paragraph(metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr", "fsmc"),
-                     reference: str = "afsmc") -> str | None:
+def paired_paragraph(
+    metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr", "fsmc"), reference: str = "afsmc"
+) -> str | None:
     """One paragraph stating where each challenger beats the reference, with paired counts."""
     parts = []
     for challenger in challengers:
@@ -179,18 +259,23 @@ def paired_paragraph(metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr
             f"{challenger} has the lower tail RMS than {reference} in {count.lower_rms} of the "
             f"{count.both_hold} scenarios both hold, holds in {count.holds_where_reference_falls}"
             f" scenarios where {reference} falls and falls in "
-            f"{count.falls_where_reference_holds} where {reference} holds")
+            f"{count.falls_where_reference_holds} where {reference} holds"
+        )
     if not parts:
         return None
     n = beats_reference(metrics, challengers[0], reference)
     total = n.pairs if n is not None else 0
-    text = (f"Paired by scenario (same disturbance, masses, initial angles, noise, u_max and "
-            f"Ts; {total} pairs): " + "; ".join(parts) + ".")
+    text = (
+        f"Paired by scenario (same disturbance, masses, initial angles, noise, u_max and "
+        f"Ts; {total} pairs): " + "; ".join(parts) + "."
+    )
     falls = metrics[(metrics["controller"] == reference) & ~metrics["success"].astype(bool)]
     if len(falls) and {"q1_0", "q2_0"} <= set(falls.columns):
         starts = falls.groupby(["q1_0", "q2_0"]).size().sort_values(ascending=False)
-        listed = ", ".join(f"({float(q1):g}, {float(q2):g}) ×{int(k)}" for (q1, q2), k
-                           in zip(starts.index.to_list(), starts.to_list(), strict=True))
+        listed = ", ".join(
+            f"({float(q1):g}, {float(q2):g}) ×{int(k)}"
+            for (q1, q2), k in zip(starts.index.to_list(), starts.to_list(), strict=True)
+        )
         text += f" {reference} falls in {len(falls)} scenarios, by initial angles: {listed}."
     return text
 
@@ -212,6 +297,5 @@ def fairness_section(metrics: pd.DataFrame, tune: pd.DataFrame | None, folder: P
     if text is not None:
         section.add(Paragraph(text))
     if tune is None or tune.empty:
-        return section.note(f"No tuning results at {folder} (afsmc-study tune); no Pareto "
-                            "fronts.")
+        return section.note(f"No tuning results at {folder} (afsmc-study tune); no Pareto fronts.")
     return section.add(pareto_figure(tune), equal_effort_table(tune))

@@ -68,19 +68,23 @@ def condition_frame(df: pd.DataFrame) -> pd.DataFrame:
     runs = df[df["scenario"] == "axes"].copy() if "scenario" in df.columns else df.copy()
     if "track_limit" in runs.columns:
         runs = runs[np.isinf(runs["track_limit"].astype(float))]
-    runs["noise"] = [_noise_label(q, qd) for q, qd in zip(runs["noise_q"], runs["noise_qdot"],
-                                                          strict=True)]
+    runs["noise"] = [
+        _noise_label(q, qd) for q, qd in zip(runs["noise_q"], runs["noise_qdot"], strict=True)
+    ]
     runs["saturation"] = [_saturation_label(float(u)) for u in runs["u_max"]]
-    runs["condition"] = [f"{p} · noise {n} · sat {s}" for p, n, s in
-                         zip(runs["plant"], runs["noise"], runs["saturation"], strict=True)]
+    runs["condition"] = [
+        f"{p} · noise {n} · sat {s}"
+        for p, n, s in zip(runs["plant"], runs["noise"], runs["saturation"], strict=True)
+    ]
     return runs
 
 
 def _conditions(runs: pd.DataFrame) -> list[tuple[str, str, str]]:
     keys = runs[["plant", "noise", "saturation", "noise_q", "u_max"]].drop_duplicates()
     keys = keys.sort_values(["plant", "noise_q", "u_max"], ascending=[True, True, False])
-    return [(p, n, s) for p, n, s in zip(keys["plant"], keys["noise"], keys["saturation"],
-                                         strict=True)]
+    return [
+        (p, n, s) for p, n, s in zip(keys["plant"], keys["noise"], keys["saturation"], strict=True)
+    ]
 
 
 def _median(values: pd.Series) -> float:
@@ -109,32 +113,53 @@ def condition_table(runs: pd.DataFrame) -> Table:
     groups: list[int] = []
     for label in controller_order(runs["controller"]):
         mine = runs[runs["controller"] == label]
-        ideal = _summary(mine[(mine["plant"] == _IDEAL[0]) & (mine["noise"] == _IDEAL[1])
-                              & (mine["saturation"] == _IDEAL[2])])
+        ideal = _summary(
+            mine[
+                (mine["plant"] == _IDEAL[0])
+                & (mine["noise"] == _IDEAL[1])
+                & (mine["saturation"] == _IDEAL[2])
+            ]
+        )
         groups.append(len(rows))
         for plant, noise, saturation in _conditions(mine):
-            cell = mine[(mine["plant"] == plant) & (mine["noise"] == noise)
-                        & (mine["saturation"] == saturation)]
+            cell = mine[
+                (mine["plant"] == plant)
+                & (mine["noise"] == noise)
+                & (mine["saturation"] == saturation)
+            ]
             s = _summary(cell)
-            rows.append([
-                label if len(rows) == groups[-1] else "",
-                plant, noise, saturation,
-                success_cell(cell["success"]),
-                (format_number(s["rms_tail"]), _ratio(s["rms_tail"], ideal["rms_tail"])),
-                (format_number(s["u_tv"]), _ratio(s["u_tv"], ideal["u_tv"])),
-                format_number(s["chatter_hf_share"], 2),
-                format_number(s["carriage_travel"]),
-            ])
+            rows.append(
+                [
+                    label if len(rows) == groups[-1] else "",
+                    plant,
+                    noise,
+                    saturation,
+                    success_cell(cell["success"]),
+                    (format_number(s["rms_tail"]), _ratio(s["rms_tail"], ideal["rms_tail"])),
+                    (format_number(s["u_tv"]), _ratio(s["u_tv"], ideal["u_tv"])),
+                    format_number(s["chatter_hf_share"], 2),
+                    format_number(s["carriage_travel"]),
+                ]
+            )
     return Table(
         "table-realism-conditions",
         "Under real conditions: every controller per plant, sensor noise and saturation",
-        ["controller", "plant", "sensor noise (rad, rad/s)", "saturation", "success",
-         "tail RMS (rad)", "TV(u) (N)", "HF power share", "carriage travel (m)"],
+        [
+            "controller",
+            "plant",
+            "sensor noise (rad, rad/s)",
+            "saturation",
+            "success",
+            "tail RMS (rad)",
+            "TV(u) (N)",
+            "HF power share",
+            "carriage travel (m)",
+        ],
         rows,
         note="Medians over the successful runs of each condition (2 disturbances × 2 mass "
-             "factors × 2 initial angles); carriage travel (largest distance from the start) "
-             "over every run. ×k = the median divided by the controller's own idealised one "
-             "(paper plant, no noise, no saturation: the first row of each controller).",
+        "factors × 2 initial angles); carriage travel (largest distance from the start) "
+        "over every run. ×k = the median divided by the controller's own idealised one "
+        "(paper plant, no noise, no saturation: the first row of each controller).",
         group_rows=groups[1:],
     )
 
@@ -142,8 +167,11 @@ def condition_table(runs: pd.DataFrame) -> Table:
 def _paper_case(df: pd.DataFrame) -> pd.DataFrame:
     q0 = np.isclose(df["q1_0"], 0.2) & np.isclose(df["q2_0"], 0.2)
     quiet = (df["disturbance_kind"] == "none") & (df["noise_q"] == 0) & (df["noise_qdot"] == 0)
-    masses = np.isclose(df["m1_factor"], 1) & np.isclose(df["m0_factor"], 1) & np.isclose(
-        df["l_factor"], 1)
+    masses = (
+        np.isclose(df["m1_factor"], 1)
+        & np.isclose(df["m0_factor"], 1)
+        & np.isclose(df["l_factor"], 1)
+    )
     return df[q0 & quiet & masses & np.isinf(df["u_max"].astype(float))]
 
 
@@ -167,23 +195,41 @@ def paper_case_table(df: pd.DataFrame) -> Table:
                 on_track = "–"
             else:
                 t = track.iloc[0]
-                on_track = ("held" if t["success"] else
-                            ("left", f"at t = {format_number(t['t_fail'])} s"))
-            rows.append([label, plant, "yes" if r["success"] else "no",
-                         format_number(r["rms_tail"]), format_number(r["u_tv"]),
-                         format_number(r["chatter_hf_share"], 2),
-                         format_number(r["carriage_travel"]),
-                         format_number(r["carriage_speed_peak"]), on_track])
+                on_track = (
+                    "held" if t["success"] else ("left", f"at t = {format_number(t['t_fail'])} s")
+                )
+            rows.append(
+                [
+                    label,
+                    plant,
+                    "yes" if r["success"] else "no",
+                    format_number(r["rms_tail"]),
+                    format_number(r["u_tv"]),
+                    format_number(r["chatter_hf_share"], 2),
+                    format_number(r["carriage_travel"]),
+                    format_number(r["carriage_speed_peak"]),
+                    on_track,
+                ]
+            )
     return Table(
         "table-realism-paper-case",
         "The paper's §6 case on both plants, with the carriage",
-        ["controller", "plant", "success", "tail RMS (rad)", "TV(u) (N)", "HF power share",
-         "carriage travel (m)", "peak carriage speed (m/s)", track_header],
+        [
+            "controller",
+            "plant",
+            "success",
+            "tail RMS (rad)",
+            "TV(u) (N)",
+            "HF power share",
+            "carriage travel (m)",
+            "peak carriage speed (m/s)",
+            track_header,
+        ],
         rows,
         note="Nominal masses, q(0) = (0.2, 0.2) rad, no disturbance, no noise, no saturation, "
-             "20 s. Carriage travel = largest distance of the carriage from its start. "
-             "Last column: the same run with the carriage limited to ±track_limit per axis "
-             "from its start (leaving the track ends the run as a failure).",
+        "20 s. Carriage travel = largest distance of the carriage from its start. "
+        "Last column: the same run with the carriage limited to ±track_limit per axis "
+        "from its start (leaving the track ends the run as a failure).",
     )
 
 
@@ -197,24 +243,32 @@ def findings(df: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
         others = travel.drop([c for c in _CARRIAGE_CONTROLLERS if c in travel.index])
         held = travel.drop(others.index)
         duration = format_number(float(case["T"].iloc[0])) if "T" in case.columns else "–"
-        text = ("No controller but lqr-carriage regulates the carriage (the paper's does not): "
-                "in the paper's §6 case the carriage travels "
-                f"{format_number(others.min())}–{format_number(others.max())} m in "
-                f"{duration} s "
-                f"({', '.join(f'{k} {format_number(v)} m' for k, v in others.items())})")
+        text = (
+            "No controller but lqr-carriage regulates the carriage (the paper's does not): "
+            "in the paper's §6 case the carriage travels "
+            f"{format_number(others.min())}–{format_number(others.max())} m in "
+            f"{duration} s "
+            f"({', '.join(f'{k} {format_number(v)} m' for k, v in others.items())})"
+        )
         if len(held):
-            text += (f", lqr-carriage {format_number(float(held.iloc[0]))} m (it oscillates "
-                     "about its start as tilting the pendulum along the reference requires)")
+            text += (
+                f", lqr-carriage {format_number(float(held.iloc[0]))} m (it oscillates "
+                "about its start as tilting the pendulum along the reference requires)"
+            )
         out.append(text + ".")
     for label in controller_order(runs["controller"]):
         mine = runs[runs["controller"] == label]
         base = mine[(mine["noise"] == "none") & (mine["saturation"] == "none")]
         paper = _summary(base[base["plant"] == "paper"])
         rigid = _summary(base[base["plant"] == "rigid"])
-        noisy = mine[(mine["plant"] == "paper") & (mine["saturation"] == "none")
-                     & (mine["noise_q"] == mine["noise_q"].max())]
-        saturated = mine[(mine["plant"] == "paper") & (mine["noise"] == "none")
-                         & (mine["saturation"] != "none")]
+        noisy = mine[
+            (mine["plant"] == "paper")
+            & (mine["saturation"] == "none")
+            & (mine["noise_q"] == mine["noise_q"].max())
+        ]
+        saturated = mine[
+            (mine["plant"] == "paper") & (mine["noise"] == "none") & (mine["saturation"] != "none")
+        ]
         n = _summary(noisy)
         s = _summary(saturated)
         out.append(
@@ -226,7 +280,8 @@ def findings(df: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
             f"({_ratio(n['u_tv'], paper['u_tv'])} the noise-free {format_number(paper['u_tv'])}"
             f" N, HF power share {format_number(n['chatter_hf_share'], 2)}) and success "
             f"{100 * n['success']:.0f} %; with 25 N saturation success is "
-            f"{100 * s['success']:.0f} %.")
+            f"{100 * s['success']:.0f} %."
+        )
     return out
 
 
@@ -234,20 +289,31 @@ def realism_figure(runs: pd.DataFrame) -> EmbeddedFigure:
     """Success, tail RMS, TV(u) and carriage travel per condition, one line per controller."""
     conditions = _conditions(runs)
     noise_q = dict(zip(runs["noise"], runs["noise_q"], strict=True))
-    ticks = [f"{p}\nσq {format_number(noise_q[n], 1)}\n{'u∞' if s == 'none' else s}"
-             for p, n, s in conditions]
+    ticks = [
+        f"{p}\nσq {format_number(noise_q[n], 1)}\n{'u∞' if s == 'none' else s}"
+        for p, n, s in conditions
+    ]
     x = np.arange(len(conditions))
-    panels = (("success", "success rate", False), ("rms_tail", "tail RMS (rad)", True),
-              ("u_tv", "TV(u) (N)", True), ("carriage_travel", "carriage travel (m)", True))
+    panels = (
+        ("success", "success rate", False),
+        ("rms_tail", "tail RMS (rad)", True),
+        ("u_tv", "TV(u) (N)", True),
+        ("carriage_travel", "carriage travel (m)", True),
+    )
     with report_style():
         fig = new_figure(7.6)
         axes = fig.subplots(len(panels), 1, sharex=True)
         for ax, (metric, title, log) in zip(axes, panels, strict=True):
             for label in controller_order(runs["controller"]):
                 mine = runs[runs["controller"] == label]
-                values = [_summary(mine[(mine["plant"] == p) & (mine["noise"] == n)
-                                        & (mine["saturation"] == s)])[metric]
-                          for p, n, s in conditions]
+                values = [
+                    _summary(
+                        mine[
+                            (mine["plant"] == p) & (mine["noise"] == n) & (mine["saturation"] == s)
+                        ]
+                    )[metric]
+                    for p, n, s in conditions
+                ]
                 style = controller_style(label)
                 ax.plot(x, values, marker="o", markersize=3, **style)
             ax.set_ylabel(title)
@@ -255,8 +321,12 @@ def realism_figure(runs: pd.DataFrame) -> EmbeddedFigure:
                 ax.set_yscale("log")
             ax.axvspan(-0.5, 0.5, color="0.92", zorder=0)
         axes[0].set_ylim(-0.05, 1.05)
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncols=4,
-                   fontsize="small")
+        fig.legend(
+            *axes[0].get_legend_handles_labels(),
+            loc="outside upper center",
+            ncols=4,
+            fontsize="small",
+        )
         axes[-1].set_xticks(x, ticks, fontsize="x-small")
     return embed(
         fig,

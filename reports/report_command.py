@@ -174,8 +174,10 @@ def _roa(roa: ResultSet | None, folder: Path) -> Section:
     section.add(figure)
     if "afsmc" in set(roa.metrics["controller"]):
         grid = gain_alignment.alignment_grid(roa.metrics, "afsmc")
-        section.add(gain_alignment.alignment_figure(grid, "afsmc"),
-                    Paragraph(gain_alignment.alignment_sentence(grid, "afsmc")))
+        section.add(
+            gain_alignment.alignment_figure(grid, "afsmc"),
+            Paragraph(gain_alignment.alignment_sentence(grid, "afsmc")),
+        )
     return section.add(
         roa_table(roa.metrics),
         failures.failure_summary(
@@ -190,8 +192,9 @@ def _montecarlo(main: ResultSet, sibling: ResultSet | None, folder: Path) -> Sec
     if source is None or not montecarlo.is_sampled(source.metrics):
         return section.note(f"No Monte Carlo results at {folder}; section skipped.")
     section.add(Paragraph(f"Sampled study: {source.path}."))
-    return section.add(montecarlo.cdf_figure(source.metrics),
-                       montecarlo.success_table(source.metrics))
+    return section.add(
+        montecarlo.cdf_figure(source.metrics), montecarlo.success_table(source.metrics)
+    )
 
 
 def _chattering(main: ResultSet, series: dict) -> Section:
@@ -233,8 +236,12 @@ def _failures(sets: dict[str, ResultSet]) -> Section:
     n_failed = int((~main.metrics["success"]).sum()) if "success" in main.metrics else 0
     section.add(failures.failure_summary(main.metrics))
     if n_failed:
-        section.add(Paragraph(f"Every one of the {n_failed} failed runs is listed, by controller "
-                              "and cause, in the appendix (table 'Every failed run')."))
+        section.add(
+            Paragraph(
+                f"Every one of the {n_failed} failed runs is listed, by controller "
+                "and cause, in the appendix (table 'Every failed run')."
+            )
+        )
     if "ablation" in sets:
         section.add(
             failures.failure_summary(
@@ -366,7 +373,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study report``; returns the exit code."""
-    html = build_report(args.results, roa_dir=args.roa, ablation_dir=args.ablation,
-                        realism_dir=args.realism, tune_dir=args.tune)
+    html = build_report(
+        args.results,
+        roa_dir=args.roa,
+        ablation_dir=args.ablation,
+        realism_dir=args.realism,
+        tune_dir=args.tune,
+    )
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

@@ -120,7 +120,7 @@ def roa_table(df: pd.DataFrame) -> Table:
             "smallest failing radius (rad)",
         ],
         rows,
-        note="radius = max(|q1(0)|, |q2(0)|) on the grid (∞-norm). \"beyond the grid (≥ r)\": "
+        note='radius = max(|q1(0)|, |q2(0)|) on the grid (∞-norm). "beyond the grid (≥ r)": '
         "every grid point succeeded, so the true radius is at least the grid's edge r and "
         "unknown beyond it.",
     )

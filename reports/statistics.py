@@ -69,9 +69,7 @@ def scenario_columns(df: pd.DataFrame) -> list[str]:
     """
     known = set(SCENARIO_COLUMNS) | {"plant"}
     return [
-        c
-        for c in df.columns
-        if (c in known or c.startswith("scenario_")) and c not in NOT_SCENARIO
+        c for c in df.columns if (c in known or c.startswith("scenario_")) and c not in NOT_SCENARIO
     ]
 
 
@@ -176,8 +174,9 @@ class PairedComparison:
         change = all(abs(v - 1.0) < 0.05 for v in values) if as_change is None else as_change
         main = ratio_text(self.median_ratio, digits, change)
         if self.ci is None:
-            why = (f"only {self.n_both_ok} scenario(s)" if self.n_both_ok < 3
-                   else "degenerate sample")
+            why = (
+                f"only {self.n_both_ok} scenario(s)" if self.n_both_ok < 3 else "degenerate sample"
+            )
             return f"{main} (no interval: {why})"
         low, high = (ratio_text(v, digits, change) for v in self.ci)
         return f"{main} (95 % CI {low} to {high})"
@@ -292,8 +291,9 @@ def paired_comparison(
         n_both_failed=int(np.sum(~ok_a & ~ok_b)),
         median_ratio=float(np.median(ratios)) if ratios.size else math.nan,
         ci=_bootstrap_median(ratios, seed),
-        ratio_range=(float(ratios.min()), float(ratios.max())) if ratios.size else (
-            math.nan, math.nan),
+        ratio_range=(float(ratios.min()), float(ratios.max()))
+        if ratios.size
+        else (math.nan, math.nan),
         wins_a=wins_a,
         wins_b=wins_b,
         ties=len(pairs) - wins_a - wins_b,

@@ -167,8 +167,10 @@ def sweep_sentences(
             f"{format_number(st['theta'])}, {format_number(st['w'])} at {_value(v)}"
             for v, st in drift
         )
-        text += "." if len(drift) == 2 else (
-            f" (no successful run at {_value(low if drift[0][0] == high else high)})."
+        text += (
+            "."
+            if len(drift) == 2
+            else (f" (no successful run at {_value(low if drift[0][0] == high else high)}).")
         )
     sentences.append(text)
     if secondary:

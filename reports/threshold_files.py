@@ -71,8 +71,16 @@ def _toml_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _entry(name: str, label: str, metric: str, aggregate: str, bound: str, value: float,
-           measured: float, margin: str) -> str:
+def _entry(
+    name: str,
+    label: str,
+    metric: str,
+    aggregate: str,
+    bound: str,
+    value: float,
+    measured: float,
+    margin: str,
+) -> str:
     return (
         f"[[check]]\nname = {_toml_string(name)}\ncontroller = {_toml_string(label)}\n"
         f"metric = {_toml_string(metric)}\naggregate = {_toml_string(aggregate)}\n"
@@ -120,8 +128,18 @@ def draft_thresholds(results_dir: str | Path) -> str:
                 blocks.append(f"# {label}: {metric} 0/{n}; no lower bound can fail, none set\n")
                 continue
             what = "succeeded" if metric == "success" else "stayed within the track band"
-            blocks.append(_entry(f"{label} {metric} rate", label, metric, "rate", "min", k / n,
-                                 k / n, f"exact: {k}/{n} runs {what}"))
+            blocks.append(
+                _entry(
+                    f"{label} {metric} rate",
+                    label,
+                    metric,
+                    "rate",
+                    "min",
+                    k / n,
+                    k / n,
+                    f"exact: {k}/{n} runs {what}",
+                )
+            )
         for metric, unit in (("rms_tail", "rad"), ("u_tv", "N")):
             x = pd.to_numeric(ok[metric], errors="coerce").to_numpy(float)
             x = x[np.isfinite(x)]
@@ -129,8 +147,16 @@ def draft_thresholds(results_dir: str | Path) -> str:
                 continue
             measured = float(np.median(x))
             factor = 2.0 if metric == "rms_tail" and measured < 1e-4 else 1.5
-            blocks.append(_entry(f"{label} median {metric}", label, metric, "median", "max",
-                                 _up(factor * measured), measured,
-                                 f"{factor:g} × the measured median ({unit}) of {x.size} "
-                                 "successful runs"))
+            blocks.append(
+                _entry(
+                    f"{label} median {metric}",
+                    label,
+                    metric,
+                    "median",
+                    "max",
+                    _up(factor * measured),
+                    measured,
+                    f"{factor:g} × the measured median ({unit}) of {x.size} successful runs",
+                )
+            )
     return "\n".join(blocks)

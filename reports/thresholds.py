@@ -168,8 +168,13 @@ def _check(file: str, index: int, table: Any) -> Threshold:
     if of not in _INNER:
         raise ThresholdError(file, entry, "of", of, f"one of {', '.join(_INNER)}")
     if "rate" in (aggregate, table.get("of")) and metric not in BOOLEAN_COLUMNS:
-        raise ThresholdError(file, entry, "metric", metric, "a boolean metric for a rate "
-                             f"(one of {', '.join(BOOLEAN_COLUMNS)})")
+        raise ThresholdError(
+            file,
+            entry,
+            "metric",
+            metric,
+            f"a boolean metric for a rate (one of {', '.join(BOOLEAN_COLUMNS)})",
+        )
     if aggregate == "ratio" and "versus" not in table:
         raise ThresholdError(
             file, entry, "versus", None, "the denominator controller(s) of a ratio"

@@ -123,9 +123,11 @@ def verdict(df: pd.DataFrame, *, seed: int = 0, real: pd.DataFrame | None = None
     groups = condition_groups(df)
     if real is not None:
         present = {name for name, _, _ in groups}
-        groups += [(name, f"{definition} (realism study)", rows)
-                   for name, definition, rows in condition_groups(real)
-                   if name in REAL_CONDITIONS and name not in present]
+        groups += [
+            (name, f"{definition} (realism study)", rows)
+            for name, definition, rows in condition_groups(real)
+            if name in REAL_CONDITIONS and name not in present
+        ]
     aspects: list[Aspect] = []
     wanted: list[tuple[str, str, str]] = []
     where: list[tuple[int, pd.DataFrame]] = []
@@ -141,8 +143,7 @@ def verdict(df: pd.DataFrame, *, seed: int = 0, real: pd.DataFrame | None = None
             if len(ranked) > 1:
                 wanted.append((ranked[0], ranked[1], metric))
                 where.append((len(aspects) - 1, rows))
-        rates = {str(label): success_rate(g["success"])
-                 for label, g in rows.groupby("controller")}
+        rates = {str(label): success_rate(g["success"]) for label, g in rows.groupby("controller")}
         top = max(r.rate for r in rates.values())
         best = [label for label in controller_order(rates) if rates[label].rate == top]
         aspects.append(Aspect(name, "robustness", best, rates[best[0]].text(), rates=rates))
@@ -314,8 +315,13 @@ def group_sentences(result: Verdict) -> list[str]:
             c = a.comparison
             detail = a.value
             if c is not None:
-                sure = ("" if c.significant else ", untestable" if not np.isfinite(c.p_holm)
-                        else ", not significant after Holm")
+                sure = (
+                    ""
+                    if c.significant
+                    else ", untestable"
+                    if not np.isfinite(c.p_holm)
+                    else ", not significant after Holm"
+                )
                 detail += f"; ratio to {c.b} {c.interval_text()}{sure}"
             tie = f", not distinguishable from {c.b}" if c is not None and _tied_with(c) else ""
             parts.append(f"{a.best[0]} {verb}{tie} ({detail})")
@@ -325,8 +331,9 @@ def group_sentences(result: Verdict) -> list[str]:
     return lines
 
 
-def verdict_section(df: pd.DataFrame, *, seed: int = 0,
-                    real: pd.DataFrame | None = None) -> Section:
+def verdict_section(
+    df: pd.DataFrame, *, seed: int = 0, real: pd.DataFrame | None = None
+) -> Section:
     """The report's verdict section (anchor ``verdict``) for the metrics table ``df``.
 
     ``real`` (the realism study's table, if any) adds its sensor-noise, rigid-plant and

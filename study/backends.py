@@ -101,8 +101,14 @@ def run_specs(
         On Ctrl-C, after the local workers are terminated.
     """
     failures = 0
-    bar = _Bar(total=len(specs), unit="run", desc=desc, disable=not progress or not specs,
-               file=sys.stderr, dynamic_ncols=True)
+    bar = _Bar(
+        total=len(specs),
+        unit="run",
+        desc=desc,
+        disable=not progress or not specs,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
 
     def finish(spec: RunSpec, row: dict[str, Any], frame: pd.DataFrame | None) -> None:
         nonlocal failures
@@ -138,8 +144,9 @@ def _run_local(specs: Sequence[RunSpec], finish: ResultCallback, jobs: int) -> N
         context = multiprocessing.get_context("fork")
     except ValueError:  # pragma: no cover - no fork on this platform: workers compile
         context = multiprocessing.get_context()
-    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
-                               initializer=_worker_init, initargs=(os.getpid(),))
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, mp_context=context, initializer=_worker_init, initargs=(os.getpid(),)
+    )
     try:
         futures = {pool.submit(execute_run, spec): spec for spec in specs}
         for future in as_completed(futures):
@@ -167,26 +174,35 @@ def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) ->
     try:
         with _quiet_dask_logs(), Client(address, set_as_default=False, timeout=10) as client:
             client.run(warm_up, distinct_controllers(specs))
-            futures = [client.submit(execute_run, spec, key=f"afsmc-run-{spec.run_id}",
-                                     pure=False) for spec in specs]
+            futures = [
+                client.submit(execute_run, spec, key=f"afsmc-run-{spec.run_id}", pure=False)
+                for spec in specs
+            ]
             by_key = {future.key: spec for future, spec in zip(futures, specs, strict=True)}
-            for future, result in dask_completed(futures, with_results=True,
-                                                 raise_errors=False, loop=client.loop):
+            for future, result in dask_completed(
+                futures, with_results=True, raise_errors=False, loop=client.loop
+            ):
                 if isinstance(result, BaseException) or future.status != "finished":
-                    raise SchedulerError(f"--scheduler {address}: {_LOST} after {done} runs "
-                                         f"({type(result).__name__}); rerun to resume")
+                    raise SchedulerError(
+                        f"--scheduler {address}: {_LOST} after {done} runs "
+                        f"({type(result).__name__}); rerun to resume"
+                    )
                 finish(by_key[future.key], *result)
                 done += 1
                 future.release()
     except (StudyStoppedError, KeyboardInterrupt):
         raise
     except (OSError, TimeoutError) as exc:  # the comm to the scheduler broke
-        raise SchedulerError(f"--scheduler {address}: {_LOST} after {done} runs "
-                             f"({type(exc).__name__}); rerun to resume") from None
+        raise SchedulerError(
+            f"--scheduler {address}: {_LOST} after {done} runs "
+            f"({type(exc).__name__}); rerun to resume"
+        ) from None
     except Exception as exc:
         if type(exc).__module__.startswith("distributed"):
-            raise SchedulerError(f"--scheduler {address}: {_LOST} after {done} runs "
-                                 f"({type(exc).__name__}); rerun to resume") from None
+            raise SchedulerError(
+                f"--scheduler {address}: {_LOST} after {done} runs "
+                f"({type(exc).__name__}); rerun to resume"
+            ) from None
         raise
 
 

@@ -47,16 +47,33 @@ _X0 = (0.2, 0.2, 0.0, 0.0)
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the ``bench`` arguments to ``parser``."""
-    parser.add_argument("--repeats", type=int, default=5, metavar="N",
-                        help="runs per controller for the median in (a) (default 5)")
-    parser.add_argument("--batch", type=int, default=60, metavar="N",
-                        help="runs of default.toml in the throughput batch (b) (default 60)")
-    parser.add_argument("--jobs", type=int, default=None, metavar="N",
-                        help="processes for (b) (default: every CPU)")
-    parser.add_argument("--pc-T", type=float, default=2.0, metavar="SECONDS",
-                        help="simulated time of the python-control runs (d) (default 2 s)")
-    parser.add_argument("--parts", action="store_true",
-                        help="also print where one AFSMC sample spends its time")
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=5,
+        metavar="N",
+        help="runs per controller for the median in (a) (default 5)",
+    )
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=60,
+        metavar="N",
+        help="runs of default.toml in the throughput batch (b) (default 60)",
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=None, metavar="N", help="processes for (b) (default: every CPU)"
+    )
+    parser.add_argument(
+        "--pc-T",
+        type=float,
+        default=2.0,
+        metavar="SECONDS",
+        help="simulated time of the python-control runs (d) (default 2 s)",
+    )
+    parser.add_argument(
+        "--parts", action="store_true", help="also print where one AFSMC sample spends its time"
+    )
 
 
 def _timed(function: Callable[[], Any]) -> float:
@@ -76,10 +93,14 @@ def _wall(function: Callable[[], Any]) -> float:
 
 def _per_run(repeats: int) -> dict[str, float]:
     settings = SimulationSettings(T=20.0, Ts=1e-3)
-    print(f"(a) one 20 s run at Ts = 1 ms (nominal plant, q(0) = (0.2, 0.2), no disturbance), "
-          f"median of {repeats} after the first call")
-    print(f"    {'controller':<22}{'first call (s)':>16}{'simulate (s)':>14}{'(wall)':>9}"
-          f"{'per sim. s (ms)':>17}")
+    print(
+        f"(a) one 20 s run at Ts = 1 ms (nominal plant, q(0) = (0.2, 0.2), no disturbance), "
+        f"median of {repeats} after the first call"
+    )
+    print(
+        f"    {'controller':<22}{'first call (s)':>16}{'simulate (s)':>14}{'(wall)':>9}"
+        f"{'per sim. s (ms)':>17}"
+    )
     medians = {}
     for name in available_controllers():
         controller = make_controller(name)
@@ -87,8 +108,10 @@ def _per_run(repeats: int) -> dict[str, float]:
         first = _timed(run)
         medians[name] = statistics.median(_timed(run) for _ in range(repeats))
         walls = statistics.median(_wall(run) for _ in range(repeats))
-        print(f"    {name:<22}{first:>16.3f}{medians[name]:>14.4f}{walls:>9.4f}"
-              f"{1e3 * medians[name] / settings.T:>17.2f}")
+        print(
+            f"    {name:<22}{first:>16.3f}{medians[name]:>14.4f}{walls:>9.4f}"
+            f"{1e3 * medians[name] / settings.T:>17.2f}"
+        )
     return medians
 
 
@@ -96,13 +119,20 @@ def _plain(repeats: int, ours: dict[str, float]) -> float:
     controller = make_controller("afsmc")
     settings = SimulationSettings(T=20.0, Ts=1e-3)
     run = functools.partial(
-        plain_afsmc, controller.parameters(), NOMINAL.as_array(), np.array(_X0),
-        PAPER_REFERENCE.as_array(), settings.Ts, settings.n_steps,
+        plain_afsmc,
+        controller.parameters(),
+        NOMINAL.as_array(),
+        np.array(_X0),
+        PAPER_REFERENCE.as_array(),
+        settings.Ts,
+        settings.n_steps,
     )
     _timed(run)
     plain = statistics.median(_timed(run) for _ in range(repeats))
-    print(f"(b) plain loop (study.bench_loops.plain_afsmc: the AFSMC's maths, 625 rules, RK4, "
-          f"ZOH, adaptation with projection, in one numba function): {plain:.4f} s per 20 s run")
+    print(
+        f"(b) plain loop (study.bench_loops.plain_afsmc: the AFSMC's maths, 625 rules, RK4, "
+        f"ZOH, adaptation with projection, in one numba function): {plain:.4f} s per 20 s run"
+    )
     if "afsmc" in ours:
         print(f"    afsmc through simulate / plain loop = {ours['afsmc'] / plain:.2f}×")
     return plain
@@ -116,24 +146,29 @@ def _throughput(batch: int, jobs: int) -> None:
     run_specs(sample, lambda *_: None, jobs=jobs, progress=False)
     wall = time.perf_counter() - start
     rate = len(sample) / wall
-    print(f"(c) matrix throughput: {len(sample)} runs of default.toml (every {step}th of "
-          f"{len(specs)}: every controller, mixed scenarios, {specs[0].T:g} s each, metrics "
-          f"included, nothing stored), {jobs} process(es): {rate:.2f} runs/s ({wall:.1f} s wall) "
-          f"→ the full default study ≈ {len(specs) / rate:.0f} s")
+    print(
+        f"(c) matrix throughput: {len(sample)} runs of default.toml (every {step}th of "
+        f"{len(specs)}: every controller, mixed scenarios, {specs[0].T:g} s each, metrics "
+        f"included, nothing stored), {jobs} process(es): {rate:.2f} runs/s ({wall:.1f} s wall) "
+        f"→ the full default study ≈ {len(specs) / rate:.0f} s"
+    )
 
 
 def _python_control(T: float, ours: dict[str, float], plain: float) -> None:
-    print(f"(d) python-control input_output_response on the same closed loops, T = {T:g} s "
-          "(continuous controller, solve_ivp RK45), against this engine's 20 s run; "
-          "both per simulated second")
+    print(
+        f"(d) python-control input_output_response on the same closed loops, T = {T:g} s "
+        "(continuous controller, solve_ivp RK45), against this engine's 20 s run; "
+        "both per simulated second"
+    )
     try:
         interop = importlib.import_module("study.interop")
         response = interop.closed_loop_response
     except (ModuleNotFoundError, AttributeError):
         print("    n/a (study.interop.closed_loop_response is not installed)")
         return
-    print(f"    {'controller':<14}{'python-control (s/s)':>22}{'this engine (s/s)':>20}"
-          f"{'ratio':>10}")
+    print(
+        f"    {'controller':<14}{'python-control (s/s)':>22}{'this engine (s/s)':>20}{'ratio':>10}"
+    )
     for name in ("afsmc", "lqr"):
         if name not in ours:
             print(f"    {name:<14}{'n/a (not registered)':>22}")
@@ -143,8 +178,10 @@ def _python_control(T: float, ours: dict[str, float], plain: float) -> None:
         theirs, mine = wall / T, ours[name] / 20.0
         print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×")
         if name == "afsmc":
-            print(f"    {'(plain loop)':<14}{'':>22}{plain / 20.0:>20.5f}"
-                  f"{theirs / (plain / 20.0):>9.0f}×")
+            print(
+                f"    {'(plain loop)':<14}{'':>22}{plain / 20.0:>20.5f}"
+                f"{theirs / (plain / 20.0):>9.0f}×"
+            )
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -155,8 +192,10 @@ def execute(args: argparse.Namespace) -> int:
     if not args.pc_T > 0:
         raise UsageError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
     jobs = args.jobs if args.jobs is not None else default_jobs()
-    print(f"afsmc-study bench: {default_jobs()} CPU(s) available, load average "
-          f"{os.getloadavg()[0]:.1f}; times are CPU seconds of this process (median)")
+    print(
+        f"afsmc-study bench: {default_jobs()} CPU(s) available, load average "
+        f"{os.getloadavg()[0]:.1f}; times are CPU seconds of this process (median)"
+    )
     ours = _per_run(args.repeats)
     plain = _plain(args.repeats, ours)
     _throughput(args.batch, jobs)

@@ -23,8 +23,9 @@ __all__ = ["plain_afsmc"]
 
 
 @numba.njit(cache=True)
-def _accelerations(x0: float, x1: float, x2: float, x3: float, u0: float, u1: float,
-                   plant: np.ndarray) -> tuple[float, float, float, float]:
+def _accelerations(
+    x0: float, x1: float, x2: float, x3: float, u0: float, u1: float, plant: np.ndarray
+) -> tuple[float, float, float, float]:
     a, b = acceleration_scalar(x0, x1, x2, x3, u0, u1, 0.0, 0.0, plant)
     return x2, x3, a, b
 
@@ -58,10 +59,12 @@ def plain_afsmc(
         rho0, rho1 = p[0] * (r[2] - x[2]), p[1] * (r[3] - x[3])
         tot0 = memberships(x[0], p, HEADER, p, HEADER + 4 * n_sets, n_sets, mu, 0)
         tot1 = memberships(x[1], p, HEADER + n_sets, p, HEADER + 5 * n_sets, n_sets, mu, n_sets)
-        tot2 = memberships(x[2], p, HEADER + 2 * n_sets, p, HEADER + 6 * n_sets, n_sets, mu,
-                           2 * n_sets)
-        tot3 = memberships(x[3], p, HEADER + 3 * n_sets, p, HEADER + 7 * n_sets, n_sets, mu,
-                           3 * n_sets)
+        tot2 = memberships(
+            x[2], p, HEADER + 2 * n_sets, p, HEADER + 6 * n_sets, n_sets, mu, 2 * n_sets
+        )
+        tot3 = memberships(
+            x[3], p, HEADER + 3 * n_sets, p, HEADER + 7 * n_sets, n_sets, mu, 3 * n_sets
+        )
         f0 = f1 = g00 = g01 = g10 = g11 = 0.0
         l = 0
         for a in range(n_sets):
@@ -110,12 +113,27 @@ def plain_afsmc(
         # RK4 of the true plant over one sample, u held
         h = Ts
         a0, a1, a2, a3 = _accelerations(x[0], x[1], x[2], x[3], u0, u1, plant)
-        b0, b1, b2, b3 = _accelerations(x[0] + 0.5 * h * a0, x[1] + 0.5 * h * a1,
-                                        x[2] + 0.5 * h * a2, x[3] + 0.5 * h * a3, u0, u1, plant)
-        c0, c1, c2, c3 = _accelerations(x[0] + 0.5 * h * b0, x[1] + 0.5 * h * b1,
-                                        x[2] + 0.5 * h * b2, x[3] + 0.5 * h * b3, u0, u1, plant)
-        d0, d1, d2, d3 = _accelerations(x[0] + h * c0, x[1] + h * c1, x[2] + h * c2,
-                                        x[3] + h * c3, u0, u1, plant)
+        b0, b1, b2, b3 = _accelerations(
+            x[0] + 0.5 * h * a0,
+            x[1] + 0.5 * h * a1,
+            x[2] + 0.5 * h * a2,
+            x[3] + 0.5 * h * a3,
+            u0,
+            u1,
+            plant,
+        )
+        c0, c1, c2, c3 = _accelerations(
+            x[0] + 0.5 * h * b0,
+            x[1] + 0.5 * h * b1,
+            x[2] + 0.5 * h * b2,
+            x[3] + 0.5 * h * b3,
+            u0,
+            u1,
+            plant,
+        )
+        d0, d1, d2, d3 = _accelerations(
+            x[0] + h * c0, x[1] + h * c1, x[2] + h * c2, x[3] + h * c3, u0, u1, plant
+        )
         x[0] += h / 6.0 * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
         x[1] += h / 6.0 * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
         x[2] += h / 6.0 * (a2 + 2.0 * b2 + 2.0 * c2 + d2)

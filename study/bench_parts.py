@@ -34,14 +34,23 @@ def _memberships(xs: np.ndarray, p: np.ndarray, mu: np.ndarray, n_sets: int) -> 
     acc = 0.0
     for k in range(xs.shape[0]):
         for i in range(4):
-            acc += memberships(xs[k, i], p, kernel.HEADER + n_sets * i, p,
-                               kernel.HEADER + n_sets * (4 + i), n_sets, mu, n_sets * i)
+            acc += memberships(
+                xs[k, i],
+                p,
+                kernel.HEADER + n_sets * i,
+                p,
+                kernel.HEADER + n_sets * (4 + i),
+                n_sets,
+                mu,
+                n_sets * i,
+            )
     return acc
 
 
 @numba.njit
-def _basis_and_estimates(xs: np.ndarray, p: np.ndarray, z: np.ndarray, xi: np.ndarray,
-                         mu: np.ndarray) -> float:
+def _basis_and_estimates(
+    xs: np.ndarray, p: np.ndarray, z: np.ndarray, xi: np.ndarray, mu: np.ndarray
+) -> float:
     acc = 0.0
     for k in range(xs.shape[0]):
         acc += kernel.basis_and_estimates(xs[k], p, z, xi, mu)[0]
@@ -115,9 +124,21 @@ def print_parts() -> None:
     xi, mu = ctrl.grid.basis(xs[0]), np.empty(4 * n_sets)
     reference = PAPER_REFERENCE(0.0)
     none = Disturbance()
-    loop_args = (NOMINAL.as_array(), 0, np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-                 none.code, none.as_array(), PAPER_REFERENCE.as_array(), 1e-3, _SAMPLES, 1,
-                 np.inf, np.zeros(4), 0, np.inf)
+    loop_args = (
+        NOMINAL.as_array(),
+        0,
+        np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        none.code,
+        none.as_array(),
+        PAPER_REFERENCE.as_array(),
+        1e-3,
+        _SAMPLES,
+        1,
+        np.inf,
+        np.zeros(4),
+        0,
+        np.inf,
+    )
     rows = {
         "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),
         "ξ (product factorisation) + f̂, Ĝ": lambda: _basis_and_estimates(xs, p, z0, xi, mu),
@@ -128,8 +149,7 @@ def print_parts() -> None:
         "w drift norm (4 N)": lambda: _norms(_SAMPLES, z0, p, 2 + 2 * n, theta0_at + 2 * n, 4 * n),
         "kernel, whole sample": lambda: _kernel(ctrl.kernel, xs, p, z0.copy(), reference),
         "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
-        "simulator loop (_run) with the AFSMC":
-            lambda: _run(ctrl.kernel, p, z0.copy(), *loop_args),
+        "simulator loop (_run) with the AFSMC": lambda: _run(ctrl.kernel, p, z0.copy(), *loop_args),
     }
     print(f"(parts) one AFSMC sample, {n} rules, CPU time, best of 7 × {_SAMPLES:,} calls")
     for label, function in rows.items():

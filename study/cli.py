@@ -103,16 +103,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return StudyInterruptedError.exit_code
     except Exception as exc:  # a bug: say so, keep the traceback in a file
         log = _write_log(args)
-        print(f"{prefix}: {InternalError(f'{type(exc).__name__}: {exc}', log)}",
-              file=sys.stderr)
+        print(f"{prefix}: {InternalError(f'{type(exc).__name__}: {exc}', log)}", file=sys.stderr)
         return InternalError.exit_code
 
 
 def _write_log(args: argparse.Namespace) -> Path:
     """Write the current traceback to ``error.log`` in the command's folder, else a temp file."""
-    folder = next((Path(value) for key in ("out", "results")
-                   if isinstance(value := getattr(args, key, None), (str, Path))
-                   and Path(value).is_dir()), None)
+    folder = next(
+        (
+            Path(value)
+            for key in ("out", "results")
+            if isinstance(value := getattr(args, key, None), (str, Path)) and Path(value).is_dir()
+        ),
+        None,
+    )
     if folder is not None and os.access(folder, os.W_OK):
         log = folder / "error.log"
     else:

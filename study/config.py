@@ -62,8 +62,16 @@ __all__ = [
 ]
 
 CONFIG_DIR = Path(__file__).with_name("configs")
-SECTIONS = ("study", "controllers", "simulation", "metrics", "axes", "scenarios", "sampling",
-            "output")
+SECTIONS = (
+    "study",
+    "controllers",
+    "simulation",
+    "metrics",
+    "axes",
+    "scenarios",
+    "sampling",
+    "output",
+)
 STUDY_KEYS = ("name", "description", "seed")
 SIMULATION_KEYS = ("T", "Ts", "substeps", "reference", "tail_start")
 REFERENCE_KEYS = ("amplitude", "omega", "phase", "offset")
@@ -171,8 +179,7 @@ def load_config(source: str | Path, *, check_controllers: bool = True) -> StudyC
         If the config does not exist.
     """
     path = resolve_config(source)
-    return parse_config(read_text_file(path), file=str(path),
-                        check_controllers=check_controllers)
+    return parse_config(read_text_file(path), file=str(path), check_controllers=check_controllers)
 
 
 def parse_config(
@@ -182,40 +189,63 @@ def parse_config(
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(file, "TOML syntax", _offending_line(text, str(exc)),
-                          "valid TOML", problem=f"{exc}, line {_offending_line(text, str(exc))!r}"
-                          ) from None
+        raise ConfigError(
+            file,
+            "TOML syntax",
+            _offending_line(text, str(exc)),
+            "valid TOML",
+            problem=f"{exc}, line {_offending_line(text, str(exc))!r}",
+        ) from None
     top = Where(file, "")
     check_table(top, data, SECTIONS, required=("controllers",))
     study = check_table(top.key("study"), data.get("study", {}), STUDY_KEYS)
     name = check_string(top.key("study.name"), study.get("name", Path(file).stem or "study"))
-    description = check_string(top.key("study.description"), study.get("description", ""),
-                               non_empty=False, max_length=MAX_TEXT)
+    description = check_string(
+        top.key("study.description"),
+        study.get("description", ""),
+        non_empty=False,
+        max_length=MAX_TEXT,
+    )
     seed = check_int(top.key("study.seed"), study.get("seed", 0), minimum=0)
     simulation = _simulation(top.key("simulation"), data.get("simulation", {}))
-    controllers = parse_controllers(top.key("controllers"), data["controllers"],
-                                    check_controllers)
+    controllers = parse_controllers(top.key("controllers"), data["controllers"], check_controllers)
     labels = tuple(entry.label for entry in controllers)
     axes = None
     if "axes" in data:
         axes = parse_axes(top.key("axes"), data["axes"], simulation.T, simulation.Ts, seed)
-    scenarios = parse_scenarios(top.key("scenarios"), data.get("scenarios", []), labels,
-                                axes, simulation.T, simulation.Ts, seed)
+    scenarios = parse_scenarios(
+        top.key("scenarios"),
+        data.get("scenarios", []),
+        labels,
+        axes,
+        simulation.T,
+        simulation.Ts,
+        seed,
+    )
     if "sampling" in data:  # Monte Carlo draws, appended as explicit scenarios
-        sampled = sampled_scenarios(parse_sampling(top.key("sampling"), data["sampling"]),
-                                    simulation.Ts)
+        sampled = sampled_scenarios(
+            parse_sampling(top.key("sampling"), data["sampling"]), simulation.Ts
+        )
         clash = {s.label for s in scenarios} & {s.label for s in sampled}
         if clash:
             raise top.key("scenarios").error(sorted(clash)[0], "a label not used by [sampling]")
         scenarios = scenarios + sampled
     if axes is None and not scenarios:
-        raise top.key("axes").error(None, "an [axes] table or at least one [[scenarios]] entry",
-                                    problem="no scenarios")
+        raise top.key("axes").error(
+            None, "an [axes] table or at least one [[scenarios]] entry", problem="no scenarios"
+        )
     return StudyConfig(
-        file=file, text=text, name=name, description=description, seed=seed,
-        controllers=controllers, simulation=simulation,
+        file=file,
+        text=text,
+        name=name,
+        description=description,
+        seed=seed,
+        controllers=controllers,
+        simulation=simulation,
         metrics=_metrics(top.key("metrics"), data.get("metrics", {})),
-        axes=axes, scenarios=scenarios, output=_output(top.key("output"), data.get("output", {})),
+        axes=axes,
+        scenarios=scenarios,
+        output=_output(top.key("output"), data.get("output", {})),
     )
 
 
@@ -231,18 +261,27 @@ def _offending_line(text: str, message: str) -> str:
 def _simulation(where: Where, value: Any) -> SimulationConfig:
     table = check_table(where, value, SIMULATION_KEYS)
     T = check_number(where.key("T"), table.get("T", 20.0), minimum=0.0, exclusive=True)
-    Ts = check_number(where.key("Ts"), table.get("Ts", 1e-3), minimum=0.0, exclusive=True,
-                      maximum=T)
-    substeps = check_int(where.key("substeps"), table.get("substeps", 1), minimum=1,
-                         maximum=MAX_SUBSTEPS)
+    Ts = check_number(
+        where.key("Ts"), table.get("Ts", 1e-3), minimum=0.0, exclusive=True, maximum=T
+    )
+    substeps = check_int(
+        where.key("substeps"), table.get("substeps", 1), minimum=1, maximum=MAX_SUBSTEPS
+    )
     check_run_length(where.key("Ts"), T, Ts)
     check_run_length(where.key("substeps"), T, Ts, substeps)
     tail = table.get("tail_start")
-    tail_start = None if tail is None else check_number(
-        where.key("tail_start"), tail, minimum=0.0, maximum=T)
-    return SimulationConfig(T, Ts, substeps, _reference(where.key("reference"),
-                                                        table.get("reference", "paper")),
-                            tail_start)
+    tail_start = (
+        None
+        if tail is None
+        else check_number(where.key("tail_start"), tail, minimum=0.0, maximum=T)
+    )
+    return SimulationConfig(
+        T,
+        Ts,
+        substeps,
+        _reference(where.key("reference"), table.get("reference", "paper")),
+        tail_start,
+    )
 
 
 def _reference(where: Where, value: Any) -> SinusoidalReference:
@@ -252,15 +291,20 @@ def _reference(where: Where, value: Any) -> SinusoidalReference:
         raise where.error(value, '"paper" or a table {amplitude, omega, phase, offset}')
     keys = REFERENCE_KEYS
     table = check_table(where, value, keys)
-    pairs = {key: check_pair(where.key(key), table[key]) if key in table
-             else getattr(PAPER_REFERENCE, key) for key in keys}
+    pairs = {
+        key: check_pair(where.key(key), table[key])
+        if key in table
+        else getattr(PAPER_REFERENCE, key)
+        for key in keys
+    }
     return SinusoidalReference(**pairs)
 
 
 def _metrics(where: Where, value: Any) -> MetricsConfig:
     table = check_table(where, value, METRICS_KEYS)
-    options = {key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True)
-               for key in table}
+    options = {
+        key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True) for key in table
+    }
     return MetricsConfig(**options)
 
 

@@ -67,10 +67,28 @@ __all__ = [
 
 PAPER_ANGLES = (0.2, 0.2)
 _ANGLE_LIMIT = math.pi / 2
-AXES_KEYS = ("plant", "disturbance", "mass", "initial_angles", "measurement_noise", "u_max",
-             "track_limit", "Ts")
-SCENARIO_KEYS = ("label", "controllers", "plant", "disturbance", "mass", "initial_angles",
-                 "measurement_noise", "u_max", "track_limit", "Ts")
+AXES_KEYS = (
+    "plant",
+    "disturbance",
+    "mass",
+    "initial_angles",
+    "measurement_noise",
+    "u_max",
+    "track_limit",
+    "Ts",
+)
+SCENARIO_KEYS = (
+    "label",
+    "controllers",
+    "plant",
+    "disturbance",
+    "mass",
+    "initial_angles",
+    "measurement_noise",
+    "u_max",
+    "track_limit",
+    "Ts",
+)
 DISTURBANCE_KEYS = ("label", *Disturbance.FIELDS)
 MASS_KEYS = ("m0", "m1", "l")
 ANGLE_KEYS = ("q1", "q2")
@@ -154,34 +172,44 @@ def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes
     axes: dict[str, tuple[Any, ...]] = {"Ts": (Ts,)}
     if "disturbance" in table:
         items = check_list(where.key("disturbance"), table["disturbance"])
-        axes["disturbance"] = tuple(_disturbance(where.key("disturbance").index(i), item, seed)
-                                    for i, item in enumerate(items))
+        axes["disturbance"] = tuple(
+            _disturbance(where.key("disturbance").index(i), item, seed)
+            for i, item in enumerate(items)
+        )
         _unique(where.key("disturbance"), [entry.label for entry in axes["disturbance"]])
     if "mass" in table:
         axes["mass"] = _mass_axis(where.key("mass"), table["mass"])
     if "initial_angles" in table:
-        axes["initial_angles"] = _angles_axis(where.key("initial_angles"),
-                                              table["initial_angles"])
+        axes["initial_angles"] = _angles_axis(where.key("initial_angles"), table["initial_angles"])
     if "measurement_noise" in table:
         items = check_list(where.key("measurement_noise"), table["measurement_noise"])
         axes["measurement_noise"] = tuple(
             _noise(where.key("measurement_noise").index(i), item, seed)
-            for i, item in enumerate(items))
+            for i, item in enumerate(items)
+        )
     if "u_max" in table:
-        axes["u_max"] = check_number_list(where.key("u_max"), table["u_max"], minimum=0.0,
-                                          exclusive=True, allow_inf=True)
+        axes["u_max"] = check_number_list(
+            where.key("u_max"), table["u_max"], minimum=0.0, exclusive=True, allow_inf=True
+        )
     if "Ts" in table:
-        axes["Ts"] = check_number_list(where.key("Ts"), table["Ts"], minimum=0.0,
-                                       exclusive=True, maximum=T)
+        axes["Ts"] = check_number_list(
+            where.key("Ts"), table["Ts"], minimum=0.0, exclusive=True, maximum=T
+        )
         for i, value in enumerate(axes["Ts"]):
             check_run_length(where.key("Ts").index(i), T, value)
     if "plant" in table:
         items = check_list(where.key("plant"), table["plant"])
-        axes["plant"] = tuple(_plant(where.key("plant").index(i), item)
-                              for i, item in enumerate(items))
+        axes["plant"] = tuple(
+            _plant(where.key("plant").index(i), item) for i, item in enumerate(items)
+        )
     if "track_limit" in table:
-        axes["track_limit"] = check_number_list(where.key("track_limit"), table["track_limit"],
-                                                minimum=0.0, exclusive=True, allow_inf=True)
+        axes["track_limit"] = check_number_list(
+            where.key("track_limit"),
+            table["track_limit"],
+            minimum=0.0,
+            exclusive=True,
+            allow_inf=True,
+        )
     for name, values in axes.items():  # a repeated value would repeat runs
         if name != "disturbance":
             check_unique(where.key(name), values)
@@ -194,8 +222,15 @@ def _plant(where: Where, value: Any) -> str:
     return value
 
 
-def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axes | None,
-                    T: float, Ts: float, seed: int) -> tuple[ExplicitScenario, ...]:
+def parse_scenarios(
+    where: Where,
+    value: Any,
+    labels: tuple[str, ...],
+    axes: Axes | None,
+    T: float,
+    Ts: float,
+    seed: int,
+) -> tuple[ExplicitScenario, ...]:
     """Validate ``[[scenarios]]``; ``labels`` are the controller labels of the study."""
     keys = SCENARIO_KEYS
     known = {entry.label: entry for entry in (axes.disturbance if axes else ())}
@@ -213,35 +248,59 @@ def parse_scenarios(where: Where, value: Any, labels: tuple[str, ...], axes: Axe
             disturbance = _disturbance(at.key("disturbance"), dist, seed)
         else:
             raise at.key("disturbance").error(
-                dist, "a disturbance table or the label of an axes.disturbance entry "
-                f"({', '.join(dict.fromkeys(['none', *known]))})")
+                dist,
+                "a disturbance table or the label of an axes.disturbance entry "
+                f"({', '.join(dict.fromkeys(['none', *known]))})",
+            )
         controllers = None
         if "controllers" in table:
             items = check_list(at.key("controllers"), table["controllers"])
             for j, name in enumerate(items):
                 if name not in labels:
-                    raise at.key("controllers").index(j).error(
-                        name, f"a controller label: one of {', '.join(labels)}")
+                    raise (
+                        at.key("controllers")
+                        .index(j)
+                        .error(name, f"a controller label: one of {', '.join(labels)}")
+                    )
             controllers = tuple(items)
-        scenarios.append(ExplicitScenario(
-            label=label,
-            disturbance=disturbance,
-            mass=_mass_table(at.key("mass"), table["mass"]) if isinstance(
-                table.get("mass"), dict) else MassEntry(m1=check_number(
-                    at.key("mass"), table.get("mass", 1.0), minimum=0.0, exclusive=True)),
-            initial_angles=_angles(at.key("initial_angles"),
-                                   table.get("initial_angles", list(PAPER_ANGLES))),
-            measurement_noise=_noise(at.key("measurement_noise"),
-                                     table.get("measurement_noise", {}), seed),
-            u_max=check_number(at.key("u_max"), table.get("u_max", math.inf), minimum=0.0,
-                               exclusive=True, allow_inf=True),
-            Ts=check_number(at.key("Ts"), table.get("Ts", Ts), minimum=0.0, exclusive=True,
-                            maximum=T),
-            controllers=controllers,
-            plant=_plant(at.key("plant"), table.get("plant", DEFAULT_PLANT)),
-            track_limit=check_number(at.key("track_limit"), table.get("track_limit", math.inf),
-                                     minimum=0.0, exclusive=True, allow_inf=True),
-        ))
+        scenarios.append(
+            ExplicitScenario(
+                label=label,
+                disturbance=disturbance,
+                mass=_mass_table(at.key("mass"), table["mass"])
+                if isinstance(table.get("mass"), dict)
+                else MassEntry(
+                    m1=check_number(
+                        at.key("mass"), table.get("mass", 1.0), minimum=0.0, exclusive=True
+                    )
+                ),
+                initial_angles=_angles(
+                    at.key("initial_angles"), table.get("initial_angles", list(PAPER_ANGLES))
+                ),
+                measurement_noise=_noise(
+                    at.key("measurement_noise"), table.get("measurement_noise", {}), seed
+                ),
+                u_max=check_number(
+                    at.key("u_max"),
+                    table.get("u_max", math.inf),
+                    minimum=0.0,
+                    exclusive=True,
+                    allow_inf=True,
+                ),
+                Ts=check_number(
+                    at.key("Ts"), table.get("Ts", Ts), minimum=0.0, exclusive=True, maximum=T
+                ),
+                controllers=controllers,
+                plant=_plant(at.key("plant"), table.get("plant", DEFAULT_PLANT)),
+                track_limit=check_number(
+                    at.key("track_limit"),
+                    table.get("track_limit", math.inf),
+                    minimum=0.0,
+                    exclusive=True,
+                    allow_inf=True,
+                ),
+            )
+        )
         check_run_length(at.key("Ts"), T, scenarios[-1].Ts)
     _unique(where, [scenario.label for scenario in scenarios], key="label")
     return tuple(scenarios)
@@ -259,16 +318,21 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     table = check_table(where, value, DISTURBANCE_KEYS)
     spec = {key: item for key, item in table.items() if key != "label"}
     kind = spec.get("kind", "none")
-    label = check_label(where.key("label"), table.get("label", kind if isinstance(kind, str)
-                                                       else "disturbance"))
+    label = check_label(
+        where.key("label"), table.get("label", kind if isinstance(kind, str) else "disturbance")
+    )
     if "amplitude" in spec:
         amplitude = spec["amplitude"]
         values = amplitude if isinstance(amplitude, list) else [amplitude]
         if not 1 <= len(values) <= 2:
             raise where.key("amplitude").error(amplitude, "a number or a list of two numbers")
         for j, item in enumerate(values):
-            check_number(where.key("amplitude").index(j) if isinstance(amplitude, list)
-                         else where.key("amplitude"), item)
+            check_number(
+                where.key("amplitude").index(j)
+                if isinstance(amplitude, list)
+                else where.key("amplitude"),
+                item,
+            )
     for key in ("t_on", "width", "frequency", "cutoff"):
         if key in spec:
             check_number(where.key(key), spec[key], minimum=0.0)
@@ -285,16 +349,18 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
         match = re.match(r"disturbance\.(\w+):", str(exc))
         name = match.group(1) if match and match.group(1) in spec else None
         at = where.key(name) if name else where
-        raise at.error(spec.get(name) if name else value,
-                       f"a valid disturbance ({exc})") from None
+        raise at.error(spec.get(name) if name else value, f"a valid disturbance ({exc})") from None
     return DisturbanceEntry(label, tuple(spec.items()))
 
 
 def _check_product(where: Where, lists: Any) -> None:
     size = math.prod(len(values) for values in lists)
     if size > MAX_AXIS_VALUES:
-        raise where.error(size, f"an axis of ≤ {MAX_AXIS_VALUES:,} values",
-                          problem=f"got a product of {size:,} values")
+        raise where.error(
+            size,
+            f"an axis of ≤ {MAX_AXIS_VALUES:,} values",
+            problem=f"got a product of {size:,} values",
+        )
 
 
 def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
@@ -302,23 +368,35 @@ def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
         check_table(where, value, MASS_KEYS)
         if not value:
             raise where.error(value, "a table with at least one of m0, m1, l")
-        lists = {key: check_number_list(where.key(key), value[key], minimum=0.0, exclusive=True)
-                 if isinstance(value[key], (list, dict)) else
-                 (check_number(where.key(key), value[key], minimum=0.0, exclusive=True),)
-                 for key in ("m0", "m1", "l") if key in value}
+        lists = {
+            key: check_number_list(where.key(key), value[key], minimum=0.0, exclusive=True)
+            if isinstance(value[key], (list, dict))
+            else (check_number(where.key(key), value[key], minimum=0.0, exclusive=True),)
+            for key in ("m0", "m1", "l")
+            if key in value
+        }
         _check_product(where, lists.values())
-        return tuple(MassEntry(**dict(zip(lists, combo, strict=True)))
-                     for combo in itertools.product(*lists.values()))
+        return tuple(
+            MassEntry(**dict(zip(lists, combo, strict=True)))
+            for combo in itertools.product(*lists.values())
+        )
     items = check_list(where, value)
-    return tuple(_mass_table(where.index(i), item) if isinstance(item, dict)
-                 else MassEntry(m1=check_number(where.index(i), item, minimum=0.0, exclusive=True))
-                 for i, item in enumerate(items))
+    return tuple(
+        _mass_table(where.index(i), item)
+        if isinstance(item, dict)
+        else MassEntry(m1=check_number(where.index(i), item, minimum=0.0, exclusive=True))
+        for i, item in enumerate(items)
+    )
 
 
 def _mass_table(where: Where, value: Any) -> MassEntry:
     table = check_table(where, value, MASS_KEYS)
-    return MassEntry(**{key: check_number(where.key(key), item, minimum=0.0, exclusive=True)
-                        for key, item in table.items()})
+    return MassEntry(
+        **{
+            key: check_number(where.key(key), item, minimum=0.0, exclusive=True)
+            for key, item in table.items()
+        }
+    )
 
 
 def _angles_axis(where: Where, value: Any) -> tuple[tuple[float, float], ...]:
@@ -336,8 +414,12 @@ def _angles_axis(where: Where, value: Any) -> tuple[tuple[float, float], ...]:
 def _angles(where: Where, value: Any) -> tuple[float, float]:
     if not isinstance(value, list) or len(value) != 2:
         raise where.error(value, "a pair [q1, q2] of initial angles in rad")
-    q1, q2 = (check_number(where.index(j), item, minimum=-_ANGLE_LIMIT, exclusive=True,
-                           maximum=_ANGLE_LIMIT) for j, item in enumerate(value))
+    q1, q2 = (
+        check_number(
+            where.index(j), item, minimum=-_ANGLE_LIMIT, exclusive=True, maximum=_ANGLE_LIMIT
+        )
+        for j, item in enumerate(value)
+    )
     return q1, q2
 
 

@@ -25,9 +25,9 @@ CONTROLLER_KEYS = ("label", "name", "params", "sweep")
 
 RESERVED_PARAMS = {
     "nominal": "the controller's nominal model is an object, not a config value (the study "
-               "varies the true plant through axes.mass; model-based controllers take "
-               "nominal_model = \"paper\" or \"rigid\")",
-    "name": "the name results carry is the entry's label (set label = \"...\")",
+    "varies the true plant through axes.mass; model-based controllers take "
+    'nominal_model = "paper" or "rigid")',
+    "name": 'the name results carry is the entry\'s label (set label = "...")',
 }
 """Factory keywords a config cannot set, and why (the message of the error)."""
 
@@ -53,17 +53,24 @@ def parse_controllers(where: Where, value: Any, check: bool) -> tuple[Controller
         name = check_string(at.key("name"), table["name"])
         if known is not None and name not in known:
             failed = load_failures().get(name)
-            raise at.key("name").error(name, f"a controller that loads ({failed})" if failed
-                                       else f"a registered controller: one of {', '.join(known)}")
+            raise at.key("name").error(
+                name,
+                f"a controller that loads ({failed})"
+                if failed
+                else f"a registered controller: one of {', '.join(known)}",
+            )
         params = check_table(at.key("params"), table.get("params", {}), allowed=None)
         for key, why in RESERVED_PARAMS.items():
             if key in params:
                 raise at.key(f"params.{key}").error(
-                    params[key], f"a parameter of the controller, not {key!r}: {why}")
+                    params[key], f"a parameter of the controller, not {key!r}: {why}"
+                )
         for entry in _expand_sweep(at, table, name, params):
             if entry.label in seen:
-                raise at.key("label").error(entry.label, "a label not used by another controller "
-                                            f"(already used by {seen[entry.label]})")
+                raise at.key("label").error(
+                    entry.label,
+                    f"a label not used by another controller (already used by {seen[entry.label]})",
+                )
             seen[entry.label] = at.field
             if check:
                 _build_once(at, entry)
@@ -71,8 +78,9 @@ def parse_controllers(where: Where, value: Any, check: bool) -> tuple[Controller
     return tuple(entries)
 
 
-def _expand_sweep(at: Where, table: dict[str, Any], name: str,
-                  params: dict[str, Any]) -> list[ControllerEntry]:
+def _expand_sweep(
+    at: Where, table: dict[str, Any], name: str, params: dict[str, Any]
+) -> list[ControllerEntry]:
     label = check_label(at.key("label"), table.get("label", name))
     if "sweep" not in table:
         return [ControllerEntry(label, name, dict(params))]
@@ -87,8 +95,9 @@ def _expand_sweep(at: Where, table: dict[str, Any], name: str,
             try:
                 text = label.format(**values)
             except (KeyError, IndexError, ValueError) as exc:
-                raise at.key("label").error(label, "a template naming only swept parameters "
-                                            f"({', '.join(sweep)})") from exc
+                raise at.key("label").error(
+                    label, f"a template naming only swept parameters ({', '.join(sweep)})"
+                ) from exc
         else:
             text = label + "[" + ",".join(f"{k}={_fmt(v)}" for k, v in values.items()) + "]"
         check_label(at.key("label"), text)
@@ -107,12 +116,14 @@ def _build_once(at: Where, entry: ControllerEntry) -> None:
         make_controller(entry.name, **entry.params)
     except Exception as exc:  # a factory that breaks on a value is that value's fault
         message = str(exc)
-        key = next((k for k in sorted(entry.params, key=len, reverse=True)
-                    if _names(message, k)), None)
+        key = next(
+            (k for k in sorted(entry.params, key=len, reverse=True) if _names(message, k)), None
+        )
         field_at = at.key(f"params.{key}") if key is not None else at.key("params")
         value = entry.params[key] if key is not None else entry.params
-        raise field_at.error(value, f"a value the {entry.name!r} controller accepts ({message})"
-                             ) from None
+        raise field_at.error(
+            value, f"a value the {entry.name!r} controller accepts ({message})"
+        ) from None
 
 
 def _names(message: str, key: str) -> bool:

@@ -56,7 +56,15 @@ class Disturbance:
     components: int = 64
 
     FIELDS: ClassVar[tuple[str, ...]] = (
-        "kind", "amplitude", "t_on", "width", "frequency", "phase", "cutoff", "seed", "components"
+        "kind",
+        "amplitude",
+        "t_on",
+        "width",
+        "frequency",
+        "phase",
+        "cutoff",
+        "seed",
+        "components",
     )
 
     def __post_init__(self) -> None:

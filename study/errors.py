@@ -44,8 +44,9 @@ class StudyInterruptedError(StudyStoppedError):
 
     def __init__(self, done: int, total: int) -> None:
         self.done, self.total = done, total
-        super().__init__(f"interrupted after {done} of {total} runs; "
-                         "run the same command to resume")
+        super().__init__(
+            f"interrupted after {done} of {total} runs; run the same command to resume"
+        )
 
 
 class InternalError(Exception):

@@ -50,15 +50,19 @@ def default_jobs() -> int:
 def failed_metrics(exc: BaseException) -> dict[str, Any]:
     """The metric columns of a run that raised ``exc``: NaN, success False, the message."""
     row: dict[str, Any] = {name: math.nan for name in METRIC_COLUMNS}
-    row.update(success=False, tracked=False, cause=EXCEPTION_CAUSE,
-               message=f"{type(exc).__name__}: {exc}")
+    row.update(
+        success=False, tracked=False, cause=EXCEPTION_CAUSE, message=f"{type(exc).__name__}: {exc}"
+    )
     return row
 
 
 def _metric_options(spec: RunSpec) -> dict[str, float]:
-    options = {"tail_start": spec.tail_start, "settle_band": spec.metrics.settle_band,
-               "chatter_cutoff_hz": spec.metrics.chatter_cutoff_hz,
-               "track_band": spec.metrics.track_band}
+    options = {
+        "tail_start": spec.tail_start,
+        "settle_band": spec.metrics.settle_band,
+        "chatter_cutoff_hz": spec.metrics.chatter_cutoff_hz,
+        "track_band": spec.metrics.track_band,
+    }
     return {key: value for key, value in options.items() if value is not None}
 
 
@@ -83,9 +87,16 @@ def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
     """
     try:
         controller = make_controller(spec.controller.name, **spec.controller.params)
-        result = simulate(controller, spec.plant(), spec.x0(), settings=spec.settings(),
-                          disturbance=spec.disturbance(), reference=spec.reference,
-                          plant_model=spec.scenario.plant, meta={"run_id": spec.run_id})
+        result = simulate(
+            controller,
+            spec.plant(),
+            spec.x0(),
+            settings=spec.settings(),
+            disturbance=spec.disturbance(),
+            reference=spec.reference,
+            plant_model=spec.scenario.plant,
+            meta={"run_id": spec.run_id},
+        )
         row = compute_metrics(result, **_metric_options(spec))
         frame = _decimate(result.to_pandas(), spec.store_every) if spec.store_every else None
     except Exception as exc:

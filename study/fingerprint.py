@@ -143,9 +143,10 @@ def code_hashes(controller: Controller) -> dict[str, str]:
 def controller_part(controller: Controller) -> dict[str, Any]:
     """The controller as built: its description and the hash of its packed parameters."""
     packed = np.ascontiguousarray(controller.parameters(), dtype=np.float64)
-    return {"describe": json.loads(json.dumps(controller.describe(), sort_keys=True,
-                                              default=str)),
-            "parameters_sha256": hashlib.sha256(packed.tobytes()).hexdigest()}
+    return {
+        "describe": json.loads(json.dumps(controller.describe(), sort_keys=True, default=str)),
+        "parameters_sha256": hashlib.sha256(packed.tobytes()).hexdigest(),
+    }
 
 
 def run_parts(run_id: str, controller: Controller) -> dict[str, Any]:
@@ -186,15 +187,17 @@ def describe_change(label: str, old: Mapping[str, Any] | None, new: Mapping[str,
         return "stored in an older format"
     reasons = []
     old_code, new_code = old.get("code", {}), new.get("code", {})
-    changed = sorted(name for name in set(old_code) | set(new_code)
-                     if old_code.get(name) != new_code.get(name))
+    changed = sorted(
+        name for name in set(old_code) | set(new_code) if old_code.get(name) != new_code.get(name)
+    )
     if changed:
         reasons.append(f"code of {label} changed ({', '.join(changed)})")
     if old.get("controller") != new.get("controller"):
         reasons.append(f"parameters of {label} changed")
     if old.get("packages") != new.get("packages"):
-        diff = sorted(k for k in new["packages"] if old.get("packages", {}).get(k)
-                      != new["packages"][k])
+        diff = sorted(
+            k for k in new["packages"] if old.get("packages", {}).get(k) != new["packages"][k]
+        )
         reasons.append(f"package versions changed ({', '.join(diff)})")
     if old.get("spec") != new.get("spec"):
         reasons.append("spec changed")

@@ -106,9 +106,18 @@ def plant_nlsys(
         evaluate_disturbance(float(t), d_code, d_p, d)
         if disturbance_inputs:
             d += u[2:4]
-        a1, a2, ax, ay = state_acceleration_of(kind, float(x[0]), float(x[1]), float(x[2]),
-                                               float(x[3]), float(u[0]), float(u[1]),
-                                               float(d[0]), float(d[1]), p)
+        a1, a2, ax, ay = state_acceleration_of(
+            kind,
+            float(x[0]),
+            float(x[1]),
+            float(x[2]),
+            float(x[3]),
+            float(u[0]),
+            float(u[1]),
+            float(d[0]),
+            float(d[1]),
+            p,
+        )
         if carriage:
             return np.array([x[2], x[3], a1, a2, x[6], x[7], ax, ay])
         return np.array([x[2], x[3], a1, a2])
@@ -326,8 +335,10 @@ def closed_loop_response(
     if x0_arr.shape == (4,):
         x0_arr = np.concatenate([x0_arr, np.zeros(4)])
     if x0_arr.shape != (8,) or not np.all(np.isfinite(x0_arr)):
-        raise ValueError(f"x0: got {x0!r}, expected 4 or 8 finite numbers (q1, q2, q1_dot, "
-                         "q2_dot[, xc, yc, xc_dot, yc_dot])")
+        raise ValueError(
+            f"x0: got {x0!r}, expected 4 or 8 finite numbers (q1, q2, q1_dot, "
+            "q2_dot[, xc, yc, xc_dot, yc_dot])"
+        )
     if not (isinstance(T, (int, float)) and T > 0):
         raise ValueError(f"T: got {T!r}, expected a duration > 0 s")
     n_points = n_points if n_points is not None else round(100 * T) + 1

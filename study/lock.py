@@ -47,7 +47,8 @@ class FolderLock:
             handle.close()
             raise FolderInUseError(
                 f"{folder}: another afsmc-study run (pid {pid}) is writing to this folder; "
-                "wait for it to finish, or use another --out") from None
+                "wait for it to finish, or use another --out"
+            ) from None
         handle.seek(0)
         handle.truncate()
         handle.write(f"{os.getpid()}\n")

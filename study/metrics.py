@@ -114,8 +114,7 @@ def carriage_travel(carriage: np.ndarray) -> float:
     """Largest distance of the carriage from its start, max_k |(xc, yc)_k − (xc, yc)_0| (m)."""
     if len(carriage) == 0:
         return math.nan
-    return float(np.max(np.hypot(carriage[:, 0] - carriage[0, 0],
-                                 carriage[:, 1] - carriage[0, 1])))
+    return float(np.max(np.hypot(carriage[:, 0] - carriage[0, 0], carriage[:, 1] - carriage[0, 1])))
 
 
 def carriage_speed_peak(carriage: np.ndarray) -> float:
@@ -171,8 +170,10 @@ def compute_metrics(
         wall_time=float(result.wall_time),
     )
     if result.carriage is not None:
-        row.update(carriage_travel=carriage_travel(result.carriage),
-                   carriage_speed_peak=carriage_speed_peak(result.carriage))
+        row.update(
+            carriage_travel=carriage_travel(result.carriage),
+            carriage_speed_peak=carriage_speed_peak(result.carriage),
+        )
     if not result.success or len(t) < 2:
         return row
     e = result.errors

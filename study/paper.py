@@ -27,8 +27,16 @@ __all__ = ["PAPER_X0", "configure", "execute", "run_paper_case"]
 PAPER_X0 = (0.2, 0.2, 0.0, 0.0)
 """Initial state of §6: q(0) = (0.2, 0.2) rad, q̇(0) = 0."""
 
-_FIRST = ("controller", "success", "rms_tail_q1", "rms_tail_q2", "max_abs_err_tail", "u_peak",
-          "u_tv", "u_energy")
+_FIRST = (
+    "controller",
+    "success",
+    "rms_tail_q1",
+    "rms_tail_q2",
+    "max_abs_err_tail",
+    "u_peak",
+    "u_tv",
+    "u_energy",
+)
 
 
 def run_paper_case(
@@ -51,8 +59,9 @@ def run_paper_case(
     names = controllers or ["afsmc"] + [n for n in available_controllers() if n != "afsmc"]
     settings = SimulationSettings(T=T, Ts=Ts)
     return {
-        name: simulate(make_controller(name), NOMINAL, PAPER_X0, settings=settings,
-                       reference=PAPER_REFERENCE)
+        name: simulate(
+            make_controller(name), NOMINAL, PAPER_X0, settings=settings, reference=PAPER_REFERENCE
+        )
         for name in names
     }
 
@@ -63,7 +72,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--T", type=float, default=20.0, help="duration, s (20)")
     parser.add_argument("--Ts", type=float, default=1e-3, help="sample period, s (0.001)")
     parser.add_argument(
-        "--controllers", default=None,
+        "--controllers",
+        default=None,
         help="comma-separated registered names (default: all registered controllers)",
     )
 
@@ -85,13 +95,19 @@ def execute(args: argparse.Namespace) -> int:
     pd.concat(frames, ignore_index=True).to_parquet(out / "timeseries.parquet")
     written = []
     for draw, axis, stem in (  # the paper's Fig. 4, 5, 6, 7
-        (draw_tracking, 1, "fig4_q1_tracking"), (draw_tracking, 2, "fig5_q2_tracking"),
-        (draw_phase, 1, "fig6_e1_phase"), (draw_phase, 2, "fig7_e2_phase"),
+        (draw_tracking, 1, "fig4_q1_tracking"),
+        (draw_tracking, 2, "fig5_q2_tracking"),
+        (draw_phase, 1, "fig6_e1_phase"),
+        (draw_phase, 2, "fig7_e2_phase"),
     ):
         written += save_figure(draw(series, axis), out / stem)
     manifest: dict[str, Any] = {
-        "case": "paper §6", "T": args.T, "Ts": args.Ts, "x0": list(PAPER_X0),
-        "plant": vars(NOMINAL), "reference": vars(PAPER_REFERENCE),
+        "case": "paper §6",
+        "T": args.T,
+        "Ts": args.Ts,
+        "x0": list(PAPER_X0),
+        "plant": vars(NOMINAL),
+        "reference": vars(PAPER_REFERENCE),
         "controllers": {name: make_controller(name).describe() for name in results},
         **provenance(),
     }

@@ -13,8 +13,20 @@ from typing import Any
 
 __all__ = ["PACKAGES", "code_version", "package_version", "provenance"]
 
-PACKAGES = ("numpy", "scipy", "numba", "control", "pandas", "pyarrow", "matplotlib", "dask",
-            "distributed", "tqdm", "jinja2", "weasyprint")
+PACKAGES = (
+    "numpy",
+    "scipy",
+    "numba",
+    "control",
+    "pandas",
+    "pyarrow",
+    "matplotlib",
+    "dask",
+    "distributed",
+    "tqdm",
+    "jinja2",
+    "weasyprint",
+)
 
 
 def package_version(name: str) -> str | None:
@@ -34,8 +46,13 @@ def code_version() -> str:
     """
     try:
         described = subprocess.run(
-            ["git", "describe", "--always", "--dirty"], cwd=Path(__file__).resolve().parent,
-            capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+            ["git", "describe", "--always", "--dirty"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         described = ""
     return f"git {described}" if described else package_version("afsmc-study") or "unknown"
@@ -48,6 +65,10 @@ def provenance() -> dict[str, Any]:
         "packages": {name: package_version(name) for name in PACKAGES},
         "python": sys.version.split()[0],
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "platform": {"system": platform.platform(), "machine": platform.machine(),
-                     "processor": platform.processor(), "cpus": os.cpu_count()},
+        "platform": {
+            "system": platform.platform(),
+            "machine": platform.machine(),
+            "processor": platform.processor(),
+            "cpus": os.cpu_count(),
+        },
     }

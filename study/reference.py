@@ -36,9 +36,7 @@ class SinusoidalReference:
             try:
                 pair = tuple(float(v) for v in value)
             except TypeError as exc:
-                raise ValueError(
-                    f"reference.{name}: got {value!r}, expected two numbers"
-                ) from exc
+                raise ValueError(f"reference.{name}: got {value!r}, expected two numbers") from exc
             if len(pair) != 2 or not all(math.isfinite(v) for v in pair):
                 raise ValueError(f"reference.{name}: got {value!r}, expected two finite numbers")
             object.__setattr__(self, name, pair)

@@ -38,31 +38,65 @@ COMPANIONS = ("roa", "ablation", "realism", "montecarlo")
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the ``run`` arguments to ``parser``."""
-    parser.add_argument("config", nargs="?", default=None, metavar="CONFIG",
-                        help="config file or bundled config name (default: default, then "
-                             f"{' and '.join(COMPANIONS)})")
-    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
-                        help="results folder (default: results/<config name>)")
-    parser.add_argument("--jobs", type=int, default=None, metavar="N",
-                        help="local worker processes (default: every CPU)")
-    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                        help="run on the dask.distributed scheduler at ADDRESS instead")
-    parser.add_argument("--params", type=Path, default=None, metavar="FILE",
-                        help="tuned.toml of `afsmc-study tune`: parameters merged into the "
-                             "controllers of those labels (only with a CONFIG)")
-    parser.add_argument("--replace", action="store_true",
-                        help="if DIR holds another study, move it aside to DIR.old-<time>")
-    parser.add_argument("--max-runs", type=int, default=MAX_RUNS, metavar="N",
-                        help=f"refuse a config of more than N runs (default {MAX_RUNS:,})")
+    parser.add_argument(
+        "config",
+        nargs="?",
+        default=None,
+        metavar="CONFIG",
+        help="config file or bundled config name (default: default, then "
+        f"{' and '.join(COMPANIONS)})",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="results folder (default: results/<config name>)",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: every CPU)",
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on the dask.distributed scheduler at ADDRESS instead",
+    )
+    parser.add_argument(
+        "--params",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="tuned.toml of `afsmc-study tune`: parameters merged into the "
+        "controllers of those labels (only with a CONFIG)",
+    )
+    parser.add_argument(
+        "--replace",
+        action="store_true",
+        help="if DIR holds another study, move it aside to DIR.old-<time>",
+    )
+    parser.add_argument(
+        "--max-runs",
+        type=int,
+        default=MAX_RUNS,
+        metavar="N",
+        help=f"refuse a config of more than N runs (default {MAX_RUNS:,})",
+    )
     parser.add_argument("--no-report", action="store_true", help="do not build the report")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _print_summary(summary: StudySummary, config: StudyConfig) -> None:
     diverged = summary.n_failed - summary.n_errors
-    print(f"{config.name}: {summary.n_runs} runs ({summary.n_computed} computed, "
-          f"{summary.n_skipped} already stored), {diverged} diverged, "
-          f"{summary.n_errors} raised, wall time {summary.wall_time:.1f} s → {summary.path}")
+    print(
+        f"{config.name}: {summary.n_runs} runs ({summary.n_computed} computed, "
+        f"{summary.n_skipped} already stored), {diverged} diverged, "
+        f"{summary.n_errors} raised, wall time {summary.wall_time:.1f} s → {summary.path}"
+    )
     if summary.moved_aside is not None:
         print(f"  the folder held another study: moved aside to {summary.moved_aside}")
     for reason, count in sorted(summary.recomputed.items()):
@@ -70,8 +104,10 @@ def _print_summary(summary: StudySummary, config: StudyConfig) -> None:
     if summary.n_errors:
         table = summary.table
         first = table[table["cause"] == "exception"].iloc[0]
-        print(f"  first error: run {first['run_id']} ({first['controller']}): "
-              f"{first['message']}", file=sys.stderr)
+        print(
+            f"  first error: run {first['run_id']} ({first['controller']}): {first['message']}",
+            file=sys.stderr,
+        )
 
 
 def _report_builder() -> Any | None:
@@ -101,8 +137,10 @@ def execute(args: argparse.Namespace) -> int:
         raise UsageError(f"--max-runs: got {max_runs}, expected an integer ≥ 1")
     names = [args.config] if args.config is not None else ["default", *COMPANIONS]
     if args.out is not None and len(names) > 1:
-        raise UsageError("--out: got a folder without CONFIG, expected it only with a CONFIG "
-                         "(without one, results go to results/<name>)")
+        raise UsageError(
+            "--out: got a folder without CONFIG, expected it only with a CONFIG "
+            "(without one, results go to results/<name>)"
+        )
     if args.scheduler is not None:  # a bad address fails in seconds, before anything else
         probe_scheduler(check_address(args.scheduler))
     if args.out is not None:
@@ -117,16 +155,25 @@ def execute(args: argparse.Namespace) -> int:
     for config in configs:
         n_runs = count_runs(config)
         if n_runs > max_runs:
-            raise UsageError(f"{config.file}: the matrix has {n_runs:,} runs, expected at "
-                             f"most --max-runs = {max_runs:,} (raise --max-runs to allow it)")
+            raise UsageError(
+                f"{config.file}: the matrix has {n_runs:,} runs, expected at "
+                f"most --max-runs = {max_runs:,} (raise --max-runs to allow it)"
+            )
         expand_runs(config)
-    outs = [args.out if args.out is not None else Path("results") / Path(name).stem
-            for name, config in zip(names, configs, strict=True)]
+    outs = [
+        args.out if args.out is not None else Path("results") / Path(name).stem
+        for name, config in zip(names, configs, strict=True)
+    ]
     errors = 0
     for config, out in zip(configs, outs, strict=True):
-        summary = run_study(config, out, jobs=args.jobs, scheduler=args.scheduler,
-                            progress=not args.no_progress,
-                            replace=getattr(args, "replace", False))
+        summary = run_study(
+            config,
+            out,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+            replace=getattr(args, "replace", False),
+        )
         _print_summary(summary, config)
         errors += summary.n_errors
     if not args.no_report:
@@ -134,7 +181,10 @@ def execute(args: argparse.Namespace) -> int:
         if build_report is None:
             print("report: reports.report_command is not installed; skipped")
         else:
-            extra = ({"roa_dir": outs[1], "ablation_dir": outs[2], "realism_dir": outs[3]}
-                     if args.config is None else {})
+            extra = (
+                {"roa_dir": outs[1], "ablation_dir": outs[2], "realism_dir": outs[3]}
+                if args.config is None
+                else {}
+            )
             print(_report_path(build_report(outs[0], **extra)))
     return 1 if errors else 0

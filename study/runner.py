@@ -69,8 +69,9 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
     built: dict[str, Any] = {}
     out: dict[str, tuple[dict[str, Any], str]] = {}
     for spec in specs:
-        key = json.dumps([spec.controller.name, spec.controller.params], sort_keys=True,
-                         default=str)
+        key = json.dumps(
+            [spec.controller.name, spec.controller.params], sort_keys=True, default=str
+        )
         if key not in built:
             built[key] = make_controller(spec.controller.name, **spec.controller.params)
         parts = run_parts(spec.run_id, built[key])
@@ -181,23 +182,36 @@ def run_study(
             store.mark_incomplete(config, specs)
             store.write_run(spec, row, frame)
 
-        run_specs(todo, on_result, jobs=jobs, scheduler=scheduler, progress=progress,
-                  desc=config.name)
+        run_specs(
+            todo, on_result, jobs=jobs, scheduler=scheduler, progress=progress, desc=config.name
+        )
         store.mark_incomplete(config, specs)
         table = store.consolidate(specs)
         wall = time.perf_counter() - start
         summary = StudySummary(
-            path=store.path, n_runs=len(specs), n_computed=len(todo),
+            path=store.path,
+            n_runs=len(specs),
+            n_computed=len(todo),
             n_skipped=len(specs) - len(todo),
             n_failed=int((~table["success"].astype(bool)).sum()),
             n_errors=int((table["cause"] == EXCEPTION_CAUSE).sum()),
-            wall_time=wall, table=table, recomputed=dict(found.reasons),
-            notes=tuple(found.notes), moved_aside=store.moved_aside)
-        store.write_manifest(config, specs, table, n_computed=summary.n_computed,
-                             n_skipped=summary.n_skipped, recomputed=summary.recomputed,
-                             wall_time=round(wall, 3),
-                             jobs=(jobs or default_jobs()) if scheduler is None else None,
-                             scheduler=scheduler)
+            wall_time=wall,
+            table=table,
+            recomputed=dict(found.reasons),
+            notes=tuple(found.notes),
+            moved_aside=store.moved_aside,
+        )
+        store.write_manifest(
+            config,
+            specs,
+            table,
+            n_computed=summary.n_computed,
+            n_skipped=summary.n_skipped,
+            recomputed=summary.recomputed,
+            wall_time=round(wall, 3),
+            jobs=(jobs or default_jobs()) if scheduler is None else None,
+            scheduler=scheduler,
+        )
         return summary
     except KeyboardInterrupt:
         _discard_if_empty(store)

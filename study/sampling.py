@@ -60,8 +60,16 @@ DIMENSIONS: dict[str, tuple[str, float, float]] = {
 }
 """Sampled dimension → (meaning, smallest and largest allowed value)."""
 
-FIXED = {"m0": 1.0, "m1": 1.0, "l": 1.0, "amplitude": 0.0, "frequency": 0.5, "phase": 0.0,
-         "q1_0": 0.2, "q2_0": 0.2}
+FIXED = {
+    "m0": 1.0,
+    "m1": 1.0,
+    "l": 1.0,
+    "amplitude": 0.0,
+    "frequency": 0.5,
+    "phase": 0.0,
+    "q1_0": 0.2,
+    "q2_0": 0.2,
+}
 """Value of a dimension that the ``[sampling]`` table does not name."""
 
 SAMPLING_KEYS = ("n", "seed", *DIMENSIONS)
@@ -86,8 +94,9 @@ class SamplingConfig:
             values[:, list(DIMENSIONS).index(k)] = lo
         if sampled:
             unit = qmc.LatinHypercube(d=len(sampled), seed=np.random.default_rng(self.seed))
-            scaled = qmc.scale(unit.random(self.n), [lo for _, lo, _ in sampled],
-                               [hi for _, _, hi in sampled])
+            scaled = qmc.scale(
+                unit.random(self.n), [lo for _, lo, _ in sampled], [hi for _, _, hi in sampled]
+            )
             for j, (k, _, _) in enumerate(sampled):
                 values[:, list(DIMENSIONS).index(k)] = scaled[:, j]
         return values
@@ -126,8 +135,7 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
             raise at.error(item, f"a range [low, high] of the {meaning}")
         strict = smallest == 0.0 and key in ("m0", "m1", "l")
         low, high = (
-            check_number(at.index(i), item[i], minimum=smallest, maximum=largest,
-                         exclusive=strict)
+            check_number(at.index(i), item[i], minimum=smallest, maximum=largest, exclusive=strict)
             for i in (0, 1)
         )
         if low > high:
@@ -154,20 +162,27 @@ def sampled_scenarios(sampling: SamplingConfig, Ts: float) -> tuple[ExplicitScen
     for i, row in enumerate(sampling.draws()):
         v = dict(zip(keys, (float(x) for x in row), strict=True))
         if v["amplitude"] > 0:
-            spec = (("kind", "sinusoid"), ("amplitude", [v["amplitude"], v["amplitude"]]),
-                    ("frequency", v["frequency"]), ("phase", v["phase"]))
-            label = (f"sinusoid {v['amplitude']:.3g} at {v['frequency']:.3g} Hz, "
-                     f"phase {v['phase']:.3g}")
+            spec = (
+                ("kind", "sinusoid"),
+                ("amplitude", [v["amplitude"], v["amplitude"]]),
+                ("frequency", v["frequency"]),
+                ("phase", v["phase"]),
+            )
+            label = (
+                f"sinusoid {v['amplitude']:.3g} at {v['frequency']:.3g} Hz, phase {v['phase']:.3g}"
+            )
             disturbance = DisturbanceEntry(label, spec)
         else:
             disturbance = DisturbanceEntry("none")
-        scenarios.append(ExplicitScenario(
-            label=LABEL.format(i),
-            disturbance=disturbance,
-            mass=MassEntry(m0=v["m0"], m1=v["m1"], l=v["l"]),
-            initial_angles=(v["q1_0"], v["q2_0"]),
-            measurement_noise=NoiseEntry(),
-            u_max=math.inf,
-            Ts=Ts,
-        ))
+        scenarios.append(
+            ExplicitScenario(
+                label=LABEL.format(i),
+                disturbance=disturbance,
+                mass=MassEntry(m0=v["m0"], m1=v["m1"], l=v["l"]),
+                initial_angles=(v["q1_0"], v["q2_0"]),
+                measurement_noise=NoiseEntry(),
+                u_max=math.inf,
+                Ts=Ts,
+            )
+        )
     return tuple(scenarios)

@@ -36,9 +36,28 @@ from study.validation import ConfigError
 __all__ = ["MAX_RUNS", "SCENARIO_COLUMNS", "RunSpec", "Scenario", "count_runs", "expand_runs"]
 
 SCENARIO_COLUMNS = (
-    "index", "run_id", "controller", "controller_name", "params", "scenario", "disturbance",
-    "disturbance_kind", "m0_factor", "m1_factor", "l_factor", "q1_0", "q2_0", "noise_q",
-    "noise_qdot", "noise_seed", "u_max", "Ts", "substeps", "T", "nominal", "plant",
+    "index",
+    "run_id",
+    "controller",
+    "controller_name",
+    "params",
+    "scenario",
+    "disturbance",
+    "disturbance_kind",
+    "m0_factor",
+    "m1_factor",
+    "l_factor",
+    "q1_0",
+    "q2_0",
+    "noise_q",
+    "noise_qdot",
+    "noise_seed",
+    "u_max",
+    "Ts",
+    "substeps",
+    "T",
+    "nominal",
+    "plant",
     "track_limit",
 )
 """Columns describing a run, in table order; ``param_<key>`` columns follow them."""
@@ -83,10 +102,16 @@ class RunSpec:
     def settings(self) -> SimulationSettings:
         """Simulation settings of the run."""
         noise = self.scenario.noise
-        return SimulationSettings(T=self.T, Ts=self.scenario.Ts, substeps=self.substeps,
-                                  u_max=self.scenario.u_max, noise_q=noise.q,
-                                  noise_qdot=noise.qdot, noise_seed=noise.seed,
-                                  track_limit=self.scenario.track_limit)
+        return SimulationSettings(
+            T=self.T,
+            Ts=self.scenario.Ts,
+            substeps=self.substeps,
+            u_max=self.scenario.u_max,
+            noise_q=noise.q,
+            noise_qdot=noise.qdot,
+            noise_seed=noise.seed,
+            track_limit=self.scenario.track_limit,
+        )
 
     def plant(self) -> PendulumParameters:
         """The true plant: NOMINAL scaled by the scenario's factors."""
@@ -105,15 +130,28 @@ class RunSpec:
         """The scenario columns of the run's table row (see :data:`SCENARIO_COLUMNS`)."""
         s = self.scenario
         row: dict[str, Any] = {
-            "index": self.index, "run_id": self.run_id, "controller": self.controller.label,
+            "index": self.index,
+            "run_id": self.run_id,
+            "controller": self.controller.label,
             "controller_name": self.controller.name,
             "params": json.dumps(self.controller.params, sort_keys=True),
-            "scenario": s.source, "disturbance": s.disturbance.label,
+            "scenario": s.source,
+            "disturbance": s.disturbance.label,
             "disturbance_kind": dict(s.disturbance.spec).get("kind", "none"),
-            "m0_factor": s.mass.m0, "m1_factor": s.mass.m1, "l_factor": s.mass.l,
-            "q1_0": s.q0[0], "q2_0": s.q0[1], "noise_q": s.noise.q, "noise_qdot": s.noise.qdot,
-            "noise_seed": s.noise.seed, "u_max": s.u_max, "Ts": s.Ts, "substeps": self.substeps,
-            "T": self.T, "nominal": self.nominal, "plant": s.plant,
+            "m0_factor": s.mass.m0,
+            "m1_factor": s.mass.m1,
+            "l_factor": s.mass.l,
+            "q1_0": s.q0[0],
+            "q2_0": s.q0[1],
+            "noise_q": s.noise.q,
+            "noise_qdot": s.noise.qdot,
+            "noise_seed": s.noise.seed,
+            "u_max": s.u_max,
+            "Ts": s.Ts,
+            "substeps": self.substeps,
+            "T": self.T,
+            "nominal": self.nominal,
+            "plant": s.plant,
             "track_limit": s.track_limit,
         }
         for key in self.param_keys:
@@ -126,24 +164,39 @@ def _is_number(value: Any) -> TypeGuard[int | float]:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-def _canonical(controller: ControllerEntry, scenario: Scenario, config: StudyConfig,
-               substeps: int, store_every: int) -> str:
+def _canonical(
+    controller: ControllerEntry,
+    scenario: Scenario,
+    config: StudyConfig,
+    substeps: int,
+    store_every: int,
+) -> str:
     spec: dict[str, Any] = {
-        "controller": {"label": controller.label, "name": controller.name,
-                       "params": controller.params},
+        "controller": {
+            "label": controller.label,
+            "name": controller.name,
+            "params": controller.params,
+        },
         "scenario": {
             "disturbance": dict(scenario.disturbance.spec),
             "disturbance_label": scenario.disturbance.label,
             "mass": [scenario.mass.m0, scenario.mass.m1, scenario.mass.l],
             "q0": list(scenario.q0),
             "noise": [scenario.noise.q, scenario.noise.qdot, scenario.noise.seed],
-            "u_max": scenario.u_max, "Ts": scenario.Ts,
+            "u_max": scenario.u_max,
+            "Ts": scenario.Ts,
         },
-        "simulation": {"T": config.simulation.T, "substeps": substeps,
-                       "reference": config.simulation.reference.as_array().tolist(),
-                       "tail_start": config.simulation.tail_start},
-        "metrics": [config.metrics.settle_band, config.metrics.chatter_cutoff_hz,
-                    config.metrics.track_band],
+        "simulation": {
+            "T": config.simulation.T,
+            "substeps": substeps,
+            "reference": config.simulation.reference.as_array().tolist(),
+            "tail_start": config.simulation.tail_start,
+        },
+        "metrics": [
+            config.metrics.settle_band,
+            config.metrics.chatter_cutoff_hz,
+            config.metrics.track_band,
+        ],
         "store_every": store_every,
     }
     if scenario.plant != DEFAULT_PLANT:  # only when set: older run ids stay the same
@@ -157,22 +210,39 @@ def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
     spec = dict(scenario.disturbance.spec)
     amplitude = spec.get("amplitude", 0.0)
     quiet = spec.get("kind", "none") == "none" or (
-        spec.get("kind") != "noise" and all(a == 0 for a in (
-            amplitude if isinstance(amplitude, list) else [amplitude])))
-    return (quiet and scenario.mass == MassEntry() and scenario.q0 == PAPER_ANGLES
-            and scenario.noise.q == 0 and scenario.noise.qdot == 0
-            and math.isinf(scenario.u_max) and scenario.Ts == base_Ts
-            and scenario.plant == DEFAULT_PLANT and math.isinf(scenario.track_limit))
+        spec.get("kind") != "noise"
+        and all(a == 0 for a in (amplitude if isinstance(amplitude, list) else [amplitude]))
+    )
+    return (
+        quiet
+        and scenario.mass == MassEntry()
+        and scenario.q0 == PAPER_ANGLES
+        and scenario.noise.q == 0
+        and scenario.noise.qdot == 0
+        and math.isinf(scenario.u_max)
+        and scenario.Ts == base_Ts
+        and scenario.plant == DEFAULT_PLANT
+        and math.isinf(scenario.track_limit)
+    )
 
 
 def _factorial(config: StudyConfig) -> list[Scenario]:
     axes = config.axes
     if axes is None:
         return []
-    return [Scenario("axes", d, m, q0, noise, u_max, Ts, plant, track)
-            for plant, d, m, q0, noise, u_max, track, Ts in itertools.product(
-                axes.plant, axes.disturbance, axes.mass, axes.initial_angles,
-                axes.measurement_noise, axes.u_max, axes.track_limit, axes.Ts)]
+    return [
+        Scenario("axes", d, m, q0, noise, u_max, Ts, plant, track)
+        for plant, d, m, q0, noise, u_max, track, Ts in itertools.product(
+            axes.plant,
+            axes.disturbance,
+            axes.mass,
+            axes.initial_angles,
+            axes.measurement_noise,
+            axes.u_max,
+            axes.track_limit,
+            axes.Ts,
+        )
+    ]
 
 
 def expand_runs(config: StudyConfig) -> list[RunSpec]:
@@ -184,35 +254,79 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
         If two runs would be identical (an explicit scenario repeating a factorial one).
     """
     factorial = _factorial(config)
-    explicit = [(Scenario(e.label, e.disturbance, e.mass, e.initial_angles,
-                          e.measurement_noise, e.u_max, e.Ts, e.plant, e.track_limit),
-                 e.controllers)
-                for e in config.scenarios]
-    param_keys = tuple(sorted({key for c in config.controllers
-                               for key, value in c.params.items() if _is_number(value)}))
+    explicit = [
+        (
+            Scenario(
+                e.label,
+                e.disturbance,
+                e.mass,
+                e.initial_angles,
+                e.measurement_noise,
+                e.u_max,
+                e.Ts,
+                e.plant,
+                e.track_limit,
+            ),
+            e.controllers,
+        )
+        for e in config.scenarios
+    ]
+    param_keys = tuple(
+        sorted(
+            {
+                key
+                for c in config.controllers
+                for key, value in c.params.items()
+                if _is_number(value)
+            }
+        )
+    )
     base = config.simulation
     runs: list[RunSpec] = []
     seen: dict[str, str] = {}
     for controller in config.controllers:
         chosen = [(s, "axes") for s in factorial] + [
-            (s, f"scenarios[{j}]") for j, (s, only) in enumerate(explicit)
-            if only is None or controller.label in only]
+            (s, f"scenarios[{j}]")
+            for j, (s, only) in enumerate(explicit)
+            if only is None or controller.label in only
+        ]
         for scenario, origin in chosen:
             substeps = max(1, round(base.substeps * scenario.Ts / base.Ts))
             nominal = _is_nominal(scenario, base.Ts)
-            store_every = (0 if not config.output.timeseries else
-                           1 if nominal and config.output.full_nominal else
-                           config.output.store_every)
+            store_every = (
+                0
+                if not config.output.timeseries
+                else 1
+                if nominal and config.output.full_nominal
+                else config.output.store_every
+            )
             text = _canonical(controller, scenario, config, substeps, store_every)
             run_id = hashlib.sha256(text.encode()).hexdigest()[:16]
             if run_id in seen:
-                raise ConfigError(config.file, origin, scenario.source,
-                                  f"a scenario not already run for {controller.label!r} "
-                                  f"(it repeats one from {seen[run_id]})")
+                raise ConfigError(
+                    config.file,
+                    origin,
+                    scenario.source,
+                    f"a scenario not already run for {controller.label!r} "
+                    f"(it repeats one from {seen[run_id]})",
+                )
             seen[run_id] = origin
-            runs.append(RunSpec(len(runs), run_id, controller, scenario, base.T, substeps,
-                                base.reference, base.tail_start, config.metrics, store_every,
-                                nominal, param_keys))
+            runs.append(
+                RunSpec(
+                    len(runs),
+                    run_id,
+                    controller,
+                    scenario,
+                    base.T,
+                    substeps,
+                    base.reference,
+                    base.tail_start,
+                    config.metrics,
+                    store_every,
+                    nominal,
+                    param_keys,
+                )
+            )
     return runs
 
 

@@ -36,8 +36,10 @@ def check_address(address: str) -> str:
     """
     match = _ADDRESS.match(address.strip())
     if match is None or not 0 < int(match.group(3)) < 65536:
-        raise UsageError(f"--scheduler: got {address!r}, expected a scheduler address "
-                         "tcp://HOST:PORT (or tls://HOST:PORT)")
+        raise UsageError(
+            f"--scheduler: got {address!r}, expected a scheduler address "
+            "tcp://HOST:PORT (or tls://HOST:PORT)"
+        )
     return address.strip() if match.group(1) else f"tcp://{address.strip()}"
 
 
@@ -63,14 +65,19 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
     try:
         reply = asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout * 1.3))
     except TimeoutError:
-        raise SchedulerError(f"--scheduler {address}: no Dask scheduler answered within "
-                             f"{timeout:g} s (is it running, and is this its address?)") from None
+        raise SchedulerError(
+            f"--scheduler {address}: no Dask scheduler answered within "
+            f"{timeout:g} s (is it running, and is this its address?)"
+        ) from None
     except OSError as exc:
         raise SchedulerError(f"--scheduler {address}: cannot connect ({exc})") from None
     except Exception as exc:  # garbage from a server that is not Dask (even a MemoryError)
-        raise SchedulerError(f"--scheduler {address}: what answers is not a Dask scheduler "
-                             f"({type(exc).__name__})") from None
+        raise SchedulerError(
+            f"--scheduler {address}: what answers is not a Dask scheduler ({type(exc).__name__})"
+        ) from None
     kind = reply.get("type") if isinstance(reply, dict) else None
     if kind != "Scheduler":
-        raise SchedulerError(f"--scheduler {address}: answers as {kind or 'something'!s}, "
-                             "expected a Dask scheduler (a worker's address?)")
+        raise SchedulerError(
+            f"--scheduler {address}: answers as {kind or 'something'!s}, "
+            "expected a Dask scheduler (a worker's address?)"
+        )

@@ -98,7 +98,8 @@ class SimulationSettings:
             raise ValueError(f"simulation.noise_seed: got {self.noise_seed!r}, expected int ≥ 0")
         if not (_is_number(self.track_limit) and self.track_limit > 0):
             raise ValueError(
-                f"simulation.track_limit: got {self.track_limit!r}, expected a number > 0 (m)")
+                f"simulation.track_limit: got {self.track_limit!r}, expected a number > 0 (m)"
+            )
 
     @property
     def n_steps(self) -> int:
@@ -112,8 +113,18 @@ def _is_number(value: Any) -> bool:
 
 @numba.njit(cache=True)
 def _derivative(
-    x0: float, x1: float, x2: float, x3: float, x6: float, x7: float, u0: float, u1: float,
-    d0: float, d1: float, plant: np.ndarray, kind: int,
+    x0: float,
+    x1: float,
+    x2: float,
+    x3: float,
+    x6: float,
+    x7: float,
+    u0: float,
+    u1: float,
+    d0: float,
+    d1: float,
+    plant: np.ndarray,
+    kind: int,
 ) -> tuple:
     """ẋ of the 8 states; the carriage position does not enter (translation invariance)."""
     a1, a2, ax, ay = state_acceleration_of(kind, x0, x1, x2, x3, u0, u1, d0, d1, plant)
@@ -122,8 +133,14 @@ def _derivative(
 
 @numba.njit(cache=True)
 def _rk4(
-    x: np.ndarray, u: np.ndarray, t: float, h: float, plant: np.ndarray, kind: int,
-    d_kind: int, d_p: np.ndarray,
+    x: np.ndarray,
+    u: np.ndarray,
+    t: float,
+    h: float,
+    plant: np.ndarray,
+    kind: int,
+    d_kind: int,
+    d_p: np.ndarray,
 ) -> None:
     """One classical RK4 step of the 8 plant states, in place, u held, d(t) at every stage.
 
@@ -137,18 +154,49 @@ def _rk4(
     dm0, dm1 = disturbance_scalar(t + hh, d_kind, d_p)
     de0, de1 = disturbance_scalar(t + h, d_kind, d_p)
     a0, a1, a2, a3, a6, a7, a8, a9 = _derivative(
-        x[0], x[1], x[2], x[3], x[6], x[7], u0, u1, da0, da1, plant, kind)
+        x[0], x[1], x[2], x[3], x[6], x[7], u0, u1, da0, da1, plant, kind
+    )
     b0, b1, b2, b3, b6, b7, b8, b9 = _derivative(
-        x[0] + hh * a0, x[1] + hh * a1, x[2] + hh * a2, x[3] + hh * a3, x[6] + hh * a8,
-        x[7] + hh * a9, u0, u1, dm0, dm1, plant, kind,
+        x[0] + hh * a0,
+        x[1] + hh * a1,
+        x[2] + hh * a2,
+        x[3] + hh * a3,
+        x[6] + hh * a8,
+        x[7] + hh * a9,
+        u0,
+        u1,
+        dm0,
+        dm1,
+        plant,
+        kind,
     )
     c0, c1, c2, c3, c6, c7, c8, c9 = _derivative(
-        x[0] + hh * b0, x[1] + hh * b1, x[2] + hh * b2, x[3] + hh * b3, x[6] + hh * b8,
-        x[7] + hh * b9, u0, u1, dm0, dm1, plant, kind,
+        x[0] + hh * b0,
+        x[1] + hh * b1,
+        x[2] + hh * b2,
+        x[3] + hh * b3,
+        x[6] + hh * b8,
+        x[7] + hh * b9,
+        u0,
+        u1,
+        dm0,
+        dm1,
+        plant,
+        kind,
     )
     e0, e1, e2, e3, e6, e7, e8, e9 = _derivative(
-        x[0] + h * c0, x[1] + h * c1, x[2] + h * c2, x[3] + h * c3, x[6] + h * c8,
-        x[7] + h * c9, u0, u1, de0, de1, plant, kind,
+        x[0] + h * c0,
+        x[1] + h * c1,
+        x[2] + h * c2,
+        x[3] + h * c3,
+        x[6] + h * c8,
+        x[7] + h * c9,
+        u0,
+        u1,
+        de0,
+        de1,
+        plant,
+        kind,
     )
     w = h / 6.0
     x[0] += w * (a0 + 2.0 * b0 + 2.0 * c0 + e0)
@@ -166,8 +214,22 @@ _mat = numba.types.float64[:, ::1]
 _int = numba.types.int64
 _float = numba.types.float64
 _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
-    numba.types.FunctionType(KERNEL_SIGNATURE), _vec, _vec, _vec, _int, _vec, _int, _vec, _vec,
-    _float, _int, _int, _float, _vec, _int, _float,
+    numba.types.FunctionType(KERNEL_SIGNATURE),
+    _vec,
+    _vec,
+    _vec,
+    _int,
+    _vec,
+    _int,
+    _vec,
+    _vec,
+    _float,
+    _int,
+    _int,
+    _float,
+    _vec,
+    _int,
+    _float,
 )
 
 
@@ -305,17 +367,31 @@ def simulate(
     if x0_arr.shape == (4,):
         x0_arr = np.concatenate([x0_arr, np.zeros(4)])
     if x0_arr.shape != (N_STATES,) or not np.all(np.isfinite(x0_arr)):
-        raise ValueError(f"x0: got {x0!r}, expected 4 or 8 finite numbers (q1, q2, q1_dot, "
-                         "q2_dot[, xc, yc, xc_dot, yc_dot])")
+        raise ValueError(
+            f"x0: got {x0!r}, expected 4 or 8 finite numbers (q1, q2, q1_dot, "
+            "q2_dot[, xc, yc, xc_dot, yc_dot])"
+        )
     z = np.ascontiguousarray(controller.initial_state(x0_arr), dtype=np.float64)
     noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2, dtype=np.float64)
     start = time.perf_counter()
     with running(controller):  # a PythonController's kernel calls back its step
         X, U, R, D, DG, status, last = _run(
-            controller.kernel, controller.parameters(), z, plant.as_array(), kind, x0_arr,
-            disturbance.code, disturbance.as_array(), reference.as_array(), float(settings.Ts),
-            settings.n_steps, settings.substeps, float(settings.u_max), noise,
-            settings.noise_seed, float(settings.track_limit),
+            controller.kernel,
+            controller.parameters(),
+            z,
+            plant.as_array(),
+            kind,
+            x0_arr,
+            disturbance.code,
+            disturbance.as_array(),
+            reference.as_array(),
+            float(settings.Ts),
+            settings.n_steps,
+            settings.substeps,
+            float(settings.u_max),
+            noise,
+            settings.noise_seed,
+            float(settings.track_limit),
         )
     wall = time.perf_counter() - start
     t = np.arange(X.shape[0]) * settings.Ts

@@ -69,8 +69,18 @@ NONDETERMINISTIC_COLUMNS = ("wall_time",)
 BOOLEAN_COLUMNS = ("nominal", "success", "tracked")
 """Boolean columns of the table (the metrics a success rate can be taken of, and nominal)."""
 
-_STRINGS = {"run_id", "controller", "controller_name", "params", "scenario", "disturbance",
-            "disturbance_kind", "cause", "message", "plant"}
+_STRINGS = {
+    "run_id",
+    "controller",
+    "controller_name",
+    "params",
+    "scenario",
+    "disturbance",
+    "disturbance_kind",
+    "cause",
+    "message",
+    "plant",
+}
 _INTEGERS = {"index", "noise_seed", "substeps"}
 _KEY = "afsmc."  # prefix of our Parquet key-value metadata
 _EXCEPTION = "exception"
@@ -87,9 +97,21 @@ class StudyMismatchError(UsageError):
 def table_schema(param_keys: Sequence[str] = ()) -> pa.Schema:
     """Schema of ``metrics.parquet``: scenario columns, ``param_<key>`` columns, metrics."""
     names = [*SCENARIO_COLUMNS, *(f"param_{key}" for key in param_keys), *METRIC_COLUMNS]
-    return pa.schema([
-        (name, pa.string() if name in _STRINGS else pa.int64() if name in _INTEGERS
-         else pa.bool_() if name in BOOLEAN_COLUMNS else pa.float64()) for name in names])
+    return pa.schema(
+        [
+            (
+                name,
+                pa.string()
+                if name in _STRINGS
+                else pa.int64()
+                if name in _INTEGERS
+                else pa.bool_()
+                if name in BOOLEAN_COLUMNS
+                else pa.float64(),
+            )
+            for name in names
+        ]
+    )
 
 
 # float samples compress about twice as well byte-stream-split, with zstd and no dictionary
@@ -171,7 +193,8 @@ class ResultStore:
                 self.close()
                 raise StudyMismatchError(
                     f"{self.path}: holds study {owner!r}, not {study!r}; use another --out, "
-                    "or --replace to move the old folder aside")
+                    "or --replace to move the old folder aside"
+                )
             self.moved_aside = self._move_aside()
         self.runs = self.path / "runs"
         self.timeseries = self.path / "timeseries"
@@ -248,8 +271,9 @@ class ResultStore:
             notes.append(f"{file}: corrupt ({type(exc).__name__}: {exc}); recomputed")
             return "corrupt or unreadable file"
         if meta.get(_KEY + "run_id", spec.run_id) != spec.run_id:
-            notes.append(f"{file}: holds run {meta[_KEY + 'run_id']}, not {spec.run_id}; "
-                         "recomputed")
+            notes.append(
+                f"{file}: holds run {meta[_KEY + 'run_id']}, not {spec.run_id}; recomputed"
+            )
             return "foreign file"
         parts, fingerprint = self._expected.get(spec.run_id, (None, None))
         if fingerprint is not None and meta.get(_KEY + "fingerprint") != fingerprint:
@@ -264,14 +288,14 @@ class ResultStore:
                 notes.append(f"{series}: missing; recomputed")
                 return "missing time series"
             if hashlib.sha256(series.read_bytes()).hexdigest() != series_sha:
-                notes.append(f"{series}: checksum mismatch (corrupt or another run's); "
-                             "recomputed")
+                notes.append(f"{series}: checksum mismatch (corrupt or another run's); recomputed")
                 return "corrupt time series"
         self._metrics[spec.run_id] = row
         return None
 
-    def write_run(self, spec: RunSpec, metrics: dict[str, Any],
-                  timeseries: pd.DataFrame | None) -> None:
+    def write_run(
+        self, spec: RunSpec, metrics: dict[str, Any], timeseries: pd.DataFrame | None
+    ) -> None:
         """Store one finished run atomically: its time series (if any), then its row."""
         parts, fingerprint = self._expected.get(spec.run_id, ({}, ""))
         meta = {_KEY + "run_id": spec.run_id, _KEY + "fingerprint": fingerprint}
@@ -279,13 +303,18 @@ class ResultStore:
         if timeseries is not None:
             table = pa.Table.from_pandas(timeseries, preserve_index=False)
             table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-            series_sha = _write_atomic(table, self.timeseries / f"{spec.run_id}.parquet",
-                                       **_SERIES_OPTIONS)
+            series_sha = _write_atomic(
+                table, self.timeseries / f"{spec.run_id}.parquet", **_SERIES_OPTIONS
+            )
         row = {**spec.flat(), **{name: metrics[name] for name in METRIC_COLUMNS}}
         table = pa.Table.from_pylist([row], schema=table_schema(spec.param_keys))
-        table = table.replace_schema_metadata({
-            **meta, _KEY + "parts": json.dumps(parts, sort_keys=True, default=str),
-            _KEY + "timeseries_sha256": series_sha})
+        table = table.replace_schema_metadata(
+            {
+                **meta,
+                _KEY + "parts": json.dumps(parts, sort_keys=True, default=str),
+                _KEY + "timeseries_sha256": series_sha,
+            }
+        )
         _write_atomic(table, self.runs / f"{spec.run_id}.parquet", use_dictionary=False)
         self._metrics[spec.run_id] = {name: metrics[name] for name in METRIC_COLUMNS}
         self.n_written += 1
@@ -304,8 +333,10 @@ class ResultStore:
         rows = []
         for spec in specs:
             if spec.run_id not in self._metrics:
-                raise FileNotFoundError(f"{self.runs / spec.run_id}.parquet: run {spec.index} "
-                                        f"({spec.controller.label}) has not been stored")
+                raise FileNotFoundError(
+                    f"{self.runs / spec.run_id}.parquet: run {spec.index} "
+                    f"({spec.controller.label}) has not been stored"
+                )
             rows.append({**spec.flat(), **self._metrics[spec.run_id]})
         schema = table_schema(specs[0].param_keys if specs else ())
         table = pa.Table.from_pylist(rows, schema=schema)
@@ -318,8 +349,13 @@ class ResultStore:
             self.write_manifest(config, specs, None)
             self.marked_incomplete = True
 
-    def write_manifest(self, config: StudyConfig, specs: Sequence[RunSpec],
-                       table: pd.DataFrame | None, **extra: Any) -> dict[str, Any]:
+    def write_manifest(
+        self,
+        config: StudyConfig,
+        specs: Sequence[RunSpec],
+        table: pd.DataFrame | None,
+        **extra: Any,
+    ) -> dict[str, Any]:
         """Write ``config.toml``, then ``manifest.json`` (both atomic); return the manifest.
 
         ``complete`` is True only with a ``table`` holding every run of ``specs``.
@@ -336,8 +372,10 @@ class ResultStore:
             "config_text": config.text,
             **provenance(),
             "seeds": _seeds(config),
-            "controllers": [{"label": c.label, "name": c.name, "params": c.params,
-                             **_origin(c.name)} for c in config.controllers],
+            "controllers": [
+                {"label": c.label, "name": c.name, "params": c.params, **_origin(c.name)}
+                for c in config.controllers
+            ],
             "fingerprints": _fingerprint_summary(specs, self._expected),
             "n_runs": len(specs),
             "n_failed": failed,
@@ -360,8 +398,9 @@ def _origin(name: str) -> dict[str, str]:
     return {"distribution": distribution, "version": version}
 
 
-def _fingerprint_summary(specs: Sequence[RunSpec],
-                         expected: Mapping[str, tuple[dict[str, Any], str]]) -> dict[str, Any]:
+def _fingerprint_summary(
+    specs: Sequence[RunSpec], expected: Mapping[str, tuple[dict[str, Any], str]]
+) -> dict[str, Any]:
     """Per controller label: its code hashes and parameter hash; the packages; a study hash."""
     controllers: dict[str, Any] = {}
     packages: dict[str, Any] = {}
@@ -370,23 +409,29 @@ def _fingerprint_summary(specs: Sequence[RunSpec],
         if parts and spec.controller.label not in controllers:
             controllers[spec.controller.label] = {
                 "parameters_sha256": parts["controller"]["parameters_sha256"],
-                "code": parts["code"]}
+                "code": parts["code"],
+            }
             packages = parts["packages"]
     runs = "".join(expected[s.run_id][1] for s in specs if s.run_id in expected)
-    return {"runs_sha256": hashlib.sha256(runs.encode()).hexdigest(),
-            "packages": packages, "controllers": controllers}
+    return {
+        "runs_sha256": hashlib.sha256(runs.encode()).hexdigest(),
+        "packages": packages,
+        "controllers": controllers,
+    }
 
 
 def _seeds(config: StudyConfig) -> dict[str, Any]:
     seeds: dict[str, Any] = {"study": config.seed, "disturbance": {}, "measurement_noise": []}
     entries = list(config.axes.disturbance if config.axes else ()) + [
-        s.disturbance for s in config.scenarios]
+        s.disturbance for s in config.scenarios
+    ]
     for entry in entries:
         spec = dict(entry.spec)
         if spec.get("kind") == "noise":
             seeds["disturbance"][entry.label] = spec.get("seed")
     noises = list(config.axes.measurement_noise if config.axes else ()) + [
-        s.measurement_noise for s in config.scenarios]
+        s.measurement_noise for s in config.scenarios
+    ]
     seeds["measurement_noise"] = sorted({n.seed for n in noises if n.q or n.qdot})
     return seeds
 
@@ -402,18 +447,22 @@ def require_complete(path: str | Path) -> dict[str, Any]:
     """
     file = Path(path) / "manifest.json"
     if not file.is_file():
-        raise IncompleteFolderError(f"{path}: no manifest.json, expected a finished results "
-                                    "folder (run the study into it first)")
+        raise IncompleteFolderError(
+            f"{path}: no manifest.json, expected a finished results "
+            "folder (run the study into it first)"
+        )
     try:
         manifest: dict[str, Any] = json.loads(file.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise IncompleteFolderError(f"{file}: unreadable ({exc}), expected a manifest written "
-                                    "by afsmc-study run") from None
+        raise IncompleteFolderError(
+            f"{file}: unreadable ({exc}), expected a manifest written by afsmc-study run"
+        ) from None
     if manifest.get("complete") is not True:
         raise IncompleteFolderError(
             f"{path}: incomplete results of study {manifest.get('study')!r} (a run is in "
             "progress or was interrupted), expected a finished folder: rerun the same "
-            "command to complete it")
+            "command to complete it"
+        )
     return manifest
 
 
@@ -448,7 +497,8 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
     try:
         return _read(file).to_pandas()
     except (OSError, pa.ArrowException) as exc:
-        raise IncompleteFolderError(f"{file}: damaged ({type(exc).__name__}: {exc}), expected "
-                                    "a readable time series: rerun the study command to "
-                                    "recompute it") from None
-
+        raise IncompleteFolderError(
+            f"{file}: damaged ({type(exc).__name__}: {exc}), expected "
+            "a readable time series: rerun the study command to "
+            "recompute it"
+        ) from None

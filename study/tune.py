@@ -57,8 +57,9 @@ PENALTY_TV = 1e7
 """TV(u) (N) counted for a failed run."""
 
 
-def evaluate(config: TuneConfig, axes: Axes, controller: TunedController,
-             params: Mapping[str, Any]) -> dict[str, float]:
+def evaluate(
+    config: TuneConfig, axes: Axes, controller: TunedController, params: Mapping[str, Any]
+) -> dict[str, float]:
     """Objectives of ``controller`` with ``params`` (over its fixed ones) on the ``axes``.
 
     Returns
@@ -90,15 +91,22 @@ def _study(config: TuneConfig, controller: TunedController, storage: str) -> opt
     if name in existing:
         n_done = len(optuna.load_study(study_name=name, storage=storage).trials)
     sampler = optuna.samplers.NSGAIISampler(
-        population_size=config.population, seed=derive_seed(config.seed, f"{label}:{n_done}"))
-    study = optuna.create_study(study_name=name, storage=storage, load_if_exists=True,
-                                directions=["minimize", "minimize"], sampler=sampler)
+        population_size=config.population, seed=derive_seed(config.seed, f"{label}:{n_done}")
+    )
+    study = optuna.create_study(
+        study_name=name,
+        storage=storage,
+        load_if_exists=True,
+        directions=["minimize", "minimize"],
+        sampler=sampler,
+    )
     stored = study.user_attrs.get("fingerprint")
     if stored is None:
         study.set_user_attr("fingerprint", config.fingerprint)
     elif stored != config.fingerprint:  # pragma: no cover - the name carries it too
-        raise UsageError(f"{storage}: study {name!r} has fingerprint {stored}, expected "
-                         f"{config.fingerprint}")
+        raise UsageError(
+            f"{storage}: study {name!r} has fingerprint {stored}, expected {config.fingerprint}"
+        )
     return study
 
 
@@ -110,18 +118,31 @@ def _check_folder(config: TuneConfig, out: Path) -> None:
             raise UsageError(
                 f"--out {out}: tuned with another config (fingerprint "
                 f"{stored.get('fingerprint', '?')[:12]}, this one {config.fingerprint[:12]}); "
-                "expected the same config or a new folder")
+                "expected the same config or a new folder"
+            )
     out.mkdir(parents=True, exist_ok=True)
-    meta.write_text(json.dumps({"fingerprint": config.fingerprint, "config": config.file,
-                                "config_sha256": config.sha256, "config_text": config.text},
-                               indent=2), encoding="utf-8")
+    meta.write_text(
+        json.dumps(
+            {
+                "fingerprint": config.fingerprint,
+                "config": config.file,
+                "config_sha256": config.sha256,
+                "config_text": config.text,
+            },
+            indent=2,
+        ),
+        encoding="utf-8",
+    )
 
 
-def _optimise(config: TuneConfig, controller: TunedController, study: optuna.Study,
-              trials: int, bar: tqdm) -> None:
+def _optimise(
+    config: TuneConfig, controller: TunedController, study: optuna.Study, trials: int, bar: tqdm
+) -> None:
     def objective(trial: optuna.Trial) -> tuple[float, float]:
-        params = {dim.name: trial.suggest_float(dim.name, dim.low, dim.high, log=dim.log)
-                  for dim in controller.space}
+        params = {
+            dim.name: trial.suggest_float(dim.name, dim.low, dim.high, log=dim.log)
+            for dim in controller.space
+        }
         result = evaluate(config, config.train, controller, params)
         trial.set_user_attr("failures", result["failures"])
         return result["rms"], result["tv"]
@@ -131,12 +152,16 @@ def _optimise(config: TuneConfig, controller: TunedController, study: optuna.Stu
 
     remaining = trials - len(study.trials)
     if remaining > 0:
-        study.optimize(objective, n_trials=remaining, callbacks=[
-            optuna.study.MaxTrialsCallback(trials, states=None), advance])
+        study.optimize(
+            objective,
+            n_trials=remaining,
+            callbacks=[optuna.study.MaxTrialsCallback(trials, states=None), advance],
+        )
 
 
-def _rows(config: TuneConfig, controller: TunedController,
-          study: optuna.Study) -> list[dict[str, Any]]:
+def _rows(
+    config: TuneConfig, controller: TunedController, study: optuna.Study
+) -> list[dict[str, Any]]:
     pareto = {t.number for t in study.best_trials}
     entry = controller.entry
     rows = []
@@ -144,17 +169,27 @@ def _rows(config: TuneConfig, controller: TunedController,
     for trial in study.trials:
         if trial.values is None:
             continue
-        row = _row(entry.label, entry.name, trial.number, "trial", trial.params,
-                   {"rms": trial.values[0], "tv": trial.values[1],
-                    "failures": trial.user_attrs.get("failures", math.nan)})
+        row = _row(
+            entry.label,
+            entry.name,
+            trial.number,
+            "trial",
+            trial.params,
+            {
+                "rms": trial.values[0],
+                "tv": trial.values[1],
+                "failures": trial.user_attrs.get("failures", math.nan),
+            },
+        )
         row["pareto"] = trial.number in pareto
         if row["pareto"]:
             if row["params"] not in tested:
                 tested[row["params"]] = evaluate(config, config.test, controller, trial.params)
             row.update(_prefixed("test", tested[row["params"]]))
         rows.append(row)
-    paper = _row(entry.label, entry.name, -1, "paper", {},
-                 evaluate(config, config.train, controller, {}))
+    paper = _row(
+        entry.label, entry.name, -1, "paper", {}, evaluate(config, config.train, controller, {})
+    )
     paper.update(pareto=False, **_prefixed("test", evaluate(config, config.test, controller, {})))
     rows.append(paper)
     return rows
@@ -164,18 +199,32 @@ def _prefixed(prefix: str, result: Mapping[str, float]) -> dict[str, float]:
     return {f"{prefix}_{key}": value for key, value in result.items()}
 
 
-def _row(label: str, name: str, number: int, kind: str, params: Mapping[str, Any],
-         train: Mapping[str, float]) -> dict[str, Any]:
-    row: dict[str, Any] = {"controller": label, "controller_name": name, "trial": number,
-                           "kind": kind, "params": json.dumps(dict(params), sort_keys=True),
-                           "test_rms": math.nan, "test_tv": math.nan, "test_failures": math.nan}
+def _row(
+    label: str,
+    name: str,
+    number: int,
+    kind: str,
+    params: Mapping[str, Any],
+    train: Mapping[str, float],
+) -> dict[str, Any]:
+    row: dict[str, Any] = {
+        "controller": label,
+        "controller_name": name,
+        "trial": number,
+        "kind": kind,
+        "params": json.dumps(dict(params), sort_keys=True),
+        "test_rms": math.nan,
+        "test_tv": math.nan,
+        "test_failures": math.nan,
+    }
     row.update(_prefixed("train", train))
     row.update({f"param_{key}": float(value) for key, value in params.items()})
     return row
 
 
-def tune(config: TuneConfig, out: str | Path, *, trials: int | None = None,
-         progress: bool = True) -> pd.DataFrame:
+def tune(
+    config: TuneConfig, out: str | Path, *, trials: int | None = None, progress: bool = True
+) -> pd.DataFrame:
     """Tune every controller of ``config`` into ``out`` (see the module docstring).
 
     Parameters
@@ -209,13 +258,21 @@ def tune(config: TuneConfig, out: str | Path, *, trials: int | None = None,
     storage = f"sqlite:///{(folder / 'tune.db').resolve()}"
     studies = [_study(config, controller, storage) for controller in config.controllers]
     total = sum(max(0, budget - len(study.trials)) for study in studies)
-    with tqdm(total=total, desc=f"tune {config.name}", unit="trial", disable=not progress,
-              dynamic_ncols=True) as bar:
+    with tqdm(
+        total=total,
+        desc=f"tune {config.name}",
+        unit="trial",
+        disable=not progress,
+        dynamic_ncols=True,
+    ) as bar:
         for controller, study in zip(config.controllers, studies, strict=True):
             bar.set_postfix_str(controller.entry.label)
             _optimise(config, controller, study, budget, bar)
-    rows = [row for controller, study in zip(config.controllers, studies, strict=True)
-            for row in _rows(config, controller, study)]
+    rows = [
+        row
+        for controller, study in zip(config.controllers, studies, strict=True)
+        for row in _rows(config, controller, study)
+    ]
     table = choose_points(pd.DataFrame(rows), config.budget_controller)
     table["fingerprint"] = config.fingerprint
     table.to_parquet(folder / "pareto.parquet", index=False)
@@ -225,12 +282,27 @@ def tune(config: TuneConfig, out: str | Path, *, trials: int | None = None,
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Add the ``tune`` arguments to ``parser``."""
-    parser.add_argument("config", nargs="?", default="tune", metavar="CONFIG",
-                        help="tune config file or bundled name (default: tune)")
-    parser.add_argument("--out", type=Path, default=None, metavar="DIR",
-                        help="output folder (default: results/<config name>)")
-    parser.add_argument("--trials", type=int, default=None, metavar="N",
-                        help="trials per controller (default: the config's)")
+    parser.add_argument(
+        "config",
+        nargs="?",
+        default="tune",
+        metavar="CONFIG",
+        help="tune config file or bundled name (default: tune)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="output folder (default: results/<config name>)",
+    )
+    parser.add_argument(
+        "--trials",
+        type=int,
+        default=None,
+        metavar="N",
+        help="trials per controller (default: the config's)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -241,7 +313,9 @@ def execute(args: argparse.Namespace) -> int:
     table = tune(config, out, trials=args.trials, progress=not args.no_progress)
     chosen = table[table["chosen"]]
     for _, row in chosen.iterrows():
-        print(f"{row['controller']}: trial {row['trial']}, test tail RMS {row['test_rms']:.3g} "
-              f"rad, test TV(u) {row['test_tv']:.3g} N, params {row['params']}")
+        print(
+            f"{row['controller']}: trial {row['trial']}, test tail RMS {row['test_rms']:.3g} "
+            f"rad, test TV(u) {row['test_tv']:.3g} N, params {row['params']}"
+        )
     print(f"wrote {Path(out) / 'pareto.parquet'} and {Path(out) / 'tuned.toml'}")
     return 0

@@ -38,12 +38,25 @@ from study.validation import (
     check_table,
 )
 
-__all__ = ["SearchDimension", "TuneConfig", "TunedController", "load_tune_config",
-           "parse_tune_config"]
+__all__ = [
+    "SearchDimension",
+    "TuneConfig",
+    "TunedController",
+    "load_tune_config",
+    "parse_tune_config",
+]
 
 _SECTIONS = ("tune", "train", "test", "controllers")
-_TUNE_KEYS = ("name", "base", "T", "tail_start", "seed", "trials", "population",
-              "budget_controller")
+_TUNE_KEYS = (
+    "name",
+    "base",
+    "T",
+    "tail_start",
+    "seed",
+    "trials",
+    "population",
+    "budget_controller",
+)
 
 
 @dataclass(frozen=True)
@@ -118,9 +131,11 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
     name = check_string(at.key("name"), tune.get("name", Path(file).stem or "tune"))
     base_name = check_string(at.key("base"), tune["base"])
     try:
-        base = load_config(base_name if Path(base_name).is_absolute() or
-                           (CONFIG_DIR / f"{base_name}.toml").is_file()
-                           else Path(file).parent / base_name)
+        base = load_config(
+            base_name
+            if Path(base_name).is_absolute() or (CONFIG_DIR / f"{base_name}.toml").is_file()
+            else Path(file).parent / base_name
+        )
     except FileNotFoundError as exc:
         raise at.key("base").error(base_name, f"a study config ({exc})") from None
     base = _override_simulation(at, tune, base)
@@ -141,10 +156,22 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
     content["tune"] = {key: value for key, value in tune.items() if key != "trials"}
     content["base_sha256"] = base.sha256
     fingerprint = hashlib.sha256(
-        json.dumps(content, sort_keys=True, default=str).encode()).hexdigest()
-    return TuneConfig(file=file, text=text, name=name, base=base, seed=seed, trials=trials,
-                      population=population, budget_controller=budget, train=train, test=test,
-                      controllers=controllers, fingerprint=fingerprint)
+        json.dumps(content, sort_keys=True, default=str).encode()
+    ).hexdigest()
+    return TuneConfig(
+        file=file,
+        text=text,
+        name=name,
+        base=base,
+        seed=seed,
+        trials=trials,
+        population=population,
+        budget_controller=budget,
+        train=train,
+        test=test,
+        controllers=controllers,
+        fingerprint=fingerprint,
+    )
 
 
 def _override_simulation(at: Where, tune: dict[str, Any], base: StudyConfig) -> StudyConfig:
@@ -152,10 +179,12 @@ def _override_simulation(at: Where, tune: dict[str, Any], base: StudyConfig) -> 
 
     sim = base.simulation
     T = check_number(at.key("T"), tune.get("T", sim.T), minimum=sim.Ts, exclusive=True)
-    tail = tune.get("tail_start", sim.tail_start if sim.tail_start is None or
-                    sim.tail_start < T else None)
-    tail_start = None if tail is None else check_number(at.key("tail_start"), tail,
-                                                        minimum=0.0, maximum=T)
+    tail = tune.get(
+        "tail_start", sim.tail_start if sim.tail_start is None or sim.tail_start < T else None
+    )
+    tail_start = (
+        None if tail is None else check_number(at.key("tail_start"), tail, minimum=0.0, maximum=T)
+    )
     simulation = dataclasses.replace(sim, T=T, tail_start=tail_start)
     output = dataclasses.replace(base.output, timeseries=False)
     return dataclasses.replace(base, simulation=simulation, output=output)
@@ -165,8 +194,9 @@ def _controllers(where: Where, value: Any) -> tuple[TunedController, ...]:
     items = check_list(where, value)
     stripped = []
     for i, item in enumerate(items):
-        table = check_table(where.index(i), item, ("label", "name", "params", "space"),
-                            required=("name", "space"))
+        table = check_table(
+            where.index(i), item, ("label", "name", "params", "space"), required=("name", "space")
+        )
         stripped.append({key: item for key, item in table.items() if key != "space"})
     entries = parse_controllers(where, stripped, True)
     out = []
@@ -184,8 +214,9 @@ def _controllers(where: Where, value: Any) -> tuple[TunedController, ...]:
                     make_controller(entry.name, **{**entry.params, dim.name: probe})
                 except (TypeError, ValueError) as exc:
                     raise at.key(dim.name).error(
-                        probe, f"a parameter and range the {entry.name!r} controller accepts "
-                        f"({exc})") from None
+                        probe,
+                        f"a parameter and range the {entry.name!r} controller accepts ({exc})",
+                    ) from None
         out.append(TunedController(entry, dims))
     return tuple(out)
 
@@ -193,7 +224,6 @@ def _controllers(where: Where, value: Any) -> tuple[TunedController, ...]:
 def _dimension(where: Where, name: str, spec: Any) -> SearchDimension:
     table = check_table(where, spec, ("low", "high", "log"), required=("low", "high"))
     log = check_bool(where.key("log"), table.get("log", False))
-    low = check_number(where.key("low"), table["low"], minimum=0.0 if log else None,
-                       exclusive=log)
+    low = check_number(where.key("low"), table["low"], minimum=0.0 if log else None, exclusive=log)
     high = check_number(where.key("high"), table["high"], minimum=low, exclusive=True)
     return SearchDimension(name, low, high, log)

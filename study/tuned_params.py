@@ -43,10 +43,12 @@ if TYPE_CHECKING:
 
 __all__ = ["RULE", "TUNED_SUFFIX", "apply_tuned", "choose_points", "read_tuned", "write_tuned"]
 
-RULE = ("lowest test tail RMS among the Pareto points with no failed test run and test TV(u) "
-        "<= the budget controller's paper-gain test TV(u); else the lowest test TV(u); with no "
-        "budget (the paper-gain point fails a test run) the lowest test tail RMS of those that "
-        "hold")
+RULE = (
+    "lowest test tail RMS among the Pareto points with no failed test run and test TV(u) "
+    "<= the budget controller's paper-gain test TV(u); else the lowest test TV(u); with no "
+    "budget (the paper-gain point fails a test run) the lowest test tail RMS of those that "
+    "hold"
+)
 
 
 TUNED_SUFFIX = " [tuned]"
@@ -91,12 +93,20 @@ def _toml_value(value: Any) -> str:
 
 def write_tuned(table: pd.DataFrame, path: Path, config: TuneConfig) -> None:
     """Write the chosen points of ``table`` as ``tuned.toml`` (module docstring)."""
-    lines = ["# Tuned controller parameters, written by `afsmc-study tune`.",
-             f"# Rule: {RULE}.", "", "[tune]"]
+    lines = [
+        "# Tuned controller parameters, written by `afsmc-study tune`.",
+        f"# Rule: {RULE}.",
+        "",
+        "[tune]",
+    ]
     budget = float(table["budget_tv"].iloc[0]) if len(table) else math.nan
-    for key, value in (("config", config.file), ("config_sha256", config.sha256),
-                       ("fingerprint", config.fingerprint),
-                       ("budget_controller", config.budget_controller), ("budget_tv", budget)):
+    for key, value in (
+        ("config", config.file),
+        ("config_sha256", config.sha256),
+        ("fingerprint", config.fingerprint),
+        ("budget_controller", config.budget_controller),
+        ("budget_tv", budget),
+    ):
         lines.append(f"{key} = {_toml_value(value)}")
     for _, row in table[table["chosen"]].iterrows():
         params = json.loads(row["params"])
@@ -132,12 +142,18 @@ def read_tuned(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
     out = {}
     for label, table in controllers.items():
         at = top.key(f"controllers.{label}")
-        entry = check_table(at, table, ("name", "trial", "within_budget", "test_rms",
-                                        "test_tv", "params"), required=("name", "params"))
+        entry = check_table(
+            at,
+            table,
+            ("name", "trial", "within_budget", "test_rms", "test_tv", "params"),
+            required=("name", "params"),
+        )
         name = check_string(at.key("name"), entry["name"])
         params = check_table(at.key("params"), entry["params"], allowed=None)
-        out[label] = (name, {key: check_number(at.key(f"params.{key}"), value)
-                             for key, value in params.items()})
+        out[label] = (
+            name,
+            {key: check_number(at.key(f"params.{key}"), value) for key, value in params.items()},
+        )
     return out
 
 
@@ -158,20 +174,25 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
         index = _match(at, config, label, name)
         entry = entries[index]
         if entry.name != name:
-            raise at.key("name").error(name, f"{entry.name!r}, the name of {label!r} in "
-                                       f"{config.file}")
+            raise at.key("name").error(
+                name, f"{entry.name!r}, the name of {label!r} in {config.file}"
+            )
         merged = {**entry.params, **params}
         try:
             make_controller(name, **merged)
         except (TypeError, ValueError) as exc:
             key = next((k for k in params if k in str(exc)), None)
             where = at.key(f"params.{key}") if key else at.key("params")
-            raise where.error(params.get(key, params) if key else params,
-                              f"a parameter the {name!r} controller accepts ({exc})") from None
-        entries[index] = dataclasses.replace(entry, label=entry.label + TUNED_SUFFIX,
-                                             params=merged)
-    text = config.text + f"\n# --params {file}:\n" + "".join(
-        f"# {line}\n" for line in Path(path).read_text(encoding="utf-8").splitlines())
+            raise where.error(
+                params.get(key, params) if key else params,
+                f"a parameter the {name!r} controller accepts ({exc})",
+            ) from None
+        entries[index] = dataclasses.replace(entry, label=entry.label + TUNED_SUFFIX, params=merged)
+    text = (
+        config.text
+        + f"\n# --params {file}:\n"
+        + "".join(f"# {line}\n" for line in Path(path).read_text(encoding="utf-8").splitlines())
+    )
     return dataclasses.replace(config, controllers=tuple(entries), text=text)
 
 
@@ -182,7 +203,9 @@ def _match(at: Where, config: StudyConfig, label: str, name: str) -> int:
     by_name = [i for i, entry in enumerate(config.controllers) if entry.name == name]
     if len(by_name) == 1:
         return by_name[0]
-    raise at.error(label, f"a controller label of {config.file} (one of {', '.join(labels)}) "
-                   f"or a name used by exactly one of its controllers",
-                   problem=f"unknown controller {label!r} ({len(by_name)} entries named "
-                   f"{name!r})")
+    raise at.error(
+        label,
+        f"a controller label of {config.file} (one of {', '.join(labels)}) "
+        f"or a name used by exactly one of its controllers",
+        problem=f"unknown controller {label!r} ({len(by_name)} entries named {name!r})",
+    )

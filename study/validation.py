@@ -131,8 +131,9 @@ def check_table(
             )
     for key in required:
         if key not in value:
-            raise where.key(key).error(None, f"this key in {where.field or 'the config'}",
-                                       problem="missing")
+            raise where.key(key).error(
+                None, f"this key in {where.field or 'the config'}", problem="missing"
+            )
     return value
 
 
@@ -165,8 +166,9 @@ def check_number(
     return number
 
 
-def check_int(where: Where, value: Any, *, minimum: int | None = None,
-              maximum: int | None = None) -> int:
+def check_int(
+    where: Where, value: Any, *, minimum: int | None = None, maximum: int | None = None
+) -> int:
     """An integer (not bool) ≥ ``minimum`` and ≤ ``maximum``."""
     rule = "an integer" + (f" ≥ {minimum}" if minimum is not None else "")
     if maximum is not None:
@@ -185,8 +187,9 @@ def check_bool(where: Where, value: Any) -> bool:
     return value
 
 
-def check_string(where: Where, value: Any, *, non_empty: bool = True,
-                 max_length: int = MAX_LABEL) -> str:
+def check_string(
+    where: Where, value: Any, *, non_empty: bool = True, max_length: int = MAX_LABEL
+) -> str:
     """A string of at most ``max_length`` characters, non-empty by default."""
     rule = ("a non-empty string" if non_empty else "a string") + f" of ≤ {max_length:,} characters"
     if not isinstance(value, str) or (non_empty and not value.strip()):
@@ -210,8 +213,11 @@ def check_label(where: Where, value: Any) -> str:
             MathTextParser("path").parse(label)
         except ValueError as exc:
             first = str(exc).strip().splitlines()[-1] if str(exc).strip() else "parse error"
-            raise where.error(label, "a label matplotlib can render (escape a literal $ as "
-                              f"\\$); mathtext says: {first}") from None
+            raise where.error(
+                label,
+                "a label matplotlib can render (escape a literal $ as "
+                f"\\$); mathtext says: {first}",
+            ) from None
     return label
 
 
@@ -220,8 +226,9 @@ def check_unique(where: Where, values: Iterable[Any]) -> None:
     seen: dict[Any, int] = {}
     for i, item in enumerate(values):
         if item in seen:
-            raise where.index(i).error(item, f"a value not already in {where.field} (it repeats "
-                                       f"item {seen[item]})")
+            raise where.index(i).error(
+                item, f"a value not already in {where.field} (it repeats item {seen[item]})"
+            )
         seen[item] = i
 
 
@@ -229,11 +236,16 @@ def check_run_length(where: Where, T: float, Ts: float, substeps: int = 1) -> No
     """A run of duration ``T`` at sample period ``Ts`` is within the stated limits."""
     samples = T / Ts
     if samples > MAX_SAMPLES:
-        raise where.error(Ts, f"a sample period giving ≤ {MAX_SAMPLES:,} samples per run "
-                          f"(T / Ts = {samples:.3g} with T = {T:g})")
+        raise where.error(
+            Ts,
+            f"a sample period giving ≤ {MAX_SAMPLES:,} samples per run "
+            f"(T / Ts = {samples:.3g} with T = {T:g})",
+        )
     if substeps * samples > MAX_RK4_STEPS:
-        raise where.error(substeps, f"≤ {MAX_RK4_STEPS:,} RK4 steps per run (T / Ts × "
-                          f"substeps = {substeps * samples:.3g})")
+        raise where.error(
+            substeps,
+            f"≤ {MAX_RK4_STEPS:,} RK4 steps per run (T / Ts × substeps = {substeps * samples:.3g})",
+        )
 
 
 def read_text_file(path: Path) -> str:
@@ -246,15 +258,24 @@ def read_text_file(path: Path) -> str:
     """
     size = path.stat().st_size
     if size > MAX_FILE_BYTES:
-        raise ConfigError(str(path), "(file size)", size, f"a file of ≤ {MAX_FILE_BYTES:,} bytes",
-                          problem=f"got {size:,} bytes")
+        raise ConfigError(
+            str(path),
+            "(file size)",
+            size,
+            f"a file of ≤ {MAX_FILE_BYTES:,} bytes",
+            problem=f"got {size:,} bytes",
+        )
     data = path.read_bytes()
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ConfigError(str(path), "(encoding)", f"byte {exc.start}", "a UTF-8 text file",
-                          problem=f"byte {exc.start} (0x{data[exc.start]:02x}) is not "
-                          "UTF-8") from None
+        raise ConfigError(
+            str(path),
+            "(encoding)",
+            f"byte {exc.start}",
+            "a UTF-8 text file",
+            problem=f"byte {exc.start} (0x{data[exc.start]:02x}) is not UTF-8",
+        ) from None
 
 
 def check_list(where: Where, value: Any, *, non_empty: bool = True) -> list[Any]:

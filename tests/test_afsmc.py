@@ -104,8 +104,15 @@ def _lyapunov_run(scale: float, steps: int = 3000, Ts: float = 1e-3, flip_sign: 
     """
     gamma, beta = 20.0, 2.0
     ctrl = AdaptiveFuzzySlidingMode(
-        AFSMCParameters(gamma=gamma, beta=beta, hitting=False, theta_bound=1e3, w_bound=1e3,
-                        adaptation_scale=scale, K=5.0)
+        AFSMCParameters(
+            gamma=gamma,
+            beta=beta,
+            hitting=False,
+            theta_bound=1e3,
+            w_bound=1e3,
+            adaptation_scale=scale,
+            K=5.0,
+        )
     )
     if flip_sign:  # bypass validation: the packed gains of eqs. 24–25 with the wrong sign
         p = ctrl.parameters()
@@ -126,8 +133,11 @@ def _lyapunov_run(scale: float, steps: int = 3000, Ts: float = 1e-3, flip_sign: 
         _, theta, w = ctrl.split_state(z)
         step = ctrl.step(k * Ts, Ts, x, PAPER_REFERENCE(k * Ts), z)
         s = step.diagnostics[:2]
-        V.append(0.5 * s @ s + np.sum((theta - theta_star) ** 2) / (2 * gamma)
-                 + np.sum((w - w_star) ** 2) / (2 * beta))
+        V.append(
+            0.5 * s @ s
+            + np.sum((theta - theta_star) ** 2) / (2 * gamma)
+            + np.sum((w - w_star) ** 2) / (2 * beta)
+        )
         rate.append(-np.sum(5.0 * 0.02 * np.abs(s)))  # the predicted V̇ = −Σ K η_Δ |s_i|
         z, u = step.state, step.u
         k1 = deriv(x, u)
@@ -157,8 +167,16 @@ def test_with_the_adaptive_laws_sign_flipped_V_departs_from_the_theorem():
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("gamma", -0.1), ("alpha1", 0.0), ("blend", "fuzzy"), ("blend_width", -1.0),
-     ("theta_bound", 0.0), ("g_max", [1, 2, 3]), ("hitting", 1), ("K", float("nan"))],
+    [
+        ("gamma", -0.1),
+        ("alpha1", 0.0),
+        ("blend", "fuzzy"),
+        ("blend_width", -1.0),
+        ("theta_bound", 0.0),
+        ("g_max", [1, 2, 3]),
+        ("hitting", 1),
+        ("K", float("nan")),
+    ],
 )
 def test_bad_parameters_are_named(field, value):
     with pytest.raises((ValueError, TypeError), match=field):

@@ -225,8 +225,11 @@ def test_smc_boundary_with_the_rigid_model_recovers_on_the_rigid_plant() -> None
     """The 26–56× loss of smc-boundary on the rigid rod is model error: its own model fixes it."""
     settings = SimulationSettings(T=20.0)
     wrong = simulate(make_controller("smc-boundary"), settings=settings, plant_model="rigid")
-    right = simulate(make_controller("smc-boundary", nominal_model="rigid"), settings=settings,
-                     plant_model="rigid")
+    right = simulate(
+        make_controller("smc-boundary", nominal_model="rigid"),
+        settings=settings,
+        plant_model="rigid",
+    )
     assert _tail_rms(right) < 0.1 * _tail_rms(wrong)
 
 

@@ -286,15 +286,28 @@ def test_each_study_file_names_real_columns_and_holds_its_measured_value(study: 
 
 # thresholds files that passed validation and then misled (issue 10)
 BAD_THRESHOLDS = [
-    ("rate-of-float", 'aggregate = "rate"\nmetric = "rms_tail"\nmin = 0.5\n', "metric",
-     "'rms_tail'", "a boolean metric for a rate"),
-    ("ratio-of-rate-float", 'aggregate = "ratio"\nof = "rate"\nversus = "b"\n'
-     'metric = "u_tv"\nmax = 2\n', "metric", "'u_tv'", "a boolean metric for a rate"),
+    (
+        "rate-of-float",
+        'aggregate = "rate"\nmetric = "rms_tail"\nmin = 0.5\n',
+        "metric",
+        "'rms_tail'",
+        "a boolean metric for a rate",
+    ),
+    (
+        "ratio-of-rate-float",
+        'aggregate = "ratio"\nof = "rate"\nversus = "b"\nmetric = "u_tv"\nmax = 2\n',
+        "metric",
+        "'u_tv'",
+        "a boolean metric for a rate",
+    ),
 ]
 
 
-@pytest.mark.parametrize(("case", "body", "field", "value", "expected"), BAD_THRESHOLDS,
-                         ids=[b[0] for b in BAD_THRESHOLDS])
+@pytest.mark.parametrize(
+    ("case", "body", "field", "value", "expected"),
+    BAD_THRESHOLDS,
+    ids=[b[0] for b in BAD_THRESHOLDS],
+)
 def test_bad_thresholds_name_file_field_and_value(
     tmp_path: Path, case: str, body: str, field: str, value: str, expected: str
 ) -> None:
@@ -326,11 +339,14 @@ def test_undecodable_thresholds_file(tmp_path: Path, encoding: str, offset: int)
     assert main(["check", str(tmp_path), "--thresholds", str(file)]) == 2
 
 
-def test_check_refuses_an_incomplete_folder(results_dir: Path, tmp_path: Path,
-                                            capsys: pytest.CaptureFixture[str]) -> None:
+def test_check_refuses_an_incomplete_folder(
+    results_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     (results_dir / "manifest.json").write_text('{"study": "t", "complete": false}')
     met = tmp_path / "met.toml"
-    met.write_text('[[check]]\nname = "b"\ncontroller = "b"\nmetric = "u_tv"\n'
-                   'aggregate = "median"\nmax = 2000\n')
+    met.write_text(
+        '[[check]]\nname = "b"\ncontroller = "b"\nmetric = "u_tv"\n'
+        'aggregate = "median"\nmax = 2000\n'
+    )
     assert main(["check", str(results_dir), "--thresholds", str(met)]) == 2
     assert "incomplete results of study 't'" in capsys.readouterr().err

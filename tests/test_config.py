@@ -47,9 +47,12 @@ def test_good_config_loads(tmp_path: Path) -> None:
 
 
 def test_linspace_lists_and_mass_forms() -> None:
-    text = make_text(axes=(
-        "[axes]\ninitial_angles = { q1 = { start = -0.2, stop = 0.2, num = 3 }, q2 = [0.1] }\n"
-        "mass = [0.5, { m0 = 2.0, l = 1.5 }]\n"))
+    text = make_text(
+        axes=(
+            "[axes]\ninitial_angles = { q1 = { start = -0.2, stop = 0.2, num = 3 }, q2 = [0.1] }\n"
+            "mass = [0.5, { m0 = 2.0, l = 1.5 }]\n"
+        )
+    )
     config = parse_config(text, file="inline.toml")
     assert config.axes is not None
     assert config.axes.initial_angles == ((-0.2, 0.1), (0.0, 0.1), (0.2, 0.1))
@@ -57,10 +60,13 @@ def test_linspace_lists_and_mass_forms() -> None:
 
 
 def test_sweep_expands_controllers() -> None:
-    text = make_text(controllers=(
-        '[[controllers]]\nlabel = "a{adaptation_scale:g}"\nname = "afsmc"\n'
-        "params = { blend_width = 0.1 }\nsweep = { adaptation_scale = [0, 10] }\n"
-        '[[controllers]]\nname = "afsmc"\nlabel = "b"\nsweep = { K = [1, 2] }\n'))
+    text = make_text(
+        controllers=(
+            '[[controllers]]\nlabel = "a{adaptation_scale:g}"\nname = "afsmc"\n'
+            "params = { blend_width = 0.1 }\nsweep = { adaptation_scale = [0, 10] }\n"
+            '[[controllers]]\nname = "afsmc"\nlabel = "b"\nsweep = { K = [1, 2] }\n'
+        )
+    )
     config = parse_config(text, file="sweep.toml")
     assert [(c.label, c.params) for c in config.controllers] == [
         ("a0", {"blend_width": 0.1, "adaptation_scale": 0}),
@@ -90,125 +96,295 @@ BAD = [
     ("Ts-zero", {"simulation": "[simulation]\nT = 1.0\nTs = 0.0\n"}, "simulation.Ts", "0.0"),
     ("Ts-negative", {"simulation": "[simulation]\nTs = -0.001\n"}, "simulation.Ts", "-0.001"),
     ("Ts-above-T", {"simulation": "[simulation]\nT = 1.0\nTs = 2.0\n"}, "simulation.Ts", "2.0"),
-    ("substeps-float", {"simulation": "[simulation]\nsubsteps = 1.5\n"}, "simulation.substeps",
-     "1.5"),
-    ("reference-name", {"simulation": '[simulation]\nreference = "papr"\n'},
-     "simulation.reference", "'papr'"),
-    ("reference-pair", {"simulation": "[simulation]\nreference = { amplitude = [1, 2, 3] }\n"},
-     "simulation.reference.amplitude", "[1, 2, 3]"),
-    ("tail-after-T", {"simulation": "[simulation]\nT = 1.0\ntail_start = 3.0\n"},
-     "simulation.tail_start", "3.0"),
+    (
+        "substeps-float",
+        {"simulation": "[simulation]\nsubsteps = 1.5\n"},
+        "simulation.substeps",
+        "1.5",
+    ),
+    (
+        "reference-name",
+        {"simulation": '[simulation]\nreference = "papr"\n'},
+        "simulation.reference",
+        "'papr'",
+    ),
+    (
+        "reference-pair",
+        {"simulation": "[simulation]\nreference = { amplitude = [1, 2, 3] }\n"},
+        "simulation.reference.amplitude",
+        "[1, 2, 3]",
+    ),
+    (
+        "tail-after-T",
+        {"simulation": "[simulation]\nT = 1.0\ntail_start = 3.0\n"},
+        "simulation.tail_start",
+        "3.0",
+    ),
     ("no-controllers", {"controllers": ""}, "controllers", "missing"),
-    ("controller-unknown", {"controllers": '[[controllers]]\nname = "afsmcc"\n'},
-     "controllers[0].name", "'afsmcc'"),
-    ("controller-no-name", {"controllers": '[[controllers]]\nlabel = "x"\n'},
-     "controllers[0].name", "missing"),
-    ("controller-key", {"controllers": '[[controllers]]\nname = "afsmc"\nparam = {}\n'},
-     "controllers[0].param", "{}"),
-    ("param-value", {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { alpha1 = -1 }\n'},
-     "controllers[0].params.alpha1", "-1"),
-    ("param-unknown", {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { alpah1 = 2 }\n'},
-     "controllers[0].params.alpah1", "2"),
-    ("param-type", {"controllers": '[[controllers]]\nname = "afsmc"\n'
-                                   'params = { adaptation_scale = "big" }\n'},
-     "controllers[0].params.adaptation_scale", "'big'"),
-    ("duplicate-label", {"controllers": '[[controllers]]\nname = "afsmc"\n'
-                                        '[[controllers]]\nname = "afsmc"\n'},
-     "controllers[1].label", "'afsmc'"),
-    ("sweep-template", {"controllers": '[[controllers]]\nname = "afsmc"\nlabel = "x{K}"\n'
-                                       "sweep = { gamma = [0.1, 1.0] }\n"},
-     "controllers[0].label", "'x{K}'"),
-    ("params-not-table", {"controllers": '[[controllers]]\nname = "afsmc"\nparams = 5\n'},
-     "controllers[0].params", "5"),
-    ("sweep-empty-list", {"controllers": '[[controllers]]\nname = "afsmc"\n'
-                                         "sweep = { K = [] }\n"},
-     "controllers[0].sweep.K", "[]"),
-    ("t-on-bool", {"axes": '[axes]\ndisturbance = [{ kind = "step", t_on = true }]\n'},
-     "axes.disturbance[0].t_on", "True"),
+    (
+        "controller-unknown",
+        {"controllers": '[[controllers]]\nname = "afsmcc"\n'},
+        "controllers[0].name",
+        "'afsmcc'",
+    ),
+    (
+        "controller-no-name",
+        {"controllers": '[[controllers]]\nlabel = "x"\n'},
+        "controllers[0].name",
+        "missing",
+    ),
+    (
+        "controller-key",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nparam = {}\n'},
+        "controllers[0].param",
+        "{}",
+    ),
+    (
+        "param-value",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { alpha1 = -1 }\n'},
+        "controllers[0].params.alpha1",
+        "-1",
+    ),
+    (
+        "param-unknown",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { alpah1 = 2 }\n'},
+        "controllers[0].params.alpah1",
+        "2",
+    ),
+    (
+        "param-type",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { adaptation_scale = "big" }\n'},
+        "controllers[0].params.adaptation_scale",
+        "'big'",
+    ),
+    (
+        "duplicate-label",
+        {"controllers": '[[controllers]]\nname = "afsmc"\n[[controllers]]\nname = "afsmc"\n'},
+        "controllers[1].label",
+        "'afsmc'",
+    ),
+    (
+        "sweep-template",
+        {
+            "controllers": '[[controllers]]\nname = "afsmc"\nlabel = "x{K}"\n'
+            "sweep = { gamma = [0.1, 1.0] }\n"
+        },
+        "controllers[0].label",
+        "'x{K}'",
+    ),
+    (
+        "params-not-table",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nparams = 5\n'},
+        "controllers[0].params",
+        "5",
+    ),
+    (
+        "sweep-empty-list",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nsweep = { K = [] }\n'},
+        "controllers[0].sweep.K",
+        "[]",
+    ),
+    (
+        "t-on-bool",
+        {"axes": '[axes]\ndisturbance = [{ kind = "step", t_on = true }]\n'},
+        "axes.disturbance[0].t_on",
+        "True",
+    ),
     ("unknown-axis", {"axes": "[axes]\nmasses = [1.0]\n"}, "axes.masses", "[1.0]"),
-    ("mass-negative", {"axes": "[axes]\nmass = { m1 = [0.5, 1.0, -2.0] }\n"},
-     "axes.mass.m1[2]", "-2.0"),
+    (
+        "mass-negative",
+        {"axes": "[axes]\nmass = { m1 = [0.5, 1.0, -2.0] }\n"},
+        "axes.mass.m1[2]",
+        "-2.0",
+    ),
     ("mass-zero-list", {"axes": "[axes]\nmass = [1.0, 0]\n"}, "axes.mass[1]", "0"),
     ("mass-string", {"axes": '[axes]\nmass = { m0 = "heavy" }\n'}, "axes.mass.m0", "'heavy'"),
     ("empty-axis", {"axes": "[axes]\ninitial_angles = []\n"}, "axes.initial_angles", "[]"),
-    ("angle-shape", {"axes": "[axes]\ninitial_angles = [[0.2]]\n"}, "axes.initial_angles[0]",
-     "[0.2]"),
-    ("angle-range", {"axes": "[axes]\ninitial_angles = [[0.2, 2.0]]\n"},
-     "axes.initial_angles[0][1]", "2.0"),
-    ("disturbance-kind", {"axes": '[axes]\ndisturbance = [{ label = "g", kind = "gust" }]\n'},
-     "axes.disturbance[0].kind", "'gust'"),
-    ("disturbance-key", {"axes": '[axes]\ndisturbance = [{ kind = "constant", amplitud = 1 }]\n'},
-     "axes.disturbance[0].amplitud", "1"),
-    ("impulse-width", {"axes": '[axes]\ndisturbance = [{ kind = "none" }, '
-                               '{ kind = "impulse", amplitude = 1.0, width = 0.0 }]\n'},
-     "axes.disturbance[1].width", "0.0"),
-    ("amplitude-length", {"axes": '[axes]\ndisturbance = [{ kind = "constant", '
-                                  "amplitude = [1, 2, 3] }]\n"},
-     "axes.disturbance[0].amplitude", "[1, 2, 3]"),
-    ("disturbance-label-twice", {"axes": '[axes]\ndisturbance = [{ label = "a" }, '
-                                         '{ label = "a", kind = "constant" }]\n'},
-     "axes.disturbance[1].label", "'a'"),
+    (
+        "angle-shape",
+        {"axes": "[axes]\ninitial_angles = [[0.2]]\n"},
+        "axes.initial_angles[0]",
+        "[0.2]",
+    ),
+    (
+        "angle-range",
+        {"axes": "[axes]\ninitial_angles = [[0.2, 2.0]]\n"},
+        "axes.initial_angles[0][1]",
+        "2.0",
+    ),
+    (
+        "disturbance-kind",
+        {"axes": '[axes]\ndisturbance = [{ label = "g", kind = "gust" }]\n'},
+        "axes.disturbance[0].kind",
+        "'gust'",
+    ),
+    (
+        "disturbance-key",
+        {"axes": '[axes]\ndisturbance = [{ kind = "constant", amplitud = 1 }]\n'},
+        "axes.disturbance[0].amplitud",
+        "1",
+    ),
+    (
+        "impulse-width",
+        {
+            "axes": '[axes]\ndisturbance = [{ kind = "none" }, '
+            '{ kind = "impulse", amplitude = 1.0, width = 0.0 }]\n'
+        },
+        "axes.disturbance[1].width",
+        "0.0",
+    ),
+    (
+        "amplitude-length",
+        {"axes": '[axes]\ndisturbance = [{ kind = "constant", amplitude = [1, 2, 3] }]\n'},
+        "axes.disturbance[0].amplitude",
+        "[1, 2, 3]",
+    ),
+    (
+        "disturbance-label-twice",
+        {"axes": '[axes]\ndisturbance = [{ label = "a" }, { label = "a", kind = "constant" }]\n'},
+        "axes.disturbance[1].label",
+        "'a'",
+    ),
     ("u-max-zero", {"axes": "[axes]\nu_max = [10.0, 0]\n"}, "axes.u_max[1]", "0"),
     ("Ts-axis-negative", {"axes": "[axes]\nTs = [0.001, -0.002]\n"}, "axes.Ts[1]", "-0.002"),
-    ("noise-negative", {"axes": "[axes]\nmeasurement_noise = [{ q = -0.1 }]\n"},
-     "axes.measurement_noise[0].q", "-0.1"),
+    (
+        "noise-negative",
+        {"axes": "[axes]\nmeasurement_noise = [{ q = -0.1 }]\n"},
+        "axes.measurement_noise[0].q",
+        "-0.1",
+    ),
     ("store-every-zero", {"extra": "[output]\nstore_every = 0\n"}, "output.store_every", "0"),
     ("output-bool", {"extra": '[output]\ntimeseries = "yes"\n'}, "output.timeseries", "'yes'"),
     ("metrics-band", {"extra": "[metrics]\nsettle_band = 0\n"}, "metrics.settle_band", "0"),
-    ("scenario-controller", {"extra": '[[scenarios]]\ncontrollers = ["nope"]\n'},
-     "scenarios[0].controllers[0]", "'nope'"),
-    ("scenario-disturbance", {"extra": '[[scenarios]]\ndisturbance = "gale"\n'},
-     "scenarios[0].disturbance", "'gale'"),
+    (
+        "scenario-controller",
+        {"extra": '[[scenarios]]\ncontrollers = ["nope"]\n'},
+        "scenarios[0].controllers[0]",
+        "'nope'",
+    ),
+    (
+        "scenario-disturbance",
+        {"extra": '[[scenarios]]\ndisturbance = "gale"\n'},
+        "scenarios[0].disturbance",
+        "'gale'",
+    ),
     ("scenario-mass", {"extra": "[[scenarios]]\nmass = -1.0\n"}, "scenarios[0].mass", "-1.0"),
     # bounds: what passed validation and then could not run (limits in study.validation)
-    ("Ts-absurd", {"simulation": "[simulation]\nT = 1.0\nTs = 1e-300\n"}, "simulation.Ts",
-     "1e-300"),
+    (
+        "Ts-absurd",
+        {"simulation": "[simulation]\nT = 1.0\nTs = 1e-300\n"},
+        "simulation.Ts",
+        "1e-300",
+    ),
     ("T-absurd", {"simulation": "[simulation]\nT = 1e9\n"}, "simulation.Ts", "1e+09"),
-    ("substeps-absurd", {"simulation": "[simulation]\nT = 1.0\nsubsteps = 1000000000\n"},
-     "simulation.substeps", "1000000000"),
-    ("rk4-steps", {"simulation": "[simulation]\nT = 20.0\nsubsteps = 10000\n"},
-     "simulation.substeps", "2e+08"),
+    (
+        "substeps-absurd",
+        {"simulation": "[simulation]\nT = 1.0\nsubsteps = 1000000000\n"},
+        "simulation.substeps",
+        "1000000000",
+    ),
+    (
+        "rk4-steps",
+        {"simulation": "[simulation]\nT = 20.0\nsubsteps = 10000\n"},
+        "simulation.substeps",
+        "2e+08",
+    ),
     ("Ts-axis-absurd", {"axes": "[axes]\nTs = [0.001, 1e-9]\n"}, "axes.Ts[1]", "1e-09"),
-    ("scenario-Ts-absurd", {"extra": "[[scenarios]]\nTs = 1e-12\n"}, "scenarios[0].Ts",
-     "1e-12"),
-    ("num-absurd", {"axes": "[axes]\nmass = { m1 = { start = 1, stop = 2, num = 100000000000 }"
-                            " }\n"}, "axes.mass.m1.num", "100000000000"),
-    ("num-float", {"axes": "[axes]\nmass = { m1 = { start = 1, stop = 2, num = 1e11 } }\n"},
-     "axes.mass.m1.num", "100000000000.0"),
-    ("angle-product", {"axes": "[axes]\ninitial_angles = { q1 = { start = -0.5, stop = 0.5, "
-                               "num = 5000 }, q2 = { start = -0.5, stop = 0.5, num = 5000 } }\n"},
-     "axes.initial_angles", "25,000,000"),
-    ("description-long", {"study": '[study]\ndescription = "' + "x" * 20_000 + '"\n'},
-     "study.description", "20,000 characters"),
-    ("label-long", {"controllers": '[[controllers]]\nname = "afsmc"\nlabel = "' + "y" * 300
-                    + '"\n'}, "controllers[0].label", "300 characters"),
-    ("label-mathtext", {"controllers": '[[controllers]]\nname = "afsmc"\n'
-                                       'label = "$\\\\undefinedmacro{$"\n'},
-     "controllers[0].label", "undefinedmacro"),
-    ("disturbance-label-mathtext", {"axes": '[axes]\ndisturbance = [{ label = "$x^$" }]\n'},
-     "axes.disturbance[0].label", "$x^$"),
-    ("scenario-label-mathtext", {"extra": '[[scenarios]]\nlabel = "$\\\\frac{$"\n'},
-     "scenarios[0].label", "frac"),
-    ("duplicate-u-max", {"axes": "[axes]\nu_max = [10.0, 20.0, 10.0]\n"}, "axes.u_max[2]",
-     "10.0"),
-    ("duplicate-Ts", {"axes": "[axes]\nTs = { start = 0.001, stop = 0.001000000000001, "
-                              "num = 3 }\n"}, "axes.Ts[1]", "0.001"),
-    ("duplicate-angles", {"axes": "[axes]\ninitial_angles = [[0.2, 0.2], [0.2, 0.2]]\n"},
-     "axes.initial_angles[1]", "(0.2, 0.2)"),
-    ("duplicate-mass", {"axes": "[axes]\nmass = { m1 = [1.0, 2.0, 1.0] }\n"}, "axes.mass[2]",
-     "m1=1.0"),
-    ("duplicate-noise", {"axes": "[axes]\nmeasurement_noise = [{ q = 0.1, seed = 1 }, "
-                                 "{ q = 0.1, seed = 1 }]\n"}, "axes.measurement_noise[1]",
-     "q=0.1"),
-    ("params-nominal", {"controllers": '[[controllers]]\nname = "afsmc"\n'
-                                       'params = { nominal = "x" }\n'},
-     "controllers[0].params.nominal", "'x'"),
-    ("params-nominal-fsmc", {"controllers": '[[controllers]]\nname = "fsmc"\n'
-                                            'params = { nominal = { m1 = 2.0 } }\n'},
-     "controllers[0].params.nominal", "{'m1': 2.0}"),
-    ("params-name", {"controllers": '[[controllers]]\nname = "afsmc"\n'
-                                    'params = { name = "mine" }\n'},
-     "controllers[0].params.name", "'mine'"),
+    ("scenario-Ts-absurd", {"extra": "[[scenarios]]\nTs = 1e-12\n"}, "scenarios[0].Ts", "1e-12"),
+    (
+        "num-absurd",
+        {"axes": "[axes]\nmass = { m1 = { start = 1, stop = 2, num = 100000000000 } }\n"},
+        "axes.mass.m1.num",
+        "100000000000",
+    ),
+    (
+        "num-float",
+        {"axes": "[axes]\nmass = { m1 = { start = 1, stop = 2, num = 1e11 } }\n"},
+        "axes.mass.m1.num",
+        "100000000000.0",
+    ),
+    (
+        "angle-product",
+        {
+            "axes": "[axes]\ninitial_angles = { q1 = { start = -0.5, stop = 0.5, "
+            "num = 5000 }, q2 = { start = -0.5, stop = 0.5, num = 5000 } }\n"
+        },
+        "axes.initial_angles",
+        "25,000,000",
+    ),
+    (
+        "description-long",
+        {"study": '[study]\ndescription = "' + "x" * 20_000 + '"\n'},
+        "study.description",
+        "20,000 characters",
+    ),
+    (
+        "label-long",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nlabel = "' + "y" * 300 + '"\n'},
+        "controllers[0].label",
+        "300 characters",
+    ),
+    (
+        "label-mathtext",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nlabel = "$\\\\undefinedmacro{$"\n'},
+        "controllers[0].label",
+        "undefinedmacro",
+    ),
+    (
+        "disturbance-label-mathtext",
+        {"axes": '[axes]\ndisturbance = [{ label = "$x^$" }]\n'},
+        "axes.disturbance[0].label",
+        "$x^$",
+    ),
+    (
+        "scenario-label-mathtext",
+        {"extra": '[[scenarios]]\nlabel = "$\\\\frac{$"\n'},
+        "scenarios[0].label",
+        "frac",
+    ),
+    ("duplicate-u-max", {"axes": "[axes]\nu_max = [10.0, 20.0, 10.0]\n"}, "axes.u_max[2]", "10.0"),
+    (
+        "duplicate-Ts",
+        {"axes": "[axes]\nTs = { start = 0.001, stop = 0.001000000000001, num = 3 }\n"},
+        "axes.Ts[1]",
+        "0.001",
+    ),
+    (
+        "duplicate-angles",
+        {"axes": "[axes]\ninitial_angles = [[0.2, 0.2], [0.2, 0.2]]\n"},
+        "axes.initial_angles[1]",
+        "(0.2, 0.2)",
+    ),
+    (
+        "duplicate-mass",
+        {"axes": "[axes]\nmass = { m1 = [1.0, 2.0, 1.0] }\n"},
+        "axes.mass[2]",
+        "m1=1.0",
+    ),
+    (
+        "duplicate-noise",
+        {"axes": "[axes]\nmeasurement_noise = [{ q = 0.1, seed = 1 }, { q = 0.1, seed = 1 }]\n"},
+        "axes.measurement_noise[1]",
+        "q=0.1",
+    ),
+    (
+        "params-nominal",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { nominal = "x" }\n'},
+        "controllers[0].params.nominal",
+        "'x'",
+    ),
+    (
+        "params-nominal-fsmc",
+        {"controllers": '[[controllers]]\nname = "fsmc"\nparams = { nominal = { m1 = 2.0 } }\n'},
+        "controllers[0].params.nominal",
+        "{'m1': 2.0}",
+    ),
+    (
+        "params-name",
+        {"controllers": '[[controllers]]\nname = "afsmc"\nparams = { name = "mine" }\n'},
+        "controllers[0].params.name",
+        "'mine'",
+    ),
 ]
 
 
@@ -229,11 +405,17 @@ def test_bad_config_names_file_field_and_value(
     assert "\n" not in message
 
 
-@pytest.mark.parametrize(("case", "data", "offset"), [
-    ("latin-1", make_text().replace("tiny", "tïny").encode("latin-1"),
-     make_text().index("tiny")),
-    ("utf-16", make_text().encode("utf-16"), 0),
-])
+@pytest.mark.parametrize(
+    ("case", "data", "offset"),
+    [
+        (
+            "latin-1",
+            make_text().replace("tiny", "tïny").encode("latin-1"),
+            make_text().index("tiny"),
+        ),
+        ("utf-16", make_text().encode("utf-16"), 0),
+    ],
+)
 def test_undecodable_config_names_file_and_byte(
     tmp_path: Path, case: str, data: bytes, offset: int
 ) -> None:
@@ -250,8 +432,11 @@ def test_undecodable_config_names_file_and_byte(
 def test_oversized_config_file(tmp_path: Path) -> None:
     file = tmp_path / "huge.toml"
     file.write_text(make_text() + "#" * 1_000_001 + "\n")
-    with pytest.raises(ConfigError, match=r"huge\.toml: \(file size\): got 1,000,\d\d\d bytes, "
-                       r"expected a file of ≤ 1,000,000 bytes"):
+    with pytest.raises(
+        ConfigError,
+        match=r"huge\.toml: \(file size\): got 1,000,\d\d\d bytes, "
+        r"expected a file of ≤ 1,000,000 bytes",
+    ):
         load_config(file)
 
 

@@ -47,31 +47,54 @@ def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
     config = parse_config(TEXT, file="dask.toml")
     local = run_study(config, tmp_path / "local", jobs=1, progress=False)
     # in-process workers reached over TCP on loopback: the runner only sees an address
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  protocol="tcp", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
-        remote = run_study(config, tmp_path / "dask", scheduler=cluster.scheduler_address,
-                           progress=False)
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        remote = run_study(
+            config, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False
+        )
     assert remote.n_computed == remote.n_runs == 16
     drop = list(NONDETERMINISTIC_COLUMNS)
-    pd.testing.assert_frame_equal(remote.table.drop(columns=drop),
-                                  local.table.drop(columns=drop))
+    pd.testing.assert_frame_equal(remote.table.drop(columns=drop), local.table.drop(columns=drop))
     for run_id in local.table["run_id"]:
-        pd.testing.assert_frame_equal(load_timeseries(tmp_path / "dask", run_id),
-                                      load_timeseries(tmp_path / "local", run_id))
+        pd.testing.assert_frame_equal(
+            load_timeseries(tmp_path / "dask", run_id), load_timeseries(tmp_path / "local", run_id)
+        )
 
 
-BACKENDS_TEXT = TEXT.replace('[[controllers]]\nname = "afsmc"\n',
-                             '[[controllers]]\nname = "afsmc"\n\n[[controllers]]\nname = "fsmc"\n',
-                             1).replace('name = "dask"', 'name = "backends"')
+BACKENDS_TEXT = TEXT.replace(
+    '[[controllers]]\nname = "afsmc"\n',
+    '[[controllers]]\nname = "afsmc"\n\n[[controllers]]\nname = "fsmc"\n',
+    1,
+).replace('name = "dask"', 'name = "backends"')
 
 
 def _subprocess_run(config: Path, out: Path, threads: str, *extra: str) -> pd.DataFrame:
     root = Path(__file__).resolve().parents[1]
     env = {**os.environ, "PYTHONPATH": str(root), "OPENBLAS_NUM_THREADS": threads}
-    subprocess.run([sys.executable, "-m", "study.cli", "run", str(config), "--out", str(out),
-                    "--no-report", "--no-progress", *extra], env=env, check=True,
-                   capture_output=True, timeout=600)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "study.cli",
+            "run",
+            str(config),
+            "--out",
+            str(out),
+            "--no-report",
+            "--no-progress",
+            *extra,
+        ],
+        env=env,
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
     return pd.read_parquet(out / "metrics.parquet")
 
 
@@ -84,14 +107,24 @@ def test_bit_identical_on_every_backend(tmp_path: Path) -> None:
         "jobs 1, 1 BLAS thread": _subprocess_run(config, tmp_path / "a", "1", "--jobs", "1"),
         "default jobs, 2 BLAS threads": _subprocess_run(config, tmp_path / "b", "2"),
     }
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  protocol="tcp", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
-        remote = run_study(parse_config(BACKENDS_TEXT, file=str(config)), tmp_path / "dask",
-                           scheduler=cluster.scheduler_address, progress=False)
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=True,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        remote = run_study(
+            parse_config(BACKENDS_TEXT, file=str(config)),
+            tmp_path / "dask",
+            scheduler=cluster.scheduler_address,
+            progress=False,
+        )
     tables["Dask nanny worker"] = remote.table
     reference = tables.pop("jobs 1, 1 BLAS thread").drop(columns=drop)
     assert (reference["controller"] == "fsmc").sum() == 8
     for name, table in tables.items():
-        pd.testing.assert_frame_equal(table.drop(columns=drop), reference, check_exact=True,
-                                      obj=name)
+        pd.testing.assert_frame_equal(
+            table.drop(columns=drop), reference, check_exact=True, obj=name
+        )

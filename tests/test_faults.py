@@ -56,8 +56,18 @@ def config(tmp_path: Path) -> Path:
 
 
 def command(config: Path, out: Path, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "study.cli", "run", str(config), "--out", str(out),
-            "--no-report", "--no-progress", *extra]
+    return [
+        sys.executable,
+        "-m",
+        "study.cli",
+        "run",
+        str(config),
+        "--out",
+        str(out),
+        "--no-report",
+        "--no-progress",
+        *extra,
+    ]
 
 
 def _default_sigint() -> None:
@@ -68,9 +78,16 @@ def _default_sigint() -> None:
 
 def start(args: list[str]) -> subprocess.Popen[str]:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=env, cwd=ROOT, start_new_session=True,
-                            preexec_fn=_default_sigint)
+    return subprocess.Popen(
+        args,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+        cwd=ROOT,
+        start_new_session=True,
+        preexec_fn=_default_sigint,
+    )
 
 
 def stored(out: Path) -> int:
@@ -121,13 +138,20 @@ def test_ctrl_c_is_one_line_and_leaves_no_process(config: Path, tmp_path: Path) 
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     done = stored(out)
-    assert lines[0] == (f"afsmc-study run: interrupted after {done} of {TOTAL} runs; "
-                        "run the same command to resume")
+    assert lines[0] == (
+        f"afsmc-study run: interrupted after {done} of {TOTAL} runs; run the same command to resume"
+    )
     wait_for(lambda: not session_processes(process.pid), timeout=5)
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["complete"] is False
-    rerun = subprocess.run(command(config, out, "--jobs", "2"), capture_output=True, text=True,
-                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300, check=True)
+    rerun = subprocess.run(
+        command(config, out, "--jobs", "2"),
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=300,
+        check=True,
+    )
     assert f"({TOTAL - done} computed, {done} already stored)" in rerun.stdout
 
 
@@ -143,8 +167,13 @@ def test_sigkill_of_the_parent_kills_the_workers(config: Path, tmp_path: Path) -
     wait_for(lambda: not session_processes(process.pid), timeout=5)
     assert time.monotonic() - started < 5
     # and the folder is resumable: the lock died with the process
-    again = subprocess.run(command(config, out, "--jobs", "1"), capture_output=True, text=True,
-                           env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300)
+    again = subprocess.run(
+        command(config, out, "--jobs", "1"),
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=300,
+    )
     assert again.returncode == 0, again.stderr
 
 
@@ -154,8 +183,13 @@ def test_second_writer_exits_at_once_and_first_finishes(config: Path, tmp_path: 
     first = start(command(config, out, "--jobs", "1"))
     wait_for(lambda: stored(out) >= 1)
     began = time.monotonic()
-    second = subprocess.run(command(config, out, "--jobs", "1"), capture_output=True, text=True,
-                            env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=60)
+    second = subprocess.run(
+        command(config, out, "--jobs", "1"),
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=60,
+    )
     took = time.monotonic() - began
     assert second.returncode == 2
     assert f"another afsmc-study run (pid {first.pid}) is writing to this folder" in second.stderr
@@ -195,27 +229,47 @@ def fake_servers() -> Iterator[dict[str, str]]:
     free = socket.create_server(("127.0.0.1", 0))
     closed = f"tcp://127.0.0.1:{free.getsockname()[1]}"
     free.close()
-    yield {"http": serve(b"HTTP/1.0 200 OK\r\n\r\nhello"), "silent": serve(None),
-           "closed": closed}
+    yield {"http": serve(b"HTTP/1.0 200 OK\r\n\r\nhello"), "silent": serve(None), "closed": closed}
     for item in [*servers, *held]:
         item.close()
 
 
-@pytest.mark.parametrize(("kind", "words", "code"), [
-    ("not-an-address", "expected a scheduler address tcp://HOST:PORT", 2),
-    ("closed", "cannot connect", 1),
-    ("http", "what answers is not a Dask scheduler", 1),
-    ("silent", "no Dask scheduler answered within 3 s", 1),
-])
+@pytest.mark.parametrize(
+    ("kind", "words", "code"),
+    [
+        ("not-an-address", "expected a scheduler address tcp://HOST:PORT", 2),
+        ("closed", "cannot connect", 1),
+        ("http", "what answers is not a Dask scheduler", 1),
+        ("silent", "no Dask scheduler answered within 3 s", 1),
+    ],
+)
 def test_bad_scheduler_is_a_clear_error_within_10_s(
-    config: Path, tmp_path: Path, fake_servers: dict[str, str], kind: str, words: str,
-    code: int, capsys: pytest.CaptureFixture[str],
+    config: Path,
+    tmp_path: Path,
+    fake_servers: dict[str, str],
+    kind: str,
+    words: str,
+    code: int,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     address = fake_servers.get(kind, kind)
     out = tmp_path / "out"
     began = time.monotonic()
-    assert main(["run", str(config), "--out", str(out), "--scheduler", address,
-                 "--no-report", "--no-progress"]) == code
+    assert (
+        main(
+            [
+                "run",
+                str(config),
+                "--out",
+                str(out),
+                "--scheduler",
+                address,
+                "--no-report",
+                "--no-progress",
+            ]
+        )
+        == code
+    )
     assert time.monotonic() - began < 10
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
@@ -229,13 +283,29 @@ def test_lost_scheduler_mid_run(config: Path, tmp_path: Path) -> None:
         port = probe.getsockname()[1]
     address = f"tcp://127.0.0.1:{port}"
     dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
-    scheduler = subprocess.Popen([*dask, "--host", "127.0.0.1", "--port", str(port),
-                                  "--no-dashboard"], stdout=subprocess.DEVNULL,
-                                 stderr=subprocess.DEVNULL, env=env, start_new_session=True)
-    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
-                               "--nthreads", "1", "--no-dashboard", "--no-nanny"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
-                              start_new_session=True)
+    scheduler = subprocess.Popen(
+        [*dask, "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        start_new_session=True,
+    )
+    worker = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "distributed.cli.dask_worker",
+            address,
+            "--nthreads",
+            "1",
+            "--no-dashboard",
+            "--no-nanny",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+        start_new_session=True,
+    )
     try:
         out = tmp_path / "out"
         wait_for(lambda: _answers(address), timeout=60)
@@ -266,9 +336,12 @@ def _answers(address: str) -> bool:
     return True
 
 
-def test_a_bug_is_internal_with_a_log(config: Path, tmp_path: Path,
-                                      monkeypatch: pytest.MonkeyPatch,
-                                      capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_bug_is_internal_with_a_log(
+    config: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     def broken(*args: Any, **kwargs: Any) -> Any:
         raise KeyError("a bug in the code")
 

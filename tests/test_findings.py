@@ -21,8 +21,10 @@ def test_readme_block_is_found_between_the_markers():
 @pytest.mark.slow
 def test_readme_quotes_the_default_study(tmp_path):
     out = tmp_path / "default"
-    assert main(["run", "default", "--out", str(out), "--jobs", "2", "--no-report",
-                 "--no-progress"]) == 0
+    assert (
+        main(["run", "default", "--out", str(out), "--jobs", "2", "--no-report", "--no-progress"])
+        == 0
+    )
     quoted = readme_block(README.read_text(encoding="utf-8"))
     generated = findings_markdown(out)
     assert quoted is not None, f"README.md has no {START} … {END} block"

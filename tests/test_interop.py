@@ -55,8 +55,7 @@ def test_controller_nlsys_reads_the_kernel(name: str, overrides: dict) -> None:
     z = ctrl.initial_state(X8)
     step = ctrl.step(t, 1e-3, X8, r, z)
     np.testing.assert_array_equal(sys._out(t, z, np.r_[X8, r]), step.u)
-    np.testing.assert_allclose(sys._rhs(t, z, np.r_[X8, r]), (step.state - z) / 1e-3,
-                               atol=1e-12)
+    np.testing.assert_allclose(sys._rhs(t, z, np.r_[X8, r]), (step.state - z) / 1e-3, atol=1e-12)
     if name == "smc":  # z = ∫e, so ż = e exactly
         np.testing.assert_allclose(sys._rhs(t, z, np.r_[X8, r]), r[0:2] - X[0:2], rtol=1e-12)
     if name == "afsmc":  # θ̇_i = −γ_i s_i ξ (eq. 24): nonzero
@@ -84,7 +83,8 @@ def _gap(
     gap = np.abs(x_cont[:, 0:4] - sampled_x[:, 0:4]).max(axis=0)
     # the carriage integrates the same accelerations twice: it agrees too (to O(Ts) m)
     assert np.abs(x_cont[:, 4:] - sampled_x[:, 4:]).max() < 0.05 * max(
-        1.0, np.abs(sampled_x[:, 4:]).max())
+        1.0, np.abs(sampled_x[:, 4:]).max()
+    )
     return gap, response, sampled
 
 
@@ -139,8 +139,9 @@ def test_plant_nlsys_with_the_carriage_is_the_simulators_plant(model: str) -> No
     sys = plant_nlsys(NOMINAL, model=model, carriage=True)
     assert sys.state_labels == ["q1", "q2", "q1_dot", "q2_dot", "xc", "yc", "xc_dot", "yc_dot"]
     a = state_acceleration_of(model_code("test", model), *X, *u, 0.0, 0.0, NOMINAL.as_array())
-    np.testing.assert_allclose(sys._rhs(0.0, X8, u), np.r_[X8[2:4], a[0:2], X8[6:8], a[2:4]],
-                               rtol=1e-14)
+    np.testing.assert_allclose(
+        sys._rhs(0.0, X8, u), np.r_[X8[2:4], a[0:2], X8[6:8], a[2:4]], rtol=1e-14
+    )
     if model == "rigid":  # a different plant away from the upright
         paper = plant_nlsys(NOMINAL)._rhs(0.0, X, u)
         assert np.abs(sys._rhs(0.0, X8, u)[2:4] - paper[2:4]).max() > 1e-3

@@ -53,8 +53,9 @@ def test_2x2_algebra_against_numpy():
         A, B = rng.normal(size=(2, 2)), rng.normal(size=(2, 2))
         b = rng.normal(size=2)
         np.testing.assert_allclose(matvec_2x2(*A.ravel(), *b), A @ b, rtol=1e-14, atol=1e-15)
-        np.testing.assert_allclose(np.reshape(matmul_2x2(*A.ravel(), *B.ravel()), (2, 2)),
-                                   A @ B, rtol=1e-14, atol=1e-15)
+        np.testing.assert_allclose(
+            np.reshape(matmul_2x2(*A.ravel(), *B.ravel()), (2, 2)), A @ B, rtol=1e-14, atol=1e-15
+        )
         *inverse, det = inverse_2x2(*A.ravel())
         np.testing.assert_allclose(np.reshape(inverse, (2, 2)) @ A, np.eye(2), atol=1e-12)
         assert det == pytest.approx(np.linalg.det(A), rel=1e-12)
@@ -90,7 +91,7 @@ def test_guard_shortcut_never_passes_an_update_the_exact_test_rejects():
         w = rng.uniform(-bound, bound, 4 * n)
         z = np.concatenate([np.zeros(2 + 2 * n), w])
         xi = PAPER_GRID.basis(rng.normal(scale=0.3, size=4))
-        g = [float(w[k * n:(k + 1) * n] @ xi) for k in range(4)]
+        g = [float(w[k * n : (k + 1) * n] @ xi) for k in range(4)]
         det = g[0] * g[3] - g[1] * g[2]
         steps = rng.normal(scale=10.0 ** rng.uniform(-6, 0), size=4)
         det_min = abs(det) * rng.uniform(0.9, 1.1)

@@ -28,8 +28,9 @@ def _worst_reaching_margin(K: float, n: int = 4000, seed: int = 3) -> float:
     nominal = NOMINAL.as_array()
     worst = -np.inf
     for k in range(n):
-        x = np.concatenate([rng.uniform(-b.q_max, b.q_max, 2),
-                            rng.uniform(-b.qdot_max, b.qdot_max, 2)])
+        x = np.concatenate(
+            [rng.uniform(-b.q_max, b.q_max, 2), rng.uniform(-b.qdot_max, b.qdot_max, 2)]
+        )
         plant = NOMINAL.scaled(m1=rng.uniform(*MASS_RANGE)).as_array()
         d = (rng.choice([-1.0, 1.0], 2) if k % 2 else rng.uniform(-1, 1, 2)) * b.d_torque
         yd_dot = rng.uniform(-b.yd_dot_max, b.yd_dot_max, 2)
@@ -37,7 +38,7 @@ def _worst_reaching_margin(K: float, n: int = 4000, seed: int = 3) -> float:
         sign = rng.choice([-1.0, 1.0], 2)
         rho = b.alpha1 * (yd_dot - x[2:4])
         f_hat, G_hat = drift_and_gain(x, nominal)
-        u = np.linalg.solve(G_hat, yd_ddot + rho - f_hat + K * sign)      # eq. 15
+        u = np.linalg.solve(G_hat, yd_ddot + rho - f_hat + K * sign)  # eq. 15
         f, G = drift_and_gain(x, plant)
         s_dot = yd_ddot + rho - f - G @ u - np.linalg.solve(mass_matrix(x[:2], plant), d)
         worst = max(worst, float(np.max(sign * s_dot + b.eta)))
@@ -61,7 +62,8 @@ def test_gain_grows_with_the_disturbance_bound() -> None:
     large = derive_matched_gain().K
     assert small < large
     assert large - small == pytest.approx(
-        (derive_matched_gain().d_max * 0.9) / derive_matched_gain().family.delta)
+        (derive_matched_gain().d_max * 0.9) / derive_matched_gain().family.delta
+    )
 
 
 def test_default_disturbance_is_the_default_studys_largest() -> None:

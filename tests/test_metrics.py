@@ -30,9 +30,14 @@ def _result(e: np.ndarray, u: np.ndarray, success: bool = True) -> SimulationRes
     states = np.zeros((n, 4))
     states[:, :2] = -e  # e = y_d − y with y_d = 0
     return SimulationResult(
-        time=np.arange(n) * Ts, states=states, inputs=u, reference=reference,
-        disturbance=np.zeros((n, 2)), sliding=np.zeros((n, 2)),
-        adaptation=np.tile([0.5, 0.25], (n, 1)), success=success,
+        time=np.arange(n) * Ts,
+        states=states,
+        inputs=u,
+        reference=reference,
+        disturbance=np.zeros((n, 2)),
+        sliding=np.zeros((n, 2)),
+        adaptation=np.tile([0.5, 0.25], (n, 1)),
+        success=success,
     )
 
 
@@ -130,12 +135,14 @@ def test_carriage_travel_and_speed_of_a_circle_from_an_offset_start():
 def test_carriage_metrics_are_kept_on_a_failed_run():
     n = 100
     result = _result(np.zeros((n, 2)), np.zeros((n, 2)), success=False)
-    result.carriage = np.column_stack([np.linspace(0, 2, n), np.zeros(n), np.full(n, 0.5),
-                                       np.full(n, -1.2)])
+    result.carriage = np.column_stack(
+        [np.linspace(0, 2, n), np.zeros(n), np.full(n, 0.5), np.full(n, -1.2)]
+    )
     row = compute_metrics(result)
     assert row["carriage_travel"] == pytest.approx(2.0)
     assert row["carriage_speed_peak"] == pytest.approx(1.3)
     assert math.isnan(row["rms_tail_q1"])
     # a result built without a carriage (e.g. older code) reports NaN, not 0
-    assert math.isnan(compute_metrics(_result(np.zeros((n, 2)), np.zeros((n, 2))))[
-        "carriage_travel"])
+    assert math.isnan(
+        compute_metrics(_result(np.zeros((n, 2)), np.zeros((n, 2))))["carriage_travel"]
+    )

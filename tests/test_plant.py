@@ -30,16 +30,23 @@ def _lagrangian_model():
     Q = sp.Matrix([xc, yc, q1, q2])
     V_ = sp.Matrix([vxc, vyc, v1, v2])
     # centre of mass of the pendulum relative to the pivot (docs/model/plant.md)
-    com = sp.Matrix([xc + l * sp.sin(q1) * sp.cos(q2), yc + l * sp.cos(q1) * sp.sin(q2),
-                     l * sp.cos(q1) * sp.cos(q2)])
+    com = sp.Matrix(
+        [
+            xc + l * sp.sin(q1) * sp.cos(q2),
+            yc + l * sp.cos(q1) * sp.sin(q2),
+            l * sp.cos(q1) * sp.cos(q2),
+        ]
+    )
     vel = com.jacobian(Q) * V_
-    T = (m0 * (vxc**2 + vyc**2) / 2 + m1 * (vel.T * vel)[0] / 2
-         + m1 * l**2 / 3 * (v1**2 + v2**2) / 2)
+    T = m0 * (vxc**2 + vyc**2) / 2 + m1 * (vel.T * vel)[0] / 2 + m1 * l**2 / 3 * (v1**2 + v2**2) / 2
     Vpot = m1 * g * l * sp.cos(q1) * sp.cos(q2)
     dT_dv = sp.Matrix([sp.diff(T, v) for v in V_])
     M = dT_dv.jacobian(V_)
-    bias = dT_dv.jacobian(Q) * V_ - sp.Matrix([sp.diff(T, q) for q in Q]) + sp.Matrix(
-        [sp.diff(Vpot, q) for q in Q])
+    bias = (
+        dT_dv.jacobian(Q) * V_
+        - sp.Matrix([sp.diff(T, q) for q in Q])
+        + sp.Matrix([sp.diff(Vpot, q) for q in Q])
+    )
     args = (q1, q2, v1, v2, vxc, vyc, m0, m1, l, g)
     return sp.lambdify(args, M, "numpy"), sp.lambdify(args, bias, "numpy")
 

@@ -20,21 +20,35 @@ from reports.realism import (
 
 def _row(controller, plant, noise, u_max, rms, travel, track=math.inf, success=True):
     return {
-        "run_id": f"{controller}-{plant}-{noise}-{u_max}-{track}", "controller": controller,
-        "scenario": "axes" if math.isinf(track) else "track", "plant": plant,
-        "disturbance_kind": "none", "m0_factor": 1.0, "m1_factor": 1.0, "l_factor": 1.0,
-        "q1_0": 0.2, "q2_0": 0.2, "noise_q": noise, "noise_qdot": 10 * noise,
-        "u_max": u_max, "track_limit": track, "T": 20.0, "success": success,
+        "run_id": f"{controller}-{plant}-{noise}-{u_max}-{track}",
+        "controller": controller,
+        "scenario": "axes" if math.isinf(track) else "track",
+        "plant": plant,
+        "disturbance_kind": "none",
+        "m0_factor": 1.0,
+        "m1_factor": 1.0,
+        "l_factor": 1.0,
+        "q1_0": 0.2,
+        "q2_0": 0.2,
+        "noise_q": noise,
+        "noise_qdot": 10 * noise,
+        "u_max": u_max,
+        "track_limit": track,
+        "T": 20.0,
+        "success": success,
         "t_fail": math.nan if success else 2.5,
-        "rms_tail_q1": rms, "rms_tail_q2": rms, "u_tv": 100.0 + 1e6 * noise,
-        "chatter_hf_share": 0.01, "carriage_travel": travel, "carriage_speed_peak": 1.0,
+        "rms_tail_q1": rms,
+        "rms_tail_q2": rms,
+        "u_tv": 100.0 + 1e6 * noise,
+        "chatter_hf_share": 0.01,
+        "carriage_travel": travel,
+        "carriage_speed_peak": 1.0,
     }
 
 
 def _table() -> pd.DataFrame:
     rows = []
-    for plant, noise, u_max in itertools.product(("paper", "rigid"), (0.0, 1e-3),
-                                                 (math.inf, 25.0)):
+    for plant, noise, u_max in itertools.product(("paper", "rigid"), (0.0, 1e-3), (math.inf, 25.0)):
         factor = 4.0 if plant == "rigid" else 1.0
         rows.append(_row("lqr", plant, noise, u_max, 1e-3 * factor, 50.0))
         rows.append(_row("lqr-carriage", plant, noise, u_max, 2e-3, 3.5))
@@ -46,8 +60,10 @@ def _table() -> pd.DataFrame:
 def test_conditions_exclude_the_finite_track_runs():
     runs = condition_frame(_table())
     assert len(runs) == 16
-    assert set(runs["condition"]) >= {"paper · noise none · sat none",
-                                      "rigid · noise σq 0.001, σq̇ 0.01 · sat 25 N"}
+    assert set(runs["condition"]) >= {
+        "paper · noise none · sat none",
+        "rigid · noise σq 0.001, σq̇ 0.01 · sat 25 N",
+    }
 
 
 def test_condition_table_gives_ratios_to_the_idealised_case():
@@ -84,4 +100,6 @@ def test_realism_blocks_hold_a_figure_and_two_tables():
     blocks = realism_blocks(_table())
     assert sum(isinstance(b, EmbeddedFigure) for b in blocks) == 1
     assert [getattr(b, "key", "") for b in blocks if hasattr(b, "columns")] == [
-        "table-realism-paper-case", "table-realism-conditions"]
+        "table-realism-paper-case",
+        "table-realism-conditions",
+    ]

@@ -231,8 +231,9 @@ def test_gain_alignment_is_one_at_the_origin_and_the_issue_value():
 
     assert lambda_min(0.0, 0.0) == pytest.approx(1.0)
     assert lambda_min(0.6, -0.6) == pytest.approx(0.42, abs=0.01)  # the issue's value
-    grid = pd.DataFrame({"q1_0": [0.0, 0.6, 0.1], "q2_0": [0.0, -0.6, 0.1],
-                         "success": [True, False, True]})
+    grid = pd.DataFrame(
+        {"q1_0": [0.0, 0.6, 0.1], "q2_0": [0.0, -0.6, 0.1], "success": [True, False, True]}
+    )
     grid["lambda_min"] = [lambda_min(a, b) for a, b in zip(grid.q1_0, grid.q2_0, strict=True)]
     assert "AUC 1.000" in alignment_sentence(grid)
 
@@ -243,11 +244,18 @@ def test_gain_effects_pair_the_ablation_by_scenario():
     rows = []
     for scale, factor, last in ((0.0, 1.0, 1.0), (100.0, 0.9, 1.2)):
         for i, m1 in enumerate((1.0, 1.5, 2.0, 0.5)):
-            rows.append({"run_id": f"{scale}-{i}", "controller": f"afsmc a={scale:g}",
-                         "controller_name": "afsmc", "params": json.dumps({
-                             "adaptation_scale": scale}), "param_adaptation_scale": scale,
-                         "m1_factor": m1, "success": True,
-                         "rms_tail": 0.01 * (1 + i) * (factor if i < 3 else last)})
+            rows.append(
+                {
+                    "run_id": f"{scale}-{i}",
+                    "controller": f"afsmc a={scale:g}",
+                    "controller_name": "afsmc",
+                    "params": json.dumps({"adaptation_scale": scale}),
+                    "param_adaptation_scale": scale,
+                    "m1_factor": m1,
+                    "success": True,
+                    "rms_tail": 0.01 * (1 + i) * (factor if i < 3 else last),
+                }
+            )
     lines = gain_effects(pd.DataFrame(rows))
     assert len(lines) == 1
     # per scenario: −10 %, −10 %, −10 %, +20 % (the last scenario gets worse)
@@ -259,13 +267,15 @@ def test_failure_list_shows_every_failed_run_grouped_by_controller_and_cause():
     from reports.failures import failure_list
 
     n = 50
-    df = pd.DataFrame({
-        "run_id": [f"r{i}" for i in range(n)],
-        "controller": ["smc"] * 45 + ["lqr"] * 5,
-        "success": [False] * n,
-        "cause": ["fell"] * 30 + ["diverged"] * 15 + ["fell"] * 5,
-        "t_fail": [float(i) for i in range(n)],
-    })
+    df = pd.DataFrame(
+        {
+            "run_id": [f"r{i}" for i in range(n)],
+            "controller": ["smc"] * 45 + ["lqr"] * 5,
+            "success": [False] * n,
+            "cause": ["fell"] * 30 + ["diverged"] * 15 + ["fell"] * 5,
+            "t_fail": [float(i) for i in range(n)],
+        }
+    )
     table = failure_list(df, [])
     assert len(table.rows) == n  # no cap
     assert table.rows[0][0] == ("smc", "15 diverged")

@@ -21,12 +21,21 @@ from reports.pareto import (
 def _metrics() -> pd.DataFrame:
     """Four scenarios: lqr better in one, worse in one, holds where afsmc falls, both fall."""
     rows = []
-    for k, (rms_a, ok_a, rms_l, ok_l) in enumerate([(0.01, True, 0.001, True),
-                                                     (0.01, True, 0.1, True),
-                                                     (np.nan, False, 0.002, True),
-                                                     (np.nan, False, np.nan, False)]):
-        base = {"scenario": "axes", "disturbance": "none", "m1_factor": 1.0, "q1_0": 0.1 * k,
-                "q2_0": 0.0}
+    for k, (rms_a, ok_a, rms_l, ok_l) in enumerate(
+        [
+            (0.01, True, 0.001, True),
+            (0.01, True, 0.1, True),
+            (np.nan, False, 0.002, True),
+            (np.nan, False, np.nan, False),
+        ]
+    ):
+        base = {
+            "scenario": "axes",
+            "disturbance": "none",
+            "m1_factor": 1.0,
+            "q1_0": 0.1 * k,
+            "q2_0": 0.0,
+        }
         rows.append({**base, "controller": "afsmc", "success": ok_a, "rms_tail": rms_a})
         rows.append({**base, "controller": "lqr", "success": ok_l, "rms_tail": rms_l})
     return pd.DataFrame(rows)
@@ -42,21 +51,42 @@ def test_paired_counts() -> None:
     assert text is not None
     assert "lqr has the lower tail RMS than afsmc in 1 of the 2 scenarios" in text
     assert "holds in 1 scenarios where afsmc falls" in text
-    assert text.endswith("afsmc falls in 2 scenarios, by initial angles: (0.2, 0) ×1, "
-                         "(0.3, 0) ×1.")
+    assert text.endswith("afsmc falls in 2 scenarios, by initial angles: (0.2, 0) ×1, (0.3, 0) ×1.")
 
 
 def _tune() -> pd.DataFrame:
     rows = []
-    for label, points in {"afsmc": [(50.0, 0.01), (80.0, 0.02)],
-                          "lqr": [(40.0, 0.03), (90.0, 0.002), (200.0, 0.001)]}.items():
+    for label, points in {
+        "afsmc": [(50.0, 0.01), (80.0, 0.02)],
+        "lqr": [(40.0, 0.03), (90.0, 0.002), (200.0, 0.001)],
+    }.items():
         for i, (tv, rms) in enumerate(points):
-            rows.append({"controller": label, "trial": i, "kind": "trial", "pareto": True,
-                         "test_tv": tv, "test_rms": rms, "test_failures": 0.0,
-                         "chosen": i == 0, "budget_tv": 60.0})
-        rows.append({"controller": label, "trial": -1, "kind": "paper", "pareto": False,
-                     "test_tv": 60.0 if label == "afsmc" else 70.0, "test_rms": 0.011,
-                     "test_failures": 0.0, "chosen": False, "budget_tv": 60.0})
+            rows.append(
+                {
+                    "controller": label,
+                    "trial": i,
+                    "kind": "trial",
+                    "pareto": True,
+                    "test_tv": tv,
+                    "test_rms": rms,
+                    "test_failures": 0.0,
+                    "chosen": i == 0,
+                    "budget_tv": 60.0,
+                }
+            )
+        rows.append(
+            {
+                "controller": label,
+                "trial": -1,
+                "kind": "paper",
+                "pareto": False,
+                "test_tv": 60.0 if label == "afsmc" else 70.0,
+                "test_rms": 0.011,
+                "test_failures": 0.0,
+                "chosen": False,
+                "budget_tv": 60.0,
+            }
+        )
     return pd.DataFrame(rows)
 
 

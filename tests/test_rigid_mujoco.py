@@ -95,8 +95,9 @@ class _Charts:
         phi = sp.Matrix([a, sp.atan(sp.tan(b) / sp.cos(a))])
         theta, theta_dot = sp.Matrix([a, b]), sp.Matrix([ad, bd])
         Phi = phi.jacobian(theta)
-        curvature = sp.Matrix([(theta_dot.T * sp.hessian(phi[i], theta) * theta_dot)[0]
-                               for i in range(2)])
+        curvature = sp.Matrix(
+            [(theta_dot.T * sp.hessian(phi[i], theta) * theta_dot)[0] for i in range(2)]
+        )
         self.Phi = sp.lambdify((a, b), Phi, "numpy")
         self.curvature = sp.lambdify((a, b, ad, bd), curvature, "numpy")
         self.beta = sp.lambdify((q1, q2), sp.atan(sp.cos(q1) * sp.tan(q2)), "numpy")
@@ -106,8 +107,9 @@ class _Charts:
         Phi = np.array(self.Phi(*theta), dtype=float)
         return theta, np.linalg.solve(Phi, qd)
 
-    def to_paper(self, theta: np.ndarray, theta_dot: np.ndarray,
-                 theta_ddot: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+    def to_paper(
+        self, theta: np.ndarray, theta_dot: np.ndarray, theta_ddot: np.ndarray | None = None
+    ) -> tuple[np.ndarray, ...]:
         Phi = np.array(self.Phi(*theta), dtype=float)
         q = np.array([theta[0], np.arctan(np.tan(theta[1]) / np.cos(theta[0]))])
         qd = Phi @ theta_dot
@@ -130,8 +132,13 @@ def _model(params: PendulumParameters, inertia_factor: float = 1.0):
     return model, mujoco.MjData(model)
 
 
-def _worst_relative_error(charts: _Charts, params: PendulumParameters,
-                          inertia_factor: float = 1.0, n: int = 1000, seed: int = 11) -> float:
+def _worst_relative_error(
+    charts: _Charts,
+    params: PendulumParameters,
+    inertia_factor: float = 1.0,
+    n: int = 1000,
+    seed: int = 11,
+) -> float:
     """max over random states of ‖a_project − a_mujoco‖ / ‖a_mujoco‖, a = (q̈1, q̈2, ẍc, ÿc)."""
     model, data = _model(params, inertia_factor)
     p = params.as_array()
@@ -156,8 +163,9 @@ def _worst_relative_error(charts: _Charts, params: PendulumParameters,
     return worst
 
 
-@pytest.mark.parametrize("params", [NOMINAL, PendulumParameters(2.0, 0.3, 0.8, 9.81)],
-                         ids=["nominal", "other"])
+@pytest.mark.parametrize(
+    "params", [NOMINAL, PendulumParameters(2.0, 0.3, 0.8, 9.81)], ids=["nominal", "other"]
+)
 def test_rigid_plant_equals_mujoco_at_random_states(charts, params):
     assert _worst_relative_error(charts, params) < TOLERANCE
 
@@ -204,8 +212,12 @@ def test_a_free_trajectory_matches_mujoco(charts):
     q_mj, qd_mj = charts.to_paper(data.qpos[2:4].copy(), data.qvel[2:4].copy())
     mj = np.array([*q_mj, *qd_mj, data.qpos[0], data.qpos[1], data.qvel[0], data.qvel[1]])
 
-    ours = simulate(_Free(), x0=(*q0, 0.0, 0.0), plant_model="rigid",
-                    settings=SimulationSettings(T=1.0, Ts=1e-4))
+    ours = simulate(
+        _Free(),
+        x0=(*q0, 0.0, 0.0),
+        plant_model="rigid",
+        settings=SimulationSettings(T=1.0, Ts=1e-4),
+    )
     assert ours.success
     final = np.array([*ours.states[-1], *ours.carriage[-1]])
     assert np.abs(final[0:2]).max() > 0.5  # it moved a long way

@@ -23,13 +23,19 @@ def _rigid_lagrangian():
     com = sp.Matrix([xc, yc, 0]) + l * n
     vel = com.jacobian(Q) * V_
     ndot = n.jacobian(Q) * V_
-    T = (m0 * (vxc**2 + vyc**2) / 2 + m1 * (vel.T * vel)[0] / 2
-         + m1 * l**2 / 3 * (ndot.T * ndot)[0] / 2)  # inertia m1 l²/3 about transverse axes
+    T = (
+        m0 * (vxc**2 + vyc**2) / 2
+        + m1 * (vel.T * vel)[0] / 2
+        + m1 * l**2 / 3 * (ndot.T * ndot)[0] / 2
+    )  # inertia m1 l²/3 about transverse axes
     Vpot = m1 * g * l * n[2]
     dT_dv = sp.Matrix([sp.diff(T, v) for v in V_])
     M = dT_dv.jacobian(V_)
-    bias = dT_dv.jacobian(Q) * V_ - sp.Matrix([sp.diff(T, q) for q in Q]) + sp.Matrix(
-        [sp.diff(Vpot, q) for q in Q])
+    bias = (
+        dT_dv.jacobian(Q) * V_
+        - sp.Matrix([sp.diff(T, q) for q in Q])
+        + sp.Matrix([sp.diff(Vpot, q) for q in Q])
+    )
     args = (q1, q2, v1, v2, vxc, vyc, m0, m1, l, g)
     return sp.lambdify(args, M, "numpy"), sp.lambdify(args, bias, "numpy")
 
@@ -69,8 +75,9 @@ def test_rigid_model_equals_symbolic_lagrangian(lagrangian, params):
         np.testing.assert_allclose(rigid.mass_matrix(q, p), H_ref, rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(rigid.input_matrix(q, p), N_ref, rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(rigid.gravity(q, p), gravity_ref, rtol=1e-12, atol=1e-14)
-        np.testing.assert_allclose(rigid.coriolis(q, qd, p) + rigid.gravity(q, p), bias_ref,
-                                   rtol=1e-11, atol=1e-12)
+        np.testing.assert_allclose(
+            rigid.coriolis(q, qd, p) + rigid.gravity(q, p), bias_ref, rtol=1e-11, atol=1e-12
+        )
 
 
 def test_carriage_acceleration_solves_the_full_equations(lagrangian):
@@ -89,10 +96,8 @@ def test_carriage_acceleration_solves_the_full_equations(lagrangian):
 def test_rigid_equals_paper_at_upright_and_differs_when_tilted():
     p = NOMINAL.as_array()
     zero = np.zeros(2)
-    np.testing.assert_allclose(rigid.mass_matrix(zero, p), paper.mass_matrix(zero, p),
-                               rtol=1e-15)
-    np.testing.assert_allclose(rigid.input_matrix(zero, p), paper.input_matrix(zero, p),
-                               rtol=1e-15)
+    np.testing.assert_allclose(rigid.mass_matrix(zero, p), paper.mass_matrix(zero, p), rtol=1e-15)
+    np.testing.assert_allclose(rigid.input_matrix(zero, p), paper.input_matrix(zero, p), rtol=1e-15)
     _, G = rigid.drift_and_gain(np.zeros(4), p)
     np.testing.assert_allclose(G, -4.0 / 3.0 * np.eye(2), rtol=1e-14)
     x = np.array([0.6, 0.6, 0.0, 0.0])

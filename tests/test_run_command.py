@@ -24,8 +24,17 @@ def recorded(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> list[tuple[str,
         if options["replace"]:
             calls.append(("replace", Path(out)))
         table = pd.DataFrame({"success": [True], "cause": [""]})
-        return StudySummary(Path(out), 1, 1, 0, 0, 0, 0.1, table,
-                            recomputed={"code of fsmc changed (baselines.fuzzy_smc)": 1})
+        return StudySummary(
+            Path(out),
+            1,
+            1,
+            0,
+            0,
+            0,
+            0.1,
+            table,
+            recomputed={"code of fsmc changed (baselines.fuzzy_smc)": 1},
+        )
 
     def fake_build_report(results_dir: Path, **dirs: Any) -> Path:
         calls.append(("report", (Path(results_dir), dirs)))
@@ -48,9 +57,17 @@ def test_no_config_runs_default_and_companions(
         ("run", ("ablation", results / "ablation", 2)),
         ("run", ("realism", results / "realism", 2)),
         ("run", ("montecarlo", results / "montecarlo", 2)),
-        ("report", (results / "default", {"roa_dir": results / "roa",
-                                          "ablation_dir": results / "ablation",
-                                          "realism_dir": results / "realism"})),
+        (
+            "report",
+            (
+                results / "default",
+                {
+                    "roa_dir": results / "roa",
+                    "ablation_dir": results / "ablation",
+                    "realism_dir": results / "realism",
+                },
+            ),
+        ),
     ]
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-1] == str(results / "default" / "report.html")
@@ -63,7 +80,8 @@ def test_one_config_by_name(recorded: list[tuple[str, Any]]) -> None:
 
 
 def test_missing_report_module_is_a_note(
-    recorded: list[tuple[str, Any]], monkeypatch: pytest.MonkeyPatch,
+    recorded: list[tuple[str, Any]],
+    monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     monkeypatch.setattr(run_command, "_report_builder", lambda: None)
@@ -71,8 +89,7 @@ def test_missing_report_module_is_a_note(
     assert "report: reports.report_command is not installed; skipped" in capsys.readouterr().out
 
 
-def test_bad_arguments(recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]
-                       ) -> None:
+def test_bad_arguments(recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["run", "no-such-config"]) == 2
     assert "neither a file nor a bundled config" in capsys.readouterr().err
     assert main(["run", "--out", "x"]) == 2
@@ -93,8 +110,9 @@ def test_replace_is_passed_on(recorded: list[tuple[str, Any]]) -> None:
     assert recorded == [("run", ("smoke", Path("x"), None)), ("replace", Path("x"))]
 
 
-def test_matrix_size_limit(recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]
-                           ) -> None:
+def test_matrix_size_limit(
+    recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]
+) -> None:
     assert main(["run", "smoke", "--max-runs", "50", "--no-report"]) == 2
     err = capsys.readouterr().err
     assert "smoke.toml: the matrix has 81 runs, expected at most --max-runs = 50" in err

@@ -78,7 +78,13 @@ def test_results_folder(serial: tuple[Path, Any]) -> None:
     assert list(table.columns) == [*SCENARIO_COLUMNS, "param_adaptation_scale", *METRIC_COLUMNS]
     assert list(table["index"]) == list(range(len(table)))
     assert sorted(p.name for p in out.iterdir()) == [
-        ".lock", "config.toml", "manifest.json", "metrics.parquet", "runs", "timeseries"]
+        ".lock",
+        "config.toml",
+        "manifest.json",
+        "metrics.parquet",
+        "runs",
+        "timeseries",
+    ]
     assert manifest["complete"] is True
     assert set(manifest["fingerprints"]["controllers"]) == set(table["controller"])
     assert len(list((out / "runs").glob("*.parquet"))) == len(table)
@@ -87,7 +93,8 @@ def test_results_folder(serial: tuple[Path, Any]) -> None:
     assert len(manifest["config_sha256"]) == 64
     assert manifest["config_text"].startswith("[study]")
     assert {"numpy", "scipy", "numba", "control", "pandas", "pyarrow", "matplotlib"} <= set(
-        manifest["packages"])
+        manifest["packages"]
+    )
     assert manifest["code_version"].startswith(("git ", "0."))  # a commit or a built version
     assert manifest["seeds"]["study"] == 3
     series = load_timeseries(out, table["run_id"].iloc[0])
@@ -103,8 +110,9 @@ def test_same_table_with_two_jobs(serial: tuple[Path, Any], tmp_path: Path) -> N
     pd.testing.assert_frame_equal(deterministic(parallel.table), deterministic(summary.table))
     pd.testing.assert_frame_equal(load_results(tmp_path)[0], parallel.table)
     for run_id in summary.table["run_id"]:
-        pd.testing.assert_frame_equal(load_timeseries(tmp_path, run_id),
-                                      load_timeseries(out, run_id))
+        pd.testing.assert_frame_equal(
+            load_timeseries(tmp_path, run_id), load_timeseries(out, run_id)
+        )
 
 
 def test_rerun_skips_stored_runs(serial: tuple[Path, Any]) -> None:
@@ -135,8 +143,9 @@ def test_a_run_that_raises_is_a_failed_row(
     registry.register_controller("raising", _make_raising)
     request.addfinalizer(lambda: registry.unregister_controller("raising"))
     text = tiny_text(["raising"], angles="[[0.2, 0.2], [0.3, 0.1]]")
-    summary = run_study(parse_config(text, file="raising.toml"), tmp_path, jobs=jobs,
-                        progress=False)
+    summary = run_study(
+        parse_config(text, file="raising.toml"), tmp_path, jobs=jobs, progress=False
+    )
     table = summary.table
     raised = table[(table["controller"] == "raising") & (table["q1_0"] == 0.3)]
     assert len(raised) == 4
@@ -160,8 +169,19 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
     config_file = tmp_path / "resume.toml"
     config_file.write_text(tiny_text(["afsmc"], T=2.0, angles=angles))
     out = tmp_path / "killed"
-    command = [sys.executable, "-m", "study.cli", "run", str(config_file), "--out", str(out),
-               "--jobs", "1", "--no-report", "--no-progress"]
+    command = [
+        sys.executable,
+        "-m",
+        "study.cli",
+        "run",
+        str(config_file),
+        "--out",
+        str(out),
+        "--jobs",
+        "1",
+        "--no-report",
+        "--no-progress",
+    ]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and process.poll() is None:
@@ -183,8 +203,12 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
     assert {k: after[k] for k in before} == before  # no finished run was recomputed
     assert not list(out.rglob("*.tmp"))
 
-    fresh = run_study(parse_config(config_file.read_text(), file=str(config_file)),
-                      tmp_path / "fresh", jobs=1, progress=False)
+    fresh = run_study(
+        parse_config(config_file.read_text(), file=str(config_file)),
+        tmp_path / "fresh",
+        jobs=1,
+        progress=False,
+    )
     resumed, _ = load_results(out)
     pd.testing.assert_frame_equal(deterministic(resumed), deterministic(fresh.table))
 
@@ -192,8 +216,18 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
 def test_cli_run_and_bad_config(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     good = tmp_path / "cli.toml"
     good.write_text(tiny_text(["afsmc"]))
-    code = main(["run", str(good), "--out", str(tmp_path / "out"), "--jobs", "1", "--no-report",
-                 "--no-progress"])
+    code = main(
+        [
+            "run",
+            str(good),
+            "--out",
+            str(tmp_path / "out"),
+            "--jobs",
+            "1",
+            "--no-report",
+            "--no-progress",
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     assert "tiny: 8 runs (8 computed, 0 already stored)" in out  # afsmc, afsmc-noadapt × 4

@@ -35,14 +35,18 @@ def test_same_seed_same_draws_bit_for_bit_and_in_range():
 
 
 def test_draws_become_explicit_scenarios_for_every_controller():
-    config = _sampling('n = 4\nseed = 1\namplitude = [0.1, 0.2]\nm1 = [1.0, 2.0]\n')
+    config = _sampling("n = 4\nseed = 1\namplitude = [0.1, 0.2]\nm1 = [1.0, 2.0]\n")
     assert [s.label for s in config.scenarios] == ["mc-0000", "mc-0001", "mc-0002", "mc-0003"]
     first = config.scenarios[0]
     assert first.controllers is None
     assert dict(first.disturbance.spec)["kind"] == "sinusoid"
     assert 1.0 <= first.mass.m1 <= 2.0
-    again = sampled_scenarios(parse_sampling(Where("f", "sampling"), {
-        "n": 4, "seed": 1, "amplitude": [0.1, 0.2], "m1": [1.0, 2.0]}), 1e-3)
+    again = sampled_scenarios(
+        parse_sampling(
+            Where("f", "sampling"), {"n": 4, "seed": 1, "amplitude": [0.1, 0.2], "m1": [1.0, 2.0]}
+        ),
+        1e-3,
+    )
     assert again == config.scenarios
 
 

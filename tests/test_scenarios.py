@@ -64,8 +64,9 @@ def test_run_ids_are_unique_and_deterministic() -> None:
 
 def test_run_ids_do_not_depend_on_order() -> None:
     reordered = TEXT.replace("[1.0, 2.0], l = [1.0, 0.5]", "[2.0, 1.0], l = [0.5, 1.0]")
-    reordered = reordered.replace("[[0.2, 0.2], [0.3, -0.3], [0.0, 0.0]]",
-                                  "[[0.0, 0.0], [0.2, 0.2], [0.3, -0.3]]")
+    reordered = reordered.replace(
+        "[[0.2, 0.2], [0.3, -0.3], [0.0, 0.0]]", "[[0.0, 0.0], [0.2, 0.2], [0.3, -0.3]]"
+    )
     head, tail = reordered.split("[simulation]")
     blocks = head.split("[[controllers]]")
     head = blocks[0] + "[[controllers]]" + blocks[2] + "[[controllers]]" + blocks[1]
@@ -83,7 +84,8 @@ def _key(spec) -> tuple:
 def test_run_ids_change_with_the_run() -> None:
     base = runs()
     assert {s.run_id for s in base}.isdisjoint(
-        s.run_id for s in runs(TEXT.replace("T = 2.0", "T = 3.0")))
+        s.run_id for s in runs(TEXT.replace("T = 2.0", "T = 3.0"))
+    )
     # a new study seed re-draws the noise disturbance only
     reseeded = runs(TEXT.replace("seed = 5", "seed = 6"))
     for old, new in zip(base, reseeded, strict=True):
@@ -120,10 +122,12 @@ def test_derived_seeds_depend_on_content_not_order() -> None:
     specs = runs()
     seeds = {dict(s.scenario.disturbance.spec).get("seed") for s in specs}
     assert len(seeds - {None}) == 1
-    moved = TEXT.replace('disturbance = [{ label = "none" }, { label = "hum", kind = "noise", '
-                         'amplitude = 0.1, cutoff = 5.0 }]',
-                         'disturbance = [{ label = "hum", kind = "noise", amplitude = 0.1, '
-                         'cutoff = 5.0 }, { label = "none" }]')
+    moved = TEXT.replace(
+        'disturbance = [{ label = "none" }, { label = "hum", kind = "noise", '
+        "amplitude = 0.1, cutoff = 5.0 }]",
+        'disturbance = [{ label = "hum", kind = "noise", amplitude = 0.1, '
+        'cutoff = 5.0 }, { label = "none" }]',
+    )
     assert {dict(s.scenario.disturbance.spec).get("seed") for s in runs(moved)} == seeds
 
 
@@ -131,7 +135,8 @@ def test_explicit_scenarios_follow_the_factorial() -> None:
     text = TEXT + (
         '\n[[scenarios]]\nlabel = "saturated"\ncontrollers = ["afsmc"]\nu_max = 5.0\n'
         "initial_angles = [0.1, 0.1]\nmeasurement_noise = { q = 0.001 }\n"
-        '\n[[scenarios]]\nlabel = "heavy hum"\ndisturbance = "hum"\nmass = { m0 = 2.0 }\n')
+        '\n[[scenarios]]\nlabel = "heavy hum"\ndisturbance = "hum"\nmass = { m0 = 2.0 }\n'
+    )
     specs = runs(text)
     assert len(specs) == 96 + 3
     afsmc = [s for s in specs if s.controller.label == "afsmc"]
@@ -175,9 +180,10 @@ def test_bundled_configs_validate(name: str) -> None:
     assert expand_runs(config)
 
 
-PLANT_TEXT = TEXT.replace('Ts = [0.001, 0.004]\n',
-                          'Ts = [0.001, 0.004]\nplant = ["paper", "rigid"]\n'
-                          'track_limit = [inf, 5.0]\n')
+PLANT_TEXT = TEXT.replace(
+    "Ts = [0.001, 0.004]\n",
+    'Ts = [0.001, 0.004]\nplant = ["paper", "rigid"]\ntrack_limit = [inf, 5.0]\n',
+)
 
 
 def test_plant_and_track_limit_axes_expand_and_enter_the_columns() -> None:
@@ -198,8 +204,11 @@ def test_plant_and_track_limit_axes_expand_and_enter_the_columns() -> None:
 def test_default_plant_and_track_keep_the_old_run_ids() -> None:
     """The plant and the track limit enter the canonical spec only when not the defaults."""
     old = [s.run_id for s in runs()]
-    explicit = runs(TEXT.replace('Ts = [0.001, 0.004]\n',
-                                 'Ts = [0.001, 0.004]\nplant = ["paper"]\ntrack_limit = [inf]\n'))
+    explicit = runs(
+        TEXT.replace(
+            "Ts = [0.001, 0.004]\n", 'Ts = [0.001, 0.004]\nplant = ["paper"]\ntrack_limit = [inf]\n'
+        )
+    )
     assert [s.run_id for s in explicit] == old
     new = {s.run_id for s in runs(PLANT_TEXT)}
     assert set(old) <= new
@@ -207,12 +216,15 @@ def test_default_plant_and_track_keep_the_old_run_ids() -> None:
 
 
 def test_scenarios_entries_take_a_plant_and_a_track_limit() -> None:
-    text = TEXT + """
+    text = (
+        TEXT
+        + """
 [[scenarios]]
 label = "rigid on a 2 m track"
 plant = "rigid"
 track_limit = 2.0
 """
+    )
     extra = [s for s in runs(text) if s.scenario.source == "rigid on a 2 m track"]
     assert len(extra) == 2
     assert {(s.scenario.plant, s.scenario.track_limit) for s in extra} == {("rigid", 2.0)}
@@ -220,13 +232,15 @@ track_limit = 2.0
 
 @pytest.mark.parametrize(
     ("line", "field"),
-    [('plant = ["paper", "flexible"]', "axes.plant[1]"),
-     ('plant = ["paper", "paper"]', "axes.plant[1]"),
-     ("track_limit = [0.0]", "axes.track_limit[0]")],
+    [
+        ('plant = ["paper", "flexible"]', "axes.plant[1]"),
+        ('plant = ["paper", "paper"]', "axes.plant[1]"),
+        ("track_limit = [0.0]", "axes.track_limit[0]"),
+    ],
 )
 def test_bad_plant_or_track_axis_is_named(line: str, field: str) -> None:
     with pytest.raises(ConfigError, match=re.escape(field)):
-        runs(TEXT.replace('Ts = [0.001, 0.004]\n', f'Ts = [0.001, 0.004]\n{line}\n'))
+        runs(TEXT.replace("Ts = [0.001, 0.004]\n", f"Ts = [0.001, 0.004]\n{line}\n"))
 
 
 def test_the_realism_study_holds_the_paper_case_on_both_plants() -> None:
@@ -236,10 +250,17 @@ def test_the_realism_study_holds_the_paper_case_on_both_plants() -> None:
     labels = {s.controller.label for s in specs}
     assert "afsmc-noadapt" in labels
     for plant in ("paper", "rigid"):
-        case = [s for s in specs if s.scenario.plant == plant and s.scenario.source == "axes"
-                and s.scenario.q0 == (0.2, 0.2) and s.scenario.mass.m1 == 1.0
-                and s.scenario.noise.q == 0 and math.isinf(s.scenario.u_max)
-                and s.scenario.disturbance.label == "none"]
+        case = [
+            s
+            for s in specs
+            if s.scenario.plant == plant
+            and s.scenario.source == "axes"
+            and s.scenario.q0 == (0.2, 0.2)
+            and s.scenario.mass.m1 == 1.0
+            and s.scenario.noise.q == 0
+            and math.isinf(s.scenario.u_max)
+            and s.scenario.disturbance.label == "none"
+        ]
         assert len(case) == len(labels)
     per_controller = len(specs) // len(labels)
     assert per_controller <= 100

@@ -16,13 +16,15 @@ def test_paper_reference_is_the_printed_one():
     for t in np.linspace(0, 20, 41):
         r = PAPER_REFERENCE(t)
         assert r[0] == pytest.approx(math.pi / 15 * math.sin(t), abs=1e-15)
-        assert r[1] == pytest.approx(math.pi / 15 * math.cos(t) + math.pi / 30 * math.cos(t),
-                                     abs=1e-14)
+        assert r[1] == pytest.approx(
+            math.pi / 15 * math.cos(t) + math.pi / 30 * math.cos(t), abs=1e-14
+        )
 
 
 def test_reference_derivatives_are_exact():
-    ref = SinusoidalReference(amplitude=(0.3, 0.1), omega=(2.0, 0.5), phase=(0.1, 1.0),
-                              offset=(0.05, -0.02))
+    ref = SinusoidalReference(
+        amplitude=(0.3, 0.1), omega=(2.0, 0.5), phase=(0.1, 1.0), offset=(0.05, -0.02)
+    )
     h = 1e-6
     for t in (0.3, 4.0, 11.1):
         r, rp, rm = ref(t), ref(t + h), ref(t - h)
@@ -32,13 +34,15 @@ def test_reference_derivatives_are_exact():
 
 @pytest.mark.parametrize(
     ("spec", "t", "expected"),
-    [({"kind": "none"}, 3.0, (0, 0)),
-     ({"kind": "constant", "amplitude": (0.1, -0.2)}, 3.0, (0.1, -0.2)),
-     ({"kind": "step", "amplitude": 0.2, "t_on": 5.0}, 4.999, (0, 0)),
-     ({"kind": "step", "amplitude": 0.2, "t_on": 5.0}, 5.0, (0.2, 0.2)),
-     ({"kind": "sinusoid", "amplitude": 0.1, "frequency": 0.25}, 1.0, (0.1, 0.1)),
-     ({"kind": "impulse", "amplitude": 2.0, "t_on": 1.0, "width": 0.05}, 1.02, (2, 2)),
-     ({"kind": "impulse", "amplitude": 2.0, "t_on": 1.0, "width": 0.05}, 1.06, (0, 0))],
+    [
+        ({"kind": "none"}, 3.0, (0, 0)),
+        ({"kind": "constant", "amplitude": (0.1, -0.2)}, 3.0, (0.1, -0.2)),
+        ({"kind": "step", "amplitude": 0.2, "t_on": 5.0}, 4.999, (0, 0)),
+        ({"kind": "step", "amplitude": 0.2, "t_on": 5.0}, 5.0, (0.2, 0.2)),
+        ({"kind": "sinusoid", "amplitude": 0.1, "frequency": 0.25}, 1.0, (0.1, 0.1)),
+        ({"kind": "impulse", "amplitude": 2.0, "t_on": 1.0, "width": 0.05}, 1.02, (2, 2)),
+        ({"kind": "impulse", "amplitude": 2.0, "t_on": 1.0, "width": 0.05}, 1.06, (0, 0)),
+    ],
 )
 def test_disturbance_values(spec, t, expected):
     np.testing.assert_allclose(Disturbance(**spec)(t), expected, atol=1e-15)
@@ -68,10 +72,14 @@ def test_counter_noise_is_standard_normal_and_a_pure_function():
 
 @pytest.mark.parametrize(
     ("spec", "field"),
-    [({"kind": "gust"}, "kind"), ({"kind": "sinusoid", "amplitude": 1}, "frequency"),
-     ({"kind": "impulse", "amplitude": 1}, "width"), ({"kind": "noise"}, "cutoff"),
-     ({"kind": "step", "t_on": -1}, "t_on"), ({"kind": "constant", "amplitude": "big"},
-                                               "amplitude")],
+    [
+        ({"kind": "gust"}, "kind"),
+        ({"kind": "sinusoid", "amplitude": 1}, "frequency"),
+        ({"kind": "impulse", "amplitude": 1}, "width"),
+        ({"kind": "noise"}, "cutoff"),
+        ({"kind": "step", "t_on": -1}, "t_on"),
+        ({"kind": "constant", "amplitude": "big"}, "amplitude"),
+    ],
 )
 def test_bad_disturbances_are_named(spec, field):
     with pytest.raises(ValueError, match=f"disturbance.{field}"):

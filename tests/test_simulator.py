@@ -88,8 +88,10 @@ def test_a_falling_pendulum_is_a_result_not_an_exception():
 
 @pytest.mark.parametrize(
     ("controller", "cause"),
-    [(_Constant(float("nan")), "non-finite control"),
-     (_Constant(0.0, status=1), "controller gain estimate singular")],
+    [
+        (_Constant(float("nan")), "non-finite control"),
+        (_Constant(0.0, status=1), "controller gain estimate singular"),
+    ],
 )
 def test_controller_failures_end_the_run_with_their_cause(controller, cause):
     result = simulate(controller, settings=SimulationSettings(T=1.0))
@@ -107,17 +109,34 @@ def test_result_to_pandas_has_one_row_per_sample():
     result = simulate(make_controller("afsmc"), settings=SimulationSettings(T=0.5))
     frame = result.to_pandas()
     assert len(frame) == 501
-    assert {"time", "q1", "qd1", "e1", "u1", "s1", "theta_drift", "xc", "yc", "xc_dot",
-            "yc_dot"} <= set(frame.columns)
+    assert {
+        "time",
+        "q1",
+        "qd1",
+        "e1",
+        "u1",
+        "s1",
+        "theta_drift",
+        "xc",
+        "yc",
+        "xc_dot",
+        "yc_dot",
+    } <= set(frame.columns)
     np.testing.assert_array_equal(frame["xc_dot"], result.carriage[:, 2])
     np.testing.assert_allclose(frame["e1"], frame["qd1"] - frame["q1"])
 
 
 @pytest.mark.parametrize(
     ("kwargs", "field"),
-    [({"Ts": 0.0}, "Ts"), ({"T": -1.0}, "T"), ({"substeps": 0}, "substeps"),
-     ({"u_max": -5.0}, "u_max"), ({"Ts": 30.0}, "Ts"), ({"noise_q": -1.0}, "noise_q"),
-     ({"track_limit": 0.0}, "track_limit")],
+    [
+        ({"Ts": 0.0}, "Ts"),
+        ({"T": -1.0}, "T"),
+        ({"substeps": 0}, "substeps"),
+        ({"u_max": -5.0}, "u_max"),
+        ({"Ts": 30.0}, "Ts"),
+        ({"noise_q": -1.0}, "noise_q"),
+        ({"track_limit": 0.0}, "track_limit"),
+    ],
 )
 def test_bad_settings_are_named(kwargs, field):
     with pytest.raises(ValueError, match=rf"simulation\.{field}: got"):
@@ -137,8 +156,9 @@ def test_integer_noise_settings_run():
     b = simulate(make_controller("lqr"), settings=as_float)
     assert a.success
     np.testing.assert_array_equal(a.states, b.states)
-    noisy = simulate(make_controller("lqr"), settings=SimulationSettings(T=0.2, noise_q=1,
-                                                                          noise_seed=2))
+    noisy = simulate(
+        make_controller("lqr"), settings=SimulationSettings(T=0.2, noise_q=1, noise_seed=2)
+    )
     assert not np.array_equal(noisy.inputs, a.inputs)
 
 
@@ -148,8 +168,12 @@ def test_the_carriage_obeys_momentum_conservation(plant_model):
     stays put, (m0 + m1) xc + m1 X = const, while the pendulum swings and the carriage moves."""
     kind = model_code("test", plant_model)
     p = NOMINAL.as_array()
-    result = simulate(_Constant(0.0), x0=(0.3, -0.2, 0.0, 0.0), plant_model=plant_model,
-                      settings=SimulationSettings(T=0.4, Ts=1e-4))
+    result = simulate(
+        _Constant(0.0),
+        x0=(0.3, -0.2, 0.0, 0.0),
+        plant_model=plant_model,
+        settings=SimulationSettings(T=0.4, Ts=1e-4),
+    )
     assert result.success
     com = np.array([centre_of_mass_of(kind, q1, q2, p)[:2] for q1, q2 in result.states[:, :2]])
     total = NOMINAL.m0 + NOMINAL.m1
@@ -165,8 +189,12 @@ def test_a_constant_force_accelerates_the_whole_system(plant_model):
     F / (m0 + m1), so (m0 + m1) xc + m1 (X − X0) = F t² / 2 whatever the pendulum does."""
     kind = model_code("test", plant_model)
     p = NOMINAL.as_array()
-    result = simulate(_Constant(0.5), x0=(0.05, 0.0, 0.0, 0.0), plant_model=plant_model,
-                      settings=SimulationSettings(T=0.5, Ts=1e-4))
+    result = simulate(
+        _Constant(0.5),
+        x0=(0.05, 0.0, 0.0, 0.0),
+        plant_model=plant_model,
+        settings=SimulationSettings(T=0.5, Ts=1e-4),
+    )
     assert result.success
     com = np.array([centre_of_mass_of(kind, q1, q2, p)[:2] for q1, q2 in result.states[:, :2]])
     total = NOMINAL.m0 + NOMINAL.m1
@@ -177,8 +205,11 @@ def test_a_constant_force_accelerates_the_whole_system(plant_model):
 
 
 def test_leaving_the_track_is_a_failure_with_its_own_cause():
-    result = simulate(_Constant(3.0), x0=(0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0),
-                      settings=SimulationSettings(T=10.0, track_limit=0.25))
+    result = simulate(
+        _Constant(3.0),
+        x0=(0.0, 0.0, 0.0, 0.0, 0.5, 0.0, 0.0, 0.0),
+        settings=SimulationSettings(T=10.0, track_limit=0.25),
+    )
     assert not result.success
     assert result.cause == "carriage beyond the track limit"
     # the carriage starts at xc = 0.5: the limit is measured from the start

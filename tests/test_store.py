@@ -33,14 +33,17 @@ from study.store import (
 )
 
 
-def text(controllers: tuple[str, ...] = ("afsmc", "fsmc"), T: float = 0.5,
-         name: str = "store") -> str:
+def text(
+    controllers: tuple[str, ...] = ("afsmc", "fsmc"), T: float = 0.5, name: str = "store"
+) -> str:
     blocks = "".join(f'[[controllers]]\nname = "{c}"\n' for c in controllers)
-    return (f'[study]\nname = "{name}"\nseed = 5\n{blocks}'
-            f"[simulation]\nT = {T}\nTs = 0.001\n"
-            '[axes]\ndisturbance = [{ label = "none" }, '
-            '{ label = "hum", kind = "noise", amplitude = 0.05, cutoff = 10.0 }]\n'
-            "mass = { m1 = [1.0, 2.0] }\n[output]\nstore_every = 5\n")
+    return (
+        f'[study]\nname = "{name}"\nseed = 5\n{blocks}'
+        f"[simulation]\nT = {T}\nTs = 0.001\n"
+        '[axes]\ndisturbance = [{ label = "none" }, '
+        '{ label = "hum", kind = "noise", amplitude = 0.05, cutoff = 10.0 }]\n'
+        "mass = { m1 = [1.0, 2.0] }\n[output]\nstore_every = 5\n"
+    )
 
 
 def run(out: Path, source: str | None = None, **options: Any) -> Any:
@@ -68,8 +71,7 @@ def _flip_value_byte(file: Path, column: str) -> None:
     file.write_bytes(bytes(data))
 
 
-def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_path: Path
-                                              ) -> None:
+def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_path: Path) -> None:
     ref_out, ref = reference
     out = tmp_path / "damaged"
     shutil.copytree(ref_out, out)
@@ -89,16 +91,24 @@ def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_p
     again = run_study(config, out, jobs=1, progress=False, note=notes.append)
     assert (again.n_computed, again.n_skipped) == (4, len(ids) - 4)
     assert sorted(again.recomputed.items()) == [
-        ("corrupt or unreadable file", 1), ("corrupt time series", 1), ("foreign file", 1),
-        ("missing time series", 1)]
+        ("corrupt or unreadable file", 1),
+        ("corrupt time series", 1),
+        ("foreign file", 1),
+        ("missing time series", 1),
+    ]
     assert len(notes) == 4
-    for run_id, words in ((flipped, "CRC"), (deleted, "missing"), (truncated, "checksum"),
-                          (foreign, f"holds run {ids[0]}")):
+    for run_id, words in (
+        (flipped, "CRC"),
+        (deleted, "missing"),
+        (truncated, "checksum"),
+        (foreign, f"holds run {ids[0]}"),
+    ):
         assert sum(run_id in line and words in line for line in notes) == 1, notes
     same_table(again.table, ref.table)
     for run_id in ids:
-        pd.testing.assert_frame_equal(load_timeseries(out, run_id),
-                                      load_timeseries(ref_out, run_id))
+        pd.testing.assert_frame_equal(
+            load_timeseries(out, run_id), load_timeseries(ref_out, run_id)
+        )
     assert json.loads((out / "manifest.json").read_text())["complete"] is True
 
 
@@ -112,8 +122,9 @@ def test_runs_carry_their_fingerprint(reference: tuple[Path, Any]) -> None:
     assert parts["spec"] == first["run_id"]
     assert set(parts["packages"]) == {"numpy", "scipy", "numba", "control"}
     fsmc = ref.table[ref.table["controller"] == "fsmc"].iloc[0]["run_id"]
-    fsmc_parts = json.loads(pq.read_schema(out / "runs" / f"{fsmc}.parquet")
-                            .metadata[b"afsmc.parts"])
+    fsmc_parts = json.loads(
+        pq.read_schema(out / "runs" / f"{fsmc}.parquet").metadata[b"afsmc.parts"]
+    )
     assert "baselines.fuzzy_smc" in fsmc_parts["code"]
     assert "baselines.fuzzy_smc" not in parts["code"]  # afsmc runs do not depend on it
     for module in ("afsmc.adaptive", "afsmc.plant", "study.simulator", "study.metrics"):
@@ -190,7 +201,9 @@ def test_rows_that_raised_are_retried(
 
 
 def test_interrupted_rerun_of_a_changed_config_is_refused(
-    reference: tuple[Path, Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+    reference: tuple[Path, Any],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     out = tmp_path / "changed"
@@ -222,8 +235,7 @@ def test_interrupted_rerun_of_a_changed_config_is_refused(
     assert (out / "config.toml").read_text() == changed
 
 
-def test_one_writer_and_live_temporaries_kept(reference: tuple[Path, Any], tmp_path: Path
-                                              ) -> None:
+def test_one_writer_and_live_temporaries_kept(reference: tuple[Path, Any], tmp_path: Path) -> None:
     out = tmp_path / "locked"
     shutil.copytree(reference[0], out)
     live = out / "runs" / f".x.parquet.{__import__('os').getpid()}.tmp"
@@ -243,8 +255,9 @@ def test_one_writer_and_live_temporaries_kept(reference: tuple[Path, Any], tmp_p
     assert not dead.exists()  # a dead writer's temporary file is cleaned up under the lock
 
 
-def test_another_study_is_refused_or_moved_aside(reference: tuple[Path, Any], tmp_path: Path
-                                                 ) -> None:
+def test_another_study_is_refused_or_moved_aside(
+    reference: tuple[Path, Any], tmp_path: Path
+) -> None:
     out = tmp_path / "used"
     shutil.copytree(reference[0], out)
     other = text(name="other")
@@ -268,8 +281,9 @@ def test_require_complete_messages(tmp_path: Path) -> None:
         require_complete(tmp_path)
 
 
-def test_a_damaged_series_is_a_clear_error_for_readers(reference: tuple[Path, Any],
-                                                       tmp_path: Path) -> None:
+def test_a_damaged_series_is_a_clear_error_for_readers(
+    reference: tuple[Path, Any], tmp_path: Path
+) -> None:
     out = tmp_path / "damaged"
     shutil.copytree(reference[0], out)
     run_id = reference[1].table["run_id"].iloc[0]

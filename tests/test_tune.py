@@ -74,8 +74,9 @@ def tuned(tiny: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def _trials(out: Path) -> pd.DataFrame:
     table = pd.read_parquet(out / "pareto.parquet")
-    return table[table["kind"] == "trial"][["controller", "trial", "params", "train_rms",
-                                            "train_tv"]].reset_index(drop=True)
+    return table[table["kind"] == "trial"][
+        ["controller", "trial", "params", "train_rms", "train_tv"]
+    ].reset_index(drop=True)
 
 
 def test_writes_every_trial_the_paper_point_and_one_choice_each(tuned: Path) -> None:
@@ -130,8 +131,9 @@ def test_a_changed_config_is_refused(tiny: Path, tuned: Path, tmp_path: Path) ->
 
 
 def test_a_tuned_label_falls_back_to_the_only_entry_of_that_name(tuned: Path) -> None:
-    config = parse_config(STUDY.replace('name = "lqr"', 'name = "lqr"\nlabel = "lqr (Q, R)"'),
-                          file="study.toml")
+    config = parse_config(
+        STUDY.replace('name = "lqr"', 'name = "lqr"\nlabel = "lqr (Q, R)"'), file="study.toml"
+    )
     labels = [e.label for e in apply_tuned(config, tuned / "tuned.toml").controllers]
     assert labels == ["lqr (Q, R) [tuned]", "smc-boundary [tuned]"]
 
@@ -144,8 +146,20 @@ def test_tuned_toml_round_trips_into_run_params(tuned: Path, tmp_path: Path) -> 
     for entry in config.controllers:
         assert entry.label.endswith(" [tuned]")
         assert entry.params == chosen[entry.label.removesuffix(" [tuned]")][1]
-    code = main(["run", str(study), "--out", str(tmp_path / "res"), "--params",
-                 str(tuned / "tuned.toml"), "--no-report", "--no-progress", "--jobs", "1"])
+    code = main(
+        [
+            "run",
+            str(study),
+            "--out",
+            str(tmp_path / "res"),
+            "--params",
+            str(tuned / "tuned.toml"),
+            "--no-report",
+            "--no-progress",
+            "--jobs",
+            "1",
+        ]
+    )
     assert code == 0
     table = pd.read_parquet(tmp_path / "res" / "metrics.parquet")
     stored = table.set_index("controller")["param_K"]["smc-boundary [tuned]"]
@@ -154,8 +168,12 @@ def test_tuned_toml_round_trips_into_run_params(tuned: Path, tmp_path: Path) -> 
 
 def test_unknown_label_or_parameter_is_a_clear_error(tuned: Path, tmp_path: Path) -> None:
     text = (tuned / "tuned.toml").read_text(encoding="utf-8")
-    config = parse_config(STUDY.replace('name = "lqr"\n[[', '[[', 1).replace(
-        "[[controllers]]\n[[controllers]]", "[[controllers]]"), file="study.toml")
+    config = parse_config(
+        STUDY.replace('name = "lqr"\n[[', "[[", 1).replace(
+            "[[controllers]]\n[[controllers]]", "[[controllers]]"
+        ),
+        file="study.toml",
+    )
     with pytest.raises(ConfigError, match=r"controllers\.lqr: unknown controller 'lqr' \(0"):
         apply_tuned(config, tuned / "tuned.toml")
     bad = tmp_path / "bad.toml"
@@ -164,14 +182,21 @@ def test_unknown_label_or_parameter_is_a_clear_error(tuned: Path, tmp_path: Path
         apply_tuned(parse_config(STUDY, file="study.toml"), bad)
 
 
-@pytest.mark.parametrize(("old", "new", "field"), [
-    ("high = 50.0", "high = 0.1", r"controllers\[1\]\.space\.K\.high"),
-    ("low = 1e-3", "low = -1.0", r"controllers\[0\]\.space\.R\.low"),
-    ("space = { R", "space = { Rq", r"controllers\[0\]\.space\.Rq"),
-    ('budget_controller = "lqr"', 'budget_controller = "x"', r"tune\.budget_controller"),
-    ("m1 = [1.5]", "m1 = [1.0]", r"test"),
-])
+@pytest.mark.parametrize(
+    ("old", "new", "field"),
+    [
+        ("high = 50.0", "high = 0.1", r"controllers\[1\]\.space\.K\.high"),
+        ("low = 1e-3", "low = -1.0", r"controllers\[0\]\.space\.R\.low"),
+        ("space = { R", "space = { Rq", r"controllers\[0\]\.space\.Rq"),
+        ('budget_controller = "lqr"', 'budget_controller = "x"', r"tune\.budget_controller"),
+        ("m1 = [1.5]", "m1 = [1.0]", r"test"),
+    ],
+)
 def test_bad_tune_configs_name_the_field(old: str, new: str, field: str) -> None:
     with pytest.raises(ConfigError, match=field):
-        parse_tune_config(TINY.replace(old, new, 1).replace("[[-0.2, 0.3]]", "[[0.2, 0.2]]")
-                          if "m1 = [1.0]" in new else TINY.replace(old, new, 1), file="t.toml")
+        parse_tune_config(
+            TINY.replace(old, new, 1).replace("[[-0.2, 0.3]]", "[[0.2, 0.2]]")
+            if "m1 = [1.0]" in new
+            else TINY.replace(old, new, 1),
+            file="t.toml",
+        )

@@ -11,19 +11,34 @@ from reports.verdict import group_sentences, verdict, verdict_table
 def _table() -> pd.DataFrame:
     rows = []
     scenarios = [(m1, q) for m1 in (1.0, 1.5, 2.0) for q in (0.0, 0.2, 0.3, 0.6)]
-    for label, scale, fails_heavy in (("good", 1.0, False), ("bad", 3.0, True),
-                                      ("good-noadapt", 1.0, False), ("new-ctrl", 2.0, False)):
+    for label, scale, fails_heavy in (
+        ("good", 1.0, False),
+        ("bad", 3.0, True),
+        ("good-noadapt", 1.0, False),
+        ("new-ctrl", 2.0, False),
+    ):
         for m1, q in scenarios:
             failed = fails_heavy and m1 == 2.0
-            rows.append({
-                "run_id": f"{label}-{m1}-{q}", "controller": label, "params": "{}",
-                "disturbance": "none", "disturbance_kind": "none", "m0_factor": 1.0,
-                "m1_factor": m1, "l_factor": 1.0, "q1_0": q, "q2_0": -q, "noise_q": 0.0,
-                "u_max": float("inf"), "success": not failed,
-                "cause": "fell" if failed else "",
-                "rms_tail": float("nan") if failed else scale * 0.01 * (1 + m1 + q),
-                "u_tv": float("nan") if failed else 100.0 / scale,
-            })
+            rows.append(
+                {
+                    "run_id": f"{label}-{m1}-{q}",
+                    "controller": label,
+                    "params": "{}",
+                    "disturbance": "none",
+                    "disturbance_kind": "none",
+                    "m0_factor": 1.0,
+                    "m1_factor": m1,
+                    "l_factor": 1.0,
+                    "q1_0": q,
+                    "q2_0": -q,
+                    "noise_q": 0.0,
+                    "u_max": float("inf"),
+                    "success": not failed,
+                    "cause": "fell" if failed else "",
+                    "rms_tail": float("nan") if failed else scale * 0.01 * (1 + m1 + q),
+                    "u_tv": float("nan") if failed else 100.0 / scale,
+                }
+            )
     return pd.DataFrame(rows)
 
 
