@@ -36,6 +36,7 @@ from study.validation import (
     check_number,
     check_string,
     check_table,
+    read_text_file,
 )
 
 __all__ = [
@@ -115,7 +116,7 @@ def load_tune_config(source: str | Path) -> TuneConfig:
         If the config does not exist.
     """
     path = resolve_config(source)
-    return parse_tune_config(path.read_text(encoding="utf-8"), file=str(path))
+    return parse_tune_config(read_text_file(path), file=str(path))
 
 
 def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:

@@ -36,7 +36,14 @@ import pandas as pd
 
 from afsmc.registry import make_controller
 from study.config import StudyConfig
-from study.validation import ConfigError, Where, check_number, check_string, check_table
+from study.validation import (
+    ConfigError,
+    Where,
+    check_number,
+    check_string,
+    check_table,
+    read_text_file,
+)
 
 if TYPE_CHECKING:
     from study.tune_config import TuneConfig
@@ -133,7 +140,7 @@ def read_tuned(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
     """
     file = str(path)
     try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        data = tomllib.loads(read_text_file(Path(path)))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(file, "TOML syntax", "", "valid TOML", problem=str(exc)) from None
     top = Where(file, "")
@@ -191,7 +198,7 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
     text = (
         config.text
         + f"\n# --params {file}:\n"
-        + "".join(f"# {line}\n" for line in Path(path).read_text(encoding="utf-8").splitlines())
+        + "".join(f"# {line}\n" for line in read_text_file(Path(path)).splitlines())
     )
     return dataclasses.replace(config, controllers=tuple(entries), text=text)
 

@@ -200,3 +200,17 @@ def test_bad_tune_configs_name_the_field(old: str, new: str, field: str) -> None
             else TINY.replace(old, new, 1),
             file="t.toml",
         )
+
+
+@pytest.mark.parametrize("encoding", ["latin-1", "utf-16"])
+def test_undecodable_tune_and_tuned_files_name_the_file_and_byte(
+    tmp_path: Path, encoding: str
+) -> None:
+    file = tmp_path / "tuned.toml"
+    file.write_bytes('[controllers.afsmc]\nname = "afsmc"\n# é\n'.encode(encoding))
+    for read in (read_tuned, load_tune_config):
+        with pytest.raises(ConfigError, match=r"\(encoding\).*expected a UTF-8 text file") as info:
+            read(file)
+        assert str(file) in str(info.value)
+    assert main(["run", "smoke", "--params", str(file), "--out", str(tmp_path / "o")]) == 2
+    assert not (tmp_path / "o").exists()  # refused before anything was written
