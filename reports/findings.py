@@ -14,6 +14,7 @@ from pathlib import Path
 
 from reports.data import load_result_set
 from reports.verdict import group_sentences, verdict
+from study.store import require_complete
 
 __all__ = ["END", "START", "configure", "execute", "findings_markdown", "readme_block"]
 
@@ -39,7 +40,10 @@ def findings_markdown(results_dir: str | Path) -> str:
     ------
     FileNotFoundError
         If ``results_dir`` is not a results folder.
+    UsageError
+        If the folder is incomplete (a run in progress or interrupted).
     """
+    require_complete(results_dir)
     loaded = load_result_set(results_dir)
     result = verdict(loaded.metrics)
     study = loaded.manifest.get("study", Path(results_dir).name)

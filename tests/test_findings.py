@@ -32,3 +32,11 @@ def test_readme_quotes_the_default_study(tmp_path):
         "README.md's findings differ from the default study's; regenerate the block with "
         "`afsmc-study findings results/default`"
     )
+
+
+def test_an_incomplete_folder_is_refused(tmp_path, capsys):
+    folder = tmp_path / "default"
+    folder.mkdir()
+    (folder / "manifest.json").write_text('{"study": "default", "complete": false}')
+    assert main(["findings", str(folder)]) == 2
+    assert "incomplete results of study 'default'" in capsys.readouterr().err
