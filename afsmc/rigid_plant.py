@@ -135,14 +135,12 @@ def acceleration_scalar(
     d2: float,
     p: np.ndarray,
 ) -> tuple:
-    """q̈ = H⁻¹ (N u + d − C − Z) of the rigid rod, from scalars, allocation-free."""
-    e = _model_entries(q1, q2, qd1, qd2, p)
-    h11, h12, h22, C1, C2, Z1, Z2 = e[0], e[1], e[2], e[3], e[4], e[5], e[6]
-    n11, n12, n21, n22 = e[7], e[8], e[9], e[10]
-    b1 = n11 * u1 + n12 * u2 + d1 - C1 - Z1
-    b2 = n21 * u1 + n22 * u2 + d2 - C2 - Z2
-    det = h11 * h22 - h12 * h12
-    return (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
+    """q̈ = H⁻¹ (N u + d − C − Z) of the rigid rod, from scalars, allocation-free.
+
+    The q̈ of :func:`state_acceleration_scalar` (one formula; the carriage part is dropped).
+    """
+    a1, a2, _, _ = state_acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+    return a1, a2
 
 
 @_jit
