@@ -1,7 +1,7 @@
 """LQR tracking on the plant linearised about the upright equilibrium (docs/model/plant.md).
 
-The nominal plant is built as a python-control nlsys (:func:`study.interop.plant_nlsys`) and
-linearised about x = 0, u = 0 by :func:`control.linearize`:
+The nominal plant is built as a python-control nlsys (:func:`afsmc.plant_iosys.plant_nlsys`) and
+linearised about x = 0, u = 0 by :func:`control.linearize` (:func:`afsmc.plant_iosys.linearise`):
 
     ẋ = A x + B u,   A = [[0, I], [A_q, A_v]],   B = [[0], [B_q]],
 
@@ -28,6 +28,7 @@ import numpy as np
 from afsmc.controller import STATUS_OK, Controller
 from afsmc.linalg2 import dot4, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plant_iosys import linearise
 from afsmc.plant_models import model_code
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
@@ -138,37 +139,6 @@ def feedforward_terms(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndar
     A_acc : ndarray, shape (2, 4)
     """
     return np.linalg.inv(B[2:4, :]), A[2:4, 0:4].copy()
-
-
-def linearise(
-    nominal: PendulumParameters = NOMINAL, model: str = "paper", carriage: bool = False
-) -> tuple[np.ndarray, np.ndarray]:
-    """A and B of the plant linearised about x = 0, u = 0 by :func:`control.linearize`.
-
-    Parameters
-    ----------
-    nominal : PendulumParameters
-        The plant's parameters.
-    model : {"paper", "rigid"}
-        The plant model.
-    carriage : bool
-        Linearise the full 8-state plant (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc) instead of the
-        4-state reduced one.
-
-    Returns
-    -------
-    A : ndarray, shape (n, n)
-    B : ndarray, shape (n, 2)
-        n = 4, or 8 with the carriage.
-    """
-    # Imported when used: the plant's python-control model lives in study/ (for now).
-    from study.interop import plant_nlsys
-
-    n = 8 if carriage else 4
-    linear = control.linearize(
-        plant_nlsys(nominal, model=model, carriage=carriage), np.zeros(n), np.zeros(2)
-    )
-    return np.asarray(linear.A), np.asarray(linear.B)
 
 
 @numba.njit(cache=True)

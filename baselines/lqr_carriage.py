@@ -4,7 +4,7 @@ The paper's setting, and every other controller here, regulates the pendulum's a
 lets the carriage go wherever the forces push it: tens of metres in the 20 s §6 case. This is
 the controller a control engineer would put on a real XY table. The full plant, states
 x = (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), is built as a python-control nlsys
-(:func:`study.interop.plant_nlsys` with ``carriage=True``) and linearised about x = 0, u = 0 by
+(:func:`afsmc.plant_iosys.plant_nlsys` with ``carriage=True``) and linearised about x = 0, u = 0 by
 :func:`control.linearize`:
 
     q̈ = A_q q + B_q u,   ẍc = A_c q + B_c u,

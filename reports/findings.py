@@ -8,7 +8,6 @@ generated from a fresh default study differ. ``--check README`` exits 1 on a dif
 
 from __future__ import annotations
 
-import argparse
 import re
 from pathlib import Path
 
@@ -16,7 +15,7 @@ from reports.data import load_result_set
 from reports.verdict import group_sentences, verdict
 from study.store import require_complete
 
-__all__ = ["END", "START", "configure", "execute", "findings_markdown", "readme_block"]
+__all__ = ["END", "START", "findings_markdown", "readme_block"]
 
 START = "<!-- findings:start -->"
 END = "<!-- findings:end -->"
@@ -64,29 +63,3 @@ def readme_block(text: str) -> str | None:
     """The findings block of a README's ``text`` (markers included), None when absent."""
     match = re.search(re.escape(START) + r".*?" + re.escape(END), text, flags=re.DOTALL)
     return None if match is None else match.group(0) + "\n"
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``afsmc-study findings``."""
-    parser.add_argument("results", metavar="DIR", help="results folder (the default study's)")
-    parser.add_argument(
-        "--check",
-        metavar="README",
-        default=None,
-        help="compare with the block of this README instead of printing; exit 1 on a difference",
-    )
-
-
-def execute(args: argparse.Namespace) -> int:
-    """Print the block, or with ``--check`` compare it with a README's (0 same, 1 differs)."""
-    block = findings_markdown(args.results)
-    if args.check is None:
-        print(block, end="")
-        return 0
-    quoted = readme_block(Path(args.check).read_text(encoding="utf-8"))
-    if quoted == block:
-        print(f"{args.check}: the findings block matches {args.results}")
-        return 0
-    what = "has no findings block" if quoted is None else "quotes other figures"
-    print(f"{args.check} {what}; regenerate it with: afsmc-study findings {args.results}")
-    return 1

@@ -11,7 +11,6 @@ feed the "fairness" section (:mod:`reports.pareto`).
 
 from __future__ import annotations
 
-import argparse
 import datetime
 from pathlib import Path
 
@@ -38,7 +37,7 @@ from reports.verdict import verdict_section
 from study.result import FAILURE_CAUSES
 from study.store import require_complete
 
-__all__ = ["SECTION_KEYS", "build_report", "configure", "execute"]
+__all__ = ["SECTION_KEYS", "build_report"]
 
 SECTION_KEYS = (
     "verdict",
@@ -340,45 +339,3 @@ def build_report(
     out.write_text(html, encoding="utf-8")
     write_pdf(html, main.path / "report.pdf", base_url=main.path)
     return out
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``afsmc-study report``."""
-    parser.add_argument("results", metavar="DIR", help="results folder of a study")
-    parser.add_argument(
-        "--roa",
-        metavar="DIR",
-        default=None,
-        help="region-of-attraction results (default: DIR/../roa if present)",
-    )
-    parser.add_argument(
-        "--ablation",
-        metavar="DIR",
-        default=None,
-        help="ablation results (default: DIR/../ablation if present)",
-    )
-    parser.add_argument(
-        "--realism",
-        metavar="DIR",
-        default=None,
-        help="realism results (default: DIR/../realism if present)",
-    )
-    parser.add_argument(
-        "--tune",
-        metavar="DIR",
-        default=None,
-        help="afsmc-study tune results (default: DIR/../tune if present)",
-    )
-
-
-def execute(args: argparse.Namespace) -> int:
-    """Run ``afsmc-study report``; returns the exit code."""
-    html = build_report(
-        args.results,
-        roa_dir=args.roa,
-        ablation_dir=args.ablation,
-        realism_dir=args.realism,
-        tune_dir=args.tune,
-    )
-    print(f"wrote {html} and {html.with_suffix('.pdf')}")
-    return 0

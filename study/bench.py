@@ -18,7 +18,6 @@ than wall time (the AFSMC's wall time is printed too); (c) is wall time over eve
 
 from __future__ import annotations
 
-import argparse
 import functools
 import importlib
 import os
@@ -34,46 +33,14 @@ from afsmc.registry import available_controllers, make_controller
 from study.bench_loops import plain_afsmc
 from study.bench_parts import print_parts
 from study.config import load_config
-from study.errors import UsageError
 from study.reference import PAPER_REFERENCE
 from study.runner import default_jobs, run_specs
 from study.scenarios import expand_runs
 from study.simulator import SimulationSettings, simulate
 
-__all__ = ["configure", "execute"]
+__all__ = ["print_bench"]
 
 _X0 = (0.2, 0.2, 0.0, 0.0)
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Add the ``bench`` arguments to ``parser``."""
-    parser.add_argument(
-        "--repeats",
-        type=int,
-        default=5,
-        metavar="N",
-        help="runs per controller for the median in (a) (default 5)",
-    )
-    parser.add_argument(
-        "--batch",
-        type=int,
-        default=60,
-        metavar="N",
-        help="runs of default.toml in the throughput batch (b) (default 60)",
-    )
-    parser.add_argument(
-        "--jobs", type=int, default=None, metavar="N", help="processes for (b) (default: every CPU)"
-    )
-    parser.add_argument(
-        "--pc-T",
-        type=float,
-        default=2.0,
-        metavar="SECONDS",
-        help="simulated time of the python-control runs (d) (default 2 s)",
-    )
-    parser.add_argument(
-        "--parts", action="store_true", help="also print where one AFSMC sample spends its time"
-    )
 
 
 def _timed(function: Callable[[], Any]) -> float:
@@ -184,22 +151,37 @@ def _python_control(T: float, ours: dict[str, float], plain: float) -> None:
             )
 
 
-def execute(args: argparse.Namespace) -> int:
-    """Print the four speed figures; return 0."""
-    for name in ("repeats", "batch"):
-        if getattr(args, name) < 1:
-            raise UsageError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
-    if not args.pc_T > 0:
-        raise UsageError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
-    jobs = args.jobs if args.jobs is not None else default_jobs()
+def print_bench(
+    repeats: int = 5,
+    batch: int = 60,
+    jobs: int | None = None,
+    pc_T: float = 2.0,
+    *,
+    parts: bool = False,
+) -> None:
+    """Print the speed figures (a)–(d) of the module docstring, and with ``parts`` the breakdown.
+
+    Parameters
+    ----------
+    repeats : int
+        Runs per controller for the medians of (a) and (b).
+    batch : int
+        Runs of ``default.toml`` in the throughput batch (c).
+    jobs : int, optional
+        Processes for (c) (default: every CPU, :func:`study.runner.default_jobs`).
+    pc_T : float
+        Simulated time of the python-control runs (d), s.
+    parts : bool
+        Also print where one AFSMC sample spends its time (:mod:`study.bench_parts`).
+    """
+    jobs = jobs if jobs is not None else default_jobs()
     print(
         f"afsmc-study bench: {default_jobs()} CPU(s) available, load average "
         f"{os.getloadavg()[0]:.1f}; times are CPU seconds of this process (median)"
     )
-    ours = _per_run(args.repeats)
-    plain = _plain(args.repeats, ours)
-    _throughput(args.batch, jobs)
-    _python_control(args.pc_T, ours, plain)
-    if args.parts:
+    ours = _per_run(repeats)
+    plain = _plain(repeats, ours)
+    _throughput(batch, jobs)
+    _python_control(pc_T, ours, plain)
+    if parts:
         print_parts()
-    return 0

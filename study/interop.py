@@ -3,7 +3,8 @@
 * :func:`plant_nlsys` — the pendulum (docs/model/plant.md, or the rigid rod of
   :mod:`afsmc.rigid_plant`) as a continuous-time :class:`control.NonlinearIOSystem` with
   states and outputs (q1, q2, q̇1, q̇2), and with ``carriage=True`` the full 8-state plant
-  (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state.
+  (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state, under one of the study's
+  disturbances; the system itself is :func:`afsmc.plant_iosys.plant_nlsys`, beside the plant.
 * :func:`controller_nlsys` — any registered controller as a continuous-time nlsys whose states
   are the controller's own state z (for the AFSMC: ∫e and the 3,750 adaptive consequents,
   like python-control's MRAC example), inputs the measured 8-state and the reference, output u.
@@ -23,9 +24,16 @@ from typing import Any
 import control
 import numpy as np
 
+from afsmc import plant_iosys
 from afsmc.controller import N_DIAGNOSTICS, REFERENCE_SIZE, STATUS_OK, Controller
 from afsmc.plant import NOMINAL, PendulumParameters
-from afsmc.plant_models import model_code, state_acceleration_of
+from afsmc.plant_iosys import (
+    CARRIAGE_NAMES,
+    CONTROL_NAMES,
+    DISTURBANCE_NAMES,
+    FULL_STATE_NAMES,
+    STATE_NAMES,
+)
 from afsmc.python_controller import running
 from study.disturbances import Disturbance, evaluate_disturbance
 from study.reference import PAPER_REFERENCE, SinusoidalReference
@@ -45,12 +53,6 @@ __all__ = [
     "reference_nlsys",
 ]
 
-STATE_NAMES = ("q1", "q2", "q1_dot", "q2_dot")
-CARRIAGE_NAMES = ("xc", "yc", "xc_dot", "yc_dot")
-FULL_STATE_NAMES = STATE_NAMES + CARRIAGE_NAMES
-"""The simulator's (and every controller's measured) state, in order."""
-CONTROL_NAMES = ("u1", "u2")
-DISTURBANCE_NAMES = ("d1", "d2")
 REFERENCE_NAMES = ("qd1", "qd2", "qd1_dot", "qd2_dot", "qd1_ddot", "qd2_ddot")
 SOLVER_TOLERANCES = {"rtol": 1e-6, "atol": 1e-8}
 """Default solve_ivp tolerances of :func:`closed_loop_response`."""
@@ -65,7 +67,10 @@ def plant_nlsys(
     carriage: bool = False,
     name: str = "plant",
 ) -> control.NonlinearIOSystem:
-    """The pendulum on its carriage, ẋ = (q̇, H⁻¹ (N u + d − C − Z)[, carriage]), as an nlsys.
+    """The pendulum on its carriage under a study disturbance, as an nlsys.
+
+    :func:`afsmc.plant_iosys.plant_nlsys` with the torque d(t) of ``disturbance``
+    (:func:`study.disturbances.evaluate_disturbance`).
 
     Parameters
     ----------
@@ -78,8 +83,7 @@ def plant_nlsys(
     model : {"paper", "rigid"}
         Plant model (:mod:`afsmc.plant_models`).
     carriage : bool
-        Include the carriage states ``xc, yc, xc_dot, yc_dot`` (m, m/s), with
-        (m0 + m1) ẍc = u1 − m1 Ẍ and (m0 + m1) ÿc = u2 − m1 Ÿ; default False.
+        Include the carriage states ``xc, yc, xc_dot, yc_dot`` (m, m/s); default False.
     name : str
         System name used by :func:`control.interconnect`.
 
@@ -94,41 +98,18 @@ def plant_nlsys(
     ValueError
         If ``model`` is unknown.
     """
-    p = params.as_array()
-    kind = model_code("plant_nlsys.model", model)
     disturbance = disturbance if disturbance is not None else Disturbance()
     d_code, d_p = disturbance.code, disturbance.as_array()
-    names = FULL_STATE_NAMES if carriage else STATE_NAMES
 
-    def updfcn(t: float, x: np.ndarray, u: np.ndarray, _params: Any) -> np.ndarray:
-        u = np.asarray(u, dtype=np.float64)
-        d = np.empty(2)
-        evaluate_disturbance(float(t), d_code, d_p, d)
-        if disturbance_inputs:
-            d += u[2:4]
-        a1, a2, ax, ay = state_acceleration_of(
-            kind,
-            float(x[0]),
-            float(x[1]),
-            float(x[2]),
-            float(x[3]),
-            float(u[0]),
-            float(u[1]),
-            float(d[0]),
-            float(d[1]),
-            p,
-        )
-        if carriage:
-            return np.array([x[2], x[3], a1, a2, x[6], x[7], ax, ay])
-        return np.array([x[2], x[3], a1, a2])
+    def torque(t: float, d: np.ndarray) -> None:
+        evaluate_disturbance(t, d_code, d_p, d)
 
-    inputs = CONTROL_NAMES + (DISTURBANCE_NAMES if disturbance_inputs else ())
-    return control.nlsys(
-        updfcn,
-        None,
-        states=list(names),
-        inputs=list(inputs),
-        outputs=list(names),
+    return plant_iosys.plant_nlsys(
+        params,
+        torque,
+        disturbance_inputs=disturbance_inputs,
+        model=model,
+        carriage=carriage,
         name=name,
     )
 

@@ -1,14 +1,17 @@
-"""``afsmc-study paper``: the paper's §6 case, Fig. 4–7 and a metrics table.
+"""The paper's §6 case: every controller on it, its metrics table and its data files.
 
 §6: the nominal pendulum (m0 = 1 kg, m1 = 0.5 kg, l = 0.5 m), q(0) = (0.2, 0.2) rad,
 q̇(0) = 0, the printed reference q_d1 = (π/15) sin t, q_d2 = (π/10) cos t, 20 s, the
-controller at Ts = 1 ms. Every registered controller runs the same case and is overlaid.
+controller at Ts = 1 ms. Every registered controller runs the same case
+(:func:`run_paper_case`); :func:`write_paper_data` writes ``metrics.csv``,
+``timeseries.parquet`` and ``manifest.json``. The figures (Fig. 4–7) are drawn by
+:mod:`reports.paper_figures`; ``afsmc-study paper`` (:mod:`cli.paper`) does both.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -22,12 +25,19 @@ from study.reference import PAPER_REFERENCE
 from study.result import SimulationResult
 from study.simulator import SimulationSettings, simulate
 
-__all__ = ["PAPER_X0", "configure", "execute", "run_paper_case"]
+__all__ = [
+    "PAPER_X0",
+    "SUMMARY_COLUMNS",
+    "paper_manifest",
+    "paper_metrics",
+    "run_paper_case",
+    "write_paper_data",
+]
 
 PAPER_X0 = (0.2, 0.2, 0.0, 0.0)
 """Initial state of §6: q(0) = (0.2, 0.2) rad, q̇(0) = 0."""
 
-_FIRST = (
+SUMMARY_COLUMNS = (
     "controller",
     "success",
     "rms_tail_q1",
@@ -37,6 +47,7 @@ _FIRST = (
     "u_tv",
     "u_energy",
 )
+"""The columns printed by ``afsmc-study paper``, and the first of ``metrics.csv``."""
 
 
 def run_paper_case(
@@ -66,56 +77,81 @@ def run_paper_case(
     }
 
 
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``afsmc-study paper``."""
-    parser.add_argument("--out", default="results/paper", help="output folder (results/paper)")
-    parser.add_argument("--T", type=float, default=20.0, help="duration, s (20)")
-    parser.add_argument("--Ts", type=float, default=1e-3, help="sample period, s (0.001)")
-    parser.add_argument(
-        "--controllers",
-        default=None,
-        help="comma-separated registered names (default: all registered controllers)",
-    )
+def paper_metrics(results: Mapping[str, SimulationResult]) -> pd.DataFrame:
+    """One row of :func:`study.metrics.compute_metrics` per controller.
 
+    Parameters
+    ----------
+    results : mapping
+        Controller name → result of :func:`run_paper_case`.
 
-def execute(args: argparse.Namespace) -> int:
-    """Run §6, write Fig. 4–7 (PNG, SVG), metrics.csv, timeseries.parquet, manifest.json."""
-    from reports.figures import save_figure  # the figures are the reports package's
-    from reports.tracking import draw_phase, draw_tracking
-
-    names = args.controllers.split(",") if args.controllers else None
-    results = run_paper_case(names, T=args.T, Ts=args.Ts)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    Returns
+    -------
+    DataFrame
+        Columns ``controller``, then :data:`SUMMARY_COLUMNS`, then the other metrics of
+        :data:`study.metrics.METRIC_COLUMNS`.
+    """
     rows = [{"controller": name, **compute_metrics(r)} for name, r in results.items()]
-    table = pd.DataFrame(rows)[list(_FIRST) + [c for c in METRIC_COLUMNS if c not in _FIRST]]
-    table.to_csv(out / "metrics.csv", index=False)
-    series = {name: r.to_pandas() for name, r in results.items()}
-    frames = [df.assign(controller=name) for name, df in series.items()]
-    pd.concat(frames, ignore_index=True).to_parquet(out / "timeseries.parquet")
-    written = []
-    for draw, axis, stem in (  # the paper's Fig. 4, 5, 6, 7
-        (draw_tracking, 1, "fig4_q1_tracking"),
-        (draw_tracking, 2, "fig5_q2_tracking"),
-        (draw_phase, 1, "fig6_e1_phase"),
-        (draw_phase, 2, "fig7_e2_phase"),
-    ):
-        written += save_figure(draw(series, axis), out / stem)
-    manifest: dict[str, Any] = {
+    first = list(SUMMARY_COLUMNS)
+    return pd.DataFrame(rows)[first + [c for c in METRIC_COLUMNS if c not in first]]
+
+
+def paper_manifest(results: Mapping[str, SimulationResult], T: float, Ts: float) -> dict[str, Any]:
+    """The case, plant, reference, each controller's description and the provenance.
+
+    Parameters
+    ----------
+    results : mapping
+        Controller name → result of :func:`run_paper_case`.
+    T, Ts : float
+        Duration and sample period the case ran with, s.
+
+    Returns
+    -------
+    dict
+        JSON-ready (``default=str``) contents of ``manifest.json``.
+    """
+    return {
         "case": "paper §6",
-        "T": args.T,
-        "Ts": args.Ts,
+        "T": T,
+        "Ts": Ts,
         "x0": list(PAPER_X0),
         "plant": vars(NOMINAL),
         "reference": vars(PAPER_REFERENCE),
         "controllers": {name: make_controller(name).describe() for name in results},
         **provenance(),
     }
-    (out / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str) + "\n")
-    with pd.option_context("display.width", 120, "display.float_format", "{:.3g}".format):
-        print(table[list(_FIRST)].to_string(index=False))
-    for r in results.values():
-        if not r.success:
-            print(f"{r.meta['controller']}: {r.message}")
-    print(f"wrote {len(written)} figures, metrics.csv, timeseries.parquet, manifest.json to {out}")
-    return 0
+
+
+def write_paper_data(
+    results: Mapping[str, SimulationResult], out: str | Path, T: float, Ts: float
+) -> tuple[pd.DataFrame, dict[str, pd.DataFrame]]:
+    """Write ``metrics.csv``, ``timeseries.parquet`` and ``manifest.json`` into ``out``.
+
+    Parameters
+    ----------
+    results : mapping
+        Controller name → result of :func:`run_paper_case`.
+    out : str or Path
+        Output folder (created if needed).
+    T, Ts : float
+        Duration and sample period the case ran with, s (recorded in the manifest).
+
+    Returns
+    -------
+    table : DataFrame
+        The metrics (:func:`paper_metrics`), as written to ``metrics.csv``.
+    series : dict
+        Controller name → :meth:`SimulationResult.to_pandas`, as stacked into
+        ``timeseries.parquet`` (with a ``controller`` column).
+    """
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    table = paper_metrics(results)
+    table.to_csv(folder / "metrics.csv", index=False)
+    series = {name: r.to_pandas() for name, r in results.items()}
+    frames = [df.assign(controller=name) for name, df in series.items()]
+    pd.concat(frames, ignore_index=True).to_parquet(folder / "timeseries.parquet")
+    manifest = paper_manifest(results, T, Ts)
+    (folder / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str) + "\n")
+    return table, series

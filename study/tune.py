@@ -28,7 +28,6 @@ points with their test objectives) and ``DIR/tuned.toml`` (rule: :mod:`study.tun
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import logging
@@ -46,10 +45,10 @@ from study.config_axes import Axes, derive_seed
 from study.errors import UsageError
 from study.runner import execute_run
 from study.scenarios import expand_runs
-from study.tune_config import TuneConfig, TunedController, load_tune_config
+from study.tune_config import TuneConfig, TunedController
 from study.tuned_params import choose_points, write_tuned
 
-__all__ = ["PENALTY_RMS", "PENALTY_TV", "configure", "evaluate", "execute", "tune"]
+__all__ = ["PENALTY_RMS", "PENALTY_TV", "evaluate", "tune"]
 
 PENALTY_RMS = 1.0
 """Tail RMS (rad) counted for a failed run."""
@@ -278,44 +277,3 @@ def tune(
     table.to_parquet(folder / "pareto.parquet", index=False)
     write_tuned(table, folder / "tuned.toml", config)
     return table
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    """Add the ``tune`` arguments to ``parser``."""
-    parser.add_argument(
-        "config",
-        nargs="?",
-        default="tune",
-        metavar="CONFIG",
-        help="tune config file or bundled name (default: tune)",
-    )
-    parser.add_argument(
-        "--out",
-        type=Path,
-        default=None,
-        metavar="DIR",
-        help="output folder (default: results/<config name>)",
-    )
-    parser.add_argument(
-        "--trials",
-        type=int,
-        default=None,
-        metavar="N",
-        help="trials per controller (default: the config's)",
-    )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def execute(args: argparse.Namespace) -> int:
-    """Run ``afsmc-study tune``; returns the exit code."""
-    config = load_tune_config(args.config)
-    out = args.out if args.out is not None else Path("results") / Path(args.config).stem
-    table = tune(config, out, trials=args.trials, progress=not args.no_progress)
-    chosen = table[table["chosen"]]
-    for _, row in chosen.iterrows():
-        print(
-            f"{row['controller']}: trial {row['trial']}, test tail RMS {row['test_rms']:.3g} "
-            f"rad, test TV(u) {row['test_tv']:.3g} N, params {row['params']}"
-        )
-    print(f"wrote {Path(out) / 'pareto.parquet'} and {Path(out) / 'tuned.toml'}")
-    return 0

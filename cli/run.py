@@ -1,34 +1,36 @@
 """``afsmc-study run [CONFIG] [--out DIR] [--jobs N] [--scheduler ADDRESS] [--params FILE]
-[--replace] [--max-runs N]``.
+[--replace] [--max-runs N]``: a study, or the main job, and its report.
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
-Without CONFIG the command runs ``default`` into ``results/default`` and its companions
-``roa``, ``ablation``, ``realism`` and ``montecarlo`` (each into ``results/<name>``), then
-builds the report
-(:func:`reports.report_command.build_report`, when installed) and prints its path last.
-Every config is validated before anything runs (its matrix at most ``--max-runs`` runs);
-runs already stored in the results folder whose fingerprint and files verify are skipped, so
-an interrupted study resumes where it stopped, and the others are recomputed with the reason
-printed. A folder holds one study: another study's folder is refused unless ``--replace``
-moves it aside.
-``--params tuned.toml`` (written by ``afsmc-study tune``) merges tuned parameters into the
-controllers of those labels (:func:`study.tuned_params.apply_tuned`).
+Without CONFIG the command is the main job: it runs ``default`` into ``results/default`` and
+its companions ``roa``, ``ablation``, ``realism`` and ``montecarlo`` (each into
+``results/<name>``), then builds the report of them all
+(:func:`reports.report_command.build_report`) and prints its path last.
+
+The parts are the library's: :func:`study.studies.load_studies` validates every config before
+anything runs (its matrix at most ``--max-runs`` runs; ``--params tuned.toml`` of
+``afsmc-study tune`` merges tuned parameters into the controllers of those labels),
+:func:`study.runner.run_study` runs one study (runs already stored in the results folder whose
+fingerprint and files verify are skipped, so an interrupted study resumes where it stopped,
+and the others are recomputed with the reason printed; a folder holds one study: another
+study's folder is refused unless ``--replace`` moves it aside), and
+:func:`study.studies.print_summary` says what it did. Only this module joins a study to its
+report.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from study.config import StudyConfig, load_config
 from study.errors import UsageError
 from study.lock import FolderLock
-from study.runner import StudySummary, run_study
-from study.scenarios import MAX_RUNS, count_runs, expand_runs
+from study.runner import run_study
+from study.scenarios import MAX_RUNS
 from study.scheduler import check_address, probe_scheduler
+from study.studies import load_studies, print_summary
 
 __all__ = ["COMPANIONS", "configure", "execute"]
 
@@ -90,34 +92,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _print_summary(summary: StudySummary, config: StudyConfig) -> None:
-    diverged = summary.n_failed - summary.n_errors
-    print(
-        f"{config.name}: {summary.n_runs} runs ({summary.n_computed} computed, "
-        f"{summary.n_skipped} already stored), {diverged} diverged, "
-        f"{summary.n_errors} raised, wall time {summary.wall_time:.1f} s → {summary.path}"
-    )
-    if summary.moved_aside is not None:
-        print(f"  the folder held another study: moved aside to {summary.moved_aside}")
-    for reason, count in sorted(summary.recomputed.items()):
-        print(f"  recomputed {count}: {reason}")
-    if summary.n_errors:
-        table = summary.table
-        first = table[table["cause"] == "exception"].iloc[0]
-        print(
-            f"  first error: run {first['run_id']} ({first['controller']}): {first['message']}",
-            file=sys.stderr,
-        )
+def _report_builder() -> Callable[..., Any]:
+    """:func:`reports.report_command.build_report`, imported only when a report is built."""
+    from reports.report_command import build_report
 
-
-def _report_builder() -> Any | None:
-    try:
-        module = importlib.import_module("reports.report_command")
-    except ModuleNotFoundError as exc:
-        if exc.name not in ("reports.report_command", "reports"):
-            raise
-        return None
-    return getattr(module, "build_report", None)
+    return build_report
 
 
 def _report_path(built: Any) -> str:
@@ -129,7 +108,7 @@ def _report_path(built: Any) -> str:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run the study (or the default three) and build the report; return the exit code."""
+    """Run the study (or the main job's five) and build the report; return the exit code."""
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs: got {args.jobs}, expected an integer ≥ 1")
     max_runs = getattr(args, "max_runs", MAX_RUNS)
@@ -145,24 +124,12 @@ def execute(args: argparse.Namespace) -> int:
         probe_scheduler(check_address(args.scheduler))
     if args.out is not None:
         FolderLock.check_free(args.out)  # a second writer stops before validating anything
-    configs = [load_config(name) for name in names]  # validate everything before any run
-    if getattr(args, "params", None) is not None:
-        if args.config is None:
-            raise UsageError("--params: got a file without CONFIG, expected it only with a CONFIG")
-        from study.tuned_params import apply_tuned
-
-        configs = [apply_tuned(configs[0], args.params)]
-    for config in configs:
-        n_runs = count_runs(config)
-        if n_runs > max_runs:
-            raise UsageError(
-                f"{config.file}: the matrix has {n_runs:,} runs, expected at "
-                f"most --max-runs = {max_runs:,} (raise --max-runs to allow it)"
-            )
-        expand_runs(config)
+    params = getattr(args, "params", None)
+    if params is not None and args.config is None:
+        raise UsageError("--params: got a file without CONFIG, expected it only with a CONFIG")
+    configs = load_studies(names, params=params, max_runs=max_runs)
     outs = [
-        args.out if args.out is not None else Path("results") / Path(name).stem
-        for name, config in zip(names, configs, strict=True)
+        args.out if args.out is not None else Path("results") / Path(name).stem for name in names
     ]
     errors = 0
     for config, out in zip(configs, outs, strict=True):
@@ -174,17 +141,13 @@ def execute(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
             replace=getattr(args, "replace", False),
         )
-        _print_summary(summary, config)
+        print_summary(summary, config)
         errors += summary.n_errors
     if not args.no_report:
-        build_report = _report_builder()
-        if build_report is None:
-            print("report: reports.report_command is not installed; skipped")
-        else:
-            extra = (
-                {"roa_dir": outs[1], "ablation_dir": outs[2], "realism_dir": outs[3]}
-                if args.config is None
-                else {}
-            )
-            print(_report_path(build_report(outs[0], **extra)))
+        extra = (
+            {"roa_dir": outs[1], "ablation_dir": outs[2], "realism_dir": outs[3]}
+            if args.config is None
+            else {}
+        )
+        print(_report_path(_report_builder()(outs[0], **extra)))
     return 1 if errors else 0

@@ -1,22 +1,30 @@
-"""The ``afsmc-study`` command line: one sub-command per module, imported when used.
+"""The ``afsmc-study`` command line: one sub-command per module of :mod:`cli`, imported when used.
 
-=========  ======================================  ==========================================
-command    module                                  what it does
-=========  ======================================  ==========================================
-paper      :mod:`study.paper`                      the paper's §6 run: Fig. 4–7, metrics.csv
-run        :mod:`study.run_command`                a study from a TOML config, then its report
-bench      :mod:`study.bench`                      speed figures, side by side with python-control
-report     :mod:`reports.report_command`           HTML and PDF report of a results folder
-check      :mod:`reports.check`                    metric thresholds on a results folder
-findings   :mod:`reports.findings`                 the README's findings block from a results folder
-tune       :mod:`study.tune`                       equal-budget tuning: Pareto fronts, tuned.toml
-=========  ======================================  ==========================================
+=========  ======================  ==========================================================
+command    module                  what it does (and the library code it calls)
+=========  ======================  ==========================================================
+paper      :mod:`cli.paper`        the paper's §6 run: Fig. 4–7, metrics.csv
+                                   (:mod:`study.paper`, :mod:`reports.paper_figures`)
+run        :mod:`cli.run`          a study from a TOML config, then its report
+                                   (:mod:`study.studies`, :mod:`reports.report_command`)
+bench      :mod:`cli.bench`        speed figures, side by side with python-control
+                                   (:mod:`study.bench`)
+report     :mod:`cli.report`       HTML and PDF report of a results folder
+                                   (:mod:`reports.report_command`)
+check      :mod:`cli.check`        metric thresholds on a results folder (:mod:`reports.check`)
+findings   :mod:`cli.findings`     the README's findings block from a results folder
+                                   (:mod:`reports.findings`)
+tune       :mod:`cli.tune`         equal-budget tuning: Pareto fronts, tuned.toml
+                                   (:mod:`study.tune`)
+=========  ======================  ==========================================================
 
-Each module provides ``configure(parser)`` and ``execute(args) -> int``. How a command ends
-(:mod:`study.errors`): bad input → one line, exit 2; a clean stop (scheduler lost) → one line,
-exit 1; Ctrl-C → one line, exit 130; anything else is a bug → one line naming a log file that
-holds the traceback, exit 3. ``afsmc-study --version`` prints the
-installed package version and the code version (the git commit).
+Each module provides ``configure(parser)`` and ``execute(args) -> int``; the work itself is
+done by plain functions of :mod:`study` and :mod:`reports`, and only this layer combines the
+two (``study/`` never imports ``reports/``; tests/test_layering.py holds every package to its
+layer). How a command ends (:mod:`study.errors`): bad input → one line, exit 2; a clean stop
+(scheduler lost) → one line, exit 1; Ctrl-C → one line, exit 130; anything else is a bug →
+one line naming a log file that holds the traceback, exit 3. ``afsmc-study --version`` prints
+the installed package version and the code version (the git commit).
 """
 
 from __future__ import annotations
@@ -35,13 +43,13 @@ from study.errors import InternalError, StudyInterruptedError, StudyStoppedError
 __all__ = ["console", "main", "version_text"]
 
 _COMMANDS = {
-    "paper": ("study.paper", "run the paper's §6 case and write Fig. 4–7 and metrics.csv"),
-    "run": ("study.run_command", "run a study config (default: default.toml) and build its report"),
-    "bench": ("study.bench", "print speed figures, side by side with python-control"),
-    "report": ("reports.report_command", "build report.html and report.pdf from a results folder"),
-    "check": ("reports.check", "check a results folder against metric thresholds"),
-    "findings": ("reports.findings", "print the README's findings block from a results folder"),
-    "tune": ("study.tune", "tune every controller with the same budget; write tuned.toml"),
+    "paper": ("cli.paper", "run the paper's §6 case and write Fig. 4–7 and metrics.csv"),
+    "run": ("cli.run", "run a study config (default: default.toml) and build its report"),
+    "bench": ("cli.bench", "print speed figures, side by side with python-control"),
+    "report": ("cli.report", "build report.html and report.pdf from a results folder"),
+    "check": ("cli.check", "check a results folder against metric thresholds"),
+    "findings": ("cli.findings", "print the README's findings block from a results folder"),
+    "tune": ("cli.tune", "tune every controller with the same budget; write tuned.toml"),
 }
 
 
@@ -64,7 +72,19 @@ class _Version(argparse.Action):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``afsmc-study``; returns the process exit code."""
+    """Entry point of ``afsmc-study``: parse ``argv``, run the command, map how it ended to a code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code: the command's own (0, or 1 for a failed check), 2 for bad input, 1 for a
+        clean stop, 130 after Ctrl-C, 3 for a bug (the traceback in ``error.log``).
+    """
     parser = argparse.ArgumentParser(
         prog="afsmc-study",
         description="Reproduce and compare Lin & Chen's adaptive fuzzy sliding mode controller.",
@@ -78,17 +98,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         sub_parser = sub.add_parser(name, help=help_text, description=help_text)
         if chosen in _COMMANDS and name != chosen:
             continue  # import only the command that runs (a quick start, a quick refusal)
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:  # a command whose module is not there yet
-            if exc.name != module_name:
-                raise
-            continue
+        module = importlib.import_module(module_name)
         module.configure(sub_parser)
         modules[name] = module
     args = parser.parse_args(argv)
-    if args.command not in modules:
-        parser.error(f"the command {args.command!r} is not available in this installation")
     prefix = f"afsmc-study {args.command}"
     try:
         return int(modules[args.command].execute(args))

@@ -1,0 +1,5 @@
+"""``python -m cli``: the ``afsmc-study`` command (:func:`cli.main.console`)."""
+
+from cli.main import console
+
+console()

@@ -1,0 +1,56 @@
+"""``afsmc-study bench [--repeats N] [--batch N] [--jobs N] [--pc-T SECONDS] [--parts]``.
+
+Speed figures of the study engine, side by side with python-control, printed by
+:func:`study.bench.print_bench` (each figure is described in :mod:`study.bench`).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from study.bench import print_bench
+from study.errors import UsageError
+
+__all__ = ["configure", "execute"]
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the ``bench`` arguments to ``parser``."""
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=5,
+        metavar="N",
+        help="runs per controller for the median in (a) (default 5)",
+    )
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=60,
+        metavar="N",
+        help="runs of default.toml in the throughput batch (b) (default 60)",
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=None, metavar="N", help="processes for (b) (default: every CPU)"
+    )
+    parser.add_argument(
+        "--pc-T",
+        type=float,
+        default=2.0,
+        metavar="SECONDS",
+        help="simulated time of the python-control runs (d) (default 2 s)",
+    )
+    parser.add_argument(
+        "--parts", action="store_true", help="also print where one AFSMC sample spends its time"
+    )
+
+
+def execute(args: argparse.Namespace) -> int:
+    """Check the arguments, print the four speed figures (:func:`study.bench.print_bench`); 0."""
+    for name in ("repeats", "batch"):
+        if getattr(args, name) < 1:
+            raise UsageError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
+    if not args.pc_T > 0:
+        raise UsageError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
+    print_bench(args.repeats, args.batch, args.jobs, args.pc_T, parts=args.parts)
+    return 0
