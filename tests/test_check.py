@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from cli.main import main
 from reports.check import aggregate, evaluate, select_runs
 from reports.thresholds import (
     DEFAULT_THRESHOLDS,
@@ -16,7 +17,6 @@ from reports.thresholds import (
     load_thresholds,
     parse_thresholds,
 )
-from study.cli import main
 from study.metrics import METRIC_COLUMNS
 from study.scenarios import SCENARIO_COLUMNS
 

@@ -81,7 +81,7 @@ def _subprocess_run(config: Path, out: Path, threads: str, *extra: str) -> pd.Da
         [
             sys.executable,
             "-m",
-            "study.cli",
+            "cli",
             "run",
             str(config),
             "--out",

@@ -24,8 +24,11 @@ API_MODULES = (
     "afsmc.registry",
     "afsmc.checks",
     "afsmc.python_controller",
+    "afsmc.plant_iosys",
     "study.simulator",
     "study.interop",
+    "study.paper",
+    "reports.paper_figures",
 )
 
 

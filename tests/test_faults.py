@@ -23,8 +23,8 @@ from typing import Any
 import pandas as pd
 import pytest
 
+from cli.main import main
 from study import runner
-from study.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -59,7 +59,7 @@ def command(config: Path, out: Path, *extra: str) -> list[str]:
     return [
         sys.executable,
         "-m",
-        "study.cli",
+        "cli",
         "run",
         str(config),
         "--out",

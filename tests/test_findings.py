@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from cli.main import main
 from reports.findings import END, START, findings_markdown, readme_block
-from study.cli import main
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

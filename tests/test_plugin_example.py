@@ -21,7 +21,7 @@ import pytest
 
 from afsmc import registry
 from afsmc.checks import check_controller
-from study.cli import main
+from cli.main import main
 from study.store import NONDETERMINISTIC_COLUMNS, load_results
 
 ROOT = Path(__file__).resolve().parents[1]

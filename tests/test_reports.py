@@ -15,12 +15,12 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from cli.main import main
 from reports.data import load_result_set, nominal_run_ids, scenario_axes
 from reports.pdf import write_pdf
 from reports.report_command import SECTION_KEYS, build_report
 from reports.style import controller_order
 from reports.tables import format_number, summary_cell
-from study.cli import main
 from study.config import parse_config
 from study.runner import run_study
 

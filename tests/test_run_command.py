@@ -1,4 +1,4 @@
-"""study.run_command: which studies ``afsmc-study run`` runs, where, and what it prints last."""
+"""cli.run: which studies ``afsmc-study run`` runs, where, and what it prints last."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from typing import Any
 import pandas as pd
 import pytest
 
-from study import run_command
-from study.cli import main
+from cli import run as run_command
+from cli.main import main
 from study.config import StudyConfig
 from study.runner import StudySummary
 
@@ -79,14 +79,10 @@ def test_one_config_by_name(recorded: list[tuple[str, Any]]) -> None:
     assert recorded == [("run", ("smoke", Path("elsewhere"), None))]
 
 
-def test_missing_report_module_is_a_note(
-    recorded: list[tuple[str, Any]],
-    monkeypatch: pytest.MonkeyPatch,
-    capsys: pytest.CaptureFixture[str],
-) -> None:
-    monkeypatch.setattr(run_command, "_report_builder", lambda: None)
-    assert main(["run", "smoke"]) == 0
-    assert "report: reports.report_command is not installed; skipped" in capsys.readouterr().out
+def test_the_report_is_built_by_the_reports_package() -> None:
+    from reports.report_command import build_report
+
+    assert run_command._report_builder() is build_report
 
 
 def test_bad_arguments(recorded: list[tuple[str, Any]], capsys: pytest.CaptureFixture[str]) -> None:

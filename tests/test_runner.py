@@ -18,7 +18,7 @@ import pytest
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
 from afsmc.registry import available_controllers
-from study.cli import main
+from cli.main import main
 from study.config import parse_config
 from study.metrics import METRIC_COLUMNS
 from study.runner import EXCEPTION_CAUSE, execute_run, run_study
@@ -172,7 +172,7 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
     command = [
         sys.executable,
         "-m",
-        "study.cli",
+        "cli",
         "run",
         str(config_file),
         "--out",

@@ -16,8 +16,8 @@ import pytest
 
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
+from cli.main import main
 from study import fingerprint
-from study.cli import main
 from study.config import parse_config
 from study.errors import StudyInterruptedError
 from study.lock import FolderInUseError, FolderLock

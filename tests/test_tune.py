@@ -7,7 +7,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from study.cli import main
+from cli.main import main
 from study.config import parse_config
 from study.tune import tune
 from study.tune_config import load_tune_config, parse_tune_config

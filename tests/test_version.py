@@ -6,7 +6,7 @@ import importlib.metadata
 
 import pytest
 
-from study.cli import main
+from cli.main import main
 from study.provenance import code_version
 
 
