@@ -5,7 +5,8 @@ the folder's manifest (:mod:`reports.threshold_files`), unless ``--thresholds`` 
 
 Every check of the thresholds file (:mod:`reports.thresholds`) selects runs, aggregates one
 metric and compares it with its bound; the command prints one line per check (name,
-measured value, bound, pass / fail) and exits 1 if any check fails, 2 on a bad file.
+measured value, bound, pass / fail) and exits 1 if any check fails, 2 on a bad file. The
+command itself is :mod:`cli.check`; this module holds the functions it calls.
 """
 
 from __future__ import annotations

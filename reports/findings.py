@@ -3,7 +3,8 @@
 :func:`findings_markdown` renders the verdict of a results folder (:mod:`reports.verdict`) as
 markdown bullets between the markers :data:`START` and :data:`END`; the README quotes that
 block verbatim, and a test in the ``slow`` lane fails when the README's block and the one
-generated from a fresh default study differ. ``--check README`` exits 1 on a difference.
+generated from a fresh default study differ. ``--check README`` exits 1 on a difference (the
+command is :mod:`cli.findings`).
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ ablation, Monte Carlo and realism folders (by default the siblings ``DIR/../roa`
 them), builds every section from the data, renders one HTML document (report.html) and lays
 the same document out as a PDF (report.pdf). A missing sibling folder leaves its section with
 a plain note. The tuning results (``afsmc-study tune``; default the sibling ``DIR/../tune``)
-feed the "fairness" section (:mod:`reports.pareto`).
+feed the "fairness" section (:mod:`reports.pareto`). The command is :mod:`cli.report`, and
+``afsmc-study run`` (:mod:`cli.run`) builds the report after a study.
 """
 
 from __future__ import annotations

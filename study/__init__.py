@@ -1,4 +1,4 @@
-"""The comparison study: configs, scenarios, simulator, metrics, runner and command line."""
+"""The comparison study: configs, scenarios, simulator, metrics, runner (commands: :mod:`cli`)."""
 
 import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)
 from study.disturbances import Disturbance

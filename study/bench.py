@@ -14,6 +14,7 @@
 Figures, not a test: they depend on the machine and on what else runs on it. (a), (b) and (d)
 are CPU seconds of this process, which other processes on a shared machine inflate far less
 than wall time (the AFSMC's wall time is printed too); (c) is wall time over every process.
+:func:`print_bench` prints them all; the command is :mod:`cli.bench`.
 """
 
 from __future__ import annotations

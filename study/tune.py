@@ -24,6 +24,7 @@ bit for bit; a resumed one is reproducible given where it stopped.
 
 Outputs: ``DIR/pareto.parquet`` (every trial with its training objectives; Pareto and paper
 points with their test objectives) and ``DIR/tuned.toml`` (rule: :mod:`study.tuned_params`).
+The command is :mod:`cli.tune`.
 """
 
 from __future__ import annotations
