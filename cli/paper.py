@@ -12,8 +12,11 @@ from pathlib import Path
 
 import pandas as pd
 
+from afsmc.registry import available_controllers
 from reports.paper_figures import write_paper_figures
+from study.errors import UsageError
 from study.paper import SUMMARY_COLUMNS, run_paper_case, write_paper_data
+from study.simulator import SimulationSettings
 
 __all__ = ["configure", "execute"]
 
@@ -30,9 +33,35 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _checked(args: argparse.Namespace) -> list[str] | None:
+    """The controller names of ``--controllers`` (None: all), after checking every argument.
+
+    Raises
+    ------
+    UsageError
+        If ``--T`` or ``--Ts`` is not a valid duration or sample period, or a name is not a
+        registered controller.
+    """
+    try:
+        SimulationSettings(T=args.T, Ts=args.Ts)
+    except ValueError as exc:
+        raise UsageError(f"--T, --Ts: {exc}") from None
+    if not args.controllers:
+        return None
+    names = args.controllers.split(",")
+    known = available_controllers()
+    for name in names:
+        if name not in known:
+            raise UsageError(
+                f"--controllers: got {name!r}, expected comma-separated registered controllers "
+                f"(one of {', '.join(known)})"
+            )
+    return names
+
+
 def execute(args: argparse.Namespace) -> int:
     """Run §6, write Fig. 4–7 (PNG, SVG), metrics.csv, timeseries.parquet, manifest.json."""
-    names = args.controllers.split(",") if args.controllers else None
+    names = _checked(args)
     results = run_paper_case(names, T=args.T, Ts=args.Ts)
     out = Path(args.out)
     table, series = write_paper_data(results, out, T=args.T, Ts=args.Ts)
