@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from control import TimeResponseData
 
+from afsmc import plant_iosys
 from afsmc.controller import Controller
 from afsmc.plant import NOMINAL, acceleration
 from afsmc.registry import make_controller
@@ -42,6 +43,28 @@ def test_plant_nlsys_disturbances() -> None:
     sys = plant_nlsys(disturbance=Disturbance("constant", amplitude=d), disturbance_inputs=True)
     assert sys.input_labels == ["u1", "u2", "d1", "d2"]
     np.testing.assert_allclose(sys._rhs(0.3, X, np.r_[u, d]), expected, rtol=1e-14)
+
+
+def test_the_plant_system_lives_beside_the_plant() -> None:
+    # study.interop adds only the study's disturbance signals to afsmc.plant_iosys's system
+    u = np.array([1.5, -0.7])
+    bare = plant_iosys.plant_nlsys(NOMINAL, carriage=True)
+    assert bare.state_labels == list(plant_iosys.FULL_STATE_NAMES)
+    np.testing.assert_array_equal(
+        bare._rhs(0.3, X8, u), plant_nlsys(NOMINAL, carriage=True)._rhs(0.3, X8, u)
+    )
+    constant = Disturbance("constant", amplitude=(0.2, -0.1))
+
+    def torque(t: float, d: np.ndarray) -> None:
+        d[:] = (0.2, -0.1)
+
+    np.testing.assert_array_equal(
+        plant_iosys.plant_nlsys(NOMINAL, torque)._rhs(0.3, X, u),
+        plant_nlsys(NOMINAL, constant)._rhs(0.3, X, u),
+    )
+    assert not np.array_equal(
+        plant_iosys.plant_nlsys(NOMINAL, torque)._rhs(0.3, X, u), bare._rhs(0.3, X8, u)[0:4]
+    )
 
 
 @pytest.mark.parametrize(
