@@ -28,6 +28,7 @@ API_MODULES = (
     "study.simulator",
     "study.interop",
     "study.paper",
+    "study.studies",
     "reports.paper_figures",
 )
 
