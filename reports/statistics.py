@@ -237,12 +237,44 @@ def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | No
     return float(low), float(high)
 
 
+def _signed_rank_sum(d: np.ndarray, axis: int = -1) -> np.ndarray:
+    """R⁺ of Wilcoxon's signed-rank test along ``axis``, zeros dropped, ties averaged.
+
+    The same statistic as :func:`scipy.stats.wilcoxon` computes (``zero_method="wilcox"``),
+    vectorised over resamples: a sign-flip resample leaves |d| and so its ranks unchanged,
+    and every R⁺ is a sum of integers and halves, exact in float64.
+    """
+    d = np.moveaxis(np.asarray(d, dtype=float), axis, -1)
+    magnitude = np.abs(d)
+    first = magnitude.reshape(-1, magnitude.shape[-1])[0]
+    if np.array_equal(magnitude, np.broadcast_to(first, magnitude.shape)):
+        magnitude = first  # sign flips of one sample: rank once
+    kept = magnitude != 0.0
+    ranks = stats.rankdata(np.where(kept, magnitude, np.nan), axis=-1, nan_policy="omit")
+    ranks = np.where(kept, ranks, 0.0)
+    return np.sum(np.where(d > 0.0, ranks, 0.0), axis=-1)
+
+
 def _wilcoxon(log_a: np.ndarray, log_b: np.ndarray, seed: int) -> float:
+    """Two-sided p of the signed-rank test of log a − log b by seeded sign flips.
+
+    The same test, resamples and p-value as ``scipy.stats.wilcoxon(d, zero_method="wilcox",
+    method=PermutationMethod(...))``, whose statistic runs once per resample in Python
+    (2 s for 150 pairs); :func:`_signed_rank_sum` runs them all at once. A test holds the two
+    equal.
+    """
     d = np.round(log_a - log_b, _ROUND)
     if np.count_nonzero(d) < 2:  # one non-zero difference cannot be tested
         return math.nan
-    method = stats.PermutationMethod(n_resamples=N_RESAMPLES, rng=np.random.default_rng(seed))
-    result = stats.wilcoxon(d, zero_method="wilcox", method=method)
+    result = stats.permutation_test(
+        (d,),
+        _signed_rank_sum,
+        permutation_type="samples",
+        vectorized=True,
+        n_resamples=N_RESAMPLES,
+        alternative="two-sided",
+        rng=np.random.default_rng(seed),
+    )
     return float(result.pvalue)
 
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from reports import statistics as st
 
@@ -121,3 +122,23 @@ def test_a_single_pair_is_untestable_and_has_no_interval():
     assert math.isnan(c.p_value)
     assert c.ci is None
     assert c.median_ratio == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("n", [5, 13, 40, 150])
+@pytest.mark.parametrize("kind", ["distinct", "ties", "zeros"])
+def test_vectorised_signed_rank_test_is_scipys_wilcoxon(n, kind, monkeypatch):
+    """The fast sign-flip test gives scipy.stats.wilcoxon's p-value exactly (same resamples)."""
+    monkeypatch.setattr(st, "N_RESAMPLES", 999)  # scipy's own statistic is slow: fewer resamples
+    rng = np.random.default_rng(n)
+    d = rng.normal(0.05, 0.2, n)
+    if kind == "ties":
+        d = np.round(d, 1)  # many equal magnitudes: average ranks
+    if kind == "zeros":
+        d[: n // 3] = 0.0  # dropped, as zero_method="wilcox" does
+    method = stats.PermutationMethod(n_resamples=st.N_RESAMPLES, rng=np.random.default_rng(11))
+    expected = stats.wilcoxon(np.round(d, 12), zero_method="wilcox", method=method).pvalue
+    assert st._wilcoxon(d, np.zeros(n), 11) == expected
+    # and a statistic that ignored a sign would not agree
+    flipped = np.where(np.arange(n) == n - 1, -d, d)
+    if np.count_nonzero(flipped) > 1 and flipped[-1] != 0.0:
+        assert st._signed_rank_sum(flipped) != st._signed_rank_sum(d)
