@@ -98,6 +98,7 @@ def _subprocess_run(config: Path, out: Path, threads: str, *extra: str) -> pd.Da
     return pd.read_parquet(out / "metrics.parquet")
 
 
+@pytest.mark.slow
 def test_bit_identical_on_every_backend(tmp_path: Path) -> None:
     """fsmc's offline fit used to depend on the BLAS thread count (Dask's nanny sets it to 1)."""
     config = tmp_path / "backends.toml"

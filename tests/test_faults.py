@@ -122,7 +122,9 @@ def children(pid: int) -> list[int]:
     return [int(p) for p in path.read_text().split()] if path.exists() else []
 
 
+@pytest.mark.slow
 def test_ctrl_c_is_one_line_and_leaves_no_process(config: Path, tmp_path: Path) -> None:
+    config.write_text(CONFIG.replace("T = 2.0", "T = 40.0"))  # still running when Ctrl-C comes
     out = tmp_path / "out"
     process = start(command(config, out, "--jobs", "2"))
     wait_for(lambda: stored(out) >= 2)
@@ -155,6 +157,7 @@ def test_ctrl_c_is_one_line_and_leaves_no_process(config: Path, tmp_path: Path) 
     assert f"({TOTAL - done} computed, {done} already stored)" in rerun.stdout
 
 
+@pytest.mark.slow
 def test_sigkill_of_the_parent_kills_the_workers(config: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     process = start(command(config, out, "--jobs", "2"))
@@ -177,6 +180,7 @@ def test_sigkill_of_the_parent_kills_the_workers(config: Path, tmp_path: Path) -
     assert again.returncode == 0, again.stderr
 
 
+@pytest.mark.slow
 def test_second_writer_exits_at_once_and_first_finishes(config: Path, tmp_path: Path) -> None:
     config.write_text(CONFIG.replace("T = 2.0", "T = 40.0"))  # long enough to overlap
     out = tmp_path / "out"
@@ -234,6 +238,7 @@ def fake_servers() -> Iterator[dict[str, str]]:
         item.close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("kind", "words", "code"),
     [
@@ -277,6 +282,7 @@ def test_bad_scheduler_is_a_clear_error_within_10_s(
     assert not out.exists()  # no folder left behind before the first result
 
 
+@pytest.mark.slow
 def test_lost_scheduler_mid_run(config: Path, tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     with socket.create_server(("127.0.0.1", 0)) as probe:

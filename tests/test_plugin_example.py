@@ -91,6 +91,7 @@ def _run(out: Path, *options: str) -> pd.DataFrame:
     return table.drop(columns=list(NONDETERMINISTIC_COLUMNS))
 
 
+@pytest.mark.slow
 @pytest.mark.usefixtures("plugin")
 # distributed's scheduler, started with worker processes, sometimes leaves an unbound socket
 # of its HTTP server to the garbage collector (laddr 0.0.0.0:0): its leak, not ours
