@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from reports.figures import EmbeddedFigure
+from reports.manifest import StudyRecord
 from reports.statistics import pair_runs
 from reports.sweep import percent_change, percent_text, sweep_figure, sweep_sentences, sweep_tables
 from reports.tables import Table
@@ -105,20 +106,14 @@ def swept_parameters(df: pd.DataFrame) -> list[str]:
     return [k for k in _PREFERRED if k in keys] + [k for k in keys if k not in _PREFERRED]
 
 
-def _fill_defaults(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
-    """Fill NaN parameter cells with the controller's default value (when it is a number)."""
-    from afsmc.registry import make_controller
-
+def _fill_defaults(df: pd.DataFrame, keys: list[str], record: StudyRecord) -> pd.DataFrame:
+    """Fill NaN parameter cells with the value the controller ran with (when a number)."""
     out = df.copy()
-    name_column = "controller_name" if "controller_name" in out.columns else "controller"
-    for name in out[name_column].dropna().unique():
-        try:
-            defaults = make_controller(str(name)).describe()
-        except (KeyError, TypeError, ValueError):
-            continue
-        rows = out[name_column] == name
+    for label in out["controller"].dropna().unique():
+        ran = record.parameters(str(label))
+        rows = out["controller"] == label
         for key in keys:
-            value = defaults.get(key)
+            value = ran.get(key)
             if isinstance(value, (int, float)) and not isinstance(value, bool):
                 out.loc[rows, f"param_{key}"] = out.loc[rows, f"param_{key}"].fillna(float(value))
     return out
@@ -150,13 +145,16 @@ def _fixed(text: object, swept: set[str]) -> str:
     return ", ".join(f"{k} = {json.dumps(v)}" for k, v in items)
 
 
-def ablation_findings(df: pd.DataFrame) -> AdaptationFindings:
+def ablation_findings(df: pd.DataFrame, record: StudyRecord) -> AdaptationFindings:
     """Tables, figures and sentences of the ablation / gain-sweep results, per family.
 
     Parameters
     ----------
     df : DataFrame
         Augmented metrics table of the ablation study (``param_<key>`` columns).
+    record : StudyRecord
+        The ablation folder's record: a controller that did not override a swept parameter
+        is placed at the value it ran with.
 
     Returns
     -------
@@ -166,7 +164,7 @@ def ablation_findings(df: pd.DataFrame) -> AdaptationFindings:
     found = AdaptationFindings()
     for n, (family, runs) in enumerate(families(df).items()):
         keys = swept_parameters(runs)
-        data = _fill_defaults(runs, keys).dropna(subset=[f"param_{k}" for k in keys])
+        data = _fill_defaults(runs, keys, record).dropna(subset=[f"param_{k}" for k in keys])
         keys = swept_parameters(data)
         if not keys:
             found.sentences.append(f"{family}: no controller parameter is swept.")

@@ -1,15 +1,19 @@
 """A results folder as the report sees it: the metrics table, the manifest, the time series.
 
 The study engine writes ``metrics.parquet`` (one row per run), ``timeseries/<run_id>.parquet``
-and ``manifest.json``; :func:`load_result_set` reads them through :mod:`study.store`. The
-scenario's column names are read defensively: :func:`scenario_axes` derives the axes
-(disturbance, mass factor, initial angle, …) from whichever known columns exist, so that the
-report works on any study the engine can run.
+and ``manifest.json``; :func:`load_result_set` reads them through :mod:`study.store`. What
+ran — each controller's parameters, each scenario axis and the columns holding it, the
+simulation settings — is read from the manifest by :func:`reports.manifest.read_record`
+(:attr:`ResultSet.record`); :func:`scenario_axes` presents the axes that vary in the table.
+Metrics, ``rms_tail`` included, are the stored columns (:mod:`study.metrics`); nothing is
+derived here but the display columns of multi-column axes (mass factors, initial angle).
 """
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,6 +21,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from reports.manifest import AxisRecord, StudyRecord, read_record
 from reports.style import controller_order
 from study.errors import UsageError
 from study.store import load_results, load_timeseries
@@ -26,6 +31,7 @@ __all__ = [
     "Q0_AXIS",
     "ResultSet",
     "ScenarioAxis",
+    "augment",
     "load_result_set",
     "nominal_run_ids",
     "scenario_axes",
@@ -33,14 +39,13 @@ __all__ = [
 
 MASS_AXIS = "_mass_factor"
 Q0_AXIS = "_initial_angle"
-_MASS_COLUMNS = ("m0_factor", "m1_factor", "l_factor", "mass_factor", "m0", "m1", "l")
+# (key, title, axis of the manifest, component): the one-column axes the report presents
 _SIMPLE_AXES = (
-    ("disturbance", "disturbance", ("disturbance", "disturbance_label", "disturbance_kind")),
-    ("scenario", "scenario group", ("scenario",)),
-    ("Ts", "sample time Ts (s)", ("Ts", "ts", "sample_time")),
-    ("noise", "angle noise σ_q (rad)", ("noise_q", "noise")),
-    ("noise_rate", "rate noise σ_q̇ (rad/s)", ("noise_qdot",)),
-    ("u_max", "saturation u_max (N)", ("u_max", "saturation")),
+    ("scenario", "scenario group", "scenario", 0),
+    ("Ts", "sample time Ts (s)", "Ts", 0),
+    ("noise", "angle noise σ_q (rad)", "measurement_noise", 0),
+    ("noise_rate", "rate noise σ_q̇ (rad/s)", "measurement_noise", 1),
+    ("u_max", "saturation u_max (N)", "u_max", 0),
 )
 
 
@@ -75,7 +80,7 @@ class ResultSet:
     path : Path
         The folder.
     metrics : DataFrame
-        One row per run, with the derived columns ``rms_tail`` and the axis columns added.
+        One row per run, with the display columns of the mass and initial-angle axes added.
     manifest : dict
         The manifest (empty when the folder has none).
     """
@@ -83,6 +88,17 @@ class ResultSet:
     path: Path
     metrics: pd.DataFrame
     manifest: dict[str, Any] = field(default_factory=dict)
+
+    @functools.cached_property
+    def record(self) -> StudyRecord:
+        """What ran, from the manifest (:func:`reports.manifest.read_record`).
+
+        Raises
+        ------
+        OlderResultsError
+            If the manifest predates the record (the folder and the missing entries named).
+        """
+        return read_record(self.manifest, self.path)
 
     @property
     def controllers(self) -> list[str]:
@@ -120,18 +136,42 @@ def load_result_set(path: str | Path) -> ResultSet:
     if not (path / "metrics.parquet").is_file():
         raise FileNotFoundError(f"{path}: no metrics.parquet (is this a results folder?)")
     metrics, manifest = load_results(path)
-    if "controller" not in metrics.columns:
-        raise UsageError(
-            f"{path / 'metrics.parquet'}: no 'controller' column, expected a study's metrics table"
-        )
-    return ResultSet(path=path, metrics=augment(metrics), manifest=dict(manifest or {}))
+    for column in ("controller", "rms_tail"):
+        if column not in metrics.columns:
+            raise UsageError(
+                f"{path / 'metrics.parquet'}: no {column!r} column, expected a study's metrics "
+                "table (a folder written by an older afsmc-study: run the study into it again)"
+            )
+    manifest = dict(manifest or {})
+    axes = manifest.get("axes")
+    columns = (
+        {str(k): tuple(v.get("columns", ())) for k, v in axes.items()}
+        if isinstance(axes, Mapping)
+        else {}
+    )
+    return ResultSet(path=path, metrics=augment(metrics, columns), manifest=manifest)
 
 
-def augment(metrics: pd.DataFrame) -> pd.DataFrame:
-    """Return a copy with derived columns: ``rms_tail``, the mass and initial-angle axes.
+def augment(
+    metrics: pd.DataFrame, axis_columns: Mapping[str, Sequence[str]] | None = None
+) -> pd.DataFrame:
+    """Return a copy with display columns for the mass and initial-angle axes.
 
-    ``rms_tail`` = √((rms_tail_q1² + rms_tail_q2²) / 2), the tail RMS over both angles (rad).
+    Parameters
+    ----------
+    metrics : DataFrame
+        The metrics table.
+    axis_columns : mapping, optional
+        Axis → its columns (the manifest's ``axes``; :data:`study.scenarios.AXIS_COLUMNS`
+        for a table the current engine wrote). Without it no display column is added.
+
+    Returns
+    -------
+    DataFrame
+        With :data:`MASS_AXIS` (the varying mass factors: a number when one varies, else a
+        label such as ``m0×1.5, m1×2.0``) and :data:`Q0_AXIS` (``(q1_0, q2_0)``).
     """
+    axis_columns = axis_columns or {}
     df = metrics.copy()
     df["controller"] = df["controller"].astype(str)
     if "run_id" not in df.columns:
@@ -139,9 +179,7 @@ def augment(metrics: pd.DataFrame) -> pd.DataFrame:
     df["run_id"] = df["run_id"].astype(str)
     if "success" in df.columns:
         df["success"] = df["success"].fillna(False).astype(bool)
-    if {"rms_tail_q1", "rms_tail_q2"} <= set(df.columns) and "rms_tail" not in df.columns:
-        df["rms_tail"] = np.sqrt((df["rms_tail_q1"] ** 2 + df["rms_tail_q2"] ** 2) / 2)
-    mass = [c for c in _MASS_COLUMNS if c in df.columns and df[c].nunique(dropna=True) > 1]
+    mass = _varying(df, axis_columns.get("mass", ()))
     if len(mass) == 1:
         df[MASS_AXIS] = df[mass[0]].astype(float)
     elif mass:
@@ -151,11 +189,15 @@ def augment(metrics: pd.DataFrame) -> pd.DataFrame:
             )
             for row in df[mass].itertuples(index=False)
         ]
-    if {"q1_0", "q2_0"} <= set(df.columns):
-        df[Q0_AXIS] = [
-            f"({_fmt(a)}, {_fmt(b)})" for a, b in zip(df["q1_0"], df["q2_0"], strict=True)
-        ]
+    angles = [c for c in axis_columns.get("initial_angles", ()) if c in df.columns]
+    if len(angles) == 2:
+        a, b = angles
+        df[Q0_AXIS] = [f"({_fmt(x)}, {_fmt(y)})" for x, y in zip(df[a], df[b], strict=True)]
     return df
+
+
+def _varying(df: pd.DataFrame, columns: Sequence[str]) -> list[str]:
+    return [c for c in columns if c in df.columns and df[c].nunique(dropna=True) > 1]
 
 
 def _fmt(value: Any) -> str:
@@ -164,8 +206,16 @@ def _fmt(value: Any) -> str:
     return f"{value:g}" if isinstance(value, (int, float)) else str(value)
 
 
-def scenario_axes(df: pd.DataFrame) -> list[ScenarioAxis]:
+def scenario_axes(df: pd.DataFrame, axes: Mapping[str, AxisRecord]) -> list[ScenarioAxis]:
     """The scenario axes that vary in ``df`` (an :func:`augment` ed metrics table).
+
+    Parameters
+    ----------
+    df : DataFrame
+        The metrics table.
+    axes : mapping
+        The study's axes as the manifest records them (:attr:`StudyRecord.axes`): which
+        columns hold each axis.
 
     Returns
     -------
@@ -175,35 +225,42 @@ def scenario_axes(df: pd.DataFrame) -> list[ScenarioAxis]:
         that splits the runs exactly as an earlier one does (e.g. the sample time of the one
         explicit scenario that also has noise and saturation) is left out.
     """
-    axes: list[ScenarioAxis] = []
-    candidates = [_simple_axis(df, *_SIMPLE_AXES[0])]
+
+    def column(axis: str, component: int) -> str | None:
+        record = axes.get(axis)
+        if record is None or len(record.columns) <= component:
+            return None
+        name = record.columns[component]
+        return name if name in df.columns else None
+
+    candidates: list[tuple[str, str, str]] = []
+    disturbance = column("disturbance", 0)
+    if disturbance is not None:
+        candidates.append(("disturbance", "disturbance", disturbance))
     if MASS_AXIS in df.columns:
-        varying = [c for c in _MASS_COLUMNS if c in df.columns and df[c].nunique(dropna=True) > 1]
+        varying = _varying(df, axes["mass"].columns if "mass" in axes else ())
         title = (
             f"{varying[0].removesuffix('_factor')} factor" if len(varying) == 1 else "mass factor"
         )
         candidates.append(("mass", title, MASS_AXIS))
     if Q0_AXIS in df.columns:
         candidates.append(("q0", "initial angle (q1_0, q2_0) (rad)", Q0_AXIS))
-    candidates += [_simple_axis(df, *spec) for spec in _SIMPLE_AXES[1:]]
+    for key, title, axis, component in _SIMPLE_AXES:
+        name = column(axis, component)
+        if name is not None:
+            candidates.append((key, title, name))
+    found: list[ScenarioAxis] = []
     partitions: list[pd.Series] = []
-    for key, title, column in filter(None, candidates):
-        values = df[column].dropna().unique().tolist()
+    for key, title, name in candidates:
+        values = df[name].dropna().unique().tolist()
         if len(values) < 2:
             continue
-        codes = pd.Series(pd.factorize(df[column].astype(str))[0], index=df.index)
+        codes = pd.Series(pd.factorize(df[name].astype(str))[0], index=df.index)
         if any(codes.equals(seen) for seen in partitions):
             continue
         partitions.append(codes)
-        axes.append(ScenarioAxis(key, title, column, _sorted(values)))
-    return axes
-
-
-def _simple_axis(
-    df: pd.DataFrame, key: str, title: str, names: tuple[str, ...]
-) -> tuple[str, str, str] | None:
-    column = next((c for c in names if c in df.columns and df[c].nunique(dropna=True) > 1), None)
-    return None if column is None else (key, title, column)
+        found.append(ScenarioAxis(key, title, name, _sorted(values)))
+    return found
 
 
 def _sorted(values: list[Any]) -> list[Any]:

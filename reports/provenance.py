@@ -1,9 +1,9 @@
 """Provenance, model and deviations: where the numbers come from and what was simulated.
 
 Everything here is read from the manifests (config text, code and package versions, seeds,
-date, machine), from the config itself (simulation settings, controllers and their
-overrides, with every resolved parameter from the controller's ``describe()``), from
-:data:`afsmc.plant.NOMINAL`, and from :data:`afsmc.deviations.DEVIATIONS` when it exists.
+date, machine; the simulation settings and each controller's parameters as they ran, through
+:mod:`reports.manifest`), from :data:`afsmc.plant.NOMINAL`, and from
+:data:`afsmc.deviations.DEVIATIONS` when it exists.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from reports.data import ResultSet
+from reports.manifest import StudyRecord
 from reports.tables import Table, format_number
 
 __all__ = [
@@ -168,81 +169,51 @@ def plant_table() -> Table:
     )
 
 
-def _parsed_config(manifest: Mapping[str, Any]) -> Any:
-    text = manifest.get("config_text")
-    if not isinstance(text, str):
-        return None
-    try:
-        from study.config import parse_config
-    except ImportError:
-        return None
-    try:
-        return parse_config(
-            text, file=str(manifest.get("config_file", "<config>")), check_controllers=False
-        )
-    except (ValueError, TypeError, KeyError):
-        return None
-
-
-def simulation_table(manifest: Mapping[str, Any]) -> Table:
-    """Simulation settings and reference of the study's config (defaults when unparsable)."""
-    config = _parsed_config(manifest)
-    if config is None:
-        from study.reference import PAPER_REFERENCE
-
-        sim = None
-        reference = PAPER_REFERENCE
-    else:
-        sim = config.simulation
-        reference = sim.reference
-    rows = []
-    if sim is not None:
-        rows += [
-            ["duration T", f"{format_number(sim.T)} s"],
-            ["controller sample period Ts", f"{format_number(sim.Ts)} s (zero-order hold)"],
-            ["plant integration", f"classical RK4, {sim.substeps} step(s) per sample"],
-            [
-                "metric tail",
-                "t ≥ T/2" if sim.tail_start is None else f"t ≥ {format_number(sim.tail_start)} s",
-            ],
-        ]
+def simulation_table(record: StudyRecord) -> Table:
+    """Simulation settings and reference as the manifest records them (what ran)."""
+    sim = record.simulation
+    reference = sim["reference"]
+    tail = sim.get("tail_start")
+    rows = [
+        ["duration T", f"{format_number(sim['T'])} s"],
+        ["controller sample period Ts", f"{format_number(sim['Ts'])} s (zero-order hold)"],
+        ["plant integration", f"classical RK4, {sim['substeps']} step(s) per sample"],
+        ["metric tail", "t ≥ T/2" if tail is None else f"t ≥ {format_number(tail)} s"],
+    ]
     for i in (0, 1):
         rows.append(
             [
                 f"reference q_d{i + 1}(t)",
-                f"{format_number(reference.amplitude[i])} sin({format_number(reference.omega[i])}"
-                f" t + {format_number(reference.phase[i])}) + "
-                f"{format_number(reference.offset[i])} rad",
+                f"{format_number(reference['amplitude'][i])} "
+                f"sin({format_number(reference['omega'][i])}"
+                f" t + {format_number(reference['phase'][i])}) + "
+                f"{format_number(reference['offset'][i])} rad",
             ]
         )
-    note = (
-        "" if sim is not None else "The config could not be read; the paper's reference is shown."
-    )
-    return Table(
-        "table-simulation", "Simulation and reference", ["setting", "value"], rows, note=note
-    )
+    return Table("table-simulation", "Simulation and reference", ["setting", "value"], rows)
 
 
-def controller_table(manifest: Mapping[str, Any]) -> Table:
-    """Each controller of the study: label, registered name, overrides, resolved parameters."""
-    from afsmc.registry import make_controller
-
+def controller_table(record: StudyRecord) -> Table:
+    """Each controller of the study: label, registered name, overrides, parameters that ran."""
     rows = []
-    for entry in manifest.get("controllers") or []:
-        label, name = str(entry.get("label")), str(entry.get("name"))
-        params = dict(entry.get("params") or {})
-        try:
-            described = make_controller(name, **params).describe()
-        except (KeyError, TypeError, ValueError) as exc:
-            described = {"error": str(exc)}
-        resolved = "; ".join(f"{k} = {_text(v)}" for k, v in described.items() if k != "name")
-        rows.append([label, name, _text(params) if params else "defaults", resolved])
+    for entry in record.controllers:
+        if entry.parameters is None:
+            resolved = "(no run)"
+        else:
+            resolved = "; ".join(
+                f"{k} = {_text(v)}" for k, v in entry.parameters.items() if k != "name"
+            )
+        overrides = _text(entry.overrides) if entry.overrides else "defaults"
+        rows.append([entry.label, entry.name, overrides, resolved])
     return Table(
         "table-controllers",
         "Controllers and their parameters",
-        ["label", "registered name", "overrides", "all parameters (resolved)"],
+        ["label", "registered name", "overrides", "all parameters (as run)"],
         rows,
-        note="" if rows else "The manifest lists no controllers.",
+        note="The parameters each controller was built with for its runs, as the manifest "
+        "records them."
+        if rows
+        else "The manifest lists no controllers.",
     )
 
 

@@ -90,7 +90,7 @@ def _appendix(sets: dict[str, ResultSet]) -> Section:
     section = Section("appendix", "Appendix: every failed run, configs and manifests")
     main = sets["main"].metrics
     if "success" in main and (~main["success"]).any():
-        section.add(failures.failure_list(main, scenario_axes(main)))
+        section.add(failures.failure_list(main, scenario_axes(main, sets["main"].record.axes)))
     for role, result in sets.items():
         text = result.manifest.get("config_text")
         if role != "main" and isinstance(text, str):
@@ -124,8 +124,8 @@ def _model(main: ResultSet) -> Section:
     )
     return section.add(
         provenance.plant_table(),
-        provenance.simulation_table(main.manifest),
-        provenance.controller_table(main.manifest),
+        provenance.simulation_table(main.record),
+        provenance.controller_table(main.record),
     )
 
 
@@ -215,7 +215,7 @@ def _adaptation(main: ResultSet, ablation: ResultSet | None, folder: Path) -> Se
     section.add(*(Paragraph(text) for text in paired.sentences))
     if ablation is None:
         return section.note(f"No ablation results at {folder}; the sweep is skipped.")
-    found = adaptation.ablation_findings(ablation.metrics)
+    found = adaptation.ablation_findings(ablation.metrics, ablation.record)
     section.add(*(Paragraph(text) for text in found.sentences))
     section.add(*(Paragraph(text) for text in gain_effects(ablation.metrics)))
     return section.add(*found.figures, *found.tables)
@@ -286,9 +286,13 @@ def build_report(
         If ``results_dir`` (or a folder given explicitly) is not a results folder.
     IncompleteFolderError
         If ``results_dir`` is not a finished study (:func:`study.store.require_complete`).
+    OlderResultsError
+        If its manifest (or the ablation folder's) lacks the parameters that ran or the axis
+        map (:mod:`reports.manifest`).
     """
     require_complete(results_dir)
     main = load_result_set(results_dir)
+    main.record  # noqa: B018 - refuse a folder from an older version before any work
     parent = main.path.resolve().parent
     roa, roa_folder = _optional(roa_dir, parent / "roa")
     ablation, ablation_folder = _optional(ablation_dir, parent / "ablation")
@@ -307,7 +311,7 @@ def build_report(
         **({"montecarlo": sampled} if sampled else {}),
         **({"realism": real} if real else {}),
     }
-    axes = scenario_axes(main.metrics)
+    axes = scenario_axes(main.metrics, main.record.axes)
     series = _nominal(main)
     sections = [
         verdict_section(main.metrics, real=real.metrics if real is not None else None),

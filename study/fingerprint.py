@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from afsmc.controller import Controller
+from study.manifest_record import json_safe
 from study.provenance import package_version
 
 __all__ = [
@@ -144,7 +145,7 @@ def controller_part(controller: Controller) -> dict[str, Any]:
     """The controller as built: its description and the hash of its packed parameters."""
     packed = np.ascontiguousarray(controller.parameters(), dtype=np.float64)
     return {
-        "describe": json.loads(json.dumps(controller.describe(), sort_keys=True, default=str)),
+        "describe": json.loads(json.dumps(json_safe(controller.describe()), sort_keys=True)),
         "parameters_sha256": hashlib.sha256(packed.tobytes()).hexdigest(),
     }
 

@@ -25,6 +25,7 @@ __all__ = [
     "carriage_speed_peak",
     "carriage_travel",
     "chatter_share",
+    "combined_tail_rms",
     "compute_metrics",
     "integral_abs_error",
     "integral_square_error",
@@ -45,6 +46,7 @@ METRIC_COLUMNS = (
     "itae",
     "rms_tail_q1",
     "rms_tail_q2",
+    "rms_tail",
     "max_abs_err_tail",
     "settling_time",
     "u_energy",
@@ -77,6 +79,26 @@ def integral_time_abs_error(t: np.ndarray, e: np.ndarray) -> float:
 def tail_rms(e: np.ndarray) -> np.ndarray:
     """RMS per output over the given (tail) samples: √(mean_k e_i,k²) (rad)."""
     return np.sqrt(np.mean(e**2, axis=0))
+
+
+def combined_tail_rms(rms_q1: float, rms_q2: float) -> float:
+    """Tail RMS over both angles: √((rms_tail_q1² + rms_tail_q2²) / 2) (rad).
+
+    The study's headline tracking metric (column ``rms_tail``): the tail window is the one of
+    :func:`compute_metrics` (t_k ≥ t_tail, default the second half of the run), so it equals
+    √(mean_k mean_i e_i,k²) over the tail. NaN when either input is NaN (a failed run).
+
+    Parameters
+    ----------
+    rms_q1, rms_q2 : float
+        :func:`tail_rms` of each output, rad.
+
+    Returns
+    -------
+    float
+        The combined tail RMS, rad.
+    """
+    return math.sqrt((rms_q1 * rms_q1 + rms_q2 * rms_q2) / 2)
 
 
 def settling_time(t: np.ndarray, e: np.ndarray, band: float) -> float:
@@ -187,6 +209,7 @@ def compute_metrics(
         itae=integral_time_abs_error(t, e),
         rms_tail_q1=float(rms[0]),
         rms_tail_q2=float(rms[1]),
+        rms_tail=combined_tail_rms(float(rms[0]), float(rms[1])),
         max_abs_err_tail=float(np.max(np.abs(e[tail]))),
         tracked=bool(np.max(np.abs(e[tail])) <= track_band),
         settling_time=settling_time(t, e, settle_band),

@@ -33,7 +33,15 @@ from study.reference import SinusoidalReference
 from study.simulator import SimulationSettings
 from study.validation import ConfigError
 
-__all__ = ["MAX_RUNS", "SCENARIO_COLUMNS", "RunSpec", "Scenario", "count_runs", "expand_runs"]
+__all__ = [
+    "AXIS_COLUMNS",
+    "MAX_RUNS",
+    "SCENARIO_COLUMNS",
+    "RunSpec",
+    "Scenario",
+    "count_runs",
+    "expand_runs",
+]
 
 SCENARIO_COLUMNS = (
     "index",
@@ -61,6 +69,19 @@ SCENARIO_COLUMNS = (
     "track_limit",
 )
 """Columns describing a run, in table order; ``param_<key>`` columns follow them."""
+
+AXIS_COLUMNS = {
+    "plant": ("plant",),
+    "disturbance": ("disturbance",),
+    "mass": ("m0_factor", "m1_factor", "l_factor"),
+    "initial_angles": ("q1_0", "q2_0"),
+    "measurement_noise": ("noise_q", "noise_qdot", "noise_seed"),
+    "u_max": ("u_max",),
+    "track_limit": ("track_limit",),
+    "Ts": ("Ts",),
+}
+"""Each scenario axis (a key of ``[axes]``) → the columns of :data:`SCENARIO_COLUMNS` that
+:meth:`RunSpec.flat` writes it to, one per component of its value."""
 
 
 @dataclass(frozen=True)

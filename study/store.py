@@ -12,7 +12,9 @@
       metrics.parquet               every run of the config, in spec order
       config.toml                   a copy of the config
       manifest.json                 config text and sha256, code and package versions, seeds,
-                                    fingerprints, number of runs and failures, ``complete``
+                                    fingerprints, number of runs and failures, ``complete``;
+                                    each controller's resolved parameters, the axis → column
+                                    map and the simulation settings (study.manifest_record)
 
 Every file is written to a temporary name and moved into place with :func:`os.replace`; a
 run's time series is written before its row. Parquet files carry page checksums (CRC-32 of
@@ -47,6 +49,12 @@ from study.config import StudyConfig
 from study.errors import UsageError
 from study.fingerprint import describe_change
 from study.lock import FolderLock, remove_stale_temporaries
+from study.manifest_record import (
+    MANIFEST_FORMAT,
+    axis_map,
+    controller_records,
+    simulation_record,
+)
 from study.metrics import METRIC_COLUMNS
 from study.provenance import provenance
 from study.scenarios import SCENARIO_COLUMNS, RunSpec
@@ -266,8 +274,7 @@ class ResultStore:
         try:
             table = _read(file)
             meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
-            row = table.select(list(METRIC_COLUMNS)).to_pylist()[0]
-        except (OSError, pa.ArrowException, KeyError, IndexError, UnicodeDecodeError) as exc:
+        except (OSError, pa.ArrowException, UnicodeDecodeError) as exc:
             notes.append(f"{file}: corrupt ({type(exc).__name__}: {exc}); recomputed")
             return "corrupt or unreadable file"
         if meta.get(_KEY + "run_id", spec.run_id) != spec.run_id:
@@ -279,6 +286,11 @@ class ResultStore:
         if fingerprint is not None and meta.get(_KEY + "fingerprint") != fingerprint:
             old = json.loads(meta.get(_KEY + "parts", "null") or "null")
             return describe_change(spec.controller.label, old, parts or {})
+        try:  # after the fingerprint: an older file may lack a metric added since
+            row = table.select(list(METRIC_COLUMNS)).to_pylist()[0]
+        except (pa.ArrowException, KeyError, IndexError) as exc:
+            notes.append(f"{file}: corrupt ({type(exc).__name__}: {exc}); recomputed")
+            return "corrupt or unreadable file"
         if row["cause"] == _EXCEPTION:
             return "raised last time (retried)"
         series_sha = meta.get(_KEY + "timeseries_sha256") or None
@@ -372,10 +384,12 @@ class ResultStore:
             "config_text": config.text,
             **provenance(),
             "seeds": _seeds(config),
-            "controllers": [
-                {"label": c.label, "name": c.name, "params": c.params, **_origin(c.name)}
-                for c in config.controllers
-            ],
+            "manifest_format": MANIFEST_FORMAT,
+            "controllers": controller_records(
+                config, specs, self._expected, {c.name: _origin(c.name) for c in config.controllers}
+            ),
+            "axes": axis_map(config),
+            "simulation": simulation_record(config),
             "fingerprints": _fingerprint_summary(specs, self._expected),
             "n_runs": len(specs),
             "n_failed": failed,

@@ -37,6 +37,7 @@ def table() -> pd.DataFrame:
             "u_tv": [10.0, 20.0, NAN, 1000.0, 3000.0, 2000.0],
             "rms_tail_q1": [0.01, 0.03, NAN, 0.001, 0.002, 0.004],
             "rms_tail_q2": [0.01, 0.03, NAN, 0.001, 0.002, 0.004],
+            "rms_tail": [0.01, 0.03, NAN, 0.001, 0.002, 0.004],
         }
     )
 
@@ -113,8 +114,9 @@ def test_success_rate_and_min_runs(table: pd.DataFrame) -> None:
     assert not evaluate(_one(few), table).passed
 
 
-def test_derived_tail_rms_and_nan_measurement(results_dir: Path) -> None:
+def test_stored_tail_rms_and_nan_measurement(results_dir: Path, table: pd.DataFrame) -> None:
     from reports.data import load_result_set
+    from study.errors import UsageError
 
     df = load_result_set(results_dir).metrics
     check = _one(
@@ -129,6 +131,10 @@ def test_derived_tail_rms_and_nan_measurement(results_dir: Path) -> None:
     result = evaluate(failed_only, df)
     assert not result.passed
     assert "no finite value" in result.reason
+    # rms_tail is a stored metric: a table without it (an older engine's) is refused, not derived
+    table.drop(columns="rms_tail").to_parquet(results_dir / "metrics.parquet")
+    with pytest.raises(UsageError, match=r"no 'rms_tail' column.*older afsmc-study"):
+        load_result_set(results_dir)
 
 
 @pytest.mark.parametrize(
@@ -215,7 +221,7 @@ def test_packaged_thresholds_are_valid_and_name_real_columns() -> None:
     thresholds = load_thresholds()
     assert thresholds.file == str(DEFAULT_THRESHOLDS)
     assert thresholds.study == "smoke"
-    metrics = {*METRIC_COLUMNS, "rms_tail"}
+    metrics = set(METRIC_COLUMNS)
     for check in thresholds.checks:
         assert check.metric in metrics, check.name
         assert set(check.where) <= set(SCENARIO_COLUMNS), check.name
@@ -263,7 +269,7 @@ def test_check_picks_the_study_file_and_fails_a_doctored_table(
     fallen.loc[0, "success"] = False
     assert main(["check", str(_study_folder(tmp_path, fallen, "mystudy", "fallen"))]) == 1
     worse = table.copy()
-    worse[["rms_tail_q1", "rms_tail_q2"]] *= 2
+    worse[["rms_tail_q1", "rms_tail_q2", "rms_tail"]] *= 2
     assert main(["check", str(_study_folder(tmp_path, worse, "mystudy", "worse"))]) == 1
     assert "FAIL" in capsys.readouterr().out
     unknown = _study_folder(tmp_path, table, "other", "other")
@@ -276,7 +282,7 @@ def test_each_study_file_names_real_columns_and_holds_its_measured_value(study: 
     from reports.threshold_files import thresholds_for
 
     thresholds = load_thresholds(thresholds_for(study))
-    metrics = {*METRIC_COLUMNS, "rms_tail"}
+    metrics = set(METRIC_COLUMNS)
     for check in thresholds.checks:
         assert check.metric in metrics, check.name
         assert check.measured is not None, check.name

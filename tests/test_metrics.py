@@ -11,6 +11,7 @@ from study.metrics import (
     carriage_speed_peak,
     carriage_travel,
     chatter_share,
+    combined_tail_rms,
     compute_metrics,
     integral_abs_error,
     integral_square_error,
@@ -53,6 +54,25 @@ def test_tail_rms_of_a_sinusoid():
     t = np.arange(0, 10, Ts)
     e = np.column_stack([0.3 * np.sin(2 * np.pi * t), np.full_like(t, -0.2)])
     np.testing.assert_allclose(tail_rms(e), [0.3 / math.sqrt(2), 0.2], rtol=1e-6)
+
+
+def test_rms_tail_is_the_rms_over_both_angles_of_the_second_half():
+    # e1 = 0.1 on the first half and 0.3 sin(2πt) on the second, e2 = 0.4 then −0.2: the
+    # stored rms_tail covers the second half only, both angles pooled
+    n = 4001  # t = 0 … 4 s, tail t ≥ 2 s: samples 2000 … 4000
+    t = np.arange(n) * Ts
+    e = np.empty((n, 2))
+    head = t < 2.0
+    e[head] = (0.1, 0.4)
+    e[~head, 0] = 0.3 * np.sin(2 * np.pi * t[~head])
+    e[~head, 1] = -0.2
+    tail = e[~head]
+    by_hand = math.sqrt(float(np.sum(tail**2)) / tail.size)
+    metrics = compute_metrics(_result(e, np.zeros((n, 2))))
+    assert metrics["rms_tail"] == pytest.approx(by_hand, rel=1e-12)
+    assert metrics["rms_tail"] == pytest.approx(math.sqrt((0.09 / 2 + 0.04) / 2), rel=1e-3)
+    assert metrics["rms_tail"] == combined_tail_rms(metrics["rms_tail_q1"], metrics["rms_tail_q2"])
+    assert math.isnan(compute_metrics(_result(e, np.zeros((n, 2)), success=False))["rms_tail"])
 
 
 def test_settling_time_is_the_last_exit_from_the_band():

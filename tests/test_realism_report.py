@@ -16,6 +16,7 @@ from reports.realism import (
     paper_case_table,
     realism_blocks,
 )
+from study.scenarios import AXIS_COLUMNS
 
 
 def _row(controller, plant, noise, u_max, rms, travel, track=math.inf, success=True):
@@ -39,6 +40,7 @@ def _row(controller, plant, noise, u_max, rms, travel, track=math.inf, success=T
         "t_fail": math.nan if success else 2.5,
         "rms_tail_q1": rms,
         "rms_tail_q2": rms,
+        "rms_tail": rms,
         "u_tv": 100.0 + 1e6 * noise,
         "chatter_hf_share": 0.01,
         "carriage_travel": travel,
@@ -54,7 +56,7 @@ def _table() -> pd.DataFrame:
         rows.append(_row("lqr-carriage", plant, noise, u_max, 2e-3, 3.5))
     rows.append(_row("lqr", "paper", 0.0, math.inf, math.nan, 5.1, track=5.0, success=False))
     rows.append(_row("lqr-carriage", "paper", 0.0, math.inf, 2e-3, 3.5, track=5.0))
-    return augment(pd.DataFrame(rows))
+    return augment(pd.DataFrame(rows), AXIS_COLUMNS)
 
 
 def test_conditions_exclude_the_finite_track_runs():

@@ -195,8 +195,13 @@ def test_tables_and_failures_match_the_data(study: Path, report: tuple[Path, str
 
 @pytest.mark.slow
 def test_axes_nominal_runs_and_order(study: Path) -> None:
-    df = load_result_set(study).metrics
-    assert [axis.key for axis in scenario_axes(df)] == ["disturbance", "mass", "q0"]
+    result = load_result_set(study)
+    df = result.metrics
+    assert [axis.key for axis in scenario_axes(df, result.record.axes)] == [
+        "disturbance",
+        "mass",
+        "q0",
+    ]
     nominal = nominal_run_ids(df)
     assert list(nominal) == ["afsmc", "afsmc-noadapt", "smc"]
     rows = df.set_index("run_id").loc[list(nominal.values())]

@@ -1,0 +1,179 @@
+"""What the manifest records of a study beyond provenance: what ran, and where it is stored.
+
+Reports read these entries instead of rebuilding controllers with today's code or guessing
+the scenario axes from column names (a report built after a change of defaults must show the
+parameters that ran):
+
+``controllers[i].parameters``
+    The controller as it was built for the runs (its :meth:`~afsmc.controller.Controller.describe`,
+    made JSON-safe by :func:`json_safe`: floats exact, arrays as lists) and
+    ``parameters_sha256``, the SHA-256 of its packed vector that the fingerprint records.
+``axes``
+    Each scenario axis → the columns of ``metrics.parquet`` holding it and its values
+    (:func:`axis_map`).
+``simulation``
+    The resolved ``[simulation]`` settings (duration, sample period, sub-steps, reference,
+    metric tail).
+
+:data:`MANIFEST_FORMAT` is the version of this layout; :mod:`reports.manifest` refuses a
+folder whose manifest is older.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from study.config import StudyConfig
+from study.config_axes import Axes
+from study.scenarios import AXIS_COLUMNS, RunSpec
+
+__all__ = [
+    "MANIFEST_FORMAT",
+    "axis_map",
+    "controller_records",
+    "json_safe",
+    "simulation_record",
+]
+
+MANIFEST_FORMAT = 2
+"""Version of the manifest's layout: 2 added ``controllers[].parameters``, ``axes`` and
+``simulation`` (format 1, unnumbered, had none of them)."""
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` as plain JSON types: arrays and tuples as lists, NumPy scalars as Python ones.
+
+    Floats stay floats (JSON writes their ``repr``, which reads back to the same double);
+    non-finite floats are written as ``NaN`` / ``Infinity``, which :mod:`json` reads back.
+    Anything else that JSON cannot hold becomes its ``str``.
+
+    Parameters
+    ----------
+    value : object
+        A controller description, a dataclass, a mapping, a sequence or a scalar.
+
+    Returns
+    -------
+    object
+        The same structure made of dict, list, str, int, float, bool and None.
+    """
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        return json_safe(value.item())
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return json_safe(dataclasses.asdict(value))
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return str(value)
+
+
+def controller_records(
+    config: StudyConfig,
+    specs: Sequence[RunSpec],
+    parts: Mapping[str, tuple[dict[str, Any], str]],
+    origin: Mapping[str, Mapping[str, str]],
+) -> list[dict[str, Any]]:
+    """One entry per controller of ``config``: label, name, overrides and resolved parameters.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study.
+    specs : sequence of RunSpec
+        Its runs.
+    parts : mapping
+        Run id → (fingerprint parts, fingerprint), as the runner computed them.
+    origin : mapping
+        Registered name → the distribution and version providing it (may be empty).
+
+    Returns
+    -------
+    list of dict
+        ``label``, ``name``, ``params`` (the config's overrides), the origin,
+        ``parameters`` (the description of the controller as built for its runs) and
+        ``parameters_sha256`` (both None for a controller without runs).
+    """
+    built: dict[str, dict[str, Any]] = {}
+    for spec in specs:
+        found = parts.get(spec.run_id)
+        if found and spec.controller.label not in built:
+            built[spec.controller.label] = found[0]["controller"]
+    records = []
+    for c in config.controllers:
+        record: dict[str, Any] = {
+            "label": c.label,
+            "name": c.name,
+            "params": json_safe(c.params),
+            **origin.get(c.name, {}),
+        }
+        part = built.get(c.label, {})
+        record["parameters"] = part.get("describe")
+        record["parameters_sha256"] = part.get("parameters_sha256")
+        records.append(record)
+    return records
+
+
+def _values(axes: Axes | None, config: StudyConfig, name: str) -> tuple[list[Any], list[Any]]:
+    """(values of the [axes] entry or [], values over every scenario), deduplicated in order."""
+
+    def plain(value: Any) -> Any:
+        if name == "disturbance":
+            return value.label
+        if name == "mass":
+            return [value.m0, value.m1, value.l]
+        if name == "measurement_noise":
+            return [value.q, value.qdot, value.seed]
+        return json_safe(value)
+
+    declared = [plain(v) for v in getattr(axes, name)] if axes is not None else []
+    explicit = [plain(getattr(s, name)) for s in config.scenarios]
+    every: list[Any] = []
+    for value in declared + explicit:
+        if value not in every:
+            every.append(value)
+    return declared, every
+
+
+def axis_map(config: StudyConfig) -> dict[str, dict[str, Any]]:
+    """Each scenario axis → the table columns holding it, the declared and the stored values.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study.
+
+    Returns
+    -------
+    dict
+        For each axis of :data:`~study.scenarios.AXIS_COLUMNS` (``plant``, ``disturbance``,
+        ``mass``, ``initial_angles``, ``measurement_noise``, ``u_max``, ``track_limit``,
+        ``Ts``) and ``scenario`` (the factorial matrix ``"axes"`` and each explicit
+        ``[[scenarios]]`` label): ``columns`` (the columns of ``metrics.parquet``, one per
+        component of a value), ``axis`` (the values listed under ``[axes]``, empty if the
+        study has no ``[axes]``) and ``values`` (every value a run of the study has, the
+        explicit scenarios' included). A value of a multi-column axis is a list in column
+        order; ``disturbance`` values are the disturbance labels.
+    """
+    out: dict[str, dict[str, Any]] = {}
+    for name, columns in AXIS_COLUMNS.items():
+        declared, every = _values(config.axes, config, name)
+        out[name] = {"columns": list(columns), "axis": declared, "values": every}
+    groups = (["axes"] if config.axes is not None else []) + [s.label for s in config.scenarios]
+    out["scenario"] = {"columns": ["scenario"], "axis": [], "values": groups}
+    return out
+
+
+def simulation_record(config: StudyConfig) -> dict[str, Any]:
+    """The resolved ``[simulation]`` table: T, Ts, substeps, tail_start and the reference."""
+    record = json_safe(config.simulation)
+    assert isinstance(record, dict)
+    return record
