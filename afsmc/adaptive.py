@@ -30,32 +30,14 @@ from typing import Any
 
 import numpy as np
 
-# the packed layout of p is defined once, where the kernel reads it
-from afsmc.adaptive_kernel import (
-    _ALPHA1,
-    _ALPHA2,
-    _BETA,
-    _BLEND,
-    _DETMIN,
-    _ETA,
-    _FMAX,
-    _GAMMA,
-    _GMAX,
-    _HITTING,
-    _K,
-    _MTHETA,
-    _MW,
-    _NSETS,
-    _PHI,
-    afsmc_kernel,
-)
-from afsmc.adaptive_kernel import HEADER as _HEADER
 from afsmc.adaptive_kernel import N_INPUTS as _N_IN
+from afsmc.adaptive_kernel import afsmc_kernel
+from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
 from afsmc.registry import split_overrides
-from afsmc.sliding import BLEND_INPUT, BLEND_SURFACE
+from afsmc.sliding import Blend
 from afsmc.validation import checked_array, checked_bool, checked_number
 
 __all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel"]
@@ -211,24 +193,27 @@ class AdaptiveFuzzySlidingMode(Controller):
     def _pack(self) -> np.ndarray:
         q = self.params
         scale = q.adaptation_scale
-        header = np.zeros(_HEADER)
-        header[_ALPHA1 : _ALPHA1 + 2] = q.alpha1
-        header[_ALPHA2 : _ALPHA2 + 2] = q.alpha2 if q.integral_surface else (0.0, 0.0)
-        header[_K : _K + 2] = q.K
-        header[_ETA : _ETA + 2] = q.eta
-        header[_FMAX : _FMAX + 2] = q.f_max
-        header[_GMAX : _GMAX + 4] = np.ravel(q.g_max)
-        header[_GAMMA : _GAMMA + 2] = np.multiply(q.gamma, scale)
-        header[_BETA : _BETA + 4] = np.ravel(q.beta) * scale
-        header[_PHI] = q.blend_width
-        header[_MTHETA] = q.theta_bound
-        header[_MW] = q.w_bound
-        header[_DETMIN] = q.det_min
-        header[_HITTING] = 1.0 if q.hitting else 0.0
-        header[_BLEND] = BLEND_SURFACE if q.blend == "surface" else BLEND_INPUT
-        header[_NSETS] = len(self.grid.centres)
         if self.grid.n_inputs != _N_IN:
             raise ValueError(f"AFSMC.grid.n_inputs: got {self.grid.n_inputs}, expected {_N_IN}")
+        header = AFSMC_LAYOUT.pack(
+            {
+                "alpha1": q.alpha1,
+                "alpha2": q.alpha2 if q.integral_surface else (0.0, 0.0),
+                "K": q.K,
+                "eta": q.eta,
+                "f_max": q.f_max,
+                "g_max": q.g_max,
+                "gamma": np.multiply(q.gamma, scale),
+                "beta": np.ravel(q.beta) * scale,
+                "blend_width": q.blend_width,
+                "theta_bound": q.theta_bound,
+                "w_bound": q.w_bound,
+                "det_min": q.det_min,
+                "hitting": 1.0 if q.hitting else 0.0,
+                "blend": int(Blend[q.blend.upper()]),
+                "n_sets": len(self.grid.centres),
+            }
+        )
         return np.concatenate(
             [
                 header,

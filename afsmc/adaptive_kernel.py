@@ -37,6 +37,7 @@ import math
 import numba
 import numpy as np
 
+from afsmc.adaptive_layout import AFSMC_LAYOUT as _L
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.fuzzy import memberships
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
@@ -52,11 +53,17 @@ __all__ = [
     "basis_and_estimates",
 ]
 
-# Layout of the packed parameter vector p (the header; the grid and θ0, w0 follow).
-_ALPHA1, _ALPHA2, _K, _ETA, _FMAX = 0, 2, 4, 6, 8
-_GMAX, _GAMMA, _BETA = 10, 14, 16
-_PHI, _MTHETA, _MW, _DETMIN, _HITTING, _BLEND, _NSETS = 20, 21, 22, 23, 24, 25, 26
-HEADER = 27
+# Offsets into the packed parameter vector p, declared in afsmc.adaptive_layout (the header;
+# the grid and θ0, w0 follow). Plain ints: numba freezes them as compile-time constants.
+_ALPHA1, _ALPHA2, _K, _ETA, _FMAX = (
+    _L.offset(f) for f in ("alpha1", "alpha2", "K", "eta", "f_max")
+)
+_GMAX, _GAMMA, _BETA = (_L.offset(f) for f in ("g_max", "gamma", "beta"))
+_PHI, _MTHETA, _MW, _DETMIN = (
+    _L.offset(f) for f in ("blend_width", "theta_bound", "w_bound", "det_min")
+)
+_HITTING, _BLEND, _NSETS = (_L.offset(f) for f in ("hitting", "blend", "n_sets"))
+HEADER = _L.size
 """Length of p's header; the grid centres and widths, θ0 and w0 follow."""
 N_INPUTS = 4
 """Inputs of the fuzzy systems, x = (q1, q2, q̇1, q̇2)."""

@@ -36,6 +36,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import Any
 
 import numpy as np
@@ -51,6 +52,7 @@ __all__ = [
     "STATUS_SINGULAR_GAIN",
     "Controller",
     "ControllerStep",
+    "Status",
 ]
 
 _vec = types.float64[::1]
@@ -61,11 +63,21 @@ The simulator takes the kernel as a first-class function of this type, so its ow
 loop is cached on disk once for every controller (a dispatcher-typed argument would embed the
 kernel's address in the cache key and recompile in every process)."""
 
-STATUS_OK = 0
-"""Status of a good step."""
-STATUS_SINGULAR_GAIN = 1
+
+class Status(IntEnum):
+    """What a kernel step returns (compiled kernels return the plain ints below)."""
+
+    OK = 0
+    """A good step."""
+    SINGULAR_GAIN = 1
+    """The controller's estimate of G could not be inverted (the run fails)."""
+
+
+STATUS_OK = int(Status.OK)
+"""Status of a good step (an int, which numba freezes as a compile-time constant)."""
+STATUS_SINGULAR_GAIN = int(Status.SINGULAR_GAIN)
 """Status of a step whose estimate of G could not be inverted (the run fails)."""
-STATUS_CODES = (STATUS_OK, STATUS_SINGULAR_GAIN)
+STATUS_CODES = tuple(int(status) for status in Status)
 """Every status a kernel may return."""
 N_DIAGNOSTICS = 4
 N_STATES = 8

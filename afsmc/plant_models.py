@@ -1,12 +1,15 @@
 """Which plant model: the paper's (:mod:`afsmc.plant`) or the rigid rod (:mod:`afsmc.rigid_plant`).
 
-A model is an integer code so that compiled code can branch on it: :data:`PAPER` = 0 and
-:data:`RIGID` = 1. The simulator integrates the true plant through these functions, and a
-model-based controller evaluates its nominal f, G through :func:`drift_and_gain_of`, so either
-model can be the true plant and either can be a controller's nominal model.
+A model is an integer code so that compiled code can branch on it: :class:`PlantModel`, whose
+plain-int constants :data:`PAPER` = 0 and :data:`RIGID` = 1 the compiled code compares
+against. The simulator integrates the true plant through these functions, and a model-based
+controller evaluates its nominal f, G through :func:`drift_and_gain_of`, so either model can
+be the true plant and either can be a controller's nominal model.
 """
 
 from __future__ import annotations
+
+from enum import IntEnum
 
 import numba
 import numpy as np
@@ -18,6 +21,7 @@ __all__ = [
     "PAPER",
     "PLANT_MODELS",
     "RIGID",
+    "PlantModel",
     "acceleration_of",
     "carriage_acceleration_of",
     "centre_of_mass_of",
@@ -28,9 +32,21 @@ __all__ = [
     "state_acceleration_of",
 ]
 
-PAPER = 0
-RIGID = 1
-PLANT_MODELS = {"paper": PAPER, "rigid": RIGID}
+
+class PlantModel(IntEnum):
+    """The plant models; the lower-case member name is the name configs use."""
+
+    PAPER = 0
+    """The paper's model (:mod:`afsmc.plant`)."""
+    RIGID = 1
+    """The rigid rod (:mod:`afsmc.rigid_plant`)."""
+
+
+PAPER = int(PlantModel.PAPER)
+"""Code of the paper's model (a plain int: compiled code compares against it)."""
+RIGID = int(PlantModel.RIGID)
+"""Code of the rigid model."""
+PLANT_MODELS = {model.name.lower(): int(model) for model in PlantModel}
 """Name → code of every plant model."""
 
 

@@ -18,6 +18,7 @@ two cannot drift apart. 2×2 products go through :mod:`afsmc.linalg2`.
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numba
 import numpy as np
@@ -27,6 +28,7 @@ from afsmc.linalg2 import inverse_2x2, matvec_2x2
 __all__ = [
     "BLEND_INPUT",
     "BLEND_SURFACE",
+    "Blend",
     "blend_nonzero",
     "hitting_control",
     "hitting_term",
@@ -40,10 +42,20 @@ __all__ = [
     "switching",
 ]
 
-BLEND_INPUT = 0
-"""Blend as printed (eqs. 31–33): u_i = û_eq,i + μ_NZ(s_i) û_h,i with û_h = Ĝ⁻¹ u_h."""
-BLEND_SURFACE = 1
-"""Blend in surface coordinates: u = û_eq + Ĝ⁻¹ (μ_NZ(s) ⊙ u_h), so ṡ_i sees μ_NZ(s_i) u_h,i."""
+
+class Blend(IntEnum):
+    """How the hitting control is blended in (the AFSMC's ``blend``: the lower-case name)."""
+
+    INPUT = 0
+    """As printed (eqs. 31–33): u_i = û_eq,i + μ_NZ(s_i) û_h,i with û_h = Ĝ⁻¹ u_h."""
+    SURFACE = 1
+    """In surface coordinates: u = û_eq + Ĝ⁻¹ (μ_NZ(s) ⊙ u_h), so ṡ_i sees μ_NZ(s_i) u_h,i."""
+
+
+BLEND_INPUT = int(Blend.INPUT)
+"""Code of :attr:`Blend.INPUT` (a plain int: the kernel compares against it)."""
+BLEND_SURFACE = int(Blend.SURFACE)
+"""Code of :attr:`Blend.SURFACE`."""
 
 _jit = numba.njit(cache=True)
 

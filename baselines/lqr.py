@@ -26,6 +26,7 @@ import numba
 import numpy as np
 
 from afsmc.controller import STATUS_OK, Controller
+from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import dot4, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import model_code
@@ -41,9 +42,10 @@ __all__ = [
     "weight_matrix",
 ]
 
-# Layout of the packed parameter vector p: K (2x4), B_q⁻¹ (2x2), (A_q, A_v) (2x4).
-_K, _BINV, _AQ = 0, 8, 12
-_SIZE = 20
+LAYOUT = ParameterLayout("lqr", [("K", 8), ("B_inv", 4), ("A_acc", 8)])
+"""The packed parameter vector p: K (2×4), B_q⁻¹ (2×2), (A_q, A_v) (2×4), each row by row."""
+_K, _BINV, _AQ = (LAYOUT.offset(f) for f in ("K", "B_inv", "A_acc"))
+_SIZE = LAYOUT.size
 
 
 @dataclass(frozen=True)
@@ -238,12 +240,8 @@ class LinearQuadraticRegulator(Controller):
         K, _, poles = control.lqr(self.A, self.B, self.params.Q_matrix, self.params.R_matrix)
         self.K = np.asarray(K)
         self.poles = np.asarray(poles)
-        p = np.empty(_SIZE)
-        p[_K : _K + 8] = self.K.ravel()
         B_inv, A_acc = feedforward_terms(self.A, self.B)
-        p[_BINV : _BINV + 4] = B_inv.ravel()
-        p[_AQ : _AQ + 8] = A_acc.ravel()
-        self._packed = p
+        self._packed = LAYOUT.pack({"K": self.K, "B_inv": B_inv, "A_acc": A_acc})
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(0)

@@ -50,6 +50,7 @@ import numba
 import numpy as np
 
 from afsmc.controller import N_STATES, STATUS_OK, Controller
+from afsmc.layout import ParameterLayout
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import model_code
 from afsmc.registry import split_overrides
@@ -58,9 +59,15 @@ from baselines.lqr import feedforward_terms, linearise, weight_matrix
 
 __all__ = ["CarriageLQR", "CarriageLQRParameters", "lqr_carriage_kernel"]
 
-# Layout of p: K (2x8), B_q⁻¹ (2x2), (A_q, A_v) (2x4), carriage map (2x2), reference offset (2).
-_K, _BINV, _AQ, _CMAP, _OFFSET = 0, 16, 20, 28, 32
-_SIZE = 34
+LAYOUT = ParameterLayout(
+    "lqr-carriage",
+    [("K", 16), ("B_inv", 4), ("A_acc", 8), ("carriage_map", 4), ("reference_offset", 2)],
+)
+"""The packed p: K (2×8), B_q⁻¹ (2×2), (A_q, A_v) (2×4), carriage map (2×2), offset (2)."""
+_K, _BINV, _AQ, _CMAP, _OFFSET = (
+    LAYOUT.offset(f) for f in ("K", "B_inv", "A_acc", "carriage_map", "reference_offset")
+)
+_SIZE = LAYOUT.size
 
 
 @dataclass(frozen=True)
@@ -202,13 +209,15 @@ class CarriageLQR(Controller):
         M3 = B_c @ B_inv
         omega2 = np.square(self.params.reference_omega)
         self.carriage_map = M3 - M[:, 0:2] / omega2[None, :]
-        p = np.empty(_SIZE)
-        p[_K : _K + 16] = self.K.ravel()
-        p[_BINV : _BINV + 4] = B_inv.ravel()
-        p[_AQ : _AQ + 8] = A_acc.ravel()
-        p[_CMAP : _CMAP + 4] = self.carriage_map.ravel()
-        p[_OFFSET : _OFFSET + 2] = self.params.reference_offset
-        self._packed = p
+        self._packed = LAYOUT.pack(
+            {
+                "K": self.K,
+                "B_inv": B_inv,
+                "A_acc": A_acc,
+                "carriage_map": self.carriage_map,
+                "reference_offset": self.params.reference_offset,
+            }
+        )
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         x0 = np.asarray(x0, dtype=np.float64)

@@ -30,6 +30,7 @@ from afsmc.controller import (
     STATUS_SINGULAR_GAIN,
     Controller,
 )
+from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import drift_and_gain_scalar_of, model_code
@@ -48,9 +49,16 @@ error of order φ/α1 = 2.5e-2 rad at worst (far less when the model is exact, s
 nothing drives s away from zero). The same width as the AFSMC's default blend width φ.
 """
 
-# Layout of the packed parameter vector p.
-_ALPHA1, _ALPHA2, _K, _PHI, _PLANT, _MODEL = 0, 2, 4, 6, 8, 12
-_SIZE = 13
+LAYOUT = ParameterLayout(
+    "smc",
+    [("alpha1", 2), ("alpha2", 2), ("K", 2), ("boundary", 2), ("plant", 4), ("nominal_model", 1)],
+)
+"""The packed p: α1, α2 (0 without the integral surface), K, boundary φ, the nominal plant
+(m0, m1, l, g) and its model's :class:`~afsmc.plant_models.PlantModel` code."""
+_ALPHA1, _ALPHA2, _K, _PHI, _PLANT, _MODEL = (
+    LAYOUT.offset(f) for f in ("alpha1", "alpha2", "K", "boundary", "plant", "nominal_model")
+)
+_SIZE = LAYOUT.size
 
 
 @dataclass(frozen=True)
@@ -161,14 +169,16 @@ class ModelSlidingMode(Controller):
         self.nominal = nominal
         self.name = name
         q = self.params
-        p = np.zeros(_SIZE)
-        p[_ALPHA1 : _ALPHA1 + 2] = q.alpha1
-        p[_ALPHA2 : _ALPHA2 + 2] = q.alpha2 if q.integral_surface else (0.0, 0.0)
-        p[_K : _K + 2] = q.K
-        p[_PHI : _PHI + 2] = q.boundary
-        p[_PLANT : _PLANT + 4] = nominal.as_array()
-        p[_MODEL] = model_code("smc.nominal_model", q.nominal_model)
-        self._packed = p
+        self._packed = LAYOUT.pack(
+            {
+                "alpha1": q.alpha1,
+                "alpha2": q.alpha2 if q.integral_surface else (0.0, 0.0),
+                "K": q.K,
+                "boundary": q.boundary,
+                "plant": nominal.as_array(),
+                "nominal_model": model_code("smc.nominal_model", q.nominal_model),
+            }
+        )
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(2)

@@ -63,6 +63,7 @@ import numba
 import numpy as np
 
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN, Controller
+from afsmc.layout import ParameterLayout
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
 from afsmc.registry import split_overrides
 from afsmc.sliding import inverse2
@@ -78,8 +79,10 @@ __all__ = [
     "sta_kernel",
 ]
 
-_ALPHA1, _K1, _K2, _PLANT = 0, 2, 4, 6
-_SIZE = 10
+LAYOUT = ParameterLayout("sta-smc", [("alpha1", 2), ("k1", 2), ("k2", 2), ("plant", 4)])
+"""The packed p: α1, k1, k2 and the nominal plant (m0, m1, l, g)."""
+_ALPHA1, _K1, _K2, _PLANT = (LAYOUT.offset(f) for f in ("alpha1", "k1", "k2", "plant"))
+_SIZE = LAYOUT.size
 
 
 def levant_condition(
@@ -252,12 +255,14 @@ class SuperTwisting(Controller):
         self.params = params if params is not None else STAParameters()
         self.nominal = nominal
         self.name = name
-        p = np.zeros(_SIZE)
-        p[_ALPHA1 : _ALPHA1 + 2] = self.params.alpha1
-        p[_K1 : _K1 + 2] = self.params.k1
-        p[_K2 : _K2 + 2] = self.params.k2
-        p[_PLANT : _PLANT + 4] = nominal.as_array()
-        self._packed = p
+        self._packed = LAYOUT.pack(
+            {
+                "alpha1": self.params.alpha1,
+                "k1": self.params.k1,
+                "k2": self.params.k2,
+                "plant": nominal.as_array(),
+            }
+        )
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(2)

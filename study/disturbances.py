@@ -23,16 +23,65 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 from typing import Any, ClassVar
 
 import numba
 import numpy as np
 
-__all__ = ["DISTURBANCE_KINDS", "Disturbance", "disturbance_scalar", "evaluate_disturbance"]
+from afsmc.layout import ParameterLayout
 
-DISTURBANCE_KINDS = ("none", "constant", "step", "sinusoid", "impulse", "noise")
-_CODE = {name: code for code, name in enumerate(DISTURBANCE_KINDS)}
-_HEADER = 8  # a1, a2, t_on, width, frequency, phase, n_components, (spare)
+__all__ = [
+    "DISTURBANCE_KINDS",
+    "LAYOUT",
+    "Disturbance",
+    "DisturbanceKind",
+    "disturbance_scalar",
+    "evaluate_disturbance",
+]
+
+
+class DisturbanceKind(IntEnum):
+    """The kinds of disturbance; the lower-case member name is the config's ``kind``."""
+
+    NONE = 0
+    CONSTANT = 1
+    STEP = 2
+    SINUSOID = 3
+    IMPULSE = 4
+    NOISE = 5
+
+
+DISTURBANCE_KINDS = tuple(kind.name.lower() for kind in DisturbanceKind)
+_CODE = {kind.name.lower(): int(kind) for kind in DisturbanceKind}
+# plain ints: the compiled code compares against them as compile-time constants
+_CONSTANT, _STEP, _SINUSOID, _IMPULSE, _NOISE = (
+    int(k)
+    for k in (
+        DisturbanceKind.CONSTANT,
+        DisturbanceKind.STEP,
+        DisturbanceKind.SINUSOID,
+        DisturbanceKind.IMPULSE,
+        DisturbanceKind.NOISE,
+    )
+)
+LAYOUT = ParameterLayout(
+    "disturbance",
+    [
+        ("amplitude", 2),
+        ("t_on", 1),
+        ("width", 1),
+        ("frequency", 1),
+        ("phase", 1),
+        ("components", 1),
+        ("spare", 1),
+    ],
+)
+"""The packed header (for noise the m drawn frequencies, then the 2 × m phases follow)."""
+_A, _TON, _WIDTH, _FREQ, _PHASE, _M = (
+    LAYOUT.offset(f) for f in ("amplitude", "t_on", "width", "frequency", "phase", "components")
+)
+_HEADER = LAYOUT.size
 
 
 @dataclass(frozen=True)
@@ -127,16 +176,24 @@ class Disturbance:
 
     def as_array(self) -> np.ndarray:
         """Pack the parameters (and, for noise, the drawn frequencies and phases)."""
-        header = np.array(
-            [*self.amplitude, self.t_on, self.width, self.frequency, self.phase, 0.0, 0.0]
+        noise = self.kind == "noise"
+        header = LAYOUT.pack(
+            {
+                "amplitude": self.amplitude,
+                "t_on": self.t_on,
+                "width": self.width,
+                "frequency": self.frequency,
+                "phase": self.phase,
+                "components": self.components if noise else 0.0,
+                "spare": 0.0,
+            }
         )
-        if self.kind != "noise":
+        if not noise:
             return header
         m = self.components
         rng = np.random.Generator(np.random.PCG64(self.seed))
         freqs = rng.uniform(0.0, self.cutoff, m)
         phases = rng.uniform(0.0, 2.0 * math.pi, (2, m))
-        header[6] = m
         return np.concatenate([header, freqs, phases.ravel()])
 
     def __call__(self, t: float) -> np.ndarray:
@@ -155,18 +212,18 @@ def evaluate_disturbance(t: float, kind: int, p: np.ndarray, out: np.ndarray) ->
 @numba.njit(cache=True)
 def disturbance_scalar(t: float, kind: int, p: np.ndarray) -> tuple[float, float]:
     """d(t) = (d1, d2) for the packed disturbance (kind code, p), without an output array."""
-    a1, a2 = p[0], p[1]
+    a1, a2 = p[_A], p[_A + 1]
     scale = 0.0
-    if kind == 1:
+    if kind == _CONSTANT:
         scale = 1.0
-    elif kind == 2:
-        scale = 1.0 if t >= p[2] else 0.0
-    elif kind == 3:
-        scale = math.sin(2.0 * math.pi * p[4] * t + p[5])
-    elif kind == 4:
-        scale = 1.0 if (t >= p[2] and t < p[2] + p[3]) else 0.0
-    elif kind == 5:
-        m = int(p[6])
+    elif kind == _STEP:
+        scale = 1.0 if t >= p[_TON] else 0.0
+    elif kind == _SINUSOID:
+        scale = math.sin(2.0 * math.pi * p[_FREQ] * t + p[_PHASE])
+    elif kind == _IMPULSE:
+        scale = 1.0 if (t >= p[_TON] and t < p[_TON] + p[_WIDTH]) else 0.0
+    elif kind == _NOISE:
+        m = int(p[_M])
         gain = math.sqrt(2.0 / m)
         s1 = 0.0
         s2 = 0.0

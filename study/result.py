@@ -3,21 +3,42 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import IntEnum
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["FAILURE_CAUSES", "SimulationResult"]
+__all__ = ["FAILURE_CAUSES", "FailureCause", "SimulationResult"]
 
-FAILURE_CAUSES = {
-    0: "",
-    1: "non-finite plant state",
-    2: "pendulum angle beyond pi/2 (fell)",
-    3: "controller gain estimate singular",
-    4: "non-finite control",
-    5: "carriage beyond the track limit",
+
+class FailureCause(IntEnum):
+    """Why a run ended early: the code the simulator's loop returns (0: it did not)."""
+
+    NONE = 0
+    NONFINITE_STATE = 1
+    FELL = 2
+    SINGULAR_GAIN = 3
+    NONFINITE_CONTROL = 4
+    OFF_TRACK = 5
+
+    @property
+    def text(self) -> str:
+        """The words stored in the results' ``cause`` column (empty for :attr:`NONE`)."""
+        return _CAUSE_TEXT[self]
+
+
+_CAUSE_TEXT = {
+    FailureCause.NONE: "",
+    FailureCause.NONFINITE_STATE: "non-finite plant state",
+    FailureCause.FELL: "pendulum angle beyond pi/2 (fell)",
+    FailureCause.SINGULAR_GAIN: "controller gain estimate singular",
+    FailureCause.NONFINITE_CONTROL: "non-finite control",
+    FailureCause.OFF_TRACK: "carriage beyond the track limit",
 }
+
+FAILURE_CAUSES = {int(cause): cause.text for cause in FailureCause}
+"""Code → the stored ``cause`` text, for every :class:`FailureCause`."""
 
 
 @dataclass

@@ -1,0 +1,35 @@
+"""The declared layout of the AFSMC's packed parameter vector ``p``.
+
+The header below, then the fuzzy grid (the centres of the n_sets sets of each of the 4
+inputs, then their widths), then θ0 (2 × N) and w0 (2 × 2 × N), N = n_sets⁴ rules.
+:class:`~afsmc.adaptive.AdaptiveFuzzySlidingMode` packs it by name;
+:mod:`afsmc.adaptive_kernel` reads it through module-level offsets taken from it.
+"""
+
+from __future__ import annotations
+
+from afsmc.layout import ParameterLayout
+
+__all__ = ["AFSMC_LAYOUT"]
+
+AFSMC_LAYOUT = ParameterLayout(
+    "afsmc",
+    [
+        ("alpha1", 2),  # surface slope α_i1 (eq. 5)
+        ("alpha2", 2),  # integral coefficient α_i2, 0 without the integral surface
+        ("K", 2),  # switching gain K_i
+        ("eta", 2),  # η_Δi
+        ("f_max", 2),  # |f_i|max of eq. 26
+        ("g_max", 4),  # |g_ij|max of eq. 26, row by row
+        ("gamma", 2),  # γ_i of eq. 24, times adaptation_scale
+        ("beta", 4),  # β_ij of eq. 25, row by row, times adaptation_scale
+        ("blend_width", 1),  # φ of μ_ZO (eqs. 31–33)
+        ("theta_bound", 1),  # M_θ
+        ("w_bound", 1),  # M_w
+        ("det_min", 1),  # the Ĝ guard's floor
+        ("hitting", 1),  # 1.0: hitting control on
+        ("blend", 1),  # a afsmc.sliding.Blend code
+        ("n_sets", 1),  # fuzzy sets per input
+    ],
+)
+"""The header of the AFSMC's ``p`` (27 values); the grid, θ0 and w0 follow it."""

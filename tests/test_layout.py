@@ -1,0 +1,96 @@
+"""Packed parameter vectors: one declared layout each, packing by name, the codes as enums."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import afsmc.adaptive_kernel as kernel
+from afsmc.adaptive import make_afsmc
+from afsmc.adaptive_layout import AFSMC_LAYOUT
+from afsmc.controller import STATUS_CODES, Status
+from afsmc.layout import ParameterLayout
+from afsmc.plant_models import PLANT_MODELS, PlantModel
+from afsmc.registry import make_controller
+from afsmc.sliding import BLEND_SURFACE, Blend
+from study.disturbances import DISTURBANCE_KINDS, LAYOUT, Disturbance, DisturbanceKind
+from study.result import FAILURE_CAUSES, FailureCause
+
+
+def test_offsets_follow_the_declared_order() -> None:
+    layout = ParameterLayout("x", [("a", 2), ("b", 1), ("c", 4)])
+    assert [layout.offset(n) for n in "abc"] == [0, 2, 3]
+    assert layout.size == 7
+    assert type(layout.offset("c")) is int  # numba freezes a plain int global
+    with pytest.raises(KeyError, match="no field 'd', expected one of a, b, c"):
+        layout.offset("d")
+    with pytest.raises(ValueError, match="'a' declared twice"):
+        ParameterLayout("x", [("a", 1), ("a", 2)])
+
+
+def test_pack_checks_names_and_lengths_and_unpack_inverts_it() -> None:
+    layout = ParameterLayout("x", [("a", 2), ("b", 1), ("g", 4)])
+    values = {"a": (1.0, 2.0), "b": 3, "g": [[4.0, 5.0], [6.0, 7.0]]}
+    p = layout.pack(values)
+    np.testing.assert_array_equal(p, [1, 2, 3, 4, 5, 6, 7])
+    assert layout.unpack(p) == {"a": [1.0, 2.0], "b": 3.0, "g": [4.0, 5.0, 6.0, 7.0]}
+    with pytest.raises(ValueError, match=r"x\.a: got \(1\.0,\), expected 2 numbers"):
+        layout.pack({**values, "a": (1.0,)})
+    with pytest.raises(ValueError, match=r"x\.b: got 'fast', expected 1 number"):
+        layout.pack({**values, "b": "fast"})
+    with pytest.raises(ValueError, match=r"missing: g"):
+        layout.pack({"a": (1, 2), "b": 1})
+    with pytest.raises(ValueError, match=r"unknown: h"):
+        layout.pack({**values, "h": 1})
+
+
+def test_the_afsmc_header_keeps_the_offsets_stored_results_were_made_with() -> None:
+    # the kernel's constants before the layout was declared: results must stay bit-identical
+    old = {"_ALPHA1": 0, "_ALPHA2": 2, "_K": 4, "_ETA": 6, "_FMAX": 8, "_GMAX": 10}
+    old |= {"_GAMMA": 14, "_BETA": 16, "_PHI": 20, "_MTHETA": 21, "_MW": 22, "_DETMIN": 23}
+    old |= {"_HITTING": 24, "_BLEND": 25, "_NSETS": 26, "HEADER": 27}
+    assert {name: getattr(kernel, name) for name in old} == old
+    afsmc = make_afsmc(blend="surface", adaptation_scale=0.5, K=3.0)
+    head = AFSMC_LAYOUT.unpack(afsmc.parameters())
+    assert head["K"] == [3.0, 3.0]
+    assert head["gamma"] == [0.05, 0.05]
+    assert head["blend"] == BLEND_SURFACE == Blend.SURFACE
+    assert head["n_sets"] == len(afsmc.grid.centres)
+
+
+@pytest.mark.parametrize("name", ["lqr", "lqr-carriage", "smc", "sta-smc"])
+def test_each_baseline_vector_is_exactly_its_layout(name: str) -> None:
+    controller = make_controller(name)
+    module = __import__(type(controller).__module__, fromlist=["LAYOUT"])
+    p = controller.parameters()
+    assert p.shape == (module.LAYOUT.size,)
+    flat = np.concatenate([np.ravel(v) for v in module.LAYOUT.unpack(p).values()])
+    np.testing.assert_array_equal(flat, p)
+
+
+def test_smc_records_its_nominal_model_as_a_plant_model_code() -> None:
+    from baselines.model_smc import LAYOUT as SMC_LAYOUT
+
+    p = make_controller("smc", nominal_model="rigid").parameters()
+    assert PlantModel(int(SMC_LAYOUT.unpack(p)["nominal_model"])) is PlantModel.RIGID
+
+
+def test_disturbance_vector_and_kind_codes() -> None:
+    step = Disturbance.from_mapping({"kind": "step", "amplitude": 0.2, "t_on": 1.5})
+    head = LAYOUT.unpack(step.as_array())
+    assert head["amplitude"] == [0.2, 0.2]
+    assert head["t_on"] == 1.5
+    assert DisturbanceKind(step.code) is DisturbanceKind.STEP
+    np.testing.assert_array_equal(step(1.4), [0.0, 0.0])
+    np.testing.assert_array_equal(step(1.5), [0.2, 0.2])
+    assert DISTURBANCE_KINDS == ("none", "constant", "step", "sinusoid", "impulse", "noise")
+
+
+def test_codes_are_enums_with_the_stored_values() -> None:
+    assert STATUS_CODES == (0, 1)
+    assert Status(1) is Status.SINGULAR_GAIN
+    assert PLANT_MODELS == {"paper": 0, "rigid": 1}
+    assert (int(Blend.INPUT), int(Blend.SURFACE)) == (0, 1)
+    assert FAILURE_CAUSES[int(FailureCause.FELL)] == "pendulum angle beyond pi/2 (fell)"
+    assert FAILURE_CAUSES[0] == ""
+    assert FailureCause.SINGULAR_GAIN.text == "controller gain estimate singular"
