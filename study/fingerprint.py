@@ -145,7 +145,7 @@ def controller_part(controller: Controller) -> dict[str, Any]:
     """The controller as built: its description and the hash of its packed parameters."""
     packed = np.ascontiguousarray(controller.parameters(), dtype=np.float64)
     return {
-        "describe": json.loads(json.dumps(json_safe(controller.describe()), sort_keys=True)),
+        "describe": json_safe(controller.describe()),  # in describe()'s order; hashed sorted
         "parameters_sha256": hashlib.sha256(packed.tobytes()).hexdigest(),
     }
 
