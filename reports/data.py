@@ -273,29 +273,20 @@ def _sorted(values: list[Any]) -> list[Any]:
 def nominal_run_ids(df: pd.DataFrame) -> dict[str, str]:
     """The run of the nominal scenario for each controller.
 
-    The rows flagged by the engine's ``nominal`` column; without it, the rows with no
-    disturbance, every mass / length factor 1 and q(0) = (0.2, 0.2) rad. Among several
-    matches (e.g. a noise or sample-time axis), the one without noise, without saturation
-    and with the smallest Ts.
+    The rows the engine flagged in its ``nominal`` column (no disturbance, every factor 1,
+    q(0) = (0.2, 0.2) rad, no noise, no saturation, the base Ts, the paper's plant, an endless
+    track: :mod:`study.scenarios`). Among several (e.g. two disturbance labels of zero
+    amplitude), the one without noise, without saturation and with the smallest Ts.
 
     Returns
     -------
     dict
-        Controller label → run_id (controllers without a nominal run are left out).
+        Controller label → run_id (controllers without a nominal run are left out; empty for
+        a table without the ``nominal`` column).
     """
-    if "nominal" in df.columns and df["nominal"].fillna(False).astype(bool).any():
-        mask = df["nominal"].fillna(False).astype(bool)
-    else:
-        mask = pd.Series(True, index=df.index)
-        if "disturbance" in df.columns:
-            names = df["disturbance"].astype(str).str.lower()
-            mask &= names.isin(["none", "", "nan", "0", "no disturbance"])
-        for column in ("m0_factor", "m1_factor", "l_factor", "mass_factor"):
-            if column in df.columns:
-                mask &= np.isclose(df[column].astype(float), 1.0)
-        for column in ("q1_0", "q2_0"):
-            if column in df.columns:
-                mask &= np.isclose(df[column].astype(float), 0.2)
+    if "nominal" not in df.columns:
+        return {}
+    mask = df["nominal"].fillna(False).astype(bool)
     chosen: dict[str, str] = {}
     for label, group in df[mask].groupby("controller", sort=False):
         best = _preference(group).idxmin()
@@ -305,7 +296,7 @@ def nominal_run_ids(df: pd.DataFrame) -> dict[str, str]:
 
 def _preference(group: pd.DataFrame) -> pd.Series:
     score = pd.Series(0.0, index=group.index)
-    for column in ("noise", "noise_q", "noise_qdot"):
+    for column in ("noise_q", "noise_qdot"):
         if column in group.columns and pd.api.types.is_numeric_dtype(group[column]):
             score += 10.0 * (group[column].fillna(0) > 0)
     if "u_max" in group.columns and pd.api.types.is_numeric_dtype(group["u_max"]):
