@@ -150,6 +150,7 @@ class AdaptiveFuzzySlidingMode(Controller):
     """
 
     kernel = staticmethod(afsmc_kernel)
+    layout = AFSMC_LAYOUT
 
     def __init__(
         self,

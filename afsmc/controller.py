@@ -42,6 +42,8 @@ from typing import Any
 import numpy as np
 from numba import types
 
+from afsmc.layout import ParameterLayout
+
 __all__ = [
     "KERNEL_SIGNATURE",
     "N_DIAGNOSTICS",
@@ -123,11 +125,21 @@ class Controller(ABC):
     name: str = "controller"
     kernel: Callable[..., int]
     """The compiled step function (see the module docstring for its contract)."""
+    layout: ParameterLayout | None = None
+    """The declared layout of the header of ``p`` (None: the controller declares none)."""
     _packed: np.ndarray
 
     def parameters(self) -> np.ndarray:
         """Packed, read-only parameter vector ``p`` for the kernel."""
         return self._packed
+
+    def packed_header(self) -> dict[str, float | list[float]] | None:
+        """The header of :meth:`parameters` by field name (None without a :attr:`layout`).
+
+        These are the values the kernel reads, e.g. an LQR's gain K; the manifest records
+        them beside :meth:`describe`.
+        """
+        return None if self.layout is None else self.layout.unpack(self.parameters())
 
     @abstractmethod
     def initial_state(self, x0: np.ndarray) -> np.ndarray:

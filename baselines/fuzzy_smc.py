@@ -34,6 +34,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kernel
+from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fit_least_squares
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
@@ -199,6 +200,7 @@ class FuzzySlidingMode(Controller):
     """
 
     kernel = staticmethod(afsmc_kernel)  # the AFSMC's own, with frozen consequents
+    layout = AFSMC_LAYOUT
 
     def __init__(
         self,

@@ -224,6 +224,7 @@ class LinearQuadraticRegulator(Controller):
     """
 
     kernel = staticmethod(lqr_kernel)
+    layout = LAYOUT
 
     def __init__(
         self,

@@ -181,6 +181,7 @@ class CarriageLQR(Controller):
     """
 
     kernel = staticmethod(lqr_carriage_kernel)
+    layout = LAYOUT
 
     def __init__(
         self,

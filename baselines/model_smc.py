@@ -156,6 +156,7 @@ class ModelSlidingMode(Controller):
     """
 
     kernel = staticmethod(smc_kernel)
+    layout = LAYOUT
 
     def __init__(
         self,

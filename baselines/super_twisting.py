@@ -243,6 +243,7 @@ class SuperTwisting(Controller):
     """
 
     kernel = staticmethod(sta_kernel)
+    layout = LAYOUT
 
     def __init__(
         self,

@@ -48,6 +48,9 @@ class ControllerRecord:
         The controller's description as built for its runs (None: the controller had no run).
     parameters_sha256 : str
         SHA-256 of its packed parameter vector (as in the runs' fingerprints).
+    packed : dict or None
+        The header of the packed vector by field name, the values its kernel read (None
+        without a declared layout).
     """
 
     label: str
@@ -55,6 +58,7 @@ class ControllerRecord:
     overrides: dict[str, Any]
     parameters: dict[str, Any] | None
     parameters_sha256: str = ""
+    packed: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -143,6 +147,7 @@ def read_record(manifest: Mapping[str, Any], folder: Path | str) -> StudyRecord:
             overrides=dict(c.get("params") or {}),
             parameters=c.get("parameters"),
             parameters_sha256=str(c.get("parameters_sha256") or ""),
+            packed=c.get("packed"),
         )
         for c in controllers
     )

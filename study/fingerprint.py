@@ -6,9 +6,9 @@ would give it. The parts (kept beside the hash so a rerun can say what changed):
 ``spec``
     The run id: the hash of the run's canonical resolved spec (:mod:`study.scenarios`).
 ``controller``
-    The controller as built: :meth:`~afsmc.controller.Controller.describe` and the SHA-256 of
-    its packed ``parameters()`` vector (so a changed default shows even if the config did not
-    change).
+    The controller as built: :meth:`~afsmc.controller.Controller.describe`, the header of its
+    packed vector by field name, and the SHA-256 of its packed ``parameters()`` vector (so a
+    changed default shows even if the config did not change).
 ``code``
     SHA-256 of the source of every project module that computes the run: the controller's
     class and kernel modules and the project modules they reach through their globals
@@ -142,10 +142,16 @@ def code_hashes(controller: Controller) -> dict[str, str]:
 
 
 def controller_part(controller: Controller) -> dict[str, Any]:
-    """The controller as built: its description and the hash of its packed parameters."""
+    """The controller as built: its description, its packed header by name, the vector's hash.
+
+    ``packed`` is :meth:`~afsmc.controller.Controller.packed_header` (the values the kernel
+    reads, e.g. an LQR's gain; None for a controller without a declared layout).
+    """
     packed = np.ascontiguousarray(controller.parameters(), dtype=np.float64)
+    header = getattr(controller, "packed_header", None)
     return {
         "describe": json_safe(controller.describe()),  # in describe()'s order; hashed sorted
+        "packed": json_safe(header()) if callable(header) else None,
         "parameters_sha256": hashlib.sha256(packed.tobytes()).hexdigest(),
     }
 

@@ -6,7 +6,8 @@ parameters that ran):
 
 ``controllers[i].parameters``
     The controller as it was built for the runs (its :meth:`~afsmc.controller.Controller.describe`,
-    made JSON-safe by :func:`json_safe`: floats exact, arrays as lists) and
+    made JSON-safe by :func:`json_safe`: floats exact, arrays as lists), ``packed`` (the header
+    of its packed vector by field name, :class:`~afsmc.layout.ParameterLayout`) and
     ``parameters_sha256``, the SHA-256 of its packed vector that the fingerprint records.
 ``axes``
     Each scenario axis → the columns of ``metrics.parquet`` holding it and its values
@@ -99,8 +100,10 @@ def controller_records(
     -------
     list of dict
         ``label``, ``name``, ``params`` (the config's overrides), the origin,
-        ``parameters`` (the description of the controller as built for its runs) and
-        ``parameters_sha256`` (both None for a controller without runs).
+        ``parameters`` (the description of the controller as built for its runs),
+        ``packed`` (the header of its packed vector by field name, the values its kernel
+        read; None without a declared layout) and ``parameters_sha256`` (all None for a
+        controller without runs).
     """
     built: dict[str, dict[str, Any]] = {}
     for spec in specs:
@@ -117,6 +120,7 @@ def controller_records(
         }
         part = built.get(c.label, {})
         record["parameters"] = part.get("describe")
+        record["packed"] = part.get("packed")
         record["parameters_sha256"] = part.get("parameters_sha256")
         records.append(record)
     return records

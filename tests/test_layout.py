@@ -94,3 +94,13 @@ def test_codes_are_enums_with_the_stored_values() -> None:
     assert FAILURE_CAUSES[int(FailureCause.FELL)] == "pendulum angle beyond pi/2 (fell)"
     assert FAILURE_CAUSES[0] == ""
     assert FailureCause.SINGULAR_GAIN.text == "controller gain estimate singular"
+
+
+def test_packed_header_names_what_the_kernel_reads() -> None:
+    lqr = make_controller("lqr")
+    header = lqr.packed_header()
+    assert header is not None
+    np.testing.assert_array_equal(header["K"], np.ravel(lqr.K))
+    assert make_controller("fsmc").packed_header() == AFSMC_LAYOUT.unpack(
+        make_controller("fsmc").parameters()
+    )

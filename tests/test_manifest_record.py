@@ -87,6 +87,11 @@ def test_manifest_parameters_are_exact_and_carry_the_fingerprint_hash(folder: Pa
     assert entry["parameters"]["eta"] == [0.02, 0.02]  # floats read back exactly
     hashes = manifest["fingerprints"]["controllers"]["afsmc"]["parameters_sha256"]
     assert entry["parameters_sha256"] == hashes
+    # the header the kernel read, by field name: the override K = 2 of smc-k2 is in it
+    smc = next(c for c in manifest["controllers"] if c["label"] == "smc-k2")
+    assert smc["packed"]["K"] == [2.0, 2.0]
+    assert entry["packed"]["n_sets"] == 5.0
+    assert entry["packed"]["blend_width"] == entry["parameters"]["blend_width"]
 
 
 def test_axis_map_equals_the_config_axes(folder: Path) -> None:
