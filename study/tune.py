@@ -5,7 +5,8 @@ optimiser: Optuna's NSGA-II (``population`` from the config; with ``trials`` ≤
 random search, so the bundled configs run several generations), the same number of trials and
 the same seed, minimising two objectives on the training scenarios:
 
-* tail RMS: the mean over scenarios of √((rms_tail_q1² + rms_tail_q2²)/2), rad;
+* tail RMS: the mean over scenarios of the metric ``rms_tail``
+  (:func:`study.metrics.combined_tail_rms`: √((rms_tail_q1² + rms_tail_q2²)/2)), rad;
 * TV(u): the mean over scenarios of the total variation of u, N.
 
 A failed run (fall, divergence, exception) counts as :data:`PENALTY_RMS` = 1 rad and
@@ -72,7 +73,7 @@ def evaluate(
     rms, tv, failures = [], [], 0
     for spec in expand_runs(study):
         row, _ = execute_run(spec)
-        value = math.hypot(row["rms_tail_q1"], row["rms_tail_q2"]) / math.sqrt(2)
+        value = float(row["rms_tail"])
         if not row["success"] or not math.isfinite(value) or not math.isfinite(row["u_tv"]):
             failures += 1
             rms.append(PENALTY_RMS)
