@@ -40,11 +40,10 @@ import numpy as np
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.fuzzy import memberships
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
-from afsmc.lowlevel import lane_sums_of_squared_differences, stack_buffer
+from afsmc.lowlevel import lane_dot_rows, project_rows, stack_buffer
 from afsmc.sliding import BLEND_SURFACE, hitting_term, nonzero_membership, sign, surface
 
 __all__ = [
-    "EXACT_DRIFT_SUMS",
     "HEADER",
     "MAX_STACK_RULES",
     "N_INPUTS",
@@ -63,13 +62,31 @@ N_INPUTS = 4
 MAX_STACK_RULES = 4096
 """Rule bases up to this size (8 sets per input) keep ξ on the stack; larger ones allocate."""
 _MAX_STACK_SETS = 8
-_STACK = MAX_STACK_RULES + N_INPUTS * _MAX_STACK_SETS
-EXACT_DRIFT_SUMS = False
-"""True sums the drift diagnostics one term after the other (the original order, 40 % slower)."""
+_STACK = MAX_STACK_RULES + N_INPUTS * _MAX_STACK_SETS + 2 * _MAX_STACK_SETS**2
 _EPS = 2.0**-53  # unit roundoff of float64
 
 
-@numba.njit(cache=True)
+_memberships = numba.njit(inline="always")(memberships.py_func)
+""":func:`afsmc.fuzzy.memberships` inlined (no call, so no reference counting of its arrays)."""
+
+
+@numba.njit(cache=True, inline="always")
+def _normalise(mu: np.ndarray, at: int, n_sets: int, total: float) -> None:
+    """μ̄_kj = μ_kj / Σ_j μ_kj in place (the per-input factor of eq. 19)."""
+    for j in range(n_sets):
+        mu[at + j] = mu[at + j] / total
+
+
+@numba.njit(cache=True, inline="always")
+def _outer(a: np.ndarray, a_at: int, b: np.ndarray, b_at: int, n: int, out: np.ndarray) -> None:
+    """out[i·n + j] = a[a_at + i] · b[b_at + j] for i, j < n."""
+    for i in range(n):
+        v = a[a_at + i]
+        for j in range(n):
+            out[i * n + j] = v * b[b_at + j]
+
+
+@numba.njit(cache=True, inline="always")
 def basis_and_estimates(
     x: np.ndarray, p: np.ndarray, z: np.ndarray, xi: np.ndarray, mu: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
@@ -84,70 +101,33 @@ def basis_and_estimates(
     z : ndarray
         The AFSMC's state (∫e, θ, w).
     xi : ndarray, shape (≥ N,)
-        Receives ξ; equal, bit for bit, to :func:`afsmc.fuzzy.fuzzy_basis`.
-    mu : ndarray, shape (≥ 4 n_sets,)
-        Scratch for the memberships.
+        Receives ξ_l = (μ̄_1a μ̄_2b)(μ̄_3c μ̄_4d), μ̄_kj = μ_kj / Σ_j μ_kj (module docstring);
+        equal to :func:`afsmc.fuzzy.fuzzy_basis` up to rounding.
+    mu : ndarray, shape (≥ :data:`N_INPUTS` n_sets + 2 n_sets²)
+        Scratch for the memberships and the two pair products.
 
     Returns
     -------
     tuple of float
-        f̂_i = θ_iᵀ ξ and ĝ_ij = w_ijᵀ ξ, each summed over the rules in order.
+        f̂_i = θ_iᵀ ξ and ĝ_ij = w_ijᵀ ξ, each summed in the lane order of
+        :func:`afsmc.lowlevel.lane_dot_rows`, then plus its last N mod 8 terms in order.
     """
     n_sets = int(p[_NSETS])
     n = n_sets**N_INPUTS
+    pairs = n_sets * n_sets
+    if xi.shape[0] < n or mu.shape[0] < N_INPUTS * n_sets + 2 * pairs:
+        raise ValueError("basis_and_estimates: xi or mu is shorter than N, 4 n_sets + 2 n_sets²")
     widths_at = HEADER + N_INPUTS * n_sets
-    t0 = memberships(x[0], p, HEADER, p, widths_at, n_sets, mu, 0)
-    t1 = memberships(x[1], p, HEADER + n_sets, p, widths_at + n_sets, n_sets, mu, n_sets)
-    t2 = memberships(
-        x[2], p, HEADER + 2 * n_sets, p, widths_at + 2 * n_sets, n_sets, mu, 2 * n_sets
-    )
-    t3 = memberships(
-        x[3], p, HEADER + 3 * n_sets, p, widths_at + 3 * n_sets, n_sets, mu, 3 * n_sets
-    )
-    m0, m1 = mu[0:n_sets], mu[n_sets : 2 * n_sets]
-    m2, m3 = mu[2 * n_sets : 3 * n_sets], mu[3 * n_sets : 4 * n_sets]
-    # ξ first (the divides pipeline better without the sums' dependency chains in the loop)
-    l = 0
-    for a in range(n_sets):
-        va = 1.0 * m0[a] / t0
-        for b in range(n_sets):
-            vb = va * m1[b] / t1
-            for c in range(n_sets):
-                vc = vb * m2[c] / t2
-                for d in range(n_sets):
-                    xi[l] = vc * m3[d] / t3
-                    l += 1
-    theta_1, theta_2 = z[2 : 2 + n], z[2 + n : 2 + 2 * n]
-    w_11, w_12 = z[2 + 2 * n : 2 + 3 * n], z[2 + 3 * n : 2 + 4 * n]
-    w_21, w_22 = z[2 + 4 * n : 2 + 5 * n], z[2 + 5 * n : 2 + 6 * n]
-    f0 = f1 = g00 = g01 = g10 = g11 = 0.0
-    for l in range(n):
-        v = xi[l]
-        f0 += theta_1[l] * v
-        f1 += theta_2[l] * v
-        g00 += w_11[l] * v
-        g01 += w_12[l] * v
-        g10 += w_21[l] * v
-        g11 += w_22[l] * v
-    return f0, f1, g00, g01, g10, g11
-
-
-@numba.njit(cache=True)
-def _distance_sq(a: np.ndarray, a_at: int, b: np.ndarray, b_at: int, m: int) -> float:
-    """Σ_i (a[a_at + i] − b[b_at + i])² over i < m (see :data:`EXACT_DRIFT_SUMS`)."""
-    if EXACT_DRIFT_SUMS:
-        total = 0.0
-        for i in range(m):
-            d = a[a_at + i] - b[b_at + i]
-            total += d * d
-        return total
-    blocks = m // 8
-    s = lane_sums_of_squared_differences(a, a_at, b, b_at, blocks)
-    tail = 0.0
-    for i in range(8 * blocks, m):
-        d = a[a_at + i] - b[b_at + i]
-        tail += d * d
-    return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) + tail
+    for k in range(N_INPUTS):
+        at = k * n_sets
+        total = _memberships(x[k], p, HEADER + at, p, widths_at + at, n_sets, mu, at)
+        _normalise(mu, at, n_sets, total)
+    first = mu[N_INPUTS * n_sets : N_INPUTS * n_sets + pairs]
+    second = mu[N_INPUTS * n_sets + pairs : N_INPUTS * n_sets + 2 * pairs]
+    _outer(mu, 0, mu, n_sets, n_sets, first)  # μ̄_1a μ̄_2b, a slowest
+    _outer(mu, 2 * n_sets, mu, 3 * n_sets, n_sets, second)  # μ̄_3c μ̄_4d
+    _outer(first, 0, second, 0, pairs, xi)  # rule l = (a n + b) n² + (c n + d)
+    return lane_dot_rows(xi, z, 2, n, 6, n)
 
 
 @numba.njit(cache=True, inline="always")
@@ -155,17 +135,6 @@ def _clip(v: float, bound: float) -> float:
     """min(bound, max(−bound, v)) as numba's builtins evaluate it (NaN → −bound), branch-free."""
     v = v if v > -bound else -bound
     return v if v < bound else bound
-
-
-@numba.njit(cache=True)
-def _project_step(
-    z: np.ndarray, at: int, n: int, xi: np.ndarray, step: float, bound: float
-) -> None:
-    """z[at + l] ← clip(z[at + l] + step ξ_l, ±bound) (a projected Euler step, eqs. 20–25)."""
-    if step != 0.0:
-        row = z[at : at + n]
-        for l in range(n):
-            row[l] = _clip(row[l] + step * xi[l], bound)
 
 
 @numba.njit(cache=True)
@@ -240,7 +209,7 @@ def afsmc_kernel(
     if n <= MAX_STACK_RULES and n_sets <= _MAX_STACK_SETS:
         scratch = stack_buffer(_STACK)
     else:
-        scratch = np.empty(n + N_INPUTS * n_sets)
+        scratch = np.empty(n + N_INPUTS * n_sets + 2 * n_sets * n_sets)
     xi = scratch[:n]
     mu = scratch[n:]
 
@@ -286,29 +255,34 @@ def afsmc_kernel(
     # 4. ∫e, and the adaptive laws (eqs. 24–25) by forward Euler with projection (eqs. 20–21)
     z[0] = z[0] + dt * e0
     z[1] = z[1] + dt * e1
-    theta0_at = HEADER + 2 * N_INPUTS * n_sets
-    w0_at = theta0_at + 2 * n
-    if p[_GAMMA] == 0.0 and p[_GAMMA + 1] == 0.0:
-        diag[2] = 0.0  # adaptation off: θ stays at θ0
-    else:
-        _project_step(z, 2, n, xi, -dt * p[_GAMMA] * s0, p[_MTHETA])
-        _project_step(z, 2 + n, n, xi, -dt * p[_GAMMA + 1] * s1, p[_MTHETA])
-        diag[2] = math.sqrt(_distance_sq(z, 2, p, theta0_at, 2 * n))
-    if p[_BETA] == 0.0 and p[_BETA + 1] == 0.0 and p[_BETA + 2] == 0.0 and p[_BETA + 3] == 0.0:
-        diag[3] = 0.0  # adaptation off: w stays at w0
+    theta_on = not (p[_GAMMA] == 0.0 and p[_GAMMA + 1] == 0.0)
+    w_on = not (
+        p[_BETA] == 0.0 and p[_BETA + 1] == 0.0 and p[_BETA + 2] == 0.0 and p[_BETA + 3] == 0.0
+    )
+    if not (theta_on or w_on):
+        diag[2] = 0.0  # adaptation off: θ and w stay at θ0 and w0
+        diag[3] = 0.0
         return STATUS_OK
-    d00 = -dt * p[_BETA] * s0 * ueq0
-    d01 = -dt * p[_BETA + 1] * s0 * ueq1
-    d10 = -dt * p[_BETA + 2] * s1 * ueq0
-    d11 = -dt * p[_BETA + 3] * s1 * ueq1
+    st0 = st1 = d00 = d01 = d10 = d11 = 0.0  # a zero step leaves its row untouched
+    if theta_on:
+        st0 = -dt * p[_GAMMA] * s0
+        st1 = -dt * p[_GAMMA + 1] * s1
     w_at = 2 + 2 * n
-    bound = p[_MW]
-    if _guard_passes_surely(
-        g00, g01, g10, g11, det, d00, d01, d10, d11, bound, p[_DETMIN], n
-    ) or not (_guard_exact(z, w_at, n, xi, d00, d01, d10, d11, bound) < p[_DETMIN]):
-        _project_step(z, w_at, n, xi, d00, bound)
-        _project_step(z, w_at + n, n, xi, d01, bound)
-        _project_step(z, w_at + 2 * n, n, xi, d10, bound)
-        _project_step(z, w_at + 3 * n, n, xi, d11, bound)
-    diag[3] = math.sqrt(_distance_sq(z, w_at, p, w0_at, 4 * n))
+    m_theta, m_w = p[_MTHETA], p[_MW]
+    if w_on:
+        d00 = -dt * p[_BETA] * s0 * ueq0
+        d01 = -dt * p[_BETA + 1] * s0 * ueq1
+        d10 = -dt * p[_BETA + 2] * s1 * ueq0
+        d11 = -dt * p[_BETA + 3] * s1 * ueq1
+        if not (
+            _guard_passes_surely(g00, g01, g10, g11, det, d00, d01, d10, d11, m_w, p[_DETMIN], n)
+            or not (_guard_exact(z, w_at, n, xi, d00, d01, d10, d11, m_w) < p[_DETMIN])
+        ):
+            d00 = d01 = d10 = d11 = 0.0  # the guard rejects the update of w
+    theta0_at = HEADER + 2 * N_INPUTS * n_sets
+    steps = (st0, st1, d00, d01, d10, d11)
+    bounds = (m_theta, m_theta, m_w, m_w, m_w, m_w)
+    r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, p, theta0_at, n)
+    diag[2] = math.sqrt(r0 + r1) if theta_on else 0.0
+    diag[3] = math.sqrt((r2 + r3) + (r4 + r5)) if w_on else 0.0
     return STATUS_OK

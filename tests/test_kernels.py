@@ -12,7 +12,7 @@ import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
 from afsmc.linalg2 import dot4, inverse_2x2, matmul_2x2, matvec_2x2
-from afsmc.lowlevel import fma, stack_buffer
+from afsmc.lowlevel import fma, lane_dot_rows, project_rows, stack_buffer
 
 
 def _rounded(value: Fraction) -> float:
@@ -64,21 +64,100 @@ def test_2x2_algebra_against_numpy():
     assert inverse_2x2(1.0, 2.0, 2.0, 4.0) == (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
+def _scratch(grid: GaussianGrid) -> tuple[np.ndarray, np.ndarray]:
+    n_sets = len(grid.centres)
+    return np.empty(grid.n_rules), np.empty(4 * n_sets + 2 * n_sets**2)
+
+
 @pytest.mark.parametrize("grid", [PAPER_GRID, GaussianGrid(centres=(-1.0, 0.0, 0.5), width=0.3)])
-def test_fused_basis_is_fuzzy_basis_bit_for_bit_and_estimates_are_dot_products(grid):
+def test_kernel_basis_is_fuzzy_basis_to_rounding_and_estimates_are_dot_products(grid):
     ctrl = AdaptiveFuzzySlidingMode(grid=grid)
     p = ctrl.parameters()
     rng = np.random.default_rng(2)
     z = ctrl.initial_state(np.zeros(4)) + rng.normal(scale=0.1, size=2 + 6 * grid.n_rules)
     _, theta, w = ctrl.split_state(z)
-    xi, mu = np.empty(grid.n_rules), np.empty(4 * len(grid.centres))
+    xi, mu = _scratch(grid)
     far = np.array([40.0, -40.0, 0.0, 1.0])  # every Gaussian of q1, q2 underflows
     for x in [*rng.normal(scale=0.5, size=(20, 4)), far]:
         estimates = kernel.basis_and_estimates(x, p, z, xi, mu)
         expected = np.empty(grid.n_rules)
-        fuzzy_basis(x, grid.centre_array, grid.width_array, expected)
-        np.testing.assert_array_equal(xi, expected)
-        np.testing.assert_allclose(estimates, [*(theta @ xi), *(w @ xi).ravel()], rtol=1e-12)
+        fuzzy_basis(x, grid.centre_array, grid.width_array, expected)  # the eq. 19 reference
+        np.testing.assert_allclose(xi, expected, rtol=4e-15, atol=0.0)
+        assert np.sum(xi) == pytest.approx(1.0, rel=1e-14)
+        exact = [
+            float(sum(Fraction(a) * Fraction(b) for a, b in zip(row, xi, strict=True)))
+            for row in (*theta, *w.reshape(4, -1))
+        ]
+        np.testing.assert_allclose(estimates, exact, rtol=1e-13, atol=1e-16)
+
+
+def test_basis_refuses_scratch_too_short_for_the_grid():
+    ctrl = AdaptiveFuzzySlidingMode()
+    xi, _ = _scratch(ctrl.grid)
+    with pytest.raises(ValueError, match="shorter"):
+        kernel.basis_and_estimates(
+            np.zeros(4), ctrl.parameters(), ctrl.initial_state(np.zeros(4)), xi, np.empty(20)
+        )
+
+
+def _lanes_reference(terms: np.ndarray) -> float:
+    """The documented lane order, in numpy: zero-padded blocks of 8, lane j summed over q."""
+    padded = np.zeros(-(-terms.size // 8) * 8)
+    padded[: terms.size] = terms
+    lanes = np.zeros(8)
+    for block in padded.reshape(-1, 8):
+        lanes = lanes + block  # one IEEE addition per lane, in the order of q
+    return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + (
+        (lanes[4] + lanes[5]) + (lanes[6] + lanes[7])
+    )
+
+
+@numba.njit
+def _row_dots(v, a, at, stride, count):
+    return lane_dot_rows(v, a, at, stride, 3, count)
+
+
+@numba.njit
+def _project(v, a, at, stride, steps, bounds, ref, ref_at, count):
+    return project_rows(v, a, at, stride, 3, steps, bounds, ref, ref_at, count)
+
+
+@pytest.mark.parametrize("count", [1, 7, 8, 9, 625])
+def test_lane_dot_rows_is_the_documented_lane_order_bit_for_bit(count):
+    rng = np.random.default_rng(5)
+    stride = count + 3
+    v, a = rng.normal(size=count), rng.normal(size=5 + 3 * stride)
+    sums = _row_dots(v, a, 5, stride, count)
+    for r in range(3):
+        row = a[5 + r * stride : 5 + r * stride + count]
+        assert sums[r] == _lanes_reference(row * v)  # same numbers, not merely close
+        assert sums[r] == pytest.approx(float(sum(map(Fraction, row * v))), rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("count", [5, 16, 625])
+def test_project_rows_steps_clips_and_measures_drift_as_documented(count):
+    rng = np.random.default_rng(6)
+    stride = count + 2
+    v = rng.uniform(0.0, 1.0, count)
+    a = rng.uniform(-1.0, 1.0, 1 + 3 * stride + 8)
+    a[1 + stride + 1] = np.nan  # NaN projects to −bound (as min(b, max(−b, ·)) in numba)
+    ref = rng.normal(size=4 + 3 * stride)
+    steps, bounds = (0.5, -3.0, 0.0), (1.0, 0.9, 1.0)
+    expected = a.copy()
+    for r, (step, bound) in enumerate(zip(steps, bounds, strict=True)):
+        row = expected[1 + r * stride : 1 + r * stride + count]
+        if step != 0.0:
+            moved = row + step * v
+            row[:] = np.where(moved > -bound, moved, -bound)
+            row[:] = np.where(row < bound, row, bound)
+    sums = _project(v, a, 1, stride, steps, bounds, ref, 4, count)
+    np.testing.assert_array_equal(a, expected)  # nothing written past `count` of a row
+    assert a[1 + stride + 1] == -0.9
+    for r in range(3):
+        row = a[1 + r * stride : 1 + r * stride + count]
+        d = row - ref[4 + r * stride : 4 + r * stride + count]
+        assert sums[r] == _lanes_reference(d * d)
+        assert sums[r] == pytest.approx(float(np.sum(d * d)), rel=1e-13)
 
 
 def test_guard_shortcut_never_passes_an_update_the_exact_test_rejects():
@@ -101,12 +180,3 @@ def test_guard_shortcut_never_passes_an_update_the_exact_test_rejects():
         exact_pass += passes
         assert passes or not surely
     assert 0 < sure < exact_pass  # the shortcut decides often, and defers when unsure
-
-
-def test_drift_sums_in_partial_sums_equal_the_sequential_sum_to_rounding():
-    rng = np.random.default_rng(4)
-    a, b = rng.normal(size=3751), rng.normal(size=3760)
-    lanes = kernel._distance_sq(a, 1, b, 7, 3750)
-    exact = float(np.sum((a[1:3751] - b[7:3757]) ** 2))
-    assert lanes == pytest.approx(exact, rel=1e-13)
-    assert kernel._distance_sq(a, 0, a, 0, 3751) == 0.0
