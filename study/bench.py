@@ -6,9 +6,13 @@
     numba function) and the engine's ratio to it;
 (c) throughput of the scenario matrix (runs/s, metrics included) on a representative batch
     drawn from ``default.toml``, with every core;
-(d) :func:`control.input_output_response` on the same AFSMC and LQR closed loops (through
-    :func:`study.interop.closed_loop_response`) over a shorter horizon, both scaled per
-    simulated second, and their ratio;
+(d) :func:`control.input_output_response` on the same sampled AFSMC and LQR closed loops
+    (:mod:`study.bench_python_control`: discrete-time nlsys with dt = Ts, the plant stepped by
+    the simulator's RK4, so the same numbers as ``simulate``, which it checks) over a shorter
+    horizon, both scaled per simulated second, and their ratio;
+(d') for reference only, python-control's *continuous* loop (:func:`study.interop.
+    closed_loop_response`: no sampling or hold, solve_ivp RK45), a different and much
+    cheaper problem for a switching controller (the integrator takes long steps);
 (parts, with ``--parts``) the per-part breakdown of one AFSMC sample (:mod:`study.bench_parts`).
 
 Figures, not a test: they depend on the machine and on what else runs on it. (a), (b) and (d)
@@ -33,6 +37,7 @@ from afsmc.plant import NOMINAL
 from afsmc.registry import available_controllers, make_controller
 from study.bench_loops import plain_afsmc
 from study.bench_parts import print_parts
+from study.bench_python_control import sampled_closed_loop_response
 from study.config import load_config
 from study.errors import UsageError
 from study.reference import PAPER_REFERENCE
@@ -67,9 +72,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--pc-T",
         type=float,
+        default=1.0,
+        metavar="SECONDS",
+        help="simulated time of the python-control runs of the sampled loop (d) (default 1 s)",
+    )
+    parser.add_argument(
+        "--pc-continuous-T",
+        type=float,
         default=2.0,
         metavar="SECONDS",
-        help="simulated time of the python-control runs (d) (default 2 s)",
+        help="simulated time of the continuous python-control runs (d') (default 2 s)",
     )
     parser.add_argument(
         "--parts", action="store_true", help="also print where one AFSMC sample spends its time"
@@ -154,29 +166,34 @@ def _throughput(batch: int, jobs: int) -> None:
     )
 
 
-def _python_control(T: float, ours: dict[str, float], plain: float) -> None:
+def _python_control_sampled(T: float, ours: dict[str, float], plain: float) -> None:
     print(
-        f"(d) python-control input_output_response on the same closed loops, T = {T:g} s "
-        "(continuous controller, solve_ivp RK45), against this engine's 20 s run; "
+        f"(d) python-control on the same sampled closed loop (study.bench_python_control: "
+        f"controller and RK4-discretised plant as discrete-time nlsys, dt = Ts = 1 ms, "
+        f"interconnect + input_output_response), T = {T:g} s, against this engine's 20 s run; "
         "both per simulated second"
     )
-    try:
-        interop = importlib.import_module("study.interop")
-        response = interop.closed_loop_response
-    except (ModuleNotFoundError, AttributeError):
-        print("    n/a (study.interop.closed_loop_response is not installed)")
-        return
     print(
-        f"    {'controller':<14}{'python-control (s/s)':>22}{'this engine (s/s)':>20}{'ratio':>10}"
+        f"    {'controller':<14}{'python-control (s/s)':>22}{'this engine (s/s)':>20}"
+        f"{'ratio':>10}{'max |Δq|, |Δu| vs simulate':>30}"
     )
+    settings = SimulationSettings(T=T, Ts=1e-3)
     for name in ("afsmc", "lqr"):
         if name not in ours:
             print(f"    {name:<14}{'n/a (not registered)':>22}")
             continue
         controller = make_controller(name)
-        wall = _timed(functools.partial(response, controller, NOMINAL, _X0, T))
+        start = time.process_time()
+        response = sampled_closed_loop_response(controller, _X0, T, 1e-3)
+        wall = time.process_time() - start
+        outputs = response.outputs
+        reference = simulate(controller, NOMINAL, _X0, settings=settings)
+        dq = float(np.max(np.abs(outputs[0:4].T - reference.states)))
+        du = float(np.max(np.abs(outputs[4:6].T - reference.inputs)))
         theirs, mine = wall / T, ours[name] / 20.0
-        print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×")
+        print(
+            f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×{dq:>18.1e}, {du:.1e}"
+        )
         if name == "afsmc":
             print(
                 f"    {'(plain loop)':<14}{'':>22}{plain / 20.0:>20.5f}"
@@ -184,13 +201,35 @@ def _python_control(T: float, ours: dict[str, float], plain: float) -> None:
             )
 
 
+def _python_control_continuous(T: float, ours: dict[str, float]) -> None:
+    print(
+        f"(d') for reference, not the same loop: python-control's continuous closed loop "
+        f"(study.interop.closed_loop_response: the controller evaluated continuously, no hold, "
+        f"solve_ivp RK45 rtol 1e-6), T = {T:g} s, per simulated second"
+    )
+    try:
+        interop = importlib.import_module("study.interop")
+        response = interop.closed_loop_response
+    except (ModuleNotFoundError, AttributeError):
+        print("    n/a (study.interop.closed_loop_response is not installed)")
+        return
+    for name in ("afsmc", "lqr"):
+        if name not in ours:
+            continue
+        controller = make_controller(name)
+        wall = _timed(functools.partial(response, controller, NOMINAL, _X0, T))
+        theirs, mine = wall / T, ours[name] / 20.0
+        print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×")
+
+
 def execute(args: argparse.Namespace) -> int:
     """Print the four speed figures; return 0."""
     for name in ("repeats", "batch"):
         if getattr(args, name) < 1:
             raise UsageError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
-    if not args.pc_T > 0:
-        raise UsageError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
+    for option, value in (("--pc-T", args.pc_T), ("--pc-continuous-T", args.pc_continuous_T)):
+        if not value > 0:
+            raise UsageError(f"{option}: got {value}, expected a duration > 0 s")
     jobs = args.jobs if args.jobs is not None else default_jobs()
     print(
         f"afsmc-study bench: {default_jobs()} CPU(s) available, load average "
@@ -199,7 +238,8 @@ def execute(args: argparse.Namespace) -> int:
     ours = _per_run(args.repeats)
     plain = _plain(args.repeats, ours)
     _throughput(args.batch, jobs)
-    _python_control(args.pc_T, ours, plain)
+    _python_control_sampled(args.pc_T, ours, plain)
+    _python_control_continuous(args.pc_continuous_T, ours)
     if args.parts:
         print_parts()
     return 0

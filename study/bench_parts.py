@@ -1,7 +1,8 @@
 """``afsmc-study bench --parts``: where one AFSMC sample spends its time.
 
-Each piece of the compiled sample (memberships, ξ and the estimates, the projected updates,
-the drift norms, the guard's shortcut, the plant's RK4 step) is called 20,000 times inside a
+Each piece of the compiled sample (memberships, normalised memberships and ξ, the six
+estimates, the projected updates with the drift norms, the guard's shortcut, the plant's RK4
+step) is called 20,000 times inside a
 compiled loop, in isolation, and timed in CPU seconds (minimum of several repetitions, so the
 figure is the piece's own cost, not a neighbour's interference); then the whole kernel, the
 simulator's loop and the prototype lean loop (:mod:`study.bench_loops`) with the AFSMC.
@@ -19,6 +20,7 @@ import numpy as np
 import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode
 from afsmc.fuzzy import memberships
+from afsmc.lowlevel import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE
@@ -48,6 +50,26 @@ def _memberships(xs: np.ndarray, p: np.ndarray, mu: np.ndarray, n_sets: int) -> 
 
 
 @numba.njit
+def _basis(xs: np.ndarray, p: np.ndarray, xi: np.ndarray, mu: np.ndarray, n_sets: int) -> float:
+    n = n_sets**kernel.N_INPUTS
+    acc = 0.0
+    for k in range(xs.shape[0]):  # memberships, μ̄, ξ: basis_and_estimates without the sums
+        for i in range(4):
+            at = n_sets * i
+            total = kernel._memberships(
+                xs[k, i], p, kernel.HEADER + at, p, kernel.HEADER + 4 * n_sets + at, n_sets, mu, at
+            )
+            kernel._normalise(mu, at, n_sets, total)
+        pairs = n_sets * n_sets
+        first, second = mu[4 * n_sets : 4 * n_sets + pairs], mu[4 * n_sets + pairs :]
+        kernel._outer(mu, 0, mu, n_sets, n_sets, first)
+        kernel._outer(mu, 2 * n_sets, mu, 3 * n_sets, n_sets, second)
+        kernel._outer(first, 0, second, 0, pairs, xi)
+        acc += xi[k % n]
+    return acc
+
+
+@numba.njit
 def _basis_and_estimates(
     xs: np.ndarray, p: np.ndarray, z: np.ndarray, xi: np.ndarray, mu: np.ndarray
 ) -> float:
@@ -58,18 +80,22 @@ def _basis_and_estimates(
 
 
 @numba.njit
-def _updates(samples: int, z: np.ndarray, xi: np.ndarray, at: int, rows: int, n: int) -> float:
-    for _ in range(samples):
-        for j in range(rows):
-            kernel._project_step(z, at + n * j, n, xi, 1e-9, 1.9)
-    return z[at]
+def _estimates(samples: int, z: np.ndarray, xi: np.ndarray, n: int) -> float:
+    acc = 0.0
+    for k in range(samples):
+        z[2 + k % n] += 1e-300 * acc  # a dependency, so that the sums are not hoisted
+        acc += lane_dot_rows(xi, z, 2, n, 6, n)[0]
+    return acc
 
 
 @numba.njit
-def _norms(samples: int, z: np.ndarray, p: np.ndarray, at: int, p_at: int, m: int) -> float:
+def _updates(samples: int, z: np.ndarray, xi: np.ndarray, p: np.ndarray, at: int, n: int) -> float:
     acc = 0.0
-    for _ in range(samples):
-        acc += kernel._distance_sq(z, at, p, p_at, m)
+    for k in range(samples):
+        step = 1e-9 * (1.0 + 1e-3 * (k % 7))
+        steps = (step, -step, step, -step, step, -step)
+        bounds = (16.0, 16.0, 1.9, 1.9, 1.9, 1.9)
+        acc += project_rows(xi, z, 2, n, 6, steps, bounds, p, at, n)[0]
     return acc
 
 
@@ -121,7 +147,7 @@ def print_parts() -> None:
     n, n_sets = ctrl.grid.n_rules, len(ctrl.grid.centres)
     theta0_at = kernel.HEADER + 2 * kernel.N_INPUTS * n_sets
     xs = np.random.default_rng(1).normal(scale=0.1, size=(_SAMPLES, 4))
-    xi, mu = ctrl.grid.basis(xs[0]), np.empty(4 * n_sets)
+    xi, mu = ctrl.grid.basis(xs[0]), np.empty(4 * n_sets + 2 * n_sets**2)
     reference = PAPER_REFERENCE(0.0)
     none = Disturbance()
     loop_args = (
@@ -141,12 +167,13 @@ def print_parts() -> None:
     )
     rows = {
         "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),
-        "ξ (product factorisation) + f̂, Ĝ": lambda: _basis_and_estimates(xs, p, z0, xi, mu),
-        "θ update (2 × N, projected)": lambda: _updates(_SAMPLES, z0.copy(), xi, 2, 2, n),
-        "θ drift norm (2 N)": lambda: _norms(_SAMPLES, z0, p, 2, theta0_at, 2 * n),
+        "+ μ̄ and ξ (normalised, outer products)": lambda: _basis(xs, p, xi, mu, n_sets),
+        "f̂, Ĝ alone (6 lane sums over N)": lambda: _estimates(_SAMPLES, z0.copy(), xi, n),
+        "ξ + f̂, Ĝ (basis_and_estimates)": lambda: _basis_and_estimates(xs, p, z0, xi, mu),
+        "θ, w updates + drift norms (6 × N)": lambda: _updates(
+            _SAMPLES, z0.copy(), xi, p, theta0_at, n
+        ),
         "Ĝ guard, shortcut test": lambda: _guard(_SAMPLES, n),
-        "w update (4 × N, projected)": lambda: _updates(_SAMPLES, z0.copy(), xi, 2 + 2 * n, 4, n),
-        "w drift norm (4 N)": lambda: _norms(_SAMPLES, z0, p, 2 + 2 * n, theta0_at + 2 * n, 4 * n),
         "kernel, whole sample": lambda: _kernel(ctrl.kernel, xs, p, z0.copy(), reference),
         "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
         "simulator loop (_run) with the AFSMC": lambda: _run(ctrl.kernel, p, z0.copy(), *loop_args),
