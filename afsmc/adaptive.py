@@ -20,7 +20,8 @@ Two safeguards the paper names but does not enforce:
   reports :data:`~afsmc.controller.STATUS_SINGULAR_GAIN` and the simulator ends the run.
 
 The compiled sample is :func:`afsmc.adaptive_kernel.afsmc_kernel` (allocation-free, one pass
-over the rules for ξ and the estimates; see that module for how it stays bit-identical).
+over the rules for the estimates and one for the updates; that module states its fixed
+summation order and how far it is from the straightforward one).
 """
 
 from __future__ import annotations

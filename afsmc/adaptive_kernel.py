@@ -2,32 +2,47 @@
 
 One call does, with N rules and no array allocated:
 
-1. the memberships of the four inputs (4 × n_sets exponentials, eq. 17);
-2. ξ_l by the product factorisation (eq. 19) into a buffer on the kernel's stack, then one
-   pass over the rules for f̂ = θᵀξ and Ĝ = wᵀξ (eqs. 22–23), six independent sums;
+1. the memberships of the four inputs (4 × n_sets exponentials, eq. 17), each input's divided
+   by their sum, μ̄_kj = μ_kj / Σ_j μ_kj (4 × n_sets divisions);
+2. ξ_l = (μ̄_1a μ̄_2b)(μ̄_3c μ̄_4d) (eq. 19 by the product factorisation of its denominator,
+   as two n_sets² pair tables and one outer product) into a buffer on the kernel's stack, then
+   f̂ = θᵀξ and Ĝ = wᵀξ (eqs. 22–23) in one vector pass over the six rows;
 3. the control law in scalars (û_eq, eq. 26, eqs. 31–33);
-4. the updates of θ (eq. 24) and w (eq. 25) with projection, as straight vectorisable loops.
+4. the updates of θ (eq. 24) and w (eq. 25) with projection and the drift diagnostics
+   ‖θ − θ0‖, ‖w − w0‖ (diag[2:4]) in one more vector pass over the six rows.
 
-Every quantity that feeds back into the loop (ξ, f̂, Ĝ, u, θ, w, the guard's decision) goes
-through the same floating-point operations in the same order as the straightforward
-implementation, so runs are bit-identical to it. Two things are organised differently:
+**The order of the floating-point operations is fixed here, the same on every machine**, and
+differs from the straightforward implementation (:func:`afsmc.fuzzy.fuzzy_basis` and six
+sequential sums), so results agree with it to rounding, not bit for bit:
+
+* ξ from normalised memberships: (μ̄_1a μ̄_2b)(μ̄_3c μ̄_4d) instead of (((μ_1a/Σ_1) μ_2b/Σ_2)
+  μ_3c/Σ_3) μ_4d/Σ_4: 20 divisions a sample instead of 780 (relative difference ≤ 4e-15);
+* every sum over the rules (the six estimates, the drift norms) in eight interleaved lanes,
+  lane j holding the terms 8q + j in the order of q, the last block zero-padded, reduced as
+  ((S0 + S1) + (S2 + S3)) + ((S4 + S5) + (S6 + S7)) (:func:`afsmc.lowlevel.lane_dot_rows`,
+  :func:`afsmc.lowlevel.project_rows`: explicit 8-wide vector operations in the IR, no
+  fast-math flag, so the order does not depend on the CPU's vector width); the drift norms
+  sum the rows' squared distances as r0 + r1 (θ) and (r2 + r3) + (r4 + r5) (w). A sequential
+  sum is a chain of 625 dependent additions per row; the lanes run eight times as wide.
+
+Same config → same numbers bit for bit still holds. Against the stored tables of the five
+bundled studies made with the sequential order: no run of default, roa, realism or
+montecarlo changes outcome, and no metric moves by more than 5e-13 relative (roa, whose large
+initial angles amplify rounding: 2.5e-5), medians ≈ 1e-16. In the ablation study, whose high
+adaptation gains with little or no hitting control make trajectories sensitive to rounding,
+one run of 174 changes outcome (afsmc-lowhit at adaptation scale 1e5, which failed at 11.2 s
+and now holds) and metrics of such runs move by up to 16 %: a measure of how fragile those
+configurations are, not of the new order.
 
 * **The Ĝ guard without a second pass.** The guard rejects an update of w when
   |det Ĝ⁺(x)| < det_min, with Ĝ⁺ the estimate after the update. Since |w| ≤ M_w (projection),
   clipping is 1-Lipschitz and ξ ≥ 0 with Σξ ≤ 1 + O(ε),
   |Ĝ⁺_k − Ĝ_k| ≤ δ_k = |Δ_k| + (ε + 2γ_N) M_w, where Δ_k is row k's step and γ_N = Nε/(1−Nε)
-  bounds the rounding of both sums (each value computed as in floating point). If
-  |det Ĝ| minus the resulting bound on the change of the determinant (with its own rounding)
-  is still ≥ det_min, the update passes the guard for certain and Ĝ⁺ is never formed;
-  otherwise Ĝ⁺ is formed exactly as before and decides. The decision is therefore always
-  the same one.
-* **The drift diagnostics** ‖θ − θ0‖ and ‖w − w0‖ (diag[2:4], reported, never fed back) are
-  summed in eight interleaved partial sums, lane j holding the terms 8q + j (one 8-wide vector
-  operation per block, :func:`afsmc.lowlevel.lane_sums_of_squared_differences`; with
-  :data:`EXACT_DRIFT_SUMS` = False, the default). That order is fixed, the same on every
-  machine, but not the one-by-one order of the original code: the two diagnostics differ from
-  it at the level of rounding (relative ≤ 4e-15 over the bundled studies). The one-by-one sum
-  is a chain of 3,750 dependent additions, 4× slower.
+  bounds the rounding of both sums (in any order of summation). If |det Ĝ| minus the
+  resulting bound on the change of the determinant (with its own rounding) is still
+  ≥ det_min, the update passes the guard for certain and Ĝ⁺ is never formed; otherwise Ĝ⁺ is
+  formed (:func:`_guard_exact`, sequential sums) and decides. On the paper's run the
+  shortcut decides every one of the 20,001 samples.
 """
 
 from __future__ import annotations
@@ -127,7 +142,8 @@ def basis_and_estimates(
     _outer(mu, 0, mu, n_sets, n_sets, first)  # μ̄_1a μ̄_2b, a slowest
     _outer(mu, 2 * n_sets, mu, 3 * n_sets, n_sets, second)  # μ̄_3c μ̄_4d
     _outer(first, 0, second, 0, pairs, xi)  # rule l = (a n + b) n² + (c n + d)
-    return lane_dot_rows(xi, z, 2, n, 6, n)
+    f0, f1, g00, g01, g10, g11 = lane_dot_rows(xi, z, 2, n, 6, n)
+    return f0, f1, g00, g01, g10, g11
 
 
 @numba.njit(cache=True, inline="always")

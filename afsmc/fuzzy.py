@@ -82,8 +82,9 @@ def fuzzy_basis(x: np.ndarray, centres: np.ndarray, widths: np.ndarray, out: np.
     out : ndarray, shape (n_sets ** n_inputs,)
         Receives ξ, rules ordered with the first input varying slowest: rule
         l = ((j_1 n + j_2) n + …) n + j_last has ξ_l = (…((μ_1j1 / Σ_1) μ_2j2 / Σ_2)…) μ_kjk / Σ_k,
-        each product then quotient rounded in that order (the AFSMC kernel's fused pass
-        computes the same numbers).
+        each product then quotient rounded in that order: the straightforward reference (the
+        AFSMC kernel normalises first and agrees with it to a few units of rounding,
+        :mod:`afsmc.adaptive_kernel`).
     """
     n_inputs, n_sets = centres.shape
     out[0] = 1.0

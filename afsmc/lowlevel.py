@@ -1,4 +1,4 @@
-"""Two LLVM-level helpers for the compiled kernels: a fused multiply-add and a stack buffer.
+"""LLVM-level helpers for the compiled kernels: fused multiply-add, stack buffer, lane passes.
 
 * :func:`fma` — ``llvm.fma.f64``, a·b + c rounded once. The controllers' 2×2 products are
   written with it so that they round exactly as the BLAS kernel numba used to call for
@@ -6,8 +6,11 @@
   round the same on every machine, whatever BLAS it has.
 * :func:`stack_buffer` — scratch space on the calling kernel's stack frame, so a kernel can
   keep per-sample intermediates (the fuzzy basis ξ) without a heap allocation per call.
-* :func:`lane_sums_of_squared_differences` — eight interleaved partial sums of (a − b)² as
-  explicit 8-wide vector operations, in the order the scalar eight-accumulator loop uses.
+* :func:`lane_dot_rows` and :func:`project_rows` — the AFSMC's two passes over its rule base
+  (six dot products with ξ; six projected steps with each row's squared distance to its
+  initial value) as explicit 8-wide vector operations: every sum in eight interleaved lanes,
+  an order written here and so the same on every machine (LLVM does not vectorise such sums
+  by itself, and fast-math flags would let the order depend on the CPU).
 """
 
 from __future__ import annotations
@@ -24,7 +27,6 @@ from numba.extending import intrinsic
 __all__ = [
     "fma",
     "lane_dot_rows",
-    "lane_sums_of_squared_differences",
     "project_rows",
     "stack_buffer",
 ]
@@ -114,49 +116,6 @@ def _splat(builder: Any, value: Any) -> Any:
     return builder.shuffle_vector(
         inserted, undef, ir.Constant(ir.VectorType(ir.IntType(32), 8), [0] * 8)
     )
-
-
-@intrinsic
-def _lane_sums(typingctx: Any, a: Any, a_at: Any, b: Any, b_at: Any, blocks: Any) -> Any:
-    _check_arrays("lane sums", a, b)
-    result = types.UniTuple(types.float64, _LANES)
-
-    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-        vector = _lane_vector()
-        index = context.get_value_type(types.intp)
-        a_base = _base(context, builder, signature, args, 0, 1)
-        b_base = _base(context, builder, signature, args, 2, 3)
-        total = cgutils.alloca_once_value(builder, ir.Constant(vector, [0.0] * _LANES))
-        count = context.cast(builder, args[4], signature.args[4], types.intp)
-        with cgutils.for_range(builder, count) as loop:
-            offset = builder.mul(loop.index, ir.Constant(index, _LANES))
-            pa, pb = _vector_at(builder, a_base, offset), _vector_at(builder, b_base, offset)
-            d = builder.fsub(builder.load(pa, align=8), builder.load(pb, align=8))
-            builder.store(builder.fadd(builder.load(total), builder.fmul(d, d)), total)
-        sums = builder.load(total)
-        lanes = [
-            builder.extract_element(sums, ir.Constant(ir.IntType(32), j)) for j in range(_LANES)
-        ]
-        return context.make_tuple(builder, result, lanes)
-
-    return result(a, a_at, b, b_at, blocks), codegen
-
-
-Lanes = tuple[float, float, float, float, float, float, float, float]
-
-
-@numba.njit(inline="always")
-def lane_sums_of_squared_differences(
-    a: np.ndarray, a_at: int, b: np.ndarray, b_at: int, blocks: int
-) -> Lanes:
-    """Eight partial sums S_j = Σ_q (a[a_at + 8q + j] − b[b_at + 8q + j])², q < blocks.
-
-    Lane j adds its terms in the order of q, each difference, square and sum rounded as in
-    scalar code: the same numbers as an eight-accumulator scalar loop, computed as one 8-wide
-    vector operation per block (LLVM does not vectorise such a loop by itself). Only callable
-    from compiled code; a and b must be contiguous float64 arrays.
-    """
-    return _lane_sums(a, a_at, b, b_at, blocks)  # type: ignore[call-arg]
 
 
 def _masked(builder: Any, name: str, signature: tuple[Any, list[Any]]) -> Any:
