@@ -183,6 +183,7 @@ def _python_control_sampled(T: float, ours: dict[str, float], plain: float) -> N
             print(f"    {name:<14}{'n/a (not registered)':>22}")
             continue
         controller = make_controller(name)
+        sampled_closed_loop_response(controller, _X0, 2e-3, 1e-3)  # compiles what it calls
         start = time.process_time()
         response = sampled_closed_loop_response(controller, _X0, T, 1e-3)
         wall = time.process_time() - start
