@@ -21,8 +21,10 @@ sequential sums), so results agree with it to rounding, not bit for bit:
   lane j holding the terms 8q + j in the order of q, the last block zero-padded, reduced as
   ((S0 + S1) + (S2 + S3)) + ((S4 + S5) + (S6 + S7)) (:func:`afsmc.lowlevel.lane_dot_rows`,
   :func:`afsmc.lowlevel.project_rows`: explicit 8-wide vector operations in the IR, no
-  fast-math flag, so the order does not depend on the CPU's vector width); the drift norms
-  sum the rows' squared distances as r0 + r1 (θ) and (r2 + r3) + (r4 + r5) (w). A sequential
+  fast-math flag, so the order does not depend on the CPU's vector width); the updates run
+  from the rows' last block to their first (so the next sample's estimates find the first
+  blocks in cache), so the drift lanes add their terms in that order; the drift norms sum the
+  rows' squared distances as r0 + r1 (θ) and (r2 + r3) + (r4 + r5) (w). A sequential
   sum is a chain of 625 dependent additions per row; the lanes run eight times as wide.
 
 Same config → same numbers bit for bit still holds. Against the stored tables of the five

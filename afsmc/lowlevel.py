@@ -178,14 +178,24 @@ class _Blocks:
                 self._store, [value, pointer, ir.Constant(ir.IntType(32), 8), self.mask]
             )
 
-    def run(self, body: Any) -> None:
-        """body(offset, masked) for every full block, then for the remainder if any."""
+    def run(self, body: Any, backward: bool = False) -> None:
+        """body(offset, masked) for every full block, then for the remainder if any.
+
+        ``backward``: the remainder first, then the full blocks from the last to the first.
+        """
         builder = self.builder
-        with cgutils.for_range(builder, self.full) as loop:
-            body(builder.mul(loop.index, ir.Constant(self.index, _LANES)), False)
         has_rest = builder.icmp_signed(">", self.rest, ir.Constant(self.index, 0))
-        with builder.if_then(has_rest, likely=True):
-            body(self.tail_at, True)
+        if backward:
+            with builder.if_then(has_rest, likely=True):
+                body(self.tail_at, True)
+        with cgutils.for_range(builder, self.full) as loop:
+            block = loop.index
+            if backward:
+                block = builder.sub(builder.sub(self.full, ir.Constant(self.index, 1)), block)
+            body(builder.mul(block, ir.Constant(self.index, _LANES)), False)
+        if not backward:
+            with builder.if_then(has_rest, likely=True):
+                body(self.tail_at, True)
 
 
 @intrinsic(prefer_literal=True)
@@ -302,7 +312,7 @@ def _project_rows(
                 d = builder.fsub(new, blocks.load(ref_row, offset, masked))
                 builder.store(builder.fadd(builder.load(total), builder.fmul(d, d)), total)
 
-        blocks.run(body)
+        blocks.run(body, backward=True)
         sums = [_reduce_lanes(builder, builder.load(total)) for total in totals]
         return context.make_tuple(builder, per_row, sums)
 
@@ -327,7 +337,10 @@ def project_rows(
     For r < rows and i < count, with A_ri = a[a_at + r·stride + i]:
     A_ri ← min(bound_r, max(−bound_r, A_ri + step_r v_i)) (rounded as in scalar code; NaN →
     −bound_r), the row left untouched when step_r == 0; then returns, per row,
-    Σ_i (A_ri − ref[ref_at + r·stride + i])² in the lanes of :func:`lane_dot_rows`. ``rows``
+    Σ_i (A_ri − ref[ref_at + r·stride + i])² in the lanes of :func:`lane_dot_rows`, but with
+    the blocks taken from the last (the zero-padded partial one) to the first: the pass then
+    ends where the next sample's estimates start, so those find the rows' first blocks still
+    in the L1 cache (the rows and their initial values, 60 KB, do not fit). ``rows``
     must be a literal integer; only callable from compiled code; nothing past element
     ``count`` of a row is read or written.
     """

@@ -100,12 +100,14 @@ def test_basis_refuses_scratch_too_short_for_the_grid():
         )
 
 
-def _lanes_reference(terms: np.ndarray) -> float:
-    """The documented lane order, in numpy: zero-padded blocks of 8, lane j summed over q."""
+def _lanes_reference(terms: np.ndarray, backward: bool = False) -> float:
+    """The documented lane order, in numpy: zero-padded blocks of 8, lane j summed over q
+    (from the last block to the first if ``backward``)."""
     padded = np.zeros(-(-terms.size // 8) * 8)
     padded[: terms.size] = terms
     lanes = np.zeros(8)
-    for block in padded.reshape(-1, 8):
+    blocks = padded.reshape(-1, 8)
+    for block in blocks[::-1] if backward else blocks:
         lanes = lanes + block  # one IEEE addition per lane, in the order of q
     return ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])) + (
         (lanes[4] + lanes[5]) + (lanes[6] + lanes[7])
@@ -156,7 +158,7 @@ def test_project_rows_steps_clips_and_measures_drift_as_documented(count):
     for r in range(3):
         row = a[1 + r * stride : 1 + r * stride + count]
         d = row - ref[4 + r * stride : 4 + r * stride + count]
-        assert sums[r] == _lanes_reference(d * d)
+        assert sums[r] == _lanes_reference(d * d, backward=True)
         assert sums[r] == pytest.approx(float(np.sum(d * d)), rel=1e-13)
 
 
