@@ -19,8 +19,8 @@ sequential sums), so results agree with it to rounding, not bit for bit:
   μ_3c/Σ_3) μ_4d/Σ_4: 20 divisions a sample instead of 780 (relative difference ≤ 4e-15);
 * every sum over the rules (the six estimates, the drift norms) in eight interleaved lanes,
   lane j holding the terms 8q + j in the order of q, the last block zero-padded, reduced as
-  ((S0 + S1) + (S2 + S3)) + ((S4 + S5) + (S6 + S7)) (:func:`afsmc.lowlevel.lane_dot_rows`,
-  :func:`afsmc.lowlevel.project_rows`: explicit 8-wide vector operations in the IR, no
+  ((S0 + S1) + (S2 + S3)) + ((S4 + S5) + (S6 + S7)) (:func:`afsmc.lanes.lane_dot_rows`,
+  :func:`afsmc.lanes.project_rows`: explicit 8-wide vector operations in the IR, no
   fast-math flag, so the order does not depend on the CPU's vector width); the updates run
   from the rows' last block to their first (so the next sample's estimates find the first
   blocks in cache), so the drift lanes add their terms in that order; the drift norms sum the
@@ -56,8 +56,9 @@ import numpy as np
 
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.fuzzy import memberships
+from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
-from afsmc.lowlevel import lane_dot_rows, project_rows, stack_buffer
+from afsmc.lowlevel import stack_buffer
 from afsmc.sliding import BLEND_SURFACE, hitting_term, nonzero_membership, sign, surface
 
 __all__ = [
@@ -127,7 +128,7 @@ def basis_and_estimates(
     -------
     tuple of float
         f̂_i = θ_iᵀ ξ and ĝ_ij = w_ijᵀ ξ, each summed in the lane order of
-        :func:`afsmc.lowlevel.lane_dot_rows`, then plus its last N mod 8 terms in order.
+        :func:`afsmc.lanes.lane_dot_rows`, then plus its last N mod 8 terms in order.
     """
     n_sets = int(p[_NSETS])
     n = n_sets**N_INPUTS

@@ -20,7 +20,7 @@ import numpy as np
 import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode
 from afsmc.fuzzy import memberships
-from afsmc.lowlevel import lane_dot_rows, project_rows
+from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE

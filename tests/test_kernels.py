@@ -11,8 +11,9 @@ import pytest
 import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
+from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.linalg2 import dot4, inverse_2x2, matmul_2x2, matvec_2x2
-from afsmc.lowlevel import fma, lane_dot_rows, project_rows, stack_buffer
+from afsmc.lowlevel import fma, stack_buffer
 
 
 def _rounded(value: Fraction) -> float:
