@@ -1,4 +1,5 @@
-"""``afsmc-study bench [--repeats N] [--batch N] [--jobs N] [--pc-T SECONDS] [--parts]``.
+"""``afsmc-study bench [--repeats N] [--batch N] [--jobs N] [--pc-T SECONDS]
+[--pc-continuous-T SECONDS] [--parts]``.
 
 Speed figures of the study engine, side by side with python-control, printed by
 :func:`study.bench.print_bench` (each figure is described in :mod:`study.bench`).
@@ -36,9 +37,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--pc-T",
         type=float,
+        default=1.0,
+        metavar="SECONDS",
+        help="simulated time of the python-control runs of the sampled loop (d) (default 1 s)",
+    )
+    parser.add_argument(
+        "--pc-continuous-T",
+        type=float,
         default=2.0,
         metavar="SECONDS",
-        help="simulated time of the python-control runs (d) (default 2 s)",
+        help="simulated time of the continuous python-control runs (d') (default 2 s)",
     )
     parser.add_argument(
         "--parts", action="store_true", help="also print where one AFSMC sample spends its time"
@@ -50,7 +58,10 @@ def execute(args: argparse.Namespace) -> int:
     for name in ("repeats", "batch"):
         if getattr(args, name) < 1:
             raise UsageError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
-    if not args.pc_T > 0:
-        raise UsageError(f"--pc-T: got {args.pc_T}, expected a duration > 0 s")
-    print_bench(args.repeats, args.batch, args.jobs, args.pc_T, parts=args.parts)
+    for option, value in (("--pc-T", args.pc_T), ("--pc-continuous-T", args.pc_continuous_T)):
+        if not value > 0:
+            raise UsageError(f"{option}: got {value}, expected a duration > 0 s")
+    print_bench(
+        args.repeats, args.batch, args.jobs, args.pc_T, args.pc_continuous_T, parts=args.parts
+    )
     return 0
