@@ -27,10 +27,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import matmul_2x2, matvec_2x2
 
 __all__ = [
     "NOMINAL",
+    "PLANT_LAYOUT",
     "PendulumParameters",
     "acceleration",
     "acceleration_scalar",
@@ -88,9 +90,13 @@ class PendulumParameters:
         return PendulumParameters(self.m0 * m0, self.m1 * m1, self.l * l, self.g)
 
     def as_array(self) -> np.ndarray:
-        """Pack as ``(m0, m1, l, g)`` for the compiled kernels."""
-        return np.array([self.m0, self.m1, self.l, self.g], dtype=np.float64)
+        """Pack as ``(m0, m1, l, g)`` (:data:`PLANT_LAYOUT`) for the compiled kernels."""
+        return PLANT_LAYOUT.pack({"m0": self.m0, "m1": self.m1, "l": self.l, "g": self.g})
 
+
+PLANT_LAYOUT = ParameterLayout("plant", (("m0", 1), ("m1", 1), ("l", 1), ("g", 1)))
+"""The packed plant vector p of every plant kernel (paper model and rigid rod)."""
+_M0, _M1, _L, _G = (PLANT_LAYOUT.offset(name) for name in ("m0", "m1", "l", "g"))
 
 NOMINAL = PendulumParameters()
 """The paper's §6 parameters: m0 = 1 kg, m1 = 0.5 kg, l = 0.5 m, g = 9.81 m/s²."""
@@ -104,7 +110,7 @@ _jit = numba.njit(cache=True)
 
 @_jit
 def _mass_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
-    m0, m1, l = p[0], p[1], p[2]
+    m0, m1, l = p[_M0], p[_M1], p[_L]
     ml2 = m1 * l * l
     k = m1 * m1 * l * l / (m0 + m1)
     h11 = ml2 * (1.0 / 3.0 + c2 * c2 + s1 * s1 * s2 * s2) - k * (
@@ -121,7 +127,7 @@ def _mass_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> 
 def _coriolis_entries(
     c1: float, s1: float, c2: float, s2: float, qd1: float, qd2: float, p: np.ndarray
 ) -> tuple:
-    m0, m1, l = p[0], p[1], p[2]
+    m0, m1, l = p[_M0], p[_M1], p[_L]
     ml2 = m1 * l * l
     k = m1 * m1 * l * l / (m0 + m1)
     sq = qd1 * qd1 + qd2 * qd2
@@ -141,13 +147,13 @@ def _coriolis_entries(
 
 @_jit
 def _gravity_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
-    mgl = p[1] * p[3] * p[2]
+    mgl = p[_M1] * p[_G] * p[_L]
     return -mgl * s1 * c2, -mgl * c1 * s2
 
 
 @_jit
 def _input_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
-    a = -p[1] * p[2] / (p[0] + p[1])
+    a = -p[_M1] * p[_L] / (p[_M0] + p[_M1])
     return a * c1 * c2, -a * s1 * s2  # N11 = N22, N12 = N21
 
 
@@ -281,8 +287,8 @@ def _carriage_from_trig(
     cross = 2.0 * qd1 * qd2
     Xdd = c1 * c2 * qdd1 - s1 * s2 * qdd2 - s1 * c2 * sq - c1 * s2 * cross
     Ydd = -s1 * s2 * qdd1 + c1 * c2 * qdd2 - c1 * s2 * sq - s1 * c2 * cross
-    ml = p[1] * p[2]
-    total = p[0] + p[1]
+    ml = p[_M1] * p[_L]
+    total = p[_M0] + p[_M1]
     return (u1 - ml * Xdd) / total, (u2 - ml * Ydd) / total
 
 
@@ -342,7 +348,7 @@ def carriage_acceleration_scalar(
 def centre_of_mass_scalar(q1: float, q2: float, p: np.ndarray) -> tuple:
     """Centre of mass relative to the pivot, (X, Y, Z) = l (s1 c2, c1 s2, c1 c2)."""
     c1, s1, c2, s2 = math.cos(q1), math.sin(q1), math.cos(q2), math.sin(q2)
-    return p[2] * s1 * c2, p[2] * c1 * s2, p[2] * c1 * c2
+    return p[_L] * s1 * c2, p[_L] * c1 * s2, p[_L] * c1 * c2
 
 
 @_jit
@@ -360,4 +366,4 @@ def energy(x: np.ndarray, p: np.ndarray) -> float:
     qd = x[2:4]
     H = mass_matrix(q, p)
     kinetic = 0.5 * (qd @ (H @ qd))
-    return kinetic + p[1] * p[3] * p[2] * math.cos(q[0]) * math.cos(q[1])
+    return kinetic + p[_M1] * p[_G] * p[_L] * math.cos(q[0]) * math.cos(q[1])

@@ -41,6 +41,8 @@ import math
 import numba
 import numpy as np
 
+from afsmc.plant import PLANT_LAYOUT
+
 __all__ = [
     "acceleration",
     "acceleration_scalar",
@@ -55,6 +57,9 @@ __all__ = [
     "mass_matrix",
     "state_acceleration_scalar",
 ]
+
+# the rod reads the same packed vector as the paper's model (afsmc.plant.PLANT_LAYOUT)
+_M0, _M1, _L, _G = (PLANT_LAYOUT.offset(name) for name in ("m0", "m1", "l", "g"))
 
 _jit = numba.njit(cache=True)
 
@@ -90,7 +95,7 @@ def _kinematics(q1: float, q2: float, qd1: float, qd2: float) -> tuple:
 @_jit
 def _model_entries(q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray) -> tuple:
     """(h11, h12, h22, C1, C2, Z1, Z2, N11, N12, N21, N22, P11, P12, P21, P22, w_x, w_y)."""
-    m0, m1, l, g = p[0], p[1], p[2], p[3]
+    m0, m1, l, g = p[_M0], p[_M1], p[_L], p[_G]
     _, _, _, jx1, jy1, jz1, jx2, jy2, jz2, wx, wy, wz = _kinematics(q1, q2, qd1, qd2)
     mu = 4.0 / 3.0 * m1 * l * l
     k = m1 * m1 * l * l / (m0 + m1)
@@ -163,8 +168,8 @@ def state_acceleration_scalar(
     b2 = n21 * u1 + n22 * u2 + d2 - C2 - Z2
     det = h11 * h22 - h12 * h12
     a1, a2 = (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
-    ml = p[1] * p[2]
-    total = p[0] + p[1]
+    ml = p[_M1] * p[_L]
+    total = p[_M0] + p[_M1]
     # P = [[e11, e12], [e13, e14]], w_xy = (e15, e16)
     ax = (u1 - ml * (e[11] * a1 + e[12] * a2 + e[15])) / total
     ay = (u2 - ml * (e[13] * a1 + e[14] * a2 + e[16])) / total
@@ -184,7 +189,7 @@ def carriage_acceleration_scalar(
     p: np.ndarray,
 ) -> tuple:
     """(ẍc, ÿc) = (u − m1 l (P q̈ + w_xy)) / (m0 + m1): (m0 + m1) ẍc = u1 − m1 Ẍ, X = l n_x."""
-    m0, m1, l = p[0], p[1], p[2]
+    m0, m1, l = p[_M0], p[_M1], p[_L]
     k = _kinematics(q1, q2, qd1, qd2)
     jx1, jy1, jx2, jy2, wx, wy = k[3], k[4], k[6], k[7], k[9], k[10]
     ml = m1 * l
@@ -199,7 +204,7 @@ def carriage_acceleration_scalar(
 def centre_of_mass_scalar(q1: float, q2: float, p: np.ndarray) -> tuple:
     """Centre of mass relative to the pivot, (X, Y, Z) = l n."""
     t1, t2 = math.tan(q1), math.tan(q2)
-    scale = p[2] / math.sqrt(1.0 + t1 * t1 + t2 * t2)
+    scale = p[_L] / math.sqrt(1.0 + t1 * t1 + t2 * t2)
     return scale * t1, scale * t2, scale
 
 
@@ -308,4 +313,4 @@ def energy(x: np.ndarray, p: np.ndarray) -> float:
     qd1, qd2 = x[2], x[3]
     kinetic = 0.5 * (h11 * qd1 * qd1 + 2.0 * h12 * qd1 * qd2 + h22 * qd2 * qd2)
     _, _, Z = centre_of_mass_scalar(x[0], x[1], p)
-    return kinetic + p[1] * p[3] * Z
+    return kinetic + p[_M1] * p[_G] * Z

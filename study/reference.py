@@ -12,7 +12,17 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["PAPER_REFERENCE", "SinusoidalReference", "evaluate_reference"]
+from afsmc.layout import ParameterLayout
+
+__all__ = ["PAPER_REFERENCE", "REFERENCE_LAYOUT", "SinusoidalReference", "evaluate_reference"]
+
+REFERENCE_LAYOUT = ParameterLayout(
+    "reference", (("amplitude", 2), ("omega", 2), ("phase", 2), ("offset", 2))
+)
+"""The packed reference vector (A1, A2, ω1, ω2, φ1, φ2, c1, c2) of :func:`evaluate_reference`."""
+_AMPLITUDE, _OMEGA, _PHASE, _OFFSET = (
+    REFERENCE_LAYOUT.offset(name) for name in ("amplitude", "omega", "phase", "offset")
+)
 
 
 @dataclass(frozen=True)
@@ -42,8 +52,15 @@ class SinusoidalReference:
             object.__setattr__(self, name, pair)
 
     def as_array(self) -> np.ndarray:
-        """Pack as (A1, A2, ω1, ω2, φ1, φ2, c1, c2) for :func:`evaluate_reference`."""
-        return np.array([*self.amplitude, *self.omega, *self.phase, *self.offset])
+        """Pack as (A1, A2, ω1, ω2, φ1, φ2, c1, c2) (:data:`REFERENCE_LAYOUT`)."""
+        return REFERENCE_LAYOUT.pack(
+            {
+                "amplitude": self.amplitude,
+                "omega": self.omega,
+                "phase": self.phase,
+                "offset": self.offset,
+            }
+        )
 
     def __call__(self, t: float) -> np.ndarray:
         """Return (y_d, ẏ_d, ÿ_d) at time t as one (6,) vector."""
@@ -60,7 +77,7 @@ PAPER_REFERENCE = SinusoidalReference()
 def evaluate_reference(t: float, p: np.ndarray, out: np.ndarray) -> None:
     """Write (y_d1, y_d2, ẏ_d1, ẏ_d2, ÿ_d1, ÿ_d2) at time t into ``out``."""
     for i in range(2):
-        a, w, ph, c = p[i], p[2 + i], p[4 + i], p[6 + i]
+        a, w, ph, c = p[_AMPLITUDE + i], p[_OMEGA + i], p[_PHASE + i], p[_OFFSET + i]
         arg = w * t + ph
         out[i] = a * math.sin(arg) + c
         out[2 + i] = a * w * math.cos(arg)

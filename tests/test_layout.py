@@ -104,3 +104,26 @@ def test_packed_header_names_what_the_kernel_reads() -> None:
     assert make_controller("fsmc").packed_header() == AFSMC_LAYOUT.unpack(
         make_controller("fsmc").parameters()
     )
+
+
+def test_plant_and_reference_vectors_keep_their_slots() -> None:
+    """The plant kernels and the reference read fixed slots; the layouts pin them."""
+    from afsmc.plant import NOMINAL, PLANT_LAYOUT, PendulumParameters
+    from study.reference import PAPER_REFERENCE, REFERENCE_LAYOUT, SinusoidalReference
+
+    assert [(f.name, f.offset) for f in PLANT_LAYOUT.fields] == [
+        ("m0", 0),
+        ("m1", 1),
+        ("l", 2),
+        ("g", 3),
+    ]
+    np.testing.assert_array_equal(
+        PendulumParameters(1.5, 0.25, 0.75, 9.0).as_array(), [1.5, 0.25, 0.75, 9.0]
+    )
+    assert PLANT_LAYOUT.unpack(NOMINAL.as_array()) == {"m0": 1.0, "m1": 0.5, "l": 0.5, "g": 9.81}
+    ref = SinusoidalReference((0.1, 0.2), (1.0, 2.0), (0.3, 0.4), (0.5, 0.6))
+    np.testing.assert_array_equal(ref.as_array(), [0.1, 0.2, 1.0, 2.0, 0.3, 0.4, 0.5, 0.6])
+    assert REFERENCE_LAYOUT.size == 8
+    # the compiled reference reads them where the layout says: y_d2(0) = A2 sin(φ2) + c2
+    assert ref(0.0)[1] == 0.2 * np.sin(0.4) + 0.6
+    assert PAPER_REFERENCE(0.0)[1] == np.pi / 10
