@@ -35,11 +35,17 @@ from afsmc.python_controller import running
 from study.disturbances import Disturbance, disturbance_scalar
 from study.random_signals import counter_normal
 from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
-from study.result import FAILURE_CAUSES, SimulationResult
+from study.result import FAILURE_CAUSES, FailureCause, SimulationResult
 
 __all__ = ["SimulationSettings", "simulate"]
 
 _FELL = math.pi / 2
+# the loop's failure codes, plain ints (numba freezes them) from study.result.FailureCause
+_NONFINITE_STATE = int(FailureCause.NONFINITE_STATE)
+_FELL_CODE = int(FailureCause.FELL)
+_SINGULAR_GAIN = int(FailureCause.SINGULAR_GAIN)
+_NONFINITE_CONTROL = int(FailureCause.NONFINITE_CONTROL)
+_OFF_TRACK = int(FailureCause.OFF_TRACK)
 
 
 @dataclass(frozen=True)
@@ -279,13 +285,13 @@ def _run(
             R[k, i] = r[i]
         D[k, 0], D[k, 1] = disturbance_scalar(t, d_kind, d_p)
         if not finite:
-            status, last = 1, k
+            status, last = _NONFINITE_STATE, k
             break
         if abs(x[0]) > 1.5707963267948966 or abs(x[1]) > 1.5707963267948966:
-            status, last = 2, k
+            status, last = _FELL_CODE, k
             break
         if abs(x[4] - x0[4]) > track_limit or abs(x[5] - x0[5]) > track_limit:
-            status, last = 5, k
+            status, last = _OFF_TRACK, k
             break
         for i in range(4):
             xm[i] = x[i]
@@ -303,10 +309,10 @@ def _run(
         for i in range(4):
             DG[k, i] = diag[i]
         if code != 0:
-            status, last = 3, k
+            status, last = _SINGULAR_GAIN, k
             break
         if not (math.isfinite(u[0]) and math.isfinite(u[1])):
-            status, last = 4, k
+            status, last = _NONFINITE_CONTROL, k
             break
         if k == n_steps:
             break
