@@ -46,6 +46,7 @@ __all__ = [
     "PROJECT_PACKAGES",
     "code_hashes",
     "controller_part",
+    "controller_parts",
     "describe_change",
     "fingerprint",
     "module_closure",
@@ -149,15 +150,42 @@ def controller_part(controller: Controller) -> dict[str, Any]:
     }
 
 
-def run_parts(run_id: str, controller: Controller) -> dict[str, Any]:
-    """The fingerprint parts of one run (see the module docstring)."""
+def controller_parts(controller: Controller) -> dict[str, Any]:
+    """The fingerprint parts every run of ``controller`` shares (all but ``spec``).
+
+    Computing them walks the module closure and reads package metadata (milliseconds), so a
+    study computes them once per distinct controller and adds each run's ``spec``
+    (:func:`run_parts`).
+    """
     return {
         "v": FORMAT_VERSION,
-        "spec": run_id,
         "controller": controller_part(controller),
         "code": code_hashes(controller),
         "packages": {name: package_version(name) for name in NUMERIC_PACKAGES},
     }
+
+
+def run_parts(
+    run_id: str, controller: Controller, shared: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """The fingerprint parts of one run (see the module docstring).
+
+    Parameters
+    ----------
+    run_id : str
+        The run's id (its ``spec`` part).
+    controller : Controller
+        The run's controller, as built.
+    shared : mapping, optional
+        ``controller_parts(controller)`` if already computed (it is not recomputed).
+
+    Returns
+    -------
+    dict
+        The parts, ``spec`` among them.
+    """
+    base = controller_parts(controller) if shared is None else shared
+    return {**base, "spec": run_id}
 
 
 def fingerprint(parts: Mapping[str, Any]) -> str:

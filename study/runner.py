@@ -38,7 +38,7 @@ from study.execution import (
     failed_metrics,
     warm_up,
 )
-from study.fingerprint import fingerprint, run_parts
+from study.fingerprint import controller_parts, fingerprint, run_parts
 from study.scenarios import RunSpec, expand_runs
 from study.scheduler import check_address
 from study.store import ResultStore
@@ -59,22 +59,24 @@ __all__ = [
 def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any], str]]:
     """Each run's fingerprint parts and fingerprint: run id → (parts, fingerprint).
 
-    Each distinct controller (name and parameters) is built once.
+    Each distinct controller (name and parameters) is built once and its shared parts (code
+    hashes, parameter hash, package versions) computed once.
 
     Raises
     ------
     Exception
         Whatever a controller's factory raises (the config was validated, so a bug).
     """
-    built: dict[str, Any] = {}
+    built: dict[str, tuple[Any, dict[str, Any]]] = {}
     out: dict[str, tuple[dict[str, Any], str]] = {}
     for spec in specs:
         key = json.dumps(
             [spec.controller.name, spec.controller.params], sort_keys=True, default=str
         )
         if key not in built:
-            built[key] = make_controller(spec.controller.name, **spec.controller.params)
-        parts = run_parts(spec.run_id, built[key])
+            controller = make_controller(spec.controller.name, **spec.controller.params)
+            built[key] = (controller, controller_parts(controller))
+        parts = run_parts(spec.run_id, *built[key])
         out[spec.run_id] = (parts, fingerprint(parts))
     return out
 
