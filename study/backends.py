@@ -21,7 +21,6 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
-import pandas as pd
 from tqdm import tqdm
 
 from study.errors import StudyStoppedError, UsageError
@@ -29,13 +28,38 @@ from study.execution import (
     ResultCallback,
     default_jobs,
     distinct_controllers,
-    execute_run,
+    execute_chunk,
+    execute_stored,
     warm_up,
 )
 from study.scenarios import RunSpec
 from study.scheduler import SchedulerError, check_address, probe_scheduler
+from study.series import EncodedSeries
 
-__all__ = ["run_specs"]
+__all__ = ["chunk_size", "run_specs"]
+
+_CHUNKS_PER_WORKER = 8
+"""Tasks per local worker at least (so that the last ones finish close together)."""
+_MAX_CHUNK = 16
+"""Runs per task at most (a task's results reach the store together)."""
+
+
+def chunk_size(n_runs: int, jobs: int) -> int:
+    """Runs per task of a local pool: one task costs a round trip, so a few runs each.
+
+    Parameters
+    ----------
+    n_runs : int
+        Runs to execute.
+    jobs : int
+        Worker processes.
+
+    Returns
+    -------
+    int
+        Between 1 and 16, with at least 8 tasks per worker when there are enough runs.
+    """
+    return max(1, min(_MAX_CHUNK, n_runs // (jobs * _CHUNKS_PER_WORKER)))
 
 
 class _Bar(tqdm):
@@ -110,7 +134,7 @@ def run_specs(
         dynamic_ncols=True,
     )
 
-    def finish(spec: RunSpec, row: dict[str, Any], frame: pd.DataFrame | None) -> None:
+    def finish(spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | None) -> None:
         nonlocal failures
         on_result(spec, row, frame)
         failures += not row["success"]
@@ -136,7 +160,7 @@ def run_specs(
 def _run_local(specs: Sequence[RunSpec], finish: ResultCallback, jobs: int) -> None:
     if jobs == 1:
         for spec in specs:
-            finish(spec, *execute_run(spec))
+            finish(spec, *execute_stored(spec))
         return
     # fork: the workers inherit the loop compiled by warm_up (and the controller registry)
     context: multiprocessing.context.BaseContext
@@ -148,9 +172,12 @@ def _run_local(specs: Sequence[RunSpec], finish: ResultCallback, jobs: int) -> N
         max_workers=jobs, mp_context=context, initializer=_worker_init, initargs=(os.getpid(),)
     )
     try:
-        futures = {pool.submit(execute_run, spec): spec for spec in specs}
+        size = chunk_size(len(specs), jobs)
+        chunks = [specs[i : i + size] for i in range(0, len(specs), size)]
+        futures = {pool.submit(execute_chunk, chunk): chunk for chunk in chunks}
         for future in as_completed(futures):
-            finish(futures[future], *future.result())
+            for spec, result in zip(futures[future], future.result(), strict=True):
+                finish(spec, *result)
     except BaseException:
         workers = list(getattr(pool, "_processes", {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
@@ -175,7 +202,7 @@ def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) ->
         with _quiet_dask_logs(), Client(address, set_as_default=False, timeout=10) as client:
             client.run(warm_up, distinct_controllers(specs))
             futures = [
-                client.submit(execute_run, spec, key=f"afsmc-run-{spec.run_id}", pure=False)
+                client.submit(execute_stored, spec, key=f"afsmc-run-{spec.run_id}", pure=False)
                 for spec in specs
             ]
             by_key = {future.key: spec for future, spec in zip(futures, specs, strict=True)}

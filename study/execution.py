@@ -15,12 +15,13 @@ import os
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
 from afsmc.registry import make_controller
 from study.metrics import METRIC_COLUMNS, compute_metrics
+from study.result import SimulationResult
 from study.scenarios import RunSpec
+from study.series import EncodedSeries, encode_series, series_frame, series_table
 from study.simulator import SimulationSettings, simulate
 
 __all__ = [
@@ -28,7 +29,9 @@ __all__ = [
     "ResultCallback",
     "default_jobs",
     "distinct_controllers",
+    "execute_chunk",
     "execute_run",
+    "execute_stored",
     "failed_metrics",
     "warm_up",
 ]
@@ -36,7 +39,8 @@ __all__ = [
 EXCEPTION_CAUSE = "exception"
 """``cause`` of a run whose code raised (as opposed to a plant that diverged)."""
 
-ResultCallback = Callable[[RunSpec, dict[str, Any], "pd.DataFrame | None"], None]
+ResultCallback = Callable[[RunSpec, dict[str, Any], "EncodedSeries | pd.DataFrame | None"], None]
+"""``on_result(spec, row, timeseries)``: a finished run, its metric row and stored series."""
 
 
 def default_jobs() -> int:
@@ -66,25 +70,8 @@ def _metric_options(spec: RunSpec) -> dict[str, float]:
     return {key: value for key, value in options.items() if value is not None}
 
 
-def _decimate(frame: pd.DataFrame, every: int) -> pd.DataFrame:
-    rows = np.arange(0, len(frame), every)
-    if rows.size and rows[-1] != len(frame) - 1:
-        rows = np.append(rows, len(frame) - 1)  # keep the last sample (e.g. the fall)
-    out = frame.iloc[rows].reset_index(drop=True)
-    return out.astype({c: np.float32 for c in out.columns if c != "time"})
-
-
-def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
-    """Run one spec; never raises for a failure inside the run.
-
-    Returns
-    -------
-    row : dict
-        The metric columns (:data:`~study.metrics.METRIC_COLUMNS`) of the run.
-    timeseries : DataFrame or None
-        The run's samples every ``spec.store_every`` (float32, ``time`` float64), or None when
-        no time series is to be stored or the run raised.
-    """
+def _simulate(spec: RunSpec) -> tuple[dict[str, Any], SimulationResult | None]:
+    """The run's metric row and its result (None if it raised: the row says why)."""
     try:
         controller = make_controller(spec.controller.name, **spec.controller.params)
         result = simulate(
@@ -98,10 +85,50 @@ def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
             meta={"run_id": spec.run_id},
         )
         row = compute_metrics(result, **_metric_options(spec))
-        frame = _decimate(result.to_pandas(), spec.store_every) if spec.store_every else None
     except Exception as exc:
         return failed_metrics(exc), None
-    return {name: row[name] for name in METRIC_COLUMNS}, frame
+    return {name: row[name] for name in METRIC_COLUMNS}, result
+
+
+def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
+    """Run one spec; never raises for a failure inside the run.
+
+    Returns
+    -------
+    row : dict
+        The metric columns (:data:`~study.metrics.METRIC_COLUMNS`) of the run.
+    timeseries : DataFrame or None
+        The run's samples every ``spec.store_every`` (float32, ``time`` float64), or None when
+        no time series is to be stored or the run raised.
+    """
+    row, result = _simulate(spec)
+    if result is None or not spec.store_every:
+        return row, None
+    try:
+        return row, series_frame(result, spec.store_every)
+    except Exception as exc:
+        return failed_metrics(exc), None
+
+
+def execute_stored(spec: RunSpec) -> tuple[dict[str, Any], EncodedSeries | None]:
+    """:func:`execute_run` with the time series already encoded as its file's bytes.
+
+    The series file carries the run id in its metadata (``afsmc.run_id``); the process that
+    stores the run only writes the bytes (:meth:`study.store.ResultStore.write_run`).
+    """
+    row, result = _simulate(spec)
+    if result is None or not spec.store_every:
+        return row, None
+    try:
+        table = series_table(result, spec.store_every)
+        return row, encode_series(table, {"afsmc.run_id": spec.run_id})
+    except Exception as exc:
+        return failed_metrics(exc), None
+
+
+def execute_chunk(specs: Sequence[RunSpec]) -> list[tuple[dict[str, Any], EncodedSeries | None]]:
+    """:func:`execute_stored` of each spec, in order (one task of a worker pool)."""
+    return [execute_stored(spec) for spec in specs]
 
 
 def warm_up(controllers: Iterable[tuple[str, dict[str, Any]]]) -> int:

@@ -85,34 +85,53 @@ class SimulationResult:
         """ė = ẏ_d − ẏ, shape (n, 2)."""
         return self.reference[:, 2:4] - self.states[:, 2:4]
 
+    def columns(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """The columns of :meth:`to_pandas` as arrays, of every sample or of ``rows`` only.
+
+        Parameters
+        ----------
+        rows : ndarray of int, optional
+            Sample indices to take (default: every sample).
+
+        Returns
+        -------
+        dict
+            Column name → array (time, states, reference, errors, inputs, d, s, norms,
+            carriage), in table order.
+        """
+        take = slice(None) if rows is None else rows
+        states, reference = self.states[take], self.reference[take]
+        inputs, disturbance = self.inputs[take], self.disturbance[take]
+        sliding, adaptation = self.sliding[take], self.adaptation[take]
+        n = len(states)
+        carriage = self.carriage[take] if self.carriage is not None else np.full((n, 4), np.nan)
+        e = reference[:, 0:2] - states[:, 0:2]
+        return {
+            "time": self.time[take],
+            "q1": states[:, 0],
+            "q2": states[:, 1],
+            "q1_dot": states[:, 2],
+            "q2_dot": states[:, 3],
+            "qd1": reference[:, 0],
+            "qd2": reference[:, 1],
+            "qd1_dot": reference[:, 2],
+            "qd2_dot": reference[:, 3],
+            "e1": e[:, 0],
+            "e2": e[:, 1],
+            "u1": inputs[:, 0],
+            "u2": inputs[:, 1],
+            "d1": disturbance[:, 0],
+            "d2": disturbance[:, 1],
+            "s1": sliding[:, 0],
+            "s2": sliding[:, 1],
+            "theta_drift": adaptation[:, 0],
+            "w_drift": adaptation[:, 1],
+            "xc": carriage[:, 0],
+            "yc": carriage[:, 1],
+            "xc_dot": carriage[:, 2],
+            "yc_dot": carriage[:, 3],
+        }
+
     def to_pandas(self) -> pd.DataFrame:
         """One row per sample: time, states, reference, errors, inputs, d, s, norms, carriage."""
-        e = self.errors
-        carriage = self.carriage if self.carriage is not None else np.full((len(e), 4), np.nan)
-        return pd.DataFrame(
-            {
-                "time": self.time,
-                "q1": self.states[:, 0],
-                "q2": self.states[:, 1],
-                "q1_dot": self.states[:, 2],
-                "q2_dot": self.states[:, 3],
-                "qd1": self.reference[:, 0],
-                "qd2": self.reference[:, 1],
-                "qd1_dot": self.reference[:, 2],
-                "qd2_dot": self.reference[:, 3],
-                "e1": e[:, 0],
-                "e2": e[:, 1],
-                "u1": self.inputs[:, 0],
-                "u2": self.inputs[:, 1],
-                "d1": self.disturbance[:, 0],
-                "d2": self.disturbance[:, 1],
-                "s1": self.sliding[:, 0],
-                "s2": self.sliding[:, 1],
-                "theta_drift": self.adaptation[:, 0],
-                "w_drift": self.adaptation[:, 1],
-                "xc": carriage[:, 0],
-                "yc": carriage[:, 1],
-                "xc_dot": carriage[:, 2],
-                "yc_dot": carriage[:, 3],
-            }
-        )
+        return pd.DataFrame(self.columns())

@@ -28,6 +28,7 @@ with ``complete: false`` (:func:`require_complete` refuses such a folder).
 from __future__ import annotations
 
 import datetime
+import functools
 import hashlib
 import json
 import os
@@ -50,6 +51,7 @@ from study.lock import FolderLock, remove_stale_temporaries
 from study.metrics import METRIC_COLUMNS
 from study.provenance import provenance
 from study.scenarios import SCENARIO_COLUMNS, RunSpec
+from study.series import EncodedSeries, encode_series, encode_table
 
 __all__ = [
     "BOOLEAN_COLUMNS",
@@ -114,18 +116,23 @@ def table_schema(param_keys: Sequence[str] = ()) -> pa.Schema:
     )
 
 
-# float samples compress about twice as well byte-stream-split, with zstd and no dictionary
-_SERIES_OPTIONS = {"compression": "zstd", "use_dictionary": False, "use_byte_stream_split": True}
-_CHECKSUMS = {"write_page_checksum": True}
+def _write_bytes_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file moved into place."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
 
 
 def _write_atomic(table: pa.Table, path: Path, **options: Any) -> str:
     """Write ``table`` to ``path`` through a temporary file; return the file's SHA-256."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp, **_CHECKSUMS, **options)
-    digest = hashlib.sha256(tmp.read_bytes()).hexdigest()
-    os.replace(tmp, path)
-    return digest
+    data = encode_table(table, **options)
+    _write_bytes_atomic(path, data)
+    return hashlib.sha256(data).hexdigest()
+
+
+@functools.cache
+def _row_schema(param_keys: tuple[str, ...]) -> pa.Schema:
+    return table_schema(param_keys)
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
@@ -294,20 +301,34 @@ class ResultStore:
         return None
 
     def write_run(
-        self, spec: RunSpec, metrics: dict[str, Any], timeseries: pd.DataFrame | None
+        self,
+        spec: RunSpec,
+        metrics: dict[str, Any],
+        timeseries: EncodedSeries | pd.DataFrame | None,
     ) -> None:
-        """Store one finished run atomically: its time series (if any), then its row."""
+        """Store one finished run atomically: its time series (if any), then its row.
+
+        Parameters
+        ----------
+        spec : RunSpec
+            The run.
+        metrics : dict
+            Its metric columns.
+        timeseries : EncodedSeries, DataFrame or None
+            Its stored samples: a file already encoded by the worker
+            (:func:`study.execution.execute_stored`), a frame encoded here, or none.
+        """
         parts, fingerprint = self._expected.get(spec.run_id, ({}, ""))
         meta = {_KEY + "run_id": spec.run_id, _KEY + "fingerprint": fingerprint}
         series_sha = ""
-        if timeseries is not None:
+        if isinstance(timeseries, pd.DataFrame):
             table = pa.Table.from_pandas(timeseries, preserve_index=False)
-            table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
-            series_sha = _write_atomic(
-                table, self.timeseries / f"{spec.run_id}.parquet", **_SERIES_OPTIONS
-            )
+            timeseries = encode_series(table, {_KEY + "run_id": spec.run_id})
+        if timeseries is not None:
+            _write_bytes_atomic(self.timeseries / f"{spec.run_id}.parquet", timeseries.data)
+            series_sha = timeseries.sha256
         row = {**spec.flat(), **{name: metrics[name] for name in METRIC_COLUMNS}}
-        table = pa.Table.from_pylist([row], schema=table_schema(spec.param_keys))
+        table = pa.Table.from_pylist([row], schema=_row_schema(tuple(spec.param_keys)))
         table = table.replace_schema_metadata(
             {
                 **meta,
@@ -315,7 +336,9 @@ class ResultStore:
                 _KEY + "timeseries_sha256": series_sha,
             }
         )
-        _write_atomic(table, self.runs / f"{spec.run_id}.parquet", use_dictionary=False)
+        _write_bytes_atomic(
+            self.runs / f"{spec.run_id}.parquet", encode_table(table, use_dictionary=False)
+        )
         self._metrics[spec.run_id] = {name: metrics[name] for name in METRIC_COLUMNS}
         self.n_written += 1
 
