@@ -31,6 +31,7 @@ import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -237,12 +238,45 @@ def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | No
     return float(low), float(high)
 
 
+def _signed_rank_statistic(d: np.ndarray) -> Any:
+    """Wilcoxon's R+ of ``d`` and of its sign flips, vectorised (zeros dropped).
+
+    R+ is the sum of the ranks of |d_i| (average ranks for ties, zeros and NaN left out) over
+    the d_i > 0. A sign flip leaves every |d_i| and so every rank unchanged: R+ of a flipped
+    sample is the rank vector dotted with its positive mask. The ranks are integers or
+    halves, so every sum is exact and equals :func:`scipy.stats.wilcoxon`'s statistic.
+    """
+    magnitude = np.abs(d)
+    used = np.isfinite(magnitude) & (magnitude != 0)
+    ranks = np.zeros(d.shape)
+    ranks[used] = stats.rankdata(magnitude[used])
+
+    def r_plus(flipped: np.ndarray, axis: int = -1) -> np.ndarray:
+        return np.asarray(np.moveaxis(flipped, axis, -1) > 0, dtype=np.float64) @ ranks
+
+    return r_plus
+
+
 def _wilcoxon(log_a: np.ndarray, log_b: np.ndarray, seed: int) -> float:
+    """The two-sided signed-rank p-value, by :func:`scipy.stats.permutation_test`.
+
+    The same test as ``stats.wilcoxon(d, zero_method="wilcox", method=PermutationMethod(
+    N_RESAMPLES, rng))`` (the same sign flips from the same generator, the same statistic),
+    with the statistic evaluated for every resample at once instead of once per resample.
+    """
     d = np.round(log_a - log_b, _ROUND)
     if np.count_nonzero(d) < 2:  # one non-zero difference cannot be tested
         return math.nan
-    method = stats.PermutationMethod(n_resamples=N_RESAMPLES, rng=np.random.default_rng(seed))
-    result = stats.wilcoxon(d, zero_method="wilcox", method=method)
+    result = stats.permutation_test(
+        (d,),
+        _signed_rank_statistic(d),
+        permutation_type="samples",
+        vectorized=True,
+        n_resamples=N_RESAMPLES,
+        rng=np.random.default_rng(seed),
+        alternative="two-sided",
+        axis=-1,
+    )
     return float(result.pvalue)
 
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from reports import statistics as st
 
@@ -121,3 +122,22 @@ def test_a_single_pair_is_untestable_and_has_no_interval():
     assert math.isnan(c.p_value)
     assert c.ci is None
     assert c.median_ratio == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    ("n", "shape"), [(8, "exhaustive"), (40, "ties"), (60, "zeros"), (120, "plain")]
+)
+def test_vectorised_signed_rank_equals_scipys_wilcoxon(n: int, shape: str) -> None:
+    # the report's p-values: the same test as scipy's wilcoxon with a PermutationMethod,
+    # evaluated for every resample at once; the p-values must agree exactly
+    rng = np.random.default_rng(n)
+    a = rng.normal(size=n)
+    b = a + rng.normal(0.2, 1.0, size=n)
+    if shape == "ties":
+        b = a + np.round(rng.normal(0.2, 1.0, size=n), 1)
+    if shape == "zeros":
+        b[: n // 3] = a[: n // 3]
+    d = np.round(a - b, st._ROUND)
+    method = stats.PermutationMethod(n_resamples=st.N_RESAMPLES, rng=np.random.default_rng(7))
+    expected = stats.wilcoxon(d, zero_method="wilcox", method=method).pvalue
+    assert st._wilcoxon(a, b, 7) == float(expected)
