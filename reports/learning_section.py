@@ -1,7 +1,8 @@
 """Report section "What the fuzzy systems learn": f̂ vs f, Ĝ vs G, and the width sweep.
 
-Computed at report time from fresh simulations of the paper's §6 case (:mod:`reports.learning`;
-about a minute), independent of the results folder.
+Computed from simulations of the paper's §6 case (:mod:`reports.learning`), independent of the
+results folder: once per version of the code that makes them, then read back from a cache
+(:mod:`reports.learning_cache`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.html import Paragraph, Section
 from reports.learning import Replay, afsmc, replay, width_sweep
+from reports.learning_cache import learning_data
 from reports.tables import Table, format_number
 
 __all__ = ["learning_section"]
@@ -48,8 +50,11 @@ def _figure(runs: dict[float, Replay]) -> EmbeddedFigure:
 
 @functools.cache
 def _computed() -> tuple[dict[float, Replay], list[dict[str, float]]]:
-    # independent of any results folder and deterministic: computed once per process
-    return {s: replay(afsmc(adaptation_scale=s)) for s in SCALES}, width_sweep()
+    # independent of any results folder and deterministic: computed once per code version
+    def compute() -> tuple[dict[float, Replay], list[dict[str, float]]]:
+        return {s: replay(afsmc(adaptation_scale=s)) for s in SCALES}, width_sweep()
+
+    return learning_data(SCALES, compute)
 
 
 def learning_section() -> Section:

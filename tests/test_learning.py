@@ -7,7 +7,8 @@ import pytest
 
 from afsmc.adaptive import make_afsmc
 from afsmc.plant import NOMINAL, drift_and_gain
-from reports.learning import replay, xi_norm2
+from reports import learning_cache
+from reports.learning import Replay, replay, xi_norm2
 
 
 def test_replay_reproduces_the_simulation_exactly():
@@ -27,3 +28,50 @@ def test_membership_width_reaches_the_grid():
     # wide sets: ξ nearly uniform over 625 rules, ‖ξ‖² ≈ 1/625
     assert xi_norm2(wide) == pytest.approx(1 / 625, rel=0.2)
     assert xi_norm2(narrow) > 10 * xi_norm2(wide)
+
+
+def _fake_data() -> tuple[dict[float, Replay], list[dict[str, float]]]:
+    rng = np.random.default_rng(3)
+    run = Replay(
+        t=np.arange(5) * 0.01,
+        f=rng.normal(size=(5, 2)),
+        f_hat=rng.normal(size=(5, 2)),
+        G=rng.normal(size=(5, 2, 2)),
+        G_hat=rng.normal(size=(5, 2, 2)),
+        tail_rms=float("nan"),
+        success=False,
+        max_replay_error=0.1 + 0.2,
+    )
+    return {1.0: run}, [{"sigma": 0.3, "rms_on": 1 / 3, "rms_off": float("nan")}]
+
+
+def test_learning_cache_reads_back_exactly_and_recomputes_when_stale(
+    tmp_path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("AFSMC_STUDY_NO_CACHE", raising=False)
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return _fake_data()
+
+    first = learning_cache.learning_data((1.0,), compute)
+    again = learning_cache.learning_data((1.0,), compute)
+    assert len(calls) == 1  # the second build read the file
+    (scale, run), (stored,) = next(iter(again[0].items())), again[1]
+    expected = first[0][1.0]
+    assert scale == 1.0
+    for name in ("t", "f", "f_hat", "G", "G_hat"):
+        assert np.array_equal(getattr(run, name), getattr(expected, name))
+    assert np.isnan(run.tail_rms)
+    assert run.success is False
+    assert run.max_replay_error == expected.max_replay_error
+    assert stored["rms_on"] == 1 / 3
+    assert np.isnan(stored["rms_off"])
+    learning_cache.learning_data((1.0, 2.0), compute)  # another key: computed
+    assert len(calls) == 2
+    path = learning_cache.cache_file(learning_cache.learning_key((1.0,)))
+    path.write_bytes(b"not an npz")  # a damaged file is computed again, not an error
+    learning_cache.learning_data((1.0,), compute)
+    assert len(calls) == 3

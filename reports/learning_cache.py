@@ -1,0 +1,125 @@
+"""The learning section's simulations, computed once per version of the code that makes them.
+
+"What the fuzzy systems learn" (:mod:`reports.learning_section`) replays the paper's case and
+a width sweep: 14 simulations and replays that do not depend on any results folder (seconds
+of CPU at every build). They are deterministic, so :func:`learning_data` keeps them in a file
+keyed by a fingerprint of everything that makes them — the source of every module an AFSMC
+run reaches (:func:`study.fingerprint.code_hashes`), of :mod:`reports.learning` and of this
+module, the versions of the numeric packages and the scales — and computes them again only
+when the key changes or the file does not read back. The file is
+``$XDG_CACHE_HOME/afsmc-study/learning/<key>.npz`` (default ``~/.cache``; numbers only, read
+without pickle); ``AFSMC_STUDY_NO_CACHE=1`` turns the cache off.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from reports.learning import Replay, afsmc
+from study.fingerprint import NUMERIC_PACKAGES, code_hashes
+from study.provenance import package_version
+
+__all__ = ["cache_file", "learning_data", "learning_key"]
+
+LearningData = tuple[dict[float, Replay], list[dict[str, float]]]
+"""Replays by adaptation scale, and the rows of the width sweep."""
+
+_ARRAYS = ("t", "f", "f_hat", "G", "G_hat")
+_SCALARS = ("tail_rms", "success", "max_replay_error")
+
+
+def learning_key(scales: Sequence[float]) -> str:
+    """SHA-256 of what makes the learning data: code, package versions, ``scales``."""
+    modules = {
+        **code_hashes(afsmc()),
+        **{
+            name: hashlib.sha256(Path(str(sys.modules[name].__file__)).read_bytes()).hexdigest()
+            for name in ("reports.learning", __name__)
+        },
+    }
+    parts = {
+        "code": modules,
+        "packages": {name: package_version(name) for name in NUMERIC_PACKAGES},
+        "scales": [float(s) for s in scales],
+    }
+    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+
+
+def cache_file(key: str) -> Path:
+    """Where the learning data of ``key`` is kept."""
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "afsmc-study" / "learning" / f"{key[:32]}.npz"
+
+
+def _save(path: Path, key: str, data: LearningData) -> None:
+    runs, rows = data
+    arrays: dict[str, np.ndarray] = {}
+    scalars = {}
+    for i, (scale, r) in enumerate(runs.items()):
+        for name in _ARRAYS:
+            arrays[f"run{i}_{name}"] = getattr(r, name)
+        scalars[str(i)] = {"scale": scale, **{name: getattr(r, name) for name in _SCALARS}}
+    text = json.dumps({"key": key, "runs": scalars, "rows": rows})
+    arrays["meta"] = np.array(text)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with tmp.open("wb") as handle:
+        np.savez(handle, **arrays)
+    os.replace(tmp, path)
+
+
+def _load(path: Path, key: str) -> LearningData | None:
+    try:
+        with np.load(path, allow_pickle=False) as stored:
+            meta = json.loads(str(stored["meta"]))
+            if meta.get("key") != key:
+                return None
+            runs = {}
+            for i, scalars in sorted(meta["runs"].items(), key=lambda item: int(item[0])):
+                arrays = {name: stored[f"run{i}_{name}"] for name in _ARRAYS}
+                runs[float(scalars["scale"])] = Replay(
+                    **arrays,
+                    tail_rms=float(scalars["tail_rms"]),
+                    success=bool(scalars["success"]),
+                    max_replay_error=float(scalars["max_replay_error"]),
+                )
+            rows = [{name: float(value) for name, value in row.items()} for row in meta["rows"]]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None  # missing, damaged or of another layout: computed again
+    return runs, rows
+
+
+def learning_data(scales: Sequence[float], compute: Callable[[], LearningData]) -> LearningData:
+    """The learning data of ``scales``: from the cache when its key is current, else computed.
+
+    Parameters
+    ----------
+    scales : sequence of float
+        Adaptation scales of the replays (part of the key).
+    compute : callable
+        Computes the data (called only when the cache has no current copy).
+
+    Returns
+    -------
+    tuple
+        Replays by scale, and the width sweep's rows, exactly as ``compute`` returns them.
+    """
+    if os.environ.get("AFSMC_STUDY_NO_CACHE"):
+        return compute()
+    key = learning_key(scales)
+    path = cache_file(key)
+    found = _load(path, key) if path.is_file() else None
+    if found is not None:
+        return found
+    data = compute()
+    with contextlib.suppress(OSError):  # a read-only home: the report is built all the same
+        _save(path, key, data)
+    return data
