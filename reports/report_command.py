@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+from collections.abc import Callable
 from pathlib import Path
 
 from reports import (
@@ -30,6 +31,7 @@ from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_a
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
 from reports.learning_section import learning_section
+from reports.parallel import build_sections
 from reports.pdf import write_pdf
 from reports.roa import roa_figure, roa_table
 from reports.tables import comparison_tables
@@ -260,6 +262,7 @@ def build_report(
     ablation_dir: str | Path | None = None,
     realism_dir: str | Path | None = None,
     tune_dir: str | Path | None = None,
+    jobs: int | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -274,6 +277,9 @@ def build_report(
     tune_dir : str or Path, optional
         ``afsmc-study tune`` results (``pareto.parquet``); default the sibling
         ``results_dir/../tune`` (the section keeps only its paired counts when absent).
+    jobs : int, optional
+        Processes building the sections (default: every CPU, :func:`reports.parallel.report_jobs`;
+        the report is the same for any number).
 
     Returns
     -------
@@ -309,26 +315,27 @@ def build_report(
     }
     axes = scenario_axes(main.metrics)
     series = _nominal(main)
-    sections = [
-        verdict_section(main.metrics, real=real.metrics if real is not None else None),
-        _provenance(sets),
-        _model(main),
-        _deviations(),
-        _paper_figures(series),
-        Section("comparison", "Comparison per controller").add(
+    builders: list[Callable[[], Section]] = [
+        lambda: verdict_section(main.metrics, real=real.metrics if real is not None else None),
+        lambda: _provenance(sets),
+        lambda: _model(main),
+        _deviations,
+        lambda: _paper_figures(series),
+        lambda: Section("comparison", "Comparison per controller").add(
             *comparison_tables(main.metrics, axes)
         ),
-        pareto.fairness_section(main.metrics, tune, tune_folder),
-        _heatmaps(main, axes),
-        _roa(roa, roa_folder),
-        _montecarlo(main, sampled, sampled_folder),
-        _chattering(main, series),
-        _adaptation(main, ablation, ablation_folder),
-        learning_section(),
-        _realism(real, realism_folder),
-        _failures(sets),
-        _appendix(sets),
+        lambda: pareto.fairness_section(main.metrics, tune, tune_folder),
+        lambda: _heatmaps(main, axes),
+        lambda: _roa(roa, roa_folder),
+        lambda: _montecarlo(main, sampled, sampled_folder),
+        lambda: _chattering(main, series),
+        lambda: _adaptation(main, ablation, ablation_folder),
+        learning_section,
+        lambda: _realism(real, realism_folder),
+        lambda: _failures(sets),
+        lambda: _appendix(sets),
     ]
+    sections = build_sections(builders, jobs)
     study = str(main.manifest.get("study", main.path.name))
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     subtitle = (
