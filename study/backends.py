@@ -26,6 +26,7 @@ from tqdm import tqdm
 from study.errors import StudyStoppedError, UsageError
 from study.execution import (
     ResultCallback,
+    clear_controllers,
     default_jobs,
     distinct_controllers,
     execute_chunk,
@@ -141,6 +142,7 @@ def run_specs(
         bar.set_postfix(failed=failures, refresh=False)
         bar.update(1)
 
+    clear_controllers()  # a controller registered again since the last study is built anew
     try:
         if not specs:
             return 0

@@ -10,6 +10,7 @@ processes are forked from it, so the workers start with everything compiled.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -17,6 +18,8 @@ from typing import Any
 
 import pandas as pd
 
+from afsmc.controller import Controller
+from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
 from study.metrics import METRIC_COLUMNS, compute_metrics
 from study.result import SimulationResult
@@ -27,6 +30,8 @@ from study.simulator import SimulationSettings, simulate
 __all__ = [
     "EXCEPTION_CAUSE",
     "ResultCallback",
+    "build_controller",
+    "clear_controllers",
     "default_jobs",
     "distinct_controllers",
     "execute_chunk",
@@ -70,10 +75,42 @@ def _metric_options(spec: RunSpec) -> dict[str, float]:
     return {key: value for key, value in options.items() if value is not None}
 
 
+_BUILT: dict[str, Controller] = {}
+_MAX_BUILT = 256
+_REUSABLE = ("afsmc.", "baselines.")
+"""Modules of the controllers that are reused between runs (the project's own: their
+``initial_state`` returns a new array and their kernels only read the packed parameters)."""
+
+
+def clear_controllers() -> None:
+    """Forget the controllers built so far in this process (:func:`build_controller`)."""
+    _BUILT.clear()
+
+
+def build_controller(name: str, params: dict[str, Any]) -> Controller:
+    """The controller ``name`` with ``params``, built once per process and study.
+
+    A controller's construction is the same for every run that names it (LQR solves its
+    Riccati equation, the fuzzy SMC fits its rule base): the project's own controllers are
+    built once and reused (:data:`_REUSABLE`); a plugin's, or a Python controller, is built
+    for every run. :func:`~study.backends.run_specs` clears the cache when it starts.
+    """
+    key = json.dumps([name, params], sort_keys=True, default=str)
+    controller = _BUILT.get(key)
+    if controller is None:
+        controller = make_controller(name, **params)
+        reusable = type(controller).__module__.startswith(_REUSABLE)
+        if reusable and not isinstance(controller, PythonController):
+            if len(_BUILT) >= _MAX_BUILT:  # e.g. a tuning study: every trial is new
+                _BUILT.clear()
+            _BUILT[key] = controller
+    return controller
+
+
 def _simulate(spec: RunSpec) -> tuple[dict[str, Any], SimulationResult | None]:
     """The run's metric row and its result (None if it raised: the row says why)."""
     try:
-        controller = make_controller(spec.controller.name, **spec.controller.params)
+        controller = build_controller(spec.controller.name, spec.controller.params)
         result = simulate(
             controller,
             spec.plant(),

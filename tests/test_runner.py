@@ -18,6 +18,7 @@ import pytest
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
 from afsmc.registry import available_controllers
+from study import execution
 from study.cli import main
 from study.config import parse_config
 from study.metrics import METRIC_COLUMNS
@@ -61,6 +62,26 @@ def test_execute_run_row_and_decimated_series() -> None:
     assert series["time"].iloc[-1] == pytest.approx(1.0)
     assert series["q1"].dtype == np.float32
     assert series["time"].dtype == np.float64
+
+
+def test_a_reused_controller_gives_the_numbers_of_a_fresh_one() -> None:
+    # a study builds each controller once per process and reuses it for every run: the
+    # state a run leaves in the controller must not reach the next run
+    specs = expand_runs(parse_config(tiny_text(T=0.5), file="tiny.toml"))
+    by_label: dict[str, list[Any]] = {}
+    for spec in specs:
+        by_label.setdefault(spec.controller.label, []).append(spec)
+    execution.clear_controllers()
+    reused = {label: [execute_run(s)[0] for s in runs] for label, runs in by_label.items()}
+    for label, runs in by_label.items():
+        for spec, row in zip(runs, reused[label], strict=True):
+            execution.clear_controllers()
+            fresh, _ = execute_run(spec)
+            for key in METRIC_COLUMNS:
+                if key != "wall_time":  # NaN is NaN: a failed run's metrics
+                    both_nan = pd.isna(fresh[key]) and pd.isna(row[key])
+                    assert fresh[key] == row[key] or both_nan, (label, key)
+    execution.clear_controllers()
 
 
 @pytest.fixture(scope="module")
