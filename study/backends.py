@@ -1,7 +1,9 @@
 """Where runs execute: this process, local worker processes, or a dask.distributed cluster.
 
 Results return to the calling process, which stores each one as it arrives, so workers need
-no shared file system; the table does not depend on the number of jobs or the order of
+no shared file system; a local worker gets its runs in tasks of a few (:func:`chunk_size`, one
+round trip per task) and returns each run's time series already encoded
+(:func:`~study.execution.execute_stored`); the table does not depend on the number of jobs or the order of
 completion. Faults end cleanly: local workers ignore SIGINT (Ctrl-C is the parent's) and die
 with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the parent
 they are terminated without waiting for the runs in flight; a scheduler that cannot be
@@ -21,6 +23,7 @@ from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
+import pandas as pd
 from tqdm import tqdm
 
 from study.errors import StudyStoppedError, UsageError
@@ -135,7 +138,9 @@ def run_specs(
         dynamic_ncols=True,
     )
 
-    def finish(spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | None) -> None:
+    def finish(
+        spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | pd.DataFrame | None
+    ) -> None:
         nonlocal failures
         on_result(spec, row, frame)
         failures += not row["success"]

@@ -41,6 +41,7 @@ from study.execution import (
 from study.fingerprint import controller_parts, fingerprint, run_parts
 from study.scenarios import RunSpec, expand_runs
 from study.scheduler import check_address
+from study.series import EncodedSeries
 from study.store import ResultStore
 
 __all__ = [
@@ -180,7 +181,9 @@ def run_study(
         todo = found.todo
         done_before = len(specs) - len(todo)
 
-        def on_result(spec: RunSpec, row: dict[str, Any], frame: pd.DataFrame | None) -> None:
+        def on_result(
+            spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | pd.DataFrame | None
+        ) -> None:
             store.mark_incomplete(config, specs)
             store.write_run(spec, row, frame)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -31,10 +32,14 @@ __all__ = [
     "series_table",
 ]
 
-SERIES_OPTIONS = {"compression": "zstd", "use_dictionary": False, "use_byte_stream_split": True}
+SERIES_OPTIONS: dict[str, Any] = {
+    "compression": "zstd",
+    "use_dictionary": False,
+    "use_byte_stream_split": True,
+}
 """Parquet options of a time series: float samples compress about twice as well
 byte-stream-split, with zstd and no dictionary."""
-PARQUET_CHECKSUMS = {"write_page_checksum": True}
+PARQUET_CHECKSUMS: dict[str, Any] = {"write_page_checksum": True}
 """Every stored Parquet file carries a CRC-32 per data page (a flipped byte fails the read)."""
 
 
@@ -81,14 +86,14 @@ def series_frame(result: SimulationResult, every: int) -> pd.DataFrame:
     return pd.DataFrame(_stored_columns(result.columns(rows)))
 
 
-def encode_table(table: pa.Table, **options: object) -> bytes:
+def encode_table(table: pa.Table, **options: Any) -> bytes:
     """``table`` as the bytes of a Parquet file with page checksums and ``options``.
 
     Encoding into memory and writing the file in one call is several times faster than
     letting the Parquet writer issue its many small writes to the file.
     """
     sink = pa.BufferOutputStream()
-    pq.write_table(table, sink, **PARQUET_CHECKSUMS, **options)  # type: ignore[arg-type]
+    pq.write_table(table, sink, **PARQUET_CHECKSUMS, **options)
     return bytes(sink.getvalue().to_pybytes())
 
 
