@@ -3,10 +3,10 @@
 Results return to the calling process, which stores each one as it arrives, so workers need
 no shared file system; a local worker gets its runs in tasks of a few (:func:`chunk_size`, one
 round trip per task) and returns each run's time series already encoded
-(:func:`~study.execution.execute_stored`); the table does not depend on the number of jobs or the order of
-completion. Faults end cleanly: local workers ignore SIGINT (Ctrl-C is the parent's) and die
-with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the parent
-they are terminated without waiting for the runs in flight; a scheduler that cannot be
+(:func:`~study.execution.execute_stored`); the table does not depend on the number of jobs
+or the order of completion. Faults end cleanly: local workers ignore SIGINT (Ctrl-C is the
+parent's) and die with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception
+in the parent they are terminated without waiting for the runs in flight; a scheduler that cannot be
 reached or is lost mid-run raises :class:`~study.scheduler.SchedulerError`.
 """
 
