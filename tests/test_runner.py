@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import re
 import signal
@@ -13,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 import pytest
 
 from afsmc import registry
@@ -24,6 +26,7 @@ from study.config import parse_config
 from study.metrics import METRIC_COLUMNS
 from study.runner import EXCEPTION_CAUSE, execute_run, run_study
 from study.scenarios import SCENARIO_COLUMNS, expand_runs
+from study.simulator import simulate
 from study.store import NONDETERMINISTIC_COLUMNS, load_results, load_timeseries
 
 
@@ -62,6 +65,35 @@ def test_execute_run_row_and_decimated_series() -> None:
     assert series["time"].iloc[-1] == pytest.approx(1.0)
     assert series["q1"].dtype == np.float32
     assert series["time"].dtype == np.float64
+
+
+def test_stored_series_are_the_decimated_samples_of_the_run() -> None:
+    # the worker decimates the arrays and encodes the file; what reads back must be every
+    # store_every-th sample of the full run (and its last one), float32 but time
+    specs = expand_runs(
+        parse_config(tiny_text(["afsmc"], angles="[[0.2, 0.2], [0.6, -0.6]]"), file="tiny.toml")
+    )
+    for spec in specs:
+        _, encoded = execution.execute_stored(spec)
+        assert encoded is not None
+        stored = pq.read_table(io.BytesIO(encoded.data)).to_pandas()
+        controller = execution.build_controller(spec.controller.name, spec.controller.params)
+        full = simulate(
+            controller,
+            spec.plant(),
+            spec.x0(),
+            settings=spec.settings(),
+            disturbance=spec.disturbance(),
+            reference=spec.reference,
+        ).to_pandas()
+        rows = list(range(0, len(full), spec.store_every))
+        rows += [len(full) - 1] if rows[-1] != len(full) - 1 else []
+        expected = full.iloc[rows].reset_index(drop=True)
+        expected = expected.astype({c: np.float32 for c in expected.columns if c != "time"})
+        pd.testing.assert_frame_equal(stored, expected, check_exact=True)
+        frame = execute_run(spec)[1]
+        assert frame is not None
+        pd.testing.assert_frame_equal(frame, expected, check_exact=True)
 
 
 def test_a_reused_controller_gives_the_numbers_of_a_fresh_one() -> None:
