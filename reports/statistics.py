@@ -31,6 +31,7 @@ import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -237,43 +238,44 @@ def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | No
     return float(low), float(high)
 
 
-def _signed_rank_sum(d: np.ndarray, axis: int = -1) -> np.ndarray:
-    """R⁺ of Wilcoxon's signed-rank test along ``axis``, zeros dropped, ties averaged.
+def _signed_rank_statistic(d: np.ndarray) -> Any:
+    """Wilcoxon's R+ of ``d`` and of its sign flips, vectorised (zeros dropped).
 
-    The same statistic as :func:`scipy.stats.wilcoxon` computes (``zero_method="wilcox"``),
-    vectorised over resamples: a sign-flip resample leaves |d| and so its ranks unchanged,
-    and every R⁺ is a sum of integers and halves, exact in float64.
+    R+ is the sum of the ranks of |d_i| (average ranks for ties, zeros and NaN left out) over
+    the d_i > 0. A sign flip leaves every |d_i| and so every rank unchanged: R+ of a flipped
+    sample is the rank vector dotted with its positive mask. The ranks are integers or
+    halves, so every sum is exact and equals :func:`scipy.stats.wilcoxon`'s statistic.
     """
-    d = np.moveaxis(np.asarray(d, dtype=float), axis, -1)
     magnitude = np.abs(d)
-    first = magnitude.reshape(-1, magnitude.shape[-1])[0]
-    if np.array_equal(magnitude, np.broadcast_to(first, magnitude.shape)):
-        magnitude = first  # sign flips of one sample: rank once
-    kept = magnitude != 0.0
-    ranks = stats.rankdata(np.where(kept, magnitude, np.nan), axis=-1, nan_policy="omit")
-    ranks = np.where(kept, ranks, 0.0)
-    return np.sum(np.where(d > 0.0, ranks, 0.0), axis=-1)
+    used = np.isfinite(magnitude) & (magnitude != 0)
+    ranks = np.zeros(d.shape)
+    ranks[used] = stats.rankdata(magnitude[used])
+
+    def r_plus(flipped: np.ndarray, axis: int = -1) -> np.ndarray:
+        return np.asarray(np.moveaxis(flipped, axis, -1) > 0, dtype=np.float64) @ ranks
+
+    return r_plus
 
 
 def _wilcoxon(log_a: np.ndarray, log_b: np.ndarray, seed: int) -> float:
-    """Two-sided p of the signed-rank test of log a − log b by seeded sign flips.
+    """The two-sided signed-rank p-value, by :func:`scipy.stats.permutation_test`.
 
-    The same test, resamples and p-value as ``scipy.stats.wilcoxon(d, zero_method="wilcox",
-    method=PermutationMethod(...))``, whose statistic runs once per resample in Python
-    (2 s for 150 pairs); :func:`_signed_rank_sum` runs them all at once. A test holds the two
-    equal.
+    The same test as ``stats.wilcoxon(d, zero_method="wilcox", method=PermutationMethod(
+    N_RESAMPLES, rng))`` (the same sign flips from the same generator, the same statistic),
+    with the statistic evaluated for every resample at once instead of once per resample.
     """
     d = np.round(log_a - log_b, _ROUND)
     if np.count_nonzero(d) < 2:  # one non-zero difference cannot be tested
         return math.nan
     result = stats.permutation_test(
         (d,),
-        _signed_rank_sum,
+        _signed_rank_statistic(d),
         permutation_type="samples",
         vectorized=True,
         n_resamples=N_RESAMPLES,
-        alternative="two-sided",
         rng=np.random.default_rng(seed),
+        alternative="two-sided",
+        axis=-1,
     )
     return float(result.pvalue)
 

@@ -10,25 +10,33 @@ processes are forked from it, so the workers start with everything compiled.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-import numpy as np
 import pandas as pd
 
+from afsmc.controller import Controller
+from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
 from study.metrics import METRIC_COLUMNS, compute_metrics
+from study.result import SimulationResult
 from study.scenarios import RunSpec
+from study.series import EncodedSeries, encode_series, series_frame, series_table
 from study.simulator import SimulationSettings, simulate
 
 __all__ = [
     "EXCEPTION_CAUSE",
     "ResultCallback",
+    "build_controller",
+    "clear_controllers",
     "default_jobs",
     "distinct_controllers",
+    "execute_chunk",
     "execute_run",
+    "execute_stored",
     "failed_metrics",
     "warm_up",
 ]
@@ -36,7 +44,8 @@ __all__ = [
 EXCEPTION_CAUSE = "exception"
 """``cause`` of a run whose code raised (as opposed to a plant that diverged)."""
 
-ResultCallback = Callable[[RunSpec, dict[str, Any], "pd.DataFrame | None"], None]
+ResultCallback = Callable[[RunSpec, dict[str, Any], "EncodedSeries | pd.DataFrame | None"], None]
+"""``on_result(spec, row, timeseries)``: a finished run, its metric row and stored series."""
 
 
 def default_jobs() -> int:
@@ -66,12 +75,56 @@ def _metric_options(spec: RunSpec) -> dict[str, float]:
     return {key: value for key, value in options.items() if value is not None}
 
 
-def _decimate(frame: pd.DataFrame, every: int) -> pd.DataFrame:
-    rows = np.arange(0, len(frame), every)
-    if rows.size and rows[-1] != len(frame) - 1:
-        rows = np.append(rows, len(frame) - 1)  # keep the last sample (e.g. the fall)
-    out = frame.iloc[rows].reset_index(drop=True)
-    return out.astype({c: np.float32 for c in out.columns if c != "time"})
+_BUILT: dict[str, Controller] = {}
+_MAX_BUILT = 256
+_REUSABLE = ("afsmc.", "baselines.")
+"""Modules of the controllers that are reused between runs (the project's own: their
+``initial_state`` returns a new array and their kernels only read the packed parameters)."""
+
+
+def clear_controllers() -> None:
+    """Forget the controllers built so far in this process (:func:`build_controller`)."""
+    _BUILT.clear()
+
+
+def build_controller(name: str, params: dict[str, Any]) -> Controller:
+    """The controller ``name`` with ``params``, built once per process and study.
+
+    A controller's construction is the same for every run that names it (LQR solves its
+    Riccati equation, the fuzzy SMC fits its rule base): the project's own controllers are
+    built once and reused (:data:`_REUSABLE`); a plugin's, or a Python controller, is built
+    for every run. :func:`~study.backends.run_specs` clears the cache when it starts.
+    """
+    key = json.dumps([name, params], sort_keys=True, default=str)
+    controller = _BUILT.get(key)
+    if controller is None:
+        controller = make_controller(name, **params)
+        reusable = type(controller).__module__.startswith(_REUSABLE)
+        if reusable and not isinstance(controller, PythonController):
+            if len(_BUILT) >= _MAX_BUILT:  # e.g. a tuning study: every trial is new
+                _BUILT.clear()
+            _BUILT[key] = controller
+    return controller
+
+
+def _simulate(spec: RunSpec) -> tuple[dict[str, Any], SimulationResult | None]:
+    """The run's metric row and its result (None if it raised: the row says why)."""
+    try:
+        controller = build_controller(spec.controller.name, spec.controller.params)
+        result = simulate(
+            controller,
+            spec.plant(),
+            spec.x0(),
+            settings=spec.settings(),
+            disturbance=spec.disturbance(),
+            reference=spec.reference,
+            plant_model=spec.scenario.plant,
+            meta={"run_id": spec.run_id},
+        )
+        row = compute_metrics(result, **_metric_options(spec))
+    except Exception as exc:
+        return failed_metrics(exc), None
+    return {name: row[name] for name in METRIC_COLUMNS}, result
 
 
 def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
@@ -85,23 +138,34 @@ def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
         The run's samples every ``spec.store_every`` (float32, ``time`` float64), or None when
         no time series is to be stored or the run raised.
     """
+    row, result = _simulate(spec)
+    if result is None or not spec.store_every:
+        return row, None
     try:
-        controller = make_controller(spec.controller.name, **spec.controller.params)
-        result = simulate(
-            controller,
-            spec.plant(),
-            spec.x0(),
-            settings=spec.settings(),
-            disturbance=spec.disturbance(),
-            reference=spec.reference,
-            plant_model=spec.scenario.plant,
-            meta={"run_id": spec.run_id},
-        )
-        row = compute_metrics(result, **_metric_options(spec))
-        frame = _decimate(result.to_pandas(), spec.store_every) if spec.store_every else None
+        return row, series_frame(result, spec.store_every)
     except Exception as exc:
         return failed_metrics(exc), None
-    return {name: row[name] for name in METRIC_COLUMNS}, frame
+
+
+def execute_stored(spec: RunSpec) -> tuple[dict[str, Any], EncodedSeries | None]:
+    """:func:`execute_run` with the time series already encoded as its file's bytes.
+
+    The series file carries the run id in its metadata (``afsmc.run_id``); the process that
+    stores the run only writes the bytes (:meth:`study.store.ResultStore.write_run`).
+    """
+    row, result = _simulate(spec)
+    if result is None or not spec.store_every:
+        return row, None
+    try:
+        table = series_table(result, spec.store_every)
+        return row, encode_series(table, {"afsmc.run_id": spec.run_id})
+    except Exception as exc:
+        return failed_metrics(exc), None
+
+
+def execute_chunk(specs: Sequence[RunSpec]) -> list[tuple[dict[str, Any], EncodedSeries | None]]:
+    """:func:`execute_stored` of each spec, in order (one task of a worker pool)."""
+    return [execute_stored(spec) for spec in specs]
 
 
 def warm_up(controllers: Iterable[tuple[str, dict[str, Any]]]) -> int:

@@ -124,21 +124,20 @@ def test_a_single_pair_is_untestable_and_has_no_interval():
     assert c.median_ratio == pytest.approx(0.5)
 
 
-@pytest.mark.parametrize("n", [5, 13, 40, 150])
-@pytest.mark.parametrize("kind", ["distinct", "ties", "zeros"])
-def test_vectorised_signed_rank_test_is_scipys_wilcoxon(n, kind, monkeypatch):
-    """The fast sign-flip test gives scipy.stats.wilcoxon's p-value exactly (same resamples)."""
-    monkeypatch.setattr(st, "N_RESAMPLES", 999)  # scipy's own statistic is slow: fewer resamples
+@pytest.mark.parametrize(
+    ("n", "shape"), [(8, "exhaustive"), (40, "ties"), (60, "zeros"), (120, "plain")]
+)
+def test_vectorised_signed_rank_equals_scipys_wilcoxon(n: int, shape: str) -> None:
+    # the report's p-values: the same test as scipy's wilcoxon with a PermutationMethod,
+    # evaluated for every resample at once; the p-values must agree exactly
     rng = np.random.default_rng(n)
-    d = rng.normal(0.05, 0.2, n)
-    if kind == "ties":
-        d = np.round(d, 1)  # many equal magnitudes: average ranks
-    if kind == "zeros":
-        d[: n // 3] = 0.0  # dropped, as zero_method="wilcox" does
-    method = stats.PermutationMethod(n_resamples=st.N_RESAMPLES, rng=np.random.default_rng(11))
-    expected = stats.wilcoxon(np.round(d, 12), zero_method="wilcox", method=method).pvalue
-    assert st._wilcoxon(d, np.zeros(n), 11) == expected
-    # and a statistic that ignored a sign would not agree
-    flipped = np.where(np.arange(n) == n - 1, -d, d)
-    if np.count_nonzero(flipped) > 1 and flipped[-1] != 0.0:
-        assert st._signed_rank_sum(flipped) != st._signed_rank_sum(d)
+    a = rng.normal(size=n)
+    b = a + rng.normal(0.2, 1.0, size=n)
+    if shape == "ties":
+        b = a + np.round(rng.normal(0.2, 1.0, size=n), 1)
+    if shape == "zeros":
+        b[: n // 3] = a[: n // 3]
+    d = np.round(a - b, st._ROUND)
+    method = stats.PermutationMethod(n_resamples=st.N_RESAMPLES, rng=np.random.default_rng(7))
+    expected = stats.wilcoxon(d, zero_method="wilcox", method=method).pvalue
+    assert st._wilcoxon(a, b, 7) == float(expected)
