@@ -20,6 +20,7 @@ only calls ``kernel(t, dt, x, r, z, p, u, diag)``. The loop allocates nothing pe
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -154,11 +155,39 @@ def _rk4(
     arithmetic is that of the 4-state loop before the carriage was added (the carriage does
     not feed back into the angles), so their results are bit-identical.
     """
-    u0, u1 = u[0], u[1]
+    da0, da1, dm0, dm1, de0, de1 = _stage_disturbances(t, h, d_kind, d_p)
+    _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1)
+
+
+@numba.njit(cache=True)
+def _stage_disturbances(
+    t: float, h: float, d_kind: int, d_p: np.ndarray
+) -> tuple[float, float, float, float, float, float]:
+    """d at an RK4 step's three distinct stage times t, t + h/2, t + h (as :func:`_rk4` uses)."""
     hh = 0.5 * h
     da0, da1 = disturbance_scalar(t, d_kind, d_p)
     dm0, dm1 = disturbance_scalar(t + hh, d_kind, d_p)
     de0, de1 = disturbance_scalar(t + h, d_kind, d_p)
+    return da0, da1, dm0, dm1, de0, de1
+
+
+@numba.njit(cache=True)
+def _rk4_given(
+    x: np.ndarray,
+    u: np.ndarray,
+    h: float,
+    plant: np.ndarray,
+    kind: int,
+    da0: float,
+    da1: float,
+    dm0: float,
+    dm1: float,
+    de0: float,
+    de1: float,
+) -> None:
+    """:func:`_rk4` with the stage disturbances given (from :func:`_stage_disturbances`)."""
+    u0, u1 = u[0], u[1]
+    hh = 0.5 * h
     a0, a1, a2, a3, a6, a7, a8, a9 = _derivative(
         x[0], x[1], x[2], x[3], x[6], x[7], u0, u1, da0, da1, plant, kind
     )
@@ -215,8 +244,30 @@ def _rk4(
     x[7] += w * (a9 + 2.0 * b9 + 2.0 * c9 + e9)
 
 
+@numba.njit(cache=True)
+def _stage_disturbance_table(
+    d_kind: int, d_p: np.ndarray, Ts: float, n_steps: int, substeps: int
+) -> np.ndarray:
+    """Every stage disturbance one run of :func:`_run` evaluates, at the same float times.
+
+    Row k, substep j holds :func:`_stage_disturbances` at t = k Ts + j h (h = Ts / substeps),
+    the arguments the loop computes, so a run that reads the table is bit-identical to one
+    that evaluates d itself. Row k, substep 0's first pair is d(k Ts), the recorded sample.
+    """
+    h = Ts / substeps
+    table = np.empty((n_steps + 1, substeps, 6))
+    for k in range(n_steps + 1):
+        t = k * Ts
+        for j in range(substeps):
+            values = _stage_disturbances(t + j * h, h, d_kind, d_p)
+            for i in range(6):
+                table[k, j, i] = values[i]
+    return table
+
+
 _vec = numba.types.float64[::1]
 _mat = numba.types.float64[:, ::1]
+_cube = numba.types.float64[:, :, ::1]
 _int = numba.types.int64
 _float = numba.types.float64
 _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
@@ -236,6 +287,7 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
     _vec,
     _int,
     _float,
+    _cube,
 )
 
 
@@ -257,6 +309,7 @@ def _run(
     noise: np.ndarray,
     noise_seed: int,
     track_limit: float,
+    d_table: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
     # Everything is allocated here, before the loop; the loop itself writes element by
     # element and allocates nothing (no slices, no array temporaries).
@@ -274,6 +327,7 @@ def _run(
     h = Ts / substeps
     status = 0
     last = n_steps
+    tabled = d_table.shape[0] > 0  # the stage disturbances, computed once for many runs
     for k in range(n):
         t = k * Ts
         finite = True
@@ -283,7 +337,10 @@ def _run(
         evaluate_reference(t, ref_p, r)
         for i in range(6):
             R[k, i] = r[i]
-        D[k, 0], D[k, 1] = disturbance_scalar(t, d_kind, d_p)
+        if tabled:
+            D[k, 0], D[k, 1] = d_table[k, 0, 0], d_table[k, 0, 1]
+        else:
+            D[k, 0], D[k, 1] = disturbance_scalar(t, d_kind, d_p)
         if not finite:
             status, last = _NONFINITE_STATE, k
             break
@@ -317,9 +374,52 @@ def _run(
         if k == n_steps:
             break
         for j in range(substeps):
-            _rk4(x, u, t + j * h, h, plant, kind, d_kind, d_p)
+            if tabled:
+                _rk4_given(
+                    x,
+                    u,
+                    h,
+                    plant,
+                    kind,
+                    d_table[k, j, 0],
+                    d_table[k, j, 1],
+                    d_table[k, j, 2],
+                    d_table[k, j, 3],
+                    d_table[k, j, 4],
+                    d_table[k, j, 5],
+                )
+            else:
+                _rk4(x, u, t + j * h, h, plant, kind, d_kind, d_p)
     m = last + 1
     return X[:m], U[:m], R[:m], D[:m], DG[:m], status, last
+
+
+_NO_TABLE = np.empty((0, 1, 6))
+_TABLE_LIMIT = 250_000
+"""Largest n_steps × substeps whose stage disturbances are kept (12 MB); longer runs evaluate."""
+
+
+def _disturbance_table(disturbance: Disturbance, settings: SimulationSettings) -> np.ndarray:
+    """The noise disturbance's stage values for this run's time grid, shared by every run.
+
+    A band-limited noise costs 2 × components sines per evaluation, three evaluations per RK4
+    step: evaluated once per process and grid and reused (:func:`_stage_disturbance_table`),
+    it is a table read. The other kinds cost a few flops and are evaluated in the loop.
+    """
+    if disturbance.kind != "noise" or settings.n_steps * settings.substeps > _TABLE_LIMIT:
+        return _NO_TABLE
+    return _cached_table(
+        disturbance.as_array().tobytes(),
+        disturbance.code,
+        float(settings.Ts),
+        int(settings.n_steps),
+        int(settings.substeps),
+    )
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_table(packed: bytes, code: int, Ts: float, n_steps: int, substeps: int) -> np.ndarray:
+    return _stage_disturbance_table(code, np.frombuffer(packed), Ts, n_steps, substeps)
 
 
 def simulate(
@@ -398,6 +498,7 @@ def simulate(
             noise,
             settings.noise_seed,
             float(settings.track_limit),
+            _disturbance_table(disturbance, settings),
         )
     wall = time.perf_counter() - start
     t = np.arange(X.shape[0]) * settings.Ts

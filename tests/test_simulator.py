@@ -229,3 +229,32 @@ def test_the_rigid_plant_is_a_different_plant_with_the_same_upright():
     assert 1e-5 < gap < 0.05
     with pytest.raises(ValueError, match="plant_model"):
         simulate(make_controller("lqr"), plant_model="flexible")
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_a_tabled_noise_disturbance_is_bit_identical_to_evaluating_it(monkeypatch, substeps):
+    """The noise's stage values are computed once per grid and reused: same run, bit for bit."""
+    from study import simulator
+
+    noise = Disturbance(kind="noise", amplitude=(0.05, 0.05), cutoff=10.0, seed=3)
+    settings = SimulationSettings(T=0.5, Ts=1e-3, substeps=substeps)
+    controller = make_controller("lqr")
+    assert simulator._disturbance_table(noise, settings).shape == (501, substeps, 6)
+    tabled = simulate(
+        controller, NOMINAL, (0.2, -0.1, 0.0, 0.0), settings=settings, disturbance=noise
+    )
+    monkeypatch.setattr(simulator, "_TABLE_LIMIT", 0)  # evaluate d inside the loop instead
+    assert simulator._disturbance_table(noise, settings).shape[0] == 0
+    direct = simulate(
+        controller, NOMINAL, (0.2, -0.1, 0.0, 0.0), settings=settings, disturbance=noise
+    )
+    np.testing.assert_array_equal(tabled.states, direct.states)
+    np.testing.assert_array_equal(tabled.disturbance, direct.disturbance)
+    np.testing.assert_array_equal(tabled.inputs, direct.inputs)
+    assert np.abs(tabled.disturbance).max() > 0.01  # the noise is really there
+    # another seed is another table, not the cached one
+    other = Disturbance(kind="noise", amplitude=(0.05, 0.05), cutoff=10.0, seed=4)
+    monkeypatch.setattr(simulator, "_TABLE_LIMIT", 250_000)
+    assert not np.array_equal(
+        simulator._disturbance_table(other, settings), simulator._disturbance_table(noise, settings)
+    )
