@@ -164,6 +164,7 @@ def print_parts() -> None:
         np.zeros(4),
         0,
         np.inf,
+        np.empty((0, 1, 6)),  # no disturbance table (a noise disturbance would have one)
     )
     rows = {
         "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),

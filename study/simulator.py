@@ -159,7 +159,7 @@ def _rk4(
     _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _stage_disturbances(
     t: float, h: float, d_kind: int, d_p: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
@@ -171,7 +171,7 @@ def _stage_disturbances(
     return da0, da1, dm0, dm1, de0, de1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rk4_given(
     x: np.ndarray,
     u: np.ndarray,
