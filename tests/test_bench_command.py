@@ -1,0 +1,49 @@
+"""``afsmc-study bench`` runs end to end and prints every figure the speed issue asks for."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from cli.main import main
+
+
+@pytest.mark.slow
+def test_bench_prints_every_figure(capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(
+        [
+            "bench",
+            "--repeats",
+            "1",
+            "--batch",
+            "2",
+            "--jobs",
+            "1",
+            "--pc-T",
+            "0.01",
+            "--pc-continuous-T",
+            "0.01",
+            "--parts",
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    for label in (
+        "(a)",
+        "(b) plain loop",
+        "(c) matrix throughput",
+        "(d) python-control",
+        "(parts)",
+    ):
+        assert label in out, label
+    # a ratio to the plain loop, runs/s, and python-control ratios with exact agreement
+    assert re.search(r"afsmc through simulate / plain loop = [0-9.]+×", out)
+    assert re.search(r"[0-9.]+ runs/s", out)
+    assert re.search(r"afsmc\s+[0-9.]+\s+[0-9.]+\s+[0-9]+×\s+0\.0e\+00, 0\.0e\+00", out)
+    assert "simulator loop (_run) with the AFSMC" in out
+
+
+def test_bench_refuses_a_non_positive_duration(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--pc-continuous-T", "0"]) == 2
+    assert "--pc-continuous-T: got 0.0, expected a duration > 0 s" in capsys.readouterr().err
