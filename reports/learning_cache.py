@@ -18,6 +18,7 @@ import hashlib
 import json
 import os
 import sys
+import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -92,8 +93,8 @@ def _load(path: Path, key: str) -> LearningData | None:
                     max_replay_error=float(scalars["max_replay_error"]),
                 )
             rows = [{name: float(value) for name, value in row.items()} for row in meta["rows"]]
-    except (OSError, ValueError, KeyError, TypeError):
-        return None  # missing, damaged or of another layout: computed again
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
+        return None  # missing, damaged (the zip CRC) or of another layout: computed again
     return runs, rows
 
 

@@ -75,3 +75,10 @@ def test_learning_cache_reads_back_exactly_and_recomputes_when_stale(
     path.write_bytes(b"not an npz")  # a damaged file is computed again, not an error
     learning_cache.learning_data((1.0,), compute)
     assert len(calls) == 3
+    # one flipped byte inside a stored array: the zip's CRC refuses it, and it is recomputed
+    stored_bytes = bytearray(path.read_bytes())
+    stored_bytes[len(stored_bytes) // 3] ^= 0xFF
+    path.write_bytes(bytes(stored_bytes))
+    again = learning_cache.learning_data((1.0,), compute)
+    assert len(calls) == 4
+    assert np.array_equal(again[0][1.0].f, expected.f)
