@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 
 from reports.html import Section
+from study.errors import UsageError
 
 __all__ = ["build_sections", "report_jobs"]
 
@@ -27,10 +28,21 @@ _Caught = list[tuple[str, type[Warning], str, int]]
 
 
 def report_jobs() -> int:
-    """CPUs this process may use (``AFSMC_STUDY_REPORT_JOBS`` overrides)."""
+    """CPUs this process may use (``AFSMC_STUDY_REPORT_JOBS`` overrides).
+
+    Raises
+    ------
+    UsageError
+        If ``AFSMC_STUDY_REPORT_JOBS`` is not a whole number.
+    """
     chosen = os.environ.get("AFSMC_STUDY_REPORT_JOBS")
     if chosen:
-        return max(1, int(chosen))
+        try:
+            return max(1, int(chosen))
+        except ValueError:
+            raise UsageError(
+                f"AFSMC_STUDY_REPORT_JOBS: got {chosen!r}, expected a whole number of processes"
+            ) from None
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not Linux
