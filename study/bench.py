@@ -32,6 +32,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from afsmc.plant import NOMINAL
 from afsmc.registry import available_controllers, make_controller
@@ -215,10 +216,13 @@ def print_bench(
         f"afsmc-study bench: {default_jobs()} CPU(s) available, load average "
         f"{os.getloadavg()[0]:.1f}; times are CPU seconds of this process (median)"
     )
-    ours = _per_run(repeats)
-    plain = _plain(repeats, ours)
-    _throughput(batch, jobs)
-    _python_control_sampled(pc_T, ours, plain)
-    _python_control_continuous(pc_continuous_T, ours)
-    if parts:
-        print_parts()
+    # one BLAS thread: an idle OpenBLAS thread spins after a call (a controller's Riccati solve)
+    # and its spinning would count as this process's CPU time in the simulations' figures
+    with threadpool_limits(limits=1):
+        ours = _per_run(repeats)
+        plain = _plain(repeats, ours)
+        _throughput(batch, jobs)
+        _python_control_sampled(pc_T, ours, plain)
+        _python_control_continuous(pc_continuous_T, ours)
+        if parts:
+            print_parts()
