@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import io
 import json
 import os
 import sys
@@ -27,6 +28,7 @@ import numpy as np
 from reports.learning import Replay, afsmc
 from study.fingerprint import NUMERIC_PACKAGES, code_hashes
 from study.provenance import package_version
+from study.store import write_bytes_atomic
 
 __all__ = ["cache_file", "learning_data", "learning_key"]
 
@@ -70,11 +72,10 @@ def _save(path: Path, key: str, data: LearningData) -> None:
         scalars[str(i)] = {"scale": scale, **{name: getattr(r, name) for name in _SCALARS}}
     text = json.dumps({"key": key, "runs": scalars, "rows": rows})
     arrays["meta"] = np.array(text)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)  # type: ignore[arg-type]
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with tmp.open("wb") as handle:
-        np.savez(handle, **arrays)  # type: ignore[arg-type]
-    os.replace(tmp, path)
+    write_bytes_atomic(path, buffer.getvalue())
 
 
 def _load(path: Path, key: str) -> LearningData | None:

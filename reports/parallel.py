@@ -18,6 +18,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from reports.html import Section
 from study.errors import UsageError
+from study.execution import default_jobs
 
 __all__ = ["build_sections", "report_jobs"]
 
@@ -43,10 +44,7 @@ def report_jobs() -> int:
             raise UsageError(
                 f"AFSMC_STUDY_REPORT_JOBS: got {chosen!r}, expected a whole number of processes"
             ) from None
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
+    return default_jobs()
 
 
 def _build(index: int) -> tuple[Section, _Caught]:

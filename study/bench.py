@@ -24,7 +24,6 @@ than wall time (the AFSMC's wall time is printed too); (c) is wall time over eve
 from __future__ import annotations
 
 import functools
-import importlib
 import os
 import statistics
 import time
@@ -40,6 +39,7 @@ from study.bench_loops import plain_afsmc
 from study.bench_parts import print_parts
 from study.bench_python_control import sampled_closed_loop_response
 from study.config import load_config
+from study.interop import closed_loop_response
 from study.reference import PAPER_REFERENCE
 from study.runner import default_jobs, run_specs
 from study.scenarios import expand_runs
@@ -170,17 +170,11 @@ def _python_control_continuous(T: float, ours: dict[str, float]) -> None:
         f"(study.interop.closed_loop_response: the controller evaluated continuously, no hold, "
         f"solve_ivp RK45 rtol 1e-6), T = {T:g} s, per simulated second"
     )
-    try:
-        interop = importlib.import_module("study.interop")
-        response = interop.closed_loop_response
-    except (ModuleNotFoundError, AttributeError):
-        print("    n/a (study.interop.closed_loop_response is not installed)")
-        return
     for name in ("afsmc", "lqr"):
         if name not in ours:
             continue
         controller = make_controller(name)
-        wall = _timed(functools.partial(response, controller, NOMINAL, _X0, T))
+        wall = _timed(functools.partial(closed_loop_response, controller, NOMINAL, _X0, T))
         theirs, mine = wall / T, ours[name] / 20.0
         print(f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×")
 

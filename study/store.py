@@ -72,6 +72,7 @@ __all__ = [
     "load_timeseries",
     "require_complete",
     "table_schema",
+    "write_bytes_atomic",
 ]
 
 NONDETERMINISTIC_COLUMNS = ("wall_time",)
@@ -124,8 +125,18 @@ def table_schema(param_keys: Sequence[str] = ()) -> pa.Schema:
     )
 
 
-def _write_bytes_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file moved into place."""
+def write_bytes_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file moved into place.
+
+    A reader sees the old file or the whole new one, never a part (two writers: the last wins).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write; its folder must exist.
+    data : bytes
+        Its whole content.
+    """
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     tmp.write_bytes(data)
     os.replace(tmp, path)
@@ -134,7 +145,7 @@ def _write_bytes_atomic(path: Path, data: bytes) -> None:
 def _write_atomic(table: pa.Table, path: Path, **options: Any) -> str:
     """Write ``table`` to ``path`` through a temporary file; return the file's SHA-256."""
     data = encode_table(table, **options)
-    _write_bytes_atomic(path, data)
+    write_bytes_atomic(path, data)
     return hashlib.sha256(data).hexdigest()
 
 
@@ -144,9 +155,7 @@ def _row_schema(param_keys: tuple[str, ...]) -> pa.Schema:
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def _read(path: Path, columns: Sequence[str] | None = None) -> pa.Table:
@@ -337,7 +346,7 @@ class ResultStore:
             table = pa.Table.from_pandas(timeseries, preserve_index=False)
             timeseries = encode_series(table, {_KEY + "run_id": spec.run_id})
         if timeseries is not None:
-            _write_bytes_atomic(self.timeseries / f"{spec.run_id}.parquet", timeseries.data)
+            write_bytes_atomic(self.timeseries / f"{spec.run_id}.parquet", timeseries.data)
             series_sha = timeseries.sha256
         row = {**spec.flat(), **{name: metrics[name] for name in METRIC_COLUMNS}}
         table = pa.Table.from_pylist([row], schema=_row_schema(tuple(spec.param_keys)))
@@ -348,7 +357,7 @@ class ResultStore:
                 _KEY + "timeseries_sha256": series_sha,
             }
         )
-        _write_bytes_atomic(
+        write_bytes_atomic(
             self.runs / f"{spec.run_id}.parquet", encode_table(table, use_dictionary=False)
         )
         self._metrics[spec.run_id] = {name: metrics[name] for name in METRIC_COLUMNS}
