@@ -214,6 +214,7 @@ class AdaptiveFuzzySlidingMode(Controller):
                 "hitting": 1.0 if q.hitting else 0.0,
                 "blend": int(Blend[q.blend.upper()]),
                 "n_sets": len(self.grid.centres),
+                **_constant_rows(np.concatenate([self._theta0, self._w0.reshape(4, -1)])),
             }
         )
         return np.concatenate(
@@ -238,6 +239,20 @@ class AdaptiveFuzzySlidingMode(Controller):
         info = {"name": self.name, **asdict(self.params)}
         info["grid"] = {"centres": list(self.grid.centres), "width": self.grid.width}
         return info
+
+
+def _constant_rows(rows: np.ndarray) -> dict[str, Any]:
+    """The header fields saying whether every row of (θ0; w0) holds one value, and which.
+
+    A row is constant when all its entries have the same bits as its first (so −0.0 beside
+    0.0 is not), since the kernel then subtracts that float in place of each entry.
+    """
+    bits = rows.view(np.uint64)
+    constant = rows.shape[1] > 0 and bool(np.all(bits == bits[:, :1]))
+    return {
+        "initial_rows_constant": 1.0 if constant else 0.0,
+        "initial_row_values": rows[:, 0] if constant else np.zeros(rows.shape[0]),
+    }
 
 
 def make_afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:

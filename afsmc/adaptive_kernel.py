@@ -9,7 +9,10 @@ One call does, with N rules and no array allocated:
    f̂ = θᵀξ and Ĝ = wᵀξ (eqs. 22–23) in one vector pass over the six rows;
 3. the control law in scalars (û_eq, eq. 26, eqs. 31–33);
 4. the updates of θ (eq. 24) and w (eq. 25) with projection and the drift diagnostics
-   ‖θ − θ0‖, ‖w − w0‖ (diag[2:4]) in one more vector pass over the six rows.
+   ‖θ − θ0‖, ‖w − w0‖ (diag[2:4]) in one more vector pass over the six rows; when every
+   row of θ0 and w0 is one value (the defaults; header field ``initial_rows_constant``) the
+   pass subtracts those six values instead of reading θ0 and w0, so its working set (θ, w
+   and ξ, 35 KB at 625 rules) stays in a 48 KB L1 cache; the same operations either way.
 
 **The order of the floating-point operations is fixed here, the same on every machine**, and
 differs from the straightforward implementation (:func:`afsmc.fuzzy.fuzzy_basis` and six
@@ -59,7 +62,7 @@ from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.fuzzy import memberships
 from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
-from afsmc.lowlevel import stack_buffer
+from afsmc.lowlevel import borrowed, stack_buffer
 from afsmc.sliding import BLEND_SURFACE, hitting_term, nonzero_membership, sign, surface
 
 __all__ = [
@@ -80,6 +83,9 @@ _PHI, _MTHETA, _MW, _DETMIN = (
     _L.offset(f) for f in ("blend_width", "theta_bound", "w_bound", "det_min")
 )
 _HITTING, _BLEND, _NSETS = (_L.offset(f) for f in ("hitting", "blend", "n_sets"))
+_ROWS_CONSTANT, _ROW_VALUES = (
+    _L.offset(f) for f in ("initial_rows_constant", "initial_row_values")
+)
 HEADER = _L.size
 """Length of p's header; the grid centres and widths, θ0 and w0 follow."""
 N_INPUTS = 4
@@ -230,6 +236,14 @@ def afsmc_kernel(
 
     State z = (∫e (2), θ (2 × N), w (4 × N)); p = header, grid centres and widths, θ0, w0.
     """
+    x, r, z, p, u, diag = (
+        borrowed(x),
+        borrowed(r),
+        borrowed(z),
+        borrowed(p),
+        borrowed(u),
+        borrowed(diag),
+    )
     n_sets = int(p[_NSETS])
     n = n_sets**N_INPUTS
     if n <= MAX_STACK_RULES and n_sets <= _MAX_STACK_SETS:
@@ -308,7 +322,12 @@ def afsmc_kernel(
     theta0_at = HEADER + 2 * N_INPUTS * n_sets
     steps = (st0, st1, d00, d01, d10, d11)
     bounds = (m_theta, m_theta, m_w, m_w, m_w, m_w)
-    r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, p, theta0_at, n)
+    if p[_ROWS_CONSTANT] == 1.0:  # θ0, w0 row-constant: their six values, not 30 KB read
+        at = _ROW_VALUES
+        initial = (p[at], p[at + 1], p[at + 2], p[at + 3], p[at + 4], p[at + 5])
+        r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, initial, 0, n)
+    else:
+        r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, p, theta0_at, n)
     diag[2] = math.sqrt(r0 + r1) if theta_on else 0.0
     diag[3] = math.sqrt((r2 + r3) + (r4 + r5)) if w_on else 0.0
     return STATUS_OK

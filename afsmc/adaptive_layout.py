@@ -30,6 +30,13 @@ AFSMC_LAYOUT = ParameterLayout(
         ("hitting", 1),  # 1.0: hitting control on
         ("blend", 1),  # a afsmc.sliding.Blend code
         ("n_sets", 1),  # fuzzy sets per input
+        ("initial_rows_constant", 1),  # 1.0: every row of θ0 and of w0 is one value
+        ("initial_row_values", 6),  # then those values: θ0's 2 rows, w0's 4 (else 0)
     ],
 )
-"""The header of the AFSMC's ``p`` (27 values); the grid, θ0 and w0 follow it."""
+"""The header of the AFSMC's ``p`` (34 values); the grid, θ0 and w0 follow it.
+
+The last two fields let the kernel compute the drift diagnostics ‖θ − θ0‖, ‖w − w0‖ from
+six numbers instead of reading θ0 and w0 (30 KB at 625 rules) every sample, when every row
+is constant (the defaults: θ0 = 0, w0 ≡ Ĝ(nominal, x = 0)). The values are the rows' own
+floats, so the arithmetic, and every result, is the same either way."""

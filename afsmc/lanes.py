@@ -218,9 +218,10 @@ def _project_rows(
     ref_at: Any,
     count: Any,
 ) -> Any:
-    _check_arrays("project_rows", v, a, ref)
     count_rows = _literal_rows("project_rows", rows)
     per_row = types.UniTuple(types.float64, count_rows)
+    constant_ref = ref == per_row  # one value per row instead of an array
+    _check_arrays("project_rows", v, a, *(() if constant_ref else (ref,)))
     if steps != per_row or bounds != per_row:
         raise TypingError(
             f"project_rows: got steps {steps} and bounds {bounds}, expected {per_row}"
@@ -230,10 +231,18 @@ def _project_rows(
         index = context.get_value_type(types.intp)
         v_data = context.make_array(signature.args[0])(context, builder, args[0]).data
         a_base = _base(context, builder, signature, args, 1, 2)
-        ref_base = _base(context, builder, signature, args, 7, 8)
         step = context.cast(builder, args[3], signature.args[3], types.intp)
         step_values = cgutils.unpack_tuple(builder, args[5], count_rows)
         bound_values = cgutils.unpack_tuple(builder, args[6], count_rows)
+        if constant_ref:
+            ref_values = cgutils.unpack_tuple(builder, args[7], count_rows)
+            references = [_splat(builder, value) for value in ref_values]
+        else:
+            ref_base = _base(context, builder, signature, args, 7, 8)
+            references = [
+                builder.gep(ref_base, [builder.mul(step, ir.Constant(index, r))])
+                for r in range(count_rows)
+            ]
         zero_scalar = ir.Constant(ir.DoubleType(), 0.0)
         rows_ = []
         for r in range(count_rows):
@@ -242,7 +251,7 @@ def _project_rows(
             rows_.append(
                 (
                     builder.gep(a_base, [shift]),
-                    builder.gep(ref_base, [shift]),
+                    references[r],
                     _splat(builder, step_values[r]),
                     builder.fcmp_ordered("==", step_values[r], zero_scalar),
                     high,
@@ -264,7 +273,13 @@ def _project_rows(
                 moved = builder.select(builder.fcmp_ordered("<", moved, high), moved, high)
                 new = builder.select(frozen, old, moved)
                 blocks.store(new, base, offset, masked)
-                d = builder.fsub(new, blocks.load(ref_row, offset, masked))
+                if not constant_ref:
+                    reference = blocks.load(ref_row, offset, masked)
+                elif masked:  # the padding lanes subtract 0 from 0, as a masked load gives
+                    reference = builder.select(blocks.mask, ref_row, zero)
+                else:
+                    reference = ref_row
+                d = builder.fsub(new, reference)
                 builder.store(builder.fadd(builder.load(total), builder.fmul(d, d)), total)
 
         blocks.run(body, backward=True)
@@ -283,7 +298,7 @@ def project_rows(
     rows: int,
     steps: tuple[float, ...],
     bounds: tuple[float, ...],
-    ref: np.ndarray,
+    ref: np.ndarray | tuple[float, ...],
     ref_at: int,
     count: int,
 ) -> tuple[float, ...]:
@@ -292,10 +307,12 @@ def project_rows(
     For r < rows and i < count, with A_ri = a[a_at + r·stride + i]:
     A_ri ← min(bound_r, max(−bound_r, A_ri + step_r v_i)) (rounded as in scalar code; NaN →
     −bound_r), the row left untouched when step_r == 0; then returns, per row,
-    Σ_i (A_ri − ref[ref_at + r·stride + i])² in the lanes of :func:`lane_dot_rows`, but with
-    the blocks taken from the last (the zero-padded partial one) to the first: the pass then
-    ends where the next sample's estimates start, so those find the rows' first blocks still
-    in the L1 cache (the rows and their initial values, 60 KB, do not fit). ``rows``
+    Σ_i (A_ri − R_ri)² with R_ri = ref[ref_at + r·stride + i], or, when ``ref`` is a tuple of
+    one float per row (a row whose reference is one constant), R_ri = ref[r] and ``ref_at``
+    unused: the same arithmetic without reading a reference row from memory. The sums run
+    in the lanes of :func:`lane_dot_rows`, but with the blocks taken from the last (the
+    zero-padded partial one) to the first: the pass then ends where the next sample's
+    estimates start, so those find the rows' first blocks still in the L1 cache. ``rows``
     must be a literal integer; only callable from compiled code; nothing past element
     ``count`` of a row is read or written.
     """

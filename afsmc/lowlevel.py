@@ -19,8 +19,9 @@ from llvmlite import ir
 from numba.core import cgutils, types
 from numba.core.errors import TypingError
 from numba.extending import intrinsic
+from numba.np.arrayobj import populate_array
 
-__all__ = ["fma", "stack_buffer"]
+__all__ = ["borrowed", "fma", "stack_buffer"]
 
 
 @intrinsic
@@ -59,3 +60,38 @@ def stack_buffer(size: int) -> Any:
     return it or store it. Only callable from compiled code.
     """
     return numba.carray(_stack_pointer(size), (size,))  # type: ignore[call-arg]
+
+
+@intrinsic
+def _borrowed(typingctx: Any, array: Any) -> Any:
+    if not isinstance(array, types.Array):
+        raise TypingError(f"borrowed: got {array}, expected an array")
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        source = context.make_array(array)(context, builder, value=args[0])
+        view = context.make_array(array)(context, builder)
+        populate_array(
+            view,
+            data=source.data,
+            shape=source.shape,
+            strides=source.strides,
+            itemsize=source.itemsize,
+            meminfo=None,
+        )
+        return view._getvalue()
+
+    return array(array), codegen
+
+
+@numba.njit(inline="always")
+def borrowed(array: Any) -> Any:
+    """The same array without its reference count: a view that numba does not count.
+
+    numba counts references to every array a function holds; in a kernel with many branches
+    it cannot prove the counts balance and keeps an atomic increment and decrement per array
+    argument and view, each a full memory barrier (tens of them per call, measured as a
+    large share of a sample of the AFSMC). A kernel rebinds its arguments to borrowed views
+    on entry: the caller keeps the arrays alive for the whole call. Never return or store a
+    borrowed view. Only callable from compiled code.
+    """
+    return _borrowed(array)  # type: ignore[call-arg]

@@ -75,6 +75,10 @@ def model_code(owner: str, name: object) -> int:
 
 
 _jit = numba.njit(cache=True)
+_jit_inline = numba.njit(cache=True, inline="always")
+"""For the two functions the hot loops call every stage or sample: compiled into their callers
+(the RK4 stages, the model-based kernels), which saves a call and lets the compiler hoist the
+parameter-only terms out of the loop; the arithmetic, and so every result, is unchanged."""
 
 
 @_jit
@@ -96,7 +100,7 @@ def acceleration_of(
     return _paper.acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
 
 
-@_jit
+@_jit_inline
 def state_acceleration_of(
     kind: int,
     q1: float,
@@ -150,7 +154,7 @@ def drift_and_gain_of(kind: int, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarr
     return _paper.drift_and_gain(x, p)
 
 
-@_jit
+@_jit_inline
 def drift_and_gain_scalar_of(
     kind: int, q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:

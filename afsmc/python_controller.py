@@ -43,9 +43,11 @@ _active = threading.local()
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
-    view = array.view()  # never the caller's object: numba may hand back the original array
-    view.flags.writeable = False
-    return view
+    # a copy: the loop's vectors live on its stack (and z, p are borrowed views), so a view
+    # that ``step`` kept would outlive the memory it shows
+    copy = array.copy()
+    copy.flags.writeable = False
+    return copy
 
 
 def _dispatch(

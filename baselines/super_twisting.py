@@ -64,9 +64,10 @@ import numpy as np
 
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN, Controller
 from afsmc.layout import ParameterLayout
+from afsmc.linalg2 import inverse_2x2
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
+from afsmc.plant_models import PAPER, drift_and_gain_scalar_of
 from afsmc.registry import split_overrides
-from afsmc.sliding import inverse2
 from afsmc.validation import checked_array
 from baselines.matched_gain import MASS_RANGE, measure_family
 
@@ -186,6 +187,28 @@ class STAParameters:
             object.__setattr__(self, name, (float(array[0]), float(array[1])))
 
 
+@numba.njit(cache=True, inline="always")
+def _channel(
+    i: int,
+    f: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    diag: np.ndarray,
+) -> float:
+    """Output i's STA term b_i = ÿ_d,i − f_i + α1 ė_i + v_i; advances ν_i; diag[i] = s_i."""
+    e = r[i] - x[i]
+    edot = r[2 + i] - x[2 + i]
+    s = edot + p[_ALPHA1 + i] * e
+    sign = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
+    v = p[_K1 + i] * math.sqrt(abs(s)) * sign + z[i]
+    z[i] += dt * p[_K2 + i] * sign
+    diag[i] = s
+    return r[4 + i] - f + p[_ALPHA1 + i] * edot + v
+
+
 @numba.njit(cache=True)
 def sta_kernel(
     t: float,
@@ -199,31 +222,20 @@ def sta_kernel(
 ) -> int:
     """One sample of the STA law (module docstring); ν = z advanced by explicit Euler at dt.
 
-    p = (α1, k1, k2, nominal m0, m1, l, g); diag = (s1, s2, 0, 0).
+    p = (α1, k1, k2, nominal m0, m1, l, g); diag = (s1, s2, 0, 0). In scalars: nothing is
+    allocated per sample.
     """
-    f, G = drift_and_gain(x, p[_PLANT : _PLANT + 4])
-    G_inv, det = inverse2(G)
+    f0, f1, g00, g01, g10, g11 = drift_and_gain_scalar_of(PAPER, x[0], x[1], x[2], x[3], p[_PLANT:])
+    i00, i01, i10, i11, det = inverse_2x2(g00, g01, g10, g11)
     if not abs(det) > 1e-12:
-        u[:] = 0.0
-        diag[:] = 0.0
+        u[0] = u[1] = 0.0
+        for i in range(4):
+            diag[i] = 0.0
         return STATUS_SINGULAR_GAIN
-    b0 = 0.0
-    b1 = 0.0
-    for i in range(2):
-        e = r[i] - x[i]
-        edot = r[2 + i] - x[2 + i]
-        s = edot + p[_ALPHA1 + i] * e
-        sign = 1.0 if s > 0.0 else (-1.0 if s < 0.0 else 0.0)
-        v = p[_K1 + i] * math.sqrt(abs(s)) * sign + z[i]
-        b = r[4 + i] - f[i] + p[_ALPHA1 + i] * edot + v
-        if i == 0:
-            b0 = b
-        else:
-            b1 = b
-        z[i] += dt * p[_K2 + i] * sign
-        diag[i] = s
-    u[0] = G_inv[0, 0] * b0 + G_inv[0, 1] * b1
-    u[1] = G_inv[1, 0] * b0 + G_inv[1, 1] * b1
+    b0 = _channel(0, f0, dt, x, r, z, p, diag)
+    b1 = _channel(1, f1, dt, x, r, z, p, diag)
+    u[0] = i00 * b0 + i01 * b1
+    u[1] = i10 * b0 + i11 * b1
     diag[2] = 0.0
     diag[3] = 0.0
     return STATUS_OK

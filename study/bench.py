@@ -1,15 +1,21 @@
 """``afsmc-study bench``: speed figures of the study engine, side by side with python-control.
 
-(a) wall time of one 20 s run at Ts = 1 ms per controller (median of several, after the
-    first call has compiled or loaded the numba code), through :func:`study.simulator.simulate`;
+(a) CPU time of one 20 s run at Ts = 1 ms per controller through
+    :func:`study.simulator.simulate` (after the first call has compiled or loaded the numba
+    code), the median of several rounds; each round runs every controller and (b) once, one
+    after the other, so that a slow spell of a shared machine slows them alike;
 (b) the plain hand-written loop :func:`study.bench_loops.plain_afsmc` (the AFSMC's maths in one
-    numba function) and the engine's ratio to it;
+    numba function), timed in the same rounds, and the engine's ratio to it (the median of
+    the rounds' ratios);
 (c) throughput of the scenario matrix (runs/s, metrics included) on a representative batch
     drawn from ``default.toml``, with every core;
 (d) :func:`control.input_output_response` on the same sampled AFSMC and LQR closed loops
-    (:mod:`study.bench_python_control`: discrete-time nlsys with dt = Ts, the plant stepped by
-    the simulator's RK4, so the same numbers as ``simulate``, which it checks) over a shorter
-    horizon, both scaled per simulated second, and their ratio;
+    (:mod:`study.bench_python_control`: discrete-time nlsys with dt = Ts) over a shorter
+    horizon, both scaled per simulated second, and their ratio, in two versions: the law and
+    the RK4 plant step written in numpy (:mod:`study.bench_numpy_loop`, as a python-control
+    user writes them), and this project's compiled kernel and RK4 step inside python-control
+    (python-control's orchestration alone, the same numbers as ``simulate`` bit for bit);
+    each checked against ``simulate``;
 (d') for reference only, python-control's *continuous* loop (:func:`study.interop.
     closed_loop_response`: no sampling or hold, solve_ivp RK45), a different and much
     cheaper problem for a switching controller (the integrator takes long steps);
@@ -48,6 +54,7 @@ from study.simulator import SimulationSettings, simulate
 __all__ = ["print_bench"]
 
 _X0 = (0.2, 0.2, 0.0, 0.0)
+_PLAIN = "(plain loop)"
 
 
 def _timed(function: Callable[[], Any]) -> float:
@@ -65,51 +72,67 @@ def _wall(function: Callable[[], Any]) -> float:
     return time.perf_counter() - start
 
 
-def _per_run(repeats: int) -> dict[str, float]:
+def _per_run(repeats: int) -> tuple[dict[str, float], float]:
+    """(a) and (b): every controller and the plain loop timed side by side, in rounds.
+
+    Each round runs every controller once and the plain loop once, one after the other, so a
+    slow spell on a shared machine slows all of them alike; the median is over the rounds,
+    and the AFSMC's ratio to the plain loop is the median of the per-round ratios.
+    """
     settings = SimulationSettings(T=20.0, Ts=1e-3)
     print(
         f"(a) one 20 s run at Ts = 1 ms (nominal plant, q(0) = (0.2, 0.2), no disturbance), "
-        f"median of {repeats} after the first call"
+        f"median of {repeats} rounds after the first call; each round runs every controller "
+        "and the plain loop (b) once, side by side"
     )
-    print(
-        f"    {'controller':<22}{'first call (s)':>16}{'simulate (s)':>14}{'(wall)':>9}"
-        f"{'per sim. s (ms)':>17}"
-    )
-    medians = {}
-    for name in available_controllers():
-        controller = make_controller(name)
-        run = functools.partial(simulate, controller, NOMINAL, _X0, settings=settings)
-        first = _timed(run)
-        medians[name] = statistics.median(_timed(run) for _ in range(repeats))
-        walls = statistics.median(_wall(run) for _ in range(repeats))
-        print(
-            f"    {name:<22}{first:>16.3f}{medians[name]:>14.4f}{walls:>9.4f}"
-            f"{1e3 * medians[name] / settings.T:>17.2f}"
-        )
-    return medians
-
-
-def _plain(repeats: int, ours: dict[str, float]) -> float:
-    controller = make_controller("afsmc")
-    settings = SimulationSettings(T=20.0, Ts=1e-3)
-    run = functools.partial(
+    runs: dict[str, Callable[[], Any]] = {
+        name: functools.partial(simulate, make_controller(name), NOMINAL, _X0, settings=settings)
+        for name in available_controllers()
+    }
+    afsmc = make_controller("afsmc")
+    runs[_PLAIN] = functools.partial(
         plain_afsmc,
-        controller.parameters(),
+        afsmc.parameters(),
         NOMINAL.as_array(),
         np.array(_X0),
         PAPER_REFERENCE.as_array(),
         settings.Ts,
         settings.n_steps,
     )
-    _timed(run)
-    plain = statistics.median(_timed(run) for _ in range(repeats))
+    first = {name: _timed(run) for name, run in runs.items()}
+    cpu: dict[str, list[float]] = {name: [] for name in runs}
+    wall: dict[str, list[float]] = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, run in runs.items():
+            cpu[name].append(_timed(run))
+            wall[name].append(_wall(run))
+    print(
+        f"    {'controller':<22}{'first call (s)':>16}{'simulate (s)':>14}{'(range)':>18}"
+        f"{'(wall)':>9}{'per sim. s (ms)':>17}"
+    )
+    medians = {name: statistics.median(times) for name, times in cpu.items()}
+    for name in runs:
+        if name == _PLAIN:
+            continue
+        low, high = min(cpu[name]), max(cpu[name])
+        print(
+            f"    {name:<22}{first[name]:>16.3f}{medians[name]:>14.4f}"
+            f"{f'{low:.4f}–{high:.4f}':>18}{statistics.median(wall[name]):>9.4f}"
+            f"{1e3 * medians[name] / settings.T:>17.2f}"
+        )
+    plain = medians.pop(_PLAIN)
     print(
         f"(b) plain loop (study.bench_loops.plain_afsmc: the AFSMC's maths, 625 rules, RK4, "
-        f"ZOH, adaptation with projection, in one numba function): {plain:.4f} s per 20 s run"
+        f"ZOH, adaptation with projection, in one numba function): {plain:.4f} s per 20 s run "
+        f"(range {min(cpu[_PLAIN]):.4f}–{max(cpu[_PLAIN]):.4f})"
     )
-    if "afsmc" in ours:
-        print(f"    afsmc through simulate / plain loop = {ours['afsmc'] / plain:.2f}×")
-    return plain
+    if "afsmc" in medians:
+        ratios = [a / b for a, b in zip(cpu["afsmc"], cpu[_PLAIN], strict=True)]
+        print(
+            f"    afsmc through simulate / plain loop = {statistics.median(ratios):.2f}× "
+            f"(median of the rounds' ratios; range {min(ratios):.2f}–{max(ratios):.2f})"
+        )
+    return medians, plain
 
 
 def _throughput(batch: int, jobs: int) -> None:
@@ -131,13 +154,22 @@ def _throughput(batch: int, jobs: int) -> None:
 def _python_control_sampled(T: float, ours: dict[str, float], plain: float) -> None:
     print(
         f"(d) python-control on the same sampled closed loop (study.bench_python_control: "
-        f"controller and RK4-discretised plant as discrete-time nlsys, dt = Ts = 1 ms, "
-        f"interconnect + input_output_response), T = {T:g} s, against this engine's 20 s run; "
-        "both per simulated second"
+        f"reference, controller and RK4-discretised plant as discrete-time nlsys, dt = Ts = "
+        f"1 ms, interconnect + input_output_response), T = {T:g} s, against this engine's 20 s "
+        "run; both per simulated second. Two versions of the controller's law and the plant "
+        "step:"
     )
     print(
-        f"    {'controller':<14}{'python-control (s/s)':>22}{'this engine (s/s)':>20}"
-        f"{'ratio':>10}{'max |Δq|, |Δu| vs simulate':>30}"
+        "    numpy: both written in numpy (study.bench_numpy_loop), as a python-control user "
+        "writes them;"
+    )
+    print(
+        "    compiled: this project's compiled kernel and RK4 step inside python-control (its "
+        "orchestration alone: the hardest case for this engine)"
+    )
+    print(
+        f"    {'controller':<14}{'version':<10}{'python-control (s/s)':>22}"
+        f"{'this engine (s/s)':>20}{'ratio':>10}{'max |Δq|, |Δu| vs simulate':>30}"
     )
     settings = SimulationSettings(T=T, Ts=1e-3)
     for name in ("afsmc", "lqr"):
@@ -145,23 +177,24 @@ def _python_control_sampled(T: float, ours: dict[str, float], plain: float) -> N
             print(f"    {name:<14}{'n/a (not registered)':>22}")
             continue
         controller = make_controller(name)
-        sampled_closed_loop_response(controller, _X0, 2e-3, 1e-3)  # compiles what it calls
-        start = time.process_time()
-        response = sampled_closed_loop_response(controller, _X0, T, 1e-3)
-        wall = time.process_time() - start
-        outputs = response.outputs
         reference = simulate(controller, NOMINAL, _X0, settings=settings)
-        dq = float(np.max(np.abs(outputs[0:4].T - reference.states)))
-        du = float(np.max(np.abs(outputs[4:6].T - reference.inputs)))
-        theirs, mine = wall / T, ours[name] / 20.0
-        print(
-            f"    {name:<14}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×{dq:>18.1e}, {du:.1e}"
-        )
-        if name == "afsmc":
+        mine = ours[name] / 20.0
+        for version, numpy in (("numpy", True), ("compiled", False)):
+            sampled_closed_loop_response(controller, _X0, 2e-3, 1e-3, numpy=numpy)  # warm-up
+            start = time.process_time()
+            response = sampled_closed_loop_response(controller, _X0, T, 1e-3, numpy=numpy)
+            theirs = (time.process_time() - start) / T
+            dq = float(np.max(np.abs(response.outputs[0:4].T - reference.states)))
+            du = float(np.max(np.abs(response.outputs[4:6].T - reference.inputs)))
             print(
-                f"    {'(plain loop)':<14}{'':>22}{plain / 20.0:>20.5f}"
-                f"{theirs / (plain / 20.0):>9.0f}×"
+                f"    {name:<14}{version:<10}{theirs:>22.4f}{mine:>20.5f}{theirs / mine:>9.0f}×"
+                f"{dq:>18.1e}, {du:.1e}"
             )
+            if name == "afsmc":
+                print(
+                    f"    {'(plain loop)':<24}{'':>22}{plain / 20.0:>20.5f}"
+                    f"{theirs / (plain / 20.0):>9.0f}×"
+                )
 
 
 def _python_control_continuous(T: float, ours: dict[str, float]) -> None:
@@ -213,8 +246,7 @@ def print_bench(
     # one BLAS thread: an idle OpenBLAS thread spins after a call (a controller's Riccati solve)
     # and its spinning would count as this process's CPU time in the simulations' figures
     with threadpool_limits(limits=1):
-        ours = _per_run(repeats)
-        plain = _plain(repeats, ours)
+        ours, plain = _per_run(repeats)
         _throughput(batch, jobs)
         _python_control_sampled(pc_T, ours, plain)
         _python_control_continuous(pc_continuous_T, ours)

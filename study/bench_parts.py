@@ -24,7 +24,7 @@ from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE
-from study.simulator import _rk4, _run
+from study.simulator import _reference_table, _rk4, _run
 
 __all__ = ["print_parts"]
 
@@ -156,7 +156,7 @@ def print_parts() -> None:
         np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
         none.code,
         none.as_array(),
-        PAPER_REFERENCE.as_array(),
+        _reference_table(PAPER_REFERENCE.as_array(), 1e-3, _SAMPLES),
         1e-3,
         _SAMPLES,
         1,

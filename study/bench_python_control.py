@@ -7,20 +7,26 @@ classical RK4 step of Ts. The same loop in python-control is three discrete-time
 :func:`control.interconnect` and stepped by :func:`control.input_output_response`:
 
 * the reference, a static system whose output is (y_d, ẏ_d, ÿ_d)(t_k);
-* the controller, state z (for the AFSMC: ∫e, θ, w, 3,752 numbers), output u_k = the kernel's
-  u from (z_k, x_k, r_k), update z_k+1 = the kernel's new z (direct feedthrough from x and r);
-* the plant discretised by the simulator's own RK4 step (:func:`study.simulator._rk4`),
-  x_k+1 = RK4(x_k, u_k), output x_k (no feedthrough, so the loop has no algebraic cycle).
+* the controller, state z (for the AFSMC: ∫e, θ, w, 3,752 numbers), output u_k = the law's
+  u from (z_k, x_k, r_k), update z_k+1 = the law's new z (direct feedthrough from x and r);
+* the plant discretised by one RK4 step, x_k+1 = RK4(x_k, u_k), output x_k (no feedthrough,
+  so the loop has no algebraic cycle).
 
-The kernel and the RK4 step are this project's compiled functions, so the comparison measures
-python-control's own orchestration (per-step Python calls, signal routing, array handling),
-the most favourable case for it: a user writing the plant in numpy would be slower still. The
-loop computes the same numbers as ``simulate`` up to the rounding of t_k (python-control's
-time points), which :func:`sampled_closed_loop_response` lets the bench check.
+Two versions of the law and the plant step, the same loop otherwise:
+
+* ``numpy=True`` — both written in numpy (:mod:`study.bench_numpy_loop`), as a python-control
+  user writes them: the comparison the speed issue quotes;
+* ``numpy=False`` — the controller's compiled kernel and the simulator's own compiled RK4
+  step (:func:`study.simulator._rk4`), so the comparison measures python-control's own
+  orchestration (per-step Python calls, signal routing, array handling) alone: the most
+  favourable case for it. This loop computes the same numbers as ``simulate`` bit for bit,
+  which :func:`sampled_closed_loop_response` lets the bench check; the numpy one agrees to
+  rounding.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import control
@@ -28,26 +34,62 @@ import numpy as np
 
 from afsmc.controller import N_DIAGNOSTICS, REFERENCE_SIZE, Controller
 from afsmc.plant import NOMINAL, PendulumParameters
+from study.bench_numpy_loop import Law, numpy_law, rk4_plant_step
 from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
 from study.simulator import _rk4
 
-__all__ = ["sampled_closed_loop", "sampled_closed_loop_response"]
+__all__ = [
+    "compiled_law",
+    "compiled_plant_step",
+    "sampled_closed_loop",
+    "sampled_closed_loop_response",
+]
 
 _STATES = ("q1", "q2", "q1_dot", "q2_dot", "xc", "yc", "xc_dot", "yc_dot")
 _REFERENCE = ("qd1", "qd2", "qd1_dot", "qd2_dot", "qd1_ddot", "qd2_ddot")
 _CONTROLS = ("u1", "u2")
 
 
-class _SampledKernel:
-    """The controller's kernel as (u_k, z_k+1) of (t_k, z_k, x_k, r_k), called once per step.
+def compiled_law(controller: Controller, dt: float) -> Law:
+    """The controller's compiled kernel as a law (t, z, x, r) → (u, z_next).
 
-    ``interconnect`` asks for the output and the update separately, with the same arguments; a
-    one-entry cache runs the kernel once for both.
+    Raises
+    ------
+    RuntimeError
+        When the kernel returns a failure status (a singular gain estimate).
     """
+    kernel, p, name = controller.kernel, controller.parameters(), controller.name
 
-    def __init__(self, controller: Controller, dt: float) -> None:
-        self.kernel, self.p, self.dt = controller.kernel, controller.parameters(), dt
-        self.name = controller.name
+    def law(t: float, z: np.ndarray, x: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        z_next, u, diag = z.copy(), np.zeros(2), np.zeros(N_DIAGNOSTICS)
+        status = kernel(float(t), dt, x.copy(), r.copy(), z_next, p, u, diag)
+        if status != 0:
+            raise RuntimeError(f"{name}: kernel status {status} at t = {t:.6g} s")
+        return u, z_next
+
+    return law
+
+
+def compiled_plant_step(
+    plant: PendulumParameters, Ts: float
+) -> Callable[[float, np.ndarray, np.ndarray], np.ndarray]:
+    """x_k+1 = the simulator's own compiled RK4 step (:func:`study.simulator._rk4`)."""
+    plant_p = plant.as_array()
+
+    def step(t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        x_next = np.array(x, dtype=np.float64)
+        _rk4(x_next, np.ascontiguousarray(u, dtype=np.float64), float(t), Ts, plant_p, 0, 0, _NONE)
+        return x_next
+
+    return step
+
+
+class _OncePerSample:
+    """A law evaluated once per sample: ``interconnect`` asks for the controller's output and
+    its update separately, with the same arguments; a one-entry cache serves both."""
+
+    def __init__(self, law: Law) -> None:
+        self.law = law
         self._key: tuple[float, bytes, bytes] | None = None
         self._value: tuple[np.ndarray, np.ndarray] = (np.zeros(2), np.zeros(0))
 
@@ -56,13 +98,9 @@ class _SampledKernel:
         v = np.ascontiguousarray(v, dtype=np.float64)
         key = (float(t), z.tobytes(), v.tobytes())
         if key != self._key:
-            z_next, u, diag = z.copy(), np.zeros(2), np.zeros(N_DIAGNOSTICS)
             n = len(_STATES)
-            x, r = v[0:n].copy(), v[n : n + REFERENCE_SIZE].copy()
-            status = self.kernel(float(t), self.dt, x, r, z_next, self.p, u, diag)
-            if status != 0:
-                raise RuntimeError(f"{self.name}: kernel status {status} at t = {t:.6g} s")
-            self._key, self._value = key, (u, z_next)
+            self._value = self.law(t, z, v[0:n], v[n : n + REFERENCE_SIZE])
+            self._key = key
         return self._value
 
 
@@ -71,6 +109,8 @@ def sampled_closed_loop(
     plant: PendulumParameters = NOMINAL,
     reference: SinusoidalReference = PAPER_REFERENCE,
     Ts: float = 1e-3,
+    *,
+    numpy: bool = False,
 ) -> control.InterconnectedSystem:
     """Reference, controller and RK4-discretised plant as discrete-time nlsys (dt = Ts), joined.
 
@@ -84,25 +124,29 @@ def sampled_closed_loop(
         The reference.
     Ts : float
         Sample period, s.
+    numpy : bool
+        False (default): the controller's compiled kernel and the simulator's compiled RK4
+        step; True: the law and the RK4 step written in numpy
+        (:mod:`study.bench_numpy_loop`; the AFSMC and the LQR only).
 
     Returns
     -------
     control.InterconnectedSystem
         No inputs; states (z, x); outputs q1, q2, q̇1, q̇2, u1, u2.
     """
-    rates = _SampledKernel(controller, float(Ts))
-    plant_p, ref_p = plant.as_array(), reference.as_array()
+    if numpy:
+        rates = _OncePerSample(numpy_law(controller, float(Ts)))
+        plant_step = rk4_plant_step(plant, float(Ts))
+    else:
+        rates = _OncePerSample(compiled_law(controller, float(Ts)))
+        plant_step = compiled_plant_step(plant, float(Ts))
+    ref_p = reference.as_array()
     n_z = np.asarray(controller.initial_state(np.zeros(len(_STATES)))).size
 
     def reference_out(t: float, _x: Any, _u: Any, _params: Any) -> np.ndarray:
         r = np.empty(REFERENCE_SIZE)
         evaluate_reference(float(t), ref_p, r)
         return r
-
-    def plant_update(t: float, x: np.ndarray, u: np.ndarray, _params: Any) -> np.ndarray:
-        x_next = np.array(x, dtype=np.float64)
-        _rk4(x_next, np.ascontiguousarray(u, dtype=np.float64), float(t), Ts, plant_p, 0, 0, _NONE)
-        return x_next
 
     systems = [
         control.nlsys(
@@ -118,7 +162,7 @@ def sampled_closed_loop(
             name="controller",
         ),
         control.nlsys(
-            plant_update,
+            lambda t, x, u, _p: plant_step(t, x, u),
             lambda t, x, u, _p: x,
             states=list(_STATES),
             inputs=list(_CONTROLS),
@@ -142,19 +186,24 @@ def sampled_closed_loop_response(
     T: float = 1.0,
     Ts: float = 1e-3,
     plant: PendulumParameters = NOMINAL,
+    *,
+    numpy: bool = False,
 ) -> control.TimeResponseData:
     """Run :func:`sampled_closed_loop` for ``T`` seconds with python-control.
 
     Parameters
     ----------
     controller : Controller
-        Any compiled controller.
+        Any compiled controller (with ``numpy``: the AFSMC or the LQR).
     x0 : array_like, shape (4,)
         Initial angles and rates; the carriage starts at rest at the origin.
     T, Ts : float
         Duration and sample period, s (round(T / Ts) steps).
     plant : PendulumParameters
         The true plant.
+    numpy : bool
+        The law and plant step in numpy instead of this project's compiled ones
+        (:func:`sampled_closed_loop`).
 
     Returns
     -------
@@ -172,7 +221,7 @@ def sampled_closed_loop_response(
     if x.shape != (4,) or not np.all(np.isfinite(x)):
         raise ValueError(f"x0: got {x0!r}, expected 4 finite numbers (q1, q2, q1_dot, q2_dot)")
     x8 = np.concatenate([x, np.zeros(4)])
-    system = sampled_closed_loop(controller, plant, Ts=Ts)
+    system = sampled_closed_loop(controller, plant, Ts=Ts, numpy=numpy)
     timepts = np.arange(round(T / Ts) + 1) * Ts  # the simulator's t_k = k Ts
     z0 = np.asarray(controller.initial_state(x8), dtype=np.float64)
     return control.input_output_response(system, timepts, 0.0, np.concatenate([z0, x8]))

@@ -6,10 +6,11 @@ and rates, then the carriage position and speed, integrated for either plant mod
 (m0 + m1) ẍc = u1 − m1 Ẍ, (m0 + m1) ÿc = u2 − m1 Ÿ (X, Y the pendulum's centre of mass
 relative to the pivot in that model). The carriage does not act back on the angles.
 
-At each sample t_k = k Ts the loop records the plant state, evaluates the reference and the
-measurement, calls the controller's kernel with the measured 8-vector, saturates u, and then
-integrates the true plant over [t_k, t_k+1) with ``substeps`` classical RK4 steps, u held and
-d(t) evaluated at every stage. Measurement noise (``noise_q``, ``noise_qdot``) is added to the
+At each sample t_k = k Ts the loop records the plant state, reads the reference (evaluated on
+the whole time grid before the loop, once per process and grid), takes the measurement, calls
+the controller's kernel with the measured 8-vector, saturates u, and then integrates the true
+plant over [t_k, t_k+1) with ``substeps`` classical RK4 steps, u held and d(t) evaluated at
+every stage. Measurement noise (``noise_q``, ``noise_qdot``) is added to the
 angles and rates only; the carriage position and speed are measured exactly (an XY table's
 encoders are far finer than a pendulum's angle sensing). A run fails when the state is not
 finite, an angle passes π/2, the carriage leaves the track (|xc − xc(0)| or |yc − yc(0)| above
@@ -30,6 +31,7 @@ import numba
 import numpy as np
 
 from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, N_STATES, STATUS_OK, Controller
+from afsmc.lowlevel import borrowed, stack_buffer
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import model_code, state_acceleration_of
 from afsmc.python_controller import running
@@ -118,7 +120,7 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _derivative(
     x0: float,
     x1: float,
@@ -138,7 +140,7 @@ def _derivative(
     return x2, x3, a1, a2, x6, x7, ax, ay
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rk4(
     x: np.ndarray,
     u: np.ndarray,
@@ -270,7 +272,7 @@ _mat = numba.types.float64[:, ::1]
 _cube = numba.types.float64[:, :, ::1]
 _int = numba.types.int64
 _float = numba.types.float64
-_RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
+_RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
     numba.types.FunctionType(KERNEL_SIGNATURE),
     _vec,
     _vec,
@@ -279,7 +281,7 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
     _vec,
     _int,
     _vec,
-    _vec,
+    _mat,
     _float,
     _int,
     _int,
@@ -301,7 +303,7 @@ def _run(
     x0: np.ndarray,
     d_kind: int,
     d_p: np.ndarray,
-    ref_p: np.ndarray,
+    ref_table: np.ndarray,
     Ts: float,
     n_steps: int,
     substeps: int,
@@ -310,20 +312,32 @@ def _run(
     noise_seed: int,
     track_limit: float,
     d_table: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
     # Everything is allocated here, before the loop; the loop itself writes element by
-    # element and allocates nothing (no slices, no array temporaries).
+    # element and allocates nothing (no slices, no array temporaries). The reference comes
+    # evaluated, one row per sample (:func:`_reference_table`): it is the recorded one.
+    # No array the loop touches is reference-counted: the arguments become borrowed views
+    # (the caller holds them) and the per-sample vectors live on this function's stack, so
+    # that neither the inlined plant and disturbance code nor the kernel call pays an atomic
+    # increment and decrement (a full memory barrier) per use: about 100 ns a sample.
+    plant, d_p, ref_table = borrowed(plant), borrowed(d_p), borrowed(ref_table)
+    noise, d_table, x0 = borrowed(noise), borrowed(d_table), borrowed(x0)
+    z, p = borrowed(z), borrowed(p)
     n = n_steps + 1
     X = np.empty((n, N_STATES))
     U = np.zeros((n, 2))
-    R = np.empty((n, 6))
     D = np.empty((n, 2))
     DG = np.full((n, 4), np.nan)
-    x = x0.copy()
-    u = np.zeros(2)
-    r = np.empty(6)
-    xm = np.empty(N_STATES)
-    diag = np.zeros(4)
+    x = stack_buffer(N_STATES)
+    xm = stack_buffer(N_STATES)
+    r = stack_buffer(6)
+    u = stack_buffer(2)
+    diag = stack_buffer(4)
+    for i in range(N_STATES):
+        x[i] = x0[i]
+    u[0] = u[1] = 0.0
+    for i in range(4):
+        diag[i] = 0.0
     h = Ts / substeps
     status = 0
     last = n_steps
@@ -334,9 +348,8 @@ def _run(
         for i in range(N_STATES):
             X[k, i] = x[i]
             finite = finite and math.isfinite(x[i])
-        evaluate_reference(t, ref_p, r)
         for i in range(6):
-            R[k, i] = r[i]
+            r[i] = ref_table[k, i]
         if tabled:
             D[k, 0], D[k, 1] = d_table[k, 0, 0], d_table[k, 0, 1]
         else:
@@ -391,12 +404,46 @@ def _run(
             else:
                 _rk4(x, u, t + j * h, h, plant, kind, d_kind, d_p)
     m = last + 1
-    return X[:m], U[:m], R[:m], D[:m], DG[:m], status, last
+    return X[:m], U[:m], D[:m], DG[:m], status, last
+
+
+@numba.njit(cache=True)
+def _reference_table(ref_p: np.ndarray, Ts: float, n_steps: int) -> np.ndarray:
+    """The reference at every sample t_k = k Ts, k ≤ n_steps, as :func:`_run` reads it.
+
+    The same function at the same float times as evaluating it in the loop, so the same bits.
+    """
+    table = np.empty((n_steps + 1, 6))
+    r = np.empty(6)
+    for k in range(n_steps + 1):
+        evaluate_reference(k * Ts, ref_p, r)
+        for i in range(6):
+            table[k, i] = r[i]
+    return table
 
 
 _NO_TABLE = np.empty((0, 1, 6))
 _TABLE_LIMIT = 250_000
 """Largest n_steps × substeps whose stage disturbances are kept (12 MB); longer runs evaluate."""
+
+
+def _reference_samples(reference: SinusoidalReference, settings: SimulationSettings) -> np.ndarray:
+    """The reference at every sample of this run's grid, shared by the runs of a process.
+
+    Four sines and cosines a sample, the same for every run of a study on one grid: computed
+    once per process and grid, or per run for grids longer than :data:`_TABLE_LIMIT`
+    samples. Every run's ``reference`` is a read-only view of it.
+    """
+    if settings.n_steps > _TABLE_LIMIT:
+        return _reference_table(reference.as_array(), float(settings.Ts), settings.n_steps)
+    return _cached_reference(
+        reference.as_array().tobytes(), float(settings.Ts), int(settings.n_steps)
+    )
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_reference(packed: bytes, Ts: float, n_steps: int) -> np.ndarray:
+    return _reference_table(np.frombuffer(packed), Ts, n_steps)
 
 
 def _disturbance_table(disturbance: Disturbance, settings: SimulationSettings) -> np.ndarray:
@@ -480,8 +527,9 @@ def simulate(
     z = np.ascontiguousarray(controller.initial_state(x0_arr), dtype=np.float64)
     noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2, dtype=np.float64)
     start = time.perf_counter()
+    ref_table = _reference_samples(reference, settings)
     with running(controller):  # a PythonController's kernel calls back its step
-        X, U, R, D, DG, status, last = _run(
+        X, U, D, DG, status, last = _run(
             controller.kernel,
             controller.parameters(),
             z,
@@ -490,7 +538,7 @@ def simulate(
             x0_arr,
             disturbance.code,
             disturbance.as_array(),
-            reference.as_array(),
+            ref_table,
             float(settings.Ts),
             settings.n_steps,
             settings.substeps,
@@ -501,6 +549,8 @@ def simulate(
             _disturbance_table(disturbance, settings),
         )
     wall = time.perf_counter() - start
+    R = ref_table[: X.shape[0]].view()
+    R.flags.writeable = False  # shared by the runs on this grid: nobody may write into it
     t = np.arange(X.shape[0]) * settings.Ts
     success = status == STATUS_OK
     cause = FAILURE_CAUSES[int(status)]

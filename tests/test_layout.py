@@ -48,8 +48,10 @@ def test_the_afsmc_header_keeps_the_offsets_stored_results_were_made_with() -> N
     # the kernel's constants before the layout was declared: results must stay bit-identical
     old = {"_ALPHA1": 0, "_ALPHA2": 2, "_K": 4, "_ETA": 6, "_FMAX": 8, "_GMAX": 10}
     old |= {"_GAMMA": 14, "_BETA": 16, "_PHI": 20, "_MTHETA": 21, "_MW": 22, "_DETMIN": 23}
-    old |= {"_HITTING": 24, "_BLEND": 25, "_NSETS": 26, "HEADER": 27}
+    old |= {"_HITTING": 24, "_BLEND": 25, "_NSETS": 26}
     assert {name: getattr(kernel, name) for name in old} == old
+    # appended since: whether θ0 and w0 are row-constant, and the six row values
+    assert (kernel._ROWS_CONSTANT, kernel._ROW_VALUES, kernel.HEADER) == (27, 28, 34)
     afsmc = make_afsmc(blend="surface", adaptation_scale=0.5, K=3.0)
     head = AFSMC_LAYOUT.unpack(afsmc.parameters())
     assert head["K"] == [3.0, 3.0]
