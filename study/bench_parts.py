@@ -165,6 +165,7 @@ def print_parts() -> None:
         0,
         np.inf,
         np.empty((0, 1, 6)),  # no disturbance table (a noise disturbance would have one)
+        np.empty((0, 4)),  # no measurement noise table
     )
     rows = {
         "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),

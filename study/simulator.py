@@ -290,6 +290,7 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
     _int,
     _float,
     _cube,
+    _mat,
 )
 
 
@@ -312,6 +313,7 @@ def _run(
     noise_seed: int,
     track_limit: float,
     d_table: np.ndarray,
+    noise_table: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
     # Everything is allocated here, before the loop; the loop itself writes element by
     # element and allocates nothing (no slices, no array temporaries). The reference comes
@@ -322,6 +324,7 @@ def _run(
     # increment and decrement (a full memory barrier) per use: about 100 ns a sample.
     plant, d_p, ref_table = borrowed(plant), borrowed(d_p), borrowed(ref_table)
     noise, d_table, x0 = borrowed(noise), borrowed(d_table), borrowed(x0)
+    noise_table = borrowed(noise_table)
     z, p = borrowed(z), borrowed(p)
     n = n_steps + 1
     X = np.empty((n, N_STATES))
@@ -342,6 +345,7 @@ def _run(
     status = 0
     last = n_steps
     tabled = d_table.shape[0] > 0  # the stage disturbances, computed once for many runs
+    noise_tabled = noise_table.shape[0] > 0  # the standard normals, likewise
     for k in range(n):
         t = k * Ts
         finite = True
@@ -366,7 +370,10 @@ def _run(
         for i in range(4):
             xm[i] = x[i]
             if noise[i] > 0.0:
-                xm[i] += noise[i] * counter_normal(noise_seed, k, i)
+                if noise_tabled:
+                    xm[i] += noise[i] * noise_table[k, i]
+                else:
+                    xm[i] += noise[i] * counter_normal(noise_seed, k, i)
         for i in range(4, N_STATES):
             xm[i] = x[i]  # carriage position and speed: measured exactly (module docstring)
         code = kernel(t, Ts, xm, r, z, p, u, diag)
@@ -425,6 +432,39 @@ def _reference_table(ref_p: np.ndarray, Ts: float, n_steps: int) -> np.ndarray:
 _NO_TABLE = np.empty((0, 1, 6))
 _TABLE_LIMIT = 250_000
 """Largest n_steps × substeps whose stage disturbances are kept (12 MB); longer runs evaluate."""
+
+
+@numba.njit(cache=True)
+def _noise_table(noise_seed: int, n_steps: int) -> np.ndarray:
+    """The standard normals of the measurement noise at every sample, as :func:`_run` draws
+    them (:func:`study.random_signals.counter_normal` of seed, sample and channel)."""
+    table = np.empty((n_steps + 1, 4))
+    for k in range(n_steps + 1):
+        for i in range(4):
+            table[k, i] = counter_normal(noise_seed, k, i)
+    return table
+
+
+_NO_NOISE = np.empty((0, 4))
+
+
+def _noise_samples(settings: SimulationSettings) -> np.ndarray:
+    """The measurement noise's normals for this run, shared by the runs with its seed.
+
+    Four Box–Muller draws (a logarithm, a square root, a cosine each) a sample, the same for
+    every run with this seed and grid: computed once per process (a study has a seed per
+    noise level), or drawn in the loop for grids longer than :data:`_TABLE_LIMIT` samples.
+    """
+    if not (settings.noise_q > 0 or settings.noise_qdot > 0):
+        return _NO_NOISE
+    if settings.n_steps > _TABLE_LIMIT:
+        return _NO_NOISE
+    return _cached_noise(int(settings.noise_seed), int(settings.n_steps))
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_noise(noise_seed: int, n_steps: int) -> np.ndarray:
+    return _noise_table(noise_seed, n_steps)
 
 
 def _reference_samples(reference: SinusoidalReference, settings: SimulationSettings) -> np.ndarray:
@@ -547,6 +587,7 @@ def simulate(
             settings.noise_seed,
             float(settings.track_limit),
             _disturbance_table(disturbance, settings),
+            _noise_samples(settings),
         )
     wall = time.perf_counter() - start
     R = ref_table[: X.shape[0]].view()
