@@ -22,17 +22,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=5,
         metavar="N",
-        help="runs per controller for the median in (a) (default 5)",
+        help="rounds for the medians of (a) and (b) (default 5)",
     )
     parser.add_argument(
         "--batch",
         type=int,
-        default=60,
+        default=300,
         metavar="N",
-        help="runs of default.toml in the throughput batch (b) (default 60)",
+        help="runs of default.toml in the throughput batch (c) (default 300)",
     )
     parser.add_argument(
-        "--jobs", type=int, default=None, metavar="N", help="processes for (b) (default: every CPU)"
+        "--jobs", type=int, default=None, metavar="N", help="processes for (c) (default: every CPU)"
     )
     parser.add_argument(
         "--pc-T",

@@ -139,6 +139,11 @@ def _throughput(batch: int, jobs: int) -> None:
     specs = expand_runs(load_config("default"))
     step = max(1, len(specs) // batch)
     sample = specs[::step][:batch]
+    # not timed: the workers' first runs load the compiled loop for each disturbance kind and
+    # tabulate the noise disturbance (once per process), a cost of the pool, not of a run
+    run_specs(
+        specs[:: max(1, len(specs) // (4 * jobs))], lambda *_: None, jobs=jobs, progress=False
+    )
     start = time.perf_counter()
     run_specs(sample, lambda *_: None, jobs=jobs, progress=False)
     wall = time.perf_counter() - start
@@ -146,7 +151,8 @@ def _throughput(batch: int, jobs: int) -> None:
     print(
         f"(c) matrix throughput: {len(sample)} runs of default.toml (every {step}th of "
         f"{len(specs)}: every controller, mixed scenarios, {specs[0].T:g} s each, metrics "
-        f"included, nothing stored), {jobs} process(es): {rate:.2f} runs/s ({wall:.1f} s wall) "
+        f"included, nothing stored), {jobs} process(es), after a warm-up batch: {rate:.1f} "
+        f"runs/s ({wall:.1f} s wall) "
         f"→ the full default study ≈ {len(specs) / rate:.0f} s"
     )
 
@@ -214,7 +220,7 @@ def _python_control_continuous(T: float, ours: dict[str, float]) -> None:
 
 def print_bench(
     repeats: int = 5,
-    batch: int = 60,
+    batch: int = 300,
     jobs: int | None = None,
     pc_T: float = 1.0,
     pc_continuous_T: float = 2.0,

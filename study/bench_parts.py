@@ -19,6 +19,7 @@ import numpy as np
 
 import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode
+from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.fuzzy import memberships
 from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
@@ -89,13 +90,14 @@ def _estimates(samples: int, z: np.ndarray, xi: np.ndarray, n: int) -> float:
 
 
 @numba.njit
-def _updates(samples: int, z: np.ndarray, xi: np.ndarray, p: np.ndarray, at: int, n: int) -> float:
+def _updates(samples: int, z: np.ndarray, xi: np.ndarray, initial: np.ndarray, n: int) -> float:
     acc = 0.0
+    rows = (initial[0], initial[1], initial[2], initial[3], initial[4], initial[5])
     for k in range(samples):
         step = 1e-9 * (1.0 + 1e-3 * (k % 7))
         steps = (step, -step, step, -step, step, -step)
         bounds = (16.0, 16.0, 1.9, 1.9, 1.9, 1.9)
-        acc += project_rows(xi, z, 2, n, 6, steps, bounds, p, at, n)[0]
+        acc += project_rows(xi, z, 2, n, 6, steps, bounds, rows, 0, n)[0]
     return acc
 
 
@@ -145,7 +147,7 @@ def print_parts() -> None:
     ctrl = AdaptiveFuzzySlidingMode()
     p, z0 = ctrl.parameters(), ctrl.initial_state(np.zeros(4))
     n, n_sets = ctrl.grid.n_rules, len(ctrl.grid.centres)
-    theta0_at = kernel.HEADER + 2 * kernel.N_INPUTS * n_sets
+    header = AFSMC_LAYOUT.unpack(p)  # the defaults: θ0, w0 row-constant (the kernel's path)
     xs = np.random.default_rng(1).normal(scale=0.1, size=(_SAMPLES, 4))
     xi, mu = ctrl.grid.basis(xs[0]), np.empty(4 * n_sets + 2 * n_sets**2)
     reference = PAPER_REFERENCE(0.0)
@@ -173,7 +175,7 @@ def print_parts() -> None:
         "f̂, Ĝ alone (6 lane sums over N)": lambda: _estimates(_SAMPLES, z0.copy(), xi, n),
         "ξ + f̂, Ĝ (basis_and_estimates)": lambda: _basis_and_estimates(xs, p, z0, xi, mu),
         "θ, w updates + drift norms (6 × N)": lambda: _updates(
-            _SAMPLES, z0.copy(), xi, p, theta0_at, n
+            _SAMPLES, z0.copy(), xi, np.asarray(header["initial_row_values"]), n
         ),
         "Ĝ guard, shortcut test": lambda: _guard(_SAMPLES, n),
         "kernel, whole sample": lambda: _kernel(ctrl.kernel, xs, p, z0.copy(), reference),

@@ -40,7 +40,13 @@ def test_bench_prints_every_figure(capsys: pytest.CaptureFixture[str]) -> None:
     # a ratio to the plain loop, runs/s, and python-control ratios with exact agreement
     assert re.search(r"afsmc through simulate / plain loop = [0-9.]+×", out)
     assert re.search(r"[0-9.]+ runs/s", out)
-    assert re.search(r"afsmc\s+[0-9.]+\s+[0-9.]+\s+[0-9]+×\s+0\.0e\+00, 0\.0e\+00", out)
+    assert re.search(r"afsmc\s+compiled\s+[0-9.]+\s+[0-9.]+\s+[0-9]+×\s+0\.0e\+00, 0\.0e\+00", out)
+    # the numpy loop agrees to rounding (its own sums and solves), not bit for bit
+    numpy_row = re.search(r"afsmc\s+numpy\s+[0-9.]+\s+[0-9.]+\s+[0-9]+×\s+(\S+), (\S+)", out)
+    assert numpy_row
+    assert max(float(numpy_row[1]), float(numpy_row[2])) < 1e-9
+    assert re.search(r"lqr\s+numpy\s+[0-9.]+\s+[0-9.]+\s+[0-9]+×", out)
+    assert re.search(r"median of the rounds' ratios; range [0-9.]+–[0-9.]+", out)
     assert "simulator loop (_run) with the AFSMC" in out
 
 

@@ -22,6 +22,43 @@ def test_sampled_python_control_loop_computes_the_simulators_numbers(name):
     assert not np.allclose(reference.states[-1], reference.states[0])  # the loop moved
 
 
+@pytest.mark.parametrize("name", ["lqr", "afsmc"])
+def test_the_numpy_loop_computes_the_simulators_numbers_to_rounding(name):
+    """The law and the RK4 step written in numpy (as a python-control user would): the same
+    closed loop, so the same run up to the rounding of numpy's sums and 2×2 solves."""
+    controller = make_controller(name)
+    response = sampled_closed_loop_response(controller, T=0.2, numpy=True)
+    reference = simulate(controller, settings=SimulationSettings(T=0.2))
+    np.testing.assert_allclose(response.outputs[0:4].T, reference.states, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(response.outputs[4:6].T, reference.inputs, rtol=0, atol=1e-9)
+    assert np.abs(reference.inputs).max() > 1.0  # a real control effort, not zeros compared
+
+
+def test_the_numpy_loop_names_the_controllers_it_has_and_refuses_others():
+    with pytest.raises(TypeError, match="expected the AFSMC or the LQR"):
+        sampled_closed_loop_response(make_controller("smc"), T=0.01, numpy=True)
+
+
+def test_the_numpy_afsmc_is_the_kernels_law_one_sample_at_a_time():
+    """Sample by sample from the same z, x and r: u and the next z (θ, w after the adaptive
+    laws with projection) agree with the compiled kernel to rounding."""
+    from study.bench_numpy_loop import NumpyAFSMC
+    from study.bench_python_control import compiled_law
+
+    controller = make_controller("afsmc")
+    law, kernel = NumpyAFSMC(controller, 1e-3), compiled_law(controller, 1e-3)
+    run = simulate(controller, settings=SimulationSettings(T=0.3))
+    z = controller.initial_state(np.zeros(8))
+    for k in range(0, 300, 37):
+        x = np.concatenate([run.states[k], run.carriage[k]])
+        u_np, z_np = law(k * 1e-3, z, x, run.reference[k])
+        u_c, z_c = kernel(k * 1e-3, z, x, run.reference[k])
+        np.testing.assert_allclose(u_np, u_c, rtol=1e-11, atol=1e-12)
+        np.testing.assert_allclose(z_np, z_c, rtol=1e-11, atol=1e-15)
+        assert np.abs(z_c - z).max() > 0.0  # the laws moved θ, w
+        z = z_c
+
+
 def test_sampled_loop_refuses_bad_arguments():
     controller = make_controller("lqr")
     with pytest.raises(ValueError, match="T, Ts"):

@@ -13,7 +13,7 @@ from afsmc.adaptive import AdaptiveFuzzySlidingMode
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
 from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.linalg2 import dot4, inverse_2x2, matmul_2x2, matvec_2x2
-from afsmc.lowlevel import fma, stack_buffer
+from afsmc.lowlevel import borrowed, fma, stack_buffer
 
 
 def _rounded(value: Fraction) -> float:
@@ -46,6 +46,26 @@ def test_fma_rounds_once():
 
 def test_stack_buffer_holds_what_is_written():
     assert _stack_sum(64) == sum(range(64))
+
+
+@numba.njit
+def _borrowed_write(a, i, value):
+    view = borrowed(a)
+    view[i] = value
+    return view[i] + view.shape[0]
+
+
+@numba.njit
+def _borrowed_of(value):
+    return borrowed(value)
+
+
+def test_a_borrowed_view_is_the_same_memory_and_only_takes_arrays():
+    a = np.zeros(5)
+    assert _borrowed_write(a, 2, 1.5) == 6.5
+    assert a[2] == 1.5  # written through the view: no copy
+    with pytest.raises(numba.core.errors.TypingError, match="expected an array"):
+        _borrowed_of(1.0)
 
 
 def test_2x2_algebra_against_numpy():
@@ -163,6 +183,30 @@ def test_project_rows_steps_clips_and_measures_drift_as_documented(count):
         assert sums[r] == pytest.approx(float(np.sum(d * d)), rel=1e-13)
 
 
+@numba.njit
+def _project_constant(v, a, at, stride, steps, bounds, ref, count):
+    return project_rows(v, a, at, stride, 3, steps, bounds, ref, 0, count)
+
+
+@pytest.mark.parametrize("count", [5, 8, 13, 625])
+def test_project_rows_with_one_reference_per_row_is_the_array_form_bit_for_bit(count):
+    """Row-constant references (θ0 = 0, w0 ≡ Ĝ(0)) as three numbers: the same updates and the
+    same drift sums as reading them from an array, padding lanes included (count mod 8 ≠ 0)."""
+    rng = np.random.default_rng(7)
+    stride = count + 2
+    v = rng.uniform(0.0, 1.0, count)
+    a = rng.uniform(-1.0, 1.0, 1 + 3 * stride)
+    constants = (0.0, -0.4375, 1.3)
+    ref = np.concatenate([np.full(stride, c) for c in constants])
+    steps, bounds = (0.5, -3.0, 0.2), (1.0, 0.9, 1.5)
+    from_array, from_constants = a.copy(), a.copy()
+    expected = _project(v, from_array, 1, stride, steps, bounds, ref, 0, count)
+    sums = _project_constant(v, from_constants, 1, stride, steps, bounds, constants, count)
+    np.testing.assert_array_equal(from_constants, from_array)
+    assert sums == expected
+    assert all(total > 0.0 for total in sums)
+
+
 def test_guard_shortcut_never_passes_an_update_the_exact_test_rejects():
     """Random Ĝ, steps and det_min near the boundary: 'surely passes' implies the exact pass."""
     n = PAPER_GRID.n_rules
@@ -183,3 +227,27 @@ def test_guard_shortcut_never_passes_an_update_the_exact_test_rejects():
         exact_pass += passes
         assert passes or not surely
     assert 0 < sure < exact_pass  # the shortcut decides often, and defers when unsure
+
+
+def test_the_kernel_reads_six_row_constants_or_the_rows_and_gets_the_same_run():
+    """The defaults (θ0 = 0, w0 ≡ Ĝ(nominal, 0)) are row-constant: the header says so and holds
+    the six values; θ0 with one −0.0 is not (bits differ), so its kernel reads θ0 and w0 from
+    p: both runs are the same bit for bit, drift diagnostics included."""
+    from afsmc.adaptive_layout import AFSMC_LAYOUT
+    from study.simulator import SimulationSettings, simulate
+
+    constant = AdaptiveFuzzySlidingMode()
+    head = AFSMC_LAYOUT.unpack(constant.parameters())
+    _, theta0, w0 = constant.split_state(constant.initial_state(np.zeros(8)))
+    assert head["initial_rows_constant"] == 1.0
+    assert head["initial_row_values"] == [0.0, 0.0, *w0.reshape(4, -1)[:, 0]]
+    signed = theta0.copy()
+    signed[1, 100] = -0.0
+    rows = AdaptiveFuzzySlidingMode(theta0=signed)
+    assert AFSMC_LAYOUT.unpack(rows.parameters())["initial_rows_constant"] == 0.0
+    settings = SimulationSettings(T=1.0)
+    a, b = simulate(constant, settings=settings), simulate(rows, settings=settings)
+    for field in ("states", "inputs", "sliding", "adaptation"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+    assert a.adaptation[-1, 0] > 0.0
+    assert a.adaptation[-1, 1] > 0.0

@@ -208,3 +208,31 @@ def test_a_python_controller_in_the_python_control_adapter() -> None:
     python = closed_loop_response(PythonLQR(), T=0.5)
     compiled = closed_loop_response(make_controller("lqr"), T=0.5)
     np.testing.assert_allclose(python.states, compiled.states, rtol=0, atol=1e-9)
+
+
+class Keeping(PythonLQR):
+    """Keeps every x, r and z it is handed (a log a user might write)."""
+
+    def __init__(self) -> None:
+        super().__init__(name="lqr-keeping")
+        self.kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def step(
+        self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray
+    ) -> ControllerStep:
+        self.kept.append((x, r, z))
+        return super().step(t, dt, x, r, z)
+
+
+def test_arrays_a_python_step_keeps_stay_what_it_was_given():
+    """The loop's vectors live on its stack and change every sample: ``step`` gets copies, so
+    what it keeps still holds that sample's values after the run (not the last sample's, nor
+    freed memory)."""
+    controller = Keeping()
+    result = simulate(controller, settings=SimulationSettings(T=0.05))
+    assert len(controller.kept) == result.states.shape[0]
+    for k, (x, r, z) in enumerate(controller.kept):
+        np.testing.assert_array_equal(x[0:4], result.states[k])
+        np.testing.assert_array_equal(r, result.reference[k])
+        assert z.shape == (0,)
+        assert not x.flags.writeable

@@ -258,3 +258,48 @@ def test_a_tabled_noise_disturbance_is_bit_identical_to_evaluating_it(monkeypatc
     assert not np.array_equal(
         simulator._disturbance_table(other, settings), simulator._disturbance_table(noise, settings)
     )
+
+
+def test_the_reference_is_evaluated_once_per_grid_and_shared_read_only(monkeypatch):
+    """Every sample's reference comes from one table per grid: the same bits as evaluating it
+    at t_k = k Ts, shared by the runs (read-only views), and the loop without the table (a
+    grid longer than the table limit) computes the same run."""
+    from study import simulator
+    from study.reference import PAPER_REFERENCE
+
+    settings = SimulationSettings(T=0.5)
+    first = simulate(make_controller("lqr"), settings=settings)
+    second = simulate(make_controller("smc"), settings=settings)
+    assert np.shares_memory(first.reference, second.reference)
+    assert not first.reference.flags.writeable
+    with pytest.raises(ValueError, match="read-only"):
+        first.reference[0, 0] = 1.0
+    for k in (0, 1, 250, 500):
+        assert first.reference[k].tobytes() == PAPER_REFERENCE(k * 1e-3).tobytes()
+    monkeypatch.setattr(simulator, "_TABLE_LIMIT", 0)
+    direct = simulate(make_controller("lqr"), settings=settings)
+    assert not np.shares_memory(direct.reference, first.reference)
+    np.testing.assert_array_equal(direct.reference, first.reference)
+    np.testing.assert_array_equal(direct.states, first.states)
+
+
+def test_tabled_measurement_noise_is_bit_identical_to_drawing_it(monkeypatch):
+    """The noise's normals are drawn once per seed and grid; the loop's own draws (past the
+    table limit) give the same run; another seed gives other numbers."""
+    from study import simulator
+
+    settings = SimulationSettings(T=0.5, noise_q=1e-3, noise_qdot=1e-2, noise_seed=11)
+    controller = make_controller("afsmc")
+    assert simulator._noise_samples(settings).shape == (501, 4)
+    assert simulator._noise_samples(SimulationSettings(T=0.5)).shape[0] == 0
+    tabled = simulate(controller, settings=settings)
+    quiet = simulate(controller, settings=SimulationSettings(T=0.5))
+    monkeypatch.setattr(simulator, "_TABLE_LIMIT", 0)
+    assert simulator._noise_samples(settings).shape[0] == 0
+    drawn = simulate(controller, settings=settings)
+    np.testing.assert_array_equal(tabled.states, drawn.states)
+    np.testing.assert_array_equal(tabled.inputs, drawn.inputs)
+    assert np.abs(tabled.inputs - quiet.inputs).max() > 1e-3  # the noise is really there
+    monkeypatch.setattr(simulator, "_TABLE_LIMIT", 250_000)
+    other = SimulationSettings(T=0.5, noise_q=1e-3, noise_qdot=1e-2, noise_seed=12)
+    assert not np.array_equal(simulator._noise_samples(other), simulator._noise_samples(settings))
