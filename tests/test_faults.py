@@ -124,7 +124,7 @@ def children(pid: int) -> list[int]:
 
 @pytest.mark.slow
 def test_ctrl_c_is_one_line_and_leaves_no_process(config: Path, tmp_path: Path) -> None:
-    config.write_text(CONFIG.replace("T = 2.0", "T = 40.0"))  # still running when Ctrl-C comes
+    config.write_text(CONFIG.replace("T = 2.0", "T = 600.0"))  # still running when Ctrl-C comes
     out = tmp_path / "out"
     process = start(command(config, out, "--jobs", "2"))
     wait_for(lambda: stored(out) >= 2)
@@ -182,7 +182,7 @@ def test_sigkill_of_the_parent_kills_the_workers(config: Path, tmp_path: Path) -
 
 @pytest.mark.slow
 def test_second_writer_exits_at_once_and_first_finishes(config: Path, tmp_path: Path) -> None:
-    config.write_text(CONFIG.replace("T = 2.0", "T = 40.0"))  # long enough to overlap
+    config.write_text(CONFIG.replace("T = 2.0", "T = 600.0"))  # long enough to overlap
     out = tmp_path / "out"
     first = start(command(config, out, "--jobs", "1"))
     wait_for(lambda: stored(out) >= 1)
