@@ -24,7 +24,9 @@ diag       (4,)          receives (s1, s2, ‖θ − θ0‖, ‖w − w0‖); co
 =========  ============  =====================================================================
 
 and status 0 for a good step, :data:`STATUS_SINGULAR_GAIN` when the controller's estimate of
-G cannot be inverted. The simulator owns the loop and only ever sees this contract.
+G cannot be inverted. The simulator owns the loop and only ever sees this contract. The arrays
+are valid for the call only: the loop passes its own vectors from its stack and z, p as views
+without reference counts (:func:`afsmc.lowlevel.borrowed`), so a kernel never keeps them.
 
 Controllers written in plain Python (a ``step`` method, no numba) derive from
 :class:`afsmc.python_controller.PythonController`; the registry of controller factories is

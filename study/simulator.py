@@ -16,7 +16,9 @@ encoders are far finer than a pendulum's angle sensing). A run fails when the st
 finite, an angle passes π/2, the carriage leaves the track (|xc − xc(0)| or |yc − yc(0)| above
 ``track_limit``), the controller's gain estimate is singular, or u is not finite.
 Controllers never integrate the plant, and the loop never knows which controller it runs: it
-only calls ``kernel(t, dt, x, r, z, p, u, diag)``. The loop allocates nothing per sample.
+only calls ``kernel(t, dt, x, r, z, p, u, diag)``. The loop allocates nothing per sample and
+holds no reference-counted array (its vectors live on its stack, its arguments are borrowed
+views), so no sample pays numba's atomic reference counting.
 """
 
 from __future__ import annotations

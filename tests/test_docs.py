@@ -25,6 +25,7 @@ API_MODULES = (
     "afsmc.checks",
     "afsmc.python_controller",
     "afsmc.plant_iosys",
+    "afsmc.lowlevel",
     "study.simulator",
     "study.interop",
     "study.paper",
