@@ -2,10 +2,11 @@
 
 Each piece of the compiled sample (memberships, normalised memberships and ξ, the six
 estimates, the projected updates with the drift norms, the guard's shortcut, the plant's RK4
-step) is called 20,000 times inside a
-compiled loop, in isolation, and timed in CPU seconds (minimum of several repetitions, so the
-figure is the piece's own cost, not a neighbour's interference); then the whole kernel, the
-simulator's loop and the prototype lean loop (:mod:`study.bench_loops`) with the AFSMC.
+step) is called 20,000 times inside a compiled loop, in isolation, and timed in CPU seconds
+(minimum of several repetitions, so the figure is the piece's own cost, not a neighbour's
+interference); then the whole kernel, the kernel with the adaptive laws off (the difference
+is what the update pass costs inside the kernel, where it competes with the rest for the
+vector units), and the simulator's loop with the AFSMC.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numba
 import numpy as np
 
 import afsmc.adaptive_kernel as kernel
-from afsmc.adaptive import AdaptiveFuzzySlidingMode
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters
 from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.fuzzy import memberships
 from afsmc.lanes import lane_dot_rows, project_rows
@@ -145,6 +146,7 @@ def _per_sample(function: Callable[[], Any], repeats: int = 7) -> float:
 def print_parts() -> None:
     """Print the per-part breakdown of one AFSMC sample (ns per sample, ms per 20 s run)."""
     ctrl = AdaptiveFuzzySlidingMode()
+    frozen = AdaptiveFuzzySlidingMode(AFSMCParameters(adaptation_scale=0.0))
     p, z0 = ctrl.parameters(), ctrl.initial_state(np.zeros(4))
     n, n_sets = ctrl.grid.n_rules, len(ctrl.grid.centres)
     header = AFSMC_LAYOUT.unpack(p)  # the defaults: θ0, w0 row-constant (the kernel's path)
@@ -179,6 +181,9 @@ def print_parts() -> None:
         ),
         "Ĝ guard, shortcut test": lambda: _guard(_SAMPLES, n),
         "kernel, whole sample": lambda: _kernel(ctrl.kernel, xs, p, z0.copy(), reference),
+        "kernel, adaptive laws off": lambda: _kernel(
+            frozen.kernel, xs, frozen.parameters(), z0.copy(), reference
+        ),
         "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
         "simulator loop (_run) with the AFSMC": lambda: _run(ctrl.kernel, p, z0.copy(), *loop_args),
     }
