@@ -397,21 +397,13 @@ def _run(
             break
         for j in range(substeps):
             if tabled:
-                _rk4_given(
-                    x,
-                    u,
-                    h,
-                    plant,
-                    kind,
-                    d_table[k, j, 0],
-                    d_table[k, j, 1],
-                    d_table[k, j, 2],
-                    d_table[k, j, 3],
-                    d_table[k, j, 4],
-                    d_table[k, j, 5],
-                )
+                da0, da1 = d_table[k, j, 0], d_table[k, j, 1]
+                dm0, dm1 = d_table[k, j, 2], d_table[k, j, 3]
+                de0, de1 = d_table[k, j, 4], d_table[k, j, 5]
             else:
-                _rk4(x, u, t + j * h, h, plant, kind, d_kind, d_p)
+                da0, da1, dm0, dm1, de0, de1 = _stage_disturbances(t + j * h, h, d_kind, d_p)
+            # one call site: the plant is compiled into the loop once, not once per branch
+            _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1)
     m = last + 1
     return X[:m], U[:m], D[:m], DG[:m], status, last
 
