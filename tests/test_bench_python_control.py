@@ -39,13 +39,23 @@ def test_the_numpy_loop_names_the_controllers_it_has_and_refuses_others():
         sampled_closed_loop_response(make_controller("smc"), T=0.01, numpy=True)
 
 
-def test_the_numpy_afsmc_is_the_kernels_law_one_sample_at_a_time():
+@pytest.mark.parametrize("n_sets", [5, 9])
+def test_the_numpy_afsmc_is_the_kernels_law_one_sample_at_a_time(n_sets):
     """Sample by sample from the same z, x and r: u and the next z (θ, w after the adaptive
-    laws with projection) agree with the compiled kernel to rounding."""
+    laws with projection) agree with the compiled kernel to rounding. 9 sets per input are
+    6,561 rules, more than the kernel's stack buffer holds: its heap path."""
+    from afsmc.adaptive import AdaptiveFuzzySlidingMode
+    from afsmc.adaptive_kernel import MAX_STACK_RULES
+    from afsmc.fuzzy import GaussianGrid
     from study.bench_numpy_loop import NumpyAFSMC
     from study.bench_python_control import compiled_law
 
-    controller = make_controller("afsmc")
+    if n_sets == 5:
+        controller = make_controller("afsmc")  # the paper's 625 rules, on the stack
+    else:
+        grid = GaussianGrid(centres=tuple(np.linspace(-0.4, 0.4, n_sets)), width=0.5)
+        controller = AdaptiveFuzzySlidingMode(grid=grid)
+    assert (controller.grid.n_rules > MAX_STACK_RULES) == (n_sets == 9)
     law, kernel = NumpyAFSMC(controller, 1e-3), compiled_law(controller, 1e-3)
     run = simulate(controller, settings=SimulationSettings(T=0.3))
     z = controller.initial_state(np.zeros(8))
