@@ -55,9 +55,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     """Check the arguments, print the four speed figures (:func:`study.bench.print_bench`); 0."""
-    for name in ("repeats", "batch"):
-        if getattr(args, name) < 1:
-            raise UsageError(f"--{name}: got {getattr(args, name)}, expected an integer ≥ 1")
+    for name in ("repeats", "batch", "jobs"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise UsageError(f"--{name}: got {value}, expected an integer ≥ 1")
     for option, value in (("--pc-T", args.pc_T), ("--pc-continuous-T", args.pc_continuous_T)):
         if not value > 0:
             raise UsageError(f"{option}: got {value}, expected a duration > 0 s")

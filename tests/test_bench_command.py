@@ -53,3 +53,13 @@ def test_bench_prints_every_figure(capsys: pytest.CaptureFixture[str]) -> None:
 def test_bench_refuses_a_non_positive_duration(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--pc-continuous-T", "0"]) == 2
     assert "--pc-continuous-T: got 0.0, expected a duration > 0 s" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("--repeats", "0"), ("--batch", "-3"), ("--jobs", "0")]
+)
+def test_bench_refuses_a_count_below_one(
+    capsys: pytest.CaptureFixture[str], option: str, value: str
+) -> None:
+    assert main(["bench", option, value]) == 2
+    assert f"{option}: got {value}, expected an integer ≥ 1" in capsys.readouterr().err
