@@ -12,6 +12,7 @@ from cli.main import main
 from study.paper import SUMMARY_COLUMNS, run_paper_case, write_paper_data
 
 
+@pytest.mark.slow  # the whole command with its four figures, about 2.8 s
 def test_paper_writes_data_figures_and_manifest(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -125,7 +125,13 @@ def test_a_single_pair_is_untestable_and_has_no_interval():
 
 
 @pytest.mark.parametrize(
-    ("n", "shape"), [(8, "exhaustive"), (40, "ties"), (60, "zeros"), (120, "plain")]
+    ("n", "shape"),
+    [
+        (8, "exhaustive"),
+        (40, "ties"),
+        pytest.param(60, "zeros", marks=pytest.mark.slow),  # about 1.2 s each: slow lane
+        pytest.param(120, "plain", marks=pytest.mark.slow),
+    ],
 )
 def test_vectorised_signed_rank_equals_scipys_wilcoxon(n: int, shape: str) -> None:
     # the report's p-values: the same test as scipy's wilcoxon with a PermutationMethod,
