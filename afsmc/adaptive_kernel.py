@@ -319,7 +319,6 @@ def afsmc_kernel(
             or not (_guard_exact(z, w_at, n, xi, d00, d01, d10, d11, m_w) < p[_DETMIN])
         ):
             d00 = d01 = d10 = d11 = 0.0  # the guard rejects the update of w
-    theta0_at = HEADER + 2 * N_INPUTS * n_sets
     steps = (st0, st1, d00, d01, d10, d11)
     bounds = (m_theta, m_theta, m_w, m_w, m_w, m_w)
     if p[_ROWS_CONSTANT] == 1.0:  # θ0, w0 row-constant: their six values, not 30 KB read
@@ -327,6 +326,7 @@ def afsmc_kernel(
         initial = (p[at], p[at + 1], p[at + 2], p[at + 3], p[at + 4], p[at + 5])
         r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, initial, 0, n)
     else:
+        theta0_at = HEADER + 2 * N_INPUTS * n_sets  # θ0 and w0 follow the grid in p
         r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, p, theta0_at, n)
     diag[2] = math.sqrt(r0 + r1) if theta_on else 0.0
     diag[3] = math.sqrt((r2 + r3) + (r4 + r5)) if w_on else 0.0

@@ -449,9 +449,7 @@ def _noise_samples(settings: SimulationSettings) -> np.ndarray:
     every run with this seed and grid: computed once per process (a study has a seed per
     noise level), or drawn in the loop for grids longer than :data:`_TABLE_LIMIT` samples.
     """
-    if not (settings.noise_q > 0 or settings.noise_qdot > 0):
-        return _NO_NOISE
-    if settings.n_steps > _TABLE_LIMIT:
+    if not (settings.noise_q > 0 or settings.noise_qdot > 0) or settings.n_steps > _TABLE_LIMIT:
         return _NO_NOISE
     return _cached_noise(int(settings.noise_seed), int(settings.n_steps))
 
