@@ -36,6 +36,7 @@ from afsmc.adaptive_kernel import afsmc_kernel
 from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid
+from afsmc.information import ControllerInformation
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
 from afsmc.registry import split_overrides
 from afsmc.sliding import Blend
@@ -235,10 +236,33 @@ class AdaptiveFuzzySlidingMode(Controller):
         n = self.grid.n_rules
         return z[:2], z[2 : 2 + 2 * n].reshape(2, n), z[2 + 2 * n :].reshape(2, 2, n)
 
+    def information(self) -> ControllerInformation:
+        learned = "learned online (eq. 24)" if self.params.adaptation_scale else "frozen"
+        zero = not np.any(self._theta0)
+        drift = f"f̂ = θᵀξ from θ(0) = {'0' if zero else 'given values'}, {learned}"
+        gain = f"Ĝ = wᵀξ from the nominal G(0), constant, {learned.replace('24', '25')}"
+        return _afsmc_information(self.params, drift, gain)
+
     def describe(self) -> dict[str, Any]:
         info = {"name": self.name, **asdict(self.params)}
         info["grid"] = {"centres": list(self.grid.centres), "width": self.grid.width}
         return info
+
+
+def _afsmc_information(params: AFSMCParameters, drift: str, gain: str) -> ControllerInformation:
+    """What the AFSMC is given: its initial estimates and the bounds of eq. 26, nothing more."""
+    return ControllerInformation(
+        drift=drift,
+        gain=gain,
+        bounds=(
+            f"its design bounds |f|max = {params.f_max[0]:g}, |g|max = {params.g_max[0][0]:g} "
+            "(eq. 26)"
+            if params.hitting
+            else "none (no hitting term)"
+        ),
+        disturbance="none",
+        reference="y_d, ẏ_d, ÿ_d",
+    )
 
 
 def _constant_rows(rows: np.ndarray) -> dict[str, Any]:

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from afsmc.controller import N_DIAGNOSTICS, STATUS_CODES, STATUS_OK, Controller
+from afsmc.information import ControllerInformation
 from afsmc.plant import NOMINAL, acceleration
 from afsmc.python_controller import running
 
@@ -37,6 +38,7 @@ __all__ = [
     "check_describe",
     "check_determinism",
     "check_finite_outputs",
+    "check_information",
     "check_initial_state",
     "check_kernel_matches_step",
     "check_no_input_mutation",
@@ -101,6 +103,15 @@ def check_describe(controller: Controller) -> None:
     info = copy.deepcopy(controller).describe()
     assert isinstance(info, dict), f"describe() returned a {type(info).__name__}, not a dict"
     assert info.get("name") == controller.name, f"describe()['name'] = {info.get('name')!r}"
+
+
+def check_information(controller: Controller) -> None:
+    """``information()`` is None (nothing declared) or a :class:`ControllerInformation`."""
+    info = copy.deepcopy(controller).information()
+    assert info is None or isinstance(info, ControllerInformation), (
+        f"information() returned a {type(info).__name__}, expected None or "
+        "afsmc.information.ControllerInformation"
+    )
 
 
 def check_step_shapes(controller: Controller) -> None:
@@ -210,6 +221,7 @@ def yield_checks(controller: Controller) -> Iterator[Check]:
     yield check_initial_state
     yield check_parameters
     yield check_describe
+    yield check_information
     yield check_step_shapes
     yield check_no_input_mutation
     yield check_status_codes

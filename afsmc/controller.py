@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 from numba import types
 
+from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 
 __all__ = [
@@ -150,6 +151,15 @@ class Controller(ABC):
     def describe(self) -> dict[str, Any]:
         """Parameters as plain values, for manifests and reports."""
         return {"name": self.name}
+
+    def information(self) -> ControllerInformation | None:
+        """What the controller is given besides the measured state (None: not declared).
+
+        The study's equal-information table (:mod:`afsmc.information`) prints it; override it
+        to declare the nominal model, bounds, disturbance knowledge and reference derivatives
+        the controller uses.
+        """
+        return None
 
     def step(
         self, t: float, dt: float, x: np.ndarray, r: np.ndarray, z: np.ndarray

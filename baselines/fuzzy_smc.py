@@ -37,6 +37,7 @@ from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kern
 from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fit_least_squares
+from afsmc.information import ControllerInformation
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_number
@@ -234,6 +235,18 @@ class FuzzySlidingMode(Controller):
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return self.afsmc.initial_state(x0)
+
+    def information(self) -> ControllerInformation:
+        return ControllerInformation(
+            drift="f(x): the nominal model's, fitted offline by the fuzzy system, frozen",
+            gain="G(x): the nominal model's, fitted offline by the fuzzy system, frozen",
+            bounds=(
+                f"the AFSMC's design bounds |f|max = {self.params.f_max[0]:g}, "
+                f"|g|max = {self.params.g_max[0][0]:g} (eq. 26)"
+            ),
+            disturbance="none",
+            reference="y_d, ẏ_d, ÿ_d",
+        )
 
     def describe(self) -> dict[str, Any]:
         info = {k: v for k, v in asdict(self.params).items() if k not in _NOT_APPLICABLE}

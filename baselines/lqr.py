@@ -26,6 +26,7 @@ import numba
 import numpy as np
 
 from afsmc.controller import STATUS_OK, Controller
+from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import dot4, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
@@ -216,6 +217,15 @@ class LinearQuadraticRegulator(Controller):
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(0)
+
+    def information(self) -> ControllerInformation:
+        return ControllerInformation(
+            drift="the linearisation at x = 0 (A_q, A_v), constant",
+            gain="B_q = G(0), constant",
+            bounds="none",
+            disturbance="none",
+            reference="y_d, ẏ_d, ÿ_d (feedforward on the linear model)",
+        )
 
     def describe(self) -> dict[str, Any]:
         return {

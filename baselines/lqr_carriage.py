@@ -50,11 +50,12 @@ import numba
 import numpy as np
 
 from afsmc.controller import N_STATES, STATUS_OK, Controller
+from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import model_code
 from afsmc.registry import split_overrides
-from afsmc.validation import checked_array
+from afsmc.validation import checked_array, checked_number
 from baselines.lqr import feedforward_terms, linearise, weight_matrix
 
 __all__ = ["CarriageLQR", "CarriageLQRParameters", "lqr_carriage_kernel"]
@@ -224,6 +225,15 @@ class CarriageLQR(Controller):
         x0 = np.asarray(x0, dtype=np.float64)
         return x0[4:6].copy() if x0.size >= 6 else np.zeros(2)
 
+    def information(self) -> ControllerInformation:
+        return ControllerInformation(
+            drift="the 8-state linearisation at x = 0 (carriage included), constant",
+            gain="B = the linearised input matrix at x = 0, constant",
+            bounds="none",
+            disturbance="none",
+            reference="y_d, ẏ_d, ÿ_d and the reference's shape (ω, offset) for the carriage",
+        )
+
     def describe(self) -> dict[str, Any]:
         return {
             "name": self.name,
@@ -236,7 +246,21 @@ class CarriageLQR(Controller):
 
 
 def make_lqr_carriage(**overrides: Any) -> CarriageLQR:
-    """Registry factory: :class:`CarriageLQRParameters` fields by name, ``nominal``, ``name``."""
+    """Registry factory: :class:`CarriageLQRParameters` fields by name, ``nominal``, ``name``.
+
+    ``carriage_weight`` (not a field) sets the four carriage entries of the default Q,
+    diag(100, 100, 1, 1, w, w, w, w), w > 0 (default 1); it cannot be given with ``Q``.
+    """
+    weight = overrides.pop("carriage_weight", None)
+    if weight is not None:
+        if "Q" in overrides:
+            raise TypeError(
+                "lqr-carriage.carriage_weight: got it with Q, expected one of the two "
+                "(carriage_weight sets Q's carriage entries)"
+            )
+        w = checked_number("lqr-carriage", "carriage_weight", weight, strict=True)
+        angles = CarriageLQRParameters.Q[:4]
+        overrides["Q"] = (*angles, w, w, w, w)
     nominal, name, params = split_overrides(
         "lqr-carriage", overrides, CarriageLQRParameters.__dataclass_fields__
     )

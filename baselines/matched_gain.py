@@ -58,6 +58,7 @@ max |g_ij| = 1.50 ≤ 1.9.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 import math
@@ -73,6 +74,7 @@ from baselines.model_smc import BOUNDARY_LAYER, ModelSlidingMode, SMCParameters
 
 __all__ = [
     "DEFAULT_DISTURBANCE",
+    "INFORMATION",
     "MASS_RANGE",
     "FamilyBounds",
     "MatchedGain",
@@ -89,6 +91,9 @@ MASS_RANGE = (0.5, 2.0)
 """Pendulum-mass factors m1 / m1,nominal spanned by the scenario family."""
 
 _MARGIN = 0.05
+
+INFORMATION = ("family", "afsmc")
+"""What a matched gain may use (:class:`UncertaintyBounds`, ``information``)."""
 
 LAYER_TS = 1e-3
 """Design sample period of the matched boundary layer, s."""
@@ -116,6 +121,12 @@ class UncertaintyBounds:
         Operating box |q_i| ≤ q_max rad, |q̇_i| ≤ qdot_max rad/s.
     yd_dot_max, yd_ddot_max : float
         Reference bounds |ẏ_d,i|, |ÿ_d,i| (the paper's reference: π/10 for both).
+    information : {"family", "afsmc"}
+        What the gain may use. "family" (default): δ and β measured over the true plant family
+        and the disturbance bound ``d_torque``, as in (*). "afsmc": only what the AFSMC's
+        hitting term (eq. 26) uses, its |f|max and |g|max and the reference: no disturbance
+        bound (``d_torque`` must be 0) and M = G Ĝ⁻¹ taken as I (δ = 1, β = 0), which is
+        the assumption the paper's proof makes; then K = 2 |f|max + η.
     """
 
     f_max: float = 16.0
@@ -127,11 +138,24 @@ class UncertaintyBounds:
     qdot_max: float = 1.0
     yd_dot_max: float = math.pi / 10
     yd_ddot_max: float = math.pi / 10
+    information: str = "family"
 
     def __post_init__(self) -> None:
         for name in self.__dataclass_fields__:
+            if name == "information":
+                continue
             strict = name in ("eta", "alpha1", "q_max", "qdot_max", "f_max", "g_max")
             checked_array("smc-matched", name, getattr(self, name), (), 0.0, strict)
+        if self.information not in INFORMATION:
+            raise ValueError(
+                f"smc-matched.information: got {self.information!r}, expected one of "
+                f"{', '.join(map(repr, INFORMATION))}"
+            )
+        if self.information == "afsmc" and self.d_torque != 0:
+            raise ValueError(
+                f"smc-matched.d_torque: got {self.d_torque!r} with information = 'afsmc', "
+                "expected 0 (the AFSMC's hitting term has no disturbance bound)"
+            )
 
 
 @dataclass(frozen=True)
@@ -247,6 +271,8 @@ def derive_matched_gain(bounds: UncertaintyBounds | None = None) -> MatchedGain:
     """
     b = bounds if bounds is not None else UncertaintyBounds()
     family = measure_family(b.q_max, b.qdot_max)
+    if b.information == "afsmc":  # M = I assumed, as the AFSMC's proof does; nothing measured
+        family = dataclasses.replace(family, delta=1.0, beta=0.0)
     if not family.delta > 0:
         raise ValueError(
             f"smc-matched: M = G Ĝ⁻¹ is not diagonally dominant over the family "
@@ -264,7 +290,7 @@ def derive_matched_gain(bounds: UncertaintyBounds | None = None) -> MatchedGain:
     return MatchedGain(K=K, A=A, d_max=d_max, family=family, bounds=b)
 
 
-_BOUND_FIELDS = ("f_max", "d_torque", "eta")
+_BOUND_FIELDS = ("f_max", "d_torque", "eta", "information")
 
 
 def _factory(name: str, layer: bool) -> Any:
@@ -274,12 +300,32 @@ def _factory(name: str, layer: bool) -> Any:
         if not isinstance(nominal, PendulumParameters):
             raise TypeError(f"{name}.nominal: got {nominal!r}, expected PendulumParameters")
         bound_args = {key: params.pop(key) for key in _BOUND_FIELDS if key in params}
+        if bound_args.get("information") == "afsmc":
+            bound_args.setdefault("d_torque", 0.0)
         alpha1 = params.get("alpha1", 2.0)
         alpha = float(np.max(checked_array(name, "alpha1", alpha1, (2,), 0.0, True)))
         gain = derive_matched_gain(UncertaintyBounds(alpha1=alpha, **bound_args))
+        given = "K" in params
         params.setdefault("K", gain.K)
         params.setdefault("boundary", gain.boundary() if layer else 0.0)
-        return ModelSlidingMode(SMCParameters(**params), nominal, label)
+        b = gain.bounds
+        if given:
+            bounds, disturbance = "none: K is a given design value", "none"
+        elif b.information == "afsmc":
+            bounds = f"the AFSMC's design bound |f|max = {b.f_max:g}; G Ĝ⁻¹ = I assumed"
+            disturbance = "none"
+        else:
+            bounds = (
+                f"|f|max = {b.f_max:g} (design value); δ = {gain.family.delta:.3g}, "
+                f"β = {gain.family.beta:.3g} measured over the true plant family"
+            )
+            disturbance = (
+                f"|H⁻¹ d| ≤ {gain.d_max:.3g} from {b.d_torque:g} N·m, the study's largest "
+                "torque, over the family"
+            )
+        return ModelSlidingMode(
+            SMCParameters(**params), nominal, label, bounds=bounds, disturbance=disturbance
+        )
 
     make.__name__ = f"make_{name.replace('-', '_')}"
     make.__doc__ = (

@@ -30,6 +30,7 @@ from afsmc.controller import (
     STATUS_SINGULAR_GAIN,
     Controller,
 )
+from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
@@ -153,6 +154,10 @@ class ModelSlidingMode(Controller):
         The model the controller believes in (default: the paper's plant).
     name : str
         Registry name carried into results.
+    bounds, disturbance : str
+        Where K comes from and what it knows of the disturbance, for :meth:`information`
+        (default: K is a given design value, no disturbance bound; the matched-gain factories
+        of :mod:`baselines.matched_gain` say what their K is derived from).
     """
 
     kernel = staticmethod(smc_kernel)
@@ -163,12 +168,17 @@ class ModelSlidingMode(Controller):
         params: SMCParameters | None = None,
         nominal: PendulumParameters = NOMINAL,
         name: str = "smc",
+        *,
+        bounds: str = "none: K is a given design value",
+        disturbance: str = "none",
     ) -> None:
         if not isinstance(nominal, PendulumParameters):
             raise TypeError(f"smc.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = params if params is not None else SMCParameters()
         self.nominal = nominal
         self.name = name
+        self._bounds = bounds
+        self._disturbance = disturbance
         q = self.params
         self._packed = LAYOUT.pack(
             {
@@ -183,6 +193,16 @@ class ModelSlidingMode(Controller):
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(2)
+
+    def information(self) -> ControllerInformation:
+        model = f"the nominal ({self.params.nominal_model}) model's, state dependent"
+        return ControllerInformation(
+            drift=f"f(x): {model}",
+            gain=f"G(x): {model}",
+            bounds=self._bounds,
+            disturbance=self._disturbance,
+            reference="y_d, ẏ_d, ÿ_d",
+        )
 
     def describe(self) -> dict[str, Any]:
         return {

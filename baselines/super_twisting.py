@@ -63,12 +63,13 @@ import numba
 import numpy as np
 
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN, Controller
+from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import inverse_2x2
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
 from afsmc.plant_models import PAPER, drift_and_gain_scalar_of
 from afsmc.registry import split_overrides
-from afsmc.validation import checked_array
+from afsmc.validation import checked_array, checked_number
 from baselines.matched_gain import MASS_RANGE, measure_family
 
 __all__ = [
@@ -169,13 +170,20 @@ class STAParameters:
         Surface slope α1 of eq. 5 (paper: 2).
     k1, k2 : (2,)
         STA gains (> 0); None: :func:`design_gains` with the family's L, Γm, ΓM.
+    gain_scale : float
+        Multiplies both gains k1 and k2, given or designed, where the controller packs them
+        (> 0; default 1; :attr:`gains` are the gains applied). The robustness–effort frontier
+        (``study/configs/frontier.toml``) sweeps it.
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
     k1: tuple[float, float] | None = None
     k2: tuple[float, float] | None = None
+    gain_scale: float = 1.0
 
     def __post_init__(self) -> None:
+        scale = checked_number("sta-smc", "gain_scale", self.gain_scale, strict=True)
+        object.__setattr__(self, "gain_scale", scale)
         k1, k2 = _default_gains() if self.k1 is None or self.k2 is None else (0.0, 0.0)
         defaults = {
             "alpha1": self.alpha1,
@@ -185,6 +193,14 @@ class STAParameters:
         for name, value in defaults.items():
             array = checked_array("sta-smc", name, value, (2,), 0.0, True)
             object.__setattr__(self, name, (float(array[0]), float(array[1])))
+
+    @property
+    def gains(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The applied (k1, k2): the given or designed gains times :attr:`gain_scale`."""
+        k1, k2, scale = self.k1, self.k2, self.gain_scale
+        assert k1 is not None  # set by __post_init__
+        assert k2 is not None
+        return (scale * k1[0], scale * k1[1]), (scale * k2[0], scale * k2[1])
 
 
 @numba.njit(cache=True, inline="always")
@@ -252,6 +268,9 @@ class SuperTwisting(Controller):
         The model the controller believes in.
     name : str
         Registry name carried into results.
+    designed : bool
+        Whether k1, k2 came from :func:`design_gains` (True) or were given, for
+        :meth:`information`.
     """
 
     kernel = staticmethod(sta_kernel)
@@ -262,17 +281,20 @@ class SuperTwisting(Controller):
         params: STAParameters | None = None,
         nominal: PendulumParameters = NOMINAL,
         name: str = "sta-smc",
+        *,
+        designed: bool = True,
     ) -> None:
         if not isinstance(nominal, PendulumParameters):
             raise TypeError(f"sta-smc.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = params if params is not None else STAParameters()
         self.nominal = nominal
         self.name = name
+        self._designed = designed
         self._packed = LAYOUT.pack(
             {
                 "alpha1": self.params.alpha1,
-                "k1": self.params.k1,
-                "k2": self.params.k2,
+                "k1": self.params.gains[0],
+                "k2": self.params.gains[1],
                 "plant": nominal.as_array(),
             }
         )
@@ -280,12 +302,32 @@ class SuperTwisting(Controller):
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         return np.zeros(2)
 
+    def information(self) -> ControllerInformation:
+        designed = self._designed
+        return ControllerInformation(
+            drift="f(x): the nominal model's, state dependent",
+            gain="G(x): the nominal model's, state dependent",
+            bounds=(
+                "L, the rate of the perturbation, and β measured over the true plant family "
+                "in a design box (Levant's condition)"
+                if designed
+                else "none: k1, k2 are given design values"
+            ),
+            disturbance=(
+                "the rate and size of the study's sinusoid (0.2 N·m at 0.5 Hz) inside L"
+                if designed
+                else "none"
+            ),
+            reference="y_d, ẏ_d, ÿ_d",
+        )
+
     def describe(self) -> dict[str, Any]:
         return {
             "name": self.name,
             "alpha1": self.params.alpha1,
-            "k1": self.params.k1,
-            "k2": self.params.k2,
+            "k1": self.params.gains[0],
+            "k2": self.params.gains[1],
+            **({"gain_scale": self.params.gain_scale} if self.params.gain_scale != 1.0 else {}),
         }
 
 
@@ -294,4 +336,5 @@ def make_sta_smc(**overrides: Any) -> SuperTwisting:
     nominal, label, params = split_overrides(
         "sta-smc", overrides, STAParameters.__dataclass_fields__
     )
-    return SuperTwisting(STAParameters(**params), nominal, label)
+    designed = "k1" not in params and "k2" not in params
+    return SuperTwisting(STAParameters(**params), nominal, label, designed=designed)

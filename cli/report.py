@@ -35,6 +35,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="realism results (default: DIR/../realism if present)",
     )
     parser.add_argument(
+        "--frontier",
+        metavar="DIR",
+        default=None,
+        help="robustness–effort frontier results (default: DIR/../frontier if present)",
+    )
+    parser.add_argument(
         "--tune",
         metavar="DIR",
         default=None,
@@ -50,6 +56,7 @@ def execute(args: argparse.Namespace) -> int:
         ablation_dir=args.ablation,
         realism_dir=args.realism,
         tune_dir=args.tune,
+        frontier_dir=args.frontier,
     )
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

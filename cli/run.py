@@ -3,7 +3,7 @@
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
 Without CONFIG the command is the main job: it runs ``default`` into ``results/default`` and
-its companions ``roa``, ``ablation``, ``realism`` and ``montecarlo`` (each into
+its companions ``roa``, ``ablation``, ``realism``, ``montecarlo`` and ``frontier`` (each into
 ``results/<name>``), then builds the report of them all
 (:func:`reports.report_command.build_report`) and prints its path last.
 
@@ -34,7 +34,7 @@ from study.studies import load_studies, print_summary
 
 __all__ = ["COMPANIONS", "configure", "execute"]
 
-COMPANIONS = ("roa", "ablation", "realism", "montecarlo")
+COMPANIONS = ("roa", "ablation", "realism", "montecarlo", "frontier")
 """Configs run after ``default`` when ``run`` is given no config."""
 
 
@@ -145,7 +145,12 @@ def execute(args: argparse.Namespace) -> int:
         errors += summary.n_errors
     if not args.no_report:
         extra = (
-            {"roa_dir": outs[1], "ablation_dir": outs[2], "realism_dir": outs[3]}
+            {
+                "roa_dir": outs[1],
+                "ablation_dir": outs[2],
+                "realism_dir": outs[3],
+                "frontier_dir": outs[5],
+            }
             if args.config is None
             else {}
         )

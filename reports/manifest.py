@@ -51,6 +51,14 @@ class ControllerRecord:
     packed : dict or None
         The header of the packed vector by field name, the values its kernel read (None
         without a declared layout).
+    family : str
+        The config entry it came from (a swept entry's label template); its label when the
+        manifest predates families.
+    swept : tuple of str
+        The parameters that entry sweeps (empty without a sweep).
+    information : dict or None
+        What the controller declared it is given (:mod:`afsmc.information`), None when it
+        declared nothing or the manifest predates the declaration.
     """
 
     label: str
@@ -59,6 +67,9 @@ class ControllerRecord:
     parameters: dict[str, Any] | None
     parameters_sha256: str = ""
     packed: dict[str, Any] | None = None
+    family: str = ""
+    swept: tuple[str, ...] = ()
+    information: dict[str, str] | None = None
 
 
 @dataclass(frozen=True)
@@ -148,6 +159,9 @@ def read_record(manifest: Mapping[str, Any], folder: Path | str) -> StudyRecord:
             parameters=c.get("parameters"),
             parameters_sha256=str(c.get("parameters_sha256") or ""),
             packed=c.get("packed"),
+            family=str(c.get("family") or c["label"]),
+            swept=tuple(str(k) for k in c.get("swept") or ()),
+            information=c.get("information"),
         )
         for c in controllers
     )

@@ -20,6 +20,7 @@ from reports import (
     adaptation,
     chattering,
     failures,
+    frontier,
     gain_alignment,
     montecarlo,
     pareto,
@@ -30,6 +31,7 @@ from reports.ablation_pairs import gain_effects
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
+from reports.information import information_table
 from reports.learning_section import learning_section
 from reports.parallel import build_sections
 from reports.pdf import write_pdf
@@ -49,6 +51,7 @@ SECTION_KEYS = (
     "deviations",
     "paper-figures",
     "comparison",
+    "frontier",
     "fairness",
     "heatmaps",
     "roa",
@@ -166,6 +169,40 @@ def _heatmaps(main: ResultSet, axes: list) -> Section:
     return section.add(*figures)
 
 
+def _declared(information: dict[str, str] | None) -> tuple[tuple[str, str], ...]:
+    return tuple(sorted((information or {}).items()))
+
+
+def _frontier(main: ResultSet, result: ResultSet | None, folder: Path) -> Section:
+    section = Section("frontier", "Robustness–effort frontiers and equal information")
+    section.add(information_table(main.record.controllers))
+    if result is None:
+        return section.note(f"No frontier results at {folder}; the frontiers are skipped.")
+    points = frontier.frontier_points(result.metrics, result.record, main.record)
+    if points.empty or not any(c.swept for c in result.record.controllers):
+        return section.note(f"{folder}: no controller family is swept; no frontier to draw.")
+    section.add(
+        Paragraph(
+            f"Frontier study: {result.path} ({len(result.metrics)} runs, "
+            f"{int(points['n'].max())} scenarios per gain)."
+        ),
+        *(Paragraph(text) for text in frontier.frontier_sentences(points)),
+        frontier.frontier_table(points),
+        *frontier.frontier_figures(points),
+    )
+    known = {_declared(c.information) for c in main.record.controllers}
+    added = [c for c in result.record.controllers if _declared(c.information) not in known]
+    if added:
+        section.add(
+            information_table(
+                added,
+                key="table-information-frontier",
+                title="What the frontier's other contenders are given",
+            )
+        )
+    return section
+
+
 def _roa(roa: ResultSet | None, folder: Path) -> Section:
     section = Section("roa", "Region of attraction")
     if roa is None:
@@ -263,6 +300,7 @@ def build_report(
     realism_dir: str | Path | None = None,
     tune_dir: str | Path | None = None,
     jobs: int | None = None,
+    frontier_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -277,6 +315,10 @@ def build_report(
     tune_dir : str or Path, optional
         ``afsmc-study tune`` results (``pareto.parquet``); default the sibling
         ``results_dir/../tune`` (the section keeps only its paired counts when absent).
+    frontier_dir : str or Path, optional
+        A robustness–effort frontier study (``frontier.toml``); default the sibling
+        ``results_dir/../frontier`` (its section keeps only the equal-information table
+        when absent).
     jobs : int, optional
         Processes building the sections (default: every CPU, :func:`reports.parallel.report_jobs`;
         the report is the same for any number).
@@ -306,6 +348,7 @@ def build_report(
     if sampled is not None and sampled.path.resolve() == main.path.resolve():
         sampled = None
     real, realism_folder = _optional(realism_dir, parent / "realism")
+    fronts, frontier_folder = _optional(frontier_dir, parent / "frontier")
     tune_folder = Path(tune_dir) if tune_dir is not None else parent / "tune"
     tune = pareto.load_tune_table(tune_folder)
     if tune is None and tune_dir is not None:
@@ -316,6 +359,7 @@ def build_report(
         **({"ablation": ablation} if ablation else {}),
         **({"montecarlo": sampled} if sampled else {}),
         **({"realism": real} if real else {}),
+        **({"frontier": fronts} if fronts else {}),
     }
     axes = scenario_axes(main.metrics, main.record.axes)
     series = _nominal(main)
@@ -328,6 +372,7 @@ def build_report(
         lambda: Section("comparison", "Comparison per controller").add(
             *comparison_tables(main.metrics, axes)
         ),
+        lambda: _frontier(main, fronts, frontier_folder),
         lambda: pareto.fairness_section(main.metrics, tune, tune_folder),
         lambda: _heatmaps(main, axes),
         lambda: _roa(roa, roa_folder),

@@ -322,7 +322,10 @@ def group_sentences(result: Verdict) -> list[str]:
                     if not np.isfinite(c.p_holm)
                     else ", not significant after Holm"
                 )
-                detail += f"; ratio to {c.b} {c.interval_text()}{sure}"
+                detail += (
+                    f"; ratio to {c.b} {c.interval_text()}, paired over the "
+                    f"{c.n_both_ok} scenarios where both held{sure}"
+                )
             tie = f", not distinguishable from {c.b}" if c is not None and _tied_with(c) else ""
             parts.append(f"{a.best[0]} {verb}{tie} ({detail})")
         r = by[(name, "robustness")]

@@ -4,7 +4,9 @@ Each entry has ``name`` (a registered controller), optional ``label`` (default: 
 ``params`` (keyword overrides for the controller's factory) and ``sweep``: a table of
 parameter lists whose product expands the entry into several controllers. A swept entry's
 label may be a template such as ``"afsmc a={adaptation_scale:g}"``; otherwise the swept
-values are appended, ``"afsmc[adaptation_scale=10]"``.
+values are appended, ``"afsmc[adaptation_scale=10]"``. The controllers one entry expands into
+form one *family* (a line of the robustness–effort frontier, :mod:`reports.frontier`), named
+by ``family`` (default: the entry's label as written, template and all).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from study.validation import Where, check_label, check_list, check_string, check
 
 __all__ = ["CONTROLLER_KEYS", "RESERVED_PARAMS", "ControllerEntry", "parse_controllers"]
 
-CONTROLLER_KEYS = ("label", "name", "params", "sweep")
+CONTROLLER_KEYS = ("label", "name", "params", "sweep", "family")
 """Keys of one ``[[controllers]]`` entry."""
 
 RESERVED_PARAMS = {
@@ -34,11 +36,17 @@ RESERVED_PARAMS = {
 
 @dataclass(frozen=True)
 class ControllerEntry:
-    """One controller of the study: a label, a registered name and parameter overrides."""
+    """One controller of the study: a label, a registered name and parameter overrides.
+
+    ``family`` names the config entry it came from (every controller of one swept entry shares
+    it) and ``swept`` the parameters that entry sweeps (empty for an entry without a sweep).
+    """
 
     label: str
     name: str
     params: dict[str, Any] = field(default_factory=dict)
+    family: str = ""
+    swept: tuple[str, ...] = ()
 
 
 def parse_controllers(where: Where, value: Any, check: bool) -> tuple[ControllerEntry, ...]:
@@ -82,8 +90,9 @@ def _expand_sweep(
     at: Where, table: dict[str, Any], name: str, params: dict[str, Any]
 ) -> list[ControllerEntry]:
     label = check_label(at.key("label"), table.get("label", name))
+    family = check_label(at.key("family"), table.get("family", label))
     if "sweep" not in table:
-        return [ControllerEntry(label, name, dict(params))]
+        return [ControllerEntry(label, name, dict(params), family)]
     sweep = check_table(at.key("sweep"), table["sweep"], allowed=None)
     if not sweep:
         raise at.key("sweep").error(sweep, "a table of parameter lists, e.g. {K = [1, 2]}")
@@ -101,7 +110,7 @@ def _expand_sweep(
         else:
             text = label + "[" + ",".join(f"{k}={_fmt(v)}" for k, v in values.items()) + "]"
         check_label(at.key("label"), text)
-        entries.append(ControllerEntry(text, name, {**params, **values}))
+        entries.append(ControllerEntry(text, name, {**params, **values}, family, tuple(sweep)))
     return entries
 
 

@@ -107,6 +107,14 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "Parameter lists whose product expands the entry "
                 "into one controller per combination.",
             ),
+            K(
+                "family",
+                "string",
+                "the label as written",
+                "The family the entry's controllers form: one line of the "
+                "robustness–effort frontier in the report (a swept entry's label "
+                "template is the default).",
+            ),
         ),
     ),
     ConfigTable(

@@ -145,15 +145,21 @@ def code_hashes(controller: Controller) -> dict[str, str]:
 def controller_part(controller: Controller) -> dict[str, Any]:
     """The controller as built: its description, its packed header by name, the vector's hash.
 
+    ``information`` is what the controller declares it is given
+    (:meth:`~afsmc.controller.Controller.information`; None when it declares nothing).
+
     ``packed`` is :meth:`~afsmc.controller.Controller.packed_header` (the values the kernel
     reads, e.g. an LQR's gain; None for a controller without a declared layout).
     """
     packed = np.ascontiguousarray(controller.parameters(), dtype=np.float64)
     header = getattr(controller, "packed_header", None)
+    declared = getattr(controller, "information", None)
+    information = declared() if callable(declared) else None
     return {
         "describe": json_safe(controller.describe()),  # in describe()'s order; hashed sorted
         "packed": json_safe(header()) if callable(header) else None,
         "parameters_sha256": hashlib.sha256(packed.tobytes()).hexdigest(),
+        "information": information.as_dict() if information is not None else None,
     }
 
 

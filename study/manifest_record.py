@@ -99,11 +99,13 @@ def controller_records(
     Returns
     -------
     list of dict
-        ``label``, ``name``, ``params`` (the config's overrides), the origin,
+        ``label``, ``name``, ``params`` (the config's overrides), ``family`` and ``swept``
+        (the config entry it came from and the parameters that entry sweeps), the origin,
         ``parameters`` (the description of the controller as built for its runs),
         ``packed`` (the header of its packed vector by field name, the values its kernel
-        read; None without a declared layout) and ``parameters_sha256`` (all None for a
-        controller without runs).
+        read; None without a declared layout), ``parameters_sha256`` and ``information``
+        (what it declares it is given, :mod:`afsmc.information`; None when it declares
+        nothing) (all None for a controller without runs).
     """
     built: dict[str, dict[str, Any]] = {}
     for spec in specs:
@@ -116,12 +118,15 @@ def controller_records(
             "label": c.label,
             "name": c.name,
             "params": json_safe(c.params),
+            "family": c.family or c.label,
+            "swept": list(c.swept),
             **origin.get(c.name, {}),
         }
         part = built.get(c.label, {})
         record["parameters"] = part.get("describe")
         record["packed"] = part.get("packed")
         record["parameters_sha256"] = part.get("parameters_sha256")
+        record["information"] = part.get("information")
         records.append(record)
     return records
 

@@ -268,3 +268,14 @@ def test_lqr_carriage_keeps_the_carriage_on_a_track_that_lqr_leaves(plant_model:
     left = simulate(make_controller("lqr"), settings=settings, plant_model=plant_model)
     assert not left.success
     assert left.cause == "carriage beyond the track limit"
+
+
+def test_carriage_weight_sets_the_carriage_entries_of_q() -> None:
+    light = make_controller("lqr-carriage", carriage_weight=0.1)
+    assert np.diag(np.asarray(light.params.Q)).tolist() == [100, 100, 1, 1, 0.1, 0.1, 0.1, 0.1]
+    default = make_controller("lqr-carriage")
+    assert default.params.Q == make_controller("lqr-carriage", carriage_weight=1.0).params.Q
+    with pytest.raises(TypeError, match="carriage_weight: got it with Q"):
+        make_controller("lqr-carriage", carriage_weight=0.1, Q=1.0)
+    with pytest.raises(ValueError, match=r"carriage_weight: got -1"):
+        make_controller("lqr-carriage", carriage_weight=-1)

@@ -115,6 +115,11 @@ class BadInitialState(PD):
         return np.zeros(2, dtype=np.float32)
 
 
+class BadInformation(PD):
+    def information(self) -> Any:
+        return {"drift": "a dict, not a declaration"}
+
+
 class BadParameters(PD):
     def parameters(self) -> np.ndarray:
         return np.array([np.inf])
@@ -124,6 +129,7 @@ FAULTS: list[tuple[Callable[[Controller], None], Controller]] = [
     (checks.check_initial_state, BadInitialState()),
     (checks.check_parameters, BadParameters()),
     (checks.check_describe, BadDescribe()),
+    (checks.check_information, BadInformation()),
     (checks.check_step_shapes, WrongShape()),
     (checks.check_no_input_mutation, Mutating()),
     (checks.check_status_codes, BadStatus()),

@@ -463,3 +463,21 @@ def test_count_runs_matches_the_expansion(name: str) -> None:
 
     config = load_config(name)
     assert count_runs(config) == len(expand_runs(config))
+
+
+def test_a_swept_entry_is_one_family_named_by_its_template_or_its_family_key() -> None:
+    text = make_text(
+        controllers=(
+            '[[controllers]]\nlabel = "a{K:g}"\nname = "smc"\nsweep = { K = [1, 2] }\n'
+            '[[controllers]]\nlabel = "b{K:g}"\nfamily = "B line"\nname = "smc"\n'
+            "sweep = { K = [3] }\n"
+            '[[controllers]]\nname = "lqr"\n'
+        )
+    )
+    config = parse_config(text, file="family.toml")
+    assert [(c.label, c.family, c.swept) for c in config.controllers] == [
+        ("a1", "a{K:g}", ("K",)),
+        ("a2", "a{K:g}", ("K",)),
+        ("b3", "B line", ("K",)),
+        ("lqr", "lqr", ()),
+    ]

@@ -91,3 +91,26 @@ def test_factories_use_the_derived_gain_and_keep_the_paper_variants() -> None:
         make_controller("smc-matched", d_max=1.0)
     with pytest.raises(ValueError, match="eta"):
         make_controller("smc-matched", eta=-1.0)
+
+
+def test_the_afsmcs_information_gives_twice_its_drift_bound_plus_eta() -> None:
+    """information = "afsmc": no disturbance bound, M = G Ĝ⁻¹ taken as I, so (*) is
+    K = 2 |f|max + η, and nothing depends on the measured family."""
+    gain = derive_matched_gain(UncertaintyBounds(information="afsmc", d_torque=0.0))
+    assert pytest.approx(2 * 16.0 + 1.0) == gain.K
+    assert gain.d_max == 0.0
+    assert make_controller("smc-matched", information="afsmc").params.K == (33.0, 33.0)
+    wider = make_controller("smc-matched", information="afsmc", f_max=20.0)
+    assert wider.params.K == (41.0, 41.0)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"information": "oracle"}, r"information: got 'oracle', expected one of"),
+        ({"information": "afsmc", "d_torque": 1.0}, r"d_torque: got 1\.0 with information"),
+    ],
+)
+def test_bad_information_is_refused(overrides: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        make_controller("smc-matched-boundary", **overrides)

@@ -86,3 +86,16 @@ def test_band_scales_with_the_square_of_the_sample_period() -> None:
         result = simulate(make_controller("sta-smc"), settings=SimulationSettings(T=3.0, Ts=Ts))
         peaks.append(np.max(np.abs(result.sliding[result.time >= 1.0, :2])))
     assert 3.0 < peaks[0] / peaks[1] < 5.0
+
+
+def test_gain_scale_multiplies_both_gains_where_they_are_packed() -> None:
+    base = make_controller("sta-smc")
+    scaled = make_controller("sta-smc", gain_scale=0.25)
+    (k1, _), (k2, _) = base.params.gains
+    (s1, _), (s2, _) = scaled.params.gains
+    assert (s1, s2) == pytest.approx((0.25 * k1, 0.25 * k2))
+    assert scaled.params.k1 == base.params.k1  # the designed gains themselves are kept
+    assert scaled.describe()["k1"] == (s1, s1)
+    assert "gain_scale" not in base.describe()  # the default's description is unchanged
+    with pytest.raises(ValueError, match=r"gain_scale: got 0"):
+        make_controller("sta-smc", gain_scale=0)

@@ -1,0 +1,398 @@
+"""Robustness–effort frontiers: each controller family over a sweep of its gain.
+
+A frontier study (``study/configs/frontier.toml``) expands one ``[[controllers]]`` entry per
+family into one controller per gain value; the manifest records each controller's family
+and swept parameter (:class:`reports.manifest.ControllerRecord`). Per gain this module
+computes, over the study's scenarios,
+
+* the success rate with its Wilson 95 % interval;
+* the median tail RMS and the median effort (peak |u|, TV(u), ∫u² dt), each over the runs
+  that succeeded;
+
+and per family the two numbers a verdict needs: the least effort (median TV(u)) at which it
+holds every scenario, and its best tracking within the reference controller's effort (the
+paper-gain AFSMC's, identified as the frontier point whose parameters equal those the main
+study's first controller ran with). The points the main study runs (the paper's and the
+bundled gains) are found the same way, by equal parameters, and marked.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from reports.figures import EmbeddedFigure, embed, new_figure
+from reports.manifest import StudyRecord
+from reports.statistics import success_rate
+from reports.tables import Table, format_number
+
+__all__ = [
+    "EFFORT_METRICS",
+    "FamilySummary",
+    "frontier_figures",
+    "frontier_points",
+    "frontier_sentences",
+    "frontier_table",
+    "summarise_families",
+]
+
+EFFORT_METRICS = {"u_peak": "peak |u| (N)", "u_tv": "TV(u) (N)", "u_energy": "∫u² dt (N²s)"}
+"""The effort measures, each with its axis label; one frontier figure per measure."""
+
+_COLOURS = [
+    "#1b6ac9",
+    "#9467bd",
+    "#ff9896",
+    "#d62728",
+    "#8c564b",
+    "#c49c94",
+    "#ff7f0e",
+    "#2ca02c",
+    "#17becf",
+    "#7f7f7f",
+    "#bcbd22",
+    "#e377c2",
+]
+_MARKERS = ["o", "s", "^", "v", "D", "P", "X", "<", ">", "h", "*", "p"]
+
+
+def _canonical(value: Any) -> str:
+    return json.dumps(value, sort_keys=True, default=str)
+
+
+def _default_labels(record: StudyRecord, main: StudyRecord | None) -> dict[str, str]:
+    """Frontier label → the label of the main study's controller with equal parameters."""
+    if main is None:
+        return {}
+    wanted = {
+        (c.name, _canonical({k: v for k, v in (c.parameters or {}).items() if k != "name"})): (
+            c.label
+        )
+        for c in main.controllers
+        if c.parameters is not None
+    }
+    found = {}
+    for c in record.controllers:
+        params = {k: v for k, v in (c.parameters or {}).items() if k != "name"}
+        key = (c.name, _canonical(params))
+        if c.parameters is not None and key in wanted:
+            found[c.label] = wanted[key]
+    return found
+
+
+def frontier_points(
+    metrics: pd.DataFrame, record: StudyRecord, main: StudyRecord | None = None
+) -> pd.DataFrame:
+    """One row per controller of a frontier study: its family, gain, success and medians.
+
+    Parameters
+    ----------
+    metrics : DataFrame
+        The frontier study's metrics table.
+    record : StudyRecord
+        Its manifest record (families, swept parameters, parameters as built).
+    main : StudyRecord, optional
+        The main study's record, to mark the points it runs (``default_label``) and to find
+        the reference point (``reference``: the point of its first controller).
+
+    Returns
+    -------
+    DataFrame
+        Columns ``family``, ``label``, ``name``, ``parameter``, ``value``, ``n``,
+        ``successes``, ``success_low``, ``success_high``, the medians ``rms_tail``,
+        ``u_peak``, ``u_tv``, ``u_energy`` (over successful runs; NaN without one),
+        ``default_label`` ("" when the main study does not run that point) and
+        ``reference`` (bool). Families keep the config's order, points the sweep's.
+    """
+    defaults = _default_labels(record, main)
+    first = main.controllers[0].label if main is not None and main.controllers else None
+    rows = []
+    for order, c in enumerate(record.controllers):
+        runs = metrics[metrics["controller"] == c.label]
+        if runs.empty:
+            continue
+        parameter = c.swept[0] if c.swept else ""
+        raw = c.overrides.get(parameter) if parameter else None
+        value = float(raw) if isinstance(raw, (int, float)) and not isinstance(raw, bool) else 0.0
+        ok = runs[runs["success"].astype(bool)]
+        proportion = success_rate(runs["success"])
+        row: dict[str, Any] = {
+            "family": c.family or c.label,
+            "label": c.label,
+            "name": c.name,
+            "parameter": parameter,
+            "value": value,
+            "order": order,
+            "n": proportion.n,
+            "successes": proportion.k,
+            "success_low": proportion.low,
+            "success_high": proportion.high,
+            "default_label": defaults.get(c.label, ""),
+        }
+        for metric in ("rms_tail", *EFFORT_METRICS):
+            values = ok[metric].to_numpy(dtype=float) if metric in ok else np.array([])
+            values = values[np.isfinite(values)]
+            row[metric] = float(np.median(values)) if values.size else math.nan
+        row["reference"] = first is not None and row["default_label"] == first
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    if table.empty:
+        return table
+    families = list(dict.fromkeys(table["family"]))
+    table["family_order"] = table["family"].map(families.index)
+    table = table.sort_values(["family_order", "value", "order"], kind="stable")
+    return table.drop(columns=["family_order", "order"]).reset_index(drop=True)
+
+
+@dataclass(frozen=True)
+class FamilySummary:
+    """What one family's frontier says.
+
+    Attributes
+    ----------
+    family, parameter : str
+        The family and its swept parameter.
+    values : tuple of float
+        The swept values, in order.
+    holds_all : pandas.Series or None
+        The point of least median TV(u) among those that hold every scenario (None: none does).
+    within_reference : pandas.Series or None
+        The point of lowest median tail RMS among those whose median TV(u) and median peak |u|
+        are at most the reference point's and that hold at least as many scenarios (None:
+        none qualifies, or there is no reference point).
+    """
+
+    family: str
+    parameter: str
+    values: tuple[float, ...]
+    holds_all: pd.Series | None
+    within_reference: pd.Series | None
+
+
+def summarise_families(points: pd.DataFrame) -> list[FamilySummary]:
+    """The :class:`FamilySummary` of every family of :func:`frontier_points`."""
+    reference = points[points["reference"]] if "reference" in points else points.iloc[:0]
+    ref = reference.iloc[0] if len(reference) else None
+    summaries = []
+    for family, group in points.groupby("family", sort=False):
+        every = group[group["successes"] == group["n"]]
+        holds = every.sort_values(["u_tv", "value"]).iloc[0] if len(every) else None
+        within = None
+        if ref is not None:
+            ok = group[
+                (group["u_tv"] <= ref["u_tv"])
+                & (group["u_peak"] <= ref["u_peak"])
+                & (group["successes"] >= ref["successes"])
+            ]
+            if len(ok):
+                within = ok.sort_values(["rms_tail", "value"]).iloc[0]
+        summaries.append(
+            FamilySummary(
+                str(family),
+                str(group["parameter"].iloc[0]),
+                tuple(float(v) for v in group["value"]),
+                holds,
+                within,
+            )
+        )
+    return summaries
+
+
+def _point_text(point: pd.Series, parameter: str) -> str:
+    return f"{parameter} = {format_number(point['value'])}" if parameter else str(point["label"])
+
+
+def frontier_table(points: pd.DataFrame) -> Table:
+    """Per family: the least effort that holds every scenario, and the best tracking within
+    the reference point's effort."""
+    summaries = summarise_families(points)
+    n = int(points["n"].max()) if len(points) else 0
+    ref = points[points["reference"]]
+    rows = []
+    for s in summaries:
+        swept = (
+            f"{s.parameter} ∈ {{{', '.join(format_number(v) for v in s.values)}}}"
+            if s.parameter
+            else "–"
+        )
+        row = [s.family, swept]
+        if s.holds_all is not None:
+            h = s.holds_all
+            row += [
+                _point_text(h, s.parameter),
+                format_number(h["rms_tail"]),
+                format_number(h["u_peak"]),
+                format_number(h["u_tv"]),
+                format_number(h["u_energy"]),
+            ]
+        else:
+            best = points[points["family"] == s.family]["successes"].max()
+            row += [f"none (at most {int(best)}/{n})", "–", "–", "–", "–"]
+        if s.within_reference is not None:
+            w = s.within_reference
+            row += [
+                _point_text(w, s.parameter),
+                f"{int(w['successes'])}/{int(w['n'])}",
+                format_number(w["rms_tail"]),
+            ]
+        else:
+            row += ["none" if len(ref) else "no reference", "–", "–"]
+        rows.append(row)
+    reference_text = (
+        f"the reference point {ref.iloc[0]['label']} (median TV(u) "
+        f"{format_number(ref.iloc[0]['u_tv'])} N, median peak |u| "
+        f"{format_number(ref.iloc[0]['u_peak'])} N, {int(ref.iloc[0]['successes'])}/{n} held)"
+        if len(ref)
+        else "no reference point (the main study's first controller is not on a frontier)"
+    )
+    return Table(
+        "table-frontier",
+        f"Least effort that holds all {n} scenarios, and the best tracking within the "
+        "reference's effort",
+        [
+            "family",
+            "swept",
+            "holds all at",
+            "tail RMS (rad)",
+            "peak |u| (N)",
+            "TV(u) (N)",
+            "∫u² dt (N²s)",
+            "best within reference effort",
+            "held",
+            "its tail RMS (rad)",
+        ],
+        rows,
+        note=(
+            "Medians over each point's successful runs. 'Holds all at': of the points that "
+            "hold every scenario, the one of least median TV(u). 'Best within reference "
+            "effort': of the points whose median TV(u) and median peak |u| are at most those "
+            f"of {reference_text} and that hold at least as many scenarios, the one of least "
+            "median tail RMS."
+        ),
+    )
+
+
+def frontier_sentences(points: pd.DataFrame) -> list[str]:
+    """Generated sentences: who holds everything at what effort, who tracks best within the
+    reference's effort, and where the reference's own family stands."""
+    if points.empty:
+        return []
+    n = int(points["n"].max())
+    summaries = summarise_families(points)
+    ref_rows = points[points["reference"]]
+    sentences = []
+    holding = [s for s in summaries if s.holds_all is not None]
+    holding.sort(key=lambda s: float(s.holds_all["u_tv"]) if s.holds_all is not None else 0)
+    if holding:
+        parts = [
+            f"{s.family} from {_point_text(s.holds_all, s.parameter)} (median TV(u) "
+            f"{format_number(s.holds_all['u_tv'])} N, peak |u| "
+            f"{format_number(s.holds_all['u_peak'])} N, tail RMS "
+            f"{format_number(s.holds_all['rms_tail'])} rad)"
+            for s in holding
+            if s.holds_all is not None
+        ]
+        sentences.append(f"Holding all {n} scenarios, by least effort: " + "; ".join(parts) + ".")
+    never = [s.family for s in summaries if s.holds_all is None]
+    if never:
+        sentences.append(f"At no swept gain holding all {n}: {', '.join(never)}.")
+    if len(ref_rows):
+        ref = ref_rows.iloc[0]
+        within = [s for s in summaries if s.within_reference is not None]
+        within.sort(
+            key=lambda s: (
+                float(s.within_reference["rms_tail"]) if s.within_reference is not None else 0
+            )
+        )
+        if within:
+            best = within[0]
+            w = best.within_reference
+            assert w is not None
+            ratio = float(w["rms_tail"]) / float(ref["rms_tail"])
+            sentences.append(
+                f"Within the effort of {ref['label']} (median TV(u) "
+                f"{format_number(ref['u_tv'])} N, peak |u| {format_number(ref['u_peak'])} N, "
+                f"{int(ref['successes'])}/{n} held), the best tracker is {best.family} at "
+                f"{_point_text(w, best.parameter)}: median tail RMS "
+                f"{format_number(w['rms_tail'])} rad against {format_number(ref['rms_tail'])}"
+                f" ({format_number(ratio)}×), holding {int(w['successes'])}/{n}."
+            )
+        own = next((s for s in summaries if s.family == ref["family"]), None)
+        if own is not None and own.holds_all is not None:
+            h = own.holds_all
+            sentences.append(
+                f"{ref['family']} itself holds all {n} from "
+                f"{_point_text(h, own.parameter)}, at median TV(u) {format_number(h['u_tv'])} N "
+                f"and peak |u| {format_number(h['u_peak'])} N."
+            )
+    return sentences
+
+
+def frontier_figures(points: pd.DataFrame) -> list[EmbeddedFigure]:
+    """One figure per effort measure: success rate and tail RMS against it, a line a family."""
+    figures = []
+    n = int(points["n"].max()) if len(points) else 0
+    families = list(dict.fromkeys(points["family"]))
+    ref = points[points["reference"]]
+    for metric, axis_label in EFFORT_METRICS.items():
+        fig = new_figure(3.9)
+        left, right = fig.subplots(1, 2)
+        for i, family in enumerate(families):
+            group = points[points["family"] == family]
+            style = {
+                "color": _COLOURS[i % len(_COLOURS)],
+                "marker": _MARKERS[i % len(_MARKERS)],
+                "markersize": 4,
+                "linewidth": 1.1,
+            }
+            x = group[metric].to_numpy(dtype=float)
+            rate = group["successes"].to_numpy(dtype=float) / group["n"].to_numpy(dtype=float)
+            low = rate - group["success_low"].to_numpy(dtype=float)
+            high = group["success_high"].to_numpy(dtype=float) - rate
+            left.errorbar(x, 100 * rate, yerr=100 * np.vstack([low, high]), capsize=2, **style)
+            right.plot(x, group["rms_tail"].to_numpy(dtype=float), label=family, **style)
+            marked = group[group["default_label"] != ""]
+            for ax, y in (
+                (left, 100 * marked["successes"] / marked["n"]),
+                (right, marked["rms_tail"]),
+            ):
+                ax.plot(
+                    marked[metric],
+                    y,
+                    linestyle="none",
+                    marker="o",
+                    markersize=9,
+                    markerfacecolor="none",
+                    markeredgecolor="black",
+                    markeredgewidth=0.9,
+                )
+        if len(ref):
+            for ax in (left, right):
+                ax.axvline(float(ref.iloc[0][metric]), color="grey", linestyle=":", linewidth=1)
+        left.set(xscale="log", xlabel=axis_label, ylabel=f"scenarios held (% of {n})")
+        right.set(xscale="log", yscale="log", xlabel=axis_label, ylabel="median tail RMS (rad)")
+        handles, labels = right.get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=6.5)
+        figures.append(
+            embed(
+                fig,
+                f"fig-frontier-{metric}",
+                f"Robustness and tracking against {axis_label.split(' (')[0]}, one line a family",
+                f"Each point is one gain of a family's sweep over the {n} scenarios: left, the "
+                "share held (Wilson 95 % intervals); right, the median tail RMS of the runs "
+                f"that held, both against the median {axis_label.split(' (')[0]} of those "
+                "runs. Black rings: the points the main study runs (the paper's and the "
+                "bundled gains)"
+                + (
+                    f"; dotted line: the reference point {ref.iloc[0]['label']}."
+                    if len(ref)
+                    else "."
+                ),
+            )
+        )
+    return figures
