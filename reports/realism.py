@@ -6,14 +6,19 @@ noise and with and without a 25 N saturation, and records the carriage. A *condi
 (plant, noise, saturation) triple of its factorial part; the *idealised* condition is the
 paper's plant without noise or saturation, the setting of the rest of the report. Per
 controller and condition the tables give the success rate and the medians over the successful
-runs (and over every run, for the carriage travel), and the ratio of each median to the
-controller's idealised one. The explicit runs on a finite track (``track_limit``) show which
-controllers keep the carriage on a real XY table.
+runs (and over every run, for the carriage travel). Every ratio the section states is
+**paired** (:mod:`reports.pairing`): a condition's run against the run of the same scenario
+(disturbance, masses, initial angle, …) in the other condition, over the scenarios where both
+held, with the number of pairs and each side's successes; :func:`paired_table` gives them per
+controller and comparison (:func:`comparisons`: rigid against paper plant, the largest
+sensor noise against none, saturation against none). The explicit runs on a finite track
+(``track_limit``) show which controllers keep the carriage on a real XY table.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -21,14 +26,25 @@ import pandas as pd
 
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.html import Paragraph
+from reports.pairing import (
+    ConditionRatio,
+    condition_ratio,
+    ratio_cell,
+    ratio_sentence,
+    ratio_value_text,
+)
 from reports.style import controller_order, controller_style
 from reports.tables import Cell, Table, format_number, success_cell
 
 __all__ = [
     "REALISM_METRICS",
+    "RealismComparison",
+    "comparisons",
     "condition_frame",
     "condition_table",
     "findings",
+    "paired_ratios",
+    "paired_table",
     "paper_case_table",
     "realism_blocks",
     "realism_figure",
@@ -38,7 +54,40 @@ REALISM_METRICS = ("rms_tail", "u_tv", "chatter_hf_share", "carriage_travel")
 """The medians shown per condition (tail RMS, TV(u), HF power share, carriage travel)."""
 
 _IDEAL = ("paper", "none", "none")
+_IDEAL_CONDITION = {"plant": "paper", "noise_q": 0.0, "u_max": math.inf}
 _CARRIAGE_CONTROLLERS = ("lqr-carriage",)
+_METRIC_NAMES = {"rms_tail": "tail RMS", "u_tv": "TV(u)"}
+
+
+@dataclass(frozen=True)
+class RealismComparison:
+    """One condition against another, paired per controller (:func:`paired_ratios`).
+
+    Attributes
+    ----------
+    header : str
+        Column header of :func:`paired_table`.
+    what, scope : str
+        ``"rigid against paper plant"``, ``"noise-free, unsaturated scenarios"``.
+    sides : (str, str)
+        Where the ``before`` and ``after`` runs ran (``"on the paper plant"``).
+    metric : str
+        Metric column.
+    before, after, within : dict
+        The two conditions and the scope (column → value, :func:`condition_ratio`).
+    paper_case : bool
+        Only the paper's §6 case (one scenario) is paired.
+    """
+
+    header: str
+    what: str
+    scope: str
+    sides: tuple[str, str]
+    metric: str
+    before: dict[str, Any]
+    after: dict[str, Any]
+    within: dict[str, Any]
+    paper_case: bool = False
 
 
 def _noise_label(q: float, qdot: float) -> str:
@@ -101,27 +150,33 @@ def _summary(runs: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-def _ratio(value: float, ideal: float) -> str:
-    if not (math.isfinite(value) and math.isfinite(ideal)) or ideal == 0:
-        return "–"
-    return f"×{format_number(value / ideal, 2)}"
+def _ratio_to_ideal(
+    mine: pd.DataFrame, condition: tuple[str, str, str], cell: pd.DataFrame, metric: str
+) -> str:
+    """The paired ratio of a condition's runs to the idealised ones: "×4 · 7/8 pairs"."""
+    if condition == _IDEAL:
+        return "reference"
+    first = cell.iloc[0]
+    after = {
+        "plant": first["plant"],
+        "noise_q": float(first["noise_q"]),
+        "u_max": float(first["u_max"]),
+    }
+    main, detail = ratio_cell(
+        condition_ratio(mine, metric, str(first["controller"]), _IDEAL_CONDITION, after)
+    )
+    return f"{main} · {detail}"
 
 
 def condition_table(runs: pd.DataFrame) -> Table:
-    """Per controller and condition: success, medians and their ratio to the idealised one."""
+    """Per controller and condition: success, medians and their paired ratio to the ideal."""
     rows: list[list[Any]] = []
     groups: list[int] = []
     for label in controller_order(runs["controller"]):
         mine = runs[runs["controller"] == label]
-        ideal = _summary(
-            mine[
-                (mine["plant"] == _IDEAL[0])
-                & (mine["noise"] == _IDEAL[1])
-                & (mine["saturation"] == _IDEAL[2])
-            ]
-        )
         groups.append(len(rows))
-        for plant, noise, saturation in _conditions(mine):
+        for key in _conditions(mine):
+            plant, noise, saturation = key
             cell = mine[
                 (mine["plant"] == plant)
                 & (mine["noise"] == noise)
@@ -135,8 +190,8 @@ def condition_table(runs: pd.DataFrame) -> Table:
                     noise,
                     saturation,
                     success_cell(cell["success"]),
-                    (format_number(s["rms_tail"]), _ratio(s["rms_tail"], ideal["rms_tail"])),
-                    (format_number(s["u_tv"]), _ratio(s["u_tv"], ideal["u_tv"])),
+                    (format_number(s["rms_tail"]), _ratio_to_ideal(mine, key, cell, "rms_tail")),
+                    (format_number(s["u_tv"]), _ratio_to_ideal(mine, key, cell, "u_tv")),
                     format_number(s["chatter_hf_share"], 2),
                     format_number(s["carriage_travel"]),
                 ]
@@ -158,8 +213,14 @@ def condition_table(runs: pd.DataFrame) -> Table:
         rows,
         note="Medians over the successful runs of each condition (2 disturbances × 2 mass "
         "factors × 2 initial angles); carriage travel (largest distance from the start) "
-        "over every run. ×k = the median divided by the controller's own idealised one "
-        "(paper plant, no noise, no saturation: the first row of each controller).",
+        "over every run. Second line: ×k = the median over the scenarios where both held of "
+        "the per-scenario ratio to the same scenario in the controller's idealised condition "
+        "(paper plant, no noise, no saturation: the first row of each controller, "
+        "'reference'), with its bootstrap 95 % interval (the pairs' range, marked 'range', "
+        "over fewer than 5 pairs or a degenerate sample) and k/n = pairs where both held / "
+        "scenarios paired. The "
+        "medians of two rows are over different runs when their successes differ; the "
+        "ratio is not.",
         group_rows=groups[1:],
     )
 
@@ -233,8 +294,189 @@ def paper_case_table(df: pd.DataFrame) -> Table:
     )
 
 
-def findings(df: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
-    """Plain sentences from the numbers: carriage, rigid plant, noise, saturation."""
+def comparisons(runs: pd.DataFrame) -> list[RealismComparison]:
+    """The paired comparisons the section makes, those ``runs`` can make.
+
+    Rigid against paper plant over the noise-free, unsaturated scenarios (tail RMS, TV(u))
+    and in the paper's §6 case alone (tail RMS); the largest sensor noise of the table
+    against none on the paper plant without saturation (TV(u), tail RMS); the tightest
+    saturation against none on the paper plant without noise (tail RMS, TV(u)).
+
+    Parameters
+    ----------
+    runs : DataFrame
+        The factorial runs (:func:`condition_frame`).
+
+    Returns
+    -------
+    list of RealismComparison
+        In column order of :func:`paired_table`.
+    """
+    out: list[RealismComparison] = []
+    plants = set(runs["plant"])
+    noise_q = pd.to_numeric(runs["noise_q"], errors="coerce").astype(float)
+    u_max = pd.to_numeric(runs["u_max"], errors="coerce").astype(float)
+    quiet = {"noise_q": 0.0, "u_max": math.inf}
+    if {"paper", "rigid"} <= plants:
+        for metric, paper_case in (("rms_tail", False), ("u_tv", False), ("rms_tail", True)):
+            out.append(
+                RealismComparison(
+                    header=f"rigid / paper plant{', §6 case' if paper_case else ''}: "
+                    f"{_METRIC_NAMES[metric]}",
+                    what="rigid against paper plant",
+                    scope="scenarios of the paper's §6 case (nominal masses, q(0) = (0.2, "
+                    "0.2) rad, no disturbance)"
+                    if paper_case
+                    else "noise-free, unsaturated scenarios",
+                    sides=("on the paper plant", "on the rigid plant"),
+                    metric=metric,
+                    before={"plant": "paper"},
+                    after={"plant": "rigid"},
+                    within=quiet,
+                    paper_case=paper_case,
+                )
+            )
+    if "paper" in plants and (noise_q > 0).any():
+        q = float(noise_q.max())
+        qdot = float(runs.loc[noise_q == q, "noise_qdot"].iloc[0])
+        level = f"σq {format_number(q, 1)} rad, σq̇ {format_number(qdot, 1)} rad/s"
+        for metric in ("u_tv", "rms_tail"):
+            out.append(
+                RealismComparison(
+                    header=f"noise σq {format_number(q, 1)} / none: {_METRIC_NAMES[metric]}",
+                    what=f"sensor noise {level} against none",
+                    scope="unsaturated scenarios on the paper plant",
+                    sides=("without noise", "with noise"),
+                    metric=metric,
+                    before={"noise_q": 0.0},
+                    after={"noise_q": q},
+                    within={"plant": "paper", "u_max": math.inf},
+                )
+            )
+    finite = u_max[np.isfinite(u_max)]
+    if "paper" in plants and len(finite):
+        u = float(finite.min())
+        for metric in ("rms_tail", "u_tv"):
+            out.append(
+                RealismComparison(
+                    header=f"{format_number(u)} N / no saturation: {_METRIC_NAMES[metric]}",
+                    what=f"{format_number(u)} N saturation against none",
+                    scope="noise-free scenarios on the paper plant",
+                    sides=("unsaturated", "saturated"),
+                    metric=metric,
+                    before={"u_max": math.inf},
+                    after={"u_max": u},
+                    within={"plant": "paper", "noise_q": 0.0},
+                )
+            )
+    return out
+
+
+def paired_ratios(runs: pd.DataFrame, *, seed: int = 0) -> dict[tuple[str, str], ConditionRatio]:
+    """Every controller's paired ratio for every comparison of :func:`comparisons`.
+
+    Parameters
+    ----------
+    runs : DataFrame
+        The factorial runs (:func:`condition_frame`).
+    seed : int
+        Seeds the bootstrap intervals.
+
+    Returns
+    -------
+    dict
+        (controller, comparison header) → :class:`reports.pairing.ConditionRatio`.
+    """
+    out: dict[tuple[str, str], ConditionRatio] = {}
+    case = _paper_case(runs)
+    for label in controller_order(runs["controller"]):
+        for c in comparisons(runs):
+            rows = case if c.paper_case else runs
+            if not (rows["controller"] == label).any():
+                continue
+            out[(label, c.header)] = condition_ratio(
+                rows, c.metric, label, c.before, c.after, within=c.within, seed=seed
+            )
+    return out
+
+
+def paired_table(
+    runs: pd.DataFrame, ratios: dict[tuple[str, str], ConditionRatio] | None = None
+) -> Table:
+    """Controller × comparison: the paired ratio, its interval and the number of pairs."""
+    found = comparisons(runs)
+    ratios = paired_ratios(runs) if ratios is None else ratios
+    rows: list[list[Cell]] = []
+    for label in controller_order(runs["controller"]):
+        cells: list[Cell] = [label]
+        for c in found:
+            r = ratios.get((label, c.header))
+            cells.append("–" if r is None else ratio_cell(r))
+        rows.append(cells)
+    scopes = "; ".join(dict.fromkeys(f"{c.what}: {c.scope}" for c in found))
+    return Table(
+        "table-realism-paired",
+        "Under real conditions, paired: each condition against its reference, per controller",
+        ["controller", *(c.header for c in found)],
+        rows,
+        note="×k = median over the scenarios where both runs held of the per-scenario ratio "
+        "(the first condition's run over the same scenario's run in the second: same "
+        "disturbance, masses, initial angle and every other axis); second line: its BCa "
+        "bootstrap 95 % interval, or the pairs' range (marked 'range') over fewer than 5 "
+        "pairs or when the bootstrap sample is degenerate, and k/n = pairs where both held / "
+        f"scenarios paired. Scopes: {scopes}.",
+    )
+
+
+def _controller_findings(
+    label: str, found: list[RealismComparison], ratios: dict[tuple[str, str], ConditionRatio]
+) -> str:
+    """One controller's paired ratios: a clause per condition pair, its metrics together."""
+    groups: dict[tuple[str, bool], list[tuple[RealismComparison, ConditionRatio]]] = {}
+    for c in found:
+        r = ratios.get((label, c.header))
+        if r is not None:
+            groups.setdefault((c.what, c.paper_case), []).append((c, r))
+    sentences: list[str] = []
+    for (_, paper_case), members in groups.items():
+        (c, r), rest = members[0], members[1:]
+        if paper_case:  # a clause of the comparison before it
+            case = ", ".join(f"{_METRIC_NAMES[m.metric]} {ratio_value_text(v)}" for m, v in members)
+            clause = f"in the paper's §6 case alone (one scenario): {case}"
+            sentences[-1:] = ["; ".join([*sentences[-1:], clause])]
+            continue
+        text = ratio_sentence(
+            r,
+            what=c.what,
+            scope=c.scope,
+            sides=c.sides,
+            metric_name=_METRIC_NAMES[c.metric],
+            also=[(_METRIC_NAMES[m.metric], v) for m, v in rest],
+        )
+        sentences.append(text[0].upper() + text[1:] if sentences else text)
+    return f"{label}: " + ". ".join(sentences) + "."
+
+
+def findings(
+    df: pd.DataFrame,
+    runs: pd.DataFrame,
+    ratios: dict[tuple[str, str], ConditionRatio] | None = None,
+) -> list[str]:
+    """Plain sentences from the numbers: the carriage, then per controller the paired ratios.
+
+    Parameters
+    ----------
+    df : DataFrame
+        The whole realism table (the explicit scenarios included).
+    runs : DataFrame
+        Its factorial runs (:func:`condition_frame`).
+    ratios : dict, optional
+        :func:`paired_ratios` of ``runs`` (computed when not given).
+
+    Returns
+    -------
+    list of str
+    """
     out: list[str] = []
     case = _paper_case(df)
     case = case[np.isinf(case["track_limit"].astype(float)) & (case["plant"] == "paper")]
@@ -256,32 +498,10 @@ def findings(df: pd.DataFrame, runs: pd.DataFrame) -> list[str]:
                 "about its start as tilting the pendulum along the reference requires)"
             )
         out.append(text + ".")
+    found = comparisons(runs)
+    ratios = paired_ratios(runs) if ratios is None else ratios
     for label in controller_order(runs["controller"]):
-        mine = runs[runs["controller"] == label]
-        base = mine[(mine["noise"] == "none") & (mine["saturation"] == "none")]
-        paper = _summary(base[base["plant"] == "paper"])
-        rigid = _summary(base[base["plant"] == "rigid"])
-        noisy = mine[
-            (mine["plant"] == "paper")
-            & (mine["saturation"] == "none")
-            & (mine["noise_q"] == mine["noise_q"].max())
-        ]
-        saturated = mine[
-            (mine["plant"] == "paper") & (mine["noise"] == "none") & (mine["saturation"] != "none")
-        ]
-        n = _summary(noisy)
-        s = _summary(saturated)
-        out.append(
-            f"{label}: on the rigid plant the median tail RMS is "
-            f"{_ratio(rigid['rms_tail'], paper['rms_tail'])} the paper plant's "
-            f"({format_number(rigid['rms_tail'])} vs {format_number(paper['rms_tail'])} rad; "
-            f"success {100 * rigid['success']:.0f} % vs {100 * paper['success']:.0f} %); "
-            f"with the largest sensor noise TV(u) is {format_number(n['u_tv'])} N "
-            f"({_ratio(n['u_tv'], paper['u_tv'])} the noise-free {format_number(paper['u_tv'])}"
-            f" N, HF power share {format_number(n['chatter_hf_share'], 2)}) and success "
-            f"{100 * n['success']:.0f} %; with 25 N saturation success is "
-            f"{100 * s['success']:.0f} %."
-        )
+        out.append(_controller_findings(label, found, ratios))
     return out
 
 
@@ -339,7 +559,8 @@ def realism_figure(runs: pd.DataFrame) -> EmbeddedFigure:
 
 
 def realism_blocks(df: pd.DataFrame) -> list[Any]:
-    """Every block of the section: findings, the paper-case table, the figure, the table.
+    """Every block of the section: findings, the paired table, the paper-case table, the
+    figure, the condition table.
 
     Parameters
     ----------
@@ -352,5 +573,12 @@ def realism_blocks(df: pd.DataFrame) -> list[Any]:
         Paragraphs, tables and a figure, in order.
     """
     runs = condition_frame(df)
-    blocks: list[Any] = [Paragraph(text) for text in findings(df, runs)]
-    return [*blocks, paper_case_table(df), realism_figure(runs), condition_table(runs)]
+    ratios = paired_ratios(runs)
+    blocks: list[Any] = [Paragraph(text) for text in findings(df, runs, ratios)]
+    return [
+        *blocks,
+        paired_table(runs, ratios),
+        paper_case_table(df),
+        realism_figure(runs),
+        condition_table(runs),
+    ]

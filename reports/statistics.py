@@ -74,7 +74,9 @@ def scenario_columns(df: pd.DataFrame) -> list[str]:
     ]
 
 
-def pair_runs(df: pd.DataFrame, a: str, b: str, metric: str) -> pd.DataFrame:
+def pair_runs(
+    df: pd.DataFrame, a: str, b: str, metric: str, *, keys: Sequence[str] | None = None
+) -> pd.DataFrame:
     """One row per scenario run by both ``a`` and ``b``.
 
     Parameters
@@ -85,6 +87,10 @@ def pair_runs(df: pd.DataFrame, a: str, b: str, metric: str) -> pd.DataFrame:
         Controller labels.
     metric : str
         The metric to compare.
+    keys : sequence of str, optional
+        The columns two runs must agree on to be a pair; by default
+        :func:`scenario_columns` of ``df`` (:func:`reports.pairing.pairing_key` gives the
+        columns of a study's axes, less those of the axes a comparison varies).
 
     Returns
     -------
@@ -102,7 +108,15 @@ def pair_runs(df: pd.DataFrame, a: str, b: str, metric: str) -> pd.DataFrame:
     """
     if metric not in df.columns:
         raise KeyError(f"metric {metric!r} is not a column of the table")
-    keys = scenario_columns(df)
+    if keys is None:
+        keys = scenario_columns(df)
+    else:
+        keys = list(keys)
+        missing = [k for k in keys if k not in df.columns]
+        if missing:
+            raise KeyError(
+                f"pairing keys {', '.join(map(repr, missing))} are not columns of the table"
+            )
     sides = []
     for label, name in ((a, "a"), (b, "b")):
         rows = df[df["controller"] == label]
@@ -281,7 +295,13 @@ def _wilcoxon(log_a: np.ndarray, log_b: np.ndarray, seed: int) -> float:
 
 
 def paired_comparison(
-    df: pd.DataFrame, a: str, b: str, metric: str = "rms_tail", *, seed: int = 0
+    df: pd.DataFrame,
+    a: str,
+    b: str,
+    metric: str = "rms_tail",
+    *,
+    seed: int = 0,
+    keys: Sequence[str] | None = None,
 ) -> PairedComparison:
     """Compare ``a`` with ``b`` on ``metric`` (lower is better), paired by scenario.
 
@@ -295,6 +315,8 @@ def paired_comparison(
         Metric column; ratios need positive values (a zero of ``b`` makes that ratio undefined).
     seed : int
         Seeds the bootstrap and the permutation test (same seed, same interval).
+    keys : sequence of str, optional
+        The pairing columns (see :func:`pair_runs`).
 
     Returns
     -------
@@ -305,7 +327,7 @@ def paired_comparison(
     KeyError, ValueError
         See :func:`pair_runs`.
     """
-    pairs = pair_runs(df, a, b, metric)
+    pairs = pair_runs(df, a, b, metric, keys=keys)
     ok_a, ok_b = pairs["ok_a"].to_numpy(bool), pairs["ok_b"].to_numpy(bool)
     both = ok_a & ok_b
     va, vb = pairs["a"].to_numpy(float)[both], pairs["b"].to_numpy(float)[both]

@@ -13,6 +13,8 @@ from reports.realism import (
     condition_frame,
     condition_table,
     findings,
+    paired_ratios,
+    paired_table,
     paper_case_table,
     realism_blocks,
 )
@@ -73,9 +75,10 @@ def test_condition_table_gives_ratios_to_the_idealised_case():
     lqr_rows = [row for row in table.rows[:8]]
     assert lqr_rows[0][0] == "lqr"
     assert lqr_rows[0][1] == "paper"
-    assert lqr_rows[0][5] == ("0.001", "×1")
+    assert lqr_rows[0][5] == ("0.001", "reference")
     rigid = [row for row in lqr_rows if row[1] == "rigid"]
-    assert all(row[5] == ("0.004", "×4") for row in rigid)
+    # paired with the idealised run of the same scenario: one pair per condition here
+    assert all(row[5] == ("0.004", "×4 · 1/1 pair") for row in rigid)
     assert table.group_rows == [8]
 
 
@@ -95,13 +98,44 @@ def test_findings_state_who_regulates_the_carriage_with_numbers():
     assert "50 m" in text[0]
     assert "lqr-carriage 3.5 m" in text[0]
     lqr = next(line for line in text if line.startswith("lqr:"))
-    assert "×4 the paper plant's" in lqr
+    assert lqr.startswith(
+        "lqr: rigid against paper plant, paired over the noise-free, unsaturated scenarios, "
+        "a single scenario (both held; lqr held in 1/1 on the paper plant, 1/1 on the rigid "
+        "plant): tail RMS ×4 (one pair, no interval)"
+    )
+    assert "Sensor noise σq 0.001 rad, σq̇ 0.01 rad/s against none" in lqr
+    assert "TV(u) ×11 (one pair, no interval)" in lqr  # (100 + 1000) / 100
 
 
-def test_realism_blocks_hold_a_figure_and_two_tables():
+def test_paired_table_shows_each_controller_and_comparison():
+    runs = condition_frame(_table())
+    table = paired_table(runs)
+    assert [row[0] for row in table.rows] == ["lqr", "lqr-carriage"]
+    assert table.columns[1] == "rigid / paper plant: tail RMS"
+    cells = dict(zip(table.columns, table.rows[0], strict=True))
+    assert cells["rigid / paper plant: tail RMS"] == ("×4", "1/1 pair")
+    assert cells["noise σq 0.001 / none: TV(u)"] == ("×11", "1/1 pair")
+    assert cells["25 N / no saturation: tail RMS"] == ("×1", "1/1 pair")
+    carriage = dict(zip(table.columns, table.rows[1], strict=True))
+    assert carriage["rigid / paper plant: tail RMS"] == ("×1", "1/1 pair")
+
+
+def test_a_failure_in_one_condition_leaves_its_scenario_out_of_the_pairs():
+    df = _table()
+    rigid = (df["controller"] == "lqr") & (df["plant"] == "rigid") & (df["noise_q"] == 0)
+    df.loc[rigid, ["success", "rms_tail"]] = [False, math.nan]
+    runs = condition_frame(df)
+    ratios = paired_ratios(runs)
+    r = ratios[("lqr", "rigid / paper plant: tail RMS")]
+    assert (r.n_total, r.n_ok_before, r.n_ok_after, r.n_both) == (1, 1, 0, 0)
+    assert paired_table(runs, ratios).rows[0][1] == ("–", "0/1 pair")
+
+
+def test_realism_blocks_hold_a_figure_and_three_tables():
     blocks = realism_blocks(_table())
     assert sum(isinstance(b, EmbeddedFigure) for b in blocks) == 1
     assert [getattr(b, "key", "") for b in blocks if hasattr(b, "columns")] == [
+        "table-realism-paired",
         "table-realism-paper-case",
         "table-realism-conditions",
     ]
