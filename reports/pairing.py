@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from reports.statistics import paired_comparison
+from reports.statistics import compare_paired_values
 from reports.tables import format_number
 from study.scenarios import AXIS_COLUMNS
 
@@ -175,6 +175,32 @@ def _matches(df: pd.DataFrame, condition: Condition, name: str) -> np.ndarray:
     return mask
 
 
+def _by_scenario(rows: pd.DataFrame, key: list[str]) -> dict[tuple[Any, ...], int]:
+    """Each row's pairing key → its position in the controller's table (refusing repeats).
+
+    Float keys compare as floats (−0.0 equals 0.0) and NaN equals NaN, as a merge on the
+    columns would pair them.
+    """
+    found: dict[tuple[Any, ...], int] = {}
+    columns = [rows[c].to_numpy(dtype=object) for c in key]
+    positions = rows["_position"].to_numpy()
+    for i, position in enumerate(positions):
+        cell = tuple(_normal(col[i]) for col in columns)
+        if cell in found:
+            raise ValueError(
+                f"a scenario appears more than once (columns {', '.join(key)}); cannot pair runs"
+            )
+        found[cell] = int(position)
+    return found
+
+
+def _normal(value: Any) -> Any:
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return "nan" if math.isnan(v) else v + 0.0
+    return value
+
+
 def condition_ratio(
     df: pd.DataFrame,
     metric: str,
@@ -226,14 +252,21 @@ def condition_ratio(
         raise KeyError(f"metric {metric!r} is not a column of the table")
     if not before and not after:
         raise ValueError("before / after: both conditions are empty; expected column → value")
-    mine = df[df["controller"] == controller]
-    if mine.empty:
+    named = [*before, *after, *(within or {})]
+    missing = [c for c in dict.fromkeys(named) if c not in df.columns]
+    if missing:
+        raise KeyError(f"condition columns {', '.join(map(repr, missing))} are not in the table")
+    rows = (df["controller"] == controller).to_numpy(dtype=bool)
+    if not rows.any():
         raise ValueError(
             f"controller {controller!r} has no run in the table; expected one of "
             f"{', '.join(sorted(set(map(str, df['controller']))))}"
         )
+    key = pairing_key(df, axes, vary=[*before, *after])
+    mine = df.loc[rows, list(dict.fromkeys([*key, "success", metric, *named]))]
     if within:
         mine = mine[_matches(mine, within, "within")]
+    mine = mine.assign(_position=np.arange(len(mine)))
     in_before = _matches(mine, before, "before")
     in_after = _matches(mine, after, "after")
     if np.any(in_before & in_after):
@@ -241,15 +274,22 @@ def condition_ratio(
             f"before {dict(before)!r} and after {dict(after)!r} select the same runs of "
             f"{controller!r}; expected two conditions that differ"
         )
-    key = pairing_key(df, axes, vary=[*before, *after])
-    columns = [*key, "success", metric]
-    frame = pd.concat(
-        [
-            mine.loc[in_before, columns].assign(controller=_BEFORE),
-            mine.loc[in_after, columns].assign(controller=_AFTER),
-        ]
+    before_rows, after_rows = _by_scenario(mine[in_before], key), _by_scenario(mine[in_after], key)
+    common = [k for k in after_rows if k in before_rows]
+    picked_after = [after_rows[k] for k in common]
+    picked_before = [before_rows[k] for k in common]
+    values = pd.to_numeric(mine[metric], errors="coerce").to_numpy(dtype=float)
+    ok = mine["success"].fillna(False).to_numpy(dtype=bool) & np.isfinite(values)
+    c = compare_paired_values(
+        _AFTER,
+        _BEFORE,
+        metric,
+        values[picked_after],
+        values[picked_before],
+        ok[picked_after],
+        ok[picked_before],
+        seed=seed,
     )
-    c = paired_comparison(frame, _AFTER, _BEFORE, metric, seed=seed, keys=key)
     return ConditionRatio(
         controller=controller,
         metric=metric,

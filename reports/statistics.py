@@ -43,6 +43,7 @@ __all__ = [
     "NOT_SCENARIO",
     "PairedComparison",
     "Proportion",
+    "compare_paired_values",
     "compare_pairs",
     "holm",
     "pair_runs",
@@ -328,9 +329,51 @@ def paired_comparison(
         See :func:`pair_runs`.
     """
     pairs = pair_runs(df, a, b, metric, keys=keys)
-    ok_a, ok_b = pairs["ok_a"].to_numpy(bool), pairs["ok_b"].to_numpy(bool)
+    return compare_paired_values(
+        a,
+        b,
+        metric,
+        pairs["a"].to_numpy(float),
+        pairs["b"].to_numpy(float),
+        pairs["ok_a"].to_numpy(bool),
+        pairs["ok_b"].to_numpy(bool),
+        seed=seed,
+    )
+
+
+def compare_paired_values(
+    a: str,
+    b: str,
+    metric: str,
+    values_a: np.ndarray,
+    values_b: np.ndarray,
+    ok_a: np.ndarray,
+    ok_b: np.ndarray,
+    *,
+    seed: int = 0,
+) -> PairedComparison:
+    """The :class:`PairedComparison` of pairs already matched (element i of each array is
+    one scenario), as :func:`paired_comparison` computes it after :func:`pair_runs`.
+
+    Parameters
+    ----------
+    a, b, metric : str
+        What is compared (carried into the result).
+    values_a, values_b : ndarray
+        The metric of each pair's two runs.
+    ok_a, ok_b : ndarray of bool
+        Whether each run succeeded (with a finite metric).
+    seed : int
+        Seeds the bootstrap and the permutation test.
+
+    Returns
+    -------
+    PairedComparison
+    """
+    ok_a, ok_b = np.asarray(ok_a, dtype=bool), np.asarray(ok_b, dtype=bool)
     both = ok_a & ok_b
-    va, vb = pairs["a"].to_numpy(float)[both], pairs["b"].to_numpy(float)[both]
+    va = np.asarray(values_a, dtype=float)[both]
+    vb = np.asarray(values_b, dtype=float)[both]
     positive = (va > 0) & (vb > 0)
     ratios = va[positive] / vb[positive]
     wins_a = int(np.sum(va < vb) + np.sum(ok_a & ~ok_b))
@@ -340,7 +383,7 @@ def paired_comparison(
         a=a,
         b=b,
         metric=metric,
-        n_pairs=len(pairs),
+        n_pairs=int(ok_a.size),
         n_both_ok=int(both.sum()),
         n_a_failed=int(np.sum(~ok_a & ok_b)),
         n_b_failed=int(np.sum(ok_a & ~ok_b)),
@@ -352,7 +395,7 @@ def paired_comparison(
         else (math.nan, math.nan),
         wins_a=wins_a,
         wins_b=wins_b,
-        ties=len(pairs) - wins_a - wins_b,
+        ties=int(ok_a.size) - wins_a - wins_b,
         p_value=p,
         p_holm=p,
     )
