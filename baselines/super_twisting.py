@@ -25,30 +25,64 @@ equation numbers. :func:`levant_condition` implements it, and the tests check th
 reduces to the 1998 form and that a scalar STA with gains just inside it converges under the
 worst perturbation while gains with k2 < L do not.)
 
-How L is obtained (:func:`perturbation_rate_bound`): over the family (|q| ≤ 0.6, |q̇| ≤ 1,
-m1 × 0.5 … 2) and an assumed |q̈| ≤ 5 rad/s² (the closed loop in the operating box),
+How L is obtained (:func:`perturbation_rate_bound`): over the family (m1 × 0.5 … 2) and a
+box of states, by default the design box :data:`DESIGN_BOX` (|q| ≤ 0.6, |q̇| ≤ 1 and an
+assumed |q̈| ≤ 5 rad/s²),
 
     L = max_i |d/dt (f − f̂)_i| + max_i Σ_j |(H⁻¹)_ij| ḋ_max + max_i |d/dt(H⁻¹) d|_i,
 
 the first and last by finite differences on a grid, with ḋ_max = 0.2 · 2π · 0.5 N·m/s and
 |d| ≤ 0.2 N·m (the default study's sinusoid, its only Lipschitz non-constant disturbance).
 Γm = 1 − β and ΓM = 1 + β bound M_ii over the family (:mod:`baselines.matched_gain`). The
-gains are then k2 = 2 L / Γm and k1 = 1.05 times the smallest λ of the condition.
+gains are then k2 = 2 L / Γm and k1 = 1.05 times the smallest λ of the condition
+(:func:`design_gains`): k1 = 26.8, k2 = 54.5 with L = 20.7, Γm = 0.758.
 
-What the condition does not cover. (1) The STA needs a Lipschitz perturbation: a step or an
+Lyapunov certificate (Moreno & Osorio 2012, :mod:`baselines.sta_lyapunov`). J. A. Moreno
+and M. Osorio, "Strict Lyapunov functions for the super-twisting algorithm", IEEE TAC
+57(4), 2012: V = ζᵀPζ, ζ = (|s|^½ sgn s, w), with V̇ ≤ −|s|^{−½} ζᵀQζ. Derived there: such a
+P exists if and only if L < L*, L* = Γm k2 if Γm k1² ≥ 4 k2, else
+Γm k1 (Γm k2 / 2 − Γm² k1² / 16)^½; equivalently Γm k2 > L and (Γm k1 ≥ 2 √L or
+Γm k2 > Γm² k1² / 8 + 2 L² / (Γm² k1²)). Levant's condition implies it. For the bundled
+gains L* = 41.3 (Levant's condition accepts L < 21.5).
+
+Over which box the conditions hold (measured; the report's super-twisting blocks,
+:mod:`reports.super_twisting`, recompute it). The closed loop leaves the design box: on the
+default study's sta-smc runs the whole run visits |q| ≤ 0.6, |q̇| ≤ 1.68, |q̈| ≤ 45.1 rad/s²
+(the transient from q(0) = (0.6, −0.6); from the paper's (0.2, 0.2): 0.32, 0.85, 28), the
+tail t ≥ 10 s |q| ≤ 0.315, |q̇| ≤ 0.315, |q̈| ≤ 0.69. L over those boxes (rounded up) is 51.8
+(whole run), 22.0 (from (0.2, 0.2)) and 12.1 (tail). So with the bundled gains both
+conditions hold on the design box, from the paper's start and in the tail, and **both fail
+over the whole-run box** (51.8 > 41.3 > 21.5): nothing certifies the transients from the
+larger initial angles; that they converge is measured, not proven. The certificate in the
+tail holds only as long as the loop stays in the tail box, which is observed, not shown.
+``gains="moreno-osorio"`` (:func:`moreno_osorio_gains`: L* = 2 L over :data:`MO_BOX`, the
+measured whole-run box rounded up; k1 = 28.5, k2 = 154) is certified over the box its own
+closed loop visits (rounded up |q̇| ≤ 1.8, |q̈| ≤ 47: L = 56.2 < L* = 117), not by Levant's
+condition there; it is an option, the default stays "levant" (stored results keep their
+gains). Measured on the sample-period sweep of the report: it lowers TV(u) by 37 % on the
+nominal plant and doubles the nominal tail RMS (2.5e-5 against 1.3e-5 rad at 1 ms), while
+on m1 × 0.5 and × 2 its tail RMS is 2.6 and 7 times lower.
+
+What the conditions do not cover. (1) The STA needs a Lipschitz perturbation: a step or an
 impulse of d makes δ̇ unbounded (a Dirac), so s is knocked off the surface and the algorithm
 re-converges in finite time afterwards from the new (s, w) — no guarantee holds across the
 jump, and a jump larger than the STA can absorb within the pendulum's margin loses it. In the
 default study it re-converges after the 0.2 N·m step and the 2 N·m, 50 ms impulse in all 25
-scenarios of each (median tail RMS 2.5e-5 and 3.5e-5 rad), but nothing in the condition
-promised that. The
-band-limited noise is also outside L (its derivative, ~7 N·m/s at 4σ, would need L ≈ 140).
-(2) The cross-coupling M_ij v_j (j ≠ i) under a mass mismatch is not part of the scalar
-theorem; it is small (|M_ij| ≤ β) but uncovered. (3) Discretisation: explicit Euler at Ts
-keeps s in a band of order Ts² k2 and ṡ of order Ts k2 rather than at zero (Levant 1993);
-measured on the nominal plant, the band is about 3 k2 Ts² (1.8e-4 at Ts = 1 ms) and shrinks
-fourfold when Ts halves. The continuous v still moves by about k2 Ts per sample, so TV(u) is
-of order 1e4 N in the default study: smooth in amplitude, not in total variation.
+scenarios of each (median tail RMS 2.5e-5 and 3.5e-5 rad), but nothing in the conditions
+promised that. The band-limited noise is also outside L (its derivative, ~7 N·m/s at 4σ,
+would need L ≈ 140). (2) The cross-coupling M_ij v_j (j ≠ i) under a mass mismatch, and the
+variation of M_ii along the trajectory (a constant M_ii scales the gains, covered through
+Γm; a varying one adds Ṁ_ii ν to ẇ), are not part of the scalar theorems. (3) Discretisation
+(Levant 1993): explicit Euler at Ts does not reach s = 0. Measured on the nominal plant, s
+changes sign at every sample in the tail — a period-2 cycle of amplitude about 2.7 k2 Ts²
+(1.5e-4 at Ts = 1 ms), fourfold smaller when Ts halves. The k1 |s|^½ sgn s term flips with
+it, by ±k1 (2.7 k2)^½ Ts, about 12 times the k2 Ts by which ν moves per sample, so it
+dominates TV(u). Its amplitude scales with Ts and the number of flips with 1/Ts: TV(u) over
+the run (1.8e4 N on the nominal plant) and the RMS of du/dt (460 N/s) do not change with Ts
+(within 1–4 % over Ts = 0.25–2 ms), while the amplitude of the period-2 oscillation of u
+(0.23 N at 1 ms) and the RMS of u above 25 Hz go as Ts, and the tail RMS of e as Ts²
+(1.3e-5 rad at 1 ms, 7.7e-7 at 0.25 ms). The control is continuous in the limit, and in
+sampled data its chattering is small in amplitude, not in total variation.
 """
 
 from __future__ import annotations
@@ -72,13 +106,33 @@ from afsmc.validation import checked_array
 from baselines.matched_gain import MASS_RANGE, measure_family
 
 __all__ = [
+    "DESIGN_BOX",
+    "GAIN_RULES",
+    "MO_BOX",
+    "MO_MARGIN",
     "STAParameters",
     "SuperTwisting",
     "design_gains",
     "levant_condition",
+    "levant_rate_limit",
+    "moreno_osorio_gains",
     "perturbation_rate_bound",
     "sta_kernel",
 ]
+
+DESIGN_BOX = (0.6, 1.0, 5.0)
+"""(|q|, |q̇|, |q̈|) bounds the Levant gains are designed over, rad, rad/s, rad/s²."""
+
+GAIN_RULES = ("levant", "moreno-osorio")
+"""The gain rules of :class:`STAParameters` (``gains``); "levant" is the default."""
+
+MO_BOX = (0.6, 1.8, 50.0)
+"""(|q|, |q̇|, |q̈|) bounds of the ``"moreno-osorio"`` rule, rad, rad/s, rad/s²: the box the
+default study's sta-smc closed loop visits, rounded up (measured: 0.6, 1.68, 45.1 with the
+Levant gains, 0.6, 1.73, 47.3 with these; ``tests/test_super_twisting.py`` re-measures it)."""
+
+MO_MARGIN = 2.0
+"""L* / L of the ``"moreno-osorio"`` rule, the same factor as k2 = 2 L / Γm of Levant's."""
 
 LAYOUT = ParameterLayout("sta-smc", [("alpha1", 2), ("k1", 2), ("k2", 2), ("plant", 4)])
 """The packed p: α1, k1, k2 and the nominal plant (m0, m1, l, g)."""
@@ -101,29 +155,86 @@ def levant_condition(
     return k1 * k1 >= 4 * L * gamma_max * (k2 + L) / (gamma_min**2 * (gamma_min * k2 - L))
 
 
-@functools.lru_cache(maxsize=4)
-def perturbation_rate_bound(
-    qddot_max: float = 5.0, d_rate: float = 0.2 * math.pi, d_smooth: float = 0.2, points: int = 7
+def levant_rate_limit(
+    k1: float, k2: float, gamma_min: float = 1.0, gamma_max: float = 1.0
 ) -> float:
-    """L, the bound on |δ̇_i| over the scenario family (module docstring).
+    """The largest L for which (k1, k2) satisfy :func:`levant_condition`.
+
+    The condition k1² Γm² (Γm k2 − L) ≥ 4 L ΓM (k2 + L) is a quadratic in L,
+    4 ΓM L² + (4 ΓM k2 + k1² Γm²) L − k1² Γm³ k2 ≤ 0; its positive root (below Γm k2, so
+    k2 Γm > L holds too) is the limit.
+
+    Parameters
+    ----------
+    k1, k2 : float
+        STA gains (> 0).
+    gamma_min, gamma_max : float
+        Bounds Γm ≤ γ ≤ ΓM of the control coefficient (0 < Γm ≤ ΓM).
+
+    Returns
+    -------
+    float
+        The limit L_max: the condition holds for L < L_max (and at it, to rounding).
+
+    Raises
+    ------
+    ValueError
+        If a gain or bound is not a finite positive number, or Γm > ΓM.
+    """
+    for name, value in (("k1", k1), ("k2", k2), ("gamma_min", gamma_min)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"levant_rate_limit.{name}: got {value!r}, expected a number > 0")
+    if not (math.isfinite(gamma_max) and gamma_max >= gamma_min):
+        raise ValueError(
+            f"levant_rate_limit.gamma_max: got {gamma_max!r}, expected a number ≥ gamma_min "
+            f"= {gamma_min!r}"
+        )
+    a = 4 * gamma_max
+    b = 4 * gamma_max * k2 + k1 * k1 * gamma_min**2
+    c = k1 * k1 * gamma_min**3 * k2
+    return 2 * c / (b + math.sqrt(b * b + 4 * a * c))  # the positive root, without cancellation
+
+
+@functools.lru_cache(maxsize=8)
+def perturbation_rate_bound(
+    qddot_max: float = DESIGN_BOX[2],
+    d_rate: float = 0.2 * math.pi,
+    d_smooth: float = 0.2,
+    points: int = 7,
+    q_max: float = DESIGN_BOX[0],
+    qdot_max: float = DESIGN_BOX[1],
+) -> float:
+    """L, the bound on |δ̇_i| over the scenario family and a box (module docstring).
 
     Parameters
     ----------
     qddot_max : float
-        Assumed bound on |q̈_i| in the operating box, rad/s².
+        Assumed bound on |q̈_i| in the box, rad/s² (> 0).
     d_rate, d_smooth : float
         Bounds on |ḋ_i| (N·m/s) and |d_i| (N·m) of the Lipschitz disturbances.
     points : int
         Grid points per angle.
+    q_max, qdot_max : float
+        The box |q_i| ≤ q_max rad, |q̇_i| ≤ qdot_max rad/s (> 0; default: the design box).
 
     Returns
     -------
     float
         L, with the 5 % margin of :func:`~baselines.matched_gain.measure_family` on |H⁻¹|.
+
+    Raises
+    ------
+    ValueError
+        If a bound of the box is not a finite number > 0.
     """
-    angles = np.linspace(-0.6, 0.6, points)
-    rates = np.linspace(-1.0, 1.0, 3)
-    x_rate = np.array([1.0, 1.0, qddot_max, qddot_max])
+    for name, value in (("qddot_max", qddot_max), ("q_max", q_max), ("qdot_max", qdot_max)):
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(
+                f"perturbation_rate_bound.{name}: got {value!r}, expected a finite number > 0"
+            )
+    angles = np.linspace(-q_max, q_max, points)
+    rates = np.linspace(-qdot_max, qdot_max, 3)
+    x_rate = np.array([qdot_max, qdot_max, qddot_max, qddot_max])
     nominal = NOMINAL.as_array()
     h = 1e-6
     worst_f, worst_h = 0.0, 0.0
@@ -136,14 +247,17 @@ def perturbation_rate_bound(
         def torque(x: np.ndarray, plant: np.ndarray = plant) -> np.ndarray:
             return np.linalg.solve(mass_matrix(x[:2], plant), np.full(2, d_smooth))
 
-        for point in itertools.product(angles, angles, rates, rates):
-            x = np.array(point)
-            steps = np.eye(4) * h
-            J_f = np.array([(mismatch(x + e) - mismatch(x - e)) / (2 * h) for e in steps]).T
-            J_h = np.array([(torque(x + e) - torque(x - e)) / (2 * h) for e in steps[:2]]).T
-            worst_f = max(worst_f, float(np.max(np.abs(J_f) @ x_rate)))
+        steps = np.eye(4) * h
+        for angle in itertools.product(angles, angles):
+            # H⁻¹(q) d depends on q only: its Jacobian once per angle pair
+            q = np.array(angle)
+            J_h = np.array([(torque(q + e) - torque(q - e)) / (2 * h) for e in steps[:2, :2]]).T
             worst_h = max(worst_h, float(np.max(np.abs(J_h) @ x_rate[:2])))
-    return worst_f + measure_family().hinv_row * d_rate + worst_h
+            for rate in itertools.product(rates, rates):
+                x = np.array(angle + rate)
+                J_f = np.array([(mismatch(x + e) - mismatch(x - e)) / (2 * h) for e in steps]).T
+                worst_f = max(worst_f, float(np.max(np.abs(J_f) @ x_rate)))
+    return worst_f + measure_family(q_max, qdot_max).hinv_row * d_rate + worst_h
 
 
 def design_gains(L: float, gamma_min: float = 1.0, gamma_max: float = 1.0) -> tuple[float, float]:
@@ -153,8 +267,48 @@ def design_gains(L: float, gamma_min: float = 1.0, gamma_max: float = 1.0) -> tu
     return k1, k2
 
 
-@functools.lru_cache(maxsize=1)
-def _default_gains() -> tuple[float, float]:
+def moreno_osorio_gains(
+    L: float, gamma_min: float = 1.0, margin: float = MO_MARGIN
+) -> tuple[float, float]:
+    """Gains (k1, k2) whose Moreno–Osorio limit L* (:mod:`baselines.sta_lyapunov`) is margin · L.
+
+    k2 = margin L / Γm and k1 = 2 (k2 / Γm)^½, the corner (Γm k1)² = 4 Γm k2 of (MO-5),
+    where L* = Γm k2: the smallest k1 at which k2 alone sets L*.
+
+    Parameters
+    ----------
+    L : float
+        Perturbation-rate bound (> 0).
+    gamma_min : float
+        Lower bound Γm of the control coefficient (> 0).
+    margin : float
+        L* / L (> 1).
+
+    Returns
+    -------
+    (float, float)
+
+    Raises
+    ------
+    ValueError
+        If an argument is out of range.
+    """
+    for name, value, low in (("L", L, 0.0), ("gamma_min", gamma_min, 0.0), ("margin", margin, 1.0)):
+        if not (math.isfinite(value) and value > low):
+            raise ValueError(
+                f"moreno_osorio_gains.{name}: got {value!r}, expected a finite number > {low:g}"
+            )
+    k2 = margin * L / gamma_min
+    return 2.0 * math.sqrt(k2 / gamma_min), k2
+
+
+@functools.lru_cache(maxsize=2)
+def _default_gains(rule: str = "levant") -> tuple[float, float]:
+    if rule == "moreno-osorio":
+        q_max, qdot_max, qddot_max = MO_BOX
+        family = measure_family(q_max, qdot_max)
+        L = perturbation_rate_bound(qddot_max, q_max=q_max, qdot_max=qdot_max)
+        return moreno_osorio_gains(L, 1.0 - family.beta)
     beta = measure_family().beta
     return design_gains(perturbation_rate_bound(), 1.0 - beta, 1.0 + beta)
 
@@ -168,15 +322,25 @@ class STAParameters:
     alpha1 : (2,)
         Surface slope α1 of eq. 5 (paper: 2).
     k1, k2 : (2,)
-        STA gains (> 0); None: :func:`design_gains` with the family's L, Γm, ΓM.
+        STA gains (> 0); None: the rule ``gains`` gives them.
+    gains : {"levant", "moreno-osorio"}
+        Rule for the gains not given: "levant" (default), :func:`design_gains` with L, Γm, ΓM
+        on the design box; "moreno-osorio", :func:`moreno_osorio_gains` with L and Γm on the
+        box :data:`MO_BOX` the closed loop visits (module docstring).
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
     k1: tuple[float, float] | None = None
     k2: tuple[float, float] | None = None
+    gains: str = "levant"
 
     def __post_init__(self) -> None:
-        k1, k2 = _default_gains() if self.k1 is None or self.k2 is None else (0.0, 0.0)
+        if self.gains not in GAIN_RULES:
+            raise ValueError(
+                f"sta-smc.gains: got {self.gains!r}, expected one of {', '.join(GAIN_RULES)}"
+            )
+        missing = self.k1 is None or self.k2 is None
+        k1, k2 = _default_gains(self.gains) if missing else (0.0, 0.0)
         defaults = {
             "alpha1": self.alpha1,
             "k1": self.k1 if self.k1 is not None else k1,

@@ -10,7 +10,16 @@ from scipy.linalg import solve_continuous_lyapunov
 
 from afsmc.registry import make_controller
 from baselines.matched_gain import measure_family
-from baselines.super_twisting import design_gains, levant_condition, perturbation_rate_bound
+from baselines.sta_lyapunov import moreno_osorio_certificate, moreno_osorio_rate_limit
+from baselines.super_twisting import (
+    MO_BOX,
+    MO_MARGIN,
+    design_gains,
+    levant_condition,
+    levant_rate_limit,
+    moreno_osorio_gains,
+    perturbation_rate_bound,
+)
 from study.simulator import SimulationSettings, simulate
 
 
@@ -86,3 +95,37 @@ def test_band_scales_with_the_square_of_the_sample_period() -> None:
         result = simulate(make_controller("sta-smc"), settings=SimulationSettings(T=3.0, Ts=Ts))
         peaks.append(np.max(np.abs(result.sliding[result.time >= 1.0, :2])))
     assert 3.0 < peaks[0] / peaks[1] < 5.0
+
+
+def test_levant_rate_limit_is_where_the_condition_stops_holding() -> None:
+    for k1, k2, gm, gM in ((26.8, 54.5, 0.758, 1.242), (5.0, 4.0, 1.0, 1.0), (3.0, 9.0, 0.6, 1.5)):
+        limit = levant_rate_limit(k1, k2, gm, gM)
+        assert 0 < limit < gm * k2
+        assert levant_condition(k1, k2, limit * (1 - 1e-9), gm, gM)
+        assert not levant_condition(k1, k2, limit * (1 + 1e-9), gm, gM)
+    with pytest.raises(ValueError, match=r"levant_rate_limit\.gamma_max: got 0\.5"):
+        levant_rate_limit(1.0, 1.0, 0.8, 0.5)
+
+
+def test_rate_bound_grows_with_the_box_and_rejects_an_empty_one() -> None:
+    small = perturbation_rate_bound(1.0, q_max=0.3, qdot_max=0.5, points=3)
+    assert perturbation_rate_bound(10.0, q_max=0.3, qdot_max=0.5, points=3) > small
+    assert perturbation_rate_bound(1.0, q_max=0.3, qdot_max=2.0, points=3) > small
+    with pytest.raises(ValueError, match=r"perturbation_rate_bound\.qdot_max: got 0"):
+        perturbation_rate_bound(1.0, qdot_max=0.0)
+
+
+def test_moreno_osorio_rule_puts_the_limit_at_the_margin_over_its_box() -> None:
+    q_max, qdot_max, qddot_max = MO_BOX
+    L = perturbation_rate_bound(qddot_max, q_max=q_max, qdot_max=qdot_max)
+    gm = 1 - measure_family(q_max, qdot_max).beta
+    params = make_controller("sta-smc", gains="moreno-osorio").params
+    k1, k2 = params.k1[0], params.k2[0]
+    assert (k1, k2) == pytest.approx(moreno_osorio_gains(L, gm))
+    assert moreno_osorio_rate_limit(k1, k2, gm) == pytest.approx(MO_MARGIN * L)
+    assert not moreno_osorio_certificate(k1, k2, 1.01 * MO_MARGIN * L, gm).holds
+    # the default stays Levant's; explicit gains win over the rule
+    assert make_controller("sta-smc").params.gains == "levant"
+    assert make_controller("sta-smc", gains="moreno-osorio", k1=3.0, k2=4.0).params.k1[0] == 3.0
+    with pytest.raises(ValueError, match=r"sta-smc\.gains: got 'lqr', expected one of levant"):
+        make_controller("sta-smc", gains="lqr")
