@@ -36,6 +36,7 @@ from reports.learning_section import learning_section
 from reports.parallel import build_sections
 from reports.pdf import write_pdf
 from reports.roa import roa_figure, roa_table
+from reports.super_twisting import super_twisting_blocks
 from reports.tables import comparison_tables
 from reports.tracking import paper_figures
 from reports.verdict import verdict_section
@@ -57,6 +58,7 @@ SECTION_KEYS = (
     "roa",
     "montecarlo",
     "chattering",
+    "super-twisting",
     "adaptation",
     "learning",
     "realism",
@@ -248,6 +250,13 @@ def _chattering(main: ResultSet, series: dict) -> Section:
     )
 
 
+def _super_twisting(main: ResultSet) -> Section:
+    section = Section("super-twisting", "Super-twisting: its certificate and the sample period")
+    if "sta-smc" not in set(main.metrics.get("controller_name", [])):
+        return section.note("The study runs no super-twisting controller (sta-smc).")
+    return section.add(*super_twisting_blocks())
+
+
 def _adaptation(main: ResultSet, ablation: ResultSet | None, folder: Path) -> Section:
     section = Section("adaptation", "Adaptation: ablation and gain sweep")
     paired = adaptation.paired_findings(main.metrics)
@@ -378,6 +387,7 @@ def build_report(
         lambda: _roa(roa, roa_folder),
         lambda: _montecarlo(main, sampled, sampled_folder),
         lambda: _chattering(main, series),
+        lambda: _super_twisting(main),
         lambda: _adaptation(main, ablation, ablation_folder),
         learning_section,
         lambda: _realism(real, realism_folder),

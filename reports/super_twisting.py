@@ -15,13 +15,16 @@ Every number in the sentences is computed here from those runs.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from afsmc.registry import make_controller
 from baselines.super_twisting import DESIGN_BOX, MO_BOX, STAParameters, SuperTwisting
+from reports.computed_cache import cached_numbers, computed_key
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.html import Block, Paragraph
 from reports.sta_sweep import (
@@ -77,18 +80,44 @@ def certificate_checks() -> list[tuple[str, tuple[float, float], str, BoxCheck]]
     return out
 
 
+def _compute() -> dict[str, Any]:
+    checks = certificate_checks()
+    rows = ts_sweep()
+    result = simulate(SuperTwisting(), settings=SimulationSettings())
+    root, nu = sta_term_variation(result, *_gains("levant"))
+    flips = float(np.mean(np.diff(np.sign(result.sliding[result.time >= 10.0, 0])) != 0))
+    return {
+        "checks": [
+            [rule, list(gains), name, dataclasses.asdict(check)]
+            for rule, gains, name, check in checks
+        ],
+        "rows": rows,
+        "terms": [root, nu, flips],
+    }
+
+
 @functools.cache
 def _computed() -> tuple[
     list[tuple[str, tuple[float, float], str, BoxCheck]],
     list[dict[str, Any]],
     tuple[float, float, float],
 ]:
-    checks = certificate_checks()
-    rows = ts_sweep()
-    result = simulate(SuperTwisting(), settings=SimulationSettings())
-    root, nu = sta_term_variation(result, *_gains("levant"))
-    flips = float(np.mean(np.diff(np.sign(result.sliding[result.time >= 10.0, 0])) != 0))
-    return checks, rows, (root, nu, flips)
+    """The certificate checks, the sweep's rows and the STA terms' variation: computed, or
+    read back from :mod:`reports.computed_cache` when the code that makes them is unchanged."""
+    key = computed_key(
+        [SuperTwisting(), make_controller("smc-boundary")],
+        ["reports.sta_sweep", "reports.sta_visited", "baselines.sta_lyapunov", __name__],
+        {"version": 1},
+    )
+    value = cached_numbers("super-twisting", key, _compute)
+    checks = []
+    for rule, gains, name, check in value["checks"]:
+        box = Box(**check.pop("box"))
+        checks.append(
+            (str(rule), (float(gains[0]), float(gains[1])), str(name), BoxCheck(box, **check))
+        )
+    root, nu, flips = value["terms"]
+    return checks, list(value["rows"]), (float(root), float(nu), float(flips))
 
 
 def _yes(holds: bool) -> str:
