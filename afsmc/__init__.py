@@ -2,7 +2,8 @@
 
 Plant model (:mod:`afsmc.plant`), fuzzy basis (:mod:`afsmc.fuzzy`), sliding surface and
 sliding-mode terms (:mod:`afsmc.sliding`), the controller contract (:mod:`afsmc.controller`),
-controllers in plain Python (:mod:`afsmc.python_controller`), the registry of controllers
+what a controller declares it is given (:mod:`afsmc.information`), controllers in plain
+Python (:mod:`afsmc.python_controller`), the registry of controllers
 (:mod:`afsmc.registry`), the contract checks (:mod:`afsmc.checks`) and the AFSMC itself
 (:mod:`afsmc.adaptive`).
 """
@@ -12,6 +13,7 @@ from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kern
 from afsmc.checks import check_controller
 from afsmc.controller import Controller, ControllerStep
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fit_least_squares, fuzzy_basis
+from afsmc.information import ControllerInformation
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.python_controller import PythonController
 from afsmc.registry import (
@@ -27,6 +29,7 @@ __all__ = [
     "AFSMCParameters",
     "AdaptiveFuzzySlidingMode",
     "Controller",
+    "ControllerInformation",
     "ControllerStep",
     "GaussianGrid",
     "PendulumParameters",
