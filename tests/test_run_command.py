@@ -57,6 +57,7 @@ def test_no_config_runs_default_and_companions(
         ("run", ("ablation", results / "ablation", 2)),
         ("run", ("realism", results / "realism", 2)),
         ("run", ("montecarlo", results / "montecarlo", 2)),
+        ("run", ("frontier", results / "frontier", 2)),
         (
             "report",
             (
@@ -65,6 +66,7 @@ def test_no_config_runs_default_and_companions(
                     "roa_dir": results / "roa",
                     "ablation_dir": results / "ablation",
                     "realism_dir": results / "realism",
+                    "frontier_dir": results / "frontier",
                 },
             ),
         ),
