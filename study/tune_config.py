@@ -1,23 +1,33 @@
 """Tune configs: which controllers, which parameters over which ranges, on which scenarios.
 
-A tune config (``study/configs/tune.toml`` is the annotated default) has
+A tune config (``study/configs/tune.toml`` is the annotated default; every key is listed by
+:data:`study.tune_schema.TUNE_SCHEMA`) has
 
 * ``[tune]``: ``name``, ``base`` (a study config whose ``[simulation]`` and ``[metrics]`` the
-  runs use), optional ``T`` and ``tail_start`` overriding the base's, ``seed``, ``trials`` (per
-  controller), ``population`` (NSGA-II population size), ``budget_controller`` (the label
-  whose paper-gain test TV(u) is the effort budget of the chosen point);
-* ``[train]`` and ``[test]``: two ``[axes]`` tables as in study configs (the held-out test set
-  must differ from the training set);
+  runs use), optional ``T`` and ``tail_start`` overriding the base's, ``seeds`` (the tuning
+  seeds: each controller is tuned once per seed, every controller with the same seeds),
+  ``trials_per_dimension`` (a controller's trial budget is this times its number of searched
+  parameters), ``population`` (NSGA-II population size), ``budget_controller`` (the label
+  whose paper-gain *validation* TV(u) is the effort cap of the chosen point);
+* ``[train]``, ``[validation]`` and ``[test]``: three ``[axes]`` tables as in study configs,
+  with no scenario in two of them (:func:`check_disjoint`): the optimiser minimises on
+  ``[train]``, the rule that picks one point per controller reads ``[validation]`` only, and
+  ``[test]`` is evaluated and reported, never used to choose;
 * ``[[controllers]]``: ``name``, optional ``label`` and fixed ``params`` as in study configs, and
   ``space``: ``{parameter = {low, high, log}}``, every parameter a float in [low, high].
+
+Noise seeds left out of the scenario tables are derived from the base study's seed, so the
+three scenario sets do not depend on the tuning seeds.
 
 Errors are :class:`~study.validation.ConfigError`: file, dotted field, value, expectation.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +37,7 @@ from afsmc.registry import make_controller
 from study.config import CONFIG_DIR, StudyConfig, load_config, resolve_config
 from study.config_axes import Axes, parse_axes
 from study.config_controllers import ControllerEntry, parse_controllers
+from study.scenarios import Scenario, expand_runs
 from study.validation import (
     ConfigError,
     Where,
@@ -36,28 +47,54 @@ from study.validation import (
     check_number,
     check_string,
     check_table,
+    check_unique,
     read_text_file,
 )
 
 __all__ = [
+    "CONTROLLER_KEYS",
+    "DIMENSION_KEYS",
+    "SCENARIO_SETS",
+    "SECTIONS",
+    "TUNE_KEYS",
     "SearchDimension",
     "TuneConfig",
     "TunedController",
+    "check_disjoint",
+    "describe_scenario",
     "load_tune_config",
     "parse_tune_config",
+    "scenario_set",
 ]
 
-_SECTIONS = ("tune", "train", "test", "controllers")
-_TUNE_KEYS = (
+SCENARIO_SETS = ("train", "validation", "test")
+"""The three scenario sets, in the order their roles come: optimise, choose, report."""
+SECTIONS = ("tune", *SCENARIO_SETS, "controllers")
+"""The top-level tables of a tune config, all required."""
+TUNE_KEYS = (
     "name",
     "base",
     "T",
     "tail_start",
-    "seed",
-    "trials",
+    "seeds",
+    "trials_per_dimension",
     "population",
     "budget_controller",
 )
+"""The keys of ``[tune]``."""
+CONTROLLER_KEYS = ("label", "name", "params", "space")
+"""The keys of a ``[[controllers]]`` entry."""
+DIMENSION_KEYS = ("low", "high", "log")
+"""The keys of one ``space`` parameter."""
+
+_RENAMED = {
+    "seed": "seeds = [...], a list of tuning seeds",
+    "trials": "trials_per_dimension = N, the trials per searched parameter",
+}
+"""Keys of earlier tune configs → what replaced them."""
+
+_FINGERPRINT_FREE = ("trials_per_dimension", "seeds")
+"""``[tune]`` keys left out of the fingerprint: a resume may extend the budget or add seeds."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +105,11 @@ class SearchDimension:
     low: float
     high: float
     log: bool = False
+
+    @property
+    def centre(self) -> float:
+        """The middle of the range (geometric on a log scale)."""
+        return math.sqrt(self.low * self.high) if self.log else 0.5 * (self.low + self.high)
 
 
 @dataclass(frozen=True)
@@ -82,7 +124,8 @@ class TunedController:
 class TuneConfig:
     """A validated tune config (module docstring); ``fingerprint`` identifies its content.
 
-    The fingerprint hashes everything but ``trials`` (so a budget can be extended on resume)
+    The fingerprint hashes everything but ``trials_per_dimension`` and ``seeds`` (so a budget
+    can be extended, or a seed added, on resume: every (controller, seed) is its own study)
     and includes the base study config's SHA-256.
     """
 
@@ -90,11 +133,12 @@ class TuneConfig:
     text: str
     name: str
     base: StudyConfig
-    seed: int
-    trials: int
+    seeds: tuple[int, ...]
+    trials_per_dimension: int
     population: int
     budget_controller: str
     train: Axes
+    validation: Axes
     test: Axes
     controllers: tuple[TunedController, ...]
     fingerprint: str
@@ -104,9 +148,31 @@ class TuneConfig:
         """SHA-256 of the config text."""
         return hashlib.sha256(self.text.encode()).hexdigest()
 
+    def axes(self, name: str) -> Axes:
+        """The scenario set ``name`` (one of :data:`SCENARIO_SETS`)."""
+        if name not in SCENARIO_SETS:
+            raise ValueError(f"scenario set: got {name!r}, expected one of {SCENARIO_SETS}")
+        axes: Axes = getattr(self, name)
+        return axes
+
+    def trials(self, controller: TunedController, per_dimension: int | None = None) -> int:
+        """The trial budget of ``controller``: trials per dimension × its dimensions."""
+        n = self.trials_per_dimension if per_dimension is None else per_dimension
+        return n * len(controller.space)
+
 
 def load_tune_config(source: str | Path) -> TuneConfig:
     """Read and validate a tune config (a path or a bundled name such as ``"tune-smoke"``).
+
+    Parameters
+    ----------
+    source : str or Path
+        A file, or the name of a bundled config (``tune``, ``tune-smoke``).
+
+    Returns
+    -------
+    TuneConfig
+        The validated config.
 
     Raises
     ------
@@ -120,15 +186,37 @@ def load_tune_config(source: str | Path) -> TuneConfig:
 
 
 def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
-    """Validate tune config ``text``; ``file`` names it in error messages."""
+    """Validate tune config ``text``.
+
+    Parameters
+    ----------
+    text : str
+        The TOML text.
+    file : str
+        Names the config in error messages.
+
+    Returns
+    -------
+    TuneConfig
+        The validated config.
+
+    Raises
+    ------
+    ConfigError
+        On the first problem, e.g. a scenario in two of the three scenario sets.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(file, "TOML syntax", "", "valid TOML", problem=str(exc)) from None
     top = Where(file, "")
-    check_table(top, data, _SECTIONS, required=_SECTIONS)
+    check_table(top, data, SECTIONS, required=SECTIONS)
     at = top.key("tune")
-    tune = check_table(at, data["tune"], _TUNE_KEYS, required=("base",))
+    if isinstance(data["tune"], dict):
+        for old, new in _RENAMED.items():
+            if old in data["tune"]:
+                raise at.key(old).error(data["tune"][old], f"{new} (the key {old!r} was replaced)")
+    tune = check_table(at, data["tune"], TUNE_KEYS, required=("base", "seeds"))
     name = check_string(at.key("name"), tune.get("name", Path(file).stem or "tune"))
     base_name = check_string(at.key("base"), tune["base"])
     try:
@@ -140,21 +228,28 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
     except FileNotFoundError as exc:
         raise at.key("base").error(base_name, f"a study config ({exc})") from None
     base = _override_simulation(at, tune, base)
-    seed = check_int(at.key("seed"), tune.get("seed", base.seed), minimum=0)
-    trials = check_int(at.key("trials"), tune.get("trials", 32), minimum=1)
+    seeds_at = at.key("seeds")
+    seeds = tuple(
+        check_int(seeds_at.index(i), seed, minimum=0)
+        for i, seed in enumerate(check_list(seeds_at, tune["seeds"]))
+    )
+    check_unique(seeds_at, seeds)
+    per_dimension = check_int(
+        at.key("trials_per_dimension"), tune.get("trials_per_dimension", 16), minimum=1
+    )
     population = check_int(at.key("population"), tune.get("population", 8), minimum=2)
     sim = base.simulation
-    train = parse_axes(top.key("train"), data["train"], sim.T, sim.Ts, seed)
-    test = parse_axes(top.key("test"), data["test"], sim.T, sim.Ts, seed)
-    if train == test:
-        raise top.key("test").error(data["test"], "held-out scenarios different from [train]")
+    sets = {
+        key: parse_axes(top.key(key), data[key], sim.T, sim.Ts, base.seed) for key in SCENARIO_SETS
+    }
     controllers = _controllers(top.key("controllers"), data["controllers"])
+    check_disjoint(file, base, controllers[0].entry, sets)
     labels = [c.entry.label for c in controllers]
     budget = check_string(at.key("budget_controller"), tune.get("budget_controller", labels[0]))
     if budget not in labels:
         raise at.key("budget_controller").error(budget, f"one of the labels {', '.join(labels)}")
     content = {key: value for key, value in data.items() if key != "tune"}
-    content["tune"] = {key: value for key, value in tune.items() if key != "trials"}
+    content["tune"] = {key: value for key, value in tune.items() if key not in _FINGERPRINT_FREE}
     content["base_sha256"] = base.sha256
     fingerprint = hashlib.sha256(
         json.dumps(content, sort_keys=True, default=str).encode()
@@ -164,20 +259,108 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
         text=text,
         name=name,
         base=base,
-        seed=seed,
-        trials=trials,
+        seeds=seeds,
+        trials_per_dimension=per_dimension,
         population=population,
         budget_controller=budget,
-        train=train,
-        test=test,
+        train=sets["train"],
+        validation=sets["validation"],
+        test=sets["test"],
         controllers=controllers,
         fingerprint=fingerprint,
     )
 
 
-def _override_simulation(at: Where, tune: dict[str, Any], base: StudyConfig) -> StudyConfig:
-    import dataclasses
+def scenario_set(base: StudyConfig, entry: ControllerEntry, axes: Axes) -> list[Scenario]:
+    """The scenarios of ``axes`` run with ``base``'s settings, in run order.
 
+    Parameters
+    ----------
+    base : StudyConfig
+        The base study (its simulation settings).
+    entry : ControllerEntry
+        Any controller entry (the scenarios do not depend on it).
+    axes : Axes
+        A scenario set of the tune config.
+
+    Returns
+    -------
+    list of Scenario
+        One per run of the full factorial.
+    """
+    study = dataclasses.replace(base, controllers=(entry,), axes=axes, scenarios=())
+    return [spec.scenario for spec in expand_runs(study)]
+
+
+def describe_scenario(scenario: Scenario) -> str:
+    """A scenario in words: disturbance, masses, initial angles and any non-default setting."""
+    mass = scenario.mass
+    parts = [
+        f"disturbance {scenario.disturbance.label!r}",
+        f"mass factors (m0, m1, l) = ({mass.m0:g}, {mass.m1:g}, {mass.l:g})",
+        f"q(0) = ({scenario.q0[0]:g}, {scenario.q0[1]:g})",
+    ]
+    if scenario.noise.q or scenario.noise.qdot:
+        parts.append(f"noise ({scenario.noise.q:g}, {scenario.noise.qdot:g})")
+    if not math.isinf(scenario.u_max):
+        parts.append(f"u_max {scenario.u_max:g}")
+    if not math.isinf(scenario.track_limit):
+        parts.append(f"track {scenario.track_limit:g}")
+    parts += [f"Ts {scenario.Ts:g}", f"plant {scenario.plant!r}"]
+    return ", ".join(parts)
+
+
+def _identity(scenario: Scenario) -> tuple[Any, ...]:
+    """What makes two scenarios the same run: everything but the labels."""
+    return (
+        json.dumps(dict(scenario.disturbance.spec), sort_keys=True, default=str),
+        scenario.mass,
+        scenario.q0,
+        (scenario.noise.q, scenario.noise.qdot, scenario.noise.seed),
+        scenario.u_max,
+        scenario.Ts,
+        scenario.plant,
+        scenario.track_limit,
+    )
+
+
+def check_disjoint(
+    file: str, base: StudyConfig, entry: ControllerEntry, sets: dict[str, Axes]
+) -> None:
+    """No scenario is in two of the scenario sets (a disturbance is compared by content).
+
+    Parameters
+    ----------
+    file : str
+        The tune config (named in the error).
+    base : StudyConfig
+        The base study (its simulation settings).
+    entry : ControllerEntry
+        Any controller entry of the config.
+    sets : dict
+        Set name (``train``, ``validation``, ``test``) → its scenario axes.
+
+    Raises
+    ------
+    ConfigError
+        At the later of the two sets, naming both sets and the shared scenario.
+    """
+    seen: dict[tuple[Any, ...], str] = {}
+    for name, axes in sets.items():
+        for scenario in scenario_set(base, entry, axes):
+            key = _identity(scenario)
+            other = seen.get(key)
+            if other is not None and other != name:
+                raise Where(file, name).error(
+                    describe_scenario(scenario),
+                    f"scenarios not in [{other}]: train, validation and test are disjoint",
+                    problem=f"[{other}] and [{name}] share the scenario "
+                    f"{describe_scenario(scenario)}",
+                )
+            seen.setdefault(key, name)
+
+
+def _override_simulation(at: Where, tune: dict[str, Any], base: StudyConfig) -> StudyConfig:
     sim = base.simulation
     T = check_number(at.key("T"), tune.get("T", sim.T), minimum=sim.Ts, exclusive=True)
     tail = tune.get(
@@ -195,9 +378,7 @@ def _controllers(where: Where, value: Any) -> tuple[TunedController, ...]:
     items = check_list(where, value)
     stripped = []
     for i, item in enumerate(items):
-        table = check_table(
-            where.index(i), item, ("label", "name", "params", "space"), required=("name", "space")
-        )
+        table = check_table(where.index(i), item, CONTROLLER_KEYS, required=("name", "space"))
         stripped.append({key: item for key, item in table.items() if key != "space"})
     entries = parse_controllers(where, stripped, True)
     out = []
@@ -223,7 +404,7 @@ def _controllers(where: Where, value: Any) -> tuple[TunedController, ...]:
 
 
 def _dimension(where: Where, name: str, spec: Any) -> SearchDimension:
-    table = check_table(where, spec, ("low", "high", "log"), required=("low", "high"))
+    table = check_table(where, spec, DIMENSION_KEYS, required=("low", "high"))
     log = check_bool(where.key("log"), table.get("log", False))
     low = check_number(where.key("low"), table["low"], minimum=0.0 if log else None, exclusive=log)
     high = check_number(where.key("high"), table["high"], minimum=low, exclusive=True)
