@@ -1,14 +1,10 @@
 """``tuned.toml``: one chosen point per tuned controller, and ``afsmc-study run --params``.
 
-Rule for the chosen point (:func:`choose_points`): the effort budget is the test-set TV(u)
-of the ``budget_controller``'s paper-gain point (by default the AFSMC with the paper's §6
-values). Among a controller's Pareto points (Pareto on the training set) without a failed
-test run and with test TV(u) ≤ budget, the one with the lowest test tail RMS is chosen
-(``within_budget = true``); when none qualifies, the Pareto point with the lowest test TV(u)
-is chosen and marked ``within_budget = false``. If the paper-gain point itself fails a test
-run, its mean TV(u) holds a penalty and means nothing: there is no budget
-(``budget_tv = nan``) and each choice is the lowest test tail RMS among the Pareto points
-without a failed test run (``within_budget = false``).
+:func:`write_tuned` writes, for every controller that has one, the point the validation rule
+of :mod:`study.tune_choice` chose (the rule is stated in the file, as a comment and as
+``[tune] rule``), with its validation and test outcomes and the spread of the per-seed
+choices' test tail RMS across seeds; a controller with no point within the effort cap on
+validation is listed under ``[tune] not_chosen`` and gets no entry.
 
 ``afsmc-study run CONFIG --params tuned.toml`` (:func:`apply_tuned`) merges each
 ``[controllers."<label>"].params`` table over the params of one controller entry of the
@@ -36,6 +32,7 @@ import pandas as pd
 
 from afsmc.registry import make_controller
 from study.config import StudyConfig
+from study.tune_choice import RULE
 from study.validation import (
     ConfigError,
     Where,
@@ -48,41 +45,26 @@ from study.validation import (
 if TYPE_CHECKING:
     from study.tune_config import TuneConfig
 
-__all__ = ["RULE", "TUNED_SUFFIX", "apply_tuned", "choose_points", "read_tuned", "write_tuned"]
+__all__ = ["ENTRY_KEYS", "TUNED_SUFFIX", "apply_tuned", "read_tuned", "write_tuned"]
 
-RULE = (
-    "lowest test tail RMS among the Pareto points with no failed test run and test TV(u) "
-    "<= the budget controller's paper-gain test TV(u); else the lowest test TV(u); with no "
-    "budget (the paper-gain point fails a test run) the lowest test tail RMS of those that "
-    "hold"
+ENTRY_KEYS = (
+    "name",
+    "seed",
+    "trial",
+    "trials",
+    "validation_rms",
+    "validation_tv",
+    "test_rms",
+    "test_tv",
+    "test_rms_over_seeds",
+    "seeds_within_cap",
+    "params",
 )
+"""The keys of a ``[controllers."<label>"]`` table of ``tuned.toml``."""
 
 
 TUNED_SUFFIX = " [tuned]"
 """Appended to the label of every controller entry that receives tuned parameters."""
-
-
-def choose_points(table: pd.DataFrame, budget_controller: str) -> pd.DataFrame:
-    """Add ``chosen`` and ``within_budget`` columns to a tune table (module docstring rule)."""
-    out = table.copy()
-    out["chosen"] = False
-    out["within_budget"] = False
-    paper = out[(out["controller"] == budget_controller) & (out["kind"] == "paper")]
-    held = len(paper) == 1 and paper["test_failures"].iloc[0] == 0
-    budget = float(paper["test_tv"].iloc[0]) if held else math.nan
-    out["budget_tv"] = budget
-    for _, group in out[out["pareto"].astype(bool)].groupby("controller", sort=False):
-        holds = group[group["test_failures"] == 0]
-        ok = holds[holds["test_tv"] <= budget]
-        if len(ok):
-            index = ok["test_rms"].idxmin()
-            out.loc[index, "within_budget"] = True
-        elif math.isnan(budget) and len(holds):
-            index = holds["test_rms"].idxmin()
-        else:
-            index = group["test_tv"].idxmin()
-        out.loc[index, "chosen"] = True
-    return out
 
 
 def _toml_value(value: Any) -> str:
@@ -98,31 +80,62 @@ def _toml_value(value: Any) -> str:
     return json.dumps(str(value), ensure_ascii=False)
 
 
-def write_tuned(table: pd.DataFrame, path: Path, config: TuneConfig) -> None:
-    """Write the chosen points of ``table`` as ``tuned.toml`` (module docstring)."""
+def write_tuned(summary: pd.DataFrame, path: Path, config: TuneConfig) -> None:
+    """Write the chosen points of a tune run as ``tuned.toml`` (module docstring).
+
+    Parameters
+    ----------
+    summary : DataFrame
+        :func:`study.tune_choice.tuned_summary` of the tune table.
+    path : Path
+        The file to write.
+    config : TuneConfig
+        The tune config (named in the file, with its seeds and budget).
+    """
+    cap = float(summary["cap_tv"].iloc[0]) if len(summary) else math.nan
+    chosen = summary[summary["status"] == "chosen"]
     lines = [
         "# Tuned controller parameters, written by `afsmc-study tune`.",
         f"# Rule: {RULE}.",
-        "",
-        "[tune]",
+        "# test_rms_over_seeds: the test tail RMS (rad) of the per-seed choices, "
+        "[min, median, max] over the seeds.",
     ]
-    budget = float(table["budget_tv"].iloc[0]) if len(table) else math.nan
+    lines += [f"# {row['controller']}: {row['status']}" for _, row in summary.iterrows()]
+    lines += ["", "[tune]"]
+    not_chosen = summary[summary["status"] != "chosen"]
     for key, value in (
         ("config", config.file),
         ("config_sha256", config.sha256),
         ("fingerprint", config.fingerprint),
+        ("rule", RULE),
         ("budget_controller", config.budget_controller),
-        ("budget_tv", budget),
+        ("cap_tv", cap),
+        ("trials_per_dimension", config.trials_per_dimension),
     ):
         lines.append(f"{key} = {_toml_value(value)}")
-    for _, row in table[table["chosen"]].iterrows():
+    lines.append(f"seeds = [{', '.join(str(seed) for seed in config.seeds)}]")
+    inline = ", ".join(
+        f"{_toml_value(row['controller'])} = {_toml_value(row['status'])}"
+        for _, row in not_chosen.iterrows()
+    )
+    lines.append(f"not_chosen = {{ {inline} }}" if inline else "not_chosen = {}")
+    lines += ["", "[controllers]"]
+    trials = {c.entry.label: config.trials(c) for c in config.controllers}
+    for _, row in chosen.iterrows():
+        label = str(row["controller"])
         params = json.loads(row["params"])
-        lines += ["", f"[controllers.{_toml_value(row['controller'])}]"]
-        for key in ("controller_name", "trial", "within_budget", "test_rms", "test_tv"):
-            value = row[key]
-            value = int(value) if key == "trial" else value
-            value = bool(value) if key == "within_budget" else value
-            lines.append(f"{'name' if key == 'controller_name' else key} = {_toml_value(value)}")
+        name = str(row["controller_name"])
+        lines += ["", f"[controllers.{_toml_value(label)}]", f"name = {_toml_value(name)}"]
+        for key in ("seed", "trial", "seeds_within_cap"):
+            lines.append(f"{key} = {int(row[key])}")
+        if label in trials:
+            lines.append(f"trials = {trials[label]}")
+        for key in ("validation_rms", "validation_tv", "test_rms", "test_tv"):
+            lines.append(f"{key} = {_toml_value(float(row[key]))}")
+        spread = ", ".join(
+            _toml_value(float(row[f"test_rms_{k}"])) for k in ("min", "median", "max")
+        )
+        lines.append(f"test_rms_over_seeds = [{spread}]")
         inline = ", ".join(f"{json.dumps(k)} = {_toml_value(v)}" for k, v in params.items())
         lines.append(f"params = {{ {inline} }}")
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
@@ -152,7 +165,7 @@ def read_tuned(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
         entry = check_table(
             at,
             table,
-            ("name", "trial", "within_budget", "test_rms", "test_tv", "params"),
+            ENTRY_KEYS,
             required=("name", "params"),
         )
         name = check_string(at.key("name"), entry["name"])
@@ -175,6 +188,11 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
     """
     tuned = read_tuned(path)
     file = str(path)
+    if not tuned:
+        raise Where(file, "controllers").error(
+            {},
+            "at least one tuned controller (the tuning chose none: see [tune] not_chosen)",
+        )
     entries = list(config.controllers)
     for label, (name, params) in tuned.items():
         at = Where(file, f"controllers.{label}")
