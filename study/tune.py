@@ -1,9 +1,11 @@
-"""``afsmc-study tune [CONFIG] [--out DIR] [--trials N]``: equal-budget tuning, Pareto fronts.
+"""``afsmc-study tune [CONFIG] [--out DIR] [--trials-per-dimension N]``: equal-budget tuning.
 
 Every controller of the tune config (:mod:`study.tune_config`, default ``tune``) gets the same
-optimiser: Optuna's NSGA-II (``population`` from the config; with ``trials`` ≤ population it is
-random search, so the bundled configs run several generations), the same number of trials and
-the same seed, minimising two objectives on the training scenarios:
+optimiser, Optuna's NSGA-II (``population`` from the config; with fewer trials than the
+population it is random search), the same budget per searched dimension (its trial count is
+``trials_per_dimension`` × its number of searched parameters) and the same sampler seeds: one
+study per (controller, seed) for each of the config's ``seeds``, its sampler seeded with that
+seed and nothing else (no label), minimising two objectives on the ``[train]`` scenarios:
 
 * tail RMS: the mean over scenarios of the metric ``rms_tail``
   (:func:`study.metrics.combined_tail_rms`: √((rms_tail_q1² + rms_tail_q2²)/2)), rad;
@@ -12,20 +14,34 @@ the same seed, minimising two objectives on the training scenarios:
 A failed run (fall, divergence, exception) counts as :data:`PENALTY_RMS` = 1 rad and
 :data:`PENALTY_TV` = 1e7 N, worse than any run that holds. Each scenario is a run of the study
 machinery (:func:`study.scenarios.expand_runs`, :func:`study.runner.execute_run`) with the
-base study's simulation and metric settings. The Pareto set of each controller (on the
-training set) and its paper-gain point (the factory defaults, ``trial = -1``) are then
-evaluated on the held-out test scenarios.
+base study's simulation and metric settings. The Pareto points of every study (Pareto on the
+training set) and each controller's paper-gain point (the factory defaults, ``trial = -1``,
+``seed = -1``) are then evaluated on the ``[validation]`` and the ``[test]`` scenarios.
+
+**The choice** of one point per controller (:mod:`study.tune_choice`) reads the validation
+columns only: per (controller, seed) the lowest validation tail RMS among the Pareto points
+whose validation TV(u) is within the cap (the budget controller's paper-gain validation
+TV(u)) and whose validation runs all hold; per controller, the seed whose choice has the
+median validation tail RMS. A controller with no such point is reported as "no point within
+the effort cap on validation" and not ranked. The test set is reported for every Pareto point
+and for the chosen one, with the spread of the per-seed choices across seeds, and never
+chooses.
 
 Resumable: the trials live in ``DIR/tune.db`` (Optuna's SQLite storage), one study per
-controller named ``<label>-<fingerprint[:12]>`` with the fingerprint also in its user attrs; a
-folder tuned with a different config is refused. ``MaxTrialsCallback`` stops each study at
-``trials`` stored trials, so a resume completes the budget instead of adding to it. The
-sampler is seeded from (seed, label, number of stored trials): a fresh run is reproducible
-bit for bit; a resumed one is reproducible given where it stopped.
+(controller, seed) named ``<label>-s<seed>-<fingerprint[:12]>`` with the fingerprint also in
+its user attrs; a folder tuned with a different config (anything but
+``trials_per_dimension`` and ``seeds``) is refused. ``MaxTrialsCallback`` stops each study at
+its budget of stored trials, so a resume completes the budget instead of adding to it. A
+fresh study's sampler is seeded with the tuning seed; a resumed one with a seed derived from
+(seed, number of stored trials): a fresh run is reproducible bit for bit, a resumed one given
+where it stopped.
 
-Outputs: ``DIR/pareto.parquet`` (every trial with its training objectives; Pareto and paper
-points with their test objectives) and ``DIR/tuned.toml`` (rule: :mod:`study.tuned_params`).
-The command is :mod:`cli.tune`.
+Outputs in ``DIR``: ``pareto.parquet`` (every trial with ``seed`` and its training
+objectives; Pareto and paper points with their validation and test objectives; the rule's
+columns ``cap_tv``, ``seed_choice``, ``chosen``), ``tuned-summary.csv``
+(:func:`study.tune_choice.tuned_summary`: per controller the chosen point, its validation and
+test outcomes and the test spread across seeds) and ``tuned.toml``
+(:mod:`study.tuned_params`). The command is :mod:`cli.tune`.
 """
 
 from __future__ import annotations
@@ -34,6 +50,7 @@ import dataclasses
 import json
 import logging
 import math
+import sqlite3
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -41,27 +58,42 @@ from typing import Any
 import numpy as np
 import optuna
 import pandas as pd
+from optuna.storages import RDBStorage
 from tqdm import tqdm
 
 from study.config_axes import Axes, derive_seed
 from study.errors import UsageError
 from study.runner import execute_run
 from study.scenarios import expand_runs
-from study.tune_config import TuneConfig, TunedController
-from study.tuned_params import choose_points, write_tuned
+from study.tune_choice import choose_points, tuned_summary
+from study.tune_config import SCENARIO_SETS, TuneConfig, TunedController
+from study.tuned_params import write_tuned
 
-__all__ = ["PENALTY_RMS", "PENALTY_TV", "evaluate", "tune"]
+__all__ = ["PENALTY_RMS", "PENALTY_TV", "SUMMARY_FILE", "evaluate", "study_name", "tune"]
 
 PENALTY_RMS = 1.0
 """Tail RMS (rad) counted for a failed run."""
 PENALTY_TV = 1e7
 """TV(u) (N) counted for a failed run."""
+SUMMARY_FILE = "tuned-summary.csv"
+"""Per controller: the chosen point and the spread across seeds (written next to tuned.toml)."""
 
 
 def evaluate(
     config: TuneConfig, axes: Axes, controller: TunedController, params: Mapping[str, Any]
 ) -> dict[str, float]:
     """Objectives of ``controller`` with ``params`` (over its fixed ones) on the ``axes``.
+
+    Parameters
+    ----------
+    config : TuneConfig
+        The tune config (its base study's simulation and metric settings).
+    axes : Axes
+        One of its scenario sets.
+    controller : TunedController
+        The controller.
+    params : Mapping
+        Values of searched parameters (empty: the paper-gain point).
 
     Returns
     -------
@@ -84,15 +116,22 @@ def evaluate(
     return {"rms": float(np.mean(rms)), "tv": float(np.mean(tv)), "failures": float(failures)}
 
 
-def _study(config: TuneConfig, controller: TunedController, storage: str) -> optuna.Study:
-    label = controller.entry.label
-    name = f"{label}-{config.fingerprint[:12]}"
+def study_name(config: TuneConfig, controller: TunedController, seed: int) -> str:
+    """The Optuna study of (``controller``, ``seed``): ``<label>-s<seed>-<fingerprint[:12]>``."""
+    return f"{controller.entry.label}-s{seed}-{config.fingerprint[:12]}"
+
+
+def _study(
+    config: TuneConfig, controller: TunedController, seed: int, storage: RDBStorage
+) -> optuna.Study:
+    name = study_name(config, controller, seed)
     existing = optuna.study.get_all_study_names(storage)
     n_done = 0
     if name in existing:
         n_done = len(optuna.load_study(study_name=name, storage=storage).trials)
     sampler = optuna.samplers.NSGAIISampler(
-        population_size=config.population, seed=derive_seed(config.seed, f"{label}:{n_done}")
+        population_size=config.population,
+        seed=seed if n_done == 0 else derive_seed(seed, f"resume:{n_done}"),
     )
     study = optuna.create_study(
         study_name=name,
@@ -104,11 +143,31 @@ def _study(config: TuneConfig, controller: TunedController, storage: str) -> opt
     stored = study.user_attrs.get("fingerprint")
     if stored is None:
         study.set_user_attr("fingerprint", config.fingerprint)
+        study.set_user_attr("seed", seed)
     elif stored != config.fingerprint:  # pragma: no cover - the name carries it too
         raise UsageError(
-            f"{storage}: study {name!r} has fingerprint {stored}, expected {config.fingerprint}"
+            f"{storage.url}: study {name!r} has fingerprint {stored}, expected {config.fingerprint}"
         )
     return study
+
+
+def _storage(path: Path) -> RDBStorage:
+    """Optuna's SQLite storage at ``path``, in write-ahead-log mode with fewer fsyncs.
+
+    Every trial is a handful of commits; with SQLite's defaults each one waits for the disk
+    (about 10 ms), which was most of a small tuning run's time. ``journal_mode = WAL`` with
+    ``synchronous = NORMAL`` keeps the database consistent through a crash of the process
+    (an interrupted tuning resumes as before); only a power cut can lose the last trials.
+    """
+    file = str(path.resolve())
+
+    def connect() -> sqlite3.Connection:
+        connection = sqlite3.connect(file, timeout=60.0)
+        connection.execute("PRAGMA journal_mode = WAL")
+        connection.execute("PRAGMA synchronous = NORMAL")
+        return connection
+
+    return RDBStorage(f"sqlite:///{file}", engine_kwargs={"creator": connect})
 
 
 def _check_folder(config: TuneConfig, out: Path) -> None:
@@ -160,38 +219,57 @@ def _optimise(
         )
 
 
+_Cache = dict[str, dict[str, dict[str, float]]]
+
+
+def _held_out(
+    config: TuneConfig, controller: TunedController, params: Mapping[str, Any], cache: _Cache
+) -> dict[str, float]:
+    """Validation and test objectives of a point, evaluated once per distinct point."""
+    key = json.dumps(dict(params), sort_keys=True)
+    if key not in cache:
+        cache[key] = {
+            name: evaluate(config, config.axes(name), controller, params)
+            for name in SCENARIO_SETS[1:]
+        }
+    out: dict[str, float] = {}
+    for name, result in cache[key].items():
+        out.update(_prefixed(name, result))
+    return out
+
+
 def _rows(
-    config: TuneConfig, controller: TunedController, study: optuna.Study
+    config: TuneConfig, controller: TunedController, studies: Mapping[int, optuna.Study]
 ) -> list[dict[str, Any]]:
-    pareto = {t.number for t in study.best_trials}
     entry = controller.entry
+    cache: _Cache = {}  # NSGA-II can repeat a point, and seeds can meet: evaluate it once
     rows = []
-    tested: dict[str, dict[str, float]] = {}  # NSGA-II can repeat a point: test it once
-    for trial in study.trials:
-        if trial.values is None:
-            continue
-        row = _row(
-            entry.label,
-            entry.name,
-            trial.number,
-            "trial",
-            trial.params,
-            {
-                "rms": trial.values[0],
-                "tv": trial.values[1],
-                "failures": trial.user_attrs.get("failures", math.nan),
-            },
-        )
-        row["pareto"] = trial.number in pareto
-        if row["pareto"]:
-            if row["params"] not in tested:
-                tested[row["params"]] = evaluate(config, config.test, controller, trial.params)
-            row.update(_prefixed("test", tested[row["params"]]))
-        rows.append(row)
+    for seed, study in studies.items():
+        pareto = {t.number for t in study.best_trials}
+        for trial in study.trials:
+            if trial.values is None:
+                continue
+            row = _row(
+                entry.label,
+                entry.name,
+                seed,
+                trial.number,
+                "trial",
+                trial.params,
+                {
+                    "rms": trial.values[0],
+                    "tv": trial.values[1],
+                    "failures": trial.user_attrs.get("failures", math.nan),
+                },
+            )
+            row["pareto"] = trial.number in pareto
+            if row["pareto"]:
+                row.update(_held_out(config, controller, trial.params, cache))
+            rows.append(row)
     paper = _row(
-        entry.label, entry.name, -1, "paper", {}, evaluate(config, config.train, controller, {})
+        entry.label, entry.name, -1, -1, "paper", {}, evaluate(config, config.train, controller, {})
     )
-    paper.update(pareto=False, **_prefixed("test", evaluate(config, config.test, controller, {})))
+    paper.update(pareto=False, **_held_out(config, controller, {}, cache))
     rows.append(paper)
     return rows
 
@@ -203,6 +281,7 @@ def _prefixed(prefix: str, result: Mapping[str, float]) -> dict[str, float]:
 def _row(
     label: str,
     name: str,
+    seed: int,
     number: int,
     kind: str,
     params: Mapping[str, Any],
@@ -211,20 +290,24 @@ def _row(
     row: dict[str, Any] = {
         "controller": label,
         "controller_name": name,
+        "seed": seed,
         "trial": number,
         "kind": kind,
         "params": json.dumps(dict(params), sort_keys=True),
-        "test_rms": math.nan,
-        "test_tv": math.nan,
-        "test_failures": math.nan,
     }
+    for prefix in SCENARIO_SETS[1:]:
+        row.update(_prefixed(prefix, dict.fromkeys(("rms", "tv", "failures"), math.nan)))
     row.update(_prefixed("train", train))
     row.update({f"param_{key}": float(value) for key, value in params.items()})
     return row
 
 
 def tune(
-    config: TuneConfig, out: str | Path, *, trials: int | None = None, progress: bool = True
+    config: TuneConfig,
+    out: str | Path,
+    *,
+    trials_per_dimension: int | None = None,
+    progress: bool = True,
 ) -> pd.DataFrame:
     """Tune every controller of ``config`` into ``out`` (see the module docstring).
 
@@ -233,9 +316,10 @@ def tune(
     config : TuneConfig
         A validated tune config.
     out : str or Path
-        Output folder (``tune.db``, ``tune.json``, ``pareto.parquet``, ``tuned.toml``).
-    trials : int, optional
-        Trials per controller (default: the config's).
+        Output folder (``tune.db``, ``tune.json``, ``pareto.parquet``,
+        ``tuned-summary.csv``, ``tuned.toml``).
+    trials_per_dimension : int, optional
+        Trials per searched dimension (default: the config's).
     progress : bool
         Show a tqdm progress bar of the trials.
 
@@ -246,19 +330,31 @@ def tune(
 
     Raises
     ------
-    ValueError
-        If ``out`` was tuned with a different config, or ``trials`` < 1.
+    UsageError
+        If ``out`` was tuned with a different config, or ``trials_per_dimension`` < 1.
     """
-    budget = config.trials if trials is None else trials
-    if budget < 1:
-        raise UsageError(f"--trials: got {budget}, expected an integer ≥ 1")
+    per_dimension = (
+        config.trials_per_dimension if trials_per_dimension is None else (trials_per_dimension)
+    )
+    if per_dimension < 1:
+        raise UsageError(f"--trials-per-dimension: got {per_dimension}, expected an integer ≥ 1")
     folder = Path(out)
     _check_folder(config, folder)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     logging.getLogger("optuna").propagate = False
-    storage = f"sqlite:///{(folder / 'tune.db').resolve()}"
-    studies = [_study(config, controller, storage) for controller in config.controllers]
-    total = sum(max(0, budget - len(study.trials)) for study in studies)
+    storage = _storage(folder / "tune.db")
+    studies = {
+        controller.entry.label: {
+            seed: _study(config, controller, seed, storage) for seed in config.seeds
+        }
+        for controller in config.controllers
+    }
+    budgets = {c.entry.label: config.trials(c, per_dimension) for c in config.controllers}
+    total = sum(
+        max(0, budgets[label] - len(study.trials))
+        for label, by_seed in studies.items()
+        for study in by_seed.values()
+    )
     with tqdm(
         total=total,
         desc=f"tune {config.name}",
@@ -266,16 +362,20 @@ def tune(
         disable=not progress,
         dynamic_ncols=True,
     ) as bar:
-        for controller, study in zip(config.controllers, studies, strict=True):
-            bar.set_postfix_str(controller.entry.label)
-            _optimise(config, controller, study, budget, bar)
+        for controller in config.controllers:
+            label = controller.entry.label
+            for seed, study in studies[label].items():
+                bar.set_postfix_str(f"{label} seed {seed}")
+                _optimise(config, controller, study, budgets[label], bar)
     rows = [
         row
-        for controller, study in zip(config.controllers, studies, strict=True)
-        for row in _rows(config, controller, study)
+        for controller in config.controllers
+        for row in _rows(config, controller, studies[controller.entry.label])
     ]
     table = choose_points(pd.DataFrame(rows), config.budget_controller)
     table["fingerprint"] = config.fingerprint
     table.to_parquet(folder / "pareto.parquet", index=False)
-    write_tuned(table, folder / "tuned.toml", config)
+    summary = tuned_summary(table)
+    summary.to_csv(folder / SUMMARY_FILE, index=False)
+    write_tuned(summary, folder / "tuned.toml", config)
     return table

@@ -20,14 +20,18 @@ name = "tiny"
 base = "smoke"
 T = 1.0
 tail_start = 0.5
-seed = 3
-trials = 4
+seeds = [3, 4]
+trials_per_dimension = 4
 population = 2
 budget_controller = "lqr"
 
 [train]
 mass = { m1 = [1.0] }
 initial_angles = [[0.2, 0.2]]
+
+[validation]
+mass = { m1 = [1.25] }
+initial_angles = [[0.1, -0.2]]
 
 [test]
 mass = { m1 = [1.5] }
@@ -75,42 +79,87 @@ def tuned(tiny: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
 def _trials(out: Path) -> pd.DataFrame:
     table = pd.read_parquet(out / "pareto.parquet")
     return table[table["kind"] == "trial"][
-        ["controller", "trial", "params", "train_rms", "train_tv"]
+        ["controller", "seed", "trial", "params", "train_rms", "train_tv"]
     ].reset_index(drop=True)
 
 
-def test_writes_every_trial_the_paper_point_and_one_choice_each(tuned: Path) -> None:
+def test_writes_every_trial_of_every_seed_the_paper_point_and_one_choice_each(
+    tuned: Path,
+) -> None:
     table = pd.read_parquet(tuned / "pareto.parquet")
-    assert sorted(table.groupby("controller").size().tolist()) == [5, 5]  # 4 trials + paper
-    assert (table[table["pareto"]]["test_rms"].notna()).all()
-    assert table.groupby("controller")["chosen"].sum().tolist() == [1, 1]
+    trials = table[table["kind"] == "trial"]
+    # trials_per_dimension = 4: lqr searches 1 parameter, smc-boundary 2; two seeds each
+    sizes = trials.groupby(["controller", "seed"]).size().to_dict()
+    assert sizes == {("lqr", 3): 4, ("lqr", 4): 4, ("smc-boundary", 3): 8, ("smc-boundary", 4): 8}
+    paper = table[table["kind"] == "paper"]
+    assert sorted(paper["controller"]) == ["lqr", "smc-boundary"]
+    assert (paper["seed"] == -1).all()
+    assert trials["train_rms"].notna().all()
+    held_out = table[table["pareto"] | (table["kind"] == "paper")]
+    for column in ("validation_rms", "validation_tv", "test_rms", "test_tv"):
+        assert held_out[column].notna().all(), column
+        assert table[~table["pareto"] & (table["kind"] == "trial")][column].isna().all()
+    assert (table.groupby("controller")["chosen"].sum() <= 1).all()
     chosen = read_tuned(tuned / "tuned.toml")
-    assert set(chosen) == {"lqr", "smc-boundary"}
-    assert set(chosen["smc-boundary"][1]) == {"K", "boundary"}
+    assert set(chosen) == set(table[table["chosen"]]["controller"])
+    if "smc-boundary" in chosen:
+        assert set(chosen["smc-boundary"][1]) == {"K", "boundary"}
+    summary = pd.read_csv(tuned / "tuned-summary.csv")
+    assert summary["controller"].tolist() == ["lqr", "smc-boundary"]
 
 
-def test_choice_follows_the_budget_rule(tuned: Path) -> None:
+def test_choice_follows_the_validation_rule(tuned: Path) -> None:
     table = pd.read_parquet(tuned / "pareto.parquet")
-    budget = table[(table["controller"] == "lqr") & (table["kind"] == "paper")]["test_tv"].iloc[0]
-    assert (table["budget_tv"] == budget).all()
-    for _, group in table[table["pareto"]].groupby("controller"):
-        chosen = group[group["chosen"]].iloc[0]
-        ok = group[(group["test_failures"] == 0) & (group["test_tv"] <= budget)]
-        assert bool(chosen["within_budget"]) == (len(ok) > 0)
+    paper = table[(table["controller"] == "lqr") & (table["kind"] == "paper")].iloc[0]
+    cap = paper["validation_tv"]
+    assert paper["validation_failures"] == 0
+    assert (table["cap_tv"] == cap).all()
+    for (label, seed), group in table[table["pareto"]].groupby(["controller", "seed"]):
+        ok = group[(group["validation_failures"] == 0) & (group["validation_tv"] <= cap)]
+        picks = group[group["seed_choice"]]
+        assert len(picks) == (1 if len(ok) else 0), (label, seed)
         if len(ok):
-            assert chosen["test_rms"] == ok["test_rms"].min()
+            assert picks["validation_rms"].iloc[0] == ok["validation_rms"].min()
+    for label, group in table[table["seed_choice"]].groupby("controller"):
+        values = sorted(group["validation_rms"])
+        chosen = group[group["chosen"]]
+        assert len(chosen) == 1
+        assert chosen["validation_rms"].iloc[0] == values[(len(values) - 1) // 2], label
+    text = (tuned / "tuned.toml").read_text(encoding="utf-8")
+    assert "validation" in text.splitlines()[1]  # the rule, stated first, names validation
+    assert 'rule = "validation only' in text
 
 
 def test_same_seed_gives_the_same_trials(tiny: Path, tuned: Path, tmp_path: Path) -> None:
     tune(load_tune_config(tiny), tmp_path, progress=False)
     pd.testing.assert_frame_equal(_trials(tmp_path), _trials(tuned))
+    first = pd.read_parquet(tuned / "pareto.parquet").drop(columns="fingerprint")
+    again = pd.read_parquet(tmp_path / "pareto.parquet").drop(columns="fingerprint")
+    pd.testing.assert_frame_equal(first, again)  # bit for bit, held-out columns included
 
 
 def test_another_seed_gives_other_trials(tiny: Path, tuned: Path, tmp_path: Path) -> None:
     other = tmp_path / "other.toml"
-    other.write_text(TINY.replace("seed = 3", "seed = 4"), encoding="utf-8")
+    other.write_text(TINY.replace("seeds = [3, 4]", "seeds = [5, 6]"), encoding="utf-8")
     tune(load_tune_config(other), tmp_path / "out", progress=False)
     assert not _trials(tmp_path / "out")["params"].equals(_trials(tuned)["params"])
+
+
+def test_every_family_gets_the_same_sampler_seed(tmp_path: Path) -> None:
+    twin = TINY.replace(
+        '[[controllers]]\nlabel = "smc-boundary"',
+        '[[controllers]]\nlabel = "lqr-twin"\nname = "lqr"\n'
+        "space = { R = { low = 1e-3, high = 1.0, log = true } }\n\n"
+        '[[controllers]]\nlabel = "smc-boundary"',
+    )
+    config = parse_tune_config(twin, file=str(tmp_path / "twin.toml"))
+    tune(config, tmp_path, progress=False)
+    trials = _trials(tmp_path)
+    mine = trials[trials["controller"] == "lqr"][["seed", "trial", "params"]]
+    twin_trials = trials[trials["controller"] == "lqr-twin"][["seed", "trial", "params"]]
+    # same space, same seeds, another label: the same points (no label in the sampler seed)
+    pd.testing.assert_frame_equal(mine.reset_index(drop=True), twin_trials.reset_index(drop=True))
+    assert mine.groupby("seed")["params"].apply(tuple).nunique() == 2  # the seeds differ
 
 
 def test_resume_adds_no_trials_and_a_larger_budget_completes(tiny: Path, tmp_path: Path) -> None:
@@ -119,15 +168,37 @@ def test_resume_adds_no_trials_and_a_larger_budget_completes(tiny: Path, tmp_pat
     first = _trials(tmp_path)
     tune(config, tmp_path, progress=False)  # resume: nothing left to do
     pd.testing.assert_frame_equal(_trials(tmp_path), first)
-    tune(config, tmp_path, trials=5, progress=False)
-    assert _trials(tmp_path).groupby("controller").size().tolist() == [5, 5]
+    tune(config, tmp_path, trials_per_dimension=5, progress=False)
+    sizes = _trials(tmp_path).groupby(["controller", "seed"]).size().tolist()
+    assert sizes == [5, 5, 10, 10]
+    with pytest.raises(ValueError, match=r"--trials-per-dimension: got 0"):
+        tune(config, tmp_path, trials_per_dimension=0, progress=False)
+
+
+def test_a_seed_added_on_resume_keeps_the_other_seeds_trials(
+    tiny: Path, tuned: Path, tmp_path: Path
+) -> None:
+    more = tmp_path / "more.toml"
+    more.write_text(TINY.replace("seeds = [3, 4]", "seeds = [3, 4, 9]"), encoding="utf-8")
+    folder = tmp_path / "out"
+    tune(load_tune_config(tiny), folder, progress=False)
+    tune(load_tune_config(more), folder, progress=False)
+    trials = _trials(folder)
+    assert sorted(trials["seed"].unique()) == [3, 4, 9]
+    pd.testing.assert_frame_equal(
+        trials[trials["seed"] != 9].reset_index(drop=True), _trials(tuned)
+    )
 
 
 def test_a_changed_config_is_refused(tiny: Path, tuned: Path, tmp_path: Path) -> None:
-    changed = tmp_path / "changed.toml"
-    changed.write_text(TINY.replace("high = 50.0", "high = 60.0"), encoding="utf-8")
-    with pytest.raises(ValueError, match="tuned with another config"):
-        tune(load_tune_config(changed), tuned, progress=False)
+    for old, new in (
+        ("high = 50.0", "high = 60.0"),
+        ("m1 = [1.25]", "m1 = [1.3]"),  # the validation set is part of the fingerprint
+    ):
+        changed = tmp_path / "changed.toml"
+        changed.write_text(TINY.replace(old, new), encoding="utf-8")
+        with pytest.raises(ValueError, match="tuned with another config"):
+            tune(load_tune_config(changed), tuned, progress=False)
 
 
 def test_a_tuned_label_falls_back_to_the_only_entry_of_that_name(tuned: Path) -> None:
@@ -189,17 +260,80 @@ def test_unknown_label_or_parameter_is_a_clear_error(tuned: Path, tmp_path: Path
         ("low = 1e-3", "low = -1.0", r"controllers\[0\]\.space\.R\.low"),
         ("space = { R", "space = { Rq", r"controllers\[0\]\.space\.Rq"),
         ('budget_controller = "lqr"', 'budget_controller = "x"', r"tune\.budget_controller"),
-        ("m1 = [1.5]", "m1 = [1.0]", r"test"),
+        ("seeds = [3, 4]", "seeds = []", r"tune\.seeds: got \[\], expected a non-empty list"),
+        ("seeds = [3, 4]", "seeds = [3, 3]", r"tune\.seeds\[1\]: got 3.*repeats item 0"),
+        ("seeds = [3, 4]", "seeds = [3, -1]", r"tune\.seeds\[1\]: got -1, expected an integer ≥ 0"),
+        ("seeds = [3, 4]", "seed = 3", r"tune\.seed: got 3, expected seeds = \[\.\.\.\]"),
+        ("trials_per_dimension = 4", "trials = 4", r"tune\.trials: .*trials_per_dimension"),
+        ("trials_per_dimension = 4", "trials_per_dimension = 0", r"trials_per_dimension: got 0"),
+        (
+            "[validation]\nmass = { m1 = [1.25] }\ninitial_angles = [[0.1, -0.2]]\n",
+            "",
+            r"validation",
+        ),
     ],
 )
 def test_bad_tune_configs_name_the_field(old: str, new: str, field: str) -> None:
+    assert old in TINY
     with pytest.raises(ConfigError, match=field):
-        parse_tune_config(
-            TINY.replace(old, new, 1).replace("[[-0.2, 0.3]]", "[[0.2, 0.2]]")
-            if "m1 = [1.0]" in new
-            else TINY.replace(old, new, 1),
-            file="t.toml",
-        )
+        parse_tune_config(TINY.replace(old, new, 1), file="t.toml")
+
+
+@pytest.mark.parametrize(
+    ("first", "second", "old", "new"),
+    [
+        (
+            "train",
+            "validation",
+            "m1 = [1.25] }\ninitial_angles = [[0.1, -0.2]]",
+            "m1 = [1.0] }\ninitial_angles = [[0.2, 0.2]]",
+        ),
+        (
+            "validation",
+            "test",
+            "m1 = [1.5] }\ninitial_angles = [[-0.2, 0.3]]",
+            "m1 = [1.25, 2.0] }\ninitial_angles = [[0.1, -0.2]]",
+        ),
+        (
+            "train",
+            "test",
+            "m1 = [1.5] }\ninitial_angles = [[-0.2, 0.3]]",
+            "m1 = [1.0] }\ninitial_angles = [[0.2, 0.2]]",
+        ),
+    ],
+)
+def test_a_scenario_in_two_sets_is_an_error_naming_both_and_the_scenario(
+    first: str, second: str, old: str, new: str
+) -> None:
+    assert old in TINY
+    with pytest.raises(ConfigError) as info:
+        parse_tune_config(TINY.replace(old, new, 1), file="t.toml")
+    message = str(info.value)
+    assert message.startswith(f"t.toml: {second}: [{first}] and [{second}] share the scenario")
+    assert "q(0) = (" in message
+    assert "mass factors (m0, m1, l) = (1, " in message
+
+
+def test_a_disturbance_is_compared_by_content_not_label() -> None:
+    step = '{{ label = "{}", kind = "step", amplitude = [0.1, 0.1], t_on = 0.5 }}'
+    text = TINY.replace("[train]\n", f"[train]\ndisturbance = [{step.format('a')}]\n").replace(
+        "[test]\nmass = { m1 = [1.5] }\ninitial_angles = [[-0.2, 0.3]]",
+        f"[test]\ndisturbance = [{step.format('b')}]\nmass = {{ m1 = [1.0] }}\n"
+        "initial_angles = [[0.2, 0.2]]",
+    )
+    with pytest.raises(
+        ConfigError,
+        match=r"\[train\] and \[test\] share the scenario "
+        r"disturbance 'b'",
+    ):
+        parse_tune_config(text, file="t.toml")
+    parse_tune_config(  # another step time: another scenario
+        text.replace(
+            '"b", kind = "step", amplitude = [0.1, 0.1], t_on = 0.5',
+            '"b", kind = "step", amplitude = [0.1, 0.1], t_on = 0.6',
+        ),
+        file="t.toml",
+    )
 
 
 @pytest.mark.parametrize("encoding", ["latin-1", "utf-16"])
