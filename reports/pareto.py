@@ -1,10 +1,18 @@
 """What gains buy and what structure buys: Pareto fronts of the tuning and paired counts.
 
+The tuning (``afsmc-study tune``, :mod:`study.tune`) chooses on its validation scenarios only
+(:mod:`study.tune_choice`); this module shows the held-out test outcomes of those choices and
+never picks a point by its test value:
+
 * :func:`pareto_figure`: per controller, the test-set tail RMS against TV(u) (log axes) of
-  its Pareto points from ``afsmc-study tune`` (:mod:`study.tune`), the paper-gain point marked
-  with a star and the point chosen for ``tuned.toml`` circled;
-* :func:`equal_effort_table`: at a few effort budgets (TV(u) ≤ a multiple of the paper-gain
-  AFSMC's test TV(u)), the best test tail RMS of each controller, ranked;
+  its Pareto points (every seed), the paper-gain point marked with a star, each seed's choice
+  as a diamond and the point chosen for ``tuned.toml`` circled;
+* :func:`chosen_table`: per controller, the chosen point's validation and test outcomes and
+  the spread of the per-seed choices' test tail RMS across seeds (or "no point within the
+  effort cap on validation");
+* :func:`equal_effort_table`: at a few effort caps (validation TV(u) ≤ a multiple of the
+  paper-gain AFSMC's validation TV(u)), each controller's per-seed choices under that cap by
+  the validation rule, and their test tail RMS: median over seeds [min–max], ranked;
 * :func:`beats_reference` / :func:`paired_paragraph`: in the main study, paired by scenario
   (same disturbance, masses, initial angles, noise, u_max, Ts), in how many scenarios a
   challenger (LQR, the frozen fuzzy SMC) holds where the AFSMC falls, and has the lower tail
@@ -13,6 +21,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,11 +32,14 @@ from reports.figures import EmbeddedFigure, embed, new_figure
 from reports.html import Paragraph, Section
 from reports.style import controller_order, controller_style
 from reports.tables import Cell, Table, format_number
+from study.tune_choice import NO_CAP, NO_POINT, RULE, seed_choices, tuned_summary
 
 __all__ = [
     "PAIR_KEYS",
+    "TUNE_COLUMNS",
     "PairedCount",
     "beats_reference",
+    "chosen_table",
     "equal_effort_table",
     "fairness_section",
     "load_tune_table",
@@ -52,7 +64,21 @@ PAIR_KEYS = (
 """Columns that identify a scenario: two runs with equal values are a pair."""
 
 BUDGET_FACTORS = (0.5, 1.0, 2.0)
-"""Effort budgets of :func:`equal_effort_table`, as multiples of the reference's TV(u)."""
+"""Effort caps of :func:`equal_effort_table`, as multiples of the reference's TV(u)."""
+
+TUNE_COLUMNS = (
+    "seed",
+    "validation_rms",
+    "validation_tv",
+    "validation_failures",
+    "test_rms",
+    "test_tv",
+    "test_failures",
+    "cap_tv",
+    "seed_choice",
+    "chosen",
+)
+"""Columns of ``pareto.parquet`` the section needs (written since the validation split)."""
 
 
 def load_tune_table(folder: str | Path) -> pd.DataFrame | None:
@@ -67,15 +93,45 @@ def _tested(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def _front(points: pd.DataFrame) -> pd.DataFrame:
-    """The points not dominated on the test set (lower TV(u) and lower tail RMS)."""
+    """The points not dominated on the test set (lower TV(u) and lower tail RMS), for display."""
     ordered = points.sort_values(["test_tv", "test_rms"])
     best = np.minimum.accumulate(ordered["test_rms"].to_numpy())
     keep = np.r_[True, ordered["test_rms"].to_numpy()[1:] < best[:-1]] if len(ordered) else []
     return ordered[keep]
 
 
+def _budget_words(table: pd.DataFrame) -> str:
+    """How many trials per seed and how many seeds, from the table."""
+    trials = table[table["kind"] == "trial"]
+    per = trials.groupby(["controller", "seed"]).size()
+    seeds = trials["seed"].nunique()
+    low, high = (int(per.min()), int(per.max())) if len(per) else (0, 0)
+    count = f"{low}" if low == high else f"{low}–{high}"
+    return (
+        f"{count} trials per seed, the same number per searched parameter; "
+        f"{seeds} seed{'s' if seeds != 1 else ''}"
+    )
+
+
+def _params_words(params: str) -> str:
+    """A point's parameters, three significant digits each."""
+    values = json.loads(params) if params else {}
+    return ", ".join(f"{key} {format_number(value)}" for key, value in values.items())
+
+
 def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
-    """Test-set Pareto fronts, tail RMS against TV(u), one colour per controller."""
+    """Test-set outcomes of the Pareto points, tail RMS against TV(u), one colour per controller.
+
+    Parameters
+    ----------
+    table : DataFrame
+        ``pareto.parquet`` of ``afsmc-study tune``.
+
+    Returns
+    -------
+    EmbeddedFigure
+        The figure with its caption (the cap, and that the choice was made on validation).
+    """
     fig = new_figure(4.2)
     ax = fig.add_subplot()
     tested = _tested(table)
@@ -114,94 +170,186 @@ def pareto_figure(table: pd.DataFrame) -> EmbeddedFigure:
             linestyle="none",
             markeredgecolor="black",
         )
+        picks = rows[rows["seed_choice"].astype(bool)]
+        ax.plot(
+            picks["test_tv"],
+            picks["test_rms"],
+            marker="D",
+            markersize=5,
+            color=style["color"],
+            linestyle="none",
+            markeredgecolor="black",
+        )
         chosen = rows[rows["chosen"].astype(bool)]
         ax.plot(
             chosen["test_tv"],
             chosen["test_rms"],
             marker="o",
-            markersize=10,
+            markersize=11,
             markerfacecolor="none",
             color=style["color"],
             linestyle="none",
         )
-    budget = float(table["budget_tv"].iloc[0])
-    if np.isfinite(budget):
-        ax.axvline(budget, color="grey", linestyle=":", linewidth=1.0)
+    cap = float(table["cap_tv"].iloc[0])
+    if np.isfinite(cap):
+        ax.axvline(cap, color="grey", linestyle=":", linewidth=1.0)
     ax.set(xscale="log", yscale="log", xlabel="test TV(u) (N)", ylabel="test tail RMS (rad)")
-    ax.plot(
-        [],
-        [],
-        marker="*",
-        color="grey",
-        linestyle="none",
-        markersize=10,
-        label="paper / default gains",
-    )
-    ax.plot(
-        [],
-        [],
-        marker="o",
-        markerfacecolor="none",
-        color="grey",
-        linestyle="none",
-        markersize=9,
-        label="chosen for tuned.toml",
-    )
+    for marker, size, text, face in (
+        ("*", 10, "paper / default gains", "grey"),
+        ("D", 5, "each seed's choice (on validation)", "grey"),
+        ("o", 9, "chosen for tuned.toml", "none"),
+    ):
+        ax.plot(
+            [],
+            [],
+            marker=marker,
+            markerfacecolor=face,
+            color="grey",
+            linestyle="none",
+            markersize=size,
+            label=text,
+        )
     ax.legend(fontsize=7, ncol=2, loc="best")
-    n_trials = int((table["kind"] == "trial").groupby(table["controller"]).sum().max())
     return embed(
         fig,
         "fig-pareto",
-        "Pareto fronts on the held-out test scenarios",
-        f"Each controller's Pareto points (on the training scenarios, {n_trials} trials "
-        "of the same NSGA-II budget), evaluated on the test scenarios (faint dots); "
-        "the line joins those not dominated on the test set; stars: the "
-        "paper's / default gains; circles: the point chosen for tuned.toml; "
+        "Pareto fronts, shown on the held-out test scenarios",
+        "Each controller's Pareto points on the training scenarios (the same NSGA-II; "
+        f"{_budget_words(table)}), evaluated on the test scenarios (faint dots); the line joins "
+        "those not dominated on the test set, for display only; stars: the paper's / "
+        "default gains; diamonds: each seed's point chosen on the validation scenarios; "
+        "circles: the point chosen for tuned.toml (the median seed on validation). "
         + (
-            f"dotted line: the effort budget, the paper-gain AFSMC's test TV(u) = "
-            f"{format_number(budget)} N. "
-            if np.isfinite(budget)
-            else "no effort budget (the paper-gain AFSMC fails a test run). "
+            f"Dotted line: the effort cap, the paper-gain AFSMC's validation TV(u) = "
+            f"{format_number(cap)} N (a choice within it on validation may exceed it on test). "
+            if np.isfinite(cap)
+            else "No effort cap (the paper-gain AFSMC fails a validation run). "
         )
         + "Points with a failed test run are left out.",
     )
 
 
+def _spread(values: pd.Series) -> str:
+    """Median over seeds and [min–max] of the test tail RMS, as text."""
+    if not len(values):
+        return "–"
+    if len(values) == 1:
+        return f"{format_number(values.iloc[0])} (1 seed)"
+    return (
+        f"{format_number(values.median())} [{format_number(values.min())}–"
+        f"{format_number(values.max())}]"
+    )
+
+
+def chosen_table(table: pd.DataFrame) -> Table:
+    """Per controller: the point chosen on validation, its test outcome, the seed spread.
+
+    Parameters
+    ----------
+    table : DataFrame
+        ``pareto.parquet`` of ``afsmc-study tune``.
+
+    Returns
+    -------
+    Table
+        One row per controller; a controller with no point within the cap says so and has
+        no rank or numbers.
+    """
+    summary = tuned_summary(table).set_index("controller")
+    rows: list[list[Cell]] = []
+    for label in controller_order(table["controller"]):
+        row = summary.loc[label]
+        paper = format_number(row["paper_test_rms"])
+        if row["status"] != "chosen":
+            rows.append([label, (str(row["status"]), ""), "–", "–", "–", "–", paper])
+            continue
+        picks = table[(table["controller"] == label) & table["seed_choice"].astype(bool)]
+        rows.append(
+            [
+                label,
+                (
+                    f"seed {int(row['seed'])}, trial {int(row['trial'])}",
+                    _params_words(str(row["params"])),
+                ),
+                f"{format_number(row['validation_rms'])} / {format_number(row['validation_tv'])}",
+                f"{format_number(row['test_rms'])} / {format_number(row['test_tv'])}",
+                (_spread(picks["test_rms"]), f"{len(picks)} of {int(row['seeds'])} seeds"),
+                f"{format_number(row['test_tv_min'])}–{format_number(row['test_tv_max'])}",
+                paper,
+            ]
+        )
+    cap = float(table["cap_tv"].iloc[0])
+    return Table(
+        "table-tuned",
+        "The tuned points, chosen on validation, with their test outcomes",
+        [
+            "controller",
+            "chosen point",
+            "validation tail RMS (rad) / TV(u) (N)",
+            "test tail RMS (rad) / TV(u) (N)",
+            "test tail RMS over seeds: median [min–max]",
+            "test TV(u) over seeds (N)",
+            "paper gains: test tail RMS (rad)",
+        ],
+        rows,
+        note=f"Rule: {RULE}. "
+        + (
+            f"Cap: {format_number(cap)} N. "
+            if np.isfinite(cap)
+            else "No cap: the paper-gain AFSMC fails a validation run. "
+        )
+        + "Over seeds: the per-seed choices of the seeds that have a point within the cap.",
+    )
+
+
 def equal_effort_table(table: pd.DataFrame) -> Table:
-    """ "At equal control effort, who tracks best": best test tail RMS under each budget."""
-    tested = _tested(table)
-    reference = float(table["budget_tv"].iloc[0])
+    """ "At equal control effort, who tracks best": the validation rule at several caps.
+
+    Parameters
+    ----------
+    table : DataFrame
+        ``pareto.parquet`` of ``afsmc-study tune``.
+
+    Returns
+    -------
+    Table
+        One row per cap (a multiple of the paper-gain AFSMC's validation TV(u)): per
+        controller the test tail RMS of its per-seed choices under that cap, median
+        [min–max] over seeds, ranked by the median; "none" when no seed has a point.
+    """
+    reference = float(table["cap_tv"].iloc[0])
     labels = controller_order(table["controller"])
+    columns = ["validation TV(u) cap (N)", *labels]
     rows: list[list[Cell]] = []
     if not np.isfinite(reference):
         return Table(
             "table-equal-effort",
             "At equal control effort, who tracks best",
-            ["test TV(u) budget (N)", *labels],
+            columns,
             rows,
-            note="No effort budget: the paper-gain AFSMC fails a test run.",
+            note=f"No effort cap ({NO_CAP}).",
         )
     for factor in BUDGET_FACTORS:
-        budget = factor * reference
-        best = {}
-        for label in labels:
-            candidates = tested[(tested["controller"] == label) & (tested["test_tv"] <= budget)]
-            best[label] = candidates["test_rms"].min() if len(candidates) else np.nan
-        ranked = sorted(labels, key=lambda k: (np.isnan(best[k]), best[k]))
-        rank = {label: i + 1 for i, label in enumerate(ranked) if not np.isnan(best[label])}
-        cells: list[Cell] = [f"≤ {format_number(budget)} ({factor:g} ×)"]
-        cells += [
-            (format_number(best[k]), f"rank {rank[k]}" if k in rank else "none") for k in labels
-        ]
+        cap = factor * reference
+        picks = table[seed_choices(table, cap)]
+        values = {label: picks[picks["controller"] == label]["test_rms"] for label in labels}
+        median = {k: float(v.median()) if len(v) else np.nan for k, v in values.items()}
+        ranked = sorted(labels, key=lambda k: (np.isnan(median[k]), median[k]))
+        rank = {label: i + 1 for i, label in enumerate(ranked) if not np.isnan(median[label])}
+        cells: list[Cell] = [f"≤ {format_number(cap)} ({factor:g} ×)"]
+        cells += [(_spread(values[k]), f"rank {rank[k]}" if k in rank else "none") for k in labels]
         rows.append(cells)
     return Table(
         "table-equal-effort",
         "At equal control effort, who tracks best",
-        ["test TV(u) budget (N)", *labels],
+        columns,
         rows,
-        note="Best test tail RMS (rad) among each controller's Pareto and paper-gain "
-        "points whose test TV(u) is within the budget and whose test runs all "
-        "held; budgets are multiples of the paper-gain AFSMC's test TV(u).",
+        note="Under each cap, every (controller, seed) picks by the validation rule (the "
+        "lowest validation tail RMS among its Pareto points within the cap on validation, "
+        "every validation run holding); cells: the test tail RMS (rad) of those picks, "
+        f"median [min–max] over seeds, ranked by the median; none: {NO_POINT}. Caps are "
+        "multiples of the paper-gain AFSMC's validation TV(u); nothing here is chosen on "
+        "the test set.",
     )
 
 
@@ -298,4 +446,27 @@ def fairness_section(metrics: pd.DataFrame, tune: pd.DataFrame | None, folder: P
         section.add(Paragraph(text))
     if tune is None or tune.empty:
         return section.note(f"No tuning results at {folder} (afsmc-study tune); no Pareto fronts.")
-    return section.add(pareto_figure(tune), equal_effort_table(tune))
+    missing = [column for column in TUNE_COLUMNS if column not in tune.columns]
+    if missing:
+        return section.note(
+            f"The tuning results at {folder} predate the train / validation / test split "
+            f"(no {', '.join(missing)}); rerun afsmc-study tune into a new folder."
+        )
+    section.add(
+        Paragraph(
+            f"Equal-budget tuning ({_budget_words(tune)}): the optimiser minimises on the "
+            "training scenarios, one point per controller is chosen on the validation "
+            "scenarios, and the test scenarios are only reported. " + _status_words(tune)
+        )
+    )
+    return section.add(pareto_figure(tune), chosen_table(tune), equal_effort_table(tune))
+
+
+def _status_words(tune: pd.DataFrame) -> str:
+    """Which controllers have no point within the cap, in one sentence (or nothing)."""
+    summary = tuned_summary(tune)
+    left = summary[summary["status"] != "chosen"]
+    if not len(left):
+        return ""
+    names = ", ".join(str(label) for label in left["controller"])
+    return f"Not ranked ({left['status'].iloc[0]}): {names}."

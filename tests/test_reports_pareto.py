@@ -1,4 +1,4 @@
-"""reports.pareto: paired counts, the test-set front, the equal-effort table, the section."""
+"""reports.pareto: paired counts, the test-set front, the chosen and equal-effort tables."""
 
 from __future__ import annotations
 
@@ -11,11 +11,13 @@ from reports.html import Paragraph
 from reports.pareto import (
     _front,
     beats_reference,
+    chosen_table,
     equal_effort_table,
     fairness_section,
     paired_paragraph,
     pareto_figure,
 )
+from study.tune_choice import NO_POINT, choose_points
 
 
 def _metrics() -> pd.DataFrame:
@@ -55,67 +57,137 @@ def test_paired_counts() -> None:
 
 
 def _tune() -> pd.DataFrame:
+    """Two controllers, two seeds; validation and test deliberately disagree.
+
+    Points are (validation TV, validation RMS, test TV, test RMS); the cap (the paper-gain
+    AFSMC's validation TV) is 60.
+    """
+    points = {
+        "afsmc": {
+            1: [(50.0, 0.01, 55.0, 0.02), (80.0, 0.005, 85.0, 0.001)],
+            2: [(55.0, 0.012, 52.0, 0.015), (70.0, 0.004, 75.0, 0.002)],
+        },
+        "lqr": {
+            1: [(40.0, 0.03, 45.0, 0.03), (90.0, 0.002, 95.0, 0.002), (200.0, 0.001, 210.0, 0.001)],
+            2: [(65.0, 0.02, 30.0, 0.0005)],  # over the cap on validation, best on test
+        },
+    }
     rows = []
-    for label, points in {
-        "afsmc": [(50.0, 0.01), (80.0, 0.02)],
-        "lqr": [(40.0, 0.03), (90.0, 0.002), (200.0, 0.001)],
-    }.items():
-        for i, (tv, rms) in enumerate(points):
-            rows.append(
-                {
-                    "controller": label,
-                    "trial": i,
-                    "kind": "trial",
-                    "pareto": True,
-                    "test_tv": tv,
-                    "test_rms": rms,
-                    "test_failures": 0.0,
-                    "chosen": i == 0,
-                    "budget_tv": 60.0,
-                }
-            )
+    for label, seeds in points.items():
+        for seed, trials in seeds.items():
+            for i, (vtv, vrms, ttv, trms) in enumerate(trials):
+                rows.append(
+                    {
+                        "controller": label,
+                        "controller_name": label,
+                        "seed": seed,
+                        "trial": i,
+                        "kind": "trial",
+                        "params": "{}",
+                        "pareto": True,
+                        "validation_tv": vtv,
+                        "validation_rms": vrms,
+                        "validation_failures": 0.0,
+                        "test_tv": ttv,
+                        "test_rms": trms,
+                        "test_failures": 0.0,
+                    }
+                )
         rows.append(
             {
                 "controller": label,
+                "controller_name": label,
+                "seed": -1,
                 "trial": -1,
                 "kind": "paper",
+                "params": "{}",
                 "pareto": False,
-                "test_tv": 60.0 if label == "afsmc" else 70.0,
+                "validation_tv": 60.0 if label == "afsmc" else 70.0,
+                "validation_rms": 0.011,
+                "validation_failures": 0.0,
+                "test_tv": 61.0,
                 "test_rms": 0.011,
                 "test_failures": 0.0,
-                "chosen": False,
-                "budget_tv": 60.0,
             }
         )
-    return pd.DataFrame(rows)
+    return choose_points(pd.DataFrame(rows), "afsmc")
 
 
 def test_front_drops_dominated_points() -> None:
     table = _tune()
     afsmc = table[(table["controller"] == "afsmc") & (table["kind"] == "trial")]
-    assert _front(afsmc)["test_tv"].tolist() == [50.0]  # (80, 0.02) is dominated
+    assert _front(afsmc)["test_tv"].tolist() == [52.0, 75.0, 85.0]  # (55, 0.02) is dominated
 
 
-def test_equal_effort_table_ranks_within_each_budget() -> None:
+def test_the_chosen_points_come_from_validation() -> None:
+    table = _tune()
+    chosen = table[table["chosen"]].set_index("controller")
+    # afsmc: seed 1 picks (50, .01), seed 2 picks (55, .012); the median is seed 1's
+    assert chosen.loc["afsmc", ["seed", "validation_tv"]].tolist() == [1, 50.0]
+    assert chosen.loc["lqr", ["seed", "validation_tv"]].tolist() == [1, 40.0]
+    rows = {row[0]: row for row in chosen_table(table).rows}
+    assert rows["afsmc"][3] == "0.02 / 55"
+    assert rows["afsmc"][4] == ("0.0175 [0.015–0.02]", "2 of 2 seeds")
+    assert rows["lqr"][4] == ("0.03 (1 seed)", "1 of 2 seeds")  # seed 2 is over the cap
+
+
+def test_a_controller_with_no_point_within_the_cap_is_not_ranked() -> None:
+    table = _tune()
+    lqr = table["controller"] == "lqr"
+    over = choose_points(
+        table.assign(validation_tv=table["validation_tv"].where(~lqr, 500.0)), "afsmc"
+    )
+    rows = {row[0]: row for row in chosen_table(over).rows}
+    assert rows["lqr"][1] == (NO_POINT, "")
+    equal = equal_effort_table(over).rows[1]
+    assert equal[2] == ("–", "none")
+    section = fairness_section(_metrics(), over, Path("tune"))
+    first = section.blocks[1]
+    assert isinstance(first, Paragraph)
+    assert f"Not ranked ({NO_POINT}): lqr." in first.text
+
+
+def test_equal_effort_table_ranks_the_validation_picks_by_their_test_outcome() -> None:
     table = equal_effort_table(_tune())
     half, equal, double = table.rows
-    assert half[1:] == [("–", "none"), ("–", "none")]  # nothing at TV ≤ 30
-    assert equal[1:] == [("0.01", "rank 1"), ("0.03", "rank 2")]
-    assert double[1:] == [("0.01", "rank 2"), ("0.002", "rank 1")]
+    assert half[1:] == [("–", "none"), ("–", "none")]  # nothing at validation TV ≤ 30
+    assert equal[1:] == [("0.0175 [0.015–0.02]", "rank 1"), ("0.03 (1 seed)", "rank 2")]
+    # cap 120: afsmc seeds pick (80, .005) → .001 and (70, .004) → .002; lqr seed 1 picks
+    # (90, .002) → .002 and seed 2 (65, .02) → .0005
+    assert double[1:] == [("0.0015 [0.001–0.002]", "rank 2"), ("0.00125 [5.00e−4–0.002]", "rank 1")]
 
 
-def test_no_budget_when_the_reference_fails() -> None:
-    table = _tune().assign(budget_tv=np.nan)
-    assert equal_effort_table(table).rows == []
-    assert "no effort budget" in pareto_figure(table).caption
+def test_test_values_do_not_move_the_tables_choices() -> None:
+    table = _tune()
+    shuffled = table.assign(test_rms=table["test_rms"][::-1].to_numpy())
+    again = choose_points(shuffled, "afsmc")
+    assert again["chosen"].equals(table["chosen"])
+    assert again["seed_choice"].equals(table["seed_choice"])
+
+
+def test_no_cap_when_the_reference_fails() -> None:
+    table = _tune()
+    paper = (table["controller"] == "afsmc") & (table["kind"] == "paper")
+    failed = choose_points(table.assign(validation_failures=np.where(paper, 1.0, 0.0)), "afsmc")
+    assert equal_effort_table(failed).rows == []
+    assert "No effort cap" in pareto_figure(failed).caption
+    assert not failed["chosen"].any()
 
 
 def test_figure_and_section() -> None:
     figure = pareto_figure(_tune())
     assert figure.uri.startswith("data:image/png;base64,")
-    assert "60 N" in figure.caption
+    assert "validation TV(u) = 60 N" in figure.caption
+    assert "1–3 trials per seed" in figure.caption
     section = fairness_section(_metrics(), _tune(), Path("tune"))
-    assert [type(b).__name__ for b in section.blocks] == ["Paragraph", "EmbeddedFigure", "Table"]
+    kinds = [type(b).__name__ for b in section.blocks]
+    assert kinds == ["Paragraph", "Paragraph", "EmbeddedFigure", "Table", "Table"]
     alone = fairness_section(_metrics(), None, Path("nowhere"))
     assert isinstance(alone.blocks[-1], Paragraph)
     assert alone.blocks[-1].note
+    old = _tune().drop(columns=["validation_rms", "cap_tv"])
+    stale = fairness_section(_metrics(), old, Path("old"))
+    assert isinstance(stale.blocks[-1], Paragraph)
+    assert "predate the train / validation / test split (no validation_rms, cap_tv)" in (
+        stale.blocks[-1].text
+    )
