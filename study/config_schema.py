@@ -347,10 +347,21 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def render_rst() -> str:
-    """The reference as reStructuredText: a rubric and a list-table per table."""
+def render_rst(schema: tuple[ConfigTable, ...] = SCHEMA) -> str:
+    """The reference as reStructuredText: a rubric and a list-table per table.
+
+    Parameters
+    ----------
+    schema : tuple of ConfigTable
+        The tables to render (default: a study config's, :data:`SCHEMA`).
+
+    Returns
+    -------
+    str
+        The reStructuredText.
+    """
     lines: list[str] = []
-    for table in SCHEMA:
+    for table in schema:
         title = table.path if table.path.startswith("(") else f"[{table.path}]"
         if table.form == "array of tables":
             title = f"[[{table.path}]]"

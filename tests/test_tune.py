@@ -348,3 +348,18 @@ def test_undecodable_tune_and_tuned_files_name_the_file_and_byte(
         assert str(file) in str(info.value)
     assert main(["run", "smoke", "--params", str(file), "--out", str(tmp_path / "o")]) == 2
     assert not (tmp_path / "o").exists()  # refused before anything was written
+
+
+def test_the_tune_schema_declares_exactly_the_parsers_keys() -> None:
+    from study import tune_config
+    from study.config_schema import render_rst
+    from study.tune_schema import TUNE_SCHEMA
+
+    keys = {table.path: sorted(table.key_names) for table in TUNE_SCHEMA}
+    assert keys == {
+        "(top level)": sorted(tune_config.SECTIONS),
+        "tune": sorted(tune_config.TUNE_KEYS),
+        "controllers": sorted(tune_config.CONTROLLER_KEYS),
+        "controllers.space.<parameter>": sorted(tune_config.DIMENSION_KEYS),
+    }
+    assert render_rst(TUNE_SCHEMA).count(".. list-table::") == len(TUNE_SCHEMA)

@@ -2,6 +2,8 @@
 
 ``config-reference``
     every table and key of a study config (:data:`study.config_schema.SCHEMA`);
+``tune-config-reference``
+    every table and key of a tune config (:data:`study.tune_schema.TUNE_SCHEMA`);
 ``deviations-table``
     every deviation from the paper (:data:`afsmc.deviations.DEVIATIONS`);
 ``controller-table``
@@ -56,6 +58,14 @@ class ConfigReference(_RstDirective):
         return render_rst()
 
 
+class TuneConfigReference(_RstDirective):
+    def text(self) -> str:
+        from study.config_schema import render_rst
+        from study.tune_schema import TUNE_SCHEMA
+
+        return render_rst(TUNE_SCHEMA)
+
+
 class DeviationsTable(_RstDirective):
     def text(self) -> str:
         from afsmc.deviations import DEVIATIONS
@@ -93,6 +103,7 @@ def escape_bars(
 def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("autodoc-process-docstring", escape_bars, priority=100)
     app.add_directive("config-reference", ConfigReference)
+    app.add_directive("tune-config-reference", TuneConfigReference)
     app.add_directive("deviations-table", DeviationsTable)
     app.add_directive("controller-table", ControllerTable)
     return {"parallel_read_safe": True, "parallel_write_safe": True, "version": "1"}
