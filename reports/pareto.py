@@ -255,10 +255,10 @@ def chosen_table(table: pd.DataFrame) -> Table:
         One row per controller; a controller with no point within the cap says so and has
         no rank or numbers.
     """
-    summary = tuned_summary(table).set_index("controller")
+    summary = {str(row["controller"]): row for _, row in tuned_summary(table).iterrows()}
     rows: list[list[Cell]] = []
     for label in controller_order(table["controller"]):
-        row = summary.loc[label]
+        row = summary[label]
         paper = format_number(row["paper_test_rms"])
         if row["status"] != "chosen":
             rows.append([label, (str(row["status"]), ""), "–", "–", "–", "–", paper])
