@@ -19,6 +19,9 @@ Two safeguards the paper names but does not enforce:
   ``det_min``, so Ĝ stays invertible along the trajectory. If Ĝ is singular anyway the kernel
   reports :data:`~afsmc.controller.STATUS_SINGULAR_GAIN` and the simulator ends the run.
 
+Where θ and w start (θ(0) = 0 and w(0) ≡ G_nominal(0) by default; the nominal G at the
+measured x(0), or the nominal fit of f and G, on request) is :mod:`afsmc.starting_point`.
+
 The compiled sample is :func:`afsmc.adaptive_kernel.afsmc_kernel` (allocation-free, one pass
 over the rules for the estimates and one for the updates; that module states its fixed
 summation order and how far it is from the straightforward one).
@@ -26,19 +29,25 @@ summation order and how far it is from the straightforward one).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from afsmc.adaptive_kernel import N_INPUTS as _N_IN
 from afsmc.adaptive_kernel import afsmc_kernel
-from afsmc.adaptive_layout import AFSMC_LAYOUT
+from afsmc.adaptive_layout import AFSMC_LAYOUT, ROWS_CONSTANT, ROWS_MEASURED, ROWS_PACKED
 from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid
-from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.registry import split_overrides
 from afsmc.sliding import Blend
+from afsmc.starting_point import (
+    StartingPoint,
+    check_start_choice,
+    measured_gain_rows,
+    starting_point,
+)
 from afsmc.validation import checked_array, checked_bool, checked_number
 
 __all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel"]
@@ -86,6 +95,14 @@ class AFSMCParameters:
         leaves them to the designer; defaults equal its own |f|max = 16 and |g|max = 1.9.
     det_min : float
         The Ĝ guard's floor on |det Ĝ(x)|; default 0.1 (the nominal |det G(0)| is 16/9).
+    initial_gain : {"origin", "measured"}
+        Where Ĝ starts (:mod:`afsmc.starting_point`). "origin" (default): w_ij(0) ≡
+        g_ij(nominal, x = 0). "measured": w_ij(0) ≡ g_ij(nominal, x(0)) at the first measured
+        state, so Ĝ(x) = G(q(0)) at t = 0. Not in the paper.
+    initial_model : {"zero", "nominal"}
+        "zero" (default): θ(0) = 0, w(0) by ``initial_gain``. "nominal": θ(0), w(0) fitted to
+        the nominal f(x) and G(x) (the fuzzy SMC's fit), adaptation still on; default bounds
+        are raised to the fit's maxima. Not with ``initial_gain = "measured"``.
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
@@ -104,6 +121,8 @@ class AFSMCParameters:
     theta_bound: float = 16.0
     w_bound: float = 1.9
     det_min: float = 0.1
+    initial_gain: str = "origin"
+    initial_model: str = "zero"
 
     def __post_init__(self) -> None:
         pairs = {
@@ -129,6 +148,7 @@ class AFSMCParameters:
             raise ValueError(f"AFSMC.blend: got {self.blend!r}, expected 'input' or 'surface'")
         for name in ("integral_surface", "hitting"):
             checked_bool("AFSMC", name, getattr(self, name))
+        check_start_choice("AFSMC", self.initial_gain, self.initial_model)
 
 
 class AdaptiveFuzzySlidingMode(Controller):
@@ -141,13 +161,23 @@ class AdaptiveFuzzySlidingMode(Controller):
     grid : GaussianGrid
         Fuzzy sets (paper §6 by default: 625 rules).
     nominal : PendulumParameters
-        Nominal plant used only for the default initial estimate of Ĝ.
+        Nominal plant, used only for the initial estimates (:mod:`afsmc.starting_point`).
     theta0 : ndarray, shape (2, n_rules), optional
-        Initial f̂ consequents; default 0 (the paper gives none).
+        Initial f̂ consequents; default by ``params.initial_model`` (θ(0) = 0: the paper gives
+        none). Only with ``initial_model = "zero"``.
     w0 : ndarray, shape (2, 2, n_rules), optional
-        Initial Ĝ consequents; default w_ij ≡ g_ij(nominal, x = 0), a known control direction.
+        Initial Ĝ consequents; default by ``params.initial_gain`` and ``initial_model``
+        (w_ij ≡ g_ij(nominal, x = 0), a known control direction). Only with
+        ``initial_gain = "origin"`` and ``initial_model = "zero"``.
     name : str
         Registry name carried into results.
+
+    Raises
+    ------
+    ValueError
+        If ``theta0`` or ``w0`` is given with a choice of initial estimates that sets it, has
+        the wrong shape or lies outside its projection bound; or if ``theta0`` has a row of
+        several values with ``initial_gain = "measured"``.
     """
 
     kernel = staticmethod(afsmc_kernel)
@@ -167,11 +197,12 @@ class AdaptiveFuzzySlidingMode(Controller):
         self.nominal = nominal
         self.name = name
         n = grid.n_rules
-        if theta0 is None:
-            theta0 = np.zeros((2, n))
-        if w0 is None:
-            _, G0 = drift_and_gain(np.zeros(4), nominal.as_array())
-            w0 = np.broadcast_to(G0[:, :, None], (2, 2, n))
+        start = self._start(theta0, w0)
+        self._start_point = start
+        if (start.theta_bound, start.w_bound) != (self.params.theta_bound, self.params.w_bound):
+            self.params = replace(self.params, theta_bound=start.theta_bound, w_bound=start.w_bound)
+        theta0 = start.theta0 if theta0 is None else theta0
+        w0 = start.w0 if w0 is None else w0
         theta0 = np.asarray(theta0, dtype=np.float64)
         w0 = np.asarray(w0, dtype=np.float64)
         if theta0.shape != (2, n):
@@ -190,7 +221,34 @@ class AdaptiveFuzzySlidingMode(Controller):
                 )
         self._theta0 = theta0.copy()
         self._w0 = w0.copy()
+        if start.measured_gain and not _constant_rows(self._theta0)["initial_rows_constant"]:
+            raise ValueError(
+                "AFSMC.theta0: a row holds several values, expected each row one value with "
+                "initial_gain = 'measured' (the drift norms read θ0 as six constants)"
+            )
         self._packed = self._pack()
+
+    def _start(self, theta0: np.ndarray | None, w0: np.ndarray | None) -> StartingPoint:
+        """The starting point of :mod:`afsmc.starting_point`, refusing arrays it would set."""
+        q, defaults = self.params, AFSMCParameters()
+        given = [label for label, v in (("theta0", theta0), ("w0", w0)) if v is not None]
+        sets = {"theta0": q.initial_model != "zero"}
+        sets["w0"] = sets["theta0"] or q.initial_gain != "origin"
+        for label in given:
+            if sets[label]:
+                raise ValueError(
+                    f"AFSMC.{label}: given with initial_gain = {q.initial_gain!r}, "
+                    f"initial_model = {q.initial_model!r}, expected no {label} (that choice "
+                    "sets it) or the defaults 'origin', 'zero'"
+                )
+        return starting_point(
+            q.initial_gain,
+            q.initial_model,
+            self.grid,
+            self.nominal,
+            (q.theta_bound, q.w_bound),
+            (defaults.theta_bound, defaults.w_bound),
+        )
 
     def _pack(self) -> np.ndarray:
         q = self.params
@@ -214,7 +272,7 @@ class AdaptiveFuzzySlidingMode(Controller):
                 "hitting": 1.0 if q.hitting else 0.0,
                 "blend": int(Blend[q.blend.upper()]),
                 "n_sets": len(self.grid.centres),
-                **_constant_rows(np.concatenate([self._theta0, self._w0.reshape(4, -1)])),
+                **self._initial_rows(),
             }
         )
         return np.concatenate(
@@ -227,17 +285,44 @@ class AdaptiveFuzzySlidingMode(Controller):
             ]
         )
 
+    def _initial_rows(self) -> dict[str, Any]:
+        """The header's ``initial_rows_constant`` and ``initial_row_values`` fields."""
+        if self._start_point.measured_gain:  # θ0's rows here, w0's in each run's z
+            values = np.concatenate([self._theta0[:, 0], np.zeros(4)])
+            return {"initial_rows_constant": ROWS_MEASURED, "initial_row_values": values}
+        return _constant_rows(np.concatenate([self._theta0, self._w0.reshape(4, -1)]))
+
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
-        return np.concatenate([np.zeros(2), self._theta0.ravel(), self._w0.ravel()])
+        """z(0) = (∫e = 0, θ(0), w(0)) for a run from ``x0``; with ``initial_gain =
+        "measured"`` w(0)'s rows are G_nominal(x0) and their four values follow w.
+
+        Parameters
+        ----------
+        x0 : ndarray, shape (4,) or (8,)
+            The plant's initial state, the controller's first measurement.
+
+        Returns
+        -------
+        ndarray
+            A new array (2 + 6 N values, 4 more with ``initial_gain = "measured"``).
+        """
+        head, theta = np.zeros(2), self._theta0.ravel()
+        if not self._start_point.measured_gain:
+            return np.concatenate([head, theta, self._w0.ravel()])
+        rows = measured_gain_rows(x0, self.nominal, self.params.w_bound)
+        return np.concatenate([head, theta, np.repeat(rows, self.grid.n_rules), rows])
 
     def split_state(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return (∫e, θ of shape (2, N), w of shape (2, 2, N)) views of a state vector."""
         n = self.grid.n_rules
-        return z[:2], z[2 : 2 + 2 * n].reshape(2, n), z[2 + 2 * n :].reshape(2, 2, n)
+        return z[:2], z[2 : 2 + 2 * n].reshape(2, n), z[2 + 2 * n : 2 + 6 * n].reshape(2, 2, n)
 
     def describe(self) -> dict[str, Any]:
         info = {"name": self.name, **asdict(self.params)}
         info["grid"] = {"centres": list(self.grid.centres), "width": self.grid.width}
+        fit = self._start_point.fit
+        if fit is not None:
+            info["initial_fit"] = {"ridge": fit.ridge, "holdout_rms": fit.summary()}
         return info
 
 
@@ -250,7 +335,7 @@ def _constant_rows(rows: np.ndarray) -> dict[str, Any]:
     bits = rows.view(np.uint64)
     constant = rows.shape[1] > 0 and bool(np.all(bits == bits[:, :1]))
     return {
-        "initial_rows_constant": 1.0 if constant else 0.0,
+        "initial_rows_constant": ROWS_CONSTANT if constant else ROWS_PACKED,
         "initial_row_values": rows[:, 0] if constant else np.zeros(rows.shape[0]),
     }
 

@@ -13,6 +13,9 @@ One call does, with N rules and no array allocated:
    row of θ0 and w0 is one value (the defaults; header field ``initial_rows_constant``) the
    pass subtracts those six values instead of reading θ0 and w0, so its working set (θ, w
    and ξ, 35 KB at 625 rules) stays in a 48 KB L1 cache; the same operations either way.
+   With ``initial_gain = "measured"`` w0's four row values are the run's own, read from the
+   state z after w (:data:`afsmc.adaptive_layout.ROWS_MEASURED`), so the drift is measured
+   from the estimate the run started from.
 
 **The order of the floating-point operations is fixed here, the same on every machine**, and
 differs from the straightforward implementation (:func:`afsmc.fuzzy.fuzzy_basis` and six
@@ -58,6 +61,8 @@ import numba
 import numpy as np
 
 from afsmc.adaptive_layout import AFSMC_LAYOUT as _L
+from afsmc.adaptive_layout import ROWS_CONSTANT as _CODE_CONSTANT
+from afsmc.adaptive_layout import ROWS_MEASURED as _CODE_MEASURED
 from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.fuzzy import memberships
 from afsmc.lanes import lane_dot_rows, project_rows
@@ -234,7 +239,8 @@ def afsmc_kernel(
 ) -> int:
     """One AFSMC sample (module docstring); the kernel contract of :mod:`afsmc.controller`.
 
-    State z = (∫e (2), θ (2 × N), w (4 × N)); p = header, grid centres and widths, θ0, w0.
+    State z = (∫e (2), θ (2 × N), w (4 × N)[, w0's 4 row values when ``initial_gain`` is
+    "measured"]); p = header, grid centres and widths, θ0, w0.
     """
     x, r, z, p, u, diag = (
         borrowed(x),
@@ -321,9 +327,14 @@ def afsmc_kernel(
             d00 = d01 = d10 = d11 = 0.0  # the guard rejects the update of w
     steps = (st0, st1, d00, d01, d10, d11)
     bounds = (m_theta, m_theta, m_w, m_w, m_w, m_w)
-    if p[_ROWS_CONSTANT] == 1.0:  # θ0, w0 row-constant: their six values, not 30 KB read
+    rows_code = p[_ROWS_CONSTANT]
+    if rows_code == _CODE_CONSTANT:  # θ0, w0 row-constant: their six values, not 30 KB read
         at = _ROW_VALUES
         initial = (p[at], p[at + 1], p[at + 2], p[at + 3], p[at + 4], p[at + 5])
+        r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, initial, 0, n)
+    elif rows_code == _CODE_MEASURED:  # w0's rows measured at x(0): kept in z after w
+        at, tail = _ROW_VALUES, 2 + 6 * n
+        initial = (p[at], p[at + 1], z[tail], z[tail + 1], z[tail + 2], z[tail + 3])
         r0, r1, r2, r3, r4, r5 = project_rows(xi, z, 2, n, 6, steps, bounds, initial, 0, n)
     else:
         theta0_at = HEADER + 2 * N_INPUTS * n_sets  # θ0 and w0 follow the grid in p

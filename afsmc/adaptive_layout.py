@@ -10,7 +10,16 @@ from __future__ import annotations
 
 from afsmc.layout import ParameterLayout
 
-__all__ = ["AFSMC_LAYOUT"]
+__all__ = ["AFSMC_LAYOUT", "ROWS_CONSTANT", "ROWS_MEASURED", "ROWS_PACKED"]
+
+ROWS_PACKED = 0.0
+"""``initial_rows_constant`` code: the drift norms read θ0 and w0 from ``p`` entry by entry."""
+ROWS_CONSTANT = 1.0
+"""Code: every row of θ0 and w0 is one value, the six values in ``initial_row_values``."""
+ROWS_MEASURED = 2.0
+"""Code: θ0's rows are the constants of ``initial_row_values``; w0's four rows are constants
+set per run from the measured x(0) (``initial_gain = "measured"``), stored after w in the
+controller's state z, not in ``p`` (whose w0 block and last four row values are then 0)."""
 
 AFSMC_LAYOUT = ParameterLayout(
     "afsmc",
@@ -30,7 +39,7 @@ AFSMC_LAYOUT = ParameterLayout(
         ("hitting", 1),  # 1.0: hitting control on
         ("blend", 1),  # a afsmc.sliding.Blend code
         ("n_sets", 1),  # fuzzy sets per input
-        ("initial_rows_constant", 1),  # 1.0: every row of θ0 and of w0 is one value
+        ("initial_rows_constant", 1),  # ROWS_PACKED, ROWS_CONSTANT or ROWS_MEASURED
         ("initial_row_values", 6),  # then those values: θ0's 2 rows, w0's 4 (else 0)
     ],
 )
@@ -38,5 +47,8 @@ AFSMC_LAYOUT = ParameterLayout(
 
 The last two fields let the kernel compute the drift diagnostics ‖θ − θ0‖, ‖w − w0‖ from
 six numbers instead of reading θ0 and w0 (30 KB at 625 rules) every sample, when every row
-is constant (the defaults: θ0 = 0, w0 ≡ Ĝ(nominal, x = 0)). The values are the rows' own
-floats, so the arithmetic, and every result, is the same either way."""
+is constant (:data:`ROWS_CONSTANT`; the defaults: θ0 = 0, w0 ≡ Ĝ(nominal, x = 0)). The values
+are the rows' own floats, so the arithmetic, and every result, is the same either way. With
+``initial_gain = "measured"`` (:data:`ROWS_MEASURED`) w0 differs from run to run while ``p``
+does not, so its four row values travel in the state z instead: the drift is measured from
+z(0), the estimate each run actually started from."""

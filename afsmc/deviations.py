@@ -52,8 +52,11 @@ DEVIATIONS: list[dict[str, str]] = [
     {
         "item": "Initial estimates",
         "paper": "not given",
-        "here": "θ(0) = 0, w_ij(0) ≡ g_ij(nominal, x = 0) (= −4/3 on the diagonal)",
-        "reason": "a known control direction, as usual in adaptive control",
+        "here": "θ(0) = 0, w_ij(0) ≡ g_ij(nominal, x = 0) (= −4/3 on the diagonal); options "
+        "initial_gain = 'measured' (w_ij(0) ≡ g_ij(nominal, x(0))) and initial_model = "
+        "'nominal' (θ(0), w(0) fitted to the nominal f, G)",
+        "reason": "a known control direction, as usual in adaptive control; the options give "
+        "the AFSMC the information a model-based rival has, to measure what it is worth",
     },
     {
         "item": "ZO/NZ memberships (eqs. 31–33)",

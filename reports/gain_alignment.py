@@ -7,7 +7,8 @@ G Ĝ⁻¹, for the hitting term to drive s towards 0. :func:`alignment_grid` map
 nominal plant (:func:`afsmc.plant.drift_and_gain`) and Ĝ = G(0), the AFSMC's initial estimate.
 :func:`alignment_figure` draws it with the ROA outcome of a controller overlaid and
 :func:`alignment_sentence` states, from the numbers, how well λ_min separates failures from
-successes (the AUC of λ_min as a predictor of success: 1 = perfectly separated).
+successes (the AUC of λ_min as a predictor of success: 1 = perfectly separated, computed by
+:func:`success_auc`, which :mod:`reports.gain_predictors` uses for every other predictor).
 """
 
 from __future__ import annotations
@@ -20,11 +21,19 @@ from afsmc.plant import NOMINAL, drift_and_gain
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.tables import format_number
 
-__all__ = ["alignment_figure", "alignment_grid", "alignment_sentence", "lambda_min"]
+__all__ = [
+    "alignment_figure",
+    "alignment_grid",
+    "alignment_sentence",
+    "lambda_min",
+    "success_auc",
+]
 
 
-def lambda_min(q1: float, q2: float, params: np.ndarray | None = None) -> float:
-    """λ_min of the symmetric part of G(x) G(0)⁻¹ at x = (q1, q2, 0, 0).
+def lambda_min(
+    q1: float, q2: float, params: np.ndarray | None = None, G_hat: np.ndarray | None = None
+) -> float:
+    """λ_min of the symmetric part of G(x) Ĝ⁻¹ at x = (q1, q2, 0, 0).
 
     Parameters
     ----------
@@ -32,13 +41,15 @@ def lambda_min(q1: float, q2: float, params: np.ndarray | None = None) -> float:
         Angles, rad.
     params : ndarray, optional
         Packed plant parameters (default the nominal plant).
+    G_hat : ndarray, shape (2, 2), optional
+        The estimate Ĝ (default G(0) of the same plant, the AFSMC's default start).
 
     Returns
     -------
     float
     """
     p = NOMINAL.as_array() if params is None else params
-    _, G0 = drift_and_gain(np.zeros(4), p)
+    G0 = drift_and_gain(np.zeros(4), p)[1] if G_hat is None else np.asarray(G_hat)
     _, G = drift_and_gain(np.array([q1, q2, 0.0, 0.0]), p)
     M = G @ np.linalg.inv(G0)
     return float(np.linalg.eigvalsh(0.5 * (M + M.T))[0])
@@ -67,9 +78,9 @@ def alignment_sentence(grid: pd.DataFrame, controller: str = "afsmc") -> str:
             f"{controller} {state} everywhere on the grid; λ_min ranges from "
             f"{format_number(lam.min())} to {format_number(lam.max())}, nothing to separate."
         )
-    auc = _auc(lam, ok)
+    auc = success_auc(lam, ok)
     radius = -pd.concat([grid["q1_0"].abs(), grid["q2_0"].abs()], axis=1).max(axis=1)
-    auc_radius = _auc(radius, ok)
+    auc_radius = success_auc(radius, ok)
     worst_ok, best_fail = float(lam[ok].min()), float(lam[~ok].max())
     below = lam < best_fail
     return (
@@ -84,7 +95,25 @@ def alignment_sentence(grid: pd.DataFrame, controller: str = "afsmc") -> str:
     )
 
 
-def _auc(score: pd.Series, ok: pd.Series) -> float:
+def success_auc(score: pd.Series, ok: pd.Series) -> float:
+    """The AUC of ``score`` as a predictor of success (higher score: success predicted).
+
+    The probability that a random success scores above a random failure, ties counting ½
+    (the Mann–Whitney U statistic over the product of the two counts): 1 separates
+    perfectly, 0.5 is chance, below 0.5 predicts the wrong way.
+
+    Parameters
+    ----------
+    score : Series
+        One value per grid point (e.g. λ_min, or −‖q(0)‖ so that small radii predict success).
+    ok : Series of bool
+        Success per grid point (both outcomes must occur).
+
+    Returns
+    -------
+    float
+    """
+    ok = ok.astype(bool)
     u = stats.mannwhitneyu(score[ok], score[~ok], alternative="two-sided").statistic
     return float(u) / float(ok.sum() * (~ok).sum())
 

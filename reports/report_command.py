@@ -173,6 +173,8 @@ def _roa(roa: ResultSet | None, folder: Path) -> Section:
     figure = roa_figure(roa.metrics)
     if figure is None:
         return section.note(f"{folder}: the table has no q1_0 / q2_0 / success columns.")
+    from reports import gain_predictors, roa_interventions
+
     section.add(figure)
     if "afsmc" in set(roa.metrics["controller"]):
         grid = gain_alignment.alignment_grid(roa.metrics, "afsmc")
@@ -180,6 +182,18 @@ def _roa(roa: ResultSet | None, folder: Path) -> Section:
             gain_alignment.alignment_figure(grid, "afsmc"),
             Paragraph(gain_alignment.alignment_sentence(grid, "afsmc")),
         )
+        scored = gain_predictors.predictor_grids(roa, "afsmc")
+        section.add(
+            gain_predictors.predictor_table(scored),
+            *(Paragraph(gain_predictors.predictor_sentence(g, c)) for c, g in scored.items()),
+        )
+        sentence = roa_interventions.intervention_sentence(roa.metrics, "afsmc")
+        if sentence is not None:
+            section.add(
+                roa_interventions.intervention_figure(roa.metrics, "afsmc"),
+                roa_interventions.intervention_table(roa.metrics, "afsmc"),
+                Paragraph(sentence),
+            )
     return section.add(
         roa_table(roa.metrics),
         failures.failure_summary(

@@ -70,7 +70,8 @@ def roa_figure(df: pd.DataFrame) -> EmbeddedFigure | None:
             )
             ax.plot(*_PAPER_Q0, marker="+", color="black", markersize=8, linestyle="none")
             ok, n = int(runs["success"].sum()), len(runs)
-            mark_controller(ax, label, f"  {ok}/{n}")
+            # a long label (the starting-point interventions) takes the count to a second line
+            mark_controller(ax, label, f"  {ok}/{n}" if len(label) <= 16 else f"\n     {ok}/{n}")
             ax.grid(False)
             ax.xaxis.set_major_locator(MaxNLocator(5))
             ax.yaxis.set_major_locator(MaxNLocator(5))

@@ -14,6 +14,8 @@ __all__ = ["REFERENCE_STYLE", "controller_order", "controller_style"]
 _PALETTE = {
     "afsmc": ("#1b6ac9", "-"),
     "afsmc-noadapt": ("#7fb0ec", "--"),
+    "afsmc Ĝ(0)=G(q(0))": ("#17becf", "-."),  # the roa study's starting-point interventions
+    "afsmc θ(0),w(0)=nominal fit": ("#bcbd22", ":"),
     "smc": ("#d62728", "-"),
     "smc-boundary": ("#ff9896", "--"),
     "lqr": ("#2ca02c", "-"),

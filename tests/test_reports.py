@@ -51,6 +51,11 @@ initial_angles = [[0.2, 0.2], [0.4, -0.4]]
 """,
     "roa": _CONTROLLERS
     + """
+[[controllers]]
+name = "afsmc"
+label = "afsmc Ĝ(0)=G(q(0))"
+params = { initial_gain = "measured" }
+
 [simulation]
 T = 1.0
 
@@ -125,6 +130,8 @@ def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> No
         "table-axis-mass",
         "table-axis-q0",
         "table-roa",
+        "table-roa-predictors",
+        "table-roa-interventions",
         "table-chatter",
         "table-ablation-grid",
         "table-ablation-adaptation_scale",
@@ -140,6 +147,7 @@ def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> No
         "heatmap-success",
         "heatmap-rms",
         "roa-map",
+        "roa-interventions",
         "chatter-zoom",
         "chatter-spectrum",
         "ablation-sweep",

@@ -1,0 +1,190 @@
+"""Where the AFSMC's estimates start: θ(0) and w(0), chosen by two parameters.
+
+The paper gives no initial consequents. The AFSMC's default starts from no model of f and a
+known control direction: θ(0) = 0 and w_ij(0) ≡ g_ij(nominal, x = 0), so Ĝ(x) = G(0) for
+every x at t = 0 (ξ is a partition of unity, eq. 19). Two parameters give it the information
+its rivals have, to test what that information is worth:
+
+``initial_gain``
+    ``"origin"`` (default): w_ij(0) ≡ g_ij(nominal, x = 0), one rule base for every run.
+    ``"measured"``: w_ij(0) ≡ g_ij(nominal, x(0)), the nominal G (eq. 1) at the first measured
+    state, so Ĝ(x) = G(q(0)) at t = 0 (G depends on q only). What a model-based controller
+    knows at its first sample; it changes from run to run, so its four row values are carried
+    in the state z (:data:`afsmc.adaptive_layout.ROWS_MEASURED`), not in the packed ``p``.
+    The state x(0) is the one ``initial_state`` receives, i.e. the plant's initial state:
+    under measurement noise the first sample the kernel sees differs from it by that
+    sample's noise.
+``initial_model``
+    ``"zero"`` (default): θ(0) = 0, w(0) by ``initial_gain``.
+    ``"nominal"``: θ(0), w(0) fitted to the nominal f(x) and G(x) over the operating region
+    (:func:`afsmc.nominal_fit.fit_nominal_model`, the fuzzy SMC baseline's fit), with the
+    adaptive laws (eqs. 24–25) still on. The fitted consequents lie far outside the paper's
+    projection bounds (|θ| ≤ 16, |w| ≤ 1.9), so bounds left at their defaults are raised to the
+    fitted maxima (:func:`afsmc.nominal_fit.bound_above`), as the fuzzy SMC does; the projection
+    then never binds in practice. ``initial_gain = "measured"`` is refused with it: the fit
+    already estimates G at every state of the region.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from afsmc.fuzzy import GaussianGrid
+from afsmc.nominal_fit import DEFAULT_RIDGE, FuzzyModelFit, bound_above, fit_nominal_model
+from afsmc.plant import PendulumParameters, drift_and_gain
+
+__all__ = [
+    "INITIAL_GAINS",
+    "INITIAL_MODELS",
+    "StartingPoint",
+    "check_start_choice",
+    "measured_gain_rows",
+    "starting_point",
+]
+
+INITIAL_GAINS = ("origin", "measured")
+"""The values of ``initial_gain`` (the first is the default)."""
+INITIAL_MODELS = ("zero", "nominal")
+"""The values of ``initial_model`` (the first is the default)."""
+
+
+def check_start_choice(owner: str, initial_gain: object, initial_model: object) -> None:
+    """Raise ``ValueError`` naming the field and value unless the pair is a valid choice.
+
+    Parameters
+    ----------
+    owner : str
+        Prefix of the messages (``"AFSMC"``).
+    initial_gain, initial_model : object
+        The two parameters as given.
+
+    Raises
+    ------
+    ValueError
+        If either is not one of its values, or ``"measured"`` is paired with ``"nominal"``.
+    """
+    for field, value, allowed in (
+        ("initial_gain", initial_gain, INITIAL_GAINS),
+        ("initial_model", initial_model, INITIAL_MODELS),
+    ):
+        if not isinstance(value, str) or value not in allowed:
+            expected = " or ".join(repr(a) for a in allowed)
+            raise ValueError(f"{owner}.{field}: got {value!r}, expected {expected}")
+    if initial_gain == "measured" and initial_model == "nominal":
+        raise ValueError(
+            f"{owner}.initial_gain: got 'measured' with initial_model = 'nominal', expected "
+            "'origin' (the nominal fit already estimates G at every state)"
+        )
+
+
+@dataclass(frozen=True)
+class StartingPoint:
+    """The initial consequents a controller packs, and what they came from.
+
+    Attributes
+    ----------
+    theta0 : ndarray, shape (2, n_rules)
+        θ(0).
+    w0 : ndarray, shape (2, 2, n_rules)
+        w(0); all zero with ``initial_gain = "measured"`` (each run's own rows replace it).
+    measured_gain : bool
+        True when w(0) is set per run from x(0) (:func:`measured_gain_rows`).
+    theta_bound, w_bound : float
+        The projection bounds to use (raised to the fit's maxima for ``"nominal"``).
+    fit : FuzzyModelFit or None
+        The nominal fit, for ``initial_model = "nominal"``.
+    """
+
+    theta0: np.ndarray
+    w0: np.ndarray
+    measured_gain: bool
+    theta_bound: float
+    w_bound: float
+    fit: FuzzyModelFit | None = None
+
+
+def starting_point(
+    initial_gain: str,
+    initial_model: str,
+    grid: GaussianGrid,
+    nominal: PendulumParameters,
+    bounds: tuple[float, float],
+    default_bounds: tuple[float, float],
+) -> StartingPoint:
+    """θ(0), w(0) and the projection bounds for a choice of ``initial_gain``, ``initial_model``.
+
+    Parameters
+    ----------
+    initial_gain : {"origin", "measured"}
+    initial_model : {"zero", "nominal"}
+        See the module docstring (checked by :func:`check_start_choice`).
+    grid : GaussianGrid
+        The rule base.
+    nominal : PendulumParameters
+        The controller's nominal model.
+    bounds : (float, float)
+        The configured (theta_bound, w_bound).
+    default_bounds : (float, float)
+        Their defaults: a bound equal to its default is raised to the fit's maximum.
+
+    Returns
+    -------
+    StartingPoint
+    """
+    check_start_choice("AFSMC", initial_gain, initial_model)
+    n = grid.n_rules
+    theta_bound, w_bound = bounds
+    if initial_model == "nominal":
+        fit = fit_nominal_model(nominal, grid, DEFAULT_RIDGE)
+        if theta_bound == default_bounds[0]:
+            theta_bound = max(theta_bound, bound_above(fit.theta))
+        if w_bound == default_bounds[1]:
+            w_bound = max(w_bound, bound_above(fit.w))
+        return StartingPoint(fit.theta.copy(), fit.w.copy(), False, theta_bound, w_bound, fit)
+    theta0 = np.zeros((2, n))
+    if initial_gain == "measured":
+        return StartingPoint(theta0, np.zeros((2, 2, n)), True, theta_bound, w_bound)
+    _, G0 = drift_and_gain(np.zeros(4), nominal.as_array())
+    w0 = np.ascontiguousarray(np.broadcast_to(G0[:, :, None], (2, 2, n)))
+    return StartingPoint(theta0, w0, False, theta_bound, w_bound)
+
+
+def measured_gain_rows(x0: np.ndarray, nominal: PendulumParameters, w_bound: float) -> np.ndarray:
+    """(g11, g12, g21, g22) of the nominal G (eq. 1) at the measured x(0): w(0)'s four rows.
+
+    Parameters
+    ----------
+    x0 : array_like, shape (4,) or (8,)
+        The first measured state; its first four values (q1, q2, q̇1, q̇2) are used.
+    nominal : PendulumParameters
+        The controller's nominal model.
+    w_bound : float
+        The projection bound M_w: a row beyond it would be clipped at the first update.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+
+    Raises
+    ------
+    ValueError
+        If ``x0`` has fewer than 4 values or is not finite, or an entry of G(x(0)) exceeds
+        ``w_bound``.
+    """
+    x = np.asarray(x0, dtype=np.float64).ravel()
+    if x.size < 4 or not np.all(np.isfinite(x[:4])):
+        raise ValueError(
+            f"AFSMC.initial_gain = 'measured': x0 = {x0!r}, expected at least 4 finite "
+            "numbers (q1, q2, q1_dot, q2_dot, ...)"
+        )
+    _, G = drift_and_gain(np.ascontiguousarray(x[:4]), nominal.as_array())
+    rows = np.ascontiguousarray(G.ravel())
+    worst = float(np.max(np.abs(rows)))
+    if not worst <= w_bound:
+        raise ValueError(
+            f"AFSMC.initial_gain = 'measured': G(x0) at x0 = {x[:4].tolist()} has an entry of "
+            f"size {worst:.4g}, expected ≤ w_bound = {w_bound:.4g} (raise w_bound)"
+        )
+    return rows
