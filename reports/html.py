@@ -57,11 +57,16 @@ class Section:
         Heading.
     blocks : list of Block
         Content in order.
+    in_pdf : bool
+        False for reference material (configs, manifests, every failed run): the PDF keeps
+        the heading and a line saying where the content is, and report.html shows it
+        collapsed (a ``<details>`` element, opened by a click).
     """
 
     key: str
     title: str
     blocks: list[Block] = field(default_factory=list)
+    in_pdf: bool = True
 
     def add(self, *blocks: Block | None) -> Section:
         """Append the blocks that are not None; return self."""
@@ -94,7 +99,9 @@ def _environment() -> jinja2.Environment:
     return env
 
 
-def render_html(title: str, subtitle: str, sections: list[Section]) -> str:
+def render_html(
+    title: str, subtitle: str, sections: list[Section], *, for_pdf: bool = False
+) -> str:
     """Render the report.
 
     Parameters
@@ -103,6 +110,10 @@ def render_html(title: str, subtitle: str, sections: list[Section]) -> str:
         Heading of the first page.
     sections : list of Section
         Numbered in order.
+    for_pdf : bool
+        Render for the PDF: a section with ``in_pdf`` false keeps its heading and a line
+        saying the content is in report.html (default: the HTML, where such a section is
+        collapsed).
 
     Returns
     -------
@@ -112,4 +123,6 @@ def render_html(title: str, subtitle: str, sections: list[Section]) -> str:
     env = _environment()
     css = (TEMPLATE_DIR / "report.css").read_text(encoding="utf-8")
     template = env.get_template("report.html.j2")
-    return template.render(title=title, subtitle=subtitle, sections=sections, css=css)
+    return template.render(
+        title=title, subtitle=subtitle, sections=sections, css=css, for_pdf=for_pdf
+    )

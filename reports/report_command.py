@@ -82,25 +82,26 @@ def _provenance(sets: dict[str, ResultSet]) -> Section:
     section.add(*(Paragraph(text) for text in provenance.package_differences(sets)))
     main = sets["main"]
     section.add(provenance.manifest_table(main.manifest, "main"))
-    text = main.manifest.get("config_text")
-    if isinstance(text, str):
-        sha = main.manifest.get("config_sha256", "")
-        section.add(
-            Preformatted(f"Config of the main results (sha256 {sha})", text, key="config-main")
-        )
-    else:
+    if not isinstance(main.manifest.get("config_text"), str):
         section.note("The main manifest holds no config text.")
     return section
 
 
 def _appendix(sets: dict[str, ResultSet]) -> Section:
-    section = Section("appendix", "Appendix: every failed run, configs and manifests")
+    section = Section("appendix", "Appendix: every failed run, configs and manifests", in_pdf=False)
+    section.add(
+        Paragraph(
+            "Each results folder holds its own config.toml and manifest.json: "
+            + "; ".join(f"{role}: {result.path}" for role, result in sets.items())
+            + "."
+        )
+    )
     main = sets["main"].metrics
     if "success" in main and (~main["success"]).any():
         section.add(failures.failure_list(main, scenario_axes(main, sets["main"].record.axes)))
     for role, result in sets.items():
         text = result.manifest.get("config_text")
-        if role != "main" and isinstance(text, str):
+        if isinstance(text, str):
             sha = result.manifest.get("config_sha256", "")
             section.add(
                 Preformatted(
@@ -415,8 +416,10 @@ def build_report(
         f"Study '{study}': {len(main.metrics)} runs of {len(main.controllers)} "
         f"controllers from {main.path}. Report generated {now}."
     )
-    html = render_html("Adaptive fuzzy sliding mode control: study report", subtitle, sections)
+    title = "Adaptive fuzzy sliding mode control: study report"
+    html = render_html(title, subtitle, sections)
     out = main.path / "report.html"
     out.write_text(html, encoding="utf-8")
-    write_pdf(html, main.path / "report.pdf", base_url=main.path)
+    printed = render_html(title, subtitle, sections, for_pdf=True)
+    write_pdf(printed, main.path / "report.pdf", base_url=main.path)
     return out

@@ -107,10 +107,11 @@ def test_report_writes_html_and_pdf_beside_the_results(
     pdf = html.with_suffix(".pdf").read_bytes()
     assert pdf.startswith(b"%PDF")
     assert pdf.rstrip().endswith(b"%%EOF")
-    # the PDF is the same HTML laid out: lay it out again and count its pages
+    # the PDF is the same HTML without the appendix's reference material: laying out the
+    # whole HTML gives a larger document
     pages = write_pdf(text, tmp_path / "again.pdf")
     assert pages >= 8
-    assert (tmp_path / "again.pdf").stat().st_size == pytest.approx(len(pdf), rel=0.05)
+    assert (tmp_path / "again.pdf").stat().st_size > len(pdf)
 
 
 @pytest.mark.slow
@@ -294,3 +295,21 @@ def test_failure_list_shows_every_failed_run_grouped_by_controller_and_cause():
     assert table.rows[0][0] == ("smc", "15 diverged")
     assert table.group_rows == [15, 45]  # smc/fell starts at 15, lqr/fell at 45
     assert "All 50 failed runs" in table.note
+
+
+def test_reference_material_is_collapsed_in_the_html_and_left_out_of_the_pdf() -> None:
+    from reports.html import Paragraph, Preformatted, Section, render_html
+
+    sections = [
+        Section("verdict", "Verdict").add(Paragraph("the finding")),
+        Section("appendix", "Appendix", in_pdf=False).add(
+            Preformatted("Manifest", "MANIFEST-TEXT", key="manifest-main")
+        ),
+    ]
+    html = render_html("t", "s", sections)
+    printed = render_html("t", "s", sections, for_pdf=True)
+    assert "MANIFEST-TEXT" in html
+    assert html.index("<details>") < html.index("MANIFEST-TEXT") < html.index("</details>")
+    assert "MANIFEST-TEXT" not in printed
+    assert "the finding" in printed
+    assert '<section id="appendix"' in printed  # numbering and contents stay the same
