@@ -17,6 +17,7 @@ sensor noise against none, saturation against none). The explicit runs on a fini
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -580,5 +581,5 @@ def realism_blocks(df: pd.DataFrame) -> list[Any]:
         paired_table(runs, ratios),
         paper_case_table(df),
         realism_figure(runs),
-        condition_table(runs),
+        dataclasses.replace(condition_table(runs), in_pdf=False),
     ]

@@ -8,6 +8,7 @@ inter-quartile range (IQR, 25th–75th percentile) of each metric over the succe
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -73,6 +74,9 @@ class Table:
         A line under the table (definitions, what was left out).
     group_rows : list of int
         Indices of rows that start a new group (drawn with a rule above).
+    in_pdf : bool
+        False for a detail table (one row per condition of every axis): the PDF prints one
+        line naming it and saying it is in report.html.
     """
 
     key: str
@@ -81,6 +85,7 @@ class Table:
     rows: Sequence[Sequence[Cell]]
     note: str = ""
     group_rows: list[int] = field(default_factory=list)
+    in_pdf: bool = True
 
 
 def format_number(value: Any, digits: int = 3) -> str:
@@ -183,8 +188,10 @@ def axis_table(df: pd.DataFrame, axis: ScenarioAxis) -> Table:
 
 
 def comparison_tables(df: pd.DataFrame, axes: Sequence[ScenarioAxis]) -> list[Table]:
-    """The overall table and one table per varying scenario axis."""
-    return [overall_table(df), *(axis_table(df, axis) for axis in axes)]
+    """The overall table and one table per varying scenario axis (the latter in report.html
+    only: :attr:`Table.in_pdf`)."""
+    details = [dataclasses.replace(axis_table(df, axis), in_pdf=False) for axis in axes]
+    return [overall_table(df), *details]
 
 
 _NOTE = (
