@@ -28,6 +28,7 @@ import pandas as pd
 
 from reports.figures import EmbeddedFigure, embed, new_figure
 from reports.manifest import StudyRecord
+from reports.pairing import pairing_key
 from reports.statistics import success_rate
 from reports.tables import Table, format_number
 
@@ -143,10 +144,39 @@ def frontier_points(
     table = pd.DataFrame(rows)
     if table.empty:
         return table
+    _add_paired(table, metrics, record)
     families = list(dict.fromkeys(table["family"]))
     table["family_order"] = table["family"].map(families.index)
     table = table.sort_values(["family_order", "value", "order"], kind="stable")
     return table.drop(columns=["family_order", "order"]).reset_index(drop=True)
+
+
+def _add_paired(table: pd.DataFrame, metrics: pd.DataFrame, record: StudyRecord) -> None:
+    """Columns ``paired_*``: each point's medians over the scenarios the reference point held
+    (NaN unless the point held every one of them), and ``held_reference`` (whether it did).
+
+    Medians over each point's own successes compare different sets of scenarios (a point
+    that falls in the hard ones looks cheaper); these compare like with like.
+    """
+    table["held_reference"] = False
+    for metric in ("rms_tail", *EFFORT_METRICS):
+        table[f"paired_{metric}"] = math.nan
+    reference = table[table["reference"]]
+    key = pairing_key(metrics, record.axes or None)
+    if reference.empty or not key:
+        return
+    ref_runs = metrics[(metrics["controller"] == reference.iloc[0]["label"]) & metrics["success"]]
+    held = set(ref_runs[key].itertuples(index=False, name=None))
+    for i, label in table["label"].items():
+        runs = metrics[metrics["controller"] == label]
+        inside = [cell in held for cell in runs[key].itertuples(index=False, name=None)]
+        ok = runs[np.asarray(inside, dtype=bool) & runs["success"].astype(bool).to_numpy()]
+        if not held or len(ok) < len(held):
+            continue
+        table.loc[i, "held_reference"] = True
+        for metric in ("rms_tail", *EFFORT_METRICS):
+            values = ok[metric].to_numpy(dtype=float)
+            table.loc[i, f"paired_{metric}"] = float(np.median(values[np.isfinite(values)]))
 
 
 @dataclass(frozen=True)
@@ -162,9 +192,10 @@ class FamilySummary:
     holds_all : pandas.Series or None
         The point of least median TV(u) among those that hold every scenario (None: none does).
     within_reference : pandas.Series or None
-        The point of lowest median tail RMS among those whose median TV(u) and median peak |u|
-        are at most the reference point's and that hold at least as many scenarios (None:
-        none qualifies, or there is no reference point).
+        Paired on the scenarios the reference point held: among the points that hold every
+        one of them with median TV(u) and median peak |u| over them at most the reference's,
+        the one of lowest median tail RMS over them (None: none qualifies, or there is no
+        reference point).
     """
 
     family: str
@@ -185,12 +216,12 @@ def summarise_families(points: pd.DataFrame) -> list[FamilySummary]:
         within = None
         if ref is not None:
             ok = group[
-                (group["u_tv"] <= ref["u_tv"])
-                & (group["u_peak"] <= ref["u_peak"])
-                & (group["successes"] >= ref["successes"])
+                group["held_reference"].astype(bool)
+                & (group["paired_u_tv"] <= ref["paired_u_tv"])
+                & (group["paired_u_peak"] <= ref["paired_u_peak"])
             ]
             if len(ok):
-                within = ok.sort_values(["rms_tail", "value"]).iloc[0]
+                within = ok.sort_values(["paired_rms_tail", "value"]).iloc[0]
         summaries.append(
             FamilySummary(
                 str(family),
@@ -238,15 +269,17 @@ def frontier_table(points: pd.DataFrame) -> Table:
             row += [
                 _point_text(w, s.parameter),
                 f"{int(w['successes'])}/{int(w['n'])}",
-                format_number(w["rms_tail"]),
+                format_number(w["paired_rms_tail"]),
             ]
         else:
             row += ["none" if len(ref) else "no reference", "–", "–"]
         rows.append(row)
     reference_text = (
-        f"the reference point {ref.iloc[0]['label']} (median TV(u) "
-        f"{format_number(ref.iloc[0]['u_tv'])} N, median peak |u| "
-        f"{format_number(ref.iloc[0]['u_peak'])} N, {int(ref.iloc[0]['successes'])}/{n} held)"
+        f"the reference point {ref.iloc[0]['label']} over the "
+        f"{int(ref.iloc[0]['successes'])} scenarios it held (median TV(u) "
+        f"{format_number(ref.iloc[0]['paired_u_tv'])} N, median peak |u| "
+        f"{format_number(ref.iloc[0]['paired_u_peak'])} N, tail RMS "
+        f"{format_number(ref.iloc[0]['paired_rms_tail'])} rad)"
         if len(ref)
         else "no reference point (the main study's first controller is not on a frontier)"
     )
@@ -264,15 +297,15 @@ def frontier_table(points: pd.DataFrame) -> Table:
             "∫u² dt (N²s)",
             "best within reference effort",
             "held",
-            "its tail RMS (rad)",
+            "its tail RMS there (rad)",
         ],
         rows,
         note=(
-            "Medians over each point's successful runs. 'Holds all at': of the points that "
-            "hold every scenario, the one of least median TV(u). 'Best within reference "
-            "effort': of the points whose median TV(u) and median peak |u| are at most those "
-            f"of {reference_text} and that hold at least as many scenarios, the one of least "
-            "median tail RMS."
+            "'Holds all at': of the points that hold every scenario, the one of least median "
+            "TV(u); its medians are over all scenarios. 'Best within reference effort', paired "
+            "on the scenarios the reference held: of the points that hold every one of them "
+            "and whose median TV(u) and median peak |u| over them are at most those of "
+            f"{reference_text}, the one of least median tail RMS over them."
         ),
     )
 
@@ -306,21 +339,25 @@ def frontier_sentences(points: pd.DataFrame) -> list[str]:
         within = [s for s in summaries if s.within_reference is not None]
         within.sort(
             key=lambda s: (
-                float(s.within_reference["rms_tail"]) if s.within_reference is not None else 0
+                float(s.within_reference["paired_rms_tail"])
+                if s.within_reference is not None
+                else 0
             )
         )
         if within:
             best = within[0]
             w = best.within_reference
             assert w is not None
-            ratio = float(w["rms_tail"]) / float(ref["rms_tail"])
+            ratio = float(w["paired_rms_tail"]) / float(ref["paired_rms_tail"])
             sentences.append(
-                f"Within the effort of {ref['label']} (median TV(u) "
-                f"{format_number(ref['u_tv'])} N, peak |u| {format_number(ref['u_peak'])} N, "
-                f"{int(ref['successes'])}/{n} held), the best tracker is {best.family} at "
-                f"{_point_text(w, best.parameter)}: median tail RMS "
-                f"{format_number(w['rms_tail'])} rad against {format_number(ref['rms_tail'])}"
-                f" ({format_number(ratio)}×), holding {int(w['successes'])}/{n}."
+                f"Within the effort of {ref['label']}, paired on the "
+                f"{int(ref['successes'])} of {n} scenarios it held (median TV(u) "
+                f"{format_number(ref['paired_u_tv'])} N, peak |u| "
+                f"{format_number(ref['paired_u_peak'])} N there), the best tracker is "
+                f"{best.family} at {_point_text(w, best.parameter)}: median tail RMS "
+                f"{format_number(w['paired_rms_tail'])} rad against "
+                f"{format_number(ref['paired_rms_tail'])} ({format_number(ratio)}×), and it "
+                f"holds {int(w['successes'])} of all {n}."
             )
         own = next((s for s in summaries if s.family == ref["family"]), None)
         if own is not None and own.holds_all is not None:

@@ -17,12 +17,14 @@ from reports.frontier import (
     frontier_table,
     summarise_families,
 )
-from reports.manifest import ControllerRecord, StudyRecord
+from reports.manifest import AxisRecord, ControllerRecord, StudyRecord
+from reports.tables import format_number
 from study.config import load_config
 
 
 def _record(controllers: list[ControllerRecord]) -> StudyRecord:
-    return StudyRecord(tuple(controllers), {}, {})
+    axis = AxisRecord("scenario", ("scenario_id",), [], [])
+    return StudyRecord(tuple(controllers), {"scenario": axis}, {})
 
 
 def _entry(label: str, name: str, family: str, swept: str, value: float) -> ControllerRecord:
@@ -124,10 +126,12 @@ def test_sentences_come_from_the_numbers(study) -> None:
     sentences = frontier_sentences(frontier_points(metrics, record, main))
     assert sentences[0].startswith("Holding all 10 scenarios, by least effort: B from g = 2")
     within = next(s for s in sentences if s.startswith("Within the effort of a K=1"))
-    ratio = np.median(4e-3 * (1 + 0.01 * np.arange(7))) / np.median(
+    # paired on the 6 scenarios the reference held: B's medians over those six, not its seven
+    ratio = np.median(4e-3 * (1 + 0.01 * np.arange(6))) / np.median(
         1e-2 * (1 + 0.01 * np.arange(6))
     )
-    assert f"({ratio:.3g}×)" in within
+    assert f"({format_number(ratio)}×)" in within
+    assert "paired on the 6 of 10 scenarios it held" in within
     assert "the best tracker is B at g = 1" in within
 
 
@@ -161,3 +165,23 @@ def test_the_bundled_frontier_sweeps_every_default_study_point() -> None:
     for c in default.controllers:
         key = json.dumps(make_controller(c.name, **c.params).describe(), sort_keys=True)
         assert (c.name, key) in built, f"{c.label} is on no frontier"
+
+
+def test_a_point_that_falls_where_the_reference_held_is_not_within_its_effort(study) -> None:
+    """Paired on the reference's held scenarios: a cheap point that falls in one of them is
+    not compared at all (its medians over its own successes would flatter it)."""
+    metrics, record, main = study
+    cheap = (metrics["controller"] == "b g=1") & (metrics["scenario_id"] == 0)
+    metrics = metrics.copy()
+    metrics.loc[cheap, ["success", "rms_tail", "u_tv", "u_peak", "u_energy"]] = [
+        False,
+        math.nan,
+        math.nan,
+        math.nan,
+        math.nan,
+    ]
+    points = frontier_points(metrics, record, main)
+    row = points[points["label"] == "b g=1"].iloc[0]
+    assert not row["held_reference"]
+    summaries = {s.family: s for s in summarise_families(points)}
+    assert summaries["B"].within_reference is None
