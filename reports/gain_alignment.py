@@ -81,14 +81,19 @@ def alignment_sentence(grid: pd.DataFrame, controller: str = "afsmc") -> str:
     auc = success_auc(lam, ok)
     radius = -pd.concat([grid["q1_0"].abs(), grid["q2_0"].abs()], axis=1).max(axis=1)
     auc_radius = success_auc(radius, ok)
+    euclid = -np.hypot(grid["q1_0"].to_numpy(dtype=float), grid["q2_0"].to_numpy(dtype=float))
+    auc_euclid = success_auc(pd.Series(euclid, index=grid.index), ok)
     worst_ok, best_fail = float(lam[ok].min()), float(lam[~ok].max())
     below = lam < best_fail
     return (
         f"{controller}: of the {len(grid)} grid points, {int((~ok).sum())} fail. λ_min of the "
         f"symmetric part of G(x) G(0)⁻¹ is {format_number(lam[~ok].median())} (median) where "
         f"it fails and {format_number(lam[ok].median())} where it succeeds; as a predictor of "
-        f"success, λ_min has AUC {auc:.3f} (1 = separates perfectly, 0.5 = no better than "
-        f"chance; the ∞-norm radius of q(0) alone has {auc_radius:.3f}). Every failure has "
+        f"success, λ_min has AUC {auc:.4f} (1 = separates perfectly, 0.5 = no better than "
+        f"chance; the Euclidean radius ‖q(0)‖₂ alone has {auc_euclid:.4f} and the ∞-norm "
+        f"radius {auc_radius:.4f}: λ_min at t = 0 is "
+        f"{'no better a predictor than ‖q(0)‖₂' if auc_euclid >= auc else 'the better one'}"
+        f"). Every failure has "
         f"λ_min ≤ {format_number(best_fail)}; below that value "
         f"{int((below & ok).sum())} of {int(below.sum())} points still succeed, and the "
         f"smallest λ_min of a success is {format_number(worst_ok)}."
