@@ -12,6 +12,7 @@ feed the "fairness" section (:mod:`reports.pareto`). The command is :mod:`cli.re
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 from collections.abc import Callable
 from pathlib import Path
@@ -41,7 +42,7 @@ from reports.tables import comparison_tables
 from reports.tracking import paper_figures
 from reports.verdict import verdict_section
 from study.result import FAILURE_CAUSES
-from study.store import require_complete
+from study.store import require_complete, write_bytes_atomic
 
 __all__ = ["SECTION_KEYS", "build_report"]
 
@@ -184,10 +185,14 @@ def _frontier(main: ResultSet, result: ResultSet | None, folder: Path) -> Sectio
     points = frontier.frontier_points(result.metrics, result.record, main.record)
     if points.empty or not any(c.swept for c in result.record.controllers):
         return section.note(f"{folder}: no controller family is swept; no frontier to draw.")
+    table_file = result.path / "frontier-points.csv"
+    with contextlib.suppress(OSError):  # a read-only folder: the report is built all the same
+        write_bytes_atomic(table_file, points.to_csv(index=False).encode("utf-8"))
     section.add(
         Paragraph(
             f"Frontier study: {result.path} ({len(result.metrics)} runs, "
-            f"{int(points['n'].max())} scenarios per gain)."
+            f"{int(points['n'].max())} scenarios per gain); the per-gain table is "
+            f"{table_file.name} in that folder."
         ),
         *(Paragraph(text) for text in frontier.frontier_sentences(points)),
         frontier.frontier_table(points),

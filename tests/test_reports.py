@@ -65,6 +65,27 @@ initial_angles = { q1 = [-0.7, 0.0, 0.7], q2 = [-0.7, 0.0, 0.7] }
 [output]
 timeseries = false
 """,
+    "frontier": """
+[[controllers]]
+name = "afsmc"
+label = "afsmc f_max={f_max:g}"
+sweep = { f_max = [8.0, 16.0] }
+
+[[controllers]]
+name = "smc"
+label = "smc K={K:g}"
+family = "smc (K)"
+sweep = { K = [1.0, 4.0] }
+
+[simulation]
+T = 2.0
+
+[axes]
+mass = { m1 = [1.0, 2.0] }
+
+[output]
+timeseries = false
+""",
     "ablation": """
 [[controllers]]
 name = "afsmc"
@@ -139,6 +160,8 @@ def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> No
         "table-ablation-blend_width",
         "table-failure-summary",
         "table-failures",
+        "table-information",
+        "table-frontier",
     ]
     figures = [
         "fig4",
@@ -152,6 +175,9 @@ def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> No
         "chatter-zoom",
         "chatter-spectrum",
         "ablation-sweep",
+        "fig-frontier-u_peak",
+        "fig-frontier-u_tv",
+        "fig-frontier-u_energy",
     ]
     for key in tables:
         assert f'class="table-block" id="{key}"' in text, key
@@ -313,3 +339,17 @@ def test_reference_material_is_collapsed_in_the_html_and_left_out_of_the_pdf() -
     assert "MANIFEST-TEXT" not in printed
     assert "the finding" in printed
     assert '<section id="appendix"' in printed  # numbering and contents stay the same
+
+
+@pytest.mark.slow
+def test_the_frontier_section_marks_the_main_studys_point_and_writes_its_table(
+    study: Path, report: tuple[Path, str]
+) -> None:
+    _, text = report
+    points = pd.read_csv(study.parent / "frontier" / "frontier-points.csv")
+    reference = points[points["reference"]]
+    assert list(reference["label"]) == ["afsmc f_max=16"]  # the main study's first controller
+    marked = dict(zip(points["label"], points["default_label"].fillna(""), strict=True))
+    assert marked["smc K=1"] == "smc"
+    assert "No frontier results" not in text
+    assert "Holding all 8 scenarios, by least effort:" in text
