@@ -352,4 +352,6 @@ def test_the_frontier_section_marks_the_main_studys_point_and_writes_its_table(
     marked = dict(zip(points["label"], points["default_label"].fillna(""), strict=True))
     assert marked["smc K=1"] == "smc"
     assert "No frontier results" not in text
-    assert "Holding all 8 scenarios, by least effort:" in text
+    n = int(points["n"].max())
+    assert n == 2  # the frontier fixture's two pendulum masses
+    assert f"Holding all {n} scenarios, by least effort:" in text
