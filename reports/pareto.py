@@ -30,6 +30,7 @@ import pandas as pd
 
 from reports.figures import EmbeddedFigure, embed, new_figure
 from reports.html import Paragraph, Section
+from reports.pairing import STUDY_AXES
 from reports.style import controller_order, controller_style
 from reports.tables import Cell, Table, format_number
 from study.tune_choice import NO_CAP, NO_POINT, RULE, seed_choices, tuned_summary
@@ -47,21 +48,10 @@ __all__ = [
     "pareto_figure",
 ]
 
-PAIR_KEYS = (
-    "scenario",
-    "disturbance",
-    "m0_factor",
-    "m1_factor",
-    "l_factor",
-    "q1_0",
-    "q2_0",
-    "noise_q",
-    "noise_qdot",
-    "noise_seed",
-    "u_max",
-    "Ts",
-)
-"""Columns that identify a scenario: two runs with equal values are a pair."""
+PAIR_KEYS = tuple(column for columns in STUDY_AXES.values() for column in columns)
+"""Columns that identify a scenario: two runs with equal values are a pair. Every column of
+every scenario axis the study engine writes (:data:`reports.pairing.STUDY_AXES`), so that a
+new axis (the plant, the track limit) is never left out of the pairing."""
 
 BUDGET_FACTORS = (0.5, 1.0, 2.0)
 """Effort caps of :func:`equal_effort_table`, as multiples of the reference's TV(u)."""

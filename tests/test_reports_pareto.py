@@ -191,3 +191,22 @@ def test_figure_and_section() -> None:
     assert "predate the train / validation / test split (no validation_rms, cap_tv)" in (
         stale.blocks[-1].text
     )
+
+
+def test_pairs_never_join_runs_of_different_plants_or_tracks() -> None:
+    from reports.pareto import PAIR_KEYS, beats_reference
+
+    assert {"plant", "track_limit", "scenario"} <= set(PAIR_KEYS)
+    rows = [
+        {"controller": c, "scenario": "axes", "plant": plant, "success": True, "rms_tail": rms}
+        for c, plant, rms in (
+            ("a", "paper", 1.0),
+            ("a", "rigid", 3.0),
+            ("b", "paper", 2.0),
+            ("b", "rigid", 2.5),
+        )
+    ]
+    count = beats_reference(pd.DataFrame(rows), "a", "b")
+    assert count is not None
+    assert count.pairs == 2  # one pair per plant, not four
+    assert count.lower_rms == 1  # a is better on the paper plant only
