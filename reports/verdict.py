@@ -6,6 +6,8 @@ has runs in it) three questions are answered from the numbers:
 - **tracking**: the lowest median tail RMS, a failed run counting as +∞ (so a controller that
   fails in more than half of the group cannot win); with the paired ratio to the runner-up;
 - **control effort**: the same for TV(u), the total variation of u;
+- a paired median ratio to the runner-up within ±1 % (:data:`EQUIVALENCE`) is a tie, and one
+  above 1 (the runner-up better on the scenarios both ran) names no winner;
 - **robustness**: the highest success rate, with its Wilson 95 % interval.
 
 Then one-line findings: what adaptation changes (every ``X`` that has an ``X-noadapt``
@@ -41,6 +43,7 @@ __all__ = [
     "Aspect",
     "Verdict",
     "group_sentences",
+    "standing",
     "verdict",
     "verdict_section",
     "verdict_table",
@@ -49,6 +52,9 @@ __all__ = [
 ASPECTS = {"tracking": ("rms_tail", "median tail RMS", "rad"), "effort": ("u_tv", "TV(u)", "N")}
 ADAPTIVE = "afsmc"
 """The paper's method, compared with the best tracker of each group."""
+EQUIVALENCE = 0.01
+"""Practical-equivalence margin: a paired median ratio within 1 ± this (±1 %) is a tie, and
+names no winner whatever its p-value."""
 
 
 @dataclass
@@ -282,7 +288,11 @@ def verdict_table(result: Verdict) -> Table:
                 continue
             c = a.comparison
             detail = a.value if c is None else f"{a.value}; {_comparison_text(c)}"
-            cells.append((a.best[0], detail))
+            state = standing(c)
+            head = a.best[0] if state == "winner" or c is None else f"tie: {c.a} = {c.b}"
+            if state == "reversed" and c is not None:
+                head = f"no winner: {c.a} (group median) or {c.b} (paired)"
+            cells.append((head, detail))
         rows.append(cells)
     return Table(
         "table-verdict",
@@ -299,6 +309,24 @@ def _tied_with(c: PairedComparison) -> bool:
     """Not significant and the interval holds 1 (or there is none): no winner to name."""
     inside = c.ci is None or c.ci[0] <= 1.0 <= c.ci[1]
     return not c.significant and inside
+
+
+def standing(c: PairedComparison | None) -> str:
+    """How the group-median winner ``c.a`` stands against the runner-up ``c.b``, paired.
+
+    Returns
+    -------
+    str
+        ``"tie"`` when the paired median ratio lies within 1 ± :data:`EQUIVALENCE`,
+        ``"reversed"`` when it exceeds 1 + :data:`EQUIVALENCE` (the runner-up is better on the
+        scenarios both ran: the two orderings disagree, so no winner is named), else
+        ``"winner"`` (also without a comparison or a finite ratio).
+    """
+    if c is None or not np.isfinite(c.median_ratio):
+        return "winner"
+    if abs(c.median_ratio - 1.0) <= EQUIVALENCE:
+        return "tie"
+    return "reversed" if c.median_ratio > 1.0 else "winner"
 
 
 def group_sentences(result: Verdict) -> list[str]:
@@ -326,6 +354,19 @@ def group_sentences(result: Verdict) -> list[str]:
                     f"; ratio to {c.b} {c.interval_text()}, paired over the "
                     f"{c.n_both_ok} scenarios where both held{sure}"
                 )
+            state = standing(c)
+            if c is not None and state == "tie":
+                parts.append(
+                    f"{c.a} and {c.b} tie on {aspect} (within the ±{100 * EQUIVALENCE:g} % "
+                    f"equivalence margin; {detail})"
+                )
+                continue
+            if c is not None and state == "reversed":
+                parts.append(
+                    f"no {aspect} winner: {c.a} has the lower group median but {c.b} is "
+                    f"better paired ({detail})"
+                )
+                continue
             tie = f", not distinguishable from {c.b}" if c is not None and _tied_with(c) else ""
             parts.append(f"{a.best[0]} {verb}{tie} ({detail})")
         r = by[(name, "robustness")]

@@ -68,3 +68,58 @@ def test_verdict_names_the_best_and_its_uncertainty():
     assert "bad fails in 4 of 12 runs (4 fell)" in text
     assert "Adaptation (good against good-noadapt" in text
     assert "new-ctrl" in " ".join(str(c) for row in verdict_table(result).rows for c in row)
+
+
+def _pair_table(values: dict[str, list[float]]) -> pd.DataFrame:
+    """Mass-mismatch scenarios (one per value) where every run holds with the given tail RMS."""
+    rows = []
+    for label, rms in values.items():
+        for i, value in enumerate(rms):
+            m1 = 1.5 + 0.25 * i
+            rows.append(
+                {
+                    "run_id": f"{label}-{i}",
+                    "controller": label,
+                    "params": "{}",
+                    "disturbance": "none",
+                    "disturbance_kind": "none",
+                    "m0_factor": 1.0,
+                    "m1_factor": m1,
+                    "l_factor": 1.0,
+                    "q1_0": 0.2,
+                    "q2_0": 0.2,
+                    "noise_q": 0.0,
+                    "u_max": float("inf"),
+                    "success": True,
+                    "cause": "",
+                    "rms_tail": value,
+                    "u_tv": 100.0 + i,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def test_two_controllers_a_hair_apart_tie() -> None:
+    base = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
+    table = _pair_table({"a": base, "b": [v * (1 + 1e-9) for v in base]})
+    text = " ".join(group_sentences(verdict(table)))
+    assert "a and b tie on tracking (within the ±1 % equivalence margin" in text
+    assert "a tracks best" not in text
+    row = verdict_table(verdict(table)).rows[0]
+    assert row[1][0] == "tie: a = b"
+
+
+def test_no_winner_when_the_group_median_and_the_paired_ratio_disagree() -> None:
+    # a has the lower median (3e-3 against 5e-3), but is 11 % worse in four of five pairs
+    table = _pair_table(
+        {"a": [1e-3, 2e-3, 3e-3, 10e-3, 10e-3], "b": [0.9e-3, 1.8e-3, 5e-3, 9e-3, 9e-3]}
+    )
+    text = " ".join(group_sentences(verdict(table)))
+    assert "no tracking winner: a has the lower group median but b is better paired" in text
+    assert "a tracks best" not in text
+
+
+def test_a_clear_winner_is_still_named() -> None:
+    base = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
+    table = _pair_table({"a": base, "b": [2 * v for v in base]})
+    assert "a tracks best" in " ".join(group_sentences(verdict(table)))
