@@ -29,7 +29,7 @@ from study.fingerprint import NUMERIC_PACKAGES, code_hashes
 from study.provenance import package_version
 from study.store import write_bytes_atomic
 
-__all__ = ["cached_numbers", "computed_key"]
+__all__ = ["cache_folder", "cached_numbers", "computed_key"]
 
 
 def computed_key(
@@ -59,9 +59,14 @@ def computed_key(
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def _file(name: str, key: str) -> Path:
+def cache_folder(name: str) -> Path:
+    """``$XDG_CACHE_HOME/afsmc-study/<name>`` (default ``~/.cache``): one folder per kind."""
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "afsmc-study" / name / f"{key[:32]}.json"
+    return base / "afsmc-study" / name
+
+
+def _file(name: str, key: str) -> Path:
+    return cache_folder(name) / f"{key[:32]}.json"
 
 
 def cached_numbers(name: str, key: str, compute: Callable[[], Any]) -> Any:

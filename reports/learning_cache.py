@@ -14,20 +14,17 @@ without pickle); ``AFSMC_STUDY_NO_CACHE=1`` turns the cache off.
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import io
 import json
 import os
-import sys
 import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
+from reports.computed_cache import cache_folder, computed_key
 from reports.learning import Replay, afsmc
-from study.fingerprint import NUMERIC_PACKAGES, code_hashes
-from study.provenance import package_version
 from study.store import write_bytes_atomic
 
 __all__ = ["cache_file", "learning_data", "learning_key"]
@@ -40,26 +37,16 @@ _SCALARS = ("tail_rms", "success", "max_replay_error")
 
 
 def learning_key(scales: Sequence[float]) -> str:
-    """SHA-256 of what makes the learning data: code, package versions, ``scales``."""
-    modules = {
-        **code_hashes(afsmc()),
-        **{
-            name: hashlib.sha256(Path(str(sys.modules[name].__file__)).read_bytes()).hexdigest()
-            for name in ("reports.learning", __name__)
-        },
-    }
-    parts = {
-        "code": modules,
-        "packages": {name: package_version(name) for name in NUMERIC_PACKAGES},
-        "scales": [float(s) for s in scales],
-    }
-    return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()
+    """SHA-256 of what makes the learning data: code, package versions, ``scales``
+    (:func:`reports.computed_cache.computed_key`)."""
+    return computed_key(
+        [afsmc()], ["reports.learning", __name__], {"scales": [float(s) for s in scales]}
+    )
 
 
 def cache_file(key: str) -> Path:
     """Where the learning data of ``key`` is kept."""
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    return base / "afsmc-study" / "learning" / f"{key[:32]}.npz"
+    return cache_folder("learning") / f"{key[:32]}.npz"
 
 
 def _save(path: Path, key: str, data: LearningData) -> None:

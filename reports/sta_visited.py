@@ -25,9 +25,9 @@ from baselines.matched_gain import measure_family
 from baselines.sta_lyapunov import moreno_osorio_rate_limit
 from baselines.super_twisting import levant_rate_limit, perturbation_rate_bound
 from study.config import load_config
+from study.execution import simulate_spec
 from study.result import SimulationResult
 from study.scenarios import RunSpec, expand_runs
-from study.simulator import simulate
 
 __all__ = [
     "DISTURBANCE_KINDS",
@@ -194,14 +194,7 @@ def visited_boxes(gains: str = "levant", specs: Sequence[RunSpec] | None = None)
     controller = make_controller("sta-smc", gains=gains)
     boxes: dict[str, Box] = {}
     for spec in specs:
-        result = simulate(
-            controller,
-            spec.plant(),
-            spec.x0(),
-            settings=spec.settings(),
-            disturbance=spec.disturbance(),
-            reference=spec.reference,
-        )
+        result = simulate_spec(controller, spec)
         found = {"run": measure_box(result), "tail": measure_box(result, spec.T / 2)}
         if tuple(spec.scenario.q0) == (0.2, 0.2):
             found["paper"] = found["run"]

@@ -38,6 +38,7 @@ __all__ = [
     "execute_run",
     "execute_stored",
     "failed_metrics",
+    "simulate_spec",
     "warm_up",
 ]
 
@@ -107,20 +108,38 @@ def build_controller(name: str, params: dict[str, Any]) -> Controller:
     return controller
 
 
+def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
+    """Run ``controller`` in the scenario of ``spec``: its true plant and model, x0, settings,
+    disturbance and reference, as every stored run of a study is run.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller (``spec``'s own, or another one in the same scenario).
+    spec : RunSpec
+        The run whose scenario it is.
+
+    Returns
+    -------
+    SimulationResult
+    """
+    return simulate(
+        controller,
+        spec.plant(),
+        spec.x0(),
+        settings=spec.settings(),
+        disturbance=spec.disturbance(),
+        reference=spec.reference,
+        plant_model=spec.scenario.plant,
+        meta={"run_id": spec.run_id},
+    )
+
+
 def _simulate(spec: RunSpec) -> tuple[dict[str, Any], SimulationResult | None]:
     """The run's metric row and its result (None if it raised: the row says why)."""
     try:
         controller = build_controller(spec.controller.name, spec.controller.params)
-        result = simulate(
-            controller,
-            spec.plant(),
-            spec.x0(),
-            settings=spec.settings(),
-            disturbance=spec.disturbance(),
-            reference=spec.reference,
-            plant_model=spec.scenario.plant,
-            meta={"run_id": spec.run_id},
-        )
+        result = simulate_spec(controller, spec)
         row = compute_metrics(result, **_metric_options(spec))
     except Exception as exc:
         return failed_metrics(exc), None
