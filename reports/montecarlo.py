@@ -3,7 +3,10 @@
 Shown for a sampled study (scenarios labelled ``mc-…`` by :mod:`study.sampling`), either the
 main results or a sibling ``results/montecarlo``. The empirical CDF of the tail RMS counts a
 failed run as +∞, so each curve ends at the controller's success share; the success
-probability carries a Wilson 95 % interval (:func:`reports.statistics.success_rate`).
+probability carries a Wilson 95 % interval (:func:`reports.statistics.success_rate`). The
+draws are independent by design, so each is one unit: :func:`population_table` gives the
+reference controller against every other over them, estimates about the sampled population
+that a designed grid's intervals cannot give.
 """
 
 from __future__ import annotations
@@ -12,11 +15,11 @@ import numpy as np
 import pandas as pd
 
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
-from reports.statistics import success_rate
+from reports.statistics import paired_comparison, success_rate
 from reports.style import controller_order, controller_style
 from reports.tables import Table, format_number
 
-__all__ = ["cdf_figure", "is_sampled", "success_table"]
+__all__ = ["cdf_figure", "is_sampled", "population_table", "success_table"]
 
 
 def is_sampled(df: pd.DataFrame) -> bool:
@@ -68,6 +71,50 @@ def cdf_figure(df: pd.DataFrame) -> EmbeddedFigure:
     )
 
 
+def population_table(
+    df: pd.DataFrame, reference: str, *, seed: int = 0, equivalence: float = 0.01
+) -> Table | None:
+    """The reference against every controller over the draws: population estimates.
+
+    The draws of a sampled study are independent by design, so each is one unit and the
+    intervals estimate the population the ``[sampling]`` ranges define (unlike a designed
+    grid's). None when the reference ran no draw.
+
+    Parameters
+    ----------
+    df : DataFrame
+        The sampled study's metrics table.
+    reference : str
+        The reference controller.
+    seed : int
+        Seeds the bootstraps.
+    equivalence : float
+        The study's equivalence margin (pairs within it are ties in P(better)).
+
+    Returns
+    -------
+    Table or None
+    """
+    from reports.verdict import improvement_table
+
+    runs = _sampled(df)
+    labels = controller_order(runs["controller"])
+    if reference not in labels:
+        return None
+    comparisons = [
+        paired_comparison(runs, reference, other, metric, seed=seed + i, equivalence=equivalence)
+        for i, (other, metric) in enumerate(
+            (o, m) for o in labels if o != reference for m in ("rms_tail", "u_tv")
+        )
+        if metric in runs.columns
+    ]
+    return improvement_table(
+        comparisons=comparisons,
+        key="table-montecarlo-improvement",
+        scope=f"over the {runs['scenario'].nunique()} independent draws (population estimates)",
+    )
+
+
 def success_table(df: pd.DataFrame) -> Table:
     """Success probability (Wilson 95 % interval) and tail-RMS quantiles per controller."""
     runs = _sampled(df)
@@ -94,11 +141,12 @@ def success_table(df: pd.DataFrame) -> Table:
             "controller",
             "success",
             "95 % CI (Wilson)",
-            "runs",
+            "draws",
             "median tail RMS (rad)",
             "90th pct. tail RMS (rad)",
         ],
         rows,
-        note="Quantiles over the successful runs; the draws and their ranges are in the "
-        "config's [sampling] table (appendix).",
+        note="Each draw is an independent unit (a Latin-hypercube sample of the config's "
+        "[sampling] ranges), so these intervals estimate the sampled population. Quantiles over "
+        "the successful runs.",
     )

@@ -28,8 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from reports.statistics import compare_paired_values
-from reports.tables import format_number
+from reports.statistics import MIN_UNITS, compare_paired_values, ratio_text
 from study.scenarios import AXIS_COLUMNS
 
 __all__ = [
@@ -49,8 +48,9 @@ STUDY_AXES: Mapping[str, tuple[str, ...]] = {**AXIS_COLUMNS, "scenario": ("scena
 and ``scenario`` (the factorial ``"axes"`` or an explicit scenario's label), as
 :func:`study.manifest_record.axis_map` writes them."""
 
-MIN_PAIRS_FOR_INTERVAL = 5
-"""Fewer pairs where both held than this: no interval, the pairs' range instead."""
+MIN_PAIRS_FOR_INTERVAL = MIN_UNITS
+"""Fewer independent units (:mod:`reports.units`) with a pair where both held than this: no
+interval, the pairs' range instead."""
 
 Condition = Mapping[str, Any]
 """A condition: column → value that its runs have (``{"plant": "rigid"}``,
@@ -136,6 +136,10 @@ class ConditionRatio:
         :data:`MIN_PAIRS_FOR_INTERVAL` pairs.
     ratio_range : tuple of float
         Smallest and largest ratio of a pair (NaN if none).
+    n_units : int
+        Independent units among the pairs where both held (pairs whose two outcomes agree to
+        six significant digits count once, :mod:`reports.units`); the interval rests on
+        these.
     """
 
     controller: str
@@ -150,11 +154,12 @@ class ConditionRatio:
     median_ratio: float
     ci: tuple[float, float] | None
     ratio_range: tuple[float, float]
+    n_units: int = 0
 
     @property
     def has_interval(self) -> bool:
-        """True when an interval is shown: enough pairs and a non-degenerate sample."""
-        return self.ci is not None and self.n_both >= MIN_PAIRS_FOR_INTERVAL
+        """True when an interval is shown: enough units and a non-degenerate sample."""
+        return self.ci is not None and self.n_units >= MIN_PAIRS_FOR_INTERVAL
 
 
 def _matches(df: pd.DataFrame, condition: Condition, name: str) -> np.ndarray:
@@ -303,12 +308,16 @@ def condition_ratio(
         median_ratio=c.median_ratio,
         ci=c.ci,
         ratio_range=c.ratio_range,
+        n_units=c.n_ratio_units,
     )
 
 
 def _x(ratio: float) -> str:
-    # two significant digits; three within 5 % of 1, where two would read as "×1"
-    return f"×{format_number(ratio, 3 if abs(ratio - 1.0) < 0.05 else 2)}"
+    return ratio_text(ratio)
+
+
+def _units(n: int) -> str:
+    return f"{n} unit" if n == 1 else f"{n} units"
 
 
 def _no_interval(r: ConditionRatio) -> str:
@@ -319,22 +328,24 @@ def _no_interval(r: ConditionRatio) -> str:
     if low == high:
         return f"every one of the {r.n_both} pairs gives {_x(low)}, no interval"
     spread = f"the pairs range from {_x(low)} to {_x(high)}"
-    if r.n_both < MIN_PAIRS_FOR_INTERVAL:
-        return f"no interval over {r.n_both} pairs, fewer than {MIN_PAIRS_FOR_INTERVAL}: {spread}"
+    if r.n_units < MIN_PAIRS_FOR_INTERVAL:
+        return (
+            f"no interval over {_units(r.n_units)}, fewer than {MIN_PAIRS_FOR_INTERVAL}: {spread}"
+        )
     return f"no interval, the bootstrap sample is degenerate: {spread}"
 
 
 def ratio_value_text(r: ConditionRatio) -> str:
-    """``"×3.1 (95 % CI ×2.4 to ×4.0; per pair ×1.9 to ×5.2)"``; without an interval, the
-    pairs' range and why."""
+    """``"3.10× (95 % CI 2.40× to 4.00×, 7 units; per pair 1.90× to 5.20×)"``; without an
+    interval, the pairs' range and why."""
     if r.n_both == 0 or not math.isfinite(r.median_ratio):
         return "undefined (no scenario where both held)"
     if r.has_interval:
         assert r.ci is not None
         low, high = r.ratio_range
         return (
-            f"{_x(r.median_ratio)} (95 % CI {_x(r.ci[0])} to {_x(r.ci[1])}; per pair "
-            f"{_x(low)} to {_x(high)})"
+            f"{_x(r.median_ratio)} (95 % CI {_x(r.ci[0])} to {_x(r.ci[1])}, "
+            f"{_units(r.n_units)}; per pair {_x(low)} to {_x(high)})"
         )
     return f"{_x(r.median_ratio)} ({_no_interval(r)})"
 
@@ -397,12 +408,15 @@ def ratio_sentence(
 def ratio_cell(r: ConditionRatio) -> tuple[str, str]:
     """A table cell: the ratio, and the interval (or the pairs' range) with the pair count.
 
-    ``("×3.1", "×2.4–×4.0 · 7/8 pairs")``; without an interval the pairs' range,
-    ``("×3.1", "×2.1–×4.5 range · 3/8 pairs")``, or ``("×1", "every pair equal · 8/8 pairs")``;
-    ``("×42", "1/1 pair")``; ``("–", "0/8 pairs")``. The count is the pairs where both held
+    ``("3.10×", "2.40×–4.00× · 7/8 pairs, 7 units")``; without an interval the pairs' range,
+    ``("3.10×", "2.10×–4.50× range · 3/8 pairs, 3 units")``, or
+    ``("1.00×", "every pair equal · 8/8 pairs, 1 unit")``; ``("42.0×", "1/1 pair")``;
+    ``("–", "0/8 pairs")``. The count is the pairs where both held
     of the scenarios run in both conditions.
     """
     count = f"{r.n_both}/{r.n_total} {'pair' if r.n_total == 1 else 'pairs'}"
+    if r.n_both > 1:
+        count += f", {_units(r.n_units)}"
     if r.n_both == 0 or not math.isfinite(r.median_ratio):
         return ("–", count)
     low, high = r.ci if r.has_interval and r.ci is not None else r.ratio_range

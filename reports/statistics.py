@@ -11,16 +11,27 @@ its parameters, its label, ``run_id`` and ``index``). For a lower-is-better metr
   the pair is counted, never silently dropped;
 - **both failed**: no winner, no ratio (counted).
 
-On the pairs where both succeeded (:func:`paired_comparison`):
+The scenarios of a designed grid are not independent: an axis that does not change an
+outcome (the initial angle, for the tail metrics) repeats it. Inference is done on
+**independent units** (:mod:`reports.units`): scenarios whose two outcomes agree to six
+significant digits, or the cells the config's ``[report] within_cell`` declares. Each unit
+contributes one value (the median of its pairs), and on those unit values
+(:func:`paired_comparison`):
 
-- the median of the per-scenario ratio with a seeded BCa bootstrap 95 % interval
-  (:func:`scipy.stats.bootstrap`); a degenerate sample (fewer than 3 ratios, or all equal)
-  has **no interval**, said so rather than shown as NaN;
-- the Wilcoxon signed-rank p-value of log(a) − log(b) (rounded to 1e-12 so that equal values
-  tie exactly), zeros dropped (``zero_method="wilcox"``: an exact tie says nothing about
-  the direction), computed by a seeded permutation test (:class:`scipy.stats.PermutationMethod`,
-  exhaustive when n is small) because the normal approximation is poor with ties and small n;
+- the median of the per-unit ratio with a seeded BCa bootstrap 95 % interval over units
+  (:func:`scipy.stats.bootstrap`); over fewer than :data:`MIN_UNITS` units, or a degenerate
+  sample, there is **no interval**, and the text says why;
+- the Wilcoxon signed-rank p-value of the units' log(a) − log(b) (rounded to 1e-12 so that
+  equal values tie exactly), zeros dropped (``zero_method="wilcox"``), by a seeded
+  permutation test (:class:`scipy.stats.PermutationMethod`, exhaustive when n is small). When
+  the smallest p the test can give over n units (:func:`smallest_p`) is above :data:`LEVEL`,
+  no p-value is computed: the achievable minimum is reported instead;
+- the **probability of improvement** (the chance that ``a`` beats ``b`` on a unit drawn at
+  random: 1 a win, ½ a tie, a failure losing) with a percentile bootstrap interval over units;
 - :func:`holm` adjusts the p-values of every comparison made together (Holm 1979).
+
+The intervals describe the units of *this* grid, not a population of conditions; statements
+about a population need a sampled (Monte Carlo) study.
 
 Success rates carry a Wilson score interval (:func:`success_rate`).
 """
@@ -37,19 +48,24 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from reports.units import declared_units, signature_units, unit_summary
 from study.scenarios import SCENARIO_COLUMNS
 
 __all__ = [
+    "LEVEL",
+    "MIN_UNITS",
     "NOT_SCENARIO",
     "PairedComparison",
     "Proportion",
     "compare_paired_values",
     "compare_pairs",
     "holm",
+    "number_text",
     "pair_runs",
     "paired_comparison",
     "ratio_text",
     "scenario_columns",
+    "smallest_p",
     "success_rate",
 ]
 
@@ -58,6 +74,10 @@ NOT_SCENARIO = ("controller", "controller_name", "label", "params", "run_id", "i
 
 CONFIDENCE = 0.95
 N_RESAMPLES = 9999
+LEVEL = 0.05
+"""The significance level of every test (before Holm's correction)."""
+MIN_UNITS = 5
+"""Fewer independent units than this: no interval is printed."""
 _ROUND = 12
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -139,7 +159,8 @@ def pair_runs(
 
 @dataclass(frozen=True)
 class PairedComparison:
-    """``a`` against ``b`` on one metric (lower is better), paired by scenario.
+    """``a`` against ``b`` on one metric (lower is better), paired by scenario, inferred on
+    independent units.
 
     Attributes
     ----------
@@ -150,16 +171,31 @@ class PairedComparison:
     n_both_ok, n_a_failed, n_b_failed, n_both_failed : int
         Pairs where both succeeded, only ``a`` failed, only ``b`` failed, both failed.
     median_ratio : float
-        Median over the ``n_both_ok`` pairs of a/b (NaN if none).
+        Median over the units of the unit's a/b (the median of its pairs where both
+        succeeded); NaN if no unit has one.
     ci : tuple of float or None
-        Bootstrap 95 % interval of ``median_ratio``; None when the sample is degenerate.
+        Bootstrap 95 % interval of ``median_ratio`` over units; None over fewer than
+        :data:`MIN_UNITS` units or when the sample is degenerate.
     ratio_range : tuple of float
         Smallest and largest per-scenario ratio (NaN if none).
     wins_a, wins_b, ties : int
-        a better, b better (a failure loses), neither (equal, or both failed).
+        Pairs: a better, b better (a failure loses), neither (equal, or both failed).
     p_value, p_holm : float
-        Wilcoxon signed-rank p-value of log a − log b, and after Holm's correction
-        (equal to ``p_value`` until :func:`compare_pairs` sets it); NaN when untestable.
+        Wilcoxon signed-rank p-value of the units' log a − log b, and after Holm's
+        correction (equal to ``p_value`` until a family sets it); NaN when untestable.
+    n_units : int
+        Independent units among the pairs (:mod:`reports.units`).
+    n_ratio_units : int
+        Units with a ratio (at least one pair where both succeeded).
+    p_min : float
+        The smallest p-value the test can give over those units (:func:`smallest_p`); when it
+        exceeds :data:`LEVEL` no test is made and ``p_value`` is NaN.
+    improvement : float
+        Probability of improvement: the mean over units of the share of pairs ``a`` wins
+        (a tie within the equivalence margin, or two failures, count ½).
+    improvement_ci : tuple of float or None
+        Its percentile bootstrap 95 % interval over units (None: fewer than
+        :data:`MIN_UNITS` units, or every unit the same).
     """
 
     a: str
@@ -178,42 +214,106 @@ class PairedComparison:
     ties: int
     p_value: float
     p_holm: float
+    n_units: int = 0
+    n_ratio_units: int = 0
+    p_min: float = math.nan
+    improvement: float = math.nan
+    improvement_ci: tuple[float, float] | None = None
 
-    def interval_text(self, digits: int = 3, as_change: bool | None = None) -> str:
-        """``"0.91× (95 % CI 0.85× to 0.97×)"``, or ``"0.91× (no interval: …)"``.
+    def interval_text(self, digits: int = 3, as_change: bool = False) -> str:
+        """``"0.91× (95 % CI 0.85× to 0.97×, 24 units)"``, or ``"… (no interval: …)"``.
 
-        Within 5 % of 1 (or with ``as_change``) the values read as changes, ``"−2 %"``.
+        With ``as_change`` the values read as changes (``"−2.1 %"``).
         """
         if not math.isfinite(self.median_ratio):
             return "undefined (no scenario where both succeeded)"
-        values = [self.median_ratio, *(self.ci or ())]
-        change = all(abs(v - 1.0) < 0.05 for v in values) if as_change is None else as_change
-        main = ratio_text(self.median_ratio, digits, change)
+        main = ratio_text(self.median_ratio, digits, as_change)
+        units = _units(self.n_ratio_units)
         if self.ci is None:
-            why = (
-                f"only {self.n_both_ok} scenario(s)" if self.n_both_ok < 3 else "degenerate sample"
-            )
+            if self.n_ratio_units < MIN_UNITS:
+                why = f"{units}, fewer than {MIN_UNITS}"
+            else:
+                why = f"{units}, every one giving the same ratio to machine precision"
             return f"{main} (no interval: {why})"
-        low, high = (ratio_text(v, digits, change) for v in self.ci)
-        return f"{main} (95 % CI {low} to {high})"
+        low, high = (ratio_text(v, digits, as_change) for v in self.ci)
+        if low == main == high:
+            half = 100.0 * max(abs(v / self.median_ratio - 1.0) for v in self.ci)
+            return f"{main} (95 % CI within ±{number_text(half, 2)} % of it, {units})"
+        return f"{main} (95 % CI {low} to {high}, {units})"
+
+    def improvement_text(self) -> str:
+        """``"P(a better) 0.83 (95 % CI 0.71 to 0.94, 24 units)"``."""
+        if not math.isfinite(self.improvement):
+            return f"P({self.a} better) undefined (no pair)"
+        value = f"P({self.a} better than {self.b}) {self.improvement:.2f}"
+        units = _units(self.n_units)
+        if self.improvement_ci is None:
+            if self.n_units < MIN_UNITS:
+                return f"{value} (no interval: {units}, fewer than {MIN_UNITS})"
+            return f"{value} (all {units} agree)"
+        low, high = self.improvement_ci
+        return f"{value} (95 % CI {low:.2f} to {high:.2f}, {units})"
+
+    def p_text(self) -> str:
+        """The Holm-adjusted p-value, or why there is none."""
+        if math.isfinite(self.p_holm):
+            floor = " (the smallest this test gives)" if self.p_value <= self.p_min else ""
+            return f"Holm-adjusted p {self.p_holm:.2g}{floor}"
+        if math.isfinite(self.p_min) and self.p_min > LEVEL:
+            return (
+                f"no test: over {_units(self.n_ratio_units)} the smallest achievable p is "
+                f"{self.p_min:.2g}, above {LEVEL:g}"
+            )
+        return "no test: fewer than two units differ"
 
     @property
     def significant(self) -> bool:
-        """Holm-adjusted p < 0.05."""
-        return math.isfinite(self.p_holm) and self.p_holm < 0.05
+        """Holm-adjusted p < :data:`LEVEL`."""
+        return math.isfinite(self.p_holm) and self.p_holm < LEVEL
 
 
-def ratio_text(ratio: float, digits: int = 3, as_change: bool | None = None) -> str:
-    """A ratio for reading: ``"3.25×"``, or as a change when close to 1 (``"−4·10⁻⁵ %"``).
+def _units(n: int) -> str:
+    return f"{n} unit" if n == 1 else f"{n} units"
+
+
+def number_text(value: float, digits: int = 3) -> str:
+    """``value`` to ``digits`` significant digits, ``·10ⁿ`` below 10⁻³ and from 10³ on.
+
+    Parameters
+    ----------
+    value : float
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+        e.g. ``"0.315"``, ``"2.5·10⁻⁷"``, ``"5.36·10³"`` (``"−"`` for the minus sign).
+    """
+    if not math.isfinite(value):
+        return "∞" if value > 0 else "−∞" if value < 0 else "undefined"
+    if value == 0:
+        return "0"
+    magnitude = abs(value)
+    if 1e-3 <= magnitude < 10.0 ** min(digits, 3) and "e" not in f"{value:#.{digits}g}":
+        text = f"{value:#.{digits}g}".rstrip(".")
+    else:
+        mantissa, exponent = f"{value:.{digits - 1}e}".split("e")
+        text = f"{mantissa}·10{str(int(exponent)).translate(_SUPERSCRIPT)}"
+    return text.replace("-", "−")
+
+
+def ratio_text(ratio: float, digits: int = 3, as_change: bool = False) -> str:
+    """A ratio for reading: ``"3.25×"``, or as a change (``"−4·10⁻⁵ %"``).
 
     Parameters
     ----------
     ratio : float
     digits : int
         Significant digits.
-    as_change : bool, optional
-        Force the change form (True) or the ratio form (False); by default the change form
-        is used within 5 % of 1.
+    as_change : bool
+        The change form 100 (ratio − 1) % instead of the ratio form (for a difference, e.g.
+        what adaptation changes).
 
     Returns
     -------
@@ -221,18 +321,38 @@ def ratio_text(ratio: float, digits: int = 3, as_change: bool | None = None) -> 
     """
     if not math.isfinite(ratio):
         return "undefined"
-    if not (abs(ratio - 1.0) < 0.05 if as_change is None else as_change):
-        return f"{ratio:.{digits}g}×"
+    if not as_change:
+        return f"{number_text(ratio, digits)}×"
     change = 100.0 * (ratio - 1.0)
-    text = f"{change:+.2g} %" if change else "±0 %"
-    if "e" in text:
-        mantissa, exponent = text.split(" ")[0].split("e")
-        text = f"{mantissa}·10{str(int(exponent)).translate(_SUPERSCRIPT)} %"
-    return text.replace("-", "−")
+    if change == 0:
+        return "±0 %"
+    sign = "+" if change > 0 else ""
+    return f"{sign}{number_text(change, 2)} %"
+
+
+def smallest_p(n: int) -> float:
+    """The smallest two-sided p-value the signed-rank permutation test can give over n units.
+
+    Exhaustive over the 2ⁿ sign flips when 2ⁿ ≤ :data:`N_RESAMPLES` + 1 (then 2 / 2ⁿ), else
+    randomised with :data:`N_RESAMPLES` resamples (then 2 / (N_RESAMPLES + 1)); 1 for n < 1.
+
+    Parameters
+    ----------
+    n : int
+        Non-zero differences (units).
+
+    Returns
+    -------
+    float
+    """
+    if n < 1:
+        return 1.0
+    flips = 2.0**n if n < 64 else math.inf
+    return min(1.0, 2.0 / min(flips, N_RESAMPLES + 1.0))
 
 
 def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | None:
-    if ratios.size < 3 or np.ptp(ratios) == 0.0:
+    if ratios.size < MIN_UNITS or np.ptp(ratios) == 0.0:
         return None
     # a degenerate sample (e.g. a median whose jackknife values all tie) gives a NaN BCa
     # interval with a DegenerateDataWarning or a RuntimeWarning: reported as "no interval"
@@ -303,6 +423,8 @@ def paired_comparison(
     *,
     seed: int = 0,
     keys: Sequence[str] | None = None,
+    within: Sequence[str] = (),
+    equivalence: float = 0.0,
 ) -> PairedComparison:
     """Compare ``a`` with ``b`` on ``metric`` (lower is better), paired by scenario.
 
@@ -318,6 +440,13 @@ def paired_comparison(
         Seeds the bootstrap and the permutation test (same seed, same interval).
     keys : sequence of str, optional
         The pairing columns (see :func:`pair_runs`).
+    within : sequence of str
+        Columns whose values are repeats within one independent unit (the config's
+        ``[report] within_cell`` axes' columns, :func:`reports.units.declared_units`); empty:
+        units are detected from the outcomes (:func:`reports.units.signature_units`).
+        Columns absent from the table are ignored.
+    equivalence : float
+        Pairs within 1 ± this count as ties in the probability of improvement.
 
     Returns
     -------
@@ -329,6 +458,9 @@ def paired_comparison(
         See :func:`pair_runs`.
     """
     pairs = pair_runs(df, a, b, metric, keys=keys)
+    used = [c for c in (keys if keys is not None else scenario_columns(df)) if c in pairs]
+    present = [c for c in within if c in used]
+    units = declared_units(pairs[used], present) if present else None
     return compare_paired_values(
         a,
         b,
@@ -338,6 +470,8 @@ def paired_comparison(
         pairs["ok_a"].to_numpy(bool),
         pairs["ok_b"].to_numpy(bool),
         seed=seed,
+        units=units,
+        equivalence=equivalence,
     )
 
 
@@ -351,6 +485,8 @@ def compare_paired_values(
     ok_b: np.ndarray,
     *,
     seed: int = 0,
+    units: np.ndarray | None = None,
+    equivalence: float = 0.0,
 ) -> PairedComparison:
     """The :class:`PairedComparison` of pairs already matched (element i of each array is
     one scenario), as :func:`paired_comparison` computes it after :func:`pair_runs`.
@@ -364,21 +500,47 @@ def compare_paired_values(
     ok_a, ok_b : ndarray of bool
         Whether each run succeeded (with a finite metric).
     seed : int
-        Seeds the bootstrap and the permutation test.
+        Seeds the bootstraps and the permutation test.
+    units : ndarray of int, optional
+        The independent unit of each pair (:mod:`reports.units`); by default the pairs whose
+        two outcomes agree to six significant digits are one unit
+        (:func:`reports.units.signature_units`).
+    equivalence : float
+        For the probability of improvement only: a pair whose ratio lies within
+        1 ± ``equivalence`` counts as a tie (½), not a win.
 
     Returns
     -------
     PairedComparison
     """
     ok_a, ok_b = np.asarray(ok_a, dtype=bool), np.asarray(ok_b, dtype=bool)
+    values_a = np.asarray(values_a, dtype=float)
+    values_b = np.asarray(values_b, dtype=float)
+    if units is None:
+        units = signature_units([values_a, values_b], [ok_a, ok_b])
+    units = np.asarray(units)
     both = ok_a & ok_b
-    va = np.asarray(values_a, dtype=float)[both]
-    vb = np.asarray(values_b, dtype=float)[both]
+    va, vb = values_a[both], values_b[both]
     positive = (va > 0) & (vb > 0)
     ratios = va[positive] / vb[positive]
+    unit_ratios = unit_summary(ratios, units[both][positive])
     wins_a = int(np.sum(va < vb) + np.sum(ok_a & ~ok_b))
     wins_b = int(np.sum(vb < va) + np.sum(ok_b & ~ok_a))
-    p = _wilcoxon(np.log(va[positive]), np.log(vb[positive]), seed) if ratios.size else math.nan
+    score = np.full(ok_a.size, 0.5)
+    score[ok_a & ~ok_b] = 1.0
+    score[ok_b & ~ok_a] = 0.0
+    where = np.flatnonzero(both)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        beyond = ~(np.abs(va / vb - 1.0) <= equivalence)
+    score[where[(va < vb) & beyond]] = 1.0
+    score[where[(vb < va) & beyond]] = 0.0
+    unit_scores = unit_summary(score, units)
+    log_units = np.log(unit_ratios)
+    nonzero = int(np.count_nonzero(np.round(log_units, _ROUND)))
+    p_min = smallest_p(nonzero)
+    p = math.nan
+    if unit_ratios.size and nonzero >= 2 and p_min <= LEVEL:
+        p = _wilcoxon(log_units, np.zeros_like(log_units), seed)
     return PairedComparison(
         a=a,
         b=b,
@@ -388,8 +550,8 @@ def compare_paired_values(
         n_a_failed=int(np.sum(~ok_a & ok_b)),
         n_b_failed=int(np.sum(ok_a & ~ok_b)),
         n_both_failed=int(np.sum(~ok_a & ~ok_b)),
-        median_ratio=float(np.median(ratios)) if ratios.size else math.nan,
-        ci=_bootstrap_median(ratios, seed),
+        median_ratio=float(np.median(unit_ratios)) if unit_ratios.size else math.nan,
+        ci=_bootstrap_median(unit_ratios, seed),
         ratio_range=(float(ratios.min()), float(ratios.max()))
         if ratios.size
         else (math.nan, math.nan),
@@ -398,7 +560,28 @@ def compare_paired_values(
         ties=int(ok_a.size) - wins_a - wins_b,
         p_value=p,
         p_holm=p,
+        n_units=int(unit_scores.size),
+        n_ratio_units=int(unit_ratios.size),
+        p_min=p_min,
+        improvement=float(unit_scores.mean()) if unit_scores.size else math.nan,
+        improvement_ci=_bootstrap_mean(unit_scores, seed),
     )
+
+
+def _bootstrap_mean(scores: np.ndarray, seed: int) -> tuple[float, float] | None:
+    """Percentile bootstrap 95 % interval of the mean unit score (None: too few, or flat)."""
+    if scores.size < MIN_UNITS or np.ptp(scores) == 0.0:
+        return None
+    result = stats.bootstrap(
+        (scores,),
+        np.mean,
+        n_resamples=N_RESAMPLES,
+        confidence_level=CONFIDENCE,
+        method="percentile",
+        rng=np.random.default_rng(seed),
+    )
+    low, high = result.confidence_interval
+    return float(low), float(high)
 
 
 def holm(p_values: Sequence[float]) -> np.ndarray:
@@ -427,7 +610,11 @@ def holm(p_values: Sequence[float]) -> np.ndarray:
 
 
 def compare_pairs(
-    df: pd.DataFrame, pairs: Sequence[tuple[str, str, str]], *, seed: int = 0
+    df: pd.DataFrame,
+    pairs: Sequence[tuple[str, str, str]],
+    *,
+    seed: int = 0,
+    within: Sequence[str] = (),
 ) -> list[PairedComparison]:
     """Every (a, b, metric) comparison, with Holm's correction across all of them.
 
@@ -439,25 +626,37 @@ def compare_pairs(
         The comparisons made together (one family for the correction).
     seed : int
         Base seed; comparison i uses ``seed + i``.
+    within : sequence of str
+        Declared within-unit columns (see :func:`paired_comparison`).
 
     Returns
     -------
     list of PairedComparison
         In the order of ``pairs``, with ``p_holm`` set.
     """
-    found = [paired_comparison(df, a, b, m, seed=seed + i) for i, (a, b, m) in enumerate(pairs)]
+    found = [
+        paired_comparison(df, a, b, m, seed=seed + i, within=within)
+        for i, (a, b, m) in enumerate(pairs)
+    ]
     adjusted = holm([c.p_value for c in found])
     return [replace(c, p_holm=float(q)) for c, q in zip(found, adjusted, strict=True)]
 
 
 @dataclass(frozen=True)
 class Proportion:
-    """k successes of n with a Wilson score 95 % interval (``low``, ``high``; NaN if n = 0)."""
+    """k successes of n runs with a Wilson score 95 % interval (``low``, ``high``; NaN if
+    n = 0), over ``units`` independent units when they are fewer than the runs.
+
+    With units, the interval is Wilson's for the unit-level success rate (each unit's share
+    of successes, averaged) over ``units`` trials: the effective sample size of a design
+    whose runs repeat within units. Over fewer than :data:`MIN_UNITS` units there is none.
+    """
 
     k: int
     n: int
     low: float
     high: float
+    units: int | None = None
 
     @property
     def rate(self) -> float:
@@ -465,22 +664,39 @@ class Proportion:
         return self.k / self.n if self.n else math.nan
 
     def text(self) -> str:
-        """``"85 % (102/120; 95 % CI 77–90 %)"``."""
+        """``"85 % (102/120; 95 % CI 77–90 %)"``, with units ``"… over 24 units)"``."""
         if not self.n:
             return "no runs"
+        runs = f"{self.k}/{self.n}" if self.units is None else f"{self.k}/{self.n} runs"
+        if not (math.isfinite(self.low) and math.isfinite(self.high)):
+            return f"{100 * self.rate:.0f} % ({runs}, {_units(self.units or 0)}: no interval)"
+        over = "" if self.units is None else f" over {_units(self.units)}"
         return (
-            f"{100 * self.rate:.0f} % ({self.k}/{self.n}; 95 % CI "
-            f"{100 * self.low:.0f}–{100 * self.high:.0f} %)"
+            f"{100 * self.rate:.0f} % ({runs}; 95 % CI "
+            f"{100 * self.low:.0f}–{100 * self.high:.0f} %{over})"
         )
 
 
-def success_rate(success: Sequence[bool] | pd.Series) -> Proportion:
+def _wilson(rate: float, n: float) -> tuple[float, float]:
+    z = stats.norm.ppf(0.5 + CONFIDENCE / 2)
+    denominator = 1.0 + z * z / n
+    centre = (rate + z * z / (2 * n)) / denominator
+    half = z / denominator * math.sqrt(rate * (1 - rate) / n + z * z / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def success_rate(
+    success: Sequence[bool] | pd.Series, *, units: np.ndarray | None = None
+) -> Proportion:
     """Success rate of a set of runs with its Wilson score interval.
 
     Parameters
     ----------
     success : sequence of bool
         One flag per run (missing counts as a failure).
+    units : ndarray of int, optional
+        The independent unit of each run (:mod:`reports.units`); the interval is then over
+        the units (see :class:`Proportion`).
 
     Returns
     -------
@@ -490,5 +706,11 @@ def success_rate(success: Sequence[bool] | pd.Series) -> Proportion:
     n, k = int(flags.size), int(flags.sum())
     if n == 0:
         return Proportion(0, 0, math.nan, math.nan)
-    ci = stats.binomtest(k, n).proportion_ci(confidence_level=CONFIDENCE, method="wilson")
-    return Proportion(k, n, float(ci.low), float(ci.high))
+    if units is None:
+        ci = stats.binomtest(k, n).proportion_ci(confidence_level=CONFIDENCE, method="wilson")
+        return Proportion(k, n, float(ci.low), float(ci.high))
+    shares = unit_summary(flags.astype(float), np.asarray(units))
+    if shares.size < MIN_UNITS:
+        return Proportion(k, n, math.nan, math.nan, int(shares.size))
+    low, high = _wilson(float(shares.mean()), float(shares.size))
+    return Proportion(k, n, low, high, int(shares.size))

@@ -122,11 +122,12 @@ def test_sentence_names_the_pairing_and_the_number_of_pairs():
     )
     assert text.startswith("rigid against paper plant, paired over the 7 of 12 test scenarios")
     assert "c held in 12/12 on the paper plant, 7/12 on the rigid plant" in text
-    assert f"tail RMS ×{r.median_ratio:.2g}" in text
+    assert f"tail RMS {r.median_ratio:.3g}×" in text
+    assert "7 units" in text
     assert "95 % CI" in text
     main, detail = ratio_cell(r)
-    assert main == f"×{r.median_ratio:.2g}"
-    assert detail.endswith("· 7/12 pairs")
+    assert main == f"{r.median_ratio:.3g}×"
+    assert detail.endswith("· 7/12 pairs, 7 units")
 
 
 def test_fewer_than_five_pairs_give_the_range_and_no_interval():
@@ -134,13 +135,14 @@ def test_fewer_than_five_pairs_give_the_range_and_no_interval():
     df, paired = _degrading(n=10, n_fail=10 - n_both)
     r = _plant_ratio(df)
     assert r.n_both == n_both
-    assert r.ci is not None  # the bootstrap has one, but over so few pairs it is not shown
+    assert r.ci is None  # over fewer than five units no interval is computed
+    assert r.n_units == n_both
     assert not r.has_interval
     text = ratio_value_text(r)
     assert "95 % CI" not in text
-    assert f"no interval over {n_both} pairs, fewer than {MIN_PAIRS_FOR_INTERVAL}" in text
-    assert f"×{paired.min():.2g} to ×{paired.max():.2g}" in text
-    assert ratio_cell(r)[1].endswith(f"range · {n_both}/10 pairs")
+    assert f"no interval over {n_both} units, fewer than {MIN_PAIRS_FOR_INTERVAL}" in text
+    assert f"{paired.min():#.3g}× to {paired.max():#.3g}×" in text
+    assert ratio_cell(r)[1].endswith(f"range · {n_both}/10 pairs, {n_both} units")
 
 
 def test_one_pair_and_no_pair():

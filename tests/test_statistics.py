@@ -44,7 +44,7 @@ def test_constant_ratio_gives_median_exact_p_and_no_interval():
     c = st.paired_comparison(_table(2 * b, b), "a", "b", seed=1)
     assert c.median_ratio == pytest.approx(2.0)
     assert c.ci is None
-    assert "no interval: degenerate sample" in c.interval_text()
+    assert "no interval: 8 units, every one giving the same ratio" in c.interval_text()
     assert (c.wins_a, c.wins_b, c.ties) == (0, 8, 0)
     # every log-difference positive: the exhaustive permutation p is 2 / 2^8
     assert c.p_value == pytest.approx(2 / 2**8)
@@ -111,10 +111,27 @@ def test_wilson_interval_known_value():
 
 
 @pytest.mark.parametrize(
-    ("ratio", "text"), [(3.249, "3.25×"), (0.98, "−2 %"), (1.0, "±0 %"), (1 - 4e-7, "−4·10⁻⁵ %")]
+    ("ratio", "change", "text"),
+    [
+        (3.249, False, "3.25×"),
+        (0.98, False, "0.980×"),
+        (1.0, False, "1.00×"),
+        (5361.2, False, "5.36·10³×"),
+        (0.98, True, "−2.0 %"),
+        (1.0, True, "±0 %"),
+        (1 - 4.3e-9, True, "−4.3·10⁻⁷ %"),
+    ],
 )
-def test_ratio_text(ratio, text):
-    assert st.ratio_text(ratio) == text
+def test_ratio_text(ratio, change, text):
+    assert st.ratio_text(ratio, as_change=change) == text
+
+
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [(0.31456, "0.315"), (2.5e-7, "2.50·10⁻⁷"), (25510.0, "2.55·10⁴"), (1234.0, "1.23·10³"), (999.4, "999"), (-0.5, "−0.500")],
+)
+def test_number_text_three_significant_digits_one_notation(value, text):
+    assert st.number_text(value) == text
 
 
 def test_a_single_pair_is_untestable_and_has_no_interval():

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import pandas as pd
+import pytest
 
 from reports.conditions import condition_groups
-from reports.verdict import group_sentences, verdict, verdict_table
+from reports.verdict import improvement_table, verdict, verdict_table
 
 
 def _table() -> pd.DataFrame:
@@ -64,10 +65,13 @@ def test_verdict_names_the_best_and_its_uncertainty():
     comparison = by[("mass mismatch", "tracking")].comparison
     assert comparison is not None
     assert comparison.b in ("good-noadapt", "new-ctrl")
-    text = " ".join(group_sentences(result) + result.findings)
+    text = " ".join(result.headline + result.findings)
+    assert len(result.headline) <= 5
+    assert result.reference == "good"  # the first controller of the table
     assert "bad fails in 4 of 12 runs (4 fell)" in text
     assert "Adaptation (good against good-noadapt" in text
     assert "new-ctrl" in " ".join(str(c) for row in verdict_table(result).rows for c in row)
+    assert [row[0] for row in improvement_table(result).rows] == ["bad", "good-noadapt", "new-ctrl"]
 
 
 def _pair_table(values: dict[str, list[float]]) -> pd.DataFrame:
@@ -99,14 +103,24 @@ def _pair_table(values: dict[str, list[float]]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def test_two_controllers_a_hair_apart_tie() -> None:
+def _cells(table: pd.DataFrame, **options) -> list:
+    return verdict_table(verdict(table, **options)).rows[0]
+
+
+def test_two_controllers_1e_minus_7_percent_apart_tie() -> None:
     base = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
-    table = _pair_table({"a": base, "b": [v * (1 + 1e-9) for v in base]})
-    text = " ".join(group_sentences(verdict(table)))
-    assert "a and b tie on tracking (within the ±1 % equivalence margin" in text
-    assert "a tracks best" not in text
-    row = verdict_table(verdict(table)).rows[0]
+    table = _pair_table({"a": base, "b": [v * (1 + 1e-9) for v in base]})  # 1e-7 %
+    row = _cells(table)
     assert row[1][0] == "tie: a = b"
+    assert "within ±1 %" in row[1][1]
+    assert "6 units" in row[1][1]
+
+
+def test_the_equivalence_margin_is_a_parameter() -> None:
+    base = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
+    table = _pair_table({"a": base, "b": [v * 1.03 for v in base]})  # a 2.9 % better
+    assert _cells(table)[1][0] == "a"
+    assert _cells(table, equivalence=0.05)[1][0] == "tie: a = b"
 
 
 def test_no_winner_when_the_group_median_and_the_paired_ratio_disagree() -> None:
@@ -114,12 +128,27 @@ def test_no_winner_when_the_group_median_and_the_paired_ratio_disagree() -> None
     table = _pair_table(
         {"a": [1e-3, 2e-3, 3e-3, 10e-3, 10e-3], "b": [0.9e-3, 1.8e-3, 5e-3, 9e-3, 9e-3]}
     )
-    text = " ".join(group_sentences(verdict(table)))
-    assert "no tracking winner: a has the lower group median but b is better paired" in text
-    assert "a tracks best" not in text
+    row = _cells(table)
+    assert row[1][0] == "no winner"
+    assert "a has the lower group median, b the better paired ratio" in row[1][1]
 
 
 def test_a_clear_winner_is_still_named() -> None:
     base = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
     table = _pair_table({"a": base, "b": [2 * v for v in base]})
-    assert "a tracks best" in " ".join(group_sentences(verdict(table)))
+    row = _cells(table)
+    assert row[1][0] == "a"
+    assert row[1][1].startswith("0.500× (")
+
+
+def test_the_headline_names_the_reference_and_is_short() -> None:
+    base = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
+    table = _pair_table({"a": base, "b": [2 * v for v in base], "b-noadapt": base})
+    result = verdict(table, reference="b")
+    assert result.reference == "b"
+    text = " ".join(result.headline)
+    assert 1 <= len(result.headline) <= 5
+    assert "a, b and b-noadapt hold every one of the study's 6 scenarios" in text
+    assert "Adaptation changes b's tail RMS by +1.0·10² %" in text
+    with pytest.raises(ValueError, match="reference: got 'zz', expected a controller"):
+        verdict(table, reference="zz")
