@@ -31,6 +31,7 @@ from reports.manifest import StudyRecord
 from reports.pairing import pairing_key
 from reports.statistics import success_rate
 from reports.tables import Table, format_number
+from reports.units import signature_units
 
 __all__ = [
     "EFFORT_METRICS",
@@ -86,6 +87,15 @@ def _default_labels(record: StudyRecord, main: StudyRecord | None) -> dict[str, 
     return found
 
 
+def _unit_range(points: pd.DataFrame) -> str:
+    """``"9 to 36 units a point"`` from the points' unit counts."""
+    units = pd.to_numeric(points.get("units", pd.Series(dtype=float)), errors="coerce").dropna()
+    if units.empty:
+        return "units not recorded"
+    low, high = int(units.min()), int(units.max())
+    return f"{low} units a point" if low == high else f"{low} to {high} units a point"
+
+
 def frontier_points(
     metrics: pd.DataFrame, record: StudyRecord, main: StudyRecord | None = None
 ) -> pd.DataFrame:
@@ -105,7 +115,8 @@ def frontier_points(
     -------
     DataFrame
         Columns ``family``, ``label``, ``name``, ``parameter``, ``value``, ``n``,
-        ``successes``, ``success_low``, ``success_high``, the medians ``rms_tail``,
+        ``successes``, ``success_low``, ``success_high`` (Wilson 95 % over ``units``, the
+        point's independent units, :mod:`reports.units`), the medians ``rms_tail``,
         ``u_peak``, ``u_tv``, ``u_energy`` (over successful runs; NaN without one),
         ``default_label`` ("" when the main study does not run that point) and
         ``reference`` (bool). Families keep the config's order, points the sweep's.
@@ -121,7 +132,10 @@ def frontier_points(
         raw = c.overrides.get(parameter) if parameter else None
         value = float(raw) if isinstance(raw, (int, float)) and not isinstance(raw, bool) else 0.0
         ok = runs[runs["success"].astype(bool)]
-        proportion = success_rate(runs["success"])
+        flags = runs["success"].fillna(False).astype(bool)
+        outcome = pd.to_numeric(runs["rms_tail"], errors="coerce").to_numpy(dtype=float)
+        units = signature_units([outcome], [flags.to_numpy(dtype=bool)])
+        proportion = success_rate(flags, units=units)
         row: dict[str, Any] = {
             "family": c.family or c.label,
             "label": c.label,
@@ -133,6 +147,7 @@ def frontier_points(
             "successes": proportion.k,
             "success_low": proportion.low,
             "success_high": proportion.high,
+            "units": proportion.units,
             "default_label": defaults.get(c.label, ""),
         }
         for metric in ("rms_tail", *EFFORT_METRICS):
@@ -421,7 +436,8 @@ def frontier_figures(points: pd.DataFrame) -> list[EmbeddedFigure]:
                 f"fig-frontier-{metric}",
                 f"Robustness and tracking against {axis_label.split(' (')[0]}, one line a family",
                 f"Each point is one gain of a family's sweep over the {n} scenarios: left, the "
-                "share held (Wilson 95 % intervals); right, the median tail RMS of the runs "
+                "share held (Wilson 95 % intervals over each point's independent units, "
+                f"{_unit_range(points)}); right, the median tail RMS of the runs "
                 f"that held, both against the median {axis_label.split(' (')[0]} of those "
                 "runs. Black rings: the points the main study runs (the paper's and the "
                 "bundled gains)"

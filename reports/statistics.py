@@ -647,9 +647,9 @@ class Proportion:
     """k successes of n runs with a Wilson score 95 % interval (``low``, ``high``; NaN if
     n = 0), over ``units`` independent units when they are fewer than the runs.
 
-    With units, the interval is Wilson's for the unit-level success rate (each unit's share
-    of successes, averaged) over ``units`` trials: the effective sample size of a design
-    whose runs repeat within units. Over fewer than :data:`MIN_UNITS` units there is none.
+    With units, the interval is Wilson's for the rate k / n with ``units`` trials instead of
+    n: the effective sample size of a design whose runs repeat within units (a design effect
+    of n / units). Over fewer than :data:`MIN_UNITS` units there is none.
     """
 
     k: int
@@ -682,7 +682,8 @@ def _wilson(rate: float, n: float) -> tuple[float, float]:
     denominator = 1.0 + z * z / n
     centre = (rate + z * z / (2 * n)) / denominator
     half = z / denominator * math.sqrt(rate * (1 - rate) / n + z * z / (4 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # clamped to contain the rate: at 0 or 1 the two bounds meet it up to rounding
+    return max(0.0, min(rate, centre - half)), min(1.0, max(rate, centre + half))
 
 
 def success_rate(
@@ -709,8 +710,8 @@ def success_rate(
     if units is None:
         ci = stats.binomtest(k, n).proportion_ci(confidence_level=CONFIDENCE, method="wilson")
         return Proportion(k, n, float(ci.low), float(ci.high))
-    shares = unit_summary(flags.astype(float), np.asarray(units))
-    if shares.size < MIN_UNITS:
-        return Proportion(k, n, math.nan, math.nan, int(shares.size))
-    low, high = _wilson(float(shares.mean()), float(shares.size))
-    return Proportion(k, n, low, high, int(shares.size))
+    n_units = int(np.unique(np.asarray(units)).size)
+    if n_units < MIN_UNITS:
+        return Proportion(k, n, math.nan, math.nan, n_units)
+    low, high = _wilson(k / n, float(min(n_units, n)))
+    return Proportion(k, n, low, high, n_units)

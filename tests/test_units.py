@@ -107,3 +107,17 @@ def test_probability_of_improvement_counts_units_and_failures():
     low, high = d.improvement_ci
     assert low < 0.7 < high
     assert "10 units" in d.improvement_text()
+
+
+def test_a_success_rate_over_units_has_the_effective_sample_size():
+    flags = [True] * 90 + [False] * 30  # 120 runs, each outcome repeated over 5 angles
+    units = np.repeat(np.arange(24), 5)
+    by_runs = st.success_rate(flags)
+    by_units = st.success_rate(flags, units=units)
+    assert by_units.rate == by_runs.rate == 0.75
+    assert by_units.units == 24
+    assert (by_units.high - by_units.low) > 1.8 * (by_runs.high - by_runs.low)  # ≈ √5 wider
+    assert by_units.low <= 0.75 <= by_units.high
+    assert "over 24 units" in by_units.text()
+    few = st.success_rate(flags[:20], units=units[:20])
+    assert "4 units: no interval" in few.text()
