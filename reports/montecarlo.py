@@ -102,7 +102,9 @@ def population_table(
     if reference not in labels:
         return None
     comparisons = [
-        paired_comparison(runs, reference, other, metric, seed=seed + i, equivalence=equivalence)
+        paired_comparison(
+            runs, reference, other, metric, seed=seed + i, equivalence=equivalence, test=False
+        )
         for i, (other, metric) in enumerate(
             (o, m) for o in labels if o != reference for m in ("rms_tail", "u_tv")
         )

@@ -185,7 +185,7 @@ def profile_figure(
             ax.set_ylabel("share of units ρ(τ)")
             ax.set_title(f"{name}: {len(profile.ratios)} units", loc="left")
         handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside right center", fontsize=7)
+        fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=7)
     left_out = sum(p.n_all_failed for p in profiles)
     caption = (
         "Dolan–Moré performance profiles: for each controller the share of the study's "

@@ -138,23 +138,36 @@ def pair_runs(
             raise KeyError(
                 f"pairing keys {', '.join(map(repr, missing))} are not columns of the table"
             )
+    both = df[df["controller"].isin([a, b])]
+    # one integer code per scenario: a merge on one column instead of on every key column
+    code = (
+        both.groupby(keys, sort=False, dropna=False).ngroup().to_numpy()
+        if keys
+        else np.zeros(len(both), dtype=int)
+    )
     sides = []
     for label, name in ((a, "a"), (b, "b")):
-        rows = df[df["controller"] == label]
-        if keys and rows.duplicated(keys).any():
+        mine = (both["controller"] == label).to_numpy()
+        rows = both[mine]
+        codes = pd.Series(code[mine], index=rows.index, name="_scenario")
+        if keys and codes.duplicated().any():
             raise ValueError(
                 f"controller {label!r}: a scenario appears more than once "
                 f"(columns {', '.join(keys)}); cannot pair runs"
             )
         value = pd.to_numeric(rows[metric], errors="coerce").astype(float)
         ok = rows["success"].fillna(False).astype(bool) & np.isfinite(value)
-        side = rows[keys].copy()
-        side[name] = value.to_numpy()
-        side[f"ok_{name}"] = ok.to_numpy()
+        side = pd.DataFrame(
+            {"_scenario": codes.to_numpy(), name: value.to_numpy(), f"ok_{name}": ok.to_numpy()}
+        )
+        if name == "a":
+            side = pd.concat([rows[keys].reset_index(drop=True), side], axis=1)
         sides.append(side)
     if not keys:
-        return sides[0].join(sides[1], how="inner")
-    return sides[0].merge(sides[1], on=keys, how="inner")
+        return (
+            sides[0].drop(columns="_scenario").join(sides[1].drop(columns="_scenario"), how="inner")
+        )
+    return sides[0].merge(sides[1], on="_scenario", how="inner").drop(columns="_scenario")
 
 
 @dataclass(frozen=True)
@@ -425,6 +438,7 @@ def paired_comparison(
     keys: Sequence[str] | None = None,
     within: Sequence[str] = (),
     equivalence: float = 0.0,
+    test: bool = True,
 ) -> PairedComparison:
     """Compare ``a`` with ``b`` on ``metric`` (lower is better), paired by scenario.
 
@@ -447,6 +461,8 @@ def paired_comparison(
         Columns absent from the table are ignored.
     equivalence : float
         Pairs within 1 ± this count as ties in the probability of improvement.
+    test : bool
+        Run the signed-rank test (False: estimates only).
 
     Returns
     -------
@@ -472,6 +488,7 @@ def paired_comparison(
         seed=seed,
         units=units,
         equivalence=equivalence,
+        test=test,
     )
 
 
@@ -487,6 +504,7 @@ def compare_paired_values(
     seed: int = 0,
     units: np.ndarray | None = None,
     equivalence: float = 0.0,
+    test: bool = True,
 ) -> PairedComparison:
     """The :class:`PairedComparison` of pairs already matched (element i of each array is
     one scenario), as :func:`paired_comparison` computes it after :func:`pair_runs`.
@@ -508,6 +526,8 @@ def compare_paired_values(
     equivalence : float
         For the probability of improvement only: a pair whose ratio lies within
         1 ± ``equivalence`` counts as a tie (½), not a win.
+    test : bool
+        Run the signed-rank test (False: estimates only, ``p_value`` NaN).
 
     Returns
     -------
@@ -539,7 +559,7 @@ def compare_paired_values(
     nonzero = int(np.count_nonzero(np.round(log_units, _ROUND)))
     p_min = smallest_p(nonzero)
     p = math.nan
-    if unit_ratios.size and nonzero >= 2 and p_min <= LEVEL:
+    if test and unit_ratios.size and nonzero >= 2 and p_min <= LEVEL:
         p = _wilcoxon(log_units, np.zeros_like(log_units), seed)
     return PairedComparison(
         a=a,

@@ -292,6 +292,7 @@ def verdict(
             seed=seed + 1000 + i,
             within=within,
             equivalence=equivalence,
+            test=False,
         )
         for i, (other, metric) in enumerate(
             (o, m) for o in labels if o != reference for m in ("rms_tail", "u_tv")
