@@ -6,7 +6,12 @@ hold it, and the resolved simulation settings. The report reads them here and no
 never rebuilds a controller with today's code (whose defaults may have changed since the runs)
 nor guesses an axis from a column's name.
 
-A folder written before the manifest held these entries is refused with
+It also reads how the study asked to be reported (``report``: title, reference controller,
+equivalence margin, within-cell axes; a manifest from before ``[report]`` existed gets the
+defaults, :func:`study.config_report.default_report`, reference = the first controller) and
+the companion folders it links (``companions``: role → folder relative to the study's).
+
+A folder written before the manifest held the controllers, axes and simulation is refused with
 :class:`OlderResultsError`, naming the folder and what is missing; there is no fallback,
 because the only one possible (rebuilding from the config with today's code) is the error
 this module exists to prevent. Running the study again into the folder rewrites it.
@@ -15,10 +20,11 @@ this module exists to prevent. Running the study again into the folder rewrites 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from study.config_report import ReportConfig, default_report
 from study.errors import UsageError
 
 __all__ = [
@@ -97,11 +103,38 @@ class AxisRecord:
 
 @dataclass(frozen=True)
 class StudyRecord:
-    """What ran, as the manifest records it."""
+    """What ran, as the manifest records it.
+
+    Attributes
+    ----------
+    controllers : tuple of ControllerRecord
+        The controllers, in config order.
+    axes : dict
+        Axis name → :class:`AxisRecord`.
+    simulation : dict
+        The resolved ``[simulation]`` settings.
+    stored_report : ReportConfig or None
+        The ``[report]`` table as the manifest records it (None: the manifest predates it;
+        :attr:`report` gives the defaults then).
+    companions : dict
+        Role → companion results folder, relative to the study's folder (empty: none linked).
+    study : str
+        The study's name (empty when the manifest names none).
+    """
 
     controllers: tuple[ControllerRecord, ...]
     axes: dict[str, AxisRecord]
     simulation: dict[str, Any]
+    stored_report: ReportConfig | None = None
+    companions: dict[str, str] = field(default_factory=dict)
+    study: str = ""
+
+    @property
+    def report(self) -> ReportConfig:
+        """How the study is reported: the manifest's ``report``, or the defaults."""
+        if self.stored_report is not None:
+            return self.stored_report
+        return default_report(self.study, [c.label for c in self.controllers])
 
     def parameters(self, label: str) -> dict[str, Any]:
         """The parameters controller ``label`` ran with (empty if unknown or without runs)."""
@@ -171,4 +204,27 @@ def read_record(manifest: Mapping[str, Any], folder: Path | str) -> StudyRecord:
         )
         for name, entry in manifest["axes"].items()
     }
-    return StudyRecord(records, axes, dict(manifest["simulation"]))
+    links = manifest.get("companions")
+    companions = (
+        {str(role): str(path) for role, path in links.items()} if isinstance(links, Mapping) else {}
+    )
+    return StudyRecord(
+        records,
+        axes,
+        dict(manifest["simulation"]),
+        stored_report=_report(manifest.get("report")),
+        companions=companions,
+        study=str(manifest.get("study") or ""),
+    )
+
+
+def _report(entry: Any) -> ReportConfig | None:
+    """The manifest's ``report`` entry (None when absent, from an older version)."""
+    if not isinstance(entry, Mapping):
+        return None
+    return ReportConfig(
+        title=str(entry["title"]),
+        reference=str(entry["reference"]),
+        equivalence=float(entry["equivalence"]),
+        within_cell=tuple(str(name) for name in entry.get("within_cell") or ()),
+    )

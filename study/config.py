@@ -2,9 +2,12 @@
 
 A config has the sections ``[study]``, ``[[controllers]]``, ``[simulation]``, ``[metrics]``,
 ``[axes]`` (a full factorial), ``[[scenarios]]`` (explicit extra scenarios), ``[sampling]``
-(Monte Carlo draws, :mod:`study.sampling`, appended as explicit scenarios) and ``[output]``;
-see ``study/configs/default.toml`` for an annotated example and :mod:`study.config_axes` for
-the axes. Any problem — malformed TOML, an unknown key, a wrong type, a value out of range,
+(Monte Carlo draws, :mod:`study.sampling`, appended as explicit scenarios), ``[output]`` and
+``[report]`` (the report's title, reference controller, equivalence margin and which axes
+repeat within one unit, :mod:`study.config_report`); see ``study/configs/default.toml`` for an
+annotated example and :mod:`study.config_axes` for the axes.
+
+Any problem — malformed TOML, an unknown key, a wrong type, a value out of range,
 an unknown controller or a controller parameter its factory rejects — raises one
 :class:`ConfigError` naming the file, the dotted field, the value and what was expected.
 """
@@ -24,6 +27,7 @@ from study.config_axes import (
     parse_scenarios,
 )
 from study.config_controllers import ControllerEntry, parse_controllers
+from study.config_report import REPORT_KEYS, ReportConfig, parse_report
 from study.reference import PAPER_REFERENCE, SinusoidalReference
 from study.sampling import parse_sampling, sampled_scenarios
 from study.validation import (
@@ -46,6 +50,7 @@ __all__ = [
     "METRICS_KEYS",
     "OUTPUT_KEYS",
     "REFERENCE_KEYS",
+    "REPORT_KEYS",
     "SECTIONS",
     "SIMULATION_KEYS",
     "STUDY_KEYS",
@@ -53,6 +58,7 @@ __all__ = [
     "ControllerEntry",
     "MetricsConfig",
     "OutputConfig",
+    "ReportConfig",
     "SimulationConfig",
     "StudyConfig",
     "bundled_configs",
@@ -71,6 +77,7 @@ SECTIONS = (
     "scenarios",
     "sampling",
     "output",
+    "report",
 )
 STUDY_KEYS = ("name", "description", "seed")
 SIMULATION_KEYS = ("T", "Ts", "substeps", "reference", "tail_start")
@@ -123,6 +130,7 @@ class StudyConfig:
     axes: Axes | None
     scenarios: tuple[ExplicitScenario, ...]
     output: OutputConfig
+    report: ReportConfig
 
     @property
     def sha256(self) -> str:
@@ -246,6 +254,13 @@ def parse_config(
         axes=axes,
         scenarios=scenarios,
         output=_output(top.key("output"), data.get("output", {})),
+        report=parse_report(
+            top.key("report"),
+            data.get("report", {}),
+            name,
+            labels,
+            tuple(data["axes"]) if isinstance(data.get("axes"), dict) else None,
+        ),
     )
 
 

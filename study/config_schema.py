@@ -56,6 +56,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("scenarios", "array of tables", "[]", "Explicit extra scenarios."),
             K("sampling", "table", "none", "Monte Carlo: seeded Latin-hypercube scenarios."),
             K("output", "table", "{}", "What is stored of each run."),
+            K("report", "table", "{}", "Title, reference controller and statistics of the report."),
         ),
     ),
     ConfigTable(
@@ -329,6 +330,34 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("store_every", "int ≥ 1", "10", "Store every n-th sample of the time series."),
             K("timeseries", "bool", "true", "Store the time series at all."),
             K("full_nominal", "bool", "true", "Also store the nominal runs at full rate."),
+        ),
+    ),
+    ConfigTable(
+        "report",
+        "table",
+        "How the report of the study is written (it changes no run; the manifest records it).",
+        (
+            K("title", "string", '"Study report: <study name>"', "Title of the report."),
+            K(
+                "reference",
+                "controller label",
+                "the first controller",
+                "The controller the paired comparisons of the report are made against "
+                "(one of the study's labels).",
+            ),
+            K(
+                "equivalence",
+                "number in [0, 0.5)",
+                "0.01",
+                "Practical-equivalence margin: a paired median ratio within 1 ± this is a tie.",
+            ),
+            K(
+                "within_cell",
+                "list of axis names",
+                "[]",
+                "Axes of ``[axes]`` (e.g. ``initial_angles``) whose values are repeats within "
+                "one independent unit rather than independent scenarios.",
+            ),
         ),
     ),
 )

@@ -15,6 +15,12 @@ parameters that ran):
 ``simulation``
     The resolved ``[simulation]`` settings (duration, sample period, sub-steps, reference,
     metric tail).
+``report``
+    The resolved ``[report]`` table (:mod:`study.config_report`: title, reference controller,
+    equivalence margin, within-cell axes), :func:`report_record`.
+``companions``
+    Only in a study run with companions (the main job): role → the companion's results
+    folder, relative to this one (``{"roa": "../roa", ...}``), :func:`companion_links`.
 
 :data:`MANIFEST_FORMAT` is the version of this layout; :mod:`reports.manifest` refuses a
 folder whose manifest is older.
@@ -23,7 +29,9 @@ folder whose manifest is older.
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,14 +43,17 @@ from study.scenarios import AXIS_COLUMNS, RunSpec
 __all__ = [
     "MANIFEST_FORMAT",
     "axis_map",
+    "companion_links",
     "controller_records",
     "json_safe",
+    "report_record",
     "simulation_record",
 ]
 
-MANIFEST_FORMAT = 2
+MANIFEST_FORMAT = 3
 """Version of the manifest's layout: 2 added ``controllers[].parameters``, ``axes`` and
-``simulation`` (format 1, unnumbered, had none of them)."""
+``simulation`` (format 1, unnumbered, had none of them); 3 added ``report`` and
+``companions``."""
 
 
 def json_safe(value: Any) -> Any:
@@ -186,3 +197,33 @@ def simulation_record(config: StudyConfig) -> dict[str, Any]:
     record = json_safe(config.simulation)
     assert isinstance(record, dict)
     return record
+
+
+def report_record(config: StudyConfig) -> dict[str, Any]:
+    """The resolved ``[report]`` table: title, reference, equivalence and within_cell."""
+    record = json_safe(config.report)
+    assert isinstance(record, dict)
+    return record
+
+
+def companion_links(out: str | Path, companions: Mapping[str, str | Path]) -> dict[str, str]:
+    """Each companion's results folder as a path relative to the study's folder ``out``.
+
+    Parameters
+    ----------
+    out : str or Path
+        The study's results folder.
+    companions : mapping
+        Role (``roa``, ``ablation``, ...) → the companion's results folder.
+
+    Returns
+    -------
+    dict
+        Role → the folder relative to ``out`` in POSIX form (``"../roa"``), as the manifest's
+        ``companions`` records it.
+    """
+    base = os.path.abspath(out)
+    return {
+        str(role): Path(os.path.relpath(os.path.abspath(folder), base)).as_posix()
+        for role, folder in companions.items()
+    }

@@ -20,7 +20,7 @@ import os
 import sys
 import time
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,6 +39,7 @@ from study.execution import (
     warm_up,
 )
 from study.fingerprint import controller_parts, fingerprint, run_parts
+from study.manifest_record import companion_links
 from study.scenarios import RunSpec, expand_runs
 from study.scheduler import check_address
 from study.series import EncodedSeries
@@ -132,6 +133,7 @@ def run_study(
     progress: bool = True,
     replace: bool = False,
     note: Callable[[str], None] = _note,
+    companions: Mapping[str, str | Path] | None = None,
 ) -> StudySummary:
     """Run every run of ``config`` not validly stored in ``out``, then consolidate the table.
 
@@ -148,6 +150,10 @@ def run_study(
         Move a folder holding another study aside instead of refusing it.
     note : callable
         Receives one line per damaged file found (default: printed on stderr).
+    companions : mapping, optional
+        Role (``roa``, ``ablation``, ...) → the results folder of a companion study: the
+        manifest links them (``companions``, paths relative to ``out``), and the report of
+        this study reads those folders and no others (the main job links its five).
 
     Returns
     -------
@@ -216,6 +222,7 @@ def run_study(
             wall_time=round(wall, 3),
             jobs=(jobs or default_jobs()) if scheduler is None else None,
             scheduler=scheduler,
+            **({"companions": companion_links(store.path, companions)} if companions else {}),
         )
         return summary
     except KeyboardInterrupt:

@@ -14,7 +14,8 @@
       manifest.json                 config text and sha256, code and package versions, seeds,
                                     fingerprints, number of runs and failures, ``complete``;
                                     each controller's resolved parameters, the axis → column
-                                    map and the simulation settings (study.manifest_record)
+                                    map, the simulation and report settings and the links
+                                    to companion folders (study.manifest_record)
 
 Every file is written to a temporary name and moved into place with :func:`os.replace`; a
 run's time series is written before its row. Parquet files carry page checksums (CRC-32 of
@@ -54,6 +55,7 @@ from study.manifest_record import (
     MANIFEST_FORMAT,
     axis_map,
     controller_records,
+    report_record,
     simulation_record,
 )
 from study.metrics import METRIC_COLUMNS
@@ -422,6 +424,7 @@ class ResultStore:
             ),
             "axes": axis_map(config),
             "simulation": simulation_record(config),
+            "report": report_record(config),
             "fingerprints": _fingerprint_summary(specs, self._expected),
             "n_runs": len(specs),
             "n_failed": failed,

@@ -194,6 +194,7 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
             "at least one tuned controller (the tuning chose none: see [tune] not_chosen)",
         )
     entries = list(config.controllers)
+    report = config.report
     for label, (name, params) in tuned.items():
         at = Where(file, f"controllers.{label}")
         index = _match(at, config, label, name)
@@ -213,12 +214,14 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
                 f"a parameter the {name!r} controller accepts ({exc})",
             ) from None
         entries[index] = dataclasses.replace(entry, label=entry.label + TUNED_SUFFIX, params=merged)
+        if report.reference == entry.label:  # the report's reference follows its relabelling
+            report = dataclasses.replace(report, reference=entry.label + TUNED_SUFFIX)
     text = (
         config.text
         + f"\n# --params {file}:\n"
         + "".join(f"# {line}\n" for line in read_text_file(Path(path)).splitlines())
     )
-    return dataclasses.replace(config, controllers=tuple(entries), text=text)
+    return dataclasses.replace(config, controllers=tuple(entries), text=text, report=report)
 
 
 def _match(at: Where, config: StudyConfig, label: str, name: str) -> int:

@@ -27,6 +27,7 @@ PARSER_KEYS = {
     "axes.measurement_noise": config_axes.NOISE_KEYS,
     "scenarios": config_axes.SCENARIO_KEYS,
     "sampling": sampling.SAMPLING_KEYS,
+    "report": config.REPORT_KEYS,
 }
 
 
@@ -49,6 +50,7 @@ def test_declared_keys_equal_the_parsers(path: str) -> None:
         ("output", config.OUTPUT_KEYS),
         ("study", config.STUDY_KEYS),
         ("axes", config_axes.AXES_KEYS),
+        ("report", config.REPORT_KEYS),
     ],
 )
 def test_the_parser_rejects_an_unknown_key_listing_these_keys(

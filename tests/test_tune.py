@@ -205,8 +205,11 @@ def test_a_tuned_label_falls_back_to_the_only_entry_of_that_name(tuned: Path) ->
     config = parse_config(
         STUDY.replace('name = "lqr"', 'name = "lqr"\nlabel = "lqr (Q, R)"'), file="study.toml"
     )
-    labels = [e.label for e in apply_tuned(config, tuned / "tuned.toml").controllers]
+    applied = apply_tuned(config, tuned / "tuned.toml")
+    labels = [e.label for e in applied.controllers]
     assert labels == ["lqr (Q, R) [tuned]", "smc-boundary [tuned]"]
+    assert config.report.reference == "lqr (Q, R)"
+    assert applied.report.reference == "lqr (Q, R) [tuned]"  # the reference follows its label
 
 
 def test_tuned_toml_round_trips_into_run_params(tuned: Path, tmp_path: Path) -> None:
