@@ -4,8 +4,10 @@
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
 Without CONFIG the command is the main job: it runs ``default`` into ``results/default`` and
 its companions ``roa``, ``ablation``, ``realism``, ``montecarlo`` and ``frontier`` (each into
-``results/<name>``), then builds the report of them all
-(:func:`reports.report_command.build_report`) and prints its path last.
+``results/<name>``; the default study's manifest links them, and ``results/tune`` when it
+holds tuning results), then builds the report of them all
+(:func:`reports.report_command.build_report`, which reads the linked folders) and prints its
+path last.
 
 The parts are the library's: :func:`study.studies.load_studies` validates every config before
 anything runs (its matrix at most ``--max-runs`` runs; ``--params tuned.toml`` of
@@ -32,10 +34,12 @@ from study.scenarios import MAX_RUNS
 from study.scheduler import check_address, probe_scheduler
 from study.studies import load_studies, print_summary
 
-__all__ = ["COMPANIONS", "configure", "execute"]
+__all__ = ["COMPANIONS", "TUNE_FOLDER", "configure", "execute"]
 
 COMPANIONS = ("roa", "ablation", "realism", "montecarlo", "frontier")
 """Configs run after ``default`` when ``run`` is given no config."""
+TUNE_FOLDER = Path("results") / "tune"
+"""The tuning results the main job links when they exist (``afsmc-study tune``'s default)."""
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -132,7 +136,8 @@ def execute(args: argparse.Namespace) -> int:
         args.out if args.out is not None else Path("results") / Path(name).stem for name in names
     ]
     errors = 0
-    for config, out in zip(configs, outs, strict=True):
+    links = _companion_links(outs) if args.config is None else {}
+    for i, (config, out) in enumerate(zip(configs, outs, strict=True)):
         summary = run_study(
             config,
             out,
@@ -140,19 +145,18 @@ def execute(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             progress=not args.no_progress,
             replace=getattr(args, "replace", False),
+            companions=links if i == 0 else None,
         )
         print_summary(summary, config)
         errors += summary.n_errors
     if not args.no_report:
-        extra = (
-            {
-                "roa_dir": outs[1],
-                "ablation_dir": outs[2],
-                "realism_dir": outs[3],
-                "frontier_dir": outs[5],
-            }
-            if args.config is None
-            else {}
-        )
-        print(_report_path(_report_builder()(outs[0], **extra)))
+        print(_report_path(_report_builder()(outs[0])))
     return 1 if errors else 0
+
+
+def _companion_links(outs: list[Path]) -> dict[str, Path]:
+    """The main job's companions, role → folder, for the default study's manifest."""
+    links = dict(zip(COMPANIONS, outs[1:], strict=True))
+    if (TUNE_FOLDER / "pareto.parquet").is_file():
+        links["tune"] = TUNE_FOLDER
+    return links

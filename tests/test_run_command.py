@@ -21,6 +21,8 @@ def recorded(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> list[tuple[str,
 
     def fake_run_study(config: StudyConfig, out: Path, **options: Any) -> StudySummary:
         calls.append(("run", (config.name, Path(out), options["jobs"])))
+        if options.get("companions"):
+            calls.append(("companions", dict(options["companions"])))
         if options["replace"]:
             calls.append(("replace", Path(out)))
         table = pd.DataFrame({"success": [True], "cause": [""]})
@@ -51,29 +53,33 @@ def test_no_config_runs_default_and_companions(
 ) -> None:
     assert main(["run", "--jobs", "2"]) == 0
     results = Path("results")
+    companions = ("roa", "ablation", "realism", "montecarlo", "frontier")
     assert recorded == [
         ("run", ("default", results / "default", 2)),
+        # the default study's manifest links the companions; the report reads the links
+        ("companions", {name: results / name for name in companions}),
         ("run", ("roa", results / "roa", 2)),
         ("run", ("ablation", results / "ablation", 2)),
         ("run", ("realism", results / "realism", 2)),
         ("run", ("montecarlo", results / "montecarlo", 2)),
         ("run", ("frontier", results / "frontier", 2)),
-        (
-            "report",
-            (
-                results / "default",
-                {
-                    "roa_dir": results / "roa",
-                    "ablation_dir": results / "ablation",
-                    "realism_dir": results / "realism",
-                    "frontier_dir": results / "frontier",
-                },
-            ),
-        ),
+        ("report", (results / "default", {})),
     ]
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-1] == str(results / "default" / "report.html")
     assert lines[0].startswith("default: 1 runs (1 computed, 0 already stored)")
+
+
+def test_the_main_job_links_existing_tuning_results(
+    recorded: list[tuple[str, Any]], tmp_path: Path
+) -> None:
+    (tmp_path / "results" / "tune").mkdir(parents=True)
+    (tmp_path / "results" / "tune" / "pareto.parquet").write_bytes(b"")
+    assert main(["run", "--no-report"]) == 0
+    links = dict(recorded)["companions"]
+    assert links["tune"] == Path("results") / "tune"
+    assert main(["run", "smoke", "--no-report"]) == 0  # a study of its own links nothing
+    assert [call for call in recorded if call[0] == "companions"] == [("companions", links)]
 
 
 def test_one_config_by_name(recorded: list[tuple[str, Any]]) -> None:
