@@ -1,7 +1,10 @@
-"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--realism DIR] [--tune DIR]``.
+"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--montecarlo DIR] [--realism DIR]
+[--frontier DIR] [--tune DIR]``.
 
-The HTML and PDF report of a results folder and its sibling folders, built by
-:func:`reports.report_command.build_report`.
+The HTML and PDF report of a results folder, built by
+:func:`reports.report_command.build_report`. Companion folders are the ones given here, else
+the ones the study's manifest links (the main job links its own); a sibling folder neither
+names is not read.
 """
 
 from __future__ import annotations
@@ -12,40 +15,26 @@ from reports.report_command import build_report
 
 __all__ = ["configure", "execute"]
 
+_COMPANIONS = (
+    ("roa", "region-of-attraction results"),
+    ("ablation", "ablation results"),
+    ("montecarlo", "Monte Carlo results"),
+    ("realism", "realism results"),
+    ("frontier", "robustness–effort frontier results"),
+    ("tune", "afsmc-study tune results"),
+)
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``afsmc-study report``."""
     parser.add_argument("results", metavar="DIR", help="results folder of a study")
-    parser.add_argument(
-        "--roa",
-        metavar="DIR",
-        default=None,
-        help="region-of-attraction results (default: DIR/../roa if present)",
-    )
-    parser.add_argument(
-        "--ablation",
-        metavar="DIR",
-        default=None,
-        help="ablation results (default: DIR/../ablation if present)",
-    )
-    parser.add_argument(
-        "--realism",
-        metavar="DIR",
-        default=None,
-        help="realism results (default: DIR/../realism if present)",
-    )
-    parser.add_argument(
-        "--frontier",
-        metavar="DIR",
-        default=None,
-        help="robustness–effort frontier results (default: DIR/../frontier if present)",
-    )
-    parser.add_argument(
-        "--tune",
-        metavar="DIR",
-        default=None,
-        help="afsmc-study tune results (default: DIR/../tune if present)",
-    )
+    for role, what in _COMPANIONS:
+        parser.add_argument(
+            f"--{role}",
+            metavar="DIR",
+            default=None,
+            help=f"{what} (default: the folder DIR's manifest links, if any)",
+        )
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -57,6 +46,7 @@ def execute(args: argparse.Namespace) -> int:
         realism_dir=args.realism,
         tune_dir=args.tune,
         frontier_dir=args.frontier,
+        montecarlo_dir=args.montecarlo,
     )
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

@@ -389,10 +389,12 @@ def paired_paragraph(
 ) -> str | None:
     """One paragraph stating where each challenger beats the reference, with paired counts."""
     parts = []
+    total = 0
     for challenger in challengers:
         count = beats_reference(metrics, challenger, reference)
         if count is None:
             continue
+        total = total or count.pairs
         parts.append(
             f"{challenger} has the lower tail RMS than {reference} in {count.lower_rms} of the "
             f"{count.both_hold} scenarios both hold, holds in {count.holds_where_reference_falls}"
@@ -401,8 +403,6 @@ def paired_paragraph(
         )
     if not parts:
         return None
-    n = beats_reference(metrics, challengers[0], reference)
-    total = n.pairs if n is not None else 0
     text = (
         f"Paired by scenario (same disturbance, masses, initial angles, noise, u_max and "
         f"Ts; {total} pairs): " + "; ".join(parts) + "."
@@ -418,7 +418,14 @@ def paired_paragraph(
     return text
 
 
-def fairness_section(metrics: pd.DataFrame, tune: pd.DataFrame | None, folder: Path) -> Section:
+def fairness_section(
+    metrics: pd.DataFrame,
+    tune: pd.DataFrame | None,
+    folder: Path | None,
+    *,
+    reference: str = "afsmc",
+    challengers: tuple[str, ...] = ("lqr", "fsmc"),
+) -> Section:
     """The report section "Gains or structure": paired counts, then the tuning's results.
 
     Parameters
@@ -427,15 +434,21 @@ def fairness_section(metrics: pd.DataFrame, tune: pd.DataFrame | None, folder: P
         The main study's runs (for the paired counts).
     tune : DataFrame or None
         ``pareto.parquet`` of ``afsmc-study tune`` (None: the tuning part is a note).
-    folder : Path
-        Where the tuning results were looked for (named in the note).
+    folder : Path or None
+        Where the tuning results were looked for (named in the note; None: nowhere, no
+        tuning folder was given or linked).
+    reference : str
+        The controller the challengers are paired with (the study's ``[report] reference``).
+    challengers : tuple of str
+        The controllers paired with ``reference``.
     """
     section = Section("fairness", "Gains or structure: paired counts and equal-budget tuning")
-    text = paired_paragraph(metrics)
+    text = paired_paragraph(metrics, challengers, reference) if challengers else None
     if text is not None:
         section.add(Paragraph(text))
     if tune is None or tune.empty:
-        return section.note(f"No tuning results at {folder} (afsmc-study tune); no Pareto fronts.")
+        where = f"at {folder}" if folder is not None else "given or linked (--tune DIR)"
+        return section.note(f"No tuning results {where} (afsmc-study tune); no Pareto fronts.")
     missing = [column for column in TUNE_COLUMNS if column not in tune.columns]
     if missing:
         return section.note(

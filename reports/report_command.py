@@ -1,21 +1,31 @@
-"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--realism DIR] [--tune DIR]``.
+"""``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--montecarlo DIR] [--realism DIR]
+[--frontier DIR] [--tune DIR]``.
 
-:func:`build_report` reads the main results folder and, when present, the region-of-attraction,
-ablation, Monte Carlo and realism folders (by default the siblings ``DIR/../roa``,
-``DIR/../ablation``, ``DIR/../montecarlo`` and ``DIR/../realism``, as the main job writes
-them), builds every section from the data, renders one HTML document (report.html) and lays
-the same document out as a PDF (report.pdf). A missing sibling folder leaves its section with
-a plain note. The tuning results (``afsmc-study tune``; default the sibling ``DIR/../tune``)
-feed the "fairness" section (:mod:`reports.pareto`). The command is :mod:`cli.report`, and
+:func:`build_report` reads the main results folder and the companion folders (region of
+attraction, ablation, Monte Carlo, realism, frontier, tuning) named by the arguments or linked
+by the study's manifest (the main job links its own, :mod:`reports.report_scope`); a folder
+beside the study's that neither names is not read. It builds the sections that apply to the
+study — one that does not (no region-of-attraction companion, no super-twisting controller,
+no stored nominal series, ...) is left out, and the first section, "About this report", says
+which companions were used and which sections were left out and why — renders one HTML
+document (report.html) and lays the same document out as a PDF (report.pdf); provenance and
+the appendix are in the HTML only. The title, the reference controller of the paired
+comparisons, the equivalence margin and the within-cell axes come from the study's
+``[report]`` table (:mod:`study.config_report`). The command is :mod:`cli.report`, and
 ``afsmc-study run`` (:mod:`cli.run`) builds the report after a study.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import datetime
-from collections.abc import Callable
+import inspect
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
+
+import pandas as pd
 
 from reports import (
     adaptation,
@@ -36,6 +46,14 @@ from reports.information import information_table
 from reports.learning_section import learning_section
 from reports.parallel import build_sections
 from reports.pdf import write_pdf
+from reports.report_scope import (
+    Companion,
+    Omission,
+    about_section,
+    adaptation_pair,
+    companion_folders,
+    runs_controller,
+)
 from reports.roa import roa_figure, roa_table
 from reports.super_twisting import super_twisting_blocks
 from reports.tables import comparison_tables
@@ -47,6 +65,7 @@ from study.store import require_complete, write_bytes_atomic
 __all__ = ["SECTION_KEYS", "build_report"]
 
 SECTION_KEYS = (
+    "about",
     "verdict",
     "provenance",
     "model",
@@ -66,20 +85,56 @@ SECTION_KEYS = (
     "failures",
     "appendix",
 )
-"""Anchor ids of the report's sections, in order."""
+"""Anchor ids of the report's sections, in order (a section that does not apply to the study
+is left out, :mod:`reports.report_scope`)."""
+
+TITLES = {
+    "about": "About this report",
+    "verdict": "Verdict",
+    "provenance": "Provenance",
+    "model": "Model and parameters",
+    "deviations": "Deviations from the paper",
+    "paper-figures": "The paper's Fig. 4–7, nominal scenario",
+    "comparison": "Comparison per controller",
+    "frontier": "Robustness–effort frontiers and equal information",
+    "fairness": "Gains or structure: paired counts and equal-budget tuning",
+    "heatmaps": "Mass factor × initial angle",
+    "roa": "Region of attraction",
+    "montecarlo": "Monte Carlo",
+    "chattering": "Chattering",
+    "super-twisting": "Super-twisting: its certificate and the sample period",
+    "adaptation": "Adaptation: ablation and gain sweep",
+    "learning": "What the fuzzy systems learn",
+    "realism": "Under real conditions",
+    "failures": "Failures",
+    "appendix": "Appendix: every failed run, configs and manifests",
+}
+"""Each section's heading."""
+
+HTML_ONLY = ("provenance", "appendix")
+"""Sections of reference material: in report.html (collapsed), not in report.pdf."""
 
 
-def _optional(path: str | Path | None, default: Path) -> tuple[ResultSet | None, Path]:
-    folder = Path(path) if path is not None else default
-    if not (folder / "metrics.parquet").is_file():
-        if path is not None:
-            raise FileNotFoundError(f"{folder}: no metrics.parquet (is this a results folder?)")
-        return None, folder
-    return load_result_set(folder), folder
+def _companion(companion: Companion) -> ResultSet | None:
+    """The results of a companion folder; None when a linked one holds none.
+
+    Raises
+    ------
+    FileNotFoundError
+        If a folder given as an argument is not a results folder.
+    """
+    if (companion.folder / "metrics.parquet").is_file():
+        return load_result_set(companion.folder)
+    if companion.source == "argument":
+        raise FileNotFoundError(
+            f"{companion.folder}: no metrics.parquet (is this a results folder?)"
+        )
+    return None
 
 
 def _provenance(sets: dict[str, ResultSet]) -> Section:
-    section = Section("provenance", "Provenance").add(provenance.folders_table(sets))
+    section = Section("provenance", TITLES["provenance"], in_pdf=False)
+    section.add(provenance.folders_table(sets))
     section.add(*(Paragraph(text) for text in provenance.package_differences(sets)))
     main = sets["main"]
     section.add(provenance.manifest_table(main.manifest, "main"))
@@ -89,7 +144,7 @@ def _provenance(sets: dict[str, ResultSet]) -> Section:
 
 
 def _appendix(sets: dict[str, ResultSet]) -> Section:
-    section = Section("appendix", "Appendix: every failed run, configs and manifests", in_pdf=False)
+    section = Section("appendix", TITLES["appendix"], in_pdf=False)
     section.add(
         Paragraph(
             "Each results folder holds its own config.toml and manifest.json: "
@@ -119,8 +174,8 @@ def _appendix(sets: dict[str, ResultSet]) -> Section:
     return section
 
 
-def _model(main: ResultSet) -> Section:
-    section = Section("model", "Model and parameters")
+def _model(main: ResultSet, information: bool) -> Section:
+    section = Section("model", TITLES["model"])
     causes = "; ".join(cause for cause in FAILURE_CAUSES.values() if cause)
     section.add(
         Paragraph(
@@ -131,15 +186,19 @@ def _model(main: ResultSet) -> Section:
             "(study.result.FAILURE_CAUSES, also exceptions raised by a run)."
         )
     )
-    return section.add(
+    section.add(
         provenance.plant_table(),
         provenance.simulation_table(main.record),
-        provenance.controller_table(main.record),
+        # every parameter as the manifest records it: reference material, report.html only
+        dataclasses.replace(provenance.controller_table(main.record), in_pdf=False),
     )
+    if information:  # without the frontier section, what each controller is given is here
+        section.add(information_table(main.record.controllers))
+    return section
 
 
 def _deviations() -> Section:
-    section = Section("deviations", "Deviations from the paper")
+    section = Section("deviations", TITLES["deviations"])
     table = provenance.deviation_table()
     if table is None:
         return section.note(
@@ -159,29 +218,21 @@ def _nominal(main: ResultSet) -> dict:
 
 
 def _paper_figures(series: dict) -> Section:
-    section = Section("paper-figures", "The paper's Fig. 4–7, nominal scenario")
-    if not series:
-        return section.note("No nominal time series is stored; Fig. 4–7 cannot be drawn.")
-    return section.add(*paper_figures(series))
+    return Section("paper-figures", TITLES["paper-figures"]).add(*paper_figures(series))
 
 
 def _heatmaps(main: ResultSet, axes: list) -> Section:
-    section = Section("heatmaps", "Mass factor × initial angle")
-    figures = mass_angle_heatmaps(main.metrics, axes)
-    if not figures:
-        return section.note("Neither the mass factor nor the initial angle varies in this study.")
-    return section.add(*figures)
+    return Section("heatmaps", TITLES["heatmaps"]).add(*mass_angle_heatmaps(main.metrics, axes))
 
 
 def _declared(information: dict[str, str] | None) -> tuple[tuple[str, str], ...]:
     return tuple(sorted((information or {}).items()))
 
 
-def _frontier(main: ResultSet, result: ResultSet | None, folder: Path) -> Section:
-    section = Section("frontier", "Robustness–effort frontiers and equal information")
+def _frontier(main: ResultSet, result: ResultSet) -> Section:
+    section = Section("frontier", TITLES["frontier"])
     section.add(information_table(main.record.controllers))
-    if result is None:
-        return section.note(f"No frontier results at {folder}; the frontiers are skipped.")
+    folder = result.path
     points = frontier.frontier_points(result.metrics, result.record, main.record)
     if points.empty or not any(c.swept for c in result.record.controllers):
         return section.note(f"{folder}: no controller family is swept; no frontier to draw.")
@@ -211,17 +262,17 @@ def _frontier(main: ResultSet, result: ResultSet | None, folder: Path) -> Sectio
     return section
 
 
-def _roa(roa: ResultSet | None, folder: Path) -> Section:
-    section = Section("roa", "Region of attraction")
-    if roa is None:
-        return section.note(f"No region-of-attraction results at {folder}; section skipped.")
+def _roa(roa: ResultSet, afsmc: bool) -> Section:
+    section = Section("roa", TITLES["roa"])
     figure = roa_figure(roa.metrics)
     if figure is None:
-        return section.note(f"{folder}: the table has no q1_0 / q2_0 / success columns.")
+        return section.note(f"{roa.path}: the table has no q1_0 / q2_0 / success columns.")
     from reports import gain_predictors, roa_interventions
 
+    section.add(Paragraph(f"Region-of-attraction study: {roa.path} ({len(roa.metrics)} runs)."))
     section.add(figure)
-    if "afsmc" in set(roa.metrics["controller"]):
+    # the AFSMC diagnostics (λ_min(G Ĝ⁻¹), its starting point) only where the study runs it
+    if afsmc and "afsmc" in set(roa.metrics["controller"]):
         grid = gain_alignment.alignment_grid(roa.metrics, "afsmc")
         section.add(
             gain_alignment.alignment_figure(grid, "afsmc"),
@@ -247,11 +298,8 @@ def _roa(roa: ResultSet | None, folder: Path) -> Section:
     )
 
 
-def _montecarlo(main: ResultSet, sibling: ResultSet | None, folder: Path) -> Section:
-    source = main if montecarlo.is_sampled(main.metrics) else sibling
-    section = Section("montecarlo", "Monte Carlo")
-    if source is None or not montecarlo.is_sampled(source.metrics):
-        return section.note(f"No Monte Carlo results at {folder}; section skipped.")
+def _montecarlo(source: ResultSet) -> Section:
+    section = Section("montecarlo", TITLES["montecarlo"])
     section.add(Paragraph(f"Sampled study: {source.path}."))
     return section.add(
         montecarlo.cdf_figure(source.metrics), montecarlo.success_table(source.metrics)
@@ -259,9 +307,7 @@ def _montecarlo(main: ResultSet, sibling: ResultSet | None, folder: Path) -> Sec
 
 
 def _chattering(main: ResultSet, series: dict) -> Section:
-    section = Section("chattering", "Chattering")
-    if not series:
-        return section.note("No nominal time series is stored; no chattering figures.")
+    section = Section("chattering", TITLES["chattering"])
     nominal = main.metrics[main.metrics["run_id"].isin(nominal_run_ids(main.metrics).values())]
     return section.add(
         chattering.zoom_figure(series),
@@ -270,37 +316,42 @@ def _chattering(main: ResultSet, series: dict) -> Section:
     )
 
 
-def _super_twisting(main: ResultSet) -> Section:
-    section = Section("super-twisting", "Super-twisting: its certificate and the sample period")
-    if "sta-smc" not in set(main.metrics.get("controller_name", [])):
-        return section.note("The study runs no super-twisting controller (sta-smc).")
-    return section.add(*super_twisting_blocks())
+def _super_twisting() -> Section:
+    return Section("super-twisting", TITLES["super-twisting"]).add(*super_twisting_blocks())
 
 
-def _adaptation(main: ResultSet, ablation: ResultSet | None, folder: Path) -> Section:
-    section = Section("adaptation", "Adaptation: ablation and gain sweep")
-    paired = adaptation.paired_findings(main.metrics)
-    section.add(*(Paragraph(text) for text in paired.sentences))
+def _adaptation(
+    main: ResultSet, pair: tuple[str, str] | None, ablation: ResultSet | None
+) -> Section:
+    section = Section("adaptation", TITLES["adaptation"])
+    if pair is not None:
+        paired = adaptation.paired_findings(main.metrics, *pair)
+        section.add(*(Paragraph(text) for text in paired.sentences))
     if ablation is None:
-        return section.note(f"No ablation results at {folder}; the sweep is skipped.")
+        return section
+    section.add(Paragraph(f"Ablation study: {ablation.path} ({len(ablation.metrics)} runs)."))
     found = adaptation.ablation_findings(ablation.metrics, ablation.record)
     section.add(*(Paragraph(text) for text in found.sentences))
     section.add(*(Paragraph(text) for text in gain_effects(ablation.metrics)))
-    return section.add(*found.figures, *found.tables)
+    # the PDF keeps each family's grid; the per-parameter tables (pooled) are in report.html
+    tables = [
+        t if t.key.startswith("table-ablation-grid") else dataclasses.replace(t, in_pdf=False)
+        for t in found.tables
+    ]
+    return section.add(*found.figures, *tables)
 
 
-def _realism(result: ResultSet | None, folder: Path) -> Section:
-    section = Section("realism", "Under real conditions")
-    if result is None:
-        return section.note(f"No realism results at {folder}; section skipped.")
+def _realism(result: ResultSet) -> Section:
+    section = Section("realism", TITLES["realism"])
     if "plant" not in result.metrics.columns:
-        return section.note(f"{folder}: the table has no plant column (not a realism study).")
+        return section.note(f"{result.path}: the table has no plant column (not a realism study).")
+    section.add(Paragraph(f"Realism study: {result.path} ({len(result.metrics)} runs)."))
     return section.add(*realism.realism_blocks(result.metrics))
 
 
 def _failures(sets: dict[str, ResultSet]) -> Section:
     main = sets["main"]
-    section = Section("failures", "Failures")
+    section = Section("failures", TITLES["failures"])
     n_failed = int((~main.metrics["success"]).sum()) if "success" in main.metrics else 0
     section.add(failures.failure_summary(main.metrics))
     if n_failed:
@@ -322,6 +373,136 @@ def _failures(sets: dict[str, ResultSet]) -> Section:
     return section
 
 
+def _verdict(main: ResultSet, real: ResultSet | None) -> Section:
+    """The verdict with the study's [report] settings (reference, equivalence, within_cell).
+
+    Only the settings :func:`reports.verdict.verdict_section` accepts are passed, so the
+    report builds with a verdict that predates any of them.
+    """
+    report = main.record.report
+    settings: dict[str, Any] = {
+        "reference": report.reference,
+        "equivalence": report.equivalence,
+        "within_cell": report.within_cell,
+    }
+    accepted = inspect.signature(verdict_section).parameters
+    return verdict_section(
+        main.metrics,
+        real=real.metrics if real is not None else None,
+        **{key: value for key, value in settings.items() if key in accepted},
+    )
+
+
+def _challengers(metrics: pd.DataFrame, reference: str) -> tuple[str, ...]:
+    """Who the fairness section pairs with the reference: LQR and the frozen fuzzy SMC when
+    the study runs them, else every other controller."""
+    labels = [label for label in dict.fromkeys(metrics["controller"]) if label != reference]
+    preferred = tuple(label for label in ("lqr", "fsmc") if label in labels)
+    return preferred or tuple(labels)
+
+
+def _plan(
+    main: ResultSet,
+    loaded: Mapping[str, ResultSet],
+    tune: pd.DataFrame | None,
+    tune_folder: Path | None,
+    series: dict,
+) -> tuple[dict[str, Callable[[], Section]], list[Omission]]:
+    """The builder of each section that applies, and why each other one is left out."""
+    record = main.record
+    reference = record.report.reference
+    axes = scenario_axes(main.metrics, record.axes)
+    keys = {axis.key for axis in axes}
+    real = loaded.get("realism")
+    fronts = loaded.get("frontier")
+    roa = loaded.get("roa")
+    ablation = loaded.get("ablation")
+    sampled = main if montecarlo.is_sampled(main.metrics) else loaded.get("montecarlo")
+    if sampled is not None and not montecarlo.is_sampled(sampled.metrics):
+        sampled = None
+    afsmc = runs_controller(record, "afsmc")
+    pair = adaptation_pair(record)
+    challengers = _challengers(main.metrics, reference)
+    paired = reference in set(main.metrics["controller"]) and bool(challengers)
+    no_series = "no nominal time series is stored (output.timeseries = false)"
+    rules: list[tuple[str, str | None, Callable[[], Section]]] = [
+        ("verdict", None, lambda: _verdict(main, real)),
+        ("provenance", None, lambda: _provenance({"main": main, **loaded})),
+        ("model", None, lambda: _model(main, information=fronts is None)),
+        ("deviations", None, _deviations),
+        ("paper-figures", None if series else no_series, lambda: _paper_figures(series)),
+        (
+            "comparison",
+            None,
+            lambda: Section("comparison", TITLES["comparison"]).add(
+                *comparison_tables(main.metrics, axes)
+            ),
+        ),
+        (
+            "frontier",
+            None if fronts is not None else "no frontier study (--frontier DIR)",
+            lambda: _frontier(main, fronts),  # type: ignore[arg-type]
+        ),
+        (
+            "fairness",
+            None
+            if paired or tune is not None
+            else f"no controller to pair with {reference} and no tuning results (--tune DIR)",
+            lambda: pareto.fairness_section(
+                main.metrics, tune, tune_folder, reference=reference, challengers=challengers
+            ),
+        ),
+        (
+            "heatmaps",
+            None
+            if {"mass", "q0"} & keys
+            else "neither the mass factor nor the initial angle varies",
+            lambda: _heatmaps(main, axes),
+        ),
+        (
+            "roa",
+            None if roa is not None else "no region-of-attraction study (--roa DIR)",
+            lambda: _roa(roa, afsmc),  # type: ignore[arg-type]
+        ),
+        (
+            "montecarlo",
+            None if sampled is not None else "no Monte Carlo study (--montecarlo DIR)",
+            lambda: _montecarlo(sampled),  # type: ignore[arg-type]
+        ),
+        ("chattering", None if series else no_series, lambda: _chattering(main, series)),
+        (
+            "super-twisting",
+            None
+            if runs_controller(record, "sta-smc")
+            else "the study runs no super-twisting controller (sta-smc)",
+            _super_twisting,
+        ),
+        (
+            "adaptation",
+            None
+            if pair is not None or ablation is not None
+            else "no afsmc controller with an adaptation-off twin, no ablation study "
+            "(--ablation DIR)",
+            lambda: _adaptation(main, pair, ablation),
+        ),
+        (
+            "learning",
+            None if afsmc else "the study runs no afsmc controller",
+            learning_section,
+        ),
+        (
+            "realism",
+            None if real is not None else "no realism study (--realism DIR)",
+            lambda: _realism(real),  # type: ignore[arg-type]
+        ),
+        ("failures", None, lambda: _failures({"main": main, **loaded})),
+        ("appendix", None, lambda: _appendix({"main": main, **loaded})),
+    ]
+    builders = {key: build for key, reason, build in rules if reason is None}
+    omitted = [Omission(key, TITLES[key], reason) for key, reason, _ in rules if reason]
+    return builders, omitted
+
+
 def build_report(
     results_dir: str | Path,
     roa_dir: str | Path | None = None,
@@ -330,6 +511,7 @@ def build_report(
     tune_dir: str | Path | None = None,
     jobs: int | None = None,
     frontier_dir: str | Path | None = None,
+    montecarlo_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -337,17 +519,14 @@ def build_report(
     ----------
     results_dir : str or Path
         The main results folder (``metrics.parquet``, ``timeseries/``, ``manifest.json``).
-    roa_dir, ablation_dir, realism_dir : str or Path, optional
-        Region-of-attraction, ablation and realism folders; default the siblings
-        ``results_dir/../roa``, ``results_dir/../ablation`` and ``results_dir/../realism``
-        (skipped with a note when absent).
+    roa_dir, ablation_dir, realism_dir, frontier_dir, montecarlo_dir : str or Path, optional
+        Region-of-attraction, ablation, realism, frontier and Monte Carlo results folders;
+        default the folders the study's manifest links (``companions``, as the main job
+        writes them), and none otherwise: a sibling folder the manifest does not link is
+        not read, and the section it would feed is left out.
     tune_dir : str or Path, optional
-        ``afsmc-study tune`` results (``pareto.parquet``); default the sibling
-        ``results_dir/../tune`` (the section keeps only its paired counts when absent).
-    frontier_dir : str or Path, optional
-        A robustness–effort frontier study (``frontier.toml``); default the sibling
-        ``results_dir/../frontier`` (its section keeps only the equal-information table
-        when absent).
+        ``afsmc-study tune`` results (``pareto.parquet``); default the one the manifest
+        links (the "fairness" section keeps only its paired counts without it).
     jobs : int, optional
         Processes building the sections (default: every CPU, :func:`reports.parallel.report_jobs`;
         the report is the same for any number).
@@ -369,59 +548,43 @@ def build_report(
     """
     require_complete(results_dir)
     main = load_result_set(results_dir)
-    main.record  # noqa: B018 - refuse a folder from an older version before any work
-    parent = main.path.resolve().parent
-    roa, roa_folder = _optional(roa_dir, parent / "roa")
-    ablation, ablation_folder = _optional(ablation_dir, parent / "ablation")
-    sampled, sampled_folder = _optional(None, parent / "montecarlo")
-    if sampled is not None and sampled.path.resolve() == main.path.resolve():
-        sampled = None
-    real, realism_folder = _optional(realism_dir, parent / "realism")
-    fronts, frontier_folder = _optional(frontier_dir, parent / "frontier")
-    tune_folder = Path(tune_dir) if tune_dir is not None else parent / "tune"
-    tune = pareto.load_tune_table(tune_folder)
+    record = main.record  # refuse a folder from an older version before any work
+    given = {
+        "roa": roa_dir,
+        "ablation": ablation_dir,
+        "montecarlo": montecarlo_dir,
+        "realism": realism_dir,
+        "frontier": frontier_dir,
+        "tune": tune_dir,
+    }
+    companions = companion_folders(main, given)
+    loaded: dict[str, ResultSet] = {}
+    used: dict[str, Path] = {}
+    for role, companion in companions.items():
+        if role == "tune":
+            continue
+        result = _companion(companion)
+        if result is not None and result.path.resolve() != main.path.resolve():
+            loaded[role] = result
+            used[role] = result.path
+    tune_folder = companions["tune"].folder if "tune" in companions else None
+    tune = pareto.load_tune_table(tune_folder) if tune_folder is not None else None
     if tune is None and tune_dir is not None:
         raise FileNotFoundError(f"{tune_folder}: no pareto.parquet (is this a tune folder?)")
-    sets = {
-        "main": main,
-        **({"roa": roa} if roa else {}),
-        **({"ablation": ablation} if ablation else {}),
-        **({"montecarlo": sampled} if sampled else {}),
-        **({"realism": real} if real else {}),
-        **({"frontier": fronts} if fronts else {}),
-    }
-    axes = scenario_axes(main.metrics, main.record.axes)
-    series = _nominal(main)
-    builders: list[Callable[[], Section]] = [
-        lambda: verdict_section(main.metrics, real=real.metrics if real is not None else None),
-        lambda: _provenance(sets),
-        lambda: _model(main),
-        _deviations,
-        lambda: _paper_figures(series),
-        lambda: Section("comparison", "Comparison per controller").add(
-            *comparison_tables(main.metrics, axes)
-        ),
-        lambda: _frontier(main, fronts, frontier_folder),
-        lambda: pareto.fairness_section(main.metrics, tune, tune_folder),
-        lambda: _heatmaps(main, axes),
-        lambda: _roa(roa, roa_folder),
-        lambda: _montecarlo(main, sampled, sampled_folder),
-        lambda: _chattering(main, series),
-        lambda: _super_twisting(main),
-        lambda: _adaptation(main, ablation, ablation_folder),
-        learning_section,
-        lambda: _realism(real, realism_folder),
-        lambda: _failures(sets),
-        lambda: _appendix(sets),
-    ]
-    sections = build_sections(builders, jobs)
-    study = str(main.manifest.get("study", main.path.name))
+    if tune is not None and tune_folder is not None:
+        used["tune"] = tune_folder
+    builders, omitted = _plan(main, loaded, tune, tune_folder, _nominal(main))
+    keys = ["about", *builders]
+    html_only = [(keys.index(key) + 1, TITLES[key]) for key in HTML_ONLY if key in builders]
+    about = about_section(main, used, companions, omitted, html_only)
+    sections = [about, *build_sections(list(builders.values()), jobs)]
+    study = record.study or main.path.name
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     subtitle = (
         f"Study '{study}': {len(main.metrics)} runs of {len(main.controllers)} "
         f"controllers from {main.path}. Report generated {now}."
     )
-    title = "Adaptive fuzzy sliding mode control: study report"
+    title = record.report.title
     html = render_html(title, subtitle, sections)
     out = main.path / "report.html"
     out.write_text(html, encoding="utf-8")

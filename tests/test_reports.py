@@ -1,7 +1,8 @@
 """The report: built from a small real study (the study engine, short runs), HTML and PDF.
 
-One module-scoped study (main, region of attraction and ablation folders side by side, as
-``afsmc-study run`` writes them) feeds every test; building it and the report takes a few
+One module-scoped study (main, region of attraction, frontier and ablation folders side by
+side, the main manifest linking the others, as ``afsmc-study run`` writes them) feeds every
+test; building it and the report takes a few
 seconds once the kernels are compiled.
 """
 
@@ -10,6 +11,7 @@ from __future__ import annotations
 import json
 import re
 import shutil
+from html import unescape
 from pathlib import Path
 
 import pandas as pd
@@ -105,11 +107,14 @@ timeseries = false
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Results folders ``results/{main,roa,ablation}``; returns the main one."""
+    """Results folders ``results/{main,roa,frontier,ablation}``, the main one linking the
+    others as the main job's does; returns the main one."""
     base = tmp_path_factory.mktemp("results")
+    links = {name: base / name for name in _CONFIGS if name != "main"}
     for name, text in _CONFIGS.items():
         config = parse_config(f'[study]\nname = "test-{name}"\n' + text, file=f"{name}.toml")
-        run_study(config, base / name, jobs=1, progress=False)
+        extra = {"companions": links} if name == "main" else {}
+        run_study(config, base / name, jobs=1, progress=False, **extra)
     return base / "main"
 
 
@@ -138,8 +143,9 @@ def test_report_writes_html_and_pdf_beside_the_results(
 @pytest.mark.slow
 def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> None:
     _, text = report
+    left_out = {"montecarlo", "realism", "super-twisting"}  # no such companion or controller
     for key in SECTION_KEYS:
-        assert f'<section id="{key}"' in text, key
+        assert (f'<section id="{key}"' in text) == (key not in left_out), key
     tables = [
         "table-folders",
         "table-manifest-main",
@@ -251,9 +257,14 @@ def test_missing_siblings_give_notes_and_cli(study: Path, tmp_path: Path, capsys
     shutil.copytree(study, alone, ignore=shutil.ignore_patterns("report.*", "runs"))
     assert main(["report", str(alone)]) == 0
     assert "report.html" in capsys.readouterr().out
-    text = (alone / "report.html").read_text(encoding="utf-8")
-    assert f"No region-of-attraction results at {alone.resolve().parent / 'roa'}" in text
-    assert "No ablation results at" in text
+    text = unescape((alone / "report.html").read_text(encoding="utf-8"))
+    # the copied manifest still links ../roa, ../frontier, ../ablation, which are not there
+    unread = "Linked but not read (no results there): region of attraction"
+    assert f"{unread} {alone.parent / 'roa'}" in text
+    assert f"ablation {alone.parent / 'ablation'}" in text
+    for key in ("roa", "frontier"):
+        assert f'<section id="{key}"' not in text, key
+    assert "Region of attraction (no region-of-attraction study (--roa DIR))" in text
     assert (alone / "report.pdf").read_bytes().startswith(b"%PDF")
     with pytest.raises(FileNotFoundError, match=r"no metrics\.parquet"):
         build_report(alone, roa_dir=tmp_path / "nowhere")
