@@ -241,6 +241,7 @@ def _sweep_table(rows: Sequence[dict[str, Any]]) -> Table:
         "periodogram of the full-rate u (max over u1, u2); the period-2 amplitude is "
         "max_i |mean_k (−1)^k (u_i,k − ū_i)|. '–': the run failed.",
         group_rows=groups,
+        in_pdf=False,  # the figure and the sentences below carry it in the PDF
     )
 
 

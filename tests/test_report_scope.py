@@ -258,3 +258,9 @@ def test_the_adaptation_pair_is_an_afsmc_and_its_adaptation_off_twin() -> None:
         "afsmc ×10",
         "afsmc-noadapt",
     )
+
+
+def test_the_super_twisting_sample_period_table_is_in_the_html_only() -> None:
+    from reports.super_twisting import _sweep_table
+
+    assert _sweep_table([]).in_pdf is False  # its figure and sentences carry it in the PDF
