@@ -20,10 +20,8 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import datetime
-import inspect
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 
@@ -298,11 +296,12 @@ def _roa(roa: ResultSet, afsmc: bool) -> Section:
     )
 
 
-def _montecarlo(source: ResultSet) -> Section:
+def _montecarlo(source: ResultSet, reference: str, equivalence: float) -> Section:
     section = Section("montecarlo", TITLES["montecarlo"])
     section.add(Paragraph(f"Sampled study: {source.path}."))
+    section.add(montecarlo.cdf_figure(source.metrics), montecarlo.success_table(source.metrics))
     return section.add(
-        montecarlo.cdf_figure(source.metrics), montecarlo.success_table(source.metrics)
+        montecarlo.population_table(source.metrics, reference, equivalence=equivalence)
     )
 
 
@@ -374,22 +373,14 @@ def _failures(sets: dict[str, ResultSet]) -> Section:
 
 
 def _verdict(main: ResultSet, real: ResultSet | None) -> Section:
-    """The verdict with the study's [report] settings (reference, equivalence, within_cell).
-
-    Only the settings :func:`reports.verdict.verdict_section` accepts are passed, so the
-    report builds with a verdict that predates any of them.
-    """
+    """The verdict with the study's [report] settings (reference, equivalence, within_cell)."""
     report = main.record.report
-    settings: dict[str, Any] = {
-        "reference": report.reference,
-        "equivalence": report.equivalence,
-        "within_cell": report.within_cell,
-    }
-    accepted = inspect.signature(verdict_section).parameters
     return verdict_section(
         main.metrics,
         real=real.metrics if real is not None else None,
-        **{key: value for key, value in settings.items() if key in accepted},
+        reference=report.reference,
+        equivalence=report.equivalence,
+        within_cell=report.within_cell,
     )
 
 
@@ -467,7 +458,11 @@ def _plan(
         (
             "montecarlo",
             None if sampled is not None else "no Monte Carlo study (--montecarlo DIR)",
-            lambda: _montecarlo(sampled),  # type: ignore[arg-type]
+            lambda: _montecarlo(
+                sampled,  # type: ignore[arg-type]
+                reference,
+                record.report.equivalence,
+            ),
         ),
         ("chattering", None if series else no_series, lambda: _chattering(main, series)),
         (
