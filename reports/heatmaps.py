@@ -94,6 +94,9 @@ def _text_colour(cmap: Colormap, norm: Normalize, value: float) -> str:
     return "white" if 0.299 * r + 0.587 * g + 0.114 * b < 0.5 else "black"
 
 
+_TITLE_LINE_IN = 0.17  # height of one more line of a panel title, in
+
+
 def _panel_grid(n: int) -> tuple[int, int]:
     ncols = min(3, n)
     return math.ceil(n / ncols), ncols
@@ -123,6 +126,7 @@ def _heatmap(
         fig = new_figure(nrows * (0.75 + 0.3 * len(ys)) + 0.2)
         axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True).ravel()
         image = None
+        title_lines = []
         for n, (ax, label) in enumerate(zip(axes, labels, strict=False)):
             image = ax.imshow(grids[label], cmap=cmap, norm=norm, aspect="auto", origin="lower")
             for (i, j), value in np.ndenumerate(grids[label]):
@@ -140,11 +144,13 @@ def _heatmap(
             ax.set_yticks(range(len(ys)), [str(v) for v in ys])
             ax.tick_params(labelbottom=True)
             ax.grid(False)
-            if n % ncols == 0:
-                ax.set_ylabel("(q1(0), q2(0)) (rad)")
             if n >= len(labels) - ncols:
                 ax.set_xlabel(x_title)
-            mark_controller(ax, label)
+            title_lines.append(mark_controller(ax, label))
+        # one label for the rows' shared axis; the height grows with the titles' extra lines
+        fig.supylabel("(q1(0), q2(0)) (rad)", fontsize=matplotlib.rcParams["axes.labelsize"])
+        extra = sum(max(title_lines[row * ncols : (row + 1) * ncols]) - 1 for row in range(nrows))
+        fig.set_figheight(fig.get_figheight() + _TITLE_LINE_IN * extra)
         for ax in axes[len(labels) :]:
             ax.set_visible(False)
         if image is not None:
