@@ -10,12 +10,22 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import Any
 
+import matplotlib
 import numpy as np
 import pandas as pd
+from matplotlib.lines import Line2D
 from scipy.signal import welch
 
-from reports.figures import EmbeddedFigure, embed, mark_controller, new_figure, report_style
+from reports.figures import (
+    EmbeddedFigure,
+    embed,
+    legend_columns,
+    mark_controller,
+    new_figure,
+    report_style,
+)
 from reports.style import controller_order, controller_style
 from reports.tables import Table, format_number, metric_header
 
@@ -25,13 +35,31 @@ WINDOW_S = 0.5
 """Length of the zoom window, s."""
 
 
+_U2_STYLE: dict[str, Any] = {"color": "0.45", "linewidth": 0.7, "linestyle": "--"}
+_TITLE_LINE_IN = 0.17  # height of one more line of a panel title, in
+
+
 def _step(df: pd.DataFrame) -> float:
     t = df["time"].to_numpy()
     return float(np.median(np.diff(t))) if len(t) > 1 else float("nan")
 
 
+def _window_start(df: pd.DataFrame) -> float:
+    """t0 = T/2 rounded down to 0.1 s."""
+    return float(np.floor(df["time"].to_numpy()[-1] / 2 * 10) / 10)
+
+
+def _zoom_grid(n: int) -> tuple[int, int]:
+    """Rows and columns of the zoom's panels: one column up to four controllers, then two."""
+    ncols = 1 if n <= 4 else 2
+    return math.ceil(n / ncols), ncols
+
+
 def zoom_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
     """u1 and u2 over [T/2, T/2 + 0.5 s] of the nominal run, one panel per controller.
+
+    Up to four controllers the panels are stacked; more are laid out in two columns, so that
+    the figure fits a page.
 
     Parameters
     ----------
@@ -43,13 +71,17 @@ def zoom_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
     EmbeddedFigure
     """
     labels = controller_order(series)
+    nrows, ncols = _zoom_grid(len(labels))
+    windows = {label: (_window_start(series[label]), _step(series[label])) for label in labels}
+    shared = len(set(windows.values())) == 1
     with report_style():
-        fig = new_figure(0.35 + 1.25 * len(labels))
-        axes = fig.subplots(len(labels), 1, sharex=True, squeeze=False).ravel()
-        for ax, label in zip(axes, labels, strict=True):
+        fig = new_figure(0.55 + 1.2 * nrows)
+        axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False).ravel()
+        title_lines = []
+        for ax, label in zip(axes, labels, strict=False):
             df = series[label]
             t = df["time"].to_numpy()
-            start = np.floor(t[-1] / 2 * 10) / 10
+            start, step = windows[label]
             window = (t >= start) & (t <= start + WINDOW_S)
             style = controller_style(label)
             ax.step(
@@ -58,21 +90,31 @@ def zoom_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
                 where="post",
                 color=style["color"],
                 linewidth=0.9,
-                label="u1",
             )
-            ax.step(
-                t[window] - start,
-                df["u2"].to_numpy()[window],
-                where="post",
-                color="0.45",
-                linewidth=0.7,
-                linestyle="--",
-                label="u2",
-            )
+            ax.step(t[window] - start, df["u2"].to_numpy()[window], where="post", **_U2_STYLE)
+            ax.tick_params(labelbottom=True)
+            extra = "" if shared else f"   t0 = {start:g} s, Δt = {1e3 * step:g} ms"
+            title_lines.append(mark_controller(ax, label, extra))
+        for ax in axes[len(labels) :]:
+            ax.set_visible(False)
+        for ax in axes[::ncols]:
             ax.set_ylabel("u (N)")
-            mark_controller(ax, label, f"   t0 = {start:g} s, Δt = {1e3 * _step(df):g} ms")
-        axes[0].legend(loc="upper right", ncols=2, bbox_to_anchor=(1.0, 1.32))
-        axes[-1].set_xlabel(f"time since t0 (s), window {WINDOW_S} s")
+        start, step = windows[labels[0]]
+        when = f"t0 = {start:g} s, Δt = {1e3 * step:g} ms" if shared else "t0 = T/2"
+        fig.supxlabel(
+            f"time since t0 (s), window {WINDOW_S:g} s; {when}",
+            fontsize=matplotlib.rcParams["axes.labelsize"],
+        )
+        fig.legend(
+            [Line2D([], [], color="black", linewidth=0.9), Line2D([], [], **_U2_STYLE)],
+            ["u1 (in the controller's colour)", "u2"],
+            loc="outside upper right",
+            ncols=2,
+        )
+        extra_lines = sum(
+            max(title_lines[row * ncols : (row + 1) * ncols]) - 1 for row in range(nrows)
+        )
+        fig.set_figheight(fig.get_figheight() + _TITLE_LINE_IN * extra_lines)
     return embed(
         fig,
         "chatter-zoom",
@@ -119,7 +161,7 @@ def spectrum_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
     """
     n = len(series)
     with report_style():
-        fig = new_figure(2.6 + 0.18 * math.ceil(n / 4))  # room for a 4-column legend below
+        fig = new_figure(2.6)
         axes = fig.subplots(1, 2, sharey=True)
         for label in controller_order(series):
             df = series[label]
@@ -135,7 +177,9 @@ def spectrum_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
             ax.set_title(f"PSD of {name}")
         axes[0].set_ylabel("PSD (N²/Hz)")
         handles, names = axes[0].get_legend_handles_labels()
-        fig.legend(handles, names, loc="outside lower center", ncols=min(4, n))
+        ncols = legend_columns(fig, names)
+        fig.set_figheight(2.6 + 0.18 * math.ceil(n / ncols))  # room for the legend below
+        fig.legend(handles, names, loc="outside lower center", ncols=ncols)
     return embed(
         fig,
         "chatter-spectrum",
