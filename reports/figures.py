@@ -74,7 +74,10 @@ class EmbeddedFigure:
     uri : str
         ``data:image/png;base64,…``.
     width_in : float
-        Width the figure was drawn at, in (the template shows it at that size in print).
+        Width the figure was drawn at, in (the template shows it at that size in print,
+        narrower if it is too tall for a page: :func:`reports.html.figure_width`).
+    height_in : float
+        Height it was drawn at, in (0: unknown, taken as ``width_in``).
     """
 
     key: str
@@ -82,6 +85,7 @@ class EmbeddedFigure:
     caption: str
     uri: str
     width_in: float
+    height_in: float = 0.0
 
 
 @contextmanager
@@ -116,8 +120,8 @@ def embed(fig: Figure, key: str, title: str, caption: str = "") -> EmbeddedFigur
     with report_style():
         fig.savefig(buffer, format="png", dpi=_DPI, facecolor="white")
     data = base64.b64encode(buffer.getvalue()).decode("ascii")
-    width = float(fig.get_size_inches()[0])
-    return EmbeddedFigure(key, title, caption, f"data:image/png;base64,{data}", width)
+    width, height = (float(size) for size in fig.get_size_inches())
+    return EmbeddedFigure(key, title, caption, f"data:image/png;base64,{data}", width, height)
 
 
 def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:

@@ -17,9 +17,45 @@ import jinja2
 from reports.figures import EmbeddedFigure
 from reports.tables import Table
 
-__all__ = ["TEMPLATE_DIR", "Block", "Paragraph", "Preformatted", "Section", "render_html"]
+__all__ = [
+    "FIGURE_MAX_HEIGHT_IN",
+    "TEMPLATE_DIR",
+    "Block",
+    "Paragraph",
+    "Preformatted",
+    "Section",
+    "figure_width",
+    "render_html",
+]
 
 TEMPLATE_DIR = Path(__file__).with_name("templates")
+
+FIGURE_MAX_HEIGHT_IN = 8.5
+"""Tallest a figure is shown in print, in: an A4 page's content area (267 mm between the
+margins of report.css) less a section heading, the figure's margins and a caption of three
+lines, so that a figure follows its heading on one page and its caption stays clear of the
+page footer."""
+
+
+def figure_width(figure: EmbeddedFigure) -> str:
+    """CSS width of ``figure``'s image: its drawn width, less if it would be too tall.
+
+    Parameters
+    ----------
+    figure : EmbeddedFigure
+        A rendered figure.
+
+    Returns
+    -------
+    str
+        A CSS length in inches, such that the image (its aspect kept) is at most
+        :data:`FIGURE_MAX_HEIGHT_IN` tall; the style sheet also keeps it within the page's
+        width (``max-width: 100%``).
+    """
+    width = figure.width_in
+    if figure.height_in > FIGURE_MAX_HEIGHT_IN:
+        width = width * FIGURE_MAX_HEIGHT_IN / figure.height_in
+    return f"{width:.3f}in"
 
 
 @dataclass(frozen=True)
@@ -96,6 +132,7 @@ def _environment() -> jinja2.Environment:
         lstrip_blocks=True,
     )
     env.filters["kind"] = _kind
+    env.filters["figure_width"] = figure_width
     return env
 
 

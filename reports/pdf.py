@@ -1,20 +1,62 @@
 """The report's PDF: the very HTML of ``report.html``, laid out by WeasyPrint.
 
 WeasyPrint reports unsupported CSS and fonts through the ``weasyprint`` logger, not the
-warnings module; :func:`write_pdf` keeps those messages at ERROR while it runs so that a
-routine build prints nothing.
+warnings module; :func:`layout_pdf` and :func:`write_pdf` keep those messages at ERROR while
+they run so that a routine build prints nothing.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-__all__ = ["write_pdf"]
+if TYPE_CHECKING:
+    from weasyprint.document import Document
+
+__all__ = ["layout_pdf", "write_pdf"]
+
+
+@contextmanager
+def _quiet() -> Iterator[None]:
+    loggers = [logging.getLogger(name) for name in ("weasyprint", "fontTools")]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
+
+
+def layout_pdf(html: str, base_url: str | Path | None = None) -> Document:
+    """Lay out ``html`` on A4 pages.
+
+    Parameters
+    ----------
+    html : str
+        A complete HTML document (the report; its figures are ``data:`` URIs).
+    base_url : str or Path, optional
+        Base for relative links (none are needed by the report).
+
+    Returns
+    -------
+    weasyprint.document.Document
+        The laid-out pages, ``document.pages`` (:mod:`reports.page_checks` inspects them).
+    """
+    import weasyprint
+
+    with _quiet():
+        return weasyprint.HTML(
+            string=html, base_url=str(base_url) if base_url is not None else None
+        ).render()
 
 
 def write_pdf(html: str, path: str | Path, base_url: str | Path | None = None) -> int:
-    """Lay out ``html`` on A4 pages and write the PDF.
+    """Lay out ``html`` on A4 pages (:func:`layout_pdf`) and write the PDF.
 
     Parameters
     ----------
@@ -30,18 +72,7 @@ def write_pdf(html: str, path: str | Path, base_url: str | Path | None = None) -
     int
         Number of pages written.
     """
-    import weasyprint
-
-    loggers = [logging.getLogger(name) for name in ("weasyprint", "fontTools")]
-    levels = [logger.level for logger in loggers]
-    for logger in loggers:
-        logger.setLevel(logging.ERROR)
-    try:
-        document = weasyprint.HTML(
-            string=html, base_url=str(base_url) if base_url is not None else None
-        ).render()
+    document = layout_pdf(html, base_url)
+    with _quiet():
         document.write_pdf(str(path))
-    finally:
-        for logger, level in zip(loggers, levels, strict=True):
-            logger.setLevel(level)
     return len(document.pages)
