@@ -9,15 +9,14 @@ inter-quartile range (IQR, 25th–75th percentile) of each metric over the succe
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from reports.data import ScenarioAxis
+from reports.numbers import Notation, column_notation, format_number
 from reports.style import controller_order
 
 __all__ = [
@@ -88,42 +87,55 @@ class Table:
     in_pdf: bool = True
 
 
-def format_number(value: Any, digits: int = 3) -> str:
-    """Format a number with ``digits`` significant digits; NaN and None as an en dash."""
-    if value is None or isinstance(value, str):
-        return "–" if value in (None, "") else str(value)
-    if isinstance(value, (bool, np.bool_)):
-        return "yes" if value else "no"
-    x = float(value)
-    if math.isnan(x):
-        return "–"
-    if math.isinf(x):
-        return "∞" if x > 0 else "−∞"
-    if x == 0:
-        return "0"
-    if 1e-3 <= abs(x) < 1e6:
-        text = f"{x:.{digits}g}"
-        if "e" in text:  # ≥ 10**digits: the integer part has more digits than asked
-            text = f"{x:.0f}"
-        return text.replace("-", "−")
-    mantissa, exponent = f"{x:.{digits - 1}e}".split("e")
-    return f"{mantissa}e{int(exponent)}".replace("-", "−")
-
-
 def metric_header(metric: str) -> str:
     """Column header 'name (unit)' of a metric."""
     name, unit = METRIC_INFO.get(metric, (metric, ""))
     return f"{name} ({unit})" if unit and unit != "–" else name
 
 
-def summary_cell(values: pd.Series) -> Cell:
-    """Median, and the IQR on a second line, of the finite ``values`` ("–" when none)."""
+def _quartiles(values: pd.Series) -> tuple[float, float, float] | None:
+    """25th, 50th and 75th percentiles of the finite ``values`` (None when there are none)."""
     x = pd.to_numeric(values, errors="coerce").to_numpy(dtype=float)
     x = x[np.isfinite(x)]
     if x.size == 0:
-        return "–"
+        return None
     q25, q50, q75 = np.percentile(x, [25, 50, 75])
-    return format_number(q50), f"IQR {format_number(q25)}–{format_number(q75)}"
+    return float(q25), float(q50), float(q75)
+
+
+def summary_cell(values: pd.Series, notation: Notation | None = None) -> Cell:
+    """Median, and the IQR on a second line, of the finite ``values`` ("–" when none).
+
+    Parameters
+    ----------
+    values : Series
+        The runs' values of one metric.
+    notation : {"plain", "sci"}, optional
+        The notation of the cell's column (:func:`reports.numbers.column_notation`); by
+        default each number's own.
+
+    Returns
+    -------
+    Cell
+    """
+    quartiles = _quartiles(values)
+    if quartiles is None:
+        return "–"
+    q25, q50, q75 = (format_number(q, notation=notation) for q in quartiles)
+    return q50, f"IQR {q25}–{q75}"
+
+
+def _notations(groups: Sequence[pd.DataFrame], metrics: Sequence[str]) -> dict[str, Notation]:
+    """One notation per metric column, from the quartiles its cells show over ``groups``."""
+    notations: dict[str, Notation] = {}
+    for metric in metrics:
+        shown = []
+        for group in groups:
+            ok = group[group["success"]] if "success" in group.columns else group
+            if metric in ok.columns:
+                shown += list(_quartiles(ok[metric]) or ())
+        notations[metric] = column_notation(shown)
+    return notations
 
 
 def success_cell(success: pd.Series) -> Cell:
@@ -137,21 +149,20 @@ def _rate_columns(df: pd.DataFrame) -> list[str]:
     return [column for column in ("success", "tracked") if column in df.columns]
 
 
-def _row(group: pd.DataFrame, metrics: Sequence[str]) -> list[Cell]:
+def _row(group: pd.DataFrame, metrics: Sequence[str], notations: dict[str, Notation]) -> list[Cell]:
     ok = group[group["success"]] if "success" in group.columns else group
     cells: list[Cell] = [success_cell(group[column]) for column in _rate_columns(group)]
     for metric in metrics:
-        cells.append(summary_cell(ok[metric]) if metric in ok.columns else "–")
+        cells.append(summary_cell(ok[metric], notations[metric]) if metric in ok.columns else "–")
     return cells
 
 
 def overall_table(df: pd.DataFrame, key: str = "table-overall") -> Table:
     """Per controller over every run: success rate, median and IQR of the main metrics."""
     metrics = [m for m in OVERALL_METRICS if m in df.columns]
-    rows = [
-        [label, *_row(df[df["controller"] == label], metrics)]
-        for label in controller_order(df["controller"])
-    ]
+    groups = {label: df[df["controller"] == label] for label in controller_order(df["controller"])}
+    notations = _notations(list(groups.values()), metrics)
+    rows = [[label, *_row(group, metrics, notations)] for label, group in groups.items()]
     return Table(
         key,
         "All runs, per controller",
@@ -167,14 +178,19 @@ def axis_table(df: pd.DataFrame, axis: ScenarioAxis) -> Table:
     rows: list[list[Cell]] = []
     groups: list[int] = []
     labels = controller_order(df["controller"])
+    cells = {
+        (value, label): df[(df[axis.column] == value) & (df["controller"] == label)]
+        for value in axis.values
+        for label in labels
+    }
+    notations = _notations([runs for runs in cells.values() if not runs.empty], metrics)
     for value in axis.values:
-        part = df[df[axis.column] == value]
         start = len(rows)
         for label in labels:
-            runs = part[part["controller"] == label]
+            runs = cells[value, label]
             if not runs.empty:
                 shown = format_number(value) if len(rows) == start else ""
-                rows.append([shown, label, *_row(runs, metrics)])
+                rows.append([shown, label, *_row(runs, metrics, notations)])
         if len(rows) > start:
             groups.append(start)
     return Table(
