@@ -26,8 +26,9 @@ from reports.figures import (
     new_figure,
     report_style,
 )
+from reports.numbers import format_column
 from reports.style import controller_order, controller_style
-from reports.tables import Table, format_number, metric_header
+from reports.tables import Table, metric_header
 
 __all__ = ["WINDOW_S", "chatter_table", "spectrum_figure", "welch_psd", "zoom_figure"]
 
@@ -207,19 +208,22 @@ def chatter_table(nominal: pd.DataFrame, series: Mapping[str, pd.DataFrame]) -> 
     Table
     """
     metrics = [m for m in _CHATTER_METRICS if m in nominal.columns]
-    rows = []
-    for label in controller_order(nominal["controller"]):
+    labels = controller_order(nominal["controller"])
+    columns: list[list[object]] = [[] for _ in range(len(metrics) + 1)]
+    for label in labels:
         row = nominal[nominal["controller"] == label].iloc[0]
-        cells = [label, *(format_number(row[m]) for m in metrics)]
+        for column, metric in zip(columns, metrics, strict=False):
+            column.append(row[metric])
         df = series.get(label)
         if df is not None:
             t = df["time"].to_numpy()
             tail = t >= t[-1] / 2
             du = np.diff(df[["u1", "u2"]].to_numpy()[tail][:-1], axis=0)
-            cells.append(format_number(float(np.sqrt(np.mean(du**2))) if du.size else np.nan))
+            columns[-1].append(float(np.sqrt(np.mean(du**2))) if du.size else np.nan)
         else:
-            cells.append("–")
-        rows.append(cells)
+            columns[-1].append(None)
+    formatted = [format_column(column) for column in columns]  # one notation per column
+    rows = [[label, *cells] for label, *cells in zip(labels, *formatted, strict=True)]
     return Table(
         "table-chatter",
         "Chattering measures, nominal scenario",
