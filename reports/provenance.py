@@ -14,6 +14,8 @@ from typing import Any
 
 from reports.data import ResultSet
 from reports.manifest import StudyRecord
+from reports.numbers import format_value
+from reports.reference_text import reference_text
 from reports.tables import Table, format_number
 
 __all__ = [
@@ -49,9 +51,8 @@ _SCALARS = (
 
 
 def _text(value: Any) -> str:
-    if isinstance(value, (dict, list, tuple)):
-        return json.dumps(value, default=str, ensure_ascii=False)
-    return format_number(value) if isinstance(value, (int, float)) else str(value)
+    """A manifest value or parameter: numbers to 3 significant digits, in lists too."""
+    return format_value(value)
 
 
 def folders_table(sets: Mapping[str, ResultSet]) -> Table:
@@ -181,15 +182,8 @@ def simulation_table(record: StudyRecord) -> Table:
         ["metric tail", "t ≥ T/2" if tail is None else f"t ≥ {format_number(tail)} s"],
     ]
     for i in (0, 1):
-        rows.append(
-            [
-                f"reference q_d{i + 1}(t)",
-                f"{format_number(reference['amplitude'][i])} "
-                f"sin({format_number(reference['omega'][i])}"
-                f" t + {format_number(reference['phase'][i])}) + "
-                f"{format_number(reference['offset'][i])} rad",
-            ]
-        )
+        a, w, phi, c = (float(reference[k][i]) for k in ("amplitude", "omega", "phase", "offset"))
+        rows.append([f"reference q_d{i + 1}", reference_text(i + 1, a, w, phi, c)])
     return Table("table-simulation", "Simulation and reference", ["setting", "value"], rows)
 
 
@@ -203,7 +197,12 @@ def controller_table(record: StudyRecord) -> Table:
             resolved = "; ".join(
                 f"{k} = {_text(v)}" for k, v in entry.parameters.items() if k != "name"
             )
-        overrides = _text(entry.overrides) if entry.overrides else "defaults"
+        # the overrides as the config gives them (JSON), the parameters as they ran
+        overrides = (
+            json.dumps(entry.overrides, default=str, ensure_ascii=False)
+            if entry.overrides
+            else "defaults"
+        )
         rows.append([entry.label, entry.name, overrides, resolved])
     return Table(
         "table-controllers",

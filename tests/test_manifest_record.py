@@ -76,7 +76,7 @@ def test_report_shows_the_parameters_that_ran_not_todays_defaults(
     rows = {row[0]: row for row in table.rows}
     assert "blend_width = 0.05;" in str(rows["afsmc"][3])
     assert "blend_width = 0.5;" not in str(rows["afsmc"][3])
-    assert "K = [2.0, 2.0]" in str(rows["smc-k2"][3])
+    assert "K = [2, 2]" in str(rows["smc-k2"][3])  # as run, to 3 significant digits
     assert rows["smc-k2"][2] == json.dumps({"K": 2.0})
 
 
