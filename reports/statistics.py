@@ -48,6 +48,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from reports.numbers import format_change, format_number, format_ratio
 from reports.units import declared_units, signature_units, unit_summary
 from study.scenarios import SCENARIO_COLUMNS
 
@@ -79,7 +80,6 @@ LEVEL = 0.05
 MIN_UNITS = 5
 """Fewer independent units than this: no interval is printed."""
 _ROUND = 12
-_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 
 def scenario_columns(df: pd.DataFrame) -> list[str]:
@@ -290,7 +290,7 @@ def _units(n: int) -> str:
 
 
 def number_text(value: float, digits: int = 3) -> str:
-    """``value`` to ``digits`` significant digits, ``·10ⁿ`` below 10⁻³ and from 10³ on.
+    """``value`` as the report writes numbers (:func:`reports.numbers.format_number`).
 
     Parameters
     ----------
@@ -301,23 +301,15 @@ def number_text(value: float, digits: int = 3) -> str:
     Returns
     -------
     str
-        e.g. ``"0.315"``, ``"2.5·10⁻⁷"``, ``"5.36·10³"`` (``"−"`` for the minus sign).
+        e.g. ``"0.315"``, ``"2.50e−7"``, ``"25500"`` (``"−"`` for the minus sign).
     """
     if not math.isfinite(value):
         return "∞" if value > 0 else "−∞" if value < 0 else "undefined"
-    if value == 0:
-        return "0"
-    magnitude = abs(value)
-    if 1e-3 <= magnitude < 10.0 ** min(digits, 3) and "e" not in f"{value:#.{digits}g}":
-        text = f"{value:#.{digits}g}".rstrip(".")
-    else:
-        mantissa, exponent = f"{value:.{digits - 1}e}".split("e")
-        text = f"{mantissa}·10{str(int(exponent)).translate(_SUPERSCRIPT)}"
-    return text.replace("-", "−")
+    return format_number(value, digits)
 
 
 def ratio_text(ratio: float, digits: int = 3, as_change: bool = False) -> str:
-    """A ratio for reading: ``"3.25×"``, or as a change (``"−4·10⁻⁵ %"``).
+    """A ratio for reading: ``"3.25×"``, or as a change (``"−4.3e−5 %"``).
 
     Parameters
     ----------
@@ -335,12 +327,10 @@ def ratio_text(ratio: float, digits: int = 3, as_change: bool = False) -> str:
     if not math.isfinite(ratio):
         return "undefined"
     if not as_change:
-        return f"{number_text(ratio, digits)}×"
-    change = 100.0 * (ratio - 1.0)
-    if change == 0:
+        return format_ratio(ratio, digits)
+    if ratio == 1.0:
         return "±0 %"
-    sign = "+" if change > 0 else ""
-    return f"{sign}{number_text(change, 2)} %"
+    return format_change(ratio - 1.0, 2)
 
 
 def smallest_p(n: int) -> float:

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from reports.numbers import format_ratio
 from reports.pairing import (
     MIN_PAIRS_FOR_INTERVAL,
     STUDY_AXES,
@@ -122,11 +123,11 @@ def test_sentence_names_the_pairing_and_the_number_of_pairs():
     )
     assert text.startswith("rigid against paper plant, paired over the 7 of 12 test scenarios")
     assert "c held in 12/12 on the paper plant, 7/12 on the rigid plant" in text
-    assert f"tail RMS {r.median_ratio:.3g}×" in text
+    assert f"tail RMS {format_ratio(r.median_ratio)}" in text
     assert "7 units" in text
     assert "95 % CI" in text
     main, detail = ratio_cell(r)
-    assert main == f"{r.median_ratio:.3g}×"
+    assert main == format_ratio(r.median_ratio)
     assert detail.endswith("· 7/12 pairs, 7 units")
 
 
@@ -141,7 +142,7 @@ def test_fewer_than_five_pairs_give_the_range_and_no_interval():
     text = ratio_value_text(r)
     assert "95 % CI" not in text
     assert f"no interval over {n_both} units, fewer than {MIN_PAIRS_FOR_INTERVAL}" in text
-    assert f"{paired.min():#.3g}× to {paired.max():#.3g}×" in text
+    assert f"{format_ratio(paired.min())} to {format_ratio(paired.max())}" in text
     assert ratio_cell(r)[1].endswith(f"range · {n_both}/10 pairs, {n_both} units")
 
 

@@ -78,7 +78,7 @@ def test_condition_table_gives_ratios_to_the_idealised_case():
     assert lqr_rows[0][5] == ("0.001", "reference")
     rigid = [row for row in lqr_rows if row[1] == "rigid"]
     # paired with the idealised run of the same scenario: one pair per condition here
-    assert all(row[5] == ("0.004", "4.00× · 1/1 pair") for row in rigid)
+    assert all(row[5] == ("0.004", "4× · 1/1 pair") for row in rigid)
     assert table.group_rows == [8]
 
 
@@ -101,10 +101,10 @@ def test_findings_state_who_regulates_the_carriage_with_numbers():
     assert lqr.startswith(
         "lqr: rigid against paper plant, paired over the noise-free, unsaturated scenarios, "
         "a single scenario (both held; lqr held in 1/1 on the paper plant, 1/1 on the rigid "
-        "plant): tail RMS 4.00× (one pair, no interval)"
+        "plant): tail RMS 4× (one pair, no interval)"
     )
     assert "Sensor noise σq 0.001 rad, σq̇ 0.01 rad/s against none" in lqr
-    assert "TV(u) 11.0× (one pair, no interval)" in lqr  # (100 + 1000) / 100
+    assert "TV(u) 11× (one pair, no interval)" in lqr  # (100 + 1000) / 100
 
 
 def test_paired_table_shows_each_controller_and_comparison():
@@ -113,11 +113,11 @@ def test_paired_table_shows_each_controller_and_comparison():
     assert [row[0] for row in table.rows] == ["lqr", "lqr-carriage"]
     assert table.columns[1] == "rigid / paper plant: tail RMS"
     cells = dict(zip(table.columns, table.rows[0], strict=True))
-    assert cells["rigid / paper plant: tail RMS"] == ("4.00×", "1/1 pair")
-    assert cells["noise σq 0.001 / none: TV(u)"] == ("11.0×", "1/1 pair")
-    assert cells["25 N / no saturation: tail RMS"] == ("1.00×", "1/1 pair")
+    assert cells["rigid / paper plant: tail RMS"] == ("4×", "1/1 pair")
+    assert cells["noise σq 0.001 / none: TV(u)"] == ("11×", "1/1 pair")
+    assert cells["25 N / no saturation: tail RMS"] == ("1×", "1/1 pair")
     carriage = dict(zip(table.columns, table.rows[1], strict=True))
-    assert carriage["rigid / paper plant: tail RMS"] == ("1.00×", "1/1 pair")
+    assert carriage["rigid / paper plant: tail RMS"] == ("1×", "1/1 pair")
 
 
 def test_a_failure_in_one_condition_leaves_its_scenario_out_of_the_pairs():

@@ -114,12 +114,12 @@ def test_wilson_interval_known_value():
     ("ratio", "change", "text"),
     [
         (3.249, False, "3.25×"),
-        (0.98, False, "0.980×"),
-        (1.0, False, "1.00×"),
-        (5361.2, False, "5.36·10³×"),
-        (0.98, True, "−2.0 %"),
+        (0.98, False, "0.98×"),
+        (1.0, False, "1×"),
+        (5361.2, False, "5360×"),
+        (0.98, True, "−2 %"),
         (1.0, True, "±0 %"),
-        (1 - 4.3e-9, True, "−4.3·10⁻⁷ %"),
+        (1 - 4.3e-9, True, "−4.3e−7 %"),
     ],
 )
 def test_ratio_text(ratio, change, text):
@@ -128,9 +128,9 @@ def test_ratio_text(ratio, change, text):
 
 @pytest.mark.parametrize(
     ("value", "text"),
-    [(0.31456, "0.315"), (2.5e-7, "2.50·10⁻⁷"), (25510.0, "2.55·10⁴"), (1234.0, "1.23·10³"), (999.4, "999"), (-0.5, "−0.500")],
+    [(0.31456, "0.315"), (2.5e-7, "2.50e−7"), (25510.0, "25500"), (-0.5, "−0.5")],
 )
-def test_number_text_three_significant_digits_one_notation(value, text):
+def test_number_text_is_the_reports_number_format(value, text):
     assert st.number_text(value) == text
 
 

@@ -43,7 +43,9 @@ def test_rounded_keeps_six_significant_digits():
     x = np.array([1.23456749, 1.23456751e-9, -98765.43, 0.0, np.inf, np.nan])
     r = units.rounded(x)
     assert r[:3] == pytest.approx([1.23457, 1.23457e-9, -98765.4], rel=1e-12)
-    assert r[3] == 0.0 and r[4] == np.inf and np.isnan(r[5])
+    assert r[3] == 0.0
+    assert r[4] == np.inf
+    assert np.isnan(r[5])
     with pytest.raises(ValueError, match="digits: got 0"):
         units.rounded(x, 0)
 
@@ -81,7 +83,8 @@ def test_fewer_than_five_units_print_no_interval_and_no_p():
     df = _grid(4, (0.1, 0.2, 0.4, 0.6))  # 16 scenarios, 4 cells
     c = st.paired_comparison(df, "a", "b")
     assert c.n_units == 4
-    assert c.ci is None and math.isnan(c.p_value)
+    assert c.ci is None
+    assert math.isnan(c.p_value)
     assert "no interval: 4 units, fewer than 5" in c.interval_text()
     assert c.p_min == pytest.approx(2 / 2**4)
     assert "smallest achievable p is 0.12" in c.p_text()

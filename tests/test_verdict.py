@@ -138,7 +138,7 @@ def test_a_clear_winner_is_still_named() -> None:
     table = _pair_table({"a": base, "b": [2 * v for v in base]})
     row = _cells(table)
     assert row[1][0] == "a"
-    assert row[1][1].startswith("0.500× (")
+    assert row[1][1].startswith("0.5× (")
 
 
 def test_the_headline_names_the_reference_and_is_short() -> None:
@@ -149,6 +149,6 @@ def test_the_headline_names_the_reference_and_is_short() -> None:
     text = " ".join(result.headline)
     assert 1 <= len(result.headline) <= 5
     assert "a, b and b-noadapt hold every one of the study's 6 scenarios" in text
-    assert "Adaptation changes b's tail RMS by +1.0·10² %" in text
+    assert "Adaptation changes b's tail RMS by +100 %" in text
     with pytest.raises(ValueError, match="reference: got 'zz', expected a controller"):
         verdict(table, reference="zz")
