@@ -294,6 +294,8 @@ def condition_ratio(
         ok[picked_after],
         ok[picked_before],
         seed=seed,
+        test=False,
+        improvement=False,
     )
     return ConditionRatio(
         controller=controller,

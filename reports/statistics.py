@@ -495,6 +495,7 @@ def compare_paired_values(
     units: np.ndarray | None = None,
     equivalence: float = 0.0,
     test: bool = True,
+    improvement: bool = True,
 ) -> PairedComparison:
     """The :class:`PairedComparison` of pairs already matched (element i of each array is
     one scenario), as :func:`paired_comparison` computes it after :func:`pair_runs`.
@@ -518,6 +519,8 @@ def compare_paired_values(
         1 ± ``equivalence`` counts as a tie (½), not a win.
     test : bool
         Run the signed-rank test (False: estimates only, ``p_value`` NaN).
+    improvement : bool
+        Bootstrap the probability of improvement's interval (False: no interval).
 
     Returns
     -------
@@ -574,7 +577,7 @@ def compare_paired_values(
         n_ratio_units=int(unit_ratios.size),
         p_min=p_min,
         improvement=float(unit_scores.mean()) if unit_scores.size else math.nan,
-        improvement_ci=_bootstrap_mean(unit_scores, seed),
+        improvement_ci=_bootstrap_mean(unit_scores, seed) if improvement else None,
     )
 
 

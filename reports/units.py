@@ -108,16 +108,22 @@ def signature_units(
     n = lengths.pop() if lengths else 0
     if n == 0:
         return np.zeros(0, dtype=int)
-    columns: dict[str, np.ndarray] = {}
+    columns = []
     lonely = np.zeros(n, dtype=bool)
-    for i, (v, flag) in enumerate(zip(values, ok, strict=True)):
+    for v, flag in zip(values, ok, strict=True):
         r = rounded(np.asarray(v, dtype=float), digits)
         lonely |= np.isnan(r)
-        columns[f"v{i}"] = np.where(np.isnan(r), 0.0, r)
-        columns[f"ok{i}"] = np.asarray(flag, dtype=bool)
-    columns["lonely"] = np.where(lonely, np.arange(n), -1)
-    frame = pd.DataFrame(columns)
-    return frame.groupby(list(frame.columns), sort=False).ngroup().to_numpy(dtype=int)
+        columns += [np.where(np.isnan(r), 0.0, r), np.asarray(flag, dtype=float)]
+    columns.append(np.where(lonely, np.arange(n), -1.0))
+    return _first_appearance(np.column_stack(columns))
+
+
+def _first_appearance(rows: np.ndarray) -> np.ndarray:
+    """Ids of equal rows of ``rows``, numbered 0, 1, … in order of first appearance."""
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    order = np.empty(first.size, dtype=int)
+    order[np.argsort(first, kind="stable")] = np.arange(first.size)
+    return order[inverse.reshape(-1)]
 
 
 def declared_units(
@@ -176,5 +182,9 @@ def unit_summary(values: np.ndarray, units: np.ndarray) -> np.ndarray:
     units = np.asarray(units)
     if values.size == 0:
         return np.zeros(0)
-    series = pd.Series(values).groupby(pd.Series(units), sort=False).median()
-    return series.to_numpy(dtype=float)
+    _, first, inverse = np.unique(units, return_index=True, return_inverse=True)
+    if first.size == values.size:  # every element its own unit: the values, in their order
+        return values.copy()
+    inverse = inverse.reshape(-1)
+    medians = np.array([np.median(values[inverse == k]) for k in range(first.size)])
+    return medians[np.argsort(first, kind="stable")]

@@ -593,7 +593,8 @@ def _cell(a: Aspect, margin: float) -> tuple[str, str]:
     c = a.comparison
     if c is None:
         return (a.best[0], f"{a.value}; the only controller")
-    ratio = f"{c.interval_text()} of {c.b}'s"
+    main, _, why = c.interval_text().partition(" (")
+    ratio = f"{main} {c.b}'s" + (f" ({why}" if why else "")
     state = standing(c, margin)
     if state == "tie":
         return (f"tie: {c.a} = {c.b}", f"{ratio}, within {_pct(margin)}")

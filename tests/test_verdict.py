@@ -138,7 +138,7 @@ def test_a_clear_winner_is_still_named() -> None:
     table = _pair_table({"a": base, "b": [2 * v for v in base]})
     row = _cells(table)
     assert row[1][0] == "a"
-    assert row[1][1].startswith("0.5× (")
+    assert row[1][1].startswith("0.5× b's (")
 
 
 def test_the_headline_names_the_reference_and_is_short() -> None:
