@@ -63,8 +63,8 @@ from study.store import require_complete, write_bytes_atomic
 __all__ = ["SECTION_KEYS", "build_report"]
 
 SECTION_KEYS = (
-    "about",
     "verdict",
+    "about",
     "provenance",
     "model",
     "deviations",
@@ -569,10 +569,14 @@ def build_report(
     if tune is not None and tune_folder is not None:
         used["tune"] = tune_folder
     builders, omitted = _plan(main, loaded, tune, tune_folder, _nominal(main))
-    keys = ["about", *builders]
+    # the verdict opens the report (its headline and table), then what the report covers
+    keys = list(builders)
+    keys.insert(1 if keys and keys[0] == "verdict" else 0, "about")
     html_only = [(keys.index(key) + 1, TITLES[key]) for key in HTML_ONLY if key in builders]
     about = about_section(main, used, companions, omitted, html_only)
-    sections = [about, *build_sections(list(builders.values()), jobs)]
+    built = build_sections(list(builders.values()), jobs)
+    at = keys.index("about")
+    sections = [*built[:at], about, *built[at:]]
     study = record.study or main.path.name
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     subtitle = (

@@ -137,7 +137,7 @@ def test_a_study_beside_the_main_jobs_folders_reports_only_its_own_results(
     assert "Companion results used: none; the report reads this study only." in about
     assert "4 runs of 2 controllers" in about  # 2 controllers × 2 masses: its own runs
     sections = _sections(html)
-    assert sections[0] == "about"
+    assert sections[:2] == ["verdict", "about"]  # the report opens with the headline
     for key in _NOT_APPLICABLE:
         assert key not in sections, key
     for key in ("verdict", "provenance", "model", "comparison", "fairness", "heatmaps"):
