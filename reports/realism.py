@@ -214,12 +214,12 @@ def condition_table(runs: pd.DataFrame) -> Table:
         rows,
         note="Medians over the successful runs of each condition (2 disturbances × 2 mass "
         "factors × 2 initial angles); carriage travel (largest distance from the start) "
-        "over every run. Second line: ×k = the median over the scenarios where both held of "
-        "the per-scenario ratio to the same scenario in the controller's idealised condition "
-        "(paper plant, no noise, no saturation: the first row of each controller, "
-        "'reference'), with its bootstrap 95 % interval (the pairs' range, marked 'range', "
-        "over fewer than 5 pairs or a degenerate sample) and k/n = pairs where both held / "
-        "scenarios paired. The "
+        "over every run. Second line: k× = the median over the independent units (pairs "
+        "whose outcomes agree to six digits count once) of the per-unit ratio to the same "
+        "scenario in the controller's idealised condition (paper plant, no noise, no "
+        "saturation: the first row of each controller, 'reference'), with its bootstrap 95 % "
+        "interval (the pairs' range, marked 'range', over fewer than 5 units or a degenerate "
+        "sample), k/n = pairs where both held / scenarios paired, and the units. The "
         "medians of two rows are over different runs when their successes differ; the "
         "ratio is not.",
         group_rows=groups[1:],
@@ -420,12 +420,13 @@ def paired_table(
         "Under real conditions, paired: each condition against its reference, per controller",
         ["controller", *(c.header for c in found)],
         rows,
-        note="×k = median over the scenarios where both runs held of the per-scenario ratio "
-        "(the first condition's run over the same scenario's run in the second: same "
-        "disturbance, masses, initial angle and every other axis); second line: its BCa "
-        "bootstrap 95 % interval, or the pairs' range (marked 'range') over fewer than 5 "
-        "pairs or when the bootstrap sample is degenerate, and k/n = pairs where both held / "
-        f"scenarios paired. Scopes: {scopes}.",
+        note="k× = median over the independent units (pairs whose outcomes agree to six digits "
+        "count once) of the per-unit ratio (the first condition's run over the same "
+        "scenario's run in the second: same disturbance, masses, initial angle and every "
+        "other axis); second line: its BCa bootstrap 95 % interval over units, or the pairs' "
+        "range (marked 'range') over fewer than 5 units or when the bootstrap sample is "
+        "degenerate, k/n = pairs where both held / scenarios paired, and the units. "
+        f"Scopes: {scopes}.",
     )
 
 
