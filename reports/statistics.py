@@ -354,8 +354,12 @@ def smallest_p(n: int) -> float:
     return min(1.0, 2.0 / min(flips, N_RESAMPLES + 1.0))
 
 
-def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | None:
-    if ratios.size < MIN_UNITS or np.ptp(ratios) == 0.0:
+def _bootstrap(
+    sample: np.ndarray, statistic: Any, method: str, seed: int
+) -> tuple[float, float] | None:
+    """The seeded 95 % bootstrap interval of ``statistic`` over ``sample`` (None: too few
+    values, all equal, or a degenerate sample whose interval is not finite)."""
+    if sample.size < MIN_UNITS or np.ptp(sample) == 0.0:
         return None
     # a degenerate sample (e.g. a median whose jackknife values all tie) gives a NaN BCa
     # interval with a DegenerateDataWarning or a RuntimeWarning: reported as "no interval"
@@ -363,17 +367,22 @@ def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | No
         warnings.simplefilter("ignore", stats.DegenerateDataWarning)
         warnings.simplefilter("ignore", RuntimeWarning)
         result = stats.bootstrap(
-            (ratios,),
-            np.median,
+            (sample,),
+            statistic,
             n_resamples=N_RESAMPLES,
             confidence_level=CONFIDENCE,
-            method="BCa",
+            method=method,
             rng=np.random.default_rng(seed),
         )
     low, high = result.confidence_interval
     if not (math.isfinite(low) and math.isfinite(high)):
         return None
     return float(low), float(high)
+
+
+def _bootstrap_median(ratios: np.ndarray, seed: int) -> tuple[float, float] | None:
+    """BCa interval of the median unit ratio."""
+    return _bootstrap(ratios, np.median, "BCa", seed)
 
 
 def _signed_rank_statistic(d: np.ndarray) -> Any:
@@ -583,18 +592,7 @@ def compare_paired_values(
 
 def _bootstrap_mean(scores: np.ndarray, seed: int) -> tuple[float, float] | None:
     """Percentile bootstrap 95 % interval of the mean unit score (None: too few, or flat)."""
-    if scores.size < MIN_UNITS or np.ptp(scores) == 0.0:
-        return None
-    result = stats.bootstrap(
-        (scores,),
-        np.mean,
-        n_resamples=N_RESAMPLES,
-        confidence_level=CONFIDENCE,
-        method="percentile",
-        rng=np.random.default_rng(seed),
-    )
-    low, high = result.confidence_interval
-    return float(low), float(high)
+    return _bootstrap(scores, np.mean, "percentile", seed)
 
 
 def holm(p_values: Sequence[float]) -> np.ndarray:
