@@ -10,13 +10,29 @@ would give it. The parts (kept beside the hash so a rerun can say what changed):
     packed vector by field name, and the SHA-256 of its packed ``parameters()`` vector (so a
     changed default shows even if the config did not change).
 ``code``
-    SHA-256 of the source of every project module that computes the run: the controller's
-    class and kernel modules and the project modules they reach through their globals
-    (transitively; a plugin controller's own module is found the same way), the plant modules
-    (``afsmc/plant.py``, ``afsmc/*plant*.py``), :mod:`study.simulator` and
-    :mod:`study.metrics` with what they reach.
+    SHA-256 of the source of every module whose code can change a stored number (the rule
+    below), by module name.
 ``packages``
     Versions of the packages that affect numbers (:data:`NUMERIC_PACKAGES`).
+
+Which modules are hashed (:func:`code_hashes`) is derived, never listed: it is the module
+closure (:func:`module_closure`) of the run path, :data:`RUN_PATH` (the module that executes
+one run in a worker: it resolves the scenario, builds the controller, simulates, computes the
+metrics and encodes the series, so the closure holds :mod:`study.scenarios`,
+:mod:`study.simulator`, :mod:`study.metrics`, :mod:`study.series`, the plant and the config
+code the spec is resolved with), together with the closure of the run's controller: its
+class, the classes it derives from and its kernel's module (a plugin's own module among them).
+The closure follows, from each module, every module it imports (``import`` statements read
+from its source, those inside functions included) and every module its globals come from,
+transitively, within *own* code: the project's packages (:data:`PROJECT_PACKAGES`), the
+top-level packages of the roots, and any module that is neither in the standard library nor
+part of an installed distribution (a plugin's helper module beside it). Third-party packages
+are outside (their versions are the ``packages`` part), and so is what the run path does not
+import: the command line (:mod:`cli`), the reports (:mod:`reports`), and the code that only
+carries a finished row and series bytes to the folder (:mod:`study.backends`,
+:mod:`study.runner`, :mod:`study.store`). The registry (:mod:`afsmc.registry`) finds
+controllers through entry points, without importing them, so a run's code holds its own
+controller's modules and no other controller's.
 
 The run id stays the hash of the spec only, so resume and reports find a run by its id; the
 fingerprint decides whether the stored result for that id is still current.
@@ -24,13 +40,17 @@ fingerprint decides whether the stored result for that id is still current.
 
 from __future__ import annotations
 
+import ast
 import functools
 import hashlib
 import importlib
+import importlib.util
 import inspect
 import json
+import site
 import sys
-from collections.abc import Mapping
+import sysconfig
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -45,6 +65,7 @@ __all__ = [
     "FORMAT_VERSION",
     "NUMERIC_PACKAGES",
     "PROJECT_PACKAGES",
+    "RUN_PATH",
     "code_hashes",
     "controller_part",
     "controller_parts",
@@ -59,8 +80,9 @@ FORMAT_VERSION = 1
 NUMERIC_PACKAGES = ("numpy", "scipy", "numba", "control")
 """Packages whose version can change a result's numbers."""
 PROJECT_PACKAGES = ("afsmc", "baselines", "study")
-"""Top-level packages whose modules are hashed when a run reaches them."""
-_ENGINE = ("study.simulator", "study.metrics")
+"""Top-level packages of the project (own code: hashed when a run reaches them)."""
+RUN_PATH = ("study.execution",)
+"""The modules that execute a run: the roots of every run's code closure."""
 
 
 def _module_of(value: Any) -> str | None:
@@ -72,59 +94,180 @@ def _module_of(value: Any) -> str | None:
     return name if isinstance(name, str) else None
 
 
-def _is_project(name: str, roots: frozenset[str]) -> bool:
-    return name.split(".")[0] in PROJECT_PACKAGES or name in roots
+@functools.cache
+def _installed_folders() -> tuple[Path, ...]:
+    """The folders installed distributions and the standard library live in."""
+    names = ("stdlib", "platstdlib", "purelib", "platlib")
+    folders = {sysconfig.get_paths()[key] for key in names}
+    folders.update(site.getsitepackages())
+    folders.add(site.getusersitepackages())
+    return tuple(Path(folder).resolve() for folder in sorted(folders))
+
+
+def _is_own(name: str, tops: frozenset[str]) -> bool:
+    """Whether module ``name`` is own code: the project's, a root's package, or local source.
+
+    Local source is a module whose top-level package has a file outside the standard library
+    and the folders distributions are installed in (a plugin's helper module beside it).
+    """
+    top = name.split(".")[0]
+    if top in PROJECT_PACKAGES or top in tops:
+        return True
+    if top in sys.stdlib_module_names or top in sys.builtin_module_names or top == "__main__":
+        return False
+    file = _module_file(top)
+    if file is None:
+        return False
+    resolved = file.resolve()
+    return not any(resolved.is_relative_to(folder) for folder in _installed_folders())
+
+
+def _module_file(name: str) -> Path | None:
+    """The source file of module ``name`` (None: no file, or it cannot be found)."""
+    module = sys.modules.get(name)
+    file = getattr(module, "__file__", None) if module is not None else None
+    if file is None and module is None:
+        try:
+            spec = importlib.util.find_spec(name)
+        except (ImportError, ValueError):  # a parent that fails to import, a bad name
+            return None
+        file = spec.origin if spec is not None and spec.has_location else None
+    return Path(file) if file else None
+
+
+def _read_source(name: str) -> bytes | None:
+    """The bytes of module ``name``'s source file (None when it has none)."""
+    file = _module_file(name)
+    if file is None or file.suffix != ".py":
+        return None
+    try:
+        return file.read_bytes()
+    except OSError:
+        return None
+
+
+def _exists(name: str) -> bool:
+    if name in sys.modules:
+        return True
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def _package_of(name: str) -> str:
+    """The package a relative import in module ``name`` is relative to."""
+    module = sys.modules.get(name)
+    package = getattr(module, "__package__", None) if module is not None else None
+    if package is not None:
+        return str(package)
+    file = _module_file(name)
+    is_package = file is not None and file.name == "__init__.py"
+    return name if is_package else name.rpartition(".")[0]
+
+
+def _statements(body: list[ast.stmt]) -> Iterator[ast.stmt]:
+    """Every statement in ``body`` and in the blocks nested in it (expressions skipped)."""
+    for node in body:
+        yield node
+        for field in ("body", "orelse", "finalbody", "handlers", "cases"):
+            block = getattr(node, field, None)
+            if isinstance(block, list):
+                yield from _statements(block)
+
+
+@functools.cache
+def _imports_in(name: str, source_sha256: str) -> tuple[tuple[str, str], ...]:
+    """What the ``import`` statements of module ``name`` name (those in functions too).
+
+    Each is ``(module, fallback)``: ``from a import b`` is module ``a.b`` if that is a module,
+    else ``a``; ``import a.b`` is ``a.b``. ``source_sha256`` keys the cache, so an edited
+    file is read again.
+    """
+    source = _read_source(name)
+    if source is None:
+        return ()
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:  # it cannot run either; its hash is what matters
+        return ()
+    found: list[tuple[str, str]] = []
+    for node in _statements(tree.body):
+        if isinstance(node, ast.Import):
+            found.extend((alias.name, alias.name) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                package = _package_of(name).split(".")
+                parent = package[: len(package) - node.level + 1]
+                base = ".".join([*parent, *([base] if base else [])])
+            for alias in node.names:
+                if alias.name == "*" or not base:
+                    found.append((base or alias.name, base or alias.name))
+                else:
+                    found.append((f"{base}.{alias.name}", base))
+    return tuple(dict.fromkeys(found))
+
+
+def _reached(name: str, tops: frozenset[str]) -> list[str]:
+    """The own modules module ``name`` imports or takes globals from."""
+    targets = []
+    for candidate, fallback in _imports_in(name, _source_sha256(name)):
+        if _is_own(fallback, tops):
+            targets.append(candidate if _exists(candidate) else fallback)
+    module = sys.modules.get(name)
+    if module is not None:
+        for value in list(vars(module).values()):
+            target = _module_of(value)
+            if target and _is_own(target, tops):
+                targets.append(target)
+    return [target for target in targets if _exists(target)]
 
 
 def module_closure(roots: tuple[str, ...]) -> tuple[str, ...]:
-    """Every project module reachable from ``roots`` through module globals, sorted.
+    """Every own module reachable from ``roots`` through imports and module globals, sorted.
 
     Parameters
     ----------
     roots : tuple of str
-        Module names to start from (always included, even outside :data:`PROJECT_PACKAGES`,
-        so that a plugin's module is part of its runs' code).
+        Module names to start from (always included; the top-level packages they belong to
+        count as own code, so that a plugin's package is part of its runs' code).
 
     Returns
     -------
     tuple of str
-        Module names (packages' ``__init__`` included only when reached as a module object).
+        Module names: the roots, and every own module (see the module docstring) that one
+        of them imports (an ``import`` statement anywhere in its source) or holds a global
+        of, transitively. A package's ``__init__`` is included when it is imported as such
+        (``import a``, ``from a import name`` of a name that is not a submodule).
     """
-    keep = frozenset(roots)
     for root in roots:
         importlib.import_module(root)
+    tops = frozenset(root.split(".")[0] for root in roots if root != "__main__")
     seen: set[str] = set()
     stack = list(roots)
     while stack:
         name = stack.pop()
-        if name in seen or name not in sys.modules:
+        if name in seen:
             continue
         seen.add(name)
-        for value in vars(sys.modules[name]).values():
-            target = _module_of(value)
-            if target and target not in seen and _is_project(target, keep):
-                stack.append(target)
+        stack.extend(target for target in _reached(name, tops) if target not in seen)
     return tuple(sorted(seen))
 
 
 @functools.cache
 def _source_sha256(module_name: str) -> str:
-    module = sys.modules[module_name]
-    file = getattr(module, "__file__", None)
-    if file is None:
+    source = _read_source(module_name)
+    if source is None:
         return hashlib.sha256(module_name.encode()).hexdigest()
-    return hashlib.sha256(Path(file).read_bytes()).hexdigest()
-
-
-def _plant_modules() -> tuple[str, ...]:
-    import afsmc.plant
-
-    folder = Path(afsmc.plant.__file__).parent
-    return tuple(sorted(f"afsmc.{path.stem}" for path in folder.glob("*plant*.py")))
+    return hashlib.sha256(source).hexdigest()
 
 
 def code_hashes(controller: Controller) -> dict[str, str]:
     """SHA-256 of the source of every module that computes a run of ``controller``.
+
+    The modules are the closure of :data:`RUN_PATH` and of the controller's class, its
+    bases and its kernel's module (the rule is in the module docstring).
 
     Returns
     -------
@@ -132,7 +275,7 @@ def code_hashes(controller: Controller) -> dict[str, str]:
         Module name → SHA-256 of its file, sorted by name.
     """
     kernel = getattr(type(controller), "kernel", None)
-    roots = {type(controller).__module__, *_ENGINE, *_plant_modules()}
+    roots = {type(controller).__module__, *RUN_PATH}
     kernel_module = _module_of(kernel) if kernel is not None else None
     if kernel_module:
         roots.add(kernel_module)

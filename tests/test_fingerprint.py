@@ -1,0 +1,145 @@
+"""The code part of a run's fingerprint covers every module whose code can change its numbers.
+
+An edit of a module's source is simulated by making :meth:`pathlib.Path.read_bytes` return
+the file with a line appended (the fingerprint reads sources through it); the plugin cases
+edit real files in a temporary folder.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from afsmc import registry
+from afsmc.controller import Controller
+from study import fingerprint
+from study.config import parse_config
+from study.runner import run_study
+
+RUN_PATH_SAMPLE = (
+    "study.execution",  # executes the run
+    "study.scenarios",  # x0, the true plant, the settings
+    "study.series",  # the stored series
+    "study.simulator",
+    "study.metrics",
+    "afsmc.plant",
+    "afsmc.adaptive",  # the controller's module
+    "afsmc.fuzzy",  # a helper the controller's module imports
+    "afsmc.sliding",
+)
+NOT_NUMERIC = ("cli.main", "cli.run", "reports.report_command", "study.store", "study.backends")
+
+
+@pytest.fixture(autouse=True)
+def fresh_hashes() -> Iterator[None]:
+    fingerprint._source_sha256.cache_clear()
+    yield
+    fingerprint._source_sha256.cache_clear()
+
+
+def _edit(monkeypatch: pytest.MonkeyPatch, module_name: str) -> None:
+    """Make the source of ``module_name`` read with one more line, as after an edit."""
+    target = Path(str(sys.modules[module_name].__file__)).resolve()
+    read = Path.read_bytes
+
+    def edited(self: Path) -> bytes:
+        data = read(self)
+        return data + b"\nEDITED = 1\n" if self.resolve() == target else data
+
+    monkeypatch.setattr(Path, "read_bytes", edited)
+    fingerprint._source_sha256.cache_clear()
+
+
+def _afsmc() -> Controller:
+    return registry.make_controller("afsmc")
+
+
+def test_the_run_path_and_the_controller_are_in_the_code_part() -> None:
+    code = fingerprint.code_hashes(_afsmc())
+    missing = [name for name in RUN_PATH_SAMPLE if name not in code]
+    assert not missing, f"not in a run's code part: {missing}"
+    for name in NOT_NUMERIC:  # they cannot change a number: outside by construction
+        assert name not in code
+
+
+def test_an_edit_of_any_module_of_the_closure_changes_the_code_hash(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    controller = _afsmc()
+    before = fingerprint.code_hashes(controller)
+    for name in (*RUN_PATH_SAMPLE, *sorted(before)):
+        with monkeypatch.context() as patch:
+            _edit(patch, name)
+            after = fingerprint.code_hashes(controller)
+        fingerprint._source_sha256.cache_clear()
+        assert name in after, name
+        assert {k for k in after if after[k] != before.get(k)} == {name}
+
+
+def test_an_edit_of_scenarios_recomputes_the_stored_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    config = parse_config(
+        '[study]\nname = "edit"\nseed = 1\n[[controllers]]\nname = "afsmc"\n'
+        "[simulation]\nT = 0.2\nTs = 0.001\n[axes]\nmass = { m1 = [1.0, 2.0] }\n",
+        file="edit.toml",
+    )
+    out = tmp_path / "out"
+    first = run_study(config, out, jobs=1, progress=False, note=lambda line: None)
+    assert first.n_computed == 2
+    _edit(monkeypatch, "study.scenarios")  # e.g. a changed initial rate
+    again = run_study(config, out, jobs=1, progress=False, note=lambda line: None)
+    assert (again.n_computed, again.n_skipped) == (2, 0)
+    assert again.recomputed == {"code of afsmc changed (study.scenarios)": 2}
+
+
+PLUGIN = '''
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
+from {helper} import GAIN
+
+
+class HelpedController(AdaptiveFuzzySlidingMode):
+    """The AFSMC under a plugin's class, with a helper module of the plugin's own."""
+
+
+def make(**overrides):
+    from {lazy} import scale  # imported when the controller is built
+
+    controller = make_afsmc(**overrides)
+    controller.__class__ = HelpedController
+    return controller
+'''
+
+
+@pytest.fixture
+def plugin(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Callable[[], Controller]]:
+    """A plugin module ``helped_ctl`` beside its helpers ``helped_gain`` and ``helped_lazy``."""
+    (tmp_path / "helped_ctl.py").write_text(PLUGIN.format(helper="helped_gain", lazy="helped_lazy"))
+    (tmp_path / "helped_gain.py").write_text("GAIN = 2.0\n")
+    (tmp_path / "helped_lazy.py").write_text("def scale(x):\n    return 2.0 * x\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("helped_ctl")
+    registry.register_controller("helped", module.make)
+    yield lambda: registry.make_controller("helped")
+    registry.unregister_controller("helped")
+    for name in ("helped_ctl", "helped_gain", "helped_lazy"):
+        sys.modules.pop(name, None)
+
+
+@pytest.mark.parametrize("helper", ["helped_gain", "helped_lazy"])
+def test_an_edit_of_a_plugin_helper_changes_the_code_hash(
+    plugin: Callable[[], Controller], tmp_path: Path, helper: str
+) -> None:
+    controller = plugin()
+    before = fingerprint.code_hashes(controller)
+    assert {"helped_ctl", helper} <= set(before)
+    file = tmp_path / f"{helper}.py"
+    file.write_text(file.read_text() + "# an edit\n")
+    fingerprint._source_sha256.cache_clear()
+    after = fingerprint.code_hashes(controller)
+    assert {k for k in after if after[k] != before.get(k)} == {helper}
+    assert "numpy" not in after  # third-party code is the packages part, not the code part
