@@ -22,8 +22,11 @@ Each module provides ``configure(parser)`` and ``execute(args) -> int``; the wor
 done by plain functions of :mod:`study` and :mod:`reports`, and only this layer combines the
 two (``study/`` never imports ``reports/``; tests/test_layering.py holds every package to its
 layer). How a command ends (:mod:`study.errors`): bad input → one line, exit 2; a clean stop
-(scheduler lost) → one line, exit 1; Ctrl-C → one line, exit 130; anything else is a bug →
-one line naming a log file that holds the traceback, exit 3. ``afsmc-study --version`` prints
+(scheduler lost) → one line, exit 1; Ctrl-C → one line, exit 130, also during start-up (this
+module imports only the standard library, so that everything else, :mod:`study` included, is
+imported inside :func:`main`, where Ctrl-C is caught) and also when numba turned it into
+another exception (:mod:`study.interrupts`); anything else is a bug → one line naming a log
+file that holds the traceback, exit 3. ``afsmc-study --version`` prints
 the installed package version and the code version (the git commit).
 """
 
@@ -32,15 +35,14 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 import tempfile
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-from study.errors import InternalError, StudyInterruptedError, StudyStoppedError, UsageError
-
-__all__ = ["console", "main", "version_text"]
+__all__ = ["INTERRUPTED_EXIT", "console", "main", "version_text"]
 
 _COMMANDS = {
     "paper": ("cli.paper", "run the paper's §6 case and write Fig. 4–7 and metrics.csv"),
@@ -51,6 +53,8 @@ _COMMANDS = {
     "findings": ("cli.findings", "print the README's findings block from a results folder"),
     "tune": ("cli.tune", "tune every controller with the same budget; write tuned.toml"),
 }
+INTERRUPTED_EXIT = 128 + signal.SIGINT
+"""Exit code after Ctrl-C (130, :attr:`study.errors.StudyInterruptedError.exit_code`)."""
 
 
 def version_text() -> str:
@@ -85,13 +89,27 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit code: the command's own (0, or 1 for a failed check), 2 for bad input, 1 for a
         clean stop, 130 after Ctrl-C, 3 for a bug (the traceback in ``error.log``).
     """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # during start-up (imports, parsing), before a command runs
+        chosen = next((a for a in argv if a in _COMMANDS), None)
+        prefix = f"afsmc-study {chosen}" if chosen else "afsmc-study"
+        print(f"{prefix}: interrupted", file=sys.stderr)
+        return INTERRUPTED_EXIT
+
+
+def _main(argv: list[str]) -> int:
+    """:func:`main` once Ctrl-C is caught around it."""
+    from study.errors import InternalError, StudyInterruptedError, StudyStoppedError, UsageError
+    from study.interrupts import interrupt_requested
+
     parser = argparse.ArgumentParser(
         prog="afsmc-study",
         description="Reproduce and compare Lin & Chen's adaptive fuzzy sliding mode controller.",
     )
     parser.add_argument("--version", action=_Version, help="print the package and code version")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    argv = list(sys.argv[1:] if argv is None else argv)
     chosen = next((a for a in argv if not a.startswith("-")), None)
     modules = {}
     for name, (module_name, help_text) in _COMMANDS.items():
@@ -115,6 +133,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{prefix}: interrupted", file=sys.stderr)
         return StudyInterruptedError.exit_code
     except Exception as exc:  # a bug: say so, keep the traceback in a file
+        if interrupt_requested():  # Ctrl-C that numba turned into another exception
+            print(f"{prefix}: interrupted", file=sys.stderr)
+            return StudyInterruptedError.exit_code
         log = _write_log(args)
         print(f"{prefix}: {InternalError(f'{type(exc).__name__}: {exc}', log)}", file=sys.stderr)
         return InternalError.exit_code
@@ -150,7 +171,7 @@ def console() -> None:
     middle of a write to its queue (seen once in CI: the message printed, the process alive).
     """
     code = main()
-    if code == StudyInterruptedError.exit_code:
+    if code == INTERRUPTED_EXIT:
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)

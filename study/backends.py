@@ -1,13 +1,15 @@
 """Where runs execute: this process, local worker processes, or a dask.distributed cluster.
 
-Results return to the calling process, which stores each one as it arrives, so workers need
-no shared file system; a local worker gets its runs in tasks of a few (:func:`chunk_size`, one
+Results return to the calling process, which stores each one as it arrives, so workers need no
+shared file system; a local worker gets its runs in tasks of a few (:func:`chunk_size`, one
 round trip per task) and returns each run's time series already encoded
-(:func:`~study.execution.execute_stored`); the table does not depend on the number of jobs
-or the order of completion. Faults end cleanly: local workers ignore SIGINT (Ctrl-C is the
-parent's) and die with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception
-in the parent they are terminated without waiting for the runs in flight; a scheduler that cannot be
-reached or is lost mid-run raises :class:`~study.scheduler.SchedulerError`.
+(:func:`~study.execution.execute_stored`); the table does not depend on the number of jobs or
+the order of completion. Faults end cleanly: Ctrl-C is one path in every backend
+(:mod:`study.interrupts`: it raises ``KeyboardInterrupt`` here and is never stored as a run's
+result); local workers ignore SIGINT (Ctrl-C is the parent's) and die with their parent
+(``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the parent they are terminated
+without waiting for the runs in flight; a scheduler that cannot be reached or is lost mid-run
+raises :class:`~study.scheduler.SchedulerError`.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from study.execution import (
     execute_stored,
     warm_up,
 )
+from study.interrupts import reraise_if_interrupted, watching_interrupts
 from study.scenarios import RunSpec
 from study.scheduler import SchedulerError, check_address, probe_scheduler
 from study.series import EncodedSeries
@@ -126,7 +129,8 @@ def run_specs(
     SchedulerError
         If the scheduler cannot be reached or is lost mid-run.
     KeyboardInterrupt
-        On Ctrl-C, after the local workers are terminated.
+        On Ctrl-C (whatever a run raised after it), after the local workers are terminated;
+        no run interrupted is passed to ``on_result``.
     """
     failures = 0
     bar = _Bar(
@@ -151,14 +155,15 @@ def run_specs(
     try:
         if not specs:
             return 0
-        if scheduler is not None:
-            _run_dask(specs, finish, check_address(scheduler))
-        else:
-            jobs = default_jobs() if jobs is None else jobs
-            if jobs < 1:
-                raise UsageError(f"jobs: got {jobs!r}, expected an integer ≥ 1")
-            warm_up(distinct_controllers(specs))
-            _run_local(specs, finish, min(jobs, len(specs)))
+        with watching_interrupts():
+            if scheduler is not None:
+                _run_dask(specs, finish, check_address(scheduler))
+            else:
+                jobs = default_jobs() if jobs is None else jobs
+                if jobs < 1:
+                    raise UsageError(f"jobs: got {jobs!r}, expected an integer ≥ 1")
+                warm_up(distinct_controllers(specs))
+                _run_local(specs, finish, min(jobs, len(specs)))
     finally:
         bar.close()
     return failures
@@ -232,6 +237,7 @@ def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) ->
             f"({type(exc).__name__}); rerun to resume"
         ) from None
     except Exception as exc:
+        reraise_if_interrupted(exc)  # Ctrl-C inside the client's machinery
         if type(exc).__module__.startswith("distributed"):
             raise SchedulerError(
                 f"--scheduler {address}: {_LOST} after {done} runs "

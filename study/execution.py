@@ -1,11 +1,13 @@
 """One run of a study: build the controller, simulate, compute the metrics → a row.
 
-The controller is built with the NOMINAL model (a mass mismatch changes only the true
-plant), :func:`~study.simulator.simulate` runs it and :func:`~study.metrics.compute_metrics`
-gives the row. A run that raises becomes a failed row (``cause = "exception"``), never an
-exception. numba compiles (or loads from its disk cache) the simulation loop and each kernel
-on first call in every process; :func:`warm_up` does it once in the parent before the worker
-processes are forked from it, so the workers start with everything compiled.
+The controller is built with the NOMINAL model (a mass mismatch changes only the true plant),
+:func:`~study.simulator.simulate` runs it and :func:`~study.metrics.compute_metrics` gives the
+row. A run that raises becomes a failed row (``cause = "exception"``), never an exception,
+unless Ctrl-C was pressed: then whatever it raised is ``KeyboardInterrupt`` again
+(:mod:`study.interrupts`), so an interrupt never becomes a row. numba compiles (or loads from
+its disk cache) the simulation loop and each kernel on first call in every process;
+:func:`warm_up` does it once in the parent before the worker processes are forked from it, so
+the workers start with everything compiled.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import pandas as pd
 from afsmc.controller import Controller
 from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
+from study.interrupts import reraise_if_interrupted
 from study.metrics import METRIC_COLUMNS, compute_metrics
 from study.result import SimulationResult
 from study.scenarios import RunSpec
@@ -142,12 +145,13 @@ def _simulate(spec: RunSpec) -> tuple[dict[str, Any], SimulationResult | None]:
         result = simulate_spec(controller, spec)
         row = compute_metrics(result, **_metric_options(spec))
     except Exception as exc:
+        reraise_if_interrupted(exc)
         return failed_metrics(exc), None
     return {name: row[name] for name in METRIC_COLUMNS}, result
 
 
 def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
-    """Run one spec; never raises for a failure inside the run.
+    """Run one spec; never raises for a failure inside the run (an interrupt is no failure).
 
     Returns
     -------
@@ -156,6 +160,11 @@ def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
     timeseries : DataFrame or None
         The run's samples every ``spec.store_every`` (float32, ``time`` float64), or None when
         no time series is to be stored or the run raised.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        If Ctrl-C was pressed during the run (whatever the run raised then).
     """
     row, result = _simulate(spec)
     if result is None or not spec.store_every:
@@ -163,6 +172,7 @@ def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
     try:
         return row, series_frame(result, spec.store_every)
     except Exception as exc:
+        reraise_if_interrupted(exc)
         return failed_metrics(exc), None
 
 
@@ -179,6 +189,7 @@ def execute_stored(spec: RunSpec) -> tuple[dict[str, Any], EncodedSeries | None]
         table = series_table(result, spec.store_every)
         return row, encode_series(table, {"afsmc.run_id": spec.run_id})
     except Exception as exc:
+        reraise_if_interrupted(exc)
         return failed_metrics(exc), None
 
 
@@ -210,7 +221,8 @@ def warm_up(controllers: Iterable[tuple[str, dict[str, Any]]]) -> int:
                 continue
             kernels.add(id(controller.kernel))
             simulate(controller, settings=settings)
-        except Exception:  # reported by the run itself
+        except Exception as exc:  # reported by the run itself
+            reraise_if_interrupted(exc)
             continue
     return len(kernels)
 

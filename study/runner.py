@@ -7,7 +7,9 @@ id, then consolidated in spec order.
 
 A stored run is reused only if its fingerprint (:mod:`study.fingerprint`) is current and its
 files verify (:meth:`~study.store.ResultStore.verify`). Faults end cleanly: Ctrl-C raises
-:class:`~study.errors.StudyInterruptedError` (workers ignore SIGINT and are terminated),
+:class:`~study.errors.StudyInterruptedError` and leaves ``complete: false`` (an interrupted
+run is never stored, whatever numba turned the interrupt into: :mod:`study.interrupts`;
+workers ignore SIGINT and are terminated),
 local workers die with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL), a lost Dask
 scheduler raises :class:`~study.scheduler.SchedulerError`, and any other exception is an
 :class:`~study.errors.InternalError` with its traceback in ``<out>/error.log``.
@@ -39,6 +41,7 @@ from study.execution import (
     warm_up,
 )
 from study.fingerprint import controller_parts, fingerprint, run_parts
+from study.interrupts import interrupt_requested, watching_interrupts
 from study.manifest_record import companion_links
 from study.scenarios import RunSpec, expand_runs
 from study.scheduler import check_address
@@ -173,12 +176,38 @@ def run_study(
     InternalError
         On any other exception; the traceback is in ``<out>/error.log``.
     """
+    with watching_interrupts():
+        return _run_study(
+            config,
+            out,
+            jobs=jobs,
+            scheduler=scheduler,
+            progress=progress,
+            replace=replace,
+            note=note,
+            companions=companions,
+        )
+
+
+def _run_study(
+    config: StudyConfig,
+    out: str | Path,
+    *,
+    jobs: int | None,
+    scheduler: str | None,
+    progress: bool,
+    replace: bool,
+    note: Callable[[str], None],
+    companions: Mapping[str, str | Path] | None,
+) -> StudySummary:
+    """:func:`run_study` while SIGINT is watched (:func:`~study.interrupts.watching_interrupts`)."""
     start = time.perf_counter()
     specs = expand_runs(config)
     if scheduler is not None:
         check_address(scheduler)
     store = ResultStore(out, config.name, replace=replace)
     done_before = 0
+    todo: Sequence[RunSpec] = ()
     try:
         store.expect(run_fingerprints(specs))
         found = store.verify(specs)
@@ -226,16 +255,31 @@ def run_study(
         )
         return summary
     except KeyboardInterrupt:
-        _discard_if_empty(store)
-        raise StudyInterruptedError(done_before + store.n_written, len(specs)) from None
+        raise _interrupted(store, config, specs, todo, done_before) from None
     except (UsageError, StudyStoppedError):
         _discard_if_empty(store)
         raise
     except Exception as exc:
+        if interrupt_requested():  # Ctrl-C that surfaced as another exception
+            raise _interrupted(store, config, specs, todo, done_before) from None
         log = _write_log(store.path)
         raise InternalError(f"{type(exc).__name__}: {exc}", log) from exc
     finally:
         store.close()
+
+
+def _interrupted(
+    store: ResultStore,
+    config: StudyConfig,
+    specs: Sequence[RunSpec],
+    todo: Sequence[RunSpec],
+    done_before: int,
+) -> StudyInterruptedError:
+    """End an interrupted study: the folder says ``complete: false`` if it was to change."""
+    _discard_if_empty(store)
+    if todo and not (store.created and store.n_written == 0):
+        store.mark_incomplete(config, specs)
+    return StudyInterruptedError(done_before + store.n_written, len(specs))
 
 
 def _discard_if_empty(store: ResultStore) -> None:

@@ -361,3 +361,138 @@ def test_a_bug_is_internal_with_a_log(
     log = (out / "error.log").read_text()
     assert "Traceback" in log
     assert "a bug in the code" in log
+
+
+NUMBA_INTERRUPT = '''
+"""afsmc-study with a controller whose run is interrupted by Ctrl-C inside "numba"."""
+
+import os
+import signal
+import sys
+import time
+
+from afsmc import registry
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
+
+CALLS = {"n": 0}
+AT = 4  # the warm-up's simulation, two runs, then Ctrl-C in the third
+
+
+class Interrupted(AdaptiveFuzzySlidingMode):
+    def initial_state(self, x0):
+        CALLS["n"] += 1
+        if CALLS["n"] == AT:
+            try:
+                os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C, as a terminal sends it
+                time.sleep(30)
+            except KeyboardInterrupt as exc:  # what numba makes of it
+                raise SystemError(
+                    "CPUDispatcher(<function afsmc_kernel>) returned a result with an "
+                    "exception set"
+                ) from exc
+        return super().initial_state(x0)
+
+
+def make(**overrides):
+    controller = make_afsmc(**overrides)
+    controller.__class__ = Interrupted
+    return controller
+
+
+registry.register_controller("interrupted", make)
+sys.argv = ["afsmc-study", *sys.argv[1:]]
+from cli.main import console  # noqa: E402
+
+console()
+'''
+
+INTERRUPT_CONFIG = """
+[study]
+name = "interrupt"
+seed = 2
+
+[[controllers]]
+name = "interrupted"
+
+[simulation]
+T = 0.2
+
+[axes]
+initial_angles = { q1 = [0.0, 0.1, 0.2, 0.3], q2 = [0.1] }
+"""
+
+
+def _run_to_end(process: subprocess.Popen[str]) -> str:
+    try:
+        _, err = process.communicate(timeout=60)
+    except subprocess.TimeoutExpired:  # fail without leaving the process and its pipes behind
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
+        raise
+    return err
+
+
+@pytest.mark.slow
+def test_ctrl_c_that_numba_turns_into_an_error_is_no_failed_run(tmp_path: Path) -> None:
+    script = tmp_path / "interrupting.py"
+    script.write_text(NUMBA_INTERRUPT)
+    config = tmp_path / "interrupt.toml"
+    config.write_text(INTERRUPT_CONFIG)
+    out = tmp_path / "out"
+    args = [sys.executable, str(script), *command(config, out, "--jobs", "1")[3:]]
+    process = start(args)
+    err = _run_to_end(process)
+    assert process.returncode == 130, err
+    lines = err.strip().splitlines()
+    assert lines == [
+        "afsmc-study run: interrupted after 2 of 4 runs; run the same command to resume"
+    ], err
+    rows = pd.concat([pd.read_parquet(file) for file in (out / "runs").glob("*.parquet")])
+    assert len(rows) == 2
+    assert rows["success"].all()
+    assert not rows["message"].astype(str).str.contains("SystemError").any()
+    assert json.loads((out / "manifest.json").read_text())["complete"] is False
+    rerun = start(args)  # resumes: this time the runs left come before the fourth call
+    out_text, err = rerun.communicate(timeout=120)
+    assert rerun.returncode == 0, err
+    assert "(2 computed, 2 already stored)" in out_text
+    assert json.loads((out / "manifest.json").read_text())["complete"] is True
+
+
+STARTUP_INTERRUPT = '''
+"""afsmc-study, with Ctrl-C arriving while module {target} is being imported."""
+
+import os
+import signal
+import sys
+
+
+class CtrlC:
+    def find_spec(self, name, path=None, target=None):
+        if name == {target!r}:
+            sys.meta_path.remove(self)
+            os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C, as a terminal sends it
+            for _ in range(10_000_000):  # the handler raises KeyboardInterrupt here
+                pass
+        return None
+
+
+sys.meta_path.insert(0, CtrlC())
+sys.argv = ["afsmc-study", *sys.argv[1:]]
+from cli.main import console  # noqa: E402
+
+console()
+'''
+
+
+@pytest.mark.parametrize("target", ["numba", "study.runner"])
+def test_ctrl_c_during_start_up_is_one_line(config: Path, tmp_path: Path, target: str) -> None:
+    script = tmp_path / "startup.py"
+    script.write_text(STARTUP_INTERRUPT.format(target=target))
+    out = tmp_path / "out"
+    process = start([sys.executable, str(script), *command(config, out)[3:]])
+    err = _run_to_end(process)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines() == ["afsmc-study run: interrupted"], err
+    assert not out.exists()
