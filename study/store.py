@@ -9,7 +9,9 @@
                                     the SHA-256 of its time-series file
       timeseries/<run_id>.parquet   the run's samples (every output.store_every; every sample
                                     for the nominal scenario), float32 but ``time``
-      metrics.parquet               every run of the config, in spec order
+      metrics.parquet               every run of the config, in spec order; the manifest
+                                    records its size, row count and SHA-256
+                                    (study.metrics_table)
       config.toml                   a copy of the config
       manifest.json                 config text and sha256, code and package versions, seeds,
                                     fingerprints, number of runs and failures, ``complete``;
@@ -26,6 +28,11 @@ foreign file (another run's), a stale fingerprint or a row that raised is recomp
 ``manifest.json`` is written last, with ``complete: true`` only when ``metrics.parquet``
 holds every run of the config; before the first change to a finished folder it is rewritten
 with ``complete: false`` (:func:`require_complete` refuses such a folder).
+
+Readers go through :func:`load_results`: the manifest within the folder limits
+(:func:`study.folder_limits.read_manifest`), the table verified against the manifest's record
+of it (:func:`study.metrics_table.read_metrics_table`); a damaged, truncated or hand-edited
+table is refused, never read. ``run`` into the folder rebuilds both from the runs' files.
 """
 
 from __future__ import annotations
@@ -50,6 +57,12 @@ from afsmc.registry import controller_origin
 from study.config import StudyConfig
 from study.errors import UsageError
 from study.fingerprint import describe_change
+from study.folder_limits import (
+    MAX_CONFIG_BYTES,
+    MAX_TIMESERIES_BYTES,
+    check_size,
+    read_manifest,
+)
 from study.lock import FolderLock, remove_stale_temporaries
 from study.manifest_record import (
     MANIFEST_FORMAT,
@@ -59,6 +72,7 @@ from study.manifest_record import (
     simulation_record,
 )
 from study.metrics import METRIC_COLUMNS
+from study.metrics_table import MANIFEST_KEY, read_metrics_table, write_metrics_table
 from study.provenance import provenance
 from study.scenarios import SCENARIO_COLUMNS, RunSpec
 from study.series import EncodedSeries, encode_series, encode_table
@@ -144,13 +158,6 @@ def write_bytes_atomic(path: Path, data: bytes) -> None:
     os.replace(tmp, path)
 
 
-def _write_atomic(table: pa.Table, path: Path, **options: Any) -> str:
-    """Write ``table`` to ``path`` through a temporary file; return the file's SHA-256."""
-    data = encode_table(table, **options)
-    write_bytes_atomic(path, data)
-    return hashlib.sha256(data).hexdigest()
-
-
 @functools.cache
 def _row_schema(param_keys: tuple[str, ...]) -> pa.Schema:
     return table_schema(param_keys)
@@ -231,6 +238,7 @@ class ResultStore:
         self._metrics: dict[str, dict[str, Any]] = {}
         self.n_written = 0
         self.marked_incomplete = False
+        self._table_record: dict[str, Any] | None = None
 
     def _owner(self) -> str | None:
         file = self.path / "manifest.json"
@@ -386,7 +394,8 @@ class ResultStore:
             rows.append({**spec.flat(), **self._metrics[spec.run_id]})
         schema = table_schema(specs[0].param_keys if specs else ())
         table = pa.Table.from_pylist(rows, schema=schema)
-        _write_atomic(table, self.path / "metrics.parquet")
+        runs_sha256 = _fingerprint_summary(specs, self._expected)["runs_sha256"]
+        self._table_record = write_metrics_table(self.path, table, runs_sha256)
         return table.to_pandas()
 
     def mark_incomplete(self, config: StudyConfig, specs: Sequence[RunSpec]) -> None:
@@ -404,9 +413,17 @@ class ResultStore:
     ) -> dict[str, Any]:
         """Write ``config.toml``, then ``manifest.json`` (both atomic); return the manifest.
 
-        ``complete`` is True only with a ``table`` holding every run of ``specs``.
+        ``complete`` is True only with a ``table`` holding every run of ``specs``, written by
+        :meth:`consolidate` (whose record, :data:`study.metrics_table.MANIFEST_KEY`, the
+        manifest keeps).
         """
-        complete = table is not None and len(table) == len(specs)
+        record = self._table_record
+        complete = (
+            table is not None
+            and len(table) == len(specs)
+            and record is not None
+            and record["rows"] == len(specs)
+        )
         failed = None if table is None else int((~table["success"].astype(bool)).sum())
         errors = None if table is None else int((table["cause"] == _EXCEPTION).sum())
         manifest = {
@@ -429,6 +446,7 @@ class ResultStore:
             "n_runs": len(specs),
             "n_failed": failed,
             "n_errors": errors,
+            **({MANIFEST_KEY: record} if complete else {}),
             **extra,
         }
         if complete:
@@ -494,18 +512,12 @@ def require_complete(path: str | Path) -> dict[str, Any]:
         If ``path`` has no manifest or its manifest says ``complete: false`` (a study is
         being written there, or was interrupted).
     """
-    file = Path(path) / "manifest.json"
-    if not file.is_file():
+    manifest = _manifest(path)
+    if manifest is None:
         raise IncompleteFolderError(
             f"{path}: no manifest.json, expected a finished results "
             "folder (run the study into it first)"
         )
-    try:
-        manifest: dict[str, Any] = json.loads(file.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise IncompleteFolderError(
-            f"{file}: unreadable ({exc}), expected a manifest written by afsmc-study run"
-        ) from None
     if manifest.get("complete") is not True:
         raise IncompleteFolderError(
             f"{path}: incomplete results of study {manifest.get('study')!r} (a run is in "
@@ -515,19 +527,51 @@ def require_complete(path: str | Path) -> dict[str, Any]:
     return manifest
 
 
+def _manifest(path: str | Path) -> dict[str, Any] | None:
+    """The folder's manifest within the limits (None: it has none)."""
+    file = Path(path) / "manifest.json"
+    try:
+        return read_manifest(path)
+    except UsageError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise IncompleteFolderError(
+            f"{file}: unreadable ({exc}), expected a manifest written by afsmc-study run"
+        ) from None
+
+
 def load_results(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Read a results folder: the metrics table (spec order) and the manifest.
+    """Read a results folder: the verified metrics table (spec order) and the manifest.
+
+    The one reader of ``metrics.parquet``: the manifest within the folder limits, the table
+    verified against the manifest's record of it (:mod:`study.metrics_table`).
 
     Raises
     ------
     FileNotFoundError
         If ``path`` has no ``metrics.parquet``.
+    IncompleteFolderError
+        If the folder has no readable ``manifest.json``.
+    DamagedTableError
+        If the table cannot be verified (a folder of an older afsmc-study) or fails to (a
+        damaged, truncated or hand-edited table).
+    FolderLimitError
+        If the manifest, ``config.toml`` or the table exceeds its limit
+        (:mod:`study.folder_limits`).
     """
     path = Path(path)
-    table = pd.read_parquet(path / "metrics.parquet")
-    file = path / "manifest.json"
-    manifest = json.loads(file.read_text(encoding="utf-8")) if file.is_file() else {}
-    return table, manifest
+    if not (path / "metrics.parquet").is_file():
+        raise FileNotFoundError(f"{path}: no metrics.parquet (is this a results folder?)")
+    manifest = _manifest(path)
+    if manifest is None:
+        raise IncompleteFolderError(
+            f"{path}: no manifest.json, expected a results folder written by afsmc-study run "
+            "(run the study into it again)"
+        )
+    config = path / "config.toml"
+    if config.is_file():
+        check_size(config, MAX_CONFIG_BYTES)
+    return read_metrics_table(path, manifest), manifest
 
 
 def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
@@ -539,10 +583,13 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
         If the run has no stored time series.
     IncompleteFolderError
         If the file is damaged (a rerun of the study recomputes it).
+    FolderLimitError
+        If the file is larger than :data:`study.folder_limits.MAX_TIMESERIES_BYTES`.
     """
     file = Path(path) / "timeseries" / f"{run_id}.parquet"
     if not file.is_file():
         raise FileNotFoundError(f"{file}: no time series stored for run {run_id!r}")
+    check_size(file, MAX_TIMESERIES_BYTES)
     try:
         return _read(file).to_pandas()
     except (OSError, pa.ArrowException) as exc:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from reports.thresholds import (
     parse_thresholds,
 )
 from study.metrics import METRIC_COLUMNS
+from study.metrics_table import MANIFEST_KEY, write_metrics_table
 from study.scenarios import SCENARIO_COLUMNS
 
 NAN = math.nan
@@ -42,12 +44,18 @@ def table() -> pd.DataFrame:
     )
 
 
+def write_results(folder: Path, table: pd.DataFrame, study: str = "t") -> None:
+    """A finished results folder holding ``table``: the table and its record in the manifest."""
+    record = write_metrics_table(folder, table)
+    manifest = {"study": study, "complete": True, MANIFEST_KEY: record}
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+
+
 @pytest.fixture
 def results_dir(tmp_path: Path, table: pd.DataFrame) -> Path:
     folder = tmp_path / "results"
     folder.mkdir()
-    table.to_parquet(folder / "metrics.parquet")
-    (folder / "manifest.json").write_text('{"study": "t", "complete": true}')
+    write_results(folder, table)
     return folder
 
 
@@ -132,7 +140,7 @@ def test_stored_tail_rms_and_nan_measurement(results_dir: Path, table: pd.DataFr
     assert not result.passed
     assert "no finite value" in result.reason
     # rms_tail is a stored metric: a table without it (an older engine's) is refused, not derived
-    table.drop(columns="rms_tail").to_parquet(results_dir / "metrics.parquet")
+    write_results(results_dir, table.drop(columns="rms_tail"))
     with pytest.raises(UsageError, match=r"no 'rms_tail' column.*older afsmc-study"):
         load_result_set(results_dir)
 
@@ -235,8 +243,7 @@ def test_packaged_thresholds_are_valid_and_name_real_columns() -> None:
 def _study_folder(tmp_path: Path, table: pd.DataFrame, study: str, name: str) -> Path:
     folder = tmp_path / name
     folder.mkdir()
-    table.to_parquet(folder / "metrics.parquet")
-    (folder / "manifest.json").write_text(f'{{"study": "{study}", "complete": true}}')
+    write_results(folder, table, study)
     return folder
 
 
