@@ -11,6 +11,11 @@ representation that reads back to the same double), and ±inf and NaN too. The f
 ``$XDG_CACHE_HOME/afsmc-study/<name>/<key>.json`` (default ``~/.cache``);
 ``AFSMC_STUDY_NO_CACHE=1`` turns the cache off, as for the learning section
 (:mod:`reports.learning_cache`).
+
+The key says what made the numbers, not what they are: the file also holds the SHA-256 of the
+value's canonical JSON (sorted keys), written with it and checked when it is read. A file
+whose value no longer matches it is computed again with one :class:`CacheContentWarning`
+naming it; its numbers are never shown.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import hashlib
 import json
 import os
 import sys
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -29,7 +35,16 @@ from study.fingerprint import NUMERIC_PACKAGES, code_hashes
 from study.provenance import package_version
 from study.store import write_bytes_atomic
 
-__all__ = ["cache_folder", "cached_numbers", "computed_key"]
+__all__ = ["CacheContentWarning", "cache_folder", "cached_numbers", "computed_key", "value_sha256"]
+
+
+class CacheContentWarning(UserWarning):
+    """A cache entry whose content differs from the hash written with it (recomputed)."""
+
+
+def value_sha256(value: Any) -> str:
+    """SHA-256 of ``value``'s canonical JSON (sorted keys, the floats' shortest repr)."""
+    return hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()
 
 
 def computed_key(
@@ -49,7 +64,7 @@ def computed_key(
     code: dict[str, str] = {}
     for controller in controllers:
         code.update(code_hashes(controller))
-    for name in modules:
+    for name in (*modules, __name__):  # this module: its layout makes the file
         code[name] = hashlib.sha256(Path(str(sys.modules[name].__file__)).read_bytes()).hexdigest()
     parts = {
         "code": code,
@@ -90,12 +105,19 @@ def cached_numbers(name: str, key: str, compute: Callable[[], Any]) -> Any:
     if os.environ.get("AFSMC_STUDY_NO_CACHE"):
         return compute()
     path = _file(name, key)
-    with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+    with contextlib.suppress(OSError, ValueError, KeyError, TypeError, AttributeError):
         stored = json.loads(path.read_text(encoding="utf-8"))
         if stored["key"] == key:
-            return stored["value"]
-    value = compute()
-    text = json.dumps({"key": key, "value": value})
+            if stored.get("sha256") == value_sha256(stored["value"]):
+                return stored["value"]
+            warnings.warn(
+                f"{path}: cached numbers differ from the SHA-256 stored with them (edited "
+                "after they were written); computed again, not shown",
+                CacheContentWarning,
+                stacklevel=2,
+            )
+    value = json.loads(json.dumps(compute()))  # as it reads back: tuples as lists, keys str
+    text = json.dumps({"key": key, "value": value, "sha256": value_sha256(value)})
     with contextlib.suppress(OSError):  # a read-only home: the report is built all the same
         path.parent.mkdir(parents=True, exist_ok=True)
         write_bytes_atomic(path, text.encode("utf-8"))

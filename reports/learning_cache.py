@@ -9,31 +9,60 @@ module, the versions of the numeric packages and the scales — and computes the
 when the key changes or the file does not read back. The file is
 ``$XDG_CACHE_HOME/afsmc-study/learning/<key>.npz`` (default ``~/.cache``; numbers only, read
 without pickle); ``AFSMC_STUDY_NO_CACHE=1`` turns the cache off.
+
+The key says what made the numbers, not what they are: the file also holds the SHA-256 of its
+content (every array's name, type, shape and bytes, and the scalars; :func:`content_sha256`),
+written with it and checked when it is read. A file whose numbers no longer match it (edited
+by hand, or by anything but this module) is computed again, with one
+:class:`~reports.computed_cache.CacheContentWarning` naming it; its numbers are never shown.
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import io
 import json
 import os
+import warnings
 import zipfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from reports.computed_cache import cache_folder, computed_key
+from reports.computed_cache import CacheContentWarning, cache_folder, computed_key
 from reports.learning import Replay, afsmc
 from study.store import write_bytes_atomic
 
-__all__ = ["cache_file", "learning_data", "learning_key"]
+__all__ = ["cache_file", "content_sha256", "learning_data", "learning_key"]
 
 LearningData = tuple[dict[float, Replay], list[dict[str, float]]]
 """Replays by adaptation scale, and the rows of the width sweep."""
 
 _ARRAYS = ("t", "f", "f_hat", "G", "G_hat")
 _SCALARS = ("tail_rms", "success", "max_replay_error")
+_META = "meta"
+_SHA = "sha256"
+
+
+def content_sha256(arrays: Mapping[str, np.ndarray], meta: str) -> str:
+    """SHA-256 of a cache file's content: each array (name, dtype, shape, bytes) and ``meta``.
+
+    Parameters
+    ----------
+    arrays : mapping
+        The file's arrays by name (``meta`` and the hash itself excluded).
+    meta : str
+        The JSON text of its key and scalars.
+    """
+    digest = hashlib.sha256()
+    for name in sorted(arrays):
+        array = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}|{array.dtype.str}|{array.shape}|".encode())
+        digest.update(array.tobytes())
+    digest.update(meta.encode())
+    return digest.hexdigest()
 
 
 def learning_key(scales: Sequence[float]) -> str:
@@ -58,7 +87,9 @@ def _save(path: Path, key: str, data: LearningData) -> None:
             arrays[f"run{i}_{name}"] = getattr(r, name)
         scalars[str(i)] = {"scale": scale, **{name: getattr(r, name) for name in _SCALARS}}
     text = json.dumps({"key": key, "runs": scalars, "rows": rows})
-    arrays["meta"] = np.array(text)
+    sha = content_sha256(arrays, text)
+    arrays[_META] = np.array(text)
+    arrays[_SHA] = np.array(sha)
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)  # type: ignore[arg-type]
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -68,8 +99,18 @@ def _save(path: Path, key: str, data: LearningData) -> None:
 def _load(path: Path, key: str) -> LearningData | None:
     try:
         with np.load(path, allow_pickle=False) as stored:
-            meta = json.loads(str(stored["meta"]))
+            text = str(stored[_META])
+            meta = json.loads(text)
             if meta.get("key") != key:
+                return None
+            arrays = {name: stored[name] for name in stored.files if name not in (_META, _SHA)}
+            if _SHA not in stored.files or str(stored[_SHA]) != content_sha256(arrays, text):
+                warnings.warn(
+                    f"{path}: cached learning numbers differ from the SHA-256 stored with "
+                    "them (edited after they were written); computed again, not shown",
+                    CacheContentWarning,
+                    stacklevel=3,
+                )
                 return None
             runs = {}
             for i, scalars in sorted(meta["runs"].items(), key=lambda item: int(item[0])):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import zipfile
+
 import numpy as np
 import pytest
 
@@ -77,7 +79,8 @@ def test_learning_cache_reads_back_exactly_and_recomputes_when_stale(
     assert len(calls) == 3
     # one flipped byte inside a stored array: the zip's CRC refuses it, and it is recomputed
     stored_bytes = bytearray(path.read_bytes())
-    stored_bytes[len(stored_bytes) // 3] ^= 0xFF
+    entries = zipfile.ZipFile(path).infolist()
+    stored_bytes[entries[4].header_offset - 2] ^= 0xFF  # the end of run0_G's values
     path.write_bytes(bytes(stored_bytes))
     again = learning_cache.learning_data((1.0,), compute)
     assert len(calls) == 4
