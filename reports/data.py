@@ -1,7 +1,8 @@
 """A results folder as the report sees it: the metrics table, the manifest, the time series.
 
 The study engine writes ``metrics.parquet`` (one row per run), ``timeseries/<run_id>.parquet``
-and ``manifest.json``; :func:`load_result_set` reads them through :mod:`study.store`. What
+and ``manifest.json``; :func:`load_result_set` reads them through :mod:`study.store` (the table
+verified against the manifest's record of it, :mod:`study.metrics_table`). What
 ran — each controller's parameters, each scenario axis and the columns holding it, the
 simulation settings — is read from the manifest by :func:`reports.manifest.read_record`
 (:attr:`ResultSet.record`); :func:`scenario_axes` presents the axes that vary in the table.
@@ -130,7 +131,9 @@ def load_result_set(path: str | Path) -> ResultSet:
     FileNotFoundError
         If the folder or its ``metrics.parquet`` does not exist.
     UsageError
-        If the table has no ``controller`` column.
+        If the table has no ``controller`` column; if it cannot be verified against the
+        manifest or fails to (:class:`study.metrics_table.DamagedTableError`); if a file of
+        the folder exceeds its limit (:class:`study.folder_limits.FolderLimitError`).
     """
     path = Path(path)
     if not (path / "metrics.parquet").is_file():
