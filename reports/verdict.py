@@ -448,7 +448,7 @@ def headline(result: Verdict, df: pd.DataFrame) -> list[str]:
     )
     if adapt is not None:
         lines.append(_adaptation_sentence(adapt, margin))
-    if result.profiles:
+    if result.profiles and not result.profiles[0].ratios.empty and len(labels) > 1:
         p = result.profiles[0]
         best_on = {c: p.share_within(c, 1.0) for c in p.ratios.columns}
         top = max(best_on, key=lambda c: best_on[c])
@@ -488,10 +488,16 @@ def _equal_effort(
     scope = f"that hold at least as many scenarios as {ref}"
     if not candidates:
         if not holders:
+            if any(o != ref and held[o] >= held[ref] for o in labels):
+                return (
+                    f"No controller that holds as many scenarios as {ref} shares a held "
+                    "scenario with it to compare effort and tracking."
+                )
             return f"No other controller holds as many scenarios as {ref}."
         more, other, closest = min(holders, key=lambda item: item[0])
         return (
-            f"Every controller {scope} uses more control effort (paired TV(u)); the closest, "
+            f"Every controller that holds at least as many scenarios as {ref} uses more "
+            "control effort (paired TV(u)); the closest, "
             f"{other}, uses {ratio_text(more)} as much and has "
             f"{ratio_text(1.0 / closest.median_ratio)} {ref}'s tail RMS."
         )
@@ -581,6 +587,8 @@ def _where_failed(mine: pd.DataFrame) -> str:
 
 
 def _tied(best: list[str], n: int) -> str:
+    if len(best) == n == 2:
+        return "both controllers"
     if len(best) == n > 1:
         return f"all {n} controllers"
     return " = ".join(best)
@@ -612,7 +620,8 @@ def verdict_table(result: Verdict) -> Table:
     by = {(a.group, a.aspect): a for a in result.aspects}
     for name, _, n, units, family in result.groups:
         where = " (realism study)" if family == "realism" else ""
-        cells: list = [(f"{name}{where}", f"{n} scenarios, {units} units")]
+        unit_text = f"{units} unit" if units == 1 else f"{units} units"
+        cells: list = [(f"{name}{where}", f"{n} scenarios, {unit_text}")]
         for aspect in ("tracking", "effort"):
             cells.append(_cell(by[(name, aspect)], result.equivalence))
         r = by[(name, "robustness")]

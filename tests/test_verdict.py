@@ -152,3 +152,20 @@ def test_the_headline_names_the_reference_and_is_short() -> None:
     assert "Adaptation changes b's tail RMS by +100 %" in text
     with pytest.raises(ValueError, match="reference: got 'zz', expected a controller"):
         verdict(table, reference="zz")
+
+
+def test_one_controller_and_no_success_give_a_verdict_not_an_error() -> None:
+    base = [1e-3, 2e-3, 3e-3, 4e-3, 5e-3, 6e-3]
+    alone = verdict(_pair_table({"a": base}))
+    assert alone.headline[0] == "a holds every one of the study's 6 scenarios."
+    assert "No other controller holds as many scenarios as a." in alone.headline
+    assert verdict_table(alone).rows[0][1] == (
+        "a",
+        "median tail RMS 0.0035 rad; the only controller",
+    )
+    failed = _pair_table({"a": base, "b": base}).assign(success=False)
+    result = verdict(failed)
+    assert result.headline[0].startswith("No controller holds every one of the 6 scenarios")
+    row = verdict_table(result).rows[0]
+    assert row[1] == ("none", "no controller succeeds in half the runs")
+    assert row[3][0] == "both controllers"
