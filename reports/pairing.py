@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from reports.numbers import format_number
 from reports.statistics import MIN_UNITS, compare_paired_values, ratio_text
 from study.scenarios import AXIS_COLUMNS
 
@@ -345,10 +346,16 @@ def ratio_value_text(r: ConditionRatio) -> str:
     if r.has_interval:
         assert r.ci is not None
         low, high = r.ratio_range
-        return (
-            f"{_x(r.median_ratio)} (95 % CI {_x(r.ci[0])} to {_x(r.ci[1])}, "
-            f"{_units(r.n_units)}; per pair {_x(low)} to {_x(high)})"
-        )
+        main, ci_low, ci_high = _x(r.median_ratio), _x(r.ci[0]), _x(r.ci[1])
+        if ci_low == main == ci_high:  # the interval is narrower than the printed digits
+            half = 100.0 * max(abs(v / r.median_ratio - 1.0) for v in r.ci)
+            interval = f"95 % CI within ±{format_number(half, 2)} % of it"
+        else:
+            interval = f"95 % CI {ci_low} to {ci_high}"
+        spread = f"{_x(low)} to {_x(high)}"
+        if _x(low) == _x(high):
+            spread = f"all {_x(low)}"
+        return f"{main} ({interval}, {_units(r.n_units)}; per pair {spread})"
     return f"{_x(r.median_ratio)} ({_no_interval(r)})"
 
 
