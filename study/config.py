@@ -15,6 +15,7 @@ an unknown controller or a controller parameter its factory rejects — raises o
 from __future__ import annotations
 
 import hashlib
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -253,7 +254,7 @@ def parse_config(
         metrics=_metrics(top.key("metrics"), data.get("metrics", {})),
         axes=axes,
         scenarios=scenarios,
-        output=_output(top.key("output"), data.get("output", {})),
+        output=_output(top.key("output"), data.get("output", {}), simulation),
         report=parse_report(
             top.key("report"),
             data.get("report", {}),
@@ -323,10 +324,16 @@ def _metrics(where: Where, value: Any) -> MetricsConfig:
     return MetricsConfig(**options)
 
 
-def _output(where: Where, value: Any) -> OutputConfig:
+def _output(where: Where, value: Any, simulation: SimulationConfig) -> OutputConfig:
     table = check_table(where, value, OUTPUT_KEYS)
+    samples = max(1, math.floor(simulation.T / simulation.Ts))  # ≤ MAX_SAMPLES (checked)
     return OutputConfig(
-        store_every=check_int(where.key("store_every"), table.get("store_every", 10), minimum=1),
+        store_every=check_int(
+            where.key("store_every"),
+            table.get("store_every", min(10, samples)),
+            minimum=1,
+            maximum=samples,  # the samples of a run, T / Ts
+        ),
         timeseries=check_bool(where.key("timeseries"), table.get("timeseries", True)),
         full_nominal=check_bool(where.key("full_nominal"), table.get("full_nominal", True)),
     )

@@ -35,6 +35,8 @@ from afsmc.plant_models import PLANT_MODELS
 from study.disturbances import Disturbance
 from study.validation import (
     MAX_AXIS_VALUES,
+    MAX_COMPONENTS,
+    MAX_SEED,
     Where,
     check_int,
     check_label,
@@ -338,9 +340,9 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
             check_number(where.key(key), spec[key], minimum=0.0)
     if "phase" in spec:
         check_number(where.key("phase"), spec["phase"])
-    for key, minimum in (("seed", 0), ("components", 1)):
+    for key, minimum, maximum in (("seed", 0, MAX_SEED), ("components", 1, MAX_COMPONENTS)):
         if key in spec:
-            check_int(where.key(key), spec[key], minimum=minimum)
+            check_int(where.key(key), spec[key], minimum=minimum, maximum=maximum)
     if kind == "noise" and "seed" not in spec:
         spec["seed"] = derive_seed(seed, f"disturbance:{label}")
     try:
@@ -428,7 +430,7 @@ def _noise(where: Where, value: Any, seed: int) -> NoiseEntry:
     q = check_number(where.key("q"), table.get("q", 0.0), minimum=0.0)
     qdot = check_number(where.key("qdot"), table.get("qdot", 0.0), minimum=0.0)
     if "seed" in table:
-        noise_seed = check_int(where.key("seed"), table["seed"], minimum=0)
+        noise_seed = check_int(where.key("seed"), table["seed"], minimum=0, maximum=MAX_SEED)
     else:
         noise_seed = derive_seed(seed, f"measurement_noise:{q!r}:{qdot!r}") if q or qdot else 0
     return NoiseEntry(q, qdot, noise_seed)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from study.validation import MAX_COMPONENTS, MAX_RUNS
+
 __all__ = ["SCHEMA", "ConfigKey", "ConfigTable", "render_rst", "schema_table"]
 
 
@@ -238,11 +240,17 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("cutoff", "number ≥ 0", "0", "Band limit of noise, Hz (> 0 for noise)."),
             K(
                 "seed",
-                "int ≥ 0",
+                "int in [0, 2⁶³)",
                 "derived",
                 "Seed of noise (default: from the study seed and the label).",
             ),
-            K("components", "int ≥ 1", "64", "Number of sinusoids summed into noise."),
+            K(
+                "components",
+                f"int in [1, {MAX_COMPONENTS}]",
+                "64",
+                f"Number of sinusoids summed into noise (at most {MAX_COMPONENTS}: each one "
+                "is evaluated at every RK4 stage).",
+            ),
         ),
     ),
     ConfigTable(
@@ -273,7 +281,12 @@ SCHEMA: tuple[ConfigTable, ...] = (
         (
             K("q", "number ≥ 0", "0", "Standard deviation on the angles, rad."),
             K("qdot", "number ≥ 0", "0", "Standard deviation on the rates, rad/s."),
-            K("seed", "int ≥ 0", "derived", "Seed (default: from the study seed and q, qdot)."),
+            K(
+                "seed",
+                "int in [0, 2⁶³)",
+                "derived",
+                "Seed (default: from the study seed and q, qdot).",
+            ),
         ),
     ),
     ConfigTable(
@@ -305,7 +318,12 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "each run by every controller as an explicit scenario ``mc-0000``, ``mc-0001``, …; a "
         "dimension not named keeps its nominal value.",
         (
-            K("n", "int ≥ 1", "required", "Number of draws."),
+            K(
+                "n",
+                f"int in [1, {MAX_RUNS:,}]",
+                "required",
+                "Number of draws (at most the runs a study may have without ``--max-runs``).",
+            ),
             K("seed", "int ≥ 0", "0", "Seed of the Latin hypercube."),
             K("m0", "[low, high]", "1", "Range of the carriage-mass factor."),
             K("m1", "[low, high]", "1", "Range of the pendulum-mass factor."),
@@ -327,7 +345,13 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "table",
         "What is stored of each run.",
         (
-            K("store_every", "int ≥ 1", "10", "Store every n-th sample of the time series."),
+            K(
+                "store_every",
+                "int in [1, T / Ts]",
+                "10",
+                "Store every n-th sample of the time series (at most the samples of a run, "
+                "T / Ts; the default is 10, or T / Ts if fewer).",
+            ),
             K("timeseries", "bool", "true", "Store the time series at all."),
             K("full_nominal", "bool", "true", "Also store the nominal runs at full rate."),
         ),

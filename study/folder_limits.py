@@ -6,7 +6,7 @@ each derived from what the largest study a config may describe writes:
 
 ===========================  ==============================================================
 :data:`MAX_MANIFEST_BYTES`   ``manifest.json``: a measured manifest takes ~130 bytes per run
-                             (1,476 runs, 189 KB); :data:`study.scenarios.MAX_RUNS` runs,
+                             (1,476 runs, 189 KB); :data:`study.validation.MAX_RUNS` runs,
                              ≈ 6.4 MB, plus a config of :data:`~study.validation.MAX_FILE_BYTES`
                              escaped, fit well under 16 MiB
 :data:`MAX_CONFIG_BYTES`     ``config.toml`` and the manifest's ``config_text``: a config file's

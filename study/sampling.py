@@ -37,7 +37,7 @@ from study.config_axes import (
     MassEntry,
     NoiseEntry,
 )
-from study.validation import Where, check_int, check_number, check_table
+from study.validation import MAX_RUNS, Where, check_int, check_number, check_table
 
 __all__ = [
     "DIMENSIONS",
@@ -123,7 +123,7 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
         low ≤ high inside the dimension's allowed interval.
     """
     table = check_table(where, value, SAMPLING_KEYS, required=("n",))
-    n = check_int(where.key("n"), table["n"], minimum=1)
+    n = check_int(where.key("n"), table["n"], minimum=1, maximum=MAX_RUNS)
     seed = check_int(where.key("seed"), table.get("seed", 0), minimum=0)
     ranges = []
     for key, (meaning, smallest, largest) in DIMENSIONS.items():

@@ -31,7 +31,7 @@ from study.config_axes import (
 from study.disturbances import Disturbance
 from study.reference import SinusoidalReference
 from study.simulator import SimulationSettings
-from study.validation import ConfigError
+from study.validation import MAX_RUNS, ConfigError
 
 __all__ = [
     "AXIS_COLUMNS",
@@ -349,11 +349,6 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
                 )
             )
     return runs
-
-
-MAX_RUNS = 50_000
-"""Largest matrix ``afsmc-study run`` accepts without ``--max-runs`` (default.toml: a few
-hundred runs; 50,000 runs of 20 s take about a day on 8 cores)."""
 
 
 def count_runs(config: StudyConfig) -> int:

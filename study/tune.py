@@ -66,7 +66,12 @@ from study.errors import UsageError
 from study.runner import execute_run
 from study.scenarios import expand_runs
 from study.tune_choice import choose_points, tuned_summary
-from study.tune_config import SCENARIO_SETS, TuneConfig, TunedController
+from study.tune_config import (
+    MAX_TRIALS_PER_DIMENSION,
+    SCENARIO_SETS,
+    TuneConfig,
+    TunedController,
+)
 from study.tuned_params import write_tuned
 
 __all__ = ["PENALTY_RMS", "PENALTY_TV", "SUMMARY_FILE", "evaluate", "study_name", "tune"]
@@ -331,13 +336,17 @@ def tune(
     Raises
     ------
     UsageError
-        If ``out`` was tuned with a different config, or ``trials_per_dimension`` < 1.
+        If ``out`` was tuned with a different config, or ``trials_per_dimension`` is < 1 or
+        > :data:`~study.tune_config.MAX_TRIALS_PER_DIMENSION`.
     """
     per_dimension = (
         config.trials_per_dimension if trials_per_dimension is None else (trials_per_dimension)
     )
-    if per_dimension < 1:
-        raise UsageError(f"--trials-per-dimension: got {per_dimension}, expected an integer ≥ 1")
+    if not 1 <= per_dimension <= MAX_TRIALS_PER_DIMENSION:
+        raise UsageError(
+            f"--trials-per-dimension: got {per_dimension}, expected an integer ≥ 1 "
+            f"and ≤ {MAX_TRIALS_PER_DIMENSION:,}"
+        )
     folder = Path(out)
     _check_folder(config, folder)
     optuna.logging.set_verbosity(optuna.logging.WARNING)

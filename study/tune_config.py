@@ -39,6 +39,8 @@ from study.config_axes import Axes, parse_axes
 from study.config_controllers import ControllerEntry, parse_controllers
 from study.scenarios import Scenario, expand_runs
 from study.validation import (
+    MAX_RK4_STEPS,
+    MAX_SAMPLES,
     ConfigError,
     Where,
     check_bool,
@@ -54,6 +56,7 @@ from study.validation import (
 __all__ = [
     "CONTROLLER_KEYS",
     "DIMENSION_KEYS",
+    "MAX_TRIALS_PER_DIMENSION",
     "SCENARIO_SETS",
     "SECTIONS",
     "TUNE_KEYS",
@@ -86,6 +89,8 @@ CONTROLLER_KEYS = ("label", "name", "params", "space")
 """The keys of a ``[[controllers]]`` entry."""
 DIMENSION_KEYS = ("low", "high", "log")
 """The keys of one ``space`` parameter."""
+MAX_TRIALS_PER_DIMENSION = 10_000
+"""Most trials per searched parameter (bundled ``tune``: 16), also of ``--trials-per-dimension``."""
 
 _RENAMED = {
     "seed": "seeds = [...], a list of tuning seeds",
@@ -235,7 +240,10 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
     )
     check_unique(seeds_at, seeds)
     per_dimension = check_int(
-        at.key("trials_per_dimension"), tune.get("trials_per_dimension", 16), minimum=1
+        at.key("trials_per_dimension"),
+        tune.get("trials_per_dimension", 16),
+        minimum=1,
+        maximum=MAX_TRIALS_PER_DIMENSION,
     )
     population = check_int(at.key("population"), tune.get("population", 8), minimum=2)
     sim = base.simulation
@@ -363,6 +371,14 @@ def check_disjoint(
 def _override_simulation(at: Where, tune: dict[str, Any], base: StudyConfig) -> StudyConfig:
     sim = base.simulation
     T = check_number(at.key("T"), tune.get("T", sim.T), minimum=sim.Ts, exclusive=True)
+    samples = T / sim.Ts  # within the limits of a study config's run
+    if samples > MAX_SAMPLES or samples * sim.substeps > MAX_RK4_STEPS:
+        raise at.key("T").error(
+            T,
+            f"a duration giving ≤ {MAX_SAMPLES:,} samples and ≤ {MAX_RK4_STEPS:,} RK4 steps per "
+            f"run (T / Ts = {samples:.3g} with the base's Ts = {sim.Ts:g}, "
+            f"substeps = {sim.substeps})",
+        )
     tail = tune.get(
         "tail_start", sim.tail_start if sim.tail_start is None or sim.tail_start < T else None
     )

@@ -8,6 +8,7 @@ documentation). ``tests/test_tune.py`` holds the keys here equal to the parser's
 from __future__ import annotations
 
 from study.config_schema import ConfigKey, ConfigTable
+from study.validation import MAX_RK4_STEPS, MAX_SAMPLES
 
 __all__ = ["TUNE_SCHEMA"]
 
@@ -58,7 +59,14 @@ TUNE_SCHEMA: tuple[ConfigTable, ...] = (
                 "``[simulation]`` and ``[metrics]`` every run uses; its ``[study] seed`` "
                 "derives the noise seeds left out of the scenario tables.",
             ),
-            K("T", "number > Ts", "the base's", "Run duration, s."),
+            K(
+                "T",
+                "number > Ts",
+                "the base's",
+                f"Run duration, s; within a study config's limits: T / Ts ≤ {MAX_SAMPLES:,} "
+                f"samples and T / Ts × substeps ≤ {MAX_RK4_STEPS:,} RK4 steps (the base's Ts "
+                "and substeps).",
+            ),
             K("tail_start", "number in [0, T]", "the base's", "Start of the metric tail, s."),
             K(
                 "seeds",
@@ -70,10 +78,11 @@ TUNE_SCHEMA: tuple[ConfigTable, ...] = (
             ),
             K(
                 "trials_per_dimension",
-                "int ≥ 1",
+                "int in [1, 10,000]",
                 "16",
                 "A controller's trials per seed are this times its number of searched "
-                "parameters. May be extended on resume (``--trials-per-dimension``).",
+                "parameters. May be extended on resume (``--trials-per-dimension``, "
+                "also at most 10,000).",
             ),
             K("population", "int ≥ 2", "8", "NSGA-II population size."),
             K(

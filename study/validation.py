@@ -14,6 +14,9 @@ The limits (what a run, a config or a label may be) are stated here:
 :data:`MAX_SUBSTEPS`     RK4 steps per sample
 :data:`MAX_RK4_STEPS`    RK4 steps per run, T / Ts × substeps
 :data:`MAX_AXIS_VALUES`  values of one axis (a ``{start, stop, num}`` list, a product)
+:data:`MAX_RUNS`         runs of a study without ``--max-runs``; also ``[sampling] n``
+:data:`MAX_COMPONENTS`   sinusoids summed into a noise disturbance
+:data:`MAX_SEED`         a noise seed (stored in an int64 column)
 :data:`MAX_LABEL`        characters of a name or label; :data:`MAX_TEXT` of a description
 =======================  =================================================================
 
@@ -33,10 +36,13 @@ from study.errors import UsageError
 
 __all__ = [
     "MAX_AXIS_VALUES",
+    "MAX_COMPONENTS",
     "MAX_FILE_BYTES",
     "MAX_LABEL",
     "MAX_RK4_STEPS",
+    "MAX_RUNS",
     "MAX_SAMPLES",
+    "MAX_SEED",
     "MAX_SUBSTEPS",
     "MAX_TEXT",
     "ConfigError",
@@ -62,6 +68,13 @@ MAX_RK4_STEPS = 100_000_000
 MAX_AXIS_VALUES = 10_000
 MAX_LABEL = 200
 MAX_TEXT = 10_000
+MAX_RUNS = 50_000
+"""Largest matrix ``afsmc-study run`` accepts without ``--max-runs`` (default.toml: a few
+hundred runs; 50,000 runs of 20 s take about a day on 8 cores)."""
+MAX_COMPONENTS = 512
+"""Most sinusoids in a noise disturbance (the default is 64; each costs every RK4 stage)."""
+MAX_SEED = 2**63 - 1
+"""Largest noise seed: the seed is stored in an int64 column of the metrics table."""
 
 
 def show(value: Any, limit: int = 120) -> str:

@@ -385,6 +385,51 @@ BAD = [
         "controllers[0].params.name",
         "'mine'",
     ),
+    (
+        "noise-components-huge",
+        {
+            "axes": '[axes]\ndisturbance = [{ kind = "noise", amplitude = 0.1, cutoff = 5.0,'
+            " components = 2000000000 }]\n"
+        },
+        "axes.disturbance[0].components",
+        "≤ 512",
+    ),
+    (
+        "noise-components-slow",
+        {
+            "extra": '[[scenarios]]\ndisturbance = { kind = "noise", amplitude = 0.1, '
+            "cutoff = 5.0, components = 100000000 }\n"
+        },
+        "scenarios[0].disturbance.components",
+        "100000000",
+    ),
+    (
+        "noise-seed-int64",
+        {
+            "axes": '[axes]\ndisturbance = [{ kind = "noise", amplitude = 0.1, cutoff = 5.0,'
+            " seed = 9223372036854775808 }]\n"
+        },
+        "axes.disturbance[0].seed",
+        "≤ 9,223,372,036,854,775,807",
+    ),
+    (
+        "measurement-seed-int64",
+        {"axes": "[axes]\nmeasurement_noise = [{ q = 0.01, seed = 9223372036854775808 }]\n"},
+        "axes.measurement_noise[0].seed",
+        "9223372036854775808",
+    ),
+    (
+        "store-every-huge",
+        {"extra": "[output]\nstore_every = 1000000000000000000000\n"},
+        "output.store_every",
+        "≤ 1,000",
+    ),
+    (
+        "sampling-n-huge",
+        {"extra": "[sampling]\nn = 1000000000\nm1 = [0.5, 2.0]\n"},
+        "sampling.n",
+        "≤ 50,000",
+    ),
 ]
 
 

@@ -270,6 +270,16 @@ def test_unknown_label_or_parameter_is_a_clear_error(tuned: Path, tmp_path: Path
         ("trials_per_dimension = 4", "trials = 4", r"tune\.trials: .*trials_per_dimension"),
         ("trials_per_dimension = 4", "trials_per_dimension = 0", r"trials_per_dimension: got 0"),
         (
+            "trials_per_dimension = 4",
+            "trials_per_dimension = 1000000000000",
+            r"tune\.trials_per_dimension: got 1000000000000, expected an integer ≥ 1 and ≤ 10,000",
+        ),
+        (
+            "T = 1.0",
+            "T = 1e9",
+            r"tune\.T: got 1000000000\.0, expected a duration giving ≤ 2,000,000 samples",
+        ),
+        (
             "[validation]\nmass = { m1 = [1.25] }\ninitial_angles = [[0.1, -0.2]]\n",
             "",
             r"validation",
@@ -280,6 +290,15 @@ def test_bad_tune_configs_name_the_field(old: str, new: str, field: str) -> None
     assert old in TINY
     with pytest.raises(ConfigError, match=field):
         parse_tune_config(TINY.replace(old, new, 1), file="t.toml")
+
+
+def test_a_trial_budget_over_the_maximum_is_refused(tmp_path: Path) -> None:
+    from study.errors import UsageError
+
+    config = parse_tune_config(TINY, file="t.toml")
+    with pytest.raises(UsageError, match=r"--trials-per-dimension: got 10+, expected .*≤ 10,000"):
+        tune(config, tmp_path / "out", trials_per_dimension=10**12)
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize(
