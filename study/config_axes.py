@@ -404,7 +404,12 @@ def _mass_table(where: Where, value: Any) -> MassEntry:
 def _angles_axis(where: Where, value: Any) -> tuple[tuple[float, float], ...]:
     if isinstance(value, dict):
         table = check_table(where, value, ANGLE_KEYS, required=ANGLE_KEYS)
-        bounds = {"minimum": -_ANGLE_LIMIT, "exclusive": True, "maximum": _ANGLE_LIMIT}
+        bounds = {
+            "minimum": -_ANGLE_LIMIT,
+            "exclusive": True,
+            "maximum": _ANGLE_LIMIT,
+            "exclusive_max": True,
+        }
         q1 = check_number_list(where.key("q1"), table["q1"], **bounds)
         q2 = check_number_list(where.key("q2"), table["q2"], **bounds)
         _check_product(where, (q1, q2))
@@ -418,7 +423,12 @@ def _angles(where: Where, value: Any) -> tuple[float, float]:
         raise where.error(value, "a pair [q1, q2] of initial angles in rad")
     q1, q2 = (
         check_number(
-            where.index(j), item, minimum=-_ANGLE_LIMIT, exclusive=True, maximum=_ANGLE_LIMIT
+            where.index(j),
+            item,
+            minimum=-_ANGLE_LIMIT,
+            exclusive=True,
+            maximum=_ANGLE_LIMIT,
+            exclusive_max=True,
         )
         for j, item in enumerate(value)
     )

@@ -96,6 +96,13 @@ def _expand_sweep(
     sweep = check_table(at.key("sweep"), table["sweep"], allowed=None)
     if not sweep:
         raise at.key("sweep").error(sweep, "a table of parameter lists, e.g. {K = [1, 2]}")
+    for key in sweep:
+        if key in params:  # which one would win is not obvious: refuse both
+            raise at.key(f"sweep.{key}").error(
+                sweep[key],
+                f"a parameter not also fixed in params (params.{key} = {params[key]!r})",
+                problem=f"{key!r} is both in params and in sweep",
+            )
     axes = [check_list(at.key(f"sweep.{key}"), values) for key, values in sweep.items()]
     entries = []
     for combo in itertools.product(*axes):

@@ -336,8 +336,8 @@ SCHEMA: tuple[ConfigTable, ...] = (
             ),
             K("frequency", "[low, high]", "0.5", "Range of its frequency, Hz."),
             K("phase", "[low, high]", "0", "Range of its phase, rad."),
-            K("q1_0", "[low, high]", "0.2", "Range of the initial angle q1, rad."),
-            K("q2_0", "[low, high]", "0.2", "Range of the initial angle q2, rad."),
+            K("q1_0", "[low, high]", "0.2", "Range of q1(0), rad, in (−π/2, π/2)."),
+            K("q2_0", "[low, high]", "0.2", "Range of q2(0), rad, in (−π/2, π/2)."),
         ),
     ),
     ConfigTable(

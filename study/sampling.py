@@ -134,8 +134,16 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
         if not isinstance(item, list) or len(item) != 2:
             raise at.error(item, f"a range [low, high] of the {meaning}")
         strict = smallest == 0.0 and key in ("m0", "m1", "l")
+        angle = key in ("q1_0", "q2_0")  # an initial angle: in (−π/2, π/2), both ends open
         low, high = (
-            check_number(at.index(i), item[i], minimum=smallest, maximum=largest, exclusive=strict)
+            check_number(
+                at.index(i),
+                item[i],
+                minimum=smallest,
+                maximum=largest,
+                exclusive=strict or angle,
+                exclusive_max=angle,
+            )
             for i in (0, 1)
         )
         if low > high:

@@ -158,13 +158,18 @@ def check_number(
     exclusive: bool = False,
     maximum: float | None = None,
     allow_inf: bool = False,
+    exclusive_max: bool = False,
 ) -> float:
-    """A real number (int or float, not bool), finite unless ``allow_inf``, within bounds."""
+    """A real number (int or float, not bool), finite unless ``allow_inf``, within bounds.
+
+    ``exclusive`` excludes ``minimum`` itself, ``exclusive_max`` excludes ``maximum``.
+    """
     rule = "a number"
     if minimum is not None:
         rule += f" {'>' if exclusive else '≥'} {minimum:g}"
     if maximum is not None:
-        rule += f" ≤ {maximum:g}" if minimum is None else f" and ≤ {maximum:g}"
+        below = "<" if exclusive_max else "≤"
+        rule += f" {below} {maximum:g}" if minimum is None else f" and {below} {maximum:g}"
     if allow_inf:
         rule += " (inf allowed)"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -174,7 +179,7 @@ def check_number(
         raise where.error(value, rule)
     if minimum is not None and (number <= minimum if exclusive else number < minimum):
         raise where.error(value, rule)
-    if maximum is not None and number > maximum:
+    if maximum is not None and (number >= maximum if exclusive_max else number > maximum):
         raise where.error(value, rule)
     return number
 

@@ -386,6 +386,39 @@ BAD = [
         "'mine'",
     ),
     (
+        "angle-plus-half-pi",
+        {"axes": "[axes]\ninitial_angles = [[1.5707963267948966, 0.2]]\n"},
+        "axes.initial_angles[0][0]",
+        "< 1.5708",
+    ),
+    (
+        "angle-table-plus-half-pi",
+        {"axes": "[axes]\ninitial_angles = { q1 = [0.1], q2 = [1.5707963267948966] }\n"},
+        "axes.initial_angles.q2[0]",
+        "1.5707963267948966",
+    ),
+    (
+        "scenario-angle-plus-half-pi",
+        {"extra": "[[scenarios]]\ninitial_angles = [0.1, 1.5707963267948966]\n"},
+        "scenarios[0].initial_angles[1]",
+        "< 1.5708",
+    ),
+    (
+        "sampling-angle-plus-half-pi",
+        {"extra": "[sampling]\nn = 4\nq1_0 = [0.0, 1.5707963267948966]\n"},
+        "sampling.q1_0[1]",
+        "< 1.5708",
+    ),
+    (
+        "params-and-sweep",
+        {
+            "controllers": '[[controllers]]\nname = "afsmc"\nlabel = "a{K:g}"\n'
+            "params = { K = 5.0 }\nsweep = { K = [1.0, 2.0] }\n"
+        },
+        "controllers[0].sweep.K",
+        "'K' is both in params and in sweep",
+    ),
+    (
         "noise-components-huge",
         {
             "axes": '[axes]\ndisturbance = [{ kind = "noise", amplitude = 0.1, cutoff = 5.0,'
