@@ -43,6 +43,7 @@ from study.validation import (
     check_run_length,
     check_string,
     check_table,
+    parse_toml,
     read_text_file,
 )
 
@@ -196,7 +197,7 @@ def parse_config(
 ) -> StudyConfig:
     """Validate config ``text``; ``file`` is the name used in error messages."""
     try:
-        data = tomllib.loads(text)
+        data = parse_toml(text, file)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(
             file,

@@ -244,9 +244,13 @@ class ResultStore:
         file = self.path / "manifest.json"
         if file.is_file():
             try:
-                return str(json.loads(file.read_text(encoding="utf-8")).get("study"))
-            except (OSError, ValueError):
+                manifest = json.loads(file.read_text(encoding="utf-8"))
+            except (OSError, ValueError, RecursionError):
                 return "(unreadable manifest.json)"
+            if not isinstance(manifest, dict):  # e.g. [1, 2]: not a manifest this code wrote
+                kind = type(manifest).__name__
+                return f"(unreadable manifest.json: a JSON {kind}, not an object)"
+            return str(manifest.get("study"))
         has_runs = any((self.path / "runs").glob("*.parquet"))
         return "(unknown: runs without manifest.json)" if has_runs else None
 

@@ -50,6 +50,7 @@ from study.validation import (
     check_string,
     check_table,
     check_unique,
+    parse_toml,
     read_text_file,
 )
 
@@ -211,7 +212,7 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
         On the first problem, e.g. a scenario in two of the three scenario sets.
     """
     try:
-        data = tomllib.loads(text)
+        data = parse_toml(text, file)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(file, "TOML syntax", "", "valid TOML", problem=str(exc)) from None
     top = Where(file, "")

@@ -32,6 +32,7 @@ import pandas as pd
 
 from afsmc.registry import make_controller
 from study.config import StudyConfig
+from study.config_controllers import RESERVED_PARAMS
 from study.tune_choice import RULE
 from study.validation import (
     ConfigError,
@@ -39,6 +40,7 @@ from study.validation import (
     check_number,
     check_string,
     check_table,
+    parse_toml,
     read_text_file,
 )
 
@@ -153,7 +155,7 @@ def read_tuned(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
     """
     file = str(path)
     try:
-        data = tomllib.loads(read_text_file(Path(path)))
+        data = parse_toml(read_text_file(Path(path)), file)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(file, "TOML syntax", "", "valid TOML", problem=str(exc)) from None
     top = Where(file, "")
@@ -170,6 +172,11 @@ def read_tuned(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
         )
         name = check_string(at.key("name"), entry["name"])
         params = check_table(at.key("params"), entry["params"], allowed=None)
+        for key in params:
+            if key in RESERVED_PARAMS:  # as in a study config: not a value a file can set
+                raise at.key(f"params.{key}").error(
+                    params[key], f"a tuned parameter ({RESERVED_PARAMS[key]})"
+                )
         out[label] = (
             name,
             {key: check_number(at.key(f"params.{key}"), value) for key, value in params.items()},
@@ -206,7 +213,7 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
         merged = {**entry.params, **params}
         try:
             make_controller(name, **merged)
-        except (TypeError, ValueError) as exc:
+        except Exception as exc:  # a factory that breaks on a value is that value's fault
             key = next((k for k in params if k in str(exc)), None)
             where = at.key(f"params.{key}") if key else at.key("params")
             raise where.error(

@@ -27,6 +27,8 @@ and must parse (:func:`check_label`); write ``\\$`` for a literal dollar sign.
 from __future__ import annotations
 
 import math
+import stat
+import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -58,6 +60,7 @@ __all__ = [
     "check_string",
     "check_table",
     "check_unique",
+    "parse_toml",
     "read_text_file",
 ]
 
@@ -272,9 +275,22 @@ def read_text_file(path: Path) -> str:
     Raises
     ------
     ConfigError
-        If the file is larger, or not UTF-8 (the message names the byte offset).
+        If it is not a regular file (a folder, a device such as ``/dev/zero``), is larger
+        (read at most :data:`MAX_FILE_BYTES` + 1 bytes, whatever its size reads), or is not
+        UTF-8 (the message names the byte offset).
+    FileNotFoundError
+        If it does not exist.
     """
-    size = path.stat().st_size
+    status = path.stat()
+    if not stat.S_ISREG(status.st_mode):
+        kind = "a folder" if stat.S_ISDIR(status.st_mode) else "not a regular file"
+        raise ConfigError(
+            str(path), "(file)", str(path), "a regular text file", problem=f"this is {kind}"
+        )
+    size = status.st_size
+    with path.open("rb") as stream:
+        data = stream.read(MAX_FILE_BYTES + 1)
+    size = max(size, len(data))
     if size > MAX_FILE_BYTES:
         raise ConfigError(
             str(path),
@@ -283,7 +299,6 @@ def read_text_file(path: Path) -> str:
             f"a file of ≤ {MAX_FILE_BYTES:,} bytes",
             problem=f"got {size:,} bytes",
         )
-    data = path.read_bytes()
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -293,6 +308,24 @@ def read_text_file(path: Path) -> str:
             f"byte {exc.start}",
             "a UTF-8 text file",
             problem=f"byte {exc.start} (0x{data[exc.start]:02x}) is not UTF-8",
+        ) from None
+
+
+def parse_toml(text: str, file: str) -> dict[str, Any]:
+    """``tomllib.loads(text)``, a too deeply nested document as a :class:`ConfigError`.
+
+    Raises
+    ------
+    tomllib.TOMLDecodeError
+        On malformed TOML (each caller words its own message).
+    ConfigError
+        If the nesting exhausts the parser's recursion (e.g. 100,000 brackets).
+    """
+    try:
+        return tomllib.loads(text)
+    except RecursionError:
+        raise ConfigError(
+            file, "TOML syntax", "", "valid TOML of modest nesting", problem="nesting too deep"
         ) from None
 
 

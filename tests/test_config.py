@@ -559,3 +559,30 @@ def test_a_swept_entry_is_one_family_named_by_its_template_or_its_family_key() -
         ("b3", "B line", ("K",)),
         ("lqr", "lqr", ()),
     ]
+
+
+def test_deeply_nested_toml_is_a_config_error(tmp_path: Path) -> None:
+    from study.tune_config import parse_tune_config
+    from study.tuned_params import read_tuned
+
+    file = tmp_path / "deep.toml"
+    file.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    for read in (load_config, read_tuned):
+        with pytest.raises(ConfigError, match=r"deep\.toml: TOML syntax: nesting too deep"):
+            read(file)
+    with pytest.raises(ConfigError, match=r"t\.toml: TOML syntax: nesting too deep"):
+        parse_tune_config(file.read_text(), file="t.toml")
+
+
+@pytest.mark.parametrize(("kind", "words"), [("folder", "a folder"), ("device", "not a regular")])
+def test_a_config_path_that_is_not_a_regular_file_is_refused(
+    tmp_path: Path, kind: str, words: str
+) -> None:
+    from study.validation import read_text_file
+
+    path = tmp_path if kind == "folder" else Path("/dev/zero")  # /dev/zero: size 0, endless
+    with pytest.raises(ConfigError, match=f"{path}: \\(file\\): this is {words}") as info:
+        read_text_file(path)
+    assert info.value.field == "(file)"
+    with pytest.raises(FileNotFoundError):
+        read_text_file(tmp_path / "missing.toml")

@@ -273,6 +273,13 @@ def test_another_study_is_refused_or_moved_aside(
     assert moved.n_computed == moved.n_runs  # nothing of the old study was reused
 
 
+def test_a_manifest_that_is_not_an_object_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "manifest.json").write_text("[1, 2]\n")
+    with pytest.raises(StudyMismatchError, match=r"manifest\.json: a JSON list, not an object"):
+        run(tmp_path)
+    assert (tmp_path / "manifest.json").read_text() == "[1, 2]\n"  # nothing was touched
+
+
 def test_require_complete_messages(tmp_path: Path) -> None:
     with pytest.raises(IncompleteFolderError, match=r"no manifest\.json, expected a finished"):
         require_complete(tmp_path)

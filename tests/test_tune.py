@@ -372,6 +372,25 @@ def test_undecodable_tune_and_tuned_files_name_the_file_and_byte(
     assert not (tmp_path / "o").exists()  # refused before anything was written
 
 
+@pytest.mark.parametrize(
+    ("case", "content"),
+    [
+        ("folder", None),
+        ("device", None),
+        ("nominal", '[controllers.afsmc]\nname = "afsmc"\nparams = { nominal = 1.0 }\n'),
+    ],
+)
+def test_bad_params_files_are_bad_input(tmp_path: Path, case: str, content: str | None) -> None:
+    file = {"folder": tmp_path, "device": Path("/dev/zero")}.get(case, tmp_path / "p.toml")
+    if content is not None:
+        file.write_text(content)
+    assert main(["run", "smoke", "--params", str(file), "--out", str(tmp_path / "o")]) == 2
+    assert not (tmp_path / "o").exists()  # refused before anything was written
+    if case == "nominal":
+        with pytest.raises(ConfigError, match=r"controllers\.afsmc\.params\.nominal: got 1\.0"):
+            read_tuned(file)
+
+
 def test_the_tune_schema_declares_exactly_the_parsers_keys() -> None:
     from study import tune_config
     from study.config_schema import render_rst
