@@ -233,6 +233,15 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
         )
     except FileNotFoundError as exc:
         raise at.key("base").error(base_name, f"a study config ({exc})") from None
+    except ConfigError as exc:
+        if "." in exc.field or "[" in exc.field:
+            raise  # a study config with a bad field: its own error names it
+        # not TOML, not UTF-8, or not a study config's top level: name it, echo nothing of it
+        raise at.key("base").error(
+            base_name,
+            "a study config (bundled name or path)",
+            problem=f"{exc.file} is not a valid study config",
+        ) from None
     base = _override_simulation(at, tune, base)
     seeds_at = at.key("seeds")
     seeds = tuple(

@@ -57,7 +57,8 @@ TUNE_SCHEMA: tuple[ConfigTable, ...] = (
                 "required",
                 "A study config (bundled name or path, relative to this file) whose "
                 "``[simulation]`` and ``[metrics]`` every run uses; its ``[study] seed`` "
-                "derives the noise seeds left out of the scenario tables.",
+                "derives the noise seeds left out of the scenario tables. A file that is not "
+                "a study config is refused by name, nothing of its content echoed.",
             ),
             K(
                 "T",

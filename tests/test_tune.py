@@ -391,6 +391,28 @@ def test_bad_params_files_are_bad_input(tmp_path: Path, case: str, content: str 
             read_tuned(file)
 
 
+@pytest.mark.parametrize(
+    "content",
+    ["secret-token: 1234\n", '[project]\nname = "secret-token"\n', b"secret-token\xff\n"],
+)
+def test_a_base_that_is_not_a_study_config_is_named_not_echoed(
+    tmp_path: Path, content: str | bytes
+) -> None:
+    other = tmp_path / "notes.txt"
+    if isinstance(content, bytes):
+        other.write_bytes(content)
+    else:
+        other.write_text(content)
+    file = tmp_path / "t.toml"
+    file.write_text(TINY.replace('base = "smoke"', f'base = "{other}"', 1))
+    with pytest.raises(ConfigError) as info:
+        load_tune_config(file)
+    message = str(info.value)
+    assert message.startswith(f"{file}: tune.base: {other} is not a valid study config")
+    assert "secret-token" not in message
+    assert main(["tune", str(file), "--out", str(tmp_path / "o")]) == 2
+
+
 def test_the_tune_schema_declares_exactly_the_parsers_keys() -> None:
     from study import tune_config
     from study.config_schema import render_rst
