@@ -231,6 +231,8 @@ class ResultStore:
             self.moved_aside = self._move_aside()
         self.runs = self.path / "runs"
         self.timeseries = self.path / "timeseries"
+        for folder in (self.runs, self.timeseries):
+            self._check_damaged(folder)
         for folder in (self.path, self.runs, self.timeseries):
             folder.mkdir(parents=True, exist_ok=True)
             remove_stale_temporaries(folder)
@@ -239,6 +241,22 @@ class ResultStore:
         self.n_written = 0
         self.marked_incomplete = False
         self._table_record: dict[str, Any] | None = None
+
+    def _check_damaged(self, folder: Path) -> None:
+        """Refuse a damaged layout: ``folder`` not a folder, or a folder where a file belongs."""
+        problem = None
+        if folder.exists() and not folder.is_dir():
+            problem = f"{folder}: is a file, expected the folder {folder.name}/ of a results folder"
+        elif folder.is_dir():
+            inner = next((p for p in folder.glob("*.parquet") if p.is_dir()), None)
+            if inner is not None:
+                problem = f"{inner}: is a folder, expected a run file"
+        if problem is not None:
+            self.close()
+            raise UsageError(
+                f"{problem}; the results folder is damaged: remove that entry and rerun "
+                "(the runs it held are recomputed)"
+            )
 
     def _owner(self) -> str | None:
         file = self.path / "manifest.json"

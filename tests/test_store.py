@@ -19,7 +19,7 @@ from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
 from cli.main import main
 from study import fingerprint
 from study.config import parse_config
-from study.errors import StudyInterruptedError
+from study.errors import StudyInterruptedError, UsageError
 from study.lock import FolderInUseError, FolderLock
 from study.runner import run_study
 from study.store import (
@@ -278,6 +278,28 @@ def test_a_manifest_that_is_not_an_object_is_refused(tmp_path: Path) -> None:
     with pytest.raises(StudyMismatchError, match=r"manifest\.json: a JSON list, not an object"):
         run(tmp_path)
     assert (tmp_path / "manifest.json").read_text() == "[1, 2]\n"  # nothing was touched
+
+
+@pytest.mark.parametrize("damage", ["timeseries-is-a-file", "run-is-a-folder"])
+def test_a_damaged_layout_is_refused_by_name(
+    reference: tuple[Path, Any], tmp_path: Path, damage: str
+) -> None:
+    out = tmp_path / "damaged"
+    shutil.copytree(reference[0], out)
+    if damage == "timeseries-is-a-file":
+        shutil.rmtree(out / "timeseries")
+        (out / "timeseries").write_text("x\n")
+        named, words = out / "timeseries", "is a file"
+    else:
+        named = out / "runs" / f"{reference[1].table['run_id'][0]}.parquet"
+        named.unlink()
+        named.mkdir()
+        words = "is a folder, expected a run file"
+    with pytest.raises(UsageError, match=f"{named}: {words}.*the results folder is damaged"):
+        run(out)
+    config = out.parent / "store.toml"
+    config.write_text(text())
+    assert main(["run", str(config), "--out", str(out), "--no-report", "--no-progress"]) == 2
 
 
 def test_require_complete_messages(tmp_path: Path) -> None:
