@@ -37,7 +37,7 @@ from study.config_axes import (
     MassEntry,
     NoiseEntry,
 )
-from study.validation import Where, check_int, check_number, check_table
+from study.validation import MAX_RUNS, Where, check_int, check_number, check_table
 
 __all__ = [
     "DIMENSIONS",
@@ -123,7 +123,7 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
         low ≤ high inside the dimension's allowed interval.
     """
     table = check_table(where, value, SAMPLING_KEYS, required=("n",))
-    n = check_int(where.key("n"), table["n"], minimum=1)
+    n = check_int(where.key("n"), table["n"], minimum=1, maximum=MAX_RUNS)
     seed = check_int(where.key("seed"), table.get("seed", 0), minimum=0)
     ranges = []
     for key, (meaning, smallest, largest) in DIMENSIONS.items():
@@ -134,8 +134,16 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
         if not isinstance(item, list) or len(item) != 2:
             raise at.error(item, f"a range [low, high] of the {meaning}")
         strict = smallest == 0.0 and key in ("m0", "m1", "l")
+        angle = key in ("q1_0", "q2_0")  # an initial angle: in (−π/2, π/2), both ends open
         low, high = (
-            check_number(at.index(i), item[i], minimum=smallest, maximum=largest, exclusive=strict)
+            check_number(
+                at.index(i),
+                item[i],
+                minimum=smallest,
+                maximum=largest,
+                exclusive=strict or angle,
+                exclusive_max=angle,
+            )
             for i in (0, 1)
         )
         if low > high:

@@ -39,6 +39,8 @@ from study.config_axes import Axes, parse_axes
 from study.config_controllers import ControllerEntry, parse_controllers
 from study.scenarios import Scenario, expand_runs
 from study.validation import (
+    MAX_RK4_STEPS,
+    MAX_SAMPLES,
     ConfigError,
     Where,
     check_bool,
@@ -48,12 +50,14 @@ from study.validation import (
     check_string,
     check_table,
     check_unique,
+    parse_toml,
     read_text_file,
 )
 
 __all__ = [
     "CONTROLLER_KEYS",
     "DIMENSION_KEYS",
+    "MAX_TRIALS_PER_DIMENSION",
     "SCENARIO_SETS",
     "SECTIONS",
     "TUNE_KEYS",
@@ -86,6 +90,8 @@ CONTROLLER_KEYS = ("label", "name", "params", "space")
 """The keys of a ``[[controllers]]`` entry."""
 DIMENSION_KEYS = ("low", "high", "log")
 """The keys of one ``space`` parameter."""
+MAX_TRIALS_PER_DIMENSION = 10_000
+"""Most trials per searched parameter (bundled ``tune``: 16), also of ``--trials-per-dimension``."""
 
 _RENAMED = {
     "seed": "seeds = [...], a list of tuning seeds",
@@ -206,7 +212,7 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
         On the first problem, e.g. a scenario in two of the three scenario sets.
     """
     try:
-        data = tomllib.loads(text)
+        data = parse_toml(text, file)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(file, "TOML syntax", "", "valid TOML", problem=str(exc)) from None
     top = Where(file, "")
@@ -227,6 +233,15 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
         )
     except FileNotFoundError as exc:
         raise at.key("base").error(base_name, f"a study config ({exc})") from None
+    except ConfigError as exc:
+        if "." in exc.field or "[" in exc.field:
+            raise  # a study config with a bad field: its own error names it
+        # not TOML, not UTF-8, or not a study config's top level: name it, echo nothing of it
+        raise at.key("base").error(
+            base_name,
+            "a study config (bundled name or path)",
+            problem=f"{exc.file} is not a valid study config",
+        ) from None
     base = _override_simulation(at, tune, base)
     seeds_at = at.key("seeds")
     seeds = tuple(
@@ -235,7 +250,10 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
     )
     check_unique(seeds_at, seeds)
     per_dimension = check_int(
-        at.key("trials_per_dimension"), tune.get("trials_per_dimension", 16), minimum=1
+        at.key("trials_per_dimension"),
+        tune.get("trials_per_dimension", 16),
+        minimum=1,
+        maximum=MAX_TRIALS_PER_DIMENSION,
     )
     population = check_int(at.key("population"), tune.get("population", 8), minimum=2)
     sim = base.simulation
@@ -363,6 +381,14 @@ def check_disjoint(
 def _override_simulation(at: Where, tune: dict[str, Any], base: StudyConfig) -> StudyConfig:
     sim = base.simulation
     T = check_number(at.key("T"), tune.get("T", sim.T), minimum=sim.Ts, exclusive=True)
+    samples = T / sim.Ts  # within the limits of a study config's run
+    if samples > MAX_SAMPLES or samples * sim.substeps > MAX_RK4_STEPS:
+        raise at.key("T").error(
+            T,
+            f"a duration giving ≤ {MAX_SAMPLES:,} samples and ≤ {MAX_RK4_STEPS:,} RK4 steps per "
+            f"run (T / Ts = {samples:.3g} with the base's Ts = {sim.Ts:g}, "
+            f"substeps = {sim.substeps})",
+        )
     tail = tune.get(
         "tail_start", sim.tail_start if sim.tail_start is None or sim.tail_start < T else None
     )

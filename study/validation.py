@@ -14,6 +14,9 @@ The limits (what a run, a config or a label may be) are stated here:
 :data:`MAX_SUBSTEPS`     RK4 steps per sample
 :data:`MAX_RK4_STEPS`    RK4 steps per run, T / Ts × substeps
 :data:`MAX_AXIS_VALUES`  values of one axis (a ``{start, stop, num}`` list, a product)
+:data:`MAX_RUNS`         runs of a study without ``--max-runs``; also ``[sampling] n``
+:data:`MAX_COMPONENTS`   sinusoids summed into a noise disturbance
+:data:`MAX_SEED`         a noise seed (stored in an int64 column)
 :data:`MAX_LABEL`        characters of a name or label; :data:`MAX_TEXT` of a description
 =======================  =================================================================
 
@@ -24,6 +27,8 @@ and must parse (:func:`check_label`); write ``\\$`` for a literal dollar sign.
 from __future__ import annotations
 
 import math
+import stat
+import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,10 +38,13 @@ from study.errors import UsageError
 
 __all__ = [
     "MAX_AXIS_VALUES",
+    "MAX_COMPONENTS",
     "MAX_FILE_BYTES",
     "MAX_LABEL",
     "MAX_RK4_STEPS",
+    "MAX_RUNS",
     "MAX_SAMPLES",
+    "MAX_SEED",
     "MAX_SUBSTEPS",
     "MAX_TEXT",
     "ConfigError",
@@ -52,6 +60,7 @@ __all__ = [
     "check_string",
     "check_table",
     "check_unique",
+    "parse_toml",
     "read_text_file",
 ]
 
@@ -62,6 +71,13 @@ MAX_RK4_STEPS = 100_000_000
 MAX_AXIS_VALUES = 10_000
 MAX_LABEL = 200
 MAX_TEXT = 10_000
+MAX_RUNS = 50_000
+"""Largest matrix ``afsmc-study run`` accepts without ``--max-runs`` (default.toml: a few
+hundred runs; 50,000 runs of 20 s take about a day on 8 cores)."""
+MAX_COMPONENTS = 512
+"""Most sinusoids in a noise disturbance (the default is 64; each costs every RK4 stage)."""
+MAX_SEED = 2**63 - 1
+"""Largest noise seed: the seed is stored in an int64 column of the metrics table."""
 
 
 def show(value: Any, limit: int = 120) -> str:
@@ -145,13 +161,18 @@ def check_number(
     exclusive: bool = False,
     maximum: float | None = None,
     allow_inf: bool = False,
+    exclusive_max: bool = False,
 ) -> float:
-    """A real number (int or float, not bool), finite unless ``allow_inf``, within bounds."""
+    """A real number (int or float, not bool), finite unless ``allow_inf``, within bounds.
+
+    ``exclusive`` excludes ``minimum`` itself, ``exclusive_max`` excludes ``maximum``.
+    """
     rule = "a number"
     if minimum is not None:
         rule += f" {'>' if exclusive else '≥'} {minimum:g}"
     if maximum is not None:
-        rule += f" ≤ {maximum:g}" if minimum is None else f" and ≤ {maximum:g}"
+        below = "<" if exclusive_max else "≤"
+        rule += f" {below} {maximum:g}" if minimum is None else f" and {below} {maximum:g}"
     if allow_inf:
         rule += " (inf allowed)"
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -161,7 +182,7 @@ def check_number(
         raise where.error(value, rule)
     if minimum is not None and (number <= minimum if exclusive else number < minimum):
         raise where.error(value, rule)
-    if maximum is not None and number > maximum:
+    if maximum is not None and (number >= maximum if exclusive_max else number > maximum):
         raise where.error(value, rule)
     return number
 
@@ -254,9 +275,22 @@ def read_text_file(path: Path) -> str:
     Raises
     ------
     ConfigError
-        If the file is larger, or not UTF-8 (the message names the byte offset).
+        If it is not a regular file (a folder, a device such as ``/dev/zero``), is larger
+        (read at most :data:`MAX_FILE_BYTES` + 1 bytes, whatever its size reads), or is not
+        UTF-8 (the message names the byte offset).
+    FileNotFoundError
+        If it does not exist.
     """
-    size = path.stat().st_size
+    status = path.stat()
+    if not stat.S_ISREG(status.st_mode):
+        kind = "a folder" if stat.S_ISDIR(status.st_mode) else "not a regular file"
+        raise ConfigError(
+            str(path), "(file)", str(path), "a regular text file", problem=f"this is {kind}"
+        )
+    size = status.st_size
+    with path.open("rb") as stream:
+        data = stream.read(MAX_FILE_BYTES + 1)
+    size = max(size, len(data))
     if size > MAX_FILE_BYTES:
         raise ConfigError(
             str(path),
@@ -265,7 +299,6 @@ def read_text_file(path: Path) -> str:
             f"a file of ≤ {MAX_FILE_BYTES:,} bytes",
             problem=f"got {size:,} bytes",
         )
-    data = path.read_bytes()
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -275,6 +308,24 @@ def read_text_file(path: Path) -> str:
             f"byte {exc.start}",
             "a UTF-8 text file",
             problem=f"byte {exc.start} (0x{data[exc.start]:02x}) is not UTF-8",
+        ) from None
+
+
+def parse_toml(text: str, file: str) -> dict[str, Any]:
+    """``tomllib.loads(text)``, a too deeply nested document as a :class:`ConfigError`.
+
+    Raises
+    ------
+    tomllib.TOMLDecodeError
+        On malformed TOML (each caller words its own message).
+    ConfigError
+        If the nesting exhausts the parser's recursion (e.g. 100,000 brackets).
+    """
+    try:
+        return tomllib.loads(text)
+    except RecursionError:
+        raise ConfigError(
+            file, "TOML syntax", "", "valid TOML of modest nesting", problem="nesting too deep"
         ) from None
 
 

@@ -385,6 +385,84 @@ BAD = [
         "controllers[0].params.name",
         "'mine'",
     ),
+    (
+        "angle-plus-half-pi",
+        {"axes": "[axes]\ninitial_angles = [[1.5707963267948966, 0.2]]\n"},
+        "axes.initial_angles[0][0]",
+        "< 1.5708",
+    ),
+    (
+        "angle-table-plus-half-pi",
+        {"axes": "[axes]\ninitial_angles = { q1 = [0.1], q2 = [1.5707963267948966] }\n"},
+        "axes.initial_angles.q2[0]",
+        "1.5707963267948966",
+    ),
+    (
+        "scenario-angle-plus-half-pi",
+        {"extra": "[[scenarios]]\ninitial_angles = [0.1, 1.5707963267948966]\n"},
+        "scenarios[0].initial_angles[1]",
+        "< 1.5708",
+    ),
+    (
+        "sampling-angle-plus-half-pi",
+        {"extra": "[sampling]\nn = 4\nq1_0 = [0.0, 1.5707963267948966]\n"},
+        "sampling.q1_0[1]",
+        "< 1.5708",
+    ),
+    (
+        "params-and-sweep",
+        {
+            "controllers": '[[controllers]]\nname = "afsmc"\nlabel = "a{K:g}"\n'
+            "params = { K = 5.0 }\nsweep = { K = [1.0, 2.0] }\n"
+        },
+        "controllers[0].sweep.K",
+        "'K' is both in params and in sweep",
+    ),
+    (
+        "noise-components-huge",
+        {
+            "axes": '[axes]\ndisturbance = [{ kind = "noise", amplitude = 0.1, cutoff = 5.0,'
+            " components = 2000000000 }]\n"
+        },
+        "axes.disturbance[0].components",
+        "≤ 512",
+    ),
+    (
+        "noise-components-slow",
+        {
+            "extra": '[[scenarios]]\ndisturbance = { kind = "noise", amplitude = 0.1, '
+            "cutoff = 5.0, components = 100000000 }\n"
+        },
+        "scenarios[0].disturbance.components",
+        "100000000",
+    ),
+    (
+        "noise-seed-int64",
+        {
+            "axes": '[axes]\ndisturbance = [{ kind = "noise", amplitude = 0.1, cutoff = 5.0,'
+            " seed = 9223372036854775808 }]\n"
+        },
+        "axes.disturbance[0].seed",
+        "≤ 9,223,372,036,854,775,807",
+    ),
+    (
+        "measurement-seed-int64",
+        {"axes": "[axes]\nmeasurement_noise = [{ q = 0.01, seed = 9223372036854775808 }]\n"},
+        "axes.measurement_noise[0].seed",
+        "9223372036854775808",
+    ),
+    (
+        "store-every-huge",
+        {"extra": "[output]\nstore_every = 1000000000000000000000\n"},
+        "output.store_every",
+        "≤ 1,000",
+    ),
+    (
+        "sampling-n-huge",
+        {"extra": "[sampling]\nn = 1000000000\nm1 = [0.5, 2.0]\n"},
+        "sampling.n",
+        "≤ 50,000",
+    ),
 ]
 
 
@@ -481,3 +559,30 @@ def test_a_swept_entry_is_one_family_named_by_its_template_or_its_family_key() -
         ("b3", "B line", ("K",)),
         ("lqr", "lqr", ()),
     ]
+
+
+def test_deeply_nested_toml_is_a_config_error(tmp_path: Path) -> None:
+    from study.tune_config import parse_tune_config
+    from study.tuned_params import read_tuned
+
+    file = tmp_path / "deep.toml"
+    file.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    for read in (load_config, read_tuned):
+        with pytest.raises(ConfigError, match=r"deep\.toml: TOML syntax: nesting too deep"):
+            read(file)
+    with pytest.raises(ConfigError, match=r"t\.toml: TOML syntax: nesting too deep"):
+        parse_tune_config(file.read_text(), file="t.toml")
+
+
+@pytest.mark.parametrize(("kind", "words"), [("folder", "a folder"), ("device", "not a regular")])
+def test_a_config_path_that_is_not_a_regular_file_is_refused(
+    tmp_path: Path, kind: str, words: str
+) -> None:
+    from study.validation import read_text_file
+
+    path = tmp_path if kind == "folder" else Path("/dev/zero")  # /dev/zero: size 0, endless
+    with pytest.raises(ConfigError, match=f"{path}: \\(file\\): this is {words}") as info:
+        read_text_file(path)
+    assert info.value.field == "(file)"
+    with pytest.raises(FileNotFoundError):
+        read_text_file(tmp_path / "missing.toml")

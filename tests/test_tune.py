@@ -270,6 +270,16 @@ def test_unknown_label_or_parameter_is_a_clear_error(tuned: Path, tmp_path: Path
         ("trials_per_dimension = 4", "trials = 4", r"tune\.trials: .*trials_per_dimension"),
         ("trials_per_dimension = 4", "trials_per_dimension = 0", r"trials_per_dimension: got 0"),
         (
+            "trials_per_dimension = 4",
+            "trials_per_dimension = 1000000000000",
+            r"tune\.trials_per_dimension: got 1000000000000, expected an integer ≥ 1 and ≤ 10,000",
+        ),
+        (
+            "T = 1.0",
+            "T = 1e9",
+            r"tune\.T: got 1000000000\.0, expected a duration giving ≤ 2,000,000 samples",
+        ),
+        (
             "[validation]\nmass = { m1 = [1.25] }\ninitial_angles = [[0.1, -0.2]]\n",
             "",
             r"validation",
@@ -280,6 +290,15 @@ def test_bad_tune_configs_name_the_field(old: str, new: str, field: str) -> None
     assert old in TINY
     with pytest.raises(ConfigError, match=field):
         parse_tune_config(TINY.replace(old, new, 1), file="t.toml")
+
+
+def test_a_trial_budget_over_the_maximum_is_refused(tmp_path: Path) -> None:
+    from study.errors import UsageError
+
+    config = parse_tune_config(TINY, file="t.toml")
+    with pytest.raises(UsageError, match=r"--trials-per-dimension: got 10+, expected .*≤ 10,000"):
+        tune(config, tmp_path / "out", trials_per_dimension=10**12)
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize(
@@ -351,6 +370,47 @@ def test_undecodable_tune_and_tuned_files_name_the_file_and_byte(
         assert str(file) in str(info.value)
     assert main(["run", "smoke", "--params", str(file), "--out", str(tmp_path / "o")]) == 2
     assert not (tmp_path / "o").exists()  # refused before anything was written
+
+
+@pytest.mark.parametrize(
+    ("case", "content"),
+    [
+        ("folder", None),
+        ("device", None),
+        ("nominal", '[controllers.afsmc]\nname = "afsmc"\nparams = { nominal = 1.0 }\n'),
+    ],
+)
+def test_bad_params_files_are_bad_input(tmp_path: Path, case: str, content: str | None) -> None:
+    file = {"folder": tmp_path, "device": Path("/dev/zero")}.get(case, tmp_path / "p.toml")
+    if content is not None:
+        file.write_text(content)
+    assert main(["run", "smoke", "--params", str(file), "--out", str(tmp_path / "o")]) == 2
+    assert not (tmp_path / "o").exists()  # refused before anything was written
+    if case == "nominal":
+        with pytest.raises(ConfigError, match=r"controllers\.afsmc\.params\.nominal: got 1\.0"):
+            read_tuned(file)
+
+
+@pytest.mark.parametrize(
+    "content",
+    ["secret-token: 1234\n", '[project]\nname = "secret-token"\n', b"secret-token\xff\n"],
+)
+def test_a_base_that_is_not_a_study_config_is_named_not_echoed(
+    tmp_path: Path, content: str | bytes
+) -> None:
+    other = tmp_path / "notes.txt"
+    if isinstance(content, bytes):
+        other.write_bytes(content)
+    else:
+        other.write_text(content)
+    file = tmp_path / "t.toml"
+    file.write_text(TINY.replace('base = "smoke"', f'base = "{other}"', 1))
+    with pytest.raises(ConfigError) as info:
+        load_tune_config(file)
+    message = str(info.value)
+    assert message.startswith(f"{file}: tune.base: {other} is not a valid study config")
+    assert "secret-token" not in message
+    assert main(["tune", str(file), "--out", str(tmp_path / "o")]) == 2
 
 
 def test_the_tune_schema_declares_exactly_the_parsers_keys() -> None:
