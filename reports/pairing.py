@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from reports.numbers import format_number
-from reports.statistics import MIN_UNITS, compare_paired_values, ratio_text
+from reports.statistics import MIN_UNITS, compare_paired_values, ratio_text, units_text
 from study.scenarios import AXIS_COLUMNS
 
 __all__ = [
@@ -319,10 +319,6 @@ def _x(ratio: float) -> str:
     return ratio_text(ratio)
 
 
-def _units(n: int) -> str:
-    return f"{n} unit" if n == 1 else f"{n} units"
-
-
 def _no_interval(r: ConditionRatio) -> str:
     """Why no interval is shown, with the pairs' range."""
     low, high = r.ratio_range
@@ -332,9 +328,8 @@ def _no_interval(r: ConditionRatio) -> str:
         return f"every one of the {r.n_both} pairs gives {_x(low)}, no interval"
     spread = f"the pairs range from {_x(low)} to {_x(high)}"
     if r.n_units < MIN_PAIRS_FOR_INTERVAL:
-        return (
-            f"no interval over {_units(r.n_units)}, fewer than {MIN_PAIRS_FOR_INTERVAL}: {spread}"
-        )
+        units = units_text(r.n_units)
+        return f"no interval over {units}, fewer than {MIN_PAIRS_FOR_INTERVAL}: {spread}"
     return f"no interval, the bootstrap sample is degenerate: {spread}"
 
 
@@ -355,7 +350,7 @@ def ratio_value_text(r: ConditionRatio) -> str:
         spread = f"{_x(low)} to {_x(high)}"
         if _x(low) == _x(high):
             spread = f"all {_x(low)}"
-        return f"{main} ({interval}, {_units(r.n_units)}; per pair {spread})"
+        return f"{main} ({interval}, {units_text(r.n_units)}; per pair {spread})"
     return f"{_x(r.median_ratio)} ({_no_interval(r)})"
 
 
@@ -425,7 +420,7 @@ def ratio_cell(r: ConditionRatio) -> tuple[str, str]:
     """
     count = f"{r.n_both}/{r.n_total} {'pair' if r.n_total == 1 else 'pairs'}"
     if r.n_both > 1:
-        count += f", {_units(r.n_units)}"
+        count += f", {units_text(r.n_units)}"
     if r.n_both == 0 or not math.isfinite(r.median_ratio):
         return ("–", count)
     low, high = r.ci if r.has_interval and r.ci is not None else r.ratio_range

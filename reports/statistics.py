@@ -68,6 +68,7 @@ __all__ = [
     "scenario_columns",
     "smallest_p",
     "success_rate",
+    "units_text",
 ]
 
 NOT_SCENARIO = ("controller", "controller_name", "label", "params", "run_id", "index")
@@ -241,7 +242,7 @@ class PairedComparison:
         if not math.isfinite(self.median_ratio):
             return "undefined (no scenario where both succeeded)"
         main = ratio_text(self.median_ratio, digits, as_change)
-        units = _units(self.n_ratio_units)
+        units = units_text(self.n_ratio_units)
         if self.ci is None:
             if self.n_ratio_units < MIN_UNITS:
                 why = f"{units}, fewer than {MIN_UNITS}"
@@ -259,7 +260,7 @@ class PairedComparison:
         if not math.isfinite(self.improvement):
             return f"P({self.a} better) undefined (no pair)"
         value = f"P({self.a} better than {self.b}) {self.improvement:.2f}"
-        units = _units(self.n_units)
+        units = units_text(self.n_units)
         if self.improvement_ci is None:
             if self.n_units < MIN_UNITS:
                 return f"{value} (no interval: {units}, fewer than {MIN_UNITS})"
@@ -274,7 +275,7 @@ class PairedComparison:
             return f"Holm-adjusted p {self.p_holm:.2g}{floor}"
         if math.isfinite(self.p_min) and self.p_min > LEVEL:
             return (
-                f"no test: over {_units(self.n_ratio_units)} the smallest achievable p is "
+                f"no test: over {units_text(self.n_ratio_units)} the smallest achievable p is "
                 f"{self.p_min:.2g}, above {LEVEL:g}"
             )
         return "no test: fewer than two units differ"
@@ -285,7 +286,8 @@ class PairedComparison:
         return math.isfinite(self.p_holm) and self.p_holm < LEVEL
 
 
-def _units(n: int) -> str:
+def units_text(n: int) -> str:
+    """``"1 unit"``, ``"24 units"``: a count of independent units as every interval names it."""
     return f"{n} unit" if n == 1 else f"{n} units"
 
 
@@ -680,8 +682,8 @@ class Proportion:
             return "no runs"
         runs = f"{self.k}/{self.n}" if self.units is None else f"{self.k}/{self.n} runs"
         if not (math.isfinite(self.low) and math.isfinite(self.high)):
-            return f"{100 * self.rate:.0f} % ({runs}, {_units(self.units or 0)}: no interval)"
-        over = "" if self.units is None else f" over {_units(self.units)}"
+            return f"{100 * self.rate:.0f} % ({runs}, {units_text(self.units or 0)}: no interval)"
+        over = "" if self.units is None else f" over {units_text(self.units)}"
         return (
             f"{100 * self.rate:.0f} % ({runs}; 95 % CI "
             f"{100 * self.low:.0f}–{100 * self.high:.0f} %{over})"

@@ -49,6 +49,7 @@ from reports.statistics import (
     ratio_text,
     scenario_columns,
     success_rate,
+    units_text,
 )
 from reports.style import controller_order
 from reports.tables import Table
@@ -620,8 +621,7 @@ def verdict_table(result: Verdict) -> Table:
     by = {(a.group, a.aspect): a for a in result.aspects}
     for name, _, n, units, family in result.groups:
         where = " (realism study)" if family == "realism" else ""
-        unit_text = f"{units} unit" if units == 1 else f"{units} units"
-        cells: list = [(f"{name}{where}", f"{n} scenarios, {unit_text}")]
+        cells: list = [(f"{name}{where}", f"{n} scenarios, {units_text(units)}")]
         for aspect in ("tracking", "effort"):
             cells.append(_cell(by[(name, aspect)], result.equivalence))
         r = by[(name, "robustness")]
