@@ -38,6 +38,7 @@ from afsmc.adaptive_kernel import N_INPUTS as _N_IN
 from afsmc.adaptive_kernel import afsmc_kernel
 from afsmc.adaptive_layout import AFSMC_LAYOUT, ROWS_CONSTANT, ROWS_MEASURED, ROWS_PACKED
 from afsmc.controller import Controller
+from afsmc.estimates import afsmc_estimates
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid
 from afsmc.information import ControllerInformation
 from afsmc.plant import NOMINAL, PendulumParameters
@@ -182,6 +183,7 @@ class AdaptiveFuzzySlidingMode(Controller):
     """
 
     kernel = staticmethod(afsmc_kernel)
+    estimates = staticmethod(afsmc_estimates)
     layout = AFSMC_LAYOUT
 
     def __init__(

@@ -130,6 +130,9 @@ class Controller(ABC):
     """The compiled step function (see the module docstring for its contract)."""
     layout: ParameterLayout | None = None
     """The declared layout of the header of ``p`` (None: the controller declares none)."""
+    estimates: Callable[..., int] | None = None
+    """A controller that learns a model may name its compiled estimate probe here
+    (:mod:`afsmc.estimates`: f̂, Ĝ and the equivalent control read from its state); None: none."""
     _packed: np.ndarray
 
     def parameters(self) -> np.ndarray:
