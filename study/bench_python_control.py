@@ -35,7 +35,13 @@ import numpy as np
 from afsmc.controller import N_DIAGNOSTICS, REFERENCE_SIZE, Controller
 from afsmc.plant import NOMINAL, PendulumParameters
 from study.bench_numpy_loop import Law, numpy_law, rk4_plant_step
-from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
+from study.reference import (
+    PAPER_REFERENCE,
+    Reference,
+    SinusoidalReference,
+    evaluate_multisine,
+    evaluate_reference,
+)
 from study.simulator import _rk4
 
 __all__ = [
@@ -107,7 +113,7 @@ class _OncePerSample:
 def sampled_closed_loop(
     controller: Controller,
     plant: PendulumParameters = NOMINAL,
-    reference: SinusoidalReference = PAPER_REFERENCE,
+    reference: Reference = PAPER_REFERENCE,
     Ts: float = 1e-3,
     *,
     numpy: bool = False,
@@ -120,7 +126,7 @@ def sampled_closed_loop(
         Any controller honouring the kernel contract (a compiled kernel).
     plant : PendulumParameters
         The true plant (the paper's model, no disturbance).
-    reference : SinusoidalReference
+    reference : SinusoidalReference or MultisineReference
         The reference.
     Ts : float
         Sample period, s.
@@ -141,11 +147,14 @@ def sampled_closed_loop(
         rates = _OncePerSample(compiled_law(controller, float(Ts)))
         plant_step = compiled_plant_step(plant, float(Ts))
     ref_p = reference.as_array()
+    evaluate = (
+        evaluate_reference if isinstance(reference, SinusoidalReference) else evaluate_multisine
+    )
     n_z = np.asarray(controller.initial_state(np.zeros(len(_STATES)))).size
 
     def reference_out(t: float, _x: Any, _u: Any, _params: Any) -> np.ndarray:
         r = np.empty(REFERENCE_SIZE)
-        evaluate_reference(float(t), ref_p, r)
+        evaluate(float(t), ref_p, r)
         return r
 
     systems = [

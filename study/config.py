@@ -29,7 +29,14 @@ from study.config_axes import (
 )
 from study.config_controllers import ControllerEntry, parse_controllers
 from study.config_report import REPORT_KEYS, ReportConfig, parse_report
-from study.reference import PAPER_REFERENCE, SinusoidalReference
+from study.reference import (
+    EXCITING_REFERENCE,
+    MAX_MULTISINE_COMPONENTS,
+    PAPER_REFERENCE,
+    MultisineReference,
+    Reference,
+    SinusoidalReference,
+)
 from study.sampling import parse_sampling, sampled_scenarios
 from study.validation import (
     MAX_SUBSTEPS,
@@ -95,7 +102,7 @@ class SimulationConfig:
     T: float = 20.0
     Ts: float = 1e-3
     substeps: int = 1
-    reference: SinusoidalReference = PAPER_REFERENCE
+    reference: Reference = PAPER_REFERENCE
     tail_start: float | None = None
 
 
@@ -301,13 +308,20 @@ def _simulation(where: Where, value: Any) -> SimulationConfig:
     )
 
 
-def _reference(where: Where, value: Any) -> SinusoidalReference:
-    if value == "paper":
-        return PAPER_REFERENCE
+REFERENCES: dict[str, Reference] = {"paper": PAPER_REFERENCE, "exciting": EXCITING_REFERENCE}
+"""The bundled references ``[simulation] reference`` names."""
+_MULTISINE_KEYS = ("amplitude", "omega", "phase")
+
+
+def _reference(where: Where, value: Any) -> Reference:
+    if isinstance(value, str) and value in REFERENCES:
+        return REFERENCES[value]
     if not isinstance(value, dict):
-        raise where.error(value, '"paper" or a table {amplitude, omega, phase, offset}')
+        raise where.error(value, '"paper", "exciting" or a table {amplitude, omega, phase, offset}')
     keys = REFERENCE_KEYS
     table = check_table(where, value, keys)
+    if any(_is_channel_lists(table.get(key)) for key in _MULTISINE_KEYS):
+        return _multisine(where, table)
     pairs = {
         key: check_pair(where.key(key), table[key])
         if key in table
@@ -315,6 +329,71 @@ def _reference(where: Where, value: Any) -> SinusoidalReference:
         for key in keys
     }
     return SinusoidalReference(**pairs)
+
+
+def _is_channel_lists(value: Any) -> bool:
+    """Whether ``value`` is a list holding a list: a multisine's amplitudes, ω or phases."""
+    return isinstance(value, list) and any(isinstance(item, list) for item in value)
+
+
+def _multisine(where: Where, table: dict[str, Any]) -> MultisineReference:
+    """A reference table whose amplitude, omega or phase is a pair of lists: a multisine."""
+    for key in ("amplitude", "omega"):
+        if key not in table:
+            raise where.key(key).error(
+                None,
+                f"this key in {where.field}: a multisine reference (a pair of lists) needs "
+                "amplitude and omega",
+                problem="missing",
+            )
+    amplitude = _channel_lists(where.key("amplitude"), table["amplitude"])
+    omega = _channel_lists(where.key("omega"), table["omega"], minimum=0.0)
+    phase = (
+        _channel_lists(where.key("phase"), table["phase"])
+        if "phase" in table
+        else (tuple(0.0 for _ in amplitude[0]), tuple(0.0 for _ in amplitude[1]))
+    )
+    for key, channels in (("omega", omega), ("phase", phase)):
+        for i in range(2):
+            if len(channels[i]) != len(amplitude[i]):
+                at = where.key(key).index(i)
+                raise at.error(
+                    table[key][i],
+                    f"{len(amplitude[i])} numbers, one per amplitude of "
+                    f"{where.key('amplitude').index(i).field}",
+                )
+    offset = check_pair(where.key("offset"), table["offset"]) if "offset" in table else (0.0, 0.0)
+    for i in range(2):
+        bound = abs(offset[i]) + sum(abs(a) for a in amplitude[i])
+        if not bound < math.pi / 2:
+            at = where.key("amplitude").index(i)
+            raise at.error(
+                table["amplitude"][i],
+                "amplitudes within the pendulum's range, |offset| + Σ |amplitude| below "
+                f"π/2 ≈ 1.5708 rad (beyond π/2 it counts as fallen; here {bound:.6g} rad)",
+            )
+    return MultisineReference(amplitude, omega, phase, (offset[0], offset[1]))
+
+
+def _channel_lists(
+    where: Where, value: Any, **bounds: Any
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Two lists of 1 … 16 numbers, one per angle."""
+    expected = (
+        f"a pair of lists of numbers (one list per angle, 1 to {MAX_MULTISINE_COMPONENTS} each)"
+    )
+    if not isinstance(value, list) or len(value) != 2:
+        raise where.error(value, expected)
+    channels = []
+    for i, channel in enumerate(value):
+        if not isinstance(channel, list) or not 1 <= len(channel) <= MAX_MULTISINE_COMPONENTS:
+            raise where.index(i).error(
+                channel, f"a list of 1 to {MAX_MULTISINE_COMPONENTS} numbers"
+            )
+        channels.append(
+            tuple(check_number(where.index(i).index(k), v, **bounds) for k, v in enumerate(channel))
+        )
+    return channels[0], channels[1]
 
 
 def _metrics(where: Where, value: Any) -> MetricsConfig:

@@ -36,7 +36,7 @@ from afsmc.plant_iosys import (
 )
 from afsmc.python_controller import running
 from study.disturbances import Disturbance, evaluate_disturbance
-from study.reference import PAPER_REFERENCE, SinusoidalReference
+from study.reference import PAPER_REFERENCE, Reference
 
 __all__ = [
     "CARRIAGE_NAMES",
@@ -213,7 +213,7 @@ def controller_nlsys(
 
 
 def reference_nlsys(
-    reference: SinusoidalReference = PAPER_REFERENCE, name: str = "reference"
+    reference: Reference = PAPER_REFERENCE, name: str = "reference"
 ) -> control.NonlinearIOSystem:
     """A static nlsys without inputs whose outputs are (y_d, ẏ_d, ÿ_d)(t)."""
 
@@ -226,7 +226,7 @@ def reference_nlsys(
 def closed_loop_nlsys(
     controller: Controller,
     plant: PendulumParameters = NOMINAL,
-    reference: SinusoidalReference = PAPER_REFERENCE,
+    reference: Reference = PAPER_REFERENCE,
     *,
     disturbance: Disturbance | None = None,
     dt_adapt: float = 1e-3,
@@ -240,7 +240,7 @@ def closed_loop_nlsys(
         Any registered controller.
     plant : PendulumParameters
         The true plant.
-    reference : SinusoidalReference
+    reference : SinusoidalReference or MultisineReference
         Generated inside the loop by :func:`reference_nlsys` (no exogenous inputs).
     disturbance : Disturbance, optional
         Torque disturbance d(t) on the plant.
@@ -273,7 +273,7 @@ def closed_loop_response(
     plant: PendulumParameters = NOMINAL,
     x0: Any = (0.2, 0.2, 0.0, 0.0),
     T: float = 20.0,
-    reference: SinusoidalReference = PAPER_REFERENCE,
+    reference: Reference = PAPER_REFERENCE,
     n_points: int | None = None,
     solve_ivp_method: str = "RK45",
     *,

@@ -29,7 +29,7 @@ from study.config_axes import (
     NoiseEntry,
 )
 from study.disturbances import Disturbance
-from study.reference import SinusoidalReference
+from study.reference import Reference
 from study.simulator import SimulationSettings
 from study.validation import MAX_RUNS, ConfigError
 
@@ -113,7 +113,7 @@ class RunSpec:
     scenario: Scenario
     T: float
     substeps: int
-    reference: SinusoidalReference
+    reference: Reference
     tail_start: float | None
     metrics: MetricsConfig
     store_every: int

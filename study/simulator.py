@@ -39,7 +39,7 @@ from afsmc.plant_models import model_code, state_acceleration_of
 from afsmc.python_controller import running
 from study.disturbances import Disturbance, disturbance_scalar
 from study.random_signals import counter_normal
-from study.reference import PAPER_REFERENCE, SinusoidalReference, evaluate_reference
+from study.reference import PAPER_REFERENCE, Reference, sinusoid_table
 from study.result import FAILURE_CAUSES, FailureCause, SimulationResult
 
 __all__ = ["SimulationSettings", "simulate"]
@@ -408,19 +408,9 @@ def _run(
     return X[:m], U[:m], D[:m], DG[:m], status, last
 
 
-@numba.njit(cache=True)
-def _reference_table(ref_p: np.ndarray, Ts: float, n_steps: int) -> np.ndarray:
-    """The reference at every sample t_k = k Ts, k ≤ n_steps, as :func:`_run` reads it.
-
-    The same function at the same float times as evaluating it in the loop, so the same bits.
-    """
-    table = np.empty((n_steps + 1, 6))
-    r = np.empty(6)
-    for k in range(n_steps + 1):
-        evaluate_reference(k * Ts, ref_p, r)
-        for i in range(6):
-            table[k, i] = r[i]
-    return table
+_reference_table = sinusoid_table
+"""The paper-style reference at every sample t_k = k Ts, k ≤ n_steps, as :func:`_run` reads it
+(:func:`study.reference.sinusoid_table`; kept under this name for the benchmarks)."""
 
 
 _NO_TABLE = np.empty((0, 1, 6))
@@ -459,23 +449,39 @@ def _cached_noise(noise_seed: int, n_steps: int) -> np.ndarray:
     return _noise_table(noise_seed, n_steps)
 
 
-def _reference_samples(reference: SinusoidalReference, settings: SimulationSettings) -> np.ndarray:
+def _reference_samples(reference: Reference, settings: SimulationSettings) -> np.ndarray:
     """The reference at every sample of this run's grid, shared by the runs of a process.
 
-    Four sines and cosines a sample, the same for every run of a study on one grid: computed
-    once per process and grid, or per run for grids longer than :data:`_TABLE_LIMIT`
-    samples. Every run's ``reference`` is a read-only view of it.
+    A few sines and cosines a sample, the same for every run of a study on one grid: computed
+    once per process and grid (:meth:`~study.reference.SinusoidalReference.samples`, cached by
+    the reference's type and packed numbers), or per run for grids longer than
+    :data:`_TABLE_LIMIT` samples. Every run's ``reference`` is a read-only view of it.
     """
-    if settings.n_steps > _TABLE_LIMIT:
-        return _reference_table(reference.as_array(), float(settings.Ts), settings.n_steps)
-    return _cached_reference(
-        reference.as_array().tobytes(), float(settings.Ts), int(settings.n_steps)
-    )
+    Ts, n_steps = float(settings.Ts), int(settings.n_steps)
+    if n_steps > _TABLE_LIMIT:
+        return reference.samples(Ts, n_steps)
+    return _cached_reference(_ReferenceKey(reference), Ts, n_steps)
+
+
+class _ReferenceKey:
+    """A reference as a cache key: equal when of one type with the same packed bytes."""
+
+    __slots__ = ("key", "reference")
+
+    def __init__(self, reference: Reference) -> None:
+        self.reference = reference
+        self.key = (type(reference), reference.as_array().tobytes())
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _ReferenceKey) and self.key == other.key
 
 
 @functools.lru_cache(maxsize=4)
-def _cached_reference(packed: bytes, Ts: float, n_steps: int) -> np.ndarray:
-    return _reference_table(np.frombuffer(packed), Ts, n_steps)
+def _cached_reference(reference: _ReferenceKey, Ts: float, n_steps: int) -> np.ndarray:
+    return reference.reference.samples(Ts, n_steps)
 
 
 def _disturbance_table(disturbance: Disturbance, settings: SimulationSettings) -> np.ndarray:
@@ -508,7 +514,7 @@ def simulate(
     *,
     settings: SimulationSettings | None = None,
     disturbance: Disturbance | None = None,
-    reference: SinusoidalReference = PAPER_REFERENCE,
+    reference: Reference = PAPER_REFERENCE,
     plant_model: str = "paper",
     meta: dict[str, Any] | None = None,
 ) -> SimulationResult:
@@ -527,7 +533,7 @@ def simulate(
         Duration, sample time, RK4 sub-steps, saturation, measurement noise, track limit.
     disturbance : Disturbance, optional
         Torque disturbance d(t) (default none).
-    reference : SinusoidalReference
+    reference : SinusoidalReference or MultisineReference
         Reference (default: the paper's printed one).
     plant_model : {"paper", "rigid"}
         Model of the true plant: the paper's §6 equations or the rigid rod
