@@ -181,9 +181,10 @@ def simulation_table(record: StudyRecord) -> Table:
         ["plant integration", f"classical RK4, {sim['substeps']} step(s) per sample"],
         ["metric tail", "t ≥ T/2" if tail is None else f"t ≥ {format_number(tail)} s"],
     ]
-    for i in (0, 1):
-        a, w, phi, c = (float(reference[k][i]) for k in ("amplitude", "omega", "phase", "offset"))
-        rows.append([f"reference q_d{i + 1}", reference_text(i + 1, a, w, phi, c)])
+    for i in (0, 1):  # a number per angle (a sinusoid) or a list per angle (a multisine)
+        a, w, phi = (reference[k][i] for k in ("amplitude", "omega", "phase"))
+        text = reference_text(i + 1, a, w, phi, float(reference["offset"][i]))
+        rows.append([f"reference q_d{i + 1}", text])
     return Table("table-simulation", "Simulation and reference", ["setting", "value"], rows)
 
 
