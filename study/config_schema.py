@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from study.reference import MAX_MULTISINE_COMPONENTS
 from study.validation import MAX_COMPONENTS, MAX_RUNS
 
 __all__ = ["SCHEMA", "ConfigKey", "ConfigTable", "render_rst", "schema_table"]
@@ -130,10 +131,14 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("substeps", "int ≥ 1", "1", "RK4 steps of the plant per sample."),
             K(
                 "reference",
-                '"paper" or table',
+                '"paper", "exciting" or table',
                 '"paper"',
                 "The reference: the paper's printed "
-                "q_d = ((π/15) sin t, (π/10) cos t), or a sinusoid table (below).",
+                "q_d = ((π/15) sin t, (π/10) cos t); the exciting multisine for identification, "
+                "q_d1 = 0.16 sin(0.7 t) + 0.10 sin(1.9 t + π/3) + 0.07 sin(3.7 t + 2π/3), "
+                "q_d2 = 0.15 sin(0.9 t + π/2) + 0.09 sin(2.3 t + 5π/6) + 0.06 sin(4.3 t + π/6) "
+                "rad (peaks over 0–20 s: |q_d| 0.301 rad, |q̇_d| 0.551 rad/s, |q̈_d| 1.65 rad/s²); "
+                "or a sinusoid or multisine table (below).",
             ),
             K(
                 "tail_start",
@@ -147,12 +152,33 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "simulation.reference",
         "table",
         "A sinusoidal reference q_d,i = offset_i + "
-        "amplitude_i sin(omega_i t + phase_i); a key left out keeps the paper's value.",
+        "amplitude_i sin(omega_i t + phase_i), each key a pair of numbers; a key left out keeps "
+        "the paper's value. Or a multisine q_d,i = offset_i + Σ_k amplitude_ik sin(omega_ik t + "
+        "phase_ik) when amplitude, omega or phase is a pair of lists (one list per angle, 1 to "
+        f"{MAX_MULTISINE_COMPONENTS} numbers, the angles may differ in length): amplitude and "
+        "omega are then required, phase (lists as long as amplitude's) defaults to zeros, "
+        "offset to [0, 0], and |offset_i| + Σ_k |amplitude_ik| must stay below π/2 (the "
+        "pendulum's range: beyond π/2 it counts as fallen).",
         (
-            K("amplitude", "pair of numbers", "[π/15, π/10]", "Amplitudes, rad."),
-            K("omega", "pair of numbers", "[1, 1]", "Angular frequencies, rad/s."),
-            K("phase", "pair of numbers", "[0, π/2]", "Phases, rad."),
-            K("offset", "pair of numbers", "[0, 0]", "Offsets, rad."),
+            K(
+                "amplitude",
+                "pair of numbers, or of lists",
+                "[π/15, π/10]",
+                "Amplitudes, rad (a multisine: required).",
+            ),
+            K(
+                "omega",
+                "pair of numbers, or of lists",
+                "[1, 1]",
+                "Angular frequencies, rad/s (a multisine: required, each ≥ 0).",
+            ),
+            K(
+                "phase",
+                "pair of numbers, or of lists",
+                "[0, π/2]",
+                "Phases, rad (a multisine: default zeros).",
+            ),
+            K("offset", "pair of numbers", "[0, 0]", "Offsets, rad (a multisine: default [0, 0])."),
         ),
     ),
     ConfigTable(
