@@ -157,7 +157,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "phase_ik) when amplitude, omega or phase is a pair of lists (one list per angle, 1 to "
         f"{MAX_MULTISINE_COMPONENTS} numbers, the angles may differ in length): amplitude and "
         "omega are then required, phase (lists as long as amplitude's) defaults to zeros, "
-        "offset to [0, 0], and |offset_i| + Σ_k |amplitude_ik| must stay below π/2 (the "
+        "offset to [0, 0], and abs(offset_i) + Σ_k abs(amplitude_ik) must stay below π/2 (the "
         "pendulum's range: beyond π/2 it counts as fallen).",
         (
             K(
