@@ -1,5 +1,5 @@
 """``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--montecarlo DIR] [--realism DIR]
-[--frontier DIR] [--tune DIR]``.
+[--frontier DIR] [--learning DIR] [--learning-paper DIR] [--tune DIR]``.
 
 The HTML and PDF report of a results folder, built by
 :func:`reports.report_command.build_report`. Companion folders are the ones given here, else
@@ -21,6 +21,8 @@ _COMPANIONS = (
     ("montecarlo", "Monte Carlo results"),
     ("realism", "realism results"),
     ("frontier", "robustness–effort frontier results"),
+    ("learning", "learning study results, exciting reference"),
+    ("learning-paper", "learning study results, the paper's reference"),
     ("tune", "afsmc-study tune results"),
 )
 
@@ -47,6 +49,8 @@ def execute(args: argparse.Namespace) -> int:
         tune_dir=args.tune,
         frontier_dir=args.frontier,
         montecarlo_dir=args.montecarlo,
+        learning_dir=args.learning,
+        learning_paper_dir=args.learning_paper,
     )
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

@@ -3,7 +3,8 @@
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
 Without CONFIG the command is the main job: it runs ``default`` into ``results/default`` and
-its companions ``roa``, ``ablation``, ``realism``, ``montecarlo`` and ``frontier`` (each into
+its companions ``roa``, ``ablation``, ``realism``, ``montecarlo``, ``frontier``, ``learning`` and
+``learning-paper`` (each into
 ``results/<name>``; the default study's manifest links them, and ``results/tune`` when it
 holds tuning results), then builds the report of them all
 (:func:`reports.report_command.build_report`, which reads the linked folders) and prints its
@@ -36,7 +37,15 @@ from study.studies import load_studies, print_summary
 
 __all__ = ["COMPANIONS", "TUNE_FOLDER", "configure", "execute"]
 
-COMPANIONS = ("roa", "ablation", "realism", "montecarlo", "frontier")
+COMPANIONS = (
+    "roa",
+    "ablation",
+    "realism",
+    "montecarlo",
+    "frontier",
+    "learning",
+    "learning-paper",
+)
 """Configs run after ``default`` when ``run`` is given no config."""
 TUNE_FOLDER = Path("results") / "tune"
 """The tuning results the main job links when they exist (``afsmc-study tune``'s default)."""

@@ -11,10 +11,16 @@ import functools
 
 import numpy as np
 
+from collections.abc import Mapping
+
+import pandas as pd
+
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.html import Paragraph, Section
 from reports.learning import Replay, afsmc, replay, width_sweep
 from reports.learning_cache import learning_data
+from reports.learning_compare import comparison_figure
+from reports.learning_study import learning_findings, learning_table
 from reports.tables import Table, format_number
 
 __all__ = ["learning_section"]
@@ -57,9 +63,21 @@ def _computed() -> tuple[dict[float, Replay], list[dict[str, float]]]:
     return learning_data(SCALES, compute)
 
 
-def learning_section() -> Section:
-    """The section (anchor ``learning``)."""
+def learning_section(studies: Mapping[str, pd.DataFrame] | None = None) -> Section:
+    """The section (anchor ``learning``).
+
+    Parameters
+    ----------
+    studies : mapping, optional
+        Reference name ("exciting", "paper") → the table of that learning study
+        (:mod:`reports.learning_study`); without them the section shows the paper's case.
+    """
     section = Section("learning", "What the fuzzy systems learn")
+    if studies:
+        section.add(comparison_figure())
+        section.add(learning_table(studies))
+        for paragraph in learning_findings(studies):
+            section.add(paragraph)
     runs, rows = _computed()
     section.add(_figure(runs))
     for scale, r in runs.items():

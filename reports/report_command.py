@@ -412,6 +412,11 @@ def _plan(
     if sampled is not None and not montecarlo.is_sampled(sampled.metrics):
         sampled = None
     afsmc = runs_controller(record, "afsmc")
+    learning = {
+        reference: loaded[role].metrics
+        for role, reference in (("learning", "exciting"), ("learning-paper", "paper"))
+        if role in loaded
+    }
     pair = adaptation_pair(record)
     challengers = _challengers(main.metrics, reference)
     paired = reference in set(main.metrics["controller"]) and bool(challengers)
@@ -482,8 +487,8 @@ def _plan(
         ),
         (
             "learning",
-            None if afsmc else "the study runs no afsmc controller",
-            learning_section,
+            None if afsmc or learning else "the study runs no afsmc controller",
+            lambda: learning_section(learning),
         ),
         (
             "realism",
@@ -507,6 +512,8 @@ def build_report(
     jobs: int | None = None,
     frontier_dir: str | Path | None = None,
     montecarlo_dir: str | Path | None = None,
+    learning_dir: str | Path | None = None,
+    learning_paper_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -515,7 +522,9 @@ def build_report(
     results_dir : str or Path
         The main results folder (``metrics.parquet``, ``timeseries/``, ``manifest.json``).
     roa_dir, ablation_dir, realism_dir, frontier_dir, montecarlo_dir : str or Path, optional
-        Region-of-attraction, ablation, realism, frontier and Monte Carlo results folders;
+        Region-of-attraction, ablation, realism, frontier and Monte Carlo results folders
+        (``learning_dir``, ``learning_paper_dir``: the learning studies on the exciting and
+        on the paper's reference);
         default the folders the study's manifest links (``companions``, as the main job
         writes them), and none otherwise: a sibling folder the manifest does not link is
         not read, and the section it would feed is left out.
@@ -550,6 +559,8 @@ def build_report(
         "montecarlo": montecarlo_dir,
         "realism": realism_dir,
         "frontier": frontier_dir,
+        "learning": learning_dir,
+        "learning-paper": learning_paper_dir,
         "tune": tune_dir,
     }
     companions = companion_folders(main, given)

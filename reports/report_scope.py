@@ -34,7 +34,16 @@ __all__ = [
     "runs_controller",
 ]
 
-COMPANION_ROLES = ("roa", "ablation", "montecarlo", "realism", "frontier", "tune")
+COMPANION_ROLES = (
+    "roa",
+    "ablation",
+    "montecarlo",
+    "realism",
+    "frontier",
+    "learning",
+    "learning-paper",
+    "tune",
+)
 """The companion folders a report can read, by role."""
 
 _WHAT = {
@@ -43,6 +52,8 @@ _WHAT = {
     "montecarlo": "Monte Carlo",
     "realism": "realism",
     "frontier": "frontier",
+    "learning": "learning (exciting reference)",
+    "learning-paper": "learning (the paper's reference)",
     "tune": "tuning",
 }
 

@@ -91,7 +91,7 @@ SECTIONS = (
 STUDY_KEYS = ("name", "description", "seed")
 SIMULATION_KEYS = ("T", "Ts", "substeps", "reference", "tail_start")
 REFERENCE_KEYS = ("amplitude", "omega", "phase", "offset")
-METRICS_KEYS = ("settle_band", "chatter_cutoff_hz", "track_band")
+METRICS_KEYS = ("settle_band", "chatter_cutoff_hz", "track_band", "learning")
 OUTPUT_KEYS = ("store_every", "timeseries", "full_nominal")
 
 
@@ -113,6 +113,9 @@ class MetricsConfig:
     settle_band: float | None = None
     chatter_cutoff_hz: float | None = None
     track_band: float | None = None
+    learning: bool = False
+    """Replay every run of a controller with an estimate probe for the learning metrics
+    (:mod:`study.learning_metrics`)."""
 
 
 @dataclass(frozen=True)
@@ -397,11 +400,12 @@ def _channel_lists(
 
 
 def _metrics(where: Where, value: Any) -> MetricsConfig:
-    table = check_table(where, value, METRICS_KEYS)
+    table = dict(check_table(where, value, METRICS_KEYS))
+    learning = check_bool(where.key("learning"), table.pop("learning", False))
     options = {
         key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True) for key in table
     }
-    return MetricsConfig(**options)
+    return MetricsConfig(**options, learning=learning)
 
 
 def _output(where: Where, value: Any, simulation: SimulationConfig) -> OutputConfig:

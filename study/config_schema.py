@@ -200,6 +200,14 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "A run *tracks* when it succeeds and "
                 "max |e_i| ≤ track_band over the whole tail, rad.",
             ),
+            K(
+                "learning",
+                "bool",
+                "false",
+                "Replay each run of a controller that learns a model (afsmc, afsmc-cl) for the "
+                "learning metrics: f_error_ratio, gain_error_ratio, gain_mismatch_ratio, "
+                "learned_share and the basis norms xi_f_min/mean, xi_g_min/mean.",
+            ),
         ),
     ),
     ConfigTable(

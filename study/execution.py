@@ -18,12 +18,14 @@ import os
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from afsmc.controller import Controller
 from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
 from study.interrupts import reraise_if_interrupted
+from study.learning_metrics import learning_metrics, learning_trace
 from study.metrics import METRIC_COLUMNS, compute_metrics
 from study.result import SimulationResult
 from study.scenarios import RunSpec
@@ -138,12 +140,23 @@ def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
     )
 
 
+def _learning(controller: Controller, spec: RunSpec, result: SimulationResult) -> dict[str, float]:
+    """The learning columns of a successful run (:mod:`study.learning_metrics`)."""
+    x0 = np.concatenate([np.asarray(spec.x0(), dtype=np.float64), np.zeros(4)])
+    trace = learning_trace(
+        controller, result, x0, spec.settings(), spec.plant(), spec.scenario.plant
+    )
+    return learning_metrics(trace, spec.tail_start)
+
+
 def _simulate(spec: RunSpec) -> tuple[dict[str, Any], SimulationResult | None]:
     """The run's metric row and its result (None if it raised: the row says why)."""
     try:
         controller = build_controller(spec.controller.name, spec.controller.params)
         result = simulate_spec(controller, spec)
         row = compute_metrics(result, **_metric_options(spec))
+        if spec.metrics.learning and controller.estimates is not None and result.success:
+            row.update(_learning(controller, spec, result))
     except Exception as exc:
         reraise_if_interrupted(exc)
         return failed_metrics(exc), None

@@ -8,7 +8,9 @@ Tracking and effort metrics are computed on successful runs only and are NaN on 
 run: a run that fell at 0.4 s would otherwise look "cheap". ``success``, ``t_fail``,
 ``cause`` and ``message`` say what happened instead. The carriage metrics are the exception:
 they are computed on every run that recorded its carriage, up to the failure, since how far
-the carriage went before a run failed (e.g. off its track) is the point.
+the carriage went before a run failed (e.g. off its track) is the point. The learning columns
+(:data:`study.learning_metrics.LEARNING_COLUMNS`) are NaN here; the runner fills them for a
+study that asks for them (``[metrics] learning = true``).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from study.learning_metrics import LEARNING_COLUMNS
 from study.result import SimulationResult
 
 __all__ = [
@@ -58,6 +61,7 @@ METRIC_COLUMNS = (
     "w_drift_final",
     "carriage_travel",
     "carriage_speed_peak",
+    *LEARNING_COLUMNS,
     "wall_time",
 )
 

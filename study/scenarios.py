@@ -224,6 +224,8 @@ def _canonical(
         spec["scenario"]["plant"] = scenario.plant
     if not math.isinf(scenario.track_limit):
         spec["scenario"]["track_limit"] = scenario.track_limit
+    if config.metrics.learning:  # only when set: older run ids stay the same
+        spec["learning_metrics"] = True
     return json.dumps(spec, sort_keys=True, separators=(",", ":"))
 
 
