@@ -191,9 +191,7 @@ class LearningParameters:
         if self.anchor not in _ANCHORS:
             raise ValueError(f"{owner}.anchor: got {self.anchor!r}, expected 'state' or 'origin'")
         if self.basis not in _BASES:
-            raise ValueError(
-                f"{owner}.basis: got {self.basis!r}, expected 'partition' or 'paper'"
-            )
+            raise ValueError(f"{owner}.basis: got {self.basis!r}, expected 'partition' or 'paper'")
         checked_bool(owner, "integral_surface", self.integral_surface)
         model_code(f"{owner}.nominal_model", self.nominal_model)
 

@@ -25,6 +25,7 @@ reads: ``(n_inputs, index_1, n_1, …, index_k, n_k, centres…, widths…)``.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -83,7 +84,9 @@ class PartitionBasis:
                     f"basis.centres[{k}]: got {len(c)} centres and {len(w)} widths, expected "
                     f"1 to {MAX_SETS} of each, as many widths as centres"
                 )
-            if any(not math.isfinite(v) for v in c) or any(b <= a for a, b in zip(c, c[1:])):
+            if any(not math.isfinite(v) for v in c) or any(
+                b <= a for a, b in itertools.pairwise(c)
+            ):
                 raise ValueError(f"basis.centres[{k}]: got {c!r}, expected increasing numbers")
             if any(not (math.isfinite(v) and v > 0) for v in w):
                 raise ValueError(f"basis.widths[{k}]: got {w!r}, expected numbers > 0")
@@ -121,8 +124,7 @@ class PartitionBasis:
         x = np.asarray(x, dtype=np.float64)
         if x.ndim not in (1, 2) or x.shape[-1] <= max(self.inputs):
             raise ValueError(
-                f"basis: x has shape {x.shape}, expected (n,) or (m, n) with n > "
-                f"{max(self.inputs)}"
+                f"basis: x has shape {x.shape}, expected (n,) or (m, n) with n > {max(self.inputs)}"
             )
         batch = np.atleast_2d(x)
         out = np.empty((batch.shape[0], self.n_rules))
@@ -167,7 +169,8 @@ def uniform_basis(
         )
     if not (math.isfinite(overlap) and overlap > 0):
         raise ValueError(f"basis.overlap: got {overlap!r}, expected a number > 0")
-    centres, widths = [], []
+    centres: list[tuple[float, ...]] = []
+    widths: list[tuple[float, ...]] = []
     for k, ((low, high), n) in enumerate(zip(ranges, counts, strict=True)):
         if not (isinstance(n, int) and 1 <= n <= MAX_SETS):
             raise ValueError(f"basis.counts[{k}]: got {n!r}, expected an int in [1, {MAX_SETS}]")
@@ -184,9 +187,7 @@ def uniform_basis(
 
 
 @numba.njit(cache=True, inline="always")
-def partition_basis(
-    x: np.ndarray, p: np.ndarray, at: int, xi: np.ndarray, mu: np.ndarray
-) -> int:
+def partition_basis(x: np.ndarray, p: np.ndarray, at: int, xi: np.ndarray, mu: np.ndarray) -> int:
     """Write ξ(x) of the packed basis at ``p[at:]`` into ``xi``; return the number of rules.
 
     Parameters
@@ -211,8 +212,9 @@ def partition_basis(
     offset = 0
     for k in range(n_inputs):
         n_k = int(p[at + 2 + 2 * k])
-        total = _memberships(x[int(p[at + 1 + 2 * k])], p, values + offset, p, widths + offset,
-                             n_k, mu, offset)
+        total = _memberships(
+            x[int(p[at + 1 + 2 * k])], p, values + offset, p, widths + offset, n_k, mu, offset
+        )
         for j in range(n_k):
             mu[offset + j] = mu[offset + j] / total
         offset += n_k

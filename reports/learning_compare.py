@@ -9,6 +9,7 @@ RMS(f − f̂)/RMS(f) over consecutive one-second windows, both outputs pooled.
 from __future__ import annotations
 
 import functools
+import itertools
 
 import numpy as np
 
@@ -46,7 +47,7 @@ def window_ratio(trace: LearningTrace, window: float = 1.0) -> tuple[np.ndarray,
     t = trace.time
     edges = np.arange(0.0, t[-1] + window, window)
     mids, ratios = [], []
-    for a, b in zip(edges[:-1], edges[1:], strict=True):
+    for a, b in itertools.pairwise(edges):
         inside = (t >= a) & (t < b)
         if inside.sum() < 2:
             continue

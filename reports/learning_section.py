@@ -8,11 +8,9 @@ results folder: once per version of the code that makes them, then read back fro
 from __future__ import annotations
 
 import functools
-
-import numpy as np
-
 from collections.abc import Mapping
 
+import numpy as np
 import pandas as pd
 
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style

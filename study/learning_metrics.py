@@ -4,7 +4,7 @@ A controller with an estimate probe (:mod:`afsmc.estimates`: the paper's AFSMC, 
 is replayed: its kernel runs again over the run's recorded measurements — the plant states,
 plus the measurement noise, which is a pure function of (seed, sample, channel) — and the
 reference, so it passes through exactly the states z(t_k) of the run (checked: the replayed
-u equals the stored u bit for bit, else :class:`ReplayMismatch`). Before each sample's kernel
+u equals the stored u bit for bit, else :class:`ReplayMismatchError`). Before each sample's kernel
 call the probe reads f̂, Ĝ and the equivalent control u_eq, and the true plant's f and G
 (:func:`afsmc.plant_models.drift_and_gain_scalar_of` of the run's true plant and model) and
 the nominal G₀ are evaluated at the true state.
@@ -46,7 +46,7 @@ from study.result import SimulationResult
 __all__ = [
     "LEARNING_COLUMNS",
     "LearningTrace",
-    "ReplayMismatch",
+    "ReplayMismatchError",
     "learning_metrics",
     "learning_trace",
     "no_learning_metrics",
@@ -67,7 +67,7 @@ LEARNING_COLUMNS = (
 _NO_MISMATCH = 1e-18  # Σ‖G − G₀‖² below 1e-18 Σ‖G‖² (a gap of 1e-9): the nominal plant
 
 
-class ReplayMismatch(RuntimeError):
+class ReplayMismatchError(RuntimeError):
     """The replay did not pass through the run's states (its u differs from the stored u)."""
 
 
@@ -211,13 +211,14 @@ def learning_trace(
     ------
     ValueError
         If the controller has no probe.
-    ReplayMismatch
+    ReplayMismatchError
         If the replayed control differs from the stored one.
     """
     if controller.estimates is None:
         raise ValueError(f"{controller.name}: no estimate probe (Controller.estimates is None)")
     n = result.states.shape[0] - 1 if result.success else result.states.shape[0]
-    X = np.ascontiguousarray(np.hstack([result.states, result.carriage])[:n], dtype=np.float64)
+    carriage = result.carriage if result.carriage is not None else np.zeros((len(result.states), 4))
+    X = np.ascontiguousarray(np.hstack([result.states, carriage])[:n], dtype=np.float64)
     R = np.array(result.reference[:n], dtype=np.float64)  # the shared table is read-only
     U = np.ascontiguousarray(result.inputs[:n], dtype=np.float64)
     noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2, dtype=np.float64)
@@ -242,7 +243,7 @@ def learning_trace(
         float(settings.u_max),
     )
     if not worst == 0.0:
-        raise ReplayMismatch(
+        raise ReplayMismatchError(
             f"{controller.name}: the replay's u differs from the run's by {worst:.3g} N "
             "(the kernel is not a pure function of its inputs and state?)"
         )

@@ -15,7 +15,7 @@ from afsmc.plant import NOMINAL, drift_and_gain
 from afsmc.registry import make_controller
 from study.learning_metrics import (
     LEARNING_COLUMNS,
-    ReplayMismatch,
+    ReplayMismatchError,
     learning_metrics,
     learning_trace,
 )
@@ -39,8 +39,12 @@ def test_partition_basis_is_normalised_product_of_memberships() -> None:
         xi = basis.basis(x)
         assert xi.sum() == pytest.approx(1.0, abs=1e-12)
         assert np.all(xi >= 0)
-        a = np.array([_gaussian(x[0], c, w) for c, w in zip(basis.centres[0], basis.widths[0])])
-        b = np.array([_gaussian(x[2], c, w) for c, w in zip(basis.centres[1], basis.widths[1])])
+        a = np.array(
+            [_gaussian(x[0], c, w) for c, w in zip(basis.centres[0], basis.widths[0], strict=True)]
+        )
+        b = np.array(
+            [_gaussian(x[2], c, w) for c, w in zip(basis.centres[1], basis.widths[1], strict=True)]
+        )
         expected = np.outer(a / a.sum(), b / b.sum()).ravel()  # input 1 slowest
         np.testing.assert_allclose(xi, expected, rtol=1e-12, atol=1e-15)
 
@@ -48,7 +52,9 @@ def test_partition_basis_is_normalised_product_of_memberships() -> None:
 def test_neighbouring_sets_cross_near_one_half() -> None:
     basis = uniform_basis((0,), [(-1.0, 1.0)], (5,))
     midway = 0.25  # between the centres 0 and 0.5
-    mu = np.array([_gaussian(midway, c, w) for c, w in zip(basis.centres[0], basis.widths[0])])
+    mu = np.array(
+        [_gaussian(midway, c, w) for c, w in zip(basis.centres[0], basis.widths[0], strict=True)]
+    )
     assert mu[2] == pytest.approx(mu[3])
     assert 0.45 < mu[2] < 0.55
 
@@ -155,9 +161,7 @@ def _representable(controller: LearningAFSMC) -> tuple[np.ndarray, object]:
     rng = np.random.default_rng(3)
     smooth = drift_and_gain  # θ* fitted to the nominal drift, so f* is plant-like
     n_f = controller.n_rules[0]
-    states = np.column_stack(
-        [rng.uniform(-0.6, 0.6, (4000, 2)), rng.uniform(-2, 2, (4000, 2))]
-    )
+    states = np.column_stack([rng.uniform(-0.6, 0.6, (4000, 2)), rng.uniform(-2, 2, (4000, 2))])
     xi = controller.f_basis.basis(states)
     f = np.array([smooth(s, NOMINAL.as_array())[0] for s in states])
     theta = np.linalg.lstsq(xi.T @ xi + 1e-6 * np.eye(n_f), xi.T @ f, rcond=None)[0].T
@@ -214,7 +218,7 @@ def test_replay_refuses_a_run_it_does_not_reproduce() -> None:
     result = simulate(controller, NOMINAL, X0, settings=settings)
     learning_trace(controller, result, X0, settings, NOMINAL)  # with noise: reproduced
     other = SimulationSettings(T=1.0, noise_q=1e-3, noise_qdot=1e-2, noise_seed=6)
-    with pytest.raises(ReplayMismatch, match="differs"):
+    with pytest.raises(ReplayMismatchError, match="differs"):
         learning_trace(controller, result, X0, other, NOMINAL)
     with pytest.raises(ValueError, match="no estimate probe"):
         learning_trace(make_controller("lqr"), result, X0, settings, NOMINAL)
