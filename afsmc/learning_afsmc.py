@@ -104,6 +104,10 @@ _ANCHORS = {"state": ANCHOR_STATE, "origin": ANCHOR_ORIGIN}
 class LearningParameters:
     """Design values of ``afsmc-cl`` (:mod:`afsmc.learning_afsmc`); scalars are broadcast.
 
+    The defaults of γ, β, κ and the gain basis were chosen on training conditions that no
+    study reports (``examples/afsmc_cl_design.py``: a multisine of other phases, m1 × 1.5,
+    q(0) = (−0.1, 0.15)), never on the learning studies' own runs.
+
     Parameters
     ----------
     alpha1, alpha2 : (2,)
@@ -118,9 +122,9 @@ class LearningParameters:
     gamma : (2,)
         Rate γ_i of f̂_i's tracking law, 1/s (default 25): the law moves θ by Γ = γ/ν_f.
     beta : float
-        Rate β of the gain correction's tracking law (default 1), B = β/ν_G.
+        Rate β of the gain correction's laws (default 0.03), B = β/ν_G.
     composite : float
-        Weight κ of the prediction-error term, 1/s (default 4; 0 switches it off).
+        Weight κ of the prediction-error term, 1/s (default 1; 0 switches it off).
     tau : float
         Time constant τ of the identifier's filter 1/(τp + 1), s (default 0.02, > Ts).
     theta_bound : float
@@ -139,8 +143,7 @@ class LearningParameters:
         Sets per angle (default 7) and per rate (default 3) of f̂'s partition basis, which
         has angle_sets² × rate_sets² rules.
     gain_sets : int
-        Sets per angle of the gain correction's basis (default 3: M has 9 rules; the fewer
-        its parameters, the less excitation it needs to be identified).
+        Sets per angle of the gain correction's basis (default 2: M has 4 rules).
     adaptation_scale : float
         Multiplies γ and β; 0 freezes θ = 0 and M = 0 (f̂ = 0, Ĝ = G₀).
     nominal_model : {"paper", "rigid"}
@@ -153,8 +156,8 @@ class LearningParameters:
     K: tuple[float, float] = (10.0, 10.0)
     boundary: tuple[float, float] = (0.05, 0.05)
     gamma: tuple[float, float] = (25.0, 25.0)
-    beta: float = 0.1
-    composite: float = 4.0
+    beta: float = 0.03
+    composite: float = 1.0
     tau: float = 0.02
     theta_bound: float = 40.0
     delta: float = 0.1
@@ -164,7 +167,7 @@ class LearningParameters:
     rate_range: float = 2.0
     angle_sets: int = 7
     rate_sets: int = 3
-    gain_sets: int = 7
+    gain_sets: int = 2
     adaptation_scale: float = 1.0
     nominal_model: str = "paper"
 
