@@ -11,7 +11,7 @@ from reports.manifest import ControllerRecord
 from study.fingerprint import controller_part
 
 BUILT_IN = ["afsmc", "fsmc", "lqr", "lqr-carriage", "smc", "smc-boundary", "smc-matched"]
-BUILT_IN += ["smc-matched-boundary", "sta-smc"]
+BUILT_IN += ["smc-matched-boundary", "sta-smc", "afsmc-cl"]
 
 
 @pytest.mark.parametrize("name", BUILT_IN)
