@@ -155,6 +155,10 @@ def test_the_bundled_frontier_sweeps_every_default_study_point() -> None:
     default, frontier = load_config("default"), load_config("frontier")
     families = {c.family for c in frontier.controllers}
     assert len(families) >= 9
+    assert {c.name for c in default.controllers} <= {c.name for c in frontier.controllers}
+    learning = [c for c in frontier.controllers if c.family == "afsmc-cl (hitting gain K)"]
+    assert [c.name for c in learning] == ["afsmc-cl"] * 5  # as many points as afsmc's f_max
+    assert sorted(c.params["K"] for c in learning) == [2.5, 5.0, 10.0, 20.0, 40.0]
     assert all(c.swept for c in frontier.controllers)
     from afsmc.registry import make_controller
 
