@@ -135,8 +135,8 @@ def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg
     return paths
 
 
-_SWATCH_INDENT = "     "  # room for the colour swatch before a panel title's lines
-_TITLE_ROOM = 0.9  # share of a panel's width (before the layout runs) a title line may take
+_SWATCH_INDENT = "    "  # room for the colour swatch before a panel title's lines
+_TITLE_ROOM = 0.8  # share of a panel's width (before the layout runs) a title line may take
 
 
 def _text_width(fig: Figure, text: str, properties: FontProperties) -> float:

@@ -119,7 +119,7 @@ def test_matrix_size_limit(
 ) -> None:
     assert main(["run", "smoke", "--max-runs", "50", "--no-report"]) == 2
     err = capsys.readouterr().err
-    assert "smoke.toml: the matrix has 81 runs, expected at most --max-runs = 50" in err
+    assert "smoke.toml: the matrix has 90 runs, expected at most --max-runs = 50" in err
     assert recorded == []  # refused before anything ran
-    assert main(["run", "smoke", "--max-runs", "81", "--no-report"]) == 0
+    assert main(["run", "smoke", "--max-runs", "90", "--no-report"]) == 0
     assert main(["run", "smoke", "--max-runs", "0"]) == 2
