@@ -73,7 +73,8 @@ def learning_section(studies: Mapping[str, pd.DataFrame] | None = None) -> Secti
     section = Section("learning", "What the fuzzy systems learn")
     if studies:
         section.add(comparison_figure())
-        section.add(learning_table(studies))
+        for table in learning_table(studies):
+            section.add(table)
         for paragraph in learning_findings(studies):
             section.add(paragraph)
     runs, rows = _computed()

@@ -99,31 +99,40 @@ def _ratio_cell(pairs: pd.DataFrame) -> str:
         return "–"
     if ratios.empty:
         return f"no pair held ({len(pairs)} pairs)"
-    text = _ratio_text(float(ratios.median()))
-    if len(ratios) > 1:
-        text += f" ({_ratio_text(float(ratios.min()))} to {_ratio_text(float(ratios.max()))})"
-    return f"{text}, {len(ratios)} of {len(pairs)} pairs"
+    counted = (
+        f"{len(ratios)} pairs"
+        if len(ratios) == len(pairs)
+        else (f"{len(ratios)} of {len(pairs)} pairs")
+    )
+    low, high = float(ratios.min()), float(ratios.max())
+    near_one = all(abs(v - 1.0) < 5e-4 for v in (low, high))
+    if len(ratios) == 1 or near_one or format_number(low) == format_number(high):
+        return f"{_ratio_text(float(ratios.median()))} ({counted})"
+    return (
+        f"{_ratio_text(float(ratios.median()))} "
+        f"({format_number(low)}–{format_number(high)}, {counted})"
+    )
 
 
-def learning_table(studies: Mapping[str, pd.DataFrame], key: str = "table-learning") -> Table:
-    """The learning metrics per reference × m1 factor × controller (module docstring).
+def learning_table(studies: Mapping[str, pd.DataFrame], key: str = "table-learning") -> list[Table]:
+    """The learning metrics per m1 factor × controller, one table per reference.
 
     Parameters
     ----------
     studies : mapping
         Reference name (e.g. "exciting", "paper") → that learning study's metrics table.
     key : str
-        The table's anchor.
+        Prefix of the tables' anchors (``<key>-<reference>``).
     """
-    rows = []
+    tables = []
     for reference, table in studies.items():
+        rows = []
         for m1, by_mass in table.groupby("m1_factor", sort=True):
             for controller, group in by_mass.groupby("controller", sort=False):
                 pairs = paired_off_ratios(by_mass, str(controller))
                 held = group["success"].astype(bool)
                 rows.append(
                     [
-                        reference,
                         format_number(m1),
                         str(controller),
                         f"{int(held.sum())}/{len(group)}",
@@ -138,30 +147,32 @@ def learning_table(studies: Mapping[str, pd.DataFrame], key: str = "table-learni
                         f"{format_number(_median(group['xi_g_mean']))}",
                     ]
                 )
-    return Table(
-        key,
-        "What each AFSMC learns, and what learning buys (learning studies)",
-        [
-            "reference",
-            "m1 factor",
-            "controller",
-            "held",
-            "tail RMS (rad)",
-            "tail RMS adapting / off (paired)",
-            "RMS(f − f̂)/RMS(f)",
-            "RMS‖G − Ĝ‖/RMS‖G − G₀‖",
-            "learned share of u",
-            "‖ξ_f‖² min / mean",
-            "‖ξ_G‖² min / mean",
-        ],
-        rows,
-        note="Medians over the initial angles (last half of each 20 s run). The paired column "
-        "divides each scenario's tail RMS by that of the same controller with adaptation_scale "
-        "= 0 (afsmc-noadapt, afsmc-cl noadapt), median (range) over the scenarios. "
-        "RMS‖G − Ĝ‖/RMS‖G − G₀‖ is '–' on the nominal plant (G = G₀). The learned share is "
-        "R_eq/(R_eq + R_h) of the RMS of the equivalent control and of the rest of u. The "
-        "designed grid's pairs describe these initial angles, not a population.",
-    )
+        tables.append(
+            Table(
+                f"{key}-{reference}",
+                f"What each AFSMC learns, and what learning buys: the {reference} reference",
+                [
+                    "m1 factor",
+                    "controller",
+                    "held",
+                    "tail RMS (rad)",
+                    "tail RMS adapting / off (paired)",
+                    "RMS(f − f̂)/RMS(f)",
+                    "RMS‖G − Ĝ‖/RMS‖G − G₀‖",
+                    "learned share of u",
+                    "‖ξ_f‖² min / mean",
+                    "‖ξ_G‖² min / mean",
+                ],
+                rows,
+                note="Medians over the initial angles (last half of each 20 s run). The paired "
+                "column divides each scenario's tail RMS by that of the same controller with "
+                "adaptation_scale = 0 (afsmc-noadapt, afsmc-cl noadapt): median (range, pairs "
+                "counted). RMS‖G − Ĝ‖/RMS‖G − G₀‖ is '–' on the nominal plant (G = G₀). The "
+                "learned share is R_eq/(R_eq + R_h) of the RMS of the equivalent control and of "
+                "the rest of u. The pairs describe these initial angles, not a population.",
+            )
+        )
+    return tables
 
 
 def _cell(table: pd.DataFrame, controller: str, m1: float, metric: str) -> float:
