@@ -12,8 +12,8 @@ built the way function approximation builds one:
   input, so the product basis ξ_l = Π_k μ̄_k,j_k(l) is one as well (Σ_l ξ_l = 1, ξ ≥ 0:
   eq. 19 with the same product inference and centre-average defuzzification);
 * only on the inputs the function depends on: the gain G(x) of the pendulum depends on the
-  angles alone, so its basis takes (q1, q2) and needs 49 rules where a 4-input grid needs
-  2,401.
+  angles alone, so its basis takes (q1, q2) only: 7 sets per angle need 49 rules where a
+  4-input grid of 7 sets needs 2,401.
 
 Beyond the last centre a normalised set saturates (the outermost set's share tends to one),
 so the fuzzy system extrapolates as a constant. Rules are ordered with the first declared

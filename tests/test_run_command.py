@@ -53,16 +53,20 @@ def test_no_config_runs_default_and_companions(
 ) -> None:
     assert main(["run", "--jobs", "2"]) == 0
     results = Path("results")
-    companions = ("roa", "ablation", "realism", "montecarlo", "frontier")
+    companions = (
+        "roa",
+        "ablation",
+        "realism",
+        "montecarlo",
+        "frontier",
+        "learning",
+        "learning-paper",
+    )
     assert recorded == [
         ("run", ("default", results / "default", 2)),
         # the default study's manifest links the companions; the report reads the links
         ("companions", {name: results / name for name in companions}),
-        ("run", ("roa", results / "roa", 2)),
-        ("run", ("ablation", results / "ablation", 2)),
-        ("run", ("realism", results / "realism", 2)),
-        ("run", ("montecarlo", results / "montecarlo", 2)),
-        ("run", ("frontier", results / "frontier", 2)),
+        *[("run", (name, results / name, 2)) for name in companions],
         ("report", (results / "default", {})),
     ]
     lines = capsys.readouterr().out.strip().splitlines()
