@@ -216,7 +216,7 @@ def learning_kernel(
 
     # 6. the identifier's filters, with what acts on the plant over [t_k, t_k+1)
     if kappa > 0.0:
-        a = dt / tau
+        a = min(dt / tau, 1.0)  # forward Euler of 1/(τp + 1); τ ≤ Ts passes the signal through
         z[yf] += a * (x[2] - z[yf])
         z[yf + 1] += a * (x[3] - z[yf + 1])
         w0, w1 = matvec_2x2(g00, g01, g10, g11, u0, u1)
