@@ -52,7 +52,7 @@ step can never overshoot the error it corrects.
 
 **Lyapunov argument.** With θ̃ = θ − θ*, M̃ = M − M* (θ*, M* the best approximations on the
 range, ε_a the remaining approximation error and d the disturbance),
-ṡ = ÿ_d + ρ − f − G u − d = θ̃ᵀξ_f + s-independent G₀ M̃ u − K sat(s/φ) − ε_a − d, and
+ṡ = ÿ_d + ρ − f − G u − d = θ̃ᵀξ_f + G₀ M̃ u − K sat(s/φ) − ε_a − d, and
 
     V = ½ Σ_i s_i² + ½ Σ_i θ̃_iᵀθ̃_i / Γ_i + ½ ‖M̃‖² / B
 
