@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from study.errors import UsageError
-from study.lock import FolderLock
+from study.lock import locked_folders
 from study.runner import run_study
 from study.scenarios import MAX_RUNS
 from study.scheduler import check_address, probe_scheduler
@@ -133,33 +133,33 @@ def execute(args: argparse.Namespace) -> int:
             "--out: got a folder without CONFIG, expected it only with a CONFIG "
             "(without one, results go to results/<name>)"
         )
-    if args.scheduler is not None:  # a bad address fails in seconds, before anything else
-        probe_scheduler(check_address(args.scheduler))
-    if args.out is not None:
-        FolderLock.check_free(args.out)  # a second writer stops before validating anything
     params = getattr(args, "params", None)
     if params is not None and args.config is None:
         raise UsageError("--params: got a file without CONFIG, expected it only with a CONFIG")
-    configs = load_studies(names, params=params, max_runs=max_runs)
     outs = [
         args.out if args.out is not None else Path("results") / Path(name).stem for name in names
     ]
-    errors = 0
-    links = _companion_links(outs) if args.config is None else {}
-    for i, (config, out) in enumerate(zip(configs, outs, strict=True)):
-        summary = run_study(
-            config,
-            out,
-            jobs=args.jobs,
-            scheduler=args.scheduler,
-            progress=not args.no_progress,
-            replace=getattr(args, "replace", False),
-            companions=links if i == 0 else None,
-        )
-        print_summary(summary, config)
-        errors += summary.n_errors
-    if not args.no_report:
-        print(_report_path(_report_builder()(outs[0])))
+    # every folder locked before any work: of two commands on one folder the first wins
+    with locked_folders(outs):
+        if args.scheduler is not None:  # a bad address fails in seconds
+            probe_scheduler(check_address(args.scheduler))
+        configs = load_studies(names, params=params, max_runs=max_runs)
+        errors = 0
+        links = _companion_links(outs) if args.config is None else {}
+        for i, (config, out) in enumerate(zip(configs, outs, strict=True)):
+            summary = run_study(
+                config,
+                out,
+                jobs=args.jobs,
+                scheduler=args.scheduler,
+                progress=not args.no_progress,
+                replace=getattr(args, "replace", False),
+                companions=links if i == 0 else None,
+            )
+            print_summary(summary, config)
+            errors += summary.n_errors
+        if not args.no_report:
+            print(_report_path(_report_builder()(outs[0])))
     return 1 if errors else 0
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from study.lock import locked_folders
 from study.tune import SUMMARY_FILE, tune
 from study.tune_choice import tuned_summary
 from study.tune_config import TuneConfig, load_tune_config
@@ -56,16 +57,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study tune``; returns the exit code."""
-    config = load_tune_config(args.config)
     if args.check_dimensions:
-        return _check_dimensions(config)
+        return _check_dimensions(load_tune_config(args.config))
     out = args.out if args.out is not None else Path("results") / Path(args.config).stem
-    table = tune(
-        config,
-        out,
-        trials_per_dimension=args.trials_per_dimension,
-        progress=not args.no_progress,
-    )
+    # the folder locked before any work: a second tune on it is refused at once
+    with locked_folders([Path(out)]):
+        config = load_tune_config(args.config)
+        table = tune(
+            config,
+            out,
+            trials_per_dimension=args.trials_per_dimension,
+            progress=not args.no_progress,
+        )
     summary = tuned_summary(table)
     print(
         f"effort cap: {config.budget_controller}'s paper-gain validation TV(u) = "

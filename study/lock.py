@@ -4,18 +4,39 @@ The lock is on ``<folder>/.lock``; the operating system releases it when the pro
 however it ends (SIGKILL included), so a stale lock cannot block a rerun. The lock file holds
 the writer's pid, for the message a second writer gets. Temporary files are named
 ``.<name>.<pid>.tmp``; :func:`remove_stale_temporaries` removes only those of dead processes.
+
+The commands take the lock of every folder they will write first, before they validate a
+config or fingerprint any code (:func:`locked_folders`), so of two commands started on one
+folder the first to start wins and the second is refused at once. A lock is re-entrant within
+a process: the study's store locks the folder again under the command's lock (the two share
+one ``flock``, counted, keyed by the folder's device and inode, so a folder moved aside and
+made anew is locked anew).
 """
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
+import shutil
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO
 
 from study.errors import UsageError
 
-__all__ = ["FolderInUseError", "FolderLock", "remove_stale_temporaries"]
+__all__ = [
+    "FolderInUseError",
+    "FolderLock",
+    "created_by_this_process",
+    "locked_folders",
+    "remove_stale_temporaries",
+]
+
+_HELD: dict[tuple[int, int], list[object]] = {}
+"""(device, inode) of a folder → [its lock file's handle, how many holders in this process]."""
+_CREATED: set[Path] = set()
+"""Folders :func:`locked_folders` created in this process (a store still counts them as new)."""
 
 
 class FolderInUseError(UsageError):
@@ -38,6 +59,13 @@ class FolderLock:
 
     def __init__(self, folder: Path) -> None:
         self.file = folder / ".lock"
+        info = folder.stat()
+        self._key = (info.st_dev, info.st_ino)
+        held = _HELD.get(self._key)
+        if held is not None:  # this process holds it already: one more holder
+            held[1] = int(held[1]) + 1  # type: ignore[call-overload]
+            self._handle: IO[str] | None = held[0]  # type: ignore[assignment]
+            return
         handle: IO[str] = open(self.file, "a+", encoding="utf-8")  # noqa: SIM115 (held open)
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -53,7 +81,8 @@ class FolderLock:
         handle.truncate()
         handle.write(f"{os.getpid()}\n")
         handle.flush()
-        self._handle: IO[str] | None = handle
+        self._handle = handle
+        _HELD[self._key] = [handle, 1]
 
     @staticmethod
     def check_free(folder: Path) -> None:
@@ -72,11 +101,64 @@ class FolderLock:
             FolderLock(folder).release()
 
     def release(self) -> None:
-        """Release the lock (idempotent)."""
-        if self._handle is not None:
-            fcntl.flock(self._handle, fcntl.LOCK_UN)
-            self._handle.close()
-            self._handle = None
+        """Release this holder's share of the lock (idempotent); the last one unlocks."""
+        if self._handle is None:
+            return
+        self._handle = None
+        held = _HELD.get(self._key)
+        if held is None:  # pragma: no cover - released twice through another holder
+            return
+        held[1] = int(held[1]) - 1  # type: ignore[call-overload]
+        if int(held[1]) <= 0:  # type: ignore[call-overload]
+            del _HELD[self._key]
+            handle: IO[str] = held[0]  # type: ignore[assignment]
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
+
+
+def created_by_this_process(folder: Path) -> bool:
+    """Whether :func:`locked_folders` created ``folder`` in this process."""
+    return folder.resolve() in _CREATED
+
+
+@contextlib.contextmanager
+def locked_folders(folders: Iterable[Path]) -> Iterator[list[FolderLock]]:
+    """Lock every folder of ``folders`` (created if missing) for the block, before any work.
+
+    A folder this created that holds nothing but its lock when the block ends is removed
+    again, so a command refused later (a bad config) leaves nothing behind.
+
+    Raises
+    ------
+    FolderInUseError
+        If another process holds one of the locks (those already taken are released).
+    """
+    locks: list[FolderLock] = []
+    created: list[Path] = []
+    try:
+        for folder in folders:
+            folder = Path(folder)
+            if folder.exists() and not folder.is_dir():
+                raise UsageError(f"{folder}: is a file, expected a results folder (or a new path)")
+            if not folder.exists():
+                try:
+                    folder.mkdir(parents=True)
+                except OSError as exc:
+                    raise UsageError(
+                        f"{folder}: cannot create the results folder ({exc.strerror or exc})"
+                    ) from None
+                created.append(folder)
+                _CREATED.add(folder.resolve())
+            locks.append(FolderLock(folder))
+        yield locks
+    finally:
+        for lock in locks:
+            lock.release()
+        for folder in created:
+            _CREATED.discard(folder.resolve())
+            entries = {p.name for p in folder.iterdir()} if folder.is_dir() else None
+            if entries is not None and entries <= {".lock"}:
+                shutil.rmtree(folder, ignore_errors=True)
 
 
 def _alive(pid: int) -> bool:

@@ -63,7 +63,7 @@ from study.folder_limits import (
     check_size,
     read_manifest,
 )
-from study.lock import FolderLock, remove_stale_temporaries
+from study.lock import FolderLock, created_by_this_process, remove_stale_temporaries
 from study.manifest_record import (
     MANIFEST_FORMAT,
     axis_map,
@@ -216,7 +216,7 @@ class ResultStore:
 
     def __init__(self, path: str | Path, study: str, *, replace: bool = False) -> None:
         self.path = Path(path)
-        self.created = not self.path.exists()
+        self.created = not self.path.exists() or created_by_this_process(self.path)
         self.path.mkdir(parents=True, exist_ok=True)
         self._lock: FolderLock | None = FolderLock(self.path)
         self.moved_aside: Path | None = None

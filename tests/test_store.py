@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import shutil
+import subprocess
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -235,21 +238,59 @@ def test_interrupted_rerun_of_a_changed_config_is_refused(
     assert (out / "config.toml").read_text() == changed
 
 
+@contextlib.contextmanager
+def held_by_another_process(folder: Path) -> Iterator[int]:
+    """The lock of ``folder`` held by a child process for the block; yields its pid."""
+    code = (
+        "import sys, time; from pathlib import Path; from study.lock import FolderLock; "
+        "FolderLock(Path(sys.argv[1])); print('locked', flush=True); time.sleep(120)"
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", code, str(folder)], stdout=subprocess.PIPE, text=True
+    )
+    try:
+        assert child.stdout is not None
+        assert child.stdout.readline().strip() == "locked"
+        yield child.pid
+    finally:
+        child.kill()
+        child.wait()
+        if child.stdout is not None:
+            child.stdout.close()
+
+
+def test_a_lock_is_reentrant_within_a_process_and_exclusive_across(tmp_path: Path) -> None:
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    outer, inner = FolderLock(folder), FolderLock(folder)  # one process: one flock, counted
+    inner.release()
+    code = (
+        "import sys; from pathlib import Path; from study.lock import FolderLock; "
+        "FolderLock(Path(sys.argv[1]))"
+    )
+    refused = subprocess.run(
+        [sys.executable, "-c", code, str(folder)], capture_output=True, text=True
+    )
+    assert "FolderInUseError" in refused.stderr  # still held by the outer holder
+    outer.release()
+    taken = subprocess.run(
+        [sys.executable, "-c", code, str(folder)], capture_output=True, text=True
+    )
+    assert taken.returncode == 0, taken.stderr
+
+
 def test_one_writer_and_live_temporaries_kept(reference: tuple[Path, Any], tmp_path: Path) -> None:
     out = tmp_path / "locked"
     shutil.copytree(reference[0], out)
     live = out / "runs" / f".x.parquet.{__import__('os').getpid()}.tmp"
     dead = out / "runs" / ".y.parquet.999999999.tmp"
-    lock = FolderLock(out)
     live.write_text("being written")
     dead.write_text("left by a dead writer")
-    try:
-        with pytest.raises(FolderInUseError, match=r"another afsmc-study run \(pid \d+\)"):
+    with held_by_another_process(out) as pid:
+        with pytest.raises(FolderInUseError, match=rf"another afsmc-study run \(pid {pid}\)"):
             run(out)
         assert live.exists()  # the other writer's files are untouched
         assert dead.exists()
-    finally:
-        lock.release()
     live.unlink()
     run(out)
     assert not dead.exists()  # a dead writer's temporary file is cleaned up under the lock
@@ -320,3 +361,33 @@ def test_a_damaged_series_is_a_clear_error_for_readers(
     series.write_bytes(series.read_bytes()[:200])
     with pytest.raises(IncompleteFolderError, match=r"damaged .*rerun the study command"):
         load_timeseries(out, run_id)
+
+
+def test_a_second_run_is_refused_before_its_config_is_read(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "busy"
+    out.mkdir()
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[study]\nname = 3\n", encoding="utf-8")  # invalid: read only if not refused
+    with held_by_another_process(out) as pid:
+        assert main(["run", str(bad), "--out", str(out), "--no-report"]) == 2
+        assert f"another afsmc-study run (pid {pid})" in capsys.readouterr().err
+        assert main(["tune", "tune-smoke", "--out", str(out), "--no-progress"]) == 2
+        assert f"another afsmc-study run (pid {pid})" in capsys.readouterr().err
+    assert sorted(p.name for p in out.iterdir()) == [".lock"]  # nothing written by either
+
+
+def test_a_refused_config_leaves_no_new_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[study]\nname = 3\n", encoding="utf-8")
+    out = tmp_path / "new" / "folder"
+    assert main(["run", str(bad), "--out", str(out), "--no-report"]) == 2
+    assert "bad.toml" in capsys.readouterr().err
+    assert not out.exists()
+    file = tmp_path / "a-file"
+    file.write_text("x", encoding="utf-8")
+    assert main(["run", "smoke", "--out", str(file), "--no-report"]) == 2
+    assert "is a file, expected a results folder" in capsys.readouterr().err
