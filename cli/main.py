@@ -101,7 +101,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: list[str]) -> int:
     """:func:`main` once Ctrl-C is caught around it."""
-    from study.errors import InternalError, StudyInterruptedError, StudyStoppedError, UsageError
+    from study.errors import (
+        InternalError,
+        StudyInterruptedError,
+        StudyStoppedError,
+        UsageError,
+        storage_error,
+    )
     from study.interrupts import interrupt_requested
 
     parser = argparse.ArgumentParser(
@@ -136,6 +142,10 @@ def _main(argv: list[str]) -> int:
         if interrupt_requested():  # Ctrl-C that numba turned into another exception
             print(f"{prefix}: interrupted", file=sys.stderr)
             return StudyInterruptedError.exit_code
+        refused = storage_error(exc) if isinstance(exc, OSError) else None
+        if refused is not None:  # the disk (no space, read-only), not a bug: one line
+            print(f"{prefix}: {refused}", file=sys.stderr)
+            return refused.exit_code
         log = _write_log(args)
         print(f"{prefix}: {InternalError(f'{type(exc).__name__}: {exc}', log)}", file=sys.stderr)
         return InternalError.exit_code

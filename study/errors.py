@@ -7,6 +7,8 @@ exception                  exit  meaning
                                  cannot be used): one line naming what and what was expected
 :class:`StudyStoppedError`      1     the study stopped cleanly (scheduler lost, unreachable);
                                  what is stored is intact and a rerun resumes
+:class:`StorageError`           1     the disk refused a write (no space, read-only, no
+                                 permission): one line naming the file and the cause
 :class:`StudyInterruptedError`       130   Ctrl-C: one line, a rerun resumes
 :class:`InternalError`     3     a bug: one line, the traceback written to a log file
 =========================  ====  ==========================================================
@@ -14,9 +16,24 @@ exception                  exit  meaning
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 
-__all__ = ["InternalError", "StudyInterruptedError", "StudyStoppedError", "UsageError"]
+__all__ = [
+    "STORAGE_ERRNOS",
+    "InternalError",
+    "StorageError",
+    "StudyInterruptedError",
+    "StudyStoppedError",
+    "UsageError",
+    "storage_error",
+]
+
+STORAGE_ERRNOS = frozenset(
+    {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EIO}
+)
+"""OS errors that are the machine's state, not a bug: no space, quota, read-only, no
+permission, an I/O error of the disk."""
 
 
 class UsageError(ValueError):
@@ -66,3 +83,25 @@ class InternalError(Exception):
         self.log = log
         where = f"; traceback in {log}" if log is not None else ""
         super().__init__(f"internal error (a bug, not bad input): {message}{where}")
+
+
+class StorageError(StudyStoppedError):
+    """The disk refused a write or a read: the message names the file and the cause.
+
+    What was stored before is intact (every file is written atomically), so once the cause is
+    removed the same command resumes.
+    """
+
+    exit_code = 1
+
+
+def storage_error(exc: OSError) -> StorageError | None:
+    """A :class:`StorageError` for ``exc`` when it is one of :data:`STORAGE_ERRNOS`, else None."""
+    if exc.errno not in STORAGE_ERRNOS:
+        return None
+    where = exc.filename if exc.filename is not None else "a results file"
+    cause = exc.strerror or str(exc)
+    return StorageError(
+        f"{where}: {cause.lower()} (errno {exc.errno}); what is stored is intact: free the "
+        "space or fix the permission, then run the same command to resume"
+    )

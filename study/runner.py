@@ -32,7 +32,13 @@ import pandas as pd
 from afsmc.registry import make_controller
 from study.backends import run_specs
 from study.config import StudyConfig
-from study.errors import InternalError, StudyInterruptedError, StudyStoppedError, UsageError
+from study.errors import (
+    InternalError,
+    StudyInterruptedError,
+    StudyStoppedError,
+    UsageError,
+    storage_error,
+)
 from study.execution import (
     EXCEPTION_CAUSE,
     default_jobs,
@@ -262,6 +268,9 @@ def _run_study(
     except Exception as exc:
         if interrupt_requested():  # Ctrl-C that surfaced as another exception
             raise _interrupted(store, config, specs, todo, done_before) from None
+        refused = storage_error(exc) if isinstance(exc, OSError) else None
+        if refused is not None:  # the disk, not a bug: no log file (it could not be written)
+            raise refused from exc
         log = _write_log(store.path)
         raise InternalError(f"{type(exc).__name__}: {exc}", log) from exc
     finally:

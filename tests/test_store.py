@@ -391,3 +391,40 @@ def test_a_refused_config_leaves_no_new_folder(
     file.write_text("x", encoding="utf-8")
     assert main(["run", "smoke", "--out", str(file), "--no-report"]) == 2
     assert "is a file, expected a results folder" in capsys.readouterr().err
+
+
+def test_a_full_disk_is_named_with_its_file_and_the_study_resumes(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import errno
+
+    import study.store as store_module
+
+    config = tmp_path / "tiny.toml"
+    config.write_text(
+        '[study]\nname = "tiny"\n[[controllers]]\nname = "lqr"\n[[controllers]]\nname = "smc"\n'
+        "[simulation]\nT = 0.5\n[axes]\ninitial_angles = [[0.1, 0.1], [0.2, 0.2]]\n",
+        encoding="utf-8",
+    )
+    out = tmp_path / "out"
+    real = store_module.write_bytes_atomic
+    calls = {"n": 0}
+
+    def full_after_two(path: Path, data: bytes) -> None:
+        calls["n"] += 1
+        if calls["n"] > 2:
+            raise OSError(errno.ENOSPC, "No space left on device", str(path))
+        real(path, data)
+
+    monkeypatch.setattr(store_module, "write_bytes_atomic", full_after_two)
+    args = ["run", str(config), "--out", str(out), "--no-report", "--no-progress", "--jobs", "1"]
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "no space left on device (errno 28)" in err
+    assert str(out) in err  # the file it could not write is named
+    assert "internal error" not in err
+    assert len(err.strip().splitlines()) == 1
+    monkeypatch.setattr(store_module, "write_bytes_atomic", real)
+    assert main(args) == 0
+    assert "4 runs" in capsys.readouterr().out
