@@ -39,6 +39,7 @@ from study.reference import (
 )
 from study.sampling import parse_sampling, sampled_scenarios
 from study.validation import (
+    MAX_SEED,
     MAX_SUBSTEPS,
     MAX_TEXT,
     ConfigError,
@@ -226,7 +227,7 @@ def parse_config(
         non_empty=False,
         max_length=MAX_TEXT,
     )
-    seed = check_int(top.key("study.seed"), study.get("seed", 0), minimum=0)
+    seed = check_int(top.key("study.seed"), study.get("seed", 0), minimum=0, maximum=MAX_SEED)
     simulation = _simulation(top.key("simulation"), data.get("simulation", {}))
     controllers = parse_controllers(top.key("controllers"), data["controllers"], check_controllers)
     labels = tuple(entry.label for entry in controllers)

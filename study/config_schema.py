@@ -71,7 +71,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("description", "string", '""', "One line describing the study."),
             K(
                 "seed",
-                "int ≥ 0",
+                "int in [0, 2⁶³)",
                 "0",
                 "Seed from which every random seed not given is derived "
                 "(noise disturbances, measurement noise), by content, not by position.",
@@ -358,7 +358,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "required",
                 "Number of draws (at most the runs a study may have without ``--max-runs``).",
             ),
-            K("seed", "int ≥ 0", "0", "Seed of the Latin hypercube."),
+            K("seed", "int in [0, 2⁶³)", "0", "Seed of the Latin hypercube."),
             K("m0", "[low, high]", "1", "Range of the carriage-mass factor."),
             K("m1", "[low, high]", "1", "Range of the pendulum-mass factor."),
             K("l", "[low, high]", "1", "Range of the length factor."),

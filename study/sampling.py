@@ -37,7 +37,7 @@ from study.config_axes import (
     MassEntry,
     NoiseEntry,
 )
-from study.validation import MAX_RUNS, Where, check_int, check_number, check_table
+from study.validation import MAX_RUNS, MAX_SEED, Where, check_int, check_number, check_table
 
 __all__ = [
     "DIMENSIONS",
@@ -124,7 +124,7 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
     """
     table = check_table(where, value, SAMPLING_KEYS, required=("n",))
     n = check_int(where.key("n"), table["n"], minimum=1, maximum=MAX_RUNS)
-    seed = check_int(where.key("seed"), table.get("seed", 0), minimum=0)
+    seed = check_int(where.key("seed"), table.get("seed", 0), minimum=0, maximum=MAX_SEED)
     ranges = []
     for key, (meaning, smallest, largest) in DIMENSIONS.items():
         if key not in table:

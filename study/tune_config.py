@@ -41,6 +41,7 @@ from study.scenarios import Scenario, expand_runs
 from study.validation import (
     MAX_RK4_STEPS,
     MAX_SAMPLES,
+    MAX_TUNE_SEED,
     ConfigError,
     Where,
     check_bool,
@@ -245,7 +246,7 @@ def parse_tune_config(text: str, *, file: str = "<tune config>") -> TuneConfig:
     base = _override_simulation(at, tune, base)
     seeds_at = at.key("seeds")
     seeds = tuple(
-        check_int(seeds_at.index(i), seed, minimum=0)
+        check_int(seeds_at.index(i), seed, minimum=0, maximum=MAX_TUNE_SEED)
         for i, seed in enumerate(check_list(seeds_at, tune["seeds"]))
     )
     check_unique(seeds_at, seeds)

@@ -71,7 +71,7 @@ TUNE_SCHEMA: tuple[ConfigTable, ...] = (
             K("tail_start", "number in [0, T]", "the base's", "Start of the metric tail, s."),
             K(
                 "seeds",
-                "list of int ≥ 0, distinct",
+                "list of int in [0, 2³²), distinct",
                 "required",
                 "The tuning seeds: one Optuna study per (controller, seed), the sampler seeded "
                 "with the seed alone, so every controller gets the same seeds. May be "

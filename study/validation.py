@@ -16,7 +16,8 @@ The limits (what a run, a config or a label may be) are stated here:
 :data:`MAX_AXIS_VALUES`  values of one axis (a ``{start, stop, num}`` list, a product)
 :data:`MAX_RUNS`         runs of a study without ``--max-runs``; also ``[sampling] n``
 :data:`MAX_COMPONENTS`   sinusoids summed into a noise disturbance
-:data:`MAX_SEED`         a noise seed (stored in an int64 column)
+:data:`MAX_SEED`         a study, noise or sampling seed (stored in an int64 column)
+:data:`MAX_TUNE_SEED`    a tuning seed (Optuna's samplers seed numpy's MT19937: 32 bits)
 :data:`MAX_LABEL`        characters of a name or label; :data:`MAX_TEXT` of a description
 =======================  =================================================================
 
@@ -47,6 +48,7 @@ __all__ = [
     "MAX_SEED",
     "MAX_SUBSTEPS",
     "MAX_TEXT",
+    "MAX_TUNE_SEED",
     "ConfigError",
     "Where",
     "check_bool",
@@ -77,6 +79,7 @@ hundred runs; 50,000 runs of 20 s take about a day on 8 cores)."""
 MAX_COMPONENTS = 512
 """Most sinusoids in a noise disturbance (the default is 64; each costs every RK4 stage)."""
 MAX_SEED = 2**63 - 1
+MAX_TUNE_SEED = 2**32 - 1
 """Largest noise seed: the seed is stored in an int64 column of the metrics table."""
 
 

@@ -463,6 +463,18 @@ BAD = [
         "sampling.n",
         "≤ 50,000",
     ),
+    (
+        "study-seed-int64",
+        {"study": '[study]\nname = "tiny"\nseed = 9223372036854775808\n'},
+        "study.seed",
+        "≤ 9,223,372,036,854,775,807",
+    ),
+    (
+        "sampling-seed-int64",
+        {"extra": "[sampling]\nn = 4\nseed = 9223372036854775808\nm1 = [0.5, 2.0]\n"},
+        "sampling.seed",
+        "≤ 9,223,372,036,854,775,807",
+    ),
 ]
 
 

@@ -267,6 +267,11 @@ def test_unknown_label_or_parameter_is_a_clear_error(tuned: Path, tmp_path: Path
         ("seeds = [3, 4]", "seeds = [3, 3]", r"tune\.seeds\[1\]: got 3.*repeats item 0"),
         ("seeds = [3, 4]", "seeds = [3, -1]", r"tune\.seeds\[1\]: got -1, expected an integer ≥ 0"),
         ("seeds = [3, 4]", "seed = 3", r"tune\.seed: got 3, expected seeds = \[\.\.\.\]"),
+        (
+            "seeds = [3, 4]",
+            "seeds = [3, 4294967296]",  # Optuna's sampler seeds numpy's 32-bit MT19937
+            r"tune\.seeds\[1\]: got 4294967296, expected an integer ≥ 0 and ≤ 4,294,967,295",
+        ),
         ("trials_per_dimension = 4", "trials = 4", r"tune\.trials: .*trials_per_dimension"),
         ("trials_per_dimension = 4", "trials_per_dimension = 0", r"trials_per_dimension: got 0"),
         (
