@@ -84,22 +84,6 @@ class FolderLock:
         self._handle = handle
         _HELD[self._key] = [handle, 1]
 
-    @staticmethod
-    def check_free(folder: Path) -> None:
-        """Fail at once if another process holds the lock of ``folder`` (which may not exist).
-
-        Creates nothing: for a quick refusal before a config is validated; the lock itself is
-        taken later by the writer.
-
-        Raises
-        ------
-        FolderInUseError
-            If another process holds the lock.
-        """
-        file = folder / ".lock"
-        if file.is_file():
-            FolderLock(folder).release()
-
     def release(self) -> None:
         """Release this holder's share of the lock (idempotent); the last one unlocks."""
         if self._handle is None:
