@@ -1,0 +1,1 @@
+"""Plants: the contract a plant meets, the registry, and the built-in plants."""
