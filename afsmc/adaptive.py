@@ -182,6 +182,8 @@ class AdaptiveFuzzySlidingMode(Controller):
         several values with ``initial_gain = "measured"``.
     """
 
+    plant_family = "pendulum"
+    """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
     kernel = staticmethod(afsmc_kernel)
     estimates = staticmethod(afsmc_estimates)
     layout = AFSMC_LAYOUT

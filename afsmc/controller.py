@@ -130,6 +130,10 @@ class Controller(ABC):
     """The compiled step function (see the module docstring for its contract)."""
     layout: ParameterLayout | None = None
     """The declared layout of the header of ``p`` (None: the controller declares none)."""
+    plant_family: str | None = None
+    """The family of plants the controller serves (:attr:`afsmc.plants.contract.Plant.family`,
+    e.g. ``"pendulum"`` for a controller built on the pendulum's model); None: it uses no
+    model, or does not say. A study refuses to run it on a plant of another family."""
     estimates: Callable[..., int] | None = None
     """A controller that learns a model may name its compiled estimate probe here
     (:mod:`afsmc.estimates`: f̂, Ĝ and the equivalent control read from its state); None: none."""

@@ -91,6 +91,8 @@ from afsmc.learning_layout import (
 from afsmc.partition_basis import PartitionBasis, uniform_basis
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import model_code
+from afsmc.plants.nominal import nominal_for
+from afsmc.plants.registry import get_plant
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array, checked_bool, checked_number
 
@@ -146,8 +148,10 @@ class LearningParameters:
         Sets per angle of the gain correction's basis (default 2: M has 4 rules).
     adaptation_scale : float
         Multiplies γ and β; 0 freezes θ = 0 and M = 0 (f̂ = 0, Ĝ = G₀).
-    nominal_model : {"paper", "rigid"}
-        The model of G₀.
+    nominal_model : {"paper", "rigid", "arm"}
+        The model of G₀. On a plant of another family than the pendulum, the partition basis
+        covers the ranges that plant declares (:attr:`afsmc.plants.contract.Plant.fuzzy_ranges`)
+        instead of ±angle_range, ±rate_range.
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
@@ -238,18 +242,20 @@ class LearningAFSMC(Controller):
         nominal: PendulumParameters = NOMINAL,
         name: str = "afsmc-cl",
     ) -> None:
-        if not isinstance(nominal, PendulumParameters):
-            raise TypeError(f"afsmc-cl.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = q = params if params is not None else LearningParameters()
-        self.nominal = nominal
+        self.nominal = nominal_for("afsmc-cl.nominal", q.nominal_model, nominal)
         self.name = name
+        model = get_plant(q.nominal_model)
+        self.plant_family = model.family
         if q.basis == "paper":
             self.f_basis = self.g_basis = paper_basis()
             f_ranges = g_ranges = [(-0.4, 0.4)] * 4
         else:
             a, v = q.angle_range, q.rate_range
             f_ranges = [(-a, a), (-a, a), (-v, v), (-v, v)]
-            g_ranges = [(-a, a), (-a, a)]
+            if model.family != "pendulum":  # the ranges the plant declares its motion covers
+                f_ranges = [tuple(pair) for pair in model.fuzzy_ranges]
+            g_ranges = f_ranges[:2]
             counts = (q.angle_sets, q.angle_sets, q.rate_sets, q.rate_sets)
             self.f_basis = uniform_basis((0, 1, 2, 3), f_ranges, counts)
             self.g_basis = uniform_basis((0, 1), g_ranges, (q.gain_sets, q.gain_sets))

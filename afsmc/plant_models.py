@@ -1,10 +1,13 @@
-"""Which plant model: the paper's (:mod:`afsmc.plant`) or the rigid rod (:mod:`afsmc.rigid_plant`).
+"""The built-in compiled models: the paper's pendulum (:mod:`afsmc.plant`), the rigid rod
+(:mod:`afsmc.rigid_plant`) and the two-link arm (:mod:`afsmc.plants.arm_model`).
 
 A model is an integer code so that compiled code can branch on it: :class:`PlantModel`, whose
-plain-int constants :data:`PAPER` = 0 and :data:`RIGID` = 1 the compiled code compares
-against. The simulator integrates the true plant through these functions, and a model-based
-controller evaluates its nominal f, G through :func:`drift_and_gain_of`, so either model can
-be the true plant and either can be a controller's nominal model.
+plain-int constants :data:`PAPER` = 0, :data:`RIGID` = 1 and :data:`ARM` = 2 the compiled code
+compares against. The simulator integrates a built-in true plant through these functions
+(inlined; a plugin plant goes through its own compiled derivative,
+:mod:`afsmc.plants.contract`), and a model-based controller evaluates its nominal f, G through
+:func:`drift_and_gain_scalar_of`, so any built-in model can be the true plant and any can be a
+controller's nominal model. The arm has no further states: its carriage terms are zero.
 """
 
 from __future__ import annotations
@@ -16,8 +19,10 @@ import numpy as np
 
 from afsmc import plant as _paper
 from afsmc import rigid_plant as _rigid
+from afsmc.plants import arm_model as _arm
 
 __all__ = [
+    "ARM",
     "PAPER",
     "PLANT_MODELS",
     "RIGID",
@@ -40,12 +45,16 @@ class PlantModel(IntEnum):
     """The paper's model (:mod:`afsmc.plant`)."""
     RIGID = 1
     """The rigid rod (:mod:`afsmc.rigid_plant`)."""
+    ARM = 2
+    """The two-link arm (:mod:`afsmc.plants.arm_model`)."""
 
 
 PAPER = int(PlantModel.PAPER)
 """Code of the paper's model (a plain int: compiled code compares against it)."""
 RIGID = int(PlantModel.RIGID)
 """Code of the rigid model."""
+ARM = int(PlantModel.ARM)
+"""Code of the two-link arm."""
 PLANT_MODELS = {model.name.lower(): int(model) for model in PlantModel}
 """Name → code of every plant model."""
 
@@ -58,7 +67,7 @@ def model_code(owner: str, name: object) -> int:
     owner : str
         Field named in the error, e.g. ``"smc.nominal_model"``.
     name : str
-        ``"paper"`` or ``"rigid"``.
+        ``"paper"``, ``"rigid"`` or ``"arm"``.
 
     Returns
     -------
@@ -97,6 +106,8 @@ def acceleration_of(
     """q̈ of model ``kind`` from scalars (allocation-free)."""
     if kind == RIGID:
         return _rigid.acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+    if kind == ARM:
+        return _arm.acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
     return _paper.acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
 
 
@@ -113,9 +124,12 @@ def state_acceleration_of(
     d2: float,
     p: np.ndarray,
 ) -> tuple:
-    """(q̈1, q̈2, ẍc, ÿc) of model ``kind`` in one pass (allocation-free)."""
+    """(q̈1, q̈2, ẍc, ÿc) of model ``kind`` in one pass (allocation-free; 0, 0 for the arm)."""
     if kind == RIGID:
         return _rigid.state_acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+    if kind == ARM:
+        a1, a2 = _arm.acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
+        return a1, a2, 0.0, 0.0
     return _paper.state_acceleration_scalar(q1, q2, qd1, qd2, u1, u2, d1, d2, p)
 
 
@@ -151,6 +165,8 @@ def drift_and_gain_of(kind: int, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarr
     """f and G (paper eq. 1) of model ``kind`` at x (reads x[0:4])."""
     if kind == RIGID:
         return _rigid.drift_and_gain(x, p)
+    if kind == ARM:
+        return _arm.drift_and_gain(x, p)
     return _paper.drift_and_gain(x, p)
 
 
@@ -161,6 +177,8 @@ def drift_and_gain_scalar_of(
     """(f1, f2, G11, G12, G21, G22) of model ``kind`` from scalars, allocation-free."""
     if kind == RIGID:
         return _rigid.drift_and_gain_scalar(q1, q2, qd1, qd2, p)
+    if kind == ARM:
+        return _arm.drift_and_gain_scalar(q1, q2, qd1, qd2, p)
     return _paper.drift_and_gain_scalar(q1, q2, qd1, qd2, p)
 
 
@@ -169,4 +187,6 @@ def energy_of(kind: int, x: np.ndarray, p: np.ndarray) -> float:
     """Energy of the reduced system of model ``kind`` (conserved at u = d = 0)."""
     if kind == RIGID:
         return _rigid.energy(x, p)
+    if kind == ARM:
+        return _arm.kinetic_energy(x, p)
     return _paper.energy(x, p)

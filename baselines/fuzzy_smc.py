@@ -80,6 +80,8 @@ class FuzzySlidingMode(Controller):
         The composed controller whose kernel, parameters and state this one uses.
     """
 
+    plant_family = "pendulum"
+    """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
     kernel = staticmethod(afsmc_kernel)  # the AFSMC's own, with frozen consequents
     layout = AFSMC_LAYOUT
 

@@ -32,6 +32,9 @@ from afsmc.linalg2 import dot4, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_iosys import linearise
 from afsmc.plant_models import model_code
+from afsmc.plants.iosys import linearise_plant
+from afsmc.plants.nominal import nominal_for
+from afsmc.plants.registry import get_plant
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
 
@@ -203,12 +206,16 @@ class LinearQuadraticRegulator(Controller):
         nominal: PendulumParameters = NOMINAL,
         name: str = "lqr",
     ) -> None:
-        if not isinstance(nominal, PendulumParameters):
-            raise TypeError(f"lqr.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = params if params is not None else LQRParameters()
+        nominal = nominal_for("lqr.nominal", self.params.nominal_model, nominal)
         self.nominal = nominal
         self.name = name
-        self.A, self.B = linearise(nominal, self.params.nominal_model)
+        model = get_plant(self.params.nominal_model)
+        self.plant_family = model.family
+        if model.family == "pendulum":
+            self.A, self.B = linearise(nominal, self.params.nominal_model)
+        else:
+            self.A, self.B = linearise_plant(model, nominal.as_array())
         K, _, poles = control.lqr(self.A, self.B, self.params.Q_matrix, self.params.R_matrix)
         self.K = np.asarray(K)
         self.poles = np.asarray(poles)

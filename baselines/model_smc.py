@@ -35,6 +35,8 @@ from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import drift_and_gain_scalar_of, model_code
+from afsmc.plants.nominal import nominal_for
+from afsmc.plants.registry import get_plant
 from afsmc.registry import split_overrides
 from afsmc.sliding import saturation, surface
 from afsmc.validation import checked_array, checked_bool
@@ -78,8 +80,9 @@ class SMCParameters:
         Switching gain K_i (paper: 1), ≥ 0. On the exact model ṡ_i = −K_i sw(s_i).
     boundary : (2,)
         Boundary-layer width φ_i ≥ 0; 0 (default) is the sign function of eq. 11.
-    nominal_model : {"paper", "rigid"}
-        Which model's f and G the controller uses (default the paper's).
+    nominal_model : {"paper", "rigid", "arm"}
+        Which built-in plant model's f and G the controller uses (default the paper's); it
+        serves the plants of that model's family.
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
@@ -150,8 +153,9 @@ class ModelSlidingMode(Controller):
     ----------
     params : SMCParameters, optional
         Design values (default: α1 = 2, K = 1, sign switching, like the paper).
-    nominal : PendulumParameters
-        The model the controller believes in (default: the paper's plant).
+    nominal : PendulumParameters or ArmParameters
+        The model's parameters the controller believes in (default: the nominal ones of its
+        ``nominal_model``).
     name : str
         Registry name carried into results.
     bounds, disturbance : str
@@ -172,10 +176,10 @@ class ModelSlidingMode(Controller):
         bounds: str = "none: K is a given design value",
         disturbance: str = "none",
     ) -> None:
-        if not isinstance(nominal, PendulumParameters):
-            raise TypeError(f"smc.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = params if params is not None else SMCParameters()
+        nominal = nominal_for("smc.nominal", self.params.nominal_model, nominal)
         self.nominal = nominal
+        self.plant_family = get_plant(self.params.nominal_model).family
         self.name = name
         self._bounds = bounds
         self._disturbance = disturbance

@@ -437,6 +437,8 @@ class SuperTwisting(Controller):
         :meth:`information`.
     """
 
+    plant_family = "pendulum"
+    """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
     kernel = staticmethod(sta_kernel)
     layout = LAYOUT
 

@@ -26,6 +26,7 @@ from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE
+from afsmc.plants.pendulum import PAPER_PLANT
 from study.simulator import _reference_table, _rk4, _run
 
 __all__ = ["print_parts"]
@@ -158,6 +159,10 @@ def print_parts() -> None:
         NOMINAL.as_array(),
         0,
         np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        np.array(PAPER_PLANT.lower),
+        np.array(PAPER_PLANT.upper),
+        np.array(PAPER_PLANT.track_states, dtype=np.int64),
+        np.ones(8, dtype=np.int64),
         none.code,
         none.as_array(),
         _reference_table(PAPER_REFERENCE.as_array(), 1e-3, _SAMPLES),
@@ -165,7 +170,7 @@ def print_parts() -> None:
         _SAMPLES,
         1,
         np.inf,
-        np.zeros(4),
+        np.zeros(8),
         0,
         np.inf,
         np.empty((0, 1, 6)),  # no disturbance table (a noise disturbance would have one)
@@ -185,7 +190,9 @@ def print_parts() -> None:
             frozen.kernel, xs, frozen.parameters(), z0.copy(), reference
         ),
         "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
-        "simulator loop (_run) with the AFSMC": lambda: _run(ctrl.kernel, p, z0.copy(), *loop_args),
+        "simulator loop (_run) with the AFSMC": lambda: _run(
+            ctrl.kernel, PAPER_PLANT.derivative, p, z0.copy(), *loop_args
+        ),
     }
     print(f"(parts) one AFSMC sample, {n} rules, CPU time, best of 7 × {_SAMPLES:,} calls")
     for label, function in rows.items():

@@ -103,7 +103,8 @@ class SimulationConfig:
     T: float = 20.0
     Ts: float = 1e-3
     substeps: int = 1
-    reference: Reference = PAPER_REFERENCE
+    reference: Reference | None = PAPER_REFERENCE
+    """The study's reference; None (``reference = "plant"``): each run's plant's own."""
     tail_start: float | None = None
 
 
@@ -317,11 +318,15 @@ REFERENCES: dict[str, Reference] = {"paper": PAPER_REFERENCE, "exciting": EXCITI
 _MULTISINE_KEYS = ("amplitude", "omega", "phase")
 
 
-def _reference(where: Where, value: Any) -> Reference:
+def _reference(where: Where, value: Any) -> Reference | None:
+    if value == "plant":
+        return None
     if isinstance(value, str) and value in REFERENCES:
         return REFERENCES[value]
     if not isinstance(value, dict):
-        raise where.error(value, '"paper", "exciting" or a table {amplitude, omega, phase, offset}')
+        raise where.error(
+            value, '"paper", "exciting", "plant" or a table {amplitude, omega, phase, offset}'
+        )
     keys = REFERENCE_KEYS
     table = check_table(where, value, keys)
     if any(_is_channel_lists(table.get(key)) for key in _MULTISINE_KEYS):

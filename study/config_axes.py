@@ -24,6 +24,7 @@ of entries.
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import itertools
 import math
@@ -31,7 +32,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from afsmc.plant_models import PLANT_MODELS
+from afsmc.plants.contract import Plant
+from afsmc.plants.registry import available_plants
 from study.disturbances import Disturbance
 from study.validation import (
     MAX_AXIS_VALUES,
@@ -93,6 +95,7 @@ SCENARIO_KEYS = (
 )
 DISTURBANCE_KEYS = ("label", *Disturbance.FIELDS)
 MASS_KEYS = ("m0", "m1", "l")
+"""The pendulum's mass keys; a plant's other parameters are keys too (:class:`MassEntry`)."""
 ANGLE_KEYS = ("q1", "q2")
 NOISE_KEYS = ("q", "qdot", "seed")
 DEFAULT_PLANT = "paper"
@@ -113,11 +116,44 @@ class DisturbanceEntry:
 
 @dataclass(frozen=True)
 class MassEntry:
-    """Factors applied to NOMINAL's m0, m1 and l for the true plant."""
+    """Factors on the true plant's nominal parameters, by name: the pendulum's m0, m1 and l,
+    and ``other`` for any other plant's (e.g. the arm's payload ``me``)."""
 
     m0: float = 1.0
     m1: float = 1.0
     l: float = 1.0
+    other: tuple[tuple[str, float], ...] = ()
+
+    def factors_for(self, plant: Plant) -> dict[str, float]:
+        """The factors this entry puts on ``plant``'s parameters.
+
+        m0, m1 and l apply where the plant has a parameter of that name; a factor other than 1
+        on a name the plant cannot scale is an error.
+
+        Raises
+        ------
+        ValueError
+            If a factor names a parameter ``plant`` does not let a study scale.
+        """
+        factors: dict[str, float] = {}
+        for name, factor in (("m0", self.m0), ("m1", self.m1), ("l", self.l), *self.other):
+            if name in plant.mismatch:
+                factors[name] = factor
+            elif factor != 1.0:
+                raise ValueError(
+                    f"mass.{name}: got {factor!r}, but plant {plant.name!r} has no parameter "
+                    f"{name!r} to scale (expected one of {', '.join(plant.mismatch)})"
+                )
+        return factors
+
+    def label(self) -> str:
+        """Words for the factors other than 1, e.g. ``"me ×2"`` (``"nominal"`` for none)."""
+        parts = [
+            f"{name} ×{factor:g}"
+            for name, factor in (("m0", self.m0), ("m1", self.m1), ("l", self.l), *self.other)
+            if factor != 1.0
+        ]
+        return ", ".join(parts) or "nominal"
 
 
 @dataclass(frozen=True)
@@ -219,8 +255,11 @@ def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes
 
 
 def _plant(where: Where, value: Any) -> str:
-    if not isinstance(value, str) or value not in PLANT_MODELS:
-        raise where.error(value, f"a plant model: one of {', '.join(PLANT_MODELS)}")
+    known = available_plants()
+    if not isinstance(value, str) or value not in known:
+        close = difflib.get_close_matches(str(value), known, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise where.error(value, f"a registered plant: one of {', '.join(known)}{hint}")
     return value
 
 
@@ -365,21 +404,32 @@ def _check_product(where: Where, lists: Any) -> None:
         )
 
 
+def _mass_keys(where: Where, value: dict[str, Any]) -> None:
+    for key in value:
+        if not (isinstance(key, str) and key.isidentifier()):
+            raise where.key(str(key)).error(value[key], "a plant parameter's name as the key")
+
+
+def _mass_entry(values: dict[str, float]) -> MassEntry:
+    own = {key: values[key] for key in MASS_KEYS if key in values}
+    other = tuple(sorted((k, v) for k, v in values.items() if k not in MASS_KEYS))
+    return MassEntry(**own, other=other)
+
+
 def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
     if isinstance(value, dict):
-        check_table(where, value, MASS_KEYS)
+        _mass_keys(where, value)
         if not value:
-            raise where.error(value, "a table with at least one of m0, m1, l")
+            raise where.error(value, "a table with at least one parameter factor, e.g. m1")
         lists = {
             key: check_number_list(where.key(key), value[key], minimum=0.0, exclusive=True)
             if isinstance(value[key], (list, dict))
             else (check_number(where.key(key), value[key], minimum=0.0, exclusive=True),)
-            for key in ("m0", "m1", "l")
-            if key in value
+            for key in value
         }
         _check_product(where, lists.values())
         return tuple(
-            MassEntry(**dict(zip(lists, combo, strict=True)))
+            _mass_entry(dict(zip(lists, combo, strict=True)))
             for combo in itertools.product(*lists.values())
         )
     items = check_list(where, value)
@@ -392,9 +442,10 @@ def _mass_axis(where: Where, value: Any) -> tuple[MassEntry, ...]:
 
 
 def _mass_table(where: Where, value: Any) -> MassEntry:
-    table = check_table(where, value, MASS_KEYS)
-    return MassEntry(
-        **{
+    table = check_table(where, value, None)
+    _mass_keys(where, table)
+    return _mass_entry(
+        {
             key: check_number(where.key(key), item, minimum=0.0, exclusive=True)
             for key, item in table.items()
         }

@@ -12,6 +12,8 @@ by ``family`` (default: the entry's label as written, template and all).
 from __future__ import annotations
 
 import itertools
+import functools
+import json
 import math
 import re
 from dataclasses import dataclass, field
@@ -125,6 +127,17 @@ def _fmt(value: Any) -> str:
     if isinstance(value, float) and math.isfinite(value):
         return f"{value:g}"
     return str(value)
+
+
+@functools.lru_cache(maxsize=256)
+def _family(name: str, params: str) -> str | None:
+    return make_controller(name, **json.loads(params)).plant_family
+
+
+def controller_family(entry: ControllerEntry) -> str | None:
+    """The plant family the controller of ``entry`` serves (None: any), built once per
+    process and parameters (:attr:`afsmc.controller.Controller.plant_family`)."""
+    return _family(entry.name, json.dumps(entry.params, sort_keys=True))
 
 
 def _build_once(at: Where, entry: ControllerEntry) -> None:

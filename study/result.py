@@ -74,7 +74,13 @@ class SimulationResult:
     meta : dict
         Controller, plant and scenario description.
     carriage : ndarray, shape (n, 4)
-        Carriage state (xc, yc, ẋc, ẏc) at t_k (m, m/s); NaN when the run did not record it.
+        The track states of a plant on a track (the pendulum's carriage: xc, yc, ẋc, ẏc, m and
+        m/s) at t_k; NaN when the plant has none or the run did not record them.
+    further_states : ndarray, shape (n, k), optional
+        The plant's states after (q1, q2, q̇1, q̇2), named by ``further_names``; default the
+        carriage's four (the pendulum's layout).
+    further_names : tuple of str
+        Their names (the plant's state layout, :mod:`afsmc.plants.contract`).
     """
 
     time: np.ndarray
@@ -91,8 +97,15 @@ class SimulationResult:
     wall_time: float = 0.0
     meta: dict[str, Any] = field(default_factory=dict)
     carriage: np.ndarray | None = None
+    further_states: np.ndarray | None = None
+    further_names: tuple[str, ...] = ("xc", "yc", "xc_dot", "yc_dot")
 
     def __post_init__(self) -> None:
+        if self.further_states is None:
+            if self.carriage is not None and len(self.further_names) == 4:
+                self.further_states = self.carriage
+            else:
+                self.further_states = np.full((len(self.time), len(self.further_names)), np.nan)
         if self.carriage is None:
             self.carriage = np.full((len(self.time), 4), np.nan)
 
@@ -117,17 +130,18 @@ class SimulationResult:
         Returns
         -------
         dict
-            Column name → array (time, states, reference, errors, inputs, d, s, norms,
-            carriage), in table order.
+            Column name → array (time, states, reference, errors, inputs, d, s, norms, the
+            plant's further states such as the carriage), in table order.
         """
         take = slice(None) if rows is None else rows
         states, reference = self.states[take], self.reference[take]
         inputs, disturbance = self.inputs[take], self.disturbance[take]
         sliding, adaptation = self.sliding[take], self.adaptation[take]
-        n = len(states)
-        carriage = self.carriage[take] if self.carriage is not None else np.full((n, 4), np.nan)
+        further = self.further_states
+        assert further is not None
+        further = further[take]
         e = reference[:, 0:2] - states[:, 0:2]
-        return {
+        columns = {
             "time": self.time[take],
             "q1": states[:, 0],
             "q2": states[:, 1],
@@ -147,11 +161,10 @@ class SimulationResult:
             "s2": sliding[:, 1],
             "theta_drift": adaptation[:, 0],
             "w_drift": adaptation[:, 1],
-            "xc": carriage[:, 0],
-            "yc": carriage[:, 1],
-            "xc_dot": carriage[:, 2],
-            "yc_dot": carriage[:, 3],
         }
+        for i, name in enumerate(self.further_names):
+            columns[name] = further[:, i]
+        return columns
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per sample: time, states, reference, errors, inputs, d, s, norms, carriage."""

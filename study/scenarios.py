@@ -19,8 +19,11 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, TypeGuard
 
-from afsmc.plant import NOMINAL, PendulumParameters
+import numpy as np
+
+from afsmc.plants.registry import get_plant
 from study.config import ControllerEntry, MetricsConfig, StudyConfig
+from study.config_controllers import controller_family
 from study.config_axes import (
     DEFAULT_PLANT,
     PAPER_ANGLES,
@@ -30,7 +33,7 @@ from study.config_axes import (
 )
 from study.disturbances import Disturbance
 from study.reference import Reference
-from study.simulator import SimulationSettings
+from study.simulator import SimulationSettings, plant_reference
 from study.validation import MAX_RUNS, ConfigError
 
 __all__ = [
@@ -119,6 +122,7 @@ class RunSpec:
     store_every: int
     nominal: bool
     param_keys: tuple[str, ...] = ()
+    factor_keys: tuple[str, ...] = ()
 
     def settings(self) -> SimulationSettings:
         """Simulation settings of the run."""
@@ -134,10 +138,10 @@ class RunSpec:
             track_limit=self.scenario.track_limit,
         )
 
-    def plant(self) -> PendulumParameters:
-        """The true plant: NOMINAL scaled by the scenario's factors."""
-        mass = self.scenario.mass
-        return NOMINAL.scaled(m0=mass.m0, m1=mass.m1, l=mass.l)
+    def plant(self) -> np.ndarray:
+        """The true plant's packed parameters: its nominal ones scaled by the scenario's factors."""
+        model = get_plant(self.scenario.plant)
+        return model.packed(self.scenario.mass.factors_for(model))
 
     def disturbance(self) -> Disturbance:
         """The torque disturbance of the run."""
@@ -175,6 +179,9 @@ class RunSpec:
             "plant": s.plant,
             "track_limit": s.track_limit,
         }
+        other = dict(s.mass.other)
+        for key in self.factor_keys:
+            row[f"{key}_factor"] = float(other.get(key, 1.0))
         for key in self.param_keys:
             value = self.controller.params.get(key)
             row[f"param_{key}"] = float(value) if _is_number(value) else math.nan
@@ -202,6 +209,7 @@ def _canonical(
             "disturbance": dict(scenario.disturbance.spec),
             "disturbance_label": scenario.disturbance.label,
             "mass": [scenario.mass.m0, scenario.mass.m1, scenario.mass.l],
+            **({"mass_other": dict(scenario.mass.other)} if scenario.mass.other else {}),
             "q0": list(scenario.q0),
             "noise": [scenario.noise.q, scenario.noise.qdot, scenario.noise.seed],
             "u_max": scenario.u_max,
@@ -210,7 +218,7 @@ def _canonical(
         "simulation": {
             "T": config.simulation.T,
             "substeps": substeps,
-            "reference": config.simulation.reference.as_array().tolist(),
+            "reference": run_reference(config, scenario).as_array().tolist(),
             "tail_start": config.simulation.tail_start,
         },
         "metrics": [
@@ -304,6 +312,9 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
             }
         )
     )
+    every = factorial + [s for s, _ in explicit]
+    factor_keys = tuple(sorted({name for s in every for name, _ in s.mass.other}))
+    _check_plants(config, every)
     base = config.simulation
     runs: list[RunSpec] = []
     seen: dict[str, str] = {}
@@ -342,15 +353,59 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
                     scenario,
                     base.T,
                     substeps,
-                    base.reference,
+                    run_reference(config, scenario),
                     base.tail_start,
                     config.metrics,
                     store_every,
                     nominal,
                     param_keys,
+                    factor_keys,
                 )
             )
     return runs
+
+
+def run_reference(config: StudyConfig, scenario: Scenario) -> Reference:
+    """The reference of a run: the study's, or its plant's when the study says ``"plant"``."""
+    if config.simulation.reference is not None:
+        return config.simulation.reference
+    return plant_reference(get_plant(scenario.plant))
+
+
+def _check_plants(config: StudyConfig, scenarios: list[Scenario]) -> None:
+    """Every scenario's factors name parameters of its plant; a track limit needs a track;
+    every controller serves the plants it runs on."""
+    for scenario in scenarios:
+        plant = get_plant(scenario.plant)
+        try:
+            scenario.mass.factors_for(plant)
+        except ValueError as exc:
+            raise ConfigError(
+                config.file,
+                "axes.mass",
+                scenario.mass.label(),
+                "factors on parameters of the scenario's plant",
+                problem=str(exc),
+            ) from None
+        if not plant.track_states and not math.isinf(scenario.track_limit):
+            raise ConfigError(
+                config.file,
+                "axes.track_limit",
+                scenario.track_limit,
+                f"an endless track (inf): plant {plant.name!r} has no track",
+            )
+    plants = [get_plant(name) for name in sorted({s.plant for s in scenarios})]
+    for controller in config.controllers:
+        family = controller_family(controller) if any(p.family != "pendulum" for p in plants) else None
+        for plant in plants:
+            if family is not None and family != plant.family:
+                raise ConfigError(
+                    config.file,
+                    "controllers",
+                    controller.label,
+                    f"a controller that serves plant {plant.name!r} (family {plant.family!r}): "
+                    f"{controller.name!r} serves the {family!r} family only",
+                )
 
 
 def count_runs(config: StudyConfig) -> int:

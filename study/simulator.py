@@ -34,15 +34,16 @@ import numpy as np
 
 from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, N_STATES, STATUS_OK, Controller
 from afsmc.lowlevel import borrowed, stack_buffer
-from afsmc.plant import NOMINAL, PendulumParameters
-from afsmc.plant_models import model_code, state_acceleration_of
+from afsmc.plant_models import state_acceleration_of
+from afsmc.plants.contract import DERIVATIVE_SIGNATURE, Plant
+from afsmc.plants.registry import get_plant
 from afsmc.python_controller import running
 from study.disturbances import Disturbance, disturbance_scalar
 from study.random_signals import counter_normal
-from study.reference import PAPER_REFERENCE, Reference, sinusoid_table
+from study.reference import Reference, SinusoidalReference, sinusoid_table
 from study.result import FAILURE_CAUSES, FailureCause, SimulationResult
 
-__all__ = ["SimulationSettings", "simulate"]
+__all__ = ["SimulationSettings", "plant_reference", "resolve_plant", "simulate"]
 
 _FELL = math.pi / 2
 # the loop's failure codes, plain ints (numba freezes them) from study.result.FailureCause
@@ -269,18 +270,64 @@ def _stage_disturbance_table(
     return table
 
 
+@numba.njit(cache=True, inline="always")
+def _rk4_plugin(
+    derivative: Any,
+    x: np.ndarray,
+    u: np.ndarray,
+    h: float,
+    plant: np.ndarray,
+    n: int,
+    work: np.ndarray,
+    da0: float,
+    da1: float,
+    dm0: float,
+    dm1: float,
+    de0: float,
+    de1: float,
+) -> None:
+    """One classical RK4 step of a plugin plant's n states through its compiled derivative.
+
+    ``work`` is scratch of shape (7, MAX_STATES): the stage state, four slopes and d.
+    """
+    xs, k1, k2, k3, k4, d = work[0], work[1], work[2], work[3], work[4], work[5]
+    hh = 0.5 * h
+    d[0], d[1] = da0, da1
+    derivative(x, u, d, plant, k1)
+    d[0], d[1] = dm0, dm1
+    for i in range(n):
+        xs[i] = x[i] + hh * k1[i]
+    derivative(xs, u, d, plant, k2)
+    for i in range(n):
+        xs[i] = x[i] + hh * k2[i]
+    derivative(xs, u, d, plant, k3)
+    d[0], d[1] = de0, de1
+    for i in range(n):
+        xs[i] = x[i] + h * k3[i]
+    derivative(xs, u, d, plant, k4)
+    w = h / 6.0
+    for i in range(n):
+        x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
 _vec = numba.types.float64[::1]
+_ivec = numba.types.int64[::1]
 _mat = numba.types.float64[:, ::1]
 _cube = numba.types.float64[:, :, ::1]
 _int = numba.types.int64
 _float = numba.types.float64
 _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
     numba.types.FunctionType(KERNEL_SIGNATURE),
+    numba.types.FunctionType(DERIVATIVE_SIGNATURE),
     _vec,
     _vec,
     _vec,
     _int,
     _vec,
+    _vec,
+    _vec,
+    _ivec,
+    _ivec,
     _int,
     _vec,
     _mat,
@@ -299,11 +346,16 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
 @numba.njit(_RUN_SIGNATURE, cache=True)
 def _run(
     kernel: Any,
+    derivative: Any,
     p: np.ndarray,
     z: np.ndarray,
     plant: np.ndarray,
     kind: int,
     x0: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    track: np.ndarray,
+    measured: np.ndarray,
     d_kind: int,
     d_p: np.ndarray,
     ref_table: np.ndarray,
@@ -324,12 +376,17 @@ def _run(
     # (the caller holds them) and the per-sample vectors live on this function's stack, so
     # that neither the inlined plant and disturbance code nor the kernel call pays an atomic
     # increment and decrement (a full memory barrier) per use: about 100 ns a sample.
+    # A built-in plant (kind ≥ 0) is inlined through :func:`_rk4_given`; a plugin's
+    # (kind < 0) is integrated through its compiled ``derivative``.
     plant, d_p, ref_table = borrowed(plant), borrowed(d_p), borrowed(ref_table)
     noise, d_table, x0 = borrowed(noise), borrowed(d_table), borrowed(x0)
     noise_table = borrowed(noise_table)
+    lower, upper = borrowed(lower), borrowed(upper)
+    track, measured = borrowed(track), borrowed(measured)
     z, p = borrowed(z), borrowed(p)
+    n_x = x0.shape[0]
     n = n_steps + 1
-    X = np.empty((n, N_STATES))
+    X = np.empty((n, n_x))
     U = np.zeros((n, 2))
     D = np.empty((n, 2))
     DG = np.full((n, 4), np.nan)
@@ -338,8 +395,10 @@ def _run(
     r = stack_buffer(6)
     u = stack_buffer(2)
     diag = stack_buffer(4)
+    work = np.zeros((6, N_STATES))
     for i in range(N_STATES):
-        x[i] = x0[i]
+        x[i] = x0[i] if i < n_x else 0.0
+        xm[i] = 0.0
     u[0] = u[1] = 0.0
     for i in range(4):
         diag[i] = 0.0
@@ -348,10 +407,11 @@ def _run(
     last = n_steps
     tabled = d_table.shape[0] > 0  # the stage disturbances, computed once for many runs
     noise_tabled = noise_table.shape[0] > 0  # the standard normals, likewise
+    n_track = track.shape[0]
     for k in range(n):
         t = k * Ts
         finite = True
-        for i in range(N_STATES):
+        for i in range(n_x):
             X[k, i] = x[i]
             finite = finite and math.isfinite(x[i])
         for i in range(6):
@@ -363,21 +423,28 @@ def _run(
         if not finite:
             status, last = _NONFINITE_STATE, k
             break
-        if abs(x[0]) > 1.5707963267948966 or abs(x[1]) > 1.5707963267948966:
+        beyond = False
+        for i in range(n_x):
+            beyond = beyond or x[i] < lower[i] or x[i] > upper[i]
+        if beyond:
             status, last = _FELL_CODE, k
             break
-        if abs(x[4] - x0[4]) > track_limit or abs(x[5] - x0[5]) > track_limit:
+        off = False
+        for j in range(n_track):
+            off = off or abs(x[track[j]] - x0[track[j]]) > track_limit
+        if off:
             status, last = _OFF_TRACK, k
             break
-        for i in range(4):
+        for i in range(n_x):
+            if measured[i] == 0:
+                xm[i] = 0.0
+                continue
             xm[i] = x[i]
             if noise[i] > 0.0:
                 if noise_tabled:
                     xm[i] += noise[i] * noise_table[k, i]
                 else:
                     xm[i] += noise[i] * counter_normal(noise_seed, k, i)
-        for i in range(4, N_STATES):
-            xm[i] = x[i]  # carriage position and speed: measured exactly (module docstring)
         code = kernel(t, Ts, xm, r, z, p, u, diag)
         for i in range(2):
             if u[i] > u_max:
@@ -402,8 +469,11 @@ def _run(
                 de0, de1 = d_table[k, j, 4], d_table[k, j, 5]
             else:
                 da0, da1, dm0, dm1, de0, de1 = _stage_disturbances(t + j * h, h, d_kind, d_p)
-            # one call site: the plant is compiled into the loop once, not once per branch
-            _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1)
+            if kind >= 0:
+                # one call site: the plant is compiled into the loop once, not once per branch
+                _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1)
+            else:
+                _rk4_plugin(derivative, x, u, h, plant, n_x, work, da0, da1, dm0, dm1, de0, de1)
     m = last + 1
     return X[:m], U[:m], D[:m], DG[:m], status, last
 
@@ -419,12 +489,12 @@ _TABLE_LIMIT = 250_000
 
 
 @numba.njit(cache=True)
-def _noise_table(noise_seed: int, n_steps: int) -> np.ndarray:
+def _noise_table(noise_seed: int, n_steps: int, width: int) -> np.ndarray:
     """The standard normals of the measurement noise at every sample, as :func:`_run` draws
-    them (:func:`study.random_signals.counter_normal` of seed, sample and channel)."""
-    table = np.empty((n_steps + 1, 4))
+    them (:func:`study.random_signals.counter_normal` of seed, sample and state index)."""
+    table = np.empty((n_steps + 1, width))
     for k in range(n_steps + 1):
-        for i in range(4):
+        for i in range(width):
             table[k, i] = counter_normal(noise_seed, k, i)
     return table
 
@@ -432,21 +502,24 @@ def _noise_table(noise_seed: int, n_steps: int) -> np.ndarray:
 _NO_NOISE = np.empty((0, 4))
 
 
-def _noise_samples(settings: SimulationSettings) -> np.ndarray:
+def _noise_samples(settings: SimulationSettings, noise: np.ndarray) -> np.ndarray:
     """The measurement noise's normals for this run, shared by the runs with its seed.
 
-    Four Box–Muller draws (a logarithm, a square root, a cosine each) a sample, the same for
-    every run with this seed and grid: computed once per process (a study has a seed per
-    noise level), or drawn in the loop for grids longer than :data:`_TABLE_LIMIT` samples.
+    One Box–Muller draw (a logarithm, a square root, a cosine) per noisy state a sample, the
+    same for every run with this seed and grid: computed once per process (a study has a seed
+    per noise level), or drawn in the loop for grids longer than :data:`_TABLE_LIMIT` samples.
+    The table's width is the last noisy state's index + 1 (4 for the pendulum's angles and
+    rates).
     """
-    if not (settings.noise_q > 0 or settings.noise_qdot > 0) or settings.n_steps > _TABLE_LIMIT:
+    noisy = np.flatnonzero(noise > 0)
+    if len(noisy) == 0 or settings.n_steps > _TABLE_LIMIT:
         return _NO_NOISE
-    return _cached_noise(int(settings.noise_seed), int(settings.n_steps))
+    return _cached_noise(int(settings.noise_seed), int(settings.n_steps), int(noisy[-1]) + 1)
 
 
 @functools.lru_cache(maxsize=4)
-def _cached_noise(noise_seed: int, n_steps: int) -> np.ndarray:
-    return _noise_table(noise_seed, n_steps)
+def _cached_noise(noise_seed: int, n_steps: int, width: int) -> np.ndarray:
+    return _noise_table(noise_seed, n_steps, width)
 
 
 def _reference_samples(reference: Reference, settings: SimulationSettings) -> np.ndarray:
@@ -507,15 +580,43 @@ def _cached_table(packed: bytes, code: int, Ts: float, n_steps: int, substeps: i
     return _stage_disturbance_table(code, np.frombuffer(packed), Ts, n_steps, substeps)
 
 
+def _true_parameters(plant: Any, model: Plant) -> np.ndarray:
+    """The packed true parameters: ``None`` → the plant's nominal; an object with
+    ``as_array()`` (e.g. :class:`~afsmc.plant.PendulumParameters`) or an array → as given."""
+    if plant is None:
+        return model.packed()
+    values = plant.as_array() if hasattr(plant, "as_array") else plant
+    packed = np.ascontiguousarray(values, dtype=np.float64)
+    if packed.ndim != 1 or not np.all(np.isfinite(packed)):
+        raise ValueError(f"plant: got {plant!r}, expected the packed parameters of {model.name!r}")
+    return packed
+
+
+def resolve_plant(plant_model: str | Plant) -> Plant:
+    """The :class:`~afsmc.plants.contract.Plant` named ``plant_model`` (or ``plant_model`` itself).
+
+    Raises
+    ------
+    ValueError
+        If no plant of that name is registered (the message names the known ones).
+    """
+    if isinstance(plant_model, Plant):
+        return plant_model
+    try:
+        return get_plant(plant_model)
+    except KeyError as exc:
+        raise ValueError(f"simulate.plant_model: {exc.args[0]}") from None
+
+
 def simulate(
     controller: Controller,
-    plant: PendulumParameters = NOMINAL,
-    x0: Any = (0.2, 0.2, 0.0, 0.0),
+    plant: Any = None,
+    x0: Any = None,
     *,
     settings: SimulationSettings | None = None,
     disturbance: Disturbance | None = None,
-    reference: Reference = PAPER_REFERENCE,
-    plant_model: str = "paper",
+    reference: Reference | None = None,
+    plant_model: str | Plant = "paper",
     meta: dict[str, Any] | None = None,
 ) -> SimulationResult:
     """Simulate the sampled-data closed loop of ``controller`` on the true ``plant``.
@@ -524,20 +625,22 @@ def simulate(
     ----------
     controller : Controller
         Any registered controller (it carries its own nominal model, if it uses one).
-    plant : PendulumParameters
-        The true plant (a mass mismatch is a plant different from the controller's nominal).
-    x0 : array_like, shape (4,) or (8,)
-        Initial state (q1, q2, q̇1, q̇2[, xc, yc, ẋc, ẏc]); the carriage starts at rest at the
-        origin when only 4 values are given. Paper: (0.2, 0.2, 0, 0).
+    plant : PendulumParameters, ArmParameters or ndarray, optional
+        The true plant's parameters (an object with ``as_array()``, or the packed vector);
+        default the nominal of ``plant_model``. A mass mismatch is a plant different from the
+        controller's nominal.
+    x0 : array_like, optional
+        Initial state: the first four values (q1, q2, q̇1, q̇2), further states at 0, or all of
+        the plant's states; default the plant's (the paper's (0.2, 0.2, 0, 0) for the pendulum).
     settings : SimulationSettings, optional
         Duration, sample time, RK4 sub-steps, saturation, measurement noise, track limit.
     disturbance : Disturbance, optional
-        Torque disturbance d(t) (default none).
-    reference : SinusoidalReference or MultisineReference
-        Reference (default: the paper's printed one).
-    plant_model : {"paper", "rigid"}
-        Model of the true plant: the paper's §6 equations or the rigid rod
-        (:mod:`afsmc.rigid_plant`).
+        Torque disturbance d(t) on the two coordinates (default none).
+    reference : SinusoidalReference or MultisineReference, optional
+        Reference (default: the plant's; the paper's printed one for the pendulum).
+    plant_model : str or Plant
+        The plant (a registered name: ``"paper"``, ``"rigid"``, ``"arm"`` or a plugin's, or a
+        :class:`~afsmc.plants.contract.Plant`).
     meta : dict, optional
         Extra description copied into the result.
 
@@ -553,27 +656,31 @@ def simulate(
     """
     settings = settings if settings is not None else SimulationSettings()
     disturbance = disturbance if disturbance is not None else Disturbance()
-    kind = model_code("simulate.plant_model", plant_model)
-    x0_arr = np.ascontiguousarray(x0, dtype=np.float64)
-    if x0_arr.shape == (4,):
-        x0_arr = np.concatenate([x0_arr, np.zeros(4)])
-    if x0_arr.shape != (N_STATES,) or not np.all(np.isfinite(x0_arr)):
-        raise ValueError(
-            f"x0: got {x0!r}, expected 4 or 8 finite numbers (q1, q2, q1_dot, "
-            "q2_dot[, xc, yc, xc_dot, yc_dot])"
-        )
-    z = np.ascontiguousarray(controller.initial_state(x0_arr), dtype=np.float64)
-    noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2, dtype=np.float64)
+    model = resolve_plant(plant_model)
+    reference = reference if reference is not None else plant_reference(model)
+    x0_arr = model.initial_state(model.x0 if x0 is None else x0)
+    packed = _true_parameters(plant, model)
+    kind = -1 if model.model_code is None else int(model.model_code)
+    z = np.ascontiguousarray(controller.initial_state(_padded(x0_arr)), dtype=np.float64)
+    levels = (0.0, float(settings.noise_q), float(settings.noise_qdot))
+    noise = np.array([levels[c] for c in model.noise_channels()], dtype=np.float64)
+    measured = np.array([int(s.measured) for s in model.states], dtype=np.int64)
+    track = np.array(model.track_states, dtype=np.int64)
     start = time.perf_counter()
     ref_table = _reference_samples(reference, settings)
     with running(controller):  # a PythonController's kernel calls back its step
         X, U, D, DG, status, last = _run(
             controller.kernel,
+            model.derivative,
             controller.parameters(),
             z,
-            plant.as_array(),
+            packed,
             kind,
             x0_arr,
+            np.array(model.lower, dtype=np.float64),
+            np.array(model.upper, dtype=np.float64),
+            track,
+            measured,
             disturbance.code,
             disturbance.as_array(),
             ref_table,
@@ -585,14 +692,14 @@ def simulate(
             settings.noise_seed,
             float(settings.track_limit),
             _disturbance_table(disturbance, settings),
-            _noise_samples(settings),
+            _noise_samples(settings, noise),
         )
     wall = time.perf_counter() - start
     R = ref_table[: X.shape[0]].view()
     R.flags.writeable = False  # shared by the runs on this grid: nobody may write into it
     t = np.arange(X.shape[0]) * settings.Ts
     success = status == STATUS_OK
-    cause = FAILURE_CAUSES[int(status)]
+    cause = model.limit_cause if status == _FELL_CODE else FAILURE_CAUSES[int(status)]
     t_fail = float("nan") if success else float(last * settings.Ts)
     message = "" if success else f"{cause} at t = {t_fail:.3f} s"
     assert DG.shape[1] == N_DIAGNOSTICS
@@ -609,6 +716,20 @@ def simulate(
         t_fail=t_fail,
         cause=cause,
         wall_time=wall,
-        meta={"controller": controller.name, "plant_model": plant_model, **(meta or {})},
-        carriage=X[:, 4:8],
+        meta={"controller": controller.name, "plant_model": model.name, **(meta or {})},
+        carriage=X[:, 4:8] if model.track_states else None,
+        further_states=X[:, 4:],
+        further_names=tuple(s.name for s in model.further_states),
     )
+
+
+def _padded(x0: np.ndarray) -> np.ndarray:
+    """x0 as the controller sees it: :data:`~afsmc.controller.N_STATES` entries, zeros after."""
+    out = np.zeros(N_STATES)
+    out[: len(x0)] = x0
+    return out
+
+
+def plant_reference(model: Plant) -> SinusoidalReference:
+    """The plant's default reference (:attr:`~afsmc.plants.contract.Plant.reference`)."""
+    return SinusoidalReference(**{k: tuple(v) for k, v in model.reference.items()})

@@ -121,9 +121,15 @@ class StudyMismatchError(UsageError):
     """A results folder that holds another study."""
 
 
-def table_schema(param_keys: Sequence[str] = ()) -> pa.Schema:
-    """Schema of ``metrics.parquet``: scenario columns, ``param_<key>`` columns, metrics."""
-    names = [*SCENARIO_COLUMNS, *(f"param_{key}" for key in param_keys), *METRIC_COLUMNS]
+def table_schema(param_keys: Sequence[str] = (), factor_keys: Sequence[str] = ()) -> pa.Schema:
+    """Schema of ``metrics.parquet``: scenario columns, ``<name>_factor`` columns of the plant
+    parameters a study scales besides m0, m1 and l, ``param_<key>`` columns, metrics."""
+    names = [
+        *SCENARIO_COLUMNS,
+        *(f"{key}_factor" for key in factor_keys),
+        *(f"param_{key}" for key in param_keys),
+        *METRIC_COLUMNS,
+    ]
     return pa.schema(
         [
             (
@@ -159,8 +165,8 @@ def write_bytes_atomic(path: Path, data: bytes) -> None:
 
 
 @functools.cache
-def _row_schema(param_keys: tuple[str, ...]) -> pa.Schema:
-    return table_schema(param_keys)
+def _row_schema(param_keys: tuple[str, ...], factor_keys: tuple[str, ...] = ()) -> pa.Schema:
+    return table_schema(param_keys, factor_keys)
 
 
 def _write_text_atomic(path: Path, text: str) -> None:
@@ -381,7 +387,9 @@ class ResultStore:
             write_bytes_atomic(self.timeseries / f"{spec.run_id}.parquet", timeseries.data)
             series_sha = timeseries.sha256
         row = {**spec.flat(), **{name: metrics[name] for name in METRIC_COLUMNS}}
-        table = pa.Table.from_pylist([row], schema=_row_schema(tuple(spec.param_keys)))
+        table = pa.Table.from_pylist(
+            [row], schema=_row_schema(tuple(spec.param_keys), tuple(spec.factor_keys))
+        )
         table = table.replace_schema_metadata(
             {
                 **meta,
@@ -414,7 +422,9 @@ class ResultStore:
                     f"({spec.controller.label}) has not been stored"
                 )
             rows.append({**spec.flat(), **self._metrics[spec.run_id]})
-        schema = table_schema(specs[0].param_keys if specs else ())
+        schema = table_schema(
+            specs[0].param_keys if specs else (), specs[0].factor_keys if specs else ()
+        )
         table = pa.Table.from_pylist(rows, schema=schema)
         runs_sha256 = _fingerprint_summary(specs, self._expected)["runs_sha256"]
         self._table_record = write_metrics_table(self.path, table, runs_sha256)

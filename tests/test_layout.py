@@ -91,7 +91,7 @@ def test_disturbance_vector_and_kind_codes() -> None:
 def test_codes_are_enums_with_the_stored_values() -> None:
     assert STATUS_CODES == (0, 1)
     assert Status(1) is Status.SINGULAR_GAIN
-    assert PLANT_MODELS == {"paper": 0, "rigid": 1}
+    assert PLANT_MODELS == {"paper": 0, "rigid": 1, "arm": 2}
     assert (int(Blend.INPUT), int(Blend.SURFACE)) == (0, 1)
     assert FAILURE_CAUSES[int(FailureCause.FELL)] == "pendulum angle beyond pi/2 (fell)"
     assert FAILURE_CAUSES[0] == ""

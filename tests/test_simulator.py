@@ -162,7 +162,7 @@ def test_integer_noise_settings_run():
     assert not np.array_equal(noisy.inputs, a.inputs)
 
 
-@pytest.mark.parametrize("plant_model", sorted(PLANT_MODELS))
+@pytest.mark.parametrize("plant_model", ["paper", "rigid"])
 def test_the_carriage_obeys_momentum_conservation(plant_model):
     """Free system from rest (u = 0): the horizontal centre of mass of carriage + pendulum
     stays put, (m0 + m1) xc + m1 X = const, while the pendulum swings and the carriage moves."""
@@ -183,7 +183,7 @@ def test_the_carriage_obeys_momentum_conservation(plant_model):
     assert np.abs(centre - centre[0]).max() < 1e-9 * moved
 
 
-@pytest.mark.parametrize("plant_model", sorted(PLANT_MODELS))
+@pytest.mark.parametrize("plant_model", ["paper", "rigid"])
 def test_a_constant_force_accelerates_the_whole_system(plant_model):
     """u = F on both axes from the upright: the system's centre of mass accelerates at
     F / (m0 + m1), so (m0 + m1) xc + m1 (X − X0) = F t² / 2 whatever the pendulum does."""
@@ -290,16 +290,19 @@ def test_tabled_measurement_noise_is_bit_identical_to_drawing_it(monkeypatch):
 
     settings = SimulationSettings(T=0.5, noise_q=1e-3, noise_qdot=1e-2, noise_seed=11)
     controller = make_controller("afsmc")
-    assert simulator._noise_samples(settings).shape == (501, 4)
-    assert simulator._noise_samples(SimulationSettings(T=0.5)).shape[0] == 0
+    levels = np.array([1e-3, 1e-3, 1e-2, 1e-2, 0, 0, 0, 0])
+    assert simulator._noise_samples(settings, levels).shape == (501, 4)
+    assert simulator._noise_samples(settings, np.zeros(8)).shape[0] == 0
     tabled = simulate(controller, settings=settings)
     quiet = simulate(controller, settings=SimulationSettings(T=0.5))
     monkeypatch.setattr(simulator, "_TABLE_LIMIT", 0)
-    assert simulator._noise_samples(settings).shape[0] == 0
+    assert simulator._noise_samples(settings, levels).shape[0] == 0
     drawn = simulate(controller, settings=settings)
     np.testing.assert_array_equal(tabled.states, drawn.states)
     np.testing.assert_array_equal(tabled.inputs, drawn.inputs)
     assert np.abs(tabled.inputs - quiet.inputs).max() > 1e-3  # the noise is really there
     monkeypatch.setattr(simulator, "_TABLE_LIMIT", 250_000)
     other = SimulationSettings(T=0.5, noise_q=1e-3, noise_qdot=1e-2, noise_seed=12)
-    assert not np.array_equal(simulator._noise_samples(other), simulator._noise_samples(settings))
+    assert not np.array_equal(
+        simulator._noise_samples(other, levels), simulator._noise_samples(settings, levels)
+    )
