@@ -151,6 +151,8 @@ class ComputedTorque(Controller):
         If ``nominal`` is not an :class:`~afsmc.plants.arm_model.ArmParameters`.
     """
 
+    plant_family = "arm"
+    """Built on the two-link arm's model (its inverse dynamics or its regressor)."""
     kernel = staticmethod(ctc_kernel)
     layout = LAYOUT
 

@@ -66,6 +66,18 @@ def _axis_columns(axes: Mapping[str, Any] | None) -> dict[str, tuple[str, ...]]:
     return {str(name): tuple(getattr(entry, "columns", entry)) for name, entry in source.items()}
 
 
+def _with_factor_columns(
+    columns: dict[str, tuple[str, ...]], table: Sequence[str]
+) -> dict[str, tuple[str, ...]]:
+    """``columns`` with the table's ``<parameter>_factor`` columns of plants other than the
+    pendulum (e.g. the arm's ``me_factor``) added to the mass axis."""
+    known = {c for cols in columns.values() for c in cols}
+    extra = tuple(c for c in table if str(c).endswith("_factor") and c not in known)
+    if not extra:
+        return columns
+    return {**columns, "mass": (*columns.get("mass", ()), *extra)}
+
+
 def pairing_key(
     df: pd.DataFrame, axes: Mapping[str, Any] | None = None, *, vary: Sequence[str] = ()
 ) -> list[str]:
@@ -95,7 +107,7 @@ def pairing_key(
     ValueError
         If an entry of ``vary`` is neither an axis nor a column of one.
     """
-    columns = _axis_columns(axes)
+    columns = _with_factor_columns(_axis_columns(axes), df.columns)
     varied: set[str] = set()
     for name in vary:
         owners = [axis for axis, cols in columns.items() if name == axis or name in cols]

@@ -366,6 +366,7 @@ def beats_reference(
     if not {challenger, reference} <= set(metrics["controller"]):
         return None
     keys = [k for k in PAIR_KEYS if k in metrics.columns]
+    keys += [c for c in metrics.columns if str(c).endswith("_factor") and c not in keys]
     columns = [*keys, "success", "rms_tail"]
     a = metrics[metrics["controller"] == challenger][columns]
     b = metrics[metrics["controller"] == reference][columns]

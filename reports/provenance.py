@@ -9,7 +9,7 @@ date, machine; the simulation settings and each controller's parameters as they 
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from reports.data import ResultSet
@@ -150,23 +150,25 @@ def manifest_json(manifest: Mapping[str, Any]) -> str:
     return "{\n" + ",\n".join(lines) + "\n}"
 
 
-def plant_table() -> Table:
-    """The nominal plant parameters of :data:`afsmc.plant.NOMINAL`."""
-    from afsmc.plant import NOMINAL
+def plant_table(plants: Sequence[str] = ("paper",)) -> Table:
+    """The nominal parameters of every plant of the study (each a registered plant)."""
+    from afsmc.plants.registry import get_plant
 
-    rows = [
-        ["m0", "carriage mass", format_number(NOMINAL.m0), "kg"],
-        ["m1", "pendulum mass", format_number(NOMINAL.m1), "kg"],
-        ["l", "pivot to pendulum centre of mass", format_number(NOMINAL.l), "m"],
-        ["g", "gravitational acceleration", format_number(NOMINAL.g), "m/s²"],
-    ]
+    rows = []
+    described = []
+    for name in plants:
+        plant = get_plant(name)
+        described.append(f"{name}: {plant.description}")
+        for key, value in plant.parameters.items():
+            meaning, unit = plant.parameter_docs.get(key, ("", ""))
+            rows.append([name, key, meaning, format_number(value), unit])
     return Table(
         "table-plant",
-        "Nominal plant (paper §6)",
-        ["symbol", "meaning", "value", "unit"],
+        "Nominal plant" + ("s" if len(plants) > 1 else ""),
+        ["plant", "symbol", "meaning", "value", "unit"],
         rows,
-        note="Mass-factor scenarios multiply m0, m1, l of this plant; the controllers "
-        "keep their nominal model.",
+        note="; ".join(described) + ". Mismatch scenarios multiply these parameters by name; "
+        "the controllers keep their nominal model.",
     )
 
 
@@ -181,10 +183,13 @@ def simulation_table(record: StudyRecord) -> Table:
         ["plant integration", f"classical RK4, {sim['substeps']} step(s) per sample"],
         ["metric tail", "t ≥ T/2" if tail is None else f"t ≥ {format_number(tail)} s"],
     ]
-    for i in (0, 1):  # a number per angle (a sinusoid) or a list per angle (a multisine)
-        a, w, phi = (reference[k][i] for k in ("amplitude", "omega", "phase"))
-        text = reference_text(i + 1, a, w, phi, float(reference["offset"][i]))
-        rows.append([f"reference q_d{i + 1}", text])
+    references = sim.get("plant_references", {}) if reference == "plant" else {"": reference}
+    for plant, ref in references.items():
+        where = f" ({plant})" if plant else ""
+        for i in (0, 1):  # a number per angle (a sinusoid) or a list per angle (a multisine)
+            a, w, phi = (ref[k][i] for k in ("amplitude", "omega", "phase"))
+            text = reference_text(i + 1, a, w, phi, float(ref["offset"][i]))
+            rows.append([f"reference q_d{i + 1}{where}", text])
     return Table("table-simulation", "Simulation and reference", ["setting", "value"], rows)
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from afsmc.plants.registry import get_plant
 from reports import (
     adaptation,
     chattering,
@@ -57,7 +58,7 @@ from reports.super_twisting import super_twisting_blocks
 from reports.tables import comparison_tables
 from reports.tracking import paper_figures
 from reports.verdict import verdict_section
-from study.result import FAILURE_CAUSES
+from study.result import FAILURE_CAUSES, FailureCause
 from study.store import require_complete, write_bytes_atomic
 
 __all__ = ["SECTION_KEYS", "build_report"]
@@ -174,18 +175,33 @@ def _appendix(sets: dict[str, ResultSet]) -> Section:
 
 def _model(main: ResultSet, information: bool) -> Section:
     section = Section("model", TITLES["model"])
-    causes = "; ".join(cause for cause in FAILURE_CAUSES.values() if cause)
+    plants = [get_plant(name) for name in main.record.simulation.get("plants", ["paper"])]
+    track = any(plant.track_states for plant in plants)
+    causes = "; ".join(
+        dict.fromkeys(
+            [
+                FAILURE_CAUSES[int(FailureCause.NONFINITE_STATE)],
+                *(plant.limit_cause for plant in plants),
+                FAILURE_CAUSES[int(FailureCause.SINGULAR_GAIN)],
+                FAILURE_CAUSES[int(FailureCause.NONFINITE_CONTROL)],
+                *([FAILURE_CAUSES[int(FailureCause.OFF_TRACK)]] if track else []),
+            ]
+        )
+    )
+    described = " ".join(
+        f"Plant {plant.name!r}, the {plant.description} ({plant.citation}): {plant.equation}."
+        for plant in plants
+    )
     section.add(
         Paragraph(
-            "Plant (paper §6): H(q) q̈ + C(q, q̇) + Z(q) = N(q) u + d, the 2-D inverted pendulum "
-            "on an XY carriage, angles q = (q1, q2), carriage forces u = (u1, u2) in N, torque "
-            "disturbance d in N·m. Controllers run at Ts with a zero-order hold on the plant "
-            f"integrated by RK4. A run ends as a failure on the first of: {causes} "
-            "(study.result.FAILURE_CAUSES, also exceptions raised by a run)."
+            f"{described} Controllers run at Ts with a zero-order hold on the plant integrated "
+            f"by RK4. A run ends as a failure on the first of: {causes} "
+            "(study.result.FAILURE_CAUSES and each plant's bounds, also exceptions raised by a "
+            "run)."
         )
     )
     section.add(
-        provenance.plant_table(),
+        provenance.plant_table(main.record.simulation.get("plants", ["paper"])),
         provenance.simulation_table(main.record),
         # every parameter as the manifest records it: reference material, report.html only
         dataclasses.replace(provenance.controller_table(main.record), in_pdf=False),
@@ -420,7 +436,10 @@ def _plan(
     pair = adaptation_pair(record)
     challengers = _challengers(main.metrics, reference)
     paired = reference in set(main.metrics["controller"]) and bool(challengers)
-    no_series = "no nominal time series is stored (output.timeseries = false)"
+    no_series = (
+        "no nominal run's time series is stored (no nominal scenario, or output.timeseries = "
+        "false)"
+    )
     rules: list[tuple[str, str | None, Callable[[], Section]]] = [
         ("verdict", None, lambda: _verdict(main, real)),
         ("provenance", None, lambda: _provenance({"main": main, **loaded})),

@@ -87,12 +87,16 @@ def scenario_columns(df: pd.DataFrame) -> list[str]:
     """The columns of ``df`` that identify a scenario (for pairing runs).
 
     Every column the study engine writes to describe a run (``study.scenarios.SCENARIO_COLUMNS``)
-    and any ``plant`` / ``scenario_*`` column, less :data:`NOT_SCENARIO`; ``param_*`` columns
+    and any ``plant`` / ``scenario_*`` / ``<parameter>_factor`` column (a plant's mismatch
+    factors, e.g. the arm's ``me_factor``), less :data:`NOT_SCENARIO`; ``param_*`` columns
     (controller parameters) are left out.
     """
     known = set(SCENARIO_COLUMNS) | {"plant"}
     return [
-        c for c in df.columns if (c in known or c.startswith("scenario_")) and c not in NOT_SCENARIO
+        c
+        for c in df.columns
+        if (c in known or c.startswith("scenario_") or str(c).endswith("_factor"))
+        and c not in NOT_SCENARIO
     ]
 
 

@@ -24,9 +24,9 @@ from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.fuzzy import memberships
 from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
+from afsmc.plants.pendulum import PAPER_PLANT
 from study.disturbances import Disturbance
 from study.reference import PAPER_REFERENCE
-from afsmc.plants.pendulum import PAPER_PLANT
 from study.simulator import _reference_table, _rk4, _run
 
 __all__ = ["print_parts"]

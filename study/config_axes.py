@@ -146,6 +146,13 @@ class MassEntry:
                 )
         return factors
 
+    @property
+    def is_nominal(self) -> bool:
+        """True when every factor is 1 (the plant's nominal parameters)."""
+        return (self.m0, self.m1, self.l) == (1.0, 1.0, 1.0) and all(
+            factor == 1.0 for _, factor in self.other
+        )
+
     def label(self) -> str:
         """Words for the factors other than 1, e.g. ``"me ×2"`` (``"nominal"`` for none)."""
         parts = [

@@ -11,8 +11,8 @@ by ``family`` (default: the entry's label as written, template and all).
 
 from __future__ import annotations
 
-import itertools
 import functools
+import itertools
 import json
 import math
 import re

@@ -36,9 +36,11 @@ from typing import Any
 
 import numpy as np
 
+from afsmc.plants.registry import get_plant
 from study.config import StudyConfig
-from study.config_axes import Axes
-from study.scenarios import AXIS_COLUMNS, RunSpec
+from study.config_axes import DEFAULT_PLANT, Axes
+from study.scenarios import AXIS_COLUMNS, RunSpec, factor_names
+from study.simulator import plant_reference
 
 __all__ = [
     "MANIFEST_FORMAT",
@@ -48,6 +50,7 @@ __all__ = [
     "json_safe",
     "report_record",
     "simulation_record",
+    "study_plants",
 ]
 
 MANIFEST_FORMAT = 3
@@ -144,12 +147,14 @@ def controller_records(
 
 def _values(axes: Axes | None, config: StudyConfig, name: str) -> tuple[list[Any], list[Any]]:
     """(values of the [axes] entry or [], values over every scenario), deduplicated in order."""
+    factors = factor_names(config)
 
     def plain(value: Any) -> Any:
         if name == "disturbance":
             return value.label
         if name == "mass":
-            return [value.m0, value.m1, value.l]
+            other = dict(value.other)
+            return [value.m0, value.m1, value.l, *(other.get(k, 1.0) for k in factors)]
         if name == "measurement_noise":
             return [value.q, value.qdot, value.seed]
         return json_safe(value)
@@ -186,6 +191,8 @@ def axis_map(config: StudyConfig) -> dict[str, dict[str, Any]]:
     out: dict[str, dict[str, Any]] = {}
     for name, columns in AXIS_COLUMNS.items():
         declared, every = _values(config.axes, config, name)
+        if name == "mass":
+            columns = (*columns, *(f"{key}_factor" for key in factor_names(config)))
         out[name] = {"columns": list(columns), "axis": declared, "values": every}
     groups = (["axes"] if config.axes is not None else []) + [s.label for s in config.scenarios]
     out["scenario"] = {"columns": ["scenario"], "axis": [], "values": groups}
@@ -196,7 +203,20 @@ def simulation_record(config: StudyConfig) -> dict[str, Any]:
     """The resolved ``[simulation]`` table: T, Ts, substeps, tail_start and the reference."""
     record = json_safe(config.simulation)
     assert isinstance(record, dict)
+    if config.simulation.reference is None:  # each plant's own: record what ran
+        record["reference"] = "plant"
+        record["plant_references"] = {
+            name: json_safe(plant_reference(get_plant(name))) for name in study_plants(config)
+        }
+    record["plants"] = list(study_plants(config))
     return record
+
+
+def study_plants(config: StudyConfig) -> tuple[str, ...]:
+    """The plants a study runs on, in axis order (then the explicit scenarios')."""
+    names = list(config.axes.plant) if config.axes is not None else []
+    names += [s.plant for s in config.scenarios]
+    return tuple(dict.fromkeys(names)) or (DEFAULT_PLANT,)
 
 
 def report_record(config: StudyConfig) -> dict[str, Any]:

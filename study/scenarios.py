@@ -23,14 +23,13 @@ import numpy as np
 
 from afsmc.plants.registry import get_plant
 from study.config import ControllerEntry, MetricsConfig, StudyConfig
-from study.config_controllers import controller_family
 from study.config_axes import (
     DEFAULT_PLANT,
-    PAPER_ANGLES,
     DisturbanceEntry,
     MassEntry,
     NoiseEntry,
 )
+from study.config_controllers import controller_family
 from study.disturbances import Disturbance
 from study.reference import Reference
 from study.simulator import SimulationSettings, plant_reference
@@ -44,6 +43,8 @@ __all__ = [
     "Scenario",
     "count_runs",
     "expand_runs",
+    "factor_names",
+    "run_reference",
 ]
 
 SCENARIO_COLUMNS = (
@@ -237,6 +238,13 @@ def _canonical(
     return json.dumps(spec, sort_keys=True, separators=(",", ":"))
 
 
+def _models_itself(name: str) -> bool:
+    """True when the plant is the model its controllers assume (the paper's pendulum, the arm;
+    not the rigid rod, whose controllers assume the paper's model)."""
+    plant = get_plant(name)
+    return plant.nominal_model == plant.name
+
+
 def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
     spec = dict(scenario.disturbance.spec)
     amplitude = spec.get("amplitude", 0.0)
@@ -246,13 +254,13 @@ def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
     )
     return (
         quiet
-        and scenario.mass == MassEntry()
-        and scenario.q0 == PAPER_ANGLES
+        and scenario.mass.is_nominal
+        and scenario.q0 == tuple(get_plant(scenario.plant).x0[:2])
         and scenario.noise.q == 0
         and scenario.noise.qdot == 0
         and math.isinf(scenario.u_max)
         and scenario.Ts == base_Ts
-        and scenario.plant == DEFAULT_PLANT
+        and _models_itself(scenario.plant)
         and math.isinf(scenario.track_limit)
     )
 
@@ -313,7 +321,7 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
         )
     )
     every = factorial + [s for s, _ in explicit]
-    factor_keys = tuple(sorted({name for s in every for name, _ in s.mass.other}))
+    factor_keys = factor_names(config)
     _check_plants(config, every)
     base = config.simulation
     runs: list[RunSpec] = []
@@ -365,6 +373,14 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
     return runs
 
 
+def factor_names(config: StudyConfig) -> tuple[str, ...]:
+    """The plant parameters a study scales besides m0, m1 and l (sorted): each is a
+    ``<name>_factor`` column of its table, after :data:`SCENARIO_COLUMNS`."""
+    masses = list(config.axes.mass if config.axes is not None else ())
+    masses += [s.mass for s in config.scenarios]
+    return tuple(sorted({name for mass in masses for name, _ in mass.other}))
+
+
 def run_reference(config: StudyConfig, scenario: Scenario) -> Reference:
     """The reference of a run: the study's, or its plant's when the study says ``"plant"``."""
     if config.simulation.reference is not None:
@@ -396,7 +412,9 @@ def _check_plants(config: StudyConfig, scenarios: list[Scenario]) -> None:
             )
     plants = [get_plant(name) for name in sorted({s.plant for s in scenarios})]
     for controller in config.controllers:
-        family = controller_family(controller) if any(p.family != "pendulum" for p in plants) else None
+        family = (
+            controller_family(controller) if any(p.family != "pendulum" for p in plants) else None
+        )
         for plant in plants:
             if family is not None and family != plant.family:
                 raise ConfigError(

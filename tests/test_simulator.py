@@ -11,7 +11,7 @@ import pytest
 from afsmc import make_controller
 from afsmc.controller import Controller
 from afsmc.plant import NOMINAL
-from afsmc.plant_models import PLANT_MODELS, centre_of_mass_of, model_code
+from afsmc.plant_models import centre_of_mass_of, model_code
 from study import Disturbance, SimulationSettings, simulate
 from study.metrics import compute_metrics
 

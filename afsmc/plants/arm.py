@@ -25,7 +25,9 @@ __all__ = ["ARM", "arm_derivative"]
 
 
 @numba.njit(DERIVATIVE_SIGNATURE, cache=True)
-def arm_derivative(x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray, dx: np.ndarray) -> int:
+def arm_derivative(
+    x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray, dx: np.ndarray
+) -> int:
     """ẋ = (q̇, H⁻¹(τ + d − C q̇)) (the contract's derivative)."""
     a1, a2 = arm_model.acceleration_scalar(x[0], x[1], x[2], x[3], u[0], u[1], d[0], d[1], p)
     dx[0], dx[1], dx[2], dx[3] = x[2], x[3], a1, a2
@@ -42,6 +44,8 @@ _INF = math.inf
 ARM = Plant(
     name="arm",
     description="two-link planar manipulator with a payload (Slotine & Li, Ex. 9.1-9.2)",
+    equation="H(q) q̈ + C(q, q̇) q̇ = τ + d (joint angles q = (q1, q2), joint torques τ and "
+    "disturbance d in N·m, horizontal plane)",
     states=(
         StateVariable("q1", "rad", "angle", description="shoulder joint angle"),
         StateVariable("q2", "rad", "angle", description="elbow joint angle"),
@@ -68,5 +72,15 @@ ARM = Plant(
     x0=(0.0, 0.0, 0.0, 0.0),
     mismatch=("me", "Ie", "I1", "m1"),
     citation="Slotine & Li, Applied Nonlinear Control, Ex. 9.1-9.2 (docs/model/arm.md)",
+    parameter_docs={
+        "m1": ("mass of link 1", "kg"),
+        "l1": ("length of link 1", "m"),
+        "me": ("mass of link 2 with its payload", "kg"),
+        "delta_e": ("angle of the payload's centre of mass, clockwise from link 2", "rad"),
+        "I1": ("inertia of link 1 about its centre of mass", "kg m²"),
+        "lc1": ("joint 1 to link 1's centre of mass", "m"),
+        "Ie": ("inertia of link 2 and payload about their centre of mass", "kg m²"),
+        "lce": ("joint 2 to the payload's centre of mass", "m"),
+    },
 )
 """Slotine & Li's arm (registered as ``"arm"``)."""

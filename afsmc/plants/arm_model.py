@@ -53,7 +53,8 @@ class ArmParameters:
     me : float
         Mass of link 2 with its payload, kg (2); the payload axis of a study scales it.
     delta_e : float
-        Angle of the payload's centre of mass from link 2's axis, rad (30° = π/6).
+        Angle of the payload's centre of mass from link 2's axis, measured clockwise (the
+        centre of mass is at absolute angle q1 + q2 − δe), rad (30° = π/6).
     I1 : float
         Moment of inertia of link 1 about its centre of mass, kg m² (0.12).
     lc1 : float
@@ -81,7 +82,10 @@ class ArmParameters:
     def __post_init__(self) -> None:
         for item in fields(self):
             value = getattr(self, item.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, (np.integer, np.floating)):
+                value = float(value)
+                object.__setattr__(self, item.name, value)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float)):
                 raise ValueError(f"arm.{item.name}: got {value!r}, expected a number")
             if not math.isfinite(value):
                 raise ValueError(f"arm.{item.name}: got {value!r}, expected a finite number")
@@ -89,17 +93,22 @@ class ArmParameters:
                 raise ValueError(f"arm.{item.name}: got {value!r}, expected a number > 0")
 
     def scaled(self, **factors: float) -> ArmParameters:
-        """These parameters with some multiplied by factors, e.g. ``scaled(me=1.5)``."""
+        """These parameters with some multiplied by factors, e.g. ``scaled(me=1.5)``.
+
+        Raises
+        ------
+        ValueError
+            If a factor is not a number (a bool is not).
+        """
+        for name, factor in factors.items():
+            if isinstance(factor, bool) or not isinstance(factor, (int, float, np.number)):
+                raise ValueError(f"arm.scaled: factor of {name} got {factor!r}, expected a number")
         return replace(self, **{name: getattr(self, name) * f for name, f in factors.items()})
 
     def as_array(self) -> np.ndarray:
         """The packed vector (a1, a2, a3, a4) the compiled kernels take."""
         a1 = (
-            self.I1
-            + self.m1 * self.lc1**2
-            + self.Ie
-            + self.me * self.lce**2
-            + self.me * self.l1**2
+            self.I1 + self.m1 * self.lc1**2 + self.Ie + self.me * self.lce**2 + self.me * self.l1**2
         )
         a2 = self.Ie + self.me * self.lce**2
         a3 = self.me * self.l1 * self.lce * math.cos(self.delta_e)
@@ -111,13 +120,13 @@ ARM_LAYOUT = ParameterLayout("arm", (("a1", 1), ("a2", 1), ("a3", 1), ("a4", 1))
 """The packed arm vector p of every arm kernel."""
 
 ARM_NOMINAL = ArmParameters()
-"""Slotine & Li's Ex. 9.2 arm: a = (3.34, 0.97, 1.04, 0.6)."""
+"""Slotine & Li's Ex. 9.2 arm: a = (3.34, 0.97, 0.6√3 ≈ 1.0392, 0.6)."""
 
 _jit = numba.njit(cache=True)
 
 
 @_jit
-def _entries(q2: float, qd1: float, qd2: float, p: np.ndarray) -> tuple:
+def _entries(q2: float, p: np.ndarray) -> tuple:
     """H11, H12, H22 and h at q2 (the terms every other function is built from)."""
     c2, s2 = math.cos(q2), math.sin(q2)
     a1, a2, a3, a4 = p[0], p[1], p[2], p[3]
@@ -132,7 +141,7 @@ def drift_and_gain_scalar(
     q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
     """(f1, f2, G11, G12, G21, G22) with f = −H⁻¹ C q̇ and G = H⁻¹, allocation-free."""
-    h11, h12, h22, h = _entries(q2, qd1, qd2, p)
+    h11, h12, h22, h = _entries(q2, p)
     det = h11 * h22 - h12 * h12  # H is positive definite: det > 0
     g00, g01, g11 = h22 / det, -h12 / det, h11 / det
     c0 = -h * qd2 * qd1 - h * (qd1 + qd2) * qd2  # (C q̇)_1
@@ -153,7 +162,7 @@ def acceleration_scalar(
     p: np.ndarray,
 ) -> tuple[float, float]:
     """q̈ = H⁻¹ (τ + d − C q̇) from scalars, allocation-free (the simulator's hot path)."""
-    h11, h12, h22, h = _entries(q2, qd1, qd2, p)
+    h11, h12, h22, h = _entries(q2, p)
     det = h11 * h22 - h12 * h12
     b0 = u1 + d1 + h * qd2 * qd1 + h * (qd1 + qd2) * qd2
     b1 = u2 + d2 - h * qd1 * qd1
@@ -163,7 +172,7 @@ def acceleration_scalar(
 @_jit
 def mass_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Inertia matrix H(q) (Slotine & Li eq. 9.2)."""
-    h11, h12, h22, _ = _entries(q[1], 0.0, 0.0, p)
+    h11, h12, h22, _ = _entries(q[1], p)
     H = np.empty((2, 2))
     H[0, 0], H[0, 1], H[1, 0], H[1, 1] = h11, h12, h12, h22
     return H
@@ -172,7 +181,7 @@ def mass_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
 @_jit
 def coriolis_matrix(q: np.ndarray, qd: np.ndarray, p: np.ndarray) -> np.ndarray:
     """C(q, q̇) with Ḣ − 2C skew-symmetric (Slotine & Li eq. 9.2)."""
-    _, _, _, h = _entries(q[1], qd[0], qd[1], p)
+    _, _, _, h = _entries(q[1], p)
     C = np.empty((2, 2))
     C[0, 0], C[0, 1] = -h * qd[1], -h * (qd[0] + qd[1])
     C[1, 0], C[1, 1] = h * qd[0], 0.0
@@ -203,4 +212,6 @@ def kinetic_energy(x: np.ndarray, p: np.ndarray) -> float:
     """½ q̇ᵀ H(q) q̇, J (the arm's only energy: it moves in a horizontal plane)."""
     H = mass_matrix(x[0:2], p)
     qd = x[2:4]
-    return 0.5 * (qd[0] * (H[0, 0] * qd[0] + H[0, 1] * qd[1]) + qd[1] * (H[1, 0] * qd[0] + H[1, 1] * qd[1]))
+    return 0.5 * (
+        qd[0] * (H[0, 0] * qd[0] + H[0, 1] * qd[1]) + qd[1] * (H[1, 0] * qd[0] + H[1, 1] * qd[1])
+    )

@@ -109,6 +109,8 @@ class Plant:
         Registry name (the ``plant`` axis of a study names it).
     description : str
         One line for reports and the catalogue.
+    equation : str
+        The equations of motion in one line, for reports (e.g. ``"H(q) q̈ + C(q, q̇) q̇ = τ + d"``).
     states : tuple of StateVariable
         The state layout; the first four are q1, q2, q̇1, q̇2 (angles or positions, rates).
     inputs : tuple of str
@@ -151,10 +153,13 @@ class Plant:
         Parameters a study's mismatch axis may scale (default: every parameter).
     citation : str
         Where the model comes from.
+    parameter_docs : mapping of str to (meaning, unit)
+        Words and unit of each parameter, for reports and the catalogue.
     """
 
     name: str
     description: str
+    equation: str
     states: tuple[StateVariable, ...]
     inputs: tuple[str, str]
     input_unit: str
@@ -174,7 +179,7 @@ class Plant:
     x0: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     mismatch: tuple[str, ...] = ()
     citation: str = ""
-    extra: Mapping[str, Any] = field(default_factory=dict)
+    parameter_docs: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         owner = f"plant {self.name!r}"
@@ -220,6 +225,9 @@ class Plant:
             object.__setattr__(self, "family", self.name)
         if not self.mismatch:
             object.__setattr__(self, "mismatch", tuple(self.parameters))
+        undocumented = set(self.parameter_docs) - set(self.parameters)
+        if undocumented:
+            raise ValueError(f"{owner}.parameter_docs: {sorted(undocumented)} are not parameters")
 
     @property
     def n_states(self) -> int:

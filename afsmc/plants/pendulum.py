@@ -40,7 +40,9 @@ PENDULUM_STATES = (
 
 
 @numba.njit(DERIVATIVE_SIGNATURE, cache=True)
-def paper_derivative(x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray, dx: np.ndarray) -> int:
+def paper_derivative(
+    x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray, dx: np.ndarray
+) -> int:
     """ẋ of the paper's model with its carriage (the contract's derivative)."""
     a1, a2, ax, ay = _paper.state_acceleration_scalar(
         x[0], x[1], x[2], x[3], u[0], u[1], d[0], d[1], p
@@ -51,7 +53,9 @@ def paper_derivative(x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray,
 
 
 @numba.njit(DERIVATIVE_SIGNATURE, cache=True)
-def rigid_derivative(x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray, dx: np.ndarray) -> int:
+def rigid_derivative(
+    x: np.ndarray, u: np.ndarray, d: np.ndarray, p: np.ndarray, dx: np.ndarray
+) -> int:
     """ẋ of the rigid rod with its carriage (the contract's derivative)."""
     a1, a2, ax, ay = _rigid.state_acceleration_scalar(
         x[0], x[1], x[2], x[3], u[0], u[1], d[0], d[1], p
@@ -72,6 +76,8 @@ def _nominal_values() -> dict[str, float]:
 _FELL = math.pi / 2
 _INF = math.inf
 _COMMON = dict(
+    equation="H(q) q̈ + C(q, q̇) + Z(q) = N(q) u + d (angles q = (q1, q2), carriage forces u in N, "
+    "torque disturbance d in N·m)",
     states=PENDULUM_STATES,
     inputs=("u1", "u2"),
     input_unit="N",
@@ -93,6 +99,12 @@ _COMMON = dict(
     x0=(0.2, 0.2, 0.0, 0.0),
     mismatch=("m0", "m1", "l"),
     citation="Lin & Chen, §6 (equations rederived: docs/model/plant.md)",
+    parameter_docs={
+        "m0": ("carriage mass", "kg"),
+        "m1": ("pendulum mass", "kg"),
+        "l": ("pivot to pendulum centre of mass", "m"),
+        "g": ("gravitational acceleration", "m/s²"),
+    },
 )
 
 PAPER_PLANT = Plant(
