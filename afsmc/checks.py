@@ -33,6 +33,7 @@ from afsmc.python_controller import running
 
 __all__ = [
     "CheckResult",
+    "check_closed_loop_holds_on_its_plant",
     "check_closed_loop_stays_upright",
     "check_controller",
     "check_describe",
@@ -216,8 +217,48 @@ def check_closed_loop_stays_upright(controller: Controller) -> None:
         assert upright, f"the pendulum fell or diverged at t = {k * TS:.3f} s: x = {x}"
 
 
+def check_closed_loop_holds_on_its_plant(controller: Controller) -> None:
+    """0.2 s of closed loop on the plant of the controller's family, from its x0 on its own
+    reference: finite and inside the plant's bounds (for a controller of another family than
+    the pendulum; :attr:`~afsmc.controller.Controller.plant_family`)."""
+    from afsmc.plants.registry import available_plants, get_plant
+
+    family = [
+        get_plant(n) for n in available_plants() if get_plant(n).family == controller.plant_family
+    ]
+    assert family, f"no registered plant of the family {controller.plant_family!r}"
+    plant = next((p for p in family if p.nominal_model == p.name), family[0])
+    c = copy.deepcopy(controller)
+    x = plant.initial_state(plant.x0)
+    xm = np.zeros(8)
+    z = c.initial_state(np.concatenate([x, np.zeros(8 - len(x))]))
+    p, d, dx = plant.packed(), np.zeros(2), np.empty(len(x))
+    ref = {k: np.asarray(v, dtype=np.float64) for k, v in plant.reference.items()}
+    for k in range(200):
+        t = k * TS
+        phase = ref["omega"] * t + ref["phase"]
+        a, w = ref["amplitude"], ref["omega"]
+        r = np.concatenate(
+            [a * np.sin(phase) + ref["offset"], a * w * np.cos(phase), -a * w * w * np.sin(phase)]
+        )
+        xm[: len(x)] = x
+        out = c.step(t, TS, xm.copy(), r, z)
+        assert out.status == STATUS_OK, f"status {out.status} at t = {t:.3f} s"
+        z = np.asarray(out.state, dtype=np.float64)
+        plant.derivative(x, np.asarray(out.u, dtype=np.float64), d, p, dx)
+        x[2:4] += TS * dx[2:4]  # semi-implicit Euler: enough for 0.2 s
+        x[0:2] += TS * x[2:4]
+        x[4:] += TS * dx[4:]
+        inside = all(lo <= v <= hi for v, lo, hi in zip(x, plant.lower, plant.upper, strict=True))
+        assert np.all(np.isfinite(x)), f"plant {plant.name!r} diverged at t = {t:.3f} s"
+        assert inside, f"plant {plant.name!r} left its bounds at t = {t:.3f} s: x = {x}"
+
+
 def yield_checks(controller: Controller) -> Iterator[Check]:
-    """Every check that applies to ``controller``, in a fixed order."""
+    """Every check that applies to ``controller``, in a fixed order.
+
+    The closed-loop check runs on the pendulum for a controller of the pendulum's family (or
+    of none declared), else on a plant of its own family."""
     yield check_initial_state
     yield check_parameters
     yield check_describe
@@ -228,7 +269,10 @@ def yield_checks(controller: Controller) -> Iterator[Check]:
     yield check_determinism
     yield check_kernel_matches_step
     yield check_finite_outputs
-    yield check_closed_loop_stays_upright
+    if controller.plant_family in (None, "pendulum"):
+        yield check_closed_loop_stays_upright
+    else:
+        yield check_closed_loop_holds_on_its_plant
 
 
 @dataclass(frozen=True)

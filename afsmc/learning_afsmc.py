@@ -254,7 +254,7 @@ class LearningAFSMC(Controller):
             a, v = q.angle_range, q.rate_range
             f_ranges = [(-a, a), (-a, a), (-v, v), (-v, v)]
             if model.family != "pendulum":  # the ranges the plant declares its motion covers
-                f_ranges = [tuple(pair) for pair in model.fuzzy_ranges]
+                f_ranges = [(float(lo), float(hi)) for lo, hi in model.fuzzy_ranges]
             g_ranges = f_ranges[:2]
             counts = (q.angle_sets, q.angle_sets, q.rate_sets, q.rate_sets)
             self.f_basis = uniform_basis((0, 1, 2, 3), f_ranges, counts)

@@ -107,7 +107,7 @@ def pairing_key(
     ValueError
         If an entry of ``vary`` is neither an axis nor a column of one.
     """
-    columns = _with_factor_columns(_axis_columns(axes), df.columns)
+    columns = _with_factor_columns(_axis_columns(axes), [str(c) for c in df.columns])
     varied: set[str] = set()
     for name in vary:
         owners = [axis for axis, cols in columns.items() if name == axis or name in cols]

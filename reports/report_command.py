@@ -437,8 +437,7 @@ def _plan(
     challengers = _challengers(main.metrics, reference)
     paired = reference in set(main.metrics["controller"]) and bool(challengers)
     no_series = (
-        "no nominal run's time series is stored (no nominal scenario, or output.timeseries = "
-        "false)"
+        "no nominal run's time series is stored (no nominal scenario, or output.timeseries = false)"
     )
     rules: list[tuple[str, str | None, Callable[[], Section]]] = [
         ("verdict", None, lambda: _verdict(main, real)),

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from afsmc.controller import Controller
+from afsmc.plants.registry import get_plant
 from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
 from study.interrupts import reraise_if_interrupted
@@ -143,8 +144,16 @@ def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
 def _learning(controller: Controller, spec: RunSpec, result: SimulationResult) -> dict[str, float]:
     """The learning columns of a successful run (:mod:`study.learning_metrics`)."""
     x0 = np.concatenate([np.asarray(spec.x0(), dtype=np.float64), np.zeros(4)])
+    model = get_plant(get_plant(spec.scenario.plant).nominal_model)
     trace = learning_trace(
-        controller, result, x0, spec.settings(), spec.plant(), spec.scenario.plant
+        controller,
+        result,
+        x0,
+        spec.settings(),
+        spec.plant(),
+        spec.scenario.plant,
+        nominal=model.packed(),
+        nominal_model=model.name,
     )
     return learning_metrics(trace, spec.tail_start)
 

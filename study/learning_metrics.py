@@ -38,7 +38,7 @@ import numpy as np
 from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, Controller
 from afsmc.estimates import N_ESTIMATES, PROBE_SIGNATURE
 from afsmc.lowlevel import borrowed
-from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plant import NOMINAL
 from afsmc.plant_models import drift_and_gain_scalar_of, model_code
 from study.random_signals import counter_normal
 from study.result import SimulationResult
@@ -182,9 +182,9 @@ def learning_trace(
     result: SimulationResult,
     x0: np.ndarray,
     settings: Any,
-    plant: PendulumParameters,
+    plant: Any,
     plant_model: str = "paper",
-    nominal: PendulumParameters = NOMINAL,
+    nominal: Any = NOMINAL,
     nominal_model: str = "paper",
 ) -> LearningTrace:
     """Replay ``result`` through ``controller`` and its probe (module docstring).
@@ -217,8 +217,12 @@ def learning_trace(
     if controller.estimates is None:
         raise ValueError(f"{controller.name}: no estimate probe (Controller.estimates is None)")
     n = result.states.shape[0] - 1 if result.success else result.states.shape[0]
-    carriage = result.carriage if result.carriage is not None else np.zeros((len(result.states), 4))
-    X = np.ascontiguousarray(np.hstack([result.states, carriage])[:n], dtype=np.float64)
+    further = result.further_states
+    assert further is not None
+    X = np.zeros((len(result.states), 8))  # the measured state as the kernel saw it, zero-padded
+    X[:, :4] = result.states
+    X[:, 4 : 4 + further.shape[1]] = further
+    X = np.ascontiguousarray(X[:n])
     R = np.array(result.reference[:n], dtype=np.float64)  # the shared table is read-only
     U = np.ascontiguousarray(result.inputs[:n], dtype=np.float64)
     noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2, dtype=np.float64)
@@ -235,9 +239,9 @@ def learning_trace(
         noise,
         int(settings.noise_seed),
         float(settings.Ts),
-        plant.as_array(),
+        _packed(plant),
         model_code("plant_model", plant_model),
-        nominal.as_array(),
+        _packed(nominal),
         model_code("nominal_model", nominal_model),
         out,
         float(settings.u_max),
@@ -258,6 +262,12 @@ def learning_trace(
         u_eq=out[:, 16:18],
         xi_norm2=out[:, 18:20],
     )
+
+
+def _packed(parameters: Any) -> np.ndarray:
+    """Parameters with ``as_array()`` or a packed vector, as a contiguous float64 vector."""
+    values = parameters.as_array() if hasattr(parameters, "as_array") else parameters
+    return np.ascontiguousarray(values, dtype=np.float64)
 
 
 def no_learning_metrics() -> dict[str, float]:

@@ -732,4 +732,5 @@ def _padded(x0: np.ndarray) -> np.ndarray:
 
 def plant_reference(model: Plant) -> SinusoidalReference:
     """The plant's default reference (:attr:`~afsmc.plants.contract.Plant.reference`)."""
-    return SinusoidalReference(**{k: tuple(v) for k, v in model.reference.items()})
+    ref = {k: (float(v[0]), float(v[1])) for k, v in model.reference.items()}
+    return SinusoidalReference(**ref)

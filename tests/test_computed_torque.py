@@ -10,7 +10,12 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from afsmc.checks import check_closed_loop_stays_upright, parametrize_with_checks, yield_checks
+from afsmc.checks import (
+    check_closed_loop_holds_on_its_plant,
+    check_closed_loop_stays_upright,
+    parametrize_with_checks,
+    yield_checks,
+)
 from afsmc.controller import Controller
 from afsmc.plants.arm_model import (
     ARM_NOMINAL,
@@ -181,23 +186,17 @@ def test_entry_point_is_declared_in_pyproject() -> None:
     assert getattr(importlib.import_module(module), attr) is make_ctc_arm
 
 
-_NOT_THE_ARM = {
-    "check_closed_loop_stays_upright": (
-        "the check closes the loop on the pendulum plant with the pendulum's reference; "
-        "an arm controller's torques are no pendulum forces (the arm's loop is tested here)"
-    )
-}
-
-
-@parametrize_with_checks([make_ctc_arm()], expected_failed_checks=lambda c: _NOT_THE_ARM)
+@parametrize_with_checks([make_ctc_arm()])
 def test_contract(controller: Controller, check: Callable[[Controller], None]) -> None:
     check(controller)
 
 
-def test_every_contract_check_but_the_pendulum_loop_applies() -> None:
+def test_an_arm_controller_closes_its_contract_loop_on_the_arm() -> None:
+    """The controller's family (``plant_family = "arm"``) chooses the closed-loop check."""
     names = {check.__name__ for check in yield_checks(make_ctc_arm())}
-    assert check_closed_loop_stays_upright.__name__ in names
-    assert len(names - set(_NOT_THE_ARM)) == 10
+    assert check_closed_loop_holds_on_its_plant.__name__ in names
+    assert check_closed_loop_stays_upright.__name__ not in names
+    assert len(names) == 11
 
 
 def _tail(errors: np.ndarray, ts: float, start: float = 1.0) -> np.ndarray:

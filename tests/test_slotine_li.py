@@ -224,17 +224,8 @@ def test_entry_point_is_declared_in_pyproject() -> None:
     assert getattr(importlib.import_module(module), attr) is make_slotine_li
 
 
-_NOT_THE_ARM = {
-    "check_closed_loop_stays_upright": (
-        "the check closes the loop on the pendulum plant with the pendulum's reference; "
-        "an arm controller's torques are no pendulum forces (the arm's loop is tested here)"
-    )
-}
-
-
 @parametrize_with_checks(
-    [make_slotine_li(), make_slotine_li(a_hat0=tuple(A), name="slotine-li-warm")],
-    expected_failed_checks=lambda c: _NOT_THE_ARM,
+    [make_slotine_li(), make_slotine_li(a_hat0=tuple(A), name="slotine-li-warm")]
 )
 def test_contract(controller: Controller, check: Callable[[Controller], None]) -> None:
     check(controller)

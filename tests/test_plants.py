@@ -1,0 +1,219 @@
+"""The plant contract, its registry, check_plant, and the simulator on any plant."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numba
+import numpy as np
+import pytest
+
+from afsmc.plants import registry
+from afsmc.plants.arm import ARM, arm_derivative
+from afsmc.plants.checks import check_plant
+from afsmc.plants.contract import DERIVATIVE_SIGNATURE, Plant, StateVariable
+from afsmc.plants.pendulum import PAPER_PLANT
+from afsmc.plants.registry import (
+    PlantLoadError,
+    available_plants,
+    get_plant,
+    register_plant,
+    unregister_plant,
+)
+from afsmc.registry import make_controller
+from study.simulator import SimulationSettings, simulate
+
+
+def test_the_built_in_plants_are_registered_through_the_entry_point_group():
+    assert {"paper", "rigid", "arm"} <= set(available_plants())
+    assert get_plant("arm") is ARM
+    assert get_plant("paper").family == get_plant("rigid").family == "pendulum"
+    assert get_plant("rigid").nominal_model == "paper"
+
+
+def test_an_unknown_plant_is_named_with_the_closest_known_one():
+    with pytest.raises(KeyError, match=r"unknown plant 'amr'.*did you mean 'arm'"):
+        get_plant("amr")
+
+
+@pytest.mark.parametrize("name", ["paper", "rigid", "arm"])
+def test_every_built_in_plant_passes_check_plant(name):
+    results = check_plant(get_plant(name))
+    assert results
+    assert all(r.status == "passed" for r in results)
+
+
+def _with(plant: Plant, **changes) -> Plant:
+    return dataclasses.replace(plant, name=f"{plant.name}-faulty", **changes)
+
+
+def test_check_plant_catches_a_gain_that_is_not_the_dynamics():
+    def wrong_gain(x, p):
+        f, G = ARM.drift_and_gain(x, p)
+        return f, 1.01 * G
+
+    results = check_plant(_with(ARM, drift_and_gain=wrong_gain), on_fail=None)
+    failed = {r.check_name for r in results if r.status == "failed"}
+    assert {"check_plant_drift_and_gain", "check_plant_gain_by_finite_differences"} <= failed
+
+
+@numba.njit(DERIVATIVE_SIGNATURE)
+def _bad_kinematics(x, u, d, p, dx):
+    arm_derivative(x, u, d, p, dx)
+    dx[0] = 1.0001 * x[2]
+    return 0
+
+
+@numba.njit(DERIVATIVE_SIGNATURE)
+def _mutating(x, u, d, p, dx):
+    arm_derivative(x, u, d, p, dx)
+    u[0] = 0.0
+    return 0
+
+
+def test_check_plant_catches_wrong_kinematics_and_a_derivative_that_writes_its_inputs():
+    kinematics = check_plant(_with(ARM, derivative=_bad_kinematics), on_fail=None)
+    assert "check_plant_kinematics" in {r.check_name for r in kinematics if r.status == "failed"}
+    mutating = check_plant(_with(ARM, derivative=_mutating), on_fail=None)
+    failed = {r.check_name for r in mutating if r.status == "failed"}
+    assert "check_plant_leaves_inputs_alone" in failed
+
+
+def test_check_plant_catches_a_reference_outside_the_bounds_and_an_ignored_parameter():
+    far = dict(ARM.reference, offset=(3.0, 0.0))
+    results = check_plant(_with(ARM, reference=far), on_fail=None)
+    failed = {r.check_name for r in results if r.status == "failed"}
+    assert "check_plant_reference_within_bounds" in failed
+    ignored = check_plant(
+        _with(
+            ARM,
+            parameters={**ARM.parameters, "spare": 1.0},
+            pack=lambda v: ARM.pack({k: x for k, x in v.items() if k != "spare"}),
+            mismatch=("me", "spare"),
+        ),
+        on_fail=None,
+    )
+    failed = {r.check_name for r in ignored if r.status == "failed"}
+    assert "check_plant_mismatch_changes_parameters" in failed
+    with pytest.raises(AssertionError, match="plant 'arm-faulty': check_plant_reference"):
+        check_plant(_with(ARM, reference=far))
+
+
+@pytest.mark.parametrize(
+    ("changes", "message"),
+    [
+        ({"lower": (0.0,) * 4, "upper": (0.0,) * 4}, "lower bound must be below"),
+        ({"track_states": (2,)}, "track_states"),
+        ({"mismatch": ("nope",)}, "mismatch"),
+        ({"fuzzy_ranges": ((1.0, 0.0),) * 4}, "fuzzy_ranges"),
+        ({"inputs": ("tau1",)}, "inputs"),
+        ({"states": ARM.states[:3]}, "expected 4 to 8"),
+        ({"parameter_docs": {"zz": ("?", "")}}, "parameter_docs"),
+    ],
+)
+def test_a_bad_declaration_is_refused_naming_the_field(changes, message):
+    with pytest.raises(ValueError, match=message):
+        _with(ARM, **changes)
+    with pytest.raises(ValueError, match="noise"):
+        StateVariable("q", "rad", noise="loud")
+
+
+def test_register_plant_adds_one_for_this_process_and_refuses_a_taken_name():
+    plugin = _with(ARM, model_code=None)
+    try:
+        register_plant(plugin)
+        assert get_plant("arm-faulty") is plugin
+        with pytest.raises(ValueError, match="already registered"):
+            register_plant(plugin)
+        with pytest.raises(ValueError, match="already registered"):
+            register_plant(dataclasses.replace(plugin, name="arm"))
+    finally:
+        unregister_plant("arm-faulty")
+    with pytest.raises(TypeError, match="expected a Plant"):
+        register_plant("arm")  # type: ignore[arg-type]
+
+
+class _EntryPoint:
+    def __init__(self, obj, value="pkg.mod:OBJ"):
+        self.obj, self.value, self.dist = obj, value, None
+
+    def load(self):
+        if isinstance(self.obj, Exception):
+            raise self.obj
+        return self.obj
+
+
+def test_an_entry_point_that_is_not_a_plant_or_fails_is_named():
+    with pytest.raises(PlantLoadError, match=r"'x' .*is a str, expected"):
+        registry._load("x", _EntryPoint("a string"))
+    with pytest.raises(PlantLoadError, match="failed to load: ImportError: gone"):
+        registry._load("x", _EntryPoint(ImportError("gone")))
+    with pytest.raises(PlantLoadError, match="declares the name 'arm'"):
+        registry._load("x", _EntryPoint(ARM))
+    assert registry._load("arm", _EntryPoint(lambda: ARM)) is ARM
+
+
+@pytest.mark.parametrize("plant", [ARM, PAPER_PLANT], ids=lambda p: p.name)
+def test_the_plugin_path_integrates_a_plant_exactly_as_the_built_in_path(plant):
+    """A plant without a compiled model code goes through its derivative in a generic RK4:
+    the same arithmetic as the inlined path, so the same numbers bit for bit."""
+    plugin = dataclasses.replace(plant, model_code=None)
+    controller = make_controller("smc-boundary", nominal_model=plant.nominal_model)
+    settings = SimulationSettings(T=1.0, noise_q=1e-3, noise_qdot=1e-2, noise_seed=3)
+    inlined = simulate(controller, plant_model=plant, settings=settings)
+    generic = simulate(controller, plant_model=plugin, settings=settings)
+    assert inlined.success
+    assert generic.success
+    assert inlined.states.tobytes() == generic.states.tobytes()
+    assert inlined.inputs.tobytes() == generic.inputs.tobytes()
+    assert inlined.further_states.tobytes() == generic.further_states.tobytes()
+
+
+def test_the_arm_records_its_own_states_and_fails_at_its_joint_stops():
+    controller = make_controller("smc", nominal_model="arm")
+    result = simulate(controller, plant_model="arm", settings=SimulationSettings(T=1.0))
+    assert result.success
+    assert result.further_states.shape == (1001, 0)
+    assert "xc" not in result.columns()
+    heavy = ARM.packed({"me": 0.5})  # a payload half the model's: K = 1 SMC lets the arm go
+    lost = simulate(controller, heavy, plant_model="arm", settings=SimulationSettings(T=3.0))
+    assert not lost.success
+    assert lost.cause == ARM.limit_cause
+    assert np.max(np.abs(lost.states[:, :2])) <= math.pi + 0.1
+
+
+def test_an_unmeasured_state_reads_zero_and_noise_goes_only_to_its_channel():
+    seen = []
+    from afsmc.controller import ControllerStep
+    from afsmc.python_controller import PythonController
+
+    class Spy(PythonController):
+        name = "spy"
+
+        def initial_state(self, x0):
+            return np.zeros(0)
+
+        def step(self, t, dt, x, r, z):
+            seen.append(np.array(x))
+            return ControllerStep(u=np.zeros(2), state=np.zeros(0))
+
+    blind = dataclasses.replace(
+        ARM,
+        name="arm-blind",
+        model_code=None,
+        states=(
+            ARM.states[0],
+            ARM.states[1],
+            dataclasses.replace(ARM.states[2], measured=False),
+            ARM.states[3],
+        ),
+    )
+    settings = SimulationSettings(T=0.01, noise_q=1e-3)
+    simulate(Spy(), plant_model=blind, x0=(0.1, 0.2, 0.3, 0.4), settings=settings)
+    first = seen[0]
+    assert first[2] == 0.0
+    assert first[3] == 0.4
+    assert first[0] != 0.1
+    assert abs(first[0] - 0.1) < 0.01
+    assert np.all(first[4:] == 0.0)
