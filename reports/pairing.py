@@ -107,7 +107,9 @@ def pairing_key(
     ValueError
         If an entry of ``vary`` is neither an axis nor a column of one.
     """
-    columns = _with_factor_columns(_axis_columns(axes), [str(c) for c in df.columns])
+    columns = _axis_columns(axes)
+    if axes is None:  # no manifest: a plant's own mismatch factors are axis columns too
+        columns = _with_factor_columns(columns, [str(c) for c in df.columns])
     varied: set[str] = set()
     for name in vary:
         owners = [axis for axis, cols in columns.items() if name == axis or name in cols]

@@ -67,7 +67,13 @@ def test_a_rebuilt_controller_gives_the_same_step(controller: Controller) -> Non
 
 
 def test_runs_in_the_simulator(controller: Controller) -> None:
-    result = simulate(controller, x0=X0, settings=SimulationSettings(T=0.5))
+    """On the pendulum from the paper's x0, or on the plant of the controller's own family."""
+    if controller.plant_family in (None, "pendulum"):
+        result = simulate(controller, x0=X0, settings=SimulationSettings(T=0.5))
+    else:
+        result = simulate(
+            controller, plant_model=controller.plant_family, settings=SimulationSettings(T=0.5)
+        )
     assert result.success, result.message
     assert np.all(np.isfinite(result.inputs))
 

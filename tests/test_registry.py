@@ -52,7 +52,7 @@ def test_the_paper_package_never_imports_baselines_or_study() -> None:
 
 
 def test_unknown_name_lists_the_known_ones() -> None:
-    with pytest.raises(KeyError, match=r"'pd'.*afsmc, afsmc-cl, fsmc, lqr"):
+    with pytest.raises(KeyError, match=r"'pd'.*afsmc, afsmc-cl, ctc-arm, fsmc, lqr"):
         registry.make_controller("pd")
 
 

@@ -147,7 +147,7 @@ def test_a_study_beside_the_main_jobs_folders_reports_only_its_own_results(
     assert "Region of attraction (no region-of-attraction study (--roa DIR))" in about
     assert "What the fuzzy systems learn (the study runs no afsmc controller)" in about
     assert "Super-twisting: its certificate and the sample period (the study runs no" in about
-    assert "The paper's Fig. 4–7, nominal scenario (no nominal time series is stored" in about
+    assert "The paper's Fig. 4–7, nominal scenario (no nominal run's time series is stored" in about
     assert "section skipped" not in html
     assert "No region-of-attraction results" not in html
 

@@ -7,7 +7,7 @@ import re
 
 import pytest
 
-from afsmc.registry import available_controllers
+from afsmc.registry import available_controllers, make_controller
 from study.config import ConfigError, load_config, parse_config
 from study.scenarios import SCENARIO_COLUMNS, expand_runs
 
@@ -114,7 +114,7 @@ def test_flat_row_has_the_scenario_columns() -> None:
     assert row["disturbance_kind"] == "noise"
     assert (row["m1_factor"], row["l_factor"], row["m0_factor"]) == (2.0, 0.5, 1.0)
     assert (row["q1_0"], row["q2_0"], row["Ts"], row["T"]) == (0.0, 0.0, 0.004, 2.0)
-    assert spec.plant().m1 == pytest.approx(1.0)
+    assert spec.plant()[1] == pytest.approx(1.0)  # packed (m0, m1, l, g): m1 = 0.5 × 2
     assert spec.x0() == (0.0, 0.0, 0.0, 0.0)
 
 
@@ -246,7 +246,12 @@ def test_bad_plant_or_track_axis_is_named(line: str, field: str) -> None:
 def test_the_realism_study_holds_the_paper_case_on_both_plants() -> None:
     specs = expand_runs(load_config("realism"))
     names = {s.controller.name for s in specs}
-    assert set(available_controllers()) == names
+    pendulum = {
+        name
+        for name in available_controllers()
+        if make_controller(name).plant_family in (None, "pendulum")
+    }
+    assert pendulum == names  # every controller that serves the pendulum
     labels = {s.controller.label for s in specs}
     assert "afsmc-noadapt" in labels
     for plant in ("paper", "rigid"):
