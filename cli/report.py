@@ -1,5 +1,5 @@
 """``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--montecarlo DIR] [--realism DIR]
-[--frontier DIR] [--learning DIR] [--learning-paper DIR] [--tune DIR]``.
+[--frontier DIR] [--learning DIR] [--learning-paper DIR] [--arm DIR] [--tune DIR]``.
 
 The HTML and PDF report of a results folder, built by
 :func:`reports.report_command.build_report`. Companion folders are the ones given here, else
@@ -23,6 +23,7 @@ _COMPANIONS = (
     ("frontier", "robustness–effort frontier results"),
     ("learning", "learning study results, exciting reference"),
     ("learning-paper", "learning study results, the paper's reference"),
+    ("arm", "arm study results (the second plant)"),
     ("tune", "afsmc-study tune results"),
 )
 
@@ -51,6 +52,7 @@ def execute(args: argparse.Namespace) -> int:
         montecarlo_dir=args.montecarlo,
         learning_dir=args.learning,
         learning_paper_dir=args.learning_paper,
+        arm_dir=args.arm,
     )
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

@@ -45,6 +45,7 @@ COMPANIONS = (
     "frontier",
     "learning",
     "learning-paper",
+    "arm",
 )
 """Configs run after ``default`` when ``run`` is given no config."""
 TUNE_FOLDER = Path("results") / "tune"

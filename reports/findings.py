@@ -12,7 +12,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from reports.data import load_result_set
+from reports.arm_section import arm_findings
+from reports.data import ResultSet, load_result_set
 from reports.verdict import verdict, verdict_table
 from study.store import require_complete
 
@@ -75,8 +76,23 @@ def findings_markdown(results_dir: str | Path) -> str:
         lines.append("| " + " | ".join(c.replace("|", "/") for c in cells) + " |")
     lines.append("")
     lines += [f"- {text}" for text in result.findings]
+    arm = _linked(loaded, "arm")
+    if arm is not None:
+        lines += ["", *arm_findings(arm)]
     lines.append(END)
     return "\n".join(lines) + "\n"
+
+
+def _linked(loaded: ResultSet, role: str) -> ResultSet | None:
+    """The companion the folder's manifest links as ``role``, if it holds results."""
+    link = (loaded.manifest.get("companions") or {}).get(role)
+    if not isinstance(link, str):
+        return None
+    folder = (loaded.path / link).resolve()
+    if not (folder / "metrics.parquet").is_file():
+        return None
+    require_complete(folder)
+    return load_result_set(folder)
 
 
 def readme_block(text: str) -> str | None:

@@ -38,6 +38,7 @@ from reports import (
     realism,
 )
 from reports.ablation_pairs import gain_effects
+from reports.arm_section import arm_section
 from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_axes
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
@@ -80,6 +81,7 @@ SECTION_KEYS = (
     "super-twisting",
     "adaptation",
     "learning",
+    "arm",
     "realism",
     "failures",
     "appendix",
@@ -104,6 +106,7 @@ TITLES = {
     "super-twisting": "Super-twisting: its certificate and the sample period",
     "adaptation": "Adaptation: ablation and gain sweep",
     "learning": "What the fuzzy systems learn",
+    "arm": "A second plant: the two-link arm",
     "realism": "Under real conditions",
     "failures": "Failures",
     "appendix": "Appendix: every failed run, configs and manifests",
@@ -509,6 +512,11 @@ def _plan(
             lambda: learning_section(learning),
         ),
         (
+            "arm",
+            None if "arm" in loaded else "no arm study (--arm DIR)",
+            lambda: arm_section(loaded["arm"], "arm", TITLES["arm"]),
+        ),
+        (
             "realism",
             None if real is not None else "no realism study (--realism DIR)",
             lambda: _realism(real),  # type: ignore[arg-type]
@@ -532,6 +540,7 @@ def build_report(
     montecarlo_dir: str | Path | None = None,
     learning_dir: str | Path | None = None,
     learning_paper_dir: str | Path | None = None,
+    arm_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -542,7 +551,7 @@ def build_report(
     roa_dir, ablation_dir, realism_dir, frontier_dir, montecarlo_dir : str or Path, optional
         Region-of-attraction, ablation, realism, frontier and Monte Carlo results folders
         (``learning_dir``, ``learning_paper_dir``: the learning studies on the exciting and
-        on the paper's reference);
+        on the paper's reference; ``arm_dir``: the arm study, the second plant);
         default the folders the study's manifest links (``companions``, as the main job
         writes them), and none otherwise: a sibling folder the manifest does not link is
         not read, and the section it would feed is left out.
@@ -579,6 +588,7 @@ def build_report(
         "frontier": frontier_dir,
         "learning": learning_dir,
         "learning-paper": learning_paper_dir,
+        "arm": arm_dir,
         "tune": tune_dir,
     }
     companions = companion_folders(main, given)

@@ -42,6 +42,7 @@ COMPANION_ROLES = (
     "frontier",
     "learning",
     "learning-paper",
+    "arm",
     "tune",
 )
 """The companion folders a report can read, by role."""
@@ -54,6 +55,7 @@ _WHAT = {
     "frontier": "frontier",
     "learning": "learning (exciting reference)",
     "learning-paper": "learning (the paper's reference)",
+    "arm": "the second plant, the two-link arm",
     "tune": "tuning",
 }
 

@@ -1,0 +1,139 @@
+"""Report section "A second plant: the two-link arm", from the arm study's results.
+
+The arm study (``study/configs/arm.toml``) runs every controller that serves Slotine & Li's
+two-link arm over its payload, disturbance and initial-state axes. The section gives its
+verdict (:func:`reports.verdict.verdict` on the arm's own table, the same statistics as the
+main verdict: paired ratios over independent units, Holm within the arm's family), the
+per-controller table, one table per payload factor, and the tracking figures of the
+nominal run; :func:`arm_findings` gives the sentences the README's findings quote.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pandas as pd
+
+from reports.data import ResultSet, nominal_run_ids, scenario_axes
+from reports.figures import embed
+from reports.html import Paragraph, Section
+from reports.tables import axis_table, overall_table
+from reports.tracking import draw_tracking
+from reports.verdict import Verdict, verdict, verdict_table
+
+__all__ = ["ARM_REFERENCE", "arm_findings", "arm_section", "arm_verdict"]
+
+ARM_REFERENCE = "afsmc-cl"
+"""The controller the arm's paired comparisons are made against (when the study runs it)."""
+
+
+def arm_verdict(arm: ResultSet) -> Verdict:
+    """The verdict on the arm study's table, against :data:`ARM_REFERENCE` when it runs.
+
+    Parameters
+    ----------
+    arm : ResultSet
+        The arm study's results.
+
+    Returns
+    -------
+    Verdict
+    """
+    labels = list(dict.fromkeys(arm.metrics["controller"]))
+    reference = ARM_REFERENCE if ARM_REFERENCE in labels else labels[0]
+    report = arm.record.report
+    return verdict(
+        arm.metrics,
+        reference=reference,
+        equivalence=report.equivalence,
+        within_cell=report.within_cell,
+    )
+
+
+def _payloads(metrics: pd.DataFrame) -> str:
+    if "me_factor" not in metrics.columns:
+        return "the nominal payload"
+    factors = ", ".join(f"{v:g}" for v in sorted(metrics["me_factor"].unique()))
+    return f"the payload me × {factors}"
+
+
+def arm_findings(arm: ResultSet) -> list[str]:
+    """Sentences on the arm for the README's findings, every number from the arm's table.
+
+    Parameters
+    ----------
+    arm : ResultSet
+        The arm study's results.
+
+    Returns
+    -------
+    list of str
+        The study in one sentence, then the verdict's headline.
+    """
+    result = arm_verdict(arm)
+    df = arm.metrics
+    controllers = len(df["controller"].unique())
+    return [
+        f"On the second plant, Slotine & Li's two-link arm (`{arm.path.name}` study: "
+        f"{len(df)} runs of {controllers} controllers, {_payloads(df)}, torque steps and "
+        "sinusoids, two initial states; the gold standard is the Slotine–Li adaptive "
+        "controller with the arm's true regressor):",
+        " ".join(result.headline),
+    ]
+
+
+def _tracking(arm: ResultSet) -> list:
+    series = {}
+    for label, run_id in nominal_run_ids(arm.metrics).items():
+        frame = arm.timeseries(run_id)
+        if frame is not None and len(frame) > 1:
+            series[label] = frame
+    if not series:
+        return []
+    figures = []
+    for axis in (1, 2):
+        figures.append(
+            embed(
+                draw_tracking(series, axis),
+                f"arm-tracking-q{axis}",
+                f"The arm: joint {axis} tracking q_d{axis} (nominal payload, at rest at q = 0)",
+                f"Top: joint angle q{axis} of each controller and the reference q_d{axis}. "
+                "Bottom: absolute tracking error on a log scale.",
+            )
+        )
+    return figures
+
+
+def arm_section(arm: ResultSet, key: str = "arm", title: str = "A second plant") -> Section:
+    """The arm's section of the report.
+
+    Parameters
+    ----------
+    arm : ResultSet
+        The arm study's results.
+    key, title : str
+        The section's anchor and heading.
+
+    Returns
+    -------
+    Section
+    """
+    section = Section(key, title)
+    df = arm.metrics
+    result = arm_verdict(arm)
+    section.add(Paragraph(" ".join(arm_findings(arm))))
+    section.add(
+        dataclasses.replace(verdict_table(result), key="table-arm-verdict"),
+        overall_table(df, key="table-arm-overall"),
+    )
+    for axis in scenario_axes(df, arm.record.axes):
+        table = axis_table(df, axis)
+        section.add(dataclasses.replace(table, key=f"table-arm-{table.key}", in_pdf=False))
+    section.add(*_tracking(arm))
+    section.add(
+        Paragraph(
+            f"Arm study: {arm.path} ({len(df)} runs). Its own report (afsmc-study report "
+            f"{arm.path}) has the per-scenario statistics, the phase plots and every failure."
+        )
+    )
+    return section
