@@ -41,18 +41,21 @@ from afsmc.controller import Controller
 from afsmc.estimates import afsmc_estimates
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid
 from afsmc.information import ControllerInformation
+from afsmc.nominal_fit import plant_grid
 from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plants.nominal import checked_fuzzy_model, nominal_for
 from afsmc.registry import split_overrides
 from afsmc.sliding import Blend
 from afsmc.starting_point import (
     StartingPoint,
     check_start_choice,
     measured_gain_rows,
+    plant_design_bounds,
     starting_point,
 )
 from afsmc.validation import checked_array, checked_bool, checked_number
 
-__all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel"]
+__all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel", "with_plant_bounds"]
 
 
 @dataclass(frozen=True)
@@ -105,6 +108,14 @@ class AFSMCParameters:
         "zero" (default): θ(0) = 0, w(0) by ``initial_gain``. "nominal": θ(0), w(0) fitted to
         the nominal f(x) and G(x) (the fuzzy SMC's fit), adaptation still on; default bounds
         are raised to the fit's maxima. Not with ``initial_gain = "measured"``.
+    nominal_model : str
+        The registered plant whose model the estimates start from (default ``"paper"``, the
+        paper's pendulum: everything above). A plant of another family (``"arm"``): the fuzzy
+        systems' inputs and ranges are that plant's (:func:`afsmc.nominal_fit.plant_grid`),
+        its G starts w (and its own fit with ``initial_model = "nominal"``), and ``f_max``,
+        ``g_max``, ``theta_bound`` and ``w_bound`` left at their defaults become the plant's
+        design bounds (:func:`afsmc.starting_point.plant_design_bounds`). The laws are the
+        paper's either way.
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
@@ -125,6 +136,7 @@ class AFSMCParameters:
     det_min: float = 0.1
     initial_gain: str = "origin"
     initial_model: str = "zero"
+    nominal_model: str = "paper"
 
     def __post_init__(self) -> None:
         pairs = {
@@ -151,6 +163,7 @@ class AFSMCParameters:
         for name in ("integral_surface", "hitting"):
             checked_bool("AFSMC", name, getattr(self, name))
         check_start_choice("AFSMC", self.initial_gain, self.initial_model)
+        checked_fuzzy_model("AFSMC.nominal_model", self.nominal_model)
 
 
 class AdaptiveFuzzySlidingMode(Controller):
@@ -160,10 +173,12 @@ class AdaptiveFuzzySlidingMode(Controller):
     ----------
     params : AFSMCParameters
         Design values (paper §6 by default).
-    grid : GaussianGrid
-        Fuzzy sets (paper §6 by default: 625 rules).
-    nominal : PendulumParameters
-        Nominal plant, used only for the initial estimates (:mod:`afsmc.starting_point`).
+    grid : GaussianGrid, optional
+        Fuzzy sets; default the paper's §6 grid (625 rules), or on a ``nominal_model`` of
+        another family the grid spanning that plant's ranges (:func:`afsmc.nominal_fit.plant_grid`).
+    nominal : PendulumParameters or object with ``as_array()``
+        Nominal plant, used only for the initial estimates (:mod:`afsmc.starting_point`);
+        default the nominal parameters of ``params.nominal_model``.
     theta0 : ndarray, shape (2, n_rules), optional
         Initial f̂ consequents; default by ``params.initial_model`` (θ(0) = 0: the paper gives
         none). Only with ``initial_model = "zero"``.
@@ -182,8 +197,6 @@ class AdaptiveFuzzySlidingMode(Controller):
         several values with ``initial_gain = "measured"``.
     """
 
-    plant_family = "pendulum"
-    """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
     kernel = staticmethod(afsmc_kernel)
     estimates = staticmethod(afsmc_estimates)
     layout = AFSMC_LAYOUT
@@ -191,16 +204,26 @@ class AdaptiveFuzzySlidingMode(Controller):
     def __init__(
         self,
         params: AFSMCParameters | None = None,
-        grid: GaussianGrid = PAPER_GRID,
+        grid: GaussianGrid | None = None,
         nominal: PendulumParameters = NOMINAL,
         theta0: np.ndarray | None = None,
         w0: np.ndarray | None = None,
         name: str = "afsmc",
     ) -> None:
         self.params = params if params is not None else AFSMCParameters()
-        self.grid = grid
-        self.nominal = nominal
+        model = checked_fuzzy_model("AFSMC.nominal_model", self.params.nominal_model)
+        self.plant_family = model.family
+        defaults = AFSMCParameters()
+        self._default_bounds = (defaults.theta_bound, defaults.w_bound)
+        if model.family == "pendulum":  # the paper's path, unchanged
+            self.grid = PAPER_GRID if grid is None else grid
+            self.nominal = nominal
+        else:
+            self.grid = plant_grid(model.name) if grid is None else grid
+            self.nominal = nominal_for("AFSMC.nominal", model.name, nominal)
+            self.params, self._default_bounds = with_plant_bounds(self.params, model.name)
         self.name = name
+        grid = self.grid
         n = grid.n_rules
         start = self._start(theta0, w0)
         self._start_point = start
@@ -235,7 +258,7 @@ class AdaptiveFuzzySlidingMode(Controller):
 
     def _start(self, theta0: np.ndarray | None, w0: np.ndarray | None) -> StartingPoint:
         """The starting point of :mod:`afsmc.starting_point`, refusing arrays it would set."""
-        q, defaults = self.params, AFSMCParameters()
+        q = self.params
         given = [label for label, v in (("theta0", theta0), ("w0", w0)) if v is not None]
         sets = {"theta0": q.initial_model != "zero"}
         sets["w0"] = sets["theta0"] or q.initial_gain != "origin"
@@ -252,7 +275,8 @@ class AdaptiveFuzzySlidingMode(Controller):
             self.grid,
             self.nominal,
             (q.theta_bound, q.w_bound),
-            (defaults.theta_bound, defaults.w_bound),
+            self._default_bounds,
+            model=q.nominal_model,
         )
 
     def _pack(self) -> np.ndarray:
@@ -276,7 +300,7 @@ class AdaptiveFuzzySlidingMode(Controller):
                 "det_min": q.det_min,
                 "hitting": 1.0 if q.hitting else 0.0,
                 "blend": int(Blend[q.blend.upper()]),
-                "n_sets": len(self.grid.centres),
+                "n_sets": self.grid.n_sets,
                 **self._initial_rows(),
             }
         )
@@ -314,7 +338,7 @@ class AdaptiveFuzzySlidingMode(Controller):
         head, theta = np.zeros(2), self._theta0.ravel()
         if not self._start_point.measured_gain:
             return np.concatenate([head, theta, self._w0.ravel()])
-        rows = measured_gain_rows(x0, self.nominal, self.params.w_bound)
+        rows = measured_gain_rows(x0, self.nominal, self.params.w_bound, self.params.nominal_model)
         return np.concatenate([head, theta, np.repeat(rows, self.grid.n_rules), rows])
 
     def split_state(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -342,12 +366,43 @@ class AdaptiveFuzzySlidingMode(Controller):
         return _afsmc_information(q, drift, gain)
 
     def describe(self) -> dict[str, Any]:
-        info = {"name": self.name, **asdict(self.params)}
-        info["grid"] = {"centres": list(self.grid.centres), "width": self.grid.width}
+        info = {"name": self.name, **_described(self.params)}
+        info["grid"] = self.grid.describe()
         fit = self._start_point.fit
         if fit is not None:
             info["initial_fit"] = {"ridge": fit.ridge, "holdout_rms": fit.summary()}
         return info
+
+
+def _described(params: AFSMCParameters) -> dict[str, Any]:
+    """The parameters for ``describe()``; ``nominal_model`` only when not the paper's (so the
+    pendulum's descriptions, and the fingerprints hashing them, are those of before)."""
+    info = asdict(params)
+    if info["nominal_model"] == "paper":
+        del info["nominal_model"]
+    return info
+
+
+def with_plant_bounds(
+    params: AFSMCParameters, model: str
+) -> tuple[AFSMCParameters, tuple[float, float]]:
+    """``params`` with the design bounds left at their defaults replaced by plant ``model``'s
+    (:func:`afsmc.starting_point.plant_design_bounds`), and the defaults of the projection
+    bounds on that plant (θ: the larger |f_i|max, w: the largest |g_ij|max), which the
+    nominal fit may raise."""
+    defaults = AFSMCParameters()
+    f_max, g_max = plant_design_bounds(model)
+    theta_default, w_default = max(f_max), float(np.max(g_max))
+    changes: dict[str, Any] = {}
+    if params.f_max == defaults.f_max:
+        changes["f_max"] = f_max
+    if params.g_max == defaults.g_max:
+        changes["g_max"] = tuple(tuple(float(v) for v in row) for row in g_max)
+    if params.theta_bound == defaults.theta_bound:
+        changes["theta_bound"] = theta_default
+    if params.w_bound == defaults.w_bound:
+        changes["w_bound"] = w_default
+    return replace(params, **changes), (theta_default, w_default)
 
 
 def _afsmc_information(params: AFSMCParameters, drift: str, gain: str) -> ControllerInformation:
@@ -389,7 +444,13 @@ def make_afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
     width = overrides.pop("membership_width", None)
     fields = AFSMCParameters.__dataclass_fields__
     nominal, name, params = split_overrides("afsmc", overrides, fields)
-    grid = PAPER_GRID if width is None else GaussianGrid(PAPER_GRID.centres, float(width))
-    return AdaptiveFuzzySlidingMode(
-        AFSMCParameters(**params), grid=grid, nominal=nominal, name=name
-    )
+    parameters = AFSMCParameters(**params)
+    grid = None
+    if width is not None:
+        if parameters.nominal_model != "paper":
+            raise ValueError(
+                f"afsmc.membership_width: got {width!r} with nominal_model = "
+                f"{parameters.nominal_model!r}, expected none (it sets the paper grid's width)"
+            )
+        grid = GaussianGrid(PAPER_GRID.centres, float(width))
+    return AdaptiveFuzzySlidingMode(parameters, grid=grid, nominal=nominal, name=name)

@@ -22,6 +22,14 @@ The fit is badly conditioned, so its last digits depend on how BLAS splits the s
 OpenBLAS with 2 threads and with 1 (as under Dask's nanny) gave rows differing by 1e-11 to
 3e-9 relative. It therefore runs with BLAS and LAPACK limited to one thread
 (:func:`threadpoolctl.threadpool_limits`), the same on every backend, and is cached per process.
+
+A plant of another family than the pendulum (the arm) is fitted by :func:`fit_plant_model`:
+its own f and G (:attr:`afsmc.plants.contract.Plant.drift_and_gain`) on states drawn uniformly
+from the ranges it declares (:attr:`~afsmc.plants.contract.Plant.fuzzy_ranges`), on the grid
+:func:`plant_grid` whose centres span those ranges per input (5 sets per input, σ = 0.6 ×
+spacing). On the arm, that grid's consequents stay moderate (max |θ| ≈ 220, max |w| ≈ 10 at
+λ = 1e-8) for held-out RMS errors of about 4 % of f's standard deviation: wider sets
+(σ = spacing) halve the error for consequents twenty times larger.
 """
 
 from __future__ import annotations
@@ -35,16 +43,22 @@ from threadpoolctl import threadpool_limits
 
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fit_least_squares
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain
+from afsmc.plants.registry import get_plant
 
 __all__ = [
     "DEFAULT_RIDGE",
     "FIT_REGION",
     "FIT_SEED",
+    "PLANT_SETS",
+    "PLANT_WIDTH_FACTOR",
     "TARGETS",
     "FuzzyModelFit",
     "bound_above",
     "fit_nominal_model",
+    "fit_plant_model",
     "model_targets",
+    "plant_grid",
+    "plant_targets",
     "sample_region",
 ]
 
@@ -55,6 +69,10 @@ FIT_SEED = 20240501
 DEFAULT_RIDGE = 1e-8
 """Ridge λ: held-out RMS error 0.089 rad/s² for f̂ (1.4 % of f's standard deviation) and 0.011
 for each ĝ_ij; smaller λ gains little (0.054 at 1e-10) for twice the consequents' size."""
+PLANT_WIDTH_FACTOR = 0.6
+"""σ / centre spacing of :func:`plant_grid` (the module docstring says why 0.6)."""
+PLANT_SETS = 5
+"""Sets per input of :func:`plant_grid` (as the paper's grid: 625 rules)."""
 TARGETS = ("f1", "f2", "g11", "g12", "g21", "g22")
 """Names of the six fitted functions, in the order of the fit's columns."""
 
@@ -155,6 +173,17 @@ def _fit(
     rng = np.random.Generator(np.random.PCG64(seed))
     X, X_out = sample_region(n_fit, rng), sample_region(n_holdout, rng)
     Y, Y_out = model_targets(X, nominal), model_targets(X_out, nominal)
+    return _fit_samples(grid, ridge, X, X_out, Y, Y_out)
+
+
+def _fit_samples(
+    grid: GaussianGrid,
+    ridge: float,
+    X: np.ndarray,
+    X_out: np.ndarray,
+    Y: np.ndarray,
+    Y_out: np.ndarray,
+) -> FuzzyModelFit:
     coefficients = fit_least_squares(grid, X, Y, ridge=ridge)  # (n_rules, 6)
     train = grid.basis(X) @ coefficients - Y
     held = grid.basis(X_out) @ coefficients - Y_out
@@ -169,6 +198,105 @@ def _fit(
     for array in arrays.values():
         array.flags.writeable = False
     return FuzzyModelFit(ridge=ridge, **arrays)
+
+
+def plant_grid(model: str) -> GaussianGrid:
+    """The rule base of a fuzzy controller on plant ``model``: its declared ranges, per input.
+
+    Parameters
+    ----------
+    model : str
+        A registered plant.
+
+    Returns
+    -------
+    GaussianGrid
+        :data:`PLANT_SETS` centres spanning each of the plant's
+        :attr:`~afsmc.plants.contract.Plant.fuzzy_ranges`, σ = :data:`PLANT_WIDTH_FACTOR` ×
+        the spacing.
+    """
+    ranges = get_plant(model).fuzzy_ranges
+    return GaussianGrid.covering(ranges, PLANT_SETS, PLANT_WIDTH_FACTOR)
+
+
+def plant_targets(model: str, parameters: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Plant ``model``'s (f1, f2, g11, g12, g21, g22) at each row of X, shape (n, 6).
+
+    Parameters
+    ----------
+    model : str
+        A registered plant (its :attr:`~afsmc.plants.contract.Plant.drift_and_gain`).
+    parameters : ndarray
+        Its packed parameters.
+    X : ndarray, shape (n, 4)
+        States (q1, q2, q̇1, q̇2).
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+    """
+    plant = get_plant(model)
+    p = np.ascontiguousarray(parameters, dtype=np.float64)
+    Y = np.empty((X.shape[0], 6))
+    for i, x in enumerate(X):
+        f, G = plant.drift_and_gain(np.ascontiguousarray(x), p)
+        Y[i, 0:2] = f
+        Y[i, 2:6] = np.asarray(G).ravel()
+    return Y
+
+
+@functools.lru_cache(maxsize=8)
+def fit_plant_model(
+    model: str,
+    parameters: tuple[float, ...],
+    grid: GaussianGrid,
+    ridge: float = DEFAULT_RIDGE,
+    n_fit: int = 4000,
+    n_holdout: int = 1000,
+    seed: int = FIT_SEED,
+) -> FuzzyModelFit:
+    """Fit θ and w to plant ``model``'s own f and G over its declared ranges; cached.
+
+    The counterpart of :func:`fit_nominal_model` for a plant of another family than the
+    pendulum: states are drawn uniformly from the plant's
+    :attr:`~afsmc.plants.contract.Plant.fuzzy_ranges` (not :data:`FIT_REGION`), the targets
+    are its :attr:`~afsmc.plants.contract.Plant.drift_and_gain`; the least squares are the
+    same, on one BLAS thread.
+
+    Parameters
+    ----------
+    model : str
+        A registered plant.
+    parameters : tuple of float
+        Its packed parameters (a tuple, so that the fit can be cached).
+    grid : GaussianGrid
+        The rule base (normally :func:`plant_grid`).
+    ridge : float
+        Tikhonov λ > 0.
+    n_fit, n_holdout : int
+        Numbers of fit and held-out states.
+    seed : int
+        Seed of both samples.
+
+    Returns
+    -------
+    FuzzyModelFit
+        Read-only arrays shared by every caller.
+    """
+    ranges = get_plant(model).fuzzy_ranges
+    p = np.array(parameters, dtype=np.float64)
+    with threadpool_limits(limits=1):
+        rng = np.random.Generator(np.random.PCG64(seed))
+
+        def draw(n: int) -> np.ndarray:
+            X = np.empty((n, 4))
+            for k, (low, high) in enumerate(ranges):
+                X[:, k] = rng.uniform(low, high, n)
+            return X
+
+        X, X_out = draw(n_fit), draw(n_holdout)
+        Y, Y_out = plant_targets(model, p, X), plant_targets(model, p, X_out)
+        return _fit_samples(grid, ridge, X, X_out, Y, Y_out)
 
 
 def bound_above(values: np.ndarray) -> float:

@@ -23,27 +23,51 @@ its rivals have, to test what that information is worth:
     fitted maxima (:func:`afsmc.nominal_fit.bound_above`), as the fuzzy SMC does; the projection
     then never binds in practice. ``initial_gain = "measured"`` is refused with it: the fit
     already estimates G at every state of the region.
+
+On a nominal model of another family than the pendulum (``model = "arm"``), G (eq. 1) is that
+plant's own (:attr:`afsmc.plants.contract.Plant.drift_and_gain`) and the fit is
+:func:`afsmc.nominal_fit.fit_plant_model` over the ranges the plant declares; the pendulum's
+path (``model = "paper"``) is unchanged. The design bounds of eq. 26 and of the projection on
+such a plant are :func:`plant_design_bounds`: the largest |f_i| and |g_ij| of the plant over
+its declared ranges and its scenario family (its first mismatch parameter, the arm's payload
+``me``, × :data:`FAMILY_RANGE`), rounded up to two significant digits — the role the paper's
+|f|max = 16 and |g|max = 1.9 play for the pendulum (which cover its m1 × 0.5 … 2 family,
+max |f| = 11.2, max |g| = 1.5).
 """
 
 from __future__ import annotations
 
+import functools
+import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from afsmc.fuzzy import GaussianGrid
-from afsmc.nominal_fit import DEFAULT_RIDGE, FuzzyModelFit, bound_above, fit_nominal_model
+from afsmc.nominal_fit import (
+    DEFAULT_RIDGE,
+    FuzzyModelFit,
+    bound_above,
+    fit_nominal_model,
+    fit_plant_model,
+)
 from afsmc.plant import PendulumParameters, drift_and_gain
+from afsmc.plants.registry import get_plant
 
 __all__ = [
+    "FAMILY_RANGE",
     "INITIAL_GAINS",
     "INITIAL_MODELS",
     "StartingPoint",
     "check_start_choice",
     "measured_gain_rows",
+    "plant_design_bounds",
     "starting_point",
 ]
 
+FAMILY_RANGE = (0.5, 2.0)
+"""Factors of a plant's first mismatch parameter its design bounds cover (the study's range)."""
 INITIAL_GAINS = ("origin", "measured")
 """The values of ``initial_gain`` (the first is the default)."""
 INITIAL_MODELS = ("zero", "nominal")
@@ -112,6 +136,7 @@ def starting_point(
     nominal: PendulumParameters,
     bounds: tuple[float, float],
     default_bounds: tuple[float, float],
+    model: str = "paper",
 ) -> StartingPoint:
     """θ(0), w(0) and the projection bounds for a choice of ``initial_gain``, ``initial_model``.
 
@@ -122,12 +147,15 @@ def starting_point(
         See the module docstring (checked by :func:`check_start_choice`).
     grid : GaussianGrid
         The rule base.
-    nominal : PendulumParameters
-        The controller's nominal model.
+    nominal : PendulumParameters or object with ``as_array()``
+        The controller's nominal model's parameters.
     bounds : (float, float)
         The configured (theta_bound, w_bound).
     default_bounds : (float, float)
         Their defaults: a bound equal to its default is raised to the fit's maximum.
+    model : str
+        The registered plant whose model ``nominal`` parameterises (default the paper's
+        pendulum); of another family, its own G and :func:`~afsmc.nominal_fit.fit_plant_model`.
 
     Returns
     -------
@@ -136,8 +164,13 @@ def starting_point(
     check_start_choice("AFSMC", initial_gain, initial_model)
     n = grid.n_rules
     theta_bound, w_bound = bounds
+    pendulum = get_plant(model).family == "pendulum"
     if initial_model == "nominal":
-        fit = fit_nominal_model(nominal, grid, DEFAULT_RIDGE)
+        if pendulum:
+            fit = fit_nominal_model(nominal, grid, DEFAULT_RIDGE)
+        else:
+            packed = tuple(float(v) for v in nominal.as_array())
+            fit = fit_plant_model(model, packed, grid, DEFAULT_RIDGE)
         if theta_bound == default_bounds[0]:
             theta_bound = max(theta_bound, bound_above(fit.theta))
         if w_bound == default_bounds[1]:
@@ -146,12 +179,20 @@ def starting_point(
     theta0 = np.zeros((2, n))
     if initial_gain == "measured":
         return StartingPoint(theta0, np.zeros((2, 2, n)), True, theta_bound, w_bound)
-    _, G0 = drift_and_gain(np.zeros(4), nominal.as_array())
+    _, G0 = _gain_model(model)(np.zeros(4), nominal.as_array())
     w0 = np.ascontiguousarray(np.broadcast_to(G0[:, :, None], (2, 2, n)))
     return StartingPoint(theta0, w0, False, theta_bound, w_bound)
 
 
-def measured_gain_rows(x0: np.ndarray, nominal: PendulumParameters, w_bound: float) -> np.ndarray:
+def _gain_model(model: str) -> Any:
+    """The (f, G) function of plant ``model``: the paper's compiled one for the pendulum."""
+    plant = get_plant(model)
+    return drift_and_gain if plant.family == "pendulum" else plant.drift_and_gain
+
+
+def measured_gain_rows(
+    x0: np.ndarray, nominal: PendulumParameters, w_bound: float, model: str = "paper"
+) -> np.ndarray:
     """(g11, g12, g21, g22) of the nominal G (eq. 1) at the measured x(0): w(0)'s four rows.
 
     Parameters
@@ -162,6 +203,8 @@ def measured_gain_rows(x0: np.ndarray, nominal: PendulumParameters, w_bound: flo
         The controller's nominal model.
     w_bound : float
         The projection bound M_w: a row beyond it would be clipped at the first update.
+    model : str
+        The registered plant whose G is evaluated (default the paper's pendulum).
 
     Returns
     -------
@@ -179,8 +222,8 @@ def measured_gain_rows(x0: np.ndarray, nominal: PendulumParameters, w_bound: flo
             f"AFSMC.initial_gain = 'measured': x0 = {x0!r}, expected at least 4 finite "
             "numbers (q1, q2, q1_dot, q2_dot, ...)"
         )
-    _, G = drift_and_gain(np.ascontiguousarray(x[:4]), nominal.as_array())
-    rows = np.ascontiguousarray(G.ravel())
+    _, G = _gain_model(model)(np.ascontiguousarray(x[:4]), nominal.as_array())
+    rows = np.ascontiguousarray(np.asarray(G).ravel())
     worst = float(np.max(np.abs(rows)))
     if not worst <= w_bound:
         raise ValueError(
@@ -188,3 +231,38 @@ def measured_gain_rows(x0: np.ndarray, nominal: PendulumParameters, w_bound: flo
             f"size {worst:.4g}, expected ≤ w_bound = {w_bound:.4g} (raise w_bound)"
         )
     return rows
+
+
+@functools.lru_cache(maxsize=8)
+def plant_design_bounds(model: str, points: int = 9) -> tuple[tuple[float, float], np.ndarray]:
+    """|f_i|max and |g_ij|max of plant ``model`` over its ranges and scenario family.
+
+    Parameters
+    ----------
+    model : str
+        A registered plant.
+    points : int
+        Grid points per input over :attr:`~afsmc.plants.contract.Plant.fuzzy_ranges`; the
+        family is 7 factors of the plant's first mismatch parameter over :data:`FAMILY_RANGE`.
+
+    Returns
+    -------
+    f_max : (float, float)
+        The largest |f_i|, rounded up by :func:`~afsmc.nominal_fit.bound_above`.
+    g_max : ndarray, shape (2, 2)
+        The largest |g_ij|, rounded up the same way (read-only).
+    """
+    plant = get_plant(model)
+    axes = [np.linspace(low, high, points) for low, high in plant.fuzzy_ranges]
+    states = np.array(list(itertools.product(*axes)))
+    f_abs, g_abs = np.zeros(2), np.zeros((2, 2))
+    key = plant.mismatch[0]
+    for factor in np.linspace(FAMILY_RANGE[0], FAMILY_RANGE[1], 7):
+        p = plant.packed({key: float(factor)})
+        for x in states:
+            f, G = plant.drift_and_gain(np.ascontiguousarray(x), p)
+            f_abs = np.maximum(f_abs, np.abs(f))
+            g_abs = np.maximum(g_abs, np.abs(np.asarray(G)))
+    g_max = np.array([[bound_above(np.array([v])) for v in row] for row in g_abs])
+    g_max.flags.writeable = False
+    return (bound_above(f_abs[:1]), bound_above(f_abs[1:])), g_max

@@ -12,6 +12,13 @@ consequents lie far outside the AFSMC's projection bounds |θ| ≤ 16, |w| ≤ 1
 on one BLAS thread). Clipping them to the paper's bounds would wreck the fit, so this baseline
 raises ``theta_bound`` and ``w_bound`` to the fitted maxima (rounded up,
 :func:`afsmc.nominal_fit.bound_above`); with adaptation off the bounds do nothing else.
+
+``nominal_model`` (an :class:`~afsmc.adaptive.AFSMCParameters` field, default ``"paper"``: all of
+the above) may name a plant of another family (``"arm"``). Then the rule base is
+:func:`afsmc.nominal_fit.plant_grid` (5 sets per input, centres spanning that plant's declared
+ranges, σ = 0.6 × spacing), the fit is :func:`afsmc.nominal_fit.fit_plant_model` (the plant's
+own f and G on states drawn from those ranges), and the bounds of eq. 26 left at their
+defaults are the plant's (:func:`afsmc.starting_point.plant_design_bounds`).
 """
 
 from __future__ import annotations
@@ -21,7 +28,12 @@ from typing import Any
 
 import numpy as np
 
-from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters, afsmc_kernel
+from afsmc.adaptive import (
+    AdaptiveFuzzySlidingMode,
+    AFSMCParameters,
+    afsmc_kernel,
+    with_plant_bounds,
+)
 from afsmc.adaptive_layout import AFSMC_LAYOUT
 from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID
@@ -33,10 +45,13 @@ from afsmc.nominal_fit import (
     FuzzyModelFit,
     bound_above,
     fit_nominal_model,
+    fit_plant_model,
     model_targets,
+    plant_grid,
     sample_region,
 )
 from afsmc.plant import NOMINAL, PendulumParameters
+from afsmc.plants.nominal import checked_fuzzy_model, nominal_for
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_number
 
@@ -65,8 +80,8 @@ class FuzzySlidingMode(Controller):
         Surface, switching, hitting and blend values (the AFSMC's defaults); adaptation gains
         are ignored (``adaptation_scale`` is forced to 0). If the bounds are the AFSMC's
         defaults they are raised to the fitted maxima (module docstring).
-    nominal : PendulumParameters
-        Model that is fitted.
+    nominal : PendulumParameters or object with ``as_array()``
+        Model that is fitted (default: the nominal parameters of ``params.nominal_model``).
     ridge : float
         Ridge λ of the fit (default :data:`DEFAULT_RIDGE`).
     name : str
@@ -80,8 +95,6 @@ class FuzzySlidingMode(Controller):
         The composed controller whose kernel, parameters and state this one uses.
     """
 
-    plant_family = "pendulum"
-    """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
     kernel = staticmethod(afsmc_kernel)  # the AFSMC's own, with frozen consequents
     layout = AFSMC_LAYOUT
 
@@ -92,10 +105,12 @@ class FuzzySlidingMode(Controller):
         ridge: float = DEFAULT_RIDGE,
         name: str = "fsmc",
     ) -> None:
-        if not isinstance(nominal, PendulumParameters):
+        params = params if params is not None else AFSMCParameters()
+        model = checked_fuzzy_model("fsmc.nominal_model", params.nominal_model)
+        self.plant_family = model.family
+        if model.family == "pendulum" and not isinstance(nominal, PendulumParameters):
             raise TypeError(f"fsmc.nominal: got {nominal!r}, expected PendulumParameters")
         ridge = checked_number("fsmc", "ridge", ridge, 0.0, strict=True)
-        params = params if params is not None else AFSMCParameters()
         defaults = AFSMCParameters()
         for field in _FIXED_START:
             if getattr(params, field) != getattr(defaults, field):
@@ -103,7 +118,16 @@ class FuzzySlidingMode(Controller):
                     f"fsmc.{field}: got {getattr(params, field)!r}, expected "
                     f"{getattr(defaults, field)!r} (fsmc's consequents start, and stay, at the fit)"
                 )
-        self.fit = fit_nominal_model(nominal, PAPER_GRID, ridge)
+        if model.family == "pendulum":  # the paper's path, unchanged
+            grid = PAPER_GRID
+            self.fit = fit_nominal_model(nominal, grid, ridge)
+        else:
+            nominal = nominal_for("fsmc.nominal", model.name, nominal)
+            grid = plant_grid(model.name)
+            packed = tuple(float(v) for v in nominal.as_array())
+            self.fit = fit_plant_model(model.name, packed, grid, ridge)
+            params, bound_defaults = with_plant_bounds(params, model.name)
+            defaults = replace(defaults, theta_bound=bound_defaults[0], w_bound=bound_defaults[1])
         theta_bound, w_bound = params.theta_bound, params.w_bound
         if theta_bound == defaults.theta_bound:
             theta_bound = max(theta_bound, bound_above(self.fit.theta))
@@ -115,7 +139,7 @@ class FuzzySlidingMode(Controller):
         self.ridge = ridge
         self.name = name
         self.afsmc = AdaptiveFuzzySlidingMode(
-            self.params, PAPER_GRID, nominal, theta0=self.fit.theta, w0=self.fit.w, name=name
+            self.params, grid, nominal, theta0=self.fit.theta, w0=self.fit.w, name=name
         )
 
     def parameters(self) -> np.ndarray:
@@ -139,6 +163,10 @@ class FuzzySlidingMode(Controller):
     def describe(self) -> dict[str, Any]:
         skip = (*_NOT_APPLICABLE, *_FIXED_START)
         info = {k: v for k, v in asdict(self.params).items() if k not in skip}
+        if info["nominal_model"] == "paper":  # the pendulum's description as before
+            del info["nominal_model"]
+        else:
+            info["grid"] = self.afsmc.grid.describe()
         holdout = self.fit.summary()
         return {"name": self.name, **info, "ridge": self.ridge, "fit_holdout_rms": holdout}
 

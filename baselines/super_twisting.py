@@ -63,6 +63,20 @@ gains). Measured on the sample-period sweep of the report: it lowers TV(u) by 37
 nominal plant and doubles the nominal tail RMS (2.5e-5 against 1.3e-5 rad at 1 ms), while
 on m1 × 0.5 and × 2 its tail RMS is 2.6 and 7 times lower.
 
+On the arm (``nominal_model = "arm"``). The kernel is :func:`sta_arm_kernel`, the same
+sample with the arm's compiled f, G (:func:`afsmc.plant_models.drift_and_gain_scalar_of` with
+the ARM code, a compile-time constant, so :func:`sta_kernel` and its packed p are unchanged),
+and the gains come from the same rules with L, Γm, ΓM of the arm
+(:mod:`baselines.sta_plant`: the mismatch of f under the payload me × 0.5 … 2, the same
+disturbance bounds, over the arm's declared ranges and 1.2 × its reference's peak q̈). One
+step differs: the symmetric bound Γm = 1 − β, ΓM = 1 + β is vacuous there (β = 1.21: at
+me × 0.5 the arm's M = H⁻¹(me) H(nominal) has M_ii far above 1), so Γm and ΓM are the
+one-sided bounds 0.95 min (M_ii − |M_ij|) and 1.05 max (M_ii + |M_ij|) (0.31 and 2.26).
+Measured: L = 2.4e3 (its f-mismatch term 2.41e3: f is quadratic in q̇, over |q̇2| ≤ 6 and
+|q̈2| ≤ 37), so the Levant rule gives k1 = 1.36e3, k2 = 1.56e4. With k1 Ts ≈ 1.4 the sampled
+k1 |s|^½ term alone sets a period-2 cycle of |s| ≈ 0.45 and |u| ≈ 7e3 N·m: the rule is
+followed, not tuned, and the tail error it leaves on the arm (≈ 1e-2 rad) is that cycle's bias.
+
 What the conditions do not cover. (1) The STA needs a Lipschitz perturbation: a step or an
 impulse of d makes δ̇ unbounded (a Dirac), so s is knocked off the surface and the algorithm
 re-converges in finite time afterwards from the new (s, w) — no guarantee holds across the
@@ -101,10 +115,12 @@ from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import inverse_2x2
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
-from afsmc.plant_models import PAPER, drift_and_gain_scalar_of
+from afsmc.plant_models import ARM, PAPER, drift_and_gain_scalar_of
+from afsmc.plants.nominal import checked_fuzzy_model, nominal_for
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array, checked_number
 from baselines.matched_gain import MASS_RANGE, measure_family
+from baselines.sta_plant import plant_perturbation
 
 __all__ = [
     "DESIGN_BOX",
@@ -118,6 +134,8 @@ __all__ = [
     "levant_rate_limit",
     "moreno_osorio_gains",
     "perturbation_rate_bound",
+    "plant_gains",
+    "sta_arm_kernel",
     "sta_kernel",
 ]
 
@@ -314,6 +332,28 @@ def _default_gains(rule: str = "levant") -> tuple[float, float]:
     return design_gains(perturbation_rate_bound(), 1.0 - beta, 1.0 + beta)
 
 
+@functools.lru_cache(maxsize=4)
+def plant_gains(model: str, rule: str = "levant") -> tuple[float, float]:
+    """The gains of ``rule`` on plant ``model`` of another family (:mod:`baselines.sta_plant`).
+
+    Parameters
+    ----------
+    model : str
+        A registered plant of another family than the pendulum (``"arm"``).
+    rule : {"levant", "moreno-osorio"}
+        :func:`design_gains` with L, Γm, ΓM, or :func:`moreno_osorio_gains` with L, Γm.
+
+    Returns
+    -------
+    (float, float)
+        (k1, k2).
+    """
+    bound = plant_perturbation(model)
+    if rule == "moreno-osorio":
+        return moreno_osorio_gains(bound.L, bound.gamma_min)
+    return design_gains(bound.L, bound.gamma_min, bound.gamma_max)
+
+
 @dataclass(frozen=True)
 class STAParameters:
     """Design values of ``"sta-smc"``; scalars are broadcast to both outputs.
@@ -332,6 +372,10 @@ class STAParameters:
         Multiplies both gains k1 and k2, given or from the rule, where the controller packs
         them (> 0; default 1; :attr:`applied_gains` are the gains applied). The
         robustness–effort frontier (``study/configs/frontier.toml``) sweeps it.
+    nominal_model : str
+        The nominal model of f̂, Ĝ (default ``"paper"``: everything above). ``"arm"``: the
+        arm's compiled model, and the rule's gains from the arm's L, Γm, ΓM
+        (:func:`baselines.sta_plant.plant_perturbation`).
     """
 
     alpha1: tuple[float, float] = (2.0, 2.0)
@@ -339,6 +383,7 @@ class STAParameters:
     k2: tuple[float, float] | None = None
     gains: str = "levant"
     gain_scale: float = 1.0
+    nominal_model: str = "paper"
 
     def __post_init__(self) -> None:
         if self.gains not in GAIN_RULES:
@@ -347,8 +392,13 @@ class STAParameters:
             )
         scale = checked_number("sta-smc", "gain_scale", self.gain_scale, strict=True)
         object.__setattr__(self, "gain_scale", scale)
+        checked_fuzzy_model("sta-smc.nominal_model", self.nominal_model, compiled=True)
         missing = self.k1 is None or self.k2 is None
-        k1, k2 = _default_gains(self.gains) if missing else (0.0, 0.0)
+        k1, k2 = (0.0, 0.0)
+        if missing and self.nominal_model == "paper":
+            k1, k2 = _default_gains(self.gains)
+        elif missing:
+            k1, k2 = plant_gains(self.nominal_model, self.gains)
         defaults = {
             "alpha1": self.alpha1,
             "k1": self.k1 if self.k1 is not None else k1,
@@ -389,6 +439,34 @@ def _channel(
     return r[4 + i] - f + p[_ALPHA1 + i] * edot + v
 
 
+@numba.njit(cache=True, inline="always")
+def _sample(
+    kind: int,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
+    """One STA sample on the nominal model of code ``kind`` (a compile-time constant)."""
+    f0, f1, g00, g01, g10, g11 = drift_and_gain_scalar_of(kind, x[0], x[1], x[2], x[3], p[_PLANT:])
+    i00, i01, i10, i11, det = inverse_2x2(g00, g01, g10, g11)
+    if not abs(det) > 1e-12:
+        u[0] = u[1] = 0.0
+        for i in range(4):
+            diag[i] = 0.0
+        return STATUS_SINGULAR_GAIN
+    b0 = _channel(0, f0, dt, x, r, z, p, diag)
+    b1 = _channel(1, f1, dt, x, r, z, p, diag)
+    u[0] = i00 * b0 + i01 * b1
+    u[1] = i10 * b0 + i11 * b1
+    diag[2] = 0.0
+    diag[3] = 0.0
+    return STATUS_OK
+
+
 @numba.njit(cache=True)
 def sta_kernel(
     t: float,
@@ -405,20 +483,26 @@ def sta_kernel(
     p = (α1, k1, k2, nominal m0, m1, l, g); diag = (s1, s2, 0, 0). In scalars: nothing is
     allocated per sample.
     """
-    f0, f1, g00, g01, g10, g11 = drift_and_gain_scalar_of(PAPER, x[0], x[1], x[2], x[3], p[_PLANT:])
-    i00, i01, i10, i11, det = inverse_2x2(g00, g01, g10, g11)
-    if not abs(det) > 1e-12:
-        u[0] = u[1] = 0.0
-        for i in range(4):
-            diag[i] = 0.0
-        return STATUS_SINGULAR_GAIN
-    b0 = _channel(0, f0, dt, x, r, z, p, diag)
-    b1 = _channel(1, f1, dt, x, r, z, p, diag)
-    u[0] = i00 * b0 + i01 * b1
-    u[1] = i10 * b0 + i11 * b1
-    diag[2] = 0.0
-    diag[3] = 0.0
-    return STATUS_OK
+    return _sample(PAPER, dt, x, r, z, p, u, diag)
+
+
+@numba.njit(cache=True)
+def sta_arm_kernel(
+    t: float,
+    dt: float,
+    x: np.ndarray,
+    r: np.ndarray,
+    z: np.ndarray,
+    p: np.ndarray,
+    u: np.ndarray,
+    diag: np.ndarray,
+) -> int:
+    """:func:`sta_kernel` on the arm's nominal model: p = (α1, k1, k2, nominal a1 … a4)."""
+    return _sample(ARM, dt, x, r, z, p, u, diag)
+
+
+_KERNELS = {PAPER: sta_kernel, ARM: sta_arm_kernel}
+"""The compiled sample of each nominal model (the model code is a constant in each)."""
 
 
 class SuperTwisting(Controller):
@@ -428,8 +512,9 @@ class SuperTwisting(Controller):
     ----------
     params : STAParameters, optional
         Design values (default: α1 = 2, gains from :func:`design_gains`).
-    nominal : PendulumParameters
-        The model the controller believes in.
+    nominal : PendulumParameters or object with ``as_array()``
+        The model the controller believes in (default: the nominal parameters of
+        ``params.nominal_model``).
     name : str
         Registry name carried into results.
     designed : bool
@@ -437,8 +522,6 @@ class SuperTwisting(Controller):
         :meth:`information`.
     """
 
-    plant_family = "pendulum"
-    """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
     kernel = staticmethod(sta_kernel)
     layout = LAYOUT
 
@@ -450,9 +533,18 @@ class SuperTwisting(Controller):
         *,
         designed: bool = True,
     ) -> None:
-        if not isinstance(nominal, PendulumParameters):
-            raise TypeError(f"sta-smc.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = params if params is not None else STAParameters()
+        model = checked_fuzzy_model(
+            "sta-smc.nominal_model", self.params.nominal_model, compiled=True
+        )
+        self.plant_family = model.family
+        if model.family == "pendulum":  # the paper's path, unchanged
+            if not isinstance(nominal, PendulumParameters):
+                raise TypeError(f"sta-smc.nominal: got {nominal!r}, expected PendulumParameters")
+        else:
+            nominal = nominal_for("sta-smc.nominal", model.name, nominal)
+            assert model.model_code is not None  # checked_fuzzy_model(compiled=True)
+            self.kernel = _KERNELS[int(model.model_code)]
         self.nominal = nominal
         self.name = name
         self._designed = designed
@@ -470,6 +562,21 @@ class SuperTwisting(Controller):
 
     def information(self) -> ControllerInformation:
         designed = self._designed
+        if self.params.nominal_model != "paper":
+            return ControllerInformation(
+                drift=f"f(x): the nominal ({self.params.nominal_model}) model's, state dependent",
+                gain=f"G(x): the nominal ({self.params.nominal_model}) model's, state dependent",
+                bounds=(
+                    "L and Γm, ΓM measured over the plant's payload family and declared ranges "
+                    "(baselines.sta_plant)"
+                    if designed
+                    else "none: k1, k2 are given design values"
+                ),
+                disturbance=(
+                    "a 0.2 N·m, 0.5 Hz sinusoid's rate and size inside L" if designed else "none"
+                ),
+                reference="y_d, ẏ_d, ÿ_d",
+            )
         return ControllerInformation(
             drift="f(x): the nominal model's, state dependent",
             gain="G(x): the nominal model's, state dependent",
@@ -499,6 +606,11 @@ class SuperTwisting(Controller):
             "k2": self.params.applied_gains[1],
             **({"gains": self.params.gains} if self.params.gains != "levant" else {}),
             **({"gain_scale": self.params.gain_scale} if self.params.gain_scale != 1.0 else {}),
+            **(
+                {"nominal_model": self.params.nominal_model}
+                if self.params.nominal_model != "paper"
+                else {}
+            ),
         }
 
 

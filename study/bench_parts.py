@@ -149,7 +149,7 @@ def print_parts() -> None:
     ctrl = AdaptiveFuzzySlidingMode()
     frozen = AdaptiveFuzzySlidingMode(AFSMCParameters(adaptation_scale=0.0))
     p, z0 = ctrl.parameters(), ctrl.initial_state(np.zeros(4))
-    n, n_sets = ctrl.grid.n_rules, len(ctrl.grid.centres)
+    n, n_sets = ctrl.grid.n_rules, ctrl.grid.n_sets
     header = AFSMC_LAYOUT.unpack(p)  # the defaults: θ0, w0 row-constant (the kernel's path)
     xs = np.random.default_rng(1).normal(scale=0.1, size=(_SAMPLES, 4))
     xi, mu = ctrl.grid.basis(xs[0]), np.empty(4 * n_sets + 2 * n_sets**2)

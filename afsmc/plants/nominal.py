@@ -14,9 +14,10 @@ from typing import Any
 import numpy as np
 
 from afsmc.plant import NOMINAL
-from afsmc.plants.registry import get_plant
+from afsmc.plants.contract import Plant
+from afsmc.plants.registry import PlantLoadError, available_plants, get_plant
 
-__all__ = ["PackedParameters", "nominal_for"]
+__all__ = ["PackedParameters", "checked_fuzzy_model", "nominal_for"]
 
 
 class PackedParameters:
@@ -69,3 +70,51 @@ def nominal_for(owner: str, model: str, given: Any) -> Any:
             f"{model!r} ({expected} values)"
         )
     return given
+
+
+def checked_fuzzy_model(owner: str, name: object, *, compiled: bool = False) -> Plant:
+    """The plant a controller built on the paper's pendulum or on a plant's own model names.
+
+    The controllers whose design is tied to the paper's model (its fit, bounds and
+    certificates: ``afsmc``, ``fsmc``, ``sta-smc``) serve either the paper's pendulum
+    (``"paper"``, their original path) or a plant of another family through that plant's own
+    declaration; a second model of the pendulum family (``"rigid"``) has no such path.
+
+    Parameters
+    ----------
+    owner : str
+        Field named in errors, e.g. ``"AFSMC.nominal_model"``.
+    name : object
+        The value given.
+    compiled : bool
+        Also require a built-in compiled model (:attr:`Plant.model_code`), for a kernel that
+        inlines it.
+
+    Returns
+    -------
+    Plant
+
+    Raises
+    ------
+    ValueError
+        Naming ``owner`` and the value, if it is not a registered plant, is a pendulum-family
+        plant other than ``"paper"``, or (``compiled``) has no compiled model.
+    """
+    try:
+        plant = get_plant(name) if isinstance(name, str) else None
+    except (KeyError, PlantLoadError):
+        plant = None
+    if plant is None:
+        known = ", ".join(repr(p) for p in available_plants())
+        raise ValueError(f"{owner}: got {name!r}, expected a registered plant ({known})")
+    if plant.family == "pendulum" and plant.name != "paper":
+        raise ValueError(
+            f"{owner}: got {name!r}, expected 'paper' or a plant of another family than the "
+            "pendulum (the pendulum's design is the paper model's)"
+        )
+    if compiled and plant.model_code is None:
+        raise ValueError(
+            f"{owner}: got {name!r}, expected a plant with a built-in compiled model "
+            "(afsmc.plant_models)"
+        )
+    return plant
