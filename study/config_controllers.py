@@ -11,9 +11,8 @@ by ``family`` (default: the entry's label as written, template and all).
 
 from __future__ import annotations
 
-import functools
+import dataclasses
 import itertools
-import json
 import math
 import re
 from dataclasses import dataclass, field
@@ -30,7 +29,7 @@ CONTROLLER_KEYS = ("label", "name", "params", "sweep", "family")
 RESERVED_PARAMS = {
     "nominal": "the controller's nominal model is an object, not a config value (the study "
     "varies the true plant through axes.mass; model-based controllers take "
-    'nominal_model = "paper" or "rigid")',
+    'nominal_model = "paper", "rigid" or "arm")',
     "name": 'the name results carry is the entry\'s label (set label = "...")',
 }
 """Factory keywords a config cannot set, and why (the message of the error)."""
@@ -42,6 +41,8 @@ class ControllerEntry:
 
     ``family`` names the config entry it came from (every controller of one swept entry shares
     it) and ``swept`` the parameters that entry sweeps (empty for an entry without a sweep).
+    ``plant_family`` is the family of plants the built controller serves
+    (:attr:`afsmc.controller.Controller.plant_family`; None: any, or not built).
     """
 
     label: str
@@ -49,6 +50,7 @@ class ControllerEntry:
     params: dict[str, Any] = field(default_factory=dict)
     family: str = ""
     swept: tuple[str, ...] = ()
+    plant_family: str | None = None
 
 
 def parse_controllers(where: Where, value: Any, check: bool) -> tuple[ControllerEntry, ...]:
@@ -83,7 +85,7 @@ def parse_controllers(where: Where, value: Any, check: bool) -> tuple[Controller
                 )
             seen[entry.label] = at.field
             if check:
-                _build_once(at, entry)
+                entry = _build_once(at, entry)
             entries.append(entry)
     return tuple(entries)
 
@@ -129,20 +131,10 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-@functools.lru_cache(maxsize=256)
-def _family(name: str, params: str) -> str | None:
-    return make_controller(name, **json.loads(params)).plant_family
-
-
-def controller_family(entry: ControllerEntry) -> str | None:
-    """The plant family the controller of ``entry`` serves (None: any), built once per
-    process and parameters (:attr:`afsmc.controller.Controller.plant_family`)."""
-    return _family(entry.name, json.dumps(entry.params, sort_keys=True))
-
-
-def _build_once(at: Where, entry: ControllerEntry) -> None:
+def _build_once(at: Where, entry: ControllerEntry) -> ControllerEntry:
+    """``entry`` with the plant family of its controller, built once to check its values."""
     try:
-        make_controller(entry.name, **entry.params)
+        built = make_controller(entry.name, **entry.params)
     except Exception as exc:  # a factory that breaks on a value is that value's fault
         message = str(exc)
         key = next(
@@ -153,6 +145,7 @@ def _build_once(at: Where, entry: ControllerEntry) -> None:
         raise field_at.error(
             value, f"a value the {entry.name!r} controller accepts ({message})"
         ) from None
+    return dataclasses.replace(entry, plant_family=built.plant_family)
 
 
 def _names(message: str, key: str) -> bool:

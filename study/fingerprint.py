@@ -14,6 +14,11 @@ would give it. The parts (kept beside the hash so a rerun can say what changed):
     below), by module name.
 ``packages``
     Versions of the packages that affect numbers (:data:`NUMERIC_PACKAGES`).
+``plant``
+    The run's plant (:func:`plant_part`): its declaration's values (states, parameters, bounds,
+    reference, ranges…) and the SHA-256 of every module its declaration, dynamics and f, G
+    come from, with their closure (a plugin plant's own modules among them: plants are found
+    through entry points, so the run path does not import them).
 
 Which modules are hashed (:func:`code_hashes`) is derived, never listed: it is the module
 closure (:func:`module_closure`) of the run path, :data:`RUN_PATH` (the module that executes
@@ -72,6 +77,7 @@ __all__ = [
     "describe_change",
     "fingerprint",
     "module_closure",
+    "plant_part",
     "run_parts",
 ]
 
@@ -321,8 +327,44 @@ def controller_parts(controller: Controller) -> dict[str, Any]:
     }
 
 
+@functools.cache
+def plant_part(name: str) -> dict[str, Any]:
+    """The fingerprint part of plant ``name``: its declaration and its code.
+
+    Parameters
+    ----------
+    name : str
+        A registered plant.
+
+    Returns
+    -------
+    dict
+        ``declaration`` (every field but the functions, as plain values) and ``code`` (module →
+        SHA-256, the closure of the modules of the declaration, its derivative, its f and G
+        and its packing).
+    """
+    from afsmc.plants.registry import get_plant, plant_module
+
+    plant = get_plant(name)
+    declaration = {
+        key: json_safe(getattr(plant, key))
+        for key in plant.__dataclass_fields__
+        if key not in ("derivative", "drift_and_gain", "pack")
+    }
+    roots = {plant_module(name)}
+    for function in (plant.derivative, plant.drift_and_gain, plant.pack):
+        module = _module_of(function)
+        if module:
+            roots.add(module)
+    code = {m: _source_sha256(m) for m in module_closure(tuple(sorted(r for r in roots if r)))}
+    return {"declaration": declaration, "code": code}
+
+
 def run_parts(
-    run_id: str, controller: Controller, shared: Mapping[str, Any] | None = None
+    run_id: str,
+    controller: Controller,
+    shared: Mapping[str, Any] | None = None,
+    plant: str | None = None,
 ) -> dict[str, Any]:
     """The fingerprint parts of one run (see the module docstring).
 
@@ -334,6 +376,8 @@ def run_parts(
         The run's controller, as built.
     shared : mapping, optional
         ``controller_parts(controller)`` if already computed (it is not recomputed).
+    plant : str, optional
+        The run's plant (its ``plant`` part, :func:`plant_part`); None: no plant part.
 
     Returns
     -------
@@ -341,7 +385,10 @@ def run_parts(
         The parts, ``spec`` among them.
     """
     base = controller_parts(controller) if shared is None else shared
-    return {**base, "spec": run_id}
+    parts = {**base, "spec": run_id}
+    if plant is not None:
+        parts["plant"] = plant_part(plant)
+    return parts
 
 
 def fingerprint(parts: Mapping[str, Any]) -> str:
@@ -385,4 +432,13 @@ def describe_change(label: str, old: Mapping[str, Any] | None, new: Mapping[str,
         reasons.append(f"package versions changed ({', '.join(diff)})")
     if old.get("spec") != new.get("spec"):
         reasons.append("spec changed")
+    old_plant, new_plant = old.get("plant") or {}, new.get("plant") or {}
+    if old_plant != new_plant:
+        modules = sorted(
+            name
+            for name in set(old_plant.get("code", {})) | set(new_plant.get("code", {}))
+            if old_plant.get("code", {}).get(name) != new_plant.get("code", {}).get(name)
+        )
+        what = f"code ({', '.join(modules)})" if modules else "declaration"
+        reasons.append(f"plant {what} changed")
     return "; ".join(reasons) or "fingerprint changed"

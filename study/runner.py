@@ -87,7 +87,7 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
         if key not in built:
             controller = make_controller(spec.controller.name, **spec.controller.params)
             built[key] = (controller, controller_parts(controller))
-        parts = run_parts(spec.run_id, *built[key])
+        parts = run_parts(spec.run_id, *built[key], plant=spec.scenario.plant)
         out[spec.run_id] = (parts, fingerprint(parts))
     return out
 

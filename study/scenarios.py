@@ -29,7 +29,6 @@ from study.config_axes import (
     MassEntry,
     NoiseEntry,
 )
-from study.config_controllers import controller_family
 from study.disturbances import Disturbance
 from study.reference import Reference
 from study.simulator import SimulationSettings, plant_reference
@@ -412,9 +411,7 @@ def _check_plants(config: StudyConfig, scenarios: list[Scenario]) -> None:
             )
     plants = [get_plant(name) for name in sorted({s.plant for s in scenarios})]
     for controller in config.controllers:
-        family = (
-            controller_family(controller) if any(p.family != "pendulum" for p in plants) else None
-        )
+        family = controller.plant_family
         for plant in plants:
             if family is not None and family != plant.family:
                 raise ConfigError(

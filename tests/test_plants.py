@@ -217,3 +217,27 @@ def test_an_unmeasured_state_reads_zero_and_noise_goes_only_to_its_channel():
     assert first[0] != 0.1
     assert abs(first[0] - 0.1) < 0.01
     assert np.all(first[4:] == 0.0)
+
+
+def test_a_runs_fingerprint_holds_its_plants_declaration_and_modules():
+    """A plant is found through an entry point, so the run path does not import it: its
+    module and its declaration are a part of every run's fingerprint of their own."""
+    from study.fingerprint import describe_change, plant_part
+
+    arm = plant_part("arm")
+    assert {"afsmc.plants.arm", "afsmc.plants.arm_model"} <= set(arm["code"])
+    assert arm["declaration"]["upper"] == list(ARM.upper)
+    moved = dataclasses.replace(ARM, name="arm-moved-stops", upper=(3.0, 3.0, math.inf, math.inf))
+    register_plant(moved)
+    try:
+        other = plant_part("arm-moved-stops")
+    finally:
+        unregister_plant("arm-moved-stops")
+    assert other["declaration"]["upper"] != arm["declaration"]["upper"]
+    old = {"v": 1, "plant": arm}
+    new = {"v": 1, "plant": {**arm, "declaration": other["declaration"]}}
+    assert describe_change("smc", old, new) == "plant declaration changed"
+    edited = {**arm, "code": {**arm["code"], "afsmc.plants.arm": "0" * 64}}
+    assert describe_change("smc", old, {"v": 1, "plant": edited}) == (
+        "plant code (afsmc.plants.arm) changed"
+    )

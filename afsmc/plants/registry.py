@@ -26,6 +26,7 @@ __all__ = [
     "PlantLoadError",
     "available_plants",
     "get_plant",
+    "plant_module",
     "plant_origin",
     "refresh_plants",
     "register_plant",
@@ -120,6 +121,25 @@ def available_plants() -> list[str]:
             continue
         names.append(name)
     return names
+
+
+def plant_module(name: str) -> str:
+    """The module that declares plant ``name`` (its entry point's, or for one registered at
+    run time, the module of its derivative).
+
+    Raises
+    ------
+    KeyError
+        If no plant has that name.
+    """
+    if name in _runtime:
+        derivative = _runtime[name].derivative
+        function = getattr(derivative, "py_func", derivative)
+        return str(getattr(function, "__module__", "") or "")
+    ep = _discovered().get(name)
+    if ep is None:
+        raise KeyError(f"unknown plant {name!r}")
+    return ep.value.split(":")[0].strip()
 
 
 def plant_origin(name: str) -> tuple[str, str]:
