@@ -131,9 +131,11 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("substeps", "int ≥ 1", "1", "RK4 steps of the plant per sample."),
             K(
                 "reference",
-                '"paper", "exciting" or table',
+                '"paper", "exciting", "plant" or table',
                 '"paper"',
-                "The reference: the paper's printed "
+                "The reference: ``plant``, each run's plant's own default reference (the arm's "
+                "q_d = (30° (1 − cos 2πt), 45° (1 − cos 2πt)); the catalogue lists every plant's); "
+                "the paper's printed "
                 "q_d = ((π/15) sin t, (π/10) cos t); the exciting multisine for identification, "
                 "q_d1 = 0.16 sin(0.7 t) + 0.10 sin(1.9 t + π/3) + 0.07 sin(3.7 t + 2π/3), "
                 "q_d2 = 0.15 sin(0.9 t + π/2) + 0.09 sin(2.3 t + 5π/6) + 0.06 sin(4.3 t + π/6) "
@@ -226,8 +228,10 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "mass",
                 "table, list of numbers or list of tables",
                 "factors 1",
-                "Factors of the nominal m0, m1, l for the true plant: ``{m1 = [...], ...}`` "
-                "(product), a list of m1 factors, or a list of ``{m0, m1, l}``.",
+                "Factors of the true plant's nominal parameters, by name: the pendulum's m0, m1, l "
+                "or any parameter a plant lets a study scale (the arm's payload ``me``): "
+                "``{m1 = [...], ...}`` (product), a list of m1 factors, or a list of tables. A "
+                "factor on a parameter the scenario's plant does not have is refused.",
             ),
             K(
                 "initial_angles",
@@ -245,8 +249,10 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "plant",
                 "list of strings",
                 '["paper"]',
-                "True plants: ``paper`` (the paper's model) and/or ``rigid`` (a uniform thin "
-                "rigid rod); every controller keeps its own nominal model.",
+                "True plants, each a registered plant: ``paper`` (the paper's model), ``rigid`` "
+                "(a uniform thin rigid rod), ``arm`` (Slotine & Li's two-link arm) or a plugin's "
+                "(the catalogue lists them); every controller keeps its own nominal model, and "
+                "one that does not serve a plant's family is refused, naming both.",
             ),
             K("u_max", _NUMBERS, "[inf]", "Actuator saturation levels, N (``inf``: none)."),
             K(
@@ -291,7 +297,9 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "axes.mass",
         "table",
         "The product form of the mass axis (each key a factor "
-        "or a list of factors of NOMINAL; also a scenario's ``mass`` table).",
+        "or a list of factors of the plant's nominal parameter of that name; also a scenario's "
+        "``mass`` table). The pendulum's keys are below; another plant's are its parameters "
+        "(the catalogue), e.g. the arm's ``me``.",
         (
             K("m0", _NUMBERS, "1", "Factor of the carriage mass m0 = 1 kg."),
             K("m1", _NUMBERS, "1", "Factor of the pendulum mass m1 = 0.5 kg."),
@@ -336,10 +344,21 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 '"none"',
                 "A disturbance table, or the label of an ``axes.disturbance`` entry.",
             ),
-            K("mass", "number or table", "1", "An m1 factor, or a ``{m0, m1, l}`` table."),
+            K(
+                "mass",
+                "number or table",
+                "1",
+                "An m1 factor, or a table of factors by parameter name (``{m0, m1, l}``, "
+                "``{me}``).",
+            ),
             K("initial_angles", "[q1, q2]", "[0.2, 0.2]", "Initial angles, rad."),
             K("measurement_noise", "table", "{}", "A ``{q, qdot, seed}`` table."),
-            K("plant", "string", '"paper"', "True plant: ``paper`` or ``rigid``."),
+            K(
+                "plant",
+                "string",
+                '"paper"',
+                "True plant: a registered plant (``paper``, ``rigid``, ``arm`` or a plugin's).",
+            ),
             K("u_max", "number > 0", "inf", "Actuator saturation, N."),
             K("track_limit", "number > 0", "inf", "Carriage track half-length, m."),
             K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
