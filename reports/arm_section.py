@@ -17,14 +17,17 @@ import pandas as pd
 from reports.data import ResultSet, nominal_run_ids, scenario_axes
 from reports.figures import embed
 from reports.html import Paragraph, Section
+from reports.statistics import paired_comparison
 from reports.tables import axis_table, overall_table
 from reports.tracking import draw_tracking
 from reports.verdict import Verdict, verdict, verdict_table
 
-__all__ = ["ARM_REFERENCE", "arm_findings", "arm_section", "arm_verdict"]
+__all__ = ["ARM_REFERENCE", "GOLD", "arm_findings", "arm_section", "arm_verdict"]
 
 ARM_REFERENCE = "afsmc-cl"
 """The controller the arm's paired comparisons are made against (when the study runs it)."""
+GOLD = "slotine-li"
+"""The gold standard on the arm: the adaptive controller given the arm's regressor."""
 
 
 def arm_verdict(arm: ResultSet) -> Verdict:
@@ -68,18 +71,30 @@ def arm_findings(arm: ResultSet) -> list[str]:
     Returns
     -------
     list of str
-        The study in one sentence, then the verdict's headline.
+        The study in one sentence, the verdict's headline, then the paper's AFSMC and
+        :data:`ARM_REFERENCE` each against :data:`GOLD` (paired ratios of tail RMS and TV(u)).
     """
     result = arm_verdict(arm)
     df = arm.metrics
     controllers = len(df["controller"].unique())
-    return [
+    lines = [
         f"On the second plant, Slotine & Li's two-link arm (`{arm.path.name}` study: "
         f"{len(df)} runs of {controllers} controllers, {_payloads(df)}, torque steps and "
         "sinusoids, two initial states; the gold standard is the Slotine–Li adaptive "
         "controller with the arm's true regressor):",
         " ".join(result.headline),
     ]
+    labels = set(df["controller"])
+    equivalence = arm.record.report.equivalence
+    for a in ("afsmc", ARM_REFERENCE):
+        if a in labels and GOLD in labels:
+            rms = paired_comparison(df, a, GOLD, "rms_tail", equivalence=equivalence)
+            tv = paired_comparison(df, a, GOLD, "u_tv", equivalence=equivalence)
+            lines.append(
+                f"{a} against {GOLD}: tail RMS {rms.interval_text()}, TV(u) "
+                f"{tv.interval_text()}; {rms.improvement_text()} (estimates, not tests)."
+            )
+    return lines
 
 
 def _tracking(arm: ResultSet) -> list:

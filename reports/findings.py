@@ -35,7 +35,8 @@ def findings_markdown(results_dir: str | Path) -> str:
     -------
     str
         ``START``, a line naming the study, one bullet per condition group and per finding,
-        ``END``; ends with a newline.
+        then, when the folder's manifest links the ``arm`` companion, the second plant's
+        findings (:func:`reports.arm_section.arm_findings`), ``END``; ends with a newline.
 
     Raises
     ------
@@ -78,7 +79,8 @@ def findings_markdown(results_dir: str | Path) -> str:
     lines += [f"- {text}" for text in result.findings]
     arm = _linked(loaded, "arm")
     if arm is not None:
-        lines += ["", *arm_findings(arm)]
+        first, *rest = arm_findings(arm)
+        lines += ["", first, "", *(f"- {text}" for text in rest)]
     lines.append(END)
     return "\n".join(lines) + "\n"
 
