@@ -161,6 +161,7 @@ def print_parts() -> None:
         np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
         np.array(PAPER_PLANT.lower),
         np.array(PAPER_PLANT.upper),
+        np.array([0, 1], dtype=np.int64),  # the angles: the states with a finite bound
         np.array(PAPER_PLANT.track_states, dtype=np.int64),
         np.ones(8, dtype=np.int64),
         none.code,

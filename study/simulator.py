@@ -328,6 +328,7 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
     _vec,
     _ivec,
     _ivec,
+    _ivec,
     _int,
     _vec,
     _mat,
@@ -354,6 +355,7 @@ def _run(
     x0: np.ndarray,
     lower: np.ndarray,
     upper: np.ndarray,
+    bounded: np.ndarray,
     track: np.ndarray,
     measured: np.ndarray,
     d_kind: int,
@@ -381,7 +383,7 @@ def _run(
     plant, d_p, ref_table = borrowed(plant), borrowed(d_p), borrowed(ref_table)
     noise, d_table, x0 = borrowed(noise), borrowed(d_table), borrowed(x0)
     noise_table = borrowed(noise_table)
-    lower, upper = borrowed(lower), borrowed(upper)
+    lower, upper, bounded = borrowed(lower), borrowed(upper), borrowed(bounded)
     track, measured = borrowed(track), borrowed(measured)
     z, p = borrowed(z), borrowed(p)
     n_x = x0.shape[0]
@@ -408,6 +410,10 @@ def _run(
     tabled = d_table.shape[0] > 0  # the stage disturbances, computed once for many runs
     noise_tabled = noise_table.shape[0] > 0  # the standard normals, likewise
     n_track = track.shape[0]
+    n_bounded = bounded.shape[0]  # the states with a finite bound (the pendulum: its angles)
+    every_measured = True
+    for i in range(n_x):
+        every_measured = every_measured and measured[i] != 0
     for k in range(n):
         t = k * Ts
         finite = True
@@ -424,7 +430,8 @@ def _run(
             status, last = _NONFINITE_STATE, k
             break
         beyond = False
-        for i in range(n_x):
+        for j in range(n_bounded):
+            i = bounded[j]
             beyond = beyond or x[i] < lower[i] or x[i] > upper[i]
         if beyond:
             status, last = _FELL_CODE, k
@@ -436,7 +443,7 @@ def _run(
             status, last = _OFF_TRACK, k
             break
         for i in range(n_x):
-            if measured[i] == 0:
+            if not every_measured and measured[i] == 0:
                 xm[i] = 0.0
                 continue
             xm[i] = x[i]
@@ -666,6 +673,14 @@ def simulate(
     noise = np.array([levels[c] for c in model.noise_channels()], dtype=np.float64)
     measured = np.array([int(s.measured) for s in model.states], dtype=np.int64)
     track = np.array(model.track_states, dtype=np.int64)
+    bounded = np.array(
+        [
+            i
+            for i, (lo, hi) in enumerate(zip(model.lower, model.upper, strict=True))
+            if math.isfinite(lo) or math.isfinite(hi)
+        ],
+        dtype=np.int64,
+    )
     start = time.perf_counter()
     ref_table = _reference_samples(reference, settings)
     with running(controller):  # a PythonController's kernel calls back its step
@@ -679,6 +694,7 @@ def simulate(
             x0_arr,
             np.array(model.lower, dtype=np.float64),
             np.array(model.upper, dtype=np.float64),
+            bounded,
             track,
             measured,
             disturbance.code,
