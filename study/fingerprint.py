@@ -327,7 +327,6 @@ def controller_parts(controller: Controller) -> dict[str, Any]:
     }
 
 
-@functools.cache
 def plant_part(name: str) -> dict[str, Any]:
     """The fingerprint part of plant ``name``: its declaration and its code.
 
@@ -365,6 +364,7 @@ def run_parts(
     controller: Controller,
     shared: Mapping[str, Any] | None = None,
     plant: str | None = None,
+    plants: dict[str, dict[str, Any]] | None = None,
 ) -> dict[str, Any]:
     """The fingerprint parts of one run (see the module docstring).
 
@@ -378,6 +378,8 @@ def run_parts(
         ``controller_parts(controller)`` if already computed (it is not recomputed).
     plant : str, optional
         The run's plant (its ``plant`` part, :func:`plant_part`); None: no plant part.
+    plants : dict, optional
+        Plant parts already computed, by plant name; the run's is added when missing.
 
     Returns
     -------
@@ -387,7 +389,10 @@ def run_parts(
     base = controller_parts(controller) if shared is None else shared
     parts = {**base, "spec": run_id}
     if plant is not None:
-        parts["plant"] = plant_part(plant)
+        known = plants if plants is not None else {}
+        if plant not in known:
+            known[plant] = plant_part(plant)
+        parts["plant"] = known[plant]
     return parts
 
 

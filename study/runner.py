@@ -79,6 +79,7 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
         Whatever a controller's factory raises (the config was validated, so a bug).
     """
     built: dict[str, tuple[Any, dict[str, Any]]] = {}
+    plant_parts: dict[str, dict[str, Any]] = {}  # each plant's part, computed once per study
     out: dict[str, tuple[dict[str, Any], str]] = {}
     for spec in specs:
         key = json.dumps(
@@ -87,7 +88,7 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
         if key not in built:
             controller = make_controller(spec.controller.name, **spec.controller.params)
             built[key] = (controller, controller_parts(controller))
-        parts = run_parts(spec.run_id, *built[key], plant=spec.scenario.plant)
+        parts = run_parts(spec.run_id, *built[key], plant=spec.scenario.plant, plants=plant_parts)
         out[spec.run_id] = (parts, fingerprint(parts))
     return out
 

@@ -44,8 +44,16 @@ def test_the_bundled_arm_study_runs_every_controller_that_serves_the_arm_on_its_
     assert {"afsmc", "afsmc-cl", "fsmc", "smc", "sta-smc", "lqr", "ctc-arm", "slotine-li"} <= names
     reference = specs[0].reference.as_array()
     assert reference.tolist() == pytest.approx(
-        [math.pi / 6, math.pi / 4, 2 * math.pi, 2 * math.pi, -math.pi / 2, -math.pi / 2,
-         math.pi / 6, math.pi / 4]
+        [
+            math.pi / 6,
+            math.pi / 4,
+            2 * math.pi,
+            2 * math.pi,
+            -math.pi / 2,
+            -math.pi / 2,
+            math.pi / 6,
+            math.pi / 4,
+        ]
     )
     assert factor_names(config) == ("me",)
     row = specs[0].flat()
@@ -83,9 +91,7 @@ def test_a_controller_or_axis_the_arm_cannot_take_is_refused_naming_both(
     controller, params, axes, message
 ):
     text = ARM_STUDY.format(controller=controller, params=params, axes="")
-    if axes.startswith("plant"):
-        text = text.replace('plant = ["arm"]', axes)
-    else:
-        text = text + axes + "\n"
+    plant_axis = axes.startswith("plant")
+    text = text.replace('plant = ["arm"]', axes) if plant_axis else f"{text}{axes}\n"
     with pytest.raises(ConfigError, match=message):
         expand_runs(parse_config(text, file="arm.toml"))

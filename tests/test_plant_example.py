@@ -190,3 +190,32 @@ def test_the_tutorial_shows_files_that_exist() -> None:
     assert includes
     for include in includes:
         assert (ROOT / "docs" / include).resolve().is_file(), include
+
+
+def _cli(*args: str) -> str:
+    """``afsmc-study`` in a new process, as a user runs it (its own module caches)."""
+    done = subprocess.run(
+        [sys.executable, "-m", "cli", *args], capture_output=True, text=True, check=False
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+@pytest.mark.slow
+def test_an_edited_plugin_plant_recomputes_its_runs(plugin: Path, tmp_path: Path) -> None:
+    """A plant is found through an entry point, so the run path never imports it: its own
+    module is a part of every run's fingerprint (study.fingerprint.plant_part), and editing it
+    marks every run on it stale."""
+    out = str(tmp_path / "study")
+    args = ("run", str(CONFIG), "--out", out, "--no-report", "--no-progress", "--jobs", "1")
+    assert "24 computed, 0 already stored" in _cli(*args)
+    assert "0 computed, 24 already stored" in _cli(*args)
+    module = plugin / "afsmc_helicopter.py"
+    original = module.read_text(encoding="utf-8")
+    try:
+        module.write_text(original + "\n# an edit: its code is no longer what computed the runs\n")
+        printed = _cli(*args)
+    finally:
+        module.write_text(original, encoding="utf-8")
+    assert "24 computed, 0 already stored" in printed
+    assert "plant code (afsmc_helicopter) changed" in printed

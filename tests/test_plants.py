@@ -66,6 +66,12 @@ def _bad_kinematics(x, u, d, p, dx):
 
 
 @numba.njit(DERIVATIVE_SIGNATURE)
+def _deaf(x, u, d, p, dx):
+    arm_derivative(x, u, d * 0.0, p, dx)
+    return 0
+
+
+@numba.njit(DERIVATIVE_SIGNATURE)
 def _mutating(x, u, d, p, dx):
     arm_derivative(x, u, d, p, dx)
     u[0] = 0.0
@@ -75,6 +81,9 @@ def _mutating(x, u, d, p, dx):
 def test_check_plant_catches_wrong_kinematics_and_a_derivative_that_writes_its_inputs():
     kinematics = check_plant(_with(ARM, derivative=_bad_kinematics), on_fail=None)
     assert "check_plant_kinematics" in {r.check_name for r in kinematics if r.status == "failed"}
+    deaf = check_plant(_with(ARM, derivative=_deaf), on_fail=None)
+    failed = {r.check_name for r in deaf if r.status == "failed"}
+    assert failed == {"check_plant_disturbance_enters_linearly"}
     mutating = check_plant(_with(ARM, derivative=_mutating), on_fail=None)
     failed = {r.check_name for r in mutating if r.status == "failed"}
     assert "check_plant_leaves_inputs_alone" in failed

@@ -20,6 +20,7 @@ from afsmc.plants.contract import Plant
 __all__ = [
     "check_plant",
     "check_plant_derivative_is_deterministic",
+    "check_plant_disturbance_enters_linearly",
     "check_plant_drift_and_gain",
     "check_plant_gain_by_finite_differences",
     "check_plant_kinematics",
@@ -147,6 +148,25 @@ def check_plant_gain_by_finite_differences(plant: Plant) -> None:
         assert abs(np.linalg.det(G)) > 0, f"G is singular at x = {x}"
 
 
+def check_plant_disturbance_enters_linearly(plant: Plant) -> None:
+    """The disturbance torques act on q̈ and linearly: q̈(d₁ + d₂) − q̈(0) is the sum of the
+    two effects (to rounding), and a nonzero d changes q̈ (it reaches the plant)."""
+    p = plant.packed()
+    rng = np.random.default_rng(4)
+    for x in _states(plant, 10, seed=5):
+        u = rng.normal(size=2)
+        d1, d2 = rng.normal(size=2), rng.normal(size=2)
+        base = _derivative(plant, x, u, np.zeros(2), p)[2:4]
+        one = _derivative(plant, x, u, d1, p)[2:4] - base
+        two = _derivative(plant, x, u, d2, p)[2:4] - base
+        both = _derivative(plant, x, u, d1 + d2, p)[2:4] - base
+        scale = max(1.0, float(np.max(np.abs(base))))
+        assert np.allclose(both, one + two, rtol=RTOL, atol=RTOL * scale), (
+            f"at x = {x}: q̈ is not linear in d ({both} against {one + two})"
+        )
+        assert np.max(np.abs(one)) > 0, f"at x = {x}: a disturbance torque changes nothing"
+
+
 def check_plant_reference_within_bounds(plant: Plant) -> None:
     """The default reference and x0 stay inside the bounds and the fuzzy ranges of q."""
     ref = plant.reference
@@ -187,6 +207,7 @@ def yield_plant_checks(plant: Plant) -> Iterator[PlantCheck]:
     yield check_plant_derivative_is_deterministic
     yield check_plant_drift_and_gain
     yield check_plant_gain_by_finite_differences
+    yield check_plant_disturbance_enters_linearly
     yield check_plant_reference_within_bounds
     yield check_plant_linearises
 
