@@ -111,7 +111,7 @@ def plant_catalogue() -> str:
         plant = get_plant(name)
         dist, version = plant_origin(name)
         title = f"Plant ``{name}``"
-        parts.append(f"{title}\n{'~' * len(title)}\n")
+        parts.append(f".. rubric:: {title}\n")
         parts.append(
             f"{_escape(plant.description)} ({_escape(plant.citation)}); from {dist} {version}. "
             f"Equations: {_escape(plant.equation)}. Family ``{plant.family}``; model-based "
@@ -159,7 +159,8 @@ def plant_catalogue() -> str:
             f"Inputs {', '.join(plant.inputs)} ({plant.input_unit}). Leaving a bound ends a run: "
             f"*{_escape(plant.limit_cause)}*. Track states: "
             f"{', '.join(plant.state_names[i] for i in plant.track_states) or 'none'}. "
-            f"Default reference q_d,i = A_i sin(ω_i t + φ_i) + c_i with A = {_fmt(ref['amplitude'])}, "
+            "Default reference q_d,i = A_i sin(ω_i t + φ_i) + c_i with "
+            f"A = {_fmt(ref['amplitude'])}, "
             f"ω = {_fmt(ref['omega'])}, φ = {_fmt(ref['phase'])}, c = {_fmt(ref['offset'])}; "
             f"x0 = {_fmt(plant.x0)}; fuzzy ranges of (q1, q2, q̇1, q̇2): "
             f"{_fmt(plant.fuzzy_ranges)}.\n"
@@ -188,7 +189,7 @@ def controller_catalogue() -> str:
         controller = make_controller(name)
         dist, _ = controller_origin(name)
         title = f"Controller ``{name}``"
-        parts.append(f"{title}\n{'~' * len(title)}\n")
+        parts.append(f".. rubric:: {title}\n")
         doc = (type(controller).__doc__ or "").strip().splitlines()
         params = getattr(controller, "params", None)
         family = controller.plant_family or "any (it uses no plant model, or does not say)"
@@ -202,7 +203,11 @@ def controller_catalogue() -> str:
         if params is not None and dataclasses.is_dataclass(params):
             docs = _field_docs(type(params))
             rows = [
-                [f"``{f.name}``", _escape(_fmt(getattr(params, f.name))), _escape(docs.get(f.name, ""))]
+                [
+                    f"``{f.name}``",
+                    _escape(_fmt(getattr(params, f.name))),
+                    _escape(docs.get(f.name, "")),
+                ]
                 for f in dataclasses.fields(params)
                 if f.init
             ]
