@@ -14,6 +14,7 @@ import dataclasses
 
 import pandas as pd
 
+from afsmc.plants.registry import get_plant
 from reports.data import ResultSet, nominal_run_ids, scenario_axes
 from reports.figures import embed
 from reports.html import Paragraph, Section
@@ -136,13 +137,14 @@ def arm_section(arm: ResultSet, key: str = "arm", title: str = "A second plant")
     section = Section(key, title)
     df = arm.metrics
     result = arm_verdict(arm)
+    unit = get_plant("arm").input_unit
     section.add(Paragraph(" ".join(arm_findings(arm))))
     section.add(
         dataclasses.replace(verdict_table(result), key="table-arm-verdict"),
-        overall_table(df, key="table-arm-overall"),
+        overall_table(df, key="table-arm-overall", input_unit=unit),
     )
     for axis in scenario_axes(df, arm.record.axes):
-        table = axis_table(df, axis)
+        table = axis_table(df, axis, input_unit=unit)
         section.add(dataclasses.replace(table, key=f"table-arm-{table.key}", in_pdf=False))
     section.add(*_tracking(arm))
     section.add(

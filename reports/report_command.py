@@ -234,6 +234,13 @@ def _nominal(main: ResultSet) -> dict:
     return series
 
 
+def _input_unit(main: ResultSet) -> str:
+    """The unit of the study's plants' inputs (N for the pendulum; N m for the arm's torques);
+    "N" when its plants differ."""
+    units = {get_plant(n).input_unit for n in main.record.simulation.get("plants", ["paper"])}
+    return units.pop() if len(units) == 1 else "N"
+
+
 def _paper_figures(series: dict) -> Section:
     return Section("paper-figures", TITLES["paper-figures"]).add(*paper_figures(series))
 
@@ -452,7 +459,7 @@ def _plan(
             "comparison",
             None,
             lambda: Section("comparison", TITLES["comparison"]).add(
-                *comparison_tables(main.metrics, axes)
+                *comparison_tables(main.metrics, axes, _input_unit(main))
             ),
         ),
         (

@@ -87,9 +87,15 @@ class Table:
     in_pdf: bool = True
 
 
-def metric_header(metric: str) -> str:
-    """Column header 'name (unit)' of a metric."""
+INPUT_METRICS = ("u_tv", "u_energy", "u_peak")
+"""Metrics of the control input, in the plant's input unit (N for the pendulum's forces)."""
+
+
+def metric_header(metric: str, input_unit: str = "N") -> str:
+    """Column header 'name (unit)' of a metric; the input metrics in ``input_unit``."""
     name, unit = METRIC_INFO.get(metric, (metric, ""))
+    if metric in INPUT_METRICS and input_unit != "N":
+        unit = f"({input_unit})²·s" if metric == "u_energy" else input_unit
     return f"{name} ({unit})" if unit and unit != "–" else name
 
 
@@ -157,8 +163,9 @@ def _row(group: pd.DataFrame, metrics: Sequence[str], notations: dict[str, Notat
     return cells
 
 
-def overall_table(df: pd.DataFrame, key: str = "table-overall") -> Table:
-    """Per controller over every run: success rate, median and IQR of the main metrics."""
+def overall_table(df: pd.DataFrame, key: str = "table-overall", input_unit: str = "N") -> Table:
+    """Per controller over every run: success rate, median and IQR of the main metrics (the
+    input metrics in ``input_unit``, the plant's: N for the pendulum's forces)."""
     metrics = [m for m in OVERALL_METRICS if m in df.columns]
     groups = {label: df[df["controller"] == label] for label in controller_order(df["controller"])}
     notations = _notations(list(groups.values()), metrics)
@@ -166,14 +173,15 @@ def overall_table(df: pd.DataFrame, key: str = "table-overall") -> Table:
     return Table(
         key,
         "All runs, per controller",
-        ["controller", *_rate_columns(df), *map(metric_header, metrics)],
+        ["controller", *_rate_columns(df), *(metric_header(m, input_unit) for m in metrics)],
         rows,
         note=_NOTE,
     )
 
 
-def axis_table(df: pd.DataFrame, axis: ScenarioAxis) -> Table:
-    """Per value of ``axis`` and per controller: success rate, median and IQR of the metrics."""
+def axis_table(df: pd.DataFrame, axis: ScenarioAxis, input_unit: str = "N") -> Table:
+    """Per value of ``axis`` and per controller: success rate, median and IQR of the metrics
+    (the input metrics in ``input_unit``)."""
     metrics = [m for m in AXIS_METRICS if m in df.columns]
     rows: list[list[Cell]] = []
     groups: list[int] = []
@@ -196,18 +204,25 @@ def axis_table(df: pd.DataFrame, axis: ScenarioAxis) -> Table:
     return Table(
         f"table-axis-{axis.key}",
         f"By {axis.title}",
-        [axis.title, "controller", *_rate_columns(df), *map(metric_header, metrics)],
+        [
+            axis.title,
+            "controller",
+            *_rate_columns(df),
+            *(metric_header(m, input_unit) for m in metrics),
+        ],
         rows,
         note=_NOTE + " Each group pools every other scenario axis.",
         group_rows=groups,
     )
 
 
-def comparison_tables(df: pd.DataFrame, axes: Sequence[ScenarioAxis]) -> list[Table]:
+def comparison_tables(
+    df: pd.DataFrame, axes: Sequence[ScenarioAxis], input_unit: str = "N"
+) -> list[Table]:
     """The overall table and one table per varying scenario axis (the latter in report.html
-    only: :attr:`Table.in_pdf`)."""
-    details = [dataclasses.replace(axis_table(df, axis), in_pdf=False) for axis in axes]
-    return [overall_table(df), *details]
+    only: :attr:`Table.in_pdf`); the input metrics in ``input_unit``."""
+    details = [dataclasses.replace(axis_table(df, axis, input_unit), in_pdf=False) for axis in axes]
+    return [overall_table(df, input_unit=input_unit), *details]
 
 
 _NOTE = (
