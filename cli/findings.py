@@ -31,7 +31,9 @@ def execute(args: argparse.Namespace) -> int:
     if args.check is None:
         print(block, end="")
         return 0
-    quoted = readme_block(Path(args.check).read_text(encoding="utf-8"))
+    study = block.splitlines()[0].removeprefix("<!-- findings:").split(":")[0]
+    study = "default" if study.startswith("start") else study
+    quoted = readme_block(Path(args.check).read_text(encoding="utf-8"), study)
     if quoted == block:
         print(f"{args.check}: the findings block matches {args.results}")
         return 0

@@ -79,8 +79,8 @@ def arm_findings(arm: ResultSet) -> list[str]:
     df = arm.metrics
     controllers = len(df["controller"].unique())
     lines = [
-        f"On the second plant, Slotine & Li's two-link arm (`{arm.path.name}` study: "
-        f"{len(df)} runs of {controllers} controllers, {_payloads(df)}, torque steps and "
+        f"On the second plant, Slotine & Li's two-link arm (`{arm.record.study or arm.path.name}` "
+        f"study: {len(df)} runs of {controllers} controllers, {_payloads(df)}, torque steps and "
         "sinusoids, two initial states; the gold standard is the Slotine–Li adaptive "
         "controller with the arm's true regressor):",
         " ".join(result.headline),

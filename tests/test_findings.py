@@ -40,3 +40,19 @@ def test_an_incomplete_folder_is_refused(tmp_path, capsys):
     (folder / "manifest.json").write_text('{"study": "default", "complete": false}')
     assert main(["findings", str(folder)]) == 2
     assert "incomplete results of study 'default'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_readme_quotes_the_arm_study(tmp_path):
+    out = tmp_path / "arm"
+    assert (
+        main(["run", "arm", "--out", str(out), "--jobs", "2", "--no-report", "--no-progress"]) == 0
+    )
+    quoted = readme_block(README.read_text(encoding="utf-8"), "arm")
+    generated = findings_markdown(out)
+    assert generated.startswith("<!-- findings:arm:start -->")
+    assert quoted is not None, "README.md has no findings block of the arm study"
+    assert quoted == generated, (
+        "README.md's arm findings differ from the arm study's; regenerate the block with "
+        "`afsmc-study findings results/arm`"
+    )

@@ -61,6 +61,7 @@ def test_no_config_runs_default_and_companions(
         "frontier",
         "learning",
         "learning-paper",
+        "arm",
     )
     assert recorded == [
         ("run", ("default", results / "default", 2)),

@@ -19,7 +19,7 @@ import pytest
 
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
-from afsmc.registry import available_controllers
+from afsmc.registry import available_controllers, make_controller
 from cli.main import main
 from study import execution
 from study.config import parse_config
@@ -30,9 +30,19 @@ from study.simulator import simulate
 from study.store import NONDETERMINISTIC_COLUMNS, load_results, load_timeseries
 
 
+def pendulum_controllers() -> list[str]:
+    """Every registered controller that serves the pendulum (the study's default plant)."""
+    return [
+        name
+        for name in available_controllers()
+        if make_controller(name).plant_family in (None, "pendulum")
+    ]
+
+
 def tiny_text(controllers: list[str] | None = None, T: float = 1.0, angles: str = "") -> str:
-    """A small study: every registered controller (or the given names) on four scenarios."""
-    names = controllers if controllers is not None else available_controllers()
+    """A small study: every controller serving the pendulum (or the given names), four
+    scenarios."""
+    names = controllers if controllers is not None else pendulum_controllers()
     blocks = "".join(f'[[controllers]]\nname = "{name}"\n' for name in names)
     return (
         f'[study]\nname = "tiny"\nseed = 3\n{blocks}'
@@ -126,7 +136,7 @@ def serial(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any]:
 def test_results_folder(serial: tuple[Path, Any]) -> None:
     out, summary = serial
     table, manifest = load_results(out)
-    n = len(available_controllers()) + 1
+    n = len(pendulum_controllers()) + 1
     assert summary.n_runs == summary.n_computed == len(table) == 4 * n
     assert list(table.columns) == [*SCENARIO_COLUMNS, "param_adaptation_scale", *METRIC_COLUMNS]
     assert list(table["index"]) == list(range(len(table)))
