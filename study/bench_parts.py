@@ -164,6 +164,7 @@ def print_parts() -> None:
         np.array([0, 1], dtype=np.int64),  # the angles: the states with a finite bound
         np.array(PAPER_PLANT.track_states, dtype=np.int64),
         np.ones(8, dtype=np.int64),
+        np.empty(0, dtype=np.int64),  # no noisy state
         none.code,
         none.as_array(),
         _reference_table(PAPER_REFERENCE.as_array(), 1e-3, _SAMPLES),

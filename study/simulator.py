@@ -270,7 +270,7 @@ def _stage_disturbance_table(
     return table
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _rk4_plugin(
     derivative: Any,
     x: np.ndarray,
@@ -329,6 +329,7 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
     _ivec,
     _ivec,
     _ivec,
+    _ivec,
     _int,
     _vec,
     _mat,
@@ -358,6 +359,7 @@ def _run(
     bounded: np.ndarray,
     track: np.ndarray,
     measured: np.ndarray,
+    noisy: np.ndarray,
     d_kind: int,
     d_p: np.ndarray,
     ref_table: np.ndarray,
@@ -384,11 +386,11 @@ def _run(
     noise, d_table, x0 = borrowed(noise), borrowed(d_table), borrowed(x0)
     noise_table = borrowed(noise_table)
     lower, upper, bounded = borrowed(lower), borrowed(upper), borrowed(bounded)
-    track, measured = borrowed(track), borrowed(measured)
+    track, measured, noisy = borrowed(track), borrowed(measured), borrowed(noisy)
     z, p = borrowed(z), borrowed(p)
     n_x = x0.shape[0]
     n = n_steps + 1
-    X = np.empty((n, n_x))
+    X = np.empty((n, N_STATES))  # every buffer state (0 past the plant's): constant trip counts
     U = np.zeros((n, 2))
     D = np.empty((n, 2))
     DG = np.full((n, 4), np.nan)
@@ -411,13 +413,14 @@ def _run(
     noise_tabled = noise_table.shape[0] > 0  # the standard normals, likewise
     n_track = track.shape[0]
     n_bounded = bounded.shape[0]  # the states with a finite bound (the pendulum: its angles)
-    every_measured = True
-    for i in range(n_x):
-        every_measured = every_measured and measured[i] != 0
+    n_noisy = noisy.shape[0]
+    every_measured = True  # ``measured`` has an entry per buffer state (0 past the plant's)
+    for i in range(N_STATES):
+        every_measured = every_measured and (measured[i] != 0 or i >= n_x)
     for k in range(n):
         t = k * Ts
         finite = True
-        for i in range(n_x):
+        for i in range(N_STATES):
             X[k, i] = x[i]
             finite = finite and math.isfinite(x[i])
         for i in range(6):
@@ -442,16 +445,14 @@ def _run(
         if off:
             status, last = _OFF_TRACK, k
             break
-        for i in range(n_x):
-            if not every_measured and measured[i] == 0:
-                xm[i] = 0.0
-                continue
-            xm[i] = x[i]
-            if noise[i] > 0.0:
-                if noise_tabled:
-                    xm[i] += noise[i] * noise_table[k, i]
-                else:
-                    xm[i] += noise[i] * counter_normal(noise_seed, k, i)
+        for i in range(N_STATES):
+            xm[i] = x[i] if every_measured or measured[i] != 0 else 0.0
+        for j in range(n_noisy):  # the measured states with noise (the pendulum's angles, rates)
+            i = noisy[j]
+            if noise_tabled:
+                xm[i] += noise[i] * noise_table[k, i]
+            else:
+                xm[i] += noise[i] * counter_normal(noise_seed, k, i)
         code = kernel(t, Ts, xm, r, z, p, u, diag)
         for i in range(2):
             if u[i] > u_max:
@@ -482,7 +483,7 @@ def _run(
             else:
                 _rk4_plugin(derivative, x, u, h, plant, n_x, work, da0, da1, dm0, dm1, de0, de1)
     m = last + 1
-    return X[:m], U[:m], D[:m], DG[:m], status, last
+    return X[:m], U[:m], D[:m], DG[:m], status, last  # the caller keeps the plant's columns
 
 
 _reference_table = sinusoid_table
@@ -671,7 +672,8 @@ def simulate(
     z = np.ascontiguousarray(controller.initial_state(_padded(x0_arr)), dtype=np.float64)
     levels = (0.0, float(settings.noise_q), float(settings.noise_qdot))
     noise = np.array([levels[c] for c in model.noise_channels()], dtype=np.float64)
-    measured = np.array([int(s.measured) for s in model.states], dtype=np.int64)
+    measured = np.zeros(N_STATES, dtype=np.int64)
+    measured[: model.n_states] = [int(s.measured) for s in model.states]
     track = np.array(model.track_states, dtype=np.int64)
     bounded = np.array(
         [
@@ -697,6 +699,7 @@ def simulate(
             bounded,
             track,
             measured,
+            np.flatnonzero((noise > 0) & (measured[: len(noise)] != 0)).astype(np.int64),
             disturbance.code,
             disturbance.as_array(),
             ref_table,
@@ -734,7 +737,7 @@ def simulate(
         wall_time=wall,
         meta={"controller": controller.name, "plant_model": model.name, **(meta or {})},
         carriage=X[:, 4:8] if model.track_states else None,
-        further_states=X[:, 4:],
+        further_states=X[:, 4 : model.n_states],
         further_names=tuple(s.name for s in model.further_states),
     )
 
