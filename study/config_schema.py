@@ -237,7 +237,8 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "initial_angles",
                 "list of [q1, q2] or {q1, q2}",
                 "[[0.2, 0.2]]",
-                "Initial angles, rad, each in (−π/2, π/2); a table is the product of its lists.",
+                "Initial angles (q1, q2), rad, each in (−π/2, π/2) (for any plant: its first two "
+                "states); a table is the product of its lists.",
             ),
             K(
                 "measurement_noise",
@@ -254,7 +255,13 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "(the catalogue lists them); every controller keeps its own nominal model, and "
                 "one that does not serve a plant's family is refused, naming both.",
             ),
-            K("u_max", _NUMBERS, "[inf]", "Actuator saturation levels, N (``inf``: none)."),
+            K(
+                "u_max",
+                _NUMBERS,
+                "[inf]",
+                "Actuator saturation levels |u_i| ≤ u_max, in the plant's input unit (N for the "
+                "pendulum's forces, N m for the arm's torques; ``inf``: none).",
+            ),
             K(
                 "track_limit",
                 _NUMBERS,
