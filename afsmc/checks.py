@@ -48,6 +48,7 @@ __all__ = [
     "check_step_shapes",
     "nominal_inputs",
     "parametrize_with_checks",
+    "run_checks",
     "yield_checks",
 ]
 
@@ -325,23 +326,73 @@ def check_controller(
     ValueError
         If ``on_fail`` is neither ``"raise"`` nor None.
     """
+    return run_checks(
+        "check_controller",
+        controller.name,
+        controller.name,
+        controller,
+        list(yield_checks(controller)),
+        expected_failed_checks,
+        on_fail,
+    )
+
+
+def run_checks(
+    owner: str,
+    name: str,
+    label: str,
+    subject: Any,
+    checks: Iterable[Callable[[Any], None]],
+    expected_failed_checks: Mapping[str, str] | None,
+    on_fail: str | None,
+) -> list[CheckResult]:
+    """Run ``checks`` on ``subject`` (a controller or a plant): one :class:`CheckResult` each.
+
+    Parameters
+    ----------
+    owner : str
+        The calling function, named in the error for a bad ``on_fail``.
+    name : str
+        The subject's name in the results.
+    label : str
+        How a failure names the subject (``"smc"``, ``"plant 'arm'"``).
+    subject : object
+        What every check is given.
+    checks : iterable of callable
+        The checks, in order.
+    expected_failed_checks : mapping or None
+        ``{check_name: reason}`` of checks expected to fail (reported as ``"xfail"``).
+    on_fail : {"raise", None}
+        ``"raise"``: raise the first unexpected failure; None: only report it.
+
+    Returns
+    -------
+    list of CheckResult
+
+    Raises
+    ------
+    AssertionError
+        With ``on_fail="raise"``, naming the subject and the failed check.
+    ValueError
+        If ``on_fail`` is neither ``"raise"`` nor None.
+    """
     if on_fail not in ("raise", None):
-        raise ValueError(f"check_controller: on_fail={on_fail!r}, expected 'raise' or None")
+        raise ValueError(f"{owner}: on_fail={on_fail!r}, expected 'raise' or None")
     expected = dict(expected_failed_checks or {})
     results = []
-    for check in yield_checks(controller):
-        name = check.__name__
+    for check in checks:
+        check_name = check.__name__
         try:
-            check(controller)
+            check(subject)
         except Exception as exc:
-            if name in expected:
-                results.append(CheckResult(controller.name, name, "xfail", exc))
+            if check_name in expected:
+                results.append(CheckResult(name, check_name, "xfail", exc))
                 continue
             if on_fail == "raise":
-                raise AssertionError(f"{controller.name}: {name} failed: {exc}") from exc
-            results.append(CheckResult(controller.name, name, "failed", exc))
+                raise AssertionError(f"{label}: {check_name} failed: {exc}") from exc
+            results.append(CheckResult(name, check_name, "failed", exc))
         else:
-            results.append(CheckResult(controller.name, name, "passed"))
+            results.append(CheckResult(name, check_name, "passed"))
     return results
 
 

@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import importlib.metadata
 import json
-import os
 import re
 import subprocess
 import sys
@@ -22,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from installed_example import installed_example
 
 from afsmc import registry
 from afsmc.checks import check_controller
@@ -40,36 +40,8 @@ distributed = pytest.importorskip("distributed")
 
 @pytest.fixture(scope="module")
 def plugin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    target = tmp_path_factory.mktemp("site")
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--no-deps",
-            "--no-build-isolation",
-            "--target",
-            str(target),
-            str(EXAMPLE),
-        ],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    with pytest.MonkeyPatch.context() as patch:
-        patch.syspath_prepend(str(target))
-        patch.setenv(
-            "PYTHONPATH",
-            os.pathsep.join([str(target), *filter(None, [os.environ.get("PYTHONPATH")])]),
-        )
-        registry.refresh()
-        plants.refresh_plants()
+    with installed_example(EXAMPLE, tmp_path_factory.mktemp("site"), "afsmc_helicopter") as target:
         yield target
-    registry.refresh()
-    plants.refresh_plants()
-    sys.modules.pop("afsmc_helicopter", None)
 
 
 @pytest.mark.usefixtures("plugin")

@@ -9,15 +9,13 @@ from __future__ import annotations
 
 import importlib.metadata
 import json
-import os
-import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from installed_example import installed_example
 
 from afsmc import registry
 from afsmc.checks import check_controller
@@ -34,33 +32,9 @@ distributed = pytest.importorskip("distributed")
 
 @pytest.fixture(scope="module")
 def plugin(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    target = tmp_path_factory.mktemp("site")
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--no-deps",
-            "--no-build-isolation",
-            "--target",
-            str(target),
-            str(EXAMPLE),
-        ],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    with pytest.MonkeyPatch.context() as patch:
-        patch.syspath_prepend(str(target))
-        patch.setenv(
-            "PYTHONPATH",
-            os.pathsep.join([str(target), *filter(None, [os.environ.get("PYTHONPATH")])]),
-        )
-        registry.refresh()
+    site = tmp_path_factory.mktemp("site")
+    with installed_example(EXAMPLE, site, "afsmc_computed_torque") as target:
         yield target
-    registry.refresh()
 
 
 @pytest.mark.usefixtures("plugin")

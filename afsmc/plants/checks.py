@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator, Mapping
 
 import numpy as np
 
-from afsmc.checks import CheckResult
+from afsmc.checks import CheckResult, run_checks
 from afsmc.plants.contract import Plant
 
 __all__ = [
@@ -245,21 +245,13 @@ def check_plant(
     """
     if not isinstance(plant, Plant):
         raise TypeError(f"check_plant: got {type(plant).__name__}, expected a Plant")
-    if on_fail not in ("raise", None):
-        raise ValueError(f"check_plant: on_fail={on_fail!r}, expected 'raise' or None")
-    expected = dict(expected_failed_checks or {})
-    results = []
-    for check in yield_plant_checks(plant):
-        name = check.__name__
-        try:
-            check(plant)
-        except Exception as exc:
-            if name in expected:
-                results.append(CheckResult(plant.name, name, "xfail", exc))
-                continue
-            if on_fail == "raise":
-                raise AssertionError(f"plant {plant.name!r}: {name} failed: {exc}") from exc
-            results.append(CheckResult(plant.name, name, "failed", exc))
-        else:
-            results.append(CheckResult(plant.name, name, "passed"))
-    return results
+    checks = list(yield_plant_checks(plant))
+    return run_checks(
+        "check_plant",
+        plant.name,
+        f"plant {plant.name!r}",
+        plant,
+        checks,
+        expected_failed_checks,
+        on_fail,
+    )
