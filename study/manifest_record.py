@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from afsmc.plants.registry import get_plant
+from afsmc.plants.registry import get_plant, plant_origin
 from study.config import StudyConfig
 from study.config_axes import DEFAULT_PLANT, Axes
 from study.scenarios import AXIS_COLUMNS, RunSpec, factor_names
@@ -209,7 +209,14 @@ def simulation_record(config: StudyConfig) -> dict[str, Any]:
             name: json_safe(plant_reference(get_plant(name))) for name in study_plants(config)
         }
     record["plants"] = list(study_plants(config))
+    record["plant_origins"] = {name: _plant_origin(name) for name in study_plants(config)}
     return record
+
+
+def _plant_origin(name: str) -> dict[str, str]:
+    """The distribution and version that provide plant ``name`` (a plugin's, or this one's)."""
+    distribution, version = plant_origin(name)
+    return {"distribution": distribution, "version": version}
 
 
 def study_plants(config: StudyConfig) -> tuple[str, ...]:

@@ -65,6 +65,7 @@ def test_the_bundled_arm_study_runs_every_controller_that_serves_the_arm_on_its_
     record = simulation_record(config)
     assert record["reference"] == "plant"
     assert record["plants"] == ["arm"]
+    assert record["plant_origins"]["arm"]["distribution"] == "afsmc-study"
     assert record["plant_references"]["arm"]["offset"] == [math.pi / 6, math.pi / 4]
 
 

@@ -154,6 +154,8 @@ def test_the_plant_runs_in_a_study_locally_and_on_a_dask_cluster(tmp_path: Path)
     pd.testing.assert_frame_equal(remote, local)
     manifest = json.loads((tmp_path / "dask" / "manifest.json").read_text())
     assert manifest["n_failed"] == 0
+    origin = manifest["simulation"]["plant_origins"]["helicopter"]
+    assert (origin["distribution"], origin["version"]) == DIST  # which package made the plant
 
 
 def test_the_tutorial_shows_files_that_exist() -> None:
