@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 from afsmc.layout import ParameterLayout
+from afsmc.validation import checked_number
 
 __all__ = [
     "ARM_LAYOUT",
@@ -81,16 +82,10 @@ class ArmParameters:
 
     def __post_init__(self) -> None:
         for item in fields(self):
-            value = getattr(self, item.name)
-            if isinstance(value, (np.integer, np.floating)):
-                value = float(value)
-                object.__setattr__(self, item.name, value)
-            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float)):
-                raise ValueError(f"arm.{item.name}: got {value!r}, expected a number")
-            if not math.isfinite(value):
-                raise ValueError(f"arm.{item.name}: got {value!r}, expected a finite number")
-            if item.name != "delta_e" and value <= 0:
-                raise ValueError(f"arm.{item.name}: got {value!r}, expected a number > 0")
+            # δe is an angle of any sign; every mass, length and inertia must be > 0
+            low = -math.inf if item.name == "delta_e" else 0.0
+            value = checked_number("arm", item.name, getattr(self, item.name), low, strict=True)
+            object.__setattr__(self, item.name, value)
 
     def scaled(self, **factors: float) -> ArmParameters:
         """These parameters with some multiplied by factors, e.g. ``scaled(me=1.5)``.
