@@ -26,6 +26,7 @@ from reports.figures import (
     new_figure,
     report_style,
 )
+from reports.input_units import DEFAULT_INPUT_UNIT, frame_input_unit, squared
 from reports.numbers import format_column
 from reports.style import controller_order, controller_style
 from reports.tables import Table, metric_header
@@ -56,7 +57,9 @@ def _zoom_grid(n: int) -> tuple[int, int]:
     return math.ceil(n / ncols), ncols
 
 
-def zoom_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
+def zoom_figure(
+    series: Mapping[str, pd.DataFrame], input_unit: str = DEFAULT_INPUT_UNIT
+) -> EmbeddedFigure:
     """u1 and u2 over [T/2, T/2 + 0.5 s] of the nominal run, one panel per controller.
 
     Up to four controllers the panels are stacked; more are laid out in two columns, so that
@@ -66,6 +69,8 @@ def zoom_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
     ----------
     series : mapping
         Controller label → nominal time series.
+    input_unit : str
+        The plants' input unit (:func:`reports.input_units.input_unit`), for the u axis.
 
     Returns
     -------
@@ -99,7 +104,7 @@ def zoom_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
         for ax in axes[len(labels) :]:
             ax.set_visible(False)
         for ax in axes[::ncols]:
-            ax.set_ylabel("u (N)")
+            ax.set_ylabel(f"u ({input_unit})")
         start, step = windows[labels[0]]
         when = f"t0 = {start:g} s, Δt = {1e3 * step:g} ms" if shared else "t0 = T/2"
         fig.supxlabel(
@@ -133,14 +138,15 @@ def welch_psd(t: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     t : ndarray, shape (n,)
         Uniform sample times, s.
     u : ndarray, shape (n,)
-        Signal, N.
+        Signal (in the plant's input unit, e.g. N).
 
     Returns
     -------
     f : ndarray
         Frequencies, Hz (the zero frequency dropped).
     psd : ndarray
-        Power spectral density, N²/Hz (Hann window, segments of ≤ 1024 samples, 50 % overlap).
+        Power spectral density, (unit of u)²/Hz (Hann window, segments of ≤ 1024 samples,
+        50 % overlap).
     """
     fs = 1.0 / float(np.median(np.diff(t)))
     nperseg = int(min(len(u), 1024))
@@ -148,13 +154,17 @@ def welch_psd(t: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return f[1:], psd[1:]
 
 
-def spectrum_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
+def spectrum_figure(
+    series: Mapping[str, pd.DataFrame], input_unit: str = DEFAULT_INPUT_UNIT
+) -> EmbeddedFigure:
     """Welch PSD of u1 and u2 over the tail (t ≥ T/2) of the nominal run, controllers overlaid.
 
     Parameters
     ----------
     series : mapping
         Controller label → nominal time series.
+    input_unit : str
+        The plants' input unit, for the PSD axis.
 
     Returns
     -------
@@ -176,7 +186,7 @@ def spectrum_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
         for ax, name in zip(axes, ("u1", "u2"), strict=True):
             ax.set_xlabel("frequency (Hz)")
             ax.set_title(f"PSD of {name}")
-        axes[0].set_ylabel("PSD (N²/Hz)")
+        axes[0].set_ylabel(f"PSD ({squared(input_unit)}/Hz)")
         handles, names = axes[0].get_legend_handles_labels()
         ncols = legend_columns(fig, names)
         fig.set_figheight(2.6 + 0.18 * math.ceil(n / ncols))  # room for the legend below
@@ -186,7 +196,7 @@ def spectrum_figure(series: Mapping[str, pd.DataFrame]) -> EmbeddedFigure:
         "chatter-spectrum",
         "Chattering: spectrum of the control inputs (nominal scenario, tail)",
         "Welch estimate (Hann window, ≤ 1024-sample segments, mean removed) over t ≥ T/2; "
-        "the last sample, never applied, is left out. Floor 1e−16 N²/Hz.",
+        f"the last sample, never applied, is left out. Floor 1e−16 {squared(input_unit)}/Hz.",
     )
 
 
@@ -199,7 +209,8 @@ def chatter_table(nominal: pd.DataFrame, series: Mapping[str, pd.DataFrame]) -> 
     Parameters
     ----------
     nominal : DataFrame
-        The nominal rows of the metrics table (one per controller).
+        The nominal rows of the metrics table (one per controller); their ``plant`` column
+        gives the input unit.
     series : mapping
         Controller label → nominal time series (for the tail RMS of Δu per sample).
 
@@ -208,6 +219,7 @@ def chatter_table(nominal: pd.DataFrame, series: Mapping[str, pd.DataFrame]) -> 
     Table
     """
     metrics = [m for m in _CHATTER_METRICS if m in nominal.columns]
+    unit = frame_input_unit(nominal)
     labels = controller_order(nominal["controller"])
     columns: list[list[object]] = [[] for _ in range(len(metrics) + 1)]
     for label in labels:
@@ -227,7 +239,11 @@ def chatter_table(nominal: pd.DataFrame, series: Mapping[str, pd.DataFrame]) -> 
     return Table(
         "table-chatter",
         "Chattering measures, nominal scenario",
-        ["controller", *map(metric_header, metrics), "tail RMS of Δu per stored sample (N)"],
+        [
+            "controller",
+            *(metric_header(m, unit) for m in metrics),
+            f"tail RMS of Δu per stored sample ({unit})",
+        ],
         rows,
         note="TV(u) = Σ_k Σ_i |u_i,k+1 − u_i,k| over the run; HF power share = share of the "
         "periodogram power of u above the cut-off of study.metrics (25 Hz by default) over the "

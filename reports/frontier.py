@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from reports.figures import EmbeddedFigure, embed, new_figure
+from reports.input_units import DEFAULT_INPUT_UNIT, effort_labels
 from reports.manifest import StudyRecord
 from reports.pairing import pairing_key
 from reports.statistics import success_rate
@@ -43,7 +44,7 @@ __all__ = [
     "summarise_families",
 ]
 
-EFFORT_METRICS = {"u_peak": "peak |u| (N)", "u_tv": "TV(u) (N)", "u_energy": "∫u² dt (N²s)"}
+EFFORT_METRICS = effort_labels()
 """The effort measures, each with its axis label; one frontier figure per measure."""
 
 _COLOURS = [
@@ -253,9 +254,10 @@ def _point_text(point: pd.Series, parameter: str) -> str:
     return f"{parameter} = {format_number(point['value'])}" if parameter else str(point["label"])
 
 
-def frontier_table(points: pd.DataFrame) -> Table:
+def frontier_table(points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT) -> Table:
     """Per family: the least effort that holds every scenario, and the best tracking within
-    the reference point's effort."""
+    the reference point's effort (the effort in ``input_unit``, the plants')."""
+    effort = effort_labels(input_unit)
     summaries = summarise_families(points)
     n = int(points["n"].max()) if len(points) else 0
     ref = points[points["reference"]]
@@ -292,8 +294,8 @@ def frontier_table(points: pd.DataFrame) -> Table:
     reference_text = (
         f"the reference point {ref.iloc[0]['label']} over the "
         f"{int(ref.iloc[0]['successes'])} scenarios it held (median TV(u) "
-        f"{format_number(ref.iloc[0]['paired_u_tv'])} N, median peak |u| "
-        f"{format_number(ref.iloc[0]['paired_u_peak'])} N, tail RMS "
+        f"{format_number(ref.iloc[0]['paired_u_tv'])} {input_unit}, median peak |u| "
+        f"{format_number(ref.iloc[0]['paired_u_peak'])} {input_unit}, tail RMS "
         f"{format_number(ref.iloc[0]['paired_rms_tail'])} rad)"
         if len(ref)
         else "no reference point (the main study's first controller is not on a frontier)"
@@ -307,9 +309,9 @@ def frontier_table(points: pd.DataFrame) -> Table:
             "swept",
             "holds all at",
             "tail RMS (rad)",
-            "peak |u| (N)",
-            "TV(u) (N)",
-            "∫u² dt (N²s)",
+            effort["u_peak"],
+            effort["u_tv"],
+            effort["u_energy"],
             "best within reference effort",
             "held",
             "its tail RMS there (rad)",
@@ -325,9 +327,9 @@ def frontier_table(points: pd.DataFrame) -> Table:
     )
 
 
-def frontier_sentences(points: pd.DataFrame) -> list[str]:
-    """Generated sentences: who holds everything at what effort, who tracks best within the
-    reference's effort, and where the reference's own family stands."""
+def frontier_sentences(points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT) -> list[str]:
+    """Generated sentences: who holds everything at what effort (in ``input_unit``), who
+    tracks best within the reference's effort, and where the reference's own family stands."""
     if points.empty:
         return []
     n = int(points["n"].max())
@@ -339,8 +341,8 @@ def frontier_sentences(points: pd.DataFrame) -> list[str]:
     if holding:
         parts = [
             f"{s.family} from {_point_text(s.holds_all, s.parameter)} (median TV(u) "
-            f"{format_number(s.holds_all['u_tv'])} N, peak |u| "
-            f"{format_number(s.holds_all['u_peak'])} N, tail RMS "
+            f"{format_number(s.holds_all['u_tv'])} {input_unit}, peak |u| "
+            f"{format_number(s.holds_all['u_peak'])} {input_unit}, tail RMS "
             f"{format_number(s.holds_all['rms_tail'])} rad)"
             for s in holding
             if s.holds_all is not None
@@ -367,8 +369,8 @@ def frontier_sentences(points: pd.DataFrame) -> list[str]:
             sentences.append(
                 f"Within the effort of {ref['label']}, paired on the "
                 f"{int(ref['successes'])} of {n} scenarios it held (median TV(u) "
-                f"{format_number(ref['paired_u_tv'])} N, peak |u| "
-                f"{format_number(ref['paired_u_peak'])} N there), the best tracker is "
+                f"{format_number(ref['paired_u_tv'])} {input_unit}, peak |u| "
+                f"{format_number(ref['paired_u_peak'])} {input_unit} there), the best tracker is "
                 f"{best.family} at {_point_text(w, best.parameter)}: median tail RMS "
                 f"{format_number(w['paired_rms_tail'])} rad against "
                 f"{format_number(ref['paired_rms_tail'])} ({format_number(ratio)}×), and it "
@@ -379,19 +381,23 @@ def frontier_sentences(points: pd.DataFrame) -> list[str]:
             h = own.holds_all
             sentences.append(
                 f"{ref['family']} itself holds all {n} from "
-                f"{_point_text(h, own.parameter)}, at median TV(u) {format_number(h['u_tv'])} N "
-                f"and peak |u| {format_number(h['u_peak'])} N."
+                f"{_point_text(h, own.parameter)}, at median TV(u) "
+                f"{format_number(h['u_tv'])} {input_unit} and peak |u| "
+                f"{format_number(h['u_peak'])} {input_unit}."
             )
     return sentences
 
 
-def frontier_figures(points: pd.DataFrame) -> list[EmbeddedFigure]:
-    """One figure per effort measure: success rate and tail RMS against it, a line a family."""
+def frontier_figures(
+    points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT
+) -> list[EmbeddedFigure]:
+    """One figure per effort measure (in ``input_unit``, the plants'): success rate and tail
+    RMS against it, a line a family."""
     figures = []
     n = int(points["n"].max()) if len(points) else 0
     families = list(dict.fromkeys(points["family"]))
     ref = points[points["reference"]]
-    for metric, axis_label in EFFORT_METRICS.items():
+    for metric, axis_label in effort_labels(input_unit).items():
         fig = new_figure(3.9)
         left, right = fig.subplots(1, 2)
         for i, family in enumerate(families):

@@ -43,6 +43,7 @@ from reports.data import ResultSet, load_result_set, nominal_run_ids, scenario_a
 from reports.heatmaps import mass_angle_heatmaps
 from reports.html import Paragraph, Preformatted, Section, render_html
 from reports.information import information_table
+from reports.input_units import input_unit
 from reports.learning_section import learning_section
 from reports.parallel import build_sections
 from reports.pdf import write_pdf
@@ -235,10 +236,8 @@ def _nominal(main: ResultSet) -> dict:
 
 
 def _input_unit(main: ResultSet) -> str:
-    """The unit of the study's plants' inputs (N for the pendulum; N m for the arm's torques);
-    "N" when its plants differ."""
-    units = {get_plant(n).input_unit for n in main.record.simulation.get("plants", ["paper"])}
-    return units.pop() if len(units) == 1 else "N"
+    """The unit of the study's plants' inputs (N for the pendulum; N m for the arm's torques)."""
+    return input_unit(main.record.simulation.get("plants", ["paper"]))
 
 
 def _paper_figures(series: dict) -> Section:
@@ -258,6 +257,7 @@ def _frontier(main: ResultSet, result: ResultSet) -> Section:
     section.add(information_table(main.record.controllers))
     folder = result.path
     points = frontier.frontier_points(result.metrics, result.record, main.record)
+    unit = input_unit(result.record.simulation.get("plants", ["paper"]))
     if points.empty or not any(c.swept for c in result.record.controllers):
         return section.note(f"{folder}: no controller family is swept; no frontier to draw.")
     table_file = result.path / "frontier-points.csv"
@@ -269,9 +269,9 @@ def _frontier(main: ResultSet, result: ResultSet) -> Section:
             f"{int(points['n'].max())} scenarios per gain); the per-gain table is "
             f"{table_file.name} in that folder."
         ),
-        *(Paragraph(text) for text in frontier.frontier_sentences(points)),
-        frontier.frontier_table(points),
-        *frontier.frontier_figures(points),
+        *(Paragraph(text) for text in frontier.frontier_sentences(points, unit)),
+        frontier.frontier_table(points, unit),
+        *frontier.frontier_figures(points, unit),
     )
     known = {_declared(c.information) for c in main.record.controllers}
     added = [c for c in result.record.controllers if _declared(c.information) not in known]
@@ -335,8 +335,8 @@ def _chattering(main: ResultSet, series: dict) -> Section:
     section = Section("chattering", TITLES["chattering"])
     nominal = main.metrics[main.metrics["run_id"].isin(nominal_run_ids(main.metrics).values())]
     return section.add(
-        chattering.zoom_figure(series),
-        chattering.spectrum_figure(series),
+        chattering.zoom_figure(series, _input_unit(main)),
+        chattering.spectrum_figure(series, _input_unit(main)),
         chattering.chatter_table(nominal, series),
     )
 

@@ -16,10 +16,12 @@ import numpy as np
 import pandas as pd
 
 from reports.data import ScenarioAxis
+from reports.input_units import squared
 from reports.numbers import Notation, column_notation, format_number
 from reports.style import controller_order
 
 __all__ = [
+    "INPUT_METRICS",
     "METRIC_INFO",
     "Cell",
     "Table",
@@ -95,7 +97,7 @@ def metric_header(metric: str, input_unit: str = "N") -> str:
     """Column header 'name (unit)' of a metric; the input metrics in ``input_unit``."""
     name, unit = METRIC_INFO.get(metric, (metric, ""))
     if metric in INPUT_METRICS and input_unit != "N":
-        unit = f"({input_unit})²·s" if metric == "u_energy" else input_unit
+        unit = f"{squared(input_unit)}·s" if metric == "u_energy" else input_unit
     return f"{name} ({unit})" if unit and unit != "–" else name
 
 

@@ -37,6 +37,7 @@ import pandas as pd
 from reports.conditions import GROUPS, column, condition_groups
 from reports.figures import EmbeddedFigure
 from reports.html import Paragraph, Section
+from reports.input_units import frame_input_unit
 from reports.pairing import STUDY_AXES
 from reports.profiles import Profile, performance_profile, profile_figure, study_units
 from reports.statistics import (
@@ -52,7 +53,7 @@ from reports.statistics import (
     units_text,
 )
 from reports.style import controller_order
-from reports.tables import Table
+from reports.tables import INPUT_METRICS, Table
 from reports.units import declared_units, signature_units
 
 __all__ = [
@@ -267,7 +268,8 @@ def verdict(
                 aspects.append(Aspect(name, aspect, [], "no controller succeeds in half the runs"))
                 continue
             median = _median_with_failures(rows, metric)[ranked[0]]
-            aspects.append(Aspect(name, aspect, ranked[:1], f"{title} {_num(median)} {unit}"))
+            shown = frame_input_unit(rows) if metric in INPUT_METRICS else unit
+            aspects.append(Aspect(name, aspect, ranked[:1], f"{title} {_num(median)} {shown}"))
             if len(ranked) > 1:
                 tests.append((len(aspects) - 1, ranked[0], ranked[1], metric, rows, family))
         rates = _rates(rows, within)
