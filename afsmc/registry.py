@@ -274,8 +274,15 @@ def _distribution_of(module: str) -> tuple[str, str]:
     return f"{where} (registered at run time)", "unversioned"
 
 
+_PENDULUM_NOMINAL: Any = object()
+"""Marks "no default given" in :func:`split_overrides`: the pendulum's nominal model."""
+
+
 def split_overrides(
-    owner: str, overrides: dict[str, Any], fields: Iterable[str]
+    owner: str,
+    overrides: dict[str, Any],
+    fields: Iterable[str],
+    default_nominal: Any = _PENDULUM_NOMINAL,
 ) -> tuple[Any, str, dict[str, Any]]:
     """Take ``nominal`` and ``name`` out of a factory's overrides; check the rest are ``fields``.
 
@@ -287,11 +294,15 @@ def split_overrides(
         The keyword overrides the factory received.
     fields : iterable of str
         The parameter names the factory accepts.
+    default_nominal : object, optional
+        The nominal model when the overrides give none. Left out: the pendulum's
+        :data:`afsmc.plant.NOMINAL` (a controller of the pendulum); a controller of another
+        plant passes its own default, or None to build it from its plant's declaration.
 
     Returns
     -------
-    nominal : PendulumParameters
-        The controller's nominal model (default :data:`afsmc.plant.NOMINAL`).
+    nominal : object
+        The controller's nominal model (``overrides["nominal"]``, else ``default_nominal``).
     name : str
         The registry name carried into results (default ``owner``).
     params : dict
@@ -302,10 +313,12 @@ def split_overrides(
     TypeError
         Naming every unknown parameter and the known ones.
     """
-    from afsmc.plant import NOMINAL
+    if default_nominal is _PENDULUM_NOMINAL:
+        from afsmc.plant import NOMINAL
 
+        default_nominal = NOMINAL
     rest = dict(overrides)
-    nominal = rest.pop("nominal", NOMINAL)
+    nominal = rest.pop("nominal", default_nominal)
     name = rest.pop("name", owner)
     known = set(fields)
     unknown = sorted(set(rest) - known)

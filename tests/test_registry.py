@@ -129,3 +129,17 @@ def test_a_config_naming_a_broken_plugin_raises_naming_it() -> None:
         pytest.raises(ConfigError, match=r"controllers\[0\]\.name.*needs libfoo"),
     ):
         parse_config(text, file="broken.toml")
+
+
+def test_split_overrides_takes_the_nominal_model_a_plant_s_controller_declares() -> None:
+    from afsmc.plant import NOMINAL
+    from afsmc.registry import split_overrides
+
+    nominal, name, rest = split_overrides("x", {"K": 1.0}, ("K",))
+    assert nominal is NOMINAL and name == "x" and rest == {"K": 1.0}  # a pendulum controller
+    nominal, _, _ = split_overrides("heli", {}, (), default_nominal=None)
+    assert nominal is None  # another plant's controller: no pendulum model slipped in
+    given = object()
+    assert split_overrides("heli", {"nominal": given}, (), None)[0] is given
+    with pytest.raises(TypeError, match="unknown parameter"):
+        split_overrides("heli", {"Q": 1}, ("K",), None)

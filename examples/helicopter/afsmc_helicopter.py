@@ -282,7 +282,6 @@ class HelicopterPD(Controller):
 
 def make_heli_pd(**overrides: Any) -> HelicopterPD:
     """Factory ``heli-pd``: ``Kp``, ``Kd`` (one number or [pitch, yaw]), ``nominal``, ``name``."""
-    nominal, name, params = split_overrides("heli-pd", overrides, ("Kp", "Kd"))
-    from afsmc.plant import NOMINAL  # the registry's default: the pendulum's, i.e. none given
-
-    return HelicopterPD(**params, nominal=None if nominal is NOMINAL else nominal, name=name)
+    # no nominal given: None, i.e. the helicopter's declared parameters (not the pendulum's)
+    nominal, name, params = split_overrides("heli-pd", overrides, ("Kp", "Kd"), None)
+    return HelicopterPD(**params, nominal=nominal, name=name)
