@@ -1,5 +1,6 @@
 """``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--montecarlo DIR] [--realism DIR]
-[--frontier DIR] [--learning DIR] [--learning-paper DIR] [--arm DIR] [--tune DIR]``.
+[--frontier DIR] [--learning DIR] [--learning-paper DIR] [--arm DIR] [--arm-frontier DIR]
+[--tune DIR]``.
 
 The HTML and PDF report of a results folder, built by
 :func:`reports.report_command.build_report`. Companion folders are the ones given here, else
@@ -24,6 +25,7 @@ _COMPANIONS = (
     ("learning", "learning study results, exciting reference"),
     ("learning-paper", "learning study results, the paper's reference"),
     ("arm", "arm study results (the second plant)"),
+    ("arm-frontier", "the arm's frontier study results"),
     ("tune", "afsmc-study tune results"),
 )
 
@@ -53,6 +55,7 @@ def execute(args: argparse.Namespace) -> int:
         learning_dir=args.learning,
         learning_paper_dir=args.learning_paper,
         arm_dir=args.arm,
+        arm_frontier_dir=args.arm_frontier,
     )
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

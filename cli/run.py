@@ -46,6 +46,7 @@ COMPANIONS = (
     "learning",
     "learning-paper",
     "arm",
+    "arm-frontier",
 )
 """Configs run after ``default`` when ``run`` is given no config."""
 TUNE_FOLDER = Path("results") / "tune"

@@ -98,7 +98,10 @@ def _unit_range(points: pd.DataFrame) -> str:
 
 
 def frontier_points(
-    metrics: pd.DataFrame, record: StudyRecord, main: StudyRecord | None = None
+    metrics: pd.DataFrame,
+    record: StudyRecord,
+    main: StudyRecord | None = None,
+    reference: str | None = None,
 ) -> pd.DataFrame:
     """One row per controller of a frontier study: its family, gain, success and medians.
 
@@ -111,11 +114,15 @@ def frontier_points(
     main : StudyRecord, optional
         The main study's record, to mark the points it runs (``default_label``) and to find
         the reference point (``reference``: the point of its first controller).
+    reference : str, optional
+        Without a main study: the label of the frontier study's point that is the reference
+        (e.g. its config's ``[report] reference``); ignored when ``main`` is given.
 
     Returns
     -------
     DataFrame
-        Columns ``family``, ``label``, ``name``, ``parameter``, ``value``, ``n``,
+        Columns ``family``, ``label``, ``name``, ``parameter``, ``value`` (the sort key: a
+        per-output pair sorts by its first entry), ``value_text`` (as printed), ``n``,
         ``successes``, ``success_low``, ``success_high`` (Wilson 95 % over ``units``, the
         point's independent units, :mod:`reports.units`), the medians ``rms_tail``,
         ``u_peak``, ``u_tv``, ``u_energy`` (over successful runs; NaN without one),
@@ -124,6 +131,7 @@ def frontier_points(
     """
     defaults = _default_labels(record, main)
     first = main.controllers[0].label if main is not None and main.controllers else None
+    own_reference = reference if main is None else None
     rows = []
     for order, c in enumerate(record.controllers):
         runs = metrics[metrics["controller"] == c.label]
@@ -131,7 +139,7 @@ def frontier_points(
             continue
         parameter = c.swept[0] if c.swept else ""
         raw = c.overrides.get(parameter) if parameter else None
-        value = float(raw) if isinstance(raw, (int, float)) and not isinstance(raw, bool) else 0.0
+        value, value_text = _swept_value(raw)
         ok = runs[runs["success"].astype(bool)]
         flags = runs["success"].fillna(False).astype(bool)
         outcome = pd.to_numeric(runs["rms_tail"], errors="coerce").to_numpy(dtype=float)
@@ -143,6 +151,7 @@ def frontier_points(
             "name": c.name,
             "parameter": parameter,
             "value": value,
+            "value_text": value_text,
             "order": order,
             "n": proportion.n,
             "successes": proportion.k,
@@ -155,7 +164,9 @@ def frontier_points(
             values = ok[metric].to_numpy(dtype=float) if metric in ok else np.array([])
             values = values[np.isfinite(values)]
             row[metric] = float(np.median(values)) if values.size else math.nan
-        row["reference"] = first is not None and row["default_label"] == first
+        row["reference"] = (first is not None and row["default_label"] == first) or (
+            own_reference is not None and c.label == own_reference
+        )
         rows.append(row)
     table = pd.DataFrame(rows)
     if table.empty:
@@ -204,7 +215,7 @@ class FamilySummary:
     family, parameter : str
         The family and its swept parameter.
     values : tuple of float
-        The swept values, in order.
+        The swept values, in order (a per-output pair by its first entry).
     holds_all : pandas.Series or None
         The point of least median TV(u) among those that hold every scenario (None: none does).
     within_reference : pandas.Series or None
@@ -212,6 +223,8 @@ class FamilySummary:
         one of them with median TV(u) and median peak |u| over them at most the reference's,
         the one of lowest median tail RMS over them (None: none qualifies, or there is no
         reference point).
+    value_texts : tuple of str
+        The swept values as the table prints them (empty: formatted from ``values``).
     """
 
     family: str
@@ -219,6 +232,7 @@ class FamilySummary:
     values: tuple[float, ...]
     holds_all: pd.Series | None
     within_reference: pd.Series | None
+    value_texts: tuple[str, ...] = ()
 
 
 def summarise_families(points: pd.DataFrame) -> list[FamilySummary]:
@@ -245,18 +259,39 @@ def summarise_families(points: pd.DataFrame) -> list[FamilySummary]:
                 tuple(float(v) for v in group["value"]),
                 holds,
                 within,
+                tuple(str(v) for v in group.get("value_text", pd.Series(dtype=str))),
             )
         )
     return summaries
 
 
+def _swept_value(raw: Any) -> tuple[float, str]:
+    """A point's swept value as (sort key, text): a number is itself; a per-output pair such as
+    the arm's ``f_max = [80, 190]`` sorts by its first entry and reads ``(80, 190)``."""
+    if isinstance(raw, (int, float)) and not isinstance(raw, bool):
+        return float(raw), format_number(float(raw))
+    if (
+        isinstance(raw, (list, tuple))
+        and raw
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in raw)
+    ):
+        return float(raw[0]), f"({', '.join(format_number(float(v)) for v in raw)})"
+    return 0.0, ""
+
+
 def _point_text(point: pd.Series, parameter: str) -> str:
-    return f"{parameter} = {format_number(point['value'])}" if parameter else str(point["label"])
+    if not parameter:
+        return str(point["label"])
+    text = point.get("value_text", "")
+    return f"{parameter} = {text or format_number(point['value'])}"
 
 
-def frontier_table(points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT) -> Table:
+def frontier_table(
+    points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT, key: str = "table-frontier"
+) -> Table:
     """Per family: the least effort that holds every scenario, and the best tracking within
-    the reference point's effort (the effort in ``input_unit``, the plants')."""
+    the reference point's effort (the effort in ``input_unit``, the plants'; ``key``: the
+    table's anchor, unique in a report that draws two frontiers)."""
     effort = effort_labels(input_unit)
     summaries = summarise_families(points)
     n = int(points["n"].max()) if len(points) else 0
@@ -264,7 +299,7 @@ def frontier_table(points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT) -
     rows = []
     for s in summaries:
         swept = (
-            f"{s.parameter} ∈ {{{', '.join(format_number(v) for v in s.values)}}}"
+            f"{s.parameter} ∈ {{{', '.join(s.value_texts or map(format_number, s.values))}}}"
             if s.parameter
             else "–"
         )
@@ -301,7 +336,7 @@ def frontier_table(points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT) -
         else "no reference point (the main study's first controller is not on a frontier)"
     )
     return Table(
-        "table-frontier",
+        key,
         f"Least effort that holds all {n} scenarios, and the best tracking within the "
         "reference's effort",
         [
@@ -389,10 +424,10 @@ def frontier_sentences(points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNI
 
 
 def frontier_figures(
-    points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT
+    points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT, prefix: str = "fig-frontier"
 ) -> list[EmbeddedFigure]:
     """One figure per effort measure (in ``input_unit``, the plants'): success rate and tail
-    RMS against it, a line a family."""
+    RMS against it, a line a family; the figures' anchors are ``prefix``-``metric``."""
     figures = []
     n = int(points["n"].max()) if len(points) else 0
     families = list(dict.fromkeys(points["family"]))
@@ -439,7 +474,7 @@ def frontier_figures(
         figures.append(
             embed(
                 fig,
-                f"fig-frontier-{metric}",
+                f"{prefix}-{metric}",
                 f"Robustness and tracking against {axis_label.split(' (')[0]}, one line a family",
                 f"Each point is one gain of a family's sweep over the {n} scenarios: left, the "
                 "share held (Wilson 95 % intervals over each point's independent units, "

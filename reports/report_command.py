@@ -83,6 +83,7 @@ SECTION_KEYS = (
     "adaptation",
     "learning",
     "arm",
+    "arm-frontier",
     "realism",
     "failures",
     "appendix",
@@ -108,6 +109,7 @@ TITLES = {
     "adaptation": "Adaptation: ablation and gain sweep",
     "learning": "What the fuzzy systems learn",
     "arm": "A second plant: the two-link arm",
+    "arm-frontier": "The arm's robustness–effort frontiers",
     "realism": "Under real conditions",
     "failures": "Failures",
     "appendix": "Appendix: every failed run, configs and manifests",
@@ -252,9 +254,15 @@ def _declared(information: dict[str, str] | None) -> tuple[tuple[str, str], ...]
     return tuple(sorted((information or {}).items()))
 
 
-def _frontier(main: ResultSet, result: ResultSet) -> Section:
-    section = Section("frontier", TITLES["frontier"])
-    section.add(information_table(main.record.controllers))
+def _frontier(main: ResultSet, result: ResultSet, key: str = "frontier") -> Section:
+    """The frontier section of ``main`` from the frontier study ``result``; ``key`` names it
+    (``"arm-frontier"``: the arm's, beside the pendulum's) and prefixes its anchors."""
+    section = Section(key, TITLES[key])
+    if key == "frontier":
+        section.add(information_table(main.record.controllers))
+    else:  # a second frontier (the arm's): its long information table in report.html only
+        table = information_table(main.record.controllers, key=f"table-information-{key}-main")
+        section.add(dataclasses.replace(table, in_pdf=False))
     folder = result.path
     points = frontier.frontier_points(result.metrics, result.record, main.record)
     unit = input_unit(result.record.simulation.get("plants", ["paper"]))
@@ -270,8 +278,8 @@ def _frontier(main: ResultSet, result: ResultSet) -> Section:
             f"{table_file.name} in that folder."
         ),
         *(Paragraph(text) for text in frontier.frontier_sentences(points, unit)),
-        frontier.frontier_table(points, unit),
-        *frontier.frontier_figures(points, unit),
+        frontier.frontier_table(points, unit, key=f"table-{key}"),
+        *frontier.frontier_figures(points, unit, prefix=f"fig-{key}"),
     )
     known = {_declared(c.information) for c in main.record.controllers}
     added = [c for c in result.record.controllers if _declared(c.information) not in known]
@@ -279,7 +287,7 @@ def _frontier(main: ResultSet, result: ResultSet) -> Section:
         section.add(
             information_table(
                 added,
-                key="table-information-frontier",
+                key=f"table-information-{key}",
                 title="What the frontier's other contenders are given",
             )
         )
@@ -524,6 +532,13 @@ def _plan(
             lambda: arm_section(loaded["arm"], "arm", TITLES["arm"]),
         ),
         (
+            "arm-frontier",
+            None
+            if "arm" in loaded and "arm-frontier" in loaded
+            else "no arm study and arm frontier study (--arm DIR --arm-frontier DIR)",
+            lambda: _frontier(loaded["arm"], loaded["arm-frontier"], "arm-frontier"),
+        ),
+        (
             "realism",
             None if real is not None else "no realism study (--realism DIR)",
             lambda: _realism(real),  # type: ignore[arg-type]
@@ -548,6 +563,7 @@ def build_report(
     learning_dir: str | Path | None = None,
     learning_paper_dir: str | Path | None = None,
     arm_dir: str | Path | None = None,
+    arm_frontier_dir: str | Path | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -558,7 +574,8 @@ def build_report(
     roa_dir, ablation_dir, realism_dir, frontier_dir, montecarlo_dir : str or Path, optional
         Region-of-attraction, ablation, realism, frontier and Monte Carlo results folders
         (``learning_dir``, ``learning_paper_dir``: the learning studies on the exciting and
-        on the paper's reference; ``arm_dir``: the arm study, the second plant);
+        on the paper's reference; ``arm_dir``: the arm study, the second plant;
+        ``arm_frontier_dir``: the arm's frontier study);
         default the folders the study's manifest links (``companions``, as the main job
         writes them), and none otherwise: a sibling folder the manifest does not link is
         not read, and the section it would feed is left out.
@@ -596,6 +613,7 @@ def build_report(
         "learning": learning_dir,
         "learning-paper": learning_paper_dir,
         "arm": arm_dir,
+        "arm-frontier": arm_frontier_dir,
         "tune": tune_dir,
     }
     companions = companion_folders(main, given)

@@ -43,6 +43,7 @@ COMPANION_ROLES = (
     "learning",
     "learning-paper",
     "arm",
+    "arm-frontier",
     "tune",
 )
 """The companion folders a report can read, by role."""
@@ -56,6 +57,7 @@ _WHAT = {
     "learning": "learning (exciting reference)",
     "learning-paper": "learning (the paper's reference)",
     "arm": "the second plant, the two-link arm",
+    "arm-frontier": "the arm's robustness–effort frontiers",
     "tune": "tuning",
 }
 

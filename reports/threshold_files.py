@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from reports.data import load_result_set
+from reports.input_units import frame_input_unit
 from reports.style import controller_order
 from reports.thresholds import THRESHOLDS_DIR
 
@@ -140,7 +141,7 @@ def draft_thresholds(results_dir: str | Path) -> str:
                     f"exact: {k}/{n} runs {what}",
                 )
             )
-        for metric, unit in (("rms_tail", "rad"), ("u_tv", "N")):
+        for metric, unit in (("rms_tail", "rad"), ("u_tv", frame_input_unit(rows))):
             x = pd.to_numeric(ok[metric], errors="coerce").to_numpy(float)
             x = x[np.isfinite(x)]
             if not x.size:

@@ -95,3 +95,10 @@ def test_the_tutorials_two_controllers_pass_the_checks(tmp_path: Path) -> None:
     for controller in (tutorial.PD(), tutorial.CompiledPD()):
         results = check_controller(controller)
         assert {r.status for r in results} == {"passed"}, controller.name
+
+
+def test_the_config_page_names_every_bundled_config() -> None:
+    text = (DOCS / "config.md").read_text(encoding="utf-8")
+    bundled = sorted(p.stem for p in (DOCS.parent / "study" / "configs").glob("*.toml"))
+    missing = [name for name in bundled if f"`{name}`" not in text]
+    assert not missing, f"docs/config.md does not name the bundled configs {missing}"

@@ -56,3 +56,18 @@ def test_readme_quotes_the_arm_study(tmp_path):
         "README.md's arm findings differ from the arm study's; regenerate the block with "
         "`afsmc-study findings results/arm`"
     )
+
+
+@pytest.mark.slow
+def test_readme_quotes_the_arm_frontier_study(tmp_path):
+    out = tmp_path / "arm-frontier"
+    argv = ["run", "arm-frontier", "--out", str(out), "--jobs", "2", "--no-report", "--no-progress"]
+    assert main(argv) == 0
+    quoted = readme_block(README.read_text(encoding="utf-8"), "arm-frontier")
+    generated = findings_markdown(out)
+    assert generated.startswith("<!-- findings:arm-frontier:start -->")
+    assert quoted is not None, "README.md has no findings block of the arm-frontier study"
+    assert quoted == generated, (
+        "README.md's arm frontier findings differ from the study's; regenerate the block with "
+        "`afsmc-study findings results/arm-frontier`"
+    )

@@ -62,6 +62,7 @@ def test_no_config_runs_default_and_companions(
         "learning",
         "learning-paper",
         "arm",
+        "arm-frontier",
     )
     assert recorded == [
         ("run", ("default", results / "default", 2)),
