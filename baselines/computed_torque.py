@@ -17,7 +17,6 @@ diag[3] = 0) and has no state (z is empty). The kernel works in scalars and allo
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,7 +26,7 @@ import numpy as np
 from afsmc.controller import STATUS_OK, Controller
 from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
-from afsmc.plants.arm_model import ARM_NOMINAL, ArmParameters
+from afsmc.plants.arm_model import ARM_NOMINAL, ArmParameters, inverse_dynamics_scalar
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
 
@@ -35,7 +34,6 @@ __all__ = [
     "LAYOUT",
     "CTCParameters",
     "ComputedTorque",
-    "arm_inverse_dynamics",
     "ctc_kernel",
     "make_ctc_arm",
 ]
@@ -73,38 +71,6 @@ class CTCParameters:
 
 
 @numba.njit(cache=True)
-def arm_inverse_dynamics(
-    q2: float, qd1: float, qd2: float, v1: float, v2: float, p: np.ndarray
-) -> tuple[float, float]:
-    """H(q) v + C(q, q̇) q̇ of the arm with parameters p = (a1, a2, a3, a4), in scalars.
-
-    Parameters
-    ----------
-    q2 : float
-        Elbow angle, rad (H and C do not depend on q1).
-    qd1, qd2 : float
-        Joint rates, rad/s.
-    v1, v2 : float
-        The commanded joint acceleration v, rad/s².
-    p : ndarray, shape (4,)
-        The arm's packed (a1, a2, a3, a4).
-
-    Returns
-    -------
-    tuple of float
-        The joint torques (τ1, τ2), N m.
-    """
-    c2, s2 = math.cos(q2), math.sin(q2)
-    a1, a2, a3, a4 = p[0], p[1], p[2], p[3]
-    h11 = a1 + 2.0 * a3 * c2 + 2.0 * a4 * s2
-    h12 = a2 + a3 * c2 + a4 * s2
-    h = a3 * s2 - a4 * c2
-    tau1 = h11 * v1 + h12 * v2 - h * qd2 * qd1 - h * (qd1 + qd2) * qd2
-    tau2 = h12 * v1 + a2 * v2 + h * qd1 * qd1
-    return tau1, tau2
-
-
-@numba.njit(cache=True)
 def ctc_kernel(
     t: float,
     dt: float,
@@ -125,7 +91,7 @@ def ctc_kernel(
     ed0, ed1 = r[2] - x[2], r[3] - x[3]
     v0 = r[4] + p[_KD] * ed0 + p[_KP] * e0
     v1 = r[5] + p[_KD + 1] * ed1 + p[_KP + 1] * e1
-    u[0], u[1] = arm_inverse_dynamics(x[1], x[2], x[3], v0, v1, p[_PLANT : _PLANT + 4])
+    u[0], u[1] = inverse_dynamics_scalar(x[1], x[2], x[3], v0, v1, p[_PLANT : _PLANT + 4])
     diag[0] = ed0 + p[_LAM] * e0
     diag[1] = ed1 + p[_LAM + 1] * e1
     diag[2] = 0.0

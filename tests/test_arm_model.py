@@ -390,3 +390,16 @@ def test_the_regressor_matches_the_kernels(params):
         qrd, qrdd = rng.uniform(-5.0, 5.0, 2), rng.uniform(-10.0, 10.0, 2)
         lhs = arm_model.mass_matrix(q, p) @ qrdd + arm_model.coriolis_matrix(q, qd, p) @ qrd
         np.testing.assert_allclose(_regressor(q, qd, qrd, qrdd) @ p, lhs, rtol=1e-12, atol=1e-11)
+
+
+def test_inverse_dynamics_inverts_the_forward_model() -> None:
+    """τ = H v + C q̇ (the computed-torque law's model) gives back q̈ = v through the dynamics."""
+    from afsmc.plants.arm_model import ARM_NOMINAL, acceleration_scalar, inverse_dynamics_scalar
+
+    p = ARM_NOMINAL.as_array()
+    rng = np.random.default_rng(7)
+    for q1, q2, qd1, qd2, v1, v2 in rng.uniform(-3.0, 3.0, size=(200, 6)):
+        tau1, tau2 = inverse_dynamics_scalar(q2, qd1, qd2, v1, v2, p)
+        a1, a2 = acceleration_scalar(q1, q2, qd1, qd2, tau1, tau2, 0.0, 0.0, p)
+        assert abs(a1 - v1) < 1e-10 * (1 + abs(v1))
+        assert abs(a2 - v2) < 1e-10 * (1 + abs(v2))

@@ -36,6 +36,7 @@ __all__ = [
     "coriolis_matrix",
     "drift_and_gain",
     "drift_and_gain_scalar",
+    "inverse_dynamics_scalar",
     "kinetic_energy",
     "mass_matrix",
 ]
@@ -162,6 +163,34 @@ def acceleration_scalar(
     b0 = u1 + d1 + h * qd2 * qd1 + h * (qd1 + qd2) * qd2
     b1 = u2 + d2 - h * qd1 * qd1
     return (h22 * b0 - h12 * b1) / det, (h11 * b1 - h12 * b0) / det
+
+
+@_jit
+def inverse_dynamics_scalar(
+    q2: float, qd1: float, qd2: float, v1: float, v2: float, p: np.ndarray
+) -> tuple[float, float]:
+    """τ = H(q) v + C(q, q̇) q̇ in scalars, allocation-free (the computed-torque law's model).
+
+    Parameters
+    ----------
+    q2 : float
+        Elbow angle, rad (H and C do not depend on q1).
+    qd1, qd2 : float
+        Joint rates, rad/s.
+    v1, v2 : float
+        The joint acceleration v, rad/s².
+    p : ndarray, shape (4,)
+        The arm's packed (a1, a2, a3, a4).
+
+    Returns
+    -------
+    tuple of float
+        The joint torques (τ1, τ2), N m.
+    """
+    h11, h12, h22, h = _entries(q2, p)
+    tau1 = h11 * v1 + h12 * v2 - h * qd2 * qd1 - h * (qd1 + qd2) * qd2
+    tau2 = h12 * v1 + h22 * v2 + h * qd1 * qd1
+    return tau1, tau2
 
 
 @_jit
