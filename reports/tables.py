@@ -48,6 +48,8 @@ METRIC_INFO: dict[str, tuple[str, str]] = {
     "u_energy": ("∫u² dt", "N²·s"),
     "u_peak": ("max |u|", "N"),
     "chatter_hf_share": ("HF power share", "–"),
+    "u_hf_power": ("HF power of u", "N²"),
+    "u_rate_rms": ("RMS du/dt", "N/s"),
     "theta_drift_final": ("‖θ − θ0‖ final", "–"),
     "w_drift_final": ("‖w − w0‖ final", "–"),
     "t_fail": ("t_fail", "s"),
@@ -89,7 +91,7 @@ class Table:
     in_pdf: bool = True
 
 
-INPUT_METRICS = ("u_tv", "u_energy", "u_peak")
+INPUT_METRICS = ("u_tv", "u_energy", "u_peak", "u_hf_power", "u_rate_rms")
 """Metrics of the control input, in the plant's input unit (N for the pendulum's forces)."""
 
 
@@ -97,7 +99,11 @@ def metric_header(metric: str, input_unit: str = "N") -> str:
     """Column header 'name (unit)' of a metric; the input metrics in ``input_unit``."""
     name, unit = METRIC_INFO.get(metric, (metric, ""))
     if metric in INPUT_METRICS and input_unit != "N":
-        unit = f"{squared(input_unit)}·s" if metric == "u_energy" else input_unit
+        unit = {
+            "u_energy": f"{squared(input_unit)}·s",
+            "u_hf_power": squared(input_unit),
+            "u_rate_rms": f"{input_unit}/s",
+        }.get(metric, input_unit)
     return f"{name} ({unit})" if unit and unit != "–" else name
 
 

@@ -30,7 +30,13 @@ from study.learning_metrics import learning_metrics, learning_trace
 from study.metrics import METRIC_COLUMNS, compute_metrics
 from study.result import SimulationResult
 from study.scenarios import RunSpec
-from study.series import EncodedSeries, encode_series, series_frame, series_table
+from study.series import (
+    EncodedSeries,
+    decimation_meta,
+    encode_series,
+    series_frame,
+    series_table,
+)
 from study.simulator import SimulationSettings, simulate
 
 __all__ = [
@@ -201,7 +207,8 @@ def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
 def execute_stored(spec: RunSpec) -> tuple[dict[str, Any], EncodedSeries | None]:
     """:func:`execute_run` with the time series already encoded as its file's bytes.
 
-    The series file carries the run id in its metadata (``afsmc.run_id``); the process that
+    The series file carries the run id and its decimation in its metadata (``afsmc.run_id``,
+    ``afsmc.decimation``, :func:`study.series.decimation_meta`); the process that
     stores the run only writes the bytes (:meth:`study.store.ResultStore.write_run`).
     """
     row, result = _simulate(spec)
@@ -209,7 +216,8 @@ def execute_stored(spec: RunSpec) -> tuple[dict[str, Any], EncodedSeries | None]
         return row, None
     try:
         table = series_table(result, spec.store_every)
-        return row, encode_series(table, {"afsmc.run_id": spec.run_id})
+        meta = {"afsmc.run_id": spec.run_id, **decimation_meta(spec.store_every, spec.scenario.Ts)}
+        return row, encode_series(table, meta)
     except Exception as exc:
         reraise_if_interrupted(exc)
         return failed_metrics(exc), None

@@ -11,6 +11,12 @@ they are computed on every run that recorded its carriage, up to the failure, si
 the carriage went before a run failed (e.g. off its track) is the point. The learning columns
 (:data:`study.learning_metrics.LEARNING_COLUMNS`) are NaN here; the runner fills them for a
 study that asks for them (``[metrics] learning = true``).
+
+The effort and chattering metrics (``u_energy``, ``u_peak``, ``u_tv``, ``chatter_hf_share``,
+``u_hf_power``, ``u_rate_rms``) are computed in the worker from every sample the controller
+applied, the command held over each sample (an ideal actuator), never from the stored series,
+which keep every ``output.store_every``-th sample only (their ``afsmc.decimation`` metadata
+says by how much, :func:`study.series.decimation_meta`).
 """
 
 from __future__ import annotations
@@ -31,9 +37,11 @@ __all__ = [
     "chatter_share",
     "combined_tail_rms",
     "compute_metrics",
+    "high_frequency_power",
     "integral_abs_error",
     "integral_square_error",
     "integral_time_abs_error",
+    "rate_rms",
     "settling_time",
     "tail_rms",
     "total_variation",
@@ -57,6 +65,8 @@ METRIC_COLUMNS = (
     "u_peak",
     "u_tv",
     "chatter_hf_share",
+    "u_hf_power",
+    "u_rate_rms",
     "theta_drift_final",
     "w_drift_final",
     "carriage_travel",
@@ -139,6 +149,41 @@ def chatter_share(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> float:
     return float(np.sum(power[freqs > cutoff_hz]) / total)
 
 
+def high_frequency_power(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> float:
+    """Mean power of u above ``cutoff_hz``, summed over the inputs (unit of u, squared).
+
+    P_hf = Σ_i Σ_{f_k > f_c} w_k |U_i(f_k)|² / n², with U_i the DFT of u_i − mean u_i over the
+    n given samples and w_k = 2 for the bins that stand for a pair of frequencies ±f_k (1 at
+    the Nyquist bin). By Parseval this is the part of mean_k Σ_i (u_i,k − ū_i)² carried by
+    frequencies above the cut-off: a sinusoid of amplitude A on a bin above it gives A²/2, one
+    below it 0. Computed from every sample the controller applied, never from the decimated
+    stored series (whose Nyquist frequency can be below the cut-off).
+    """
+    n = len(t)
+    if n < 4:
+        return math.nan
+    freqs = np.fft.rfftfreq(n, d=_step(t))
+    spectrum = np.abs(np.fft.rfft(u - u.mean(axis=0), axis=0)) ** 2
+    weights = np.full(len(freqs), 2.0)
+    weights[0] = 1.0
+    if n % 2 == 0:
+        weights[-1] = 1.0  # the Nyquist bin has no mirror
+    above = freqs > cutoff_hz
+    return float(np.sum(weights[above, None] * spectrum[above]) / n**2)
+
+
+def rate_rms(t: np.ndarray, u: np.ndarray) -> float:
+    """RMS rate of change of u: √(Σ_i mean_k ((u_i,k+1 − u_i,k) / Ts)²) (unit of u per s).
+
+    The slew an actuator must follow; for u_i = A sin(2π f t) sampled at Ts over whole
+    periods it is A (2 / Ts) sin(π f Ts) / √2 per input, → A 2π f / √2 as Ts → 0.
+    """
+    if len(t) < 2:
+        return math.nan
+    rate = np.diff(u, axis=0) / _step(t)
+    return float(np.sqrt(np.sum(np.mean(rate**2, axis=0))))
+
+
 def carriage_travel(carriage: np.ndarray) -> float:
     """Largest distance of the carriage from its start, max_k |(xc, yc)_k − (xc, yc)_0| (m)."""
     if len(carriage) == 0:
@@ -176,8 +221,9 @@ def compute_metrics(
     settle_band : float
         Band of :func:`settling_time`, rad (default 0.02 rad ≈ 1.1°).
     chatter_cutoff_hz : float
-        Cut-off of :func:`chatter_share`, Hz (default 25 Hz, two decades above the 0.16 Hz
-        reference).
+        Cut-off of :func:`chatter_share` and :func:`high_frequency_power`, Hz (default 25 Hz,
+        two decades above the 0.16 Hz reference; set it to an actuator's bandwidth to measure
+        what that actuator cannot follow).
     track_band : float
         ``tracked`` = the run succeeded *and* max_i |e_i| ≤ track_band over the whole tail, rad
         (default 0.05 rad ≈ 2.9°, a quarter of the reference's smaller amplitude). ``success``
@@ -225,6 +271,8 @@ def compute_metrics(
         u_peak=float(np.max(np.abs(applied))),
         u_tv=total_variation(applied),
         chatter_hf_share=chatter_share(t[tail][:-1], result.inputs[tail][:-1], chatter_cutoff_hz),
+        u_hf_power=high_frequency_power(t[tail][:-1], result.inputs[tail][:-1], chatter_cutoff_hz),
+        u_rate_rms=rate_rms(t[tail][:-1], result.inputs[tail][:-1]),
         theta_drift_final=float(result.adaptation[-1, 0]),
         w_drift_final=float(result.adaptation[-1, 1]),
     )

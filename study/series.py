@@ -10,6 +10,7 @@ the run only writes bytes it already has the SHA-256 of.
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -26,6 +27,7 @@ __all__ = [
     "SERIES_OPTIONS",
     "EncodedSeries",
     "decimated_rows",
+    "decimation_meta",
     "encode_series",
     "encode_table",
     "series_frame",
@@ -65,6 +67,33 @@ def decimated_rows(n: int, every: int) -> np.ndarray:
     if rows.size and rows[-1] != n - 1:
         rows = np.append(rows, n - 1)  # keep the last sample (e.g. the fall)
     return rows
+
+
+def decimation_meta(every: int, Ts: float) -> dict[str, str]:
+    """The key-value metadata a stored series carries about its decimation.
+
+    Parameters
+    ----------
+    every : int
+        ``output.store_every``: one stored row every ``every`` samples (and the last sample).
+    Ts : float
+        The controller's sample period, s.
+
+    Returns
+    -------
+    dict
+        ``afsmc.decimation``: a JSON object with ``store_every``, ``sample_period_s``,
+        ``stored_period_s`` (= every × Ts) and ``last_sample_kept`` (true). A metric
+        recomputed from the stored rows sees a signal sampled at ``stored_period_s``, not at
+        Ts: the run's own metrics are computed from every sample (:mod:`study.metrics`).
+    """
+    record = {
+        "store_every": int(every),
+        "sample_period_s": float(Ts),
+        "stored_period_s": float(every) * float(Ts),
+        "last_sample_kept": True,
+    }
+    return {"afsmc.decimation": json.dumps(record, sort_keys=True)}
 
 
 def _stored_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -75,7 +75,7 @@ from study.metrics import METRIC_COLUMNS
 from study.metrics_table import MANIFEST_KEY, read_metrics_table, write_metrics_table
 from study.provenance import provenance
 from study.scenarios import SCENARIO_COLUMNS, RunSpec
-from study.series import EncodedSeries, encode_series, encode_table
+from study.series import EncodedSeries, decimation_meta, encode_series, encode_table
 
 __all__ = [
     "BOOLEAN_COLUMNS",
@@ -382,7 +382,8 @@ class ResultStore:
         series_sha = ""
         if isinstance(timeseries, pd.DataFrame):
             table = pa.Table.from_pandas(timeseries, preserve_index=False)
-            timeseries = encode_series(table, {_KEY + "run_id": spec.run_id})
+            decimation = decimation_meta(spec.store_every, spec.scenario.Ts)
+            timeseries = encode_series(table, {_KEY + "run_id": spec.run_id, **decimation})
         if timeseries is not None:
             write_bytes_atomic(self.timeseries / f"{spec.run_id}.parquet", timeseries.data)
             series_sha = timeseries.sha256

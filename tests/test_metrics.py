@@ -166,3 +166,71 @@ def test_carriage_metrics_are_kept_on_a_failed_run():
     assert math.isnan(
         compute_metrics(_result(np.zeros((n, 2)), np.zeros((n, 2))))["carriage_travel"]
     )
+
+
+def _sinusoid(freq_hz: float, amplitude: float, Ts: float = 1e-3, periods: int = 40):
+    n = round(periods / (freq_hz * Ts))
+    t = np.arange(n) * Ts
+    u = np.column_stack([amplitude * np.sin(2 * np.pi * freq_hz * t), np.zeros(n)])
+    return t, u
+
+
+def test_high_frequency_power_of_a_sinusoid_is_its_analytic_power() -> None:
+    """A²/2 above the cut-off, 0 below it (a sinusoid on a DFT bin: no leakage)."""
+    from study.metrics import high_frequency_power
+
+    t, u = _sinusoid(50.0, 3.0)
+    assert high_frequency_power(t, u, 25.0) == pytest.approx(3.0**2 / 2, rel=1e-12)
+    assert high_frequency_power(t, u, 75.0) == pytest.approx(0.0, abs=1e-20)
+    slow_t, slow_u = _sinusoid(5.0, 3.0)
+    assert high_frequency_power(slow_t, slow_u, 25.0) == pytest.approx(0.0, abs=1e-20)
+    # two inputs add; a constant offset carries no power above 0 Hz
+    both = np.column_stack([u[:, 0], 2.0 * u[:, 0] + 7.0])
+    assert high_frequency_power(t, both, 25.0) == pytest.approx(5 * 3.0**2 / 2, rel=1e-12)
+
+
+def test_the_nyquist_bin_counts_once() -> None:
+    """u alternating ±A at every sample is all power at the Nyquist frequency: A², not 2A²."""
+    from study.metrics import high_frequency_power
+
+    n = 1000
+    t = np.arange(n) * 1e-3
+    u = np.column_stack([2.0 * (-1.0) ** np.arange(n), np.zeros(n)])
+    assert high_frequency_power(t, u, 25.0) == pytest.approx(4.0, rel=1e-12)
+
+
+def test_rate_rms_of_a_sampled_sinusoid_is_its_closed_form() -> None:
+    from study.metrics import rate_rms
+
+    Ts, f, A = 1e-3, 20.0, 1.5
+    t, u = _sinusoid(f, A, Ts)
+    expected = A * (2 / Ts) * np.sin(np.pi * f * Ts) / np.sqrt(2)
+    assert rate_rms(t, u) == pytest.approx(expected, rel=1e-3)
+    assert rate_rms(t, np.ones_like(u)) == 0.0
+
+
+def test_the_chattering_metrics_are_stored_with_every_run() -> None:
+    from study.metrics import METRIC_COLUMNS
+
+    assert {"u_hf_power", "u_rate_rms"} <= set(METRIC_COLUMNS)
+
+
+def test_a_stored_series_says_its_decimation() -> None:
+    import json
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from study.series import decimation_meta, encode_series
+
+    meta = decimation_meta(10, 1e-3)
+    record = json.loads(meta["afsmc.decimation"])
+    assert record == {
+        "store_every": 10,
+        "sample_period_s": 1e-3,
+        "stored_period_s": 1e-2,
+        "last_sample_kept": True,
+    }
+    encoded = encode_series(pa.table({"time": [0.0, 0.01]}), {"afsmc.run_id": "x", **meta})
+    schema = pq.read_schema(pa.BufferReader(encoded.data))
+    assert json.loads(schema.metadata[b"afsmc.decimation"])["store_every"] == 10

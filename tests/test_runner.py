@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import json
 import os
 import re
 import signal
@@ -162,6 +163,13 @@ def test_results_folder(serial: tuple[Path, Any]) -> None:
     assert manifest["seeds"]["study"] == 3
     series = load_timeseries(out, table["run_id"].iloc[0])
     assert {"time", "q1", "q2", "u1", "u2", "s1", "theta_drift"} <= set(series.columns)
+    stored = pq.read_schema(out / "timeseries" / f"{table['run_id'].iloc[0]}.parquet").metadata
+    decimation = json.loads(stored[b"afsmc.decimation"])  # a reader knows what it has
+    every = decimation["store_every"]  # the nominal runs keep every sample, the others every 5th
+    assert every in (1, 5)
+    assert len(series) == len(range(0, 1001, every)) + (1000 % every != 0)  # and the last one
+    assert decimation["sample_period_s"] == manifest["simulation"]["Ts"]
+    assert decimation["stored_period_s"] == pytest.approx(every * manifest["simulation"]["Ts"])
     with pytest.raises(FileNotFoundError):
         load_timeseries(out, "0000000000000000")
 
