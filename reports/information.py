@@ -57,9 +57,10 @@ def information_table(
         ["controller", *INFORMATION_FIELDS.values()],
         rows,
         note=(
-            "Every controller measures q and q̇ (lqr-carriage also the carriage) and reads the "
-            "reference at each sample. 'Measured over the true plant family' means a bound "
-            "computed from the plants the study simulates (pendulum mass ×0.5 … ×2 over an "
-            "operating box), information a designer of the AFSMC's eq. 26 does not use."
+            "Every controller measures q and q̇ (lqr-carriage also the pendulum's carriage) and "
+            "reads the reference at each sample. 'Measured over the true plant family' means a "
+            "bound computed from the plants the study simulates (their mismatch range over an "
+            "operating box, e.g. the pendulum's mass ×0.5 … ×2), information a designer of the "
+            "AFSMC's eq. 26 does not use."
         ),
     )
