@@ -26,6 +26,7 @@ from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
 from afsmc.plants.pendulum import PAPER_PLANT
 from study.disturbances import Disturbance
+from study.friction import NO_FRICTION
 from study.reference import PAPER_REFERENCE
 from study.simulator import _reference_table, _rk4, _run
 
@@ -177,6 +178,8 @@ def print_parts() -> None:
         np.inf,
         np.empty((0, 1, 6)),  # no disturbance table (a noise disturbance would have one)
         np.empty((0, 4)),  # no measurement noise table
+        False,  # no joint friction
+        NO_FRICTION.as_array(),
     )
     rows = {
         "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),

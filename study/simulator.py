@@ -39,6 +39,7 @@ from afsmc.plants.contract import DERIVATIVE_SIGNATURE, Plant
 from afsmc.plants.registry import get_plant
 from afsmc.python_controller import running
 from study.disturbances import Disturbance, disturbance_scalar
+from study.friction import NO_FRICTION, Friction, friction_torque
 from study.random_signals import counter_normal
 from study.reference import Reference, SinusoidalReference, sinusoid_table
 from study.result import FAILURE_CAUSES, FailureCause, SimulationResult
@@ -52,6 +53,7 @@ _FELL_CODE = int(FailureCause.FELL)
 _SINGULAR_GAIN = int(FailureCause.SINGULAR_GAIN)
 _NONFINITE_CONTROL = int(FailureCause.NONFINITE_CONTROL)
 _OFF_TRACK = int(FailureCause.OFF_TRACK)
+_NO_FRICTION = NO_FRICTION.as_array()  # read by no stage: its flag is off
 
 
 @dataclass(frozen=True)
@@ -137,8 +139,19 @@ def _derivative(
     d1: float,
     plant: np.ndarray,
     kind: int,
+    frictional: bool,
+    friction: np.ndarray,
 ) -> tuple:
-    """ẋ of the 8 states; the carriage position does not enter (translation invariance)."""
+    """ẋ of the 8 states; the carriage position does not enter (translation invariance).
+
+    With ``frictional``, the joint friction τ_f(q̇) of the packed ``friction`` (b1, b2, c1,
+    c2, w) (:mod:`study.friction`) adds to d, a generalised force on the coordinates; without
+    it the arithmetic is that of the frictionless loop, bit for bit.
+    """
+    if frictional:
+        w = friction[4]
+        d0 = d0 + friction_torque(x2, friction[0], friction[2], w)
+        d1 = d1 + friction_torque(x3, friction[1], friction[3], w)
     a1, a2, ax, ay = state_acceleration_of(kind, x0, x1, x2, x3, u0, u1, d0, d1, plant)
     return x2, x3, a1, a2, x6, x7, ax, ay
 
@@ -161,7 +174,7 @@ def _rk4(
     not feed back into the angles), so their results are bit-identical.
     """
     da0, da1, dm0, dm1, de0, de1 = _stage_disturbances(t, h, d_kind, d_p)
-    _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1)
+    _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1, False, _NO_FRICTION)
 
 
 @numba.njit(cache=True, inline="always")
@@ -189,12 +202,15 @@ def _rk4_given(
     dm1: float,
     de0: float,
     de1: float,
+    frictional: bool,
+    friction: np.ndarray,
 ) -> None:
-    """:func:`_rk4` with the stage disturbances given (from :func:`_stage_disturbances`)."""
+    """:func:`_rk4` with the stage disturbances given (from :func:`_stage_disturbances`), and
+    joint friction when ``frictional`` (:func:`_derivative`)."""
     u0, u1 = u[0], u[1]
     hh = 0.5 * h
     a0, a1, a2, a3, a6, a7, a8, a9 = _derivative(
-        x[0], x[1], x[2], x[3], x[6], x[7], u0, u1, da0, da1, plant, kind
+        x[0], x[1], x[2], x[3], x[6], x[7], u0, u1, da0, da1, plant, kind, frictional, friction
     )
     b0, b1, b2, b3, b6, b7, b8, b9 = _derivative(
         x[0] + hh * a0,
@@ -209,6 +225,8 @@ def _rk4_given(
         dm1,
         plant,
         kind,
+        frictional,
+        friction,
     )
     c0, c1, c2, c3, c6, c7, c8, c9 = _derivative(
         x[0] + hh * b0,
@@ -223,6 +241,8 @@ def _rk4_given(
         dm1,
         plant,
         kind,
+        frictional,
+        friction,
     )
     e0, e1, e2, e3, e6, e7, e8, e9 = _derivative(
         x[0] + h * c0,
@@ -237,6 +257,8 @@ def _rk4_given(
         de1,
         plant,
         kind,
+        frictional,
+        friction,
     )
     w = h / 6.0
     x[0] += w * (a0 + 2.0 * b0 + 2.0 * c0 + e0)
@@ -285,29 +307,50 @@ def _rk4_plugin(
     dm1: float,
     de0: float,
     de1: float,
+    frictional: bool,
+    friction: np.ndarray,
 ) -> None:
     """One classical RK4 step of a plugin plant's n states through its compiled derivative.
 
-    ``work`` is scratch of shape (7, MAX_STATES): the stage state, four slopes and d.
+    ``work`` is scratch of shape (7, MAX_STATES): the stage state, four slopes and d. With
+    ``frictional``, each stage's d is the disturbance plus the joint friction τ_f of the
+    stage state's rates (:func:`_with_friction`); without it, d is the disturbance as before.
     """
     xs, k1, k2, k3, k4, d = work[0], work[1], work[2], work[3], work[4], work[5]
     hh = 0.5 * h
     d[0], d[1] = da0, da1
+    if frictional:
+        _with_friction(d, x, friction)
     derivative(x, u, d, plant, k1)
-    d[0], d[1] = dm0, dm1
     for i in range(n):
         xs[i] = x[i] + hh * k1[i]
+    d[0], d[1] = dm0, dm1
+    if frictional:
+        _with_friction(d, xs, friction)
     derivative(xs, u, d, plant, k2)
     for i in range(n):
         xs[i] = x[i] + hh * k2[i]
+    d[0], d[1] = dm0, dm1
+    if frictional:
+        _with_friction(d, xs, friction)
     derivative(xs, u, d, plant, k3)
-    d[0], d[1] = de0, de1
     for i in range(n):
         xs[i] = x[i] + h * k3[i]
+    d[0], d[1] = de0, de1
+    if frictional:
+        _with_friction(d, xs, friction)
     derivative(xs, u, d, plant, k4)
     w = h / 6.0
     for i in range(n):
         x[i] += w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+@numba.njit(cache=True, inline="always")
+def _with_friction(d: np.ndarray, x: np.ndarray, friction: np.ndarray) -> None:
+    """d += τ_f(q̇) in place, q̇ = (x[2], x[3]) (the contract's rates), friction packed."""
+    w = friction[4]
+    d[0] += friction_torque(x[2], friction[0], friction[2], w)
+    d[1] += friction_torque(x[3], friction[1], friction[3], w)
 
 
 _vec = numba.types.float64[::1]
@@ -342,6 +385,8 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
     _float,
     _cube,
     _mat,
+    numba.types.boolean,
+    _vec,
 )
 
 
@@ -372,6 +417,8 @@ def _run(
     track_limit: float,
     d_table: np.ndarray,
     noise_table: np.ndarray,
+    frictional: bool,
+    friction: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
     # Everything is allocated here, before the loop; the loop itself writes element by
     # element and allocates nothing (no slices, no array temporaries). The reference comes
@@ -381,8 +428,11 @@ def _run(
     # that neither the inlined plant and disturbance code nor the kernel call pays an atomic
     # increment and decrement (a full memory barrier) per use: about 100 ns a sample.
     # A built-in plant (kind ≥ 0) is inlined through :func:`_rk4_given`; a plugin's
-    # (kind < 0) is integrated through its compiled ``derivative``.
+    # (kind < 0) is integrated through its compiled ``derivative``. ``frictional`` adds the
+    # joint friction of the packed ``friction`` (:mod:`study.friction`) to d at every stage;
+    # off (no friction), every stage performs the frictionless arithmetic.
     plant, d_p, ref_table = borrowed(plant), borrowed(d_p), borrowed(ref_table)
+    friction = borrowed(friction)
     noise, d_table, x0 = borrowed(noise), borrowed(d_table), borrowed(x0)
     noise_table = borrowed(noise_table)
     lower, upper, bounded = borrowed(lower), borrowed(upper), borrowed(bounded)
@@ -479,9 +529,25 @@ def _run(
                 da0, da1, dm0, dm1, de0, de1 = _stage_disturbances(t + j * h, h, d_kind, d_p)
             if kind >= 0:
                 # one call site: the plant is compiled into the loop once, not once per branch
-                _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1)
+                _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1, frictional, friction)
             else:
-                _rk4_plugin(derivative, x, u, h, plant, n_x, work, da0, da1, dm0, dm1, de0, de1)
+                _rk4_plugin(
+                    derivative,
+                    x,
+                    u,
+                    h,
+                    plant,
+                    n_x,
+                    work,
+                    da0,
+                    da1,
+                    dm0,
+                    dm1,
+                    de0,
+                    de1,
+                    frictional,
+                    friction,
+                )
     m = last + 1
     return X[:m], U[:m], D[:m], DG[:m], status, last  # the caller keeps the plant's columns
 
@@ -626,6 +692,7 @@ def simulate(
     reference: Reference | None = None,
     plant_model: str | Plant = "paper",
     meta: dict[str, Any] | None = None,
+    friction: Friction | None = None,
 ) -> SimulationResult:
     """Simulate the sampled-data closed loop of ``controller`` on the true ``plant``.
 
@@ -651,6 +718,9 @@ def simulate(
         :class:`~afsmc.plants.contract.Plant`).
     meta : dict, optional
         Extra description copied into the result.
+    friction : Friction, optional
+        Joint friction τ_f(q̇) on the two coordinates (:mod:`study.friction`), added to d at
+        every RK4 stage from the true state; default none (the frictionless arithmetic).
 
     Returns
     -------
@@ -664,6 +734,7 @@ def simulate(
     """
     settings = settings if settings is not None else SimulationSettings()
     disturbance = disturbance if disturbance is not None else Disturbance()
+    friction = friction if friction is not None else NO_FRICTION
     model = resolve_plant(plant_model)
     reference = reference if reference is not None else plant_reference(model)
     x0_arr = model.initial_state(model.x0 if x0 is None else x0)
@@ -712,6 +783,8 @@ def simulate(
             float(settings.track_limit),
             _disturbance_table(disturbance, settings),
             _noise_samples(settings, noise),
+            friction.active,
+            friction.as_array(),
         )
     wall = time.perf_counter() - start
     R = ref_table[: X.shape[0]].view()

@@ -1,0 +1,177 @@
+"""Joint friction, viscous and Coulomb, on a plant's two generalised coordinates.
+
+The friction force on coordinate i is
+
+    τ_f,i = −b_i q̇_i − c_i tanh(q̇_i / w),
+
+b_i ≥ 0 the viscous coefficient, c_i ≥ 0 the Coulomb level and w > 0 a smoothing velocity in
+the coordinates' rate unit. The tanh is a smooth stand-in for c_i sign(q̇_i): it equals it to
+within c_i (1 − tanh 3) ≈ 0.5 % c_i once |q̇_i| ≥ 3 w, and it is smooth (so RK4's stages stay a
+valid fourth-order integration, which a discontinuous sign would not be), at the price of a
+stiff slope c_i / w through q̇_i = 0 instead of sticking (no static friction, no Stribeck
+dip). The force opposes the motion, τ_f,i q̇_i ≤ 0, and is bounded,
+|τ_f,i| ≤ b_i |q̇_i| + c_i.
+
+It is a generalised force in the disturbance channel of the plant contract,
+q̈ = f(x) + G(x) u + H(q)⁻¹ (d + τ_f), evaluated by the simulator from the TRUE state at every
+RK4 stage (physics, not the measurement). A :class:`Friction` with both coefficients zero is
+no friction (:attr:`Friction.active` is False): the simulator then runs its frictionless
+arithmetic unchanged.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+
+__all__ = [
+    "DEFAULT_WIDTH",
+    "FRICTION_KEYS",
+    "NO_FRICTION",
+    "Friction",
+    "friction_torque",
+]
+
+DEFAULT_WIDTH = 0.01
+"""Default smoothing velocity w of the Coulomb part, in the coordinates' rate unit (rad/s)."""
+FRICTION_KEYS = ("label", "viscous", "coulomb", "width")
+"""The keys of a friction table in a study config."""
+
+
+def _pair(owner: str, name: str, value: Any) -> tuple[float, float]:
+    """A number or two numbers ≥ 0, as a pair of floats (one number: on both coordinates)."""
+    items = list(value) if isinstance(value, (list, tuple)) else [value]
+    expected = "numbers ≥ 0 (a number or a list of two)"
+    if len(items) not in (1, 2):
+        raise ValueError(f"{owner}.{name}: got {value!r}, expected {expected}")
+    for item in items:
+        if isinstance(item, bool) or not isinstance(item, (int, float)):
+            raise ValueError(f"{owner}.{name}: got {value!r}, expected {expected}")
+        if not (math.isfinite(item) and item >= 0):
+            raise ValueError(f"{owner}.{name}: got {value!r}, expected {expected}")
+    if len(items) == 1:
+        items = items * 2
+    return float(items[0]), float(items[1])
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Viscous and Coulomb friction on the two coordinates (module docstring for the model).
+
+    Parameters
+    ----------
+    viscous : float or pair of float
+        b = (b1, b2) ≥ 0, in the input unit per rate unit (N m s/rad for joints); one number
+        applies to both coordinates. Default 0.
+    coulomb : float or pair of float
+        c = (c1, c2) ≥ 0, in the input unit (N m for joints); one number applies to both.
+        Default 0.
+    width : float
+        Smoothing velocity w > 0 of tanh(q̇ / w), in the coordinates' rate unit (default
+        :data:`DEFAULT_WIDTH`).
+    label : str, optional
+        Name in tables and figures; default :meth:`describe`.
+    owner : str
+        Prefix of the validation errors (e.g. ``"axes.friction[1]"``); not part of the value.
+
+    Raises
+    ------
+    ValueError
+        If a coefficient is not one or two finite numbers ≥ 0 or ``width`` is not a finite
+        number > 0; the message names the field, the value and what was expected.
+    """
+
+    viscous: tuple[float, float] = (0.0, 0.0)
+    coulomb: tuple[float, float] = (0.0, 0.0)
+    width: float = DEFAULT_WIDTH
+    label: str | None = None
+
+    def __init__(
+        self,
+        viscous: Any = 0.0,
+        coulomb: Any = 0.0,
+        width: Any = DEFAULT_WIDTH,
+        label: str | None = None,
+        *,
+        owner: str = "friction",
+    ) -> None:
+        set_ = object.__setattr__
+        set_(self, "viscous", _pair(owner, "viscous", viscous))
+        set_(self, "coulomb", _pair(owner, "coulomb", coulomb))
+        if (
+            isinstance(width, bool)
+            or not isinstance(width, (int, float))
+            or not (math.isfinite(width) and width > 0)
+        ):
+            raise ValueError(f"{owner}.width: got {width!r}, expected a number > 0 (rad/s)")
+        set_(self, "width", float(width))
+        if label is not None and not (isinstance(label, str) and label.strip()):
+            raise ValueError(f"{owner}.label: got {label!r}, expected a non-empty string")
+        set_(self, "label", label if label is not None else self.describe())
+
+    @property
+    def active(self) -> bool:
+        """True when a coefficient is nonzero (else the simulator's frictionless path runs)."""
+        return any(v > 0 for v in (*self.viscous, *self.coulomb))
+
+    def describe(self) -> str:
+        """The coefficients in words, e.g. ``"b (2, 0.6), c (5, 2), w 0.01"``; ``"none"``."""
+        if not self.active:
+            return "none"
+        b, c = self.viscous, self.coulomb
+        return f"b ({b[0]:g}, {b[1]:g}), c ({c[0]:g}, {c[1]:g}), w {self.width:g}"
+
+    def as_array(self) -> np.ndarray:
+        """The packed vector (b1, b2, c1, c2, w) the simulator reads."""
+        return np.array([*self.viscous, *self.coulomb, self.width], dtype=np.float64)
+
+    def columns(self) -> dict[str, Any]:
+        """The metrics-table columns of this friction: its label and its five numbers."""
+        return {
+            "friction": self.label,
+            "viscous1": self.viscous[0],
+            "viscous2": self.viscous[1],
+            "coulomb1": self.coulomb[0],
+            "coulomb2": self.coulomb[1],
+            "friction_width": self.width,
+        }
+
+    def spec(self) -> dict[str, Any]:
+        """The friction as plain JSON data (the run-id spec, the manifest)."""
+        return {
+            "label": self.label,
+            "viscous": list(self.viscous),
+            "coulomb": list(self.coulomb),
+            "width": self.width,
+        }
+
+    def torque(self, qdot: Any) -> np.ndarray:
+        """τ_f at the rates ``qdot`` (shape (..., 2)), the formula the simulator evaluates.
+
+        Parameters
+        ----------
+        qdot : array_like
+            Rates (q̇1, q̇2), the last axis of length 2.
+
+        Returns
+        -------
+        ndarray
+            −b q̇ − c tanh(q̇ / w), the shape of ``qdot``.
+        """
+        rates = np.asarray(qdot, dtype=np.float64)
+        b, c = np.array(self.viscous), np.array(self.coulomb)
+        return -b * rates - c * np.tanh(rates / self.width)
+
+
+NO_FRICTION = Friction(label="none")
+"""No friction: the default of every scenario (the frictionless simulator path)."""
+
+
+@numba.njit(cache=True, inline="always")
+def friction_torque(qdot: float, b: float, c: float, w: float) -> float:
+    """τ_f = −b q̇ − c tanh(q̇ / w) on one coordinate (the simulator's compiled form)."""
+    return -b * qdot - c * math.tanh(qdot / w)
