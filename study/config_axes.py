@@ -10,6 +10,8 @@ initial_angles     list of ``[q1, q2]`` (rad), or ``{q1 = [...], q2 = [...]}`` (
 measurement_noise  list of tables ``{q, qdot, seed}`` (standard deviations, rad and rad/s)
 u_max              list of saturation levels, N (``inf``: none)
 track_limit        list of carriage track half-lengths, m (``inf``: an endless track)
+friction           list of tables ``{label, viscous, coulomb, width}``: joint friction on the
+                   two coordinates (:mod:`study.friction`)
 Ts                 list of controller sample periods, s
 plant              list of true-plant models: ``"paper"`` (the paper's §6 equations) and/or
                    ``"rigid"`` (a uniform thin rigid rod, :mod:`afsmc.rigid_plant`)
@@ -17,9 +19,9 @@ plant              list of true-plant models: ``"paper"`` (the paper's §6 equat
 
 Any list of numbers may also be written ``{start, stop, num}``. A missing axis has one value,
 the nominal one (no disturbance, factors 1, q(0) = (0.2, 0.2), no noise, no saturation, an
-endless track, the ``[simulation]`` Ts, the paper's plant). Seeds left out of noise tables
-are derived from ``[study] seed`` and the entry's content, so they do not depend on the order
-of entries.
+endless track, no friction, the ``[simulation]`` Ts, the paper's plant). Seeds left out of
+noise tables are derived from ``[study] seed`` and the entry's content, so they do not depend
+on the order of entries.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from typing import Any
 from afsmc.plants.contract import Plant
 from afsmc.plants.registry import available_plants
 from study.disturbances import Disturbance
+from study.friction import FRICTION_KEYS, NO_FRICTION, Friction, FrictionError
 from study.validation import (
     MAX_AXIS_VALUES,
     MAX_COMPONENTS,
@@ -55,6 +58,7 @@ __all__ = [
     "AXES_KEYS",
     "DEFAULT_PLANT",
     "DISTURBANCE_KEYS",
+    "FRICTION_KEYS",
     "MASS_KEYS",
     "NOISE_KEYS",
     "PAPER_ANGLES",
@@ -79,6 +83,7 @@ AXES_KEYS = (
     "measurement_noise",
     "u_max",
     "track_limit",
+    "friction",
     "Ts",
 )
 SCENARIO_KEYS = (
@@ -91,6 +96,7 @@ SCENARIO_KEYS = (
     "measurement_noise",
     "u_max",
     "track_limit",
+    "friction",
     "Ts",
 )
 DISTURBANCE_KEYS = ("label", *Disturbance.FIELDS)
@@ -187,6 +193,7 @@ class Axes:
     Ts: tuple[float, ...] = (1e-3,)
     plant: tuple[str, ...] = (DEFAULT_PLANT,)
     track_limit: tuple[float, ...] = (math.inf,)
+    friction: tuple[Friction, ...] = (NO_FRICTION,)
 
 
 @dataclass(frozen=True)
@@ -203,6 +210,7 @@ class ExplicitScenario:
     controllers: tuple[str, ...] | None = None
     plant: str = DEFAULT_PLANT
     track_limit: float = math.inf
+    friction: Friction = NO_FRICTION
 
 
 def derive_seed(study_seed: int, tag: str) -> int:
@@ -255,8 +263,14 @@ def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes
             exclusive=True,
             allow_inf=True,
         )
+    if "friction" in table:
+        items = check_list(where.key("friction"), table["friction"])
+        axes["friction"] = tuple(
+            _friction(where.key("friction").index(i), item) for i, item in enumerate(items)
+        )
+        _unique(where.key("friction"), [entry.label for entry in axes["friction"]])
     for name, values in axes.items():  # a repeated value would repeat runs
-        if name != "disturbance":
+        if name not in ("disturbance", "friction"):
             check_unique(where.key(name), values)
     return Axes(**axes)
 
@@ -282,6 +296,7 @@ def parse_scenarios(
     """Validate ``[[scenarios]]``; ``labels`` are the controller labels of the study."""
     keys = SCENARIO_KEYS
     known = {entry.label: entry for entry in (axes.disturbance if axes else ())}
+    frictions = {entry.label: entry for entry in (axes.friction if axes else ())}
     scenarios = []
     for i, item in enumerate(check_list(where, value, non_empty=False)):
         at = where.index(i)
@@ -347,6 +362,7 @@ def parse_scenarios(
                     exclusive=True,
                     allow_inf=True,
                 ),
+                friction=_scenario_friction(at.key("friction"), table.get("friction"), frictions),
             )
         )
         check_run_length(at.key("Ts"), T, scenarios[-1].Ts)
@@ -399,6 +415,44 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
         at = where.key(name) if name else where
         raise at.error(spec.get(name) if name else value, f"a valid disturbance ({exc})") from None
     return DisturbanceEntry(label, tuple(spec.items()))
+
+
+def _friction(where: Where, value: Any) -> Friction:
+    """A friction table ``{label, viscous, coulomb, width}`` (:class:`~study.friction.Friction`).
+
+    The label defaults to ``"none"`` without friction, else to the coefficients in words.
+    """
+    table = check_table(where, value, FRICTION_KEYS)
+    label = check_label(where.key("label"), table["label"]) if "label" in table else None
+    try:
+        friction = Friction(
+            table.get("viscous", 0.0),
+            table.get("coulomb", 0.0),
+            table.get("width", NO_FRICTION.width),
+            label,
+            owner=where.field,
+        )
+    except FrictionError as exc:
+        raise where.key(exc.field).error(exc.value, exc.expected) from None
+    if friction.active and friction.label == NO_FRICTION.label:
+        raise where.key("label").error(
+            friction.label, f"a label other than {NO_FRICTION.label!r} for nonzero friction"
+        )
+    return friction
+
+
+def _scenario_friction(where: Where, value: Any, known: dict[str, Friction]) -> Friction:
+    """A scenario's ``friction``: a table, the label of an ``axes.friction`` entry, or none."""
+    if value is None:
+        return NO_FRICTION
+    if isinstance(value, str) and value in known:
+        return known[value]
+    if value == NO_FRICTION.label:
+        return NO_FRICTION
+    if isinstance(value, dict):
+        return _friction(where, value)
+    labels = ", ".join(dict.fromkeys([NO_FRICTION.label, *known]))
+    raise where.error(value, f"a friction table or the label of an axes.friction entry ({labels})")
 
 
 def _check_product(where: Where, lists: Any) -> None:

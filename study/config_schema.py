@@ -268,7 +268,52 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "[inf]",
                 "Carriage track half-lengths, m; leaving the track ends the run as a failure.",
             ),
+            K(
+                "friction",
+                "array of tables",
+                '[{ label = "none" }]',
+                "Joint friction on the two coordinates, see ``axes.friction`` below; any plant. "
+                "Each entry is a condition: ``friction`` (its label), ``viscous1``, "
+                "``viscous2``, ``coulomb1``, ``coulomb2`` and ``friction_width`` columns of the "
+                "metrics table.",
+            ),
             K("Ts", _NUMBERS, "[simulation.Ts]", "Controller sample periods, s."),
+        ),
+    ),
+    ConfigTable(
+        "axes.friction",
+        "array of tables",
+        "Viscous and Coulomb friction on each coordinate, τ_f,i = −b_i q̇_i − c_i tanh(q̇_i / w), "
+        "a generalised force added to the disturbance d (q̈ = f + G u + H⁻¹ (d + τ_f)) and "
+        "evaluated from the true state at every RK4 stage; the tanh smooths c_i sign(q̇_i) "
+        "(within 0.5 % of it for |q̇_i| ≥ 3 w). Also the form of a scenario's ``friction``. "
+        "Units are the plant's: for the arm's joints N·m s/rad, N·m and rad/s.",
+        (
+            K(
+                "label",
+                "string",
+                '"none" without friction, else the coefficients',
+                'Label in tables, unique on the axis; ``"none"`` only for zero friction.',
+            ),
+            K(
+                "viscous",
+                "number or pair, ≥ 0",
+                "0",
+                "b_i, the plant's input unit per rate unit (N·m s/rad for joints); one number "
+                "applies to both coordinates.",
+            ),
+            K(
+                "coulomb",
+                "number or pair, ≥ 0",
+                "0",
+                "c_i, the plant's input unit (N·m for joints); one number applies to both.",
+            ),
+            K(
+                "width",
+                "number > 0",
+                "0.01",
+                "Smoothing velocity w of tanh(q̇ / w), the coordinates' rate unit (rad/s).",
+            ),
         ),
     ),
     ConfigTable(
@@ -368,6 +413,12 @@ SCHEMA: tuple[ConfigTable, ...] = (
             ),
             K("u_max", "number > 0", "inf", "Actuator saturation, N."),
             K("track_limit", "number > 0", "inf", "Carriage track half-length, m."),
+            K(
+                "friction",
+                "table or label",
+                '"none"',
+                "A friction table (``axes.friction``), or the label of an ``axes.friction`` entry.",
+            ),
             K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
         ),
     ),

@@ -116,7 +116,7 @@ def build_controller(name: str, params: dict[str, Any]) -> Controller:
 
 def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
     """Run ``controller`` in the scenario of ``spec``: its true plant and model, x0, settings,
-    disturbance and reference, as every stored run of a study is run.
+    disturbance, joint friction and reference, as every stored run of a study is run.
 
     Parameters
     ----------
@@ -138,6 +138,7 @@ def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
         reference=spec.reference,
         plant_model=spec.scenario.plant,
         meta={"run_id": spec.run_id},
+        friction=spec.scenario.friction,
     )
 
 

@@ -33,6 +33,7 @@ __all__ = [
     "FRICTION_KEYS",
     "NO_FRICTION",
     "Friction",
+    "FrictionError",
     "friction_torque",
 ]
 
@@ -42,17 +43,40 @@ FRICTION_KEYS = ("label", "viscous", "coulomb", "width")
 """The keys of a friction table in a study config."""
 
 
-def _pair(owner: str, name: str, value: Any) -> tuple[float, float]:
+class FrictionError(ValueError):
+    """A friction field is invalid: the message names the field, the value and the rule.
+
+    Attributes
+    ----------
+    field : str
+        The field (``viscous``, ``coulomb``, ``width`` or ``label``).
+    value : Any
+        The value given.
+    expected : str
+        What the field should have held.
+    """
+
+    def __init__(self, owner: str, field: str, value: Any, expected: str) -> None:
+        self.field = field
+        self.value = value
+        self.expected = expected
+        super().__init__(f"{owner}.{field}: got {value!r}, expected {expected}")
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _pair(owner: str, field: str, value: Any, unit: str) -> tuple[float, float]:
     """A number or two numbers ≥ 0, as a pair of floats (one number: on both coordinates)."""
     items = list(value) if isinstance(value, (list, tuple)) else [value]
-    expected = "numbers ≥ 0 (a number or a list of two)"
-    if len(items) not in (1, 2):
-        raise ValueError(f"{owner}.{name}: got {value!r}, expected {expected}")
-    for item in items:
-        if isinstance(item, bool) or not isinstance(item, (int, float)):
-            raise ValueError(f"{owner}.{name}: got {value!r}, expected {expected}")
-        if not (math.isfinite(item) and item >= 0):
-            raise ValueError(f"{owner}.{name}: got {value!r}, expected {expected}")
+    ok = len(items) in (1, 2) and all(
+        _is_number(item) and math.isfinite(item) and item >= 0 for item in items
+    )
+    if not ok:
+        raise FrictionError(
+            owner, field, value, f"numbers ≥ 0 ({unit}; one, or one per coordinate)"
+        )
     if len(items) == 1:
         items = items * 2
     return float(items[0]), float(items[1])
@@ -80,9 +104,9 @@ class Friction:
 
     Raises
     ------
-    ValueError
+    FrictionError
         If a coefficient is not one or two finite numbers ≥ 0 or ``width`` is not a finite
-        number > 0; the message names the field, the value and what was expected.
+        number > 0 (a :class:`ValueError` naming the field, the value and what was expected).
     """
 
     viscous: tuple[float, float] = (0.0, 0.0)
@@ -100,17 +124,13 @@ class Friction:
         owner: str = "friction",
     ) -> None:
         set_ = object.__setattr__
-        set_(self, "viscous", _pair(owner, "viscous", viscous))
-        set_(self, "coulomb", _pair(owner, "coulomb", coulomb))
-        if (
-            isinstance(width, bool)
-            or not isinstance(width, (int, float))
-            or not (math.isfinite(width) and width > 0)
-        ):
-            raise ValueError(f"{owner}.width: got {width!r}, expected a number > 0 (rad/s)")
+        set_(self, "viscous", _pair(owner, "viscous", viscous, "input unit per rate unit"))
+        set_(self, "coulomb", _pair(owner, "coulomb", coulomb, "input unit"))
+        if not (_is_number(width) and math.isfinite(width) and width > 0):
+            raise FrictionError(owner, "width", width, "a number > 0 (the rates' unit)")
         set_(self, "width", float(width))
         if label is not None and not (isinstance(label, str) and label.strip()):
-            raise ValueError(f"{owner}.label: got {label!r}, expected a non-empty string")
+            raise FrictionError(owner, "label", label, "a non-empty string")
         set_(self, "label", label if label is not None else self.describe())
 
     @property

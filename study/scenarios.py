@@ -2,12 +2,12 @@
 
 Order: controllers in config order (sweeps expanded in place); for each, the factorial
 scenarios in the order plant × disturbance × mass × initial angles × measurement noise ×
-u_max × track limit × Ts (the last varying fastest), then the explicit ``[[scenarios]]``.
-Each run has a ``run_id``: the first 16 hex digits of the SHA-256 of its canonical JSON spec,
-so the results store can resume a study whatever the order of the config's entries. The plant
-model and the track limit enter the spec only when they differ from their defaults (the
-paper's plant, an endless track), so the run ids of studies from before these axes existed
-are unchanged.
+u_max × track limit × friction × Ts (the last varying fastest), then the explicit
+``[[scenarios]]``. Each run has a ``run_id``: the first 16 hex digits of the SHA-256 of its
+canonical JSON spec, so the results store can resume a study whatever the order of the
+config's entries. The plant model, the track limit and the friction enter the spec only when
+they differ from their defaults (the paper's plant, an endless track, no friction), so the
+run ids of studies from before these axes existed are unchanged.
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ from study.config_axes import (
     NoiseEntry,
 )
 from study.disturbances import Disturbance
+from study.friction import NO_FRICTION, Friction
 from study.reference import Reference
 from study.simulator import SimulationSettings, plant_reference
 from study.validation import MAX_RUNS, ConfigError
@@ -70,6 +71,12 @@ SCENARIO_COLUMNS = (
     "nominal",
     "plant",
     "track_limit",
+    "friction",
+    "viscous1",
+    "viscous2",
+    "coulomb1",
+    "coulomb2",
+    "friction_width",
 )
 """Columns describing a run, in table order; ``param_<key>`` columns follow them."""
 
@@ -81,6 +88,7 @@ AXIS_COLUMNS = {
     "measurement_noise": ("noise_q", "noise_qdot", "noise_seed"),
     "u_max": ("u_max",),
     "track_limit": ("track_limit",),
+    "friction": ("friction", "viscous1", "viscous2", "coulomb1", "coulomb2", "friction_width"),
     "Ts": ("Ts",),
 }
 """Each scenario axis (a key of ``[axes]``) → the columns of :data:`SCENARIO_COLUMNS` that
@@ -100,6 +108,7 @@ class Scenario:
     Ts: float
     plant: str = DEFAULT_PLANT
     track_limit: float = math.inf
+    friction: Friction = NO_FRICTION
 
 
 @dataclass(frozen=True)
@@ -178,6 +187,7 @@ class RunSpec:
             "nominal": self.nominal,
             "plant": s.plant,
             "track_limit": s.track_limit,
+            **s.friction.columns(),
         }
         other = dict(s.mass.other)
         for key in self.factor_keys:
@@ -232,6 +242,8 @@ def _canonical(
         spec["scenario"]["plant"] = scenario.plant
     if not math.isinf(scenario.track_limit):
         spec["scenario"]["track_limit"] = scenario.track_limit
+    if scenario.friction != NO_FRICTION:
+        spec["scenario"]["friction"] = scenario.friction.spec()
     if config.metrics.learning:  # only when set: older run ids stay the same
         spec["learning_metrics"] = True
     return json.dumps(spec, sort_keys=True, separators=(",", ":"))
@@ -261,6 +273,7 @@ def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
         and scenario.Ts == base_Ts
         and _models_itself(scenario.plant)
         and math.isinf(scenario.track_limit)
+        and not scenario.friction.active
     )
 
 
@@ -269,8 +282,8 @@ def _factorial(config: StudyConfig) -> list[Scenario]:
     if axes is None:
         return []
     return [
-        Scenario("axes", d, m, q0, noise, u_max, Ts, plant, track)
-        for plant, d, m, q0, noise, u_max, track, Ts in itertools.product(
+        Scenario("axes", d, m, q0, noise, u_max, Ts, plant, track, friction)
+        for plant, d, m, q0, noise, u_max, track, friction, Ts in itertools.product(
             axes.plant,
             axes.disturbance,
             axes.mass,
@@ -278,6 +291,7 @@ def _factorial(config: StudyConfig) -> list[Scenario]:
             axes.measurement_noise,
             axes.u_max,
             axes.track_limit,
+            axes.friction,
             axes.Ts,
         )
     ]
@@ -304,6 +318,7 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
                 e.Ts,
                 e.plant,
                 e.track_limit,
+                e.friction,
             ),
             e.controllers,
         )

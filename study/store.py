@@ -107,6 +107,7 @@ _STRINGS = {
     "cause",
     "message",
     "plant",
+    "friction",
 }
 _INTEGERS = {"index", "noise_seed", "substeps"}
 _KEY = "afsmc."  # prefix of our Parquet key-value metadata

@@ -325,6 +325,8 @@ def describe_scenario(scenario: Scenario) -> str:
         parts.append(f"u_max {scenario.u_max:g}")
     if not math.isinf(scenario.track_limit):
         parts.append(f"track {scenario.track_limit:g}")
+    if scenario.friction.active:
+        parts.append(f"friction {scenario.friction.label!r} ({scenario.friction.describe()})")
     parts += [f"Ts {scenario.Ts:g}", f"plant {scenario.plant!r}"]
     return ", ".join(parts)
 
@@ -340,6 +342,7 @@ def _identity(scenario: Scenario) -> tuple[Any, ...]:
         scenario.Ts,
         scenario.plant,
         scenario.track_limit,
+        (scenario.friction.viscous, scenario.friction.coulomb, scenario.friction.width),
     )
 
 

@@ -25,6 +25,7 @@ PARSER_KEYS = {
     "axes.mass": config_axes.MASS_KEYS,
     "axes.initial_angles": config_axes.ANGLE_KEYS,
     "axes.measurement_noise": config_axes.NOISE_KEYS,
+    "axes.friction": config_axes.FRICTION_KEYS,
     "scenarios": config_axes.SCENARIO_KEYS,
     "sampling": sampling.SAMPLING_KEYS,
     "report": config.REPORT_KEYS,
