@@ -107,8 +107,8 @@ def test_pairing_key_comes_from_the_axes_and_drops_the_varied_axis_whole():
 
 
 def test_pairing_key_rejects_an_unknown_axis():
-    with pytest.raises(ValueError, match="'friction' is neither an axis"):
-        pairing_key(_degrading()[0], vary=["friction"])
+    with pytest.raises(ValueError, match="'backlash' is neither an axis"):
+        pairing_key(_degrading()[0], vary=["backlash"])
 
 
 def test_sentence_names_the_pairing_and_the_number_of_pairs():
