@@ -69,7 +69,7 @@ def _is_number(value: Any) -> bool:
 
 def _pair(owner: str, field: str, value: Any, unit: str) -> tuple[float, float]:
     """A number or two numbers ≥ 0, as a pair of floats (one number: on both coordinates)."""
-    items = list(value) if isinstance(value, (list, tuple)) else [value]
+    items = list(value) if isinstance(value, (list, tuple, np.ndarray)) else [value]
     ok = len(items) in (1, 2) and all(
         _is_number(item) and math.isfinite(item) and item >= 0 for item in items
     )
