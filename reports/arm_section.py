@@ -4,8 +4,10 @@ The arm study (``study/configs/arm.toml``) runs every controller that serves Slo
 two-link arm over its payload, disturbance and initial-state axes. The section gives its
 verdict (:func:`reports.verdict.verdict` on the arm's own table, the same statistics as the
 main verdict: paired ratios over independent units, Holm within the arm's family), the
-per-controller table, one table per payload factor, and the tracking figures of the
-nominal run; :func:`arm_findings` gives the sentences the README's findings quote.
+per-controller table, one table per payload factor, each controller with joint friction
+against without (:mod:`reports.arm_friction`, when the study has a friction axis), and the
+tracking figures of the nominal run; :func:`arm_findings` gives the sentences the README's
+findings quote.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import dataclasses
 import pandas as pd
 
 from afsmc.plants.registry import get_plant
+from reports.arm_friction import friction_findings, friction_labels, friction_table
 from reports.data import ResultSet, nominal_run_ids, scenario_axes
 from reports.figures import embed
 from reports.html import Paragraph, Section
@@ -73,15 +76,18 @@ def arm_findings(arm: ResultSet) -> list[str]:
     -------
     list of str
         The study in one sentence, the verdict's headline, then the paper's AFSMC and
-        :data:`ARM_REFERENCE` each against :data:`GOLD` (paired ratios of tail RMS and TV(u)).
+        :data:`ARM_REFERENCE` each against :data:`GOLD` (paired ratios of tail RMS and TV(u)),
+        then, with a friction axis, each controller with joint friction against without
+        (:func:`reports.arm_friction.friction_findings`).
     """
     result = arm_verdict(arm)
     df = arm.metrics
     controllers = len(df["controller"].unique())
+    friction = ", without and with joint friction" if friction_labels(df) else ""
     lines = [
         f"On the second plant, Slotine & Li's two-link arm (`{arm.record.study or arm.path.name}` "
         f"study: {len(df)} runs of {controllers} controllers, {_payloads(df)}, torque steps and "
-        "sinusoids, two initial states; the gold standard is the Slotine–Li adaptive "
+        f"sinusoids, two initial states{friction}; the gold standard is the Slotine–Li adaptive "
         "controller with the arm's true regressor):",
         " ".join(result.headline),
     ]
@@ -95,7 +101,7 @@ def arm_findings(arm: ResultSet) -> list[str]:
                 f"{a} against {GOLD}: tail RMS {rms.interval_text()}, TV(u) "
                 f"{tv.interval_text()}; {rms.improvement_text()} (estimates, not tests)."
             )
-    return lines
+    return lines + friction_findings(arm)
 
 
 def _tracking(arm: ResultSet) -> list:
@@ -143,6 +149,9 @@ def arm_section(arm: ResultSet, key: str = "arm", title: str = "A second plant")
         dataclasses.replace(verdict_table(result), key="table-arm-verdict"),
         overall_table(df, key="table-arm-overall", input_unit=unit),
     )
+    paired = friction_table(arm)
+    if paired is not None:
+        section.add(paired)
     for axis in scenario_axes(df, arm.record.axes):
         table = axis_table(df, axis, input_unit=unit)
         section.add(dataclasses.replace(table, key=f"table-arm-{table.key}", in_pdf=False))
