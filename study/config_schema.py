@@ -286,7 +286,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "Viscous and Coulomb friction on each coordinate, τ_f,i = −b_i q̇_i − c_i tanh(q̇_i / w), "
         "a generalised force added to the disturbance d (q̈ = f + G u + H⁻¹ (d + τ_f)) and "
         "evaluated from the true state at every RK4 stage; the tanh smooths c_i sign(q̇_i) "
-        "(within 0.5 % of it for |q̇_i| ≥ 3 w). Also the form of a scenario's ``friction``. "
+        "(within 0.5 % of it for abs(q̇_i) ≥ 3 w). Also the form of a scenario's ``friction``. "
         "Units are the plant's: for the arm's joints N·m s/rad, N·m and rad/s.",
         (
             K(

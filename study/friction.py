@@ -112,7 +112,7 @@ class Friction:
     viscous: tuple[float, float] = (0.0, 0.0)
     coulomb: tuple[float, float] = (0.0, 0.0)
     width: float = DEFAULT_WIDTH
-    label: str | None = None
+    label: str = "none"
 
     def __init__(
         self,
