@@ -105,8 +105,8 @@ def friction_findings(arm: ResultSet) -> list[str]:
     for ratios in _by_label(friction_ratios(arm)).values():
         label = ratios[0].friction
         lines.append(
-            f"Joint friction (entry `{label}`: {_coefficients(df, label)}; τ_f = −b q̇ − c tanh(q̇/w)) "
-            "against none, each controller's runs paired with the same scenario's without "
+            f"Joint friction (entry `{label}`: {_coefficients(df, label)}; "
+            "τ_f = −b q̇ − c tanh(q̇/w)) against none, each controller's runs paired with the same scenario's without "
             "friction; ratios are with / without (estimates, not tests):"
         )
         lines += [
