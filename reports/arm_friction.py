@@ -106,8 +106,8 @@ def friction_findings(arm: ResultSet) -> list[str]:
         label = ratios[0].friction
         lines.append(
             f"Joint friction (entry `{label}`: {_coefficients(df, label)}; "
-            "τ_f = −b q̇ − c tanh(q̇/w)) against none, each controller's runs paired with the same scenario's without "
-            "friction; ratios are with / without (estimates, not tests):"
+            "τ_f = −b q̇ − c tanh(q̇/w)) against none, each controller's runs paired with the "
+            "same scenario's without friction; ratios are with / without (estimates, not tests):"
         )
         lines += [
             ratio_sentence(
