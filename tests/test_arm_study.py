@@ -38,8 +38,9 @@ def _config(controller="smc", params='params = { nominal_model = "arm" }', axes=
 def test_the_bundled_arm_study_runs_every_controller_that_serves_the_arm_on_its_reference():
     config = load_config("arm")
     specs = expand_runs(config)
-    assert len(specs) == 10 * 18
+    assert len(specs) == 10 * 36  # 18 scenarios, each without and with joint friction
     assert {s.scenario.plant for s in specs} == {"arm"}
+    assert [f.label for f in config.axes.friction] == ["none", "joint friction"]
     names = {s.controller.name for s in specs}
     assert {"afsmc", "afsmc-cl", "fsmc", "smc", "sta-smc", "lqr", "ctc-arm", "slotine-li"} <= names
     reference = specs[0].reference.as_array()
