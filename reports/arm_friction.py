@@ -10,12 +10,14 @@ sentences for the README's findings and the report, :func:`friction_table` as a 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import pandas as pd
 
 from reports.data import ResultSet
-from reports.pairing import ConditionRatio, condition_ratio, ratio_cell, ratio_sentence
+from reports.numbers import format_number
+from reports.pairing import ConditionRatio, condition_ratio, ratio_cell
 from reports.tables import Cell, Table
 from study.friction import NO_FRICTION
 
@@ -86,7 +88,12 @@ def _coefficients(df: pd.DataFrame, label: str) -> str:
 
 
 def friction_findings(arm: ResultSet) -> list[str]:
-    """Sentences: per friction entry, what it is, then each controller with it against without.
+    """One sentence per friction entry: what it is, and whom it hurts or helps, paired.
+
+    A controller's tail RMS changes with friction when the bootstrap 95 % interval of its
+    paired median ratio (with / without) lies beyond the study's equivalence margin of 1
+    (``[report] equivalence``, ±1 % by default); the others are named as showing no change. Every
+    controller's ratios, pairs and successes are in :func:`friction_table`.
 
     Parameters
     ----------
@@ -96,32 +103,48 @@ def friction_findings(arm: ResultSet) -> list[str]:
     Returns
     -------
     list of str
-        For each friction entry a sentence naming its coefficients, then one per controller
-        (:func:`reports.pairing.ratio_sentence`: the pairs counted, the successes of each side,
-        tail RMS and TV(u) with friction over without); empty without a friction axis.
+        One sentence per friction entry; empty without a friction axis.
     """
     df = arm.metrics
     lines: list[str] = []
     for ratios in _by_label(friction_ratios(arm)).values():
         label = ratios[0].friction
+        margin = arm.record.report.equivalence
+        worse = [r for r in ratios if r.rms.ci is not None and r.rms.ci[0] > 1.0 + margin]
+        better = [r for r in ratios if r.rms.ci is not None and r.rms.ci[1] < 1.0 - margin]
+        same = [r.controller for r in ratios if r not in worse and r not in better]
+        pairs = max((r.rms.n_total for r in ratios), default=0)
+        parts = []
+        if worse:
+            parts.append("worse for " + _listed(worse))
+        if better:
+            parts.append("better for " + _listed(better))
+        if same:
+            parts.append(
+                f"no change shown (an interval reaching within ±{100 * margin:g} % of 1) for "
+                + ", ".join(same)
+            )
         lines.append(
             f"Joint friction (entry `{label}`: {_coefficients(df, label)}; "
-            "τ_f = −b q̇ − c tanh(q̇/w)) against none, each controller's runs paired with the "
-            "same scenario's without friction; ratios are with / without (estimates, not tests):"
+            f"τ_f = −b q̇ − c tanh(q̇/w)), each run paired with the same scenario's without "
+            f"friction ({pairs} pairs a controller): tail RMS with / without is "
+            + "; ".join(parts)
+            + " (paired median ratios with bootstrap 95 % intervals; every controller's "
+            "ratios, TV(u) and successes are in the report's friction table)."
         )
-        lines += [
-            ratio_sentence(
-                r.rms,
-                what=f"{r.controller}",
-                scope="scenarios",
-                sides=("without friction", "with it"),
-                metric_name="tail RMS",
-                also=[("TV(u)", r.tv)],
-            )
-            + "."
-            for r in ratios
-        ]
     return lines
+
+
+def _listed(ratios: list[FrictionRatios]) -> str:
+    """``"afsmc-cl 2.82× (95 % CI 1.74× to 3.26×), …"`` from each ratio's median and interval."""
+    cells = []
+    for r in ratios:
+        low, high = r.rms.ci if r.rms.ci is not None else (math.nan, math.nan)
+        cells.append(
+            f"{r.controller} {format_number(r.rms.median_ratio)}× (95 % CI "
+            f"{format_number(low)}× to {format_number(high)}×, {r.rms.n_units} units)"
+        )
+    return ", ".join(cells)
 
 
 def _by_label(ratios: list[FrictionRatios]) -> dict[str, list[FrictionRatios]]:

@@ -6,6 +6,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from afsmc.controller import Controller, ControllerStep
@@ -251,3 +252,46 @@ def test_a_scenario_takes_friction_by_label_or_table() -> None:
     assert frictions["s2"].label == "b (0, 0), c (2, 2), w 0.01"
     with pytest.raises(ConfigError, match=r"scenarios\[0\]\.friction: got 'nope'"):
         parse_config(_STUDY + "[[scenarios]]\nlabel = 's'\nplant = 'arm'\nfriction = 'nope'\n")
+
+
+def test_the_friction_finding_names_whom_friction_hurts_or_helps(monkeypatch) -> None:
+    """A controller counts as changed only when its paired interval clears the ±1 % margin."""
+    import types
+
+    from reports import arm_friction
+    from reports.pairing import ConditionRatio
+
+    def ratio(controller: str, median: float, ci: tuple[float, float] | None) -> ConditionRatio:
+        return ConditionRatio(
+            controller, "rms_tail", {}, {}, (), 18, 18, 18, 18, median, ci, (median, median), 18
+        )
+
+    ratios = [
+        arm_friction.FrictionRatios(
+            name, "joint friction", ratio(name, m, ci), ratio(name, 1, None)
+        )
+        for name, m, ci in (
+            ("hurt", 2.0, (1.5, 2.5)),
+            ("barely", 1.001, (1.0005, 1.002)),  # beyond 1 but within the ±1 % margin
+            ("helped", 0.5, (0.3, 0.7)),
+            ("wide", 1.2, (0.8, 1.9)),
+        )
+    ]
+    monkeypatch.setattr(arm_friction, "friction_ratios", lambda arm: ratios)
+    metrics = pd.DataFrame(
+        {
+            "friction": ["joint friction"],
+            "viscous1": [2.0],
+            "viscous2": [0.6],
+            "coulomb1": [5.0],
+            "coulomb2": [2.0],
+            "friction_width": [0.01],
+        }
+    )
+    report = types.SimpleNamespace(equivalence=0.01)
+    arm = types.SimpleNamespace(metrics=metrics, record=types.SimpleNamespace(report=report))
+    (text,) = arm_friction.friction_findings(arm)  # type: ignore[arg-type]
+    assert "worse for hurt 2× (95 % CI 1.5× to 2.5×, 18 units)" in text
+    assert "better for helped 0.5×" in text
+    assert "no change shown (an interval reaching within ±1 % of 1) for barely, wide" in text
+    assert "b = (2, 0.6) N·m s/rad, c = (5, 2) N·m, w = 0.01 rad/s" in text
