@@ -43,31 +43,17 @@ def test_an_incomplete_folder_is_refused(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_readme_quotes_the_arm_study(tmp_path):
-    out = tmp_path / "arm"
-    assert (
-        main(["run", "arm", "--out", str(out), "--jobs", "2", "--no-report", "--no-progress"]) == 0
-    )
-    quoted = readme_block(README.read_text(encoding="utf-8"), "arm")
-    generated = findings_markdown(out)
-    assert generated.startswith("<!-- findings:arm:start -->")
-    assert quoted is not None, "README.md has no findings block of the arm study"
-    assert quoted == generated, (
-        "README.md's arm findings differ from the arm study's; regenerate the block with "
-        "`afsmc-study findings results/arm`"
-    )
-
-
-@pytest.mark.slow
-def test_readme_quotes_the_arm_frontier_study(tmp_path):
-    out = tmp_path / "arm-frontier"
-    argv = ["run", "arm-frontier", "--out", str(out), "--jobs", "2", "--no-report", "--no-progress"]
+@pytest.mark.parametrize("study", ["arm", "arm-frontier"])
+def test_readme_quotes_the_arm_studies(study, tmp_path):
+    """The README's blocks of the second plant's studies are what those studies generate."""
+    out = tmp_path / study
+    argv = ["run", study, "--out", str(out), "--jobs", "2", "--no-report", "--no-progress"]
     assert main(argv) == 0
-    quoted = readme_block(README.read_text(encoding="utf-8"), "arm-frontier")
+    quoted = readme_block(README.read_text(encoding="utf-8"), study)
     generated = findings_markdown(out)
-    assert generated.startswith("<!-- findings:arm-frontier:start -->")
-    assert quoted is not None, "README.md has no findings block of the arm-frontier study"
+    assert generated.startswith(f"<!-- findings:{study}:start -->")
+    assert quoted is not None, f"README.md has no findings block of the {study} study"
     assert quoted == generated, (
-        "README.md's arm frontier findings differ from the study's; regenerate the block with "
-        "`afsmc-study findings results/arm-frontier`"
+        f"README.md's {study} findings differ from the study's; regenerate the block with "
+        f"`afsmc-study findings results/{study}`"
     )
