@@ -5,8 +5,9 @@
     <out>/
       .lock                         held (flock) by the one process writing the folder
       runs/<run_id>.parquet         one row: scenario columns + metric columns; metadata: the
-                                    run id, its fingerprint and parts (study.fingerprint) and
-                                    the SHA-256 of its time-series file
+                                    run id, its fingerprint and parts (study.fingerprint),
+                                    the SHA-256 of its time-series file and of the row
+                                    (study.run_row)
       timeseries/<run_id>.parquet   the run's samples (every output.store_every; every sample
                                     for the nominal scenario), float32 but ``time``
       metrics.parquet               every run of the config, in spec order; the manifest
@@ -23,7 +24,9 @@ Every file is written to a temporary name and moved into place with :func:`os.re
 run's time series is written before its row. Parquet files carry page checksums (CRC-32 of
 every data page), so a flipped byte of a stored value fails the read. On resume
 :meth:`ResultStore.verify` checks every run's row and time series: a missing, corrupt or
-foreign file (another run's), a stale fingerprint or a row that raised is recomputed.
+foreign file (another run's, whatever its metadata says: the row's identity columns and its
+recorded SHA-256 bind it to its run, :mod:`study.run_row`), a stale fingerprint or a row that
+raised is recomputed.
 
 ``manifest.json`` is written last, with ``complete: true`` only when ``metrics.parquet``
 holds every run of the config; before the first change to a finished folder it is rewritten
@@ -74,6 +77,7 @@ from study.manifest_record import (
 from study.metrics import METRIC_COLUMNS
 from study.metrics_table import MANIFEST_KEY, read_metrics_table, write_metrics_table
 from study.provenance import provenance
+from study.run_row import ROW_SHA256_KEY, identity_mismatch, row_sha256
 from study.scenarios import SCENARIO_COLUMNS, RunSpec
 from study.series import EncodedSeries, encode_series, encode_table
 
@@ -341,9 +345,24 @@ class ResultStore:
             old = json.loads(meta.get(_KEY + "parts", "null") or "null")
             return describe_change(spec.controller.label, old, parts or {})
         try:  # after the fingerprint: an older file may lack a metric added since
-            row = table.select(list(METRIC_COLUMNS)).to_pylist()[0]
+            stored = table.to_pylist()[0]
+            row = {name: stored[name] for name in METRIC_COLUMNS}
         except (pa.ArrowException, KeyError, IndexError) as exc:
             notes.append(f"{file}: corrupt ({type(exc).__name__}: {exc}); recomputed")
+            return "corrupt or unreadable file"
+        other = identity_mismatch(stored, spec)
+        if other is not None:
+            notes.append(
+                f"{file}: holds the row of another run ({other}), expected run "
+                f"{spec.run_id}'s; recomputed"
+            )
+            return "foreign file"
+        recorded = meta.get(ROW_SHA256_KEY)  # None: a file of an older afsmc-study
+        if recorded is not None and row_sha256(stored, meta) != recorded:
+            notes.append(
+                f"{file}: row differs from the SHA-256 its metadata records (edited, or "
+                "another run's row with this run's metadata); recomputed"
+            )
             return "corrupt or unreadable file"
         if row["cause"] == _EXCEPTION:
             return "raised last time (retried)"
@@ -390,13 +409,13 @@ class ResultStore:
         table = pa.Table.from_pylist(
             [row], schema=_row_schema(tuple(spec.param_keys), tuple(spec.factor_keys))
         )
-        table = table.replace_schema_metadata(
-            {
-                **meta,
-                _KEY + "parts": json.dumps(parts, sort_keys=True, default=str),
-                _KEY + "timeseries_sha256": series_sha,
-            }
-        )
+        meta = {
+            **meta,
+            _KEY + "parts": json.dumps(parts, sort_keys=True, default=str),
+            _KEY + "timeseries_sha256": series_sha,
+        }
+        meta[ROW_SHA256_KEY] = row_sha256(table.to_pylist()[0], meta)
+        table = table.replace_schema_metadata(meta)
         write_bytes_atomic(
             self.runs / f"{spec.run_id}.parquet", encode_table(table, use_dictionary=False)
         )

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -428,3 +429,35 @@ def test_a_full_disk_is_named_with_its_file_and_the_study_resumes(
     monkeypatch.setattr(store_module, "write_bytes_atomic", real)
     assert main(args) == 0
     assert "4 runs" in capsys.readouterr().out
+
+
+def _forge(out: Path, source: str, target: str) -> None:
+    """Write run ``source``'s row as ``target``'s file, with ``target``'s metadata copied in."""
+    runs = out / "runs"
+    forged = pq.read_table(runs / f"{source}.parquet")
+    metadata = pq.read_schema(runs / f"{target}.parquet").metadata
+    pq.write_table(forged.replace_schema_metadata(metadata), runs / f"{target}.parquet")
+
+
+@pytest.mark.parametrize("edit_run_id", [False, True], ids=["row-as-is", "run-id-edited"])
+def test_a_forged_run_file_is_recomputed_not_reused(
+    reference: tuple[Path, Any], tmp_path: Path, edit_run_id: bool
+) -> None:
+    ref_out, ref = reference
+    out = tmp_path / "forged"
+    shutil.copytree(ref_out, out)
+    ids = list(ref.table["run_id"])
+    source, target = ids[0], ids[3]  # another scenario of the same controller
+    _forge(out, source, target)
+    if edit_run_id:  # the row's run_id column says the target's id too
+        file = out / "runs" / f"{target}.parquet"
+        table = pq.read_table(file)
+        column = table.schema.get_field_index("run_id")
+        table = table.set_column(column, "run_id", pa.array([target]))
+        pq.write_table(table, file)
+    notes: list[str] = []
+    config = parse_config(text(), file="store.toml")
+    again = run_study(config, out, jobs=1, progress=False, note=notes.append)
+    assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
+    assert sum(target in line and "recomputed" in line for line in notes) == 1, notes
+    same_table(again.table, ref.table)
