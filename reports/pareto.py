@@ -34,6 +34,7 @@ from reports.pairing import STUDY_AXES
 from reports.style import controller_order, controller_style
 from reports.tables import Cell, Table, format_number
 from study.tune_choice import NO_CAP, NO_POINT, RULE, seed_choices, tuned_summary
+from study.tune_table import read_tune_table
 
 __all__ = [
     "PAIR_KEYS",
@@ -72,9 +73,15 @@ TUNE_COLUMNS = (
 
 
 def load_tune_table(folder: str | Path) -> pd.DataFrame | None:
-    """``folder/pareto.parquet`` of ``afsmc-study tune``, or None when absent."""
-    path = Path(folder) / "pareto.parquet"
-    return pd.read_parquet(path) if path.is_file() else None
+    """``folder/pareto.parquet`` of ``afsmc-study tune``, verified against the checksum
+    ``tune.json`` records (:func:`study.tune_table.read_tune_table`), or None when absent.
+
+    Raises
+    ------
+    DamagedTableError
+        If the table cannot be verified or fails to (a damaged or hand-edited file).
+    """
+    return read_tune_table(folder)
 
 
 def _tested(table: pd.DataFrame) -> pd.DataFrame:

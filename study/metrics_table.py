@@ -9,33 +9,32 @@ count and the SHA-256 of its bytes.
 :func:`read_metrics_table` is the one reader of the table. It refuses, with
 :class:`DamagedTableError` naming the file, what is wrong and how to fix it (run the same
 study again into the folder: the runs' own files are reused, the table and the manifest are
-rewritten):
+rewritten), what :func:`study.recorded_table.read_recorded_table` refuses (no record: a folder
+written by an older afsmc-study, which recorded none, or a rewrite interrupted before its
+table; a file larger than :data:`study.folder_limits.MAX_TABLE_BYTES`; a failed page checksum;
+bytes whose SHA-256 differs from the record; another row count than the record's), and:
 
-* a manifest without the record (a folder written by an older afsmc-study, which recorded
-  none, or a rewrite interrupted before its table: there is nothing to verify the table with);
-* a file larger than :data:`study.folder_limits.MAX_TABLE_BYTES`;
-* a data page whose checksum fails (a flipped byte of a stored value);
-* bytes whose SHA-256 differs from the record (a table edited and written again by hand, its
-  page checksums valid);
-* another row count than the record's or the manifest's ``n_runs`` (rows dropped);
+* another row count than the manifest's ``n_runs`` (rows dropped);
 * a table of other runs than the manifest's (an older table left by an interrupted rewrite
   under a manifest edited to say ``complete: true``).
 """
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 import pyarrow as pa
-import pyarrow.parquet as pq
 
-from study.errors import UsageError
-from study.folder_limits import MAX_TABLE_BYTES, check_size
-from study.series import encode_table
+from study.folder_limits import MAX_TABLE_BYTES
+from study.recorded_table import (
+    DamagedTableError,
+    read_recorded_table,
+    write_recorded_table,
+)
+from study.recorded_table import table_record as _table_record
 
 __all__ = [
     "MANIFEST_KEY",
@@ -53,22 +52,13 @@ _RUNS_KEY = b"afsmc.runs_sha256"
 _FIX = "run the same study again into the folder to rebuild it (its runs are reused)"
 
 
-class DamagedTableError(UsageError):
-    """A consolidated table that cannot be verified against its manifest, or fails to."""
-
-
 def _damaged(file: Path, problem: str) -> DamagedTableError:
     return DamagedTableError(f"{file}: {problem}: {_FIX}")
 
 
 def table_record(data: bytes, rows: int) -> dict[str, Any]:
     """The manifest's record of a table file of content ``data`` holding ``rows`` rows."""
-    return {
-        "file": TABLE_FILE,
-        "bytes": len(data),
-        "rows": rows,
-        "sha256": hashlib.sha256(data).hexdigest(),
-    }
+    return _table_record(TABLE_FILE, data, rows)
 
 
 def write_metrics_table(
@@ -91,33 +81,12 @@ def write_metrics_table(
     dict
         The record to keep in the manifest under :data:`MANIFEST_KEY`.
     """
-    from study.store import write_bytes_atomic  # the store imports this module
-
     if isinstance(table, pd.DataFrame):
         table = pa.Table.from_pandas(table, preserve_index=False)
     if runs_sha256:
         metadata = {**(table.schema.metadata or {}), _RUNS_KEY: runs_sha256.encode()}
         table = table.replace_schema_metadata(metadata)
-    data = encode_table(table)
-    write_bytes_atomic(Path(folder) / TABLE_FILE, data)
-    return table_record(data, table.num_rows)
-
-
-def _record(file: Path, manifest: Mapping[str, Any]) -> Mapping[str, Any]:
-    record = manifest.get(MANIFEST_KEY)
-    if (
-        not isinstance(record, Mapping)
-        or not isinstance(record.get("sha256"), str)
-        or not isinstance(record.get("rows"), int)
-        or not isinstance(record.get("bytes"), int)
-    ):
-        raise _damaged(
-            file,
-            f"manifest.json records no {MANIFEST_KEY!r} (its size, row count and SHA-256), "
-            "expected the record of the table written with it (the folder was written by an "
-            "older afsmc-study, or a rewrite of it was interrupted)",
-        )
-    return record
+    return write_recorded_table(Path(folder) / TABLE_FILE, table)
 
 
 def read_metrics_table(folder: str | Path, manifest: Mapping[str, Any]) -> pd.DataFrame:
@@ -147,21 +116,17 @@ def read_metrics_table(folder: str | Path, manifest: Mapping[str, Any]) -> pd.Da
     file = Path(folder) / TABLE_FILE
     if not file.is_file():
         raise FileNotFoundError(f"{Path(folder)}: no {TABLE_FILE} (is this a results folder?)")
-    record = _record(file, manifest)
-    check_size(file, MAX_TABLE_BYTES)
-    data = file.read_bytes()
-    try:
-        table = pq.read_table(pa.BufferReader(data), page_checksum_verification=True)
-    except (OSError, pa.ArrowException) as exc:
-        raise _damaged(file, f"unreadable or a page checksum fails ({exc})") from None
-    if hashlib.sha256(data).hexdigest() != record["sha256"]:
-        raise _damaged(
-            file,
-            f"content ({len(data):,} bytes) differs from the SHA-256 the manifest records "
-            f"({record['bytes']:,} bytes; edited or replaced after it was written)",
-        )
-    if table.num_rows != record["rows"]:
-        raise _damaged(file, f"{table.num_rows} rows, the manifest records {record['rows']}")
+    table = read_recorded_table(
+        file,
+        manifest.get(MANIFEST_KEY),
+        limit=MAX_TABLE_BYTES,
+        fix=_FIX,
+        unrecorded=(
+            f"manifest.json records no {MANIFEST_KEY!r} (its size, row count and SHA-256), "
+            "expected the record of the table written with it (the folder was written by an "
+            "older afsmc-study, or a rewrite of it was interrupted)"
+        ),
+    )
     n_runs = manifest.get("n_runs")
     if isinstance(n_runs, int) and table.num_rows != n_runs:
         raise _damaged(file, f"{table.num_rows} rows, the manifest's study has {n_runs} runs")

@@ -38,7 +38,8 @@ where it stopped.
 
 Outputs in ``DIR``: ``pareto.parquet`` (every trial with ``seed`` and its training
 objectives; Pareto and paper points with their validation and test objectives; the rule's
-columns ``cap_tv``, ``seed_choice``, ``chosen``), ``tuned-summary.csv``
+columns ``cap_tv``, ``seed_choice``, ``chosen``; its checksum recorded in ``tune.json`` and
+verified by every reader, :mod:`study.tune_table`), ``tuned-summary.csv``
 (:func:`study.tune_choice.tuned_summary`: per controller the chosen point, its validation and
 test outcomes and the test spread across seeds) and ``tuned.toml``
 (:mod:`study.tuned_params`). The command is :mod:`cli.tune`.
@@ -72,6 +73,7 @@ from study.tune_config import (
     TuneConfig,
     TunedController,
 )
+from study.tune_table import RECORD_KEY, read_tune_meta, write_tune_meta, write_tune_table
 from study.tuned_params import write_tuned
 
 __all__ = ["PENALTY_RMS", "PENALTY_TV", "SUMMARY_FILE", "evaluate", "study_name", "tune"]
@@ -176,27 +178,26 @@ def _storage(path: Path) -> RDBStorage:
 
 
 def _check_folder(config: TuneConfig, out: Path) -> None:
-    meta = out / "tune.json"
-    if meta.is_file():
-        stored = json.loads(meta.read_text(encoding="utf-8"))
-        if stored.get("fingerprint") != config.fingerprint:
-            raise UsageError(
-                f"--out {out}: tuned with another config (fingerprint "
-                f"{stored.get('fingerprint', '?')[:12]}, this one {config.fingerprint[:12]}); "
-                "expected the same config or a new folder"
-            )
+    """Refuse a folder tuned with another config; write its ``tune.json`` (keeping the
+    record of a table already there, which stays valid until the new one replaces it)."""
+    stored = read_tune_meta(out) or {}
+    if stored and stored.get("fingerprint") != config.fingerprint:
+        raise UsageError(
+            f"--out {out}: tuned with another config (fingerprint "
+            f"{str(stored.get('fingerprint', '?'))[:12]}, this one {config.fingerprint[:12]}); "
+            "expected the same config or a new folder"
+        )
     out.mkdir(parents=True, exist_ok=True)
-    meta.write_text(
-        json.dumps(
-            {
-                "fingerprint": config.fingerprint,
-                "config": config.file,
-                "config_sha256": config.sha256,
-                "config_text": config.text,
-            },
-            indent=2,
-        ),
-        encoding="utf-8",
+    record = {RECORD_KEY: stored[RECORD_KEY]} if RECORD_KEY in stored else {}
+    write_tune_meta(
+        out,
+        {
+            "fingerprint": config.fingerprint,
+            "config": config.file,
+            "config_sha256": config.sha256,
+            "config_text": config.text,
+            **record,
+        },
     )
 
 
@@ -383,7 +384,7 @@ def tune(
     ]
     table = choose_points(pd.DataFrame(rows), config.budget_controller)
     table["fingerprint"] = config.fingerprint
-    table.to_parquet(folder / "pareto.parquet", index=False)
+    write_tune_table(folder, table)
     summary = tuned_summary(table)
     summary.to_csv(folder / SUMMARY_FILE, index=False)
     write_tuned(summary, folder / "tuned.toml", config)

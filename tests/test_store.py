@@ -17,6 +17,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from parquet_damage import flip_value_byte
 
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
@@ -66,15 +67,6 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any]:
     return out, run(out)
 
 
-def _flip_value_byte(file: Path, column: str) -> None:
-    """Flip one bit inside the data page holding ``column``'s value."""
-    meta = pq.ParquetFile(file).metadata
-    chunk = meta.row_group(0).column(meta.schema.names.index(column))
-    data = bytearray(file.read_bytes())
-    data[chunk.data_page_offset + chunk.total_compressed_size - 2] ^= 0x04
-    file.write_bytes(bytes(data))
-
-
 def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_path: Path) -> None:
     ref_out, ref = reference
     out = tmp_path / "damaged"
@@ -82,7 +74,7 @@ def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_p
     ids = list(ref.table["run_id"])
     flipped, deleted, truncated, foreign = ids[1], ids[2], ids[5], ids[6]
     row = out / "runs" / f"{flipped}.parquet"
-    _flip_value_byte(row, "rms_tail_q1")
+    flip_value_byte(row, "rms_tail_q1")
     # the flip reached a stored value: unchecked, the reader returns another number
     unchecked = pq.read_table(row, columns=["rms_tail_q1"]).column(0)[0].as_py()
     assert unchecked != ref.table.loc[1, "rms_tail_q1"]

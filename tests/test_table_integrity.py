@@ -16,8 +16,8 @@ from pathlib import Path
 from typing import Any
 
 import pyarrow as pa
-import pyarrow.parquet as pq
 import pytest
+from parquet_damage import flip_value_byte, rewrite
 
 from cli.main import main
 from study.config import parse_config
@@ -80,21 +80,6 @@ def refused(
     return lines[0]
 
 
-def _flip_value_byte(file: Path, column: str) -> None:
-    """Flip one bit inside the data page holding ``column``'s values."""
-    meta = pq.ParquetFile(file).metadata
-    chunk = meta.row_group(0).column(meta.schema.names.index(column))
-    data = bytearray(file.read_bytes())
-    data[chunk.data_page_offset + chunk.total_compressed_size - 2] ^= 0x04
-    file.write_bytes(bytes(data))
-
-
-def _rewrite(file: Path, change: Callable[[pa.Table], pa.Table]) -> None:
-    """Rewrite the table by hand, changed, with valid page checksums."""
-    table = pq.read_table(file)
-    pq.write_table(change(table), file, write_page_checksum=True)
-
-
 def _drop_rows(table: pa.Table) -> pa.Table:
     return table.slice(0, table.num_rows - 3)
 
@@ -107,9 +92,9 @@ def _edit_value(table: pa.Table) -> pa.Table:
 
 
 DAMAGES: dict[str, tuple[Callable[[Path], None], str]] = {
-    "flipped byte": (lambda f: _flip_value_byte(f, "rms_tail"), "page checksum fails"),
-    "dropped rows": (lambda f: _rewrite(f, _drop_rows), "differs from the SHA-256"),
-    "edited value": (lambda f: _rewrite(f, _edit_value), "differs from the SHA-256"),
+    "flipped byte": (lambda f: flip_value_byte(f, "rms_tail"), "page checksum fails"),
+    "dropped rows": (lambda f: rewrite(f, _drop_rows), "differs from the SHA-256"),
+    "edited value": (lambda f: rewrite(f, _edit_value), "differs from the SHA-256"),
 }
 
 
@@ -143,7 +128,7 @@ def test_the_row_count_is_checked_against_the_record(
     out = tmp_path / "fewer"
     shutil.copytree(reference[0], out)
     file = out / "metrics.parquet"
-    _rewrite(file, _drop_rows)
+    rewrite(file, _drop_rows)
     manifest = json.loads((out / "manifest.json").read_text())
     data = file.read_bytes()
     manifest["metrics_table"].update(bytes=len(data), sha256=hashlib.sha256(data).hexdigest())

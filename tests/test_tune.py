@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import json
+import shutil
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
 import pytest
+from parquet_damage import flip_value_byte, rewrite
 
 from cli.main import main
+from reports.pareto import load_tune_table
 from study.config import parse_config
+from study.recorded_table import DamagedTableError
 from study.tune import tune
 from study.tune_config import load_tune_config, parse_tune_config
 from study.tuned_params import apply_tuned, read_tuned
@@ -431,3 +437,42 @@ def test_the_tune_schema_declares_exactly_the_parsers_keys() -> None:
         "controllers.space.<parameter>": sorted(tune_config.DIMENSION_KEYS),
     }
     assert render_rst(TUNE_SCHEMA).count(".. list-table::") == len(TUNE_SCHEMA)
+
+
+def _edit_rms(table: pa.Table) -> pa.Table:
+    column = table.schema.get_field_index("test_rms")
+    values = [v if v is None else v / 10 for v in table.column(column).to_pylist()]
+    return table.set_column(column, "test_rms", pa.array(values, pa.float64()))
+
+
+def _unrecord(folder: Path) -> None:
+    meta = json.loads((folder / "tune.json").read_text())
+    del meta["pareto_table"]
+    (folder / "tune.json").write_text(json.dumps(meta))
+
+
+DAMAGES = {
+    "flipped byte": (lambda f: flip_value_byte(f / "pareto.parquet", "train_rms"), "checksum"),
+    "edited value": (lambda f: rewrite(f / "pareto.parquet", _edit_rms), "SHA-256"),
+    "older folder": (_unrecord, "records no 'pareto_table'"),
+}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGES))
+def test_a_damaged_tune_table_is_refused_by_name_and_a_rerun_rewrites_it(
+    tiny: Path, tuned: Path, tmp_path: Path, damage: str
+) -> None:
+    out = tmp_path / "tuned"
+    shutil.copytree(tuned, out)
+    change, words = DAMAGES[damage]
+    change(out)
+    with pytest.raises(DamagedTableError) as refused:
+        load_tune_table(out)
+    message = str(refused.value)
+    assert str(out / "pareto.parquet") in message
+    assert words in message
+    assert "afsmc-study tune" in message  # how to fix it
+    tune(load_tune_config(tiny), out, progress=False)  # the trials reused, the table rewritten
+    again = load_tune_table(out)
+    assert again is not None
+    pd.testing.assert_frame_equal(again, pd.read_parquet(tuned / "pareto.parquet"))
