@@ -4,7 +4,10 @@
 :func:`probe_scheduler` then asks the address for its identity under a hard deadline, so an
 unreachable host, a port that is not Dask (an HTTP server answers garbage, a silent one never
 answers) or a worker's address fails in :data:`CONNECT_TIMEOUT` seconds with one line, before
-the results folder is touched.
+the results folder is touched. Reaching the host and port is tried first, whatever the
+protocol, so a ``tls://`` address nothing listens at is "cannot connect" like a ``tcp://`` one;
+a ``tls://`` scheduler is then spoken to with the client's TLS settings of the Dask config
+(the ones :class:`distributed.Client` uses), and without them the error says so.
 """
 
 from __future__ import annotations
@@ -43,10 +46,39 @@ def check_address(address: str) -> str:
     return address.strip() if match.group(1) else f"tcp://{address.strip()}"
 
 
+async def _reach(address: str) -> None:
+    """Open (and close) a TCP connection to the scheduler's host and port, whatever its
+    protocol: an address nothing listens at fails here, before any Dask or TLS setup."""
+    host, _, port = address.split("://", 1)[-1].rpartition(":")
+    _, writer = await asyncio.open_connection(host.strip("[]"), int(port))
+    writer.close()
+
+
+def _connection_args(address: str) -> dict[str, Any]:
+    """The client's connection arguments of the Dask config (its TLS context for tls://).
+
+    Raises
+    ------
+    SchedulerError
+        If ``address`` is ``tls://`` and the Dask config gives the client no TLS context.
+    """
+    from distributed.security import Security
+
+    args: dict[str, Any] = Security().get_connection_args("client")
+    if address.startswith("tls://") and args.get("ssl_context") is None:
+        raise SchedulerError(
+            f"--scheduler {address}: reached, but the Dask config has no TLS settings for "
+            "a client (distributed.comm.tls.ca-file, .client.cert, .client.key), expected "
+            "them for a tls:// scheduler (or use its tcp:// address)"
+        )
+    return args
+
+
 async def _identity(address: str, timeout: float) -> Any:
     from distributed.comm import connect
 
-    comm = await connect(address, timeout=timeout)
+    await _reach(address)
+    comm = await connect(address, timeout=timeout, **_connection_args(address))
     try:
         await comm.write({"op": "identity"})
         return await comm.read()
@@ -71,6 +103,8 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
         ) from None
     except OSError as exc:
         raise SchedulerError(f"--scheduler {address}: cannot connect ({exc})") from None
+    except SchedulerError:
+        raise
     except Exception as exc:  # garbage from a server that is not Dask (even a MemoryError)
         raise SchedulerError(
             f"--scheduler {address}: what answers is not a Dask scheduler ({type(exc).__name__})"

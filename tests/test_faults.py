@@ -25,6 +25,7 @@ import pytest
 
 from cli.main import main
 from study import runner
+from study.scheduler import SchedulerError, probe_scheduler
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -233,7 +234,14 @@ def fake_servers() -> Iterator[dict[str, str]]:
     free = socket.create_server(("127.0.0.1", 0))
     closed = f"tcp://127.0.0.1:{free.getsockname()[1]}"
     free.close()
-    yield {"http": serve(b"HTTP/1.0 200 OK\r\n\r\nhello"), "silent": serve(None), "closed": closed}
+    http = serve(b"HTTP/1.0 200 OK\r\n\r\nhello")
+    yield {
+        "http": http,
+        "silent": serve(None),
+        "closed": closed,
+        "tls-closed": closed.replace("tcp://", "tls://"),
+        "tls-http": http.replace("tcp://", "tls://"),
+    }
     for item in [*servers, *held]:
         item.close()
 
@@ -244,6 +252,8 @@ def fake_servers() -> Iterator[dict[str, str]]:
     [
         ("not-an-address", "expected a scheduler address tcp://HOST:PORT", 2),
         ("closed", "cannot connect", 1),
+        ("tls-closed", "cannot connect", 1),
+        ("tls-http", "no TLS settings for a client", 1),
         ("http", "what answers is not a Dask scheduler", 1),
         ("silent", "no Dask scheduler answered within 3 s", 1),
     ],
@@ -280,6 +290,22 @@ def test_bad_scheduler_is_a_clear_error_within_10_s(
     assert len(err) == 1
     assert words in err[0]
     assert not out.exists()  # no folder left behind before the first result
+
+
+@pytest.mark.parametrize("host", ["127.0.0.1", "[::1]"])
+def test_a_tls_address_to_a_closed_port_cannot_be_reached(host: str) -> None:
+    family = socket.AF_INET6 if host.startswith("[") else socket.AF_INET
+    try:
+        free = socket.create_server((host.strip("[]"), 0), family=family)
+    except OSError:
+        pytest.skip(f"no loopback address {host} on this machine")
+    address = f"tls://{host}:{free.getsockname()[1]}"
+    free.close()
+    with pytest.raises(SchedulerError) as refused:
+        probe_scheduler(address)
+    assert str(refused.value).startswith(f"--scheduler {address}: cannot connect (")
+    assert "Connect call failed" in str(refused.value)  # the cause
+    assert refused.value.exit_code == 1  # as for a tcp:// address nothing listens at
 
 
 @pytest.mark.slow
