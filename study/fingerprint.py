@@ -56,6 +56,7 @@ import site
 import sys
 import sysconfig
 from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -71,6 +72,7 @@ __all__ = [
     "NUMERIC_PACKAGES",
     "PROJECT_PACKAGES",
     "RUN_PATH",
+    "PartsMemo",
     "code_hashes",
     "controller_part",
     "controller_parts",
@@ -176,8 +178,8 @@ def _statements(body: list[ast.stmt]) -> Iterator[ast.stmt]:
     """Every statement in ``body`` and in the blocks nested in it (expressions skipped)."""
     for node in body:
         yield node
-        for field in ("body", "orelse", "finalbody", "handlers", "cases"):
-            block = getattr(node, field, None)
+        for attribute in ("body", "orelse", "finalbody", "handlers", "cases"):
+            block = getattr(node, attribute, None)
             if isinstance(block, list):
                 yield from _statements(block)
 
@@ -269,17 +271,9 @@ def _source_sha256(module_name: str) -> str:
     return hashlib.sha256(source).hexdigest()
 
 
-def code_hashes(controller: Controller) -> dict[str, str]:
-    """SHA-256 of the source of every module that computes a run of ``controller``.
-
-    The modules are the closure of :data:`RUN_PATH` and of the controller's class, its
-    bases and its kernel's module (the rule is in the module docstring).
-
-    Returns
-    -------
-    dict
-        Module name → SHA-256 of its file, sorted by name.
-    """
+def _code_roots(controller: Controller) -> tuple[str, ...]:
+    """The modules whose closure computes a run of ``controller``, sorted: :data:`RUN_PATH`,
+    the controller's class, its bases and its kernel's module."""
     kernel = getattr(type(controller), "kernel", None)
     roots = {type(controller).__module__, *RUN_PATH}
     kernel_module = _module_of(kernel) if kernel is not None else None
@@ -288,7 +282,38 @@ def code_hashes(controller: Controller) -> dict[str, str]:
     for base in inspect.getmro(type(controller)):
         if base.__module__ != "builtins" and base.__module__ != "abc":
             roots.add(base.__module__)
-    return {name: _source_sha256(name) for name in module_closure(tuple(sorted(roots)))}
+    return tuple(sorted(roots))
+
+
+def code_hashes(
+    controller: Controller, memo: dict[tuple[str, ...], dict[str, str]] | None = None
+) -> dict[str, str]:
+    """SHA-256 of the source of every module that computes a run of ``controller``.
+
+    The modules are the closure of :data:`RUN_PATH` and of the controller's class, its
+    bases and its kernel's module (the rule is in the module docstring).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller, as built.
+    memo : dict, optional
+        Hashes already computed, by the roots of their closure (the closure is walked once
+        per distinct roots; a study's controllers of one class share it). Keep one only as
+        long as no source file changes (one study).
+
+    Returns
+    -------
+    dict
+        Module name → SHA-256 of its file, sorted by name.
+    """
+    roots = _code_roots(controller)
+    if memo is not None and roots in memo:
+        return dict(memo[roots])
+    hashes = {name: _source_sha256(name) for name in module_closure(roots)}
+    if memo is not None:
+        memo[roots] = dict(hashes)
+    return hashes
 
 
 def controller_part(controller: Controller) -> dict[str, Any]:
@@ -312,18 +337,52 @@ def controller_part(controller: Controller) -> dict[str, Any]:
     }
 
 
-def controller_parts(controller: Controller) -> dict[str, Any]:
+@dataclass
+class PartsMemo:
+    """What :func:`controller_parts` computes once per study rather than per controller.
+
+    Attributes
+    ----------
+    code : dict
+        :func:`code_hashes` by the roots of their closure (one walk per controller class).
+    packages : dict or None
+        The versions of :data:`NUMERIC_PACKAGES` (read once).
+    """
+
+    code: dict[tuple[str, ...], dict[str, str]] = field(default_factory=dict)
+    packages: dict[str, str] | None = None
+
+
+def controller_parts(controller: Controller, memo: PartsMemo | None = None) -> dict[str, Any]:
     """The fingerprint parts every run of ``controller`` shares (all but ``spec``).
 
-    Computing them walks the module closure and reads package metadata (milliseconds), so a
-    study computes them once per distinct controller and adds each run's ``spec``
-    (:func:`run_parts`).
+    Computing them walks the module closure and reads package metadata (tens of
+    milliseconds), so a study computes them once per distinct controller and adds each run's
+    ``spec`` (:func:`run_parts`); with a ``memo`` the closure is walked once per controller
+    class and the package versions are read once (a study of 2,000 entries of one controller
+    walks it once, not 2,000 times).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller, as built.
+    memo : PartsMemo, optional
+        The parts already computed in this study (filled as they are computed).
+
+    Returns
+    -------
+    dict
+        ``v``, ``controller``, ``code`` and ``packages``.
     """
+    if memo is None:
+        memo = PartsMemo()
+    if memo.packages is None:
+        memo.packages = {name: package_version(name) for name in NUMERIC_PACKAGES}
     return {
         "v": FORMAT_VERSION,
         "controller": controller_part(controller),
-        "code": code_hashes(controller),
-        "packages": {name: package_version(name) for name in NUMERIC_PACKAGES},
+        "code": code_hashes(controller, memo.code),
+        "packages": dict(memo.packages),
     }
 
 

@@ -46,7 +46,7 @@ from study.execution import (
     failed_metrics,
     warm_up,
 )
-from study.fingerprint import controller_parts, fingerprint, run_parts
+from study.fingerprint import PartsMemo, controller_parts, fingerprint, run_parts
 from study.interrupts import interrupt_requested, watching_interrupts
 from study.manifest_record import companion_links
 from study.scenarios import RunSpec, expand_runs
@@ -70,8 +70,9 @@ __all__ = [
 def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any], str]]:
     """Each run's fingerprint parts and fingerprint: run id → (parts, fingerprint).
 
-    Each distinct controller (name and parameters) is built once and its shared parts (code
-    hashes, parameter hash, package versions) computed once.
+    Each distinct controller (name and parameters) is built once and its shared parts
+    computed once: its parameter hash per controller, its code hashes once per controller
+    class and the package versions once (:class:`study.fingerprint.PartsMemo`).
 
     Raises
     ------
@@ -79,6 +80,7 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
         Whatever a controller's factory raises (the config was validated, so a bug).
     """
     built: dict[str, tuple[Any, dict[str, Any]]] = {}
+    memo = PartsMemo()  # one study: no source file changes meanwhile
     plant_parts: dict[str, dict[str, Any]] = {}  # each plant's part, computed once per study
     out: dict[str, tuple[dict[str, Any], str]] = {}
     for spec in specs:
@@ -87,7 +89,7 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
         )
         if key not in built:
             controller = make_controller(spec.controller.name, **spec.controller.params)
-            built[key] = (controller, controller_parts(controller))
+            built[key] = (controller, controller_parts(controller, memo))
         parts = run_parts(spec.run_id, *built[key], plant=spec.scenario.plant, plants=plant_parts)
         out[spec.run_id] = (parts, fingerprint(parts))
     return out

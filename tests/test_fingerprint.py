@@ -143,3 +143,53 @@ def test_an_edit_of_a_plugin_helper_changes_the_code_hash(
     after = fingerprint.code_hashes(controller)
     assert {k for k in after if after[k] != before.get(k)} == {helper}
     assert "numpy" not in after  # third-party code is the packages part, not the code part
+
+
+def _many(entries: list[tuple[str, str]]) -> str:
+    """A study of one run per ``(name, params)`` entry, each its own label."""
+    blocks = "".join(
+        f'[[controllers]]\nname = "{name}"\nlabel = "{name}-{i}"\nparams = {{ {params} }}\n'
+        for i, (name, params) in enumerate(entries)
+    )
+    return (
+        f'[study]\nname = "many"\n{blocks}[simulation]\nT = 0.1\n'
+        "[axes]\ninitial_angles = [[0.1, 0.1]]\n"
+    )
+
+
+def test_code_and_package_parts_are_computed_once_per_controller_class(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # 2,000 entries of one controller once walked the module closure 2,000 times (~40 s)
+    from study.runner import run_fingerprints
+    from study.scenarios import expand_runs
+
+    walks: list[tuple[str, ...]] = []
+    versions: list[str] = []
+    closure, version = fingerprint.module_closure, fingerprint.package_version
+
+    def counted_closure(roots: tuple[str, ...]) -> tuple[str, ...]:
+        walks.append(roots)
+        return closure(roots)
+
+    def counted_version(name: str) -> str:
+        versions.append(name)
+        return version(name)
+
+    monkeypatch.setattr(fingerprint, "module_closure", counted_closure)
+    monkeypatch.setattr(fingerprint, "package_version", counted_version)
+    entries = [("smc", f"K = {1.0 + i / 100}") for i in range(40)]
+    entries += [("lqr", f"R = {0.01 + i / 1000}") for i in range(10)]
+    specs = expand_runs(parse_config(_many(entries), file="many.toml"))
+    found = run_fingerprints(specs)
+    assert len(found) == 50
+    assert len({fp for _, fp in found.values()}) == 50  # each run its own fingerprint
+    controller_walks = [roots for roots in walks if "study.execution" in roots]
+    assert len(controller_walks) == len(set(controller_walks)) == 2  # smc's and lqr's classes
+    assert sorted(versions) == sorted(fingerprint.NUMERIC_PACKAGES)  # read once
+    codes: dict[str, list[dict[str, str]]] = {}
+    for spec in specs:
+        codes.setdefault(spec.controller.name, []).append(found[spec.run_id][0]["code"])
+    for name, same in codes.items():  # the shared part is each class's own code closure
+        assert all(code == same[0] for code in same), name
+    assert codes["smc"][0] != codes["lqr"][0]
