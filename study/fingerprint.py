@@ -350,7 +350,7 @@ class PartsMemo:
     """
 
     code: dict[tuple[str, ...], dict[str, str]] = field(default_factory=dict)
-    packages: dict[str, str] | None = None
+    packages: dict[str, str | None] | None = None
 
 
 def controller_parts(controller: Controller, memo: PartsMemo | None = None) -> dict[str, Any]:
