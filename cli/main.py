@@ -38,6 +38,7 @@ import os
 import signal
 import sys
 import tempfile
+import threading
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
@@ -175,17 +176,29 @@ def _write_log(args: argparse.Namespace) -> Path:
 def console() -> None:
     """The ``afsmc-study`` executable: :func:`main`, then exit with its code.
 
-    After Ctrl-C the process ends with ``os._exit``: every result is already stored atomically
-    and the folder lock is released by the OS, while a normal interpreter shutdown would join
-    the process pool's manager thread, which can wait for ever on a worker terminated in the
-    middle of a write to its queue (seen once in CI: the message printed, the process alive).
+    After Ctrl-C, and after any failure that leaves a thread the interpreter would join (a
+    full disk stopping a parallel study), the process ends with ``os._exit``: every result is
+    already stored atomically and the folder lock is released by the OS, while a normal
+    interpreter shutdown would join the process pool's manager thread, which can wait for ever
+    on a worker terminated in the middle of a write to its queue (seen in CI after Ctrl-C, and
+    after a full disk: the message printed, the process alive).
     """
     code = main()
-    if code == INTERRUPTED_EXIT:
+    if code == INTERRUPTED_EXIT or (code != 0 and _threads_left()):
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)
     sys.exit(code)
+
+
+def _threads_left() -> bool:
+    """Whether a thread the interpreter would join at exit is still alive (e.g. a process
+    pool's manager thread after a failed write stopped the study: a full disk)."""
+    main_thread = threading.main_thread()
+    return any(
+        thread is not main_thread and thread.is_alive() and not thread.daemon
+        for thread in threading.enumerate()
+    )
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -191,14 +191,41 @@ def _run_local(specs: Sequence[RunSpec], finish: ResultCallback, jobs: int) -> N
             for spec, result in zip(futures[future], future.result(), strict=True):
                 finish(spec, *result)
     except BaseException:
-        workers = list(getattr(pool, "_processes", {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        for worker in workers:  # do not wait for the runs in flight
-            worker.terminate()
-        for worker in workers:
-            worker.join(timeout=5)
+        _abandon(pool)
         raise
     pool.shutdown(wait=True)
+
+
+_MANAGER_JOIN = 5.0
+"""Seconds the pool's manager thread is given to end once its workers are dead."""
+
+
+def _abandon(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` at once, on an exception in the parent (a full disk, Ctrl-C, a bug).
+
+    The runs in flight are not waited for: the workers are terminated. A worker terminated
+    in the middle of sending a result leaves the pool's manager thread reading the rest of
+    that message for ever (the parent holds the pipe's other end), and the interpreter joins
+    that thread at exit: the parent's end is closed, so that the read ends (the pool reports
+    itself broken) and the thread with it. A thread still alive after that is left to
+    :func:`cli.main.console`, which then ends the process without joining it.
+    """
+    workers = list((getattr(pool, "_processes", None) or {}).values())
+    writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
+    manager = getattr(pool, "_executor_manager_thread", None)
+    pool.shutdown(wait=False, cancel_futures=True)  # (it forgets the queues and the thread)
+    for worker in workers:  # do not wait for the runs in flight
+        worker.terminate()
+    for worker in workers:
+        worker.join(timeout=5)
+        if worker.is_alive():  # pragma: no cover - SIGTERM blocked in the worker
+            worker.kill()
+            worker.join(timeout=5)
+    with contextlib.suppress(OSError, AttributeError):
+        if writer is not None and not any(w.is_alive() for w in workers):
+            writer.close()  # no process writes results any more: the reader sees EOF
+    if manager is not None:
+        manager.join(timeout=_MANAGER_JOIN)
 
 
 _LOST = "lost the scheduler"

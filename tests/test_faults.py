@@ -9,14 +9,17 @@ from __future__ import annotations
 
 import contextlib
 import json
+import multiprocessing
 import os
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import threading
 import time
 from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +27,7 @@ import pandas as pd
 import pytest
 
 from cli.main import main
-from study import runner
+from study import backends, runner
 from study.scheduler import SchedulerError, probe_scheduler
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -522,3 +525,75 @@ def test_ctrl_c_during_start_up_is_one_line(config: Path, tmp_path: Path, target
     assert process.returncode == 130, err
     assert err.strip().splitlines() == ["afsmc-study run: interrupted"], err
     assert not out.exists()
+
+
+_FULL_DISK = {
+    "run file": ("/runs/", 5),
+    "series file": ("/timeseries/", 5),
+    "metrics table": ("metrics.parquet", 1),
+    "manifest": ("manifest.json", 1),
+    "final manifest": ("manifest.json", 2),
+}
+
+
+@pytest.mark.parametrize(
+    "target",
+    [
+        "run file",
+        *(pytest.param(t, marks=pytest.mark.slow) for t in _FULL_DISK if t != "run file"),
+    ],
+)
+def test_a_full_disk_ends_a_parallel_study_promptly(
+    config: Path, tmp_path: Path, target: str
+) -> None:
+    pattern, first = _FULL_DISK[target]
+    out = tmp_path / "out"
+    helper = [str(ROOT / "tests" / "full_disk.py"), pattern, str(first)]
+    process = start([sys.executable, *helper, *command(config, out, "--jobs", "2")[3:]])
+    try:
+        _, err = process.communicate(timeout=120)  # it once hung until killed at 300 s
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
+    lines = err.strip().splitlines()
+    assert process.returncode == 1, err
+    assert len(lines) == 1, err  # the error, and nothing after it (no Errno 9)
+    assert "no space left on device (errno 28)" in lines[0]
+    assert str(out) in lines[0]
+    assert pattern.strip("/") in lines[0]
+    wait_for(lambda: not session_processes(process.pid), timeout=10)  # no worker left
+
+
+_POOL: list[ProcessPoolExecutor] = []  # the pool a forked worker reaches (it inherits this)
+
+
+def _send_half_a_result(flag: str) -> None:
+    """In a worker: begin a 1 MiB message on the pool's result pipe, and never finish it."""
+    writer = _POOL[0]._result_queue._writer  # type: ignore[attr-defined]
+    os.write(writer.fileno(), struct.pack("!i", 2**20) + b"x" * 16)
+    Path(flag).touch()
+    time.sleep(600)
+
+
+def test_an_abandoned_pool_leaves_no_thread_for_the_interpreter_to_join(tmp_path: Path) -> None:
+    # a worker terminated in the middle of sending a result once left the pool's manager
+    # thread reading for ever, and the process hung at exit after printing its error
+    context = multiprocessing.get_context("fork")
+    pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
+    _POOL[:] = [pool]
+    flag = tmp_path / "sent"
+    writer = pool._result_queue._writer  # type: ignore[attr-defined]
+    manager = None
+    try:
+        pool.submit(_send_half_a_result, str(flag))
+        wait_for(flag.exists, timeout=60)
+        manager = pool._executor_manager_thread  # type: ignore[attr-defined]
+        assert manager is not None
+        time.sleep(0.2)  # the manager is inside the message now
+        backends._abandon(pool)
+        assert not manager.is_alive()
+    finally:
+        _POOL.clear()
+        writer.close()  # whatever happened, never leave pytest a thread to hang on
+        if manager is not None:
+            manager.join(timeout=10)
