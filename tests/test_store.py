@@ -431,25 +431,67 @@ def _forge(out: Path, source: str, target: str) -> None:
     pq.write_table(forged.replace_schema_metadata(metadata), runs / f"{target}.parquet")
 
 
-@pytest.mark.parametrize("edit_run_id", [False, True], ids=["row-as-is", "run-id-edited"])
+def _set(file: Path, column: str, value: Any) -> None:
+    """Rewrite ``file`` with ``column`` set to ``value``, its metadata and page checksums kept."""
+    table = pq.read_table(file)
+    index = table.schema.get_field_index(column)
+    field = table.schema.field(index)
+    table = table.set_column(index, field, pa.array([value], field.type))
+    pq.write_table(table, file, write_page_checksum=True)
+
+
+FORGERIES = {
+    # another run's row, this run's metadata copied in
+    "another row": lambda out, source, target: _forge(out, source, target),
+    # the same, its run_id column edited to this run's too
+    "another row, run id edited": lambda out, source, target: (
+        _forge(out, source, target),
+        _set(out / "runs" / f"{target}.parquet", "run_id", target),
+    ),
+    # this run's row, a metric edited by hand (identity and metadata intact)
+    "a value edited": lambda out, source, target: _set(
+        out / "runs" / f"{target}.parquet", "rms_tail_q1", 1e-9
+    ),
+}
+
+
+@pytest.mark.parametrize("forgery", list(FORGERIES))
 def test_a_forged_run_file_is_recomputed_not_reused(
-    reference: tuple[Path, Any], tmp_path: Path, edit_run_id: bool
+    reference: tuple[Path, Any], tmp_path: Path, forgery: str
 ) -> None:
     ref_out, ref = reference
     out = tmp_path / "forged"
     shutil.copytree(ref_out, out)
     ids = list(ref.table["run_id"])
     source, target = ids[0], ids[3]  # another scenario of the same controller
-    _forge(out, source, target)
-    if edit_run_id:  # the row's run_id column says the target's id too
-        file = out / "runs" / f"{target}.parquet"
-        table = pq.read_table(file)
-        column = table.schema.get_field_index("run_id")
-        table = table.set_column(column, "run_id", pa.array([target]))
-        pq.write_table(table, file)
+    FORGERIES[forgery](out, source, target)
     notes: list[str] = []
     config = parse_config(text(), file="store.toml")
     again = run_study(config, out, jobs=1, progress=False, note=notes.append)
     assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
     assert sum(target in line and "recomputed" in line for line in notes) == 1, notes
+    same_table(again.table, ref.table)
+
+
+def test_a_run_file_without_a_row_checksum_is_verified_by_its_identity(
+    reference: tuple[Path, Any], tmp_path: Path
+) -> None:
+    # files written before the row's SHA-256 was recorded: reused when their identity
+    # columns are the run's, recomputed when they are another run's
+    ref_out, ref = reference
+    out = tmp_path / "older"
+    shutil.copytree(ref_out, out)
+    ids = list(ref.table["run_id"])
+    for file in (out / "runs").glob("*.parquet"):
+        table = pq.read_table(file)
+        metadata = dict(table.schema.metadata)
+        del metadata[b"afsmc.row_sha256"]
+        pq.write_table(table.replace_schema_metadata(metadata), file, write_page_checksum=True)
+    _forge(out, ids[0], ids[3])
+    notes: list[str] = []
+    config = parse_config(text(), file="store.toml")
+    again = run_study(config, out, jobs=1, progress=False, note=notes.append)
+    assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
+    assert again.recomputed == {"foreign file": 1}
+    assert f"column 'run_id' is '{ids[0]}', expected '{ids[3]}'" in notes[0], notes
     same_table(again.table, ref.table)
