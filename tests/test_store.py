@@ -14,8 +14,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from parquet_damage import flip_value_byte
 
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
@@ -65,15 +67,6 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any]:
     return out, run(out)
 
 
-def _flip_value_byte(file: Path, column: str) -> None:
-    """Flip one bit inside the data page holding ``column``'s value."""
-    meta = pq.ParquetFile(file).metadata
-    chunk = meta.row_group(0).column(meta.schema.names.index(column))
-    data = bytearray(file.read_bytes())
-    data[chunk.data_page_offset + chunk.total_compressed_size - 2] ^= 0x04
-    file.write_bytes(bytes(data))
-
-
 def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_path: Path) -> None:
     ref_out, ref = reference
     out = tmp_path / "damaged"
@@ -81,7 +74,7 @@ def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_p
     ids = list(ref.table["run_id"])
     flipped, deleted, truncated, foreign = ids[1], ids[2], ids[5], ids[6]
     row = out / "runs" / f"{flipped}.parquet"
-    _flip_value_byte(row, "rms_tail_q1")
+    flip_value_byte(row, "rms_tail_q1")
     # the flip reached a stored value: unchecked, the reader returns another number
     unchecked = pq.read_table(row, columns=["rms_tail_q1"]).column(0)[0].as_py()
     assert unchecked != ref.table.loc[1, "rms_tail_q1"]
@@ -428,3 +421,77 @@ def test_a_full_disk_is_named_with_its_file_and_the_study_resumes(
     monkeypatch.setattr(store_module, "write_bytes_atomic", real)
     assert main(args) == 0
     assert "4 runs" in capsys.readouterr().out
+
+
+def _forge(out: Path, source: str, target: str) -> None:
+    """Write run ``source``'s row as ``target``'s file, with ``target``'s metadata copied in."""
+    runs = out / "runs"
+    forged = pq.read_table(runs / f"{source}.parquet")
+    metadata = pq.read_schema(runs / f"{target}.parquet").metadata
+    pq.write_table(forged.replace_schema_metadata(metadata), runs / f"{target}.parquet")
+
+
+def _set(file: Path, column: str, value: Any) -> None:
+    """Rewrite ``file`` with ``column`` set to ``value``, its metadata and page checksums kept."""
+    table = pq.read_table(file)
+    index = table.schema.get_field_index(column)
+    field = table.schema.field(index)
+    table = table.set_column(index, field, pa.array([value], field.type))
+    pq.write_table(table, file, write_page_checksum=True)
+
+
+FORGERIES = {
+    # another run's row, this run's metadata copied in
+    "another row": lambda out, source, target: _forge(out, source, target),
+    # the same, its run_id column edited to this run's too
+    "another row, run id edited": lambda out, source, target: (
+        _forge(out, source, target),
+        _set(out / "runs" / f"{target}.parquet", "run_id", target),
+    ),
+    # this run's row, a metric edited by hand (identity and metadata intact)
+    "a value edited": lambda out, source, target: _set(
+        out / "runs" / f"{target}.parquet", "rms_tail_q1", 1e-9
+    ),
+}
+
+
+@pytest.mark.parametrize("forgery", list(FORGERIES))
+def test_a_forged_run_file_is_recomputed_not_reused(
+    reference: tuple[Path, Any], tmp_path: Path, forgery: str
+) -> None:
+    ref_out, ref = reference
+    out = tmp_path / "forged"
+    shutil.copytree(ref_out, out)
+    ids = list(ref.table["run_id"])
+    source, target = ids[0], ids[3]  # another scenario of the same controller
+    FORGERIES[forgery](out, source, target)
+    notes: list[str] = []
+    config = parse_config(text(), file="store.toml")
+    again = run_study(config, out, jobs=1, progress=False, note=notes.append)
+    assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
+    assert sum(target in line and "recomputed" in line for line in notes) == 1, notes
+    same_table(again.table, ref.table)
+
+
+def test_a_run_file_without_a_row_checksum_is_verified_by_its_identity(
+    reference: tuple[Path, Any], tmp_path: Path
+) -> None:
+    # files written before the row's SHA-256 was recorded: reused when their identity
+    # columns are the run's, recomputed when they are another run's
+    ref_out, ref = reference
+    out = tmp_path / "older"
+    shutil.copytree(ref_out, out)
+    ids = list(ref.table["run_id"])
+    for file in (out / "runs").glob("*.parquet"):
+        table = pq.read_table(file)
+        metadata = dict(table.schema.metadata)
+        del metadata[b"afsmc.row_sha256"]
+        pq.write_table(table.replace_schema_metadata(metadata), file, write_page_checksum=True)
+    _forge(out, ids[0], ids[3])
+    notes: list[str] = []
+    config = parse_config(text(), file="store.toml")
+    again = run_study(config, out, jobs=1, progress=False, note=notes.append)
+    assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
+    assert again.recomputed == {"foreign file": 1}
+    assert f"column 'run_id' is '{ids[0]}', expected '{ids[3]}'" in notes[0], notes
+    same_table(again.table, ref.table)
