@@ -53,6 +53,12 @@ IDENTITY_COLUMNS = (
     "T",
     "plant",
     "track_limit",
+    "friction",
+    "viscous1",
+    "viscous2",
+    "coulomb1",
+    "coulomb2",
+    "friction_width",
 )
 """Scenario columns that say which run a row is (what its run id is made of). Not compared:
 ``index`` and ``scenario`` (the run's place and origin in the config, which a reordered config

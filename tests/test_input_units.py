@@ -77,5 +77,6 @@ def test_the_verdict_states_effort_in_the_plant_s_unit() -> None:
         for m in (0.5, 1.0, 2.0)
     ]
     effort = [a for a in verdict(pd.DataFrame(rows)).aspects if a.aspect == "effort"]
-    assert effort and any(a.best for a in effort)
+    assert effort
+    assert any(a.best for a in effort)
     assert all(a.value.endswith(" N m") for a in effort if a.best), [a.value for a in effort]

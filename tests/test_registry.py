@@ -136,7 +136,9 @@ def test_split_overrides_takes_the_nominal_model_a_plant_s_controller_declares()
     from afsmc.registry import split_overrides
 
     nominal, name, rest = split_overrides("x", {"K": 1.0}, ("K",))
-    assert nominal is NOMINAL and name == "x" and rest == {"K": 1.0}  # a pendulum controller
+    assert nominal is NOMINAL
+    assert name == "x"
+    assert rest == {"K": 1.0}
     nominal, _, _ = split_overrides("heli", {}, (), default_nominal=None)
     assert nominal is None  # another plant's controller: no pendulum model slipped in
     given = object()
