@@ -143,7 +143,7 @@ def test_report_writes_html_and_pdf_beside_the_results(
 @pytest.mark.slow
 def test_html_has_every_section_table_and_figure(report: tuple[Path, str]) -> None:
     _, text = report
-    left_out = {"montecarlo", "realism", "super-twisting", "arm"}  # no such companion or controller
+    left_out = {"montecarlo", "realism", "super-twisting", "arm", "arm-frontier"}  # none run here
     for key in SECTION_KEYS:
         assert (f'<section id="{key}"' in text) == (key not in left_out), key
     tables = [
