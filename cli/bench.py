@@ -49,20 +49,38 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="simulated time of the continuous python-control runs (d') (default 2 s)",
     )
     parser.add_argument(
+        "--overhead-runs",
+        type=int,
+        default=10_000,
+        metavar="N",
+        help="short runs of the per-run overhead (e) (default 10,000; at most 50,000)",
+    )
+    parser.add_argument(
         "--parts", action="store_true", help="also print where one AFSMC sample spends its time"
     )
 
 
 def execute(args: argparse.Namespace) -> int:
     """Check the arguments, print the four speed figures (:func:`study.bench.print_bench`); 0."""
-    for name in ("repeats", "batch", "jobs"):
+    for name in ("repeats", "batch", "jobs", "overhead_runs"):
         value = getattr(args, name)
         if value is not None and value < 1:
-            raise UsageError(f"--{name}: got {value}, expected an integer ≥ 1")
+            option = name.replace("_", "-")
+            raise UsageError(f"--{option}: got {value}, expected an integer ≥ 1")
+    if args.overhead_runs > 50_000:
+        raise UsageError(
+            f"--overhead-runs: got {args.overhead_runs}, expected at most 50,000 (a study's limit)"
+        )
     for option, value in (("--pc-T", args.pc_T), ("--pc-continuous-T", args.pc_continuous_T)):
         if not value > 0:
             raise UsageError(f"{option}: got {value}, expected a duration > 0 s")
     print_bench(
-        args.repeats, args.batch, args.jobs, args.pc_T, args.pc_continuous_T, parts=args.parts
+        args.repeats,
+        args.batch,
+        args.jobs,
+        args.pc_T,
+        args.pc_continuous_T,
+        parts=args.parts,
+        overhead_runs=args.overhead_runs,
     )
     return 0

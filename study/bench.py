@@ -19,6 +19,8 @@
 (d') for reference only, python-control's *continuous* loop (:func:`study.interop.
     closed_loop_response`: no sampling or hold, solve_ivp RK45), a different and much
     cheaper problem for a switching controller (the integrator takes long steps);
+(e) the per-run overhead besides the simulation at many short runs (default 10,000), and the
+    files the folder holds (:mod:`study.bench_overhead`);
 (parts, with ``--parts``) the per-part breakdown of one AFSMC sample (:mod:`study.bench_parts`).
 
 Figures, not a test: they depend on the machine and on what else runs on it. (a), (b) and (d)
@@ -42,6 +44,7 @@ from threadpoolctl import threadpool_limits
 from afsmc.plant import NOMINAL
 from afsmc.registry import available_controllers, make_controller
 from study.bench_loops import plain_afsmc
+from study.bench_overhead import print_overhead
 from study.bench_parts import print_parts
 from study.bench_python_control import sampled_closed_loop_response
 from study.config import load_config
@@ -226,8 +229,9 @@ def print_bench(
     pc_continuous_T: float = 2.0,
     *,
     parts: bool = False,
+    overhead_runs: int = 10_000,
 ) -> None:
-    """Print the speed figures (a)–(d) of the module docstring, and with ``parts`` the breakdown.
+    """Print the speed figures (a)–(e) of the module docstring, and with ``parts`` the breakdown.
 
     Parameters
     ----------
@@ -243,6 +247,8 @@ def print_bench(
         Simulated time of the continuous python-control runs (d'), s.
     parts : bool
         Also print where one AFSMC sample spends its time (:mod:`study.bench_parts`).
+    overhead_runs : int
+        The least number of short runs of the per-run overhead (e).
     """
     jobs = jobs if jobs is not None else default_jobs()
     print(
@@ -256,5 +262,6 @@ def print_bench(
         _throughput(batch, jobs)
         _python_control_sampled(pc_T, ours, plain)
         _python_control_continuous(pc_continuous_T, ours)
+        print_overhead(overhead_runs)
         if parts:
             print_parts()

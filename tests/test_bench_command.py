@@ -24,6 +24,8 @@ def test_bench_prints_every_figure(capsys: pytest.CaptureFixture[str]) -> None:
             "0.01",
             "--pc-continuous-T",
             "0.01",
+            "--overhead-runs",
+            "30",
             "--parts",
         ]
     )
@@ -34,6 +36,7 @@ def test_bench_prints_every_figure(capsys: pytest.CaptureFixture[str]) -> None:
         "(b) plain loop",
         "(c) matrix throughput",
         "(d) python-control",
+        "(e) per-run overhead",
         "(parts)",
     ):
         assert label in out, label
@@ -48,6 +51,14 @@ def test_bench_prints_every_figure(capsys: pytest.CaptureFixture[str]) -> None:
     assert re.search(r"lqr\s+numpy\s+[0-9.]+\s+[0-9.]+\s+[0-9]+×", out)
     assert re.search(r"median of the rounds' ratios; range [0-9.]+–[0-9.]+", out)
     assert "simulator loop (_run) with the AFSMC" in out
+    overhead = re.search(
+        r"\(e\) per-run overhead at ([0-9,]+) short runs.*overhead besides the simulation "
+        r"([0-9.]+) ms/run .*the folder holds ([0-9,]+) files",
+        out,
+    )
+    assert overhead
+    assert int(overhead[1].replace(",", "")) >= 30
+    assert float(overhead[2]) > 0
 
 
 def test_bench_refuses_a_non_positive_duration(capsys: pytest.CaptureFixture[str]) -> None:
@@ -56,10 +67,32 @@ def test_bench_refuses_a_non_positive_duration(capsys: pytest.CaptureFixture[str
 
 
 @pytest.mark.parametrize(
-    ("option", "value"), [("--repeats", "0"), ("--batch", "-3"), ("--jobs", "0")]
+    ("option", "value"),
+    [("--repeats", "0"), ("--batch", "-3"), ("--jobs", "0"), ("--overhead-runs", "0")],
 )
 def test_bench_refuses_a_count_below_one(
     capsys: pytest.CaptureFixture[str], option: str, value: str
 ) -> None:
     assert main(["bench", option, value]) == 2
     assert f"{option}: got {value}, expected an integer ≥ 1" in capsys.readouterr().err
+
+
+def test_bench_refuses_more_overhead_runs_than_a_study_may_hold(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    assert main(["bench", "--overhead-runs", "50001"]) == 2
+    assert "--overhead-runs: got 50001, expected at most 50,000" in capsys.readouterr().err
+
+
+def test_the_overhead_study_has_at_least_the_runs_asked_for_all_distinct() -> None:
+    from study.bench_overhead import measure_overhead, overhead_config
+    from study.scenarios import expand_runs
+
+    for runs in (1, 7, 100, 101):
+        specs = expand_runs(overhead_config(runs))
+        assert runs <= len(specs) < runs + 2 * int(runs**0.5) + 2
+        assert len({s.run_id for s in specs}) == len(specs)
+    figures = measure_overhead(9)
+    assert figures.runs == 9
+    assert min(figures.simulation, figures.executed, figures.stored) > 0  # figures, not a test
+    assert figures.files >= 2 * figures.runs  # a run file and a series file per run
