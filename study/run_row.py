@@ -25,42 +25,19 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from study.scenarios import RunSpec
+from study.scenarios import SCENARIO_COLUMNS, RunSpec
 
 __all__ = ["IDENTITY_COLUMNS", "ROW_SHA256_KEY", "identity_mismatch", "row_sha256"]
 
 ROW_SHA256_KEY = "afsmc.row_sha256"
 """The run file's metadata key holding :func:`row_sha256` of its row."""
 
-IDENTITY_COLUMNS = (
-    "run_id",
-    "controller",
-    "controller_name",
-    "params",
-    "disturbance",
-    "disturbance_kind",
-    "m0_factor",
-    "m1_factor",
-    "l_factor",
-    "q1_0",
-    "q2_0",
-    "noise_q",
-    "noise_qdot",
-    "noise_seed",
-    "u_max",
-    "Ts",
-    "substeps",
-    "T",
-    "plant",
-    "track_limit",
-    "friction",
-    "viscous1",
-    "viscous2",
-    "coulomb1",
-    "coulomb2",
-    "friction_width",
+IDENTITY_COLUMNS = tuple(
+    column for column in SCENARIO_COLUMNS if column not in ("index", "scenario", "nominal")
 )
-"""Scenario columns that say which run a row is (what its run id is made of). Not compared:
+"""Scenario columns that say which run a row is (what its run id is made of), derived from
+:data:`study.scenarios.SCENARIO_COLUMNS` so that a new axis is compared without a second list.
+Not compared:
 ``index`` and ``scenario`` (the run's place and origin in the config, which a reordered config
 changes), ``nominal`` and the ``param_<key>`` columns (derived from those compared)."""
 
