@@ -12,7 +12,12 @@ stiff slope c_i / w through q̇_i = 0 instead of sticking (no static friction, n
 dip). The force opposes the motion, τ_f,i q̇_i ≤ 0, and is bounded,
 |τ_f,i| ≤ b_i |q̇_i| + c_i.
 
-It is a generalised force in the disturbance channel of the plant contract,
+On a plant with a carriage (the pendulums' XY table) the carriage may have friction too,
+F_f = −b_c v − c_c tanh(v / w) on each axis's speed v (b_c in N s/m, c_c in N, the same
+smoothing w in m/s). It is a force on the carriage, the channel the input force u acts in, so
+the simulator adds it to u (the force the carriage and pendulum feel is u + F_f).
+
+The joint friction is a generalised force in the disturbance channel of the plant contract,
 q̈ = f(x) + G(x) u + H(q)⁻¹ (d + τ_f), evaluated by the simulator from the TRUE state at every
 RK4 stage (physics, not the measurement). A :class:`Friction` with both coefficients zero is
 no friction (:attr:`Friction.active` is False): the simulator then runs its frictionless
@@ -39,7 +44,7 @@ __all__ = [
 
 DEFAULT_WIDTH = 0.01
 """Default smoothing velocity w of the Coulomb part, in the coordinates' rate unit (rad/s)."""
-FRICTION_KEYS = ("label", "viscous", "coulomb", "width")
+FRICTION_KEYS = ("label", "viscous", "coulomb", "width", "carriage_viscous", "carriage_coulomb")
 """The keys of a friction table in a study config."""
 
 
@@ -113,6 +118,8 @@ class Friction:
     coulomb: tuple[float, float] = (0.0, 0.0)
     width: float = DEFAULT_WIDTH
     label: str = "none"
+    carriage_viscous: float = 0.0
+    carriage_coulomb: float = 0.0
 
     def __init__(
         self,
@@ -121,11 +128,20 @@ class Friction:
         width: Any = DEFAULT_WIDTH,
         label: str | None = None,
         *,
+        carriage_viscous: Any = 0.0,
+        carriage_coulomb: Any = 0.0,
         owner: str = "friction",
     ) -> None:
         set_ = object.__setattr__
         set_(self, "viscous", _pair(owner, "viscous", viscous, "input unit per rate unit"))
         set_(self, "coulomb", _pair(owner, "coulomb", coulomb, "input unit"))
+        for name, value, unit in (
+            ("carriage_viscous", carriage_viscous, "N s/m"),
+            ("carriage_coulomb", carriage_coulomb, "N"),
+        ):
+            if not (_is_number(value) and math.isfinite(value) and value >= 0):
+                raise FrictionError(owner, name, value, f"a number ≥ 0 ({unit})")
+            set_(self, name, float(value))
         if not (_is_number(width) and math.isfinite(width) and width > 0):
             raise FrictionError(owner, "width", width, "a number > 0 (the rates' unit)")
         set_(self, "width", float(width))
@@ -136,18 +152,42 @@ class Friction:
     @property
     def active(self) -> bool:
         """True when a coefficient is nonzero (else the simulator's frictionless path runs)."""
+        return self.on_joints or self.on_carriage
+
+    @property
+    def on_joints(self) -> bool:
+        """True when a joint coefficient is nonzero."""
         return any(v > 0 for v in (*self.viscous, *self.coulomb))
+
+    @property
+    def on_carriage(self) -> bool:
+        """True when a carriage coefficient is nonzero (a plant with a carriage only)."""
+        return self.carriage_viscous > 0 or self.carriage_coulomb > 0
 
     def describe(self) -> str:
         """The coefficients in words, e.g. ``"b (2, 0.6), c (5, 2), w 0.01"``; ``"none"``."""
         if not self.active:
             return "none"
         b, c = self.viscous, self.coulomb
-        return f"b ({b[0]:g}, {b[1]:g}), c ({c[0]:g}, {c[1]:g}), w {self.width:g}"
+        parts = []
+        if self.on_joints:
+            parts.append(f"b ({b[0]:g}, {b[1]:g}), c ({c[0]:g}, {c[1]:g})")
+        if self.on_carriage:
+            parts.append(f"carriage b {self.carriage_viscous:g}, c {self.carriage_coulomb:g}")
+        return ", ".join([*parts, f"w {self.width:g}"])
 
     def as_array(self) -> np.ndarray:
-        """The packed vector (b1, b2, c1, c2, w) the simulator reads."""
-        return np.array([*self.viscous, *self.coulomb, self.width], dtype=np.float64)
+        """The packed vector (b1, b2, c1, c2, w, b_c, c_c) the simulator reads."""
+        return np.array(
+            [
+                *self.viscous,
+                *self.coulomb,
+                self.width,
+                self.carriage_viscous,
+                self.carriage_coulomb,
+            ],
+            dtype=np.float64,
+        )
 
     def columns(self) -> dict[str, Any]:
         """The metrics-table columns of this friction: its label and its five numbers."""
@@ -158,16 +198,23 @@ class Friction:
             "coulomb1": self.coulomb[0],
             "coulomb2": self.coulomb[1],
             "friction_width": self.width,
+            "carriage_viscous": self.carriage_viscous,
+            "carriage_coulomb": self.carriage_coulomb,
         }
 
     def spec(self) -> dict[str, Any]:
-        """The friction as plain JSON data (the run-id spec, the manifest)."""
-        return {
+        """The friction as plain JSON data (the run-id spec, the manifest); the carriage
+        coefficients only when set, so a joint friction's spec is what it was before them."""
+        spec: dict[str, Any] = {
             "label": self.label,
             "viscous": list(self.viscous),
             "coulomb": list(self.coulomb),
             "width": self.width,
         }
+        if self.on_carriage:
+            spec["carriage_viscous"] = self.carriage_viscous
+            spec["carriage_coulomb"] = self.carriage_coulomb
+        return spec
 
     def torque(self, qdot: Any) -> np.ndarray:
         """τ_f at the rates ``qdot`` (shape (..., 2)), the formula the simulator evaluates.
@@ -185,6 +232,22 @@ class Friction:
         rates = np.asarray(qdot, dtype=np.float64)
         b, c = np.array(self.viscous), np.array(self.coulomb)
         return -b * rates - c * np.tanh(rates / self.width)
+
+    def carriage_force(self, speed: Any) -> np.ndarray:
+        """F_f at the carriage speeds ``speed`` (any shape), the formula the simulator adds to u.
+
+        Parameters
+        ----------
+        speed : array_like
+            Carriage speeds, m/s.
+
+        Returns
+        -------
+        ndarray
+            −b_c v − c_c tanh(v / w), the shape of ``speed``.
+        """
+        v = np.asarray(speed, dtype=np.float64)
+        return -self.carriage_viscous * v - self.carriage_coulomb * np.tanh(v / self.width)
 
 
 NO_FRICTION = Friction(label="none")
