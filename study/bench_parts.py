@@ -25,9 +25,11 @@ from afsmc.fuzzy import memberships
 from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.plant import NOMINAL
 from afsmc.plants.pendulum import PAPER_PLANT
+from study.actuator import IDEAL_ACTUATOR
 from study.disturbances import Disturbance
 from study.friction import NO_FRICTION
 from study.reference import PAPER_REFERENCE
+from study.sensor import IDEAL_SENSOR
 from study.simulator import _reference_table, _rk4, _run
 
 __all__ = ["print_parts"]
@@ -180,6 +182,12 @@ def print_parts() -> None:
         np.empty((0, 4)),  # no measurement noise table
         False,  # no joint friction
         NO_FRICTION.as_array(),
+        False,  # the ideal sensor
+        IDEAL_SENSOR.as_array(1e-3),
+        np.array([0, 1], dtype=np.int64),  # the angles
+        np.array([2, 3], dtype=np.int64),  # and their rates
+        False,  # the ideal actuator
+        IDEAL_ACTUATOR.as_array(),
     )
     rows = {
         "memberships (4 inputs, 4 × n_sets exp)": lambda: _memberships(xs, p, mu, n_sets),

@@ -13,10 +13,12 @@ the carriage went before a run failed (e.g. off its track) is the point. The lea
 study that asks for them (``[metrics] learning = true``).
 
 The effort and chattering metrics (``u_energy``, ``u_peak``, ``u_tv``, ``chatter_hf_share``,
-``u_hf_power``, ``u_rate_rms``) are computed in the worker from every sample the controller
-applied, the command held over each sample (an ideal actuator), never from the stored series,
-which keep every ``output.store_every``-th sample only (their ``afsmc.decimation`` metadata
-says by how much, :func:`study.series.decimation_meta`).
+``u_hf_power``, ``u_rate_rms``) are computed in the worker from every sample of the force the
+plant felt, never from the stored series, which keep every ``output.store_every``-th sample
+only (their ``afsmc.decimation`` metadata says by how much, :func:`study.series.decimation_meta`).
+With the ideal actuator that force is the command held over each sample; with a real actuator
+(:mod:`study.actuator`) it is the actuator's output at the samples (``applied``), so the
+chattering metrics say what the drive delivers, not what the controller asked for.
 """
 
 from __future__ import annotations
@@ -252,7 +254,8 @@ def compute_metrics(
     if not result.success or len(t) < 2:
         return row
     e = result.errors
-    applied = result.inputs[:-1]  # the last sample's u is never applied
+    force = result.applied_force  # the actuator's output, or the held command
+    applied = force[:-1]  # the last sample's u is never applied
     t_tail = t[-1] / 2 if tail_start is None else tail_start
     tail = t >= t_tail
     rms = tail_rms(e[tail])
@@ -270,9 +273,9 @@ def compute_metrics(
         u_energy=float(np.sum(applied**2) * _step(t)),
         u_peak=float(np.max(np.abs(applied))),
         u_tv=total_variation(applied),
-        chatter_hf_share=chatter_share(t[tail][:-1], result.inputs[tail][:-1], chatter_cutoff_hz),
-        u_hf_power=high_frequency_power(t[tail][:-1], result.inputs[tail][:-1], chatter_cutoff_hz),
-        u_rate_rms=rate_rms(t[tail][:-1], result.inputs[tail][:-1]),
+        chatter_hf_share=chatter_share(t[tail][:-1], force[tail][:-1], chatter_cutoff_hz),
+        u_hf_power=high_frequency_power(t[tail][:-1], force[tail][:-1], chatter_cutoff_hz),
+        u_rate_rms=rate_rms(t[tail][:-1], force[tail][:-1]),
         theta_drift_final=float(result.adaptation[-1, 0]),
         w_drift_final=float(result.adaptation[-1, 1]),
     )

@@ -81,6 +81,9 @@ class SimulationResult:
         carriage's four (the pendulum's layout).
     further_names : tuple of str
         Their names (the plant's state layout, :mod:`afsmc.plants.contract`).
+    applied : ndarray, shape (n, 2), optional
+        The force the plant felt at t_k, the output of a real actuator
+        (:mod:`study.actuator`); None for the ideal actuator, where it is ``inputs``.
     """
 
     time: np.ndarray
@@ -99,6 +102,12 @@ class SimulationResult:
     carriage: np.ndarray | None = None
     further_states: np.ndarray | None = None
     further_names: tuple[str, ...] = ("xc", "yc", "xc_dot", "yc_dot")
+    applied: np.ndarray | None = None
+
+    @property
+    def applied_force(self) -> np.ndarray:
+        """The force the plant felt at each sample: the actuator's output, else ``inputs``."""
+        return self.inputs if self.applied is None else self.applied
 
     def __post_init__(self) -> None:
         if self.further_states is None:
@@ -164,6 +173,9 @@ class SimulationResult:
         }
         for i, name in enumerate(self.further_names):
             columns[name] = further[:, i]
+        if self.applied is not None:  # a real actuator: the force the plant felt
+            columns["u1_applied"] = self.applied[take, 0]
+            columns["u2_applied"] = self.applied[take, 1]
         return columns
 
     def to_pandas(self) -> pd.DataFrame:

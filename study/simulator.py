@@ -38,11 +38,13 @@ from afsmc.plant_models import state_acceleration_of
 from afsmc.plants.contract import DERIVATIVE_SIGNATURE, Plant
 from afsmc.plants.registry import get_plant
 from afsmc.python_controller import running
+from study.actuator import IDEAL_ACTUATOR, Actuator, actuator_output
 from study.disturbances import Disturbance, disturbance_scalar
 from study.friction import NO_FRICTION, Friction, friction_torque
 from study.random_signals import counter_normal
 from study.reference import Reference, SinusoidalReference, sinusoid_table
 from study.result import FAILURE_CAUSES, FailureCause, SimulationResult
+from study.sensor import IDEAL_SENSOR, Sensor
 
 __all__ = ["SimulationSettings", "plant_reference", "resolve_plant", "simulate"]
 
@@ -145,13 +147,17 @@ def _derivative(
     """ẋ of the 8 states; the carriage position does not enter (translation invariance).
 
     With ``frictional``, the joint friction τ_f(q̇) of the packed ``friction`` (b1, b2, c1,
-    c2, w) (:mod:`study.friction`) adds to d, a generalised force on the coordinates; without
-    it the arithmetic is that of the frictionless loop, bit for bit.
+    c2, w, b_c, c_c) (:mod:`study.friction`) adds to d, a generalised force on the
+    coordinates, and the carriage friction F_f(ẋc, ẏc) to u, the force on the carriage (zero
+    coefficients add exactly 0); without it the arithmetic is that of the frictionless loop,
+    bit for bit.
     """
     if frictional:
         w = friction[4]
         d0 = d0 + friction_torque(x2, friction[0], friction[2], w)
         d1 = d1 + friction_torque(x3, friction[1], friction[3], w)
+        u0 = u0 + friction_torque(x6, friction[5], friction[6], w)
+        u1 = u1 + friction_torque(x7, friction[5], friction[6], w)
     a1, a2, ax, ay = state_acceleration_of(kind, x0, x1, x2, x3, u0, u1, d0, d1, plant)
     return x2, x3, a1, a2, x6, x7, ax, ay
 
@@ -174,7 +180,10 @@ def _rk4(
     not feed back into the angles), so their results are bit-identical.
     """
     da0, da1, dm0, dm1, de0, de1 = _stage_disturbances(t, h, d_kind, d_p)
-    _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1, False, _NO_FRICTION)
+    u0, u1 = u[0], u[1]
+    _rk4_given(
+        x, u0, u1, u0, u1, u0, u1, h, plant, kind, da0, da1, dm0, dm1, de0, de1, False, _NO_FRICTION
+    )
 
 
 @numba.njit(cache=True, inline="always")
@@ -192,7 +201,12 @@ def _stage_disturbances(
 @numba.njit(cache=True, inline="always")
 def _rk4_given(
     x: np.ndarray,
-    u: np.ndarray,
+    ua0: float,
+    ua1: float,
+    um0: float,
+    um1: float,
+    ue0: float,
+    ue1: float,
     h: float,
     plant: np.ndarray,
     kind: int,
@@ -205,12 +219,17 @@ def _rk4_given(
     frictional: bool,
     friction: np.ndarray,
 ) -> None:
-    """:func:`_rk4` with the stage disturbances given (from :func:`_stage_disturbances`), and
-    joint friction when ``frictional`` (:func:`_derivative`)."""
-    u0, u1 = u[0], u[1]
+    """:func:`_rk4` with the stage inputs and disturbances given, and friction when
+    ``frictional`` (:func:`_derivative`).
+
+    The inputs at the stage times t, t + h/2 and t + h are (ua0, ua1), (um0, um1) and
+    (ue0, ue1): the held command three times for an ideal actuator, the actuator's output
+    at those times for a real one (:func:`study.actuator.actuator_output`). The disturbances
+    are likewise (from :func:`_stage_disturbances`).
+    """
     hh = 0.5 * h
     a0, a1, a2, a3, a6, a7, a8, a9 = _derivative(
-        x[0], x[1], x[2], x[3], x[6], x[7], u0, u1, da0, da1, plant, kind, frictional, friction
+        x[0], x[1], x[2], x[3], x[6], x[7], ua0, ua1, da0, da1, plant, kind, frictional, friction
     )
     b0, b1, b2, b3, b6, b7, b8, b9 = _derivative(
         x[0] + hh * a0,
@@ -219,8 +238,8 @@ def _rk4_given(
         x[3] + hh * a3,
         x[6] + hh * a8,
         x[7] + hh * a9,
-        u0,
-        u1,
+        um0,
+        um1,
         dm0,
         dm1,
         plant,
@@ -235,8 +254,8 @@ def _rk4_given(
         x[3] + hh * b3,
         x[6] + hh * b8,
         x[7] + hh * b9,
-        u0,
-        u1,
+        um0,
+        um1,
         dm0,
         dm1,
         plant,
@@ -251,8 +270,8 @@ def _rk4_given(
         x[3] + h * c3,
         x[6] + h * c8,
         x[7] + h * c9,
-        u0,
-        u1,
+        ue0,
+        ue1,
         de0,
         de1,
         plant,
@@ -296,7 +315,12 @@ def _stage_disturbance_table(
 def _rk4_plugin(
     derivative: Any,
     x: np.ndarray,
-    u: np.ndarray,
+    ua0: float,
+    ua1: float,
+    um0: float,
+    um1: float,
+    ue0: float,
+    ue1: float,
     h: float,
     plant: np.ndarray,
     n: int,
@@ -312,19 +336,22 @@ def _rk4_plugin(
 ) -> None:
     """One classical RK4 step of a plugin plant's n states through its compiled derivative.
 
-    ``work`` is scratch of shape (7, MAX_STATES): the stage state, four slopes and d. With
-    ``frictional``, each stage's d is the disturbance plus the joint friction τ_f of the
-    stage state's rates (:func:`_with_friction`); without it, d is the disturbance as before.
+    ``work`` is scratch of shape (7, MAX_STATES): the stage state, four slopes, d and u. The
+    stage inputs are given as for :func:`_rk4_given`. With ``frictional``, each stage's d is
+    the disturbance plus the joint friction τ_f of the stage state's rates
+    (:func:`_with_friction`); without it, d is the disturbance as before.
     """
-    xs, k1, k2, k3, k4, d = work[0], work[1], work[2], work[3], work[4], work[5]
+    xs, k1, k2, k3, k4, d, u = work[0], work[1], work[2], work[3], work[4], work[5], work[6]
     hh = 0.5 * h
     d[0], d[1] = da0, da1
+    u[0], u[1] = ua0, ua1
     if frictional:
         _with_friction(d, x, friction)
     derivative(x, u, d, plant, k1)
     for i in range(n):
         xs[i] = x[i] + hh * k1[i]
     d[0], d[1] = dm0, dm1
+    u[0], u[1] = um0, um1
     if frictional:
         _with_friction(d, xs, friction)
     derivative(xs, u, d, plant, k2)
@@ -337,6 +364,7 @@ def _rk4_plugin(
     for i in range(n):
         xs[i] = x[i] + h * k3[i]
     d[0], d[1] = de0, de1
+    u[0], u[1] = ue0, ue1
     if frictional:
         _with_friction(d, xs, friction)
     derivative(xs, u, d, plant, k4)
@@ -359,7 +387,7 @@ _mat = numba.types.float64[:, ::1]
 _cube = numba.types.float64[:, :, ::1]
 _int = numba.types.int64
 _float = numba.types.float64
-_RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
+_RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
     numba.types.FunctionType(KERNEL_SIGNATURE),
     numba.types.FunctionType(DERIVATIVE_SIGNATURE),
     _vec,
@@ -385,6 +413,12 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _int, _int))(
     _float,
     _cube,
     _mat,
+    numba.types.boolean,
+    _vec,
+    numba.types.boolean,
+    _vec,
+    _ivec,
+    _ivec,
     numba.types.boolean,
     _vec,
 )
@@ -419,7 +453,13 @@ def _run(
     noise_table: np.ndarray,
     frictional: bool,
     friction: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
+    sensed: bool,
+    sensor: np.ndarray,
+    angles: np.ndarray,
+    rates: np.ndarray,
+    actuated: bool,
+    actuator: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, int, int]:
     # Everything is allocated here, before the loop; the loop itself writes element by
     # element and allocates nothing (no slices, no array temporaries). The reference comes
     # evaluated, one row per sample (:func:`_reference_table`): it is the recorded one.
@@ -430,9 +470,15 @@ def _run(
     # A built-in plant (kind ≥ 0) is inlined through :func:`_rk4_given`; a plugin's
     # (kind < 0) is integrated through its compiled ``derivative``. ``frictional`` adds the
     # joint friction of the packed ``friction`` (:mod:`study.friction`) to d at every stage;
-    # off (no friction), every stage performs the frictionless arithmetic.
+    # off (no friction), every stage performs the frictionless arithmetic. ``sensed`` reads
+    # the measurement through the sensor model (:mod:`study.sensor`: delay from the recorded
+    # states, noise, quantisation of the ``angles``, the filtered-difference estimate of the
+    # ``rates``), packed (m, φ, Δ, α, estimated); ``actuated`` makes the force the plant feels
+    # the state of the actuator (:mod:`study.actuator`), packed (τ, R), evaluated exactly at
+    # every RK4 stage and recorded in A. Off, both paths are the ideal ones, bit for bit.
     plant, d_p, ref_table = borrowed(plant), borrowed(d_p), borrowed(ref_table)
-    friction = borrowed(friction)
+    friction, sensor, actuator = borrowed(friction), borrowed(sensor), borrowed(actuator)
+    angles, rates = borrowed(angles), borrowed(rates)
     noise, d_table, x0 = borrowed(noise), borrowed(d_table), borrowed(x0)
     noise_table = borrowed(noise_table)
     lower, upper, bounded = borrowed(lower), borrowed(upper), borrowed(bounded)
@@ -444,18 +490,29 @@ def _run(
     U = np.zeros((n, 2))
     D = np.empty((n, 2))
     DG = np.full((n, 4), np.nan)
+    A = np.empty((n if actuated else 0, 2))  # the applied force at the samples
     x = stack_buffer(N_STATES)
+    previous = stack_buffer(N_STATES)  # the rate estimate's last measured angles
+    estimate = stack_buffer(N_STATES)  # and its rates
+    v = stack_buffer(2)  # the actuator's state
     xm = stack_buffer(N_STATES)
     r = stack_buffer(6)
     u = stack_buffer(2)
     diag = stack_buffer(4)
-    work = np.zeros((6, N_STATES))
+    work = np.zeros((7, N_STATES))
     for i in range(N_STATES):
         x[i] = x0[i] if i < n_x else 0.0
         xm[i] = 0.0
     u[0] = u[1] = 0.0
+    v[0] = v[1] = 0.0
+    for i in range(N_STATES):
+        previous[i] = estimate[i] = 0.0
     for i in range(4):
         diag[i] = 0.0
+    delay_whole, delay_fraction = int(sensor[0]), sensor[1]
+    quantum, alpha, estimating = sensor[2], sensor[3], sensor[4] != 0.0
+    tau, slew_rate = actuator[0], actuator[1]
+    n_angles = angles.shape[0]
     h = Ts / substeps
     status = 0
     last = n_steps
@@ -473,6 +530,8 @@ def _run(
         for i in range(N_STATES):
             X[k, i] = x[i]
             finite = finite and math.isfinite(x[i])
+        if actuated:
+            A[k, 0], A[k, 1] = v[0], v[1]
         for i in range(6):
             r[i] = ref_table[k, i]
         if tabled:
@@ -495,14 +554,37 @@ def _run(
         if off:
             status, last = _OFF_TRACK, k
             break
-        for i in range(N_STATES):
-            xm[i] = x[i] if every_measured or measured[i] != 0 else 0.0
+        if sensed:  # the state δ = (m + φ) Ts ago, from the recorded samples (x(0) before 0)
+            k1 = max(k - delay_whole, 0)
+            k2 = max(k1 - 1, 0)
+            for i in range(N_STATES):
+                seen = X[k1, i]
+                if delay_fraction != 0.0:
+                    seen = (1.0 - delay_fraction) * X[k1, i] + delay_fraction * X[k2, i]
+                xm[i] = seen if every_measured or measured[i] != 0 else 0.0
+        else:
+            for i in range(N_STATES):
+                xm[i] = x[i] if every_measured or measured[i] != 0 else 0.0
         for j in range(n_noisy):  # the measured states with noise (the pendulum's angles, rates)
             i = noisy[j]
             if noise_tabled:
                 xm[i] += noise[i] * noise_table[k, i]
             else:
                 xm[i] += noise[i] * counter_normal(noise_seed, k, i)
+        if sensed:
+            if quantum > 0.0:  # the encoder's grid, the nearest count (halves up)
+                for j in range(n_angles):
+                    i = angles[j]
+                    xm[i] = quantum * math.floor(xm[i] / quantum + 0.5)
+            if estimating:  # the filtered backward difference replaces the rates
+                for j in range(n_angles):
+                    i = angles[j]
+                    if k == 0:
+                        previous[j] = xm[i]
+                    difference = (xm[i] - previous[j]) / Ts
+                    estimate[j] += alpha * (difference - estimate[j])
+                    previous[j] = xm[i]
+                    xm[rates[j]] = estimate[j]
         code = kernel(t, Ts, xm, r, z, p, u, diag)
         for i in range(2):
             if u[i] > u_max:
@@ -521,6 +603,16 @@ def _run(
         if k == n_steps:
             break
         for j in range(substeps):
+            ua0, ua1 = u[0], u[1]  # the stage inputs: the held command, or the actuator's output
+            um0, um1, ue0, ue1 = ua0, ua1, ua0, ua1
+            if actuated:
+                ua0, ua1 = v[0], v[1]
+                hh = 0.5 * h
+                um0 = actuator_output(v[0], u[0], tau, slew_rate, hh)
+                um1 = actuator_output(v[1], u[1], tau, slew_rate, hh)
+                ue0 = actuator_output(v[0], u[0], tau, slew_rate, h)
+                ue1 = actuator_output(v[1], u[1], tau, slew_rate, h)
+                v[0], v[1] = ue0, ue1
             if tabled:
                 da0, da1 = d_table[k, j, 0], d_table[k, j, 1]
                 dm0, dm1 = d_table[k, j, 2], d_table[k, j, 3]
@@ -529,12 +621,36 @@ def _run(
                 da0, da1, dm0, dm1, de0, de1 = _stage_disturbances(t + j * h, h, d_kind, d_p)
             if kind >= 0:
                 # one call site: the plant is compiled into the loop once, not once per branch
-                _rk4_given(x, u, h, plant, kind, da0, da1, dm0, dm1, de0, de1, frictional, friction)
+                _rk4_given(
+                    x,
+                    ua0,
+                    ua1,
+                    um0,
+                    um1,
+                    ue0,
+                    ue1,
+                    h,
+                    plant,
+                    kind,
+                    da0,
+                    da1,
+                    dm0,
+                    dm1,
+                    de0,
+                    de1,
+                    frictional,
+                    friction,
+                )
             else:
                 _rk4_plugin(
                     derivative,
                     x,
-                    u,
+                    ua0,
+                    ua1,
+                    um0,
+                    um1,
+                    ue0,
+                    ue1,
                     h,
                     plant,
                     n_x,
@@ -549,7 +665,8 @@ def _run(
                     friction,
                 )
     m = last + 1
-    return X[:m], U[:m], D[:m], DG[:m], status, last  # the caller keeps the plant's columns
+    # the caller keeps the plant's columns
+    return X[:m], U[:m], D[:m], DG[:m], A[: min(m, A.shape[0])], status, last
 
 
 _reference_table = sinusoid_table
@@ -693,6 +810,8 @@ def simulate(
     plant_model: str | Plant = "paper",
     meta: dict[str, Any] | None = None,
     friction: Friction | None = None,
+    actuator: Actuator | None = None,
+    sensor: Sensor | None = None,
 ) -> SimulationResult:
     """Simulate the sampled-data closed loop of ``controller`` on the true ``plant``.
 
@@ -720,7 +839,15 @@ def simulate(
         Extra description copied into the result.
     friction : Friction, optional
         Joint friction τ_f(q̇) on the two coordinates (:mod:`study.friction`), added to d at
-        every RK4 stage from the true state; default none (the frictionless arithmetic).
+        every RK4 stage from the true state, and the carriage friction on a plant with a
+        carriage; default none (the frictionless arithmetic).
+    actuator : Actuator, optional
+        The drive between the command and the plant (:mod:`study.actuator`): a first-order
+        lag with a rate limit whose output the plant feels, recorded as the result's
+        ``applied``; default the ideal actuator (the plant feels the held command).
+    sensor : Sensor, optional
+        Measurement delay, encoder quantisation of the angles and a filtered-difference rate
+        estimate (:mod:`study.sensor`); default the ideal sensor.
 
     Returns
     -------
@@ -730,12 +857,30 @@ def simulate(
     Raises
     ------
     ValueError
-        If ``x0`` has the wrong shape or is not finite, or ``plant_model`` is unknown.
+        If ``x0`` has the wrong shape or is not finite, ``plant_model`` is unknown, the
+        carriage has friction on a plant without one, or the sensor quantises or estimates
+        on a plant without as many angles as rates.
     """
     settings = settings if settings is not None else SimulationSettings()
     disturbance = disturbance if disturbance is not None else Disturbance()
     friction = friction if friction is not None else NO_FRICTION
+    actuator = actuator if actuator is not None else IDEAL_ACTUATOR
+    sensor = sensor if sensor is not None else IDEAL_SENSOR
     model = resolve_plant(plant_model)
+    channels = model.noise_channels()
+    angles = np.array([i for i, c in enumerate(channels) if c == 1], dtype=np.int64)
+    rates = np.array([i for i, c in enumerate(channels) if c == 2], dtype=np.int64)
+    if sensor.active and (sensor.counts or sensor.estimated) and len(angles) != len(rates):
+        raise ValueError(
+            f"simulate.sensor: got {sensor.label!r}, expected an ideal sensor on {model.name!r} "
+            f"(it quantises angles and estimates rates; the plant has {len(angles)} angles "
+            f"and {len(rates)} rates)"
+        )
+    if friction.on_carriage and (not model.track_states or model.model_code is None):
+        raise ValueError(
+            f"simulate.friction: got carriage friction {friction.label!r}, expected none on "
+            f"{model.name!r} (it has no carriage)"
+        )
     reference = reference if reference is not None else plant_reference(model)
     x0_arr = model.initial_state(model.x0 if x0 is None else x0)
     packed = _true_parameters(plant, model)
@@ -757,7 +902,7 @@ def simulate(
     start = time.perf_counter()
     ref_table = _reference_samples(reference, settings)
     with running(controller):  # a PythonController's kernel calls back its step
-        X, U, D, DG, status, last = _run(
+        X, U, D, DG, A, status, last = _run(
             controller.kernel,
             model.derivative,
             controller.parameters(),
@@ -785,6 +930,12 @@ def simulate(
             _noise_samples(settings, noise),
             friction.active,
             friction.as_array(),
+            sensor.active,
+            sensor.as_array(float(settings.Ts)),
+            angles,
+            rates,
+            actuator.active,
+            actuator.as_array(),
         )
     wall = time.perf_counter() - start
     R = ref_table[: X.shape[0]].view()
@@ -812,6 +963,7 @@ def simulate(
         carriage=X[:, 4:8] if model.track_states else None,
         further_states=X[:, 4 : model.n_states],
         further_names=tuple(s.name for s in model.further_states),
+        applied=A if actuator.active else None,
     )
 
 
