@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from reports import hardware
 from reports.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.html import Paragraph
 from reports.pairing import (
@@ -560,14 +561,17 @@ def realism_figure(runs: pd.DataFrame) -> EmbeddedFigure:
     )
 
 
-def realism_blocks(df: pd.DataFrame) -> list[Any]:
+def realism_blocks(df: pd.DataFrame, cutoff_hz: float = 25.0) -> list[Any]:
     """Every block of the section: findings, the paired table, the paper-case table, the
-    figure, the condition table.
+    figure, the condition table; then, when the study has them, the real drive and encoder's
+    findings and tables and the sample-period sweep's (:mod:`reports.hardware`).
 
     Parameters
     ----------
     df : DataFrame
         Augmented metrics table of a realism study (with ``plant`` and ``track_limit``).
+    cutoff_hz : float
+        The study's chattering cut-off (``[metrics] chatter_cutoff_hz``), Hz.
 
     Returns
     -------
@@ -577,10 +581,17 @@ def realism_blocks(df: pd.DataFrame) -> list[Any]:
     runs = condition_frame(df)
     ratios = paired_ratios(runs)
     blocks: list[Any] = [Paragraph(text) for text in findings(df, runs, ratios)]
-    return [
+    out = [
         *blocks,
         paired_table(runs, ratios),
         paper_case_table(df),
         realism_figure(runs),
         dataclasses.replace(condition_table(runs), in_pdf=False),
     ]
+    design, sweep = hardware.design_frame(df), hardware.sweep_frame(df)
+    out += [Paragraph(text) for text in hardware.hardware_findings(df, cutoff_hz)]
+    if not design.empty:
+        out += [hardware.hardware_table(design), hardware.chattering_table(design, cutoff_hz)]
+    if not sweep.empty:
+        out.append(hardware.sweep_table(sweep, cutoff_hz))
+    return out

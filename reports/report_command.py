@@ -32,6 +32,7 @@ from reports import (
     failures,
     frontier,
     gain_alignment,
+    hardware,
     montecarlo,
     pareto,
     provenance,
@@ -379,7 +380,9 @@ def _realism(result: ResultSet) -> Section:
     if "plant" not in result.metrics.columns:
         return section.note(f"{result.path}: the table has no plant column (not a realism study).")
     section.add(Paragraph(f"Realism study: {result.path} ({len(result.metrics)} runs)."))
-    return section.add(*realism.realism_blocks(result.metrics))
+    return section.add(
+        *realism.realism_blocks(result.metrics, hardware.chatter_cutoff(result.manifest))
+    )
 
 
 def _failures(sets: dict[str, ResultSet]) -> Section:
