@@ -72,6 +72,7 @@ __all__ = [
     "SimulationConfig",
     "StudyConfig",
     "bundled_configs",
+    "check_learning_sensor",
     "load_config",
     "parse_config",
     "resolve_config",
@@ -256,6 +257,8 @@ def parse_config(
         raise top.key("axes").error(
             None, "an [axes] table or at least one [[scenarios]] entry", problem="no scenarios"
         )
+    metrics = _metrics(top.key("metrics"), data.get("metrics", {}))
+    check_learning_sensor(file, metrics, axes, scenarios)
     return StudyConfig(
         file=file,
         text=text,
@@ -264,7 +267,7 @@ def parse_config(
         seed=seed,
         controllers=controllers,
         simulation=simulation,
-        metrics=_metrics(top.key("metrics"), data.get("metrics", {})),
+        metrics=metrics,
         axes=axes,
         scenarios=scenarios,
         output=_output(top.key("output"), data.get("output", {}), simulation),
@@ -412,6 +415,34 @@ def _metrics(where: Where, value: Any) -> MetricsConfig:
         key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True) for key in table
     }
     return MetricsConfig(**options, learning=learning)
+
+
+def check_learning_sensor(
+    file: str,
+    metrics: MetricsConfig,
+    axes: Axes | None,
+    scenarios: tuple[ExplicitScenario, ...],
+) -> None:
+    """Refuse ``[metrics] learning = true`` with an active sensor (delay, encoder, estimate):
+    the learning replay feeds the controller the true state, not the sensor's reading.
+
+    Raises
+    ------
+    ConfigError
+        At ``metrics.learning``, naming the first active sensor's entry.
+    """
+    if not metrics.learning:
+        return
+    found = [f"axes.sensor[{i}]" for i, s in enumerate(axes.sensor if axes else ()) if s.active]
+    found += [f"scenarios[{j}].sensor" for j, e in enumerate(scenarios) if e.sensor.active]
+    if found:
+        raise ConfigError(
+            file,
+            "metrics.learning",
+            True,
+            f"false with an active sensor ({found[0]} delays, quantises or estimates the "
+            "measurement): the learning replay does not model the sensor",
+        )
 
 
 def _output(where: Where, value: Any, simulation: SimulationConfig) -> OutputConfig:

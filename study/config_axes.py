@@ -10,8 +10,14 @@ initial_angles     list of ``[q1, q2]`` (rad), or ``{q1 = [...], q2 = [...]}`` (
 measurement_noise  list of tables ``{q, qdot, seed}`` (standard deviations, rad and rad/s)
 u_max              list of saturation levels, N (``inf``: none)
 track_limit        list of carriage track half-lengths, m (``inf``: an endless track)
-friction           list of tables ``{label, viscous, coulomb, width}``: joint friction on the
-                   two coordinates (:mod:`study.friction`)
+friction           list of tables ``{label, viscous, coulomb, width, carriage_viscous,
+                   carriage_coulomb}``: joint friction on the two coordinates, and friction on
+                   the carriage of a plant that has one (:mod:`study.friction`)
+actuator           list of tables ``{label, bandwidth, rate_limit}``: a first-order actuator
+                   lag (Hz) with a rate limit (input unit/s; ``inf``: none), :mod:`study.actuator`
+sensor             list of tables ``{label, delay, counts, rate, rate_cutoff}``: measurement
+                   delay (s), encoder counts per revolution, measured or estimated rates and
+                   the estimate's cut-off (Hz), :mod:`study.sensor`
 Ts                 list of controller sample periods, s
 plant              list of true-plant models: ``"paper"`` (the paper's §6 equations) and/or
                    ``"rigid"`` (a uniform thin rigid rod, :mod:`afsmc.rigid_plant`)
@@ -19,9 +25,9 @@ plant              list of true-plant models: ``"paper"`` (the paper's §6 equat
 
 Any list of numbers may also be written ``{start, stop, num}``. A missing axis has one value,
 the nominal one (no disturbance, factors 1, q(0) = (0.2, 0.2), no noise, no saturation, an
-endless track, no friction, the ``[simulation]`` Ts, the paper's plant). Seeds left out of
-noise tables are derived from ``[study] seed`` and the entry's content, so they do not depend
-on the order of entries.
+endless track, no friction, the ideal actuator and sensor, the ``[simulation]`` Ts, the
+paper's plant). Seeds left out of noise tables are derived from ``[study] seed`` and the
+entry's content, so they do not depend on the order of entries.
 """
 
 from __future__ import annotations
@@ -31,13 +37,16 @@ import hashlib
 import itertools
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from afsmc.plants.contract import Plant
 from afsmc.plants.registry import available_plants
+from study.actuator import ACTUATOR_KEYS, IDEAL_ACTUATOR, Actuator, ActuatorError
 from study.disturbances import Disturbance
 from study.friction import FRICTION_KEYS, NO_FRICTION, Friction, FrictionError
+from study.sensor import IDEAL_SENSOR, SENSOR_KEYS, Sensor, SensorError
 from study.validation import (
     MAX_AXIS_VALUES,
     MAX_COMPONENTS,
@@ -54,6 +63,7 @@ from study.validation import (
 )
 
 __all__ = [
+    "ACTUATOR_KEYS",
     "ANGLE_KEYS",
     "AXES_KEYS",
     "DEFAULT_PLANT",
@@ -63,6 +73,7 @@ __all__ = [
     "NOISE_KEYS",
     "PAPER_ANGLES",
     "SCENARIO_KEYS",
+    "SENSOR_KEYS",
     "Axes",
     "DisturbanceEntry",
     "ExplicitScenario",
@@ -84,6 +95,8 @@ AXES_KEYS = (
     "u_max",
     "track_limit",
     "friction",
+    "actuator",
+    "sensor",
     "Ts",
 )
 SCENARIO_KEYS = (
@@ -97,6 +110,8 @@ SCENARIO_KEYS = (
     "u_max",
     "track_limit",
     "friction",
+    "actuator",
+    "sensor",
     "Ts",
 )
 DISTURBANCE_KEYS = ("label", *Disturbance.FIELDS)
@@ -194,6 +209,8 @@ class Axes:
     plant: tuple[str, ...] = (DEFAULT_PLANT,)
     track_limit: tuple[float, ...] = (math.inf,)
     friction: tuple[Friction, ...] = (NO_FRICTION,)
+    actuator: tuple[Actuator, ...] = (IDEAL_ACTUATOR,)
+    sensor: tuple[Sensor, ...] = (IDEAL_SENSOR,)
 
 
 @dataclass(frozen=True)
@@ -211,6 +228,8 @@ class ExplicitScenario:
     plant: str = DEFAULT_PLANT
     track_limit: float = math.inf
     friction: Friction = NO_FRICTION
+    actuator: Actuator = IDEAL_ACTUATOR
+    sensor: Sensor = IDEAL_SENSOR
 
 
 def derive_seed(study_seed: int, tag: str) -> int:
@@ -269,8 +288,15 @@ def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes
             _friction(where.key("friction").index(i), item) for i, item in enumerate(items)
         )
         _unique(where.key("friction"), [entry.label for entry in axes["friction"]])
+    for name, parse in (("actuator", _actuator), ("sensor", _sensor)):
+        if name in table:
+            items = check_list(where.key(name), table[name])
+            axes[name] = tuple(
+                parse(where.key(name).index(i), item) for i, item in enumerate(items)
+            )
+            _unique(where.key(name), [entry.label for entry in axes[name]])
     for name, values in axes.items():  # a repeated value would repeat runs
-        if name not in ("disturbance", "friction"):
+        if name not in ("disturbance", "friction", "actuator", "sensor"):  # labelled: unique
             check_unique(where.key(name), values)
     return Axes(**axes)
 
@@ -297,6 +323,8 @@ def parse_scenarios(
     keys = SCENARIO_KEYS
     known = {entry.label: entry for entry in (axes.disturbance if axes else ())}
     frictions = {entry.label: entry for entry in (axes.friction if axes else ())}
+    actuators = {entry.label: entry for entry in (axes.actuator if axes else ())}
+    sensors = {entry.label: entry for entry in (axes.sensor if axes else ())}
     scenarios = []
     for i, item in enumerate(check_list(where, value, non_empty=False)):
         at = where.index(i)
@@ -363,6 +391,12 @@ def parse_scenarios(
                     allow_inf=True,
                 ),
                 friction=_scenario_friction(at.key("friction"), table.get("friction"), frictions),
+                actuator=_scenario_condition(
+                    at.key("actuator"), table.get("actuator"), actuators, IDEAL_ACTUATOR, _actuator
+                ),
+                sensor=_scenario_condition(
+                    at.key("sensor"), table.get("sensor"), sensors, IDEAL_SENSOR, _sensor
+                ),
             )
         )
         check_run_length(at.key("Ts"), T, scenarios[-1].Ts)
@@ -418,7 +452,8 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
 
 
 def _friction(where: Where, value: Any) -> Friction:
-    """A friction table ``{label, viscous, coulomb, width}`` (:class:`~study.friction.Friction`).
+    """A friction table ``{label, viscous, coulomb, width, carriage_viscous, carriage_coulomb}``
+    (:class:`~study.friction.Friction`).
 
     The label defaults to ``"none"`` without friction, else to the coefficients in words.
     """
@@ -430,6 +465,8 @@ def _friction(where: Where, value: Any) -> Friction:
             table.get("coulomb", 0.0),
             table.get("width", NO_FRICTION.width),
             label,
+            carriage_viscous=table.get("carriage_viscous", 0.0),
+            carriage_coulomb=table.get("carriage_coulomb", 0.0),
             owner=where.field,
         )
     except FrictionError as exc:
@@ -453,6 +490,82 @@ def _scenario_friction(where: Where, value: Any, known: dict[str, Friction]) -> 
         return _friction(where, value)
     labels = ", ".join(dict.fromkeys([NO_FRICTION.label, *known]))
     raise where.error(value, f"a friction table or the label of an axes.friction entry ({labels})")
+
+
+def _actuator(where: Where, value: Any) -> Actuator:
+    """An actuator table ``{label, bandwidth, rate_limit}`` (:class:`~study.actuator.Actuator`).
+
+    The label defaults to ``"ideal"`` for the ideal actuator, else to its values in words.
+    """
+    table = check_table(where, value, ACTUATOR_KEYS)
+    label = check_label(where.key("label"), table["label"]) if "label" in table else None
+    try:
+        actuator = Actuator(
+            table.get("bandwidth", IDEAL_ACTUATOR.bandwidth),
+            table.get("rate_limit", IDEAL_ACTUATOR.rate_limit),
+            label,
+            owner=where.field,
+        )
+    except ActuatorError as exc:
+        raise where.key(exc.field).error(exc.value, exc.expected) from None
+    if actuator.active and actuator.label == IDEAL_ACTUATOR.label:
+        raise where.key("label").error(
+            actuator.label,
+            f"a label other than {IDEAL_ACTUATOR.label!r} for an actuator with a lag or a "
+            "rate limit",
+        )
+    return actuator
+
+
+def _sensor(where: Where, value: Any) -> Sensor:
+    """A sensor table ``{label, delay, counts, rate, rate_cutoff}`` (:class:`~study.sensor.Sensor`).
+
+    The label defaults to ``"ideal"`` for the ideal sensor, else to its values in words.
+    """
+    table = check_table(where, value, SENSOR_KEYS)
+    label = check_label(where.key("label"), table["label"]) if "label" in table else None
+    try:
+        sensor = Sensor(
+            table.get("delay", IDEAL_SENSOR.delay),
+            table.get("counts", IDEAL_SENSOR.counts),
+            table.get("rate", IDEAL_SENSOR.rate),
+            table.get("rate_cutoff", IDEAL_SENSOR.rate_cutoff),
+            label,
+            owner=where.field,
+        )
+    except SensorError as exc:
+        raise where.key(exc.field).error(exc.value, exc.expected) from None
+    if sensor.active and sensor.label == IDEAL_SENSOR.label:
+        raise where.key("label").error(
+            sensor.label,
+            f"a label other than {IDEAL_SENSOR.label!r} for a sensor with a delay, "
+            "quantisation or estimated rates",
+        )
+    return sensor
+
+
+_Condition = TypeVar("_Condition", Actuator, Sensor)
+
+
+def _scenario_condition(
+    where: Where,
+    value: Any,
+    known: dict[str, _Condition],
+    ideal: _Condition,
+    parse: Callable[[Where, Any], _Condition],
+) -> _Condition:
+    """A scenario's ``actuator`` or ``sensor``: a table, the label of an axis entry, or none."""
+    if value is None:
+        return ideal
+    if isinstance(value, str) and value in known:
+        return known[value]
+    if value == ideal.label:
+        return ideal
+    if isinstance(value, dict):
+        return parse(where, value)
+    name = where.field.rsplit(".", 1)[-1]
+    labels = ", ".join(dict.fromkeys([ideal.label, *known]))
+    raise where.error(value, f"a {name} table or the label of an axes.{name} entry ({labels})")
 
 
 def _check_product(where: Where, lists: Any) -> None:

@@ -272,10 +272,29 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "friction",
                 "array of tables",
                 '[{ label = "none" }]',
-                "Joint friction on the two coordinates, see ``axes.friction`` below; any plant. "
-                "Each entry is a condition: ``friction`` (its label), ``viscous1``, "
-                "``viscous2``, ``coulomb1``, ``coulomb2`` and ``friction_width`` columns of the "
+                "Joint friction on the two coordinates (any plant) and carriage friction (a "
+                "plant with a carriage only), see ``axes.friction`` below. Each entry is a "
+                "condition: ``friction`` (its label), ``viscous1``, ``viscous2``, ``coulomb1``, "
+                "``coulomb2``, ``friction_width``, ``carriage_viscous`` and "
+                "``carriage_coulomb`` columns of the metrics table.",
+            ),
+            K(
+                "actuator",
+                "array of tables",
+                '[{ label = "ideal" }]',
+                "Actuators between the controller's command and the plant, see "
+                "``axes.actuator`` below; any plant. Each entry is a condition: ``actuator`` "
+                "(its label), ``actuator_bandwidth`` and ``actuator_rate_limit`` columns of the "
                 "metrics table.",
+            ),
+            K(
+                "sensor",
+                "array of tables",
+                '[{ label = "ideal" }]',
+                "Sensors between the plant and the controller, see ``axes.sensor`` below. Each "
+                "entry is a condition: ``sensor`` (its label), ``delay``, ``encoder_counts``, "
+                "``rate_estimate`` and ``rate_cutoff`` columns of the metrics table (the cut-off "
+                "is NaN with measured rates).",
             ),
             K("Ts", _NUMBERS, "[simulation.Ts]", "Controller sample periods, s."),
         ),
@@ -286,8 +305,11 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "Viscous and Coulomb friction on each coordinate, τ_f,i = −b_i q̇_i − c_i tanh(q̇_i / w), "
         "a generalised force added to the disturbance d (q̈ = f + G u + H⁻¹ (d + τ_f)) and "
         "evaluated from the true state at every RK4 stage; the tanh smooths c_i sign(q̇_i) "
-        "(within 0.5 % of it for abs(q̇_i) ≥ 3 w). Also the form of a scenario's ``friction``. "
-        "Units are the plant's: for the arm's joints N·m s/rad, N·m and rad/s.",
+        "(within 0.5 % of it for abs(q̇_i) ≥ 3 w). On a plant with a carriage (the pendulums' "
+        "XY table), F_f = −b_c v − c_c tanh(v / w) on each axis's carriage speed v is added to "
+        "the input force u; a plant without a carriage (e.g. ``arm``) refuses it. Also the form "
+        "of a scenario's ``friction``. Units are the plant's: for the arm's joints N·m s/rad, "
+        "N·m and rad/s.",
         (
             K(
                 "label",
@@ -312,7 +334,80 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "width",
                 "number > 0",
                 "0.01",
-                "Smoothing velocity w of tanh(q̇ / w), the coordinates' rate unit (rad/s).",
+                "Smoothing velocity w of tanh(q̇ / w), the coordinates' rate unit (rad/s); "
+                "for the carriage's tanh(v / w), m/s.",
+            ),
+            K(
+                "carriage_viscous",
+                "number ≥ 0",
+                "0",
+                "b_c, N s/m: viscous friction on the carriage (a plant with a carriage only).",
+            ),
+            K(
+                "carriage_coulomb",
+                "number ≥ 0",
+                "0",
+                "c_c, N: Coulomb friction on the carriage (a plant with a carriage only).",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes.actuator",
+        "array of tables",
+        "A first-order actuator with a rate limit: the plant feels the actuator's state v, "
+        "v̇ = clip((u − v) / τ, −R, R), τ = 1 / (2π f_a), the command u held between samples "
+        "and v evaluated exactly at every RK4 stage, from v = 0. Without a lag and a limit "
+        "(both ``inf``, TOML's float ``inf``) it is the ideal actuator. Also the form of a "
+        "scenario's ``actuator``.",
+        (
+            K(
+                "label",
+                "string",
+                '"ideal" for the ideal actuator, else its values',
+                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal actuator.',
+            ),
+            K("bandwidth", "number > 0", "inf", "f_a, Hz: the lag's −3 dB frequency (inf: none)."),
+            K(
+                "rate_limit",
+                "number > 0",
+                "inf",
+                "R, the input unit per s (N/s for the pendulum's forces, N·m/s for joints; "
+                "inf: none).",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes.sensor",
+        "array of tables",
+        "What the controller reads at each sample: the state delayed by ``delay`` "
+        "(interpolated between samples), with the scenario's measurement noise, its angles "
+        "rounded to an encoder's grid 2π / ``counts``, and its rates measured or estimated by "
+        "a low-pass filtered backward difference of the angles. Without a delay, an encoder "
+        "and an estimate it is the ideal sensor. An encoder or a rate estimate needs a plant "
+        "with one rate state per angle state; ``[metrics] learning`` needs the ideal sensor. "
+        "Also the form of a scenario's ``sensor``.",
+        (
+            K(
+                "label",
+                "string",
+                '"ideal" for the ideal sensor, else its values',
+                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal sensor.',
+            ),
+            K("delay", "number in [0, 1]", "0", "Measurement delay δ, s."),
+            K("counts", "int ≥ 0", "0", "Encoder counts per revolution of each angle (0: none)."),
+            K(
+                "rate",
+                '"measured" or "difference"',
+                '"measured"',
+                "The rates: measured, or the filtered difference of the measured angles (the "
+                "rate noise then is not added).",
+            ),
+            K(
+                "rate_cutoff",
+                "number > 0",
+                "100",
+                "f_c, Hz: cut-off of the rate estimate's first-order low-pass (inf: the raw "
+                'difference); read only with ``rate = "difference"``.',
             ),
         ),
     ),
@@ -418,6 +513,19 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 "table or label",
                 '"none"',
                 "A friction table (``axes.friction``), or the label of an ``axes.friction`` entry.",
+            ),
+            K(
+                "actuator",
+                "table or label",
+                '"ideal"',
+                "An actuator table (``axes.actuator``), or the label of an ``axes.actuator`` "
+                "entry.",
+            ),
+            K(
+                "sensor",
+                "table or label",
+                '"ideal"',
+                "A sensor table (``axes.sensor``), or the label of an ``axes.sensor`` entry.",
             ),
             K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
         ),

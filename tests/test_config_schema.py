@@ -8,8 +8,11 @@ import re
 import pytest
 
 from study import config, config_axes, config_controllers, sampling
+from study.actuator import IDEAL_ACTUATOR
 from study.config_schema import SCHEMA, render_rst, schema_table
 from study.disturbances import Disturbance
+from study.friction import NO_FRICTION
+from study.sensor import IDEAL_SENSOR
 from study.validation import ConfigError
 
 PARSER_KEYS = {
@@ -26,6 +29,8 @@ PARSER_KEYS = {
     "axes.initial_angles": config_axes.ANGLE_KEYS,
     "axes.measurement_noise": config_axes.NOISE_KEYS,
     "axes.friction": config_axes.FRICTION_KEYS,
+    "axes.actuator": config_axes.ACTUATOR_KEYS,
+    "axes.sensor": config_axes.SENSOR_KEYS,
     "scenarios": config_axes.SCENARIO_KEYS,
     "sampling": sampling.SAMPLING_KEYS,
     "report": config.REPORT_KEYS,
@@ -88,6 +93,17 @@ def test_declared_disturbance_defaults_match_the_dataclass() -> None:
     assert _default("axes.disturbance", "kind") == f'"{default.kind}"'
     for key in ("t_on", "width", "frequency", "phase", "cutoff", "components"):
         assert float(_default("axes.disturbance", key)) == getattr(default, key), key
+
+
+def test_declared_hardware_defaults_match_the_dataclasses() -> None:
+    assert float(_default("axes.actuator", "bandwidth")) == IDEAL_ACTUATOR.bandwidth
+    assert float(_default("axes.actuator", "rate_limit")) == IDEAL_ACTUATOR.rate_limit
+    assert float(_default("axes.sensor", "delay")) == IDEAL_SENSOR.delay
+    assert int(_default("axes.sensor", "counts")) == IDEAL_SENSOR.counts
+    assert _default("axes.sensor", "rate") == f'"{IDEAL_SENSOR.rate}"'
+    assert float(_default("axes.sensor", "rate_cutoff")) == IDEAL_SENSOR.rate_cutoff
+    for key in ("carriage_viscous", "carriage_coulomb"):
+        assert float(_default("axes.friction", key)) == getattr(NO_FRICTION, key), key
 
 
 def test_render_has_a_row_per_key() -> None:
