@@ -48,6 +48,8 @@ _SIMPLE_AXES = (
     ("noise_rate", "rate noise σ_q̇ (rad/s)", "measurement_noise", 1),
     ("u_max", "saturation u_max (N)", "u_max", 0),
     ("friction", "joint friction", "friction", 0),
+    ("actuator", "actuator", "actuator", 0),
+    ("sensor", "sensor", "sensor", 0),
 )
 
 
@@ -225,9 +227,10 @@ def scenario_axes(df: pd.DataFrame, axes: Mapping[str, AxisRecord]) -> list[Scen
     -------
     list of ScenarioAxis
         Disturbance, mass factor, initial angle, scenario group, sample time, noise,
-        saturation, joint friction — those present with more than one distinct value, in that
-        order. An axis that splits the runs exactly as an earlier one does (e.g. the sample
-        time of the one explicit scenario that also has noise and saturation) is left out.
+        saturation, joint friction, actuator, sensor — those present with more than one
+        distinct value, in that order. An axis that splits the runs exactly as an earlier one
+        does (e.g. the sample time of the one explicit scenario that also has noise and
+        saturation) is left out.
     """
 
     def column(axis: str, component: int) -> str | None:

@@ -86,7 +86,8 @@ class AxisRecord:
     ----------
     name : str
         The axis (``disturbance``, ``mass``, ``initial_angles``, ``measurement_noise``,
-        ``u_max``, ``Ts``, ``plant``, ``track_limit``, ``friction``, ``scenario``).
+        ``u_max``, ``Ts``, ``plant``, ``track_limit``, ``friction``, ``actuator``, ``sensor``,
+        ``scenario``).
     columns : tuple of str
         Columns of the metrics table, one per component of a value.
     axis : list

@@ -157,8 +157,8 @@ def _values(axes: Axes | None, config: StudyConfig, name: str) -> tuple[list[Any
             return [value.m0, value.m1, value.l, *(other.get(k, 1.0) for k in factors)]
         if name == "measurement_noise":
             return [value.q, value.qdot, value.seed]
-        if name == "friction":
-            return list(value.columns().values())
+        if name in ("friction", "actuator", "sensor"):
+            return json_safe(list(value.columns().values()))
         return json_safe(value)
 
     declared = [plain(v) for v in getattr(axes, name)] if axes is not None else []
@@ -183,13 +183,14 @@ def axis_map(config: StudyConfig) -> dict[str, dict[str, Any]]:
     dict
         For each axis of :data:`~study.scenarios.AXIS_COLUMNS` (``plant``, ``disturbance``,
         ``mass``, ``initial_angles``, ``measurement_noise``, ``u_max``, ``track_limit``,
-        ``friction``, ``Ts``) and ``scenario`` (the factorial matrix ``"axes"`` and each explicit
-        ``[[scenarios]]`` label): ``columns`` (the columns of ``metrics.parquet``, one per
-        component of a value), ``axis`` (the values listed under ``[axes]``, empty if the
-        study has no ``[axes]``) and ``values`` (every value a run of the study has, the
-        explicit scenarios' included). A value of a multi-column axis is a list in column
-        order (``friction``: its label, b1, b2, c1, c2, w); ``disturbance`` values are the
-        disturbance labels.
+        ``friction``, ``actuator``, ``sensor``, ``Ts``) and ``scenario`` (the factorial
+        matrix ``"axes"`` and each explicit ``[[scenarios]]`` label): ``columns`` (the columns
+        of ``metrics.parquet``, one per component of a value), ``axis`` (the values listed
+        under ``[axes]``, empty if the study has no ``[axes]``) and ``values`` (every value a
+        run of the study has, the explicit scenarios' included). A value of a multi-column
+        axis is a list in column order (``friction``: its label, b1, b2, c1, c2, w, b_c, c_c;
+        ``actuator``: its label, bandwidth, rate limit; ``sensor``: its label, delay, counts,
+        rate estimate, cut-off); ``disturbance`` values are the disturbance labels.
     """
     out: dict[str, dict[str, Any]] = {}
     for name, columns in AXIS_COLUMNS.items():

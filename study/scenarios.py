@@ -2,12 +2,13 @@
 
 Order: controllers in config order (sweeps expanded in place); for each, the factorial
 scenarios in the order plant × disturbance × mass × initial angles × measurement noise ×
-u_max × track limit × friction × Ts (the last varying fastest), then the explicit
-``[[scenarios]]``. Each run has a ``run_id``: the first 16 hex digits of the SHA-256 of its
-canonical JSON spec, so the results store can resume a study whatever the order of the
-config's entries. The plant model, the track limit and the friction enter the spec only when
-they differ from their defaults (the paper's plant, an endless track, no friction), so the
-run ids of studies from before these axes existed are unchanged.
+u_max × track limit × friction × actuator × sensor × Ts (the last varying fastest), then the
+explicit ``[[scenarios]]``. Each run has a ``run_id``: the first 16 hex digits of the SHA-256
+of its canonical JSON spec, so the results store can resume a study whatever the order of the
+config's entries. The plant model, the track limit, the friction (its carriage coefficients
+only when set), the actuator and the sensor enter the spec only when they differ from their
+defaults (the paper's plant, an endless track, no friction, the ideal actuator and sensor), so
+the run ids of studies from before these axes existed are unchanged.
 """
 
 from __future__ import annotations
@@ -21,8 +22,10 @@ from typing import Any, TypeGuard
 
 import numpy as np
 
+from afsmc.plants.contract import Plant
 from afsmc.plants.registry import get_plant
-from study.config import ControllerEntry, MetricsConfig, StudyConfig
+from study.actuator import IDEAL_ACTUATOR, Actuator
+from study.config import ControllerEntry, MetricsConfig, StudyConfig, check_learning_sensor
 from study.config_axes import (
     DEFAULT_PLANT,
     DisturbanceEntry,
@@ -32,6 +35,7 @@ from study.config_axes import (
 from study.disturbances import Disturbance
 from study.friction import NO_FRICTION, Friction
 from study.reference import Reference
+from study.sensor import IDEAL_SENSOR, Sensor
 from study.simulator import SimulationSettings, plant_reference
 from study.validation import MAX_RUNS, ConfigError
 
@@ -77,6 +81,16 @@ SCENARIO_COLUMNS = (
     "coulomb1",
     "coulomb2",
     "friction_width",
+    "carriage_viscous",
+    "carriage_coulomb",
+    "actuator",
+    "actuator_bandwidth",
+    "actuator_rate_limit",
+    "sensor",
+    "delay",
+    "encoder_counts",
+    "rate_estimate",
+    "rate_cutoff",
 )
 """Columns describing a run, in table order; ``param_<key>`` columns follow them."""
 
@@ -88,7 +102,18 @@ AXIS_COLUMNS = {
     "measurement_noise": ("noise_q", "noise_qdot", "noise_seed"),
     "u_max": ("u_max",),
     "track_limit": ("track_limit",),
-    "friction": ("friction", "viscous1", "viscous2", "coulomb1", "coulomb2", "friction_width"),
+    "friction": (
+        "friction",
+        "viscous1",
+        "viscous2",
+        "coulomb1",
+        "coulomb2",
+        "friction_width",
+        "carriage_viscous",
+        "carriage_coulomb",
+    ),
+    "actuator": ("actuator", "actuator_bandwidth", "actuator_rate_limit"),
+    "sensor": ("sensor", "delay", "encoder_counts", "rate_estimate", "rate_cutoff"),
     "Ts": ("Ts",),
 }
 """Each scenario axis (a key of ``[axes]``) → the columns of :data:`SCENARIO_COLUMNS` that
@@ -109,6 +134,8 @@ class Scenario:
     plant: str = DEFAULT_PLANT
     track_limit: float = math.inf
     friction: Friction = NO_FRICTION
+    actuator: Actuator = IDEAL_ACTUATOR
+    sensor: Sensor = IDEAL_SENSOR
 
 
 @dataclass(frozen=True)
@@ -188,6 +215,8 @@ class RunSpec:
             "plant": s.plant,
             "track_limit": s.track_limit,
             **s.friction.columns(),
+            **s.actuator.columns(),
+            **s.sensor.columns(),
         }
         other = dict(s.mass.other)
         for key in self.factor_keys:
@@ -242,8 +271,12 @@ def _canonical(
         spec["scenario"]["plant"] = scenario.plant
     if not math.isinf(scenario.track_limit):
         spec["scenario"]["track_limit"] = scenario.track_limit
-    if scenario.friction != NO_FRICTION:
+    if scenario.friction != NO_FRICTION:  # its carriage keys only when set (Friction.spec)
         spec["scenario"]["friction"] = scenario.friction.spec()
+    if scenario.actuator.spec() != IDEAL_ACTUATOR.spec():
+        spec["scenario"]["actuator"] = scenario.actuator.spec()
+    if scenario.sensor.spec() != IDEAL_SENSOR.spec():
+        spec["scenario"]["sensor"] = scenario.sensor.spec()
     if config.metrics.learning:  # only when set: older run ids stay the same
         spec["learning_metrics"] = True
     return json.dumps(spec, sort_keys=True, separators=(",", ":"))
@@ -274,6 +307,8 @@ def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
         and _models_itself(scenario.plant)
         and math.isinf(scenario.track_limit)
         and not scenario.friction.active
+        and not scenario.actuator.active
+        and not scenario.sensor.active
     )
 
 
@@ -281,9 +316,9 @@ def _factorial(config: StudyConfig) -> list[Scenario]:
     axes = config.axes
     if axes is None:
         return []
-    return [
-        Scenario("axes", d, m, q0, noise, u_max, Ts, plant, track, friction)
-        for plant, d, m, q0, noise, u_max, track, friction, Ts in itertools.product(
+    return [  # one product in axis order, written as two (typeshed types ≤ 10 iterables)
+        Scenario("axes", d, m, q0, noise, u_max, Ts, plant, track, friction, actuator, sensor)
+        for plant, d, m, q0, noise, u_max, track, friction in itertools.product(
             axes.plant,
             axes.disturbance,
             axes.mass,
@@ -292,8 +327,8 @@ def _factorial(config: StudyConfig) -> list[Scenario]:
             axes.u_max,
             axes.track_limit,
             axes.friction,
-            axes.Ts,
         )
+        for actuator, sensor, Ts in itertools.product(axes.actuator, axes.sensor, axes.Ts)
     ]
 
 
@@ -319,6 +354,8 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
                 e.plant,
                 e.track_limit,
                 e.friction,
+                e.actuator,
+                e.sensor,
             ),
             e.controllers,
         )
@@ -402,9 +439,52 @@ def run_reference(config: StudyConfig, scenario: Scenario) -> Reference:
     return plant_reference(get_plant(scenario.plant))
 
 
+def _field(config: StudyConfig, scenario: Scenario, axis: str) -> str:
+    """Where ``scenario``'s value of ``axis`` is written: ``axes.<axis>[i]`` (the entry of a
+    factorial scenario) or ``scenarios[j].<axis>`` (an explicit scenario's key)."""
+    if scenario.source == "axes" and config.axes is not None:
+        entries = getattr(config.axes, axis)
+        value = getattr(scenario, axis)
+        return f"axes.{axis}[{entries.index(value)}]" if value in entries else f"axes.{axis}"
+    for j, entry in enumerate(config.scenarios):
+        if entry.label == scenario.source:
+            return f"scenarios[{j}].{axis}"
+    return axis
+
+
+def _check_conditions(config: StudyConfig, scenario: Scenario, plant: Plant) -> None:
+    """Carriage friction needs a carriage; an encoder or a rate estimate needs one rate state
+    per angle state (:meth:`~afsmc.plants.contract.Plant.noise_channels`)."""
+    friction = scenario.friction
+    if friction.on_carriage and not plant.track_states:
+        name = "carriage_viscous" if friction.carriage_viscous > 0 else "carriage_coulomb"
+        raise ConfigError(
+            config.file,
+            f"{_field(config, scenario, 'friction')}.{name}",
+            getattr(friction, name),
+            f"0 (no carriage friction): plant {plant.name!r} has no carriage",
+        )
+    sensor = scenario.sensor
+    if sensor.counts > 0 or sensor.estimated:
+        channels = plant.noise_channels()
+        angles, rates = channels.count(1), channels.count(2)
+        if angles != rates:
+            name = "counts" if sensor.counts > 0 else "rate"
+            raise ConfigError(
+                config.file,
+                f"{_field(config, scenario, 'sensor')}.{name}",
+                getattr(sensor, name),
+                f"{'0' if name == 'counts' else repr('measured')}: plant {plant.name!r} has "
+                f"{angles} angle and {rates} rate states, and an encoder or a rate estimate "
+                "needs one rate state per angle state",
+            )
+
+
 def _check_plants(config: StudyConfig, scenarios: list[Scenario]) -> None:
-    """Every scenario's factors name parameters of its plant; a track limit needs a track;
-    every controller serves the plants it runs on."""
+    """Every scenario's factors name parameters of its plant; a track limit needs a track, and
+    so does carriage friction; an encoder or a rate estimate needs a rate per angle; the
+    learning metrics need the ideal sensor; every controller serves the plants it runs on."""
+    check_learning_sensor(config.file, config.metrics, config.axes, config.scenarios)
     for scenario in scenarios:
         plant = get_plant(scenario.plant)
         try:
@@ -424,6 +504,7 @@ def _check_plants(config: StudyConfig, scenarios: list[Scenario]) -> None:
                 scenario.track_limit,
                 f"an endless track (inf): plant {plant.name!r} has no track",
             )
+        _check_conditions(config, scenario, plant)
     plants = [get_plant(name) for name in sorted({s.plant for s in scenarios})]
     for controller in config.controllers:
         family = controller.plant_family

@@ -112,8 +112,11 @@ _STRINGS = {
     "message",
     "plant",
     "friction",
+    "actuator",
+    "sensor",
+    "rate_estimate",
 }
-_INTEGERS = {"index", "noise_seed", "substeps"}
+_INTEGERS = {"index", "noise_seed", "substeps", "encoder_counts"}
 _KEY = "afsmc."  # prefix of our Parquet key-value metadata
 _EXCEPTION = "exception"
 

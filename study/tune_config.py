@@ -327,6 +327,10 @@ def describe_scenario(scenario: Scenario) -> str:
         parts.append(f"track {scenario.track_limit:g}")
     if scenario.friction.active:
         parts.append(f"friction {scenario.friction.label!r} ({scenario.friction.describe()})")
+    if scenario.actuator.active:
+        parts.append(f"actuator {scenario.actuator.label!r} ({scenario.actuator.describe()})")
+    if scenario.sensor.active:
+        parts.append(f"sensor {scenario.sensor.label!r} ({scenario.sensor.describe()})")
     parts += [f"Ts {scenario.Ts:g}", f"plant {scenario.plant!r}"]
     return ", ".join(parts)
 
@@ -342,7 +346,15 @@ def _identity(scenario: Scenario) -> tuple[Any, ...]:
         scenario.Ts,
         scenario.plant,
         scenario.track_limit,
-        (scenario.friction.viscous, scenario.friction.coulomb, scenario.friction.width),
+        (
+            scenario.friction.viscous,
+            scenario.friction.coulomb,
+            scenario.friction.width,
+            scenario.friction.carriage_viscous,
+            scenario.friction.carriage_coulomb,
+        ),
+        (scenario.actuator.bandwidth, scenario.actuator.rate_limit),
+        tuple(v for k, v in scenario.sensor.spec().items() if k != "label"),
     )
 
 

@@ -94,6 +94,12 @@ def test_manifest_parameters_are_exact_and_carry_the_fingerprint_hash(folder: Pa
     assert entry["packed"]["blend_width"] == entry["parameters"]["blend_width"]
 
 
+def _row(values: list) -> tuple:
+    """A row of values as a sortable tuple in which NaN (a sensor's unused cut-off) is equal
+    to NaN."""
+    return tuple("nan" if isinstance(v, float) and math.isnan(v) else v for v in values)
+
+
 def test_axis_map_equals_the_config_axes(folder: Path) -> None:
     manifest = json.loads((folder / "manifest.json").read_text())
     axes = manifest["axes"]
@@ -113,7 +119,7 @@ def test_axis_map_equals_the_config_axes(folder: Path) -> None:
         assert set(axis.columns) <= set(SCENARIO_COLUMNS), name
         stored = result.metrics[list(axis.columns)].drop_duplicates()
         values = [v if isinstance(v, list) else [v] for v in axis.values]
-        assert sorted(map(tuple, stored.to_numpy().tolist())) == sorted(map(tuple, values)), name
+        assert sorted(map(_row, stored.to_numpy().tolist())) == sorted(map(_row, values)), name
     keys = [axis.key for axis in scenario_axes(result.metrics, result.record.axes)]
     assert keys == ["disturbance", "q0", "scenario"]  # Ts, u_max split as 'scenario' does
 
