@@ -122,7 +122,10 @@ def build_controller(name: str, params: dict[str, Any]) -> Controller:
 
 def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
     """Run ``controller`` in the scenario of ``spec``: its true plant and model, x0, settings,
-    disturbance, joint friction and reference, as every stored run of a study is run.
+    disturbance, friction, actuator, sensor and reference, as every stored run of a study is run.
+
+    The actuator and the sensor are passed only when active (the ideal ones are the
+    simulator's default path), so a simulator without these arguments runs the ideal studies.
 
     Parameters
     ----------
@@ -135,6 +138,12 @@ def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
     -------
     SimulationResult
     """
+    scenario = spec.scenario
+    extra: dict[str, Any] = {}
+    if scenario.actuator.active:
+        extra["actuator"] = scenario.actuator
+    if scenario.sensor.active:
+        extra["sensor"] = scenario.sensor
     return simulate(
         controller,
         spec.plant(),
@@ -144,7 +153,8 @@ def simulate_spec(controller: Controller, spec: RunSpec) -> SimulationResult:
         reference=spec.reference,
         plant_model=spec.scenario.plant,
         meta={"run_id": spec.run_id},
-        friction=spec.scenario.friction,
+        friction=scenario.friction,
+        **extra,
     )
 
 
