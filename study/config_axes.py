@@ -565,7 +565,10 @@ def _scenario_condition(
         return parse(where, value)
     name = where.field.rsplit(".", 1)[-1]
     labels = ", ".join(dict.fromkeys([ideal.label, *known]))
-    raise where.error(value, f"a {name} table or the label of an axes.{name} entry ({labels})")
+    article = "an" if name[0] in "aeiou" else "a"
+    raise where.error(
+        value, f"{article} {name} table or the label of an axes.{name} entry ({labels})"
+    )
 
 
 def _check_product(where: Where, lists: Any) -> None:

@@ -470,6 +470,51 @@ BAD = [
         "≤ 9,223,372,036,854,775,807",
     ),
     (
+        "actuator-bandwidth",
+        {"axes": "[axes]\nactuator = [{ label = 'a', bandwidth = -1.0 }]\n"},
+        "axes.actuator[0].bandwidth",
+        "-1.0",
+    ),
+    (
+        "actuator-label-ideal",
+        {"axes": "[axes]\nactuator = [{ label = 'ideal', rate_limit = 100.0 }]\n"},
+        "axes.actuator[0].label",
+        "'ideal'",
+    ),
+    (
+        "sensor-delay",
+        {"axes": "[axes]\nsensor = [{ label = 'a' }, { label = 'b', delay = -1 }]\n"},
+        "axes.sensor[1].delay",
+        "-1",
+    ),
+    (
+        "sensor-rate",
+        {"axes": "[axes]\nsensor = [{ rate = 'derived' }]\n"},
+        "axes.sensor[0].rate",
+        "'derived'",
+    ),
+    (
+        "scenario-sensor-label",
+        {"extra": "[[scenarios]]\nsensor = 'nope'\n"},
+        "scenarios[0].sensor",
+        "'nope'",
+    ),
+    (
+        "friction-carriage-negative",
+        {"axes": "[axes]\nfriction = [{ carriage_coulomb = -1.0 }]\n"},
+        "axes.friction[0].carriage_coulomb",
+        "-1.0",
+    ),
+    (
+        "learning-with-sensor",
+        {
+            "axes": "[axes]\nsensor = [{ delay = 0.001 }]\n",
+            "extra": "[metrics]\nlearning = true\n",
+        },
+        "metrics.learning",
+        "True",
+    ),
+    (
         "sampling-seed-int64",
         {"extra": "[sampling]\nn = 4\nseed = 9223372036854775808\nm1 = [0.5, 2.0]\n"},
         "sampling.seed",
