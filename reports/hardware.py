@@ -387,17 +387,22 @@ def _join(items: list[str]) -> str:
 def _failure_cause(mine: pd.DataFrame) -> str:
     """What the failed runs of one controller share: the factor levels all of them have."""
     failed = mine[~mine["success"].astype(bool)]
-    shared = []
+    shared: list[str] = []
     for factor, column in _LEVEL_COLUMN.items():
         values = set(failed[column])
         if len(values) == 1 and len(set(mine[column])) > 1:
             value = next(iter(values))
-            shared.append(
-                f"{FACTORS[factor]} {value}"
-                if factor in ("delay", "drive")
-                else (f"with {FACTORS[factor]}" if value == "on" else f"without {FACTORS[factor]}")
-            )
-    return f" (all {len(failed)} {_join(shared)})" if shared else ""
+            if factor == "delay":
+                shared.append(f"at a delay of {value}")
+            elif factor == "drive":
+                shared.append(f"with the {value} drive")
+            else:
+                name = FACTORS[factor]
+                shared.append(f"with {name}" if value == "on" else f"without {name}")
+    if not shared:
+        return ""
+    quantity = {1: "it fell", 2: "both"}.get(len(failed), f"all {len(failed)}")
+    return f" ({quantity} {_join(shared)})"
 
 
 def hardware_findings(df: pd.DataFrame, cutoff_hz: float) -> list[str]:

@@ -97,10 +97,13 @@ def decimation_meta(every: int, Ts: float) -> dict[str, str]:
 
 
 def _stored_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    return {
-        name: values if name == "time" else values.astype(np.float32)
-        for name, values in columns.items()
-    }
+    """The columns as stored: time in float64, the rest in float32, where a value beyond
+    float32's range (±3.4e38, only in a diverging run's last samples) is stored as ±inf."""
+    with np.errstate(over="ignore"):
+        return {
+            name: values if name == "time" else values.astype(np.float32)
+            for name, values in columns.items()
+        }
 
 
 def series_table(result: SimulationResult, every: int) -> pa.Table:

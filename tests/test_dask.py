@@ -39,6 +39,15 @@ disturbance = [
 ]
 mass = { m1 = [1.0, 2.0] }
 initial_angles = [[0.2, 0.2], [0.4, -0.4]]
+
+# a real drive and encoder: a fractional delay, noise, quantisation, the rate estimate and
+# carriage friction, pure functions of (config, seed, t) like the noise
+[[scenarios]]
+label = "hardware"
+actuator = { bandwidth = 50.0, rate_limit = 2000.0 }
+sensor = { delay = 0.0025, counts = 4096, rate = "difference", rate_cutoff = 50.0 }
+measurement_noise = { q = 1e-4, qdot = 1e-3 }
+friction = { label = "carriage", carriage_viscous = 1.0, carriage_coulomb = 0.5 }
 """
 
 
@@ -58,7 +67,7 @@ def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
         remote = run_study(
             config, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False
         )
-    assert remote.n_computed == remote.n_runs == 16
+    assert remote.n_computed == remote.n_runs == 18
     drop = list(NONDETERMINISTIC_COLUMNS)
     pd.testing.assert_frame_equal(remote.table.drop(columns=drop), local.table.drop(columns=drop))
     for run_id in local.table["run_id"]:
@@ -124,7 +133,7 @@ def test_bit_identical_on_every_backend(tmp_path: Path) -> None:
         )
     tables["Dask nanny worker"] = remote.table
     reference = tables.pop("jobs 1, 1 BLAS thread").drop(columns=drop)
-    assert (reference["controller"] == "fsmc").sum() == 8
+    assert (reference["controller"] == "fsmc").sum() == 9
     for name, table in tables.items():
         pd.testing.assert_frame_equal(
             table.drop(columns=drop), reference, check_exact=True, obj=name

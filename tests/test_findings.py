@@ -43,9 +43,10 @@ def test_an_incomplete_folder_is_refused(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("study", ["arm", "arm-frontier"])
-def test_readme_quotes_the_arm_studies(study, tmp_path):
-    """The README's blocks of the second plant's studies are what those studies generate."""
+@pytest.mark.parametrize("study", ["arm", "arm-frontier", "realism"])
+def test_readme_quotes_the_companion_studies(study, tmp_path):
+    """The README's blocks of the second plant's studies and of the real drive and encoder
+    (the realism study) are what those studies generate."""
     out = tmp_path / study
     argv = ["run", study, "--out", str(out), "--jobs", "2", "--no-report", "--no-progress"]
     assert main(argv) == 0

@@ -268,4 +268,9 @@ def test_the_realism_study_holds_the_paper_case_on_both_plants() -> None:
         ]
         assert len(case) == len(labels)
     per_controller = len(specs) // len(labels)
-    assert per_controller <= 100
+    # the factorial (96 a controller), the two track cases and the real drive and encoder's
+    # 30-scenario array; the sample-period sweep adds 7 runs for three controllers only
+    assert per_controller <= 130
+    design = [s for s in specs if s.scenario.source.startswith("hardware ")]
+    assert len(design) == 30 * len(labels)
+    assert {s.scenario.plant for s in design} == {"rigid"}
