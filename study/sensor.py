@@ -197,13 +197,15 @@ class Sensor:
         return ", ".join(parts)
 
     def columns(self) -> dict[str, Any]:
-        """The metrics-table columns: label, delay, counts, rate estimate and its cut-off."""
+        """The metrics-table columns: label, delay, counts, rate estimate and its cut-off (the
+        declared one also when the rates are measured and it is not read: a scenario column is
+        a pairing key, and NaN never equals NaN)."""
         return {
             "sensor": self.label,
             "delay": self.delay,
             "encoder_counts": self.counts,
             "rate_estimate": self.rate,
-            "rate_cutoff": self.rate_cutoff if self.estimated else math.nan,
+            "rate_cutoff": self.rate_cutoff,  # never NaN: the columns are pairing keys
         }
 
     def spec(self) -> dict[str, Any]:

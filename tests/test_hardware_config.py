@@ -273,7 +273,7 @@ def test_the_columns_are_in_the_row_and_in_the_axes() -> None:
     )
     assert (ideal["sensor"], ideal["delay"], ideal["encoder_counts"]) == ("ideal", 0.0, 0)
     assert ideal["rate_estimate"] == "measured"
-    assert math.isnan(ideal["rate_cutoff"])
+    assert ideal["rate_cutoff"] == 100.0  # the declared default, never NaN (a pairing key)
     assert (ideal["carriage_viscous"], ideal["carriage_coulomb"]) == (0.0, 0.0)
     assert (encoder["actuator"], encoder["actuator_bandwidth"]) == ("50 Hz", 50.0)
     assert (encoder["sensor"], encoder["delay"], encoder["encoder_counts"]) == (

@@ -8,7 +8,7 @@ import re
 import pytest
 
 from afsmc.registry import available_controllers, make_controller
-from study.config import ConfigError, load_config, parse_config
+from study.config import ConfigError, bundled_configs, load_config, parse_config
 from study.scenarios import SCENARIO_COLUMNS, expand_runs
 
 TEXT = """
@@ -178,6 +178,17 @@ def test_bundled_configs_validate(name: str) -> None:
     if needed <= set(available_controllers()):
         config = load_config(name)  # also builds every controller once
     assert expand_runs(config)
+
+
+@pytest.mark.parametrize("name", [n for n in bundled_configs() if not n.startswith("tune")])
+def test_no_scenario_column_of_a_bundled_study_is_nan(name: str) -> None:
+    """The scenario columns are identity and pairing keys, and NaN never equals NaN: a NaN
+    there (as once the sensor's unused rate cut-off) makes every pair of that study vanish."""
+    config = load_config(name, check_controllers=False)
+    for spec in expand_runs(config):
+        row = spec.flat()
+        nan = [c for c in SCENARIO_COLUMNS if isinstance(row.get(c), float) and math.isnan(row[c])]
+        assert not nan, (name, spec.scenario.source, nan)
 
 
 PLANT_TEXT = TEXT.replace(
