@@ -18,7 +18,7 @@ out    meaning
 =====  ==============================================================================
 
 The controller names it as its :attr:`~afsmc.controller.Controller.estimates` attribute; the
-study's learning metrics (:mod:`study.learning_metrics`) replay a run through the kernel and
+study's learning metrics (:mod:`study.sim.learning_metrics`) replay a run through the kernel and
 read the probe at every sample. A probe only reads: it never changes z.
 :func:`afsmc_estimates` is the paper AFSMC's.
 """

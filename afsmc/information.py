@@ -7,7 +7,7 @@ measured over the true plant family), what it knows of the disturbance, and whic
 of the reference it reads. :meth:`afsmc.controller.Controller.information` returns one
 :class:`ControllerInformation` (None for a controller that declares nothing, e.g. a plugin
 written before this existed); the runner records it in the manifest and the report prints
-one row per controller (:mod:`reports.information`).
+one row per controller (:mod:`reports.sections.information`).
 """
 
 from __future__ import annotations

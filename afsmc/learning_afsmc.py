@@ -63,7 +63,7 @@ the projections onto convex sets holding θ*, M* never increase V. So s reaches 
 the estimates stay bounded (by the projection), and where the trajectory excites the
 filtered regressors the prediction term drives θ̃ᵀξ̄_f and M̃·φ to zero: the estimates then
 converge to f and G along the trajectory, which is what the learning metrics measure
-(:mod:`study.learning_metrics`).
+(:mod:`study.sim.learning_metrics`).
 
 The compiled sample is :func:`afsmc.learning_kernel.learning_kernel`; the study's
 ``learning`` config switches each element off in turn (``basis = "paper"``,

@@ -5,7 +5,7 @@
   states and outputs (q1, q2, q̇1, q̇2), and with ``carriage=True`` the full 8-state plant
   (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state. A torque disturbance d(t) is a
   function of time handed in (the study's disturbance signals live in
-  :mod:`study.disturbances`; :func:`study.interop.plant_nlsys` takes those).
+  :mod:`afsmc.signals.disturbances`; :func:`study.sim.interop.plant_nlsys` takes those).
 * :func:`linearise` — A and B of that system about the upright equilibrium x = 0, u = 0 by
   :func:`control.linearize`, as the LQR baselines (:mod:`baselines.lqr`,
   :mod:`baselines.lqr_carriage`) design on it.

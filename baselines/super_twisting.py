@@ -46,7 +46,7 @@ P exists if and only if L < L*, L* = Γm k2 if Γm k1² ≥ 4 k2, else
 gains L* = 41.3 (Levant's condition accepts L < 21.5).
 
 Over which box the conditions hold (measured; the report's super-twisting blocks,
-:mod:`reports.super_twisting`, recompute it). The closed loop leaves the design box: on the
+:mod:`reports.sections.super_twisting`, recompute it). The closed loop leaves the design box: on the
 default study's sta-smc runs the whole run visits |q| ≤ 0.6, |q̇| ≤ 1.68, |q̈| ≤ 45.1 rad/s²
 (the transient from q(0) = (0.6, −0.6); from the paper's (0.2, 0.2): 0.32, 0.85, 28), the
 tail t ≥ 10 s |q| ≤ 0.315, |q̇| ≤ 0.315, |q̈| ≤ 0.69. L over those boxes (rounded up) is 51.8

@@ -24,9 +24,9 @@ import numpy as np
 
 from afsmc.learning_afsmc import make_afsmc_cl
 from afsmc.plant import NOMINAL
-from study.learning_metrics import learning_metrics, learning_trace
-from study.reference import EXCITING_REFERENCE, MultisineReference
-from study.simulator import SimulationSettings, simulate
+from afsmc.signals.reference import EXCITING_REFERENCE, MultisineReference
+from study.sim.learning_metrics import learning_metrics, learning_trace
+from study.sim.simulator import SimulationSettings, simulate
 
 TRAINING_REFERENCE = MultisineReference(
     amplitude=EXCITING_REFERENCE.amplitude,

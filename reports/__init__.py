@@ -1,14 +1,16 @@
 """Reports of a study: figures, tables, HTML and PDF, and metric threshold checks.
 
-``afsmc-study report`` (:mod:`cli.report`) calls :mod:`reports.report_command`
-(:func:`build_report`), ``afsmc-study check`` (:mod:`cli.check`) :mod:`reports.check`, and
-``afsmc-study paper`` :mod:`reports.paper_figures`; the rest are the pieces they assemble:
-:mod:`reports.data` (results folders), :mod:`reports.style` (one look per controller),
-:mod:`reports.figures`, :mod:`reports.tracking` (the paper's Fig. 4–7), :mod:`reports.tables`,
-:mod:`reports.heatmaps`, :mod:`reports.roa`, :mod:`reports.chattering`,
-:mod:`reports.adaptation` and :mod:`reports.sweep`, :mod:`reports.failures`,
-:mod:`reports.provenance`, :mod:`reports.html`, :mod:`reports.pdf` and
-:mod:`reports.thresholds`. Nothing is imported here, so that ``reports.style`` stays light.
+One sub-package per concern, each importing only those below it (tests/test_layering.py):
+:mod:`reports.data` (a results folder as the report reads it), :mod:`reports.render` (numbers,
+figures, tables, HTML, PDF and their layout checks), :mod:`reports.stats` (paired statistics
+over independent units), :mod:`reports.sections` (one module per section or block),
+:mod:`reports.check` (``afsmc-study check``: thresholds) and, on top, :mod:`reports.assemble`
+(the report, the findings block, the paper's figures). :mod:`reports.style` (one look per
+controller) sits below them all. ``afsmc-study report`` (:mod:`afsmc_study.report`) calls
+:func:`reports.assemble.report.build_report`, ``afsmc-study check`` (:mod:`afsmc_study.check`)
+:mod:`reports.check.folder`, and ``afsmc-study paper``
+:mod:`reports.assemble.paper_figures`. Nothing is imported here, so that ``reports.style``
+stays light.
 """
 
 __all__: list[str] = []

@@ -2,8 +2,8 @@
 
 :func:`load_studies` loads every config (a path or a bundled name), merges tuned parameters,
 and expands each matrix (at most ``max_runs`` runs), so that a bad config stops the command
-before anything runs; :func:`print_summary` prints what :func:`study.runner.run_study` did. The
-command ``afsmc-study run`` (:mod:`cli.run`) joins them with the report.
+before anything runs; :func:`print_summary` prints what :func:`study.run.runner.run_study` did. The
+command ``afsmc-study run`` (:mod:`afsmc_study.run`) joins them with the report.
 """
 
 from __future__ import annotations
@@ -12,11 +12,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from study.config import StudyConfig, load_config
+from study.config.study_config import StudyConfig, load_config
+from study.design.scenarios import MAX_RUNS, count_runs, expand_runs
 from study.errors import UsageError
-from study.runner import StudySummary
-from study.scenarios import MAX_RUNS, count_runs, expand_runs
-from study.tuned_params import apply_tuned
+from study.run.runner import StudySummary
+from study.tune.tuned_params import apply_tuned
 
 __all__ = ["load_studies", "print_summary"]
 
@@ -32,7 +32,7 @@ def load_studies(
         Config files or bundled config names (``smoke`` → ``study/configs/smoke.toml``).
     params : str or Path, optional
         A ``tuned.toml`` of ``afsmc-study tune`` merged into every config
-        (:func:`study.tuned_params.apply_tuned`).
+        (:func:`study.tune.tuned_params.apply_tuned`).
     max_runs : int
         The most runs a config's matrix may have.
 
@@ -44,8 +44,8 @@ def load_studies(
     Raises
     ------
     UsageError
-        If a config is invalid (a :class:`study.config.ConfigError`), the tuned file does not
-        fit it, or a matrix has more than ``max_runs`` runs.
+        If a config is invalid (a :class:`study.config.study_config.ConfigError`), the tuned file
+        does not fit it, or a matrix has more than ``max_runs`` runs.
     """
     configs = [load_config(name) for name in names]
     if params is not None:
@@ -67,7 +67,7 @@ def print_summary(summary: StudySummary, config: StudyConfig) -> None:
     Parameters
     ----------
     summary : StudySummary
-        What :func:`study.runner.run_study` returned.
+        What :func:`study.run.runner.run_study` returned.
     config : StudyConfig
         The study's config (its name heads the line).
     """

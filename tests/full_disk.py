@@ -29,7 +29,7 @@ def main() -> None:
         replace(src, dst, *args, **kwargs)
 
     os.replace = full  # type: ignore[assignment]
-    from cli.main import console
+    from afsmc_study.main import console
 
     sys.argv[0] = "afsmc-study"
     console()

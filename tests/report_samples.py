@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from reports.data import MASS_AXIS, Q0_AXIS
+from reports.data.result_set import MASS_AXIS, Q0_AXIS
 
 __all__ = ["bundled_labels", "metrics_for", "report_labels", "series_for"]
 

@@ -8,7 +8,7 @@ import pytest
 from afsmc import AdaptiveFuzzySlidingMode, AFSMCParameters, make_controller
 from afsmc.fuzzy import PAPER_GRID
 from afsmc.plant import NOMINAL, drift_and_gain
-from study.reference import PAPER_REFERENCE
+from afsmc.signals.reference import PAPER_REFERENCE
 
 N = PAPER_GRID.n_rules
 

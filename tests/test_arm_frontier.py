@@ -7,9 +7,9 @@ import json
 import pandas as pd
 
 from afsmc.registry import make_controller
-from reports.frontier import frontier_figures, frontier_points, frontier_table
-from reports.manifest import AxisRecord, ControllerRecord, StudyRecord
-from study.config import load_config
+from reports.data.manifest import AxisRecord, ControllerRecord, StudyRecord
+from reports.sections.frontier import frontier_figures, frontier_points, frontier_table
+from study.config.study_config import load_config
 
 
 def _built(name: str, params: dict) -> str:

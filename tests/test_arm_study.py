@@ -7,9 +7,9 @@ import math
 import pytest
 
 from afsmc.plants.arm import ARM
-from study.config import ConfigError, load_config, parse_config
-from study.manifest_record import axis_map, simulation_record
-from study.scenarios import expand_runs, factor_names
+from study.config.study_config import ConfigError, load_config, parse_config
+from study.design.scenarios import expand_runs, factor_names
+from study.store.manifest_record import axis_map, simulation_record
 
 ARM_STUDY = """
 [study]

@@ -11,8 +11,8 @@ from afsmc.plant import NOMINAL, PendulumParameters, acceleration, drift_and_gai
 from afsmc.registry import make_controller
 from baselines.fuzzy_smc import FIT_SEED, fit_nominal_model, model_targets, sample_region
 from baselines.lqr import LinearQuadraticRegulator, LQRParameters
-from study.result import SimulationResult
-from study.simulator import SimulationSettings, simulate
+from study.sim.result import SimulationResult
+from study.sim.simulator import SimulationSettings, simulate
 
 TS = 1e-3
 MISMATCH = NOMINAL.scaled(m1=2)

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from cli.main import main
+from afsmc_study.main import main
 
 
 @pytest.mark.slow
@@ -85,8 +85,8 @@ def test_bench_refuses_more_overhead_runs_than_a_study_may_hold(
 
 
 def test_the_overhead_study_has_at_least_the_runs_asked_for_all_distinct() -> None:
-    from study.bench_overhead import measure_overhead, overhead_config
-    from study.scenarios import expand_runs
+    from study.bench.overhead import measure_overhead, overhead_config
+    from study.design.scenarios import expand_runs
 
     for runs in (1, 7, 100, 101):
         specs = expand_runs(overhead_config(runs))

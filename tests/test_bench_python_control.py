@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from afsmc.registry import make_controller
-from study.bench_python_control import sampled_closed_loop_response
-from study.simulator import SimulationSettings, simulate
+from study.bench.python_control import sampled_closed_loop_response
+from study.sim.simulator import SimulationSettings, simulate
 
 
 @pytest.mark.parametrize("name", ["lqr", "afsmc"])
@@ -47,8 +47,8 @@ def test_the_numpy_afsmc_is_the_kernels_law_one_sample_at_a_time(n_sets):
     from afsmc.adaptive import AdaptiveFuzzySlidingMode
     from afsmc.adaptive_kernel import MAX_STACK_RULES
     from afsmc.fuzzy import GaussianGrid
-    from study.bench_numpy_loop import NumpyAFSMC
-    from study.bench_python_control import compiled_law
+    from study.bench.numpy_loop import NumpyAFSMC
+    from study.bench.python_control import compiled_law
 
     if n_sets == 5:
         controller = make_controller("afsmc")  # the paper's 625 rules, on the stack

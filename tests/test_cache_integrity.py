@@ -10,8 +10,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from reports import computed_cache, learning_cache
-from reports.learning import Replay
+from reports.data import computed_cache
+from reports.sections import learning_cache
+from reports.sections.learning import Replay
 
 
 def _fake_data() -> tuple[dict[float, Replay], list[dict[str, float]]]:

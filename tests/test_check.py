@@ -10,17 +10,17 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from cli.main import main
-from reports.check import aggregate, evaluate, select_runs
-from reports.thresholds import (
+from afsmc_study.main import main
+from reports.check.folder import aggregate, evaluate, select_runs
+from reports.check.thresholds import (
     DEFAULT_THRESHOLDS,
     ThresholdError,
     load_thresholds,
     parse_thresholds,
 )
-from study.metrics import METRIC_COLUMNS
-from study.metrics_table import MANIFEST_KEY, write_metrics_table
-from study.scenarios import SCENARIO_COLUMNS
+from study.design.scenarios import SCENARIO_COLUMNS
+from study.sim.metrics import METRIC_COLUMNS
+from study.store.metrics_table import MANIFEST_KEY, write_metrics_table
 
 NAN = math.nan
 
@@ -123,7 +123,7 @@ def test_success_rate_and_min_runs(table: pd.DataFrame) -> None:
 
 
 def test_stored_tail_rms_and_nan_measurement(results_dir: Path, table: pd.DataFrame) -> None:
-    from reports.data import load_result_set
+    from reports.data.result_set import load_result_set
     from study.errors import UsageError
 
     df = load_result_set(results_dir).metrics
@@ -248,8 +248,8 @@ def _study_folder(tmp_path: Path, table: pd.DataFrame, study: str, name: str) ->
 
 
 def test_every_bundled_study_has_its_own_thresholds() -> None:
-    from reports.threshold_files import available_studies, thresholds_for
-    from study.config import bundled_configs
+    from reports.check.threshold_files import available_studies, thresholds_for
+    from study.config.study_config import bundled_configs
 
     assert {"smoke", "default", "roa", "ablation"} <= set(available_studies())
     for study in set(bundled_configs()) & set(available_studies()):
@@ -261,7 +261,7 @@ def test_every_bundled_study_has_its_own_thresholds() -> None:
 def test_check_picks_the_study_file_and_fails_a_doctored_table(
     table: pd.DataFrame, tmp_path: Path, monkeypatch, capsys
 ) -> None:
-    import reports.threshold_files as files
+    import reports.check.threshold_files as files
 
     good = _study_folder(tmp_path, table, "mystudy", "good")
     monkeypatch.setattr(files, "THRESHOLDS_DIR", tmp_path / "thresholds")
@@ -286,7 +286,7 @@ def test_check_picks_the_study_file_and_fails_a_doctored_table(
 
 @pytest.mark.parametrize("study", ["smoke", "default", "roa", "ablation", "montecarlo", "realism"])
 def test_each_study_file_names_real_columns_and_holds_its_measured_value(study: str) -> None:
-    from reports.threshold_files import thresholds_for
+    from reports.check.threshold_files import thresholds_for
 
     thresholds = load_thresholds(thresholds_for(study))
     metrics = set(METRIC_COLUMNS)

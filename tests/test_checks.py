@@ -13,7 +13,7 @@ import pytest
 from afsmc import checks
 from afsmc.controller import STATUS_OK, Controller, ControllerStep
 from afsmc.python_controller import PythonController
-from study.reference import PAPER_REFERENCE
+from afsmc.signals.reference import PAPER_REFERENCE
 
 
 class PD(PythonController):

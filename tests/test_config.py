@@ -1,4 +1,4 @@
-"""study.config: good configs load; each of a corpus of bad ones fails with one clear error."""
+"""study.config.study_config: good configs load; each bad one fails with one clear error."""
 
 from __future__ import annotations
 
@@ -7,7 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from study.config import ConfigError, bundled_configs, load_config, parse_config, resolve_config
+from study.config.study_config import (
+    ConfigError,
+    bundled_configs,
+    load_config,
+    parse_config,
+    resolve_config,
+)
 
 SECTIONS = {
     "study": '[study]\nname = "tiny"\nseed = 1\n',
@@ -269,7 +275,7 @@ BAD = [
         "'gale'",
     ),
     ("scenario-mass", {"extra": "[[scenarios]]\nmass = -1.0\n"}, "scenarios[0].mass", "-1.0"),
-    # bounds: what passed validation and then could not run (limits in study.validation)
+    # bounds: what passed validation and then could not run (limits in study.config.validation)
     (
         "Ts-absurd",
         {"simulation": "[simulation]\nT = 1.0\nTs = 1e-300\n"},
@@ -594,7 +600,7 @@ def test_config_error_is_a_value_error() -> None:
 
 @pytest.mark.parametrize("name", ["smoke", "ablation", "default"])
 def test_count_runs_matches_the_expansion(name: str) -> None:
-    from study.scenarios import count_runs, expand_runs
+    from study.design.scenarios import count_runs, expand_runs
 
     config = load_config(name)
     assert count_runs(config) == len(expand_runs(config))
@@ -619,8 +625,8 @@ def test_a_swept_entry_is_one_family_named_by_its_template_or_its_family_key() -
 
 
 def test_deeply_nested_toml_is_a_config_error(tmp_path: Path) -> None:
-    from study.tune_config import parse_tune_config
-    from study.tuned_params import read_tuned
+    from study.tune.config import parse_tune_config
+    from study.tune.tuned_params import read_tuned
 
     file = tmp_path / "deep.toml"
     file.write_text("x = " + "[" * 100_000 + "]" * 100_000 + "\n")
@@ -635,7 +641,7 @@ def test_deeply_nested_toml_is_a_config_error(tmp_path: Path) -> None:
 def test_a_config_path_that_is_not_a_regular_file_is_refused(
     tmp_path: Path, kind: str, words: str
 ) -> None:
-    from study.validation import read_text_file
+    from study.config.validation import read_text_file
 
     path = tmp_path if kind == "folder" else Path("/dev/zero")  # /dev/zero: size 0, endless
     with pytest.raises(ConfigError, match=f"{path}: \\(file\\): this is {words}") as info:

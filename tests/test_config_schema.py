@@ -1,4 +1,4 @@
-"""study.config_schema declares the keys the parsers accept, with defaults that match them."""
+"""study.config.schema declares the keys the parsers accept, with defaults that match them."""
 
 from __future__ import annotations
 
@@ -7,13 +7,16 @@ import re
 
 import pytest
 
-from study import config, config_axes, config_controllers, sampling
-from study.actuator import IDEAL_ACTUATOR
-from study.config_schema import SCHEMA, render_rst, schema_table
-from study.disturbances import Disturbance
-from study.friction import NO_FRICTION
-from study.sensor import IDEAL_SENSOR
-from study.validation import ConfigError
+from afsmc.hardware.actuator import IDEAL_ACTUATOR
+from afsmc.hardware.friction import NO_FRICTION
+from afsmc.hardware.sensor import IDEAL_SENSOR
+from afsmc.signals.disturbances import Disturbance
+from study.config import axes as config_axes
+from study.config import controllers as config_controllers
+from study.config import sampling
+from study.config import study_config as config
+from study.config.schema import SCHEMA, render_rst, schema_table
+from study.config.validation import ConfigError
 
 PARSER_KEYS = {
     "(top level)": config.SECTIONS,

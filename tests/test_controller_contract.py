@@ -16,8 +16,8 @@ import pytest
 from afsmc.checks import nominal_inputs, parametrize_with_checks
 from afsmc.controller import Controller
 from afsmc.registry import available_controllers, make_controller
-from study.reference import PAPER_REFERENCE
-from study.simulator import SimulationSettings, simulate
+from afsmc.signals.reference import PAPER_REFERENCE
+from study.sim.simulator import SimulationSettings, simulate
 
 NAMES = available_controllers()
 X0 = np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # angles, rates, carriage

@@ -9,7 +9,7 @@ The tracking bound. The fuzzy controllers' blend (eqs. 31–33, φ = 0.05) lets 
 |s| ≲ φ, where only η K = 0.02 acts; outside two widths μ_NZ ≈ 0.98 and the whole hitting
 control (eq. 26) pushes s back. With s = ė + α1 e (α1 = 2) a loop that works as designed
 keeps its error within 2 φ / α1 = 0.05 rad in RMS over the tail, the study's own
-``track_band`` (:func:`study.metrics.compute_metrics`); the reference swings over 0 … π/3 and
+``track_band`` (:func:`study.sim.metrics.compute_metrics`); the reference swings over 0 … π/3 and
 0 … π/2 rad, so an untracked run is an order of magnitude off. The STA has no layer; it is
 held to the same band.
 """
@@ -32,7 +32,7 @@ from baselines.fuzzy_smc import make_fsmc
 from baselines.sta_lyapunov import moreno_osorio_rate_limit
 from baselines.sta_plant import plant_perturbation
 from baselines.super_twisting import levant_condition, make_sta_smc, sta_arm_kernel, sta_kernel
-from study.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, simulate
 
 CONTROLLERS = ("fsmc", "afsmc", "sta-smc")
 TRACK_BAND = 2 * 0.05 / 2.0

@@ -20,7 +20,7 @@ import pytest
 _RUNS = """
 import hashlib, numpy as np
 from afsmc.registry import make_controller
-from study.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, simulate
 settings = SimulationSettings(T=1.0, noise_q=1e-4, noise_qdot=1e-3, noise_seed=5)
 for name in ("afsmc", "fsmc", "lqr", "lqr-carriage", "smc", "sta-smc"):
     run = simulate(make_controller(name), settings=settings)

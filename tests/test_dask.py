@@ -1,4 +1,4 @@
-"""study.runner on a dask.distributed cluster: the same table as a local run."""
+"""study.run.runner on a dask.distributed cluster: the same table as a local run."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from study.config import parse_config
-from study.runner import run_study
-from study.store import NONDETERMINISTIC_COLUMNS, load_timeseries
+from study.config.study_config import parse_config
+from study.run.runner import run_study
+from study.store.folder import NONDETERMINISTIC_COLUMNS, load_timeseries
 
 distributed = pytest.importorskip("distributed")
 
@@ -90,7 +90,7 @@ def _subprocess_run(config: Path, out: Path, threads: str, *extra: str) -> pd.Da
         [
             sys.executable,
             "-m",
-            "cli",
+            "afsmc_study",
             "run",
             str(config),
             "--out",

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from afsmc.checks import check_controller
-from reports.report_command import SECTION_KEYS
+from reports.assemble.report import SECTION_KEYS
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -26,11 +26,11 @@ API_MODULES = (
     "afsmc.python_controller",
     "afsmc.plant_iosys",
     "afsmc.lowlevel",
-    "study.simulator",
-    "study.interop",
-    "study.paper",
+    "study.sim.simulator",
+    "study.sim.interop",
+    "study.run.paper",
     "study.studies",
-    "reports.paper_figures",
+    "reports.assemble.paper_figures",
 )
 
 

@@ -26,9 +26,9 @@ from typing import Any
 import pandas as pd
 import pytest
 
-from cli.main import main
-from study import backends, runner
-from study.scheduler import SchedulerError, probe_scheduler
+from afsmc_study.main import main
+from study.run import backends, runner
+from study.run.scheduler import SchedulerError, probe_scheduler
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -63,7 +63,7 @@ def command(config: Path, out: Path, *extra: str) -> list[str]:
     return [
         sys.executable,
         "-m",
-        "cli",
+        "afsmc_study",
         "run",
         str(config),
         "--out",
@@ -362,7 +362,7 @@ def test_lost_scheduler_mid_run(config: Path, tmp_path: Path) -> None:
 
 
 def _answers(address: str) -> bool:
-    from study.scheduler import SchedulerError, probe_scheduler
+    from study.run.scheduler import SchedulerError, probe_scheduler
 
     try:
         probe_scheduler(address, timeout=1.0)
@@ -430,7 +430,7 @@ def make(**overrides):
 
 registry.register_controller("interrupted", make)
 sys.argv = ["afsmc-study", *sys.argv[1:]]
-from cli.main import console  # noqa: E402
+from afsmc_study.main import console  # noqa: E402
 
 console()
 '''
@@ -509,13 +509,13 @@ class CtrlC:
 
 sys.meta_path.insert(0, CtrlC())
 sys.argv = ["afsmc-study", *sys.argv[1:]]
-from cli.main import console  # noqa: E402
+from afsmc_study.main import console  # noqa: E402
 
 console()
 '''
 
 
-@pytest.mark.parametrize("target", ["numba", "study.runner"])
+@pytest.mark.parametrize("target", ["numba", "study.run.runner"])
 def test_ctrl_c_during_start_up_is_one_line(config: Path, tmp_path: Path, target: str) -> None:
     script = tmp_path / "startup.py"
     script.write_text(STARTUP_INTERRUPT.format(target=target))

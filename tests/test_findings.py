@@ -1,4 +1,4 @@
-"""The README's findings block against the default study (reports.findings)."""
+"""The README's findings block against the default study (reports.assemble.findings)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from cli.main import main
-from reports.findings import END, START, findings_markdown, readme_block
+from afsmc_study.main import main
+from reports.assemble.findings import END, START, findings_markdown, readme_block
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

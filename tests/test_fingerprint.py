@@ -16,22 +16,28 @@ import pytest
 
 from afsmc import registry
 from afsmc.controller import Controller
-from study import fingerprint
-from study.config import parse_config
-from study.runner import run_study
+from study.config.study_config import parse_config
+from study.run.runner import run_study
+from study.store import fingerprint
 
 RUN_PATH_SAMPLE = (
-    "study.execution",  # executes the run
-    "study.scenarios",  # x0, the true plant, the settings
-    "study.series",  # the stored series
-    "study.simulator",
-    "study.metrics",
+    "study.run.execution",  # executes the run
+    "study.design.scenarios",  # x0, the true plant, the settings
+    "study.sim.series",  # the stored series
+    "study.sim.simulator",
+    "study.sim.metrics",
     "afsmc.plant",
     "afsmc.adaptive",  # the controller's module
     "afsmc.fuzzy",  # a helper the controller's module imports
     "afsmc.sliding",
 )
-NOT_NUMERIC = ("cli.main", "cli.run", "reports.report_command", "study.store", "study.backends")
+NOT_NUMERIC = (
+    "afsmc_study.main",
+    "afsmc_study.run",
+    "reports.assemble.report",
+    "study.store.folder",
+    "study.run.backends",
+)
 
 
 @pytest.fixture(autouse=True)
@@ -91,10 +97,10 @@ def test_an_edit_of_scenarios_recomputes_the_stored_runs(
     out = tmp_path / "out"
     first = run_study(config, out, jobs=1, progress=False, note=lambda line: None)
     assert first.n_computed == 2
-    _edit(monkeypatch, "study.scenarios")  # e.g. a changed initial rate
+    _edit(monkeypatch, "study.design.scenarios")  # e.g. a changed initial rate
     again = run_study(config, out, jobs=1, progress=False, note=lambda line: None)
     assert (again.n_computed, again.n_skipped) == (2, 0)
-    assert again.recomputed == {"code of afsmc changed (study.scenarios)": 2}
+    assert again.recomputed == {"code of afsmc changed (study.design.scenarios)": 2}
 
 
 PLUGIN = '''
@@ -161,8 +167,8 @@ def test_code_and_package_parts_are_computed_once_per_controller_class(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     # 2,000 entries of one controller once walked the module closure 2,000 times (~40 s)
-    from study.runner import run_fingerprints
-    from study.scenarios import expand_runs
+    from study.design.scenarios import expand_runs
+    from study.run.runner import run_fingerprints
 
     walks: list[tuple[str, ...]] = []
     versions: list[str] = []
@@ -184,7 +190,7 @@ def test_code_and_package_parts_are_computed_once_per_controller_class(
     found = run_fingerprints(specs)
     assert len(found) == 50
     assert len({fp for _, fp in found.values()}) == 50  # each run its own fingerprint
-    controller_walks = [roots for roots in walks if "study.execution" in roots]
+    controller_walks = [roots for roots in walks if "study.run.execution" in roots]
     assert len(controller_walks) == len(set(controller_walks)) == 2  # smc's and lqr's classes
     assert sorted(versions) == sorted(fingerprint.NUMERIC_PACKAGES)  # read once
     codes: dict[str, list[dict[str, str]]] = {}

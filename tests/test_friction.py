@@ -1,4 +1,4 @@
-"""Joint friction (study.friction) as physics in the simulator, and as a study axis."""
+"""Joint friction (afsmc.hardware.friction) as physics in the simulator, and as a study axis."""
 
 from __future__ import annotations
 
@@ -10,16 +10,17 @@ import pandas as pd
 import pytest
 
 from afsmc.controller import Controller, ControllerStep
+from afsmc.hardware.friction import NO_FRICTION, Friction, FrictionError, friction_torque
 from afsmc.plant import NOMINAL
 from afsmc.plant_models import PLANT_MODELS
 from afsmc.plants.arm import ARM
 from afsmc.plants.arm_model import ARM_NOMINAL, kinetic_energy
 from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
-from study.config import parse_config
-from study.friction import NO_FRICTION, Friction, FrictionError, friction_torque
-from study.scenarios import _canonical, expand_runs
-from study.simulator import (
+from study.config.study_config import parse_config
+from study.config.validation import ConfigError
+from study.design.scenarios import _canonical, expand_runs
+from study.sim.simulator import (
     SimulationSettings,
     _reference_samples,
     _rk4,
@@ -27,7 +28,6 @@ from study.simulator import (
     resolve_plant,
     simulate,
 )
-from study.validation import ConfigError
 
 JOINTS = Friction(viscous=(2.0, 0.6), coulomb=(5.0, 2.0), width=0.01, label="joint friction")
 """The arm study's joint friction (study/configs/arm.toml)."""
@@ -104,7 +104,7 @@ def test_the_arm_loses_to_friction_exactly_the_work_friction_does() -> None:
 
 def _frictionless_loop(name: str, plant: str, packed: np.ndarray, x0: tuple, T: float) -> tuple:
     """The sampled loop without the simulator: the controller's kernel, then the plant's
-    frictionless RK4 (:func:`study.simulator._rk4`); the states and inputs it records."""
+    frictionless RK4 (:func:`study.sim.simulator._rk4`); the states and inputs it records."""
     controller = _controller(name, plant)
     settings = SimulationSettings(T=T, Ts=1e-3)
     reference = simulate(controller, packed, x0, settings=settings, plant_model=plant)
@@ -258,8 +258,8 @@ def test_the_friction_finding_names_whom_friction_hurts_or_helps(monkeypatch) ->
     """A controller counts as changed only when its paired interval clears the ±1 % margin."""
     import types
 
-    from reports import arm_friction
-    from reports.pairing import ConditionRatio
+    from reports.sections import arm_friction
+    from reports.stats.pairing import ConditionRatio
 
     def ratio(controller: str, median: float, ci: tuple[float, float] | None) -> ConditionRatio:
         return ConditionRatio(

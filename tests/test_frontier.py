@@ -9,7 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports.frontier import (
+from reports.data.manifest import AxisRecord, ControllerRecord, StudyRecord
+from reports.render.tables import format_number
+from reports.sections.frontier import (
     EFFORT_METRICS,
     frontier_figures,
     frontier_points,
@@ -17,9 +19,7 @@ from reports.frontier import (
     frontier_table,
     summarise_families,
 )
-from reports.manifest import AxisRecord, ControllerRecord, StudyRecord
-from reports.tables import format_number
-from study.config import load_config
+from study.config.study_config import load_config
 
 
 def _record(controllers: list[ControllerRecord]) -> StudyRecord:

@@ -1,6 +1,6 @@
 """A real drive and a real encoder in the simulator: delay, quantisation, the rate estimate,
-the actuator's lag and rate limit, and carriage friction (study.sensor, study.actuator,
-study.friction)."""
+the actuator's lag and rate limit, and carriage friction (afsmc.hardware.sensor,
+afsmc.hardware.actuator, afsmc.hardware.friction)."""
 
 from __future__ import annotations
 
@@ -11,15 +11,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from afsmc.controller import ControllerStep
+from afsmc.hardware.actuator import IDEAL_ACTUATOR, Actuator, ActuatorError, actuator_output
+from afsmc.hardware.friction import Friction
+from afsmc.hardware.sensor import IDEAL_SENSOR, Sensor, SensorError
 from afsmc.plants.arm_model import ARM_NOMINAL, acceleration
 from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
-from study.actuator import IDEAL_ACTUATOR, Actuator, ActuatorError, actuator_output
-from study.friction import Friction
-from study.metrics import compute_metrics, total_variation
-from study.random_signals import counter_normal
-from study.sensor import IDEAL_SENSOR, Sensor, SensorError
-from study.simulator import SimulationSettings, simulate
+from afsmc.signals.random_signals import counter_normal
+from study.sim.metrics import compute_metrics, total_variation
+from study.sim.simulator import SimulationSettings, simulate
 
 
 def test_rk4_over_a_lagging_actuator_is_fourth_order_in_the_step() -> None:

@@ -15,27 +15,27 @@ from typing import Any
 import pandas as pd
 import pytest
 
+from afsmc.hardware.actuator import IDEAL_ACTUATOR, Actuator
+from afsmc.hardware.friction import NO_FRICTION, Friction
+from afsmc.hardware.sensor import IDEAL_SENSOR, Sensor
 from afsmc.plants.arm import ARM
 from afsmc.plants.registry import register_plant, unregister_plant
-from reports.pairing import STUDY_AXES, condition_ratio, pairing_key
-from reports.pareto import PAIR_KEYS
-from reports.statistics import scenario_columns
-from study import execution
-from study.actuator import IDEAL_ACTUATOR, Actuator
-from study.config import parse_config
-from study.friction import NO_FRICTION, Friction
-from study.manifest_record import axis_map
-from study.run_row import IDENTITY_COLUMNS, identity_mismatch
-from study.scenarios import (
+from reports.sections.pareto import PAIR_KEYS
+from reports.stats.pairing import STUDY_AXES, condition_ratio, pairing_key
+from reports.stats.statistics import scenario_columns
+from study.config.study_config import parse_config
+from study.config.validation import ConfigError
+from study.design.scenarios import (
     AXIS_COLUMNS,
     SCENARIO_COLUMNS,
     _canonical,
     count_runs,
     expand_runs,
 )
-from study.sensor import IDEAL_SENSOR, Sensor
-from study.tune_config import describe_scenario
-from study.validation import ConfigError
+from study.run import execution
+from study.store.manifest_record import axis_map
+from study.store.run_row import IDENTITY_COLUMNS, identity_mismatch
+from study.tune.config import describe_scenario
 
 ACTUATOR_COLUMNS = ("actuator", "actuator_bandwidth", "actuator_rate_limit")
 SENSOR_COLUMNS = ("sensor", "delay", "encoder_counts", "rate_estimate", "rate_cutoff")

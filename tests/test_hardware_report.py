@@ -1,5 +1,5 @@
-"""The realism study's real drive and encoder section (reports.hardware), on a synthetic table
-whose effects are known."""
+"""The realism study's real drive and encoder section (reports.sections.hardware), on a
+synthetic table whose effects are known."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports.hardware import (
+from reports.sections.hardware import (
     chatter_cutoff,
     chattering_table,
     design_frame,

@@ -6,9 +6,9 @@ import pytest
 
 from afsmc.information import INFORMATION_FIELDS, ControllerInformation
 from afsmc.registry import available_controllers, make_controller
-from reports.information import information_table
-from reports.manifest import ControllerRecord
-from study.fingerprint import controller_part
+from reports.data.manifest import ControllerRecord
+from reports.sections.information import information_table
+from study.store.fingerprint import controller_part
 
 BUILT_IN = ["afsmc", "fsmc", "lqr", "lqr-carriage", "smc", "smc-boundary", "smc-matched"]
 BUILT_IN += ["smc-matched-boundary", "sta-smc", "afsmc-cl"]

@@ -1,12 +1,11 @@
-"""Labels that show u take their unit from the study's plants (reports.input_units)."""
+"""Labels that show u take their unit from the study's plants (reports.data.input_units)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
-from reports.chattering import chatter_table
-from reports.input_units import (
+from reports.data.input_units import (
     DEFAULT_INPUT_UNIT,
     MIXED_UNITS,
     effort_labels,
@@ -14,8 +13,9 @@ from reports.input_units import (
     input_unit,
     squared,
 )
-from reports.tables import metric_header
-from reports.verdict import verdict
+from reports.render.tables import metric_header
+from reports.sections.chattering import chatter_table
+from reports.sections.verdict import verdict
 
 
 def test_each_plant_declares_its_unit_and_a_mixture_claims_none() -> None:

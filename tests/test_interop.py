@@ -10,8 +10,9 @@ from afsmc import plant_iosys
 from afsmc.controller import Controller
 from afsmc.plant import NOMINAL, acceleration
 from afsmc.registry import make_controller
-from study.disturbances import Disturbance
-from study.interop import (
+from afsmc.signals.disturbances import Disturbance
+from afsmc.signals.reference import PAPER_REFERENCE
+from study.sim.interop import (
     CONTROL_NAMES,
     STATE_NAMES,
     closed_loop_nlsys,
@@ -19,9 +20,8 @@ from study.interop import (
     controller_nlsys,
     plant_nlsys,
 )
-from study.reference import PAPER_REFERENCE
-from study.result import SimulationResult
-from study.simulator import SimulationSettings, simulate
+from study.sim.result import SimulationResult
+from study.sim.simulator import SimulationSettings, simulate
 
 X0 = (0.2, 0.2, 0.0, 0.0)
 X = np.array([0.15, -0.1, 0.4, -0.3])
@@ -46,7 +46,7 @@ def test_plant_nlsys_disturbances() -> None:
 
 
 def test_the_plant_system_lives_beside_the_plant() -> None:
-    # study.interop adds only the study's disturbance signals to afsmc.plant_iosys's system
+    # study.sim.interop adds only the study's disturbance signals to afsmc.plant_iosys's system
     u = np.array([1.5, -0.7])
     bare = plant_iosys.plant_nlsys(NOMINAL, carriage=True)
     assert bare.state_labels == list(plant_iosys.FULL_STATE_NAMES)

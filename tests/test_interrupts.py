@@ -12,10 +12,10 @@ import pytest
 
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
-from study import interrupts
-from study.config import parse_config
-from study.execution import EXCEPTION_CAUSE, execute_stored
-from study.scenarios import expand_runs
+from study.config.study_config import parse_config
+from study.design.scenarios import expand_runs
+from study.run import interrupts
+from study.run.execution import EXCEPTION_CAUSE, execute_stored
 
 
 def _ctrl_c() -> None:

@@ -234,7 +234,7 @@ def test_the_kernel_reads_six_row_constants_or_the_rows_and_gets_the_same_run():
     the six values; θ0 with one −0.0 is not (bits differ), so its kernel reads θ0 and w0 from
     p: both runs are the same bit for bit, drift diagnostics included."""
     from afsmc.adaptive_layout import AFSMC_LAYOUT
-    from study.simulator import SimulationSettings, simulate
+    from study.sim.simulator import SimulationSettings, simulate
 
     constant = AdaptiveFuzzySlidingMode()
     head = AFSMC_LAYOUT.unpack(constant.parameters())

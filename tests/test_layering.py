@@ -1,6 +1,6 @@
 """The layers: each package imports only the packages below it.
 
-    cli        the command line, on top: combines study/ and reports/
+    afsmc_study  the command line, on top: combines study/ and reports/
     reports    figures, tables, the report, thresholds (reads results; may use study/)
     study      configs, simulator, metrics, runner
     baselines  the comparison controllers
@@ -22,10 +22,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 FORBIDDEN: dict[str, frozenset[str]] = {
-    "afsmc": frozenset({"baselines", "study", "reports", "cli"}),
-    "baselines": frozenset({"study", "reports", "cli"}),
-    "study": frozenset({"reports", "cli"}),
-    "reports": frozenset({"cli"}),
+    "afsmc": frozenset({"baselines", "study", "reports", "afsmc_study"}),
+    "baselines": frozenset({"study", "reports", "afsmc_study"}),
+    "study": frozenset({"reports", "afsmc_study"}),
+    "reports": frozenset({"afsmc_study"}),
 }
 """Package → the top-level packages it must not import."""
 
@@ -90,7 +90,7 @@ def assert_layered(root: Path) -> None:
 
 
 def test_every_package_has_files() -> None:
-    for package in [*FORBIDDEN, "cli"]:
+    for package in [*FORBIDDEN, "afsmc_study"]:
         files = list((ROOT / package).rglob("*.py"))
         assert len(files) > 3, f"{package}: {len(files)} files (is the test looking elsewhere?)"
 
@@ -101,10 +101,10 @@ def test_no_package_imports_a_layer_above_it() -> None:
 
 def test_the_parser_sees_the_imports_the_packages_do_have() -> None:
     # the allowed direction is seen, so an empty list of breaches is not an empty parse
-    seen = {m for f in (ROOT / "cli").rglob("*.py") for _, m in imported_modules(ROOT, f)}
-    assert {"study.paper", "reports.paper_figures", "reports.report_command"} <= seen
-    assert "cli.run" not in seen  # cli/main.py names it in a table, not an import call
-    seen = {m for _, m in imported_modules(ROOT, ROOT / "cli" / "main.py")}
+    seen = {m for f in (ROOT / "afsmc_study").rglob("*.py") for _, m in imported_modules(ROOT, f)}
+    assert {"study.run.paper", "reports.assemble.paper_figures", "reports.assemble.report"} <= seen
+    assert "afsmc_study.run" not in seen  # main.py names it in a table, not an import call
+    seen = {m for _, m in imported_modules(ROOT, ROOT / "afsmc_study" / "main.py")}
     assert "study.errors" in seen
 
 
@@ -120,29 +120,31 @@ def tangled(tmp_path: Path) -> Path:
     _write(tmp_path, "afsmc/__init__.py", "")
     _write(tmp_path, "afsmc/model.py", "import numpy\nimport baselines.lqr\n")
     _write(tmp_path, "baselines/__init__.py", "from afsmc import model\n")
-    _write(tmp_path, "baselines/gain.py", "def f():\n    from study.interop import plant_nlsys\n")
+    _write(
+        tmp_path, "baselines/gain.py", "def f():\n    from study.sim.interop import plant_nlsys\n"
+    )
     _write(tmp_path, "study/__init__.py", "")
     _write(
         tmp_path,
         "study/sub/job.py",
         "import importlib\n\n\ndef build():\n"
-        '    return importlib.import_module("reports.report_command")\n',
+        '    return importlib.import_module("reports.assemble.report")\n',
     )
     _write(tmp_path, "study/sub/__init__.py", "from .. import job_free\nfrom ..sub import job\n")
     _write(tmp_path, "reports/__init__.py", "from study import config\n")
-    _write(tmp_path, "reports/late.py", "if True:\n    __import__('cli.main')\n")
+    _write(tmp_path, "reports/late.py", "if True:\n    __import__('afsmc_study.main')\n")
     return tmp_path
 
 
 def test_a_forbidden_import_fails_naming_file_and_line(tangled: Path) -> None:
     assert layering_violations(tangled) == [
         "afsmc/model.py:2: afsmc imports baselines.lqr "
-        "(afsmc must not import baselines, cli, reports, study)",
-        "baselines/gain.py:2: baselines imports study.interop "
-        "(baselines must not import cli, reports, study)",
-        "study/sub/job.py:5: study imports reports.report_command "
-        "(study must not import cli, reports)",
-        "reports/late.py:2: reports imports cli.main (reports must not import cli)",
+        "(afsmc must not import afsmc_study, baselines, reports, study)",
+        "baselines/gain.py:2: baselines imports study.sim.interop "
+        "(baselines must not import afsmc_study, reports, study)",
+        "study/sub/job.py:5: study imports reports.assemble.report "
+        "(study must not import afsmc_study, reports)",
+        "reports/late.py:2: reports imports afsmc_study.main (reports must not import afsmc_study)",
     ]
     with pytest.raises(AssertionError, match=r"study/sub/job\.py:5: study imports reports"):
         assert_layered(tangled)

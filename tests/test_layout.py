@@ -12,9 +12,9 @@ from afsmc.controller import STATUS_CODES, Status
 from afsmc.layout import ParameterLayout
 from afsmc.plant_models import PLANT_MODELS, PlantModel
 from afsmc.registry import make_controller
+from afsmc.signals.disturbances import DISTURBANCE_KINDS, LAYOUT, Disturbance, DisturbanceKind
 from afsmc.sliding import BLEND_SURFACE, Blend
-from study.disturbances import DISTURBANCE_KINDS, LAYOUT, Disturbance, DisturbanceKind
-from study.result import FAILURE_CAUSES, FailureCause
+from study.sim.result import FAILURE_CAUSES, FailureCause
 
 
 def test_offsets_follow_the_declared_order() -> None:
@@ -111,7 +111,7 @@ def test_packed_header_names_what_the_kernel_reads() -> None:
 def test_plant_and_reference_vectors_keep_their_slots() -> None:
     """The plant kernels and the reference read fixed slots; the layouts pin them."""
     from afsmc.plant import NOMINAL, PLANT_LAYOUT, PendulumParameters
-    from study.reference import PAPER_REFERENCE, REFERENCE_LAYOUT, SinusoidalReference
+    from afsmc.signals.reference import PAPER_REFERENCE, REFERENCE_LAYOUT, SinusoidalReference
 
     assert [(f.name, f.offset) for f in PLANT_LAYOUT.fields] == [
         ("m0", 0),

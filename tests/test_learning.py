@@ -1,4 +1,4 @@
-"""Replaying the AFSMC kernel over a recorded run (reports.learning)."""
+"""Replaying the AFSMC kernel over a recorded run (reports.sections.learning)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 
 from afsmc.adaptive import make_afsmc
 from afsmc.plant import NOMINAL, drift_and_gain
-from reports import learning_cache
-from reports.learning import Replay, replay, xi_norm2
+from reports.sections import learning_cache
+from reports.sections.learning import Replay, replay, xi_norm2
 
 
 def test_replay_reproduces_the_simulation_exactly():

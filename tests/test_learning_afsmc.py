@@ -13,14 +13,14 @@ from afsmc.learning_layout import state_offsets
 from afsmc.partition_basis import PartitionBasis, uniform_basis
 from afsmc.plant import NOMINAL, drift_and_gain
 from afsmc.registry import make_controller
-from study.learning_metrics import (
+from afsmc.signals.reference import EXCITING_REFERENCE
+from study.sim.learning_metrics import (
     LEARNING_COLUMNS,
     ReplayMismatchError,
     learning_metrics,
     learning_trace,
 )
-from study.reference import EXCITING_REFERENCE
-from study.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, simulate
 
 X0 = np.array([0.2, 0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 

@@ -8,11 +8,11 @@ import math
 import pandas as pd
 import pytest
 
-from reports.learning_study import learning_findings, learning_table, paired_off_ratios
-from study.config import load_config
-from study.execution import execute_run
-from study.learning_metrics import LEARNING_COLUMNS
-from study.scenarios import expand_runs
+from reports.sections.learning_study import learning_findings, learning_table, paired_off_ratios
+from study.config.study_config import load_config
+from study.design.scenarios import expand_runs
+from study.run.execution import execute_run
+from study.sim.learning_metrics import LEARNING_COLUMNS
 
 ANGLES = [(0.2, 0.2), (-0.2, 0.1), (0.1, -0.2)]
 

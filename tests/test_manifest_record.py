@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 from afsmc.adaptive import AFSMCParameters, make_afsmc
-from reports.data import load_result_set, scenario_axes
-from reports.manifest import OlderResultsError
-from reports.provenance import controller_table, simulation_table
-from study.config import parse_config
-from study.config_axes import Axes
-from study.manifest_record import json_safe
-from study.runner import run_study
-from study.scenarios import AXIS_COLUMNS, SCENARIO_COLUMNS
+from reports.data.manifest import OlderResultsError
+from reports.data.result_set import load_result_set, scenario_axes
+from reports.sections.provenance import controller_table, simulation_table
+from study.config.axes import Axes
+from study.config.study_config import parse_config
+from study.design.scenarios import AXIS_COLUMNS, SCENARIO_COLUMNS
+from study.run.runner import run_study
+from study.store.manifest_record import json_safe
 
 _CONFIG = """
 [study]

@@ -13,7 +13,7 @@ from baselines.matched_gain import (
     UncertaintyBounds,
     derive_matched_gain,
 )
-from study.config import load_config
+from study.config.study_config import load_config
 
 
 def _worst_reaching_margin(K: float, n: int = 4000, seed: int = 3) -> float:

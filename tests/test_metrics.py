@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from study.metrics import (
+from study.sim.metrics import (
     carriage_speed_peak,
     carriage_travel,
     chatter_share,
@@ -20,7 +20,7 @@ from study.metrics import (
     tail_rms,
     total_variation,
 )
-from study.result import SimulationResult
+from study.sim.result import SimulationResult
 
 Ts = 1e-3
 
@@ -177,7 +177,7 @@ def _sinusoid(freq_hz: float, amplitude: float, Ts: float = 1e-3, periods: int =
 
 def test_high_frequency_power_of_a_sinusoid_is_its_analytic_power() -> None:
     """A²/2 above the cut-off, 0 below it (a sinusoid on a DFT bin: no leakage)."""
-    from study.metrics import high_frequency_power
+    from study.sim.metrics import high_frequency_power
 
     t, u = _sinusoid(50.0, 3.0)
     assert high_frequency_power(t, u, 25.0) == pytest.approx(3.0**2 / 2, rel=1e-12)
@@ -191,7 +191,7 @@ def test_high_frequency_power_of_a_sinusoid_is_its_analytic_power() -> None:
 
 def test_the_nyquist_bin_counts_once() -> None:
     """u alternating ±A at every sample is all power at the Nyquist frequency: A², not 2A²."""
-    from study.metrics import high_frequency_power
+    from study.sim.metrics import high_frequency_power
 
     n = 1000
     t = np.arange(n) * 1e-3
@@ -200,7 +200,7 @@ def test_the_nyquist_bin_counts_once() -> None:
 
 
 def test_rate_rms_of_a_sampled_sinusoid_is_its_closed_form() -> None:
-    from study.metrics import rate_rms
+    from study.sim.metrics import rate_rms
 
     Ts, f, A = 1e-3, 20.0, 1.5
     t, u = _sinusoid(f, A, Ts)
@@ -210,7 +210,7 @@ def test_rate_rms_of_a_sampled_sinusoid_is_its_closed_form() -> None:
 
 
 def test_the_chattering_metrics_are_stored_with_every_run() -> None:
-    from study.metrics import METRIC_COLUMNS
+    from study.sim.metrics import METRIC_COLUMNS
 
     assert {"u_hf_power", "u_rate_rms"} <= set(METRIC_COLUMNS)
 
@@ -221,7 +221,7 @@ def test_a_stored_series_says_its_decimation() -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from study.series import decimation_meta, encode_series
+    from study.sim.series import decimation_meta, encode_series
 
     meta = decimation_meta(10, 1e-3)
     record = json.loads(meta["afsmc.decimation"])

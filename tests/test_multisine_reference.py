@@ -1,4 +1,4 @@
-"""study.reference: the multisine reference, the exciting one, and the paper's left as it was."""
+"""afsmc.signals.reference: the multisine and exciting references, the paper's left as it was."""
 
 from __future__ import annotations
 
@@ -8,18 +8,18 @@ import numpy as np
 import pytest
 
 from afsmc.registry import make_controller
-from reports.reference_text import reference_text
-from study.config import ConfigError, parse_config
-from study.manifest_record import json_safe
-from study.reference import (
+from afsmc.signals.reference import (
     EXCITING_REFERENCE,
     PAPER_REFERENCE,
     MultisineReference,
     SinusoidalReference,
     evaluate_reference,
 )
-from study.scenarios import expand_runs
-from study.simulator import SimulationSettings, _reference_samples, _reference_table, simulate
+from reports.render.reference_text import reference_text
+from study.config.study_config import ConfigError, parse_config
+from study.design.scenarios import expand_runs
+from study.sim.simulator import SimulationSettings, _reference_samples, _reference_table, simulate
+from study.store.manifest_record import json_safe
 
 TWO = MultisineReference(
     amplitude=((0.2, -0.05, 0.03), (0.1,)),
@@ -318,7 +318,7 @@ def test_the_report_writes_a_multisine_as_a_sum() -> None:
 
 
 def test_the_python_control_closed_loop_takes_a_multisine() -> None:
-    from study.interop import closed_loop_response, reference_nlsys
+    from study.sim.interop import closed_loop_response, reference_nlsys
 
     system = reference_nlsys(EXCITING_REFERENCE)
     np.testing.assert_array_equal(system.output(1.3, [], []), EXCITING_REFERENCE(1.3))

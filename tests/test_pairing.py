@@ -1,4 +1,4 @@
-"""reports/pairing.py: paired ratios between two conditions of one controller."""
+"""reports/stats/pairing.py: paired ratios between two conditions of one controller."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports.numbers import format_ratio
-from reports.pairing import (
+from reports.render.numbers import format_ratio
+from reports.stats.pairing import (
     MIN_PAIRS_FOR_INTERVAL,
     STUDY_AXES,
     condition_ratio,
@@ -18,7 +18,7 @@ from reports.pairing import (
     ratio_sentence,
     ratio_value_text,
 )
-from reports.statistics import pair_runs
+from reports.stats.statistics import pair_runs
 
 SIDES = ("on the paper plant", "on the rigid plant")
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cli.main import main
-from study.paper import SUMMARY_COLUMNS, run_paper_case, write_paper_data
+from afsmc_study.main import main
+from study.run.paper import SUMMARY_COLUMNS, run_paper_case, write_paper_data
 
 
 @pytest.mark.slow  # the whole command with its four figures, about 2.8 s

@@ -19,7 +19,7 @@ from afsmc.plant import (
     input_matrix,
     mass_matrix,
 )
-from study.simulator import _rk4
+from study.sim.simulator import _rk4
 
 
 def _lagrangian_model():

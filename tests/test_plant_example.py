@@ -27,8 +27,8 @@ from afsmc import registry
 from afsmc.checks import check_controller
 from afsmc.plants import registry as plants
 from afsmc.plants.checks import check_plant
-from cli.main import main
-from study.store import NONDETERMINISTIC_COLUMNS, load_results
+from afsmc_study.main import main
+from study.store.folder import NONDETERMINISTIC_COLUMNS, load_results
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "helicopter"
@@ -169,7 +169,7 @@ def test_the_tutorial_shows_files_that_exist() -> None:
 def _cli(*args: str) -> str:
     """``afsmc-study`` in a new process, as a user runs it (its own module caches)."""
     done = subprocess.run(
-        [sys.executable, "-m", "cli", *args], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "afsmc_study", *args], capture_output=True, text=True, check=False
     )
     assert done.returncode == 0, done.stderr
     return done.stdout
@@ -178,7 +178,7 @@ def _cli(*args: str) -> str:
 @pytest.mark.slow
 def test_an_edited_plugin_plant_recomputes_its_runs(plugin: Path, tmp_path: Path) -> None:
     """A plant is found through an entry point, so the run path never imports it: its own
-    module is a part of every run's fingerprint (study.fingerprint.plant_part), and editing it
+    module is a part of every run's fingerprint (study.store.fingerprint.plant_part), and editing it
     marks every run on it stale."""
     out = str(tmp_path / "study")
     args = ("run", str(CONFIG), "--out", out, "--no-report", "--no-progress", "--jobs", "1")

@@ -22,7 +22,7 @@ from afsmc.plants.registry import (
     unregister_plant,
 )
 from afsmc.registry import make_controller
-from study.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, simulate
 
 
 def test_the_built_in_plants_are_registered_through_the_entry_point_group():
@@ -231,7 +231,7 @@ def test_an_unmeasured_state_reads_zero_and_noise_goes_only_to_its_channel():
 def test_a_runs_fingerprint_holds_its_plants_declaration_and_modules():
     """A plant is found through an entry point, so the run path does not import it: its
     module and its declaration are a part of every run's fingerprint of their own."""
-    from study.fingerprint import describe_change, plant_part
+    from study.store.fingerprint import describe_change, plant_part
 
     arm = plant_part("arm")
     assert {"afsmc.plants.arm", "afsmc.plants.arm_model"} <= set(arm["code"])

@@ -19,8 +19,8 @@ from installed_example import installed_example
 
 from afsmc import registry
 from afsmc.checks import check_controller
-from cli.main import main
-from study.store import NONDETERMINISTIC_COLUMNS, load_results
+from afsmc_study.main import main
+from study.store.folder import NONDETERMINISTIC_COLUMNS, load_results
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "computed_torque"

@@ -17,10 +17,10 @@ from afsmc.checks import check_controller
 from afsmc.controller import N_DIAGNOSTICS, ControllerStep
 from afsmc.python_controller import PythonController, python_kernel, running
 from baselines.lqr import LinearQuadraticRegulator, LQRParameters
-from study.config import parse_config
-from study.metrics import METRIC_COLUMNS
-from study.runner import EXCEPTION_CAUSE, run_study
-from study.simulator import SimulationSettings, simulate
+from study.config.study_config import parse_config
+from study.run.runner import EXCEPTION_CAUSE, run_study
+from study.sim.metrics import METRIC_COLUMNS
+from study.sim.simulator import SimulationSettings, simulate
 
 RTOL = 1e-12
 """Rows of the Python LQR and the kernel LQR agree to this relative tolerance (measured: bit
@@ -203,7 +203,7 @@ def test_threads_each_run_their_own_controller() -> None:
 
 def test_a_python_controller_in_the_python_control_adapter() -> None:
     from afsmc.registry import make_controller
-    from study.interop import closed_loop_response
+    from study.sim.interop import closed_loop_response
 
     python = closed_loop_response(PythonLQR(), T=0.5)
     compiled = closed_loop_response(make_controller("lqr"), T=0.5)

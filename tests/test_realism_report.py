@@ -1,4 +1,4 @@
-"""reports/realism.py: the "Under real conditions" section from a table with known numbers."""
+"""reports/sections/realism.py: "Under real conditions" from a table with known numbers."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import math
 
 import pandas as pd
 
-from reports.data import augment
-from reports.figures import EmbeddedFigure
-from reports.realism import (
+from reports.data.result_set import augment
+from reports.render.figures import EmbeddedFigure
+from reports.sections.realism import (
     condition_frame,
     condition_table,
     findings,
@@ -18,7 +18,7 @@ from reports.realism import (
     paper_case_table,
     realism_blocks,
 )
-from study.scenarios import AXIS_COLUMNS
+from study.design.scenarios import AXIS_COLUMNS
 
 
 def _row(controller, plant, noise, u_max, rms, travel, track=math.inf, success=True):

@@ -13,8 +13,8 @@ import pytest
 
 from afsmc import registry
 from afsmc.adaptive import make_afsmc
-from study.config import parse_config
-from study.validation import ConfigError
+from study.config.study_config import parse_config
+from study.config.validation import ConfigError
 
 BUILTINS = {"afsmc", "fsmc", "lqr", "smc", "smc-boundary"}
 ROOT = Path(__file__).resolve().parents[1]

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from reports.manifest import read_record
-from study.config import ReportConfig, load_config, parse_config
-from study.runner import run_study
-from study.validation import ConfigError
+from reports.data.manifest import read_record
+from study.config.study_config import ReportConfig, load_config, parse_config
+from study.config.validation import ConfigError
+from study.run.runner import run_study
 
 BASE = """
 [study]

@@ -2,7 +2,7 @@
 
 Every figure builder that draws one panel, line or legend entry per controller is drawn on
 synthetic data for the controllers of the bundled default study, with the longest label of
-the bundled configs (default.toml, frontier.toml) added; :mod:`reports.figure_checks` then
+the bundled configs (default.toml, frontier.toml) added; :mod:`reports.render.figure_checks` then
 compares the window extents of the titles, axis labels, tick labels and legend entries with
 each other and with the figure's edges.
 """
@@ -15,14 +15,14 @@ import pytest
 from matplotlib.figure import Figure
 from report_samples import metrics_for, report_labels, series_for
 
-import reports.chattering
-import reports.heatmaps
-import reports.montecarlo
-import reports.roa
-from reports.data import MASS_AXIS, Q0_AXIS, ScenarioAxis
-from reports.figure_checks import text_overlaps, texts_outside
-from reports.figures import EmbeddedFigure
-from reports.tracking import draw_phase, draw_tracking
+import reports.sections.chattering
+import reports.sections.heatmaps
+import reports.sections.montecarlo
+import reports.sections.roa
+from reports.data.result_set import MASS_AXIS, Q0_AXIS, ScenarioAxis
+from reports.render.figure_checks import text_overlaps, texts_outside
+from reports.render.figures import EmbeddedFigure
+from reports.sections.tracking import draw_phase, draw_tracking
 
 
 def test_the_labels_are_the_bundled_ones() -> None:
@@ -50,7 +50,12 @@ def drawn(monkeypatch: pytest.MonkeyPatch) -> list[Figure]:
         figures.append(fig)
         return EmbeddedFigure(key, title, caption, "data:,", float(fig.get_figwidth()))
 
-    for module in (reports.heatmaps, reports.chattering, reports.montecarlo, reports.roa):
+    for module in (
+        reports.sections.heatmaps,
+        reports.sections.chattering,
+        reports.sections.montecarlo,
+        reports.sections.roa,
+    ):
         monkeypatch.setattr(module, "embed", keep)
     return figures
 
@@ -59,13 +64,15 @@ _MASS = ScenarioAxis("mass", "m1 factor", MASS_AXIS, [1.0, 2.0])
 _Q0 = ScenarioAxis("q0", "initial angle (q1_0, q2_0) (rad)", Q0_AXIS, ["(0.2, 0.2)"])
 
 BUILDERS: dict[str, Callable[[list[str]], object]] = {
-    "heatmaps": lambda labels: reports.heatmaps.mass_angle_heatmaps(
+    "heatmaps": lambda labels: reports.sections.heatmaps.mass_angle_heatmaps(
         metrics_for(labels), [_MASS, _Q0]
     ),
-    "chatter-zoom": lambda labels: reports.chattering.zoom_figure(series_for(labels)),
-    "chatter-spectrum": lambda labels: reports.chattering.spectrum_figure(series_for(labels)),
-    "montecarlo-cdf": lambda labels: reports.montecarlo.cdf_figure(metrics_for(labels)),
-    "roa-map": lambda labels: reports.roa.roa_figure(metrics_for(labels)),
+    "chatter-zoom": lambda labels: reports.sections.chattering.zoom_figure(series_for(labels)),
+    "chatter-spectrum": lambda labels: reports.sections.chattering.spectrum_figure(
+        series_for(labels)
+    ),
+    "montecarlo-cdf": lambda labels: reports.sections.montecarlo.cdf_figure(metrics_for(labels)),
+    "roa-map": lambda labels: reports.sections.roa.roa_figure(metrics_for(labels)),
 }
 """Builder name → a call that draws its figures for the given labels."""
 
@@ -85,7 +92,7 @@ def test_paper_figures_have_no_overlapping_text(draw: Callable, axis: int) -> No
 
 
 def test_the_checker_sees_titles_running_into_each_other() -> None:
-    from reports.figures import new_figure, report_style
+    from reports.render.figures import new_figure, report_style
 
     with report_style():
         fig = new_figure(2.0, 4.0)

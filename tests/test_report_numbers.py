@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports.numbers import (
+from reports.render.numbers import (
     column_notation,
     format_change,
     format_column,
@@ -20,9 +20,9 @@ from reports.numbers import (
     format_ratio,
     format_value,
 )
-from reports.reference_text import pi_fraction, reference_text
-from reports.tables import format_number as tables_format_number
-from reports.tables import overall_table, summary_cell
+from reports.render.reference_text import pi_fraction, reference_text
+from reports.render.tables import format_number as tables_format_number
+from reports.render.tables import overall_table, summary_cell
 
 
 @pytest.mark.parametrize(

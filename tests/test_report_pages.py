@@ -2,9 +2,9 @@
 
 A short document of the report's tall figures (the chattering zoom, the region-of-attraction
 map, a phase plot, drawn for the bundled default study's controllers and the longest bundled
-label) goes through the report's own path, :func:`reports.html.render_html` and
-:func:`reports.pdf.layout_pdf`; :func:`reports.page_checks.page_problems` then checks the
-boxes WeasyPrint laid out.
+label) goes through the report's own path, :func:`reports.render.html.render_html` and
+:func:`reports.render.pdf.layout_pdf`; :func:`reports.render.page_checks.page_problems` then checks
+the boxes WeasyPrint laid out.
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ import base64
 import pytest
 from report_samples import metrics_for, report_labels, series_for
 
-from reports import chattering, roa, tracking
-from reports.figures import EmbeddedFigure, embed, new_figure, report_style
-from reports.html import Paragraph, Section, render_html
-from reports.page_checks import page_images, page_problems
-from reports.pdf import layout_pdf
+from reports.render.figures import EmbeddedFigure, embed, new_figure, report_style
+from reports.render.html import Paragraph, Section, render_html
+from reports.render.page_checks import page_images, page_problems
+from reports.render.pdf import layout_pdf
+from reports.sections import chattering, roa, tracking
 
 
 @pytest.fixture(scope="module")

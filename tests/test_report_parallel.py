@@ -1,4 +1,4 @@
-"""reports.parallel: sections built in forked workers are the sections built in order."""
+"""reports.assemble.parallel: sections built in forked workers are the sections built in order."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import warnings
 
 import pytest
 
-from reports.html import Section
-from reports.parallel import build_sections, report_jobs
+from reports.assemble.parallel import build_sections, report_jobs
+from reports.render.html import Section
 from study.errors import UsageError
 
 

@@ -17,14 +17,14 @@ from typing import Any
 import pandas as pd
 import pytest
 
-from cli.main import main
-from reports import report_command
-from reports.manifest import ControllerRecord, StudyRecord
-from reports.report_command import SECTION_KEYS, build_report
-from reports.report_scope import adaptation_pair
-from study.config import parse_config
-from study.config_report import ReportConfig
-from study.runner import run_study
+from afsmc_study.main import main
+from reports.assemble import report as report_command
+from reports.assemble.report import SECTION_KEYS, build_report
+from reports.assemble.scope import adaptation_pair
+from reports.data.manifest import ControllerRecord, StudyRecord
+from study.config.report import ReportConfig
+from study.config.study_config import parse_config
+from study.run.runner import run_study
 
 _SMALL = """
 [[controllers]]
@@ -261,6 +261,6 @@ def test_the_adaptation_pair_is_an_afsmc_and_its_adaptation_off_twin() -> None:
 
 
 def test_the_super_twisting_sample_period_table_is_in_the_html_only() -> None:
-    from reports.super_twisting import _sweep_table
+    from reports.sections.super_twisting import _sweep_table
 
     assert _sweep_table([]).in_pdf is False  # its figure and sentences carry it in the PDF

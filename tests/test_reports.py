@@ -17,14 +17,14 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from cli.main import main
-from reports.data import load_result_set, nominal_run_ids, scenario_axes
-from reports.pdf import write_pdf
-from reports.report_command import SECTION_KEYS, build_report
+from afsmc_study.main import main
+from reports.assemble.report import SECTION_KEYS, build_report
+from reports.data.result_set import load_result_set, nominal_run_ids, scenario_axes
+from reports.render.pdf import write_pdf
+from reports.render.tables import format_number, summary_cell
 from reports.style import controller_order
-from reports.tables import format_number, summary_cell
-from study.config import parse_config
-from study.runner import run_study
+from study.config.study_config import parse_config
+from study.run.runner import run_study
 
 _CONTROLLERS = """
 [[controllers]]
@@ -278,7 +278,7 @@ def test_summary_cell_median_and_iqr() -> None:
 
 
 def test_gain_alignment_is_one_at_the_origin_and_the_issue_value():
-    from reports.gain_alignment import alignment_sentence, lambda_min
+    from reports.sections.gain_alignment import alignment_sentence, lambda_min
 
     assert lambda_min(0.0, 0.0) == pytest.approx(1.0)
     assert lambda_min(0.6, -0.6) == pytest.approx(0.42, abs=0.01)  # the issue's value
@@ -290,7 +290,7 @@ def test_gain_alignment_is_one_at_the_origin_and_the_issue_value():
 
 
 def test_gain_effects_pair_the_ablation_by_scenario():
-    from reports.ablation_pairs import gain_effects
+    from reports.sections.ablation_pairs import gain_effects
 
     rows = []
     for scale, factor, last in ((0.0, 1.0, 1.0), (100.0, 0.9, 1.2)):
@@ -315,7 +315,7 @@ def test_gain_effects_pair_the_ablation_by_scenario():
 
 
 def test_failure_list_shows_every_failed_run_grouped_by_controller_and_cause():
-    from reports.failures import failure_list
+    from reports.sections.failures import failure_list
 
     n = 50
     df = pd.DataFrame(
@@ -335,7 +335,7 @@ def test_failure_list_shows_every_failed_run_grouped_by_controller_and_cause():
 
 
 def test_reference_material_is_collapsed_in_the_html_and_left_out_of_the_pdf() -> None:
-    from reports.html import Paragraph, Preformatted, Section, render_html
+    from reports.render.html import Paragraph, Preformatted, Section, render_html
 
     sections = [
         Section("verdict", "Verdict").add(Paragraph("the finding")),

@@ -1,4 +1,4 @@
-"""reports.pareto: paired counts, the test-set front, the chosen and equal-effort tables."""
+"""reports.sections.pareto: paired counts, test-set front, the chosen and equal-effort tables."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from reports.html import Paragraph
-from reports.pareto import (
+from reports.render.html import Paragraph
+from reports.sections.pareto import (
     _front,
     beats_reference,
     chosen_table,
@@ -17,7 +17,7 @@ from reports.pareto import (
     paired_paragraph,
     pareto_figure,
 )
-from study.tune_choice import NO_POINT, choose_points
+from study.tune.choice import NO_POINT, choose_points
 
 
 def _metrics() -> pd.DataFrame:
@@ -194,7 +194,7 @@ def test_figure_and_section() -> None:
 
 
 def test_pairs_never_join_runs_of_different_plants_or_tracks() -> None:
-    from reports.pareto import PAIR_KEYS, beats_reference
+    from reports.sections.pareto import PAIR_KEYS, beats_reference
 
     assert {"plant", "track_limit", "scenario"} <= set(PAIR_KEYS)
     rows = [

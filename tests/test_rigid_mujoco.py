@@ -32,7 +32,7 @@ import sympy as sp
 from afsmc import rigid_plant
 from afsmc.controller import Controller
 from afsmc.plant import NOMINAL, PendulumParameters
-from study.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, simulate
 
 mujoco = pytest.importorskip("mujoco") if not os.environ.get("CI") else __import__("mujoco")
 

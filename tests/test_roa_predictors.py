@@ -10,10 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports import gain_predictors as gp
-from reports import roa_interventions as ri
-from reports.data import ResultSet
-from reports.gain_alignment import lambda_min, success_auc
+from reports.data.result_set import ResultSet
+from reports.sections import gain_predictors as gp
+from reports.sections import roa_interventions as ri
+from reports.sections.gain_alignment import lambda_min, success_auc
 
 ANGLES = (-0.6, -0.3, 0.0, 0.3, 0.6)
 

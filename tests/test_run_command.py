@@ -1,4 +1,4 @@
-"""cli.run: which studies ``afsmc-study run`` runs, where, and what it prints last."""
+"""afsmc_study.run: which studies ``afsmc-study run`` runs, where, and what it prints last."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ from typing import Any
 import pandas as pd
 import pytest
 
-from cli import run as run_command
-from cli.main import main
-from study.config import StudyConfig
-from study.runner import StudySummary
+from afsmc_study import run as run_command
+from afsmc_study.main import main
+from study.config.study_config import StudyConfig
+from study.run.runner import StudySummary
 
 
 @pytest.fixture
@@ -94,7 +94,7 @@ def test_one_config_by_name(recorded: list[tuple[str, Any]]) -> None:
 
 
 def test_the_report_is_built_by_the_reports_package() -> None:
-    from reports.report_command import build_report
+    from reports.assemble.report import build_report
 
     assert run_command._report_builder() is build_report
 

@@ -1,4 +1,4 @@
-"""study.runner and study.store: same table whatever the jobs, failures recorded, resume."""
+"""study.run.runner, study.store.folder: same table whatever the jobs, failures recorded, resume."""
 
 from __future__ import annotations
 
@@ -21,14 +21,14 @@ import pytest
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
 from afsmc.registry import available_controllers, make_controller
-from cli.main import main
-from study import execution
-from study.config import parse_config
-from study.metrics import METRIC_COLUMNS
-from study.runner import EXCEPTION_CAUSE, execute_run, run_study
-from study.scenarios import SCENARIO_COLUMNS, expand_runs
-from study.simulator import simulate
-from study.store import NONDETERMINISTIC_COLUMNS, load_results, load_timeseries
+from afsmc_study.main import main
+from study.config.study_config import parse_config
+from study.design.scenarios import SCENARIO_COLUMNS, expand_runs
+from study.run import execution
+from study.run.runner import EXCEPTION_CAUSE, execute_run, run_study
+from study.sim.metrics import METRIC_COLUMNS
+from study.sim.simulator import simulate
+from study.store.folder import NONDETERMINISTIC_COLUMNS, load_results, load_timeseries
 
 
 def pendulum_controllers() -> list[str]:
@@ -243,7 +243,7 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
     command = [
         sys.executable,
         "-m",
-        "cli",
+        "afsmc_study",
         "run",
         str(config_file),
         "--out",

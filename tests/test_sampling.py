@@ -1,13 +1,13 @@
-"""Monte Carlo scenarios: seeded Latin-hypercube draws and their validation (study.sampling)."""
+"""Monte Carlo scenarios: seeded Latin-hypercube draws, their validation (study.config.sampling)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from study.config import ConfigError, load_config, parse_config
-from study.sampling import DIMENSIONS, FIXED, parse_sampling, sampled_scenarios
-from study.validation import Where
+from study.config.sampling import DIMENSIONS, FIXED, parse_sampling, sampled_scenarios
+from study.config.study_config import ConfigError, load_config, parse_config
+from study.config.validation import Where
 
 BASE = '[[controllers]]\nname = "lqr"\n[simulation]\nT = 1.0\n'
 

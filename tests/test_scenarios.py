@@ -1,4 +1,4 @@
-"""study.scenarios: the run matrix is complete, ordered, and its run ids are stable."""
+"""study.design.scenarios: the run matrix is complete, ordered, and its run ids are stable."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import re
 import pytest
 
 from afsmc.registry import available_controllers, make_controller
-from study.config import ConfigError, load_config, parse_config
-from study.scenarios import SCENARIO_COLUMNS, expand_runs
+from study.config.study_config import ConfigError, load_config, parse_config
+from study.design.scenarios import SCENARIO_COLUMNS, expand_runs
 
 TEXT = """
 [study]

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from study.disturbances import Disturbance
-from study.random_signals import counter_normal
-from study.reference import PAPER_REFERENCE, SinusoidalReference
+from afsmc.signals.disturbances import Disturbance
+from afsmc.signals.random_signals import counter_normal
+from afsmc.signals.reference import PAPER_REFERENCE, SinusoidalReference
 
 
 def test_paper_reference_is_the_printed_one():

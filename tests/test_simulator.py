@@ -13,7 +13,7 @@ from afsmc.controller import Controller
 from afsmc.plant import NOMINAL
 from afsmc.plant_models import centre_of_mass_of, model_code
 from study import Disturbance, SimulationSettings, simulate
-from study.metrics import compute_metrics
+from study.sim.metrics import compute_metrics
 
 
 @numba.njit
@@ -234,7 +234,7 @@ def test_the_rigid_plant_is_a_different_plant_with_the_same_upright():
 @pytest.mark.parametrize("substeps", [1, 3])
 def test_a_tabled_noise_disturbance_is_bit_identical_to_evaluating_it(monkeypatch, substeps):
     """The noise's stage values are computed once per grid and reused: same run, bit for bit."""
-    from study import simulator
+    from study.sim import simulator
 
     noise = Disturbance(kind="noise", amplitude=(0.05, 0.05), cutoff=10.0, seed=3)
     settings = SimulationSettings(T=0.5, Ts=1e-3, substeps=substeps)
@@ -264,8 +264,8 @@ def test_the_reference_is_evaluated_once_per_grid_and_shared_read_only(monkeypat
     """Every sample's reference comes from one table per grid: the same bits as evaluating it
     at t_k = k Ts, shared by the runs (read-only views), and the loop without the table (a
     grid longer than the table limit) computes the same run."""
-    from study import simulator
-    from study.reference import PAPER_REFERENCE
+    from afsmc.signals.reference import PAPER_REFERENCE
+    from study.sim import simulator
 
     settings = SimulationSettings(T=0.5)
     first = simulate(make_controller("lqr"), settings=settings)
@@ -286,7 +286,7 @@ def test_the_reference_is_evaluated_once_per_grid_and_shared_read_only(monkeypat
 def test_tabled_measurement_noise_is_bit_identical_to_drawing_it(monkeypatch):
     """The noise's normals are drawn once per seed and grid; the loop's own draws (past the
     table limit) give the same run; another seed gives other numbers."""
-    from study import simulator
+    from study.sim import simulator
 
     settings = SimulationSettings(T=0.5, noise_q=1e-3, noise_qdot=1e-2, noise_seed=11)
     controller = make_controller("afsmc")

@@ -6,6 +6,7 @@ import numpy as np
 
 from afsmc.decoupling import decoupled_control
 from afsmc.plant import NOMINAL, drift_and_gain
+from afsmc.signals.reference import PAPER_REFERENCE
 from afsmc.sliding import (
     blend_nonzero,
     hitting_control,
@@ -14,8 +15,7 @@ from afsmc.sliding import (
     sliding_variable,
     switching,
 )
-from study.reference import PAPER_REFERENCE
-from study.simulator import _rk4
+from study.sim.simulator import _rk4
 
 
 def test_sliding_variable_of_eq_5_with_and_without_integral():

@@ -6,11 +6,11 @@ import pytest
 
 from afsmc.registry import make_controller
 from baselines.super_twisting import DESIGN_BOX, MO_BOX
-from reports.figures import EmbeddedFigure
-from reports.html import Paragraph
-from reports.sta_sweep import loglog_slope, ts_sweep
-from reports.sta_visited import Box, box_scenarios, check_box, visited_boxes
-from reports.tables import Table
+from reports.render.figures import EmbeddedFigure
+from reports.render.html import Paragraph
+from reports.render.tables import Table
+from reports.sections.sta_sweep import loglog_slope, ts_sweep
+from reports.sections.sta_visited import Box, box_scenarios, check_box, visited_boxes
 
 
 def _worst_start() -> list:
@@ -83,7 +83,7 @@ def test_sta_tail_rms_goes_as_ts_squared_and_tv_does_not_change() -> None:
 
 @pytest.mark.slow
 def test_blocks_are_generated() -> None:
-    from reports.super_twisting import super_twisting_blocks
+    from reports.sections.super_twisting import super_twisting_blocks
 
     blocks = super_twisting_blocks()
     assert [type(b) for b in blocks] == [

@@ -15,9 +15,9 @@ from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID
 from afsmc.nominal_fit import FIT_SEED, fit_nominal_model, model_targets, sample_region
 from afsmc.plant import NOMINAL, drift_and_gain
-from study import fingerprint
-from study.reference import PAPER_REFERENCE
-from study.simulator import SimulationSettings, simulate
+from afsmc.signals.reference import PAPER_REFERENCE
+from study.sim.simulator import SimulationSettings, simulate
+from study.store import fingerprint
 
 N = PAPER_GRID.n_rules
 SHORT = SimulationSettings(T=0.5)

@@ -1,4 +1,4 @@
-"""Paired statistics on data with known answers (reports.statistics)."""
+"""Paired statistics on data with known answers (reports.stats.statistics)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from reports import statistics as st
+from reports.stats import statistics as st
 
 
 def _table(a_values, b_values, a_ok=None, b_ok=None) -> pd.DataFrame:

@@ -1,4 +1,4 @@
-"""study.store: a results folder whose numbers match what it says made them (issue 10)."""
+"""study.store.folder: a results folder whose numbers match what it says made them (issue 10)."""
 
 from __future__ import annotations
 
@@ -21,13 +21,12 @@ from parquet_damage import flip_value_byte
 
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
-from cli.main import main
-from study import fingerprint
-from study.config import parse_config
+from afsmc_study.main import main
+from study.config.study_config import parse_config
 from study.errors import StudyInterruptedError, UsageError
-from study.lock import FolderInUseError, FolderLock
-from study.runner import run_study
-from study.store import (
+from study.run.runner import run_study
+from study.store import fingerprint
+from study.store.folder import (
     NONDETERMINISTIC_COLUMNS,
     IncompleteFolderError,
     ResultStore,
@@ -36,6 +35,7 @@ from study.store import (
     load_timeseries,
     require_complete,
 )
+from study.store.lock import FolderInUseError, FolderLock
 
 
 def text(
@@ -123,7 +123,7 @@ def test_runs_carry_their_fingerprint(reference: tuple[Path, Any]) -> None:
     )
     assert "baselines.fuzzy_smc" in fsmc_parts["code"]
     assert "baselines.fuzzy_smc" not in parts["code"]  # afsmc runs do not depend on it
-    for module in ("afsmc.adaptive", "afsmc.plant", "study.simulator", "study.metrics"):
+    for module in ("afsmc.adaptive", "afsmc.plant", "study.sim.simulator", "study.sim.metrics"):
         assert module in parts["code"]
     summary = json.loads((out / "manifest.json").read_text())["fingerprints"]
     assert set(summary["controllers"]) == {"afsmc", "fsmc"}
@@ -235,7 +235,7 @@ def test_interrupted_rerun_of_a_changed_config_is_refused(
 def held_by_another_process(folder: Path) -> Iterator[int]:
     """The lock of ``folder`` held by a child process for the block; yields its pid."""
     code = (
-        "import sys, time; from pathlib import Path; from study.lock import FolderLock; "
+        "import sys, time; from pathlib import Path; from study.store.lock import FolderLock; "
         "FolderLock(Path(sys.argv[1])); print('locked', flush=True); time.sleep(120)"
     )
     child = subprocess.Popen(
@@ -258,7 +258,7 @@ def test_a_lock_is_reentrant_within_a_process_and_exclusive_across(tmp_path: Pat
     outer, inner = FolderLock(folder), FolderLock(folder)  # one process: one flock, counted
     inner.release()
     code = (
-        "import sys; from pathlib import Path; from study.lock import FolderLock; "
+        "import sys; from pathlib import Path; from study.store.lock import FolderLock; "
         "FolderLock(Path(sys.argv[1]))"
     )
     refused = subprocess.run(
@@ -391,7 +391,7 @@ def test_a_full_disk_is_named_with_its_file_and_the_study_resumes(
 ) -> None:
     import errno
 
-    import study.store as store_module
+    import study.store.folder as store_module
 
     config = tmp_path / "tiny.toml"
     config.write_text(

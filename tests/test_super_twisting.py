@@ -20,7 +20,7 @@ from baselines.super_twisting import (
     moreno_osorio_gains,
     perturbation_rate_bound,
 )
-from study.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, simulate
 
 
 def test_condition_reduces_to_the_1998_form_and_rejects_weak_gains() -> None:

@@ -1,7 +1,7 @@
 """A results folder is read only verified ("Trust, second pass").
 
-The consolidated table against the manifest's record of it (study.metrics_table), and the
-folder's files within their limits (study.folder_limits).
+The consolidated table against the manifest's record of it (study.store.metrics_table), and the
+folder's files within their limits (study.store.folder_limits).
 """
 
 from __future__ import annotations
@@ -19,12 +19,12 @@ import pyarrow as pa
 import pytest
 from parquet_damage import flip_value_byte, rewrite
 
-from cli.main import main
-from study.config import parse_config
+from afsmc_study.main import main
+from study.config.study_config import parse_config
 from study.errors import StudyInterruptedError
-from study.folder_limits import MAX_MANIFEST_BYTES, MAX_TIMESERIES_BYTES, FolderLimitError
-from study.runner import run_study
-from study.store import ResultStore, load_results, load_timeseries
+from study.run.runner import run_study
+from study.store.folder import ResultStore, load_results, load_timeseries
+from study.store.folder_limits import MAX_MANIFEST_BYTES, MAX_TIMESERIES_BYTES, FolderLimitError
 
 COMMANDS = ("check", "findings", "report")
 

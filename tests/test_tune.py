@@ -11,14 +11,14 @@ import pyarrow as pa
 import pytest
 from parquet_damage import flip_value_byte, rewrite
 
-from cli.main import main
-from reports.pareto import load_tune_table
-from study.config import parse_config
-from study.recorded_table import DamagedTableError
-from study.tune import tune
-from study.tune_config import load_tune_config, parse_tune_config
-from study.tuned_params import apply_tuned, read_tuned
-from study.validation import ConfigError
+from afsmc_study.main import main
+from reports.sections.pareto import load_tune_table
+from study.config.study_config import parse_config
+from study.config.validation import ConfigError
+from study.store.recorded_table import DamagedTableError
+from study.tune.config import load_tune_config, parse_tune_config
+from study.tune.search import tune
+from study.tune.tuned_params import apply_tuned, read_tuned
 
 TINY = """
 [tune]
@@ -425,9 +425,9 @@ def test_a_base_that_is_not_a_study_config_is_named_not_echoed(
 
 
 def test_the_tune_schema_declares_exactly_the_parsers_keys() -> None:
-    from study import tune_config
-    from study.config_schema import render_rst
-    from study.tune_schema import TUNE_SCHEMA
+    from study.config.schema import render_rst
+    from study.tune import config as tune_config
+    from study.tune.schema import TUNE_SCHEMA
 
     keys = {table.path: sorted(table.key_names) for table in TUNE_SCHEMA}
     assert keys == {

@@ -1,4 +1,4 @@
-"""study.tune_choice: the chosen points depend on the validation columns and never on the test.
+"""study.tune.choice: the chosen points depend on the validation columns and never on the test.
 
 Synthetic tune tables (three controllers, three seeds, random objectives): perturbing every
 test column arbitrarily leaves every choice as it was, while a change of one validation value
@@ -15,8 +15,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from study.config import parse_config
-from study.tune_choice import (
+from study.config.study_config import parse_config
+from study.config.validation import ConfigError
+from study.tune.choice import (
     NO_CAP,
     NO_POINT,
     choose_points,
@@ -24,9 +25,8 @@ from study.tune_choice import (
     seed_choices,
     tuned_summary,
 )
-from study.tune_config import load_tune_config
-from study.tuned_params import apply_tuned, read_tuned, write_tuned
-from study.validation import ConfigError
+from study.tune.config import load_tune_config
+from study.tune.tuned_params import apply_tuned, read_tuned, write_tuned
 
 SEEDS = (11, 12, 13)
 CAP = 100.0

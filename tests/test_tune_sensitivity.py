@@ -1,4 +1,4 @@
-"""study.tune_sensitivity: every searched parameter of the bundled tune configs matters.
+"""study.tune.sensitivity: every searched parameter of the bundled tune configs matters.
 
 The check flags the AFSMC's adaptation_scale (so it can fail) and none of the bundled
 dimensions (the slow lane evaluates both bundled configs, about 10 s).
@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from cli.main import main
-from study.tune_config import load_tune_config, parse_tune_config
-from study.tune_sensitivity import inert_dimensions
+from afsmc_study.main import main
+from study.tune.config import load_tune_config, parse_tune_config
+from study.tune.sensitivity import inert_dimensions
 
 ADAPTATION = """
 [tune]

@@ -1,4 +1,4 @@
-"""Independent units: pseudo-replicated scenarios count once (reports.units, reports.statistics)."""
+"""Independent units: pseudo-replicated scenarios count once (reports.stats.units, .statistics)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from reports import statistics as st
-from reports import units
+from reports.stats import statistics as st
+from reports.stats import units
 
 
 def _grid(n_cells: int, angles: tuple[float, ...], *, angle_matters: bool = False) -> pd.DataFrame:

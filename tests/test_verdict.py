@@ -1,12 +1,12 @@
-"""The verdict on a small synthetic table (reports.verdict)."""
+"""The verdict on a small synthetic table (reports.sections.verdict)."""
 
 from __future__ import annotations
 
 import pandas as pd
 import pytest
 
-from reports.conditions import condition_groups
-from reports.verdict import improvement_table, verdict, verdict_table
+from reports.sections.verdict import improvement_table, verdict, verdict_table
+from reports.stats.conditions import condition_groups
 
 
 def _table() -> pd.DataFrame:

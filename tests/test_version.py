@@ -6,8 +6,8 @@ import importlib.metadata
 
 import pytest
 
-from cli.main import main
-from study.provenance import code_version
+from afsmc_study.main import main
+from study.store.provenance import code_version
 
 
 def test_version_prints_package_and_code_version(capsys: pytest.CaptureFixture[str]) -> None:

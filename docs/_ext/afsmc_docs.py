@@ -1,9 +1,9 @@
 """Sphinx directives that render tables straight from the code, so they are written once.
 
 ``config-reference``
-    every table and key of a study config (:data:`study.config_schema.SCHEMA`);
+    every table and key of a study config (:data:`study.config.schema.SCHEMA`);
 ``tune-config-reference``
-    every table and key of a tune config (:data:`study.tune_schema.TUNE_SCHEMA`);
+    every table and key of a tune config (:data:`study.tune.schema.TUNE_SCHEMA`);
 ``deviations-table``
     every deviation from the paper (:data:`afsmc.deviations.DEVIATIONS`);
 ``controller-table``
@@ -58,15 +58,15 @@ def _list_table(header: list[str], rows: list[list[str]], widths: str) -> str:
 
 class ConfigReference(_RstDirective):
     def text(self) -> str:
-        from study.config_schema import render_rst
+        from study.config.schema import render_rst
 
         return render_rst()
 
 
 class TuneConfigReference(_RstDirective):
     def text(self) -> str:
-        from study.config_schema import render_rst
-        from study.tune_schema import TUNE_SCHEMA
+        from study.config.schema import render_rst
+        from study.tune.schema import TUNE_SCHEMA
 
         return render_rst(TUNE_SCHEMA)
 

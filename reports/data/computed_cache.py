@@ -1,0 +1,124 @@
+"""Numbers a report section computes itself, kept once per version of the code that makes them.
+
+Some sections simulate on their own, independently of any results folder (the super-twisting
+certificate and sample-period sweep, :mod:`reports.sections.super_twisting`). Their numbers are
+deterministic, so :func:`cached_numbers` keeps them in a JSON file keyed by a fingerprint of
+everything that makes them: the source of every module the controller's runs reach
+(:func:`study.store.fingerprint.code_hashes`), of the named report modules, the versions of the
+numeric packages and any extra parts. A changed key, a file that does not parse or one whose
+key differs is computed again. JSON keeps every float exactly (it writes the shortest
+representation that reads back to the same double), and ±inf and NaN too. The file is
+``$XDG_CACHE_HOME/afsmc-study/<name>/<key>.json`` (default ``~/.cache``);
+``AFSMC_STUDY_NO_CACHE=1`` turns the cache off, as for the learning section
+(:mod:`reports.sections.learning_cache`).
+
+The key says what made the numbers, not what they are: the file also holds the SHA-256 of the
+value's canonical JSON (sorted keys), written with it and checked when it is read. A file
+whose value no longer matches it is computed again with one :class:`CacheContentWarning`
+naming it; its numbers are never shown.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import sys
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from afsmc.controller import Controller
+from study.store.fingerprint import NUMERIC_PACKAGES, code_hashes
+from study.store.folder import write_bytes_atomic
+from study.store.provenance import package_version
+
+__all__ = ["CacheContentWarning", "cache_folder", "cached_numbers", "computed_key", "value_sha256"]
+
+
+class CacheContentWarning(UserWarning):
+    """A cache entry whose content differs from the hash written with it (recomputed)."""
+
+
+def value_sha256(value: Any) -> str:
+    """SHA-256 of ``value``'s canonical JSON (sorted keys, the floats' shortest repr)."""
+    return hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()
+
+
+def computed_key(
+    controllers: Sequence[Controller], modules: Sequence[str], extra: Mapping[str, Any]
+) -> str:
+    """SHA-256 of what makes the numbers: code, package versions and ``extra``.
+
+    Parameters
+    ----------
+    controllers : sequence of Controller
+        Controllers whose runs make the numbers (their module closures are hashed).
+    modules : sequence of str
+        Further modules (already imported) whose source makes them, e.g. the report module.
+    extra : mapping
+        Anything else the numbers depend on (JSON-serialisable).
+    """
+    code: dict[str, str] = {}
+    for controller in controllers:
+        code.update(code_hashes(controller))
+    for name in (*modules, __name__):  # this module: its layout makes the file
+        code[name] = hashlib.sha256(Path(str(sys.modules[name].__file__)).read_bytes()).hexdigest()
+    parts = {
+        "code": code,
+        "packages": {name: package_version(name) for name in NUMERIC_PACKAGES},
+        "extra": extra,
+    }
+    return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def cache_folder(name: str) -> Path:
+    """``$XDG_CACHE_HOME/afsmc-study/<name>`` (default ``~/.cache``): one folder per kind."""
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    return base / "afsmc-study" / name
+
+
+def _file(name: str, key: str) -> Path:
+    return cache_folder(name) / f"{key[:32]}.json"
+
+
+def cached_numbers(name: str, key: str, compute: Callable[[], Any]) -> Any:
+    """The JSON-serialisable value ``compute()`` returns: read back when the key is current.
+
+    Parameters
+    ----------
+    name : str
+        The cache's folder (one per kind of numbers).
+    key : str
+        :func:`computed_key` of what makes them.
+    compute : callable
+        Returns the value (lists, dicts, str, float, int, bool, None); called only when no
+        current copy reads back.
+
+    Returns
+    -------
+    Any
+        The value, equal to what ``compute`` returns (tuples come back as lists).
+    """
+    if os.environ.get("AFSMC_STUDY_NO_CACHE"):
+        return compute()
+    path = _file(name, key)
+    with contextlib.suppress(OSError, ValueError, KeyError, TypeError, AttributeError):
+        stored = json.loads(path.read_text(encoding="utf-8"))
+        if stored["key"] == key:
+            if stored.get("sha256") == value_sha256(stored["value"]):
+                return stored["value"]
+            warnings.warn(
+                f"{path}: cached numbers differ from the SHA-256 stored with them (edited "
+                "after they were written); computed again, not shown",
+                CacheContentWarning,
+                stacklevel=2,
+            )
+    value = json.loads(json.dumps(compute()))  # as it reads back: tuples as lists, keys str
+    text = json.dumps({"key": key, "value": value, "sha256": value_sha256(value)})
+    with contextlib.suppress(OSError):  # a read-only home: the report is built all the same
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_bytes_atomic(path, text.encode("utf-8"))
+    return json.loads(text)["value"]

@@ -1,0 +1,128 @@
+"""(e) of ``afsmc-study bench``: what a stored run costs besides its simulation.
+
+A study of many short runs (default 10,000 runs of 10 samples of ``smc`` on the paper's
+pendulum: the simulation is a small part of each) is timed three ways, one process, wall
+time, one after the other:
+
+* **simulation**: each run's controller built (once, as the runner caches it) and simulated,
+  :func:`study.run.execution.simulate_spec`, nothing else;
+* **executed**: :func:`study.run.execution.execute_stored`, as a worker runs it: the simulation,
+  the metrics and the time series encoded as its file's bytes;
+* **stored**: :func:`study.run.runner.run_study` into a fresh folder: the above, the run and series
+  files written and verified, fingerprints, the consolidated table and the manifest.
+
+The per-run overhead is (stored − simulation) / runs; its two parts, the worker's
+(executed − simulation) and the store's (stored − executed), are printed beside it, with the
+number of files the folder holds.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from study.config.study_config import StudyConfig, parse_config
+from study.design.scenarios import expand_runs
+from study.run.execution import build_controller, execute_stored, simulate_spec
+from study.run.runner import run_study
+
+__all__ = ["OverheadFigures", "measure_overhead", "overhead_config", "print_overhead"]
+
+
+def overhead_config(runs: int) -> StudyConfig:
+    """A study of at least ``runs`` short runs (10 samples each), all distinct scenarios.
+
+    Parameters
+    ----------
+    runs : int
+        The least number of runs (≥ 1); the grid is k pendulum masses × m initial angles with
+        k = ⌈√runs⌉, m = ⌈runs / k⌉.
+
+    Returns
+    -------
+    StudyConfig
+
+    Raises
+    ------
+    ValueError
+        If ``runs`` < 1.
+    """
+    if runs < 1:
+        raise ValueError(f"runs: got {runs}, expected an integer ≥ 1")
+    k = math.isqrt(runs - 1) + 1
+    m = -(-runs // k)
+    masses = ", ".join(f"{0.5 + 1.5 * i / k:.6f}" for i in range(k))
+    angles = ", ".join(f"[{0.5 * j / m:.6f}, {-0.5 * j / m:.6f}]" for j in range(m))
+    text = (
+        '[study]\nname = "bench-overhead"\nseed = 1\n'
+        '[[controllers]]\nname = "smc"\n'
+        "[simulation]\nT = 0.01\nTs = 0.001\n"
+        f"[axes]\nmass = {{ m1 = [{masses}] }}\ninitial_angles = [{angles}]\n"
+    )
+    return parse_config(text, file="bench-overhead.toml")
+
+
+@dataclass(frozen=True)
+class OverheadFigures:
+    """Wall seconds of the three timings of the module docstring, and what they cover."""
+
+    runs: int
+    simulation: float
+    executed: float
+    stored: float
+    files: int
+
+    def per_run_ms(self, seconds: float) -> float:
+        """``seconds`` per run, in ms."""
+        return 1e3 * seconds / self.runs
+
+
+def measure_overhead(runs: int = 10_000) -> OverheadFigures:
+    """Time :func:`overhead_config`'s study three ways (module docstring).
+
+    Parameters
+    ----------
+    runs : int
+        The least number of runs (the grid may hold a few more).
+
+    Returns
+    -------
+    OverheadFigures
+    """
+    config = overhead_config(runs)
+    specs = expand_runs(config)
+    for spec in specs[:20]:  # not timed: the compiled loop loaded, the controller built
+        execute_stored(spec)
+    start = time.perf_counter()
+    for spec in specs:
+        simulate_spec(build_controller(spec.controller.name, spec.controller.params), spec)
+    simulation = time.perf_counter() - start
+    start = time.perf_counter()
+    for spec in specs:
+        execute_stored(spec)
+    executed = time.perf_counter() - start
+    with tempfile.TemporaryDirectory(prefix="afsmc-bench-") as folder:
+        out = Path(folder) / "study"
+        start = time.perf_counter()
+        run_study(config, out, jobs=1, progress=False, note=lambda _: None)
+        stored = time.perf_counter() - start
+        files = sum(1 for path in out.rglob("*") if path.is_file())
+    return OverheadFigures(len(specs), simulation, executed, stored, files)
+
+
+def print_overhead(runs: int = 10_000) -> OverheadFigures:
+    """Measure (:func:`measure_overhead`) and print figure (e); returns the figures."""
+    f = measure_overhead(runs)
+    print(
+        f"(e) per-run overhead at {f.runs:,} short runs (smc, 10 samples each, one process, "
+        f"wall): simulation {f.per_run_ms(f.simulation):.3f} ms/run; executed as a worker "
+        f"(+ metrics, series encoded) {f.per_run_ms(f.executed):.3f} ms/run; stored by "
+        f"run_study {f.per_run_ms(f.stored):.3f} ms/run → overhead besides the simulation "
+        f"{f.per_run_ms(f.stored - f.simulation):.3f} ms/run (worker "
+        f"{f.per_run_ms(f.executed - f.simulation):.3f}, store "
+        f"{f.per_run_ms(f.stored - f.executed):.3f}); the folder holds {f.files:,} files"
+    )
+    return f

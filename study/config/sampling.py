@@ -1,0 +1,196 @@
+"""Monte Carlo scenarios: seeded Latin-hypercube draws over declared ranges (``[sampling]``).
+
+A ``[sampling]`` table of a study config draws ``n`` scenarios with
+:class:`scipy.stats.qmc.LatinHypercube` (seeded: the same ``seed`` gives the same draws, bit
+for bit) over these dimensions, each a declared range ``[low, high]`` (equal ends fix it)::
+
+    [sampling]
+    n = 48                          # draws
+    seed = 11                       # seeds the Latin hypercube
+    m0 = [0.8, 1.2]                 # carriage-mass factor
+    m1 = [0.5, 2.0]                 # pendulum-mass factor
+    l = [0.8, 1.2]                  # length factor
+    amplitude = [0.0, 0.3]          # sinusoidal torque disturbance, N·m (same on q1 and q2)
+    frequency = [0.1, 2.0]          # its frequency, Hz
+    phase = [0.0, 6.283185307179586]  # its phase, rad
+    q1_0 = [-0.5, 0.5]              # initial angles, rad
+    q2_0 = [-0.5, 0.5]
+
+Dimensions left out keep the value of :data:`FIXED` (the nominal plant, no disturbance, the
+paper's initial angles). Each draw becomes an explicit scenario (``study.config.axes.
+ExplicitScenario``) labelled ``mc-0000``, ``mc-0001``, … run by every controller, so the
+scenario expansion and the run ids need nothing new.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.stats import qmc
+
+from study.config.axes import (
+    DisturbanceEntry,
+    ExplicitScenario,
+    MassEntry,
+    NoiseEntry,
+)
+from study.config.validation import MAX_RUNS, MAX_SEED, Where, check_int, check_number, check_table
+
+__all__ = [
+    "DIMENSIONS",
+    "FIXED",
+    "SAMPLING_KEYS",
+    "SamplingConfig",
+    "parse_sampling",
+    "sampled_scenarios",
+]
+
+DIMENSIONS: dict[str, tuple[str, float, float]] = {
+    "m0": ("carriage-mass factor", 0.0, math.inf),
+    "m1": ("pendulum-mass factor", 0.0, math.inf),
+    "l": ("length factor", 0.0, math.inf),
+    "amplitude": ("disturbance amplitude, N·m", 0.0, math.inf),
+    "frequency": ("disturbance frequency, Hz", 0.0, math.inf),
+    "phase": ("disturbance phase, rad", -2 * math.pi, 2 * math.pi),
+    "q1_0": ("initial angle q1, rad", -math.pi / 2, math.pi / 2),
+    "q2_0": ("initial angle q2, rad", -math.pi / 2, math.pi / 2),
+}
+"""Sampled dimension → (meaning, smallest and largest allowed value)."""
+
+FIXED = {
+    "m0": 1.0,
+    "m1": 1.0,
+    "l": 1.0,
+    "amplitude": 0.0,
+    "frequency": 0.5,
+    "phase": 0.0,
+    "q1_0": 0.2,
+    "q2_0": 0.2,
+}
+"""Value of a dimension that the ``[sampling]`` table does not name."""
+
+SAMPLING_KEYS = ("n", "seed", *DIMENSIONS)
+"""The keys a ``[sampling]`` table accepts."""
+
+LABEL = "mc-{:04d}"
+
+
+@dataclass(frozen=True)
+class SamplingConfig:
+    """A validated ``[sampling]`` table: draws, seed, and the range of every dimension."""
+
+    n: int
+    seed: int
+    ranges: tuple[tuple[str, float, float], ...]
+
+    def draws(self) -> np.ndarray:
+        """The (n, 8) array of draws, columns in :data:`DIMENSIONS` order (seeded LHS)."""
+        sampled = [(k, lo, hi) for k, lo, hi in self.ranges if hi > lo]
+        values = np.tile([FIXED[k] for k in DIMENSIONS], (self.n, 1))
+        for k, lo, _ in self.ranges:
+            values[:, list(DIMENSIONS).index(k)] = lo
+        if sampled:
+            unit = qmc.LatinHypercube(d=len(sampled), seed=np.random.default_rng(self.seed))
+            scaled = qmc.scale(
+                unit.random(self.n), [lo for _, lo, _ in sampled], [hi for _, _, hi in sampled]
+            )
+            for j, (k, _, _) in enumerate(sampled):
+                values[:, list(DIMENSIONS).index(k)] = scaled[:, j]
+        return values
+
+
+def parse_sampling(where: Where, value: Any) -> SamplingConfig:
+    """Validate a ``[sampling]`` table.
+
+    Parameters
+    ----------
+    where : Where
+        Location for error messages (file and ``sampling``).
+    value : Any
+        The parsed TOML table.
+
+    Returns
+    -------
+    SamplingConfig
+
+    Raises
+    ------
+    ConfigError
+        On an unknown key, a missing ``n``, a range that is not ``[low, high]`` with
+        low ≤ high inside the dimension's allowed interval.
+    """
+    table = check_table(where, value, SAMPLING_KEYS, required=("n",))
+    n = check_int(where.key("n"), table["n"], minimum=1, maximum=MAX_RUNS)
+    seed = check_int(where.key("seed"), table.get("seed", 0), minimum=0, maximum=MAX_SEED)
+    ranges = []
+    for key, (meaning, smallest, largest) in DIMENSIONS.items():
+        if key not in table:
+            continue
+        at = where.key(key)
+        item = table[key]
+        if not isinstance(item, list) or len(item) != 2:
+            raise at.error(item, f"a range [low, high] of the {meaning}")
+        strict = smallest == 0.0 and key in ("m0", "m1", "l")
+        angle = key in ("q1_0", "q2_0")  # an initial angle: in (−π/2, π/2), both ends open
+        low, high = (
+            check_number(
+                at.index(i),
+                item[i],
+                minimum=smallest,
+                maximum=largest,
+                exclusive=strict or angle,
+                exclusive_max=angle,
+            )
+            for i in (0, 1)
+        )
+        if low > high:
+            raise at.error(item, f"[low, high] with low ≤ high ({meaning})")
+        ranges.append((key, low, high))
+    return SamplingConfig(n=n, seed=seed, ranges=tuple(ranges))
+
+
+def sampled_scenarios(sampling: SamplingConfig, Ts: float) -> tuple[ExplicitScenario, ...]:
+    """The draws of ``sampling`` as explicit scenarios (``mc-0000`` …), run by every controller.
+
+    Parameters
+    ----------
+    sampling : SamplingConfig
+    Ts : float
+        The study's sample time.
+
+    Returns
+    -------
+    tuple of ExplicitScenario
+    """
+    keys = list(DIMENSIONS)
+    scenarios = []
+    for i, row in enumerate(sampling.draws()):
+        v = dict(zip(keys, (float(x) for x in row), strict=True))
+        if v["amplitude"] > 0:
+            spec = (
+                ("kind", "sinusoid"),
+                ("amplitude", [v["amplitude"], v["amplitude"]]),
+                ("frequency", v["frequency"]),
+                ("phase", v["phase"]),
+            )
+            label = (
+                f"sinusoid {v['amplitude']:.3g} at {v['frequency']:.3g} Hz, phase {v['phase']:.3g}"
+            )
+            disturbance = DisturbanceEntry(label, spec)
+        else:
+            disturbance = DisturbanceEntry("none")
+        scenarios.append(
+            ExplicitScenario(
+                label=LABEL.format(i),
+                disturbance=disturbance,
+                mass=MassEntry(m0=v["m0"], m1=v["m1"], l=v["l"]),
+                initial_angles=(v["q1_0"], v["q2_0"]),
+                measurement_noise=NoiseEntry(),
+                u_max=math.inf,
+                Ts=Ts,
+            )
+        )
+    return tuple(scenarios)

@@ -1,0 +1,673 @@
+"""Every table and key of a study config, with its type, default and meaning, declared once.
+
+The parsers (:mod:`study.config.study_config`, :mod:`study.config.axes`,
+:mod:`study.config.controllers`) validate; this module describes. ``tests/test_config_schema.py``
+holds the two to the same keys (each parser's key tuple against the table here), and the
+documentation renders :data:`SCHEMA` with :func:`render_rst`, so the reference cannot drift from the
+code.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
+from study.config.validation import MAX_COMPONENTS, MAX_RUNS
+
+__all__ = ["SCHEMA", "ConfigKey", "ConfigTable", "render_rst", "schema_table"]
+
+
+@dataclass(frozen=True)
+class ConfigKey:
+    """One key: TOML name, type, default (as written in TOML, or "required") and meaning."""
+
+    name: str
+    type: str
+    default: str
+    meaning: str
+
+
+@dataclass(frozen=True)
+class ConfigTable:
+    """One table of the config: its dotted path, form, meaning and keys."""
+
+    path: str
+    form: str
+    meaning: str
+    keys: tuple[ConfigKey, ...]
+
+    @property
+    def key_names(self) -> tuple[str, ...]:
+        """The names of its keys, in declaration order."""
+        return tuple(key.name for key in self.keys)
+
+
+K = ConfigKey
+_NUMBERS = "list of numbers, or {start, stop, num}"
+
+SCHEMA: tuple[ConfigTable, ...] = (
+    ConfigTable(
+        "(top level)",
+        "file",
+        "The sections of a study config; ``[[controllers]]`` and "
+        "one of ``[axes]`` or ``[[scenarios]]`` are required.",
+        (
+            K("study", "table", "{}", "Name, description and seed of the study."),
+            K("controllers", "array of tables", "required", "The controllers compared."),
+            K("simulation", "table", "{}", "Duration, sample time, integration, reference."),
+            K("metrics", "table", "{}", "Options of the metrics computed for every run."),
+            K("axes", "table", "none", "Full-factorial scenario axes."),
+            K("scenarios", "array of tables", "[]", "Explicit extra scenarios."),
+            K("sampling", "table", "none", "Monte Carlo: seeded Latin-hypercube scenarios."),
+            K("output", "table", "{}", "What is stored of each run."),
+            K("report", "table", "{}", "Title, reference controller and statistics of the report."),
+        ),
+    ),
+    ConfigTable(
+        "study",
+        "table",
+        "The study as a whole.",
+        (
+            K("name", "string", "the file's stem", "Name of the study, shown in reports."),
+            K("description", "string", '""', "One line describing the study."),
+            K(
+                "seed",
+                "int in [0, 2⁶³)",
+                "0",
+                "Seed from which every random seed not given is derived "
+                "(noise disturbances, measurement noise), by content, not by position.",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "controllers",
+        "array of tables",
+        "One entry per controller (or, with ``sweep``, per point of a parameter grid).",
+        (
+            K(
+                "name",
+                "string",
+                "required",
+                "A registered controller (built-in or plugin; see "
+                "``afsmc.available_controllers()``).",
+            ),
+            K(
+                "label",
+                "string",
+                "the name",
+                "Label in tables and figures, unique in the study; "
+                'with ``sweep``, a template such as ``"afsmc a={adaptation_scale:g}"``.',
+            ),
+            K(
+                "params",
+                "table",
+                "{}",
+                "Keyword overrides of the controller's factory; each "
+                "controller is built once at validation, so a bad value is reported here.",
+            ),
+            K(
+                "sweep",
+                "table of lists",
+                "none",
+                "Parameter lists whose product expands the entry "
+                "into one controller per combination.",
+            ),
+            K(
+                "family",
+                "string",
+                "the label as written",
+                "The family the entry's controllers form: one line of the "
+                "robustness–effort frontier in the report (a swept entry's label "
+                "template is the default).",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "simulation",
+        "table",
+        "The sampled-data loop of every run.",
+        (
+            K("T", "number > 0", "20.0", "Duration of a run, s (the paper: 20)."),
+            K("Ts", "number in (0, T]", "0.001", "Controller sample period, s (zero-order hold)."),
+            K("substeps", "int ≥ 1", "1", "RK4 steps of the plant per sample."),
+            K(
+                "reference",
+                '"paper", "exciting", "plant" or table',
+                '"paper"',
+                "The reference: ``plant``, each run's plant's own default reference (the arm's "
+                "q_d = (30° (1 − cos 2πt), 45° (1 − cos 2πt)); the catalogue lists every plant's); "
+                "the paper's printed "
+                "q_d = ((π/15) sin t, (π/10) cos t); the exciting multisine for identification, "
+                "q_d1 = 0.16 sin(0.7 t) + 0.10 sin(1.9 t + π/3) + 0.07 sin(3.7 t + 2π/3), "
+                "q_d2 = 0.15 sin(0.9 t + π/2) + 0.09 sin(2.3 t + 5π/6) + 0.06 sin(4.3 t + π/6) "
+                "rad (peaks over 0–20 s: |q_d| 0.301 rad, |q̇_d| 0.551 rad/s, |q̈_d| 1.65 rad/s²); "
+                "or a sinusoid or multisine table (below).",
+            ),
+            K(
+                "tail_start",
+                "number in [0, T]",
+                "T/2",
+                "Start of the tail window of the tail metrics, s.",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "simulation.reference",
+        "table",
+        "A sinusoidal reference q_d,i = offset_i + "
+        "amplitude_i sin(omega_i t + phase_i), each key a pair of numbers; a key left out keeps "
+        "the paper's value. Or a multisine q_d,i = offset_i + Σ_k amplitude_ik sin(omega_ik t + "
+        "phase_ik) when amplitude, omega or phase is a pair of lists (one list per angle, 1 to "
+        f"{MAX_MULTISINE_COMPONENTS} numbers, the angles may differ in length): amplitude and "
+        "omega are then required, phase (lists as long as amplitude's) defaults to zeros, "
+        "offset to [0, 0], and abs(offset_i) + Σ_k abs(amplitude_ik) must stay below π/2 (the "
+        "pendulum's range: beyond π/2 it counts as fallen).",
+        (
+            K(
+                "amplitude",
+                "pair of numbers, or of lists",
+                "[π/15, π/10]",
+                "Amplitudes, rad (a multisine: required).",
+            ),
+            K(
+                "omega",
+                "pair of numbers, or of lists",
+                "[1, 1]",
+                "Angular frequencies, rad/s (a multisine: required, each ≥ 0).",
+            ),
+            K(
+                "phase",
+                "pair of numbers, or of lists",
+                "[0, π/2]",
+                "Phases, rad (a multisine: default zeros).",
+            ),
+            K("offset", "pair of numbers", "[0, 0]", "Offsets, rad (a multisine: default [0, 0])."),
+        ),
+    ),
+    ConfigTable(
+        "metrics",
+        "table",
+        "Options of the per-run metrics.",
+        (
+            K("settle_band", "number > 0", "0.02", "Band of the settling time, rad."),
+            K(
+                "chatter_cutoff_hz",
+                "number > 0",
+                "25.0",
+                "Cut-off above which the spectrum of u counts as chattering, Hz.",
+            ),
+            K(
+                "track_band",
+                "number > 0",
+                "0.05",
+                "A run *tracks* when it succeeds and "
+                "max |e_i| ≤ track_band over the whole tail, rad.",
+            ),
+            K(
+                "learning",
+                "bool",
+                "false",
+                "Replay each run of a controller that learns a model (afsmc, afsmc-cl) for the "
+                "learning metrics: f_error_ratio, gain_error_ratio, gain_mismatch_ratio, "
+                "learned_share and the basis norms xi_f_min/mean, xi_g_min/mean.",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes",
+        "table",
+        "The full factorial: every controller runs on every "
+        "combination. A missing axis has one, nominal, value.",
+        (
+            K(
+                "disturbance",
+                "array of tables",
+                "no disturbance",
+                "Torque disturbances on (q1, q2), see ``axes.disturbance`` below.",
+            ),
+            K(
+                "mass",
+                "table, list of numbers or list of tables",
+                "factors 1",
+                "Factors of the true plant's nominal parameters, by name: the pendulum's m0, m1, l "
+                "or any parameter a plant lets a study scale (the arm's payload ``me``): "
+                "``{m1 = [...], ...}`` (product), a list of m1 factors, or a list of tables. A "
+                "factor on a parameter the scenario's plant does not have is refused.",
+            ),
+            K(
+                "initial_angles",
+                "list of [q1, q2] or {q1, q2}",
+                "[[0.2, 0.2]]",
+                "Initial angles (q1, q2), rad, each in (−π/2, π/2) (for any plant: its first two "
+                "states); a table is the product of its lists.",
+            ),
+            K(
+                "measurement_noise",
+                "array of tables",
+                "none",
+                "Gaussian noise on the measured state, see ``axes.measurement_noise`` below.",
+            ),
+            K(
+                "plant",
+                "list of strings",
+                '["paper"]',
+                "True plants, each a registered plant: ``paper`` (the paper's model), ``rigid`` "
+                "(a uniform thin rigid rod), ``arm`` (Slotine & Li's two-link arm) or a plugin's "
+                "(the catalogue lists them); every controller keeps its own nominal model, and "
+                "one that does not serve a plant's family is refused, naming both.",
+            ),
+            K(
+                "u_max",
+                _NUMBERS,
+                "[inf]",
+                "Actuator saturation levels |u_i| ≤ u_max, in the plant's input unit (N for the "
+                "pendulum's forces, N m for the arm's torques; ``inf``: none).",
+            ),
+            K(
+                "track_limit",
+                _NUMBERS,
+                "[inf]",
+                "Carriage track half-lengths, m; leaving the track ends the run as a failure.",
+            ),
+            K(
+                "friction",
+                "array of tables",
+                '[{ label = "none" }]',
+                "Joint friction on the two coordinates (any plant) and carriage friction (a "
+                "plant with a carriage only), see ``axes.friction`` below. Each entry is a "
+                "condition: ``friction`` (its label), ``viscous1``, ``viscous2``, ``coulomb1``, "
+                "``coulomb2``, ``friction_width``, ``carriage_viscous`` and "
+                "``carriage_coulomb`` columns of the metrics table.",
+            ),
+            K(
+                "actuator",
+                "array of tables",
+                '[{ label = "ideal" }]',
+                "Actuators between the controller's command and the plant, see "
+                "``axes.actuator`` below; any plant. Each entry is a condition: ``actuator`` "
+                "(its label), ``actuator_bandwidth`` and ``actuator_rate_limit`` columns of the "
+                "metrics table.",
+            ),
+            K(
+                "sensor",
+                "array of tables",
+                '[{ label = "ideal" }]',
+                "Sensors between the plant and the controller, see ``axes.sensor`` below. Each "
+                "entry is a condition: ``sensor`` (its label), ``delay``, ``encoder_counts``, "
+                "``rate_estimate`` and ``rate_cutoff`` columns of the metrics table (the cut-off "
+                "is NaN with measured rates).",
+            ),
+            K("Ts", _NUMBERS, "[simulation.Ts]", "Controller sample periods, s."),
+        ),
+    ),
+    ConfigTable(
+        "axes.friction",
+        "array of tables",
+        "Viscous and Coulomb friction on each coordinate, τ_f,i = −b_i q̇_i − c_i tanh(q̇_i / w), "
+        "a generalised force added to the disturbance d (q̈ = f + G u + H⁻¹ (d + τ_f)) and "
+        "evaluated from the true state at every RK4 stage; the tanh smooths c_i sign(q̇_i) "
+        "(within 0.5 % of it for abs(q̇_i) ≥ 3 w). On a plant with a carriage (the pendulums' "
+        "XY table), F_f = −b_c v − c_c tanh(v / w) on each axis's carriage speed v is added to "
+        "the input force u; a plant without a carriage (e.g. ``arm``) refuses it. Also the form "
+        "of a scenario's ``friction``. Units are the plant's: for the arm's joints N·m s/rad, "
+        "N·m and rad/s.",
+        (
+            K(
+                "label",
+                "string",
+                '"none" without friction, else the coefficients',
+                'Label in tables, unique on the axis; ``"none"`` only for zero friction.',
+            ),
+            K(
+                "viscous",
+                "number or pair, ≥ 0",
+                "0",
+                "b_i, the plant's input unit per rate unit (N·m s/rad for joints); one number "
+                "applies to both coordinates.",
+            ),
+            K(
+                "coulomb",
+                "number or pair, ≥ 0",
+                "0",
+                "c_i, the plant's input unit (N·m for joints); one number applies to both.",
+            ),
+            K(
+                "width",
+                "number > 0",
+                "0.01",
+                "Smoothing velocity w of tanh(q̇ / w), the coordinates' rate unit (rad/s); "
+                "for the carriage's tanh(v / w), m/s.",
+            ),
+            K(
+                "carriage_viscous",
+                "number ≥ 0",
+                "0",
+                "b_c, N s/m: viscous friction on the carriage (a plant with a carriage only).",
+            ),
+            K(
+                "carriage_coulomb",
+                "number ≥ 0",
+                "0",
+                "c_c, N: Coulomb friction on the carriage (a plant with a carriage only).",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes.actuator",
+        "array of tables",
+        "A first-order actuator with a rate limit: the plant feels the actuator's state v, "
+        "v̇ = clip((u − v) / τ, −R, R), τ = 1 / (2π f_a), the command u held between samples "
+        "and v evaluated exactly at every RK4 stage, from v = 0. Without a lag and a limit "
+        "(both ``inf``, TOML's float ``inf``) it is the ideal actuator. Also the form of a "
+        "scenario's ``actuator``.",
+        (
+            K(
+                "label",
+                "string",
+                '"ideal" for the ideal actuator, else its values',
+                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal actuator.',
+            ),
+            K("bandwidth", "number > 0", "inf", "f_a, Hz: the lag's −3 dB frequency (inf: none)."),
+            K(
+                "rate_limit",
+                "number > 0",
+                "inf",
+                "R, the input unit per s (N/s for the pendulum's forces, N·m/s for joints; "
+                "inf: none).",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes.sensor",
+        "array of tables",
+        "What the controller reads at each sample: the state delayed by ``delay`` "
+        "(interpolated between samples), with the scenario's measurement noise, its angles "
+        "rounded to an encoder's grid 2π / ``counts``, and its rates measured or estimated by "
+        "a low-pass filtered backward difference of the angles. Without a delay, an encoder "
+        "and an estimate it is the ideal sensor. An encoder or a rate estimate needs a plant "
+        "with one rate state per angle state; ``[metrics] learning`` needs the ideal sensor. "
+        "Also the form of a scenario's ``sensor``.",
+        (
+            K(
+                "label",
+                "string",
+                '"ideal" for the ideal sensor, else its values',
+                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal sensor.',
+            ),
+            K("delay", "number in [0, 1]", "0", "Measurement delay δ, s."),
+            K("counts", "int ≥ 0", "0", "Encoder counts per revolution of each angle (0: none)."),
+            K(
+                "rate",
+                '"measured" or "difference"',
+                '"measured"',
+                "The rates: measured, or the filtered difference of the measured angles (the "
+                "rate noise then is not added).",
+            ),
+            K(
+                "rate_cutoff",
+                "number > 0",
+                "100",
+                "f_c, Hz: cut-off of the rate estimate's first-order low-pass (inf: the raw "
+                'difference); read only with ``rate = "difference"``.',
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes.disturbance",
+        "array of tables",
+        "One torque disturbance d(t) on "
+        "(q1, q2), N·m; also the form of a scenario's ``disturbance``.",
+        (
+            K("label", "string", "the kind", "Label in tables, unique on the axis."),
+            K("kind", "string", '"none"', "none, constant, step, sinusoid, impulse or noise."),
+            K("amplitude", "number or pair", "0", "a_i, N·m (RMS for noise)."),
+            K("t_on", "number ≥ 0", "0", "Start of a step or impulse, s."),
+            K("width", "number ≥ 0", "0", "Width of an impulse, s (> 0 for an impulse)."),
+            K("frequency", "number ≥ 0", "0", "Frequency of a sinusoid, Hz (> 0 for a sinusoid)."),
+            K("phase", "number", "0", "Phase of a sinusoid, rad."),
+            K("cutoff", "number ≥ 0", "0", "Band limit of noise, Hz (> 0 for noise)."),
+            K(
+                "seed",
+                "int in [0, 2⁶³)",
+                "derived",
+                "Seed of noise (default: from the study seed and the label).",
+            ),
+            K(
+                "components",
+                f"int in [1, {MAX_COMPONENTS}]",
+                "64",
+                f"Number of sinusoids summed into noise (at most {MAX_COMPONENTS}: each one "
+                "is evaluated at every RK4 stage).",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "axes.mass",
+        "table",
+        "The product form of the mass axis (each key a factor "
+        "or a list of factors of the plant's nominal parameter of that name; also a scenario's "
+        "``mass`` table). The pendulum's keys are below; another plant's are its parameters "
+        "(the catalogue), e.g. the arm's ``me``.",
+        (
+            K("m0", _NUMBERS, "1", "Factor of the carriage mass m0 = 1 kg."),
+            K("m1", _NUMBERS, "1", "Factor of the pendulum mass m1 = 0.5 kg."),
+            K("l", _NUMBERS, "1", "Factor of the pendulum length l = 0.5 m."),
+        ),
+    ),
+    ConfigTable(
+        "axes.initial_angles",
+        "table",
+        "The product form of the initial angles.",
+        (
+            K("q1", _NUMBERS, "required", "Initial q1 values, rad."),
+            K("q2", _NUMBERS, "required", "Initial q2 values, rad."),
+        ),
+    ),
+    ConfigTable(
+        "axes.measurement_noise",
+        "array of tables",
+        "Additive Gaussian noise on the "
+        "measured state; also the form of a scenario's ``measurement_noise``.",
+        (
+            K("q", "number ≥ 0", "0", "Standard deviation on the angles, rad."),
+            K("qdot", "number ≥ 0", "0", "Standard deviation on the rates, rad/s."),
+            K(
+                "seed",
+                "int in [0, 2⁶³)",
+                "derived",
+                "Seed (default: from the study seed and q, qdot).",
+            ),
+        ),
+    ),
+    ConfigTable(
+        "scenarios",
+        "array of tables",
+        "Explicit scenarios run besides the axes; a key left out takes the nominal value.",
+        (
+            K("label", "string", '"scenario-<i>"', "Label, unique among the scenarios."),
+            K("controllers", "list of labels", "all", "Controller labels this scenario runs."),
+            K(
+                "disturbance",
+                "table or label",
+                '"none"',
+                "A disturbance table, or the label of an ``axes.disturbance`` entry.",
+            ),
+            K(
+                "mass",
+                "number or table",
+                "1",
+                "An m1 factor, or a table of factors by parameter name (``{m0, m1, l}``, "
+                "``{me}``).",
+            ),
+            K("initial_angles", "[q1, q2]", "[0.2, 0.2]", "Initial angles, rad."),
+            K("measurement_noise", "table", "{}", "A ``{q, qdot, seed}`` table."),
+            K(
+                "plant",
+                "string",
+                '"paper"',
+                "True plant: a registered plant (``paper``, ``rigid``, ``arm`` or a plugin's).",
+            ),
+            K("u_max", "number > 0", "inf", "Actuator saturation, N."),
+            K("track_limit", "number > 0", "inf", "Carriage track half-length, m."),
+            K(
+                "friction",
+                "table or label",
+                '"none"',
+                "A friction table (``axes.friction``), or the label of an ``axes.friction`` entry.",
+            ),
+            K(
+                "actuator",
+                "table or label",
+                '"ideal"',
+                "An actuator table (``axes.actuator``), or the label of an ``axes.actuator`` "
+                "entry.",
+            ),
+            K(
+                "sensor",
+                "table or label",
+                '"ideal"',
+                "A sensor table (``axes.sensor``), or the label of an ``axes.sensor`` entry.",
+            ),
+            K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
+        ),
+    ),
+    ConfigTable(
+        "sampling",
+        "table",
+        "Monte Carlo scenarios: ``n`` seeded Latin-hypercube draws over the ranges given, "
+        "each run by every controller as an explicit scenario ``mc-0000``, ``mc-0001``, …; a "
+        "dimension not named keeps its nominal value.",
+        (
+            K(
+                "n",
+                f"int in [1, {MAX_RUNS:,}]",
+                "required",
+                "Number of draws (at most the runs a study may have without ``--max-runs``).",
+            ),
+            K("seed", "int in [0, 2⁶³)", "0", "Seed of the Latin hypercube."),
+            K("m0", "[low, high]", "1", "Range of the carriage-mass factor."),
+            K("m1", "[low, high]", "1", "Range of the pendulum-mass factor."),
+            K("l", "[low, high]", "1", "Range of the length factor."),
+            K(
+                "amplitude",
+                "[low, high]",
+                "0",
+                "Range of the sinusoidal disturbance amplitude, N·m.",
+            ),
+            K("frequency", "[low, high]", "0.5", "Range of its frequency, Hz."),
+            K("phase", "[low, high]", "0", "Range of its phase, rad."),
+            K("q1_0", "[low, high]", "0.2", "Range of q1(0), rad, in (−π/2, π/2)."),
+            K("q2_0", "[low, high]", "0.2", "Range of q2(0), rad, in (−π/2, π/2)."),
+        ),
+    ),
+    ConfigTable(
+        "output",
+        "table",
+        "What is stored of each run.",
+        (
+            K(
+                "store_every",
+                "int in [1, T / Ts]",
+                "10",
+                "Store every n-th sample of the time series (at most the samples of a run, "
+                "T / Ts; the default is 10, or T / Ts if fewer).",
+            ),
+            K("timeseries", "bool", "true", "Store the time series at all."),
+            K("full_nominal", "bool", "true", "Also store the nominal runs at full rate."),
+        ),
+    ),
+    ConfigTable(
+        "report",
+        "table",
+        "How the report of the study is written (it changes no run; the manifest records it).",
+        (
+            K("title", "string", '"Study report: <study name>"', "Title of the report."),
+            K(
+                "reference",
+                "controller label",
+                "the first controller",
+                "The controller the paired comparisons of the report are made against "
+                "(one of the study's labels).",
+            ),
+            K(
+                "equivalence",
+                "number in [0, 0.5)",
+                "0.01",
+                "Practical-equivalence margin: a paired median ratio within 1 ± this is a tie.",
+            ),
+            K(
+                "within_cell",
+                "list of axis names",
+                "[]",
+                "Axes of ``[axes]`` (e.g. ``initial_angles``) whose values are repeats within "
+                "one independent unit rather than independent scenarios.",
+            ),
+        ),
+    ),
+)
+"""The tables of a study config, in the order of the reference."""
+
+
+def schema_table(path: str) -> ConfigTable:
+    """The table at dotted ``path`` (e.g. ``"simulation"``).
+
+    Raises
+    ------
+    KeyError
+        If no table has that path.
+    """
+    for table in SCHEMA:
+        if table.path == path:
+            return table
+    raise KeyError(
+        f"config schema: no table {path!r}, expected one of {', '.join(t.path for t in SCHEMA)}"
+    )
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def render_rst(schema: tuple[ConfigTable, ...] = SCHEMA) -> str:
+    """The reference as reStructuredText: a rubric and a list-table per table.
+
+    Parameters
+    ----------
+    schema : tuple of ConfigTable
+        The tables to render (default: a study config's, :data:`SCHEMA`).
+
+    Returns
+    -------
+    str
+        The reStructuredText.
+    """
+    lines: list[str] = []
+    for table in schema:
+        title = table.path if table.path.startswith("(") else f"[{table.path}]"
+        if table.form == "array of tables":
+            title = f"[[{table.path}]]"
+        lines += [
+            f".. rubric:: {title}",
+            "",
+            table.meaning,
+            "",
+            ".. list-table::",
+            "   :header-rows: 1",
+            "   :widths: 18 22 18 42",
+            "",
+            "   * - key",
+            "     - type",
+            "     - default",
+            "     - meaning",
+        ]
+        for key in table.keys:
+            lines += [
+                f"   * - ``{key.name}``",
+                f"     - {_cell(key.type)}",
+                f"     - ``{key.default}``"
+                if key.default not in ("required", "derived")
+                else f"     - *{key.default}*",
+                f"     - {_cell(key.meaning)}",
+            ]
+        lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,460 @@
+"""Study configs: TOML files, validated completely before any run.
+
+A config has the sections ``[study]``, ``[[controllers]]``, ``[simulation]``, ``[metrics]``,
+``[axes]`` (a full factorial), ``[[scenarios]]`` (explicit extra scenarios), ``[sampling]``
+(Monte Carlo draws, :mod:`study.config.sampling`, appended as explicit scenarios), ``[output]`` and
+``[report]`` (the report's title, reference controller, equivalence margin and which axes
+repeat within one unit, :mod:`study.config.report`); see ``study/configs/default.toml`` for an
+annotated example and :mod:`study.config.axes` for the axes.
+
+Any problem — malformed TOML, an unknown key, a wrong type, a value out of range,
+an unknown controller or a controller parameter its factory rejects — raises one
+:class:`ConfigError` naming the file, the dotted field, the value and what was expected.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from afsmc.signals.reference import (
+    EXCITING_REFERENCE,
+    MAX_MULTISINE_COMPONENTS,
+    PAPER_REFERENCE,
+    MultisineReference,
+    Reference,
+    SinusoidalReference,
+)
+from study.config.axes import (
+    Axes,
+    ExplicitScenario,
+    parse_axes,
+    parse_scenarios,
+)
+from study.config.controllers import ControllerEntry, parse_controllers
+from study.config.report import REPORT_KEYS, ReportConfig, parse_report
+from study.config.sampling import parse_sampling, sampled_scenarios
+from study.config.validation import (
+    MAX_SEED,
+    MAX_SUBSTEPS,
+    MAX_TEXT,
+    ConfigError,
+    Where,
+    check_bool,
+    check_int,
+    check_number,
+    check_pair,
+    check_run_length,
+    check_string,
+    check_table,
+    parse_toml,
+    read_text_file,
+)
+
+__all__ = [
+    "CONFIG_DIR",
+    "METRICS_KEYS",
+    "OUTPUT_KEYS",
+    "REFERENCE_KEYS",
+    "REPORT_KEYS",
+    "SECTIONS",
+    "SIMULATION_KEYS",
+    "STUDY_KEYS",
+    "ConfigError",
+    "ControllerEntry",
+    "MetricsConfig",
+    "OutputConfig",
+    "ReportConfig",
+    "SimulationConfig",
+    "StudyConfig",
+    "bundled_configs",
+    "check_learning_sensor",
+    "load_config",
+    "parse_config",
+    "resolve_config",
+]
+
+CONFIG_DIR = Path(__file__).parent.parent / "configs"
+SECTIONS = (
+    "study",
+    "controllers",
+    "simulation",
+    "metrics",
+    "axes",
+    "scenarios",
+    "sampling",
+    "output",
+    "report",
+)
+STUDY_KEYS = ("name", "description", "seed")
+SIMULATION_KEYS = ("T", "Ts", "substeps", "reference", "tail_start")
+REFERENCE_KEYS = ("amplitude", "omega", "phase", "offset")
+METRICS_KEYS = ("settle_band", "chatter_cutoff_hz", "track_band", "learning")
+OUTPUT_KEYS = ("store_every", "timeseries", "full_nominal")
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """``[simulation]``: duration, base sample time, RK4 sub-steps, reference, metric tail."""
+
+    T: float = 20.0
+    Ts: float = 1e-3
+    substeps: int = 1
+    reference: Reference | None = PAPER_REFERENCE
+    """The study's reference; None (``reference = "plant"``): each run's plant's own."""
+    tail_start: float | None = None
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    """``[metrics]``: options passed to ``compute_metrics`` (None: its own default)."""
+
+    settle_band: float | None = None
+    chatter_cutoff_hz: float | None = None
+    track_band: float | None = None
+    learning: bool = False
+    """Replay every run of a controller with an estimate probe for the learning metrics
+    (:mod:`study.sim.learning_metrics`)."""
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    """``[output]``: time-series decimation and what to store."""
+
+    store_every: int = 10
+    timeseries: bool = True
+    full_nominal: bool = True
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A validated study config (see the module docstring)."""
+
+    file: str
+    text: str
+    name: str
+    description: str
+    seed: int
+    controllers: tuple[ControllerEntry, ...]
+    simulation: SimulationConfig
+    metrics: MetricsConfig
+    axes: Axes | None
+    scenarios: tuple[ExplicitScenario, ...]
+    output: OutputConfig
+    report: ReportConfig
+
+    @property
+    def sha256(self) -> str:
+        """SHA-256 of the config text."""
+        return hashlib.sha256(self.text.encode()).hexdigest()
+
+
+def bundled_configs() -> list[str]:
+    """Names of the configs shipped in ``study/configs`` (without ``.toml``)."""
+    return sorted(path.stem for path in CONFIG_DIR.glob("*.toml"))
+
+
+def resolve_config(source: str | Path) -> Path:
+    """A config path from a path or the name of a bundled config (``smoke`` → smoke.toml).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``source`` is neither an existing file nor a bundled config name.
+    """
+    path = Path(source)
+    if path.is_file():
+        return path
+    bundled = CONFIG_DIR / f"{path.name.removesuffix('.toml')}.toml"
+    if path.parent == Path(".") and bundled.is_file():
+        return bundled
+    raise FileNotFoundError(
+        f"config: {str(source)!r} is neither a file nor a bundled config "
+        f"(expected a path or one of {', '.join(bundled_configs())})"
+    )
+
+
+def load_config(source: str | Path, *, check_controllers: bool = True) -> StudyConfig:
+    """Read and validate a study config file (or bundled config name).
+
+    Parameters
+    ----------
+    source : str or Path
+        A path, or the name of a bundled config such as ``"smoke"``.
+    check_controllers : bool
+        Also check controller names against the registry and build each controller once
+        (default True).
+
+    Returns
+    -------
+    StudyConfig
+
+    Raises
+    ------
+    ConfigError
+        On the first problem found (file, field, value and expectation in the message),
+        including a file that is too large or not UTF-8 (the byte offset named).
+    FileNotFoundError
+        If the config does not exist.
+    """
+    path = resolve_config(source)
+    return parse_config(read_text_file(path), file=str(path), check_controllers=check_controllers)
+
+
+def parse_config(
+    text: str, *, file: str = "<config>", check_controllers: bool = True
+) -> StudyConfig:
+    """Validate config ``text``; ``file`` is the name used in error messages."""
+    try:
+        data = parse_toml(text, file)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(
+            file,
+            "TOML syntax",
+            _offending_line(text, str(exc)),
+            "valid TOML",
+            problem=f"{exc}, line {_offending_line(text, str(exc))!r}",
+        ) from None
+    top = Where(file, "")
+    check_table(top, data, SECTIONS, required=("controllers",))
+    study = check_table(top.key("study"), data.get("study", {}), STUDY_KEYS)
+    name = check_string(top.key("study.name"), study.get("name", Path(file).stem or "study"))
+    description = check_string(
+        top.key("study.description"),
+        study.get("description", ""),
+        non_empty=False,
+        max_length=MAX_TEXT,
+    )
+    seed = check_int(top.key("study.seed"), study.get("seed", 0), minimum=0, maximum=MAX_SEED)
+    simulation = _simulation(top.key("simulation"), data.get("simulation", {}))
+    controllers = parse_controllers(top.key("controllers"), data["controllers"], check_controllers)
+    labels = tuple(entry.label for entry in controllers)
+    axes = None
+    if "axes" in data:
+        axes = parse_axes(top.key("axes"), data["axes"], simulation.T, simulation.Ts, seed)
+    scenarios = parse_scenarios(
+        top.key("scenarios"),
+        data.get("scenarios", []),
+        labels,
+        axes,
+        simulation.T,
+        simulation.Ts,
+        seed,
+    )
+    if "sampling" in data:  # Monte Carlo draws, appended as explicit scenarios
+        sampled = sampled_scenarios(
+            parse_sampling(top.key("sampling"), data["sampling"]), simulation.Ts
+        )
+        clash = {s.label for s in scenarios} & {s.label for s in sampled}
+        if clash:
+            raise top.key("scenarios").error(sorted(clash)[0], "a label not used by [sampling]")
+        scenarios = scenarios + sampled
+    if axes is None and not scenarios:
+        raise top.key("axes").error(
+            None, "an [axes] table or at least one [[scenarios]] entry", problem="no scenarios"
+        )
+    metrics = _metrics(top.key("metrics"), data.get("metrics", {}))
+    check_learning_sensor(file, metrics, axes, scenarios)
+    return StudyConfig(
+        file=file,
+        text=text,
+        name=name,
+        description=description,
+        seed=seed,
+        controllers=controllers,
+        simulation=simulation,
+        metrics=metrics,
+        axes=axes,
+        scenarios=scenarios,
+        output=_output(top.key("output"), data.get("output", {}), simulation),
+        report=parse_report(
+            top.key("report"),
+            data.get("report", {}),
+            name,
+            labels,
+            tuple(data["axes"]) if isinstance(data.get("axes"), dict) else None,
+        ),
+    )
+
+
+def _offending_line(text: str, message: str) -> str:
+    marker = "at line "
+    if marker not in message:
+        return text.splitlines()[-1] if text.strip() else ""
+    number = int(message.split(marker)[1].split(",")[0].rstrip(")"))
+    lines = text.splitlines()
+    return lines[number - 1] if 0 < number <= len(lines) else ""
+
+
+def _simulation(where: Where, value: Any) -> SimulationConfig:
+    table = check_table(where, value, SIMULATION_KEYS)
+    T = check_number(where.key("T"), table.get("T", 20.0), minimum=0.0, exclusive=True)
+    Ts = check_number(
+        where.key("Ts"), table.get("Ts", 1e-3), minimum=0.0, exclusive=True, maximum=T
+    )
+    substeps = check_int(
+        where.key("substeps"), table.get("substeps", 1), minimum=1, maximum=MAX_SUBSTEPS
+    )
+    check_run_length(where.key("Ts"), T, Ts)
+    check_run_length(where.key("substeps"), T, Ts, substeps)
+    tail = table.get("tail_start")
+    tail_start = (
+        None
+        if tail is None
+        else check_number(where.key("tail_start"), tail, minimum=0.0, maximum=T)
+    )
+    return SimulationConfig(
+        T,
+        Ts,
+        substeps,
+        _reference(where.key("reference"), table.get("reference", "paper")),
+        tail_start,
+    )
+
+
+REFERENCES: dict[str, Reference] = {"paper": PAPER_REFERENCE, "exciting": EXCITING_REFERENCE}
+"""The bundled references ``[simulation] reference`` names."""
+_MULTISINE_KEYS = ("amplitude", "omega", "phase")
+
+
+def _reference(where: Where, value: Any) -> Reference | None:
+    if value == "plant":
+        return None
+    if isinstance(value, str) and value in REFERENCES:
+        return REFERENCES[value]
+    if not isinstance(value, dict):
+        raise where.error(
+            value, '"paper", "exciting", "plant" or a table {amplitude, omega, phase, offset}'
+        )
+    keys = REFERENCE_KEYS
+    table = check_table(where, value, keys)
+    if any(_is_channel_lists(table.get(key)) for key in _MULTISINE_KEYS):
+        return _multisine(where, table)
+    pairs = {
+        key: check_pair(where.key(key), table[key])
+        if key in table
+        else getattr(PAPER_REFERENCE, key)
+        for key in keys
+    }
+    return SinusoidalReference(**pairs)
+
+
+def _is_channel_lists(value: Any) -> bool:
+    """Whether ``value`` is a list holding a list: a multisine's amplitudes, ω or phases."""
+    return isinstance(value, list) and any(isinstance(item, list) for item in value)
+
+
+def _multisine(where: Where, table: dict[str, Any]) -> MultisineReference:
+    """A reference table whose amplitude, omega or phase is a pair of lists: a multisine."""
+    for key in ("amplitude", "omega"):
+        if key not in table:
+            raise where.key(key).error(
+                None,
+                f"this key in {where.field}: a multisine reference (a pair of lists) needs "
+                "amplitude and omega",
+                problem="missing",
+            )
+    amplitude = _channel_lists(where.key("amplitude"), table["amplitude"])
+    omega = _channel_lists(where.key("omega"), table["omega"], minimum=0.0)
+    phase = (
+        _channel_lists(where.key("phase"), table["phase"])
+        if "phase" in table
+        else (tuple(0.0 for _ in amplitude[0]), tuple(0.0 for _ in amplitude[1]))
+    )
+    for key, channels in (("omega", omega), ("phase", phase)):
+        for i in range(2):
+            if len(channels[i]) != len(amplitude[i]):
+                at = where.key(key).index(i)
+                raise at.error(
+                    table[key][i],
+                    f"{len(amplitude[i])} numbers, one per amplitude of "
+                    f"{where.key('amplitude').index(i).field}",
+                )
+    offset = check_pair(where.key("offset"), table["offset"]) if "offset" in table else (0.0, 0.0)
+    for i in range(2):
+        bound = abs(offset[i]) + sum(abs(a) for a in amplitude[i])
+        if not bound < math.pi / 2:
+            at = where.key("amplitude").index(i)
+            raise at.error(
+                table["amplitude"][i],
+                "amplitudes within the pendulum's range, |offset| + Σ |amplitude| below "
+                f"π/2 ≈ 1.5708 rad (beyond π/2 it counts as fallen; here {bound:.6g} rad)",
+            )
+    return MultisineReference(amplitude, omega, phase, (offset[0], offset[1]))
+
+
+def _channel_lists(
+    where: Where, value: Any, **bounds: Any
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Two lists of 1 … 16 numbers, one per angle."""
+    expected = (
+        f"a pair of lists of numbers (one list per angle, 1 to {MAX_MULTISINE_COMPONENTS} each)"
+    )
+    if not isinstance(value, list) or len(value) != 2:
+        raise where.error(value, expected)
+    channels = []
+    for i, channel in enumerate(value):
+        if not isinstance(channel, list) or not 1 <= len(channel) <= MAX_MULTISINE_COMPONENTS:
+            raise where.index(i).error(
+                channel, f"a list of 1 to {MAX_MULTISINE_COMPONENTS} numbers"
+            )
+        channels.append(
+            tuple(check_number(where.index(i).index(k), v, **bounds) for k, v in enumerate(channel))
+        )
+    return channels[0], channels[1]
+
+
+def _metrics(where: Where, value: Any) -> MetricsConfig:
+    table = dict(check_table(where, value, METRICS_KEYS))
+    learning = check_bool(where.key("learning"), table.pop("learning", False))
+    options = {
+        key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True) for key in table
+    }
+    return MetricsConfig(**options, learning=learning)
+
+
+def check_learning_sensor(
+    file: str,
+    metrics: MetricsConfig,
+    axes: Axes | None,
+    scenarios: tuple[ExplicitScenario, ...],
+) -> None:
+    """Refuse ``[metrics] learning = true`` with an active sensor (delay, encoder, estimate):
+    the learning replay feeds the controller the true state, not the sensor's reading.
+
+    Raises
+    ------
+    ConfigError
+        At ``metrics.learning``, naming the first active sensor's entry.
+    """
+    if not metrics.learning:
+        return
+    found = [f"axes.sensor[{i}]" for i, s in enumerate(axes.sensor if axes else ()) if s.active]
+    found += [f"scenarios[{j}].sensor" for j, e in enumerate(scenarios) if e.sensor.active]
+    if found:
+        raise ConfigError(
+            file,
+            "metrics.learning",
+            True,
+            f"false with an active sensor ({found[0]} delays, quantises or estimates the "
+            "measurement): the learning replay does not model the sensor",
+        )
+
+
+def _output(where: Where, value: Any, simulation: SimulationConfig) -> OutputConfig:
+    table = check_table(where, value, OUTPUT_KEYS)
+    samples = max(1, math.floor(simulation.T / simulation.Ts))  # ≤ MAX_SAMPLES (checked)
+    return OutputConfig(
+        store_every=check_int(
+            where.key("store_every"),
+            table.get("store_every", min(10, samples)),
+            minimum=1,
+            maximum=samples,  # the samples of a run, T / Ts
+        ),
+        timeseries=check_bool(where.key("timeseries"), table.get("timeseries", True)),
+        full_nominal=check_bool(where.key("full_nominal"), table.get("full_nominal", True)),
+    )

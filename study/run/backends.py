@@ -1,0 +1,285 @@
+"""Where runs execute: this process, local worker processes, or a dask.distributed cluster.
+
+Results return to the calling process, which stores each one as it arrives, so workers need no
+shared file system; a local worker gets its runs in tasks of a few (:func:`chunk_size`, one
+round trip per task) and returns each run's time series already encoded
+(:func:`~study.run.execution.execute_stored`); the table does not depend on the number of jobs or
+the order of completion. Faults end cleanly: Ctrl-C is one path in every backend
+(:mod:`study.run.interrupts`: it raises ``KeyboardInterrupt`` here and is never stored as a run's
+result); local workers ignore SIGINT (Ctrl-C is the parent's) and die with their parent
+(``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the parent they are terminated
+without waiting for the runs in flight; a scheduler that cannot be reached or is lost mid-run
+raises :class:`~study.run.scheduler.SchedulerError`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import logging
+import multiprocessing
+import os
+import signal
+import sys
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any
+
+import pandas as pd
+from tqdm import tqdm
+
+from study.design.scenarios import RunSpec
+from study.errors import StudyStoppedError, UsageError
+from study.run.execution import (
+    ResultCallback,
+    clear_controllers,
+    default_jobs,
+    distinct_controllers,
+    execute_chunk,
+    execute_stored,
+    warm_up,
+)
+from study.run.interrupts import reraise_if_interrupted, watching_interrupts
+from study.run.scheduler import SchedulerError, check_address, probe_scheduler
+from study.sim.series import EncodedSeries
+
+__all__ = ["chunk_size", "run_specs"]
+
+_CHUNKS_PER_WORKER = 8
+"""Tasks per local worker at least (so that the last ones finish close together)."""
+_MAX_CHUNK = 16
+"""Runs per task at most (a task's results reach the store together)."""
+
+
+def chunk_size(n_runs: int, jobs: int) -> int:
+    """Runs per task of a local pool: one task costs a round trip, so a few runs each.
+
+    Parameters
+    ----------
+    n_runs : int
+        Runs to execute.
+    jobs : int
+        Worker processes.
+
+    Returns
+    -------
+    int
+        Between 1 and 16, with at least 8 tasks per worker when there are enough runs.
+    """
+    return max(1, min(_MAX_CHUNK, n_runs // (jobs * _CHUNKS_PER_WORKER)))
+
+
+class _Bar(tqdm):
+    """tqdm without its monitor thread (no thread alive when the worker processes fork)."""
+
+    monitor_interval = 0
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _worker_init(parent: int) -> None:
+    """In each local worker: die with the parent (even on SIGKILL), leave Ctrl-C to it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def run_specs(
+    specs: Sequence[RunSpec],
+    on_result: ResultCallback,
+    *,
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    desc: str = "runs",
+) -> int:
+    """Execute ``specs`` and call ``on_result(spec, row, timeseries)`` in the calling process.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs to execute.
+    on_result : callable
+        Called once per run, as it finishes (in completion order).
+    jobs : int, optional
+        Local worker processes (default: every CPU); 1 runs everything in this process.
+    scheduler : str, optional
+        Address of a dask.distributed scheduler (e.g. ``tcp://127.0.0.1:8786``); when given,
+        the runs go to that cluster and ``jobs`` is ignored.
+    progress : bool
+        Show a tqdm progress bar (runs done, failures, ETA) on stderr.
+    desc : str
+        Label of the progress bar.
+
+    Returns
+    -------
+    int
+        Number of failed runs (diverged or raised).
+
+    Raises
+    ------
+    UsageError
+        If ``jobs`` < 1 or ``scheduler`` is not an address.
+    SchedulerError
+        If the scheduler cannot be reached or is lost mid-run.
+    KeyboardInterrupt
+        On Ctrl-C (whatever a run raised after it), after the local workers are terminated;
+        no run interrupted is passed to ``on_result``.
+    """
+    failures = 0
+    bar = _Bar(
+        total=len(specs),
+        unit="run",
+        desc=desc,
+        disable=not progress or not specs,
+        file=sys.stderr,
+        dynamic_ncols=True,
+    )
+
+    def finish(
+        spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | pd.DataFrame | None
+    ) -> None:
+        nonlocal failures
+        on_result(spec, row, frame)
+        failures += not row["success"]
+        bar.set_postfix(failed=failures, refresh=False)
+        bar.update(1)
+
+    clear_controllers()  # a controller registered again since the last study is built anew
+    try:
+        if not specs:
+            return 0
+        with watching_interrupts():
+            if scheduler is not None:
+                _run_dask(specs, finish, check_address(scheduler))
+            else:
+                jobs = default_jobs() if jobs is None else jobs
+                if jobs < 1:
+                    raise UsageError(f"jobs: got {jobs!r}, expected an integer ≥ 1")
+                warm_up(distinct_controllers(specs))
+                _run_local(specs, finish, min(jobs, len(specs)))
+    finally:
+        bar.close()
+    return failures
+
+
+def _run_local(specs: Sequence[RunSpec], finish: ResultCallback, jobs: int) -> None:
+    if jobs == 1:
+        for spec in specs:
+            finish(spec, *execute_stored(spec))
+        return
+    # fork: the workers inherit the loop compiled by warm_up (and the controller registry)
+    context: multiprocessing.context.BaseContext
+    try:
+        context = multiprocessing.get_context("fork")
+    except ValueError:  # pragma: no cover - no fork on this platform: workers compile
+        context = multiprocessing.get_context()
+    pool = ProcessPoolExecutor(
+        max_workers=jobs, mp_context=context, initializer=_worker_init, initargs=(os.getpid(),)
+    )
+    try:
+        size = chunk_size(len(specs), jobs)
+        chunks = [specs[i : i + size] for i in range(0, len(specs), size)]
+        futures = {pool.submit(execute_chunk, chunk): chunk for chunk in chunks}
+        for future in as_completed(futures):
+            for spec, result in zip(futures[future], future.result(), strict=True):
+                finish(spec, *result)
+    except BaseException:
+        _abandon(pool)
+        raise
+    pool.shutdown(wait=True)
+
+
+_MANAGER_JOIN = 5.0
+"""Seconds the pool's manager thread is given to end once its workers are dead."""
+
+
+def _abandon(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` at once, on an exception in the parent (a full disk, Ctrl-C, a bug).
+
+    The runs in flight are not waited for: the workers are terminated. A worker terminated
+    in the middle of sending a result leaves the pool's manager thread reading the rest of
+    that message for ever (the parent holds the pipe's other end), and the interpreter joins
+    that thread at exit: the parent's end is closed, so that the read ends (the pool reports
+    itself broken) and the thread with it. A thread still alive after that is left to
+    :func:`afsmc_study.main.console`, which then ends the process without joining it.
+    """
+    workers = list((getattr(pool, "_processes", None) or {}).values())
+    writer = getattr(getattr(pool, "_result_queue", None), "_writer", None)
+    manager = getattr(pool, "_executor_manager_thread", None)
+    pool.shutdown(wait=False, cancel_futures=True)  # (it forgets the queues and the thread)
+    for worker in workers:  # do not wait for the runs in flight
+        worker.terminate()
+    for worker in workers:
+        worker.join(timeout=5)
+        if worker.is_alive():  # pragma: no cover - SIGTERM blocked in the worker
+            worker.kill()
+            worker.join(timeout=5)
+    with contextlib.suppress(OSError, AttributeError):
+        if writer is not None and not any(w.is_alive() for w in workers):
+            writer.close()  # no process writes results any more: the reader sees EOF
+    if manager is not None:
+        manager.join(timeout=_MANAGER_JOIN)
+
+
+_LOST = "lost the scheduler"
+
+
+def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) -> None:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    probe_scheduler(address)
+    done = 0
+    try:
+        with _quiet_dask_logs(), Client(address, set_as_default=False, timeout=10) as client:
+            client.run(warm_up, distinct_controllers(specs))
+            futures = [
+                client.submit(execute_stored, spec, key=f"afsmc-run-{spec.run_id}", pure=False)
+                for spec in specs
+            ]
+            by_key = {future.key: spec for future, spec in zip(futures, specs, strict=True)}
+            for future, result in dask_completed(
+                futures, with_results=True, raise_errors=False, loop=client.loop
+            ):
+                if isinstance(result, BaseException) or future.status != "finished":
+                    raise SchedulerError(
+                        f"--scheduler {address}: {_LOST} after {done} runs "
+                        f"({type(result).__name__}); rerun to resume"
+                    )
+                finish(by_key[future.key], *result)
+                done += 1
+                future.release()
+    except (StudyStoppedError, KeyboardInterrupt):
+        raise
+    except (OSError, TimeoutError) as exc:  # the comm to the scheduler broke
+        raise SchedulerError(
+            f"--scheduler {address}: {_LOST} after {done} runs "
+            f"({type(exc).__name__}); rerun to resume"
+        ) from None
+    except Exception as exc:
+        reraise_if_interrupted(exc)  # Ctrl-C inside the client's machinery
+        if type(exc).__module__.startswith("distributed"):
+            raise SchedulerError(
+                f"--scheduler {address}: {_LOST} after {done} runs "
+                f"({type(exc).__name__}); rerun to resume"
+            ) from None
+        raise
+
+
+@contextlib.contextmanager
+def _quiet_dask_logs() -> Iterator[None]:
+    """Keep distributed's own tracebacks off stderr: a lost scheduler is reported once.
+
+    On a lost scheduler, logging stays disabled: the Client's background reconnection keeps
+    logging errors after it is closed, and the process is about to exit.
+    """
+    logging.disable(logging.CRITICAL)
+    yield
+    logging.disable(logging.NOTSET)
