@@ -30,6 +30,7 @@ from afsmc.controller import N_DIAGNOSTICS, STATUS_CODES, STATUS_OK, Controller
 from afsmc.information import ControllerInformation
 from afsmc.plant import NOMINAL, acceleration
 from afsmc.python_controller import running
+from afsmc.signals.reference import PAPER_REFERENCE, SinusoidalReference
 
 __all__ = [
     "CheckResult",
@@ -58,19 +59,12 @@ Check = Callable[[Controller], None]
 
 
 def nominal_inputs(t: float = T0) -> tuple[np.ndarray, np.ndarray]:
-    """A state off the reference and the paper's printed reference r(t) = (y_d, ẏ_d, ÿ_d)."""
-    a1, a2 = math.pi / 15, math.pi / 10
-    r = np.array(
-        [
-            a1 * math.sin(t),
-            a2 * math.cos(t),
-            a1 * math.cos(t),
-            -a2 * math.sin(t),
-            -a1 * math.sin(t),
-            -a2 * math.cos(t),
-        ]
-    )
-    return np.array([0.12, -0.05, 0.3, -0.2, 0.4, -0.3, 0.2, 0.1]), r  # angles, rates, carriage
+    """A state off the reference and the paper's printed reference r(t) = (y_d, ẏ_d, ÿ_d).
+
+    The reference is :data:`afsmc.signals.reference.PAPER_REFERENCE`, the simulator's own.
+    """
+    x = np.array([0.12, -0.05, 0.3, -0.2, 0.4, -0.3, 0.2, 0.1])  # angles, rates, carriage
+    return x, PAPER_REFERENCE(t)
 
 
 def _kernel_call(
@@ -234,14 +228,10 @@ def check_closed_loop_holds_on_its_plant(controller: Controller) -> None:
     xm = np.zeros(8)
     z = c.initial_state(np.concatenate([x, np.zeros(8 - len(x))]))
     p, d, dx = plant.packed(), np.zeros(2), np.empty(len(x))
-    ref = {k: np.asarray(v, dtype=np.float64) for k, v in plant.reference.items()}
+    reference = SinusoidalReference(**{k: (v[0], v[1]) for k, v in plant.reference.items()})
     for k in range(200):
         t = k * TS
-        phase = ref["omega"] * t + ref["phase"]
-        a, w = ref["amplitude"], ref["omega"]
-        r = np.concatenate(
-            [a * np.sin(phase) + ref["offset"], a * w * np.cos(phase), -a * w * w * np.sin(phase)]
-        )
+        r = reference(t)
         xm[: len(x)] = x
         out = c.step(t, TS, xm.copy(), r, z)
         assert out.status == STATUS_OK, f"status {out.status} at t = {t:.3f} s"

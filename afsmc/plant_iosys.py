@@ -3,9 +3,9 @@
 * :func:`plant_nlsys` — the pendulum (docs/model/plant.md, or the rigid rod of
   :mod:`afsmc.rigid_plant`) as a continuous-time :class:`control.NonlinearIOSystem` with
   states and outputs (q1, q2, q̇1, q̇2), and with ``carriage=True`` the full 8-state plant
-  (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state. A torque disturbance d(t) is a
-  function of time handed in (the study's disturbance signals live in
-  :mod:`afsmc.signals.disturbances`; :func:`study.sim.interop.plant_nlsys` takes those).
+  (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state. A torque disturbance d(t) is one
+  of the study's disturbance signals (:class:`afsmc.signals.disturbances.Disturbance`, the
+  simulator's own) or any function of time handed in; :mod:`study.sim.interop` re-exports it.
 * :func:`linearise` — A and B of that system about the upright equilibrium x = 0, u = 0 by
   :func:`control.linearize`, as the LQR baselines (:mod:`baselines.lqr`,
   :mod:`baselines.lqr_carriage`) design on it.
@@ -21,6 +21,7 @@ import numpy as np
 
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_models import model_code, state_acceleration_of
+from afsmc.signals.disturbances import Disturbance, evaluate_disturbance
 
 __all__ = [
     "CARRIAGE_NAMES",
@@ -43,9 +44,21 @@ Torque = Callable[[float, np.ndarray], None]
 """A disturbance torque: ``torque(t, d)`` writes d(t) = (d1, d2), N·m, into the array ``d``."""
 
 
+def _torque_of(disturbance: Disturbance | Torque | None) -> Torque | None:
+    """``disturbance`` as a function ``torque(t, d)`` (None: no disturbance)."""
+    if not isinstance(disturbance, Disturbance):
+        return disturbance
+    code, p = disturbance.code, disturbance.as_array()
+
+    def torque(t: float, d: np.ndarray) -> None:
+        evaluate_disturbance(t, code, p, d)
+
+    return torque
+
+
 def plant_nlsys(
     params: PendulumParameters = NOMINAL,
-    torque: Torque | None = None,
+    disturbance: Disturbance | Torque | None = None,
     *,
     disturbance_inputs: bool = False,
     model: str = "paper",
@@ -58,11 +71,13 @@ def plant_nlsys(
     ----------
     params : PendulumParameters
         Physical parameters of the (true) plant.
-    torque : callable, optional
-        ``torque(t, d)`` writes the disturbance torque d(t) into ``d`` (shape (2,)), evaluated
-        inside the system; default none (d = 0).
+    disturbance : Disturbance or callable, optional
+        The torque disturbance d(t), evaluated inside the system: a study disturbance
+        (:class:`~afsmc.signals.disturbances.Disturbance`, evaluated by
+        :func:`~afsmc.signals.disturbances.evaluate_disturbance` as in the simulator) or a
+        function ``torque(t, d)`` that writes d(t) into ``d`` (shape (2,)); default none (d = 0).
     disturbance_inputs : bool
-        Add inputs ``d1, d2`` (N·m), summed with ``torque``; default False.
+        Add inputs ``d1, d2`` (N·m), summed with ``disturbance``; default False.
     model : {"paper", "rigid"}
         Plant model (:mod:`afsmc.plant_models`).
     carriage : bool
@@ -84,6 +99,7 @@ def plant_nlsys(
     """
     p = params.as_array()
     kind = model_code("plant_nlsys.model", model)
+    torque = _torque_of(disturbance)
     names = FULL_STATE_NAMES if carriage else STATE_NAMES
 
     def updfcn(t: float, x: np.ndarray, u: np.ndarray, _params: Any) -> np.ndarray:

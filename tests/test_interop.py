@@ -46,21 +46,20 @@ def test_plant_nlsys_disturbances() -> None:
 
 
 def test_the_plant_system_lives_beside_the_plant() -> None:
-    # study.sim.interop adds only the study's disturbance signals to afsmc.plant_iosys's system
+    # one plant_nlsys, in afsmc.plant_iosys; study.sim.interop re-exports it
+    assert plant_nlsys is plant_iosys.plant_nlsys
     u = np.array([1.5, -0.7])
     bare = plant_iosys.plant_nlsys(NOMINAL, carriage=True)
     assert bare.state_labels == list(plant_iosys.FULL_STATE_NAMES)
-    np.testing.assert_array_equal(
-        bare._rhs(0.3, X8, u), plant_nlsys(NOMINAL, carriage=True)._rhs(0.3, X8, u)
-    )
     constant = Disturbance("constant", amplitude=(0.2, -0.1))
 
     def torque(t: float, d: np.ndarray) -> None:
         d[:] = (0.2, -0.1)
 
+    # a study disturbance and the same torque handed in as a function give the same system
     np.testing.assert_array_equal(
         plant_iosys.plant_nlsys(NOMINAL, torque)._rhs(0.3, X, u),
-        plant_nlsys(NOMINAL, constant)._rhs(0.3, X, u),
+        plant_iosys.plant_nlsys(NOMINAL, constant)._rhs(0.3, X, u),
     )
     assert not np.array_equal(
         plant_iosys.plant_nlsys(NOMINAL, torque)._rhs(0.3, X, u), bare._rhs(0.3, X8, u)[0:4]

@@ -4,7 +4,7 @@
   :mod:`afsmc.rigid_plant`) as a continuous-time :class:`control.NonlinearIOSystem` with
   states and outputs (q1, q2, q̇1, q̇2), and with ``carriage=True`` the full 8-state plant
   (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc), the simulator's state, under one of the study's
-  disturbances; the system itself is :func:`afsmc.plant_iosys.plant_nlsys`, beside the plant.
+  disturbances: :func:`afsmc.plant_iosys.plant_nlsys` itself, beside the plant, re-exported.
 * :func:`controller_nlsys` — any registered controller as a continuous-time nlsys whose states
   are the controller's own state z (for the AFSMC: ∫e and the 3,750 adaptive consequents,
   like python-control's MRAC example), inputs the measured 8-state and the reference, output u.
@@ -24,7 +24,6 @@ from typing import Any
 import control
 import numpy as np
 
-from afsmc import plant_iosys
 from afsmc.controller import N_DIAGNOSTICS, REFERENCE_SIZE, STATUS_OK, Controller
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_iosys import (
@@ -33,9 +32,10 @@ from afsmc.plant_iosys import (
     DISTURBANCE_NAMES,
     FULL_STATE_NAMES,
     STATE_NAMES,
+    plant_nlsys,
 )
 from afsmc.python_controller import running
-from afsmc.signals.disturbances import Disturbance, evaluate_disturbance
+from afsmc.signals.disturbances import Disturbance
 from afsmc.signals.reference import PAPER_REFERENCE, Reference
 
 __all__ = [
@@ -56,62 +56,6 @@ __all__ = [
 REFERENCE_NAMES = ("qd1", "qd2", "qd1_dot", "qd2_dot", "qd1_ddot", "qd2_ddot")
 SOLVER_TOLERANCES = {"rtol": 1e-6, "atol": 1e-8}
 """Default solve_ivp tolerances of :func:`closed_loop_response`."""
-
-
-def plant_nlsys(
-    params: PendulumParameters = NOMINAL,
-    disturbance: Disturbance | None = None,
-    *,
-    disturbance_inputs: bool = False,
-    model: str = "paper",
-    carriage: bool = False,
-    name: str = "plant",
-) -> control.NonlinearIOSystem:
-    """The pendulum on its carriage under a study disturbance, as an nlsys.
-
-    :func:`afsmc.plant_iosys.plant_nlsys` with the torque d(t) of ``disturbance``
-    (:func:`afsmc.signals.disturbances.evaluate_disturbance`).
-
-    Parameters
-    ----------
-    params : PendulumParameters
-        Physical parameters of the (true) plant.
-    disturbance : Disturbance, optional
-        A torque disturbance d(t) evaluated inside the system (default none).
-    disturbance_inputs : bool
-        Add inputs ``d1, d2`` (N·m), summed with ``disturbance``; default False.
-    model : {"paper", "rigid"}
-        Plant model (:mod:`afsmc.plant_models`).
-    carriage : bool
-        Include the carriage states ``xc, yc, xc_dot, yc_dot`` (m, m/s); default False.
-    name : str
-        System name used by :func:`control.interconnect`.
-
-    Returns
-    -------
-    control.NonlinearIOSystem
-        States and outputs ``q1, q2, q1_dot, q2_dot`` [, ``xc, yc, xc_dot, yc_dot``]; inputs
-        ``u1, u2`` [, ``d1, d2``].
-
-    Raises
-    ------
-    ValueError
-        If ``model`` is unknown.
-    """
-    disturbance = disturbance if disturbance is not None else Disturbance()
-    d_code, d_p = disturbance.code, disturbance.as_array()
-
-    def torque(t: float, d: np.ndarray) -> None:
-        evaluate_disturbance(t, d_code, d_p, d)
-
-    return plant_iosys.plant_nlsys(
-        params,
-        torque,
-        disturbance_inputs=disturbance_inputs,
-        model=model,
-        carriage=carriage,
-        name=name,
-    )
 
 
 class _KernelRates:
