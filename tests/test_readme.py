@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from cli.run import COMPANIONS
-from study.config import load_config
-from study.scenarios import expand_runs
+from afsmc_study.run import COMPANIONS
+from study.config.study_config import load_config
+from study.design.scenarios import expand_runs
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
