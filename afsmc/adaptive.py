@@ -197,6 +197,9 @@ class AdaptiveFuzzySlidingMode(Controller):
         several values with ``initial_gain = "measured"``.
     """
 
+    reusable = True
+    derived_parameters = ("grid",)
+
     kernel = staticmethod(afsmc_kernel)
     estimates = staticmethod(afsmc_estimates)
     layout = AFSMC_LAYOUT

@@ -19,6 +19,7 @@ exercised): x = (0.12, −0.05, 0.3, −0.2) at t = 0.37 s, Ts = 1 ms.
 from __future__ import annotations
 
 import copy
+import json
 import math
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
@@ -45,6 +46,7 @@ __all__ = [
     "check_kernel_matches_step",
     "check_no_input_mutation",
     "check_parameters",
+    "check_rebuilds_from_its_description",
     "check_status_codes",
     "check_step_shapes",
     "nominal_inputs",
@@ -99,6 +101,39 @@ def check_describe(controller: Controller) -> None:
     info = copy.deepcopy(controller).describe()
     assert isinstance(info, dict), f"describe() returned a {type(info).__name__}, not a dict"
     assert info.get("name") == controller.name, f"describe()['name'] = {info.get('name')!r}"
+
+
+def _plain(value: Any) -> Any:
+    """A value as a manifest's JSON holds it: arrays and numpy scalars as lists and numbers."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return str(value)
+
+
+def check_rebuilds_from_its_description(controller: Controller) -> None:
+    """Rebuilt by its registry name from ``describe()`` as a manifest records it (through
+    JSON), less the keys its tags declare derived, it packs the same parameter vector, bit for
+    bit: a results folder's recorded parameters say exactly what ran."""
+    from afsmc.registry import make_controller  # the registry imports every controller module
+
+    derived = set(controller.tags().derived)
+    described = copy.deepcopy(controller).describe()
+    params = {k: v for k, v in described.items() if k != "name" and k not in derived}
+    recorded = json.loads(json.dumps(params, default=_plain))
+    try:
+        rebuilt = make_controller(controller.name, **recorded)
+    except (TypeError, ValueError) as exc:
+        raise AssertionError(
+            f"make_controller({controller.name!r}, **describe()) failed ({exc}); a derived "
+            "describe() key belongs in the class's derived_parameters"
+        ) from None
+    same = np.array_equal(rebuilt.parameters(), controller.parameters())
+    assert same, (
+        f"rebuilt from describe() {recorded}, {controller.name!r} packs other parameters: "
+        "describe() does not say what the controller runs"
+    )
 
 
 def check_information(controller: Controller) -> None:
@@ -245,11 +280,19 @@ def check_closed_loop_holds_on_its_plant(controller: Controller) -> None:
         assert inside, f"plant {plant.name!r} left its bounds at t = {t:.3f} s: x = {x}"
 
 
-def yield_checks(controller: Controller) -> Iterator[Check]:
-    """Every check that applies to ``controller``, in a fixed order.
+def _registered(name: str) -> bool:
+    from afsmc.registry import available_controllers
 
-    The closed-loop check runs on the pendulum for a controller of the pendulum's family (or
-    of none declared), else on a plant of its own family."""
+    return name in available_controllers()
+
+
+def yield_checks(controller: Controller) -> Iterator[Check]:
+    """Every check that applies to ``controller``, in a fixed order, chosen by its tags.
+
+    A registered controller must rebuild from its description (a controller built outside the
+    registry has no name to be rebuilt by). The closed-loop check runs on the pendulum for a
+    controller of the pendulum's family (or of none declared), else on a plant of its own
+    family (:class:`~afsmc.controller.ControllerTags`)."""
     yield check_initial_state
     yield check_parameters
     yield check_describe
@@ -260,7 +303,10 @@ def yield_checks(controller: Controller) -> Iterator[Check]:
     yield check_determinism
     yield check_kernel_matches_step
     yield check_finite_outputs
-    if controller.plant_family in (None, "pendulum"):
+    tags = controller.tags()
+    if _registered(controller.name):
+        yield check_rebuilds_from_its_description
+    if tags.plant_family in (None, "pendulum"):
         yield check_closed_loop_stays_upright
     else:
         yield check_closed_loop_holds_on_its_plant

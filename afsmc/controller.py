@@ -57,6 +57,7 @@ __all__ = [
     "STATUS_SINGULAR_GAIN",
     "Controller",
     "ControllerStep",
+    "ControllerTags",
     "Status",
 ]
 
@@ -116,6 +117,44 @@ class ControllerStep:
     status: int = STATUS_OK
 
 
+@dataclass(frozen=True)
+class ControllerTags:
+    """What a controller is, for the code that runs and checks it (:meth:`Controller.tags`).
+
+    Attributes
+    ----------
+    stateful : bool
+        It keeps a state z (its :meth:`~Controller.initial_state` has entries).
+    needs_rates : bool
+        It reads the measured rates q̇ (a sensor without a rate sensor gives it an estimate,
+        :mod:`afsmc.hardware.sensor`).
+    plant_family : str or None
+        The family of plants it serves (None: it uses no model); a study refuses it on a
+        plant of another family, and the contract's closed-loop check runs on its family.
+    reusable : bool
+        Its construction is a pure function of its parameters, its :meth:`initial_state`
+        returns a new array and its kernel only reads the packed parameters, so one built
+        controller serves every run with those parameters (:func:`study.run.execution.
+        build_controller`). Declared by a class for itself, never inherited: a subclass may
+        construct itself differently.
+    learns : bool
+        It names an estimate probe (:attr:`Controller.estimates`).
+    python : bool
+        It is a :class:`~afsmc.python_controller.PythonController` (the slow path).
+    derived : tuple of str
+        The keys of :meth:`~Controller.describe` that are derived, not parameters: rebuilding
+        it from the other keys gives the same packed vector (the contract's round trip).
+    """
+
+    stateful: bool
+    needs_rates: bool
+    plant_family: str | None
+    reusable: bool
+    learns: bool
+    python: bool
+    derived: tuple[str, ...]
+
+
 class Controller(ABC):
     """Base class of every controller: a compiled kernel, its parameters and initial state.
 
@@ -137,7 +176,26 @@ class Controller(ABC):
     estimates: Callable[..., int] | None = None
     """A controller that learns a model may name its compiled estimate probe here
     (:mod:`afsmc.estimates`: f̂, Ĝ and the equivalent control read from its state); None: none."""
+    reusable: bool = False
+    """Declared True by a class whose built instances may serve many runs (:class:`ControllerTags`;
+    read from the class itself, not inherited)."""
+    needs_rates: bool = True
+    """False for a controller that never reads the measured rates."""
+    derived_parameters: tuple[str, ...] = ()
+    """The keys of :meth:`describe` that are derived values, not constructor parameters."""
     _packed: np.ndarray
+
+    def tags(self) -> ControllerTags:
+        """The controller's tags (:class:`ControllerTags`), from its declarations."""
+        return ControllerTags(
+            stateful=len(self.initial_state(np.zeros(N_STATES))) > 0,
+            needs_rates=bool(self.needs_rates),
+            plant_family=self.plant_family,
+            reusable=bool(type(self).__dict__.get("reusable", False)),
+            learns=self.estimates is not None,
+            python=False,
+            derived=tuple(self.derived_parameters),
+        )
 
     def parameters(self) -> np.ndarray:
         """Packed, read-only parameter vector ``p`` for the kernel."""

@@ -232,6 +232,9 @@ class LearningAFSMC(Controller):
         Registry name carried into results.
     """
 
+    reusable = True
+    derived_parameters = ("mean_xi_norm2", "rules")
+
     kernel = staticmethod(learning_kernel)
     estimates = staticmethod(learning_estimates)
     layout = LEARNING_LAYOUT

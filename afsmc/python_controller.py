@@ -27,6 +27,7 @@ it into a failed row with cause ``exception``).
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from abc import abstractmethod
 from collections.abc import Iterator
@@ -35,7 +36,13 @@ from contextlib import contextmanager
 import numba
 import numpy as np
 
-from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, Controller, ControllerStep
+from afsmc.controller import (
+    KERNEL_SIGNATURE,
+    N_DIAGNOSTICS,
+    Controller,
+    ControllerStep,
+    ControllerTags,
+)
 
 __all__ = ["PythonController", "python_kernel", "running"]
 
@@ -133,6 +140,11 @@ class PythonController(Controller):
 
     kernel = staticmethod(python_kernel)
     _packed = np.zeros(0)  # the generic kernel reads no packed parameters
+
+    def tags(self) -> ControllerTags:
+        """The tags of :class:`~afsmc.controller.Controller`, with ``python`` true and never
+        ``reusable`` (its step is arbitrary Python)."""
+        return dataclasses.replace(super().tags(), python=True, reusable=False)
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         """Controller state z(0) (default: empty, a static law)."""

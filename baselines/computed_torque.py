@@ -117,6 +117,9 @@ class ComputedTorque(Controller):
         If ``nominal`` is not an :class:`~afsmc.plants.arm_model.ArmParameters`.
     """
 
+    reusable = True
+    derived_parameters = ("nominal_a",)
+
     plant_family = "arm"
     """Built on the two-link arm's model (its inverse dynamics or its regressor)."""
     kernel = staticmethod(ctc_kernel)

@@ -95,6 +95,9 @@ class FuzzySlidingMode(Controller):
         The composed controller whose kernel, parameters and state this one uses.
     """
 
+    reusable = True
+    derived_parameters = ("fit_holdout_rms",)
+
     kernel = staticmethod(afsmc_kernel)  # the AFSMC's own, with frozen consequents
     layout = AFSMC_LAYOUT
 

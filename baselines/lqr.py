@@ -197,6 +197,8 @@ class LinearQuadraticRegulator(Controller):
         Closed-loop eigenvalues of A − B K.
     """
 
+    reusable = True
+
     kernel = staticmethod(lqr_kernel)
     layout = LAYOUT
 

@@ -181,6 +181,8 @@ class CarriageLQR(Controller):
         x_c,d = carriage_map (y_d − c) (module docstring).
     """
 
+    reusable = True
+
     plant_family = "pendulum"
     """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
     kernel = staticmethod(lqr_carriage_kernel)

@@ -164,6 +164,8 @@ class ModelSlidingMode(Controller):
         of :mod:`baselines.matched_gain` say what their K is derived from).
     """
 
+    reusable = True
+
     kernel = staticmethod(smc_kernel)
     layout = LAYOUT
 

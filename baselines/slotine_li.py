@@ -199,6 +199,8 @@ class SlotineLi(Controller):
         Registry name carried into results.
     """
 
+    reusable = True
+
     plant_family = "arm"
     """Built on the two-link arm's model (its inverse dynamics or its regressor)."""
     kernel = staticmethod(slotine_li_kernel)

@@ -522,6 +522,8 @@ class SuperTwisting(Controller):
         :meth:`information`.
     """
 
+    reusable = True
+
     kernel = staticmethod(sta_kernel)
     layout = LAYOUT
 

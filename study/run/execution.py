@@ -23,7 +23,6 @@ import pandas as pd
 
 from afsmc.controller import Controller
 from afsmc.plants.registry import get_plant
-from afsmc.python_controller import PythonController
 from afsmc.registry import make_controller
 from study.design.scenarios import RunSpec
 from study.run.interrupts import reraise_if_interrupted
@@ -90,9 +89,6 @@ def _metric_options(spec: RunSpec) -> dict[str, float]:
 
 _BUILT: dict[str, Controller] = {}
 _MAX_BUILT = 256
-_REUSABLE = ("afsmc.", "baselines.")
-"""Modules of the controllers that are reused between runs (the project's own: their
-``initial_state`` returns a new array and their kernels only read the packed parameters)."""
 
 
 def clear_controllers() -> None:
@@ -104,16 +100,16 @@ def build_controller(name: str, params: dict[str, Any]) -> Controller:
     """The controller ``name`` with ``params``, built once per process and study.
 
     A controller's construction is the same for every run that names it (LQR solves its
-    Riccati equation, the fuzzy SMC fits its rule base): the project's own controllers are
-    built once and reused (:data:`_REUSABLE`); a plugin's, or a Python controller, is built
-    for every run. :func:`~study.run.backends.run_specs` clears the cache when it starts.
+    Riccati equation, the fuzzy SMC fits its rule base): a controller whose class declares
+    itself reusable (:attr:`~afsmc.controller.ControllerTags.reusable`: the project's own) is
+    built once and reused; any other, and every Python controller, is built for every run.
+    :func:`~study.run.backends.run_specs` clears the cache when it starts.
     """
     key = json.dumps([name, params], sort_keys=True, default=str)
     controller = _BUILT.get(key)
     if controller is None:
         controller = make_controller(name, **params)
-        reusable = type(controller).__module__.startswith(_REUSABLE)
-        if reusable and not isinstance(controller, PythonController):
+        if controller.tags().reusable:
             if len(_BUILT) >= _MAX_BUILT:  # e.g. a tuning study: every trial is new
                 _BUILT.clear()
             _BUILT[key] = controller
