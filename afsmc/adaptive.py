@@ -198,7 +198,7 @@ class AdaptiveFuzzySlidingMode(Controller):
     """
 
     reusable = True
-    derived_parameters = ("grid",)
+    derived_parameters = ("grid", "initial_fit")
 
     kernel = staticmethod(afsmc_kernel)
     estimates = staticmethod(afsmc_estimates)

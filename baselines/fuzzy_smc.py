@@ -96,7 +96,7 @@ class FuzzySlidingMode(Controller):
     """
 
     reusable = True
-    derived_parameters = ("fit_holdout_rms",)
+    derived_parameters = ("fit_holdout_rms", "grid")
 
     kernel = staticmethod(afsmc_kernel)  # the AFSMC's own, with frozen consequents
     layout = AFSMC_LAYOUT

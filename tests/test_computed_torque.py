@@ -196,7 +196,7 @@ def test_an_arm_controller_closes_its_contract_loop_on_the_arm() -> None:
     names = {check.__name__ for check in yield_checks(make_ctc_arm())}
     assert check_closed_loop_holds_on_its_plant.__name__ in names
     assert check_closed_loop_stays_upright.__name__ not in names
-    assert len(names) == 11
+    assert len(names) == 12  # with the round trip from its description
 
 
 def _tail(errors: np.ndarray, ts: float, start: float = 1.0) -> np.ndarray:

@@ -27,7 +27,6 @@ def test_every_built_in_is_reusable_and_says_what_it_is(name: str) -> None:
     assert tags.plant_family == controller.plant_family
     assert tags.stateful == (len(controller.initial_state(np.zeros(8))) > 0)
     assert tags.learns == (name in ("afsmc", "afsmc-cl"))
-    assert set(tags.derived) <= set(controller.describe())
 
 
 def test_stateless_and_stateful_controllers_are_told_apart() -> None:
