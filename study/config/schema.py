@@ -9,12 +9,22 @@ code.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
+from study.config.keys import SIMULATION_NUMBERS, NumberKey
 from study.config.validation import MAX_COMPONENTS, MAX_RUNS
 
-__all__ = ["SCHEMA", "ConfigKey", "ConfigTable", "render_rst", "schema_table"]
+__all__ = [
+    "SCHEMA",
+    "ConfigKey",
+    "ConfigTable",
+    "declared_key",
+    "render_rst",
+    "schema",
+    "schema_table",
+]
 
 
 @dataclass(frozen=True)
@@ -40,6 +50,13 @@ class ConfigTable:
     def key_names(self) -> tuple[str, ...]:
         """The names of its keys, in declaration order."""
         return tuple(key.name for key in self.keys)
+
+
+def declared_key(key: NumberKey) -> ConfigKey:
+    """The schema entry of a key declared in :mod:`study.config.keys`: its type and bounds,
+    default and meaning (with its unit) from the one declaration."""
+    meaning = key.meaning if not key.unit else f"{key.meaning.rstrip('.')}, {key.unit}."
+    return ConfigKey(key.name, key.type_text(), key.default_text(), meaning)
 
 
 K = ConfigKey
@@ -127,9 +144,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "table",
         "The sampled-data loop of every run.",
         (
-            K("T", "number > 0", "20.0", "Duration of a run, s (the paper: 20)."),
-            K("Ts", "number in (0, T]", "0.001", "Controller sample period, s (zero-order hold)."),
-            K("substeps", "int ≥ 1", "1", "RK4 steps of the plant per sample."),
+            *(declared_key(key) for key in SIMULATION_NUMBERS.values()),
             K(
                 "reference",
                 '"paper", "exciting", "plant" or table',
@@ -294,8 +309,8 @@ SCHEMA: tuple[ConfigTable, ...] = (
                 '[{ label = "ideal" }]',
                 "Sensors between the plant and the controller, see ``axes.sensor`` below. Each "
                 "entry is a condition: ``sensor`` (its label), ``delay``, ``encoder_counts``, "
-                "``rate_estimate`` and ``rate_cutoff`` columns of the metrics table (the cut-off "
-                "is NaN with measured rates).",
+                "``rate_estimate`` and ``rate_cutoff`` columns of the metrics table (the declared "
+                "cut-off also when the rates are measured).",
             ),
             K("Ts", _NUMBERS, "[simulation.Ts]", "Controller sample periods, s."),
         ),
@@ -608,6 +623,23 @@ SCHEMA: tuple[ConfigTable, ...] = (
 """The tables of a study config, in the order of the reference."""
 
 
+def schema() -> tuple[ConfigTable, ...]:
+    """:data:`SCHEMA` with every key declared in :mod:`study.config.keys` described from its
+    declaration as it is now (the parser reads the same declaration)."""
+    declared = {f"simulation.{name}": key for name, key in SIMULATION_NUMBERS.items()}
+
+    def fresh(table: ConfigTable) -> ConfigTable:
+        keys = tuple(
+            declared_key(declared[f"{table.path}.{key.name}"])
+            if f"{table.path}.{key.name}" in declared
+            else key
+            for key in table.keys
+        )
+        return dataclasses.replace(table, keys=keys)
+
+    return tuple(fresh(table) for table in SCHEMA)
+
+
 def schema_table(path: str) -> ConfigTable:
     """The table at dotted ``path`` (e.g. ``"simulation"``).
 
@@ -616,11 +648,12 @@ def schema_table(path: str) -> ConfigTable:
     KeyError
         If no table has that path.
     """
-    for table in SCHEMA:
+    tables = schema()
+    for table in tables:
         if table.path == path:
             return table
     raise KeyError(
-        f"config schema: no table {path!r}, expected one of {', '.join(t.path for t in SCHEMA)}"
+        f"config schema: no table {path!r}, expected one of {', '.join(t.path for t in tables)}"
     )
 
 
@@ -628,13 +661,13 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def render_rst(schema: tuple[ConfigTable, ...] = SCHEMA) -> str:
+def render_rst(tables: tuple[ConfigTable, ...] | None = None) -> str:
     """The reference as reStructuredText: a rubric and a list-table per table.
 
     Parameters
     ----------
-    schema : tuple of ConfigTable
-        The tables to render (default: a study config's, :data:`SCHEMA`).
+    tables : tuple of ConfigTable, optional
+        The tables to render (default: a study config's, :func:`schema`).
 
     Returns
     -------
@@ -642,7 +675,7 @@ def render_rst(schema: tuple[ConfigTable, ...] = SCHEMA) -> str:
         The reStructuredText.
     """
     lines: list[str] = []
-    for table in schema:
+    for table in schema() if tables is None else tables:
         title = table.path if table.path.startswith("(") else f"[{table.path}]"
         if table.form == "array of tables":
             title = f"[[{table.path}]]"

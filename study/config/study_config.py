@@ -36,11 +36,11 @@ from study.config.axes import (
     parse_scenarios,
 )
 from study.config.controllers import ControllerEntry, parse_controllers
+from study.config.keys import SIMULATION_NUMBERS
 from study.config.report import REPORT_KEYS, ReportConfig, parse_report
 from study.config.sampling import parse_sampling, sampled_scenarios
 from study.config.validation import (
     MAX_SEED,
-    MAX_SUBSTEPS,
     MAX_TEXT,
     ConfigError,
     Where,
@@ -101,9 +101,9 @@ OUTPUT_KEYS = ("store_every", "timeseries", "full_nominal")
 class SimulationConfig:
     """``[simulation]``: duration, base sample time, RK4 sub-steps, reference, metric tail."""
 
-    T: float = 20.0
-    Ts: float = 1e-3
-    substeps: int = 1
+    T: float = SIMULATION_NUMBERS["T"].default
+    Ts: float = SIMULATION_NUMBERS["Ts"].default
+    substeps: int = int(SIMULATION_NUMBERS["substeps"].default)
     reference: Reference | None = PAPER_REFERENCE
     """The study's reference; None (``reference = "plant"``): each run's plant's own."""
     tail_start: float | None = None
@@ -292,13 +292,10 @@ def _offending_line(text: str, message: str) -> str:
 
 def _simulation(where: Where, value: Any) -> SimulationConfig:
     table = check_table(where, value, SIMULATION_KEYS)
-    T = check_number(where.key("T"), table.get("T", 20.0), minimum=0.0, exclusive=True)
-    Ts = check_number(
-        where.key("Ts"), table.get("Ts", 1e-3), minimum=0.0, exclusive=True, maximum=T
-    )
-    substeps = check_int(
-        where.key("substeps"), table.get("substeps", 1), minimum=1, maximum=MAX_SUBSTEPS
-    )
+    numbers = SIMULATION_NUMBERS  # each key's default and bounds, declared once
+    T = numbers["T"].parse(where, table)
+    Ts = numbers["Ts"].parse(where, table, maximum=T)
+    substeps = numbers["substeps"].parse(where, table)
     check_run_length(where.key("Ts"), T, Ts)
     check_run_length(where.key("substeps"), T, Ts, substeps)
     tail = table.get("tail_start")
