@@ -199,3 +199,92 @@ def test_code_and_package_parts_are_computed_once_per_controller_class(
     for name, same in codes.items():  # the shared part is each class's own code closure
         assert all(code == same[0] for code in same), name
     assert codes["smc"][0] != codes["lqr"][0]
+
+
+TWO_MODULE_CONTROLLER = '''
+import importlib
+
+from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
+{imported}
+
+
+class TwoModuleController(AdaptiveFuzzySlidingMode):
+    """The AFSMC under a plugin's class, its adaptation gain from the plugin's helper."""
+
+
+def make(**overrides):
+    controller = make_afsmc(**{{"gamma": {gain}, **overrides}})
+    controller.__class__ = TwoModuleController
+    return controller
+'''
+HELPER_USES = {
+    "imported": ("from .helper import GAIN", "GAIN"),
+    # a gain table chosen by name: no import statement names the helper
+    "by name": ("", 'importlib.import_module(__package__ + ".helper").GAIN'),
+}
+TINY = (
+    '[study]\nname = "two-module"\nseed = 1\n[[controllers]]\nname = "two-module"\n'
+    "[simulation]\nT = 0.05\nTs = 0.001\n[axes]\nmass = { m1 = [1.0] }\n"
+)
+
+
+@pytest.fixture
+def two_module_plugin(tmp_path: Path) -> Iterator[Path]:
+    """A plugin package ``two_module_plugin/`` in ``tmp_path``; yields its folder."""
+    yield tmp_path / "site" / "two_module_plugin"
+    registry.unregister_controller("two-module")
+    for name in [name for name in sys.modules if name.startswith("two_module_plugin")]:
+        sys.modules.pop(name)
+
+
+@pytest.mark.parametrize("use", sorted(HELPER_USES))
+def test_an_edit_of_a_plugin_packages_helper_recomputes_its_runs(
+    two_module_plugin: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, use: str
+) -> None:
+    package = two_module_plugin
+    package.mkdir(parents=True)
+    (package / "__init__.py").write_text('"""A plugin of two modules."""\n')
+    (package / "helper.py").write_text("GAIN = 2.0\n")
+    imported, gain = HELPER_USES[use]
+    (package / "controller.py").write_text(
+        TWO_MODULE_CONTROLLER.format(imported=imported, gain=gain)
+    )
+    monkeypatch.syspath_prepend(str(package.parent))
+    registry.register_controller(
+        "two-module", importlib.import_module("two_module_plugin.controller").make
+    )
+    config = parse_config(TINY, file="two-module.toml")
+    out = tmp_path / "out"
+
+    def run() -> tuple[int, int, dict[str, int]]:
+        summary = run_study(config, out, jobs=1, progress=False, note=lambda line: None)
+        return summary.n_computed, summary.n_skipped, dict(summary.recomputed)
+
+    assert run() == (1, 0, {})
+    assert run() == (0, 1, {})  # nothing edited: reused
+    (package / "helper.py").write_text("GAIN = 2.5\n")  # only the helper
+    fingerprint._source_sha256.cache_clear()  # as in a new process
+    assert run() == (1, 0, {"code of two-module changed (two_module_plugin.helper)": 1})
+    assert run() == (0, 1, {})
+
+
+def test_a_plugin_package_too_large_to_hash_is_refused(
+    two_module_plugin: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    two_module_plugin.mkdir(parents=True)
+    for name in ("__init__", "a", "b"):
+        (two_module_plugin / f"{name}.py").write_text("X = 1\n")
+    (two_module_plugin / "sub").mkdir()
+    (two_module_plugin / "sub" / "c.py").write_text("Y = 2\n")
+    monkeypatch.syspath_prepend(str(two_module_plugin.parent))
+    hashes = fingerprint.package_hashes("two_module_plugin")
+    assert list(hashes) == [
+        "two_module_plugin",
+        "two_module_plugin.a",
+        "two_module_plugin.b",
+        "two_module_plugin.sub.c",
+    ]
+    assert fingerprint.package_hashes("afsmc_no_such_package") == {}
+    monkeypatch.setattr(fingerprint, "MAX_PACKAGE_FILES", 3)
+    with pytest.raises(fingerprint.PackageTooLargeError, match=r"more than 3 \.py files"):
+        fingerprint.package_hashes("two_module_plugin")

@@ -39,6 +39,15 @@ and series bytes to the folder (:mod:`study.run.backends`, :mod:`study.run.runne
 points, without importing them, so a run's code holds its own controller's modules and no other
 controller's.
 
+A plugin's package is hashed whole (:func:`package_hashes`): when the closure holds a module
+of a package outside the project's (:data:`PROJECT_PACKAGES`) and outside the standard library,
+every ``.py`` file of that top-level package is hashed, read afresh each time, whether or not an
+``import`` statement reaches it (a helper chosen by name, a module its factory alone imports). The
+project's own modules stay hashed by closure, so a built-in's runs do not depend on every file of
+the project. A plugin package of more than :data:`MAX_PACKAGE_FILES` files or
+:data:`MAX_PACKAGE_BYTES` bytes is refused (:class:`PackageTooLargeError`) rather than half
+hashed.
+
 The run id stays the hash of the spec only, so resume and reports find a run by its id; the
 fingerprint decides whether the stored result for that id is still current.
 """
@@ -69,9 +78,12 @@ from study.store.provenance import package_version
 
 __all__ = [
     "FORMAT_VERSION",
+    "MAX_PACKAGE_BYTES",
+    "MAX_PACKAGE_FILES",
     "NUMERIC_PACKAGES",
     "PROJECT_PACKAGES",
     "RUN_PATH",
+    "PackageTooLargeError",
     "PartsMemo",
     "code_hashes",
     "controller_part",
@@ -79,6 +91,7 @@ __all__ = [
     "describe_change",
     "fingerprint",
     "module_closure",
+    "package_hashes",
     "plant_part",
     "run_parts",
 ]
@@ -91,6 +104,15 @@ PROJECT_PACKAGES = ("afsmc", "baselines", "study")
 """Top-level packages of the project (own code: hashed when a run reaches them)."""
 RUN_PATH = ("study.run.execution",)
 """The modules that execute a run: the roots of every run's code closure."""
+MAX_PACKAGE_FILES = 2000
+"""Most ``.py`` files a plugin's package may have (:func:`package_hashes` refuses more)."""
+MAX_PACKAGE_BYTES = 64 * 1024 * 1024
+"""Most bytes of source a plugin's package may have (:func:`package_hashes` refuses more)."""
+
+
+class PackageTooLargeError(ValueError):
+    """A plugin's package is too large to hash whole (:data:`MAX_PACKAGE_FILES`,
+    :data:`MAX_PACKAGE_BYTES`)."""
 
 
 def _module_of(value: Any) -> str | None:
@@ -271,6 +293,84 @@ def _source_sha256(module_name: str) -> str:
     return hashlib.sha256(source).hexdigest()
 
 
+def _package_folders(top: str) -> tuple[Path, ...]:
+    """The folders of top-level package ``top`` (none: a single module, or not found)."""
+    module = sys.modules.get(top)
+    locations = getattr(module, "__path__", None) if module is not None else None
+    if locations is None and module is None:
+        try:
+            spec = importlib.util.find_spec(top)
+        except (ImportError, ValueError):
+            return ()
+        locations = spec.submodule_search_locations if spec is not None else None
+    return tuple(dict.fromkeys(Path(folder).resolve() for folder in locations or ()))
+
+
+def package_hashes(top: str) -> dict[str, str]:
+    """SHA-256 of every ``.py`` file of top-level package ``top``, by module name.
+
+    The files are read afresh on every call (no cache), walked in the order of their path
+    relative to the package's folder (each folder of a namespace package in turn; a module
+    name found twice keeps its first file), ``__pycache__`` skipped.
+
+    Parameters
+    ----------
+    top : str
+        A top-level package's name (a single module, or one not found, gives ``{}``).
+
+    Returns
+    -------
+    dict
+        Module name (``top.sub.module``; a package's ``__init__.py`` is the package's name)
+        → SHA-256 of its file, sorted by name.
+
+    Raises
+    ------
+    PackageTooLargeError
+        If the package has more than :data:`MAX_PACKAGE_FILES` files or more than
+        :data:`MAX_PACKAGE_BYTES` bytes of them.
+    """
+    hashes: dict[str, str] = {}
+    n_files = n_bytes = 0
+    for folder in _package_folders(top):
+        files = sorted(
+            (file.relative_to(folder), file)
+            for file in folder.rglob("*.py")
+            if "__pycache__" not in file.relative_to(folder).parts
+        )
+        for relative, file in files:
+            n_files += 1
+            if n_files > MAX_PACKAGE_FILES:
+                raise PackageTooLargeError(
+                    f"package {top!r} ({folder}) has more than {MAX_PACKAGE_FILES} .py files: "
+                    "a plugin's fingerprint hashes its whole package; split it, or keep the "
+                    "plugin in a package of its own"
+                )
+            data = file.read_bytes()
+            n_bytes += len(data)
+            if n_bytes > MAX_PACKAGE_BYTES:
+                raise PackageTooLargeError(
+                    f"package {top!r} ({folder}) has more than {MAX_PACKAGE_BYTES} bytes of "
+                    "source: a plugin's fingerprint hashes its whole package; split it, or keep "
+                    "the plugin in a package of its own"
+                )
+            parts = [top, *relative.with_suffix("").parts]
+            if parts[-1] == "__init__":
+                parts.pop()
+            hashes.setdefault(".".join(parts), hashlib.sha256(data).hexdigest())
+    return dict(sorted(hashes.items()))
+
+
+def _hashes_of(closure: tuple[str, ...]) -> dict[str, str]:
+    """Module → SHA-256 for ``closure``, every plugin package in it hashed whole."""
+    hashes = {name: _source_sha256(name) for name in closure}
+    tops = sorted({name.split(".")[0] for name in closure} - {*PROJECT_PACKAGES, "__main__"})
+    for top in tops:
+        if top not in sys.stdlib_module_names and top not in sys.builtin_module_names:
+            hashes.update(package_hashes(top))
+    return dict(sorted(hashes.items()))
+
+
 def _code_roots(controller: Controller) -> tuple[str, ...]:
     """The modules whose closure computes a run of ``controller``, sorted: :data:`RUN_PATH`,
     the controller's class, its bases and its kernel's module."""
@@ -291,7 +391,8 @@ def code_hashes(
     """SHA-256 of the source of every module that computes a run of ``controller``.
 
     The modules are the closure of :data:`RUN_PATH` and of the controller's class, its
-    bases and its kernel's module (the rule is in the module docstring).
+    bases and its kernel's module, with every file of a plugin's package in it
+    (:func:`package_hashes`; the rule is in the module docstring).
 
     Parameters
     ----------
@@ -310,7 +411,7 @@ def code_hashes(
     roots = _code_roots(controller)
     if memo is not None and roots in memo:
         return dict(memo[roots])
-    hashes = {name: _source_sha256(name) for name in module_closure(roots)}
+    hashes = _hashes_of(module_closure(roots))
     if memo is not None:
         memo[roots] = dict(hashes)
     return hashes
@@ -399,7 +500,7 @@ def plant_part(name: str) -> dict[str, Any]:
     dict
         ``declaration`` (every field but the functions, as plain values) and ``code`` (module →
         SHA-256, the closure of the modules of the declaration, its derivative, its f and G
-        and its packing).
+        and its packing, with every file of a plugin plant's package).
     """
     from afsmc.plants.registry import get_plant, plant_module
 
@@ -414,7 +515,7 @@ def plant_part(name: str) -> dict[str, Any]:
         module = _module_of(function)
         if module:
             roots.add(module)
-    code = {m: _source_sha256(m) for m in module_closure(tuple(sorted(r for r in roots if r)))}
+    code = _hashes_of(module_closure(tuple(sorted(r for r in roots if r))))
     return {"declaration": declaration, "code": code}
 
 
