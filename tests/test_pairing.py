@@ -189,3 +189,33 @@ def test_pair_runs_rejects_a_key_that_is_not_a_column():
     df, _ = _degrading()
     with pytest.raises(KeyError, match="'friction'"):
         pair_runs(df, "c", "c", "rms_tail", keys=["friction"])
+
+
+def test_scenarios_differing_only_in_plant_or_track_limit_are_separate_pairs() -> None:
+    from reports.sections.learning_study import paired_off_ratios
+    from reports.sections.pareto import PAIR_KEYS, beats_reference
+    from study.design.scenarios import PAIR_COLUMNS
+
+    assert PAIR_KEYS == PAIR_COLUMNS  # one declaration
+    # three scenarios, equal in every pairing column but the plant or the track limit
+    scenarios = [("paper", math.inf), ("rigid", math.inf), ("paper", 0.5)]
+    rows = []
+    for controller, params, rms in (("a", "{}", 1.0), ("b", '{"adaptation_scale": 0}', 2.0)):
+        for i, (plant, track_limit) in enumerate(scenarios):
+            row: dict[str, object] = dict.fromkeys(PAIR_COLUMNS, 0.0)
+            row |= {"scenario": "axes", "plant": plant, "track_limit": track_limit}
+            row |= {"run_id": f"{controller}{i}", "controller": controller, "params": params}
+            row |= {"controller_name": "afsmc-cl", "success": True, "rms_tail": rms + i}
+            rows.append(row)
+    df = pd.DataFrame(rows)
+    count = beats_reference(df, "a", "b")
+    assert count is not None
+    assert (count.pairs, count.both_hold, count.lower_rms) == (3, 3, 3)  # not 5: 2 x 2 + 1
+    assert len(pair_runs(df, "a", "b", "rms_tail")) == 3
+    off = paired_off_ratios(df, "a")
+    assert len(off) == 3
+    assert sorted(zip(off["plant"], off["track_limit"], strict=True)) == sorted(scenarios)
+    # plant against plant: only the scenario with the same track limit has a twin
+    ratio = condition_ratio(df, "rms_tail", "a", {"plant": "paper"}, {"plant": "rigid"})
+    assert ratio.n_total == 1
+    assert {"plant", "track_limit"} <= set(pairing_key(df)) - {"success", "rms_tail"}

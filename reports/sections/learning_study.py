@@ -28,6 +28,7 @@ import pandas as pd
 from reports.render.html import Paragraph
 from reports.render.numbers import format_change, format_number, format_ratio
 from reports.render.tables import Table
+from study.design.scenarios import pair_columns
 
 __all__ = [
     "F_TARGET",
@@ -44,8 +45,6 @@ GAIN_TARGET = 0.5
 """RMS‖G − Ĝ‖/RMS‖G − G₀‖ with m1 × 2: at most this."""
 OFF_TARGET = 0.5
 """Tail RMS adapting over adaptation off, m1 × 2, paired: at most this (halved)."""
-
-_SCENARIO = ["m0_factor", "m1_factor", "l_factor", "q1_0", "q2_0", "disturbance", "plant"]
 
 
 def _off_twin(table: pd.DataFrame, controller: str) -> str | None:
@@ -70,7 +69,7 @@ def paired_off_ratios(table: pd.DataFrame, controller: str) -> pd.DataFrame:
         empty without a twin.
     """
     twin = _off_twin(table, controller)
-    keys = [c for c in _SCENARIO if c in table.columns]
+    keys = pair_columns(table.columns)  # the scenario's identity, declared once
     if twin is None:
         return pd.DataFrame(columns=[*keys, "on", "off", "ratio"])
     on = table[table["controller"] == controller][[*keys, "rms_tail"]]

@@ -31,8 +31,8 @@ import pandas as pd
 from reports.render.figures import EmbeddedFigure, embed, new_figure
 from reports.render.html import Paragraph, Section
 from reports.render.tables import Cell, Table, format_number
-from reports.stats.pairing import STUDY_AXES
 from reports.style import controller_order, controller_style
+from study.design.scenarios import PAIR_COLUMNS, pair_columns
 from study.tune.choice import NO_CAP, NO_POINT, RULE, seed_choices, tuned_summary
 from study.tune.table import read_tune_table
 
@@ -49,10 +49,12 @@ __all__ = [
     "pareto_figure",
 ]
 
-PAIR_KEYS = tuple(column for columns in STUDY_AXES.values() for column in columns)
-"""Columns that identify a scenario: two runs with equal values are a pair. Every column of
-every scenario axis the study engine writes (:data:`reports.stats.pairing.STUDY_AXES`), so that a
-new axis (the plant, the track limit) is never left out of the pairing."""
+PAIR_KEYS = PAIR_COLUMNS
+"""Columns that identify a scenario: two runs with equal values are a pair. The scenario's
+identity as the study engine declares it once (:data:`study.design.scenarios.PAIR_COLUMNS`: the
+``scenario`` column and every column of every axis), so that a new axis (the plant, the track
+limit) is never left out of the pairing; a table's ``<parameter>_factor`` columns join them
+(:func:`study.design.scenarios.pair_columns`)."""
 
 BUDGET_FACTORS = (0.5, 1.0, 2.0)
 """Effort caps of :func:`equal_effort_table`, as multiples of the reference's TV(u)."""
@@ -372,8 +374,7 @@ def beats_reference(
     """
     if not {challenger, reference} <= set(metrics["controller"]):
         return None
-    keys = [k for k in PAIR_KEYS if k in metrics.columns]
-    keys += [c for c in metrics.columns if str(c).endswith("_factor") and c not in keys]
+    keys = pair_columns(metrics.columns)
     columns = [*keys, "success", "rms_tail"]
     a = metrics[metrics["controller"] == challenger][columns]
     b = metrics[metrics["controller"] == reference][columns]

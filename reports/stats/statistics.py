@@ -50,7 +50,7 @@ from scipy import stats
 
 from reports.render.numbers import format_change, format_number, format_ratio
 from reports.stats.units import declared_units, signature_units, unit_summary
-from study.design.scenarios import SCENARIO_COLUMNS
+from study.design.scenarios import ROW_COLUMNS, SCENARIO_COLUMNS
 
 __all__ = [
     "LEVEL",
@@ -71,8 +71,9 @@ __all__ = [
     "units_text",
 ]
 
-NOT_SCENARIO = ("controller", "controller_name", "label", "params", "run_id", "index")
-"""Run columns that are not part of the scenario (they describe the controller or the row)."""
+NOT_SCENARIO = (*ROW_COLUMNS, "label")
+"""Run columns that are not part of the scenario (they describe the controller or the row):
+:data:`study.design.scenarios.ROW_COLUMNS` and ``label``."""
 
 CONFIDENCE = 0.95
 N_RESAMPLES = 9999
@@ -91,7 +92,7 @@ def scenario_columns(df: pd.DataFrame) -> list[str]:
     ``<parameter>_factor`` column (a plant's mismatch factors, e.g. the arm's ``me_factor``), less
     :data:`NOT_SCENARIO`; ``param_*`` columns (controller parameters) are left out.
     """
-    known = set(SCENARIO_COLUMNS) | {"plant"}
+    known = set(SCENARIO_COLUMNS)
     return [
         c
         for c in df.columns

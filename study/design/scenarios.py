@@ -17,6 +17,7 @@ import hashlib
 import itertools
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
 from typing import Any, TypeGuard
 
@@ -47,12 +48,15 @@ from study.sim.simulator import SimulationSettings, plant_reference
 __all__ = [
     "AXIS_COLUMNS",
     "MAX_RUNS",
+    "PAIR_COLUMNS",
+    "ROW_COLUMNS",
     "SCENARIO_COLUMNS",
     "RunSpec",
     "Scenario",
     "count_runs",
     "expand_runs",
     "factor_names",
+    "pair_columns",
     "run_reference",
 ]
 
@@ -123,6 +127,47 @@ AXIS_COLUMNS = {
 }
 """Each scenario axis (a key of ``[axes]``) → the columns of :data:`SCENARIO_COLUMNS` that
 :meth:`RunSpec.flat` writes it to, one per component of its value."""
+
+ROW_COLUMNS = ("index", "run_id", "controller", "controller_name", "params")
+"""Columns of :data:`SCENARIO_COLUMNS` that say which row and which controller, not which
+scenario (never a pairing key)."""
+
+PAIR_COLUMNS = tuple(
+    column
+    for column in SCENARIO_COLUMNS
+    if column == "scenario" or any(column in columns for columns in AXIS_COLUMNS.values())
+)
+"""The scenario's identity: two runs of two controllers are a pair when they agree on every one
+of these columns (and on the table's ``<parameter>_factor`` columns, :func:`pair_columns`).
+Derived: ``scenario`` (the factorial ``"axes"`` or an explicit scenario's label) and every column
+of every axis (:data:`AXIS_COLUMNS`), in table order, so that a new axis (the plant, the track
+limit) is never left out of a pairing. The other scenario columns follow from these (``T``,
+``substeps`` and ``nominal`` from the study and the axes, ``disturbance_kind`` from the
+disturbance)."""
+
+_UNDECLARED = {c for columns in AXIS_COLUMNS.values() for c in columns} - set(SCENARIO_COLUMNS)
+if _UNDECLARED:  # pragma: no cover - a declaration error, caught on import
+    raise RuntimeError(f"AXIS_COLUMNS names columns not in SCENARIO_COLUMNS: {_UNDECLARED}")
+
+
+def pair_columns(columns: Iterable[str]) -> list[str]:
+    """The pairing keys among a table's ``columns``: :data:`PAIR_COLUMNS` then ``*_factor``.
+
+    Parameters
+    ----------
+    columns : iterable of str
+        A metrics table's columns.
+
+    Returns
+    -------
+    list of str
+        The :data:`PAIR_COLUMNS` present, in their order, then every other ``<parameter>_factor``
+        column (a plant's mismatch factors beyond m0, m1, l, e.g. the arm's ``me_factor``), in
+        table order.
+    """
+    present = list(columns)
+    keys = [column for column in PAIR_COLUMNS if column in present]
+    return keys + [c for c in present if str(c).endswith("_factor") and c not in keys]
 
 
 @dataclass(frozen=True)
