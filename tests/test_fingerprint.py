@@ -40,11 +40,7 @@ NOT_NUMERIC = (
 )
 
 
-@pytest.fixture(autouse=True)
-def fresh_hashes() -> Iterator[None]:
-    fingerprint._source_sha256.cache_clear()
-    yield
-    fingerprint._source_sha256.cache_clear()
+pytestmark = pytest.mark.usefixtures("fresh_source_hashes")  # tests/conftest.py
 
 
 def _edit(monkeypatch: pytest.MonkeyPatch, module_name: str) -> None:

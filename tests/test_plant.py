@@ -70,15 +70,10 @@ def _reduced(lagrangian, x, p, carriage_velocity=(0.7, -1.3)):
     return Mqq - K @ Mcq, -K, b[2:] - K @ b[:2]
 
 
-def _random_states(n, seed=1, q=1.2, qd=2.0):
-    rng = np.random.default_rng(seed)
-    return np.column_stack([rng.uniform(-q, q, (n, 2)), rng.uniform(-qd, qd, (n, 2))])
-
-
 @pytest.mark.parametrize("params", [NOMINAL, PendulumParameters(2.0, 0.3, 0.8, 9.81)])
-def test_numeric_model_equals_symbolic_lagrangian(lagrangian, params):
+def test_numeric_model_equals_symbolic_lagrangian(lagrangian, params, random_states):
     p = params.as_array()
-    for x in _random_states(25):
+    for x in random_states(25, seed=1):
         H_ref, N_ref, bias_ref = _reduced(lagrangian, x, p)
         _, _, gravity_ref = _reduced(lagrangian, np.array([x[0], x[1], 0.0, 0.0]), p)
         q, qd = x[:2].copy(), x[2:].copy()
@@ -90,10 +85,10 @@ def test_numeric_model_equals_symbolic_lagrangian(lagrangian, params):
         )
 
 
-def test_H_and_Z_equal_the_papers_printed_formulas():
+def test_H_and_Z_equal_the_papers_printed_formulas(random_states):
     m0, m1, l, g = NOMINAL.as_array()
     k = m1**2 * l**2 / (m0 + m1)
-    for x in _random_states(20, seed=2):
+    for x in random_states(20, seed=2):
         c1, s1, c2, s2 = math.cos(x[0]), math.sin(x[0]), math.cos(x[1]), math.sin(x[1])
         # paper §6, as printed
         H11 = m1 * l**2 * (1 / 3 + c2**2 + s1**2 * s2**2) - k * (c1**2 * c2**2 + s1**2 * s2**2)
@@ -134,16 +129,16 @@ def test_energy_is_conserved_without_input():
     assert worst < 1e-10 * abs(e0), worst
 
 
-def test_H_is_symmetric_positive_definite_over_the_operating_region():
+def test_H_is_symmetric_positive_definite_over_the_operating_region(random_states):
     for params in (NOMINAL, NOMINAL.scaled(m1=2.0), NOMINAL.scaled(m1=0.5, l=1.5)):
         p = params.as_array()
-        for x in _random_states(400, seed=3, q=1.2):
+        for x in random_states(400, seed=3, q=1.2):
             H = mass_matrix(x[:2].copy(), p)
             assert H[0, 1] == H[1, 0]
             assert np.linalg.eigvalsh(H).min() > 0
 
 
-def test_controller_form_of_eq_1():
+def test_controller_form_of_eq_1(random_states):
     """q̈ = f + G u + H⁻¹ d (eq. 1), G(0) = −(4/3) I, and the bounds over the operating box."""
     p = NOMINAL.as_array()
     f0, G0 = drift_and_gain(np.zeros(4), p)
@@ -151,7 +146,7 @@ def test_controller_form_of_eq_1():
     np.testing.assert_allclose(f0, 0, atol=1e-15)
     rng = np.random.default_rng(4)
     g_max = f_max = 0.0
-    for x in _random_states(3000, seed=5, q=0.6, qd=1.0):
+    for x in random_states(3000, seed=5, q=0.6, qd=1.0):
         u, d = rng.normal(size=2), rng.normal(size=2)
         f, G = drift_and_gain(x, p)
         H = mass_matrix(x[:2].copy(), p)

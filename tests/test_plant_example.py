@@ -21,14 +21,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import RunExample
 from installed_example import installed_example
 
 from afsmc import registry
 from afsmc.checks import check_controller
 from afsmc.plants import registry as plants
 from afsmc.plants.checks import check_plant
-from afsmc_study.main import main
-from study.store.folder import NONDETERMINISTIC_COLUMNS, load_results
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "helicopter"
@@ -102,16 +101,7 @@ def test_the_plugin_controller_passes_its_contract_checks() -> None:
     assert {r.status for r in results} <= {"passed", "skipped"}
 
 
-def _run(out: Path, *options: str) -> pd.DataFrame:
-    code = main(["run", str(CONFIG), "--out", str(out), "--no-report", "--no-progress", *options])
-    assert code == 0
-    table, manifest = load_results(out)
-    origins = {
-        c["name"]: (c.get("distribution"), c.get("version")) for c in manifest["controllers"]
-    }
-    assert origins["heli-pd"] == DIST
-    assert origins["afsmc"][0] == "afsmc-study"
-    return table.drop(columns=list(NONDETERMINISTIC_COLUMNS))
+ORIGINS = {"heli-pd": DIST, "afsmc": ("afsmc-study", None)}
 
 
 TAIL_BOUND = 0.05
@@ -129,8 +119,10 @@ the pitch settles with an offset ΔT / (Kp H11) ≈ 0.14 rad (plus a 1.5 × iner
 # distributed's scheduler, started with worker processes, sometimes leaves an unbound socket
 # of its HTTP server to the garbage collector (laddr 0.0.0.0:0): its leak, not ours
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
-def test_the_plant_runs_in_a_study_locally_and_on_a_dask_cluster(tmp_path: Path) -> None:
-    local = _run(tmp_path / "local", "--jobs", "1")
+def test_the_plant_runs_in_a_study_locally_and_on_a_dask_cluster(
+    tmp_path: Path, run_example: RunExample
+) -> None:
+    local = run_example(CONFIG, tmp_path / "local", ORIGINS, "--jobs", "1")
     assert len(local) == 3 * 2 * 2 * 2  # controllers × masses × initial angles × disturbances
     assert local["success"].all()
     assert set(local["plant"]) == {"helicopter"}
@@ -150,7 +142,9 @@ def test_the_plant_runs_in_a_study_locally_and_on_a_dask_cluster(tmp_path: Path)
         host="127.0.0.1",
         dashboard_address=None,
     ) as cluster:
-        remote = _run(tmp_path / "dask", "--scheduler", cluster.scheduler_address)
+        remote = run_example(
+            CONFIG, tmp_path / "dask", ORIGINS, "--scheduler", cluster.scheduler_address
+        )
     pd.testing.assert_frame_equal(remote, local)
     manifest = json.loads((tmp_path / "dask" / "manifest.json").read_text())
     assert manifest["n_failed"] == 0

@@ -15,12 +15,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import RunExample
 from installed_example import installed_example
 
 from afsmc import registry
 from afsmc.checks import check_controller
-from afsmc_study.main import main
-from study.store.folder import NONDETERMINISTIC_COLUMNS, load_results
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "computed_torque"
@@ -53,16 +52,7 @@ def test_the_plugin_passes_the_contract_checks(name: str) -> None:
     assert {r.status for r in results} == {"passed"}
 
 
-def _run(out: Path, *options: str) -> pd.DataFrame:
-    code = main(["run", str(CONFIG), "--out", str(out), "--no-report", "--no-progress", *options])
-    assert code == 0
-    table, manifest = load_results(out)
-    origins = {
-        c["name"]: (c.get("distribution"), c.get("version")) for c in manifest["controllers"]
-    }
-    assert origins["computed-torque"] == ("afsmc-computed-torque", "0.1.0")
-    assert origins["lqr"][0] == "afsmc-study"
-    return table.drop(columns=list(NONDETERMINISTIC_COLUMNS))
+ORIGINS = {"computed-torque": ("afsmc-computed-torque", "0.1.0"), "lqr": ("afsmc-study", None)}
 
 
 @pytest.mark.slow
@@ -70,8 +60,10 @@ def _run(out: Path, *options: str) -> pd.DataFrame:
 # distributed's scheduler, started with worker processes, sometimes leaves an unbound socket
 # of its HTTP server to the garbage collector (laddr 0.0.0.0:0): its leak, not ours
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
-def test_the_plugin_runs_in_a_study_locally_and_on_a_dask_cluster(tmp_path: Path) -> None:
-    local = _run(tmp_path / "local", "--jobs", "1")
+def test_the_plugin_runs_in_a_study_locally_and_on_a_dask_cluster(
+    tmp_path: Path, run_example: RunExample
+) -> None:
+    local = run_example(CONFIG, tmp_path / "local", ORIGINS, "--jobs", "1")
     assert len(local) == 16
     assert local["success"].all()
     by = local.set_index(["controller", "m1_factor", "q1_0"])
@@ -91,7 +83,9 @@ def test_the_plugin_runs_in_a_study_locally_and_on_a_dask_cluster(tmp_path: Path
         host="127.0.0.1",
         dashboard_address=None,
     ) as cluster:
-        remote = _run(tmp_path / "dask", "--scheduler", cluster.scheduler_address)
+        remote = run_example(
+            CONFIG, tmp_path / "dask", ORIGINS, "--scheduler", cluster.scheduler_address
+        )
     pd.testing.assert_frame_equal(remote, local)
     manifest = json.loads((tmp_path / "dask" / "manifest.json").read_text())
     assert manifest["n_failed"] == 0

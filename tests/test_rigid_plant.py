@@ -60,15 +60,10 @@ def _reduced(lagrangian, x, p):
     return Mqq - K @ Mcq, -K, b[2:] - K @ b[:2]
 
 
-def _random_states(n, seed=3, q=1.2, qd=2.0):
-    rng = np.random.default_rng(seed)
-    return np.column_stack([rng.uniform(-q, q, (n, 2)), rng.uniform(-qd, qd, (n, 2))])
-
-
 @pytest.mark.parametrize("params", [NOMINAL, PendulumParameters(2.0, 0.3, 0.8, 9.81)])
-def test_rigid_model_equals_symbolic_lagrangian(lagrangian, params):
+def test_rigid_model_equals_symbolic_lagrangian(lagrangian, params, random_states):
     p = params.as_array()
-    for x in _random_states(25):
+    for x in random_states(25, seed=3):
         H_ref, N_ref, bias_ref = _reduced(lagrangian, x, p)
         _, _, gravity_ref = _reduced(lagrangian, np.array([x[0], x[1], 0.0, 0.0]), p)
         q, qd = x[:2].copy(), x[2:].copy()
@@ -80,11 +75,11 @@ def test_rigid_model_equals_symbolic_lagrangian(lagrangian, params):
         )
 
 
-def test_carriage_acceleration_solves_the_full_equations(lagrangian):
+def test_carriage_acceleration_solves_the_full_equations(lagrangian, random_states):
     """(q̈, ẍc, ÿc) from the kernels solve M_full a + b_full = (u, d) of the full Lagrangian."""
     p = PendulumParameters(1.3, 0.7, 0.6, 9.81).as_array()
     rng = np.random.default_rng(5)
-    for x in _random_states(20, seed=9):
+    for x in random_states(20, seed=9):
         u, d = rng.normal(size=2) * 5, rng.normal(size=2)
         M, b = _full(lagrangian, x, p)
         qdd = rigid.acceleration(np.ascontiguousarray(x), u, d, p)
@@ -107,9 +102,9 @@ def test_rigid_equals_paper_at_upright_and_differs_when_tilted():
     assert abs(G_paper[0, 1]) > 3 * abs(G_rigid[0, 1])
 
 
-def test_centre_of_mass_is_at_distance_l():
+def test_centre_of_mass_is_at_distance_l(random_states):
     p = NOMINAL.as_array()
-    for q1, q2, *_ in _random_states(20):
+    for q1, q2, *_ in random_states(20, seed=3):
         X, Y, Z = rigid.centre_of_mass_scalar(q1, q2, p)
         assert np.hypot(np.hypot(X, Y), Z) == pytest.approx(NOMINAL.l, rel=1e-14)
         assert pytest.approx(np.tan(q1), rel=1e-12) == X / Z

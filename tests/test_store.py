@@ -144,6 +144,7 @@ def make(**overrides):
 '''
 
 
+@pytest.mark.usefixtures("fresh_source_hashes")
 def test_changed_controller_source_recomputes_only_its_runs(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, request: pytest.FixtureRequest
 ) -> None:
@@ -158,9 +159,8 @@ def test_changed_controller_source_recomputes_only_its_runs(
     first = run(tmp_path / "out", source)
     assert first.n_computed == 8
     module_file.write_text(PLUGIN + "\nGAIN = 2.0  # an edit of the plugin's source\n")
-    fingerprint._source_sha256.cache_clear()
+    fingerprint._source_sha256.cache_clear()  # as in a new process
     again = run(tmp_path / "out", source)
-    fingerprint._source_sha256.cache_clear()
     assert (again.n_computed, again.n_skipped) == (4, 4)
     assert again.recomputed == {"code of plugin changed (plugin_ctl)": 4}
     same_table(again.table, first.table)  # the edit changed no number
