@@ -39,8 +39,12 @@ def test_the_quickstart_commands_are_the_ones_ci_runs() -> None:
     assert MAIN_JOB in lines
     assert TESTS in lines
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
-    assert "python -m pytest" in ci
-    assert "python -m pytest -m slow" in ci
+    # CI adds its coverage options (--cov…) to the default lane; the rest is the README's command
+    commands = [" ".join(w for w in line.split() if not w.startswith("--cov")) for line in ci]
+    assert "python -m pytest" in commands
+    assert "python -m pytest -m slow" in commands
+    default_lane = ci[commands.index("python -m pytest")]
+    assert "--cov-fail-under=" in default_lane  # the coverage floor is held
 
 
 @pytest.mark.parametrize("name", MAIN_JOB_PAGES)
