@@ -10,6 +10,7 @@ import importlib
 import inspect
 import re
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -78,8 +79,17 @@ def test_no_page_cites_a_file_outside_the_repository() -> None:
 
 def test_the_example_plugin_shown_in_the_tutorial_exists() -> None:
     text = (DOCS / "own-controller.md").read_text(encoding="utf-8")
-    for include in re.findall(r"\{literalinclude\} (\S+)", text):
-        assert (DOCS / include).resolve().is_file(), include
+    includes = [(DOCS / i).resolve() for i in re.findall(r"\{literalinclude\} (\S+)", text)]
+    example = DOCS.parent / "examples" / "computed_torque"
+    # the tutorial shows the example's package and the module its entry points name (an
+    # empty list, a renamed module or a stale path fails)
+    assert {p.name for p in includes} >= {"pyproject.toml", "afsmc_computed_torque.py"}
+    for path in includes:
+        assert path.is_file(), path
+        assert path.is_relative_to(example), path
+    project = tomllib.loads((example / "pyproject.toml").read_text(encoding="utf-8"))
+    targets = project["project"]["entry-points"]["afsmc_study.controllers"].values()
+    assert {f"{t.split(':')[0]}.py" for t in targets} <= {p.name for p in includes}
 
 
 def test_the_tutorials_two_controllers_pass_the_checks(tmp_path: Path) -> None:

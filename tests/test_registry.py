@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-import ast
 import importlib.metadata
 import re
+import subprocess
+import sys
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
@@ -35,20 +36,24 @@ def test_origin_names_distribution_and_version() -> None:
         registry.controller_origin("nope")
 
 
-def test_the_paper_package_never_imports_baselines_or_study() -> None:
-    for path in (ROOT / "afsmc").glob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            names = (
-                [alias.name for alias in node.names]
-                if isinstance(node, ast.Import)
-                else [node.module or ""]
-                if isinstance(node, ast.ImportFrom)
-                else []
-            )
-            for name in names:
-                assert name.split(".")[0] not in {"baselines", "study", "reports"}, (
-                    f"{path.name} imports {name}"
-                )
+def test_building_the_papers_controller_imports_no_layer_above_it() -> None:
+    # at run time, in a fresh process: what tests/test_layering.py's reading of the import
+    # statements cannot see (an importlib call, an entry point loaded by the registry)
+    code = (
+        "import sys\n"
+        "from afsmc import registry\n"
+        "controller = registry.make_controller('afsmc')\n"
+        "import numpy as np\n"
+        "x = np.array([0.1, 0.1, 0.0, 0.0])\n"
+        "z = controller.initial_state(x)\n"
+        "controller.step(0.0, 1e-3, x, np.zeros(6), z)\n"
+        "print(' '.join(sorted(m for m in sys.modules if m.split('.')[0] in"
+        " ('baselines', 'study', 'reports', 'afsmc_study'))))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT
+    )
+    assert done.stdout.split() == [], f"afsmc imported {done.stdout.strip()}"
 
 
 def test_unknown_name_lists_the_known_ones() -> None:
