@@ -7,7 +7,35 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["checked_array", "checked_bool", "checked_number"]
+__all__ = [
+    "ParameterError",
+    "ParameterTypeError",
+    "checked_array",
+    "checked_bool",
+    "checked_number",
+]
+
+
+class ParameterError(ValueError):
+    """A controller parameter is invalid; the message names the owner, field, value and rule.
+
+    Attributes
+    ----------
+    owner, field : str
+        The controller (e.g. ``"smc"``) and the parameter (e.g. ``"K"``).
+    value : Any
+        The value given.
+    expected : str
+        What the parameter should have held.
+    """
+
+    def __init__(self, owner: str, field: str, value: Any, expected: str) -> None:
+        self.owner, self.field, self.value, self.expected = owner, field, value, expected
+        super().__init__(f"{owner}.{field}: got {value!r}, expected {expected}")
+
+
+class ParameterTypeError(ParameterError, TypeError):
+    """A :class:`ParameterError` of the wrong type (a :class:`TypeError` too)."""
 
 
 def checked_array(
@@ -44,20 +72,18 @@ def checked_array(
         If ``value`` is not numeric, does not broadcast, is not finite or breaks the bound.
     """
     if isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{owner}.{name}: got {value!r}, expected a number or an array {shape}")
+        raise ParameterError(owner, name, value, f"a number or an array {shape}")
     try:
         array = np.array(np.broadcast_to(np.asarray(value, dtype=np.float64), shape))
     except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"{owner}.{name}: got {value!r}, expected a number or an array of shape {shape}"
-        ) from exc
+        raise ParameterError(owner, name, value, f"a number or an array of shape {shape}") from exc
     if not np.all(np.isfinite(array)):
-        raise ValueError(f"{owner}.{name}: got {value!r}, expected finite values")
+        raise ParameterError(owner, name, value, "finite values")
     if minimum is not None:
         bad = np.any(array <= minimum) if strict else np.any(array < minimum)
         if bad:
             rule = ">" if strict else "≥"
-            raise ValueError(f"{owner}.{name}: got {value!r}, expected values {rule} {minimum:g}")
+            raise ParameterError(owner, name, value, f"values {rule} {minimum:g}")
     array.flags.writeable = False
     return array
 
@@ -76,9 +102,9 @@ def checked_number(
     """
     rule = f"{'>' if strict else '≥'} {minimum:g}"
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{owner}.{name}: got {value!r}, expected a number {rule}")
+        raise ParameterError(owner, name, value, f"a number {rule}")
     if not (math.isfinite(value) and (value > minimum if strict else value >= minimum)):
-        raise ValueError(f"{owner}.{name}: got {value!r}, expected a finite number {rule}")
+        raise ParameterError(owner, name, value, f"a finite number {rule}")
     return float(value)
 
 
@@ -91,5 +117,5 @@ def checked_bool(owner: str, name: str, value: Any) -> bool:
         If ``value`` is not a bool.
     """
     if not isinstance(value, bool):
-        raise TypeError(f"{owner}.{name}: got {value!r}, expected a bool")
+        raise ParameterTypeError(owner, name, value, "a bool")
     return value

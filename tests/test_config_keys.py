@@ -92,3 +92,23 @@ def test_the_type_text_states_the_bounds() -> None:
     assert declared["Ts"].type_text() == "number in (0, T]"
     assert declared["substeps"].type_text().startswith("int in [1, ")
     assert declared["Ts"].default_text() == "0.001"
+
+
+def test_errors_carry_their_field_and_the_config_points_at_it() -> None:
+    """The config once found the offending field again by matching the message text; a
+    parameter or disturbance error now carries it."""
+    from afsmc.registry import make_controller
+    from afsmc.signals.disturbances import Disturbance, DisturbanceError
+    from afsmc.validation import ParameterError
+
+    with pytest.raises(DisturbanceError) as disturbance:
+        Disturbance(kind="step", t_on=-1.0)
+    assert (disturbance.value.field, disturbance.value.value) == ("t_on", -1.0)
+    with pytest.raises(ParameterError) as parameter:
+        make_controller("smc", K=-1.0)
+    assert (parameter.value.owner, parameter.value.field) == ("smc", "K")
+    text = TEXT.format(simulation="")
+    text = text.replace('name = "lqr"', 'name = "smc"\nparams = { K = -1.0, alpha1 = 2.0 }')
+    with pytest.raises(ConfigError) as config:
+        parse_config(text)
+    assert config.value.field.endswith("params.K")

@@ -35,6 +35,7 @@ __all__ = [
     "DISTURBANCE_KINDS",
     "LAYOUT",
     "Disturbance",
+    "DisturbanceError",
     "DisturbanceKind",
     "disturbance_scalar",
     "evaluate_disturbance",
@@ -84,6 +85,24 @@ _A, _TON, _WIDTH, _FREQ, _PHASE, _M = (
 _HEADER = LAYOUT.size
 
 
+class DisturbanceError(ValueError):
+    """A disturbance field is invalid: the message names the field, the value and the rule.
+
+    Attributes
+    ----------
+    field : str
+        The field (``kind``, ``amplitude``, ``t_on``, …).
+    value : Any
+        The value given.
+    expected : str
+        What the field should have held.
+    """
+
+    def __init__(self, field: str, value: Any, expected: str) -> None:
+        self.field, self.value, self.expected = field, value, expected
+        super().__init__(f"disturbance.{field}: got {value!r}, expected {expected}")
+
+
 @dataclass(frozen=True)
 class Disturbance:
     """A torque disturbance on (q1, q2), N·m; see the module table for the kinds.
@@ -118,18 +137,14 @@ class Disturbance:
 
     def __post_init__(self) -> None:
         if self.kind not in _CODE:
-            raise ValueError(
-                f"disturbance.kind: got {self.kind!r}, expected one of "
-                f"{', '.join(DISTURBANCE_KINDS)}"
-            )
+            raise DisturbanceError("kind", self.kind, f"one of {', '.join(DISTURBANCE_KINDS)}")
         try:
             amp = np.broadcast_to(np.asarray(self.amplitude, dtype=np.float64), (2,))
         except (TypeError, ValueError):
             amp = np.array([np.nan])
         if amp.shape != (2,) or not np.all(np.isfinite(amp)):
-            raise ValueError(
-                f"disturbance.amplitude: got {self.amplitude!r}, expected a finite number or "
-                "a pair of them (N·m)"
+            raise DisturbanceError(
+                "amplitude", self.amplitude, "a finite number or a pair of them (N·m)"
             )
         object.__setattr__(self, "amplitude", (float(amp[0]), float(amp[1])))
         for name in ("t_on", "width", "frequency", "cutoff"):
@@ -137,26 +152,20 @@ class Disturbance:
             if isinstance(value, bool) or not (
                 isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
             ):
-                raise ValueError(f"disturbance.{name}: got {value!r}, expected a number ≥ 0")
+                raise DisturbanceError(name, value, "a number ≥ 0")
         if self.kind == "impulse" and not self.width > 0:
-            raise ValueError(f"disturbance.width: got {self.width!r}, expected > 0 for an impulse")
+            raise DisturbanceError("width", self.width, "> 0 for an impulse")
         if self.kind == "sinusoid" and not self.frequency > 0:
-            raise ValueError(
-                f"disturbance.frequency: got {self.frequency!r}, expected > 0 for a sinusoid"
-            )
+            raise DisturbanceError("frequency", self.frequency, "> 0 for a sinusoid")
         if self.kind == "noise":
             if not self.cutoff > 0:
-                raise ValueError(
-                    f"disturbance.cutoff: got {self.cutoff!r}, expected > 0 Hz for noise"
-                )
+                raise DisturbanceError("cutoff", self.cutoff, "> 0 Hz for noise")
             if isinstance(self.components, bool) or not (
                 isinstance(self.components, int) and self.components >= 1
             ):
-                raise ValueError(
-                    f"disturbance.components: got {self.components!r}, expected an int ≥ 1"
-                )
+                raise DisturbanceError("components", self.components, "an int ≥ 1")
             if isinstance(self.seed, bool) or not (isinstance(self.seed, int) and self.seed >= 0):
-                raise ValueError(f"disturbance.seed: got {self.seed!r}, expected an int ≥ 0")
+                raise DisturbanceError("seed", self.seed, "an int ≥ 0")
 
     @classmethod
     def from_mapping(cls, spec: dict[str, Any]) -> Disturbance:

@@ -37,7 +37,6 @@ import difflib
 import hashlib
 import itertools
 import math
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar
@@ -445,8 +444,8 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     try:
         Disturbance.from_mapping(spec)
     except (TypeError, ValueError) as exc:
-        match = re.match(r"disturbance\.(\w+):", str(exc))
-        name = match.group(1) if match and match.group(1) in spec else None
+        field = getattr(exc, "field", None)  # a DisturbanceError names its field
+        name = field if field in spec else None
         at = where.key(name) if name else where
         raise at.error(spec.get(name) if name else value, f"a valid disturbance ({exc})") from None
     return DisturbanceEntry(label, tuple(spec.items()))

@@ -137,9 +137,12 @@ def _build_once(at: Where, entry: ControllerEntry) -> ControllerEntry:
         built = make_controller(entry.name, **entry.params)
     except Exception as exc:  # a factory that breaks on a value is that value's fault
         message = str(exc)
-        key = next(
-            (k for k in sorted(entry.params, key=len, reverse=True) if _names(message, k)), None
-        )
+        key = getattr(exc, "field", None)  # a ParameterError names its field
+        if key not in entry.params:  # a plugin's own error: find the key in its message
+            key = next(
+                (k for k in sorted(entry.params, key=len, reverse=True) if _names(message, k)),
+                None,
+            )
         field_at = at.key(f"params.{key}") if key is not None else at.key("params")
         value = entry.params[key] if key is not None else entry.params
         raise field_at.error(
