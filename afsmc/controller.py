@@ -185,13 +185,20 @@ class Controller(ABC):
     """The keys of :meth:`describe` that are derived values, not constructor parameters."""
     _packed: np.ndarray
 
+    def is_reusable(self) -> bool:
+        """The ``reusable`` tag alone, read from the class's own declaration; unlike
+        :meth:`tags` it calls none of the controller's code (the runner asks it at every
+        build)."""
+        return bool(type(self).__dict__.get("reusable", False))
+
     def tags(self) -> ControllerTags:
-        """The controller's tags (:class:`ControllerTags`), from its declarations."""
+        """The controller's tags (:class:`ControllerTags`), from its declarations (``stateful``
+        calls :meth:`initial_state` once)."""
         return ControllerTags(
             stateful=len(self.initial_state(np.zeros(N_STATES))) > 0,
             needs_rates=bool(self.needs_rates),
             plant_family=self.plant_family,
-            reusable=bool(type(self).__dict__.get("reusable", False)),
+            reusable=self.is_reusable(),
             learns=self.estimates is not None,
             python=False,
             derived=tuple(self.derived_parameters),

@@ -141,10 +141,14 @@ class PythonController(Controller):
     kernel = staticmethod(python_kernel)
     _packed = np.zeros(0)  # the generic kernel reads no packed parameters
 
+    def is_reusable(self) -> bool:
+        """Never: its step is arbitrary Python, which may keep state between runs."""
+        return False
+
     def tags(self) -> ControllerTags:
         """The tags of :class:`~afsmc.controller.Controller`, with ``python`` true and never
-        ``reusable`` (its step is arbitrary Python)."""
-        return dataclasses.replace(super().tags(), python=True, reusable=False)
+        ``reusable``."""
+        return dataclasses.replace(super().tags(), python=True)
 
     def initial_state(self, x0: np.ndarray) -> np.ndarray:
         """Controller state z(0) (default: empty, a static law)."""

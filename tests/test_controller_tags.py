@@ -29,6 +29,18 @@ def test_every_built_in_is_reusable_and_says_what_it_is(name: str) -> None:
     assert tags.learns == (name in ("afsmc", "afsmc-cl"))
 
 
+def test_building_asks_for_the_reuse_tag_without_calling_the_controller(
+    registered: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A plugin may count its calls (the Ctrl-C test does): the runner's build must not call
+    initial_state or any other method of the controller to decide on reuse."""
+    calls = []
+    monkeypatch.setattr(Declared, "initial_state", lambda self, x0: calls.append(1) or np.zeros(2))
+    clear_controllers()
+    build_controller("declared", {})
+    assert calls == []
+
+
 def test_stateless_and_stateful_controllers_are_told_apart() -> None:
     assert not make_controller("lqr").tags().stateful  # u = −K x
     assert make_controller("afsmc").tags().stateful  # θ, w and the integral of e

@@ -109,7 +109,7 @@ def build_controller(name: str, params: dict[str, Any]) -> Controller:
     controller = _BUILT.get(key)
     if controller is None:
         controller = make_controller(name, **params)
-        if controller.tags().reusable:
+        if controller.is_reusable():  # the tag alone: no call into the controller's code
             if len(_BUILT) >= _MAX_BUILT:  # e.g. a tuning study: every trial is new
                 _BUILT.clear()
             _BUILT[key] = controller
