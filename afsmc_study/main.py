@@ -32,21 +32,27 @@ module imports only the standard library, so that everything else, :mod:`study` 
 imported inside :func:`main`, where Ctrl-C is caught) and also when numba turned it into
 another exception (:mod:`study.run.interrupts`); anything else is a bug → one line naming a log
 file that holds the traceback, exit 3. ``afsmc-study --version`` prints
-the installed package version and the code version (the git commit).
+the installed package version and the code version (the git commit), importing nothing but the
+standard library (well under a second). A mistyped command is answered with the closest one
+("did you mean 'run'?"), also before anything is imported.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import importlib
+import importlib.metadata
 import os
 import signal
+import subprocess
 import sys
 import tempfile
 import threading
 import traceback
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 __all__ = ["INTERRUPTED_EXIT", "console", "main", "version_text"]
 
@@ -64,10 +70,30 @@ INTERRUPTED_EXIT = 128 + signal.SIGINT
 
 
 def version_text() -> str:
-    """``afsmc-study <package version> (code <git commit or package version>)``."""
-    from study.store.provenance import code_version, package_version
+    """``afsmc-study <package version> (code <git commit or package version>)``.
 
-    return f"afsmc-study {package_version('afsmc-study') or 'unknown'} (code {code_version()})"
+    The same as :func:`study.store.provenance.code_version` and
+    :func:`~study.store.provenance.package_version` (tests/test_version.py holds the two to
+    one answer), computed here with the standard library only: ``--version`` imports neither
+    :mod:`study` nor numba, and answers in a fraction of a second.
+    """
+    try:
+        package = importlib.metadata.version("afsmc-study")
+    except importlib.metadata.PackageNotFoundError:
+        package = None
+    try:
+        described = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        described = ""
+    code = f"git {described}" if described else package or "unknown"
+    return f"afsmc-study {package or 'unknown'} (code {code})"
 
 
 class _Version(argparse.Action):
@@ -105,8 +131,51 @@ def main(argv: Sequence[str] | None = None) -> int:
         return INTERRUPTED_EXIT
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose "invalid choice" error adds the closest choice, if any."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print the usage and ``message`` (with "did you mean …?"), exit 2."""
+        super().error(message + _close_choice(message))
+
+
+def _close_choice(message: str) -> str:
+    """``"; did you mean 'run'?"`` for argparse's ``invalid choice: 'rnu' (choose from …)``."""
+    if "invalid choice: " not in message or "(choose from " not in message:
+        return ""
+    given = message.split("invalid choice: ", 1)[1].split(" (choose from ", 1)[0]
+    listed = message.rsplit("(choose from ", 1)[1].rstrip(")")
+    choices = [choice.strip().strip("'\"") for choice in listed.split(",")]
+    close = difflib.get_close_matches(given.strip("'\""), choices, n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 def _main(argv: list[str]) -> int:
-    """:func:`main` once Ctrl-C is caught around it."""
+    """:func:`main` once Ctrl-C is caught around it.
+
+    Only the command that runs is imported, before parsing (its arguments); with no command
+    or an unknown one (``--version``, ``--help``, a typo) nothing but the standard library is,
+    and :mod:`study` (numba) only once the arguments parse.
+    """
+    parser = _Parser(
+        prog="afsmc-study",
+        description="Reproduce and compare Lin & Chen's adaptive fuzzy sliding mode controller.",
+    )
+    parser.add_argument("--version", action=_Version, help="print the package and code version")
+    sub = parser.add_subparsers(
+        dest="command", metavar="COMMAND", required=True, parser_class=_Parser
+    )
+    chosen = next((a for a in argv if not a.startswith("-")), None)
+    modules = {}
+    for name, (module_name, help_text) in _COMMANDS.items():
+        sub_parser = sub.add_parser(name, help=help_text, description=help_text)
+        if name != chosen:
+            continue  # import only the command that runs (a quick start, a quick refusal)
+        module = importlib.import_module(module_name)
+        module.configure(sub_parser)
+        modules[name] = module
+    args = parser.parse_args(argv)
+
     from study.errors import (
         InternalError,
         StudyInterruptedError,
@@ -116,22 +185,6 @@ def _main(argv: list[str]) -> int:
     )
     from study.run.interrupts import interrupt_requested
 
-    parser = argparse.ArgumentParser(
-        prog="afsmc-study",
-        description="Reproduce and compare Lin & Chen's adaptive fuzzy sliding mode controller.",
-    )
-    parser.add_argument("--version", action=_Version, help="print the package and code version")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    chosen = next((a for a in argv if not a.startswith("-")), None)
-    modules = {}
-    for name, (module_name, help_text) in _COMMANDS.items():
-        sub_parser = sub.add_parser(name, help=help_text, description=help_text)
-        if chosen in _COMMANDS and name != chosen:
-            continue  # import only the command that runs (a quick start, a quick refusal)
-        module = importlib.import_module(module_name)
-        module.configure(sub_parser)
-        modules[name] = module
-    args = parser.parse_args(argv)
     prefix = f"afsmc-study {args.command}"
     try:
         return int(modules[args.command].execute(args))

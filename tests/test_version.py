@@ -1,13 +1,21 @@
-"""``afsmc-study --version``: the installed package version and the code version."""
+"""``afsmc-study --version``: the installed package version and the code version, at once."""
 
 from __future__ import annotations
 
 import importlib.metadata
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
 from afsmc_study.main import main
 from study.store.provenance import code_version
+
+ROOT = Path(__file__).resolve().parents[1]
+
+_HEAVY = ("numba", "numpy", "pandas", "matplotlib", "study", "reports", "afsmc", "baselines")
+"""What ``--version`` (and a refused command) must not import: it took 6 s when it did."""
 
 
 def test_version_prints_package_and_code_version(capsys: pytest.CaptureFixture[str]) -> None:
@@ -18,3 +26,46 @@ def test_version_prints_package_and_code_version(capsys: pytest.CaptureFixture[s
     assert out == (
         f"afsmc-study {importlib.metadata.version('afsmc-study')} (code {code_version()})"
     )
+
+
+def _imported_after(argv: list[str]) -> tuple[int, list[str], str]:
+    """Run ``main(argv)`` in a fresh interpreter: its exit code, the heavy modules it
+    imported, and what it printed on stderr."""
+    script = (
+        "import sys\n"
+        "from afsmc_study.main import main\n"
+        "try:\n"
+        f"    code = main({argv!r})\n"
+        "except SystemExit as stop:\n"
+        "    code = stop.code\n"
+        f"heavy = [m for m in {_HEAVY!r} if m in sys.modules]\n"
+        "print(code, ' '.join(heavy))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    code, _, heavy = done.stdout.strip().splitlines()[-1].partition(" ")
+    return int(code), heavy.split(), done.stderr
+
+
+def test_version_imports_neither_numba_nor_the_study() -> None:
+    code, heavy, _ = _imported_after(["--version"])
+    assert code == 0
+    assert heavy == []
+
+
+def test_a_mistyped_command_is_refused_before_any_import_with_a_hint() -> None:
+    code, heavy, err = _imported_after(["rnu"])
+    assert code == 2
+    assert heavy == []
+    assert "invalid choice: 'rnu'" in err
+    assert "did you mean 'run'?" in err
+
+
+def test_a_command_far_from_any_gets_no_hint(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["xyzzy"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'xyzzy'" in err
+    assert "did you mean" not in err
