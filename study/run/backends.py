@@ -20,16 +20,15 @@ import logging
 import multiprocessing
 import os
 import signal
-import sys
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
 import pandas as pd
-from tqdm import tqdm
 
 from study.design.scenarios import RunSpec
 from study.errors import StudyStoppedError, UsageError
+from study.progress import Progress
 from study.run.execution import (
     ResultCallback,
     clear_controllers,
@@ -67,12 +66,6 @@ def chunk_size(n_runs: int, jobs: int) -> int:
         Between 1 and 16, with at least 8 tasks per worker when there are enough runs.
     """
     return max(1, min(_MAX_CHUNK, n_runs // (jobs * _CHUNKS_PER_WORKER)))
-
-
-class _Bar(tqdm):
-    """tqdm without its monitor thread (no thread alive when the worker processes fork)."""
-
-    monitor_interval = 0
 
 
 _PR_SET_PDEATHSIG = 1
@@ -113,7 +106,8 @@ def run_specs(
         Address of a dask.distributed scheduler (e.g. ``tcp://127.0.0.1:8786``); when given,
         the runs go to that cluster and ``jobs`` is ignored.
     progress : bool
-        Show a tqdm progress bar (runs done, failures, ETA) on stderr.
+        Show progress on stderr (:class:`study.progress.Progress`): a tqdm bar (runs done,
+        failures, ETA) on a terminal, else a line per tenth of the runs and one at the end.
     desc : str
         Label of the progress bar.
 
@@ -133,14 +127,7 @@ def run_specs(
         no run interrupted is passed to ``on_result``.
     """
     failures = 0
-    bar = _Bar(
-        total=len(specs),
-        unit="run",
-        desc=desc,
-        disable=not progress or not specs,
-        file=sys.stderr,
-        dynamic_ncols=True,
-    )
+    bar = Progress(len(specs), desc, "run", enabled=progress)
 
     def finish(
         spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | pd.DataFrame | None
@@ -148,8 +135,7 @@ def run_specs(
         nonlocal failures
         on_result(spec, row, frame)
         failures += not row["success"]
-        bar.set_postfix(failed=failures, refresh=False)
-        bar.update(1)
+        bar.update(1, failed=not row["success"])
 
     clear_controllers()  # a controller registered again since the last study is built anew
     try:
@@ -232,10 +218,10 @@ _LOST = "lost the scheduler"
 
 
 def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) -> None:
+    probe_scheduler(address)  # first: says which extra to install if Dask is not there
     from distributed import Client
     from distributed import as_completed as dask_completed
 
-    probe_scheduler(address)
     done = 0
     try:
         with _quiet_dask_logs(), Client(address, set_as_default=False, timeout=10) as client:
