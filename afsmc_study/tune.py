@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from study.errors import import_extra
 from study.store.lock import locked_folders
 from study.tune.choice import tuned_summary
 from study.tune.config import TuneConfig, load_tune_config
@@ -59,6 +60,7 @@ def execute(args: argparse.Namespace) -> int:
     """Run ``afsmc-study tune``; returns the exit code."""
     if args.check_dimensions:
         return _check_dimensions(load_tune_config(args.config))
+    import_extra("optuna", "tune", "afsmc-study tune")  # before any folder is made
     out = args.out if args.out is not None else Path("results") / Path(args.config).stem
     # the folder locked before any work: a second tune on it is refused at once
     with locked_folders([Path(out)]):

@@ -11,21 +11,27 @@ exception                  exit  meaning
                                  permission): one line naming the file and the cause
 :class:`StudyInterruptedError`       130   Ctrl-C: one line, a rerun resumes
 :class:`InternalError`     3     a bug: one line, the traceback written to a log file
+:class:`MissingExtraError` 2     an optional dependency is not installed (Dask for
+                                 ``--scheduler``, Optuna for ``tune``): the extra to install
 =========================  ====  ==========================================================
 """
 
 from __future__ import annotations
 
 import errno
+import importlib
 from pathlib import Path
+from types import ModuleType
 
 __all__ = [
     "STORAGE_ERRNOS",
     "InternalError",
+    "MissingExtraError",
     "StorageError",
     "StudyInterruptedError",
     "StudyStoppedError",
     "UsageError",
+    "import_extra",
     "storage_error",
 ]
 
@@ -105,3 +111,41 @@ def storage_error(exc: OSError) -> StorageError | None:
         f"{where}: {cause.lower()} (errno {exc.errno}); what is stored is intact: free the "
         "space or fix the permission, then run the same command to resume"
     )
+
+
+class MissingExtraError(UsageError):
+    """An optional dependency that the asked-for feature needs is not installed."""
+
+
+def import_extra(module: str, extra: str, feature: str) -> ModuleType:
+    """Import ``module`` of the optional dependencies ``extra``, or say what to install.
+
+    Dask and Optuna are extras (``pip install 'afsmc-study[dask]'``, ``[tune]``): the main
+    job, the report and the checks need neither, and each is imported only where it is used.
+
+    Parameters
+    ----------
+    module : str
+        The module to import (``distributed``, ``optuna``).
+    extra : str
+        The extra of afsmc-study that installs it (``dask``, ``tune``).
+    feature : str
+        What needs it, for the message (``--scheduler``, ``afsmc-study tune``).
+
+    Returns
+    -------
+    module
+        The imported module.
+
+    Raises
+    ------
+    MissingExtraError
+        If ``module`` cannot be imported.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingExtraError(
+            f"{feature} needs {module}, which is not installed ({exc}): install it with "
+            f"pip install 'afsmc-study[{extra}]'"
+        ) from None

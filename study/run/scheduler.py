@@ -7,7 +7,9 @@ answers) or a worker's address fails in :data:`CONNECT_TIMEOUT` seconds with one
 the results folder is touched. Reaching the host and port is tried first, whatever the
 protocol, so a ``tls://`` address nothing listens at is "cannot connect" like a ``tcp://`` one;
 a ``tls://`` scheduler is then spoken to with the client's TLS settings of the Dask config
-(the ones :class:`distributed.Client` uses), and without them the error says so.
+(the ones :class:`distributed.Client` uses), and without them the error says so. Dask is an
+extra (``pip install 'afsmc-study[dask]'``): without it ``--scheduler`` says what to install
+(:func:`require_dask`), and nothing else imports it.
 """
 
 from __future__ import annotations
@@ -16,9 +18,15 @@ import asyncio
 import re
 from typing import Any
 
-from study.errors import StudyStoppedError, UsageError
+from study.errors import StudyStoppedError, UsageError, import_extra
 
-__all__ = ["CONNECT_TIMEOUT", "SchedulerError", "check_address", "probe_scheduler"]
+__all__ = [
+    "CONNECT_TIMEOUT",
+    "SchedulerError",
+    "check_address",
+    "probe_scheduler",
+    "require_dask",
+]
 
 CONNECT_TIMEOUT = 3.0
 """Seconds allowed to connect to the scheduler and hear its identity."""
@@ -27,6 +35,17 @@ _ADDRESS = re.compile(r"^(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(
 
 class SchedulerError(StudyStoppedError):
     """The scheduler cannot be reached, is not a Dask scheduler, or was lost mid-run."""
+
+
+def require_dask() -> None:
+    """Check that dask.distributed is installed: an extra, ``pip install 'afsmc-study[dask]'``.
+
+    Raises
+    ------
+    MissingExtraError
+        If it is not.
+    """
+    import_extra("distributed", "dask", "--scheduler")
 
 
 def check_address(address: str) -> str:
@@ -91,9 +110,12 @@ def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
 
     Raises
     ------
+    MissingExtraError
+        If Dask is not installed (the extra ``afsmc-study[dask]``).
     SchedulerError
         If nothing answers, or what answers is not a Dask scheduler.
     """
+    require_dask()
     try:
         reply = asyncio.run(asyncio.wait_for(_identity(address, timeout), timeout * 1.3))
     except TimeoutError:

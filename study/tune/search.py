@@ -54,17 +54,16 @@ import math
 import sqlite3
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import optuna
 import pandas as pd
-from optuna.storages import RDBStorage
-from tqdm import tqdm
 
 from study.config.axes import Axes, derive_seed
 from study.design.scenarios import expand_runs
-from study.errors import UsageError
+from study.errors import UsageError, import_extra
+from study.progress import Progress
 from study.run.runner import execute_run
 from study.tune.choice import choose_points, tuned_summary
 from study.tune.config import (
@@ -123,6 +122,16 @@ def evaluate(
     return {"rms": float(np.mean(rms)), "tv": float(np.mean(tv)), "failures": float(failures)}
 
 
+if TYPE_CHECKING:
+    import optuna
+    from optuna.storages import RDBStorage
+
+
+def _optuna() -> ModuleType:
+    """Optuna, an extra (``pip install 'afsmc-study[tune]'``): imported only to tune."""
+    return import_extra("optuna", "tune", "afsmc-study tune")
+
+
 def study_name(config: TuneConfig, controller: TunedController, seed: int) -> str:
     """The Optuna study of (``controller``, ``seed``): ``<label>-s<seed>-<fingerprint[:12]>``."""
     return f"{controller.entry.label}-s{seed}-{config.fingerprint[:12]}"
@@ -131,16 +140,17 @@ def study_name(config: TuneConfig, controller: TunedController, seed: int) -> st
 def _study(
     config: TuneConfig, controller: TunedController, seed: int, storage: RDBStorage
 ) -> optuna.Study:
+    api = _optuna()
     name = study_name(config, controller, seed)
-    existing = optuna.study.get_all_study_names(storage)
+    existing = api.study.get_all_study_names(storage)
     n_done = 0
     if name in existing:
-        n_done = len(optuna.load_study(study_name=name, storage=storage).trials)
-    sampler = optuna.samplers.NSGAIISampler(
+        n_done = len(api.load_study(study_name=name, storage=storage).trials)
+    sampler = api.samplers.NSGAIISampler(
         population_size=config.population,
         seed=seed if n_done == 0 else derive_seed(seed, f"resume:{n_done}"),
     )
-    study = optuna.create_study(
+    study = api.create_study(
         study_name=name,
         storage=storage,
         load_if_exists=True,
@@ -174,7 +184,8 @@ def _storage(path: Path) -> RDBStorage:
         connection.execute("PRAGMA synchronous = NORMAL")
         return connection
 
-    return RDBStorage(f"sqlite:///{file}", engine_kwargs={"creator": connect})
+    storages = import_extra("optuna.storages", "tune", "afsmc-study tune")
+    return storages.RDBStorage(f"sqlite:///{file}", engine_kwargs={"creator": connect})
 
 
 def _check_folder(config: TuneConfig, out: Path) -> None:
@@ -202,8 +213,14 @@ def _check_folder(config: TuneConfig, out: Path) -> None:
 
 
 def _optimise(
-    config: TuneConfig, controller: TunedController, study: optuna.Study, trials: int, bar: tqdm
+    config: TuneConfig,
+    controller: TunedController,
+    study: optuna.Study,
+    trials: int,
+    bar: Progress,
 ) -> None:
+    api = _optuna()
+
     def objective(trial: optuna.Trial) -> tuple[float, float]:
         params = {
             dim.name: trial.suggest_float(dim.name, dim.low, dim.high, log=dim.log)
@@ -221,7 +238,7 @@ def _optimise(
         study.optimize(
             objective,
             n_trials=remaining,
-            callbacks=[optuna.study.MaxTrialsCallback(trials, states=None), advance],
+            callbacks=[api.study.MaxTrialsCallback(trials, states=None), advance],
         )
 
 
@@ -327,7 +344,7 @@ def tune(
     trials_per_dimension : int, optional
         Trials per searched dimension (default: the config's).
     progress : bool
-        Show a tqdm progress bar of the trials.
+        Show the trials' progress (:class:`study.progress.Progress`: a bar on a terminal).
 
     Returns
     -------
@@ -350,7 +367,8 @@ def tune(
         )
     folder = Path(out)
     _check_folder(config, folder)
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    api = _optuna()
+    api.logging.set_verbosity(api.logging.WARNING)
     logging.getLogger("optuna").propagate = False
     storage = _storage(folder / "tune.db")
     studies = {
@@ -365,17 +383,11 @@ def tune(
         for label, by_seed in studies.items()
         for study in by_seed.values()
     )
-    with tqdm(
-        total=total,
-        desc=f"tune {config.name}",
-        unit="trial",
-        disable=not progress,
-        dynamic_ncols=True,
-    ) as bar:
+    with Progress(total, f"tune {config.name}", "trial", enabled=progress) as bar:
         for controller in config.controllers:
             label = controller.entry.label
             for seed, study in studies[label].items():
-                bar.set_postfix_str(f"{label} seed {seed}")
+                bar.describe(f"{label} seed {seed}")
                 _optimise(config, controller, study, budgets[label], bar)
     rows = [
         row
