@@ -1,11 +1,13 @@
 """``afsmc-study report DIR [--roa DIR] [--ablation DIR] [--montecarlo DIR] [--realism DIR]
 [--frontier DIR] [--learning DIR] [--learning-paper DIR] [--arm DIR] [--arm-frontier DIR]
-[--tune DIR]``.
+[--tune DIR] [--no-progress]``.
 
 The HTML and PDF report of a results folder, built by
 :func:`reports.assemble.report.build_report`. Companion folders are the ones given here, else
 the ones the study's manifest links (the main job links its own); a sibling folder neither
-names is not read.
+names is not read. While it builds (20–45 s for the main job), a line per stage is printed on
+stderr (the folders read, each section as it is done, the HTML, the PDF) unless
+``--no-progress``.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 
 from reports.assemble.report import build_report
+from study.progress import stage_note
 
 __all__ = ["configure", "execute"]
 
@@ -40,6 +43,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
             default=None,
             help=f"{what} (default: the folder DIR's manifest links, if any)",
         )
+    parser.add_argument(
+        "--no-progress", action="store_true", help="print no line per stage of the build"
+    )
 
 
 def execute(args: argparse.Namespace) -> int:
@@ -56,6 +62,7 @@ def execute(args: argparse.Namespace) -> int:
         learning_paper_dir=args.learning_paper,
         arm_dir=args.arm,
         arm_frontier_dir=args.arm_frontier,
+        note=None if getattr(args, "no_progress", False) else stage_note,
     )
     print(f"wrote {html} and {html.with_suffix('.pdf')}")
     return 0

@@ -30,6 +30,7 @@ from typing import Any
 
 from study.design.scenarios import MAX_RUNS
 from study.errors import UsageError
+from study.progress import stage_note
 from study.run.runner import run_study
 from study.run.scheduler import check_address, probe_scheduler
 from study.store.lock import locked_folders
@@ -104,7 +105,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help=f"refuse a config of more than N runs (default {MAX_RUNS:,})",
     )
     parser.add_argument("--no-report", action="store_true", help="do not build the report")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (a bar on a terminal, else a line per tenth of the runs and one "
+        "per stage of the report)",
+    )
 
 
 def _report_builder() -> Callable[..., Any]:
@@ -161,7 +167,8 @@ def execute(args: argparse.Namespace) -> int:
             print_summary(summary, config)
             errors += summary.n_errors
         if not args.no_report:
-            print(_report_path(_report_builder()(outs[0])))
+            note = None if args.no_progress else stage_note
+            print(_report_path(_report_builder()(outs[0], note=note)))
     return 1 if errors else 0
 
 

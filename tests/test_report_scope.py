@@ -264,3 +264,27 @@ def test_the_super_twisting_sample_period_table_is_in_the_html_only() -> None:
     from reports.sections.super_twisting import _sweep_table
 
     assert _sweep_table([]).in_pdf is False  # its figure and sentences carry it in the PDF
+
+
+def test_the_report_command_prints_a_line_per_stage_on_stderr(
+    results: Path, printed: dict[Path, str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The build takes 20–45 s for the main job: it says what it is doing, on stderr."""
+    assert main(["report", str(results / "linked")]) == 0
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert lines[0].startswith(f"report: read {results / 'linked'}, 4 runs (")
+    assert lines[1].startswith("report: read the companions roa, realism (")
+    built = re.fullmatch(r"report: building (\d+) sections on \d process(es)? \(.*", lines[2])
+    assert built is not None
+    n = int(built.group(1))
+    sections = [line for line in lines if line.startswith("report: section ")]
+    assert [line.split(":")[1] for line in sections] == [
+        f" section {i}/{n}" for i in range(1, n + 1)
+    ]
+    assert any(": Region of attraction (" in line for line in sections)
+    assert lines[-2].startswith(f"report: wrote {results / 'linked' / 'report.html'}; laying")
+    assert lines[-1].startswith(f"report: wrote {results / 'linked' / 'report.pdf'} (")
+    assert "report:" not in captured.out  # stdout keeps the one line it had
+    assert main(["report", str(results / "linked"), "--no-progress"]) == 0
+    assert capsys.readouterr().err == ""

@@ -11,6 +11,7 @@ import pytest
 from afsmc_study import run as run_command
 from afsmc_study.main import main
 from study.config.study_config import StudyConfig
+from study.progress import stage_note
 from study.run.runner import StudySummary
 
 
@@ -69,7 +70,7 @@ def test_no_config_runs_default_and_companions(
         # the default study's manifest links the companions; the report reads the links
         ("companions", {name: results / name for name in companions}),
         *[("run", (name, results / name, 2)) for name in companions],
-        ("report", (results / "default", {})),
+        ("report", (results / "default", {"note": stage_note})),  # its stages on stderr
     ]
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-1] == str(results / "default" / "report.html")

@@ -14,7 +14,7 @@ import multiprocessing
 import os
 import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 
 from reports.render.html import Section
 from study.errors import UsageError
@@ -47,6 +47,10 @@ def report_jobs() -> int:
     return default_jobs()
 
 
+def _ignore(index: int) -> None:
+    """No progress wanted."""
+
+
 def _build(index: int) -> tuple[Section, _Caught]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -55,7 +59,11 @@ def _build(index: int) -> tuple[Section, _Caught]:
     return section, found
 
 
-def build_sections(builders: Sequence[SectionBuilder], jobs: int | None = None) -> list[Section]:
+def build_sections(
+    builders: Sequence[SectionBuilder],
+    jobs: int | None = None,
+    done: Callable[[int], None] | None = None,
+) -> list[Section]:
     """Every section of ``builders``, in order, built by up to ``jobs`` processes.
 
     Parameters
@@ -64,6 +72,9 @@ def build_sections(builders: Sequence[SectionBuilder], jobs: int | None = None) 
         Each returns one section (called once, in a forked worker when ``jobs`` > 1).
     jobs : int, optional
         Processes (default :func:`report_jobs`); 1 builds everything in this process.
+    done : callable, optional
+        Called in this process with a builder's index as soon as its section is built (in
+        the order they finish): the report's progress.
 
     Returns
     -------
@@ -82,12 +93,20 @@ def build_sections(builders: Sequence[SectionBuilder], jobs: int | None = None) 
         context = multiprocessing.get_context("fork")
     except ValueError:  # pragma: no cover - no fork on this platform
         jobs = 1
+    finished = done if done is not None else _ignore
     if jobs <= 1:
-        return [builder() for builder in builders]
+        serial = []
+        for index, builder in enumerate(builders):
+            serial.append(builder())
+            finished(index)
+        return serial
     _BUILDERS = builders
     try:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            futures = [pool.submit(_build, index) for index in range(len(builders))]
+            futures = {pool.submit(_build, index): index for index in range(len(builders))}
+            for future in as_completed(futures):
+                future.result()  # a builder's exception, as soon as it is raised
+                finished(futures[future])
             built = [future.result() for future in futures]
     finally:
         _BUILDERS = ()

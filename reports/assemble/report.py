@@ -20,13 +20,14 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import datetime
+import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import pandas as pd
 
 from afsmc.plants.registry import get_plant
-from reports.assemble.parallel import build_sections
+from reports.assemble.parallel import build_sections, report_jobs
 from reports.assemble.scope import (
     Companion,
     Omission,
@@ -567,6 +568,7 @@ def build_report(
     learning_paper_dir: str | Path | None = None,
     arm_dir: str | Path | None = None,
     arm_frontier_dir: str | Path | None = None,
+    note: Callable[[str], None] | None = None,
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
@@ -588,6 +590,10 @@ def build_report(
     jobs : int, optional
         Processes building the sections (default: every CPU,
         :func:`reports.assemble.parallel.report_jobs`; the report is the same for any number).
+    note : callable, optional
+        Receives one line per stage as the build goes (folders read, each section as it is
+        built, the HTML, the PDF; ``afsmc-study report`` and ``run`` print them on stderr);
+        default none.
 
     Returns
     -------
@@ -604,9 +610,16 @@ def build_report(
         If its manifest (or the ablation folder's) lacks the parameters that ran or the axis
         map (:mod:`reports.data.manifest`).
     """
+    start = time.perf_counter()
+
+    def stage(text: str) -> None:
+        if note is not None:
+            note(f"report: {text} ({time.perf_counter() - start:.1f} s)")
+
     require_complete(results_dir)
     main = load_result_set(results_dir)
     record = main.record  # refuse a folder from an older version before any work
+    stage(f"read {main.path}, {len(main.metrics):,} runs")
     given = {
         "roa": roa_dir,
         "ablation": ablation_dir,
@@ -635,13 +648,23 @@ def build_report(
         raise FileNotFoundError(f"{tune_folder}: no pareto.parquet (is this a tune folder?)")
     if tune is not None and tune_folder is not None:
         used["tune"] = tune_folder
+    if used:
+        stage(f"read the companions {', '.join(used)}")
     builders, omitted = _plan(main, loaded, tune, tune_folder, _nominal(main))
     # the verdict opens the report (its headline and table), then what the report covers
     keys = list(builders)
     keys.insert(1 if keys and keys[0] == "verdict" else 0, "about")
     html_only = [(keys.index(key) + 1, TITLES[key]) for key in HTML_ONLY if key in builders]
     about = about_section(main, used, companions, omitted, html_only)
-    built = build_sections(list(builders.values()), jobs)
+    jobs = max(1, min(report_jobs() if jobs is None else jobs, len(builders)))
+    built_keys = list(builders)
+    stage(f"building {len(builders)} sections on {jobs} process{'es' if jobs > 1 else ''}")
+    count = iter(range(1, len(builders) + 1))
+
+    def section_done(index: int) -> None:
+        stage(f"section {next(count)}/{len(builders)}: {TITLES[built_keys[index]]}")
+
+    built = build_sections(list(builders.values()), jobs, done=section_done)
     at = keys.index("about")
     sections = [*built[:at], about, *built[at:]]
     study = record.study or main.path.name
@@ -654,6 +677,8 @@ def build_report(
     html = render_html(title, subtitle, sections)
     out = main.path / "report.html"
     out.write_text(html, encoding="utf-8")
+    stage(f"wrote {out}; laying out the PDF")
     printed = render_html(title, subtitle, sections, for_pdf=True)
     write_pdf(printed, main.path / "report.pdf", base_url=main.path)
+    stage(f"wrote {main.path / 'report.pdf'}")
     return out
