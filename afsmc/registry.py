@@ -18,6 +18,7 @@ registered it.
 
 from __future__ import annotations
 
+import difflib
 import importlib.metadata
 import sys
 import warnings
@@ -164,6 +165,8 @@ def resolve_controller(name: str) -> Factory:
             if known
             else f"none: no entry point in the group {GROUP!r} (is afsmc-study installed?)"
         )
+        close = difflib.get_close_matches(str(name), known, n=1)
+        hint += f"; did you mean {close[0]!r}?" if close else ""
         raise KeyError(f"controller: unknown name {name!r}, expected one of {hint}")
     factory = source.load()
     if factory is None:
@@ -323,8 +326,14 @@ def split_overrides(
     known = set(fields)
     unknown = sorted(set(rest) - known)
     if unknown:
+        close = [
+            f"{given!r} → {match[0]!r}"
+            for given in unknown
+            if (match := difflib.get_close_matches(given, sorted(known), n=1))
+        ]
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
         raise TypeError(
             f"{owner}: unknown parameter(s) {', '.join(unknown)}; expected some of "
-            f"{', '.join(sorted(known))}"
+            f"{', '.join(sorted(known))}{hint}"
         )
     return nominal, name, rest

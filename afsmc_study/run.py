@@ -28,6 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from study.config.study_config import bundled_configs, resolve_config
 from study.design.scenarios import MAX_RUNS
 from study.errors import UsageError
 from study.progress import stage_note
@@ -61,8 +62,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         default=None,
         metavar="CONFIG",
-        help="config file or bundled config name (default: default, then "
-        f"{' and '.join(COMPANIONS)})",
+        help="config file or bundled study config name: "
+        f"{', '.join(bundled_configs())} (default: default, then {', '.join(COMPANIONS)}; "
+        "the tune configs are afsmc-study tune's)",
     )
     parser.add_argument(
         "--out",
@@ -147,6 +149,8 @@ def execute(args: argparse.Namespace) -> int:
     outs = [
         args.out if args.out is not None else Path("results") / Path(name).stem for name in names
     ]
+    for name in names:  # a mistyped name or a tune config refused before any folder is made
+        resolve_config(name)
     # every folder locked before any work: of two commands on one folder the first wins
     with locked_folders(outs):
         if args.scheduler is not None:  # a bad address fails in seconds

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from study.config.study_config import bundled_configs, resolve_config
 from study.errors import import_extra
 from study.store.lock import locked_folders
 from study.tune.choice import tuned_summary
@@ -30,7 +31,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         default="tune",
         metavar="CONFIG",
-        help="tune config file or bundled name (default: tune)",
+        help="tune config file or bundled tune config name: "
+        f"{', '.join(bundled_configs('tune'))} (default: tune)",
     )
     parser.add_argument(
         "--out",
@@ -61,6 +63,7 @@ def execute(args: argparse.Namespace) -> int:
     if args.check_dimensions:
         return _check_dimensions(load_tune_config(args.config))
     import_extra("optuna", "tune", "afsmc-study tune")  # before any folder is made
+    resolve_config(args.config, kind="tune")  # so is a mistyped name, or a study config
     out = args.out if args.out is not None else Path("results") / Path(args.config).stem
     # the folder locked before any work: a second tune on it is refused at once
     with locked_folders([Path(out)]):

@@ -649,3 +649,92 @@ def test_a_config_path_that_is_not_a_regular_file_is_refused(
     assert info.value.field == "(file)"
     with pytest.raises(FileNotFoundError):
         read_text_file(tmp_path / "missing.toml")
+
+
+def test_the_bundled_study_configs_leave_out_the_tune_configs() -> None:
+    studies, tunes = bundled_configs(), bundled_configs("tune")
+    assert {"tune", "tune-smoke"} <= set(tunes)
+    assert not set(studies) & set(tunes)
+    assert sorted([*studies, *tunes]) == sorted(bundled_configs(None))
+    assert studies == sorted(studies)
+
+
+def test_run_tune_refers_to_the_tune_command(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``run tune`` was offered as a bundled study, then failed on the key ``tune``."""
+    from afsmc_study.main import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "tune", "--no-report"]) == 2
+    err = capsys.readouterr().err
+    assert "'tune' is a tune config, expected a study config" in err
+    assert "(run it with: afsmc-study tune tune)" in err
+    assert "unknown key" not in err
+    assert list(tmp_path.iterdir()) == []  # refused before any folder is made
+    assert main(["tune", "default"]) == 2
+    assert "(run it with: afsmc-study run default)" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert "bundled study config name: ablation, arm, arm-frontier, default," in help_text
+    listed = help_text.split("bundled study config name: ", 1)[1].split(" (default:")[0]
+    assert "tune" not in listed.split(", ")
+
+
+def test_a_tune_config_file_given_to_run_is_named_as_one(tmp_path: Path) -> None:
+    file = tmp_path / "mine.toml"
+    file.write_text('[tune]\nname = "mine"\nbase = "smoke"\nseeds = [1]\n', encoding="utf-8")
+    with pytest.raises(ValueError, match=r"is a tune config.*afsmc-study tune .*mine\.toml"):
+        load_config(file)
+
+
+@pytest.mark.parametrize(
+    ("given", "hint"),
+    [("defualt", "default"), ("smoek", "smoke"), ("learning_paper", "learning-paper")],
+)
+def test_a_mistyped_bundled_name_gets_the_closest_one(given: str, hint: str) -> None:
+    with pytest.raises(FileNotFoundError, match=f"did you mean '{hint}'\\?$"):
+        resolve_config(given)
+
+
+def test_a_name_far_from_any_gets_no_hint() -> None:
+    with pytest.raises(FileNotFoundError) as info:
+        resolve_config("xyzzy-plugh")
+    assert "did you mean" not in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("section", "text", "field", "hint"),
+    [
+        ("simulation", "[simulation]\nT = 1.0\nTss = 0.001\n", "simulation.Tss", "Ts"),
+        ("study", '[study]\nname = "tiny"\nsede = 1\n', "study.sede", "seed"),
+        ("extra", "[metrics]\nsettle_bnad = 0.01\n", "metrics.settle_bnad", "settle_band"),
+    ],
+)
+def test_a_mistyped_key_gets_the_closest_one(
+    section: str, text: str, field: str, hint: str
+) -> None:
+    with pytest.raises(ConfigError) as info:
+        parse_config(make_text(**{section: text}), file="t.toml")
+    assert info.value.field == field
+    assert str(info.value).endswith(f"did you mean {hint!r}?")
+
+
+def test_a_mistyped_top_level_table_gets_the_closest_one() -> None:
+    with pytest.raises(ConfigError, match=r"did you mean 'controllers'\?$"):
+        parse_config(make_text(extra='[[controlers]]\nname = "lqr"\n'), file="t.toml")
+
+
+def test_a_mistyped_controller_name_gets_the_closest_one() -> None:
+    text = make_text(controllers='[[controllers]]\nname = "afsm"\n')
+    with pytest.raises(ConfigError) as info:
+        parse_config(text, file="t.toml")
+    assert info.value.field == "controllers[0].name"
+    assert str(info.value).endswith("did you mean 'afsmc'?")
+
+
+def test_a_mistyped_controller_parameter_gets_the_closest_one() -> None:
+    text = make_text(controllers='[[controllers]]\nname = "smc"\nparams = { alpa1 = 1.0 }\n')
+    with pytest.raises(ConfigError, match=r"did you mean 'alpa1' → 'alpha1'\?"):
+        parse_config(text, file="t.toml")

@@ -54,6 +54,8 @@ def test_the_paper_package_never_imports_baselines_or_study() -> None:
 def test_unknown_name_lists_the_known_ones() -> None:
     with pytest.raises(KeyError, match=r"'pd'.*afsmc, afsmc-cl, ctc-arm, fsmc, lqr"):
         registry.make_controller("pd")
+    with pytest.raises(KeyError, match=r"did you mean 'sta-smc'\?"):
+        registry.make_controller("sta_smc")
 
 
 def test_runtime_registration(request: pytest.FixtureRequest) -> None:

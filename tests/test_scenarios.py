@@ -185,7 +185,7 @@ def test_bundled_configs_validate(name: str) -> None:
     assert expand_runs(config)
 
 
-@pytest.mark.parametrize("name", [n for n in bundled_configs() if not n.startswith("tune")])
+@pytest.mark.parametrize("name", bundled_configs())  # the study configs, not the tune ones
 def test_no_scenario_column_of_a_bundled_study_is_nan(name: str) -> None:
     """The scenario columns are identity and pairing keys, and NaN never equals NaN: a NaN
     there (as once the sensor's unused rate cut-off) makes every pair of that study vanish."""

@@ -19,7 +19,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from afsmc.registry import available_controllers, load_failures, make_controller
-from study.config.validation import Where, check_label, check_list, check_string, check_table
+from study.config.validation import (
+    Where,
+    check_label,
+    check_list,
+    check_string,
+    check_table,
+    did_you_mean,
+)
 
 __all__ = ["CONTROLLER_KEYS", "RESERVED_PARAMS", "ControllerEntry", "parse_controllers"]
 
@@ -69,7 +76,8 @@ def parse_controllers(where: Where, value: Any, check: bool) -> tuple[Controller
                 name,
                 f"a controller that loads ({failed})"
                 if failed
-                else f"a registered controller: one of {', '.join(known)}",
+                else f"a registered controller: one of {', '.join(known)}"
+                f"{did_you_mean(name, known)}",
             )
         params = check_table(at.key("params"), table.get("params", {}), allowed=None)
         for key, why in RESERVED_PARAMS.items():

@@ -14,6 +14,7 @@ an unknown controller or a controller parameter its factory rejects — raises o
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import math
 import tomllib
@@ -39,6 +40,7 @@ from study.config.controllers import ControllerEntry, parse_controllers
 from study.config.report import REPORT_KEYS, ReportConfig, parse_report
 from study.config.sampling import parse_sampling, sampled_scenarios
 from study.config.validation import (
+    MAX_FILE_BYTES,
     MAX_SEED,
     MAX_SUBSTEPS,
     MAX_TEXT,
@@ -54,6 +56,7 @@ from study.config.validation import (
     parse_toml,
     read_text_file,
 )
+from study.errors import UsageError
 
 __all__ = [
     "CONFIG_DIR",
@@ -73,6 +76,7 @@ __all__ = [
     "StudyConfig",
     "bundled_configs",
     "check_learning_sensor",
+    "config_kind",
     "load_config",
     "parse_config",
     "resolve_config",
@@ -153,29 +157,79 @@ class StudyConfig:
         return hashlib.sha256(self.text.encode()).hexdigest()
 
 
-def bundled_configs() -> list[str]:
-    """Names of the configs shipped in ``study/configs`` (without ``.toml``)."""
-    return sorted(path.stem for path in CONFIG_DIR.glob("*.toml"))
+def config_kind(path: str | Path) -> str | None:
+    """``"tune"`` for a tune config (it has a ``[tune]`` table), else ``"study"``.
+
+    None for a file that cannot be read as TOML (too large, not UTF-8, malformed): reading
+    it as a config says what is wrong with it.
+    """
+    try:
+        if Path(path).stat().st_size > MAX_FILE_BYTES:
+            return None
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError):
+        return None
+    return "tune" if isinstance(data.get("tune"), dict) else "study"
 
 
-def resolve_config(source: str | Path) -> Path:
+_COMMAND = {"study": "afsmc-study run", "tune": "afsmc-study tune"}
+"""The command that takes each kind of config."""
+
+
+def bundled_configs(kind: str | None = "study") -> list[str]:
+    """Names of the configs shipped in ``study/configs`` (without ``.toml``).
+
+    Parameters
+    ----------
+    kind : {"study", "tune"} or None
+        Only the study configs (``afsmc-study run``'s, the default), only the tune configs
+        (``afsmc-study tune``'s), or None for all of them.
+    """
+    paths = sorted(CONFIG_DIR.glob("*.toml"), key=lambda path: path.stem)
+    return [path.stem for path in paths if kind is None or config_kind(path) == kind]
+
+
+def resolve_config(source: str | Path, kind: str | None = "study") -> Path:
     """A config path from a path or the name of a bundled config (``smoke`` → smoke.toml).
+
+    Parameters
+    ----------
+    source : str or Path
+        A file, or the name of a bundled config.
+    kind : {"study", "tune"} or None
+        The kind of config the caller reads (:func:`config_kind`); None accepts either.
 
     Raises
     ------
     FileNotFoundError
-        If ``source`` is neither an existing file nor a bundled config name.
+        If ``source`` is neither an existing file nor a bundled config name of ``kind`` (the
+        message lists those and the closest one: "did you mean 'default'?").
+    UsageError
+        If ``source`` is a config of the other kind (a tune config given to ``run``): the
+        message names the command that takes it.
     """
     path = Path(source)
-    if path.is_file():
-        return path
     bundled = CONFIG_DIR / f"{path.name.removesuffix('.toml')}.toml"
-    if path.parent == Path(".") and bundled.is_file():
-        return bundled
-    raise FileNotFoundError(
-        f"config: {str(source)!r} is neither a file nor a bundled config "
-        f"(expected a path or one of {', '.join(bundled_configs())})"
-    )
+    if path.is_file():
+        found = path
+    elif path.parent == Path(".") and bundled.is_file():
+        found = bundled
+    else:
+        names = bundled_configs(kind)
+        close = difflib.get_close_matches(path.name.removesuffix(".toml"), names, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise FileNotFoundError(
+            f"config: {str(source)!r} is neither a file nor a bundled config "
+            f"(expected a path or one of {', '.join(names)}){hint}"
+        )
+    actual = config_kind(found)
+    if kind is not None and actual is not None and actual != kind:
+        shown = str(source) if found is path else found.stem
+        raise UsageError(
+            f"config: {shown!r} is a {actual} config, expected a {kind} config "
+            f"(run it with: {_COMMAND[actual]} {shown})"
+        )
+    return found
 
 
 def load_config(source: str | Path, *, check_controllers: bool = True) -> StudyConfig:

@@ -27,6 +27,7 @@ and must parse (:func:`check_label`); write ``\\$`` for a literal dollar sign.
 
 from __future__ import annotations
 
+import difflib
 import math
 import stat
 import tomllib
@@ -62,6 +63,7 @@ __all__ = [
     "check_string",
     "check_table",
     "check_unique",
+    "did_you_mean",
     "parse_toml",
     "read_text_file",
 ]
@@ -133,6 +135,12 @@ class Where:
         return ConfigError(self.file, self.field or "(top level)", value, expected, problem=problem)
 
 
+def did_you_mean(given: object, known: Iterable[str]) -> str:
+    """``"; did you mean 'controllers'?"`` for the known name closest to ``given``, or ``""``."""
+    close = difflib.get_close_matches(str(given), list(known), n=1)
+    return f"; did you mean {close[0]!r}?" if close else ""
+
+
 def check_table(
     where: Where, value: Any, allowed: Iterable[str] | None, required: Iterable[str] = ()
 ) -> dict[str, Any]:
@@ -145,7 +153,7 @@ def check_table(
         if key not in allowed:
             raise where.key(key).error(
                 value[key],
-                f"one of the keys {', '.join(allowed)}",
+                f"one of the keys {', '.join(allowed)}{did_you_mean(key, allowed)}",
                 problem=f"unknown key {key!r} (value {show(value[key])})",
             )
     for key in required:

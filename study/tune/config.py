@@ -188,7 +188,7 @@ def load_tune_config(source: str | Path) -> TuneConfig:
     FileNotFoundError
         If the config does not exist.
     """
-    path = resolve_config(source)
+    path = resolve_config(source, kind="tune")
     return parse_tune_config(read_text_file(path), file=str(path))
 
 
