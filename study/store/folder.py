@@ -85,12 +85,14 @@ __all__ = [
     "BOOLEAN_COLUMNS",
     "NONDETERMINISTIC_COLUMNS",
     "IncompleteFolderError",
+    "MissingFolderError",
     "ResultStore",
     "StudyMismatchError",
     "Verification",
     "load_results",
     "load_timeseries",
     "require_complete",
+    "require_folder",
     "table_schema",
     "write_bytes_atomic",
 ]
@@ -123,6 +125,10 @@ _EXCEPTION = "exception"
 
 class IncompleteFolderError(UsageError):
     """A results folder that is not (yet) a whole study."""
+
+
+class MissingFolderError(UsageError):
+    """A results folder that does not exist (or a file where a folder is expected)."""
 
 
 class StudyMismatchError(UsageError):
@@ -559,15 +565,37 @@ def _seeds(config: StudyConfig) -> dict[str, Any]:
     return seeds
 
 
+def require_folder(path: str | Path) -> None:
+    """Refuse a results folder that is not there (before looking for what it holds).
+
+    Raises
+    ------
+    MissingFolderError
+        If ``path`` does not exist, or is a file.
+    """
+    folder = Path(path)
+    if folder.is_dir():
+        return
+    if folder.exists():
+        raise MissingFolderError(f"{path}: not a folder, expected a results folder")
+    raise MissingFolderError(
+        f"{path}: no such folder, expected a results folder (run a study into it first: "
+        f"afsmc-study run CONFIG --out {path})"
+    )
+
+
 def require_complete(path: str | Path) -> dict[str, Any]:
     """The manifest of a finished results folder; refuse an incomplete one.
 
     Raises
     ------
+    MissingFolderError
+        If ``path`` does not exist or is not a folder.
     IncompleteFolderError
         If ``path`` has no manifest or its manifest says ``complete: false`` (a study is
         being written there, or was interrupted).
     """
+    require_folder(path)
     manifest = _manifest(path)
     if manifest is None:
         raise IncompleteFolderError(
@@ -604,6 +632,8 @@ def load_results(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
 
     Raises
     ------
+    MissingFolderError
+        If ``path`` does not exist or is not a folder.
     FileNotFoundError
         If ``path`` has no ``metrics.parquet``.
     IncompleteFolderError
@@ -616,6 +646,7 @@ def load_results(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
         (:mod:`study.store.folder_limits`).
     """
     path = Path(path)
+    require_folder(path)
     if not (path / "metrics.parquet").is_file():
         raise FileNotFoundError(f"{path}: no metrics.parquet (is this a results folder?)")
     manifest = _manifest(path)
