@@ -25,6 +25,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",  # MathJax served from _static/mathjax: the maths renders offline
     "numpydoc",
     "myst_parser",
     "afsmc_docs",
@@ -34,6 +35,9 @@ exclude_patterns = ["_build", "generated/*.md"]
 templates_path: list[str] = []
 
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
+# MathJax 3 from the sphinx-mathjax-offline package (the docs extra), copied into the build:
+# no page loads a script from a CDN (tests/test_docs.py checks the built HTML)
+mathjax_path = "mathjax/tex-chtml.js"
 myst_heading_anchors = 3
 
 autosummary_generate = True

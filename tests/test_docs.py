@@ -9,7 +9,9 @@ from __future__ import annotations
 import importlib
 import inspect
 import re
+import runpy
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -102,3 +104,17 @@ def test_the_config_page_names_every_bundled_config() -> None:
     bundled = sorted(p.stem for p in (DOCS.parent / "study" / "configs").glob("*.toml"))
     missing = [name for name in bundled if f"`{name}`" not in text]
     assert not missing, f"docs/config.md does not name the bundled configs {missing}"
+
+
+def test_the_maths_renders_offline_from_the_built_site() -> None:
+    """MathJax is served from the build's ``_static`` (the sphinx-mathjax-offline package of
+    the docs extra), not from a CDN: offline, a CDN's maths shows as raw LaTeX."""
+    conf = runpy.run_path(str(DOCS / "conf.py"))
+    assert "sphinx-mathjax-offline" in conf["extensions"]
+    path = conf["mathjax_path"]
+    assert not re.match(r"(https?:)?//", path), path
+    offline = pytest.importorskip("sphinx-mathjax-offline")
+    assert (Path(offline.__file__).parent / "static" / path).is_file()
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    docs = project["optional-dependencies"]["docs"]
+    assert any(dep.startswith("sphinx-mathjax-offline") for dep in docs)
