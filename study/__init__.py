@@ -5,8 +5,9 @@ One sub-package per concern, each importing only those below it (tests/test_laye
 metrics and series), :mod:`study.design` (a config expanded into runs), :mod:`study.store` (the
 results folder, fingerprints, provenance), :mod:`study.run` (the runner, backends, one run's
 execution), :mod:`study.tune` (equal-budget tuning) and :mod:`study.bench` (speed figures);
-:mod:`study.errors` (how a command ends) sits below them all and :mod:`study.studies` (what a
-command runs) above. The commands are :mod:`afsmc_study`'s.
+:mod:`study.errors` (how a command ends) and :mod:`study.progress` (progress on stderr) sit
+below them all and :mod:`study.studies` (what a command runs) above. The commands are
+:mod:`afsmc_study`'s.
 """
 
 import afsmc._numba_cache  # noqa: F401  (first: sets numba's cache folder)

@@ -7,10 +7,11 @@
     afsmc        the paper's method, the plant and its python-control model, and below the
                  controllers the plant-side signals (afsmc.signals) and hardware (afsmc.hardware)
 
-Inside ``study`` (bottom to top): ``errors``; ``config`` and ``sim`` (neither imports the
-other); ``design`` (a config expanded into runs); ``store``; ``run``; ``tune`` and ``bench``
-(neither imports the other); ``studies``. Inside ``reports``: ``style``; ``data``; ``render``;
-``stats``; ``sections``; ``check`` (reads a folder's numbers only: data and style); ``assemble``.
+Inside ``study`` (bottom to top): ``errors`` and ``progress`` (neither imports the other);
+``config`` and ``sim`` (neither imports the other); ``design`` (a config expanded into runs);
+``store``; ``run``; ``tune`` and ``bench`` (neither imports the other); ``studies``. Inside
+``reports``: ``style``; ``data``; ``render``; ``stats``; ``sections``; ``check`` (reads a
+folder's numbers only: data and style); ``assemble``.
 
 Every ``.py`` file of each package is parsed with :mod:`ast`: ``import``, ``from … import``
 (relative ones resolved), at module level or inside a function, and calls of
@@ -62,6 +63,9 @@ INSIDE: dict[str, frozenset[str]] = {
     "afsmc.hardware": _above(*_AFSMC_CONTROLLERS_AND_PLANT),
     # study
     "study.errors": _above("study.config", "study.sim", *_STUDY_ABOVE_SIM, "study.studies"),
+    "study.progress": _above(
+        "study.errors", "study.config", "study.sim", *_STUDY_ABOVE_SIM, "study.studies"
+    ),
     "study.config": _above("study.sim", *_STUDY_ABOVE_SIM, "study.studies"),
     "study.sim": _above("study.config", *_STUDY_ABOVE_SIM, "study.studies"),
     "study.design": _above(*_STUDY_ABOVE_SIM[1:], "study.studies"),
