@@ -28,8 +28,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from study.config.study_config import bundled_configs, resolve_config
 from study.design.scenarios import MAX_RUNS
 from study.errors import UsageError
+from study.progress import stage_note
 from study.run.runner import run_study
 from study.run.scheduler import check_address, probe_scheduler
 from study.store.lock import locked_folders
@@ -60,8 +62,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
         nargs="?",
         default=None,
         metavar="CONFIG",
-        help="config file or bundled config name (default: default, then "
-        f"{' and '.join(COMPANIONS)})",
+        help="config file or bundled study config name: "
+        f"{', '.join(bundled_configs())} (default: default, then {', '.join(COMPANIONS)}; "
+        "the tune configs are afsmc-study tune's)",
     )
     parser.add_argument(
         "--out",
@@ -104,7 +107,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help=f"refuse a config of more than N runs (default {MAX_RUNS:,})",
     )
     parser.add_argument("--no-report", action="store_true", help="do not build the report")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (a bar on a terminal, else a line per tenth of the runs and one "
+        "per stage of the report)",
+    )
 
 
 def _report_builder() -> Callable[..., Any]:
@@ -141,6 +149,8 @@ def execute(args: argparse.Namespace) -> int:
     outs = [
         args.out if args.out is not None else Path("results") / Path(name).stem for name in names
     ]
+    for name in names:  # a mistyped name or a tune config refused before any folder is made
+        resolve_config(name)
     # every folder locked before any work: of two commands on one folder the first wins
     with locked_folders(outs):
         if args.scheduler is not None:  # a bad address fails in seconds
@@ -161,7 +171,8 @@ def execute(args: argparse.Namespace) -> int:
             print_summary(summary, config)
             errors += summary.n_errors
         if not args.no_report:
-            print(_report_path(_report_builder()(outs[0])))
+            note = None if args.no_progress else stage_note
+            print(_report_path(_report_builder()(outs[0], note=note)))
     return 1 if errors else 0
 
 
