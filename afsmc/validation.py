@@ -33,6 +33,10 @@ class ParameterError(ValueError):
         self.owner, self.field, self.value, self.expected = owner, field, value, expected
         super().__init__(f"{owner}.{field}: got {value!r}, expected {expected}")
 
+    def __reduce__(self) -> tuple:
+        """Rebuilt from its fields (a worker's error pickled to the parent, a copy)."""
+        return (type(self), (self.owner, self.field, self.value, self.expected))
+
 
 class ParameterTypeError(ParameterError, TypeError):
     """A :class:`ParameterError` of the wrong type (a :class:`TypeError` too)."""

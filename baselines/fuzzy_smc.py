@@ -53,7 +53,7 @@ from afsmc.nominal_fit import (
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plants.nominal import checked_fuzzy_model, nominal_for
 from afsmc.registry import split_overrides
-from afsmc.validation import checked_number
+from afsmc.validation import ParameterError, checked_number
 
 __all__ = [
     "DEFAULT_RIDGE",
@@ -192,6 +192,8 @@ def make_fsmc(**overrides: Any) -> FuzzySlidingMode:
     ridge = params_given.pop("ridge", DEFAULT_RIDGE)
     try:
         params = AFSMCParameters(**params_given)
-    except (TypeError, ValueError) as exc:  # same fields as the AFSMC: say whose they are
+    except ParameterError as exc:  # same fields as the AFSMC: say whose they are
+        raise type(exc)("fsmc", exc.field, exc.value, exc.expected) from exc
+    except (TypeError, ValueError) as exc:
         raise type(exc)(f"fsmc: {exc}") from exc
     return FuzzySlidingMode(params, nominal=nominal, ridge=ridge, name=name)

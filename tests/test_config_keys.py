@@ -112,3 +112,29 @@ def test_errors_carry_their_field_and_the_config_points_at_it() -> None:
     with pytest.raises(ConfigError) as config:
         parse_config(text)
     assert config.value.field.endswith("params.K")
+
+
+def test_the_field_carrying_errors_survive_a_pickle() -> None:
+    """A worker's error reaches the parent process pickled; rebuilt from its message alone, an
+    error whose constructor takes its fields would fail to unpickle."""
+    import pickle
+
+    from afsmc.hardware.actuator import ActuatorError
+    from afsmc.hardware.friction import FrictionError
+    from afsmc.hardware.sensor import SensorError
+    from afsmc.signals.disturbances import DisturbanceError
+    from afsmc.validation import ParameterError, ParameterTypeError
+
+    errors = [
+        ParameterError("smc", "K", -1.0, "values ≥ 0"),
+        ParameterTypeError("smc", "integral_surface", 1, "a bool"),
+        DisturbanceError("t_on", -1.0, "a number ≥ 0"),
+        FrictionError("friction", "width", 0.0, "a number > 0"),
+        ActuatorError("actuator", "bandwidth", 0, "a number > 0"),
+        SensorError("sensor", "delay", -1, "a number in [0, 1]"),
+    ]
+    for error in errors:
+        again = pickle.loads(pickle.dumps(error))
+        assert type(again) is type(error)
+        assert str(again) == str(error)
+        assert (again.field, again.value) == (error.field, error.value)

@@ -62,10 +62,15 @@ class FrictionError(ValueError):
     """
 
     def __init__(self, owner: str, field: str, value: Any, expected: str) -> None:
+        self.owner = owner
         self.field = field
         self.value = value
         self.expected = expected
         super().__init__(f"{owner}.{field}: got {value!r}, expected {expected}")
+
+    def __reduce__(self) -> tuple:
+        """Rebuilt from its fields (a worker's error pickled to the parent, a copy)."""
+        return (type(self), (self.owner, self.field, self.value, self.expected))
 
 
 def _is_number(value: Any) -> bool:

@@ -102,6 +102,10 @@ class DisturbanceError(ValueError):
         self.field, self.value, self.expected = field, value, expected
         super().__init__(f"disturbance.{field}: got {value!r}, expected {expected}")
 
+    def __reduce__(self) -> tuple:
+        """Rebuilt from its fields (a worker's error pickled to the parent, a copy)."""
+        return (type(self), (self.field, self.value, self.expected))
+
 
 @dataclass(frozen=True)
 class Disturbance:
