@@ -8,25 +8,30 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "FieldError",
     "ParameterError",
     "ParameterTypeError",
     "checked_array",
     "checked_bool",
     "checked_number",
+    "is_number",
 ]
 
 
-class ParameterError(ValueError):
-    """A controller parameter is invalid; the message names the owner, field, value and rule.
+class FieldError(ValueError):
+    """A field is invalid; the message names the owner, field, value and rule.
+
+    The one shape of the project's validation errors: a controller's parameters
+    (:class:`ParameterError`), a disturbance's, a drive's, a sensor's and a friction's fields.
 
     Attributes
     ----------
     owner, field : str
-        The controller (e.g. ``"smc"``) and the parameter (e.g. ``"K"``).
+        What holds the field (e.g. ``"smc"``, ``"sensor"``) and the field (e.g. ``"K"``).
     value : Any
         The value given.
     expected : str
-        What the parameter should have held.
+        What the field should have held.
     """
 
     def __init__(self, owner: str, field: str, value: Any, expected: str) -> None:
@@ -38,8 +43,17 @@ class ParameterError(ValueError):
         return (type(self), (self.owner, self.field, self.value, self.expected))
 
 
+class ParameterError(FieldError):
+    """A controller parameter is invalid (owner: the controller, field: the parameter)."""
+
+
 class ParameterTypeError(ParameterError, TypeError):
     """A :class:`ParameterError` of the wrong type (a :class:`TypeError` too)."""
+
+
+def is_number(value: Any) -> bool:
+    """True for an int or a float, not a bool."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 def checked_array(

@@ -31,39 +31,17 @@ from typing import Any
 import numba
 import numpy as np
 
+from afsmc.validation import FieldError, is_number
+
 __all__ = ["ACTUATOR_KEYS", "IDEAL_ACTUATOR", "Actuator", "ActuatorError", "actuator_output"]
 
 ACTUATOR_KEYS = ("label", "bandwidth", "rate_limit")
 """The keys of an actuator table in a study config."""
 
 
-class ActuatorError(ValueError):
-    """An actuator field is invalid: the message names the field, the value and the rule.
-
-    Attributes
-    ----------
-    field : str
-        The field (``bandwidth``, ``rate_limit`` or ``label``).
-    value : Any
-        The value given.
-    expected : str
-        What the field should have held.
-    """
-
-    def __init__(self, owner: str, field: str, value: Any, expected: str) -> None:
-        self.owner = owner
-        self.field = field
-        self.value = value
-        self.expected = expected
-        super().__init__(f"{owner}.{field}: got {value!r}, expected {expected}")
-
-    def __reduce__(self) -> tuple:
-        """Rebuilt from its fields (a worker's error pickled to the parent, a copy)."""
-        return (type(self), (self.owner, self.field, self.value, self.expected))
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+class ActuatorError(FieldError):
+    """An actuator field is invalid (:class:`~afsmc.validation.FieldError`: owner, field, value and
+    what was expected)."""
 
 
 @dataclass(frozen=True)
@@ -106,7 +84,7 @@ class Actuator:
             ("bandwidth", bandwidth, "Hz"),
             ("rate_limit", rate_limit, "input unit/s"),
         ):
-            if not (_is_number(value) and not math.isnan(value) and value > 0):
+            if not (is_number(value) and not math.isnan(value) and value > 0):
                 raise ActuatorError(owner, name, value, f"a number > 0 ({unit}; inf for none)")
             set_(self, name, float(value))
         if label is not None and not (isinstance(label, str) and label.strip()):

@@ -33,6 +33,8 @@ from typing import Any
 import numba
 import numpy as np
 
+from afsmc.validation import FieldError, is_number
+
 __all__ = [
     "DEFAULT_WIDTH",
     "FRICTION_KEYS",
@@ -48,40 +50,16 @@ FRICTION_KEYS = ("label", "viscous", "coulomb", "width", "carriage_viscous", "ca
 """The keys of a friction table in a study config."""
 
 
-class FrictionError(ValueError):
-    """A friction field is invalid: the message names the field, the value and the rule.
-
-    Attributes
-    ----------
-    field : str
-        The field (``viscous``, ``coulomb``, ``width`` or ``label``).
-    value : Any
-        The value given.
-    expected : str
-        What the field should have held.
-    """
-
-    def __init__(self, owner: str, field: str, value: Any, expected: str) -> None:
-        self.owner = owner
-        self.field = field
-        self.value = value
-        self.expected = expected
-        super().__init__(f"{owner}.{field}: got {value!r}, expected {expected}")
-
-    def __reduce__(self) -> tuple:
-        """Rebuilt from its fields (a worker's error pickled to the parent, a copy)."""
-        return (type(self), (self.owner, self.field, self.value, self.expected))
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+class FrictionError(FieldError):
+    """A friction field is invalid (:class:`~afsmc.validation.FieldError`: owner, field, value and
+    what was expected)."""
 
 
 def _pair(owner: str, field: str, value: Any, unit: str) -> tuple[float, float]:
     """A number or two numbers ≥ 0, as a pair of floats (one number: on both coordinates)."""
     items = list(value) if isinstance(value, (list, tuple, np.ndarray)) else [value]
     ok = len(items) in (1, 2) and all(
-        _is_number(item) and math.isfinite(item) and item >= 0 for item in items
+        is_number(item) and math.isfinite(item) and item >= 0 for item in items
     )
     if not ok:
         raise FrictionError(
@@ -144,10 +122,10 @@ class Friction:
             ("carriage_viscous", carriage_viscous, "N s/m"),
             ("carriage_coulomb", carriage_coulomb, "N"),
         ):
-            if not (_is_number(value) and math.isfinite(value) and value >= 0):
+            if not (is_number(value) and math.isfinite(value) and value >= 0):
                 raise FrictionError(owner, name, value, f"a number ≥ 0 ({unit})")
             set_(self, name, float(value))
-        if not (_is_number(width) and math.isfinite(width) and width > 0):
+        if not (is_number(width) and math.isfinite(width) and width > 0):
             raise FrictionError(owner, "width", width, "a number > 0 (the rates' unit)")
         set_(self, "width", float(width))
         if label is not None and not (isinstance(label, str) and label.strip()):

@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from afsmc.validation import FieldError, is_number
+
 __all__ = ["IDEAL_SENSOR", "RATE_ESTIMATES", "SENSOR_KEYS", "Sensor", "SensorError"]
 
 SENSOR_KEYS = ("label", "delay", "counts", "rate", "rate_cutoff")
@@ -49,33 +51,9 @@ MAX_COUNTS = 2**40
 """Largest encoder resolution accepted, counts per revolution."""
 
 
-class SensorError(ValueError):
-    """A sensor field is invalid: the message names the field, the value and the rule.
-
-    Attributes
-    ----------
-    field : str
-        The field (``delay``, ``counts``, ``rate``, ``rate_cutoff`` or ``label``).
-    value : Any
-        The value given.
-    expected : str
-        What the field should have held.
-    """
-
-    def __init__(self, owner: str, field: str, value: Any, expected: str) -> None:
-        self.owner = owner
-        self.field = field
-        self.value = value
-        self.expected = expected
-        super().__init__(f"{owner}.{field}: got {value!r}, expected {expected}")
-
-    def __reduce__(self) -> tuple:
-        """Rebuilt from its fields (a worker's error pickled to the parent, a copy)."""
-        return (type(self), (self.owner, self.field, self.value, self.expected))
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+class SensorError(FieldError):
+    """A sensor field is invalid (:class:`~afsmc.validation.FieldError`: owner, field, value and
+    what was expected)."""
 
 
 @dataclass(frozen=True)
@@ -122,7 +100,7 @@ class Sensor:
         owner: str = "sensor",
     ) -> None:
         set_ = object.__setattr__
-        if not (_is_number(delay) and math.isfinite(delay) and 0 <= delay <= MAX_DELAY):
+        if not (is_number(delay) and math.isfinite(delay) and 0 <= delay <= MAX_DELAY):
             raise SensorError(owner, "delay", delay, f"a number in [0, {MAX_DELAY:g}] (s)")
         set_(self, "delay", float(delay))
         if isinstance(counts, bool) or not isinstance(counts, int) or not 0 <= counts <= MAX_COUNTS:
@@ -133,7 +111,7 @@ class Sensor:
         if rate not in RATE_ESTIMATES:
             raise SensorError(owner, "rate", rate, f"one of {', '.join(map(repr, RATE_ESTIMATES))}")
         set_(self, "rate", rate)
-        if not (_is_number(rate_cutoff) and not math.isnan(rate_cutoff) and rate_cutoff > 0):
+        if not (is_number(rate_cutoff) and not math.isnan(rate_cutoff) and rate_cutoff > 0):
             raise SensorError(owner, "rate_cutoff", rate_cutoff, "a number > 0 (Hz; inf: none)")
         set_(self, "rate_cutoff", float(rate_cutoff))
         if label is not None and not (isinstance(label, str) and label.strip()):

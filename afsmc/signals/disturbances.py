@@ -30,6 +30,7 @@ import numba
 import numpy as np
 
 from afsmc.layout import ParameterLayout
+from afsmc.validation import FieldError
 
 __all__ = [
     "DISTURBANCE_KINDS",
@@ -85,22 +86,12 @@ _A, _TON, _WIDTH, _FREQ, _PHASE, _M = (
 _HEADER = LAYOUT.size
 
 
-class DisturbanceError(ValueError):
-    """A disturbance field is invalid: the message names the field, the value and the rule.
-
-    Attributes
-    ----------
-    field : str
-        The field (``kind``, ``amplitude``, ``t_on``, …).
-    value : Any
-        The value given.
-    expected : str
-        What the field should have held.
-    """
+class DisturbanceError(FieldError):
+    """A disturbance field is invalid (:class:`~afsmc.validation.FieldError` with the owner
+    ``"disturbance"``)."""
 
     def __init__(self, field: str, value: Any, expected: str) -> None:
-        self.field, self.value, self.expected = field, value, expected
-        super().__init__(f"disturbance.{field}: got {value!r}, expected {expected}")
+        super().__init__("disturbance", field, value, expected)
 
     def __reduce__(self) -> tuple:
         """Rebuilt from its fields (a worker's error pickled to the parent, a copy)."""
