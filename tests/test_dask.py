@@ -11,6 +11,7 @@ import pandas as pd
 import pytest
 
 from study.config.study_config import parse_config
+from study.run.backends import dask_chunk_size
 from study.run.runner import run_study
 from study.store.folder import NONDETERMINISTIC_COLUMNS, load_timeseries
 
@@ -51,6 +52,26 @@ friction = { label = "carriage", carriage_viscous = 1.0, carriage_coulomb = 0.5 
 """
 
 
+def test_dask_tasks_are_batches_of_runs() -> None:
+    assert dask_chunk_size(18, 2) == 2  # 4 tasks a thread at least: 9 tasks of 2
+    assert dask_chunk_size(100_000, 8) == 64  # at most 64 runs a task
+    assert dask_chunk_size(5, 16) == 1
+    assert dask_chunk_size(1_000, 0) == 64  # a cluster reporting no threads: one assumed
+
+
+class _TaskKeys(distributed.diagnostics.plugin.SchedulerPlugin):
+    """The keys of the tasks the scheduler saw finish."""
+
+    def __init__(self) -> None:
+        self.finished: set[str] = set()
+
+    def transition(
+        self, key: str, start: str, finish: str, *args: object, **kwargs: object
+    ) -> None:
+        if finish == "memory":
+            self.finished.add(str(key))
+
+
 @pytest.mark.slow
 def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
     config = parse_config(TEXT, file="dask.toml")
@@ -64,10 +85,15 @@ def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
         host="127.0.0.1",
         dashboard_address=None,
     ) as cluster:
+        tasks = _TaskKeys()
+        cluster.scheduler.add_plugin(tasks, name="afsmc-task-keys")
         remote = run_study(
             config, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=False
         )
     assert remote.n_computed == remote.n_runs == 18
+    # batched as locally, not one future per run: 18 runs in 9 tasks of 2 on 2 threads
+    run_tasks = sorted(key for key in tasks.finished if key.startswith("afsmc-runs-"))
+    assert len(run_tasks) == 9, run_tasks
     drop = list(NONDETERMINISTIC_COLUMNS)
     pd.testing.assert_frame_equal(remote.table.drop(columns=drop), local.table.drop(columns=drop))
     for run_id in local.table["run_id"]:

@@ -1,15 +1,16 @@
 """Where runs execute: this process, local worker processes, or a dask.distributed cluster.
 
 Results return to the calling process, which stores each one as it arrives, so workers need no
-shared file system; a local worker gets its runs in tasks of a few (:func:`chunk_size`, one
-round trip per task) and returns each run's time series already encoded
-(:func:`~study.run.execution.execute_stored`); the table does not depend on the number of jobs or
-the order of completion. Faults end cleanly: Ctrl-C is one path in every backend
-(:mod:`study.run.interrupts`: it raises ``KeyboardInterrupt`` here and is never stored as a run's
-result); local workers ignore SIGINT (Ctrl-C is the parent's) and die with their parent
-(``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the parent they are terminated
-without waiting for the runs in flight; a scheduler that cannot be reached or is lost mid-run
-raises :class:`~study.run.scheduler.SchedulerError`.
+shared file system; a worker gets its runs in tasks of a few (:func:`chunk_size` for local
+processes, :func:`dask_chunk_size` on a Dask cluster, where a task is a batch of runs, not one
+future per run: one round trip per task, its results streamed back as it finishes) and returns
+each run's time series already encoded (:func:`~study.run.execution.execute_stored`); the table
+does not depend on the number of jobs or the order of completion. Faults end cleanly: Ctrl-C is
+one path in every backend (:mod:`study.run.interrupts`: it raises ``KeyboardInterrupt`` here
+and is never stored as a run's result); local workers ignore SIGINT (Ctrl-C is the parent's)
+and die with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the
+parent they are terminated without waiting for the runs in flight; a scheduler that cannot be
+reached or is lost mid-run raises :class:`~study.run.scheduler.SchedulerError`.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from study.run.interrupts import reraise_if_interrupted, watching_interrupts
 from study.run.scheduler import SchedulerError, check_address, probe_scheduler
 from study.sim.series import EncodedSeries
 
-__all__ = ["chunk_size", "run_specs"]
+__all__ = ["chunk_size", "dask_chunk_size", "run_specs"]
 
 _CHUNKS_PER_WORKER = 8
 """Tasks per local worker at least (so that the last ones finish close together)."""
@@ -217,6 +218,35 @@ def _abandon(pool: ProcessPoolExecutor) -> None:
 _LOST = "lost the scheduler"
 
 
+_DASK_CHUNKS_PER_THREAD = 4
+"""Tasks per Dask worker thread at least: a task is a batch of runs, one round trip."""
+_MAX_DASK_CHUNK = 64
+"""Runs per Dask task at most (a task's results stream back together)."""
+
+
+def dask_chunk_size(n_runs: int, threads: int) -> int:
+    """Runs per task on a Dask cluster of ``threads`` worker threads.
+
+    A task costs a scheduler round trip and a serialised result, so runs go in batches as
+    they do locally, not one future per run: at least :data:`_DASK_CHUNKS_PER_THREAD` tasks
+    per thread when there are enough runs (so that the last ones finish close together and
+    results stream back while the rest run), at most :data:`_MAX_DASK_CHUNK` runs each.
+
+    Parameters
+    ----------
+    n_runs : int
+        Runs to execute.
+    threads : int
+        Worker threads of the cluster (at least 1 is assumed).
+
+    Returns
+    -------
+    int
+        Between 1 and 64.
+    """
+    return max(1, min(_MAX_DASK_CHUNK, n_runs // (max(1, threads) * _DASK_CHUNKS_PER_THREAD)))
+
+
 def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) -> None:
     probe_scheduler(address)  # first: says which extra to install if Dask is not there
     from distributed import Client
@@ -226,21 +256,30 @@ def _run_dask(specs: Sequence[RunSpec], finish: ResultCallback, address: str) ->
     try:
         with _quiet_dask_logs(), Client(address, set_as_default=False, timeout=10) as client:
             client.run(warm_up, distinct_controllers(specs))
+            threads = sum(client.nthreads().values())
+            size = dask_chunk_size(len(specs), threads)
+            chunks = [specs[i : i + size] for i in range(0, len(specs), size)]
             futures = [
-                client.submit(execute_stored, spec, key=f"afsmc-run-{spec.run_id}", pure=False)
-                for spec in specs
+                client.submit(
+                    execute_chunk,
+                    chunk,
+                    key=f"afsmc-runs-{chunk[0].run_id}-{len(chunk)}",
+                    pure=False,
+                )
+                for chunk in chunks
             ]
-            by_key = {future.key: spec for future, spec in zip(futures, specs, strict=True)}
-            for future, result in dask_completed(
+            by_key = {future.key: chunk for future, chunk in zip(futures, chunks, strict=True)}
+            for future, results in dask_completed(
                 futures, with_results=True, raise_errors=False, loop=client.loop
             ):
-                if isinstance(result, BaseException) or future.status != "finished":
+                if isinstance(results, BaseException) or future.status != "finished":
                     raise SchedulerError(
                         f"--scheduler {address}: {_LOST} after {done} runs "
-                        f"({type(result).__name__}); rerun to resume"
+                        f"({type(results).__name__}); rerun to resume"
                     )
-                finish(by_key[future.key], *result)
-                done += 1
+                for spec, result in zip(by_key[future.key], results, strict=True):
+                    finish(spec, *result)
+                    done += 1
                 future.release()
     except (StudyStoppedError, KeyboardInterrupt):
         raise
