@@ -42,6 +42,10 @@ def test_bench_prints_every_figure(capsys: pytest.CaptureFixture[str]) -> None:
         assert label in out, label
     # a ratio to the plain loop, runs/s, and python-control ratios with exact agreement
     assert re.search(r"afsmc through simulate / plain loop = [0-9.]+×", out)
+    # every registered controller, the arm's on the arm, each held to the target
+    targets = out.split("targets: ", 1)[1].splitlines()[0]
+    for name in ("afsmc", "fsmc", "lqr", "ctc-arm", "slotine-li"):
+        assert re.search(rf"(: |; ){re.escape(name)} [0-9.]+ s (meets|misses by [0-9.]+×)", targets)
     assert re.search(r"[0-9.]+ runs/s", out)
     assert re.search(r"afsmc\s+compiled\s+[0-9.]+\s+[0-9.]+\s+[0-9]+×\s+0\.0e\+00, 0\.0e\+00", out)
     # the numpy loop agrees to rounding (its own sums and solves), not bit for bit

@@ -41,7 +41,9 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from afsmc.controller import Controller
 from afsmc.plant import NOMINAL
+from afsmc.plants.registry import available_plants, get_plant
 from afsmc.registry import available_controllers, make_controller
 from afsmc.signals.reference import PAPER_REFERENCE
 from study.bench.loops import plain_afsmc
@@ -54,7 +56,7 @@ from study.run.runner import default_jobs, run_specs
 from study.sim.interop import closed_loop_response
 from study.sim.simulator import SimulationSettings, simulate
 
-__all__ = ["print_bench"]
+__all__ = ["AFSMC_TARGET", "OTHERS_TARGET", "print_bench"]
 
 _X0 = (0.2, 0.2, 0.0, 0.0)
 _PLAIN = "(plain loop)"
@@ -75,6 +77,39 @@ def _wall(function: Callable[[], Any]) -> float:
     return time.perf_counter() - start
 
 
+AFSMC_TARGET = 0.025
+"""Issue 24's target for the AFSMC's 20 s run, CPU seconds."""
+OTHERS_TARGET = 0.01
+"""Issue 24's target for every other built-in controller's 20 s run, CPU seconds."""
+
+
+def _run_on_its_plant(controller: Controller, settings: SimulationSettings) -> Callable[[], Any]:
+    """One 20 s run of ``controller`` on the nominal plant of its family.
+
+    The pendulum's controllers run from q(0) = (0.2, 0.2) on the paper's model; a
+    controller of another family (the arm's) on that family's first registered plant, from
+    that plant's own initial state and reference.
+    """
+    family = controller.tags().plant_family
+    if family in (None, "pendulum"):
+        return functools.partial(simulate, controller, NOMINAL, _X0, settings=settings)
+    plant = next(get_plant(name) for name in available_plants() if get_plant(name).family == family)
+    return functools.partial(simulate, controller, settings=settings, plant_model=plant.name)
+
+
+def _print_targets(medians: dict[str, float]) -> None:
+    """The issue's targets beside the medians of (a): met or missed, by how much."""
+    lines = []
+    for name, seconds in medians.items():
+        target = AFSMC_TARGET if name == "afsmc" else OTHERS_TARGET
+        verdict = "meets" if seconds <= target else f"misses by {seconds / target:.2f}×"
+        lines.append(f"{name} {seconds:.4f} s {verdict}")
+    print(
+        f"    targets: afsmc ≤ {AFSMC_TARGET} s, every other ≤ {OTHERS_TARGET} s: "
+        + "; ".join(lines)
+    )
+
+
 def _per_run(repeats: int) -> tuple[dict[str, float], float]:
     """(a) and (b): every controller and the plain loop timed side by side, in rounds.
 
@@ -89,8 +124,7 @@ def _per_run(repeats: int) -> tuple[dict[str, float], float]:
         "and the plain loop (b) once, side by side"
     )
     runs: dict[str, Callable[[], Any]] = {
-        name: functools.partial(simulate, make_controller(name), NOMINAL, _X0, settings=settings)
-        for name in available_controllers()
+        name: _run_on_its_plant(make_controller(name), settings) for name in available_controllers()
     }
     afsmc = make_controller("afsmc")
     runs[_PLAIN] = functools.partial(
@@ -124,6 +158,7 @@ def _per_run(repeats: int) -> tuple[dict[str, float], float]:
             f"{1e3 * medians[name] / settings.T:>17.2f}"
         )
     plain = medians.pop(_PLAIN)
+    _print_targets(medians)
     print(
         f"(b) plain loop (study.bench.loops.plain_afsmc: the AFSMC's maths, 625 rules, RK4, "
         f"ZOH, adaptation with projection, in one numba function): {plain:.4f} s per 20 s run "
