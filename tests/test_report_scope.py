@@ -64,6 +64,7 @@ _MINE = (
 [report]
 title = "My own study"
 reference = "smc"
+equivalence = 0.03
 """
 )
 
@@ -233,7 +234,8 @@ def test_the_verdict_is_given_the_reports_settings(
 
     monkeypatch.setattr(report_command, "verdict_section", verdict_section)
     build_report(results / "mystudy", jobs=1)
-    assert calls == [{"reference": "smc", "equivalence": 0.01, "within": ()}]
+    # the study's own margin (the default is 0.01): a seam that passed the default fails here
+    assert calls == [{"reference": "smc", "equivalence": 0.03, "within": ()}]
 
 
 def _afsmc(label: str, scale: float, **other: Any) -> ControllerRecord:
