@@ -2,7 +2,10 @@
 
 * :func:`lane_dot_rows` — several dot products with one vector (f̂ = θᵀξ, Ĝ = wᵀξ) in one pass;
 * :func:`project_rows` — several projected steps in place (eqs. 24–25 with the projection of
-  eqs. 20–21) and each row's squared distance to its initial value, in one pass.
+  eqs. 20–21) and each row's squared distance to its initial value, one pass per row (six
+  rows in one pass would need more vector registers than x86-64 has: their sums and
+  constants spilled to the stack and back every block), with the tests of a zero step and of
+  a zero reference taken once per row instead of once per block.
 
 Every sum runs in eight interleaved lanes (lane j holds the terms 8q + j; the last, partial
 block is zero-padded and read and written through masked loads and stores, so nothing past a
@@ -14,7 +17,7 @@ reassociate would make the order depend on the CPU). Only callable from compiled
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -204,6 +207,55 @@ def lane_dot_rows(
     return _row_dots(v, a, a_at, stride, rows, count)  # type: ignore[call-arg]
 
 
+class _Row(NamedTuple):
+    """One row of :func:`project_rows` in the IR: where it is, its splatted values, its sum."""
+
+    base: Any
+    reference: Any  # a splatted constant, or a pointer to the reference row
+    step: Any
+    high: Any
+    low: Any
+    total: Any  # the 8 lane sums, on the stack
+
+
+_FROM_MEMORY, _CONSTANT, _ZERO = range(3)
+"""How :func:`_row_pass` gets a row's reference: a row in memory, one constant, or ±0."""
+
+
+def _row_pass(
+    builder: Any,
+    blocks: _Blocks,
+    v_data: Any,
+    row: _Row,
+    moves: bool,
+    reference_kind: int,
+    zero: Any,
+) -> None:
+    """One row's pass from its last block to its first: the projected step if ``moves``, then
+    the lane sums of (A − R)² with R the reference (``reference_kind``; for ±0, A − R = A
+    exactly and is not computed)."""
+
+    def body(offset: Any, masked: bool) -> None:
+        new = blocks.load(row.base, offset, masked)
+        if moves:
+            x = blocks.load(v_data, offset, masked)
+            moved = builder.fadd(new, builder.fmul(row.step, x))
+            moved = builder.select(builder.fcmp_ordered(">", moved, row.low), moved, row.low)
+            new = builder.select(builder.fcmp_ordered("<", moved, row.high), moved, row.high)
+            blocks.store(new, row.base, offset, masked)
+        d = new
+        if reference_kind == _FROM_MEMORY:
+            d = builder.fsub(new, blocks.load(row.reference, offset, masked))
+        elif reference_kind == _CONSTANT:  # the padding lanes subtract 0, as a masked load
+            reference = row.reference
+            if masked:
+                reference = builder.select(blocks.mask, reference, zero)
+            d = builder.fsub(new, reference)
+        builder.store(builder.fadd(builder.load(row.total), builder.fmul(d, d)), row.total)
+
+    blocks.run(body, backward=True)
+
+
 @intrinsic(prefer_literal=True)
 def _project_rows(
     typingctx: Any,
@@ -244,46 +296,36 @@ def _project_rows(
                 for r in range(count_rows)
             ]
         zero_scalar = ir.Constant(ir.DoubleType(), 0.0)
-        rows_ = []
-        for r in range(count_rows):
-            shift = builder.mul(step, ir.Constant(index, r))
-            high = _splat(builder, bound_values[r])
-            rows_.append(
-                (
-                    builder.gep(a_base, [shift]),
-                    references[r],
-                    _splat(builder, step_values[r]),
-                    builder.fcmp_ordered("==", step_values[r], zero_scalar),
-                    high,
-                    builder.fneg(high),
-                )
-            )
         zero = ir.Constant(_lane_vector(), [0.0] * _LANES)
-        totals = [cgutils.alloca_once_value(builder, zero) for _ in range(count_rows)]
         blocks = _Blocks(
             context, builder, context.cast(builder, args[9], signature.args[9], types.intp)
         )
-
-        def body(offset: Any, masked: bool) -> None:
-            x = blocks.load(v_data, offset, masked)
-            for (base, ref_row, s, frozen, high, low), total in zip(rows_, totals, strict=True):
-                old = blocks.load(base, offset, masked)
-                moved = builder.fadd(old, builder.fmul(s, x))
-                moved = builder.select(builder.fcmp_ordered(">", moved, low), moved, low)
-                moved = builder.select(builder.fcmp_ordered("<", moved, high), moved, high)
-                new = builder.select(frozen, old, moved)
-                blocks.store(new, base, offset, masked)
-                if not constant_ref:
-                    reference = blocks.load(ref_row, offset, masked)
-                elif masked:  # the padding lanes subtract 0 from 0, as a masked load gives
-                    reference = builder.select(blocks.mask, ref_row, zero)
-                else:
-                    reference = ref_row
-                d = builder.fsub(new, reference)
-                builder.store(builder.fadd(builder.load(total), builder.fmul(d, d)), total)
-
-        blocks.run(body, backward=True)
-        sums = [_reduce_lanes(builder, builder.load(total)) for total in totals]
+        sums = []
+        for r in range(count_rows):
+            high = _splat(builder, bound_values[r])
+            row = _Row(
+                base=builder.gep(a_base, [builder.mul(step, ir.Constant(index, r))]),
+                reference=references[r],
+                step=_splat(builder, step_values[r]),
+                high=high,
+                low=builder.fneg(high),
+                total=cgutils.alloca_once_value(builder, zero),
+            )
+            frozen = builder.fcmp_ordered("==", step_values[r], zero_scalar)
+            with builder.if_else(frozen) as (still, moving):
+                for branch, moves in ((still, False), (moving, True)):
+                    with branch:
+                        if not constant_ref:
+                            _row_pass(builder, blocks, v_data, row, moves, _FROM_MEMORY, zero)
+                            continue
+                        # a reference of ±0 subtracts nothing: (A − 0)² = A² for every float
+                        at_zero = builder.fcmp_ordered("==", ref_values[r], zero_scalar)
+                        with builder.if_else(at_zero) as (bare, shifted):
+                            with bare:
+                                _row_pass(builder, blocks, v_data, row, moves, _ZERO, zero)
+                            with shifted:
+                                _row_pass(builder, blocks, v_data, row, moves, _CONSTANT, zero)
+            sums.append(_reduce_lanes(builder, builder.load(row.total)))
         return context.make_tuple(builder, per_row, sums)
 
     return per_row(v, a, a_at, stride, rows, steps, bounds, ref, ref_at, count), codegen
@@ -309,10 +351,13 @@ def project_rows(
     −bound_r), the row left untouched when step_r == 0; then returns, per row,
     Σ_i (A_ri − R_ri)² with R_ri = ref[ref_at + r·stride + i], or, when ``ref`` is a tuple of
     one float per row (a row whose reference is one constant), R_ri = ref[r] and ``ref_at``
-    unused: the same arithmetic without reading a reference row from memory. The sums run
+    unused: the same arithmetic without reading a reference row from memory (and, for a
+    reference of ±0, without the subtraction, which changes no square). The sums run
     in the lanes of :func:`lane_dot_rows`, but with the blocks taken from the last (the
     zero-padded partial one) to the first: the pass then ends where the next sample's
-    estimates start, so those find the rows' first blocks still in the L1 cache. ``rows``
+    estimates start, so those find the rows' first blocks still in the L1 cache. Each row
+    has its own pass (the order of every sum is a row's own, so the results are those of
+    one pass over all rows, bit for bit); a row of step 0 is only read. ``rows``
     must be a literal integer; only callable from compiled code; nothing past element
     ``count`` of a row is read or written.
     """
