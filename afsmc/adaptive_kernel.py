@@ -9,9 +9,10 @@ One call does, with N rules and no array allocated:
    f̂ = θᵀξ and Ĝ = wᵀξ (eqs. 22–23) in one vector pass over the six rows;
 3. the control law in scalars (û_eq, eq. 26, eqs. 31–33);
 4. the updates of θ (eq. 24) and w (eq. 25) with projection and the drift diagnostics
-   ‖θ − θ0‖, ‖w − w0‖ (diag[2:4]) in one vector pass per row (:func:`afsmc.lanes.project_rows`); when every
-   row of θ0 and w0 is one value (the defaults; header field ``initial_rows_constant``) the
-   pass subtracts those six values instead of reading θ0 and w0, so its working set (θ, w
+   ‖θ − θ0‖, ‖w − w0‖ (diag[2:4]) in one vector pass per row
+   (:func:`afsmc.lanes.project_rows`); when every row of θ0 and w0 is one value (the
+   defaults; header field ``initial_rows_constant``) the pass subtracts those six values
+   instead of reading θ0 and w0, so its working set (θ, w
    and ξ, 35 KB at 625 rules) stays in a 48 KB L1 cache; the same operations either way.
    With ``initial_gain = "measured"`` w0's four row values are the run's own, read from the
    state z after w (:data:`afsmc.adaptive_layout.ROWS_MEASURED`), so the drift is measured
