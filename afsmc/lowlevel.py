@@ -1,4 +1,4 @@
-"""Two LLVM-level helpers for the compiled kernels: a fused multiply-add and a stack buffer.
+"""LLVM-level helpers for the compiled kernels and the loop that calls them.
 
 * :func:`fma` — ``llvm.fma.f64``, a·b + c rounded once. The controllers' 2×2 products are
   written with it so that they round exactly as the BLAS kernel numba used to call for
@@ -6,22 +6,31 @@
   round the same on every machine, whatever BLAS it has.
 * :func:`stack_buffer` — scratch space on the calling kernel's stack frame, so a kernel can
   keep per-sample intermediates (the fuzzy basis ξ) without a heap allocation per call.
+* :func:`borrowed` — an array argument as a view without a reference count.
+* :func:`function_addresses` and :func:`function_maker` — a compiled function passed to a
+  compiled loop as three integers (its addresses, looked up once per process) instead of as
+  the function: numba looks the addresses up again at every call that receives a function
+  (about 0.1 ms each, twice per simulation), and the loop rebuilds the same first-class
+  function from them.
 
 The AFSMC's vector passes over its rule base are in :mod:`afsmc.lanes`.
 """
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import Any
 
 import numba
 from llvmlite import ir
 from numba.core import cgutils, types
 from numba.core.errors import TypingError
+from numba.experimental.function_type import _get_jit_address, _get_wrapper_address
 from numba.extending import intrinsic
 from numba.np.arrayobj import populate_array
 
-__all__ = ["borrowed", "fma", "stack_buffer"]
+__all__ = ["borrowed", "fma", "function_addresses", "function_maker", "stack_buffer"]
 
 
 @intrinsic
@@ -95,3 +104,58 @@ def borrowed(array: Any) -> Any:
     borrowed view. Only callable from compiled code.
     """
     return _borrowed(array)  # type: ignore[call-arg]
+
+
+@functools.cache
+def function_addresses(function: Any, signature: Any) -> tuple[int, int, int]:
+    """The addresses numba unboxes a first-class function of ``signature`` to, once.
+
+    Parameters
+    ----------
+    function : Dispatcher or object with ``__wrapper_address__``
+        A compiled function (a kernel, a plant's derivative); compiled for ``signature`` here
+        if it is not yet. Kept alive by the cache, so its address stays valid.
+    signature : numba Signature
+        The first-class function type's signature.
+
+    Returns
+    -------
+    tuple of int
+        (C wrapper, the Python object, the numba-convention entry or 0): exactly the fields
+        numba fills when it unboxes ``function`` as ``FunctionType(signature)``, so a call
+        through :func:`function_maker`'s rebuilt function takes the same path (the numba
+        entry, with exceptions propagated; the C wrapper only for an object without one).
+    """
+    return (
+        int(_get_wrapper_address(function, signature)),
+        id(function),
+        int(_get_jit_address(function, signature)),
+    )
+
+
+def function_maker(signature: Any) -> Callable[..., Any]:
+    """A compiled-only ``make(c_addr, py_addr, jit_addr)`` → ``FunctionType(signature)``.
+
+    The inverse of :func:`function_addresses`: the struct numba's unboxing would build from
+    the function object, built from the three integers. Only callable from compiled code.
+    """
+    ftype = types.FunctionType(signature)
+
+    @intrinsic
+    def make(typingctx: Any, c_addr: Any, py_addr: Any, jit_addr: Any) -> Any:
+        if not all(isinstance(a, types.Integer) for a in (c_addr, py_addr, jit_addr)):
+            raise TypingError(
+                f"function_maker: got ({c_addr}, {py_addr}, {jit_addr}), expected ints"
+            )
+
+        def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+            function = cgutils.create_struct_proxy(ftype)(context, builder)
+            pointer = context.get_value_type(types.voidptr)
+            function.c_addr = builder.inttoptr(args[0], pointer)
+            function.py_addr = builder.inttoptr(args[1], pointer)
+            function.jit_addr = builder.inttoptr(args[2], pointer)
+            return function._getvalue()
+
+        return ftype(c_addr, py_addr, jit_addr), codegen
+
+    return make

@@ -21,12 +21,15 @@ import numpy as np
 import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, AFSMCParameters
 from afsmc.adaptive_layout import AFSMC_LAYOUT
+from afsmc.controller import KERNEL_SIGNATURE
 from afsmc.fuzzy import memberships
 from afsmc.hardware.actuator import IDEAL_ACTUATOR
 from afsmc.hardware.friction import NO_FRICTION
 from afsmc.hardware.sensor import IDEAL_SENSOR
 from afsmc.lanes import lane_dot_rows, project_rows
+from afsmc.lowlevel import function_addresses
 from afsmc.plant import NOMINAL
+from afsmc.plants.contract import DERIVATIVE_SIGNATURE
 from afsmc.plants.pendulum import PAPER_PLANT
 from afsmc.signals.disturbances import Disturbance
 from afsmc.signals.reference import PAPER_REFERENCE
@@ -204,7 +207,11 @@ def print_parts() -> None:
         ),
         "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
         "simulator loop (_run) with the AFSMC": lambda: _run(
-            ctrl.kernel, PAPER_PLANT.derivative, p, z0.copy(), *loop_args
+            function_addresses(ctrl.kernel, KERNEL_SIGNATURE),
+            function_addresses(PAPER_PLANT.derivative, DERIVATIVE_SIGNATURE),
+            p,
+            z0.copy(),
+            *loop_args,
         ),
     }
     print(f"(parts) one AFSMC sample, {n} rules, CPU time, best of 7 × {_SAMPLES:,} calls")

@@ -36,7 +36,7 @@ from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, N_STATES, STATUS_O
 from afsmc.hardware.actuator import IDEAL_ACTUATOR, Actuator, actuator_output
 from afsmc.hardware.friction import NO_FRICTION, Friction, friction_torque
 from afsmc.hardware.sensor import IDEAL_SENSOR, Sensor
-from afsmc.lowlevel import borrowed, stack_buffer
+from afsmc.lowlevel import borrowed, function_addresses, function_maker, stack_buffer
 from afsmc.plant_models import state_acceleration_of
 from afsmc.plants.contract import DERIVATIVE_SIGNATURE, Plant
 from afsmc.plants.registry import get_plant
@@ -387,9 +387,10 @@ _mat = numba.types.float64[:, ::1]
 _cube = numba.types.float64[:, :, ::1]
 _int = numba.types.int64
 _float = numba.types.float64
+_addresses = numba.types.UniTuple(_int, 3)
 _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
-    numba.types.FunctionType(KERNEL_SIGNATURE),
-    numba.types.FunctionType(DERIVATIVE_SIGNATURE),
+    _addresses,
+    _addresses,
     _vec,
     _vec,
     _vec,
@@ -424,10 +425,14 @@ _RUN_SIGNATURE = numba.types.Tuple((_mat, _mat, _mat, _mat, _mat, _int, _int))(
 )
 
 
+_kernel_from = function_maker(KERNEL_SIGNATURE)
+_derivative_from = function_maker(DERIVATIVE_SIGNATURE)
+
+
 @numba.njit(_RUN_SIGNATURE, cache=True)
 def _run(
-    kernel: Any,
-    derivative: Any,
+    kernel_at: tuple[int, int, int],
+    derivative_at: tuple[int, int, int],
     p: np.ndarray,
     z: np.ndarray,
     plant: np.ndarray,
@@ -476,6 +481,10 @@ def _run(
     # the ``rates``), packed (m, φ, Δ, α, estimated); ``actuated`` makes the force the plant feels
     # the state of the actuator (:mod:`afsmc.hardware.actuator`), packed (τ, R), evaluated exactly
     # at every RK4 stage and recorded in A. Off, both paths are the ideal ones, bit for bit.
+    # The kernel and the derivative come as their addresses, looked up once per process
+    # (:func:`afsmc.lowlevel.function_addresses`) instead of at every call, rebuilt here.
+    kernel = _kernel_from(kernel_at[0], kernel_at[1], kernel_at[2])
+    derivative = _derivative_from(derivative_at[0], derivative_at[1], derivative_at[2])
     plant, d_p, ref_table = borrowed(plant), borrowed(d_p), borrowed(ref_table)
     friction, sensor, actuator = borrowed(friction), borrowed(sensor), borrowed(actuator)
     angles, rates = borrowed(angles), borrowed(rates)
@@ -903,8 +912,8 @@ def simulate(
     ref_table = _reference_samples(reference, settings)
     with running(controller):  # a PythonController's kernel calls back its step
         X, U, D, DG, A, status, last = _run(
-            controller.kernel,
-            model.derivative,
+            function_addresses(controller.kernel, KERNEL_SIGNATURE),
+            function_addresses(model.derivative, DERIVATIVE_SIGNATURE),
             controller.parameters(),
             z,
             packed,
