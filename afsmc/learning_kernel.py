@@ -63,16 +63,35 @@ def _model(
     xi_f: np.ndarray,
     xi_g: np.ndarray,
     mu: np.ndarray,
-) -> tuple[float, float, float, float, float, float, float, float, float, float]:
-    """ξ_f, ξ_G into the buffers; returns (f̂1, f̂2, M11, M12, M21, M22, G₀11, G₀12, G₀21, G₀22)."""
+    composite: bool,
+) -> tuple[float, float, float, float, float, float, float, float, float, float, tuple]:
+    """ξ_f, ξ_G into the buffers; returns (f̂1, f̂2, M11, M12, M21, M22, G₀11, G₀12, G₀21,
+    G₀22) and, with ``composite``, (θ_1ᵀξ̄_f, θ_2ᵀξ̄_f, ‖ξ̄_f‖²) of step 4 (else zeros).
+
+    Those three sums read only the state z, so they run in the same loop over the rules as
+    f̂ (five independent chains of additions instead of two, then three), each in its own
+    order, as before.
+    """
     n_f, n_g = int(p[_NF]), int(p[_NG])
     partition_basis(x, p, int(p[_FB]), xi_f, mu)
     partition_basis(x, p, int(p[_GB]), xi_g, mu)
     f0 = f1 = 0.0
-    for l in range(n_f):
-        a = xi_f[l]
-        f0 += z[2 + l] * a
-        f1 += z[2 + n_f + l] * a
+    pf0 = pf1 = nxi = 0.0
+    th, xb = 2, 2 + 2 * n_f + 4 * n_g + 4
+    if composite:
+        for l in range(n_f):
+            a = xi_f[l]
+            f0 += z[2 + l] * a
+            f1 += z[2 + n_f + l] * a
+            b = z[xb + l]
+            pf0 += z[th + l] * b
+            pf1 += z[th + n_f + l] * b
+            nxi += b * b
+    else:
+        for l in range(n_f):
+            a = xi_f[l]
+            f0 += z[2 + l] * a
+            f1 += z[2 + n_f + l] * a
     m00 = m01 = m10 = m11 = 0.0
     at = 2 + 2 * n_f
     for l in range(n_g):
@@ -85,7 +104,7 @@ def _model(
     _, _, g00, g01, g10, g11 = drift_and_gain_scalar_of(
         int(p[_MODEL]), q1, q2, 0.0, 0.0, p[_PLANT : _PLANT + 4]
     )
-    return f0, f1, m00, m01, m10, m11, g00, g01, g10, g11
+    return f0, f1, m00, m01, m10, m11, g00, g01, g10, g11, (pf0, pf1, nxi)
 
 
 @numba.njit(cache=True, inline="always")
@@ -128,8 +147,12 @@ def learning_kernel(
     diag[0] = s0
     diag[1] = s1
 
-    # 2. the estimates: f̂ = θᵀξ_f, Ĝ = G₀ (I + M)
-    f0, f1, m00, m01, m10, m11, g00, g01, g10, g11 = _model(x, z, p, xi_f, xi_g, mu)
+    # 2. the estimates: f̂ = θᵀξ_f, Ĝ = G₀ (I + M) (and step 4's sums over the rules)
+    gamma0, gamma1, beta, kappa = p[_GAMMA], p[_GAMMA + 1], p[_BETA], p[_KAPPA]
+    adapting = not (gamma0 == 0.0 and gamma1 == 0.0 and beta == 0.0)
+    f0, f1, m00, m01, m10, m11, g00, g01, g10, g11, sums = _model(
+        x, z, p, xi_f, xi_g, mu, adapting and kappa > 0.0
+    )
     h00, h01, h10, h11 = matmul_2x2(g00, g01, g10, g11, 1.0 + m00, m01, m10, 1.0 + m11)
     i00, i01, i10, i11, det = inverse_2x2(h00, h01, h10, h11)
     if not abs(det) > 1e-12:
@@ -148,8 +171,7 @@ def learning_kernel(
     z[0] = z[0] + dt * e0
     z[1] = z[1] + dt * e1
 
-    gamma0, gamma1, beta, kappa = p[_GAMMA], p[_GAMMA + 1], p[_BETA], p[_KAPPA]
-    if gamma0 == 0.0 and gamma1 == 0.0 and beta == 0.0:
+    if not adapting:
         diag[2] = 0.0
         diag[3] = 0.0
         return STATUS_OK
@@ -161,12 +183,7 @@ def learning_kernel(
     # 4. prediction error of the filtered identifier, normalised by the regressor's size
     c0 = c1 = 0.0
     if kappa > 0.0:
-        pf0 = pf1 = nxi = 0.0
-        for l in range(n_f):
-            a = z[xb + l]
-            pf0 += z[th + l] * a
-            pf1 += z[th + n_f + l] * a
-            nxi += a * a
+        pf0, pf1, nxi = sums  # θ_iᵀξ̄_f and ‖ξ̄_f‖², summed with f̂ (:func:`_model`)
         pm0 = pm1 = nphi0 = nphi1 = 0.0
         for l in range(n_g):
             for kj in range(4):
@@ -184,6 +201,9 @@ def learning_kernel(
 
     # 5. the composite laws, projected
     bound, radius = p[_MTHETA], p[_RADIUS]
+    filtered = kappa > 0.0
+    # forward Euler of 1/(τp + 1); τ ≤ Ts passes the signal through
+    a_f = min(dt / tau, 1.0) if filtered else 0.0
     norm_theta = 0.0
     for l in range(n_f):
         a, b = xi_f[l], z[xb + l]
@@ -192,6 +212,8 @@ def learning_kernel(
         z[th + l] = t0
         z[th + n_f + l] = t1
         norm_theta += t0 * t0 + t1 * t1
+        if filtered:  # step 6's filter of ξ_f, once ξ̄_f is read (nothing else reads it)
+            z[xb + l] += a_f * (a - z[xb + l])
     gs0 = g00 * s0 + g10 * s1  # (G₀ᵀ s)_k
     gs1 = g01 * s0 + g11 * s1
     norm_gain = 0.0
@@ -215,15 +237,14 @@ def learning_kernel(
     diag[3] = math.sqrt(norm_gain)
 
     # 6. the identifier's filters, with what acts on the plant over [t_k, t_k+1)
-    if kappa > 0.0:
-        a = min(dt / tau, 1.0)  # forward Euler of 1/(τp + 1); τ ≤ Ts passes the signal through
+    #    (ξ̄_f's, in step 5's loop)
+    if filtered:
+        a = a_f
         z[yf] += a * (x[2] - z[yf])
         z[yf + 1] += a * (x[3] - z[yf + 1])
         w0, w1 = matvec_2x2(g00, g01, g10, g11, u0, u1)
         z[wb] += a * (w0 - z[wb])
         z[wb + 1] += a * (w1 - z[wb + 1])
-        for l in range(n_f):
-            z[xb + l] += a * (xi_f[l] - z[xb + l])
         for l in range(n_g):
             b = xi_g[l]
             for kj in range(4):
@@ -247,7 +268,7 @@ def learning_estimates(
     :data:`~afsmc.controller.STATUS_SINGULAR_GAIN` (and NaN for u_eq) where Ĝ is singular.
     """
     xi_f, xi_g, mu = _buffers(p, stack_buffer(_STACK))
-    f0, f1, m00, m01, m10, m11, g00, g01, g10, g11 = _model(x, z, p, xi_f, xi_g, mu)
+    f0, f1, m00, m01, m10, m11, g00, g01, g10, g11, _ = _model(x, z, p, xi_f, xi_g, mu, False)
     h00, h01, h10, h11 = matmul_2x2(g00, g01, g10, g11, 1.0 + m00, m01, m10, 1.0 + m11)
     out[0], out[1], out[2], out[3], out[4], out[5] = f0, f1, h00, h01, h10, h11
     nf = ng = 0.0
