@@ -102,13 +102,18 @@ NOMINAL = PendulumParameters()
 """The paper's §6 parameters: m0 = 1 kg, m1 = 0.5 kg, l = 0.5 m, g = 9.81 m/s²."""
 
 _jit = numba.njit(cache=True)
+_jit_inline = numba.njit(cache=True, inline="always")
+"""For the scalar cores of the simulator's RK4 stages and the model-based kernels: compiled
+into their callers, where the compiler shares the parameter-only terms (m1 l², m1² l²/(m0 + m1),
+…) between the four stages of a step instead of recomputing them in each call; the same
+operations on the same values, so every result is unchanged."""
 
 
 # Scalar cores (no allocation: the simulator's RK4 calls them four times per step); the
 # array-valued functions below wrap them, so there is one formula for each term.
 
 
-@_jit
+@_jit_inline
 def _mass_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
     m0, m1, l = p[_M0], p[_M1], p[_L]
     ml2 = m1 * l * l
@@ -123,7 +128,7 @@ def _mass_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> 
     return h11, h12, h22
 
 
-@_jit
+@_jit_inline
 def _coriolis_entries(
     c1: float, s1: float, c2: float, s2: float, qd1: float, qd2: float, p: np.ndarray
 ) -> tuple:
@@ -145,13 +150,13 @@ def _coriolis_entries(
     return C1, C2
 
 
-@_jit
+@_jit_inline
 def _gravity_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
     mgl = p[_M1] * p[_G] * p[_L]
     return -mgl * s1 * c2, -mgl * c1 * s2
 
 
-@_jit
+@_jit_inline
 def _input_entries(c1: float, s1: float, c2: float, s2: float, p: np.ndarray) -> tuple:
     a = -p[_M1] * p[_L] / (p[_M0] + p[_M1])
     return a * c1 * c2, -a * s1 * s2  # N11 = N22, N12 = N21
@@ -200,7 +205,7 @@ def input_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     return N
 
 
-@_jit
+@_jit_inline
 def drift_and_gain_scalar(
     q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
@@ -245,7 +250,7 @@ def drift_and_gain(x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return f, G
 
 
-@_jit
+@_jit_inline
 def acceleration_scalar(
     q1: float,
     q2: float,
@@ -269,7 +274,7 @@ def acceleration_scalar(
     return (h22 * b1 - h12 * b2) / det, (h11 * b2 - h12 * b1) / det
 
 
-@_jit
+@_jit_inline
 def _carriage_from_trig(
     c1: float,
     s1: float,
@@ -292,7 +297,7 @@ def _carriage_from_trig(
     return (u1 - ml * Xdd) / total, (u2 - ml * Ydd) / total
 
 
-@_jit
+@_jit_inline
 def state_acceleration_scalar(
     q1: float,
     q2: float,

@@ -62,9 +62,14 @@ __all__ = [
 _M0, _M1, _L, _G = (PLANT_LAYOUT.offset(name) for name in ("m0", "m1", "l", "g"))
 
 _jit = numba.njit(cache=True)
+_jit_inline = numba.njit(cache=True, inline="always")
+"""For the scalar cores of the simulator's RK4 stages and the model-based kernels: compiled
+into their callers, where the compiler shares the parameter-only terms (m1 l², m1² l²/(m0 + m1),
+…) between the four stages of a step instead of recomputing them in each call; the same
+operations on the same values, so every result is unchanged."""
 
 
-@_jit
+@_jit_inline
 def _kinematics(q1: float, q2: float, qd1: float, qd2: float) -> tuple:
     """n, J = ∂n/∂q (by columns) and w = J̇ q̇, from scalars (no allocation).
 
@@ -92,7 +97,7 @@ def _kinematics(q1: float, q2: float, qd1: float, qd2: float) -> tuple:
     return nx, ny, nz, jx1, jy1, jz1, jx2, jy2, jz2, wx, wy, wz
 
 
-@_jit
+@_jit_inline
 def _model_entries(q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray) -> tuple:
     """(h11, h12, h22, C1, C2, Z1, Z2, N11, N12, N21, N22, P11, P12, P21, P22, w_x, w_y)."""
     m0, m1, l, g = p[_M0], p[_M1], p[_L], p[_G]
@@ -128,7 +133,7 @@ def _model_entries(q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray) 
     )
 
 
-@_jit
+@_jit_inline
 def acceleration_scalar(
     q1: float,
     q2: float,
@@ -148,7 +153,7 @@ def acceleration_scalar(
     return a1, a2
 
 
-@_jit
+@_jit_inline
 def state_acceleration_scalar(
     q1: float,
     q2: float,
@@ -245,7 +250,7 @@ def input_matrix(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     return N
 
 
-@_jit
+@_jit_inline
 def drift_and_gain_scalar(
     q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:

@@ -119,9 +119,14 @@ ARM_NOMINAL = ArmParameters()
 """Slotine & Li's Ex. 9.2 arm: a = (3.34, 0.97, 0.6√3 ≈ 1.0392, 0.6)."""
 
 _jit = numba.njit(cache=True)
+_jit_inline = numba.njit(cache=True, inline="always")
+"""For the scalar cores of the simulator's RK4 stages and the model-based kernels: compiled
+into their callers, where the compiler shares the parameter-only terms (m1 l², m1² l²/(m0 + m1),
+…) between the four stages of a step instead of recomputing them in each call; the same
+operations on the same values, so every result is unchanged."""
 
 
-@_jit
+@_jit_inline
 def _entries(q2: float, p: np.ndarray) -> tuple:
     """H11, H12, H22 and h at q2 (the terms every other function is built from)."""
     c2, s2 = math.cos(q2), math.sin(q2)
@@ -132,7 +137,7 @@ def _entries(q2: float, p: np.ndarray) -> tuple:
     return h11, h12, a2, h
 
 
-@_jit
+@_jit_inline
 def drift_and_gain_scalar(
     q1: float, q2: float, qd1: float, qd2: float, p: np.ndarray
 ) -> tuple[float, float, float, float, float, float]:
@@ -145,7 +150,7 @@ def drift_and_gain_scalar(
     return -(g00 * c0 + g01 * c1), -(g01 * c0 + g11 * c1), g00, g01, g01, g11
 
 
-@_jit
+@_jit_inline
 def acceleration_scalar(
     q1: float,
     q2: float,
