@@ -10,10 +10,11 @@ import pytest
 
 import afsmc.adaptive_kernel as kernel
 from afsmc.adaptive import AdaptiveFuzzySlidingMode
+from afsmc.controller import KERNEL_SIGNATURE
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid, fuzzy_basis
 from afsmc.lanes import lane_dot_rows, project_rows
 from afsmc.linalg2 import dot4, inverse_2x2, matmul_2x2, matvec_2x2
-from afsmc.lowlevel import borrowed, fma, stack_buffer
+from afsmc.lowlevel import borrowed, fma, function_addresses, function_maker, stack_buffer
 
 
 def _rounded(value: Fraction) -> float:
@@ -205,6 +206,64 @@ def test_project_rows_with_one_reference_per_row_is_the_array_form_bit_for_bit(c
     np.testing.assert_array_equal(from_constants, from_array)
     assert sums == expected
     assert all(total > 0.0 for total in sums)
+
+
+@pytest.mark.parametrize("count", [3, 8, 17, 625])
+def test_project_rows_frozen_rows_and_signed_zero_references_are_the_array_form(count):
+    """Each row's own pass (frozen, zero reference, NaN step, bound reached) gives the updates
+    and drift sums of the array form, and those of the documented order, bit for bit."""
+    rng = np.random.default_rng(8)
+    stride = count + 1
+    v = rng.uniform(0.0, 1.0, count)
+    a = rng.uniform(-1.0, 1.0, 1 + 3 * stride)
+    a[1] = -0.0  # a signed zero in a frozen row is kept as it is
+    constants = (-0.0, 0.0, 0.25)
+    ref = np.concatenate([np.full(stride, c) for c in constants])
+    for steps in ((0.0, np.nan, 40.0), (0.0, 0.0, 0.0), (1e-3, -2.0, 0.0)):
+        bounds = (1.0, 0.9, 1.2)
+        from_array, from_constants = a.copy(), a.copy()
+        expected = _project(v, from_array, 1, stride, steps, bounds, ref, 0, count)
+        sums = _project_constant(v, from_constants, 1, stride, steps, bounds, constants, count)
+        assert from_constants.tobytes() == from_array.tobytes()  # −0.0 included
+        assert sums == expected
+        for r in range(3):
+            row = from_array[1 + r * stride : 1 + r * stride + count]
+            if steps[r] == 0.0:
+                assert row.tobytes() == a[1 + r * stride : 1 + r * stride + count].tobytes()
+            d = row - constants[r]
+            if np.isfinite(steps[r]):  # (a NaN step also projects the padding lanes to −bound)
+                assert sums[r] == _lanes_reference(d * d, backward=True)
+
+
+_make_kernel = function_maker(KERNEL_SIGNATURE)
+
+
+@numba.njit
+def _call_rebuilt(at, x, r, z, p, u, diag):
+    kernel_ = _make_kernel(at[0], at[1], at[2])
+    return kernel_(0.0, 1e-3, x, r, z, p, u, diag)
+
+
+def test_a_kernel_rebuilt_from_its_addresses_is_the_kernel():
+    """function_addresses: numba's own unboxing fields, looked up once; the function rebuilt
+    from them by function_maker computes what the kernel computes, bit for bit."""
+    ctrl = AdaptiveFuzzySlidingMode()
+    at = function_addresses(ctrl.kernel, KERNEL_SIGNATURE)
+    assert function_addresses(ctrl.kernel, KERNEL_SIGNATURE) is at  # cached
+    assert at[1] == id(ctrl.kernel)
+    assert at[0] > 0
+    assert at[2] > 0
+    x, r = np.array([0.2, -0.1, 0.3, 0.0, 0, 0, 0, 0]), np.array([0.1, 0.0, 0.2, 0.1, 0.0, 0.3])
+    outputs = []
+    for call in ("direct", "rebuilt"):
+        z, u, diag = ctrl.initial_state(np.zeros(8)), np.zeros(2), np.zeros(4)
+        p = ctrl.parameters()
+        if call == "direct":
+            status = ctrl.kernel(0.0, 1e-3, x, r, z, p, u, diag)
+        else:
+            status = _call_rebuilt(at, x, r, z, p, u, diag)
+        outputs.append((status, z.tobytes(), u.tobytes(), diag.tobytes()))
+    assert outputs[0] == outputs[1]
 
 
 def test_guard_shortcut_never_passes_an_update_the_exact_test_rejects():
