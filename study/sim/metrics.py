@@ -28,6 +28,7 @@ import functools
 import math
 from typing import Any
 
+import numba
 import numpy as np
 
 from study.sim.learning_metrics import LEARNING_COLUMNS
@@ -205,6 +206,171 @@ def _step(t: np.ndarray) -> float:
     return float(t[1] - t[0]) if len(t) > 1 else 0.0
 
 
+# The fused passes of compute_metrics. They compute the numbers of the functions above, bit for
+# bit, in fewer passes over the samples: every element is the same IEEE operation (a difference,
+# a product, a quotient, a hypot), the sums numpy takes pairwise over a whole contiguous array
+# (np.sum of |e|, e², …) are still taken by numpy over the same array, and the sums numpy takes
+# along axis 0 of an (m, 2) array (np.mean(…, axis=0): sequential, from 0.0) are taken here in
+# the same order. tests/test_metrics_fused.py checks them against the functions above.
+
+
+@numba.njit(cache=True)
+def _error_pass(
+    t: np.ndarray,
+    reference: np.ndarray,
+    states: np.ndarray,
+    tail: int,
+    band: float,
+    abs_e: np.ndarray,
+    square_e: np.ndarray,
+    time_abs_e: np.ndarray,
+) -> tuple[float, float, float, int]:
+    """Fill |e|, e², t|e| (n, 2); return the tail's Σe² per output (sequential, from row
+    ``tail``), the tail's max |e| (NaN if any is) and the last sample outside ``band``
+    (:func:`settling_time`; −1 if none)."""
+    sum0 = 0.0
+    sum1 = 0.0
+    worst = 0.0
+    last_outside = -1
+    for k in range(t.shape[0]):
+        e0 = reference[k, 0] - states[k, 0]
+        e1 = reference[k, 1] - states[k, 1]
+        a0 = abs(e0)
+        a1 = abs(e1)
+        abs_e[k, 0] = a0
+        abs_e[k, 1] = a1
+        square_e[k, 0] = e0 * e0
+        square_e[k, 1] = e1 * e1
+        time_abs_e[k, 0] = t[k] * a0
+        time_abs_e[k, 1] = t[k] * a1
+        if not (math.isnan(a0) or math.isnan(a1)) and max(a0, a1) > band:
+            last_outside = k  # np.maximum propagates NaN, and NaN > band is False
+        if k >= tail:
+            sum0 += e0 * e0
+            sum1 += e1 * e1
+            if math.isnan(a0) or math.isnan(a1):
+                worst = math.nan
+            elif not math.isnan(worst):
+                worst = max(worst, a0, a1)
+    return sum0, sum1, worst, last_outside
+
+
+@numba.njit(cache=True)
+def _centered(u: np.ndarray, out: np.ndarray) -> None:
+    """out = u − mean_k u (u: (m, 2)), the mean as np.mean(u, axis=0) takes it."""
+    m = u.shape[0]
+    sum0 = 0.0
+    sum1 = 0.0
+    for k in range(m):
+        sum0 += u[k, 0]
+        sum1 += u[k, 1]
+    mean0 = sum0 / m
+    mean1 = sum1 / m
+    for k in range(m):
+        out[k, 0] = u[k, 0] - mean0
+        out[k, 1] = u[k, 1] - mean1
+
+
+@numba.njit(cache=True)
+def _input_sums(spectrum: np.ndarray, power: np.ndarray) -> None:
+    """power_k = Σ_i spectrum_k,i (np.sum(spectrum, axis=1) of two inputs)."""
+    for k in range(spectrum.shape[0]):
+        power[k] = spectrum[k, 0] + spectrum[k, 1]
+
+
+@numba.njit(cache=True)
+def _rate_mean_squares(u: np.ndarray, step: float) -> tuple[float, float]:
+    """mean_k ((u_i,k+1 − u_i,k) / step)² per input, as :func:`rate_rms` takes it."""
+    sum0 = 0.0
+    sum1 = 0.0
+    for k in range(u.shape[0] - 1):
+        r0 = (u[k + 1, 0] - u[k, 0]) / step
+        r1 = (u[k + 1, 1] - u[k, 1]) / step
+        sum0 += r0 * r0
+        sum1 += r1 * r1
+    count = u.shape[0] - 1
+    return sum0 / count, sum1 / count
+
+
+@numba.njit(cache=True)
+def _peak_hypot(x: np.ndarray, y: np.ndarray, x0: float, y0: float) -> float:
+    """max_k hypot(x_k − x0, y_k − y0) as np.max(np.hypot(…)) takes it (NaN if any is).
+
+    hypot is slow; the peak is found among the samples whose x² + y² is within 1e-9 of the
+    largest (hypot's error, < 1 ulp, and the sum's, < 2 ulp, are far smaller, so no other
+    sample can hold the peak). A sum that is not finite or underflows (a carriage at rest) takes the plain pass.
+    """
+    n = x.shape[0]
+    largest = 0.0
+    finite = True
+    for k in range(n):
+        dx = x[k] - x0
+        dy = y[k] - y0
+        square = dx * dx + dy * dy
+        if not math.isfinite(square):
+            finite = False
+            break
+        largest = max(largest, square)
+    peak = 0.0
+    if finite and largest > 1e-280:
+        threshold = largest * (1.0 - 1e-9)
+        for k in range(n):
+            dx = x[k] - x0
+            dy = y[k] - y0
+            if dx * dx + dy * dy >= threshold:
+                peak = max(peak, math.hypot(dx, dy))
+        return peak
+    for k in range(n):
+        dx = x[k] - x0
+        dy = y[k] - y0
+        h = 0.0 if dx == 0.0 and dy == 0.0 else math.hypot(dx, dy)  # e.g. a carriage at rest
+        if math.isnan(h):
+            return math.nan
+        peak = max(peak, h)
+    return peak
+
+
+def _carriage_peaks(carriage: np.ndarray) -> tuple[float, float]:
+    """:func:`carriage_travel` and :func:`carriage_speed_peak`, bit for bit."""
+    travel = _peak_hypot(carriage[:, 0], carriage[:, 1], carriage[0, 0], carriage[0, 1])
+    speed = _peak_hypot(carriage[:, 2], carriage[:, 3], 0.0, 0.0)
+    return travel, speed
+
+
+def _tail_control_metrics(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> dict[str, float]:
+    """``chatter_hf_share``, ``u_hf_power`` and ``u_rate_rms`` of the tail's samples ``t``, ``u``
+    (C-contiguous (m, 2)): one spectrum for the first two (:func:`chatter_share`,
+    :func:`high_frequency_power`, :func:`rate_rms`)."""
+    m = len(t)
+    if m < 4:
+        return {
+            "chatter_hf_share": chatter_share(t, u, cutoff_hz),
+            "u_hf_power": high_frequency_power(t, u, cutoff_hz),
+            "u_rate_rms": rate_rms(t, u),
+        }
+    step = _step(t)
+    centered = np.empty((m, 2))
+    _centered(u, centered)
+    freqs = np.fft.rfftfreq(m, d=step)
+    spectrum = np.abs(np.fft.rfft(centered, axis=0)) ** 2
+    power = np.empty(len(freqs))
+    _input_sums(spectrum, power)
+    above = int(np.searchsorted(freqs, cutoff_hz, side="right"))  # freqs > cutoff: a suffix
+    total = float(np.sum(power[1:]))
+    share = 0.0 if total == 0.0 else float(np.sum(power[above:]) / total)
+    weights = np.full(len(freqs), 2.0)
+    weights[0] = 1.0
+    if m % 2 == 0:
+        weights[-1] = 1.0
+    hf_power = float(np.sum(weights[above:, None] * spectrum[above:]) / m**2)
+    rate0, rate1 = _rate_mean_squares(u, step)
+    return {
+        "chatter_hf_share": share,
+        "u_hf_power": hf_power,
+        "u_rate_rms": float(np.sqrt(np.sum(np.array([rate0, rate1])))),
+    }
+
+
 def compute_metrics(
     result: SimulationResult,
     *,
@@ -247,37 +413,47 @@ def compute_metrics(
         message=result.message,
         wall_time=float(result.wall_time),
     )
-    if result.carriage is not None:
-        row.update(
-            carriage_travel=carriage_travel(result.carriage),
-            carriage_speed_peak=carriage_speed_peak(result.carriage),
-        )
-    if not result.success or len(t) < 2:
+    if result.carriage is not None and len(result.carriage) > 0:
+        travel, speed = _carriage_peaks(result.carriage)
+        row.update(carriage_travel=travel, carriage_speed_peak=speed)
+    n = len(t)
+    if not result.success or n < 2:
         return row
-    e = result.errors
     force = result.applied_force  # the actuator's output, or the held command
     applied = force[:-1]  # the last sample's u is never applied
     t_tail = t[-1] / 2 if tail_start is None else tail_start
-    tail = t >= t_tail
-    rms = tail_rms(e[tail])
-    worst_tail = float(np.max(np.abs(e[tail])))
+    tail = int(np.searchsorted(t, t_tail, side="left"))  # t ≥ t_tail: a suffix of the samples
+    abs_e, square_e, time_abs_e = np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2))
+    sum0, sum1, worst_tail, last_outside = _error_pass(
+        t, result.reference, result.states, tail, settle_band, abs_e, square_e, time_abs_e
+    )
+    if tail >= n:
+        np.max(abs_e[tail:])  # an empty tail raises as np.max does
+    count = n - tail
+    rms = np.sqrt(np.array([sum0 / count, sum1 / count]))  # tail_rms
+    if last_outside < 0:
+        settle = float(t[0])
+    elif last_outside == n - 1:
+        settle = math.nan
+    else:
+        settle = float(t[last_outside + 1])
+    step = _step(t)
     row.update(
-        iae=integral_abs_error(t, e),
-        ise=integral_square_error(t, e),
-        itae=integral_time_abs_error(t, e),
+        iae=float(np.sum(abs_e) * step),
+        ise=float(np.sum(square_e) * step),
+        itae=float(np.sum(time_abs_e) * step),
         rms_tail_q1=float(rms[0]),
         rms_tail_q2=float(rms[1]),
         rms_tail=combined_tail_rms(float(rms[0]), float(rms[1])),
-        max_abs_err_tail=worst_tail,
+        max_abs_err_tail=float(worst_tail),
         tracked=bool(worst_tail <= track_band),
-        settling_time=settling_time(t, e, settle_band),
-        u_energy=float(np.sum(applied**2) * _step(t)),
+        settling_time=settle,
+        u_energy=float(np.sum(applied**2) * step),
         u_peak=float(np.max(np.abs(applied))),
         u_tv=total_variation(applied),
-        chatter_hf_share=chatter_share(t[tail][:-1], force[tail][:-1], chatter_cutoff_hz),
-        u_hf_power=high_frequency_power(t[tail][:-1], force[tail][:-1], chatter_cutoff_hz),
-        u_rate_rms=rate_rms(t[tail][:-1], force[tail][:-1]),
         theta_drift_final=float(result.adaptation[-1, 0]),
         w_drift_final=float(result.adaptation[-1, 1]),
     )
+    tail_force = np.ascontiguousarray(force[tail : n - 1], dtype=np.float64)
+    row.update(_tail_control_metrics(t[tail : n - 1], tail_force, chatter_cutoff_hz))
     return row
