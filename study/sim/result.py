@@ -128,13 +128,13 @@ class SimulationResult:
         """ė = ẏ_d − ẏ, shape (n, 2)."""
         return self.reference[:, 2:4] - self.states[:, 2:4]
 
-    def columns(self, rows: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    def columns(self, rows: np.ndarray | slice | None = None) -> dict[str, np.ndarray]:
         """The columns of :meth:`to_pandas` as arrays, of every sample or of ``rows`` only.
 
         Parameters
         ----------
-        rows : ndarray of int, optional
-            Sample indices to take (default: every sample).
+        rows : ndarray of int or slice, optional
+            Sample indices to take (default: every sample); a slice takes views.
 
         Returns
         -------

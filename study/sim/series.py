@@ -36,11 +36,15 @@ __all__ = [
 
 SERIES_OPTIONS: dict[str, Any] = {
     "compression": "zstd",
+    "compression_level": -1,
     "use_dictionary": False,
     "use_byte_stream_split": True,
 }
 """Parquet options of a time series: float samples compress about twice as well
-byte-stream-split, with zstd and no dictionary."""
+byte-stream-split, with zstd and no dictionary. zstd's fast level −1 rather than Arrow's default
+1: on the default study's series (2,001 rows × 24 columns) it encodes in about 9 % less CPU
+(0.92 against 1.01 ms a run; the writer's own cost, 0.67 ms uncompressed, is most of it) for
+files 0.14 % larger (101.2 against 101.05 kB); lz4 would save 28 % for files 3.7 % larger."""
 PARQUET_CHECKSUMS: dict[str, Any] = {"write_page_checksum": True}
 """Every stored Parquet file carries a CRC-32 per data page (a flipped byte fails the read)."""
 
@@ -96,26 +100,39 @@ def decimation_meta(every: int, Ts: float) -> dict[str, str]:
     return {"afsmc.decimation": json.dumps(record, sort_keys=True)}
 
 
-def _stored_columns(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The columns as stored: time in float64, the rest in float32, where a value beyond
-    float32's range (±3.4e38, only in a diverging run's last samples) is stored as ±inf."""
+def _stored_columns(result: SimulationResult, every: int) -> dict[str, np.ndarray]:
+    """The columns as stored, at :func:`decimated_rows`: time in float64, the rest in float32,
+    where a value beyond float32's range (±3.4e38, only in a diverging run's last samples) is
+    stored as ±inf.
+
+    The rows are taken as strided views (every ``every``-th sample, then the last one if it
+    is not among them) and cast into each column's array: no gather of every block at the
+    rows' indices, the same values.
+    """
+    n = len(result.time)
+    rows = decimated_rows(n, every)
+    split = len(range(0, n, every))  # the regular rows; then the last sample, if not among them
+    regular = result.columns(slice(0, n, every))
+    last = result.columns(slice(n - 1, n)) if len(rows) > split else None
+    stored: dict[str, np.ndarray] = {}
     with np.errstate(over="ignore"):
-        return {
-            name: values if name == "time" else values.astype(np.float32)
-            for name, values in columns.items()
-        }
+        for name, values in regular.items():
+            column = np.empty(len(rows), dtype=np.float64 if name == "time" else np.float32)
+            column[:split] = values
+            if last is not None:
+                column[split:] = last[name]
+            stored[name] = column
+    return stored
 
 
 def series_table(result: SimulationResult, every: int) -> pa.Table:
     """The stored time series of ``result``, one row every ``every`` samples, as a table."""
-    rows = decimated_rows(len(result.time), every)
-    return pa.table(_stored_columns(result.columns(rows)))
+    return pa.table(_stored_columns(result, every))
 
 
 def series_frame(result: SimulationResult, every: int) -> pd.DataFrame:
     """:func:`series_table` as a DataFrame (the same values, column types and order)."""
-    rows = decimated_rows(len(result.time), every)
-    return pd.DataFrame(_stored_columns(result.columns(rows)))
+    return pd.DataFrame(_stored_columns(result, every))
 
 
 def encode_table(table: pa.Table, **options: Any) -> bytes:
