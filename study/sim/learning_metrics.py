@@ -293,19 +293,21 @@ def learning_metrics(trace: LearningTrace, tail_start: float | None = None) -> d
     if len(t) < 2:
         return no_learning_metrics()
     start = t[-1] / 2 if tail_start is None else tail_start
-    tail = t >= start
+    tail = int(np.searchsorted(t, start, side="left"))  # t ≥ start: a suffix of the samples
 
-    def total(a: np.ndarray) -> float:
-        return float(np.sum(a[tail] ** 2))
+    def total(a: np.ndarray, b: np.ndarray | None = None) -> float:
+        """Σ over the tail of a² (or (a − b)²), numpy's pairwise sum over the tail's copy."""
+        part = a[tail:] if b is None else a[tail:] - b[tail:]
+        return float(np.sum(part**2))
 
-    gain_gap = total(trace.G - trace.G_nominal)
-    gain_error = total(trace.G - trace.G_hat)
+    gain_gap = total(trace.G, trace.G_nominal)
+    gain_error = total(trace.G, trace.G_hat)
     gain_size = total(trace.G)
     equivalent = math.sqrt(total(trace.u_eq))
-    hitting = math.sqrt(total(trace.u - trace.u_eq))
+    hitting = math.sqrt(total(trace.u, trace.u_eq))
     xi = trace.xi_norm2
     return {
-        "f_error_ratio": math.sqrt(total(trace.f - trace.f_hat) / total(trace.f)),
+        "f_error_ratio": math.sqrt(total(trace.f, trace.f_hat) / total(trace.f)),
         "gain_error_ratio": math.sqrt(gain_error / gain_size),
         "gain_mismatch_ratio": math.sqrt(gain_error / gain_gap)
         if gain_gap > _NO_MISMATCH * gain_size

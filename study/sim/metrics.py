@@ -298,7 +298,8 @@ def _peak_hypot(x: np.ndarray, y: np.ndarray, x0: float, y0: float) -> float:
 
     hypot is slow; the peak is found among the samples whose x² + y² is within 1e-9 of the
     largest (hypot's error, < 1 ulp, and the sum's, < 2 ulp, are far smaller, so no other
-    sample can hold the peak). A sum that is not finite or underflows (a carriage at rest) takes the plain pass.
+    sample can hold the peak). A sum that is not finite or underflows (a carriage at rest)
+    takes the plain pass.
     """
     n = x.shape[0]
     largest = 0.0
