@@ -8,6 +8,7 @@ import json
 import shutil
 import subprocess
 import sys
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -18,7 +19,17 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from parquet_damage import flip_value_byte
+from store_layout import (
+    chunk_runs,
+    edit_record,
+    member,
+    pack_of,
+    record_of,
+    rewrite_member,
+    rows_chunks,
+)
 
+import study.store.folder as store_module
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
 from afsmc_study.main import main
@@ -63,70 +74,179 @@ def same_table(a: pd.DataFrame, b: pd.DataFrame) -> None:
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any]:
+    """The study stored in chunks of 3 runs (3, 3, 2), so damage can hit one chunk of several."""
     out = tmp_path_factory.mktemp("reference") / "out"
-    return out, run(out)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(store_module, "FLUSH_RUNS", 3)
+        return out, run(out)
 
 
 def test_damaged_files_are_recomputed_exactly(reference: tuple[Path, Any], tmp_path: Path) -> None:
     ref_out, ref = reference
     out = tmp_path / "damaged"
     shutil.copytree(ref_out, out)
-    ids = list(ref.table["run_id"])
-    flipped, deleted, truncated, foreign = ids[1], ids[2], ids[5], ids[6]
-    row = out / "runs" / f"{flipped}.parquet"
-    flip_value_byte(row, "rms_tail_q1")
+    first, second, _ = rows_chunks(out)
+    flipped = chunk_runs(first)  # a corrupt chunk: only its runs are recomputed
+    assert len(flipped) == 3
+    flip_value_byte(first, "rms_tail_q1")
     # the flip reached a stored value: unchecked, the reader returns another number
-    unchecked = pq.read_table(row, columns=["rms_tail_q1"]).column(0)[0].as_py()
-    assert unchecked != ref.table.loc[1, "rms_tail_q1"]
-    (out / "timeseries" / f"{deleted}.parquet").unlink()
-    series = out / "timeseries" / f"{truncated}.parquet"
-    series.write_bytes(series.read_bytes()[: series.stat().st_size // 2])
-    shutil.copy(out / "runs" / f"{ids[0]}.parquet", out / "runs" / f"{foreign}.parquet")
+    unchecked = pq.read_table(first, columns=["rms_tail_q1"]).column(0).to_pylist()
+    assert unchecked != list(ref.table.set_index("run_id").loc[flipped, "rms_tail_q1"])
+    deleted, truncated = chunk_runs(second)[:2]
+    rewrite_member(out, deleted, None)
+    data = (out / "timeseries" / second.name.replace(".parquet", ".zip")).read_bytes()
+    info = member(out, truncated)
+    rewrite_member(out, truncated, data[info.header_offset + 30 :][: info.file_size // 2])
     notes: list[str] = []
     config = parse_config(text(), file="store.toml")
     again = run_study(config, out, jobs=1, progress=False, note=notes.append)
-    assert (again.n_computed, again.n_skipped) == (4, len(ids) - 4)
+    ids = list(ref.table["run_id"])
+    assert (again.n_computed, again.n_skipped) == (5, len(ids) - 5)
     assert sorted(again.recomputed.items()) == [
-        ("corrupt or unreadable file", 1),
+        ("corrupt or unreadable file", 3),
         ("corrupt time series", 1),
-        ("foreign file", 1),
         ("missing time series", 1),
     ]
-    assert len(notes) == 4
-    for run_id, words in (
-        (flipped, "CRC"),
-        (deleted, "missing"),
-        (truncated, "checksum"),
-        (foreign, f"holds run {ids[0]}"),
+    assert len(notes) == 3, notes
+    for name, words in (
+        (first.name, "CRC"),
+        (f"no member {deleted}.parquet", "recomputed"),
+        (f"member {truncated}.parquet", "checksum mismatch"),
     ):
-        assert sum(run_id in line and words in line for line in notes) == 1, notes
+        assert sum(name in line and words in line for line in notes) == 1, notes
     same_table(again.table, ref.table)
     for run_id in ids:
         pd.testing.assert_frame_equal(
             load_timeseries(out, run_id), load_timeseries(ref_out, run_id)
         )
     assert json.loads((out / "manifest.json").read_text())["complete"] is True
+    assert not first.exists()  # garbage: no live record left in it
+
+
+def test_a_later_record_supersedes_and_no_dead_chunk_is_left(
+    reference: tuple[Path, Any], tmp_path: Path
+) -> None:
+    ref_out, ref = reference
+    out = tmp_path / "superseded"
+    shutil.copytree(ref_out, out)
+    ids = list(ref.table["run_id"])
+    first, second, third = rows_chunks(out)
+    target = chunk_runs(second)[1]
+    edit_record(out, target, lambda row: {**row, "rms_tail_q1": 1e-9})  # edited by hand
+    notes: list[str] = []
+    again = run_study(
+        parse_config(text(), file="store.toml"), out, jobs=1, progress=False, note=notes.append
+    )
+    assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
+    assert again.recomputed == {"corrupt or unreadable file": 1}
+    assert f"{second} (run {target}): row differs from the SHA-256" in notes[0], notes
+    fourth = rows_chunks(out)[-1]
+    assert record_of(out, target) == (fourth, 0)  # recomputed into a later chunk
+    assert target in chunk_runs(second)  # its superseded record is kept (2 live of 3)
+    same_table(again.table, ref.table)
+    # the later record wins: the earlier one, damaged further, is not even checked
+    table = pq.read_table(second)
+    rows = table.to_pylist()
+    rows[chunk_runs(second).index(target)]["rms_tail_q1"] = 2e-9
+    pq.write_table(
+        pa.Table.from_pylist(rows, schema=table.schema), second, write_page_checksum=True
+    )
+    reused = run(out)
+    assert (reused.n_computed, reused.recomputed) == (0, {})
+    # the other runs of chunk 2 recomputed (a stale fingerprint, by hand): chunk 2 is all dead
+    for run_id in chunk_runs(second):
+        if run_id != target:
+            edit_record(out, run_id, lambda row: {**row, "_afsmc_fingerprint": "0" * 64})
+    redone = run(out)
+    assert redone.n_computed == 2
+    assert not second.exists()
+    assert first.exists()
+    assert third.exists()
+    for chunk in rows_chunks(out):
+        assert (out / "timeseries" / chunk.name.replace(".parquet", ".zip")).exists()
+    assert len(list((out / "timeseries").glob("part-*.zip"))) == len(rows_chunks(out))
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["layout"] == {"version": 2, "chunks": len(rows_chunks(out))}
+    same_table(redone.table, ref.table)
+
+
+def test_mostly_dead_chunks_are_compacted(reference: tuple[Path, Any], tmp_path: Path) -> None:
+    ref_out, ref = reference
+    out = tmp_path / "compacted"
+    shutil.copytree(ref_out, out)
+    first = rows_chunks(out)[0]
+    keep, *stale = chunk_runs(first)
+    for run_id in stale:  # 2 of 3 recomputed: more superseded records than live ones
+        edit_record(out, run_id, lambda row: {**row, "_afsmc_fingerprint": "0" * 64})
+    again = run(out)
+    assert again.n_computed == 2
+    assert not first.exists()
+    chunk, position = record_of(out, keep)
+    assert chunk_runs(chunk) == [keep]  # its live record, rewritten alone
+    assert position == 0
+    same_table(again.table, ref.table)
+    pd.testing.assert_frame_equal(load_timeseries(out, keep), load_timeseries(ref_out, keep))
+    reused = run(out)
+    assert (reused.n_computed, reused.n_skipped) == (0, len(ref.table))
+
+
+def test_files_of_the_one_file_per_run_layout_are_not_reused_and_removed(
+    reference: tuple[Path, Any], tmp_path: Path
+) -> None:
+    ref_out, ref = reference
+    out = tmp_path / "older"
+    shutil.copytree(ref_out, out)
+    for chunk in rows_chunks(out):
+        chunk.unlink()
+    for pack in (out / "timeseries").glob("part-*.zip"):
+        pack.unlink()
+    ids = list(ref.table["run_id"])
+    for run_id in ids:  # a folder of the last release: one file per run and per series
+        (out / "runs" / f"{run_id}.parquet").write_bytes(b"PAR1 an old run file")
+        (out / "timeseries" / f"{run_id}.parquet").write_bytes(b"PAR1 an old series")
+    notes: list[str] = []
+    again = run_study(
+        parse_config(text(), file="store.toml"), out, jobs=1, progress=False, note=notes.append
+    )
+    assert again.n_computed == len(ids)
+    assert len(notes) == 1, notes
+    assert "16 files of the one-file-per-run layout" in notes[0], notes
+    assert not [p for p in out.rglob("*.parquet") if p.stem in ids]  # removed when complete
+    same_table(again.table, ref.table)
 
 
 def test_runs_carry_their_fingerprint(reference: tuple[Path, Any]) -> None:
     out, ref = reference
     first = ref.table.iloc[0]
-    meta = pq.read_schema(out / "runs" / f"{first['run_id']}.parquet").metadata
-    parts = json.loads(meta[b"afsmc.parts"])
-    assert meta[b"afsmc.run_id"].decode() == first["run_id"]
-    assert meta[b"afsmc.fingerprint"].decode() == fingerprint.fingerprint(parts)
-    assert parts["spec"] == first["run_id"]
+    records = pd.concat([pq.read_table(f).to_pandas() for f in rows_chunks(out)])
+    records = records.set_index("_afsmc_run_id")
+    catalogues = [json.loads(pq.read_schema(f).metadata[b"afsmc.parts"]) for f in rows_chunks(out)]
+    catalogue = {key: value for c in catalogues for key, value in c.items()}
+    assert len(catalogue) == 2  # the parts, stored once per controller, not per run
+    assert all(len(c) <= 2 for c in catalogues)
+
+    def parts_of(run_id: str) -> dict[str, Any]:
+        return {**catalogue[records.loc[run_id, "_afsmc_parts"]], "spec": run_id}
+
+    parts = parts_of(first["run_id"])
+    assert records.loc[first["run_id"], "_afsmc_fingerprint"] == fingerprint.fingerprint(parts)
     assert set(parts["packages"]) == {"numpy", "scipy", "numba", "control"}
     fsmc = ref.table[ref.table["controller"] == "fsmc"].iloc[0]["run_id"]
-    fsmc_parts = json.loads(
-        pq.read_schema(out / "runs" / f"{fsmc}.parquet").metadata[b"afsmc.parts"]
-    )
+    fsmc_parts = parts_of(fsmc)
     assert "baselines.fuzzy_smc" in fsmc_parts["code"]
     assert "baselines.fuzzy_smc" not in parts["code"]  # afsmc runs do not depend on it
     for module in ("afsmc.adaptive", "afsmc.plant", "study.sim.simulator", "study.sim.metrics"):
         assert module in parts["code"]
     summary = json.loads((out / "manifest.json").read_text())["fingerprints"]
     assert set(summary["controllers"]) == {"afsmc", "fsmc"}
+    for run_id in ref.table["run_id"]:  # each series is the worker's Parquet file, its SHA kept
+        with zipfile.ZipFile(pack_of(out, run_id)) as pack:
+            data = pack.read(f"{run_id}.parquet")
+        assert (
+            __import__("hashlib").sha256(data).hexdigest()
+            == (records.loc[run_id, "_afsmc_timeseries_sha256"])
+        )
+        assert member(out, run_id).compress_type == zipfile.ZIP_STORED
 
 
 PLUGIN = '''
@@ -325,10 +445,10 @@ def test_a_damaged_layout_is_refused_by_name(
         (out / "timeseries").write_text("x\n")
         named, words = out / "timeseries", "is a file"
     else:
-        named = out / "runs" / f"{reference[1].table['run_id'][0]}.parquet"
+        named = rows_chunks(out)[0]
         named.unlink()
         named.mkdir()
-        words = "is a folder, expected a run file"
+        words = "is a folder, expected a rows chunk file"
     with pytest.raises(UsageError, match=f"{named}: {words}.*the results folder is damaged"):
         run(out)
     config = out.parent / "store.toml"
@@ -350,10 +470,14 @@ def test_a_damaged_series_is_a_clear_error_for_readers(
     out = tmp_path / "damaged"
     shutil.copytree(reference[0], out)
     run_id = reference[1].table["run_id"].iloc[0]
-    series = out / "timeseries" / f"{run_id}.parquet"
-    series.write_bytes(series.read_bytes()[:200])
+    pack, info = pack_of(out, run_id), member(out, run_id)
+    data = bytearray(pack.read_bytes())
+    data[info.header_offset + 30 + len(info.filename) + info.file_size // 2] ^= 0x10
+    pack.write_bytes(bytes(data))  # in place: the index still locates the member
     with pytest.raises(IncompleteFolderError, match=r"damaged .*rerun the study command"):
         load_timeseries(out, run_id)
+    other = reference[1].table["run_id"].iloc[1]  # the other members read as before
+    pd.testing.assert_frame_equal(load_timeseries(out, other), load_timeseries(reference[0], other))
 
 
 def test_a_second_run_is_refused_before_its_config_is_read(
@@ -424,39 +548,30 @@ def test_a_full_disk_is_named_with_its_file_and_the_study_resumes(
 
 
 def _forge(out: Path, source: str, target: str) -> None:
-    """Write run ``source``'s row as ``target``'s file, with ``target``'s metadata copied in."""
-    runs = out / "runs"
-    forged = pq.read_table(runs / f"{source}.parquet")
-    metadata = pq.read_schema(runs / f"{target}.parquet").metadata
-    pq.write_table(forged.replace_schema_metadata(metadata), runs / f"{target}.parquet")
-
-
-def _set(file: Path, column: str, value: Any) -> None:
-    """Rewrite ``file`` with ``column`` set to ``value``, its metadata and page checksums kept."""
-    table = pq.read_table(file)
-    index = table.schema.get_field_index(column)
-    field = table.schema.field(index)
-    table = table.set_column(index, field, pa.array([value], field.type))
-    pq.write_table(table, file, write_page_checksum=True)
+    """Write run ``source``'s row into ``target``'s record, ``target``'s record columns kept."""
+    file, position = record_of(out, source)
+    row = pq.read_table(file).to_pylist()[position]
+    own = ("_afsmc_",)
+    edit_record(out, target, lambda old: {k: old[k] if k.startswith(own) else row[k] for k in old})
 
 
 FORGERIES = {
-    # another run's row, this run's metadata copied in
+    # another run's row under this run's record
     "another row": lambda out, source, target: _forge(out, source, target),
     # the same, its run_id column edited to this run's too
     "another row, run id edited": lambda out, source, target: (
         _forge(out, source, target),
-        _set(out / "runs" / f"{target}.parquet", "run_id", target),
+        edit_record(out, target, lambda row: {**row, "run_id": target}),
     ),
-    # this run's row, a metric edited by hand (identity and metadata intact)
-    "a value edited": lambda out, source, target: _set(
-        out / "runs" / f"{target}.parquet", "rms_tail_q1", 1e-9
+    # this run's row, a metric edited by hand (identity and record intact)
+    "a value edited": lambda out, source, target: edit_record(
+        out, target, lambda row: {**row, "rms_tail_q1": 1e-9}
     ),
 }
 
 
 @pytest.mark.parametrize("forgery", list(FORGERIES))
-def test_a_forged_run_file_is_recomputed_not_reused(
+def test_a_forged_record_is_recomputed_not_reused(
     reference: tuple[Path, Any], tmp_path: Path, forgery: str
 ) -> None:
     ref_out, ref = reference
@@ -470,28 +585,7 @@ def test_a_forged_run_file_is_recomputed_not_reused(
     again = run_study(config, out, jobs=1, progress=False, note=notes.append)
     assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
     assert sum(target in line and "recomputed" in line for line in notes) == 1, notes
-    same_table(again.table, ref.table)
-
-
-def test_a_run_file_without_a_row_checksum_is_verified_by_its_identity(
-    reference: tuple[Path, Any], tmp_path: Path
-) -> None:
-    # files written before the row's SHA-256 was recorded: reused when their identity
-    # columns are the run's, recomputed when they are another run's
-    ref_out, ref = reference
-    out = tmp_path / "older"
-    shutil.copytree(ref_out, out)
-    ids = list(ref.table["run_id"])
-    for file in (out / "runs").glob("*.parquet"):
-        table = pq.read_table(file)
-        metadata = dict(table.schema.metadata)
-        del metadata[b"afsmc.row_sha256"]
-        pq.write_table(table.replace_schema_metadata(metadata), file, write_page_checksum=True)
-    _forge(out, ids[0], ids[3])
-    notes: list[str] = []
-    config = parse_config(text(), file="store.toml")
-    again = run_study(config, out, jobs=1, progress=False, note=notes.append)
-    assert (again.n_computed, again.n_skipped) == (1, len(ids) - 1)
-    assert again.recomputed == {"foreign file": 1}
-    assert f"column 'run_id' is '{ids[0]}', expected '{ids[3]}'" in notes[0], notes
+    if forgery == "another row":
+        assert again.recomputed == {"foreign file": 1}
+        assert f"column 'run_id' is '{source}', expected '{target}'" in notes[0], notes
     same_table(again.table, ref.table)

@@ -3,7 +3,8 @@
 One run is :func:`~study.run.execution.execute_run` (a run that raises is a failed row and the
 rest go on); runs execute where :func:`~study.run.backends.run_specs` sends them (this process,
 local workers, a Dask cluster) and are stored by :mod:`study.store.folder` as they arrive, by run
-id, then consolidated in spec order.
+id, by chunk (a thousand runs or a few seconds of results per file,
+:class:`~study.store.folder.ResultStore`), then consolidated in spec order.
 
 A stored run is reused only if its fingerprint (:mod:`study.store.fingerprint`) is current and its
 files verify (:meth:`~study.store.folder.ResultStore.verify`). Faults end cleanly: Ctrl-C raises
@@ -12,11 +13,14 @@ run is never stored, whatever numba turned the interrupt into: :mod:`study.run.i
 workers ignore SIGINT and are terminated),
 local workers die with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL), a lost Dask
 scheduler raises :class:`~study.run.scheduler.SchedulerError`, and any other exception is an
-:class:`~study.errors.InternalError` with its traceback in ``<out>/error.log``.
+:class:`~study.errors.InternalError` with its traceback in ``<out>/error.log``. Whatever ends a
+study, the results already computed are flushed to the folder before the error propagates
+(a SIGKILL loses at most the store's unflushed buffer, which a resume recomputes).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -267,11 +271,14 @@ def _run_study(
         )
         return summary
     except KeyboardInterrupt:
+        _flush_computed(store)
         raise _interrupted(store, config, specs, todo, done_before) from None
     except (UsageError, StudyStoppedError):
+        _flush_computed(store)
         _discard_if_empty(store)
         raise
     except Exception as exc:
+        _flush_computed(store)
         if interrupt_requested():  # Ctrl-C that surfaced as another exception
             raise _interrupted(store, config, specs, todo, done_before) from None
         refused = storage_error(exc) if isinstance(exc, OSError) else None
@@ -295,6 +302,16 @@ def _interrupted(
     if todo and not (store.created and store.n_written == 0):
         store.mark_incomplete(config, specs)
     return StudyInterruptedError(done_before + store.n_written, len(specs))
+
+
+def _flush_computed(store: ResultStore) -> None:
+    """Store the runs computed but not yet flushed before an error propagates (best effort).
+
+    A flush that fails too (the disk full that raised the error, a second Ctrl-C) leaves
+    them unstored: the resume recomputes them. The error reported is the first one.
+    """
+    with contextlib.suppress(Exception, KeyboardInterrupt):  # the first error is reported
+        store.flush()
 
 
 def _discard_if_empty(store: ResultStore) -> None:

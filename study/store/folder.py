@@ -46,6 +46,8 @@ import hashlib
 import json
 import os
 import shutil
+import time
+import zipfile
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -61,11 +63,29 @@ from study.config.study_config import StudyConfig
 from study.design.scenarios import SCENARIO_COLUMNS, RunSpec
 from study.errors import UsageError
 from study.sim.metrics import METRIC_COLUMNS
-from study.sim.series import EncodedSeries, decimation_meta, encode_series, encode_table
+from study.sim.series import EncodedSeries, decimation_meta, encode_series
+from study.store.chunks import (
+    LAYOUT_VERSION,
+    ChunkRecord,
+    PartsCatalogue,
+    chunk_files,
+    chunk_name,
+    chunk_seq,
+    encode_pack,
+    encode_rows,
+    encode_rows_table,
+    member_name,
+    read_member,
+    read_rows,
+    readable_run_ids,
+    select_rows,
+)
 from study.store.fingerprint import describe_change
 from study.store.folder_limits import (
     MAX_CONFIG_BYTES,
+    MAX_TABLE_BYTES,
     MAX_TIMESERIES_BYTES,
+    check_length,
     check_size,
     read_manifest,
 )
@@ -79,10 +99,16 @@ from study.store.manifest_record import (
 )
 from study.store.metrics_table import MANIFEST_KEY, read_metrics_table, write_metrics_table
 from study.store.provenance import provenance
-from study.store.run_row import ROW_SHA256_KEY, identity_mismatch, row_sha256
+from study.store.run_row import identity_mismatch, row_sha256
+from study.store.series_index import INDEX_FILE, locate, write_index
+from study.store.series_index import MANIFEST_KEY as INDEX_KEY
+from study.store.series_index import forget as forget_index
 
 __all__ = [
     "BOOLEAN_COLUMNS",
+    "FLUSH_BYTES",
+    "FLUSH_RUNS",
+    "FLUSH_SECONDS",
     "NONDETERMINISTIC_COLUMNS",
     "IncompleteFolderError",
     "MissingFolderError",
@@ -121,6 +147,15 @@ _STRINGS = {
 _INTEGERS = {"index", "noise_seed", "substeps", "encoder_counts"}
 _KEY = "afsmc."  # prefix of our Parquet key-value metadata
 _EXCEPTION = "exception"
+_CORRUPT = "corrupt or unreadable file"
+_UNREADABLE = (OSError, pa.ArrowException, ValueError, KeyError, UnicodeDecodeError)
+
+FLUSH_RUNS = 1_000
+"""A chunk is flushed when it holds this many runs..."""
+FLUSH_BYTES = 64 * 2**20
+"""... or this many bytes of series..."""
+FLUSH_SECONDS = 5.0
+"""... or when a result arrives this many seconds or more after the last flush."""
 
 
 class IncompleteFolderError(UsageError):
@@ -187,10 +222,6 @@ def _write_text_atomic(path: Path, text: str) -> None:
     write_bytes_atomic(path, text.encode("utf-8"))
 
 
-def _read(path: Path, columns: Sequence[str] | None = None) -> pa.Table:
-    return pq.read_table(path, columns=columns, page_checksum_verification=True)
-
-
 @dataclass
 class Verification:
     """What :meth:`ResultStore.verify` found.
@@ -215,6 +246,11 @@ class Verification:
 
 class ResultStore:
     """A results folder being written, locked by this process (see the module docstring).
+
+    Finished runs are buffered and stored by chunk (:meth:`flush`): when the buffer holds
+    :data:`FLUSH_RUNS` runs or :data:`FLUSH_BYTES` of series, when a result arrives
+    :data:`FLUSH_SECONDS` or more after the last flush, and at :meth:`consolidate`; the runner
+    flushes on an interrupt or an error too. :attr:`n_written` counts the runs stored.
 
     Parameters
     ----------
@@ -258,9 +294,20 @@ class ResultStore:
             remove_stale_temporaries(folder)
         self._expected: dict[str, tuple[dict[str, Any], str]] = {}
         self._metrics: dict[str, dict[str, Any]] = {}
+        self._live: dict[str, tuple[int, int, str]] = {}  # run id → (chunk, row, series sha)
+        self._rows_in: dict[int, int] = {}  # chunk → its number of records
+        self._pending: list[_Pending] = []
+        self._pending_bytes = 0
+        self._pending_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
+        self._last_flush = time.monotonic()
+        self._catalogue = PartsCatalogue()
+        self._seq = 1 + max(
+            [0, *chunk_files(self.runs, ".parquet"), *chunk_files(self.timeseries, ".zip")]
+        )
         self.n_written = 0
         self.marked_incomplete = False
         self._table_record: dict[str, Any] | None = None
+        self._index_record: dict[str, Any] | None = None
 
     def _check_damaged(self, folder: Path) -> None:
         """Refuse a damaged layout: ``folder`` not a folder, or a folder where a file belongs."""
@@ -268,9 +315,10 @@ class ResultStore:
         if folder.exists() and not folder.is_dir():
             problem = f"{folder}: is a file, expected the folder {folder.name}/ of a results folder"
         elif folder.is_dir():
-            inner = next((p for p in folder.glob("*.parquet") if p.is_dir()), None)
+            inner = next((p for p in folder.glob("part-*") if p.is_dir()), None)
             if inner is not None:
-                problem = f"{inner}: is a folder, expected a run file"
+                kind = "rows chunk" if folder.name == "runs" else "series pack"
+                problem = f"{inner}: is a folder, expected a {kind} file"
         if problem is not None:
             self.close()
             raise UsageError(
@@ -320,71 +368,103 @@ class ResultStore:
         """Set each run's current fingerprint: run id → (parts, fingerprint)."""
         self._expected = dict(fingerprints)
 
+    def _old_layout_files(self) -> list[Path]:
+        """Files of the one-file-per-run layout (layout 1) in the folder."""
+        return [
+            path
+            for folder in (self.runs, self.timeseries)
+            for path in folder.glob("*.parquet")
+            if chunk_seq(path) is None and path.name != INDEX_FILE and path.is_file()
+        ]
+
     def verify(self, specs: Sequence[RunSpec]) -> Verification:
-        """Check every stored run of ``specs``; list those to (re)compute and why."""
+        """Check every stored run of ``specs``; list those to (re)compute and why.
+
+        Each rows chunk is read once, the latest first; a run's latest record that verifies is
+        reused, and the reason a run is recomputed is its latest record's fault.
+        """
         found = Verification()
+        old = self._old_layout_files()
+        if old:
+            found.notes.append(
+                f"{self.path}: {len(old)} files of the one-file-per-run layout of an older "
+                "afsmc-study (runs/<run_id>.parquet, timeseries/<run_id>.parquet): not "
+                "reused (their runs are recomputed); removed once the study is complete"
+            )
+        wanted = {spec.run_id: spec for spec in specs}
+        faults: dict[str, tuple[str, str | None]] = {}  # run id → (reason, note): the latest
+        packs = _Packs(self.timeseries, found.notes)
+        self._live = {}
+        self._rows_in = {}
+        for seq, file in reversed(chunk_files(self.runs, ".parquet").items()):
+            try:
+                check_size(file, MAX_TABLE_BYTES)
+                records = read_rows(file)
+            except UsageError:
+                raise
+            except _UNREADABLE as exc:
+                runs = readable_run_ids(file) or packs.names(seq)
+                found.notes.append(
+                    f"{file}: corrupt ({type(exc).__name__}: {exc}); its runs are recomputed"
+                )
+                for run_id in runs:
+                    if run_id in wanted and run_id not in self._live:
+                        faults.setdefault(run_id, ("corrupt or unreadable file", None))
+                continue
+            self._rows_in[seq] = len(records)
+            for record in reversed(records):
+                spec = wanted.get(record.run_id)
+                if spec is None or record.run_id in self._live:
+                    continue  # another config's run, or superseded by a later record
+                fault = self._check(spec, record, file, packs.pack(seq))
+                if fault is None:
+                    self._live[record.run_id] = (seq, record.position, record.series_sha256)
+                else:
+                    faults.setdefault(record.run_id, fault)
+        packs.close()
         for spec in specs:
-            reason = self._check(spec, found.notes)
-            if reason is None:
+            if spec.run_id in self._live:
                 continue
             found.todo.append(spec)
-            if reason == "new":
+            fault = faults.get(spec.run_id)
+            if fault is None:
                 found.n_new += 1
-            else:
-                found.reasons[reason] += 1
+                continue
+            reason, line = fault
+            found.reasons[reason] += 1
+            if line is not None:
+                found.notes.append(line)
         return found
 
-    def _check(self, spec: RunSpec, notes: list[str]) -> str | None:
-        """None if the stored run is current and whole, else why it is (re)computed."""
-        file = self.runs / f"{spec.run_id}.parquet"
-        if not file.is_file():
-            return "new"
-        try:
-            table = _read(file)
-            meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
-        except (OSError, pa.ArrowException, UnicodeDecodeError) as exc:
-            notes.append(f"{file}: corrupt ({type(exc).__name__}: {exc}); recomputed")
-            return "corrupt or unreadable file"
-        if meta.get(_KEY + "run_id", spec.run_id) != spec.run_id:
-            notes.append(
-                f"{file}: holds run {meta[_KEY + 'run_id']}, not {spec.run_id}; recomputed"
-            )
-            return "foreign file"
+    def _check(
+        self, spec: RunSpec, record: ChunkRecord, file: Path, pack: _Pack
+    ) -> tuple[str, str | None] | None:
+        """None if ``record`` is a current and whole record of ``spec``, else (reason, note)."""
+        where = f"{file} (run {spec.run_id})"
         parts, fingerprint = self._expected.get(spec.run_id, (None, None))
-        if fingerprint is not None and meta.get(_KEY + "fingerprint") != fingerprint:
-            old = json.loads(meta.get(_KEY + "parts", "null") or "null")
-            return describe_change(spec.controller.label, old, parts or {})
-        try:  # after the fingerprint: an older file may lack a metric added since
-            stored = table.to_pylist()[0]
+        if fingerprint is not None and record.fingerprint != fingerprint:
+            return describe_change(spec.controller.label, record.parts, parts or {}), None
+        stored = record.row
+        try:  # after the fingerprint: an older record may lack a metric added since
             row = {name: stored[name] for name in METRIC_COLUMNS}
-        except (pa.ArrowException, KeyError, IndexError) as exc:
-            notes.append(f"{file}: corrupt ({type(exc).__name__}: {exc}); recomputed")
-            return "corrupt or unreadable file"
+        except KeyError as exc:
+            return _CORRUPT, f"{where}: corrupt (no column {exc}); recomputed"
         other = identity_mismatch(stored, spec)
         if other is not None:
-            notes.append(
-                f"{file}: holds the row of another run ({other}), expected run "
-                f"{spec.run_id}'s; recomputed"
+            line = f"{where}: holds the row of another run ({other}); recomputed"
+            return "foreign file", line
+        if row_sha256(stored, record.bound_metadata()) != record.row_sha256:
+            line = (
+                f"{where}: row differs from the SHA-256 its record holds (edited, or "
+                "another run's row with this run's record); recomputed"
             )
-            return "foreign file"
-        recorded = meta.get(ROW_SHA256_KEY)  # None: a file of an older afsmc-study
-        if recorded is not None and row_sha256(stored, meta) != recorded:
-            notes.append(
-                f"{file}: row differs from the SHA-256 its metadata records (edited, or "
-                "another run's row with this run's metadata); recomputed"
-            )
-            return "corrupt or unreadable file"
+            return _CORRUPT, line
         if row["cause"] == _EXCEPTION:
-            return "raised last time (retried)"
-        series_sha = meta.get(_KEY + "timeseries_sha256") or None
-        if series_sha is not None:
-            series = self.timeseries / f"{spec.run_id}.parquet"
-            if not series.is_file():
-                notes.append(f"{series}: missing; recomputed")
-                return "missing time series"
-            if hashlib.sha256(series.read_bytes()).hexdigest() != series_sha:
-                notes.append(f"{series}: checksum mismatch (corrupt or another run's); recomputed")
-                return "corrupt time series"
+            return "raised last time (retried)", None
+        if record.series_sha256:
+            fault = pack.check(member_name(spec.run_id), record.series_sha256)
+            if fault is not None:
+                return fault
         self._metrics[spec.run_id] = row
         return None
 
@@ -394,7 +474,7 @@ class ResultStore:
         metrics: dict[str, Any],
         timeseries: EncodedSeries | pd.DataFrame | None,
     ) -> None:
-        """Store one finished run atomically: its time series (if any), then its row.
+        """Take one finished run; it is stored with its chunk (:meth:`flush`).
 
         Parameters
         ----------
@@ -406,50 +486,74 @@ class ResultStore:
             Its stored samples: a file already encoded by the worker
             (:func:`study.run.execution.execute_stored`), a frame encoded here, or none.
         """
-        parts, fingerprint = self._expected.get(spec.run_id, ({}, ""))
-        meta = {_KEY + "run_id": spec.run_id, _KEY + "fingerprint": fingerprint}
-        series_sha = ""
         if isinstance(timeseries, pd.DataFrame):
             table = pa.Table.from_pandas(timeseries, preserve_index=False)
             decimation = decimation_meta(spec.store_every, spec.scenario.Ts)
             timeseries = encode_series(table, {_KEY + "run_id": spec.run_id, **decimation})
-        if timeseries is not None:
-            write_bytes_atomic(self.timeseries / f"{spec.run_id}.parquet", timeseries.data)
-            series_sha = timeseries.sha256
-        row = {**spec.flat(), **{name: metrics[name] for name in METRIC_COLUMNS}}
-        table = pa.Table.from_pylist(
-            [row], schema=_row_schema(tuple(spec.param_keys), tuple(spec.factor_keys))
-        )
-        meta = {
-            **meta,
-            _KEY + "parts": json.dumps(parts, sort_keys=True, default=str),
-            _KEY + "timeseries_sha256": series_sha,
-        }
-        meta[ROW_SHA256_KEY] = row_sha256(table.to_pylist()[0], meta)
-        table = table.replace_schema_metadata(meta)
-        write_bytes_atomic(
-            self.runs / f"{spec.run_id}.parquet", encode_table(table, use_dictionary=False)
-        )
-        self._metrics[spec.run_id] = {name: metrics[name] for name in METRIC_COLUMNS}
-        self.n_written += 1
+        keys = (tuple(spec.param_keys), tuple(spec.factor_keys))
+        if self._pending and keys != self._pending_keys:
+            self.flush()  # one schema per chunk
+        self._pending_keys = keys
+        values = {name: metrics[name] for name in METRIC_COLUMNS}
+        self._pending.append(_Pending(spec, {**spec.flat(), **values}, timeseries))
+        self._pending_bytes += 0 if timeseries is None else len(timeseries.data)
+        self._metrics[spec.run_id] = values
+        if (
+            len(self._pending) >= FLUSH_RUNS
+            or self._pending_bytes >= FLUSH_BYTES
+            or time.monotonic() - self._last_flush >= FLUSH_SECONDS
+        ):
+            self.flush()
+
+    def flush(self) -> None:
+        """Store the buffered runs as one chunk: their series pack, then their rows chunk."""
+        if not self._pending:
+            return
+        pending, keys = self._pending, self._pending_keys
+        assert keys is not None
+        seq = self._seq
+        self._seq += 1
+        members = [
+            (member_name(p.spec.run_id), p.series.data) for p in pending if p.series is not None
+        ]
+        if members:
+            write_bytes_atomic(self.timeseries / chunk_name(seq, ".zip"), encode_pack(members))
+        records, catalogue = [], {}
+        for p in pending:
+            parts, fingerprint = self._expected.get(p.spec.run_id, ({}, ""))
+            key, shared = self._catalogue.key(parts)
+            catalogue[key] = shared
+            series = "" if p.series is None else p.series.sha256
+            records.append((p.spec.run_id, fingerprint, key, series))
+        data = encode_rows([p.row for p in pending], _row_schema(*keys), records, catalogue)
+        write_bytes_atomic(self.runs / chunk_name(seq, ".parquet"), data)
+        for position, (run_id, _, _, series) in enumerate(records):
+            self._live[run_id] = (seq, position, series)
+        self._rows_in[seq] = len(pending)
+        self.n_written += len(pending)
+        self._pending, self._pending_bytes = [], 0
+        self._last_flush = time.monotonic()
 
     def consolidate(self, specs: Sequence[RunSpec]) -> pd.DataFrame:
         """Write ``metrics.parquet`` with every run of ``specs``, in spec order, and return it.
 
-        Scenario columns come from ``specs`` (so a renamed label shows its new name), metric
-        columns from the runs verified or written by this store.
+        The buffered runs are flushed first. Scenario columns come from ``specs`` (so a renamed
+        label shows its new name), metric columns from the runs verified or written by this
+        store. The table written, the garbage is collected (:meth:`_collect_garbage`) and the
+        series index written (:func:`study.store.series_index.write_index`).
 
         Raises
         ------
         FileNotFoundError
             If a run of ``specs`` has not been verified or stored.
         """
+        self.flush()
         rows = []
         for spec in specs:
-            if spec.run_id not in self._metrics:
+            if spec.run_id not in self._metrics or spec.run_id not in self._live:
                 raise FileNotFoundError(
-                    f"{self.runs / spec.run_id}.parquet: run {spec.index} "
-                    f"({spec.controller.label}) has not been stored"
+                    f"{self.runs}: run {spec.run_id} ({spec.index}, {spec.controller.label}) "
+                    "has not been stored"
                 )
             rows.append({**spec.flat(), **self._metrics[spec.run_id]})
         schema = table_schema(
@@ -458,7 +562,67 @@ class ResultStore:
         table = pa.Table.from_pylist(rows, schema=schema)
         runs_sha256 = _fingerprint_summary(specs, self._expected)["runs_sha256"]
         self._table_record = write_metrics_table(self.path, table, runs_sha256)
+        self._collect_garbage(specs)
+        forget_index(self.path)
+        live = [(spec.run_id, *self._live[spec.run_id]) for spec in specs]
+        self._index_record = write_index(
+            self.path, ((run_id, seq, sha) for run_id, seq, _, sha in live if sha)
+        )
         return table.to_pandas()
+
+    def _collect_garbage(self, specs: Sequence[RunSpec]) -> None:
+        """Once every run of ``specs`` is stored: remove what no live record needs.
+
+        A chunk none of whose records is live (superseded by a later record, stale, damaged,
+        or of a run the config no longer holds) is removed, rows chunk first, then its pack; a
+        chunk with more superseded records than live ones is compacted: its live rows (with
+        their records) and series members (bytes unchanged) are written as a new chunk, then
+        it is removed. So superseded records never outnumber live ones after a study, and
+        the folder holds O(runs / :data:`FLUSH_RUNS`) chunks. A pack without a rows chunk (a
+        flush cut short) and the files of the one-file-per-run layout are removed too.
+        """
+        by_seq: dict[int, list[tuple[str, int, str]]] = {}
+        for spec in specs:
+            seq, position, sha = self._live[spec.run_id]
+            by_seq.setdefault(seq, []).append((spec.run_id, position, sha))
+        rows_files = chunk_files(self.runs, ".parquet")
+        for seq, file in rows_files.items():
+            live = by_seq.get(seq, [])
+            total = self._rows_in.get(seq)
+            if total is None:  # not read by verify (unreadable): nothing of it is live
+                total = len(live) + 1
+            if not live:
+                file.unlink(missing_ok=True)
+            elif len(live) < total - len(live):
+                self._compact(seq, live)
+        packs = chunk_files(self.timeseries, ".zip")
+        rows_left = chunk_files(self.runs, ".parquet")
+        for seq, pack in packs.items():
+            if seq not in rows_left:
+                pack.unlink(missing_ok=True)
+        for path in self._old_layout_files():
+            path.unlink(missing_ok=True)
+
+    def _compact(self, seq: int, live: Sequence[tuple[str, int, str]]) -> None:
+        """Rewrite chunk ``seq``'s ``live`` records as a new chunk, then remove it."""
+        new = self._seq
+        self._seq += 1
+        old_pack = self.timeseries / chunk_name(seq, ".zip")
+        members = [(member_name(run_id), sha) for run_id, _, sha in live if sha]
+        if members:
+            with zipfile.ZipFile(old_pack) as pack:
+                data = [(name, pack.read(name)) for name, _ in members]
+            write_bytes_atomic(self.timeseries / chunk_name(new, ".zip"), encode_pack(data))
+        old_rows = self.runs / chunk_name(seq, ".parquet")
+        table, catalogue = select_rows(old_rows, [position for _, position, _ in live])
+        write_bytes_atomic(
+            self.runs / chunk_name(new, ".parquet"), encode_rows_table(table, catalogue)
+        )
+        for i, (run_id, _, sha) in enumerate(live):
+            self._live[run_id] = (new, i, sha)
+        self._rows_in[new] = len(live)
+        old_rows.unlink()
+        old_pack.unlink(missing_ok=True)
 
     def mark_incomplete(self, config: StudyConfig, specs: Sequence[RunSpec]) -> None:
         """Say the folder is being changed: ``manifest.json`` with ``complete: false``."""
@@ -508,7 +672,12 @@ class ResultStore:
             "n_runs": len(specs),
             "n_failed": failed,
             "n_errors": errors,
+            "layout": {
+                "version": LAYOUT_VERSION,
+                "chunks": len(chunk_files(self.runs, ".parquet")),
+            },
             **({MANIFEST_KEY: record} if complete else {}),
+            **({INDEX_KEY: self._index_record} if complete and self._index_record else {}),
             **extra,
         }
         if complete:
@@ -664,24 +833,134 @@ def load_results(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
 def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
     """The stored time series of one run (columns of ``SimulationResult.to_pandas``).
 
+    The run's member is found through the folder's series index, cached per folder
+    (:func:`study.store.series_index.locate`), and read alone; its bytes must have the
+    SHA-256 its run's record holds and every page checksum must pass.
+
     Raises
     ------
     FileNotFoundError
         If the run has no stored time series.
     IncompleteFolderError
-        If the file is damaged (a rerun of the study recomputes it).
+        If its member is damaged (a rerun of the study recomputes it).
     FolderLimitError
-        If the file is larger than :data:`study.store.folder_limits.MAX_TIMESERIES_BYTES`.
+        If the member is larger than :data:`study.store.folder_limits.MAX_TIMESERIES_BYTES`.
     """
-    file = Path(path) / "timeseries" / f"{run_id}.parquet"
-    if not file.is_file():
-        raise FileNotFoundError(f"{file}: no time series stored for run {run_id!r}")
-    check_size(file, MAX_TIMESERIES_BYTES)
+    entry = locate(path, run_id)
+    folder = Path(path) / "timeseries"
+    if entry is None:
+        raise FileNotFoundError(f"{folder}: no time series stored for run {run_id!r}")
+    file = folder / entry.pack
+    name = member_name(run_id)
+    check_length(f"{file}: member {name}", entry.size, MAX_TIMESERIES_BYTES)
+
+    def damaged(problem: str) -> IncompleteFolderError:
+        return IncompleteFolderError(
+            f"{file}: member {name} damaged ({problem}), expected a readable time series: "
+            "rerun the study command to recompute it"
+        )
+
     try:
-        return _read(file).to_pandas()
+        data = read_member(file, name, entry.offset, entry.size)
+    except (OSError, ValueError) as exc:
+        raise damaged(f"{type(exc).__name__}: {exc}") from None
+    if hashlib.sha256(data).hexdigest() != entry.sha256:
+        raise damaged("its SHA-256 differs from the one its run's record holds")
+    try:
+        return pq.read_table(pa.BufferReader(data), page_checksum_verification=True).to_pandas()
     except (OSError, pa.ArrowException) as exc:
-        raise IncompleteFolderError(
-            f"{file}: damaged ({type(exc).__name__}: {exc}), expected "
-            "a readable time series: rerun the study command to "
-            "recompute it"
-        ) from None
+        raise damaged(f"{type(exc).__name__}: {exc}") from None
+
+
+class _Pending:
+    """A run taken by :meth:`ResultStore.write_run`, not yet flushed."""
+
+    __slots__ = ("row", "series", "spec")
+
+    def __init__(self, spec: RunSpec, row: dict[str, Any], series: EncodedSeries | None) -> None:
+        self.spec, self.row, self.series = spec, row, series
+
+
+class _Pack:
+    """One series pack as :meth:`ResultStore.verify` reads it (opened on first use)."""
+
+    def __init__(self, file: Path, notes: list[str]) -> None:
+        self.file = file
+        self._notes = notes
+        self._zip: zipfile.ZipFile | None = None
+        self._fault: tuple[str, str] | None = None
+        self._opened = False
+
+    def _open(self) -> None:
+        self._opened = True
+        if not self.file.is_file():
+            self._fault = ("missing time series", "missing")
+        else:
+            try:
+                self._zip = zipfile.ZipFile(self.file)
+            except (OSError, zipfile.BadZipFile, ValueError) as exc:
+                self._fault = ("corrupt time series", f"corrupt ({type(exc).__name__}: {exc})")
+        if self._fault is not None:
+            self._notes.append(f"{self.file}: {self._fault[1]}; the runs it held are recomputed")
+
+    def names(self) -> list[str]:
+        """The run ids of its members (none if unreadable)."""
+        if not self.file.is_file():
+            return []
+        if not self._opened:
+            self._open()
+        if self._zip is None:
+            return []
+        return [n.removesuffix(".parquet") for n in self._zip.namelist() if n.endswith(".parquet")]
+
+    def check(self, name: str, sha256: str) -> tuple[str, str | None] | None:
+        """None if member ``name`` is there with SHA-256 ``sha256``, else (reason, note)."""
+        if not self._opened:
+            self._open()
+        if self._zip is None:
+            assert self._fault is not None
+            return self._fault[0], None
+        try:
+            info = self._zip.getinfo(name)
+            check_length(f"{self.file}: member {name}", info.file_size, MAX_TIMESERIES_BYTES)
+            data = self._zip.read(info)
+        except KeyError:
+            return "missing time series", f"{self.file}: no member {name}; recomputed"
+        except (OSError, zipfile.BadZipFile, ValueError) as exc:
+            return "corrupt time series", (
+                f"{self.file}: member {name} unreadable ({type(exc).__name__}: {exc}); recomputed"
+            )
+        if hashlib.sha256(data).hexdigest() != sha256:
+            return "corrupt time series", (
+                f"{self.file}: member {name}: checksum mismatch (corrupt or another run's); "
+                "recomputed"
+            )
+        return None
+
+    def close(self) -> None:
+        """Close the archive."""
+        if self._zip is not None:
+            self._zip.close()
+
+
+class _Packs:
+    """The series packs of a folder as :meth:`ResultStore.verify` reads them, each once."""
+
+    def __init__(self, folder: Path, notes: list[str]) -> None:
+        self._folder, self._notes = folder, notes
+        self._packs: dict[int, _Pack] = {}
+
+    def pack(self, seq: int) -> _Pack:
+        """The pack of chunk ``seq``."""
+        if seq not in self._packs:
+            self._packs[seq] = _Pack(self._folder / chunk_name(seq, ".zip"), self._notes)
+        return self._packs[seq]
+
+    def names(self, seq: int) -> list[str]:
+        """The run ids the pack of chunk ``seq`` holds series of."""
+        return self.pack(seq).names()
+
+    def close(self) -> None:
+        """Close every pack opened."""
+        for pack in self._packs.values():
+            pack.close()

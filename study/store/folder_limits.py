@@ -14,11 +14,13 @@ each derived from what the largest study a config may describe writes:
                              own limit (:data:`study.config.validation.MAX_FILE_BYTES`)
 :data:`MAX_STRING`           every other string of the manifest (key or value): a description's
                              limit (:data:`study.config.validation.MAX_TEXT` characters)
-:data:`MAX_TIMESERIES_BYTES` ``timeseries/<run_id>.parquet``: :data:`~study.config.validation.
-                             MAX_SAMPLES` samples × 96 bytes (time float64, 22 float32), 192 MB,
-                             stored uncompressed at worst, rounded up to 256 MiB
-:data:`MAX_TABLE_BYTES`      ``metrics.parquet``: 1 GiB (a measured table takes ~150 bytes
-                             per run)
+:data:`MAX_TIMESERIES_BYTES` a run's series, a member of ``timeseries/part-<seq>.zip``:
+                             :data:`~study.config.validation.MAX_SAMPLES` samples × 96 bytes
+                             (time float64, 22 float32), 192 MB, stored uncompressed at
+                             worst, rounded up to 256 MiB
+:data:`MAX_TABLE_BYTES`      ``metrics.parquet``, a rows chunk ``runs/part-<seq>.parquet`` and
+                             ``timeseries/index.parquet``: 1 GiB (a measured table takes
+                             ~150 bytes per run)
 ===========================  ==============================================================
 
 A file beyond its limit is refused with :class:`FolderLimitError`, one line naming the file,
@@ -42,6 +44,7 @@ __all__ = [
     "MAX_TABLE_BYTES",
     "MAX_TIMESERIES_BYTES",
     "FolderLimitError",
+    "check_length",
     "check_size",
     "read_manifest",
 ]
@@ -91,6 +94,22 @@ def check_size(file: Path, limit: int) -> int:
     if size > limit:
         raise _too_large(file, "the file", size, limit)
     return size
+
+
+def check_length(what: str, size: int, limit: int) -> None:
+    """Refuse a part of a file (e.g. a pack's member, ``what``) of ``size`` bytes over ``limit``.
+
+    Raises
+    ------
+    FolderLimitError
+        If ``size`` > ``limit``.
+    """
+    if size > limit:
+        raise FolderLimitError(
+            f"{what} is {size:,} bytes, expected at most {limit:,} (the limit for a folder "
+            "written by afsmc-study run): run the same study again into the folder to "
+            "rewrite it"
+        )
 
 
 def _check_strings(file: Path, value: Any, where: str) -> None:
