@@ -25,6 +25,7 @@ from typing import Any
 
 import pandas as pd
 import pytest
+from store_layout import stored_runs
 
 from afsmc_study.main import main
 from study.run import backends, runner
@@ -95,7 +96,7 @@ def start(args: list[str]) -> subprocess.Popen[str]:
 
 
 def stored(out: Path) -> int:
-    return len(list((out / "runs").glob("*.parquet")))
+    return stored_runs(out)
 
 
 def wait_for(condition: Any, timeout: float = 120.0) -> None:
@@ -528,8 +529,8 @@ def test_ctrl_c_during_start_up_is_one_line(config: Path, tmp_path: Path, target
 
 
 _FULL_DISK = {
-    "run file": ("/runs/", 5),
-    "series file": ("/timeseries/", 5),
+    "run file": ("/runs/", 1),  # the first rows chunk (a few seconds of results)
+    "series file": ("/timeseries/", 1),
     "metrics table": ("metrics.parquet", 1),
     "manifest": ("manifest.json", 1),
     "final manifest": ("manifest.json", 2),

@@ -10,13 +10,16 @@ import signal
 import subprocess
 import sys
 import time
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
+from store_layout import chunk_runs, pack_of, rows_chunks, stored_runs
 
 from afsmc import registry
 from afsmc.adaptive import AdaptiveFuzzySlidingMode, make_afsmc
@@ -151,7 +154,9 @@ def test_results_folder(serial: tuple[Path, Any]) -> None:
     ]
     assert manifest["complete"] is True
     assert set(manifest["fingerprints"]["controllers"]) == set(table["controller"])
-    assert len(list((out / "runs").glob("*.parquet"))) == len(table)
+    records = sorted(r for chunk in rows_chunks(out) for r in chunk_runs(chunk))
+    assert records == sorted(table["run_id"])  # every run stored once, in a few chunks
+    assert len(rows_chunks(out)) == manifest["layout"]["chunks"] < len(table)
     assert manifest["n_runs"] == len(table)
     assert manifest["n_failed"] == int((~table["success"]).sum())
     assert len(manifest["config_sha256"]) == 64
@@ -163,7 +168,9 @@ def test_results_folder(serial: tuple[Path, Any]) -> None:
     assert manifest["seeds"]["study"] == 3
     series = load_timeseries(out, table["run_id"].iloc[0])
     assert {"time", "q1", "q2", "u1", "u2", "s1", "theta_drift"} <= set(series.columns)
-    stored = pq.read_schema(out / "timeseries" / f"{table['run_id'].iloc[0]}.parquet").metadata
+    with zipfile.ZipFile(pack_of(out, table["run_id"].iloc[0])) as pack:
+        data = pack.read(f"{table['run_id'].iloc[0]}.parquet")  # the worker's Parquet file
+    stored = pq.read_schema(pa.BufferReader(data)).metadata
     decimation = json.loads(stored[b"afsmc.decimation"])  # a reader knows what it has
     every = decimation["store_every"]  # the nominal runs keep every sample, the others every 5th
     assert every in (1, 5)
@@ -226,12 +233,28 @@ def test_a_run_that_raises_is_a_failed_row(
     assert raised["message"].str.contains("RuntimeError: boom at q1").all()
     assert raised["iae"].isna().all()
     assert table.drop(raised.index)["success"].all()  # the rest went on
-    assert not (tmp_path / "timeseries" / f"{raised['run_id'].iloc[0]}.parquet").exists()
+    names = set()
+    for pack in (tmp_path / "timeseries").glob("part-*.zip"):
+        with zipfile.ZipFile(pack) as archive:
+            names |= set(archive.namelist())
+    assert f"{raised['run_id'].iloc[0]}.parquet" not in names
+    assert len(names) == len(table) - len(raised)
 
 
-def _stored(out: Path) -> dict[str, tuple[int, int]]:
-    files = (out / "runs").glob("*.parquet")
-    return {p.stem: (p.stat().st_ino, p.stat().st_mtime_ns) for p in files}
+def _stored(out: Path) -> dict[str, tuple[str, int, int]]:
+    """Run id → (its chunk, the chunk's inode and mtime)."""
+    stored = {}
+    for chunk in rows_chunks(out):
+        info = chunk.stat()
+        for run_id in chunk_runs(chunk):
+            stored[run_id] = (chunk.name, info.st_ino, info.st_mtime_ns)
+    return stored
+
+
+_SMALL_CHUNKS = (
+    "import sys; import study.store.folder as f; f.FLUSH_RUNS = 4; "
+    "from afsmc_study.main import console; sys.argv[0] = 'afsmc-study'; console()"
+)
 
 
 @pytest.mark.slow
@@ -242,8 +265,8 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
     out = tmp_path / "killed"
     command = [
         sys.executable,
-        "-m",
-        "afsmc_study",
+        "-c",
+        _SMALL_CHUNKS,  # chunks of 4 runs: several stored before the kill
         "run",
         str(config_file),
         "--out",
@@ -256,7 +279,7 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and process.poll() is None:
-        if len(list((out / "runs").glob("*.parquet"))) >= 8:
+        if stored_runs(out) >= 8:
             break
         time.sleep(0.005)
     os.kill(process.pid, signal.SIGKILL)

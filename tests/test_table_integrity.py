@@ -18,13 +18,15 @@ from typing import Any
 import pyarrow as pa
 import pytest
 from parquet_damage import flip_value_byte, rewrite
+from store_layout import member, pack_of
 
+import study.store.folder as store_module
 from afsmc_study.main import main
 from study.config.study_config import parse_config
 from study.errors import StudyInterruptedError
 from study.run.runner import run_study
 from study.store.folder import ResultStore, load_results, load_timeseries
-from study.store.folder_limits import MAX_MANIFEST_BYTES, MAX_TIMESERIES_BYTES, FolderLimitError
+from study.store.folder_limits import MAX_MANIFEST_BYTES, FolderLimitError
 
 COMMANDS = ("check", "findings", "report")
 
@@ -152,10 +154,12 @@ def test_an_old_table_under_an_interrupted_rewrites_manifest_is_refused(
     shutil.copytree(reference[0], out)
     old = json.loads((out / "manifest.json").read_text())
     original = ResultStore.write_run
+    calls = {"n": 0}
 
     def interrupt(self: ResultStore, *args: Any) -> None:
-        if self.n_written == 2:
+        if calls["n"] == 2:
             raise KeyboardInterrupt
+        calls["n"] += 1
         original(self, *args)
 
     monkeypatch.setattr(ResultStore, "write_run", interrupt)
@@ -230,8 +234,10 @@ def test_config_copy_and_time_series_beyond_their_limits_are_refused(
     os.truncate(config, 2_000_000)
     _limit_refused(capsys, ["report", str(out)], str(config), "2,000,000 bytes", "1,000,000")
     run_id = reference[1].table["run_id"].iloc[0]
-    series = out / "timeseries" / f"{run_id}.parquet"
-    os.truncate(series, MAX_TIMESERIES_BYTES + 1)  # sparse: nothing is written
-    size = f"{MAX_TIMESERIES_BYTES + 1:,}"
-    with pytest.raises(FolderLimitError, match=f"{series}: the file is {size} bytes"):
-        load_timeseries(out, run_id)
+    info = member(out, run_id)  # a member claiming a size beyond the limit: refused unread
+    limit = info.file_size - 1
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(store_module, "MAX_TIMESERIES_BYTES", limit)
+        words = f"{pack_of(out, run_id)}: member {run_id}.parquet is {info.file_size:,} bytes"
+        with pytest.raises(FolderLimitError, match=f"{words}, expected at most {limit:,}"):
+            load_timeseries(out, run_id)

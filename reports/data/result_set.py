@@ -1,8 +1,9 @@
 """A results folder as the report sees it: the metrics table, the manifest, the time series.
 
-The study engine writes ``metrics.parquet`` (one row per run), ``timeseries/<run_id>.parquet``
-and ``manifest.json``; :func:`load_result_set` reads them through :mod:`study.store.folder` (the
-table verified against the manifest's record of it, :mod:`study.store.metrics_table`). What ran —
+The study engine writes ``metrics.parquet`` (one row per run), ``timeseries/`` (each run's series,
+packed by chunk) and ``manifest.json``; :func:`load_result_set` reads them through
+:mod:`study.store.folder` (the table verified against the manifest's record of it,
+:mod:`study.store.metrics_table`). What ran —
 each controller's parameters, each scenario axis and the columns holding it, the simulation settings
 — is read from the manifest by :func:`reports.data.manifest.read_record` (:attr:`ResultSet.record`);
 :func:`scenario_axes` presents the axes that vary in the table. Metrics, ``rms_tail`` included, are

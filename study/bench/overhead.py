@@ -1,15 +1,17 @@
 """(e) of ``afsmc-study bench``: what a stored run costs besides its simulation.
 
 A study of many short runs (default 10,000 runs of 10 samples of ``smc`` on the paper's
-pendulum: the simulation is a small part of each) is timed three ways, one process, wall
-time, one after the other:
+pendulum: the simulation is a small part of each) is timed three ways, one process, CPU time
+(:func:`time.process_time`, user and system: the store's cost is mostly system calls, and a
+shared machine's load does not enter it as it enters wall time), one after the other:
 
 * **simulation**: each run's controller built (once, as the runner caches it) and simulated,
   :func:`study.run.execution.simulate_spec`, nothing else;
 * **executed**: :func:`study.run.execution.execute_stored`, as a worker runs it: the simulation,
   the metrics and the time series encoded as its file's bytes;
-* **stored**: :func:`study.run.runner.run_study` into a fresh folder: the above, the run and series
-  files written and verified, fingerprints, the consolidated table and the manifest.
+* **stored**: :func:`study.run.runner.run_study` into a fresh folder: the above, fingerprints,
+  the rows chunks and series packs written (:mod:`study.store.chunks`), the consolidated table,
+  the series index and the manifest.
 
 The per-run overhead is (stored − simulation) / runs; its two parts, the worker's
 (executed − simulation) and the store's (stored − executed), are printed beside it, with the
@@ -67,7 +69,7 @@ def overhead_config(runs: int) -> StudyConfig:
 
 @dataclass(frozen=True)
 class OverheadFigures:
-    """Wall seconds of the three timings of the module docstring, and what they cover."""
+    """CPU seconds of the three timings of the module docstring, and what they cover."""
 
     runs: int
     simulation: float
@@ -96,19 +98,20 @@ def measure_overhead(runs: int = 10_000) -> OverheadFigures:
     specs = expand_runs(config)
     for spec in specs[:20]:  # not timed: the compiled loop loaded, the controller built
         execute_stored(spec)
-    start = time.perf_counter()
+    clock = time.process_time  # jobs=1: every run is computed in this process
+    start = clock()
     for spec in specs:
         simulate_spec(build_controller(spec.controller.name, spec.controller.params), spec)
-    simulation = time.perf_counter() - start
-    start = time.perf_counter()
+    simulation = clock() - start
+    start = clock()
     for spec in specs:
         execute_stored(spec)
-    executed = time.perf_counter() - start
+    executed = clock() - start
     with tempfile.TemporaryDirectory(prefix="afsmc-bench-") as folder:
         out = Path(folder) / "study"
-        start = time.perf_counter()
+        start = clock()
         run_study(config, out, jobs=1, progress=False, note=lambda _: None)
-        stored = time.perf_counter() - start
+        stored = clock() - start
         files = sum(1 for path in out.rglob("*") if path.is_file())
     return OverheadFigures(len(specs), simulation, executed, stored, files)
 
@@ -118,7 +121,7 @@ def print_overhead(runs: int = 10_000) -> OverheadFigures:
     f = measure_overhead(runs)
     print(
         f"(e) per-run overhead at {f.runs:,} short runs (smc, 10 samples each, one process, "
-        f"wall): simulation {f.per_run_ms(f.simulation):.3f} ms/run; executed as a worker "
+        f"CPU): simulation {f.per_run_ms(f.simulation):.3f} ms/run; executed as a worker "
         f"(+ metrics, series encoded) {f.per_run_ms(f.executed):.3f} ms/run; stored by "
         f"run_study {f.per_run_ms(f.stored):.3f} ms/run → overhead besides the simulation "
         f"{f.per_run_ms(f.stored - f.simulation):.3f} ms/run (worker "

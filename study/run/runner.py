@@ -21,6 +21,7 @@ study, the results already computed are flushed to the folder before the error p
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import sys
@@ -86,17 +87,49 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
     built: dict[str, tuple[Any, dict[str, Any]]] = {}
     memo = PartsMemo()  # one study: no source file changes meanwhile
     plant_parts: dict[str, dict[str, Any]] = {}  # each plant's part, computed once per study
+    hashers: dict[tuple[str, str | None], Callable[[str], str]] = {}
     out: dict[str, tuple[dict[str, Any], str]] = {}
     for spec in specs:
-        key = json.dumps(
-            [spec.controller.name, spec.controller.params], sort_keys=True, default=str
-        )
+        name, params = spec.controller.name, spec.controller.params
+        key = json.dumps([name, params], sort_keys=True, default=str)
         if key not in built:
-            controller = make_controller(spec.controller.name, **spec.controller.params)
+            controller = make_controller(name, **params)
             built[key] = (controller, controller_parts(controller, memo))
         parts = run_parts(spec.run_id, *built[key], plant=spec.scenario.plant, plants=plant_parts)
-        out[spec.run_id] = (parts, fingerprint(parts))
+        group = (key, spec.scenario.plant)
+        if group not in hashers:
+            hashers[group] = _spliced_fingerprint(parts)
+        out[spec.run_id] = (parts, hashers[group](spec.run_id))
     return out
+
+
+def _spliced_fingerprint(parts: Mapping[str, Any]) -> Callable[[str], str]:
+    """:func:`~study.store.fingerprint.fingerprint` of ``parts`` with another ``spec``, fast.
+
+    The runs of one controller and plant share every part but ``spec``: the canonical JSON
+    of their parts (sorted keys, compact separators) is one prefix, the run id's entry and one
+    suffix, so the prefix is hashed once and each run hashes only its own bytes. The result is
+    checked against :func:`~study.store.fingerprint.fingerprint` on ``parts`` itself; should
+    they ever differ (another canonical form), every run is fingerprinted in full.
+    """
+
+    def dump(value: Any) -> str:
+        return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+
+    names = sorted(parts)
+    entries = [f"{dump(name)}:{dump(parts[name])}" for name in names]
+    at = names.index("spec")
+    prefix = hashlib.sha256(("{" + ",".join(entries[:at]) + ("," if at else "")).encode())
+    suffix = ("," if at < len(names) - 1 else "") + ",".join(entries[at + 1 :]) + "}"
+
+    def spliced(run_id: str) -> str:
+        digest = prefix.copy()
+        digest.update(f'"spec":{dump(run_id)}{suffix}'.encode())
+        return digest.hexdigest()
+
+    if spliced(parts["spec"]) == fingerprint(parts):
+        return spliced
+    return lambda run_id: fingerprint({**parts, "spec": run_id})
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
-"""The results folder: one file per run, the consolidated table, the manifest, fingerprints,
-provenance, the folder's lock and its limits.
+"""The results folder: runs stored by chunk with their series packs and index, the consolidated
+table, the manifest, fingerprints, provenance, the folder's lock and its limits.
 """
 
 __all__: list[str] = []

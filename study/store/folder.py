@@ -1,32 +1,55 @@
-"""The results folder of a study: one file per finished run, a consolidated table, a manifest.
+"""The results folder of a study: its runs stored by chunk, a consolidated table, a manifest.
 
 ::
 
     <out>/
-      .lock                         held (flock) by the one process writing the folder
-      runs/<run_id>.parquet         one row: scenario columns + metric columns; metadata: the
-                                    run id, its fingerprint and parts (study.store.fingerprint),
-                                    the SHA-256 of its time-series file and of the row
-                                    (study.store.run_row)
-      timeseries/<run_id>.parquet   the run's samples (every output.store_every; every sample
-                                    for the nominal scenario), float32 but ``time``
-      metrics.parquet               every run of the config, in spec order; the manifest
-                                    records its size, row count and SHA-256
-                                    (study.store.metrics_table)
-      config.toml                   a copy of the config
-      manifest.json                 config text and sha256, code and package versions, seeds,
-                                    fingerprints, number of runs and failures, ``complete``;
-                                    each controller's resolved parameters, the axis → column
-                                    map, the simulation and report settings and the links
-                                    to companion folders (study.store.manifest_record)
+      .lock                          held (flock) by the one process writing the folder
+      runs/part-<seq>.parquet        the rows of up to FLUSH_RUNS runs: scenario columns +
+                                     metric columns, and per run its integrity record: run id,
+                                     fingerprint (its parts once per controller in the file's
+                                     metadata), SHA-256 of its series and of its row
+                                     (study.store.chunks, study.store.run_row)
+      timeseries/part-<seq>.zip      the series of those runs: members <run_id>.parquet, the
+                                     worker's Parquet file unchanged (every output.store_every
+                                     sample; every sample for the nominal scenario), ZIP_STORED
+      timeseries/index.parquet       run id → pack, offset, size, SHA-256 of its live series
+                                     (study.store.series_index); the manifest records it
+      metrics.parquet                every run of the config, in spec order; the manifest
+                                     records its size, row count and SHA-256
+                                     (study.store.metrics_table)
+      config.toml                    a copy of the config
+      manifest.json                  config text and sha256, code and package versions, seeds,
+                                     fingerprints, number of runs and failures, ``complete``;
+                                     each controller's resolved parameters, the axis → column
+                                     map, the simulation and report settings, the links to
+                                     companion folders (study.store.manifest_record), the
+                                     layout (version 2, number of chunks) and the index record
+
+Why chunks: one file per run and per series (layout 1) cost the parent process ~5 ms per run
+and a 100,000-run study 200,000 files; a chunk is two files per :data:`FLUSH_RUNS` runs (or
+per :data:`FLUSH_BYTES` of series, or per :data:`FLUSH_SECONDS` of results), written in one
+call each. The store buffers finished runs and flushes a chunk when one of those is reached, at
+the end and, through the runner, on an interrupt or an error, so a result computed is stored
+before the error propagates; a SIGKILL loses at most the unflushed buffer, which the resume
+recomputes. :attr:`ResultStore.n_written` counts the runs flushed.
 
 Every file is written to a temporary name and moved into place with :func:`os.replace`; a
-run's time series is written before its row. Parquet files carry page checksums (CRC-32 of
-every data page), so a flipped byte of a stored value fails the read. On resume
-:meth:`ResultStore.verify` checks every run's row and time series: a missing, corrupt or
-foreign file (another run's, whatever its metadata says: the row's identity columns and its
-recorded SHA-256 bind it to its run, :mod:`study.store.run_row`), a stale fingerprint or a row that
-raised is recomputed.
+chunk's series pack is written before its rows. Parquet files carry page checksums (CRC-32 of
+every data page), so a flipped byte of a stored value fails the read; ZIP members carry a
+CRC-32 and their SHA-256 is in their run's record. On resume :meth:`ResultStore.verify` reads
+each rows chunk once, the latest first: of each run of the config, the latest record that
+verifies is reused (a run recomputed into a later chunk supersedes its earlier record). A record
+is not reused, and its run alone is recomputed, if its fingerprint is stale (the reason named,
+:func:`study.store.fingerprint.describe_change`), its row is another run's (its identity
+columns, :mod:`study.store.run_row`) or was edited (its row SHA-256), the run raised (retried),
+or its series member is missing or fails its SHA-256; a rows chunk that cannot be read
+whole (truncated, a failing page checksum) recomputes the runs it held, with one note naming it.
+
+Garbage: once every run is stored, :meth:`ResultStore.consolidate` removes every chunk none of
+whose records is live and compacts every chunk with more superseded records than live ones, so
+a folder never holds more superseded records than live ones. Files of layout 1 found in a
+folder are not reused (their fingerprints are stale since that release anyway): one note says
+so and they are removed once the study is complete.
 
 ``manifest.json`` is written last, with ``complete: true`` only when ``metrics.parquet``
 holds every run of the config; before the first change to a finished folder it is rewritten
@@ -35,7 +58,8 @@ with ``complete: false`` (:func:`require_complete` refuses such a folder).
 Readers go through :func:`load_results`: the manifest within the folder limits
 (:func:`study.store.folder_limits.read_manifest`), the table verified against the manifest's record
 of it (:func:`study.store.metrics_table.read_metrics_table`); a damaged, truncated or hand-edited
-table is refused, never read. ``run`` into the folder rebuilds both from the runs' files.
+table is refused, never read. ``run`` into the folder rebuilds both from the chunks. A run's
+series is read by :func:`load_timeseries` alone, located through the series index.
 """
 
 from __future__ import annotations

@@ -1,20 +1,18 @@
 """A stored run's row bound to its run: the SHA-256 of its content, and its identity columns.
 
-A run file (``runs/<run_id>.parquet``) holds one row and key-value metadata: the run id, its
-fingerprint and the SHA-256 of its time series. Neither the page checksums nor the metadata
-tie the row's values to the run: another run's row with this run's metadata copied in reads
-cleanly and carries the expected fingerprint. Two checks bind them, applied by
-:meth:`study.store.folder.ResultStore.verify` before a stored row is reused:
+A rows chunk (``runs/part-<seq>.parquet``, :mod:`study.store.chunks`) holds the rows of many
+runs, each beside its record: the run id, its fingerprint and the SHA-256 of its time series.
+Neither the page checksums nor the record tie the row's values to the run: another run's row
+under this run's record reads cleanly and carries the expected fingerprint. Two checks bind
+them, applied by :meth:`study.store.folder.ResultStore.verify` before a stored row is reused:
 
 * :func:`identity_mismatch`: the row's identity columns (:data:`IDENTITY_COLUMNS`, and the
   ``<name>_factor`` columns) must be those of the run the store expects
-  (:meth:`study.design.scenarios.RunSpec.flat`). A column that a file of an older afsmc-study lacks
-  is not compared (such files are verified by the columns they have);
+  (:meth:`study.design.scenarios.RunSpec.flat`). A column that a row lacks is not compared
+  (such rows are verified by the columns they have);
 * :func:`row_sha256`: the SHA-256 of the row's content (every column, in table order) and
-  of the metadata it is stored with (run id, fingerprint, time-series SHA-256), recorded in
-  the file's metadata under :data:`ROW_SHA256_KEY` when the row is written, must match the
-  row read. Files written before this record existed have none: only the identity check
-  applies to them (they are not recomputed).
+  of the record it is stored with (run id, fingerprint, time-series SHA-256), kept in the
+  record when the row is written, must match the row read.
 """
 
 from __future__ import annotations
@@ -30,7 +28,8 @@ from study.design.scenarios import SCENARIO_COLUMNS, RunSpec
 __all__ = ["IDENTITY_COLUMNS", "ROW_SHA256_KEY", "identity_mismatch", "row_sha256"]
 
 ROW_SHA256_KEY = "afsmc.row_sha256"
-"""The run file's metadata key holding :func:`row_sha256` of its row."""
+"""The metadata key under which a layout-1 run file held :func:`row_sha256` of its row (a rows
+chunk holds it in a column of each record, :data:`study.store.chunks.RECORD_COLUMNS`)."""
 
 IDENTITY_COLUMNS = tuple(
     column for column in SCENARIO_COLUMNS if column not in ("index", "scenario", "nominal")
