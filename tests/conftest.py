@@ -11,7 +11,7 @@
     (tests/test_plugin_example.py, tests/test_plant_example.py).
 
 Helpers that are not fixtures live in importable modules beside the tests
-(``installed_example``, ``report_samples``, ``full_disk``, ``parquet_damage``).
+(``installed_example``, ``report_samples``, ``full_disk``, ``parquet_damage``, ``store_layout``).
 """
 
 from __future__ import annotations

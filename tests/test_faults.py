@@ -166,7 +166,7 @@ def test_ctrl_c_is_one_line_and_leaves_no_process(config: Path, tmp_path: Path) 
 def test_sigkill_of_the_parent_kills_the_workers(config: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     process = start(command(config, out, "--jobs", "2"))
-    wait_for(lambda: stored(out) >= 1)
+    wait_for(lambda: len(children(process.pid)) >= 2)  # (the runs may be stored only at the end)
     workers = children(process.pid)
     assert len(workers) >= 2, workers
     os.kill(process.pid, signal.SIGKILL)

@@ -46,7 +46,7 @@ def test_a_large_study_killed_and_resumed_holds_every_run_once(tmp_path: Path) -
     file.write_text(config.text, encoding="utf-8")
     out = tmp_path / "large"
     command = [sys.executable, "-m", "afsmc_study", "run", str(file), "--out", str(out)]
-    command += ["--no-report", "--no-progress", "--jobs", "1"]
+    command += ["--no-report", "--no-progress", "--jobs", "2"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     deadline = time.monotonic() + 120
