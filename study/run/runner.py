@@ -3,7 +3,8 @@
 One run is :func:`~study.run.execution.execute_run` (a run that raises is a failed row and the
 rest go on); runs execute where :func:`~study.run.backends.run_specs` sends them (this process,
 local workers, a Dask cluster) and are stored by :mod:`study.store.folder` as they arrive, by run
-id, then consolidated in spec order.
+id, by chunk (a thousand runs or a few seconds of results per file,
+:class:`~study.store.folder.ResultStore`), then consolidated in spec order.
 
 A stored run is reused only if its fingerprint (:mod:`study.store.fingerprint`) is current and its
 files verify (:meth:`~study.store.folder.ResultStore.verify`). Faults end cleanly: Ctrl-C raises
@@ -12,11 +13,15 @@ run is never stored, whatever numba turned the interrupt into: :mod:`study.run.i
 workers ignore SIGINT and are terminated),
 local workers die with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL), a lost Dask
 scheduler raises :class:`~study.run.scheduler.SchedulerError`, and any other exception is an
-:class:`~study.errors.InternalError` with its traceback in ``<out>/error.log``.
+:class:`~study.errors.InternalError` with its traceback in ``<out>/error.log``. Whatever ends a
+study, the results already computed are flushed to the folder before the error propagates
+(a SIGKILL loses at most the store's unflushed buffer, which a resume recomputes).
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import os
 import sys
@@ -82,17 +87,49 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
     built: dict[str, tuple[Any, dict[str, Any]]] = {}
     memo = PartsMemo()  # one study: no source file changes meanwhile
     plant_parts: dict[str, dict[str, Any]] = {}  # each plant's part, computed once per study
+    hashers: dict[tuple[str, str | None], Callable[[str], str]] = {}
     out: dict[str, tuple[dict[str, Any], str]] = {}
     for spec in specs:
-        key = json.dumps(
-            [spec.controller.name, spec.controller.params], sort_keys=True, default=str
-        )
+        name, params = spec.controller.name, spec.controller.params
+        key = json.dumps([name, params], sort_keys=True, default=str)
         if key not in built:
-            controller = make_controller(spec.controller.name, **spec.controller.params)
+            controller = make_controller(name, **params)
             built[key] = (controller, controller_parts(controller, memo))
         parts = run_parts(spec.run_id, *built[key], plant=spec.scenario.plant, plants=plant_parts)
-        out[spec.run_id] = (parts, fingerprint(parts))
+        group = (key, spec.scenario.plant)
+        if group not in hashers:
+            hashers[group] = _spliced_fingerprint(parts)
+        out[spec.run_id] = (parts, hashers[group](spec.run_id))
     return out
+
+
+def _spliced_fingerprint(parts: Mapping[str, Any]) -> Callable[[str], str]:
+    """:func:`~study.store.fingerprint.fingerprint` of ``parts`` with another ``spec``, fast.
+
+    The runs of one controller and plant share every part but ``spec``: the canonical JSON
+    of their parts (sorted keys, compact separators) is one prefix, the run id's entry and one
+    suffix, so the prefix is hashed once and each run hashes only its own bytes. The result is
+    checked against :func:`~study.store.fingerprint.fingerprint` on ``parts`` itself; should
+    they ever differ (another canonical form), every run is fingerprinted in full.
+    """
+
+    def dump(value: Any) -> str:
+        return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)
+
+    names = sorted(parts)
+    entries = [f"{dump(name)}:{dump(parts[name])}" for name in names]
+    at = names.index("spec")
+    prefix = hashlib.sha256(("{" + ",".join(entries[:at]) + ("," if at else "")).encode())
+    suffix = ("," if at < len(names) - 1 else "") + ",".join(entries[at + 1 :]) + "}"
+
+    def spliced(run_id: str) -> str:
+        digest = prefix.copy()
+        digest.update(f'"spec":{dump(run_id)}{suffix}'.encode())
+        return digest.hexdigest()
+
+    if spliced(parts["spec"]) == fingerprint(parts):
+        return spliced
+    return lambda run_id: fingerprint({**parts, "spec": run_id})
 
 
 @dataclass(frozen=True)
@@ -267,11 +304,14 @@ def _run_study(
         )
         return summary
     except KeyboardInterrupt:
+        _flush_computed(store)
         raise _interrupted(store, config, specs, todo, done_before) from None
     except (UsageError, StudyStoppedError):
+        _flush_computed(store)
         _discard_if_empty(store)
         raise
     except Exception as exc:
+        _flush_computed(store)
         if interrupt_requested():  # Ctrl-C that surfaced as another exception
             raise _interrupted(store, config, specs, todo, done_before) from None
         refused = storage_error(exc) if isinstance(exc, OSError) else None
@@ -295,6 +335,16 @@ def _interrupted(
     if todo and not (store.created and store.n_written == 0):
         store.mark_incomplete(config, specs)
     return StudyInterruptedError(done_before + store.n_written, len(specs))
+
+
+def _flush_computed(store: ResultStore) -> None:
+    """Store the runs computed but not yet flushed before an error propagates (best effort).
+
+    A flush that fails too (the disk full that raised the error, a second Ctrl-C) leaves
+    them unstored: the resume recomputes them. The error reported is the first one.
+    """
+    with contextlib.suppress(Exception, KeyboardInterrupt):  # the first error is reported
+        store.flush()
 
 
 def _discard_if_empty(store: ResultStore) -> None:
