@@ -8,6 +8,7 @@ recorder of the HTML it is given, which is the HTML the PDF shows.
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections.abc import Iterator
 from html import unescape
@@ -21,6 +22,7 @@ from afsmc_study.main import main
 from reports.assemble import report as report_command
 from reports.assemble.report import SECTION_KEYS, build_report
 from reports.assemble.scope import adaptation_pair
+from reports.assemble.timing import STAGES, read_timing
 from reports.data.manifest import ControllerRecord, StudyRecord
 from study.config.report import ReportConfig
 from study.config.study_config import parse_config
@@ -283,8 +285,59 @@ def test_the_report_command_prints_a_line_per_stage_on_stderr(
         f" section {i}/{n}" for i in range(1, n + 1)
     ]
     assert any(": Region of attraction (" in line for line in sections)
-    assert lines[-2].startswith(f"report: wrote {results / 'linked' / 'report.html'}; laying")
-    assert lines[-1].startswith(f"report: wrote {results / 'linked' / 'report.pdf'} (")
+    assert lines[-3].startswith(f"report: wrote {results / 'linked' / 'report.html'}; laying")
+    assert lines[-2].startswith(f"report: wrote {results / 'linked' / 'report.pdf'} (")
+    # what each stage cost, and the record of it beside the report
+    summary = r"report: read .* s; sections .*; total .* s \(report-timing\.json\)"
+    assert re.fullmatch(summary, lines[-1])
     assert "report:" not in captured.out  # stdout keeps the one line it had
     assert main(["report", str(results / "linked"), "--no-progress"]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_the_build_records_what_each_stage_and_section_cost(
+    results: Path, printed: dict[Path, str]
+) -> None:
+    """report-timing.json: every section built, each stage in order, the stages add up."""
+    html = build_report(results / "linked", jobs=2).read_text(encoding="utf-8")
+    timing = read_timing(results / "linked")
+    assert timing is not None
+    assert timing.jobs == 2
+    # every section of the report (the "about" section is made with the plan, in "read")
+    assert [s.key for s in timing.sections] == [k for k in _sections(html) if k != "about"]
+    sections = timing.stage("sections")
+    for section in timing.sections:
+        assert section.wall_s >= 0, section
+        assert section.cpu_s >= 0, section
+        assert section.worker in (1, 2), section  # built in a forked worker
+        assert section.start_s + section.wall_s <= sections.wall_s + 0.01, section
+    assert [s.stage for s in timing.stages] == list(STAGES)
+    assert all(s.wall_s >= 0 and s.cpu_s >= 0 for s in timing.stages)
+    # the stages follow one another: each begins where the one before ended, and they make
+    # up the build's total (each is rounded to the millisecond in the file)
+    for before, after in itertools.pairwise(timing.stages):
+        assert after.start_s == pytest.approx(before.start_s + before.wall_s, abs=0.002)
+    assert sum(s.wall_s for s in timing.stages) == pytest.approx(timing.total_s, abs=0.01)
+    assert timing.pages == 1  # the recorder's page count
+
+
+def test_the_next_build_starts_the_costliest_sections_first(
+    results: Path, printed: dict[Path, str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    build_report(results / "linked", jobs=1)
+    before = read_timing(results / "linked")
+    assert before is not None
+    assert before.jobs == 1
+    assert {s.worker for s in before.sections} == {0}  # built in this process
+    started: list[list[int]] = []
+    real = report_command.build_timed_sections
+
+    def spy(builders: Any, jobs: Any, done: Any = None, order: Any = None) -> Any:
+        started.append(list(order))
+        return real(builders, jobs, done, order)
+
+    monkeypatch.setattr(report_command, "build_timed_sections", spy)
+    build_report(results / "linked", jobs=1)
+    costs = {s.key: s.cpu_s for s in before.sections}
+    keys = [s.key for s in before.sections]
+    assert [costs[keys[i]] for i in started[0]] == sorted(costs.values(), reverse=True)

@@ -9,7 +9,8 @@ study — one that does not (no region-of-attraction companion, no super-twistin
 no stored nominal series, ...) is left out, and the first section, "About this report", says
 which companions were used and which sections were left out and why — renders one HTML
 document (report.html) and lays the same document out as a PDF (report.pdf); provenance and
-the appendix are in the HTML only. The title, the reference controller of the paired
+the appendix are in the HTML only; ``report-timing.json`` records what each stage and section of
+the build cost (:mod:`reports.assemble.timing`). The title, the reference controller of the paired
 comparisons, the equivalence margin and the within-cell axes come from the study's
 ``[report]`` table (:mod:`study.config.report`). The command is :mod:`afsmc_study.report`, and
 ``afsmc-study run`` (:mod:`afsmc_study.run`) builds the report after a study.
@@ -20,14 +21,13 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import datetime
-import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import pandas as pd
 
 from afsmc.plants.registry import get_plant
-from reports.assemble.parallel import build_sections, report_jobs
+from reports.assemble.parallel import build_timed_sections, longest_first, report_jobs
 from reports.assemble.scope import (
     Companion,
     Omission,
@@ -35,6 +35,15 @@ from reports.assemble.scope import (
     adaptation_pair,
     companion_folders,
     runs_controller,
+)
+from reports.assemble.timing import (
+    TIMING_FILE,
+    ReportTiming,
+    SectionTime,
+    StageClock,
+    expected_costs,
+    read_timing,
+    slowest_text,
 )
 from reports.data.input_units import input_unit
 from reports.data.result_set import ResultSet, load_result_set, nominal_run_ids, scenario_axes
@@ -598,7 +607,9 @@ def build_report(
     Returns
     -------
     Path
-        The path of ``report.html`` (``report.pdf`` is written beside it).
+        The path of ``report.html`` (``report.pdf`` is written beside it, and
+        ``report-timing.json``, what each stage and section of the build cost:
+        :mod:`reports.assemble.timing`).
 
     Raises
     ------
@@ -610,11 +621,11 @@ def build_report(
         If its manifest (or the ablation folder's) lacks the parameters that ran or the axis
         map (:mod:`reports.data.manifest`).
     """
-    start = time.perf_counter()
+    clock = StageClock()
 
     def stage(text: str) -> None:
         if note is not None:
-            note(f"report: {text} ({time.perf_counter() - start:.1f} s)")
+            note(f"report: {text} ({clock.elapsed():.1f} s)")
 
     require_complete(results_dir)
     main = load_result_set(results_dir)
@@ -658,13 +669,33 @@ def build_report(
     about = about_section(main, used, companions, omitted, html_only)
     jobs = max(1, min(report_jobs() if jobs is None else jobs, len(builders)))
     built_keys = list(builders)
+    timing = ReportTiming(jobs=jobs)
+    clock.lap("read")
     stage(f"building {len(builders)} sections on {jobs} process{'es' if jobs > 1 else ''}")
     count = iter(range(1, len(builders) + 1))
 
     def section_done(index: int) -> None:
         stage(f"section {next(count)}/{len(builders)}: {TITLES[built_keys[index]]}")
 
-    built = build_sections(list(builders.values()), jobs, done=section_done)
+    # the costliest first (as the folder's last build measured them), so that no process
+    # idles long at the end waiting for another
+    order = longest_first(expected_costs(built_keys, read_timing(main.path)))
+    built, spent = build_timed_sections(
+        list(builders.values()), jobs, done=section_done, order=order
+    )
+    sections_start = clock.lap("sections").start_s
+    workers = {pid: n for n, pid in enumerate(dict.fromkeys(t.pid for t in spent), start=1)}
+    timing.sections = [
+        SectionTime(
+            key,
+            TITLES[key],
+            t.wall_s,
+            t.cpu_s,
+            worker=0 if jobs <= 1 else workers[t.pid],
+            start_s=max(0.0, clock.since_start(t.start) - sections_start),
+        )
+        for key, t in zip(built_keys, spent, strict=True)
+    ]
     at = keys.index("about")
     sections = [*built[:at], about, *built[at:]]
     study = record.study or main.path.name
@@ -677,8 +708,23 @@ def build_report(
     html = render_html(title, subtitle, sections)
     out = main.path / "report.html"
     out.write_text(html, encoding="utf-8")
+    clock.lap("html")
     stage(f"wrote {out}; laying out the PDF")
     printed = render_html(title, subtitle, sections, for_pdf=True)
-    write_pdf(printed, main.path / "report.pdf", base_url=main.path)
-    stage(f"wrote {main.path / 'report.pdf'}")
+
+    def laid_out() -> None:
+        clock.lap("pdf-layout")
+
+    pdf = main.path / "report.pdf"
+    timing.pages = write_pdf(printed, pdf, base_url=main.path, on_layout=laid_out)
+    if clock.stages[-1].stage != "pdf-layout":  # a write_pdf that did not say (a test's stand-in)
+        clock.lap("pdf-layout")
+    clock.lap("pdf-write")
+    stage(f"wrote {pdf}")
+    timing.stages = clock.stages
+    timing.total_s = sum(s.wall_s for s in clock.stages)
+    with contextlib.suppress(OSError):  # the record is for whoever looks: never an error
+        timing.write(main.path)
+    if note is not None:
+        note(f"report: {slowest_text(timing)} ({TIMING_FILE})")
     return out

@@ -29,12 +29,14 @@ from study.store.folder import load_results, load_timeseries
 
 __all__ = [
     "MASS_AXIS",
+    "PYTHON_STR",
     "Q0_AXIS",
     "ResultSet",
     "ScenarioAxis",
     "augment",
     "load_result_set",
     "nominal_run_ids",
+    "python_strings",
     "scenario_axes",
 ]
 
@@ -199,6 +201,33 @@ def augment(
     if len(angles) == 2:
         a, b = angles
         df[Q0_AXIS] = [f"({_fmt(x)}, {_fmt(y)})" for x, y in zip(df[a], df[b], strict=True)]
+    return python_strings(df)
+
+
+PYTHON_STR = pd.StringDtype("python", na_value=np.nan)
+"""The ``str`` dtype with its values in a NumPy object array instead of an Arrow array: the same
+values and semantics (missing values are NaN), but selecting rows of a table (``df[mask]``, the
+report's most frequent operation) takes each column with NumPy instead of one Arrow call per
+column, about twice as fast on the study tables."""
+
+
+def python_strings(df: pd.DataFrame) -> pd.DataFrame:
+    """``df`` with every Arrow-backed ``str`` column held as :data:`PYTHON_STR` (in place).
+
+    Parameters
+    ----------
+    df : DataFrame
+        A table (the report's own copy: its columns are replaced).
+
+    Returns
+    -------
+    DataFrame
+        ``df``; equal to what it was (:meth:`pandas.DataFrame.equals`), column by column.
+    """
+    for name in df.columns:
+        dtype = df[name].dtype
+        if isinstance(dtype, pd.StringDtype) and dtype.storage == "pyarrow":
+            df[name] = df[name].astype(PYTHON_STR)
     return df
 
 

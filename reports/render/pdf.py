@@ -8,7 +8,7 @@ they run so that a routine build prints nothing.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from weasyprint.document import Document
 
-__all__ = ["layout_pdf", "write_pdf"]
+__all__ = ["layout_pdf", "save_pdf", "write_pdf"]
 
 
 @contextmanager
@@ -55,8 +55,34 @@ def layout_pdf(html: str, base_url: str | Path | None = None) -> Document:
         ).render()
 
 
-def write_pdf(html: str, path: str | Path, base_url: str | Path | None = None) -> int:
-    """Lay out ``html`` on A4 pages (:func:`layout_pdf`) and write the PDF.
+def save_pdf(document: Document, path: str | Path) -> int:
+    """Write the pages laid out by :func:`layout_pdf` as a PDF file.
+
+    Parameters
+    ----------
+    document : weasyprint.document.Document
+        The laid-out document.
+    path : str or Path
+        Output file.
+
+    Returns
+    -------
+    int
+        Number of pages written.
+    """
+    with _quiet():
+        document.write_pdf(str(path))
+    return len(document.pages)
+
+
+def write_pdf(
+    html: str,
+    path: str | Path,
+    base_url: str | Path | None = None,
+    *,
+    on_layout: Callable[[], None] | None = None,
+) -> int:
+    """Lay out ``html`` on A4 pages (:func:`layout_pdf`) and write the PDF (:func:`save_pdf`).
 
     Parameters
     ----------
@@ -66,6 +92,9 @@ def write_pdf(html: str, path: str | Path, base_url: str | Path | None = None) -
         Output file.
     base_url : str or Path, optional
         Base for relative links (none are needed by the report).
+    on_layout : callable, optional
+        Called once the pages are laid out, before they are written (the report times the
+        two stages, :mod:`reports.assemble.timing`).
 
     Returns
     -------
@@ -73,6 +102,6 @@ def write_pdf(html: str, path: str | Path, base_url: str | Path | None = None) -
         Number of pages written.
     """
     document = layout_pdf(html, base_url)
-    with _quiet():
-        document.write_pdf(str(path))
-    return len(document.pages)
+    if on_layout is not None:
+        on_layout()
+    return save_pdf(document, path)
