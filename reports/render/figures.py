@@ -22,6 +22,7 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
+from PIL import Image
 
 from reports.style import controller_style
 
@@ -32,6 +33,7 @@ __all__ = [
     "legend_columns",
     "mark_controller",
     "new_figure",
+    "png_rgb",
     "report_style",
     "save_figure",
     "wrap_title",
@@ -116,12 +118,36 @@ def embed(fig: Figure, key: str, title: str, caption: str = "") -> EmbeddedFigur
     -------
     EmbeddedFigure
     """
-    buffer = io.BytesIO()
-    with report_style():
-        fig.savefig(buffer, format="png", dpi=_DPI, facecolor="white")
-    data = base64.b64encode(buffer.getvalue()).decode("ascii")
+    data = base64.b64encode(png_rgb(fig)).decode("ascii")
     width, height = (float(size) for size in fig.get_size_inches())
     return EmbeddedFigure(key, title, caption, f"data:image/png;base64,{data}", width, height)
+
+
+def png_rgb(fig: Figure) -> bytes:
+    """``fig`` drawn at the report's resolution on white, as an RGB PNG (no alpha channel).
+
+    The pixels are those of ``fig.savefig(format="png", facecolor="white")``, whose alpha is
+    opaque everywhere; without the channel the PNG is smaller and WeasyPrint puts it in the
+    PDF without splitting off a transparency mask (an encoding of its own per figure).
+
+    Parameters
+    ----------
+    fig : Figure
+        A figure on an Agg canvas (:func:`new_figure`).
+
+    Returns
+    -------
+    bytes
+        The PNG file.
+    """
+    raw = io.BytesIO()
+    with report_style():
+        fig.savefig(raw, format="rgba", dpi=_DPI, facecolor="white")
+    width, height = (int(size * _DPI) for size in fig.get_size_inches())
+    image = Image.frombuffer("RGBA", (width, height), raw.getbuffer(), "raw", "RGBA", 0, 1)
+    buffer = io.BytesIO()
+    image.convert("RGB").save(buffer, format="png")
+    return buffer.getvalue()
 
 
 def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:

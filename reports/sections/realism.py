@@ -170,20 +170,28 @@ def _ratio_to_ideal(
     return f"{main} · {detail}"
 
 
+def _cells(runs: pd.DataFrame) -> dict[tuple[str, str, str, str], pd.DataFrame]:
+    """Each (controller, plant, noise, saturation) → its runs, in the table's order (one
+    grouping of the table instead of a selection per cell)."""
+    groups = runs.groupby(["controller", "plant", "noise", "saturation"], sort=False)
+    return {
+        (str(label), str(plant), str(noise), str(saturation)): cell
+        for (label, plant, noise, saturation), cell in groups
+    }
+
+
 def condition_table(runs: pd.DataFrame) -> Table:
     """Per controller and condition: success, medians and their paired ratio to the ideal."""
     rows: list[list[Any]] = []
     groups: list[int] = []
+    cells = _cells(runs)
+    by_controller = dict(iter(runs.groupby("controller", sort=False)))
     for label in controller_order(runs["controller"]):
-        mine = runs[runs["controller"] == label]
+        mine = by_controller[label]
         groups.append(len(rows))
         for key in _conditions(mine):
             plant, noise, saturation = key
-            cell = mine[
-                (mine["plant"] == plant)
-                & (mine["noise"] == noise)
-                & (mine["saturation"] == saturation)
-            ]
+            cell = cells[(label, plant, noise, saturation)]
             s = _summary(cell)
             rows.append(
                 [
@@ -523,20 +531,18 @@ def realism_figure(runs: pd.DataFrame) -> EmbeddedFigure:
         ("u_tv", "TV(u) (N)", True),
         ("carriage_travel", "carriage travel (m)", True),
     )
+    cells = _cells(runs)
+    empty = runs.iloc[:0]
+    summaries = {
+        label: [_summary(cells.get((label, p, n, s), empty)) for p, n, s in conditions]
+        for label in controller_order(runs["controller"])
+    }
     with report_style():
         fig = new_figure(7.6)
         axes = fig.subplots(len(panels), 1, sharex=True)
         for ax, (metric, title, log) in zip(axes, panels, strict=True):
             for label in controller_order(runs["controller"]):
-                mine = runs[runs["controller"] == label]
-                values = [
-                    _summary(
-                        mine[
-                            (mine["plant"] == p) & (mine["noise"] == n) & (mine["saturation"] == s)
-                        ]
-                    )[metric]
-                    for p, n, s in conditions
-                ]
+                values = [summary[metric] for summary in summaries[label]]
                 style = controller_style(label)
                 ax.plot(x, values, marker="o", markersize=3, **style)
             ax.set_ylabel(title)

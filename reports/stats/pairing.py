@@ -195,22 +195,23 @@ def _matches(df: pd.DataFrame, condition: Condition, name: str) -> np.ndarray:
     return mask
 
 
-def _by_scenario(rows: pd.DataFrame, key: list[str]) -> dict[tuple[Any, ...], int]:
+def _by_scenario(
+    columns: Sequence[np.ndarray], positions: np.ndarray, key: Sequence[str]
+) -> dict[tuple[Any, ...], int]:
     """Each row's pairing key → its position in the controller's table (refusing repeats).
 
-    Float keys compare as floats (−0.0 equals 0.0) and NaN equals NaN, as a merge on the
-    columns would pair them.
+    ``columns`` holds the key columns of the controller's table (object arrays, in the order
+    of ``key``), ``positions`` the rows of one condition. Float keys compare as floats (−0.0
+    equals 0.0) and NaN equals NaN, as a merge on the columns would pair them.
     """
     found: dict[tuple[Any, ...], int] = {}
-    columns = [rows[c].to_numpy(dtype=object) for c in key]
-    positions = rows["_position"].to_numpy()
-    for i, position in enumerate(positions):
-        cell = tuple(_normal(col[i]) for col in columns)
+    for position in positions.tolist():
+        cell = tuple(_normal(col[position]) for col in columns)
         if cell in found:
             raise ValueError(
                 f"a scenario appears more than once (columns {', '.join(key)}); cannot pair runs"
             )
-        found[cell] = int(position)
+        found[cell] = position
     return found
 
 
@@ -286,7 +287,6 @@ def condition_ratio(
     mine = df.loc[rows, list(dict.fromkeys([*key, "success", metric, *named]))]
     if within:
         mine = mine[_matches(mine, within, "within")]
-    mine = mine.assign(_position=np.arange(len(mine)))
     in_before = _matches(mine, before, "before")
     in_after = _matches(mine, after, "after")
     if np.any(in_before & in_after):
@@ -294,7 +294,9 @@ def condition_ratio(
             f"before {dict(before)!r} and after {dict(after)!r} select the same runs of "
             f"{controller!r}; expected two conditions that differ"
         )
-    before_rows, after_rows = _by_scenario(mine[in_before], key), _by_scenario(mine[in_after], key)
+    columns = [mine[c].to_numpy(dtype=object) for c in key]
+    before_rows = _by_scenario(columns, np.flatnonzero(in_before), key)
+    after_rows = _by_scenario(columns, np.flatnonzero(in_after), key)
     common = [k for k in after_rows if k in before_rows]
     picked_after = [after_rows[k] for k in common]
     picked_before = [before_rows[k] for k in common]
