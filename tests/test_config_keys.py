@@ -1,16 +1,21 @@
-"""A config key declared once (study.config.keys): the parser, the schema and the rendered
-reference all follow its declaration."""
+"""A config key declared once (study.config.declarations): the parser, the schema and the
+rendered reference all follow its declaration."""
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
+import math
 import re
+from typing import Any
 
 import pytest
 
-from study.config import keys
-from study.config.schema import render_rst, schema_table
-from study.config.study_config import ConfigError, parse_config
+from study.config import declarations
+from study.config.declarations import DECLARED, declared
+from study.config.keys import BoolKey, NumberKey, RangeKey, StringKey
+from study.config.schema import SCHEMA, declared_key, render_rst, schema_table
+from study.config.study_config import REFERENCES, ConfigError, StudyConfig, parse_config
 
 TEXT = """
 [[controllers]]
@@ -28,24 +33,23 @@ def _parse(simulation: str = ""):
     return parse_config(TEXT.format(simulation=simulation), check_controllers=False)
 
 
-def _reference_row(text: str, key: str) -> list[str]:
-    """The type and default cells of ``key`` in the rendered [simulation] list-table."""
-    section = text.split(".. rubric:: [simulation]")[1].split(".. rubric::")[0]
+def _reference_row(text: str, key: str, path: str = "simulation") -> list[str]:
+    """The type and default cells of ``key`` in the rendered list-table of ``path``."""
+    table = schema_table(path)
+    title = f"[[{path}]]" if table.form == "array of tables" else f"[{path}]"
+    section = text.split(f".. rubric:: {title}\n")[1].split(".. rubric::")[0]
     flat = re.findall(r"^\s+(?:\* )?- (.*)$", section, re.M)
     i = flat.index(f"``{key}``")
-    return [flat[i + 1], flat[i + 2].strip("`")]
+    return [flat[i + 1], flat[i + 2].strip("`*")]
 
 
 def test_the_declared_defaults_are_the_parsed_and_documented_ones() -> None:
     config = _parse()
-    for name, key in keys.SIMULATION_NUMBERS.items():
+    for name in ("T", "Ts", "substeps"):
+        key = declared(declarations.SIMULATION, name, NumberKey)
         assert getattr(config.simulation, name) == key.default
-        assert (
-            schema_table("simulation")
-            .keys[[k.name for k in schema_table("simulation").keys].index(name)]
-            .default
-            == key.default_text()
-        )
+        described = {k.name: k for k in schema_table("simulation").keys}
+        assert described[name].default == key.default_text()
     assert _reference_row(render_rst(), "T") == ["number > 0", "20.0"]
 
 
@@ -54,22 +58,167 @@ def test_one_changed_default_moves_the_parser_the_schema_and_the_docs(
 ) -> None:
     """Once, the parser's T = 20 was one of four copies: changing it to 10 passed every
     config test. Now there is one declaration, and all three read it."""
-    changed = dataclasses.replace(keys.SIMULATION_NUMBERS["T"], default=10.0)
-    monkeypatch.setitem(keys.SIMULATION_NUMBERS, "T", changed)
+    changed = dataclasses.replace(declarations.SIMULATION["T"], default=10.0)
+    monkeypatch.setitem(declarations.SIMULATION, "T", changed)
     assert _parse().simulation.T == 10.0
     described = {k.name: k for k in schema_table("simulation").keys}
     assert described["T"].default == "10.0"
     assert _reference_row(render_rst(), "T") == ["number > 0", "10.0"]
 
 
+_SAMPLING = "[sampling]\nn = 3\namplitude = [0.0, 0.3]\n{line}\n"
+_NOISE = "[axes]\nmeasurement_noise = [{{ qdot = 0.02{line} }}]\n"
+_REPORT = "[axes]\ninitial_angles = [[0.2, 0.2], [0.1, 0.1]]\n[report]\n{line}\n"
+
+CHANGED_DEFAULTS: list[tuple[str, str, Any, str, str]] = [
+    # (table, key, the declaration's new default, the config around the key, the key's line)
+    ("study", "seed", 7, "[study]\n{line}\n[axes]\n", "seed = 7"),
+    ("study", "description", "about", "[study]\n{line}\n[axes]\n", 'description = "about"'),
+    ("simulation", "substeps", 2, "[simulation]\n{line}\n[axes]\n", "substeps = 2"),
+    ("simulation", "tail_start", 1.5, "[simulation]\n{line}\n[axes]\n", "tail_start = 1.5"),
+    (
+        "simulation",
+        "reference",
+        "exciting",
+        "[simulation]\n{line}\n[axes]\n",
+        'reference = "exciting"',
+    ),
+    ("metrics", "settle_band", 0.03, "[metrics]\n{line}\n[axes]\n", "settle_band = 0.03"),
+    ("metrics", "learning", True, "[metrics]\n{line}\n[axes]\n", "learning = true"),
+    ("output", "store_every", 4, "[output]\n{line}\n[axes]\n", "store_every = 4"),
+    ("output", "timeseries", False, "[output]\n{line}\n[axes]\n", "timeseries = false"),
+    ("output", "full_nominal", False, "[output]\n{line}\n[axes]\n", "full_nominal = false"),
+    ("report", "title", "Fixed", _REPORT, 'title = "Fixed"'),
+    ("report", "equivalence", 0.2, _REPORT, "equivalence = 0.2"),
+    (
+        "report",
+        "within_cell",
+        ("initial_angles",),
+        _REPORT,
+        'within_cell = ["initial_angles"]',
+    ),
+    ("sampling", "seed", 5, _SAMPLING, "seed = 5"),
+    ("sampling", "m1", 1.5, _SAMPLING, "m1 = [1.5, 1.5]"),
+    ("sampling", "q2_0", -0.1, _SAMPLING, "q2_0 = [-0.1, -0.1]"),
+    ("axes.measurement_noise", "q", 0.01, _NOISE, ", q = 0.01"),
+    ("axes.measurement_noise", "seed", 9, _NOISE, ", seed = 9"),
+]
+
+
+def _study(around: str, line: str) -> StudyConfig:
+    text = '[[controllers]]\nname = "lqr"\n' + around.format(line=line)
+    config = parse_config(text, check_controllers=False)
+    return dataclasses.replace(config, text="")
+
+
+@pytest.mark.parametrize(
+    ("path", "name", "default", "around", "line"),
+    CHANGED_DEFAULTS,
+    ids=[f"{path}.{name}" for path, name, *_ in CHANGED_DEFAULTS],
+)
+def test_a_changed_default_moves_the_parser_the_schema_and_the_reference(
+    monkeypatch: pytest.MonkeyPatch, path: str, name: str, default: Any, around: str, line: str
+) -> None:
+    """For a key of each declared table: the config leaving the key out parses, after the
+    declaration's default changes, as the config writing the new value does (the parser
+    kept no default of its own); the schema's and the rendered reference's default is the
+    new one (neither kept its text)."""
+    before = _study(around, "")
+    written = _study(around, line)
+    assert written != before, "the sample must change the parsed config"
+    old = DECLARED[path][name]
+    changed = dataclasses.replace(old, default=default)
+    monkeypatch.setitem(DECLARED[path], name, changed)
+    assert _study(around, "") == written
+    text = changed.default_text()
+    assert text != old.default_text()
+    assert {k.name: k for k in schema_table(path).keys}[name].default == text
+    assert _reference_row(render_rst(), name, path)[1] == text
+
+
+def test_every_key_of_a_declared_table_comes_from_its_declaration() -> None:
+    """No schema key of a declared table is written by hand (its default, type or meaning a
+    second copy): a new key of such a table must be declared, or this fails."""
+    for table in SCHEMA:
+        if table.path not in DECLARED:
+            continue
+        keys = tuple(declared_key(key) for key in DECLARED[table.path].values())
+        assert table.keys == keys, f"{table.path}: declare its keys in study.config.declarations"
+    assert {t.path for t in SCHEMA} >= set(DECLARED)
+
+
+def test_the_metrics_words_are_compute_metrics_defaults() -> None:
+    """``[metrics]`` leaves its numbers to compute_metrics (None in the run ids) and the
+    layers keep the config from importing it: its reference text is held equal here."""
+    from study.sim.metrics import compute_metrics
+
+    parameters = inspect.signature(compute_metrics).parameters
+    for name, key in declarations.METRICS.items():
+        if isinstance(key, NumberKey):
+            assert key.default is None
+            assert key.absent == repr(parameters[name].default), name
+    assert _parse().metrics.settle_band is None
+
+
+def test_the_reference_choices_are_the_parsers() -> None:
+    key = declared(declarations.SIMULATION, "reference", StringKey)
+    assert set(key.choices) == {*REFERENCES, "plant"}
+    assert key.type_text() == '"paper", "exciting", "plant" or table'
+
+
 def test_a_changed_bound_moves_the_parser_and_the_schema(monkeypatch: pytest.MonkeyPatch) -> None:
-    changed = dataclasses.replace(keys.SIMULATION_NUMBERS["substeps"], maximum=4)
-    monkeypatch.setitem(keys.SIMULATION_NUMBERS, "substeps", changed)
+    changed = dataclasses.replace(declarations.SIMULATION["substeps"], maximum=4)
+    monkeypatch.setitem(declarations.SIMULATION, "substeps", changed)
     with pytest.raises(
         ConfigError, match=r"simulation\.substeps: got 5, expected an integer ≥ 1 and ≤ 4"
     ):
         _parse("substeps = 5")
     assert {k.name: k for k in schema_table("simulation").keys}["substeps"].type == "int in [1, 4]"
+
+
+@pytest.mark.parametrize(
+    ("path", "name", "bound", "line", "message", "type_text"),
+    [
+        (
+            "report",
+            "equivalence",
+            {"maximum": 0.3},
+            "[axes]\n[report]\nequivalence = 0.4",
+            r"report\.equivalence: got 0\.4, expected a number ≥ 0 and < 0\.3",
+            "number in [0, 0.3)",
+        ),
+        (
+            "sampling",
+            "phase",
+            {"maximum": math.pi},
+            "[sampling]\nn = 2\nphase = [0.0, 4.0]",
+            r"sampling\.phase\[1\]: got 4\.0, expected a number ≥ -6\.28319 and ≤ 3\.14159",
+            "[low, high] in [−2π, π]",
+        ),
+        (
+            "axes.measurement_noise",
+            "q",
+            {"minimum": 0.5},
+            "[axes]\nmeasurement_noise = [{ q = 0.1 }]",
+            r"axes\.measurement_noise\[0\]\.q: got 0\.1, expected a number ≥ 0\.5",
+            "number ≥ 0.5",
+        ),
+    ],
+    ids=["report.equivalence", "sampling.phase", "axes.measurement_noise.q"],
+)
+def test_a_changed_bound_of_any_table_moves_its_parser_and_schema(
+    monkeypatch: pytest.MonkeyPatch,
+    path: str,
+    name: str,
+    bound: dict[str, float],
+    line: str,
+    message: str,
+    type_text: str,
+) -> None:
+    monkeypatch.setitem(DECLARED[path], name, dataclasses.replace(DECLARED[path][name], **bound))
+    with pytest.raises(ConfigError, match=message):
+        parse_config(f'[[controllers]]\nname = "lqr"\n{line}\n', check_controllers=False)
+    assert {k.name: k for k in schema_table(path).keys}[name].type == type_text
 
 
 @pytest.mark.parametrize(
@@ -87,11 +236,26 @@ def test_a_bad_value_is_refused_by_the_declared_rule(line: str, message: str) ->
 
 
 def test_the_type_text_states_the_bounds() -> None:
-    declared = keys.SIMULATION_NUMBERS
-    assert declared["T"].type_text() == "number > 0"
-    assert declared["Ts"].type_text() == "number in (0, T]"
-    assert declared["substeps"].type_text().startswith("int in [1, ")
-    assert declared["Ts"].default_text() == "0.001"
+    simulation = declarations.SIMULATION
+    assert simulation["T"].type_text() == "number > 0"
+    assert simulation["Ts"].type_text() == "number in (0, T]"
+    assert simulation["substeps"].type_text().startswith("int in [1, ")
+    assert simulation["Ts"].default_text() == "0.001"
+    assert simulation["tail_start"].type_text() == "number in [0, T]"
+    assert simulation["tail_start"].default_text() == "T/2"
+    assert declarations.STUDY["seed"].type_text() == "int in [0, 2⁶³)"
+    assert declarations.REPORT["equivalence"].type_text() == "number in [0, 0.5)"
+    assert declarations.SAMPLING["q1_0"].type_text() == "[low, high] in (−π/2, π/2)"
+    assert declarations.SAMPLING["m0"].type_text() == "[low, high] > 0"
+    assert declarations.NOISE["q"].default_text() == "0"  # as the declaration writes it
+    assert declarations.OUTPUT["timeseries"].default_text() == "true"
+
+
+def test_a_declaration_read_as_another_kind_is_refused() -> None:
+    with pytest.raises(TypeError, match="'learning': declared as BoolKey"):
+        declared(declarations.METRICS, "learning", NumberKey)
+    assert isinstance(declared(declarations.METRICS, "learning", BoolKey), BoolKey)
+    assert all(isinstance(k, RangeKey) for k in declarations.sampling_ranges().values())
 
 
 def test_errors_carry_their_field_and_the_config_points_at_it() -> None:

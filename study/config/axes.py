@@ -47,6 +47,8 @@ from afsmc.hardware.sensor import IDEAL_SENSOR, SENSOR_KEYS, Sensor, SensorError
 from afsmc.plants.contract import Plant
 from afsmc.plants.registry import available_plants
 from afsmc.signals.disturbances import Disturbance
+from study.config.declarations import NOISE, SIMULATION, declared
+from study.config.keys import NumberKey
 from study.config.validation import (
     MAX_AXIS_VALUES,
     MAX_COMPONENTS,
@@ -118,7 +120,7 @@ DISTURBANCE_KEYS = ("label", *Disturbance.FIELDS)
 MASS_KEYS = ("m0", "m1", "l")
 """The pendulum's mass keys; a plant's other parameters are keys too (:class:`MassEntry`)."""
 ANGLE_KEYS = ("q1", "q2")
-NOISE_KEYS = ("q", "qdot", "seed")
+NOISE_KEYS = tuple(NOISE)
 DEFAULT_PLANT = "paper"
 
 
@@ -188,9 +190,10 @@ class MassEntry:
 class NoiseEntry:
     """Measurement noise: standard deviations on angles and rates, and its seed."""
 
-    q: float = 0.0
-    qdot: float = 0.0
+    q: float = float(declared(NOISE, "q", NumberKey).fixed_default())
+    qdot: float = float(declared(NOISE, "qdot", NumberKey).fixed_default())
     seed: int = 0
+    """The seed (a table without one: derived from the study seed and q, qdot, or 0)."""
 
 
 NO_DISTURBANCE = DisturbanceEntry("none")
@@ -205,7 +208,7 @@ class Axes:
     initial_angles: tuple[tuple[float, float], ...] = (PAPER_ANGLES,)
     measurement_noise: tuple[NoiseEntry, ...] = (NoiseEntry(),)
     u_max: tuple[float, ...] = (math.inf,)
-    Ts: tuple[float, ...] = (1e-3,)
+    Ts: tuple[float, ...] = (float(declared(SIMULATION, "Ts", NumberKey).fixed_default()),)
     plant: tuple[str, ...] = (DEFAULT_PLANT,)
     track_limit: tuple[float, ...] = (math.inf,)
     friction: tuple[Friction, ...] = (NO_FRICTION,)
@@ -669,10 +672,9 @@ def _angles(where: Where, value: Any) -> tuple[float, float]:
 
 def _noise(where: Where, value: Any, seed: int) -> NoiseEntry:
     table = check_table(where, value, NOISE_KEYS)
-    q = check_number(where.key("q"), table.get("q", 0.0), minimum=0.0)
-    qdot = check_number(where.key("qdot"), table.get("qdot", 0.0), minimum=0.0)
-    if "seed" in table:
-        noise_seed = check_int(where.key("seed"), table["seed"], minimum=0, maximum=MAX_SEED)
-    else:
+    q = declared(NOISE, "q", NumberKey).parse(where, table)
+    qdot = declared(NOISE, "qdot", NumberKey).parse(where, table)
+    noise_seed = declared(NOISE, "seed", NumberKey).parse(where, table)
+    if noise_seed is None:
         noise_seed = derive_seed(seed, f"measurement_noise:{q!r}:{qdot!r}") if q or qdot else 0
     return NoiseEntry(q, qdot, noise_seed)

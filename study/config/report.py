@@ -1,17 +1,10 @@
 """The ``[report]`` table of a study config: how the report of the study is written.
 
-==============  ==========================================================================
-key             meaning
-==============  ==========================================================================
-title           the report's title (default ``"Study report: <study name>"``)
-reference       the controller label the paired comparisons are made against (default: the
-                first controller of the study)
-equivalence     practical-equivalence margin: a paired median ratio within 1 ± this is a
-                tie (default 0.01, in [0, 0.5))
-within_cell     names of ``[axes]`` entries whose values are repeats within one
-                independent unit (e.g. ``["initial_angles"]``), not independent
-                scenarios (default: none)
-==============  ==========================================================================
+Its keys — ``title``, ``reference`` (the controller label the paired comparisons are made
+against), ``equivalence`` (the practical-equivalence margin) and ``within_cell`` (``[axes]``
+entries whose values repeat within one independent unit) — are declared, with their types,
+bounds and defaults, in :data:`study.config.declarations.REPORT` (the config reference renders
+them).
 
 The table changes no run: it is recorded in the manifest (:mod:`study.store.manifest_record`) and
 read back by :mod:`reports.data.manifest`; a manifest without it gets :func:`default_report`.
@@ -19,12 +12,13 @@ read back by :mod:`reports.data.manifest`; a manifest without it gets :func:`def
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from study.config.validation import Where, check_list, check_string, check_table, check_unique
+from study.config.declarations import REPORT, declared
+from study.config.keys import ListKey, NumberKey, StringKey
+from study.config.validation import Where, check_string, check_table, check_unique
 
 __all__ = [
     "DEFAULT_EQUIVALENCE",
@@ -35,12 +29,14 @@ __all__ = [
     "parse_report",
 ]
 
-REPORT_KEYS = ("title", "reference", "equivalence", "within_cell")
-"""Keys of the ``[report]`` table."""
-DEFAULT_EQUIVALENCE = 0.01
-"""Default practical-equivalence margin (±1 %)."""
-MAX_EQUIVALENCE = 0.5
-"""The margin is below this (a ratio within 1 ± 0.5 is no longer "practically equal")."""
+REPORT_KEYS = tuple(REPORT)
+"""Keys of the ``[report]`` table (:data:`study.config.declarations.REPORT`)."""
+_EQUIVALENCE = declared(REPORT, "equivalence", NumberKey)
+DEFAULT_EQUIVALENCE = float(_EQUIVALENCE.fixed_default())
+"""Default practical-equivalence margin (±1 %), as declared."""
+MAX_EQUIVALENCE = float(_EQUIVALENCE.maximum or 0.0)
+"""The margin is below this (a ratio within 1 ± 0.5 is no longer "practically equal"), as
+declared."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +50,7 @@ class ReportConfig:
     reference : str
         Controller label the paired comparisons are made against.
     equivalence : float
-        Practical-equivalence margin, in [0, 0.5).
+        Practical-equivalence margin (its bounds: the declaration).
     within_cell : tuple of str
         ``[axes]`` names whose values repeat within one independent unit.
     """
@@ -113,33 +109,21 @@ def parse_report(
     """
     table = check_table(where, value, REPORT_KEYS)
     default = default_report(name, labels)
-    title = check_string(where.key("title"), table.get("title", default.title))
+    title = declared(REPORT, "title", StringKey).parse(where, table, fallback=default.title)
     reference = default.reference
     if "reference" in table:
-        reference = check_string(where.key("reference"), table["reference"])
+        reference = declared(REPORT, "reference", StringKey).parse(where, table)
         if reference not in labels:
             raise where.key("reference").error(
                 reference, f"a controller label of the study ({', '.join(map(repr, labels))})"
             )
-    equivalence = _margin(where.key("equivalence"), table.get("equivalence", DEFAULT_EQUIVALENCE))
+    equivalence = declared(REPORT, "equivalence", NumberKey).parse(where, table)
     within = tuple(
         _axis(where.key("within_cell").index(i), item, axes)
-        for i, item in enumerate(
-            check_list(where.key("within_cell"), table.get("within_cell", []), non_empty=False)
-        )
+        for i, item in enumerate(declared(REPORT, "within_cell", ListKey).parse(where, table))
     )
     check_unique(where.key("within_cell"), within)
     return ReportConfig(title, reference, equivalence, within)
-
-
-def _margin(where: Where, value: Any) -> float:
-    rule = f"a number ≥ 0 and < {MAX_EQUIVALENCE:g} (a ratio margin: 0.01 is ±1 %)"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise where.error(value, rule)
-    number = float(value)
-    if math.isnan(number) or not 0.0 <= number < MAX_EQUIVALENCE:
-        raise where.error(value, rule)
-    return number
 
 
 def _axis(where: Where, value: Any, axes: Sequence[str] | None) -> str:

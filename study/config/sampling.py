@@ -16,10 +16,11 @@ for bit) over these dimensions, each a declared range ``[low, high]`` (equal end
     q1_0 = [-0.5, 0.5]              # initial angles, rad
     q2_0 = [-0.5, 0.5]
 
-Dimensions left out keep the value of :data:`FIXED` (the nominal plant, no disturbance, the
-paper's initial angles). Each draw becomes an explicit scenario (``study.config.axes.
-ExplicitScenario``) labelled ``mc-0000``, ``mc-0001``, … run by every controller, so the
-scenario expansion and the run ids need nothing new.
+Dimensions left out keep their declared default (the nominal plant, no disturbance, the
+paper's initial angles); every key's type, bounds and default is declared once, in
+:data:`study.config.declarations.SAMPLING`. Each draw becomes an explicit scenario
+(``study.config.axes.ExplicitScenario``) labelled ``mc-0000``, ``mc-0001``, … run by every
+controller, so the scenario expansion and the run ids need nothing new.
 """
 
 from __future__ import annotations
@@ -37,7 +38,9 @@ from study.config.axes import (
     MassEntry,
     NoiseEntry,
 )
-from study.config.validation import MAX_RUNS, MAX_SEED, Where, check_int, check_number, check_table
+from study.config.declarations import SAMPLING, declared, sampling_ranges
+from study.config.keys import NumberKey
+from study.config.validation import Where, check_table
 
 __all__ = [
     "DIMENSIONS",
@@ -49,30 +52,15 @@ __all__ = [
 ]
 
 DIMENSIONS: dict[str, tuple[str, float, float]] = {
-    "m0": ("carriage-mass factor", 0.0, math.inf),
-    "m1": ("pendulum-mass factor", 0.0, math.inf),
-    "l": ("length factor", 0.0, math.inf),
-    "amplitude": ("disturbance amplitude, N·m", 0.0, math.inf),
-    "frequency": ("disturbance frequency, Hz", 0.0, math.inf),
-    "phase": ("disturbance phase, rad", -2 * math.pi, 2 * math.pi),
-    "q1_0": ("initial angle q1, rad", -math.pi / 2, math.pi / 2),
-    "q2_0": ("initial angle q2, rad", -math.pi / 2, math.pi / 2),
+    name: (key.described, float(key.minimum or 0.0), float(key.maximum or 0.0))
+    for name, key in sampling_ranges().items()
 }
-"""Sampled dimension → (meaning, smallest and largest allowed value)."""
+"""Sampled dimension → (meaning, smallest and largest allowed value), as declared."""
 
-FIXED = {
-    "m0": 1.0,
-    "m1": 1.0,
-    "l": 1.0,
-    "amplitude": 0.0,
-    "frequency": 0.5,
-    "phase": 0.0,
-    "q1_0": 0.2,
-    "q2_0": 0.2,
-}
-"""Value of a dimension that the ``[sampling]`` table does not name."""
+FIXED = {name: float(key.default) for name, key in sampling_ranges().items()}
+"""Value of a dimension that the ``[sampling]`` table does not name, as declared."""
 
-SAMPLING_KEYS = ("n", "seed", *DIMENSIONS)
+SAMPLING_KEYS = tuple(SAMPLING)
 """The keys a ``[sampling]`` table accepts."""
 
 LABEL = "mc-{:04d}"
@@ -88,17 +76,19 @@ class SamplingConfig:
 
     def draws(self) -> np.ndarray:
         """The (n, 8) array of draws, columns in :data:`DIMENSIONS` order (seeded LHS)."""
+        dimensions = sampling_ranges()
+        order = list(dimensions)
         sampled = [(k, lo, hi) for k, lo, hi in self.ranges if hi > lo]
-        values = np.tile([FIXED[k] for k in DIMENSIONS], (self.n, 1))
+        values = np.tile([float(key.default) for key in dimensions.values()], (self.n, 1))
         for k, lo, _ in self.ranges:
-            values[:, list(DIMENSIONS).index(k)] = lo
+            values[:, order.index(k)] = lo
         if sampled:
             unit = qmc.LatinHypercube(d=len(sampled), seed=np.random.default_rng(self.seed))
             scaled = qmc.scale(
                 unit.random(self.n), [lo for _, lo, _ in sampled], [hi for _, _, hi in sampled]
             )
             for j, (k, _, _) in enumerate(sampled):
-                values[:, list(DIMENSIONS).index(k)] = scaled[:, j]
+                values[:, order.index(k)] = scaled[:, j]
         return values
 
 
@@ -122,33 +112,14 @@ def parse_sampling(where: Where, value: Any) -> SamplingConfig:
         On an unknown key, a missing ``n``, a range that is not ``[low, high]`` with
         low ≤ high inside the dimension's allowed interval.
     """
-    table = check_table(where, value, SAMPLING_KEYS, required=("n",))
-    n = check_int(where.key("n"), table["n"], minimum=1, maximum=MAX_RUNS)
-    seed = check_int(where.key("seed"), table.get("seed", 0), minimum=0, maximum=MAX_SEED)
+    table = check_table(where, value, tuple(SAMPLING), required=("n",))
+    n = declared(SAMPLING, "n", NumberKey).parse(where, table)
+    seed = declared(SAMPLING, "seed", NumberKey).parse(where, table)
     ranges = []
-    for key, (meaning, smallest, largest) in DIMENSIONS.items():
-        if key not in table:
-            continue
-        at = where.key(key)
-        item = table[key]
-        if not isinstance(item, list) or len(item) != 2:
-            raise at.error(item, f"a range [low, high] of the {meaning}")
-        strict = smallest == 0.0 and key in ("m0", "m1", "l")
-        angle = key in ("q1_0", "q2_0")  # an initial angle: in (−π/2, π/2), both ends open
-        low, high = (
-            check_number(
-                at.index(i),
-                item[i],
-                minimum=smallest,
-                maximum=largest,
-                exclusive=strict or angle,
-                exclusive_max=angle,
-            )
-            for i in (0, 1)
-        )
-        if low > high:
-            raise at.error(item, f"[low, high] with low ≤ high ({meaning})")
-        ranges.append((key, low, high))
+    for name, key in sampling_ranges().items():
+        bounds = key.parse(where, table)
+        if bounds is not None:
+            ranges.append((name, *bounds))
     return SamplingConfig(n=n, seed=seed, ranges=tuple(ranges))
 
 
@@ -165,7 +136,7 @@ def sampled_scenarios(sampling: SamplingConfig, Ts: float) -> tuple[ExplicitScen
     -------
     tuple of ExplicitScenario
     """
-    keys = list(DIMENSIONS)
+    keys = list(sampling_ranges())
     scenarios = []
     for i, row in enumerate(sampling.draws()):
         v = dict(zip(keys, (float(x) for x in row), strict=True))

@@ -1,20 +1,22 @@
 """Every table and key of a study config, with its type, default and meaning, declared once.
 
 The parsers (:mod:`study.config.study_config`, :mod:`study.config.axes`,
-:mod:`study.config.controllers`) validate; this module describes. ``tests/test_config_schema.py``
-holds the two to the same keys (each parser's key tuple against the table here), and the
-documentation renders :data:`SCHEMA` with :func:`render_rst`, so the reference cannot drift from the
-code.
+:mod:`study.config.controllers`) validate; this module describes. A table of
+:data:`~study.config.declarations.DECLARED` is described from its keys' declarations (type,
+bounds, default, meaning and unit, which the parser reads too); the others' keys are written
+here. ``tests/test_config_schema.py`` holds the two to the same keys (each parser's key tuple
+against the table here), and the documentation renders :func:`schema` with :func:`render_rst`,
+so the reference cannot drift from the code.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
-from study.config.keys import SIMULATION_NUMBERS, NumberKey
-from study.config.validation import MAX_COMPONENTS, MAX_RUNS
+from study.config.declarations import DECLARED
+from study.config.keys import DeclaredKey, RangeKey
+from study.config.validation import MAX_COMPONENTS
 
 __all__ = [
     "SCHEMA",
@@ -52,11 +54,20 @@ class ConfigTable:
         return tuple(key.name for key in self.keys)
 
 
-def declared_key(key: NumberKey) -> ConfigKey:
-    """The schema entry of a key declared in :mod:`study.config.keys`: its type and bounds,
-    default and meaning (with its unit) from the one declaration."""
-    meaning = key.meaning if not key.unit else f"{key.meaning.rstrip('.')}, {key.unit}."
+def declared_key(key: DeclaredKey) -> ConfigKey:
+    """The schema entry of a key declared in :mod:`study.config.declarations`: its type and
+    bounds, default and meaning (with its unit) from the one declaration."""
+    if isinstance(key, RangeKey):
+        meaning = f"Range of the {key.described}."
+    else:
+        meaning = key.meaning if not key.unit else f"{key.meaning.rstrip('.')}, {key.unit}."
     return ConfigKey(key.name, key.type_text(), key.default_text(), meaning)
+
+
+def _declared(path: str, form: str, meaning: str) -> ConfigTable:
+    """A table whose every key is declared (:data:`~study.config.declarations.DECLARED`),
+    described from the declarations as they are now."""
+    return ConfigTable(path, form, meaning, tuple(map(declared_key, DECLARED[path].values())))
 
 
 K = ConfigKey
@@ -80,22 +91,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("report", "table", "{}", "Title, reference controller and statistics of the report."),
         ),
     ),
-    ConfigTable(
-        "study",
-        "table",
-        "The study as a whole.",
-        (
-            K("name", "string", "the file's stem", "Name of the study, shown in reports."),
-            K("description", "string", '""', "One line describing the study."),
-            K(
-                "seed",
-                "int in [0, 2⁶³)",
-                "0",
-                "Seed from which every random seed not given is derived "
-                "(noise disturbances, measurement noise), by content, not by position.",
-            ),
-        ),
-    ),
+    _declared("study", "table", "The study as a whole."),
     ConfigTable(
         "controllers",
         "array of tables",
@@ -139,33 +135,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             ),
         ),
     ),
-    ConfigTable(
-        "simulation",
-        "table",
-        "The sampled-data loop of every run.",
-        (
-            *(declared_key(key) for key in SIMULATION_NUMBERS.values()),
-            K(
-                "reference",
-                '"paper", "exciting", "plant" or table',
-                '"paper"',
-                "The reference: ``plant``, each run's plant's own default reference (the arm's "
-                "q_d = (30° (1 − cos 2πt), 45° (1 − cos 2πt)); the catalogue lists every plant's); "
-                "the paper's printed "
-                "q_d = ((π/15) sin t, (π/10) cos t); the exciting multisine for identification, "
-                "q_d1 = 0.16 sin(0.7 t) + 0.10 sin(1.9 t + π/3) + 0.07 sin(3.7 t + 2π/3), "
-                "q_d2 = 0.15 sin(0.9 t + π/2) + 0.09 sin(2.3 t + 5π/6) + 0.06 sin(4.3 t + π/6) "
-                "rad (peaks over 0–20 s: |q_d| 0.301 rad, |q̇_d| 0.551 rad/s, |q̈_d| 1.65 rad/s²); "
-                "or a sinusoid or multisine table (below).",
-            ),
-            K(
-                "tail_start",
-                "number in [0, T]",
-                "T/2",
-                "Start of the tail window of the tail metrics, s.",
-            ),
-        ),
-    ),
+    _declared("simulation", "table", "The sampled-data loop of every run."),
     ConfigTable(
         "simulation.reference",
         "table",
@@ -199,35 +169,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("offset", "pair of numbers", "[0, 0]", "Offsets, rad (a multisine: default [0, 0])."),
         ),
     ),
-    ConfigTable(
-        "metrics",
-        "table",
-        "Options of the per-run metrics.",
-        (
-            K("settle_band", "number > 0", "0.02", "Band of the settling time, rad."),
-            K(
-                "chatter_cutoff_hz",
-                "number > 0",
-                "25.0",
-                "Cut-off above which the spectrum of u counts as chattering, Hz.",
-            ),
-            K(
-                "track_band",
-                "number > 0",
-                "0.05",
-                "A run *tracks* when it succeeds and "
-                "max |e_i| ≤ track_band over the whole tail, rad.",
-            ),
-            K(
-                "learning",
-                "bool",
-                "false",
-                "Replay each run of a controller that learns a model (afsmc, afsmc-cl) for the "
-                "learning metrics: f_error_ratio, gain_error_ratio, gain_mismatch_ratio, "
-                "learned_share and the basis norms xi_f_min/mean, xi_g_min/mean.",
-            ),
-        ),
-    ),
+    _declared("metrics", "table", "Options of the per-run metrics."),
     ConfigTable(
         "axes",
         "table",
@@ -478,21 +420,11 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("q2", _NUMBERS, "required", "Initial q2 values, rad."),
         ),
     ),
-    ConfigTable(
+    _declared(
         "axes.measurement_noise",
         "array of tables",
         "Additive Gaussian noise on the "
         "measured state; also the form of a scenario's ``measurement_noise``.",
-        (
-            K("q", "number ≥ 0", "0", "Standard deviation on the angles, rad."),
-            K("qdot", "number ≥ 0", "0", "Standard deviation on the rates, rad/s."),
-            K(
-                "seed",
-                "int in [0, 2⁶³)",
-                "derived",
-                "Seed (default: from the study seed and q, qdot).",
-            ),
-        ),
     ),
     ConfigTable(
         "scenarios",
@@ -546,98 +478,30 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
         ),
     ),
-    ConfigTable(
+    _declared(
         "sampling",
         "table",
         "Monte Carlo scenarios: ``n`` seeded Latin-hypercube draws over the ranges given, "
         "each run by every controller as an explicit scenario ``mc-0000``, ``mc-0001``, …; a "
         "dimension not named keeps its nominal value.",
-        (
-            K(
-                "n",
-                f"int in [1, {MAX_RUNS:,}]",
-                "required",
-                "Number of draws (at most the runs a study may have without ``--max-runs``).",
-            ),
-            K("seed", "int in [0, 2⁶³)", "0", "Seed of the Latin hypercube."),
-            K("m0", "[low, high]", "1", "Range of the carriage-mass factor."),
-            K("m1", "[low, high]", "1", "Range of the pendulum-mass factor."),
-            K("l", "[low, high]", "1", "Range of the length factor."),
-            K(
-                "amplitude",
-                "[low, high]",
-                "0",
-                "Range of the sinusoidal disturbance amplitude, N·m.",
-            ),
-            K("frequency", "[low, high]", "0.5", "Range of its frequency, Hz."),
-            K("phase", "[low, high]", "0", "Range of its phase, rad."),
-            K("q1_0", "[low, high]", "0.2", "Range of q1(0), rad, in (−π/2, π/2)."),
-            K("q2_0", "[low, high]", "0.2", "Range of q2(0), rad, in (−π/2, π/2)."),
-        ),
     ),
-    ConfigTable(
-        "output",
-        "table",
-        "What is stored of each run.",
-        (
-            K(
-                "store_every",
-                "int in [1, T / Ts]",
-                "10",
-                "Store every n-th sample of the time series (at most the samples of a run, "
-                "T / Ts; the default is 10, or T / Ts if fewer).",
-            ),
-            K("timeseries", "bool", "true", "Store the time series at all."),
-            K("full_nominal", "bool", "true", "Also store the nominal runs at full rate."),
-        ),
-    ),
-    ConfigTable(
+    _declared("output", "table", "What is stored of each run."),
+    _declared(
         "report",
         "table",
         "How the report of the study is written (it changes no run; the manifest records it).",
-        (
-            K("title", "string", '"Study report: <study name>"', "Title of the report."),
-            K(
-                "reference",
-                "controller label",
-                "the first controller",
-                "The controller the paired comparisons of the report are made against "
-                "(one of the study's labels).",
-            ),
-            K(
-                "equivalence",
-                "number in [0, 0.5)",
-                "0.01",
-                "Practical-equivalence margin: a paired median ratio within 1 ± this is a tie.",
-            ),
-            K(
-                "within_cell",
-                "list of axis names",
-                "[]",
-                "Axes of ``[axes]`` (e.g. ``initial_angles``) whose values are repeats within "
-                "one independent unit rather than independent scenarios.",
-            ),
-        ),
     ),
 )
 """The tables of a study config, in the order of the reference."""
 
 
 def schema() -> tuple[ConfigTable, ...]:
-    """:data:`SCHEMA` with every key declared in :mod:`study.config.keys` described from its
-    declaration as it is now (the parser reads the same declaration)."""
-    declared = {f"simulation.{name}": key for name, key in SIMULATION_NUMBERS.items()}
-
-    def fresh(table: ConfigTable) -> ConfigTable:
-        keys = tuple(
-            declared_key(declared[f"{table.path}.{key.name}"])
-            if f"{table.path}.{key.name}" in declared
-            else key
-            for key in table.keys
-        )
-        return dataclasses.replace(table, keys=keys)
-
-    return tuple(fresh(table) for table in SCHEMA)
+    """:data:`SCHEMA` with every declared table described from its declarations as they are
+    now (the parser reads the same declarations)."""
+    return tuple(
+        _declared(table.path, table.form, table.meaning) if table.path in DECLARED else table
+        for table in SCHEMA
+    )
 
 
 def schema_table(path: str) -> ConfigTable:

@@ -37,21 +37,17 @@ from study.config.axes import (
     parse_scenarios,
 )
 from study.config.controllers import ControllerEntry, parse_controllers
-from study.config.keys import SIMULATION_NUMBERS
+from study.config.declarations import METRICS, OUTPUT, SIMULATION, STUDY, declared
+from study.config.keys import BoolKey, NumberKey, StringKey
 from study.config.report import REPORT_KEYS, ReportConfig, parse_report
 from study.config.sampling import parse_sampling, sampled_scenarios
 from study.config.validation import (
     MAX_FILE_BYTES,
-    MAX_SEED,
-    MAX_TEXT,
     ConfigError,
     Where,
-    check_bool,
-    check_int,
     check_number,
     check_pair,
     check_run_length,
-    check_string,
     check_table,
     parse_toml,
     read_text_file,
@@ -94,20 +90,20 @@ SECTIONS = (
     "output",
     "report",
 )
-STUDY_KEYS = ("name", "description", "seed")
-SIMULATION_KEYS = ("T", "Ts", "substeps", "reference", "tail_start")
+STUDY_KEYS = tuple(STUDY)
+SIMULATION_KEYS = tuple(SIMULATION)
 REFERENCE_KEYS = ("amplitude", "omega", "phase", "offset")
-METRICS_KEYS = ("settle_band", "chatter_cutoff_hz", "track_band", "learning")
-OUTPUT_KEYS = ("store_every", "timeseries", "full_nominal")
+METRICS_KEYS = tuple(METRICS)
+OUTPUT_KEYS = tuple(OUTPUT)
 
 
 @dataclass(frozen=True)
 class SimulationConfig:
     """``[simulation]``: duration, base sample time, RK4 sub-steps, reference, metric tail."""
 
-    T: float = SIMULATION_NUMBERS["T"].default
-    Ts: float = SIMULATION_NUMBERS["Ts"].default
-    substeps: int = int(SIMULATION_NUMBERS["substeps"].default)
+    T: float = float(declared(SIMULATION, "T", NumberKey).fixed_default())
+    Ts: float = float(declared(SIMULATION, "Ts", NumberKey).fixed_default())
+    substeps: int = int(declared(SIMULATION, "substeps", NumberKey).fixed_default())
     reference: Reference | None = PAPER_REFERENCE
     """The study's reference; None (``reference = "plant"``): each run's plant's own."""
     tail_start: float | None = None
@@ -120,7 +116,7 @@ class MetricsConfig:
     settle_band: float | None = None
     chatter_cutoff_hz: float | None = None
     track_band: float | None = None
-    learning: bool = False
+    learning: bool = declared(METRICS, "learning", BoolKey).default
     """Replay every run of a controller with an estimate probe for the learning metrics
     (:mod:`study.sim.learning_metrics`)."""
 
@@ -129,9 +125,9 @@ class MetricsConfig:
 class OutputConfig:
     """``[output]``: time-series decimation and what to store."""
 
-    store_every: int = 10
-    timeseries: bool = True
-    full_nominal: bool = True
+    store_every: int = int(declared(OUTPUT, "store_every", NumberKey).fixed_default())
+    timeseries: bool = declared(OUTPUT, "timeseries", BoolKey).default
+    full_nominal: bool = declared(OUTPUT, "full_nominal", BoolKey).default
 
 
 @dataclass(frozen=True)
@@ -275,15 +271,11 @@ def parse_config(
         ) from None
     top = Where(file, "")
     check_table(top, data, SECTIONS, required=("controllers",))
-    study = check_table(top.key("study"), data.get("study", {}), STUDY_KEYS)
-    name = check_string(top.key("study.name"), study.get("name", Path(file).stem or "study"))
-    description = check_string(
-        top.key("study.description"),
-        study.get("description", ""),
-        non_empty=False,
-        max_length=MAX_TEXT,
-    )
-    seed = check_int(top.key("study.seed"), study.get("seed", 0), minimum=0, maximum=MAX_SEED)
+    at = top.key("study")
+    study = check_table(at, data.get("study", {}), STUDY_KEYS)
+    name = declared(STUDY, "name", StringKey).parse(at, study, fallback=Path(file).stem or "study")
+    description = declared(STUDY, "description", StringKey).parse(at, study)
+    seed = declared(STUDY, "seed", NumberKey).parse(at, study)
     simulation = _simulation(top.key("simulation"), data.get("simulation", {}))
     controllers = parse_controllers(top.key("controllers"), data["controllers"], check_controllers)
     labels = tuple(entry.label for entry in controllers)
@@ -346,29 +338,21 @@ def _offending_line(text: str, message: str) -> str:
 
 def _simulation(where: Where, value: Any) -> SimulationConfig:
     table = check_table(where, value, SIMULATION_KEYS)
-    numbers = SIMULATION_NUMBERS  # each key's default and bounds, declared once
-    T = numbers["T"].parse(where, table)
-    Ts = numbers["Ts"].parse(where, table, maximum=T)
-    substeps = numbers["substeps"].parse(where, table)
+    T = declared(SIMULATION, "T", NumberKey).parse(where, table)
+    Ts = declared(SIMULATION, "Ts", NumberKey).parse(where, table, maximum=T)
+    substeps = declared(SIMULATION, "substeps", NumberKey).parse(where, table)
     check_run_length(where.key("Ts"), T, Ts)
     check_run_length(where.key("substeps"), T, Ts, substeps)
-    tail = table.get("tail_start")
-    tail_start = (
-        None
-        if tail is None
-        else check_number(where.key("tail_start"), tail, minimum=0.0, maximum=T)
-    )
+    tail_start = declared(SIMULATION, "tail_start", NumberKey).parse(where, table, maximum=T)
+    reference = declared(SIMULATION, "reference", StringKey).value(table)
     return SimulationConfig(
-        T,
-        Ts,
-        substeps,
-        _reference(where.key("reference"), table.get("reference", "paper")),
-        tail_start,
+        T, Ts, substeps, _reference(where.key("reference"), reference), tail_start
     )
 
 
 REFERENCES: dict[str, Reference] = {"paper": PAPER_REFERENCE, "exciting": EXCITING_REFERENCE}
-"""The bundled references ``[simulation] reference`` names."""
+"""The bundled references ``[simulation] reference`` names (its declared choices besides
+``plant``)."""
 _MULTISINE_KEYS = ("amplitude", "omega", "phase")
 
 
@@ -460,12 +444,13 @@ def _channel_lists(
 
 
 def _metrics(where: Where, value: Any) -> MetricsConfig:
-    table = dict(check_table(where, value, METRICS_KEYS))
-    learning = check_bool(where.key("learning"), table.pop("learning", False))
-    options = {
-        key: check_number(where.key(key), table[key], minimum=0.0, exclusive=True) for key in table
-    }
-    return MetricsConfig(**options, learning=learning)
+    table = check_table(where, value, METRICS_KEYS)
+    return MetricsConfig(
+        settle_band=declared(METRICS, "settle_band", NumberKey).parse(where, table),
+        chatter_cutoff_hz=declared(METRICS, "chatter_cutoff_hz", NumberKey).parse(where, table),
+        track_band=declared(METRICS, "track_band", NumberKey).parse(where, table),
+        learning=declared(METRICS, "learning", BoolKey).parse(where, table),
+    )
 
 
 def check_learning_sensor(
@@ -500,12 +485,11 @@ def _output(where: Where, value: Any, simulation: SimulationConfig) -> OutputCon
     table = check_table(where, value, OUTPUT_KEYS)
     samples = max(1, math.floor(simulation.T / simulation.Ts))  # ≤ MAX_SAMPLES (checked)
     return OutputConfig(
-        store_every=check_int(
-            where.key("store_every"),
-            table.get("store_every", min(10, samples)),
-            minimum=1,
+        store_every=declared(OUTPUT, "store_every", NumberKey).parse(
+            where,
+            table,
             maximum=samples,  # the samples of a run, T / Ts
         ),
-        timeseries=check_bool(where.key("timeseries"), table.get("timeseries", True)),
-        full_nominal=check_bool(where.key("full_nominal"), table.get("full_nominal", True)),
+        timeseries=declared(OUTPUT, "timeseries", BoolKey).parse(where, table),
+        full_nominal=declared(OUTPUT, "full_nominal", BoolKey).parse(where, table),
     )

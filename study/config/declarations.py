@@ -1,0 +1,267 @@
+"""Every declared key of a study config, table by table (the kinds: :mod:`study.config.keys`).
+
+Each table is a dict from key name to declaration, in the order of the reference; the parser
+reads each key through its declaration and looks the dict up when it parses (a test may
+replace one), the schema (:mod:`study.config.schema`) describes each key from it, and the
+parser's key tuples (``SIMULATION_KEYS`` …) are the dicts' keys. :data:`DECLARED` holds the
+tables by their dotted path; every key of those tables is declared here and nowhere else
+(``tests/test_config_keys.py``).
+
+``[metrics]``'s numbers default to None: :func:`study.sim.metrics.compute_metrics` applies its
+own defaults (the run ids record None), and the layers keep ``study.config`` from importing
+``study.sim``; their ``absent`` words are held equal to those defaults by a test.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TypeVar
+
+from study.config.keys import (
+    BoolKey,
+    DeclaredKey,
+    ListKey,
+    NumberKey,
+    RangeKey,
+    StringKey,
+)
+from study.config.validation import MAX_RUNS, MAX_SEED, MAX_SUBSTEPS, MAX_TEXT
+
+__all__ = [
+    "DECLARED",
+    "METRICS",
+    "NOISE",
+    "OUTPUT",
+    "REFERENCE_CHOICES",
+    "REPORT",
+    "SAMPLING",
+    "SIMULATION",
+    "STUDY",
+    "declared",
+    "sampling_ranges",
+]
+
+
+def _table(*keys: DeclaredKey) -> dict[str, DeclaredKey]:
+    return {key.name: key for key in keys}
+
+
+def _seed(meaning: str, default: int | None = 0, absent: str = "") -> NumberKey:
+    return NumberKey(
+        "seed", default, meaning, minimum=0, maximum=MAX_SEED, integer=True, absent=absent
+    )
+
+
+STUDY = _table(
+    StringKey("name", None, "Name of the study, shown in reports.", absent="the file's stem"),
+    StringKey(
+        "description", "", "One line describing the study.", non_empty=False, max_length=MAX_TEXT
+    ),
+    _seed(
+        "Seed from which every random seed not given is derived "
+        "(noise disturbances, measurement noise), by content, not by position."
+    ),
+)
+"""``[study]``."""
+
+REFERENCE_CHOICES = ("paper", "exciting", "plant")
+"""The words ``[simulation] reference`` takes (else a table)."""
+
+SIMULATION = _table(
+    NumberKey("T", 20.0, "Duration of a run (the paper: 20).", "s", 0.0, exclusive=True),
+    NumberKey(
+        "Ts",
+        1e-3,
+        "Controller sample period (zero-order hold).",
+        "s",
+        0.0,
+        exclusive=True,
+        maximum_key="T",
+    ),
+    NumberKey(
+        "substeps",
+        1,
+        "RK4 steps of the plant per sample.",
+        minimum=1,
+        maximum=MAX_SUBSTEPS,
+        integer=True,
+    ),
+    StringKey(
+        "reference",
+        "paper",
+        "The reference: ``plant``, each run's plant's own default reference (the arm's "
+        "q_d = (30° (1 − cos 2πt), 45° (1 − cos 2πt)); the catalogue lists every plant's); "
+        "the paper's printed "
+        "q_d = ((π/15) sin t, (π/10) cos t); the exciting multisine for identification, "
+        "q_d1 = 0.16 sin(0.7 t) + 0.10 sin(1.9 t + π/3) + 0.07 sin(3.7 t + 2π/3), "
+        "q_d2 = 0.15 sin(0.9 t + π/2) + 0.09 sin(2.3 t + 5π/6) + 0.06 sin(4.3 t + π/6) "
+        "rad (peaks over 0–20 s: |q_d| 0.301 rad, |q̇_d| 0.551 rad/s, |q̈_d| 1.65 rad/s²); "
+        "or a sinusoid or multisine table (below).",
+        choices=REFERENCE_CHOICES,
+        or_table=True,
+    ),
+    NumberKey(
+        "tail_start",
+        None,
+        "Start of the tail window of the tail metrics.",
+        "s",
+        0.0,
+        maximum_key="T",
+        absent="T/2",
+    ),
+)
+"""``[simulation]``."""
+
+METRICS = _table(
+    NumberKey(
+        "settle_band",
+        None,
+        "Band of the settling time.",
+        "rad",
+        0.0,
+        exclusive=True,
+        absent="0.02",
+    ),
+    NumberKey(
+        "chatter_cutoff_hz",
+        None,
+        "Cut-off above which the spectrum of u counts as chattering.",
+        "Hz",
+        0.0,
+        exclusive=True,
+        absent="25.0",
+    ),
+    NumberKey(
+        "track_band",
+        None,
+        "A run *tracks* when it succeeds and max |e_i| ≤ track_band over the whole tail.",
+        "rad",
+        0.0,
+        exclusive=True,
+        absent="0.05",
+    ),
+    BoolKey(
+        "learning",
+        False,
+        "Replay each run of a controller that learns a model (afsmc, afsmc-cl) for the "
+        "learning metrics: f_error_ratio, gain_error_ratio, gain_mismatch_ratio, "
+        "learned_share and the basis norms xi_f_min/mean, xi_g_min/mean.",
+    ),
+)
+"""``[metrics]`` (its numbers' None: :func:`study.sim.metrics.compute_metrics`'s default)."""
+
+OUTPUT = _table(
+    NumberKey(
+        "store_every",
+        10,
+        "Store every n-th sample of the time series (at most the samples of a run, "
+        "T / Ts; the default is 10, or T / Ts if fewer).",
+        minimum=1,
+        maximum_key="T / Ts",
+        integer=True,
+        capped=True,
+    ),
+    BoolKey("timeseries", True, "Store the time series at all."),
+    BoolKey("full_nominal", True, "Also store the nominal runs at full rate."),
+)
+"""``[output]``."""
+
+REPORT = _table(
+    StringKey("title", None, "Title of the report.", absent='"Study report: <study name>"'),
+    StringKey(
+        "reference",
+        None,
+        "The controller the paired comparisons of the report are made against "
+        "(one of the study's labels).",
+        kind="controller label",
+        absent="the first controller",
+    ),
+    NumberKey(
+        "equivalence",
+        0.01,
+        "Practical-equivalence margin: a paired median ratio within 1 ± this is a tie.",
+        minimum=0.0,
+        maximum=0.5,
+        exclusive_max=True,
+    ),
+    ListKey(
+        "within_cell",
+        "Axes of ``[axes]`` (e.g. ``initial_angles``) whose values are repeats within "
+        "one independent unit rather than independent scenarios.",
+        "list of axis names",
+    ),
+)
+"""``[report]``."""
+
+_ANGLE = math.pi / 2
+SAMPLING: dict[str, DeclaredKey] = _table(
+    NumberKey(
+        "n",
+        None,
+        "Number of draws (at most the runs a study may have without ``--max-runs``).",
+        minimum=1,
+        maximum=MAX_RUNS,
+        integer=True,
+        absent="required",
+    ),
+    _seed("Seed of the Latin hypercube."),
+    RangeKey("m0", 1, "carriage-mass factor", minimum=0.0, exclusive=True, maximum=math.inf),
+    RangeKey("m1", 1, "pendulum-mass factor", minimum=0.0, exclusive=True, maximum=math.inf),
+    RangeKey("l", 1, "length factor", minimum=0.0, exclusive=True, maximum=math.inf),
+    RangeKey(
+        "amplitude",
+        0,
+        "sinusoidal disturbance amplitude",
+        "N·m",
+        minimum=0.0,
+        maximum=math.inf,
+    ),
+    RangeKey("frequency", 0.5, "disturbance frequency", "Hz", minimum=0.0, maximum=math.inf),
+    RangeKey("phase", 0, "disturbance phase", "rad", minimum=-2 * math.pi, maximum=2 * math.pi),
+    RangeKey("q1_0", 0.2, "initial angle q1", "rad", -_ANGLE, True, _ANGLE, True),
+    RangeKey("q2_0", 0.2, "initial angle q2", "rad", -_ANGLE, True, _ANGLE, True),
+)
+"""``[sampling]``: the number of draws, their seed and the sampled dimensions (its ranges, in
+the order of the draws' columns; a dimension's default is its value when the table leaves it
+out)."""
+
+
+def sampling_ranges() -> dict[str, RangeKey]:
+    """The sampled dimensions of :data:`SAMPLING` as they are now, in order."""
+    return {name: key for name, key in SAMPLING.items() if isinstance(key, RangeKey)}
+
+
+NOISE = _table(
+    NumberKey("q", 0, "Standard deviation on the angles.", "rad", 0.0),
+    NumberKey("qdot", 0, "Standard deviation on the rates.", "rad/s", 0.0),
+    _seed("Seed (default: from the study seed and q, qdot).", None, absent="derived"),
+)
+"""``axes.measurement_noise`` (also a scenario's ``measurement_noise``)."""
+
+DECLARED: dict[str, dict[str, DeclaredKey]] = {
+    "study": STUDY,
+    "simulation": SIMULATION,
+    "metrics": METRICS,
+    "output": OUTPUT,
+    "report": REPORT,
+    "sampling": SAMPLING,
+    "axes.measurement_noise": NOISE,
+}
+"""The declared tables by dotted path: each key of each is declared above."""
+
+
+_Kind = TypeVar("_Kind", NumberKey, BoolKey, StringKey, ListKey, RangeKey)
+
+
+def declared(table: dict[str, DeclaredKey], name: str, kind: type[_Kind]) -> _Kind:
+    """The declaration of ``name`` in ``table`` as it is now, of the kind ``kind``.
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is declared as another kind (a declaration and its parser disagree).
+    """
+    key = table[name]
+    if not isinstance(key, kind):
+        raise TypeError(f"config key {name!r}: declared as {type(key).__name__}, read as {kind}")
+    return key
