@@ -14,7 +14,7 @@ import pytest
 from study.config import declarations
 from study.config.declarations import DECLARED, declared
 from study.config.keys import BoolKey, NumberKey, RangeKey, StringKey
-from study.config.schema import SCHEMA, declared_key, render_rst, schema_table
+from study.config.schema import SCHEMA, declared_key, render_rst, schema, schema_table
 from study.config.study_config import REFERENCES, ConfigError, StudyConfig, parse_config
 
 TEXT = """
@@ -139,11 +139,14 @@ def test_a_changed_default_moves_the_parser_the_schema_and_the_reference(
 def test_every_key_of_a_declared_table_comes_from_its_declaration() -> None:
     """No schema key of a declared table is written by hand (its default, type or meaning a
     second copy): a new key of such a table must be declared, or this fails."""
-    for table in SCHEMA:
+    for table in (*SCHEMA, *schema()):
         if table.path not in DECLARED:
+            assert not any(key.declared for key in table.keys), table.path
             continue
+        hand = [key.name for key in table.keys if not key.declared]
+        assert not hand, f"{table.path}: declare {hand} in study.config.declarations"
         keys = tuple(declared_key(key) for key in DECLARED[table.path].values())
-        assert table.keys == keys, f"{table.path}: declare its keys in study.config.declarations"
+        assert table.keys == keys, table.path
     assert {t.path for t in SCHEMA} >= set(DECLARED)
 
 

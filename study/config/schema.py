@@ -31,12 +31,14 @@ __all__ = [
 
 @dataclass(frozen=True)
 class ConfigKey:
-    """One key: TOML name, type, default (as written in TOML, or "required") and meaning."""
+    """One key: TOML name, type, default (as written in TOML, or "required") and meaning;
+    ``declared`` when described from its declaration (:func:`declared_key`), not written here."""
 
     name: str
     type: str
     default: str
     meaning: str
+    declared: bool = False
 
 
 @dataclass(frozen=True)
@@ -61,7 +63,7 @@ def declared_key(key: DeclaredKey) -> ConfigKey:
         meaning = f"Range of the {key.described}."
     else:
         meaning = key.meaning if not key.unit else f"{key.meaning.rstrip('.')}, {key.unit}."
-    return ConfigKey(key.name, key.type_text(), key.default_text(), meaning)
+    return ConfigKey(key.name, key.type_text(), key.default_text(), meaning, declared=True)
 
 
 def _declared(path: str, form: str, meaning: str) -> ConfigTable:
