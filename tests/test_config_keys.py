@@ -163,6 +163,23 @@ def test_the_metrics_words_are_compute_metrics_defaults() -> None:
     assert _parse().metrics.settle_band is None
 
 
+def test_the_disturbance_defaults_are_the_models() -> None:
+    """A disturbance's defaults are the model's, which applies them (the parser passes the
+    keys written on, so the run ids keep what the config wrote): the declaration reads them."""
+    from afsmc.signals.disturbances import DISTURBANCE_KINDS, Disturbance
+
+    model = Disturbance()
+    for name, key in declarations.DISTURBANCE.items():
+        if isinstance(key, NumberKey) and key.default is not None:
+            expected = getattr(model, name)
+            assert key.default == (expected[0] if key.pair else expected), name
+    kind = declared(declarations.DISTURBANCE, "kind", StringKey)
+    assert (kind.default, kind.choices) == (model.kind, DISTURBANCE_KINDS)
+    entry = _study('[axes]\ndisturbance = [{{ kind = "step", amplitude = 0.1 }}]\n', "")
+    assert entry.axes is not None
+    assert dict(entry.axes.disturbance[0].spec) == {"kind": "step", "amplitude": 0.1}
+
+
 def test_the_reference_choices_are_the_parsers() -> None:
     key = declared(declarations.SIMULATION, "reference", StringKey)
     assert set(key.choices) == {*REFERENCES, "plant"}
@@ -206,8 +223,17 @@ def test_a_changed_bound_moves_the_parser_and_the_schema(monkeypatch: pytest.Mon
             r"axes\.measurement_noise\[0\]\.q: got 0\.1, expected a number ≥ 0\.5",
             "number ≥ 0.5",
         ),
+        (
+            "axes.disturbance",
+            "components",
+            {"maximum": 8},
+            '[axes]\ndisturbance = [{ kind = "noise", amplitude = 0.1, cutoff = 5.0, '
+            "components = 9 }]",
+            r"axes\.disturbance\[0\]\.components: got 9, expected an integer ≥ 1 and ≤ 8",
+            "int in [1, 8]",
+        ),
     ],
-    ids=["report.equivalence", "sampling.phase", "axes.measurement_noise.q"],
+    ids=["report.equivalence", "sampling.phase", "axes.measurement_noise.q", "disturbance"],
 )
 def test_a_changed_bound_of_any_table_moves_its_parser_and_schema(
     monkeypatch: pytest.MonkeyPatch,

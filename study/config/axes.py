@@ -47,14 +47,11 @@ from afsmc.hardware.sensor import IDEAL_SENSOR, SENSOR_KEYS, Sensor, SensorError
 from afsmc.plants.contract import Plant
 from afsmc.plants.registry import available_plants
 from afsmc.signals.disturbances import Disturbance
-from study.config.declarations import NOISE, SIMULATION, declared
+from study.config.declarations import DISTURBANCE, NOISE, SIMULATION, declared
 from study.config.keys import NumberKey
 from study.config.validation import (
     MAX_AXIS_VALUES,
-    MAX_COMPONENTS,
-    MAX_SEED,
     Where,
-    check_int,
     check_label,
     check_list,
     check_number,
@@ -422,26 +419,17 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     label = check_label(
         where.key("label"), table.get("label", kind if isinstance(kind, str) else "disturbance")
     )
-    if "amplitude" in spec:
-        amplitude = spec["amplitude"]
-        values = amplitude if isinstance(amplitude, list) else [amplitude]
-        if not 1 <= len(values) <= 2:
-            raise where.key("amplitude").error(amplitude, "a number or a list of two numbers")
-        for j, item in enumerate(values):
-            check_number(
-                where.key("amplitude").index(j)
-                if isinstance(amplitude, list)
-                else where.key("amplitude"),
-                item,
-            )
-    for key in ("t_on", "width", "frequency", "cutoff"):
-        if key in spec:
-            check_number(where.key(key), spec[key], minimum=0.0)
-    if "phase" in spec:
-        check_number(where.key("phase"), spec["phase"])
-    for key, minimum, maximum in (("seed", 0, MAX_SEED), ("components", 1, MAX_COMPONENTS)):
-        if key in spec:
-            check_int(where.key(key), spec[key], minimum=minimum, maximum=maximum)
+    for name, key in DISTURBANCE.items():  # the keys written, by their declared rule
+        if name not in spec or not isinstance(key, NumberKey):
+            continue
+        item = spec[name]
+        if key.pair and isinstance(item, list):
+            if not 1 <= len(item) <= 2:
+                raise where.key(name).error(item, "a number or a list of two numbers")
+            for j, number in enumerate(item):
+                key.check(where.key(name).index(j), number)
+        else:
+            key.check(where.key(name), item)
     if kind == "noise" and "seed" not in spec:
         spec["seed"] = derive_seed(seed, f"disturbance:{label}")
     try:

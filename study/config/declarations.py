@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from typing import TypeVar
 
+from afsmc.signals.disturbances import DISTURBANCE_KINDS, Disturbance
 from study.config.keys import (
     BoolKey,
     DeclaredKey,
@@ -25,10 +26,11 @@ from study.config.keys import (
     RangeKey,
     StringKey,
 )
-from study.config.validation import MAX_RUNS, MAX_SEED, MAX_SUBSTEPS, MAX_TEXT
+from study.config.validation import MAX_COMPONENTS, MAX_RUNS, MAX_SEED, MAX_SUBSTEPS, MAX_TEXT
 
 __all__ = [
     "DECLARED",
+    "DISTURBANCE",
     "METRICS",
     "NOISE",
     "OUTPUT",
@@ -238,6 +240,40 @@ NOISE = _table(
 )
 """``axes.measurement_noise`` (also a scenario's ``measurement_noise``)."""
 
+_NO_DISTURBANCE = Disturbance()
+DISTURBANCE = _table(
+    StringKey("label", None, "Label in tables, unique on the axis.", absent="the kind"),
+    StringKey("kind", _NO_DISTURBANCE.kind, "The kind of disturbance.", choices=DISTURBANCE_KINDS),
+    NumberKey("amplitude", _NO_DISTURBANCE.amplitude[0], "a_i, N·m (RMS for noise).", pair=True),
+    NumberKey("t_on", _NO_DISTURBANCE.t_on, "Start of a step or impulse.", "s", 0.0),
+    NumberKey(
+        "width", _NO_DISTURBANCE.width, "Width of an impulse, s (> 0 for an impulse).", minimum=0.0
+    ),
+    NumberKey(
+        "frequency",
+        _NO_DISTURBANCE.frequency,
+        "Frequency of a sinusoid, Hz (> 0 for a sinusoid).",
+        minimum=0.0,
+    ),
+    NumberKey("phase", _NO_DISTURBANCE.phase, "Phase of a sinusoid.", "rad"),
+    NumberKey(
+        "cutoff", _NO_DISTURBANCE.cutoff, "Band limit of noise, Hz (> 0 for noise).", minimum=0.0
+    ),
+    _seed("Seed of noise (default: from the study seed and the label).", None, absent="derived"),
+    NumberKey(
+        "components",
+        _NO_DISTURBANCE.components,
+        f"Number of sinusoids summed into noise (at most {MAX_COMPONENTS}: each one "
+        "is evaluated at every RK4 stage).",
+        minimum=1,
+        maximum=MAX_COMPONENTS,
+        integer=True,
+    ),
+)
+"""``axes.disturbance`` (also a scenario's ``disturbance``). Its defaults are the model's
+(:class:`~afsmc.signals.disturbances.Disturbance`, which applies them: the parser checks the
+keys written and passes them on, so the run ids keep what the config wrote)."""
+
 DECLARED: dict[str, dict[str, DeclaredKey]] = {
     "study": STUDY,
     "simulation": SIMULATION,
@@ -246,6 +282,7 @@ DECLARED: dict[str, dict[str, DeclaredKey]] = {
     "report": REPORT,
     "sampling": SAMPLING,
     "axes.measurement_noise": NOISE,
+    "axes.disturbance": DISTURBANCE,
 }
 """The declared tables by dotted path: each key of each is declared above."""
 

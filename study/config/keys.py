@@ -108,6 +108,9 @@ class NumberKey:
     capped : bool
         The default is at most the upper bound given to :meth:`parse` (``store_every``: 10,
         or T / Ts if fewer).
+    pair : bool
+        A number or a pair of them, one per coordinate (the caller reads the pair and checks
+        each number with :meth:`check`).
     """
 
     name: str
@@ -123,10 +126,12 @@ class NumberKey:
     allow_inf: bool = False
     absent: str = ""
     capped: bool = False
+    pair: bool = False
 
     def type_text(self) -> str:
         """The key's type and bounds in words, e.g. ``"number in (0, T]"``, ``"int ≥ 1"``."""
         kind = "int" if self.integer else "number"
+        kind = f"{kind} or pair" if self.pair else kind
         high: str | None = self.maximum_key
         high_open = False
         if high is None and self.maximum is not None:
@@ -181,9 +186,30 @@ class NumberKey:
         if self.capped and default is not None and upper is not None:
             default = min(default, upper)
         value = table.get(self.name, default)
-        if value is None:
-            return None
-        at = where.key(self.name)
+        return None if value is None else self.check(where.key(self.name), value, maximum=maximum)
+
+    def check(self, at: Where, value: Any, *, maximum: float | None = None) -> Any:
+        """``value`` validated against the declared type and bounds (``at`` names it).
+
+        Parameters
+        ----------
+        at : Where
+            The value's position (e.g. ``where.key(name)``, or an item of a pair).
+        value : Any
+            The value as read from TOML.
+        maximum : float, optional
+            The value of :attr:`maximum_key`, when the declaration names one.
+
+        Returns
+        -------
+        float or int
+
+        Raises
+        ------
+        ConfigError
+            Naming the field, the value and what was expected.
+        """
+        upper = maximum if self.maximum_key is not None else self.maximum
         if self.integer:
             low = None if self.minimum is None else int(self.minimum)
             high = None if upper is None else int(upper)

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
 from study.config.declarations import DECLARED
 from study.config.keys import DeclaredKey, RangeKey
-from study.config.validation import MAX_COMPONENTS
 
 __all__ = [
     "SCHEMA",
@@ -371,34 +370,11 @@ SCHEMA: tuple[ConfigTable, ...] = (
             ),
         ),
     ),
-    ConfigTable(
+    _declared(
         "axes.disturbance",
         "array of tables",
         "One torque disturbance d(t) on "
         "(q1, q2), N·m; also the form of a scenario's ``disturbance``.",
-        (
-            K("label", "string", "the kind", "Label in tables, unique on the axis."),
-            K("kind", "string", '"none"', "none, constant, step, sinusoid, impulse or noise."),
-            K("amplitude", "number or pair", "0", "a_i, N·m (RMS for noise)."),
-            K("t_on", "number ≥ 0", "0", "Start of a step or impulse, s."),
-            K("width", "number ≥ 0", "0", "Width of an impulse, s (> 0 for an impulse)."),
-            K("frequency", "number ≥ 0", "0", "Frequency of a sinusoid, Hz (> 0 for a sinusoid)."),
-            K("phase", "number", "0", "Phase of a sinusoid, rad."),
-            K("cutoff", "number ≥ 0", "0", "Band limit of noise, Hz (> 0 for noise)."),
-            K(
-                "seed",
-                "int in [0, 2⁶³)",
-                "derived",
-                "Seed of noise (default: from the study seed and the label).",
-            ),
-            K(
-                "components",
-                f"int in [1, {MAX_COMPONENTS}]",
-                "64",
-                f"Number of sinusoids summed into noise (at most {MAX_COMPONENTS}: each one "
-                "is evaluated at every RK4 stage).",
-            ),
-        ),
     ),
     ConfigTable(
         "axes.mass",
