@@ -419,17 +419,17 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     label = check_label(
         where.key("label"), table.get("label", kind if isinstance(kind, str) else "disturbance")
     )
-    for name, key in DISTURBANCE.items():  # the keys written, by their declared rule
-        if name not in spec or not isinstance(key, NumberKey):
+    for written, key in DISTURBANCE.items():  # the keys written, by their declared rule
+        if written not in spec or not isinstance(key, NumberKey):
             continue
-        item = spec[name]
+        item = spec[written]
         if key.pair and isinstance(item, list):
             if not 1 <= len(item) <= 2:
-                raise where.key(name).error(item, "a number or a list of two numbers")
+                raise where.key(written).error(item, "a number or a list of two numbers")
             for j, number in enumerate(item):
-                key.check(where.key(name).index(j), number)
+                key.check(where.key(written).index(j), number)
         else:
-            key.check(where.key(name), item)
+            key.check(where.key(written), item)
     if kind == "noise" and "seed" not in spec:
         spec["seed"] = derive_seed(seed, f"disturbance:{label}")
     try:
