@@ -442,6 +442,12 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     return DisturbanceEntry(label, tuple(spec.items()))
 
 
+def _written(table: dict[str, Any]) -> dict[str, Any]:
+    """A hardware table's keys as written, but its label: the model's keyword arguments (the
+    model applies its own defaults, which the reference shows, to the keys left out)."""
+    return {key: item for key, item in table.items() if key != "label"}
+
+
 def _friction(where: Where, value: Any) -> Friction:
     """A friction table ``{label, viscous, coulomb, width, carriage_viscous, carriage_coulomb}``
     (:class:`~afsmc.hardware.friction.Friction`).
@@ -450,16 +456,8 @@ def _friction(where: Where, value: Any) -> Friction:
     """
     table = check_table(where, value, FRICTION_KEYS)
     label = check_label(where.key("label"), table["label"]) if "label" in table else None
-    try:
-        friction = Friction(
-            table.get("viscous", 0.0),
-            table.get("coulomb", 0.0),
-            table.get("width", NO_FRICTION.width),
-            label,
-            carriage_viscous=table.get("carriage_viscous", 0.0),
-            carriage_coulomb=table.get("carriage_coulomb", 0.0),
-            owner=where.field,
-        )
+    try:  # the keys written; the model's own defaults for the others
+        friction = Friction(**_written(table), label=label, owner=where.field)
     except FrictionError as exc:
         raise where.key(exc.field).error(exc.value, exc.expected) from None
     if friction.active and friction.label == NO_FRICTION.label:
@@ -492,13 +490,8 @@ def _actuator(where: Where, value: Any) -> Actuator:
     """
     table = check_table(where, value, ACTUATOR_KEYS)
     label = check_label(where.key("label"), table["label"]) if "label" in table else None
-    try:
-        actuator = Actuator(
-            table.get("bandwidth", IDEAL_ACTUATOR.bandwidth),
-            table.get("rate_limit", IDEAL_ACTUATOR.rate_limit),
-            label,
-            owner=where.field,
-        )
+    try:  # the keys written; the model's own defaults for the others
+        actuator = Actuator(**_written(table), label=label, owner=where.field)
     except ActuatorError as exc:
         raise where.key(exc.field).error(exc.value, exc.expected) from None
     if actuator.active and actuator.label == IDEAL_ACTUATOR.label:
@@ -519,15 +512,8 @@ def _sensor(where: Where, value: Any) -> Sensor:
     """
     table = check_table(where, value, SENSOR_KEYS)
     label = check_label(where.key("label"), table["label"]) if "label" in table else None
-    try:
-        sensor = Sensor(
-            table.get("delay", IDEAL_SENSOR.delay),
-            table.get("counts", IDEAL_SENSOR.counts),
-            table.get("rate", IDEAL_SENSOR.rate),
-            table.get("rate_cutoff", IDEAL_SENSOR.rate_cutoff),
-            label,
-            owner=where.field,
-        )
+    try:  # the keys written; the model's own defaults for the others
+        sensor = Sensor(**_written(table), label=label, owner=where.field)
     except SensorError as exc:
         raise where.key(exc.field).error(exc.value, exc.expected) from None
     if sensor.active and sensor.label == IDEAL_SENSOR.label:

@@ -11,8 +11,12 @@ so the reference cannot drift from the code.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+from afsmc.hardware.actuator import IDEAL_ACTUATOR
+from afsmc.hardware.friction import NO_FRICTION
+from afsmc.hardware.sensor import IDEAL_SENSOR
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
 from study.config.declarations import DECLARED
 from study.config.keys import DeclaredKey, RangeKey
@@ -69,6 +73,18 @@ def _declared(path: str, form: str, meaning: str) -> ConfigTable:
     """A table whose every key is declared (:data:`~study.config.declarations.DECLARED`),
     described from the declarations as they are now."""
     return ConfigTable(path, form, meaning, tuple(map(declared_key, DECLARED[path].values())))
+
+
+def _model(value: object) -> str:
+    """A default a model applies (a hardware condition's), as TOML writes it: ``0``, ``0.01``,
+    ``inf``, ``"measured"``; a pair of equal numbers as one."""
+    if isinstance(value, tuple) and len(set(value)) == 1:
+        value = value[0]
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float):
+        return "inf" if value == math.inf else f"{value:g}"
+    return str(value)
 
 
 K = ConfigKey
@@ -273,39 +289,40 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "label",
                 "string",
-                '"none" without friction, else the coefficients',
-                'Label in tables, unique on the axis; ``"none"`` only for zero friction.',
+                f'"{NO_FRICTION.label}" without friction, else the coefficients',
+                "Label in tables, unique on the axis; "
+                f'``"{NO_FRICTION.label}"`` only for zero friction.',
             ),
             K(
                 "viscous",
                 "number or pair, ≥ 0",
-                "0",
+                _model(NO_FRICTION.viscous),
                 "b_i, the plant's input unit per rate unit (N·m s/rad for joints); one number "
                 "applies to both coordinates.",
             ),
             K(
                 "coulomb",
                 "number or pair, ≥ 0",
-                "0",
+                _model(NO_FRICTION.coulomb),
                 "c_i, the plant's input unit (N·m for joints); one number applies to both.",
             ),
             K(
                 "width",
                 "number > 0",
-                "0.01",
+                _model(NO_FRICTION.width),
                 "Smoothing velocity w of tanh(q̇ / w), the coordinates' rate unit (rad/s); "
                 "for the carriage's tanh(v / w), m/s.",
             ),
             K(
                 "carriage_viscous",
                 "number ≥ 0",
-                "0",
+                _model(NO_FRICTION.carriage_viscous),
                 "b_c, N s/m: viscous friction on the carriage (a plant with a carriage only).",
             ),
             K(
                 "carriage_coulomb",
                 "number ≥ 0",
-                "0",
+                _model(NO_FRICTION.carriage_coulomb),
                 "c_c, N: Coulomb friction on the carriage (a plant with a carriage only).",
             ),
         ),
@@ -322,14 +339,20 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "label",
                 "string",
-                '"ideal" for the ideal actuator, else its values',
-                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal actuator.',
+                f'"{IDEAL_ACTUATOR.label}" for the ideal actuator, else its values',
+                "Label in tables, unique on the axis; "
+                f'``"{IDEAL_ACTUATOR.label}"`` only for the ideal actuator.',
             ),
-            K("bandwidth", "number > 0", "inf", "f_a, Hz: the lag's −3 dB frequency (inf: none)."),
+            K(
+                "bandwidth",
+                "number > 0",
+                _model(IDEAL_ACTUATOR.bandwidth),
+                "f_a, Hz: the lag's −3 dB frequency (inf: none).",
+            ),
             K(
                 "rate_limit",
                 "number > 0",
-                "inf",
+                _model(IDEAL_ACTUATOR.rate_limit),
                 "R, the input unit per s (N/s for the pendulum's forces, N·m/s for joints; "
                 "inf: none).",
             ),
@@ -349,22 +372,28 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "label",
                 "string",
-                '"ideal" for the ideal sensor, else its values',
-                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal sensor.',
+                f'"{IDEAL_SENSOR.label}" for the ideal sensor, else its values',
+                "Label in tables, unique on the axis; "
+                f'``"{IDEAL_SENSOR.label}"`` only for the ideal sensor.',
             ),
-            K("delay", "number in [0, 1]", "0", "Measurement delay δ, s."),
-            K("counts", "int ≥ 0", "0", "Encoder counts per revolution of each angle (0: none)."),
+            K("delay", "number in [0, 1]", _model(IDEAL_SENSOR.delay), "Measurement delay δ, s."),
+            K(
+                "counts",
+                "int ≥ 0",
+                _model(IDEAL_SENSOR.counts),
+                "Encoder counts per revolution of each angle (0: none).",
+            ),
             K(
                 "rate",
                 '"measured" or "difference"',
-                '"measured"',
+                _model(IDEAL_SENSOR.rate),
                 "The rates: measured, or the filtered difference of the measured angles (the "
                 "rate noise then is not added).",
             ),
             K(
                 "rate_cutoff",
                 "number > 0",
-                "100",
+                _model(IDEAL_SENSOR.rate_cutoff),
                 "f_c, Hz: cut-off of the rate estimate's first-order low-pass (inf: the raw "
                 'difference); read only with ``rate = "difference"``.',
             ),
