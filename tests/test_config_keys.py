@@ -100,6 +100,10 @@ CHANGED_DEFAULTS: list[tuple[str, str, Any, str, str]] = [
     ("sampling", "seed", 5, _SAMPLING, "seed = 5"),
     ("sampling", "m1", 1.5, _SAMPLING, "m1 = [1.5, 1.5]"),
     ("sampling", "q2_0", -0.1, _SAMPLING, "q2_0 = [-0.1, -0.1]"),
+    ("scenarios", "u_max", 5.0, "[[scenarios]]\n{line}\n", "u_max = 5.0"),
+    ("scenarios", "plant", "rigid", "[[scenarios]]\n{line}\n", 'plant = "rigid"'),
+    ("scenarios", "Ts", 0.002, "[[scenarios]]\n{line}\n", "Ts = 0.002"),
+    ("scenarios", "label", "one", "[[scenarios]]\n{line}\n", 'label = "one"'),
     ("axes.measurement_noise", "q", 0.01, _NOISE, ", q = 0.01"),
     ("axes.measurement_noise", "seed", 9, _NOISE, ", seed = 9"),
 ]
@@ -138,15 +142,19 @@ def test_a_changed_default_moves_the_parser_the_schema_and_the_reference(
 
 def test_every_key_of_a_declared_table_comes_from_its_declaration() -> None:
     """No schema key of a declared table is written by hand (its default, type or meaning a
-    second copy): a new key of such a table must be declared, or this fails."""
+    second copy): a new key of such a table must be declared (or, not a scalar, be named
+    structured), or this fails."""
     for table in (*SCHEMA, *schema()):
         if table.path not in DECLARED:
             assert not any(key.declared for key in table.keys), table.path
             continue
-        hand = [key.name for key in table.keys if not key.declared]
+        structured = declarations.STRUCTURED.get(table.path, ())
+        hand = [k.name for k in table.keys if not k.declared and k.name not in structured]
         assert not hand, f"{table.path}: declare {hand} in study.config.declarations"
-        keys = tuple(declared_key(key) for key in DECLARED[table.path].values())
-        assert table.keys == keys, table.path
+        described = {k.name: k for k in table.keys if k.declared}
+        assert list(described) == list(DECLARED[table.path]), table.path
+        for name, key in DECLARED[table.path].items():
+            assert described[name] == declared_key(key), (table.path, name)
     assert {t.path for t in SCHEMA} >= set(DECLARED)
 
 

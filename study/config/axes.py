@@ -47,8 +47,8 @@ from afsmc.hardware.sensor import IDEAL_SENSOR, SENSOR_KEYS, Sensor, SensorError
 from afsmc.plants.contract import Plant
 from afsmc.plants.registry import available_plants
 from afsmc.signals.disturbances import Disturbance
-from study.config.declarations import DISTURBANCE, NOISE, SIMULATION, declared
-from study.config.keys import NumberKey
+from study.config.declarations import DISTURBANCE, NOISE, SCENARIO, SIMULATION, declared
+from study.config.keys import NumberKey, StringKey
 from study.config.validation import (
     MAX_AXIS_VALUES,
     Where,
@@ -70,6 +70,7 @@ __all__ = [
     "FRICTION_KEYS",
     "MASS_KEYS",
     "NOISE_KEYS",
+    "NO_DISTURBANCE",
     "PAPER_ANGLES",
     "SCENARIO_KEYS",
     "SENSOR_KEYS",
@@ -118,7 +119,7 @@ MASS_KEYS = ("m0", "m1", "l")
 """The pendulum's mass keys; a plant's other parameters are keys too (:class:`MassEntry`)."""
 ANGLE_KEYS = ("q1", "q2")
 NOISE_KEYS = tuple(NOISE)
-DEFAULT_PLANT = "paper"
+DEFAULT_PLANT = str(declared(SCENARIO, "plant", StringKey).default)
 
 
 @dataclass(frozen=True)
@@ -226,7 +227,7 @@ class ExplicitScenario:
     Ts: float
     controllers: tuple[str, ...] | None = None
     plant: str = DEFAULT_PLANT
-    track_limit: float = math.inf
+    track_limit: float = float(declared(SCENARIO, "track_limit", NumberKey).fixed_default())
     friction: Friction = NO_FRICTION
     actuator: Actuator = IDEAL_ACTUATOR
     sensor: Sensor = IDEAL_SENSOR
@@ -329,7 +330,10 @@ def parse_scenarios(
     for i, item in enumerate(check_list(where, value, non_empty=False)):
         at = where.index(i)
         table = check_table(at, item, keys)
-        label = check_label(at.key("label"), table.get("label", f"scenario-{i}"))
+        label = check_label(
+            at.key("label"),
+            declared(SCENARIO, "label", StringKey).value(table, fallback=f"scenario-{i}"),
+        )
         dist = table.get("disturbance", "none")
         if isinstance(dist, str) and dist in known:
             disturbance = known[dist]
@@ -371,25 +375,11 @@ def parse_scenarios(
                 measurement_noise=_noise(
                     at.key("measurement_noise"), table.get("measurement_noise", {}), seed
                 ),
-                u_max=check_number(
-                    at.key("u_max"),
-                    table.get("u_max", math.inf),
-                    minimum=0.0,
-                    exclusive=True,
-                    allow_inf=True,
-                ),
-                Ts=check_number(
-                    at.key("Ts"), table.get("Ts", Ts), minimum=0.0, exclusive=True, maximum=T
-                ),
+                u_max=declared(SCENARIO, "u_max", NumberKey).parse(at, table),
+                Ts=_or(declared(SCENARIO, "Ts", NumberKey).parse(at, table, maximum=T), Ts),
                 controllers=controllers,
-                plant=_plant(at.key("plant"), table.get("plant", DEFAULT_PLANT)),
-                track_limit=check_number(
-                    at.key("track_limit"),
-                    table.get("track_limit", math.inf),
-                    minimum=0.0,
-                    exclusive=True,
-                    allow_inf=True,
-                ),
+                plant=_plant(at.key("plant"), declared(SCENARIO, "plant", StringKey).value(table)),
+                track_limit=declared(SCENARIO, "track_limit", NumberKey).parse(at, table),
                 friction=_scenario_friction(at.key("friction"), table.get("friction"), frictions),
                 actuator=_scenario_condition(
                     at.key("actuator"), table.get("actuator"), actuators, IDEAL_ACTUATOR, _actuator
@@ -402,6 +392,11 @@ def parse_scenarios(
         check_run_length(at.key("Ts"), T, scenarios[-1].Ts)
     _unique(where, [scenario.label for scenario in scenarios], key="label")
     return tuple(scenarios)
+
+
+def _or(value: float | None, default: float) -> float:
+    """``value``, or ``default`` for a key whose declared default is a rule (None)."""
+    return default if value is None else value
 
 
 def _unique(where: Where, labels: list[str], key: str = "label") -> None:

@@ -37,7 +37,9 @@ __all__ = [
     "REFERENCE_CHOICES",
     "REPORT",
     "SAMPLING",
+    "SCENARIO",
     "SIMULATION",
+    "STRUCTURED",
     "STUDY",
     "declared",
     "sampling_ranges",
@@ -274,6 +276,51 @@ DISTURBANCE = _table(
 (:class:`~afsmc.signals.disturbances.Disturbance`, which applies them: the parser checks the
 keys written and passes them on, so the run ids keep what the config wrote)."""
 
+SCENARIO = _table(
+    StringKey("label", None, "Label, unique among the scenarios.", absent='"scenario-<i>"'),
+    StringKey(
+        "plant",
+        "paper",
+        "True plant: a registered plant (``paper``, ``rigid``, ``arm`` or a plugin's).",
+    ),
+    NumberKey("u_max", math.inf, "Actuator saturation.", "N", 0.0, exclusive=True, allow_inf=True),
+    NumberKey(
+        "track_limit",
+        math.inf,
+        "Carriage track half-length.",
+        "m",
+        0.0,
+        exclusive=True,
+        allow_inf=True,
+    ),
+    NumberKey(
+        "Ts",
+        None,
+        "Controller sample period.",
+        "s",
+        0.0,
+        exclusive=True,
+        maximum_key="T",
+        absent="simulation.Ts",
+    ),
+)
+"""The scalar keys of a ``[[scenarios]]`` entry (its others: :data:`STRUCTURED`)."""
+
+STRUCTURED: dict[str, tuple[str, ...]] = {
+    "scenarios": (
+        "controllers",
+        "disturbance",
+        "mass",
+        "initial_angles",
+        "measurement_noise",
+        "friction",
+        "actuator",
+        "sensor",
+    ),
+}
+"""The keys of a declared table that are not scalars (a table, a list or an axis entry's
+label): the schema describes them, its defaults read from the parser's constants."""
+
 DECLARED: dict[str, dict[str, DeclaredKey]] = {
     "study": STUDY,
     "simulation": SIMULATION,
@@ -283,8 +330,10 @@ DECLARED: dict[str, dict[str, DeclaredKey]] = {
     "sampling": SAMPLING,
     "axes.measurement_noise": NOISE,
     "axes.disturbance": DISTURBANCE,
+    "scenarios": SCENARIO,
 }
-"""The declared tables by dotted path: each key of each is declared above."""
+"""The declared tables by dotted path: each key of each is declared above (or, not a scalar,
+named in :data:`STRUCTURED`)."""
 
 
 _Kind = TypeVar("_Kind", NumberKey, BoolKey, StringKey, ListKey, RangeKey)

@@ -25,7 +25,6 @@ controller, so the scenario expansion and the run ids need nothing new.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,7 +37,7 @@ from study.config.axes import (
     MassEntry,
     NoiseEntry,
 )
-from study.config.declarations import SAMPLING, declared, sampling_ranges
+from study.config.declarations import SAMPLING, SCENARIO, declared, sampling_ranges
 from study.config.keys import NumberKey
 from study.config.validation import Where, check_table
 
@@ -160,7 +159,7 @@ def sampled_scenarios(sampling: SamplingConfig, Ts: float) -> tuple[ExplicitScen
                 mass=MassEntry(m0=v["m0"], m1=v["m1"], l=v["l"]),
                 initial_angles=(v["q1_0"], v["q2_0"]),
                 measurement_noise=NoiseEntry(),
-                u_max=math.inf,
+                u_max=float(declared(SCENARIO, "u_max", NumberKey).fixed_default()),
                 Ts=Ts,
             )
         )

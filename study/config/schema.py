@@ -11,6 +11,7 @@ so the reference cannot drift from the code.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -18,6 +19,7 @@ from afsmc.hardware.actuator import IDEAL_ACTUATOR
 from afsmc.hardware.friction import NO_FRICTION
 from afsmc.hardware.sensor import IDEAL_SENSOR
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
+from study.config.axes import NO_DISTURBANCE, PAPER_ANGLES, MassEntry
 from study.config.declarations import DECLARED
 from study.config.keys import DeclaredKey, RangeKey
 
@@ -69,6 +71,11 @@ def declared_key(key: DeclaredKey) -> ConfigKey:
     return ConfigKey(key.name, key.type_text(), key.default_text(), meaning, declared=True)
 
 
+def _key(path: str, name: str) -> ConfigKey:
+    """The schema entry of key ``name`` of the declared table ``path``, as declared now."""
+    return declared_key(DECLARED[path][name])
+
+
 def _declared(path: str, form: str, meaning: str) -> ConfigTable:
     """A table whose every key is declared (:data:`~study.config.declarations.DECLARED`),
     described from the declarations as they are now."""
@@ -80,6 +87,8 @@ def _model(value: object) -> str:
     ``inf``, ``"measured"``; a pair of equal numbers as one."""
     if isinstance(value, tuple) and len(set(value)) == 1:
         value = value[0]
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_model, value)) + "]"
     if isinstance(value, str):
         return f'"{value}"'
     if isinstance(value, float):
@@ -438,51 +447,46 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "array of tables",
         "Explicit scenarios run besides the axes; a key left out takes the nominal value.",
         (
-            K("label", "string", '"scenario-<i>"', "Label, unique among the scenarios."),
+            _key("scenarios", "label"),
             K("controllers", "list of labels", "all", "Controller labels this scenario runs."),
             K(
                 "disturbance",
                 "table or label",
-                '"none"',
+                _model(NO_DISTURBANCE.label),
                 "A disturbance table, or the label of an ``axes.disturbance`` entry.",
             ),
             K(
                 "mass",
                 "number or table",
-                "1",
+                _model(MassEntry().m1),
                 "An m1 factor, or a table of factors by parameter name (``{m0, m1, l}``, "
                 "``{me}``).",
             ),
-            K("initial_angles", "[q1, q2]", "[0.2, 0.2]", "Initial angles, rad."),
+            K("initial_angles", "[q1, q2]", _model(list(PAPER_ANGLES)), "Initial angles, rad."),
             K("measurement_noise", "table", "{}", "A ``{q, qdot, seed}`` table."),
-            K(
-                "plant",
-                "string",
-                '"paper"',
-                "True plant: a registered plant (``paper``, ``rigid``, ``arm`` or a plugin's).",
-            ),
-            K("u_max", "number > 0", "inf", "Actuator saturation, N."),
-            K("track_limit", "number > 0", "inf", "Carriage track half-length, m."),
+            _key("scenarios", "plant"),
+            _key("scenarios", "u_max"),
+            _key("scenarios", "track_limit"),
             K(
                 "friction",
                 "table or label",
-                '"none"',
+                _model(NO_FRICTION.label),
                 "A friction table (``axes.friction``), or the label of an ``axes.friction`` entry.",
             ),
             K(
                 "actuator",
                 "table or label",
-                '"ideal"',
+                _model(IDEAL_ACTUATOR.label),
                 "An actuator table (``axes.actuator``), or the label of an ``axes.actuator`` "
                 "entry.",
             ),
             K(
                 "sensor",
                 "table or label",
-                '"ideal"',
+                _model(IDEAL_SENSOR.label),
                 "A sensor table (``axes.sensor``), or the label of an ``axes.sensor`` entry.",
             ),
-            K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
+            _key("scenarios", "Ts"),
         ),
     ),
     _declared(
@@ -503,12 +507,14 @@ SCHEMA: tuple[ConfigTable, ...] = (
 
 
 def schema() -> tuple[ConfigTable, ...]:
-    """:data:`SCHEMA` with every declared table described from its declarations as they are
-    now (the parser reads the same declarations)."""
-    return tuple(
-        _declared(table.path, table.form, table.meaning) if table.path in DECLARED else table
-        for table in SCHEMA
-    )
+    """:data:`SCHEMA` with every declared key described from its declaration as it is now
+    (the parser reads the same declaration)."""
+
+    def fresh(table: ConfigTable) -> ConfigTable:
+        keys = tuple(_key(table.path, key.name) if key.declared else key for key in table.keys)
+        return dataclasses.replace(table, keys=keys)
+
+    return tuple(fresh(table) if table.path in DECLARED else table for table in SCHEMA)
 
 
 def schema_table(path: str) -> ConfigTable:
