@@ -205,10 +205,12 @@ class Axes:
     mass: tuple[MassEntry, ...] = (MassEntry(),)
     initial_angles: tuple[tuple[float, float], ...] = (PAPER_ANGLES,)
     measurement_noise: tuple[NoiseEntry, ...] = (NoiseEntry(),)
-    u_max: tuple[float, ...] = (math.inf,)
+    u_max: tuple[float, ...] = (float(declared(SCENARIO, "u_max", NumberKey).fixed_default()),)
     Ts: tuple[float, ...] = (float(declared(SIMULATION, "Ts", NumberKey).fixed_default()),)
     plant: tuple[str, ...] = (DEFAULT_PLANT,)
-    track_limit: tuple[float, ...] = (math.inf,)
+    track_limit: tuple[float, ...] = (
+        float(declared(SCENARIO, "track_limit", NumberKey).fixed_default()),
+    )
     friction: tuple[Friction, ...] = (NO_FRICTION,)
     actuator: tuple[Actuator, ...] = (IDEAL_ACTUATOR,)
     sensor: tuple[Sensor, ...] = (IDEAL_SENSOR,)

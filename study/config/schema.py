@@ -19,7 +19,7 @@ from afsmc.hardware.actuator import IDEAL_ACTUATOR
 from afsmc.hardware.friction import NO_FRICTION
 from afsmc.hardware.sensor import IDEAL_SENSOR
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
-from study.config.axes import NO_DISTURBANCE, PAPER_ANGLES, MassEntry
+from study.config.axes import NO_DISTURBANCE, PAPER_ANGLES, Axes, MassEntry
 from study.config.declarations import DECLARED
 from study.config.keys import DeclaredKey, RangeKey
 
@@ -96,6 +96,13 @@ def _model(value: object) -> str:
     return str(value)
 
 
+def _entries(conditions: tuple[object, ...]) -> str:
+    """The nominal entries of a hardware axis in TOML: ``[{ label = "none" }]``."""
+    return "[" + ", ".join(f'{{ label = "{c.label}" }}' for c in conditions) + "]"
+
+
+_NOMINAL = Axes()
+"""The axes of a study whose ``[axes]`` table leaves every axis out."""
 K = ConfigKey
 _NUMBERS = "list of numbers, or {start, stop, num}"
 
@@ -211,7 +218,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "mass",
                 "table, list of numbers or list of tables",
-                "factors 1",
+                f"factors {_model(MassEntry().m1)}",
                 "Factors of the true plant's nominal parameters, by name: the pendulum's m0, m1, l "
                 "or any parameter a plant lets a study scale (the arm's payload ``me``): "
                 "``{m1 = [...], ...}`` (product), a list of m1 factors, or a list of tables. A "
@@ -220,7 +227,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "initial_angles",
                 "list of [q1, q2] or {q1, q2}",
-                "[[0.2, 0.2]]",
+                _model([list(angles) for angles in _NOMINAL.initial_angles]),
                 "Initial angles (q1, q2), rad, each in (−π/2, π/2) (for any plant: its first two "
                 "states); a table is the product of its lists.",
             ),
@@ -233,7 +240,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "plant",
                 "list of strings",
-                '["paper"]',
+                _model(list(_NOMINAL.plant)),
                 "True plants, each a registered plant: ``paper`` (the paper's model), ``rigid`` "
                 "(a uniform thin rigid rod), ``arm`` (Slotine & Li's two-link arm) or a plugin's "
                 "(the catalogue lists them); every controller keeps its own nominal model, and "
@@ -242,20 +249,20 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "u_max",
                 _NUMBERS,
-                "[inf]",
+                _model(list(_NOMINAL.u_max)),
                 "Actuator saturation levels |u_i| ≤ u_max, in the plant's input unit (N for the "
                 "pendulum's forces, N m for the arm's torques; ``inf``: none).",
             ),
             K(
                 "track_limit",
                 _NUMBERS,
-                "[inf]",
+                _model(list(_NOMINAL.track_limit)),
                 "Carriage track half-lengths, m; leaving the track ends the run as a failure.",
             ),
             K(
                 "friction",
                 "array of tables",
-                '[{ label = "none" }]',
+                _entries(_NOMINAL.friction),
                 "Joint friction on the two coordinates (any plant) and carriage friction (a "
                 "plant with a carriage only), see ``axes.friction`` below. Each entry is a "
                 "condition: ``friction`` (its label), ``viscous1``, ``viscous2``, ``coulomb1``, "
@@ -265,7 +272,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "actuator",
                 "array of tables",
-                '[{ label = "ideal" }]',
+                _entries(_NOMINAL.actuator),
                 "Actuators between the controller's command and the plant, see "
                 "``axes.actuator`` below; any plant. Each entry is a condition: ``actuator`` "
                 "(its label), ``actuator_bandwidth`` and ``actuator_rate_limit`` columns of the "
@@ -274,7 +281,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "sensor",
                 "array of tables",
-                '[{ label = "ideal" }]',
+                _entries(_NOMINAL.sensor),
                 "Sensors between the plant and the controller, see ``axes.sensor`` below. Each "
                 "entry is a condition: ``sensor`` (its label), ``delay``, ``encoder_counts``, "
                 "``rate_estimate`` and ``rate_cutoff`` columns of the metrics table (the declared "
@@ -422,9 +429,9 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "``mass`` table). The pendulum's keys are below; another plant's are its parameters "
         "(the catalogue), e.g. the arm's ``me``.",
         (
-            K("m0", _NUMBERS, "1", "Factor of the carriage mass m0 = 1 kg."),
-            K("m1", _NUMBERS, "1", "Factor of the pendulum mass m1 = 0.5 kg."),
-            K("l", _NUMBERS, "1", "Factor of the pendulum length l = 0.5 m."),
+            K("m0", _NUMBERS, _model(MassEntry().m0), "Factor of the carriage mass m0 = 1 kg."),
+            K("m1", _NUMBERS, _model(MassEntry().m1), "Factor of the pendulum mass m1 = 0.5 kg."),
+            K("l", _NUMBERS, _model(MassEntry().l), "Factor of the pendulum length l = 0.5 m."),
         ),
     ),
     ConfigTable(
