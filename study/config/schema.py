@@ -15,9 +15,9 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-from afsmc.hardware.actuator import IDEAL_ACTUATOR
-from afsmc.hardware.friction import NO_FRICTION
-from afsmc.hardware.sensor import IDEAL_SENSOR
+from afsmc.hardware.actuator import IDEAL_ACTUATOR, Actuator
+from afsmc.hardware.friction import NO_FRICTION, Friction
+from afsmc.hardware.sensor import IDEAL_SENSOR, Sensor
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
 from study.config.axes import NO_DISTURBANCE, PAPER_ANGLES, Axes, MassEntry
 from study.config.declarations import DECLARED
@@ -96,7 +96,7 @@ def _model(value: object) -> str:
     return str(value)
 
 
-def _entries(conditions: tuple[object, ...]) -> str:
+def _entries(conditions: tuple[Friction, ...] | tuple[Actuator, ...] | tuple[Sensor, ...]) -> str:
     """The nominal entries of a hardware axis in TOML: ``[{ label = "none" }]``."""
     return "[" + ", ".join(f'{{ label = "{c.label}" }}' for c in conditions) + "]"
 
