@@ -4,9 +4,12 @@ Each table is a dict from key name to declaration, in the order of the reference
 reads each key through its declaration and looks the dict up when it parses (a test may
 replace one), the schema (:mod:`study.config.schema`) describes each key from it, and the
 parser's key tuples (``SIMULATION_KEYS`` …) are the dicts' keys. :data:`DECLARED` holds the
-tables by their dotted path; every key of those tables is declared here and nowhere else
-(``tests/test_config_keys.py``).
+tables by their dotted path; every key of those tables is declared here and nowhere else, but
+the structured ones :data:`STRUCTURED` names (a table, a list or a label: the schema describes
+them, its defaults read from the parser's constants), ``tests/test_config_keys.py``.
 
+``axes.disturbance``'s defaults are the model's (:class:`afsmc.signals.disturbances.Disturbance`
+applies them; the parser checks the keys written by their declared bounds and passes them on).
 ``[metrics]``'s numbers default to None: :func:`study.sim.metrics.compute_metrics` applies its
 own defaults (the run ids record None), and the layers keep ``study.config`` from importing
 ``study.sim``; their ``absent`` words are held equal to those defaults by a test.
