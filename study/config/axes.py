@@ -47,12 +47,11 @@ from afsmc.hardware.sensor import IDEAL_SENSOR, SENSOR_KEYS, Sensor, SensorError
 from afsmc.plants.contract import Plant
 from afsmc.plants.registry import available_plants
 from afsmc.signals.disturbances import Disturbance
+from study.config.declarations import DISTURBANCE, NOISE, SCENARIO, SIMULATION, declared
+from study.config.keys import NumberKey, StringKey
 from study.config.validation import (
     MAX_AXIS_VALUES,
-    MAX_COMPONENTS,
-    MAX_SEED,
     Where,
-    check_int,
     check_label,
     check_list,
     check_number,
@@ -71,6 +70,7 @@ __all__ = [
     "FRICTION_KEYS",
     "MASS_KEYS",
     "NOISE_KEYS",
+    "NO_DISTURBANCE",
     "PAPER_ANGLES",
     "SCENARIO_KEYS",
     "SENSOR_KEYS",
@@ -118,8 +118,8 @@ DISTURBANCE_KEYS = ("label", *Disturbance.FIELDS)
 MASS_KEYS = ("m0", "m1", "l")
 """The pendulum's mass keys; a plant's other parameters are keys too (:class:`MassEntry`)."""
 ANGLE_KEYS = ("q1", "q2")
-NOISE_KEYS = ("q", "qdot", "seed")
-DEFAULT_PLANT = "paper"
+NOISE_KEYS = tuple(NOISE)
+DEFAULT_PLANT = str(declared(SCENARIO, "plant", StringKey).default)
 
 
 @dataclass(frozen=True)
@@ -188,9 +188,10 @@ class MassEntry:
 class NoiseEntry:
     """Measurement noise: standard deviations on angles and rates, and its seed."""
 
-    q: float = 0.0
-    qdot: float = 0.0
+    q: float = float(declared(NOISE, "q", NumberKey).fixed_default())
+    qdot: float = float(declared(NOISE, "qdot", NumberKey).fixed_default())
     seed: int = 0
+    """The seed (a table without one: derived from the study seed and q, qdot, or 0)."""
 
 
 NO_DISTURBANCE = DisturbanceEntry("none")
@@ -204,10 +205,12 @@ class Axes:
     mass: tuple[MassEntry, ...] = (MassEntry(),)
     initial_angles: tuple[tuple[float, float], ...] = (PAPER_ANGLES,)
     measurement_noise: tuple[NoiseEntry, ...] = (NoiseEntry(),)
-    u_max: tuple[float, ...] = (math.inf,)
-    Ts: tuple[float, ...] = (1e-3,)
+    u_max: tuple[float, ...] = (float(declared(SCENARIO, "u_max", NumberKey).fixed_default()),)
+    Ts: tuple[float, ...] = (float(declared(SIMULATION, "Ts", NumberKey).fixed_default()),)
     plant: tuple[str, ...] = (DEFAULT_PLANT,)
-    track_limit: tuple[float, ...] = (math.inf,)
+    track_limit: tuple[float, ...] = (
+        float(declared(SCENARIO, "track_limit", NumberKey).fixed_default()),
+    )
     friction: tuple[Friction, ...] = (NO_FRICTION,)
     actuator: tuple[Actuator, ...] = (IDEAL_ACTUATOR,)
     sensor: tuple[Sensor, ...] = (IDEAL_SENSOR,)
@@ -226,7 +229,7 @@ class ExplicitScenario:
     Ts: float
     controllers: tuple[str, ...] | None = None
     plant: str = DEFAULT_PLANT
-    track_limit: float = math.inf
+    track_limit: float = float(declared(SCENARIO, "track_limit", NumberKey).fixed_default())
     friction: Friction = NO_FRICTION
     actuator: Actuator = IDEAL_ACTUATOR
     sensor: Sensor = IDEAL_SENSOR
@@ -329,7 +332,10 @@ def parse_scenarios(
     for i, item in enumerate(check_list(where, value, non_empty=False)):
         at = where.index(i)
         table = check_table(at, item, keys)
-        label = check_label(at.key("label"), table.get("label", f"scenario-{i}"))
+        label = check_label(
+            at.key("label"),
+            declared(SCENARIO, "label", StringKey).value(table, fallback=f"scenario-{i}"),
+        )
         dist = table.get("disturbance", "none")
         if isinstance(dist, str) and dist in known:
             disturbance = known[dist]
@@ -371,25 +377,11 @@ def parse_scenarios(
                 measurement_noise=_noise(
                     at.key("measurement_noise"), table.get("measurement_noise", {}), seed
                 ),
-                u_max=check_number(
-                    at.key("u_max"),
-                    table.get("u_max", math.inf),
-                    minimum=0.0,
-                    exclusive=True,
-                    allow_inf=True,
-                ),
-                Ts=check_number(
-                    at.key("Ts"), table.get("Ts", Ts), minimum=0.0, exclusive=True, maximum=T
-                ),
+                u_max=declared(SCENARIO, "u_max", NumberKey).parse(at, table),
+                Ts=_or(declared(SCENARIO, "Ts", NumberKey).parse(at, table, maximum=T), Ts),
                 controllers=controllers,
-                plant=_plant(at.key("plant"), table.get("plant", DEFAULT_PLANT)),
-                track_limit=check_number(
-                    at.key("track_limit"),
-                    table.get("track_limit", math.inf),
-                    minimum=0.0,
-                    exclusive=True,
-                    allow_inf=True,
-                ),
+                plant=_plant(at.key("plant"), declared(SCENARIO, "plant", StringKey).value(table)),
+                track_limit=declared(SCENARIO, "track_limit", NumberKey).parse(at, table),
                 friction=_scenario_friction(at.key("friction"), table.get("friction"), frictions),
                 actuator=_scenario_condition(
                     at.key("actuator"), table.get("actuator"), actuators, IDEAL_ACTUATOR, _actuator
@@ -402,6 +394,11 @@ def parse_scenarios(
         check_run_length(at.key("Ts"), T, scenarios[-1].Ts)
     _unique(where, [scenario.label for scenario in scenarios], key="label")
     return tuple(scenarios)
+
+
+def _or(value: float | None, default: float) -> float:
+    """``value``, or ``default`` for a key whose declared default is a rule (None)."""
+    return default if value is None else value
 
 
 def _unique(where: Where, labels: list[str], key: str = "label") -> None:
@@ -419,26 +416,17 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     label = check_label(
         where.key("label"), table.get("label", kind if isinstance(kind, str) else "disturbance")
     )
-    if "amplitude" in spec:
-        amplitude = spec["amplitude"]
-        values = amplitude if isinstance(amplitude, list) else [amplitude]
-        if not 1 <= len(values) <= 2:
-            raise where.key("amplitude").error(amplitude, "a number or a list of two numbers")
-        for j, item in enumerate(values):
-            check_number(
-                where.key("amplitude").index(j)
-                if isinstance(amplitude, list)
-                else where.key("amplitude"),
-                item,
-            )
-    for key in ("t_on", "width", "frequency", "cutoff"):
-        if key in spec:
-            check_number(where.key(key), spec[key], minimum=0.0)
-    if "phase" in spec:
-        check_number(where.key("phase"), spec["phase"])
-    for key, minimum, maximum in (("seed", 0, MAX_SEED), ("components", 1, MAX_COMPONENTS)):
-        if key in spec:
-            check_int(where.key(key), spec[key], minimum=minimum, maximum=maximum)
+    for written, key in DISTURBANCE.items():  # the keys written, by their declared rule
+        if written not in spec or not isinstance(key, NumberKey):
+            continue
+        item = spec[written]
+        if key.pair and isinstance(item, list):
+            if not 1 <= len(item) <= 2:
+                raise where.key(written).error(item, "a number or a list of two numbers")
+            for j, number in enumerate(item):
+                key.check(where.key(written).index(j), number)
+        else:
+            key.check(where.key(written), item)
     if kind == "noise" and "seed" not in spec:
         spec["seed"] = derive_seed(seed, f"disturbance:{label}")
     try:
@@ -451,6 +439,12 @@ def _disturbance(where: Where, value: Any, seed: int) -> DisturbanceEntry:
     return DisturbanceEntry(label, tuple(spec.items()))
 
 
+def _written(table: dict[str, Any]) -> dict[str, Any]:
+    """A hardware table's keys as written, but its label: the model's keyword arguments (the
+    model applies its own defaults, which the reference shows, to the keys left out)."""
+    return {key: item for key, item in table.items() if key != "label"}
+
+
 def _friction(where: Where, value: Any) -> Friction:
     """A friction table ``{label, viscous, coulomb, width, carriage_viscous, carriage_coulomb}``
     (:class:`~afsmc.hardware.friction.Friction`).
@@ -459,16 +453,8 @@ def _friction(where: Where, value: Any) -> Friction:
     """
     table = check_table(where, value, FRICTION_KEYS)
     label = check_label(where.key("label"), table["label"]) if "label" in table else None
-    try:
-        friction = Friction(
-            table.get("viscous", 0.0),
-            table.get("coulomb", 0.0),
-            table.get("width", NO_FRICTION.width),
-            label,
-            carriage_viscous=table.get("carriage_viscous", 0.0),
-            carriage_coulomb=table.get("carriage_coulomb", 0.0),
-            owner=where.field,
-        )
+    try:  # the keys written; the model's own defaults for the others
+        friction = Friction(**_written(table), label=label, owner=where.field)
     except FrictionError as exc:
         raise where.key(exc.field).error(exc.value, exc.expected) from None
     if friction.active and friction.label == NO_FRICTION.label:
@@ -501,13 +487,8 @@ def _actuator(where: Where, value: Any) -> Actuator:
     """
     table = check_table(where, value, ACTUATOR_KEYS)
     label = check_label(where.key("label"), table["label"]) if "label" in table else None
-    try:
-        actuator = Actuator(
-            table.get("bandwidth", IDEAL_ACTUATOR.bandwidth),
-            table.get("rate_limit", IDEAL_ACTUATOR.rate_limit),
-            label,
-            owner=where.field,
-        )
+    try:  # the keys written; the model's own defaults for the others
+        actuator = Actuator(**_written(table), label=label, owner=where.field)
     except ActuatorError as exc:
         raise where.key(exc.field).error(exc.value, exc.expected) from None
     if actuator.active and actuator.label == IDEAL_ACTUATOR.label:
@@ -528,15 +509,8 @@ def _sensor(where: Where, value: Any) -> Sensor:
     """
     table = check_table(where, value, SENSOR_KEYS)
     label = check_label(where.key("label"), table["label"]) if "label" in table else None
-    try:
-        sensor = Sensor(
-            table.get("delay", IDEAL_SENSOR.delay),
-            table.get("counts", IDEAL_SENSOR.counts),
-            table.get("rate", IDEAL_SENSOR.rate),
-            table.get("rate_cutoff", IDEAL_SENSOR.rate_cutoff),
-            label,
-            owner=where.field,
-        )
+    try:  # the keys written; the model's own defaults for the others
+        sensor = Sensor(**_written(table), label=label, owner=where.field)
     except SensorError as exc:
         raise where.key(exc.field).error(exc.value, exc.expected) from None
     if sensor.active and sensor.label == IDEAL_SENSOR.label:
@@ -669,10 +643,9 @@ def _angles(where: Where, value: Any) -> tuple[float, float]:
 
 def _noise(where: Where, value: Any, seed: int) -> NoiseEntry:
     table = check_table(where, value, NOISE_KEYS)
-    q = check_number(where.key("q"), table.get("q", 0.0), minimum=0.0)
-    qdot = check_number(where.key("qdot"), table.get("qdot", 0.0), minimum=0.0)
-    if "seed" in table:
-        noise_seed = check_int(where.key("seed"), table["seed"], minimum=0, maximum=MAX_SEED)
-    else:
+    q = declared(NOISE, "q", NumberKey).parse(where, table)
+    qdot = declared(NOISE, "qdot", NumberKey).parse(where, table)
+    noise_seed = declared(NOISE, "seed", NumberKey).parse(where, table)
+    if noise_seed is None:
         noise_seed = derive_seed(seed, f"measurement_noise:{q!r}:{qdot!r}") if q or qdot else 0
     return NoiseEntry(q, qdot, noise_seed)

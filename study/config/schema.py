@@ -1,20 +1,27 @@
 """Every table and key of a study config, with its type, default and meaning, declared once.
 
 The parsers (:mod:`study.config.study_config`, :mod:`study.config.axes`,
-:mod:`study.config.controllers`) validate; this module describes. ``tests/test_config_schema.py``
-holds the two to the same keys (each parser's key tuple against the table here), and the
-documentation renders :data:`SCHEMA` with :func:`render_rst`, so the reference cannot drift from the
-code.
+:mod:`study.config.controllers`) validate; this module describes. A table of
+:data:`~study.config.declarations.DECLARED` is described from its keys' declarations (type,
+bounds, default, meaning and unit, which the parser reads too); the others' keys are written
+here. ``tests/test_config_schema.py`` holds the two to the same keys (each parser's key tuple
+against the table here), and the documentation renders :func:`schema` with :func:`render_rst`,
+so the reference cannot drift from the code.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
+from afsmc.hardware.actuator import IDEAL_ACTUATOR, Actuator
+from afsmc.hardware.friction import NO_FRICTION, Friction
+from afsmc.hardware.sensor import IDEAL_SENSOR, Sensor
 from afsmc.signals.reference import MAX_MULTISINE_COMPONENTS
-from study.config.keys import SIMULATION_NUMBERS, NumberKey
-from study.config.validation import MAX_COMPONENTS, MAX_RUNS
+from study.config.axes import NO_DISTURBANCE, PAPER_ANGLES, Axes, MassEntry
+from study.config.declarations import DECLARED
+from study.config.keys import DeclaredKey, RangeKey
 
 __all__ = [
     "SCHEMA",
@@ -29,12 +36,14 @@ __all__ = [
 
 @dataclass(frozen=True)
 class ConfigKey:
-    """One key: TOML name, type, default (as written in TOML, or "required") and meaning."""
+    """One key: TOML name, type, default (as written in TOML, or "required") and meaning;
+    ``declared`` when described from its declaration (:func:`declared_key`), not written here."""
 
     name: str
     type: str
     default: str
     meaning: str
+    declared: bool = False
 
 
 @dataclass(frozen=True)
@@ -52,13 +61,48 @@ class ConfigTable:
         return tuple(key.name for key in self.keys)
 
 
-def declared_key(key: NumberKey) -> ConfigKey:
-    """The schema entry of a key declared in :mod:`study.config.keys`: its type and bounds,
-    default and meaning (with its unit) from the one declaration."""
-    meaning = key.meaning if not key.unit else f"{key.meaning.rstrip('.')}, {key.unit}."
-    return ConfigKey(key.name, key.type_text(), key.default_text(), meaning)
+def declared_key(key: DeclaredKey) -> ConfigKey:
+    """The schema entry of a key declared in :mod:`study.config.declarations`: its type and
+    bounds, default and meaning (with its unit) from the one declaration."""
+    if isinstance(key, RangeKey):
+        meaning = f"Range of the {key.described}."
+    else:
+        meaning = key.meaning if not key.unit else f"{key.meaning.rstrip('.')}, {key.unit}."
+    return ConfigKey(key.name, key.type_text(), key.default_text(), meaning, declared=True)
 
 
+def _key(path: str, name: str) -> ConfigKey:
+    """The schema entry of key ``name`` of the declared table ``path``, as declared now."""
+    return declared_key(DECLARED[path][name])
+
+
+def _declared(path: str, form: str, meaning: str) -> ConfigTable:
+    """A table whose every key is declared (:data:`~study.config.declarations.DECLARED`),
+    described from the declarations as they are now."""
+    return ConfigTable(path, form, meaning, tuple(map(declared_key, DECLARED[path].values())))
+
+
+def _model(value: object) -> str:
+    """A default a model applies (a hardware condition's), as TOML writes it: ``0``, ``0.01``,
+    ``inf``, ``"measured"``; a pair of equal numbers as one."""
+    if isinstance(value, tuple) and len(set(value)) == 1:
+        value = value[0]
+    if isinstance(value, list):
+        return "[" + ", ".join(map(_model, value)) + "]"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float):
+        return "inf" if value == math.inf else f"{value:g}"
+    return str(value)
+
+
+def _entries(conditions: tuple[Friction, ...] | tuple[Actuator, ...] | tuple[Sensor, ...]) -> str:
+    """The nominal entries of a hardware axis in TOML: ``[{ label = "none" }]``."""
+    return "[" + ", ".join(f'{{ label = "{c.label}" }}' for c in conditions) + "]"
+
+
+_NOMINAL = Axes()
+"""The axes of a study whose ``[axes]`` table leaves every axis out."""
 K = ConfigKey
 _NUMBERS = "list of numbers, or {start, stop, num}"
 
@@ -80,22 +124,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("report", "table", "{}", "Title, reference controller and statistics of the report."),
         ),
     ),
-    ConfigTable(
-        "study",
-        "table",
-        "The study as a whole.",
-        (
-            K("name", "string", "the file's stem", "Name of the study, shown in reports."),
-            K("description", "string", '""', "One line describing the study."),
-            K(
-                "seed",
-                "int in [0, 2⁶³)",
-                "0",
-                "Seed from which every random seed not given is derived "
-                "(noise disturbances, measurement noise), by content, not by position.",
-            ),
-        ),
-    ),
+    _declared("study", "table", "The study as a whole."),
     ConfigTable(
         "controllers",
         "array of tables",
@@ -139,33 +168,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             ),
         ),
     ),
-    ConfigTable(
-        "simulation",
-        "table",
-        "The sampled-data loop of every run.",
-        (
-            *(declared_key(key) for key in SIMULATION_NUMBERS.values()),
-            K(
-                "reference",
-                '"paper", "exciting", "plant" or table',
-                '"paper"',
-                "The reference: ``plant``, each run's plant's own default reference (the arm's "
-                "q_d = (30° (1 − cos 2πt), 45° (1 − cos 2πt)); the catalogue lists every plant's); "
-                "the paper's printed "
-                "q_d = ((π/15) sin t, (π/10) cos t); the exciting multisine for identification, "
-                "q_d1 = 0.16 sin(0.7 t) + 0.10 sin(1.9 t + π/3) + 0.07 sin(3.7 t + 2π/3), "
-                "q_d2 = 0.15 sin(0.9 t + π/2) + 0.09 sin(2.3 t + 5π/6) + 0.06 sin(4.3 t + π/6) "
-                "rad (peaks over 0–20 s: |q_d| 0.301 rad, |q̇_d| 0.551 rad/s, |q̈_d| 1.65 rad/s²); "
-                "or a sinusoid or multisine table (below).",
-            ),
-            K(
-                "tail_start",
-                "number in [0, T]",
-                "T/2",
-                "Start of the tail window of the tail metrics, s.",
-            ),
-        ),
-    ),
+    _declared("simulation", "table", "The sampled-data loop of every run."),
     ConfigTable(
         "simulation.reference",
         "table",
@@ -199,35 +202,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("offset", "pair of numbers", "[0, 0]", "Offsets, rad (a multisine: default [0, 0])."),
         ),
     ),
-    ConfigTable(
-        "metrics",
-        "table",
-        "Options of the per-run metrics.",
-        (
-            K("settle_band", "number > 0", "0.02", "Band of the settling time, rad."),
-            K(
-                "chatter_cutoff_hz",
-                "number > 0",
-                "25.0",
-                "Cut-off above which the spectrum of u counts as chattering, Hz.",
-            ),
-            K(
-                "track_band",
-                "number > 0",
-                "0.05",
-                "A run *tracks* when it succeeds and "
-                "max |e_i| ≤ track_band over the whole tail, rad.",
-            ),
-            K(
-                "learning",
-                "bool",
-                "false",
-                "Replay each run of a controller that learns a model (afsmc, afsmc-cl) for the "
-                "learning metrics: f_error_ratio, gain_error_ratio, gain_mismatch_ratio, "
-                "learned_share and the basis norms xi_f_min/mean, xi_g_min/mean.",
-            ),
-        ),
-    ),
+    _declared("metrics", "table", "Options of the per-run metrics."),
     ConfigTable(
         "axes",
         "table",
@@ -243,7 +218,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "mass",
                 "table, list of numbers or list of tables",
-                "factors 1",
+                f"factors {_model(MassEntry().m1)}",
                 "Factors of the true plant's nominal parameters, by name: the pendulum's m0, m1, l "
                 "or any parameter a plant lets a study scale (the arm's payload ``me``): "
                 "``{m1 = [...], ...}`` (product), a list of m1 factors, or a list of tables. A "
@@ -252,7 +227,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "initial_angles",
                 "list of [q1, q2] or {q1, q2}",
-                "[[0.2, 0.2]]",
+                _model([list(angles) for angles in _NOMINAL.initial_angles]),
                 "Initial angles (q1, q2), rad, each in (−π/2, π/2) (for any plant: its first two "
                 "states); a table is the product of its lists.",
             ),
@@ -265,7 +240,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "plant",
                 "list of strings",
-                '["paper"]',
+                _model(list(_NOMINAL.plant)),
                 "True plants, each a registered plant: ``paper`` (the paper's model), ``rigid`` "
                 "(a uniform thin rigid rod), ``arm`` (Slotine & Li's two-link arm) or a plugin's "
                 "(the catalogue lists them); every controller keeps its own nominal model, and "
@@ -274,20 +249,20 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "u_max",
                 _NUMBERS,
-                "[inf]",
+                _model(list(_NOMINAL.u_max)),
                 "Actuator saturation levels |u_i| ≤ u_max, in the plant's input unit (N for the "
                 "pendulum's forces, N m for the arm's torques; ``inf``: none).",
             ),
             K(
                 "track_limit",
                 _NUMBERS,
-                "[inf]",
+                _model(list(_NOMINAL.track_limit)),
                 "Carriage track half-lengths, m; leaving the track ends the run as a failure.",
             ),
             K(
                 "friction",
                 "array of tables",
-                '[{ label = "none" }]',
+                _entries(_NOMINAL.friction),
                 "Joint friction on the two coordinates (any plant) and carriage friction (a "
                 "plant with a carriage only), see ``axes.friction`` below. Each entry is a "
                 "condition: ``friction`` (its label), ``viscous1``, ``viscous2``, ``coulomb1``, "
@@ -297,7 +272,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "actuator",
                 "array of tables",
-                '[{ label = "ideal" }]',
+                _entries(_NOMINAL.actuator),
                 "Actuators between the controller's command and the plant, see "
                 "``axes.actuator`` below; any plant. Each entry is a condition: ``actuator`` "
                 "(its label), ``actuator_bandwidth`` and ``actuator_rate_limit`` columns of the "
@@ -306,7 +281,7 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "sensor",
                 "array of tables",
-                '[{ label = "ideal" }]',
+                _entries(_NOMINAL.sensor),
                 "Sensors between the plant and the controller, see ``axes.sensor`` below. Each "
                 "entry is a condition: ``sensor`` (its label), ``delay``, ``encoder_counts``, "
                 "``rate_estimate`` and ``rate_cutoff`` columns of the metrics table (the declared "
@@ -330,39 +305,40 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "label",
                 "string",
-                '"none" without friction, else the coefficients',
-                'Label in tables, unique on the axis; ``"none"`` only for zero friction.',
+                f'"{NO_FRICTION.label}" without friction, else the coefficients',
+                "Label in tables, unique on the axis; "
+                f'``"{NO_FRICTION.label}"`` only for zero friction.',
             ),
             K(
                 "viscous",
                 "number or pair, ≥ 0",
-                "0",
+                _model(NO_FRICTION.viscous),
                 "b_i, the plant's input unit per rate unit (N·m s/rad for joints); one number "
                 "applies to both coordinates.",
             ),
             K(
                 "coulomb",
                 "number or pair, ≥ 0",
-                "0",
+                _model(NO_FRICTION.coulomb),
                 "c_i, the plant's input unit (N·m for joints); one number applies to both.",
             ),
             K(
                 "width",
                 "number > 0",
-                "0.01",
+                _model(NO_FRICTION.width),
                 "Smoothing velocity w of tanh(q̇ / w), the coordinates' rate unit (rad/s); "
                 "for the carriage's tanh(v / w), m/s.",
             ),
             K(
                 "carriage_viscous",
                 "number ≥ 0",
-                "0",
+                _model(NO_FRICTION.carriage_viscous),
                 "b_c, N s/m: viscous friction on the carriage (a plant with a carriage only).",
             ),
             K(
                 "carriage_coulomb",
                 "number ≥ 0",
-                "0",
+                _model(NO_FRICTION.carriage_coulomb),
                 "c_c, N: Coulomb friction on the carriage (a plant with a carriage only).",
             ),
         ),
@@ -379,14 +355,20 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "label",
                 "string",
-                '"ideal" for the ideal actuator, else its values',
-                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal actuator.',
+                f'"{IDEAL_ACTUATOR.label}" for the ideal actuator, else its values',
+                "Label in tables, unique on the axis; "
+                f'``"{IDEAL_ACTUATOR.label}"`` only for the ideal actuator.',
             ),
-            K("bandwidth", "number > 0", "inf", "f_a, Hz: the lag's −3 dB frequency (inf: none)."),
+            K(
+                "bandwidth",
+                "number > 0",
+                _model(IDEAL_ACTUATOR.bandwidth),
+                "f_a, Hz: the lag's −3 dB frequency (inf: none).",
+            ),
             K(
                 "rate_limit",
                 "number > 0",
-                "inf",
+                _model(IDEAL_ACTUATOR.rate_limit),
                 "R, the input unit per s (N/s for the pendulum's forces, N·m/s for joints; "
                 "inf: none).",
             ),
@@ -406,55 +388,38 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K(
                 "label",
                 "string",
-                '"ideal" for the ideal sensor, else its values',
-                'Label in tables, unique on the axis; ``"ideal"`` only for the ideal sensor.',
+                f'"{IDEAL_SENSOR.label}" for the ideal sensor, else its values',
+                "Label in tables, unique on the axis; "
+                f'``"{IDEAL_SENSOR.label}"`` only for the ideal sensor.',
             ),
-            K("delay", "number in [0, 1]", "0", "Measurement delay δ, s."),
-            K("counts", "int ≥ 0", "0", "Encoder counts per revolution of each angle (0: none)."),
+            K("delay", "number in [0, 1]", _model(IDEAL_SENSOR.delay), "Measurement delay δ, s."),
+            K(
+                "counts",
+                "int ≥ 0",
+                _model(IDEAL_SENSOR.counts),
+                "Encoder counts per revolution of each angle (0: none).",
+            ),
             K(
                 "rate",
                 '"measured" or "difference"',
-                '"measured"',
+                _model(IDEAL_SENSOR.rate),
                 "The rates: measured, or the filtered difference of the measured angles (the "
                 "rate noise then is not added).",
             ),
             K(
                 "rate_cutoff",
                 "number > 0",
-                "100",
+                _model(IDEAL_SENSOR.rate_cutoff),
                 "f_c, Hz: cut-off of the rate estimate's first-order low-pass (inf: the raw "
                 'difference); read only with ``rate = "difference"``.',
             ),
         ),
     ),
-    ConfigTable(
+    _declared(
         "axes.disturbance",
         "array of tables",
         "One torque disturbance d(t) on "
         "(q1, q2), N·m; also the form of a scenario's ``disturbance``.",
-        (
-            K("label", "string", "the kind", "Label in tables, unique on the axis."),
-            K("kind", "string", '"none"', "none, constant, step, sinusoid, impulse or noise."),
-            K("amplitude", "number or pair", "0", "a_i, N·m (RMS for noise)."),
-            K("t_on", "number ≥ 0", "0", "Start of a step or impulse, s."),
-            K("width", "number ≥ 0", "0", "Width of an impulse, s (> 0 for an impulse)."),
-            K("frequency", "number ≥ 0", "0", "Frequency of a sinusoid, Hz (> 0 for a sinusoid)."),
-            K("phase", "number", "0", "Phase of a sinusoid, rad."),
-            K("cutoff", "number ≥ 0", "0", "Band limit of noise, Hz (> 0 for noise)."),
-            K(
-                "seed",
-                "int in [0, 2⁶³)",
-                "derived",
-                "Seed of noise (default: from the study seed and the label).",
-            ),
-            K(
-                "components",
-                f"int in [1, {MAX_COMPONENTS}]",
-                "64",
-                f"Number of sinusoids summed into noise (at most {MAX_COMPONENTS}: each one "
-                "is evaluated at every RK4 stage).",
-            ),
-        ),
     ),
     ConfigTable(
         "axes.mass",
@@ -464,9 +429,9 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "``mass`` table). The pendulum's keys are below; another plant's are its parameters "
         "(the catalogue), e.g. the arm's ``me``.",
         (
-            K("m0", _NUMBERS, "1", "Factor of the carriage mass m0 = 1 kg."),
-            K("m1", _NUMBERS, "1", "Factor of the pendulum mass m1 = 0.5 kg."),
-            K("l", _NUMBERS, "1", "Factor of the pendulum length l = 0.5 m."),
+            K("m0", _NUMBERS, _model(MassEntry().m0), "Factor of the carriage mass m0 = 1 kg."),
+            K("m1", _NUMBERS, _model(MassEntry().m1), "Factor of the pendulum mass m1 = 0.5 kg."),
+            K("l", _NUMBERS, _model(MassEntry().l), "Factor of the pendulum length l = 0.5 m."),
         ),
     ),
     ConfigTable(
@@ -478,166 +443,85 @@ SCHEMA: tuple[ConfigTable, ...] = (
             K("q2", _NUMBERS, "required", "Initial q2 values, rad."),
         ),
     ),
-    ConfigTable(
+    _declared(
         "axes.measurement_noise",
         "array of tables",
         "Additive Gaussian noise on the "
         "measured state; also the form of a scenario's ``measurement_noise``.",
-        (
-            K("q", "number ≥ 0", "0", "Standard deviation on the angles, rad."),
-            K("qdot", "number ≥ 0", "0", "Standard deviation on the rates, rad/s."),
-            K(
-                "seed",
-                "int in [0, 2⁶³)",
-                "derived",
-                "Seed (default: from the study seed and q, qdot).",
-            ),
-        ),
     ),
     ConfigTable(
         "scenarios",
         "array of tables",
         "Explicit scenarios run besides the axes; a key left out takes the nominal value.",
         (
-            K("label", "string", '"scenario-<i>"', "Label, unique among the scenarios."),
+            _key("scenarios", "label"),
             K("controllers", "list of labels", "all", "Controller labels this scenario runs."),
             K(
                 "disturbance",
                 "table or label",
-                '"none"',
+                _model(NO_DISTURBANCE.label),
                 "A disturbance table, or the label of an ``axes.disturbance`` entry.",
             ),
             K(
                 "mass",
                 "number or table",
-                "1",
+                _model(MassEntry().m1),
                 "An m1 factor, or a table of factors by parameter name (``{m0, m1, l}``, "
                 "``{me}``).",
             ),
-            K("initial_angles", "[q1, q2]", "[0.2, 0.2]", "Initial angles, rad."),
+            K("initial_angles", "[q1, q2]", _model(list(PAPER_ANGLES)), "Initial angles, rad."),
             K("measurement_noise", "table", "{}", "A ``{q, qdot, seed}`` table."),
-            K(
-                "plant",
-                "string",
-                '"paper"',
-                "True plant: a registered plant (``paper``, ``rigid``, ``arm`` or a plugin's).",
-            ),
-            K("u_max", "number > 0", "inf", "Actuator saturation, N."),
-            K("track_limit", "number > 0", "inf", "Carriage track half-length, m."),
+            _key("scenarios", "plant"),
+            _key("scenarios", "u_max"),
+            _key("scenarios", "track_limit"),
             K(
                 "friction",
                 "table or label",
-                '"none"',
+                _model(NO_FRICTION.label),
                 "A friction table (``axes.friction``), or the label of an ``axes.friction`` entry.",
             ),
             K(
                 "actuator",
                 "table or label",
-                '"ideal"',
+                _model(IDEAL_ACTUATOR.label),
                 "An actuator table (``axes.actuator``), or the label of an ``axes.actuator`` "
                 "entry.",
             ),
             K(
                 "sensor",
                 "table or label",
-                '"ideal"',
+                _model(IDEAL_SENSOR.label),
                 "A sensor table (``axes.sensor``), or the label of an ``axes.sensor`` entry.",
             ),
-            K("Ts", "number in (0, T]", "simulation.Ts", "Controller sample period, s."),
+            _key("scenarios", "Ts"),
         ),
     ),
-    ConfigTable(
+    _declared(
         "sampling",
         "table",
         "Monte Carlo scenarios: ``n`` seeded Latin-hypercube draws over the ranges given, "
         "each run by every controller as an explicit scenario ``mc-0000``, ``mc-0001``, …; a "
         "dimension not named keeps its nominal value.",
-        (
-            K(
-                "n",
-                f"int in [1, {MAX_RUNS:,}]",
-                "required",
-                "Number of draws (at most the runs a study may have without ``--max-runs``).",
-            ),
-            K("seed", "int in [0, 2⁶³)", "0", "Seed of the Latin hypercube."),
-            K("m0", "[low, high]", "1", "Range of the carriage-mass factor."),
-            K("m1", "[low, high]", "1", "Range of the pendulum-mass factor."),
-            K("l", "[low, high]", "1", "Range of the length factor."),
-            K(
-                "amplitude",
-                "[low, high]",
-                "0",
-                "Range of the sinusoidal disturbance amplitude, N·m.",
-            ),
-            K("frequency", "[low, high]", "0.5", "Range of its frequency, Hz."),
-            K("phase", "[low, high]", "0", "Range of its phase, rad."),
-            K("q1_0", "[low, high]", "0.2", "Range of q1(0), rad, in (−π/2, π/2)."),
-            K("q2_0", "[low, high]", "0.2", "Range of q2(0), rad, in (−π/2, π/2)."),
-        ),
     ),
-    ConfigTable(
-        "output",
-        "table",
-        "What is stored of each run.",
-        (
-            K(
-                "store_every",
-                "int in [1, T / Ts]",
-                "10",
-                "Store every n-th sample of the time series (at most the samples of a run, "
-                "T / Ts; the default is 10, or T / Ts if fewer).",
-            ),
-            K("timeseries", "bool", "true", "Store the time series at all."),
-            K("full_nominal", "bool", "true", "Also store the nominal runs at full rate."),
-        ),
-    ),
-    ConfigTable(
+    _declared("output", "table", "What is stored of each run."),
+    _declared(
         "report",
         "table",
         "How the report of the study is written (it changes no run; the manifest records it).",
-        (
-            K("title", "string", '"Study report: <study name>"', "Title of the report."),
-            K(
-                "reference",
-                "controller label",
-                "the first controller",
-                "The controller the paired comparisons of the report are made against "
-                "(one of the study's labels).",
-            ),
-            K(
-                "equivalence",
-                "number in [0, 0.5)",
-                "0.01",
-                "Practical-equivalence margin: a paired median ratio within 1 ± this is a tie.",
-            ),
-            K(
-                "within_cell",
-                "list of axis names",
-                "[]",
-                "Axes of ``[axes]`` (e.g. ``initial_angles``) whose values are repeats within "
-                "one independent unit rather than independent scenarios.",
-            ),
-        ),
     ),
 )
 """The tables of a study config, in the order of the reference."""
 
 
 def schema() -> tuple[ConfigTable, ...]:
-    """:data:`SCHEMA` with every key declared in :mod:`study.config.keys` described from its
-    declaration as it is now (the parser reads the same declaration)."""
-    declared = {f"simulation.{name}": key for name, key in SIMULATION_NUMBERS.items()}
+    """:data:`SCHEMA` with every declared key described from its declaration as it is now
+    (the parser reads the same declaration)."""
 
     def fresh(table: ConfigTable) -> ConfigTable:
-        keys = tuple(
-            declared_key(declared[f"{table.path}.{key.name}"])
-            if f"{table.path}.{key.name}" in declared
-            else key
-            for key in table.keys
-        )
+        keys = tuple(_key(table.path, key.name) if key.declared else key for key in table.keys)
         return dataclasses.replace(table, keys=keys)
 
-    return tuple(fresh(table) for table in SCHEMA)
+    return tuple(fresh(table) if table.path in DECLARED else table for table in SCHEMA)
 
 
 def schema_table(path: str) -> ConfigTable:
