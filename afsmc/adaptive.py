@@ -37,13 +37,12 @@ import numpy as np
 from afsmc.adaptive_kernel import N_INPUTS as _N_IN
 from afsmc.adaptive_kernel import afsmc_kernel
 from afsmc.adaptive_layout import AFSMC_LAYOUT, ROWS_CONSTANT, ROWS_MEASURED, ROWS_PACKED
-from afsmc.controller import Controller
 from afsmc.estimates import afsmc_estimates
 from afsmc.fuzzy import PAPER_GRID, GaussianGrid
 from afsmc.information import ControllerInformation
+from afsmc.model_based import ModelBasedController, ModelRule
 from afsmc.nominal_fit import plant_grid
 from afsmc.plant import NOMINAL, PendulumParameters
-from afsmc.plants.nominal import checked_fuzzy_model, nominal_for
 from afsmc.registry import split_overrides
 from afsmc.sliding import Blend
 from afsmc.starting_point import (
@@ -55,7 +54,17 @@ from afsmc.starting_point import (
 )
 from afsmc.validation import checked_array, checked_bool, checked_number
 
-__all__ = ["AFSMCParameters", "AdaptiveFuzzySlidingMode", "afsmc_kernel", "with_plant_bounds"]
+__all__ = [
+    "MODELS",
+    "AFSMCParameters",
+    "AdaptiveFuzzySlidingMode",
+    "afsmc_kernel",
+    "with_plant_bounds",
+]
+
+MODELS = ModelRule("AFSMC", design=True)
+"""The models of the AFSMC: the paper's pendulum (its design bounds and grid are the paper's)
+or a registered plant of another family (its grid and bounds from the plant's declaration)."""
 
 
 @dataclass(frozen=True)
@@ -163,10 +172,10 @@ class AFSMCParameters:
         for name in ("integral_surface", "hitting"):
             checked_bool("AFSMC", name, getattr(self, name))
         check_start_choice("AFSMC", self.initial_gain, self.initial_model)
-        checked_fuzzy_model("AFSMC.nominal_model", self.nominal_model)
+        MODELS.plant(self.nominal_model)
 
 
-class AdaptiveFuzzySlidingMode(Controller):
+class AdaptiveFuzzySlidingMode(ModelBasedController):
     """Lin & Chen's AFSMC (paper §§3–5) with the paper's slips fixed (docs/model/deviations.md).
 
     Parameters
@@ -200,6 +209,8 @@ class AdaptiveFuzzySlidingMode(Controller):
     reusable = True
     derived_parameters = ("grid", "initial_fit")
 
+    model_rule = MODELS
+    describes_model = "unless-paper"
     kernel = staticmethod(afsmc_kernel)
     estimates = staticmethod(afsmc_estimates)
     layout = AFSMC_LAYOUT
@@ -214,18 +225,14 @@ class AdaptiveFuzzySlidingMode(Controller):
         name: str = "afsmc",
     ) -> None:
         self.params = params if params is not None else AFSMCParameters()
-        model = checked_fuzzy_model("AFSMC.nominal_model", self.params.nominal_model)
-        self.plant_family = model.family
+        super().__init__(self.params.nominal_model, nominal, name)
         defaults = AFSMCParameters()
         self._default_bounds = (defaults.theta_bound, defaults.w_bound)
-        if model.family == "pendulum":  # the paper's path, unchanged
+        if self.plant_family == "pendulum":  # the paper's path, unchanged
             self.grid = PAPER_GRID if grid is None else grid
-            self.nominal = nominal
         else:
-            self.grid = plant_grid(model.name) if grid is None else grid
-            self.nominal = nominal_for("AFSMC.nominal", model.name, nominal)
-            self.params, self._default_bounds = with_plant_bounds(self.params, model.name)
-        self.name = name
+            self.grid = plant_grid(self.nominal_model) if grid is None else grid
+            self.params, self._default_bounds = with_plant_bounds(self.params, self.nominal_model)
         grid = self.grid
         n = grid.n_rules
         start = self._start(theta0, w0)
@@ -368,22 +375,18 @@ class AdaptiveFuzzySlidingMode(Controller):
             gain = f"Ĝ = wᵀξ from {start}, constant over x, then {laws[1]}"
         return _afsmc_information(q, drift, gain)
 
+    def described_parameters(self) -> dict[str, Any]:
+        info = asdict(self.params)
+        del info["nominal_model"]  # the base's, last (the dataclass's last field)
+        return info
+
     def describe(self) -> dict[str, Any]:
-        info = {"name": self.name, **_described(self.params)}
+        info = super().describe()
         info["grid"] = self.grid.describe()
         fit = self._start_point.fit
         if fit is not None:
             info["initial_fit"] = {"ridge": fit.ridge, "holdout_rms": fit.summary()}
         return info
-
-
-def _described(params: AFSMCParameters) -> dict[str, Any]:
-    """The parameters for ``describe()``; ``nominal_model`` only when not the paper's (so the
-    pendulum's descriptions, and the fingerprints hashing them, are those of before)."""
-    info = asdict(params)
-    if info["nominal_model"] == "paper":
-        del info["nominal_model"]
-    return info
 
 
 def with_plant_bounds(

@@ -78,7 +78,6 @@ from typing import Any
 
 import numpy as np
 
-from afsmc.controller import Controller
 from afsmc.information import ControllerInformation
 from afsmc.learning_kernel import learning_estimates, learning_kernel
 from afsmc.learning_layout import (
@@ -88,15 +87,16 @@ from afsmc.learning_layout import (
     state_offsets,
     state_size,
 )
+from afsmc.model_based import REFERENCE_READ, ModelBasedController, ModelRule
 from afsmc.partition_basis import PartitionBasis, uniform_basis
 from afsmc.plant import NOMINAL, PendulumParameters
-from afsmc.plant_models import model_code
-from afsmc.plants.nominal import nominal_for
-from afsmc.plants.registry import get_plant
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array, checked_bool, checked_number
 
-__all__ = ["LearningAFSMC", "LearningParameters", "make_afsmc_cl", "paper_basis"]
+__all__ = ["MODELS", "LearningAFSMC", "LearningParameters", "make_afsmc_cl", "paper_basis"]
+
+MODELS = ModelRule("afsmc-cl")
+"""The models of ``afsmc-cl``: any built-in compiled one (the kernel inlines its anchor G₀)."""
 
 _BASES = ("partition", "paper")
 _ANCHORS = {"state": ANCHOR_STATE, "origin": ANCHOR_ORIGIN}
@@ -200,7 +200,7 @@ class LearningParameters:
         if self.basis not in _BASES:
             raise ValueError(f"{owner}.basis: got {self.basis!r}, expected 'partition' or 'paper'")
         checked_bool(owner, "integral_surface", self.integral_surface)
-        model_code(f"{owner}.nominal_model", self.nominal_model)
+        MODELS.plant(self.nominal_model)
 
 
 def paper_basis() -> PartitionBasis:
@@ -219,7 +219,7 @@ def _mean_norm2(basis: PartitionBasis, ranges: list[tuple[float, float]]) -> flo
     return float(np.mean(np.sum(xi**2, axis=1)))
 
 
-class LearningAFSMC(Controller):
+class LearningAFSMC(ModelBasedController):
     """The learning AFSMC ``afsmc-cl`` (module docstring: its laws and Lyapunov argument).
 
     Parameters
@@ -235,6 +235,7 @@ class LearningAFSMC(Controller):
     reusable = True
     derived_parameters = ("mean_xi_norm2", "rules")
 
+    model_rule = MODELS
     kernel = staticmethod(learning_kernel)
     estimates = staticmethod(learning_estimates)
     layout = LEARNING_LAYOUT
@@ -246,18 +247,15 @@ class LearningAFSMC(Controller):
         name: str = "afsmc-cl",
     ) -> None:
         self.params = q = params if params is not None else LearningParameters()
-        self.nominal = nominal_for("afsmc-cl.nominal", q.nominal_model, nominal)
-        self.name = name
-        model = get_plant(q.nominal_model)
-        self.plant_family = model.family
+        super().__init__(q.nominal_model, nominal, name)
         if q.basis == "paper":
             self.f_basis = self.g_basis = paper_basis()
             f_ranges = g_ranges = [(-0.4, 0.4)] * 4
         else:
             a, v = q.angle_range, q.rate_range
             f_ranges = [(-a, a), (-a, a), (-v, v), (-v, v)]
-            if model.family != "pendulum":  # the ranges the plant declares its motion covers
-                f_ranges = [(float(lo), float(hi)) for lo, hi in model.fuzzy_ranges]
+            if self.plant_family != "pendulum":  # the ranges the plant declares its motion covers
+                f_ranges = [(float(lo), float(hi)) for lo, hi in self.model.fuzzy_ranges]
             g_ranges = f_ranges[:2]
             counts = (q.angle_sets, q.angle_sets, q.rate_sets, q.rate_sets)
             self.f_basis = uniform_basis((0, 1, 2, 3), f_ranges, counts)
@@ -281,8 +279,8 @@ class LearningAFSMC(Controller):
             "tau": q.tau,
             "theta_bound": q.theta_bound,
             "gain_radius": 1.0 - q.delta,
-            "plant": self.nominal.as_array(),
-            "nominal_model": model_code("afsmc-cl.nominal_model", q.nominal_model),
+            "plant": self.nominal_packed(),
+            "nominal_model": self.nominal_code(),
             "anchor": _ANCHORS[q.anchor],
             "f_rules": self.f_basis.n_rules,
             "g_rules": self.g_basis.n_rules,
@@ -336,11 +334,16 @@ class LearningAFSMC(Controller):
             + ("frozen at 0" if frozen else f"learned online within ‖M‖ ≤ {1 - q.delta:g}"),
             bounds=f"its hitting gain K = {q.K[0]:g} rad/s²",
             disturbance="none",
-            reference="y_d, ẏ_d, ÿ_d",
+            reference=REFERENCE_READ,
         )
 
+    def described_parameters(self) -> dict[str, Any]:
+        info = asdict(self.params)
+        del info["nominal_model"]  # the base's, last (the dataclass's last field)
+        return info
+
     def describe(self) -> dict[str, Any]:
-        info = {"name": self.name, **asdict(self.params)}
+        info = super().describe()
         info["rules"] = {"f": self.f_basis.n_rules, "gain": self.g_basis.n_rules}
         info["mean_xi_norm2"] = {"f": self.f_norm, "gain": self.g_norm}
         return info

@@ -23,15 +23,17 @@ from typing import Any
 import numba
 import numpy as np
 
-from afsmc.controller import STATUS_OK, Controller
+from afsmc.controller import STATUS_OK
 from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
+from afsmc.model_based import REFERENCE_READ, ModelBasedController, ModelRule
 from afsmc.plants.arm_model import ARM_NOMINAL, ArmParameters, inverse_dynamics_scalar
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
 
 __all__ = [
     "LAYOUT",
+    "MODELS",
     "CTCParameters",
     "ComputedTorque",
     "ctc_kernel",
@@ -42,6 +44,10 @@ LAYOUT = ParameterLayout("ctc-arm", [("Kp", 2), ("Kd", 2), ("lam", 2), ("plant",
 """The packed p: K_p, K_d, the indicator slope λ = K_p/K_d (precomputed) and the nominal
 arm's (a1, a2, a3, a4)."""
 _KP, _KD, _LAM, _PLANT = (LAYOUT.offset(f) for f in ("Kp", "Kd", "lam", "plant"))
+
+MODELS = ModelRule("ctc-arm", typed={"arm": ArmParameters})
+"""The model of ``ctc-arm``: the two-link arm's (fixed: no ``nominal_model`` parameter), with
+:class:`~afsmc.plants.arm_model.ArmParameters`."""
 
 
 @dataclass(frozen=True)
@@ -99,7 +105,7 @@ def ctc_kernel(
     return STATUS_OK
 
 
-class ComputedTorque(Controller):
+class ComputedTorque(ModelBasedController):
     """Computed-torque PD control of the two-link arm on a nominal arm model.
 
     Parameters
@@ -120,8 +126,8 @@ class ComputedTorque(Controller):
     reusable = True
     derived_parameters = ("nominal_a",)
 
-    plant_family = "arm"
-    """Built on the two-link arm's model (its inverse dynamics or its regressor)."""
+    model_rule = MODELS
+    describes_model = "never"
     kernel = staticmethod(ctc_kernel)
     layout = LAYOUT
 
@@ -131,18 +137,15 @@ class ComputedTorque(Controller):
         nominal: ArmParameters = ARM_NOMINAL,
         name: str = "ctc-arm",
     ) -> None:
-        if not isinstance(nominal, ArmParameters):
-            raise TypeError(f"ctc-arm.nominal: got {nominal!r}, expected ArmParameters")
+        super().__init__("arm", nominal, name)
         self.params = params if params is not None else CTCParameters()
-        self.nominal = nominal
-        self.name = name
         q = self.params
         self._packed = LAYOUT.pack(
             {
                 "Kp": q.Kp,
                 "Kd": q.Kd,
                 "lam": (q.Kp[0] / q.Kd[0], q.Kp[1] / q.Kd[1]),
-                "plant": nominal.as_array(),
+                "plant": self.nominal_packed(),
             }
         )
 
@@ -157,16 +160,15 @@ class ComputedTorque(Controller):
             gain="G(x) = H⁻¹: the nominal arm's, state dependent",
             bounds="none: K_p, K_d are design values",
             disturbance="none",
-            reference="y_d, ẏ_d, ÿ_d",
+            reference=REFERENCE_READ,
         )
 
-    def describe(self) -> dict[str, Any]:
+    def described_parameters(self) -> dict[str, Any]:
         """Gains and the nominal arm's a-values, as plain values."""
         return {
-            "name": self.name,
             "Kp": self.params.Kp,
             "Kd": self.params.Kd,
-            "nominal_a": tuple(float(v) for v in self.nominal.as_array()),
+            "nominal_a": tuple(float(v) for v in self.nominal_packed()),
         }
 
 

@@ -35,9 +35,9 @@ from afsmc.adaptive import (
     with_plant_bounds,
 )
 from afsmc.adaptive_layout import AFSMC_LAYOUT
-from afsmc.controller import Controller
 from afsmc.fuzzy import PAPER_GRID
 from afsmc.information import ControllerInformation
+from afsmc.model_based import ModelBasedController, ModelRule
 from afsmc.nominal_fit import (
     DEFAULT_RIDGE,
     FIT_REGION,
@@ -51,7 +51,6 @@ from afsmc.nominal_fit import (
     sample_region,
 )
 from afsmc.plant import NOMINAL, PendulumParameters
-from afsmc.plants.nominal import checked_fuzzy_model, nominal_for
 from afsmc.registry import split_overrides
 from afsmc.validation import ParameterError, checked_number
 
@@ -59,6 +58,7 @@ __all__ = [
     "DEFAULT_RIDGE",
     "FIT_REGION",
     "FIT_SEED",
+    "MODELS",
     "FuzzyModelFit",
     "FuzzySlidingMode",
     "fit_nominal_model",
@@ -70,8 +70,12 @@ _NOT_APPLICABLE = ("adaptation_scale", "beta", "gamma")
 _FIXED_START = ("initial_gain", "initial_model")
 """AFSMC fields that choose the start of the estimates: fsmc's start is the fit, always."""
 
+MODELS = ModelRule("fsmc", design=True, typed={"pendulum": PendulumParameters})
+"""The models of ``fsmc``: the AFSMC's (:data:`afsmc.adaptive.MODELS`), the paper's fitted from
+:class:`~afsmc.plant.PendulumParameters`."""
 
-class FuzzySlidingMode(Controller):
+
+class FuzzySlidingMode(ModelBasedController):
     """Fuzzy SMC with frozen, offline-fitted f̂ and Ĝ: an AFSMC with adaptation off, composed.
 
     Parameters
@@ -98,6 +102,8 @@ class FuzzySlidingMode(Controller):
     reusable = True
     derived_parameters = ("fit_holdout_rms", "grid")
 
+    model_rule = MODELS
+    describes_model = "unless-paper"
     kernel = staticmethod(afsmc_kernel)  # the AFSMC's own, with frozen consequents
     layout = AFSMC_LAYOUT
 
@@ -109,10 +115,8 @@ class FuzzySlidingMode(Controller):
         name: str = "fsmc",
     ) -> None:
         params = params if params is not None else AFSMCParameters()
-        model = checked_fuzzy_model("fsmc.nominal_model", params.nominal_model)
-        self.plant_family = model.family
-        if model.family == "pendulum" and not isinstance(nominal, PendulumParameters):
-            raise TypeError(f"fsmc.nominal: got {nominal!r}, expected PendulumParameters")
+        super().__init__(params.nominal_model, nominal, name)
+        nominal = self.nominal
         ridge = checked_number("fsmc", "ridge", ridge, 0.0, strict=True)
         defaults = AFSMCParameters()
         for field in _FIXED_START:
@@ -121,15 +125,14 @@ class FuzzySlidingMode(Controller):
                     f"fsmc.{field}: got {getattr(params, field)!r}, expected "
                     f"{getattr(defaults, field)!r} (fsmc's consequents start, and stay, at the fit)"
                 )
-        if model.family == "pendulum":  # the paper's path, unchanged
+        if self.plant_family == "pendulum":  # the paper's path, unchanged
             grid = PAPER_GRID
             self.fit = fit_nominal_model(nominal, grid, ridge)
         else:
-            nominal = nominal_for("fsmc.nominal", model.name, nominal)
-            grid = plant_grid(model.name)
-            packed = tuple(float(v) for v in nominal.as_array())
-            self.fit = fit_plant_model(model.name, packed, grid, ridge)
-            params, bound_defaults = with_plant_bounds(params, model.name)
+            grid = plant_grid(self.nominal_model)
+            packed = tuple(float(v) for v in self.nominal_packed())
+            self.fit = fit_plant_model(self.nominal_model, packed, grid, ridge)
+            params, bound_defaults = with_plant_bounds(params, self.nominal_model)
             defaults = replace(defaults, theta_bound=bound_defaults[0], w_bound=bound_defaults[1])
         theta_bound, w_bound = params.theta_bound, params.w_bound
         if theta_bound == defaults.theta_bound:
@@ -140,7 +143,6 @@ class FuzzySlidingMode(Controller):
             params, adaptation_scale=0.0, theta_bound=theta_bound, w_bound=w_bound
         )
         self.ridge = ridge
-        self.name = name
         self.afsmc = AdaptiveFuzzySlidingMode(
             self.params, grid, nominal, theta0=self.fit.theta, w0=self.fit.w, name=name
         )
@@ -152,26 +154,23 @@ class FuzzySlidingMode(Controller):
         return self.afsmc.initial_state(x0)
 
     def information(self) -> ControllerInformation:
-        return ControllerInformation(
-            drift="f(x): the nominal model's, fitted offline by the fuzzy system, frozen",
-            gain="G(x): the nominal model's, fitted offline by the fuzzy system, frozen",
-            bounds=(
-                f"the AFSMC's design bounds |f|max = {self.params.f_max[0]:g}, "
-                f"|g|max = {self.params.g_max[0][0]:g} (eq. 26)"
-            ),
-            disturbance="none",
-            reference="y_d, ẏ_d, ÿ_d",
+        bounds = (
+            f"the AFSMC's design bounds |f|max = {self.params.f_max[0]:g}, "
+            f"|g|max = {self.params.g_max[0][0]:g} (eq. 26)"
+        )
+        return self.model_information(
+            bounds, how="fitted offline by the fuzzy system, frozen", named=False
         )
 
+    def described_parameters(self) -> dict[str, Any]:
+        skip = (*_NOT_APPLICABLE, *_FIXED_START, "nominal_model")  # the model: the base's
+        return {k: v for k, v in asdict(self.params).items() if k not in skip}
+
     def describe(self) -> dict[str, Any]:
-        skip = (*_NOT_APPLICABLE, *_FIXED_START)
-        info = {k: v for k, v in asdict(self.params).items() if k not in skip}
-        if info["nominal_model"] == "paper":  # the pendulum's description as before
-            del info["nominal_model"]
-        else:
+        info = super().describe()
+        if self.nominal_model != "paper":
             info["grid"] = self.afsmc.grid.describe()
-        holdout = self.fit.summary()
-        return {"name": self.name, **info, "ridge": self.ridge, "fit_holdout_rms": holdout}
+        return {**info, "ridge": self.ridge, "fit_holdout_rms": self.fit.summary()}
 
 
 def make_fsmc(**overrides: Any) -> FuzzySlidingMode:

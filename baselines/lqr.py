@@ -25,20 +25,19 @@ import control
 import numba
 import numpy as np
 
-from afsmc.controller import STATUS_OK, Controller
+from afsmc.controller import STATUS_OK
 from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import dot4, matvec_2x2
+from afsmc.model_based import ModelBasedController, ModelRule
 from afsmc.plant import NOMINAL, PendulumParameters
 from afsmc.plant_iosys import linearise
-from afsmc.plant_models import model_code
 from afsmc.plants.iosys import linearise_plant
-from afsmc.plants.nominal import nominal_for
-from afsmc.plants.registry import get_plant
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
 
 __all__ = [
+    "MODELS",
     "LQRParameters",
     "LinearQuadraticRegulator",
     "feedforward_terms",
@@ -51,6 +50,9 @@ LAYOUT = ParameterLayout("lqr", [("K", 8), ("B_inv", 4), ("A_acc", 8)])
 """The packed parameter vector p: K (2×4), B_q⁻¹ (2×2), (A_q, A_v) (2×4), each row by row."""
 _K, _BINV, _AQ = (LAYOUT.offset(f) for f in ("K", "B_inv", "A_acc"))
 _SIZE = LAYOUT.size
+
+MODELS = ModelRule("lqr")
+"""The models the LQR linearises: any built-in compiled one."""
 
 
 @dataclass(frozen=True)
@@ -78,7 +80,7 @@ class LQRParameters:
     nominal_model: str = "paper"
 
     def __post_init__(self) -> None:
-        model_code("lqr.nominal_model", self.nominal_model)
+        MODELS.plant(self.nominal_model)
         for name, n, definite in (("Q", 4, False), ("R", 2, True)):
             matrix = weight_matrix("lqr", name, getattr(self, name), n, definite)
             object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in matrix))
@@ -175,7 +177,7 @@ def lqr_kernel(
     return STATUS_OK
 
 
-class LinearQuadraticRegulator(Controller):
+class LinearQuadraticRegulator(ModelBasedController):
     """LQR tracking controller on the nominal plant linearised at the upright equilibrium.
 
     Parameters
@@ -199,6 +201,7 @@ class LinearQuadraticRegulator(Controller):
 
     reusable = True
 
+    model_rule = MODELS
     kernel = staticmethod(lqr_kernel)
     layout = LAYOUT
 
@@ -209,15 +212,11 @@ class LinearQuadraticRegulator(Controller):
         name: str = "lqr",
     ) -> None:
         self.params = params if params is not None else LQRParameters()
-        nominal = nominal_for("lqr.nominal", self.params.nominal_model, nominal)
-        self.nominal = nominal
-        self.name = name
-        model = get_plant(self.params.nominal_model)
-        self.plant_family = model.family
-        if model.family == "pendulum":
-            self.A, self.B = linearise(nominal, self.params.nominal_model)
+        super().__init__(self.params.nominal_model, nominal, name)
+        if self.plant_family == "pendulum":
+            self.A, self.B = linearise(self.nominal, self.nominal_model)
         else:
-            self.A, self.B = linearise_plant(model, nominal.as_array())
+            self.A, self.B = linearise_plant(self.model, self.nominal_packed())
         K, _, poles = control.lqr(self.A, self.B, self.params.Q_matrix, self.params.R_matrix)
         self.K = np.asarray(K)
         self.poles = np.asarray(poles)
@@ -236,13 +235,8 @@ class LinearQuadraticRegulator(Controller):
             reference="y_d, ẏ_d, ÿ_d (feedforward on the linear model)",
         )
 
-    def describe(self) -> dict[str, Any]:
-        return {
-            "name": self.name,
-            "Q": self.params.Q,
-            "R": self.params.R,
-            "nominal_model": self.params.nominal_model,
-        }
+    def described_parameters(self) -> dict[str, Any]:
+        return {"Q": self.params.Q, "R": self.params.R}
 
 
 def make_lqr(**overrides: Any) -> LinearQuadraticRegulator:

@@ -49,16 +49,16 @@ import control
 import numba
 import numpy as np
 
-from afsmc.controller import N_STATES, STATUS_OK, Controller
+from afsmc.controller import N_STATES, STATUS_OK
 from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
+from afsmc.model_based import ModelBasedController, ModelRule
 from afsmc.plant import NOMINAL, PendulumParameters
-from afsmc.plant_models import model_code
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array, checked_number
 from baselines.lqr import feedforward_terms, linearise, weight_matrix
 
-__all__ = ["CarriageLQR", "CarriageLQRParameters", "lqr_carriage_kernel"]
+__all__ = ["MODELS", "CarriageLQR", "CarriageLQRParameters", "lqr_carriage_kernel"]
 
 LAYOUT = ParameterLayout(
     "lqr-carriage",
@@ -69,6 +69,10 @@ _K, _BINV, _AQ, _CMAP, _OFFSET = (
     LAYOUT.offset(f) for f in ("K", "B_inv", "A_acc", "carriage_map", "reference_offset")
 )
 _SIZE = LAYOUT.size
+
+MODELS = ModelRule("lqr-carriage", families=("pendulum",), typed={"pendulum": PendulumParameters})
+"""The models the carriage LQR linearises: the built-in pendulum ones (the carriage row is the
+pendulum's), with :class:`~afsmc.plant.PendulumParameters`."""
 
 
 @dataclass(frozen=True)
@@ -101,7 +105,7 @@ class CarriageLQRParameters:
     nominal_model: str = "paper"
 
     def __post_init__(self) -> None:
-        model_code("lqr-carriage.nominal_model", self.nominal_model)
+        MODELS.plant(self.nominal_model)
         for name, n, definite in (("Q", N_STATES, False), ("R", 2, True)):
             matrix = weight_matrix("lqr-carriage", name, getattr(self, name), n, definite)
             object.__setattr__(self, name, tuple(tuple(float(v) for v in row) for row in matrix))
@@ -157,7 +161,7 @@ def lqr_carriage_kernel(
     return STATUS_OK
 
 
-class CarriageLQR(Controller):
+class CarriageLQR(ModelBasedController):
     """LQR on the 8-state linearisation: angle tracking with the carriage held near its start.
 
     Parameters
@@ -183,8 +187,7 @@ class CarriageLQR(Controller):
 
     reusable = True
 
-    plant_family = "pendulum"
-    """Built on the pendulum's model (its nominal fit, linearisation or bounds)."""
+    model_rule = MODELS
     kernel = staticmethod(lqr_carriage_kernel)
     layout = LAYOUT
 
@@ -194,12 +197,9 @@ class CarriageLQR(Controller):
         nominal: PendulumParameters = NOMINAL,
         name: str = "lqr-carriage",
     ) -> None:
-        if not isinstance(nominal, PendulumParameters):
-            raise TypeError(f"lqr-carriage.nominal: got {nominal!r}, expected PendulumParameters")
         self.params = params if params is not None else CarriageLQRParameters()
-        self.nominal = nominal
-        self.name = name
-        self.A, self.B = linearise(nominal, self.params.nominal_model, carriage=True)
+        super().__init__(self.params.nominal_model, nominal, name)
+        self.A, self.B = linearise(self.nominal, self.nominal_model, carriage=True)
         K, _, poles = control.lqr(self.A, self.B, np.array(self.params.Q), np.array(self.params.R))
         self.K = np.asarray(K)
         self.poles = np.asarray(poles)
@@ -238,14 +238,12 @@ class CarriageLQR(Controller):
             reference="y_d, ẏ_d, ÿ_d and the reference's shape (ω, offset) for the carriage",
         )
 
-    def describe(self) -> dict[str, Any]:
+    def described_parameters(self) -> dict[str, Any]:
         return {
-            "name": self.name,
             "Q": self.params.Q,
             "R": self.params.R,
             "reference_omega": self.params.reference_omega,
             "reference_offset": self.params.reference_offset,
-            "nominal_model": self.params.nominal_model,
         }
 
 

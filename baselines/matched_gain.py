@@ -67,6 +67,7 @@ from typing import Any
 
 import numpy as np
 
+from afsmc.model_based import checked_nominal_type
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
@@ -297,8 +298,7 @@ def _factory(name: str, layer: bool) -> Any:
     def make(**overrides: Any) -> ModelSlidingMode:
         fields = (*SMCParameters.__dataclass_fields__, *_BOUND_FIELDS)
         nominal, label, params = split_overrides(name, overrides, fields)
-        if not isinstance(nominal, PendulumParameters):
-            raise TypeError(f"{name}.nominal: got {nominal!r}, expected PendulumParameters")
+        checked_nominal_type(name, nominal, PendulumParameters)  # bounds of the pendulum family
         bound_args = {key: params.pop(key) for key in _BOUND_FIELDS if key in params}
         if bound_args.get("information") == "afsmc":
             bound_args.setdefault("d_torque", 0.0)

@@ -25,23 +25,21 @@ from typing import Any
 import numba
 import numpy as np
 
-from afsmc.controller import (
-    STATUS_OK,
-    STATUS_SINGULAR_GAIN,
-    Controller,
-)
+from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import inverse_2x2, matvec_2x2
+from afsmc.model_based import ModelBasedController, ModelRule
 from afsmc.plant import NOMINAL, PendulumParameters
-from afsmc.plant_models import drift_and_gain_scalar_of, model_code
-from afsmc.plants.nominal import nominal_for
-from afsmc.plants.registry import get_plant
+from afsmc.plant_models import drift_and_gain_scalar_of
 from afsmc.registry import split_overrides
 from afsmc.sliding import saturation, surface
 from afsmc.validation import checked_array, checked_bool
 
-__all__ = ["BOUNDARY_LAYER", "ModelSlidingMode", "SMCParameters", "smc_kernel"]
+__all__ = ["BOUNDARY_LAYER", "MODELS", "ModelSlidingMode", "SMCParameters", "smc_kernel"]
+
+MODELS = ModelRule("smc")
+"""The models the SMC accepts: any built-in compiled one (its f and G are inlined in the kernel)."""
 
 BOUNDARY_LAYER = 0.05
 """Boundary-layer width φ of ``"smc-boundary"``, in units of s (rad/s).
@@ -103,7 +101,7 @@ class SMCParameters:
             array = checked_array("smc", name, getattr(self, name), (2,), minimum, strict)
             object.__setattr__(self, name, (float(array[0]), float(array[1])))
         checked_bool("smc", "integral_surface", self.integral_surface)
-        model_code("smc.nominal_model", self.nominal_model)
+        MODELS.plant(self.nominal_model)
 
 
 @numba.njit(cache=True)
@@ -146,7 +144,7 @@ def smc_kernel(
     return STATUS_OK
 
 
-class ModelSlidingMode(Controller):
+class ModelSlidingMode(ModelBasedController):
     """Model-based SMC (paper eq. 15, sign fixed) on a nominal plant model.
 
     Parameters
@@ -166,6 +164,7 @@ class ModelSlidingMode(Controller):
 
     reusable = True
 
+    model_rule = MODELS
     kernel = staticmethod(smc_kernel)
     layout = LAYOUT
 
@@ -179,10 +178,7 @@ class ModelSlidingMode(Controller):
         disturbance: str = "none",
     ) -> None:
         self.params = params if params is not None else SMCParameters()
-        nominal = nominal_for("smc.nominal", self.params.nominal_model, nominal)
-        self.nominal = nominal
-        self.plant_family = get_plant(self.params.nominal_model).family
-        self.name = name
+        super().__init__(self.params.nominal_model, nominal, name)
         self._bounds = bounds
         self._disturbance = disturbance
         q = self.params
@@ -192,8 +188,8 @@ class ModelSlidingMode(Controller):
                 "alpha2": q.alpha2 if q.integral_surface else (0.0, 0.0),
                 "K": q.K,
                 "boundary": q.boundary,
-                "plant": nominal.as_array(),
-                "nominal_model": model_code("smc.nominal_model", q.nominal_model),
+                "plant": self.nominal_packed(),
+                "nominal_model": self.nominal_code(),
             }
         )
 
@@ -201,24 +197,15 @@ class ModelSlidingMode(Controller):
         return np.zeros(2)
 
     def information(self) -> ControllerInformation:
-        model = f"the nominal ({self.params.nominal_model}) model's, state dependent"
-        return ControllerInformation(
-            drift=f"f(x): {model}",
-            gain=f"G(x): {model}",
-            bounds=self._bounds,
-            disturbance=self._disturbance,
-            reference="y_d, ẏ_d, ÿ_d",
-        )
+        return self.model_information(self._bounds, self._disturbance)
 
-    def describe(self) -> dict[str, Any]:
+    def described_parameters(self) -> dict[str, Any]:
         return {
-            "name": self.name,
             "alpha1": self.params.alpha1,
             "alpha2": self.params.alpha2,
             "integral_surface": self.params.integral_surface,
             "K": self.params.K,
             "boundary": self.params.boundary,
-            "nominal_model": self.params.nominal_model,
         }
 
 

@@ -38,14 +38,16 @@ from typing import Any
 import numba
 import numpy as np
 
-from afsmc.controller import STATUS_OK, Controller
+from afsmc.controller import STATUS_OK
 from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
+from afsmc.model_based import REFERENCE_READ, ModelBasedController, ModelRule
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array
 
 __all__ = [
     "LAYOUT",
+    "MODELS",
     "SlotineLi",
     "SlotineLiParameters",
     "arm_regressor",
@@ -56,6 +58,10 @@ __all__ = [
 LAYOUT = ParameterLayout("slotine-li", [("Lambda", 2), ("KD", 2), ("Gamma", 4), ("a_hat0", 4)])
 """The packed p: Λ, K_D (diagonals), Γ (diagonal) and â(0), the reference of diag[2]."""
 _LAMBDA, _KD, _GAMMA, _A0 = (LAYOUT.offset(f) for f in ("Lambda", "KD", "Gamma", "a_hat0"))
+
+MODELS = ModelRule("slotine-li", parameters=False)
+"""The model of ``slotine-li``: the two-link arm's structure (its regressor), fixed, and none of
+its parameter values (no ``nominal_model``, no ``nominal``)."""
 
 
 @dataclass(frozen=True)
@@ -187,7 +193,7 @@ def slotine_li_kernel(
     return STATUS_OK
 
 
-class SlotineLi(Controller):
+class SlotineLi(ModelBasedController):
     """The Slotine–Li adaptive controller of the two-link arm (module docstring).
 
     Parameters
@@ -201,14 +207,14 @@ class SlotineLi(Controller):
 
     reusable = True
 
-    plant_family = "arm"
-    """Built on the two-link arm's model (its inverse dynamics or its regressor)."""
+    model_rule = MODELS
+    describes_model = "never"
     kernel = staticmethod(slotine_li_kernel)
     layout = LAYOUT
 
     def __init__(self, params: SlotineLiParameters | None = None, name: str = "slotine-li") -> None:
+        super().__init__("arm", None, name)
         self.params = params if params is not None else SlotineLiParameters()
-        self.name = name
         q = self.params
         self._packed = LAYOUT.pack(
             {"Lambda": q.Lambda, "KD": q.KD, "Gamma": q.Gamma, "a_hat0": q.a_hat0}
@@ -229,13 +235,12 @@ class SlotineLi(Controller):
             gain=f"G(x) = H⁻¹: {structure}",
             bounds="none: Λ, K_D, Γ are design values (Slotine & Li Ex. 9.2)",
             disturbance="none",
-            reference="y_d, ẏ_d, ÿ_d",
+            reference=REFERENCE_READ,
         )
 
-    def describe(self) -> dict[str, Any]:
+    def described_parameters(self) -> dict[str, Any]:
         """Λ, K_D, Γ and â(0) as plain values (â at any time is the state z)."""
         return {
-            "name": self.name,
             "Lambda": self.params.Lambda,
             "KD": self.params.KD,
             "Gamma": self.params.Gamma,

@@ -110,13 +110,13 @@ from typing import Any
 import numba
 import numpy as np
 
-from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN, Controller
+from afsmc.controller import STATUS_OK, STATUS_SINGULAR_GAIN
 from afsmc.information import ControllerInformation
 from afsmc.layout import ParameterLayout
 from afsmc.linalg2 import inverse_2x2
+from afsmc.model_based import ModelBasedController, ModelRule
 from afsmc.plant import NOMINAL, PendulumParameters, drift_and_gain, mass_matrix
 from afsmc.plant_models import ARM, PAPER, drift_and_gain_scalar_of
-from afsmc.plants.nominal import checked_fuzzy_model, nominal_for
 from afsmc.registry import split_overrides
 from afsmc.validation import checked_array, checked_number
 from baselines.matched_gain import MASS_RANGE, measure_family
@@ -125,6 +125,7 @@ from baselines.sta_plant import plant_perturbation
 __all__ = [
     "DESIGN_BOX",
     "GAIN_RULES",
+    "MODELS",
     "MO_BOX",
     "MO_MARGIN",
     "STAParameters",
@@ -157,6 +158,10 @@ LAYOUT = ParameterLayout("sta-smc", [("alpha1", 2), ("k1", 2), ("k2", 2), ("plan
 """The packed p: α1, k1, k2 and the nominal plant (m0, m1, l, g)."""
 _ALPHA1, _K1, _K2, _PLANT = (LAYOUT.offset(f) for f in ("alpha1", "k1", "k2", "plant"))
 _SIZE = LAYOUT.size
+
+MODELS = ModelRule("sta-smc", design=True, compiled=True, typed={"pendulum": PendulumParameters})
+"""The models of ``sta-smc``: the paper's pendulum (its gains are designed on it, with
+:class:`~afsmc.plant.PendulumParameters`) or a compiled model of another family."""
 
 
 def levant_condition(
@@ -392,7 +397,7 @@ class STAParameters:
             )
         scale = checked_number("sta-smc", "gain_scale", self.gain_scale, strict=True)
         object.__setattr__(self, "gain_scale", scale)
-        checked_fuzzy_model("sta-smc.nominal_model", self.nominal_model, compiled=True)
+        MODELS.plant(self.nominal_model)
         missing = self.k1 is None or self.k2 is None
         k1, k2 = (0.0, 0.0)
         if missing and self.nominal_model == "paper":
@@ -505,7 +510,7 @@ _KERNELS = {PAPER: sta_kernel, ARM: sta_arm_kernel}
 """The compiled sample of each nominal model (the model code is a constant in each)."""
 
 
-class SuperTwisting(Controller):
+class SuperTwisting(ModelBasedController):
     """Super-twisting SMC on a nominal plant model (module docstring).
 
     Parameters
@@ -524,6 +529,8 @@ class SuperTwisting(Controller):
 
     reusable = True
 
+    model_rule = MODELS
+    describes_model = "unless-paper"
     kernel = staticmethod(sta_kernel)
     layout = LAYOUT
 
@@ -536,26 +543,18 @@ class SuperTwisting(Controller):
         designed: bool = True,
     ) -> None:
         self.params = params if params is not None else STAParameters()
-        model = checked_fuzzy_model(
-            "sta-smc.nominal_model", self.params.nominal_model, compiled=True
-        )
-        self.plant_family = model.family
-        if model.family == "pendulum":  # the paper's path, unchanged
-            if not isinstance(nominal, PendulumParameters):
-                raise TypeError(f"sta-smc.nominal: got {nominal!r}, expected PendulumParameters")
-        else:
-            nominal = nominal_for("sta-smc.nominal", model.name, nominal)
-            assert model.model_code is not None  # checked_fuzzy_model(compiled=True)
-            self.kernel = _KERNELS[int(model.model_code)]
-        self.nominal = nominal
-        self.name = name
+        super().__init__(self.params.nominal_model, nominal, name)
+        if self.plant_family != "pendulum":  # the paper's kernel otherwise
+            code = self.model.model_code
+            assert code is not None  # MODELS: a compiled model
+            self.kernel = _KERNELS[int(code)]
         self._designed = designed
         self._packed = LAYOUT.pack(
             {
                 "alpha1": self.params.alpha1,
                 "k1": self.params.applied_gains[0],
                 "k2": self.params.applied_gains[1],
-                "plant": nominal.as_array(),
+                "plant": self.nominal_packed(),
             }
         )
 
@@ -563,56 +562,34 @@ class SuperTwisting(Controller):
         return np.zeros(2)
 
     def information(self) -> ControllerInformation:
-        designed = self._designed
-        if self.params.nominal_model != "paper":
-            return ControllerInformation(
-                drift=f"f(x): the nominal ({self.params.nominal_model}) model's, state dependent",
-                gain=f"G(x): the nominal ({self.params.nominal_model}) model's, state dependent",
-                bounds=(
-                    "L and Γm, ΓM measured over the plant's payload family and declared ranges "
-                    "(baselines.sta_plant)"
-                    if designed
-                    else "none: k1, k2 are given design values"
-                ),
-                disturbance=(
-                    "a 0.2 N·m, 0.5 Hz sinusoid's rate and size inside L" if designed else "none"
-                ),
-                reference="y_d, ẏ_d, ÿ_d",
+        if not self._designed:
+            bounds, disturbance = "none: k1, k2 are given design values", "none"
+        elif self.nominal_model != "paper":
+            bounds = (
+                "L and Γm, ΓM measured over the plant's payload family and declared ranges "
+                "(baselines.sta_plant)"
             )
-        return ControllerInformation(
-            drift="f(x): the nominal model's, state dependent",
-            gain="G(x): the nominal model's, state dependent",
-            bounds=(
-                "L, the rate of the perturbation, and β measured over the true plant family "
-                + (
-                    "in a design box (Levant's condition)"
-                    if self.params.gains == "levant"
-                    else "over the box its closed loop visits (Moreno–Osorio certificate)"
-                )
-                if designed
-                else "none: k1, k2 are given design values"
-            ),
-            disturbance=(
-                "the rate and size of the study's sinusoid (0.2 N·m at 0.5 Hz) inside L"
-                if designed
-                else "none"
-            ),
-            reference="y_d, ẏ_d, ÿ_d",
-        )
+            disturbance = "a 0.2 N·m, 0.5 Hz sinusoid's rate and size inside L"
+        else:
+            box = (
+                "in a design box (Levant's condition)"
+                if self.params.gains == "levant"
+                else "over the box its closed loop visits (Moreno–Osorio certificate)"
+            )
+            bounds = (
+                f"L, the rate of the perturbation, and β measured over the true plant family {box}"
+            )
+            disturbance = "the rate and size of the study's sinusoid (0.2 N·m at 0.5 Hz) inside L"
+        # the paper's pendulum is "the nominal model", unnamed, as before the model choice
+        return self.model_information(bounds, disturbance, named=self.nominal_model != "paper")
 
-    def describe(self) -> dict[str, Any]:
+    def described_parameters(self) -> dict[str, Any]:
         return {
-            "name": self.name,
             "alpha1": self.params.alpha1,
             "k1": self.params.applied_gains[0],
             "k2": self.params.applied_gains[1],
             **({"gains": self.params.gains} if self.params.gains != "levant" else {}),
             **({"gain_scale": self.params.gain_scale} if self.params.gain_scale != 1.0 else {}),
-            **(
-                {"nominal_model": self.params.nominal_model}
-                if self.params.nominal_model != "paper"
-                else {}
-            ),
         }
 
 
