@@ -93,7 +93,7 @@ def test_the_example_plugin_shown_in_the_tutorial_exists() -> None:
     assert {f"{t.split(':')[0]}.py" for t in targets} <= {p.name for p in includes}
 
 
-def test_the_tutorials_two_controllers_pass_the_checks(tmp_path: Path) -> None:
+def test_the_tutorials_controllers_pass_the_checks(tmp_path: Path) -> None:
     text = (DOCS / "own-controller.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
     code = "\n\n".join(block for block in blocks if "my_package" not in block)
@@ -103,9 +103,13 @@ def test_the_tutorials_two_controllers_pass_the_checks(tmp_path: Path) -> None:
         tutorial = importlib.import_module("tutorial_controllers")
     finally:
         sys.path.remove(str(tmp_path))
-    for controller in (tutorial.PD(), tutorial.CompiledPD()):
+    for controller in (tutorial.PD(), tutorial.CompiledPD(), tutorial.NominalCT()):
         results = check_controller(controller)
         assert {r.status for r in results} == {"passed"}, controller.name
+    # the model-based one on the arm: its family follows the model, and its checks run there
+    on_arm = tutorial.NominalCT(nominal_model="arm")
+    assert on_arm.plant_family == "arm"
+    assert {r.status for r in check_controller(on_arm)} == {"passed"}
 
 
 def test_the_config_page_names_every_bundled_config() -> None:

@@ -48,6 +48,7 @@ _AFSMC_CONTROLLERS_AND_PLANT = (
     "afsmc.checks",
     "afsmc.controller",
     "afsmc.learning_afsmc",
+    "afsmc.model_based",
     "afsmc.plant",
     "afsmc.plant_iosys",
     "afsmc.plant_models",
