@@ -29,7 +29,8 @@ are valid for the call only: the loop passes its own vectors from its stack and 
 without reference counts (:func:`afsmc.lowlevel.borrowed`), so a kernel never keeps them.
 
 Controllers written in plain Python (a ``step`` method, no numba) derive from
-:class:`afsmc.python_controller.PythonController`; the registry of controller factories is
+:class:`afsmc.python_controller.PythonController`, controllers built on a nominal plant model
+from :class:`afsmc.model_based.ModelBasedController`; the registry of controller factories is
 :mod:`afsmc.registry`, and :mod:`afsmc.checks` checks any controller against this contract.
 """
 
