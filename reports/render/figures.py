@@ -143,8 +143,12 @@ def png_rgb(fig: Figure) -> bytes:
     raw = io.BytesIO()
     with report_style():
         fig.savefig(raw, format="rgba", dpi=_DPI, facecolor="white")
+    # Agg's canvas is the figure's size times the resolution, truncated (RendererAgg)
     width, height = (int(size * _DPI) for size in fig.get_size_inches())
-    image = Image.frombuffer("RGBA", (width, height), raw.getbuffer(), "raw", "RGBA", 0, 1)
+    pixels = raw.getvalue()
+    if len(pixels) != 4 * width * height:
+        raise RuntimeError(f"{len(pixels)} bytes of RGBA for a {width}×{height} figure")
+    image = Image.frombuffer("RGBA", (width, height), pixels, "raw", "RGBA", 0, 1)
     buffer = io.BytesIO()
     image.convert("RGB").save(buffer, format="png")
     return buffer.getvalue()
