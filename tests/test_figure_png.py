@@ -11,7 +11,7 @@ from PIL import Image
 from reports.render.figures import new_figure, png_rgb, report_style
 
 
-@pytest.mark.parametrize("width, height", [(6.0, 3.0), (7.3, 2.9), (3.33, 5.07)])
+@pytest.mark.parametrize(("width", "height"), [(6.0, 3.0), (7.0, 4.2), (7.3, 2.9), (3.33, 5.07)])
 def test_png_rgb_is_savefig_without_alpha(width: float, height: float) -> None:
     with report_style():
         fig = new_figure(height)

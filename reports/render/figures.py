@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -140,17 +141,19 @@ def png_rgb(fig: Figure) -> bytes:
     bytes
         The PNG file.
     """
-    raw = io.BytesIO()
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    dpi, facecolor = fig.dpi, fig.get_facecolor()
     with report_style():
-        fig.savefig(raw, format="rgba", dpi=_DPI, facecolor="white")
-    # Agg's canvas is the figure's size times the resolution, truncated (RendererAgg)
-    width, height = (int(size * _DPI) for size in fig.get_size_inches())
-    pixels = raw.getvalue()
-    if len(pixels) != 4 * width * height:
-        raise RuntimeError(f"{len(pixels)} bytes of RGBA for a {width}×{height} figure")
-    image = Image.frombuffer("RGBA", (width, height), pixels, "raw", "RGBA", 0, 1)
+        try:  # what savefig(dpi=_DPI, facecolor="white") sets around its drawing
+            fig.set_dpi(_DPI)
+            fig.set_facecolor("white")
+            canvas.draw()
+            pixels = np.asarray(canvas.buffer_rgba())[..., :3]
+        finally:
+            fig.set_dpi(dpi)
+            fig.set_facecolor(facecolor)
     buffer = io.BytesIO()
-    image.convert("RGB").save(buffer, format="png")
+    Image.fromarray(np.ascontiguousarray(pixels), mode="RGB").save(buffer, format="png")
     return buffer.getvalue()
 
 
