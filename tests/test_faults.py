@@ -342,6 +342,9 @@ def test_lost_scheduler_mid_run(config: Path, tmp_path: Path) -> None:
         env=env,
         start_new_session=True,
     )
+    # long runs: results reach the folder by chunk (a few seconds' worth, or the whole study if
+    # it is shorter), so the scheduler must still be needed once two runs are stored
+    config.write_text(CONFIG.replace("T = 2.0", "T = 600.0"))
     try:
         out = tmp_path / "out"
         wait_for(lambda: _answers(address), timeout=60)
