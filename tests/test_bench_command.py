@@ -99,5 +99,8 @@ def test_the_overhead_study_has_at_least_the_runs_asked_for_all_distinct() -> No
     figures = measure_overhead(9)
     assert figures.runs == 9
     assert min(figures.simulation, figures.executed, figures.stored) > 0  # figures, not a test
+    # the execution is timed in two passes around the stored study, and their mean compared
+    assert min(figures.executed_passes) > 0
+    assert figures.executed == sum(figures.executed_passes) / 2
     # a rows chunk and a series pack per chunk (and 5 files besides), not two files per run
     assert 7 <= figures.files < 2 * figures.runs

@@ -3,7 +3,7 @@
 A study of many short runs (default 10,000 runs of 10 samples of ``smc`` on the paper's
 pendulum: the simulation is a small part of each) is timed three ways, one process, CPU time
 (:func:`time.process_time`, user and system: the store's cost is mostly system calls, and a
-shared machine's load does not enter it as it enters wall time), one after the other:
+shared machine's load does not enter it as it enters wall time):
 
 * **simulation**: each run's controller built (once, as the runner caches it) and simulated,
   :func:`study.run.execution.simulate_spec`, nothing else;
@@ -16,6 +16,12 @@ shared machine's load does not enter it as it enters wall time), one after the o
 The per-run overhead is (stored − simulation) / runs; its two parts, the worker's
 (executed − simulation) and the store's (stored − executed), are printed beside it, with the
 number of files the folder holds.
+
+A shared machine's speed drifts within seconds, and each part is a difference of two timings,
+so the timings are taken side by side: the simulation and the execution of each run one after
+the other (in alternating order), accumulated apart; and that pass again after the stored
+study, so that the two passes bracket it and their mean is compared with it. The spread of the
+two passes is printed, as the figures' uncertainty.
 """
 
 from __future__ import annotations
@@ -76,6 +82,8 @@ class OverheadFigures:
     executed: float
     stored: float
     files: int
+    executed_passes: tuple[float, float] = (0.0, 0.0)
+    """The two passes' execution times whose mean is :attr:`executed` (before, after)."""
 
     def per_run_ms(self, seconds: float) -> float:
         """``seconds`` per run, in ms."""
@@ -99,21 +107,39 @@ def measure_overhead(runs: int = 10_000) -> OverheadFigures:
     for spec in specs[:20]:  # not timed: the compiled loop loaded, the controller built
         execute_stored(spec)
     clock = time.process_time  # jobs=1: every run is computed in this process
-    start = clock()
-    for spec in specs:
-        simulate_spec(build_controller(spec.controller.name, spec.controller.params), spec)
-    simulation = clock() - start
-    start = clock()
-    for spec in specs:
-        execute_stored(spec)
-    executed = clock() - start
+
+    def side_by_side() -> tuple[float, float]:
+        """CPU seconds of every run simulated and executed, one after the other per run."""
+        simulated = executed = 0.0
+        for i, spec in enumerate(specs):
+            for task in (0, 1) if i % 2 == 0 else (1, 0):
+                start = clock()
+                if task == 0:
+                    simulate_spec(
+                        build_controller(spec.controller.name, spec.controller.params), spec
+                    )
+                    simulated += clock() - start
+                else:
+                    execute_stored(spec)
+                    executed += clock() - start
+        return simulated, executed
+
+    simulation_before, executed_before = side_by_side()
     with tempfile.TemporaryDirectory(prefix="afsmc-bench-") as folder:
         out = Path(folder) / "study"
         start = clock()
         run_study(config, out, jobs=1, progress=False, note=lambda _: None)
         stored = clock() - start
         files = sum(1 for path in out.rglob("*") if path.is_file())
-    return OverheadFigures(len(specs), simulation, executed, stored, files)
+    simulation_after, executed_after = side_by_side()
+    return OverheadFigures(
+        len(specs),
+        (simulation_before + simulation_after) / 2,
+        (executed_before + executed_after) / 2,
+        stored,
+        files,
+        (executed_before, executed_after),
+    )
 
 
 def print_overhead(runs: int = 10_000) -> OverheadFigures:
@@ -126,6 +152,9 @@ def print_overhead(runs: int = 10_000) -> OverheadFigures:
         f"run_study {f.per_run_ms(f.stored):.3f} ms/run → overhead besides the simulation "
         f"{f.per_run_ms(f.stored - f.simulation):.3f} ms/run (worker "
         f"{f.per_run_ms(f.executed - f.simulation):.3f}, store "
-        f"{f.per_run_ms(f.stored - f.executed):.3f}); the folder holds {f.files:,} files"
+        f"{f.per_run_ms(f.stored - f.executed):.3f}); the folder holds {f.files:,} files; "
+        f"the two execution passes around the stored study: "
+        f"{f.per_run_ms(f.executed_passes[0]):.3f} and "
+        f"{f.per_run_ms(f.executed_passes[1]):.3f} ms/run"
     )
     return f
