@@ -32,7 +32,15 @@ def _source_digest() -> str:
 
 
 def cache_directory() -> Path:
-    """The folder numba caches compiled functions in for this version of the source."""
+    """The folder numba caches compiled functions in for this version of the source.
+
+    Returns
+    -------
+    Path
+        ``NUMBA_CACHE_DIR`` when set, else ``afsmc-study/numba/<digest>`` under
+        ``XDG_CACHE_HOME`` (default ``~/.cache``), the digest a hash of the source of the
+        ``afsmc``, ``baselines`` and ``study`` packages.
+    """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return Path(os.environ["NUMBA_CACHE_DIR"])
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))

@@ -395,7 +395,25 @@ def with_plant_bounds(
     """``params`` with the design bounds left at their defaults replaced by plant ``model``'s
     (:func:`afsmc.starting_point.plant_design_bounds`), and the defaults of the projection
     bounds on that plant (θ: the larger |f_i|max, w: the largest |g_ij|max), which the
-    nominal fit may raise."""
+    nominal fit may raise.
+
+    Parameters
+    ----------
+    params : AFSMCParameters
+        The parameters given; a field differing from the :class:`AFSMCParameters` default is
+        kept as is.
+    model : str
+        The registered plant whose design bounds replace the defaults.
+
+    Returns
+    -------
+    params : AFSMCParameters
+        ``params`` with ``f_max``, ``g_max``, ``theta_bound`` and ``w_bound`` replaced where
+        they held their defaults.
+    default_bounds : (float, float)
+        The plant's default projection bounds (θ bound, w bound), whether or not they
+        replaced those of ``params``.
+    """
     defaults = AFSMCParameters()
     f_max, g_max = plant_design_bounds(model)
     theta_default, w_default = max(f_max), float(np.max(g_max))

@@ -64,6 +64,19 @@ def nominal_inputs(t: float = T0) -> tuple[np.ndarray, np.ndarray]:
     """A state off the reference and the paper's printed reference r(t) = (y_d, ẏ_d, ÿ_d).
 
     The reference is :data:`afsmc.signals.reference.PAPER_REFERENCE`, the simulator's own.
+
+    Parameters
+    ----------
+    t : float, optional
+        Time of the reference, s (default 0.37 s, the checks' nominal time).
+
+    Returns
+    -------
+    x : ndarray, shape (8,)
+        The measured state (q1, q2, q̇1, q̇2, xc, yc, ẋc, ẏc): (0.12, −0.05, 0.3, −0.2) rad and
+        rad/s, then the carriage (0.4, −0.3) m and (0.2, 0.1) m/s; a new array on each call.
+    r : ndarray, shape (6,)
+        The paper's reference at ``t``: (y_d1, y_d2, ẏ_d1, ẏ_d2, ÿ_d1, ÿ_d2), rad, rad/s, rad/s².
     """
     x = np.array([0.12, -0.05, 0.3, -0.2, 0.4, -0.3, 0.2, 0.1])  # angles, rates, carriage
     return x, PAPER_REFERENCE(t)
@@ -87,17 +100,35 @@ def _vector_ok(name: str, array: Any) -> None:
 
 
 def check_initial_state(controller: Controller) -> None:
-    """``initial_state(x0)`` is a finite, contiguous float64 vector."""
+    """``initial_state(x0)`` is a finite, contiguous float64 vector.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     _vector_ok("initial_state(x0)", copy.deepcopy(controller).initial_state(X0.copy()))
 
 
 def check_parameters(controller: Controller) -> None:
-    """``parameters()`` is a finite, contiguous float64 vector."""
+    """``parameters()`` is a finite, contiguous float64 vector.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     _vector_ok("parameters()", copy.deepcopy(controller).parameters())
 
 
 def check_describe(controller: Controller) -> None:
-    """``describe()`` is a dict whose ``name`` is the controller's name."""
+    """``describe()`` is a dict whose ``name`` is the controller's name.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     info = copy.deepcopy(controller).describe()
     assert isinstance(info, dict), f"describe() returned a {type(info).__name__}, not a dict"
     assert info.get("name") == controller.name, f"describe()['name'] = {info.get('name')!r}"
@@ -115,7 +146,14 @@ def _plain(value: Any) -> Any:
 def check_rebuilds_from_its_description(controller: Controller) -> None:
     """Rebuilt by its registry name from ``describe()`` as a manifest records it (through
     JSON), less the keys its tags declare derived, it packs the same parameter vector, bit for
-    bit: a results folder's recorded parameters say exactly what ran."""
+    bit: a results folder's recorded parameters say exactly what ran.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test: registered under its ``name``, it is rebuilt by
+        :func:`afsmc.registry.make_controller` from a deep copy's ``describe()``.
+    """
     from afsmc.registry import make_controller  # the registry imports every controller module
 
     derived = set(controller.tags().derived)
@@ -137,7 +175,13 @@ def check_rebuilds_from_its_description(controller: Controller) -> None:
 
 
 def check_information(controller: Controller) -> None:
-    """``information()`` is None (nothing declared) or a :class:`ControllerInformation`."""
+    """``information()`` is None (nothing declared) or a :class:`ControllerInformation`.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     info = copy.deepcopy(controller).information()
     assert info is None or isinstance(info, ControllerInformation), (
         f"information() returned a {type(info).__name__}, expected None or "
@@ -146,7 +190,13 @@ def check_information(controller: Controller) -> None:
 
 
 def check_step_shapes(controller: Controller) -> None:
-    """``step`` returns u of shape (2,), a state of z's shape and 4 diagnostics."""
+    """``step`` returns u of shape (2,), a state of z's shape and 4 diagnostics.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     c = copy.deepcopy(controller)
     x, r = nominal_inputs()
     z = c.initial_state(X0.copy())
@@ -161,7 +211,13 @@ def check_step_shapes(controller: Controller) -> None:
 
 
 def check_no_input_mutation(controller: Controller) -> None:
-    """The kernel leaves x, r and p alone (z is its to advance); ``step`` leaves z alone too."""
+    """The kernel leaves x, r and p alone (z is its to advance); ``step`` leaves z alone too.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     c = copy.deepcopy(controller)
     x, r = nominal_inputs()
     p = c.parameters()
@@ -178,7 +234,13 @@ def check_no_input_mutation(controller: Controller) -> None:
 
 
 def check_status_codes(controller: Controller) -> None:
-    """The status is one of the contract's codes, and OK on the nominal state."""
+    """The status is one of the contract's codes, and OK on the nominal state.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     c = copy.deepcopy(controller)
     x, r = nominal_inputs()
     status, _, _ = _kernel_call(c, x, r, c.initial_state(X0.copy()).copy(), c.parameters())
@@ -187,7 +249,13 @@ def check_status_codes(controller: Controller) -> None:
 
 
 def check_determinism(controller: Controller) -> None:
-    """Two fresh copies given the same inputs give the same outputs, bit for bit."""
+    """Two fresh copies given the same inputs give the same outputs, bit for bit.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (two deep copies of it are stepped).
+    """
     x, r = nominal_inputs()
     outs = []
     for _ in range(2):
@@ -203,7 +271,13 @@ def check_determinism(controller: Controller) -> None:
 
 
 def check_kernel_matches_step(controller: Controller) -> None:
-    """The kernel the simulator calls and ``step`` agree, bit for bit."""
+    """The kernel the simulator calls and ``step`` agree, bit for bit.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the kernel and ``step`` each run on a deep copy of it).
+    """
     c = copy.deepcopy(controller)
     x, r = nominal_inputs()
     z = c.initial_state(X0.copy()).copy()
@@ -220,7 +294,13 @@ def check_kernel_matches_step(controller: Controller) -> None:
 
 
 def check_finite_outputs(controller: Controller) -> None:
-    """On the nominal state, u, the next state and the adaptation diagnostics are finite."""
+    """On the nominal state, u, the next state and the adaptation diagnostics are finite.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     c = copy.deepcopy(controller)
     x, r = nominal_inputs()
     out = c.step(T0, TS, x, r, c.initial_state(X0.copy()))
@@ -230,7 +310,13 @@ def check_finite_outputs(controller: Controller) -> None:
 
 
 def check_closed_loop_stays_upright(controller: Controller) -> None:
-    """0.2 s of closed loop from q(0) = (0.2, 0.2) on the nominal plant: finite, |q| < π/2."""
+    """0.2 s of closed loop from q(0) = (0.2, 0.2) on the nominal plant: finite, |q| < π/2.
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test (the check works on a deep copy of it).
+    """
     c = copy.deepcopy(controller)
     x = X0.copy()
     z = c.initial_state(X0.copy())
@@ -250,7 +336,15 @@ def check_closed_loop_stays_upright(controller: Controller) -> None:
 def check_closed_loop_holds_on_its_plant(controller: Controller) -> None:
     """0.2 s of closed loop on the plant of the controller's family, from its x0 on its own
     reference: finite and inside the plant's bounds (for a controller of another family than
-    the pendulum; :attr:`~afsmc.controller.Controller.plant_family`)."""
+    the pendulum; :attr:`~afsmc.controller.Controller.plant_family`).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller under test, whose
+        :attr:`~afsmc.controller.Controller.plant_family` chooses the plant (the check works
+        on a deep copy of it).
+    """
     from afsmc.plants.registry import available_plants, get_plant
 
     family = [
@@ -292,7 +386,18 @@ def yield_checks(controller: Controller) -> Iterator[Check]:
     A registered controller must rebuild from its description (a controller built outside the
     registry has no name to be rebuilt by). The closed-loop check runs on the pendulum for a
     controller of the pendulum's family (or of none declared), else on a plant of its own
-    family (:class:`~afsmc.controller.ControllerTags`)."""
+    family (:class:`~afsmc.controller.ControllerTags`).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller whose tags and registry name choose the checks.
+
+    Yields
+    ------
+    callable
+        A check: called with a controller, it returns None or raises :class:`AssertionError`.
+    """
     yield check_initial_state
     yield check_parameters
     yield check_describe

@@ -72,7 +72,18 @@ kernel's address in the cache key and recompile in every process)."""
 
 
 class Status(IntEnum):
-    """What a kernel step returns (compiled kernels return the plain ints below)."""
+    """What a kernel step returns (compiled kernels return the plain ints below).
+
+    Parameters
+    ----------
+    value : int
+        A status code: ``Status(1)`` is ``Status.SINGULAR_GAIN`` (a :class:`ValueError` for an
+        int that is no member's).
+    names, module, qualname, type, start, boundary : optional
+        Those of the :class:`enum.Enum` functional API (which creates an enum): ignored while
+        ``names`` is None (its default); a :class:`TypeError` otherwise, since an enum with
+        members cannot be extended.
+    """
 
     OK = 0
     """A good step."""

@@ -18,6 +18,16 @@ __all__ = ["decoupled_control", "decoupling_matrix"]
 def decoupling_matrix(G: np.ndarray) -> np.ndarray:
     """M = −(I + Ĉ⁻¹ D̂)⁻¹ of eq. 13 for the gain matrix G (requires Ĉ invertible).
 
+    Parameters
+    ----------
+    G : array_like, shape (m, m)
+        The gain matrix; its diagonal is D̂ (eq. 9) and its off-diagonal part Ĉ (eq. 14).
+
+    Returns
+    -------
+    ndarray, shape (m, m)
+        The decoupling matrix M of eq. 13.
+
     Raises
     ------
     numpy.linalg.LinAlgError
@@ -31,7 +41,20 @@ def decoupling_matrix(G: np.ndarray) -> np.ndarray:
 
 
 def decoupled_control(G: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """u = (I + M) u⁰ with u⁰ = D̂⁻¹ v (eqs. 9, 12–14)."""
+    """u = (I + M) u⁰ with u⁰ = D̂⁻¹ v (eqs. 9, 12–14).
+
+    Parameters
+    ----------
+    G : array_like, shape (m, m)
+        The gain matrix; its off-diagonal part Ĉ must be invertible (:func:`decoupling_matrix`).
+    v : array_like, shape (m,)
+        The virtual control of the decentralised law (eq. 9).
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        The control u, equal to G⁻¹ v (eq. 15).
+    """
     G = np.asarray(G, dtype=np.float64)
     u0 = np.asarray(v, dtype=np.float64) / np.diag(G)
     return u0 + decoupling_matrix(G) @ u0

@@ -204,7 +204,13 @@ class LearningParameters:
 
 
 def paper_basis() -> PartitionBasis:
-    """The paper's §6 grid as a :class:`PartitionBasis`: 5 sets of σ = 1 on −0.4 … 0.4, 4 inputs."""
+    """The paper's §6 grid as a :class:`PartitionBasis`: 5 sets of σ = 1 on −0.4 … 0.4, 4 inputs.
+
+    Returns
+    -------
+    PartitionBasis
+        The basis on (q1, q2, q̇1, q̇2), centres −0.4, −0.2, 0, 0.2, 0.4 on each (625 rules).
+    """
     centres = (-0.4, -0.2, 0.0, 0.2, 0.4)
     return PartitionBasis((0, 1, 2, 3), (centres,) * 4, ((1.0,) * 5,) * 4)
 
@@ -351,7 +357,26 @@ class LearningAFSMC(ModelBasedController):
 
 def make_afsmc_cl(**overrides: Any) -> LearningAFSMC:
     """Registry factory ``afsmc-cl``: :class:`LearningParameters` overridden by name, plus
-    ``nominal`` and ``name``."""
+    ``nominal`` and ``name``.
+
+    Parameters
+    ----------
+    **overrides
+        :class:`LearningParameters` fields by name; ``nominal`` (default the pendulum's
+        :data:`afsmc.plant.NOMINAL`) and ``name`` (default ``"afsmc-cl"``) go to the
+        controller (:func:`afsmc.registry.split_overrides`).
+
+    Returns
+    -------
+    LearningAFSMC
+        The controller built from those parameters.
+
+    Raises
+    ------
+    TypeError
+        On an override that is no field of :class:`LearningParameters` (nor ``nominal``,
+        ``name``).
+    """
     nominal, name, params = split_overrides(
         "afsmc-cl", overrides, LearningParameters.__dataclass_fields__
     )

@@ -57,7 +57,22 @@ LEARNING_LAYOUT = ParameterLayout(
 
 
 def state_offsets(n_f: int, n_g: int) -> dict[str, int]:
-    """Offsets of the blocks of the state z (module docstring) for N_f, N_G rules."""
+    """Offsets of the blocks of the state z (module docstring) for N_f, N_G rules.
+
+    Parameters
+    ----------
+    n_f : int
+        N_f, the number of rules of f̂.
+    n_g : int
+        N_G, the number of rules of the gain correction M.
+
+    Returns
+    -------
+    dict of str to int
+        The offset in z of each block: ``"integral"`` (∫e), ``"theta"`` (θ_1, θ_2),
+        ``"gain"`` (M by rule), ``"rate_filter"`` (ẏ_f, at A), ``"input_filter"`` (the filtered
+        G₀ u), ``"basis_filter"`` (ξ̄_f) and ``"gain_regressor"`` (φ).
+    """
     anchor = 2 + 2 * n_f + 4 * n_g
     return {
         "integral": 0,
@@ -71,5 +86,18 @@ def state_offsets(n_f: int, n_g: int) -> dict[str, int]:
 
 
 def state_size(n_f: int, n_g: int) -> int:
-    """Length of z: 6 + 3 N_f + 12 N_G."""
+    """Length of z: 6 + 3 N_f + 12 N_G.
+
+    Parameters
+    ----------
+    n_f : int
+        N_f, the number of rules of f̂.
+    n_g : int
+        N_G, the number of rules of the gain correction M.
+
+    Returns
+    -------
+    int
+        The length of the state z.
+    """
     return 6 + 3 * n_f + 12 * n_g

@@ -138,6 +138,18 @@ def function_maker(signature: Any) -> Callable[..., Any]:
 
     The inverse of :func:`function_addresses`: the struct numba's unboxing would build from
     the function object, built from the three integers. Only callable from compiled code.
+
+    Parameters
+    ----------
+    signature : numba Signature
+        The first-class function type's signature (as given to :func:`function_addresses`).
+
+    Returns
+    -------
+    callable
+        A numba intrinsic ``make(c_addr, py_addr, jit_addr)``: given the three addresses as
+        integers, it returns the ``FunctionType(signature)`` value they describe (a typing
+        error when an argument is not an integer).
     """
     ftype = types.FunctionType(signature)
 

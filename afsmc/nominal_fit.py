@@ -78,7 +78,20 @@ TARGETS = ("f1", "f2", "g11", "g12", "g21", "g22")
 
 
 def sample_region(n: int, rng: np.random.Generator) -> np.ndarray:
-    """Draw ``n`` states uniformly from the operating region :data:`FIT_REGION`, shape (n, 4)."""
+    """Draw ``n`` states uniformly from the operating region :data:`FIT_REGION`, shape (n, 4).
+
+    Parameters
+    ----------
+    n : int
+        Number of states.
+    rng : numpy.random.Generator
+        The generator drawn from (advanced by the draws).
+
+    Returns
+    -------
+    ndarray, shape (n, 4)
+        States (q1, q2, q̇1, q̇2): |q_i| ≤ 0.6 rad, |q̇_i| ≤ 1 rad/s.
+    """
     q_max, qd_max = FIT_REGION
     X = np.empty((n, 4))
     X[:, 0:2] = rng.uniform(-q_max, q_max, (n, 2))
@@ -87,7 +100,20 @@ def sample_region(n: int, rng: np.random.Generator) -> np.ndarray:
 
 
 def model_targets(X: np.ndarray, nominal: PendulumParameters = NOMINAL) -> np.ndarray:
-    """The model's (f1, f2, g11, g12, g21, g22) (paper eq. 1) at each row of X, shape (n, 6)."""
+    """The model's (f1, f2, g11, g12, g21, g22) (paper eq. 1) at each row of X, shape (n, 6).
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, 4)
+        States (q1, q2, q̇1, q̇2).
+    nominal : PendulumParameters, optional
+        The pendulum model evaluated (default :data:`afsmc.plant.NOMINAL`).
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+        Per row, f (rad/s²) and G row by row (g11, g12, g21, g22).
+    """
     p = nominal.as_array()
     Y = np.empty((X.shape[0], 6))
     for i, x in enumerate(X):
@@ -109,8 +135,12 @@ class FuzzyModelFit:
         Ĝ consequents (eq. 23).
     ridge : float
         The ridge λ used.
-    train_rms, holdout_rms, holdout_max : ndarray, shape (6,)
-        RMS and max |error| of (f̂1, f̂2, ĝ11, ĝ12, ĝ21, ĝ22) on the fit and held-out samples.
+    train_rms : ndarray, shape (6,)
+        RMS error of (f̂1, f̂2, ĝ11, ĝ12, ĝ21, ĝ22) on the fit samples.
+    holdout_rms : ndarray, shape (6,)
+        RMS error of the same on the held-out samples.
+    holdout_max : ndarray, shape (6,)
+        Max |error| of the same on the held-out samples.
     holdout_scale : ndarray, shape (6,)
         Standard deviation of each target on the held-out samples (to read the RMS against).
     """

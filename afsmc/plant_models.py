@@ -39,7 +39,18 @@ __all__ = [
 
 
 class PlantModel(IntEnum):
-    """The plant models; the lower-case member name is the name configs use."""
+    """The plant models; the lower-case member name is the name configs use.
+
+    Parameters
+    ----------
+    value : int
+        A model code: ``PlantModel(2)`` is ``PlantModel.ARM`` (a :class:`ValueError` for an
+        int that is no member's; :func:`model_code` maps a config's name to the code).
+    names, module, qualname, type, start, boundary : optional
+        Those of the :class:`enum.Enum` functional API (which creates an enum): ignored while
+        ``names`` is None (its default); a :class:`TypeError` otherwise, since an enum with
+        members cannot be extended.
+    """
 
     PAPER = 0
     """The paper's model (:mod:`afsmc.plant`)."""

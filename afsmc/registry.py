@@ -130,6 +130,12 @@ def available_controllers() -> list[str]:
 
     A plugin whose factory fails to load is left out with a ``RuntimeWarning`` naming it
     (once per process).
+
+    Returns
+    -------
+    list of str
+        The names of the entry points and of the controllers registered at run time whose
+        factories load.
     """
     names = []
     for name, source in _sources().items():
@@ -142,12 +148,30 @@ def available_controllers() -> list[str]:
 
 
 def load_failures() -> dict[str, str]:
-    """Each controller whose factory fails to load, with the reason."""
+    """Each controller whose factory fails to load, with the reason.
+
+    Returns
+    -------
+    dict of str to str
+        Name → message naming the entry point, its distribution and version, and the error
+        (empty when every factory loads).
+    """
     return {name: source.failure() for name, source in _sources().items() if source.load() is None}
 
 
 def resolve_controller(name: str) -> Factory:
     """The factory registered as ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The controller's registry name, e.g. ``"afsmc"``.
+
+    Returns
+    -------
+    callable
+        The factory: keyword overrides → :class:`~afsmc.controller.Controller` (a controller
+        registered at run time first, else the entry point's, loaded on first use).
 
     Raises
     ------
@@ -248,12 +272,32 @@ def register_controller(name: str, factory: Factory | None = None, *, replace: b
 
 
 def unregister_controller(name: str) -> None:
-    """Remove a controller registered with :func:`register_controller` (no-op if absent)."""
+    """Remove a controller registered with :func:`register_controller` (no-op if absent).
+
+    Parameters
+    ----------
+    name : str
+        The name it was registered under (an entry point's controller stays).
+    """
     _runtime.pop(name, None)
 
 
 def controller_origin(name: str) -> tuple[str, str]:
     """The distribution providing controller ``name`` and its version, for manifests.
+
+    Parameters
+    ----------
+    name : str
+        The controller's registry name.
+
+    Returns
+    -------
+    distribution : str
+        The entry point's distribution (``"unknown"`` without one); for a controller
+        registered at run time, the distribution of its factory's package, else a label
+        saying it was registered at run time.
+    version : str
+        That distribution's version (``"unknown"`` or ``"unversioned"`` when there is none).
 
     Raises
     ------

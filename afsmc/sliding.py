@@ -44,7 +44,18 @@ __all__ = [
 
 
 class Blend(IntEnum):
-    """How the hitting control is blended in (the AFSMC's ``blend``: the lower-case name)."""
+    """How the hitting control is blended in (the AFSMC's ``blend``: the lower-case name).
+
+    Parameters
+    ----------
+    value : int
+        A blend code: ``Blend(1)`` is ``Blend.SURFACE`` (a :class:`ValueError` for an int that
+        is no member's).
+    names, module, qualname, type, start, boundary : optional
+        Those of the :class:`enum.Enum` functional API (which creates an enum): ignored while
+        ``names`` is None (its default); a :class:`TypeError` otherwise, since an enum with
+        members cannot be extended.
+    """
 
     INPUT = 0
     """As printed (eqs. 31–33): u_i = û_eq,i + μ_NZ(s_i) û_h,i with û_h = Ĝ⁻¹ u_h."""

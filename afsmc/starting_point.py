@@ -115,8 +115,10 @@ class StartingPoint:
         w(0); all zero with ``initial_gain = "measured"`` (each run's own rows replace it).
     measured_gain : bool
         True when w(0) is set per run from x(0) (:func:`measured_gain_rows`).
-    theta_bound, w_bound : float
-        The projection bounds to use (raised to the fit's maxima for ``"nominal"``).
+    theta_bound : float
+        The projection bound of θ to use (raised to the fit's maximum for ``"nominal"``).
+    w_bound : float
+        The projection bound of w to use (raised the same way).
     fit : FuzzyModelFit or None
         The nominal fit, for ``initial_model = "nominal"``.
     """

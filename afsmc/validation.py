@@ -26,8 +26,10 @@ class FieldError(ValueError):
 
     Attributes
     ----------
-    owner, field : str
-        What holds the field (e.g. ``"smc"``, ``"sensor"``) and the field (e.g. ``"K"``).
+    owner : str
+        What holds the field (e.g. ``"smc"``, ``"sensor"``).
+    field : str
+        The field (e.g. ``"K"``).
     value : Any
         The value given.
     expected : str
@@ -44,15 +46,51 @@ class FieldError(ValueError):
 
 
 class ParameterError(FieldError):
-    """A controller parameter is invalid (owner: the controller, field: the parameter)."""
+    """A controller parameter is invalid (owner: the controller, field: the parameter).
+
+    Parameters
+    ----------
+    owner : str
+        The controller, e.g. ``"smc"``.
+    field : str
+        The parameter, e.g. ``"K"``.
+    value : Any
+        The value given.
+    expected : str
+        What the parameter should have held.
+    """
 
 
 class ParameterTypeError(ParameterError, TypeError):
-    """A :class:`ParameterError` of the wrong type (a :class:`TypeError` too)."""
+    """A :class:`ParameterError` of the wrong type (a :class:`TypeError` too).
+
+    Parameters
+    ----------
+    owner : str
+        The controller, e.g. ``"smc"``.
+    field : str
+        The parameter.
+    value : Any
+        The value given.
+    expected : str
+        What the parameter should have held, e.g. ``"a bool"``.
+    """
 
 
 def is_number(value: Any) -> bool:
-    """True for an int or a float, not a bool."""
+    """True for an int or a float, not a bool.
+
+    Parameters
+    ----------
+    value : Any
+        The value tested.
+
+    Returns
+    -------
+    bool
+        Whether ``value`` is an instance of :class:`int` or :class:`float` (a subclass such as
+        ``numpy.float64`` included) and not a :class:`bool`.
+    """
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -113,6 +151,22 @@ def checked_number(
 
     ``strict`` asks for > ``minimum`` instead.
 
+    Parameters
+    ----------
+    owner, name : str
+        Controller and field names, used in the error message (``"smc.K: got ..."``).
+    value : Any
+        An int, a float or a numpy integer or floating scalar.
+    minimum : float, optional
+        Lower bound (default 0).
+    strict : bool, optional
+        Whether the bound is strict (> minimum) rather than ≥ minimum (default False).
+
+    Returns
+    -------
+    float
+        ``value`` as a float.
+
     Raises
     ------
     ValueError
@@ -128,6 +182,18 @@ def checked_number(
 
 def checked_bool(owner: str, name: str, value: Any) -> bool:
     """Return ``value`` if it is a bool.
+
+    Parameters
+    ----------
+    owner, name : str
+        Controller and field names, used in the error message.
+    value : Any
+        The value checked.
+
+    Returns
+    -------
+    bool
+        ``value`` itself.
 
     Raises
     ------

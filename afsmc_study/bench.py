@@ -16,7 +16,13 @@ __all__ = ["configure", "execute"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Add the ``bench`` arguments to ``parser``."""
+    """Add the ``bench`` arguments to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of the ``bench`` sub-command, to which the arguments are added.
+    """
     parser.add_argument(
         "--repeats",
         type=int,
@@ -64,6 +70,16 @@ def execute(args: argparse.Namespace) -> int:
     """Check the arguments, print the four speed figures; 0.
 
     The figures are :func:`study.bench.suite.print_bench`'s.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments parsed by the parser :func:`configure` set up.
+
+    Returns
+    -------
+    int
+        The exit code, 0 (a bad argument raises :class:`~study.errors.UsageError` instead).
     """
     for name in ("repeats", "batch", "jobs", "overhead_runs"):
         value = getattr(args, name)

@@ -22,7 +22,13 @@ __all__ = ["configure", "execute"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``afsmc-study check``."""
+    """Arguments of ``afsmc-study check``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of the ``check`` sub-command, to which the arguments are added.
+    """
     parser.add_argument("results", metavar="DIR", help="results folder of a study")
     parser.add_argument(
         "--thresholds",
@@ -41,7 +47,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run ``afsmc-study check``: 0 if every check passes, 1 if one fails."""
+    """Run ``afsmc-study check``: 0 if every check passes, 1 if one fails.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments parsed by the parser :func:`configure` set up.
+
+    Returns
+    -------
+    int
+        The exit code: 0 if every check passes (and after writing ``--draft``), 1 if one
+        fails.
+    """
     require_complete(args.results)
     if getattr(args, "draft", None):
         Path(args.draft).write_text(draft_thresholds(args.results), encoding="utf-8")

@@ -15,7 +15,13 @@ __all__ = ["configure", "execute"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``afsmc-study findings``."""
+    """Arguments of ``afsmc-study findings``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of the ``findings`` sub-command, to which the arguments are added.
+    """
     parser.add_argument("results", metavar="DIR", help="results folder (the default study's)")
     parser.add_argument(
         "--check",
@@ -26,7 +32,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Print the block, or with ``--check`` compare it with a README's (0 same, 1 differs)."""
+    """Print the block, or with ``--check`` compare it with a README's (0 same, 1 differs).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments parsed by the parser :func:`configure` set up.
+
+    Returns
+    -------
+    int
+        The exit code: 0 after printing the block, or with ``--check`` when the README
+        quotes the same block; 1 when it has none or quotes other figures.
+    """
     block = findings_markdown(args.results)
     if args.check is None:
         print(block, end="")

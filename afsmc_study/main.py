@@ -76,6 +76,13 @@ def version_text() -> str:
     :func:`~study.store.provenance.package_version` (tests/test_version.py holds the two to
     one answer), computed here with the standard library only: ``--version`` imports neither
     :mod:`study` nor numba, and answers in a fraction of a second.
+
+    Returns
+    -------
+    str
+        The package version (``unknown`` when not installed) and the code version:
+        ``git <describe>`` (``git describe --always --dirty`` in the package's folder), else
+        the package version, else ``unknown``.
     """
     try:
         package = importlib.metadata.version("afsmc-study")

@@ -22,7 +22,13 @@ __all__ = ["configure", "execute"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``afsmc-study paper``."""
+    """Arguments of ``afsmc-study paper``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of the ``paper`` sub-command, to which the arguments are added.
+    """
     parser.add_argument("--out", default="results/paper", help="output folder (results/paper)")
     parser.add_argument("--T", type=float, default=20.0, help="duration, s (20)")
     parser.add_argument("--Ts", type=float, default=1e-3, help="sample period, s (0.001)")
@@ -60,7 +66,19 @@ def _checked(args: argparse.Namespace) -> list[str] | None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run §6, write Fig. 4–7 (PNG, SVG), metrics.csv, timeseries.parquet, manifest.json."""
+    """Run §6, write Fig. 4–7 (PNG, SVG), metrics.csv, timeseries.parquet, manifest.json.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments parsed by the parser :func:`configure` set up.
+
+    Returns
+    -------
+    int
+        The exit code, 0 (a controller's failed run is printed, not an error; a bad
+        argument raises :class:`~study.errors.UsageError`).
+    """
     names = _checked(args)
     results = run_paper_case(names, T=args.T, Ts=args.Ts)
     out = Path(args.out)

@@ -34,7 +34,13 @@ _COMPANIONS = (
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``afsmc-study report``."""
+    """Arguments of ``afsmc-study report``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of the ``report`` sub-command, to which the arguments are added.
+    """
     parser.add_argument("results", metavar="DIR", help="results folder of a study")
     for role, what in _COMPANIONS:
         parser.add_argument(
@@ -49,7 +55,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run ``afsmc-study report``; returns the exit code."""
+    """Run ``afsmc-study report``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments parsed by the parser :func:`configure` set up.
+
+    Returns
+    -------
+    int
+        The exit code, 0 once report.html and report.pdf are written.
+    """
     html = build_report(
         args.results,
         roa_dir=args.roa,

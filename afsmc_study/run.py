@@ -56,7 +56,13 @@ TUNE_FOLDER = Path("results") / "tune"
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Add the ``run`` arguments to ``parser``."""
+    """Add the ``run`` arguments to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of the ``run`` sub-command, to which the arguments are added.
+    """
     parser.add_argument(
         "config",
         nargs="?",
@@ -131,7 +137,19 @@ def _report_path(built: Any) -> str:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run the study (or the main job's five) and build the report; return the exit code."""
+    """Run the study (or the main job's five) and build the report; return the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments parsed by the parser :func:`configure` set up.
+
+    Returns
+    -------
+    int
+        The exit code: 1 if a run of any study raised an exception (a diverged run is a
+        result, not an error), else 0.
+    """
     if args.jobs is not None and args.jobs < 1:
         raise UsageError(f"--jobs: got {args.jobs}, expected an integer ≥ 1")
     max_runs = getattr(args, "max_runs", MAX_RUNS)

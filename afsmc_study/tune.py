@@ -25,7 +25,13 @@ __all__ = ["configure", "execute"]
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    """Add the ``tune`` arguments to ``parser``."""
+    """Add the ``tune`` arguments to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The parser of the ``tune`` sub-command, to which the arguments are added.
+    """
     parser.add_argument(
         "config",
         nargs="?",
@@ -59,7 +65,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run ``afsmc-study tune``; returns the exit code."""
+    """Run ``afsmc-study tune``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments parsed by the parser :func:`configure` set up.
+
+    Returns
+    -------
+    int
+        The exit code: 0 after tuning; with ``--check-dimensions``, 1 if a searched
+        parameter is inert, else 0.
+    """
     if args.check_dimensions:
         return _check_dimensions(load_tune_config(args.config))
     import_extra("optuna", "tune", "afsmc-study tune")  # before any folder is made

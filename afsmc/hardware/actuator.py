@@ -41,7 +41,19 @@ ACTUATOR_KEYS = ("label", "bandwidth", "rate_limit")
 
 class ActuatorError(FieldError):
     """An actuator field is invalid (:class:`~afsmc.validation.FieldError`: owner, field, value and
-    what was expected)."""
+    what was expected).
+
+    Parameters
+    ----------
+    owner : str
+        What holds the field, e.g. ``"axes.actuator[1]"`` (the actuator's ``owner``).
+    field : str
+        The invalid field, e.g. ``"bandwidth"``.
+    value : Any
+        The value given.
+    expected : str
+        What the field should have held.
+    """
 
 
 @dataclass(frozen=True)

@@ -52,7 +52,19 @@ FRICTION_KEYS = ("label", "viscous", "coulomb", "width", "carriage_viscous", "ca
 
 class FrictionError(FieldError):
     """A friction field is invalid (:class:`~afsmc.validation.FieldError`: owner, field, value and
-    what was expected)."""
+    what was expected).
+
+    Parameters
+    ----------
+    owner : str
+        What holds the field, e.g. ``"axes.friction[1]"`` (the friction's ``owner``).
+    field : str
+        The invalid field, e.g. ``"coulomb"``.
+    value : Any
+        The value given.
+    expected : str
+        What the field should have held.
+    """
 
 
 def _pair(owner: str, field: str, value: Any, unit: str) -> tuple[float, float]:
@@ -87,14 +99,21 @@ class Friction:
         :data:`DEFAULT_WIDTH`).
     label : str, optional
         Name in tables and figures; default :meth:`describe`.
+    carriage_viscous : float
+        b_c ≥ 0 of the carriage's viscous friction on each axis, N s/m (default 0); for a plant
+        with a carriage only.
+    carriage_coulomb : float
+        c_c ≥ 0 of the carriage's Coulomb friction on each axis, N (default 0), smoothed by the
+        same ``width`` (m/s on the carriage).
     owner : str
         Prefix of the validation errors (e.g. ``"axes.friction[1]"``); not part of the value.
 
     Raises
     ------
     FrictionError
-        If a coefficient is not one or two finite numbers ≥ 0 or ``width`` is not a finite
-        number > 0 (a :class:`ValueError` naming the field, the value and what was expected).
+        If a joint coefficient is not one or two finite numbers ≥ 0, a carriage coefficient
+        not a finite number ≥ 0, ``width`` not a finite number > 0 or the label empty (a
+        :class:`ValueError` naming the field, the value and what was expected).
     """
 
     viscous: tuple[float, float] = (0.0, 0.0)

@@ -53,7 +53,19 @@ MAX_COUNTS = 2**40
 
 class SensorError(FieldError):
     """A sensor field is invalid (:class:`~afsmc.validation.FieldError`: owner, field, value and
-    what was expected)."""
+    what was expected).
+
+    Parameters
+    ----------
+    owner : str
+        What holds the field, e.g. ``"axes.sensor[1]"`` (the sensor's ``owner``).
+    field : str
+        The invalid field, e.g. ``"delay"``.
+    value : Any
+        The value given.
+    expected : str
+        What the field should have held.
+    """
 
 
 @dataclass(frozen=True)

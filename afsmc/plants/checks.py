@@ -64,7 +64,13 @@ def _derivative(
 
 
 def check_plant_packs(plant: Plant) -> None:
-    """``packed()`` is a finite float64 vector, the same on every call."""
+    """``packed()`` is a finite float64 vector, the same on every call.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     p = plant.packed()
     assert isinstance(p, np.ndarray), f"packed() gave a {type(p).__name__}, not an ndarray"
     assert p.dtype == np.float64, f"packed() has dtype {p.dtype}, expected float64"
@@ -74,7 +80,13 @@ def check_plant_packs(plant: Plant) -> None:
 
 
 def check_plant_mismatch_changes_parameters(plant: Plant) -> None:
-    """Each parameter a study may scale changes the packed vector when scaled by 1.5."""
+    """Each parameter a study may scale changes the packed vector when scaled by 1.5.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     base = plant.packed()
     for name in plant.mismatch:
         changed = plant.packed({name: 1.5})
@@ -83,7 +95,13 @@ def check_plant_mismatch_changes_parameters(plant: Plant) -> None:
 
 
 def check_plant_kinematics(plant: Plant) -> None:
-    """The derivative is finite and its first two entries are the rates (q̇ = dq/dt)."""
+    """The derivative is finite and its first two entries are the rates (q̇ = dq/dt).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     p = plant.packed()
     for x in _states(plant, 10):
         dx = _derivative(plant, x, np.array([0.3, -0.2]), np.array([0.1, 0.05]), p)
@@ -93,7 +111,13 @@ def check_plant_kinematics(plant: Plant) -> None:
 
 
 def check_plant_leaves_inputs_alone(plant: Plant) -> None:
-    """The derivative writes only dx: x, u, d and p are left as they were."""
+    """The derivative writes only dx: x, u, d and p are left as they were.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     p = plant.packed()
     x, u, d = _states(plant, 1)[0], np.array([0.3, -0.2]), np.array([0.1, 0.05])
     before = [a.copy() for a in (x, u, d, p)]
@@ -103,14 +127,26 @@ def check_plant_leaves_inputs_alone(plant: Plant) -> None:
 
 
 def check_plant_derivative_is_deterministic(plant: Plant) -> None:
-    """Two calls with the same arguments give the same ẋ, bit for bit."""
+    """Two calls with the same arguments give the same ẋ, bit for bit.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     p = plant.packed()
     x, u, d = _states(plant, 1, seed=3)[0], np.array([0.7, 0.1]), np.zeros(2)
     assert _derivative(plant, x, u, d, p).tobytes() == _derivative(plant, x, u, d, p).tobytes()
 
 
 def check_plant_drift_and_gain(plant: Plant) -> None:
-    """q̈ of the derivative at d = 0 equals f(x) + G(x) u of ``drift_and_gain`` (eq. 1)."""
+    """q̈ of the derivative at d = 0 equals f(x) + G(x) u of ``drift_and_gain`` (eq. 1).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     p = plant.packed()
     rng = np.random.default_rng(1)
     for x in _states(plant):
@@ -125,7 +161,13 @@ def check_plant_drift_and_gain(plant: Plant) -> None:
 
 
 def check_plant_gain_by_finite_differences(plant: Plant) -> None:
-    """f is q̈ at u = 0 and G is ∂q̈/∂u by central differences of the derivative."""
+    """f is q̈ at u = 0 and G is ∂q̈/∂u by central differences of the derivative.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     p = plant.packed()
     h = 1e-4
     for x in _states(plant, 10, seed=2):
@@ -150,7 +192,13 @@ def check_plant_gain_by_finite_differences(plant: Plant) -> None:
 
 def check_plant_disturbance_enters_linearly(plant: Plant) -> None:
     """The disturbance torques act on q̈ and linearly: q̈(d₁ + d₂) − q̈(0) is the sum of the
-    two effects (to rounding), and a nonzero d changes q̈ (it reaches the plant)."""
+    two effects (to rounding), and a nonzero d changes q̈ (it reaches the plant).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     p = plant.packed()
     rng = np.random.default_rng(4)
     for x in _states(plant, 10, seed=5):
@@ -168,7 +216,13 @@ def check_plant_disturbance_enters_linearly(plant: Plant) -> None:
 
 
 def check_plant_reference_within_bounds(plant: Plant) -> None:
-    """The default reference and x0 stay inside the bounds and the fuzzy ranges of q."""
+    """The default reference and x0 stay inside the bounds and the fuzzy ranges of q.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     ref = plant.reference
     for i in range(2):
         a, c = abs(float(ref["amplitude"][i])), float(ref["offset"][i])
@@ -186,7 +240,13 @@ def check_plant_reference_within_bounds(plant: Plant) -> None:
 
 
 def check_plant_linearises(plant: Plant) -> None:
-    """python-control linearises it about the origin to finite A (4 × 4) and B (4 × 2)."""
+    """python-control linearises it about the origin to finite A (4 × 4) and B (4 × 2).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration under test.
+    """
     from afsmc.plants.iosys import linearise_plant
 
     A, B = linearise_plant(plant)
@@ -199,7 +259,19 @@ def check_plant_linearises(plant: Plant) -> None:
 
 
 def yield_plant_checks(plant: Plant) -> Iterator[PlantCheck]:
-    """Every check, in a fixed order."""
+    """Every check, in a fixed order.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant declaration to be checked (every check applies to every plant: the list
+        does not depend on it).
+
+    Yields
+    ------
+    callable
+        A check: called with a plant, it returns None or raises :class:`AssertionError`.
+    """
     yield check_plant_packs
     yield check_plant_mismatch_changes_parameters
     yield check_plant_kinematics

@@ -21,7 +21,16 @@ __all__ = ["PackedParameters", "checked_fuzzy_model", "nominal_for"]
 
 
 class PackedParameters:
-    """A plant's packed parameter vector behind the ``as_array()`` of the parameter classes."""
+    """A plant's packed parameter vector behind the ``as_array()`` of the parameter classes.
+
+    Parameters
+    ----------
+    plant : str
+        The registered plant the values parameterise (kept as the attribute ``plant``).
+    values : array_like
+        Its packed parameters, kept as a contiguous float64 array (:meth:`as_array` returns a
+        copy).
+    """
 
     def __init__(self, plant: str, values: np.ndarray) -> None:
         self.plant = plant

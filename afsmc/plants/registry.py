@@ -88,6 +88,17 @@ def _load(name: str, ep: importlib.metadata.EntryPoint) -> Plant:
 def get_plant(name: str) -> Plant:
     """The plant registered as ``name``.
 
+    Parameters
+    ----------
+    name : str
+        The plant's registry name, e.g. ``"arm"``.
+
+    Returns
+    -------
+    Plant
+        The plant registered at run time under ``name`` (:func:`register_plant`), else its
+        entry point's declaration, loaded on first use and then kept.
+
     Raises
     ------
     KeyError
@@ -111,7 +122,13 @@ def get_plant(name: str) -> Plant:
 
 
 def available_plants() -> list[str]:
-    """Names of every plant that loads, sorted (a failing plugin is warned about and left out)."""
+    """Names of every plant that loads, sorted (a failing plugin is warned about and left out).
+
+    Returns
+    -------
+    list of str
+        The names of the entry points and of the plants registered at run time that load.
+    """
     names = []
     for name in sorted({*_discovered(), *_runtime}):
         try:
@@ -126,6 +143,16 @@ def available_plants() -> list[str]:
 def plant_module(name: str) -> str:
     """The module that declares plant ``name`` (its entry point's, or for one registered at
     run time, the module of its derivative).
+
+    Parameters
+    ----------
+    name : str
+        The plant's registry name.
+
+    Returns
+    -------
+    str
+        The module's dotted name (empty for a run-time plant whose derivative names none).
 
     Raises
     ------
@@ -144,7 +171,21 @@ def plant_module(name: str) -> str:
 
 def plant_origin(name: str) -> tuple[str, str]:
     """(distribution, version) that provides plant ``name`` (``("runtime", "")`` if registered
-    by :func:`register_plant`)."""
+    by :func:`register_plant`).
+
+    Parameters
+    ----------
+    name : str
+        The plant's registry name.
+
+    Returns
+    -------
+    distribution : str
+        The distribution's name; ``"runtime"`` for a plant registered at run time,
+        ``"unknown"`` for a name without an entry point or an entry point without one.
+    version : str
+        The distribution's version; empty for ``"runtime"`` and ``"unknown"``.
+    """
     if name in _runtime:
         return ("runtime", "")
     ep = _discovered().get(name)
@@ -155,6 +196,19 @@ def plant_origin(name: str) -> tuple[str, str]:
 
 def register_plant(plant: Plant, *, replace: bool = False) -> Plant:
     """Add ``plant`` to the registry of this process.
+
+    Parameters
+    ----------
+    plant : Plant
+        The declaration, registered under its ``name``.
+    replace : bool, optional
+        Whether it may take a name already registered (default False); it then shadows
+        the earlier plant, an entry point's too.
+
+    Returns
+    -------
+    Plant
+        ``plant`` itself.
 
     Raises
     ------
@@ -172,5 +226,12 @@ def register_plant(plant: Plant, *, replace: bool = False) -> Plant:
 
 
 def unregister_plant(name: str) -> None:
-    """Remove a plant added by :func:`register_plant`."""
+    """Remove a plant added by :func:`register_plant`.
+
+    Parameters
+    ----------
+    name : str
+        The plant's name; nothing happens when no plant was registered at run time under it
+        (an entry point's plant stays).
+    """
     _runtime.pop(name, None)

@@ -44,7 +44,18 @@ __all__ = [
 
 
 class DisturbanceKind(IntEnum):
-    """The kinds of disturbance; the lower-case member name is the config's ``kind``."""
+    """The kinds of disturbance; the lower-case member name is the config's ``kind``.
+
+    Parameters
+    ----------
+    value : int
+        A kind code, 0 to 5: ``DisturbanceKind(3)`` is ``DisturbanceKind.SINUSOID`` (a
+        :class:`ValueError` for an int that is no member's).
+    names, module, qualname, type, start, boundary : optional
+        Those of the :class:`enum.Enum` functional API (which creates an enum): ignored while
+        ``names`` is None (its default); a :class:`TypeError` otherwise, since an enum with
+        members cannot be extended.
+    """
 
     NONE = 0
     CONSTANT = 1
@@ -88,7 +99,17 @@ _HEADER = LAYOUT.size
 
 class DisturbanceError(FieldError):
     """A disturbance field is invalid (:class:`~afsmc.validation.FieldError` with the owner
-    ``"disturbance"``)."""
+    ``"disturbance"``).
+
+    Parameters
+    ----------
+    field : str
+        The invalid field, e.g. ``"amplitude"``.
+    value : Any
+        The value given.
+    expected : str
+        What the field should have held.
+    """
 
     def __init__(self, field: str, value: Any, expected: str) -> None:
         super().__init__("disturbance", field, value, expected)
@@ -101,6 +122,30 @@ class DisturbanceError(FieldError):
 @dataclass(frozen=True)
 class Disturbance:
     """A torque disturbance on (q1, q2), N·m; see the module table for the kinds.
+
+    Parameters
+    ----------
+    kind : str
+        ``"none"`` (default), ``"constant"``, ``"step"``, ``"sinusoid"``, ``"impulse"`` or
+        ``"noise"`` (:data:`DISTURBANCE_KINDS`).
+    amplitude : float or pair of float
+        a = (a1, a2), N·m, finite; one number applies to both angles (default 0). For noise,
+        the RMS of each component.
+    t_on : float
+        Onset t_on ≥ 0 of a step or an impulse, s (default 0).
+    width : float
+        Duration ≥ 0 of an impulse, s, > 0 for an impulse (default 0).
+    frequency : float
+        f ≥ 0 of a sinusoid, Hz, > 0 for a sinusoid (default 0).
+    phase : float
+        φ of a sinusoid, rad (default 0).
+    cutoff : float
+        Band limit ≥ 0 of noise, Hz, > 0 for noise (default 0): the frequencies are drawn
+        from [0, cutoff).
+    seed : int
+        Seed ≥ 0 of the noise's frequencies and phases (default 0; read for noise only).
+    components : int
+        Number M ≥ 1 of the noise's sinusoids (default 64; read for noise only).
 
     Raises
     ------
