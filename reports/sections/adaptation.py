@@ -45,7 +45,17 @@ _PREFERRED = ("adaptation_scale", "blend_width")
 
 @dataclass
 class AdaptationFindings:
-    """Tables, figures and generated sentences of the adaptation section."""
+    """Tables, figures and generated sentences of the adaptation section.
+
+    Attributes
+    ----------
+    sentences : list of str
+        Generated sentences, in order (empty by default).
+    tables : list of Table
+        Tables of the section (empty by default).
+    figures : list of EmbeddedFigure
+        Figures of the section (empty by default).
+    """
 
     sentences: list[str] = field(default_factory=list)
     tables: list[Table] = field(default_factory=list)
@@ -57,10 +67,23 @@ def paired_findings(
 ) -> AdaptationFindings:
     """Compare ``adaptive`` and ``ablated`` run by run over the scenarios both ran.
 
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table of the main study with ``controller``, ``success`` and ``rms_tail``
+        columns; runs are paired by :func:`reports.stats.statistics.pair_runs`.
+    adaptive : str, optional
+        Label of the adaptive controller (default ``"afsmc"``).
+    ablated : str, optional
+        Label of the controller with adaptation off (default ``"afsmc-noadapt"``).
+
     Returns
     -------
     AdaptationFindings
-        One sentence and no table when either label is missing.
+        Sentences only (no table or figure): the counts of paired scenarios and successes and,
+        when some pair succeeded with both, the median, range and largest paired percentage
+        change of the tail RMS from ``adaptive`` to ``ablated``. One sentence when either
+        label is missing.
     """
     found = AdaptationFindings()
     labels = set(df["controller"])
@@ -101,6 +124,17 @@ def swept_parameters(df: pd.DataFrame) -> list[str]:
     """Parameter keys with a ``param_<key>`` column taking more than one value in ``df``.
 
     ``adaptation_scale`` and ``blend_width`` come first, the others in column order.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table; only its numeric ``param_<key>`` columns are looked at (NaN is not a
+        value).
+
+    Returns
+    -------
+    list of str
+        The swept keys, without the ``param_`` prefix.
     """
     keys = [
         c.removeprefix("param_")
@@ -130,6 +164,18 @@ def families(df: pd.DataFrame) -> dict[str, pd.DataFrame]:
 
     The family's name is the controller name and its fixed overrides (from the ``params``
     column), e.g. ``afsmc`` and ``afsmc (hitting = false)``.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table with ``param_<key>`` columns and a ``controller_name`` column (else
+        ``controller`` names the runs); an optional ``params`` column holds each run's
+        overrides as JSON.
+
+    Returns
+    -------
+    dict of str to DataFrame
+        Family name → its runs (the rows of ``df``), in order of first appearance.
     """
     keys = set(swept_parameters(df))
     names = df["controller_name"] if "controller_name" in df.columns else df["controller"]

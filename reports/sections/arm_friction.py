@@ -35,7 +35,19 @@ _COLUMN = "friction"
 
 @dataclass(frozen=True)
 class FrictionRatios:
-    """One controller under one friction entry against none: tail RMS and TV(u), paired."""
+    """One controller under one friction entry against none: tail RMS and TV(u), paired.
+
+    Attributes
+    ----------
+    controller : str
+        The controller's label.
+    friction : str
+        The friction entry (a label of the ``friction`` axis other than ``"none"``).
+    rms : ConditionRatio
+        Paired ratio of the tail RMS (``rms_tail``), with friction over without.
+    tv : ConditionRatio
+        Paired ratio of the control's total variation (``u_tv``), with friction over without.
+    """
 
     controller: str
     friction: str
@@ -45,7 +57,19 @@ class FrictionRatios:
 
 def friction_labels(df: pd.DataFrame) -> list[str]:
     """The friction entries of ``df`` other than ``"none"`` (none when it has no such run or no
-    frictionless runs to pair them with)."""
+    frictionless runs to pair them with).
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table; its ``friction`` column (when present) holds each run's entry.
+
+    Returns
+    -------
+    list of str
+        The entries in order of first appearance; empty when ``df`` has no ``friction``
+        column or no run with the entry ``"none"``.
+    """
     if _COLUMN not in df.columns:
         return []
     labels = list(dict.fromkeys(df[_COLUMN].dropna()))

@@ -212,8 +212,10 @@ class FamilySummary:
 
     Attributes
     ----------
-    family, parameter : str
-        The family and its swept parameter.
+    family : str
+        The family.
+    parameter : str
+        Its swept parameter ("" when the family sweeps none).
     values : tuple of float
         The swept values, in order (a per-output pair by its first entry).
     holds_all : pandas.Series or None
@@ -236,7 +238,19 @@ class FamilySummary:
 
 
 def summarise_families(points: pd.DataFrame) -> list[FamilySummary]:
-    """The :class:`FamilySummary` of every family of :func:`frontier_points`."""
+    """The :class:`FamilySummary` of every family of :func:`frontier_points`.
+
+    Parameters
+    ----------
+    points : DataFrame
+        The table of :func:`frontier_points` (one row per point; its ``reference`` row, when
+        there is one, is the reference point).
+
+    Returns
+    -------
+    list of FamilySummary
+        One summary per family, in the order the families first appear in ``points``.
+    """
     reference = points[points["reference"]] if "reference" in points else points.iloc[:0]
     ref = reference.iloc[0] if len(reference) else None
     summaries = []
@@ -291,7 +305,25 @@ def frontier_table(
 ) -> Table:
     """Per family: the least effort that holds every scenario, and the best tracking within
     the reference point's effort (the effort in ``input_unit``, the plants'; ``key``: the
-    table's anchor, unique in a report that draws two frontiers)."""
+    table's anchor, unique in a report that draws two frontiers).
+
+    Parameters
+    ----------
+    points : DataFrame
+        The table of :func:`frontier_points`.
+    input_unit : str, optional
+        The plants' input unit, used in the effort column labels and the note (default
+        :data:`reports.data.input_units.DEFAULT_INPUT_UNIT`, ``"N"``).
+    key : str, optional
+        The table's anchor (default ``"table-frontier"``).
+
+    Returns
+    -------
+    Table
+        One row per family: its swept values, the point of least median TV(u) that holds
+        every scenario with its medians (``none (at most k/n)`` when no point does), and the
+        best tracker within the reference's effort with its successes and paired tail RMS.
+    """
     effort = effort_labels(input_unit)
     summaries = summarise_families(points)
     n = int(points["n"].max()) if len(points) else 0
@@ -364,7 +396,22 @@ def frontier_table(
 
 def frontier_sentences(points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT) -> list[str]:
     """Generated sentences: who holds everything at what effort (in ``input_unit``), who
-    tracks best within the reference's effort, and where the reference's own family stands."""
+    tracks best within the reference's effort, and where the reference's own family stands.
+
+    Parameters
+    ----------
+    points : DataFrame
+        The table of :func:`frontier_points`.
+    input_unit : str, optional
+        The plants' input unit the effort figures are given in (default
+        :data:`reports.data.input_units.DEFAULT_INPUT_UNIT`, ``"N"``).
+
+    Returns
+    -------
+    list of str
+        The sentences, in that order; empty when ``points`` is empty. The last two are left
+        out when there is no reference point.
+    """
     if points.empty:
         return []
     n = int(points["n"].max())
@@ -427,7 +474,25 @@ def frontier_figures(
     points: pd.DataFrame, input_unit: str = DEFAULT_INPUT_UNIT, prefix: str = "fig-frontier"
 ) -> list[EmbeddedFigure]:
     """One figure per effort measure (in ``input_unit``, the plants'): success rate and tail
-    RMS against it, a line a family; the figures' anchors are ``prefix``-``metric``."""
+    RMS against it, a line a family; the figures' anchors are ``prefix``-``metric``.
+
+    Parameters
+    ----------
+    points : DataFrame
+        The table of :func:`frontier_points`.
+    input_unit : str, optional
+        The plants' input unit, used in the axis labels (default
+        :data:`reports.data.input_units.DEFAULT_INPUT_UNIT`, ``"N"``).
+    prefix : str, optional
+        Start of each figure's anchor, followed by ``-`` and the effort metric (default
+        ``"fig-frontier"``).
+
+    Returns
+    -------
+    list of EmbeddedFigure
+        One figure per measure of
+        :func:`reports.data.input_units.effort_labels` (peak |u|, TV(u), ∫u² dt).
+    """
     figures = []
     n = int(points["n"].max()) if len(points) else 0
     families = list(dict.fromkeys(points["family"]))

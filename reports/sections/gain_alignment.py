@@ -58,6 +58,14 @@ def lambda_min(
 def alignment_grid(df: pd.DataFrame, controller: str = "afsmc") -> pd.DataFrame:
     """λ_min and the outcome of ``controller`` at every (q1_0, q2_0) of a ROA table.
 
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table of the ROA study with ``controller``, ``q1_0``, ``q2_0`` (initial
+        angles, rad) and ``success`` columns.
+    controller : str, optional
+        The controller whose runs are taken (default ``"afsmc"``).
+
     Returns
     -------
     DataFrame
@@ -69,7 +77,22 @@ def alignment_grid(df: pd.DataFrame, controller: str = "afsmc") -> pd.DataFrame:
 
 
 def alignment_sentence(grid: pd.DataFrame, controller: str = "afsmc") -> str:
-    """What λ_min explains about ``controller``'s failures on the grid, from the numbers."""
+    """What λ_min explains about ``controller``'s failures on the grid, from the numbers.
+
+    Parameters
+    ----------
+    grid : DataFrame
+        The table of :func:`alignment_grid`.
+    controller : str, optional
+        The controller's label, as the sentence names it (default ``"afsmc"``).
+
+    Returns
+    -------
+    str
+        The failure count, the median λ_min where it fails and where it succeeds, the AUC of
+        λ_min against that of the Euclidean and ∞-norm radii of q(0), and the largest λ_min of
+        a failure; a shorter sentence when ``controller`` succeeds or fails everywhere.
+    """
     ok = grid["success"].astype(bool)
     lam = grid["lambda_min"]
     if ok.all() or not ok.any():
@@ -124,7 +147,23 @@ def success_auc(score: pd.Series, ok: pd.Series) -> float:
 
 
 def alignment_figure(grid: pd.DataFrame, controller: str = "afsmc") -> EmbeddedFigure:
-    """λ_min over the grid (colour) with ``controller``'s failures marked ×."""
+    """λ_min over the grid (colour) with ``controller``'s failures marked ×.
+
+    λ_min is computed for the nominal plant on a 91 × 91 grid spanning the range of the
+    initial angles in ``grid``.
+
+    Parameters
+    ----------
+    grid : DataFrame
+        The table of :func:`alignment_grid`.
+    controller : str, optional
+        The controller's label, as the legend and caption name it (default ``"afsmc"``).
+
+    Returns
+    -------
+    EmbeddedFigure
+        The figure, anchor ``roa-alignment``.
+    """
     xs, ys = np.sort(grid["q1_0"].unique()), np.sort(grid["q2_0"].unique())
     fine = np.linspace(xs.min(), xs.max(), 91), np.linspace(ys.min(), ys.max(), 91)
     lam = np.array([[lambda_min(a, b) for a in fine[0]] for b in fine[1]])

@@ -81,12 +81,17 @@ class PredictorGrid:
         key of :data:`PREDICTORS` (trajectory columns NaN when no time series was stored).
     early : float
         End of the "before any run fell" window, s (NaN without a failure or a series).
-    max_drift, drift_bound : float
-        Largest stored ‖w − w0‖ in that window, and the largest bound it gives on the error
-        of a λ_min from taking Ĝ(t) as Ĝ0 (module docstring); NaN without series.
-    max_drift_all, drift_bound_all : float
-        The same over every stored sample, the falls included (∞: the bound does not apply,
-        ‖Ĝ0⁻¹‖₂ δ ≥ 1).
+    max_drift : float
+        Largest stored ‖w − w0‖ in that window; NaN without series.
+    drift_bound : float
+        The largest bound it gives on the error of a λ_min from taking Ĝ(t) as Ĝ0 (module
+        docstring); NaN without series (∞: the bound does not apply, ‖Ĝ0⁻¹‖₂ δ ≥ 1).
+    max_drift_all : float
+        Largest stored ‖w − w0‖ over every stored sample, the falls included; NaN without
+        series.
+    drift_bound_all : float
+        The largest bound over every stored sample, the falls included; NaN without series
+        (∞: the bound does not apply, ‖Ĝ0⁻¹‖₂ δ ≥ 1).
     has_series : bool
         Whether every run's time series was found.
     """
@@ -101,14 +106,38 @@ class PredictorGrid:
 
 
 def sym_lambda_min(M: np.ndarray) -> np.ndarray:
-    """λ_min of the symmetric part of each 2 × 2 matrix in ``M``, shape (..., 2, 2), closed form."""
+    """λ_min of the symmetric part of each 2 × 2 matrix in ``M``, shape (..., 2, 2), closed form.
+
+    Parameters
+    ----------
+    M : ndarray, shape (..., 2, 2)
+        The matrices.
+
+    Returns
+    -------
+    ndarray, shape (...)
+        The smaller eigenvalue of ½(M + Mᵀ) of each matrix.
+    """
     a, c = M[..., 0, 0], M[..., 1, 1]
     b = 0.5 * (M[..., 0, 1] + M[..., 1, 0])
     return 0.5 * (a + c) - np.hypot(0.5 * (a - c), b)
 
 
 def initial_gain_of(runs: pd.DataFrame) -> str:
-    """The ``initial_gain`` of a controller's runs, from their ``params`` column ("origin")."""
+    """The ``initial_gain`` of a controller's runs, from their ``params`` column ("origin").
+
+    Parameters
+    ----------
+    runs : DataFrame
+        The controller's runs; the JSON overrides in the ``params`` column of the first row
+        are read.
+
+    Returns
+    -------
+    str
+        The ``initial_gain`` override (e.g. ``"measured"``); ``"origin"`` when ``runs`` is
+        empty, has no ``params`` column or does not override it.
+    """
     if "params" not in runs.columns or runs.empty:
         return "origin"
     params = json.loads(str(runs["params"].iloc[0]) or "{}")
@@ -204,7 +233,21 @@ def predictor_grid(result: ResultSet, controller: str = "afsmc") -> PredictorGri
 
 def predictor_grids(result: ResultSet, baseline: str = "afsmc") -> dict[str, PredictorGrid]:
     """:func:`predictor_grid` of ``baseline`` and of each of its interventions that starts Ĝ
-    at G(q(0)) (:func:`reports.sections.roa_interventions.intervention_labels`), by label."""
+    at G(q(0)) (:func:`reports.sections.roa_interventions.intervention_labels`), by label.
+
+    Parameters
+    ----------
+    result : ResultSet
+        The region-of-attraction study (see :func:`predictor_grid`).
+    baseline : str, optional
+        Label of the baseline AFSMC (default ``"afsmc"``).
+
+    Returns
+    -------
+    dict of str to PredictorGrid
+        Controller label → its grid: ``baseline`` first, then each intervention whose
+        ``initial_gain`` is ``"measured"``.
+    """
     df = result.metrics
     labels = [
         label
@@ -215,7 +258,21 @@ def predictor_grids(result: ResultSet, baseline: str = "afsmc") -> dict[str, Pre
 
 
 def best_threshold_errors(score: pd.Series, ok: pd.Series) -> int:
-    """Fewest misclassified points over every threshold "success iff score > c"."""
+    """Fewest misclassified points over every threshold "success iff score > c".
+
+    Parameters
+    ----------
+    score : Series
+        One value per grid point (higher: success predicted).
+    ok : Series of bool
+        Success per grid point.
+
+    Returns
+    -------
+    int
+        The fewest points whose predicted and actual outcomes differ, over every cut c at
+        −∞ and at each distinct value of ``score``.
+    """
     values = score.to_numpy(dtype=float)
     success = ok.to_numpy(dtype=bool)
     cuts = np.concatenate([[-np.inf], np.unique(values)])
@@ -224,6 +281,11 @@ def best_threshold_errors(score: pd.Series, ok: pd.Series) -> int:
 
 def predictor_scores(grid: PredictorGrid) -> dict[str, tuple[float, float]]:
     """AUC and fewest errors at the best threshold of each predictor (NaN when not computable).
+
+    Parameters
+    ----------
+    grid : PredictorGrid
+        The predictors at every grid point of one controller (:func:`predictor_grid`).
 
     Returns
     -------
@@ -246,7 +308,19 @@ def predictor_scores(grid: PredictorGrid) -> dict[str, tuple[float, float]]:
 
 
 def predictor_table(grids: dict[str, PredictorGrid]) -> Table:
-    """AUC (and errors at the best threshold) of each predictor, one column pair per controller."""
+    """AUC (and errors at the best threshold) of each predictor, one column pair per controller.
+
+    Parameters
+    ----------
+    grids : dict of str to PredictorGrid
+        Controller label → its grid (:func:`predictor_grids`), in column order.
+
+    Returns
+    -------
+    Table
+        Anchor ``table-roa-predictors``: one row per key of :data:`PREDICTORS` with its
+        caveat, "–" where a score is not computable.
+    """
     labels = list(grids)
     scores = {label: predictor_scores(grid) for label, grid in grids.items()}
     rows = []
@@ -286,7 +360,22 @@ def predictor_table(grids: dict[str, PredictorGrid]) -> Table:
 
 
 def predictor_sentence(grid: PredictorGrid, controller: str = "afsmc") -> str:
-    """What ranks first as a predictor of ``controller``'s success, from the numbers."""
+    """What ranks first as a predictor of ``controller``'s success, from the numbers.
+
+    Parameters
+    ----------
+    grid : PredictorGrid
+        The controller's predictors (:func:`predictor_grid`).
+    controller : str, optional
+        The controller's label, as the sentence names it (default ``"afsmc"``).
+
+    Returns
+    -------
+    str
+        The failure count, the static predictors ranked by AUC, and, with stored time series,
+        the AUC of the trajectory predictors and the drift bound; a short sentence when
+        ``controller`` succeeds or fails at every grid point.
+    """
     table = grid.table
     ok = table["success"].astype(bool)
     if ok.all() or not ok.any():

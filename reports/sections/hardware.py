@@ -64,7 +64,19 @@ FACTORS = {
 
 def chatter_cutoff(manifest: dict[str, Any]) -> float:
     """The study's ``[metrics] chatter_cutoff_hz`` from its manifest's config text, Hz (the
-    metric's own default when the config does not set it)."""
+    metric's own default when the config does not set it).
+
+    Parameters
+    ----------
+    manifest : dict
+        The study's manifest; its ``config_text`` entry (the config as TOML text) is read.
+
+    Returns
+    -------
+    float
+        The cut-off, Hz: the default of :func:`study.sim.metrics.compute_metrics` (25 Hz)
+        when ``config_text`` is missing, is not valid TOML or does not set it.
+    """
     default = inspect.signature(compute_metrics).parameters["chatter_cutoff_hz"].default
     text = manifest.get("config_text")
     if not isinstance(text, str):
@@ -147,16 +159,25 @@ class FactorEffect:
 
     Attributes
     ----------
-    controller, factor : str
-    level, baseline : str
-        The level compared (the harshest: largest delay, slowest drive, on) and the baseline.
+    controller : str
+        The controller's label.
+    factor : str
+        The factor, a key of :data:`FACTORS`.
+    level : str
+        The level compared (the harshest: largest delay, slowest drive, on).
+    baseline : str
+        The factor's baseline level (smallest delay, the ideal drive, off).
     ratio : float
         Median tail RMS over the held runs at ``level`` / that at ``baseline`` (NaN when
         either side held none).
-    held, runs : int
-        Runs held and run at ``level``.
-    held_base, runs_base : int
-        The same at ``baseline``.
+    held : int
+        Runs held at ``level``.
+    runs : int
+        Runs run at ``level``.
+    held_base : int
+        Runs held at ``baseline``.
+    runs_base : int
+        Runs run at ``baseline``.
     """
 
     controller: str
@@ -229,7 +250,20 @@ def _ratio_text(value: float) -> str:
 
 
 def hardware_table(design: pd.DataFrame) -> Table:
-    """Per controller: runs held, and each factor's main effect on tail RMS with its counts."""
+    """Per controller: runs held, and each factor's main effect on tail RMS with its counts.
+
+    Parameters
+    ----------
+    design : DataFrame
+        :func:`design_frame`.
+
+    Returns
+    -------
+    Table
+        Anchor ``hardware-effects``: one row per controller, its runs held and one cell per
+        factor (the ratio of :class:`FactorEffect`, "–" when not finite, over the runs held
+        at each side).
+    """
     effects = factor_effects(design)
     columns = ["controller", "held"]
     first = [e for e in effects if e.controller == effects[0].controller] if effects else []
@@ -287,7 +321,21 @@ def _chatter(design: pd.DataFrame) -> pd.DataFrame:
 
 
 def chattering_table(design: pd.DataFrame, cutoff_hz: float) -> Table:
-    """Chattering as the drive delivers it: TV(u), power above the cut-off, RMS du/dt."""
+    """Chattering as the drive delivers it: TV(u), power above the cut-off, RMS du/dt.
+
+    Parameters
+    ----------
+    design : DataFrame
+        :func:`design_frame`.
+    cutoff_hz : float
+        The study's chattering cut-off, Hz (:func:`chatter_cutoff`); used in the column labels.
+
+    Returns
+    -------
+    Table
+        Anchor ``hardware-chattering``: one row per controller, the medians over its held
+        runs with the ideal drive and with the real drives, and the runs held on each side.
+    """
     table = _chatter(design)
     rows: list[list[Cell]] = [
         [
@@ -324,7 +372,20 @@ def chattering_table(design: pd.DataFrame, cutoff_hz: float) -> Table:
 
 
 def sweep_frame(df: pd.DataFrame) -> pd.DataFrame:
-    """The Ts sweep's runs with ``drive``: its scenarios and the factorial's 1 ms ideal runs."""
+    """The Ts sweep's runs with ``drive``: its scenarios and the factorial's 1 ms ideal runs.
+
+    Parameters
+    ----------
+    df : DataFrame
+        The realism study's metrics table.
+
+    Returns
+    -------
+    DataFrame
+        The ``"Ts sweep: "`` scenarios' runs and the factorial's all-ideal runs of the same
+        controllers from the sweep's (first run's) start, with a ``drive`` column (the
+        ``actuator``, else ``"ideal"``); empty when the study has no sweep.
+    """
     if "scenario" not in df.columns:
         return df.iloc[0:0]
     sweep = df[df["scenario"].astype(str).str.startswith(SWEEP_PREFIX)]
@@ -342,7 +403,21 @@ def sweep_frame(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def sweep_table(sweep: pd.DataFrame, cutoff_hz: float) -> Table:
-    """Per switching controller and drive, per Ts: TV(u), HF power and tail RMS."""
+    """Per switching controller and drive, per Ts: TV(u), HF power and tail RMS.
+
+    Parameters
+    ----------
+    sweep : DataFrame
+        :func:`sweep_frame`.
+    cutoff_hz : float
+        The study's chattering cut-off, Hz (:func:`chatter_cutoff`); used in the row labels.
+
+    Returns
+    -------
+    Table
+        Anchor ``hardware-ts-sweep``: three rows (TV(u), HF power, tail RMS) per controller
+        and drive, one column per sample period; a cell reads "fell" unless its run held.
+    """
     periods = sorted(set(sweep["Ts"].astype(float)))
     columns = ["controller", "drive", "metric"] + [
         f"Ts {format_number(p * 1e3)} ms" for p in periods

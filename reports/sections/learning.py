@@ -29,7 +29,28 @@ PAPER_X0 = (0.2, 0.2, 0.0, 0.0)
 
 @dataclass
 class Replay:
-    """Time series of a replayed run: t, f, f̂ (n, 2), G, Ĝ (n, 2, 2), and the run's metrics."""
+    """Time series of a replayed run: t, f, f̂ (n, 2), G, Ĝ (n, 2, 2), and the run's metrics.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Times of the kept samples, s.
+    f : ndarray, shape (n, 2)
+        The true plant's drift f(x).
+    f_hat : ndarray, shape (n, 2)
+        The controller's estimate f̂ = θᵀξ(x), before the update at that sample.
+    G : ndarray, shape (n, 2, 2)
+        The true plant's input gain G(x).
+    G_hat : ndarray, shape (n, 2, 2)
+        The controller's estimate Ĝ = [w_ijᵀξ(x)], before the update at that sample.
+    tail_rms : float
+        RMS of the tracking error of both angles over t ≥ T/2, rad (NaN if the run failed).
+    success : bool
+        Whether the simulated run succeeded.
+    max_replay_error : float
+        Largest |u_replay − u_sim| and |‖θ − θ0‖ difference| (0 when the replay reproduces
+        the run).
+    """
 
     t: np.ndarray
     f: np.ndarray
@@ -51,7 +72,19 @@ class Replay:
 
 
 def afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
-    """:func:`afsmc.adaptive.make_afsmc` typed as the AFSMC (the registry types it Controller)."""
+    """:func:`afsmc.adaptive.make_afsmc` typed as the AFSMC (the registry types it Controller).
+
+    Parameters
+    ----------
+    **overrides
+        :class:`afsmc.AFSMCParameters` fields by name (and ``membership_width``), passed to
+        :func:`afsmc.adaptive.make_afsmc`.
+
+    Returns
+    -------
+    AdaptiveFuzzySlidingMode
+        The controller.
+    """
     controller = make_afsmc(**overrides)
     assert isinstance(controller, AdaptiveFuzzySlidingMode)
     return controller
@@ -75,7 +108,22 @@ def xi_norm2(controller: AdaptiveFuzzySlidingMode, x: np.ndarray | None = None) 
 
 
 def paper_trajectory(T: float = 20.0, every: int = 100) -> np.ndarray:
-    """States of the AFSMC's paper run (nominal plant), every ``every``-th sample."""
+    """States of the AFSMC's paper run (nominal plant), every ``every``-th sample.
+
+    The run starts from the paper's x(0) = (0.2, 0.2, 0, 0) with Ts = 1 ms.
+
+    Parameters
+    ----------
+    T : float, optional
+        Duration, s (default 20).
+    every : int, optional
+        Keep every ``every``-th sample (default 100).
+
+    Returns
+    -------
+    ndarray, shape (m, 4)
+        The kept states (q1, q2, q̇1, q̇2), rad and rad/s, C-contiguous.
+    """
     run = simulate(afsmc(), NOMINAL, PAPER_X0, settings=SimulationSettings(T=T, Ts=1e-3))
     return np.ascontiguousarray(run.states[::every])
 
@@ -150,6 +198,19 @@ def width_sweep(
     T: float = 20.0,
 ) -> list[dict[str, float]]:
     """Membership width σ × plant, adaptation on (γ‖ξ‖² matched) and off.
+
+    Parameters
+    ----------
+    widths : tuple of float, optional
+        The membership widths σ (default ``(1.0, 0.3, 0.1)``).
+    reference_scale : float, optional
+        ``adaptation_scale`` at σ = 1 whose γ‖ξ‖² every width is matched to (default 1e4);
+        ‖ξ‖² is averaged over the states of :func:`paper_trajectory`.
+    m1_factors : tuple of float, optional
+        Factors on the plant's m1, one true plant each (default ``(1.0, 2.0)``: nominal and
+        mismatched).
+    T : float, optional
+        Duration of every run, s (default 20).
 
     Returns
     -------

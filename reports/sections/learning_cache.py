@@ -55,6 +55,11 @@ def content_sha256(arrays: Mapping[str, np.ndarray], meta: str) -> str:
         The file's arrays by name (``meta`` and the hash itself excluded).
     meta : str
         The JSON text of its key and scalars.
+
+    Returns
+    -------
+    str
+        The hex digest (64 characters).
     """
     digest = hashlib.sha256()
     for name in sorted(arrays):
@@ -67,14 +72,40 @@ def content_sha256(arrays: Mapping[str, np.ndarray], meta: str) -> str:
 
 def learning_key(scales: Sequence[float]) -> str:
     """SHA-256 of what makes the learning data: code, package versions, ``scales``
-    (:func:`reports.data.computed_cache.computed_key`)."""
+    (:func:`reports.data.computed_cache.computed_key`).
+
+    The code is the module closure of the AFSMC and the source of
+    :mod:`reports.sections.learning` and of this module.
+
+    Parameters
+    ----------
+    scales : sequence of float
+        Adaptation scales of the replays.
+
+    Returns
+    -------
+    str
+        The hex digest (64 characters).
+    """
     return computed_key(
         [afsmc()], ["reports.sections.learning", __name__], {"scales": [float(s) for s in scales]}
     )
 
 
 def cache_file(key: str) -> Path:
-    """Where the learning data of ``key`` is kept."""
+    """Where the learning data of ``key`` is kept.
+
+    Parameters
+    ----------
+    key : str
+        The data's key (:func:`learning_key`); its first 32 characters name the file.
+
+    Returns
+    -------
+    Path
+        ``$XDG_CACHE_HOME/afsmc-study/learning/<key[:32]>.npz`` (default ``~/.cache``); the
+        file need not exist.
+    """
     return cache_folder("learning") / f"{key[:32]}.npz"
 
 

@@ -43,7 +43,24 @@ def comparison_traces(T: float = 20.0) -> dict[str, LearningTrace]:
 
 
 def window_ratio(trace: LearningTrace, window: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """RMS(f − f̂)/RMS(f) over consecutive windows of ``window`` s: (window mid-times, ratios)."""
+    """RMS(f − f̂)/RMS(f) over consecutive windows of ``window`` s: (window mid-times, ratios).
+
+    Both outputs are pooled; a window holding fewer than two samples is left out.
+
+    Parameters
+    ----------
+    trace : LearningTrace
+        A replayed run (:func:`study.sim.learning_metrics.learning_trace`).
+    window : float, optional
+        Window length, s (default 1); the windows start at t = 0.
+
+    Returns
+    -------
+    mids : ndarray
+        Mid-time of each window kept, s.
+    ratios : ndarray
+        The error ratio over each of those windows.
+    """
     t = trace.time
     edges = np.arange(0.0, t[-1] + window, window)
     mids, ratios = [], []
@@ -58,7 +75,14 @@ def window_ratio(trace: LearningTrace, window: float = 1.0) -> tuple[np.ndarray,
 
 
 def comparison_figure() -> EmbeddedFigure:
-    """f1 and f̂1 of each AFSMC (top), and each one's error ratio over time (bottom)."""
+    """f1 and f̂1 of each AFSMC (top), and each one's error ratio over time (bottom).
+
+    Returns
+    -------
+    EmbeddedFigure
+        The figure, anchor ``learning-side-by-side``, of the runs of
+        :func:`comparison_traces` (20 s).
+    """
     traces = comparison_traces()
     with report_style():
         fig = new_figure(4.4)

@@ -69,6 +69,13 @@ def learning_section(studies: Mapping[str, pd.DataFrame] | None = None) -> Secti
     studies : mapping, optional
         Reference name ("exciting", "paper") → the table of that learning study
         (:mod:`reports.sections.learning_study`); without them the section shows the paper's case.
+
+    Returns
+    -------
+    Section
+        With the learning studies: the side-by-side figure, their tables and findings; then
+        always the paper's case (figure, one paragraph per adaptation scale), the width-sweep
+        table and its sentence.
     """
     section = Section("learning", "What the fuzzy systems learn")
     if studies:

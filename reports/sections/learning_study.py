@@ -62,6 +62,14 @@ def _off_twin(table: pd.DataFrame, controller: str) -> str | None:
 def paired_off_ratios(table: pd.DataFrame, controller: str) -> pd.DataFrame:
     """Tail RMS of ``controller`` over its adaptation-off twin's, one row per scenario.
 
+    Parameters
+    ----------
+    table : DataFrame
+        A learning study's metrics table (``controller``, ``controller_name``, ``params``,
+        ``rms_tail`` and the scenario columns of :func:`study.design.scenarios.pair_columns`).
+    controller : str
+        The adapting controller's label.
+
     Returns
     -------
     DataFrame
@@ -122,6 +130,12 @@ def learning_table(studies: Mapping[str, pd.DataFrame], key: str = "table-learni
         Reference name (e.g. "exciting", "paper") → that learning study's metrics table.
     key : str
         Prefix of the tables' anchors (``<key>-<reference>``).
+
+    Returns
+    -------
+    list of Table
+        One table per reference, in the order of ``studies``; one row per m1 factor ×
+        controller.
     """
     tables = []
     for reference, table in studies.items():
@@ -196,6 +210,13 @@ def learning_findings(
         Reference name → learning study table; "exciting" carries the targets.
     learner, paper : str
         Labels of the learning AFSMC and the paper's AFSMC.
+
+    Returns
+    -------
+    list of Paragraph
+        The targets paragraph, then (when ``learner`` has ablations) each element's
+        contribution, then (with a "paper" study running ``learner``) the paper reference's
+        numbers; empty when there is no "exciting" study or ``learner`` is not in it.
     """
     out: list[Paragraph] = []
     table = studies.get("exciting")

@@ -23,7 +23,18 @@ __all__ = ["cdf_figure", "is_sampled", "population_table", "success_table"]
 
 
 def is_sampled(df: pd.DataFrame) -> bool:
-    """True when ``df`` holds Monte Carlo runs (a ``scenario`` label starting ``mc-``)."""
+    """True when ``df`` holds Monte Carlo runs (a ``scenario`` label starting ``mc-``).
+
+    Parameters
+    ----------
+    df : DataFrame
+        A metrics table.
+
+    Returns
+    -------
+    bool
+        Whether ``df`` has a ``scenario`` column and at least one run's label starts ``mc-``.
+    """
     return "scenario" in df.columns and bool(df["scenario"].astype(str).str.startswith("mc-").any())
 
 
@@ -118,7 +129,21 @@ def population_table(
 
 
 def success_table(df: pd.DataFrame) -> Table:
-    """Success probability (Wilson 95 % interval) and tail-RMS quantiles per controller."""
+    """Success probability (Wilson 95 % interval) and tail-RMS quantiles per controller.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table with ``scenario``, ``controller``, ``success`` and ``rms_tail``; only
+        the sampled runs (scenario ``mc-…``) are counted.
+
+    Returns
+    -------
+    Table
+        Anchor ``table-montecarlo``: one row per controller, its success rate with the
+        Wilson interval over its draws, and the median and 90th percentile of the tail RMS
+        over its successful runs.
+    """
     runs = _sampled(df)
     rows = []
     for label in controller_order(runs["controller"]):

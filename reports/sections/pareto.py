@@ -78,10 +78,22 @@ def load_tune_table(folder: str | Path) -> pd.DataFrame | None:
     """``folder/pareto.parquet`` of ``afsmc-study tune``, verified against the checksum
     ``tune.json`` records (:func:`study.tune.table.read_tune_table`), or None when absent.
 
+    Parameters
+    ----------
+    folder : str or Path
+        The folder ``afsmc-study tune`` wrote.
+
+    Returns
+    -------
+    DataFrame or None
+        The tuning table, every check passed; None when ``folder`` has no ``pareto.parquet``.
+
     Raises
     ------
     DamagedTableError
         If the table cannot be verified or fails to (a damaged or hand-edited file).
+    FolderLimitError
+        If ``tune.json`` or the table exceeds its size limit.
     """
     return read_tune_table(folder)
 
@@ -354,7 +366,25 @@ def equal_effort_table(table: pd.DataFrame) -> Table:
 
 @dataclass(frozen=True)
 class PairedCount:
-    """A challenger against the reference over the scenarios both ran."""
+    """A challenger against the reference over the scenarios both ran.
+
+    Attributes
+    ----------
+    challenger : str
+        The challenger's label.
+    reference : str
+        The reference controller's label.
+    pairs : int
+        Scenarios both ran (paired on :func:`study.design.scenarios.pair_columns`).
+    both_hold : int
+        Pairs where both runs held.
+    lower_rms : int
+        Pairs where both held and the challenger's tail RMS is strictly the lower.
+    holds_where_reference_falls : int
+        Pairs where the challenger holds and the reference falls.
+    falls_where_reference_holds : int
+        Pairs where the challenger falls and the reference holds.
+    """
 
     challenger: str
     reference: str
@@ -371,6 +401,21 @@ def beats_reference(
     """Count the paired scenarios where ``challenger`` beats ``reference`` (module docstring).
 
     Returns None when either label is missing.
+
+    Parameters
+    ----------
+    metrics : DataFrame
+        The main study's metrics table (``controller``, ``success``, ``rms_tail`` and the
+        scenario columns).
+    challenger : str
+        The challenger's label.
+    reference : str, optional
+        The reference controller's label (default ``"afsmc"``).
+
+    Returns
+    -------
+    PairedCount or None
+        The counts; None when either label has no run in ``metrics``.
     """
     if not {challenger, reference} <= set(metrics["controller"]):
         return None
@@ -396,7 +441,24 @@ def beats_reference(
 def paired_paragraph(
     metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr", "fsmc"), reference: str = "afsmc"
 ) -> str | None:
-    """One paragraph stating where each challenger beats the reference, with paired counts."""
+    """One paragraph stating where each challenger beats the reference, with paired counts.
+
+    Parameters
+    ----------
+    metrics : DataFrame
+        The main study's metrics table (see :func:`beats_reference`).
+    challengers : tuple of str, optional
+        The challengers' labels (default ``("lqr", "fsmc")``); those without runs are
+        skipped.
+    reference : str, optional
+        The reference controller's label (default ``"afsmc"``).
+
+    Returns
+    -------
+    str or None
+        The paragraph (the counts of :func:`beats_reference` per challenger, then the
+        reference's falls by initial angles); None when no challenger could be paired.
+    """
     parts = []
     total = 0
     for challenger in challengers:
@@ -450,6 +512,13 @@ def fairness_section(
         The controller the challengers are paired with (the study's ``[report] reference``).
     challengers : tuple of str
         The controllers paired with ``reference``.
+
+    Returns
+    -------
+    Section
+        Anchor ``fairness``: the paired paragraph (when a challenger pairs), then the tuning's
+        paragraph, Pareto figure and tables, or a note when the tuning results are absent or
+        predate the validation split.
     """
     section = Section("fairness", "Gains or structure: paired counts and equal-budget tuning")
     text = paired_paragraph(metrics, challengers, reference) if challengers else None

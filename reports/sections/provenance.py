@@ -56,7 +56,20 @@ def _text(value: Any) -> str:
 
 
 def folders_table(sets: Mapping[str, ResultSet]) -> Table:
-    """One row per results folder: study, config sha256, code version, date, runs, failures."""
+    """One row per results folder: study, config sha256, code version, date, runs, failures.
+
+    Parameters
+    ----------
+    sets : mapping of str to ResultSet
+        Role (e.g. ``"main"``) → the results folder, in row order.
+
+    Returns
+    -------
+    Table
+        Anchor ``table-folders``: per folder its role, path, the manifest's study, the first
+        16 characters of its config's SHA-256, code version and date ("–" when the manifest
+        lacks one), and its runs / failed runs.
+    """
     rows = []
     for role, result in sets.items():
         m = result.manifest
@@ -90,7 +103,23 @@ def folders_table(sets: Mapping[str, ResultSet]) -> Table:
 
 
 def manifest_table(manifest: Mapping[str, Any], role: str) -> Table:
-    """The manifest's entries as one table (packages and platform on one row each)."""
+    """The manifest's entries as one table (packages and platform on one row each).
+
+    The config text and the controllers are left out (printed elsewhere).
+
+    Parameters
+    ----------
+    manifest : mapping
+        A results folder's manifest.
+    role : str
+        The folder's role (e.g. ``"main"``): the table's anchor is ``table-manifest-<role>``.
+
+    Returns
+    -------
+    Table
+        One row per entry: the known scalar entries first, the others after, then
+        ``packages`` and ``platform``.
+    """
     rows = [[key, _text(manifest[key])] for key in _SCALARS if key in manifest]
     rows += [
         [key, _text(value)]
@@ -111,7 +140,19 @@ def manifest_table(manifest: Mapping[str, Any], role: str) -> Table:
 
 
 def package_differences(sets: Mapping[str, ResultSet]) -> list[str]:
-    """Sentences saying whether each folder's package and code versions match the main one's."""
+    """Sentences saying whether each folder's package and code versions match the main one's.
+
+    Parameters
+    ----------
+    sets : mapping of str to ResultSet
+        Role → the results folder; it must hold the role ``"main"``.
+
+    Returns
+    -------
+    list of str
+        One sentence per folder other than the main one: that it matches, or the code version
+        and each package whose version differs (main → that folder's).
+    """
     main = sets["main"].manifest
     sentences = []
     for role, result in sets.items():
@@ -138,6 +179,16 @@ def manifest_json(manifest: Mapping[str, Any]) -> str:
     """The manifest as JSON, one top-level entry per line (nested values kept compact).
 
     The config text is replaced by a pointer to where it is printed.
+
+    Parameters
+    ----------
+    manifest : mapping
+        A results folder's manifest (values that are not JSON are written with ``str``).
+
+    Returns
+    -------
+    str
+        The JSON text.
     """
     shown = dict(manifest)
     if "config_text" in shown:
@@ -151,7 +202,19 @@ def manifest_json(manifest: Mapping[str, Any]) -> str:
 
 
 def plant_table(plants: Sequence[str] = ("paper",)) -> Table:
-    """The nominal parameters of every plant of the study (each a registered plant)."""
+    """The nominal parameters of every plant of the study (each a registered plant).
+
+    Parameters
+    ----------
+    plants : sequence of str, optional
+        Names of registered plants (default ``("paper",)``).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-plant``: one row per plant and parameter (symbol, meaning, value,
+        unit), each plant's description in the note.
+    """
     from afsmc.plants.registry import get_plant
 
     rows = []
@@ -173,7 +236,19 @@ def plant_table(plants: Sequence[str] = ("paper",)) -> Table:
 
 
 def simulation_table(record: StudyRecord) -> Table:
-    """Simulation settings and reference as the manifest records them (what ran)."""
+    """Simulation settings and reference as the manifest records them (what ran).
+
+    Parameters
+    ----------
+    record : StudyRecord
+        The study's record (its ``simulation`` entry).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-simulation``: duration, sample period, integration, metric tail, and
+        the reference of each angle (per plant when each plant runs its own).
+    """
     sim = record.simulation
     reference = sim["reference"]
     tail = sim.get("tail_start")
@@ -194,7 +269,19 @@ def simulation_table(record: StudyRecord) -> Table:
 
 
 def controller_table(record: StudyRecord) -> Table:
-    """Each controller of the study: label, registered name, overrides, parameters that ran."""
+    """Each controller of the study: label, registered name, overrides, parameters that ran.
+
+    Parameters
+    ----------
+    record : StudyRecord
+        The study's record (its controllers).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-controllers``: one row per controller, its overrides as JSON
+        ("defaults" when none) and every parameter as it ran ("(no run)" when not recorded).
+    """
     rows = []
     for entry in record.controllers:
         if entry.parameters is None:
@@ -223,7 +310,14 @@ def controller_table(record: StudyRecord) -> Table:
 
 
 def deviation_table() -> Table | None:
-    """The deviations from the paper, from :data:`afsmc.deviations.DEVIATIONS` (None if absent)."""
+    """The deviations from the paper, from :data:`afsmc.deviations.DEVIATIONS` (None if absent).
+
+    Returns
+    -------
+    Table or None
+        Anchor ``table-deviations``: item, paper, here and reason of each deviation; None
+        when :mod:`afsmc.deviations` cannot be imported.
+    """
     try:
         from afsmc.deviations import DEVIATIONS
     except ImportError:

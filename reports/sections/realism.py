@@ -69,14 +69,20 @@ class RealismComparison:
     ----------
     header : str
         Column header of :func:`paired_table`.
-    what, scope : str
-        ``"rigid against paper plant"``, ``"noise-free, unsaturated scenarios"``.
+    what : str
+        The comparison, ``after`` first: ``"rigid against paper plant"``.
+    scope : str
+        The scenarios paired, plural: ``"noise-free, unsaturated scenarios"``.
     sides : (str, str)
         Where the ``before`` and ``after`` runs ran (``"on the paper plant"``).
     metric : str
         Metric column.
-    before, after, within : dict
-        The two conditions and the scope (column → value, :func:`condition_ratio`).
+    before : dict
+        The reference condition (column → value, :func:`condition_ratio`).
+    after : dict
+        The condition compared with it (column → value).
+    within : dict
+        The scope: the columns every paired run shares (column → value).
     paper_case : bool
         Only the paper's §6 case (one scenario) is paired.
     """
@@ -181,7 +187,21 @@ def _cells(runs: pd.DataFrame) -> dict[tuple[str, str, str, str], pd.DataFrame]:
 
 
 def condition_table(runs: pd.DataFrame) -> Table:
-    """Per controller and condition: success, medians and their paired ratio to the ideal."""
+    """Per controller and condition: success, medians and their paired ratio to the ideal.
+
+    Parameters
+    ----------
+    runs : DataFrame
+        The factorial runs (:func:`condition_frame`).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-realism-conditions``: one row per controller and condition (plant,
+        noise, saturation), its successes, the medians of tail RMS, TV(u), HF power share
+        (over its successful runs) and carriage travel (over every run), tail RMS and TV(u)
+        each with the paired ratio to the controller's idealised condition.
+    """
     rows: list[list[Any]] = []
     groups: list[int] = []
     cells = _cells(runs)
@@ -247,7 +267,23 @@ def _paper_case(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def paper_case_table(df: pd.DataFrame) -> Table:
-    """The paper's §6 case per controller and plant, endless track and a finite one."""
+    """The paper's §6 case per controller and plant, endless track and a finite one.
+
+    The §6 case: q(0) = (0.2, 0.2) rad, nominal masses and length, no disturbance, no noise,
+    no saturation.
+
+    Parameters
+    ----------
+    df : DataFrame
+        The whole realism table (the explicit scenarios included), with ``track_limit``.
+
+    Returns
+    -------
+    Table
+        Anchor ``table-realism-paper-case``: one row per controller and plant that ran the
+        case on an endless track, its outcome and carriage, and whether the same run on the
+        finite track held ("–" without one).
+    """
     case = _paper_case(df)
     endless = case[np.isinf(case["track_limit"].astype(float))]
     finite = case[np.isfinite(case["track_limit"].astype(float))]
@@ -413,7 +449,21 @@ def paired_ratios(runs: pd.DataFrame, *, seed: int = 0) -> dict[tuple[str, str],
 def paired_table(
     runs: pd.DataFrame, ratios: dict[tuple[str, str], ConditionRatio] | None = None
 ) -> Table:
-    """Controller × comparison: the paired ratio, its interval and the number of pairs."""
+    """Controller × comparison: the paired ratio, its interval and the number of pairs.
+
+    Parameters
+    ----------
+    runs : DataFrame
+        The factorial runs (:func:`condition_frame`).
+    ratios : dict, optional
+        :func:`paired_ratios` of ``runs`` (computed when not given).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-realism-paired``: one row per controller, one column per comparison
+        of :func:`comparisons` ("–" where the controller has no ratio).
+    """
     found = comparisons(runs)
     ratios = paired_ratios(runs) if ratios is None else ratios
     rows: list[list[Cell]] = []
@@ -517,7 +567,19 @@ def findings(
 
 
 def realism_figure(runs: pd.DataFrame) -> EmbeddedFigure:
-    """Success, tail RMS, TV(u) and carriage travel per condition, one line per controller."""
+    """Success, tail RMS, TV(u) and carriage travel per condition, one line per controller.
+
+    Parameters
+    ----------
+    runs : DataFrame
+        The factorial runs (:func:`condition_frame`).
+
+    Returns
+    -------
+    EmbeddedFigure
+        The figure, anchor ``realism-conditions``: four panels over the conditions, the
+        idealised one shaded.
+    """
     conditions = _conditions(runs)
     noise_q = dict(zip(runs["noise"], runs["noise_q"], strict=True))
     ticks = [

@@ -25,7 +25,18 @@ _PAPER_Q0 = (0.2, 0.2)
 
 
 def cell_edges(centres: list[float]) -> np.ndarray:
-    """Edges of cells centred on the sorted ``centres`` (midpoints; outer cells symmetric)."""
+    """Edges of cells centred on the sorted ``centres`` (midpoints; outer cells symmetric).
+
+    Parameters
+    ----------
+    centres : list of float
+        The cell centres, ascending.
+
+    Returns
+    -------
+    ndarray
+        ``len(centres) + 1`` edges; a single centre c gets the edges c ± 0.05.
+    """
     c = np.asarray(centres, dtype=float)
     if c.size == 1:
         return np.array([c[0] - 0.05, c[0] + 0.05])
@@ -93,7 +104,20 @@ def roa_figure(df: pd.DataFrame) -> EmbeddedFigure | None:
 
 def roa_table(df: pd.DataFrame) -> Table:
     """Per controller: successful initial angles, and the largest radius r such that every
-    grid point with max(|q1(0)|, |q2(0)|) ≤ r succeeded."""
+    grid point with max(|q1(0)|, |q2(0)|) ≤ r succeeded.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Augmented metrics table of the region-of-attraction study (``controller``, ``q1_0``,
+        ``q2_0`` in rad, and ``success`` columns).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-roa``: one row per controller, its successful runs and share, the
+        largest all-success radius and the smallest failing radius (rad).
+    """
     rows = []
     for label in controller_order(df["controller"]):
         runs = df[df["controller"] == label]

@@ -80,6 +80,18 @@ def intervention_labels(df: pd.DataFrame, baseline: str = "afsmc") -> list[str]:
 def compare_outcomes(df: pd.DataFrame, intervention: str, baseline: str = "afsmc") -> pd.DataFrame:
     """The outcome of every (q1_0, q2_0) grid point under ``baseline`` and ``intervention``.
 
+    A grid point succeeds under a controller when every run of it from there succeeded.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table of the region-of-attraction study (``controller``, ``q1_0``, ``q2_0``,
+        ``success``).
+    intervention : str
+        The intervention's label (:func:`intervention_labels`).
+    baseline : str, optional
+        The reference controller's label (default ``"afsmc"``).
+
     Returns
     -------
     DataFrame
@@ -115,7 +127,22 @@ def _complete_radius(grid: pd.DataFrame) -> tuple[int, float]:
 
 
 def intervention_table(df: pd.DataFrame, baseline: str = "afsmc") -> Table | None:
-    """Per intervention: the baseline's failures it rescues, those left, the new failures."""
+    """Per intervention: the baseline's failures it rescues, those left, the new failures.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table of the region-of-attraction study (see :func:`intervention_labels`
+        and :func:`compare_outcomes`).
+    baseline : str, optional
+        The reference controller's label (default ``"afsmc"``).
+
+    Returns
+    -------
+    Table or None
+        Anchor ``table-roa-interventions``: one row per intervention, the fields it changes
+        and the counts and radii of its outcomes; None when ``df`` has no intervention.
+    """
     labels = intervention_labels(df, baseline)
     if not labels:
         return None
@@ -168,7 +195,23 @@ def intervention_table(df: pd.DataFrame, baseline: str = "afsmc") -> Table | Non
 
 
 def intervention_sentence(df: pd.DataFrame, baseline: str = "afsmc") -> str | None:
-    """What each intervention does to ``baseline``'s failures, from the numbers."""
+    """What each intervention does to ``baseline``'s failures, from the numbers.
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table of the region-of-attraction study (see :func:`intervention_labels`
+        and :func:`compare_outcomes`).
+    baseline : str, optional
+        The reference controller's label (default ``"afsmc"``).
+
+    Returns
+    -------
+    str or None
+        One clause per intervention (failures rescued, how many nearest the origin are all
+        rescued, new failures), joined into one sentence; None when ``df`` has no
+        intervention.
+    """
     labels = intervention_labels(df, baseline)
     if not labels:
         return None
@@ -194,7 +237,21 @@ def intervention_sentence(df: pd.DataFrame, baseline: str = "afsmc") -> str | No
 
 
 def intervention_figure(df: pd.DataFrame, baseline: str = "afsmc") -> EmbeddedFigure | None:
-    """One panel per intervention: each grid point coloured by its outcome (:data:`OUTCOMES`)."""
+    """One panel per intervention: each grid point coloured by its outcome (:data:`OUTCOMES`).
+
+    Parameters
+    ----------
+    df : DataFrame
+        Metrics table of the region-of-attraction study (see :func:`intervention_labels`
+        and :func:`compare_outcomes`).
+    baseline : str, optional
+        The reference controller's label (default ``"afsmc"``).
+
+    Returns
+    -------
+    EmbeddedFigure or None
+        The figure, anchor ``roa-interventions``; None when ``df`` has no intervention.
+    """
     labels = intervention_labels(df, baseline)
     if not labels:
         return None

@@ -61,7 +61,25 @@ SWEEP_PLANTS: dict[str, float] = {"nominal": 1.0, "m1 × 0.5": 0.5, "m1 × 2": 2
 
 @dataclass(frozen=True)
 class ChatterMeasures:
-    """The measures of one run (module docstring); NaN for a failed run."""
+    """The measures of one run (module docstring); NaN for a failed run.
+
+    Attributes
+    ----------
+    rms_tail : float
+        Combined tail RMS of the tracking error, rad.
+    u_tv : float
+        TV(u) over the run, N.
+    du_rms : float
+        RMS slew rate of u over the tail and both inputs, N/s.
+    hf_rms : float
+        Largest over the inputs of the RMS of u above the cut-off over the tail, N.
+    period2 : float
+        Largest over the inputs of the amplitude of u's period-2 oscillation over the tail, N.
+    s_flips : float
+        Share of tail samples at which s_1 changes sign (1: every sample).
+    success : bool
+        Whether the run succeeded (False: every measure NaN).
+    """
 
     rms_tail: float
     u_tv: float
@@ -152,7 +170,21 @@ def ts_sweep(
 
 
 def loglog_slope(x: Sequence[float], y: Sequence[float]) -> float:
-    """Least-squares slope of log y against log x (NaN if fewer than 2 finite positive pairs)."""
+    """Least-squares slope of log y against log x (NaN if fewer than 2 finite positive pairs).
+
+    Parameters
+    ----------
+    x : sequence of float
+        The abscissae (e.g. the sample periods, s).
+    y : sequence of float
+        The values, as many; a pair with a value that is not finite and positive, on either
+        side, is left out.
+
+    Returns
+    -------
+    float
+        The slope of the least-squares line through the pairs (log x, log y).
+    """
     xs, ys = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     ok = np.isfinite(xs) & np.isfinite(ys) & (xs > 0) & (ys > 0)
     if ok.sum() < 2:

@@ -51,7 +51,17 @@ INITIAL_ANGLES = ((0.2, 0.2), (0.4, -0.4), (0.6, -0.6))
 
 @dataclass(frozen=True)
 class Box:
-    """Bounds |q_i| ≤ q, |q̇_i| ≤ qdot, |q̈_i| ≤ qddot (rad, rad/s, rad/s²)."""
+    """Bounds |q_i| ≤ q, |q̇_i| ≤ qdot, |q̈_i| ≤ qddot (rad, rad/s, rad/s²).
+
+    Attributes
+    ----------
+    q : float
+        Bound on both angles, rad.
+    qdot : float
+        Bound on both angular rates, rad/s.
+    qddot : float
+        Bound on both angular accelerations, rad/s².
+    """
 
     q: float
     qdot: float
@@ -83,10 +93,12 @@ class BoxCheck:
     beta : float
         β of :func:`~baselines.matched_gain.measure_family` over the box (Γm = 1 − β,
         ΓM = 1 + β).
-    levant_limit, mo_limit : float
-        The largest L Levant's condition and the Moreno–Osorio certificate accept for the
-        gains (:func:`~baselines.super_twisting.levant_rate_limit`,
-        :func:`~baselines.sta_lyapunov.moreno_osorio_rate_limit`).
+    levant_limit : float
+        The largest L Levant's condition accepts for the gains
+        (:func:`~baselines.super_twisting.levant_rate_limit`).
+    mo_limit : float
+        The largest L the Moreno–Osorio certificate accepts for the gains
+        (:func:`~baselines.sta_lyapunov.moreno_osorio_rate_limit`).
     """
 
     box: Box
@@ -132,7 +144,22 @@ def check_box(k1: float, k2: float, box: Box) -> BoxCheck:
 
 
 def box_scenarios(config: str = "default") -> list[RunSpec]:
-    """The sta-smc runs of ``config`` in the subset :data:`MASSES` × … × :data:`INITIAL_ANGLES`."""
+    """The sta-smc runs of ``config`` in the subset :data:`MASSES` × … × :data:`INITIAL_ANGLES`.
+
+    Only the noise-free runs are kept.
+
+    Parameters
+    ----------
+    config : str, optional
+        A study config: a path or the name of a bundled config (default ``"default"``,
+        :func:`study.config.study_config.load_config`).
+
+    Returns
+    -------
+    list of RunSpec
+        The runs of controller ``sta-smc`` whose pendulum-mass factor, disturbance kind and
+        initial angles are in the subset, in the config's order.
+    """
     return [
         spec
         for spec in expand_runs(load_config(config))
@@ -147,6 +174,19 @@ def box_scenarios(config: str = "default") -> list[RunSpec]:
 
 def measure_box(result: SimulationResult, start: float = 0.0) -> Box:
     """The box a run visits from ``start`` on (s): max |q|, |q̇| and |q̈| (module docstring).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run that succeeded.
+    start : float, optional
+        Start of the window, s (default 0: the whole run); the samples with t ≥ ``start``
+        count.
+
+    Returns
+    -------
+    Box
+        The largest |q_i|, |q̇_i| and |q̈_i| over the window and both angles (not rounded).
 
     Raises
     ------

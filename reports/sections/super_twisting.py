@@ -66,6 +66,18 @@ def certificate_checks() -> list[tuple[str, tuple[float, float], str, BoxCheck]]
     Boxes: the one each rule's gains were computed over, and the visited ones of
     :func:`~reports.sections.sta_visited.visited_boxes` rounded up to two significant digits (the
     paper's start only for the Levant gains).
+
+    Returns
+    -------
+    list of tuple
+        One ``(rule, (k1, k2), box name, check)`` per rule and box: the rule (``"levant"``,
+        ``"moreno-osorio"``), output 1's gains, the box's name (``"design"``, ``"paper"``,
+        ``"run"``, ``"tail"``) and the :class:`~reports.sections.sta_visited.BoxCheck` over it.
+
+    Raises
+    ------
+    ValueError
+        If a run of the visited boxes fails (:func:`~reports.sections.sta_visited.visited_boxes`).
     """
     assumed = {"levant": Box(*DESIGN_BOX), "moreno-osorio": Box(*MO_BOX)}
     out: list[tuple[str, tuple[float, float], str, BoxCheck]] = []

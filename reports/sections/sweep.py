@@ -22,14 +22,39 @@ __all__ = ["percent_change", "percent_text", "sweep_figure", "sweep_sentences", 
 
 
 def percent_change(before: float, after: float) -> float:
-    """100 (after − before) / before; NaN when before is 0 or either is not finite."""
+    """100 (after − before) / before; NaN when before is 0 or either is not finite.
+
+    Parameters
+    ----------
+    before : float
+        The value changed from.
+    after : float
+        The value changed to.
+
+    Returns
+    -------
+    float
+        The change, in percent of ``before``.
+    """
     if not (math.isfinite(before) and math.isfinite(after)) or before == 0:
         return math.nan
     return 100.0 * (after - before) / before
 
 
 def percent_text(value: float) -> str:
-    """A signed percentage ('+12.3 %', '−4 %'), '–' for NaN."""
+    """A signed percentage ('+12.3 %', '−4 %'), '–' for NaN.
+
+    Parameters
+    ----------
+    value : float
+        A percentage (e.g. of :func:`percent_change`).
+
+    Returns
+    -------
+    str
+        Its sign (a minus sign for a negative value, '+' otherwise), its magnitude as
+        :func:`reports.render.numbers.format_number` writes it, and ' %'.
+    """
     if math.isnan(value):
         return "–"
     return f"{'−' if value < 0 else '+'}{format_number(abs(value))} %"
@@ -124,6 +149,29 @@ def sweep_sentences(
 ) -> list[str]:
     """Generated sentences: the change of the median tail RMS along the sweep, success rates,
     parameter drift, and the effect of the secondary parameter; each starts with ``family``.
+
+    The sweep is read at three values of ``primary``: the lowest, 1 when swept (else the
+    second lowest) and the highest.
+
+    Parameters
+    ----------
+    data : DataFrame
+        The family's runs, the ``param_<key>`` columns of ``primary`` and ``secondary``
+        filled (with ``success``, ``rms_tail``, ``u_tv`` and, when present,
+        ``theta_drift_final`` and ``w_drift_final``).
+    primary : str
+        The primary swept parameter (its key, without ``param_``).
+    secondary : str or None
+        The secondary swept parameter, or None when only one is swept.
+    family : str
+        Name of the family, at the start of each sentence.
+
+    Returns
+    -------
+    list of str
+        One sentence on the tail RMS per value of ``secondary`` (one without it), one on
+        success and drift, and, with ``secondary``, one on its effect at the middle value of
+        ``primary``.
     """
     values = sorted(data[f"param_{primary}"].unique())
     low = values[0]
@@ -198,7 +246,26 @@ def sweep_sentences(
 def sweep_figure(
     data: pd.DataFrame, primary: str, secondary: str | None, family: str, suffix: str = ""
 ) -> EmbeddedFigure:
-    """Median tail RMS, TV(u) and final ‖θ − θ0‖ against ``primary``, a line per ``secondary``."""
+    """Median tail RMS, TV(u) and final ‖θ − θ0‖ against ``primary``, a line per ``secondary``.
+
+    Parameters
+    ----------
+    data : DataFrame
+        The family's runs (see :func:`sweep_sentences`).
+    primary : str
+        The parameter on the x axis (its key, without ``param_``).
+    secondary : str or None
+        The parameter whose values get a line each, or None for one line of all runs.
+    family : str
+        Name of the family, in the caption.
+    suffix : str, optional
+        Appended to the anchor ``ablation-sweep`` (unique per family; default "").
+
+    Returns
+    -------
+    EmbeddedFigure
+        Three panels, medians over the successful runs of each setting.
+    """
     values = sorted(data[f"param_{primary}"].unique())
     groups = sorted(data[f"param_{secondary}"].unique()) if secondary else [None]
     base = str(

@@ -70,7 +70,22 @@ def draw_tracking(series: Mapping[str, pd.DataFrame], axis: int) -> Figure:
 
 
 def tracking_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> EmbeddedFigure:
-    """:func:`draw_tracking` embedded for the report as the paper's Fig. ``number``."""
+    """:func:`draw_tracking` embedded for the report as the paper's Fig. ``number``.
+
+    Parameters
+    ----------
+    series : mapping
+        Controller label → nominal time series (see :func:`draw_tracking`).
+    axis : {1, 2}
+        Which angle.
+    number : int
+        The paper's figure number (4 or 5): the anchor is ``fig<number>``.
+
+    Returns
+    -------
+    EmbeddedFigure
+        The figure with its caption.
+    """
     return embed(
         draw_tracking(series, axis),
         f"fig{number}",
@@ -153,7 +168,22 @@ def draw_phase(series: Mapping[str, pd.DataFrame], axis: int) -> Figure:
 
 
 def phase_figure(series: Mapping[str, pd.DataFrame], axis: int, number: int) -> EmbeddedFigure:
-    """:func:`draw_phase` embedded for the report as the paper's Fig. ``number``."""
+    """:func:`draw_phase` embedded for the report as the paper's Fig. ``number``.
+
+    Parameters
+    ----------
+    series : mapping
+        Controller label → nominal time series (see :func:`draw_phase`).
+    axis : {1, 2}
+        Which error.
+    number : int
+        The paper's figure number (6 or 7): the anchor is ``fig<number>``.
+
+    Returns
+    -------
+    EmbeddedFigure
+        The figure with its caption.
+    """
     return embed(
         draw_phase(series, axis),
         f"fig{number}",

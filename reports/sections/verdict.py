@@ -83,7 +83,26 @@ _WITHIN_TAU = 2.0
 
 @dataclass
 class Aspect:
-    """The best controller of one group for one aspect, and how sure that is."""
+    """The best controller of one group for one aspect, and how sure that is.
+
+    Attributes
+    ----------
+    group : str
+        The condition group's name.
+    aspect : str
+        ``"tracking"``, ``"effort"`` or ``"robustness"``.
+    best : list of str
+        Tracking and effort: the controller of the lowest median (a failed run counting as
+        +∞), empty when no controller has a finite one; robustness: every controller of the
+        highest success rate.
+    value : str
+        The best's number as text (e.g. its median tail RMS with the unit, or its success
+        rate), or why there is none.
+    comparison : PairedComparison or None
+        The best against the runner-up, paired (None: no runner-up, or robustness).
+    rates : dict of str to Proportion
+        Robustness: each controller's success rate (empty for the other aspects).
+    """
 
     group: str
     aspect: str
@@ -141,6 +160,19 @@ class Verdict:
 
 def within_columns(df: pd.DataFrame, within_cell: Sequence[str]) -> list[str]:
     """The table columns of the declared within-cell axes (axis names or their columns).
+
+    Parameters
+    ----------
+    df : DataFrame
+        The metrics table.
+    within_cell : sequence of str
+        Axis names (keys of :data:`reports.stats.pairing.STUDY_AXES`) or columns of ``df``.
+
+    Returns
+    -------
+    list of str
+        The columns, each once, in the order given: an axis contributes those of its
+        columns that ``df`` has.
 
     Raises
     ------
@@ -619,7 +651,19 @@ def _cell(a: Aspect, margin: float) -> tuple[str, str]:
 
 
 def verdict_table(result: Verdict) -> Table:
-    """One row per condition group; tracking, effort and robustness cells."""
+    """One row per condition group; tracking, effort and robustness cells.
+
+    Parameters
+    ----------
+    result : Verdict
+        The verdict (:func:`verdict`).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-verdict``: per group its scenarios and units, the tracking and effort
+        winners (or "tie", "no winner") with the paired ratio, and the most robust.
+    """
     rows = []
     by = {(a.group, a.aspect): a for a in result.aspects}
     for name, _, n, units, family in result.groups:
@@ -744,6 +788,35 @@ def verdict_section(
     Parameters are those of :func:`verdict`. The section opens with the headline and the
     compact table; the performance profiles, the probability-of-improvement table and the
     further findings follow.
+
+    Parameters
+    ----------
+    df : DataFrame
+        One row per run: ``controller``, ``success``, ``rms_tail``, ``u_tv``, ``cause`` and
+        the scenario columns.
+    seed : int
+        Seeds the bootstrap intervals and permutation tests.
+    real : DataFrame, optional
+        A second table (the realism study's) from which the groups of
+        :data:`REAL_CONDITIONS` are taken when ``df`` has none of its own.
+    reference : str, optional
+        The reference controller of the headline and the improvement table (default the
+        first controller of the table).
+    equivalence : float
+        The practical-equivalence margin (a ratio within 1 ± it is a tie).
+    within_cell : sequence of str
+        Axes (or columns) whose values are repeats within one independent unit; empty:
+        units are detected from the outcomes.
+
+    Returns
+    -------
+    Section
+        The section; only a note when ``df`` has no ``success`` or ``rms_tail`` column.
+
+    Raises
+    ------
+    ValueError
+        As :func:`verdict` does.
     """
     section = Section("verdict", "Verdict")
     if "success" not in df.columns or "rms_tail" not in df.columns:
