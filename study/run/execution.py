@@ -61,7 +61,14 @@ ResultCallback = Callable[[RunSpec, dict[str, Any], "EncodedSeries | pd.DataFram
 
 
 def default_jobs() -> int:
-    """Number of CPUs this process may use."""
+    """Number of CPUs this process may use.
+
+    Returns
+    -------
+    int
+        The CPUs of the process's affinity mask (on Linux); elsewhere ``os.cpu_count()``, or 1
+        if that is unknown.
+    """
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not Linux
@@ -69,7 +76,20 @@ def default_jobs() -> int:
 
 
 def failed_metrics(exc: BaseException) -> dict[str, Any]:
-    """The metric columns of a run that raised ``exc``: NaN, success False, the message."""
+    """The metric columns of a run that raised ``exc``: NaN, success False, the message.
+
+    Parameters
+    ----------
+    exc : BaseException
+        What the run raised.
+
+    Returns
+    -------
+    dict
+        Every column of :data:`~study.sim.metrics.METRIC_COLUMNS` NaN, except ``success`` and
+        ``tracked`` (False), ``cause`` (:data:`EXCEPTION_CAUSE`) and ``message`` (the
+        exception's type name and message).
+    """
     row: dict[str, Any] = {name: math.nan for name in METRIC_COLUMNS}
     row.update(
         success=False, tracked=False, cause=EXCEPTION_CAUSE, message=f"{type(exc).__name__}: {exc}"
@@ -104,6 +124,20 @@ def build_controller(name: str, params: dict[str, Any]) -> Controller:
     itself reusable (:attr:`~afsmc.controller.ControllerTags.reusable`: the project's own) is
     built once and reused; any other, and every Python controller, is built for every run.
     :func:`~study.run.backends.run_specs` clears the cache when it starts.
+
+    Parameters
+    ----------
+    name : str
+        The registered controller name (:func:`afsmc.registry.make_controller`).
+    params : dict
+        Its parameter overrides, passed as keyword arguments; with ``name`` they are the cache
+        key (as sorted JSON).
+
+    Returns
+    -------
+    Controller
+        The controller built now, or the one built before with the same name and parameters
+        (a reusable one; the cache is cleared when it holds 256).
     """
     key = json.dumps([name, params], sort_keys=True, default=str)
     controller = _BUILT.get(key)
@@ -188,6 +222,11 @@ def _simulate(spec: RunSpec) -> tuple[dict[str, Any], SimulationResult | None]:
 def execute_run(spec: RunSpec) -> tuple[dict[str, Any], pd.DataFrame | None]:
     """Run one spec; never raises for a failure inside the run (an interrupt is no failure).
 
+    Parameters
+    ----------
+    spec : RunSpec
+        The run: its controller, scenario, metric options and ``store_every``.
+
     Returns
     -------
     row : dict
@@ -217,6 +256,24 @@ def execute_stored(spec: RunSpec) -> tuple[dict[str, Any], EncodedSeries | None]
     The series file carries the run id and its decimation in its metadata (``afsmc.run_id``,
     ``afsmc.decimation``, :func:`study.sim.series.decimation_meta`); the process that
     stores the run only writes the bytes (:meth:`study.store.folder.ResultStore.write_run`).
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run: its controller, scenario, metric options and ``store_every``.
+
+    Returns
+    -------
+    row : dict
+        The metric columns (:data:`~study.sim.metrics.METRIC_COLUMNS`) of the run.
+    timeseries : EncodedSeries or None
+        The Parquet file of the run's samples every ``spec.store_every`` and its SHA-256, or
+        None when no time series is to be stored or the run raised.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        If Ctrl-C was pressed during the run (whatever the run raised then).
     """
     row, result = _simulate(spec)
     if result is None or not spec.store_every:
@@ -231,7 +288,18 @@ def execute_stored(spec: RunSpec) -> tuple[dict[str, Any], EncodedSeries | None]
 
 
 def execute_chunk(specs: Sequence[RunSpec]) -> list[tuple[dict[str, Any], EncodedSeries | None]]:
-    """:func:`execute_stored` of each spec, in order (one task of a worker pool)."""
+    """:func:`execute_stored` of each spec, in order (one task of a worker pool).
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs of the task.
+
+    Returns
+    -------
+    list of tuple
+        ``(row, timeseries)`` of each run, in the order of ``specs``.
+    """
     return [execute_stored(spec) for spec in specs]
 
 
@@ -265,7 +333,19 @@ def warm_up(controllers: Iterable[tuple[str, dict[str, Any]]]) -> int:
 
 
 def distinct_controllers(specs: Sequence[RunSpec]) -> list[tuple[str, dict[str, Any]]]:
-    """(name, params) of the first run of each registered controller name in ``specs``."""
+    """(name, params) of the first run of each registered controller name in ``specs``.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs of a study.
+
+    Returns
+    -------
+    list of tuple
+        ``(name, params)`` per distinct controller name, in order of first appearance (what
+        :func:`warm_up` takes).
+    """
     seen: dict[str, tuple[str, dict[str, Any]]] = {}
     for spec in specs:
         seen.setdefault(spec.controller.name, (spec.controller.name, spec.controller.params))

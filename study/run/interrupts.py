@@ -35,7 +35,14 @@ _state = {"requested": False}
 
 
 def interrupt_requested() -> bool:
-    """Whether SIGINT was received since the outermost :func:`watching_interrupts` began."""
+    """Whether SIGINT was received since the outermost :func:`watching_interrupts` began.
+
+    Returns
+    -------
+    bool
+        True once the handler of :func:`watching_interrupts` has recorded a SIGINT (the
+        request is kept after the block is left), False otherwise.
+    """
     return _state["requested"]
 
 
@@ -43,6 +50,11 @@ def reraise_if_interrupted(exc: BaseException) -> None:
     """Raise ``KeyboardInterrupt`` (from ``exc``) if an interrupt was requested; else return.
 
     Call it first in an ``except Exception`` that would record ``exc`` as a run's result.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception caught; the ``KeyboardInterrupt`` is raised from it (its cause).
 
     Raises
     ------

@@ -79,6 +79,18 @@ def run_fingerprints(specs: Sequence[RunSpec]) -> dict[str, tuple[dict[str, Any]
     computed once: its parameter hash per controller, its code hashes once per controller
     class and the package versions once (:class:`study.store.fingerprint.PartsMemo`).
 
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs of a study.
+
+    Returns
+    -------
+    dict
+        Run id → ``(parts, fingerprint)``: the run's fingerprint parts
+        (:func:`~study.store.fingerprint.run_parts`) and their SHA-256 fingerprint (hex,
+        :func:`~study.store.fingerprint.fingerprint`).
+
     Raises
     ------
     Exception
@@ -140,10 +152,16 @@ class StudySummary:
     ----------
     path : Path
         The results folder.
-    n_runs, n_computed, n_skipped : int
-        Runs of the config, computed now, and found already stored (and verified).
-    n_failed, n_errors : int
-        Runs that did not succeed (diverged or raised), and those that raised.
+    n_runs : int
+        Runs of the config.
+    n_computed : int
+        Runs computed now.
+    n_skipped : int
+        Runs found already stored (and verified).
+    n_failed : int
+        Runs that did not succeed (diverged or raised).
+    n_errors : int
+        Runs that raised.
     wall_time : float
         Seconds spent by :func:`run_study`.
     table : DataFrame

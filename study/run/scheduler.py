@@ -51,6 +51,19 @@ def require_dask() -> None:
 def check_address(address: str) -> str:
     """``address`` as ``tcp://host:port`` (a bare ``host:port`` gets ``tcp://``).
 
+    Parameters
+    ----------
+    address : str
+        The ``--scheduler`` address: ``host:port``, ``tcp://host:port`` or ``tls://host:port``
+        (an IPv6 host in brackets), the port from 1 to 65535; surrounding whitespace is
+        ignored.
+
+    Returns
+    -------
+    str
+        The address stripped of surrounding whitespace, with ``tcp://`` prepended if it named
+        no protocol (a ``tls://`` address keeps its own).
+
     Raises
     ------
     UsageError
@@ -107,6 +120,15 @@ async def _identity(address: str, timeout: float) -> Any:
 
 def probe_scheduler(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
     """Check that a Dask scheduler answers at ``address`` within about ``timeout`` seconds.
+
+    Parameters
+    ----------
+    address : str
+        The scheduler's address with its protocol (``tcp://host:port`` or ``tls://host:port``,
+        as :func:`check_address` returns it).
+    timeout : float, optional
+        Seconds allowed to connect (default: :data:`CONNECT_TIMEOUT`); reaching the address,
+        connecting and hearing its identity together get 1.3 times as long.
 
     Raises
     ------

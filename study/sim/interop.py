@@ -159,7 +159,22 @@ def controller_nlsys(
 def reference_nlsys(
     reference: Reference = PAPER_REFERENCE, name: str = "reference"
 ) -> control.NonlinearIOSystem:
-    """A static nlsys without inputs whose outputs are (y_d, ẏ_d, ÿ_d)(t)."""
+    """A static nlsys without inputs whose outputs are (y_d, ẏ_d, ÿ_d)(t).
+
+    Parameters
+    ----------
+    reference : SinusoidalReference or MultisineReference, optional
+        The reference evaluated at each time t (default: the paper's §6 reference,
+        :data:`afsmc.signals.reference.PAPER_REFERENCE`).
+    name : str, optional
+        The system's name (default: ``"reference"``).
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        No states and no inputs; the six outputs of :data:`REFERENCE_NAMES`
+        (``qd1, qd2, qd1_dot, qd2_dot, qd1_ddot, qd2_ddot``: rad, rad/s, rad/s²).
+    """
 
     def outfcn(t: float, _x: Any, _u: Any, _params: Any) -> np.ndarray:
         return reference(t)

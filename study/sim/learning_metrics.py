@@ -78,12 +78,21 @@ class LearningTrace:
     Attributes
     ----------
     time : ndarray (n,)
-    f, f_hat : ndarray (n, 2)
-        The true plant's drift and the estimate.
-    G, G_hat, G_nominal : ndarray (n, 2, 2)
-        The true gain, the estimate and the nominal model's gain.
-    u, u_eq : ndarray (n, 2)
-        The applied control and its equivalent-control part.
+        The sample times t_k, s.
+    f : ndarray (n, 2)
+        The true plant's drift f (q̈ = f + G u + H⁻¹ d, rad/s²) at the true state.
+    f_hat : ndarray (n, 2)
+        The controller's estimate f̂ of the drift.
+    G : ndarray (n, 2, 2)
+        The true plant's gain G at the true state.
+    G_hat : ndarray (n, 2, 2)
+        The controller's estimate Ĝ of the gain.
+    G_nominal : ndarray (n, 2, 2)
+        The nominal model's gain G₀ at the true state.
+    u : ndarray (n, 2)
+        The control the run stored (its saturated command, ``inputs``), N.
+    u_eq : ndarray (n, 2)
+        Its equivalent-control part (from the learned model), N.
     xi_norm2 : ndarray (n, 2)
         ‖ξ‖² of the basis of f̂ and of Ĝ.
     """
@@ -271,7 +280,13 @@ def _packed(parameters: Any) -> np.ndarray:
 
 
 def no_learning_metrics() -> dict[str, float]:
-    """Every learning column NaN (no probe, or a failed run)."""
+    """Every learning column NaN (no probe, or a failed run).
+
+    Returns
+    -------
+    dict
+        :data:`LEARNING_COLUMNS` → NaN.
+    """
     return dict.fromkeys(LEARNING_COLUMNS, math.nan)
 
 

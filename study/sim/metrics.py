@@ -81,22 +81,72 @@ METRIC_COLUMNS = (
 
 
 def integral_abs_error(t: np.ndarray, e: np.ndarray) -> float:
-    """IAE = Σ_k Σ_i |e_i,k| Ts (rad·s)."""
+    """IAE = Σ_k Σ_i |e_i,k| Ts (rad·s).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times t_k = k Ts, s (evenly spaced: Ts is t_1 − t_0).
+    e : ndarray, shape (n, 2)
+        Tracking errors e_i,k of both outputs, rad.
+
+    Returns
+    -------
+    float
+        The IAE, rad·s (0 for a single sample: Ts is then 0).
+    """
     return float(np.sum(np.abs(e)) * _step(t))
 
 
 def integral_square_error(t: np.ndarray, e: np.ndarray) -> float:
-    """ISE = Σ_k Σ_i e_i,k² Ts (rad²·s)."""
+    """ISE = Σ_k Σ_i e_i,k² Ts (rad²·s).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times t_k = k Ts, s (evenly spaced: Ts is t_1 − t_0).
+    e : ndarray, shape (n, 2)
+        Tracking errors e_i,k of both outputs, rad.
+
+    Returns
+    -------
+    float
+        The ISE, rad²·s (0 for a single sample: Ts is then 0).
+    """
     return float(np.sum(e**2) * _step(t))
 
 
 def integral_time_abs_error(t: np.ndarray, e: np.ndarray) -> float:
-    """ITAE = Σ_k t_k Σ_i |e_i,k| Ts (rad·s²)."""
+    """ITAE = Σ_k t_k Σ_i |e_i,k| Ts (rad·s²).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times t_k = k Ts, s (evenly spaced: Ts is t_1 − t_0).
+    e : ndarray, shape (n, 2)
+        Tracking errors e_i,k of both outputs, rad.
+
+    Returns
+    -------
+    float
+        The ITAE, rad·s² (0 for a single sample: Ts is then 0).
+    """
     return float(np.sum(t[:, None] * np.abs(e)) * _step(t))
 
 
 def tail_rms(e: np.ndarray) -> np.ndarray:
-    """RMS per output over the given (tail) samples: √(mean_k e_i,k²) (rad)."""
+    """RMS per output over the given (tail) samples: √(mean_k e_i,k²) (rad).
+
+    Parameters
+    ----------
+    e : ndarray, shape (m, k)
+        Errors of k outputs (the study's two angles) at the tail's m samples, rad.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        The RMS of each output, rad (NaN for no samples).
+    """
     return np.sqrt(np.mean(e**2, axis=0))
 
 
@@ -121,7 +171,23 @@ def combined_tail_rms(rms_q1: float, rms_q2: float) -> float:
 
 
 def settling_time(t: np.ndarray, e: np.ndarray, band: float) -> float:
-    """First t_k after which max_i |e_i| ≤ band holds to the end (s); NaN if it never does."""
+    """First t_k after which max_i |e_i| ≤ band holds to the end (s); NaN if it never does.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times t_k = k Ts, s (evenly spaced: Ts is t_1 − t_0).
+    e : ndarray, shape (n, 2)
+        Tracking errors e_i,k of both outputs, rad.
+    band : float
+        The settling band, rad.
+
+    Returns
+    -------
+    float
+        The settling time, s: t_0 if the errors never leave the band, NaN if the last sample
+        is outside it.
+    """
     # max_i |e_i| per sample, column by column: np.max(axis=1) over 2 columns is ~30x slower
     worst = functools.reduce(np.maximum, np.abs(e).T)
     outside = np.flatnonzero(worst > band)
@@ -133,7 +199,18 @@ def settling_time(t: np.ndarray, e: np.ndarray, band: float) -> float:
 
 
 def total_variation(u: np.ndarray) -> float:
-    """TV(u) = Σ_k Σ_i |u_i,k+1 − u_i,k| (N): the study's chattering measure."""
+    """TV(u) = Σ_k Σ_i |u_i,k+1 − u_i,k| (N): the study's chattering measure.
+
+    Parameters
+    ----------
+    u : ndarray, shape (n, 2)
+        The control of both inputs at the samples (N for the study's force).
+
+    Returns
+    -------
+    float
+        The total variation, unit of u (0 for fewer than two samples).
+    """
     return float(np.sum(np.abs(np.diff(u, axis=0))))
 
 
@@ -142,6 +219,20 @@ def chatter_share(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> float:
 
     P is the periodogram |FFT(u_i − mean u_i)|² of each input over the given samples, summed
     over inputs. 0 for a smooth control, close to 1 for switching at the sample rate.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times t_k = k Ts, s (evenly spaced: Ts is t_1 − t_0).
+    u : ndarray, shape (n, 2)
+        The control of both inputs at the samples (N for the study's force).
+    cutoff_hz : float
+        Cut-off frequency f_c, Hz.
+
+    Returns
+    -------
+    float
+        The share, from 0 to 1: NaN for fewer than 4 samples, 0 for a constant control.
     """
     if len(t) < 4:
         return math.nan
@@ -162,6 +253,20 @@ def high_frequency_power(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> floa
     frequencies above the cut-off: a sinusoid of amplitude A on a bin above it gives A²/2, one
     below it 0. Computed from every sample the controller applied, never from the decimated
     stored series (whose Nyquist frequency can be below the cut-off).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times t_k = k Ts, s (evenly spaced: Ts is t_1 − t_0).
+    u : ndarray, shape (n, 2)
+        The control of both inputs at the samples (N for the study's force).
+    cutoff_hz : float
+        Cut-off frequency f_c, Hz.
+
+    Returns
+    -------
+    float
+        P_hf, unit of u squared (N² for the study's force); NaN for fewer than 4 samples.
     """
     n = len(t)
     if n < 4:
@@ -181,6 +286,19 @@ def rate_rms(t: np.ndarray, u: np.ndarray) -> float:
 
     The slew an actuator must follow; for u_i = A sin(2π f t) sampled at Ts over whole
     periods it is A (2 / Ts) sin(π f Ts) / √2 per input, → A 2π f / √2 as Ts → 0.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times t_k = k Ts, s (evenly spaced: Ts is t_1 − t_0).
+    u : ndarray, shape (n, 2)
+        The control of both inputs at the samples (N for the study's force).
+
+    Returns
+    -------
+    float
+        The RMS rate, unit of u per s (N/s for the study's force); NaN for fewer than 2
+        samples.
     """
     if len(t) < 2:
         return math.nan
@@ -189,14 +307,36 @@ def rate_rms(t: np.ndarray, u: np.ndarray) -> float:
 
 
 def carriage_travel(carriage: np.ndarray) -> float:
-    """Largest distance of the carriage from its start, max_k |(xc, yc)_k − (xc, yc)_0| (m)."""
+    """Largest distance of the carriage from its start, max_k |(xc, yc)_k − (xc, yc)_0| (m).
+
+    Parameters
+    ----------
+    carriage : ndarray, shape (n, 4)
+        The carriage states (xc, yc, ẋc, ẏc) at the samples, m and m/s.
+
+    Returns
+    -------
+    float
+        The travel, m (NaN for no samples, or when any position is NaN).
+    """
     if len(carriage) == 0:
         return math.nan
     return float(np.max(np.hypot(carriage[:, 0] - carriage[0, 0], carriage[:, 1] - carriage[0, 1])))
 
 
 def carriage_speed_peak(carriage: np.ndarray) -> float:
-    """Peak carriage speed, max_k |(ẋc, ẏc)_k| (m/s)."""
+    """Peak carriage speed, max_k |(ẋc, ẏc)_k| (m/s).
+
+    Parameters
+    ----------
+    carriage : ndarray, shape (n, 4)
+        The carriage states (xc, yc, ẋc, ẏc) at the samples, m and m/s.
+
+    Returns
+    -------
+    float
+        The peak speed, m/s (NaN for no samples, or when any velocity is NaN).
+    """
     if len(carriage) == 0:
         return math.nan
     return float(np.max(np.hypot(carriage[:, 2], carriage[:, 3])))

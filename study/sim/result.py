@@ -13,7 +13,30 @@ __all__ = ["FAILURE_CAUSES", "FailureCause", "SimulationResult"]
 
 
 class FailureCause(IntEnum):
-    """Why a run ended early: the code the simulator's loop returns (0: it did not)."""
+    """Why a run ended early: the code the simulator's loop returns (0: it did not).
+
+    Calling the class looks a member up by its code; the other parameters are
+    :class:`enum.Enum`'s functional API, inherited, which an enumeration with members
+    refuses.
+
+    Parameters
+    ----------
+    value : int or FailureCause
+        The code (0 … 5) whose member is returned; a code of no member raises ``ValueError``.
+    names : None
+        Member names of a new enumeration: anything but None raises ``TypeError`` (this one
+        cannot be extended).
+    module : None
+        The functional API's module of a new enumeration (unused).
+    qualname : None
+        The functional API's qualified name of a new enumeration (unused).
+    type : None
+        The functional API's mix-in type of a new enumeration (unused).
+    start : int
+        The functional API's first value of a new enumeration (unused).
+    boundary : None
+        The functional API's flag boundary of a new enumeration (unused).
+    """
 
     NONE = 0
     NONFINITE_STATE = 1

@@ -66,7 +66,21 @@ class EncodedSeries:
 
 
 def decimated_rows(n: int, every: int) -> np.ndarray:
-    """Sample indices kept of ``n`` samples: every ``every``-th, and always the last one."""
+    """Sample indices kept of ``n`` samples: every ``every``-th, and always the last one.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples of the run.
+    every : int
+        Keep one sample every ``every`` (``output.store_every``, at least 1), from the first.
+
+    Returns
+    -------
+    ndarray of int
+        The indices kept, increasing: 0, every, 2 every, … and n − 1 if it is not among them
+        (empty for ``n`` = 0).
+    """
     rows = np.arange(0, n, every)
     if rows.size and rows[-1] != n - 1:
         rows = np.append(rows, n - 1)  # keep the last sample (e.g. the fall)
@@ -126,12 +140,42 @@ def _stored_columns(result: SimulationResult, every: int) -> dict[str, np.ndarra
 
 
 def series_table(result: SimulationResult, every: int) -> pa.Table:
-    """The stored time series of ``result``, one row every ``every`` samples, as a table."""
+    """The stored time series of ``result``, one row every ``every`` samples, as a table.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run, every sample.
+    every : int
+        Keep one sample every ``every`` (``output.store_every``, at least 1), and the last one
+        (:func:`decimated_rows`).
+
+    Returns
+    -------
+    pyarrow.Table
+        One row per kept sample, the columns of
+        :meth:`~study.sim.result.SimulationResult.to_pandas` in its order: ``time`` float64,
+        the others float32 (a value beyond float32's range as ±inf).
+    """
     return pa.table(_stored_columns(result, every))
 
 
 def series_frame(result: SimulationResult, every: int) -> pd.DataFrame:
-    """:func:`series_table` as a DataFrame (the same values, column types and order)."""
+    """:func:`series_table` as a DataFrame (the same values, column types and order).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run, every sample.
+    every : int
+        Keep one sample every ``every`` (``output.store_every``, at least 1), and the last one
+        (:func:`decimated_rows`).
+
+    Returns
+    -------
+    DataFrame
+        One row per kept sample, ``time`` float64 and the other columns float32.
+    """
     return pd.DataFrame(_stored_columns(result, every))
 
 
@@ -140,6 +184,19 @@ def encode_table(table: pa.Table, **options: Any) -> bytes:
 
     Encoding into memory and writing the file in one call is several times faster than
     letting the Parquet writer issue its many small writes to the file.
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        The table to encode (its schema's metadata is kept).
+    **options
+        Keyword arguments of :func:`pyarrow.parquet.write_table` (e.g.
+        :data:`SERIES_OPTIONS`), besides :data:`PARQUET_CHECKSUMS`.
+
+    Returns
+    -------
+    bytes
+        The Parquet file.
     """
     sink = pa.BufferOutputStream()
     pq.write_table(table, sink, **PARQUET_CHECKSUMS, **options)
@@ -147,7 +204,21 @@ def encode_table(table: pa.Table, **options: Any) -> bytes:
 
 
 def encode_series(table: pa.Table, meta: Mapping[str, str]) -> EncodedSeries:
-    """A time-series table as a file's bytes (``meta`` in its key-value metadata)."""
+    """A time-series table as a file's bytes (``meta`` in its key-value metadata).
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        The stored series (:func:`series_table`).
+    meta : mapping of str to str
+        Key-value metadata added to the table's own (e.g. ``afsmc.run_id`` and
+        :func:`decimation_meta`); a key it already has is replaced.
+
+    Returns
+    -------
+    EncodedSeries
+        The Parquet file, encoded with :data:`SERIES_OPTIONS`, and its SHA-256.
+    """
     table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
     data = encode_table(table, **SERIES_OPTIONS)
     return EncodedSeries(data, hashlib.sha256(data).hexdigest())

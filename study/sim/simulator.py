@@ -795,6 +795,17 @@ def _true_parameters(plant: Any, model: Plant) -> np.ndarray:
 def resolve_plant(plant_model: str | Plant) -> Plant:
     """The :class:`~afsmc.plants.contract.Plant` named ``plant_model`` (or ``plant_model`` itself).
 
+    Parameters
+    ----------
+    plant_model : str or Plant
+        A registered plant name (``"paper"``, ``"rigid"``, ``"arm"`` or a plugin's), or a
+        :class:`~afsmc.plants.contract.Plant`, returned as it is.
+
+    Returns
+    -------
+    Plant
+        The plant (:func:`afsmc.plants.registry.get_plant` of the name).
+
     Raises
     ------
     ValueError
@@ -984,6 +995,19 @@ def _padded(x0: np.ndarray) -> np.ndarray:
 
 
 def plant_reference(model: Plant) -> SinusoidalReference:
-    """The plant's default reference (:attr:`~afsmc.plants.contract.Plant.reference`)."""
+    """The plant's default reference (:attr:`~afsmc.plants.contract.Plant.reference`).
+
+    Parameters
+    ----------
+    model : Plant
+        The plant, whose ``reference`` mapping gives a sinusoid per output (``amplitude``,
+        ``omega``, ``phase``, ``offset``: two numbers each).
+
+    Returns
+    -------
+    SinusoidalReference
+        y_d,i(t) = A_i sin(ω_i t + φ_i) + c_i with the plant's numbers (the ones it does not
+        give at their :class:`~afsmc.signals.reference.SinusoidalReference` defaults).
+    """
     ref = {k: (float(v[0]), float(v[1])) for k, v in model.reference.items()}
     return SinusoidalReference(**ref)

@@ -86,18 +86,57 @@ _LOCAL_HEADER = struct.Struct("<4s2B4HL2L2H")  # a ZIP local file header, 30 byt
 
 
 def chunk_name(seq: int, suffix: str) -> str:
-    """The file name of chunk ``seq`` ending in ``suffix``: ``part-000012.zip``."""
+    """The file name of chunk ``seq`` ending in ``suffix``: ``part-000012.zip``.
+
+    Parameters
+    ----------
+    seq : int
+        The chunk's sequence number (at least six digits, zero-padded).
+    suffix : str
+        The file's ending, dot included: ``".parquet"`` (rows) or ``".zip"`` (series pack).
+
+    Returns
+    -------
+    str
+        ``part-<seq><suffix>``.
+    """
     return f"part-{seq:06d}{suffix}"
 
 
 def chunk_seq(path: Path) -> int | None:
-    """The sequence number of a chunk file (None: not a chunk's name)."""
+    """The sequence number of a chunk file (None: not a chunk's name).
+
+    Parameters
+    ----------
+    path : Path
+        A file; only its name is looked at.
+
+    Returns
+    -------
+    int or None
+        The ``<seq>`` of a name ``part-<seq>.parquet`` or ``part-<seq>.zip`` (six digits or
+        more), else None.
+    """
     match = _PART.fullmatch(path.name)
     return int(match.group(1)) if match else None
 
 
 def chunk_files(folder: Path, suffix: str) -> dict[int, Path]:
-    """The chunk files of ``folder`` ending in ``suffix``, by sequence number."""
+    """The chunk files of ``folder`` ending in ``suffix``, by sequence number.
+
+    Parameters
+    ----------
+    folder : Path
+        The folder searched (not its subfolders): ``runs`` or ``timeseries``.
+    suffix : str
+        The files' ending, dot included: ``".parquet"`` or ``".zip"``.
+
+    Returns
+    -------
+    dict
+        Sequence number → path, in increasing order; names that are not a chunk's
+        (:func:`chunk_seq`) are left out.
+    """
     found = {}
     for path in folder.glob(f"part-*{suffix}"):
         seq = chunk_seq(path)
@@ -107,7 +146,18 @@ def chunk_files(folder: Path, suffix: str) -> dict[int, Path]:
 
 
 def member_name(run_id: str) -> str:
-    """The name of run ``run_id``'s series in its pack."""
+    """The name of run ``run_id``'s series in its pack.
+
+    Parameters
+    ----------
+    run_id : str
+        The run's id.
+
+    Returns
+    -------
+    str
+        ``<run_id>.parquet``.
+    """
     return f"{run_id}.parquet"
 
 
@@ -222,6 +272,17 @@ def encode_rows(
 def read_rows(path: Path) -> list[ChunkRecord]:
     """The records of a rows chunk, in row order (every page checksum verified).
 
+    Parameters
+    ----------
+    path : Path
+        The rows chunk (``runs/part-<seq>.parquet``).
+
+    Returns
+    -------
+    list of ChunkRecord
+        One per row, ``position`` its index; ``parts`` the catalogued parts with the run id as
+        ``spec`` (None if the catalogue lacks its key).
+
     Raises
     ------
     OSError, pyarrow.ArrowException, ValueError, KeyError, UnicodeDecodeError
@@ -254,7 +315,19 @@ def read_rows(path: Path) -> list[ChunkRecord]:
 
 
 def readable_run_ids(path: Path) -> list[str]:
-    """The run ids a damaged rows chunk still shows (its record's run-id column), if any."""
+    """The run ids a damaged rows chunk still shows (its record's run-id column), if any.
+
+    Parameters
+    ----------
+    path : Path
+        The rows chunk.
+
+    Returns
+    -------
+    list of str
+        The non-empty run ids of the column, in row order; empty when even that column cannot
+        be read.
+    """
     try:
         table = pq.read_table(path, columns=[RUN_ID], page_checksum_verification=True)
         return [str(run_id) for run_id in table.column(0).to_pylist() if run_id]
@@ -263,7 +336,23 @@ def readable_run_ids(path: Path) -> list[str]:
 
 
 def select_rows(path: Path, positions: Sequence[int]) -> tuple[pa.Table, dict[str, Any]]:
-    """Rows ``positions`` of a rows chunk, record columns included, and its parts catalogue."""
+    """Rows ``positions`` of a rows chunk, record columns included, and its parts catalogue.
+
+    Parameters
+    ----------
+    path : Path
+        The rows chunk (read whole, every page checksum verified).
+    positions : sequence of int
+        Indices of the rows to keep, in the order wanted.
+
+    Returns
+    -------
+    table : pyarrow.Table
+        Those rows, every column (:data:`RECORD_COLUMNS` included).
+    catalogue : dict
+        The chunk's :data:`PARTS_KEY` metadata: parts key → fingerprint parts without
+        ``spec``.
+    """
     table = pq.read_table(path, page_checksum_verification=True)
     meta = table.schema.metadata or {}
     catalogue = json.loads(meta[PARTS_KEY.encode()].decode())
@@ -271,7 +360,21 @@ def select_rows(path: Path, positions: Sequence[int]) -> tuple[pa.Table, dict[st
 
 
 def encode_rows_table(table: pa.Table, catalogue: Mapping[str, Any]) -> bytes:
-    """A rows chunk's bytes from rows already holding their records (a compaction's)."""
+    """A rows chunk's bytes from rows already holding their records (a compaction's).
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+        Rows with their :data:`RECORD_COLUMNS` (:func:`select_rows`).
+    catalogue : mapping
+        Parts key → fingerprint parts without ``spec``; only the keys the rows name are
+        stored.
+
+    Returns
+    -------
+    bytes
+        The Parquet file, page checksums on, the rows' parts in its metadata.
+    """
     used = dict.fromkeys(table.column(PARTS).to_pylist())
     meta = {
         _LAYOUT_KEY: str(LAYOUT_VERSION),
@@ -281,7 +384,20 @@ def encode_rows_table(table: pa.Table, catalogue: Mapping[str, Any]) -> bytes:
 
 
 def encode_pack(members: Sequence[tuple[str, bytes]]) -> bytes:
-    """A series pack's bytes: a ZIP archive, ``ZIP_STORED``, of ``(name, data)`` members."""
+    """A series pack's bytes: a ZIP archive, ``ZIP_STORED``, of ``(name, data)`` members.
+
+    Parameters
+    ----------
+    members : sequence of tuple
+        ``(name, data)`` of each member, in order: its name in the archive
+        (:func:`member_name`) and its bytes (an encoded series).
+
+    Returns
+    -------
+    bytes
+        The ZIP archive (every member dated 1980-01-01 00:00, so the same members give the
+        same bytes).
+    """
     buffer = io.BytesIO()
     with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_STORED) as pack:
         for name, data in members:
@@ -295,6 +411,22 @@ def read_member(file: Path, name: str, offset: int, size: int) -> bytes:
 
     Reads only that member (no central directory), as :mod:`study.store.series_index`
     locates it.
+
+    Parameters
+    ----------
+    file : Path
+        The series pack.
+    name : str
+        The member's name (:func:`member_name`).
+    offset : int
+        Byte offset of the member's local file header in ``file``.
+    size : int
+        The member's size, bytes.
+
+    Returns
+    -------
+    bytes
+        The member's data.
 
     Raises
     ------

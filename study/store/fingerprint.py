@@ -425,6 +425,18 @@ def controller_part(controller: Controller) -> dict[str, Any]:
 
     ``packed`` is :meth:`~afsmc.controller.Controller.packed_header` (the values the kernel
     reads, e.g. an LQR's gain; None for a controller without a declared layout).
+
+    Parameters
+    ----------
+    controller : Controller
+        The controller, as built.
+
+    Returns
+    -------
+    dict
+        ``describe`` (:meth:`~afsmc.controller.Controller.describe`, as plain values),
+        ``packed``, ``parameters_sha256`` (SHA-256, hex, of the packed parameter vector as
+        float64) and ``information``.
     """
     packed = np.ascontiguousarray(controller.parameters(), dtype=np.float64)
     header = getattr(controller, "packed_header", None)
@@ -557,7 +569,19 @@ def run_parts(
 
 
 def fingerprint(parts: Mapping[str, Any]) -> str:
-    """SHA-256 of the canonical JSON of ``parts``."""
+    """SHA-256 of the canonical JSON of ``parts``.
+
+    Parameters
+    ----------
+    parts : mapping
+        A run's fingerprint parts (:func:`run_parts`).
+
+    Returns
+    -------
+    str
+        The SHA-256 (hex) of their JSON with sorted keys and compact separators (a value JSON
+        cannot represent is written as its ``str``).
+    """
     text = json.dumps(parts, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

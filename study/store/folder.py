@@ -196,7 +196,22 @@ class StudyMismatchError(UsageError):
 
 def table_schema(param_keys: Sequence[str] = (), factor_keys: Sequence[str] = ()) -> pa.Schema:
     """Schema of ``metrics.parquet``: scenario columns, ``<name>_factor`` columns of the plant
-    parameters a study scales besides m0, m1 and l, ``param_<key>`` columns, metrics."""
+    parameters a study scales besides m0, m1 and l, ``param_<key>`` columns, metrics.
+
+    Parameters
+    ----------
+    param_keys : sequence of str, optional
+        The numeric controller parameters that get a ``param_<key>`` column (default none).
+    factor_keys : sequence of str, optional
+        The further plant parameters scaled, each a ``<key>_factor`` column (default none).
+
+    Returns
+    -------
+    pyarrow.Schema
+        :data:`~study.design.scenarios.SCENARIO_COLUMNS`, the factor columns, the parameter
+        columns and :data:`~study.sim.metrics.METRIC_COLUMNS`, in that order: string, int64
+        and boolean columns as such, every other one float64.
+    """
     names = [
         *SCENARIO_COLUMNS,
         *(f"{key}_factor" for key in factor_keys),
@@ -761,6 +776,11 @@ def _seeds(config: StudyConfig) -> dict[str, Any]:
 def require_folder(path: str | Path) -> None:
     """Refuse a results folder that is not there (before looking for what it holds).
 
+    Parameters
+    ----------
+    path : str or Path
+        The results folder.
+
     Raises
     ------
     MissingFolderError
@@ -779,6 +799,16 @@ def require_folder(path: str | Path) -> None:
 
 def require_complete(path: str | Path) -> dict[str, Any]:
     """The manifest of a finished results folder; refuse an incomplete one.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results folder.
+
+    Returns
+    -------
+    dict
+        The folder's ``manifest.json`` (read within its size limit), ``complete`` true.
 
     Raises
     ------
@@ -823,6 +853,18 @@ def load_results(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     The one reader of ``metrics.parquet``: the manifest within the folder limits, the table
     verified against the manifest's record of it (:mod:`study.store.metrics_table`).
 
+    Parameters
+    ----------
+    path : str or Path
+        The results folder.
+
+    Returns
+    -------
+    table : DataFrame
+        The metrics table, one row per run in spec order.
+    manifest : dict
+        The folder's ``manifest.json``.
+
     Raises
     ------
     MissingFolderError
@@ -860,6 +902,19 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
     The run's member is found through the folder's series index, cached per folder
     (:func:`study.store.series_index.locate`), and read alone; its bytes must have the
     SHA-256 its run's record holds and every page checksum must pass.
+
+    Parameters
+    ----------
+    path : str or Path
+        The results folder.
+    run_id : str
+        The run's id.
+
+    Returns
+    -------
+    DataFrame
+        The run's stored samples (every ``store_every``-th and the last; ``time`` float64, the
+        other columns float32).
 
     Raises
     ------

@@ -99,6 +99,15 @@ def check_size(file: Path, limit: int) -> int:
 def check_length(what: str, size: int, limit: int) -> None:
     """Refuse a part of a file (e.g. a pack's member, ``what``) of ``size`` bytes over ``limit``.
 
+    Parameters
+    ----------
+    what : str
+        What the part is, as the error names it (e.g. ``"<pack>: member <run_id>.parquet"``).
+    size : int
+        Its size, bytes.
+    limit : int
+        The largest size allowed, bytes.
+
     Raises
     ------
     FolderLimitError

@@ -101,7 +101,19 @@ class FolderLock:
 
 
 def created_by_this_process(folder: Path) -> bool:
-    """Whether :func:`locked_folders` created ``folder`` in this process."""
+    """Whether :func:`locked_folders` created ``folder`` in this process.
+
+    Parameters
+    ----------
+    folder : Path
+        The folder (compared by its resolved path).
+
+    Returns
+    -------
+    bool
+        True while a :func:`locked_folders` block of this process that created ``folder``
+        is running (it is forgotten when the block ends), else False.
+    """
     return folder.resolve() in _CREATED
 
 
@@ -156,7 +168,19 @@ def _alive(pid: int) -> bool:
 
 
 def remove_stale_temporaries(folder: Path) -> int:
-    """Remove ``.*.<pid>.tmp`` files in ``folder`` whose process is dead; return how many."""
+    """Remove ``.*.<pid>.tmp`` files in ``folder`` whose process is dead; return how many.
+
+    Parameters
+    ----------
+    folder : Path
+        The folder searched (not its subfolders).
+
+    Returns
+    -------
+    int
+        The number of files removed: those of a dead process, and also those of this process
+        and those whose name holds no process id.
+    """
     removed = 0
     for path in folder.glob(".*.tmp"):
         pid_text = path.name.rsplit(".", 2)[-2]

@@ -204,7 +204,21 @@ def axis_map(config: StudyConfig) -> dict[str, dict[str, Any]]:
 
 
 def simulation_record(config: StudyConfig) -> dict[str, Any]:
-    """The resolved ``[simulation]`` table: T, Ts, substeps, tail_start and the reference."""
+    """The resolved ``[simulation]`` table: T, Ts, substeps, tail_start and the reference.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study's validated config.
+
+    Returns
+    -------
+    dict
+        The ``[simulation]`` settings as plain values, with ``plants`` (:func:`study_plants`)
+        and ``plant_origins`` (plant → its ``distribution`` and ``version``); without a
+        reference of its own, ``reference`` is ``"plant"`` and ``plant_references`` holds each
+        plant's default reference.
+    """
     record = json_safe(config.simulation)
     assert isinstance(record, dict)
     if config.simulation.reference is None:  # each plant's own: record what ran
@@ -224,14 +238,37 @@ def _plant_origin(name: str) -> dict[str, str]:
 
 
 def study_plants(config: StudyConfig) -> tuple[str, ...]:
-    """The plants a study runs on, in axis order (then the explicit scenarios')."""
+    """The plants a study runs on, in axis order (then the explicit scenarios').
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study's validated config.
+
+    Returns
+    -------
+    tuple of str
+        The plant names, each once, in order of first appearance; the default plant alone
+        when the config names none.
+    """
     names = list(config.axes.plant) if config.axes is not None else []
     names += [s.plant for s in config.scenarios]
     return tuple(dict.fromkeys(names)) or (DEFAULT_PLANT,)
 
 
 def report_record(config: StudyConfig) -> dict[str, Any]:
-    """The resolved ``[report]`` table: title, reference, equivalence and within_cell."""
+    """The resolved ``[report]`` table: title, reference, equivalence and within_cell.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study's validated config.
+
+    Returns
+    -------
+    dict
+        The ``[report]`` settings as plain (JSON) values.
+    """
     record = json_safe(config.report)
     assert isinstance(record, dict)
     return record

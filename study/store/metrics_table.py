@@ -57,7 +57,21 @@ def _damaged(file: Path, problem: str) -> DamagedTableError:
 
 
 def table_record(data: bytes, rows: int) -> dict[str, Any]:
-    """The manifest's record of a table file of content ``data`` holding ``rows`` rows."""
+    """The manifest's record of a table file of content ``data`` holding ``rows`` rows.
+
+    Parameters
+    ----------
+    data : bytes
+        The file's content.
+    rows : int
+        The number of rows of the table it holds.
+
+    Returns
+    -------
+    dict
+        ``file`` (:data:`TABLE_FILE`), ``bytes``, ``rows`` and ``sha256`` (hex), as
+        :func:`study.store.recorded_table.table_record` gives them.
+    """
     return _table_record(TABLE_FILE, data, rows)
 
 

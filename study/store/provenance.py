@@ -30,7 +30,18 @@ PACKAGES = (
 
 
 def package_version(name: str) -> str | None:
-    """Installed version of the distribution ``name``, or None if it is not installed."""
+    """Installed version of the distribution ``name``, or None if it is not installed.
+
+    Parameters
+    ----------
+    name : str
+        The distribution's name (e.g. ``"numpy"``).
+
+    Returns
+    -------
+    str or None
+        Its version string, None if it is not installed.
+    """
     try:
         return importlib.metadata.version(name)
     except importlib.metadata.PackageNotFoundError:
@@ -43,6 +54,12 @@ def code_version() -> str:
     From a git work tree (an editable install or a checkout) this is ``git describe --always
     --dirty`` of that tree, so uncommitted edits show as ``-dirty``; from an installed wheel it
     is the package version, which setuptools-scm built from the commit (``0.1.devN+g<hash>``).
+
+    Returns
+    -------
+    str
+        ``"git <describe>"`` from a work tree, else the installed version of ``afsmc-study``,
+        else ``"unknown"``.
     """
     try:
         described = subprocess.run(
@@ -59,7 +76,15 @@ def code_version() -> str:
 
 
 def provenance() -> dict[str, Any]:
-    """Code version, package versions, Python, date and platform, for a manifest."""
+    """Code version, package versions, Python, date and platform, for a manifest.
+
+    Returns
+    -------
+    dict
+        ``code_version`` (:func:`code_version`), ``packages`` (each of :data:`PACKAGES` →
+        its version or None), ``python`` (its version), ``date`` (UTC, ISO 8601 to the
+        second) and ``platform`` (``system``, ``machine``, ``processor``, ``cpus``).
+    """
     return {
         "code_version": code_version(),
         "packages": {name: package_version(name) for name in PACKAGES},

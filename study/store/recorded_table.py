@@ -70,7 +70,19 @@ def table_record(name: str, data: bytes, rows: int) -> dict[str, Any]:
 
 
 def is_record(record: Any) -> bool:
-    """Whether ``record`` has the fields of a :func:`table_record` (of the right types)."""
+    """Whether ``record`` has the fields of a :func:`table_record` (of the right types).
+
+    Parameters
+    ----------
+    record : object
+        What a manifest holds for a table (any JSON value, or None).
+
+    Returns
+    -------
+    bool
+        True if it is a mapping whose ``sha256`` is a str and whose ``rows`` and ``bytes``
+        are ints (its ``file`` is not checked), else False.
+    """
     return (
         isinstance(record, Mapping)
         and isinstance(record.get("sha256"), str)

@@ -41,7 +41,19 @@ MANIFEST_KEY = "timeseries_index"
 
 @dataclass(frozen=True)
 class SeriesEntry:
-    """Where one run's series is: its pack's name, its member's header offset, size, SHA-256."""
+    """Where one run's series is: its pack's name, its member's header offset, size, SHA-256.
+
+    Attributes
+    ----------
+    pack : str
+        The pack's file name in ``timeseries/`` (``part-<seq>.zip``).
+    offset : int
+        Byte offset of the member's local file header in the pack.
+    size : int
+        The member's size, bytes (stored uncompressed).
+    sha256 : str
+        The SHA-256 (hex) of the member's bytes, as its run's record holds it.
+    """
 
     pack: str
     offset: int
@@ -160,7 +172,21 @@ def _rebuilt(folder: Path) -> dict[str, SeriesEntry]:
 
 
 def locate(folder: str | Path, run_id: str) -> SeriesEntry | None:
-    """Where run ``run_id``'s series is in ``folder`` (None: no series stored for it)."""
+    """Where run ``run_id``'s series is in ``folder`` (None: no series stored for it).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The results folder.
+    run_id : str
+        The run's id.
+
+    Returns
+    -------
+    SeriesEntry or None
+        The run's entry in the folder's index (the recorded one if it verifies, else one
+        rebuilt from the chunks' records), None if the run has no series there.
+    """
     folder = Path(folder)
     key = str(folder.resolve())
     stamp = _stamp(folder)
@@ -173,5 +199,11 @@ def locate(folder: str | Path, run_id: str) -> SeriesEntry | None:
 
 
 def forget(folder: str | Path) -> None:
-    """Drop the cached index of ``folder`` (it is being rewritten)."""
+    """Drop the cached index of ``folder`` (it is being rewritten).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The results folder (the cache is keyed by its resolved path).
+    """
     _CACHE.pop(str(Path(folder).resolve()), None)
