@@ -163,8 +163,19 @@ class UncertaintyBounds:
 class FamilyBounds:
     """What :func:`measure_family` found for M = G Ĝ⁻¹, f, G and H⁻¹ over the family.
 
-    ``delta`` = min_i (M_ii − |M_ij|), ``beta`` = max_i (|1 − M_ii| + |M_ij|),
-    ``hinv_row`` = max_i Σ_j |(H⁻¹)_ij|, ``f_abs`` = max |f_i|, ``g_abs`` = max |g_ij|.
+    Attributes
+    ----------
+    delta : float
+        δ = min_i (M_ii − |M_ij|), with the 5 % margin (made smaller).
+    beta : float
+        β = max_i (|1 − M_ii| + |M_ij|), with the 5 % margin (made larger).
+    hinv_row : float
+        max_i Σ_j |(H⁻¹)_ij|, the largest row sum of the inverse mass matrix, with the 5 %
+        margin (made larger).
+    f_abs : float
+        max |f_i|, the largest drift of the family, rad/s² (no margin).
+    g_abs : float
+        max |g_ij|, the largest element of the family's input gain G (no margin).
     """
 
     delta: float
@@ -176,7 +187,22 @@ class FamilyBounds:
 
 @dataclass(frozen=True)
 class MatchedGain:
-    """The derived gain (*) and its terms (see the module docstring)."""
+    """The derived gain (*) and its terms (see the module docstring).
+
+    Attributes
+    ----------
+    K : float
+        The switching gain (*), K = (β A + 2 |f|max + d_max + η) / δ, rad/s².
+    A : float
+        The bound on |a_j|, A = |ÿ_d|max + α1 (|ẏ_d|max + q̇_max) + |f|max, rad/s².
+    d_max : float
+        The bound on |H⁻¹ d|_i over the family (:func:`disturbance_bound`), rad/s².
+    family : FamilyBounds
+        What the gain was derived from over the family; with ``information = "afsmc"`` its δ
+        and β are replaced by 1 and 0 (M = G Ĝ⁻¹ taken as I).
+    bounds : UncertaintyBounds
+        The bounds the gain was derived from.
+    """
 
     K: float
     A: float
@@ -248,7 +274,20 @@ def measure_family(
 
 
 def disturbance_bound(d_torque: float, family: FamilyBounds) -> float:
-    """d_max = max_i Σ_j |(H⁻¹)_ij| · d_torque, the bound on |H⁻¹ d|_i over the family."""
+    """d_max = max_i Σ_j |(H⁻¹)_ij| · d_torque, the bound on |H⁻¹ d|_i over the family.
+
+    Parameters
+    ----------
+    d_torque : float
+        Largest torque disturbance per axis, N·m.
+    family : FamilyBounds
+        The family's bounds; its ``hinv_row`` (max_i Σ_j |(H⁻¹)_ij|) is used.
+
+    Returns
+    -------
+    float
+        The bound d_max, rad/s².
+    """
     return family.hinv_row * d_torque
 
 

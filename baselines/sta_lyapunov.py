@@ -135,8 +135,10 @@ class Certificate:
         L* / L (> 1 iff it holds; ∞ for L = 0).
     rate_limit : float
         L* of (MO-5).
-    P, Q : ndarray, shape (2, 2) or None
-        The Lyapunov matrix and the decay matrix of V̇ ≤ −|x1|^{−½} ζᵀQζ (None if it fails).
+    P : ndarray, shape (2, 2) or None
+        The Lyapunov matrix of V = ζᵀPζ (None if it fails).
+    Q : ndarray, shape (2, 2) or None
+        The decay matrix of V̇ ≤ −|x1|^{−½} ζᵀQζ (None if it fails).
     rate : float
         γ = λmin(Q) / λmax(P)^½ of V̇ ≤ −γ V^½ (NaN if it fails).
     gains : (float, float)

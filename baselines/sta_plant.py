@@ -68,9 +68,12 @@ class PlantPerturbation:
     beta : float
         Bound on |1 − M_ii| + |M_ij| (with the 5 % margin), the pendulum version's measure;
         reported only: on the arm it exceeds 1 (module docstring).
-    gamma_min, gamma_max : float
-        Γm = 0.95 min (M_ii − |M_ij|) and ΓM = 1.05 max (M_ii + |M_ij|), the bounds of the
-        control coefficient the gain rules use.
+    gamma_min : float
+        Γm = 0.95 min (M_ii − |M_ij|), the lower bound of the control coefficient the gain
+        rules use.
+    gamma_max : float
+        ΓM = 1.05 max (M_ii + |M_ij|), the upper bound of the control coefficient the gain
+        rules use.
     box : tuple of (float, float)
         The (low, high) of q1, q2, q̇1, q̇2 and the (−, +) bound of q̈1, q̈2 used.
     terms : (float, float, float)

@@ -169,6 +169,19 @@ def levant_condition(
 ) -> bool:
     """Levant's (1993) sufficient condition for the STA (module docstring).
 
+    Parameters
+    ----------
+    k1 : float
+        STA gain of the |s|^½ sgn s term (λ of the condition).
+    k2 : float
+        STA gain of the integrated sgn s term (W of the condition).
+    L : float
+        Bound on the perturbation rate |δ̇_i| (Φ of the condition), rad/s³.
+    gamma_min : float, optional
+        Lower bound Γm of the control coefficient (default 1).
+    gamma_max : float, optional
+        Upper bound ΓM of the control coefficient (default 1).
+
     Returns
     -------
     bool
@@ -285,7 +298,24 @@ def perturbation_rate_bound(
 
 
 def design_gains(L: float, gamma_min: float = 1.0, gamma_max: float = 1.0) -> tuple[float, float]:
-    """Gains (k1, k2) = (1.05 λ_min, 2 L / Γm) that satisfy :func:`levant_condition`."""
+    """Gains (k1, k2) = (1.05 λ_min, 2 L / Γm) that satisfy :func:`levant_condition`.
+
+    Parameters
+    ----------
+    L : float
+        Perturbation-rate bound, rad/s³ (> 0; not checked).
+    gamma_min : float, optional
+        Lower bound Γm of the control coefficient (default 1).
+    gamma_max : float, optional
+        Upper bound ΓM of the control coefficient (default 1).
+
+    Returns
+    -------
+    k1 : float
+        1.05 times the smallest λ of Levant's condition at k2.
+    k2 : float
+        2 L / Γm.
+    """
     k2 = 2.0 * L / gamma_min
     k1 = 1.05 * math.sqrt(4 * L * gamma_max * (k2 + L) / (gamma_min**2 * (gamma_min * k2 - L)))
     return k1, k2

@@ -31,7 +31,20 @@ REFERENCE_STYLE = {"color": "black", "linestyle": ":", "linewidth": 1.2, "label"
 
 
 def controller_style(label: str) -> dict[str, object]:
-    """Matplotlib keyword arguments for the controller ``label`` (stable across figures)."""
+    """Matplotlib keyword arguments for the controller ``label`` (stable across figures).
+
+    Parameters
+    ----------
+    label : str
+        The controller's label in the study.
+
+    Returns
+    -------
+    dict
+        ``color``, ``linestyle``, ``linewidth`` (1.3) and ``label`` (``label`` itself): the
+        palette's colour and line style for a known label; for another, a fallback colour
+        picked from the label's characters and a dash-dot line.
+    """
     if label in _PALETTE:
         color, linestyle = _PALETTE[label]
     else:

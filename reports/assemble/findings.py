@@ -138,7 +138,20 @@ def _frontier_findings(loaded: ResultSet, study: str) -> str:
 
 def markers(study: str) -> tuple[str, str]:
     """The markers of ``study``'s block: :data:`START`, :data:`END` for the default study,
-    ``<!-- findings:<study>:start -->`` … ``end -->`` for another (the arm's)."""
+    ``<!-- findings:<study>:start -->`` … ``end -->`` for another (the arm's).
+
+    Parameters
+    ----------
+    study : str
+        The study's name (``"default"`` for the default study).
+
+    Returns
+    -------
+    start : str
+        The start marker.
+    end : str
+        The end marker.
+    """
     if study == "default":
         return START, END
     return f"<!-- findings:{study}:start -->", f"<!-- findings:{study}:end -->"
@@ -146,7 +159,21 @@ def markers(study: str) -> tuple[str, str]:
 
 def readme_block(text: str, study: str = "default") -> str | None:
     """The findings block of ``study`` in a README's ``text`` (markers included), None when
-    absent."""
+    absent.
+
+    Parameters
+    ----------
+    text : str
+        The README's text.
+    study : str, optional
+        The study whose block (:func:`markers`) is looked for (default: ``"default"``).
+
+    Returns
+    -------
+    str or None
+        The first block from its start marker to its end marker, both included, followed by
+        a newline; None when the README has no such block.
+    """
     start, end = markers(study)
     match = re.search(re.escape(start) + r".*?" + re.escape(end), text, flags=re.DOTALL)
     return None if match is None else match.group(0) + "\n"

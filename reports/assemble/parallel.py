@@ -40,8 +40,10 @@ class BuilderTime:
 
     Attributes
     ----------
-    wall_s, cpu_s : float
-        Elapsed and CPU time (:func:`time.process_time` of that process), s.
+    wall_s : float
+        Elapsed time, s.
+    cpu_s : float
+        CPU time (:func:`time.process_time` of that process), s.
     start : float
         :func:`time.perf_counter` when it started (one clock for every process of the machine).
     pid : int
@@ -74,6 +76,13 @@ def longest_first(costs: Sequence[float]) -> list[int]:
 
 def report_jobs() -> int:
     """CPUs this process may use (``AFSMC_STUDY_REPORT_JOBS`` overrides).
+
+    Returns
+    -------
+    int
+        The whole number ``AFSMC_STUDY_REPORT_JOBS`` gives (at least 1) when it is set and not
+        empty, otherwise the CPUs this process may use
+        (:func:`study.run.execution.default_jobs`).
 
     Raises
     ------

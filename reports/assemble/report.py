@@ -581,24 +581,41 @@ def build_report(
 ) -> Path:
     """Build ``report.html`` and ``report.pdf`` in ``results_dir``.
 
+    Each companion results folder (``roa_dir``, ``ablation_dir``, ``realism_dir``,
+    ``frontier_dir``, ``montecarlo_dir``, ``learning_dir``, ``learning_paper_dir``, ``arm_dir``,
+    ``arm_frontier_dir``) defaults to the folder the study's manifest links (``companions``, as
+    the main job writes them), and to none otherwise: a sibling folder the manifest does not
+    link is not read, and the section it would feed is left out.
+
     Parameters
     ----------
     results_dir : str or Path
         The main results folder (``metrics.parquet``, ``timeseries/``, ``manifest.json``).
-    roa_dir, ablation_dir, realism_dir, frontier_dir, montecarlo_dir : str or Path, optional
-        Region-of-attraction, ablation, realism, frontier and Monte Carlo results folders
-        (``learning_dir``, ``learning_paper_dir``: the learning studies on the exciting and
-        on the paper's reference; ``arm_dir``: the arm study, the second plant;
-        ``arm_frontier_dir``: the arm's frontier study);
-        default the folders the study's manifest links (``companions``, as the main job
-        writes them), and none otherwise: a sibling folder the manifest does not link is
-        not read, and the section it would feed is left out.
+    roa_dir : str or Path, optional
+        The region-of-attraction results folder.
+    ablation_dir : str or Path, optional
+        The ablation results folder.
+    realism_dir : str or Path, optional
+        The realism results folder.
     tune_dir : str or Path, optional
         ``afsmc-study tune`` results (``pareto.parquet``); default the one the manifest
         links (the "fairness" section keeps only its paired counts without it).
     jobs : int, optional
         Processes building the sections (default: every CPU,
-        :func:`reports.assemble.parallel.report_jobs`; the report is the same for any number).
+        :func:`reports.assemble.parallel.report_jobs`; at most one per section; the report is
+        the same for any number).
+    frontier_dir : str or Path, optional
+        The frontier results folder.
+    montecarlo_dir : str or Path, optional
+        The Monte Carlo results folder.
+    learning_dir : str or Path, optional
+        The learning study on the exciting reference.
+    learning_paper_dir : str or Path, optional
+        The learning study on the paper's reference.
+    arm_dir : str or Path, optional
+        The arm study, the second plant.
+    arm_frontier_dir : str or Path, optional
+        The arm's frontier study.
     note : callable, optional
         Receives one line per stage as the build goes (folders read, each section as it is
         built, the HTML, the PDF; ``afsmc-study report`` and ``run`` print them on stderr);

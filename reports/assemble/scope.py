@@ -83,7 +83,18 @@ class Companion:
 
 @dataclass(frozen=True)
 class Omission:
-    """A section left out of the report: its anchor, its title and why."""
+    """A section left out of the report: its anchor, its title and why.
+
+    Attributes
+    ----------
+    key : str
+        The section's anchor (its key in the report's titles).
+    title : str
+        The section's title.
+    reason : str
+        Why it was left out (e.g. ``"no arm study (--arm DIR)"``), shown in parentheses
+        after the title by :func:`about_section`.
+    """
 
     key: str
     title: str
@@ -120,7 +131,20 @@ def companion_folders(
 
 
 def runs_controller(record: StudyRecord, name: str) -> bool:
-    """Whether the study runs a controller registered as ``name`` (e.g. ``afsmc``)."""
+    """Whether the study runs a controller registered as ``name`` (e.g. ``afsmc``).
+
+    Parameters
+    ----------
+    record : StudyRecord
+        The study, as its manifest records it.
+    name : str
+        A registered controller name (not a label).
+
+    Returns
+    -------
+    bool
+        True when one of the study's controllers is registered as ``name``.
+    """
     return any(c.name == name for c in record.controllers)
 
 

@@ -103,8 +103,10 @@ class SectionTime:
         The section's anchor id (:data:`reports.assemble.report.SECTION_KEYS`).
     title : str
         Its heading.
-    wall_s, cpu_s : float
-        Elapsed and CPU time of its builder, s.
+    wall_s : float
+        Elapsed time of its builder, s.
+    cpu_s : float
+        CPU time of its builder, s.
     worker : int
         Which process built it: 0 the building process itself (one job), 1, 2, ... the worker
         processes, numbered in the report's order of the first section each built.

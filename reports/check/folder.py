@@ -39,7 +39,23 @@ __all__ = [
 
 @dataclass(frozen=True)
 class CheckResult:
-    """The outcome of one check: measured value, runs used, pass / fail and why."""
+    """The outcome of one check: measured value, runs used, pass / fail and why.
+
+    Attributes
+    ----------
+    threshold : Threshold
+        The check.
+    measured : float
+        The aggregate of the selected runs (of a ratio: the quotient of the two aggregates);
+        NaN when too few runs were selected or no finite value was left to aggregate.
+    n_runs : int
+        Runs selected (of a ratio: the smaller of its two selections).
+    passed : bool
+        Whether the measured value lies within the bound.
+    reason : str
+        Why the check failed (``"outside the bound"``, too few runs, no finite value); empty
+        when it passed.
+    """
 
     threshold: Threshold
     measured: float
@@ -55,6 +71,20 @@ def select_runs(
 
     ``where`` maps a column to a value (equality; numbers compared with a relative
     tolerance of 1e-9), a list (membership) or a ``{min, max}`` table (inclusive range).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A metrics table (one row per run, a ``controller`` column of labels).
+    controllers : sequence of str
+        Controller labels; empty: every controller.
+    where : dict
+        Column → selection, as above (empty: every run).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The matching rows of ``df``, in its order and with its index.
 
     Raises
     ------
@@ -106,6 +136,19 @@ def aggregate(values: pd.Series, how: str) -> float:
 
     ``rate`` is the share of true values (of a boolean column such as ``success``), over all
     the values. NaN when nothing is left to aggregate.
+
+    Parameters
+    ----------
+    values : pandas.Series
+        One metric of the selected runs (missing values count as false for ``rate`` and are
+        dropped, with the non-finite ones, otherwise).
+    how : {"median", "mean", "min", "max", "rate"}
+        The aggregate.
+
+    Returns
+    -------
+    float
+        The aggregate, NaN when there are no values (``rate``) or no finite ones.
     """
     if how == "rate":
         if len(values) == 0:
@@ -120,6 +163,21 @@ def aggregate(values: pd.Series, how: str) -> float:
 
 def evaluate(threshold: Threshold, df: pd.DataFrame, file: str = "<thresholds>") -> CheckResult:
     """Evaluate one check on the metrics table ``df``.
+
+    Parameters
+    ----------
+    threshold : Threshold
+        The check.
+    df : pandas.DataFrame
+        The metrics table of a results folder.
+    file : str, optional
+        The thresholds file's name in error messages (default ``"<thresholds>"``).
+
+    Returns
+    -------
+    CheckResult
+        The measured value, the runs selected and whether it passed; a check with fewer than
+        its ``min_runs`` runs selected, or with no finite value to aggregate, fails.
 
     Raises
     ------
@@ -170,7 +228,20 @@ def evaluate(threshold: Threshold, df: pd.DataFrame, file: str = "<thresholds>")
 
 
 def run_checks(results_dir: str | Path, thresholds: ThresholdFile) -> list[CheckResult]:
-    """Evaluate every check of ``thresholds`` on the results folder ``results_dir``."""
+    """Evaluate every check of ``thresholds`` on the results folder ``results_dir``.
+
+    Parameters
+    ----------
+    results_dir : str or Path
+        A results folder (its ``metrics.parquet`` is read).
+    thresholds : ThresholdFile
+        The validated checks.
+
+    Returns
+    -------
+    list of CheckResult
+        One per check, in the file's order (:func:`evaluate`).
+    """
     table = load_result_set(results_dir).metrics
     return [evaluate(t, table, thresholds.file) for t in thresholds.checks]
 
@@ -180,6 +251,19 @@ def format_results(results: Sequence[CheckResult], study_note: str = "") -> str:
 
     Columns: check name, measured value, bound, the value measured when the bound was set
     (the file's ``measured`` field), number of runs selected, and pass / FAIL with the reason.
+
+    Parameters
+    ----------
+    results : sequence of CheckResult
+        The evaluated checks, one row each.
+    study_note : str, optional
+        Text appended as the last line(s), after the summary (default: none).
+
+    Returns
+    -------
+    str
+        The header, one line per result, the summary line (checks, passed, failed) and the
+        note, joined by newlines (no trailing newline).
     """
     width = max([len("check")] + [len(r.threshold.name) for r in results])
     header = f"{'check':<{width}}  {'measured':>12}  {'bound':<22}  {'when set':>10}  {'runs':>5}"

@@ -29,7 +29,14 @@ __all__ = ["available_studies", "draft_thresholds", "thresholds_for"]
 
 
 def available_studies() -> list[str]:
-    """Study names that have a packaged thresholds file."""
+    """Study names that have a packaged thresholds file.
+
+    Returns
+    -------
+    list of str
+        The stems of the ``*.toml`` files in :data:`reports.check.thresholds.THRESHOLDS_DIR`,
+        sorted.
+    """
     return sorted(path.stem for path in THRESHOLDS_DIR.glob("*.toml"))
 
 

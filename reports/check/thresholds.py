@@ -69,7 +69,35 @@ _TOP = ("study", "description", "check")
 
 
 class ThresholdError(UsageError):
-    """A bad thresholds file; the message names the file, the entry, the field and the value."""
+    """A bad thresholds file; the message names the file, the entry, the field and the value.
+
+    The message reads ``"<file>: <entry>, field '<field>': got <value!r>, expected
+    <expected>"`` (without the entry when it is empty).
+
+    Parameters
+    ----------
+    file : str
+        The thresholds file.
+    entry : str
+        The entry, e.g. ``"check[0] (name)"``; empty for a top-level key or the file itself.
+    field : str
+        The field (a key of the entry, ``where.<column>``, ``TOML syntax``, ...).
+    value : Any
+        The value found.
+    expected : str
+        What was expected instead.
+
+    Attributes
+    ----------
+    file : str
+        As given.
+    entry : str
+        As given.
+    field : str
+        As given.
+    value : Any
+        As given.
+    """
 
     def __init__(self, file: str, entry: str, field: str, value: Any, expected: str) -> None:
         self.file, self.entry, self.field, self.value = file, entry, field, value
@@ -79,7 +107,40 @@ class ThresholdError(UsageError):
 
 @dataclass(frozen=True)
 class Threshold:
-    """One validated check (see the module docstring for the fields)."""
+    """One validated check (see the module docstring for the fields).
+
+    Attributes
+    ----------
+    name : str
+        The check's name (unique in its file).
+    metric : str
+        The metric column aggregated (``success`` by default for ``rate``).
+    aggregate : str
+        One of :data:`AGGREGATES`.
+    controllers : tuple of str
+        The labels whose runs are selected (the file's ``controller``); empty: every run.
+    versus : tuple of str
+        The labels of a ratio's denominator runs; empty unless ``aggregate`` is ``"ratio"``.
+    where : dict
+        Column → selection: a value (equality), a list (membership) or ``{min, max}``
+        (inclusive range).
+    of : str
+        The aggregate on each side of a ratio (default ``"median"``).
+    min : float or None
+        Lower bound (None: none).
+    max : float or None
+        Upper bound (None: none).
+    measured : float or None
+        The value measured when the bound was set (None: not recorded).
+    margin : str
+        How the bound was derived from the measured value.
+    description : str
+        Free text.
+    min_runs : int
+        Runs that must be selected, or the check fails (default 1).
+    entry : str
+        The entry in error messages, ``"check[<index>] (<name>)"``.
+    """
 
     name: str
     metric: str
@@ -105,7 +166,17 @@ class Threshold:
 
 @dataclass(frozen=True)
 class ThresholdFile:
-    """A validated thresholds file: its path, the study it was set for, its checks."""
+    """A validated thresholds file: its path, the study it was set for, its checks.
+
+    Attributes
+    ----------
+    file : str
+        Its path (the name given to :func:`parse_thresholds`).
+    study : str or None
+        The study the bounds were set for (None: the file names none).
+    checks : tuple of Threshold
+        Its checks, in file order.
+    """
 
     file: str
     study: str | None
@@ -220,6 +291,18 @@ def _check(file: str, index: int, table: Any) -> Threshold:
 def parse_thresholds(text: str, file: str = "<thresholds>") -> ThresholdFile:
     """Validate thresholds ``text``; ``file`` names it in error messages.
 
+    Parameters
+    ----------
+    text : str
+        The TOML text of a thresholds file (module docstring).
+    file : str, optional
+        The file's name in error messages and in the result (default ``"<thresholds>"``).
+
+    Returns
+    -------
+    ThresholdFile
+        The study and the validated checks.
+
     Raises
     ------
     ThresholdError
@@ -254,7 +337,18 @@ def parse_thresholds(text: str, file: str = "<thresholds>") -> ThresholdFile:
 
 
 def load_thresholds(path: str | Path = DEFAULT_THRESHOLDS) -> ThresholdFile:
-    """Read and validate a thresholds file (default: the packaged ``thresholds.toml``).
+    """Read and validate a thresholds file (default: the packaged ``smoke.toml``).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The thresholds file (default: :data:`DEFAULT_THRESHOLDS`, the packaged
+        ``thresholds/smoke.toml``).
+
+    Returns
+    -------
+    ThresholdFile
+        Its study and its validated checks (:func:`parse_thresholds`).
 
     Raises
     ------

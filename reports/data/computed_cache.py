@@ -43,7 +43,18 @@ class CacheContentWarning(UserWarning):
 
 
 def value_sha256(value: Any) -> str:
-    """SHA-256 of ``value``'s canonical JSON (sorted keys, the floats' shortest repr)."""
+    """SHA-256 of ``value``'s canonical JSON (sorted keys, the floats' shortest repr).
+
+    Parameters
+    ----------
+    value : Any
+        A JSON-serialisable value.
+
+    Returns
+    -------
+    str
+        The hexadecimal digest (64 characters).
+    """
     return hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()
 
 
@@ -60,6 +71,12 @@ def computed_key(
         Further modules (already imported) whose source makes them, e.g. the report module.
     extra : mapping
         Anything else the numbers depend on (JSON-serialisable).
+
+    Returns
+    -------
+    str
+        The hexadecimal digest (64 characters) of the modules' source hashes (this module's
+        too), the numeric packages' versions and ``extra``.
     """
     code: dict[str, str] = {}
     for controller in controllers:
@@ -75,7 +92,18 @@ def computed_key(
 
 
 def cache_folder(name: str) -> Path:
-    """``$XDG_CACHE_HOME/afsmc-study/<name>`` (default ``~/.cache``): one folder per kind."""
+    """``$XDG_CACHE_HOME/afsmc-study/<name>`` (default ``~/.cache``): one folder per kind.
+
+    Parameters
+    ----------
+    name : str
+        The kind of numbers (a folder name).
+
+    Returns
+    -------
+    Path
+        The folder (not created here).
+    """
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     return base / "afsmc-study" / name
 

@@ -76,7 +76,19 @@ def frame_input_unit(df: pd.DataFrame) -> str:
 
 
 def squared(unit: str) -> str:
-    """The square of a unit as a label writes it: ``N`` → ``N²``, ``N m`` → ``(N m)²``."""
+    """The square of a unit as a label writes it: ``N`` → ``N²``, ``N m`` → ``(N m)²``.
+
+    Parameters
+    ----------
+    unit : str
+        An input unit (:func:`input_unit`).
+
+    Returns
+    -------
+    str
+        ``unit`` followed by ² when it is a single alphanumeric word, else in parentheses
+        followed by ².
+    """
     return f"{unit}²" if unit.isalnum() else f"({unit})²"
 
 

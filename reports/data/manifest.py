@@ -46,8 +46,10 @@ class ControllerRecord:
 
     Attributes
     ----------
-    label, name : str
-        Label in the study and registered name.
+    label : str
+        Label in the study.
+    name : str
+        Registered name.
     overrides : dict
         The config's parameter overrides.
     parameters : dict or None

@@ -315,11 +315,17 @@ def nominal_run_ids(df: pd.DataFrame) -> dict[str, str]:
     track: :mod:`study.design.scenarios`). Among several (e.g. two disturbance labels of zero
     amplitude), the one without noise, without saturation and with the smallest Ts.
 
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A metrics table (``controller`` and ``run_id`` columns; ``nominal`` normally).
+
     Returns
     -------
     dict
-        Controller label → run_id (controllers without a nominal run are left out; empty for
-        a table without the ``nominal`` column).
+        Controller label → run_id, in the report's controller order
+        (:func:`reports.style.controller_order`; controllers without a nominal run are left
+        out; empty for a table without the ``nominal`` column).
     """
     if "nominal" not in df.columns:
         return {}

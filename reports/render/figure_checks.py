@@ -60,8 +60,10 @@ class Overlap:
 
     Attributes
     ----------
-    first, second : LabelledText
-        The two texts.
+    first : LabelledText
+        One of the two texts.
+    second : LabelledText
+        The other.
     area : float
         Area of the intersection, px².
     """

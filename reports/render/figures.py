@@ -99,7 +99,21 @@ def report_style() -> Iterator[None]:
 
 
 def new_figure(height_in: float, width_in: float = PAGE_WIDTH_IN) -> Figure:
-    """A figure on an Agg canvas with constrained layout, made inside :func:`report_style`."""
+    """A figure on an Agg canvas with constrained layout, made inside :func:`report_style`.
+
+    Parameters
+    ----------
+    height_in : float
+        Height, in.
+    width_in : float, optional
+        Width, in (default :data:`PAGE_WIDTH_IN`, 7 in).
+
+    Returns
+    -------
+    Figure
+        The figure, its canvas a :class:`~matplotlib.backends.backend_agg.FigureCanvasAgg`
+        (nothing global holds it).
+    """
     fig = Figure(figsize=(width_in, height_in), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
@@ -158,7 +172,23 @@ def png_rgb(fig: Figure) -> bytes:
 
 
 def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg")) -> list[Path]:
-    """Write ``fig`` as ``stem.png``, ``stem.svg`` (…) in the report's style; return the paths."""
+    """Write ``fig`` as ``stem.png``, ``stem.svg`` (…) in the report's style; return the paths.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    stem : Path
+        The files' path without suffix (a suffix it has is replaced).
+    formats : tuple of str, optional
+        The formats, each also the file's suffix (default ``("png", "svg")``); written at the
+        report's resolution on white.
+
+    Returns
+    -------
+    list of Path
+        The files written, in ``formats`` order.
+    """
     paths = []
     with report_style():
         for fmt in formats:

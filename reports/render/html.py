@@ -60,7 +60,15 @@ def figure_width(figure: EmbeddedFigure) -> str:
 
 @dataclass(frozen=True)
 class Paragraph:
-    """A paragraph of generated text; ``note`` paragraphs say what is missing and why."""
+    """A paragraph of generated text; ``note`` paragraphs say what is missing and why.
+
+    Attributes
+    ----------
+    text : str
+        The paragraph (plain text; the template escapes it).
+    note : bool
+        True for a note (styled ``note``), False for a finding (default).
+    """
 
     text: str
     note: bool = False
@@ -69,7 +77,17 @@ class Paragraph:
 
 @dataclass(frozen=True)
 class Preformatted:
-    """Verbatim text (a config file, a manifest) with a caption."""
+    """Verbatim text (a config file, a manifest) with a caption.
+
+    Attributes
+    ----------
+    title : str
+        The caption.
+    text : str
+        The verbatim text (shown in a ``<pre>`` element).
+    key : str
+        Anchor id of the block (empty: none).
+    """
 
     title: str
     text: str

@@ -144,14 +144,41 @@ def format_column(values: Iterable[Any], digits: int = 3) -> list[str]:
 
 
 def format_ratio(ratio: float, digits: int = 3) -> str:
-    """A ratio as a multiple: ``2.5×`` ("–" when it is NaN or infinite)."""
+    """A ratio as a multiple: ``2.5×`` ("–" when it is NaN or infinite).
+
+    Parameters
+    ----------
+    ratio : float
+        The ratio.
+    digits : int, optional
+        Significant digits (default 3).
+
+    Returns
+    -------
+    str
+        :func:`format_number` of the ratio followed by ×, or "–".
+    """
     if not math.isfinite(ratio):
         return "–"
     return f"{format_number(ratio, digits)}×"
 
 
 def format_change(change: float, digits: int = 3) -> str:
-    """A relative difference (0.12 = 12 % more) as a signed percentage: ``+12 %``, ``−3.4 %``."""
+    """A relative difference (0.12 = 12 % more) as a signed percentage: ``+12 %``, ``−3.4 %``.
+
+    Parameters
+    ----------
+    change : float
+        The relative difference (a fraction, not a percentage).
+    digits : int, optional
+        Significant digits of the percentage (default 3).
+
+    Returns
+    -------
+    str
+        The percentage with its sign (+ or −) and " %"; "0 %" for no change, "–" when it is
+        NaN or infinite.
+    """
     if not math.isfinite(change):
         return "–"
     if change == 0:

@@ -56,7 +56,19 @@ def _is_text(box: Any) -> bool:
 
 
 def page_images(page: Any) -> list[Any]:
-    """The image boxes laid out on ``page`` (a page of ``document.pages``), in order."""
+    """The image boxes laid out on ``page`` (a page of ``document.pages``), in order.
+
+    Parameters
+    ----------
+    page : weasyprint.document.Page
+        A page of a laid-out document (:func:`reports.render.pdf.layout_pdf`).
+
+    Returns
+    -------
+    list
+        WeasyPrint's replaced boxes (``InlineReplacedBox``, ``BlockReplacedBox``) of the
+        page, margin boxes left out, in document order.
+    """
     return [box for box, _ in _walk(page._page_box) if _is_image(box)]
 
 

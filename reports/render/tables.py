@@ -173,7 +173,26 @@ def _row(group: pd.DataFrame, metrics: Sequence[str], notations: dict[str, Notat
 
 def overall_table(df: pd.DataFrame, key: str = "table-overall", input_unit: str = "N") -> Table:
     """Per controller over every run: success rate, median and IQR of the main metrics (the
-    input metrics in ``input_unit``, the plant's: N for the pendulum's forces)."""
+    input metrics in ``input_unit``, the plant's: N for the pendulum's forces).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A metrics table (a ``controller`` column; the rate and metric columns it has are
+        shown).
+    key : str, optional
+        Anchor id of the table (default ``"table-overall"``).
+    input_unit : str, optional
+        The plants' input unit (:func:`reports.data.input_units.input_unit`; default
+        ``"N"``).
+
+    Returns
+    -------
+    Table
+        One row per controller, in the report's order (:func:`reports.style.controller_order`):
+        the rate columns (``success``, ``tracked``) and the median and IQR of each overall
+        metric over the successful runs.
+    """
     metrics = [m for m in OVERALL_METRICS if m in df.columns]
     groups = {label: df[df["controller"] == label] for label in controller_order(df["controller"])}
     notations = _notations(list(groups.values()), metrics)
@@ -189,7 +208,26 @@ def overall_table(df: pd.DataFrame, key: str = "table-overall", input_unit: str 
 
 def axis_table(df: pd.DataFrame, axis: ScenarioAxis, input_unit: str = "N") -> Table:
     """Per value of ``axis`` and per controller: success rate, median and IQR of the metrics
-    (the input metrics in ``input_unit``)."""
+    (the input metrics in ``input_unit``).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        An augmented metrics table (:func:`reports.data.result_set.augment`) holding the
+        axis's column.
+    axis : ScenarioAxis
+        The scenario axis to split by.
+    input_unit : str, optional
+        The plants' input unit (:func:`reports.data.input_units.input_unit`; default
+        ``"N"``).
+
+    Returns
+    -------
+    Table
+        Anchor ``table-axis-<key>``: for each value of the axis, one row per controller
+        that has runs at it (the value shown on the group's first row; ``group_rows`` lists
+        where each group starts).
+    """
     metrics = [m for m in AXIS_METRICS if m in df.columns]
     rows: list[list[Cell]] = []
     groups: list[int] = []
@@ -228,7 +266,24 @@ def comparison_tables(
     df: pd.DataFrame, axes: Sequence[ScenarioAxis], input_unit: str = "N"
 ) -> list[Table]:
     """The overall table and one table per varying scenario axis (the latter in report.html
-    only: :attr:`Table.in_pdf`); the input metrics in ``input_unit``."""
+    only: :attr:`Table.in_pdf`); the input metrics in ``input_unit``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        An augmented metrics table (:func:`reports.data.result_set.augment`).
+    axes : sequence of ScenarioAxis
+        The scenario axes that vary (:func:`reports.data.result_set.scenario_axes`).
+    input_unit : str, optional
+        The plants' input unit (:func:`reports.data.input_units.input_unit`; default
+        ``"N"``).
+
+    Returns
+    -------
+    list of Table
+        :func:`overall_table`, then :func:`axis_table` of each axis in order, marked
+        HTML-only.
+    """
     details = [dataclasses.replace(axis_table(df, axis, input_unit), in_pdf=False) for axis in axes]
     return [overall_table(df, input_unit=input_unit), *details]
 

@@ -21,7 +21,22 @@ LARGE_ANGLE = 0.5
 
 
 def column(df: pd.DataFrame, name: str, default: object) -> pd.Series:
-    """Column ``name`` of ``df``, or a column of ``default`` when it is missing."""
+    """Column ``name`` of ``df``, or a column of ``default`` when it is missing.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A metrics table.
+    name : str
+        The column.
+    default : object
+        The value of every row when ``df`` has no such column.
+
+    Returns
+    -------
+    pandas.Series
+        The column itself (not a copy), or ``default`` on ``df``'s index.
+    """
     return df[name] if name in df.columns else pd.Series(default, index=df.index)
 
 
@@ -87,7 +102,19 @@ GROUPS: tuple[tuple[str, str, Callable[[pd.DataFrame], pd.Series]], ...] = (
 
 
 def condition_groups(df: pd.DataFrame) -> list[tuple[str, str, pd.DataFrame]]:
-    """The condition groups that have runs in ``df``: (name, definition, rows)."""
+    """The condition groups that have runs in ``df``: (name, definition, rows).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A metrics table (the columns it lacks take their defaults, module docstring).
+
+    Returns
+    -------
+    list of (str, str, pandas.DataFrame)
+        For each group of :data:`GROUPS` with at least one row, in that order: its name, its
+        definition and its rows of ``df``.
+    """
     found = []
     for name, definition, mask in GROUPS:
         rows = df[mask(df).to_numpy(bool)]

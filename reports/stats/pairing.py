@@ -133,16 +133,24 @@ class ConditionRatio:
 
     Attributes
     ----------
-    controller, metric : str
-        What is compared.
-    before, after : dict
-        The two conditions (column → value).
+    controller : str
+        The controller compared (its label).
+    metric : str
+        The metric compared.
+    before : dict
+        The reference condition (column → value).
+    after : dict
+        The condition compared with it (column → value).
     key : tuple of str
         The pairing columns (:func:`pairing_key`).
     n_total : int
         Scenarios run in both conditions (the pairs).
-    n_ok_before, n_ok_after, n_both : int
-        Pairs whose ``before`` run held, whose ``after`` run held, where both held.
+    n_ok_before : int
+        Pairs whose ``before`` run held.
+    n_ok_after : int
+        Pairs whose ``after`` run held.
+    n_both : int
+        Pairs where both runs held.
     median_ratio : float
         Median over the pairs where both held of after / before (NaN if none).
     ci : tuple of float or None
@@ -351,7 +359,21 @@ def _no_interval(r: ConditionRatio) -> str:
 
 def ratio_value_text(r: ConditionRatio) -> str:
     """``"3.10× (95 % CI 2.40× to 4.00×, 7 units; per pair 1.90× to 5.20×)"``; without an
-    interval, the pairs' range and why."""
+    interval, the pairs' range and why.
+
+    Parameters
+    ----------
+    r : ConditionRatio
+        The paired comparison.
+
+    Returns
+    -------
+    str
+        The median ratio with its interval, units and per-pair range (an interval narrower
+        than the printed digits as "within ±… % of it"); without an interval, the median
+        ratio and why there is none; ``"undefined (no scenario where both held)"`` when no
+        pair has both runs held.
+    """
     if r.n_both == 0 or not math.isfinite(r.median_ratio):
         return "undefined (no scenario where both held)"
     if r.has_interval:
@@ -433,6 +455,19 @@ def ratio_cell(r: ConditionRatio) -> tuple[str, str]:
     ``("1.00×", "every pair equal · 8/8 pairs, 1 unit")``; ``("42.0×", "1/1 pair")``;
     ``("–", "0/8 pairs")``. The count is the pairs where both held
     of the scenarios run in both conditions.
+
+    Parameters
+    ----------
+    r : ConditionRatio
+        The paired comparison.
+
+    Returns
+    -------
+    ratio : str
+        The median ratio; "–" when no pair has both runs held (or the median is not finite).
+    detail : str
+        The interval (or the pairs' range, marked "range", or "every pair equal") and the
+        pair count, with the units when more than one pair has both runs held.
     """
     count = f"{r.n_both}/{r.n_total} {'pair' if r.n_total == 1 else 'pairs'}"
     if r.n_both > 1:

@@ -91,6 +91,16 @@ def scenario_columns(df: pd.DataFrame) -> list[str]:
     (``study.design.scenarios.SCENARIO_COLUMNS``) and any ``plant`` / ``scenario_*`` /
     ``<parameter>_factor`` column (a plant's mismatch factors, e.g. the arm's ``me_factor``), less
     :data:`NOT_SCENARIO`; ``param_*`` columns (controller parameters) are left out.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A metrics table.
+
+    Returns
+    -------
+    list of str
+        Those columns, in ``df``'s order.
     """
     known = set(SCENARIO_COLUMNS)
     return [
@@ -183,12 +193,22 @@ class PairedComparison:
 
     Attributes
     ----------
-    a, b, metric : str
-        What is compared.
+    a : str
+        The controller label compared (the ratio's numerator).
+    b : str
+        The controller label it is compared against (the denominator).
+    metric : str
+        The metric compared.
     n_pairs : int
         Scenarios run by both.
-    n_both_ok, n_a_failed, n_b_failed, n_both_failed : int
-        Pairs where both succeeded, only ``a`` failed, only ``b`` failed, both failed.
+    n_both_ok : int
+        Pairs where both succeeded.
+    n_a_failed : int
+        Pairs where only ``a`` failed.
+    n_b_failed : int
+        Pairs where only ``b`` failed.
+    n_both_failed : int
+        Pairs where both failed.
     median_ratio : float
         Median over the units of the unit's a/b (the median of its pairs where both
         succeeded); NaN if no unit has one.
@@ -197,11 +217,17 @@ class PairedComparison:
         :data:`MIN_UNITS` units or when the sample is degenerate.
     ratio_range : tuple of float
         Smallest and largest per-scenario ratio (NaN if none).
-    wins_a, wins_b, ties : int
-        Pairs: a better, b better (a failure loses), neither (equal, or both failed).
-    p_value, p_holm : float
-        Wilcoxon signed-rank p-value of the units' log a − log b, and after Holm's
-        correction (equal to ``p_value`` until a family sets it); NaN when untestable.
+    wins_a : int
+        Pairs where ``a`` is better (a failure loses).
+    wins_b : int
+        Pairs where ``b`` is better (a failure loses).
+    ties : int
+        Pairs where neither is (equal, or both failed).
+    p_value : float
+        Wilcoxon signed-rank p-value of the units' log a − log b; NaN when untestable.
+    p_holm : float
+        ``p_value`` after Holm's correction (equal to ``p_value`` until a family sets it);
+        NaN when untestable.
     n_units : int
         Independent units among the pairs (:mod:`reports.stats.units`).
     n_ratio_units : int
@@ -292,7 +318,18 @@ class PairedComparison:
 
 
 def units_text(n: int) -> str:
-    """``"1 unit"``, ``"24 units"``: a count of independent units as every interval names it."""
+    """``"1 unit"``, ``"24 units"``: a count of independent units as every interval names it.
+
+    Parameters
+    ----------
+    n : int
+        The count.
+
+    Returns
+    -------
+    str
+        ``n`` followed by "unit" (for 1) or "units".
+    """
     return f"{n} unit" if n == 1 else f"{n} units"
 
 
@@ -668,6 +705,19 @@ class Proportion:
     With units, the interval is Wilson's for the rate k / n with ``units`` trials instead of
     n: the effective sample size of a design whose runs repeat within units (a design effect
     of n / units). Over fewer than :data:`MIN_UNITS` units there is none.
+
+    Attributes
+    ----------
+    k : int
+        Successes.
+    n : int
+        Runs.
+    low : float
+        Lower end of the 95 % interval of k / n (NaN: none).
+    high : float
+        Upper end of the 95 % interval of k / n (NaN: none).
+    units : int or None
+        Independent units the interval is over (None: the runs themselves).
     """
 
     k: int
