@@ -102,7 +102,19 @@ class StorageError(StudyStoppedError):
 
 
 def storage_error(exc: OSError) -> StorageError | None:
-    """A :class:`StorageError` for ``exc`` when it is one of :data:`STORAGE_ERRNOS`, else None."""
+    """A :class:`StorageError` for ``exc`` when it is one of :data:`STORAGE_ERRNOS`, else None.
+
+    Parameters
+    ----------
+    exc : OSError
+        The error the operating system raised.
+
+    Returns
+    -------
+    StorageError or None
+        The error naming the file (or "a results file") and the cause, and how to resume;
+        None when ``exc.errno`` is not in :data:`STORAGE_ERRNOS`.
+    """
     if exc.errno not in STORAGE_ERRNOS:
         return None
     where = exc.filename if exc.filename is not None else "a results file"

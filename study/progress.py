@@ -34,7 +34,15 @@ class _Bar(tqdm):
 
 
 def stage_note(line: str, stream: TextIO | None = None) -> None:
-    """Write ``line`` on ``stream`` (default stderr) at once: a stage begins or ends."""
+    """Write ``line`` on ``stream`` (default stderr) at once: a stage begins or ends.
+
+    Parameters
+    ----------
+    line : str
+        The line, without its newline.
+    stream : text stream, optional
+        Where to write (default None: ``sys.stderr`` as it is at the call); flushed.
+    """
     print(line, file=sys.stderr if stream is None else stream, flush=True)
 
 

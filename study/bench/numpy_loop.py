@@ -70,7 +70,13 @@ def rk4_plant_step(
 
 
 class NumpyLQR:
-    """u = B_q⁻¹ (ÿ_d − A_q y_d − A_v ẏ_d) + K (x_d − x), from an LQR's packed gains."""
+    """u = B_q⁻¹ (ÿ_d − A_q y_d − A_v ẏ_d) + K (x_d − x), from an LQR's packed gains.
+
+    Parameters
+    ----------
+    controller : LinearQuadraticRegulator
+        The registered LQR whose packed gains (K, B_q⁻¹ and A_q, A_v) it uses.
+    """
 
     def __init__(self, controller: LinearQuadraticRegulator) -> None:
         head = LQR_LAYOUT.unpack(controller.parameters())
@@ -148,6 +154,19 @@ class NumpyAFSMC:
 
 def numpy_law(controller: Controller, Ts: float) -> Law:
     """The numpy law of ``controller`` (an AFSMC or an LQR, as registered).
+
+    Parameters
+    ----------
+    controller : Controller
+        An :class:`~afsmc.adaptive.AdaptiveFuzzySlidingMode` or a
+        :class:`~baselines.lqr.LinearQuadraticRegulator`.
+    Ts : float
+        Sample period, s (the AFSMC's Euler step; the LQR does not use it).
+
+    Returns
+    -------
+    Law
+        ``law(t, z, x, r)`` → ``(u, z_next)``: a :class:`NumpyAFSMC` or a :class:`NumpyLQR`.
 
     Raises
     ------

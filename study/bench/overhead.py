@@ -75,7 +75,23 @@ def overhead_config(runs: int) -> StudyConfig:
 
 @dataclass(frozen=True)
 class OverheadFigures:
-    """CPU seconds of the three timings of the module docstring, and what they cover."""
+    """CPU seconds of the three timings of the module docstring, and what they cover.
+
+    Attributes
+    ----------
+    runs : int
+        Runs of the study.
+    simulation : float
+        CPU seconds of every run's simulation (the mean of the two passes).
+    executed : float
+        CPU seconds of every run executed as a worker runs it (the mean of the two passes).
+    stored : float
+        CPU seconds of :func:`study.run.runner.run_study` into a fresh folder.
+    files : int
+        Files the results folder holds.
+    executed_passes : tuple of (float, float)
+        The two passes' execution times, CPU seconds (default ``(0.0, 0.0)``).
+    """
 
     runs: int
     simulation: float
@@ -143,7 +159,18 @@ def measure_overhead(runs: int = 10_000) -> OverheadFigures:
 
 
 def print_overhead(runs: int = 10_000) -> OverheadFigures:
-    """Measure (:func:`measure_overhead`) and print figure (e); returns the figures."""
+    """Measure (:func:`measure_overhead`) and print figure (e); returns the figures.
+
+    Parameters
+    ----------
+    runs : int, optional
+        The least number of runs (default 10,000; the grid may hold a few more).
+
+    Returns
+    -------
+    OverheadFigures
+        The figures printed.
+    """
     f = measure_overhead(runs)
     print(
         f"(e) per-run overhead at {f.runs:,} short runs (smc, 10 samples each, one process, "

@@ -59,10 +59,23 @@ _CONTROLS = ("u1", "u2")
 def compiled_law(controller: Controller, dt: float) -> Law:
     """The controller's compiled kernel as a law (t, z, x, r) → (u, z_next).
 
+    Parameters
+    ----------
+    controller : Controller
+        Any controller honouring the kernel contract (a compiled kernel).
+    dt : float
+        Sample period, s, passed to the kernel.
+
+    Returns
+    -------
+    Law
+        ``law(t, z, x, r)`` → ``(u, z_next)``; ``z`` and ``x`` are not modified.
+
     Raises
     ------
     RuntimeError
-        When the kernel returns a failure status (a singular gain estimate).
+        When the kernel returns a failure status (a singular gain estimate); raised by the
+        law when it is called.
     """
     kernel, p, name = controller.kernel, controller.parameters(), controller.name
 
@@ -79,7 +92,20 @@ def compiled_law(controller: Controller, dt: float) -> Law:
 def compiled_plant_step(
     plant: PendulumParameters, Ts: float
 ) -> Callable[[float, np.ndarray, np.ndarray], np.ndarray]:
-    """x_k+1 = the simulator's own compiled RK4 step (:func:`study.sim.simulator._rk4`)."""
+    """x_k+1 = the simulator's own compiled RK4 step (:func:`study.sim.simulator._rk4`).
+
+    Parameters
+    ----------
+    plant : PendulumParameters
+        The true plant (no disturbance).
+    Ts : float
+        Sample period, s: the step.
+
+    Returns
+    -------
+    callable
+        ``step(t, x, u)`` → the next 8-state x (a new array), u held.
+    """
     plant_p = plant.as_array()
 
     def step(t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:

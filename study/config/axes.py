@@ -124,7 +124,16 @@ DEFAULT_PLANT = str(declared(SCENARIO, "plant", StringKey).default)
 
 @dataclass(frozen=True)
 class DisturbanceEntry:
-    """A labelled disturbance: the mapping for :meth:`Disturbance.from_mapping`, seed resolved."""
+    """A labelled disturbance: the mapping for :meth:`Disturbance.from_mapping`, seed resolved.
+
+    Attributes
+    ----------
+    label : str
+        Label in tables (unique on the axis).
+    spec : tuple of (str, Any) pairs
+        The keys and values of the mapping, a noise seed left out derived (default
+        ``(("kind", "none"),)``: no disturbance).
+    """
 
     label: str
     spec: tuple[tuple[str, Any], ...] = (("kind", "none"),)
@@ -138,7 +147,20 @@ class DisturbanceEntry:
 @dataclass(frozen=True)
 class MassEntry:
     """Factors on the true plant's nominal parameters, by name: the pendulum's m0, m1 and l,
-    and ``other`` for any other plant's (e.g. the arm's payload ``me``)."""
+    and ``other`` for any other plant's (e.g. the arm's payload ``me``).
+
+    Attributes
+    ----------
+    m0 : float
+        Factor on the carriage mass m0 (default 1).
+    m1 : float
+        Factor on the pendulum mass m1 (default 1).
+    l : float
+        Factor on the pendulum length l (default 1).
+    other : tuple of (str, float) pairs
+        Factors on other parameters of the plant, by name (sorted by name when parsed from a
+        config; default: none).
+    """
 
     m0: float = 1.0
     m1: float = 1.0
@@ -186,7 +208,17 @@ class MassEntry:
 
 @dataclass(frozen=True)
 class NoiseEntry:
-    """Measurement noise: standard deviations on angles and rates, and its seed."""
+    """Measurement noise: standard deviations on angles and rates, and its seed.
+
+    Attributes
+    ----------
+    q : float
+        Standard deviation of the noise on the angles, rad (default 0).
+    qdot : float
+        Standard deviation of the noise on the rates, rad/s (default 0).
+    seed : int
+        The noise seed (default 0).
+    """
 
     q: float = float(declared(NOISE, "q", NumberKey).fixed_default())
     qdot: float = float(declared(NOISE, "qdot", NumberKey).fixed_default())
@@ -199,7 +231,37 @@ NO_DISTURBANCE = DisturbanceEntry("none")
 
 @dataclass(frozen=True)
 class Axes:
-    """The factorial axes, each a non-empty tuple."""
+    """The factorial axes, each a non-empty tuple.
+
+    Each default is the axis's one nominal value (module docstring).
+
+    Attributes
+    ----------
+    disturbance : tuple of DisturbanceEntry
+        Torque disturbances (default: none).
+    mass : tuple of MassEntry
+        Factors on the true plant's nominal parameters (default: all 1).
+    initial_angles : tuple of (float, float)
+        Initial angles (q1, q2), rad (default (0.2, 0.2)).
+    measurement_noise : tuple of NoiseEntry
+        Measurement noise (default: none).
+    u_max : tuple of float
+        Actuator saturation levels, the plant's input unit (N for the pendulum; default
+        ``inf``: none).
+    Ts : tuple of float
+        Controller sample periods, s (default: the declared ``[simulation]`` Ts;
+        :func:`parse_axes` puts the config's).
+    plant : tuple of str
+        True plants, by registered name (default ``"paper"``).
+    track_limit : tuple of float
+        Carriage track half-lengths, m (default ``inf``: an endless track).
+    friction : tuple of Friction
+        Friction conditions (default: no friction).
+    actuator : tuple of Actuator
+        Actuators (default: the ideal one).
+    sensor : tuple of Sensor
+        Sensors (default: the ideal one).
+    """
 
     disturbance: tuple[DisturbanceEntry, ...] = (NO_DISTURBANCE,)
     mass: tuple[MassEntry, ...] = (MassEntry(),)
@@ -218,7 +280,37 @@ class Axes:
 
 @dataclass(frozen=True)
 class ExplicitScenario:
-    """One ``[[scenarios]]`` entry; ``controllers`` None means every controller."""
+    """One ``[[scenarios]]`` entry; ``controllers`` None means every controller.
+
+    Attributes
+    ----------
+    label : str
+        Label of the scenario, unique among the scenarios.
+    disturbance : DisturbanceEntry
+        Its torque disturbance.
+    mass : MassEntry
+        Its factors on the true plant's nominal parameters.
+    initial_angles : tuple of (float, float)
+        Initial angles (q1, q2), rad.
+    measurement_noise : NoiseEntry
+        Its measurement noise.
+    u_max : float
+        Actuator saturation, the plant's input unit (``inf``: none).
+    Ts : float
+        Controller sample period, s.
+    controllers : tuple of str or None
+        The controller labels that run it (default None: every controller).
+    plant : str
+        The true plant, a registered name (default ``"paper"``).
+    track_limit : float
+        Carriage track half-length, m (default ``inf``: an endless track).
+    friction : Friction
+        Friction (default: none).
+    actuator : Actuator
+        The actuator (default: the ideal one).
+    sensor : Sensor
+        The sensor (default: the ideal one).
+    """
 
     label: str
     disturbance: DisturbanceEntry
@@ -236,13 +328,46 @@ class ExplicitScenario:
 
 
 def derive_seed(study_seed: int, tag: str) -> int:
-    """A seed in [0, 2³¹) from the study seed and a content tag (order independent)."""
+    """A seed in [0, 2³¹) from the study seed and a content tag (order independent).
+
+    Parameters
+    ----------
+    study_seed : int
+        The study's seed (``[study] seed``).
+    tag : str
+        What the seed is for, by content (e.g. ``"disturbance:<label>"``).
+
+    Returns
+    -------
+    int
+        The first 32 bits of the SHA-256 of ``"<study_seed>:<tag>"``, the top bit cleared.
+    """
     digest = hashlib.sha256(f"{study_seed}:{tag}".encode()).hexdigest()
     return int(digest[:8], 16) & 0x7FFFFFFF
 
 
 def parse_axes(where: Where, value: Any, T: float, Ts: float, seed: int) -> Axes:
-    """Validate ``[axes]``; ``T`` and ``Ts`` are the [simulation] values, ``seed`` the study's."""
+    """Validate ``[axes]``; ``T`` and ``Ts`` are the [simulation] values, ``seed`` the study's.
+
+    Parameters
+    ----------
+    where : Where
+        The table's location (``axes``; a tune config's ``train``, ``validation``, ``test``).
+    value : Any
+        The table as read from TOML.
+    T : float
+        The ``[simulation]`` duration, s: the largest sample period of the Ts axis.
+    Ts : float
+        The ``[simulation]`` sample period, s: the Ts axis when the table has none.
+    seed : int
+        The study seed, from which the seeds of noise left out are derived
+        (:func:`derive_seed`).
+
+    Returns
+    -------
+    Axes
+        The validated axes; an axis left out has its nominal value.
+    """
     table = check_table(where, value, AXES_KEYS)
     axes: dict[str, tuple[Any, ...]] = {"Ts": (Ts,)}
     if "disturbance" in table:
@@ -322,7 +447,32 @@ def parse_scenarios(
     Ts: float,
     seed: int,
 ) -> tuple[ExplicitScenario, ...]:
-    """Validate ``[[scenarios]]``; ``labels`` are the controller labels of the study."""
+    """Validate ``[[scenarios]]``; ``labels`` are the controller labels of the study.
+
+    Parameters
+    ----------
+    where : Where
+        The array's location (``scenarios``).
+    value : Any
+        The array of tables as read from TOML (may be empty).
+    labels : tuple of str
+        The controller labels of the study (a scenario's ``controllers`` names some of them).
+    axes : Axes or None
+        The study's parsed ``[axes]`` (None: it has none), whose disturbance, friction,
+        actuator and sensor entries a scenario may name by label.
+    T : float
+        The ``[simulation]`` duration, s: the largest sample period of a scenario.
+    Ts : float
+        The ``[simulation]`` sample period, s: a scenario's when it gives none.
+    seed : int
+        The study seed, from which the seeds of noise left out are derived
+        (:func:`derive_seed`).
+
+    Returns
+    -------
+    tuple of ExplicitScenario
+        One per entry, in order.
+    """
     keys = SCENARIO_KEYS
     known = {entry.label: entry for entry in (axes.disturbance if axes else ())}
     frictions = {entry.label: entry for entry in (axes.friction if axes else ())}

@@ -46,10 +46,22 @@ RESERVED_PARAMS = {
 class ControllerEntry:
     """One controller of the study: a label, a registered name and parameter overrides.
 
-    ``family`` names the config entry it came from (every controller of one swept entry shares
-    it) and ``swept`` the parameters that entry sweeps (empty for an entry without a sweep).
-    ``plant_family`` is the family of plants the built controller serves
-    (:attr:`afsmc.controller.Controller.plant_family`; None: any, or not built).
+    Attributes
+    ----------
+    label : str
+        Label in tables and figures, unique in the study (a swept entry's: one per point).
+    name : str
+        The registered controller.
+    params : dict
+        Keyword overrides of the controller's factory, swept values included (default: none).
+    family : str
+        Names the config entry it came from: every controller of one swept entry shares it
+        (default ``""``).
+    swept : tuple of str
+        The parameters that entry sweeps (default: empty, an entry without a sweep).
+    plant_family : str or None
+        The family of plants the built controller serves
+        (:attr:`afsmc.controller.Controller.plant_family`; default None: any, or not built).
     """
 
     label: str
@@ -61,7 +73,24 @@ class ControllerEntry:
 
 
 def parse_controllers(where: Where, value: Any, check: bool) -> tuple[ControllerEntry, ...]:
-    """Validate ``[[controllers]]``; with ``check``, against the registry and each factory."""
+    """Validate ``[[controllers]]``; with ``check``, against the registry and each factory.
+
+    Parameters
+    ----------
+    where : Where
+        The array's location (``controllers``).
+    value : Any
+        The array of tables as read from TOML.
+    check : bool
+        True: each name must be a registered controller that loads, and each controller is
+        built once with its params (a value its factory rejects is an error; the entry gets
+        the built controller's ``plant_family``). False: the entries' form only.
+
+    Returns
+    -------
+    tuple of ControllerEntry
+        One per controller, in config order, each swept entry expanded in place.
+    """
     items = check_list(where, value)
     known = available_controllers() if check else None
     entries: list[ControllerEntry] = []

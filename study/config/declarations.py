@@ -234,7 +234,13 @@ out)."""
 
 
 def sampling_ranges() -> dict[str, RangeKey]:
-    """The sampled dimensions of :data:`SAMPLING` as they are now, in order."""
+    """The sampled dimensions of :data:`SAMPLING` as they are now, in order.
+
+    Returns
+    -------
+    dict of str to RangeKey
+        Dimension name → its declaration, in the order of the draws' columns.
+    """
     return {name: key for name, key in SAMPLING.items() if isinstance(key, RangeKey)}
 
 
@@ -344,6 +350,22 @@ _Kind = TypeVar("_Kind", NumberKey, BoolKey, StringKey, ListKey, RangeKey)
 
 def declared(table: dict[str, DeclaredKey], name: str, kind: type[_Kind]) -> _Kind:
     """The declaration of ``name`` in ``table`` as it is now, of the kind ``kind``.
+
+    Parameters
+    ----------
+    table : dict of str to DeclaredKey
+        A declared table (e.g. :data:`SIMULATION`).
+    name : str
+        The key's name in it.
+    kind : type
+        The declaration's class the caller reads it as (:class:`~study.config.keys.NumberKey`,
+        :class:`~study.config.keys.BoolKey`, :class:`~study.config.keys.StringKey`,
+        :class:`~study.config.keys.ListKey` or :class:`~study.config.keys.RangeKey`).
+
+    Returns
+    -------
+    NumberKey, BoolKey, StringKey, ListKey or RangeKey
+        The declaration, an instance of ``kind``.
 
     Raises
     ------

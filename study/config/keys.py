@@ -227,7 +227,19 @@ class NumberKey:
 
 @dataclass(frozen=True)
 class BoolKey:
-    """A true-or-false key: name, default and meaning."""
+    """A true-or-false key: name, default and meaning.
+
+    Attributes
+    ----------
+    name : str
+        The TOML key.
+    default : bool
+        The value of a table that leaves the key out.
+    meaning : str
+        One sentence for the reference.
+    unit : str
+        Always empty (the declarations' common shape).
+    """
 
     name: str
     default: bool
@@ -274,8 +286,13 @@ class StringKey:
         A table is also a value (``[simulation] reference``).
     kind : str
         The type in words when there are no choices (``"string"``, ``"controller label"``).
-    non_empty, max_length :
-        The rule of :func:`~study.config.validation.check_string`.
+    non_empty : bool
+        True refuses an empty or whitespace-only string (default True), the rule of
+        :func:`~study.config.validation.check_string`.
+    max_length : int
+        Most characters of the string (default
+        :data:`~study.config.validation.MAX_LABEL`), the rule of
+        :func:`~study.config.validation.check_string`.
     absent : str
         The reference's words for the default when :attr:`default` is None.
     """
@@ -324,7 +341,21 @@ class StringKey:
 
 @dataclass(frozen=True)
 class ListKey:
-    """A list key whose items the caller checks (``[report] within_cell``); empty by default."""
+    """A list key whose items the caller checks (``[report] within_cell``); empty by default.
+
+    Attributes
+    ----------
+    name : str
+        The TOML key.
+    meaning : str
+        One sentence for the reference.
+    item : str
+        The type in words, e.g. ``"list of axis names"``.
+    unit : str
+        Always empty (the declarations' common shape).
+    default : tuple
+        The items of a table that leaves the key out (default: none).
+    """
 
     name: str
     meaning: str
@@ -358,8 +389,25 @@ class ListKey:
 class RangeKey:
     """A ``[low, high]`` range within bounds (``[sampling]``); equal ends fix the value.
 
-    ``default`` is the fixed value of a table that leaves the key out; ``meaning`` is a noun
-    phrase (``"pendulum-mass factor"``) that the reference and the errors complete.
+    Attributes
+    ----------
+    name : str
+        The TOML key (a sampled dimension).
+    default : float or int
+        The fixed value of a table that leaves the key out.
+    meaning : str
+        A noun phrase (``"pendulum-mass factor"``) that the reference and the errors complete.
+    unit : str
+        Its unit (empty for a pure number).
+    minimum : float or None
+        Lower bound of both ends (None: none); ``exclusive`` excludes it.
+    exclusive : bool
+        True when the lower bound itself is refused.
+    maximum : float or None
+        Upper bound of both ends (None: none; an infinite one is not shown in
+        :meth:`type_text`); ``exclusive_max`` excludes it.
+    exclusive_max : bool
+        True when the upper bound itself is refused.
     """
 
     name: str

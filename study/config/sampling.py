@@ -67,7 +67,18 @@ LABEL = "mc-{:04d}"
 
 @dataclass(frozen=True)
 class SamplingConfig:
-    """A validated ``[sampling]`` table: draws, seed, and the range of every dimension."""
+    """A validated ``[sampling]`` table: draws, seed, and the range of every dimension.
+
+    Attributes
+    ----------
+    n : int
+        Number of draws.
+    seed : int
+        Seed of the Latin hypercube.
+    ranges : tuple of (str, float, float)
+        ``(name, low, high)`` of each dimension the table names, in :data:`DIMENSIONS`
+        order (equal ends fix it); a dimension not named keeps its :data:`FIXED` value.
+    """
 
     n: int
     seed: int

@@ -37,7 +37,21 @@ __all__ = [
 @dataclass(frozen=True)
 class ConfigKey:
     """One key: TOML name, type, default (as written in TOML, or "required") and meaning;
-    ``declared`` when described from its declaration (:func:`declared_key`), not written here."""
+    ``declared`` when described from its declaration (:func:`declared_key`), not written here.
+
+    Attributes
+    ----------
+    name : str
+        The TOML key.
+    type : str
+        Its type in words (e.g. ``"number in (0, T]"``, ``"array of tables"``).
+    default : str
+        The default as written in TOML, or words (``"required"``, ``"derived"``, ``"none"``).
+    meaning : str
+        What the key does, for the reference.
+    declared : bool
+        True when described from its declaration (default False: written here).
+    """
 
     name: str
     type: str
@@ -48,7 +62,20 @@ class ConfigKey:
 
 @dataclass(frozen=True)
 class ConfigTable:
-    """One table of the config: its dotted path, form, meaning and keys."""
+    """One table of the config: its dotted path, form, meaning and keys.
+
+    Attributes
+    ----------
+    path : str
+        The dotted path (``"simulation"``, ``"axes.friction"``; ``"(top level)"`` for the
+        file's own keys).
+    form : str
+        ``"file"``, ``"table"`` or ``"array of tables"``.
+    meaning : str
+        A paragraph for the reference.
+    keys : tuple of ConfigKey
+        Its keys, in the order of the reference.
+    """
 
     path: str
     form: str
@@ -63,7 +90,18 @@ class ConfigTable:
 
 def declared_key(key: DeclaredKey) -> ConfigKey:
     """The schema entry of a key declared in :mod:`study.config.declarations`: its type and
-    bounds, default and meaning (with its unit) from the one declaration."""
+    bounds, default and meaning (with its unit) from the one declaration.
+
+    Parameters
+    ----------
+    key : NumberKey, BoolKey, StringKey, ListKey or RangeKey
+        The declaration.
+
+    Returns
+    -------
+    ConfigKey
+        Its entry, ``declared`` True (a range's meaning: ``"Range of the <meaning, unit>."``).
+    """
     if isinstance(key, RangeKey):
         meaning = f"Range of the {key.described}."
     else:
@@ -515,7 +553,13 @@ SCHEMA: tuple[ConfigTable, ...] = (
 
 def schema() -> tuple[ConfigTable, ...]:
     """:data:`SCHEMA` with every declared key described from its declaration as it is now
-    (the parser reads the same declaration)."""
+    (the parser reads the same declaration).
+
+    Returns
+    -------
+    tuple of ConfigTable
+        Every table of a study config, in the order of the reference.
+    """
 
     def fresh(table: ConfigTable) -> ConfigTable:
         keys = tuple(_key(table.path, key.name) if key.declared else key for key in table.keys)
@@ -526,6 +570,16 @@ def schema() -> tuple[ConfigTable, ...]:
 
 def schema_table(path: str) -> ConfigTable:
     """The table at dotted ``path`` (e.g. ``"simulation"``).
+
+    Parameters
+    ----------
+    path : str
+        The table's dotted path, as :attr:`ConfigTable.path` writes it.
+
+    Returns
+    -------
+    ConfigTable
+        The table as :func:`schema` describes it now.
 
     Raises
     ------

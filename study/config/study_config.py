@@ -99,7 +99,22 @@ OUTPUT_KEYS = tuple(OUTPUT)
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """``[simulation]``: duration, base sample time, RK4 sub-steps, reference, metric tail."""
+    """``[simulation]``: duration, base sample time, RK4 sub-steps, reference, metric tail.
+
+    Attributes
+    ----------
+    T : float
+        Duration of a run, s (default 20).
+    Ts : float
+        Base controller sample period, s (default 0.001).
+    substeps : int
+        RK4 steps of the plant per sample (default 1).
+    reference : Reference or None
+        The study's reference (default the paper's); None (``reference = "plant"``): each
+        run's plant's own.
+    tail_start : float or None
+        Start of the tail window of the tail metrics, s (default None: T/2).
+    """
 
     T: float = float(declared(SIMULATION, "T", NumberKey).fixed_default())
     Ts: float = float(declared(SIMULATION, "Ts", NumberKey).fixed_default())
@@ -111,7 +126,21 @@ class SimulationConfig:
 
 @dataclass(frozen=True)
 class MetricsConfig:
-    """``[metrics]``: options passed to ``compute_metrics`` (None: its own default)."""
+    """``[metrics]``: options passed to ``compute_metrics`` (None: its own default).
+
+    Attributes
+    ----------
+    settle_band : float or None
+        Band of the settling time, rad (default None).
+    chatter_cutoff_hz : float or None
+        Cut-off above which the spectrum of u counts as chattering, Hz (default None).
+    track_band : float or None
+        A run tracks when it succeeds and max abs(e_i) ≤ track_band over the whole tail, rad
+        (default None).
+    learning : bool
+        Replay every run of a controller with an estimate probe for the learning metrics
+        (default False).
+    """
 
     settle_band: float | None = None
     chatter_cutoff_hz: float | None = None
@@ -123,7 +152,18 @@ class MetricsConfig:
 
 @dataclass(frozen=True)
 class OutputConfig:
-    """``[output]``: time-series decimation and what to store."""
+    """``[output]``: time-series decimation and what to store.
+
+    Attributes
+    ----------
+    store_every : int
+        Store every n-th sample of the time series (default 10; a parsed config's is at most
+        the samples of a run, T / Ts).
+    timeseries : bool
+        Store the time series at all (default True).
+    full_nominal : bool
+        Also store the nominal runs at full rate (default True).
+    """
 
     store_every: int = int(declared(OUTPUT, "store_every", NumberKey).fixed_default())
     timeseries: bool = declared(OUTPUT, "timeseries", BoolKey).default
@@ -132,7 +172,35 @@ class OutputConfig:
 
 @dataclass(frozen=True)
 class StudyConfig:
-    """A validated study config (see the module docstring)."""
+    """A validated study config (see the module docstring).
+
+    Attributes
+    ----------
+    file : str
+        The config's file name, as named in errors.
+    text : str
+        The config's text (its SHA-256 is :attr:`sha256`).
+    name : str
+        Name of the study (default: the file's stem).
+    description : str
+        One line describing the study.
+    seed : int
+        The study seed, from which every seed not given is derived.
+    controllers : tuple of ControllerEntry
+        The controllers, in config order (swept entries expanded in place).
+    simulation : SimulationConfig
+        ``[simulation]``.
+    metrics : MetricsConfig
+        ``[metrics]``.
+    axes : Axes or None
+        The full-factorial ``[axes]`` (None: the config has none).
+    scenarios : tuple of ExplicitScenario
+        The explicit ``[[scenarios]]``, then the ``[sampling]`` draws.
+    output : OutputConfig
+        ``[output]``.
+    report : ReportConfig
+        ``[report]``.
+    """
 
     file: str
     text: str
@@ -156,8 +224,16 @@ class StudyConfig:
 def config_kind(path: str | Path) -> str | None:
     """``"tune"`` for a tune config (it has a ``[tune]`` table), else ``"study"``.
 
-    None for a file that cannot be read as TOML (too large, not UTF-8, malformed): reading
-    it as a config says what is wrong with it.
+    Parameters
+    ----------
+    path : str or Path
+        A config file.
+
+    Returns
+    -------
+    str or None
+        ``"tune"`` or ``"study"``; None for a file that cannot be read as TOML (too large,
+        not UTF-8, malformed): reading it as a config says what is wrong with it.
     """
     try:
         if Path(path).stat().st_size > MAX_FILE_BYTES:
@@ -180,6 +256,11 @@ def bundled_configs(kind: str | None = "study") -> list[str]:
     kind : {"study", "tune"} or None
         Only the study configs (``afsmc-study run``'s, the default), only the tune configs
         (``afsmc-study tune``'s), or None for all of them.
+
+    Returns
+    -------
+    list of str
+        The names, sorted.
     """
     paths = sorted(CONFIG_DIR.glob("*.toml"), key=lambda path: path.stem)
     return [path.stem for path in paths if kind is None or config_kind(path) == kind]
@@ -194,6 +275,11 @@ def resolve_config(source: str | Path, kind: str | None = "study") -> Path:
         A file, or the name of a bundled config.
     kind : {"study", "tune"} or None
         The kind of config the caller reads (:func:`config_kind`); None accepts either.
+
+    Returns
+    -------
+    Path
+        ``source`` when it is a file, else the bundled config of that name.
 
     Raises
     ------
@@ -258,7 +344,24 @@ def load_config(source: str | Path, *, check_controllers: bool = True) -> StudyC
 def parse_config(
     text: str, *, file: str = "<config>", check_controllers: bool = True
 ) -> StudyConfig:
-    """Validate config ``text``; ``file`` is the name used in error messages."""
+    """Validate config ``text``; ``file`` is the name used in error messages.
+
+    Parameters
+    ----------
+    text : str
+        The TOML text of the config.
+    file : str, optional
+        The name used in error messages (default ``"<config>"``); its stem is the study's
+        name when ``[study]`` gives none.
+    check_controllers : bool, optional
+        Also check controller names against the registry and build each controller once
+        (default True).
+
+    Returns
+    -------
+    StudyConfig
+        The validated config.
+    """
     try:
         data = parse_toml(text, file)
     except tomllib.TOMLDecodeError as exc:
@@ -461,6 +564,17 @@ def check_learning_sensor(
 ) -> None:
     """Refuse ``[metrics] learning = true`` with an active sensor (delay, encoder, estimate):
     the learning replay feeds the controller the true state, not the sensor's reading.
+
+    Parameters
+    ----------
+    file : str
+        The config file the error names.
+    metrics : MetricsConfig
+        The study's ``[metrics]`` (nothing is checked unless ``learning``).
+    axes : Axes or None
+        The study's ``[axes]`` (None: none), whose sensors are checked.
+    scenarios : tuple of ExplicitScenario
+        The study's explicit scenarios, whose sensors are checked.
 
     Raises
     ------

@@ -94,6 +94,21 @@ def show(value: Any, limit: int = 120) -> str:
 class ConfigError(UsageError):
     """A study config is invalid; the message names the file, field, value and expectation.
 
+    The message is ``"<file>: <field>: <problem>, expected <expected>"``.
+
+    Parameters
+    ----------
+    file : str
+        Config file name.
+    field : str
+        Dotted path of the offending field (e.g. ``axes.mass.m1[2]``).
+    value : Any
+        The offending value.
+    expected : str
+        What the field should have held.
+    problem : str or None, optional
+        What is wrong, in words (default None: ``"got <value>"``, a short ``repr``).
+
     Attributes
     ----------
     file, field : str
@@ -117,7 +132,16 @@ class ConfigError(UsageError):
 
 @dataclass(frozen=True)
 class Where:
-    """Location of a value in a config: file name and dotted field path."""
+    """Location of a value in a config: file name and dotted field path.
+
+    Attributes
+    ----------
+    file : str
+        The config file name.
+    field : str
+        The dotted path of the field, e.g. ``axes.mass.m1[2]`` (empty: the top level, which
+        an error names ``(top level)``).
+    """
 
     file: str
     field: str
@@ -136,7 +160,21 @@ class Where:
 
 
 def did_you_mean(given: object, known: Iterable[str]) -> str:
-    """``"; did you mean 'controllers'?"`` for the known name closest to ``given``, or ``""``."""
+    """``"; did you mean 'controllers'?"`` for the known name closest to ``given``, or ``""``.
+
+    Parameters
+    ----------
+    given : object
+        The name written (compared as ``str(given)``).
+    known : iterable of str
+        The names allowed.
+
+    Returns
+    -------
+    str
+        The hint for the closest known name (:func:`difflib.get_close_matches`), or ``""``
+        when none is close.
+    """
     close = difflib.get_close_matches(str(given), list(known), n=1)
     return f"; did you mean {close[0]!r}?" if close else ""
 
@@ -144,7 +182,24 @@ def did_you_mean(given: object, known: Iterable[str]) -> str:
 def check_table(
     where: Where, value: Any, allowed: Iterable[str] | None, required: Iterable[str] = ()
 ) -> dict[str, Any]:
-    """A table (dict) whose keys are all in ``allowed`` (None: any) and include ``required``."""
+    """A table (dict) whose keys are all in ``allowed`` (None: any) and include ``required``.
+
+    Parameters
+    ----------
+    where : Where
+        The table's location (an unknown or missing key is named inside it).
+    value : Any
+        The value as read from TOML.
+    allowed : iterable of str or None
+        The keys allowed (None: any key).
+    required : iterable of str, optional
+        The keys that must be present (default: none).
+
+    Returns
+    -------
+    dict
+        ``value`` itself, checked.
+    """
     if not isinstance(value, dict):
         keys = "" if allowed is None else f" with keys among {', '.join(allowed)}"
         raise where.error(value, f"a table{keys}")
@@ -176,7 +231,28 @@ def check_number(
 ) -> float:
     """A real number (int or float, not bool), finite unless ``allow_inf``, within bounds.
 
-    ``exclusive`` excludes ``minimum`` itself, ``exclusive_max`` excludes ``maximum``.
+    Parameters
+    ----------
+    where : Where
+        The value's location (named in the error).
+    value : Any
+        The value as read from TOML.
+    minimum : float or None, optional
+        Lower bound (default None: none).
+    exclusive : bool, optional
+        True excludes ``minimum`` itself (default False).
+    maximum : float or None, optional
+        Upper bound (default None: none).
+    allow_inf : bool, optional
+        True accepts an infinite value within the bounds (default False); NaN is always
+        refused.
+    exclusive_max : bool, optional
+        True excludes ``maximum`` itself (default False).
+
+    Returns
+    -------
+    float
+        The value as a float.
     """
     rule = "a number"
     if minimum is not None:
@@ -201,7 +277,24 @@ def check_number(
 def check_int(
     where: Where, value: Any, *, minimum: int | None = None, maximum: int | None = None
 ) -> int:
-    """An integer (not bool) ≥ ``minimum`` and ≤ ``maximum``."""
+    """An integer (not bool) ≥ ``minimum`` and ≤ ``maximum``.
+
+    Parameters
+    ----------
+    where : Where
+        The value's location (named in the error).
+    value : Any
+        The value as read from TOML.
+    minimum : int or None, optional
+        Smallest value allowed (default None: no lower bound).
+    maximum : int or None, optional
+        Largest value allowed (default None: no upper bound).
+
+    Returns
+    -------
+    int
+        The value.
+    """
     rule = "an integer" + (f" ≥ {minimum}" if minimum is not None else "")
     if maximum is not None:
         rule += f" and ≤ {maximum:,}" if minimum is not None else f" ≤ {maximum:,}"
@@ -213,7 +306,20 @@ def check_int(
 
 
 def check_bool(where: Where, value: Any) -> bool:
-    """A boolean (true / false)."""
+    """A boolean (true / false).
+
+    Parameters
+    ----------
+    where : Where
+        The value's location (named in the error).
+    value : Any
+        The value as read from TOML.
+
+    Returns
+    -------
+    bool
+        The value.
+    """
     if not isinstance(value, bool):
         raise where.error(value, "true or false")
     return value
@@ -222,7 +328,24 @@ def check_bool(where: Where, value: Any) -> bool:
 def check_string(
     where: Where, value: Any, *, non_empty: bool = True, max_length: int = MAX_LABEL
 ) -> str:
-    """A string of at most ``max_length`` characters, non-empty by default."""
+    """A string of at most ``max_length`` characters, non-empty by default.
+
+    Parameters
+    ----------
+    where : Where
+        The value's location (named in the error).
+    value : Any
+        The value as read from TOML.
+    non_empty : bool, optional
+        True (default) refuses an empty or whitespace-only string.
+    max_length : int, optional
+        Most characters allowed (default :data:`MAX_LABEL`).
+
+    Returns
+    -------
+    str
+        The value, unchanged.
+    """
     rule = ("a non-empty string" if non_empty else "a string") + f" of ≤ {max_length:,} characters"
     if not isinstance(value, str) or (non_empty and not value.strip()):
         raise where.error(value, rule)
@@ -236,6 +359,19 @@ def check_label(where: Where, value: Any) -> str:
 
     A label with an even, non-zero number of unescaped ``$`` is mathtext (as matplotlib
     reads it) and must parse; otherwise it is drawn literally.
+
+    Parameters
+    ----------
+    where : Where
+        The value's location (named in the error).
+    value : Any
+        The value as read from TOML: a non-empty string of at most :data:`MAX_LABEL`
+        characters (:func:`check_string`).
+
+    Returns
+    -------
+    str
+        The label, unchanged.
     """
     label = check_string(where, value)
     if (label.count("$") - label.count(r"\$")) % 2 == 0 and "$" in label.replace(r"\$", ""):
@@ -254,7 +390,15 @@ def check_label(where: Where, value: Any) -> str:
 
 
 def check_unique(where: Where, values: Iterable[Any]) -> None:
-    """Every item of ``values`` differs from the earlier ones (the ``i``-th is ``where[i]``)."""
+    """Every item of ``values`` differs from the earlier ones (the ``i``-th is ``where[i]``).
+
+    Parameters
+    ----------
+    where : Where
+        The list's location; a repeated item is named as ``where.index(i)``.
+    values : iterable
+        The items (hashable), compared by equality.
+    """
     seen: dict[Any, int] = {}
     for i, item in enumerate(values):
         if item in seen:
@@ -265,7 +409,23 @@ def check_unique(where: Where, values: Iterable[Any]) -> None:
 
 
 def check_run_length(where: Where, T: float, Ts: float, substeps: int = 1) -> None:
-    """A run of duration ``T`` at sample period ``Ts`` is within the stated limits."""
+    """A run of duration ``T`` at sample period ``Ts`` is within the stated limits.
+
+    The limits are :data:`MAX_SAMPLES` samples (T / Ts) and :data:`MAX_RK4_STEPS` RK4 steps
+    (T / Ts × substeps) per run.
+
+    Parameters
+    ----------
+    where : Where
+        The location the error names (its value: ``Ts`` for too many samples, ``substeps``
+        for too many RK4 steps).
+    T : float
+        Duration of the run, s.
+    Ts : float
+        Sample period, s.
+    substeps : int, optional
+        RK4 steps per sample (default 1).
+    """
     samples = T / Ts
     if samples > MAX_SAMPLES:
         raise where.error(
@@ -282,6 +442,16 @@ def check_run_length(where: Where, T: float, Ts: float, substeps: int = 1) -> No
 
 def read_text_file(path: Path) -> str:
     """The text of a UTF-8 file of at most :data:`MAX_FILE_BYTES`.
+
+    Parameters
+    ----------
+    path : Path
+        The file (its name is the ``file`` of the errors).
+
+    Returns
+    -------
+    str
+        The file's text, decoded as UTF-8.
 
     Raises
     ------
@@ -325,6 +495,18 @@ def read_text_file(path: Path) -> str:
 def parse_toml(text: str, file: str) -> dict[str, Any]:
     """``tomllib.loads(text)``, a too deeply nested document as a :class:`ConfigError`.
 
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    file : str
+        The file name the error names.
+
+    Returns
+    -------
+    dict
+        The document's top-level table.
+
     Raises
     ------
     tomllib.TOMLDecodeError
@@ -341,7 +523,22 @@ def parse_toml(text: str, file: str) -> dict[str, Any]:
 
 
 def check_list(where: Where, value: Any, *, non_empty: bool = True) -> list[Any]:
-    """A list (TOML array), non-empty by default."""
+    """A list (TOML array), non-empty by default.
+
+    Parameters
+    ----------
+    where : Where
+        The value's location (named in the error).
+    value : Any
+        The value as read from TOML.
+    non_empty : bool, optional
+        True (default) refuses an empty list.
+
+    Returns
+    -------
+    list
+        ``value`` itself (its items are the caller's to check).
+    """
     if not isinstance(value, list):
         raise where.error(value, "a list" + (" with at least one item" if non_empty else ""))
     if non_empty and not value:
@@ -350,7 +547,25 @@ def check_list(where: Where, value: Any, *, non_empty: bool = True) -> list[Any]
 
 
 def check_pair(where: Where, value: Any, **bounds: Any) -> tuple[float, float]:
-    """Two numbers ``[a, b]``; a single number is used for both."""
+    """Two numbers ``[a, b]``; a single number is used for both.
+
+    Parameters
+    ----------
+    where : Where
+        The value's location (an item is named as ``where.index(i)``).
+    value : Any
+        The value as read from TOML: a number or a list of two numbers.
+    **bounds
+        Keyword arguments of :func:`check_number` (``minimum``, ``exclusive``, ``maximum``,
+        ``allow_inf``, ``exclusive_max``), applied to each number.
+
+    Returns
+    -------
+    first : float
+        ``a`` (or the single number).
+    second : float
+        ``b`` (or the single number again).
+    """
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         number = check_number(where, value, **bounds)
         return number, number
@@ -362,7 +577,26 @@ def check_pair(where: Where, value: Any, **bounds: Any) -> tuple[float, float]:
 
 
 def check_number_list(where: Where, value: Any, **bounds: Any) -> tuple[float, ...]:
-    """A non-empty list of numbers, or a table ``{start, stop, num}`` of evenly spaced ones."""
+    """A non-empty list of numbers, or a table ``{start, stop, num}`` of evenly spaced ones.
+
+    Parameters
+    ----------
+    where : Where
+        The value's location (an item or key is named inside it).
+    value : Any
+        The value as read from TOML: a list of numbers, or a table of ``start``, ``stop``
+        and ``num`` (an integer from 1 to :data:`MAX_AXIS_VALUES`).
+    **bounds
+        Keyword arguments of :func:`check_number` (``minimum``, ``exclusive``, ``maximum``,
+        ``allow_inf``, ``exclusive_max``), applied to each number of a list, or to ``start``
+        and ``stop`` of a table.
+
+    Returns
+    -------
+    tuple of float
+        The numbers; for a table, ``num`` evenly spaced values from ``start`` to ``stop``
+        inclusive, each rounded to 12 decimals (``(start,)`` for ``num = 1``).
+    """
     if isinstance(value, dict):
         table = check_table(where, value, ("start", "stop", "num"), ("start", "stop", "num"))
         start = check_number(where.key("start"), table["start"], **bounds)

@@ -172,7 +172,36 @@ def pair_columns(columns: Iterable[str]) -> list[str]:
 
 @dataclass(frozen=True)
 class Scenario:
-    """Everything about a run except the controller."""
+    """Everything about a run except the controller.
+
+    Attributes
+    ----------
+    source : str
+        Where it comes from: ``"axes"`` (the full factorial) or an explicit scenario's label
+        (the ``scenario`` column).
+    disturbance : DisturbanceEntry
+        The torque disturbance.
+    mass : MassEntry
+        Factors on the true plant's nominal parameters.
+    q0 : tuple of (float, float)
+        Initial angles (q1, q2), rad (the rates start at 0).
+    noise : NoiseEntry
+        Measurement noise.
+    u_max : float
+        Actuator saturation, the plant's input unit (``inf``: none).
+    Ts : float
+        Controller sample period, s.
+    plant : str
+        The true plant, a registered name (default ``"paper"``).
+    track_limit : float
+        Carriage track half-length, m (default ``inf``: an endless track).
+    friction : Friction
+        Friction (default: none).
+    actuator : Actuator
+        The actuator (default: the ideal one).
+    sensor : Sensor
+        The sensor (default: the ideal one).
+    """
 
     source: str
     disturbance: DisturbanceEntry
@@ -192,8 +221,37 @@ class Scenario:
 class RunSpec:
     """One run of a study: plain, picklable data (no compiled objects).
 
-    ``store_every`` is the time-series decimation (1: every sample, 0: no time series).
-    ``param_keys`` are the numeric controller parameters that get a column in the table.
+    Attributes
+    ----------
+    index : int
+        Position of the run in spec order (0, 1, …).
+    run_id : str
+        The first 16 hex digits of the SHA-256 of the run's canonical JSON spec.
+    controller : ControllerEntry
+        The controller.
+    scenario : Scenario
+        The scenario.
+    T : float
+        Duration of the run, s.
+    substeps : int
+        RK4 steps per sample: the study's, scaled to the scenario's Ts
+        (max(1, round(substeps × Ts / base Ts))).
+    reference : Reference
+        The reference (:func:`run_reference`).
+    tail_start : float or None
+        Start of the tail window of the tail metrics, s (None: the metrics' default).
+    metrics : MetricsConfig
+        Options of the metrics.
+    store_every : int
+        The time-series decimation (1: every sample, 0: no time series).
+    nominal : bool
+        True for a nominal scenario (stored at full rate with ``[output] full_nominal``).
+    param_keys : tuple of str
+        The numeric controller parameters that get a ``param_<key>`` column in the table
+        (default: none).
+    factor_keys : tuple of str
+        The plant parameters besides m0, m1 and l that the study scales, a ``<key>_factor``
+        column each (:func:`factor_names`; default: none).
     """
 
     index: int
@@ -385,10 +443,24 @@ def _factorial(config: StudyConfig) -> list[Scenario]:
 def expand_runs(config: StudyConfig) -> list[RunSpec]:
     """The study's runs in spec order (see the module docstring).
 
+    Parameters
+    ----------
+    config : StudyConfig
+        The validated config.
+
+    Returns
+    -------
+    list of RunSpec
+        One per (controller, scenario), in spec order (``index`` is the position).
+
     Raises
     ------
     ConfigError
-        If two runs would be identical (an explicit scenario repeating a factorial one).
+        If two runs would be identical (an explicit scenario repeating a factorial one), or a
+        scenario does not fit its plant (a factor on a parameter it lacks, a track limit or
+        carriage friction without a carriage, an encoder or a rate estimate without one rate
+        per angle, the learning metrics with an active sensor, a controller that does not
+        serve the plant's family).
     """
     factorial = _factorial(config)
     explicit = [
@@ -476,14 +548,38 @@ def expand_runs(config: StudyConfig) -> list[RunSpec]:
 
 def factor_names(config: StudyConfig) -> tuple[str, ...]:
     """The plant parameters a study scales besides m0, m1 and l (sorted): each is a
-    ``<name>_factor`` column of its table, after :data:`SCENARIO_COLUMNS`."""
+    ``<name>_factor`` column of its table, after :data:`SCENARIO_COLUMNS`.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The validated config (its ``[axes]`` mass entries and its explicit scenarios').
+
+    Returns
+    -------
+    tuple of str
+        The parameter names, sorted (empty when the study scales only m0, m1 and l).
+    """
     masses = list(config.axes.mass if config.axes is not None else ())
     masses += [s.mass for s in config.scenarios]
     return tuple(sorted({name for mass in masses for name, _ in mass.other}))
 
 
 def run_reference(config: StudyConfig, scenario: Scenario) -> Reference:
-    """The reference of a run: the study's, or its plant's when the study says ``"plant"``."""
+    """The reference of a run: the study's, or its plant's when the study says ``"plant"``.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study (its ``[simulation] reference``).
+    scenario : Scenario
+        The run's scenario (its plant).
+
+    Returns
+    -------
+    Reference
+        The reference the run tracks.
+    """
     if config.simulation.reference is not None:
         return config.simulation.reference
     return plant_reference(get_plant(scenario.plant))
@@ -570,7 +666,19 @@ def _check_plants(config: StudyConfig, scenarios: list[Scenario]) -> None:
 
 
 def count_runs(config: StudyConfig) -> int:
-    """Number of runs of ``config``, counted without expanding the matrix."""
+    """Number of runs of ``config``, counted without expanding the matrix.
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The validated config.
+
+    Returns
+    -------
+    int
+        The controllers × (the factorial scenarios + the explicit scenarios every controller
+        runs), plus the controllers listed by each explicit scenario that names some.
+    """
     factorial = 0
     if config.axes is not None:
         factorial = math.prod(len(getattr(config.axes, f.name)) for f in fields(config.axes))

@@ -106,7 +106,19 @@ _FINGERPRINT_FREE = ("trials_per_dimension", "seeds")
 
 @dataclass(frozen=True)
 class SearchDimension:
-    """One tuned parameter: a float in [low, high], sampled on a log scale if ``log``."""
+    """One tuned parameter: a float in [low, high], sampled on a log scale if ``log``.
+
+    Attributes
+    ----------
+    name : str
+        The controller parameter.
+    low : float
+        Lower end of the range (> 0 on a log scale).
+    high : float
+        Upper end of the range (> low).
+    log : bool
+        Sample on a log scale (default False).
+    """
 
     name: str
     low: float
@@ -121,7 +133,15 @@ class SearchDimension:
 
 @dataclass(frozen=True)
 class TunedController:
-    """A controller of the tune config: its study entry and its search space."""
+    """A controller of the tune config: its study entry and its search space.
+
+    Attributes
+    ----------
+    entry : ControllerEntry
+        Its study entry: label, registered name and fixed params.
+    space : tuple of SearchDimension
+        The searched parameters, in the order of its ``space`` table.
+    """
 
     entry: ControllerEntry
     space: tuple[SearchDimension, ...]
@@ -134,6 +154,37 @@ class TuneConfig:
     The fingerprint hashes everything but ``trials_per_dimension`` and ``seeds`` (so a budget
     can be extended, or a seed added, on resume: every (controller, seed) is its own study)
     and includes the base study config's SHA-256.
+
+    Attributes
+    ----------
+    file : str
+        The config's file name, as named in errors.
+    text : str
+        The config's text (its SHA-256 is :attr:`sha256`).
+    name : str
+        Name of the tuning (default: the file's stem).
+    base : StudyConfig
+        The base study config, its ``[simulation]`` T and tail_start overridden by
+        ``[tune]``'s and no time series stored.
+    seeds : tuple of int
+        The tuning seeds.
+    trials_per_dimension : int
+        Trials per searched parameter (default 16).
+    population : int
+        NSGA-II population size (default 8).
+    budget_controller : str
+        The label whose paper-gain validation TV(u) is the effort cap of the chosen point
+        (default: the first controller's).
+    train : Axes
+        The scenarios the optimiser minimises on.
+    validation : Axes
+        The scenarios the rule that picks one point per controller reads.
+    test : Axes
+        The scenarios evaluated and reported, never used to choose.
+    controllers : tuple of TunedController
+        The tuned controllers, in config order.
+    fingerprint : str
+        SHA-256 (hex) of the content, as above.
     """
 
     file: str
@@ -312,7 +363,18 @@ def scenario_set(base: StudyConfig, entry: ControllerEntry, axes: Axes) -> list[
 
 
 def describe_scenario(scenario: Scenario) -> str:
-    """A scenario in words: disturbance, masses, initial angles and any non-default setting."""
+    """A scenario in words: disturbance, masses, initial angles and any non-default setting.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+
+    Returns
+    -------
+    str
+        Its settings, comma-separated, ending with its Ts and plant.
+    """
     mass = scenario.mass
     parts = [
         f"disturbance {scenario.disturbance.label!r}",

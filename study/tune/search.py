@@ -133,7 +133,22 @@ def _optuna() -> ModuleType:
 
 
 def study_name(config: TuneConfig, controller: TunedController, seed: int) -> str:
-    """The Optuna study of (``controller``, ``seed``): ``<label>-s<seed>-<fingerprint[:12]>``."""
+    """The Optuna study of (``controller``, ``seed``): ``<label>-s<seed>-<fingerprint[:12]>``.
+
+    Parameters
+    ----------
+    config : TuneConfig
+        The tune config (its fingerprint).
+    controller : TunedController
+        The controller (its label).
+    seed : int
+        The tuning seed.
+
+    Returns
+    -------
+    str
+        The study's name in ``tune.db``.
+    """
     return f"{controller.entry.label}-s{seed}-{config.fingerprint[:12]}"
 
 

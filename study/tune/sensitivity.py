@@ -30,12 +30,22 @@ class DimensionEffect:
 
     Attributes
     ----------
-    controller, dimension : str
-        The controller's label and the parameter.
-    low, high : float
-        The ends of the range.
-    rms_low, rms_high, tv_low, tv_high : float
-        Mean training tail RMS (rad) and TV(u) (N) at each end.
+    controller : str
+        The controller's label.
+    dimension : str
+        The parameter.
+    low : float
+        The lower end of the range.
+    high : float
+        The upper end of the range.
+    rms_low : float
+        Mean training tail RMS at the lower end, rad.
+    rms_high : float
+        Mean training tail RMS at the upper end, rad.
+    tv_low : float
+        Mean training TV(u) at the lower end, N.
+    tv_high : float
+        Mean training TV(u) at the upper end, N.
     """
 
     controller: str

@@ -48,6 +48,16 @@ _FIX = (
 def read_tune_meta(folder: str | Path) -> dict[str, Any] | None:
     """The folder's ``tune.json`` (None: it has none).
 
+    Parameters
+    ----------
+    folder : str or Path
+        A tune folder.
+
+    Returns
+    -------
+    dict or None
+        The JSON object of its ``tune.json``; None when the folder has none.
+
     Raises
     ------
     DamagedTableError
@@ -74,7 +84,15 @@ def read_tune_meta(folder: str | Path) -> dict[str, Any] | None:
 
 
 def write_tune_meta(folder: str | Path, meta: Mapping[str, Any]) -> None:
-    """Write the folder's ``tune.json`` atomically (the folder must exist)."""
+    """Write the folder's ``tune.json`` atomically (the folder must exist).
+
+    Parameters
+    ----------
+    folder : str or Path
+        The tune folder.
+    meta : Mapping
+        The content, JSON-serialisable (written indented, replacing the file).
+    """
     from study.store.folder import write_bytes_atomic  # the store imports the recorded tables
 
     text = json.dumps(dict(meta), indent=2)

@@ -146,6 +146,17 @@ def write_tuned(summary: pd.DataFrame, path: Path, config: TuneConfig) -> None:
 def read_tuned(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
     """Read a ``tuned.toml``: label → (registered name, params).
 
+    Parameters
+    ----------
+    path : str or Path
+        The tuned file.
+
+    Returns
+    -------
+    dict
+        Each ``[controllers."<label>"]`` label → (its registered ``name``, its ``params`` as
+        parameter → float).
+
     Raises
     ------
     ConfigError
@@ -186,6 +197,20 @@ def read_tuned(path: str | Path) -> dict[str, tuple[str, dict[str, float]]]:
 
 def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
     """``config`` with the parameters of the tuned file ``path`` merged in (module docstring).
+
+    Parameters
+    ----------
+    config : StudyConfig
+        The study config.
+    path : str or Path
+        The tuned file (``tuned.toml``).
+
+    Returns
+    -------
+    StudyConfig
+        ``config`` with each matched entry's params merged and ``" [tuned]"`` appended to its
+        label (the report's reference relabelled with it), and the tuned file's text appended
+        to the config text as comments.
 
     Raises
     ------
