@@ -124,10 +124,22 @@ def locked_folders(folders: Iterable[Path]) -> Iterator[list[FolderLock]]:
     A folder this created that holds nothing but its lock when the block ends is removed
     again, so a command refused later (a bad config) leaves nothing behind.
 
+    Parameters
+    ----------
+    folders : iterable of Path
+        The results folders to lock, in order (a missing one is created).
+
+    Yields
+    ------
+    list of FolderLock
+        The locks held, one per folder, released when the block ends.
+
     Raises
     ------
     FolderInUseError
         If another process holds one of the locks (those already taken are released).
+    UsageError
+        If a path is a file, or a folder cannot be created.
     """
     locks: list[FolderLock] = []
     created: list[Path] = []
