@@ -78,7 +78,11 @@ class ParameterTypeError(ParameterError, TypeError):
 
 
 def is_number(value: Any) -> bool:
-    """True for an int or a float, not a bool.
+    """True for a real number scalar: an int, a float or a numpy integer or floating scalar,
+    not a bool (Python's or numpy's).
+
+    The numbers :func:`checked_number` accepts, so every field checked with either accepts the
+    same values (``numpy.int64(50)`` as well as ``numpy.float64(50)`` and ``50``).
 
     Parameters
     ----------
@@ -88,10 +92,12 @@ def is_number(value: Any) -> bool:
     Returns
     -------
     bool
-        Whether ``value`` is an instance of :class:`int` or :class:`float` (a subclass such as
-        ``numpy.float64`` included) and not a :class:`bool`.
+        Whether ``value`` is an instance of :class:`int`, :class:`float`, ``numpy.integer`` or
+        ``numpy.floating`` and not a :class:`bool` or ``numpy.bool_``.
     """
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
 
 
 def checked_array(
@@ -173,7 +179,7 @@ def checked_number(
         If ``value`` is not a finite number within the bound (bools are refused).
     """
     rule = f"{'>' if strict else '≥'} {minimum:g}"
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+    if not is_number(value):
         raise ParameterError(owner, name, value, f"a number {rule}")
     if not (math.isfinite(value) and (value > minimum if strict else value >= minimum)):
         raise ParameterError(owner, name, value, f"a finite number {rule}")

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from afsmc.signals import disturbances
 from afsmc.signals.disturbances import Disturbance
 from afsmc.signals.random_signals import counter_normal
 from afsmc.signals.reference import PAPER_REFERENCE, SinusoidalReference
@@ -84,6 +85,34 @@ def test_counter_noise_is_standard_normal_and_a_pure_function():
 def test_bad_disturbances_are_named(spec, field):
     with pytest.raises(ValueError, match=f"disturbance.{field}"):
         Disturbance(**spec)
+
+
+@pytest.mark.parametrize("field", ["t_on", "width", "frequency", "phase", "cutoff"])
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf, "1", True])
+def test_every_float_parameter_of_a_disturbance_must_be_finite(field, value):
+    """phase was never checked: ``phase=nan`` gave d(t) = (nan, nan)."""
+    with pytest.raises(ValueError, match=f"disturbance.{field}: got .*, expected a finite number"):
+        Disturbance(**{"kind": "sinusoid", "amplitude": 1.0, "frequency": 1.0, field: value})
+
+
+def test_a_negative_or_numpy_phase_is_a_phase():
+    d = Disturbance(kind="sinusoid", amplitude=1.0, frequency=0.25, phase=np.float64(-math.pi))
+    np.testing.assert_allclose(d(1.0), (-1.0, -1.0), atol=1e-15)
+
+
+def test_noise_frequencies_are_drawn_from_zero_to_cutoff_as_documented():
+    """The module table says f_k ~ U[0, cutoff), φ ~ U[0, 2π); the stored draws must not move."""
+    d = Disturbance(kind="noise", amplitude=0.1, cutoff=5.0, seed=11, components=4)
+    packed = d.as_array()
+    header = packed.size - 3 * 4
+    freqs, phases = packed[header : header + 4], packed[header + 4 :]
+    rng = np.random.Generator(np.random.PCG64(11))
+    np.testing.assert_array_equal(freqs, rng.uniform(0.0, 5.0, 4))
+    np.testing.assert_array_equal(phases, rng.uniform(0.0, 2.0 * math.pi, (2, 4)).ravel())
+    assert np.all((freqs >= 0) & (freqs < 5.0))
+    assert np.all((phases >= 0) & (phases < 2.0 * math.pi))
+    assert "U[0, cutoff)" in disturbances.__doc__
+    assert "U(0, cutoff]" not in disturbances.__doc__
 
 
 def test_unknown_disturbance_key_is_named():

@@ -13,9 +13,9 @@ sinusoid   a_i sin(2π f t + φ)                                                
                                                                                frequency, phase
 impulse    a_i for t_on ≤ t < t_on + width (a rectangular pulse of area a w)   amplitude, t_on,
                                                                                width
-noise      Σ_k (a_i √(2/M)) sin(2π f_k t + φ_ik), f_k ~ U(0, cutoff], φ ~ U    amplitude (RMS),
-           (band-limited, RMS a_i; f and φ drawn from the seed)                cutoff, seed,
-                                                                               components
+noise      Σ_k (a_i √(2/M)) sin(2π f_k t + φ_ik), f_k ~ U[0, cutoff),          amplitude (RMS),
+           φ_ik ~ U[0, 2π) (band-limited, RMS a_i; f and φ drawn from the      cutoff, seed,
+           seed)                                                               components
 =========  ==================================================================  ==============
 """
 
@@ -30,7 +30,7 @@ import numba
 import numpy as np
 
 from afsmc.layout import ParameterLayout
-from afsmc.validation import FieldError
+from afsmc.validation import FieldError, is_number
 
 __all__ = [
     "DISTURBANCE_KINDS",
@@ -132,15 +132,15 @@ class Disturbance:
         a = (a1, a2), N·m, finite; one number applies to both angles (default 0). For noise,
         the RMS of each component.
     t_on : float
-        Onset t_on ≥ 0 of a step or an impulse, s (default 0).
+        Onset t_on ≥ 0 of a step or an impulse, s, finite (default 0).
     width : float
-        Duration ≥ 0 of an impulse, s, > 0 for an impulse (default 0).
+        Duration ≥ 0 of an impulse, s, finite, > 0 for an impulse (default 0).
     frequency : float
-        f ≥ 0 of a sinusoid, Hz, > 0 for a sinusoid (default 0).
+        f ≥ 0 of a sinusoid, Hz, finite, > 0 for a sinusoid (default 0).
     phase : float
-        φ of a sinusoid, rad (default 0).
+        φ of a sinusoid, rad, finite (default 0).
     cutoff : float
-        Band limit ≥ 0 of noise, Hz, > 0 for noise (default 0): the frequencies are drawn
+        Band limit ≥ 0 of noise, Hz, finite, > 0 for noise (default 0): the frequencies are drawn
         from [0, cutoff).
     seed : int
         Seed ≥ 0 of the noise's frequencies and phases (default 0; read for noise only).
@@ -189,10 +189,10 @@ class Disturbance:
         object.__setattr__(self, "amplitude", (float(amp[0]), float(amp[1])))
         for name in ("t_on", "width", "frequency", "cutoff"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not (
-                isinstance(value, (int, float)) and math.isfinite(value) and value >= 0
-            ):
-                raise DisturbanceError(name, value, "a number ≥ 0")
+            if not (is_number(value) and math.isfinite(value) and value >= 0):
+                raise DisturbanceError(name, value, "a finite number ≥ 0")
+        if not (is_number(self.phase) and math.isfinite(self.phase)):
+            raise DisturbanceError("phase", self.phase, "a finite number (rad)")
         if self.kind == "impulse" and not self.width > 0:
             raise DisturbanceError("width", self.width, "> 0 for an impulse")
         if self.kind == "sinusoid" and not self.frequency > 0:
