@@ -159,6 +159,28 @@ def load_failures() -> dict[str, str]:
     return {name: source.failure() for name, source in _sources().items() if source.load() is None}
 
 
+def _source(name: object) -> _Source:
+    """The source registered as ``name``; else a :class:`KeyError` listing the known names (and
+    the closest, for a str; for anything else, that a name is a str)."""
+    sources = _sources()
+    if isinstance(name, str) and name in sources:  # the type first: a list is unhashable
+        return sources[name]
+    known = sorted(sources)
+    hint = (
+        ", ".join(known)
+        if known
+        else f"none: no entry point in the group {GROUP!r} (is afsmc-study installed?)"
+    )
+    if not isinstance(name, str):
+        raise KeyError(
+            f"controller: got {name!r} (a {type(name).__name__}), expected a controller name "
+            f"(a str), one of {hint}"
+        )
+    close = difflib.get_close_matches(name, known, n=1)
+    hint += f"; did you mean {close[0]!r}?" if close else ""
+    raise KeyError(f"controller: unknown name {name!r}, expected one of {hint}")
+
+
 def resolve_controller(name: str) -> Factory:
     """The factory registered as ``name``.
 
@@ -179,19 +201,10 @@ def resolve_controller(name: str) -> Factory:
         If ``name`` is registered but its factory fails to load (the message names the entry
         point, its distribution and the error).
     KeyError
-        If no controller of that name is registered (the message lists the known ones).
+        If no controller of that name is registered, a name that is not a str included (the
+        message lists the known ones).
     """
-    source = _sources().get(name)
-    if source is None:
-        known = sorted(_sources())
-        hint = (
-            ", ".join(known)
-            if known
-            else f"none: no entry point in the group {GROUP!r} (is afsmc-study installed?)"
-        )
-        close = difflib.get_close_matches(str(name), known, n=1)
-        hint += f"; did you mean {close[0]!r}?" if close else ""
-        raise KeyError(f"controller: unknown name {name!r}, expected one of {hint}")
+    source = _source(name)
     factory = source.load()
     if factory is None:
         raise ControllerLoadError(source.failure())
@@ -302,11 +315,9 @@ def controller_origin(name: str) -> tuple[str, str]:
     Raises
     ------
     KeyError
-        If ``name`` is not registered.
+        If ``name`` is not registered (or not a str).
     """
-    source = _sources().get(name)
-    if source is None:
-        raise KeyError(f"controller: unknown name {name!r}")
+    source = _source(name)
     return source.distribution, source.version
 
 

@@ -1,5 +1,5 @@
 """``afsmc-study bench [--repeats N] [--batch N] [--jobs N] [--pc-T SECONDS]
-[--pc-continuous-T SECONDS] [--parts]``.
+[--pc-continuous-T SECONDS] [--overhead-runs N] [--parts]``.
 
 Speed figures of the study engine, side by side with python-control, printed by
 :func:`study.bench.suite.print_bench` (each figure is described in :mod:`study.bench.suite`).
@@ -67,9 +67,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Check the arguments, print the four speed figures; 0.
+    """Check the arguments, print the speed figures; 0.
 
-    The figures are :func:`study.bench.suite.print_bench`'s.
+    The figures are :func:`study.bench.suite.print_bench`'s, each described in
+    :mod:`study.bench.suite` (with ``--parts``, the per-part breakdown too).
 
     Parameters
     ----------

@@ -2,9 +2,8 @@
 [--replace] [--max-runs N]``: a study, or the main job, and its report.
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
-Without CONFIG the command is the main job: it runs ``default`` into ``results/default`` and
-its companions ``roa``, ``ablation``, ``realism``, ``montecarlo``, ``frontier``, ``learning`` and
-``learning-paper`` (each into
+Without CONFIG the command is the main job: it runs ``default`` into ``results/default``, then
+each of its companions, the configs :data:`COMPANIONS` names, in that order (each into
 ``results/<name>``; the default study's manifest links them, and ``results/tune`` when it
 holds tuning results), then builds the report of them all
 (:func:`reports.assemble.report.build_report`, which reads the linked folders) and prints its
@@ -137,7 +136,8 @@ def _report_path(built: Any) -> str:
 
 
 def execute(args: argparse.Namespace) -> int:
-    """Run the study (or the main job's five) and build the report; return the exit code.
+    """Run the study (or the main job's: ``default`` and :data:`COMPANIONS`) and build the
+    report; return the exit code.
 
     Parameters
     ----------

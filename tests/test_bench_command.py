@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 import re
 
 import pytest
 
+from afsmc_study import bench
 from afsmc_study.main import main
 
 
@@ -104,3 +106,17 @@ def test_the_overhead_study_has_at_least_the_runs_asked_for_all_distinct() -> No
     assert figures.executed == sum(figures.executed_passes) / 2
     # a rows chunk and a series pack per chunk (and 5 files besides), not two files per run
     assert 7 <= figures.files < 2 * figures.runs
+
+
+def test_the_usage_line_names_every_option_and_execute_counts_no_figures() -> None:
+    """The usage line omitted ``--overhead-runs``; ``execute`` said "the four speed figures"
+    while :func:`study.bench.suite.print_bench` prints (a)–(e) and (d')."""
+    parser = argparse.ArgumentParser()
+    bench.configure(parser)
+    options = [a.option_strings[-1] for a in parser._actions if "-h" not in a.option_strings]
+    assert bench.__doc__ is not None
+    usage = bench.__doc__.split("\n\n", 1)[0]
+    missing = [option for option in options if f"[{option}" not in usage]
+    assert missing == [], f"the usage line omits {missing}"
+    assert bench.execute.__doc__ is not None
+    assert not re.search(r"\b(three|four|five|six) speed figures", bench.execute.__doc__)

@@ -295,3 +295,29 @@ def test_the_friction_finding_names_whom_friction_hurts_or_helps(monkeypatch) ->
     assert "better for helped 0.5×" in text
     assert "no change shown (an interval reaching within ±1 % of 1) for barely, wide" in text
     assert "b = (2, 0.6) N·m s/rad, c = (5, 2) N·m, w = 0.01 rad/s" in text
+
+
+def test_the_columns_are_the_label_and_every_packed_number() -> None:
+    """``columns()`` said "its label and its five numbers" and returns seven."""
+    friction = Friction((2.0, 0.6), (5.0, 2.0), 0.02, carriage_viscous=3.0, carriage_coulomb=1.0)
+    columns = friction.columns()
+    assert next(iter(columns)) == "friction"
+    assert list(columns.values())[1:] == list(friction.as_array())
+    assert friction.columns.__doc__ is not None
+    assert "five" not in friction.columns.__doc__
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "active"),
+    [
+        ({}, False),
+        ({"viscous": 1.0}, True),
+        ({"coulomb": (0.0, 1.0)}, True),
+        ({"carriage_viscous": 1.0}, True),
+        ({"carriage_coulomb": 1.0}, True),
+        ({"width": 0.5}, False),
+    ],
+)
+def test_friction_is_none_only_with_every_coefficient_zero(kwargs: dict, active: bool) -> None:
+    """The module docstring: every coefficient zero, the joints' and the carriage's, is none."""
+    assert Friction(**kwargs).active is active

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numba
 import numpy as np
@@ -11,18 +12,19 @@ import pytest
 
 from afsmc.plants import registry
 from afsmc.plants.arm import ARM, arm_derivative
-from afsmc.plants.checks import check_plant
+from afsmc.plants.checks import check_plant, check_plant_reference_within_bounds
 from afsmc.plants.contract import DERIVATIVE_SIGNATURE, Plant, StateVariable
 from afsmc.plants.pendulum import PAPER_PLANT
 from afsmc.plants.registry import (
     PlantLoadError,
     available_plants,
     get_plant,
+    plant_module,
     register_plant,
     unregister_plant,
 )
 from afsmc.registry import make_controller
-from study.sim.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, resolve_plant, simulate
 
 
 def test_the_built_in_plants_are_registered_through_the_entry_point_group():
@@ -35,6 +37,17 @@ def test_the_built_in_plants_are_registered_through_the_entry_point_group():
 def test_an_unknown_plant_is_named_with_the_closest_known_one():
     with pytest.raises(KeyError, match=r"unknown plant 'amr'.*did you mean 'arm'"):
         get_plant("amr")
+
+
+@pytest.mark.parametrize("name", [["x"], {"arm": 1}, 3, None])
+def test_a_plant_name_that_is_not_a_str_is_the_documented_key_error(name):
+    """A list used to reach the dict look-up first: ``TypeError: unhashable type``."""
+    expected = rf"plant: got {re.escape(repr(name))} \(a {type(name).__name__}\), "
+    expected += r"expected a plant name \(a str\), one of: .*arm.*paper"
+    with pytest.raises(KeyError, match=expected):
+        get_plant(name)
+    with pytest.raises(KeyError, match=expected):
+        plant_module(name)
 
 
 @pytest.mark.parametrize("name", ["paper", "rigid", "arm"])
@@ -109,6 +122,19 @@ def test_check_plant_catches_a_reference_outside_the_bounds_and_an_ignored_param
         check_plant(_with(ARM, reference=far))
 
 
+def test_the_reference_check_holds_x0_to_the_bounds_and_not_to_the_fuzzy_ranges():
+    """Its docstring said x0 stays inside "the bounds and the fuzzy ranges"; only the bounds
+    are checked (the reference is held to both)."""
+    hi = ARM.fuzzy_ranges[0][1]
+    outside_ranges = (hi + 0.5, 0.0, 0.0, 0.0)
+    assert outside_ranges[0] < ARM.upper[0]
+    check_plant_reference_within_bounds(_with(ARM, x0=outside_ranges))
+    with pytest.raises(AssertionError, match="is outside the bounds"):
+        check_plant_reference_within_bounds(_with(ARM, x0=(ARM.upper[0] + 0.1, 0.0, 0.0, 0.0)))
+    doc = " ".join((check_plant_reference_within_bounds.__doc__ or "").split())
+    assert "x0 inside the bounds (the fuzzy ranges are not required of x0)" in doc
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
@@ -161,6 +187,19 @@ def test_an_entry_point_that_is_not_a_plant_or_fails_is_named():
     with pytest.raises(PlantLoadError, match="declares the name 'arm'"):
         registry._load("x", _EntryPoint(ARM))
     assert registry._load("arm", _EntryPoint(lambda: ARM)) is ARM
+
+
+def test_the_simulator_passes_a_plant_that_fails_to_load_through(monkeypatch):
+    """``resolve_plant`` turns an unknown name into a ValueError but lets a PlantLoadError
+    through, which its Raises section now says."""
+    broken = {**registry._discovered(), "broken": _EntryPoint(ImportError("gone"))}
+    monkeypatch.setattr(registry, "_entry_points", broken)
+    with pytest.raises(PlantLoadError, match=r"plant 'broken' .*failed to load: ImportError: gone"):
+        resolve_plant("broken")
+    with pytest.raises(ValueError, match=r"simulate\.plant_model: unknown plant 'brokn'"):
+        resolve_plant("brokn")
+    raises = (resolve_plant.__doc__ or "").split("Raises\n    ------\n", 1)[1]
+    assert "\n    PlantLoadError\n" in raises
 
 
 @pytest.mark.parametrize("plant", [ARM, PAPER_PLANT], ids=lambda p: p.name)

@@ -63,6 +63,18 @@ def test_unknown_name_lists_the_known_ones() -> None:
         registry.make_controller("sta_smc")
 
 
+@pytest.mark.parametrize("name", [["lqr"], {"lqr": 1}, 3, None])
+def test_a_name_that_is_not_a_str_is_the_documented_key_error(name: object) -> None:
+    """A list used to reach the dict look-up first: ``TypeError: unhashable type``."""
+    expected = rf"controller: got {re.escape(repr(name))} \(a {type(name).__name__}\), "
+    expected += r"expected a controller name \(a str\), one of afsmc, afsmc-cl"
+    for look_up in (registry.resolve_controller, registry.make_controller):
+        with pytest.raises(KeyError, match=expected):
+            look_up(name)  # type: ignore[arg-type]
+    with pytest.raises(KeyError, match=expected):
+        registry.controller_origin(name)  # type: ignore[arg-type]
+
+
 def test_runtime_registration(request: pytest.FixtureRequest) -> None:
     request.addfinalizer(lambda: registry.unregister_controller("afsmc-copy"))
     registry.register_controller("afsmc-copy", make_afsmc)

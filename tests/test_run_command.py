@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -130,3 +131,15 @@ def test_matrix_size_limit(
     assert recorded == []  # refused before anything ran
     assert main(["run", "smoke", "--max-runs", "90", "--no-report"]) == 0
     assert main(["run", "smoke", "--max-runs", "0"]) == 2
+
+
+def test_the_docs_of_the_main_job_refer_to_companions_rather_than_count_them() -> None:
+    """The module docstring listed seven companions and ``execute`` said "the main job's five"
+    while COMPANIONS held nine: the text names the tuple, so it cannot go stale."""
+    counts = r"\b(two|three|four|five|six|seven|eight|nine|ten|eleven|twelve)\b"
+    for doc in (run_command.__doc__, run_command.execute.__doc__):
+        assert doc is not None
+        assert ":data:`COMPANIONS`" in doc
+        assert not re.search(counts, doc), re.search(counts, doc)
+    listed = [name for name in run_command.COMPANIONS if f"``{name}``" in run_command.__doc__]
+    assert listed == [], f"the module docstring lists {listed} by hand"

@@ -19,9 +19,9 @@ the simulator adds it to u (the force the carriage and pendulum feel is u + F_f)
 
 The joint friction is a generalised force in the disturbance channel of the plant contract,
 q̈ = f(x) + G(x) u + H(q)⁻¹ (d + τ_f), evaluated by the simulator from the TRUE state at every
-RK4 stage (physics, not the measurement). A :class:`Friction` with both coefficients zero is
-no friction (:attr:`Friction.active` is False): the simulator then runs its frictionless
-arithmetic unchanged.
+RK4 stage (physics, not the measurement). A :class:`Friction` with every coefficient zero, the
+joints' (viscous and Coulomb) and the carriage's, is no friction (:attr:`Friction.active` is
+False): the simulator then runs its frictionless arithmetic unchanged.
 """
 
 from __future__ import annotations
@@ -192,7 +192,8 @@ class Friction:
         )
 
     def columns(self) -> dict[str, Any]:
-        """The metrics-table columns of this friction: its label and its five numbers."""
+        """The metrics-table columns of this friction: its label and every number of
+        :meth:`as_array` (the joints' coefficients per coordinate, the width, the carriage's)."""
         return {
             "friction": self.label,
             "viscous1": self.viscous[0],

@@ -216,7 +216,8 @@ def check_plant_disturbance_enters_linearly(plant: Plant) -> None:
 
 
 def check_plant_reference_within_bounds(plant: Plant) -> None:
-    """The default reference and x0 stay inside the bounds and the fuzzy ranges of q.
+    """The default reference stays inside the bounds and the fuzzy ranges of q, and x0 inside
+    the bounds (the fuzzy ranges are not required of x0).
 
     Parameters
     ----------

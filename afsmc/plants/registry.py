@@ -102,23 +102,37 @@ def get_plant(name: str) -> Plant:
     Raises
     ------
     KeyError
-        If no plant has that name (the message lists the known ones and the closest).
+        If no plant has that name (the message lists the known ones and the closest), a name
+        that is not a str included (the message says so).
     PlantLoadError
         If its entry point fails to load.
     """
+    if not isinstance(name, str):  # before any look-up: a list is unhashable
+        raise _unknown(name)
     if name in _runtime:
         return _runtime[name]
     if name in _loaded:
         return _loaded[name]
     eps = _discovered()
-    if not isinstance(name, str) or name not in eps:
-        known = sorted({*eps, *_runtime})
-        close = difflib.get_close_matches(str(name), known, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise KeyError(f"unknown plant {name!r}{hint}; known: {', '.join(known)}")
+    if name not in eps:
+        raise _unknown(name)
     plant = _load(name, eps[name])
     _loaded[name] = plant
     return plant
+
+
+def _unknown(name: object) -> KeyError:
+    """The :class:`KeyError` for a name no plant has, listing the known ones (and the closest,
+    for a str; for anything else, that a name is a str)."""
+    known = sorted({*_discovered(), *_runtime})
+    if not isinstance(name, str):
+        return KeyError(
+            f"plant: got {name!r} (a {type(name).__name__}), expected a plant name (a str), "
+            f"one of: {', '.join(known)}"
+        )
+    close = difflib.get_close_matches(name, known, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return KeyError(f"unknown plant {name!r}{hint}; known: {', '.join(known)}")
 
 
 def available_plants() -> list[str]:
@@ -157,15 +171,18 @@ def plant_module(name: str) -> str:
     Raises
     ------
     KeyError
-        If no plant has that name.
+        If no plant has that name, a name that is not a str included (the message lists the
+        known ones).
     """
+    if not isinstance(name, str):
+        raise _unknown(name)
     if name in _runtime:
         derivative = _runtime[name].derivative
         function = getattr(derivative, "py_func", derivative)
         return str(getattr(function, "__module__", "") or "")
     ep = _discovered().get(name)
     if ep is None:
-        raise KeyError(f"unknown plant {name!r}")
+        raise _unknown(name)
     return ep.value.split(":")[0].strip()
 
 

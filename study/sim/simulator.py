@@ -810,6 +810,9 @@ def resolve_plant(plant_model: str | Plant) -> Plant:
     ------
     ValueError
         If no plant of that name is registered (the message names the known ones).
+    PlantLoadError
+        If the plant of that name is registered but its entry point fails to load
+        (:func:`~afsmc.plants.registry.get_plant`'s, passed through: the name is not wrong).
     """
     if isinstance(plant_model, Plant):
         return plant_model
