@@ -54,10 +54,36 @@ def test_the_learning_columns_are_those_of_the_masked_sums(
     n: int, tail_start: float | None
 ) -> None:
     trace = _trace(n, n)
-    if tail_start is not None and tail_start > trace.time[-1]:  # an empty tail: both raise
-        with pytest.raises(ZeroDivisionError):
-            _reference(trace, tail_start)
-        with pytest.raises(ZeroDivisionError):
-            learning_metrics(trace, tail_start)
+    if tail_start is not None and tail_start > trace.time[-1]:  # an empty tail: below
         return
     assert learning_metrics(trace, tail_start) == _reference(trace, tail_start)
+
+
+TAIL_RATIOS = ("f_error_ratio", "gain_error_ratio", "gain_mismatch_ratio", "learned_share")
+"""The learning columns summed over the tail (the ξ columns are over the whole run)."""
+
+
+@pytest.mark.parametrize("n", [2, 3, 9])
+def test_an_empty_tail_gives_undefined_ratios_not_an_exception(n: int) -> None:
+    """tail_start = T is a valid config (the other tail metrics keep the final sample) but the
+    trace ends one sample earlier: the sums were 0 and the run became an "exception" row."""
+    trace = _trace(n, n)
+    whole = learning_metrics(trace, 0.0)
+    row = learning_metrics(trace, float(trace.time[-1]) + 1e-3)
+    assert all(math.isnan(row[name]) for name in TAIL_RATIOS), row
+    assert {k: v for k, v in row.items() if k not in TAIL_RATIOS} == {
+        k: v for k, v in whole.items() if k not in TAIL_RATIOS
+    }
+
+
+def test_a_drift_that_is_zero_over_the_tail_leaves_its_ratio_undefined() -> None:
+    """f ≡ 0 over the tail: Σ‖f − f̂‖² / Σ‖f‖² has a zero denominator (perfect f̂ or not)."""
+    trace = _trace(1001, 7)
+    trace.f[500:] = 0.0
+    row = learning_metrics(trace)
+    assert math.isnan(row["f_error_ratio"])
+    trace.f_hat[500:] = 0.0
+    assert math.isnan(learning_metrics(trace)["f_error_ratio"])
+    reference = _reference(_trace(1001, 7), None)  # the other columns are those of the sums
+    assert row["gain_error_ratio"] == reference["gain_error_ratio"]
+    assert row["xi_f_mean"] == reference["xi_f_mean"]

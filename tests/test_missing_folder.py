@@ -7,7 +7,12 @@ from pathlib import Path
 import pytest
 
 from afsmc_study.main import main
-from study.store.folder import MissingFolderError, load_results, require_complete
+from study.store.folder import (
+    MissingFolderError,
+    load_results,
+    load_timeseries,
+    require_complete,
+)
 
 
 @pytest.mark.parametrize("command", ["report", "check", "findings"])
@@ -43,3 +48,15 @@ def test_the_readers_refuse_a_missing_folder(tmp_path: Path) -> None:
     for reader in (require_complete, load_results):
         with pytest.raises(MissingFolderError, match="no such folder"):
             reader(tmp_path / "gone")
+
+
+def test_the_time_series_reader_refuses_a_missing_folder(tmp_path: Path) -> None:
+    """It named the folder's missing ``timeseries`` as "no time series stored for run …"."""
+    gone = tmp_path / "gone"
+    with pytest.raises(MissingFolderError, match=rf"^{gone}: no such folder"):
+        load_timeseries(gone, "0123abcd")
+    file = tmp_path / "metrics.csv"
+    file.write_text("a,b\n", encoding="utf-8")
+    with pytest.raises(MissingFolderError, match=rf"^{file}: not a folder"):
+        load_timeseries(file, "0123abcd")
+    assert not gone.exists()

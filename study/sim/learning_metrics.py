@@ -22,8 +22,13 @@ The per-run learning metrics (:data:`LEARNING_COLUMNS`), over the tail window t_
 * ``xi_f_min``, ``xi_f_mean``, ``xi_g_min``, ``xi_g_mean``: min and mean over the whole run of
   ‖ξ‖² of the basis of f̂ and of Ĝ (the paper's basis: ≈ 1/625).
 
-They are NaN for a failed run and for a controller without a probe. The replay costs about one
-more pass of the kernel; a study asks for it with ``[metrics] learning = true``.
+They are NaN for a failed run and for a controller without a probe. A ratio whose denominator
+is zero is undefined, so NaN: every tail column when the tail holds no sample (t_tail after the
+trace's last sample, which is the run's last applied one, t_{n−1} = T − Ts: ``tail_start = T``
+leaves the tail metrics of :mod:`study.sim.metrics` the final sample, the learning columns none),
+and ``f_error_ratio`` when f ≡ 0 over the tail (a plant without drift there: no relative error
+of f̂ is defined, whatever f̂ is). The replay costs about one more pass of the kernel; a study
+asks for it with ``[metrics] learning = true``.
 """
 
 from __future__ import annotations
@@ -209,12 +214,23 @@ def learning_trace(
         The run's initial state (the controller's z(0) is built from it).
     settings : SimulationSettings
         The run's settings (Ts, noise).
-    plant, plant_model : the true plant and its model.
-    nominal, nominal_model : the nominal model whose G₀ the mismatch ratio compares with.
+    plant : PendulumParameters or ndarray
+        The true plant's parameters: anything with ``as_array()`` (e.g.
+        :class:`~afsmc.plant.PendulumParameters`) or the packed vector.
+    plant_model : str
+        The model the true plant's f and G are evaluated with, a key of
+        :data:`~afsmc.plant_models.PLANT_MODELS` (default ``"paper"``).
+    nominal : PendulumParameters or ndarray
+        The nominal model's parameters, whose G₀ the mismatch ratio compares with (default
+        :data:`~afsmc.plant.NOMINAL`), as ``plant``.
+    nominal_model : str
+        The nominal parameters' model, a key of :data:`~afsmc.plant_models.PLANT_MODELS`
+        (default ``"paper"``).
 
     Returns
     -------
     LearningTrace
+        The replay's series, one row per sample the run applied a control at.
 
     Raises
     ------
@@ -296,13 +312,15 @@ def learning_metrics(trace: LearningTrace, tail_start: float | None = None) -> d
     Parameters
     ----------
     trace : LearningTrace
+        The run's replay (:func:`learning_trace`).
     tail_start : float, optional
         Start of the tail window, s (default: half the run).
 
     Returns
     -------
     dict
-        :data:`LEARNING_COLUMNS` → value.
+        :data:`LEARNING_COLUMNS` → value; a ratio with a zero denominator (an empty tail, f ≡ 0
+        over the tail) is NaN (module docstring).
     """
     t = trace.time
     if len(t) < 2:
@@ -322,8 +340,8 @@ def learning_metrics(trace: LearningTrace, tail_start: float | None = None) -> d
     hitting = math.sqrt(total(trace.u, trace.u_eq))
     xi = trace.xi_norm2
     return {
-        "f_error_ratio": math.sqrt(total(trace.f, trace.f_hat) / total(trace.f)),
-        "gain_error_ratio": math.sqrt(gain_error / gain_size),
+        "f_error_ratio": _root_ratio(total(trace.f, trace.f_hat), total(trace.f)),
+        "gain_error_ratio": _root_ratio(gain_error, gain_size),
         "gain_mismatch_ratio": math.sqrt(gain_error / gain_gap)
         if gain_gap > _NO_MISMATCH * gain_size
         else math.nan,
@@ -335,3 +353,8 @@ def learning_metrics(trace: LearningTrace, tail_start: float | None = None) -> d
         "xi_g_min": float(np.min(xi[:, 1])),
         "xi_g_mean": float(np.mean(xi[:, 1])),
     }
+
+
+def _root_ratio(numerator: float, denominator: float) -> float:
+    """√(numerator / denominator); NaN for a zero denominator (an empty sum: undefined)."""
+    return math.sqrt(numerator / denominator) if denominator > 0 else math.nan

@@ -918,6 +918,8 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
 
     Raises
     ------
+    MissingFolderError
+        If ``path`` does not exist or is not a folder.
     FileNotFoundError
         If the run has no stored time series.
     IncompleteFolderError
@@ -925,6 +927,7 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
     FolderLimitError
         If the member is larger than :data:`study.store.folder_limits.MAX_TIMESERIES_BYTES`.
     """
+    require_folder(path)
     entry = locate(path, run_id)
     folder = Path(path) / "timeseries"
     if entry is None:

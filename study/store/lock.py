@@ -3,7 +3,9 @@
 The lock is on ``<folder>/.lock``; the operating system releases it when the process ends,
 however it ends (SIGKILL included), so a stale lock cannot block a rerun. The lock file holds
 the writer's pid, for the message a second writer gets. Temporary files are named
-``.<name>.<pid>.tmp``; :func:`remove_stale_temporaries` removes only those of dead processes.
+``.<name>.<pid>.tmp``; :func:`remove_stale_temporaries` removes those no live writer can own
+(a dead process's, this process's own left by a failed write, and those with no pid), keeping
+those of every other live process.
 
 The commands take the lock of every folder they will write first, before they validate a
 config or fingerprint any code (:func:`locked_folders`), so of two commands started on one
@@ -168,7 +170,16 @@ def _alive(pid: int) -> bool:
 
 
 def remove_stale_temporaries(folder: Path) -> int:
-    """Remove ``.*.<pid>.tmp`` files in ``folder`` whose process is dead; return how many.
+    """Remove the ``.*.tmp`` files in ``folder`` that no live writer owns: a dead process's,
+    this process's own and those whose name holds no process id; return how many.
+
+    Called under the folder's lock, when this process writes nothing there (a
+    :class:`~study.store.folder.ResultStore` as it opens; the study commands write from the
+    main thread only, each write whole before the next): a temporary of this process is then
+    the leftover of a write that failed before its move (a full disk), or of a dead writer
+    whose pid this process now has. A name without a pid is no temporary of
+    :func:`~study.store.folder.write_bytes_atomic`. Another live process's temporaries are kept:
+    a report built elsewhere writes into a results folder without its lock.
 
     Parameters
     ----------
@@ -178,8 +189,7 @@ def remove_stale_temporaries(folder: Path) -> int:
     Returns
     -------
     int
-        The number of files removed: those of a dead process, and also those of this process
-        and those whose name holds no process id.
+        The number of files removed.
     """
     removed = 0
     for path in folder.glob(".*.tmp"):

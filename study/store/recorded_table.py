@@ -80,15 +80,20 @@ def is_record(record: Any) -> bool:
     Returns
     -------
     bool
-        True if it is a mapping whose ``sha256`` is a str and whose ``rows`` and ``bytes``
-        are ints (its ``file`` is not checked), else False.
+        True if it is a mapping whose ``file`` and ``sha256`` are strs and whose ``rows`` and
+        ``bytes`` are ints ≥ 0 (not bools, which JSON keeps apart), else False.
     """
     return (
         isinstance(record, Mapping)
+        and isinstance(record.get("file"), str)
         and isinstance(record.get("sha256"), str)
-        and isinstance(record.get("rows"), int)
-        and isinstance(record.get("bytes"), int)
+        and all(_is_count(record.get(key)) for key in ("rows", "bytes"))
     )
+
+
+def _is_count(value: Any) -> bool:
+    """Whether ``value`` is an int ≥ 0 and not a bool."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
 
 
 def write_recorded_table(path: str | Path, table: pa.Table | pd.DataFrame) -> dict[str, Any]:
