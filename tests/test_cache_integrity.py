@@ -42,7 +42,7 @@ def test_a_poisoned_learning_cache_is_recomputed_not_shown(
         return _fake_data()
 
     fresh = learning_cache.learning_data((1.0,), compute)
-    path = learning_cache.cache_file(learning_cache.learning_key((1.0,)))
+    path = learning_cache.cache_file(learning_cache.learning_key((1.0,), compute))
     with np.load(path, allow_pickle=False) as stored:
         arrays = {name: stored[name] for name in stored.files}
     meta = json.loads(str(arrays["meta"]))

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import importlib
+import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from afsmc.adaptive import make_afsmc
 from afsmc.plant import NOMINAL, drift_and_gain
-from reports.sections import learning_cache
+from reports.data.computed_cache import function_code
+from reports.sections import learning_cache, learning_section
 from reports.sections.learning import Replay, replay, xi_norm2
 
 
@@ -73,7 +77,7 @@ def test_learning_cache_reads_back_exactly_and_recomputes_when_stale(
     assert np.isnan(stored["rms_off"])
     learning_cache.learning_data((1.0, 2.0), compute)  # another key: computed
     assert len(calls) == 2
-    path = learning_cache.cache_file(learning_cache.learning_key((1.0,)))
+    path = learning_cache.cache_file(learning_cache.learning_key((1.0,), compute))
     path.write_bytes(b"not an npz")  # a damaged file is computed again, not an error
     learning_cache.learning_data((1.0,), compute)
     assert len(calls) == 3
@@ -85,3 +89,54 @@ def test_learning_cache_reads_back_exactly_and_recomputes_when_stale(
     again = learning_cache.learning_data((1.0,), compute)
     assert len(calls) == 4
     assert np.array_equal(again[0][1.0].f, expected.f)
+
+
+def test_the_learning_key_covers_the_module_that_calls_the_sweep(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The section's compute function and its arguments live in learning_section: its source,
+    what it calls (reports.sections.learning) and its constants make the key."""
+    found = function_code(learning_section._compute)
+    assert {"reports.sections.learning_section", "reports.sections.learning"} <= set(found.modules)
+    assert found.values == {"SCALES": "[1.0, 10000.0]"}
+    key = learning_cache.learning_key(learning_section.SCALES, learning_section._compute)
+    monkeypatch.setattr(learning_section, "SCALES", (1.0, 1e3))  # the constant the sweep reads
+    assert learning_cache.learning_key((1.0, 1e4), learning_section._compute) != key
+
+
+def _package(root: Path, helper: str, sweep: str) -> None:
+    (root / "fakelearn").mkdir(exist_ok=True)
+    (root / "fakelearn" / "__init__.py").write_text("")
+    (root / "fakelearn" / "helpers.py").write_text(f"WIDTHS = (1.0, 0.3)\n\n{helper}\n")
+    (root / "fakelearn" / "section.py").write_text(
+        "from fakelearn.helpers import WIDTHS, sweep\n\n"
+        f"{sweep}\n\n\ndef compute():\n    return {{}}, sweep(WIDTHS, ARGS)\n"
+    )
+
+
+def test_the_learning_key_follows_every_module_the_compute_function_reaches(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Editing the module that defines the compute function, a module it calls, or a constant
+    it imports from elsewhere changes the key; nothing else about it does."""
+    monkeypatch.syspath_prepend(str(tmp_path))
+    helper = "def sweep(widths, args):\n    return [{'sigma': w} for w in widths]"
+    _package(tmp_path, helper, "ARGS = 1")
+    for name in ("fakelearn", "fakelearn.helpers", "fakelearn.section"):
+        monkeypatch.delitem(sys.modules, name, raising=False)
+    section = importlib.import_module("fakelearn.section")
+    assert set(function_code(section.compute).modules) == {"fakelearn.helpers", "fakelearn.section"}
+    key = learning_cache.learning_key((1.0,), section.compute)
+    assert learning_cache.learning_key((1.0,), section.compute) == key  # deterministic
+    _package(tmp_path, helper, "ARGS = 2")  # the section's own constant
+    assert (edited_section := learning_cache.learning_key((1.0,), section.compute)) != key
+    _package(tmp_path, helper + "  # edited", "ARGS = 2")  # the module it calls
+    assert learning_cache.learning_key((1.0,), section.compute) not in (key, edited_section)
+    edited_helper = learning_cache.learning_key((1.0,), section.compute)
+    monkeypatch.setattr(section, "WIDTHS", (1.0, 0.1))  # a constant imported from elsewhere
+    assert learning_cache.learning_key((1.0,), section.compute) != edited_helper
+
+
+def test_function_code_refuses_what_is_not_a_python_function() -> None:
+    with pytest.raises(TypeError, match=r"expected a Python function.*of type builtin_function"):
+        function_code(len)

@@ -5,7 +5,9 @@ certificate and sample-period sweep, :mod:`reports.sections.super_twisting`). Th
 deterministic, so :func:`cached_numbers` keeps them in a JSON file keyed by a fingerprint of
 everything that makes them: the source of every module the controller's runs reach
 (:func:`study.store.fingerprint.code_hashes`), of the named report modules, the versions of the
-numeric packages and any extra parts. A changed key, a file that does not parse or one whose
+numeric packages and any extra parts. :func:`function_code` derives the report modules and
+values a compute function's numbers come from (the function itself names them), so that no hand
+list of modules can leave one out. A changed key, a file that does not parse or one whose
 key differs is computed again. JSON keeps every float exactly (it writes the shortest
 representation that reads back to the same double), and ±inf and NaN too. The file is
 ``$XDG_CACHE_HOME/afsmc-study/<name>/<key>.json`` (default ``~/.cache``);
@@ -22,20 +24,30 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib
 import json
 import os
-import sys
 import warnings
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from types import CodeType, FunctionType, ModuleType
 from typing import Any
 
 from afsmc.controller import Controller
-from study.store.fingerprint import NUMERIC_PACKAGES, code_hashes
+from study.store.fingerprint import NUMERIC_PACKAGES, PROJECT_PACKAGES, code_hashes, module_closure
 from study.store.folder import write_bytes_atomic
 from study.store.provenance import package_version
 
-__all__ = ["CacheContentWarning", "cache_folder", "cached_numbers", "computed_key", "value_sha256"]
+__all__ = [
+    "CacheContentWarning",
+    "FunctionCode",
+    "cache_folder",
+    "cached_numbers",
+    "computed_key",
+    "function_code",
+    "value_sha256",
+]
 
 
 class CacheContentWarning(UserWarning):
@@ -43,12 +55,134 @@ class CacheContentWarning(UserWarning):
 
 
 def value_sha256(value: Any) -> str:
-    """SHA-256 of ``value``'s canonical JSON (sorted keys, the floats' shortest repr)."""
+    """SHA-256 of ``value``'s canonical JSON (sorted keys, the floats' shortest repr).
+
+    Parameters
+    ----------
+    value : Any
+        A JSON-serialisable value.
+
+    Returns
+    -------
+    str
+        The hex digest (64 characters).
+    """
     return hashlib.sha256(json.dumps(value, sort_keys=True).encode()).hexdigest()
 
 
+@dataclass(frozen=True)
+class FunctionCode:
+    """What a compute function's numbers come from, as :func:`function_code` finds it.
+
+    Attributes
+    ----------
+    modules : tuple of str
+        Module names, sorted: the function's own module and the module closure of every own
+        module a function, class or module it names comes from.
+    values : dict
+        Name → JSON text of every immutable plain value (number, string, tuple of them…) the
+        function names, wherever it is defined.
+    """
+
+    modules: tuple[str, ...]
+    values: dict[str, str] = field(default_factory=dict)
+
+
+_PLAIN = (int, float, complex, str, bytes, bool, type(None))
+
+
+def _is_plain(value: Any) -> bool:
+    """Whether ``value`` is an immutable plain value: a scalar, or a tuple or frozenset of them."""
+    if isinstance(value, (tuple, frozenset)):
+        return all(_is_plain(item) for item in value)
+    return isinstance(value, _PLAIN)
+
+
+def _codes(code: CodeType) -> Iterator[CodeType]:
+    """``code`` and every code object nested in it (inner functions, lambdas, comprehensions)."""
+    yield code
+    for const in code.co_consts:
+        if isinstance(const, CodeType):
+            yield from _codes(const)
+
+
+def _module_of(value: Any) -> str | None:
+    """The module a module, function, class or other callable (a numba dispatcher keeps its
+    Python function's) comes from; None for a value."""
+    if isinstance(value, ModuleType):
+        return value.__name__
+    name = getattr(value, "__module__", None) if callable(value) else None
+    return name if isinstance(name, str) else None
+
+
+def function_code(function: Callable[..., Any]) -> FunctionCode:
+    """The modules and values whose code or constants make ``function``'s result.
+
+    Derived from the function, not listed: its own module (where it is defined, with the
+    constants and arguments it passes), then every name its code (and the code of every
+    function nested in it) reads from its globals or its closure. A name bound to a function,
+    class or module adds that module's closure (:func:`study.store.fingerprint.module_closure`)
+    when it is own code (a project package, or the package of ``function``'s own module);
+    a name bound to an immutable plain value (a number, a string, a tuple of them) adds the
+    value, so that a constant imported from another module is part of the key too. A
+    mutable value (a list, a dict) is state, not a constant: it is left out, and so is what
+    the function reaches only through it.
+
+    Parameters
+    ----------
+    function : function
+        A Python function (a nested one too).
+
+    Returns
+    -------
+    FunctionCode
+        Its modules (sorted) and plain values (by name).
+
+    Raises
+    ------
+    TypeError
+        If ``function`` is not a Python function (a ``functools.partial``, a builtin, an
+        object with ``__call__``): its code cannot be read.
+    """
+    if not isinstance(function, FunctionType):
+        raise TypeError(
+            f"function_code: expected a Python function (def or lambda), got {function!r} "
+            f"of type {type(function).__name__}"
+        )
+    own = function.__module__
+    tops = {*PROJECT_PACKAGES, own.split(".")[0]}
+    scope = dict(function.__globals__)
+    for name, cell in zip(function.__code__.co_freevars, function.__closure__ or (), strict=True):
+        with contextlib.suppress(ValueError):  # a cell not yet bound
+            scope[name] = cell.cell_contents
+    roots: set[str] = set()
+    values: dict[str, str] = {}
+    for code in _codes(function.__code__):
+        for name in (*code.co_names, *code.co_freevars):
+            if name not in scope:
+                continue
+            value = scope[name]
+            module = _module_of(value)
+            if module is not None:
+                if module != own and module.split(".")[0] in tops:
+                    roots.add(module)
+            elif _is_plain(value):
+                values[name] = json.dumps(value, default=repr)
+    closure = module_closure(tuple(sorted(roots))) if roots else ()
+    return FunctionCode(tuple(sorted({own, *closure})), dict(sorted(values.items())))
+
+
+def _source_sha256(name: str) -> str:
+    """SHA-256 of module ``name``'s source file (imported if it is not yet)."""
+    module = importlib.import_module(name)
+    return hashlib.sha256(Path(str(module.__file__)).read_bytes()).hexdigest()
+
+
 def computed_key(
-    controllers: Sequence[Controller], modules: Sequence[str], extra: Mapping[str, Any]
+    controllers: Sequence[Controller],
+    modules: Sequence[str],
+    extra: Mapping[str, Any],
+    functions: Sequence[Callable[..., Any]] = (),
 ) -> str:
     """SHA-256 of what makes the numbers: code, package versions and ``extra``.
 
@@ -57,25 +191,48 @@ def computed_key(
     controllers : sequence of Controller
         Controllers whose runs make the numbers (their module closures are hashed).
     modules : sequence of str
-        Further modules (already imported) whose source makes them, e.g. the report module.
+        Further modules whose source makes them, e.g. the report module.
     extra : mapping
         Anything else the numbers depend on (JSON-serialisable).
+    functions : sequence of function, optional
+        The functions that compute them: the modules and values of :func:`function_code`
+        of each are part of the key.
+
+    Returns
+    -------
+    str
+        The hex digest (64 characters).
     """
     code: dict[str, str] = {}
     for controller in controllers:
         code.update(code_hashes(controller))
-    for name in (*modules, __name__):  # this module: its layout makes the file
-        code[name] = hashlib.sha256(Path(str(sys.modules[name].__file__)).read_bytes()).hexdigest()
-    parts = {
+    found = [function_code(function) for function in functions]
+    names = {*modules, *(name for f in found for name in f.modules), __name__}
+    for name in sorted(names):  # this module among them: its layout makes the file
+        code[name] = _source_sha256(name)
+    parts: dict[str, Any] = {
         "code": code,
         "packages": {name: package_version(name) for name in NUMERIC_PACKAGES},
         "extra": extra,
     }
+    if found:  # absent without functions: the keys made before functions were hashed hold
+        parts["values"] = [f.values for f in found]
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def cache_folder(name: str) -> Path:
-    """``$XDG_CACHE_HOME/afsmc-study/<name>`` (default ``~/.cache``): one folder per kind."""
+    """``$XDG_CACHE_HOME/afsmc-study/<name>`` (default ``~/.cache``): one folder per kind.
+
+    Parameters
+    ----------
+    name : str
+        The kind of numbers kept there (e.g. ``"learning"``).
+
+    Returns
+    -------
+    Path
+        The folder (it need not exist).
+    """
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
     return base / "afsmc-study" / name
 

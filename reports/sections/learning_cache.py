@@ -1,14 +1,17 @@
 """The learning section's simulations, computed once per version of the code that makes them.
 
 "What the fuzzy systems learn" (:mod:`reports.sections.learning_section`) replays the paper's case
-and a width sweep: 14 simulations and replays that do not depend on any results folder (seconds of
-CPU at every build). They are deterministic, so :func:`learning_data` keeps them in a file keyed by
-a fingerprint of everything that makes them — the source of every module an AFSMC run reaches
-(:func:`study.store.fingerprint.code_hashes`), of :mod:`reports.sections.learning` and of this
-module, the versions of the numeric packages and the scales — and computes them again only when the
-key changes or the file does not read back. The file is
-``$XDG_CACHE_HOME/afsmc-study/learning/<key>.npz`` (default ``~/.cache``; numbers only, read without
-pickle); ``AFSMC_STUDY_NO_CACHE=1`` turns the cache off.
+at each adaptation scale and runs a width sweep: with the section's defaults 15 simulations (two
+replays of the paper's case; the sweep's paper trajectory, then per width and plant one replay
+adapting and one with adaptation off, 12) that do not depend on any results folder (seconds of CPU
+at every build). They are deterministic, so :func:`learning_data` keeps them in a file keyed by a
+fingerprint of everything that makes them — the source of every module an AFSMC run reaches
+(:func:`study.store.fingerprint.code_hashes`), of this module, of the module that defines the
+compute function and of the module closure of what it calls, derived from the function itself
+(:func:`reports.data.computed_cache.function_code`), the versions of the numeric packages and the
+scales — and computes them again only when the key changes or the file does not read back. The
+file is ``$XDG_CACHE_HOME/afsmc-study/learning/<key>.npz`` (default ``~/.cache``; numbers only,
+read without pickle); ``AFSMC_STUDY_NO_CACHE=1`` turns the cache off.
 
 The key says what made the numbers, not what they are: the file also holds the SHA-256 of its
 content (every array's name, type, shape and bytes, and the scalars; :func:`content_sha256`),
@@ -70,17 +73,23 @@ def content_sha256(arrays: Mapping[str, np.ndarray], meta: str) -> str:
     return digest.hexdigest()
 
 
-def learning_key(scales: Sequence[float]) -> str:
+def learning_key(scales: Sequence[float], compute: Callable[[], LearningData]) -> str:
     """SHA-256 of what makes the learning data: code, package versions, ``scales``
     (:func:`reports.data.computed_cache.computed_key`).
 
-    The code is the module closure of the AFSMC and the source of
-    :mod:`reports.sections.learning` and of this module.
+    The code is the module closure of the AFSMC, the source of this module (the file's
+    layout), and what :func:`~reports.data.computed_cache.function_code` derives from
+    ``compute``: the module that defines it (with the constants and arguments it passes, e.g.
+    the scales and the width sweep's of :mod:`reports.sections.learning_section`), the module
+    closure of every function it calls (:mod:`reports.sections.learning`) and the plain
+    values it names.
 
     Parameters
     ----------
     scales : sequence of float
         Adaptation scales of the replays.
+    compute : callable
+        The Python function that computes the data.
 
     Returns
     -------
@@ -88,7 +97,7 @@ def learning_key(scales: Sequence[float]) -> str:
         The hex digest (64 characters).
     """
     return computed_key(
-        [afsmc()], ["reports.sections.learning", __name__], {"scales": [float(s) for s in scales]}
+        [afsmc()], [__name__], {"scales": [float(s) for s in scales]}, functions=[compute]
     )
 
 
@@ -166,7 +175,8 @@ def learning_data(scales: Sequence[float], compute: Callable[[], LearningData]) 
     scales : sequence of float
         Adaptation scales of the replays (part of the key).
     compute : callable
-        Computes the data (called only when the cache has no current copy).
+        The Python function that computes the data (called only when the cache has no current
+        copy); its code is part of the key (:func:`learning_key`).
 
     Returns
     -------
@@ -175,7 +185,7 @@ def learning_data(scales: Sequence[float], compute: Callable[[], LearningData]) 
     """
     if os.environ.get("AFSMC_STUDY_NO_CACHE"):
         return compute()
-    key = learning_key(scales)
+    key = learning_key(scales, compute)
     path = cache_file(key)
     found = _load(path, key) if path.is_file() else None
     if found is not None:

@@ -52,13 +52,15 @@ def _figure(runs: dict[float, Replay]) -> EmbeddedFigure:
     )
 
 
+def _compute() -> tuple[dict[float, Replay], list[dict[str, float]]]:
+    """The replays at :data:`SCALES` and the width sweep (its code is the cache's key)."""
+    return {s: replay(afsmc(adaptation_scale=s)) for s in SCALES}, width_sweep()
+
+
 @functools.cache
 def _computed() -> tuple[dict[float, Replay], list[dict[str, float]]]:
     # independent of any results folder and deterministic: computed once per code version
-    def compute() -> tuple[dict[float, Replay], list[dict[str, float]]]:
-        return {s: replay(afsmc(adaptation_scale=s)) for s in SCALES}, width_sweep()
-
-    return learning_data(SCALES, compute)
+    return learning_data(SCALES, _compute)
 
 
 def learning_section(studies: Mapping[str, pd.DataFrame] | None = None) -> Section:
