@@ -164,7 +164,7 @@ def test_the_title_and_the_reference_come_from_the_report_table(
     assert "paired comparisons are made against smc (the [report] reference)" in _about(html)
     start = html.index('<section id="fairness"')
     fairness = html[start : html.index("</section>", start)]
-    assert "lqr has the lower tail RMS than smc in" in fairness
+    assert re.search(r"lqr \(\d+ pairs?\) has the lower tail RMS than smc in", fairness)
     assert "than afsmc" not in html
     assert "No tuning results given or linked (--tune DIR)" in fairness
     default = build_report(results / "roa", jobs=1).read_text(encoding="utf-8")

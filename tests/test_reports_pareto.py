@@ -51,9 +51,31 @@ def test_paired_counts() -> None:
     assert beats_reference(_metrics(), "fsmc") is None
     text = paired_paragraph(_metrics())
     assert text is not None
-    assert "lqr has the lower tail RMS than afsmc in 1 of the 2 scenarios" in text
+    assert "lqr (4 pairs) has the lower tail RMS than afsmc in 1 of the 2 scenarios" in text
     assert "holds in 1 scenarios where afsmc falls" in text
     assert text.endswith("afsmc falls in 2 scenarios, by initial angles: (0.2, 0) ×1, (0.3, 0) ×1.")
+
+
+def test_paired_paragraph_counts_each_challengers_pairs_and_names_every_pairing_axis() -> None:
+    """Two challengers with different pair counts: each states its own (no shared total from
+    the first); the pairs share every axis the table has, the plant and track limit among
+    them, not a fixed list."""
+    metrics = _metrics()
+    fsmc = metrics[metrics["controller"] == "lqr"].head(2).assign(controller="fsmc")
+    metrics = pd.concat([metrics, fsmc], ignore_index=True)
+    metrics = metrics.assign(plant="paper", track_limit=np.inf, Ts=1e-3)
+    assert beats_reference(metrics, "fsmc").pairs == 2  # type: ignore[union-attr]
+    text = paired_paragraph(metrics)
+    assert text is not None
+    assert text.startswith(
+        "Paired by scenario (the same scenario label, disturbance, mass, initial_angles, Ts, "
+        "plant and track_limit): lqr (4 pairs) has the lower tail RMS"
+    )
+    assert "; fsmc (2 pairs) has the lower tail RMS than afsmc in 1 of the 2 scenarios" in text
+    assert "6 pairs" not in text
+    one = paired_paragraph(metrics.drop(columns=["plant", "track_limit", "Ts"]), ("fsmc",))
+    assert one is not None
+    assert one.startswith("Paired by scenario (the same scenario label, disturbance, mass and ")
 
 
 def _tune() -> pd.DataFrame:

@@ -14,9 +14,9 @@ never picks a point by its test value:
   paper-gain AFSMC's validation TV(u)), each controller's per-seed choices under that cap by
   the validation rule, and their test tail RMS: median over seeds [min–max], ranked;
 * :func:`beats_reference` / :func:`paired_paragraph`: in the main study, paired by scenario
-  (same disturbance, masses, initial angles, noise, u_max, Ts), in how many scenarios a
-  challenger (LQR, the frozen fuzzy SMC) holds where the AFSMC falls, and has the lower tail
-  RMS where both hold.
+  (equal on every pairing key, :data:`PAIR_KEYS`: every axis of the scenario), in how many
+  scenarios a challenger (LQR, the frozen fuzzy SMC) holds where the AFSMC falls, and has the
+  lower tail RMS where both hold.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from reports.render.figures import EmbeddedFigure, embed, new_figure
 from reports.render.html import Paragraph, Section
 from reports.render.tables import Cell, Table, format_number
 from reports.style import controller_order, controller_style
-from study.design.scenarios import PAIR_COLUMNS, pair_columns
+from study.design.scenarios import AXIS_COLUMNS, PAIR_COLUMNS, pair_columns
 from study.tune.choice import NO_CAP, NO_POINT, RULE, seed_choices, tuned_summary
 from study.tune.table import read_tune_table
 
@@ -46,6 +46,7 @@ __all__ = [
     "fairness_section",
     "load_tune_table",
     "paired_paragraph",
+    "pairing_words",
     "pareto_figure",
 ]
 
@@ -438,6 +439,28 @@ def beats_reference(
     )
 
 
+def pairing_words(keys: list[str]) -> str:
+    """The pairing keys of a table in words: each axis of the scenario once, by its name.
+
+    Parameters
+    ----------
+    keys : list of str
+        Pairing columns (:func:`study.design.scenarios.pair_columns`).
+
+    Returns
+    -------
+    str
+        The keys in their order, each axis's columns named once by the axis
+        (:data:`study.design.scenarios.AXIS_COLUMNS`: ``q1_0``, ``q2_0`` → ``initial_angles``),
+        ``scenario`` as ``scenario label`` and any other column (a plant's ``me_factor``) by
+        its name: ``"scenario label, disturbance, mass, initial_angles and Ts"``.
+    """
+    axis_of = {column: axis for axis, columns in AXIS_COLUMNS.items() for column in columns}
+    names = ["scenario label" if key == "scenario" else axis_of.get(key, key) for key in keys]
+    words = list(dict.fromkeys(names))
+    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]
+
+
 def paired_paragraph(
     metrics: pd.DataFrame, challengers: tuple[str, ...] = ("lqr", "fsmc"), reference: str = "afsmc"
 ) -> str | None:
@@ -456,28 +479,27 @@ def paired_paragraph(
     Returns
     -------
     str or None
-        The paragraph (the counts of :func:`beats_reference` per challenger, then the
-        reference's falls by initial angles); None when no challenger could be paired.
+        The paragraph: what the pairs share (:func:`pairing_words` of the table's pairing
+        keys), the counts of :func:`beats_reference` per challenger with its own number of
+        pairs, then the reference's falls by initial angles; None when no challenger could be
+        paired.
     """
     parts = []
-    total = 0
     for challenger in challengers:
         count = beats_reference(metrics, challenger, reference)
         if count is None:
             continue
-        total = total or count.pairs
         parts.append(
-            f"{challenger} has the lower tail RMS than {reference} in {count.lower_rms} of the "
-            f"{count.both_hold} scenarios both hold, holds in {count.holds_where_reference_falls}"
-            f" scenarios where {reference} falls and falls in "
-            f"{count.falls_where_reference_holds} where {reference} holds"
+            f"{challenger} ({count.pairs} {'pair' if count.pairs == 1 else 'pairs'}) has the "
+            f"lower tail RMS than {reference} in {count.lower_rms} of the {count.both_hold} "
+            f"scenarios both hold, holds in {count.holds_where_reference_falls} scenarios where "
+            f"{reference} falls and falls in {count.falls_where_reference_holds} where "
+            f"{reference} holds"
         )
     if not parts:
         return None
-    text = (
-        f"Paired by scenario (same disturbance, masses, initial angles, noise, u_max and "
-        f"Ts; {total} pairs): " + "; ".join(parts) + "."
-    )
+    shared = pairing_words(pair_columns(metrics.columns))
+    text = f"Paired by scenario (the same {shared}): " + "; ".join(parts) + "."
     falls = metrics[(metrics["controller"] == reference) & ~metrics["success"].astype(bool)]
     if len(falls) and {"q1_0", "q2_0"} <= set(falls.columns):
         starts = falls.groupby(["q1_0", "q2_0"]).size().sort_values(ascending=False)
