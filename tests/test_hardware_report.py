@@ -17,6 +17,7 @@ from reports.sections.hardware import (
     hardware_findings,
     hardware_table,
     sweep_frame,
+    sweep_table,
 )
 
 DELAYS = (0.0, 0.001, 0.005, 0.010)
@@ -150,3 +151,16 @@ def test_the_cutoff_is_read_from_the_config_text_or_defaults() -> None:
     assert chatter_cutoff({}) == 25.0
     assert chatter_cutoff({"config_text": "not = = toml"}) == 25.0
     assert np.isfinite(chatter_cutoff({"config_text": ""}))
+
+
+def test_the_sweep_table_tells_a_missing_run_from_one_that_fell() -> None:
+    table = _table()
+    fell = _row("fragile", "Ts sweep: 0.5 ms, ideal drive", Ts=5e-4, success=False)
+    sweep = sweep_frame(pd.concat([table, pd.DataFrame([fell])], ignore_index=True))
+    out = sweep_table(sweep, 25.0)
+    rows = {(row[0], row[2]): row[3:] for row in out.rows}
+    assert out.columns[3:] == ["Ts 0.25 ms", "Ts 0.5 ms", "Ts 1 ms", "Ts 2 ms"]
+    # fragile ran at 0.5 ms (and fell) and at 1 ms (the factorial's run), never at 0.25 or 2 ms
+    assert rows["fragile", "tail RMS (rad)"] == ["–", "fell", "0.002", "–"]
+    assert rows["robust", "TV(u) (N)"] == ["7", "7", "50", "7"]
+    assert "fell: the run failed; –: no run of that controller and drive" in (out.note or "")

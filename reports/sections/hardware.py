@@ -416,7 +416,8 @@ def sweep_table(sweep: pd.DataFrame, cutoff_hz: float) -> Table:
     -------
     Table
         Anchor ``hardware-ts-sweep``: three rows (TV(u), HF power, tail RMS) per controller
-        and drive, one column per sample period; a cell reads "fell" unless its run held.
+        and drive, one column per sample period; a cell reads "fell" when its run failed and
+        "–" when that controller and drive have no run at that period.
     """
     periods = sorted(set(sweep["Ts"].astype(float)))
     columns = ["controller", "drive", "metric"] + [
@@ -437,8 +438,12 @@ def sweep_table(sweep: pd.DataFrame, cutoff_hz: float) -> Table:
                 cells = []
                 for period in periods:
                     run = mine[mine["Ts"].astype(float) == period]
-                    ok = len(run) and bool(run["success"].iloc[0])
-                    cells.append(format_number(float(run[metric].iloc[0])) if ok else "fell")
+                    if run.empty:
+                        cells.append("–")
+                    elif bool(run["success"].iloc[0]):
+                        cells.append(format_number(float(run[metric].iloc[0])))
+                    else:
+                        cells.append("fell")
                 rows.append([controller, drive, name, *cells])
     return Table(
         "hardware-ts-sweep",
@@ -448,7 +453,8 @@ def sweep_table(sweep: pd.DataFrame, cutoff_hz: float) -> Table:
         note=(
             "Rigid plant, the paper's start, one run per cell (the 1 ms ideal-drive run is the "
             "factorial's). TV(u) and the power above the cut-off are of the force the plant "
-            "felt, at every sample over the tail."
+            "felt, at every sample over the tail. fell: the run failed; –: no run of that "
+            "controller and drive at that sample period."
         ),
         group_rows=groups[1:],
     )
