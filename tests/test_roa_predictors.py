@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from reports.data.params import first_params
 from reports.data.result_set import ResultSet
 from reports.sections import gain_predictors as gp
 from reports.sections import roa_interventions as ri
@@ -85,6 +86,27 @@ def test_auc_and_best_threshold() -> None:
 def test_interventions_are_the_afsmcs_differing_only_in_the_start() -> None:
     assert ri.intervention_labels(_table()) == ["afsmc Ĝ(0)=G(q(0))"]
     assert ri.intervention_labels(_table(), baseline="nothing") == []
+
+
+def test_a_missing_params_cell_is_no_overrides_and_a_bad_one_a_clear_error() -> None:
+    """A NaN cell (a table concatenated with one without the column) reads as no overrides;
+    text that is not a JSON object names the column, the row and the value."""
+    df = _table()
+    base = df["controller"] == "afsmc"
+    df["params"] = df["params"].where(~base, np.nan)  # the baseline's cells missing
+    assert ri.intervention_labels(df) == ["afsmc Ĝ(0)=G(q(0))"]
+    assert gp.initial_gain_of(df[base]) == "origin"
+    assert gp.initial_gain_of(df[df["controller"] == "afsmc Ĝ(0)=G(q(0))"]) == "measured"
+    assert first_params(df[base].assign(params=None)) == {}
+    assert first_params(df[base].assign(params="")) == {}
+    assert first_params(df[base].assign(params=pd.NA)) == {}
+    runs = df[base].assign(params="initial_gain=measured")
+    with pytest.raises(ValueError, match=r"column 'params', row 0: 'initial_gain=measured' is not"):
+        gp.initial_gain_of(runs)
+    with pytest.raises(ValueError, match=r"row 0: '\[1\]' is a JSON list, not an object"):
+        first_params(runs.assign(params="[1]"))
+    with pytest.raises(ValueError, match=r"row 0: .*3\)? \(int64\) is not JSON text"):
+        first_params(runs.assign(params=3))
 
 
 def test_outcomes_rescued_and_new_failures_match_the_construction() -> None:

@@ -26,7 +26,6 @@ G depends on q only (paper §6: H(q), N(q)), so G(x(t)) needs only the stored an
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -35,6 +34,7 @@ import pandas as pd
 from scipy import stats
 
 from afsmc.plant import NOMINAL, drift_and_gain
+from reports.data.params import first_params
 from reports.data.result_set import ResultSet
 from reports.render.tables import Table, format_number
 from reports.sections.gain_alignment import success_auc
@@ -136,12 +136,15 @@ def initial_gain_of(runs: pd.DataFrame) -> str:
     -------
     str
         The ``initial_gain`` override (e.g. ``"measured"``); ``"origin"`` when ``runs`` is
-        empty, has no ``params`` column or does not override it.
+        empty, has no ``params`` column, a missing (NaN) first cell, or does not override it.
+
+    Raises
+    ------
+    ValueError
+        If the first ``params`` cell is not a JSON object
+        (:func:`reports.data.params.first_params`).
     """
-    if "params" not in runs.columns or runs.empty:
-        return "origin"
-    params = json.loads(str(runs["params"].iloc[0]) or "{}")
-    return str(params.get("initial_gain", "origin"))
+    return str(first_params(runs).get("initial_gain", "origin"))
 
 
 def _gain(q1: float, q2: float, p: np.ndarray) -> np.ndarray:

@@ -12,13 +12,13 @@ is complete.
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pandas as pd
 from matplotlib.colors import ListedColormap
 
+from reports.data.params import first_params
 from reports.render.figures import EmbeddedFigure, embed, mark_controller, new_figure, report_style
 from reports.render.tables import Table, format_number
 from reports.sections.roa import cell_edges
@@ -40,12 +40,6 @@ OUTCOMES = ("both succeed", "rescued", "still failing", "new failure")
 _COLOURS = ("#eeeeee", "#2ca02c", "#d62728", "#000000")
 
 
-def _params(runs: pd.DataFrame) -> dict:
-    if "params" not in runs.columns or runs.empty:
-        return {}
-    return dict(json.loads(str(runs["params"].iloc[0]) or "{}"))
-
-
 def intervention_labels(df: pd.DataFrame, baseline: str = "afsmc") -> list[str]:
     """Labels of the controllers that differ from ``baseline`` only in :data:`START_FIELDS`.
 
@@ -64,13 +58,13 @@ def intervention_labels(df: pd.DataFrame, baseline: str = "afsmc") -> list[str]:
     base = df[df["controller"] == baseline]
     if base.empty or "controller_name" not in df.columns:
         return []
-    name, reference = base["controller_name"].iloc[0], _params(base)
+    name, reference = base["controller_name"].iloc[0], first_params(base)
     found = []
     for label in pd.unique(df["controller"]):
         runs = df[df["controller"] == label]
         if label == baseline or runs["controller_name"].iloc[0] != name:
             continue
-        params = _params(runs)
+        params = first_params(runs)
         changed = {k for k in set(params) | set(reference) if params.get(k) != reference.get(k)}
         if changed and changed <= set(START_FIELDS):
             found.append(str(label))
@@ -153,7 +147,7 @@ def intervention_table(df: pd.DataFrame, baseline: str = "afsmc") -> Table | Non
         rescued = grid[grid["outcome"] == "rescued"]
         left = grid[grid["outcome"] == "still failing"]
         nearest, _ = _complete_radius(grid)
-        changed = _params(df[df["controller"] == label])
+        changed = first_params(df[df["controller"] == label])
         rows.append(
             [
                 label,
