@@ -133,6 +133,27 @@ def test_outcomes_rescued_and_new_failures_match_the_construction() -> None:
     assert ri.intervention_figure(df) is not None
 
 
+def test_the_intervention_caption_names_the_counts_the_panels_write_in(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    drawn: list[str] = []
+    embed = ri.embed
+
+    def keep_texts(fig, *args):
+        drawn.extend(text.get_text() for ax in fig.axes for text in ax.texts)
+        return embed(fig, *args)
+
+    monkeypatch.setattr(ri, "embed", keep_texts)
+    figure = ri.intervention_figure(_table())
+    assert figure is not None
+    rescued = len(FAIL_BASE - FAIL_MEASURED)
+    assert f"{rescued} rescued\n{len(FAIL_MEASURED - FAIL_BASE)} new failures" in drawn
+    assert "written in each panel: its numbers of rescued points and of new failure points." in (
+        figure.caption
+    )
+    assert "first and the last" not in figure.caption
+
+
 def test_predictors_at_t0_follow_each_controllers_start() -> None:
     result = ResultSet(Path("."), _table())  # no time series on disk
     grid = gp.predictor_grid(result, "afsmc")

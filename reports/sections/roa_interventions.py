@@ -38,6 +38,9 @@ START_FIELDS = ("initial_gain", "initial_model")
 OUTCOMES = ("both succeed", "rescued", "still failing", "new failure")
 """The four outcomes of a grid point, in the figure's colour order."""
 _COLOURS = ("#eeeeee", "#2ca02c", "#d62728", "#000000")
+_COUNTED = {"rescued": "rescued", "new failure": "new failures"}
+"""The outcomes whose counts each panel of :func:`intervention_figure` writes in → the word
+after the count."""
 
 
 def intervention_labels(df: pd.DataFrame, baseline: str = "afsmc") -> list[str]:
@@ -277,8 +280,7 @@ def intervention_figure(df: pd.DataFrame, baseline: str = "afsmc") -> EmbeddedFi
             ax.text(
                 0.5,
                 0.5,
-                f"{int(counts.get('rescued', 0))} rescued\n"
-                f"{int(counts.get('new failure', 0))} new failures",
+                "\n".join(f"{int(counts.get(o, 0))} {word}" for o, word in _COUNTED.items()),
                 transform=ax.transAxes,
                 ha="center",
                 va="center",
@@ -301,5 +303,6 @@ def intervention_figure(df: pd.DataFrame, baseline: str = "afsmc") -> EmbeddedFi
         f"What changing the starting point of {baseline} does on the initial-angle grid",
         f"Each cell: the outcome from (q1(0), q2(0)), q̇(0) = 0, under {baseline} and under the "
         f"intervention — rescued ({baseline} fails, the intervention succeeds), still failing, "
-        "new failure, or both succeed; the counts of the first and the last are written in.",
+        f"new failure, or both succeed; written in each panel: its numbers of "
+        f"{' and of '.join(f'{o} points' for o in _COUNTED)}.",
     )
