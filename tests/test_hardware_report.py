@@ -164,3 +164,44 @@ def test_the_sweep_table_tells_a_missing_run_from_one_that_fell() -> None:
     assert rows["fragile", "tail RMS (rad)"] == ["–", "fell", "0.002", "–"]
     assert rows["robust", "TV(u) (N)"] == ["7", "7", "50", "7"]
     assert "fell: the run failed; –: no run of that controller and drive" in (out.note or "")
+
+
+def test_the_design_sentence_follows_the_design() -> None:
+    """Points, orthogonality, starts, encoder counts, rate estimate, friction and plant are
+    read from the table, not written in."""
+    table = _table()
+    first = hardware_findings(table, 25.0)[0]
+    assert first.startswith(
+        "Under a real drive and encoder (the rigid plant; a 16-point orthogonal array of delay "
+        "0, 1, 5, 10 ms, a first-order drive of 200, 50, 20 Hz or the ideal one, sensor noise, "
+        "pivot and carriage friction, and a 4,096-count encoder; 16 runs a controller from one "
+        "start): "
+    )
+    assert "(16-point orthogonal array × 1 start;" in (
+        hardware_table(design_frame(table)).note or ""
+    )
+    other = pd.concat([table, table[table["scenario"] != "axes"].assign(q1_0=0.4)])
+    other = other[other["scenario"] != "hardware 33"]  # one point fewer: no longer balanced
+    other["encoder_counts"] = other["encoder_counts"].replace(4096, 8192)
+    other["friction"] = other["friction"].replace("pivot and carriage", "pivot")
+    other["rate_estimate"] = np.where(other["encoder_counts"] > 0, "difference", "measured")
+    other["rate_cutoff"] = 50.0
+    first = hardware_findings(other, 25.0)[0]
+    assert "a 15-point design of delay" in first
+    assert "pivot friction, and an 8,192-count encoder with a filtered-difference rate;" in first
+    assert "29 runs a controller from two starts" in first  # 15 points at 0.2, 14 at 0.4
+    note = hardware_table(design_frame(other)).note or ""
+    assert "(15-point design × 2 starts;" in note
+
+
+def test_the_sweep_sentence_and_note_say_where_the_sweep_ran() -> None:
+    table = _table()
+    assert "(rigid plant, the paper's start;" in hardware_findings(table, 25.0)[-1]
+    sweep = table["scenario"].str.startswith("Ts sweep")
+    moved = table.assign(
+        q1_0=np.where(sweep, 0.4, table["q1_0"]), q2_0=np.where(sweep, -0.4, table["q2_0"])
+    )
+    text = hardware_findings(moved, 25.0)[-1]
+    assert text.startswith("Sample period Ts = 0.25 to 2 ms (rigid plant, q(0) = (0.4, −0.4) rad;")
+    note = sweep_table(sweep_frame(moved), 25.0).note or ""
+    assert note.startswith("Rigid plant, q(0) = (0.4, −0.4) rad, one run per cell")

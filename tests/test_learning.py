@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import sys
 import zipfile
@@ -140,3 +141,55 @@ def test_the_learning_key_follows_every_module_the_compute_function_reaches(
 def test_function_code_refuses_what_is_not_a_python_function() -> None:
     with pytest.raises(TypeError, match=r"expected a Python function.*of type builtin_function"):
         function_code(len)
+
+
+def test_the_scale_sentence_says_how_far_g_hat_moved_from_the_replay() -> None:
+    """No fixed "Ĝ stays near its initial value": the drift is computed from Ĝ's series."""
+    run = _fake_data()[0][1.0]
+    still = dataclasses.replace(run, G_hat=np.repeat(run.G_hat[:1], len(run.t), axis=0))
+    assert still.gain_drift() == 0.0
+    assert "Ĝ moves from its start Ĝ₀ by RMS‖Ĝ − Ĝ₀‖/‖Ĝ₀‖ = 0." in (
+        learning_section._scale_sentence(1.0, still)
+    )
+    moved = dataclasses.replace(still, G_hat=still.G_hat * np.linspace(1, 3, 5)[:, None, None])
+    drift = np.sqrt(np.mean(np.linspace(0, 2, 5) ** 2))  # ‖Ĝ − Ĝ₀‖ = (k − 1)‖Ĝ₀‖
+    assert moved.gain_drift() == pytest.approx(drift)
+    text = learning_section._scale_sentence(1e4, moved)
+    assert text.startswith("10000 × the paper's gains")
+    assert f"RMS‖Ĝ − Ĝ₀‖/‖Ĝ₀‖ = {learning_section.format_number(drift)}." in text
+    assert "stays near" not in text
+
+
+def test_the_sweep_sentence_gives_the_runs_duration() -> None:
+    rows = [
+        {"sigma": s, "m1_factor": 1.0, "rms_on": 1.0, "rms_off": 1.0, "f_error": 0.9, "T": 5.0}
+        for s in (1.0, 0.3)
+    ]
+    assert learning_section._sweep_sentence(rows).endswith("learn f within the 5 s run.")
+
+
+def test_the_width_sweep_rows_carry_what_the_table_note_states() -> None:
+    rows = learning_section.width_sweep(widths=(1.0,), m1_factors=(1.0,), T=0.5)
+    assert (rows[0]["T"], rows[0]["reference_scale"], rows[0]["scale"]) == (0.5, 1e4, 1e4)
+
+
+def test_the_section_writes_its_sweep_note_from_the_rows(monkeypatch: pytest.MonkeyPatch) -> None:
+    run = _fake_data()[0][1.0]
+    row = {
+        "sigma": 0.3,
+        "m1_factor": 2.0,
+        "scale": 50.0,
+        "max_f_hat": 1.0,
+        "f_error": 0.5,
+        "rms_on": 0.01,
+        "rms_off": 0.02,
+        "T": 5.0,
+        "reference_scale": 100.0,
+    }
+    monkeypatch.setattr(learning_section, "_computed", lambda: ({1.0: run}, [row]))
+    section = learning_section.learning_section()
+    table = next(b for b in section.blocks if getattr(b, "key", "") == "table-width-sweep")
+    assert (table.note or "").startswith("Paper's case (5 s); the gains are scaled")
+    assert "equals that of σ = 1 at 100 × the paper's gains." in (table.note or "")
+    texts = [b.text for b in section.blocks if isinstance(b, learning_section.Paragraph)]
+    assert any("RMS‖Ĝ − Ĝ₀‖/‖Ĝ₀‖ = " in text for text in texts)

@@ -91,12 +91,14 @@ def test_paper_case_table_shows_the_finite_track():
     assert cells[("lqr", "rigid")][8] == "–"
 
 
-def test_findings_state_who_regulates_the_carriage_with_numbers():
+def test_findings_state_the_carriage_travel_and_who_holds_on_the_track():
     df = _table()
     text = findings(df, condition_frame(df))
-    assert text[0].startswith("No controller but lqr-carriage regulates the carriage")
-    assert "50 m" in text[0]
-    assert "lqr-carriage 3.5 m" in text[0]
+    assert text[0] == (
+        "In the paper's §6 case (paper plant, endless track, 20 s) the carriage travels "
+        "3.5–50 m from its start (lqr 50 m, lqr-carriage 3.5 m); on a ±5 m track lqr-carriage "
+        "holds and lqr leaves it."
+    )
     lqr = next(line for line in text if line.startswith("lqr:"))
     assert lqr.startswith(
         "lqr: rigid against paper plant, paired over the noise-free, unsaturated scenarios, "
@@ -139,3 +141,43 @@ def test_realism_blocks_hold_a_figure_and_three_tables():
         "table-realism-paper-case",
         "table-realism-conditions",
     ]
+
+
+def test_the_carriage_sentence_follows_the_runs():
+    """Who holds on the track, the travel and the duration come from the table: nothing is
+    said of a controller by its name."""
+    df = _table()
+    track = df["scenario"] == "track"
+    df.loc[track & (df["controller"] == "lqr"), ["success", "carriage_travel"]] = [True, 4.0]
+    df.loc[df["controller"] == "lqr", "carriage_travel"] = 4.0
+    df["T"] = 10.0
+    text = findings(df, condition_frame(df))[0]
+    assert text.startswith("In the paper's §6 case (paper plant, endless track, 10 s)")
+    assert "travels 3.5–4 m from its start (lqr 4 m, lqr-carriage 3.5 m)" in text
+    assert text.endswith("on a ±5 m track every controller run there holds (lqr and lqr-carriage).")
+    df.loc[track, "success"] = False
+    text = findings(df, condition_frame(df))[0]
+    assert text.endswith("every controller run there leaves it (lqr and lqr-carriage).")
+    assert "on a" not in findings(df[~track], condition_frame(df[~track]))[0]
+
+
+def test_the_notes_and_caption_follow_the_scenarios_and_the_noise():
+    df = _table()
+    runs = condition_frame(df)
+    assert "each condition (one scenario);" in (condition_table(runs).note or "")
+    assert ", 20 s. Carriage travel" in (paper_case_table(df).note or "")
+    blocks = realism_blocks(df)
+    figure = next(b for b in blocks if isinstance(b, EmbeddedFigure))
+    assert "σq: noise on the angles (rad), with 10 times that on the rates (rad/s);" in (
+        figure.caption
+    )
+    rows = []
+    for q0, kind in itertools.product(((0.2, 0.2), (0.4, -0.4), (0.1, 0.1)), ("none", "step")):
+        more = df.assign(q1_0=q0[0], q2_0=q0[1], disturbance=kind, noise_qdot=df["noise_q"], T=5.0)
+        rows.append(more.assign(run_id=more["run_id"] + f"-{q0}-{kind}"))
+    wider = pd.concat(rows, ignore_index=True)
+    note = condition_table(condition_frame(wider)).note or ""
+    assert "each condition (2 disturbances × 3 initial angles);" in note
+    assert ", 5 s. Carriage travel" in (paper_case_table(wider).note or "")
+    figure = next(b for b in realism_blocks(wider) if isinstance(b, EmbeddedFigure))
+    assert "σq: noise on the angles (rad), the same on the rates (rad/s);" in figure.caption

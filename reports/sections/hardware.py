@@ -31,6 +31,8 @@ from scipy.stats import spearmanr
 
 from reports.render.numbers import format_number
 from reports.render.tables import Cell, Table
+from reports.render.words import article, count_words, join_words
+from study.run.paper import PAPER_X0
 from study.sim.metrics import compute_metrics
 
 __all__ = [
@@ -249,6 +251,77 @@ def _ratio_text(value: float) -> str:
     return "–" if not math.isfinite(value) else f"{format_number(value)}×"
 
 
+def _starts(runs: pd.DataFrame) -> int:
+    """How many initial angles (q1_0, q2_0) ``runs`` start from."""
+    return len(set(zip(runs["q1_0"], runs["q2_0"], strict=True)))
+
+
+def _plants(runs: pd.DataFrame) -> str:
+    """``"the rigid plant"``, ``"the paper and rigid plants"``: the plants ``runs`` ran on."""
+    plants = sorted({str(p) for p in runs["plant"]}) if "plant" in runs else []
+    if not plants:
+        return "the plant"
+    return f"the {join_words(plants)} plant{'s' if len(plants) > 1 else ''}"
+
+
+def _array_text(design: pd.DataFrame) -> str:
+    """``"16-point orthogonal array"``: the design's distinct factor-level points, and whether
+    every two factors see each pair of their levels equally often (an orthogonal array of
+    strength 2, so a main effect is a ratio of balanced medians) or not (a design)."""
+    columns = list(_LEVEL_COLUMN.values())
+    points = design[columns].drop_duplicates()
+    orthogonal = True
+    for i, a in enumerate(columns):
+        for b in columns[i + 1 :]:
+            cells = points.groupby([a, b]).size()
+            full = points[a].nunique() * points[b].nunique()
+            orthogonal &= len(cells) == full and cells.nunique() == 1
+    return f"{len(points)}-point {'orthogonal array' if orthogonal else 'design'}"
+
+
+def _encoder_text(design: pd.DataFrame) -> str:
+    """``"a 4,096-count encoder with a filtered-difference rate"``, from the design's encoder
+    counts and the rate estimate of its runs with an encoder."""
+    counts = pd.to_numeric(design.get("encoder_counts", pd.Series(dtype=float)), errors="coerce")
+    with_encoder = design[counts > 0]
+    values = sorted({int(c) for c in counts[counts > 0]})
+    if not values:
+        return "an encoder"
+    numbers = " or ".join(f"{c:,}" for c in values)
+    text = f"{article(numbers)} {numbers}-count encoder"
+    if "rate_estimate" not in with_encoder:
+        return text
+    rates = []
+    for estimate, cutoff in zip(
+        with_encoder["rate_estimate"],
+        with_encoder.get("rate_cutoff", pd.Series(math.inf, index=with_encoder.index)),
+        strict=True,
+    ):
+        if estimate != "difference":
+            rates.append(f"{estimate} rate")
+        elif math.isfinite(float(cutoff)):
+            rates.append("filtered-difference rate")
+        else:
+            rates.append("raw-difference rate")
+    return f"{text} with a {' or a '.join(dict.fromkeys(rates))}"
+
+
+def _friction_text(design: pd.DataFrame) -> str:
+    """``"pivot and carriage friction"``: the labels of the design's friction level."""
+    labels = [str(f) for f in dict.fromkeys(design["friction"]) if f != "none"]
+    return f"{' or '.join(labels)} friction" if labels else "friction"
+
+
+def _sweep_setting(sweep: pd.DataFrame) -> str:
+    """``"rigid plant, the paper's start"``: where the sample-period sweep ran."""
+    plant = _plants(sweep).removeprefix("the ")
+    starts = list(dict.fromkeys(zip(sweep["q1_0"], sweep["q2_0"], strict=True)))
+    if starts == [PAPER_X0[:2]]:
+        return f"{plant}, the paper's start"
+    where = ", ".join(f"({format_number(float(a))}, {format_number(float(b))})" for a, b in starts)
+    return f"{plant}, q(0) = {where} rad"
+
+
 def hardware_table(design: pd.DataFrame) -> Table:
     """Per controller: runs held, and each factor's main effect on tail RMS with its counts.
 
@@ -284,7 +357,8 @@ def hardware_table(design: pd.DataFrame) -> Table:
         columns,
         rows,
         note=(
-            "The design's runs on the rigid plant (16-point orthogonal array × 2 starts; "
+            f"The design's runs on {_plants(design)} ({_array_text(design)} × "
+            f"{_starts(design)} start{'' if _starts(design) == 1 else 's'}; "
             "module reports.sections.hardware). A factor's cell: median tail RMS over the held "
             "runs at its harshest level over that at its baseline, each side over the runs that "
             "see every level of the other factors equally often; below it the runs held at each "
@@ -451,19 +525,14 @@ def sweep_table(sweep: pd.DataFrame, cutoff_hz: float) -> Table:
         columns,
         rows,
         note=(
-            "Rigid plant, the paper's start, one run per cell (the 1 ms ideal-drive run is the "
+            f"{_sweep_setting(sweep)[0].upper()}{_sweep_setting(sweep)[1:]}, one run per cell "
+            "(the 1 ms ideal-drive run is the "
             "factorial's). TV(u) and the power above the cut-off are of the force the plant "
             "felt, at every sample over the tail. fell: the run failed; –: no run of that "
             "controller and drive at that sample period."
         ),
         group_rows=groups[1:],
     )
-
-
-def _join(items: list[str]) -> str:
-    if len(items) <= 2:
-        return " and ".join(items)
-    return ", ".join(items[:-1]) + " and " + items[-1]
 
 
 def _failure_cause(mine: pd.DataFrame) -> str:
@@ -484,7 +553,7 @@ def _failure_cause(mine: pd.DataFrame) -> str:
     if not shared:
         return ""
     quantity = {1: "it fell", 2: "both"}.get(len(failed), f"all {len(failed)}")
-    return f" ({quantity} {_join(shared)})"
+    return f" ({quantity} {join_words(shared)})"
 
 
 def hardware_findings(df: pd.DataFrame, cutoff_hz: float) -> list[str]:
@@ -520,13 +589,17 @@ def hardware_findings(df: pd.DataFrame, cutoff_hz: float) -> list[str]:
         )
         delays = sorted(set(design["delay_ms"].astype(float)))
         text = (
-            "Under a real drive and encoder (the rigid plant; a 16-point orthogonal array of "
+            f"Under a real drive and encoder ({_plants(design)}; a {_array_text(design)} of "
             f"delay {', '.join(format_number(d) for d in delays)} ms, a first-order drive of "
             f"{', '.join(format_number(b) for b in drives)} Hz or the ideal one, sensor noise, "
-            "pivot and carriage friction, and a 4,096-count encoder with a filtered-difference "
-            f"rate; {runs} runs a controller from two starts): "
+            f"{_friction_text(design)}, and {_encoder_text(design)}; {runs} runs a controller "
+            f"from {count_words(_starts(design), 'start')}): "
         )
-        text += (_join(holding) + " hold every run") if holding else "no controller holds every run"
+        text += (
+            (join_words(holding) + " hold every run")
+            if holding
+            else "no controller holds every run"
+        )
         if losing:
             text += "; " + "; ".join(losing)
         out.append(text + ".")
@@ -558,8 +631,8 @@ def hardware_findings(df: pd.DataFrame, cutoff_hz: float) -> list[str]:
                 )
             out.append(
                 f"Chattering as a real drive delivers it (median power of the drive's output "
-                f"above {format_number(cutoff_hz)} Hz over the {_join(real_drives)} runs), least "
-                f"first: {', '.join(by_real)}. With the ideal drive, by TV(u) of the held "
+                f"above {format_number(cutoff_hz)} Hz over the {join_words(real_drives)} runs), "
+                f"least first: {', '.join(by_real)}. With the ideal drive, by TV(u) of the held "
                 f"command as the study's other findings measure it: {', '.join(by_ideal)}"
                 f"{agreement}."
             )
@@ -584,7 +657,7 @@ def hardware_findings(df: pd.DataFrame, cutoff_hz: float) -> list[str]:
         periods = sorted(set(sweep["Ts"].astype(float)))
         out.append(
             f"Sample period Ts = {format_number(periods[0] * 1e3)} to "
-            f"{format_number(periods[-1] * 1e3)} ms (rigid plant, the paper's start; from the "
+            f"{format_number(periods[-1] * 1e3)} ms ({_sweep_setting(sweep)}; from the "
             "shortest period to the longest): " + "; ".join(clauses) + "."
         )
     return out

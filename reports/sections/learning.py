@@ -70,6 +70,13 @@ class Replay:
         d = np.sum((self.G - self.G_hat) ** 2, axis=(1, 2))
         return float(np.sqrt(np.mean(d) / np.mean(np.sum(self.G**2, axis=(1, 2)))))
 
+    def gain_drift(self) -> float:
+        """RMS ‖Ĝ − Ĝ₀‖_F / ‖Ĝ₀‖_F over the run, Ĝ₀ the estimate at its first sample (how far
+        the adaptation moves Ĝ from where it started; 0 when it never moves)."""
+        start = self.G_hat[0]
+        d = np.sum((self.G_hat - start) ** 2, axis=(1, 2))
+        return float(np.sqrt(np.mean(d) / np.sum(start**2)))
+
 
 def afsmc(**overrides: Any) -> AdaptiveFuzzySlidingMode:
     """:func:`afsmc.adaptive.make_afsmc` typed as the AFSMC (the registry types it Controller).
@@ -217,7 +224,8 @@ def width_sweep(
     list of dict
         Keys ``sigma``, ``m1_factor``, ``scale`` (adaptation_scale used), ``rms_on``,
         ``rms_off`` (tail RMS, rad, NaN if failed), ``f_error`` (RMS(f − f̂)/RMS(f), mean of
-        the two outputs), ``max_f_hat``.
+        the two outputs), ``max_f_hat``, ``T`` (the runs' duration, s) and
+        ``reference_scale``.
     """
     states = paper_trajectory(T)
     base = xi_norm2(afsmc(), states)
@@ -237,6 +245,8 @@ def width_sweep(
                     "rms_off": off.tail_rms,
                     "f_error": float(on.relative_error().mean()),
                     "max_f_hat": float(np.max(np.abs(on.f_hat))),
+                    "T": float(T),
+                    "reference_scale": float(reference_scale),
                 }
             )
     return rows

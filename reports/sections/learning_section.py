@@ -89,16 +89,7 @@ def learning_section(studies: Mapping[str, pd.DataFrame] | None = None) -> Secti
     runs, rows = _computed()
     section.add(_figure(runs))
     for scale, r in runs.items():
-        rel = r.relative_error()
-        section.add(
-            Paragraph(
-                f"{scale:g} × the paper's gains: max |f̂| = {format_number(np.abs(r.f_hat).max())} "
-                f"against max |f| = {format_number(np.abs(r.f).max())} rad/s²; RMS(f − f̂)/RMS(f) = "
-                f"{rel[0]:.4f} (f1), {rel[1]:.4f} (f2); RMS‖G − Ĝ‖/RMS‖G‖ = "
-                f"{r.relative_gain_error():.3f} (Ĝ stays near its initial G(0)). The replay "
-                f"reproduces the run to {format_number(r.max_replay_error)} in u and ‖θ − θ0‖."
-            )
-        )
+        section.add(Paragraph(_scale_sentence(scale, r)))
     table_rows = [
         [
             format_number(r["sigma"]),
@@ -125,13 +116,32 @@ def learning_section(studies: Mapping[str, pd.DataFrame] | None = None) -> Secti
                 "tail RMS, adaptation off (rad)",
             ],
             table_rows,
-            note="Paper's case (20 s); the gains are scaled so that γ‖ξ‖² (‖ξ‖² averaged over the "
-            "paper run's states) equals that of σ = 1 at 10⁴ × the paper's gains. '–': the run "
-            "failed.",
+            note=f"Paper's case ({_duration(rows)}); the gains are scaled so that γ‖ξ‖² (‖ξ‖² "
+            "averaged over the paper run's states) equals that of σ = 1 at "
+            f"{' / '.join(sorted({format_number(r['reference_scale']) for r in rows}))} × the "
+            "paper's gains. '–': the run failed.",
         )
     )
     section.add(Paragraph(_sweep_sentence(rows)))
     return section
+
+
+def _duration(rows: list[dict[str, float]]) -> str:
+    """``"20 s"``: the width sweep's run duration(s)."""
+    return " / ".join(f"{format_number(t)} s" for t in sorted({r["T"] for r in rows}))
+
+
+def _scale_sentence(scale: float, r: Replay) -> str:
+    """What the fuzzy systems learn at one adaptation scale, from its replay."""
+    rel = r.relative_error()
+    return (
+        f"{scale:g} × the paper's gains: max |f̂| = {format_number(np.abs(r.f_hat).max())} "
+        f"against max |f| = {format_number(np.abs(r.f).max())} rad/s²; RMS(f − f̂)/RMS(f) = "
+        f"{rel[0]:.4f} (f1), {rel[1]:.4f} (f2); RMS‖G − Ĝ‖/RMS‖G‖ = "
+        f"{r.relative_gain_error():.3f}, while Ĝ moves from its start Ĝ₀ by RMS‖Ĝ − Ĝ₀‖/‖Ĝ₀‖ = "
+        f"{format_number(r.gain_drift())}. The replay reproduces the run to "
+        f"{format_number(r.max_replay_error)} in u and ‖θ − θ0‖."
+    )
 
 
 def _sweep_sentence(rows: list[dict[str, float]]) -> str:
@@ -155,6 +165,6 @@ def _sweep_sentence(rows: list[dict[str, float]]) -> str:
     if max(explained) < 50:
         text += (
             " Narrower fuzzy sets with matched gains do not make the fuzzy system learn f "
-            "within the 20 s run."
+            f"within the {_duration(rows)} run."
         )
     return text.replace("-", "−")

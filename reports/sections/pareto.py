@@ -31,6 +31,7 @@ import pandas as pd
 from reports.render.figures import EmbeddedFigure, embed, new_figure
 from reports.render.html import Paragraph, Section
 from reports.render.tables import Cell, Table, format_number
+from reports.render.words import join_words
 from reports.style import controller_order, controller_style
 from study.design.scenarios import AXIS_COLUMNS, PAIR_COLUMNS, pair_columns
 from study.tune.choice import NO_CAP, NO_POINT, RULE, seed_choices, tuned_summary
@@ -457,8 +458,7 @@ def pairing_words(keys: list[str]) -> str:
     """
     axis_of = {column: axis for axis, columns in AXIS_COLUMNS.items() for column in columns}
     names = ["scenario label" if key == "scenario" else axis_of.get(key, key) for key in keys]
-    words = list(dict.fromkeys(names))
-    return words[0] if len(words) == 1 else ", ".join(words[:-1]) + " and " + words[-1]
+    return join_words(list(dict.fromkeys(names)))
 
 
 def paired_paragraph(

@@ -28,6 +28,7 @@ import pandas as pd
 from reports.render.figures import EmbeddedFigure, embed, new_figure, report_style
 from reports.render.html import Paragraph
 from reports.render.tables import Cell, Table, format_number, success_cell
+from reports.render.words import join_words
 from reports.sections import hardware
 from reports.stats.pairing import (
     ConditionRatio,
@@ -37,6 +38,7 @@ from reports.stats.pairing import (
     ratio_value_text,
 )
 from reports.style import controller_order, controller_style
+from study.design.scenarios import AXIS_COLUMNS
 
 __all__ = [
     "REALISM_METRICS",
@@ -57,8 +59,16 @@ REALISM_METRICS = ("rms_tail", "u_tv", "chatter_hf_share", "carriage_travel")
 
 _IDEAL = ("paper", "none", "none")
 _IDEAL_CONDITION = {"plant": "paper", "noise_q": 0.0, "u_max": math.inf}
-_CARRIAGE_CONTROLLERS = ("lqr-carriage",)
 _METRIC_NAMES = {"rms_tail": "tail RMS", "u_tv": "TV(u)"}
+_CONDITION_AXES = ("plant", "measurement_noise", "u_max", "track_limit")
+"""The axes a condition (or the factorial's endless track) fixes; the others vary within it."""
+_AXIS_NOUNS = {
+    "disturbance": "disturbances",
+    "mass": "mass factors",
+    "initial_angles": "initial angles",
+    "Ts": "sample periods",
+}
+"""How the condition table's note counts an axis's levels (any other: ``<axis> levels``)."""
 
 
 @dataclass(frozen=True)
@@ -186,6 +196,21 @@ def _cells(runs: pd.DataFrame) -> dict[tuple[str, str, str, str], pd.DataFrame]:
     }
 
 
+def _within_condition(runs: pd.DataFrame) -> str:
+    """``"2 disturbances × 2 mass factors × 2 initial angles"``: the levels of every axis that
+    varies within a condition (:data:`study.design.scenarios.AXIS_COLUMNS` less the condition's
+    own), counted over ``runs``."""
+    parts = []
+    for axis, columns in AXIS_COLUMNS.items():
+        present = [c for c in columns if c in runs.columns]
+        if axis in _CONDITION_AXES or not present:
+            continue
+        levels = len(runs[present].drop_duplicates())
+        if levels > 1:
+            parts.append(f"{levels} {_AXIS_NOUNS.get(axis, f'{axis} levels')}")
+    return " × ".join(parts) if parts else "one scenario"
+
+
 def condition_table(runs: pd.DataFrame) -> Table:
     """Per controller and condition: success, medians and their paired ratio to the ideal.
 
@@ -241,10 +266,10 @@ def condition_table(runs: pd.DataFrame) -> Table:
             "carriage travel (m)",
         ],
         rows,
-        note="Medians over the successful runs of each condition (2 disturbances × 2 mass "
-        "factors × 2 initial angles); carriage travel (largest distance from the start) "
-        "over every run. Second line: k× = the median over the independent units (pairs "
-        "whose outcomes agree to six digits count once) of the per-unit ratio to the same "
+        note=f"Medians over the successful runs of each condition ({_within_condition(runs)}); "
+        "carriage travel (largest distance from the start) over every run. Second line: "
+        "k× = the median over the independent units (pairs whose outcomes agree to six digits "
+        "count once) of the per-unit ratio to the same "
         "scenario in the controller's idealised condition (paper plant, no noise, no "
         "saturation: the first row of each controller, 'reference'), with its bootstrap 95 % "
         "interval (the pairs' range, marked 'range', over fewer than 5 units or a degenerate "
@@ -289,6 +314,8 @@ def paper_case_table(df: pd.DataFrame) -> Table:
     finite = case[np.isfinite(case["track_limit"].astype(float))]
     limits = sorted({format_number(float(v)) for v in finite["track_limit"]})
     track_header = f"on a ±{' / '.join(limits)} m track" if limits else "finite track"
+    durations = sorted({float(t) for t in case["T"]}) if "T" in case.columns else []
+    duration = f", {' / '.join(format_number(t) for t in durations)} s" if durations else ""
     rows: list[list[Any]] = []
     for label in controller_order(case["controller"]):
         for plant in sorted(set(case["plant"])):
@@ -333,8 +360,8 @@ def paper_case_table(df: pd.DataFrame) -> Table:
             track_header,
         ],
         rows,
-        note="Nominal masses, q(0) = (0.2, 0.2) rad, no disturbance, no noise, no saturation, "
-        "20 s. Carriage travel = largest distance of the carriage from its start. "
+        note="Nominal masses, q(0) = (0.2, 0.2) rad, no disturbance, no noise, no saturation"
+        f"{duration}. Carriage travel = largest distance of the carriage from its start. "
         "Last column: the same run with the carriage limited to ±track_limit per axis "
         "from its start (leaving the track ends the run as a failure).",
     )
@@ -518,12 +545,55 @@ def _controller_findings(
     return f"{label}: " + ". ".join(sentences) + "."
 
 
+def _track_clause(finite: pd.DataFrame) -> str:
+    """Per track limit of the §6 case's finite-track runs: who holds on it and who leaves it."""
+    clauses = []
+    for limit, runs in finite.groupby(finite["track_limit"].astype(float), sort=True):
+        held = [str(c) for c in controller_order(runs[runs["success"]]["controller"])]
+        left = [str(c) for c in controller_order(runs[~runs["success"]]["controller"])]
+        track = f"on a ±{format_number(float(limit))} m track"
+        if not left:
+            clauses.append(f"{track} every controller run there holds ({join_words(held)})")
+        elif not held:
+            clauses.append(f"{track} every controller run there leaves it ({join_words(left)})")
+        else:
+            holds = "holds" if len(held) == 1 else "hold"
+            leaves = "leaves" if len(left) == 1 else "leave"
+            clauses.append(f"{track} {join_words(held)} {holds} and {join_words(left)} {leaves} it")
+    return "; ".join(clauses)
+
+
+def _carriage_sentence(df: pd.DataFrame) -> str | None:
+    """The carriage in the paper's §6 case on the paper plant: how far each controller takes it
+    on the endless track, and who holds on the finite tracks (None without the case)."""
+    case = _paper_case(df)
+    case = case[case["plant"] == "paper"]
+    endless = case[np.isinf(case["track_limit"].astype(float))]
+    if endless.empty:
+        return None
+    travel = endless.set_index("controller")["carriage_travel"].astype(float)
+    duration = f", {format_number(float(endless['T'].iloc[0]))} s" if "T" in endless else ""
+    text = (
+        f"In the paper's §6 case (paper plant, endless track{duration}) the carriage travels "
+        f"{format_number(travel.min())}–{format_number(travel.max())} m from its start "
+        f"({', '.join(f'{k} {format_number(v)} m' for k, v in travel.items())})"
+    )
+    finite = case[np.isfinite(case["track_limit"].astype(float))]
+    if len(finite):
+        text += "; " + _track_clause(finite)
+    return text + "."
+
+
 def findings(
     df: pd.DataFrame,
     runs: pd.DataFrame,
     ratios: dict[tuple[str, str], ConditionRatio] | None = None,
 ) -> list[str]:
     """Plain sentences from the numbers: the carriage, then per controller the paired ratios.
+
+    The carriage's sentence (when the table has the paper's §6 case on the paper plant): each
+    controller's carriage travel on the endless track and, per finite track, which
+    controllers hold on it and which leave it.
 
     Parameters
     ----------
@@ -539,26 +609,9 @@ def findings(
     list of str
     """
     out: list[str] = []
-    case = _paper_case(df)
-    case = case[np.isinf(case["track_limit"].astype(float)) & (case["plant"] == "paper")]
-    if not case.empty:
-        travel = case.set_index("controller")["carriage_travel"]
-        others = travel.drop([c for c in _CARRIAGE_CONTROLLERS if c in travel.index])
-        held = travel.drop(others.index)
-        duration = format_number(float(case["T"].iloc[0])) if "T" in case.columns else "–"
-        text = (
-            "No controller but lqr-carriage regulates the carriage (the paper's does not): "
-            "in the paper's §6 case the carriage travels "
-            f"{format_number(others.min())}–{format_number(others.max())} m in "
-            f"{duration} s "
-            f"({', '.join(f'{k} {format_number(v)} m' for k, v in others.items())})"
-        )
-        if len(held):
-            text += (
-                f", lqr-carriage {format_number(float(held.iloc[0]))} m (it oscillates "
-                "about its start as tilting the pendulum along the reference requires)"
-            )
-        out.append(text + ".")
+    text = _carriage_sentence(df)
+    if text:
+        out.append(text)
     found = comparisons(runs)
     ratios = paired_ratios(runs) if ratios is None else ratios
     for label in controller_order(runs["controller"]):
@@ -625,8 +678,22 @@ def realism_figure(runs: pd.DataFrame) -> EmbeddedFigure:
         "Under real conditions: per plant, sensor noise and saturation",
         "Medians over the successful runs of each condition (carriage travel: over every run); "
         "shaded: the idealised condition (paper plant, no noise, no saturation). σq: noise on "
-        "the angles (rad), with ten times that on the rates (rad/s); u∞: no saturation.",
+        f"the angles (rad){_rate_noise_words(runs)}; u∞: no saturation.",
     )
+
+
+def _rate_noise_words(runs: pd.DataFrame) -> str:
+    """How the rates' noise σq̇ relates to σq over the noisy conditions of ``runs``."""
+    q = pd.to_numeric(runs["noise_q"], errors="coerce").astype(float)
+    qdot = pd.to_numeric(runs["noise_qdot"], errors="coerce").astype(float)
+    ratios = sorted({float(r) for r in (qdot / q)[q > 0]})
+    if not ratios:
+        return ""
+    if len(ratios) > 1:
+        return "; the rates' σq̇ differs between conditions (the condition table)"
+    if ratios[0] == 1:
+        return ", the same on the rates (rad/s)"
+    return f", with {format_number(ratios[0])} times that on the rates (rad/s)"
 
 
 def realism_blocks(df: pd.DataFrame, cutoff_hz: float = 25.0) -> list[Any]:
