@@ -101,3 +101,18 @@ def test_blocks_are_generated() -> None:
     sentence = blocks[2]
     assert isinstance(sentence, Paragraph)
     assert "fails on visited, whole run" in sentence.text
+
+
+def test_the_module_docstring_counts_the_runs_it_makes() -> None:
+    """The docstring's run count and swept controllers are those of the code: the visited
+    box once per gain rule, the Ts sweep, one paper-case run; no AFSMC in the sweep."""
+    from reports.sections import super_twisting
+    from reports.sections.sta_sweep import SWEEP_CONTROLLERS, SWEEP_PLANTS, SWEEP_TS
+
+    boxes = len(super_twisting.STA_LABELS) * len(box_scenarios())  # one per gain rule
+    sweep = len(SWEEP_CONTROLLERS) * len(SWEEP_PLANTS) * len(SWEEP_TS)
+    doc = " ".join((super_twisting.__doc__ or "").split())
+    assert f"{boxes + sweep + 1} runs of 20 s" in doc
+    assert f"once per gain rule ({boxes}), the {sweep} of the Ts sweep" in doc
+    assert "afsmc" not in {name for name, _ in SWEEP_CONTROLLERS.values()}
+    assert "the AFSMC is left out" in doc

@@ -1,14 +1,21 @@
 """Report blocks "Super-twisting: certificate, visited box and sample period".
 
 Two parts, both computed from simulations independent of any results folder (deterministic:
-once per process, :func:`functools.cache`; about 70 runs of 20 s):
+once per process, :func:`functools.cache`, and kept on disk once per version of the code,
+:mod:`reports.data.computed_cache`). With the defaults that is 109 runs of 20 s: the 36 noise-free
+sta-smc scenarios of :func:`~reports.sections.sta_visited.box_scenarios` once per gain rule (72),
+the 36 of the Ts sweep (:data:`~reports.sections.sta_sweep.SWEEP_CONTROLLERS` ×
+:data:`~reports.sections.sta_sweep.SWEEP_PLANTS` × :data:`~reports.sections.sta_sweep.SWEEP_TS`)
+and one paper-case run for the variation of the STA's terms:
 
 * whether the sta-smc gains satisfy Levant's condition and the Moreno–Osorio certificate
   (:mod:`baselines.sta_lyapunov`) on the box they were designed over and on the box the
   closed loop visits (:mod:`reports.sections.sta_visited`), for the bundled "levant" gains and the
   "moreno-osorio" rule;
-* a sweep of Ts (:mod:`reports.sections.sta_sweep`): tail RMS and chattering measures of sta-smc,
-  smc-boundary and the AFSMC, with the log–log slopes the sentences report.
+* a sweep of Ts (:mod:`reports.sections.sta_sweep`): tail RMS and chattering measures of the
+  controllers of :data:`~reports.sections.sta_sweep.SWEEP_CONTROLLERS` (sta-smc with both gain
+  rules, and smc-boundary; the AFSMC is left out on purpose, see there), with the log–log slopes
+  the sentences report.
 
 Every number in the sentences is computed here from those runs.
 """
