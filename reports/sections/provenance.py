@@ -139,6 +139,10 @@ def manifest_table(manifest: Mapping[str, Any], role: str) -> Table:
     )
 
 
+def _version_text(version: Any) -> str:
+    return "absent" if version is None else str(version)
+
+
 def package_differences(sets: Mapping[str, ResultSet]) -> list[str]:
     """Sentences saying whether each folder's package and code versions match the main one's.
 
@@ -151,18 +155,32 @@ def package_differences(sets: Mapping[str, ResultSet]) -> list[str]:
     -------
     list of str
         One sentence per folder other than the main one: that it matches, or the code version
-        and each package whose version differs (main → that folder's).
+        and each package whose version differs (main → that folder's), a package recorded on
+        one side only among them (``absent`` on the other).
+
+    Raises
+    ------
+    ValueError
+        If ``sets`` has no ``"main"`` folder (the one every other is compared with).
     """
+    if "main" not in sets:
+        raise ValueError(
+            f"package_differences: no 'main' results folder among the roles "
+            f"{sorted(sets)}; expected the main study's folder under the role 'main' (every "
+            "other folder is compared with it)"
+        )
     main = sets["main"].manifest
+    ours = main.get("packages") or {}
     sentences = []
     for role, result in sets.items():
         if role == "main":
             continue
         other = result.manifest
+        theirs = other.get("packages") or {}
         differ = [
-            f"{k} {main.get('packages', {}).get(k)} → {v}"
-            for k, v in (other.get("packages") or {}).items()
-            if (main.get("packages") or {}).get(k) != v
+            f"{k} {_version_text(ours.get(k))} → {_version_text(theirs.get(k))}"
+            for k in dict.fromkeys([*ours, *theirs])
+            if ours.get(k) != theirs.get(k)
         ]
         if other.get("code_version") != main.get("code_version"):
             differ.insert(0, f"code {main.get('code_version')} → {other.get('code_version')}")
