@@ -13,6 +13,7 @@ from reports.data.manifest import AxisRecord, ControllerRecord, StudyRecord
 from reports.render.tables import format_number
 from reports.sections.frontier import (
     EFFORT_METRICS,
+    POINT_COLUMNS,
     frontier_figures,
     frontier_points,
     frontier_sentences,
@@ -189,3 +190,20 @@ def test_a_point_that_falls_where_the_reference_held_is_not_within_its_effort(st
     assert not row["held_reference"]
     summaries = {s.family: s for s in summarise_families(points)}
     assert summaries["B"].within_reference is None
+
+
+def test_the_points_have_the_documented_columns_and_an_empty_study_draws_nothing(study) -> None:
+    metrics, record, main = study
+    assert list(frontier_points(metrics, record, main).columns) == list(POINT_COLUMNS)
+    assert {"units", "held_reference", "paired_rms_tail", "paired_u_tv"} <= set(POINT_COLUMNS)
+    none = frontier_points(metrics.assign(controller="not on a frontier"), record, main)
+    assert none.empty
+    assert list(none.columns) == list(POINT_COLUMNS)
+    assert none["reference"].dtype == bool
+    for points in (none, pd.DataFrame()):
+        table = frontier_table(points)
+        assert table.rows == []
+        assert "no reference point" in (table.note or "")
+        assert frontier_figures(points) == []
+        assert frontier_sentences(points) == []
+        assert summarise_families(none) == []

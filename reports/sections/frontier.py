@@ -36,6 +36,7 @@ from reports.stats.units import signature_units
 
 __all__ = [
     "EFFORT_METRICS",
+    "POINT_COLUMNS",
     "FamilySummary",
     "frontier_figures",
     "frontier_points",
@@ -46,6 +47,27 @@ __all__ = [
 
 EFFORT_METRICS = effort_labels()
 """The effort measures, each with its axis label; one frontier figure per measure."""
+_MEDIANS = ("rms_tail", *EFFORT_METRICS)
+POINT_COLUMNS: dict[str, str] = {
+    "family": "object",
+    "label": "object",
+    "name": "object",
+    "parameter": "object",
+    "value": "float64",
+    "value_text": "object",
+    "n": "int64",
+    "successes": "int64",
+    "success_low": "float64",
+    "success_high": "float64",
+    "units": "int64",
+    "default_label": "object",
+    **dict.fromkeys(_MEDIANS, "float64"),
+    "reference": "bool",
+    "held_reference": "bool",
+    **dict.fromkeys((f"paired_{metric}" for metric in _MEDIANS), "float64"),
+}
+"""The columns of :func:`frontier_points`, in order, with their dtypes (those of an empty
+table too)."""
 
 _COLOURS = [
     "#1b6ac9",
@@ -124,10 +146,15 @@ def frontier_points(
         Columns ``family``, ``label``, ``name``, ``parameter``, ``value`` (the sort key: a
         per-output pair sorts by its first entry), ``value_text`` (as printed), ``n``,
         ``successes``, ``success_low``, ``success_high`` (Wilson 95 % over ``units``, the
-        point's independent units, :mod:`reports.stats.units`), the medians ``rms_tail``,
+        point's independent units, :mod:`reports.stats.units`), ``units``, ``default_label``
+        ("" when the main study does not run that point), the medians ``rms_tail``,
         ``u_peak``, ``u_tv``, ``u_energy`` (over successful runs; NaN without one),
-        ``default_label`` ("" when the main study does not run that point) and
-        ``reference`` (bool). Families keep the config's order, points the sweep's.
+        ``reference`` (bool), ``held_reference`` (bool: the point held every scenario the
+        reference point held) and ``paired_rms_tail``, ``paired_u_peak``, ``paired_u_tv``,
+        ``paired_u_energy`` (its medians over those scenarios; NaN unless
+        ``held_reference``): :data:`POINT_COLUMNS`, in that order. Families keep the config's
+        order, points the sweep's. No row, but the same columns, when no controller of
+        ``record`` has a run in ``metrics``.
     """
     defaults = _default_labels(record, main)
     first = main.controllers[0].label if main is not None and main.controllers else None
@@ -160,7 +187,7 @@ def frontier_points(
             "units": proportion.units,
             "default_label": defaults.get(c.label, ""),
         }
-        for metric in ("rms_tail", *EFFORT_METRICS):
+        for metric in _MEDIANS:
             values = ok[metric].to_numpy(dtype=float) if metric in ok else np.array([])
             values = values[np.isfinite(values)]
             row[metric] = float(np.median(values)) if values.size else math.nan
@@ -170,12 +197,17 @@ def frontier_points(
         rows.append(row)
     table = pd.DataFrame(rows)
     if table.empty:
-        return table
+        return _no_points()
     _add_paired(table, metrics, record)
     families = list(dict.fromkeys(table["family"]))
     table["family_order"] = table["family"].map(families.index)
     table = table.sort_values(["family_order", "value", "order"], kind="stable")
-    return table.drop(columns=["family_order", "order"]).reset_index(drop=True)
+    return table[list(POINT_COLUMNS)].reset_index(drop=True)
+
+
+def _no_points() -> pd.DataFrame:
+    """The table of :func:`frontier_points` without a row."""
+    return pd.DataFrame({c: pd.Series(dtype=dtype) for c, dtype in POINT_COLUMNS.items()})
 
 
 def _add_paired(table: pd.DataFrame, metrics: pd.DataFrame, record: StudyRecord) -> None:
@@ -186,7 +218,7 @@ def _add_paired(table: pd.DataFrame, metrics: pd.DataFrame, record: StudyRecord)
     that falls in the hard ones looks cheaper); these compare like with like.
     """
     table["held_reference"] = False
-    for metric in ("rms_tail", *EFFORT_METRICS):
+    for metric in _MEDIANS:
         table[f"paired_{metric}"] = math.nan
     reference = table[table["reference"]]
     key = pairing_key(metrics, record.axes or None)
@@ -201,7 +233,7 @@ def _add_paired(table: pd.DataFrame, metrics: pd.DataFrame, record: StudyRecord)
         if not held or len(ok) < len(held):
             continue
         table.loc[i, "held_reference"] = True
-        for metric in ("rms_tail", *EFFORT_METRICS):
+        for metric in _MEDIANS:
             values = ok[metric].to_numpy(dtype=float)
             table.loc[i, f"paired_{metric}"] = float(np.median(values[np.isfinite(values)]))
 
@@ -322,9 +354,12 @@ def frontier_table(
     Table
         One row per family: its swept values, the point of least median TV(u) that holds
         every scenario with its medians (``none (at most k/n)`` when no point does), and the
-        best tracker within the reference's effort with its successes and paired tail RMS.
+        best tracker within the reference's effort with its successes and paired tail RMS; no
+        row when ``points`` is empty.
     """
     effort = effort_labels(input_unit)
+    if points.empty:
+        points = _no_points()
     summaries = summarise_families(points)
     n = int(points["n"].max()) if len(points) else 0
     ref = points[points["reference"]]
@@ -491,10 +526,13 @@ def frontier_figures(
     -------
     list of EmbeddedFigure
         One figure per measure of
-        :func:`reports.data.input_units.effort_labels` (peak |u|, TV(u), ∫u² dt).
+        :func:`reports.data.input_units.effort_labels` (peak |u|, TV(u), ∫u² dt); none when
+        ``points`` is empty.
     """
+    if points.empty:
+        return []
     figures = []
-    n = int(points["n"].max()) if len(points) else 0
+    n = int(points["n"].max())
     families = list(dict.fromkeys(points["family"]))
     ref = points[points["reference"]]
     for metric, axis_label in effort_labels(input_unit).items():
