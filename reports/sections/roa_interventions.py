@@ -12,13 +12,13 @@ is complete.
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pandas as pd
 from matplotlib.colors import ListedColormap
 
+from reports.data.params import first_params
 from reports.render.figures import EmbeddedFigure, embed, mark_controller, new_figure, report_style
 from reports.render.tables import Table, format_number
 from reports.sections.roa import cell_edges
@@ -38,12 +38,9 @@ START_FIELDS = ("initial_gain", "initial_model")
 OUTCOMES = ("both succeed", "rescued", "still failing", "new failure")
 """The four outcomes of a grid point, in the figure's colour order."""
 _COLOURS = ("#eeeeee", "#2ca02c", "#d62728", "#000000")
-
-
-def _params(runs: pd.DataFrame) -> dict:
-    if "params" not in runs.columns or runs.empty:
-        return {}
-    return dict(json.loads(str(runs["params"].iloc[0]) or "{}"))
+_COUNTED = {"rescued": "rescued", "new failure": "new failures"}
+"""The outcomes whose counts each panel of :func:`intervention_figure` writes in → the word
+after the count."""
 
 
 def intervention_labels(df: pd.DataFrame, baseline: str = "afsmc") -> list[str]:
@@ -64,13 +61,13 @@ def intervention_labels(df: pd.DataFrame, baseline: str = "afsmc") -> list[str]:
     base = df[df["controller"] == baseline]
     if base.empty or "controller_name" not in df.columns:
         return []
-    name, reference = base["controller_name"].iloc[0], _params(base)
+    name, reference = base["controller_name"].iloc[0], first_params(base)
     found = []
     for label in pd.unique(df["controller"]):
         runs = df[df["controller"] == label]
         if label == baseline or runs["controller_name"].iloc[0] != name:
             continue
-        params = _params(runs)
+        params = first_params(runs)
         changed = {k for k in set(params) | set(reference) if params.get(k) != reference.get(k)}
         if changed and changed <= set(START_FIELDS):
             found.append(str(label))
@@ -153,7 +150,7 @@ def intervention_table(df: pd.DataFrame, baseline: str = "afsmc") -> Table | Non
         rescued = grid[grid["outcome"] == "rescued"]
         left = grid[grid["outcome"] == "still failing"]
         nearest, _ = _complete_radius(grid)
-        changed = _params(df[df["controller"] == label])
+        changed = first_params(df[df["controller"] == label])
         rows.append(
             [
                 label,
@@ -283,8 +280,7 @@ def intervention_figure(df: pd.DataFrame, baseline: str = "afsmc") -> EmbeddedFi
             ax.text(
                 0.5,
                 0.5,
-                f"{int(counts.get('rescued', 0))} rescued\n"
-                f"{int(counts.get('new failure', 0))} new failures",
+                "\n".join(f"{int(counts.get(o, 0))} {word}" for o, word in _COUNTED.items()),
                 transform=ax.transAxes,
                 ha="center",
                 va="center",
@@ -307,5 +303,6 @@ def intervention_figure(df: pd.DataFrame, baseline: str = "afsmc") -> EmbeddedFi
         f"What changing the starting point of {baseline} does on the initial-angle grid",
         f"Each cell: the outcome from (q1(0), q2(0)), q̇(0) = 0, under {baseline} and under the "
         f"intervention — rescued ({baseline} fails, the intervention succeeds), still failing, "
-        "new failure, or both succeed; the counts of the first and the last are written in.",
+        f"new failure, or both succeed; written in each panel: its numbers of "
+        f"{' and of '.join(f'{o} points' for o in _COUNTED)}.",
     )
