@@ -78,6 +78,13 @@ def test_adapting_is_paired_with_the_adaptation_off_twin_by_scenario() -> None:
     assert paired_off_ratios(_study(0.4), "afsmc-cl noadapt").empty  # it is the twin
 
 
+def test_a_missing_params_cell_reads_as_no_overrides_when_the_twin_is_sought() -> None:
+    table = _study(0.4)
+    table.loc[table["controller"] == "afsmc-cl", "params"] = math.nan  # e.g. an older table
+    pairs = paired_off_ratios(table, "afsmc-cl")  # json.loads(nan) raised here before
+    assert len(pairs) == 6
+
+
 @pytest.mark.parametrize(("gain_error", "verdict"), [(0.4, "met"), (0.7, "missed")])
 def test_the_targets_are_stated_from_the_numbers(gain_error: float, verdict: str) -> None:
     text = " ".join(p.text for p in learning_findings({"exciting": _study(gain_error)}))

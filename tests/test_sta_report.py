@@ -116,3 +116,17 @@ def test_the_module_docstring_counts_the_runs_it_makes() -> None:
     assert f"once per gain rule ({boxes}), the {sweep} of the Ts sweep" in doc
     assert "afsmc" not in {name for name, _ in SWEEP_CONTROLLERS.values()}
     assert "the AFSMC is left out" in doc
+
+
+def test_the_cache_key_follows_the_simulator_that_makes_the_numbers(monkeypatch) -> None:
+    from reports.data import computed_cache
+    from reports.sections import super_twisting
+
+    key = super_twisting._key()
+    real = computed_cache._source_sha256
+
+    def edited(name: str) -> str:  # the simulator's source edited, nothing else
+        return "edited" if name == "study.sim.simulator" else real(name)
+
+    monkeypatch.setattr(computed_cache, "_source_sha256", edited)
+    assert super_twisting._key() != key  # the cached sweep is recomputed, not shown stale

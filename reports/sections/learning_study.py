@@ -19,12 +19,12 @@ no part).
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 
 import pandas as pd
 
+from reports.data.params import first_params
 from reports.render.html import Paragraph
 from reports.render.numbers import format_change, format_number, format_ratio
 from reports.render.tables import Table
@@ -54,7 +54,7 @@ def _off_twin(table: pd.DataFrame, controller: str) -> str | None:
         return None
     name = rows["controller_name"].iloc[0]
     for label, group in table[table["controller_name"] == name].groupby("controller", sort=False):
-        if json.loads(group["params"].iloc[0]) == {"adaptation_scale": 0}:
+        if first_params(group) == {"adaptation_scale": 0}:
             return None if label == controller else str(label)
     return None
 

@@ -115,15 +115,11 @@ def _compute() -> dict[str, Any]:
     }
 
 
-@functools.cache
-def _computed() -> tuple[
-    list[tuple[str, tuple[float, float], str, BoxCheck]],
-    list[dict[str, Any]],
-    tuple[float, float, float],
-]:
-    """The certificate checks, the sweep's rows and the STA terms' variation: computed, or
-    read back from :mod:`reports.data.computed_cache` when the code that makes them is unchanged."""
-    key = computed_key(
+def _key() -> str:
+    """The cache key of :func:`_compute`'s numbers: the controllers' module closures, the
+    sections that make them and every module :func:`_compute` reaches (the simulator's among
+    them: a key without it kept the cached sweep when the simulator changed)."""
+    return computed_key(
         [SuperTwisting(), make_controller("smc-boundary")],
         [
             "reports.sections.sta_sweep",
@@ -132,8 +128,19 @@ def _computed() -> tuple[
             __name__,
         ],
         {"version": 1},
+        functions=[_compute],
     )
-    value = cached_numbers("super-twisting", key, _compute)
+
+
+@functools.cache
+def _computed() -> tuple[
+    list[tuple[str, tuple[float, float], str, BoxCheck]],
+    list[dict[str, Any]],
+    tuple[float, float, float],
+]:
+    """The certificate checks, the sweep's rows and the STA terms' variation: computed, or
+    read back from :mod:`reports.data.computed_cache` when the code that makes them is unchanged."""
+    value = cached_numbers("super-twisting", _key(), _compute)
     checks = []
     for rule, gains, name, check in value["checks"]:
         box = Box(**check.pop("box"))

@@ -39,6 +39,7 @@ from reports.data.input_units import frame_input_unit
 from reports.render.figures import EmbeddedFigure
 from reports.render.html import Paragraph, Section
 from reports.render.tables import INPUT_METRICS, Table
+from reports.render.words import join_words
 from reports.stats.conditions import GROUPS, column, condition_groups
 from reports.stats.pairing import STUDY_AXES
 from reports.stats.profiles import Profile, performance_profile, profile_figure, study_units
@@ -432,13 +433,6 @@ def _pct(margin: float) -> str:
     return f"±{100 * margin:g} %"
 
 
-def _join(names: Sequence[str]) -> str:
-    names = list(names)
-    if len(names) <= 1:
-        return "".join(names)
-    return ", ".join(names[:-1]) + f" and {names[-1]}"
-
-
 def headline(result: Verdict, df: pd.DataFrame) -> list[str]:
     """At most five plain sentences, generated from the numbers.
 
@@ -466,7 +460,7 @@ def headline(result: Verdict, df: pd.DataFrame) -> list[str]:
     n = max(sizes.values())
     if held:
         verb = "holds" if len(held) == 1 else "hold"
-        sentence = f"{_join(held)} {verb} every one of the study's {n} scenarios"
+        sentence = f"{join_words(held)} {verb} every one of the study's {n} scenarios"
     else:
         sentence = f"No controller holds every one of the {n} scenarios"
     if ref not in held:
