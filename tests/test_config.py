@@ -269,6 +269,12 @@ BAD = [
         "'nope'",
     ),
     (
+        "scenario-controller-repeated",
+        {"extra": '[[scenarios]]\ncontrollers = ["afsmc", "afsmc"]\n'},
+        "scenarios[0].controllers[1]",
+        "'afsmc'",
+    ),
+    (
         "scenario-disturbance",
         {"extra": '[[scenarios]]\ndisturbance = "gale"\n'},
         "scenarios[0].disturbance",

@@ -17,6 +17,7 @@ import pytest
 
 from study.config.study_config import parse_config
 from study.config.validation import ConfigError
+from study.design.scenarios import count_runs, expand_runs
 from study.tune.choice import (
     NO_CAP,
     NO_POINT,
@@ -174,3 +175,18 @@ def test_the_summary_spreads_the_per_seed_choices() -> None:
         assert row["test_rms_max"] == picks["test_rms"].max()
         assert row["test_rms_median"] == picks["test_rms"].median()
         assert row["test_rms_min"] <= row["test_rms"] <= row["test_rms_max"]
+
+
+def test_a_scenario_restricted_to_a_tuned_controller_keeps_its_runs(tmp_path: Path) -> None:
+    study = parse_config(
+        '[[controllers]]\nname = "smc"\n[[controllers]]\nname = "lqr"\n'
+        '[[scenarios]]\nlabel = "only-smc"\ncontrollers = ["smc"]\n',
+        file="s.toml",
+    )
+    tuned = tmp_path / "tuned.toml"
+    tuned.write_text('[controllers.smc]\nname = "smc"\nparams = { }\n', encoding="utf-8")
+    applied = apply_tuned(study, tuned)
+    assert applied.scenarios[0].controllers == ("smc [tuned]",)
+    runs = expand_runs(applied)
+    assert [run.controller.label for run in runs] == ["smc [tuned]"]
+    assert count_runs(applied) == len(runs) == len(expand_runs(study)) == 1

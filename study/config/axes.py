@@ -509,6 +509,7 @@ def parse_scenarios(
                         .index(j)
                         .error(name, f"a controller label: one of {', '.join(labels)}")
                     )
+            check_unique(at.key("controllers"), items)  # a label runs once per scenario
             controllers = tuple(items)
         scenarios.append(
             ExplicitScenario(

@@ -493,7 +493,12 @@ SCHEMA: tuple[ConfigTable, ...] = (
         "Explicit scenarios run besides the axes; a key left out takes the nominal value.",
         (
             _key("scenarios", "label"),
-            K("controllers", "list of labels", "all", "Controller labels this scenario runs."),
+            K(
+                "controllers",
+                "list of labels",
+                "all",
+                "Controller labels this scenario runs, each once.",
+            ),
             K(
                 "disturbance",
                 "table or label",

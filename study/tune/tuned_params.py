@@ -12,7 +12,8 @@ config: the entry with exactly that **label** (so ``afsmc`` does not touch
 ``afsmc-noadapt``); if no entry has that label, the only entry whose registered ``name`` is
 the file's ``name`` (e.g. ``sta-smc`` → ``"sta-smc (Levant gains)"``). The entry's ``name``
 must equal the file's ``name``. Every entry that receives tuned parameters is relabelled
-``"<label> [tuned]"``, so no table or figure passes tuned gains off as the paper's; the
+``"<label> [tuned]"``, so no table or figure passes tuned gains off as the paper's (the
+report's reference and a ``[[scenarios]]`` entry's ``controllers`` follow it); the
 params, hence the run ids, change, and the tuned file's text is appended to the config text
 kept in the results' manifest. A tuned controller matching no entry (or several by name), a
 name mismatch or a parameter the controller rejects is a :class:`ConfigError` naming the
@@ -31,6 +32,7 @@ from typing import TYPE_CHECKING, Any
 import pandas as pd
 
 from afsmc.registry import make_controller
+from study.config.axes import ExplicitScenario
 from study.config.controllers import RESERVED_PARAMS
 from study.config.study_config import StudyConfig
 from study.config.validation import (
@@ -209,8 +211,9 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
     -------
     StudyConfig
         ``config`` with each matched entry's params merged and ``" [tuned]"`` appended to its
-        label (the report's reference relabelled with it), and the tuned file's text appended
-        to the config text as comments.
+        label (the report's reference and the ``controllers`` lists of the explicit
+        scenarios relabelled with it), and the tuned file's text appended to the config text
+        as comments.
 
     Raises
     ------
@@ -227,6 +230,7 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
         )
     entries = list(config.controllers)
     report = config.report
+    relabelled: dict[str, str] = {}
     for label, (name, params) in tuned.items():
         at = Where(file, f"controllers.{label}")
         index = _match(at, config, label, name)
@@ -246,6 +250,7 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
                 f"a parameter the {name!r} controller accepts ({exc})",
             ) from None
         entries[index] = dataclasses.replace(entry, label=entry.label + TUNED_SUFFIX, params=merged)
+        relabelled[entry.label] = entry.label + TUNED_SUFFIX
         if report.reference == entry.label:  # the report's reference follows its relabelling
             report = dataclasses.replace(report, reference=entry.label + TUNED_SUFFIX)
     text = (
@@ -253,7 +258,29 @@ def apply_tuned(config: StudyConfig, path: str | Path) -> StudyConfig:
         + f"\n# --params {file}:\n"
         + "".join(f"# {line}\n" for line in read_text_file(Path(path)).splitlines())
     )
-    return dataclasses.replace(config, controllers=tuple(entries), text=text, report=report)
+    return dataclasses.replace(
+        config,
+        controllers=tuple(entries),
+        scenarios=_relabel_scenarios(config.scenarios, relabelled),
+        text=text,
+        report=report,
+    )
+
+
+def _relabel_scenarios(
+    scenarios: tuple[ExplicitScenario, ...], relabelled: dict[str, str]
+) -> tuple[ExplicitScenario, ...]:
+    """``scenarios`` with each ``controllers`` list naming the tuned labels, so a scenario
+    restricted to a tuned controller keeps its runs."""
+    return tuple(
+        scenario
+        if scenario.controllers is None
+        else dataclasses.replace(
+            scenario,
+            controllers=tuple(relabelled.get(label, label) for label in scenario.controllers),
+        )
+        for scenario in scenarios
+    )
 
 
 def _match(at: Where, config: StudyConfig, label: str, name: str) -> int:
