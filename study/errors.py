@@ -1,19 +1,19 @@
 """How a command ends when it cannot go on: bad input, a clean stop, or a bug.
 
-=========================  ====  ==========================================================
-exception                  exit  meaning
-=========================  ====  ==========================================================
-:class:`UsageError`        2     bad input (config, thresholds, arguments, a folder that
-                                 cannot be used): one line naming what and what was expected
+==============================  ====  ===========================================================
+exception                       exit  meaning
+==============================  ====  ===========================================================
+:class:`UsageError`             2     bad input (config, thresholds, arguments, a folder that
+                                      cannot be used): one line naming what and what was expected
 :class:`StudyStoppedError`      1     the study stopped cleanly (scheduler lost, unreachable);
-                                 what is stored is intact and a rerun resumes
+                                      what is stored is intact and a rerun resumes
 :class:`StorageError`           1     the disk refused a write (no space, read-only, no
-                                 permission): one line naming the file and the cause
-:class:`StudyInterruptedError`       130   Ctrl-C: one line, a rerun resumes
-:class:`InternalError`     3     a bug: one line, the traceback written to a log file
-:class:`MissingExtraError` 2     an optional dependency is not installed (Dask for
-                                 ``--scheduler``, Optuna for ``tune``): the extra to install
-=========================  ====  ==========================================================
+                                      permission): one line naming the file and the cause
+:class:`StudyInterruptedError`  130   Ctrl-C: one line, a rerun resumes
+:class:`InternalError`          3     a bug: one line, the traceback written to a log file
+:class:`MissingExtraError`      2     an optional dependency is not installed (Dask for
+                                      ``--scheduler``, Optuna for ``tune``): the extra to install
+==============================  ====  ===========================================================
 """
 
 from __future__ import annotations

@@ -81,8 +81,11 @@ hundred runs; 50,000 runs of 20 s take about a day on 8 cores)."""
 MAX_COMPONENTS = 512
 """Most sinusoids in a noise disturbance (the default is 64; each costs every RK4 stage)."""
 MAX_SEED = 2**63 - 1
+"""Largest study, noise or sampling seed: a seed is stored in an int64 column (the metrics
+table's ``noise_seed``)."""
 MAX_TUNE_SEED = 2**32 - 1
-"""Largest noise seed: the seed is stored in an int64 column of the metrics table."""
+"""Largest tuning seed (``[tune] seeds``): Optuna's samplers seed numpy's MT19937, which takes
+32 bits."""
 
 
 def show(value: Any, limit: int = 120) -> str:
