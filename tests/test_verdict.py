@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Iterator
+
 import pandas as pd
 import pytest
 
+from afsmc.plants.pendulum import RIGID_PLANT
+from afsmc.plants.registry import register_plant, unregister_plant
 from reports.sections.verdict import improvement_table, verdict, verdict_table
 from reports.stats.conditions import condition_groups
 
@@ -49,6 +54,39 @@ def test_groups_follow_the_columns_present():
     with_noise = _table().assign(noise_q=0.01, plant="rigid")
     assert "sensor noise" in [n for n, _, _ in condition_groups(with_noise)]
     assert "rigid plant" in [n for n, _, _ in condition_groups(with_noise)]
+
+
+@pytest.fixture
+def flexible() -> Iterator[str]:
+    """A registered pendulum whose controllers assume the paper's model (as the rigid rod's)."""
+    plant = register_plant(dataclasses.replace(RIGID_PLANT, name="flexible"))
+    yield plant.name
+    unregister_plant(plant.name)
+
+
+def _group_plants(df: pd.DataFrame, group: str) -> set[str]:
+    rows = {name: rows for name, _, rows in condition_groups(df)}
+    return set(rows[group]["plant"]) if group in rows else set()
+
+
+def test_the_nominal_group_holds_the_plants_that_are_their_own_nominal_model(
+    flexible: str,
+) -> None:
+    table = _table()
+    plants = ["paper", "arm", "rigid", flexible, "not-installed"]
+    mixed = pd.concat([table.assign(plant=plant) for plant in plants], ignore_index=True)
+    assert _group_plants(mixed, "nominal") == {"paper", "arm"}
+    assert _group_plants(mixed, "rigid plant") == {"rigid"}
+
+
+@pytest.mark.parametrize(("q", "qdot"), [(0.01, 0.0), (0.0, 0.01), (0.01, 0.01)])
+def test_sensor_noise_is_noise_on_either_channel(q: float, qdot: float) -> None:
+    noisy = _table().assign(noise_q=q, noise_qdot=qdot)
+    names = [name for name, _, _ in condition_groups(noisy)]
+    assert "sensor noise" in names
+    assert "nominal" not in names
+    quiet = [name for name, _, _ in condition_groups(_table().assign(noise_qdot=0.0))]
+    assert "sensor noise" not in quiet
 
 
 def test_verdict_names_the_best_and_its_uncertainty():

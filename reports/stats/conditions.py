@@ -2,9 +2,14 @@
 
 Each group is a row mask over a metrics table, built only from columns the table has (a
 missing column means "the default": no noise, the paper's plant, no saturation), so a study
-with new condition columns (``noise_q``, ``plant``, ``u_max``) gets the matching groups and
-one without them simply has none. Groups overlap: a run with a mass factor 2 and a step
-disturbance belongs to both.
+with new condition columns (``noise_q``, ``noise_qdot``, ``plant``, ``u_max``) gets the
+matching groups and one without them simply has none. Groups overlap: a run with a mass
+factor 2 and a step disturbance belongs to both.
+
+A run is on a *nominal plant* when its plant is the model its controllers assume: the plant's
+declared :attr:`~afsmc.plants.contract.Plant.nominal_model` is the plant itself (the paper's
+pendulum, the arm; not the rigid rod, whose controllers assume the paper's model). A plant the
+registry here does not know (a plugin not installed) is not counted as nominal.
 """
 
 from __future__ import annotations
@@ -13,6 +18,9 @@ from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
+
+from afsmc.plants.registry import PlantLoadError, get_plant
+from study.config.axes import DEFAULT_PLANT
 
 __all__ = ["GROUPS", "LARGE_ANGLE", "column", "condition_groups"]
 
@@ -62,11 +70,29 @@ def _large(df: pd.DataFrame) -> pd.Series:
 
 
 def _noisy(df: pd.DataFrame) -> pd.Series:
-    return _num(df, "noise_q", 0.0) > 0
+    return (_num(df, "noise_q", 0.0) > 0) | (_num(df, "noise_qdot", 0.0) > 0)
+
+
+def _plants(df: pd.DataFrame) -> pd.Series:
+    return column(df, "plant", DEFAULT_PLANT).fillna(DEFAULT_PLANT).astype(str)
+
+
+def _models_itself(name: str) -> bool:
+    """Whether plant ``name`` is its own declared nominal model (False: not registered here)."""
+    try:
+        plant = get_plant(name)
+    except (KeyError, PlantLoadError):
+        return False
+    return plant.nominal_model == plant.name
+
+
+def _nominal_plant(df: pd.DataFrame) -> pd.Series:
+    plants = _plants(df)
+    return plants.map({name: _models_itself(name) for name in plants.unique()}).astype(bool)
 
 
 def _rigid(df: pd.DataFrame) -> pd.Series:
-    return column(df, "plant", "paper").astype(str) == "rigid"
+    return _plants(df) == "rigid"
 
 
 def _saturated(df: pd.DataFrame) -> pd.Series:
@@ -83,7 +109,7 @@ GROUPS: tuple[tuple[str, str, Callable[[pd.DataFrame], pd.Series]], ...] = (
             & _unit_masses(d)
             & ~_large(d)
             & ~_noisy(d)
-            & ~_rigid(d)
+            & _nominal_plant(d)
             & ~_saturated(d)
         ),
     ),
@@ -94,7 +120,7 @@ GROUPS: tuple[tuple[str, str, Callable[[pd.DataFrame], pd.Series]], ...] = (
     ),
     ("disturbance", "a torque disturbance (any mass, angle)", lambda d: ~_undisturbed(d)),
     ("large initial angle", f"max |q(0)| ≥ {LARGE_ANGLE} rad (any mass, disturbance)", _large),
-    ("sensor noise", "angle noise σ_q > 0", _noisy),
+    ("sensor noise", "angle noise σ_q > 0 or rate noise σ_q̇ > 0", _noisy),
     ("rigid plant", "the rigid-body plant (plant = rigid)", _rigid),
     ("saturation", "a finite actuator limit u_max", _saturated),
 )
