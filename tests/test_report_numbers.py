@@ -90,6 +90,23 @@ def test_parameters_as_run_print_three_digits() -> None:
     assert format_value([True, "sign"]) == "[true, sign]"
 
 
+@pytest.mark.parametrize(
+    ("value", "text"),
+    [
+        (False, "false"),
+        (np.True_, "true"),
+        ([False, False], "[false, false]"),
+        ([True, False], "[true, false]"),
+        ([0, False], "[0, false]"),
+        (np.array([False, True]), "[false, true]"),
+        ({"on": [False]}, "{on: [false]}"),
+        ([0, 0.5], "[0, 0.5]"),
+    ],
+)
+def test_a_bool_is_true_or_false_alone_or_in_a_list(value: object, text: str) -> None:
+    assert format_value(value) == text
+
+
 def test_the_overall_table_keeps_one_notation_per_column() -> None:
     rows = []
     for label, energy in (("afsmc", 96.0), ("smc", 27609.0), ("smc-matched (matched K)", 3.22e6)):

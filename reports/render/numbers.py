@@ -45,6 +45,13 @@ def _number(value: Any) -> float | None:
     return x if math.isfinite(x) and x != 0 else None
 
 
+def _is_number(value: Any) -> bool:
+    """Whether ``value`` is a number (0, NaN and ±∞ included) and not a bool."""
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    return isinstance(value, (int, float, np.integer, np.floating))
+
+
 def _round(x: float, digits: int) -> float:
     """``x`` rounded to ``digits`` significant digits."""
     return float(f"{x:.{digits - 1}e}")
@@ -201,13 +208,14 @@ def format_value(value: Any, digits: int = 3) -> str:
     -------
     str
         ``[106, 106]`` for a list, ``{f1: 0.0889, f2: 0.0879}`` for a mapping; a list of
-        numbers in one notation (:func:`column_notation`).
+        numbers in one notation (:func:`column_notation`); a bool as ``true`` / ``false``
+        (as TOML writes it), alone or in a list.
     """
     if isinstance(value, Mapping):
         return "{" + ", ".join(f"{k}: {format_value(v, digits)}" for k, v in value.items()) + "}"
     if isinstance(value, (list, tuple, np.ndarray)):
         items = list(value)
-        if all(_number(item) is not None or item == 0 for item in items):
+        if all(_is_number(item) for item in items):
             return "[" + ", ".join(format_column(items, digits)) + "]"
         return "[" + ", ".join(format_value(item, digits) for item in items) + "]"
     if value is None:
