@@ -358,8 +358,8 @@ def _no_interval(r: ConditionRatio) -> str:
 
 
 def ratio_value_text(r: ConditionRatio) -> str:
-    """``"3.10× (95 % CI 2.40× to 4.00×, 7 units; per pair 1.90× to 5.20×)"``; without an
-    interval, the pairs' range and why.
+    """``"3.1× (95 % CI 2.4× to 4×, 7 units; per pair 1.9× to 5.2×)"``; without an interval,
+    the pairs' range and why.
 
     Parameters
     ----------
@@ -424,7 +424,8 @@ def ratio_sentence(
     str
         ``"rigid against paper plant, paired over the 7 of 8 noise-free, unsaturated
         scenarios where both held (smc held in 8/8 on the paper plant, 7/8 on the rigid
-        plant): tail RMS ×3.1 (95 % CI ×2.4 to ×4.0)"`` (no final full stop).
+        plant): tail RMS 3.1× (95 % CI 2.4× to 4×, 7 units; per pair 1.9× to 5.2×)"``
+        (no final full stop; the ratio as :func:`ratio_value_text` writes it).
     """
     held = (
         f"{r.controller} held in {r.n_ok_before}/{r.n_total} {sides[0]}, "
@@ -450,9 +451,9 @@ def ratio_sentence(
 def ratio_cell(r: ConditionRatio) -> tuple[str, str]:
     """A table cell: the ratio, and the interval (or the pairs' range) with the pair count.
 
-    ``("3.10×", "2.40×–4.00× · 7/8 pairs, 7 units")``; without an interval the pairs' range,
-    ``("3.10×", "2.10×–4.50× range · 3/8 pairs, 3 units")``, or
-    ``("1.00×", "every pair equal · 8/8 pairs, 1 unit")``; ``("42.0×", "1/1 pair")``;
+    ``("3.1×", "2.4×–4× · 7/8 pairs, 7 units")``; without an interval the pairs' range,
+    ``("3.1×", "2.1×–4.5× range · 3/8 pairs, 3 units")``, or
+    ``("1×", "every pair equal · 8/8 pairs, 1 unit")``; ``("42×", "1/1 pair")``;
     ``("–", "0/8 pairs")``. The count is the pairs where both held
     of the scenarios run in both conditions.
 

@@ -287,7 +287,7 @@ class PairedComparison:
         return f"{main} (95 % CI {low} to {high}, {units})"
 
     def improvement_text(self) -> str:
-        """``"P(a better) 0.83 (95 % CI 0.71 to 0.94, 24 units)"``."""
+        """``"P(a better than b) 0.83 (95 % CI 0.71 to 0.94, 24 units)"``."""
         if not math.isfinite(self.improvement):
             return f"P({self.a} better) undefined (no pair)"
         value = f"P({self.a} better than {self.b}) {self.improvement:.2f}"
