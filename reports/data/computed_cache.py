@@ -8,9 +8,12 @@ everything that makes them: the source of every module the controller's runs rea
 numeric packages and any extra parts. A changed key, a file that does not parse or one whose
 key differs is computed again. JSON keeps every float exactly (it writes the shortest
 representation that reads back to the same double), and ±inf and NaN too. The file is
-``$XDG_CACHE_HOME/afsmc-study/<name>/<key>.json`` (default ``~/.cache``);
-``AFSMC_STUDY_NO_CACHE=1`` turns the cache off, as for the learning section
-(:mod:`reports.sections.learning_cache`).
+``$XDG_CACHE_HOME/afsmc-study/<name>/<key[:32]>.json``, named by the first 32 hex digits of
+the key (the whole key is inside it and checked); an unset, empty or relative
+``XDG_CACHE_HOME`` means ``~/.cache``, as the XDG base-directory specification says.
+``AFSMC_STUDY_NO_CACHE`` turns the cache off when it is ``1``, ``true``, ``yes`` or ``on``
+and leaves it on when it is unset, empty, ``0``, ``false``, ``no`` or ``off`` (any case);
+another value is a :class:`~study.errors.UsageError` naming it (:func:`cache_disabled`).
 
 The key says what made the numbers, not what they are: the file also holds the SHA-256 of the
 value's canonical JSON (sorted keys), written with it and checked when it is read. A file
@@ -31,11 +34,29 @@ from pathlib import Path
 from typing import Any
 
 from afsmc.controller import Controller
+from study.errors import UsageError
 from study.store.fingerprint import NUMERIC_PACKAGES, code_hashes
 from study.store.folder import write_bytes_atomic
 from study.store.provenance import package_version
 
-__all__ = ["CacheContentWarning", "cache_folder", "cached_numbers", "computed_key", "value_sha256"]
+__all__ = [
+    "NO_CACHE_OFF",
+    "NO_CACHE_ON",
+    "NO_CACHE_VARIABLE",
+    "CacheContentWarning",
+    "cache_disabled",
+    "cache_folder",
+    "cached_numbers",
+    "computed_key",
+    "value_sha256",
+]
+
+NO_CACHE_VARIABLE = "AFSMC_STUDY_NO_CACHE"
+"""The environment variable that turns the report's caches off."""
+NO_CACHE_ON = ("1", "true", "yes", "on")
+"""Values of :data:`NO_CACHE_VARIABLE` that turn the caches off (compared in lower case)."""
+NO_CACHE_OFF = ("", "0", "false", "no", "off")
+"""Values of :data:`NO_CACHE_VARIABLE` that leave the caches on (unset does too)."""
 
 
 class CacheContentWarning(UserWarning):
@@ -91,6 +112,32 @@ def computed_key(
     return hashlib.sha256(json.dumps(parts, sort_keys=True, default=str).encode()).hexdigest()
 
 
+def cache_disabled() -> bool:
+    """Whether :data:`NO_CACHE_VARIABLE` turns the caches off (module docstring).
+
+    Returns
+    -------
+    bool
+        True for a value of :data:`NO_CACHE_ON`, False when it is unset or one of
+        :data:`NO_CACHE_OFF` (compared in lower case, surrounding blanks ignored).
+
+    Raises
+    ------
+    UsageError
+        For any other value, naming the variable, the value and the values expected.
+    """
+    value = os.environ.get(NO_CACHE_VARIABLE, "")
+    word = value.strip().lower()
+    if word in NO_CACHE_ON:
+        return True
+    if word in NO_CACHE_OFF:
+        return False
+    raise UsageError(
+        f"{NO_CACHE_VARIABLE}: got {value!r}, expected one of {', '.join(NO_CACHE_ON)} (cache "
+        f"off), or unset, empty or one of {', '.join(v for v in NO_CACHE_OFF if v)} (cache on)"
+    )
+
+
 def cache_folder(name: str) -> Path:
     """``$XDG_CACHE_HOME/afsmc-study/<name>`` (default ``~/.cache``): one folder per kind.
 
@@ -102,9 +149,11 @@ def cache_folder(name: str) -> Path:
     Returns
     -------
     Path
-        The folder (not created here).
+        The folder (not created here); ``~/.cache/afsmc-study/<name>`` when ``XDG_CACHE_HOME``
+        is unset, empty or a relative path (the XDG specification ignores those).
     """
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    xdg = Path(os.environ.get("XDG_CACHE_HOME", ""))
+    base = xdg if xdg.is_absolute() else Path.home() / ".cache"
     return base / "afsmc-study" / name
 
 
@@ -129,8 +178,13 @@ def cached_numbers(name: str, key: str, compute: Callable[[], Any]) -> Any:
     -------
     Any
         The value, equal to what ``compute`` returns (tuples come back as lists).
+
+    Raises
+    ------
+    UsageError
+        If ``AFSMC_STUDY_NO_CACHE`` holds a value :func:`cache_disabled` does not know.
     """
-    if os.environ.get("AFSMC_STUDY_NO_CACHE"):
+    if cache_disabled():
         return compute()
     path = _file(name, key)
     with contextlib.suppress(OSError, ValueError, KeyError, TypeError, AttributeError):
