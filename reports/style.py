@@ -25,7 +25,9 @@ _PALETTE = {
     "sta-smc (Levant gains)": ("#ff7f0e", "-"),
     "sta-smc": ("#ff7f0e", "-"),
 }
-_FALLBACK = ["#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#ff7f0e"]
+_FALLBACK = ("#393b79", "#e377c2", "#7f7f7f", "#637939", "#7b4173", "#e7ba52")
+"""Colours of the labels the palette does not know: none is a palette colour, so such a label
+never looks like a palette entry."""
 
 REFERENCE_STYLE = {"color": "black", "linestyle": ":", "linewidth": 1.2, "label": "reference"}
 
@@ -43,7 +45,7 @@ def controller_style(label: str) -> dict[str, object]:
     dict
         ``color``, ``linestyle``, ``linewidth`` (1.3) and ``label`` (``label`` itself): the
         palette's colour and line style for a known label; for another, a fallback colour
-        picked from the label's characters and a dash-dot line.
+        picked from the label's characters (never a palette colour) and a dash-dot line.
     """
     if label in _PALETTE:
         color, linestyle = _PALETTE[label]
