@@ -120,7 +120,9 @@ def plant_perturbation(model: str, points: int = 7) -> PlantPerturbation:
     Raises
     ------
     ValueError
-        If β ≥ 1 over the family: M_ii may vanish, so no gain rule of the STA applies.
+        If Γm = 0.95 · min (M_ii − |M_ij|) over the family and the box is not > 0 (the
+        smallest M_ii − |M_ij| is ≤ 0, M = G Ĝ⁻¹): the control coefficient's lower bound is
+        not positive, so no gain rule of the STA applies.
     """
     plant = get_plant(model)
     ranges = plant.fuzzy_ranges

@@ -192,6 +192,21 @@ def levant_condition(
     return k1 * k1 >= 4 * L * gamma_max * (k2 + L) / (gamma_min**2 * (gamma_min * k2 - L))
 
 
+def _check_levant_inputs(
+    owner: str, positive: dict[str, float], gamma_min: float, gamma_max: float
+) -> None:
+    """Each of ``positive`` and Γm a finite number > 0, ΓM a finite number ≥ Γm; else a
+    ``ValueError`` naming ``<owner>.<argument>``, the value and what was expected."""
+    for name, value in (*positive.items(), ("gamma_min", gamma_min)):
+        if isinstance(value, bool) or not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{owner}.{name}: got {value!r}, expected a finite number > 0")
+    if isinstance(gamma_max, bool) or not (math.isfinite(gamma_max) and gamma_max >= gamma_min):
+        raise ValueError(
+            f"{owner}.gamma_max: got {gamma_max!r}, expected a finite number ≥ gamma_min "
+            f"= {gamma_min!r}"
+        )
+
+
 def levant_rate_limit(
     k1: float, k2: float, gamma_min: float = 1.0, gamma_max: float = 1.0
 ) -> float:
@@ -218,14 +233,7 @@ def levant_rate_limit(
     ValueError
         If a gain or bound is not a finite positive number, or Γm > ΓM.
     """
-    for name, value in (("k1", k1), ("k2", k2), ("gamma_min", gamma_min)):
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"levant_rate_limit.{name}: got {value!r}, expected a number > 0")
-    if not (math.isfinite(gamma_max) and gamma_max >= gamma_min):
-        raise ValueError(
-            f"levant_rate_limit.gamma_max: got {gamma_max!r}, expected a number ≥ gamma_min "
-            f"= {gamma_min!r}"
-        )
+    _check_levant_inputs("levant_rate_limit", {"k1": k1, "k2": k2}, gamma_min, gamma_max)
     a = 4 * gamma_max
     b = 4 * gamma_max * k2 + k1 * k1 * gamma_min**2
     c = k1 * k1 * gamma_min**3 * k2
@@ -303,11 +311,11 @@ def design_gains(L: float, gamma_min: float = 1.0, gamma_max: float = 1.0) -> tu
     Parameters
     ----------
     L : float
-        Perturbation-rate bound, rad/s³ (> 0; not checked).
+        Perturbation-rate bound, rad/s³ (finite, > 0).
     gamma_min : float, optional
-        Lower bound Γm of the control coefficient (default 1).
+        Lower bound Γm of the control coefficient (finite, > 0; default 1).
     gamma_max : float, optional
-        Upper bound ΓM of the control coefficient (default 1).
+        Upper bound ΓM of the control coefficient (finite, ≥ Γm; default 1).
 
     Returns
     -------
@@ -315,7 +323,14 @@ def design_gains(L: float, gamma_min: float = 1.0, gamma_max: float = 1.0) -> tu
         1.05 times the smallest λ of Levant's condition at k2.
     k2 : float
         2 L / Γm.
+
+    Raises
+    ------
+    ValueError
+        If an argument is out of range, naming it (``design_gains.L: got 0, expected a finite
+        number > 0``).
     """
+    _check_levant_inputs("design_gains", {"L": L}, gamma_min, gamma_max)
     k2 = 2.0 * L / gamma_min
     k1 = 1.05 * math.sqrt(4 * L * gamma_max * (k2 + L) / (gamma_min**2 * (gamma_min * k2 - L)))
     return k1, k2

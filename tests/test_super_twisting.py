@@ -120,6 +120,25 @@ def test_levant_rate_limit_is_where_the_condition_stops_holding() -> None:
         levant_rate_limit(1.0, 1.0, 0.8, 0.5)
 
 
+@pytest.mark.parametrize(
+    ("args", "field", "value"),
+    [
+        ((0.0,), "L", "0.0"),
+        ((-1.0,), "L", "-1.0"),
+        ((math.nan,), "L", "nan"),
+        ((math.inf,), "L", "inf"),
+        ((2.0, 0.0), "gamma_min", "0.0"),
+        ((2.0, 0.8, 0.5), "gamma_max", "0.5"),
+        ((2.0, 0.8, math.inf), "gamma_max", "inf"),
+    ],
+)
+def test_design_gains_names_the_argument_out_of_range(
+    args: tuple[float, ...], field: str, value: str
+) -> None:
+    with pytest.raises(ValueError, match=rf"design_gains\.{field}: got {value}, expected a finite"):
+        design_gains(*args)
+
+
 def test_rate_bound_grows_with_the_box_and_rejects_an_empty_one() -> None:
     small = perturbation_rate_bound(1.0, q_max=0.3, qdot_max=0.5, points=3)
     assert perturbation_rate_bound(10.0, q_max=0.3, qdot_max=0.5, points=3) > small

@@ -179,7 +179,8 @@ def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg
     fig : Figure
         The figure.
     stem : Path
-        The files' path without suffix (a suffix it has is replaced).
+        The files' path without suffix; each format's suffix is appended to it, so a dot in
+        it stays (``fig4.q1`` → ``fig4.q1.png``).
     formats : tuple of str, optional
         The formats, each also the file's suffix (default ``("png", "svg")``); written at the
         report's resolution on white.
@@ -192,7 +193,7 @@ def save_figure(fig: Figure, stem: Path, formats: tuple[str, ...] = ("png", "svg
     paths = []
     with report_style():
         for fmt in formats:
-            path = stem.with_suffix(f".{fmt}")
+            path = stem.with_name(f"{stem.name}.{fmt}")
             fig.savefig(path, format=fmt, dpi=_DPI, facecolor="white")
             paths.append(path)
     return paths
