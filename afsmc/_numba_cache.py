@@ -38,12 +38,14 @@ def cache_directory() -> Path:
     -------
     Path
         ``NUMBA_CACHE_DIR`` when set, else ``afsmc-study/numba/<digest>`` under
-        ``XDG_CACHE_HOME`` (default ``~/.cache``), the digest a hash of the source of the
-        ``afsmc``, ``baselines`` and ``study`` packages.
+        ``XDG_CACHE_HOME`` (``~/.cache`` when it is unset, empty or relative), the digest a
+        hash of the source of the ``afsmc``, ``baselines`` and ``study`` packages.
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return Path(os.environ["NUMBA_CACHE_DIR"])
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    if not base.is_absolute():  # empty or relative: ignored, as the XDG specification says
+        base = Path.home() / ".cache"
     return base / "afsmc-study" / "numba" / _source_digest()
 
 

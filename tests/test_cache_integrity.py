@@ -13,6 +13,7 @@ import pytest
 from reports.data import computed_cache
 from reports.sections import learning_cache
 from reports.sections.learning import Replay
+from study.errors import UsageError
 
 
 def _fake_data() -> tuple[dict[float, Replay], list[dict[str, float]]]:
@@ -84,3 +85,26 @@ def test_a_poisoned_computed_cache_is_recomputed_not_shown(
     assert len(calls) == 2
     assert computed_cache.cached_numbers("t", "k" * 64, compute) == fresh
     assert len(calls) == 2
+
+
+@pytest.mark.parametrize(("value", "computations"), [("0", 1), ("off", 1), ("1", 2)])
+def test_the_learning_cache_reads_the_switch_as_the_other_caches_do(
+    value: str, computations: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setenv("AFSMC_STUDY_NO_CACHE", value)  # "0" turned the cache off before
+    calls = []
+
+    def compute() -> tuple[dict[float, Replay], list[dict[str, float]]]:
+        calls.append(1)
+        return _fake_data()
+
+    learning_cache.learning_data((1.0,), compute)
+    learning_cache.learning_data((1.0,), compute)
+    assert len(calls) == computations
+
+
+def test_the_learning_cache_refuses_an_unknown_switch(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("AFSMC_STUDY_NO_CACHE", "maybe")
+    with pytest.raises(UsageError, match="AFSMC_STUDY_NO_CACHE: got 'maybe'"):
+        learning_cache.learning_data((1.0,), _fake_data)

@@ -11,7 +11,8 @@ compute function and of the module closure of what it calls, derived from the fu
 (:func:`reports.data.computed_cache.function_code`), the versions of the numeric packages and the
 scales — and computes them again only when the key changes or the file does not read back. The
 file is ``$XDG_CACHE_HOME/afsmc-study/learning/<key>.npz`` (default ``~/.cache``; numbers only,
-read without pickle); ``AFSMC_STUDY_NO_CACHE=1`` turns the cache off.
+read without pickle); ``AFSMC_STUDY_NO_CACHE`` turns the cache off as it does the other
+computed caches (:func:`reports.data.computed_cache.cache_disabled`).
 
 The key says what made the numbers, not what they are: the file also holds the SHA-256 of its
 content (every array's name, type, shape and bytes, and the scalars; :func:`content_sha256`),
@@ -26,7 +27,6 @@ import contextlib
 import hashlib
 import io
 import json
-import os
 import warnings
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
@@ -34,7 +34,12 @@ from pathlib import Path
 
 import numpy as np
 
-from reports.data.computed_cache import CacheContentWarning, cache_folder, computed_key
+from reports.data.computed_cache import (
+    CacheContentWarning,
+    cache_disabled,
+    cache_folder,
+    computed_key,
+)
 from reports.sections.learning import Replay, afsmc
 from study.store.folder import write_bytes_atomic
 
@@ -183,7 +188,7 @@ def learning_data(scales: Sequence[float], compute: Callable[[], LearningData]) 
     tuple
         Replays by scale, and the width sweep's rows, exactly as ``compute`` returns them.
     """
-    if os.environ.get("AFSMC_STUDY_NO_CACHE"):
+    if cache_disabled():
         return compute()
     key = learning_key(scales, compute)
     path = cache_file(key)
