@@ -1,5 +1,6 @@
 """``afsmc-study run [CONFIG] [--out DIR] [--jobs N] [--scheduler ADDRESS] [--params FILE]
-[--replace] [--max-runs N]``: a study, or the main job, and its report.
+[--replace] [--max-runs N] [--no-report] [--no-progress]``: a study, or the main job, and its
+report.
 
 CONFIG is a path or the name of a bundled config (``smoke`` → ``study/configs/smoke.toml``).
 Without CONFIG the command is the main job: it runs ``default`` into ``results/default``, then

@@ -1,4 +1,5 @@
-"""``afsmc-study tune [CONFIG] [--out DIR] [--trials-per-dimension N]``: equal-budget tuning.
+"""``afsmc-study tune [CONFIG] [--out DIR] [--trials-per-dimension N] [--check-dimensions]
+[--no-progress]``: equal-budget tuning.
 
 Loads the tune config (:func:`study.tune.config.load_tune_config`, default ``tune``), tunes every
 controller with :func:`study.tune.search.tune` into ``DIR`` (default ``results/<config name>``) and

@@ -99,3 +99,8 @@ def test_the_docstring_example_is_what_the_code_writes(
     text = example()
     doc = " ".join((inspect.getdoc(documented) or "").split())
     assert text in doc, f"{documented.__qualname__} writes {text!r}, not in its docstring"
+
+
+def test_an_undefined_improvement_names_both_contenders() -> None:
+    undefined = dataclasses.replace(COMPARISON, improvement=math.nan)
+    assert undefined.improvement_text() == "P(a better than b) undefined (no pair)"

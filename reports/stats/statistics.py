@@ -289,7 +289,7 @@ class PairedComparison:
     def improvement_text(self) -> str:
         """``"P(a better than b) 0.83 (95 % CI 0.71 to 0.94, 24 units)"``."""
         if not math.isfinite(self.improvement):
-            return f"P({self.a} better) undefined (no pair)"
+            return f"P({self.a} better than {self.b}) undefined (no pair)"
         value = f"P({self.a} better than {self.b}) {self.improvement:.2f}"
         units = units_text(self.n_units)
         if self.improvement_ci is None:
