@@ -16,7 +16,7 @@ from reports.check.folder import evaluate, format_results
 from reports.check.threshold_files import draft_thresholds, thresholds_for
 from reports.check.thresholds import load_thresholds
 from reports.data.result_set import load_result_set
-from study.store.folder import require_complete
+from study.store.reading import require_complete
 
 __all__ = ["configure", "execute"]
 

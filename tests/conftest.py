@@ -59,7 +59,8 @@ def run_example() -> RunExample:
     (distribution, version) given (a version of None: any); the table without its
     nondeterministic columns."""
     from afsmc_study.main import main
-    from study.store.folder import NONDETERMINISTIC_COLUMNS, load_results
+    from study.store.folder import NONDETERMINISTIC_COLUMNS
+    from study.store.reading import load_results
 
     def run(
         config: Path, out: Path, origins: Mapping[str, tuple[str, str | None]], *options: str

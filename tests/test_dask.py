@@ -13,7 +13,8 @@ import pytest
 from study.config.study_config import parse_config
 from study.run.backends import dask_chunk_size
 from study.run.runner import run_study
-from study.store.folder import NONDETERMINISTIC_COLUMNS, load_timeseries
+from study.store.folder import NONDETERMINISTIC_COLUMNS
+from study.store.reading import load_timeseries
 
 distributed = pytest.importorskip("distributed")
 

@@ -28,7 +28,8 @@ from study.bench.overhead import overhead_config
 from study.design.scenarios import expand_runs
 from study.run.execution import execute_stored
 from study.sim.metrics import METRIC_COLUMNS
-from study.store.folder import FLUSH_RUNS, NONDETERMINISTIC_COLUMNS, load_results, load_timeseries
+from study.store.folder import FLUSH_RUNS, NONDETERMINISTIC_COLUMNS
+from study.store.reading import load_results, load_timeseries
 
 ROOT = Path(__file__).resolve().parents[1]
 

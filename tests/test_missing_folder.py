@@ -7,12 +7,7 @@ from pathlib import Path
 import pytest
 
 from afsmc_study.main import main
-from study.store.folder import (
-    MissingFolderError,
-    load_results,
-    load_timeseries,
-    require_complete,
-)
+from study.store.reading import MissingFolderError, load_results, load_timeseries, require_complete
 
 
 @pytest.mark.parametrize("command", ["report", "check", "findings"])

@@ -31,7 +31,8 @@ from study.run import execution
 from study.run.runner import EXCEPTION_CAUSE, execute_run, run_study
 from study.sim.metrics import METRIC_COLUMNS
 from study.sim.simulator import simulate
-from study.store.folder import NONDETERMINISTIC_COLUMNS, load_results, load_timeseries
+from study.store.folder import NONDETERMINISTIC_COLUMNS
+from study.store.reading import load_results, load_timeseries
 
 
 def pendulum_controllers() -> list[str]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import json
+import math
 import shutil
 import subprocess
 import sys
@@ -37,16 +38,14 @@ from study.config.study_config import parse_config
 from study.errors import StudyInterruptedError, UsageError
 from study.run.runner import run_study
 from study.store import fingerprint
-from study.store.folder import (
-    NONDETERMINISTIC_COLUMNS,
+from study.store.folder import NONDETERMINISTIC_COLUMNS, ResultStore, StudyMismatchError
+from study.store.lock import FolderInUseError, FolderLock
+from study.store.reading import (
     IncompleteFolderError,
-    ResultStore,
-    StudyMismatchError,
     load_results,
     load_timeseries,
     require_complete,
 )
-from study.store.lock import FolderInUseError, FolderLock
 
 
 def text(
@@ -74,10 +73,16 @@ def same_table(a: pd.DataFrame, b: pd.DataFrame) -> None:
 
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any]:
-    """The study stored in chunks of 3 runs (3, 3, 2), so damage can hit one chunk of several."""
+    """The study stored in chunks of 3 runs (3, 3, 2), so damage can hit one chunk of several.
+
+    The timed flush is switched off: with kernels still to compile (a cold numba cache, as when
+    this file runs first after a source change), the first result came more than
+    ``FLUSH_SECONDS`` after the store opened and made a chunk of its own (four chunks).
+    """
     out = tmp_path_factory.mktemp("reference") / "out"
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(store_module, "FLUSH_RUNS", 3)
+        patch.setattr(store_module, "FLUSH_SECONDS", math.inf)
         return out, run(out)
 
 

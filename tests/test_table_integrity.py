@@ -20,13 +20,14 @@ import pytest
 from parquet_damage import flip_value_byte, rewrite
 from store_layout import member, pack_of
 
-import study.store.folder as store_module
+import study.store.reading as reading_module
 from afsmc_study.main import main
 from study.config.study_config import parse_config
 from study.errors import StudyInterruptedError
 from study.run.runner import run_study
-from study.store.folder import ResultStore, load_results, load_timeseries
+from study.store.folder import ResultStore
 from study.store.folder_limits import MAX_MANIFEST_BYTES, FolderLimitError
+from study.store.reading import load_results, load_timeseries
 
 COMMANDS = ("check", "findings", "report")
 
@@ -237,7 +238,7 @@ def test_config_copy_and_time_series_beyond_their_limits_are_refused(
     info = member(out, run_id)  # a member claiming a size beyond the limit: refused unread
     limit = info.file_size - 1
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(store_module, "MAX_TIMESERIES_BYTES", limit)
+        patch.setattr(reading_module, "MAX_TIMESERIES_BYTES", limit)
         words = f"{pack_of(out, run_id)}: member {run_id}.parquet is {info.file_size:,} bytes"
         with pytest.raises(FolderLimitError, match=f"{words}, expected at most {limit:,}"):
             load_timeseries(out, run_id)

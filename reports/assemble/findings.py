@@ -18,7 +18,7 @@ from reports.sections import hardware
 from reports.sections.arm_section import arm_findings
 from reports.sections.frontier import frontier_points, frontier_sentences
 from reports.sections.verdict import verdict, verdict_table
-from study.store.folder import require_complete
+from study.store.reading import require_complete
 
 __all__ = ["END", "START", "findings_markdown", "markers", "readme_block"]
 

@@ -72,7 +72,8 @@ from reports.sections.super_twisting import super_twisting_blocks
 from reports.sections.tracking import paper_figures
 from reports.sections.verdict import verdict_section
 from study.sim.result import FAILURE_CAUSES, FailureCause
-from study.store.folder import require_complete, write_bytes_atomic
+from study.store.folder import write_bytes_atomic
+from study.store.reading import require_complete
 
 __all__ = ["SECTION_KEYS", "build_report"]
 
@@ -633,7 +634,7 @@ def build_report(
     FileNotFoundError
         If ``results_dir`` (or a folder given explicitly) is not a results folder.
     IncompleteFolderError
-        If ``results_dir`` is not a finished study (:func:`study.store.folder.require_complete`).
+        If ``results_dir`` is not a finished study (:func:`study.store.reading.require_complete`).
     OlderResultsError
         If its manifest (or the ablation folder's) lacks the parameters that ran or the axis
         map (:mod:`reports.data.manifest`).

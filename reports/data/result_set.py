@@ -26,7 +26,7 @@ import pandas as pd
 from reports.data.manifest import AxisRecord, StudyRecord, read_record
 from reports.style import controller_order
 from study.errors import UsageError
-from study.store.folder import load_results, load_timeseries
+from study.store.reading import load_results, load_timeseries
 
 __all__ = [
     "MASS_AXIS",

@@ -1,7 +1,7 @@
 """Where each run's series is in a results folder's packs: ``timeseries/index.parquet``, cached.
 
 A report reads the series of many runs, one at a time
-(:func:`study.store.folder.load_timeseries`); each must be found without reading the
+(:func:`study.store.reading.load_timeseries`); each must be found without reading the
 folder's rows chunks or every pack's central directory again. At a complete consolidation the
 store writes the index of the live series (:func:`write_index`): one row per run with a
 series, its pack, the offset of its member's local header in the pack, the member's size and
