@@ -240,6 +240,13 @@ class Plant:
         return tuple(s.name for s in self.states)
 
     @property
+    def models_itself(self) -> bool:
+        """Whether the plant is the model its controllers assume (:attr:`nominal_model` is the
+        plant itself: the paper's pendulum, the arm; not the rigid rod, whose controllers
+        assume the paper's model)."""
+        return self.nominal_model == self.name
+
+    @property
     def further_states(self) -> tuple[StateVariable, ...]:
         """The states after (q1, q2, q̇1, q̇2), e.g. the pendulum's carriage."""
         return self.states[4:]

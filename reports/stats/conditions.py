@@ -80,10 +80,9 @@ def _plants(df: pd.DataFrame) -> pd.Series:
 def _models_itself(name: str) -> bool:
     """Whether plant ``name`` is its own declared nominal model (False: not registered here)."""
     try:
-        plant = get_plant(name)
+        return get_plant(name).models_itself
     except (KeyError, PlantLoadError):
         return False
-    return plant.nominal_model == plant.name
 
 
 def _nominal_plant(df: pd.DataFrame) -> pd.Series:

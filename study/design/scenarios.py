@@ -390,13 +390,6 @@ def _canonical(
     return json.dumps(spec, sort_keys=True, separators=(",", ":"))
 
 
-def _models_itself(name: str) -> bool:
-    """True when the plant is the model its controllers assume (the paper's pendulum, the arm;
-    not the rigid rod, whose controllers assume the paper's model)."""
-    plant = get_plant(name)
-    return plant.nominal_model == plant.name
-
-
 def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
     spec = dict(scenario.disturbance.spec)
     amplitude = spec.get("amplitude", 0.0)
@@ -412,7 +405,7 @@ def _is_nominal(scenario: Scenario, base_Ts: float) -> bool:
         and scenario.noise.qdot == 0
         and math.isinf(scenario.u_max)
         and scenario.Ts == base_Ts
-        and _models_itself(scenario.plant)
+        and get_plant(scenario.plant).models_itself
         and math.isinf(scenario.track_limit)
         and not scenario.friction.active
         and not scenario.actuator.active
