@@ -13,8 +13,10 @@ path last.
 The parts are the library's: :func:`study.studies.load_studies` validates every config before
 anything runs (its matrix at most ``--max-runs`` runs; ``--params tuned.toml`` of
 ``afsmc-study tune`` merges tuned parameters into the controllers of those labels),
-:func:`study.run.runner.run_study` runs one study (runs already stored in the results folder whose
-fingerprint and files verify are skipped, so an interrupted study resumes where it stopped,
+:func:`study.run.runner.run_studies` runs the studies as one stream of runs through one set of
+workers, each finished (and its summary printed) as soon as its last run is in, each study as
+:func:`study.run.runner.run_study` runs it alone (runs already stored in the results folder
+whose fingerprint and files verify are skipped, so an interrupted study resumes where it stopped,
 and the others are recomputed with the reason printed; a folder holds one study: another
 study's folder is refused unless ``--replace`` moves it aside), and
 :func:`study.studies.print_summary` says what it did. Only this module joins a study to its
@@ -28,11 +30,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from study.config.study_config import bundled_configs, resolve_config
+from study.config.study_config import StudyConfig, bundled_configs, resolve_config
 from study.design.scenarios import MAX_RUNS
 from study.errors import UsageError
 from study.progress import stage_note
-from study.run.runner import run_study
+from study.run.runner import StudyJob, StudySummary, run_studies
 from study.run.scheduler import check_address, probe_scheduler
 from study.store.lock import locked_folders
 from study.studies import load_studies, print_summary
@@ -175,20 +177,26 @@ def execute(args: argparse.Namespace) -> int:
         if args.scheduler is not None:  # a bad address fails in seconds
             probe_scheduler(check_address(args.scheduler))
         configs = load_studies(names, params=params, max_runs=max_runs)
-        errors = 0
         links = _companion_links(outs) if args.config is None else {}
-        for i, (config, out) in enumerate(zip(configs, outs, strict=True)):
-            summary = run_study(
-                config,
-                out,
-                jobs=args.jobs,
-                scheduler=args.scheduler,
-                progress=not args.no_progress,
-                replace=getattr(args, "replace", False),
-                companions=links if i == 0 else None,
-            )
+        studies = [
+            StudyJob(config, out, links if i == 0 and links else None)
+            for i, (config, out) in enumerate(zip(configs, outs, strict=True))
+        ]
+        errors = 0
+
+        def summarise(summary: StudySummary, config: StudyConfig) -> None:
+            nonlocal errors
             print_summary(summary, config)
             errors += summary.n_errors
+
+        run_studies(
+            studies,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            progress=not args.no_progress,
+            replace=getattr(args, "replace", False),
+            on_summary=summarise,
+        )
         if not args.no_report:
             note = None if args.no_progress else stage_note
             print(_report_path(_report_builder()(outs[0], note=note)))

@@ -13,7 +13,7 @@ from afsmc_study import run as run_command
 from afsmc_study.main import main
 from study.config.study_config import StudyConfig
 from study.progress import stage_note
-from study.run.runner import StudySummary
+from study.run.runner import StudyJob, StudySummary
 
 
 @pytest.fixture
@@ -21,30 +21,36 @@ def recorded(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> list[tuple[str,
     """Replace the study runner and the report builder by recorders; run in tmp_path."""
     calls: list[tuple[str, Any]] = []
 
-    def fake_run_study(config: StudyConfig, out: Path, **options: Any) -> StudySummary:
-        calls.append(("run", (config.name, Path(out), options["jobs"])))
-        if options.get("companions"):
-            calls.append(("companions", dict(options["companions"])))
-        if options["replace"]:
-            calls.append(("replace", Path(out)))
-        table = pd.DataFrame({"success": [True], "cause": [""]})
-        return StudySummary(
-            Path(out),
-            1,
-            1,
-            0,
-            0,
-            0,
-            0.1,
-            table,
-            recomputed={"code of fsmc changed (baselines.fuzzy_smc)": 1},
-        )
+    def fake_run_studies(studies: list[StudyJob], **options: Any) -> list[StudySummary]:
+        summaries = []
+        for study in studies:
+            config, out = study.config, Path(study.out)
+            calls.append(("run", (config.name, out, options["jobs"])))
+            if study.companions:
+                calls.append(("companions", dict(study.companions)))
+            if options["replace"]:
+                calls.append(("replace", out))
+            table = pd.DataFrame({"success": [True], "cause": [""]})
+            summary = StudySummary(
+                out,
+                1,
+                1,
+                0,
+                0,
+                0,
+                0.1,
+                table,
+                recomputed={"code of fsmc changed (baselines.fuzzy_smc)": 1},
+            )
+            options["on_summary"](summary, config)
+            summaries.append(summary)
+        return summaries
 
     def fake_build_report(results_dir: Path, **dirs: Any) -> Path:
         calls.append(("report", (Path(results_dir), dirs)))
         return Path(results_dir) / "report.html"
 
-    monkeypatch.setattr(run_command, "run_study", fake_run_study)
+    monkeypatch.setattr(run_command, "run_studies", fake_run_studies)
     monkeypatch.setattr(run_command, "_report_builder", lambda: fake_build_report)
     monkeypatch.chdir(tmp_path)
     return calls

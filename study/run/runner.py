@@ -1,5 +1,8 @@
 """Run a study into its results folder: what is stored and current is reused, the rest runs.
 
+:func:`run_study` runs one study; :func:`run_studies` runs several (the main job) as one stream
+of runs through one set of workers, each study finished as soon as its last run arrives.
+
 One run is :func:`~study.run.execution.execute_run` (a run that raises is a failed row and the
 rest go on); runs execute where :func:`~study.run.backends.run_specs` sends them (this process,
 local workers, a Dask cluster) and are stored by :mod:`study.store.folder` as they arrive, by run
@@ -61,12 +64,14 @@ from study.store.manifest_record import companion_links
 
 __all__ = [
     "EXCEPTION_CAUSE",
+    "StudyJob",
     "StudySummary",
     "default_jobs",
     "execute_run",
     "failed_metrics",
     "run_fingerprints",
     "run_specs",
+    "run_studies",
     "run_study",
     "warm_up",
 ]
@@ -163,7 +168,8 @@ class StudySummary:
     n_errors : int
         Runs that raised.
     wall_time : float
-        Seconds spent by :func:`run_study`.
+        Seconds spent by :func:`run_study` (of :func:`run_studies`: from the end of the study
+        before it to its own end).
     table : DataFrame
         The consolidated metrics table.
     recomputed : dict
@@ -189,6 +195,26 @@ class StudySummary:
 
 def _note(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
+
+
+@dataclass(frozen=True)
+class StudyJob:
+    """One study of :func:`run_studies`: its config, its folder and the folders it links.
+
+    Attributes
+    ----------
+    config : StudyConfig
+        A validated config.
+    out : str or Path
+        Its results folder.
+    companions : mapping or None
+        Role → the results folder of a companion study, for its manifest (default None: no
+        links; :func:`run_study`'s ``companions``).
+    """
+
+    config: StudyConfig
+    out: str | Path
+    companions: Mapping[str, str | Path] | None = None
 
 
 def run_study(
@@ -220,7 +246,7 @@ def run_study(
     companions : mapping, optional
         Role (``roa``, ``ablation``, ...) → the results folder of a companion study: the
         manifest links them (``companions``, paths relative to ``out``), and the report of
-        this study reads those folders and no others (the main job links its five).
+        this study reads those folders and no others (the main job links its companions).
 
     Returns
     -------
@@ -240,74 +266,166 @@ def run_study(
     InternalError
         On any other exception; the traceback is in ``<out>/error.log``.
     """
-    with watching_interrupts():
-        return _run_study(
-            config,
-            out,
-            jobs=jobs,
-            scheduler=scheduler,
-            progress=progress,
-            replace=replace,
-            note=note,
-            companions=companions,
-        )
+    (summary,) = run_studies(
+        [StudyJob(config, out, companions)],
+        jobs=jobs,
+        scheduler=scheduler,
+        progress=progress,
+        replace=replace,
+        note=note,
+    )
+    return summary
 
 
-def _run_study(
-    config: StudyConfig,
-    out: str | Path,
+def run_studies(
+    studies: Sequence[StudyJob],
     *,
-    jobs: int | None,
-    scheduler: str | None,
-    progress: bool,
-    replace: bool,
-    note: Callable[[str], None],
-    companions: Mapping[str, str | Path] | None,
-) -> StudySummary:
-    """:func:`run_study` while SIGINT is watched.
+    jobs: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+    replace: bool = False,
+    note: Callable[[str], None] = _note,
+    on_summary: Callable[[StudySummary, StudyConfig], None] | None = None,
+) -> list[StudySummary]:
+    """Run several studies as one stream of runs, each study finished as soon as its runs are.
 
-    The watch is :func:`~study.run.interrupts.watching_interrupts`.
+    Every study is first opened as :func:`run_study` opens one (its folder, its fingerprints,
+    its stored runs verified), so a folder refused stops the command before anything runs.
+    Then the runs to compute, study after study in the order given, go to one set of workers
+    (:func:`run_specs`: one pool, one warm-up), so no worker waits at the end of one study
+    for the last run of another, and no study's opening or closing holds the workers. A
+    study whose last run has arrived is consolidated and its manifest written while the
+    workers go on with the next one (in the order given: a study is finished after those
+    before it). Each study's folder, table and manifest are what :func:`run_study` of that
+    study alone makes: the runs do not depend on where or in which order they execute.
+
+    Parameters
+    ----------
+    studies : sequence of StudyJob
+        The studies, in order (each folder at most once).
+    jobs, scheduler, progress
+        As for :func:`run_specs` (one progress for all the runs).
+    replace : bool
+        Move a folder holding another study aside instead of refusing it.
+    note : callable
+        Receives one line per damaged file found (default: printed on stderr).
+    on_summary : callable, optional
+        Called with each study's summary and config as soon as the study is finished.
+
+    Returns
+    -------
+    list of StudySummary
+        One per study, in order. A study's ``wall_time`` is the time from the end of the study
+        before it (for the first, from the start) to its own end: the studies' times add up
+        to the whole, though the workers overlap them.
+
+    Raises
+    ------
+    UsageError, StudyInterruptedError, SchedulerError, InternalError
+        As :func:`run_study`, for the first study not finished (the studies finished before
+        are complete; every other one is left as an interrupted study is).
     """
-    start = time.perf_counter()
-    specs = expand_runs(config)
+    since = [time.perf_counter()]
     if scheduler is not None:
         check_address(scheduler)
-    store = ResultStore(out, config.name, replace=replace)
-    done_before = 0
-    todo: Sequence[RunSpec] = ()
-    try:
-        store.expect(run_fingerprints(specs))
-        found = store.verify(specs)
+    with watching_interrupts():
+        runs: list[_StudyRun] = []
+        summaries: list[StudySummary] = []
+        try:
+            for study in studies:
+                runs.append(_StudyRun(study, replace=replace))
+                runs[-1].open(note)
+            owner = {id(spec): run for run in runs for spec in run.todo}
+
+            def finish_ready() -> None:
+                """Finish, in order, each study whose runs have all arrived."""
+                while len(summaries) < len(runs) and runs[len(summaries)].outstanding == 0:
+                    run = runs[len(summaries)]
+                    summary = run.finish(since[0], jobs=jobs, scheduler=scheduler)
+                    since[0] = time.perf_counter()
+                    summaries.append(summary)
+                    if on_summary is not None:
+                        on_summary(summary, run.job.config)
+
+            def on_result(
+                spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | pd.DataFrame | None
+            ) -> None:
+                run = owner[id(spec)]
+                run.store_result(spec, row, frame)
+                if run.outstanding == 0:
+                    finish_ready()
+
+            finish_ready()  # the studies with nothing to compute
+            todo = [spec for run in runs for spec in run.todo]
+            desc = runs[0].job.config.name if len(runs) == 1 else f"{len(runs)} studies"
+            run_specs(todo, on_result, jobs=jobs, scheduler=scheduler, progress=progress, desc=desc)
+            finish_ready()
+            return summaries
+        except BaseException as exc:
+            unfinished = runs[len(summaries) :]
+            errors = [run.failure(exc, first=i == 0) for i, run in enumerate(unfinished)]
+            if not errors or errors[0] is None:
+                raise
+            error, cause = errors[0]
+            raise error from cause
+        finally:
+            for run in runs:
+                run.close()
+
+
+class _StudyRun:
+    """One study being run: its folder opened, its results stored, then finished or abandoned."""
+
+    def __init__(self, job: StudyJob, *, replace: bool) -> None:
+        self.job = job
+        self.specs = expand_runs(job.config)
+        self.store = ResultStore(job.out, job.config.name, replace=replace)
+        self.todo: Sequence[RunSpec] = ()
+        self.outstanding = 0
+        self.done_before = 0
+        self.reasons: dict[str, int] = {}
+        self.notes: tuple[str, ...] = ()
+
+    def open(self, note: Callable[[str], None]) -> None:
+        """Fingerprint the runs and verify what the folder holds: :attr:`todo` is the rest."""
+        self.store.expect(run_fingerprints(self.specs))
+        found = self.store.verify(self.specs)
         for line in found.notes:
             note(line)
-        todo = found.todo
-        done_before = len(specs) - len(todo)
+        self.todo = found.todo
+        self.outstanding = len(self.todo)
+        self.done_before = len(self.specs) - len(self.todo)
+        self.reasons = dict(found.reasons)
+        self.notes = tuple(found.notes)
 
-        def on_result(
-            spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | pd.DataFrame | None
-        ) -> None:
-            store.mark_incomplete(config, specs)
-            store.write_run(spec, row, frame)
+    def store_result(
+        self, spec: RunSpec, row: dict[str, Any], frame: EncodedSeries | pd.DataFrame | None
+    ) -> None:
+        """Store one finished run (the folder says ``complete: false`` from the first one)."""
+        self.store.mark_incomplete(self.job.config, self.specs)
+        self.store.write_run(spec, row, frame)
+        self.outstanding -= 1
 
-        run_specs(
-            todo, on_result, jobs=jobs, scheduler=scheduler, progress=progress, desc=config.name
-        )
+    def finish(self, since: float, *, jobs: int | None, scheduler: str | None) -> StudySummary:
+        """Consolidate the table, write the manifest; the summary (wall time from ``since``)."""
+        store, config, specs = self.store, self.job.config, self.specs
         store.mark_incomplete(config, specs)
         table = store.consolidate(specs)
-        wall = time.perf_counter() - start
+        wall = time.perf_counter() - since
         summary = StudySummary(
             path=store.path,
             n_runs=len(specs),
-            n_computed=len(todo),
-            n_skipped=len(specs) - len(todo),
+            n_computed=len(self.todo),
+            n_skipped=len(specs) - len(self.todo),
             n_failed=int((~table["success"].astype(bool)).sum()),
             n_errors=int((table["cause"] == EXCEPTION_CAUSE).sum()),
             wall_time=wall,
             table=table,
-            recomputed=dict(found.reasons),
-            notes=tuple(found.notes),
+            recomputed=self.reasons,
+            notes=self.notes,
             moved_aside=store.moved_aside,
         )
+        companions = self.job.companions
         store.write_manifest(
             config,
             specs,
@@ -321,24 +439,39 @@ def _run_study(
             **({"companions": companion_links(store.path, companions)} if companions else {}),
         )
         return summary
-    except KeyboardInterrupt:
+
+    def failure(
+        self, exc: BaseException, *, first: bool
+    ) -> tuple[BaseException, BaseException | None] | None:
+        """Leave the folder as an unfinished study is left; the error to raise and its cause.
+
+        Called in the ``except`` of ``exc``: the runs computed are flushed. None means: raise
+        ``exc`` itself. The ``first`` unfinished study of the command is the one the error is
+        about: only its folder gets the traceback of a bug (``error.log``), and an interrupt
+        marks it ``complete: false`` as it marks a study that stored a run; a study after it
+        that received no result yet is left as it was (it would have run later).
+        """
+        store = self.store
+        if not isinstance(exc, Exception) and not isinstance(exc, KeyboardInterrupt):
+            return None
         _flush_computed(store)
-        raise _interrupted(store, config, specs, todo, done_before) from None
-    except (UsageError, StudyStoppedError):
-        _flush_computed(store)
-        _discard_if_empty(store)
-        raise
-    except Exception as exc:
-        _flush_computed(store)
-        if interrupt_requested():  # Ctrl-C that surfaced as another exception
-            raise _interrupted(store, config, specs, todo, done_before) from None
+        if isinstance(exc, (UsageError, StudyStoppedError)):
+            _discard_if_empty(store)
+            return None
+        if isinstance(exc, KeyboardInterrupt) or interrupt_requested():
+            # also a Ctrl-C that surfaced as another exception
+            started = first or self.outstanding < len(self.todo)
+            todo = self.todo if started else ()
+            return _interrupted(store, self.job.config, self.specs, todo, self.done_before), None
         refused = storage_error(exc) if isinstance(exc, OSError) else None
         if refused is not None:  # the disk, not a bug: no log file (it could not be written)
-            raise refused from exc
-        log = _write_log(store.path)
-        raise InternalError(f"{type(exc).__name__}: {exc}", log) from exc
-    finally:
-        store.close()
+            return refused, exc
+        path = _write_log(store.path) if first else None
+        return InternalError(f"{type(exc).__name__}: {exc}", path), exc
+
+    def close(self) -> None:
+        """Release the folder."""
+        self.store.close()
 
 
 def _interrupted(

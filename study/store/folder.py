@@ -164,7 +164,9 @@ FLUSH_RUNS = 1_000
 FLUSH_BYTES = 64 * 2**20
 """... or this many bytes of series..."""
 FLUSH_SECONDS = 5.0
-"""... or when a result arrives this many seconds or more after the last flush."""
+"""... or when a result arrives this many seconds or more after the first run the buffer holds
+(a store opened long before its first result, as the later studies of the main job are, does
+not flush that result alone)."""
 
 
 class StudyMismatchError(UsageError):
@@ -265,8 +267,8 @@ class ResultStore:
 
     Finished runs are buffered and stored by chunk (:meth:`flush`): when the buffer holds
     :data:`FLUSH_RUNS` runs or :data:`FLUSH_BYTES` of series, when a result arrives
-    :data:`FLUSH_SECONDS` or more after the last flush, and at :meth:`consolidate`; the runner
-    flushes on an interrupt or an error too. :attr:`n_written` counts the runs stored.
+    :data:`FLUSH_SECONDS` or more after the buffer's first run, and at :meth:`consolidate`; the
+    runner flushes on an interrupt or an error too. :attr:`n_written` counts the runs stored.
 
     Parameters
     ----------
@@ -315,7 +317,7 @@ class ResultStore:
         self._pending: list[_Pending] = []
         self._pending_bytes = 0
         self._pending_keys: tuple[tuple[str, ...], tuple[str, ...]] | None = None
-        self._last_flush = time.monotonic()
+        self._buffer_started = time.monotonic()
         self._catalogue = PartsCatalogue()
         self._seq = 1 + max(
             [0, *chunk_files(self.runs, ".parquet"), *chunk_files(self.timeseries, ".zip")]
@@ -511,13 +513,15 @@ class ResultStore:
             self.flush()  # one schema per chunk
         self._pending_keys = keys
         values = {name: metrics[name] for name in METRIC_COLUMNS}
+        if not self._pending:  # the buffer's clock starts with its first run
+            self._buffer_started = time.monotonic()
         self._pending.append(_Pending(spec, {**spec.flat(), **values}, timeseries))
         self._pending_bytes += 0 if timeseries is None else len(timeseries.data)
         self._metrics[spec.run_id] = values
         if (
             len(self._pending) >= FLUSH_RUNS
             or self._pending_bytes >= FLUSH_BYTES
-            or time.monotonic() - self._last_flush >= FLUSH_SECONDS
+            or time.monotonic() - self._buffer_started >= FLUSH_SECONDS
         ):
             self.flush()
 
@@ -548,7 +552,6 @@ class ResultStore:
         self._rows_in[seq] = len(pending)
         self.n_written += len(pending)
         self._pending, self._pending_bytes = [], 0
-        self._last_flush = time.monotonic()
 
     def consolidate(self, specs: Sequence[RunSpec]) -> pd.DataFrame:
         """Write ``metrics.parquet`` with every run of ``specs``, in spec order, and return it.
