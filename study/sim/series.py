@@ -39,12 +39,17 @@ SERIES_OPTIONS: dict[str, Any] = {
     "compression_level": -1,
     "use_dictionary": False,
     "use_byte_stream_split": True,
+    "write_statistics": False,
 }
 """Parquet options of a time series: float samples compress about twice as well
 byte-stream-split, with zstd and no dictionary. zstd's fast level −1 rather than Arrow's default
 1: on the default study's series (2,001 rows × 24 columns) it encodes in about 9 % less CPU
 (0.92 against 1.01 ms a run; the writer's own cost, 0.67 ms uncompressed, is most of it) for
-files 0.14 % larger (101.2 against 101.05 kB); lz4 would save 28 % for files 3.7 % larger."""
+files 0.14 % larger (101.2 against 101.05 kB); lz4 would save 28 % for files 3.7 % larger. No
+min/max statistics (``write_statistics`` False): the writer computes them for every column chunk
+and page and nothing reads them (a series is read whole, and checked by its file's SHA-256); on
+the default study's first series (2,001 rows × 23 columns) that saves about 13 % of the encoding
+CPU (0.96 against 1.11 ms) and 1.2 % of the file (115.1 against 116.5 kB)."""
 PARQUET_CHECKSUMS: dict[str, Any] = {"write_page_checksum": True}
 """Every stored Parquet file carries a CRC-32 per data page (a flipped byte fails the read)."""
 
