@@ -151,6 +151,43 @@ class SimulationResult:
         """ė = ẏ_d − ẏ, shape (n, 2)."""
         return self.reference[:, 2:4] - self.states[:, 2:4]
 
+    def column_blocks(
+        self, rows: np.ndarray | slice | None = None
+    ) -> list[tuple[tuple[str, ...], np.ndarray]]:
+        """The columns of :meth:`to_pandas` in blocks: each a 2-D array and its columns' names.
+
+        Parameters
+        ----------
+        rows : ndarray of int or slice, optional
+            Sample indices to take (default: every sample); a slice takes views.
+
+        Returns
+        -------
+        list of tuple
+            (names, array of shape (m, len(names))) in table order: ``time`` (as an (m, 1)
+            view), the states, the reference's first four columns, the errors (computed here),
+            the inputs, d, s, the norms, the plant's further states (such as the carriage) and,
+            with a real actuator, the force the plant felt (``u1_applied``, ``u2_applied``).
+        """
+        take = slice(None) if rows is None else rows
+        states, reference = self.states[take], self.reference[take]
+        further = self.further_states
+        assert further is not None
+        blocks = [
+            (("time",), self.time[take, None]),
+            (("q1", "q2", "q1_dot", "q2_dot"), states[:, 0:4]),
+            (("qd1", "qd2", "qd1_dot", "qd2_dot"), reference[:, 0:4]),
+            (("e1", "e2"), reference[:, 0:2] - states[:, 0:2]),
+            (("u1", "u2"), self.inputs[take]),
+            (("d1", "d2"), self.disturbance[take]),
+            (("s1", "s2"), self.sliding[take]),
+            (("theta_drift", "w_drift"), self.adaptation[take]),
+            (tuple(self.further_names), further[take]),
+        ]
+        if self.applied is not None:  # a real actuator: the force the plant felt
+            blocks.append((("u1_applied", "u2_applied"), self.applied[take]))
+        return blocks
+
     def columns(self, rows: np.ndarray | slice | None = None) -> dict[str, np.ndarray]:
         """The columns of :meth:`to_pandas` as arrays, of every sample or of ``rows`` only.
 
@@ -163,43 +200,14 @@ class SimulationResult:
         -------
         dict
             Column name → array (time, states, reference, errors, inputs, d, s, norms, the
-            plant's further states such as the carriage), in table order.
+            plant's further states such as the carriage), in table order
+            (:meth:`column_blocks`, column by column).
         """
-        take = slice(None) if rows is None else rows
-        states, reference = self.states[take], self.reference[take]
-        inputs, disturbance = self.inputs[take], self.disturbance[take]
-        sliding, adaptation = self.sliding[take], self.adaptation[take]
-        further = self.further_states
-        assert further is not None
-        further = further[take]
-        e = reference[:, 0:2] - states[:, 0:2]
-        columns = {
-            "time": self.time[take],
-            "q1": states[:, 0],
-            "q2": states[:, 1],
-            "q1_dot": states[:, 2],
-            "q2_dot": states[:, 3],
-            "qd1": reference[:, 0],
-            "qd2": reference[:, 1],
-            "qd1_dot": reference[:, 2],
-            "qd2_dot": reference[:, 3],
-            "e1": e[:, 0],
-            "e2": e[:, 1],
-            "u1": inputs[:, 0],
-            "u2": inputs[:, 1],
-            "d1": disturbance[:, 0],
-            "d2": disturbance[:, 1],
-            "s1": sliding[:, 0],
-            "s2": sliding[:, 1],
-            "theta_drift": adaptation[:, 0],
-            "w_drift": adaptation[:, 1],
+        return {
+            name: block[:, i]
+            for names, block in self.column_blocks(rows)
+            for i, name in enumerate(names)
         }
-        for i, name in enumerate(self.further_names):
-            columns[name] = further[:, i]
-        if self.applied is not None:  # a real actuator: the force the plant felt
-            columns["u1_applied"] = self.applied[take, 0]
-            columns["u2_applied"] = self.applied[take, 1]
-        return columns
 
     def to_pandas(self) -> pd.DataFrame:
         """One row per sample: time, states, reference, errors, inputs, d, s, norms, carriage."""

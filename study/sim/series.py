@@ -119,29 +119,33 @@ def decimation_meta(every: int, Ts: float) -> dict[str, str]:
     return {"afsmc.decimation": json.dumps(record, sort_keys=True)}
 
 
-def _stored_columns(result: SimulationResult, every: int) -> dict[str, np.ndarray]:
-    """The columns as stored, at :func:`decimated_rows`: time in float64, the rest in float32,
-    where a value beyond float32's range (±3.4e38, only in a diverging run's last samples) is
-    stored as ±inf.
+def _stored_block(result: SimulationResult, every: int) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """The columns as stored, at :func:`decimated_rows`: their names, ``time`` in float64, and
+    the others as the rows of one C-contiguous float32 block, where a value beyond float32's
+    range (±3.4e38, only in a diverging run's last samples) is stored as ±inf.
 
-    The rows are taken as strided views (every ``every``-th sample, then the last one if it
-    is not among them) and cast into each column's array: no gather of every block at the
-    rows' indices, the same values.
+    The rows are taken as strided views of each of the result's blocks
+    (:meth:`~study.sim.result.SimulationResult.column_blocks`: every ``every``-th sample, then
+    the last one if it is not among them) and cast into the block's rows, a result's block at a
+    time: no gather at the rows' indices, no array per column, the same values.
     """
     n = len(result.time)
-    rows = decimated_rows(n, every)
+    count = len(decimated_rows(n, every))
     split = len(range(0, n, every))  # the regular rows; then the last sample, if not among them
-    regular = result.columns(slice(0, n, every))
-    last = result.columns(slice(n - 1, n)) if len(rows) > split else None
-    stored: dict[str, np.ndarray] = {}
+    regular = result.column_blocks(slice(0, n, every))
+    last = result.column_blocks(slice(n - 1, n)) if count > split else None
+    names = [name for block_names, _ in regular for name in block_names]
+    time = np.empty(count, dtype=np.float64)
+    block = np.empty((len(names) - 1, count), dtype=np.float32)
+    row = 0
     with np.errstate(over="ignore"):
-        for name, values in regular.items():
-            column = np.empty(len(rows), dtype=np.float64 if name == "time" else np.float32)
-            column[:split] = values
+        for i, (block_names, values) in enumerate(regular):
+            target = time[None, :] if i == 0 else block[row : row + len(block_names)]
+            target[:, :split] = values.T
             if last is not None:
-                column[split:] = last[name]
-            stored[name] = column
-    return stored
+                target[:, split:] = last[i][1].T
+            row += 0 if i == 0 else len(block_names)
+    return names, time, block
 
 
 def series_table(result: SimulationResult, every: int) -> pa.Table:
@@ -160,9 +164,14 @@ def series_table(result: SimulationResult, every: int) -> pa.Table:
     pyarrow.Table
         One row per kept sample, the columns of
         :meth:`~study.sim.result.SimulationResult.to_pandas` in its order: ``time`` float64,
-        the others float32 (a value beyond float32's range as ±inf).
+        the others float32 (a value beyond float32's range as ±inf), slices of one Arrow
+        array (no copy of the float32 block).
     """
-    return pa.table(_stored_columns(result, every))
+    names, time, block = _stored_block(result, every)
+    count = len(time)
+    flat = pa.array(block.reshape(-1))
+    arrays = [pa.array(time), *(flat.slice(i * count, count) for i in range(len(block)))]
+    return pa.Table.from_arrays(arrays, names=names)
 
 
 def series_frame(result: SimulationResult, every: int) -> pd.DataFrame:
@@ -181,7 +190,8 @@ def series_frame(result: SimulationResult, every: int) -> pd.DataFrame:
     DataFrame
         One row per kept sample, ``time`` float64 and the other columns float32.
     """
-    return pd.DataFrame(_stored_columns(result, every))
+    names, time, block = _stored_block(result, every)
+    return pd.DataFrame(dict(zip(names, [time, *block], strict=True)))
 
 
 def encode_table(table: pa.Table, **options: Any) -> bytes:
