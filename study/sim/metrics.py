@@ -471,11 +471,112 @@ def _peak_hypot(x: np.ndarray, y: np.ndarray, x0: float, y0: float) -> float:
     return peak
 
 
+@numba.njit(cache=True)
+def _largest_squares(carriage: np.ndarray) -> tuple[float, float]:
+    """The largest (xc − xc_0)² + (yc − yc_0)² and ẋc² + ẏc² over the samples, in one pass: the
+    first pass of :func:`_peak_hypot` for both peaks (NaN for a peak with a sum not finite)."""
+    x0 = carriage[0, 0]
+    y0 = carriage[0, 1]
+    travel = 0.0
+    speed = 0.0
+    for k in range(carriage.shape[0]):
+        dx = carriage[k, 0] - x0
+        dy = carriage[k, 1] - y0
+        vx = carriage[k, 2]  # − 0.0 in _peak_hypot: the same value
+        vy = carriage[k, 3]
+        square = dx * dx + dy * dy
+        speed_square = vx * vx + vy * vy
+        if not math.isfinite(square):
+            travel = math.nan
+        elif not math.isnan(travel):
+            travel = max(travel, square)
+        if not math.isfinite(speed_square):
+            speed = math.nan
+        elif not math.isnan(speed):
+            speed = max(speed, speed_square)
+    return travel, speed
+
+
+@numba.njit(cache=True)
+def _peaks_near(carriage: np.ndarray, travel: float, speed: float) -> tuple[float, float]:
+    """The second pass of :func:`_peak_hypot` for both peaks, in one pass: the largest hypot
+    among the samples whose sum is within 1e-9 of the largest (``travel``, ``speed``)."""
+    x0 = carriage[0, 0]
+    y0 = carriage[0, 1]
+    travel_threshold = travel * (1.0 - 1e-9)
+    speed_threshold = speed * (1.0 - 1e-9)
+    travel_peak = 0.0
+    speed_peak = 0.0
+    for k in range(carriage.shape[0]):
+        dx = carriage[k, 0] - x0
+        dy = carriage[k, 1] - y0
+        vx = carriage[k, 2]
+        vy = carriage[k, 3]
+        if dx * dx + dy * dy >= travel_threshold:
+            travel_peak = max(travel_peak, math.hypot(dx, dy))
+        if vx * vx + vy * vy >= speed_threshold:
+            speed_peak = max(speed_peak, math.hypot(vx, vy))
+    return travel_peak, speed_peak
+
+
 def _carriage_peaks(carriage: np.ndarray) -> tuple[float, float]:
-    """:func:`carriage_travel` and :func:`carriage_speed_peak`, bit for bit."""
+    """:func:`carriage_travel` and :func:`carriage_speed_peak`, bit for bit.
+
+    Both peaks in two passes over the carriage (:func:`_largest_squares`, :func:`_peaks_near`),
+    each the pass of :func:`_peak_hypot` for the two at once; when either peak's sums are not
+    finite or underflow, each is :func:`_peak_hypot` on its own.
+    """
+    travel, speed = _largest_squares(carriage)
+    if travel > 1e-280 and speed > 1e-280:  # finite (NaN > x is False), not at rest
+        return _peaks_near(carriage, travel, speed)
     travel = _peak_hypot(carriage[:, 0], carriage[:, 1], carriage[0, 0], carriage[0, 1])
     speed = _peak_hypot(carriage[:, 2], carriage[:, 3], 0.0, 0.0)
     return travel, speed
+
+
+@numba.njit(cache=True)
+def _force_pass(u: np.ndarray, square_u: np.ndarray, step_u: np.ndarray) -> float:
+    """Fill u² (m, 2) and |u_k+1 − u_k| (m − 1, 2) of the applied force u (m, 2); return
+    max_k,i |u_i,k| as np.max(np.abs(u)) takes it (NaN if any is)."""
+    m = u.shape[0]
+    peak = 0.0
+    for k in range(m):
+        u0 = u[k, 0]
+        u1 = u[k, 1]
+        square_u[k, 0] = u0 * u0
+        square_u[k, 1] = u1 * u1
+        if k + 1 < m:
+            step_u[k, 0] = abs(u[k + 1, 0] - u0)
+            step_u[k, 1] = abs(u[k + 1, 1] - u1)
+        if math.isnan(u0) or math.isnan(u1):
+            peak = math.nan
+        elif not math.isnan(peak):
+            peak = max(peak, abs(u0), abs(u1))
+    return peak
+
+
+def _force_metrics(applied: np.ndarray, step: float) -> dict[str, float]:
+    """``u_energy``, ``u_peak`` and ``u_tv`` of the applied force (m ≥ 1 samples, (m, 2)).
+
+    A C-contiguous force (the simulator's) takes one pass (:func:`_force_pass`) filling the
+    arrays that numpy's pairwise sums take, with the same elements in the same order as
+    ``applied**2`` and ``np.abs(np.diff(applied, axis=0))``; any other layout takes those
+    expressions.
+    """
+    if not (applied.flags.c_contiguous and applied.dtype == np.float64):
+        return {
+            "u_energy": float(np.sum(applied**2) * step),
+            "u_peak": float(np.max(np.abs(applied))),
+            "u_tv": total_variation(applied),
+        }
+    m = applied.shape[0]
+    square_u, step_u = np.empty((m, 2)), np.empty((m - 1, 2))
+    peak = _force_pass(applied, square_u, step_u)
+    return {
+        "u_energy": float(np.sum(square_u) * step),
+        "u_peak": float(peak),
+        "u_tv": float(np.sum(step_u)),
+    }
 
 
 def _tail_control_metrics(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> dict[str, float]:
@@ -589,9 +690,7 @@ def compute_metrics(
         max_abs_err_tail=float(worst_tail),
         tracked=bool(worst_tail <= track_band),
         settling_time=settle,
-        u_energy=float(np.sum(applied**2) * step),
-        u_peak=float(np.max(np.abs(applied))),
-        u_tv=total_variation(applied),
+        **_force_metrics(applied, step),
         theta_drift_final=float(result.adaptation[-1, 0]),
         w_drift_final=float(result.adaptation[-1, 1]),
     )
