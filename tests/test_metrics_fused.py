@@ -197,3 +197,30 @@ def test_a_carriage_with_nan_and_inf_peaks_as_np_max_of_np_hypot() -> None:
     _assert_bit_identical(result)
     result.carriage[9, 3] = np.nan
     _assert_bit_identical(result)
+
+
+@pytest.mark.parametrize("layout", ["fortran", "strided"])
+def test_a_force_of_another_layout_gives_the_same_numbers(layout: str) -> None:
+    result = _synthetic(3001, 13)
+    wide = np.repeat(result.inputs, 2, axis=1)
+    result.inputs = {
+        "fortran": np.asfortranarray(result.inputs),
+        "strided": wide[:, 0:4:2],
+    }[layout]
+    _assert_bit_identical(result)
+
+
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf, 0.0, -0.0])
+def test_a_force_sample_of_any_value_peaks_and_sums_as_the_definitions(value: float) -> None:
+    result = _synthetic(2000, 14)
+    result.inputs[700, 1] = value  # before the tail (no non-finite spectrum)
+    result.inputs[0, 0] = value
+    _assert_bit_identical(result)
+
+
+@pytest.mark.parametrize("still", [(0, 1), (2, 3)])
+def test_a_carriage_with_one_peak_at_rest(still: tuple[int, int]) -> None:
+    result = _synthetic(1000, 15, carriage=True)
+    assert result.carriage is not None
+    result.carriage[:, list(still)] = 0.0
+    _assert_bit_identical(result)
