@@ -396,19 +396,29 @@ def _error_pass(
 
 
 @numba.njit(cache=True)
-def _centered(u: np.ndarray, out: np.ndarray) -> None:
-    """out = u − mean_k u (u: (m, 2)), the mean as np.mean(u, axis=0) takes it."""
+def _centered_rates(u: np.ndarray, step: float, out: np.ndarray) -> tuple[float, float]:
+    """out = u − mean_k u (u: (m, 2)), the mean as np.mean(u, axis=0) takes it; return
+    mean_k ((u_i,k+1 − u_i,k) / step)² per input, as :func:`rate_rms` takes it (both sums
+    sequential, from 0.0, in the pass that sums u)."""
     m = u.shape[0]
     sum0 = 0.0
     sum1 = 0.0
+    rate0 = 0.0
+    rate1 = 0.0
     for k in range(m):
         sum0 += u[k, 0]
         sum1 += u[k, 1]
+        if k + 1 < m:
+            r0 = (u[k + 1, 0] - u[k, 0]) / step
+            r1 = (u[k + 1, 1] - u[k, 1]) / step
+            rate0 += r0 * r0
+            rate1 += r1 * r1
     mean0 = sum0 / m
     mean1 = sum1 / m
     for k in range(m):
         out[k, 0] = u[k, 0] - mean0
         out[k, 1] = u[k, 1] - mean1
+    return rate0 / (m - 1), rate1 / (m - 1)
 
 
 @numba.njit(cache=True)
@@ -416,20 +426,6 @@ def _input_sums(spectrum: np.ndarray, power: np.ndarray) -> None:
     """power_k = Σ_i spectrum_k,i (np.sum(spectrum, axis=1) of two inputs)."""
     for k in range(spectrum.shape[0]):
         power[k] = spectrum[k, 0] + spectrum[k, 1]
-
-
-@numba.njit(cache=True)
-def _rate_mean_squares(u: np.ndarray, step: float) -> tuple[float, float]:
-    """mean_k ((u_i,k+1 − u_i,k) / step)² per input, as :func:`rate_rms` takes it."""
-    sum0 = 0.0
-    sum1 = 0.0
-    for k in range(u.shape[0] - 1):
-        r0 = (u[k + 1, 0] - u[k, 0]) / step
-        r1 = (u[k + 1, 1] - u[k, 1]) / step
-        sum0 += r0 * r0
-        sum1 += r1 * r1
-    count = u.shape[0] - 1
-    return sum0 / count, sum1 / count
 
 
 @numba.njit(cache=True)
@@ -592,7 +588,7 @@ def _tail_control_metrics(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> dic
         }
     step = _step(t)
     centered = np.empty((m, 2))
-    _centered(u, centered)
+    rate0, rate1 = _centered_rates(u, step, centered)
     freqs = np.fft.rfftfreq(m, d=step)
     spectrum = np.abs(np.fft.rfft(centered, axis=0)) ** 2
     power = np.empty(len(freqs))
@@ -605,7 +601,6 @@ def _tail_control_metrics(t: np.ndarray, u: np.ndarray, cutoff_hz: float) -> dic
     if m % 2 == 0:
         weights[-1] = 1.0
     hf_power = float(np.sum(weights[above:, None] * spectrum[above:]) / m**2)
-    rate0, rate1 = _rate_mean_squares(u, step)
     return {
         "chatter_hf_share": share,
         "u_hf_power": hf_power,
