@@ -33,7 +33,8 @@ def _quiet() -> Iterator[None]:
 
 
 def layout_pdf(html: str, base_url: str | Path | None = None) -> Document:
-    """Lay out ``html`` on A4 pages.
+    """Lay out ``html`` on A4 pages, its PNG figures passed through to the PDF as they are
+    (:mod:`reports.render.pdf_images`).
 
     Parameters
     ----------
@@ -49,10 +50,12 @@ def layout_pdf(html: str, base_url: str | Path | None = None) -> Document:
     """
     import weasyprint
 
+    from reports.render.pdf_images import figure_cache
+
     with _quiet():
         return weasyprint.HTML(
             string=html, base_url=str(base_url) if base_url is not None else None
-        ).render()
+        ).render(cache=figure_cache(html))
 
 
 def save_pdf(document: Document, path: str | Path) -> int:
