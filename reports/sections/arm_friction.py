@@ -112,7 +112,7 @@ def _coefficients(df: pd.DataFrame, label: str) -> str:
     )
 
 
-def friction_findings(arm: ResultSet) -> list[str]:
+def friction_findings(arm: ResultSet, ratios_all: list[FrictionRatios] | None = None) -> list[str]:
     """One sentence per friction entry: what it is, and whom it hurts or helps, paired.
 
     A controller's tail RMS changes with friction when the bootstrap 95 % interval of its
@@ -124,6 +124,9 @@ def friction_findings(arm: ResultSet) -> list[str]:
     ----------
     arm : ResultSet
         The arm study's results.
+    ratios_all : list of FrictionRatios, optional
+        :func:`friction_ratios` of ``arm``, when the caller has them already (computed here
+        otherwise).
 
     Returns
     -------
@@ -132,7 +135,9 @@ def friction_findings(arm: ResultSet) -> list[str]:
     """
     df = arm.metrics
     lines: list[str] = []
-    for ratios in _by_label(friction_ratios(arm)).values():
+    if ratios_all is None:
+        ratios_all = friction_ratios(arm)
+    for ratios in _by_label(ratios_all).values():
         label = ratios[0].friction
         margin = arm.record.report.equivalence
         worse = [r for r in ratios if r.rms.ci is not None and r.rms.ci[0] > 1.0 + margin]
@@ -179,7 +184,11 @@ def _by_label(ratios: list[FrictionRatios]) -> dict[str, list[FrictionRatios]]:
     return groups
 
 
-def friction_table(arm: ResultSet, key: str = "table-arm-friction") -> Table | None:
+def friction_table(
+    arm: ResultSet,
+    key: str = "table-arm-friction",
+    ratios_all: list[FrictionRatios] | None = None,
+) -> Table | None:
     """Controller × (friction entry, metric): the paired ratio with friction over without.
 
     Parameters
@@ -188,13 +197,17 @@ def friction_table(arm: ResultSet, key: str = "table-arm-friction") -> Table | N
         The arm study's results.
     key : str
         The table's anchor.
+    ratios_all : list of FrictionRatios, optional
+        :func:`friction_ratios` of ``arm``, when the caller has them already (computed here
+        otherwise).
 
     Returns
     -------
     Table or None
         None when the study has no friction axis.
     """
-    ratios_all = friction_ratios(arm)
+    if ratios_all is None:
+        ratios_all = friction_ratios(arm)
     groups = _by_label(ratios_all)
     if not groups:
         return None

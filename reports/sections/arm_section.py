@@ -21,7 +21,13 @@ from reports.data.result_set import ResultSet, nominal_run_ids, scenario_axes
 from reports.render.figures import embed
 from reports.render.html import Paragraph, Section
 from reports.render.tables import axis_table, overall_table
-from reports.sections.arm_friction import friction_findings, friction_labels, friction_table
+from reports.sections.arm_friction import (
+    FrictionRatios,
+    friction_findings,
+    friction_labels,
+    friction_ratios,
+    friction_table,
+)
 from reports.sections.tracking import draw_tracking
 from reports.sections.verdict import Verdict, verdict, verdict_table
 from reports.stats.statistics import paired_comparison
@@ -64,13 +70,22 @@ def _payloads(metrics: pd.DataFrame) -> str:
     return f"the payload me × {factors}"
 
 
-def arm_findings(arm: ResultSet) -> list[str]:
+def arm_findings(
+    arm: ResultSet,
+    result: Verdict | None = None,
+    ratios: list[FrictionRatios] | None = None,
+) -> list[str]:
     """Sentences on the arm for the README's findings, every number from the arm's table.
 
     Parameters
     ----------
     arm : ResultSet
         The arm study's results.
+    result : Verdict, optional
+        :func:`arm_verdict` of ``arm``, when the caller has it already (computed here
+        otherwise).
+    ratios : list of FrictionRatios, optional
+        :func:`reports.sections.arm_friction.friction_ratios` of ``arm``, likewise.
 
     Returns
     -------
@@ -80,7 +95,8 @@ def arm_findings(arm: ResultSet) -> list[str]:
         then, with a friction axis, each controller with joint friction against without
         (:func:`reports.sections.arm_friction.friction_findings`).
     """
-    result = arm_verdict(arm)
+    if result is None:
+        result = arm_verdict(arm)
     df = arm.metrics
     controllers = len(df["controller"].unique())
     friction = ", without and with joint friction" if friction_labels(df) else ""
@@ -101,7 +117,7 @@ def arm_findings(arm: ResultSet) -> list[str]:
                 f"{a} against {GOLD}: tail RMS {rms.interval_text()}, TV(u) "
                 f"{tv.interval_text()}; {rms.improvement_text()} (estimates, not tests)."
             )
-    return lines + friction_findings(arm)
+    return lines + friction_findings(arm, ratios)
 
 
 def _tracking(arm: ResultSet) -> list:
@@ -143,13 +159,14 @@ def arm_section(arm: ResultSet, key: str = "arm", title: str = "A second plant")
     section = Section(key, title)
     df = arm.metrics
     result = arm_verdict(arm)
+    ratios = friction_ratios(arm)  # for the findings and the friction table alike
     unit = get_plant("arm").input_unit
-    section.add(Paragraph(" ".join(arm_findings(arm))))
+    section.add(Paragraph(" ".join(arm_findings(arm, result, ratios))))
     section.add(
         dataclasses.replace(verdict_table(result), key="table-arm-verdict"),
         overall_table(df, key="table-arm-overall", input_unit=unit),
     )
-    paired = friction_table(arm)
+    paired = friction_table(arm, ratios_all=ratios)
     if paired is not None:
         section.add(paired)
     for axis in scenario_axes(df, arm.record.axes):
