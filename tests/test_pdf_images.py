@@ -14,7 +14,7 @@ from weasyprint.images import RasterImage
 
 from reports.render.figures import new_figure, png_rgb, report_style
 from reports.render.pdf import write_pdf
-from reports.render.pdf_images import PassThroughPNG, figure_cache, png_idat
+from reports.render.pdf_images import FIGURE_SCHEME, PassThroughPNG, figure_images, png_idat
 
 
 def _figure_png() -> bytes:
@@ -72,12 +72,20 @@ def test_idat_holds_the_filtered_rows_of_an_rgb_png() -> None:
 )
 def test_other_files_are_left_to_weasyprint(png: bytes) -> None:
     assert png_idat(png) is None
-    assert _images(figure_cache(_html(png))) == []
+    html = _html(png)
+    printed, cache = figure_images(html)
+    assert printed == html
+    assert _images(cache) == []
 
 
 def test_cache_holds_each_rgb_figure_once() -> None:
     png = _figure_png()
-    (image,) = _images(figure_cache(_html(png, png, _png("RGBA"))))
+    printed, cache = figure_images(_html(png, png, _png("RGBA")))
+    (image,) = _images(cache)
+    (uri,) = (key for key, value in cache.items() if value is image)
+    assert uri.startswith(f"{FIGURE_SCHEME}:")
+    assert printed.count(f'src="{uri}"') == 2
+    assert printed.count('src="data:image/png;base64,') == 1  # the RGBA image, as it was
     assert (image.width, image.height) == Image.open(io.BytesIO(png)).size
 
 

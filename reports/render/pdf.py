@@ -50,12 +50,13 @@ def layout_pdf(html: str, base_url: str | Path | None = None) -> Document:
     """
     import weasyprint
 
-    from reports.render.pdf_images import figure_cache
+    from reports.render.pdf_images import figure_images
 
+    printed, cache = figure_images(html)
     with _quiet():
         return weasyprint.HTML(
-            string=html, base_url=str(base_url) if base_url is not None else None
-        ).render(cache=figure_cache(html))
+            string=printed, base_url=str(base_url) if base_url is not None else None
+        ).render(cache=cache)
 
 
 def save_pdf(document: Document, path: str | Path) -> int:

@@ -8,10 +8,11 @@ serial PDF stage. The report's figures are already 8-bit RGB non-interlaced PNGs
 (:func:`reports.render.figures.png_rgb`), so their IDAT data can go into the PDF as it is: the
 same pixels, the PDF's image streams those of report.html's figures.
 
-:func:`figure_cache` builds, for each PNG ``data:`` URI of a document, the image WeasyPrint
-would make of it, as :class:`PassThroughPNG`; handed to WeasyPrint as its image ``cache`` option
-(a dict of images by URL), it is used instead of fetching and decoding each URI. A PNG of any
-other kind (palette, alpha, 16-bit, interlaced) is left to WeasyPrint.
+:func:`figure_images` replaces each such PNG ``data:`` URI of a document by a short URI and
+builds the image WeasyPrint would make of it, as :class:`PassThroughPNG`; handed to WeasyPrint
+as its image ``cache`` option (a dict of images by URI), it is used instead of fetching and
+decoding each figure. A PNG of any other kind (palette, alpha, 16-bit, interlaced) is left in
+the document as it was, to WeasyPrint.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from typing import Any
 from PIL import Image
 from weasyprint.images import RasterImage
 
-__all__ = ["PassThroughPNG", "figure_cache", "png_idat"]
+__all__ = ["FIGURE_SCHEME", "PassThroughPNG", "figure_images", "png_idat"]
 
 _SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _DATA_URI = re.compile(r'src="(data:image/png;base64,([A-Za-z0-9+/=]+))"')
@@ -91,8 +92,17 @@ class PassThroughPNG(RasterImage):
         return data
 
 
-def figure_cache(html: str) -> dict[str, Any]:
-    """WeasyPrint's image cache for ``html``: each 8-bit RGB PNG ``data:`` URI's image.
+FIGURE_SCHEME = "report-figure"
+"""The scheme of the URIs :func:`figure_images` gives the figures (no fetcher knows it: an image
+of that scheme comes from the cache or not at all)."""
+
+
+def figure_images(html: str) -> tuple[str, dict[str, Any]]:
+    """``html`` with each 8-bit RGB PNG ``data:`` URI replaced by a short URI, and the images
+    of those URIs for WeasyPrint's image cache.
+
+    The HTML parser no longer reads the figures' megabytes of base64 text (a third of a
+    second for the report), and each figure is decoded from base64 once, here.
 
     Parameters
     ----------
@@ -101,21 +111,26 @@ def figure_cache(html: str) -> dict[str, Any]:
 
     Returns
     -------
-    dict
-        Each such URI → its :class:`PassThroughPNG`, with the id WeasyPrint gives the image of
-        that URI (the MD5 of the URI); to pass as the ``cache`` option of
+    html : str
+        The document with ``src="report-figure:<MD5 of the PNG>"`` for each such figure
+        (other images as they were).
+    cache : dict
+        Each of those URIs → its :class:`PassThroughPNG` (its id the MD5 of its URI, as
+        WeasyPrint names an image); to pass as the ``cache`` option of
         :meth:`weasyprint.HTML.render`, which keeps its own entries in the same dict.
     """
     cache: dict[str, Any] = {}
-    for match in _DATA_URI.finditer(html):
-        uri = match.group(1)
-        if uri in cache:
-            continue
+
+    def short(match: re.Match[str]) -> str:
         data = base64.b64decode(match.group(2))
         if png_idat(data) is None:
-            continue
-        image_id = hashlib.md5(uri.encode(), usedforsecurity=False).hexdigest()
-        cache[uri] = PassThroughPNG(
-            Image.open(io.BytesIO(data)), image_id, data, cache=cache, orientation="none"
-        )
-    return cache
+            return match.group(0)
+        uri = f"{FIGURE_SCHEME}:{hashlib.md5(data, usedforsecurity=False).hexdigest()}"
+        if uri not in cache:
+            image_id = hashlib.md5(uri.encode(), usedforsecurity=False).hexdigest()
+            cache[uri] = PassThroughPNG(
+                Image.open(io.BytesIO(data)), image_id, data, cache=cache, orientation="none"
+            )
+        return f'src="{uri}"'
+
+    return _DATA_URI.sub(short, html), cache
