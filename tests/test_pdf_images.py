@@ -118,3 +118,14 @@ def test_an_rgba_figure_is_still_encoded_by_weasyprint(
     calls = _count_encodings(monkeypatch)
     assert write_pdf(_html(_figure_png(), _png("RGBA")), tmp_path / "mixed.pdf") == 1
     assert len(calls) == 2  # the RGBA image and its alpha mask; the RGB figure passes through
+
+
+def test_a_weasyprint_with_another_image_class_gets_the_document_as_it_was(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def other_arguments(self: PassThroughPNG, *args: object, **kwargs: object) -> None:
+        raise TypeError("unexpected keyword argument 'orientation'")
+
+    monkeypatch.setattr(PassThroughPNG, "__init__", other_arguments)
+    html = _html(_figure_png())
+    assert figure_images(html) == (html, {})

@@ -113,7 +113,8 @@ def figure_images(html: str) -> tuple[str, dict[str, Any]]:
     -------
     html : str
         The document with ``src="report-figure:<MD5 of the PNG>"`` for each such figure
-        (other images as they were).
+        (other images as they were; every figure as it was with a WeasyPrint whose
+        ``RasterImage`` is built from other arguments than version 70's).
     cache : dict
         Each of those URIs → its :class:`PassThroughPNG` (its id the MD5 of its URI, as
         WeasyPrint names an image); to pass as the ``cache`` option of
@@ -128,9 +129,12 @@ def figure_images(html: str) -> tuple[str, dict[str, Any]]:
         uri = f"{FIGURE_SCHEME}:{hashlib.md5(data, usedforsecurity=False).hexdigest()}"
         if uri not in cache:
             image_id = hashlib.md5(uri.encode(), usedforsecurity=False).hexdigest()
-            cache[uri] = PassThroughPNG(
-                Image.open(io.BytesIO(data)), image_id, data, cache=cache, orientation="none"
-            )
+            try:
+                cache[uri] = PassThroughPNG(
+                    Image.open(io.BytesIO(data)), image_id, data, cache=cache, orientation="none"
+                )
+            except TypeError:  # a WeasyPrint whose RasterImage takes other arguments
+                return match.group(0)
         return f'src="{uri}"'
 
     return _DATA_URI.sub(short, html), cache
