@@ -82,6 +82,23 @@ class PassThroughPNG(RasterImage):
     (:func:`png_idat`), which holds the same pixel rows. WeasyPrint's other paths (a reduced
     resolution, an alpha channel) call it with images made from the same file and so get the
     same answer; a file :func:`png_idat` does not take is encoded again as WeasyPrint does.
+
+    Parameters
+    ----------
+    pillow_image : PIL.Image.Image
+        The PNG opened (not decoded) by Pillow.
+    image_id : str
+        WeasyPrint's id of the image (the MD5 of its URI).
+    image_data : bytes
+        The PNG file.
+    filename : str, optional
+        The file it was read from (none for a figure of the report).
+    cache : dict, optional
+        WeasyPrint's image cache, where the image keeps its data.
+    orientation : str or tuple, optional
+        WeasyPrint's ``image-orientation`` (``"none"`` for the report's figures).
+    options : dict, optional
+        WeasyPrint's rendering options (default :data:`weasyprint.DEFAULT_OPTIONS`).
     """
 
     def _get_png_data(self, pillow_image: Image.Image) -> bytes:
