@@ -11,7 +11,6 @@ import pytest
 
 from afsmc_study import run as run_command
 from afsmc_study.main import main
-from study.config.study_config import StudyConfig
 from study.progress import stage_note
 from study.run.runner import StudyJob, StudySummary
 
