@@ -12,7 +12,7 @@ import pytest
 
 from study.config.study_config import parse_config
 from study.run.backends import dask_chunk_size
-from study.run.runner import run_study
+from study.run.runner import StudyJob, run_studies, run_study
 from study.store.folder import NONDETERMINISTIC_COLUMNS
 from study.store.reading import load_timeseries
 
@@ -101,6 +101,57 @@ def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
         pd.testing.assert_frame_equal(
             load_timeseries(tmp_path / "dask", run_id), load_timeseries(tmp_path / "local", run_id)
         )
+
+
+SECOND_TEXT = """
+[study]
+name = "dask-second"
+seed = 4
+
+[[controllers]]
+name = "smc"
+
+[[controllers]]
+name = "lqr"
+
+[simulation]
+T = 0.5
+
+[axes]
+mass = { m1 = [1.0, 1.5] }
+initial_angles = [[0.1, 0.1], [0.3, -0.2]]
+"""
+
+
+@pytest.mark.slow
+def test_studies_as_one_stream_on_dask_give_each_studys_local_table(tmp_path: Path) -> None:
+    """The main job's stream (one submission for every study's runs) on a cluster: each folder
+    holds the table and series its study gives alone in this process."""
+    first, second = parse_config(TEXT, file="dask.toml"), parse_config(SECOND_TEXT, file="b.toml")
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        remote = run_studies(
+            [StudyJob(first, tmp_path / "a"), StudyJob(second, tmp_path / "b")],
+            scheduler=cluster.scheduler_address,
+            progress=False,
+        )
+    drop = list(NONDETERMINISTIC_COLUMNS)
+    for config, summary in zip((first, second), remote, strict=True):
+        local = run_study(config, tmp_path / f"{config.name}-local", jobs=1, progress=False)
+        assert summary.n_computed == summary.n_runs == local.n_runs
+        pd.testing.assert_frame_equal(
+            summary.table.drop(columns=drop), local.table.drop(columns=drop)
+        )
+        for run_id in local.table["run_id"]:
+            pd.testing.assert_frame_equal(
+                load_timeseries(summary.path, run_id), load_timeseries(local.path, run_id)
+            )
 
 
 BACKENDS_TEXT = TEXT.replace(
