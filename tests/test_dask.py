@@ -73,19 +73,24 @@ class _TaskKeys(distributed.diagnostics.plugin.SchedulerPlugin):
             self.finished.add(str(key))
 
 
-@pytest.mark.slow
-def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
-    config = parse_config(TEXT, file="dask.toml")
-    local = run_study(config, tmp_path / "local", jobs=1, progress=False)
-    # in-process workers reached over TCP on loopback: the runner only sees an address
-    with distributed.LocalCluster(
+def _loopback_cluster() -> distributed.LocalCluster:
+    """One in-process worker of two threads, reached over TCP on 127.0.0.1 (the runner only
+    sees the scheduler's address)."""
+    return distributed.LocalCluster(
         n_workers=1,
         threads_per_worker=2,
         processes=False,
         protocol="tcp",
         host="127.0.0.1",
         dashboard_address=None,
-    ) as cluster:
+    )
+
+
+@pytest.mark.slow
+def test_dask_cluster_gives_the_same_table(tmp_path: Path) -> None:
+    config = parse_config(TEXT, file="dask.toml")
+    local = run_study(config, tmp_path / "local", jobs=1, progress=False)
+    with _loopback_cluster() as cluster:
         tasks = _TaskKeys()
         cluster.scheduler.add_plugin(tasks, name="afsmc-task-keys")
         remote = run_study(
@@ -128,14 +133,7 @@ def test_studies_as_one_stream_on_dask_give_each_studys_local_table(tmp_path: Pa
     """The main job's stream (one submission for every study's runs) on a cluster: each folder
     holds the table and series its study gives alone in this process."""
     first, second = parse_config(TEXT, file="dask.toml"), parse_config(SECOND_TEXT, file="b.toml")
-    with distributed.LocalCluster(
-        n_workers=1,
-        threads_per_worker=2,
-        processes=False,
-        protocol="tcp",
-        host="127.0.0.1",
-        dashboard_address=None,
-    ) as cluster:
+    with _loopback_cluster() as cluster:
         remote = run_studies(
             [StudyJob(first, tmp_path / "a"), StudyJob(second, tmp_path / "b")],
             scheduler=cluster.scheduler_address,
