@@ -30,7 +30,7 @@ from afsmc.learning_layout import ANCHOR_ORIGIN as _ORIGIN
 from afsmc.learning_layout import LEARNING_LAYOUT as _L
 from afsmc.linalg2 import inverse_2x2, matmul_2x2, matvec_2x2
 from afsmc.lowlevel import borrowed, stack_buffer
-from afsmc.partition_basis import partition_basis
+from afsmc.partition_basis import basis_prefix, partition_basis
 from afsmc.plant_models import drift_and_gain_scalar_of
 from afsmc.sliding import saturation, surface
 
@@ -46,7 +46,7 @@ _NF, _NG, _FB, _GB = (_L.offset(f) for f in ("f_rules", "g_rules", "f_basis", "g
 MAX_STACK_RULES = 4096
 """Bases of f̂ and of M up to this many rules each keep ξ on the stack; larger ones allocate."""
 _MU = 256  # memberships: 4 inputs × 64 sets
-_STACK = 2 * MAX_STACK_RULES + _MU
+_STACK = 3 * MAX_STACK_RULES + _MU
 
 
 @numba.njit(cache=True, inline="always")
@@ -63,21 +63,30 @@ def _model(
     xi_f: np.ndarray,
     xi_g: np.ndarray,
     mu: np.ndarray,
+    prefix: np.ndarray,
     composite: bool,
 ) -> tuple[float, float, float, float, float, float, float, float, float, float, tuple]:
     """ξ_f, ξ_G into the buffers; returns (f̂1, f̂2, M11, M12, M21, M22, G₀11, G₀12, G₀21,
     G₀22) and, with ``composite``, (θ_1ᵀξ̄_f, θ_2ᵀξ̄_f, ‖ξ̄_f‖²) of step 4 (else zeros).
 
-    Those three sums read only the state z, so they run in the same loop over the rules as
-    f̂ (five independent chains of additions instead of two, then three), each in its own
-    order, as before.
+    ξ_f is formed from its prefix products front to back (:func:`afsmc.partition_basis.
+    basis_prefix`: ξ_f,l = prefix_i · μ̄_last,j, the values :func:`partition_basis` writes from
+    the back, which no compiler can run ahead of its own stores). The three sums of step 4
+    read only the state z, so they run in the loop that sums f̂ (five independent chains of
+    additions instead of two, then three), each in its own order, as before.
     """
     n_f, n_g = int(p[_NF]), int(p[_NG])
-    partition_basis(x, p, int(p[_FB]), xi_f, mu)
-    partition_basis(x, p, int(p[_GB]), xi_g, mu)
+    size, last, n_last = basis_prefix(x, p, int(p[_FB]), prefix, mu)
     f0 = f1 = 0.0
     pf0 = pf1 = nxi = 0.0
     th, xb = 2, 2 + 2 * n_f + 4 * n_g + 4
+    l = 0
+    for i in range(size):  # ξ_f,l = prefix_i · μ̄_last,j, l = i n_last + j
+        base = prefix[i]
+        for j in range(n_last):
+            xi_f[l + j] = base * mu[last + j]
+        l += n_last
+    partition_basis(x, p, int(p[_GB]), xi_g, mu)  # reuses mu: after ξ_f is formed
     if composite:
         for l in range(n_f):
             a = xi_f[l]
@@ -108,11 +117,20 @@ def _model(
 
 
 @numba.njit(cache=True, inline="always")
-def _buffers(p: np.ndarray, scratch: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _buffers(
+    p: np.ndarray, scratch: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """ξ_f, ξ_G, the memberships and ξ_f's prefix products (:func:`_model`) in ``scratch``."""
     n_f, n_g = int(p[_NF]), int(p[_NG])
     if n_f > MAX_STACK_RULES or n_g > MAX_STACK_RULES:
-        scratch = np.empty(n_f + n_g + _MU)
-    return scratch[:n_f], scratch[n_f : n_f + n_g], scratch[n_f + n_g : n_f + n_g + _MU]
+        scratch = np.empty(2 * n_f + n_g + _MU)
+    g_at, mu_at, prefix_at = n_f, n_f + n_g, n_f + n_g + _MU
+    return (
+        scratch[:g_at],
+        scratch[g_at:mu_at],
+        scratch[mu_at:prefix_at],
+        scratch[prefix_at : prefix_at + n_f],
+    )
 
 
 @numba.njit(cache=True)
@@ -137,7 +155,7 @@ def learning_kernel(
         borrowed(u),
         borrowed(diag),
     )
-    xi_f, xi_g, mu = _buffers(p, stack_buffer(_STACK))
+    xi_f, xi_g, mu, prefix = _buffers(p, stack_buffer(_STACK))
     n_f, n_g = int(p[_NF]), int(p[_NG])
 
     # 1. errors (eq. 2), surface (eq. 5), its rate's feedback ρ (eq. 6)
@@ -151,7 +169,7 @@ def learning_kernel(
     gamma0, gamma1, beta, kappa = p[_GAMMA], p[_GAMMA + 1], p[_BETA], p[_KAPPA]
     adapting = not (gamma0 == 0.0 and gamma1 == 0.0 and beta == 0.0)
     f0, f1, m00, m01, m10, m11, g00, g01, g10, g11, sums = _model(
-        x, z, p, xi_f, xi_g, mu, adapting and kappa > 0.0
+        x, z, p, xi_f, xi_g, mu, prefix, adapting and kappa > 0.0
     )
     h00, h01, h10, h11 = matmul_2x2(g00, g01, g10, g11, 1.0 + m00, m01, m10, 1.0 + m11)
     i00, i01, i10, i11, det = inverse_2x2(h00, h01, h10, h11)
@@ -267,8 +285,10 @@ def learning_estimates(
     as the kernel's next call would compute them (u_eq = Ĝ⁻¹ (ÿ_d − f̂ + ρ)); returns
     :data:`~afsmc.controller.STATUS_SINGULAR_GAIN` (and NaN for u_eq) where Ĝ is singular.
     """
-    xi_f, xi_g, mu = _buffers(p, stack_buffer(_STACK))
-    f0, f1, m00, m01, m10, m11, g00, g01, g10, g11, _ = _model(x, z, p, xi_f, xi_g, mu, False)
+    xi_f, xi_g, mu, prefix = _buffers(p, stack_buffer(_STACK))
+    f0, f1, m00, m01, m10, m11, g00, g01, g10, g11, _ = _model(
+        x, z, p, xi_f, xi_g, mu, prefix, False
+    )
     h00, h01, h10, h11 = matmul_2x2(g00, g01, g10, g11, 1.0 + m00, m01, m10, 1.0 + m11)
     out[0], out[1], out[2], out[3], out[4], out[5] = f0, f1, h00, h01, h10, h11
     nf = ng = 0.0

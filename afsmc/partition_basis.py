@@ -35,7 +35,7 @@ import numpy as np
 
 from afsmc.fuzzy import memberships
 
-__all__ = ["MAX_SETS", "PartitionBasis", "partition_basis", "uniform_basis"]
+__all__ = ["MAX_SETS", "PartitionBasis", "basis_prefix", "partition_basis", "uniform_basis"]
 
 MAX_SETS = 64
 """The most sets one input may have (the kernels keep the memberships on the stack)."""
@@ -187,8 +187,13 @@ def uniform_basis(
 
 
 @numba.njit(cache=True, inline="always")
-def partition_basis(x: np.ndarray, p: np.ndarray, at: int, xi: np.ndarray, mu: np.ndarray) -> int:
-    """Write ξ(x) of the packed basis at ``p[at:]`` into ``xi``; return the number of rules.
+def basis_prefix(
+    x: np.ndarray, p: np.ndarray, at: int, prefix: np.ndarray, mu: np.ndarray
+) -> tuple[int, int, int]:
+    """The normalised memberships of every input, and the products of all inputs but the last.
+
+    ξ of :func:`partition_basis` is ξ_(i n_last + j) = prefix_i · μ̄_last,j: a caller that
+    reads ξ once can form it in its own loop (the learning kernel sums its estimates there).
 
     Parameters
     ----------
@@ -198,10 +203,17 @@ def partition_basis(x: np.ndarray, p: np.ndarray, at: int, xi: np.ndarray, mu: n
         Holds the packed basis (:meth:`PartitionBasis.pack`) from ``at``.
     at : int
         Where the packed basis starts.
-    xi : ndarray, shape (≥ n_rules,)
-        Receives ξ_l = Π_k μ̄_k,j_k(l), the first input varying slowest.
+    prefix : ndarray, shape (≥ n_rules / n_last,)
+        Receives prefix_i = (…(μ̄_1a μ̄_2b)…) over the inputs but the last, the first varying
+        slowest (the single value 1.0 for a basis of one input).
     mu : ndarray, shape (≥ Σ n_k)
-        Scratch for the normalised memberships.
+        Receives the normalised memberships μ̄_kj, input after input.
+
+    Returns
+    -------
+    tuple of int
+        (number of prefix products, where the last input's memberships start in ``mu``,
+        number of sets of the last input).
     """
     n_inputs = int(p[at])
     values = at + 1 + 2 * n_inputs
@@ -218,15 +230,40 @@ def partition_basis(x: np.ndarray, p: np.ndarray, at: int, xi: np.ndarray, mu: n
         for j in range(n_k):
             mu[offset + j] = mu[offset + j] / total
         offset += n_k
-    xi[0] = 1.0
+    prefix[0] = 1.0
     size = 1
     offset = 0
-    for k in range(n_inputs):
+    for k in range(n_inputs - 1):
         n_k = int(p[at + 2 + 2 * k])
         for i in range(size - 1, -1, -1):  # expand in place from the back: input 1 slowest
-            base = xi[i]
+            base = prefix[i]
             for j in range(n_k):
-                xi[i * n_k + j] = base * mu[offset + j]
+                prefix[i * n_k + j] = base * mu[offset + j]
         size *= n_k
         offset += n_k
-    return size
+    return size, offset, int(p[at + 2 * n_inputs])
+
+
+@numba.njit(cache=True, inline="always")
+def partition_basis(x: np.ndarray, p: np.ndarray, at: int, xi: np.ndarray, mu: np.ndarray) -> int:
+    """Write ξ(x) of the packed basis at ``p[at:]`` into ``xi``; return the number of rules.
+
+    Parameters
+    ----------
+    x : ndarray
+        The state; the basis reads the entries its header names.
+    p : ndarray
+        Holds the packed basis (:meth:`PartitionBasis.pack`) from ``at``.
+    at : int
+        Where the packed basis starts.
+    xi : ndarray, shape (≥ n_rules,)
+        Receives ξ_l = Π_k μ̄_k,j_k(l), the first input varying slowest.
+    mu : ndarray, shape (≥ Σ n_k)
+        Scratch for the normalised memberships.
+    """
+    size, last, n_last = basis_prefix(x, p, at, xi, mu)
+    for i in range(size - 1, -1, -1):  # the last input, in place from the back
+        base = xi[i]
+        for j in range(n_last):
+            xi[i * n_last + j] = base * mu[last + j]
+    return size * n_last

@@ -49,6 +49,34 @@ def test_partition_basis_is_normalised_product_of_memberships() -> None:
         np.testing.assert_allclose(xi, expected, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.parametrize(
+    "overrides",
+    [{}, {"basis": "paper"}, {"angle_sets": 2, "rate_sets": 1}, {"angle_sets": 1, "rate_sets": 1}],
+)
+def test_kernel_forms_the_basis_and_its_sums_as_partition_basis_does(
+    overrides: dict[str, object],
+) -> None:
+    """The kernel forms ξ_f from its prefix products front to back (a faster order of the
+    same products): its f̂ and ‖ξ_f‖² equal sequential sums over :class:`PartitionBasis`'s ξ,
+    bit for bit."""
+    controller = make_afsmc_cl(**overrides)
+    n_f = controller.f_basis.n_rules
+    rng = np.random.default_rng(7)
+    p = controller.parameters()
+    out = np.empty(10)
+    for x in rng.uniform(-0.8, 0.8, size=(25, 4)):
+        z = controller.initial_state(np.concatenate([x, np.zeros(4)]))
+        z[2 : 2 + 2 * n_f] = rng.uniform(-5.0, 5.0, 2 * n_f)
+        controller.estimates(x, np.zeros(6), z, p, out)
+        xi = controller.f_basis.basis(x)
+        f0 = f1 = norm = 0.0
+        for l, a in enumerate(xi):  # the kernel's order: l = 0, 1, …
+            f0 += z[2 + l] * a
+            f1 += z[2 + n_f + l] * a
+            norm += a * a
+        assert (out[0], out[1], out[8]) == (f0, f1, norm)
+
+
 def test_neighbouring_sets_cross_near_one_half() -> None:
     basis = uniform_basis((0,), [(-1.0, 1.0)], (5,))
     midway = 0.25  # between the centres 0 and 0.5
