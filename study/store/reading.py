@@ -225,6 +225,9 @@ def load_timeseries(path: str | Path, run_id: str) -> pd.DataFrame:
     if hashlib.sha256(data).hexdigest() != entry.sha256:
         raise damaged("its SHA-256 differs from the one its run's record holds")
     try:
-        return pq.read_table(pa.BufferReader(data), page_checksum_verification=True).to_pandas()
+        # ParquetFile, not read_table: one file in memory needs none of the dataset machinery
+        # read_table sets up (the same table, in about half the time)
+        member = pq.ParquetFile(pa.BufferReader(data), page_checksum_verification=True)
+        return member.read().to_pandas()
     except (OSError, pa.ArrowException) as exc:
         raise damaged(f"{type(exc).__name__}: {exc}") from None
