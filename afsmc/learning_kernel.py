@@ -222,16 +222,26 @@ def learning_kernel(
     filtered = kappa > 0.0
     # forward Euler of 1/(τp + 1); τ ≤ Ts passes the signal through
     a_f = min(dt / tau, 1.0) if filtered else 0.0
+    # Three passes where there was one, each with the same operations: the updates of θ and
+    # of ξ̄_f vectorise (an unsigned index spares numba's negative-index select, which keeps
+    # LLVM from vectorising), and ‖θ‖², a sequential sum that cannot, runs on its own in
+    # the same order (l = 0, 1, …) instead of holding the updates to its pace.
+    theta0, theta1, xbar = z[th : th + n_f], z[th + n_f : th + 2 * n_f], z[xb : xb + n_f]
+    step0, step1 = dt * gamma0, dt * gamma1  # (dt γ_i)(…), as dt * gamma0 * (…) evaluates
+    for i in range(n_f):
+        l = numba.uint64(i)
+        a, b = xi_f[l], xbar[l]
+        theta0[l] = _clip(theta0[l] + step0 * (c0 * b - s0 * a), bound)
+        theta1[l] = _clip(theta1[l] + step1 * (c1 * b - s1 * a), bound)
+    if filtered:  # step 6's filter of ξ_f, once ξ̄_f is read (nothing else reads it)
+        for i in range(n_f):
+            l = numba.uint64(i)
+            xbar[l] += a_f * (xi_f[l] - xbar[l])
     norm_theta = 0.0
-    for l in range(n_f):
-        a, b = xi_f[l], z[xb + l]
-        t0 = _clip(z[th + l] + dt * gamma0 * (c0 * b - s0 * a), bound)
-        t1 = _clip(z[th + n_f + l] + dt * gamma1 * (c1 * b - s1 * a), bound)
-        z[th + l] = t0
-        z[th + n_f + l] = t1
+    for i in range(n_f):
+        l = numba.uint64(i)
+        t0, t1 = theta0[l], theta1[l]
         norm_theta += t0 * t0 + t1 * t1
-        if filtered:  # step 6's filter of ξ_f, once ξ̄_f is read (nothing else reads it)
-            z[xb + l] += a_f * (a - z[xb + l])
     gs0 = g00 * s0 + g10 * s1  # (G₀ᵀ s)_k
     gs1 = g01 * s0 + g11 * s1
     norm_gain = 0.0
