@@ -229,18 +229,18 @@ def learning_kernel(
     theta0, theta1, xbar = z[th : th + n_f], z[th + n_f : th + 2 * n_f], z[xb : xb + n_f]
     step0, step1 = dt * gamma0, dt * gamma1  # (dt γ_i)(…), as dt * gamma0 * (…) evaluates
     for i in range(n_f):
-        l = numba.uint64(i)
-        a, b = xi_f[l], xbar[l]
-        theta0[l] = _clip(theta0[l] + step0 * (c0 * b - s0 * a), bound)
-        theta1[l] = _clip(theta1[l] + step1 * (c1 * b - s1 * a), bound)
+        rule = numba.uint64(i)
+        a, b = xi_f[rule], xbar[rule]
+        theta0[rule] = _clip(theta0[rule] + step0 * (c0 * b - s0 * a), bound)
+        theta1[rule] = _clip(theta1[rule] + step1 * (c1 * b - s1 * a), bound)
     if filtered:  # step 6's filter of ξ_f, once ξ̄_f is read (nothing else reads it)
         for i in range(n_f):
-            l = numba.uint64(i)
-            xbar[l] += a_f * (xi_f[l] - xbar[l])
+            rule = numba.uint64(i)
+            xbar[rule] += a_f * (xi_f[rule] - xbar[rule])
     norm_theta = 0.0
     for i in range(n_f):
-        l = numba.uint64(i)
-        t0, t1 = theta0[l], theta1[l]
+        rule = numba.uint64(i)
+        t0, t1 = theta0[rule], theta1[rule]
         norm_theta += t0 * t0 + t1 * t1
     gs0 = g00 * s0 + g10 * s1  # (G₀ᵀ s)_k
     gs1 = g01 * s0 + g11 * s1
