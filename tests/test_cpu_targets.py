@@ -22,7 +22,7 @@ import hashlib, numpy as np
 from afsmc.registry import make_controller
 from study.sim.simulator import SimulationSettings, simulate
 settings = SimulationSettings(T=1.0, noise_q=1e-4, noise_qdot=1e-3, noise_seed=5)
-for name in ("afsmc", "fsmc", "lqr", "lqr-carriage", "smc", "sta-smc"):
+for name in ("afsmc", "afsmc-cl", "fsmc", "lqr", "lqr-carriage", "smc", "sta-smc"):
     run = simulate(make_controller(name), settings=settings)
     data = np.concatenate([run.states, run.inputs, run.sliding, run.adaptation], axis=1)
     print(name, hashlib.sha256(np.ascontiguousarray(data).tobytes()).hexdigest())
@@ -43,7 +43,7 @@ def test_runs_are_bit_identical_when_compiled_for_a_generic_x86_64(tmp_path: Pat
     generic = _digests(
         {**os.environ, "NUMBA_CPU_NAME": "generic", "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     )
-    assert len(here) == 6
+    assert len(here) == 7
     assert generic == here
-    assert len(set(here.values())) == 6  # six different runs, not one compared six times
+    assert len(set(here.values())) == 7  # seven different runs, not one compared seven times
     assert hashlib.sha256(b"").hexdigest() not in here.values()
