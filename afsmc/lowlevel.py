@@ -12,6 +12,10 @@
   the function: numba looks the addresses up again at every call that receives a function
   (about 0.1 ms each, twice per simulation), and the loop rebuilds the same first-class
   function from them.
+* :func:`compiled_for` — what ``@njit(signature)`` does at decoration (compile for that one
+  signature, allow no other), deferred to the first use: a large function compiles when it
+  is needed, not when its module is imported (so that it can be compiled alongside others,
+  :func:`study.run.backends.compile_in_parallel`).
 
 The AFSMC's vector passes over its rule base are in :mod:`afsmc.lanes`.
 """
@@ -19,6 +23,8 @@ The AFSMC's vector passes over its rule base are in :mod:`afsmc.lanes`.
 from __future__ import annotations
 
 import functools
+import os
+import tempfile
 from collections.abc import Callable
 from typing import Any
 
@@ -30,7 +36,15 @@ from numba.experimental.function_type import _get_jit_address, _get_wrapper_addr
 from numba.extending import intrinsic
 from numba.np.arrayobj import populate_array
 
-__all__ = ["borrowed", "fma", "function_addresses", "function_maker", "stack_buffer"]
+__all__ = [
+    "borrowed",
+    "cache_writable",
+    "compiled_for",
+    "fma",
+    "function_addresses",
+    "function_maker",
+    "stack_buffer",
+]
 
 
 @intrinsic
@@ -171,3 +185,57 @@ def function_maker(signature: Any) -> Callable[..., Any]:
         return ftype(c_addr, py_addr, jit_addr), codegen
 
     return make
+
+
+def compiled_for(dispatcher: Any, signature: Any) -> Any:
+    """``dispatcher`` compiled for ``signature`` alone, as ``@njit(signature)`` would make it.
+
+    The first call compiles it for ``signature`` (or loads it from numba's disk cache, with
+    ``cache=True``) and disables any further compilation, exactly what numba does at
+    decoration when given a signature; later calls only return it. The compiled code, its
+    cache entry and the calls it accepts are those of the decorated-with-signature function:
+    only the moment of compilation moves, from the import of its module to its first use.
+
+    Parameters
+    ----------
+    dispatcher : numba Dispatcher
+        A function decorated with ``@numba.njit`` *without* a signature.
+    signature : numba Signature
+        The one signature it is to have (with its return type).
+
+    Returns
+    -------
+    Dispatcher
+        ``dispatcher`` itself, compiled: a call with arguments of other types raises
+        ``TypeError``, as it would for ``@njit(signature)``.
+    """
+    if dispatcher._can_compile:
+        dispatcher.compile(signature)
+        dispatcher.disable_compile()
+    return dispatcher
+
+
+def cache_writable(dispatcher: Any) -> bool:
+    """Whether numba can write ``dispatcher``'s compiled code to its disk cache.
+
+    Parameters
+    ----------
+    dispatcher : numba Dispatcher
+        A function decorated with ``cache=True`` (any other has no disk cache).
+
+    Returns
+    -------
+    bool
+        True if the folder numba chose for its cache (``NUMBA_CACHE_DIR``, or the fallback
+        numba took when that one could not be used) accepts a new file now.
+    """
+    path = getattr(getattr(dispatcher, "_cache", None), "_cache_path", None)
+    if path is None:
+        return False
+    try:
+        os.makedirs(path, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError:
+        return False
+    return True

@@ -33,7 +33,7 @@ from afsmc.plants.contract import DERIVATIVE_SIGNATURE
 from afsmc.plants.pendulum import PAPER_PLANT
 from afsmc.signals.disturbances import Disturbance
 from afsmc.signals.reference import PAPER_REFERENCE
-from study.sim.simulator import _reference_table, _rk4, _run
+from study.sim.simulator import _reference_table, _rk4, compile_loop
 
 __all__ = ["print_parts"]
 
@@ -206,7 +206,7 @@ def print_parts() -> None:
             frozen.kernel, xs, frozen.parameters(), z0.copy(), reference
         ),
         "plant, one RK4 step": lambda: _plant(_SAMPLES, NOMINAL.as_array()),
-        "simulator loop (_run) with the AFSMC": lambda: _run(
+        "simulator loop (_run) with the AFSMC": lambda: compile_loop()(
             function_addresses(ctrl.kernel, KERNEL_SIGNATURE),
             function_addresses(PAPER_PLANT.derivative, DERIVATIVE_SIGNATURE),
             p,

@@ -10,7 +10,10 @@ one path in every backend (:mod:`study.run.interrupts`: it raises ``KeyboardInte
 and is never stored as a run's result); local workers ignore SIGINT (Ctrl-C is the parent's)
 and die with their parent (``PR_SET_PDEATHSIG``, also on SIGKILL); on an exception in the
 parent they are terminated without waiting for the runs in flight; a scheduler that cannot be
-reached or is lost mid-run raises :class:`~study.run.scheduler.SchedulerError`.
+reached or is lost mid-run raises :class:`~study.run.scheduler.SchedulerError`. Before the local
+workers are forked, the parent compiles what they need on two processes at once
+(:func:`compile_in_parallel`: a forked helper writes numba's disk cache, the parent loads it), so
+a cold start does not compile on one core while the other idles.
 """
 
 from __future__ import annotations
@@ -21,7 +24,9 @@ import logging
 import multiprocessing
 import os
 import signal
-from collections.abc import Iterator, Sequence
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any
 
@@ -33,6 +38,7 @@ from study.progress import Progress
 from study.run.execution import (
     ResultCallback,
     clear_controllers,
+    compile_tasks,
     default_jobs,
     distinct_controllers,
     execute_chunk,
@@ -42,8 +48,9 @@ from study.run.execution import (
 from study.run.interrupts import reraise_if_interrupted, watching_interrupts
 from study.run.scheduler import SchedulerError, check_address, probe_scheduler
 from study.sim.series import EncodedSeries
+from study.sim.simulator import loop_cache_writable
 
-__all__ = ["chunk_size", "dask_chunk_size", "run_specs"]
+__all__ = ["chunk_size", "compile_in_parallel", "dask_chunk_size", "run_specs"]
 
 _CHUNKS_PER_WORKER = 8
 """Tasks per local worker at least (so that the last ones finish close together)."""
@@ -149,11 +156,111 @@ def run_specs(
                 jobs = default_jobs() if jobs is None else jobs
                 if jobs < 1:
                     raise UsageError(f"jobs: got {jobs!r}, expected an integer ≥ 1")
-                warm_up(distinct_controllers(specs))
-                _run_local(specs, finish, min(jobs, len(specs)))
+                jobs = min(jobs, len(specs))
+                _warm_up_local(specs, jobs)
+                _run_local(specs, finish, jobs)
     finally:
         bar.close()
     return failures
+
+
+def _warm_up_local(specs: Sequence[RunSpec], jobs: int) -> None:
+    """:func:`warm_up` before the local workers are forked, its compiling on two processes.
+
+    With one job (one CPU asked for) or a disk cache numba cannot write (through which the
+    helper hands its work over), everything compiles here, in order, as before.
+    """
+    if jobs > 1 and loop_cache_writable():
+        compile_in_parallel(compile_tasks(specs))
+    warm_up(distinct_controllers(specs))
+
+
+_HELPER_GRACE = 60.0
+"""Seconds the parent waits for the compiling helper beyond twice its own compiling time."""
+
+
+def compile_in_parallel(tasks: Sequence[Callable[[], object]]) -> int:
+    """Run compilation ``tasks`` on this process and a forked helper at once, then all here.
+
+    The helper and this process take the tasks one at a time from a shared counter (whoever
+    is free takes the next), so the two cores stay busy until the last one is taken. The
+    helper writes what it compiles to numba's disk cache and exits; this process then runs
+    every task itself: the ones it ran are no-ops, the helper's load from the disk cache, and
+    any the helper did not finish (it failed, crashed, was too slow, or the cache could not
+    be written) are compiled here. So the outcome is the serial one, whatever the helper did:
+    the helper only saves time, when numba's disk cache can be written (else its work is
+    lost: see :func:`~study.sim.simulator.loop_cache_writable`). Without fork, or with fewer
+    than two tasks, the tasks run here, in order.
+
+    The helper ignores Ctrl-C and dies with this process (as a local worker does); on any
+    exception here (Ctrl-C included) it is killed before the exception propagates. It is
+    waited for at most twice the time this process spent on its own tasks plus
+    :data:`_HELPER_GRACE` seconds.
+
+    Parameters
+    ----------
+    tasks : sequence of callable
+        Zero-argument tasks, each compiling one function (loading it from numba's disk cache
+        when there) and independent of the others (:func:`~study.run.execution.compile_tasks`);
+        a task that raises is skipped by the helper and raises here.
+
+    Returns
+    -------
+    int
+        Number of tasks the helper finished (0 when no helper ran).
+    """
+    try:
+        context = multiprocessing.get_context("fork")
+    except ValueError:  # pragma: no cover - no fork on this platform
+        context = None
+    if context is None or len(tasks) < 2:
+        for task in tasks:
+            task()
+        return 0
+    taken = context.Value("i", 0)  # the next task to take, shared with the helper
+    finished = context.Value("i", 0)  # tasks the helper finished
+    helper = context.Process(
+        target=_compile_helper, args=(tasks, taken, finished, os.getpid()), daemon=True
+    )
+    for stream in (sys.stdout, sys.stderr):  # nothing buffered here is written twice
+        stream.flush()
+    start = time.perf_counter()
+    helper.start()
+    try:
+        while (index := _take(taken, len(tasks))) is not None:
+            tasks[index]()  # an exception ends the warm-up as it would without the helper
+        helper.join(timeout=2 * (time.perf_counter() - start) + _HELPER_GRACE)
+    finally:
+        if helper.is_alive():  # too slow, or this process is stopping: not waited for
+            helper.kill()
+            helper.join()
+    for task in tasks:  # the helper's from the disk cache; its unfinished ones compiled
+        task()
+    return int(finished.value)
+
+
+def _take(taken: Any, n_tasks: int) -> int | None:
+    """The index of the next task nobody has taken (and take it), or None when none is left."""
+    with taken.get_lock():
+        index = int(taken.value)
+        if index >= n_tasks:
+            return None
+        taken.value = index + 1
+    return index
+
+
+def _compile_helper(
+    tasks: Sequence[Callable[[], object]], taken: Any, finished: Any, parent: int
+) -> None:
+    """The forked helper of :func:`compile_in_parallel`: take tasks until none is left."""
+    _worker_init(parent)
+    while (index := _take(taken, len(tasks))) is not None:
+        try:
+            tasks[index]()
+        except Exception:  # the parent runs the task again and meets the error itself
+            continue
+        with finished.get_lock():
+            finished.value += 1
 
 
 def _run_local(specs: Sequence[RunSpec], finish: ResultCallback, jobs: int) -> None:

@@ -7,7 +7,8 @@ unless Ctrl-C was pressed: then whatever it raised is ``KeyboardInterrupt`` agai
 (:mod:`study.run.interrupts`), so an interrupt never becomes a row. numba compiles (or loads from
 its disk cache) the simulation loop and each kernel on first call in every process; :func:`warm_up`
 does it once in the parent before the worker processes are forked from it, so the workers start with
-everything compiled.
+everything compiled (the local backend first compiles :func:`compile_tasks` on two processes at
+once, :func:`study.run.backends.compile_in_parallel`).
 """
 
 from __future__ import annotations
@@ -21,12 +22,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from afsmc.controller import Controller
+from afsmc.controller import KERNEL_SIGNATURE, Controller
+from afsmc.lowlevel import function_addresses
 from afsmc.plants.registry import get_plant
 from afsmc.registry import make_controller
 from study.design.scenarios import RunSpec
 from study.run.interrupts import reraise_if_interrupted
-from study.sim.learning_metrics import learning_metrics, learning_trace
+from study.sim.learning_metrics import compile_replay, learning_metrics, learning_trace
 from study.sim.metrics import METRIC_COLUMNS, compute_metrics
 from study.sim.result import SimulationResult
 from study.sim.series import (
@@ -36,13 +38,14 @@ from study.sim.series import (
     series_frame,
     series_table,
 )
-from study.sim.simulator import SimulationSettings, simulate
+from study.sim.simulator import SimulationSettings, compile_loop, simulate
 
 __all__ = [
     "EXCEPTION_CAUSE",
     "ResultCallback",
     "build_controller",
     "clear_controllers",
+    "compile_tasks",
     "default_jobs",
     "distinct_controllers",
     "execute_chunk",
@@ -330,6 +333,60 @@ def warm_up(controllers: Iterable[tuple[str, dict[str, Any]]]) -> int:
             reraise_if_interrupted(exc)
             continue
     return len(kernels)
+
+
+def _quietly(compile_one: Callable[[], object]) -> Callable[[], None]:
+    """``compile_one`` as a task that never raises (a failure is reported by the runs)."""
+
+    def task() -> None:
+        try:
+            compile_one()
+        except Exception as exc:
+            reraise_if_interrupted(exc)
+
+    return task
+
+
+def _compile_kernel(kernel: Any) -> Callable[[], None]:
+    """A task compiling ``kernel`` for the loop's signature (what :func:`simulate` looks up)."""
+    return _quietly(lambda: function_addresses(kernel, KERNEL_SIGNATURE))
+
+
+def compile_tasks(specs: Sequence[RunSpec]) -> list[Callable[[], None]]:
+    """The compilations :func:`warm_up` of ``specs`` waits for, as independent tasks.
+
+    Each task compiles one function (or loads it from numba's disk cache) and needs no other
+    task done first, so they can run in any order and in different processes
+    (:func:`study.run.backends.compile_in_parallel`): the simulation loop, the kernel of
+    each distinct controller of ``specs`` (:func:`distinct_controllers`; a kernel shared by
+    several controllers once) and, when a run asks for the learning metrics, the replay.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs of a study.
+
+    Returns
+    -------
+    list of callable
+        Zero-argument tasks, the simulation loop first (the longest); none raises (a function
+        that fails to compile, or a controller that fails to build, is left to the runs,
+        which report the error), except ``KeyboardInterrupt`` on Ctrl-C.
+    """
+    tasks = [_quietly(compile_loop)]
+    kernels: set[int] = set()
+    for name, params in distinct_controllers(specs):
+        try:
+            kernel = make_controller(name, **params).kernel
+        except Exception as exc:  # reported by the run itself
+            reraise_if_interrupted(exc)
+            continue
+        if id(kernel) not in kernels:
+            kernels.add(id(kernel))
+            tasks.append(_compile_kernel(kernel))
+    if any(spec.metrics.learning for spec in specs):
+        tasks.append(_quietly(compile_replay))
+    return tasks
 
 
 def distinct_controllers(specs: Sequence[RunSpec]) -> list[tuple[str, dict[str, Any]]]:

@@ -28,7 +28,8 @@ trace's last sample, which is the run's last applied one, t_{n−1} = T − Ts: 
 leaves the tail metrics of :mod:`study.sim.metrics` the final sample, the learning columns none),
 and ``f_error_ratio`` when f ≡ 0 over the tail (a plant without drift there: no relative error
 of f̂ is defined, whatever f̂ is). The replay costs about one more pass of the kernel; a study
-asks for it with ``[metrics] learning = true``.
+asks for it with ``[metrics] learning = true``. The replay is compiled on first use
+(:func:`compile_replay`), not when this module is imported.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ import numpy as np
 
 from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, Controller
 from afsmc.estimates import N_ESTIMATES, PROBE_SIGNATURE
-from afsmc.lowlevel import borrowed
+from afsmc.lowlevel import borrowed, compiled_for
 from afsmc.plant import NOMINAL
 from afsmc.plant_models import drift_and_gain_scalar_of, model_code
 from afsmc.signals.random_signals import counter_normal
@@ -52,6 +53,7 @@ __all__ = [
     "LEARNING_COLUMNS",
     "LearningTrace",
     "ReplayMismatchError",
+    "compile_replay",
     "learning_metrics",
     "learning_trace",
     "no_learning_metrics",
@@ -135,7 +137,7 @@ _REPLAY_SIGNATURE = numba.types.float64(
 )
 
 
-@numba.njit(_REPLAY_SIGNATURE, cache=True)
+@numba.njit(cache=True)  # for _REPLAY_SIGNATURE alone, on first use: compile_replay
 def _replay(
     kernel: Any,
     probe: Any,
@@ -189,6 +191,21 @@ def _replay(
         u1 = min(u_max, max(-u_max, u[1]))
         worst = max(worst, abs(u0 - U[k, 0]), abs(u1 - U[k, 1]))
     return worst
+
+
+def compile_replay() -> Any:
+    """The replay, compiled (or loaded from numba's disk cache) on the first call.
+
+    Compiled for its one signature only, as ``@njit(signature)`` would compile it
+    (:func:`afsmc.lowlevel.compiled_for`), but when first needed rather than when this
+    module is imported (:func:`study.run.backends.compile_in_parallel`).
+
+    Returns
+    -------
+    Dispatcher
+        The compiled replay (what :func:`learning_trace` calls).
+    """
+    return compiled_for(_replay, _REPLAY_SIGNATURE)
 
 
 def learning_trace(
@@ -253,7 +270,7 @@ def learning_trace(
     noise = np.array([settings.noise_q] * 2 + [settings.noise_qdot] * 2, dtype=np.float64)
     z = np.ascontiguousarray(controller.initial_state(np.asarray(x0, float)), dtype=np.float64)
     out = np.empty((n, 20))
-    worst = _replay(
+    worst = compile_replay()(
         controller.kernel,
         controller.estimates,
         controller.parameters(),

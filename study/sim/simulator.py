@@ -18,7 +18,8 @@ finite, an angle passes π/2, the carriage leaves the track (|xc − xc(0)| or |
 Controllers never integrate the plant, and the loop never knows which controller it runs: it
 only calls ``kernel(t, dt, x, r, z, p, u, diag)``. The loop allocates nothing per sample and
 holds no reference-counted array (its vectors live on its stack, its arguments are borrowed
-views), so no sample pays numba's atomic reference counting.
+views), so no sample pays numba's atomic reference counting. The loop is compiled for its one
+signature on first use (:func:`compile_loop`), not when this module is imported.
 """
 
 from __future__ import annotations
@@ -36,7 +37,14 @@ from afsmc.controller import KERNEL_SIGNATURE, N_DIAGNOSTICS, N_STATES, STATUS_O
 from afsmc.hardware.actuator import IDEAL_ACTUATOR, Actuator, actuator_output
 from afsmc.hardware.friction import NO_FRICTION, Friction, friction_torque
 from afsmc.hardware.sensor import IDEAL_SENSOR, Sensor
-from afsmc.lowlevel import borrowed, function_addresses, function_maker, stack_buffer
+from afsmc.lowlevel import (
+    borrowed,
+    cache_writable,
+    compiled_for,
+    function_addresses,
+    function_maker,
+    stack_buffer,
+)
 from afsmc.plant_models import state_acceleration_of
 from afsmc.plants.contract import DERIVATIVE_SIGNATURE, Plant
 from afsmc.plants.registry import get_plant
@@ -46,7 +54,14 @@ from afsmc.signals.random_signals import counter_normal
 from afsmc.signals.reference import Reference, SinusoidalReference, sinusoid_table
 from study.sim.result import FAILURE_CAUSES, FailureCause, SimulationResult
 
-__all__ = ["SimulationSettings", "plant_reference", "resolve_plant", "simulate"]
+__all__ = [
+    "SimulationSettings",
+    "compile_loop",
+    "loop_cache_writable",
+    "plant_reference",
+    "resolve_plant",
+    "simulate",
+]
 
 _FELL = math.pi / 2
 # the loop's failure codes, plain ints (numba freezes them) from study.sim.result.FailureCause
@@ -429,7 +444,7 @@ _kernel_from = function_maker(KERNEL_SIGNATURE)
 _derivative_from = function_maker(DERIVATIVE_SIGNATURE)
 
 
-@numba.njit(_RUN_SIGNATURE, cache=True)
+@numba.njit(cache=True)  # for _RUN_SIGNATURE alone, on first use: compile_loop
 def _run(
     kernel_at: tuple[int, int, int],
     derivative_at: tuple[int, int, int],
@@ -822,6 +837,34 @@ def resolve_plant(plant_model: str | Plant) -> Plant:
         raise ValueError(f"simulate.plant_model: {exc.args[0]}") from None
 
 
+def compile_loop() -> Any:
+    """The simulation loop, compiled (or loaded from numba's disk cache) on the first call.
+
+    The loop is compiled for its one signature only, as ``@njit(signature)`` would compile
+    it (:func:`afsmc.lowlevel.compiled_for`), but when first needed rather than when this
+    module is imported: a warm-up can compile it alongside the kernels
+    (:func:`study.run.backends.compile_in_parallel`).
+
+    Returns
+    -------
+    Dispatcher
+        The compiled loop (what :func:`simulate` calls).
+    """
+    return compiled_for(_run, _RUN_SIGNATURE)
+
+
+def loop_cache_writable() -> bool:
+    """Whether numba can write the simulation loop to its disk cache now.
+
+    Returns
+    -------
+    bool
+        :func:`afsmc.lowlevel.cache_writable` of the loop: False when its cache folder does not
+        accept a new file (another process could not hand the compiled loop over to this one).
+    """
+    return cache_writable(_run)
+
+
 def simulate(
     controller: Controller,
     plant: Any = None,
@@ -925,7 +968,7 @@ def simulate(
     start = time.perf_counter()
     ref_table = _reference_samples(reference, settings)
     with running(controller):  # a PythonController's kernel calls back its step
-        X, U, D, DG, A, status, last = _run(
+        X, U, D, DG, A, status, last = compile_loop()(
             function_addresses(controller.kernel, KERNEL_SIGNATURE),
             function_addresses(model.derivative, DERIVATIVE_SIGNATURE),
             controller.parameters(),
