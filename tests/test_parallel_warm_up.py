@@ -188,7 +188,7 @@ def test_compile_tasks_are_the_loop_each_distinct_kernel_and_the_replay_if_neede
     kernels = warm_up(distinct_controllers(specs))
     assert len(compile_tasks(specs)) == 1 + kernels
     learning = small_specs(["afsmc"], learning=True)
-    assert len(compile_tasks(learning)) == 1 + 1 + 1
+    assert len(compile_tasks(learning)) == 1 + 1 + 1 + 1  # loop, replay, kernel, probe
     for task in compile_tasks(learning):
         assert task() is None  # compiled already: a no-op
 
@@ -200,7 +200,7 @@ def test_ctrl_c_in_a_compile_task_is_not_swallowed(monkeypatch: pytest.MonkeyPat
     monkeypatch.setattr("study.run.execution.function_addresses", interrupted)
     tasks = compile_tasks(small_specs(["smc"]))
     with pytest.raises(KeyboardInterrupt):
-        tasks[1]()
+        tasks[-1]()
 
 
 @pytest.mark.parametrize(

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from afsmc.controller import KERNEL_SIGNATURE, Controller
+from afsmc.estimates import PROBE_SIGNATURE
 from afsmc.lowlevel import function_addresses
 from afsmc.plants.registry import get_plant
 from afsmc.registry import make_controller
@@ -347,9 +348,10 @@ def _quietly(compile_one: Callable[[], object]) -> Callable[[], None]:
     return task
 
 
-def _compile_kernel(kernel: Any) -> Callable[[], None]:
-    """A task compiling ``kernel`` for the loop's signature (what :func:`simulate` looks up)."""
-    return _quietly(lambda: function_addresses(kernel, KERNEL_SIGNATURE))
+def _compile_for(function: Any, signature: Any) -> Callable[[], None]:
+    """A task compiling ``function`` for ``signature`` as numba does when the loop or the
+    replay receives it (:func:`~afsmc.lowlevel.function_addresses`)."""
+    return _quietly(lambda: function_addresses(function, signature))
 
 
 def compile_tasks(specs: Sequence[RunSpec]) -> list[Callable[[], None]]:
@@ -359,7 +361,8 @@ def compile_tasks(specs: Sequence[RunSpec]) -> list[Callable[[], None]]:
     task done first, so they can run in any order and in different processes
     (:func:`study.run.backends.compile_in_parallel`): the simulation loop, the kernel of
     each distinct controller of ``specs`` (:func:`distinct_controllers`; a kernel shared by
-    several controllers once) and, when a run asks for the learning metrics, the replay.
+    several controllers once) and, when a run asks for the learning metrics, the replay and
+    the estimate probe of each controller it replays.
 
     Parameters
     ----------
@@ -373,19 +376,24 @@ def compile_tasks(specs: Sequence[RunSpec]) -> list[Callable[[], None]]:
         that fails to compile, or a controller that fails to build, is left to the runs,
         which report the error), except ``KeyboardInterrupt`` on Ctrl-C.
     """
+    replayed = {spec.controller.name for spec in specs if spec.metrics.learning}
     tasks = [_quietly(compile_loop)]
-    kernels: set[int] = set()
+    if replayed:
+        tasks.append(_quietly(compile_replay))
+    compiled: set[int] = set()
     for name, params in distinct_controllers(specs):
         try:
-            kernel = make_controller(name, **params).kernel
+            controller = make_controller(name, **params)
         except Exception as exc:  # reported by the run itself
             reraise_if_interrupted(exc)
             continue
-        if id(kernel) not in kernels:
-            kernels.add(id(kernel))
-            tasks.append(_compile_kernel(kernel))
-    if any(spec.metrics.learning for spec in specs):
-        tasks.append(_quietly(compile_replay))
+        needed = [(controller.kernel, KERNEL_SIGNATURE)]
+        if name in replayed and controller.estimates is not None:
+            needed.append((controller.estimates, PROBE_SIGNATURE))
+        for function, signature in needed:
+            if id(function) not in compiled:
+                compiled.add(id(function))
+                tasks.append(_compile_for(function, signature))
     return tasks
 
 
