@@ -209,7 +209,9 @@ def compiled_for(dispatcher: Any, signature: Any) -> Any:
         ``dispatcher`` itself, compiled: a call with arguments of other types raises
         ``TypeError``, as it would for ``@njit(signature)``.
     """
-    if dispatcher._can_compile:
+    # numba's private flag; without it (another numba) compile() of a compiled signature
+    # only returns it, so calling both again is harmless
+    if getattr(dispatcher, "_can_compile", True):
         dispatcher.compile(signature)
         dispatcher.disable_compile()
     return dispatcher

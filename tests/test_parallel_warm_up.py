@@ -159,6 +159,24 @@ def test_compiled_for_compiles_one_signature_and_refuses_others(
     assert f.signatures == [(numba.types.float64[::1], numba.types.float64)]
 
 
+def test_compiled_for_does_not_need_numbas_private_flag() -> None:
+    """A dispatcher without ``_can_compile`` (another numba) is compiled and frozen anyway."""
+
+    class Dispatcher:
+        def __init__(self) -> None:
+            self.calls: list[object] = []
+
+        def compile(self, signature: object) -> None:
+            self.calls.append(signature)
+
+        def disable_compile(self) -> None:
+            self.calls.append("disabled")
+
+    dispatcher = Dispatcher()
+    assert compiled_for(dispatcher, SIGNATURE) is dispatcher
+    assert dispatcher.calls == [SIGNATURE, "disabled"]
+
+
 def test_cache_writable_says_whether_the_helper_can_hand_its_work_over(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
