@@ -192,8 +192,9 @@ def basis_prefix(
 ) -> tuple[int, int, int]:
     """The normalised memberships of every input, and the products of all inputs but the last.
 
-    ξ of :func:`partition_basis` is ξ_(i n_last + j) = prefix_i · μ̄_last,j: a caller that
-    reads ξ once can form it in its own loop (the learning kernel sums its estimates there).
+    ξ of :func:`partition_basis` is ξ_(i n_last + j) = prefix_i · μ̄_last,j: a caller can form
+    it front to back in its own loop (the learning kernel does), which runs faster than the
+    in-place expansion from the back and gives the same values.
 
     Parameters
     ----------

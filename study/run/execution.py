@@ -13,10 +13,11 @@ once, :func:`study.run.backends.compile_in_parallel`).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -323,17 +324,26 @@ def warm_up(controllers: Iterable[tuple[str, dict[str, Any]]]) -> int:
     """
     kernels: set[int] = set()
     settings = SimulationSettings(T=2e-3, Ts=1e-3)
+    for _, controller in _built(controllers):
+        if id(controller.kernel) in kernels:
+            continue
+        kernels.add(id(controller.kernel))
+        _quietly(functools.partial(simulate, controller, settings=settings))()
+    return len(kernels)
+
+
+def _built(
+    controllers: Iterable[tuple[str, dict[str, Any]]],
+) -> Iterator[tuple[str, Controller]]:
+    """(name, controller) of each of ``controllers`` that builds (the others are reported by
+    their runs)."""
     for name, params in controllers:
         try:
             controller = make_controller(name, **params)
-            if id(controller.kernel) in kernels:
-                continue
-            kernels.add(id(controller.kernel))
-            simulate(controller, settings=settings)
-        except Exception as exc:  # reported by the run itself
+        except Exception as exc:
             reraise_if_interrupted(exc)
             continue
-    return len(kernels)
+        yield name, controller
 
 
 def _quietly(compile_one: Callable[[], object]) -> Callable[[], None]:
@@ -381,12 +391,7 @@ def compile_tasks(specs: Sequence[RunSpec]) -> list[Callable[[], None]]:
     if replayed:
         tasks.append(_quietly(compile_replay))
     compiled: set[int] = set()
-    for name, params in distinct_controllers(specs):
-        try:
-            controller = make_controller(name, **params)
-        except Exception as exc:  # reported by the run itself
-            reraise_if_interrupted(exc)
-            continue
+    for name, controller in _built(distinct_controllers(specs)):
         needed = [(controller.kernel, KERNEL_SIGNATURE)]
         if name in replayed and controller.estimates is not None:
             needed.append((controller.estimates, PROBE_SIGNATURE))
